@@ -1,0 +1,86 @@
+"""One-way propagation of a sound wave into a pipe (the paper's Fig. 2).
+
+A wave p = pA sin(omega t - k x) is prescribed on the particles of the source
+zone x < 0 at every time level; the particles 0 <= x <= 80 m start at rest. The
+exact solution at t is the same wave for 0 <= x <= c0 t and silence beyond.
+Defaults are the paper's: pA = 50 Pa, omega = 50 rad/s, c0 = 340 m/s,
+rho0 = 1 kg/m^3, domain -10 m to 80 m, compared at t = 0.2 s.
+
+    python -m scenarios.one_way --out results/one_way
+    result = one_way.run(dx=0.05)       # from Python: arrays and metrics back
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from warp_acoustics import Medium, Scene, SolverConfig, cli, left_zone, run_scene
+
+NAME = "one_way"
+DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0)
+
+
+def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0) -> Scene:
+    """The scene; lengths in m, amplitude in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s."""
+    k = omega / c0
+    front = c0 * t_end
+    # detail windows as in Fig. 2: the crest nearest the front, and the front itself
+    crest = max(omega * t_end - math.pi / 2, 0.0) / k
+    half = 0.08 * 2 * math.pi / k
+    return Scene(
+        name=NAME,
+        medium=Medium(c0, rho0),
+        x_min=x_min,
+        x_max=length,
+        physical=(0.0, length),
+        zones=[left_zone(x_min, 0.0, amplitude, omega)],
+        t_end=t_end,
+        p_ref=amplitude,
+        params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length),
+        details=[("detail of a peak", (crest - half, crest + half)),
+                 ("start of the sound (wave front)", (front - half, front + half))],
+    )
+
+
+def run(dx: float = SolverConfig.dx, **kwargs):
+    """Run the scene from Python and return a :class:`warp_acoustics.Result`.
+
+    Keyword arguments go to :func:`scene` if they name a scene parameter and to
+    :class:`warp_acoustics.SolverConfig` otherwise, e.g.
+    ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
+    """
+    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
+    return run_scene(scene(**scene_kw), SolverConfig(dx=dx, **kwargs))
+
+
+def add_arguments(parser):
+    g = parser.add_argument_group("scene (defaults: the paper's)")
+    g.add_argument("--amplitude", type=float, default=DEFAULTS["amplitude"], help="pA, Pa (default %(default)s)")
+    g.add_argument("--omega", type=float, default=DEFAULTS["omega"], help="rad/s (default %(default)s)")
+    g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
+    g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
+    g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"], help="end time, s (default %(default)s)")
+    g.add_argument("--length", type=float, default=DEFAULTS["length"], help="end of the domain, m (default %(default)s)")
+    g.add_argument("--x-min", type=float, default=DEFAULTS["x_min"],
+                   help="start of the source zone, m (default %(default)s)")
+
+
+def build(args) -> Scene:
+    from warp_acoustics import validation
+
+    validation.positive("amplitude", args.amplitude)
+    validation.positive("omega", args.omega)
+    validation.positive("c0", args.c0)
+    validation.positive("rho0", args.rho0)
+    validation.positive("t-end", args.t_end)
+    validation.positive("length", args.length)
+    if not (math.isfinite(args.x_min) and args.x_min < 0):
+        from warp_acoustics import ConfigError
+
+        raise ConfigError("x-min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
+    return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length)
+
+
+if __name__ == "__main__":
+    sys.exit(cli.main(NAME, __doc__.splitlines()[0], add_arguments, build))

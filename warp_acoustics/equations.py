@@ -1,0 +1,305 @@
+"""The paper's SPH equations of linear acoustics as Warp functions and kernels.
+
+Units: positions m, δρ kg/m^3, p Pa, u m/s, masses kg (per unit cross-section in
+1D), ∂W/∂x 1/m^2 in 1D. Every kernel is generic over float32/float64 (``Any``
+arguments are instantiated with the run's precision); time is always float64.
+
+The three equations each live in one function:
+
+* :func:`continuity_eq4` — eq. (4), density-change rate,
+* :func:`momentum_eq5`   — eq. (5), pressure-gradient acceleration (with the
+  minus sign the printed equation lacks),
+* :func:`state_eq6`      — eq. (6), linear equation of state.
+
+Three families of kernels sum them over neighbours j of a particle i:
+
+* ``*_csr``: over a neighbour list with ∂W_ij/∂x_i precomputed once. Particles
+  do not move in linear acoustics, so neither the neighbours nor the kernel
+  gradients can change — this is the fast path;
+* ``*_grid``: querying a ``wp.HashGrid`` and evaluating ∂W/∂x in every call, as
+  a solver with moving particles must;
+* ``*_allpairs``: testing all N particles, the paper's search, O(N^2).
+
+The kernels fuse each rate with the leapfrog update that consumes it (drift of
+δρ, kick of u), and write the prescribed wave on driven particles instead.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import warp as wp
+
+from .kernels import dshape_dq
+
+# ---------------------------------------------------------------------------
+# The equations
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def state_eq6(drho: Any, c0: Any):
+    """Eq. (6), linear state equation:  p_i = c0^2 δρ_i."""
+    return c0 * c0 * drho
+
+
+@wp.func
+def continuity_eq4(m_j: Any, rho_j: Any, u_ij: Any, dwdx_ij: Any):
+    """Summand of eq. (4), the density-change rate:
+
+        d(δρ_i)/dt = (ρ0 + δρ_i) Σ_j  m_j / (ρ0 + δρ_j)  u_ij ∂W_ij/∂x_i,
+        u_ij = u_i - u_j.
+
+    Returns the term under the sum; the caller multiplies the sum by ρ_i.
+    """
+    return m_j / rho_j * u_ij * dwdx_ij
+
+
+@wp.func
+def momentum_eq5(m_j: Any, p_i: Any, rho_i: Any, p_j: Any, rho_j: Any, dwdx_ij: Any):
+    """Summand of eq. (5), the pressure-gradient acceleration:
+
+        du_i/dt = - Σ_j m_j [ p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2 ] ∂W_ij/∂x_i.
+
+    The minus sign, missing in the printed equation, makes pressure push from
+    high to low: without it the scheme is unconditionally unstable.
+    """
+    return -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * dwdx_ij
+
+
+@wp.func
+def kernel_dwdx(xi: Any, xj: Any, kind: int, inv_h: Any, grad_scale: Any):
+    """∂W_ij/∂x_i = dW/dr (x_i - x_j)/r in 1D; ``grad_scale`` = sigma_1 / h^2."""
+    dx = xi - xj
+    r = wp.abs(dx)
+    if r == type(r)(0.0):
+        return type(r)(0.0)
+    return grad_scale * dshape_dq(kind, 1, r * inv_h) * dx / r
+
+
+# ---------------------------------------------------------------------------
+# Source zones (float64 phase: t reaches 1e3 periods in long runs)
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def driven_pressure(zones: wp.array2d(dtype=wp.float64), z: int, x: wp.float64, t: wp.float64):
+    """p = A sin(omega t - direction k (x - x_ref)) of zone ``z`` (see sources.py)."""
+    return zones[z, 0] * wp.sin(zones[z, 1] * t - zones[z, 2] * (x - zones[z, 3]))
+
+
+@wp.func
+def driven_velocity(zones: wp.array2d(dtype=wp.float64), z: int, x: wp.float64, t: wp.float64):
+    """u = direction p / (rho0 c0) of zone ``z``."""
+    return zones[z, 4] * driven_pressure(zones, z, x, t)
+
+
+# ---------------------------------------------------------------------------
+# Leapfrog half of a step: drift δρ with eq. (4)
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def drift_or_drive(i: int, rate_sum: Any, drho_in: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                   rho0: Any, dt: Any, t_new: wp.float64,
+                   zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64), c0: Any,
+                   drho_out: wp.array(dtype=Any)):
+    z = zone_of[i]
+    if z >= 0:
+        p = driven_pressure(zones, z, wp.float64(x[i]), t_new)
+        drho_out[i] = type(rho0)(p) / (c0 * c0)
+    else:
+        drho_out[i] = drho_in[i] + dt * (rho0 + drho_in[i]) * rate_sum
+
+
+@wp.kernel
+def continuity_csr(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                   dwdx: wp.array(dtype=Any), mass: wp.array(dtype=Any),
+                   drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                   zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                   clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                   rho0: Any, c0: Any, dt: Any,
+                   drho_out: wp.array(dtype=Any)):
+    """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the precomputed list."""
+    i = wp.tid()
+    s = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        ui = u[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], dwdx[k])
+    t_new = wp.float64(clock[0] + 1) * dt64
+    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
+
+
+@wp.kernel
+def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
+                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                    drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                    clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                    rho0: Any, c0: Any, dt: Any,
+                    drho_out: wp.array(dtype=Any)):
+    """As :func:`continuity_csr`, querying the hash grid and ∂W/∂x in each call."""
+    i = wp.tid()
+    s = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        ui = u[i]
+        xi = x[i]
+        for j in wp.hash_grid_query(grid, points[i], radius):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], w)
+    t_new = wp.float64(clock[0] + 1) * dt64
+    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
+
+
+@wp.kernel
+def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                        drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                        zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                        clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                        rho0: Any, c0: Any, dt: Any,
+                        drho_out: wp.array(dtype=Any)):
+    """As :func:`continuity_csr`, testing every particle j (the paper's search)."""
+    i = wp.tid()
+    s = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        ui = u[i]
+        xi = x[i]
+        for j in range(x.shape[0]):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], w)
+    t_new = wp.float64(clock[0] + 1) * dt64
+    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
+
+
+# ---------------------------------------------------------------------------
+# Leapfrog other half: kick u with eq. (5)
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half: wp.float64,
+                  zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                  u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    z = zone_of[i]
+    if z >= 0:
+        u[i] = type(kick)(driven_velocity(zones, z, wp.float64(x[i]), t_half))
+        du_dt[i] = type(kick)(0.0)
+    else:
+        u[i] = u[i] + kick * accel
+        du_dt[i] = accel
+
+
+@wp.kernel
+def momentum_csr(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                 dwdx: wp.array(dtype=Any), mass: wp.array(dtype=Any),
+                 drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                 zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                 clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                 rho0: Any, c0: Any, kick: Any,
+                 u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """a^n = eq. (5)(δρ^n);  u += kick · a^n  (kick = dt/2 at start, dt after).
+
+    Reads only δρ, so updating u in place is race-free. Driven particles get the
+    prescribed u at t^n + dt/2, the time level u is kept at during the loop.
+    """
+    i = wp.tid()
+    a = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        rho_i = rho0 + drho[i]
+        p_i = state_eq6(drho[i], c0)
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], dwdx[k])
+    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+
+
+@wp.kernel
+def momentum_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
+                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                  drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                  zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                  clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                  rho0: Any, c0: Any, kick: Any,
+                  u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """As :func:`momentum_csr`, querying the hash grid and ∂W/∂x in each call."""
+    i = wp.tid()
+    a = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        rho_i = rho0 + drho[i]
+        p_i = state_eq6(drho[i], c0)
+        xi = x[i]
+        for j in wp.hash_grid_query(grid, points[i], radius):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], w)
+    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+
+
+@wp.kernel
+def momentum_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                      drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                      zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                      clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                      rho0: Any, c0: Any, kick: Any,
+                      u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """As :func:`momentum_csr`, testing every particle j (the paper's search)."""
+    i = wp.tid()
+    a = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        rho_i = rho0 + drho[i]
+        p_i = state_eq6(drho[i], c0)
+        xi = x[i]
+        for j in range(x.shape[0]):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], w)
+    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+
+
+# ---------------------------------------------------------------------------
+# Bookkeeping kernels
+# ---------------------------------------------------------------------------
+
+
+@wp.kernel
+def advance_clock(clock: wp.array(dtype=wp.int32)):
+    """Step counter on the device, so a captured graph replays at the right times."""
+    clock[0] = clock[0] + 1
+
+
+@wp.kernel
+def synchronise_velocity(u_half: wp.array(dtype=Any), du_dt: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                         zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                         clock: wp.array(dtype=wp.int32), dt64: wp.float64, half_dt: Any,
+                         u_out: wp.array(dtype=Any)):
+    """u^n = u^{n+1/2} - dt/2 a^n: the velocity at the time level of δρ^n."""
+    i = wp.tid()
+    z = zone_of[i]
+    if z >= 0:
+        u_out[i] = type(half_dt)(driven_velocity(zones, z, wp.float64(x[i]), wp.float64(clock[0]) * dt64))
+    else:
+        u_out[i] = u_half[i] - half_dt * du_dt[i]
+
+
+@wp.kernel
+def acoustic_energy(drho: wp.array(dtype=Any), u: wp.array(dtype=Any), volume: wp.array(dtype=Any),
+                    zone_of: wp.array(dtype=wp.int32), rho0: Any, c0: Any,
+                    energy: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
+    """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values."""
+    i = wp.tid()
+    d = drho[i]
+    v = u[i]
+    if not (wp.isfinite(d) and wp.isfinite(v)):
+        wp.atomic_add(n_bad, 0, 1)
+        return
+    if zone_of[i] < 0:
+        p = state_eq6(d, c0)
+        e = volume[i] * (type(d)(0.5) * rho0 * v * v + p * p / (type(d)(2.0) * rho0 * c0 * c0))
+        wp.atomic_add(energy, 0, wp.float64(e))

@@ -1,0 +1,443 @@
+"""Leapfrog (kick-drift-kick) time integration of eqs. (4)-(6) on Warp.
+
+Per step n -> n+1, with δρ held at whole steps and u at half steps:
+
+    δρ^{n+1}  = δρ^n + dt · D(u^{n+1/2}, δρ^n)        eq. (4)       [drift]
+    a^{n+1}   = A(δρ^{n+1})                          eqs. (5), (6)
+    u^{n+3/2} = u^{n+1/2} + dt · a^{n+1}                           [kick]
+
+started by u^{1/2} = u^0 + dt/2 · a^0; u^n = u^{n+1/2} - dt/2 · a^n recovers the
+velocity at whole steps for output. This is the kick-drift-kick leapfrog with the
+closing and opening half-kicks of consecutive steps merged: second order in dt,
+one evaluation of each rate per step. Driven particles get the prescribed wave at
+every time level instead (δρ at t^{n+1}, u at t^{n+1/2}).
+
+Stability: on a uniform lattice the scheme is stable for CFL = c0 dt / h up to
+:func:`warp_acoustics.stability.max_stable_cfl` (about 1.9 for the cubic spline at
+h/dx = 1.3 or 2). The run refuses a larger CFL unless ``allow_unstable`` is set.
+
+Every ``check_interval`` steps an acoustic-energy and finiteness guard runs: it
+stops the run with :class:`SimulationDiverged` — carrying the last state that
+passed — when a value is non-finite or when the energy of the free particles
+exceeds ``energy_growth_limit`` times what the initial state plus the sources
+could have supplied (the sources' intensity is at most A^2/(rho0 c0) each).
+
+Steps between checks are captured once into a graph (``wp.ScopedCapture``, CPU
+and CUDA), which removes the per-launch overhead on small problems.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import typing
+from dataclasses import asdict, dataclass
+from typing import Callable, Optional
+
+import numpy as np
+import warp as wp
+
+from . import equations as eq
+from . import validation
+from .errors import ConfigError, SimulationDiverged
+from .kernels import get_kernel
+from .neighbours import SEARCHES, build_neighbour_list, make_hash_grid
+from .particles import Particles
+from .sources import zone_table
+from .stability import max_stable_cfl
+
+PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
+UPDATES = ("once", "every_step")
+DEFAULT_CFL = 0.5
+
+
+@dataclass
+class SolverConfig:
+    """Numerical method and execution options.
+
+    Attributes:
+        dx: particle spacing, m.
+        h_ratio: smoothing length over spacing, h = h_ratio dx (dimensionless).
+        kernel: smoothing kernel name (see kernels.KERNELS).
+        cfl: c0 dt / h (dimensionless); dt is then shortened so t_end is hit exactly.
+        neighbours: neighbour search, ``hashgrid`` or ``allpairs``.
+        update: ``once`` — search once and keep the list with ∂W/∂x (particles are
+            fixed); ``every_step`` — search and evaluate ∂W/∂x in every rate call.
+        precision: ``float32`` or ``float64`` for positions and state.
+        device: Warp device, ``cpu`` or ``cuda[:n]``.
+        graph: capture the steps between checks into a graph.
+        check_interval: steps between energy/finiteness checks (0: about 50 per run).
+        energy_growth_limit: allowed energy over the supplied energy bound.
+        allow_unstable: run even above the predicted CFL limit.
+        progress: print progress to stderr on runs that last more than ~2 s.
+    """
+
+    dx: float = 0.05
+    h_ratio: float = 2.0
+    kernel: str = "cubic"
+    cfl: float = DEFAULT_CFL
+    neighbours: str = "hashgrid"
+    update: str = "once"
+    precision: str = "float64"
+    device: str = "cpu"
+    graph: bool = True
+    check_interval: int = 0
+    energy_growth_limit: float = 4.0
+    allow_unstable: bool = False
+    progress: bool = False
+
+    def validate(self) -> "SolverConfig":
+        """Raise ConfigError naming the first bad parameter; return self."""
+        validation.positive("dx", self.dx)
+        validation.positive("h_ratio", self.h_ratio)
+        kernel = get_kernel(self.kernel)
+        validation.positive("cfl", self.cfl)
+        validation.choice("neighbours", self.neighbours, SEARCHES)
+        validation.choice("update", self.update, UPDATES)
+        validation.choice("precision", self.precision, tuple(PRECISIONS))
+        validation.positive("energy_growth_limit", self.energy_growth_limit)
+        if not (isinstance(self.check_interval, (int, np.integer)) and self.check_interval >= 0):
+            raise ConfigError("check_interval", f"must be an integer >= 0, got {self.check_interval!r}")
+        if kernel.support * self.h_ratio <= 1.0:
+            raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
+                              f"{kernel.support * self.h_ratio:.3g} dx, which reaches no neighbour; "
+                              f"need h_ratio > {1.0 / kernel.support:.3g}")
+        limit = max_stable_cfl(kernel, self.h_ratio)
+        if self.cfl > limit and not self.allow_unstable:
+            raise ConfigError("cfl", f"{self.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
+                              f"{kernel.name} kernel at h_ratio {self.h_ratio}; allowed: 0 < cfl <= {limit:.4g}")
+        resolve_device(self.device)
+        return self
+
+    def as_dict(self) -> dict:
+        """Plain dict for metrics.json."""
+        return asdict(self)
+
+
+def resolve_device(name: str):
+    """The Warp device called ``name``; ConfigError naming ``device`` if absent."""
+    if not isinstance(name, str):
+        raise ConfigError("device", f"must be a device name such as cpu or cuda:0, got {name!r}")
+    try:
+        return wp.get_device(name)
+    except Exception:
+        available = ", ".join(str(d) for d in wp.get_devices())
+        raise ConfigError("device", f"{name!r} is not available here; available: {available}") from None
+
+
+@dataclass
+class Medium:
+    """The resting fluid.
+
+    Attributes:
+        c0: sound speed, m/s.
+        rho0: rest density, kg/m^3.
+    """
+
+    c0: float = 340.0
+    rho0: float = 1.0
+
+    def validate(self) -> "Medium":
+        validation.positive("c0", self.c0)
+        validation.positive("rho0", self.rho0)
+        return self
+
+
+@dataclass
+class Snapshot:
+    """The state at one time level, on the host in float64.
+
+    Attributes:
+        step: step index n.
+        t: time t^n, s.
+        x: positions, m, shape (N,).
+        drho: δρ, kg/m^3, shape (N,).
+        p: pressure, Pa, shape (N,).
+        u: velocity at t^n, m/s, shape (N,).
+    """
+
+    step: int
+    t: float
+    x: np.ndarray
+    drho: np.ndarray
+    p: np.ndarray
+    u: np.ndarray
+
+
+def _concrete(kernel, scalar):
+    """The overload of a generic kernel for ``scalar`` (vec3 for ``points``).
+
+    Resolving the overload once avoids Warp's per-launch type matching.
+    """
+    if not kernel.is_generic:
+        return kernel
+    vec = wp.types.vector(3, scalar)
+    types = []
+    for a in kernel.adj.args:
+        t = a.type
+        if t is typing.Any:
+            types.append(scalar)
+        elif wp.types.is_array(t) and t.dtype is typing.Any:
+            types.append(wp.array(dtype=vec if a.label == "points" else scalar, ndim=t.ndim))
+        else:
+            types.append(t)
+    return wp.overload(kernel, types)
+
+
+class Simulation:
+    """SPH linear acoustics on a fixed 1D particle set.
+
+    Build with the particles, the medium and a :class:`SolverConfig`; call
+    :meth:`run` to advance to an end time and get a :class:`Snapshot` back.
+    """
+
+    def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
+        self.config = config.validate()
+        self.medium = medium.validate()
+        self.particles = particles
+        self.kernel = get_kernel(config.kernel)
+        self.device = resolve_device(config.device)
+        self.scalar = PRECISIONS[config.precision]
+        self.h = config.h_ratio * config.dx
+        # Pairs at exactly the cutoff contribute F'(support) = 0: drop them from the
+        # search, or round-off adds a useless neighbour at r = support * h.
+        self.radius = self.kernel.radius(self.h) * (1.0 - 1e-9)
+        self._check_geometry()
+
+        s, dev = self.scalar, self.device
+        p = particles
+        self._x = wp.array(p.x, dtype=s, device=dev)
+        pts = np.zeros((p.n, 3))
+        pts[:, 0] = p.x
+        self._points = wp.array(pts, dtype=wp.types.vector(3, s), device=dev)
+        self._volume = wp.array(p.volume, dtype=s, device=dev)
+        self._mass = wp.array(p.mass(medium.rho0), dtype=s, device=dev)
+        self._zone_of = wp.array(p.zone_of, dtype=wp.int32, device=dev)
+        self._zones = wp.array(zone_table(p.zones, medium.c0, medium.rho0).reshape(-1, 5) if p.zones
+                               else np.zeros((1, 5)), dtype=wp.float64, device=dev)
+        self._grad_scale = self.kernel.norm(1) / self.h**2
+
+        t0 = time.perf_counter()
+        self.grid = None
+        if config.neighbours == "hashgrid":
+            self.grid = make_hash_grid(self._points, self.radius, s, dev)
+        self.neighbours = None
+        if config.update == "once":
+            self.neighbours = build_neighbour_list(self._x, self._points, self.radius, self.kernel.kind, self.h,
+                                                   self._grad_scale, config.neighbours, s, dev, grid=self.grid)
+            counts = self.neighbours.counts()
+            if counts[p.free].min(initial=1) == 0:
+                raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
+        wp.synchronize_device(dev)
+        self.neighbour_time_s = time.perf_counter() - t0
+
+        self._drho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
+        self._u = wp.zeros(p.n, dtype=s, device=dev)
+        self._du_dt = wp.zeros(p.n, dtype=s, device=dev)
+        self._u_sync = wp.zeros(p.n, dtype=s, device=dev)
+        self._clock = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
+        self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._cur = 0
+        self._kernels = {}
+        self.compile_time_s = 0.0
+        self._prepare()
+
+    # -- set-up -------------------------------------------------------------
+
+    def _check_geometry(self):
+        p = self.particles
+        if p.n < 2:
+            raise ConfigError("dx", f"leaves {p.n} particle(s); need at least 2")
+        if not np.all(np.isfinite(p.x)):
+            raise ConfigError("x", "particle positions must be finite")
+        span = float(p.x[-1] - p.x[0])
+        if span < self.radius:
+            raise ConfigError("dx", f"the domain ({span:.4g} m) is shorter than the kernel support "
+                              f"{self.radius:.4g} m; refine dx or enlarge the domain")
+        for i, z in enumerate(p.zones):
+            inside = p.x[p.zone_of == i]
+            if inside.size == 0:
+                raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle")
+            width = float(inside.max() - inside.min()) + self.config.dx
+            if width < self.radius:
+                raise ConfigError("zones", f"source zone {i} is {width:.4g} m wide, less than the kernel support "
+                                  f"{self.radius:.4g} m (= {self.kernel.support:g} h); widen it or reduce h")
+
+    def _prepare(self):
+        # Register every overload the loop launches before anything is captured:
+        # a new overload changes the module and would force a reload mid-capture.
+        c = self.config
+        if c.update == "once":
+            pair = (eq.continuity_csr, eq.momentum_csr)
+        elif c.neighbours == "hashgrid":
+            pair = (eq.continuity_grid, eq.momentum_grid)
+        else:
+            pair = (eq.continuity_allpairs, eq.momentum_allpairs)
+        for k in pair + (eq.advance_clock, eq.synchronise_velocity, eq.acoustic_energy):
+            self._k(k)
+        t0 = time.perf_counter()
+        wp.load_module(eq, device=self.device)
+        self.load_time_s = time.perf_counter() - t0
+
+    def _k(self, kernel):
+        if kernel.key not in self._kernels:
+            self._kernels[kernel.key] = _concrete(kernel, self.scalar)
+        return self._kernels[kernel.key]
+
+    # -- the two halves of a step ---------------------------------------------
+
+    def _launch_continuity(self, dt):
+        s, c, m = self.scalar, self.config, self.medium
+        src, dst = self._drho[self._cur], self._drho[1 - self._cur]
+        tail = [self._mass, src, self._u, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                s(m.rho0), s(m.c0), s(dt)]
+        if c.update == "once":
+            nl = self.neighbours
+            k, head = eq.continuity_csr, [nl.offsets, nl.nbr, nl.dwdx]
+        elif c.neighbours == "hashgrid":
+            k, head = eq.continuity_grid, [wp.uint64(self.grid.id), self._points, s(self.radius),
+                                            self.kernel.kind, s(1.0 / self.h), s(self._grad_scale)]
+        else:
+            k, head = eq.continuity_allpairs, [s(self.radius), self.kernel.kind, s(1.0 / self.h),
+                                                s(self._grad_scale)]
+        wp.launch(self._k(k), self.particles.n, inputs=head + tail, outputs=[dst], device=self.device)
+        self._cur = 1 - self._cur
+
+    def _launch_momentum(self, dt, kick):
+        s, c, m = self.scalar, self.config, self.medium
+        tail = [self._mass, self._drho[self._cur], self._x, self._zone_of, self._zones, self._clock,
+                wp.float64(dt), s(m.rho0), s(m.c0), s(kick)]
+        if c.update == "once":
+            nl = self.neighbours
+            k, head = eq.momentum_csr, [nl.offsets, nl.nbr, nl.dwdx]
+        elif c.neighbours == "hashgrid":
+            k, head = eq.momentum_grid, [wp.uint64(self.grid.id), self._points, s(self.radius),
+                                          self.kernel.kind, s(1.0 / self.h), s(self._grad_scale)]
+        else:
+            k, head = eq.momentum_allpairs, [s(self.radius), self.kernel.kind, s(1.0 / self.h),
+                                              s(self._grad_scale)]
+        wp.launch(self._k(k), self.particles.n, inputs=head + tail, outputs=[self._u, self._du_dt],
+                  device=self.device)
+
+    def _step(self, dt):
+        self._launch_continuity(dt)
+        wp.launch(self._k(eq.advance_clock), 1, inputs=[], outputs=[self._clock], device=self.device)
+        self._launch_momentum(dt, dt)
+
+    # -- state in and out -----------------------------------------------------
+
+    def _start(self, dt):
+        """t = 0: free particles at rest, driven ones on the wave; then u^{1/2}."""
+        p, m = self.particles, self.medium
+        drho0 = np.zeros(p.n)
+        for i, z in enumerate(p.zones):
+            sel = p.zone_of == i
+            drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
+        self._cur = 0
+        self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
+        self._u.zero_()
+        self._clock.zero_()
+        self._launch_momentum(dt, 0.5 * dt)
+
+    def snapshot(self, dt) -> Snapshot:
+        """The current state as a host :class:`Snapshot` (u synchronised to δρ's time)."""
+        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
+                  inputs=[self._u, self._du_dt, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                          self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
+        step = int(self._clock.numpy()[0])
+        drho = self._drho[self._cur].numpy().astype(np.float64)
+        return Snapshot(step, step * dt, self.particles.x.copy(), drho, self.medium.c0**2 * drho,
+                        self._u_sync.numpy().astype(np.float64))
+
+    def energy(self, dt) -> tuple:
+        """(acoustic energy of the free particles in J/m^2, number of non-finite values)."""
+        self._energy.zero_()
+        self._n_bad.zero_()
+        s, m = self.scalar, self.medium
+        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
+                  inputs=[self._u, self._du_dt, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                          s(0.5 * dt)], outputs=[self._u_sync], device=self.device)
+        wp.launch(self._k(eq.acoustic_energy), self.particles.n,
+                  inputs=[self._drho[self._cur], self._u_sync, self._volume, self._zone_of, s(m.rho0), s(m.c0)],
+                  outputs=[self._energy, self._n_bad], device=self.device)
+        return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
+
+    def source_power_bound(self) -> float:
+        """Most power per unit area the source zones can feed in, W/m^2: Σ A^2 / (rho0 c0)."""
+        m = self.medium
+        return sum(z.amplitude**2 for z in self.particles.zones) / (m.rho0 * m.c0)
+
+    # -- the loop -------------------------------------------------------------
+
+    def time_step(self, t_end: float) -> tuple:
+        """(dt, n_steps): the largest dt <= cfl h / c0 that divides t_end into whole steps."""
+        dt_max = self.config.cfl * self.h / self.medium.c0
+        n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
+        return t_end / n_steps, n_steps
+
+    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None) -> Snapshot:
+        """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.
+
+        Raises :class:`SimulationDiverged` with the last state that passed the
+        guard when the run blows up. Sets ``wall_time_s`` (stepping only, graph
+        capture and compilation excluded), ``n_steps`` and ``dt``.
+        """
+        t_end = validation.positive("t_end", t_end)
+        dt, n_steps = self.time_step(t_end)
+        self.dt, self.n_steps = dt, n_steps
+        interval = self.config.check_interval or max(2, n_steps // 50)
+        interval += interval % 2  # even: the δρ buffers are back in place after a chunk
+
+        t0 = time.perf_counter()
+        self._start(dt)
+        graph = None
+        chunk_steps = min(interval, n_steps)
+        chunk_steps -= chunk_steps % 2
+        if self.config.graph and chunk_steps >= 2:
+            with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
+                for _ in range(chunk_steps):
+                    self._step(dt)
+            graph = cap.graph
+        else:
+            self._step(dt)  # compiles everything the loop uses
+            self._start(dt)
+        wp.synchronize_device(self.device)
+        self.compile_time_s = time.perf_counter() - t0
+
+        e0, bad = self.energy(dt)
+        power = self.source_power_bound()
+        last_good = self.snapshot(dt)
+        done = 0
+        t_wall = time.perf_counter()
+        last_print = t_wall
+        while done < n_steps:
+            todo = min(chunk_steps if graph is not None else interval, n_steps - done)
+            if graph is not None and todo == chunk_steps:
+                wp.capture_launch(graph)
+            else:
+                for _ in range(todo):
+                    self._step(dt)
+            done += todo
+            energy, bad = self.energy(dt)
+            bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
+            if bad or not math.isfinite(energy) or energy > bound:
+                self.wall_time_s = time.perf_counter() - t_wall
+                what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
+                        f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x the "
+                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the sources could supply")
+                raise SimulationDiverged(done, done * dt, what, partial=last_good)
+            if done < n_steps:
+                last_good = self.snapshot(dt)
+            if on_check is not None:
+                on_check(done, n_steps)
+            now = time.perf_counter()
+            if self.config.progress and now - last_print > 2.0:
+                rate = done / (now - t_wall)
+                print(f"  step {done}/{n_steps} ({100.0 * done / n_steps:.0f}%), t = {done * dt:.4g} s, "
+                      f"eta {(n_steps - done) / rate:.1f} s", file=sys.stderr, flush=True)
+                last_print = now
+        wp.synchronize_device(self.device)
+        self.wall_time_s = time.perf_counter() - t_wall
+        return self.snapshot(dt)
