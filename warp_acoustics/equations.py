@@ -11,17 +11,22 @@ The three equations each live in one function:
   minus sign the printed equation lacks),
 * :func:`state_eq6`      — eq. (6), linear equation of state.
 
-Three families of kernels sum them over neighbours j of a particle i:
+They are written over per-particle quantities that change only when δρ does —
+1/ρ_j and p_j/ρ_j^2, stored by the kernel that updates δρ — and over the pair
+weight m_j ∂W_ij/∂x_i, so that no pair recomputes a division.
 
-* ``*_csr``: over a neighbour list with ∂W_ij/∂x_i precomputed once. Particles
-  do not move in linear acoustics, so neither the neighbours nor the kernel
-  gradients can change — this is the fast path;
+Three families of kernels sum them over the neighbours j of particle i:
+
+* ``make_ell_kernels(width)``: over a fixed-width neighbour table with the pair
+  weights precomputed once. Particles do not move in linear acoustics, so
+  neither the neighbours nor the weights can change — this is the fast path;
+  the compile-time width lets the compiler unroll the neighbour loop;
 * ``*_grid``: querying a ``wp.HashGrid`` and evaluating ∂W/∂x in every call, as
   a solver with moving particles must;
 * ``*_allpairs``: testing all N particles, the paper's search, O(N^2).
 
-The kernels fuse each rate with the leapfrog update that consumes it (drift of
-δρ, kick of u), and write the prescribed wave on driven particles instead.
+Each rate is fused with the leapfrog update that consumes it (drift of δρ, kick
+of u); driven particles get the prescribed wave instead.
 """
 
 from __future__ import annotations
@@ -44,27 +49,36 @@ def state_eq6(drho: Any, c0: Any):
 
 
 @wp.func
-def continuity_eq4(m_j: Any, rho_j: Any, u_ij: Any, dwdx_ij: Any):
+def continuity_eq4(inv_rho_j: Any, u_ij: Any, m_dwdx_ij: Any):
     """Summand of eq. (4), the density-change rate:
 
         d(δρ_i)/dt = (ρ0 + δρ_i) Σ_j  m_j / (ρ0 + δρ_j)  u_ij ∂W_ij/∂x_i,
-        u_ij = u_i - u_j.
+        u_ij = u_i - u_j,
 
-    Returns the term under the sum; the caller multiplies the sum by ρ_i.
+    given 1/ρ_j, u_ij and the pair weight m_j ∂W_ij/∂x_i. The caller multiplies
+    the sum by ρ_i = ρ0 + δρ_i.
     """
-    return m_j / rho_j * u_ij * dwdx_ij
+    return inv_rho_j * u_ij * m_dwdx_ij
 
 
 @wp.func
-def momentum_eq5(m_j: Any, p_i: Any, rho_i: Any, p_j: Any, rho_j: Any, dwdx_ij: Any):
+def momentum_eq5(pr_i: Any, pr_j: Any, m_dwdx_ij: Any):
     """Summand of eq. (5), the pressure-gradient acceleration:
 
-        du_i/dt = - Σ_j m_j [ p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2 ] ∂W_ij/∂x_i.
+        du_i/dt = - Σ_j m_j [ p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2 ] ∂W_ij/∂x_i,
 
-    The minus sign, missing in the printed equation, makes pressure push from
-    high to low: without it the scheme is unconditionally unstable.
+    given pr = p/ρ^2 of both particles (:func:`pressure_over_rho2`) and the pair
+    weight m_j ∂W_ij/∂x_i. The minus sign, missing in the printed equation,
+    makes pressure push from high to low: without it the scheme is unstable.
     """
-    return -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * dwdx_ij
+    return -(pr_i + pr_j) * m_dwdx_ij
+
+
+@wp.func
+def pressure_over_rho2(drho: Any, rho0: Any, c0: Any):
+    """p / ρ^2 with p from eq. (6) and ρ = ρ0 + δρ, the per-particle factor of eq. (5)."""
+    rho = rho0 + drho
+    return state_eq6(drho, c0) / (rho * rho)
 
 
 @wp.func
@@ -95,95 +109,46 @@ def driven_velocity(zones: wp.array2d(dtype=wp.float64), z: int, x: wp.float64, 
 
 
 # ---------------------------------------------------------------------------
-# Leapfrog half of a step: drift δρ with eq. (4)
+# Per-particle state: δρ and what the rates need of it
 # ---------------------------------------------------------------------------
 
 
 @wp.func
+def store_density(i: int, drho: Any, rho0: Any, c0: Any, drho_out: wp.array(dtype=Any),
+                  inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    drho_out[i] = drho
+    inv_rho_out[i] = type(drho)(1.0) / (rho0 + drho)
+    pr_out[i] = pressure_over_rho2(drho, rho0, c0)
+
+
+@wp.kernel
+def derive_density(drho: wp.array(dtype=Any), rho0: Any, c0: Any,
+                   inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
+    """1/ρ and p/ρ^2 from δρ (used once, at the start)."""
+    i = wp.tid()
+    store_density(i, drho[i], rho0, c0, drho, inv_rho, pr)
+
+
+@wp.func
 def drift_or_drive(i: int, rate_sum: Any, drho_in: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                   rho0: Any, dt: Any, t_new: wp.float64,
-                   zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64), c0: Any,
-                   drho_out: wp.array(dtype=Any)):
-    z = zone_of[i]
-    if z >= 0:
-        p = driven_pressure(zones, z, wp.float64(x[i]), t_new)
-        drho_out[i] = type(rho0)(p) / (c0 * c0)
-    else:
-        drho_out[i] = drho_in[i] + dt * (rho0 + drho_in[i]) * rate_sum
-
-
-@wp.kernel
-def continuity_csr(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
-                   dwdx: wp.array(dtype=Any), mass: wp.array(dtype=Any),
-                   drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
+                   rho0: Any, c0: Any, dt: Any, t_new: wp.float64,
                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                   clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                   rho0: Any, c0: Any, dt: Any,
-                   drho_out: wp.array(dtype=Any)):
-    """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the precomputed list."""
-    i = wp.tid()
-    s = type(rho0)(0.0)
-    if zone_of[i] < 0:
-        ui = u[i]
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], dwdx[k])
-    t_new = wp.float64(clock[0] + 1) * dt64
-    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
-
-
-@wp.kernel
-def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                    drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                    clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                    rho0: Any, c0: Any, dt: Any,
-                    drho_out: wp.array(dtype=Any)):
-    """As :func:`continuity_csr`, querying the hash grid and ∂W/∂x in each call."""
-    i = wp.tid()
-    s = type(rho0)(0.0)
-    if zone_of[i] < 0:
-        ui = u[i]
-        xi = x[i]
-        for j in wp.hash_grid_query(grid, points[i], radius):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], w)
-    t_new = wp.float64(clock[0] + 1) * dt64
-    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
-
-
-@wp.kernel
-def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                        drho_in: wp.array(dtype=Any), u: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                        zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                        clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                        rho0: Any, c0: Any, dt: Any,
-                        drho_out: wp.array(dtype=Any)):
-    """As :func:`continuity_csr`, testing every particle j (the paper's search)."""
-    i = wp.tid()
-    s = type(rho0)(0.0)
-    if zone_of[i] < 0:
-        ui = u[i]
-        xi = x[i]
-        for j in range(x.shape[0]):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                s += continuity_eq4(mass[j], rho0 + drho_in[j], ui - u[j], w)
-    t_new = wp.float64(clock[0] + 1) * dt64
-    drift_or_drive(i, s, drho_in, x, rho0, dt, t_new, zone_of, zones, c0, drho_out)
-
-
-# ---------------------------------------------------------------------------
-# Leapfrog other half: kick u with eq. (5)
-# ---------------------------------------------------------------------------
+                   drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    """δρ^{n+1} = δρ^n + dt ρ_i Σ(...) on free particles, the wave on driven ones."""
+    z = zone_of[i]
+    d = drho_in[i]
+    if z >= 0:
+        d = type(rho0)(driven_pressure(zones, z, wp.float64(x[i]), t_new)) / (c0 * c0)
+    else:
+        d = d + dt * (rho0 + d) * rate_sum
+    store_density(i, d, rho0, c0, drho_out, inv_rho_out, pr_out)
 
 
 @wp.func
 def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half: wp.float64,
                   zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
                   u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """u += kick a on free particles (kick = dt, or dt/2 at the start); the wave on driven ones."""
     z = zone_of[i]
     if z >= 0:
         u[i] = type(kick)(driven_velocity(zones, z, wp.float64(x[i]), t_half))
@@ -193,72 +158,155 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
         du_dt[i] = accel
 
 
-@wp.kernel
-def momentum_csr(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
-                 dwdx: wp.array(dtype=Any), mass: wp.array(dtype=Any),
-                 drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                 zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                 clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                 rho0: Any, c0: Any, kick: Any,
-                 u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """a^n = eq. (5)(δρ^n);  u += kick · a^n  (kick = dt/2 at start, dt after).
+# ---------------------------------------------------------------------------
+# Fast path: fixed-width neighbour table, weights precomputed
+# ---------------------------------------------------------------------------
 
-    Reads only δρ, so updating u in place is race-free. Driven particles get the
-    prescribed u at t^n + dt/2, the time level u is kept at during the loop.
+_ELL_CACHE = {}
+
+
+def make_ell_kernels(width: int, column_major: bool):
+    """The (continuity, momentum) kernels for a neighbour table of ``width`` columns.
+
+    Table entries beyond a particle's neighbours point at the particle itself
+    with weight 0, so they add nothing. ``column_major`` stores entry k of
+    particle i at [k, i]: adjacent GPU threads then read adjacent words; the
+    CPU, one thread streaming a whole row, prefers [i, k].
     """
+    key = (int(width), bool(column_major))
+    if key in _ELL_CACHE:
+        return _ELL_CACHE[key]
+    W = int(width)
+    CM = bool(column_major)
+
+    @wp.func
+    def entry(table: wp.array2d(dtype=Any), i: int, k: int):
+        if wp.static(CM):
+            return table[k, i]
+        return table[i, k]
+
+    @wp.kernel(module="unique")
+    def continuity_ell(nbr: wp.array2d(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
+                       drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                       x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                       zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                       rho0: Any, c0: Any, dt: Any,
+                       drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour table."""
+        i = wp.tid()
+        s = type(rho0)(0.0)
+        if zone_of[i] < 0:
+            ui = u[i]
+            for k in range(wp.static(W)):
+                j = entry(nbr, i, k)
+                s += continuity_eq4(inv_rho_in[j], ui - u[j], entry(m_dwdx, i, k))
+        t_new = wp.float64(clock[0] + 1) * dt64
+        drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
+
+    @wp.kernel(module="unique")
+    def momentum_ell(nbr: wp.array2d(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
+                     x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                     zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                     kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+        """a^n = eq. (5)(δρ^n);  u += kick · a^n over the neighbour table.
+
+        Reads only δρ-derived values, so updating u in place is race-free. Driven
+        particles get the prescribed u at t^n + dt/2, where the loop keeps u.
+        """
+        i = wp.tid()
+        a = type(kick)(0.0)
+        if zone_of[i] < 0:
+            pri = pr[i]
+            for k in range(wp.static(W)):
+                a += momentum_eq5(pri, pr[entry(nbr, i, k)], entry(m_dwdx, i, k))
+        t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+        kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+
+    _ELL_CACHE[key] = (continuity_ell, momentum_ell)
+    return _ELL_CACHE[key]
+
+
+# ---------------------------------------------------------------------------
+# Searching paths: neighbours and ∂W/∂x found in every call
+# ---------------------------------------------------------------------------
+
+
+@wp.kernel
+def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
+                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                    drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                    x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                    clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                    rho0: Any, c0: Any, dt: Any,
+                    drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    """Drift with eq. (4), querying the hash grid and ∂W/∂x in each call."""
     i = wp.tid()
-    a = type(rho0)(0.0)
+    s = type(rho0)(0.0)
     if zone_of[i] < 0:
-        rho_i = rho0 + drho[i]
-        p_i = state_eq6(drho[i], c0)
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], dwdx[k])
-    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
-    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+        ui = u[i]
+        xi = x[i]
+        for j in wp.hash_grid_query(grid, points[i], radius):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
+    t_new = wp.float64(clock[0] + 1) * dt64
+    drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
+
+
+@wp.kernel
+def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                        drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                        x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                        zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                        rho0: Any, c0: Any, dt: Any,
+                        drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    """Drift with eq. (4), testing every particle j (the paper's search)."""
+    i = wp.tid()
+    s = type(rho0)(0.0)
+    if zone_of[i] < 0:
+        ui = u[i]
+        xi = x[i]
+        for j in range(x.shape[0]):
+            if j != i and wp.abs(x[j] - xi) < radius:
+                w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
+                s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
+    t_new = wp.float64(clock[0] + 1) * dt64
+    drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
 
 @wp.kernel
 def momentum_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                  drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                  zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any), pr: wp.array(dtype=Any),
+                  x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
                   clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                  rho0: Any, c0: Any, kick: Any,
-                  u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """As :func:`momentum_csr`, querying the hash grid and ∂W/∂x in each call."""
+                  kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """Kick with eq. (5), querying the hash grid and ∂W/∂x in each call."""
     i = wp.tid()
-    a = type(rho0)(0.0)
+    a = type(kick)(0.0)
     if zone_of[i] < 0:
-        rho_i = rho0 + drho[i]
-        p_i = state_eq6(drho[i], c0)
+        pri = pr[i]
         xi = x[i]
         for j in wp.hash_grid_query(grid, points[i], radius):
             if j != i and wp.abs(x[j] - xi) < radius:
-                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], w)
+                a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
     t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
     kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
 
 @wp.kernel
 def momentum_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                      drho: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                      zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                      clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                      rho0: Any, c0: Any, kick: Any,
-                      u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """As :func:`momentum_csr`, testing every particle j (the paper's search)."""
+                      pr: wp.array(dtype=Any), x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                      zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                      kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """Kick with eq. (5), testing every particle j (the paper's search)."""
     i = wp.tid()
-    a = type(rho0)(0.0)
+    a = type(kick)(0.0)
     if zone_of[i] < 0:
-        rho_i = rho0 + drho[i]
-        p_i = state_eq6(drho[i], c0)
+        pri = pr[i]
         xi = x[i]
         for j in range(x.shape[0]):
             if j != i and wp.abs(x[j] - xi) < radius:
-                w = kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                a += momentum_eq5(mass[j], p_i, rho_i, state_eq6(drho[j], c0), rho0 + drho[j], w)
+                a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
     t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
     kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 

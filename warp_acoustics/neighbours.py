@@ -170,3 +170,60 @@ def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int
         wp.launch(_fill_allpairs, n, inputs=[x, r, offsets, kind, scalar(1.0 / h), scalar(grad_scale)],
                   outputs=[nbr, dwdx], device=device)
     return NeighbourList(offsets, nbr[:nnz] if nnz else nbr[:0], dwdx[:nnz] if nnz else dwdx[:0], search)
+
+
+@dataclass
+class NeighbourTable:
+    """Fixed-width neighbour table with the pair weights m_j ∂W_ij/∂x_i.
+
+    Rows shorter than ``width`` are padded with the particle itself and weight 0,
+    which adds nothing to either rate.
+
+    Attributes:
+        nbr: int32, shape (N, width), or (width, N) when ``column_major``.
+        m_dwdx: run precision, same shape: m_j ∂W_ij/∂x_i, kg/m^2 per unit area (1D).
+        width: entries per particle (the largest neighbour count).
+        column_major: layout flag (see equations.make_ell_kernels).
+    """
+
+    nbr: wp.array
+    m_dwdx: wp.array
+    width: int
+    column_major: bool
+
+    def nbytes(self) -> int:
+        """Device memory held by the table, bytes."""
+        return self.nbr.capacity + self.m_dwdx.capacity
+
+
+@wp.kernel
+def _fill_table(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any),
+                mass: wp.array(dtype=Any), width: int, column_major: int,
+                table_nbr: wp.array2d(dtype=wp.int32), table_w: wp.array2d(dtype=Any)):
+    i = wp.tid()
+    start = offsets[i]
+    count = offsets[i + 1] - start
+    for k in range(width):
+        j = i
+        w = type(table_w[0, 0])(0.0)
+        if k < count:
+            j = nbr[start + k]
+            w = mass[j] * dwdx[start + k]
+        if column_major != 0:
+            table_nbr[k, i] = j
+            table_w[k, i] = w
+        else:
+            table_nbr[i, k] = j
+            table_w[i, k] = w
+
+
+def build_table(nl: NeighbourList, mass: wp.array, scalar, device, column_major: bool) -> NeighbourTable:
+    """Pack a :class:`NeighbourList` into a :class:`NeighbourTable` with weights m_j ∂W_ij/∂x_i."""
+    n = nl.offsets.shape[0] - 1
+    width = max(1, int(nl.counts().max(initial=0)))
+    shape = (width, n) if column_major else (n, width)
+    t_nbr = wp.empty(shape, dtype=wp.int32, device=device)
+    t_w = wp.empty(shape, dtype=scalar, device=device)
+    wp.launch(_fill_table, n, inputs=[nl.offsets, nl.nbr, nl.dwdx, mass, width, int(column_major)],
+              outputs=[t_nbr, t_w], device=device)
+    return NeighbourTable(t_nbr, t_w, width, column_major)

@@ -42,7 +42,7 @@ from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
 from .kernels import get_kernel
-from .neighbours import SEARCHES, build_neighbour_list, make_hash_grid
+from .neighbours import SEARCHES, build_neighbour_list, build_table, make_hash_grid
 from .particles import Particles
 from .sources import zone_table
 from .stability import max_stable_cfl
@@ -201,8 +201,10 @@ class Simulation:
         self.scalar = PRECISIONS[config.precision]
         self.h = config.h_ratio * config.dx
         # Pairs at exactly the cutoff contribute F'(support) = 0: drop them from the
-        # search, or round-off adds a useless neighbour at r = support * h.
-        self.radius = self.kernel.radius(self.h) * (1.0 - 1e-9)
+        # search, or round-off of the positions adds useless neighbours at
+        # r = support * h. F' vanishes at least quadratically there, so what the
+        # margin drops is below the precision's round-off.
+        self.radius = self.kernel.radius(self.h) * (1.0 - (1e-4 if config.precision == "float32" else 1e-9))
         self._check_geometry()
 
         s, dev = self.scalar, self.device
@@ -229,10 +231,15 @@ class Simulation:
             counts = self.neighbours.counts()
             if counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
+            self.table = build_table(self.neighbours, self._mass, s, dev, column_major=dev.is_cuda)
         wp.synchronize_device(dev)
         self.neighbour_time_s = time.perf_counter() - t0
 
+        # δρ and 1/ρ alternate between two buffers: the drift reads the neighbours'
+        # old values while writing new ones. p/ρ^2 is read only by the kick.
         self._drho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
+        self._inv_rho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
+        self._pr = wp.zeros(p.n, dtype=s, device=dev)
         self._u = wp.zeros(p.n, dtype=s, device=dev)
         self._du_dt = wp.zeros(p.n, dtype=s, device=dev)
         self._u_sync = wp.zeros(p.n, dtype=s, device=dev)
@@ -265,20 +272,23 @@ class Simulation:
                 raise ConfigError("zones", f"source zone {i} is {width:.4g} m wide, less than the kernel support "
                                   f"{self.radius:.4g} m (= {self.kernel.support:g} h); widen it or reduce h")
 
-    def _prepare(self):
-        # Register every overload the loop launches before anything is captured:
-        # a new overload changes the module and would force a reload mid-capture.
+    def _rate_kernels(self):
         c = self.config
         if c.update == "once":
-            pair = (eq.continuity_csr, eq.momentum_csr)
-        elif c.neighbours == "hashgrid":
-            pair = (eq.continuity_grid, eq.momentum_grid)
-        else:
-            pair = (eq.continuity_allpairs, eq.momentum_allpairs)
-        for k in pair + (eq.advance_clock, eq.synchronise_velocity, eq.acoustic_energy):
+            return eq.make_ell_kernels(self.table.width, self.table.column_major)
+        if c.neighbours == "hashgrid":
+            return eq.continuity_grid, eq.momentum_grid
+        return eq.continuity_allpairs, eq.momentum_allpairs
+
+    def _prepare(self):
+        # Register every overload the loop launches before anything is captured:
+        # a new overload changes its module and would force a reload mid-capture.
+        kernels = self._rate_kernels() + (eq.derive_density, eq.advance_clock, eq.synchronise_velocity,
+                                          eq.acoustic_energy)
+        for k in kernels:
             self._k(k)
         t0 = time.perf_counter()
-        wp.load_module(eq, device=self.device)
+        wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
 
     def _k(self, kernel):
@@ -288,38 +298,29 @@ class Simulation:
 
     # -- the two halves of a step ---------------------------------------------
 
+    def _search_args(self):
+        s = self.scalar
+        head = [s(self.radius), self.kernel.kind, s(1.0 / self.h), s(self._grad_scale), self._mass]
+        if self.config.neighbours == "hashgrid":
+            head = [wp.uint64(self.grid.id), self._points] + head
+        return head
+
     def _launch_continuity(self, dt):
-        s, c, m = self.scalar, self.config, self.medium
-        src, dst = self._drho[self._cur], self._drho[1 - self._cur]
-        tail = [self._mass, src, self._u, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
-                s(m.rho0), s(m.c0), s(dt)]
-        if c.update == "once":
-            nl = self.neighbours
-            k, head = eq.continuity_csr, [nl.offsets, nl.nbr, nl.dwdx]
-        elif c.neighbours == "hashgrid":
-            k, head = eq.continuity_grid, [wp.uint64(self.grid.id), self._points, s(self.radius),
-                                            self.kernel.kind, s(1.0 / self.h), s(self._grad_scale)]
-        else:
-            k, head = eq.continuity_allpairs, [s(self.radius), self.kernel.kind, s(1.0 / self.h),
-                                                s(self._grad_scale)]
-        wp.launch(self._k(k), self.particles.n, inputs=head + tail, outputs=[dst], device=self.device)
-        self._cur = 1 - self._cur
+        s, m = self.scalar, self.medium
+        src, dst = self._cur, 1 - self._cur
+        head = ([self.table.nbr, self.table.m_dwdx] if self.config.update == "once" else self._search_args())
+        inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x, self._zone_of, self._zones,
+                         self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
+        wp.launch(self._k(self._rate_kernels()[0]), self.particles.n, inputs=inputs,
+                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr], device=self.device)
+        self._cur = dst
 
     def _launch_momentum(self, dt, kick):
-        s, c, m = self.scalar, self.config, self.medium
-        tail = [self._mass, self._drho[self._cur], self._x, self._zone_of, self._zones, self._clock,
-                wp.float64(dt), s(m.rho0), s(m.c0), s(kick)]
-        if c.update == "once":
-            nl = self.neighbours
-            k, head = eq.momentum_csr, [nl.offsets, nl.nbr, nl.dwdx]
-        elif c.neighbours == "hashgrid":
-            k, head = eq.momentum_grid, [wp.uint64(self.grid.id), self._points, s(self.radius),
-                                          self.kernel.kind, s(1.0 / self.h), s(self._grad_scale)]
-        else:
-            k, head = eq.momentum_allpairs, [s(self.radius), self.kernel.kind, s(1.0 / self.h),
-                                              s(self._grad_scale)]
-        wp.launch(self._k(k), self.particles.n, inputs=head + tail, outputs=[self._u, self._du_dt],
-                  device=self.device)
+        head = ([self.table.nbr, self.table.m_dwdx] if self.config.update == "once" else self._search_args())
+        inputs = head + [self._pr, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                         self.scalar(kick)]
+        wp.launch(self._k(self._rate_kernels()[1]), self.particles.n, inputs=inputs,
+                  outputs=[self._u, self._du_dt], device=self.device)
 
     def _step(self, dt):
         self._launch_continuity(dt)
@@ -337,6 +338,8 @@ class Simulation:
             drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
         self._cur = 0
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
+        wp.launch(self._k(eq.derive_density), p.n, inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0)],
+                  outputs=[self._inv_rho[0], self._pr], device=self.device)
         self._u.zero_()
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
