@@ -49,7 +49,7 @@ from .stability import max_stable_cfl
 
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
 UPDATES = ("once", "every_step")
-DEFAULT_CFL = 0.5
+DEFAULT_CFL = 1.0
 
 
 @dataclass

@@ -1,0 +1,47 @@
+"""Error of the one-way scene at three spacings for h/dx = 1.3 and 2.0 (cubic spline).
+
+Prints a table and writes ``h_ratio_study.json`` into ``--out``. The lattice
+gradient moment M1 (stability.gradient_moment) is listed beside: it sets the
+long-wave phase speed M1 c0, so an M1 != 1 is an error that refining dx at
+fixed h/dx cannot remove.
+
+    python -m benchmarks.h_ratio_study --out results/h_ratio_study
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from scenarios import one_way
+from warp_acoustics import get_kernel, io, stability
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/h_ratio_study")
+    ap.add_argument("--kernel", default="cubic")
+    ap.add_argument("--dx", type=float, nargs="+", default=[0.2, 0.1, 0.05])
+    ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.3, 2.0])
+    args = ap.parse_args(argv)
+    import warp as wp
+
+    wp.config.log_level = 30
+    out = io.prepare_output_dir(args.out)
+    rows = []
+    print(f"{'h/dx':>5} {'M1':>9} {'dx (m)':>7} {'N':>6} {'steps':>6} {'rms/pA':>10} {'max/pA':>10}")
+    for hr in args.h_ratio:
+        m1 = stability.gradient_moment(get_kernel(args.kernel), hr)
+        for dx in args.dx:
+            m = one_way.run(dx=dx, h_ratio=hr, kernel=args.kernel).metrics
+            rows.append(dict(h_ratio=hr, gradient_moment=m1, dx=dx, n_particles=m["n_particles"],
+                             n_steps=m["n_steps"], rms_error_rel=m["rms_error_rel"],
+                             max_error_rel=m["max_error_rel"], wall_time_s=m["wall_time_s"]))
+            print(f"{hr:5.2f} {m1:9.6f} {dx:7.3f} {m['n_particles']:6d} {m['n_steps']:6d} "
+                  f"{m['rms_error_rel']:10.3e} {m['max_error_rel']:10.3e}", flush=True)
+    io.write_json(out / "h_ratio_study.json", {"kernel": args.kernel, "rows": rows, "versions": io.versions()})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
