@@ -17,10 +17,11 @@ weight m_j ∂W_ij/∂x_i, so that no pair recomputes a division.
 
 Three families of kernels sum them over the neighbours j of particle i:
 
-* ``make_ell_kernels(width)``: over a fixed-width neighbour table with the pair
+* ``make_band_kernels(width)``: over a band of neighbour indices with the pair
   weights precomputed once. Particles do not move in linear acoustics, so
   neither the neighbours nor the weights can change — this is the fast path;
-  the compile-time width lets the compiler unroll the neighbour loop;
+  in 1D, sorted particles have contiguous neighbour indices, so no index
+  table is stored, and the compile-time width lets the compiler unroll the loop;
 * ``*_grid``: querying a ``wp.HashGrid`` and evaluating ∂W/∂x in every call, as
   a solver with moving particles must;
 * ``*_allpairs``: testing all N particles, the paper's search, O(N^2).
@@ -159,56 +160,59 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
 
 
 # ---------------------------------------------------------------------------
-# Fast path: fixed-width neighbour table, weights precomputed
+# Fast path: banded neighbour table, weights precomputed
 # ---------------------------------------------------------------------------
 
-_ELL_CACHE = {}
+_BAND_CACHE = {}
 
 
-def make_ell_kernels(width: int, column_major: bool):
-    """The (continuity, momentum) kernels for a neighbour table of ``width`` columns.
+def make_band_kernels(width: int, column_major: bool):
+    """The (continuity, momentum) kernels for a neighbour band ``width`` wide.
 
-    Table entries beyond a particle's neighbours point at the particle itself
-    with weight 0, so they add nothing. ``column_major`` stores entry k of
-    particle i at [k, i]: adjacent GPU threads then read adjacent words; the
-    CPU, one thread streaming a whole row, prefers [i, k].
+    In 1D with particles sorted by x, the neighbours of i are the contiguous
+    indices first[i] .. first[i] + width - 1 (non-neighbours in the band, i
+    itself included, carry weight 0). The compile-time width lets the compiler
+    unroll the loop. ``column_major`` stores weight k of particle i at [k, i]:
+    adjacent GPU threads then read adjacent words; the CPU, one thread
+    streaming a whole row, prefers [i, k].
     """
     key = (int(width), bool(column_major))
-    if key in _ELL_CACHE:
-        return _ELL_CACHE[key]
+    if key in _BAND_CACHE:
+        return _BAND_CACHE[key]
     W = int(width)
     CM = bool(column_major)
 
     @wp.func
-    def entry(table: wp.array2d(dtype=Any), i: int, k: int):
+    def weight(table: wp.array2d(dtype=Any), i: int, k: int):
         if wp.static(CM):
             return table[k, i]
         return table[i, k]
 
     @wp.kernel(module="unique")
-    def continuity_ell(nbr: wp.array2d(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
-                       drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
-                       x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                       zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                       rho0: Any, c0: Any, dt: Any,
-                       drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour table."""
+    def continuity_band(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
+                        drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                        x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                        zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                        rho0: Any, c0: Any, dt: Any,
+                        drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any),
+                        pr_out: wp.array(dtype=Any)):
+        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour band."""
         i = wp.tid()
         s = type(rho0)(0.0)
         if zone_of[i] < 0:
             ui = u[i]
+            j0 = first[i]
             for k in range(wp.static(W)):
-                j = entry(nbr, i, k)
-                s += continuity_eq4(inv_rho_in[j], ui - u[j], entry(m_dwdx, i, k))
+                s += continuity_eq4(inv_rho_in[j0 + k], ui - u[j0 + k], weight(m_dwdx, i, k))
         t_new = wp.float64(clock[0] + 1) * dt64
         drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
-    def momentum_ell(nbr: wp.array2d(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
-                     x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                     zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                     kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-        """a^n = eq. (5)(δρ^n);  u += kick · a^n over the neighbour table.
+    def momentum_band(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
+                      x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                      zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                      kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+        """a^n = eq. (5)(δρ^n);  u += kick · a^n over the neighbour band.
 
         Reads only δρ-derived values, so updating u in place is race-free. Driven
         particles get the prescribed u at t^n + dt/2, where the loop keeps u.
@@ -217,13 +221,14 @@ def make_ell_kernels(width: int, column_major: bool):
         a = type(kick)(0.0)
         if zone_of[i] < 0:
             pri = pr[i]
+            j0 = first[i]
             for k in range(wp.static(W)):
-                a += momentum_eq5(pri, pr[entry(nbr, i, k)], entry(m_dwdx, i, k))
+                a += momentum_eq5(pri, pr[j0 + k], weight(m_dwdx, i, k))
         t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
         kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
-    _ELL_CACHE[key] = (continuity_ell, momentum_ell)
-    return _ELL_CACHE[key]
+    _BAND_CACHE[key] = (continuity_band, momentum_band)
+    return _BAND_CACHE[key]
 
 
 # ---------------------------------------------------------------------------

@@ -173,57 +173,96 @@ def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int
 
 
 @dataclass
-class NeighbourTable:
-    """Fixed-width neighbour table with the pair weights m_j ∂W_ij/∂x_i.
+class NeighbourBand:
+    """Neighbours of sorted 1D particles as index bands, with pair weights m_j ∂W_ij/∂x_i.
 
-    Rows shorter than ``width`` are padded with the particle itself and weight 0,
-    which adds nothing to either rate.
+    In 1D the particles within a distance of x_i are a contiguous run of indices
+    once the particles are sorted by x, so row i is stored as its first index
+    and ``width`` weights; band entries that are not neighbours (i itself
+    among them) carry weight 0 and add nothing to either rate.
 
     Attributes:
-        nbr: int32, shape (N, width), or (width, N) when ``column_major``.
-        m_dwdx: run precision, same shape: m_j ∂W_ij/∂x_i, kg/m^2 per unit area (1D).
-        width: entries per particle (the largest neighbour count).
-        column_major: layout flag (see equations.make_ell_kernels).
+        first: int32, shape (N,): index of the band's first particle,
+            0 <= first[i] <= N - width.
+        m_dwdx: run precision, shape (N, width), or (width, N) when
+            ``column_major``: m_j ∂W_ij/∂x_i for j = first[i] + k, kg/m^2 (1D).
+        width: band width (the widest neighbour run, self included).
+        column_major: layout flag (see equations.make_band_kernels).
     """
 
-    nbr: wp.array
+    first: wp.array
     m_dwdx: wp.array
     width: int
     column_major: bool
 
     def nbytes(self) -> int:
-        """Device memory held by the table, bytes."""
-        return self.nbr.capacity + self.m_dwdx.capacity
+        """Device memory held by the band, bytes."""
+        return self.first.capacity + self.m_dwdx.capacity
 
 
 @wp.kernel
-def _fill_table(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any),
-                mass: wp.array(dtype=Any), width: int, column_major: int,
-                table_nbr: wp.array2d(dtype=wp.int32), table_w: wp.array2d(dtype=Any)):
+def _band_extent(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                 span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
     i = wp.tid()
     start = offsets[i]
-    count = offsets[i + 1] - start
+    end = offsets[i + 1]
+    lo = i
+    hi = i
+    if end > start:  # rows are sorted ascending
+        lo = wp.min(lo, nbr[start])
+        hi = wp.max(hi, nbr[end - 1])
+    span[i] = hi - lo + 1
+    has_self = int(0)
+    if lo < i and i < hi:
+        has_self = 1
+    # a contiguous run lo..hi holds hi - lo + 1 indices, i among them when inside
+    if (end - start) + has_self + int(lo == i or hi == i) != hi - lo + 1:
+        wp.atomic_add(gaps, 0, 1)
+
+
+@wp.kernel
+def _fill_band(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any),
+               mass: wp.array(dtype=Any), width: int, column_major: int, zero: Any,
+               first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+    i = wp.tid()
+    n = offsets.shape[0] - 1
+    start = offsets[i]
+    end = offsets[i + 1]
+    lo = i
+    if end > start:
+        lo = wp.min(lo, nbr[start])
+    f = wp.max(0, wp.min(lo, n - width))
+    first[i] = f
     for k in range(width):
-        j = i
-        w = type(table_w[0, 0])(0.0)
-        if k < count:
-            j = nbr[start + k]
-            w = mass[j] * dwdx[start + k]
         if column_major != 0:
-            table_nbr[k, i] = j
-            table_w[k, i] = w
+            band[k, i] = zero
         else:
-            table_nbr[i, k] = j
-            table_w[i, k] = w
+            band[i, k] = zero
+    for e in range(start, end):
+        j = nbr[e]
+        w = type(zero)(mass[j] * dwdx[e])  # geometry may be float64, the band float32
+        if column_major != 0:
+            band[j - f, i] = w
+        else:
+            band[i, j - f] = w
 
 
-def build_table(nl: NeighbourList, mass: wp.array, scalar, device, column_major: bool) -> NeighbourTable:
-    """Pack a :class:`NeighbourList` into a :class:`NeighbourTable` with weights m_j ∂W_ij/∂x_i."""
+def build_band(nl: NeighbourList, mass: wp.array, scalar, device, column_major: bool) -> NeighbourBand:
+    """Pack a :class:`NeighbourList` of particles sorted by x into a :class:`NeighbourBand`.
+
+    Raises ValueError if some row is not a contiguous run of indices (the
+    particles were not sorted by x).
+    """
     n = nl.offsets.shape[0] - 1
-    width = max(1, int(nl.counts().max(initial=0)))
+    span = wp.zeros(n, dtype=wp.int32, device=device)
+    gaps = wp.zeros(1, dtype=wp.int32, device=device)
+    wp.launch(_band_extent, n, inputs=[nl.offsets, nl.nbr], outputs=[span, gaps], device=device)
+    if int(gaps.numpy()[0]):
+        raise ValueError("neighbour rows are not contiguous: particles must be sorted by x")
+    width = min(max(1, int(span.numpy().max(initial=1))), n)
     shape = (width, n) if column_major else (n, width)
-    t_nbr = wp.empty(shape, dtype=wp.int32, device=device)
-    t_w = wp.empty(shape, dtype=scalar, device=device)
-    wp.launch(_fill_table, n, inputs=[nl.offsets, nl.nbr, nl.dwdx, mass, width, int(column_major)],
-              outputs=[t_nbr, t_w], device=device)
-    return NeighbourTable(t_nbr, t_w, width, column_major)
+    first = wp.empty(n, dtype=wp.int32, device=device)
+    band = wp.empty(shape, dtype=scalar, device=device)
+    wp.launch(_fill_band, n, inputs=[nl.offsets, nl.nbr, nl.dwdx, mass, width, int(column_major), scalar(0.0)],
+              outputs=[first, band], device=device)
+    return NeighbourBand(first, band, width, column_major)

@@ -120,7 +120,7 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         r = relative_errors(snap.p, p_exact, (x >= a) & (x <= b), scene.p_ref)
         out[f"rms_error_rel_{name}"] = r["rms_error_rel"]
         out[f"max_error_rel_{name}"] = r["max_error_rel"]
-    counts = sim.neighbours.counts() if sim.neighbours is not None else None
+    counts = sim.neighbour_counts
     wall = getattr(sim, "wall_time_s", float("nan"))
     out.update({
         "t": snap.t,

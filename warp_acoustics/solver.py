@@ -42,7 +42,7 @@ from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
 from .kernels import get_kernel
-from .neighbours import SEARCHES, build_neighbour_list, build_table, make_hash_grid
+from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid
 from .particles import Particles
 from .sources import zone_table
 from .stability import max_stable_cfl
@@ -165,8 +165,8 @@ class Snapshot:
     u: np.ndarray
 
 
-def _concrete(kernel, scalar):
-    """The overload of a generic kernel for ``scalar`` (vec3 for ``points``).
+def _concrete(kernel, scalar, x_scalar):
+    """The overload of a generic kernel for ``scalar`` (vec3 for ``points``, ``x_scalar`` for ``x``).
 
     Resolving the overload once avoids Warp's per-launch type matching.
     """
@@ -179,7 +179,8 @@ def _concrete(kernel, scalar):
         if t is typing.Any:
             types.append(scalar)
         elif wp.types.is_array(t) and t.dtype is typing.Any:
-            types.append(wp.array(dtype=vec if a.label == "points" else scalar, ndim=t.ndim))
+            dtype = {"points": vec, "x": x_scalar}.get(a.label, scalar)
+            types.append(wp.array(dtype=dtype, ndim=t.ndim))
         else:
             types.append(t)
     return wp.overload(kernel, types)
@@ -200,38 +201,49 @@ class Simulation:
         self.device = resolve_device(config.device)
         self.scalar = PRECISIONS[config.precision]
         self.h = config.h_ratio * config.dx
+        # The fast path ("once") finds neighbours and weights in float64 whatever the
+        # run's precision: it happens once, and float32 positions far from the
+        # origin would otherwise misplace particles by a sizeable fraction of dx.
+        # The searching paths work in the run's precision, as they must per step.
+        self.geometry_scalar = wp.float64 if config.update == "once" else self.scalar
         # Pairs at exactly the cutoff contribute F'(support) = 0: drop them from the
         # search, or round-off of the positions adds useless neighbours at
         # r = support * h. F' vanishes at least quadratically there, so what the
         # margin drops is below the precision's round-off.
-        self.radius = self.kernel.radius(self.h) * (1.0 - (1e-4 if config.precision == "float32" else 1e-9))
+        shrink = 1e-9 if self.geometry_scalar == wp.float64 else 1e-4
+        self.radius = self.kernel.radius(self.h) * (1.0 - shrink)
         self._check_geometry()
 
-        s, dev = self.scalar, self.device
+        s, dev, g = self.scalar, self.device, self.geometry_scalar
         p = particles
-        self._x = wp.array(p.x, dtype=s, device=dev)
-        pts = np.zeros((p.n, 3))
-        pts[:, 0] = p.x
-        self._points = wp.array(pts, dtype=wp.types.vector(3, s), device=dev)
+        self._x64 = wp.array(p.x, dtype=wp.float64, device=dev)
+        self._x = self._x64 if s == wp.float64 else wp.array(p.x, dtype=s, device=dev)
         self._volume = wp.array(p.volume, dtype=s, device=dev)
-        self._mass = wp.array(p.mass(medium.rho0), dtype=s, device=dev)
         self._zone_of = wp.array(p.zone_of, dtype=wp.int32, device=dev)
         self._zones = wp.array(zone_table(p.zones, medium.c0, medium.rho0).reshape(-1, 5) if p.zones
                                else np.zeros((1, 5)), dtype=wp.float64, device=dev)
         self._grad_scale = self.kernel.norm(1) / self.h**2
 
         t0 = time.perf_counter()
-        self.grid = None
-        if config.neighbours == "hashgrid":
-            self.grid = make_hash_grid(self._points, self.radius, s, dev)
-        self.neighbours = None
+        pts = np.zeros((p.n, 3))
+        pts[:, 0] = p.x
+        points = wp.array(pts, dtype=wp.types.vector(3, g), device=dev)
+        mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
+        x_geom = self._x64 if g == wp.float64 else self._x
+        grid = make_hash_grid(points, self.radius, g, dev) if config.neighbours == "hashgrid" else None
+        self.grid, self._points, self._mass = None, None, None
+        self._neighbours = None
         if config.update == "once":
-            self.neighbours = build_neighbour_list(self._x, self._points, self.radius, self.kernel.kind, self.h,
-                                                   self._grad_scale, config.neighbours, s, dev, grid=self.grid)
-            counts = self.neighbours.counts()
-            if counts[p.free].min(initial=1) == 0:
+            nl = build_neighbour_list(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale,
+                                      config.neighbours, g, dev, grid=grid)
+            self.neighbour_counts = nl.counts()
+            if self.neighbour_counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
-            self.table = build_table(self.neighbours, self._mass, s, dev, column_major=dev.is_cuda)
+            self.band = build_band(nl, mass, s, dev, column_major=dev.is_cuda)
+            del nl, grid, points, mass  # nothing but the band is needed to step
+        else:
+            self.neighbour_counts = None
+            self.grid, self._points, self._mass = grid, points, mass
         wp.synchronize_device(dev)
         self.neighbour_time_s = time.perf_counter() - t0
 
@@ -250,6 +262,33 @@ class Simulation:
         self._kernels = {}
         self.compile_time_s = 0.0
         self._prepare()
+
+    @property
+    def neighbours(self):
+        """The neighbour list (CSR, float64 ∂W/∂x) of the fast path, searched again on demand.
+
+        The run itself keeps only the band of weights; this rebuilds the list with
+        the configured search, for inspection and tests.
+        """
+        if self.config.update != "once":
+            return None
+        if self._neighbours is None:
+            p, dev = self.particles, self.device
+            pts = np.zeros((p.n, 3))
+            pts[:, 0] = p.x
+            points = wp.array(pts, dtype=wp.vec3d, device=dev)
+            self._neighbours = build_neighbour_list(self._x64, points, self.radius, self.kernel.kind, self.h,
+                                                    self._grad_scale, self.config.neighbours, wp.float64, dev)
+        return self._neighbours
+
+    def memory_bytes(self) -> int:
+        """Bytes of device memory held by the arrays the loop uses."""
+        arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
+        arrays += [a for v in vars(self).values() if isinstance(v, list) for a in v if isinstance(a, wp.array)]
+        total = sum(a.capacity for a in {id(a): a for a in arrays}.values())
+        if getattr(self, "band", None) is not None and self.config.update == "once":
+            total += self.band.nbytes()
+        return total
 
     # -- set-up -------------------------------------------------------------
 
@@ -275,7 +314,7 @@ class Simulation:
     def _rate_kernels(self):
         c = self.config
         if c.update == "once":
-            return eq.make_ell_kernels(self.table.width, self.table.column_major)
+            return eq.make_band_kernels(self.band.width, self.band.column_major)
         if c.neighbours == "hashgrid":
             return eq.continuity_grid, eq.momentum_grid
         return eq.continuity_allpairs, eq.momentum_allpairs
@@ -293,7 +332,7 @@ class Simulation:
 
     def _k(self, kernel):
         if kernel.key not in self._kernels:
-            self._kernels[kernel.key] = _concrete(kernel, self.scalar)
+            self._kernels[kernel.key] = _concrete(kernel, self.scalar, self._x_kernels().dtype)
         return self._kernels[kernel.key]
 
     # -- the two halves of a step ---------------------------------------------
@@ -305,19 +344,23 @@ class Simulation:
             head = [wp.uint64(self.grid.id), self._points] + head
         return head
 
+    def _x_kernels(self):
+        # the band kernels read x only for the driven particles' phase: float64
+        return self._x64 if self.config.update == "once" else self._x
+
     def _launch_continuity(self, dt):
         s, m = self.scalar, self.medium
         src, dst = self._cur, 1 - self._cur
-        head = ([self.table.nbr, self.table.m_dwdx] if self.config.update == "once" else self._search_args())
-        inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x, self._zone_of, self._zones,
+        head = ([self.band.first, self.band.m_dwdx] if self.config.update == "once" else self._search_args())
+        inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x_kernels(), self._zone_of, self._zones,
                          self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
         wp.launch(self._k(self._rate_kernels()[0]), self.particles.n, inputs=inputs,
                   outputs=[self._drho[dst], self._inv_rho[dst], self._pr], device=self.device)
         self._cur = dst
 
     def _launch_momentum(self, dt, kick):
-        head = ([self.table.nbr, self.table.m_dwdx] if self.config.update == "once" else self._search_args())
-        inputs = head + [self._pr, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+        head = ([self.band.first, self.band.m_dwdx] if self.config.update == "once" else self._search_args())
+        inputs = head + [self._pr, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                          self.scalar(kick)]
         wp.launch(self._k(self._rate_kernels()[1]), self.particles.n, inputs=inputs,
                   outputs=[self._u, self._du_dt], device=self.device)
@@ -347,7 +390,7 @@ class Simulation:
     def snapshot(self, dt) -> Snapshot:
         """The current state as a host :class:`Snapshot` (u synchronised to δρ's time)."""
         wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
-                  inputs=[self._u, self._du_dt, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                  inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                           self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
         step = int(self._clock.numpy()[0])
         drho = self._drho[self._cur].numpy().astype(np.float64)
@@ -360,7 +403,7 @@ class Simulation:
         self._n_bad.zero_()
         s, m = self.scalar, self.medium
         wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
-                  inputs=[self._u, self._du_dt, self._x, self._zone_of, self._zones, self._clock, wp.float64(dt),
+                  inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                           s(0.5 * dt)], outputs=[self._u_sync], device=self.device)
         wp.launch(self._k(eq.acoustic_energy), self.particles.n,
                   inputs=[self._drho[self._cur], self._u_sync, self._volume, self._zone_of, s(m.rho0), s(m.c0)],
