@@ -131,6 +131,29 @@ def derive_density(drho: wp.array(dtype=Any), rho0: Any, c0: Any,
 
 
 @wp.func
+def drift_clock(clock: wp.array(dtype=wp.int32), i: int, dt64: wp.float64):
+    """t^{n+1} for the drift of step n -> n+1; also sets clock[1] = n + 1.
+
+    The step counter lives on the device so that a captured graph replays at the
+    right times. Two cells avoid a race without a third launch: the drift reads
+    clock[0] and writes clock[1], the kick reads clock[1] and writes clock[0].
+    """
+    n = clock[0]
+    if i == 0:
+        clock[1] = n + 1
+    return wp.float64(n + 1) * dt64
+
+
+@wp.func
+def kick_clock(clock: wp.array(dtype=wp.int32), i: int, dt64: wp.float64):
+    """t^n + dt/2 for the kick after the drift to t^n; also sets clock[0] = n."""
+    n = clock[1]
+    if i == 0:
+        clock[0] = n
+    return (wp.float64(n) + wp.float64(0.5)) * dt64
+
+
+@wp.func
 def drift_or_drive(i: int, rate_sum: Any, drho_in: wp.array(dtype=Any), x: wp.array(dtype=Any),
                    rho0: Any, c0: Any, dt: Any, t_new: wp.float64,
                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
@@ -204,7 +227,7 @@ def make_band_kernels(width: int, column_major: bool):
             j0 = first[i]
             for k in range(wp.static(W)):
                 s += continuity_eq4(inv_rho_in[j0 + k], ui - u[j0 + k], weight(m_dwdx, i, k))
-        t_new = wp.float64(clock[0] + 1) * dt64
+        t_new = drift_clock(clock, i, dt64)
         drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
@@ -224,7 +247,7 @@ def make_band_kernels(width: int, column_major: bool):
             j0 = first[i]
             for k in range(wp.static(W)):
                 a += momentum_eq5(pri, pr[j0 + k], weight(m_dwdx, i, k))
-        t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+        t_half = kick_clock(clock, i, dt64)
         kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
     _BAND_CACHE[key] = (continuity_band, momentum_band)
@@ -254,7 +277,7 @@ def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
             if j != i and wp.abs(x[j] - xi) < radius:
                 w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
                 s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-    t_new = wp.float64(clock[0] + 1) * dt64
+    t_new = drift_clock(clock, i, dt64)
     drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
 
@@ -275,7 +298,7 @@ def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mas
             if j != i and wp.abs(x[j] - xi) < radius:
                 w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
                 s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-    t_new = wp.float64(clock[0] + 1) * dt64
+    t_new = drift_clock(clock, i, dt64)
     drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
 
@@ -294,7 +317,7 @@ def momentum_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
         for j in wp.hash_grid_query(grid, points[i], radius):
             if j != i and wp.abs(x[j] - xi) < radius:
                 a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
-    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+    t_half = kick_clock(clock, i, dt64)
     kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
 
@@ -312,19 +335,13 @@ def momentum_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass:
         for j in range(x.shape[0]):
             if j != i and wp.abs(x[j] - xi) < radius:
                 a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
-    t_half = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64
+    t_half = kick_clock(clock, i, dt64)
     kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
 
 # ---------------------------------------------------------------------------
 # Bookkeeping kernels
 # ---------------------------------------------------------------------------
-
-
-@wp.kernel
-def advance_clock(clock: wp.array(dtype=wp.int32)):
-    """Step counter on the device, so a captured graph replays at the right times."""
-    clock[0] = clock[0] + 1
 
 
 @wp.kernel

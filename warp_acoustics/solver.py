@@ -255,7 +255,7 @@ class Simulation:
         self._u = wp.zeros(p.n, dtype=s, device=dev)
         self._du_dt = wp.zeros(p.n, dtype=s, device=dev)
         self._u_sync = wp.zeros(p.n, dtype=s, device=dev)
-        self._clock = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._clock = wp.zeros(2, dtype=wp.int32, device=dev)  # see equations.drift_clock
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         self._cur = 0
@@ -322,7 +322,7 @@ class Simulation:
     def _prepare(self):
         # Register every overload the loop launches before anything is captured:
         # a new overload changes its module and would force a reload mid-capture.
-        kernels = self._rate_kernels() + (eq.derive_density, eq.advance_clock, eq.synchronise_velocity,
+        kernels = self._rate_kernels() + (eq.derive_density, eq.synchronise_velocity,
                                           eq.acoustic_energy)
         for k in kernels:
             self._k(k)
@@ -367,7 +367,6 @@ class Simulation:
 
     def _step(self, dt):
         self._launch_continuity(dt)
-        wp.launch(self._k(eq.advance_clock), 1, inputs=[], outputs=[self._clock], device=self.device)
         self._launch_momentum(dt, dt)
 
     # -- state in and out -----------------------------------------------------
