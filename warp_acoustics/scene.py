@@ -15,7 +15,7 @@ import numpy as np
 
 from . import analytic, io, validation
 from .errors import ConfigError, SimulationDiverged
-from .metrics import relative_errors
+from .metrics import relative_errors, wave_metrics
 from .particles import lattice
 from .solver import Medium, Simulation, Snapshot, SolverConfig
 from .sources import SourceZone
@@ -120,6 +120,7 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         r = relative_errors(snap.p, p_exact, (x >= a) & (x <= b), scene.p_ref)
         out[f"rms_error_rel_{name}"] = r["rms_error_rel"]
         out[f"max_error_rel_{name}"] = r["max_error_rel"]
+    out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical, scene.p_ref))
     counts = sim.neighbour_counts
     wall = getattr(sim, "wall_time_s", float("nan"))
     out.update({
