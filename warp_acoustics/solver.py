@@ -38,6 +38,7 @@ from typing import Callable, Optional
 import numpy as np
 import warp as wp
 
+from . import accuracy
 from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
@@ -71,6 +72,10 @@ class SolverConfig:
         energy_growth_limit: allowed energy over the supplied energy bound.
         allow_unstable: run even above the predicted CFL limit.
         progress: print progress to stderr on runs that last more than ~2 s.
+        correction: ``none`` or ``kgc`` (kernel gradient correction, see accuracy.py).
+        formulation: ``paper`` (eqs. (4), (5) with ρ = ρ0 + δρ) or ``linear`` (with ρ0).
+        diffusion: δ-SPH density diffusion coefficient delta (0: none, the paper's scheme).
+        diffusion_form: ``antuono`` (vanishes on linear fields) or ``molteni`` (a Laplacian).
     """
 
     dx: float = 0.05
@@ -86,6 +91,10 @@ class SolverConfig:
     energy_growth_limit: float = 4.0
     allow_unstable: bool = False
     progress: bool = False
+    correction: str = "none"
+    formulation: str = "paper"
+    diffusion: float = 0.0
+    diffusion_form: str = "antuono"
 
     def validate(self) -> "SolverConfig":
         """Raise ConfigError naming the first bad parameter; return self."""
@@ -103,10 +112,22 @@ class SolverConfig:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
                               f"{kernel.support * self.h_ratio:.3g} dx, which reaches no neighbour; "
                               f"need h_ratio > {1.0 / kernel.support:.3g}")
-        limit = max_stable_cfl(kernel, self.h_ratio)
+        validation.choice("correction", self.correction, accuracy.CORRECTIONS)
+        validation.choice("formulation", self.formulation, accuracy.FORMULATIONS)
+        validation.non_negative("diffusion", self.diffusion)
+        validation.choice("diffusion_form", self.diffusion_form, accuracy.DIFFUSION_FORMS)
+        accuracy.check_supported(self)
+        if accuracy.is_plain(self):
+            limit = max_stable_cfl(kernel, self.h_ratio)
+        else:
+            limit = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, self.diffusion,
+                                            self.diffusion_form)
         if self.cfl > limit and not self.allow_unstable:
+            options = "" if accuracy.is_plain(self) else (f" with correction {self.correction} and diffusion "
+                                                          f"{self.diffusion:g} ({self.diffusion_form})")
             raise ConfigError("cfl", f"{self.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
-                              f"{kernel.name} kernel at h_ratio {self.h_ratio}; allowed: 0 < cfl <= {limit:.4g}")
+                              f"{kernel.name} kernel at h_ratio {self.h_ratio}{options}; "
+                              f"allowed: 0 < cfl <= {limit:.4g}")
         resolve_device(self.device)
         return self
 
@@ -240,9 +261,11 @@ class Simulation:
             if self.neighbour_counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
             self.band = build_band(nl, mass, s, dev, column_major=dev.is_cuda)
+            self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(self, nl)
             del nl, grid, points, mass  # nothing but the band is needed to step
         else:
             self.neighbour_counts = None
+            self._options = None
             self.grid, self._points, self._mass = grid, points, mass
         wp.synchronize_device(dev)
         self.neighbour_time_s = time.perf_counter() - t0
@@ -324,6 +347,8 @@ class Simulation:
         # a new overload changes its module and would force a reload mid-capture.
         kernels = self._rate_kernels() + (eq.derive_density, eq.synchronise_velocity,
                                           eq.acoustic_energy)
+        if self._options is not None:
+            kernels += self._options.kernels()
         for k in kernels:
             self._k(k)
         t0 = time.perf_counter()
@@ -349,6 +374,8 @@ class Simulation:
         return self._x64 if self.config.update == "once" else self._x
 
     def _launch_continuity(self, dt):
+        if self._options is not None:
+            return self._options.launch_continuity(self, dt)
         s, m = self.scalar, self.medium
         src, dst = self._cur, 1 - self._cur
         head = ([self.band.first, self.band.m_dwdx] if self.config.update == "once" else self._search_args())
@@ -382,6 +409,8 @@ class Simulation:
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
         wp.launch(self._k(eq.derive_density), p.n, inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0)],
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
+        if self._options is not None:
+            self._options.start(self)
         self._u.zero_()
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)

@@ -1,0 +1,334 @@
+"""Accuracy options of the fast path: gradient correction, linearised rates, density diffusion.
+
+All three are off by default, which is the paper's scheme.
+
+Kernel gradient correction (``correction="kgc"``)
+    The SPH derivative of a linear field on particle i is Σ_j V_j (x_j - x_i)
+    ∂W_ij/∂x_i = M_i times the exact one; on a uniform lattice M_i is the
+    gradient moment M1 of :mod:`warp_acoustics.stability` (1.0224 for the cubic
+    spline at h = 1.3 dx), so the long-wave phase speed is M1 c0. The
+    correction (first-order consistency, the 1D case of the CSPM / KGC family)
+    multiplies every pair weight m_j ∂W_ij/∂x_i of particle i by
+
+        L_i = 1 / Σ_j V_j (x_j - x_i) ∂W_ij/∂x_i,
+
+    which makes the derivative of a linear field exact on every particle, ends
+    of the domain included. Particles do not move, so L_i is computed once and
+    folded into the neighbour band: it costs nothing per step. On the lattice
+    it scales the operator's symbol by 1/M1, so the stable CFL by M1.
+
+Linearised rates (``formulation="linear"``)
+    Eqs. (4) and (5) carry ρ = ρ0 + δρ. On fixed particles of fixed mass
+    m_j = ρ0 V_j their continuum limits are ∂δρ/∂t = -ρ0 ∂u/∂x and
+    ∂u/∂t = -ρ0 ∂(p/ρ^2)/∂x = -(c0^2/ρ0)(1 - 3 δρ/ρ0 + ...) ∂δρ/∂x: the wave
+    speed is c0 (1 - 2 δρ/ρ0 + ...), so a wave of amplitude pA steepens and
+    grows a second harmonic of relative amplitude k x pA / (ρ0 c0^2) at a
+    distance x from the source (3.3e-3 at x = 52 m in the one-way scene). The
+    analytic solution the scenes compare with is that of the linear equations;
+    ``linear`` evaluates eqs. (4) and (5) with ρ0 in place of ρ (1/ρ_j = 1/ρ0,
+    p/ρ^2 = p/ρ0^2, the factor ρ_i of eq. (4) = ρ0), which is exactly that.
+
+Density diffusion (``diffusion=delta``, δ-SPH)
+    Adds to eq. (4) the term of Molteni & Colagrossi (2009), in the form of
+    Antuono et al. (2010):
+
+        D_i = delta h c0 Σ_j ψ_ij (x_j - x_i)/r_ij^2 ∂W_ij/∂x_i V_j,
+        ψ_ij = 2 (δρ_j - δρ_i) - (G_i + G_j)(x_j - x_i)          (``antuono``)
+        ψ_ij = 2 (δρ_j - δρ_i)                                    (``molteni``)
+
+    with G_i = L_i Σ_j V_j (δρ_j - δρ_i) ∂W_ij/∂x_i the corrected density
+    gradient, evaluated from δρ^n in an extra pass before each drift. The
+    ``molteni`` form is a Laplacian: it damps a wave of wavenumber k at the
+    rate delta h c0 M1 k^2 / 2, whatever k h. The ``antuono`` form vanishes on
+    linear fields; on the lattice its symbol is O((k h)^4): it damps the
+    grid-scale ripples behind a front and leaves a resolved wave almost
+    untouched. :func:`max_stable_cfl` gives the leapfrog limit with it.
+
+Only the fast path (``update="once"``) implements the options; the searching
+paths refuse them (:func:`check_supported`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import warp as wp
+
+from . import equations as eq
+from .errors import ConfigError
+from .kernels import SmoothingKernel
+from .stability import gradient_moment, symbol
+
+CORRECTIONS = ("none", "kgc")
+FORMULATIONS = ("paper", "linear")
+DIFFUSION_FORMS = ("antuono", "molteni")
+
+
+def is_plain(config) -> bool:
+    """True when the configuration is the paper's scheme (no option of this module on)."""
+    return (config.correction == "none" and config.formulation == "paper" and config.diffusion == 0.0)
+
+
+def check_supported(config) -> None:
+    """ConfigError when an option of this module is asked of a path that lacks it."""
+    if config.update != "once" and not is_plain(config):
+        on = [f"{name}={getattr(config, name)!r}" for name, off in
+              (("correction", "none"), ("formulation", "paper"), ("diffusion", 0.0)) if getattr(config, name) != off]
+        raise ConfigError("update", f"{', '.join(on)} need update='once' (the neighbour band, where the "
+                          f"correction and the diffusion weights are precomputed); got update={config.update!r}")
+
+
+# ---------------------------------------------------------------------------
+# Kernel gradient correction
+# ---------------------------------------------------------------------------
+
+
+def _rows(offsets: np.ndarray) -> np.ndarray:
+    return np.repeat(np.arange(offsets.shape[0] - 1), np.diff(offsets))
+
+
+def kgc_factors(x: np.ndarray, volume: np.ndarray, offsets: np.ndarray, nbr: np.ndarray,
+                dwdx: np.ndarray) -> np.ndarray:
+    """L_i = 1 / Σ_j V_j (x_j - x_i) ∂W_ij/∂x_i from a CSR neighbour list (NumPy, float64).
+
+    ``x`` m, ``volume`` m, ``dwdx`` 1/m^2; particles without neighbours get 1.
+    """
+    rows = _rows(offsets)
+    moment = np.bincount(rows, weights=volume[nbr] * (x[nbr] - x[rows]) * dwdx, minlength=x.shape[0])
+    out = np.ones_like(moment)
+    nz = moment != 0.0
+    out[nz] = 1.0 / moment[nz]
+    return out
+
+
+def scale_band_rows(band, factors: np.ndarray) -> None:
+    """Multiply the weights of row i of a neighbours.NeighbourBand by ``factors[i]``, in place."""
+    w = band.m_dwdx.numpy().astype(np.float64)
+    w = w * (factors[None, :] if band.column_major else factors[:, None])
+    band.m_dwdx.assign(wp.array(w, dtype=band.m_dwdx.dtype, device=band.m_dwdx.device))
+
+
+def _band_from_csr(values: np.ndarray, offsets: np.ndarray, nbr: np.ndarray, first: np.ndarray, width: int,
+                   column_major: bool) -> np.ndarray:
+    n = offsets.shape[0] - 1
+    rows = _rows(offsets)
+    cols = nbr - first[rows]
+    out = np.zeros((width, n) if column_major else (n, width))
+    if column_major:
+        out[cols, rows] = values
+    else:
+        out[rows, cols] = values
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Von Neumann analysis with the options (uniform lattice, dx = 1, h = h_ratio)
+# ---------------------------------------------------------------------------
+
+
+def diffusion_symbol(kernel: SmoothingKernel, h_ratio: float, theta, form: str = "antuono") -> np.ndarray:
+    """μ(θ) dx^2 of the diffusion operator Σ_j (ψ_ij / 2) 2 V (-W'/r) for θ = k dx (<= 0: it damps).
+
+    Molteni: Σ_m w_m 2 (cos θm - 1); Antuono adds Σ_m w_m σ_g(θ) m sin θm with
+    σ_g = σ / M1 the corrected gradient's symbol; w_m = 2 (-W'(m)/m).
+    """
+    m = np.arange(1, int(np.ceil(kernel.support * h_ratio)) + 1, dtype=np.float64)
+    w = -2.0 * kernel.dw_dr(m, h_ratio, dim=1) / m
+    theta = np.asarray(theta, dtype=np.float64)
+    tm = np.multiply.outer(theta, m)
+    mu = 2.0 * (np.cos(tm) - 1.0) @ w
+    if form == "antuono":
+        sg = symbol(kernel, h_ratio, theta) / gradient_moment(kernel, h_ratio)
+        mu = mu + sg * ((m * np.sin(tm)) @ w)
+    return mu
+
+
+def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, correction: str = "none", diffusion: float = 0.0,
+                   form: str = "antuono", n_theta: int = 4097) -> float:
+    """Largest CFL = c0 dt / h for which the leapfrog with the options is stable on the lattice.
+
+    Per Fourier mode, with a = c0 dt σ̃ and b = ν dt μ (ν = delta h c0), one step
+    maps (δρ^n, u^{n+1/2}) by a matrix of determinant 1 + b and trace
+    2 + b - a^2: stable iff -2 <= b <= 0 and a^2 <= 4 + 2 b. Without diffusion
+    this is stability.max_stable_cfl (times M1 with the correction).
+    """
+    theta = np.linspace(0.0, np.pi, n_theta)[1:]
+    sig = symbol(kernel, h_ratio, theta)
+    if correction == "kgc":
+        sig = sig / gradient_moment(kernel, h_ratio)
+    alpha = (h_ratio * sig) ** 2                         # a^2 / CFL^2
+    beta = np.zeros_like(theta)
+    if diffusion > 0.0:
+        beta = -diffusion * h_ratio**2 * np.minimum(diffusion_symbol(kernel, h_ratio, theta, form), 0.0)  # -b / CFL
+    # CFL^2 alpha + 2 CFL beta <= 4, solved for CFL in the form free of cancellation
+    with np.errstate(divide="ignore"):
+        lim_wave = 4.0 / (beta + np.sqrt(beta**2 + 4.0 * alpha))
+        lim_diff = np.where(beta > 0, 2.0 / np.where(beta > 0, beta, 1.0), np.inf)
+    return float(min(lim_wave.min(), lim_diff.min()))
+
+
+def damping_rate(kernel: SmoothingKernel, h_ratio: float, k_dx: float, diffusion: float, dx: float, c0: float,
+                 form: str = "antuono") -> float:
+    """Amplitude decay rate (1/s) of a resolved wave of wavenumber k: ν |μ(k)| / 2, ν = delta h c0."""
+    nu = diffusion * h_ratio * dx * c0
+    return float(-nu * diffusion_symbol(kernel, h_ratio, np.array([k_dx]), form)[0] / dx**2 / 2.0)
+
+
+# ---------------------------------------------------------------------------
+# Warp kernels: the drift with the options (the kick is the paper's band kernel)
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def _store(i: int, d: Any, rho0: Any, c0: Any, linear: int, drho_out: wp.array(dtype=Any),
+           inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    if linear != 0:
+        drho_out[i] = d
+        inv_rho_out[i] = type(d)(1.0) / rho0
+        pr_out[i] = eq.state_eq6(d, c0) / (rho0 * rho0)
+    else:
+        eq.store_density(i, d, rho0, c0, drho_out, inv_rho_out, pr_out)
+
+
+@wp.kernel
+def derive_density_options(drho: wp.array(dtype=Any), rho0: Any, c0: Any, linear: int,
+                           inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
+    """1/ρ and p/ρ^2 from δρ at the start (ρ0 in place of ρ when ``linear``)."""
+    i = wp.tid()
+    _store(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
+
+
+_CACHE = {}
+
+
+def make_kernels(width: int, column_major: bool, linear: bool, diffuse: bool, antuono: bool):
+    """(density_gradient, continuity) band kernels for these options (cached)."""
+    key = (int(width), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
+    if key in _CACHE:
+        return _CACHE[key]
+    W, CM, LIN, DIF, ANT = key[0], key[1], int(key[2]), key[3], key[4]
+
+    @wp.func
+    def weight(table: wp.array2d(dtype=Any), i: int, k: int):
+        if wp.static(CM):
+            return table[k, i]
+        return table[i, k]
+
+    @wp.kernel(module="unique")
+    def density_gradient(first: wp.array(dtype=wp.int32), g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any),
+                         grad: wp.array(dtype=Any)):
+        """G_i = Σ_j L_i V_j (δρ_j - δρ_i) ∂W_ij/∂x_i, on every particle."""
+        i = wp.tid()
+        di = drho[i]
+        j0 = first[i]
+        g = type(di)(0.0)
+        for k in range(wp.static(W)):
+            g += weight(g_w, i, k) * (drho[j0 + k] - di)
+        grad[i] = g
+
+    @wp.kernel(module="unique")
+    def continuity(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
+                   lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any), grad: wp.array(dtype=Any),
+                   drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                   x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                   zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                   rho0: Any, c0: Any, dt: Any,
+                   drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+        """δρ^{n+1} = δρ^n + dt [ρ_i Σ eq. (4) + D_i] over the band, the wave on driven particles."""
+        i = wp.tid()
+        t_new = eq.drift_clock(clock, i, dt64)
+        z = zone_of[i]
+        d = drho_in[i]
+        if z >= 0:
+            d = type(rho0)(eq.driven_pressure(zones, z, wp.float64(x[i]), t_new)) / (c0 * c0)
+        else:
+            s = type(rho0)(0.0)
+            diff = type(rho0)(0.0)
+            ui = u[i]
+            gi = grad[i]
+            j0 = first[i]
+            for k in range(wp.static(W)):
+                j = j0 + k
+                s += eq.continuity_eq4(inv_rho_in[j], ui - u[j], weight(m_dwdx, i, k))
+                if wp.static(DIF):
+                    diff += weight(lap_w, i, k) * (drho_in[j] - d)
+                if wp.static(ANT):
+                    diff -= weight(lapx_w, i, k) * (gi + grad[j])
+            rho_i = rho0 + d
+            if wp.static(LIN != 0):
+                rho_i = rho0
+            d = d + dt * (rho_i * s + diff)
+        _store(i, d, rho0, c0, wp.static(LIN), drho_out, inv_rho_out, pr_out)
+
+    _CACHE[key] = (density_gradient, continuity)
+    return _CACHE[key]
+
+
+class FastPathOptions:
+    """What the Simulation needs to run the fast path with the options of this module.
+
+    Built from the float64 neighbour list before it is dropped; holds the
+    diffusion and gradient weight bands (the correction is folded into the
+    Simulation's own band).
+    """
+
+    def __init__(self, sim, nl):
+        c = sim.config
+        self.linear = c.formulation == "linear"
+        self.diffuse = c.diffusion > 0.0
+        self.antuono = self.diffuse and c.diffusion_form == "antuono"
+        band, s, dev = sim.band, sim.scalar, sim.device
+        x = sim.particles.x
+        vol = sim.particles.volume  # V_j = m_j / ρ0
+        offsets, nbr, dwdx = nl.offsets.numpy(), nl.nbr.numpy(), nl.dwdx.numpy().astype(np.float64)
+        factors = kgc_factors(x, vol, offsets, nbr, dwdx)
+        self.kgc_factors = factors
+        if c.correction == "kgc":
+            scale_band_rows(band, factors)
+        first = band.first.numpy()
+        shape = (band.width, sim.particles.n) if band.column_major else (sim.particles.n, band.width)
+        zeros = np.zeros(shape)
+        lap = lapx = gw = zeros
+        if self.diffuse:
+            rows = _rows(offsets)
+            xji = x[nbr] - x[rows]
+            nu = c.diffusion * sim.h * sim.medium.c0
+            lap_v = nu * 2.0 * vol[nbr] * xji * dwdx / xji**2
+            lapx_v = 0.5 * lap_v * xji if c.diffusion_form == "antuono" else np.zeros_like(lap_v)
+            g_v = factors[rows] * vol[nbr] * dwdx
+            lap = _band_from_csr(lap_v, offsets, nbr, first, band.width, band.column_major)
+            lapx = _band_from_csr(lapx_v, offsets, nbr, first, band.width, band.column_major)
+            gw = _band_from_csr(g_v, offsets, nbr, first, band.width, band.column_major)
+        self.lap = wp.array(lap, dtype=s, device=dev)
+        self.lapx = wp.array(lapx, dtype=s, device=dev)
+        self.grad_w = wp.array(gw, dtype=s, device=dev)
+        self.grad = wp.zeros(sim.particles.n, dtype=s, device=dev)
+        self.gradient_kernel, self.continuity_kernel = make_kernels(band.width, band.column_major, self.linear,
+                                                                    self.diffuse, self.antuono)
+
+    def kernels(self) -> tuple:
+        """Every kernel the options launch (for registration before graph capture)."""
+        return (self.gradient_kernel, self.continuity_kernel, derive_density_options)
+
+    def start(self, sim) -> None:
+        """Redo 1/ρ and p/ρ^2 of the initial state for the linearised rates."""
+        if self.linear:
+            m = sim.medium
+            wp.launch(sim._k(derive_density_options), sim.particles.n,
+                      inputs=[sim._drho[sim._cur], sim.scalar(m.rho0), sim.scalar(m.c0), 1],
+                      outputs=[sim._inv_rho[sim._cur], sim._pr], device=sim.device)
+
+    def launch_continuity(self, sim, dt) -> None:
+        """The drift δρ^n -> δρ^{n+1} (after the density gradient pass when the Antuono form needs it)."""
+        s, m, n = sim.scalar, sim.medium, sim.particles.n
+        src, dst = sim._cur, 1 - sim._cur
+        if self.antuono:
+            wp.launch(sim._k(self.gradient_kernel), n, inputs=[sim.band.first, self.grad_w, sim._drho[src]],
+                      outputs=[self.grad], device=sim.device)
+        inputs = [sim.band.first, sim.band.m_dwdx, self.lap, self.lapx, self.grad, sim._drho[src],
+                  sim._inv_rho[src], sim._u, sim._x_kernels(), sim._zone_of, sim._zones, sim._clock,
+                  wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
+        wp.launch(sim._k(self.continuity_kernel), n, inputs=inputs,
+                  outputs=[sim._drho[dst], sim._inv_rho[dst], sim._pr], device=sim.device)
+        sim._cur = dst
