@@ -34,7 +34,8 @@ def relative_errors(p: np.ndarray, p_exact: np.ndarray, mask: np.ndarray, p_ref:
 # ones). With lambda = 2 pi c0 / omega the longest wavelength of the zones:
 #
 # * front window: the points of the physical domain within FRONT_MARGIN
-#   (lambda / 4) of a front that lies inside the physical domain;
+#   (lambda / 4) of a front (a front just beyond the domain's end still has its
+#   trailing ripples inside);
 # * smooth region: the points of the physical domain that at least one wave has
 #   reached, at least FRONT_MARGIN from every front and at least SOURCE_MARGIN
 #   (lambda / 8) from every entry point. The silent region ahead of a front is
@@ -82,14 +83,11 @@ def wave_regions(x, t: float, zones, c0: float, physical) -> dict:
         _, arrived = _travelled(x, z, c0, t)
         reached |= arrived
         x_front = z.x_ref + z.direction * c0 * t
-        if lo <= x_front <= hi:
-            fronts.append(x_front)
+        fronts.append(x_front)
         near_front |= np.abs(x - x_front) <= front_margin
         near_source |= np.abs(x - z.x_ref) <= source_margin
     smooth = inside & reached & ~near_front & ~near_source
-    front = np.zeros(x.shape, dtype=bool)
-    for xf in fronts:
-        front |= inside & (np.abs(x - xf) <= front_margin)
+    front = inside & near_front
     return {"smooth": smooth, "front": front, "fronts": fronts, "wavelength": lam,
             "front_margin": front_margin, "source_margin": source_margin}
 
