@@ -1,0 +1,199 @@
+"""The accuracy options of the fast path: kernel gradient correction, linearised rates, density diffusion.
+
+Expected values come from the physics of the continuous equations and from the
+cubic spline's formula, written out here, not from the code under test. Runs
+are of the one-way scene at dx = 0.2 m or 0.1 m (a few hundred steps each).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import warp as wp
+
+from scenarios import counter_propagating as cp
+from scenarios import one_way
+from warp_acoustics import ConfigError, Medium, Simulation, SolverConfig, accuracy, get_kernel, lattice, left_zone
+from warp_acoustics.metrics import wave_regions
+
+wp.config.log_level = 30
+PA, OMEGA, C0, RHO0, T = 50.0, 50.0, 340.0, 1.0, 0.2
+K = OMEGA / C0
+LAM = 2 * math.pi / K
+X_MID = 0.5 * (LAM / 8 + C0 * T - LAM / 4)  # middle of the one-way scene's smooth region
+
+
+def cubic_dw(q):
+    """dF/dq of the M4 cubic spline (sigma_1 = 2/3), written out."""
+    q = np.asarray(q, dtype=float)
+    return np.where(q < 1, -3 * q + 2.25 * q**2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
+
+
+def cubic_m1(h_ratio):
+    """Lattice gradient moment -2 dx sum_m (m dx) W'(m dx) of the cubic spline (dx = 1)."""
+    m = np.arange(1, 8)
+    return float(-2 * np.sum(m * (2 / 3) / h_ratio**2 * cubic_dw(m / h_ratio)))
+
+
+# -- kernel gradient correction ----------------------------------------------
+
+
+def test_corrected_band_differentiates_a_linear_field_exactly():
+    """sum_j (w_ij / rho0)(f_j - f_i) with the corrected band weights is f' for f = a + b x, ends included."""
+    zone = left_zone(-2.0, 0.0, PA, OMEGA)
+    parts = lattice(-2.0, 6.0, 0.2, [zone])
+    f = 3.0 + 2.5 * parts.x
+    for correction, exact_everywhere in (("none", False), ("kgc", True)):
+        sim = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=0.2, h_ratio=1.3, correction=correction))
+        w = sim.band.m_dwdx.numpy().astype(float)
+        w = w.T if sim.band.column_major else w
+        first = sim.band.first.numpy()
+        j = first[:, None] + np.arange(sim.band.width)[None, :]
+        grad = np.sum(w / RHO0 * (f[j] - f[:, None]), axis=1)
+        interior = slice(3, parts.n - 3)
+        if exact_everywhere:
+            np.testing.assert_allclose(grad, 2.5, rtol=1e-12)
+        else:  # the uncorrected operator is M1 times the derivative on the lattice
+            np.testing.assert_allclose(grad[interior], 2.5 * cubic_m1(1.3), rtol=1e-12)
+            assert abs(grad[0] - 2.5) > 0.1  # one-sided at the ends
+
+
+def test_kgc_removes_the_phase_speed_error_of_h_1_3():
+    """Cubic spline at h = 1.3 dx: the wave runs at M1 c0, a phase lead k x (1 - 1/M1); KGC removes it."""
+    m1 = cubic_m1(1.3)
+    assert m1 == pytest.approx(1.0224, abs=1e-4)
+    expected = K * X_MID * (1 - 1 / m1)  # about 0.10 rad
+    plain = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear").metrics
+    kgc = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", correction="kgc").metrics
+    assert plain["phase_error_rad"] == pytest.approx(expected, rel=0.05)
+    assert abs(kgc["phase_error_rad"]) < 0.02 * expected
+    assert kgc["rms_error_rel"] < 0.15 * plain["rms_error_rel"]
+
+
+# -- linearised rates (the error floor of the paper's scheme) ------------------------
+
+
+def _nonlinear_part(formulation, dx=0.2):
+    """p/pA at pA = 50 Pa minus p/pA at 0.5 Pa on the smooth region: what is not linear in the amplitude."""
+    big = one_way.run(dx=dx, formulation=formulation)
+    small = one_way.run(dx=dx, formulation=formulation, amplitude=0.5)
+    smooth = wave_regions(big.x, T, big.scene.zones, C0, big.scene.physical)["smooth"]
+    return big.x[smooth], (big.p / PA - small.p / 0.5)[smooth]
+
+
+def test_linear_formulation_is_exactly_linear():
+    _, d = _nonlinear_part("linear")
+    assert np.abs(d).max() < 1e-12
+
+
+def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity():
+    """Eq. (5) on fixed particles: wave speed c0 (1 - 2 drho/rho0), so a simple wave of amplitude pA grows
+    -(pA / (rho0 c0^2)) k x sin(2 psi) relative to pA (psi = omega t - k x): the paper scheme's error floor."""
+    x, d = _nonlinear_part("paper")
+    psi = OMEGA * T - K * x
+    basis = np.stack([K * x * np.sin(2 * psi), K * x * np.cos(2 * psi), np.ones_like(x)], axis=1)
+    coef, *_ = np.linalg.lstsq(basis, d, rcond=None)
+    theory = -(PA - 0.5) / (RHO0 * C0**2)  # the 0.5 Pa run carries 1/100 of the same harmonic
+    assert coef[0] == pytest.approx(theory, rel=0.05)
+    assert abs(coef[1]) < 0.1 * abs(theory)
+
+
+# -- density diffusion --------------------------------------------------------
+
+
+def test_molteni_diffusion_damps_the_wave_at_the_laplacian_rate():
+    """The Laplacian form damps amplitude as exp(-alpha x), alpha = delta h k^2 / 2 per metre travelled."""
+    delta, dx = 0.5, 0.1
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, diffusion_form="molteni", cfl=0.5).metrics
+    alpha = delta * 2 * dx * K**2 / 2
+    xs = np.linspace(LAM / 8, C0 * T - LAM / 4, 2001)
+    expected = float(np.mean(np.exp(-alpha * xs))) - 1.0  # about -3.4e-2
+    assert m["amplitude_error_rel"] == pytest.approx(expected, rel=0.05)
+
+
+def test_antuono_diffusion_spares_the_resolved_wave():
+    """The Antuono form vanishes on linear fields: the resolved wave loses < 1e-3 of what the Laplacian takes."""
+    delta, dx = 0.5, 0.1
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, cfl=0.5).metrics
+    laplacian_loss = delta * 2 * dx * K**2 / 2 * X_MID  # about 3.4e-2
+    assert abs(m["amplitude_error_rel"]) < 1e-3 * laplacian_loss
+
+
+def _step_matrix(kernel, h_ratio, cfl, correction, delta, form, n=160):
+    """One leapfrog step of the linearised scheme on a periodic lattice (dx = 1, c0 = rho0 = 1), built densely."""
+    h = h_ratio
+    x = np.arange(n, dtype=float)
+    r = x[None, :] - x[:, None]
+    r = (r + n / 2) % n - n / 2                        # x_j - x_i, periodic
+    dist = np.abs(r)
+    dwdx = np.where(dist > 0, kernel.dw_dr(dist, h) * (-r) / np.where(dist > 0, dist, 1), 0.0)  # dW_ij/dx_i
+    moment = np.sum(r * dwdx, axis=1)
+    L = 1 / moment if correction == "kgc" else np.ones(n)
+    grad_diff = L[:, None] * (dwdx - np.diag(dwdx.sum(axis=1)))  # (G f)_i = L_i sum_j (f_j - f_i) dW_ij
+    grad_sym = L[:, None] * (dwdx + np.diag(dwdx.sum(axis=1)))   # L_i sum_j (f_i + f_j) dW_ij
+    dt = cfl * h
+    D = np.zeros((n, n))
+    if delta > 0:
+        Lg = (1 / moment)[:, None] * (dwdx - np.diag(dwdx.sum(axis=1)))  # corrected gradient, always
+        w = np.where(dist > 0, 2 * r * dwdx / np.where(dist > 0, dist, 1) ** 2, 0.0)
+        lap = delta * h * (w - np.diag(w.sum(axis=1)))
+        D = lap
+        if form == "antuono":
+            half = 0.5 * delta * h * w * r
+            D = D - (np.diag(half.sum(axis=1)) @ Lg + half @ Lg)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    # eq. (4): d(drho_i)/dt = L_i sum_j (u_i - u_j) dW_ij = -(G u)_i, plus D drho; eq. (5): du_i/dt = -(G_sym drho)_i
+    drift = np.block([[eye + dt * D, -dt * grad_diff], [zero, eye]])
+    kick = np.block([[eye, zero], [-dt * grad_sym, eye]])
+    return kick @ drift
+
+
+@pytest.mark.parametrize("kernel, h_ratio, correction, delta, form", [
+    ("cubic", 2.0, "none", 0.0, "antuono"),
+    ("cubic", 1.3, "kgc", 0.0, "antuono"),
+    ("cubic", 2.0, "kgc", 0.2, "antuono"),
+    ("cubic", 2.0, "none", 1.0, "molteni"),
+    ("wendland_c4", 1.5, "kgc", 0.1, "antuono"),
+])
+def test_stability_limit_with_options_matches_the_step_matrix(kernel, h_ratio, correction, delta, form):
+    """Spectral radius of the dense one-step matrix: <= 1 just below the predicted CFL limit, > 1 just above."""
+    k = get_kernel(kernel)
+    limit = accuracy.max_stable_cfl(k, h_ratio, correction, delta, form)
+    below = np.abs(np.linalg.eigvals(_step_matrix(k, h_ratio, 0.98 * limit, correction, delta, form))).max()
+    above = np.abs(np.linalg.eigvals(_step_matrix(k, h_ratio, 1.03 * limit, correction, delta, form))).max()
+    assert below <= 1 + 1e-8
+    assert above > 1 + 1e-4
+
+
+# -- what is refused ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kwargs", [dict(correction="kgc"), dict(formulation="linear"), dict(diffusion=0.1)])
+def test_searching_paths_refuse_the_options(kwargs):
+    with pytest.raises(ConfigError) as e:
+        SolverConfig(update="every_step", **kwargs).validate()
+    assert e.value.parameter == "update"
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(correction="cspm"), "correction"),
+    (dict(formulation="nonlinear"), "formulation"),
+    (dict(diffusion=-0.1), "diffusion"),
+    (dict(diffusion=float("nan")), "diffusion"),
+    (dict(diffusion=0.1, diffusion_form="fourth"), "diffusion_form"),
+    (dict(diffusion=1.0, cfl=1.0), "cfl"),  # the limit with delta = 1 is about 0.37
+])
+def test_bad_options_name_the_parameter(kwargs, name):
+    with pytest.raises(ConfigError) as e:
+        SolverConfig(**kwargs).validate()
+    assert e.value.parameter == name
+
+
+def test_options_run_on_the_counter_propagating_scene():
+    """Both waves with every option on: the superposition is recovered (fit errors per zone small)."""
+    m = cp.run(dx=0.2, formulation="linear", correction="kgc", h_ratio=1.3, diffusion=0.05, cfl=1.5).metrics
+    assert m["status"] == "ok"
+    assert max(abs(a) for a in m["amplitude_error_rel_zones"]) < 5e-3
+    assert max(abs(p) for p in m["phase_error_rad_zones"]) < 5e-3
