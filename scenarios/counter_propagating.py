@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import ConfigError, Medium, Scene, SolverConfig, cli, left_zone, right_zone, run_scene, validation
+from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
+                            validation)
 
 NAME = "counter_propagating"
 DEFAULTS = dict(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.3, length=150.0,
@@ -101,15 +102,16 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
     return sc
 
 
-def run(dx: float = SolverConfig.dx, **kwargs):
+def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result`.
 
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
-    :class:`warp_acoustics.SolverConfig` otherwise, e.g.
+    :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
+    warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``.
     """
     scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    return run_scene(scene(**scene_kw), SolverConfig(dx=dx, **kwargs))
+    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
 
 
 def add_arguments(parser):

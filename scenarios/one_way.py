@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import sys
 
-from warp_acoustics import Medium, Scene, SolverConfig, cli, left_zone, run_scene
+from warp_acoustics import Medium, Scene, cli, left_zone, presets, run_scene
 
 NAME = "one_way"
 DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0)
@@ -43,15 +43,16 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
     )
 
 
-def run(dx: float = SolverConfig.dx, **kwargs):
+def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result`.
 
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
-    :class:`warp_acoustics.SolverConfig` otherwise, e.g.
+    :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
+    warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
     """
     scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    return run_scene(scene(**scene_kw), SolverConfig(dx=dx, **kwargs))
+    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
 
 
 def add_arguments(parser):

@@ -10,7 +10,7 @@ from .particles import Particles, lattice
 from .scene import Result, Scene, run_scene
 from .solver import DEFAULT_CFL, Medium, Simulation, Snapshot, SolverConfig
 from .sources import SourceZone, left_zone, right_zone
-from . import analytic, cli, metrics, stability, validation
+from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation
 
 __version__ = "0.1.0"
 
@@ -18,5 +18,5 @@ __all__ = [
     "ConfigError", "SimulationDiverged", "WarpAcousticsError", "KERNELS", "SmoothingKernel", "get_kernel",
     "Particles", "lattice", "Result", "Scene", "run_scene", "DEFAULT_CFL", "Medium", "Simulation", "Snapshot",
     "SolverConfig", "SourceZone", "left_zone", "right_zone", "analytic", "cli", "metrics", "stability",
-    "validation",
+    "validation", "accuracy", "convergence", "presets",
 ]

@@ -12,10 +12,16 @@ import argparse
 import sys
 from typing import Callable, Optional, Sequence
 
+from . import accuracy, presets
 from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
 from .solver import DEFAULT_CFL, PRECISIONS, UPDATES, SolverConfig
+
+# flag attribute -> SolverConfig field, for the flags a preset may set. Their
+# argparse default is None ("not given"): the preset's value, else SolverConfig's.
+_METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "neighbours", "update", "precision", "device", "correction",
+                 "formulation", "diffusion", "diffusion_form")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,18 +33,31 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     """Parser with the method and execution flags every scene shares."""
     p = _Parser(prog=prog, description=description)
     p.add_argument("--out", default=None, help="output directory (default: results/<scene>)")
-    m = p.add_argument_group("method")
-    m.add_argument("--dx", type=float, default=SolverConfig.dx, help="particle spacing, m (default %(default)s)")
-    m.add_argument("--h-ratio", type=float, default=SolverConfig.h_ratio,
-                   help="smoothing length over spacing h/dx (default %(default)s)")
-    m.add_argument("--kernel", default=SolverConfig.kernel, help=f"one of {', '.join(KERNELS)} (default %(default)s)")
-    m.add_argument("--cfl", type=float, default=DEFAULT_CFL, help="c0 dt / h (default %(default)s)")
-    m.add_argument("--neighbours", default="hashgrid", help=f"neighbour search: {', '.join(SEARCHES)}")
-    m.add_argument("--update", default="once", help=f"neighbour update: {', '.join(UPDATES)} (default once)")
+    m = p.add_argument_group("method (explicit flags override --preset)")
+    m.add_argument("--preset", default=None,
+                   help=f"named configuration: {', '.join(presets.PRESETS)} (see warp_acoustics/presets.py)")
+    m.add_argument("--dx", type=float, default=None, help=f"particle spacing, m (default {SolverConfig.dx})")
+    m.add_argument("--h-ratio", type=float, default=None,
+                   help=f"smoothing length over spacing h/dx (default {SolverConfig.h_ratio})")
+    m.add_argument("--kernel", default=None, help=f"one of {', '.join(KERNELS)} (default {SolverConfig.kernel})")
+    m.add_argument("--cfl", type=float, default=None, help=f"c0 dt / h (default {DEFAULT_CFL})")
+    m.add_argument("--neighbours", default=None,
+                   help=f"neighbour search: {', '.join(SEARCHES)} (default {SolverConfig.neighbours})")
+    m.add_argument("--update", default=None,
+                   help=f"neighbour update: {', '.join(UPDATES)} (default {SolverConfig.update})")
+    m.add_argument("--correction", default=None,
+                   help=f"kernel gradient correction: {', '.join(accuracy.CORRECTIONS)} (default none)")
+    m.add_argument("--formulation", default=None,
+                   help=f"rates with rho0 + drho as printed or linearised: {', '.join(accuracy.FORMULATIONS)} "
+                        "(default paper)")
+    m.add_argument("--diffusion", type=float, default=None,
+                   help="delta-SPH density diffusion coefficient delta (default 0: none)")
+    m.add_argument("--diffusion-form", default=None,
+                   help=f"{', '.join(accuracy.DIFFUSION_FORMS)} (default {SolverConfig.diffusion_form})")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
     e = p.add_argument_group("execution")
-    e.add_argument("--device", default="cpu", help="Warp device: cpu or cuda[:n] (default cpu)")
-    e.add_argument("--precision", default="float64", help=f"{', '.join(PRECISIONS)} (default float64)")
+    e.add_argument("--device", default=None, help="Warp device: cpu or cuda[:n] (default cpu)")
+    e.add_argument("--precision", default=None, help=f"{', '.join(PRECISIONS)} (default float64)")
     e.add_argument("--no-graph", action="store_true", help="launch kernels one by one instead of a graph")
     e.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     e.add_argument("--quiet", action="store_true", help="print nothing but errors")
@@ -46,11 +65,10 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
 
 
 def config_from_args(args) -> SolverConfig:
-    """SolverConfig from parsed flags (validated)."""
-    return SolverConfig(dx=args.dx, h_ratio=args.h_ratio, kernel=args.kernel, cfl=args.cfl,
-                        neighbours=args.neighbours, update=args.update, precision=args.precision,
-                        device=args.device, graph=not args.no_graph, allow_unstable=args.allow_unstable,
-                        progress=not args.quiet).validate()
+    """SolverConfig from parsed flags on top of ``--preset`` (validated)."""
+    given = {name: getattr(args, name, None) for name in _METHOD_FLAGS}
+    return presets.solver_config(getattr(args, "preset", None), graph=not args.no_graph,
+                                 allow_unstable=args.allow_unstable, progress=not args.quiet, **given).validate()
 
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
@@ -71,8 +89,12 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
         from .io import prepare_output_dir
 
         out = prepare_output_dir(args.out or f"results/{name}")
-        say(f"{name}: dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
-            f"{config.neighbours}/{config.update}, {config.precision} on {config.device}")
+        options = "" if accuracy.is_plain(config) else (
+            f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
+            + (f" ({config.diffusion_form})" if config.diffusion else ""))
+        say(f"{name}: " + (f"preset {args.preset}, " if args.preset else "")
+            + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
+            f"{config.neighbours}/{config.update}, {config.precision} on {config.device}{options}")
         result = run_scene(scene, config)
     except SimulationDiverged as e:
         if e.partial is not None:
