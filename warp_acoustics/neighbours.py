@@ -188,12 +188,15 @@ class NeighbourBand:
             ``column_major``: m_j ∂W_ij/∂x_i for j = first[i] + k, kg/m^2 (1D).
         width: band width (the widest neighbour run, self included).
         column_major: layout flag (see equations.make_band_kernels).
+        counts: neighbours of each particle (host int array, shape (N,)); since
+            a particle's neighbours fill its run, this is the run length - 1.
     """
 
     first: wp.array
     m_dwdx: wp.array
     width: int
     column_major: bool
+    counts: np.ndarray
 
     def nbytes(self) -> int:
         """Device memory held by the band, bytes."""
@@ -201,68 +204,128 @@ class NeighbourBand:
 
 
 @wp.kernel
-def _band_extent(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
-                 span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
+def _band_extent_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+                      lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
     i = wp.tid()
-    start = offsets[i]
-    end = offsets[i + 1]
-    lo = i
-    hi = i
-    if end > start:  # rows are sorted ascending
-        lo = wp.min(lo, nbr[start])
-        hi = wp.max(hi, nbr[end - 1])
-    span[i] = hi - lo + 1
-    has_self = int(0)
-    if lo < i and i < hi:
-        has_self = 1
-    # a contiguous run lo..hi holds hi - lo + 1 indices, i among them when inside
-    if (end - start) + has_self + int(lo == i or hi == i) != hi - lo + 1:
+    a = int(i)
+    b = int(i)
+    n = int(0)
+    for j in wp.hash_grid_query(grid, points[i], radius):
+        if j != i and wp.abs(x[j] - x[i]) < radius:
+            a = wp.min(a, j)
+            b = wp.max(b, j)
+            n += 1
+    lo[i] = a
+    span[i] = b - a + 1
+    if n != b - a:  # a contiguous run a..b holds b - a indices besides i
         wp.atomic_add(gaps, 0, 1)
 
 
 @wp.kernel
-def _fill_band(offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any),
-               mass: wp.array(dtype=Any), width: int, column_major: int, zero: Any,
-               first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+def _band_extent_allpairs(x: wp.array(dtype=Any), radius: Any,
+                          lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32),
+                          gaps: wp.array(dtype=wp.int32)):
     i = wp.tid()
-    n = offsets.shape[0] - 1
-    start = offsets[i]
-    end = offsets[i + 1]
-    lo = i
-    if end > start:
-        lo = wp.min(lo, nbr[start])
-    f = wp.max(0, wp.min(lo, n - width))
+    a = int(i)
+    b = int(i)
+    n = int(0)
+    for j in range(x.shape[0]):
+        if j != i and wp.abs(x[j] - x[i]) < radius:
+            a = wp.min(a, j)
+            b = wp.max(b, j)
+            n += 1
+    lo[i] = a
+    span[i] = b - a + 1
+    if n != b - a:
+        wp.atomic_add(gaps, 0, 1)
+
+
+@wp.func
+def _band_start(i: int, lo: wp.array(dtype=wp.int32), width: int, n: int, column_major: int, zero: Any,
+                first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+    f = wp.max(0, wp.min(lo[i], n - width))
     first[i] = f
     for k in range(width):
         if column_major != 0:
             band[k, i] = zero
         else:
             band[i, k] = zero
-    for e in range(start, end):
-        j = nbr[e]
-        w = type(zero)(mass[j] * dwdx[e])  # geometry may be float64, the band float32
-        if column_major != 0:
-            band[j - f, i] = w
-        else:
-            band[i, j - f] = w
+    return f
 
 
-def build_band(nl: NeighbourList, mass: wp.array, scalar, device, column_major: bool) -> NeighbourBand:
-    """Pack a :class:`NeighbourList` of particles sorted by x into a :class:`NeighbourBand`.
+@wp.func
+def _band_put(i: int, j: int, f: int, w: Any, column_major: int, band: wp.array2d(dtype=Any)):
+    if column_major != 0:
+        band[j - f, i] = w
+    else:
+        band[i, j - f] = w
 
-    Raises ValueError if some row is not a contiguous run of indices (the
-    particles were not sorted by x).
+
+@wp.kernel
+def _fill_band_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                    lo: wp.array(dtype=wp.int32), width: int, column_major: int, zero: Any,
+                    first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+    i = wp.tid()
+    f = _band_start(i, lo, width, x.shape[0], column_major, zero, first, band)
+    for j in wp.hash_grid_query(grid, points[i], radius):
+        if j != i and wp.abs(x[j] - x[i]) < radius:
+            # geometry may be float64 and the band float32
+            w = type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
+            _band_put(i, j, f, w, column_major, band)
+
+
+@wp.kernel
+def _fill_band_allpairs(x: wp.array(dtype=Any), radius: Any,
+                        kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                        lo: wp.array(dtype=wp.int32), width: int, column_major: int, zero: Any,
+                        first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+    i = wp.tid()
+    f = _band_start(i, lo, width, x.shape[0], column_major, zero, first, band)
+    for j in range(x.shape[0]):
+        if j != i and wp.abs(x[j] - x[i]) < radius:
+            w = type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
+            _band_put(i, j, f, w, column_major, band)
+
+
+def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float, grad_scale: float,
+               mass: wp.array, search: str, geometry_scalar, band_scalar, device, column_major: bool,
+               grid=None) -> NeighbourBand:
+    """Search once and store the neighbours of particles sorted by x as a :class:`NeighbourBand`.
+
+    Args:
+        x, points: positions as scalars and as vec3 (y = z = 0), m, in ``geometry_scalar``.
+        radius: kernel support, m.  kind: kernel id.  h: smoothing length, m.
+        grad_scale: sigma_1 / h^2, 1/m^2.  mass: m_j, kg, in ``geometry_scalar``.
+        search: ``"hashgrid"`` or ``"allpairs"``.
+        band_scalar: precision of the stored weights (the run's).
+        grid: an already built hash grid to reuse (optional).
+
+    Raises ValueError if a neighbour set is not a contiguous run of indices
+    (the particles were not sorted by x).
     """
-    n = nl.offsets.shape[0] - 1
-    span = wp.zeros(n, dtype=wp.int32, device=device)
+    n = x.shape[0]
+    g = geometry_scalar
+    r = g(radius)
+    lo = wp.empty(n, dtype=wp.int32, device=device)
+    span = wp.empty(n, dtype=wp.int32, device=device)
     gaps = wp.zeros(1, dtype=wp.int32, device=device)
-    wp.launch(_band_extent, n, inputs=[nl.offsets, nl.nbr], outputs=[span, gaps], device=device)
+    if search == "hashgrid":
+        if grid is None:
+            grid = make_hash_grid(points, radius, g, device)
+        head = [wp.uint64(grid.id), points, x, r]
+        wp.launch(_band_extent_grid, n, inputs=head, outputs=[lo, span, gaps], device=device)
+    else:
+        head = [x, r]
+        wp.launch(_band_extent_allpairs, n, inputs=head, outputs=[lo, span, gaps], device=device)
     if int(gaps.numpy()[0]):
-        raise ValueError("neighbour rows are not contiguous: particles must be sorted by x")
-    width = min(max(1, int(span.numpy().max(initial=1))), n)
+        raise ValueError("neighbour sets are not contiguous runs of indices: particles must be sorted by x")
+    counts = span.numpy() - 1
+    width = min(max(1, int(counts.max(initial=0)) + 1), n)
     shape = (width, n) if column_major else (n, width)
     first = wp.empty(n, dtype=wp.int32, device=device)
-    band = wp.empty(shape, dtype=scalar, device=device)
-    wp.launch(_fill_band, n, inputs=[nl.offsets, nl.nbr, nl.dwdx, mass, width, int(column_major), scalar(0.0)],
-              outputs=[first, band], device=device)
-    return NeighbourBand(first, band, width, column_major)
+    band = wp.empty(shape, dtype=band_scalar, device=device)
+    kernel = _fill_band_grid if search == "hashgrid" else _fill_band_allpairs
+    wp.launch(kernel, n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, lo, width, int(column_major),
+                                        band_scalar(0.0)], outputs=[first, band], device=device)
+    return NeighbourBand(first, band, width, column_major, counts)

@@ -234,13 +234,12 @@ class Simulation:
         self.grid, self._points, self._mass = None, None, None
         self._neighbours = None
         if config.update == "once":
-            nl = build_neighbour_list(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale,
-                                      config.neighbours, g, dev, grid=grid)
-            self.neighbour_counts = nl.counts()
+            self.band = build_band(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale, mass,
+                                   config.neighbours, g, s, dev, column_major=dev.is_cuda, grid=grid)
+            self.neighbour_counts = self.band.counts
             if self.neighbour_counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
-            self.band = build_band(nl, mass, s, dev, column_major=dev.is_cuda)
-            del nl, grid, points, mass  # nothing but the band is needed to step
+            del grid, points, mass  # nothing but the band is needed to step
         else:
             self.neighbour_counts = None
             self.grid, self._points, self._mass = grid, points, mass
