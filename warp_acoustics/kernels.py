@@ -129,7 +129,7 @@ KERNELS: Dict[str, SmoothingKernel] = {
         SmoothingKernel("cubic", CUBIC, 2.0, {1: 2.0 / 3.0, 2: 10.0 / (7.0 * math.pi), 3: 1.0 / math.pi},
                         _cubic, _dcubic),
         SmoothingKernel("quintic", QUINTIC, 3.0,
-                        {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 3.0 / (359.0 * math.pi)},
+                        {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 1.0 / (120.0 * math.pi)},
                         _quintic, _dquintic),
         SmoothingKernel("wendland_c2", WENDLAND_C2, 2.0,
                         {1: 5.0 / 8.0, 2: 7.0 / (4.0 * math.pi), 3: 21.0 / (16.0 * math.pi)}, _wc2, _dwc2),
@@ -186,4 +186,5 @@ def dshape_dq(kind: int, dim: int, q: Any):
     # Wendland C4
     if dim == 1:
         return type(q)(-3.5) * q * (two * q + one) * a * a * a * a
-    return type(q)(-7.0 / 3.0) * q * (type(q)(5.0) * q + two) * a * a * a * a * a
+    # -7/3 divided in the run's precision: Warp folds a literal -7.0 / 3.0 in float32
+    return type(q)(-7.0) / three * q * (type(q)(5.0) * q + two) * a * a * a * a * a
