@@ -1,0 +1,150 @@
+"""Neighbour search: the hash-grid and all-pairs searches find the same, correct sets.
+
+The yardstick is an independent NumPy search (warp_acoustics.reference.neighbour_pairs)
+and, for float32, the same distance test evaluated with NumPy in float32. Lists are
+taken from the public ``Simulation(...).neighbours``.
+"""
+
+import numpy as np
+import pytest
+
+from scenarios import one_way
+from warp_acoustics import KERNELS, Medium, Simulation, SolverConfig, lattice
+from warp_acoustics.reference import kernel_gradient, neighbour_pairs
+
+
+def neighbour_list(particles, dx, search, h_ratio=2.0, kernel="cubic", precision="float64"):
+    cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, neighbours=search, update="once",
+                       precision=precision)
+    sim = Simulation(particles, Medium(), cfg)
+    nl = sim.neighbours
+    return sim, nl.offsets.numpy(), nl.nbr.numpy(), nl.dwdx.numpy()
+
+
+def pair_arrays(offsets, nbr):
+    return np.repeat(np.arange(offsets.size - 1), np.diff(offsets)), nbr.astype(np.int64)
+
+
+def pair_set(i, j):
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def float32_pairs(x, radius):
+    """Pairs passing |x_i - x_j| < radius evaluated entirely in float32 (what the device does)."""
+    x32 = np.asarray(x, dtype=np.float32)
+    d = np.abs(x32[:, None] - x32[None, :])
+    hit = (d < np.float32(radius)) & ~np.eye(x32.size, dtype=bool)
+    return pair_set(*np.nonzero(hit))
+
+
+def assert_searches_identical(particles, dx, **kw):
+    """hashgrid and allpairs lists agree bit for bit (offsets, order, ∂W/∂x); returns one of them."""
+    sim, off_g, nbr_g, dw_g = neighbour_list(particles, dx, "hashgrid", **kw)
+    _, off_a, nbr_a, dw_a = neighbour_list(particles, dx, "allpairs", **kw)
+    np.testing.assert_array_equal(off_g, off_a)
+    np.testing.assert_array_equal(nbr_g, nbr_a)
+    np.testing.assert_array_equal(dw_g, dw_a)
+    return sim, off_g, nbr_g, dw_g
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.3])
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+@pytest.mark.parametrize("kernel", ["cubic", "quintic"])
+def test_searches_agree_and_are_exact(kernel, h_ratio, jitter):
+    """Both searches = the exact float64 set, rows ascending in j, ∂W/∂x as computed by NumPy."""
+    dx = 0.1
+    p = lattice(-2.0, 3.0, dx, jitter=jitter, seed=7)
+    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, kernel=kernel)
+    i, j = pair_arrays(off, nbr)
+    ri, rj = neighbour_pairs(p.x, sim.radius)
+    np.testing.assert_array_equal(i, ri)
+    np.testing.assert_array_equal(j, rj)  # same order: sorted by i, then j
+    k = KERNELS[kernel]
+    h = h_ratio * dx
+    expected = kernel_gradient(p.x, ri, rj, k, h)
+    np.testing.assert_allclose(dw, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected)))
+    if jitter == 0.0:
+        # interior particles see every m dx < support h on each side: m = 1 .. ceil(support h/dx) - 1
+        per_side = int(np.ceil(k.support * h_ratio)) - 1
+        counts = np.diff(off)
+        interior = (p.x > p.x[0] + k.support * h) & (p.x < p.x[-1] - k.support * h)
+        assert np.all(counts[interior] == 2 * per_side)
+
+
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+def test_far_from_origin_float64_is_exact(h_ratio):
+    """Near x = 150 m with dx = 1 mm the float64 searches still equal the exact set."""
+    dx = 1e-3
+    for jitter in (0.0, 0.3):
+        p = lattice(150.0, 150.2, dx, jitter=jitter, seed=3)
+        sim, off, nbr, _ = assert_searches_identical(p, dx, h_ratio=h_ratio)
+        i, j = pair_arrays(off, nbr)
+        assert pair_set(i, j) == pair_set(*neighbour_pairs(p.x, sim.radius))
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.3])
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+def test_far_from_origin_float32(h_ratio, jitter):
+    """What float32 does near x = 150 m with dx = 1 mm, measured and asserted as it is.
+
+    At 150 m a float32 position has an ulp of 2^-16 m = 15 µm, 1.5 % of dx. Both searches
+    still agree bit for bit, and each returns exactly the pairs that pass the distance
+    test in float32 arithmetic on the rounded positions: the searches lose nothing. But
+    this set is not the float64 one: a pair whose true distance lies within about one
+    ulp of the cutoff R = support h can fall on either side. On the regular lattice at
+    h/dx = 2 the cutoff 4 dx coincides with a lattice distance, and float32 gains 338
+    such pairs at nominal distance 4 dx (1532 pairs instead of 1194; none lost); at
+    h/dx = 1.3 no lattice distance is near 2.6 dx and the sets are identical; the
+    jittered lattice gains a couple of pairs. Every pair that differs is within
+    ulp(x) + ulp(R) of the cutoff, where ∂W/∂x is nearly zero, so the physics barely
+    notices; the assertions below bound that.
+    """
+    dx, x0 = 1e-3, 150.0
+    p = lattice(x0, x0 + 0.2, dx, jitter=jitter, seed=3)
+    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, precision="float32")
+    i, j = pair_arrays(off, nbr)
+    got = pair_set(i, j)
+    assert got == float32_pairs(p.x, sim.radius)
+
+    exact = pair_set(*neighbour_pairs(p.x, sim.radius))
+    differ = got ^ exact
+    ulp = float(np.spacing(np.float32(p.x.max())))
+    slack = ulp + float(np.spacing(np.float32(sim.radius)))
+    for a, b in differ:
+        assert abs(abs(p.x[a] - p.x[b]) - sim.radius) <= slack
+    # the differing pairs carry at most |∂W/∂x| at distance R - slack
+    k, h = KERNELS["cubic"], h_ratio * dx
+    bound = abs(float(k.dw_dr(sim.radius - slack, h)))
+    gained = [n for n, (a, b) in enumerate(zip(i, j)) if (a, b) not in exact]
+    assert np.all(np.abs(dw[gained]) <= bound * 1.001)
+    assert bound < 1e-3 * np.max(np.abs(dw))
+
+    if jitter == 0.0 and h_ratio == 2.0:
+        assert len(got - exact) > 0 and len(exact - got) == 0  # float32 gains pairs at 4 dx
+        lattice_d = np.abs(p.x[[a for a, _ in differ]] - p.x[[b for _, b in differ]]) / dx
+        np.testing.assert_allclose(lattice_d, 4.0, atol=1e-9)
+    if jitter == 0.0 and h_ratio == 1.3:
+        assert got == exact
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+@pytest.mark.parametrize("update", ["once", "every_step"])
+def test_searches_give_bit_identical_runs(update, precision):
+    """A short one-way run gives bit-identical δρ, p and u with either search.
+
+    With update = 'once' the rows are sorted by j; with 'every_step' the hash grid
+    visits cells in increasing x and so, on ascending positions, the same j order as
+    all-pairs; the sums are then performed in the same order.
+    """
+    sc = one_way.scene(t_end=0.05)
+    snaps = {}
+    for search in ("hashgrid", "allpairs"):
+        cfg = SolverConfig(dx=0.5, h_ratio=1.3, neighbours=search, update=update, precision=precision)
+        p = lattice(sc.x_min, sc.x_max, cfg.dx, sc.zones)
+        snaps[search] = Simulation(p, sc.medium, cfg).run(sc.t_end)
+    a, b = snaps["hashgrid"], snaps["allpairs"]
+    assert a.step == b.step > 10
+    assert np.max(np.abs(a.p)) > 1.0  # the wave has entered: not a trivially equal pair of zeros
+    np.testing.assert_array_equal(a.drho, b.drho)
+    np.testing.assert_array_equal(a.p, b.p)
+    np.testing.assert_array_equal(a.u, b.u)
