@@ -1,0 +1,78 @@
+"""The Warp solver against the independent NumPy reference of the same scheme.
+
+warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
+driving from the written equations, with its own search, gradient and sums. In
+float64 the two must agree to round-off after hundreds of steps; any difference in
+an equation, a sign, a factor (ρ0 + δρ), a time level of the driven wave or the
+velocity synchronisation shows up at the 1e-4 level or above (the nonlinear factors
+alone are δρ/ρ0 ~ 4e-4 at the paper's 50 Pa).
+"""
+
+import numpy as np
+import pytest
+
+from scenarios import one_way
+from warp_acoustics import Simulation, SolverConfig, lattice
+from warp_acoustics.reference import run_reference
+
+DX = 0.5          # coarse: 181 particles
+T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0
+
+
+def compare(scene, cfg, jitter=0.0, seed=0):
+    """(Warp snapshot, reference (x, δρ, p, u), scales (δρ, p, u)) for one run."""
+    p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones, jitter=jitter, seed=seed)
+    sim = Simulation(p, scene.medium, cfg)
+    snap = sim.run(scene.t_end)
+    ref = run_reference(p, scene.medium, cfg, scene.t_end)
+    a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
+    assert snap.step == sim.n_steps >= 200
+    # the wave must have travelled well into the domain, or agreement proves little
+    front = c0 * scene.t_end
+    assert np.max(np.abs(snap.p[(snap.x > 0.25 * front) & (snap.x < 0.75 * front)])) > 0.25 * a
+    return snap, ref, (a / c0**2, a, a / (rho0 * c0))
+
+
+def assert_close(snap, ref, scales, rel):
+    x, drho, p, u = ref
+    np.testing.assert_array_equal(snap.x, x)
+    for name, got, want, scale in (("drho", snap.drho, drho, scales[0]), ("p", snap.p, p, scales[1]),
+                                   ("u", snap.u, u, scales[2])):
+        err = np.max(np.abs(got - want)) / scale
+        assert err <= rel, f"{name}: max |warp - reference| = {err:.3e} of its amplitude > {rel:g}"
+
+
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+@pytest.mark.parametrize("kernel", ["cubic", "quintic", "wendland_c2", "wendland_c4"])
+def test_float64_matches_reference(kernel, h_ratio):
+    """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (measured ~3e-15)."""
+    cfg = SolverConfig(dx=DX, h_ratio=h_ratio, kernel=kernel)
+    assert_close(*compare(one_way.scene(t_end=T_END), cfg), rel=1e-10)
+
+
+def test_float64_matches_reference_other_medium_and_jitter():
+    """A strong wave in another medium (δρ/ρ0 = 4 %) on a jittered lattice (unequal masses)."""
+    scene = one_way.scene(amplitude=500.0, omega=20.0, c0=100.0, rho0=1.25, t_end=0.7, length=80.0)
+    cfg = SolverConfig(dx=DX, h_ratio=1.3, kernel="cubic")
+    assert_close(*compare(scene, cfg, jitter=0.3, seed=5), rel=1e-10)
+
+
+@pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
+def test_float64_every_step_matches_reference(search):
+    """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
+    cfg = SolverConfig(dx=DX, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step")
+    assert_close(*compare(one_way.scene(t_end=T_END), cfg, jitter=0.2, seed=1), rel=1e-10)
+
+
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+@pytest.mark.parametrize("kernel", ["cubic", "wendland_c2"])
+def test_float32_matches_reference(kernel, h_ratio):
+    """float32 Warp vs the float64 reference: within n_steps * eps32 of the amplitude.
+
+    Round-off of a few float32 epsilons per step, accumulating at worst linearly over
+    the 200-300 steps, bounds the difference by about 3e-5; measured 1-2e-6.
+    """
+    cfg = SolverConfig(dx=DX, h_ratio=h_ratio, kernel=kernel, precision="float32")
+    snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
+    rel = snap.step * float(np.finfo(np.float32).eps)
+    assert_close(snap, ref, scales, rel=rel)
