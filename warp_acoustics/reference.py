@@ -110,6 +110,9 @@ class ReferenceScheme:
         self.mass = self.rho0 * np.asarray(particles.volume, dtype=np.float64)   # m_j = ρ0 V_j
         self.zone_of = np.asarray(particles.zone_of)
         self.free = self.zone_of < 0
+        # r < support h exactly as written; a pair at r = support h (a lattice distance when
+        # support h / dx is whole) may fall either side by round-off, but there dW/dr = 0
+        # up to (round-off)^2, so it adds nothing to the sums.
         i, j = neighbour_pairs(self.x, self.kernel.radius(self.h))
         # driven particles' rates are never used: keep only the pairs of free particles i
         keep = self.free[i]
