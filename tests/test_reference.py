@@ -76,3 +76,19 @@ def test_float32_matches_reference(kernel, h_ratio):
     snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
     rel = snap.step * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
+
+
+def test_reference_is_independent_of_the_solver_code():
+    """The yardstick must not share the code it checks: no import of equations, neighbours, solver."""
+    import ast
+
+    import warp_acoustics.reference as ref
+
+    tree = ast.parse(open(ref.__file__).read())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            names |= {node.module or ""} | {a.name for a in node.names}
+    assert not {n.split(".")[-1] for n in names} & {"equations", "neighbours", "solver", "warp"}
