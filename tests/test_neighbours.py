@@ -84,47 +84,33 @@ def test_far_from_origin_float64_is_exact(h_ratio):
 
 @pytest.mark.parametrize("jitter", [0.0, 0.3])
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
-def test_far_from_origin_float32(h_ratio, jitter):
-    """What float32 does near x = 150 m with dx = 1 mm, measured and asserted as it is.
+def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
+    """A float32 run near x = 150 m with dx = 1 mm still gets the exact float64 neighbours.
 
-    At 150 m a float32 position has an ulp of 2^-16 m = 15 µm, 1.5 % of dx. Both searches
-    still agree bit for bit, and each returns exactly the pairs that pass the distance
-    test in float32 arithmetic on the rounded positions: the searches lose nothing. But
-    this set is not the float64 one: a pair whose true distance lies within about one
-    ulp of the cutoff R = support h can fall on either side. On the regular lattice at
-    h/dx = 2 the cutoff 4 dx coincides with a lattice distance, and float32 gains 338
-    such pairs at nominal distance 4 dx (1532 pairs instead of 1194; none lost); at
-    h/dx = 1.3 no lattice distance is near 2.6 dx and the sets are identical; the
-    jittered lattice gains a couple of pairs. Every pair that differs is within
-    ulp(x) + ulp(R) of the cutoff, where ∂W/∂x is nearly zero, so the physics barely
-    notices; the assertions below bound that.
+    At 150 m a float32 position has an ulp of 2^-16 m = 15 µm, 1.5 % of dx: a float32
+    distance test there gains or loses pairs within an ulp of the cutoff (on the regular
+    lattice at h/dx = 2 the cutoff 4 dx is a lattice distance, and a float32 test gains
+    hundreds of pairs — checked below with NumPy so the premise is real). The fast path
+    therefore searches and computes its weights in float64 whatever the run's precision,
+    and only stores the weights in float32: the set must equal the float64 one and the
+    stored weights must be the float64 weights rounded once.
     """
     dx, x0 = 1e-3, 150.0
     p = lattice(x0, x0 + 0.2, dx, jitter=jitter, seed=3)
     sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, precision="float32")
     i, j = pair_arrays(off, nbr)
-    got = pair_set(i, j)
-    assert got == float32_pairs(p.x, sim.radius)
-
     exact = pair_set(*neighbour_pairs(p.x, sim.radius))
-    differ = got ^ exact
-    ulp = float(np.spacing(np.float32(p.x.max())))
-    slack = ulp + float(np.spacing(np.float32(sim.radius)))
-    for a, b in differ:
-        assert abs(abs(p.x[a] - p.x[b]) - sim.radius) <= slack
-    # the differing pairs carry at most |∂W/∂x| at distance R - slack
-    k, h = KERNELS["cubic"], h_ratio * dx
-    bound = abs(float(k.dw_dr(sim.radius - slack, h)))
-    gained = [n for n, (a, b) in enumerate(zip(i, j)) if (a, b) not in exact]
-    assert np.all(np.abs(dw[gained]) <= bound * 1.001)
-    assert bound < 1e-3 * np.max(np.abs(dw))
-
+    assert pair_set(i, j) == exact
     if jitter == 0.0 and h_ratio == 2.0:
-        assert len(got - exact) > 0 and len(exact - got) == 0  # float32 gains pairs at 4 dx
-        lattice_d = np.abs(p.x[[a for a, _ in differ]] - p.x[[b for _, b in differ]]) / dx
-        np.testing.assert_allclose(lattice_d, 4.0, atol=1e-9)
-    if jitter == 0.0 and h_ratio == 1.3:
-        assert got == exact
+        # the premise: the same test done in float32 would not give the exact set
+        assert float32_pairs(p.x, KERNELS["cubic"].radius(h_ratio * dx)) != exact
+    # weights stored in the band are m_j dW/dx computed in float64, rounded to float32
+    band = sim.band.m_dwdx.numpy()
+    first = sim.band.first.numpy()
+    assert band.dtype == np.float32
+    mass = p.volume * 1.0  # rho0 = 1
+    expected = (mass[j] * kernel_gradient(p.x, i, j, KERNELS["cubic"], h_ratio * dx)).astype(np.float32)
+    np.testing.assert_array_equal(band[i, j - first[i]], expected)
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])

@@ -153,7 +153,10 @@ def test_cli_writes_results(tmp_path):
         assert key in m, key
     assert m["n_particles"] == x.size == 451  # x = -10, -9.8, ..., 80
     assert m["n_steps"] * m["dt"] == pytest.approx(T_END, rel=1e-12)
-    assert m["dt"] <= 0.5 * 2.0 * 0.2 / C0 * (1 + 1e-12)  # cfl 0.5, h = 2 dx
+    cfl = m["config"]["cfl"]
+    assert 0 < cfl <= 1.93  # the default lies inside the cubic spline's stability limit at h = 2 dx
+    assert m["dt"] <= cfl * 2.0 * 0.2 / C0 * (1 + 1e-12)  # h = 2 dx
+    assert m["dt"] > 0.5 * cfl * 2.0 * 0.2 / C0  # shortened only to hit t_end
     assert m["config"]["dx"] == 0.2 and m["device"] == "cpu"
     assert {"warp", "numpy", "python"} <= set(m["versions"])
     assert m["wall_time_s"] > 0 and m["particle_steps_per_s"] > 0

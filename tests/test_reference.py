@@ -16,7 +16,8 @@ from warp_acoustics import Simulation, SolverConfig, lattice
 from warp_acoustics.reference import run_reference
 
 DX = 0.5          # coarse: 181 particles
-T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0
+T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0 with
+CFL = 0.5         # this CFL (not the default): many steps test the loop harder
 
 
 def compare(scene, cfg, jitter=0.0, seed=0):
@@ -46,21 +47,21 @@ def assert_close(snap, ref, scales, rel):
 @pytest.mark.parametrize("kernel", ["cubic", "quintic", "wendland_c2", "wendland_c4"])
 def test_float64_matches_reference(kernel, h_ratio):
     """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (measured ~3e-15)."""
-    cfg = SolverConfig(dx=DX, h_ratio=h_ratio, kernel=kernel)
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel)
     assert_close(*compare(one_way.scene(t_end=T_END), cfg), rel=1e-10)
 
 
 def test_float64_matches_reference_other_medium_and_jitter():
     """A strong wave in another medium (δρ/ρ0 = 4 %) on a jittered lattice (unequal masses)."""
     scene = one_way.scene(amplitude=500.0, omega=20.0, c0=100.0, rho0=1.25, t_end=0.7, length=80.0)
-    cfg = SolverConfig(dx=DX, h_ratio=1.3, kernel="cubic")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic")
     assert_close(*compare(scene, cfg, jitter=0.3, seed=5), rel=1e-10)
 
 
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
 def test_float64_every_step_matches_reference(search):
     """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
-    cfg = SolverConfig(dx=DX, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step")
     assert_close(*compare(one_way.scene(t_end=T_END), cfg, jitter=0.2, seed=1), rel=1e-10)
 
 
@@ -72,7 +73,7 @@ def test_float32_matches_reference(kernel, h_ratio):
     Round-off of a few float32 epsilons per step, accumulating at worst linearly over
     the 200-300 steps, bounds the difference by about 3e-5; measured 1-2e-6.
     """
-    cfg = SolverConfig(dx=DX, h_ratio=h_ratio, kernel=kernel, precision="float32")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32")
     snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
     rel = snap.step * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
