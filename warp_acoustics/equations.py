@@ -76,10 +76,9 @@ def momentum_eq5(pr_i: Any, pr_j: Any, m_dwdx_ij: Any):
 
 
 @wp.func
-def pressure_over_rho2(drho: Any, rho0: Any, c0: Any):
-    """p / ρ^2 with p from eq. (6) and ρ = ρ0 + δρ, the per-particle factor of eq. (5)."""
-    rho = rho0 + drho
-    return state_eq6(drho, c0) / (rho * rho)
+def pressure_over_rho2(drho: Any, inv_rho: Any, c0: Any):
+    """p / ρ^2 with p from eq. (6), given 1/ρ = 1/(ρ0 + δρ): the per-particle factor of eq. (5)."""
+    return state_eq6(drho, c0) * inv_rho * inv_rho
 
 
 @wp.func
@@ -117,9 +116,10 @@ def driven_velocity(zones: wp.array2d(dtype=wp.float64), z: int, x: wp.float64, 
 @wp.func
 def store_density(i: int, drho: Any, rho0: Any, c0: Any, drho_out: wp.array(dtype=Any),
                   inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    inv_rho = type(drho)(1.0) / (rho0 + drho)  # the only division per particle and step
     drho_out[i] = drho
-    inv_rho_out[i] = type(drho)(1.0) / (rho0 + drho)
-    pr_out[i] = pressure_over_rho2(drho, rho0, c0)
+    inv_rho_out[i] = inv_rho
+    pr_out[i] = pressure_over_rho2(drho, inv_rho, c0)
 
 
 @wp.kernel
