@@ -119,6 +119,19 @@ def _fill_allpairs(x: wp.array(dtype=Any), radius: Any, offsets: wp.array(dtype=
     _fill_gradients(i, offsets[i], k, nbr, x, kind, inv_h, grad_scale, dwdx)
 
 
+@wp.kernel
+def _to_points(x: wp.array(dtype=Any), points: wp.array(dtype=Any)):
+    i = wp.tid()
+    points[i] = type(points[0])(x[i], type(x[i])(0.0), type(x[i])(0.0))
+
+
+def points_from_x(x: wp.array, scalar, device) -> wp.array:
+    """The 1D positions ``x`` as vec3 points (y = z = 0) for the hash grid, made on the device."""
+    points = wp.empty(x.shape[0], dtype=wp.types.vector(3, scalar), device=device)
+    wp.launch(_to_points, x.shape[0], inputs=[x], outputs=[points], device=device)
+    return points
+
+
 def make_hash_grid(points: wp.array, radius: float, scalar, device) -> wp.HashGrid:
     """A HashGrid over ``points`` (vec3 of the run's precision) with cells of size ``radius``.
 

@@ -42,7 +42,7 @@ from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
 from .kernels import get_kernel
-from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid
+from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, points_from_x
 from .particles import Particles
 from .sources import zone_table
 from .stability import max_stable_cfl
@@ -151,7 +151,7 @@ class Snapshot:
     Attributes:
         step: step index n.
         t: time t^n, s.
-        x: positions, m, shape (N,).
+        x: positions, m, shape (N,) (the particle set's own array: do not modify).
         drho: δρ, kg/m^3, shape (N,).
         p: pressure, Pa, shape (N,).
         u: velocity at t^n, m/s, shape (N,).
@@ -225,11 +225,9 @@ class Simulation:
         self._grad_scale = self.kernel.norm(1) / self.h**2
 
         t0 = time.perf_counter()
-        pts = np.zeros((p.n, 3))
-        pts[:, 0] = p.x
-        points = wp.array(pts, dtype=wp.types.vector(3, g), device=dev)
-        mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
         x_geom = self._x64 if g == wp.float64 else self._x
+        points = points_from_x(x_geom, g, dev)
+        mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
         grid = make_hash_grid(points, self.radius, g, dev) if config.neighbours == "hashgrid" else None
         self.grid, self._points, self._mass = None, None, None
         self._neighbours = None
@@ -273,9 +271,7 @@ class Simulation:
             return None
         if self._neighbours is None:
             p, dev = self.particles, self.device
-            pts = np.zeros((p.n, 3))
-            pts[:, 0] = p.x
-            points = wp.array(pts, dtype=wp.vec3d, device=dev)
+            points = points_from_x(self._x64, wp.float64, dev)
             self._neighbours = build_neighbour_list(self._x64, points, self.radius, self.kernel.kind, self.h,
                                                     self._grad_scale, self.config.neighbours, wp.float64, dev)
         return self._neighbours
@@ -392,7 +388,7 @@ class Simulation:
                           self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
         step = int(self._clock.numpy()[0])
         drho = self._drho[self._cur].numpy().astype(np.float64)
-        return Snapshot(step, step * dt, self.particles.x.copy(), drho, self.medium.c0**2 * drho,
+        return Snapshot(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho,
                         self._u_sync.numpy().astype(np.float64))
 
     def energy(self, dt) -> tuple:
