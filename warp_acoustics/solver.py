@@ -239,7 +239,7 @@ class Simulation:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
             del grid, points, mass  # nothing but the band is needed to step
         else:
-            self.neighbour_counts = None
+            self.band, self.neighbour_counts = None, None
             self.grid, self._points, self._mass = grid, points, mass
         wp.synchronize_device(dev)
         self.neighbour_time_s = time.perf_counter() - t0
@@ -281,7 +281,7 @@ class Simulation:
         arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
         arrays += [a for v in vars(self).values() if isinstance(v, list) for a in v if isinstance(a, wp.array)]
         total = sum(a.capacity for a in {id(a): a for a in arrays}.values())
-        if getattr(self, "band", None) is not None and self.config.update == "once":
+        if self.band is not None:
             total += self.band.nbytes()
         return total
 
