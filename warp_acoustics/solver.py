@@ -43,7 +43,7 @@ from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
 from .kernels import get_kernel
-from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid
+from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, points_from_x
 from .particles import Particles
 from .sources import zone_table
 from .stability import max_stable_cfl
@@ -172,7 +172,7 @@ class Snapshot:
     Attributes:
         step: step index n.
         t: time t^n, s.
-        x: positions, m, shape (N,).
+        x: positions, m, shape (N,) (the particle set's own array: do not modify).
         drho: δρ, kg/m^3, shape (N,).
         p: pressure, Pa, shape (N,).
         u: velocity at t^n, m/s, shape (N,).
@@ -246,25 +246,24 @@ class Simulation:
         self._grad_scale = self.kernel.norm(1) / self.h**2
 
         t0 = time.perf_counter()
-        pts = np.zeros((p.n, 3))
-        pts[:, 0] = p.x
-        points = wp.array(pts, dtype=wp.types.vector(3, g), device=dev)
-        mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
         x_geom = self._x64 if g == wp.float64 else self._x
+        points = points_from_x(x_geom, g, dev)
+        mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
         grid = make_hash_grid(points, self.radius, g, dev) if config.neighbours == "hashgrid" else None
         self.grid, self._points, self._mass = None, None, None
         self._neighbours = None
         if config.update == "once":
-            nl = build_neighbour_list(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale,
-                                      config.neighbours, g, dev, grid=grid)
-            self.neighbour_counts = nl.counts()
+            self.band = build_band(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale, mass,
+                                   config.neighbours, g, s, dev, column_major=dev.is_cuda, grid=grid)
+            self.neighbour_counts = self.band.counts
             if self.neighbour_counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
-            self.band = build_band(nl, mass, s, dev, column_major=dev.is_cuda)
-            self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(self, nl)
-            del nl, grid, points, mass  # nothing but the band is needed to step
+            del grid, points, mass  # nothing but the band is needed to step
+            # the options need the float64 neighbour list once, for their weights
+            self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(self, self.neighbours)
+            self._neighbours = None
         else:
-            self.neighbour_counts = None
+            self.band, self.neighbour_counts = None, None
             self._options = None
             self.grid, self._points, self._mass = grid, points, mass
         wp.synchronize_device(dev)
@@ -297,9 +296,7 @@ class Simulation:
             return None
         if self._neighbours is None:
             p, dev = self.particles, self.device
-            pts = np.zeros((p.n, 3))
-            pts[:, 0] = p.x
-            points = wp.array(pts, dtype=wp.vec3d, device=dev)
+            points = points_from_x(self._x64, wp.float64, dev)
             self._neighbours = build_neighbour_list(self._x64, points, self.radius, self.kernel.kind, self.h,
                                                     self._grad_scale, self.config.neighbours, wp.float64, dev)
         return self._neighbours
@@ -309,7 +306,7 @@ class Simulation:
         arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
         arrays += [a for v in vars(self).values() if isinstance(v, list) for a in v if isinstance(a, wp.array)]
         total = sum(a.capacity for a in {id(a): a for a in arrays}.values())
-        if getattr(self, "band", None) is not None and self.config.update == "once":
+        if self.band is not None:
             total += self.band.nbytes()
         return total
 
@@ -422,7 +419,7 @@ class Simulation:
                           self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
         step = int(self._clock.numpy()[0])
         drho = self._drho[self._cur].numpy().astype(np.float64)
-        return Snapshot(step, step * dt, self.particles.x.copy(), drho, self.medium.c0**2 * drho,
+        return Snapshot(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho,
                         self._u_sync.numpy().astype(np.float64))
 
     def energy(self, dt) -> tuple:
