@@ -197,3 +197,15 @@ def test_options_run_on_the_counter_propagating_scene():
     assert m["status"] == "ok"
     assert max(abs(a) for a in m["amplitude_error_rel_zones"]) < 5e-3
     assert max(abs(p) for p in m["phase_error_rad_zones"]) < 5e-3
+
+
+def test_leading_dispersion_of_the_nearest_neighbour_stencil():
+    """Cubic spline at h = dx: only j = i +- 1 contribute, so the SPH derivative is the central difference,
+    whose symbol sin(k dx)/dx gives c/c0 = 1 - (k dx)^2/6; leapfrog's + CFL^2 (k h)^2/24 cancels it at CFL 2."""
+    d = accuracy.leading_dispersion(get_kernel("cubic"), 1.0)
+    assert d["m1"] == pytest.approx(1.0, abs=1e-12)
+    assert d["beta"] == pytest.approx(1 / 6, rel=1e-5)
+    assert d["cfl_cancel"] == pytest.approx(2.0, rel=1e-5)
+    # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol
+    d = accuracy.leading_dispersion(get_kernel("cubic"), 1.3, "kgc")
+    assert d["m1"] == 1.0 and 0.1 < d["beta"] < 0.25

@@ -168,6 +168,23 @@ def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, correction: str = "n
     return float(min(lim_wave.min(), lim_diff.min()))
 
 
+def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str = "none") -> dict:
+    """Leading-order dispersion of the scheme for long waves, from the lattice symbol.
+
+    The semi-discrete phase speed is c/c0 = m1 (1 - beta (k h)^2 + ...), with
+    m1 = M1 (1 with the correction); leapfrog adds + CFL^2 (k h)^2 / 24, so the
+    fully discrete phase speed error is m1 - 1 - (beta - CFL^2/24)(k h)^2.
+    Returns ``m1``, ``beta`` and ``cfl_cancel`` = sqrt(24 beta), the CFL at which
+    the two (k h)^2 terms cancel (compare with :func:`max_stable_cfl`).
+    """
+    m1 = gradient_moment(kernel, h_ratio)
+    theta = np.array([1e-3, 2e-3])
+    ratio = symbol(kernel, h_ratio, theta) / theta / m1          # 1 - beta (theta h_ratio)^2
+    beta = float((ratio[0] - ratio[1]) / ((theta[1] ** 2 - theta[0] ** 2) * h_ratio**2))
+    return {"m1": 1.0 if correction == "kgc" else m1, "beta": beta,
+            "cfl_cancel": float(np.sqrt(24.0 * beta)) if beta > 0 else float("nan")}
+
+
 def damping_rate(kernel: SmoothingKernel, h_ratio: float, k_dx: float, diffusion: float, dx: float, c0: float,
                  form: str = "antuono") -> float:
     """Amplitude decay rate (1/s) of a resolved wave of wavenumber k: ν |μ(k)| / 2, ν = delta h c0."""
