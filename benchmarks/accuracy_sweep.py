@@ -41,6 +41,11 @@ DX_FULL = (0.8, 0.4, 0.2, 0.1, 0.05, 0.025, 0.0125)
 DX_QUICK = (0.2, 0.1)
 TARGET_RMS, TARGET_FRONT, TARGET_WALL = 1e-3, 1e-2, 1.0
 FAST_RMS = 1e-2
+# Presets are chosen among h >= 1.2 dx: h = dx is the nearest-neighbour stencil (the
+# two-point central difference), the most accurate family on the exact lattice of
+# these scenes but no SPH smoothing at all; 1 % of positional disorder takes its rms
+# error to 0.33 pA, against 0.022 pA at h = 2 dx (docs/accuracy.md).
+PRESET_MIN_H_RATIO = 1.2
 ALLPAIRS_BUDGET = 1.2e10   # skip all-pair points with more than N^2 * steps pair tests (quick: 1e9)
 
 # name: (short label, SolverConfig fields, cfl)
@@ -58,6 +63,8 @@ FAMILIES = {
                                                  formulation="linear"), 1.0),
     "c13_kgc_lin_lim": ("cubic 1.3 KGC linear, CFL near limit",
                         dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear"), ("limit", 0.98)),
+    "c12_kgc_lin_lim": ("cubic 1.2 KGC linear, CFL near limit",
+                        dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear"), ("limit", 0.98)),
     "c13_kgc_lin_lim_f32": ("same, float32", dict(kernel="cubic", h_ratio=1.3, correction="kgc",
                                                   formulation="linear", precision="float32"), ("limit", 0.98)),
     "c13_kgc_lin_lim_diff": ("cubic 1.3 KGC linear + Antuono diffusion 0.05",
@@ -66,7 +73,7 @@ FAMILIES = {
     "c20_lin_lim_molteni": ("cubic 2.0 linear + Molteni diffusion 0.05",
                             dict(kernel="cubic", h_ratio=2.0, formulation="linear", diffusion=0.05,
                                  diffusion_form="molteni"), ("limit", 0.98)),
-    "c10_lin_lim": ("cubic h = dx linear, CFL near limit", dict(kernel="cubic", h_ratio=1.0, formulation="linear"),
+    "c10_lin_lim": ("cubic h = dx linear, CFL near limit (exact lattice only)", dict(kernel="cubic", h_ratio=1.0, formulation="linear"),
                     ("limit", 0.98)),
     "q20_lin_lim": ("quintic 2.0 linear, CFL near limit",
                     dict(kernel="quintic", h_ratio=2.0, formulation="linear"), ("limit", 0.98)),
@@ -215,10 +222,11 @@ def suggest_presets(rows, scene_names) -> dict:
     accurate: among configurations meeting the targets on every scene (rms <= 1e-3,
     front overshoot <= 1e-2, stepping <= 1 s), the lowest worst-scene rms whose
     worst-scene stepping time is at most half the 1 s budget.
+    Both only among h >= PRESET_MIN_H_RATIO dx (see there).
     """
     by_key = {}
     for r in rows:
-        if r["status"] == "ok" and r["implementation"] == "warp":
+        if r["status"] == "ok" and r["implementation"] == "warp" and r["h_ratio"] >= PRESET_MIN_H_RATIO:
             by_key.setdefault(config_key(r), {})[r["scene"]] = r
     summary = []
     for key, per in by_key.items():
@@ -274,6 +282,21 @@ def short(r) -> str:
     return " ".join(bits)
 
 
+def preset_rows(rows) -> dict:
+    """The rows of ``rows`` run with a preset's configuration, by preset name."""
+    from warp_acoustics import presets
+
+    out = {}
+    for name in ("accurate", "fast"):
+        want = presets.solver_config(name)
+        for r in rows:
+            if r["implementation"] == "warp" and all(
+                    r[f] == getattr(want, f) for f in ("dx", "h_ratio", "kernel", "correction", "formulation",
+                                                       "diffusion", "cfl", "precision", "neighbours", "update")):
+                out[name] = r
+    return out
+
+
 def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
     import matplotlib
 
@@ -289,7 +312,7 @@ def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
     style["paper_allpairs"] = dict(color="black", marker="X")
     if REFERENCE_FAMILY[0] in style:
         style[REFERENCE_FAMILY[0]] = dict(color="0.45", marker="P")
-    fig, axes = plt.subplots(2, len(scene_names), figsize=(8.5 * len(scene_names), 11), squeeze=False)
+    fig, axes = plt.subplots(2, len(scene_names), figsize=(8.5 * len(scene_names), 12), squeeze=False)
     for col, scene_name in enumerate(scene_names):
         srows = [r for r in rows if r["scene"] == scene_name and r["status"] == "ok"]
         for row_i, (key, target, ylabel) in enumerate((("rms_error_rel", TARGET_RMS, "rms error / p_ref"),
@@ -307,9 +330,16 @@ def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
                     alpha=0.35, zorder=0, label="Pareto front")
             ax.plot([r["wall_time_s"] for r in front], [r[key] for r in front], "o", ms=9, mfc="none",
                     mec="crimson", mew=1.5, zorder=5)
-            for r in front:
-                ax.annotate(short(r), (r["wall_time_s"], r[key]), fontsize=6, xytext=(4, 3),
-                            textcoords="offset points", color="crimson")
+            last = 0.0
+            for r in front:  # label the relevant part of the front, one label per factor 1.6 in time
+                if r[key] <= 10 * target and r["wall_time_s"] > 1.6 * last:
+                    ax.annotate(short(r), (r["wall_time_s"], r[key]), fontsize=6, xytext=(4, 3),
+                                textcoords="offset points", color="crimson")
+                    last = r["wall_time_s"]
+            for name, pr in preset_rows(srows).items():
+                ax.plot([pr["wall_time_s"]], [pr[key]], "*", color="gold", mec="k", ms=15, zorder=6)
+                ax.annotate(f"preset {name}", (pr["wall_time_s"], pr[key]), fontsize=7, xytext=(-10, -14),
+                            textcoords="offset points", fontweight="bold")
             ax.axhline(target, color="green", ls="--", lw=0.9)
             ax.axvline(TARGET_WALL, color="green", ls="--", lw=0.9)
             ax.set_xscale("log")
@@ -326,10 +356,11 @@ def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
             ax.set_title(f"{scene_name}: {key}", fontsize=10)
             ax.grid(alpha=0.3, which="both")
             if row_i == 0 and col == 0:
-                ax.legend(fontsize=6, loc="lower left", ncol=1)
+                handles, labels = ax.get_legend_handles_labels()
     fig.suptitle("Accuracy vs stepping wall time (each line: one family over dx; red circles: Pareto front; "
-                 "green: targets)" + title_extra, fontsize=11)
-    fig.tight_layout(rect=(0, 0, 1, 0.98))
+                 "green: targets; gold stars: presets)" + title_extra, fontsize=11)
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.09, 1, 0.98))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -341,7 +372,17 @@ def main(argv=None) -> int:
     ap.add_argument("--families", nargs="+", default=None, help=f"subset of: {', '.join(FAMILIES)}")
     ap.add_argument("--figure", default="docs/figures/accuracy_chart.png")
     ap.add_argument("--data", default="docs/data/accuracy_sweep", help="path stem of the .json and .csv files")
+    ap.add_argument("--replot", action="store_true", help="redraw the chart from the JSON file, run nothing")
     args = ap.parse_args(argv)
+    if args.replot:
+        import json
+
+        data = json.loads(Path(args.data).with_suffix(".json").read_text())
+        rows = data["rows"]
+        names = list(dict.fromkeys(r["scene"] for r in rows))
+        chart(rows, names, Path(args.figure), " — quick" if data.get("quick") else "")
+        print(f"redrew {args.figure} from {Path(args.data).with_suffix('.json')}")
+        return 0
     import warp as wp
 
     wp.config.log_level = 30
