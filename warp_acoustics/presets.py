@@ -32,15 +32,17 @@ from typing import Optional
 from .errors import ConfigError
 from .solver import SolverConfig
 
-# From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json): both are the
-# sweep's family "c12_kgc_lin_lim" (cubic spline, h = 1.2 dx, gradient correction,
-# linearised rates, CFL 0.98 of its lattice limit 1.934) at two spacings. Measured
-# (Warp 1.19, CPU device): accurate, dx 0.025 m: rms 3.37e-4 / 2.15e-4 pA, front
-# overshoot 5.6e-3 / 3.9e-3 pA, stepping 0.12 / 0.33 s (one_way / counter_propagating);
-# fast, dx 0.4 m: rms 6.6e-3 / 4.2e-3 pA, stepping 4 / 6 ms.
+# From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
+# (numbers: one_way / counter_propagating):
+# accurate: family "c12_kgc_lin_lim" (cubic spline, h = 1.2 dx, gradient correction, linearised
+#   rates, CFL 0.98 of its lattice limit 1.934) at dx = 0.025 m: rms 3.37e-4 / 2.15e-4 pA,
+#   front overshoot 5.6e-3 / 3.9e-3 pA, stepping 0.12 / 0.31 s;
+# fast: family "c13_kgc_lin_lim" (cubic, h = 1.3 dx, correction, linearised rates, CFL 1.91)
+#   at dx = 0.4 m: rms 7.5e-3 / 4.6e-3 pA, stepping 3.3 / 5.3 ms (at these few milliseconds the
+#   h = 1.2 dx family at dx 0.4 m is within the run-to-run noise: 3.6 / 6.8 ms).
 PRESETS = {
     "accurate": dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear", cfl=1.895, dx=0.025),
-    "fast": dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear", cfl=1.895, dx=0.4),
+    "fast": dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.91, dx=0.4),
     "paper": dict(kernel="cubic", h_ratio=1.3, neighbours="allpairs", update="every_step", cfl=1.0, dx=0.05),
 }
 
