@@ -209,3 +209,20 @@ def test_leading_dispersion_of_the_nearest_neighbour_stencil():
     # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol
     d = accuracy.leading_dispersion(get_kernel("cubic"), 1.3, "kgc")
     assert d["m1"] == 1.0 and 0.1 < d["beta"] < 0.25
+
+
+@pytest.mark.parametrize("scene_module", [one_way, cp])
+@pytest.mark.parametrize("kernel", ["cubic", "quintic", "wendland_c2", "wendland_c4"])
+def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_path):
+    """--kernel K with the correction and linear rates, through the command line: the wave's phase is right."""
+    import json
+
+    from warp_acoustics import cli
+
+    argv = ["--kernel", kernel, "--dx", "0.2", "--correction", "kgc", "--formulation", "linear", "--out",
+            str(tmp_path), "--no-figures", "--quiet"]
+    assert cli.main(scene_module.NAME, "test", scene_module.add_arguments, scene_module.build, argv) == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["config"]["kernel"] == kernel and m["config"]["correction"] == "kgc"
+    assert m["status"] == "ok" and m["rms_error_rel"] < 2e-2
+    assert abs(m["phase_error_rad"]) < 5e-3 and abs(m["amplitude_error_rel"]) < 5e-3
