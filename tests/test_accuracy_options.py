@@ -226,3 +226,16 @@ def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_pat
     assert m["config"]["kernel"] == kernel and m["config"]["correction"] == "kgc"
     assert m["status"] == "ok" and m["rms_error_rel"] < 2e-2
     assert abs(m["phase_error_rad"]) < 5e-3 and abs(m["amplitude_error_rel"]) < 5e-3
+
+
+@pytest.mark.parametrize("cfl", [1.0, 1.5])
+def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl):
+    """The front is a kink (dp/dx jumps by k pA). A long-wave phase speed c0 (1 - b (k h)^2), b = beta - CFL^2/24
+    (beta = 1/6: the M4 spline has variance h^2/3, so W^(k) = 1 - (k h)^2/6; leapfrog adds CFL^2/24), turns
+    it into an Airy profile of width w = (3 b h^2 c0 t)^(1/3) whose error at the front is -Ai'(0) k pA w."""
+    dx = 0.1
+    m = one_way.run(dx=dx, formulation="linear", cfl=cfl).metrics
+    b = 1 / 6 - cfl**2 / 24
+    w = (3 * b * (2 * dx) ** 2 * C0 * T) ** (1 / 3)
+    predicted = 0.258819403792807 * K * w  # relative to pA
+    assert m["front_overshoot_rel"] == pytest.approx(predicted, rel=0.05)
