@@ -365,6 +365,25 @@ def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
     plt.close(fig)
 
 
+def print_tables(rows, scene_names) -> None:
+    """Markdown tables of each scene's Pareto front (rms against stepping time) where rms <= 1e-2."""
+    for scene in scene_names:
+        print(f"\n{scene}: Pareto front of rms error against stepping wall time (points with rms <= 1e-2)\n")
+        print("| configuration | rms | smooth rms | front overshoot | amplitude | phase (rad) | stepping (s) | "
+              "targets met |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in pareto([r for r in rows if r["scene"] == scene], "rms_error_rel"):
+            if r["rms_error_rel"] > FAST_RMS:
+                continue
+            ok = (r["rms_error_rel"] <= TARGET_RMS and r["front_overshoot_rel"] <= TARGET_FRONT
+                  and r["wall_time_s"] <= TARGET_WALL)
+            print(f"| {short(r)} | {r['rms_error_rel']:.2e} | {r['rms_error_rel_smooth']:.2e} | "
+                  f"{r['front_overshoot_rel']:.2e} | {r['amplitude_error_rel']:+.1e} | {r['phase_error_rad']:+.1e} | "
+                  f"{r['wall_time_s']:.3g} | {'yes' if ok else 'no'} |")
+    p = suggest_presets(rows, scene_names)
+    print(f"\npreset rules: fast {p.get('fast')}\n              accurate {p.get('accurate')}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke run: two coarse spacings")
@@ -373,15 +392,20 @@ def main(argv=None) -> int:
     ap.add_argument("--figure", default="docs/figures/accuracy_chart.png")
     ap.add_argument("--data", default="docs/data/accuracy_sweep", help="path stem of the .json and .csv files")
     ap.add_argument("--replot", action="store_true", help="redraw the chart from the JSON file, run nothing")
+    ap.add_argument("--tables", action="store_true",
+                    help="print the Pareto tables (rms <= 1e-2) and the preset rules' choice from the JSON file")
     args = ap.parse_args(argv)
-    if args.replot:
+    if args.replot or args.tables:
         import json
 
         data = json.loads(Path(args.data).with_suffix(".json").read_text())
         rows = data["rows"]
         names = list(dict.fromkeys(r["scene"] for r in rows))
-        chart(rows, names, Path(args.figure), " — quick" if data.get("quick") else "")
-        print(f"redrew {args.figure} from {Path(args.data).with_suffix('.json')}")
+        if args.tables:
+            print_tables(rows, names)
+        if args.replot:
+            chart(rows, names, Path(args.figure), " — quick" if data.get("quick") else "")
+            print(f"redrew {args.figure} from {Path(args.data).with_suffix('.json')}")
         return 0
     import warp as wp
 
