@@ -329,10 +329,35 @@ class Simulation:
 
     # -- state in and out -----------------------------------------------------
 
-    def _start(self, dt):
-        """t = 0: free particles at rest, driven ones on the wave; then u^{1/2}."""
+    def _initial_state(self, initial) -> tuple:
+        """Validate ``initial`` = (δρ0, u0), each of shape (N,) and finite, or None (rest)."""
+        n = self.particles.n
+        if initial is None:
+            return np.zeros(n), np.zeros(n)
+        try:
+            drho0, u0 = initial
+        except (TypeError, ValueError):
+            raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shape (N,)") from None
+        out = []
+        for name, a in (("drho0", drho0), ("u0", u0)):
+            try:
+                a = np.array(a, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (n,):
+                raise ConfigError(f"initial {name}", f"must be an array of {n} numbers (one per particle)")
+            if not np.all(np.isfinite(a)):
+                raise ConfigError(f"initial {name}", "must be finite")
+            out.append(a)
+        if np.any(self.medium.rho0 + out[0] <= 0.0):
+            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.medium.rho0})")
+        return out[0], out[1]
+
+    def _start(self, dt, initial=None):
+        """t = 0: free particles at rest (or at ``initial``), driven ones on the wave; then u^{1/2}."""
         p, m = self.particles, self.medium
-        drho0 = np.zeros(p.n)
+        drho0, u0 = initial if initial is not None else (np.zeros(p.n), np.zeros(p.n))
+        drho0 = drho0.copy()
         for i, z in enumerate(p.zones):
             sel = p.zone_of == i
             drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
@@ -340,7 +365,7 @@ class Simulation:
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
         wp.launch(self._k(eq.derive_density), p.n, inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0)],
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
-        self._u.zero_()
+        self._u.assign(wp.array(u0, dtype=self.scalar, device=self.device))
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
 
@@ -380,21 +405,29 @@ class Simulation:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
-    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None) -> Snapshot:
+    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.
+
+        ``initial`` = (δρ0 in kg/m^3, u0 in m/s), arrays of shape (N,), starts
+        the free particles from that state instead of rest (driven particles
+        still follow their zone's wave), e.g. a standing wave in a closed tube.
 
         Raises :class:`SimulationDiverged` with the last state that passed the
         guard when the run blows up. Sets ``wall_time_s`` (stepping only, graph
         capture and compilation excluded), ``n_steps`` and ``dt``.
         """
         t_end = validation.positive("t_end", t_end)
+        if on_check is not None and not callable(on_check):
+            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
+        initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
         interval = self.config.check_interval or max(2, n_steps // 50)
         interval += interval % 2  # even: the δρ buffers are back in place after a chunk
 
         t0 = time.perf_counter()
-        self._start(dt)
+        self._start(dt, initial)
         graph = None
         chunk_steps = min(interval, n_steps)
         chunk_steps -= chunk_steps % 2
@@ -405,7 +438,7 @@ class Simulation:
             graph = cap.graph
         else:
             self._step(dt)  # compiles everything the loop uses
-            self._start(dt)
+            self._start(dt, initial)
         wp.synchronize_device(self.device)
         self.compile_time_s = time.perf_counter() - t0
 
