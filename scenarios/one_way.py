@@ -23,6 +23,13 @@ DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min
 
 def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0) -> Scene:
     """The scene; lengths in m, amplitude in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s."""
+    from warp_acoustics import ConfigError, validation
+
+    for name, value in (("amplitude", amplitude), ("omega", omega), ("c0", c0), ("rho0", rho0),
+                        ("t_end", t_end), ("length", length)):
+        validation.positive(name, value)
+    if validation.finite("x_min", x_min) >= 0.0:
+        raise ConfigError("x_min", f"must be < 0 (the source zone lies at x < 0), got {x_min}")
     k = omega / c0
     front = c0 * t_end
     # detail windows as in Fig. 2: the crest nearest the front, and the front itself
@@ -50,7 +57,16 @@ def run(dx: float = SolverConfig.dx, **kwargs):
     :class:`warp_acoustics.SolverConfig` otherwise, e.g.
     ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
     """
+    from dataclasses import fields
+
+    from warp_acoustics import ConfigError
+
     scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
+    known = {f.name for f in fields(SolverConfig)}
+    for key in kwargs:
+        if key not in known:
+            raise ConfigError(key, f"is no parameter of one_way.run; scene: {', '.join(DEFAULTS)}; "
+                              f"method: {', '.join(sorted(known))}")
     return run_scene(scene(**scene_kw), SolverConfig(dx=dx, **kwargs))
 
 

@@ -141,7 +141,7 @@ KERNELS: Dict[str, SmoothingKernel] = {
 
 def get_kernel(name: str) -> SmoothingKernel:
     """The kernel called ``name``; raises ConfigError naming ``kernel`` otherwise."""
-    if name not in KERNELS:
+    if not isinstance(name, str) or name not in KERNELS:
         raise ConfigError("kernel", f"must be one of {', '.join(KERNELS)}; got {name!r}")
     return KERNELS[name]
 

@@ -60,6 +60,9 @@ def lattice(x_min: float, x_max: float, dx: float, zones: Sequence[SourceZone] =
     if not x_max > x_min:
         raise ConfigError("x_max", f"must exceed x_min ({x_min} m), got {x_max} m")
     jitter = validation.non_negative("jitter", jitter)
+    seed = validation.integer("seed", seed, 0)
+    for zone in zones:
+        validation.instance("zones", zone, SourceZone)
     if jitter >= 0.5:
         raise ConfigError("jitter", f"must be in [0, 0.5) of dx so particles keep their order, got {jitter}")
     j0 = math.ceil(x_min / dx - 1e-9)

@@ -52,6 +52,7 @@ class Scene:
     details: Sequence[Tuple[str, Tuple[float, float]]] = ()
 
     def validate(self) -> "Scene":
+        validation.scene_fields(self, Medium, SourceZone)
         self.medium.validate()
         validation.positive("t_end", self.t_end)
         validation.positive("p_ref (sum of amplitudes)", self.p_ref)
@@ -147,8 +148,8 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`Result` (``status = "diverged"``) of the last state that passed.
     """
-    scene.validate()
-    config.validate()
+    validation.instance("scene", scene, Scene).validate()
+    validation.instance("config", config, SolverConfig).validate()
     particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
     sim = Simulation(particles, scene.medium, config)
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),

@@ -96,9 +96,12 @@ class SolverConfig:
         validation.choice("neighbours", self.neighbours, SEARCHES)
         validation.choice("update", self.update, UPDATES)
         validation.choice("precision", self.precision, tuple(PRECISIONS))
-        validation.positive("energy_growth_limit", self.energy_growth_limit)
-        if not (isinstance(self.check_interval, (int, np.integer)) and self.check_interval >= 0):
-            raise ConfigError("check_interval", f"must be an integer >= 0, got {self.check_interval!r}")
+        if not validation.finite("energy_growth_limit", self.energy_growth_limit) > 1.0:
+            # leapfrog's energy oscillates about the conserved value: a limit <= 1 fails sound runs
+            raise ConfigError("energy_growth_limit", f"must be a finite number > 1, got {self.energy_growth_limit!r}")
+        validation.integer("check_interval", self.check_interval, 0)
+        for flag in ("graph", "allow_unstable", "progress"):
+            validation.boolean(flag, getattr(self, flag))
         if kernel.support * self.h_ratio <= 1.0:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
                               f"{kernel.support * self.h_ratio:.3g} dx, which reaches no neighbour; "
@@ -193,6 +196,9 @@ class Simulation:
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
+        validation.instance("particles", particles, Particles)
+        validation.instance("medium", medium, Medium)
+        validation.instance("config", config, SolverConfig)
         self.config = config.validate()
         self.medium = medium.validate()
         self.particles = particles
@@ -259,6 +265,13 @@ class Simulation:
             raise ConfigError("dx", f"leaves {p.n} particle(s); need at least 2")
         if not np.all(np.isfinite(p.x)):
             raise ConfigError("x", "particle positions must be finite")
+        if np.ndim(p.x) != 1 or not np.all(np.diff(p.x) > 0.0):
+            raise ConfigError("x", "particle positions must be a 1D array in strictly ascending order")
+        v, z = np.asarray(p.volume), np.asarray(p.zone_of)
+        if v.shape != p.x.shape or not np.all(np.isfinite(v) & (v > 0.0)):
+            raise ConfigError("volume", f"must be {p.n} finite volumes > 0 (one per particle)")
+        if z.shape != p.x.shape or not np.all((z >= -1) & (z < len(p.zones))):
+            raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)})")
         span = float(p.x[-1] - p.x[0])
         if span < self.radius:
             raise ConfigError("dx", f"the domain ({span:.4g} m) is shorter than the kernel support "
@@ -266,7 +279,8 @@ class Simulation:
         for i, z in enumerate(p.zones):
             inside = p.x[p.zone_of == i]
             if inside.size == 0:
-                raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle")
+                raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle at "
+                                  f"dx = {self.config.dx} m; refine dx or widen the zone")
             width = float(inside.max() - inside.min()) + self.config.dx
             if width < self.radius:
                 raise ConfigError("zones", f"source zone {i} is {width:.4g} m wide, less than the kernel support "

@@ -53,7 +53,7 @@ class SourceZone:
             raise ConfigError("zone", f"x_max ({self.x_max}) must exceed x_min ({self.x_min})")
         validation.non_negative("amplitude", self.amplitude)
         validation.positive("omega", self.omega)
-        if self.direction not in (1, -1):
+        if isinstance(self.direction, (bool, np.bool_)) or self.direction not in (1, -1):
             raise ConfigError("direction", f"must be +1 or -1, got {self.direction!r}")
         validation.finite("zone x_ref", self.x_ref)
 
