@@ -53,6 +53,37 @@ def config_from_args(args) -> SolverConfig:
                         progress=not args.quiet).validate()
 
 
+def _init_warp_quietly() -> None:
+    """wp.init() with the native library's stderr caught, dropping its "no CUDA driver" notice.
+
+    A CPU run needs no driver, and ``--device cuda`` on such a machine fails with
+    its own one-line error; everything else Warp prints at start-up is passed on.
+    """
+    import os
+    import tempfile
+
+    import warp as wp
+
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        wp.init()
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            wp.init()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        tmp.seek(0)
+        text = tmp.read().decode(errors="replace")
+    for line in text.splitlines():
+        if line.strip() and "Could not find or load the NVIDIA CUDA driver" not in line:
+            print(line, file=sys.stderr)
+
+
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
          argv: Optional[Sequence[str]] = None) -> int:
     """Run a scene from the command line; returns the exit status."""
@@ -61,6 +92,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from .scene import run_scene
 
     wp.config.log_level = 30  # warnings and errors only: keep stdout for our summary
+    _init_warp_quietly()
     parser = make_parser(f"python -m scenarios.{name}", description)
     add_arguments(parser)
     args = parser.parse_args(argv)
@@ -87,6 +119,10 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
         return 2
     except WarpAcousticsError as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"error: dx: {args.dx} m needs more memory than this machine has; use a larger dx",
+              file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
     m = result.metrics
