@@ -1,0 +1,281 @@
+"""Every kind of bad input a user can pass, and the one-line error each produces.
+
+Each case is (where, what is passed, the parameter the message must name, a
+callable that passes it). ``tests/test_inputs.py`` runs them all; this script
+prints the table of real messages for docs/stability.md:
+
+    python -m benchmarks.bad_inputs                           # print the table
+    python -m benchmarks.bad_inputs --update docs/stability.md  # rewrite it between the markers
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io as _io
+import math
+import os
+import sys
+import tempfile
+from dataclasses import replace
+
+import numpy as np
+
+from scenarios import one_way
+from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
+                            lattice, left_zone, run_scene)
+
+BEGIN, END = "<!-- bad-inputs -->", "<!-- /bad-inputs -->"
+NAN, INF = float("nan"), float("inf")
+
+
+def _scene(**changes) -> Scene:
+    return replace(one_way.scene(t_end=0.01), **changes)
+
+
+_DEFAULT = object()
+
+
+def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT) -> Simulation:
+    return Simulation(lattice(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
+                      Medium() if medium is _DEFAULT else medium,
+                      SolverConfig(dx=0.5) if config is _DEFAULT else config)
+
+
+def _particles(x, volume=None, zone_of=None) -> Particles:
+    x = np.asarray(x, dtype=np.float64)
+    return Particles(x, np.full(x.shape, 0.5) if volume is None else np.asarray(volume),
+                     np.full(x.shape, -1, np.int32) if zone_of is None else np.asarray(zone_of, np.int32))
+
+
+def _run(**initial_or_args):
+    sim = _sim()
+    return sim.run(**initial_or_args)
+
+
+def _cfg(**kw):
+    return SolverConfig(**kw).validate()
+
+
+def _config_cases():
+    yield from [
+        ("SolverConfig", "dx=0", "dx", lambda: _cfg(dx=0)),
+        ("SolverConfig", "dx=-0.1", "dx", lambda: _cfg(dx=-0.1)),
+        ("SolverConfig", "dx=nan", "dx", lambda: _cfg(dx=NAN)),
+        ("SolverConfig", "dx=inf", "dx", lambda: _cfg(dx=INF)),
+        ("SolverConfig", "dx='0.05' (a string)", "dx", lambda: _cfg(dx="0.05")),
+        ("SolverConfig", "h_ratio=0", "h_ratio", lambda: _cfg(h_ratio=0.0)),
+        ("SolverConfig", "h_ratio=0.4 (cubic: support 0.8 dx)", "h_ratio", lambda: _cfg(h_ratio=0.4)),
+        ("SolverConfig", "h_ratio=0.3, kernel='quintic'", "h_ratio", lambda: _cfg(h_ratio=0.3, kernel="quintic")),
+        ("SolverConfig", "kernel='gaussian'", "kernel", lambda: _cfg(kernel="gaussian")),
+        ("SolverConfig", "kernel=None", "kernel", lambda: _cfg(kernel=None)),
+        ("SolverConfig", "cfl=0", "cfl", lambda: _cfg(cfl=0.0)),
+        ("SolverConfig", "cfl=nan", "cfl", lambda: _cfg(cfl=NAN)),
+        ("SolverConfig", "cfl=2.5 (above the limit)", "cfl", lambda: _cfg(cfl=2.5)),
+        ("SolverConfig", "neighbours='kdtree'", "neighbours", lambda: _cfg(neighbours="kdtree")),
+        ("SolverConfig", "update='never'", "update", lambda: _cfg(update="never")),
+        ("SolverConfig", "precision='float16'", "precision", lambda: _cfg(precision="float16")),
+        ("SolverConfig", "device='cuda:7'", "device", lambda: _cfg(device="cuda:7")),
+        ("SolverConfig", "device=0", "device", lambda: _cfg(device=0)),
+        ("SolverConfig", "graph='yes'", "graph", lambda: _cfg(graph="yes")),
+        ("SolverConfig", "allow_unstable=1", "allow_unstable", lambda: _cfg(allow_unstable=1)),
+        ("SolverConfig", "progress=None", "progress", lambda: _cfg(progress=None)),
+        ("SolverConfig", "check_interval=-2", "check_interval", lambda: _cfg(check_interval=-2)),
+        ("SolverConfig", "check_interval=2.5", "check_interval", lambda: _cfg(check_interval=2.5)),
+        ("SolverConfig", "check_interval=True", "check_interval", lambda: _cfg(check_interval=True)),
+        ("SolverConfig", "energy_growth_limit=0.5", "energy_growth_limit", lambda: _cfg(energy_growth_limit=0.5)),
+        ("SolverConfig", "energy_growth_limit=nan", "energy_growth_limit", lambda: _cfg(energy_growth_limit=NAN)),
+        ("Medium", "c0=0", "c0", lambda: Medium(c0=0.0).validate()),
+        ("Medium", "c0=-340", "c0", lambda: Medium(c0=-340.0).validate()),
+        ("Medium", "c0=inf", "c0", lambda: Medium(c0=INF).validate()),
+        ("Medium", "rho0=0", "rho0", lambda: Medium(rho0=0.0).validate()),
+        ("Medium", "rho0=nan", "rho0", lambda: Medium(rho0=NAN).validate()),
+    ]
+
+
+def _geometry_cases():
+    yield from [
+        ("lattice", "dx=0", "dx", lambda: lattice(0.0, 1.0, 0.0)),
+        ("lattice", "x_min=nan", "x_min", lambda: lattice(NAN, 1.0, 0.1)),
+        ("lattice", "x_max=inf", "x_max", lambda: lattice(0.0, INF, 0.1)),
+        ("lattice", "x_max=-1 < x_min=0", "x_max", lambda: lattice(0.0, -1.0, 0.1)),
+        ("lattice", "dx=5 on [0, 1] (one particle)", "dx", lambda: lattice(0.0, 1.0, 5.0)),
+        ("lattice", "dx=1e-12 on [0, 80] (8e13 particles)", "dx", lambda: lattice(0.0, 80.0, 1e-12)),
+        ("lattice", "jitter=-0.1", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=-0.1)),
+        ("lattice", "jitter=0.5", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=0.5)),
+        ("lattice", "seed=-1", "seed", lambda: lattice(0.0, 1.0, 0.1, jitter=0.1, seed=-1)),
+        ("lattice", "seed=1.5", "seed", lambda: lattice(0.0, 1.0, 0.1, seed=1.5)),
+        ("lattice", "zones=['left']", "zones", lambda: lattice(0.0, 1.0, 0.1, zones=["left"])),
+        ("lattice", "overlapping zones", "zones",
+         lambda: lattice(-2.0, 1.0, 0.1, zones=[left_zone(-2.0, 0.0, 1.0, 1.0), left_zone(-1.0, 0.5, 1.0, 1.0)])),
+        ("SourceZone", "x_max=-5 < x_min=-1", "zone", lambda: SourceZone(-1.0, -5.0, 1.0, 1.0, 1, 0.0)),
+        ("SourceZone", "x_min=nan", "zone x_min", lambda: SourceZone(NAN, 0.0, 1.0, 1.0, 1, 0.0)),
+        ("SourceZone", "amplitude=-50", "amplitude", lambda: SourceZone(-1.0, 0.0, -50.0, 1.0, 1, 0.0)),
+        ("SourceZone", "omega=0", "omega", lambda: SourceZone(-1.0, 0.0, 50.0, 0.0, 1, 0.0)),
+        ("SourceZone", "direction=0", "direction", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, 0, 0.0)),
+        ("SourceZone", "direction=True", "direction", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, True, 0.0)),
+        ("SourceZone", "x_ref=inf", "zone x_ref", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, 1, INF)),
+        ("Scene.validate", "name=''", "name", lambda: _scene(name="").validate()),
+        ("Scene.validate", "name='a/b'", "name", lambda: _scene(name="a/b").validate()),
+        ("Scene.validate", "medium=None", "medium", lambda: _scene(medium=None).validate()),
+        ("Scene.validate", "medium=Medium(c0=nan)", "c0", lambda: _scene(medium=Medium(c0=NAN)).validate()),
+        ("Scene.validate", "x_min=nan", "x_min", lambda: _scene(x_min=NAN).validate()),
+        ("Scene.validate", "x_max=-20 < x_min", "x_max", lambda: _scene(x_max=-20.0).validate()),
+        ("Scene.validate", "physical=(10, 5)", "physical", lambda: _scene(physical=(10.0, 5.0)).validate()),
+        ("Scene.validate", "physical=(0, 100) beyond x_max=80", "domain",
+         lambda: _scene(physical=(0.0, 100.0)).validate()),
+        ("Scene.validate", "physical=5", "physical", lambda: _scene(physical=5.0).validate()),
+        ("Scene.validate", "zones='left'", "zones", lambda: _scene(zones="left").validate()),
+        ("Scene.validate", "t_end=0", "t_end", lambda: _scene(t_end=0.0).validate()),
+        ("Scene.validate", "p_ref=0", "p_ref", lambda: _scene(p_ref=0.0).validate()),
+        ("Scene.validate", "regions={'r': (5, 1)}", "regions", lambda: _scene(regions={"r": (5.0, 1.0)}).validate()),
+        ("run_scene", "scene=None", "scene", lambda: run_scene(None, SolverConfig())),
+        ("run_scene", "config={'dx': 0.1}", "config", lambda: run_scene(one_way.scene(), {"dx": 0.1})),
+        ("run_scene", "jitter=0.7", "jitter", lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=0.5),
+                                                                jitter=0.7)),
+        ("run_scene", "zone outside [x_min, x_max]", "zones",
+         lambda: run_scene(_scene(zones=[left_zone(-30.0, -20.0, 50.0, 50.0)]), SolverConfig(dx=0.5))),
+        ("run_scene", "dx=5: source zone narrower than the kernel support", "zones",
+         lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=5.0))),
+    ]
+
+
+def _simulation_cases():
+    yield from [
+        ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
+        ("Simulation", "medium='air'", "medium", lambda: _sim(medium="air")),
+        ("Simulation", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
+        ("Simulation", "positions not ascending", "x", lambda: _sim(_particles(np.arange(20.0)[::-1] * 0.5))),
+        ("Simulation", "two particles at one position", "x", lambda: _sim(_particles([0, 0.5, 0.5, 1, 1.5, 2, 2.5]))),
+        ("Simulation", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
+        ("Simulation", "zone_of = 3 with no zones", "zone_of",
+         lambda: _sim(_particles(np.arange(20) * 0.5, None, np.full(20, 3)))),
+        ("Simulation", "3 particles, shorter than the support", "dx", lambda: _sim(lattice(0.0, 1.0, 0.5))),
+        ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
+        ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
+        ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
+        ("Simulation.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
+        ("Simulation.run", "initial drho0 of the wrong length", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(3), np.zeros(21)))),
+        ("Simulation.run", "initial u0 with a nan", "initial u0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(21), np.full(21, NAN)))),
+        ("Simulation.run", "initial drho0 = -2 rho0", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.full(21, -2.0), np.zeros(21)))),
+        ("one_way.run", "dx=0", "dx", lambda: one_way.run(dx=0.0)),
+        ("one_way.run", "cfll=1.0 (typo)", "cfll", lambda: one_way.run(dx=0.5, cfll=1.0)),
+        ("one_way.run", "amplitude=-50", "amplitude", lambda: one_way.run(dx=0.5, amplitude=-50.0)),
+        ("one_way.run", "omega=0", "omega", lambda: one_way.run(dx=0.5, omega=0.0)),
+        ("one_way.run", "c0=inf", "c0", lambda: one_way.run(dx=0.5, c0=INF)),
+        ("one_way.run", "x_min=5", "x_min", lambda: one_way.run(dx=0.5, x_min=5.0)),
+        ("one_way.run", "length=-80", "length", lambda: one_way.run(dx=0.5, length=-80.0)),
+        ("one_way.run", "t_end=nan", "t_end", lambda: one_way.run(dx=0.5, t_end=NAN)),
+        ("one_way.run", "kernel='cubic spline'", "kernel", lambda: one_way.run(dx=0.5, kernel="cubic spline")),
+    ]
+
+
+def _cli(*argv):
+    """Run the one_way command line in-process; return (status, stderr)."""
+    argv = list(argv) + ["--quiet", "--no-figures"]
+    if "--t-end" not in argv:
+        argv += ["--t-end", "0.01"]
+    if "--out" not in argv:
+        argv += ["--out", tempfile.mkdtemp(prefix="bad_inputs_")]
+    err = _io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        try:
+            status = cli.main(one_way.NAME, "one way", one_way.add_arguments, one_way.build, argv)
+        except SystemExit as e:  # argparse
+            status = e.code
+    return status, err.getvalue()
+
+
+def _unwritable_dir() -> str:
+    path = os.path.join(tempfile.mkdtemp(prefix="bad_out_"), "a_file")
+    with open(path, "w") as f:
+        f.write("x")
+    return os.path.join(path, "sub")  # a directory below a regular file cannot exist
+
+
+def _cli_cases():
+    flags = [
+        ("--dx 0", "dx", ["--dx", "0"]),
+        ("--dx nan", "dx", ["--dx", "nan"]),
+        ("--dx abc", "--dx", ["--dx", "abc"]),
+        ("--dx 1e-12", "dx", ["--dx", "1e-12"]),
+        ("--dx 20", "zones", ["--dx", "20"]),
+        ("--h-ratio 0.3", "h_ratio", ["--h-ratio", "0.3"]),
+        ("--kernel foo", "kernel", ["--kernel", "foo"]),
+        ("--cfl 3", "cfl", ["--cfl", "3"]),
+        ("--cfl -1", "cfl", ["--cfl", "-1"]),
+        ("--neighbours octree", "neighbours", ["--neighbours", "octree"]),
+        ("--update sometimes", "update", ["--update", "sometimes"]),
+        ("--precision half", "precision", ["--precision", "half"]),
+        ("--device cuda:9", "device", ["--device", "cuda:9"]),
+        ("--amplitude -50", "amplitude", ["--amplitude", "-50"]),
+        ("--omega 0", "omega", ["--omega", "0"]),
+        ("--c0 inf", "c0", ["--c0", "inf"]),
+        ("--rho0 0", "rho0", ["--rho0", "0"]),
+        ("--t-end 0", "t-end", ["--t-end", "0"]),
+        ("--length -1", "length", ["--length", "-1"]),
+        ("--x-min 5", "x-min", ["--x-min", "5"]),
+        ("--out <a path below a regular file>", "out", None),
+        ("--frobnicate", "--frobnicate", ["--frobnicate"]),
+    ]
+    for label, param, argv in flags:
+        if argv is None:
+            yield ("command line", label, param, lambda: _cli("--out", _unwritable_dir()))
+        else:
+            yield ("command line", label, param, (lambda a: lambda: _cli(*a))(argv))
+
+
+def cases():
+    """All cases as (where, what, parameter, callable)."""
+    return list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
+
+
+def outcome(case) -> tuple:
+    """(kind, message): ('ConfigError', msg), ('exit N', stderr) or ('accepted', '') / ('other', repr)."""
+    where, what, param, call = case
+    if where == "command line":
+        status, err = call()
+        return f"exit {status}", err.strip()
+    try:
+        call()
+    except ConfigError as e:
+        return "ConfigError", str(e)
+    except Exception as e:  # noqa: BLE001 - reported, and the test fails on it
+        return "other", f"{type(e).__name__}: {e}"
+    return "accepted", ""
+
+
+def markdown() -> str:
+    rows = ["| where | bad input | result | message |", "|---|---|---|---|"]
+    for case in cases():
+        kind, msg = outcome(case)
+        msg = msg.replace("|", "\\|").replace("\n", " ⏎ ")
+        rows.append(f"| {case[0]} | `{case[1]}` | {kind} | {msg} |")
+    return "\n".join(rows)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--update", metavar="MARKDOWN", help=f"replace the text between {BEGIN} and {END} in this file")
+    args = ap.parse_args(argv)
+    import warp as wp
+
+    wp.config.log_level = 30
+    table = markdown()
+    if not args.update:
+        print(table)
+        return 0
+    with open(args.update) as f:
+        text = f.read()
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    with open(args.update, "w") as f:
+        f.write(text[:a] + "\n" + table + "\n" + text[b:])
+    print(f"updated {args.update}: {table.count(chr(10)) - 1} bad inputs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
