@@ -61,3 +61,54 @@ def phase_speed_ratio(kernel: SmoothingKernel, h_ratio: float, k_dx) -> np.ndarr
     """c_num / c0 = σ(k)/k of the semi-discrete scheme at wavenumbers ``k_dx`` = k dx."""
     k_dx = np.asarray(k_dx, dtype=np.float64)
     return symbol(kernel, h_ratio, k_dx) / k_dx
+
+
+# ---------------------------------------------------------------------------
+# The same limit for an actual particle set (ends, source zones, disorder)
+# ---------------------------------------------------------------------------
+
+
+def operator_matrices(x, volume, kernel: SmoothingKernel, h: float, free=None):
+    """The linearised SPH operators of eqs. (4)-(5) assembled on particles at ``x``.
+
+    About rest, with V_j = m_j / ρ0 and G_ij = ∂W_ij/∂x_i,
+
+        dδρ_i/dt = ρ0 (D u)_i,          (D u)_i = Σ_j V_j (u_i - u_j) G_ij   (eq. 4)
+        du_i/dt  = -(c0^2/ρ0) (S δρ)_i,  (S f)_i = Σ_j V_j (f_i + f_j) G_ij   (eq. 5)
+
+    restricted to the ``free`` particles (driven ones are prescribed: they force
+    the free ones but are no unknowns). Returns (D, S) as dense arrays, shape
+    (n_free, n_free). Dense: meant for analysis of up to a few thousand particles.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    v = np.asarray(volume, dtype=np.float64)
+    free = np.ones(x.shape, dtype=bool) if free is None else np.asarray(free, dtype=bool)
+    r = x[:, None] - x[None, :]
+    g = np.where(r != 0.0, kernel.dw_dr(np.abs(r), h, dim=1) * np.sign(r), 0.0)
+    vg = g * v[None, :]
+    diag = vg.sum(axis=1)  # Σ_j V_j G_ij, over driven neighbours too
+    d = -vg
+    s = vg.copy()
+    np.fill_diagonal(d, diag)
+    np.fill_diagonal(s, diag)
+    return d[np.ix_(free, free)], s[np.ix_(free, free)]
+
+
+def operator_max_stable_cfl(x, volume, kernel: SmoothingKernel, h: float, free=None) -> float:
+    """Largest CFL = c0 dt / h for which leapfrog is stable on these particles.
+
+    Eliminating u gives d²δρ/dt² = -c0^2 D S δρ. Because D = V^-1 S^T V, the
+    matrix D S is similar to B^T B with B = V^(1/2) S V^(-1/2): its eigenvalues
+    are real, >= 0, the squares of B's singular values. Leapfrog is stable for
+    c0 dt sqrt(λ_max) <= 2, i.e. CFL <= 2 / (h ||B||_2). On a long uniform lattice
+    this tends to :func:`max_stable_cfl`; on a disordered set it is what the
+    uniform-lattice analysis cannot tell.
+    """
+    _, s = operator_matrices(x, volume, kernel, h, free)
+    v = np.asarray(volume, dtype=np.float64)
+    if free is not None:
+        v = v[np.asarray(free, dtype=bool)]
+    sq = np.sqrt(v)
+    b = sq[:, None] * s / sq[None, :]
+    norm = float(np.linalg.norm(b, 2))
+    return float("inf") if norm == 0.0 else 2.0 / (h * norm)

@@ -1,0 +1,148 @@
+"""A closed, lossless tube: no source, free particles only, started from a pulse or a standing wave.
+
+Used by the stability studies (benchmarks/stability_map.py, benchmarks/failure_modes.py)
+because nothing enters or leaves it: its acoustic energy is what the initial state
+holds, so growth is instability and nothing else.
+
+Ends (``ends``):
+
+* ``"open"`` (default): the last particles simply have fewer neighbours. In eq. (5)
+  (sum form, p_i + p_j) a missing neighbour acts as p_j = -p_i, in eq. (4)
+  (difference form, u_i - u_j) as u_j = u_i: both say p = 0 beyond the end, an
+  ideal open (pressure-release) pipe end that reflects the wave fully, inverted.
+* ``"held"``: a zone of amplitude 0 at each end holds p = u = 0 on its particles
+  (the solver's driven-zone machinery with the wave switched off).
+
+Either way the linearised semi-discrete scheme conserves the acoustic energy
+E = Σ V_i (ρ0 u_i²/2 + p_i²/(2 ρ0 c0²)) exactly: with G_ij = ∂W_ij/∂x_i = -G_ji,
+dE/dt = c0² Σ_ij V_i V_j G_ij (δρ_i u_i - δρ_i u_j - u_i δρ_i - u_i δρ_j) = 0, the
+held particles' terms included. Leapfrog then keeps it bounded (it conserves a
+nearby quadratic form) below the CFL limit, and it grows without bound above it.
+
+    from scenarios import closed_tube
+    run = closed_tube.run(kernel="cubic", h_ratio=2.0, cfl=1.9, n_steps=4000)
+    run.diverged, run.energy[-1] / run.e0
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from warp_acoustics import (ConfigError, Medium, Particles, Simulation, SimulationDiverged, Snapshot, SolverConfig,
+                            SourceZone, get_kernel, lattice, validation)
+
+ENDS = ("open", "held")
+INITIAL = ("pulse", "standing")
+
+
+def tube_particles(n: int, dx: float, x0: float = 0.0, ends: str = "open", h_ratio: float = 2.0,
+                   kernel: str = "cubic", jitter: float = 0.0, seed: int = 0) -> Particles:
+    """``n`` free particles x0, x0 + dx, ...; with ``ends="held"`` plus a held zone at each end.
+
+    A held zone is one kernel support plus one spacing wide, the least the solver accepts.
+    """
+    n = validation.positive_int("n", n)
+    dx = validation.positive("dx", dx)
+    validation.choice("ends", ends, ENDS)
+    lo, hi = x0, x0 + (n - 1) * dx
+    zones = ()
+    if ends == "held":
+        width = (math.floor(get_kernel(kernel).support * h_ratio) + 1) * dx
+        half = 0.5 * dx
+        zones = (SourceZone(lo - width - half, lo - half, 0.0, 1.0, +1, lo - half),
+                 SourceZone(hi + half, hi + width + half, 0.0, 1.0, -1, hi + half))
+        lo, hi = lo - width, hi + width
+    return lattice(lo, hi, dx, zones, jitter=jitter, seed=seed)
+
+
+def gaussian_pulse(x, centre: float, width: float, amplitude: float, c0: float) -> tuple:
+    """(δρ0, u0): p = A exp(-((x - centre)/width)²) at rest; it splits into two pulses."""
+    p = amplitude * np.exp(-(((np.asarray(x) - centre) / width) ** 2))
+    return p / c0**2, np.zeros_like(p)
+
+
+def standing_wave(x, lo: float, hi: float, mode: int, amplitude: float, c0: float) -> tuple:
+    """(δρ0, u0): p = A sin(mode π (x - lo)/(hi - lo)) at rest, p = 0 at both ends lo, hi."""
+    p = amplitude * np.sin(mode * math.pi * (np.asarray(x) - lo) / (hi - lo))
+    return p / c0**2, np.zeros_like(p)
+
+
+@dataclass
+class TubeRun:
+    """Outcome of :func:`run`.
+
+    Attributes:
+        sim: the Simulation (dt, n_steps, timings).
+        final: the last state (the last one that passed the guard if it diverged).
+        diverged: the SimulationDiverged raised, or None.
+        e0: initial acoustic energy, J/m^2.
+        steps, energy: the step index and acoustic energy (J/m^2) at every check.
+        period: period of the initial standing wave, s (``initial="standing"``), else None.
+        cfl: the CFL actually run, c0 dt / h.
+    """
+
+    sim: Simulation
+    final: Snapshot
+    diverged: Optional[SimulationDiverged]
+    e0: float
+    steps: List[int] = field(default_factory=list)
+    energy: List[float] = field(default_factory=list)
+    period: Optional[float] = None
+    cfl: float = float("nan")
+
+
+def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 200, dx: float = 1.0,
+        n_steps: int = 4000, initial: str = "pulse", mode: int = 4, amplitude: float = 1.0,
+        ends: str = "open", x0: float = 0.0, jitter: float = 0.0, seed: int = 0, precision: str = "float64",
+        allow_unstable: bool = True, check_interval: int = 0, c0: float = 340.0, rho0: float = 1.0,
+        record: bool = True, **config) -> TubeRun:
+    """Run the closed tube for ``n_steps`` steps of exactly dt = cfl h / c0.
+
+    ``initial``: ``"pulse"`` (a Gaussian of width 10 dx in the middle: its content at
+    the unstable wavenumbers is below round-off, so an instability must grow from
+    round-off) or ``"standing"`` (standing wave of ``mode`` half-wavelengths).
+    Divergence is caught and returned in ``diverged``, not raised. Other keyword
+    arguments go to :class:`SolverConfig`.
+    """
+    validation.choice("initial", initial, INITIAL)
+    n_steps = validation.positive_int("n_steps", n_steps)
+    mode = validation.positive_int("mode", mode)
+    amplitude = validation.positive("amplitude", amplitude)
+    medium = Medium(c0, rho0)
+    cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, cfl=cfl, precision=precision,
+                       allow_unstable=allow_unstable, check_interval=check_interval, **config)
+    parts = tube_particles(n, dx, x0, ends, h_ratio, kernel, jitter, seed)
+    sim = Simulation(parts, medium.validate(), cfg)
+    x = parts.x
+    free = parts.free
+    lo, hi = x0 - 0.5 * dx, x0 + (n - 0.5) * dx  # the ends: half a spacing beyond the end particles
+    period = None
+    if initial == "pulse":
+        drho0, u0 = gaussian_pulse(x, 0.5 * (lo + hi), 10.0 * dx, amplitude, c0)
+    else:
+        if 2 * n < 4 * mode:
+            raise ConfigError("mode", f"{mode} half-wavelengths need more than {n} particles (>= 2 per half)")
+        drho0, u0 = standing_wave(x, lo, hi, mode, amplitude, c0)
+        period = 2.0 * (hi - lo) / (mode * c0)
+    drho0 = np.where(free, drho0, 0.0)
+    t_end = n_steps * cfl * sim.h / c0
+    out = TubeRun(sim, None, None, float("nan"), period=period)
+
+    def on_check(done, total):
+        if record:
+            out.steps.append(done)
+            out.energy.append(sim.energy(sim.dt)[0])
+
+    try:
+        out.final = sim.run(t_end, on_check=on_check, initial=(drho0, u0))
+    except SimulationDiverged as e:
+        out.diverged = e
+        out.final = e.partial
+    out.cfl = c0 * sim.dt / sim.h
+    out.e0 = float(np.sum(parts.volume[free] * (0.5 * rho0 * u0[free] ** 2
+                                                + (c0**2 * drho0[free]) ** 2 / (2 * rho0 * c0**2))))
+    return out
