@@ -99,12 +99,15 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
         n_steps: int = 4000, initial: str = "pulse", mode: int = 4, amplitude: float = 1.0,
         ends: str = "open", x0: float = 0.0, jitter: float = 0.0, seed: int = 0, precision: str = "float64",
         allow_unstable: bool = True, check_interval: int = 0, c0: float = 340.0, rho0: float = 1.0,
-        record: bool = True, **config) -> TubeRun:
+        record: bool = True, pulse_centre: float = 0.37, **config) -> TubeRun:
     """Run the closed tube for ``n_steps`` steps of exactly dt = cfl h / c0.
 
-    ``initial``: ``"pulse"`` (a Gaussian of width 10 dx in the middle: its content at
-    the unstable wavenumbers is below round-off, so an instability must grow from
-    round-off) or ``"standing"`` (standing wave of ``mode`` half-wavelengths).
+    ``initial``: ``"pulse"`` (a Gaussian of width 10 dx at ``pulse_centre`` of the
+    tube's length: its content at the unstable wavenumbers is below round-off, so
+    an instability must grow from round-off) or ``"standing"`` (standing wave of
+    ``mode`` half-wavelengths). The pulse is off the middle on purpose: a
+    mirror-symmetric state has mirror-symmetric round-off, which seeds only the
+    symmetric modes and hides the most unstable one if it is antisymmetric.
     Divergence is caught and returned in ``diverged``, not raised. Other keyword
     arguments go to :class:`SolverConfig`.
     """
@@ -122,7 +125,7 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     lo, hi = x0 - 0.5 * dx, x0 + (n - 0.5) * dx  # the ends: half a spacing beyond the end particles
     period = None
     if initial == "pulse":
-        drho0, u0 = gaussian_pulse(x, 0.5 * (lo + hi), 10.0 * dx, amplitude, c0)
+        drho0, u0 = gaussian_pulse(x, lo + pulse_centre * (hi - lo), 10.0 * dx, amplitude, c0)
     else:
         if 2 * n < 4 * mode:
             raise ConfigError("mode", f"{mode} half-wavelengths need more than {n} particles (>= 2 per half)")
