@@ -476,7 +476,8 @@ class Simulation:
                 self.wall_time_s = time.perf_counter() - t_wall
                 what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
                         f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x the "
-                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the sources could supply")
+                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the sources "
+                        f"could supply")
                 raise SimulationDiverged(done, done * dt, what, partial=last_good)
             if done < n_steps:
                 last_good = self.snapshot(dt)
