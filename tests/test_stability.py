@@ -1,0 +1,232 @@
+"""Stability: the predicted CFL limit against runs, blow-up detection, and the failure modes.
+
+Expected values come from analysis written here or in the kernels' definitions
+(supports, leapfrog's amplification and energy bounds, float32 spacing), never
+from the code under test; runs use the closed tube (no source: any growth is
+instability) or the one-way scene, at coarse spacing.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.failure_modes import shifted_one_way
+from benchmarks.stability_map import find_limit
+from scenarios import closed_tube, one_way
+from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged, SolverConfig, get_kernel,
+                            lattice, run_scene, stability)
+
+ROOT = Path(__file__).resolve().parents[1]
+# cutoff radius / h of each kernel, from their definitions (kernels.py module table)
+SUPPORT = {"cubic": 2.0, "quintic": 3.0, "wendland_c2": 2.0, "wendland_c4": 2.0}
+
+
+def tube(**kw):
+    kw.setdefault("n", 120)
+    kw.setdefault("n_steps", 3000)
+    return closed_tube.run(**kw)
+
+
+# --- predicted against found --------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(KERNELS))
+@pytest.mark.parametrize("h_ratio", [1.3, 2.0])
+def test_just_below_the_predicted_limit_is_bounded_and_just_above_is_stopped(name, h_ratio):
+    limit = stability.max_stable_cfl(get_kernel(name), h_ratio)
+    below = tube(kernel=name, h_ratio=h_ratio, cfl=0.99 * limit, check_interval=50)
+    above = tube(kernel=name, h_ratio=h_ratio, cfl=1.01 * limit)
+    assert below.diverged is None
+    assert max(below.energy) < 1.05 * below.e0  # a closed lossless system: no growth
+    assert isinstance(above.diverged, SimulationDiverged)
+    # the mode grows from round-off (1e-16): 37 e-folds in amplitude before it shows
+    assert above.diverged.step > 20
+
+
+def test_bisected_blow_up_cfl_matches_von_neumann_within_0_2_percent():
+    for h_ratio in (1.0, 2.0):
+        predicted = stability.max_stable_cfl(get_kernel("cubic"), h_ratio)
+        found = find_limit("cubic", h_ratio, steps=3000, n=120, rel_tol=2e-4)
+        assert found["found_lo"] <= found["found_hi"]
+        assert abs(found["found"] / predicted - 1.0) < 2e-3, (h_ratio, found, predicted)
+
+
+def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
+    for name, k in KERNELS.items():
+        for h_ratio in (1.0, 1.3, 2.0):
+            p = lattice(0.0, 299.0, 1.0)
+            op = stability.operator_max_stable_cfl(p.x, p.volume, k, h_ratio)
+            # a finite tube samples k at spacing pi/300: its top mode misses the peak of sigma by O(1/n^2)
+            assert abs(op / stability.max_stable_cfl(k, h_ratio) - 1.0) < 5e-4, (name, h_ratio)
+
+
+def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog():
+    k = get_kernel("cubic")
+    parts = closed_tube.tube_particles(200, 1.0)
+    limit = stability.operator_max_stable_cfl(parts.x, parts.volume, k, 2.0, parts.free)
+    r = closed_tube.run(cfl=1.01 * limit, n=200, n_steps=400, amplitude=1e-9, energy_growth_limit=1e30,
+                        check_interval=2)
+    e = np.array(r.energy) / r.e0
+    st = np.array(r.steps)
+    sel = (e > 1e4) & (e < 1e28)
+    rate = math.exp(np.polyfit(st[sel], np.log(e[sel]), 1)[0])
+    # leapfrog on a mode with w dt = theta: g^2 - (2 - theta^2) g + 1 = 0; at the limit theta = 2
+    theta = 2.0 * 1.01
+    g = (theta**2 - 2 + math.sqrt((theta**2 - 2) ** 2 - 4)) / 2
+    assert rate == pytest.approx(g**2, rel=0.01)
+    # and it is the wavelength where the lattice symbol peaks, not the shortest one (2 dx)
+    th = np.linspace(0.0, np.pi, 2001)
+    k_star = th[np.argmax(np.abs(stability.symbol(k, 2.0, th)))]
+    p = r.final.p
+    spec = np.abs(np.fft.rfft(p - p.mean()))
+    k_found = 2 * np.pi * np.fft.rfftfreq(p.size)[np.argmax(spec)]
+    assert abs(k_found - k_star) <= 2 * np.pi / p.size
+
+
+# --- failing loudly ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("guard", [4.0, 1e300])
+def test_unstable_run_raises_naming_step_time_and_what_grew(guard):
+    cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
+    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4)
+    with pytest.raises(SimulationDiverged) as info:
+        run_scene(one_way.scene(t_end=0.5), cfg)
+    e = info.value
+    dt = 0.5 / math.ceil(0.5 / (cfl * 1.0 / 340.0) - 1e-9)
+    assert e.step > 0 and e.step % 4 == 0
+    assert e.time == pytest.approx(e.step * dt, rel=1e-12)
+    assert f"step {e.step}" in str(e) and f"t = {e.time:.6g} s" in str(e)
+    assert ("acoustic energy" in e.reason) if guard == 4.0 else ("non-finite values" in e.reason)
+    part = e.partial
+    assert part.status == "diverged" and part.metrics["status"] == "diverged"
+    assert part.metrics["failed_step"] == e.step and part.metrics["failed_time"] == e.time
+    assert part.t < e.time and part.metrics["n_steps"] == e.step - 4  # the check before
+    for field in (part.p, part.u, part.x):
+        assert np.all(np.isfinite(field))
+    assert np.abs(part.p).max() > 0.0  # a real state, not a blank one
+
+
+def test_unstable_simulation_partial_snapshot_is_the_last_good_state():
+    k = get_kernel("cubic")
+    r = tube(cfl=1.2 * stability.max_stable_cfl(k, 2.0), check_interval=10)
+    e = r.diverged
+    assert e is not None and e.partial.step == e.step - 10 and e.partial.t < e.time
+    assert np.all(np.isfinite(e.partial.p)) and np.all(np.isfinite(e.partial.u))
+    # energy of the last good state is within the guard, computed here on the host
+    v = r.sim.particles.volume
+    energy = np.sum(v * (0.5 * e.partial.u**2 + e.partial.p**2 / (2 * 340.0**2)))
+    assert energy <= 4.0 * r.e0
+
+
+def test_cli_diverged_run_exits_3_with_one_line_and_writes_the_partial_result(tmp_path):
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-m", "scenarios.one_way", "--dx", "0.5", "--cfl", "2.4",
+                           "--allow-unstable", "--no-figures", "--out", str(out)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 3, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: simulation diverged at step ") and "Traceback" not in proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "diverged" and metrics["failed_step"] > metrics["n_steps"]
+    with np.load(out / "result.npz") as f:
+        assert np.all(np.isfinite(f["p"])) and float(f["t"]) < metrics["failed_time"]
+
+
+def test_cli_user_error_exits_2_with_one_line():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-m", "scenarios.one_way", "--dx", "nan"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == ["error: dx: must be a finite number > 0, got nan"]
+
+
+# --- failure modes ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(KERNELS))
+def test_h_ratio_too_small_for_any_neighbour_is_refused(name):
+    bound = 1.0 / SUPPORT[name]  # support h = dx: the nearest neighbour sits on the cutoff
+    with pytest.raises(ConfigError) as info:
+        SolverConfig(dx=0.5, h_ratio=0.99 * bound, kernel=name).validate()
+    assert str(info.value).startswith("h_ratio:") and "neighbour" in str(info.value)
+    cfg = SolverConfig(dx=0.5, h_ratio=1.01 * bound, kernel=name).validate()
+    sim = Simulation(lattice(0.0, 10.0, 0.5), Medium(), cfg)
+    assert sim.neighbours.counts().min() >= 1
+
+
+def test_disorder_lowers_the_stable_cfl_as_the_operator_on_the_particles_predicts():
+    k = get_kernel("cubic")
+    parts = closed_tube.tube_particles(120, 1.0, h_ratio=1.0, jitter=0.2, seed=0)
+    predicted = stability.operator_max_stable_cfl(parts.x, parts.volume, k, 1.0, parts.free)
+    uniform = stability.max_stable_cfl(k, 1.0)
+    assert predicted < 0.9 * uniform
+    kw = dict(h_ratio=1.0, jitter=0.2, seed=0)
+    assert tube(cfl=0.99 * predicted, **kw).diverged is None
+    assert tube(cfl=1.01 * predicted, **kw).diverged is not None
+    # a CFL that the uniform-lattice check accepts still blows up on these particles
+    accepted = 0.5 * (predicted + uniform)
+    SolverConfig(dx=1.0, h_ratio=1.0, cfl=accepted).validate()
+    assert tube(cfl=accepted, **kw).diverged is not None
+
+
+def test_one_way_error_grows_with_particle_disorder():
+    def mean_error(jitter):
+        return np.mean([run_scene(one_way.scene(), SolverConfig(dx=0.5), jitter=jitter, seed=s)
+                        .metrics["rms_error_rel"] for s in range(3)])
+
+    e0, e1, e3 = mean_error(0.0), mean_error(0.1), mean_error(0.3)
+    assert e0 < e1 < e3 and e3 > 3 * e0
+
+
+def test_float32_loses_accuracy_far_from_the_origin_and_float64_does_not():
+    # dx = 0.2 m is no binary fraction: at 1e5 m float32 cannot place the particles on the lattice
+    # (with dx = 0.5 m every position is exact in float32 and the offset costs nothing)
+    def p(offset, precision):
+        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision)).p
+
+    ref = p(0.0, "float64")
+
+    def dev(q):
+        return np.sqrt(np.mean((q - ref) ** 2)) / 50.0
+
+    # float32 spacing: 6e-8 relative near 80 m, 2^-7 = 0.0078 m at 1e5 m, i.e. 4 % of dx
+    assert dev(p(0.0, "float32")) < 1e-4
+    assert dev(p(1e5, "float32")) > 1e-3
+    assert dev(p(1e5, "float64")) < 1e-9
+
+
+@pytest.mark.parametrize("ends", closed_tube.ENDS)
+def test_closed_tube_energy_stays_bounded_for_300_periods(ends):
+    n, mode, cfl = 60, 3, 1.0
+    steps_per_period = (2 * n / mode) / (cfl * 2.0)  # wavelength / (c0 dt), h = 2 dx
+    r = closed_tube.run(cfl=cfl, n=n, mode=mode, initial="standing", ends=ends, allow_unstable=False,
+                        n_steps=int(300 * steps_per_period), check_interval=4)
+    assert r.diverged is None
+    assert r.sim.n_steps * r.sim.dt / r.period >= 300
+    e = np.array(r.energy) / r.e0
+    # leapfrog conserves a quadratic form; the energy at whole steps differs from it by at most
+    # a factor 1 / (1 - (w dt)^2 / 4), w dt = 2 pi / steps_per_period for this standing wave
+    q = (2 * math.pi / steps_per_period) ** 2 / 4
+    assert e.min() >= 1 - q - 1e-3 and e.max() <= 1 / (1 - q) + 1e-3
+    tenth = len(e) // 10
+    assert abs(e[-tenth:].mean() - e[:tenth].mean()) < 1e-3  # no drift
+
+
+# --- determinism -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(update="every_step"), dict(precision="float32")],
+                         ids=["once", "every_step", "float32"])
+def test_two_runs_of_one_configuration_are_bit_identical(kw):
+    a = one_way.run(dx=0.5, **kw)
+    b = one_way.run(dx=0.5, **kw)
+    assert a.p.tobytes() == b.p.tobytes() and a.u.tobytes() == b.u.tobytes()
