@@ -170,6 +170,8 @@ def _simulation_cases():
         ("one_way.run", "length=-80", "length", lambda: one_way.run(dx=0.5, length=-80.0)),
         ("one_way.run", "t_end=nan", "t_end", lambda: one_way.run(dx=0.5, t_end=NAN)),
         ("one_way.run", "kernel='cubic spline'", "kernel", lambda: one_way.run(dx=0.5, kernel="cubic spline")),
+        ("Result.save", "out_dir below a regular file", "out",
+         lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
     ]
 
 
