@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io as _io
-import math
 import os
 import sys
 import tempfile

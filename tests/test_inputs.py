@@ -5,9 +5,14 @@ real messages for docs/stability.md. Each expected parameter name there is
 written by hand, not taken from the code under test.
 """
 
+import sys
+from pathlib import Path
+
 import pytest
 
-from benchmarks import bad_inputs
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not installed
+
+from benchmarks import bad_inputs  # noqa: E402
 
 CASES = bad_inputs.cases()
 

@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.failure_modes import shifted_one_way
-from benchmarks.stability_map import find_limit
-from scenarios import closed_tube, one_way
-from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged, SolverConfig, get_kernel,
-                            lattice, run_scene, stability)
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # benchmarks/ is not installed
+
+from benchmarks.failure_modes import shifted_one_way  # noqa: E402
+from benchmarks.stability_map import find_limit  # noqa: E402
+from scenarios import closed_tube, one_way  # noqa: E402
+from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged,  # noqa: E402
+                            SolverConfig, get_kernel, lattice, run_scene, stability)
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
 SUPPORT = {"cubic": 2.0, "quintic": 3.0, "wendland_c2": 2.0, "wendland_c4": 2.0}
 
