@@ -245,33 +245,42 @@ def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
     return dict(dx=dx, seeds=list(seeds), errors=err, cfl_limits=limits, tube=dict(n=tube_n, steps=tube_steps))
 
 
+# The fast path searches and builds its weights in float64 whatever the run's precision
+# (positions matter only there, once); the searching paths use the run's precision per step.
+PRECISION_VARIANTS = {
+    "float64": dict(precision="float64"),
+    "float32, fast path": dict(precision="float32"),
+    "float32, search every step": dict(precision="float32", update="every_step"),
+}
+
+
 def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.2) -> dict:
     plt = _plt()
     rows = []
     ref = None
     for off in offsets:
         row = dict(offset=off)
-        for prec in ("float64", "float32"):
+        for name, kw in PRECISION_VARIANTS.items():
             try:
-                r = run_scene(shifted_one_way(off), SolverConfig(dx=dx, precision=prec))
-                row[prec] = dict(rms_error_rel=r.metrics["rms_error_rel"], max_error_rel=r.metrics["max_error_rel"],
+                r = run_scene(shifted_one_way(off), SolverConfig(dx=dx, **kw))
+                row[name] = dict(rms_error_rel=r.metrics["rms_error_rel"], max_error_rel=r.metrics["max_error_rel"],
                                  p=r.p, status="ok")
             except SimulationDiverged as e:
-                row[prec] = dict(status="diverged", failure=str(e), p=None, rms_error_rel=None)
+                row[name] = dict(status="diverged", failure=str(e), p=None, rms_error_rel=None)
         if off == 0.0:
             ref = row["float64"]["p"]
-        for prec in ("float64", "float32"):
-            p = row[prec]["p"]
-            row[prec]["rms_dev_from_float64_at_0"] = (None if p is None else
+        for name in PRECISION_VARIANTS:
+            p = row[name]["p"]
+            row[name]["rms_dev_from_float64_at_0"] = (None if p is None else
                                                       float(np.sqrt(np.mean((p - ref) ** 2)) / 50.0))
         rows.append(row)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     xs = [max(r["offset"], 1.0) for r in rows]
-    for prec, colour in (("float64", "tab:blue"), ("float32", "tab:red")):
-        a.semilogx(xs, [r[prec]["rms_error_rel"] if r[prec]["rms_error_rel"] is not None else np.nan for r in rows],
-                   "o-", color=colour, label=prec)
-        dev = [r[prec]["rms_dev_from_float64_at_0"] for r in rows]
-        b.loglog(xs[1:], [d if d else np.nan for d in dev[1:]], "o-", color=colour, label=prec)
+    for name, colour in zip(PRECISION_VARIANTS, ("tab:blue", "tab:green", "tab:red")):
+        a.semilogx(xs, [r[name]["rms_error_rel"] if r[name]["rms_error_rel"] is not None else np.nan for r in rows],
+                   "o-", color=colour, label=name)
+        dev = [r[name]["rms_dev_from_float64_at_0"] for r in rows]
+        b.loglog(xs[1:], [d if d else np.nan for d in dev[1:]], "o-", color=colour, label=name)
     ulp = np.array([np.spacing(np.float32(x)) for x in xs[1:]], dtype=np.float64)
     b.loglog(xs[1:], ulp / dx, "k:", lw=1, label="float32 spacing at x, / dx")
     a.set_xlabel("offset of the whole scene (m); 0 drawn at 1")
@@ -288,8 +297,8 @@ def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.
     fig.savefig(out / "failure_precision.png", dpi=130)
     plt.close(fig)
     for r in rows:
-        for prec in ("float64", "float32"):
-            r[prec].pop("p")
+        for name in PRECISION_VARIANTS:
+            r[name].pop("p")
     return dict(dx=dx, rows=rows)
 
 

@@ -188,20 +188,26 @@ def test_one_way_error_grows_with_particle_disorder():
     assert e0 < e1 < e3 and e3 > 3 * e0
 
 
-def test_float32_loses_accuracy_far_from_the_origin_and_float64_does_not():
-    # dx = 0.2 m is no binary fraction: at 1e5 m float32 cannot place the particles on the lattice
-    # (with dx = 0.5 m every position is exact in float32 and the offset costs nothing)
-    def p(offset, precision):
-        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision)).p
+def test_float32_far_from_the_origin_needs_float64_geometry():
+    """float32 positions far from the origin break a per-step search; the fast path is immune.
+
+    dx = 0.2 m is no binary fraction: at 1e5 m float32 spaces numbers 2^-7 = 0.0078 m
+    apart, 4 % of dx, so a float32 distance test misplaces the particles. The fast
+    path (update 'once') searches and builds its weights in float64 whatever the
+    run's precision, so only float32 state round-off remains; the searching path
+    (update 'every_step') computes distances in float32 in every call and loses.
+    """
+    def p(offset, precision, update="once"):
+        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision, update=update)).p
 
     ref = p(0.0, "float64")
 
     def dev(q):
         return np.sqrt(np.mean((q - ref) ** 2)) / 50.0
 
-    # float32 spacing: 6e-8 relative near 80 m, 2^-7 = 0.0078 m at 1e5 m, i.e. 4 % of dx
     assert dev(p(0.0, "float32")) < 1e-4
-    assert dev(p(1e5, "float32")) > 1e-3
+    assert dev(p(1e5, "float32", "every_step")) > 1e-3
+    assert dev(p(1e5, "float32")) < 1e-4
     assert dev(p(1e5, "float64")) < 1e-9
 
 
