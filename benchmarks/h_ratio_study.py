@@ -1,6 +1,6 @@
-"""Error of the one-way scene at three spacings for h/dx = 1.3 and 2.0 (cubic spline).
+"""Error of the one-way scene at three spacings for h/dx = 1.3 and 2.0, and against CFL (cubic spline).
 
-Prints a table and writes ``h_ratio_study.json`` into ``--out``. The lattice
+Prints two tables and writes ``h_ratio_study.json`` into ``--out``. The lattice
 gradient moment M1 (stability.gradient_moment) is listed beside: it sets the
 long-wave phase speed M1 c0, so an M1 != 1 is an error that refining dx at
 fixed h/dx cannot remove.
@@ -23,6 +23,8 @@ def main(argv=None) -> int:
     ap.add_argument("--kernel", default="cubic")
     ap.add_argument("--dx", type=float, nargs="+", default=[0.2, 0.1, 0.05])
     ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.3, 2.0])
+    ap.add_argument("--cfl", type=float, nargs="+", default=[0.1, 0.25, 0.5, 1.0, 1.5, 1.9],
+                    help="CFL numbers of the second table (dx = the last --dx, h/dx = 2)")
     args = ap.parse_args(argv)
     import warp as wp
 
@@ -39,7 +41,17 @@ def main(argv=None) -> int:
                              max_error_rel=m["max_error_rel"], wall_time_s=m["wall_time_s"]))
             print(f"{hr:5.2f} {m1:9.6f} {dx:7.3f} {m['n_particles']:6d} {m['n_steps']:6d} "
                   f"{m['rms_error_rel']:10.3e} {m['max_error_rel']:10.3e}", flush=True)
-    io.write_json(out / "h_ratio_study.json", {"kernel": args.kernel, "rows": rows, "versions": io.versions()})
+    cfl_rows = []
+    dx = args.dx[-1]
+    print(f"\n{'CFL':>5} {'dx (m)':>7} {'steps':>6} {'rms/pA':>10} {'max/pA':>10}   (h/dx = 2)")
+    for cfl in args.cfl:
+        m = one_way.run(dx=dx, h_ratio=2.0, kernel=args.kernel, cfl=cfl).metrics
+        cfl_rows.append(dict(cfl=cfl, dx=dx, n_steps=m["n_steps"], rms_error_rel=m["rms_error_rel"],
+                             max_error_rel=m["max_error_rel"]))
+        print(f"{cfl:5.2f} {dx:7.3f} {m['n_steps']:6d} {m['rms_error_rel']:10.3e} {m['max_error_rel']:10.3e}",
+              flush=True)
+    io.write_json(out / "h_ratio_study.json", {"kernel": args.kernel, "rows": rows, "cfl_rows": cfl_rows,
+                                               "versions": io.versions()})
     return 0
 
 
