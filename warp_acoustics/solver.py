@@ -105,9 +105,12 @@ class SolverConfig:
         validation.choice("neighbours", self.neighbours, SEARCHES)
         validation.choice("update", self.update, UPDATES)
         validation.choice("precision", self.precision, tuple(PRECISIONS))
-        validation.positive("energy_growth_limit", self.energy_growth_limit)
-        if not (isinstance(self.check_interval, (int, np.integer)) and self.check_interval >= 0):
-            raise ConfigError("check_interval", f"must be an integer >= 0, got {self.check_interval!r}")
+        if not validation.finite("energy_growth_limit", self.energy_growth_limit) > 1.0:
+            # leapfrog's energy oscillates about the conserved value: a limit <= 1 fails sound runs
+            raise ConfigError("energy_growth_limit", f"must be a finite number > 1, got {self.energy_growth_limit!r}")
+        validation.integer("check_interval", self.check_interval, 0)
+        for flag in ("graph", "allow_unstable", "progress"):
+            validation.boolean(flag, getattr(self, flag))
         if kernel.support * self.h_ratio <= 1.0:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
                               f"{kernel.support * self.h_ratio:.3g} dx, which reaches no neighbour; "
@@ -215,6 +218,9 @@ class Simulation:
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
+        validation.instance("particles", particles, Particles)
+        validation.instance("medium", medium, Medium)
+        validation.instance("config", config, SolverConfig)
         self.config = config.validate()
         self.medium = medium.validate()
         self.particles = particles
@@ -318,6 +324,13 @@ class Simulation:
             raise ConfigError("dx", f"leaves {p.n} particle(s); need at least 2")
         if not np.all(np.isfinite(p.x)):
             raise ConfigError("x", "particle positions must be finite")
+        if np.ndim(p.x) != 1 or not np.all(np.diff(p.x) > 0.0):
+            raise ConfigError("x", "particle positions must be a 1D array in strictly ascending order")
+        v, z = np.asarray(p.volume), np.asarray(p.zone_of)
+        if v.shape != p.x.shape or not np.all(np.isfinite(v) & (v > 0.0)):
+            raise ConfigError("volume", f"must be {p.n} finite volumes > 0 (one per particle)")
+        if z.shape != p.x.shape or not np.all((z >= -1) & (z < len(p.zones))):
+            raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)})")
         span = float(p.x[-1] - p.x[0])
         if span < self.radius:
             raise ConfigError("dx", f"the domain ({span:.4g} m) is shorter than the kernel support "
@@ -325,7 +338,8 @@ class Simulation:
         for i, z in enumerate(p.zones):
             inside = p.x[p.zone_of == i]
             if inside.size == 0:
-                raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle")
+                raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle at "
+                                  f"dx = {self.config.dx} m; refine dx or widen the zone")
             width = float(inside.max() - inside.min()) + self.config.dx
             if width < self.radius:
                 raise ConfigError("zones", f"source zone {i} is {width:.4g} m wide, less than the kernel support "
@@ -395,10 +409,35 @@ class Simulation:
 
     # -- state in and out -----------------------------------------------------
 
-    def _start(self, dt):
-        """t = 0: free particles at rest, driven ones on the wave; then u^{1/2}."""
+    def _initial_state(self, initial) -> tuple:
+        """Validate ``initial`` = (δρ0, u0), each of shape (N,) and finite, or None (rest)."""
+        n = self.particles.n
+        if initial is None:
+            return np.zeros(n), np.zeros(n)
+        try:
+            drho0, u0 = initial
+        except (TypeError, ValueError):
+            raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shape (N,)") from None
+        out = []
+        for name, a in (("drho0", drho0), ("u0", u0)):
+            try:
+                a = np.array(a, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (n,):
+                raise ConfigError(f"initial {name}", f"must be an array of {n} numbers (one per particle)")
+            if not np.all(np.isfinite(a)):
+                raise ConfigError(f"initial {name}", "must be finite")
+            out.append(a)
+        if np.any(self.medium.rho0 + out[0] <= 0.0):
+            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.medium.rho0})")
+        return out[0], out[1]
+
+    def _start(self, dt, initial=None):
+        """t = 0: free particles at rest (or at ``initial``), driven ones on the wave; then u^{1/2}."""
         p, m = self.particles, self.medium
-        drho0 = np.zeros(p.n)
+        drho0, u0 = initial if initial is not None else (np.zeros(p.n), np.zeros(p.n))
+        drho0 = drho0.copy()
         for i, z in enumerate(p.zones):
             sel = p.zone_of == i
             drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
@@ -408,7 +447,7 @@ class Simulation:
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
         if self._options is not None:
             self._options.start(self)
-        self._u.zero_()
+        self._u.assign(wp.array(u0, dtype=self.scalar, device=self.device))
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
 
@@ -448,21 +487,29 @@ class Simulation:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
-    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None) -> Snapshot:
+    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.
+
+        ``initial`` = (δρ0 in kg/m^3, u0 in m/s), arrays of shape (N,), starts
+        the free particles from that state instead of rest (driven particles
+        still follow their zone's wave), e.g. a standing wave in a closed tube.
 
         Raises :class:`SimulationDiverged` with the last state that passed the
         guard when the run blows up. Sets ``wall_time_s`` (stepping only, graph
         capture and compilation excluded), ``n_steps`` and ``dt``.
         """
         t_end = validation.positive("t_end", t_end)
+        if on_check is not None and not callable(on_check):
+            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
+        initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
         interval = self.config.check_interval or max(2, n_steps // 50)
         interval += interval % 2  # even: the δρ buffers are back in place after a chunk
 
         t0 = time.perf_counter()
-        self._start(dt)
+        self._start(dt, initial)
         graph = None
         chunk_steps = min(interval, n_steps)
         chunk_steps -= chunk_steps % 2
@@ -473,7 +520,7 @@ class Simulation:
             graph = cap.graph
         else:
             self._step(dt)  # compiles everything the loop uses
-            self._start(dt)
+            self._start(dt, initial)
         wp.synchronize_device(self.device)
         self.compile_time_s = time.perf_counter() - t0
 
@@ -497,7 +544,8 @@ class Simulation:
                 self.wall_time_s = time.perf_counter() - t_wall
                 what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
                         f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x the "
-                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the sources could supply")
+                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the sources "
+                        f"could supply")
                 raise SimulationDiverged(done, done * dt, what, partial=last_good)
             if done < n_steps:
                 last_good = self.snapshot(dt)
