@@ -239,3 +239,23 @@ def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl):
     w = (3 * b * (2 * dx) ** 2 * C0 * T) ** (1 / 3)
     predicted = 0.258819403792807 * K * w  # relative to pA
     assert m["front_overshoot_rel"] == pytest.approx(predicted, rel=0.05)
+
+
+def test_column_major_band_gives_the_same_run(monkeypatch):
+    """The GPU layout (weights stored [k, i]) of the options' bands, forced on the CPU: the same field."""
+    from warp_acoustics import solver
+
+    real, used = solver.build_band, []
+
+    def column_major(*args, **kwargs):
+        kwargs["column_major"] = True
+        used.append(True)
+        return real(*args, **kwargs)
+
+    kw = dict(dx=0.2, h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, cfl=1.5)
+    row_major = one_way.run(**kw)
+    monkeypatch.setattr(solver, "build_band", column_major)
+    col_major = one_way.run(**kw)
+    assert used
+    np.testing.assert_allclose(col_major.p, row_major.p, rtol=0, atol=1e-12 * PA)
+    assert np.abs(col_major.p).max() > 0.5 * PA
