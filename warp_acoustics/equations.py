@@ -358,18 +358,30 @@ def synchronise_velocity(u_half: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)
         u_out[i] = u_half[i] - half_dt * du_dt[i]
 
 
+ENERGY_CHUNK = 256
+
+
 @wp.kernel
 def acoustic_energy(drho: wp.array(dtype=Any), u: wp.array(dtype=Any), volume: wp.array(dtype=Any),
                     zone_of: wp.array(dtype=wp.int32), rho0: Any, c0: Any,
                     energy: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
-    """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values."""
-    i = wp.tid()
-    d = drho[i]
-    v = u[i]
-    if not (wp.isfinite(d) and wp.isfinite(v)):
-        wp.atomic_add(n_bad, 0, 1)
-        return
-    if zone_of[i] < 0:
-        p = state_eq6(d, c0)
-        e = volume[i] * (type(d)(0.5) * rho0 * v * v + p * p / (type(d)(2.0) * rho0 * c0 * c0))
-        wp.atomic_add(energy, 0, wp.float64(e))
+    """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values.
+
+    Each thread sums ENERGY_CHUNK consecutive particles before one atomic add: a
+    single atomic per particle serialises on a GPU (30 ms at N = 3e7).
+    """
+    t = wp.tid()
+    n = drho.shape[0]
+    e = wp.float64(0.0)
+    bad = int(0)
+    for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
+        d = drho[i]
+        v = u[i]
+        if not (wp.isfinite(d) and wp.isfinite(v)):
+            bad += 1
+        elif zone_of[i] < 0:
+            p = state_eq6(d, c0)
+            e += wp.float64(volume[i] * (type(d)(0.5) * rho0 * v * v + p * p / (type(d)(2.0) * rho0 * c0 * c0)))
+    wp.atomic_add(energy, 0, e)
+    if bad > 0:
+        wp.atomic_add(n_bad, 0, bad)

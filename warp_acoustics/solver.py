@@ -284,6 +284,10 @@ class Simulation:
         self._du_dt = wp.zeros(p.n, dtype=s, device=dev)
         self._u_sync = wp.zeros(p.n, dtype=s, device=dev)
         self._clock = wp.zeros(2, dtype=wp.int32, device=dev)  # see equations.drift_clock
+        # the last state that passed the guard, kept on the device and copied to
+        # the host only if a run fails (a host copy at every check costs PCIe time)
+        self._good = {"drho": wp.zeros(p.n, dtype=s, device=dev), "u": wp.zeros(p.n, dtype=s, device=dev),
+                      "du_dt": wp.zeros(p.n, dtype=s, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         self._cur = 0
@@ -310,7 +314,8 @@ class Simulation:
     def memory_bytes(self) -> int:
         """Bytes of device memory held by the arrays the loop uses."""
         arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
-        arrays += [a for v in vars(self).values() if isinstance(v, list) for a in v if isinstance(a, wp.array)]
+        arrays += [a for v in vars(self).values() if isinstance(v, (list, dict))
+                   for a in (v.values() if isinstance(v, dict) else v) if isinstance(a, wp.array)]
         total = sum(a.capacity for a in {id(a): a for a in arrays}.values())
         if self.band is not None:
             total += self.band.nbytes()
@@ -461,6 +466,22 @@ class Simulation:
         return Snapshot(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho,
                         self._u_sync.numpy().astype(np.float64))
 
+    def _keep_good(self):
+        g = self._good
+        wp.copy(g["drho"], self._drho[self._cur])
+        wp.copy(g["u"], self._u)
+        wp.copy(g["du_dt"], self._du_dt)
+        wp.copy(g["clock"], self._clock)
+
+    def _good_snapshot(self, dt) -> Snapshot:
+        """The kept state as a host :class:`Snapshot` (used when a run fails)."""
+        g, cur = self._good, self._cur
+        wp.copy(self._drho[cur], g["drho"])
+        wp.copy(self._u, g["u"])
+        wp.copy(self._du_dt, g["du_dt"])
+        wp.copy(self._clock, g["clock"])
+        return self.snapshot(dt)
+
     def energy(self, dt) -> tuple:
         """(acoustic energy of the free particles in J/m^2, number of non-finite values)."""
         self._energy.zero_()
@@ -469,7 +490,8 @@ class Simulation:
         wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
                   inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                           s(0.5 * dt)], outputs=[self._u_sync], device=self.device)
-        wp.launch(self._k(eq.acoustic_energy), self.particles.n,
+        chunks = (self.particles.n + eq.ENERGY_CHUNK - 1) // eq.ENERGY_CHUNK
+        wp.launch(self._k(eq.acoustic_energy), chunks,
                   inputs=[self._drho[self._cur], self._u_sync, self._volume, self._zone_of, s(m.rho0), s(m.c0)],
                   outputs=[self._energy, self._n_bad], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
@@ -526,7 +548,7 @@ class Simulation:
 
         e0, bad = self.energy(dt)
         power = self.source_power_bound()
-        last_good = self.snapshot(dt)
+        self._keep_good()
         done = 0
         t_wall = time.perf_counter()
         last_print = t_wall
@@ -546,9 +568,9 @@ class Simulation:
                         f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x the "
                         f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the sources "
                         f"could supply")
-                raise SimulationDiverged(done, done * dt, what, partial=last_good)
+                raise SimulationDiverged(done, done * dt, what, partial=self._good_snapshot(dt))
             if done < n_steps:
-                last_good = self.snapshot(dt)
+                self._keep_good()
             if on_check is not None:
                 on_check(done, n_steps)
             now = time.perf_counter()
