@@ -49,7 +49,7 @@ def test_corrected_band_differentiates_a_linear_field_exactly():
         sim = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=0.2, h_ratio=1.3, correction=correction))
         w = sim.band.m_dwdx.numpy().astype(float)
         w = w.T if sim.band.column_major else w
-        first = sim.band.first.numpy()
+        first = sim.band.first()
         j = first[:, None] + np.arange(sim.band.width)[None, :]
         grad = np.sum(w / RHO0 * (f[j] - f[:, None]), axis=1)
         interior = slice(3, parts.n - 3)

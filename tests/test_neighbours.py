@@ -106,7 +106,7 @@ def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
         assert float32_pairs(p.x, KERNELS["cubic"].radius(h_ratio * dx)) != exact
     # weights stored in the band are m_j dW/dx computed in float64, rounded to float32
     band = sim.band.m_dwdx.numpy()
-    first = sim.band.first.numpy()
+    first = sim.band.first()
     assert band.dtype == np.float32
     mass = p.volume * 1.0  # rho0 = 1
     expected = (mass[j] * kernel_gradient(p.x, i, j, KERNELS["cubic"], h_ratio * dx)).astype(np.float32)

@@ -219,12 +219,12 @@ def derive_density_options(drho: wp.array(dtype=Any), rho0: Any, c0: Any, linear
 _CACHE = {}
 
 
-def make_kernels(width: int, column_major: bool, linear: bool, diffuse: bool, antuono: bool):
+def make_kernels(width: int, half: int, column_major: bool, linear: bool, diffuse: bool, antuono: bool):
     """(density_gradient, continuity) band kernels for these options (cached)."""
-    key = (int(width), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
+    key = (int(width), int(half), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
     if key in _CACHE:
         return _CACHE[key]
-    W, CM, LIN, DIF, ANT = key[0], key[1], int(key[2]), key[3], key[4]
+    W, H, CM, LIN, DIF, ANT = key[0], key[1], key[2], int(key[3]), key[4], key[5]
 
     @wp.func
     def weight(table: wp.array2d(dtype=Any), i: int, k: int):
@@ -233,19 +233,19 @@ def make_kernels(width: int, column_major: bool, linear: bool, diffuse: bool, an
         return table[i, k]
 
     @wp.kernel(module="unique")
-    def density_gradient(first: wp.array(dtype=wp.int32), g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any),
+    def density_gradient(g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any),
                          grad: wp.array(dtype=Any)):
         """G_i = Σ_j L_i V_j (δρ_j - δρ_i) ∂W_ij/∂x_i, on every particle."""
         i = wp.tid()
         di = drho[i]
-        j0 = first[i]
+        j0 = eq.band_start(i, drho.shape[0], wp.static(H), wp.static(W))
         g = type(di)(0.0)
         for k in range(wp.static(W)):
             g += weight(g_w, i, k) * (drho[j0 + k] - di)
         grad[i] = g
 
     @wp.kernel(module="unique")
-    def continuity(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
+    def continuity(m_dwdx: wp.array2d(dtype=Any),
                    lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any), grad: wp.array(dtype=Any),
                    drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
                    x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
@@ -264,7 +264,7 @@ def make_kernels(width: int, column_major: bool, linear: bool, diffuse: bool, an
             diff = type(rho0)(0.0)
             ui = u[i]
             gi = grad[i]
-            j0 = first[i]
+            j0 = eq.band_start(i, u.shape[0], wp.static(H), wp.static(W))
             for k in range(wp.static(W)):
                 j = j0 + k
                 s += eq.continuity_eq4(inv_rho_in[j], ui - u[j], weight(m_dwdx, i, k))
@@ -303,10 +303,9 @@ class FastPathOptions:
         self.kgc_factors = factors
         if c.correction == "kgc":
             scale_band_rows(band, factors)
-        first = band.first.numpy()
-        shape = (band.width, sim.particles.n) if band.column_major else (sim.particles.n, band.width)
-        zeros = np.zeros(shape)
-        lap = lapx = gw = zeros
+        first = band.first()
+        # without diffusion the kernel never reads these bands: keep 1 x 1 placeholders
+        lap = lapx = gw = np.zeros((1, 1))
         if self.diffuse:
             rows = _rows(offsets)
             xji = x[nbr] - x[rows]
@@ -321,7 +320,7 @@ class FastPathOptions:
         self.lapx = wp.array(lapx, dtype=s, device=dev)
         self.grad_w = wp.array(gw, dtype=s, device=dev)
         self.grad = wp.zeros(sim.particles.n, dtype=s, device=dev)
-        self.gradient_kernel, self.continuity_kernel = make_kernels(band.width, band.column_major, self.linear,
+        self.gradient_kernel, self.continuity_kernel = make_kernels(band.width, band.half, band.column_major, self.linear,
                                                                     self.diffuse, self.antuono)
 
     def kernels(self) -> tuple:
@@ -341,9 +340,9 @@ class FastPathOptions:
         s, m, n = sim.scalar, sim.medium, sim.particles.n
         src, dst = sim._cur, 1 - sim._cur
         if self.antuono:
-            wp.launch(sim._k(self.gradient_kernel), n, inputs=[sim.band.first, self.grad_w, sim._drho[src]],
+            wp.launch(sim._k(self.gradient_kernel), n, inputs=[self.grad_w, sim._drho[src]],
                       outputs=[self.grad], device=sim.device)
-        inputs = [sim.band.first, sim.band.m_dwdx, self.lap, self.lapx, self.grad, sim._drho[src],
+        inputs = [sim.band.m_dwdx, self.lap, self.lapx, self.grad, sim._drho[src],
                   sim._inv_rho[src], sim._u, sim._x_kernels(), sim._zone_of, sim._zones, sim._clock,
                   wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
         wp.launch(sim._k(self.continuity_kernel), n, inputs=inputs,

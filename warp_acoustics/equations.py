@@ -82,6 +82,12 @@ def pressure_over_rho2(drho: Any, inv_rho: Any, c0: Any):
 
 
 @wp.func
+def band_start(i: int, n: int, half: int, width: int):
+    """First index of particle i's neighbour band: the ``width`` indices centred on i, clamped to [0, n)."""
+    return wp.max(0, wp.min(i - half, n - width))
+
+
+@wp.func
 def kernel_dwdx(xi: Any, xj: Any, kind: int, inv_h: Any, grad_scale: Any):
     """∂W_ij/∂x_i = dW/dr (x_i - x_j)/r in 1D; ``grad_scale`` = sigma_1 / h^2."""
     dx = xi - xj
@@ -189,7 +195,7 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
 _BAND_CACHE = {}
 
 
-def make_band_kernels(width: int, column_major: bool):
+def make_band_kernels(width: int, half: int, column_major: bool):
     """The (continuity, momentum) kernels for a neighbour band ``width`` wide.
 
     In 1D with particles sorted by x, the neighbours of i are the contiguous
@@ -199,10 +205,11 @@ def make_band_kernels(width: int, column_major: bool):
     adjacent GPU threads then read adjacent words; the CPU, one thread
     streaming a whole row, prefers [i, k].
     """
-    key = (int(width), bool(column_major))
+    key = (int(width), int(half), bool(column_major))
     if key in _BAND_CACHE:
         return _BAND_CACHE[key]
     W = int(width)
+    H = int(half)
     CM = bool(column_major)
 
     @wp.func
@@ -212,7 +219,7 @@ def make_band_kernels(width: int, column_major: bool):
         return table[i, k]
 
     @wp.kernel(module="unique")
-    def continuity_band(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any),
+    def continuity_band(m_dwdx: wp.array2d(dtype=Any),
                         drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
                         x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
                         zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
@@ -224,14 +231,14 @@ def make_band_kernels(width: int, column_major: bool):
         s = type(rho0)(0.0)
         if zone_of[i] < 0:
             ui = u[i]
-            j0 = first[i]
+            j0 = band_start(i, u.shape[0], wp.static(H), wp.static(W))
             for k in range(wp.static(W)):
                 s += continuity_eq4(inv_rho_in[j0 + k], ui - u[j0 + k], weight(m_dwdx, i, k))
         t_new = drift_clock(clock, i, dt64)
         drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
-    def momentum_band(first: wp.array(dtype=wp.int32), m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
+    def momentum_band(m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
                       x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
                       zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
                       kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
@@ -244,7 +251,7 @@ def make_band_kernels(width: int, column_major: bool):
         a = type(kick)(0.0)
         if zone_of[i] < 0:
             pri = pr[i]
-            j0 = first[i]
+            j0 = band_start(i, pr.shape[0], wp.static(H), wp.static(W))
             for k in range(wp.static(W)):
                 a += momentum_eq5(pri, pr[j0 + k], weight(m_dwdx, i, k))
         t_half = kick_clock(clock, i, dt64)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from .equations import kernel_dwdx
+from .equations import band_start, kernel_dwdx
 
 SEARCHES = ("hashgrid", "allpairs")
 
@@ -190,30 +190,36 @@ class NeighbourBand:
     """Neighbours of sorted 1D particles as index bands, with pair weights m_j ∂W_ij/∂x_i.
 
     In 1D the particles within a distance of x_i are a contiguous run of indices
-    once the particles are sorted by x, so row i is stored as its first index
-    and ``width`` weights; band entries that are not neighbours (i itself
+    once the particles are sorted by x. Row i is the run of ``width`` indices
+    centred on i, j = first_i + k with first_i = clamp(i - half, 0, N - width)
+    (equations.band_start), which holds all of i's neighbours: no index is
+    stored, only the weights. Band entries that are not neighbours (i itself
     among them) carry weight 0 and add nothing to either rate.
 
     Attributes:
-        first: int32, shape (N,): index of the band's first particle,
-            0 <= first[i] <= N - width.
         m_dwdx: run precision, shape (N, width), or (width, N) when
-            ``column_major``: m_j ∂W_ij/∂x_i for j = first[i] + k, kg/m^2 (1D).
-        width: band width (the widest neighbour run, self included).
+            ``column_major``: m_j ∂W_ij/∂x_i for j = first_i + k, kg/m^2 (1D).
+        half: the largest |j - i| of any neighbour pair.
+        width: band width, 2 half + 1 (or N if fewer particles).
         column_major: layout flag (see equations.make_band_kernels).
         counts: neighbours of each particle (host int array, shape (N,)); since
             a particle's neighbours fill its run, this is the run length - 1.
     """
 
-    first: wp.array
     m_dwdx: wp.array
+    half: int
     width: int
     column_major: bool
     counts: np.ndarray
 
+    def first(self) -> np.ndarray:
+        """first_i of every row (host int array), as the kernels compute it."""
+        n = self.counts.shape[0]
+        return np.clip(np.arange(n) - self.half, 0, n - self.width)
+
     def nbytes(self) -> int:
         """Device memory held by the band, bytes."""
-        return self.first.capacity + self.m_dwdx.capacity
+        return self.m_dwdx.capacity
 
 
 @wp.kernel
@@ -254,10 +260,8 @@ def _band_extent_allpairs(x: wp.array(dtype=Any), radius: Any,
 
 
 @wp.func
-def _band_start(i: int, lo: wp.array(dtype=wp.int32), width: int, n: int, column_major: int, zero: Any,
-                first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
-    f = wp.max(0, wp.min(lo[i], n - width))
-    first[i] = f
+def _band_clear(i: int, half: int, width: int, n: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
+    f = band_start(i, n, half, width)
     for k in range(width):
         if column_major != 0:
             band[k, i] = zero
@@ -277,10 +281,9 @@ def _band_put(i: int, j: int, f: int, w: Any, column_major: int, band: wp.array2
 @wp.kernel
 def _fill_band_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
                     kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                    lo: wp.array(dtype=wp.int32), width: int, column_major: int, zero: Any,
-                    first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+                    half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
     i = wp.tid()
-    f = _band_start(i, lo, width, x.shape[0], column_major, zero, first, band)
+    f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
     for j in wp.hash_grid_query(grid, points[i], radius):
         if j != i and wp.abs(x[j] - x[i]) < radius:
             # geometry may be float64 and the band float32
@@ -291,10 +294,9 @@ def _fill_band_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dt
 @wp.kernel
 def _fill_band_allpairs(x: wp.array(dtype=Any), radius: Any,
                         kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                        lo: wp.array(dtype=wp.int32), width: int, column_major: int, zero: Any,
-                        first: wp.array(dtype=wp.int32), band: wp.array2d(dtype=Any)):
+                        half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
     i = wp.tid()
-    f = _band_start(i, lo, width, x.shape[0], column_major, zero, first, band)
+    f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
     for j in range(x.shape[0]):
         if j != i and wp.abs(x[j] - x[i]) < radius:
             w = type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
@@ -333,12 +335,14 @@ def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float
         wp.launch(_band_extent_allpairs, n, inputs=head, outputs=[lo, span, gaps], device=device)
     if int(gaps.numpy()[0]):
         raise ValueError("neighbour sets are not contiguous runs of indices: particles must be sorted by x")
-    counts = span.numpy() - 1
-    width = min(max(1, int(counts.max(initial=0)) + 1), n)
+    lo_h, span_h = lo.numpy(), span.numpy()
+    counts = span_h - 1
+    idx = np.arange(n)
+    half = int(max(np.max(idx - lo_h, initial=0), np.max(lo_h + span_h - 1 - idx, initial=0)))
+    width = min(2 * half + 1, n)
     shape = (width, n) if column_major else (n, width)
-    first = wp.empty(n, dtype=wp.int32, device=device)
     band = wp.empty(shape, dtype=band_scalar, device=device)
     kernel = _fill_band_grid if search == "hashgrid" else _fill_band_allpairs
-    wp.launch(kernel, n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, lo, width, int(column_major),
-                                        band_scalar(0.0)], outputs=[first, band], device=device)
-    return NeighbourBand(first, band, width, column_major, counts)
+    wp.launch(kernel, n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, half, width, int(column_major),
+                                        band_scalar(0.0)], outputs=[band], device=device)
+    return NeighbourBand(band, half, width, column_major, counts)

@@ -353,7 +353,7 @@ class Simulation:
     def _rate_kernels(self):
         c = self.config
         if c.update == "once":
-            return eq.make_band_kernels(self.band.width, self.band.column_major)
+            return eq.make_band_kernels(self.band.width, self.band.half, self.band.column_major)
         if c.neighbours == "hashgrid":
             return eq.continuity_grid, eq.momentum_grid
         return eq.continuity_allpairs, eq.momentum_allpairs
@@ -394,7 +394,7 @@ class Simulation:
             return self._options.launch_continuity(self, dt)
         s, m = self.scalar, self.medium
         src, dst = self._cur, 1 - self._cur
-        head = ([self.band.first, self.band.m_dwdx] if self.config.update == "once" else self._search_args())
+        head = ([self.band.m_dwdx] if self.config.update == "once" else self._search_args())
         inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x_kernels(), self._zone_of, self._zones,
                          self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
         wp.launch(self._k(self._rate_kernels()[0]), self.particles.n, inputs=inputs,
@@ -402,7 +402,7 @@ class Simulation:
         self._cur = dst
 
     def _launch_momentum(self, dt, kick):
-        head = ([self.band.first, self.band.m_dwdx] if self.config.update == "once" else self._search_args())
+        head = ([self.band.m_dwdx] if self.config.update == "once" else self._search_args())
         inputs = head + [self._pr, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                          self.scalar(kick)]
         wp.launch(self._k(self._rate_kernels()[1]), self.particles.n, inputs=inputs,

@@ -1,0 +1,85 @@
+"""Where a step's time goes: each launch of the fast path timed alone, inside a captured graph.
+
+For each N: the time per launch of an empty kernel (the device's floor for a graph
+node), of the drift kernel (eq. 4), of the kick kernel (eq. 5) and of a whole step,
+each replayed ``--reps`` times in one captured graph, median of ``--repeats``.
+Prints a table and writes ``step_breakdown_<device>.json`` into ``--out``.
+
+    python -m benchmarks.step_breakdown --device cuda:0 --out results/breakdown
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import warp as wp
+
+from scenarios import one_way
+from warp_acoustics import Simulation, SolverConfig, io, lattice
+
+
+@wp.kernel
+def _empty(a: wp.array(dtype=wp.float32)):
+    i = wp.tid()
+    if i < 0:
+        a[0] = 1.0
+
+
+def _per_launch(fn, reps, repeats, device):
+    with wp.ScopedCapture(device=device) as cap:
+        for _ in range(reps):
+            fn()
+    wp.capture_launch(cap.graph)
+    wp.synchronize_device(device)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        wp.capture_launch(cap.graph)
+        wp.synchronize_device(device)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)) / reps
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--precision", default="float32")
+    ap.add_argument("--n", nargs="+", type=float, default=[1e3, 1e4, 1e5, 1e6, 1e7])
+    ap.add_argument("--reps", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--out", default="results/breakdown")
+    args = ap.parse_args(argv)
+    wp.config.log_level = 30
+    out = io.prepare_output_dir(args.out)
+    rows = []
+    print(f"{'N':>9} {'empty us':>9} {'drift us':>9} {'kick us':>9} {'step us':>9} {'p-steps/s':>10}")
+    for n_target in sorted(int(v) for v in args.n):
+        sc = one_way.scene()
+        dx = (sc.x_max - sc.x_min) / (n_target - 1)
+        parts = lattice(sc.x_min, sc.x_max, dx, sc.zones)
+        sim = Simulation(parts, sc.medium, SolverConfig(dx=dx, precision=args.precision, device=args.device))
+        dt = sim.time_step(sc.t_end)[0]
+        sim._start(dt)
+        dummy = wp.zeros(1, dtype=wp.float32, device=args.device)
+        n = parts.n
+        empty = _per_launch(lambda: wp.launch(_empty, n, inputs=[dummy], device=args.device), args.reps,
+                            args.repeats, args.device)
+        drift = _per_launch(lambda: (sim._launch_continuity(dt), sim._launch_continuity(dt)), args.reps // 2,
+                            args.repeats, args.device) / 2
+        kick = _per_launch(lambda: sim._launch_momentum(dt, dt), args.reps, args.repeats, args.device)
+        step = _per_launch(lambda: (sim._step(dt), sim._step(dt)), args.reps // 2, args.repeats, args.device) / 2
+        row = dict(n=n, empty_s=empty, drift_s=drift, kick_s=kick, step_s=step, particle_steps_per_s=n / step,
+                   precision=args.precision, device=str(sim.device))
+        rows.append(row)
+        print(f"{n:>9} {empty * 1e6:9.2f} {drift * 1e6:9.2f} {kick * 1e6:9.2f} {step * 1e6:9.2f} {n / step:10.3e}",
+              flush=True)
+    io.write_json(out / f"step_breakdown_{args.device.replace(':', '')}.json",
+                  {"rows": rows, "versions": io.versions()})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
