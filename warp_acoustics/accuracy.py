@@ -197,34 +197,15 @@ def damping_rate(kernel: SmoothingKernel, h_ratio: float, k_dx: float, diffusion
 # ---------------------------------------------------------------------------
 
 
-@wp.func
-def _store(i: int, d: Any, rho0: Any, c0: Any, linear: int, drho_out: wp.array(dtype=Any),
-           inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-    if linear != 0:
-        drho_out[i] = d
-        inv_rho_out[i] = type(d)(1.0) / rho0
-        pr_out[i] = eq.state_eq6(d, c0) / (rho0 * rho0)
-    else:
-        eq.store_density(i, d, rho0, c0, drho_out, inv_rho_out, pr_out)
-
-
-@wp.kernel
-def derive_density_options(drho: wp.array(dtype=Any), rho0: Any, c0: Any, linear: int,
-                           inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
-    """1/ρ and p/ρ^2 from δρ at the start (ρ0 in place of ρ when ``linear``)."""
-    i = wp.tid()
-    _store(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
-
-
 _CACHE = {}
 
 
-def make_kernels(width: int, half: int, column_major: bool, linear: bool, diffuse: bool, antuono: bool):
-    """(density_gradient, continuity) band kernels for these options (cached)."""
-    key = (int(width), int(half), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
+def make_gradient_kernel(width: int, half: int, column_major: bool):
+    """The band kernel of the corrected density gradient G_i (Antuono's diffusion), cached."""
+    key = (int(width), int(half), bool(column_major))
     if key in _CACHE:
         return _CACHE[key]
-    W, H, CM, LIN, DIF, ANT = key[0], key[1], key[2], int(key[3]), key[4], key[5]
+    W, H, CM = key
 
     @wp.func
     def weight(table: wp.array2d(dtype=Any), i: int, k: int):
@@ -233,8 +214,7 @@ def make_kernels(width: int, half: int, column_major: bool, linear: bool, diffus
         return table[i, k]
 
     @wp.kernel(module="unique")
-    def density_gradient(g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any),
-                         grad: wp.array(dtype=Any)):
+    def density_gradient(g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any), grad: wp.array(dtype=Any)):
         """G_i = Σ_j L_i V_j (δρ_j - δρ_i) ∂W_ij/∂x_i, on every particle."""
         i = wp.tid()
         di = drho[i]
@@ -244,42 +224,8 @@ def make_kernels(width: int, half: int, column_major: bool, linear: bool, diffus
             g += weight(g_w, i, k) * (drho[j0 + k] - di)
         grad[i] = g
 
-    @wp.kernel(module="unique")
-    def continuity(m_dwdx: wp.array2d(dtype=Any),
-                   lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any), grad: wp.array(dtype=Any),
-                   drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
-                   x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                   zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                   rho0: Any, c0: Any, dt: Any,
-                   drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-        """δρ^{n+1} = δρ^n + dt [ρ_i Σ eq. (4) + D_i] over the band, the wave on driven particles."""
-        i = wp.tid()
-        t_new = eq.drift_clock(clock, i, dt64)
-        z = zone_of[i]
-        d = drho_in[i]
-        if z >= 0:
-            d = type(rho0)(eq.driven_pressure(zones, z, wp.float64(x[i]), t_new)) / (c0 * c0)
-        else:
-            s = type(rho0)(0.0)
-            diff = type(rho0)(0.0)
-            ui = u[i]
-            gi = grad[i]
-            j0 = eq.band_start(i, u.shape[0], wp.static(H), wp.static(W))
-            for k in range(wp.static(W)):
-                j = j0 + k
-                s += eq.continuity_eq4(inv_rho_in[j], ui - u[j], weight(m_dwdx, i, k))
-                if wp.static(DIF):
-                    diff += weight(lap_w, i, k) * (drho_in[j] - d)
-                if wp.static(ANT):
-                    diff -= weight(lapx_w, i, k) * (gi + grad[j])
-            rho_i = rho0 + d
-            if wp.static(LIN != 0):
-                rho_i = rho0
-            d = d + dt * (rho_i * s + diff)
-        _store(i, d, rho0, c0, wp.static(LIN), drho_out, inv_rho_out, pr_out)
-
-    _CACHE[key] = (density_gradient, continuity)
-    return _CACHE[key]
+    _CACHE[key] = density_gradient
+    return density_gradient
 
 
 class FastPathOptions:
@@ -319,32 +265,19 @@ class FastPathOptions:
         self.lap = wp.array(lap, dtype=s, device=dev)
         self.lapx = wp.array(lapx, dtype=s, device=dev)
         self.grad_w = wp.array(gw, dtype=s, device=dev)
-        self.grad = wp.zeros(sim.particles.n, dtype=s, device=dev)
-        self.gradient_kernel, self.continuity_kernel = make_kernels(band.width, band.half, band.column_major, self.linear,
-                                                                    self.diffuse, self.antuono)
+        self.grad = wp.zeros(sim.particles.n if self.antuono else 1, dtype=s, device=dev)
+        self.gradient_kernel = make_gradient_kernel(band.width, band.half, band.column_major)
+
+    def flags(self) -> tuple:
+        """(linear, diffuse, antuono): what equations.make_band_kernels compiles in."""
+        return self.linear, self.diffuse, self.antuono
 
     def kernels(self) -> tuple:
-        """Every kernel the options launch (for registration before graph capture)."""
-        return (self.gradient_kernel, self.continuity_kernel, derive_density_options)
+        """The kernels the options launch themselves (for registration before graph capture)."""
+        return (self.gradient_kernel,) if self.antuono else ()
 
-    def start(self, sim) -> None:
-        """Redo 1/ρ and p/ρ^2 of the initial state for the linearised rates."""
-        if self.linear:
-            m = sim.medium
-            wp.launch(sim._k(derive_density_options), sim.particles.n,
-                      inputs=[sim._drho[sim._cur], sim.scalar(m.rho0), sim.scalar(m.c0), 1],
-                      outputs=[sim._inv_rho[sim._cur], sim._pr], device=sim.device)
-
-    def launch_continuity(self, sim, dt) -> None:
-        """The drift δρ^n -> δρ^{n+1} (after the density gradient pass when the Antuono form needs it)."""
-        s, m, n = sim.scalar, sim.medium, sim.particles.n
-        src, dst = sim._cur, 1 - sim._cur
+    def before_drift(self, sim, drho) -> None:
+        """The corrected density gradient of δρ^n that Antuono's diffusion needs, if on."""
         if self.antuono:
-            wp.launch(sim._k(self.gradient_kernel), n, inputs=[self.grad_w, sim._drho[src]],
+            wp.launch(sim._k(self.gradient_kernel), sim.particles.n, inputs=[self.grad_w, drho],
                       outputs=[self.grad], device=sim.device)
-        inputs = [sim.band.m_dwdx, self.lap, self.lapx, self.grad, sim._drho[src],
-                  sim._inv_rho[src], sim._u, sim._x_kernels(), sim._zone_of, sim._zones, sim._clock,
-                  wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
-        wp.launch(sim._k(self.continuity_kernel), n, inputs=inputs,
-                  outputs=[sim._drho[dst], sim._inv_rho[dst], sim._pr], device=sim.device)
-        sim._cur = dst

@@ -120,20 +120,24 @@ def driven_velocity(zones: wp.array2d(dtype=wp.float64), z: int, x: wp.float64, 
 
 
 @wp.func
-def store_density(i: int, drho: Any, rho0: Any, c0: Any, drho_out: wp.array(dtype=Any),
+def store_density(i: int, drho: Any, rho0: Any, c0: Any, linear: int, drho_out: wp.array(dtype=Any),
                   inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-    inv_rho = type(drho)(1.0) / (rho0 + drho)  # the only division per particle and step
+    """Store δρ_i with 1/ρ_i and p_i/ρ_i^2; ``linear`` puts ρ0 in place of ρ (accuracy.py)."""
+    rho = rho0 + drho
+    if linear != 0:
+        rho = rho0
+    inv_rho = type(drho)(1.0) / rho  # the only division per particle and step
     drho_out[i] = drho
     inv_rho_out[i] = inv_rho
     pr_out[i] = pressure_over_rho2(drho, inv_rho, c0)
 
 
 @wp.kernel
-def derive_density(drho: wp.array(dtype=Any), rho0: Any, c0: Any,
+def derive_density(drho: wp.array(dtype=Any), rho0: Any, c0: Any, linear: int,
                    inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
     """1/ρ and p/ρ^2 from δρ (used once, at the start)."""
     i = wp.tid()
-    store_density(i, drho[i], rho0, c0, drho, inv_rho, pr)
+    store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
 
 
 @wp.func
@@ -160,18 +164,25 @@ def kick_clock(clock: wp.array(dtype=wp.int32), i: int, dt64: wp.float64):
 
 
 @wp.func
-def drift_or_drive(i: int, rate_sum: Any, drho_in: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                   rho0: Any, c0: Any, dt: Any, t_new: wp.float64,
+def drift_or_drive(i: int, rate_sum: Any, diffusion: Any, linear: int, drho_in: wp.array(dtype=Any),
+                   x: wp.array(dtype=Any), rho0: Any, c0: Any, dt: Any, t_new: wp.float64,
                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
                    drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-    """δρ^{n+1} = δρ^n + dt ρ_i Σ(...) on free particles, the wave on driven ones."""
+    """δρ^{n+1} = δρ^n + dt (ρ_i Σ(...) + D_i) on free particles, the wave on driven ones.
+
+    D_i is the optional density diffusion and ``linear`` the linearised rates
+    (ρ_i = ρ0) of accuracy.py; both are off in the paper's scheme.
+    """
     z = zone_of[i]
     d = drho_in[i]
     if z >= 0:
         d = type(rho0)(driven_pressure(zones, z, wp.float64(x[i]), t_new)) / (c0 * c0)
     else:
-        d = d + dt * (rho0 + d) * rate_sum
-    store_density(i, d, rho0, c0, drho_out, inv_rho_out, pr_out)
+        rho_i = rho0 + d
+        if linear != 0:
+            rho_i = rho0
+        d = d + dt * (rho_i * rate_sum + diffusion)
+    store_density(i, d, rho0, c0, linear, drho_out, inv_rho_out, pr_out)
 
 
 @wp.func
@@ -195,22 +206,23 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
 _BAND_CACHE = {}
 
 
-def make_band_kernels(width: int, half: int, column_major: bool):
+def make_band_kernels(width: int, half: int, column_major: bool, linear: bool = False, diffuse: bool = False,
+                      antuono: bool = False):
     """The (continuity, momentum) kernels for a neighbour band ``width`` wide.
 
-    In 1D with particles sorted by x, the neighbours of i are the contiguous
-    indices first[i] .. first[i] + width - 1 (non-neighbours in the band, i
-    itself included, carry weight 0). The compile-time width lets the compiler
-    unroll the loop. ``column_major`` stores weight k of particle i at [k, i]:
-    adjacent GPU threads then read adjacent words; the CPU, one thread
-    streaming a whole row, prefers [i, k].
+    In 1D, with particles sorted by x, the neighbours of i lie in the ``width``
+    indices centred on i (:func:`band_start`; entries that are not neighbours,
+    i itself included, carry weight 0). The compile-time width lets the
+    compiler unroll the loop. ``column_major`` stores weight k of particle i at
+    [k, i]: adjacent GPU threads then read adjacent words; the CPU, one thread
+    streaming a whole row, prefers [i, k]. ``linear``, ``diffuse`` and
+    ``antuono`` compile in the accuracy options of accuracy.py (linearised
+    rates; density diffusion, in Antuono's form); all off is the paper's scheme.
     """
-    key = (int(width), int(half), bool(column_major))
+    key = (int(width), int(half), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
     if key in _BAND_CACHE:
         return _BAND_CACHE[key]
-    W = int(width)
-    H = int(half)
-    CM = bool(column_major)
+    W, H, CM, LIN, DIF, ANT = key[0], key[1], key[2], int(key[3]), key[4], key[5]
 
     @wp.func
     def weight(table: wp.array2d(dtype=Any), i: int, k: int):
@@ -219,23 +231,36 @@ def make_band_kernels(width: int, half: int, column_major: bool):
         return table[i, k]
 
     @wp.kernel(module="unique")
-    def continuity_band(m_dwdx: wp.array2d(dtype=Any),
+    def continuity_band(m_dwdx: wp.array2d(dtype=Any), lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any),
+                        grad: wp.array(dtype=Any),
                         drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
                         x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
                         zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
                         rho0: Any, c0: Any, dt: Any,
                         drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any),
                         pr_out: wp.array(dtype=Any)):
-        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour band."""
+        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour band.
+
+        With diffusion, D_i = Σ_j lap_w_ij (δρ_j - δρ_i) [- lapx_w_ij (G_i + G_j)]
+        is added (weights from accuracy.FastPathOptions; unused otherwise).
+        """
         i = wp.tid()
         s = type(rho0)(0.0)
+        diff = type(rho0)(0.0)
         if zone_of[i] < 0:
             ui = u[i]
+            di = drho_in[i]
             j0 = band_start(i, u.shape[0], wp.static(H), wp.static(W))
             for k in range(wp.static(W)):
-                s += continuity_eq4(inv_rho_in[j0 + k], ui - u[j0 + k], weight(m_dwdx, i, k))
+                j = j0 + k
+                s += continuity_eq4(inv_rho_in[j], ui - u[j], weight(m_dwdx, i, k))
+                if wp.static(DIF):
+                    diff += weight(lap_w, i, k) * (drho_in[j] - di)
+                if wp.static(ANT):
+                    diff -= weight(lapx_w, i, k) * (grad[i] + grad[j])
         t_new = drift_clock(clock, i, dt64)
-        drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
+        drift_or_drive(i, s, diff, wp.static(LIN), drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out,
+                       inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
     def momentum_band(m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
@@ -285,7 +310,8 @@ def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
                 w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
                 s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
     t_new = drift_clock(clock, i, dt64)
-    drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
+    drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out,
+                   pr_out)
 
 
 @wp.kernel
@@ -306,7 +332,8 @@ def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mas
                 w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
                 s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
     t_new = drift_clock(clock, i, dt64)
-    drift_or_drive(i, s, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out, pr_out)
+    drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out,
+                   pr_out)
 
 
 @wp.kernel

@@ -268,6 +268,11 @@ class Simulation:
             # the options need the float64 neighbour list once, for their weights
             self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(self, self.neighbours)
             self._neighbours = None
+            # the band kernels always take the diffusion bands; without them, 1 x 1 placeholders
+            o = self._options
+            self._diffusion_args = ((o.lap, o.lapx, o.grad) if o is not None else
+                                    (wp.zeros((1, 1), dtype=s, device=dev), wp.zeros((1, 1), dtype=s, device=dev),
+                                     wp.zeros(1, dtype=s, device=dev)))
         else:
             self.band, self.neighbour_counts = None, None
             self._options = None
@@ -353,7 +358,8 @@ class Simulation:
     def _rate_kernels(self):
         c = self.config
         if c.update == "once":
-            return eq.make_band_kernels(self.band.width, self.band.half, self.band.column_major)
+            flags = self._options.flags() if self._options is not None else ()
+            return eq.make_band_kernels(self.band.width, self.band.half, self.band.column_major, *flags)
         if c.neighbours == "hashgrid":
             return eq.continuity_grid, eq.momentum_grid
         return eq.continuity_allpairs, eq.momentum_allpairs
@@ -390,11 +396,14 @@ class Simulation:
         return self._x64 if self.config.update == "once" else self._x
 
     def _launch_continuity(self, dt):
-        if self._options is not None:
-            return self._options.launch_continuity(self, dt)
         s, m = self.scalar, self.medium
         src, dst = self._cur, 1 - self._cur
-        head = ([self.band.m_dwdx] if self.config.update == "once" else self._search_args())
+        if self.config.update == "once":
+            if self._options is not None:
+                self._options.before_drift(self, self._drho[src])
+            head = [self.band.m_dwdx, *self._diffusion_args]
+        else:
+            head = self._search_args()
         inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x_kernels(), self._zone_of, self._zones,
                          self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
         wp.launch(self._k(self._rate_kernels()[0]), self.particles.n, inputs=inputs,
@@ -448,10 +457,10 @@ class Simulation:
             drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
         self._cur = 0
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
-        wp.launch(self._k(eq.derive_density), p.n, inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0)],
+        linear = int(self._options is not None and self._options.linear)
+        wp.launch(self._k(eq.derive_density), p.n,
+                  inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0), linear],
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
-        if self._options is not None:
-            self._options.start(self)
         self._u.assign(wp.array(u0, dtype=self.scalar, device=self.device))
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
