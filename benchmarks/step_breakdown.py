@@ -2,7 +2,9 @@
 
 For each N: the time per launch of an empty kernel (the device's floor for a graph
 node), of the drift kernel (eq. 4), of the kick kernel (eq. 5) and of a whole step,
-each replayed ``--reps`` times in one captured graph, median of ``--repeats``.
+each replayed ``--reps`` times in one captured graph, median of ``--repeats``; and
+the bandwidth of a plain copy kernel over N float32 (read + write bytes / time),
+the memory roofline the step is compared with.
 Prints a table and writes ``step_breakdown_<device>.json`` into ``--out``.
 
     python -m benchmarks.step_breakdown --device cuda:0 --out results/breakdown
@@ -26,6 +28,12 @@ def _empty(a: wp.array(dtype=wp.float32)):
     i = wp.tid()
     if i < 0:
         a[0] = 1.0
+
+
+@wp.kernel
+def _copy(a: wp.array(dtype=wp.float32), b: wp.array(dtype=wp.float32)):
+    i = wp.tid()
+    b[i] = a[i]
 
 
 def _per_launch(fn, reps, repeats, device):
@@ -55,7 +63,8 @@ def main(argv=None) -> int:
     wp.config.log_level = 30
     out = io.prepare_output_dir(args.out)
     rows = []
-    print(f"{'N':>9} {'empty us':>9} {'drift us':>9} {'kick us':>9} {'step us':>9} {'p-steps/s':>10}")
+    print(f"{'N':>9} {'empty us':>9} {'drift us':>9} {'kick us':>9} {'step us':>9} {'p-steps/s':>10} "
+          f"{'copy GB/s':>9}")
     for n_target in sorted(int(v) for v in args.n):
         sc = one_way.scene()
         dx = (sc.x_max - sc.x_min) / (n_target - 1)
@@ -71,11 +80,15 @@ def main(argv=None) -> int:
                             args.repeats, args.device) / 2
         kick = _per_launch(lambda: sim._launch_momentum(dt, dt), args.reps, args.repeats, args.device)
         step = _per_launch(lambda: (sim._step(dt), sim._step(dt)), args.reps // 2, args.repeats, args.device) / 2
+        a = wp.ones(n, dtype=wp.float32, device=args.device)
+        b = wp.zeros(n, dtype=wp.float32, device=args.device)
+        copy = _per_launch(lambda: wp.launch(_copy, n, inputs=[a], outputs=[b], device=args.device), args.reps,
+                           args.repeats, args.device)
         row = dict(n=n, empty_s=empty, drift_s=drift, kick_s=kick, step_s=step, particle_steps_per_s=n / step,
-                   precision=args.precision, device=str(sim.device))
+                   copy_bandwidth_bytes_per_s=8.0 * n / copy, precision=args.precision, device=str(sim.device))
         rows.append(row)
-        print(f"{n:>9} {empty * 1e6:9.2f} {drift * 1e6:9.2f} {kick * 1e6:9.2f} {step * 1e6:9.2f} {n / step:10.3e}",
-              flush=True)
+        print(f"{n:>9} {empty * 1e6:9.2f} {drift * 1e6:9.2f} {kick * 1e6:9.2f} {step * 1e6:9.2f} {n / step:10.3e} "
+              f"{8.0 * n / copy / 1e9:9.2f}", flush=True)
     io.write_json(out / f"step_breakdown_{args.device.replace(':', '')}.json",
                   {"rows": rows, "versions": io.versions()})
     return 0

@@ -527,8 +527,9 @@ class Simulation:
         still follow their zone's wave), e.g. a standing wave in a closed tube.
 
         Raises :class:`SimulationDiverged` with the last state that passed the
-        guard when the run blows up. Sets ``wall_time_s`` (stepping only, graph
-        capture and compilation excluded), ``n_steps`` and ``dt``.
+        guard when the run blows up. Sets ``wall_time_s`` (stepping and the
+        guard's checks; compilation, graph capture and the graph's first replay
+        excluded, in ``compile_time_s``), ``n_steps`` and ``dt``.
         """
         t_end = validation.positive("t_end", t_end)
         if on_check is not None and not callable(on_check):
@@ -549,6 +550,11 @@ class Simulation:
                 for _ in range(chunk_steps):
                     self._step(dt)
             graph = cap.graph
+            # The first replay of a new graph is slow (on an H100, runs of one replay
+            # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
+            # had run): replay it once now, untimed, then start over.
+            wp.capture_launch(graph)
+            self._start(dt, initial)
         else:
             self._step(dt)  # compiles everything the loop uses
             self._start(dt, initial)
