@@ -205,13 +205,8 @@ def make_gradient_kernel(width: int, half: int, column_major: bool):
     key = (int(width), int(half), bool(column_major))
     if key in _CACHE:
         return _CACHE[key]
-    W, H, CM = key
-
-    @wp.func
-    def weight(table: wp.array2d(dtype=Any), i: int, k: int):
-        if wp.static(CM):
-            return table[k, i]
-        return table[i, k]
+    W, H = key[0], key[1]
+    weight = eq.band_weight(key[2])
 
     @wp.kernel(module="unique")
     def density_gradient(g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any), grad: wp.array(dtype=Any)):

@@ -204,6 +204,22 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
 # ---------------------------------------------------------------------------
 
 _BAND_CACHE = {}
+_WEIGHT_FUNCS = {}
+
+
+def band_weight(column_major: bool):
+    """The device function ``weight(table, i, k)``: band entry k of particle i in either layout."""
+    CM = bool(column_major)
+    if CM not in _WEIGHT_FUNCS:
+
+        @wp.func
+        def weight(table: wp.array2d(dtype=Any), i: int, k: int):
+            if wp.static(CM):
+                return table[k, i]
+            return table[i, k]
+
+        _WEIGHT_FUNCS[CM] = weight
+    return _WEIGHT_FUNCS[CM]
 
 
 def make_band_kernels(width: int, half: int, column_major: bool, linear: bool = False, diffuse: bool = False,
@@ -222,13 +238,8 @@ def make_band_kernels(width: int, half: int, column_major: bool, linear: bool = 
     key = (int(width), int(half), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
     if key in _BAND_CACHE:
         return _BAND_CACHE[key]
-    W, H, CM, LIN, DIF, ANT = key[0], key[1], key[2], int(key[3]), key[4], key[5]
-
-    @wp.func
-    def weight(table: wp.array2d(dtype=Any), i: int, k: int):
-        if wp.static(CM):
-            return table[k, i]
-        return table[i, k]
+    W, H, LIN, DIF, ANT = key[0], key[1], int(key[3]), key[4], key[5]
+    weight = band_weight(key[2])
 
     @wp.kernel(module="unique")
     def continuity_band(m_dwdx: wp.array2d(dtype=Any), lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any),
