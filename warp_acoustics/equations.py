@@ -22,9 +22,10 @@ Three families of kernels sum them over the neighbours j of particle i:
   neither the neighbours nor the weights can change — this is the fast path;
   in 1D, sorted particles have contiguous neighbour indices, so no index
   table is stored, and the compile-time width lets the compiler unroll the loop;
-* ``*_grid``: querying a ``wp.HashGrid`` and evaluating ∂W/∂x in every call, as
-  a solver with moving particles must;
-* ``*_allpairs``: testing all N particles, the paper's search, O(N^2).
+* ``make_search_kernels("hashgrid")``: querying a ``wp.HashGrid`` and
+  evaluating ∂W/∂x in every call, as a solver with moving particles must;
+* ``make_search_kernels("allpairs")``: testing all N particles, the paper's
+  search, O(N^2).
 
 Each rate is fused with the leapfrog update that consumes it (drift of δρ, kick
 of u); driven particles get the prescribed wave instead.
@@ -302,86 +303,83 @@ def make_band_kernels(width: int, half: int, column_major: bool, linear: bool = 
 # ---------------------------------------------------------------------------
 
 
-@wp.kernel
-def continuity_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                    drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
-                    x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                    clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                    rho0: Any, c0: Any, dt: Any,
-                    drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-    """Drift with eq. (4), querying the hash grid and ∂W/∂x in each call."""
-    i = wp.tid()
-    s = type(rho0)(0.0)
-    if zone_of[i] < 0:
-        ui = u[i]
-        xi = x[i]
-        for j in wp.hash_grid_query(grid, points[i], radius):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-    t_new = drift_clock(clock, i, dt64)
-    drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out,
-                   pr_out)
+_SEARCH_CACHE = {}
 
 
-@wp.kernel
-def continuity_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                        drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+@wp.func
+def search_weight(i: int, j: int, x: wp.array(dtype=Any), radius: Any, kind: int, inv_h: Any, grad_scale: Any,
+                  mass: wp.array(dtype=Any)):
+    """m_j ∂W_ij/∂x_i if j != i lies within the support (the search returns candidates), else 0."""
+    w = type(radius)(0.0)
+    if j != i and wp.abs(x[j] - x[i]) < radius:
+        w = mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale)
+    return w
+
+
+def make_search_kernels(search: str):
+    """The (continuity, momentum) kernels that search in every call: ``hashgrid`` or ``allpairs``.
+
+    ``hashgrid`` queries the ``wp.HashGrid`` ``grid`` built over ``points``;
+    ``allpairs`` (the paper's search) tests every particle and ignores both.
+    """
+    if search in _SEARCH_CACHE:
+        return _SEARCH_CACHE[search]
+    GRID = search == "hashgrid"
+
+    @wp.kernel(module="unique")
+    def continuity_search(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
+                          kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                          drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
+                          x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
+                          zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                          rho0: Any, c0: Any, dt: Any,
+                          drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any),
+                          pr_out: wp.array(dtype=Any)):
+        """Drift with eq. (4), searching the neighbours and ∂W/∂x in each call."""
+        i = wp.tid()
+        s = type(rho0)(0.0)
+        if zone_of[i] < 0:
+            ui = u[i]
+            if wp.static(GRID):
+                for j in wp.hash_grid_query(grid, points[i], radius):
+                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
+                    if w != type(w)(0.0):
+                        s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
+            else:
+                for j in range(x.shape[0]):
+                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
+                    if w != type(w)(0.0):
+                        s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
+        t_new = drift_clock(clock, i, dt64)
+        drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out,
+                       inv_rho_out, pr_out)
+
+    @wp.kernel(module="unique")
+    def momentum_search(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
+                        kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any), pr: wp.array(dtype=Any),
                         x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
                         zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                        rho0: Any, c0: Any, dt: Any,
-                        drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
-    """Drift with eq. (4), testing every particle j (the paper's search)."""
-    i = wp.tid()
-    s = type(rho0)(0.0)
-    if zone_of[i] < 0:
-        ui = u[i]
-        xi = x[i]
-        for j in range(x.shape[0]):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                w = mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale)
-                s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-    t_new = drift_clock(clock, i, dt64)
-    drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out, inv_rho_out,
-                   pr_out)
+                        kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+        """Kick with eq. (5), searching the neighbours and ∂W/∂x in each call."""
+        i = wp.tid()
+        a = type(kick)(0.0)
+        if zone_of[i] < 0:
+            pri = pr[i]
+            if wp.static(GRID):
+                for j in wp.hash_grid_query(grid, points[i], radius):
+                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
+                    if w != type(w)(0.0):
+                        a += momentum_eq5(pri, pr[j], w)
+            else:
+                for j in range(x.shape[0]):
+                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
+                    if w != type(w)(0.0):
+                        a += momentum_eq5(pri, pr[j], w)
+        t_half = kick_clock(clock, i, dt64)
+        kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
-
-@wp.kernel
-def momentum_grid(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any), pr: wp.array(dtype=Any),
-                  x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                  clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                  kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """Kick with eq. (5), querying the hash grid and ∂W/∂x in each call."""
-    i = wp.tid()
-    a = type(kick)(0.0)
-    if zone_of[i] < 0:
-        pri = pr[i]
-        xi = x[i]
-        for j in wp.hash_grid_query(grid, points[i], radius):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
-    t_half = kick_clock(clock, i, dt64)
-    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
-
-
-@wp.kernel
-def momentum_allpairs(radius: Any, kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                      pr: wp.array(dtype=Any), x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                      zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                      kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """Kick with eq. (5), testing every particle j (the paper's search)."""
-    i = wp.tid()
-    a = type(kick)(0.0)
-    if zone_of[i] < 0:
-        pri = pr[i]
-        xi = x[i]
-        for j in range(x.shape[0]):
-            if j != i and wp.abs(x[j] - xi) < radius:
-                a += momentum_eq5(pri, pr[j], mass[j] * kernel_dwdx(xi, x[j], kind, inv_h, grad_scale))
-    t_half = kick_clock(clock, i, dt64)
-    kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
+    _SEARCH_CACHE[search] = (continuity_search, momentum_search)
+    return _SEARCH_CACHE[search]
 
 
 # ---------------------------------------------------------------------------

@@ -360,9 +360,7 @@ class Simulation:
         if c.update == "once":
             flags = self._options.flags() if self._options is not None else ()
             return eq.make_band_kernels(self.band.width, self.band.half, self.band.column_major, *flags)
-        if c.neighbours == "hashgrid":
-            return eq.continuity_grid, eq.momentum_grid
-        return eq.continuity_allpairs, eq.momentum_allpairs
+        return eq.make_search_kernels(c.neighbours)
 
     def _prepare(self):
         # Register every overload the loop launches before anything is captured:
@@ -386,10 +384,9 @@ class Simulation:
 
     def _search_args(self):
         s = self.scalar
-        head = [s(self.radius), self.kernel.kind, s(1.0 / self.h), s(self._grad_scale), self._mass]
-        if self.config.neighbours == "hashgrid":
-            head = [wp.uint64(self.grid.id), self._points] + head
-        return head
+        grid = wp.uint64(self.grid.id if self.grid is not None else 0)  # all-pairs ignores the grid
+        return [grid, self._points, s(self.radius), self.kernel.kind, s(1.0 / self.h), s(self._grad_scale),
+                self._mass]
 
     def _x_kernels(self):
         # the band kernels read x only for the driven particles' phase: float64
