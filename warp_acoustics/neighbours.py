@@ -52,27 +52,6 @@ class NeighbourList:
         return np.diff(self.offsets.numpy())
 
 
-@wp.kernel
-def _count_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                counts: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    n = int(0)
-    for j in wp.hash_grid_query(grid, points[i], radius):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            n += 1
-    counts[i] = n
-
-
-@wp.kernel
-def _count_allpairs(x: wp.array(dtype=Any), radius: Any, counts: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    n = int(0)
-    for j in range(x.shape[0]):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            n += 1
-    counts[i] = n
-
-
 @wp.func
 def _sort_row(nbr: wp.array(dtype=wp.int32), start: int, end: int):
     # insertion sort: rows hold a handful of entries
@@ -93,30 +72,98 @@ def _fill_gradients(i: int, start: int, end: int, nbr: wp.array(dtype=wp.int32),
         dwdx[k] = kernel_dwdx(x[i], x[nbr[k]], kind, inv_h, grad_scale)
 
 
-@wp.kernel
-def _fill_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-               offsets: wp.array(dtype=wp.int32), kind: int, inv_h: Any, grad_scale: Any,
-               nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any)):
-    i = wp.tid()
-    k = offsets[i]
-    for j in wp.hash_grid_query(grid, points[i], radius):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            nbr[k] = j
-            k += 1
-    _fill_gradients(i, offsets[i], k, nbr, x, kind, inv_h, grad_scale, dwdx)
+_SEARCH_KERNELS = {}
 
 
-@wp.kernel
-def _fill_allpairs(x: wp.array(dtype=Any), radius: Any, offsets: wp.array(dtype=wp.int32),
-                   kind: int, inv_h: Any, grad_scale: Any,
-                   nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any)):
-    i = wp.tid()
-    k = offsets[i]
-    for j in range(x.shape[0]):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            nbr[k] = j
-            k += 1
-    _fill_gradients(i, offsets[i], k, nbr, x, kind, inv_h, grad_scale, dwdx)
+def _search_kernels(search: str) -> dict:
+    """The set-up kernels of one search, ``hashgrid`` or ``allpairs`` (which ignores grid and points).
+
+    Each visits the candidates j of particle i — the grid's nearby cells, or all
+    particles — and keeps those with j != i within ``radius`` (the grid's
+    candidates must be tested: cells are coarse and their indices wrap).
+    """
+    if search in _SEARCH_KERNELS:
+        return _SEARCH_KERNELS[search]
+    GRID = search == "hashgrid"
+
+    @wp.func
+    def near(i: int, j: int, x: wp.array(dtype=Any), radius: Any):
+        return j != i and wp.abs(x[j] - x[i]) < radius
+
+    @wp.kernel(module="unique")
+    def count(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+              counts: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        n = int(0)
+        if wp.static(GRID):
+            for j in wp.hash_grid_query(grid, points[i], radius):
+                if near(i, j, x, radius):
+                    n += 1
+        else:
+            for j in range(x.shape[0]):
+                if near(i, j, x, radius):
+                    n += 1
+        counts[i] = n
+
+    @wp.kernel(module="unique")
+    def fill_list(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+                  offsets: wp.array(dtype=wp.int32), kind: int, inv_h: Any, grad_scale: Any,
+                  nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any)):
+        i = wp.tid()
+        k = offsets[i]
+        if wp.static(GRID):
+            for j in wp.hash_grid_query(grid, points[i], radius):
+                if near(i, j, x, radius):
+                    nbr[k] = j
+                    k += 1
+        else:
+            for j in range(x.shape[0]):
+                if near(i, j, x, radius):
+                    nbr[k] = j
+                    k += 1
+        _fill_gradients(i, offsets[i], k, nbr, x, kind, inv_h, grad_scale, dwdx)
+
+    @wp.kernel(module="unique")
+    def band_extent(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+                    lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        a = int(i)
+        b = int(i)
+        n = int(0)
+        if wp.static(GRID):
+            for j in wp.hash_grid_query(grid, points[i], radius):
+                if near(i, j, x, radius):
+                    a = wp.min(a, j)
+                    b = wp.max(b, j)
+                    n += 1
+        else:
+            for j in range(x.shape[0]):
+                if near(i, j, x, radius):
+                    a = wp.min(a, j)
+                    b = wp.max(b, j)
+                    n += 1
+        lo[i] = a
+        span[i] = b - a + 1
+        if n != b - a:  # a contiguous run a..b holds b - a indices besides i
+            wp.atomic_add(gaps, 0, 1)
+
+    @wp.kernel(module="unique")
+    def fill_band(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
+                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
+                  half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
+        i = wp.tid()
+        f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
+        if wp.static(GRID):
+            for j in wp.hash_grid_query(grid, points[i], radius):
+                if near(i, j, x, radius):
+                    _band_put(i, j, f, _pair_weight(i, j, x, kind, inv_h, grad_scale, mass, zero), column_major, band)
+        else:
+            for j in range(x.shape[0]):
+                if near(i, j, x, radius):
+                    _band_put(i, j, f, _pair_weight(i, j, x, kind, inv_h, grad_scale, mass, zero), column_major, band)
+
+    _SEARCH_KERNELS[search] = dict(count=count, fill_list=fill_list, band_extent=band_extent, fill_band=fill_band)
+    return _SEARCH_KERNELS[search]
 
 
 @wp.kernel
@@ -147,6 +194,20 @@ def make_hash_grid(points: wp.array, radius: float, scalar, device) -> wp.HashGr
     return grid
 
 
+def _search_head(search, x, points, radius, scalar, device, grid):
+    """(the arguments every search kernel starts with: grid id, points, x, radius; the grid).
+
+    The caller must hold on to the returned grid while the kernels run: the id
+    alone does not keep a HashGrid alive.
+    """
+    grid_id = 0
+    if search == "hashgrid":
+        if grid is None:
+            grid = make_hash_grid(points, radius, scalar, device)
+        grid_id = grid.id
+    return [wp.uint64(grid_id), points, x, scalar(radius)], grid
+
+
 def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int, h: float,
                          grad_scale: float, search: str, scalar, device, grid=None) -> NeighbourList:
     """Search once and return the :class:`NeighbourList` with ∂W_ij/∂x_i.
@@ -163,25 +224,18 @@ def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int
         grid: an already built hash grid to reuse (optional).
     """
     n = x.shape[0]
+    k = _search_kernels(search)
+    head, grid = _search_head(search, x, points, radius, scalar, device, grid)
     counts = wp.zeros(n, dtype=wp.int32, device=device)
-    r = scalar(radius)
-    if search == "hashgrid":
-        if grid is None:
-            grid = make_hash_grid(points, radius, scalar, device)
-        wp.launch(_count_grid, n, inputs=[wp.uint64(grid.id), points, x, r], outputs=[counts], device=device)
-    else:
-        wp.launch(_count_allpairs, n, inputs=[x, r], outputs=[counts], device=device)
+    wp.launch(k["count"], n, inputs=head, outputs=[counts], device=device)
     offsets = wp.zeros(n + 1, dtype=wp.int32, device=device)
     wp.utils.array_scan(counts, offsets[1:], inclusive=True)
     nnz = int(offsets.numpy()[-1])
     nbr = wp.zeros(max(nnz, 1), dtype=wp.int32, device=device)
     dwdx = wp.zeros(max(nnz, 1), dtype=scalar, device=device)
-    if search == "hashgrid":
-        wp.launch(_fill_grid, n, inputs=[wp.uint64(grid.id), points, x, r, offsets, kind, scalar(1.0 / h),
-                                         scalar(grad_scale)], outputs=[nbr, dwdx], device=device)
-    else:
-        wp.launch(_fill_allpairs, n, inputs=[x, r, offsets, kind, scalar(1.0 / h), scalar(grad_scale)],
-                  outputs=[nbr, dwdx], device=device)
+    wp.launch(k["fill_list"], n, inputs=head + [offsets, kind, scalar(1.0 / h), scalar(grad_scale)],
+              outputs=[nbr, dwdx], device=device)
+    wp.synchronize_device(device)  # the kernels have run before a grid made here is dropped
     return NeighbourList(offsets, nbr[:nnz] if nnz else nbr[:0], dwdx[:nnz] if nnz else dwdx[:0], search)
 
 
@@ -222,43 +276,6 @@ class NeighbourBand:
         return self.m_dwdx.capacity
 
 
-@wp.kernel
-def _band_extent_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                      lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    a = int(i)
-    b = int(i)
-    n = int(0)
-    for j in wp.hash_grid_query(grid, points[i], radius):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            a = wp.min(a, j)
-            b = wp.max(b, j)
-            n += 1
-    lo[i] = a
-    span[i] = b - a + 1
-    if n != b - a:  # a contiguous run a..b holds b - a indices besides i
-        wp.atomic_add(gaps, 0, 1)
-
-
-@wp.kernel
-def _band_extent_allpairs(x: wp.array(dtype=Any), radius: Any,
-                          lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32),
-                          gaps: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    a = int(i)
-    b = int(i)
-    n = int(0)
-    for j in range(x.shape[0]):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            a = wp.min(a, j)
-            b = wp.max(b, j)
-            n += 1
-    lo[i] = a
-    span[i] = b - a + 1
-    if n != b - a:
-        wp.atomic_add(gaps, 0, 1)
-
-
 @wp.func
 def _band_clear(i: int, half: int, width: int, n: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
     f = band_start(i, n, half, width)
@@ -278,29 +295,11 @@ def _band_put(i: int, j: int, f: int, w: Any, column_major: int, band: wp.array2
         band[i, j - f] = w
 
 
-@wp.kernel
-def _fill_band_grid(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                    kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                    half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
-    i = wp.tid()
-    f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
-    for j in wp.hash_grid_query(grid, points[i], radius):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            # geometry may be float64 and the band float32
-            w = type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
-            _band_put(i, j, f, w, column_major, band)
-
-
-@wp.kernel
-def _fill_band_allpairs(x: wp.array(dtype=Any), radius: Any,
-                        kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                        half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
-    i = wp.tid()
-    f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
-    for j in range(x.shape[0]):
-        if j != i and wp.abs(x[j] - x[i]) < radius:
-            w = type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
-            _band_put(i, j, f, w, column_major, band)
+@wp.func
+def _pair_weight(i: int, j: int, x: wp.array(dtype=Any), kind: int, inv_h: Any, grad_scale: Any,
+                 mass: wp.array(dtype=Any), zero: Any):
+    # geometry may be float64 and the band float32
+    return type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
 
 
 def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float, grad_scale: float,
@@ -321,18 +320,12 @@ def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float
     """
     n = x.shape[0]
     g = geometry_scalar
-    r = g(radius)
+    k = _search_kernels(search)
+    head, grid = _search_head(search, x, points, radius, g, device, grid)
     lo = wp.empty(n, dtype=wp.int32, device=device)
     span = wp.empty(n, dtype=wp.int32, device=device)
     gaps = wp.zeros(1, dtype=wp.int32, device=device)
-    if search == "hashgrid":
-        if grid is None:
-            grid = make_hash_grid(points, radius, g, device)
-        head = [wp.uint64(grid.id), points, x, r]
-        wp.launch(_band_extent_grid, n, inputs=head, outputs=[lo, span, gaps], device=device)
-    else:
-        head = [x, r]
-        wp.launch(_band_extent_allpairs, n, inputs=head, outputs=[lo, span, gaps], device=device)
+    wp.launch(k["band_extent"], n, inputs=head, outputs=[lo, span, gaps], device=device)
     if int(gaps.numpy()[0]):
         raise ValueError("neighbour sets are not contiguous runs of indices: particles must be sorted by x")
     lo_h, span_h = lo.numpy(), span.numpy()
@@ -342,7 +335,7 @@ def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float
     width = min(2 * half + 1, n)
     shape = (width, n) if column_major else (n, width)
     band = wp.empty(shape, dtype=band_scalar, device=device)
-    kernel = _fill_band_grid if search == "hashgrid" else _fill_band_allpairs
-    wp.launch(kernel, n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, half, width, int(column_major),
+    wp.launch(k["fill_band"], n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, half, width, int(column_major),
                                         band_scalar(0.0)], outputs=[band], device=device)
+    wp.synchronize_device(device)  # the kernels have run before a grid made here is dropped
     return NeighbourBand(band, half, width, column_major, counts)
