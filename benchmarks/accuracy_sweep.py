@@ -31,7 +31,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from warp_acoustics import SolverConfig, accuracy, get_kernel, io, run_scene
 from warp_acoustics.metrics import relative_errors, wave_metrics

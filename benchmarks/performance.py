@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from scenarios import one_way
-from warp_acoustics import Medium, Simulation, SolverConfig, io, lattice
+from warp_acoustics import Simulation, SolverConfig, io, lattice
 
 METHODS = {
     "fast": dict(neighbours="hashgrid", update="once"),
@@ -162,7 +162,7 @@ def main(argv=None) -> int:
         for prec in (["float64"] if method == "numpy" else args.precision):
             if method == "numpy" and args.device != "cpu":
                 continue
-            per_particle_step = None
+            per_particle_step, last_n = None, None
             for n in sorted(int(v) for v in args.n):
                 if per_particle_step is not None:
                     growth = (n / last_n) ** (2 if method == "allpairs" else 1)
@@ -182,8 +182,6 @@ def main(argv=None) -> int:
                     break
     summary = {f"{m} {p}": growth_exponent([r for r in rows if r["precision"] == p], m)
                for m in args.methods for p in args.precision}
-    import warp as wp
-
     device_name = str(wp.get_device(args.device))
     try:
         device_name += f" ({wp.get_device(args.device).name})"

@@ -310,7 +310,7 @@ class Simulation:
         if self.config.update != "once":
             return None
         if self._neighbours is None:
-            p, dev = self.particles, self.device
+            dev = self.device
             points = points_from_x(self._x64, wp.float64, dev)
             self._neighbours = build_neighbour_list(self._x64, points, self.radius, self.kernel.kind, self.h,
                                                     self._grad_scale, self.config.neighbours, wp.float64, dev)
@@ -462,11 +462,15 @@ class Simulation:
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
 
+    def _synchronise_velocity(self, dt):
+        """u^n into ``_u_sync`` from the u^{n+1/2} the loop keeps (see equations.synchronise_velocity)."""
+        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
+                  inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock,
+                          wp.float64(dt), self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
+
     def snapshot(self, dt) -> Snapshot:
         """The current state as a host :class:`Snapshot` (u synchronised to δρ's time)."""
-        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
-                  inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
-                          self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
+        self._synchronise_velocity(dt)
         step = int(self._clock.numpy()[0])
         drho = self._drho[self._cur].numpy().astype(np.float64)
         return Snapshot(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho,
@@ -493,9 +497,7 @@ class Simulation:
         self._energy.zero_()
         self._n_bad.zero_()
         s, m = self.scalar, self.medium
-        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
-                  inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
-                          s(0.5 * dt)], outputs=[self._u_sync], device=self.device)
+        self._synchronise_velocity(dt)
         chunks = (self.particles.n + eq.ENERGY_CHUNK - 1) // eq.ENERGY_CHUNK
         wp.launch(self._k(eq.acoustic_energy), chunks,
                   inputs=[self._drho[self._cur], self._u_sync, self._volume, self._zone_of, s(m.rho0), s(m.c0)],
