@@ -51,26 +51,49 @@ def state_eq6(drho: Any, c0: Any):
 
 
 @wp.func
+def inner(a: wp.float32, b: wp.float32):
+    """a · b: the product of two scalars (1D) ..."""
+    return a * b
+
+
+@wp.func
+def inner(a: wp.float64, b: wp.float64):
+    """... or the dot product of two vectors (2D, 3D), so that eq. (4) is one function in every dimension."""
+    return a * b
+
+
+@wp.func
+def inner(a: wp.types.vector(length=Any, dtype=wp.float32), b: wp.types.vector(length=Any, dtype=wp.float32)):
+    return wp.dot(a, b)
+
+
+@wp.func
+def inner(a: wp.types.vector(length=Any, dtype=wp.float64), b: wp.types.vector(length=Any, dtype=wp.float64)):
+    return wp.dot(a, b)
+
+
+@wp.func
 def continuity_eq4(inv_rho_j: Any, u_ij: Any, m_dwdx_ij: Any):
     """Summand of eq. (4), the density-change rate:
 
-        d(δρ_i)/dt = (ρ0 + δρ_i) Σ_j  m_j / (ρ0 + δρ_j)  u_ij ∂W_ij/∂x_i,
+        d(δρ_i)/dt = (ρ0 + δρ_i) Σ_j  m_j / (ρ0 + δρ_j)  u_ij · ∇_i W_ij,
         u_ij = u_i - u_j,
 
-    given 1/ρ_j, u_ij and the pair weight m_j ∂W_ij/∂x_i. The caller multiplies
-    the sum by ρ_i = ρ0 + δρ_i.
+    given 1/ρ_j, u_ij and the pair weight m_j ∇_i W_ij (in 1D the scalar
+    m_j ∂W_ij/∂x_i; in 2D and 3D vectors, u_ij too). The caller multiplies the
+    sum by ρ_i = ρ0 + δρ_i.
     """
-    return inv_rho_j * u_ij * m_dwdx_ij
+    return inner(inv_rho_j * u_ij, m_dwdx_ij)
 
 
 @wp.func
 def momentum_eq5(pr_i: Any, pr_j: Any, m_dwdx_ij: Any):
     """Summand of eq. (5), the pressure-gradient acceleration:
 
-        du_i/dt = - Σ_j m_j [ p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2 ] ∂W_ij/∂x_i,
+        du_i/dt = - Σ_j m_j [ p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2 ] ∇_i W_ij,
 
     given pr = p/ρ^2 of both particles (:func:`pressure_over_rho2`) and the pair
-    weight m_j ∂W_ij/∂x_i. The minus sign, missing in the printed equation,
+    weight m_j ∇_i W_ij (a scalar in 1D, a vector in 2D and 3D). The minus sign, missing in the printed equation,
     makes pressure push from high to low: without it the scheme is unstable.
     """
     return -(pr_i + pr_j) * m_dwdx_ij
