@@ -112,3 +112,72 @@ def operator_max_stable_cfl(x, volume, kernel: SmoothingKernel, h: float, free=N
     b = sq[:, None] * s / sq[None, :]
     norm = float(np.linalg.norm(b, 2))
     return float("inf") if norm == 0.0 else 2.0 / (h * norm)
+
+
+# ---------------------------------------------------------------------------
+# The d-dimensional lattice (square in 2D, cubic in 3D)
+# ---------------------------------------------------------------------------
+
+
+def lattice_weights_nd(kernel: SmoothingKernel, h_ratio: float, dim: int):
+    """Offsets o (K, dim) and V ∇W_o (K, dim) of the lattice with dx = 1, h = h_ratio.
+
+    ∇W_o = ∇_i W(x_i - x_j) for x_j = x_i + o: odd in o.
+    """
+    radius = kernel.support * h_ratio * (1.0 - 1e-9)
+    m = int(np.ceil(radius))
+    grids = np.meshgrid(*([np.arange(-m, m + 1)] * dim), indexing="ij")
+    o = np.stack([g.ravel() for g in grids], axis=1).astype(np.float64)
+    r = np.sqrt((o**2).sum(axis=1))
+    keep = (r > 0.0) & (r < radius)
+    o, r = o[keep], r[keep]
+    return o, (kernel.dw_dr(r, h_ratio, dim=dim) / r)[:, None] * (-o)
+
+
+def gradient_moment_nd(kernel: SmoothingKernel, h_ratio: float, dim: int) -> np.ndarray:
+    """M = Σ_j V ∇_i W_ij ⊗ (x_j - x_i) on the d-dimensional lattice (d x d; M1 I by symmetry).
+
+    The SPH gradient of a linear field a·x is M a: M1 = M[0, 0] is the long-wave
+    phase speed over c0, as :func:`gradient_moment` in 1D.
+    """
+    o, g = lattice_weights_nd(kernel, h_ratio, dim)
+    return g.T @ o
+
+
+def symbol_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, theta) -> np.ndarray:
+    """g(θ) dx = Σ_o V ∇W_o sin(θ·o) for wavevectors θ = k dx, shape (..., dim).
+
+    A mode e^{i k·x} has eq. (5)'s gradient i g(θ) and eq. (4)'s divergence
+    i g(θ)·û, so the semi-discrete modes oscillate at ω = c0 |g(θ)| / dx.
+    """
+    o, g = lattice_weights_nd(kernel, h_ratio, dim)
+    theta = np.asarray(theta, dtype=np.float64)
+    return np.sin(theta @ o.T) @ g
+
+
+def max_stable_cfl_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, correction: str = "none") -> float:
+    """Largest CFL = c0 dt / h for which leapfrog is stable on the d-dimensional lattice.
+
+    Stable iff dt c0 max_θ |g(θ)| / dx <= 2 (worst wavevector, every direction);
+    the maximum is found on a grid of the Brillouin zone refined twice around
+    its best point. The correction on a periodic lattice divides g by M1.
+    """
+    if dim == 1:
+        from .accuracy import max_stable_cfl as cfl_1d  # the 1D limit as the 1D solver states it
+
+        return cfl_1d(kernel, h_ratio, correction) if correction != "none" else max_stable_cfl(kernel, h_ratio)
+    n = {2: 65, 3: 33}[dim]
+    axes = [np.linspace(0.0, np.pi, n)] * dim  # |g| is even in each component of θ on the lattice
+    th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    best = th[np.argmax(np.linalg.norm(symbol_nd(kernel, h_ratio, dim, th), axis=1))]
+    step = np.pi / (n - 1)
+    for _ in range(2):
+        local = [np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best]
+        th = np.stack([a.ravel() for a in np.meshgrid(*local, indexing="ij")], axis=1)
+        mag = np.linalg.norm(symbol_nd(kernel, h_ratio, dim, th), axis=1)
+        best = th[np.argmax(mag)]
+        step /= 10.0
+    g_max = float(mag.max())
+    if correction == "kgc":
+        g_max /= float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])
+    return float("inf") if g_max <= 0.0 else 2.0 / (h_ratio * g_max)
