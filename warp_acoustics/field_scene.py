@@ -1,0 +1,242 @@
+"""A d-dimensional scene — box, particles, medium, point sources, initial state, exact solution — and its run.
+
+Scene modules (``scenarios/periodic_pulse.py`` and the other 2D/3D scenes)
+declare a :class:`FieldScene` and call :func:`run_field_scene`; they never
+touch the solver's internals. The result follows the 1D output contract:
+``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
+``metrics.json`` (errors over the scene's validity region, N, steps, dt,
+neighbours per particle, wall time, throughput, device, config, versions).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Dict, Optional, Sequence
+
+import numpy as np
+
+from . import io, validation
+from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
+from .lattice import Box, ParticleSet, box_lattice
+from .solver import Medium, SolverConfig
+from .solver_nd import SimulationND, SnapshotND
+
+
+@dataclass
+class FieldScene:
+    """What a d-dimensional scene declares.
+
+    Attributes:
+        name: short name (file names, titles).
+        box: the domain (its periodic axes wrap).
+        medium: sound speed and rest density.
+        t_end: end time, s.
+        p_ref: pressure the errors are relative to, Pa.
+        exact: ``exact(x (N, d), t, sim) -> (p (N,), u (N, d) or None)``, the exact
+            solution (``sim`` gives e.g. the sources' injected distribution).
+        initial: ``initial(x) -> (p0 (N,), u0 (N, d))`` or None (rest).
+        sources: point_sources.PointSource list.
+        region: ``region(x) -> bool mask`` where the exact solution is valid and
+            errors are measured (None: everywhere); ``region_name`` says what it is.
+        params: the scene's own parameters for metrics.json.
+        figure: ``figure(result, path)`` drawing the scene's PNG (None: no figure).
+        structure: neighbour structure (``auto``, ``lattice``, ``csr``).
+        source_h_ratio: source smoothing length over dx (None: the method's h_ratio).
+        jitter: particle disorder, fraction of dx.
+    """
+
+    name: str
+    box: Box
+    medium: Medium
+    t_end: float
+    p_ref: float
+    exact: Callable
+    initial: Optional[Callable] = None
+    sources: Sequence = ()
+    region: Optional[Callable] = None
+    region_name: str = "all particles"
+    params: Dict[str, object] = field(default_factory=dict)
+    figure: Optional[Callable] = None
+    structure: str = "auto"
+    source_h_ratio: Optional[float] = None
+    jitter: float = 0.0
+
+    def validate(self) -> "FieldScene":
+        validation.instance("box", self.box, Box)
+        validation.instance("medium", self.medium, Medium).validate()
+        validation.positive("t_end", self.t_end)
+        validation.positive("p_ref", self.p_ref)
+        return self
+
+
+@dataclass
+class FieldResult:
+    """A finished (or diverged) d-dimensional run.
+
+    Attributes:
+        scene, config: what was run.   t: time of the fields, s.
+        x: positions (N, d), m.   p, p_exact: pressure (N,), Pa.   u: velocity (N, d), m/s.
+        u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
+        metrics: numbers for metrics.json.   status: ``ok`` or ``diverged``.
+        source_weights: the sources' injected distributions (indices, ŵ) per source.
+    """
+
+    scene: FieldScene
+    config: SolverConfig
+    t: float
+    x: np.ndarray
+    p: np.ndarray
+    p_exact: np.ndarray
+    u: np.ndarray
+    u_exact: Optional[np.ndarray]
+    mask: np.ndarray
+    metrics: dict
+    status: str = "ok"
+    source_weights: list = field(default_factory=list)
+
+    def save(self, out_dir, figures: bool = True) -> Path:
+        """Write result.npz, metrics.json and the scene's figure into ``out_dir``."""
+        out = io.prepare_output_dir(out_dir)
+        arrays = dict(x=self.x, p=self.p, p_exact=self.p_exact, u=self.u, mask=self.mask, t=np.float64(self.t))
+        if self.u_exact is not None:
+            arrays["u_exact"] = self.u_exact
+        io.write_npz(out / "result.npz", **arrays)
+        io.write_json(out / "metrics.json", self.metrics)
+        if figures and self.scene.figure is not None:
+            self.scene.figure(self, out / f"{self.scene.name}.png")
+        return out
+
+
+def errors(p, p_exact, mask, p_ref) -> dict:
+    """rms and max |p - p_exact| over ``mask``, relative to ``p_ref``."""
+    e = (np.asarray(p) - np.asarray(p_exact))[mask]
+    if e.size == 0:
+        return {"rms_error_rel": float("nan"), "max_error_rel": float("nan")}
+    return {"rms_error_rel": float(np.sqrt(np.mean(e**2)) / p_ref), "max_error_rel": float(np.abs(e).max() / p_ref)}
+
+
+def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
+    """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
+    scene.validate()
+    particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
+    return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
+                        source_h_ratio=scene.source_h_ratio)
+
+
+def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
+    """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
+
+    On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
+    :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
+    """
+    validation.instance("scene", scene, FieldScene)
+    validation.instance("config", config, SolverConfig)
+    sim = build(scene, config)
+    ps: ParticleSet = sim.particles
+    initial = None
+    if scene.initial is not None:
+        p0, u0 = scene.initial(ps.x)
+        initial = (np.asarray(p0) / scene.medium.c0**2, u0)
+    mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
+    base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
+            "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),
+            "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+
+    def result(snap: SnapshotND, status: str) -> FieldResult:
+        p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
+        wall = getattr(sim, "wall_time_s", float("nan"))
+        m = dict(base, status=status, t=snap.t, **errors(snap.p, p_ex, mask, scene.p_ref))
+        if u_ex is not None:
+            du = np.linalg.norm(snap.u - u_ex, axis=1)[mask]
+            m["rms_velocity_error_rel"] = float(np.sqrt(np.mean(du**2)) * scene.medium.rho0 * scene.medium.c0
+                                                / scene.p_ref) if du.size else float("nan")
+        m.update({
+            "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
+            "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
+            "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
+            "wall_time_s": wall,
+            "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
+            "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
+            "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
+        })
+        return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
+                           sim.source_weights())
+
+    try:
+        snap = sim.run(scene.t_end, initial=initial)
+    except SimulationDiverged as e:
+        partial = result(e.partial, "diverged") if e.partial is not None else None
+        if partial is not None:
+            partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
+        raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
+    return result(snap, "ok")
+
+
+def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
+         argv: Optional[Sequence[str]] = None) -> int:
+    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged)."""
+    import warp as wp
+
+    from . import cli
+
+    wp.config.log_level = 30
+    wp.config.quiet = True
+    cli._init_warp_quietly()
+    parser = cli.make_parser(f"python -m scenarios.{name}", description)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    say = (lambda *a: None) if args.quiet else print
+    out = None
+    try:
+        config = cli.config_from_args_nd(args)
+        scene = build_scene(args, config).validate()
+        out = Path(args.out or f"results/{name}")
+        say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
+            f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
+            f"{config.precision} on {config.device}")
+        result = run_field_scene(scene, config)
+    except SimulationDiverged as e:
+        if e.partial is not None and out is not None:
+            e.partial.save(out, figures=not args.no_figures)
+            print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
+                  file=sys.stderr)
+        else:
+            print(f"error: {e}", file=sys.stderr)
+        return 3
+    except (ConfigError, WarpAcousticsError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("error: dx: the particle set needs more memory than this machine has; use a larger dx",
+              file=sys.stderr)
+        return 2
+    result.save(out, figures=not args.no_figures)
+    m = result.metrics
+    say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
+        f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}")
+    say(f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
+        f"{scene.p_ref:g} Pa, over {m['error_region']})")
+    say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
+        f"setup {m['setup_time_s']:.3f} s")
+    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
+    return 0
+
+
+def parse_point(text: str, dim: int, name: str) -> tuple:
+    """'x,y[,z]' -> a tuple of ``dim`` finite floats; ConfigError naming ``name`` otherwise."""
+    try:
+        values = tuple(float(v) for v in str(text).split(","))
+    except ValueError:
+        raise ConfigError(name, f"must be {dim} comma-separated numbers, got {text!r}") from None
+    if len(values) != dim or not all(np.isfinite(values)):
+        raise ConfigError(name, f"must be {dim} comma-separated finite numbers, got {text!r}")
+    return values
+
+
+def add_float(group: argparse._ArgumentGroup, flag: str, default, help_text: str) -> None:
+    """A float flag whose help shows its default."""
+    group.add_argument(flag, type=float, default=default, help=f"{help_text} (default %(default)s)")
