@@ -176,9 +176,28 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
     return result(snap, "ok")
 
 
+def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConfig:
+    """SolverConfig from the shared method flags: SolverConfig's defaults < the scene's ``method_defaults``
+    < ``--preset`` < flags given explicitly (checked for the scene's dimension by the solver)."""
+    from . import cli, presets
+
+    fields = dict(method_defaults or {})
+    fields.update(presets.preset_fields(getattr(args, "preset", None)))
+    fields.update({k: v for k in cli._METHOD_FLAGS if (v := getattr(args, k, None)) is not None})
+    fields.update(graph=not args.no_graph, allow_unstable=args.allow_unstable, progress=not args.quiet)
+    try:
+        return SolverConfig(**fields)
+    except TypeError as e:
+        raise ConfigError("config", str(e)) from None
+
+
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
-         argv: Optional[Sequence[str]] = None) -> int:
-    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged)."""
+         argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None) -> int:
+    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
+
+    ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
+    SolverConfig fields the scene prefers over SolverConfig's own defaults.
+    """
     import warp as wp
 
     from . import cli
@@ -192,7 +211,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     say = (lambda *a: None) if args.quiet else print
     out = None
     try:
-        config = cli.config_from_args_nd(args)
+        config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         out = Path(args.out or f"results/{name}")
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "

@@ -10,7 +10,9 @@ the pair weight depends on the offset alone:
 So the structure stores K offsets and K weights — a few kB whatever N — and the
 loop computes j from i: on a periodic axis the index wraps, on an open axis an
 offset that leaves the lattice is skipped (the particle near an open face has
-a truncated support, exactly as the CSR list would store it). Offsets are
+a truncated support, exactly as the CSR list would store it). A particle at
+least one support from every face — most of them — takes the short way,
+j = i + ox + nx (oy + ny oz), with no wrapping or test per neighbour. Offsets are
 sorted by (oz, oy, ox), so an interior row is summed in ascending j, the order
 of the CSR rows. The compile-time K lets the compiler unroll the loop.
 
@@ -38,7 +40,9 @@ def arrays_type(dim: int, scalar):
         class LatticeArrays:
             shape: wp.vec3i
             periodic: wp.vec3i
+            reach: wp.vec3i
             offsets: wp.array(dtype=wp.vec3i)
+            linear: wp.array(dtype=wp.int32)
             w: wp.array(dtype=vec)
 
         _STRUCTS[key] = LatticeArrays
@@ -111,14 +115,21 @@ class LatticeStructure:
                 ix = i % nx
                 iy = (i // nx) % ny
                 iz = i // (nx * ny)
+                m = nb.reach
                 s = zero
-                for k in range(wp.static(K)):
-                    o = nb.offsets[k]
-                    jx = wrap(ix + o[0], nx, nb.periodic[0])
-                    jy = wrap(iy + o[1], ny, nb.periodic[1])
-                    jz = wrap(iz + o[2], nz, nb.periodic[2])
-                    if jx >= 0 and jy >= 0 and jz >= 0:
-                        s += summand(i, jx + nx * (jy + ny * jz), nb.w[k], a, b)
+                if (ix >= m[0] and ix < nx - m[0] and iy >= m[1] and iy < ny - m[1] and iz >= m[2]
+                        and iz < nz - m[2]):
+                    # every neighbour is on the lattice, unwrapped: j = i + the offset's linear index
+                    for k in range(wp.static(K)):
+                        s += summand(i, i + nb.linear[k], nb.w[k], a, b)
+                else:
+                    for k in range(wp.static(K)):
+                        o = nb.offsets[k]
+                        jx = wrap(ix + o[0], nx, nb.periodic[0])
+                        jy = wrap(iy + o[1], ny, nb.periodic[1])
+                        jz = wrap(iz + o[2], nz, nb.periodic[2])
+                        if jx >= 0 and jy >= 0 and jz >= 0:
+                            s += summand(i, jx + nx * (jy + ny * jz), nb.w[k], a, b)
                 return s
 
             _LOOPS[key] = lattice_loop
@@ -131,7 +142,7 @@ class LatticeStructure:
         self.arrays.w = wp.array(self.weights, dtype=vec, device=self.arrays.w.device)
 
     def nbytes(self) -> int:
-        return self.arrays.offsets.capacity + self.arrays.w.capacity
+        return self.arrays.offsets.capacity + self.arrays.linear.capacity + self.arrays.w.capacity
 
 
 def _counts(shape, periodic, offsets) -> np.ndarray:
@@ -156,5 +167,9 @@ def build_lattice(shape, periodic, dim: int, dx: float, volume: float, rho0: flo
     arrays.shape = wp.vec3i(*shape)
     arrays.periodic = wp.vec3i(*[int(p) for p in periodic])
     arrays.offsets = wp.array(offsets, dtype=wp.vec3i, device=device)
+    reach = np.abs(offsets).max(axis=0) if offsets.size else np.zeros(3, dtype=np.int32)
+    arrays.reach = wp.vec3i(*[int(v) for v in reach])
+    linear = offsets[:, 0] + shape[0] * (offsets[:, 1] + shape[1] * offsets[:, 2])
+    arrays.linear = wp.array(linear.astype(np.int32), dtype=wp.int32, device=device)
     arrays.w = wp.array(weights, dtype=wp.types.vector(dim, scalar), device=device)
     return LatticeStructure(arrays, offsets, weights, _counts(shape, periodic, offsets), dim, scalar)
