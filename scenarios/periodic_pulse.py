@@ -32,8 +32,8 @@ NAME = "periodic_pulse"
 SCENE_DEFAULTS = {2: dict(box=10.0, sigma=0.5), 3: dict(box=6.0, sigma=0.6)}
 COMMON = dict(amplitude=1.0, c0=340.0, rho0=1.0, t_end=0.01)
 #: the method this scene runs by default (SolverConfig fields), per dimension: see docs/multidimensional.md
-METHOD_DEFAULTS = {2: dict(dx=0.1, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0),
-                   3: dict(dx=0.15, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0)}
+METHOD_DEFAULTS = {2: dict(dx=0.0625, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8),
+                   3: dict(dx=0.1, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)}
 
 
 def scene(dim: int = 2, dx: float = 0.1, box: float = None, sigma: float = None, amplitude: float = 1.0,
