@@ -1,0 +1,134 @@
+"""Particle-steps per second of the 2D and 3D solver against N: lattice and CSR structures, and NumPy.
+
+Each point: a periodic square/cubic lattice (cubic spline, h = 1.3 dx: 20
+neighbours in 2D, 80 in 3D), the correction and linear rates on, a Gaussian
+pulse as the initial state; the median of ``--repeats`` runs of ``--steps``
+steps, stepping only (set-up and compilation excluded), with bytes per particle
+from the solver. The NumPy reference is the same scheme on the same CSR pairs
+(precomputed once) with np.bincount sums, timed in the same run.
+
+    python -m benchmarks.performance_nd --out docs/data [--device cuda:0 --precision float32]
+
+Writes ``performance_nd_<device>.json`` and ``performance_nd_<device>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
+    """Seconds for ``steps`` leapfrog steps of the linear scheme on precomputed pairs (float64)."""
+    n = offsets.shape[0] - 1
+    rows = np.repeat(np.arange(n), np.diff(offsets))
+    rng = np.random.default_rng(0)
+    drho = 1e-6 * rng.standard_normal(n)
+    u = np.zeros((n, dim))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        rate = np.bincount(rows, weights=np.einsum("kd,kd->k", u[rows] - u[nbr], w), minlength=n)
+        drho = drho + dt * rate
+        pr = c0**2 * drho / rho0**2
+        s = pr[rows] + pr[nbr]
+        acc = -np.stack([np.bincount(rows, weights=s * w[:, a], minlength=n) for a in range(dim)], axis=1)
+        u = u + dt * acc
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    import warp as wp
+
+    from warp_acoustics.lattice import box_lattice, cube
+    from warp_acoustics.solver import Medium, SolverConfig
+    from warp_acoustics.solver_nd import SimulationND
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.performance_nd", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="docs/data")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--precision", default="float64")
+    ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--sizes-2d", default="100,316,1000", help="lattice points per axis in 2D")
+    ap.add_argument("--sizes-3d", default="22,46,100", help="lattice points per axis in 3D")
+    ap.add_argument("--numpy-max", type=float, default=2e5, help="largest N timed with NumPy")
+    args = ap.parse_args(argv)
+    wp.config.quiet = True
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        commit = "unknown"
+    rows = []
+    for dim, sizes in ((2, args.sizes_2d), (3, args.sizes_3d)):
+        for m in (int(v) for v in sizes.split(",")):
+            dx = 0.1
+            ps = box_lattice(cube(dim, m * dx), dx)
+            r2 = (ps.x**2).sum(axis=1)
+            p0 = np.exp(-r2 / (2 * (0.1 * m * dx) ** 2))
+            for structure in ("lattice", "csr"):
+                cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, correction="kgc", formulation="linear",
+                                   device=args.device, precision=args.precision, check_interval=args.steps)
+                try:
+                    sim = SimulationND(ps, Medium(340.0, 1.0), cfg, structure=structure)
+                except Exception as e:  # noqa: BLE001 (a size that does not fit is recorded, not fatal)
+                    rows.append(dict(dim=dim, n=ps.n, structure=structure, error=str(e)))
+                    continue
+                dt = cfg.cfl * sim.h / 340.0
+                times = []
+                for _ in range(args.repeats):
+                    sim.run(args.steps * dt, initial=(p0 / 340.0**2, np.zeros((ps.n, dim))))
+                    times.append(sim.wall_time_s)
+                med = float(np.median(times))
+                row = dict(dim=dim, n=ps.n, structure=structure, neighbours=float(np.median(sim.neighbour_counts)),
+                           steps=args.steps, median_s=med, particle_steps_per_s=ps.n * args.steps / med,
+                           bytes_per_particle=sim.memory_bytes() / ps.n)
+                if structure == "csr" and ps.n <= args.numpy_max:
+                    o, nb, w = sim.structure.host_lists()
+                    tn = [numpy_steps(o, nb, w, ps.volume, 1.0, 340.0, dt, args.steps, dim) for _ in range(args.repeats)]
+                    row["numpy_particle_steps_per_s"] = ps.n * args.steps / float(np.median(tn))
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+                del sim
+    device = str(wp.get_device(args.device))
+    name = wp.get_device(args.device).name
+    meta = dict(command="python -m benchmarks.performance_nd " + " ".join(argv or []), commit=commit, device=device,
+                device_name=name, precision=args.precision, warp=wp.__version__, host=platform.node(),
+                kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear",
+                created=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    tag = device.replace(":", "")
+    (out / f"performance_nd_{tag}.json").write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for dim, mk in ((2, "o"), (3, "s")):
+        for structure, ls in (("lattice", "-"), ("csr", "--")):
+            pts = [r for r in rows if r["dim"] == dim and r.get("structure") == structure and "error" not in r]
+            if pts:
+                ax.loglog([r["n"] for r in pts], [r["particle_steps_per_s"] for r in pts], ls, marker=mk,
+                          label=f"{dim}D {structure}")
+        pts = [r for r in rows if r["dim"] == dim and "numpy_particle_steps_per_s" in r]
+        if pts:
+            ax.loglog([r["n"] for r in pts], [r["numpy_particle_steps_per_s"] for r in pts], ":", marker=mk,
+                      color="grey", label=f"{dim}D NumPy reference")
+    ax.set_xlabel("N particles")
+    ax.set_ylabel("particle-steps per second")
+    ax.set_title(f"{name}, {args.precision}, commit {commit}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / f"performance_nd_{tag}.png", dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
