@@ -45,7 +45,7 @@ class FieldScene:
         params: the scene's own parameters for metrics.json.
         figure: ``figure(result, path)`` drawing the scene's PNG (None: no figure).
         structure: neighbour structure (``auto``, ``lattice``, ``csr``).
-        source_h_ratio: source smoothing length over dx (None: the method's h_ratio).
+        source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
     """
 
@@ -192,11 +192,13 @@ def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConf
 
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
-         argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None) -> int:
+         argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
+         runner: Optional[Callable] = None) -> int:
     """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
-    SolverConfig fields the scene prefers over SolverConfig's own defaults.
+    SolverConfig fields the scene prefers over SolverConfig's own defaults; ``runner(scene,
+    config) -> FieldResult`` replaces :func:`run_field_scene` for scenes that measure more.
     """
     import warp as wp
 
@@ -217,7 +219,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
-        result = run_field_scene(scene, config)
+        result = (runner or run_field_scene)(scene, config)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             e.partial.save(out, figures=not args.no_figures)

@@ -47,6 +47,8 @@ from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
 
 ND_SEARCHES = ("hashgrid", "allpairs")
+#: smoothing length of a point source's distribution over dx (the cubic spline's support is twice it)
+SOURCE_H_RATIO = 3.0
 
 
 @dataclass
@@ -97,11 +99,14 @@ class SimulationND:
         structure: ``auto`` (the lattice structure on an exact lattice where it
             applies, else CSR), ``lattice`` or ``csr``.
         source_h_ratio: smoothing length of the source distribution over dx
-            (None: the method's h_ratio).
+            (default SOURCE_H_RATIO). A source spread over the method's own h
+            (1.3 dx) pumps grid-scale noise into its core that the wave carries
+            away; spread over 3 dx it excites the resolved waves only, and much
+            wider it smears the source itself (docs/multidimensional.md).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
-                 structure: str = "auto", source_h_ratio: Optional[float] = None):
+                 structure: str = "auto", source_h_ratio: float = None):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -200,7 +205,7 @@ class SimulationND:
     def _weights_of(self, source, h_ratio):
         """(particle indices, ŵ_i) of a source: W(|x_i - x_s|, h_s) / Σ_k V_k W_ks, Σ_i V_i ŵ_i = 1."""
         p = self.particles
-        hs = (h_ratio if h_ratio is not None else self.config.h_ratio) * p.dx
+        hs = validation.positive("source_h_ratio", h_ratio if h_ratio is not None else SOURCE_H_RATIO) * p.dx
         r = np.linalg.norm(p.box.minimum_image(p.x - np.asarray(source.position, dtype=np.float64)), axis=1)
         idx = np.nonzero(r < self.kernel.radius(hs))[0]
         w = self.kernel.w(r[idx], hs, dim=self.dim)
