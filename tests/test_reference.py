@@ -45,42 +45,43 @@ def assert_close(snap, ref, scales, rel):
 
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
 @pytest.mark.parametrize("kernel", ["cubic", "quintic", "wendland_c2", "wendland_c4"])
-def test_float64_matches_reference(kernel, h_ratio):
-    """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (measured ~3e-15)."""
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel)
+def test_float64_matches_reference(kernel, h_ratio, device):
+    """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (round-off is far below)."""
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, device=device)
     assert_close(*compare(one_way.scene(t_end=T_END), cfg), rel=1e-10)
 
 
-def test_float64_matches_reference_other_medium_and_jitter():
+def test_float64_matches_reference_other_medium_and_jitter(device):
     """A strong wave in another medium (δρ/ρ0 = 4 %) on a jittered lattice (unequal masses)."""
     scene = one_way.scene(amplitude=500.0, omega=20.0, c0=100.0, rho0=1.25, t_end=0.7, length=80.0)
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device)
     assert_close(*compare(scene, cfg, jitter=0.3, seed=5), rel=1e-10)
 
 
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
-def test_float64_every_step_matches_reference(search):
+def test_float64_every_step_matches_reference(search, device):
     """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step",
+                       device=device)
     assert_close(*compare(one_way.scene(t_end=T_END), cfg, jitter=0.2, seed=1), rel=1e-10)
 
 
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
 @pytest.mark.parametrize("kernel", ["cubic", "wendland_c2"])
-def test_float32_matches_reference(kernel, h_ratio):
+def test_float32_matches_reference(kernel, h_ratio, device):
     """float32 Warp vs the float64 reference: within n_steps * eps32 of the amplitude.
 
     Round-off of a few float32 epsilons per step, accumulating at worst linearly over
-    the 200-300 steps, bounds the difference by about 3e-5; measured 1-2e-6.
+    the 200-300 steps, bounds the difference by about 3e-5.
     """
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32")
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32", device=device)
     snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
     rel = snap.step * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
 
 
 def test_reference_is_independent_of_the_solver_code():
-    """The yardstick must not share the code it checks: no import of equations, neighbours, solver."""
+    """The yardstick must not share the code it checks: no import of equations, neighbours, solver, accuracy."""
     import ast
 
     import warp_acoustics.reference as ref
@@ -92,4 +93,29 @@ def test_reference_is_independent_of_the_solver_code():
             names |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             names |= {node.module or ""} | {a.name for a in node.names}
-    assert not {n.split(".")[-1] for n in names} & {"equations", "neighbours", "solver", "warp"}
+    assert not {n.split(".")[-1] for n in names} & {"equations", "neighbours", "solver", "accuracy", "warp"}
+
+
+OPTIONS = {
+    "kgc": dict(correction="kgc"),
+    "linear": dict(formulation="linear"),
+    "antuono": dict(diffusion=0.1),
+    "molteni": dict(diffusion=0.1, diffusion_form="molteni"),
+    "all": dict(correction="kgc", formulation="linear", diffusion=0.1),
+}
+
+
+@pytest.mark.parametrize("name", list(OPTIONS))
+def test_float64_accuracy_options_match_reference_on_jittered_particles(name, device):
+    """Each accuracy option on a 20 % jittered lattice (unequal volumes, L_i != 1 everywhere): Warp = reference.
+
+    The option must also move the field far above that agreement, or the test could
+    not tell whether it is on.
+    """
+    scene = one_way.scene(t_end=T_END)
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic", device=device, **OPTIONS[name])
+    snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3)
+    assert_close(snap, ref, scales, rel=1e-10)
+    parts = lattice(scene.x_min, scene.x_max, DX, scene.zones, jitter=0.2, seed=3)
+    plain = run_reference(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"), scene.t_end)
+    assert np.max(np.abs(plain[2] - ref[2])) > 1e-4 * scene.p_ref

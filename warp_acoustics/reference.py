@@ -28,6 +28,19 @@ in each kick (the initial half-kick too) u = u_zone(x, t^n + dt/2), and at outpu
 u = u_zone(x, t^n). At t = 0 free particles are at rest and driven ones carry the
 wave at t = 0.
 
+The accuracy options of the fast path (:mod:`warp_acoustics.accuracy`), from
+their written definitions too (this module does not import that one either):
+
+* ``correction="kgc"``: every pair weight m_j ∂W_ij/∂x_i of particle i, in eqs. (4)
+  and (5), times L_i = 1 / Σ_j V_j (x_j - x_i) ∂W_ij/∂x_i (V_j = m_j / ρ0);
+* ``formulation="linear"``: ρ0 in place of ρ = ρ0 + δρ in eqs. (4) and (5) (the
+  factor ρ_i, 1/ρ_j and p/ρ^2);
+* ``diffusion=delta``: eq. (4) gains D_i = delta h c0 Σ_j ψ_ij (x_j - x_i)/r_ij^2
+  ∂W_ij/∂x_i V_j, evaluated from δρ^n in the drift, with ψ_ij = 2 (δρ_j - δρ_i) -
+  (G_i + G_j)(x_j - x_i) (``antuono``) or 2 (δρ_j - δρ_i) (``molteni``), and
+  G_i = L_i Σ_j V_j (δρ_j - δρ_i) ∂W_ij/∂x_i the corrected density gradient
+  (corrected whatever ``correction`` is), over every particle's neighbours.
+
 Sums over pairs are ``np.bincount`` over precomputed (i, j) arrays, so one step
 costs a few vectorised passes over the pairs.
 """
@@ -39,6 +52,7 @@ from typing import Tuple
 
 import numpy as np
 
+from .errors import ConfigError
 from .kernels import SmoothingKernel, get_kernel
 from .particles import Particles
 
@@ -97,46 +111,95 @@ class ReferenceScheme:
         medium: object with ``c0`` (m/s) and ``rho0`` (kg/m^3).
         kernel: a :class:`SmoothingKernel` or its name.
         h: smoothing length, m.
+        correction, formulation, diffusion, diffusion_form: the accuracy options
+            (module docstring); the defaults are the paper's scheme.
     """
 
-    def __init__(self, particles: Particles, medium, kernel, h: float):
+    CORRECTIONS = ("none", "kgc")
+    FORMULATIONS = ("paper", "linear")
+    DIFFUSION_FORMS = ("antuono", "molteni")
+
+    def __init__(self, particles: Particles, medium, kernel, h: float, correction: str = "none",
+                 formulation: str = "paper", diffusion: float = 0.0, diffusion_form: str = "antuono"):
+        for name, value, allowed in (("correction", correction, self.CORRECTIONS),
+                                     ("formulation", formulation, self.FORMULATIONS),
+                                     ("diffusion_form", diffusion_form, self.DIFFUSION_FORMS)):
+            if value not in allowed:
+                raise ConfigError(name, f"must be one of {', '.join(allowed)}, got {value!r}")
+        if not (isinstance(diffusion, (int, float)) and math.isfinite(diffusion) and diffusion >= 0.0):
+            raise ConfigError("diffusion", f"must be a finite number >= 0, got {diffusion!r}")
         self.particles = particles
         self.c0 = float(medium.c0)
         self.rho0 = float(medium.rho0)
         self.kernel = get_kernel(kernel) if isinstance(kernel, str) else kernel
         self.h = float(h)
+        self.linear = formulation == "linear"
+        self.diffusion = float(diffusion)
+        self.antuono = diffusion_form == "antuono"
         self.x = np.asarray(particles.x, dtype=np.float64)
         self.n = self.x.size
-        self.mass = self.rho0 * np.asarray(particles.volume, dtype=np.float64)   # m_j = ρ0 V_j
+        self.volume = np.asarray(particles.volume, dtype=np.float64)
+        self.mass = self.rho0 * self.volume                                     # m_j = ρ0 V_j
         self.zone_of = np.asarray(particles.zone_of)
         self.free = self.zone_of < 0
         # r < support h exactly as written; a pair at r = support h (a lattice distance when
         # support h / dx is whole) may fall either side by round-off, but there dW/dr = 0
         # up to (round-off)^2, so it adds nothing to the sums.
-        i, j = neighbour_pairs(self.x, self.kernel.radius(self.h))
+        ia, ja = neighbour_pairs(self.x, self.kernel.radius(self.h))
+        dwdx_all = kernel_gradient(self.x, ia, ja, self.kernel, self.h)
+        # L_i over all neighbours of i (driven ones too); 1 where the moment vanishes
+        moment = np.bincount(ia, weights=self.volume[ja] * (self.x[ja] - self.x[ia]) * dwdx_all, minlength=self.n)
+        self.kgc = np.where(moment != 0.0, 1.0 / np.where(moment != 0.0, moment, 1.0), 1.0)
+        # the corrected density gradient of the diffusion needs every particle's row
+        self.ia, self.ja, self.grad_w = ia, ja, self.kgc[ia] * self.volume[ja] * dwdx_all
         # driven particles' rates are never used: keep only the pairs of free particles i
-        keep = self.free[i]
-        self.i, self.j = i[keep], j[keep]
-        self.dwdx = kernel_gradient(self.x, self.i, self.j, self.kernel, self.h)
+        keep = self.free[ia]
+        self.i, self.j = ia[keep], ja[keep]
+        self.dwdx = dwdx_all[keep]
+        if correction == "kgc":
+            self.dwdx = self.kgc[self.i] * self.dwdx
+        xji = self.x[self.j] - self.x[self.i]
+        # D_i = Σ_j nu ψ_ij (x_j - x_i) / r^2 ∂W_ij/∂x_i V_j,  nu = delta h c0
+        self.diff_w = self.diffusion * self.h * self.c0 * xji / xji**2 * dwdx_all[keep] * self.volume[self.j]
+        self.xji = xji
 
     def _sum_over_j(self, terms: np.ndarray) -> np.ndarray:
         """Σ_j terms_ij for every particle i (0 where i has no pair)."""
         return np.bincount(self.i, weights=terms, minlength=self.n)
 
-    def continuity_rate(self, drho: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Eq. (4): (ρ0 + δρ_i) Σ_j m_j / (ρ0 + δρ_j) (u_i - u_j) ∂W_ij/∂x_i, kg/(m^3 s)."""
+    def _rho(self, drho: np.ndarray) -> np.ndarray:
+        """ρ as the rates use it: ρ0 + δρ, or ρ0 with the linearised rates."""
+        return np.full_like(drho, self.rho0) if self.linear else self.rho0 + drho
+
+    def density_gradient(self, drho: np.ndarray) -> np.ndarray:
+        """G_i = L_i Σ_j V_j (δρ_j - δρ_i) ∂W_ij/∂x_i on every particle, kg/m^4."""
+        return np.bincount(self.ia, weights=self.grad_w * (drho[self.ja] - drho[self.ia]), minlength=self.n)
+
+    def diffusion_rate(self, drho: np.ndarray) -> np.ndarray:
+        """The δ-SPH term D_i of eq. (4), kg/(m^3 s); 0 without diffusion."""
+        if self.diffusion == 0.0:
+            return np.zeros(self.n)
         i, j = self.i, self.j
-        rho = self.rho0 + drho
-        return rho * self._sum_over_j(self.mass[j] / rho[j] * (u[i] - u[j]) * self.dwdx)
+        psi = 2.0 * (drho[j] - drho[i])
+        if self.antuono:
+            g = self.density_gradient(drho)
+            psi = psi - (g[i] + g[j]) * self.xji
+        return self._sum_over_j(psi * self.diff_w)
+
+    def continuity_rate(self, drho: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Eq. (4): ρ_i Σ_j m_j / ρ_j (u_i - u_j) ∂W_ij/∂x_i (+ D_i), kg/(m^3 s); ρ = ρ0 + δρ (or ρ0)."""
+        i, j = self.i, self.j
+        rho = self._rho(drho)
+        return rho * self._sum_over_j(self.mass[j] / rho[j] * (u[i] - u[j]) * self.dwdx) + self.diffusion_rate(drho)
 
     def pressure(self, drho: np.ndarray) -> np.ndarray:
         """Eq. (6): p = c0^2 δρ, Pa."""
         return self.c0**2 * drho
 
     def acceleration(self, drho: np.ndarray) -> np.ndarray:
-        """Eq. (5): - Σ_j m_j [p_i / (ρ0 + δρ_i)^2 + p_j / (ρ0 + δρ_j)^2] ∂W_ij/∂x_i, m/s^2."""
+        """Eq. (5): - Σ_j m_j [p_i / ρ_i^2 + p_j / ρ_j^2] ∂W_ij/∂x_i, m/s^2; ρ = ρ0 + δρ (or ρ0)."""
         i, j = self.i, self.j
-        rho = self.rho0 + drho
+        rho = self._rho(drho)
         p_over_rho2 = self.pressure(drho) / rho**2
         return -self._sum_over_j(self.mass[j] * (p_over_rho2[i] + p_over_rho2[j]) * self.dwdx)
 
@@ -191,13 +254,17 @@ def run_reference(particles: Particles, medium, config, t_end: float
         particles: the particle set (e.g. from :func:`warp_acoustics.lattice`).
         medium: object with ``c0`` (m/s) and ``rho0`` (kg/m^3), e.g. a ``Medium``.
         config: object with ``dx`` (m), ``h_ratio``, ``kernel`` (name) and ``cfl``,
-            e.g. a ``SolverConfig``; h = h_ratio dx.
+            e.g. a ``SolverConfig``; h = h_ratio dx. Its ``correction``,
+            ``formulation``, ``diffusion`` and ``diffusion_form``, where present,
+            select the accuracy options (absent: the paper's scheme).
         t_end: end time, s.
 
     Returns:
         (x, δρ, p, u) at t_end, float64 arrays of shape (N,), in m, kg/m^3, Pa, m/s.
     """
     h = float(config.h_ratio) * float(config.dx)
-    scheme = ReferenceScheme(particles, medium, config.kernel, h)
+    options = {name: getattr(config, name) for name in ("correction", "formulation", "diffusion", "diffusion_form")
+               if hasattr(config, name)}
+    scheme = ReferenceScheme(particles, medium, config.kernel, h, **options)
     dt, n_steps = time_step(float(t_end), h, scheme.c0, float(config.cfl))
     return scheme.run(dt, n_steps)
