@@ -40,24 +40,104 @@ def cubic_m1(h_ratio):
 # -- kernel gradient correction ----------------------------------------------
 
 
-def test_corrected_band_differentiates_a_linear_field_exactly():
-    """sum_j (w_ij / rho0)(f_j - f_i) with the corrected band weights is f' for f = a + b x, ends included."""
+def _dense(sim, band_array):
+    """A band of the solver (weight k of row i at j = first_i + k) as a dense N x N matrix, float64."""
+    b = sim.band
+    w = band_array.numpy().astype(np.float64)
+    w = w.T if b.column_major else w
+    n = w.shape[0]
+    out = np.zeros((n, n))
+    np.add.at(out, (np.repeat(np.arange(n), b.width), (b.first()[:, None] + np.arange(b.width)).ravel()), w.ravel())
+    return out
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_corrected_band_differentiates_a_linear_field_exactly(jitter, device):
+    """sum_j (w_ij / rho0)(f_j - f_i) with the corrected band weights is f' for f = a + b x, ends included.
+
+    On the 20 % jittered set the volumes differ from particle to particle, so only
+    the moment built with the neighbours' volumes V_j makes the derivative exact.
+    """
     zone = left_zone(-2.0, 0.0, PA, OMEGA)
-    parts = lattice(-2.0, 6.0, 0.2, [zone])
+    parts = lattice(-2.0, 6.0, 0.2, [zone], jitter=jitter, seed=4)
     f = 3.0 + 2.5 * parts.x
     for correction, exact_everywhere in (("none", False), ("kgc", True)):
-        sim = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=0.2, h_ratio=1.3, correction=correction))
-        w = sim.band.m_dwdx.numpy().astype(float)
-        w = w.T if sim.band.column_major else w
-        first = sim.band.first()
-        j = first[:, None] + np.arange(sim.band.width)[None, :]
-        grad = np.sum(w / RHO0 * (f[j] - f[:, None]), axis=1)
+        cfg = SolverConfig(dx=0.2, h_ratio=1.3, correction=correction, device=device)
+        sim = Simulation(parts, Medium(C0, RHO0), cfg)
+        a = _dense(sim, sim.band.m_dwdx) / RHO0
+        grad = a @ f - a.sum(axis=1) * f
         interior = slice(3, parts.n - 3)
         if exact_everywhere:
             np.testing.assert_allclose(grad, 2.5, rtol=1e-12)
-        else:  # the uncorrected operator is M1 times the derivative on the lattice
+        elif jitter == 0.0:  # the uncorrected operator is M1 times the derivative on the lattice
             np.testing.assert_allclose(grad[interior], 2.5 * cubic_m1(1.3), rtol=1e-12)
             assert abs(grad[0] - 2.5) > 0.1  # one-sided at the ends
+        else:  # and off the lattice it is not exact anywhere in particular
+            assert np.abs(grad[interior] - 2.5).max() > 0.05
+
+
+SBP_OPTIONS = {
+    "paper": dict(),
+    "linear": dict(formulation="linear"),
+    "kgc": dict(correction="kgc"),
+    "antuono": dict(diffusion=0.1),
+    "molteni": dict(diffusion=0.1, diffusion_form="molteni"),
+    "all": dict(correction="kgc", formulation="linear", diffusion=0.1),
+}
+
+
+@pytest.mark.parametrize("name", list(SBP_OPTIONS))
+def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, device):
+    """The discrete divergence is minus the adjoint of the discrete gradient, on any particle set.
+
+    With A_ij = w_ij / rho0 = L_i V_j dW_ij/dx_i the band's weights (L_i = 1 without
+    the correction), eq. (4)'s divergence is (D u)_i = sum_j A_ij (u_j - u_i) and
+    eq. (5)'s gradient (G p)_i = sum_j A_ij (p_i + p_j). Because dW_ij/dx_i =
+    -dW_ji/dx_j, the matrix (V_i / L_i) A_ij = V_i V_j dW_ij/dx_i is antisymmetric,
+    and so <D u, p> = -<u, G p> in the inner product <a, b> = sum_i (V_i / L_i) a_i b_i.
+    The diffusion's Laplacian weights make (V_i lap_ij) symmetric with lap_ij >= 0,
+    a self-adjoint, negative semi-definite operator in the V-weighted product, and
+    Antuono's term (V_i lapx_ij antisymmetric) adds no mass: sum_i V_i D_i = 0.
+    L_i comes from the NumPy reference, not from the solver.
+    """
+    from warp_acoustics.reference import ReferenceScheme
+
+    parts = lattice(0.0, 15.0, 0.25, jitter=0.2, seed=1)
+    medium = Medium(C0, 1.25)
+    cfg = SolverConfig(dx=0.25, h_ratio=1.3, device=device, **SBP_OPTIONS[name])
+    sim = Simulation(parts, medium, cfg)
+    ref = ReferenceScheme(parts, medium, "cubic", 1.3 * 0.25)
+    v = parts.volume
+    omega = v / (ref.kgc if cfg.correction == "kgc" else 1.0)
+    a = _dense(sim, sim.band.m_dwdx) / medium.rho0
+    rows = a.sum(axis=1)
+    div = a - np.diag(rows)
+    grad = a + np.diag(rows)
+    lhs, rhs = omega[:, None] * div, -(omega[:, None] * grad).T
+    assert np.abs(lhs - rhs).max() <= 1e-13 * np.abs(lhs).max()
+    assert np.abs(lhs).max() > 0.1
+    if cfg.diffusion > 0.0:
+        lap = _dense(sim, sim._options.lap)
+        lap_op = lap - np.diag(lap.sum(axis=1))                  # sum_j lap_ij (f_j - f_i)
+        sym = v[:, None] * lap_op
+        assert lap.min() >= 0.0 and np.abs(lap).max() > 0.0
+        assert np.abs(sym - sym.T).max() <= 1e-13 * np.abs(sym).max()
+        assert np.linalg.eigvalsh(0.5 * (sym + sym.T)).max() <= 1e-12 * np.abs(sym).max()
+        lapx = _dense(sim, sim._options.lapx)
+        gw = _dense(sim, sim._options.grad_w)
+        g_op = gw - np.diag(gw.sum(axis=1))                     # G_i = sum_j gw_ij (drho_j - drho_i)
+        d_op = lap_op - (np.diag(lapx.sum(axis=1)) + lapx) @ g_op  # D_i, as the drift kernel sums it
+        if cfg.diffusion_form == "molteni":
+            assert np.abs(lapx).max() == 0.0
+        else:
+            anti = v[:, None] * lapx
+            assert np.abs(anti + anti.T).max() <= 1e-13 * np.abs(anti).max() and np.abs(anti).max() > 0.0
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            drho = rng.standard_normal(parts.n)
+            rate = d_op @ drho
+            assert abs(v @ rate) <= 1e-12 * (v @ np.abs(rate))
+        np.testing.assert_allclose(g_op @ (3.0 + 2.5 * parts.x), 2.5, rtol=1e-12)  # corrected gradient
 
 
 def test_kgc_removes_the_phase_speed_error_of_h_1_3():

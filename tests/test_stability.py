@@ -23,7 +23,7 @@ from benchmarks.failure_modes import shifted_one_way  # noqa: E402
 from benchmarks.stability_map import find_limit  # noqa: E402
 from scenarios import closed_tube, one_way  # noqa: E402
 from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged,  # noqa: E402
-                            SolverConfig, get_kernel, lattice, run_scene, stability)
+                            SolverConfig, get_kernel, lattice, left_zone, run_scene, stability)
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
 SUPPORT = {"cubic": 2.0, "quintic": 3.0, "wendland_c2": 2.0, "wendland_c4": 2.0}
 
@@ -112,6 +112,38 @@ def test_unstable_run_raises_naming_step_time_and_what_grew(guard):
     for field in (part.p, part.u, part.x):
         assert np.all(np.isfinite(field))
     assert np.abs(part.p).max() > 0.0  # a real state, not a blank one
+
+
+def _planted(field, value, device, at=None):
+    """A run of 20 steps of a small one-way set; then ``value`` written into u or δρ of one particle."""
+    parts = lattice(-2.0, 10.0, 0.5, [left_zone(-2.0, 0.0, 50.0, 50.0)])
+    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device))
+    sim.run(20 * 0.5 / 340.0)
+    i = int(np.flatnonzero(parts.x == 4.0)[0]) if at is None else at
+    array = sim._u if field == "u" else sim._drho[sim._cur]
+    a = array.numpy()
+    a[i] = value
+    array.assign(a)
+    return sim
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")], ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize("field", ["u", "drho"])
+def test_energy_guard_counts_a_non_finite_value_in_u_and_in_drho(field, value, device):
+    """One non-finite value of u or of δρ on a free particle is one bad value; a finite state has none."""
+    clean = _planted(field, 0.0, device)
+    energy, bad = clean.energy(clean.dt)
+    assert bad == 0 and 0.0 < energy < math.inf
+    sim = _planted(field, value, device)
+    _, bad = sim.energy(sim.dt)
+    assert bad == 1
+
+
+def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
+    """Driven particles carry no energy, but a NaN there would spread: it is counted too."""
+    sim = _planted("drho", float("nan"), device, at=0)
+    energy, bad = sim.energy(sim.dt)
+    assert bad == 1 and math.isfinite(energy)
 
 
 def test_unstable_simulation_partial_snapshot_is_the_last_good_state():
