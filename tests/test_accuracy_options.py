@@ -140,13 +140,13 @@ def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, devic
         np.testing.assert_allclose(g_op @ (3.0 + 2.5 * parts.x), 2.5, rtol=1e-12)  # corrected gradient
 
 
-def test_kgc_removes_the_phase_speed_error_of_h_1_3():
+def test_kgc_removes_the_phase_speed_error_of_h_1_3(device):
     """Cubic spline at h = 1.3 dx: the wave runs at M1 c0, a phase lead k x (1 - 1/M1); KGC removes it."""
     m1 = cubic_m1(1.3)
     assert m1 == pytest.approx(1.0224, abs=1e-4)
     expected = K * X_MID * (1 - 1 / m1)  # about 0.10 rad
-    plain = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear").metrics
-    kgc = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", correction="kgc").metrics
+    plain = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", device=device).metrics
+    kgc = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", correction="kgc", device=device).metrics
     assert plain["phase_error_rad"] == pytest.approx(expected, rel=0.05)
     assert abs(kgc["phase_error_rad"]) < 0.02 * expected
     assert kgc["rms_error_rel"] < 0.15 * plain["rms_error_rel"]
@@ -155,23 +155,23 @@ def test_kgc_removes_the_phase_speed_error_of_h_1_3():
 # -- linearised rates (the error floor of the paper's scheme) ------------------------
 
 
-def _nonlinear_part(formulation, dx=0.2):
+def _nonlinear_part(formulation, device, dx=0.2):
     """p/pA at pA = 50 Pa minus p/pA at 0.5 Pa on the smooth region: what is not linear in the amplitude."""
-    big = one_way.run(dx=dx, formulation=formulation)
-    small = one_way.run(dx=dx, formulation=formulation, amplitude=0.5)
+    big = one_way.run(dx=dx, formulation=formulation, device=device)
+    small = one_way.run(dx=dx, formulation=formulation, amplitude=0.5, device=device)
     smooth = wave_regions(big.x, T, big.scene.zones, C0, big.scene.physical)["smooth"]
     return big.x[smooth], (big.p / PA - small.p / 0.5)[smooth]
 
 
-def test_linear_formulation_is_exactly_linear():
-    _, d = _nonlinear_part("linear")
+def test_linear_formulation_is_exactly_linear(device):
+    _, d = _nonlinear_part("linear", device)
     assert np.abs(d).max() < 1e-12
 
 
-def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity():
+def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity(device):
     """Eq. (5) on fixed particles: wave speed c0 (1 - 2 drho/rho0), so a simple wave of amplitude pA grows
     -(pA / (rho0 c0^2)) k x sin(2 psi) relative to pA (psi = omega t - k x): the paper scheme's error floor."""
-    x, d = _nonlinear_part("paper")
+    x, d = _nonlinear_part("paper", device)
     psi = OMEGA * T - K * x
     basis = np.stack([K * x * np.sin(2 * psi), K * x * np.cos(2 * psi), np.ones_like(x)], axis=1)
     coef, *_ = np.linalg.lstsq(basis, d, rcond=None)
@@ -183,20 +183,21 @@ def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity():
 # -- density diffusion --------------------------------------------------------
 
 
-def test_molteni_diffusion_damps_the_wave_at_the_laplacian_rate():
+def test_molteni_diffusion_damps_the_wave_at_the_laplacian_rate(device):
     """The Laplacian form damps amplitude as exp(-alpha x), alpha = delta h k^2 / 2 per metre travelled."""
     delta, dx = 0.5, 0.1
-    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, diffusion_form="molteni", cfl=0.5).metrics
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, diffusion_form="molteni", cfl=0.5,
+                    device=device).metrics
     alpha = delta * 2 * dx * K**2 / 2
     xs = np.linspace(LAM / 8, C0 * T - LAM / 4, 2001)
     expected = float(np.mean(np.exp(-alpha * xs))) - 1.0  # about -3.4e-2
     assert m["amplitude_error_rel"] == pytest.approx(expected, rel=0.05)
 
 
-def test_antuono_diffusion_spares_the_resolved_wave():
+def test_antuono_diffusion_spares_the_resolved_wave(device):
     """The Antuono form vanishes on linear fields: the resolved wave loses < 1e-3 of what the Laplacian takes."""
     delta, dx = 0.5, 0.1
-    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, cfl=0.5).metrics
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, cfl=0.5, device=device).metrics
     laplacian_loss = delta * 2 * dx * K**2 / 2 * X_MID  # about 3.4e-2
     assert abs(m["amplitude_error_rel"]) < 1e-3 * laplacian_loss
 
@@ -271,9 +272,10 @@ def test_bad_options_name_the_parameter(kwargs, name):
     assert e.value.parameter == name
 
 
-def test_options_run_on_the_counter_propagating_scene():
+def test_options_run_on_the_counter_propagating_scene(device):
     """Both waves with every option on: the superposition is recovered (fit errors per zone small)."""
-    m = cp.run(dx=0.2, formulation="linear", correction="kgc", h_ratio=1.3, diffusion=0.05, cfl=1.5).metrics
+    m = cp.run(dx=0.2, formulation="linear", correction="kgc", h_ratio=1.3, diffusion=0.05, cfl=1.5,
+               device=device).metrics
     assert m["status"] == "ok"
     assert max(abs(a) for a in m["amplitude_error_rel_zones"]) < 5e-3
     assert max(abs(p) for p in m["phase_error_rad_zones"]) < 5e-3
@@ -309,12 +311,12 @@ def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_pat
 
 
 @pytest.mark.parametrize("cfl", [1.0, 1.5])
-def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl):
+def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl, device):
     """The front is a kink (dp/dx jumps by k pA). A long-wave phase speed c0 (1 - b (k h)^2), b = beta - CFL^2/24
     (beta = 1/6: the M4 spline has variance h^2/3, so W^(k) = 1 - (k h)^2/6; leapfrog adds CFL^2/24), turns
     it into an Airy profile of width w = (3 b h^2 c0 t)^(1/3) whose error at the front is -Ai'(0) k pA w."""
     dx = 0.1
-    m = one_way.run(dx=dx, formulation="linear", cfl=cfl).metrics
+    m = one_way.run(dx=dx, formulation="linear", cfl=cfl, device=device).metrics
     b = 1 / 6 - cfl**2 / 24
     w = (3 * b * (2 * dx) ** 2 * C0 * T) ** (1 / 3)
     predicted = 0.258819403792807 * K * w  # relative to pA
@@ -339,3 +341,16 @@ def test_column_major_band_gives_the_same_run(monkeypatch):
     assert used
     np.testing.assert_allclose(col_major.p, row_major.p, rtol=0, atol=1e-12 * PA)
     assert np.abs(col_major.p).max() > 0.5 * PA
+
+
+def test_memory_bytes_counts_the_arrays_of_the_options(device):
+    """Antuono's diffusion in float32 holds three weight bands and the density gradient: (3 width + 1) 4 B more.
+
+    Cubic spline at h = 1.3 dx: neighbours reach |j - i| = 2 (support 2.6 dx), a band
+    5 wide; without diffusion the kernels get 1 x 1 placeholders (three 4-byte words).
+    """
+    parts = lattice(0.0, 50.0, 0.1)
+    kw = dict(dx=0.1, h_ratio=1.3, precision="float32", device=device)
+    plain = Simulation(parts, Medium(), SolverConfig(**kw))
+    diffused = Simulation(parts, Medium(), SolverConfig(diffusion=0.05, **kw))
+    assert diffused.memory_bytes() - plain.memory_bytes() == (3 * 5 + 1) * 4 * parts.n - 3 * 4

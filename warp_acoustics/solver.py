@@ -317,9 +317,11 @@ class Simulation:
         return self._neighbours
 
     def memory_bytes(self) -> int:
-        """Bytes of device memory held by the arrays the loop uses."""
-        arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
-        arrays += [a for v in vars(self).values() if isinstance(v, (list, dict))
+        """Bytes of device memory held by the arrays the loop uses (the accuracy options' included)."""
+        holders = [vars(self)] + ([vars(self._options)] if self._options is not None else [])
+        values = [v for h in holders for v in h.values()]
+        arrays = [v for v in values if isinstance(v, wp.array)]
+        arrays += [a for v in values if isinstance(v, (list, tuple, dict))
                    for a in (v.values() if isinstance(v, dict) else v) if isinstance(a, wp.array)]
         total = sum(a.capacity for a in {id(a): a for a in arrays}.values())
         if self.band is not None:
