@@ -13,7 +13,7 @@ import sys
 from typing import Callable, Optional, Sequence
 
 from . import accuracy, presets
-from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
+from .errors import SimulationDiverged, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
 from .solver import DEFAULT_CFL, PRECISIONS, UPDATES, SolverConfig
@@ -115,6 +115,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     add_arguments(parser)
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
+    config = None
     try:
         scene = build(args).validate()
         config = config_from_args(args)
@@ -136,15 +137,12 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
         else:
             print(f"error: {e}", file=sys.stderr)
         return 3
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except WarpAcousticsError as e:
+    except WarpAcousticsError as e:  # ConfigError and every other error raised on purpose
         print(f"error: {e}", file=sys.stderr)
         return 2
     except MemoryError:
-        print(f"error: dx: {args.dx} m needs more memory than this machine has; use a larger dx",
-              file=sys.stderr)
+        dx = f"{config.dx:g} m" if config is not None else "the spacing"  # --dx, a preset's or the default
+        print(f"error: dx: {dx} needs more memory than this machine has; use a larger dx", file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
     m = result.metrics
