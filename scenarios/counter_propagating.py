@@ -24,10 +24,9 @@ import numpy as np
 
 from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
                             validation)
+from warp_acoustics.scene import scene_defaults, split_run_kwargs
 
 NAME = "counter_propagating"
-DEFAULTS = dict(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.3, length=150.0,
-                zone_width=10.0)
 
 
 def check(values: dict, spell=lambda name: name) -> None:
@@ -71,7 +70,7 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
     rest), not both. ``zone_width`` is the width of each source zone.
     """
     params = dict(amplitude=amplitude, amplitude_right=amplitude_right, omega=omega, c0=c0, rho0=rho0, t_end=t_end,
-                  length=length, zone_width=zone_width)
+                  length=length, zone_width=zone_width)  # the keys of DEFAULTS
     check(params)
     zones = [left_zone(-zone_width, 0.0, amplitude, omega), right_zone(length, length + zone_width, amplitude_right,
                                                                         omega)]
@@ -102,6 +101,9 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
     return sc
 
 
+DEFAULTS = scene_defaults(scene)  # the scene's parameters and their defaults, as scene() declares them
+
+
 def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result`.
 
@@ -110,8 +112,8 @@ def run(dx: float = None, preset: str = None, **kwargs):
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``.
     """
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
+    scene_kw, method_kw = split_run_kwargs(NAME, DEFAULTS, kwargs)
+    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
 
 
 def add_arguments(parser):

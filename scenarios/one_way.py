@@ -15,10 +15,10 @@ from __future__ import annotations
 import math
 import sys
 
-from warp_acoustics import Medium, Scene, SolverConfig, cli, left_zone, presets, run_scene
+from warp_acoustics import Medium, Scene, cli, left_zone, presets, run_scene
+from warp_acoustics.scene import scene_defaults, split_run_kwargs
 
 NAME = "one_way"
-DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0)
 
 
 def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0) -> Scene:
@@ -50,6 +50,9 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
     )
 
 
+DEFAULTS = scene_defaults(scene)  # the scene's parameters and their defaults, as scene() declares them
+
+
 def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result`.
 
@@ -58,17 +61,8 @@ def run(dx: float = None, preset: str = None, **kwargs):
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
     """
-    from dataclasses import fields
-
-    from warp_acoustics import ConfigError
-
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of one_way.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
+    scene_kw, method_kw = split_run_kwargs(NAME, DEFAULTS, kwargs)
+    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
 
 
 def add_arguments(parser):

@@ -170,3 +170,28 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
             partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
         raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
     return result(snap, "ok")
+
+
+def scene_defaults(scene_function) -> Dict[str, object]:
+    """The keyword defaults of a scene module's ``scene()``: the one place a scene declares them."""
+    import inspect
+
+    return {name: p.default for name, p in inspect.signature(scene_function).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+def split_run_kwargs(scene_name: str, defaults: Dict[str, object], kwargs: dict) -> Tuple[dict, dict]:
+    """(scene keywords, SolverConfig keywords) of a scene module's ``run(**kwargs)``.
+
+    A keyword that is neither a scene parameter (a key of ``defaults``) nor a
+    SolverConfig field raises ConfigError naming it and listing both.
+    """
+    from dataclasses import fields
+
+    known = {f.name for f in fields(SolverConfig)}
+    for key in kwargs:
+        if key not in defaults and key not in known:
+            raise ConfigError(key, f"is no parameter of {scene_name}.run; scene: {', '.join(defaults)}; "
+                              f"method: {', '.join(sorted(known))}")
+    return ({k: v for k, v in kwargs.items() if k in defaults},
+            {k: v for k, v in kwargs.items() if k not in defaults})
