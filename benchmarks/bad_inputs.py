@@ -20,9 +20,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from scenarios import one_way
+from scenarios import counter_propagating, one_way
 from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
-                            lattice, left_zone, run_scene)
+                            lattice, left_zone, presets, run_scene)
 
 BEGIN, END = "<!-- bad-inputs -->", "<!-- /bad-inputs -->"
 NAN, INF = float("nan"), float("inf")
@@ -169,25 +169,39 @@ def _simulation_cases():
         ("one_way.run", "length=-80", "length", lambda: one_way.run(dx=0.5, length=-80.0)),
         ("one_way.run", "t_end=nan", "t_end", lambda: one_way.run(dx=0.5, t_end=NAN)),
         ("one_way.run", "kernel='cubic spline'", "kernel", lambda: one_way.run(dx=0.5, kernel="cubic spline")),
+        ("one_way.run", "device='cuda:99'", "device", lambda: one_way.run(dx=0.5, device="cuda:99")),
+        ("counter_propagating.run", "amplitude_rigth=0 (typo)", "amplitude_rigth",
+         lambda: counter_propagating.run(dx=0.5, amplitude_rigth=0.0)),
+        ("counter_propagating.run", "zone_width=0", "zone_width", lambda: counter_propagating.run(dx=0.5, zone_width=0.0)),
+        ("presets.solver_config", "preset='best'", "preset", lambda: presets.solver_config("best")),
         ("Result.save", "out_dir below a regular file", "out",
          lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
     ]
 
 
-def _cli(*argv):
-    """Run the one_way command line in-process; return (status, stderr)."""
+def _cli(*argv, module=one_way):
+    """Run a scene's command line in-process; return (status, stderr).
+
+    A bad input must leave no result behind: if metrics.json was written anyway,
+    a second line saying so is added to stderr (and the one-line check fails).
+    """
     argv = list(argv) + ["--quiet", "--no-figures"]
-    if "--t-end" not in argv:
+    if "--t-end" not in argv and module is one_way:
         argv += ["--t-end", "0.01"]
+    out = None
     if "--out" not in argv:
-        argv += ["--out", tempfile.mkdtemp(prefix="bad_inputs_")]
+        out = tempfile.mkdtemp(prefix="bad_inputs_")
+        argv += ["--out", out]
     err = _io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
         try:
-            status = cli.main(one_way.NAME, "one way", one_way.add_arguments, one_way.build, argv)
+            status = cli.main(module.NAME, module.NAME, module.add_arguments, module.build, argv)
         except SystemExit as e:  # argparse
             status = e.code
-    return status, err.getvalue()
+    text = err.getvalue()
+    if out is not None and os.path.exists(os.path.join(out, "metrics.json")):
+        text = text.rstrip("\n") + "\n(and it wrote metrics.json)\n"
+    return status, text
 
 
 def _unwritable_dir() -> str:
@@ -200,6 +214,7 @@ def _unwritable_dir() -> str:
 def _cli_cases():
     flags = [
         ("--dx 0", "dx", ["--dx", "0"]),
+        ("--dx -1", "dx", ["--dx", "-1"]),
         ("--dx nan", "dx", ["--dx", "nan"]),
         ("--dx abc", "--dx", ["--dx", "abc"]),
         ("--dx 1e-12", "dx", ["--dx", "1e-12"]),
@@ -207,15 +222,21 @@ def _cli_cases():
         ("--h-ratio 0.3", "h_ratio", ["--h-ratio", "0.3"]),
         ("--kernel foo", "kernel", ["--kernel", "foo"]),
         ("--cfl 3", "cfl", ["--cfl", "3"]),
+        ("--cfl 5", "cfl", ["--cfl", "5"]),
         ("--cfl -1", "cfl", ["--cfl", "-1"]),
         ("--neighbours octree", "neighbours", ["--neighbours", "octree"]),
         ("--update sometimes", "update", ["--update", "sometimes"]),
         ("--precision half", "precision", ["--precision", "half"]),
+        ("--precision float16", "precision", ["--precision", "float16"]),
         ("--device cuda:9", "device", ["--device", "cuda:9"]),
+        ("--device foo", "device", ["--device", "foo"]),
+        ("--preset best", "preset", ["--preset", "best"]),
         ("--amplitude -50", "amplitude", ["--amplitude", "-50"]),
         ("--omega 0", "omega", ["--omega", "0"]),
+        ("--c0 0", "c0", ["--c0", "0"]),
         ("--c0 inf", "c0", ["--c0", "inf"]),
         ("--rho0 0", "rho0", ["--rho0", "0"]),
+        ("--rho0 -1", "rho0", ["--rho0", "-1"]),
         ("--t-end 0", "t-end", ["--t-end", "0"]),
         ("--length -1", "length", ["--length", "-1"]),
         ("--x-min 5", "x-min", ["--x-min", "5"]),
@@ -227,6 +248,21 @@ def _cli_cases():
             yield ("command line", label, param, lambda: _cli("--out", _unwritable_dir()))
         else:
             yield ("command line", label, param, (lambda a: lambda: _cli(*a))(argv))
+    cp_flags = [
+        ("--amplitude -1", "amplitude", ["--amplitude", "-1"]),
+        ("--amplitude-right nan", "amplitude-right", ["--amplitude-right", "nan"]),
+        ("--amplitude 0 --amplitude-right 0", "amplitude", ["--amplitude", "0", "--amplitude-right", "0"]),
+        ("--length 0", "length", ["--length", "0"]),
+        ("--length inf", "length", ["--length", "inf"]),
+        ("--omega 0", "omega", ["--omega", "0"]),
+        ("--t-end -0.3", "t-end", ["--t-end", "-0.3"]),
+        ("--t-end 1 (the waves reach the far zones)", "t-end", ["--t-end", "1"]),
+        ("--zone-width -10", "zone-width", ["--zone-width", "-10"]),
+        ("--c0 nan", "c0", ["--c0", "nan"]),
+    ]
+    for label, param, argv in cp_flags:
+        yield ("command line", f"counter_propagating {label}", param,
+               (lambda a: lambda: _cli("--dx", "0.25", *a, module=counter_propagating))(argv))
 
 
 def cases():

@@ -53,8 +53,8 @@ def paper_velocity(x, t=T, pl=PL, pr=PR, omega=OMEGA, c0=C0, length=L, rho0=RHO0
 
 
 @pytest.fixture(scope="module")
-def coarse():
-    return cp.run(dx=0.25)
+def coarse(device):
+    return cp.run(dx=0.25, device=device)
 
 
 # -- the scene's declaration (no run) -----------------------------------------
@@ -152,20 +152,20 @@ def test_overlap_zone_against_theory(coarse):
     assert float(np.sqrt(np.mean(uerr**2))) < TOL_OVERLAP_RMS
 
 
-def test_overlap_error_shrinks_with_dx(coarse):
+def test_overlap_error_shrinks_with_dx(coarse, device):
     """Refining 0.25 m -> 0.1 m cuts the overlap rms error (measured ratio 0.40)."""
-    fine = cp.run(dx=0.1)
+    fine = cp.run(dx=0.1, device=device)
     ratio = fine.metrics["rms_error_rel_overlap"] / coarse.metrics["rms_error_rel_overlap"]
     assert ratio < 0.6, ratio
 
 
-def test_right_wave_off_is_one_way_propagation():
+def test_right_wave_off_is_one_way_propagation(device):
     """amplitude_right = 0 leaves the left wave alone: the one_way scene on the same lattice, and its theory."""
     dx = 0.25
-    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0)
+    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0, device=device)
     # one_way with its domain reaching the end of our right zone: same particles,
     # the resting right zone there being free (but untouched) particles
-    o = one_way.run(dx=dx, amplitude=PL, t_end=T, x_min=-10.0, length=L + 10.0)
+    o = one_way.run(dx=dx, amplitude=PL, t_end=T, x_min=-10.0, length=L + 10.0, device=device)
     assert np.array_equal(o.x, c.x)
     inside = c.x <= L
     np.testing.assert_allclose(c.p[inside], o.p[inside], rtol=0, atol=1e-9 * PL)
@@ -176,11 +176,11 @@ def test_right_wave_off_is_one_way_propagation():
     assert np.abs(c.p[(c.x > 110.0) & inside]).max() < 1e-3 * PL
 
 
-def test_mirror_symmetry():
+def test_mirror_symmetry(device):
     """Right-only with amplitude A is the mirror image p(x) <-> p(L - x), u -> -u, of left-only with A."""
     dx, A = 0.25, 50.0
-    left = cp.run(dx=dx, amplitude=A, amplitude_right=0.0)
-    right = cp.run(dx=dx, amplitude=0.0, amplitude_right=A)
+    left = cp.run(dx=dx, amplitude=A, amplitude_right=0.0, device=device)
+    right = cp.run(dx=dx, amplitude=0.0, amplitude_right=A, device=device)
     np.testing.assert_array_equal(right.x[::-1], L - left.x)  # the lattice is its own mirror image
     np.testing.assert_array_equal(right.driven[::-1], left.driven)
     np.testing.assert_allclose(right.p[::-1], left.p, rtol=0, atol=1e-12 * A)
@@ -229,22 +229,3 @@ def test_cli_before_the_waves_meet(tmp_path, capsys):
 def test_cli_figure(tmp_path):
     assert _main(["--out", str(tmp_path), "--dx", "0.25", "--amplitude-right", "0", "--quiet"]) == 0
     assert (tmp_path / "counter_propagating.png").stat().st_size > 10_000
-
-
-@pytest.mark.parametrize("args, name", [
-    (["--amplitude", "-1"], "amplitude"),
-    (["--amplitude-right", "nan"], "amplitude-right"),
-    (["--amplitude", "0", "--amplitude-right", "0"], "amplitude"),
-    (["--length", "0"], "length"),
-    (["--length", "inf"], "length"),
-    (["--omega", "0"], "omega"),
-    (["--t-end", "-0.3"], "t-end"),
-    (["--t-end", "1"], "t-end"),
-    (["--zone-width", "-10"], "zone-width"),
-    (["--c0", "nan"], "c0"),
-])
-def test_cli_bad_input_is_one_line_naming_the_parameter(tmp_path, capsys, args, name):
-    assert _main(["--out", str(tmp_path), "--dx", "0.25", "--no-figures"] + args) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("Warp")]
-    assert len(err) == 1 and err[0].startswith(f"error: {name}:"), err
-    assert not (tmp_path / "metrics.json").exists()

@@ -2,18 +2,23 @@
 
 The cases live in benchmarks/bad_inputs.py, which also prints them with their
 real messages for docs/stability.md. Each expected parameter name there is
-written by hand, not taken from the code under test.
+written by hand, not taken from the code under test. The command-line cases run
+in-process; one real subprocess checks what only a process shows: the exit
+status and that no traceback reaches stderr.
 """
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not installed
+from benchmarks import bad_inputs
+from scenarios import one_way
+from warp_acoustics import cli, presets
 
-from benchmarks import bad_inputs  # noqa: E402
-
+ROOT = Path(__file__).resolve().parents[1]
 CASES = bad_inputs.cases()
 
 
@@ -32,6 +37,30 @@ def test_bad_input_is_refused_naming_the_parameter(case):
         assert kind == "ConfigError", message
         assert "\n" not in message
         assert message.startswith(param) and message[len(param)] in ": [", message
+
+
+def test_bad_command_line_input_in_a_real_process_exits_2_with_one_line():
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-m", "scenarios.one_way", "--dx", "nan"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines() == ["error: dx: must be a finite number > 0, got nan"]
+
+
+def test_out_of_memory_names_the_spacing_in_use(monkeypatch, tmp_path, capsys):
+    """dx from a preset (no --dx given): the message names the preset's dx, not None."""
+    from warp_acoustics import scene
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(scene, "run_scene", no_memory)
+    argv = ["--preset", "fast", "--out", str(tmp_path), "--no-figures", "--quiet"]
+    assert cli.main(one_way.NAME, "test", one_way.add_arguments, one_way.build, argv) == 2
+    dx = presets.PRESETS["fast"]["dx"]
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"error: dx: {dx:g} m needs more memory than this machine has; use a larger dx"]
 
 
 def test_good_inputs_are_accepted():

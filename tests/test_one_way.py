@@ -29,11 +29,11 @@ def errors(result, exact_p, mask):
 
 
 @pytest.fixture(scope="module")
-def runs():
+def runs(device):
     """Correct coarse runs, cubic spline, shared by the tests below (each well under 0.1 s)."""
     out = {}
     for dx, h_ratio in ((0.2, 2.0), (0.1, 2.0), (0.2, 1.3)):
-        out[dx, h_ratio] = one_way.run(dx=dx, h_ratio=h_ratio, kernel="cubic")
+        out[dx, h_ratio] = one_way.run(dx=dx, h_ratio=h_ratio, kernel="cubic", device=device)
     return out
 
 
@@ -164,38 +164,3 @@ def test_cli_writes_results(tmp_path):
     assert m["rms_error_rel"] == pytest.approx(np.sqrt(np.mean((p - p_exact)[phys] ** 2)) / A, rel=1e-9)
     assert m["rms_error_rel"] < 3e-2
     assert not any(Path(out).glob("*.png"))
-
-
-BAD_INPUTS = [
-    (["--dx", "0"], "dx"),
-    (["--dx", "-1"], "dx"),
-    (["--dx", "nan"], "dx"),
-    (["--h-ratio", "0.3"], "h[-_]ratio"),
-    (["--c0", "0"], "c0"),
-    (["--rho0", "-1"], "rho0"),
-    (["--t-end", "0"], "t[-_]end"),
-    (["--kernel", "foo"], "kernel"),
-    (["--device", "foo"], "device"),
-    (["--cfl", "5"], "cfl"),
-    (["--neighbours", "foo"], "neighbours"),
-    (["--precision", "float16"], "precision"),
-]
-
-
-def test_cli_bad_inputs(tmp_path):
-    """Each bad input: non-zero exit, exactly one line on stderr naming the parameter, no traceback."""
-    import re
-
-    blocker = tmp_path / "a_file"
-    blocker.write_text("")
-    cases = [(args + ["--out", str(tmp_path / f"out{n}")], name) for n, (args, name) in enumerate(BAD_INPUTS)]
-    cases.append((["--out", str(blocker / "sub")], "out"))  # under a file: cannot be created
-    procs = [(args, name, cli(*args, "--no-figures")) for args, name in cases]  # run them side by side
-    for args, name, proc in procs:
-        _, stderr = proc.communicate(timeout=120)
-        lines = stderr_lines(stderr)
-        assert proc.returncode != 0, args
-        assert "Traceback" not in stderr, (args, stderr)
-        assert len(lines) == 1, (args, stderr)
-        assert re.search(rf"\b{name}\b", lines[0]), (args, lines[0])
-    assert not (blocker / "sub").exists()

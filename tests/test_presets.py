@@ -15,7 +15,7 @@ import warp as wp
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics import ConfigError, SolverConfig, cli, presets
+from warp_acoustics import SolverConfig, cli, presets
 
 wp.config.log_level = 30
 SCENES = (one_way, cp)
@@ -50,42 +50,32 @@ def test_explicit_flags_override_the_preset(name):
     assert c.h_ratio == SolverConfig.h_ratio
 
 
-def test_run_api_takes_a_preset_and_overrides():
-    r = one_way.run(preset="fast", dx=0.4, precision="float32")
+def test_run_api_takes_a_preset_and_overrides(device):
+    r = one_way.run(preset="fast", dx=0.4, precision="float32", device=device)
     assert r.config.dx == 0.4 and r.config.precision == "float32"
     assert r.config.formulation == presets.PRESETS["fast"]["formulation"]
 
 
 @pytest.mark.parametrize("scene_module", SCENES)
-def test_fast_preset_meets_its_target(scene_module):
-    m = scene_module.run(preset="fast").metrics
+def test_fast_preset_meets_its_target(scene_module, device):
+    m = scene_module.run(preset="fast", device=device).metrics
     assert m["status"] == "ok"
     assert m["rms_error_rel"] <= 1e-2, m["rms_error_rel"]
 
 
 @pytest.mark.parametrize("scene_module", SCENES)
-def test_accurate_preset_meets_the_targets(scene_module):
-    m = scene_module.run(preset="accurate").metrics
+def test_accurate_preset_meets_the_targets(scene_module, device):
+    m = scene_module.run(preset="accurate", device=device).metrics
     assert m["rms_error_rel"] <= 1e-3, m["rms_error_rel"]
     assert m["front_overshoot_rel"] <= 1e-2, m["front_overshoot_rel"]
 
 
-def test_paper_preset_is_the_papers_scheme():
+def test_paper_preset_is_the_papers_scheme(device):
     """All pairs searched in every step, the cubic spline at h = 1.3 dx: the 2.2 % phase-speed error shows."""
-    r = one_way.run(preset="paper", dx=0.4)
+    r = one_way.run(preset="paper", dx=0.4, device=device)
     assert (r.config.neighbours, r.config.update, r.config.kernel, r.config.h_ratio) == ("allpairs", "every_step",
                                                                                           "cubic", 1.3)
     assert r.metrics["phase_error_rad"] > 0.05
-
-
-def test_unknown_preset_names_the_parameter(tmp_path, capsys):
-    with pytest.raises(ConfigError) as e:
-        presets.solver_config("best")
-    assert e.value.parameter == "preset"
-    assert cli.main(one_way.NAME, "test", one_way.add_arguments, one_way.build,
-                    ["--preset", "best", "--out", str(tmp_path), "--no-figures"]) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("Warp")]
-    assert len(err) == 1 and err[0].startswith("error: preset:"), err
 
 
 @pytest.mark.parametrize("scene_module", SCENES)
