@@ -39,8 +39,8 @@ def test_fit_order_refuses_what_has_no_slope(dx, err):
 
 
 @pytest.fixture(scope="module")
-def study():
-    return convergence_study(one_way, [0.4, 0.2, 0.1], formulation="linear")
+def study(device):
+    return convergence_study(one_way, [0.4, 0.2, 0.1], formulation="linear", device=device)
 
 
 def test_bulk_wave_converges_at_second_order(study):
@@ -53,7 +53,8 @@ def test_front_limits_the_whole_domain_to_first_order(study):
     assert 0.55 <= study["slopes"]["front_overshoot_rel"] <= 0.95, study["slopes"]
 
 
-def test_uncorrected_h_1_3_does_not_converge():
+def test_uncorrected_h_1_3_does_not_converge(device):
     """M1 = 1.0224 at h = 1.3 dx: a fixed phase-speed error, slope ~ 0 at any dx."""
-    s = convergence_study(one_way, [0.4, 0.2], keys=("rms_error_rel_smooth",), h_ratio=1.3, formulation="linear")
+    s = convergence_study(one_way, [0.4, 0.2], keys=("rms_error_rel_smooth",), h_ratio=1.3, formulation="linear",
+                          device=device)
     assert abs(s["slopes"]["rms_error_rel_smooth"]) < 0.2

@@ -140,32 +140,31 @@ def _eval_dshape(kind: int, dim: int, q: wp.array(dtype=Any), out: wp.array(dtyp
     out[i] = dshape_dq(kind, dim, q[i])
 
 
-def _device_dshape(kernel, dim, q, dtype):
-    qa = wp.array(q, dtype=dtype, device="cpu")
-    out = wp.zeros(q.size, dtype=dtype, device="cpu")
-    wp.launch(_eval_dshape, q.size, inputs=[kernel.kind, dim, qa], outputs=[out], device="cpu")
+def _device_dshape(kernel, dim, q, dtype, device):
+    qa = wp.array(q, dtype=dtype, device=device)
+    out = wp.zeros(q.size, dtype=dtype, device=device)
+    wp.launch(_eval_dshape, q.size, inputs=[kernel.kind, dim, qa], outputs=[out], device=device)
     return out.numpy().astype(np.float64)
 
 
 @pytest.mark.parametrize("dtype, tol", [(wp.float64, 1e-13), (wp.float32, 1e-5)])
 @pytest.mark.parametrize("dim", DIMS)
 @pytest.mark.parametrize("name", KERNEL_NAMES)
-def test_device_dshape_matches_host(name, dim, dtype, tol):
+def test_device_dshape_matches_host(name, dim, dtype, tol, device):
     """dshape_dq(kind, dim, q) on the device = F'(q) = dW/dr(q, h=1) / sigma_d on the host.
 
     Covers q = 0, the breakpoints 1, 2, 3, and q beyond the support (must be 0).
     Tolerances are relative to the largest |F'|: 1e-13 in float64 (round-off; a
     constant folded in float32 would show as ~3e-8); 1e-5 in float32, because the
     quintic spline sums terms up to 5 * 3^4 = 405, eight times its largest |F'| of
-    50, so near q = 0 cancellation costs a few float32 epsilons of 405 (measured
-    2.4e-6 of |F'|max).
+    50, so near q = 0 cancellation costs a few float32 epsilons of 405.
     """
     k = KERNELS[name]
     q = np.unique(np.concatenate([np.linspace(0.0, k.support + 1.0, 997), [0.0, 1.0, 2.0, 3.0, 1e3]]))
     if dtype is wp.float32:
         q = q.astype(np.float32).astype(np.float64)  # compare at the q the device actually sees
     host = k.dw_dr(q, 1.0, dim) / k.norm(dim)
-    dev = _device_dshape(k, dim, q, dtype)
+    dev = _device_dshape(k, dim, q, dtype, device)
     scale = np.max(np.abs(host))
     np.testing.assert_allclose(dev, host, rtol=0.0, atol=tol * scale)
     assert np.all(dev[q >= k.support] == 0.0)

@@ -13,9 +13,9 @@ from warp_acoustics import KERNELS, Medium, Simulation, SolverConfig, lattice
 from warp_acoustics.reference import kernel_gradient, neighbour_pairs
 
 
-def neighbour_list(particles, dx, search, h_ratio=2.0, kernel="cubic", precision="float64"):
+def neighbour_list(particles, dx, search, h_ratio=2.0, kernel="cubic", precision="float64", device="cpu"):
     cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, neighbours=search, update="once",
-                       precision=precision)
+                       precision=precision, device=device)
     sim = Simulation(particles, Medium(), cfg)
     nl = sim.neighbours
     return sim, nl.offsets.numpy(), nl.nbr.numpy(), nl.dwdx.numpy()
@@ -50,11 +50,11 @@ def assert_searches_identical(particles, dx, **kw):
 @pytest.mark.parametrize("jitter", [0.0, 0.3])
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
 @pytest.mark.parametrize("kernel", ["cubic", "quintic"])
-def test_searches_agree_and_are_exact(kernel, h_ratio, jitter):
+def test_searches_agree_and_are_exact(kernel, h_ratio, jitter, device):
     """Both searches = the exact float64 set, rows ascending in j, ∂W/∂x as computed by NumPy."""
     dx = 0.1
     p = lattice(-2.0, 3.0, dx, jitter=jitter, seed=7)
-    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, kernel=kernel)
+    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, kernel=kernel, device=device)
     i, j = pair_arrays(off, nbr)
     ri, rj = neighbour_pairs(p.x, sim.radius)
     np.testing.assert_array_equal(i, ri)
@@ -72,19 +72,19 @@ def test_searches_agree_and_are_exact(kernel, h_ratio, jitter):
 
 
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
-def test_far_from_origin_float64_is_exact(h_ratio):
+def test_far_from_origin_float64_is_exact(h_ratio, device):
     """Near x = 150 m with dx = 1 mm the float64 searches still equal the exact set."""
     dx = 1e-3
     for jitter in (0.0, 0.3):
         p = lattice(150.0, 150.2, dx, jitter=jitter, seed=3)
-        sim, off, nbr, _ = assert_searches_identical(p, dx, h_ratio=h_ratio)
+        sim, off, nbr, _ = assert_searches_identical(p, dx, h_ratio=h_ratio, device=device)
         i, j = pair_arrays(off, nbr)
         assert pair_set(i, j) == pair_set(*neighbour_pairs(p.x, sim.radius))
 
 
 @pytest.mark.parametrize("jitter", [0.0, 0.3])
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
-def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
+def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter, device):
     """A float32 run near x = 150 m with dx = 1 mm still gets the exact float64 neighbours.
 
     At 150 m a float32 position has an ulp of 2^-16 m = 15 µm, 1.5 % of dx: a float32
@@ -97,7 +97,7 @@ def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
     """
     dx, x0 = 1e-3, 150.0
     p = lattice(x0, x0 + 0.2, dx, jitter=jitter, seed=3)
-    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, precision="float32")
+    sim, off, nbr, dw = assert_searches_identical(p, dx, h_ratio=h_ratio, precision="float32", device=device)
     i, j = pair_arrays(off, nbr)
     exact = pair_set(*neighbour_pairs(p.x, sim.radius))
     assert pair_set(i, j) == exact
@@ -106,6 +106,7 @@ def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
         assert float32_pairs(p.x, KERNELS["cubic"].radius(h_ratio * dx)) != exact
     # weights stored in the band are m_j dW/dx computed in float64, rounded to float32
     band = sim.band.m_dwdx.numpy()
+    band = band.T if sim.band.column_major else band  # the GPU layout stores weight k of row i at [k, i]
     first = sim.band.first()
     assert band.dtype == np.float32
     mass = p.volume * 1.0  # rho0 = 1
@@ -115,7 +116,7 @@ def test_far_from_origin_float32_run_keeps_float64_geometry(h_ratio, jitter):
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize("update", ["once", "every_step"])
-def test_searches_give_bit_identical_runs(update, precision):
+def test_searches_give_bit_identical_runs(update, precision, device):
     """A short one-way run gives bit-identical δρ, p and u with either search.
 
     With update = 'once' the rows are sorted by j; with 'every_step' the hash grid
@@ -125,7 +126,8 @@ def test_searches_give_bit_identical_runs(update, precision):
     sc = one_way.scene(t_end=0.05)
     snaps = {}
     for search in ("hashgrid", "allpairs"):
-        cfg = SolverConfig(dx=0.5, h_ratio=1.3, neighbours=search, update=update, precision=precision)
+        cfg = SolverConfig(dx=0.5, h_ratio=1.3, neighbours=search, update=update, precision=precision,
+                           device=device)
         p = lattice(sc.x_min, sc.x_max, cfg.dx, sc.zones)
         snaps[search] = Simulation(p, sc.medium, cfg).run(sc.t_end)
     a, b = snaps["hashgrid"], snaps["allpairs"]

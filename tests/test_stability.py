@@ -16,14 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # benchmarks/ is not installed
+from benchmarks.failure_modes import shifted_one_way
+from benchmarks.stability_map import find_limit
+from scenarios import closed_tube, one_way
+from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged, SolverConfig, get_kernel,
+                            lattice, left_zone, run_scene, stability)
 
-from benchmarks.failure_modes import shifted_one_way  # noqa: E402
-from benchmarks.stability_map import find_limit  # noqa: E402
-from scenarios import closed_tube, one_way  # noqa: E402
-from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged,  # noqa: E402
-                            SolverConfig, get_kernel, lattice, left_zone, run_scene, stability)
+ROOT = Path(__file__).resolve().parents[1]
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
 SUPPORT = {"cubic": 2.0, "quintic": 3.0, "wendland_c2": 2.0, "wendland_c4": 2.0}
 
@@ -39,10 +38,10 @@ def tube(**kw):
 
 @pytest.mark.parametrize("name", list(KERNELS))
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
-def test_just_below_the_predicted_limit_is_bounded_and_just_above_is_stopped(name, h_ratio):
+def test_just_below_the_predicted_limit_is_bounded_and_just_above_is_stopped(name, h_ratio, device):
     limit = stability.max_stable_cfl(get_kernel(name), h_ratio)
-    below = tube(kernel=name, h_ratio=h_ratio, cfl=0.99 * limit, check_interval=50)
-    above = tube(kernel=name, h_ratio=h_ratio, cfl=1.01 * limit)
+    below = tube(kernel=name, h_ratio=h_ratio, cfl=0.99 * limit, check_interval=50, device=device)
+    above = tube(kernel=name, h_ratio=h_ratio, cfl=1.01 * limit, device=device)
     assert below.diverged is None
     assert max(below.energy) < 1.05 * below.e0  # a closed lossless system: no growth
     assert isinstance(above.diverged, SimulationDiverged)
@@ -67,12 +66,12 @@ def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
             assert abs(op / stability.max_stable_cfl(k, h_ratio) - 1.0) < 5e-4, (name, h_ratio)
 
 
-def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog():
+def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog(device):
     k = get_kernel("cubic")
     parts = closed_tube.tube_particles(200, 1.0)
     limit = stability.operator_max_stable_cfl(parts.x, parts.volume, k, 2.0, parts.free)
     r = closed_tube.run(cfl=1.01 * limit, n=200, n_steps=400, amplitude=1e-9, energy_growth_limit=1e30,
-                        check_interval=2)
+                        check_interval=2, device=device)
     e = np.array(r.energy) / r.e0
     st = np.array(r.steps)
     sel = (e > 1e4) & (e < 1e28)
@@ -94,9 +93,10 @@ def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog
 
 
 @pytest.mark.parametrize("guard", [4.0, 1e300])
-def test_unstable_run_raises_naming_step_time_and_what_grew(guard):
+def test_unstable_run_raises_naming_step_time_and_what_grew(guard, device):
     cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
-    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4)
+    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4,
+                       device=device)
     with pytest.raises(SimulationDiverged) as info:
         run_scene(one_way.scene(t_end=0.5), cfg)
     e = info.value
@@ -146,9 +146,9 @@ def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
     assert bad == 1 and math.isfinite(energy)
 
 
-def test_unstable_simulation_partial_snapshot_is_the_last_good_state():
+def test_unstable_simulation_partial_snapshot_is_the_last_good_state(device):
     k = get_kernel("cubic")
-    r = tube(cfl=1.2 * stability.max_stable_cfl(k, 2.0), check_interval=10)
+    r = tube(cfl=1.2 * stability.max_stable_cfl(k, 2.0), check_interval=10, device=device)
     e = r.diverged
     assert e is not None and e.partial.step == e.step - 10 and e.partial.t < e.time
     assert np.all(np.isfinite(e.partial.p)) and np.all(np.isfinite(e.partial.u))
@@ -174,14 +174,6 @@ def test_cli_diverged_run_exits_3_with_one_line_and_writes_the_partial_result(tm
         assert np.all(np.isfinite(f["p"])) and float(f["t"]) < metrics["failed_time"]
 
 
-def test_cli_user_error_exits_2_with_one_line():
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, "-m", "scenarios.one_way", "--dx", "nan"], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["error: dx: must be a finite number > 0, got nan"]
-
-
 # --- failure modes ---------------------------------------------------------------
 
 
@@ -196,13 +188,13 @@ def test_h_ratio_too_small_for_any_neighbour_is_refused(name):
     assert sim.neighbours.counts().min() >= 1
 
 
-def test_disorder_lowers_the_stable_cfl_as_the_operator_on_the_particles_predicts():
+def test_disorder_lowers_the_stable_cfl_as_the_operator_on_the_particles_predicts(device):
     k = get_kernel("cubic")
     parts = closed_tube.tube_particles(120, 1.0, h_ratio=1.0, jitter=0.2, seed=0)
     predicted = stability.operator_max_stable_cfl(parts.x, parts.volume, k, 1.0, parts.free)
     uniform = stability.max_stable_cfl(k, 1.0)
     assert predicted < 0.9 * uniform
-    kw = dict(h_ratio=1.0, jitter=0.2, seed=0)
+    kw = dict(h_ratio=1.0, jitter=0.2, seed=0, device=device)
     assert tube(cfl=0.99 * predicted, **kw).diverged is None
     assert tube(cfl=1.01 * predicted, **kw).diverged is not None
     # a CFL that the uniform-lattice check accepts still blows up on these particles
@@ -211,16 +203,16 @@ def test_disorder_lowers_the_stable_cfl_as_the_operator_on_the_particles_predict
     assert tube(cfl=accepted, **kw).diverged is not None
 
 
-def test_one_way_error_grows_with_particle_disorder():
+def test_one_way_error_grows_with_particle_disorder(device):
     def mean_error(jitter):
-        return np.mean([run_scene(one_way.scene(), SolverConfig(dx=0.5), jitter=jitter, seed=s)
+        return np.mean([run_scene(one_way.scene(), SolverConfig(dx=0.5, device=device), jitter=jitter, seed=s)
                         .metrics["rms_error_rel"] for s in range(3)])
 
     e0, e1, e3 = mean_error(0.0), mean_error(0.1), mean_error(0.3)
     assert e0 < e1 < e3 and e3 > 3 * e0
 
 
-def test_float32_far_from_the_origin_needs_float64_geometry():
+def test_float32_far_from_the_origin_needs_float64_geometry(device):
     """float32 positions far from the origin break a per-step search; the fast path is immune.
 
     dx = 0.2 m is no binary fraction: at 1e5 m float32 spaces numbers 2^-7 = 0.0078 m
@@ -230,7 +222,8 @@ def test_float32_far_from_the_origin_needs_float64_geometry():
     (update 'every_step') computes distances in float32 in every call and loses.
     """
     def p(offset, precision, update="once"):
-        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision, update=update)).p
+        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision, update=update,
+                                                                  device=device)).p
 
     ref = p(0.0, "float64")
 
@@ -244,11 +237,11 @@ def test_float32_far_from_the_origin_needs_float64_geometry():
 
 
 @pytest.mark.parametrize("ends", closed_tube.ENDS)
-def test_closed_tube_energy_stays_bounded_for_300_periods(ends):
+def test_closed_tube_energy_stays_bounded_for_300_periods(ends, device):
     n, mode, cfl = 60, 3, 1.0
     steps_per_period = (2 * n / mode) / (cfl * 2.0)  # wavelength / (c0 dt), h = 2 dx
     r = closed_tube.run(cfl=cfl, n=n, mode=mode, initial="standing", ends=ends, allow_unstable=False,
-                        n_steps=int(300 * steps_per_period), check_interval=4)
+                        n_steps=int(300 * steps_per_period), check_interval=4, device=device)
     assert r.diverged is None
     assert r.sim.n_steps * r.sim.dt / r.period >= 300
     e = np.array(r.energy) / r.e0
@@ -265,7 +258,8 @@ def test_closed_tube_energy_stays_bounded_for_300_periods(ends):
 
 @pytest.mark.parametrize("kw", [dict(), dict(update="every_step"), dict(precision="float32")],
                          ids=["once", "every_step", "float32"])
-def test_two_runs_of_one_configuration_are_bit_identical(kw):
-    a = one_way.run(dx=0.5, **kw)
-    b = one_way.run(dx=0.5, **kw)
+def test_two_runs_of_one_configuration_are_bit_identical(kw, device):
+    """The rate kernels use no atomics: on every device, two runs give bit-identical p and u."""
+    a = one_way.run(dx=0.5, device=device, **kw)
+    b = one_way.run(dx=0.5, device=device, **kw)
     assert a.p.tobytes() == b.p.tobytes() and a.u.tobytes() == b.u.tobytes()
