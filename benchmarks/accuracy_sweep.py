@@ -9,8 +9,7 @@ rms error (log) and the front overshoot (log) against the stepping wall time
 more accurate), and marks the targets (rms <= 1e-3 pA, overshoot <= 1 % pA,
 <= 1 s). Peers on the same chart: the paper's configuration (all-pair search
 evaluated in every step, cubic spline, h = 1.3 dx), and the plain-NumPy
-implementation of the scheme, ``warp_acoustics.reference``, when that module
-is present (it is skipped, with a note, when it is not).
+implementation of the scheme, ``warp_acoustics.reference``.
 
 A CFL given as ``("limit", f)`` is f times the von Neumann limit of the
 family's options (accuracy.max_stable_cfl). Timings: the stepping wall time of
@@ -108,14 +107,6 @@ def load_scenes(names):
     return mods
 
 
-def load_reference():
-    """warp_acoustics.reference if it is present, else None."""
-    try:
-        return importlib.import_module("warp_acoustics.reference")
-    except ImportError:
-        return None
-
-
 def _row(scene_name, family, label, config: SolverConfig, m: dict) -> dict:
     keys = ("rms_error_rel", "max_error_rel", "rms_error_rel_smooth", "front_overshoot_rel", "amplitude_error_rel",
             "phase_error_rad", "wall_time_s", "n_particles", "n_steps", "dt")
@@ -141,25 +132,20 @@ def run_warp_point(mod, config: SolverConfig, repeat_below_s=0.2, max_runs=3):
     return best
 
 
-def run_reference_point(ref, mod, config: SolverConfig, max_runs=3, repeat_below_s=0.2) -> dict:
+def run_reference_point(mod, config: SolverConfig, max_runs=3, repeat_below_s=0.2) -> dict:
     """The NumPy reference on the scene: same metrics as run_scene, stepping time of its loop alone."""
     from warp_acoustics import lattice
+    from warp_acoustics.reference import ReferenceScheme, time_step
 
     scene = mod.scene()
     parts = lattice(scene.x_min, scene.x_max, config.dx, scene.zones)
     best = None
     for _ in range(max_runs):
-        if hasattr(ref, "ReferenceScheme") and hasattr(ref, "time_step"):
-            scheme = ref.ReferenceScheme(parts, scene.medium, config.kernel, config.h_ratio * config.dx)
-            dt, n = ref.time_step(scene.t_end, config.h_ratio * config.dx, scene.medium.c0, config.cfl)
-            t0 = time.perf_counter()
-            x, _, p, _ = scheme.run(dt, n)
-            wall = time.perf_counter() - t0
-        else:
-            dt, n = float("nan"), None
-            t0 = time.perf_counter()
-            x, _, p, _ = ref.run_reference(parts, scene.medium, config, scene.t_end)
-            wall = time.perf_counter() - t0
+        scheme = ReferenceScheme(parts, scene.medium, config.kernel, config.h_ratio * config.dx)
+        dt, n = time_step(scene.t_end, config.h_ratio * config.dx, scene.medium.c0, config.cfl)
+        t0 = time.perf_counter()
+        x, _, p, _ = scheme.run(dt, n)
+        wall = time.perf_counter() - t0
         if best is None or wall < best[0]:
             best = (wall, x, p, dt, n)
         if wall >= repeat_below_s:
@@ -173,14 +159,13 @@ def run_reference_point(ref, mod, config: SolverConfig, max_runs=3, repeat_below
     return m
 
 
-def plan(mods, quick: bool, reference) -> list:
+def plan(mods, quick: bool) -> list:
     """(scene, family, label, SolverConfig) for every point of the sweep, cheapest first within a family."""
     dxs = DX_QUICK if quick else DX_FULL
     points = []
     families = dict(FAMILIES)
-    if reference is not None:
-        name, label, fields, cfl = REFERENCE_FAMILY
-        families[name] = (label, fields, cfl)
+    name, label, fields, cfl = REFERENCE_FAMILY
+    families[name] = (label, fields, cfl)
     for scene_name, mod in mods.items():
         for family, (label, fields, cfl) in families.items():
             fam_dx = dxs
@@ -417,11 +402,7 @@ def main(argv=None) -> int:
             if name not in args.families:
                 del FAMILIES[name]
     mods = load_scenes(args.scenes)
-    reference = load_reference()
-    if reference is None:
-        print("note: warp_acoustics.reference is not present on this branch: no NumPy peer on the chart",
-              flush=True)
-    points = plan(mods, args.quick, reference)
+    points = plan(mods, args.quick)
     stem = Path(args.data)
     io.prepare_output_dir(stem.parent)
     io.prepare_output_dir(Path(args.figure).parent)
@@ -431,7 +412,7 @@ def main(argv=None) -> int:
         mod = mods[scene_name]
         try:
             if family == REFERENCE_FAMILY[0]:
-                m = run_reference_point(reference, mod, config)
+                m = run_reference_point(mod, config)
             else:
                 m = run_warp_point(mod, config)
         except Exception as e:  # a diverged or refused point is recorded, not fatal
@@ -449,7 +430,6 @@ def main(argv=None) -> int:
     presets = suggest_presets(rows, scene_names)
     extra = {"quick": args.quick, "targets": dict(rms=TARGET_RMS, front=TARGET_FRONT, wall_s=TARGET_WALL),
              "families": {k: dict(label=v[0], fields=v[1], cfl=str(v[2])) for k, v in FAMILIES.items()},
-             "reference_present": reference is not None,
              "pareto": {s: {k: [short(r) for r in pareto([r for r in rows if r["scene"] == s], k)]
                             for k in ("rms_error_rel", "front_overshoot_rel")} for s in scene_names},
              "suggested_presets": presets, "versions": io.versions(),

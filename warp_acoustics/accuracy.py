@@ -185,13 +185,6 @@ def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str 
             "cfl_cancel": float(np.sqrt(24.0 * beta)) if beta > 0 else float("nan")}
 
 
-def damping_rate(kernel: SmoothingKernel, h_ratio: float, k_dx: float, diffusion: float, dx: float, c0: float,
-                 form: str = "antuono") -> float:
-    """Amplitude decay rate (1/s) of a resolved wave of wavenumber k: ν |μ(k)| / 2, ν = delta h c0."""
-    nu = diffusion * h_ratio * dx * c0
-    return float(-nu * diffusion_symbol(kernel, h_ratio, np.array([k_dx]), form)[0] / dx**2 / 2.0)
-
-
 # ---------------------------------------------------------------------------
 # Warp kernels: the drift with the options (the kick is the paper's band kernel)
 # ---------------------------------------------------------------------------

@@ -42,11 +42,6 @@ class NeighbourList:
     dwdx: wp.array
     search: str
 
-    @property
-    def n_pairs(self) -> int:
-        """Number of stored (i, j) pairs."""
-        return self.nbr.shape[0]
-
     def counts(self) -> np.ndarray:
         """Neighbours per particle, as a NumPy int array."""
         return np.diff(self.offsets.numpy())

@@ -57,12 +57,6 @@ def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, n_theta: int = 4097)
     return 2.0 / (h_ratio * s_max)
 
 
-def phase_speed_ratio(kernel: SmoothingKernel, h_ratio: float, k_dx) -> np.ndarray:
-    """c_num / c0 = σ(k)/k of the semi-discrete scheme at wavenumbers ``k_dx`` = k dx."""
-    k_dx = np.asarray(k_dx, dtype=np.float64)
-    return symbol(kernel, h_ratio, k_dx) / k_dx
-
-
 # ---------------------------------------------------------------------------
 # The same limit for an actual particle set (ends, source zones, disorder)
 # ---------------------------------------------------------------------------
