@@ -31,10 +31,15 @@ def cubic_dw(q):
     return np.where(q < 1, -3 * q + 2.25 * q**2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
 
 
-def cubic_m1(h_ratio):
-    """Lattice gradient moment -2 dx sum_m (m dx) W'(m dx) of the cubic spline (dx = 1)."""
+def cubic_moment(h_ratio, power=1):
+    """Lattice moment -2 dx sum_m (m dx)^power W'(m dx) of the cubic spline (dx = 1)."""
     m = np.arange(1, 8)
-    return float(-2 * np.sum(m * (2 / 3) / h_ratio**2 * cubic_dw(m / h_ratio)))
+    return float(-2 * np.sum(m**power * (2 / 3) / h_ratio**2 * cubic_dw(m / h_ratio)))
+
+
+def cubic_m1(h_ratio):
+    """Lattice gradient moment M1 = -2 dx sum_m (m dx) W'(m dx) of the cubic spline (dx = 1)."""
+    return cubic_moment(h_ratio, 1)
 
 
 # -- kernel gradient correction ----------------------------------------------
@@ -288,9 +293,12 @@ def test_leading_dispersion_of_the_nearest_neighbour_stencil():
     assert d["m1"] == pytest.approx(1.0, abs=1e-12)
     assert d["beta"] == pytest.approx(1 / 6, rel=1e-5)
     assert d["cfl_cancel"] == pytest.approx(2.0, rel=1e-5)
-    # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol
+    # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol: expanding
+    # sin(m theta) in sigma(theta) = -2 sum_m W'(m) sin(m theta) gives sigma / theta = M1 - M3 theta^2 / 6,
+    # so beta = M3 / (6 M1 h^2) with M3 = -2 sum_m m^3 W'(m)
     d = accuracy.leading_dispersion(get_kernel("cubic"), 1.3, "kgc")
-    assert d["m1"] == 1.0 and 0.1 < d["beta"] < 0.25
+    assert d["m1"] == 1.0
+    assert d["beta"] == pytest.approx(cubic_moment(1.3, 3) / (6 * cubic_m1(1.3) * 1.3**2), rel=1e-5)
 
 
 @pytest.mark.parametrize("scene_module", [one_way, cp])

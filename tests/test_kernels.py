@@ -202,13 +202,17 @@ def test_cubic_lattice_gradient_moment():
     """The cubic spline's discrete gradient moment M1 is 1 at h/dx = 2 but not at h/dx = 1.3.
 
     M1 = -2 dx Σ_m (m dx) dW/dr(m dx) is the long-wave phase speed over c0 of the scheme
-    on a uniform lattice. For the cubic spline M1 = 1 within 1e-3 at h/dx = 2.0 (its
-    lattice sums are exact there), but at h/dx = 1.3 M1 is about 1.022: a 2 % phase-speed
-    error that refinement at fixed h/dx cannot remove. This is a real property of the
-    kernel on a lattice, measured here, not a tolerance.
+    on a uniform lattice. With F'(q) = -3 q + 9/4 q^2 (q < 1), -3/4 (2 - q)^2 (1 <= q < 2)
+    and sigma_1 = 2/3, M1 = -(4 / (3 r^2)) sum_m m F'(m / r) at r = h/dx. At r = 2 the
+    terms m = 1, 2, 3 give F' = -15/16, -3/4, -3/16 and M1 = (1/3)(15/16 + 3/2 + 9/16) = 1
+    exactly; at r = 1.3 only m = 1, 2 contribute and M1 = 1.02237...: a 2.2 % phase-speed
+    error that refinement at fixed h/dx cannot remove.
     """
     k = KERNELS["cubic"]
+    r = 1.3
+    m1_13 = 4 / (3 * r**2) * (3 / r - 2.25 / r**2 + 2 * 0.75 * (2 - 2 / r) ** 2)
     for m1 in (stability.gradient_moment(k, 2.0), lattice_moment(k, 2.0)):
-        assert abs(m1 - 1.0) < 1e-3
+        assert m1 == pytest.approx(1.0, abs=1e-13)
     for m1 in (stability.gradient_moment(k, 1.3), lattice_moment(k, 1.3)):
-        assert abs(m1 - 1.0) > 1e-2
+        assert m1 == pytest.approx(m1_13, rel=1e-12)
+    assert m1_13 == pytest.approx(1.022373, abs=5e-7)  # the six digits docs/README quote

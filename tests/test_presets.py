@@ -9,6 +9,7 @@ measured by the sweep; a shared test machine cannot time it reliably.)
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import warp as wp
@@ -71,11 +72,20 @@ def test_accurate_preset_meets_the_targets(scene_module, device):
 
 
 def test_paper_preset_is_the_papers_scheme(device):
-    """All pairs searched in every step, the cubic spline at h = 1.3 dx: the 2.2 % phase-speed error shows."""
+    """All pairs searched in every step, the cubic spline at h = 1.3 dx: the 2.2 % phase-speed error shows.
+
+    On the lattice the long wave runs at M1 c0, M1 = (4 / (3 r^2)) (3/r - (9/4)/r^2 + (3/2)(2 - 2/r)^2)
+    at r = h/dx = 1.3 (the cubic spline's F' summed over m = 1, 2); its phase then leads the exact one
+    by k x (1 - 1/M1), which the fit over the smooth region reports at its middle x.
+    """
     r = one_way.run(preset="paper", dx=0.4, device=device)
     assert (r.config.neighbours, r.config.update, r.config.kernel, r.config.h_ratio) == ("allpairs", "every_step",
                                                                                           "cubic", 1.3)
-    assert r.metrics["phase_error_rad"] > 0.05
+    h = 1.3
+    m1 = 4 / (3 * h**2) * (3 / h - 2.25 / h**2 + 1.5 * (2 - 2 / h) ** 2)
+    k, t = 50.0 / 340.0, 0.2
+    x_mid = 0.5 * (math.pi / (4 * k) + 340.0 * t - math.pi / (2 * k))  # middle of [lambda/8, c0 t - lambda/4]
+    assert r.metrics["phase_error_rad"] == pytest.approx(k * x_mid * (1 - 1 / m1), rel=0.05)
 
 
 @pytest.mark.parametrize("scene_module", SCENES)
