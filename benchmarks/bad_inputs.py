@@ -301,6 +301,7 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.log_level = 30
+    cli._init_warp_quietly()  # no "no CUDA driver" notice on CPU-only machines
     table = markdown()
     if not args.update:
         print(table)

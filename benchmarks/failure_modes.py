@@ -19,7 +19,7 @@ with what an earlier run wrote for other modes).
     python -m benchmarks.failure_modes --only jitter --curve "with correction:correction=kgc"
 
 ``--curve LABEL:key=value,...`` adds a curve to the jitter study with extra
-SolverConfig fields — e.g. a kernel gradient correction once SolverConfig has one.
+SolverConfig fields — e.g. the kernel gradient correction, ``correction=kgc``.
 """
 
 from __future__ import annotations

@@ -4,10 +4,10 @@ Expected orders, from the analysis of the scheme (docs/accuracy.md): the bulk
 wave's phase error is that of a second-order operator, (k h)^2 k x; the front is
 a kink that the operator's dispersion widens as (beta h^2 c0 t)^(1/3), so the
 error there falls as h^(2/3) and the whole-domain rms, front-dominated, as h.
-Measured with the configuration below at dx = 0.4, 0.2, 0.1 m: phase 2.03,
-smooth rms 1.60, whole rms 1.08, front 0.76. Prescribing the driven particles'
-velocity at whole instead of half steps (a first-order staggering error at the
-zone boundary) gives phase 1.14 and smooth rms 1.23: outside the bands.
+``python -m benchmarks.convergence_slopes`` prints the fitted slopes. Prescribing
+the driven particles' velocity at whole instead of half steps (a first-order
+staggering error at the zone boundary) puts the phase and smooth-rms slopes
+outside their bands.
 """
 
 from __future__ import annotations

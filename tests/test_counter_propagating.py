@@ -1,7 +1,6 @@
 """The counter-propagating (interference) scene, the paper's Fig. 4.
 
-Runs use dx = 0.25 m (681 particles, 408 steps) or 0.1 m: each takes well under
-a second of stepping on one CPU core.
+Runs use dx = 0.25 m (681 particles) or 0.1 m.
 
 The exact solution is written out here from the paper's description, not taken
 from the scene, so that a wrong entry point, direction or amplitude in the
@@ -26,10 +25,10 @@ from warp_acoustics import ConfigError, analytic, cli
 ROOT = Path(__file__).resolve().parents[1]
 PL, PR, OMEGA, C0, RHO0, T, L = 40.0, 60.0, 50.0, 340.0, 1.0, 0.3, 150.0
 
-# Measured at dx = 0.25 m with the default method (cubic, h/dx = 2, cfl 0.5):
-# overlap rms 1.85e-2, max 5.97e-2; whole domain rms 1.20e-2 (of pL + pR).
-# A wrong sign of the right zone's velocity or a doubled right amplitude gives
-# an overlap rms of about 0.42, a right wave entering with the wrong phase 0.86.
+# About twice the errors of a correct run at dx = 0.25 m with the default method
+# (``python -m scenarios.counter_propagating --dx 0.25 --no-figures`` prints them);
+# a wrong sign of the right zone's velocity, a doubled right amplitude or a right
+# wave entering with the wrong phase gives an overlap rms error of order 1.
 TOL_OVERLAP_RMS = 0.05
 TOL_OVERLAP_MAX = 0.15
 TOL_DOMAIN_RMS = 0.04
@@ -153,7 +152,7 @@ def test_overlap_zone_against_theory(coarse):
 
 
 def test_overlap_error_shrinks_with_dx(coarse, device):
-    """Refining 0.25 m -> 0.1 m cuts the overlap rms error (measured ratio 0.40)."""
+    """Refining 0.25 m -> 0.1 m cuts the overlap rms error (first order: to about 0.4 of it)."""
     fine = cp.run(dx=0.1, device=device)
     ratio = fine.metrics["rms_error_rel_overlap"] / coarse.metrics["rms_error_rel_overlap"]
     assert ratio < 0.6, ratio

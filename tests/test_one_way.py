@@ -2,9 +2,10 @@
 
 Theory: a wave p = A sin(omega t - k x) enters at x = 0 at t = 0; at time t it fills
 0 <= x <= c0 t and the pipe beyond the front is at rest; u = p / (rho0 c0).
-Tolerances sit about twice above errors measured on a correct build (numbers in each
-docstring); they were checked to fail with a sign flipped in eq. (4) or eq. (5), a
-factor 2 in eq. (6) and the source zone's velocity of the wrong sign.
+Tolerances sit about twice above the errors of a correct build (``python -m
+scenarios.one_way --dx 0.2 --no-figures`` prints them); they were checked to fail
+with a sign flipped in eq. (4) or eq. (5), a factor 2 in eq. (6) and the source
+zone's velocity of the wrong sign.
 """
 
 import json
@@ -57,9 +58,8 @@ def test_exact_solution_is_the_paper_wave(runs):
 
 
 def test_pressure_and_velocity_match_theory(runs):
-    """dx = 0.2 m, h/dx = 2: measured rms 1.35e-2, max 6.7e-2 of A (the kink at the front);
-    behind the front rms 4.3e-3, max 1.6e-2; u rms 1.35e-2 of A/(rho0 c0); ahead of it
-    the pipe is at rest."""
+    """dx = 0.2 m, h/dx = 2: p and u near the wave everywhere, the largest error at the
+    front's kink, smaller behind it; ahead of the front the pipe is at rest."""
     r = runs[0.2, 2.0]
     rms, mx = errors(r, r.p_exact, physical(r))
     assert r.metrics["rms_error_rel"] == pytest.approx(rms, rel=1e-12)
@@ -70,14 +70,13 @@ def test_pressure_and_velocity_match_theory(runs):
     free = physical(r)
     u_rms = np.sqrt(np.mean((r.u[free] - r.u_exact[free]) ** 2)) / (A / (RHO0 * C0))
     assert u_rms < 3e-2
-    # the numerical precursor ahead of the front decays fast (measured 3.6e-3 A at 3 m,
-    # 8.5e-6 A at 8 m): 8 m (20 h) ahead of the front the pipe is still at rest
+    # the numerical precursor ahead of the front decays fast: 8 m (20 h) ahead of it the pipe is at rest
     ahead = r.x > C0 * r.t + 8.0
     assert np.max(np.abs(r.p[ahead])) < 5e-5 * A
 
 
 def test_error_decreases_with_dx(runs):
-    """Halving dx at h/dx = 2 halves the error (measured rms 1.35e-2 -> 6.7e-3, ratio 0.49)."""
+    """Halving dx at h/dx = 2 about halves the error (first order, limited by the front)."""
     coarse = errors(runs[0.2, 2.0], runs[0.2, 2.0].p_exact, physical(runs[0.2, 2.0]))[0]
     fine = errors(runs[0.1, 2.0], runs[0.1, 2.0].p_exact, physical(runs[0.1, 2.0]))[0]
     assert fine < 0.7 * coarse
@@ -94,9 +93,9 @@ def test_h_ratio_2_beats_1_3_by_phase_speed(runs):
     difference is the lattice phase-speed error.
 
     Its discrete gradient moment is 1.022 at h/dx = 1.3 (1 at 2.0), so the wave runs 2.2 %
-    fast and its phase drifts by k x 0.022 ~ 0.2 rad across the domain: measured rms
-    8.1e-2 at 1.3 vs 1.35e-2 at 2.0. Against a wave moving at the predicted speed
-    σ(k)/k c0 the 1.3 run's error behind the front drops from 7.5e-2 to 2.3e-3.
+    fast and its phase drifts by k x 0.022 ~ 0.2 rad across the domain. Against a wave
+    moving at the predicted speed σ(k)/k c0 the 1.3 run's error behind the front drops
+    more than tenfold.
     """
     r13, r20 = runs[0.2, 1.3], runs[0.2, 2.0]
     e13 = errors(r13, r13.p_exact, physical(r13))[0]
