@@ -146,6 +146,27 @@ def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
     assert bad == 1 and math.isfinite(energy)
 
 
+@pytest.mark.parametrize("field", ["u", "drho"])
+def test_a_nan_planted_mid_run_stops_the_run_at_the_next_check(field, device):
+    """A NaN written into u or δρ after a check passed: the next check raises, the partial state is clean."""
+    parts = lattice(-2.0, 10.0, 0.5, [left_zone(-2.0, 0.0, 50.0, 50.0)])
+    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, check_interval=10, device=device))
+    i = int(np.flatnonzero(parts.x == 4.0)[0])
+
+    def plant(done, n_steps):
+        if done == 10:
+            array = sim._u if field == "u" else sim._drho[sim._cur]
+            a = array.numpy()
+            a[i] = float("nan")
+            array.assign(a)
+
+    with pytest.raises(SimulationDiverged) as info:
+        sim.run(100 * 0.5 / 340.0, on_check=plant)
+    e = info.value
+    assert e.step == 20 and "non-finite values" in e.reason
+    assert e.partial.step == 10 and np.all(np.isfinite(e.partial.p)) and np.all(np.isfinite(e.partial.u))
+
+
 def test_unstable_simulation_partial_snapshot_is_the_last_good_state(device):
     k = get_kernel("cubic")
     r = tube(cfl=1.2 * stability.max_stable_cfl(k, 2.0), check_interval=10, device=device)
