@@ -16,7 +16,10 @@ ROOT = str(Path(__file__).resolve().parents[1])
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-wp.config.quiet = True  # no start-up banner in test output
+# no start-up banner or module-load lines in test output: Warp >= 1.20 prints them at log level
+# INFO and below, older versions unless quiet is set
+wp.config.quiet = True
+wp.config.log_level = 30
 
 
 def _devices():

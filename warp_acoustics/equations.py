@@ -411,7 +411,7 @@ def acoustic_energy(drho: wp.array(dtype=Any), u: wp.array(dtype=Any), volume: w
     """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values.
 
     Each thread sums ENERGY_CHUNK consecutive particles before one atomic add: a
-    single atomic per particle serialises on a GPU (30 ms at N = 3e7).
+    single atomic per particle serialises on a GPU (docs/performance.md).
     """
     t = wp.tid()
     n = drho.shape[0]
