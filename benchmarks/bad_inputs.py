@@ -23,6 +23,7 @@ import numpy as np
 from scenarios import counter_propagating, one_way
 from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
                             lattice, left_zone, presets, run_scene)
+from warp_acoustics.reference import ReferenceScheme
 
 BEGIN, END = "<!-- bad-inputs -->", "<!-- /bad-inputs -->"
 NAN, INF = float("nan"), float("inf")
@@ -174,6 +175,10 @@ def _simulation_cases():
          lambda: counter_propagating.run(dx=0.5, amplitude_rigth=0.0)),
         ("counter_propagating.run", "zone_width=0", "zone_width", lambda: counter_propagating.run(dx=0.5, zone_width=0.0)),
         ("presets.solver_config", "preset='best'", "preset", lambda: presets.solver_config("best")),
+        ("ReferenceScheme", "correction='cspm'", "correction",
+         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, correction="cspm")),
+        ("ReferenceScheme", "diffusion=-0.1", "diffusion",
+         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, diffusion=-0.1)),
         ("Result.save", "out_dir below a regular file", "out",
          lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
     ]

@@ -48,6 +48,7 @@ costs a few vectorised passes over the pairs.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Tuple
 
 import numpy as np
@@ -126,7 +127,8 @@ class ReferenceScheme:
                                      ("diffusion_form", diffusion_form, self.DIFFUSION_FORMS)):
             if value not in allowed:
                 raise ConfigError(name, f"must be one of {', '.join(allowed)}, got {value!r}")
-        if not (isinstance(diffusion, (int, float)) and math.isfinite(diffusion) and diffusion >= 0.0):
+        if not (isinstance(diffusion, numbers.Real) and not isinstance(diffusion, bool) and math.isfinite(diffusion)
+                and diffusion >= 0.0):
             raise ConfigError("diffusion", f"must be a finite number >= 0, got {diffusion!r}")
         self.particles = particles
         self.c0 = float(medium.c0)
