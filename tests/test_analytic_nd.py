@@ -316,3 +316,70 @@ def test_monopole_bad_input(call, field):
     with pytest.raises(ConfigError) as info:
         call()
     assert info.value.parameter == field
+
+
+# ---- rooms and interfaces ------------------------------------------------------------------------
+
+def neumann_eigenvalues_1d(length, n):
+    """Eigenvalues of the cell-centred finite-difference -d²/dx² with rigid (zero-flux) ends."""
+    h = length / n
+    a = np.diag(np.full(n, 2.0)) - np.diag(np.ones(n - 1), 1) - np.diag(np.ones(n - 1), -1)
+    a[0, 0] = a[-1, -1] = 1.0
+    return np.sort(np.linalg.eigvalsh(a / h**2))
+
+
+@pytest.mark.parametrize("lengths", [(4.0, 3.0), (3.1, 2.3, 1.7)])
+def test_room_modes_are_the_eigenvalues_of_the_rigid_room(lengths):
+    """The listed frequencies against a numerical eigen-solve of the rigid-wall Laplacian (a Kronecker
+    sum of 1D Neumann operators on a fine grid), which knows nothing of the closed formula."""
+    modes = an.room_mode_frequencies(lengths, 10, C0)
+    assert len(modes) == 10 and all(f["f_hz"] > 0 for f in modes)
+    assert [f["f_hz"] for f in modes] == sorted(f["f_hz"] for f in modes)
+    # Richardson from 80 and 160 cells: the O(h^2) error of the difference operator cancels
+    eig = [(4 * neumann_eigenvalues_1d(length, 160)[:12] - neumann_eigenvalues_1d(length, 80)[:12]) / 3
+           for length in lengths]
+    lam = np.sort([sum(c) for c in itertools.product(*eig)])[1:11]          # drop the constant mode
+    f_num = C0 * np.sqrt(lam) / (2 * np.pi)
+    np.testing.assert_allclose([f["f_hz"] for f in modes], f_num, rtol=1e-6)
+    keys = ("m", "n", "l")[:len(lengths)]
+    for f in modes:
+        assert set(f) == set(keys) | {"f_hz"}
+        assert f["f_hz"] == pytest.approx(C0 / 2 * np.sqrt(sum((f[k] / L) ** 2 for k, L in zip(keys, lengths))))
+    assert modes[0] == dict(m=1, n=0, **({"l": 0} if len(lengths) == 3 else {}), f_hz=C0 / (2 * lengths[0]))
+
+
+def test_interface_coefficients_satisfy_the_boundary_conditions():
+    for rho1, c1, rho2, c2 in ((1.2, 343.0, 4.8, 343.0), (1.2, 343.0, 1000.0, 1480.0), (1000.0, 1480.0, 1.2, 343.0)):
+        r, t = an.interface_coefficients(rho1, c1, rho2, c2)
+        z1, z2 = rho1 * c1, rho2 * c2
+        assert 1 + r == pytest.approx(t, rel=1e-14)                             # pressure continuous
+        assert (1 - r) / z1 == pytest.approx(t / z2, rel=1e-12)                 # normal velocity continuous
+        assert r**2 + t**2 * z1 / z2 == pytest.approx(1.0, rel=1e-12)           # energy flux conserved
+    assert an.interface_coefficients(1.0, 340.0, 1.0, 340.0) == (0.0, 1.0)
+
+
+def test_snell_angle_matches_the_trace_wavenumber():
+    c1, c2 = 340.0, 1480.0
+    for theta in (0.0, 0.1, -0.2, 0.2293):
+        theta2 = an.snell_angle(theta, c1, c2)
+        assert np.sin(theta) / c1 == pytest.approx(np.sin(theta2) / c2, rel=1e-14, abs=1e-18)
+    critical = np.arcsin(c1 / c2)
+    assert an.snell_angle(critical * 1.001, c1, c2) is None
+    assert an.snell_angle(1.2, c2, c1) == pytest.approx(np.arcsin(c1 / c2 * np.sin(1.2)))
+    with pytest.raises(ConfigError) as info:
+        an.snell_angle(2.0, c1, c2)
+    assert info.value.parameter == "theta1"
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda: an.room_mode_frequencies((4.0,), 10, C0), "lengths"),
+    (lambda: an.room_mode_frequencies((4.0, -1.0), 10, C0), "lengths"),
+    (lambda: an.room_mode_frequencies((4.0, 3.0), 0, C0), "n_modes"),
+    (lambda: an.room_mode_frequencies((4.0, 3.0), 10), "c0"),
+    (lambda: an.interface_coefficients(1.0, 340.0, 0.0, 340.0), "rho2"),
+    (lambda: an.interface_coefficients(1.0, float("nan"), 1.0, 340.0), "c1"),
+])
+def test_room_and_interface_bad_input(call, field):
+    with pytest.raises(ConfigError) as info:
+        call()
+    assert info.value.parameter == field

@@ -395,3 +395,64 @@ def nodal_lines_2d(s1, s2, wavelength, n_max, extent=None, n_points=201):
             xy = mid[None, :] + along[:, None] * axis[None, :] + across[:, None] * normal[None, :]
             lines.append({"n": n, "sign": sign, "path_difference": sign * 2.0 * half_diff, "xy": xy})
     return lines
+
+
+# ---- rooms and interfaces ---------------------------------------------------------------------
+
+def room_mode_frequencies(lengths, n_modes=10, c0=None):
+    """The ``n_modes`` lowest eigenfrequencies of a rigid rectangular room (2D or 3D), sorted.
+
+    Rigid walls (∂p/∂n = 0) give the modes p = Π_a cos(m_a pi x_a / L_a), m_a >= 0, at
+    f = (c0 / 2) sqrt(Σ_a (m_a / L_a)^2); the constant (0, 0[, 0]) mode is left out.
+
+    Args:
+        lengths: (Lx, Ly) or (Lx, Ly, Lz), m.
+        n_modes: how many modes to return (>= 1).
+        c0: speed of sound, m/s (required).
+
+    Returns:
+        a list of dicts {"m", "n", ("l",) "f_hz"}, by frequency (ties by the indices).
+    """
+    if c0 is None:
+        raise _ConfigError("c0", "is required (speed of sound in m/s, > 0)")
+    c0 = _validation.positive("c0", c0)
+    n_modes = _validation.positive_int("n_modes", n_modes)
+    try:
+        dims = [float(v) for v in lengths]
+    except (TypeError, ValueError):
+        raise _ConfigError("lengths", f"must be 2 or 3 lengths > 0 m, got {lengths!r}") from None
+    if len(dims) not in (2, 3):
+        raise _ConfigError("lengths", f"must be 2 or 3 lengths > 0 m, got {lengths!r}")
+    dims = [_validation.positive("lengths", v) for v in dims]
+    # a mode with an index above n_modes on some axis lies above that axis's first n_modes modes
+    modes = []
+    for idx in _itertools.product(range(n_modes + 1), repeat=len(dims)):
+        if any(idx):
+            f = 0.5 * c0 * _math.sqrt(sum((m / length) ** 2 for m, length in zip(idx, dims)))
+            modes.append((f, idx))
+    modes.sort()
+    names = ("m", "n", "l")
+    return [dict({names[a]: int(v) for a, v in enumerate(idx)}, f_hz=f) for f, idx in modes[:n_modes]]
+
+
+def interface_coefficients(rho1, c1, rho2, c2):
+    """(R, T): reflected and transmitted pressure over incident at normal incidence, medium 1 -> 2.
+
+    Continuity of pressure (1 + R = T) and of normal velocity ((1 - R) / Z1 = T / Z2), Z = rho0 c0:
+    R = (Z2 - Z1) / (Z2 + Z1), T = 2 Z2 / (Z1 + Z2).
+    """
+    z1 = _validation.positive("rho1", rho1) * _validation.positive("c1", c1)
+    z2 = _validation.positive("rho2", rho2) * _validation.positive("c2", c2)
+    return (z2 - z1) / (z2 + z1), 2.0 * z2 / (z1 + z2)
+
+
+def snell_angle(theta1, c1, c2):
+    """Refraction angle (rad) for incidence ``theta1`` (rad from the normal, |theta1| <= pi/2),
+    from sin(theta2) / sin(theta1) = c2 / c1; None past the critical angle (total reflection)."""
+    theta1 = _validation.finite("theta1", theta1)
+    if abs(theta1) > 0.5 * _math.pi:
+        raise _ConfigError("theta1", f"must be an angle from the normal in [-pi/2, pi/2] rad, got {theta1!r}")
+    s = _validation.positive("c2", c2) / _validation.positive("c1", c1) * _math.sin(theta1)
+    if abs(s) > 1.0:
+        return None
+    return _math.asin(s)
