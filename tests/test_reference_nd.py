@@ -186,6 +186,30 @@ def test_3d_ricker_monopole_matches_the_exact_field():
     assert np.corrcoef(out["p"][shell], exact)[0, 1] > 0.99
 
 
+def monopole_2d_error(n):
+    """rms error / peak of a 2D Ricker monopole (h_source = 3 dx) against the exact field over the
+    periodic images, on the ring 0.25 m < r < 0.75 m of a 2 m periodic box."""
+    length, f0 = 2.0, 170.0
+    dx = length / n
+    h = 1.3 * dx
+    x = lattice((n, n), dx)
+    src = PointSource((length / 2 + 0.3 * dx, length / 2 - 0.2 * dx), 1e-3, "ricker", f0, delay=1.2 / f0)
+    t = 1.2 / f0 + 0.5 / C0
+    n_steps = int(np.ceil(t / (0.5 * h / C0)))
+    out = rn.run(x, dx * dx, RHO0, C0, "cubic", h, t / n_steps, n_steps, box=(length, length), sources=[src],
+                 h_source=3.0 * dx, correction="kgc", formulation="linear")
+    r = np.linalg.norm(x - np.array(src.position), axis=1)
+    ring = (r > 0.25) & (r < 0.75)
+    exact = an.superpose(x[ring], [src], t, RHO0, C0, 2, box=(length, length))
+    return np.sqrt(np.mean((out["p"][ring] - exact) ** 2)) / np.max(np.abs(exact))
+
+
+def test_2d_ricker_monopole_converges_to_the_exact_field():
+    """12.5 and 25 spacings per wavelength at the pulse's highest significant frequency."""
+    coarse, fine = monopole_2d_error(40), monopole_2d_error(80)
+    assert fine < 0.02 and coarse > 2.0 * fine, (coarse, fine)
+
+
 def test_source_injects_its_volume_velocity():
     """Σ_i V_i wts_i = 1, and on a periodic lattice (Σ_j w_ij = 0 both ways, linear rates) the total
     Σ_i V_i δρ_i grows by exactly rho0 Σ_n dt Q(t^n + dt/2): the source's mass and its time level."""

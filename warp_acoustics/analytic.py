@@ -1,4 +1,4 @@
-"""Exact solutions of the 1D linear acoustic equations for the paper's scenes.
+"""Exact solutions of the linear acoustic equations: the paper's 1D scenes, then 2D and 3D.
 
 A plane wave sent into the domain from ``x_ref`` in ``direction`` (+1 or -1),
 starting at t = 0, has travelled ξ = direction (x - x_ref) into the domain and
@@ -9,11 +9,23 @@ reaches only ξ <= c0 t (d'Alembert: the field ahead of the front is at rest):
 
 Behind x_ref (ξ < 0, the source zone) this is the prescribed incoming wave.
 Linear waves superpose, so a scene with several zones sums their waves.
+
+Further down, in 1, 2 and 3 dimensions: the periodic Gaussian pulse (:func:`periodic_gaussian`,
+:func:`min_sigma`), the fields of monopole point sources (:func:`monopole_pressure`,
+:func:`monopole_velocity`, :func:`superpose`, :func:`nodal_lines_2d`), rigid-room modes
+(:func:`room_mode_frequencies`) and the coefficients of an interface between two media
+(:func:`interface_coefficients`, :func:`snell_angle`).
 """
 
 from __future__ import annotations
 
+import itertools as _itertools
+import math as _math
+
 import numpy as np
+
+from . import validation as _validation
+from .errors import ConfigError as _ConfigError
 
 
 def incoming_wave(x, t: float, amplitude: float, omega: float, c0: float, x_ref: float = 0.0,
@@ -59,12 +71,6 @@ def zones_velocity(x, t: float, zones, c0: float, rho0: float) -> np.ndarray:
 #     p_tt - c0^2 lap p = c0^2 rho0 Q'(t) δ(x), so p = c0^2 rho0 Q' * G with the causal Green's
 #     function G of the wave operator: 3D δ(t - r/c0) / (4 pi c0^2 r); 2D H(t - r/c0) /
 #     (2 pi c0^2 sqrt(t^2 - r^2/c0^2)); 1D H(t - r/c0) / (2 c0).
-
-import itertools as _itertools
-import math as _math
-
-from . import validation as _validation
-from .errors import ConfigError as _ConfigError
 
 #: |Fourier coefficient| / peak below which the spectral tail of a sampled Gaussian is round-off
 SPECTRAL_TAIL = 1e-13
@@ -280,8 +286,8 @@ def monopole_pressure(r, t, source, rho0, c0, dim):
 
     dim 3: p = rho0 Q'(t - r/c0) / (4 pi r).
     dim 2: p = rho0 / (2 pi) ∫_{-inf}^{t - r/c0} Q'(tau) / sqrt((t - tau)^2 - r^2/c0^2) dtau
-           = rho0 / (2 pi) ∫_0^inf Q'(t - (r/c0) cosh w) dw  (see _green2d; accurate to ~1e-10 of
-           the peak, vectorised over r).
+           = rho0 / (2 pi) ∫_0^inf Q'(t - (r/c0) cosh w) dw  (by Gauss-Legendre panels, see
+           _green2d; vectorised over r).
     dim 1: p = rho0 c0 Q(t - r/c0) / 2.
     An abrupt harmonic start (ramp 0) with sin(phase) != 0 makes Q jump; in 3D the impulse it
     radiates on the front r = c0 t is not in the returned values (2D and 1D include the jump).

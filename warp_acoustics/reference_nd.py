@@ -234,6 +234,10 @@ def source_weights(x, volume, sources, kernel, h_source, box=None):
         a list, one (idx, wts) per source: idx the particle indices with |x_i - x_s| <
         support h_source (minimum image on periodic axes), wts_i = W(|x_i - x_s|, h_source) /
         Σ_k V_k W(|x_k - x_s|, h_source) in 1/m^d, so that Σ_i V_i wts_i = 1.
+
+    Take h_source a few spacings wide (the tests use 2 dx in 3D and 3 dx in 2D with h = 1.3 dx):
+    a source as narrow as the lattice pumps grid-scale noise into its core, which the scheme
+    does not carry away; a wide one filters the radiated field by the kernel's spectrum.
     """
     x = _positions(x)
     n, d = x.shape
