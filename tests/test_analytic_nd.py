@@ -253,6 +253,10 @@ def test_2d_abrupt_start_is_the_integral_of_its_jump():
     want = RHO0 * 2.0 / (2 * np.pi * np.sqrt(t**2 - (r / C0) ** 2))
     np.testing.assert_allclose(an.monopole_pressure(r, t, src, RHO0, C0, 2), want, rtol=1e-6)
     assert np.all(an.monopole_pressure(np.array([3.5, 5.0]), t, src, RHO0, C0, 2) == 0.0)   # causal
+    # its velocity, jump term included, obeys rho0 u_t = -p_r
+    u_t = fd1(lambda tt: an.monopole_velocity(r, tt, src, RHO0, C0, 2), t, 1e-6)
+    p_r = fd1(lambda rr: an.monopole_pressure(rr, t, src, RHO0, C0, 2), r, 1e-6 * C0)
+    np.testing.assert_allclose(RHO0 * u_t, -p_r, rtol=1e-5)
 
 
 def test_causality_and_1d():
