@@ -2,7 +2,6 @@
 solutions, Hankel functions, the wave equation by finite differences, energy and fluxes."""
 
 import itertools
-import math
 
 import numpy as np
 import pytest

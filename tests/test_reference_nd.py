@@ -1,7 +1,6 @@
 """The d-dimensional NumPy reference scheme: its neighbour list, its weights' identities, and its
 waves against exact solutions (the periodic Gaussian pulse, a 3D monopole)."""
 
-import itertools
 
 import numpy as np
 import pytest
@@ -9,7 +8,6 @@ import pytest
 from warp_acoustics import analytic as an
 from warp_acoustics import reference_nd as rn
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.kernels import get_kernel
 from warp_acoustics.point_sources import PointSource
 
 RHO0, C0 = 1.2, 340.0
