@@ -1,7 +1,6 @@
 """The d-dimensional NumPy reference scheme: its neighbour list, its weights' identities, and its
 waves against exact solutions (the periodic Gaussian pulse, a 3D monopole)."""
 
-
 import numpy as np
 import pytest
 
