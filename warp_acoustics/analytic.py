@@ -1,4 +1,4 @@
-"""Exact solutions of the 1D linear acoustic equations for the paper's scenes.
+"""Exact solutions of the linear acoustic equations: the paper's 1D scenes, then 2D and 3D.
 
 A plane wave sent into the domain from ``x_ref`` in ``direction`` (+1 or -1),
 starting at t = 0, has travelled ξ = direction (x - x_ref) into the domain and
@@ -9,11 +9,23 @@ reaches only ξ <= c0 t (d'Alembert: the field ahead of the front is at rest):
 
 Behind x_ref (ξ < 0, the source zone) this is the prescribed incoming wave.
 Linear waves superpose, so a scene with several zones sums their waves.
+
+Further down, in 1, 2 and 3 dimensions: the periodic Gaussian pulse (:func:`periodic_gaussian`,
+:func:`min_sigma`), the fields of monopole point sources (:func:`monopole_pressure`,
+:func:`monopole_velocity`, :func:`superpose`, :func:`nodal_lines_2d`), rigid-room modes
+(:func:`room_mode_frequencies`) and the coefficients of an interface between two media
+(:func:`interface_coefficients`, :func:`snell_angle`).
 """
 
 from __future__ import annotations
 
+import itertools as _itertools
+import math as _math
+
 import numpy as np
+
+from . import validation as _validation
+from .errors import ConfigError as _ConfigError
 
 
 def incoming_wave(x, t: float, amplitude: float, omega: float, c0: float, x_ref: float = 0.0,
@@ -59,12 +71,6 @@ def zones_velocity(x, t: float, zones, c0: float, rho0: float) -> np.ndarray:
 #     p_tt - c0^2 lap p = c0^2 rho0 Q'(t) δ(x), so p = c0^2 rho0 Q' * G with the causal Green's
 #     function G of the wave operator: 3D δ(t - r/c0) / (4 pi c0^2 r); 2D H(t - r/c0) /
 #     (2 pi c0^2 sqrt(t^2 - r^2/c0^2)); 1D H(t - r/c0) / (2 c0).
-
-import itertools as _itertools
-import math as _math
-
-from . import validation as _validation
-from .errors import ConfigError as _ConfigError
 
 #: |Fourier coefficient| / peak below which the spectral tail of a sampled Gaussian is round-off
 SPECTRAL_TAIL = 1e-13
@@ -280,8 +286,8 @@ def monopole_pressure(r, t, source, rho0, c0, dim):
 
     dim 3: p = rho0 Q'(t - r/c0) / (4 pi r).
     dim 2: p = rho0 / (2 pi) ∫_{-inf}^{t - r/c0} Q'(tau) / sqrt((t - tau)^2 - r^2/c0^2) dtau
-           = rho0 / (2 pi) ∫_0^inf Q'(t - (r/c0) cosh w) dw  (see _green2d; accurate to ~1e-10 of
-           the peak, vectorised over r).
+           = rho0 / (2 pi) ∫_0^inf Q'(t - (r/c0) cosh w) dw  (by Gauss-Legendre panels, see
+           _green2d; vectorised over r).
     dim 1: p = rho0 c0 Q(t - r/c0) / 2.
     An abrupt harmonic start (ramp 0) with sin(phase) != 0 makes Q jump; in 3D the impulse it
     radiates on the front r = c0 t is not in the returned values (2D and 1D include the jump).
@@ -395,3 +401,64 @@ def nodal_lines_2d(s1, s2, wavelength, n_max, extent=None, n_points=201):
             xy = mid[None, :] + along[:, None] * axis[None, :] + across[:, None] * normal[None, :]
             lines.append({"n": n, "sign": sign, "path_difference": sign * 2.0 * half_diff, "xy": xy})
     return lines
+
+
+# ---- rooms and interfaces ---------------------------------------------------------------------
+
+def room_mode_frequencies(lengths, n_modes=10, c0=None):
+    """The ``n_modes`` lowest eigenfrequencies of a rigid rectangular room (2D or 3D), sorted.
+
+    Rigid walls (∂p/∂n = 0) give the modes p = Π_a cos(m_a pi x_a / L_a), m_a >= 0, at
+    f = (c0 / 2) sqrt(Σ_a (m_a / L_a)^2); the constant (0, 0[, 0]) mode is left out.
+
+    Args:
+        lengths: (Lx, Ly) or (Lx, Ly, Lz), m.
+        n_modes: how many modes to return (>= 1).
+        c0: speed of sound, m/s (required).
+
+    Returns:
+        a list of dicts {"m", "n", ("l",) "f_hz"}, by frequency (ties by the indices).
+    """
+    if c0 is None:
+        raise _ConfigError("c0", "is required (speed of sound in m/s, > 0)")
+    c0 = _validation.positive("c0", c0)
+    n_modes = _validation.positive_int("n_modes", n_modes)
+    try:
+        dims = [float(v) for v in lengths]
+    except (TypeError, ValueError):
+        raise _ConfigError("lengths", f"must be 2 or 3 lengths > 0 m, got {lengths!r}") from None
+    if len(dims) not in (2, 3):
+        raise _ConfigError("lengths", f"must be 2 or 3 lengths > 0 m, got {lengths!r}")
+    dims = [_validation.positive("lengths", v) for v in dims]
+    # a mode with an index above n_modes on some axis lies above that axis's first n_modes modes
+    modes = []
+    for idx in _itertools.product(range(n_modes + 1), repeat=len(dims)):
+        if any(idx):
+            f = 0.5 * c0 * _math.sqrt(sum((m / length) ** 2 for m, length in zip(idx, dims)))
+            modes.append((f, idx))
+    modes.sort()
+    names = ("m", "n", "l")
+    return [dict({names[a]: int(v) for a, v in enumerate(idx)}, f_hz=f) for f, idx in modes[:n_modes]]
+
+
+def interface_coefficients(rho1, c1, rho2, c2):
+    """(R, T): reflected and transmitted pressure over incident at normal incidence, medium 1 -> 2.
+
+    Continuity of pressure (1 + R = T) and of normal velocity ((1 - R) / Z1 = T / Z2), Z = rho0 c0:
+    R = (Z2 - Z1) / (Z2 + Z1), T = 2 Z2 / (Z1 + Z2).
+    """
+    z1 = _validation.positive("rho1", rho1) * _validation.positive("c1", c1)
+    z2 = _validation.positive("rho2", rho2) * _validation.positive("c2", c2)
+    return (z2 - z1) / (z2 + z1), 2.0 * z2 / (z1 + z2)
+
+
+def snell_angle(theta1, c1, c2):
+    """Refraction angle (rad) for incidence ``theta1`` (rad from the normal, |theta1| <= pi/2),
+    from sin(theta2) / sin(theta1) = c2 / c1; None past the critical angle (total reflection)."""
+    theta1 = _validation.finite("theta1", theta1)
+    if abs(theta1) > 0.5 * _math.pi:
+        raise _ConfigError("theta1", f"must be an angle from the normal in [-pi/2, pi/2] rad, got {theta1!r}")
+    s = _validation.positive("c2", c2) / _validation.positive("c1", c1) * _math.sin(theta1)
+    if abs(s) > 1.0:
+        return None
+    return _math.asin(s)
