@@ -68,12 +68,12 @@ def _pulse_state(ps, sigma, t=0.0):
 
 
 @pytest.mark.parametrize("dim, correction", [(2, "none"), (2, "kgc"), (3, "kgc")])
-def test_lattice_structure_equals_csr(dim, correction):
+def test_lattice_structure_equals_csr(device, dim, correction):
     ps = box_lattice(cube(dim, 2.4 if dim == 2 else 1.8), 0.1 if dim == 2 else 0.15)
     p0, _ = _pulse_state(ps, 0.3)
     out = []
     for structure in ("lattice", "csr"):
-        cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction=correction)
+        cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction=correction, device=device)
         sim = SimulationND(ps, Medium(340.0, 1.0), cfg, structure=structure)
         assert sim.structure.kind == structure
         out.append(sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, dim)))))
@@ -181,3 +181,44 @@ def test_a_source_outside_the_domain_is_refused():
     ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.1)
     with pytest.raises(ConfigError, match="^source position: .*outside the domain"):
         SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3), sources=[PointSource((1.5, 0.5), 1e-3)])
+
+
+REFERENCE_CASES = [
+    # dim, periodic, jitter, correction, formulation, with a source
+    (2, True, 0.0, "none", "paper", False),
+    (2, False, 0.2, "kgc", "linear", True),
+    (2, (True, False), 0.1, "kgc", "paper", True),
+    (3, True, 0.15, "kgc", "linear", True),
+    (3, False, 0.0, "none", "paper", False),
+]
+
+
+@pytest.mark.parametrize("dim, periodic, jitter, correction, formulation, with_source", REFERENCE_CASES)
+def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, jitter, correction, formulation,
+                                                       with_source):
+    from warp_acoustics import reference_nd
+
+    per = periodic if isinstance(periodic, tuple) else (periodic,) * dim
+    n_axis = 14 if dim == 2 else 8
+    dx = 0.1
+    box = Box((-0.5 * n_axis * dx,) * dim, (0.5 * n_axis * dx,) * dim, per)
+    ps = box_lattice(box, dx, jitter=jitter, seed=5)
+    rng = np.random.default_rng(2)
+    if jitter > 0.0:  # unequal volumes too, so that a V_i in place of a V_j shows
+        ps.volume = ps.volume * rng.uniform(0.8, 1.2, ps.n)
+    drho0 = 1e-3 * rng.standard_normal(ps.n)
+    u0 = 1e-1 * rng.standard_normal((ps.n, dim))
+    sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
+    cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=0.9, correction=correction, formulation=formulation,
+                       device=device, check_interval=4)
+    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources, structure="csr", source_h_ratio=2.0)
+    snap = sim.run(12 * 0.9 * 0.13 / 340.0, initial=(drho0, u0))
+    ref = reference_nd.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 0.13, sim.dt, sim.n_steps, box=box.period(),
+                           initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,
+                           formulation=formulation)
+    scale = np.abs(ref["drho"]).max()
+    assert sim.n_steps == 12
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-11 * np.abs(ref["u"]).max())
+    # and the run moved the state well beyond that tolerance
+    assert np.abs(ref["drho"] - drho0).max() > 1e-3 * scale
