@@ -45,7 +45,7 @@ def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
 def main(argv=None) -> int:
     import warp as wp
 
-    from warp_acoustics.lattice import box_lattice, cube
+    from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
     from warp_acoustics.solver_nd import SimulationND
 

@@ -25,7 +25,7 @@ import numpy as np
 from warp_acoustics import analytic, field_scene, validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.lattice import cube
+from warp_acoustics.geometry import cube
 from warp_acoustics.solver import Medium
 
 NAME = "periodic_pulse"

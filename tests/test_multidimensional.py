@@ -16,7 +16,7 @@ import warp as wp
 from warp_acoustics import analytic
 from warp_acoustics.errors import ConfigError, SimulationDiverged
 from warp_acoustics.kernels import get_kernel
-from warp_acoustics.lattice import Box, box_lattice, cube
+from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND

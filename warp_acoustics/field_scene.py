@@ -21,7 +21,7 @@ import numpy as np
 
 from . import io, validation
 from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
-from .lattice import Box, ParticleSet, box_lattice
+from .geometry import Box, ParticleSet, box_lattice
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 

@@ -41,7 +41,7 @@ from . import equations_nd as eqn
 from . import validation
 from .errors import ConfigError, SimulationDiverged
 from .kernels import get_kernel
-from .lattice import ParticleSet
+from .geometry import ParticleSet
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
@@ -91,7 +91,7 @@ class SimulationND:
     """SPH linear acoustics on a fixed particle set in 1, 2 or 3 dimensions.
 
     Args:
-        particles: a lattice.ParticleSet (positions (N, d) float64, volumes, box).
+        particles: a geometry.ParticleSet (positions (N, d) float64, volumes, box).
         medium: sound speed and rest density.
         config: the method (dx, h_ratio, kernel, cfl, precision, device, correction,
             formulation, graph, guard; ``neighbours`` picks the CSR search).

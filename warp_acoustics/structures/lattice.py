@@ -1,7 +1,7 @@
 """Neighbours of an exact square or cubic lattice at fixed index offsets: no index array, one weight per offset.
 
 On the lattice x_i = lo + (ix, iy, iz) dx (particle index i = ix + nx (iy + ny iz),
-lattice.box_lattice), the neighbours of every particle sit at the same integer
+geometry.box_lattice), the neighbours of every particle sit at the same integer
 offsets o = (ox, oy, oz) with 0 < |o| dx < support, and, all volumes being equal,
 the pair weight depends on the offset alone:
 
