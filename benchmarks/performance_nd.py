@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import time
@@ -59,13 +60,16 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes-3d", default="22,46,100", help="lattice points per axis in 3D")
     ap.add_argument("--numpy-max", type=float, default=2e5, help="largest N timed with NumPy")
     args = ap.parse_args(argv)
-    wp.config.quiet = True
+    wp.config.log_level = 30
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    except OSError:
-        commit = "unknown"
+    commit = os.environ.get("COMMIT", "")
+    if not commit:
+        try:
+            commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                    text=True).stdout.strip() or "unknown"
+        except OSError:
+            commit = "unknown"
     rows = []
     for dim, sizes in ((2, args.sizes_2d), (3, args.sizes_3d)):
         for m in (int(v) for v in sizes.split(",")):
