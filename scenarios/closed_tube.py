@@ -12,6 +12,10 @@ Ends (``ends``):
   ideal open (pressure-release) pipe end that reflects the wave fully, inverted.
 * ``"held"``: a zone of amplitude 0 at each end holds p = u = 0 on its particles
   (the solver's driven-zone machinery with the wave switched off).
+* ``"rigid"`` / ``"release"``: a rigid (u = 0) or pressure-release (p = 0) wall
+  half a spacing beyond each end particle, by mirror particles (boundaries.py).
+  The mirrored set is a periodic lattice of twice the tube's length holding an
+  even (rigid) or odd (release) field, whose energy the same argument conserves.
 
 Either way the linearised semi-discrete scheme conserves the acoustic energy
 E = Σ V_i (ρ0 u_i²/2 + p_i²/(2 ρ0 c0²)) exactly: with G_ij = ∂W_ij/∂x_i = -G_ji,
@@ -34,8 +38,9 @@ import numpy as np
 
 from warp_acoustics import (ConfigError, Medium, Particles, Simulation, SimulationDiverged, Snapshot, SolverConfig,
                             SourceZone, get_kernel, lattice, validation)
+from warp_acoustics.boundaries import Boundaries, Wall
 
-ENDS = ("open", "held")
+ENDS = ("open", "held", "rigid", "release")
 INITIAL = ("pulse", "standing")
 
 
@@ -65,10 +70,19 @@ def gaussian_pulse(x, centre: float, width: float, amplitude: float, c0: float) 
     return p / c0**2, np.zeros_like(p)
 
 
-def standing_wave(x, lo: float, hi: float, mode: int, amplitude: float, c0: float) -> tuple:
-    """(δρ0, u0): p = A sin(mode π (x - lo)/(hi - lo)) at rest, p = 0 at both ends lo, hi."""
-    p = amplitude * np.sin(mode * math.pi * (np.asarray(x) - lo) / (hi - lo))
+def standing_wave(x, lo: float, hi: float, mode: int, amplitude: float, c0: float, rigid: bool = False) -> tuple:
+    """(δρ0, u0): p = A sin(mode π (x - lo)/(hi - lo)) at rest, p = 0 at both ends lo, hi.
+
+    ``rigid``: p = A cos(...) instead, ∂p/∂x = 0 at both ends (the rigid tube's mode).
+    """
+    phase = mode * math.pi * (np.asarray(x) - lo) / (hi - lo)
+    p = amplitude * (np.cos(phase) if rigid else np.sin(phase))
     return p / c0**2, np.zeros_like(p)
+
+
+def tube_walls(n: int, dx: float, x0: float = 0.0, kind: str = "rigid") -> Boundaries:
+    """Walls of ``kind`` half a spacing beyond the end particles x0 and x0 + (n - 1) dx."""
+    return Boundaries(walls=(Wall(kind, x0 - 0.5 * dx, "low"), Wall(kind, x0 + (n - 0.5) * dx, "high")))
 
 
 @dataclass
@@ -118,8 +132,10 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     medium = Medium(c0, rho0)
     cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, cfl=cfl, precision=precision,
                        allow_unstable=allow_unstable, check_interval=check_interval, **config)
-    parts = tube_particles(n, dx, x0, ends, h_ratio, kernel, jitter, seed)
-    sim = Simulation(parts, medium.validate(), cfg)
+    walls = ends in ("rigid", "release")
+    parts = tube_particles(n, dx, x0, "open" if walls else ends, h_ratio, kernel, jitter, seed)
+    sim = Simulation(parts, medium.validate(), cfg, boundaries=tube_walls(n, dx, x0, ends) if walls else None)
+    parts = sim.particles  # with the walls' ghosts
     x = parts.x
     free = parts.free
     lo, hi = x0 - 0.5 * dx, x0 + (n - 0.5) * dx  # the ends: half a spacing beyond the end particles
@@ -129,7 +145,7 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     else:
         if 2 * n < 4 * mode:
             raise ConfigError("mode", f"{mode} half-wavelengths need more than {n} particles (>= 2 per half)")
-        drho0, u0 = standing_wave(x, lo, hi, mode, amplitude, c0)
+        drho0, u0 = standing_wave(x, lo, hi, mode, amplitude, c0, rigid=ends == "rigid")
         period = 2.0 * (hi - lo) / (mode * c0)
     drho0 = np.where(free, drho0, 0.0)
     t_end = n_steps * cfl * sim.h / c0

@@ -11,6 +11,13 @@ c0 = 340 m/s, rho0 = 1 kg/m^3, L = 150 m, compared at t = 0.3 s, when the waves
 interfere in 48 m < x < 102 m. Errors are relative to p_ref = pL + pR, over
 0 <= x <= L and (``*_overlap``) over the interference zone.
 
+Source zones (``zones``): ``"transparent"`` (default) — each zone drives its wave
+and absorbs the other's as it arrives (a relaxation zone, boundaries.py), one
+wavelength wide unless ``zone_width`` says otherwise: any t_end is exact, and for
+t > L / c0 the interference pattern fills the whole domain. ``"driven"`` — the
+paper's zones, 10 m wide, which prescribe their wave and reflect the other's:
+exact up to t = L / c0 only.
+
     python -m scenarios.counter_propagating --out results/counter_propagating
     result = counter_propagating.run(dx=0.05)   # from Python: arrays and metrics back
 """
@@ -24,10 +31,20 @@ import numpy as np
 
 from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
                             validation)
+from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Profile
 
 NAME = "counter_propagating"
+ZONES = ("transparent", "driven")
+DRIVEN_ZONE_WIDTH = 10.0  # m, the paper's
 DEFAULTS = dict(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.3, length=150.0,
-                zone_width=10.0)
+                zone_width=None, zones="transparent")
+
+
+def zone_width_for(zones: str, omega: float, c0: float, zone_width=None) -> float:
+    """``zone_width`` if given, else 10 m for driven zones and one wavelength for transparent ones, m."""
+    if zone_width is not None:
+        return zone_width
+    return DRIVEN_ZONE_WIDTH if zones == "driven" else DEFAULT_THICKNESS_WAVELENGTHS * 2 * math.pi * c0 / omega
 
 
 def check(values: dict, spell=lambda name: name) -> None:
@@ -37,15 +54,19 @@ def check(values: dict, spell=lambda name: name) -> None:
     if values["amplitude"] == 0 and values["amplitude_right"] == 0:
         raise ConfigError(spell("amplitude"), f"{spell('amplitude')} and {spell('amplitude_right')} are both 0: "
                           "there is no wave, and no p_ref to measure errors against; make at least one > 0")
-    for name in ("omega", "c0", "rho0", "t_end", "length", "zone_width"):
+    validation.choice(spell("zones"), values.get("zones", "transparent"), ZONES)
+    for name in ("omega", "c0", "rho0", "t_end", "length"):
         validation.positive(spell(name), values[name])
-    # Each zone prescribes only its own wave, so once a wave reaches the other
+    if values["zone_width"] is not None:
+        validation.positive(spell("zone_width"), values["zone_width"])
+    # A driven zone prescribes only its own wave, so once a wave reaches the other
     # end it is reflected there and the superposition is no longer exact.
     t_max = values["length"] / values["c0"]
-    if values["t_end"] > t_max * (1 + 1e-12):
-        raise ConfigError(spell("t_end"), f"must be <= {spell('length')} / c0 = {t_max:.6g} s (got {values['t_end']}): "
-                          "later, each wave reaches the other's source zone, which reflects it, and the "
-                          "superposed incoming waves are no longer the exact solution")
+    if values.get("zones", "transparent") == "driven" and values["t_end"] > t_max * (1 + 1e-12):
+        raise ConfigError(spell("t_end"), f"must be <= {spell('length')} / c0 = {t_max:.6g} s with driven zones (got "
+                          f"{values['t_end']}): later, each wave reaches the other's source zone, which reflects "
+                          "it, and the superposed incoming waves are no longer the exact solution; "
+                          f"{spell('zones')} transparent runs to any t_end")
 
 
 def overlap_zone(length: float, c0: float, t: float):
@@ -63,16 +84,19 @@ def _extremum(x: np.ndarray, p: np.ndarray, sign: int) -> float:
 
 
 def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.3, length=150.0,
-          zone_width=10.0) -> Scene:
+          zone_width=None, zones="transparent") -> Scene:
     """The scene; amplitudes in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s, lengths in m.
 
     ``amplitude`` is the left (right-going) wave's, ``amplitude_right`` the right
     (left-going) wave's; either may be 0 (that zone then holds its particles at
-    rest), not both. ``zone_width`` is the width of each source zone.
+    rest), not both. ``zone_width`` is the width of each source zone (None: see
+    :func:`zone_width_for`); ``zones`` ``"transparent"`` or ``"driven"`` (module doc).
     """
     params = dict(amplitude=amplitude, amplitude_right=amplitude_right, omega=omega, c0=c0, rho0=rho0, t_end=t_end,
-                  length=length, zone_width=zone_width)
+                  length=length, zone_width=zone_width, zones=zones)
     check(params)
+    zone_width = params["zone_width"] = zone_width_for(zones, omega, c0, zone_width)
+    zones_kind = zones
     zones = [left_zone(-zone_width, 0.0, amplitude, omega), right_zone(length, length + zone_width, amplitude_right,
                                                                         omega)]
     overlap = overlap_zone(length, c0, t_end)
@@ -87,6 +111,7 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
         p_ref=amplitude + amplitude_right,
         regions={"overlap": overlap} if overlap else {},
         params=params,
+        boundaries=Boundaries(transparent=Profile()) if zones_kind == "transparent" else None,
     )
     # detail windows as in Fig. 4: a peak and a valley of the exact interference pattern
     lo, hi = overlap if overlap else (0.0, length)
@@ -125,11 +150,15 @@ def add_arguments(parser):
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
     g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"],
-                   help="end time, s, at most length/c0 (default %(default)s)")
+                   help="end time, s; with --zones driven at most length/c0 (default %(default)s)")
     g.add_argument("--length", type=float, default=DEFAULTS["length"],
                    help="length L of the physical domain 0 <= x <= L, m (default %(default)s)")
     g.add_argument("--zone-width", type=float, default=DEFAULTS["zone_width"],
-                   help="width of each source zone beyond the ends, m (default %(default)s)")
+                   help="width of each source zone beyond the ends, m (default: one wavelength for transparent "
+                        f"zones, {DRIVEN_ZONE_WIDTH:g} m for driven ones)")
+    g.add_argument("--zones", default=DEFAULTS["zones"],
+                   help="transparent: drive the incoming wave and absorb the outgoing one (any t-end); driven: "
+                        "the paper's prescribed zones, which reflect (t-end <= length/c0) (default %(default)s)")
 
 
 def build(args) -> Scene:

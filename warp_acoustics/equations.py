@@ -422,7 +422,7 @@ def acoustic_energy(drho: wp.array(dtype=Any), u: wp.array(dtype=Any), volume: w
         v = u[i]
         if not (wp.isfinite(d) and wp.isfinite(v)):
             bad += 1
-        elif zone_of[i] < 0:
+        elif zone_of[i] == -1:  # free (ghosts, -2, mirror free particles: not counted twice)
             p = state_eq6(d, c0)
             e += wp.float64(volume[i] * (type(d)(0.5) * rho0 * v * v + p * p / (type(d)(2.0) * rho0 * c0 * c0)))
     wp.atomic_add(energy, 0, e)

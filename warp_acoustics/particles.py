@@ -21,7 +21,7 @@ class Particles:
         x: positions, m, shape (N,), ascending.
         volume: particle volumes (lengths in 1D), m, shape (N,).
         zone_of: index into ``zones`` of the zone driving each particle, -1 if
-            free, int32, shape (N,).
+            free, -2 for a wall's ghost (boundaries.py), int32, shape (N,).
         zones: the source zones.
     """
 
@@ -37,8 +37,8 @@ class Particles:
 
     @property
     def free(self) -> np.ndarray:
-        """Mask of the particles that the equations evolve (not driven)."""
-        return self.zone_of < 0
+        """Mask of the particles that the equations evolve (neither driven nor a wall's ghost)."""
+        return self.zone_of == -1
 
     def mass(self, rho0: float) -> np.ndarray:
         """m_i = rho0 V_i, kg per unit cross-section."""

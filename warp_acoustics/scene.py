@@ -9,11 +9,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Sequence, Tuple
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import analytic, io, validation
+from .boundaries import Boundaries
 from .errors import ConfigError, SimulationDiverged
 from .metrics import relative_errors, wave_metrics
 from .particles import lattice
@@ -37,6 +38,10 @@ class Scene:
             as ``rms_error_rel_<name>`` and ``max_error_rel_<name>``.
         params: the scene's own parameters, recorded in metrics.json.
         details: (title, (lo, hi)) windows drawn as detail panels of the figure.
+        boundaries: walls, absorbing layers, transparent zones (boundaries.py); None: none.
+        initial: x -> (δρ0, u0) for the free particles at t = 0 (None: at rest).
+        exact: (x, t) -> (p, u), the exact solution, when it is not the zones' superposition.
+        post: Result -> dict of extra metrics (e.g. against a companion run).
     """
 
     name: str
@@ -50,6 +55,10 @@ class Scene:
     regions: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     params: Dict[str, float] = field(default_factory=dict)
     details: Sequence[Tuple[str, Tuple[float, float]]] = ()
+    boundaries: Optional[Boundaries] = None
+    initial: Optional[Callable] = None
+    exact: Optional[Callable] = None
+    post: Optional[Callable] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
@@ -64,10 +73,14 @@ class Scene:
 
     def exact_pressure(self, x, t: float) -> np.ndarray:
         """The analytic p(x, t), Pa."""
+        if self.exact is not None:
+            return self.exact(x, t)[0]
         return analytic.zones_pressure(x, t, self.zones, self.medium.c0)
 
     def exact_velocity(self, x, t: float) -> np.ndarray:
         """The analytic u(x, t), m/s."""
+        if self.exact is not None:
+            return self.exact(x, t)[1]
         return analytic.zones_velocity(x, t, self.zones, self.medium.c0, self.medium.rho0)
 
 
@@ -152,7 +165,8 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig).validate()
     particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
-    sim = Simulation(particles, scene.medium, config)
+    sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
+    particles = sim.particles  # walls add their ghosts
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
 
@@ -162,11 +176,19 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
                       ~particles.free, snap.t, metrics, status)
 
+    initial = None
+    if scene.initial is not None:
+        drho0, u0 = scene.initial(particles.x)
+        free = particles.free
+        initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
     try:
-        snap = sim.run(scene.t_end)
+        snap = sim.run(scene.t_end, initial=initial)
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
             partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
         raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
-    return result(snap, "ok")
+    out = result(snap, "ok")
+    if scene.post is not None:
+        out.metrics.update(scene.post(out))
+    return out

@@ -39,6 +39,7 @@ import numpy as np
 import warp as wp
 
 from . import accuracy
+from . import boundaries as bd
 from . import equations as eq
 from . import validation
 from .errors import ConfigError, SimulationDiverged
@@ -217,10 +218,13 @@ class Simulation:
     :meth:`run` to advance to an end time and get a :class:`Snapshot` back.
     """
 
-    def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
+    def __init__(self, particles: Particles, medium: Medium, config: SolverConfig,
+                 boundaries: Optional[bd.Boundaries] = None):
         validation.instance("particles", particles, Particles)
         validation.instance("medium", medium, Medium)
         validation.instance("config", config, SolverConfig)
+        if boundaries is not None:
+            validation.instance("boundaries", boundaries, bd.Boundaries)
         self.config = config.validate()
         self.medium = medium.validate()
         self.particles = particles
@@ -239,6 +243,12 @@ class Simulation:
         # margin drops is below the precision's round-off.
         shrink = 1e-9 if self.geometry_scalar == wp.float64 else 1e-4
         self.radius = self.kernel.radius(self.h) * (1.0 - shrink)
+        # walls, layers, transparent zones (boundaries.py): ghosts join the particle set
+        self.boundary = None
+        if boundaries is not None and not boundaries.empty:
+            self._check_geometry()
+            self.boundary = boundaries.prepare(particles, medium.c0, self.kernel.radius(self.h))
+            self.particles = particles = self.boundary.particles
         self._check_geometry()
 
         s, dev, g = self.scalar, self.device, self.geometry_scalar
@@ -298,6 +308,8 @@ class Simulation:
         self._cur = 0
         self._kernels = {}
         self.compile_time_s = 0.0
+        self._factor = self._half_factor = None
+        self._upload_boundary()
         self._prepare()
 
     @property
@@ -339,14 +351,17 @@ class Simulation:
         v, z = np.asarray(p.volume), np.asarray(p.zone_of)
         if v.shape != p.x.shape or not np.all(np.isfinite(v) & (v > 0.0)):
             raise ConfigError("volume", f"must be {p.n} finite volumes > 0 (one per particle)")
-        if z.shape != p.x.shape or not np.all((z >= -1) & (z < len(p.zones))):
-            raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)})")
+        if z.shape != p.x.shape or not np.all((z >= bd.GHOST) & (z < len(p.zones))):
+            raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)}) (-2: a wall's ghost)")
         span = float(p.x[-1] - p.x[0])
         if span < self.radius:
             raise ConfigError("dx", f"the domain ({span:.4g} m) is shorter than the kernel support "
                               f"{self.radius:.4g} m; refine dx or enlarge the domain")
+        relaxed = np.full(p.n, -1)
+        if self.boundary is not None:
+            relaxed[self.boundary.relax] = self.boundary.target
         for i, z in enumerate(p.zones):
-            inside = p.x[p.zone_of == i]
+            inside = p.x[(p.zone_of == i) | (relaxed == i)]
             if inside.size == 0:
                 raise ConfigError("zones", f"source zone {i} [{z.x_min}, {z.x_max}] m holds no particle at "
                                   f"dx = {self.config.dx} m; refine dx or widen the zone")
@@ -367,6 +382,8 @@ class Simulation:
         # a new overload changes its module and would force a reload mid-capture.
         kernels = self._rate_kernels() + (eq.derive_density, eq.synchronise_velocity,
                                           eq.acoustic_energy)
+        if self.boundary is not None:
+            kernels += bd.KERNELS
         if self._options is not None:
             kernels += self._options.kernels()
         for k in kernels:
@@ -416,7 +433,63 @@ class Simulation:
 
     def _step(self, dt):
         self._launch_continuity(dt)
+        self._after_drift(dt)
         self._launch_momentum(dt, dt)
+        self._after_kick(dt, dt, self._factor)
+
+    # -- walls, layers, transparent zones (boundaries.py) ---------------------
+
+    def _upload_boundary(self):
+        b, s, dev = self.boundary, self.scalar, self.device
+        if b is None:
+            return
+        i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
+        self._ghost, self._partner = i32(b.ghost), i32(b.partner)
+        self._drho_sign = wp.array(b.drho_sign, dtype=s, device=dev)
+        self._u_sign = wp.array(b.u_sign, dtype=s, device=dev)
+        self._relax, self._target = i32(b.relax), i32(b.target)
+        # the damping factors are set by run() once dt is known
+
+    def _set_factors(self, dt):
+        if self.boundary is not None:
+            s, dev, sig = self.scalar, self.device, self.boundary.sigma
+            # (e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)
+            self._factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (1.0, 0.5)]
+            self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (0.5, 0.25)]
+
+    def _linear(self):
+        return int(self._options is not None and self._options.linear)
+
+    def _after_drift(self, dt):
+        """Relax the layer and zone particles' δρ^{n+1}, then copy it to the ghosts."""
+        b = self.boundary
+        if b is None:
+            return
+        s, m, c = self.scalar, self.medium, self._cur
+        out = [self._drho[c], self._inv_rho[c], self._pr]
+        if b.relax.size:
+            wp.launch(self._k(bd.relax_density), b.relax.size,
+                      inputs=[self._relax, *self._factor, self._target, self._x_kernels(), self._zones, self._clock,
+                              wp.float64(dt), self._drho[1 - c], s(m.rho0), s(m.c0), self._linear()], outputs=out,
+                      device=self.device)
+        if b.ghost.size:
+            wp.launch(self._k(bd.mirror_density), b.ghost.size,
+                      inputs=[self._ghost, self._partner, self._drho_sign, s(m.rho0), s(m.c0), self._linear()],
+                      outputs=out, device=self.device)
+
+    def _after_kick(self, dt, kick, factors):
+        """Damp the layer and zone particles' kick of length ``kick``, then copy u to the ghosts."""
+        b = self.boundary
+        if b is None:
+            return
+        if b.relax.size:
+            wp.launch(self._k(bd.relax_velocity), b.relax.size,
+                      inputs=[self._relax, *factors, self._target, self._x_kernels(), self._zones, self._clock,
+                              wp.float64(dt), wp.float64(kick), self.scalar(kick)], outputs=[self._u, self._du_dt],
+                      device=self.device)
+        if b.ghost.size:
+            wp.launch(self._k(bd.mirror_velocity), b.ghost.size, inputs=[self._ghost, self._partner, self._u_sign],
+                      outputs=[self._u, self._du_dt], device=self.device)
 
     # -- state in and out -----------------------------------------------------
 
@@ -452,15 +525,27 @@ class Simulation:
         for i, z in enumerate(p.zones):
             sel = p.zone_of == i
             drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
+        if self.boundary is not None:  # transparent zones start on their wave, as driven ones do
+            u0 = u0.copy()
+            for i, z in enumerate(p.zones):
+                sel = self.boundary.relax[self.boundary.target == i]
+                drho0[sel] = z.pressure(p.x[sel], 0.0, m.c0) / m.c0**2
+                u0[sel] = z.velocity(p.x[sel], 0.0, m.c0, m.rho0)
         self._cur = 0
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
         linear = int(self._options is not None and self._options.linear)
         wp.launch(self._k(eq.derive_density), p.n,
                   inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0), linear],
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
+        if self.boundary is not None and self.boundary.ghost.size:
+            s = self.scalar
+            wp.launch(self._k(bd.mirror_density), self.boundary.ghost.size,
+                      inputs=[self._ghost, self._partner, self._drho_sign, s(m.rho0), s(m.c0), linear],
+                      outputs=[self._drho[0], self._inv_rho[0], self._pr], device=self.device)
         self._u.assign(wp.array(u0, dtype=self.scalar, device=self.device))
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
+        self._after_kick(dt, 0.5 * dt, self._half_factor)
 
     def _synchronise_velocity(self, dt):
         """u^n into ``_u_sync`` from the u^{n+1/2} the loop keeps (see equations.synchronise_velocity)."""
@@ -536,6 +621,7 @@ class Simulation:
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
+        self._set_factors(dt)
         interval = self.config.check_interval or max(2, n_steps // 50)
         interval += interval % 2  # even: the δρ buffers are back in place after a chunk
 

@@ -1,0 +1,450 @@
+"""Walls, absorbing layers and transparent source zones.
+
+Rigid and pressure-release walls: mirror (ghost) particles
+----------------------------------------------------------
+A wall is a plane normal to an ``axis`` at ``position``; ``side`` says which side
+it closes: ``"high"`` — the fluid lies below the wall (x_axis < position),
+``"low"`` — above it. For every fluid particle m within one kernel support of
+the wall a ghost particle sits at its mirror image 2 position - x_m (along the
+axis) with m's volume, and its state is m's at every time level:
+
+* rigid wall (u·n = 0, ∂p/∂n = 0): δρ_g = δρ_m, u_g,n = -u_m,n, u_g,t = u_m,t;
+* pressure-release wall (p = 0): δρ_g = -δρ_m, u_g,n = u_m,n, u_g,t = -u_m,t.
+
+Near the wall a fluid particle then sees what it would see in an unbounded fluid
+holding the field plus its mirror image (rigid: even p, odd u_n; release: odd p,
+even u_n) — the image principle — so the wall reflects with R = +1 / -1, the
+discrete rates being exactly those of the image problem. Why mirrors and not
+the other SPH walls: repulsive (Lennard-Jones) particles hold moving fluid off a
+wall but carry no acoustic boundary condition; fixed dummy particles with an
+extrapolated pressure impose ∂p/∂n = 0 only to the order of the extrapolation
+and cannot express p = 0 at all; mirrors impose both conditions exactly (to the
+kernel's own accuracy), are the same for every kernel and smoothing length,
+keep the scheme's energy conservation (the discrete operator on the mirrored
+set is the free one), and since particles do not move, which ghost mirrors which
+particle is found once: each step only copies the ghosts' state (a launch over
+the ghosts), and the neighbour weights, ghosts included, are built once.
+
+The geometry (:func:`mirror_ghosts`, :func:`damping_rate`) takes positions of
+shape (N, d) so that a solver in d dimensions can reuse it; in d > 1 the velocity
+signs are per component (``u_sign`` has shape (G, d)). The device kernels below
+copy scalar velocities: 1D only.
+
+Absorbing layers: graded damping, matched on δρ and u
+-----------------------------------------------------
+A layer of ``thickness`` d beyond an end of the domain damps both fields at the
+same rate, ∂δρ/∂t = ... - σ δρ, ∂u/∂t = ... - σ u, with
+σ(ξ) = (order + 1) strength c0 / d (ξ / d)^order growing from 0 at the layer's
+inner face (depth ξ = 0) to its outer end. Equal rates on δρ and u keep the
+layer's impedance that of the fluid: in 1D at normal incidence this damping
+layer is the perfectly matched layer (the PML's splitting is needed only for
+oblique incidence in 2D/3D, which this layer does not match), so the continuous
+layer reflects nothing and all reflection comes from the discretisation of σ's
+grading. ``strength`` is the one-way attenuation exponent ∫σ dξ / c0: a wave
+that crosses the layer and comes back from its end is attenuated by
+exp(-2 strength). The damping is integrated exactly over each half of the
+leapfrog step: the drift's update becomes δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2}
+dt D^{n+1/2} (the rate, evaluated mid-step, decays over half a step), and the
+kick's likewise for u: second order in σ dt like the rest of the step, where
+damping the result, e^{-σ dt} (δρ^n + dt D), is first order and measurably
+reflects. The factors are precomputed per particle and at most 1: stable for any
+σ dt.
+
+Transparent source zones: relaxation towards the incoming wave
+--------------------------------------------------------------
+A transparent zone's particles evolve with the equations like the free ones and
+in addition relax towards the zone's incoming wave (sources.py) with the same
+graded profile, strongest at the zone's outer end: after each drift and each
+kick, the difference s - s_in for s = δρ and u is damped as in a layer. The incoming wave
+solves the equations, so the difference (the field the domain sends back) obeys
+the damped equations of a layer and is absorbed, while the total tends to the
+incoming wave where σ is large. The zone therefore drives its wave and lets
+waves from inside leave.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence
+
+import numpy as np
+import warp as wp
+
+from . import validation
+from .equations import driven_pressure, driven_velocity, store_density
+from .errors import ConfigError
+from .particles import Particles
+
+WALL_KINDS = ("rigid", "release")
+SIDES = ("low", "high")
+FREE, GHOST = -1, -2  # zone_of of a free particle and of a ghost
+# Measured in docs/boundaries.md (python -m benchmarks.absorbing_layer_study):
+# the defaults of the layers and of the transparent zones.
+DEFAULT_ORDER = 3.0
+DEFAULT_STRENGTH = 4.0
+DEFAULT_THICKNESS_WAVELENGTHS = 1.5
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A rigid or pressure-release wall: the plane x[axis] = ``position`` closing the fluid on ``side``.
+
+    Attributes:
+        kind: ``"rigid"`` (u·n = 0) or ``"release"`` (p = 0).
+        position: the wall's coordinate along ``axis``, m.
+        side: ``"high"`` — fluid at x[axis] < position; ``"low"`` — fluid at x[axis] > position.
+        axis: 0 for x (1, 2 for y, z in more dimensions).
+    """
+
+    kind: str
+    position: float
+    side: str
+    axis: int = 0
+
+    def __post_init__(self):
+        validation.choice("wall kind", self.kind, WALL_KINDS)
+        validation.finite("wall position", self.position)
+        validation.choice("wall side", self.side, SIDES)
+        validation.integer("wall axis", self.axis, 0)
+
+    @property
+    def outward(self) -> int:
+        """+1 if the wall closes the fluid towards +axis (side high), -1 otherwise."""
+        return 1 if self.side == "high" else -1
+
+    def fluid(self, x: np.ndarray, tol: float = 0.0) -> np.ndarray:
+        """Mask of the positions (N, d) on the fluid side, within ``tol`` of the wall included."""
+        return self.outward * (x[:, self.axis] - self.position) <= tol
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Grading of a damping profile: σ(ξ) = (order + 1) strength c0 / d (ξ / d)^order.
+
+    Attributes:
+        order: polynomial order of the grading (0: constant).
+        strength: one-way attenuation exponent ∫σ dξ / c0 across the layer (dimensionless).
+    """
+
+    order: float = DEFAULT_ORDER
+    strength: float = DEFAULT_STRENGTH
+
+    def __post_init__(self):
+        validation.non_negative("order", self.order)
+        validation.positive("strength", self.strength)
+
+    def rate(self, depth: np.ndarray, thickness: float, c0: float) -> np.ndarray:
+        """σ in 1/s at ``depth`` (m, 0 at the inner face) into a layer ``thickness`` m thick; 0 outside."""
+        q = np.asarray(depth, dtype=np.float64) / thickness
+        inside = (q >= 0.0) & (q <= 1.0 + 1e-12)
+        s = (self.order + 1.0) * self.strength * c0 / thickness * np.clip(q, 0.0, 1.0) ** self.order
+        return np.where(inside, s, 0.0)
+
+
+@dataclass(frozen=True)
+class Layer:
+    """An absorbing layer ``thickness`` m thick whose inner face is at x[axis] = ``start``.
+
+    ``side`` ``"high"``: the layer is start <= x[axis] <= start + thickness (it ends the
+    domain towards +axis); ``"low"``: start - thickness <= x[axis] <= start.
+    """
+
+    start: float
+    thickness: float
+    side: str
+    profile: Profile = field(default_factory=Profile)
+    axis: int = 0
+
+    def __post_init__(self):
+        validation.finite("layer start", self.start)
+        validation.positive("thickness", self.thickness)
+        validation.choice("layer side", self.side, SIDES)
+        validation.instance("profile", self.profile, Profile)
+        validation.integer("layer axis", self.axis, 0)
+
+    def depth(self, x: np.ndarray) -> np.ndarray:
+        """Depth into the layer (m) of positions (N, d); negative in front of it."""
+        return (1 if self.side == "high" else -1) * (x[:, self.axis] - self.start)
+
+
+def _as_points(x) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    return x[:, None] if x.ndim == 1 else x
+
+
+@dataclass
+class Ghosts:
+    """Mirror particles of one wall.
+
+    Attributes:
+        x: positions, m, shape (G, d).
+        partner: index of each ghost's mirror partner among the input positions, shape (G,).
+        drho_sign: +1 (rigid) or -1 (release), shape (G,).
+        u_sign: sign of each velocity component, shape (G, d): the normal one flips at
+            a rigid wall, the tangential ones at a release wall.
+    """
+
+    x: np.ndarray
+    partner: np.ndarray
+    drho_sign: np.ndarray
+    u_sign: np.ndarray
+
+
+def mirror_ghosts(x, wall: Wall, radius: float, candidates: Optional[np.ndarray] = None, tol: float = 0.0) -> Ghosts:
+    """The ghosts of ``wall`` for positions ``x`` (N, d) (or (N,) in 1D): one per particle within ``radius``.
+
+    ``candidates`` (mask, shape (N,)) restricts the partners (e.g. to free
+    particles); a particle within ``tol`` of the wall is its own mirror and gets
+    no ghost (its normal velocity, resp. its pressure, stays 0 by symmetry).
+    """
+    pts = _as_points(x)
+    n, d = pts.shape
+    if wall.axis >= d:
+        raise ConfigError("wall axis", f"{wall.axis} does not exist in {d} dimension(s)")
+    dist = wall.outward * (wall.position - pts[:, wall.axis])  # > 0 on the fluid side
+    sel = (dist > tol) & (dist < radius)
+    if candidates is not None:
+        sel &= np.asarray(candidates, dtype=bool)
+    partner = np.flatnonzero(sel)
+    gx = pts[partner].copy()
+    gx[:, wall.axis] = 2.0 * wall.position - gx[:, wall.axis]
+    g = partner.size
+    u_sign = np.ones((g, d))
+    if wall.kind == "rigid":
+        u_sign[:, wall.axis] = -1.0
+        drho_sign = np.ones(g)
+    else:
+        u_sign[:, :] = -1.0
+        u_sign[:, wall.axis] = 1.0
+        drho_sign = -np.ones(g)
+    return Ghosts(gx, partner, drho_sign, u_sign)
+
+
+def damping_rate(x, layer: Layer, c0: float) -> np.ndarray:
+    """σ (1/s) of ``layer`` at positions (N, d) (or (N,)); 0 outside the layer."""
+    pts = _as_points(x)
+    return layer.profile.rate(layer.depth(pts), layer.thickness, c0)
+
+
+def zone_relaxation_rate(x, zone, profile: Profile, c0: float) -> np.ndarray:
+    """σ (1/s) of a transparent zone at 1D positions ``x``: 0 at its entry x_ref, largest at its outer end."""
+    x = np.asarray(x, dtype=np.float64)
+    depth = -zone.direction * (x - zone.x_ref)
+    return np.where(zone.contains(x), profile.rate(depth, zone.width, c0), 0.0)
+
+
+@dataclass(frozen=True)
+class Boundaries:
+    """The walls, absorbing layers and kind of source zones of a 1D run.
+
+    Attributes:
+        walls: :class:`Wall` s (axis 0).
+        layers: :class:`Layer` s (axis 0).
+        transparent: None — source zones prescribe their wave (driven, the paper's);
+            a :class:`Profile` — zones are transparent, relaxing towards their wave.
+    """
+
+    walls: Sequence[Wall] = ()
+    layers: Sequence[Layer] = ()
+    transparent: Optional[Profile] = None
+
+    def __post_init__(self):
+        for w in self.walls:
+            validation.instance("walls", w, Wall)
+        for layer in self.layers:
+            validation.instance("layers", layer, Layer)
+        if self.transparent is not None:
+            validation.instance("transparent", self.transparent, Profile)
+
+    @property
+    def empty(self) -> bool:
+        return not self.walls and not self.layers and self.transparent is None
+
+    def prepare(self, particles: Particles, c0: float, radius: float) -> "Prepared":
+        """The particle set with the ghosts added and what the solver applies to it (1D)."""
+        return prepare(particles, self, c0, radius)
+
+
+@dataclass
+class Prepared:
+    """A 1D particle set with its boundary treatment, on the host.
+
+    Attributes:
+        particles: the particles, ghosts included (zone_of = GHOST), sorted by x.
+        ghost, partner: indices of the ghosts and of their mirror partners.
+        drho_sign, u_sign: the ghosts' signs (see :class:`Ghosts`), shape (G,).
+        relax: indices of the damped particles (layers and transparent zones).
+        sigma: their damping rates, 1/s.
+        target: the zone whose wave each relaxes towards, -1 for rest (a layer).
+    """
+
+    particles: Particles
+    ghost: np.ndarray
+    partner: np.ndarray
+    drho_sign: np.ndarray
+    u_sign: np.ndarray
+    relax: np.ndarray
+    sigma: np.ndarray
+    target: np.ndarray
+
+
+def prepare(particles: Particles, bnd: Boundaries, c0: float, radius: float) -> Prepared:
+    """Cut the particles at the walls, add the ghosts, grade the layers and transparent zones (1D)."""
+    p = particles
+    x = np.asarray(p.x, dtype=np.float64)
+    zone_of = np.asarray(p.zone_of, dtype=np.int32).copy()
+    spacing = float(np.min(np.diff(x))) if x.size > 1 else 1.0
+    tol = 1e-6 * spacing
+    keep = np.ones(x.size, dtype=bool)
+    for w in bnd.walls:
+        if w.axis != 0:
+            raise ConfigError("wall axis", f"must be 0 in 1D, got {w.axis}")
+        fluid = x[w.fluid(x[:, None], tol)]
+        gap = w.outward * (w.position - (fluid.max() if w.side == "high" else fluid.min())) if fluid.size else -1.0
+        if not (-tol <= gap <= spacing + tol):
+            raise ConfigError("wall position", f"{w.position} m must lie within one spacing ({spacing:.4g} m) beyond "
+                              f"the particles it closes, inside [{x[0] - spacing:.6g}, {x[-1] + spacing:.6g}] m")
+        for i, z in enumerate(p.zones):
+            if z.x_min - radius < w.position < z.x_max + radius:
+                raise ConfigError("wall position", f"{w.position} m lies inside source zone {i} [{z.x_min}, "
+                                  f"{z.x_max}] m or within a kernel support ({radius:.4g} m) of it; "
+                                  "move the wall or the zone")
+        keep &= w.fluid(x[:, None], tol)
+    x, volume, zone_of = x[keep], np.asarray(p.volume, dtype=np.float64)[keep], zone_of[keep]
+    if x.size < 2:
+        raise ConfigError("wall position", "the walls leave fewer than 2 particles")
+    gx, gvol, gpart, gds, gus = [], [], [], [], []
+    for w in bnd.walls:
+        g = mirror_ghosts(x, w, radius, candidates=zone_of == FREE, tol=tol)
+        gx.append(g.x[:, 0])
+        gvol.append(volume[g.partner])
+        gpart.append(g.partner)
+        gds.append(g.drho_sign)
+        gus.append(g.u_sign[:, 0])
+    n_real = x.size
+    if gx:
+        all_x = np.concatenate([x] + gx)
+        all_vol = np.concatenate([volume] + gvol)
+        all_zone = np.concatenate([zone_of, np.full(sum(a.size for a in gx), GHOST, dtype=np.int32)])
+        order = np.argsort(all_x, kind="stable")
+        new_index = np.empty_like(order)
+        new_index[order] = np.arange(order.size)
+        ghost = new_index[n_real + np.arange(sum(a.size for a in gx))]
+        partner = new_index[np.concatenate(gpart)]
+        x, volume, zone_of = all_x[order], all_vol[order], all_zone[order]
+        drho_sign, u_sign = np.concatenate(gds), np.concatenate(gus)
+        if np.any(np.diff(x) <= tol):
+            raise ConfigError("wall position", "two walls' ghosts overlap: the walls are closer than a kernel "
+                              f"support ({radius:.4g} m)")
+    else:
+        ghost = partner = np.zeros(0, dtype=np.int64)
+        drho_sign = u_sign = np.zeros(0)
+    sigma = np.zeros(x.size)
+    target = np.full(x.size, -1, dtype=np.int32)
+    real = zone_of != GHOST
+    for layer in bnd.layers:
+        if layer.axis != 0:
+            raise ConfigError("layer axis", f"must be 0 in 1D, got {layer.axis}")
+        s = np.where(real, damping_rate(x, layer, c0), 0.0)
+        inside = layer.depth(x[:, None]) >= -tol
+        inside &= layer.depth(x[:, None]) <= layer.thickness + tol
+        if np.any(inside & (zone_of >= 0)):
+            raise ConfigError("thickness", f"the absorbing layer from {layer.start} m overlaps a source zone")
+        if not np.any(inside & real):
+            raise ConfigError("thickness", f"the absorbing layer from {layer.start} m holds no particle")
+        sigma += s
+    if bnd.transparent is not None:
+        for i, z in enumerate(p.zones):
+            sel = zone_of == i
+            s = zone_relaxation_rate(x, z, bnd.transparent, c0)
+            if np.any(sel & (sigma > 0)):
+                raise ConfigError("thickness", f"an absorbing layer overlaps source zone {i}")
+            sigma = np.where(sel, s, sigma)
+            target = np.where(sel, i, target)
+            zone_of[sel] = FREE
+    relax = np.flatnonzero((sigma > 0) | (target >= 0))
+    out = Particles(x, volume, zone_of, tuple(p.zones))
+    return Prepared(out, ghost.astype(np.int32), partner.astype(np.int32), drho_sign, u_sign,
+                    relax.astype(np.int32), sigma[relax], target[relax].astype(np.int32))
+
+
+# ---------------------------------------------------------------------------
+# Device kernels (1D): copy the ghosts, damp / relax the layer and zone particles
+# ---------------------------------------------------------------------------
+
+
+@wp.kernel
+def mirror_density(ghost: wp.array(dtype=wp.int32), partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=Any),
+                   rho0: Any, c0: Any, linear: int, drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
+                   pr: wp.array(dtype=Any)):
+    """δρ_g = sign δρ_m with 1/ρ_g and p_g/ρ_g^2, for each ghost g and its partner m."""
+    e = wp.tid()
+    store_density(ghost[e], sign[e] * drho[partner[e]], rho0, c0, linear, drho, inv_rho, pr)
+
+
+@wp.kernel
+def mirror_velocity(ghost: wp.array(dtype=wp.int32), partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=Any),
+                    u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """u_g = sign u_m (and its rate, for the synchronised output velocity)."""
+    e = wp.tid()
+    g = ghost[e]
+    m = partner[e]
+    u[g] = sign[e] * u[m]
+    du_dt[g] = sign[e] * du_dt[m]
+
+
+@wp.func
+def _goal(target: int, zones: wp.array2d(dtype=wp.float64), x: wp.float64, t: wp.float64, velocity: int):
+    """The zone's incoming δρ c0^2 (= p) or u at (x, t); 0 without a zone (a layer)."""
+    g = wp.float64(0.0)
+    if target >= 0:
+        if velocity != 0:
+            g = driven_velocity(zones, target, x, t)
+        else:
+            g = driven_pressure(zones, target, x, t)
+    return g
+
+
+@wp.func
+def _relaxed(old: Any, rate_part: Any, goal_old: Any, goal_new: Any, a: Any, b: Any):
+    """s^{n+1} = a s^n + b (dt rate - Δgoal) for s = state - goal: the damped update (module doc)."""
+    return goal_new + a * (old - goal_old) + b * (rate_part - (goal_new - goal_old))
+
+
+@wp.kernel
+def relax_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
+                  target: wp.array(dtype=wp.int32), x: wp.array(dtype=Any), zones: wp.array2d(dtype=wp.float64),
+                  clock: wp.array(dtype=wp.int32), dt64: wp.float64, drho_old: wp.array(dtype=Any),
+                  rho0: Any, c0: Any, linear: int, drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
+                  pr: wp.array(dtype=Any)):
+    """The drift's δρ^{n+1} with the damping towards the goal (0, or the zone's wave) over the step."""
+    e = wp.tid()
+    i = index[e]
+    old = drho_old[i]
+    t_new = wp.float64(clock[1]) * dt64  # the drift has just set clock[1] = n + 1
+    xi = wp.float64(x[i])
+    inv_c2 = type(old)(1.0) / (c0 * c0)
+    g_new = type(old)(_goal(target[e], zones, xi, t_new, 0)) * inv_c2
+    g_old = type(old)(_goal(target[e], zones, xi, t_new - dt64, 0)) * inv_c2
+    d = _relaxed(old, drho[i] - old, g_old, g_new, decay[e], half_decay[e])
+    store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
+
+
+@wp.kernel
+def relax_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
+                   target: wp.array(dtype=wp.int32), x: wp.array(dtype=Any), zones: wp.array2d(dtype=wp.float64),
+                   clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, kick: Any,
+                   u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
+    """The kick's u (to t^n + dt/2) with the damping towards the goal over the kick."""
+    e = wp.tid()
+    i = index[e]
+    step = kick * du_dt[i]
+    old = u[i] - step
+    t_new = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64  # the kick has just set clock[0] = n
+    xi = wp.float64(x[i])
+    g_new = type(old)(_goal(target[e], zones, xi, t_new, 1))
+    g_old = type(old)(_goal(target[e], zones, xi, t_new - kick64, 1))
+    u[i] = _relaxed(old, step, g_old, g_new, decay[e], half_decay[e])
+
+
+KERNELS = (mirror_density, mirror_velocity, relax_density, relax_velocity)
