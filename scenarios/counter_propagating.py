@@ -31,7 +31,7 @@ import numpy as np
 
 from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
                             validation)
-from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Profile
+from warp_acoustics.boundaries import ZONE_WIDTH_WAVELENGTHS, Boundaries, zone_profile
 
 NAME = "counter_propagating"
 ZONES = ("transparent", "driven")
@@ -44,7 +44,7 @@ def zone_width_for(zones: str, omega: float, c0: float, zone_width=None) -> floa
     """``zone_width`` if given, else 10 m for driven zones and one wavelength for transparent ones, m."""
     if zone_width is not None:
         return zone_width
-    return DRIVEN_ZONE_WIDTH if zones == "driven" else DEFAULT_THICKNESS_WAVELENGTHS * 2 * math.pi * c0 / omega
+    return DRIVEN_ZONE_WIDTH if zones == "driven" else ZONE_WIDTH_WAVELENGTHS * 2 * math.pi * c0 / omega
 
 
 def check(values: dict, spell=lambda name: name) -> None:
@@ -111,7 +111,7 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
         p_ref=amplitude + amplitude_right,
         regions={"overlap": overlap} if overlap else {},
         params=params,
-        boundaries=Boundaries(transparent=Profile()) if zones_kind == "transparent" else None,
+        boundaries=Boundaries(transparent=zone_profile()) if zones_kind == "transparent" else None,
     )
     # detail windows as in Fig. 4: a peak and a valley of the exact interference pattern
     lo, hi = overlap if overlap else (0.0, length)

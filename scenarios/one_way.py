@@ -6,6 +6,11 @@ exact solution at t is the same wave for 0 <= x <= c0 t and silence beyond.
 Defaults are the paper's: pA = 50 Pa, omega = 50 rad/s, c0 = 340 m/s,
 rho0 = 1 kg/m^3, domain -10 m to 80 m, compared at t = 0.2 s.
 
+The far end (``end``): ``"open"`` (default) — the particles just stop at the
+length, which reflects the wave, so t_end may not exceed length / c0;
+``"absorbing"`` — an absorbing layer (boundaries.py, default thickness in
+wavelengths) beyond the length lets the wave leave: any t_end.
+
     python -m scenarios.one_way --out results/one_way
     result = one_way.run(dx=0.05)       # from Python: arrays and metrics back
 """
@@ -16,12 +21,15 @@ import math
 import sys
 
 from warp_acoustics import Medium, Scene, SolverConfig, cli, left_zone, presets, run_scene
+from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer
 
 NAME = "one_way"
-DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0)
+ENDS = ("open", "absorbing")
+DEFAULTS = dict(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0, end="open")
 
 
-def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0) -> Scene:
+def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0,
+          end="open") -> Scene:
     """The scene; lengths in m, amplitude in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s."""
     from warp_acoustics import ConfigError, validation
 
@@ -30,23 +38,31 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
         validation.positive(name, value)
     if validation.finite("x_min", x_min) >= 0.0:
         raise ConfigError("x_min", f"must be < 0 (the source zone lies at x < 0), got {x_min}")
+    validation.choice("end", end, ENDS)
+    if end == "open" and t_end > length / c0 * (1 + 1e-12):
+        raise ConfigError("t_end", f"must be <= length / c0 = {length / c0:.6g} s with an open end (got {t_end}): "
+                          "later the front reaches the end of the particles, which reflects it, and the "
+                          "incoming wave is no longer the exact solution; end absorbing runs to any t_end")
     k = omega / c0
     front = c0 * t_end
     # detail windows as in Fig. 2: the crest nearest the front, and the front itself
     crest = max(omega * t_end - math.pi / 2, 0.0) / k
     half = 0.08 * 2 * math.pi / k
+    layer = DEFAULT_THICKNESS_WAVELENGTHS * 2 * math.pi / k
     return Scene(
         name=NAME,
         medium=Medium(c0, rho0),
         x_min=x_min,
-        x_max=length,
+        x_max=length + (layer if end == "absorbing" else 0.0),
         physical=(0.0, length),
         zones=[left_zone(x_min, 0.0, amplitude, omega)],
         t_end=t_end,
         p_ref=amplitude,
-        params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length),
+        params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length,
+                    end=end),
         details=[("detail of a peak", (crest - half, crest + half)),
                  ("start of the sound (wave front)", (front - half, front + half))],
+        boundaries=Boundaries(layers=(Layer(length, layer, "high"),)) if end == "absorbing" else None,
     )
 
 
@@ -77,7 +93,11 @@ def add_arguments(parser):
     g.add_argument("--omega", type=float, default=DEFAULTS["omega"], help="rad/s (default %(default)s)")
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
-    g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"], help="end time, s (default %(default)s)")
+    g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"],
+                   help="end time, s; with --end open at most length/c0 (default %(default)s)")
+    g.add_argument("--end", default=DEFAULTS["end"],
+                   help="the far end: open (the particles stop; reflects) or absorbing (a layer; any t-end) "
+                        "(default %(default)s)")
     g.add_argument("--length", type=float, default=DEFAULTS["length"], help="end of the domain, m (default %(default)s)")
     g.add_argument("--x-min", type=float, default=DEFAULTS["x_min"],
                    help="start of the source zone, m (default %(default)s)")
@@ -96,7 +116,14 @@ def build(args) -> Scene:
         from warp_acoustics import ConfigError
 
         raise ConfigError("x-min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
-    return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length)
+    validation.choice("end", args.end, ENDS)
+    if args.end == "open" and args.t_end > args.length / args.c0 * (1 + 1e-12):
+        from warp_acoustics import ConfigError
+
+        raise ConfigError("t-end", f"must be <= length / c0 = {args.length / args.c0:.6g} s with --end open (got "
+                          f"{args.t_end}): later the front reaches the end of the particles, which reflects it; "
+                          "--end absorbing runs to any t-end")
+    return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length, args.end)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ with f the incident right-going wave in an unbounded tube:
 
 * ``signal="pulse"`` (default): f = A exp(-((x - c0 t - L/2)/w)^2), a Gaussian
   pulse that starts in the middle of the tube moving right (u = p/(rho0 c0) at
-  t = 0); an absorbing layer one wavelength 2 pi c0/omega thick beyond x = 0
+  t = 0); an absorbing layer (default thickness, in wavelengths 2 pi c0/omega) beyond x = 0
   lets the reflected pulse leave. By default t_end = L / c0: the reflected pulse
   is back in the middle, the incident one entirely behind the wall.
 * ``signal="harmonic"``: f = A sin(omega t - k x) for x <= c0 t, driven by a
@@ -20,10 +20,12 @@ with f the incident right-going wave in an unbounded tube:
   and a standing wave fills the tube.
 
 Metrics (of A): ``reflection_coefficient`` — the least-squares amplitude of the
-reflected part p - f against the exact reflected shape f(2L - x, t) (signed; for
-the harmonic wave over the points the reflected wave has reached, a quarter
-wavelength behind its front, fitted together with a wave of the incident's
-direction that takes up the incident wave's own error); ``reflection_phase_rad``
+reflected part against the exact reflected shape f(2L - x, t) (signed; for the
+harmonic wave over the points the reflected wave has reached, a quarter
+wavelength behind its front). The reflected part is p less the incident wave as
+the same method carries it (the free-field run below): at a fixed time a
+left- and a right-going sinusoid of one wavelength cannot be told apart, so the
+incident wave's own error would otherwise enter R. ``reflection_phase_rad``
 (harmonic, > 0: the reflection leads); ``rms_error_rel``
 against the exact field; ``rms_error_rel_free_field`` — the same incident wave run
 without the wall in a tube twice as long, its error e(x) folded about the wall as
@@ -43,7 +45,8 @@ import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, presets, run_scene, validation
 from warp_acoustics.analytic import incoming_wave
-from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer, Profile, Wall
+from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Wall,
+                                       zone_profile)
 
 NAME = "tube_reflection"
 ENDS = ("rigid", "release")
@@ -76,7 +79,7 @@ def scene(end="rigid", signal="pulse", amplitude=50.0, omega=50.0, width=2.0, c0
         validation.positive(name, value)
     t_end = validation.positive("t_end", t_end) if t_end is not None else (1.0 if signal == "pulse" else 3.0) * length / c0
     lam = 2 * math.pi * c0 / omega
-    d = DEFAULT_THICKNESS_WAVELENGTHS * lam
+    d = (DEFAULT_THICKNESS_WAVELENGTHS if signal == "pulse" else ZONE_WIDTH_WAVELENGTHS) * lam
     if signal == "pulse" and 0.5 * length < 4.0 * width:
         raise ConfigError("width", f"{width} m: the pulse must start at least 4 widths from both ends of the tube "
                           f"(length/2 = {0.5 * length:g} m); allowed: width <= length/8 = {length / 8:g} m")
@@ -101,7 +104,7 @@ def scene(end="rigid", signal="pulse", amplitude=50.0, omega=50.0, width=2.0, c0
     if not wall:
         layers.append(Layer(2 * length, d, "high"))
     zones = [left_zone(-d, 0.0, amplitude, omega)] if signal == "harmonic" else []
-    bnd = Boundaries(walls=walls, layers=tuple(layers), transparent=Profile() if zones else None)
+    bnd = Boundaries(walls=walls, layers=tuple(layers), transparent=zone_profile() if zones else None)
 
     def initial(x):
         if signal != "pulse":
@@ -122,11 +125,13 @@ def scene(end="rigid", signal="pulse", amplitude=50.0, omega=50.0, width=2.0, c0
 
 def reflection_metrics(result, f, r_exact) -> dict:
     """R and the reflection's errors from a finished run (module doc); runs the free-field companion."""
-    sc, p = result.scene, result.params if hasattr(result, "params") else result.scene.params
+    p = result.scene.params
     L, c0, t = p["length"], p["c0"], result.t
     x = result.x
     inside = (x >= 0.0) & (x <= L)
-    refl = result.p - f(x, t)
+    free = run_scene(scene(**{k: p[k] for k in DEFAULTS}, wall=False), result.config)
+    # the reflected part: the field less the incident wave as the same method carries it (the free run)
+    refl = result.p - np.interp(x, free.x, free.p)
     shape = f(2 * L - x, t)
     out = {"reflection_coefficient_exact": r_exact}
     if p["signal"] == "pulse":
@@ -137,14 +142,12 @@ def reflection_metrics(result, f, r_exact) -> dict:
         reached = (2 * L - x) <= c0 * t - 0.25 * p["wavelength"]
         sel = inside & reached & (x >= 0.125 * p["wavelength"])
         psi = p["omega"] * t - k * (2 * L - x[sel])
-        psi_in = p["omega"] * t - k * x[sel]  # the incident wave's own error is fitted apart
-        cols = np.stack([np.sin(psi), np.cos(psi), np.sin(psi_in), np.cos(psi_in)], axis=1)
-        (a, b, _, _), *_ = np.linalg.lstsq(cols, refl[sel] / p["amplitude"], rcond=None)
+        cols = np.stack([np.sin(psi), np.cos(psi)], axis=1)
+        (a, b), *_ = np.linalg.lstsq(cols, refl[sel] / p["amplitude"], rcond=None)
         out["reflection_coefficient"] = float(a)
         out["reflection_phase_rad"] = float(np.arctan2(b, a)) if a >= 0 else float(np.arctan2(-b, -a))
     out["n_points_reflection"] = int(sel.sum())
-    # the free-field companion, folded about the wall as the image principle folds the field
-    free = run_scene(scene(**{k: p[k] for k in DEFAULTS}, wall=False), result.config)
+    # the free run's error folded about the wall as the image principle folds the field
     err = free.p - free.p_exact
     xs = x[inside]
     folded = np.interp(xs, free.x, err) + r_exact * np.interp(2 * L - xs, free.x, err)

@@ -221,6 +221,8 @@ def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_pat
 
     argv = ["--kernel", kernel, "--dx", "0.2", "--correction", "kgc", "--formulation", "linear", "--out",
             str(tmp_path), "--no-figures", "--quiet"]
+    if scene_module is cp:  # the paper's zones: a transparent zone adds its own small phase error
+        argv += ["--zones", "driven"]
     assert cli.main(scene_module.NAME, "test", scene_module.add_arguments, scene_module.build, argv) == 0
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["config"]["kernel"] == kernel and m["config"]["correction"] == "kgc"

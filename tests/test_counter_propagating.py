@@ -62,7 +62,7 @@ def coarse():
 
 def test_scene_declares_the_papers_setup():
     """Zones, reference pressure, interference zone [48, 102] m and exact solution as in the paper."""
-    sc = cp.scene()
+    sc = cp.scene(zones="driven")
     assert sc.p_ref == PL + PR
     assert sc.physical == (0.0, L)
     assert sc.regions == {"overlap": (48.0, 102.0)}
@@ -116,7 +116,8 @@ def test_no_overlap_before_the_waves_meet():
     (dict(c0=0.0), "c0"),
     (dict(rho0=float("nan")), "rho0"),
     (dict(t_end=0.0), "t_end"),
-    (dict(t_end=0.5), "t_end"),  # > L / c0: the waves would reflect at the far zones
+    (dict(t_end=0.5, zones="driven"), "t_end"),  # > L / c0: the waves would reflect at the far zones
+    (dict(zones="open"), "zones"),
     (dict(zone_width=0.0), "zone_width"),
 ])
 def test_bad_scene_parameters_name_the_parameter(kwargs, name):
@@ -162,7 +163,7 @@ def test_overlap_error_shrinks_with_dx(coarse):
 def test_right_wave_off_is_one_way_propagation():
     """amplitude_right = 0 leaves the left wave alone: the one_way scene on the same lattice, and its theory."""
     dx = 0.25
-    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0)
+    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0, zones="driven")
     # one_way with its domain reaching the end of our right zone: same particles,
     # the resting right zone there being free (but untouched) particles
     o = one_way.run(dx=dx, amplitude=PL, t_end=T, x_min=-10.0, length=L + 10.0)
@@ -239,7 +240,8 @@ def test_cli_figure(tmp_path):
     (["--length", "inf"], "length"),
     (["--omega", "0"], "omega"),
     (["--t-end", "-0.3"], "t-end"),
-    (["--t-end", "1"], "t-end"),
+    (["--t-end", "1", "--zones", "driven"], "t-end"),
+    (["--zones", "open"], "zones"),
     (["--zone-width", "-10"], "zone-width"),
     (["--c0", "nan"], "c0"),
 ])

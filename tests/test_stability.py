@@ -98,7 +98,7 @@ def test_unstable_run_raises_naming_step_time_and_what_grew(guard):
     cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
     cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4)
     with pytest.raises(SimulationDiverged) as info:
-        run_scene(one_way.scene(t_end=0.5), cfg)
+        run_scene(one_way.scene(t_end=0.5, length=200.0), cfg)
     e = info.value
     dt = 0.5 / math.ceil(0.5 / (cfl * 1.0 / 340.0) - 1e-9)
     assert e.step > 0 and e.step % 4 == 0

@@ -113,7 +113,7 @@ def test_front_and_smooth_errors_are_measured_where_they_belong():
 
 def test_no_front_inside_the_domain_gives_nan_overshoot():
     """Once the front has left the domain there is no front window: NaN, never a perfect 0."""
-    sc = one_way.scene(t_end=0.3)  # front at 102 m > 80 m
+    sc = one_way.scene(t_end=0.3, end="absorbing")  # front at 102 m > 80 m
     x = X[X <= 80.0]
     m = wave_metrics(x, sc.exact_pressure(x, 0.3), sc.exact_pressure(x, 0.3), 0.3, sc.zones, C0, sc.physical,
                      sc.p_ref)
@@ -123,7 +123,7 @@ def test_no_front_inside_the_domain_gives_nan_overshoot():
 
 def test_front_just_beyond_the_end_keeps_its_window_inside():
     """Front at c0 t = 85 m, beyond the 80 m end: its ripples within lambda/4 behind it are still the front's."""
-    sc = one_way.scene(t_end=0.25)
+    sc = one_way.scene(t_end=0.25, end="absorbing")
     x = X[X <= 80.0]
     reg = wave_regions(x, 0.25, sc.zones, C0, sc.physical)
     _same_intervals(_intervals(reg["front"], x), [(85.0 - LAM / 4, x[-1])])

@@ -55,7 +55,9 @@ Transparent source zones: relaxation towards the incoming wave
 A transparent zone's particles evolve with the equations like the free ones and
 in addition relax towards the zone's incoming wave (sources.py) with the same
 graded profile, strongest at the zone's outer end: after each drift and each
-kick, the difference s - s_in for s = δρ and u is damped as in a layer. The incoming wave
+kick, the difference s - s_in for s = δρ and u is damped as in a layer. The
+particles within one kernel support of the outer end stay driven, as the whole
+zone is in the paper: their neighbourhood is cut by the end of the particle set. The incoming wave
 solves the equations, so the difference (the field the domain sends back) obeys
 the damped equations of a layer and is absorbed, while the total tends to the
 incoming wave where σ is large. The zone therefore drives its wave and lets
@@ -78,11 +80,15 @@ from .particles import Particles
 WALL_KINDS = ("rigid", "release")
 SIDES = ("low", "high")
 FREE, GHOST = -1, -2  # zone_of of a free particle and of a ghost
-# Measured in docs/boundaries.md (python -m benchmarks.absorbing_layer_study):
-# the defaults of the layers and of the transparent zones.
+# Defaults chosen from measurements (docs/boundaries.md): the absorbing layers'
+# from python -m benchmarks.absorbing_layer_study, the transparent zones' from
+# python -m benchmarks.transparent_zones.
 DEFAULT_ORDER = 3.0
 DEFAULT_STRENGTH = 4.0
 DEFAULT_THICKNESS_WAVELENGTHS = 1.5
+ZONE_ORDER = 2.0
+ZONE_STRENGTH = 8.0
+ZONE_WIDTH_WAVELENGTHS = 1.0
 
 
 @dataclass(frozen=True)
@@ -165,6 +171,11 @@ class Layer:
     def depth(self, x: np.ndarray) -> np.ndarray:
         """Depth into the layer (m) of positions (N, d); negative in front of it."""
         return (1 if self.side == "high" else -1) * (x[:, self.axis] - self.start)
+
+
+def zone_profile() -> "Profile":
+    """The default grading of a transparent zone (it differs from a layer's: see docs/boundaries.md)."""
+    return Profile(ZONE_ORDER, ZONE_STRENGTH)
 
 
 def _as_points(x) -> np.ndarray:
@@ -355,7 +366,11 @@ def prepare(particles: Particles, bnd: Boundaries, c0: float, radius: float) -> 
         sigma += s
     if bnd.transparent is not None:
         for i, z in enumerate(p.zones):
-            sel = zone_of == i
+            # the zone's outer end stays driven over one kernel support: the particles there
+            # have a truncated neighbourhood (the end of the set), where the free equations
+            # (and the gradient correction) do not hold
+            outer = z.x_min if z.direction > 0 else z.x_max
+            sel = (zone_of == i) & (np.abs(x - outer) >= radius)
             s = zone_relaxation_rate(x, z, bnd.transparent, c0)
             if np.any(sel & (sigma > 0)):
                 raise ConfigError("thickness", f"an absorbing layer overlaps source zone {i}")
