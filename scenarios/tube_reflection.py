@@ -27,10 +27,10 @@ the same method carries it (the free-field run below): at a fixed time a
 left- and a right-going sinusoid of one wavelength cannot be told apart, so the
 incident wave's own error would otherwise enter R. ``reflection_phase_rad``
 (harmonic, > 0: the reflection leads); ``rms_error_rel``
-against the exact field; ``rms_error_rel_free_field`` — the same incident wave run
+against the exact field; ``free_field_rms_error_rel`` — the same incident wave run
 without the wall in a tube twice as long, its error e(x) folded about the wall as
 the image principle folds the field, e(x) + R e(2L - x) on 0 <= x <= L: the error
-a perfect wall would leave at the same dx; and ``rms_error_ratio_to_free_field``.
+a perfect wall would leave at the same dx; and ``error_ratio_to_free_field``.
 
     python -m scenarios.tube_reflection --end release --signal harmonic --out results/tube_reflection
 """
@@ -151,8 +151,8 @@ def reflection_metrics(result, f, r_exact) -> dict:
     err = free.p - free.p_exact
     xs = x[inside]
     folded = np.interp(xs, free.x, err) + r_exact * np.interp(2 * L - xs, free.x, err)
-    out["rms_error_rel_free_field"] = float(np.sqrt(np.mean(folded**2)) / p["amplitude"])
-    out["rms_error_ratio_to_free_field"] = result.metrics["rms_error_rel"] / out["rms_error_rel_free_field"]
+    out["free_field_rms_error_rel"] = float(np.sqrt(np.mean(folded**2)) / p["amplitude"])
+    out["error_ratio_to_free_field"] = result.metrics["rms_error_rel"] / out["free_field_rms_error_rel"]
     return out
 
 
