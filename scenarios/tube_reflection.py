@@ -45,8 +45,8 @@ import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, presets, run_scene, validation
 from warp_acoustics.analytic import incoming_wave
-from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Wall,
-                                       zone_profile)
+from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Profile,
+                                       Wall, zone_profile)
 
 NAME = "tube_reflection"
 ENDS = ("rigid", "release")
@@ -100,10 +100,11 @@ def scene(end="rigid", signal="pulse", amplitude=50.0, omega=50.0, width=2.0, c0
             return inc, inc / (rho0 * c0)
         hi, walls = 2 * length + d, ()
         physical = (0.0, 2 * length)
-    layers = [Layer(0.0, d, "low")] if signal == "pulse" else []
-    if not wall:
-        layers.append(Layer(2 * length, d, "high"))
     zones = [left_zone(-d, 0.0, amplitude, omega)] if signal == "harmonic" else []
+    layers = [Layer(0.0, d, "low")] if signal == "pulse" else []
+    if not wall:  # the mirror image of the left end (for the harmonic wave, the zone acts as a layer on
+        # what the wall sends back)
+        layers.append(Layer(2 * length, d, "high", zone_profile() if zones else Profile()))
     bnd = Boundaries(walls=walls, layers=tuple(layers), transparent=zone_profile() if zones else None)
 
     def initial(x):

@@ -155,6 +155,8 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
         if key.startswith("rms_error_rel_"):
             region = key[len("rms_error_rel_"):]
             say(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = {m['max_error_rel_' + region]:.3e} p_ref")
+    if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
+        say(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))

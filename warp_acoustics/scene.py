@@ -64,6 +64,11 @@ class Scene:
         validation.scene_fields(self, Medium, SourceZone)
         self.medium.validate()
         validation.positive("t_end", self.t_end)
+        if self.boundaries is not None:
+            validation.instance("boundaries", self.boundaries, Boundaries)
+        for name in ("initial", "exact", "post"):
+            if getattr(self, name) is not None and not callable(getattr(self, name)):
+                raise ConfigError(name, f"must be callable or None, got {getattr(self, name)!r}")
         validation.positive("p_ref (sum of amplitudes)", self.p_ref)
         lo, hi = self.physical
         if not (self.x_min <= lo < hi <= self.x_max):
