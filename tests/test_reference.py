@@ -15,7 +15,8 @@ from scenarios import one_way
 from warp_acoustics import Simulation, SolverConfig, lattice
 from warp_acoustics.reference import run_reference
 
-DX = 0.5          # coarse: 181 particles
+DX = 0.5          # coarse: 241 particles
+LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
 T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0 with
 CFL = 0.5         # this CFL (not the default): many steps test the loop harder
 
@@ -48,7 +49,7 @@ def assert_close(snap, ref, scales, rel):
 def test_float64_matches_reference(kernel, h_ratio):
     """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (measured ~3e-15)."""
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel)
-    assert_close(*compare(one_way.scene(t_end=T_END), cfg), rel=1e-10)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg), rel=1e-10)
 
 
 def test_float64_matches_reference_other_medium_and_jitter():
@@ -62,7 +63,7 @@ def test_float64_matches_reference_other_medium_and_jitter():
 def test_float64_every_step_matches_reference(search):
     """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step")
-    assert_close(*compare(one_way.scene(t_end=T_END), cfg, jitter=0.2, seed=1), rel=1e-10)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, jitter=0.2, seed=1), rel=1e-10)
 
 
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
@@ -74,7 +75,7 @@ def test_float32_matches_reference(kernel, h_ratio):
     the 200-300 steps, bounds the difference by about 3e-5; measured 1-2e-6.
     """
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32")
-    snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
+    snap, ref, scales = compare(one_way.scene(t_end=T_END, length=LENGTH), cfg)
     rel = snap.step * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
 
