@@ -17,7 +17,7 @@ import pytest
 from scenarios import absorbing_layer, closed_tube, counter_propagating as cp, one_way, tube_reflection
 from warp_acoustics import ConfigError, Medium, Simulation, SolverConfig, cli, get_kernel, lattice, left_zone
 from warp_acoustics.boundaries import Boundaries, Layer, Profile, Wall, damping_rate, mirror_ghosts
-from warp_acoustics.stability import phase_speed_ratio
+from warp_acoustics.stability import symbol
 
 C0 = 340.0
 
@@ -105,7 +105,7 @@ def test_closed_tube_conserves_energy_over_1000_periods(ends):
     kernel, h_ratio = get_kernel("cubic"), 2.0
     length = n * dx
     k = math.pi / length
-    omega_h = C0 * k * float(phase_speed_ratio(kernel, h_ratio, k * dx))
+    omega_h = C0 * float(symbol(kernel, h_ratio, k * dx)) / dx  # the SPH derivative of e^{ikx} is i σ(k)
     dt = cfl * h_ratio * dx / C0
     steps = int(1000 * (2 * math.pi / omega_h) / dt) + 2
     run = closed_tube.run(n=n, dx=dx, cfl=cfl, n_steps=steps, initial="standing", mode=1, ends=ends,
@@ -186,20 +186,8 @@ def test_wall_inside_a_source_zone_is_refused():
     assert e.value.parameter == "wall position" and "source zone" in str(e.value)
 
 
-@pytest.mark.parametrize("module, args, name", [
-    (absorbing_layer, ["--thickness", "13"], "thickness"),
-    (absorbing_layer, ["--ppw", "2"], "ppw"),
-    (tube_reflection, ["--end", "soft"], "end"),
-    (tube_reflection, ["--width", "20"], "width"),
-    (tube_reflection, ["--t-end", "-1"], "t-end"),
-    (one_way, ["--t-end", "0.3"], "t-end"),
-    (one_way, ["--end", "closed"], "end"),
-])
-def test_cli_bad_input_is_one_line_naming_the_parameter(tmp_path, capsys, module, args, name):
-    assert cli.main(module.NAME, "test", module.add_arguments, module.build,
-                    ["--out", str(tmp_path), "--dx", "0.25", "--no-figures"] + args) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("Warp")]
-    assert len(err) == 1 and err[0].startswith(f"error: {name}:"), err
+# the command line's bad input (one_way --t-end past the open end, absorbing_layer --thickness
+# thicker than the domain, tube_reflection --end soft, ...) is in benchmarks/bad_inputs.py's table
 
 
 def test_tube_reflection_cli_writes_its_files(tmp_path):

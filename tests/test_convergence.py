@@ -4,10 +4,10 @@ Expected orders, from the analysis of the scheme (docs/accuracy.md): the bulk
 wave's phase error is that of a second-order operator, (k h)^2 k x; the front is
 a kink that the operator's dispersion widens as (beta h^2 c0 t)^(1/3), so the
 error there falls as h^(2/3) and the whole-domain rms, front-dominated, as h.
-Measured with the configuration below at dx = 0.4, 0.2, 0.1 m: phase 2.03,
-smooth rms 1.60, whole rms 1.08, front 0.76. Prescribing the driven particles'
-velocity at whole instead of half steps (a first-order staggering error at the
-zone boundary) gives phase 1.14 and smooth rms 1.23: outside the bands.
+``python -m benchmarks.convergence_slopes`` prints the fitted slopes. Prescribing
+the driven particles' velocity at whole instead of half steps (a first-order
+staggering error at the zone boundary) puts the phase and smooth-rms slopes
+outside their bands.
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ def test_fit_order_refuses_what_has_no_slope(dx, err):
 
 
 @pytest.fixture(scope="module")
-def study():
-    return convergence_study(one_way, [0.4, 0.2, 0.1], formulation="linear")
+def study(device):
+    return convergence_study(one_way, [0.4, 0.2, 0.1], formulation="linear", device=device)
 
 
 def test_bulk_wave_converges_at_second_order(study):
@@ -53,7 +53,8 @@ def test_front_limits_the_whole_domain_to_first_order(study):
     assert 0.55 <= study["slopes"]["front_overshoot_rel"] <= 0.95, study["slopes"]
 
 
-def test_uncorrected_h_1_3_does_not_converge():
+def test_uncorrected_h_1_3_does_not_converge(device):
     """M1 = 1.0224 at h = 1.3 dx: a fixed phase-speed error, slope ~ 0 at any dx."""
-    s = convergence_study(one_way, [0.4, 0.2], keys=("rms_error_rel_smooth",), h_ratio=1.3, formulation="linear")
+    s = convergence_study(one_way, [0.4, 0.2], keys=("rms_error_rel_smooth",), h_ratio=1.3, formulation="linear",
+                          device=device)
     assert abs(s["slopes"]["rms_error_rel_smooth"]) < 0.2

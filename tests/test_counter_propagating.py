@@ -1,7 +1,6 @@
 """The counter-propagating (interference) scene, the paper's Fig. 4.
 
-Runs use dx = 0.25 m (681 particles, 408 steps) or 0.1 m: each takes well under
-a second of stepping on one CPU core.
+Runs use dx = 0.25 m (681 particles) or 0.1 m.
 
 The exact solution is written out here from the paper's description, not taken
 from the scene, so that a wrong entry point, direction or amplitude in the
@@ -26,10 +25,10 @@ from warp_acoustics import ConfigError, analytic, cli
 ROOT = Path(__file__).resolve().parents[1]
 PL, PR, OMEGA, C0, RHO0, T, L = 40.0, 60.0, 50.0, 340.0, 1.0, 0.3, 150.0
 
-# Measured at dx = 0.25 m with the default method (cubic, h/dx = 2, cfl 0.5):
-# overlap rms 1.85e-2, max 5.97e-2; whole domain rms 1.20e-2 (of pL + pR).
-# A wrong sign of the right zone's velocity or a doubled right amplitude gives
-# an overlap rms of about 0.42, a right wave entering with the wrong phase 0.86.
+# About twice the errors of a correct run at dx = 0.25 m with the default method
+# (``python -m scenarios.counter_propagating --dx 0.25 --no-figures`` prints them);
+# a wrong sign of the right zone's velocity, a doubled right amplitude or a right
+# wave entering with the wrong phase gives an overlap rms error of order 1.
 TOL_OVERLAP_RMS = 0.05
 TOL_OVERLAP_MAX = 0.15
 TOL_DOMAIN_RMS = 0.04
@@ -53,8 +52,8 @@ def paper_velocity(x, t=T, pl=PL, pr=PR, omega=OMEGA, c0=C0, length=L, rho0=RHO0
 
 
 @pytest.fixture(scope="module")
-def coarse():
-    return cp.run(dx=0.25)
+def coarse(device):
+    return cp.run(dx=0.25, device=device)
 
 
 # -- the scene's declaration (no run) -----------------------------------------
@@ -153,20 +152,20 @@ def test_overlap_zone_against_theory(coarse):
     assert float(np.sqrt(np.mean(uerr**2))) < TOL_OVERLAP_RMS
 
 
-def test_overlap_error_shrinks_with_dx(coarse):
-    """Refining 0.25 m -> 0.1 m cuts the overlap rms error (measured ratio 0.40)."""
-    fine = cp.run(dx=0.1)
+def test_overlap_error_shrinks_with_dx(coarse, device):
+    """Refining 0.25 m -> 0.1 m cuts the overlap rms error (first order: to about 0.4 of it)."""
+    fine = cp.run(dx=0.1, device=device)
     ratio = fine.metrics["rms_error_rel_overlap"] / coarse.metrics["rms_error_rel_overlap"]
     assert ratio < 0.6, ratio
 
 
-def test_right_wave_off_is_one_way_propagation():
+def test_right_wave_off_is_one_way_propagation(device):
     """amplitude_right = 0 leaves the left wave alone: the one_way scene on the same lattice, and its theory."""
     dx = 0.25
-    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0, zones="driven")
+    c = cp.run(dx=dx, amplitude=PL, amplitude_right=0.0, zones="driven", device=device)
     # one_way with its domain reaching the end of our right zone: same particles,
     # the resting right zone there being free (but untouched) particles
-    o = one_way.run(dx=dx, amplitude=PL, t_end=T, x_min=-10.0, length=L + 10.0)
+    o = one_way.run(dx=dx, amplitude=PL, t_end=T, x_min=-10.0, length=L + 10.0, device=device)
     assert np.array_equal(o.x, c.x)
     inside = c.x <= L
     np.testing.assert_allclose(c.p[inside], o.p[inside], rtol=0, atol=1e-9 * PL)
@@ -177,11 +176,11 @@ def test_right_wave_off_is_one_way_propagation():
     assert np.abs(c.p[(c.x > 110.0) & inside]).max() < 1e-3 * PL
 
 
-def test_mirror_symmetry():
+def test_mirror_symmetry(device):
     """Right-only with amplitude A is the mirror image p(x) <-> p(L - x), u -> -u, of left-only with A."""
     dx, A = 0.25, 50.0
-    left = cp.run(dx=dx, amplitude=A, amplitude_right=0.0)
-    right = cp.run(dx=dx, amplitude=0.0, amplitude_right=A)
+    left = cp.run(dx=dx, amplitude=A, amplitude_right=0.0, device=device)
+    right = cp.run(dx=dx, amplitude=0.0, amplitude_right=A, device=device)
     np.testing.assert_array_equal(right.x[::-1], L - left.x)  # the lattice is its own mirror image
     np.testing.assert_array_equal(right.driven[::-1], left.driven)
     np.testing.assert_allclose(right.p[::-1], left.p, rtol=0, atol=1e-12 * A)
@@ -230,23 +229,3 @@ def test_cli_before_the_waves_meet(tmp_path, capsys):
 def test_cli_figure(tmp_path):
     assert _main(["--out", str(tmp_path), "--dx", "0.25", "--amplitude-right", "0", "--quiet"]) == 0
     assert (tmp_path / "counter_propagating.png").stat().st_size > 10_000
-
-
-@pytest.mark.parametrize("args, name", [
-    (["--amplitude", "-1"], "amplitude"),
-    (["--amplitude-right", "nan"], "amplitude-right"),
-    (["--amplitude", "0", "--amplitude-right", "0"], "amplitude"),
-    (["--length", "0"], "length"),
-    (["--length", "inf"], "length"),
-    (["--omega", "0"], "omega"),
-    (["--t-end", "-0.3"], "t-end"),
-    (["--t-end", "1", "--zones", "driven"], "t-end"),
-    (["--zones", "open"], "zones"),
-    (["--zone-width", "-10"], "zone-width"),
-    (["--c0", "nan"], "c0"),
-])
-def test_cli_bad_input_is_one_line_naming_the_parameter(tmp_path, capsys, args, name):
-    assert _main(["--out", str(tmp_path), "--dx", "0.25", "--no-figures"] + args) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("Warp")]
-    assert len(err) == 1 and err[0].startswith(f"error: {name}:"), err
-    assert not (tmp_path / "metrics.json").exists()
