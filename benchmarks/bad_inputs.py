@@ -140,6 +140,14 @@ def _geometry_cases():
     ]
 
 
+def _boundary_sim(walls=(), layers=()):
+    from warp_acoustics.boundaries import Boundaries, Layer, Wall
+
+    parts = lattice(-10.0, 40.0, 0.5, [left_zone(-10.0, 0.0, 50.0, 50.0)])
+    bnd = Boundaries(walls=tuple(Wall(*w) for w in walls), layers=tuple(Layer(*layer) for layer in layers))
+    return Simulation(parts, Medium(), SolverConfig(dx=0.5), boundaries=bnd)
+
+
 def _simulation_cases():
     yield from [
         ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
@@ -151,6 +159,13 @@ def _simulation_cases():
         ("Simulation", "zone_of = 3 with no zones", "zone_of",
          lambda: _sim(_particles(np.arange(20) * 0.5, None, np.full(20, 3)))),
         ("Simulation", "3 particles, shorter than the support", "dx", lambda: _sim(lattice(0.0, 1.0, 0.5))),
+        ("Simulation", "a wall inside a source zone", "wall position", lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
+        ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
+         lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
+        ("Simulation", "an absorbing layer over a source zone", "thickness",
+         lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
+        ("Boundaries", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
+        ("Boundaries", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
         ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
         ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
         ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
