@@ -49,6 +49,13 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
     crest = max(omega * t_end - math.pi / 2, 0.0) / k
     half = 0.08 * 2 * math.pi / k
     layer = DEFAULT_THICKNESS_WAVELENGTHS * 2 * math.pi / k
+    details = [("detail of a peak", (crest - half, crest + half)),
+               ("start of the sound (wave front)", (front - half, front + half))]
+    if front > length:  # the front has left through the absorbing end: a crest near the end, and the end
+        n = math.ceil((omega * t_end - math.pi / 2 - k * length) / (2 * math.pi))  # the last crest before the end
+        crest = (omega * t_end - math.pi / 2 - 2 * math.pi * n) / k
+        details = [("detail of a peak", (crest - half, crest + half)),
+                   ("the end of the domain (the wave leaves)", (length - 2 * half, length))]
     return Scene(
         name=NAME,
         medium=Medium(c0, rho0),
@@ -60,8 +67,7 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
         p_ref=amplitude,
         params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length,
                     end=end),
-        details=[("detail of a peak", (crest - half, crest + half)),
-                 ("start of the sound (wave front)", (front - half, front + half))],
+        details=details,
         boundaries=Boundaries(layers=(Layer(length, layer, "high"),)) if end == "absorbing" else None,
     )
 

@@ -24,6 +24,11 @@ could have supplied (the sources' intensity is at most A^2/(rho0 c0) each).
 
 Steps between checks are captured once into a graph (``wp.ScopedCapture``, CPU
 and CUDA), which removes the per-launch overhead on small problems.
+
+Walls, absorbing layers and transparent source zones (``boundaries``, see
+boundaries.py) add mirror particles to the set and, in every step, two small
+launches after the drift and two after the kick, over the damped particles and
+over the ghosts only; without them the step is the plain one.
 """
 
 from __future__ import annotations
@@ -214,8 +219,11 @@ def _concrete(kernel, scalar, x_scalar):
 class Simulation:
     """SPH linear acoustics on a fixed 1D particle set.
 
-    Build with the particles, the medium and a :class:`SolverConfig`; call
-    :meth:`run` to advance to an end time and get a :class:`Snapshot` back.
+    Build with the particles, the medium and a :class:`SolverConfig` (and
+    optionally :class:`warp_acoustics.boundaries.Boundaries`: walls, layers,
+    transparent zones; ``particles`` then holds the set with the walls' ghosts,
+    zone_of = -2); call :meth:`run` to advance to an end time and get a
+    :class:`Snapshot` back.
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig,
