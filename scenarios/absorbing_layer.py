@@ -26,6 +26,7 @@ import sys
 import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, presets, run_scene, validation
+from warp_acoustics.scene import split_run_kwargs
 from warp_acoustics.boundaries import (DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS, Boundaries,
                                        Layer, Profile)
 
@@ -105,7 +106,7 @@ def reflection_metrics(result) -> dict:
 
 def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run)."""
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
+    scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dx=dx, **kwargs)
     return run_scene(scene(config.dx, **scene_kw), config)
 

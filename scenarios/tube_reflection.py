@@ -44,6 +44,7 @@ import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, presets, run_scene, validation
 from warp_acoustics.analytic import incoming_wave
+from warp_acoustics.scene import split_run_kwargs
 from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Profile,
                                        Wall, zone_profile)
 
@@ -158,7 +159,7 @@ def reflection_metrics(result, f, r_exact) -> dict:
 
 def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run)."""
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
+    scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
 
 
