@@ -96,6 +96,12 @@ def resolve_cfl(fields: dict, cfl) -> float:
     return round(cfl[1] * limit, 3)
 
 
+def paper_scene(mod):
+    """The scene of ``mod`` as the paper sets it up: counter_propagating with its driven zones, which the
+    NumPy reference implements and the published sweep used (the scene's default is transparent zones)."""
+    return mod.scene(zones="driven") if mod.NAME == "counter_propagating" else mod.scene()
+
+
 def load_scenes(names):
     """The importable scene modules among ``names`` (a missing one is reported and skipped)."""
     mods = {}
@@ -124,7 +130,7 @@ def run_warp_point(mod, config: SolverConfig, repeat_below_s=0.2, max_runs=3):
     """Run the scene with ``config``; repeat cheap runs and keep the fastest stepping time."""
     best = None
     for _ in range(max_runs):
-        m = run_scene(mod.scene(), config).metrics
+        m = run_scene(paper_scene(mod), config).metrics
         if best is None or m["wall_time_s"] < best["wall_time_s"]:
             best = m
         if m["wall_time_s"] >= repeat_below_s:
@@ -137,7 +143,7 @@ def run_reference_point(mod, config: SolverConfig, max_runs=3, repeat_below_s=0.
     from warp_acoustics import lattice
     from warp_acoustics.reference import ReferenceScheme, time_step
 
-    scene = mod.scene()
+    scene = paper_scene(mod)
     parts = lattice(scene.x_min, scene.x_max, config.dx, scene.zones)
     best = None
     for _ in range(max_runs):
@@ -174,7 +180,7 @@ def plan(mods, quick: bool) -> list:
             for dx in fam_dx:
                 config = SolverConfig(dx=dx, cfl=resolve_cfl(fields, cfl), **fields)
                 if config.neighbours == "allpairs" and config.update == "every_step":
-                    sc = mod.scene()
+                    sc = paper_scene(mod)
                     n = (sc.x_max - sc.x_min) / dx
                     steps = sc.t_end * sc.medium.c0 / (config.cfl * config.h_ratio * dx)
                     if n * n * steps > (1e9 if quick else ALLPAIRS_BUDGET):

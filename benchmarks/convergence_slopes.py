@@ -40,7 +40,8 @@ def main(argv=None) -> int:
     for name, kw in CONFIGS.items():
         for scene in ("one_way", "counter_propagating"):
             mod = importlib.import_module(f"scenarios.{scene}")
-            s = convergence_study(mod, args.dx, keys=KEYS, **kw)
+            zones = dict(zones="driven") if scene == "counter_propagating" else {}  # the paper's, as published
+            s = convergence_study(mod, args.dx, keys=KEYS, **kw, **zones)
             out.append(dict(configuration=name, scene=scene, **s))
             sl = s["slopes"]
             print(f"| {name} | {scene} | {sl['rms_error_rel']:.2f} | {sl['rms_error_rel_smooth']:.2f} | "

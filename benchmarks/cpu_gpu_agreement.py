@@ -36,8 +36,9 @@ def main(argv=None) -> int:
     for name in args.scenes:
         scene_mod = importlib.import_module(f"scenarios.{name}")
         for prec in ("float64", "float32"):
-            cpu = scene_mod.run(dx=args.dx, precision=prec, device="cpu")
-            dev = scene_mod.run(dx=args.dx, precision=prec, device=args.device)
+            zones = dict(zones="driven") if name == "counter_propagating" else {}  # the paper's, as published
+            cpu = scene_mod.run(dx=args.dx, precision=prec, device="cpu", **zones)
+            dev = scene_mod.run(dx=args.dx, precision=prec, device=args.device, **zones)
             p_ref = cpu.scene.p_ref
             d = dev.p - cpu.p
             row = dict(scene=name, precision=prec, n=int(cpu.x.size), steps=cpu.metrics["n_steps"],

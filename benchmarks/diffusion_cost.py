@@ -57,7 +57,8 @@ def main(argv=None) -> int:
                     continue
                 walls = []
                 for _ in range(3):
-                    m = mod.run(diffusion=delta, diffusion_form=form, **BASE).metrics
+                    zones = dict(zones="driven") if mod is counter_propagating else {}  # the paper's, as published
+                    m = mod.run(diffusion=delta, diffusion_form=form, **BASE, **zones).metrics
                     walls.append(m["wall_time_s"])
                 row = dict(scene=mod.NAME, form=form if delta else "none", delta=delta,
                            amplitude_error_rel=m["amplitude_error_rel"], phase_error_rad=m["phase_error_rad"],
