@@ -15,7 +15,8 @@ from scenarios import one_way
 from warp_acoustics import Simulation, SolverConfig, lattice
 from warp_acoustics.reference import run_reference
 
-DX = 0.5          # coarse: 181 particles
+DX = 0.5          # coarse: 241 particles
+LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
 T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0 with
 CFL = 0.5         # this CFL (not the default): many steps test the loop harder
 
@@ -48,7 +49,7 @@ def assert_close(snap, ref, scales, rel):
 def test_float64_matches_reference(kernel, h_ratio, device):
     """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (round-off is far below)."""
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, device=device)
-    assert_close(*compare(one_way.scene(t_end=T_END), cfg), rel=1e-10)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg), rel=1e-10)
 
 
 def test_float64_matches_reference_other_medium_and_jitter(device):
@@ -63,7 +64,7 @@ def test_float64_every_step_matches_reference(search, device):
     """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step",
                        device=device)
-    assert_close(*compare(one_way.scene(t_end=T_END), cfg, jitter=0.2, seed=1), rel=1e-10)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, jitter=0.2, seed=1), rel=1e-10)
 
 
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
@@ -75,7 +76,7 @@ def test_float32_matches_reference(kernel, h_ratio, device):
     the 200-300 steps, bounds the difference by about 3e-5.
     """
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32", device=device)
-    snap, ref, scales = compare(one_way.scene(t_end=T_END), cfg)
+    snap, ref, scales = compare(one_way.scene(t_end=T_END, length=LENGTH), cfg)
     rel = snap.step * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
 
@@ -112,7 +113,7 @@ def test_float64_accuracy_options_match_reference_on_jittered_particles(name, de
     The option must also move the field far above that agreement, or the test could
     not tell whether it is on.
     """
-    scene = one_way.scene(t_end=T_END)
+    scene = one_way.scene(t_end=T_END, length=LENGTH)
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic", device=device, **OPTIONS[name])
     snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3)
     assert_close(snap, ref, scales, rel=1e-10)
