@@ -19,7 +19,7 @@ from two snapshots a quarter period apart (a^2 = p(t)^2 + p(t + T/4)^2 for a
 time-harmonic field) and its minima are located by parabolic interpolation;
 metrics.json lists them against the predicted crossings of the nodal lines.
 
-Defaults: f = 340 Hz (lambda = 1 m at c0 = 340 m/s), d = 2 m, Q0 = 1e-3 m^2/s,
+Defaults: f = 340 Hz (lambda = 1 m at c0 = 340 m/s, 30 spacings of dx = 1/30 m), d = 2 m, Q0 = 1e-3 m^2/s,
 a box of 18 m (no wave reaches its faces by the end), t_end = 0.022 s, line y = 2 m.
 
     python -m scenarios.two_sources --out results/two_sources
@@ -43,7 +43,7 @@ from warp_acoustics.solver import Medium
 NAME = "two_sources"
 DEFAULTS = dict(frequency=340.0, separation=2.0, amplitude=1e-3, ramp=2.0, c0=340.0, rho0=1.0, box=18.0,
                 t_end=0.022, line_y=2.0, valid_radius=4.5)
-METHOD_DEFAULTS = dict(dx=0.05, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+METHOD_DEFAULTS = dict(dx=1.0 / 30.0, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
 
 
 def virtual_sources(sources, weights, x, volume):
