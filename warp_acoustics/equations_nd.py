@@ -34,6 +34,15 @@ def pair_continuity(i: int, j: int, w: Any, u: wp.array(dtype=Any), inv_rho: wp.
 
 
 @wp.func
+def pair_continuity_linear(i: int, j: int, w: Any, u: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Summand of eq. (4) with the linearised rates (ρ = ρ0 throughout): ρ_i / ρ_j = 1, so (u_i - u_j) · w_ij.
+
+    Reads no 1/ρ_j: one load per neighbour fewer than :func:`pair_continuity`.
+    """
+    return continuity_eq4(type(w[0])(1.0), u[i] - u[j], w)
+
+
+@wp.func
 def pair_momentum(i: int, j: int, w: Any, pr: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
     """Summand of eq. (5) for the pair (i, j): -(p_i/ρ_i^2 + p_j/ρ_j^2) w_ij."""
     return momentum_eq5(pr[i], pr[j], w)
@@ -50,9 +59,9 @@ def make_step_kernels(structure, linear: bool):
     Arrays = structure.arrays_type
     vec = wp.types.vector(structure.dim, structure.scalar)
     s = structure.scalar
-    L4 = structure.loop(pair_continuity)
-    L5 = structure.loop(pair_momentum)
     LIN = int(bool(linear))
+    L4 = structure.loop(pair_continuity_linear if LIN else pair_continuity)
+    L5 = structure.loop(pair_momentum)
 
     @wp.kernel(module="unique")
     def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
@@ -64,10 +73,11 @@ def make_step_kernels(structure, linear: bool):
             clock[1] = clock[0] + 1
         rate = L4(i, nb, u, inv_rho_in, s(0.0))
         d = drho_in[i]
-        rho_i = rho0 + d
         if wp.static(LIN):
-            rho_i = rho0
-        store_density(i, d + dt * (rho_i * rate), rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
+            d = d + dt * rate  # ρ_i Σ (1/ρ_j) ... with ρ = ρ0 on both sides
+        else:
+            d = d + dt * ((rho0 + d) * rate)
+        store_density(i, d, rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
     def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
