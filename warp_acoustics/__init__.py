@@ -4,18 +4,27 @@ Solves the linearised continuity and momentum equations with the SPH particle
 approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles.
 """
 
-from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
-from .kernels import KERNELS, SmoothingKernel, get_kernel
-from .particles import Particles, lattice
-from .scene import Result, Scene, run_scene
-from .solver import DEFAULT_CFL, Medium, Simulation, Snapshot, SolverConfig
-from .sources import SourceZone, left_zone, right_zone
-from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation
+import logging as _logging
+
+from ._warp_init import init_quietly as _init_quietly
+
+_init_quietly()
+# the package says what a run does through this logger (and on stderr when a
+# run is asked for progress): silent unless the application configures logging
+_logging.getLogger(__name__).addHandler(_logging.NullHandler())
+
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError  # noqa: E402
+from .kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
+from .particles import Particles, lattice  # noqa: E402
+from .scene import Result, Scene, run_scene  # noqa: E402
+from .solver import DEFAULT_CFL, Medium, Simulation, Snapshot, SolverConfig  # noqa: E402
+from .sources import SourceZone, left_zone, right_zone  # noqa: E402
+from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ConfigError", "SimulationDiverged", "WarpAcousticsError", "KERNELS", "SmoothingKernel", "get_kernel",
+    "ConfigError", "SimulationDiverged", "SimulationInterrupted", "WarpAcousticsError", "KERNELS", "SmoothingKernel", "get_kernel",
     "Particles", "lattice", "Result", "Scene", "run_scene", "DEFAULT_CFL", "Medium", "Simulation", "Snapshot",
     "SolverConfig", "SourceZone", "left_zone", "right_zone", "analytic", "cli", "metrics", "stability",
     "validation", "accuracy", "convergence", "presets",

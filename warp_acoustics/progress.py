@@ -1,0 +1,136 @@
+"""What a run says while it runs, and how it stops on request.
+
+* :func:`say`: one line for the ``warp_acoustics`` logger (silent unless the
+  application configures logging) and, when the run was asked for progress,
+  on stdout (warnings on stderr).
+* :func:`slow_note`: a note on stdout if a block (kernel compilation) takes
+  longer than a second; nothing if it is quick.
+* :class:`Progress`: a tqdm bar with rate and ETA when stderr is a terminal
+  (shown only for runs that last more than a couple of seconds), plain lines
+  otherwise: at most about ten, no more often than every five seconds.
+* :func:`stop_on_signals`: SIGINT and SIGTERM set a flag that the run loop reads
+  at its next check, instead of raising wherever the signal lands; a second
+  signal acts at once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import signal
+import sys
+import threading
+import time
+
+log = logging.getLogger("warp_acoustics")
+
+
+def say(enabled: bool, message: str, level: int = logging.INFO) -> None:
+    """Log ``message``; also print it if ``enabled``: warnings to stderr, the rest to stdout."""
+    log.log(level, message)
+    if enabled:
+        print(message, file=sys.stderr if level >= logging.WARNING else sys.stdout, flush=True)
+
+
+def format_seconds(s: float) -> str:
+    """A duration for people: 0.06 s, 14 s, 3.2 min, 1.5 h."""
+    if s < 1.0:
+        return f"{s:.2g} s"
+    if s < 120.0:
+        return f"{s:.0f} s"
+    if s < 7200.0:
+        return f"{s / 60:.1f} min"
+    return f"{s / 3600:.1f} h"
+
+
+@contextlib.contextmanager
+def slow_note(enabled: bool, message: str, after_s: float = 1.0):
+    """Print ``message`` to stdout if the block is still running after ``after_s`` seconds."""
+    if not enabled:
+        yield
+        return
+    timer = threading.Timer(after_s, lambda: print(message, flush=True))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+
+
+class Progress:
+    """Progress of ``total`` steps from ``initial``; ``update(done)`` at each check, ``close()`` at the end."""
+
+    def __init__(self, enabled: bool, total: int, initial: int = 0, dt: float = 0.0, min_interval_s: float = 5.0):
+        self.enabled, self.total, self.dt = enabled, total, dt
+        self.t0 = time.perf_counter()
+        self.start, self.last_done, self.last_t = initial, initial, self.t0
+        self.min_interval_s = min_interval_s
+        self.bar = None
+        if enabled and _is_terminal(sys.stderr):
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="step", file=sys.stderr, delay=2.0,
+                            dynamic_ncols=True, leave=False, smoothing=0.1)
+
+    def update(self, done: int) -> None:
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.update(done - self.bar.n)
+            return
+        now = time.perf_counter()
+        if (now - self.last_t >= self.min_interval_s and done - self.last_done >= self.total / 10
+                and done < self.total):
+            rate = (done - self.start) / max(now - self.t0, 1e-12)
+            print(f"  step {done}/{self.total} ({100.0 * done / self.total:.0f}%), t = {done * self.dt:.4g} s, "
+                  f"{rate:.3g} steps/s, eta {format_seconds((self.total - done) / rate)}",
+                  file=sys.stderr, flush=True)
+            self.last_done, self.last_t = done, now
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+class StopRequest:
+    """Set by :func:`stop_on_signals`: ``reason`` is the signal's name once one arrived."""
+
+    def __init__(self):
+        self.reason = None
+
+
+@contextlib.contextmanager
+def stop_on_signals(request: StopRequest, signals=(signal.SIGINT, signal.SIGTERM)):
+    """While inside, SIGINT/SIGTERM set ``request.reason`` (the loop stops at its next check).
+
+    The first signal puts the previous handler back, so a second one acts at
+    once (KeyboardInterrupt for SIGINT). Outside the main thread signals cannot
+    be caught: the block then runs unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield request
+        return
+    old = {}
+
+    def handler(signum, frame):
+        request.reason = signal.Signals(signum).name
+        signal.signal(signum, old[signum])
+
+    for s in signals:
+        prev = signal.getsignal(s)
+        old[s] = prev if prev is not None else signal.SIG_DFL
+        signal.signal(s, handler)
+    try:
+        yield request
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
