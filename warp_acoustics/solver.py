@@ -24,12 +24,21 @@ could have supplied (the sources' intensity is at most A^2/(rho0 c0) each).
 
 Steps between checks are captured once into a graph (``wp.ScopedCapture``, CPU
 and CUDA), which removes the per-launch overhead on small problems.
+
+A run says what it does only when asked (``progress``; see progress.py): a start
+line with N, neighbours, dt, steps, device and an estimate of the stepping time,
+a note while kernels compile, then a progress bar. At every check it also
+honours a stop request (SIGINT/SIGTERM: :class:`SimulationInterrupted` with the
+state reached) and, every ``checkpoint_every`` steps, hands
+:meth:`Simulation.checkpoint_state` to a callback. A run resumed from that state
+(``resume=``) replays exactly the steps and graph chunks the uninterrupted run
+would have, so its result is bit-identical on the same device and precision.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
-import sys
 import time
 import typing
 from dataclasses import asdict, dataclass
@@ -40,8 +49,9 @@ import warp as wp
 
 from . import accuracy
 from . import equations as eq
+from . import progress as report
 from . import validation
-from .errors import ConfigError, SimulationDiverged
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .kernels import get_kernel
 from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, points_from_x
 from .particles import Particles
@@ -49,6 +59,8 @@ from .sources import zone_table
 from .stability import max_stable_cfl
 
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
+COMPILE_NOTE = "  loading Warp kernels (compiled on first use and cached: slow only the first time) ..."
+STATE_ARRAYS = ("drho", "inv_rho", "pr", "u", "du_dt", "clock")
 UPDATES = ("once", "every_step")
 DEFAULT_CFL = 1.0
 
@@ -71,7 +83,12 @@ class SolverConfig:
         check_interval: steps between energy/finiteness checks (0: about 50 per run).
         energy_growth_limit: allowed energy over the supplied energy bound.
         allow_unstable: run even above the predicted CFL limit.
-        progress: print progress to stderr on runs that last more than ~2 s.
+        progress: say on stderr what the run does: a start line, a note while kernels
+            compile, a progress bar (off: silent; the ``warp_acoustics`` logger still
+            gets the start line).
+        allow_under_resolved: run scenes with fewer points per wavelength than the
+            method carries (warned about and marked in metrics.json).
+        allow_long_run: run scenes past the time their exact solution holds (likewise).
         correction: ``none`` or ``kgc`` (kernel gradient correction, see accuracy.py).
         formulation: ``paper`` (eqs. (4), (5) with ρ = ρ0 + δρ) or ``linear`` (with ρ0).
         diffusion: δ-SPH density diffusion coefficient delta (0: none, the paper's scheme).
@@ -91,6 +108,8 @@ class SolverConfig:
     energy_growth_limit: float = 4.0
     allow_unstable: bool = False
     progress: bool = False
+    allow_under_resolved: bool = False
+    allow_long_run: bool = False
     correction: str = "none"
     formulation: str = "paper"
     diffusion: float = 0.0
@@ -109,7 +128,7 @@ class SolverConfig:
             # leapfrog's energy oscillates about the conserved value: a limit <= 1 fails sound runs
             raise ConfigError("energy_growth_limit", f"must be a finite number > 1, got {self.energy_growth_limit!r}")
         validation.integer("check_interval", self.check_interval, 0)
-        for flag in ("graph", "allow_unstable", "progress"):
+        for flag in ("graph", "allow_unstable", "progress", "allow_under_resolved", "allow_long_run"):
             validation.boolean(flag, getattr(self, flag))
         if kernel.support * self.h_ratio <= 1.0:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
@@ -125,6 +144,19 @@ class SolverConfig:
         else:
             limit = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, self.diffusion,
                                             self.diffusion_form)
+        if self.cfl > limit and not self.allow_unstable and self.diffusion > 0.0:
+            plain = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, 0.0, self.diffusion_form)
+            if self.cfl <= plain:  # the diffusion, not the time step, is what is too large
+                lo, hi = 0.0, self.diffusion
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    ok = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, mid,
+                                                 self.diffusion_form) >= self.cfl
+                    lo, hi = (mid, hi) if ok else (lo, mid)
+                raise ConfigError("diffusion", f"{self.diffusion:g} ({self.diffusion_form}) lowers the leapfrog "
+                                  f"stability limit to cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below "
+                                  f"this run's cfl {self.cfl:g}; allowed at cfl {self.cfl:g}: "
+                                  f"0 <= diffusion <= {lo:.4g}")
         if self.cfl > limit and not self.allow_unstable:
             options = "" if accuracy.is_plain(self) else (f" with correction {self.correction} and diffusion "
                                                           f"{self.diffusion:g} ({self.diffusion_form})")
@@ -143,6 +175,9 @@ def resolve_device(name: str):
     """The Warp device called ``name``; ConfigError naming ``device`` if absent."""
     if not isinstance(name, str):
         raise ConfigError("device", f"must be a device name such as cpu or cuda:0, got {name!r}")
+    if name.startswith("cuda") and not wp.is_cuda_available():
+        # asking Warp for a CUDA device here makes its native library print raw driver errors
+        raise ConfigError("device", f"{name!r} is not available here: no CUDA driver or GPU found; available: cpu")
     try:
         return wp.get_device(name)
     except Exception:
@@ -218,6 +253,10 @@ class Simulation:
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
+        with report.slow_note(getattr(config, "progress", False) is True, COMPILE_NOTE):
+            self._build(particles, medium, config)
+
+    def _build(self, particles: Particles, medium: Medium, config: SolverConfig):
         validation.instance("particles", particles, Particles)
         validation.instance("medium", medium, Medium)
         validation.instance("config", config, SolverConfig)
@@ -343,8 +382,9 @@ class Simulation:
             raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)})")
         span = float(p.x[-1] - p.x[0])
         if span < self.radius:
-            raise ConfigError("dx", f"the domain ({span:.4g} m) is shorter than the kernel support "
-                              f"{self.radius:.4g} m; refine dx or enlarge the domain")
+            raise ConfigError("dx", f"{self.config.dx:g} m leaves {p.n} particles spanning {span:.4g} m "
+                              f"(x = {p.x[0]:.4g} to {p.x[-1]:.4g} m), less than the kernel support "
+                              f"{self.radius:.4g} m (= {self.kernel.support:g} h); refine dx or enlarge the domain")
         for i, z in enumerate(p.zones):
             inside = p.x[p.zone_of == i]
             if inside.size == 0:
@@ -517,13 +557,102 @@ class Simulation:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
+    def _schedule(self, t_end: float) -> tuple:
+        """(dt, n_steps, interval, chunk_steps): the steps and the check/graph chunking of a run to t_end."""
+        dt, n_steps = self.time_step(t_end)
+        interval = self.config.check_interval or max(2, n_steps // 50)
+        interval += interval % 2  # even: the δρ buffers are back in place after a chunk
+        chunk_steps = min(interval, n_steps)
+        chunk_steps -= chunk_steps % 2
+        return dt, n_steps, interval, chunk_steps
+
+    def checkpoint_state(self) -> dict:
+        """The loop's state at the last check, as plain NumPy arrays (see :meth:`run`'s ``resume``).
+
+        δρ, 1/ρ and p/ρ² of the current buffer, u at the half step, du/dt (for the
+        velocity synchronisation), the device step clock, which buffer is current,
+        and the schedule (step, n_steps, dt, check interval, graph chunk) and the
+        guard's reference energy e0 that the rest of the run depends on.
+        """
+        info = self._run_info
+        cur = self._cur
+        arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
+                  "du_dt": self._du_dt, "clock": self._clock}
+        out = {k: a.numpy().copy() for k, a in arrays.items()}
+        out.update(cur=np.int64(cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
+                   dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
+                   chunk_steps=np.int64(info["chunk_steps"]), e0=np.float64(info["e0"]),
+                   n_particles=np.int64(self.particles.n))
+        return out
+
+    def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
+        """``state`` checked against this run: ConfigError naming ``resume`` and what differs."""
+        if not isinstance(state, dict):
+            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got {type(state).__name__}")
+        missing = [k for k in STATE_ARRAYS + ("cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
+                   if k not in state]
+        if missing:
+            raise ConfigError("resume", f"the state lacks {', '.join(missing)}")
+        n = self.particles.n
+        want = {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk_steps}
+        for key, value in want.items():
+            got = np.asarray(state[key]).item()
+            if got != value:
+                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
+                                  "(not the same run)")
+        dtype = np.dtype(np.float64 if self.scalar == wp.float64 else np.float32)
+        for key in STATE_ARRAYS:
+            a = np.asarray(state[key])
+            shape, dt_ = ((2,), np.dtype(np.int32)) if key == "clock" else ((n,), dtype)
+            if a.shape != shape or a.dtype != dt_:
+                raise ConfigError("resume", f"{key} has shape {a.shape} and type {a.dtype}, this run needs "
+                                  f"{shape} of {dt_} (not the same run or precision)")
+        step, cur = int(np.asarray(state["step"])), int(np.asarray(state["cur"]))
+        if not (0 < step < n_steps) or cur not in (0, 1) or int(state["clock"][0]) != step:
+            raise ConfigError("resume", f"inconsistent state: step {step} of {n_steps}, buffer {cur}, "
+                              f"clock {state['clock'].tolist()}")
+        if not math.isfinite(float(state["e0"])):
+            raise ConfigError("resume", "the guard's reference energy e0 is not finite")
+        return state
+
+    def _load_state(self, state) -> tuple:
+        """Put a :meth:`checkpoint_state` back on the device; return (step, e0)."""
+        cur = int(np.asarray(state["cur"]))
+        self._cur = cur
+        dev = self.device
+        targets = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
+                   "du_dt": self._du_dt, "clock": self._clock}
+        for key, target in targets.items():
+            target.assign(wp.array(np.ascontiguousarray(state[key]), dtype=target.dtype, device=dev))
+        return int(np.asarray(state["step"])), float(np.asarray(state["e0"]))
+
+    def _start_line(self, n_steps, dt, done, per_step_s) -> str:
+        counts = self.neighbour_counts
+        free = self.particles.free
+        nb = (f"{float(np.median(counts[free])):g}" if counts is not None and free.any() else
+              f"about {2.0 * self.radius / self.config.dx:.0f}")
+        where = f", resuming at step {done}" if done else ""
+        return (f"  N = {self.particles.n} particles, {nb} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps"
+                f"{where}, {self.device} {self.config.precision}; about "
+                f"{report.format_seconds(per_step_s * (n_steps - done))} of stepping (from a warm-up)")
+
     def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
-            initial: Optional[tuple] = None) -> Snapshot:
+            initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
+            on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.
 
         ``initial`` = (δρ0 in kg/m^3, u0 in m/s), arrays of shape (N,), starts
         the free particles from that state instead of rest (driven particles
         still follow their zone's wave), e.g. a standing wave in a closed tube.
+
+        ``resume``: a :meth:`checkpoint_state` of the same run (same particles,
+        configuration, ``t_end`` and ``initial``): stepping continues from it.
+        ``checkpoint_every`` > 0 calls ``on_checkpoint(checkpoint_state())`` at
+        the first check at least that many steps after the last one (checks fall
+        every ``check_interval`` steps). With ``handle_signals`` (in the main
+        thread) SIGINT/SIGTERM stop the run at the next check with
+        :class:`SimulationInterrupted`, which carries that state (``partial``,
+        ``state``); a second signal acts at once.
 
         Raises :class:`SimulationDiverged` with the last state that passed the
         guard when the run blows up. Sets ``wall_time_s`` (stepping and the
@@ -533,66 +662,95 @@ class Simulation:
         t_end = validation.positive("t_end", t_end)
         if on_check is not None and not callable(on_check):
             raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
+        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
+        if on_checkpoint is not None and not callable(on_checkpoint):
+            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
         initial = self._initial_state(initial)
-        dt, n_steps = self.time_step(t_end)
+        dt, n_steps, interval, chunk_steps = self._schedule(t_end)
         self.dt, self.n_steps = dt, n_steps
-        interval = self.config.check_interval or max(2, n_steps // 50)
-        interval += interval % 2  # even: the δρ buffers are back in place after a chunk
+        if resume is not None:
+            resume = self._check_resume(resume, dt, n_steps, interval, chunk_steps)
+        talk = self.config.progress
 
         t0 = time.perf_counter()
-        self._start(dt, initial)
-        graph = None
-        chunk_steps = min(interval, n_steps)
-        chunk_steps -= chunk_steps % 2
-        if self.config.graph and chunk_steps >= 2:
-            with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
-                for _ in range(chunk_steps):
-                    self._step(dt)
-            graph = cap.graph
-            # The first replay of a new graph is slow (on an H100, runs of one replay
-            # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
-            # had run): replay it once now, untimed, then start over.
-            wp.capture_launch(graph)
+        with report.slow_note(talk, COMPILE_NOTE):
             self._start(dt, initial)
-        else:
-            self._step(dt)  # compiles everything the loop uses
-            self._start(dt, initial)
-        wp.synchronize_device(self.device)
+            graph = None
+            if self.config.graph and chunk_steps >= 2:
+                with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
+                    for _ in range(chunk_steps):
+                        self._step(dt)
+                graph = cap.graph
+                # The first replay of a new graph is slow (on an H100, runs of one replay
+                # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
+                # had run): replay it once now, untimed, then start over. Its time
+                # gives the start line's estimate (an upper bound).
+                t_warm = time.perf_counter()
+                wp.capture_launch(graph)
+                wp.synchronize_device(self.device)
+                per_step = (time.perf_counter() - t_warm) / chunk_steps
+                self._start(dt, initial)
+            else:
+                self._step(dt)  # compiles everything the loop uses
+                wp.synchronize_device(self.device)
+                t_warm = time.perf_counter()
+                self._step(dt)
+                wp.synchronize_device(self.device)
+                per_step = time.perf_counter() - t_warm
+                self._start(dt, initial)
+            wp.synchronize_device(self.device)
         self.compile_time_s = time.perf_counter() - t0
 
-        e0, bad = self.energy(dt)
         power = self.source_power_bound()
+        if resume is not None:
+            done, e0 = self._load_state(resume)
+        else:
+            done, (e0, _) = 0, self.energy(dt)
+        self._run_info = {"done": done, "n_steps": n_steps, "dt": dt, "interval": interval,
+                          "chunk_steps": chunk_steps, "e0": e0}
         self._keep_good()
-        done = 0
+        report.say(talk, self._start_line(n_steps, dt, done, per_step))
+        last_checkpoint = done
+        stop = report.StopRequest()
+        bar = report.Progress(talk, n_steps, done, dt)
+        signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
         t_wall = time.perf_counter()
-        last_print = t_wall
-        while done < n_steps:
-            todo = min(chunk_steps if graph is not None else interval, n_steps - done)
-            if graph is not None and todo == chunk_steps:
-                wp.capture_launch(graph)
-            else:
-                for _ in range(todo):
-                    self._step(dt)
-            done += todo
-            energy, bad = self.energy(dt)
-            bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
-            if bad or not math.isfinite(energy) or energy > bound:
-                self.wall_time_s = time.perf_counter() - t_wall
-                what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
-                        f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x the "
-                        f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the sources "
-                        f"could supply")
-                raise SimulationDiverged(done, done * dt, what, partial=self._good_snapshot(dt))
-            if done < n_steps:
-                self._keep_good()
-            if on_check is not None:
-                on_check(done, n_steps)
-            now = time.perf_counter()
-            if self.config.progress and now - last_print > 2.0:
-                rate = done / (now - t_wall)
-                print(f"  step {done}/{n_steps} ({100.0 * done / n_steps:.0f}%), t = {done * dt:.4g} s, "
-                      f"eta {(n_steps - done) / rate:.1f} s", file=sys.stderr, flush=True)
-                last_print = now
+        try:
+            with signals:
+                while done < n_steps:
+                    todo = min(chunk_steps if graph is not None else interval, n_steps - done)
+                    if graph is not None and todo == chunk_steps:
+                        wp.capture_launch(graph)
+                    else:
+                        for _ in range(todo):
+                            self._step(dt)
+                    done += todo
+                    self._run_info["done"] = done
+                    energy, bad = self.energy(dt)
+                    bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
+                    if bad or not math.isfinite(energy) or energy > bound:
+                        self.wall_time_s = time.perf_counter() - t_wall
+                        what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
+                                f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x "
+                                f"the {bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and "
+                                f"the sources could supply")
+                        raise SimulationDiverged(done, done * dt, what, partial=self._good_snapshot(dt))
+                    if done < n_steps:
+                        self._keep_good()
+                    if on_check is not None:
+                        on_check(done, n_steps)
+                    bar.update(done)
+                    if done < n_steps and stop.reason is not None:
+                        self.wall_time_s = time.perf_counter() - t_wall
+                        state = self.checkpoint_state()
+                        raise SimulationInterrupted(done, done * dt, stop.reason, partial=self.snapshot(dt),
+                                                    state=state)
+                    if (checkpoint_every and on_checkpoint is not None and done < n_steps
+                            and done - last_checkpoint >= checkpoint_every):
+                        on_checkpoint(self.checkpoint_state())
+                        last_checkpoint = done
+        finally:
+            bar.close()
         wp.synchronize_device(self.device)
         self.wall_time_s = time.perf_counter() - t_wall
         return self.snapshot(dt)
