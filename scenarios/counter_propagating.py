@@ -39,13 +39,6 @@ def check(values: dict, spell=lambda name: name) -> None:
                           "there is no wave, and no p_ref to measure errors against; make at least one > 0")
     for name in ("omega", "c0", "rho0", "t_end", "length", "zone_width"):
         validation.positive(spell(name), values[name])
-    # Each zone prescribes only its own wave, so once a wave reaches the other
-    # end it is reflected there and the superposition is no longer exact.
-    t_max = values["length"] / values["c0"]
-    if values["t_end"] > t_max * (1 + 1e-12):
-        raise ConfigError(spell("t_end"), f"must be <= {spell('length')} / c0 = {t_max:.6g} s (got {values['t_end']}): "
-                          "later, each wave reaches the other's source zone, which reflects it, and the "
-                          "superposed incoming waves are no longer the exact solution")
 
 
 def overlap_zone(length: float, c0: float, t: float):
@@ -87,6 +80,10 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
         p_ref=amplitude + amplitude_right,
         regions={"overlap": overlap} if overlap else {},
         params=params,
+        # Each zone prescribes only its own wave, so once a wave reaches the other
+        # end it is reflected there and the superposition is no longer exact.
+        t_valid=length / c0,
+        t_valid_reason="when each wave reaches the other's source zone (length / c0), which reflects it",
     )
     # detail windows as in Fig. 4: a peak and a valley of the exact interference pattern
     lo, hi = overlap if overlap else (0.0, length)
@@ -125,7 +122,7 @@ def add_arguments(parser):
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
     g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"],
-                   help="end time, s, at most length/c0 (default %(default)s)")
+                   help="end time, s, at most length/c0 unless --allow-long-run (default %(default)s)")
     g.add_argument("--length", type=float, default=DEFAULTS["length"],
                    help="length L of the physical domain 0 <= x <= L, m (default %(default)s)")
     g.add_argument("--zone-width", type=float, default=DEFAULTS["zone_width"],
@@ -134,10 +131,10 @@ def add_arguments(parser):
 
 def build(args) -> Scene:
     values = {name: getattr(args, name) for name in DEFAULTS}
-    check(values, spell=lambda name: name.replace("_", "-"))
+    check(values)
     sc = scene(**values)
     if "overlap" not in sc.regions and not args.quiet:
-        print(f"note: the waves meet at t = {sc.params['t_meet']:.4g} s, after t-end = {args.t_end:g} s: "
+        print(f"note: the waves meet at t = {sc.params['t_meet']:.4g} s, after --t-end (t_end) = {args.t_end:g} s: "
               "no interference zone, so no overlap errors are reported")
     return sc
 

@@ -47,6 +47,9 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
         params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length),
         details=[("detail of a peak", (crest - half, crest + half)),
                  ("start of the sound (wave front)", (front - half, front + half))],
+        t_valid=length / c0,
+        t_valid_reason="when the front reaches the far end of the particles (length / c0), whose open end "
+                       "reflects it",
     )
 
 
@@ -90,12 +93,12 @@ def build(args) -> Scene:
     validation.positive("omega", args.omega)
     validation.positive("c0", args.c0)
     validation.positive("rho0", args.rho0)
-    validation.positive("t-end", args.t_end)
+    validation.positive("t_end", args.t_end)
     validation.positive("length", args.length)
     if not (math.isfinite(args.x_min) and args.x_min < 0):
         from warp_acoustics import ConfigError
 
-        raise ConfigError("x-min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
+        raise ConfigError("x_min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
     return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length)
 
 

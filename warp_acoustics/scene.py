@@ -2,23 +2,37 @@
 
 Scene modules (``scenarios/*.py``) declare a :class:`Scene` and call
 :func:`run_scene`; they never touch the solver's internals.
+
+Before building anything, :func:`run_scene` refuses a run with fewer than
+:data:`MIN_POINTS_PER_WAVELENGTH` particle spacings per wavelength, or a t_end
+past ``Scene.t_valid`` (where the exact solution stops holding), unless
+``allow_under_resolved`` / ``allow_long_run`` force it: the run then goes on,
+with a warning in metrics.json (``warnings``, ``forced``).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Sequence, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import analytic, io, validation
-from .errors import ConfigError, SimulationDiverged
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from .progress import say
 from .metrics import relative_errors, wave_metrics
 from .particles import lattice
 from .solver import Medium, Simulation, Snapshot, SolverConfig
 from .sources import SourceZone
+
+# Below 20 spacings per wavelength no configuration measured by
+# benchmarks/resolution_limit.py (docs/data/resolution_limit.json: the default
+# method, the paper's, the accurate and fast presets) keeps the rms error within
+# 10 % of the amplitude over 4 wavelengths of travel.
+MIN_POINTS_PER_WAVELENGTH = 20.0
 
 
 @dataclass
@@ -37,6 +51,8 @@ class Scene:
             as ``rms_error_rel_<name>`` and ``max_error_rel_<name>``.
         params: the scene's own parameters, recorded in metrics.json.
         details: (title, (lo, hi)) windows drawn as detail panels of the figure.
+        t_valid: latest time at which the exact solution holds, s (None: always),
+            with ``t_valid_reason`` saying what happens then.
     """
 
     name: str
@@ -50,6 +66,8 @@ class Scene:
     regions: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     params: Dict[str, float] = field(default_factory=dict)
     details: Sequence[Tuple[str, Tuple[float, float]]] = ()
+    t_valid: Optional[float] = None
+    t_valid_reason: str = ""
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
@@ -84,7 +102,7 @@ class Result:
         driven: True where a source zone prescribes the state, shape (N,).
         t: time of the fields, s.
         metrics: numbers written to metrics.json.
-        status: ``"ok"`` or ``"diverged"``.
+        status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
     """
 
     scene: Scene
@@ -108,7 +126,8 @@ class Result:
         if figures:
             from .plotting import comparison_figure
 
-            comparison_figure(self, out / f"{self.scene.name}.png")
+            with io.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
+                comparison_figure(self, f)
         return out
 
 
@@ -143,18 +162,62 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
     return out
 
 
-def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0) -> Result:
+def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
+    """Spacings per wavelength of the scene's shortest sounding wave (None without one)."""
+    omegas = [z.omega for z in scene.zones if z.amplitude > 0]
+    if not omegas:
+        return None
+    return 2.0 * math.pi * scene.medium.c0 / (max(omegas) * dx)
+
+
+def check_limits(scene: Scene, config: SolverConfig) -> list:
+    """Refuse (ConfigError) a run below the resolution or past ``t_valid``; forced ones: their warnings."""
+    warnings = []
+    ppw = points_per_wavelength(scene, config.dx)
+    if ppw is not None and ppw < MIN_POINTS_PER_WAVELENGTH:
+        omega = max(z.omega for z in scene.zones if z.amplitude > 0)
+        lam = ppw * config.dx
+        text = (f"{ppw:.3g} points per wavelength (wavelength 2 pi c0 / omega = {lam:.4g} m at omega = {omega:g} "
+                f"rad/s, dx = {config.dx:g} m), fewer than the {MIN_POINTS_PER_WAVELENGTH:g} the method needs "
+                f"(benchmarks/resolution_limit.py)")
+        if not config.allow_under_resolved:
+            raise ConfigError("dx", f"{text}; use dx <= {lam / MIN_POINTS_PER_WAVELENGTH:.4g} m or a lower omega, "
+                              "or force it with --allow-under-resolved (allow_under_resolved)")
+        warnings.append(("under_resolved", text))
+    if scene.t_valid is not None and scene.t_end > scene.t_valid * (1 + 1e-12):
+        text = (f"t_end = {scene.t_end:g} s is past t = {scene.t_valid:.6g} s, {scene.t_valid_reason}; "
+                "later the exact solution no longer holds")
+        if not config.allow_long_run:
+            raise ConfigError("t_end", f"{text}; use t_end <= {scene.t_valid:.6g} s, or force it with "
+                              "--allow-long-run (allow_long_run)")
+        warnings.append(("long_run", text + ": errors are measured against it all the same"))
+    return warnings
+
+
+def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
+              checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
-    :class:`Result` (``status = "diverged"``) of the last state that passed.
+    :class:`Result` (``status = "diverged"``) of the last state that passed; on
+    SIGINT/SIGTERM :class:`SimulationInterrupted` with a Result of status
+    ``"interrupted"`` (and the solver ``state`` to resume from). ``resume``,
+    ``checkpoint_every``, ``on_checkpoint``, ``handle_signals``: see
+    :meth:`Simulation.run`. Refuses runs outside :func:`check_limits`.
     """
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig).validate()
+    warnings = check_limits(scene, config)
+    for _, text in warnings:
+        say(config.progress, f"warning: {text} (forced)", level=30)
     particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
     sim = Simulation(particles, scene.medium, config)
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if warnings:
+        base.update(forced=[k for k, _ in warnings], warnings=[t for _, t in warnings])
+    if resume is not None:
+        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
     def result(snap: Snapshot, status: str) -> Result:
         p_exact = scene.exact_pressure(snap.x, snap.t)
@@ -163,7 +226,12 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
                       ~particles.free, snap.t, metrics, status)
 
     try:
-        snap = sim.run(scene.t_end)
+        snap = sim.run(scene.t_end, resume=resume, checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
+                       handle_signals=handle_signals)
+    except SimulationInterrupted as e:
+        partial = result(e.partial, "interrupted")
+        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
+        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:

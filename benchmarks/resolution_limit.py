@@ -1,0 +1,89 @@
+"""How many particles per wavelength the method needs: the threshold behind the resolution check.
+
+One-way scene at a fixed spacing dx with the frequency set so that a wavelength
+spans ``ppw`` particle spacings (omega = 2 pi c0 / (ppw dx)); the wave enters
+through a source zone one wavelength (at least 8 dx) wide and travels ``--wavelengths`` wavelengths
+(t_end = that many periods, the domain just long enough). Everything in 1D
+scales with ppw, CFL and the travelled distance alone, so dx does not matter.
+For each method (the default configuration and the presets) it records the
+errors, and the threshold: the smallest ppw from which on the rms error stays
+at or below ``--tolerance`` of pA. ``warp_acoustics.scene.MIN_POINTS_PER_WAVELENGTH``
+is the default method's threshold from this study.
+
+    python -m benchmarks.resolution_limit --out docs/data
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+from scenarios import one_way
+from warp_acoustics import io
+from warp_acoustics.errors import SimulationDiverged
+
+PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)
+METHODS = {"default": None, "paper": "paper", "accurate": "accurate", "fast": "fast"}
+
+
+def run_point(method, ppw, dx, wavelengths, c0=340.0) -> dict:
+    lam = ppw * dx
+    omega = 2.0 * math.pi * c0 / lam
+    t_end = wavelengths * lam / c0
+    try:
+        m = one_way.run(dx=dx, preset=METHODS[method], omega=omega, t_end=t_end, length=wavelengths * lam,
+                        x_min=-max(lam, 8 * dx), allow_under_resolved=True).metrics
+        status = m["status"]
+    except SimulationDiverged as e:
+        m, status = (e.partial.metrics if e.partial is not None else {}), "diverged"
+    keys = ("rms_error_rel", "max_error_rel", "rms_error_rel_smooth", "phase_error_rad", "amplitude_error_rel",
+            "n_particles", "n_steps")
+    return dict(method=method, points_per_wavelength=ppw, omega=omega, t_end=t_end, status=status,
+                **{k: m.get(k) for k in keys})
+
+
+def threshold(rows, tolerance) -> float:
+    """Smallest ppw from which on every point is ok and has rms_error_rel <= tolerance (nan if none)."""
+    good = None
+    for r in sorted(rows, key=lambda r: -r["points_per_wavelength"]):
+        ok = r["status"] == "ok" and r["rms_error_rel"] is not None and r["rms_error_rel"] <= tolerance
+        if not ok:
+            break
+        good = r["points_per_wavelength"]
+    return good if good is not None else float("nan")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/resolution_limit")
+    ap.add_argument("--dx", type=float, default=0.05)
+    ap.add_argument("--wavelengths", type=float, default=4.0, help="distance the wave travels, in wavelengths")
+    ap.add_argument("--tolerance", type=float, default=0.1, help="largest acceptable rms error / pA")
+    ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
+    args = ap.parse_args(argv)
+    out = io.prepare_output_dir(args.out)
+    t0 = time.perf_counter()
+    rows = []
+    print(f"{'method':>9} {'ppw':>6} {'rms/pA':>10} {'smooth/pA':>10} {'phase rad':>10} {'status':>8}")
+    for method in args.methods:
+        for ppw in PPW:
+            r = run_point(method, ppw, args.dx, args.wavelengths)
+            rows.append(r)
+            f = (lambda v: f"{v:10.3e}" if isinstance(v, float) else f"{str(v):>10}")
+            print(f"{method:>9} {ppw:6g} {f(r['rms_error_rel'])} {f(r['rms_error_rel_smooth'])} "
+                  f"{f(r['phase_error_rad'])} {r['status']:>8}", flush=True)
+    limits = {m: threshold([r for r in rows if r["method"] == m], args.tolerance) for m in args.methods}
+    for m, v in limits.items():
+        print(f"threshold ({m}): rms error <= {args.tolerance:g} pA from {v:g} points per wavelength on")
+    io.write_json(out / "resolution_limit.json", {
+        "command": "python -m benchmarks.resolution_limit " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "dx": args.dx, "wavelengths": args.wavelengths, "tolerance": args.tolerance, "thresholds": limits,
+        "rows": rows, "versions": io.versions(), "wall_s": time.perf_counter() - t0})
+    print(f"wrote {out / 'resolution_limit.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
