@@ -17,10 +17,12 @@ def comparison_figure(result, path) -> None:
     x, p, pe = result.x, result.p, result.p_exact
     for n, (ax, (title, (lo, hi))) in enumerate(zip(axes[0], panels)):
         sel = (x >= lo) & (x <= hi)
-        ax.plot(x[sel], pe[sel], "k-", lw=1.2, label="theory")
-        every = max(1, int(sel.sum() // 400)) if n == 0 else max(1, int(sel.sum() // 60))
-        ax.plot(x[sel][::every], p[sel][::every], "o", ms=2.5 if n else 1.5, mfc="none", color="tab:red",
-                label="SPH")
+        every = max(1, int(sel.sum() // 120)) if n == 0 else max(1, int(sel.sum() // 60))
+        # SPH as open markers underneath, the theory drawn over them: in panel (a)
+        # hundreds of dots would otherwise hide the line they agree with
+        ax.plot(x[sel][::every], p[sel][::every], "o", ms=3.0 if n else 2.5, mfc="none", mew=0.6,
+                color="tab:red", alpha=0.8, label="SPH", zorder=2)
+        ax.plot(x[sel], pe[sel], "-", color="k", lw=1.0, label="theory", zorder=3)
         if n == 0:
             for z in scene.zones:
                 ax.axvspan(z.x_min, z.x_max, color="0.9", zorder=0)
@@ -36,5 +38,5 @@ def comparison_figure(result, path) -> None:
                  f"h/dx = {result.config.h_ratio:g}, {result.config.kernel}; "
                  f"rms error {m['rms_error_rel']:.2e}, max {m['max_error_rel']:.2e} (of p_ref)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, format="png")
     plt.close(fig)
