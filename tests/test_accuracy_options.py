@@ -183,7 +183,10 @@ def test_searching_paths_refuse_the_options(kwargs):
     (dict(diffusion=-0.1), "diffusion"),
     (dict(diffusion=float("nan")), "diffusion"),
     (dict(diffusion=0.1, diffusion_form="fourth"), "diffusion_form"),
-    (dict(diffusion=1.0, cfl=1.0), "cfl"),  # the limit with delta = 1 is about 0.37
+    # the limit with delta = 1 is about 0.37: cfl 1 is stable without diffusion, so diffusion is named
+    (dict(diffusion=1.0, cfl=1.0), "diffusion"),
+    (dict(diffusion=1e9), "diffusion"),
+    (dict(diffusion=0.1, cfl=1.95), "cfl"),  # above the limit 1.93 even without diffusion
 ])
 def test_bad_options_name_the_parameter(kwargs, name):
     with pytest.raises(ConfigError) as e:

@@ -116,7 +116,6 @@ def test_no_overlap_before_the_waves_meet():
     (dict(c0=0.0), "c0"),
     (dict(rho0=float("nan")), "rho0"),
     (dict(t_end=0.0), "t_end"),
-    (dict(t_end=0.5), "t_end"),  # > L / c0: the waves would reflect at the far zones
     (dict(zone_width=0.0), "zone_width"),
 ])
 def test_bad_scene_parameters_name_the_parameter(kwargs, name):
@@ -232,16 +231,16 @@ def test_cli_figure(tmp_path):
 
 
 @pytest.mark.parametrize("args, name", [
-    (["--amplitude", "-1"], "amplitude"),
-    (["--amplitude-right", "nan"], "amplitude-right"),
-    (["--amplitude", "0", "--amplitude-right", "0"], "amplitude"),
-    (["--length", "0"], "length"),
-    (["--length", "inf"], "length"),
-    (["--omega", "0"], "omega"),
-    (["--t-end", "-0.3"], "t-end"),
-    (["--t-end", "1"], "t-end"),
-    (["--zone-width", "-10"], "zone-width"),
-    (["--c0", "nan"], "c0"),
+    (["--amplitude", "-1"], "--amplitude"),
+    (["--amplitude-right", "nan"], "--amplitude-right (amplitude_right)"),
+    (["--amplitude", "0", "--amplitude-right", "0"], "--amplitude"),
+    (["--length", "0"], "--length"),
+    (["--length", "inf"], "--length"),
+    (["--omega", "0"], "--omega"),
+    (["--t-end", "-0.3"], "--t-end (t_end)"),
+    (["--t-end", "1"], "--t-end (t_end)"),
+    (["--zone-width", "-10"], "--zone-width (zone_width)"),
+    (["--c0", "nan"], "--c0"),
 ])
 def test_cli_bad_input_is_one_line_naming_the_parameter(tmp_path, capsys, args, name):
     assert _main(["--out", str(tmp_path), "--dx", "0.25", "--no-figures"] + args) == 2

@@ -26,7 +26,7 @@ def test_bad_input_is_refused_naming_the_parameter(case):
         assert "Traceback" not in message
         assert len(message.splitlines()) == 1, message
         assert param in message, message
-        if not param.startswith("--"):  # ours, not argparse's
+        if not message.startswith("python -m"):  # ours, not argparse's
             assert message.startswith(f"error: {param}:"), message
     else:
         assert kind == "ConfigError", message

@@ -85,7 +85,7 @@ def test_unknown_preset_names_the_parameter(tmp_path, capsys):
     assert cli.main(one_way.NAME, "test", one_way.add_arguments, one_way.build,
                     ["--preset", "best", "--out", str(tmp_path), "--no-figures"]) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("Warp")]
-    assert len(err) == 1 and err[0].startswith("error: preset:"), err
+    assert len(err) == 1 and err[0].startswith("error: --preset:"), err
 
 
 @pytest.mark.parametrize("scene_module", SCENES)

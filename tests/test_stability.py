@@ -96,7 +96,8 @@ def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog
 @pytest.mark.parametrize("guard", [4.0, 1e300])
 def test_unstable_run_raises_naming_step_time_and_what_grew(guard):
     cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
-    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4)
+    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4,
+                       allow_long_run=True)
     with pytest.raises(SimulationDiverged) as info:
         run_scene(one_way.scene(t_end=0.5), cfg)
     e = info.value
@@ -147,7 +148,7 @@ def test_cli_user_error_exits_2_with_one_line():
     proc = subprocess.run([sys.executable, "-m", "scenarios.one_way", "--dx", "nan"], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["error: dx: must be a finite number > 0, got nan"]
+    assert proc.stderr.strip().splitlines() == ["error: --dx: must be a finite number > 0, got nan"]
 
 
 # --- failure modes ---------------------------------------------------------------

@@ -3,7 +3,12 @@
 Each scene module supplies ``add_arguments(parser)`` for its own physical
 parameters and ``build(args) -> Scene``; :func:`main` adds the method flags,
 runs, writes the files and prints a summary. User errors end in one line on
-stderr and exit status 2; a diverged run writes what it had and exits 3.
+stderr and exit status 2 (the parameter spelt as its flag, with its Python name
+where that differs: ``--t-end (t_end): ...``), and nothing is written; a diverged
+run writes what it had and exits 3; SIGINT/SIGTERM stop the run at the next
+check, write that state and a checkpoint, and exit 4. ``--checkpoint-every
+STEPS`` writes checkpoints as it goes, and ``--resume DIR`` alone continues the
+run recorded in DIR, into DIR, bit-identically to a run never stopped.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import sys
 from typing import Callable, Optional, Sequence
 
 from . import accuracy, presets
-from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
 from .solver import DEFAULT_CFL, PRECISIONS, UPDATES, SolverConfig
@@ -31,8 +36,14 @@ class _Parser(argparse.ArgumentParser):
 
 def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     """Parser with the method and execution flags every scene shares."""
-    p = _Parser(prog=prog, description=description)
+    p = _Parser(prog=prog, description=description, epilog=EXIT_CODES)
     p.add_argument("--out", default=None, help="output directory (default: results/<scene>)")
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
+                        "recorded there (no other flag but --quiet)")
+    p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
+                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
+                        "the last (default 0: none; an interrupted run writes one anyway)")
     m = p.add_argument_group("method (explicit flags override --preset)")
     m.add_argument("--preset", default=None,
                    help=f"named configuration: {', '.join(presets.PRESETS)} (see warp_acoustics/presets.py)")
@@ -55,12 +66,16 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     m.add_argument("--diffusion-form", default=None,
                    help=f"{', '.join(accuracy.DIFFUSION_FORMS)} (default {SolverConfig.diffusion_form})")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
+    m.add_argument("--allow-under-resolved", action="store_true",
+                   help="run even with fewer points per wavelength than the method carries (marked in metrics.json)")
+    m.add_argument("--allow-long-run", action="store_true",
+                   help="run even past the time the scene's exact solution holds (marked in metrics.json)")
     e = p.add_argument_group("execution")
     e.add_argument("--device", default=None, help="Warp device: cpu or cuda[:n] (default cpu)")
     e.add_argument("--precision", default=None, help=f"{', '.join(PRECISIONS)} (default float64)")
     e.add_argument("--no-graph", action="store_true", help="launch kernels one by one instead of a graph")
     e.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
-    e.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    e.add_argument("--quiet", action="store_true", help="print nothing but errors (no start line, no progress)")
     return p
 
 
@@ -68,66 +83,132 @@ def config_from_args(args) -> SolverConfig:
     """SolverConfig from parsed flags on top of ``--preset`` (validated)."""
     given = {name: getattr(args, name, None) for name in _METHOD_FLAGS}
     return presets.solver_config(getattr(args, "preset", None), graph=not args.no_graph,
-                                 allow_unstable=args.allow_unstable, progress=not args.quiet, **given).validate()
+                                 allow_unstable=args.allow_unstable, progress=not args.quiet,
+                                 allow_under_resolved=args.allow_under_resolved, allow_long_run=args.allow_long_run,
+                                 **given).validate()
 
 
-def _init_warp_quietly() -> None:
-    """wp.init() with the native library's stderr caught, dropping its "no CUDA driver" notice.
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 4
+EXIT_CODES = """exit status: 0 ok; 2 bad input (one line naming the parameter; nothing written); 3 diverged
+(result.npz and metrics.json of the last state that passed the energy guard, status "diverged");
+4 interrupted by Ctrl-C (SIGINT) or SIGTERM (the state at the next check, status "interrupted", and
+a checkpoint: continue with --resume OUT)"""
 
-    A CPU run needs no driver, and ``--device cuda`` on such a machine fails with
-    its own one-line error; everything else Warp prints at start-up is passed on.
-    """
-    import os
-    import tempfile
 
-    import warp as wp
+def _speller(parser) -> Callable[[str], str]:
+    """name -> how messages spell it: the flag, with the Python name where it differs (--t-end (t_end))."""
+    flags = {}
+    for action in parser._actions:
+        longs = [o for o in action.option_strings if o.startswith("--")]
+        if longs and action.dest != "help":
+            flags[action.dest] = longs[0]
 
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):
-        wp.init()
-        return
-    with tempfile.TemporaryFile() as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            wp.init()
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-        tmp.seek(0)
-        text = tmp.read().decode(errors="replace")
-    for line in text.splitlines():
-        if line.strip() and "Could not find or load the NVIDIA CUDA driver" not in line:
-            print(line, file=sys.stderr)
+    def spell(name: str) -> str:
+        flag = flags.get(name)
+        if flag is None:
+            return name
+        return flag if flag[2:] == name else f"{flag} ({name})"
+
+    return spell
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _resume_args(parser, args, name: str):
+    """(the parsed flags recorded in ``args.resume``'s checkpoint, the solver state to resume from)."""
+    from . import io
+
+    folder = args.resume
+    defaults = {a.dest: a.default for a in parser._actions if a.dest != "help"}
+    spell = _speller(parser)
+    given = [spell(d) for d in defaults if d not in ("resume", "quiet") and getattr(args, d) != defaults[d]]
+    if given:
+        raise ConfigError("resume", f"continues with the configuration recorded in {folder}/{io.CHECKPOINT_JSON} and "
+                          f"takes no other flag but --quiet; got {', '.join(given)}")
+    meta, state = io.read_checkpoint(folder)
+    scene = meta.get("scene")
+    if scene != name:
+        raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
+                          f"python -m scenarios.{scene} --resume {folder}")
+    saved = meta.get("args")
+    unknown = [k for k in saved if k not in defaults] if isinstance(saved, dict) else ["(not a dict)"]
+    if unknown:
+        raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON}: flags {', '.join(map(str, unknown))} are unknown "
+                          "to this version")
+    ns = argparse.Namespace(**defaults)
+    vars(ns).update(saved)
+    ns.resume, ns.out, ns.quiet = None, str(folder), args.quiet
+    return ns, state
 
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
          argv: Optional[Sequence[str]] = None) -> int:
-    """Run a scene from the command line; returns the exit status."""
-    import warp as wp
+    """Run a scene from the command line; returns the exit status (see EXIT_CODES)."""
+    import signal
+    import threading
+    import time
+    from pathlib import Path
 
-    from .scene import run_scene
+    from . import io
+    from .scene import check_limits, run_scene
 
-    wp.config.log_level = 30  # warnings and errors only: keep stdout for our summary
-    _init_warp_quietly()
     parser = make_parser(f"python -m scenarios.{name}", description)
     add_arguments(parser)
     args = parser.parse_args(argv)
-    say = (lambda *a: None) if args.quiet else print
+    spell = _speller(parser)
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _raise_interrupt)  # as Ctrl-C until the loop takes over
+    out = None
     try:
+        return _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path)
+    except KeyboardInterrupt:
+        print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+
+
+def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
+    say = (lambda *a: None) if args.quiet else print
+    state = None
+    try:
+        if args.resume is not None:
+            args, state = _resume_args(parser, args, name)
+        out = Path(args.out or f"results/{name}")
+        io.check_output_dir(out)
+        if not (isinstance(args.checkpoint_every, int) and args.checkpoint_every >= 0):
+            raise ConfigError("checkpoint_every", f"must be an integer >= 0 (steps), got {args.checkpoint_every!r}")
         scene = build(args).validate()
         config = config_from_args(args)
-        from .io import prepare_output_dir
-
-        out = prepare_output_dir(args.out or f"results/{name}")
+        check_limits(scene, config)  # refuse before saying anything
         options = "" if accuracy.is_plain(config) else (
             f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
             + (f" ({config.diffusion_form})" if config.diffusion else ""))
         say(f"{name}: " + (f"preset {args.preset}, " if args.preset else "")
             + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
-            f"{config.neighbours}/{config.update}, {config.precision} on {config.device}{options}")
-        result = run_scene(scene, config)
+            f"{config.neighbours}/{config.update}, {config.precision} on {config.device}{options}"
+            + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
+        saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
+
+        def write_checkpoint(st):
+            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
+                                          "config": config.as_dict(),
+                                          "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+
+        result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
+                           on_checkpoint=write_checkpoint if args.checkpoint_every else None)
+        result.save(out, figures=not args.no_figures)
+    except SimulationInterrupted as e:
+        e.partial.save(out, figures=not args.no_figures)
+        write_checkpoint(e.state)
+        print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
+              f"python -m scenarios.{name} --resume {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:
             e.partial.save(out, figures=not args.no_figures)
@@ -135,18 +216,19 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
                   file=sys.stderr)
         else:
             print(f"error: {e}", file=sys.stderr)
-        return 3
+        return EXIT_DIVERGED
     except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        print(f"error: {spell(e.parameter)}: {e.message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except WarpAcousticsError as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except MemoryError:
-        print(f"error: dx: {args.dx} m needs more memory than this machine has; use a larger dx",
+        print(f"error: --dx: {args.dx} m needs more memory than this machine has; use a larger dx",
               file=sys.stderr)
-        return 2
-    result.save(out, figures=not args.no_figures)
+        return EXIT_BAD_INPUT
+    if args.checkpoint_every or state is not None:
+        io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
         f"neighbours/particle = {m['neighbours_per_particle']}")
@@ -157,5 +239,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
             say(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = {m['max_error_rel_' + region]:.3e} p_ref")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
+    for w in m.get("warnings", []):
+        say(f"  warning (forced): {w}")
     say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
-    return 0
+    return EXIT_OK
