@@ -709,14 +709,15 @@ class Simulation:
         self._run_info = {"done": done, "n_steps": n_steps, "dt": dt, "interval": interval,
                           "chunk_steps": chunk_steps, "e0": e0}
         self._keep_good()
-        report.say(talk, self._start_line(n_steps, dt, done, per_step))
         last_checkpoint = done
         stop = report.StopRequest()
-        bar = report.Progress(talk, n_steps, done, dt)
         signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
-        t_wall = time.perf_counter()
+        bar = None
         try:
             with signals:
+                report.say(talk, self._start_line(n_steps, dt, done, per_step))
+                bar = report.Progress(talk, n_steps, done, dt)
+                t_wall = time.perf_counter()
                 while done < n_steps:
                     todo = min(chunk_steps if graph is not None else interval, n_steps - done)
                     if graph is not None and todo == chunk_steps:
@@ -750,7 +751,8 @@ class Simulation:
                         on_checkpoint(self.checkpoint_state())
                         last_checkpoint = done
         finally:
-            bar.close()
+            if bar is not None:
+                bar.close()
         wp.synchronize_device(self.device)
         self.wall_time_s = time.perf_counter() - t_wall
         return self.snapshot(dt)

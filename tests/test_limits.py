@@ -1,0 +1,60 @@
+"""The resolution and duration checks: refused runs name the limit; forced ones run and are marked.
+
+The resolution limit is tied to measurement: just below it even the best
+measured configuration (the accurate preset) misses 10 % of pA over 4
+wavelengths, just above it that configuration meets it. The duration limit is
+where the exact solution stops holding: past it the wave reflects at the open
+far end and the run no longer matches the incoming wave.
+"""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not installed
+
+from benchmarks.resolution_limit import run_point  # noqa: E402
+from scenarios import counter_propagating, one_way  # noqa: E402
+from warp_acoustics import ConfigError, scene as scene_mod  # noqa: E402
+
+LIMIT = scene_mod.MIN_POINTS_PER_WAVELENGTH
+
+
+def test_the_resolution_limit_is_where_the_best_method_stops_carrying_the_wave():
+    below = run_point("accurate", 0.8 * LIMIT, 0.05, 4.0)
+    above = run_point("accurate", 1.2 * LIMIT, 0.05, 4.0)
+    assert below["rms_error_rel"] > 0.1, below   # the refusal is justified
+    assert above["rms_error_rel"] <= 0.1, above  # and not stricter than the best method needs
+
+
+def test_under_resolved_run_is_refused_naming_dx_and_the_limit_and_forced_is_marked():
+    with pytest.raises(ConfigError) as e:
+        one_way.run(dx=0.05, omega=1e6)
+    assert e.value.parameter == "dx" and f"{LIMIT:g}" in str(e.value) and "0.0427 points per wavelength" in str(e.value)
+    r = one_way.run(dx=0.05, omega=1e6, t_end=0.01, allow_under_resolved=True)
+    assert r.metrics["forced"] == ["under_resolved"] and "points per wavelength" in r.metrics["warnings"][0]
+    assert "forced" not in one_way.run(dx=0.5, t_end=0.05).metrics
+
+
+def test_past_the_front_reaching_the_end_the_exact_solution_stops_holding():
+    length, c0 = 80.0, 340.0
+    t_valid = length / c0
+    ok = one_way.run(dx=0.1, t_end=0.98 * t_valid)
+    assert "forced" not in ok.metrics and ok.metrics["rms_error_rel"] < 1e-2
+    with pytest.raises(ConfigError) as e:
+        one_way.run(dx=0.1, t_end=1.3 * t_valid)
+    assert e.value.parameter == "t_end" and f"{t_valid:.6g}" in str(e.value)
+    # forced: it runs, is marked, and the reflected wave makes it disagree with the incoming one
+    late = one_way.run(dx=0.1, t_end=1.3 * t_valid, allow_long_run=True)
+    assert late.metrics["forced"] == ["long_run"]
+    assert late.metrics["rms_error_rel"] > 10 * ok.metrics["rms_error_rel"]
+
+
+def test_counter_propagating_past_length_over_c0_is_refused_unless_forced():
+    t_valid = 150.0 / 340.0
+    with pytest.raises(ConfigError) as e:
+        counter_propagating.run(dx=0.5, t_end=1.02 * t_valid)
+    assert e.value.parameter == "t_end" and f"{t_valid:.6g}" in str(e.value)
+    r = counter_propagating.run(dx=0.5, t_end=1.02 * t_valid, allow_long_run=True)
+    assert r.metrics["forced"] == ["long_run"] and r.status == "ok"
