@@ -22,18 +22,25 @@ nearby quadratic form) below the CFL limit, and it grows without bound above it.
     from scenarios import closed_tube
     run = closed_tube.run(kernel="cubic", h_ratio=2.0, cfl=1.9, n_steps=4000)
     run.diverged, run.energy[-1] / run.e0
+
+From the command line (the shared flags of cli.py; open ends, a standing wave
+of ``--mode`` half-wavelengths, compared with the exact
+p = A sin(m pi (x - lo) / L) cos(omega t) after ``--periods`` periods):
+
+    python -m scenarios.closed_tube --out results/closed_tube
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import List, Optional
 
 import numpy as np
 
-from warp_acoustics import (ConfigError, Medium, Particles, Simulation, SimulationDiverged, Snapshot, SolverConfig,
-                            SourceZone, get_kernel, lattice, validation)
+from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SimulationDiverged, Snapshot,
+                            SolverConfig, SourceZone, cli, get_kernel, lattice, validation)
 
 ENDS = ("open", "held")
 INITIAL = ("pulse", "standing")
@@ -149,3 +156,61 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     out.e0 = float(np.sum(parts.volume[free] * (0.5 * rho0 * u0[free] ** 2
                                                 + (c0**2 * drho0[free]) ** 2 / (2 * rho0 * c0**2))))
     return out
+
+
+# -- the command line: the standing wave as a Scene ---------------------------
+
+NAME = "closed_tube"
+DEFAULTS = dict(length=10.0, mode=4, amplitude=1.0, periods=10.0, c0=340.0, rho0=1.0)
+
+
+def scene(dx: float, length=10.0, mode=4, amplitude=1.0, periods=10.0, c0=340.0, rho0=1.0) -> Scene:
+    """Open tube of ``length`` m (particles at j dx, ends half a spacing beyond the end ones) with a standing wave."""
+    dx = validation.positive("dx", dx)
+    for name, value in (("length", length), ("amplitude", amplitude), ("periods", periods), ("c0", c0),
+                        ("rho0", rho0)):
+        validation.positive(name, value)
+    mode = validation.positive_int("mode", mode)
+    n = int(round(length / dx))
+    if n < 4 or abs(n * dx - length) > 1e-9 * length:
+        raise ConfigError("length", f"must be a whole number (>= 4) of spacings dx = {dx:g} m, got {length:g} m")
+    lo, hi = -0.5 * dx, length - 0.5 * dx
+    omega = mode * math.pi * c0 / length
+    k = omega / c0
+
+    def exact(x, t):
+        x = np.asarray(x, dtype=np.float64)
+        return (amplitude * np.sin(k * (x - lo)) * math.cos(omega * t),
+                -amplitude / (rho0 * c0) * np.cos(k * (x - lo)) * math.sin(omega * t))
+
+    def initial(x):
+        p, _ = exact(x, 0.0)
+        return p / c0**2, np.zeros_like(p)
+
+    period = 2.0 * math.pi / omega
+    return Scene(name=NAME, medium=Medium(c0, rho0), x_min=0.0, x_max=(n - 1) * dx, physical=(0.0, (n - 1) * dx),
+                 zones=[], t_end=periods * period, p_ref=amplitude,
+                 params=dict(length=length, mode=mode, amplitude=amplitude, periods=periods, c0=c0, rho0=rho0,
+                             omega=omega, period=period),
+                 initial=initial, exact=exact, wavelength=2.0 * length / mode)
+
+
+def add_arguments(parser):
+    g = parser.add_argument_group("scene")
+    g.add_argument("--length", type=float, default=DEFAULTS["length"],
+                   help="tube length L, a whole number of spacings, m (default %(default)s)")
+    g.add_argument("--mode", type=int, default=DEFAULTS["mode"], help="half-wavelengths in the tube (default %(default)s)")
+    g.add_argument("--amplitude", type=float, default=DEFAULTS["amplitude"], help="A, Pa (default %(default)s)")
+    g.add_argument("--periods", type=float, default=DEFAULTS["periods"],
+                   help="run time in periods of the standing wave (default %(default)s)")
+    g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
+    g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
+
+
+def build(args) -> Scene:
+    dx = cli.config_from_args(args).dx
+    return scene(dx, args.length, args.mode, args.amplitude, args.periods, args.c0, args.rho0)
+
+
+if __name__ == "__main__":
+    sys.exit(cli.main(NAME, "A closed lossless tube with a standing wave", add_arguments, build))

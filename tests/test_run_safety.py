@@ -243,3 +243,17 @@ def test_plain_progress_lines_are_few(capsys):
     bar.close()
     lines = capsys.readouterr().err.splitlines()
     assert 5 <= len(lines) <= 10 and all("eta" in line for line in lines)
+
+
+def test_closed_tube_command_line_matches_the_standing_wave(tmp_path, capsys):
+    """p = A sin(m pi (x - lo)/L) cos(omega t), omega = m pi c0 / L: after 10 periods the run still matches it."""
+    from scenarios import closed_tube
+
+    args = ["--dx", "0.05", "--no-figures", "--quiet", "--out", str(tmp_path)]
+    assert cli.main(closed_tube.NAME, "tube", closed_tube.add_arguments, closed_tube.build, args) == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["status"] == "ok" and m["scene_params"]["omega"] == pytest.approx(4 * np.pi * 340.0 / 10.0)
+    assert m["rms_error_rel"] < 2e-2
+    r = _arrays(tmp_path / "result.npz")
+    assert np.abs(r["p_exact"]).max() > 0.9  # near a maximum of cos(omega t) after whole periods
+    capsys.readouterr()

@@ -16,7 +16,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Optional, Sequence, Tuple
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -53,6 +53,10 @@ class Scene:
         details: (title, (lo, hi)) windows drawn as detail panels of the figure.
         t_valid: latest time at which the exact solution holds, s (None: always),
             with ``t_valid_reason`` saying what happens then.
+        initial: x -> (δρ0, u0) of the free particles at t = 0 (None: at rest).
+        exact: (x, t) -> (p, u), the exact solution, for scenes whose waves do
+            not come from the zones (None: the zones' superposed waves).
+        wavelength: shortest wavelength of such a scene, m, for the resolution check.
     """
 
     name: str
@@ -68,6 +72,9 @@ class Scene:
     details: Sequence[Tuple[str, Tuple[float, float]]] = ()
     t_valid: Optional[float] = None
     t_valid_reason: str = ""
+    initial: Optional[Callable] = None
+    exact: Optional[Callable] = None
+    wavelength: Optional[float] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
@@ -82,10 +89,14 @@ class Scene:
 
     def exact_pressure(self, x, t: float) -> np.ndarray:
         """The analytic p(x, t), Pa."""
+        if self.exact is not None:
+            return np.asarray(self.exact(x, t)[0], dtype=np.float64)
         return analytic.zones_pressure(x, t, self.zones, self.medium.c0)
 
     def exact_velocity(self, x, t: float) -> np.ndarray:
         """The analytic u(x, t), m/s."""
+        if self.exact is not None:
+            return np.asarray(self.exact(x, t)[1], dtype=np.float64)
         return analytic.zones_velocity(x, t, self.zones, self.medium.c0, self.medium.rho0)
 
 
@@ -140,7 +151,9 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         r = relative_errors(snap.p, p_exact, (x >= a) & (x <= b), scene.p_ref)
         out[f"rms_error_rel_{name}"] = r["rms_error_rel"]
         out[f"max_error_rel_{name}"] = r["max_error_rel"]
-    out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical, scene.p_ref))
+    if any(z.amplitude > 0 for z in scene.zones):  # the incoming waves' fronts and fits
+        out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical,
+                                scene.p_ref))
     counts = sim.neighbour_counts
     wall = getattr(sim, "wall_time_s", float("nan"))
     out.update({
@@ -166,7 +179,7 @@ def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
     """Spacings per wavelength of the scene's shortest sounding wave (None without one)."""
     omegas = [z.omega for z in scene.zones if z.amplitude > 0]
     if not omegas:
-        return None
+        return scene.wavelength / dx if scene.wavelength else None
     return 2.0 * math.pi * scene.medium.c0 / (max(omegas) * dx)
 
 
@@ -175,10 +188,10 @@ def check_limits(scene: Scene, config: SolverConfig) -> list:
     warnings = []
     ppw = points_per_wavelength(scene, config.dx)
     if ppw is not None and ppw < MIN_POINTS_PER_WAVELENGTH:
-        omega = max(z.omega for z in scene.zones if z.amplitude > 0)
         lam = ppw * config.dx
-        text = (f"{ppw:.3g} points per wavelength (wavelength 2 pi c0 / omega = {lam:.4g} m at omega = {omega:g} "
-                f"rad/s, dx = {config.dx:g} m), fewer than the {MIN_POINTS_PER_WAVELENGTH:g} the method needs "
+        omegas = [z.omega for z in scene.zones if z.amplitude > 0]
+        which = f"2 pi c0 / omega = {lam:.4g} m at omega = {max(omegas):g} rad/s" if omegas else f"{lam:.4g} m"
+        text = (f"{ppw:.3g} points per wavelength (wavelength {which}, dx = {config.dx:g} m), fewer than the {MIN_POINTS_PER_WAVELENGTH:g} the method needs "
                 f"(benchmarks/resolution_limit.py)")
         if not config.allow_under_resolved:
             raise ConfigError("dx", f"{text}; use dx <= {lam / MIN_POINTS_PER_WAVELENGTH:.4g} m or a lower omega, "
@@ -226,7 +239,11 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
                       ~particles.free, snap.t, metrics, status)
 
     try:
-        snap = sim.run(scene.t_end, resume=resume, checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
+        initial = None
+        if scene.initial is not None:
+            drho0, u0 = scene.initial(particles.x)
+            initial = (np.where(particles.free, drho0, 0.0), np.where(particles.free, u0, 0.0))
+        snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
                        handle_signals=handle_signals)
     except SimulationInterrupted as e:
         partial = result(e.partial, "interrupted")
