@@ -112,6 +112,15 @@ def _speller(parser) -> Callable[[str], str]:
     return spell
 
 
+def _python() -> str:
+    """The interpreter running this, as a user would type it again (relative if below the current folder)."""
+    import os
+
+    exe = sys.executable or "python"
+    rel = os.path.relpath(exe)
+    return rel if not rel.startswith("..") else exe
+
+
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -131,7 +140,7 @@ def _resume_args(parser, args, name: str):
     scene = meta.get("scene")
     if scene != name:
         raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
-                          f"python -m scenarios.{scene} --resume {folder}")
+                          f"{_python()} -m scenarios.{scene} --resume {folder}")
     saved = meta.get("args")
     unknown = [k for k in saved if k not in defaults] if isinstance(saved, dict) else ["(not a dict)"]
     if unknown:
@@ -207,7 +216,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         e.partial.save(out, figures=not args.no_figures)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
-              f"python -m scenarios.{name} --resume {out}", file=sys.stderr)
+              f"{_python()} -m scenarios.{name} --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:
