@@ -6,7 +6,6 @@ alone and compares result.npz with an uninterrupted run's, bit for bit.
 """
 
 import json
-import os
 import shutil
 import signal
 import subprocess
