@@ -29,6 +29,14 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.log_level = 30
+    from warp_acoustics.errors import ConfigError
+    from warp_acoustics.solver import resolve_device
+
+    try:
+        resolve_device(args.device)
+    except ConfigError as e:  # a GPU benchmark on a machine without one: one line, not a traceback
+        print(f"error: --{e}", file=sys.stderr)
+        return 2
     out = io.prepare_output_dir(args.out)
     rows = []
     print(f"{'scene':>20} {'precision':>9} {'max|dp|/p_ref':>14} {'rms dp/p_ref':>13} {'cpu rms err':>12} "

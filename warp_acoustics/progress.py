@@ -45,15 +45,24 @@ def format_seconds(s: float) -> str:
 
 @contextlib.contextmanager
 def slow_note(enabled: bool, message: str, after_s: float = 1.0):
-    """Print ``message`` to stdout if the block is still running after ``after_s`` seconds."""
+    """Print ``message`` to stdout if the block is still running after ``after_s`` seconds.
+
+    Yields a list that holds True once the message was shown.
+    """
+    shown = []
     if not enabled:
-        yield
+        yield shown
         return
-    timer = threading.Timer(after_s, lambda: print(message, flush=True))
+
+    def note():
+        shown.append(True)
+        print(message, flush=True)
+
+    timer = threading.Timer(after_s, note)
     timer.daemon = True
     timer.start()
     try:
-        yield
+        yield shown
     finally:
         timer.cancel()
 

@@ -253,8 +253,9 @@ class Simulation:
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig):
-        with report.slow_note(getattr(config, "progress", False) is True, COMPILE_NOTE):
+        with report.slow_note(getattr(config, "progress", False) is True, COMPILE_NOTE) as shown:
             self._build(particles, medium, config)
+        self._compile_noted = bool(shown)  # say it once per simulation
 
     def _build(self, particles: Particles, medium: Medium, config: SolverConfig):
         validation.instance("particles", particles, Particles)
@@ -673,7 +674,7 @@ class Simulation:
         talk = self.config.progress
 
         t0 = time.perf_counter()
-        with report.slow_note(talk, COMPILE_NOTE):
+        with report.slow_note(talk and not self._compile_noted, COMPILE_NOTE) as shown:
             self._start(dt, initial)
             graph = None
             if self.config.graph and chunk_steps >= 2:
@@ -700,6 +701,7 @@ class Simulation:
                 self._start(dt, initial)
             wp.synchronize_device(self.device)
         self.compile_time_s = time.perf_counter() - t0
+        self._compile_noted = self._compile_noted or bool(shown)
 
         power = self.source_power_bound()
         if resume is not None:
