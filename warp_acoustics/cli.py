@@ -17,7 +17,7 @@ import argparse
 import sys
 from typing import Callable, Optional, Sequence
 
-from . import accuracy, presets
+from . import accuracy, presets, validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
@@ -44,6 +44,9 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
                    help="write a checkpoint into the output folder at the first check at least STEPS steps after "
                         "the last (default 0: none; an interrupted run writes one anyway)")
+    p.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
+                   help="also write one at the first check MIN minutes of wall-clock time after the last "
+                        "(default 0: none)")
     m = p.add_argument_group("method (explicit flags override --preset)")
     m.add_argument("--preset", default=None,
                    help=f"named configuration: {', '.join(presets.PRESETS)} (see warp_acoustics/presets.py)")
@@ -191,6 +194,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         io.check_output_dir(out)
         if not (isinstance(args.checkpoint_every, int) and args.checkpoint_every >= 0):
             raise ConfigError("checkpoint_every", f"must be an integer >= 0 (steps), got {args.checkpoint_every!r}")
+        validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         scene = build(args).validate()
         config = config_from_args(args)
         check_limits(scene, config)  # refuse before saying anything
@@ -209,8 +213,10 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
                                           "config": config.as_dict(),
                                           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
+        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
         result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
-                           on_checkpoint=write_checkpoint if args.checkpoint_every else None)
+                           checkpoint_seconds=60.0 * args.checkpoint_minutes,
+                           on_checkpoint=write_checkpoint if periodic else None)
         result.save(out, figures=not args.no_figures)
     except SimulationInterrupted as e:
         e.partial.save(out, figures=not args.no_figures)
@@ -236,7 +242,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         print(f"error: --dx: {args.dx} m needs more memory than this machine has; use a larger dx",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.checkpoint_every or state is not None:
+    if periodic or state is not None:
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "

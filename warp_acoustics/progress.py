@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import signal
 import sys
 import threading
@@ -79,8 +80,13 @@ class Progress:
         if enabled and _is_terminal(sys.stderr):
             from tqdm import tqdm
 
+            try:
+                sized = os.get_terminal_size(sys.stderr.fileno()).columns > 0
+            except (OSError, ValueError, AttributeError):
+                sized = False
+            # a terminal that reports no width would get an empty bar: give it 80 columns
             self.bar = tqdm(total=total, initial=initial, unit="step", file=sys.stderr, delay=2.0,
-                            dynamic_ncols=True, leave=False, smoothing=0.1)
+                            dynamic_ncols=sized, ncols=None if sized else 80, leave=False, smoothing=0.1)
 
     def update(self, done: int) -> None:
         if not self.enabled:

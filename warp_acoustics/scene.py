@@ -208,14 +208,15 @@ def check_limits(scene: Scene, config: SolverConfig) -> list:
 
 
 def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
-              checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True) -> Result:
+              checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
+              checkpoint_seconds: float = 0.0) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`Result` (``status = "diverged"``) of the last state that passed; on
     SIGINT/SIGTERM :class:`SimulationInterrupted` with a Result of status
     ``"interrupted"`` (and the solver ``state`` to resume from). ``resume``,
-    ``checkpoint_every``, ``on_checkpoint``, ``handle_signals``: see
+    ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``, ``handle_signals``: see
     :meth:`Simulation.run`. Refuses runs outside :func:`check_limits`.
     """
     validation.instance("scene", scene, Scene).validate()
@@ -244,7 +245,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
             drho0, u0 = scene.initial(particles.x)
             initial = (np.where(particles.free, drho0, 0.0), np.where(particles.free, u0, 0.0))
         snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
-                       handle_signals=handle_signals)
+                       handle_signals=handle_signals, checkpoint_seconds=checkpoint_seconds)
     except SimulationInterrupted as e:
         partial = result(e.partial, "interrupted")
         partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)

@@ -639,7 +639,8 @@ class Simulation:
 
     def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
             initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
-            on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True) -> Snapshot:
+            on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
+            checkpoint_seconds: float = 0.0) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.
 
         ``initial`` = (δρ0 in kg/m^3, u0 in m/s), arrays of shape (N,), starts
@@ -650,7 +651,8 @@ class Simulation:
         configuration, ``t_end`` and ``initial``): stepping continues from it.
         ``checkpoint_every`` > 0 calls ``on_checkpoint(checkpoint_state())`` at
         the first check at least that many steps after the last one (checks fall
-        every ``check_interval`` steps). With ``handle_signals`` (in the main
+        every ``check_interval`` steps); ``checkpoint_seconds`` > 0 also at the
+        first check that much wall-clock time after the last. With ``handle_signals`` (in the main
         thread) SIGINT/SIGTERM stop the run at the next check with
         :class:`SimulationInterrupted`, which carries that state (``partial``,
         ``state``); a second signal acts at once.
@@ -664,6 +666,7 @@ class Simulation:
         if on_check is not None and not callable(on_check):
             raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
         checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
+        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
         if on_checkpoint is not None and not callable(on_checkpoint):
             raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
         initial = self._initial_state(initial)
@@ -720,6 +723,7 @@ class Simulation:
                 report.say(talk, self._start_line(n_steps, dt, done, per_step))
                 bar = report.Progress(talk, n_steps, done, dt)
                 t_wall = time.perf_counter()
+                last_checkpoint_t = t_wall
                 while done < n_steps:
                     todo = min(chunk_steps if graph is not None else interval, n_steps - done)
                     if graph is not None and todo == chunk_steps:
@@ -748,10 +752,11 @@ class Simulation:
                         state = self.checkpoint_state()
                         raise SimulationInterrupted(done, done * dt, stop.reason, partial=self.snapshot(dt),
                                                     state=state)
-                    if (checkpoint_every and on_checkpoint is not None and done < n_steps
-                            and done - last_checkpoint >= checkpoint_every):
+                    if on_checkpoint is not None and done < n_steps and (
+                            (checkpoint_every and done - last_checkpoint >= checkpoint_every)
+                            or (checkpoint_seconds and time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)):
                         on_checkpoint(self.checkpoint_state())
-                        last_checkpoint = done
+                        last_checkpoint, last_checkpoint_t = done, time.perf_counter()
         finally:
             if bar is not None:
                 bar.close()
