@@ -59,7 +59,7 @@ from .sources import zone_table
 from .stability import max_stable_cfl
 
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
-COMPILE_NOTE = "  loading Warp kernels (compiled on first use and cached: slow only the first time) ..."
+COMPILE_NOTE = "  setting up: neighbour search and Warp kernels (compiled on first use, then cached) ..."
 STATE_ARRAYS = ("drho", "inv_rho", "pr", "u", "du_dt", "clock")
 UPDATES = ("once", "every_step")
 DEFAULT_CFL = 1.0
