@@ -31,42 +31,127 @@ def cubic_dw(q):
     return np.where(q < 1, -3 * q + 2.25 * q**2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
 
 
-def cubic_m1(h_ratio):
-    """Lattice gradient moment -2 dx sum_m (m dx) W'(m dx) of the cubic spline (dx = 1)."""
+def cubic_moment(h_ratio, power=1):
+    """Lattice moment -2 dx sum_m (m dx)^power W'(m dx) of the cubic spline (dx = 1)."""
     m = np.arange(1, 8)
-    return float(-2 * np.sum(m * (2 / 3) / h_ratio**2 * cubic_dw(m / h_ratio)))
+    return float(-2 * np.sum(m**power * (2 / 3) / h_ratio**2 * cubic_dw(m / h_ratio)))
+
+
+def cubic_m1(h_ratio):
+    """Lattice gradient moment M1 = -2 dx sum_m (m dx) W'(m dx) of the cubic spline (dx = 1)."""
+    return cubic_moment(h_ratio, 1)
 
 
 # -- kernel gradient correction ----------------------------------------------
 
 
-def test_corrected_band_differentiates_a_linear_field_exactly():
-    """sum_j (w_ij / rho0)(f_j - f_i) with the corrected band weights is f' for f = a + b x, ends included."""
+def _dense(sim, band_array):
+    """A band of the solver (weight k of row i at j = first_i + k) as a dense N x N matrix, float64."""
+    b = sim.band
+    w = band_array.numpy().astype(np.float64)
+    w = w.T if b.column_major else w
+    n = w.shape[0]
+    out = np.zeros((n, n))
+    np.add.at(out, (np.repeat(np.arange(n), b.width), (b.first()[:, None] + np.arange(b.width)).ravel()), w.ravel())
+    return out
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_corrected_band_differentiates_a_linear_field_exactly(jitter, device):
+    """sum_j (w_ij / rho0)(f_j - f_i) with the corrected band weights is f' for f = a + b x, ends included.
+
+    On the 20 % jittered set the volumes differ from particle to particle, so only
+    the moment built with the neighbours' volumes V_j makes the derivative exact.
+    """
     zone = left_zone(-2.0, 0.0, PA, OMEGA)
-    parts = lattice(-2.0, 6.0, 0.2, [zone])
+    parts = lattice(-2.0, 6.0, 0.2, [zone], jitter=jitter, seed=4)
     f = 3.0 + 2.5 * parts.x
     for correction, exact_everywhere in (("none", False), ("kgc", True)):
-        sim = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=0.2, h_ratio=1.3, correction=correction))
-        w = sim.band.m_dwdx.numpy().astype(float)
-        w = w.T if sim.band.column_major else w
-        first = sim.band.first()
-        j = first[:, None] + np.arange(sim.band.width)[None, :]
-        grad = np.sum(w / RHO0 * (f[j] - f[:, None]), axis=1)
+        cfg = SolverConfig(dx=0.2, h_ratio=1.3, correction=correction, device=device)
+        sim = Simulation(parts, Medium(C0, RHO0), cfg)
+        a = _dense(sim, sim.band.m_dwdx) / RHO0
+        grad = a @ f - a.sum(axis=1) * f
         interior = slice(3, parts.n - 3)
         if exact_everywhere:
             np.testing.assert_allclose(grad, 2.5, rtol=1e-12)
-        else:  # the uncorrected operator is M1 times the derivative on the lattice
+        elif jitter == 0.0:  # the uncorrected operator is M1 times the derivative on the lattice
             np.testing.assert_allclose(grad[interior], 2.5 * cubic_m1(1.3), rtol=1e-12)
             assert abs(grad[0] - 2.5) > 0.1  # one-sided at the ends
+        else:  # and off the lattice it is not exact anywhere in particular
+            assert np.abs(grad[interior] - 2.5).max() > 0.05
 
 
-def test_kgc_removes_the_phase_speed_error_of_h_1_3():
+SBP_OPTIONS = {
+    "paper": dict(),
+    "linear": dict(formulation="linear"),
+    "kgc": dict(correction="kgc"),
+    "antuono": dict(diffusion=0.1),
+    "molteni": dict(diffusion=0.1, diffusion_form="molteni"),
+    "all": dict(correction="kgc", formulation="linear", diffusion=0.1),
+}
+
+
+@pytest.mark.parametrize("name", list(SBP_OPTIONS))
+def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, device):
+    """The discrete divergence is minus the adjoint of the discrete gradient, on any particle set.
+
+    With A_ij = w_ij / rho0 = L_i V_j dW_ij/dx_i the band's weights (L_i = 1 without
+    the correction), eq. (4)'s divergence is (D u)_i = sum_j A_ij (u_j - u_i) and
+    eq. (5)'s gradient (G p)_i = sum_j A_ij (p_i + p_j). Because dW_ij/dx_i =
+    -dW_ji/dx_j, the matrix (V_i / L_i) A_ij = V_i V_j dW_ij/dx_i is antisymmetric,
+    and so <D u, p> = -<u, G p> in the inner product <a, b> = sum_i (V_i / L_i) a_i b_i.
+    The diffusion's Laplacian weights make (V_i lap_ij) symmetric with lap_ij >= 0,
+    a self-adjoint, negative semi-definite operator in the V-weighted product, and
+    Antuono's term (V_i lapx_ij antisymmetric) adds no mass: sum_i V_i D_i = 0.
+    L_i comes from the NumPy reference, not from the solver.
+    """
+    from warp_acoustics.reference import ReferenceScheme
+
+    parts = lattice(0.0, 15.0, 0.25, jitter=0.2, seed=1)
+    medium = Medium(C0, 1.25)
+    cfg = SolverConfig(dx=0.25, h_ratio=1.3, device=device, **SBP_OPTIONS[name])
+    sim = Simulation(parts, medium, cfg)
+    ref = ReferenceScheme(parts, medium, "cubic", 1.3 * 0.25)
+    v = parts.volume
+    omega = v / (ref.kgc if cfg.correction == "kgc" else 1.0)
+    a = _dense(sim, sim.band.m_dwdx) / medium.rho0
+    rows = a.sum(axis=1)
+    div = a - np.diag(rows)
+    grad = a + np.diag(rows)
+    lhs, rhs = omega[:, None] * div, -(omega[:, None] * grad).T
+    assert np.abs(lhs - rhs).max() <= 1e-13 * np.abs(lhs).max()
+    assert np.abs(lhs).max() > 0.1
+    if cfg.diffusion > 0.0:
+        lap = _dense(sim, sim._options.lap)
+        lap_op = lap - np.diag(lap.sum(axis=1))                  # sum_j lap_ij (f_j - f_i)
+        sym = v[:, None] * lap_op
+        assert lap.min() >= 0.0 and np.abs(lap).max() > 0.0
+        assert np.abs(sym - sym.T).max() <= 1e-13 * np.abs(sym).max()
+        assert np.linalg.eigvalsh(0.5 * (sym + sym.T)).max() <= 1e-12 * np.abs(sym).max()
+        lapx = _dense(sim, sim._options.lapx)
+        gw = _dense(sim, sim._options.grad_w)
+        g_op = gw - np.diag(gw.sum(axis=1))                     # G_i = sum_j gw_ij (drho_j - drho_i)
+        d_op = lap_op - (np.diag(lapx.sum(axis=1)) + lapx) @ g_op  # D_i, as the drift kernel sums it
+        if cfg.diffusion_form == "molteni":
+            assert np.abs(lapx).max() == 0.0
+        else:
+            anti = v[:, None] * lapx
+            assert np.abs(anti + anti.T).max() <= 1e-13 * np.abs(anti).max() and np.abs(anti).max() > 0.0
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            drho = rng.standard_normal(parts.n)
+            rate = d_op @ drho
+            assert abs(v @ rate) <= 1e-12 * (v @ np.abs(rate))
+        np.testing.assert_allclose(g_op @ (3.0 + 2.5 * parts.x), 2.5, rtol=1e-12)  # corrected gradient
+
+
+def test_kgc_removes_the_phase_speed_error_of_h_1_3(device):
     """Cubic spline at h = 1.3 dx: the wave runs at M1 c0, a phase lead k x (1 - 1/M1); KGC removes it."""
     m1 = cubic_m1(1.3)
     assert m1 == pytest.approx(1.0224, abs=1e-4)
     expected = K * X_MID * (1 - 1 / m1)  # about 0.10 rad
-    plain = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear").metrics
-    kgc = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", correction="kgc").metrics
+    plain = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", device=device).metrics
+    kgc = one_way.run(dx=0.2, h_ratio=1.3, formulation="linear", correction="kgc", device=device).metrics
     assert plain["phase_error_rad"] == pytest.approx(expected, rel=0.05)
     assert abs(kgc["phase_error_rad"]) < 0.02 * expected
     assert kgc["rms_error_rel"] < 0.15 * plain["rms_error_rel"]
@@ -75,23 +160,23 @@ def test_kgc_removes_the_phase_speed_error_of_h_1_3():
 # -- linearised rates (the error floor of the paper's scheme) ------------------------
 
 
-def _nonlinear_part(formulation, dx=0.2):
+def _nonlinear_part(formulation, device, dx=0.2):
     """p/pA at pA = 50 Pa minus p/pA at 0.5 Pa on the smooth region: what is not linear in the amplitude."""
-    big = one_way.run(dx=dx, formulation=formulation)
-    small = one_way.run(dx=dx, formulation=formulation, amplitude=0.5)
+    big = one_way.run(dx=dx, formulation=formulation, device=device)
+    small = one_way.run(dx=dx, formulation=formulation, amplitude=0.5, device=device)
     smooth = wave_regions(big.x, T, big.scene.zones, C0, big.scene.physical)["smooth"]
     return big.x[smooth], (big.p / PA - small.p / 0.5)[smooth]
 
 
-def test_linear_formulation_is_exactly_linear():
-    _, d = _nonlinear_part("linear")
+def test_linear_formulation_is_exactly_linear(device):
+    _, d = _nonlinear_part("linear", device)
     assert np.abs(d).max() < 1e-12
 
 
-def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity():
+def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity(device):
     """Eq. (5) on fixed particles: wave speed c0 (1 - 2 drho/rho0), so a simple wave of amplitude pA grows
     -(pA / (rho0 c0^2)) k x sin(2 psi) relative to pA (psi = omega t - k x): the paper scheme's error floor."""
-    x, d = _nonlinear_part("paper")
+    x, d = _nonlinear_part("paper", device)
     psi = OMEGA * T - K * x
     basis = np.stack([K * x * np.sin(2 * psi), K * x * np.cos(2 * psi), np.ones_like(x)], axis=1)
     coef, *_ = np.linalg.lstsq(basis, d, rcond=None)
@@ -103,20 +188,21 @@ def test_paper_formulation_grows_the_second_harmonic_of_its_nonlinearity():
 # -- density diffusion --------------------------------------------------------
 
 
-def test_molteni_diffusion_damps_the_wave_at_the_laplacian_rate():
+def test_molteni_diffusion_damps_the_wave_at_the_laplacian_rate(device):
     """The Laplacian form damps amplitude as exp(-alpha x), alpha = delta h k^2 / 2 per metre travelled."""
     delta, dx = 0.5, 0.1
-    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, diffusion_form="molteni", cfl=0.5).metrics
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, diffusion_form="molteni", cfl=0.5,
+                    device=device).metrics
     alpha = delta * 2 * dx * K**2 / 2
     xs = np.linspace(LAM / 8, C0 * T - LAM / 4, 2001)
     expected = float(np.mean(np.exp(-alpha * xs))) - 1.0  # about -3.4e-2
     assert m["amplitude_error_rel"] == pytest.approx(expected, rel=0.05)
 
 
-def test_antuono_diffusion_spares_the_resolved_wave():
+def test_antuono_diffusion_spares_the_resolved_wave(device):
     """The Antuono form vanishes on linear fields: the resolved wave loses < 1e-3 of what the Laplacian takes."""
     delta, dx = 0.5, 0.1
-    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, cfl=0.5).metrics
+    m = one_way.run(dx=dx, formulation="linear", diffusion=delta, cfl=0.5, device=device).metrics
     laplacian_loss = delta * 2 * dx * K**2 / 2 * X_MID  # about 3.4e-2
     assert abs(m["amplitude_error_rel"]) < 1e-3 * laplacian_loss
 
@@ -194,9 +280,10 @@ def test_bad_options_name_the_parameter(kwargs, name):
     assert e.value.parameter == name
 
 
-def test_options_run_on_the_counter_propagating_scene():
+def test_options_run_on_the_counter_propagating_scene(device):
     """Both waves with every option on: the superposition is recovered (fit errors per zone small)."""
-    m = cp.run(dx=0.2, formulation="linear", correction="kgc", h_ratio=1.3, diffusion=0.05, cfl=1.5).metrics
+    m = cp.run(dx=0.2, formulation="linear", correction="kgc", h_ratio=1.3, diffusion=0.05, cfl=1.5,
+               device=device).metrics
     assert m["status"] == "ok"
     assert max(abs(a) for a in m["amplitude_error_rel_zones"]) < 5e-3
     assert max(abs(p) for p in m["phase_error_rad_zones"]) < 5e-3
@@ -209,9 +296,12 @@ def test_leading_dispersion_of_the_nearest_neighbour_stencil():
     assert d["m1"] == pytest.approx(1.0, abs=1e-12)
     assert d["beta"] == pytest.approx(1 / 6, rel=1e-5)
     assert d["cfl_cancel"] == pytest.approx(2.0, rel=1e-5)
-    # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol
+    # the correction sets m1 to 1 whatever M1 is; beta is of the normalised symbol: expanding
+    # sin(m theta) in sigma(theta) = -2 sum_m W'(m) sin(m theta) gives sigma / theta = M1 - M3 theta^2 / 6,
+    # so beta = M3 / (6 M1 h^2) with M3 = -2 sum_m m^3 W'(m)
     d = accuracy.leading_dispersion(get_kernel("cubic"), 1.3, "kgc")
-    assert d["m1"] == 1.0 and 0.1 < d["beta"] < 0.25
+    assert d["m1"] == 1.0
+    assert d["beta"] == pytest.approx(cubic_moment(1.3, 3) / (6 * cubic_m1(1.3) * 1.3**2), rel=1e-5)
 
 
 @pytest.mark.parametrize("scene_module", [one_way, cp])
@@ -232,12 +322,12 @@ def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_pat
 
 
 @pytest.mark.parametrize("cfl", [1.0, 1.5])
-def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl):
+def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl, device):
     """The front is a kink (dp/dx jumps by k pA). A long-wave phase speed c0 (1 - b (k h)^2), b = beta - CFL^2/24
     (beta = 1/6: the M4 spline has variance h^2/3, so W^(k) = 1 - (k h)^2/6; leapfrog adds CFL^2/24), turns
     it into an Airy profile of width w = (3 b h^2 c0 t)^(1/3) whose error at the front is -Ai'(0) k pA w."""
     dx = 0.1
-    m = one_way.run(dx=dx, formulation="linear", cfl=cfl).metrics
+    m = one_way.run(dx=dx, formulation="linear", cfl=cfl, device=device).metrics
     b = 1 / 6 - cfl**2 / 24
     w = (3 * b * (2 * dx) ** 2 * C0 * T) ** (1 / 3)
     predicted = 0.258819403792807 * K * w  # relative to pA
@@ -262,3 +352,16 @@ def test_column_major_band_gives_the_same_run(monkeypatch):
     assert used
     np.testing.assert_allclose(col_major.p, row_major.p, rtol=0, atol=1e-12 * PA)
     assert np.abs(col_major.p).max() > 0.5 * PA
+
+
+def test_memory_bytes_counts_the_arrays_of_the_options(device):
+    """Antuono's diffusion in float32 holds three weight bands and the density gradient: (3 width + 1) 4 B more.
+
+    Cubic spline at h = 1.3 dx: neighbours reach |j - i| = 2 (support 2.6 dx), a band
+    5 wide; without diffusion the kernels get 1 x 1 placeholders (three 4-byte words).
+    """
+    parts = lattice(0.0, 50.0, 0.1)
+    kw = dict(dx=0.1, h_ratio=1.3, precision="float32", device=device)
+    plain = Simulation(parts, Medium(), SolverConfig(**kw))
+    diffused = Simulation(parts, Medium(), SolverConfig(diffusion=0.05, **kw))
+    assert diffused.memory_bytes() - plain.memory_bytes() == (3 * 5 + 1) * 4 * parts.n - 3 * 4

@@ -140,32 +140,31 @@ def _eval_dshape(kind: int, dim: int, q: wp.array(dtype=Any), out: wp.array(dtyp
     out[i] = dshape_dq(kind, dim, q[i])
 
 
-def _device_dshape(kernel, dim, q, dtype):
-    qa = wp.array(q, dtype=dtype, device="cpu")
-    out = wp.zeros(q.size, dtype=dtype, device="cpu")
-    wp.launch(_eval_dshape, q.size, inputs=[kernel.kind, dim, qa], outputs=[out], device="cpu")
+def _device_dshape(kernel, dim, q, dtype, device):
+    qa = wp.array(q, dtype=dtype, device=device)
+    out = wp.zeros(q.size, dtype=dtype, device=device)
+    wp.launch(_eval_dshape, q.size, inputs=[kernel.kind, dim, qa], outputs=[out], device=device)
     return out.numpy().astype(np.float64)
 
 
 @pytest.mark.parametrize("dtype, tol", [(wp.float64, 1e-13), (wp.float32, 1e-5)])
 @pytest.mark.parametrize("dim", DIMS)
 @pytest.mark.parametrize("name", KERNEL_NAMES)
-def test_device_dshape_matches_host(name, dim, dtype, tol):
+def test_device_dshape_matches_host(name, dim, dtype, tol, device):
     """dshape_dq(kind, dim, q) on the device = F'(q) = dW/dr(q, h=1) / sigma_d on the host.
 
     Covers q = 0, the breakpoints 1, 2, 3, and q beyond the support (must be 0).
     Tolerances are relative to the largest |F'|: 1e-13 in float64 (round-off; a
     constant folded in float32 would show as ~3e-8); 1e-5 in float32, because the
     quintic spline sums terms up to 5 * 3^4 = 405, eight times its largest |F'| of
-    50, so near q = 0 cancellation costs a few float32 epsilons of 405 (measured
-    2.4e-6 of |F'|max).
+    50, so near q = 0 cancellation costs a few float32 epsilons of 405.
     """
     k = KERNELS[name]
     q = np.unique(np.concatenate([np.linspace(0.0, k.support + 1.0, 997), [0.0, 1.0, 2.0, 3.0, 1e3]]))
     if dtype is wp.float32:
         q = q.astype(np.float32).astype(np.float64)  # compare at the q the device actually sees
     host = k.dw_dr(q, 1.0, dim) / k.norm(dim)
-    dev = _device_dshape(k, dim, q, dtype)
+    dev = _device_dshape(k, dim, q, dtype, device)
     scale = np.max(np.abs(host))
     np.testing.assert_allclose(dev, host, rtol=0.0, atol=tol * scale)
     assert np.all(dev[q >= k.support] == 0.0)
@@ -203,13 +202,17 @@ def test_cubic_lattice_gradient_moment():
     """The cubic spline's discrete gradient moment M1 is 1 at h/dx = 2 but not at h/dx = 1.3.
 
     M1 = -2 dx Σ_m (m dx) dW/dr(m dx) is the long-wave phase speed over c0 of the scheme
-    on a uniform lattice. For the cubic spline M1 = 1 within 1e-3 at h/dx = 2.0 (its
-    lattice sums are exact there), but at h/dx = 1.3 M1 is about 1.022: a 2 % phase-speed
-    error that refinement at fixed h/dx cannot remove. This is a real property of the
-    kernel on a lattice, measured here, not a tolerance.
+    on a uniform lattice. With F'(q) = -3 q + 9/4 q^2 (q < 1), -3/4 (2 - q)^2 (1 <= q < 2)
+    and sigma_1 = 2/3, M1 = -(4 / (3 r^2)) sum_m m F'(m / r) at r = h/dx. At r = 2 the
+    terms m = 1, 2, 3 give F' = -15/16, -3/4, -3/16 and M1 = (1/3)(15/16 + 3/2 + 9/16) = 1
+    exactly; at r = 1.3 only m = 1, 2 contribute and M1 = 1.02237...: a 2.2 % phase-speed
+    error that refinement at fixed h/dx cannot remove.
     """
     k = KERNELS["cubic"]
+    r = 1.3
+    m1_13 = 4 / (3 * r**2) * (3 / r - 2.25 / r**2 + 2 * 0.75 * (2 - 2 / r) ** 2)
     for m1 in (stability.gradient_moment(k, 2.0), lattice_moment(k, 2.0)):
-        assert abs(m1 - 1.0) < 1e-3
+        assert m1 == pytest.approx(1.0, abs=1e-13)
     for m1 in (stability.gradient_moment(k, 1.3), lattice_moment(k, 1.3)):
-        assert abs(m1 - 1.0) > 1e-2
+        assert m1 == pytest.approx(m1_13, rel=1e-12)
+    assert m1_13 == pytest.approx(1.022373, abs=5e-7)  # the six digits docs/README quote

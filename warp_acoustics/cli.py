@@ -34,19 +34,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
-    """Parser with the method and execution flags every scene shares."""
-    p = _Parser(prog=prog, description=description, epilog=EXIT_CODES)
+def make_parser(prog: str, description: str, run_flags: bool = True) -> argparse.ArgumentParser:
+    """Parser with the method and execution flags every scene shares.
+
+    ``run_flags``: also the flags that :func:`main` implements (checkpoints, resume,
+    the forcing of the resolution and duration checks); a front end of its own
+    leaves them out rather than accept and ignore them.
+    """
+    p = _Parser(prog=prog, description=description, epilog=EXIT_CODES if run_flags else None)
     p.add_argument("--out", default=None, help="output directory (default: results/<scene>)")
-    p.add_argument("--resume", default=None, metavar="DIR",
-                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
-                        "recorded there (no other flag but --quiet)")
-    p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
-                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
-                        "the last (default 0: none; an interrupted run writes one anyway)")
-    p.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
-                   help="also write one at the first check MIN minutes of wall-clock time after the last "
-                        "(default 0: none)")
+    if run_flags:
+        _add_run_flags(p)
     m = p.add_argument_group("method (explicit flags override --preset)")
     m.add_argument("--preset", default=None,
                    help=f"named configuration: {', '.join(presets.PRESETS)} (see warp_acoustics/presets.py)")
@@ -69,10 +67,6 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     m.add_argument("--diffusion-form", default=None,
                    help=f"{', '.join(accuracy.DIFFUSION_FORMS)} (default {SolverConfig.diffusion_form})")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
-    m.add_argument("--allow-under-resolved", action="store_true",
-                   help="run even with fewer points per wavelength than the method carries (marked in metrics.json)")
-    m.add_argument("--allow-long-run", action="store_true",
-                   help="run even past the time the scene's exact solution holds (marked in metrics.json)")
     e = p.add_argument_group("execution")
     e.add_argument("--device", default=None, help="Warp device: cpu or cuda[:n] (default cpu)")
     e.add_argument("--precision", default=None, help=f"{', '.join(PRECISIONS)} (default float64)")
@@ -82,12 +76,29 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     return p
 
 
+def _add_run_flags(p) -> None:
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
+                        "recorded there (no other flag but --quiet)")
+    p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
+                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
+                        "the last (default 0: none; an interrupted run writes one anyway)")
+    p.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
+                   help="also write one at the first check MIN minutes of wall-clock time after the last "
+                        "(default 0: none)")
+    p.add_argument("--allow-under-resolved", action="store_true",
+                   help="run even with fewer points per wavelength than the method carries (marked in metrics.json)")
+    p.add_argument("--allow-long-run", action="store_true",
+                   help="run even past the time the scene's exact solution holds (marked in metrics.json)")
+
+
 def config_from_args(args) -> SolverConfig:
     """SolverConfig from parsed flags on top of ``--preset`` (validated)."""
     given = {name: getattr(args, name, None) for name in _METHOD_FLAGS}
     return presets.solver_config(getattr(args, "preset", None), graph=not args.no_graph,
                                  allow_unstable=args.allow_unstable, progress=not args.quiet,
-                                 allow_under_resolved=args.allow_under_resolved, allow_long_run=args.allow_long_run,
+                                 allow_under_resolved=getattr(args, "allow_under_resolved", False),
+                                 allow_long_run=getattr(args, "allow_long_run", False),
                                  **given).validate()
 
 
@@ -113,6 +124,13 @@ def _speller(parser) -> Callable[[str], str]:
         return flag if flag[2:] == name else f"{flag} ({name})"
 
     return spell
+
+
+def _init_warp_quietly() -> None:
+    """Warp initialised without its info messages and no-driver notice (importing the package does this)."""
+    from ._warp_init import init_quietly
+
+    init_quietly()
 
 
 def _python() -> str:
@@ -186,7 +204,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
 
 def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
     say = (lambda *a: None) if args.quiet else print
-    state = None
+    state = config = None
     try:
         if args.resume is not None:
             args, state = _resume_args(parser, args, name)
@@ -239,8 +257,8 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except MemoryError:
-        print(f"error: --dx: {args.dx} m needs more memory than this machine has; use a larger dx",
-              file=sys.stderr)
+        dx = f"{config.dx:g} m" if config is not None else "the spacing"  # --dx, a preset's or the default
+        print(f"error: --dx: {dx} needs more memory than this machine has; use a larger dx", file=sys.stderr)
         return EXIT_BAD_INPUT
     if periodic or state is not None:
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
