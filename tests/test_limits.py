@@ -58,3 +58,10 @@ def test_counter_propagating_past_length_over_c0_is_refused_unless_forced():
     assert e.value.parameter == "t_end" and f"{t_valid:.6g}" in str(e.value)
     r = counter_propagating.run(dx=0.5, t_end=1.02 * t_valid, allow_long_run=True)
     assert r.metrics["forced"] == ["long_run"] and r.status == "ok"
+
+
+def test_domain_shorter_than_the_support_names_the_real_domain():
+    with pytest.raises(ConfigError) as e:
+        one_way.run(dx=50.0, allow_under_resolved=True)
+    # the default domain is -10 m to 80 m: 90 m, of which two particles at 0 and 50 m span 50 m
+    assert e.value.parameter == "dx" and "90 m domain [-10, 80] m" in str(e.value) and "spanning 50 m" in str(e.value)

@@ -24,6 +24,7 @@ from . import analytic, io, validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .progress import say
 from .metrics import relative_errors, wave_metrics
+from .kernels import get_kernel
 from .particles import lattice
 from .solver import Medium, Simulation, Snapshot, SolverConfig
 from .sources import SourceZone
@@ -225,6 +226,12 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
     particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
+    support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+    span = float(particles.x[-1] - particles.x[0])
+    if span < support:  # the solver would say the same of the particles alone; this names the domain
+        raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
+                          f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
+                          f"kernel support {support:.4g} m; refine dx")
     sim = Simulation(particles, scene.medium, config)
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
