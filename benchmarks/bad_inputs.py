@@ -145,6 +145,14 @@ def _geometry_cases():
     ]
 
 
+def _boundary_sim(walls=(), layers=()):
+    from warp_acoustics.boundaries import Boundaries, Layer, Wall
+
+    parts = lattice(-10.0, 40.0, 0.5, [left_zone(-10.0, 0.0, 50.0, 50.0)])
+    bnd = Boundaries(walls=tuple(Wall(*w) for w in walls), layers=tuple(Layer(*layer) for layer in layers))
+    return Simulation(parts, Medium(), SolverConfig(dx=0.5), boundaries=bnd)
+
+
 def _simulation_cases():
     yield from [
         ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
@@ -156,6 +164,13 @@ def _simulation_cases():
         ("Simulation", "zone_of = 3 with no zones", "zone_of",
          lambda: _sim(_particles(np.arange(20) * 0.5, None, np.full(20, 3)))),
         ("Simulation", "3 particles, shorter than the support", "dx", lambda: _sim(lattice(0.0, 1.0, 0.5))),
+        ("Simulation", "a wall inside a source zone", "wall position", lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
+        ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
+         lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
+        ("Simulation", "an absorbing layer over a source zone", "thickness",
+         lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
+        ("Boundaries", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
+        ("Boundaries", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
         ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
         ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
         ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
@@ -273,13 +288,30 @@ def _cli_cases():
         ("--length inf", "--length", ["--length", "inf"]),
         ("--omega 0", "--omega", ["--omega", "0"]),
         ("--t-end -0.3", "--t-end (t_end)", ["--t-end", "-0.3"]),
-        ("--t-end 1 (the waves reach the far zones)", "--t-end (t_end)", ["--t-end", "1"]),
+        ("--t-end 1 --zones driven (the waves reach the far zones)", "--t-end (t_end)",
+         ["--t-end", "1", "--zones", "driven"]),
+        ("--zones open", "--zones", ["--zones", "open"]),
         ("--zone-width -10", "--zone-width (zone_width)", ["--zone-width", "-10"]),
         ("--c0 nan", "--c0", ["--c0", "nan"]),
     ]
     for label, param, argv in cp_flags:
         yield ("command line", f"counter_propagating {label}", param,
                (lambda a: lambda: _cli("--dx", "0.25", *a, module=counter_propagating))(argv))
+    from scenarios import absorbing_layer, tube_reflection
+
+    boundary_flags = [  # issue 10: walls, layers, validity of t_end
+        (one_way, "--t-end 0.3 (the front passes the open end)", "--t-end (t_end)", ["--t-end", "0.3"]),
+        (one_way, "--end closed", "--end", ["--end", "closed"]),
+        (absorbing_layer, "--thickness 13 (thicker than the 12-wavelength domain)", "--thickness", ["--thickness", "13"]),
+        (absorbing_layer, "--ppw 2", "--ppw", ["--ppw", "2"]),
+        (tube_reflection, "--end soft", "--end", ["--end", "soft"]),
+        (tube_reflection, "--signal noise", "--signal", ["--signal", "noise"]),
+        (tube_reflection, "--width 20 (the pulse does not fit)", "--width", ["--width", "20"]),
+        (tube_reflection, "--t-end -1", "--t-end (t_end)", ["--t-end", "-1"]),
+    ]
+    for module, label, param, argv in boundary_flags:
+        yield ("command line", f"{module.NAME} {label}", param,
+               (lambda m, a: lambda: _cli("--dx", "0.25", *a, module=m))(module, argv))
 
 
 def cases():

@@ -51,13 +51,15 @@ def test_past_the_front_reaching_the_end_the_exact_solution_stops_holding():
     assert late.metrics["rms_error_rel"] > 10 * ok.metrics["rms_error_rel"]
 
 
-def test_counter_propagating_past_length_over_c0_is_refused_unless_forced():
+def test_counter_propagating_driven_zones_past_length_over_c0_are_refused_unless_forced():
     t_valid = 150.0 / 340.0
     with pytest.raises(ConfigError) as e:
-        counter_propagating.run(dx=0.5, t_end=1.02 * t_valid)
+        counter_propagating.run(dx=0.5, t_end=1.02 * t_valid, zones="driven")
     assert e.value.parameter == "t_end" and f"{t_valid:.6g}" in str(e.value)
-    r = counter_propagating.run(dx=0.5, t_end=1.02 * t_valid, allow_long_run=True)
+    r = counter_propagating.run(dx=0.5, t_end=1.02 * t_valid, zones="driven", allow_long_run=True)
     assert r.metrics["forced"] == ["long_run"] and r.status == "ok"
+    # transparent zones (the default) absorb the arriving wave: no limit
+    assert "forced" not in counter_propagating.run(dx=0.5, t_end=1.02 * t_valid).metrics
 
 
 def test_domain_shorter_than_the_support_names_the_real_domain():

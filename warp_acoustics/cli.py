@@ -118,9 +118,11 @@ def _speller(parser) -> Callable[[str], str]:
             flags[action.dest] = longs[0]
 
     def spell(name: str) -> str:
-        flag = flags.get(name)
+        name = name[2:].replace("-", "_") if name.startswith("--") else name
+        flag = flags.get(name, flags.get(name.replace("-", "_")))  # a scene may spell it t-end
         if flag is None:
             return name
+        name = name.replace("-", "_")
         return flag if flag[2:] == name else f"{flag} ({name})"
 
     return spell
@@ -270,6 +272,8 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         if key.startswith("rms_error_rel_"):
             region = key[len("rms_error_rel_"):]
             say(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = {m['max_error_rel_' + region]:.3e} p_ref")
+    if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
+        say(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     for w in m.get("warnings", []):

@@ -21,6 +21,7 @@ from typing import Callable, Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from . import analytic, io, validation
+from .boundaries import Boundaries
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .progress import say
 from .metrics import relative_errors, wave_metrics
@@ -52,12 +53,14 @@ class Scene:
             as ``rms_error_rel_<name>`` and ``max_error_rel_<name>``.
         params: the scene's own parameters, recorded in metrics.json.
         details: (title, (lo, hi)) windows drawn as detail panels of the figure.
+        boundaries: walls, absorbing layers, transparent zones (boundaries.py); None: none.
+        initial: x -> (δρ0, u0) for the free particles at t = 0 (None: at rest).
+        exact: (x, t) -> (p, u), the exact solution, when it is not the zones' superposition.
+        post: Result -> dict of extra metrics (e.g. against a companion run).
         t_valid: latest time at which the exact solution holds, s (None: always),
             with ``t_valid_reason`` saying what happens then.
-        initial: x -> (δρ0, u0) of the free particles at t = 0 (None: at rest).
-        exact: (x, t) -> (p, u), the exact solution, for scenes whose waves do
-            not come from the zones (None: the zones' superposed waves).
-        wavelength: shortest wavelength of such a scene, m, for the resolution check.
+        wavelength: shortest wavelength of a scene whose waves do not come from
+            the zones, m, for the resolution check.
     """
 
     name: str
@@ -71,16 +74,23 @@ class Scene:
     regions: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     params: Dict[str, float] = field(default_factory=dict)
     details: Sequence[Tuple[str, Tuple[float, float]]] = ()
-    t_valid: Optional[float] = None
-    t_valid_reason: str = ""
+    boundaries: Optional[Boundaries] = None
     initial: Optional[Callable] = None
     exact: Optional[Callable] = None
+    post: Optional[Callable] = None
+    t_valid: Optional[float] = None
+    t_valid_reason: str = ""
     wavelength: Optional[float] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
         self.medium.validate()
         validation.positive("t_end", self.t_end)
+        if self.boundaries is not None:
+            validation.instance("boundaries", self.boundaries, Boundaries)
+        for name in ("initial", "exact", "post"):
+            if getattr(self, name) is not None and not callable(getattr(self, name)):
+                raise ConfigError(name, f"must be callable or None, got {getattr(self, name)!r}")
         validation.positive("p_ref (sum of amplitudes)", self.p_ref)
         lo, hi = self.physical
         if not (self.x_min <= lo < hi <= self.x_max):
@@ -232,7 +242,8 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
                           f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
                           f"kernel support {support:.4g} m; refine dx")
-    sim = Simulation(particles, scene.medium, config)
+    sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
+    particles = sim.particles  # walls add their ghosts
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     if warnings:
@@ -246,13 +257,15 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
                       ~particles.free, snap.t, metrics, status)
 
+    initial = None
+    if scene.initial is not None:
+        drho0, u0 = scene.initial(particles.x)
+        free = particles.free
+        initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
     try:
-        initial = None
-        if scene.initial is not None:
-            drho0, u0 = scene.initial(particles.x)
-            initial = (np.where(particles.free, drho0, 0.0), np.where(particles.free, u0, 0.0))
-        snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
-                       handle_signals=handle_signals, checkpoint_seconds=checkpoint_seconds)
+        snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
+                       on_checkpoint=on_checkpoint, handle_signals=handle_signals,
+                       checkpoint_seconds=checkpoint_seconds)
     except SimulationInterrupted as e:
         partial = result(e.partial, "interrupted")
         partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
@@ -262,7 +275,10 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         if partial is not None:
             partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
         raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
-    return result(snap, "ok")
+    out = result(snap, "ok")
+    if scene.post is not None:
+        out.metrics.update(scene.post(out))
+    return out
 
 
 def scene_defaults(scene_function) -> Dict[str, object]:
