@@ -152,8 +152,8 @@ def test_transparent_zones_keep_the_long_run_exact():
     e03 = cp.run(dx=0.25, t_end=0.3).metrics["rms_error_rel"]
     e3 = cp.run(dx=0.25, t_end=3.0).metrics["rms_error_rel"]
     assert e3 <= 2.0 * e03, (e3, e03)
-    with pytest.raises(ConfigError) as e:
-        cp.scene(t_end=3.0, zones="driven")
+    with pytest.raises(ConfigError) as e:  # refused up front by run_scene (allow_long_run would force it)
+        cp.run(dx=0.25, t_end=3.0, zones="driven")
     assert e.value.parameter == "t_end"
 
 
@@ -161,8 +161,8 @@ def test_one_way_with_an_absorbing_end_runs_past_the_front():
     """t = 1 s, the front long gone through x = 80 m: the whole domain is the incoming wave (rms 2.4e-3)."""
     m = one_way.run(dx=0.1, t_end=1.0, end="absorbing").metrics
     assert m["rms_error_rel"] < 5e-3 and m["max_error_rel"] < 1.5e-2
-    with pytest.raises(ConfigError) as e:
-        one_way.scene(t_end=0.3)
+    with pytest.raises(ConfigError) as e:  # refused up front by run_scene (allow_long_run would force it)
+        one_way.run(dx=0.1, t_end=0.3)
     assert e.value.parameter == "t_end"
 
 

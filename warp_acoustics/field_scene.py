@@ -207,7 +207,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     wp.config.log_level = 30
     wp.config.quiet = True
     cli._init_warp_quietly()
-    parser = cli.make_parser(f"python -m scenarios.{name}", description)
+    parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
