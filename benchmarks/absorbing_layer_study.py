@@ -48,7 +48,8 @@ def commit() -> str:
 
 
 def point(**kw) -> dict:
-    m = absorbing_layer.run(dx=DX, **kw).metrics
+    # the sweep goes down to 10 points per wavelength, below run_scene's resolution limit, on purpose
+    m = absorbing_layer.run(dx=DX, allow_under_resolved=True, **kw).metrics
     return {**kw, "reflection_coefficient": m["reflection_coefficient"], "reflection_rms_rel": m["reflection_rms_rel"],
             "n_particles": m["n_particles"], "n_steps": m["n_steps"]}
 

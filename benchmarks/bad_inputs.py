@@ -136,7 +136,12 @@ def _geometry_cases():
         ("run_scene", "zone outside [x_min, x_max]", "zones",
          lambda: run_scene(_scene(zones=[left_zone(-30.0, -20.0, 50.0, 50.0)]), SolverConfig(dx=0.5))),
         ("run_scene", "dx=5: source zone narrower than the kernel support", "zones",
+         lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=5.0, allow_under_resolved=True))),
+        ("run_scene", "dx=5: 8.5 points per wavelength", "dx",
          lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=5.0))),
+        ("run_scene", "t_end=0.5: the front has left the domain at 0.235 s", "t_end",
+         lambda: run_scene(one_way.scene(t_end=0.5), SolverConfig(dx=0.5))),
+        ("SolverConfig", "diffusion=1e9 (stable only at a tiny CFL)", "diffusion", lambda: _cfg(diffusion=1e9)),
     ]
 
 
@@ -232,35 +237,42 @@ def _unwritable_dir() -> str:
 
 
 def _cli_cases():
+    # our messages spell a parameter as its flag, with the Python name where it differs
     flags = [
-        ("--dx 0", "dx", ["--dx", "0"]),
-        ("--dx -1", "dx", ["--dx", "-1"]),
-        ("--dx nan", "dx", ["--dx", "nan"]),
+        ("--dx 0", "--dx", ["--dx", "0"]),
+        ("--dx -1", "--dx", ["--dx", "-1"]),
+        ("--dx nan", "--dx", ["--dx", "nan"]),
         ("--dx abc", "--dx", ["--dx", "abc"]),
-        ("--dx 1e-12", "dx", ["--dx", "1e-12"]),
-        ("--dx 20", "zones", ["--dx", "20"]),
-        ("--h-ratio 0.3", "h_ratio", ["--h-ratio", "0.3"]),
-        ("--kernel foo", "kernel", ["--kernel", "foo"]),
-        ("--cfl 3", "cfl", ["--cfl", "3"]),
-        ("--cfl 5", "cfl", ["--cfl", "5"]),
-        ("--cfl -1", "cfl", ["--cfl", "-1"]),
-        ("--neighbours octree", "neighbours", ["--neighbours", "octree"]),
-        ("--update sometimes", "update", ["--update", "sometimes"]),
-        ("--precision half", "precision", ["--precision", "half"]),
-        ("--precision float16", "precision", ["--precision", "float16"]),
-        ("--device cuda:9", "device", ["--device", "cuda:9"]),
-        ("--device foo", "device", ["--device", "foo"]),
-        ("--preset best", "preset", ["--preset", "best"]),
-        ("--amplitude -50", "amplitude", ["--amplitude", "-50"]),
-        ("--omega 0", "omega", ["--omega", "0"]),
-        ("--c0 0", "c0", ["--c0", "0"]),
-        ("--c0 inf", "c0", ["--c0", "inf"]),
-        ("--rho0 0", "rho0", ["--rho0", "0"]),
-        ("--rho0 -1", "rho0", ["--rho0", "-1"]),
-        ("--t-end 0", "t-end", ["--t-end", "0"]),
-        ("--length -1", "length", ["--length", "-1"]),
-        ("--x-min 5", "x-min", ["--x-min", "5"]),
-        ("--out <a path below a regular file>", "out", None),
+        ("--dx 1e-12", "--dx", ["--dx", "1e-12"]),
+        ("--dx 20", "--dx", ["--dx", "20"]),
+        ("--dx 20 --allow-under-resolved", "zones", ["--dx", "20", "--allow-under-resolved"]),
+        ("--omega 1e6", "--dx", ["--omega", "1e6"]),
+        ("--t-end 100", "--t-end (t_end)", ["--t-end", "100"]),
+        ("--h-ratio 0.3", "--h-ratio (h_ratio)", ["--h-ratio", "0.3"]),
+        ("--kernel foo", "--kernel", ["--kernel", "foo"]),
+        ("--cfl 3", "--cfl", ["--cfl", "3"]),
+        ("--cfl 5", "--cfl", ["--cfl", "5"]),
+        ("--cfl -1", "--cfl", ["--cfl", "-1"]),
+        ("--diffusion 1e9", "--diffusion", ["--diffusion", "1e9"]),
+        ("--neighbours octree", "--neighbours", ["--neighbours", "octree"]),
+        ("--update sometimes", "--update", ["--update", "sometimes"]),
+        ("--precision half", "--precision", ["--precision", "half"]),
+        ("--precision float16", "--precision", ["--precision", "float16"]),
+        ("--device cuda:9", "--device", ["--device", "cuda:9"]),
+        ("--device foo", "--device", ["--device", "foo"]),
+        ("--preset best", "--preset", ["--preset", "best"]),
+        ("--amplitude -50", "--amplitude", ["--amplitude", "-50"]),
+        ("--omega 0", "--omega", ["--omega", "0"]),
+        ("--c0 0", "--c0", ["--c0", "0"]),
+        ("--c0 inf", "--c0", ["--c0", "inf"]),
+        ("--rho0 0", "--rho0", ["--rho0", "0"]),
+        ("--rho0 -1", "--rho0", ["--rho0", "-1"]),
+        ("--t-end 0", "--t-end (t_end)", ["--t-end", "0"]),
+        ("--length -1", "--length", ["--length", "-1"]),
+        ("--x-min 5", "--x-min (x_min)", ["--x-min", "5"]),
+        ("--checkpoint-every -1", "--checkpoint-every (checkpoint_every)", ["--checkpoint-every", "-1"]),
+        ("--resume <a folder without a checkpoint>", "--resume", ["--resume", tempfile.gettempdir()]),
+        ("--out <a path below a regular file>", "--out", None),
         ("--frobnicate", "--frobnicate", ["--frobnicate"]),
     ]
     for label, param, argv in flags:
@@ -269,17 +281,18 @@ def _cli_cases():
         else:
             yield ("command line", label, param, (lambda a: lambda: _cli(*a))(argv))
     cp_flags = [
-        ("--amplitude -1", "amplitude", ["--amplitude", "-1"]),
-        ("--amplitude-right nan", "amplitude-right", ["--amplitude-right", "nan"]),
-        ("--amplitude 0 --amplitude-right 0", "amplitude", ["--amplitude", "0", "--amplitude-right", "0"]),
-        ("--length 0", "length", ["--length", "0"]),
-        ("--length inf", "length", ["--length", "inf"]),
-        ("--omega 0", "omega", ["--omega", "0"]),
-        ("--t-end -0.3", "t-end", ["--t-end", "-0.3"]),
-        ("--t-end 1 --zones driven (the waves reach the far zones)", "t-end", ["--t-end", "1", "--zones", "driven"]),
-        ("--zones open", "zones", ["--zones", "open"]),
-        ("--zone-width -10", "zone-width", ["--zone-width", "-10"]),
-        ("--c0 nan", "c0", ["--c0", "nan"]),
+        ("--amplitude -1", "--amplitude", ["--amplitude", "-1"]),
+        ("--amplitude-right nan", "--amplitude-right (amplitude_right)", ["--amplitude-right", "nan"]),
+        ("--amplitude 0 --amplitude-right 0", "--amplitude", ["--amplitude", "0", "--amplitude-right", "0"]),
+        ("--length 0", "--length", ["--length", "0"]),
+        ("--length inf", "--length", ["--length", "inf"]),
+        ("--omega 0", "--omega", ["--omega", "0"]),
+        ("--t-end -0.3", "--t-end (t_end)", ["--t-end", "-0.3"]),
+        ("--t-end 1 --zones driven (the waves reach the far zones)", "--t-end (t_end)",
+         ["--t-end", "1", "--zones", "driven"]),
+        ("--zones open", "--zones", ["--zones", "open"]),
+        ("--zone-width -10", "--zone-width (zone_width)", ["--zone-width", "-10"]),
+        ("--c0 nan", "--c0", ["--c0", "nan"]),
     ]
     for label, param, argv in cp_flags:
         yield ("command line", f"counter_propagating {label}", param,
@@ -287,14 +300,14 @@ def _cli_cases():
     from scenarios import absorbing_layer, tube_reflection
 
     boundary_flags = [  # issue 10: walls, layers, validity of t_end
-        (one_way, "--t-end 0.3 (the front passes the open end)", "t-end", ["--t-end", "0.3"]),
-        (one_way, "--end closed", "end", ["--end", "closed"]),
-        (absorbing_layer, "--thickness 13 (thicker than the 12-wavelength domain)", "thickness", ["--thickness", "13"]),
-        (absorbing_layer, "--ppw 2", "ppw", ["--ppw", "2"]),
-        (tube_reflection, "--end soft", "end", ["--end", "soft"]),
-        (tube_reflection, "--signal noise", "signal", ["--signal", "noise"]),
-        (tube_reflection, "--width 20 (the pulse does not fit)", "width", ["--width", "20"]),
-        (tube_reflection, "--t-end -1", "t-end", ["--t-end", "-1"]),
+        (one_way, "--t-end 0.3 (the front passes the open end)", "--t-end (t_end)", ["--t-end", "0.3"]),
+        (one_way, "--end closed", "--end", ["--end", "closed"]),
+        (absorbing_layer, "--thickness 13 (thicker than the 12-wavelength domain)", "--thickness", ["--thickness", "13"]),
+        (absorbing_layer, "--ppw 2", "--ppw", ["--ppw", "2"]),
+        (tube_reflection, "--end soft", "--end", ["--end", "soft"]),
+        (tube_reflection, "--signal noise", "--signal", ["--signal", "noise"]),
+        (tube_reflection, "--width 20 (the pulse does not fit)", "--width", ["--width", "20"]),
+        (tube_reflection, "--t-end -1", "--t-end (t_end)", ["--t-end", "-1"]),
     ]
     for module, label, param, argv in boundary_flags:
         yield ("command line", f"{module.NAME} {label}", param,
@@ -337,7 +350,6 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.log_level = 30
-    cli._init_warp_quietly()  # no "no CUDA driver" notice on CPU-only machines
     table = markdown()
     if not args.update:
         print(table)

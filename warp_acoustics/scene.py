@@ -2,10 +2,17 @@
 
 Scene modules (``scenarios/*.py``) declare a :class:`Scene` and call
 :func:`run_scene`; they never touch the solver's internals.
+
+Before building anything, :func:`run_scene` refuses a run with fewer than
+:data:`MIN_POINTS_PER_WAVELENGTH` particle spacings per wavelength, or a t_end
+past ``Scene.t_valid`` (where the exact solution stops holding), unless
+``allow_under_resolved`` / ``allow_long_run`` force it: the run then goes on,
+with a warning in metrics.json (``warnings``, ``forced``).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,11 +22,19 @@ import numpy as np
 
 from . import analytic, io, validation
 from .boundaries import Boundaries
-from .errors import ConfigError, SimulationDiverged
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from .progress import say
 from .metrics import relative_errors, wave_metrics
+from .kernels import get_kernel
 from .particles import lattice
 from .solver import Medium, Simulation, Snapshot, SolverConfig
 from .sources import SourceZone
+
+# Below 20 spacings per wavelength no configuration measured by
+# benchmarks/resolution_limit.py (docs/data/resolution_limit.json: the default
+# method, the paper's, the accurate and fast presets) keeps the rms error within
+# 10 % of the amplitude over 4 wavelengths of travel.
+MIN_POINTS_PER_WAVELENGTH = 20.0
 
 
 @dataclass
@@ -42,6 +57,10 @@ class Scene:
         initial: x -> (δρ0, u0) for the free particles at t = 0 (None: at rest).
         exact: (x, t) -> (p, u), the exact solution, when it is not the zones' superposition.
         post: Result -> dict of extra metrics (e.g. against a companion run).
+        t_valid: latest time at which the exact solution holds, s (None: always),
+            with ``t_valid_reason`` saying what happens then.
+        wavelength: shortest wavelength of a scene whose waves do not come from
+            the zones, m, for the resolution check.
     """
 
     name: str
@@ -59,6 +78,9 @@ class Scene:
     initial: Optional[Callable] = None
     exact: Optional[Callable] = None
     post: Optional[Callable] = None
+    t_valid: Optional[float] = None
+    t_valid_reason: str = ""
+    wavelength: Optional[float] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
@@ -79,13 +101,13 @@ class Scene:
     def exact_pressure(self, x, t: float) -> np.ndarray:
         """The analytic p(x, t), Pa."""
         if self.exact is not None:
-            return self.exact(x, t)[0]
+            return np.asarray(self.exact(x, t)[0], dtype=np.float64)
         return analytic.zones_pressure(x, t, self.zones, self.medium.c0)
 
     def exact_velocity(self, x, t: float) -> np.ndarray:
         """The analytic u(x, t), m/s."""
         if self.exact is not None:
-            return self.exact(x, t)[1]
+            return np.asarray(self.exact(x, t)[1], dtype=np.float64)
         return analytic.zones_velocity(x, t, self.zones, self.medium.c0, self.medium.rho0)
 
 
@@ -102,7 +124,7 @@ class Result:
         driven: True where a source zone prescribes the state, shape (N,).
         t: time of the fields, s.
         metrics: numbers written to metrics.json.
-        status: ``"ok"`` or ``"diverged"``.
+        status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
     """
 
     scene: Scene
@@ -126,7 +148,8 @@ class Result:
         if figures:
             from .plotting import comparison_figure
 
-            comparison_figure(self, out / f"{self.scene.name}.png")
+            with io.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
+                comparison_figure(self, f)
         return out
 
 
@@ -139,7 +162,9 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         r = relative_errors(snap.p, p_exact, (x >= a) & (x <= b), scene.p_ref)
         out[f"rms_error_rel_{name}"] = r["rms_error_rel"]
         out[f"max_error_rel_{name}"] = r["max_error_rel"]
-    out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical, scene.p_ref))
+    if any(z.amplitude > 0 for z in scene.zones):  # the incoming waves' fronts and fits
+        out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical,
+                                scene.p_ref))
     counts = sim.neighbour_counts
     wall = getattr(sim, "wall_time_s", float("nan"))
     out.update({
@@ -161,19 +186,70 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
     return out
 
 
-def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0) -> Result:
+def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
+    """Spacings per wavelength of the scene's shortest sounding wave (None without one)."""
+    omegas = [z.omega for z in scene.zones if z.amplitude > 0]
+    if not omegas:
+        return scene.wavelength / dx if scene.wavelength else None
+    return 2.0 * math.pi * scene.medium.c0 / (max(omegas) * dx)
+
+
+def check_limits(scene: Scene, config: SolverConfig) -> list:
+    """Refuse (ConfigError) a run below the resolution or past ``t_valid``; forced ones: their warnings."""
+    warnings = []
+    ppw = points_per_wavelength(scene, config.dx)
+    if ppw is not None and ppw < MIN_POINTS_PER_WAVELENGTH:
+        lam = ppw * config.dx
+        omegas = [z.omega for z in scene.zones if z.amplitude > 0]
+        which = f"2 pi c0 / omega = {lam:.4g} m at omega = {max(omegas):g} rad/s" if omegas else f"{lam:.4g} m"
+        text = (f"{ppw:.3g} points per wavelength (wavelength {which}, dx = {config.dx:g} m), fewer than the {MIN_POINTS_PER_WAVELENGTH:g} the method needs "
+                f"(benchmarks/resolution_limit.py)")
+        if not config.allow_under_resolved:
+            raise ConfigError("dx", f"{text}; use dx <= {lam / MIN_POINTS_PER_WAVELENGTH:.4g} m or a lower omega, "
+                              "or force it with --allow-under-resolved (allow_under_resolved)")
+        warnings.append(("under_resolved", text))
+    if scene.t_valid is not None and scene.t_end > scene.t_valid * (1 + 1e-12):
+        text = (f"t_end = {scene.t_end:g} s is past t = {scene.t_valid:.6g} s, {scene.t_valid_reason}; "
+                "later the exact solution no longer holds")
+        if not config.allow_long_run:
+            raise ConfigError("t_end", f"{text}; use t_end <= {scene.t_valid:.6g} s, or force it with "
+                              "--allow-long-run (allow_long_run)")
+        warnings.append(("long_run", text + ": errors are measured against it all the same"))
+    return warnings
+
+
+def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
+              checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
+              checkpoint_seconds: float = 0.0) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
-    :class:`Result` (``status = "diverged"``) of the last state that passed.
+    :class:`Result` (``status = "diverged"``) of the last state that passed; on
+    SIGINT/SIGTERM :class:`SimulationInterrupted` with a Result of status
+    ``"interrupted"`` (and the solver ``state`` to resume from). ``resume``,
+    ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``, ``handle_signals``: see
+    :meth:`Simulation.run`. Refuses runs outside :func:`check_limits`.
     """
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig).validate()
+    warnings = check_limits(scene, config)
+    for _, text in warnings:
+        say(config.progress, f"warning: {text} (forced)", level=30)
     particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
+    support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+    span = float(particles.x[-1] - particles.x[0])
+    if span < support:  # the solver would say the same of the particles alone; this names the domain
+        raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
+                          f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
+                          f"kernel support {support:.4g} m; refine dx")
     sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
     particles = sim.particles  # walls add their ghosts
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if warnings:
+        base.update(forced=[k for k, _ in warnings], warnings=[t for _, t in warnings])
+    if resume is not None:
+        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
     def result(snap: Snapshot, status: str) -> Result:
         p_exact = scene.exact_pressure(snap.x, snap.t)
@@ -187,7 +263,13 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         free = particles.free
         initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
     try:
-        snap = sim.run(scene.t_end, initial=initial)
+        snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
+                       on_checkpoint=on_checkpoint, handle_signals=handle_signals,
+                       checkpoint_seconds=checkpoint_seconds)
+    except SimulationInterrupted as e:
+        partial = result(e.partial, "interrupted")
+        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
+        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
