@@ -186,6 +186,12 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from . import io
     from .scene import check_limits, run_scene
 
+    from . import distributed
+
+    if distributed.rank() != 0:  # under mpiexec: rank 0 speaks and writes (distributed.py)
+        import os
+
+        sys.stdout = sys.stderr = open(os.devnull, "w")
     parser = make_parser(f"python -m scenarios.{name}", description)
     add_arguments(parser)
     args = parser.parse_args(argv)
@@ -199,13 +205,20 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     except KeyboardInterrupt:
         print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Exception as e:
+        if distributed.world_size() > 1:
+            distributed.abort(e)  # one rank's failure: the others must not wait for it
+        raise
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
 
 
 def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
+    from . import distributed
+
     say = (lambda *a: None) if args.quiet else print
+    lead = distributed.rank() == 0  # several MPI ranks: rank 0 writes the files
     state = config = None
     try:
         if args.resume is not None:
@@ -228,25 +241,29 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
         def write_checkpoint(st):
-            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
-                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
-                                          "config": config.as_dict(),
-                                          "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+            if lead:
+                io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                                    "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
+                                    "config": config.as_dict(),
+                                    "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
         result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
                            checkpoint_seconds=60.0 * args.checkpoint_minutes,
                            on_checkpoint=write_checkpoint if periodic else None)
-        result.save(out, figures=not args.no_figures)
+        if lead:
+            result.save(out, figures=not args.no_figures)
     except SimulationInterrupted as e:
-        e.partial.save(out, figures=not args.no_figures)
+        if lead:
+            e.partial.save(out, figures=not args.no_figures)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
               f"{_python()} -m scenarios.{name} --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:
-            e.partial.save(out, figures=not args.no_figures)
+            if lead:
+                e.partial.save(out, figures=not args.no_figures)
             print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
                   file=sys.stderr)
         else:
@@ -262,7 +279,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         dx = f"{config.dx:g} m" if config is not None else "the spacing"  # --dx, a preset's or the default
         print(f"error: --dx: {dx} needs more memory than this machine has; use a larger dx", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if periodic or state is not None:
+    if (periodic or state is not None) and lead:
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "

@@ -182,6 +182,7 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         "compile_time_s": sim.compile_time_s + sim.load_time_s,
         "device": str(sim.device),
         "precision": sim.config.precision,
+        "ranks": getattr(sim, "ranks", 1),
     })
     return out
 
@@ -242,7 +243,10 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
                           f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
                           f"kernel support {support:.4g} m; refine dx")
-    sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
+    from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
+
+    make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
+    sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
     particles = sim.particles  # walls add their ghosts
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}

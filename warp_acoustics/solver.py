@@ -230,6 +230,21 @@ class Snapshot:
     u: np.ndarray
 
 
+def check_geometry(particles: Particles, config: SolverConfig, boundary=None) -> None:
+    """The checks :class:`Simulation` makes of a whole particle set (ConfigError), building nothing.
+
+    ``boundary``: the set's :class:`warp_acoustics.boundaries.Prepared` (its ghosts and
+    relaxed particles), if any. For a caller that builds slabs of the set (distributed.py).
+    """
+    probe = Simulation.__new__(Simulation)
+    kernel = get_kernel(config.kernel)
+    precise = config.update == "once" or config.precision == "float64"
+    probe.particles, probe.config, probe.boundary, probe.owned = particles, config, boundary, None
+    probe.kernel = kernel
+    probe.radius = kernel.radius(config.h_ratio * config.dx) * (1.0 - (1e-9 if precise else 1e-4))
+    probe._check_geometry()
+
+
 def _concrete(kernel, scalar, x_scalar):
     """The overload of a generic kernel for ``scalar`` (vec3 for ``points``, ``x_scalar`` for ``x``).
 
@@ -262,17 +277,21 @@ class Simulation:
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig,
-                 boundaries: Optional[bd.Boundaries] = None):
+                 boundaries: Optional[bd.Boundaries] = None, *, owned: Optional[tuple] = None):
         with report.slow_note(getattr(config, "progress", False) is True, COMPILE_NOTE) as shown:
-            self._build(particles, medium, config, boundaries)
+            self._build(particles, medium, config, boundaries, owned)
         self._compile_noted = bool(shown)  # say it once per simulation
 
     def _build(self, particles: Particles, medium: Medium, config: SolverConfig,
-               boundaries: Optional[bd.Boundaries] = None):
+               boundaries: Optional[bd.Boundaries] = None, owned: Optional[tuple] = None):
         validation.instance("particles", particles, Particles)
         validation.instance("medium", medium, Medium)
         validation.instance("config", config, SolverConfig)
-        if boundaries is not None:
+        # owned = (lo, hi): this set is one slab of a larger one plus halo particles
+        # (distributed.py): the whole-set checks are the caller's, the guard's energy
+        # sums over [lo, hi), and ``boundaries`` is the slab's share of a prepared set
+        self.owned = None if owned is None else (int(owned[0]), int(owned[1]))
+        if boundaries is not None and not (self.owned is not None and isinstance(boundaries, bd.Prepared)):
             validation.instance("boundaries", boundaries, bd.Boundaries)
         self.config = config.validate()
         self.medium = medium.validate()
@@ -294,7 +313,10 @@ class Simulation:
         self.radius = self.kernel.radius(self.h) * (1.0 - shrink)
         # walls, layers, transparent zones (boundaries.py): ghosts join the particle set
         self.boundary = None
-        if boundaries is not None and not boundaries.empty:
+        if isinstance(boundaries, bd.Prepared):
+            self.boundary = boundaries
+            self.particles = particles = boundaries.particles
+        elif boundaries is not None and not boundaries.empty:
             self._check_geometry()
             self.boundary = boundaries.prepare(particles, medium.c0, self.kernel.radius(self.h))
             self.particles = particles = self.boundary.particles
@@ -404,6 +426,8 @@ class Simulation:
             raise ConfigError("volume", f"must be {p.n} finite volumes > 0 (one per particle)")
         if z.shape != p.x.shape or not np.all((z >= bd.GHOST) & (z < len(p.zones))):
             raise ConfigError("zone_of", f"must be {p.n} zone indices in [-1, {len(p.zones)}) (-2: a wall's ghost)")
+        if self.owned is not None:
+            return  # a slab: its zones and extent were checked on the whole set
         span = float(p.x[-1] - p.x[0])
         if span < self.radius:
             raise ConfigError("dx", f"{self.config.dx:g} m leaves {p.n} particles spanning {span:.4g} m "
@@ -484,10 +508,44 @@ class Simulation:
                   outputs=[self._u, self._du_dt], device=self.device)
 
     def _step(self, dt):
+        self.drift(dt)
+        self.kick(dt)
+
+    def drift(self, dt):
+        """The first half of a step: δρ^{n+1} (eq. (4)) and the walls', layers' and zones' share of it."""
         self._launch_continuity(dt)
         self._after_drift(dt)
+
+    def kick(self, dt):
+        """The second half of a step: u^{n+3/2} (eq. (5)) and the walls', layers' and zones' share of it."""
         self._launch_momentum(dt, dt)
         self._after_kick(dt, dt, self._factor)
+
+    def halo_fields(self, after: str) -> list:
+        """The device arrays the next half step reads from neighbours: ``after`` = ``drift``
+        (δρ, 1/ρ, p/ρ² of the current buffer) or ``kick`` (u at the half step, du/dt)."""
+        if after == "drift":
+            return [self._drho[self._cur], self._inv_rho[self._cur], self._pr]
+        return [self._u, self._du_dt]
+
+    def step_halves(self, dt, graph: bool) -> tuple:
+        """(drift, kick): callables running the two halves of a step, for a caller that works
+        between them (the halo exchange of distributed.py). With ``graph``, each half is
+        captured once (the drift for either δρ buffer) and replayed; call before :meth:`start`,
+        which resets the state the captures leave. Requires :meth:`schedule` first."""
+        if not graph:
+            return (lambda: self.drift(dt)), (lambda: self.kick(dt))
+        graphs = {}
+        for name, half in (("drift0", self.drift), ("drift1", self.drift), ("kick", self.kick)):
+            with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
+                half(dt)
+            graphs[name] = cap.graph
+
+        def drift():
+            wp.capture_launch(graphs[f"drift{self._cur}"])
+            self._cur = 1 - self._cur
+
+        return drift, (lambda: wp.capture_launch(graphs["kick"]))
 
     # -- walls, layers, transparent zones (boundaries.py) ---------------------
 
@@ -613,6 +671,18 @@ class Simulation:
         return Snapshot(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho,
                         self._u_sync.numpy().astype(np.float64))
 
+    def start(self, dt, initial=None) -> None:
+        """Set the state at t = 0 (``initial`` as for :meth:`run`) and the opening half-kick."""
+        self._start(dt, self._initial_state(initial))
+
+    def keep_good(self) -> None:
+        """Keep the current state on the device as the last that passed the guard."""
+        self._keep_good()
+
+    def good_snapshot(self, dt) -> Snapshot:
+        """The state kept by :meth:`keep_good`, made current, as a host :class:`Snapshot`."""
+        return self._good_snapshot(dt)
+
     def _keep_good(self):
         g = self._good
         wp.copy(g["drho"], self._drho[self._cur])
@@ -635,9 +705,12 @@ class Simulation:
         self._n_bad.zero_()
         s, m = self.scalar, self.medium
         self._synchronise_velocity(dt)
-        chunks = (self.particles.n + eq.ENERGY_CHUNK - 1) // eq.ENERGY_CHUNK
-        wp.launch(self._k(eq.acoustic_energy), chunks,
-                  inputs=[self._drho[self._cur], self._u_sync, self._volume, self._zone_of, s(m.rho0), s(m.c0)],
+        arrays = [self._drho[self._cur], self._u_sync, self._volume, self._zone_of]
+        if self.owned is not None:  # a slab: its own particles, not the halo
+            lo, hi = self.owned
+            arrays = [a[lo:hi] for a in arrays]
+        chunks = (arrays[0].shape[0] + eq.ENERGY_CHUNK - 1) // eq.ENERGY_CHUNK
+        wp.launch(self._k(eq.acoustic_energy), chunks, inputs=arrays + [s(m.rho0), s(m.c0)],
                   outputs=[self._energy, self._n_bad], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
@@ -653,6 +726,14 @@ class Simulation:
         dt_max = self.config.cfl * self.h / self.medium.c0
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
+
+    def schedule(self, t_end: float) -> tuple:
+        """(dt, n_steps, interval, chunk_steps) of a run to ``t_end``, set up for stepping (the
+        layers' damping factors); what :meth:`run` does first."""
+        dt, n_steps, interval, chunk_steps = self._schedule(t_end)
+        self.dt, self.n_steps = dt, n_steps
+        self._set_factors(dt)
+        return dt, n_steps, interval, chunk_steps
 
     def _schedule(self, t_end: float) -> tuple:
         """(dt, n_steps, interval, chunk_steps): the steps and the check/graph chunking of a run to t_end."""
@@ -672,15 +753,26 @@ class Simulation:
         guard's reference energy e0 that the rest of the run depends on.
         """
         info = self._run_info
-        cur = self._cur
-        arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
-                  "du_dt": self._du_dt, "clock": self._clock}
-        out = {k: a.numpy().copy() for k, a in arrays.items()}
-        out.update(cur=np.int64(cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
+        out = self.state_arrays()
+        out.update(cur=np.int64(self._cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
                    dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
                    chunk_steps=np.int64(info["chunk_steps"]), e0=np.float64(info["e0"]),
                    n_particles=np.int64(self.particles.n))
         return out
+
+    def state_arrays(self) -> dict:
+        """The loop's per-particle state (:data:`STATE_ARRAYS`), host copies of the current buffers."""
+        cur = self._cur
+        arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
+                  "du_dt": self._du_dt, "clock": self._clock}
+        out = {k: a.numpy().copy() for k, a in arrays.items()}
+        out["cur"] = np.int64(cur)
+        return out
+
+    def load_state(self, state: dict) -> None:
+        """Put ``state`` (:data:`STATE_ARRAYS` and ``cur`` of a :meth:`checkpoint_state`, one per
+        particle of this set) back on the device."""
+        self._load_state(state)
 
     def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
         """``state`` checked against this run: ConfigError naming ``resume`` and what differs."""
@@ -766,9 +858,7 @@ class Simulation:
         if on_checkpoint is not None and not callable(on_checkpoint):
             raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
         initial = self._initial_state(initial)
-        dt, n_steps, interval, chunk_steps = self._schedule(t_end)
-        self.dt, self.n_steps = dt, n_steps
-        self._set_factors(dt)
+        dt, n_steps, interval, chunk_steps = self.schedule(t_end)
         if resume is not None:
             resume = self._check_resume(resume, dt, n_steps, interval, chunk_steps)
         talk = self.config.progress

@@ -1,0 +1,543 @@
+"""The 1D solver on several MPI ranks: slabs along x with halos, bit-identical to one process.
+
+Optional: needs the ``[mpi]`` extra (mpi4py and an MPI, e.g. the ``mpich`` wheel).
+A scene started by a launcher on more than one rank runs here
+(``mpiexec -n 2 python -m scenarios.one_way --out DIR``); a single process never
+imports mpi4py. The world size is read from the launcher's environment (MPICH's
+``PMI_SIZE``, Open MPI's ``OMPI_COMM_WORLD_SIZE``) and then from MPI itself, so
+that every scene takes part without a flag of its own, and ``mpiexec -n 1`` is
+the single-process run.
+
+Decomposition. The whole particle set (walls' ghosts included, sorted by x) is cut
+into R slabs of consecutive indices, balanced by particle count; rank r owns
+[lo_r, hi_r) and holds, besides, a halo of D particles from each neighbour rank,
+D = 2 × the neighbour band's half width (one kernel support for the rates, a
+second for the density gradient that Antuono's diffusion reads from neighbours).
+Each rank runs a :class:`warp_acoustics.solver.Simulation` of its slab and halo
+(``owned=``) on its own Warp device: ``cpu``, or with ``--device cuda``
+``cuda:<local rank>`` (modulo the node's GPUs; ``cuda:N`` is taken as given).
+
+Same answers. The band of particle i runs over the indices i - half ... i + half
+in index order, and its weights are m_j ∂W_ij/∂x_i of the positions alone; so an
+owned particle, at least D from its slab's ends, sums the same terms in the same
+order as in the single process, with the correction factors and diffusion weights
+too (computed from the same neighbours). Entries that are not neighbours add exact
+zeros. After each half step the rank sends the values its neighbours' halos hold —
+after the drift δρ, 1/ρ and p/ρ², after the kick u and du/dt — with non-blocking
+Isend/Irecv and waits for its own halos: every value the next half step reads is
+then the single process's, bit for bit. On a GPU the halo is staged through pinned
+host buffers (the wheels' MPIs are not CUDA-aware); that path is written but was
+not run on GPUs here.
+
+Collectives. The energy guard sums the ranks' energies (gathered, summed in rank
+order on every rank, so every rank takes the same decision); a stop request
+(SIGINT/SIGTERM on any rank) and rank 0's checkpoint clock travel with it, so all
+ranks stop, check and checkpoint at the same step. Snapshots, checkpoints and
+divergence reports are gathered into whole-set arrays on every rank, in the
+single-process layout: a checkpoint of R ranks resumes on any number of ranks.
+The command line writes files on rank 0 only.
+
+No hangs. Everything that can refuse the input runs on every rank before any
+communication, on the same data, so every rank refuses it alike; what only one
+rank can find (building its slab) is agreed by a gather and raised everywhere.
+An unexpected failure on one rank prints one line and calls ``Abort``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import os
+import sys
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import boundaries as bd
+from . import progress as report
+from . import validation
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
+from .kernels import get_kernel
+from .particles import Particles
+from .solver import STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry
+
+LAUNCHER_SIZE = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE")
+LAUNCHER_RANK = ("PMI_RANK", "OMPI_COMM_WORLD_RANK")
+_COMM = []
+
+
+def _launched_size() -> int:
+    for var in LAUNCHER_SIZE:
+        value = os.environ.get(var, "")
+        if value.isdigit():
+            return int(value)
+    return 1
+
+
+def world():
+    """MPI.COMM_WORLD (imports mpi4py); ConfigError naming ``mpi`` if mpi4py is missing."""
+    if not _COMM:
+        try:
+            from mpi4py import MPI
+        except ImportError:
+            raise ConfigError("mpi", f"launched on {_launched_size()} MPI ranks, but mpi4py is not installed; "
+                              "install the extra: pip install -e '.[mpi]'") from None
+        _COMM.append(MPI.COMM_WORLD)
+    return _COMM[0]
+
+
+def world_size() -> int:
+    """Number of MPI ranks this process runs among (1 without a launcher; mpi4py imported only under one)."""
+    if _launched_size() <= 1:
+        return 1
+    return world().Get_size()
+
+
+def rank() -> int:
+    """This process's rank (0 without a launcher)."""
+    if _launched_size() <= 1:
+        return 0
+    if not _COMM:  # before MPI is up, e.g. when mpi4py is missing: the launcher's number
+        for var in LAUNCHER_RANK:
+            value = os.environ.get(var, "")
+            if value.isdigit():
+                return int(value)
+    return world().Get_rank()
+
+
+def abort(exc: BaseException) -> None:
+    """One line on this rank's stderr, then MPI Abort: the other ranks do not wait for this one."""
+    comm = world()
+    text = f"{type(exc).__name__}: {exc}".strip().splitlines()[0] if str(exc) else type(exc).__name__
+    print(f"error: rank {comm.Get_rank()} of {comm.Get_size()} failed ({text}); stopping all ranks",
+          file=sys.__stderr__, flush=True)
+    comm.Abort(1)
+
+
+def agree(comm, build: Callable):
+    """``build()`` on every rank; a refusal (ConfigError, MemoryError) on any rank is raised on all.
+
+    Other exceptions end the job (:func:`abort`): nothing waits on a rank that died.
+    """
+    try:
+        out, err = build(), None
+    except ConfigError as e:
+        out, err = None, ("config", e.parameter, e.message)
+    except MemoryError:
+        out, err = None, ("memory", "", "")
+    except WarpAcousticsError as e:
+        out, err = None, ("error", "", str(e))
+    except Exception as e:  # noqa: BLE001 - anything else is a failure of this rank
+        abort(e)
+    errors = comm.allgather(err)
+    first = next((e for e in errors if e is not None), None)
+    if first is not None:
+        kind, parameter, message = first
+        if kind == "config":
+            raise ConfigError(parameter, message)
+        if kind == "memory":
+            raise MemoryError
+        raise WarpAcousticsError(message)
+    return out
+
+
+def band_half(x: np.ndarray, radius: float) -> int:
+    """Largest |j - i| of two sorted particles closer than ``radius`` (an upper bound of the band's half)."""
+    idx = np.arange(x.size)
+    lo = np.searchsorted(x, x - radius, side="left")
+    hi = np.searchsorted(x, x + radius, side="right") - 1
+    return int(max(np.max(idx - lo, initial=0), np.max(hi - idx, initial=0)))
+
+
+def slab_bounds(n: int, ranks: int) -> np.ndarray:
+    """[lo_0, lo_1, ..., n]: consecutive slabs of n particles, sizes differing by at most one."""
+    return np.array([n * k // ranks for k in range(ranks + 1)], dtype=np.int64)
+
+
+def _slab_boundary(prep: "bd.Prepared", a: int, b: int) -> "bd.Prepared":
+    """The share of a prepared set's ghosts and relaxed particles held in [a, b), renumbered."""
+    g = (prep.ghost >= a) & (prep.ghost < b)
+    r = (prep.relax >= a) & (prep.relax < b)
+    p = prep.particles
+    local = Particles(p.x[a:b], p.volume[a:b], p.zone_of[a:b], tuple(p.zones))
+    return bd.Prepared(local, (prep.ghost[g] - a).astype(np.int32), (prep.partner[g] - a).astype(np.int32),
+                       prep.drho_sign[g], prep.u_sign[g], (prep.relax[r] - a).astype(np.int32), prep.sigma[r],
+                       prep.target[r])
+
+
+def _device_for(config: SolverConfig, comm) -> str:
+    if config.device != "cuda":
+        return config.device  # cpu, or a cuda:N given explicitly
+    import warp as wp
+
+    from mpi4py import MPI
+
+    local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    local_rank = local.Get_rank()
+    local.Free()
+    count = wp.get_cuda_device_count() if wp.is_cuda_available() else 0
+    return f"cuda:{local_rank % count}" if count else "cuda"  # none: Simulation refuses it, on every rank
+
+
+class Halo:
+    """Non-blocking exchange of the halo values of a slab with its neighbour ranks."""
+
+    def __init__(self, comm, sim: Simulation, depth: int, left: int, right: int, own: tuple):
+        self.comm, self.sim, self.depth = comm, sim, depth
+        self.left, self.right = left, right  # neighbour ranks, or None
+        lo, hi = own
+        d = depth
+        # (what I send, where what I receive goes), local index ranges
+        self.to_left, self.from_left = (lo, lo + d), (lo - d, lo)
+        self.to_right, self.from_right = (hi - d, hi), (hi, hi + d)
+        self.staged = sim.device.is_cuda  # the wheels' MPIs read host memory only: pinned buffers
+        self._views, self._buffers = {}, {}
+        self.seconds = 0.0
+
+    def _host(self, a):
+        """A NumPy view of a CPU array (no copy), cached per array."""
+        key = a.ptr
+        if key not in self._views:
+            self._views[key] = a.numpy()
+        return self._views[key]
+
+    def _buf(self, key, k, dtype):
+        if key not in self._buffers:
+            import warp as wp
+
+            if self.staged:
+                arr = wp.empty((k, self.depth), dtype=dtype, device="cpu", pinned=True)
+                self._buffers[key] = (arr, arr.numpy())
+            else:
+                self._buffers[key] = (None, np.empty((k, self.depth), dtype=wp.dtype_to_numpy(dtype)))
+        return self._buffers[key]
+
+    def exchange(self, fields) -> None:
+        """Send the owned edge values of ``fields`` (device arrays of this slab) and fill the halos."""
+        import warp as wp
+        from mpi4py import MPI
+
+        t0 = time.perf_counter()
+        k, dtype = len(fields), fields[0].dtype
+        plan = [(side, peer, send, recv) for side, peer, send, recv in
+                (("left", self.left, self.to_left, self.from_left), ("right", self.right, self.to_right,
+                                                                     self.from_right)) if peer is not None]
+        requests, landing = [], []
+        for side, peer, (s0, s1), recv in plan:
+            out_dev, out = self._buf((side, "send", k, dtype), k, dtype)
+            in_dev, inb = self._buf((side, "recv", k, dtype), k, dtype)
+            if self.staged:
+                for f, a in enumerate(fields):
+                    wp.copy(out_dev[f], a, 0, s0, s1 - s0)
+            else:
+                for f, a in enumerate(fields):
+                    out[f] = self._host(a)[s0:s1]
+            landing.append((in_dev, inb, recv))
+        if self.staged:
+            wp.synchronize_device(self.sim.device)
+        for side, peer, _, _ in plan:  # tag: the direction of travel
+            requests.append(self.comm.Irecv(self._buffers[(side, "recv", k, dtype)][1], source=peer,
+                                            tag=0 if side == "left" else 1))
+        for side, peer, _, _ in plan:
+            requests.append(self.comm.Isend(self._buffers[(side, "send", k, dtype)][1], dest=peer,
+                                            tag=1 if side == "left" else 0))
+        MPI.Request.Waitall(requests)
+        for in_dev, inb, (r0, r1) in landing:
+            for f, a in enumerate(fields):
+                if self.staged:
+                    wp.copy(a, in_dev[f], r0, 0, r1 - r0)
+                else:
+                    self._host(a)[r0:r1] = inb[f]
+        self.seconds += time.perf_counter() - t0
+
+
+class DistributedSimulation:
+    """A :class:`warp_acoustics.solver.Simulation` of a whole 1D particle set, run as slabs on MPI ranks.
+
+    The same constructor and :meth:`run` as Simulation (every rank calls both, with the
+    same arguments); snapshots, errors and checkpoints are those of the whole set, on
+    every rank. Attributes as Simulation's that the scenes read (``particles``,
+    ``neighbour_counts``, ``dt``, ``wall_time_s``, ...), plus ``ranks``, ``halo_depth``,
+    ``halo_time_s`` (this rank's time in the exchange) and ``slabs`` (the bounds).
+    """
+
+    def __init__(self, particles: Particles, medium: Medium, config: SolverConfig,
+                 boundaries: Optional[bd.Boundaries] = None, comm=None):
+        comm = comm if comm is not None else world()
+        self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
+        # the whole set, on every rank alike: everything here refuses the same input everywhere
+        validation.instance("particles", particles, Particles)
+        validation.instance("medium", medium, Medium)
+        validation.instance("config", config, SolverConfig)
+        self.config, self.medium = config.validate(), medium.validate()
+        kernel = get_kernel(config.kernel)
+        self.h = config.h_ratio * config.dx
+        support = kernel.radius(self.h)
+        check_geometry(particles, config)
+        prepared = None
+        if boundaries is not None:
+            validation.instance("boundaries", boundaries, bd.Boundaries)
+            if not boundaries.empty:
+                prepared = boundaries.prepare(particles, medium.c0, support)
+                particles = prepared.particles
+                check_geometry(particles, config, prepared)
+        self.particles = particles
+        n, ranks = particles.n, self.ranks
+        half = band_half(particles.x, support)
+        depth = 2 * half
+        bounds = slab_bounds(n, ranks)
+        smallest = int(np.min(np.diff(bounds)))
+        if smallest < max(depth, 1):
+            raise ConfigError("ranks", f"{ranks} ranks leave {smallest} of the {n} particles to a rank, fewer than "
+                              f"the halo of {depth} (two band half-widths); use at most {max(1, n // max(depth, 1))} "
+                              "ranks or a finer dx")
+        if prepared is not None and prepared.ghost.size:
+            owner = np.searchsorted(bounds, prepared.ghost, side="right") - 1
+            partner_owner = np.searchsorted(bounds, prepared.partner, side="right") - 1
+            if np.any(owner != partner_owner):
+                raise ConfigError("ranks", f"{ranks} ranks put a wall's ghost and its mirror partner on different "
+                                  "ranks; use fewer ranks or a finer dx")
+        self.slabs, self.halo_depth, self.half = bounds, depth, half
+        lo, hi = int(bounds[self.rank]), int(bounds[self.rank + 1])
+        a, b = max(0, lo - depth), min(n, hi + depth)
+        self._own, self._range = (lo, hi), (a, b)
+        local_config = dataclasses.replace(config, progress=False, device=_device_for(config, comm))
+        if prepared is not None:
+            local_boundary = _slab_boundary(prepared, a, b)
+            local = local_boundary.particles
+        else:
+            local_boundary = None
+            local = Particles(particles.x[a:b], particles.volume[a:b], particles.zone_of[a:b], tuple(particles.zones))
+
+        def build():
+            with report.slow_note(config.progress and self.rank == 0,
+                                  "  setting up: neighbour search and Warp kernels on "
+                                  f"{ranks} ranks (compiled on first use, then cached) ...") as shown:
+                sim = Simulation(local, medium, local_config, boundaries=local_boundary, owned=(lo - a, hi - a))
+            if sim.band is not None and sim.band.half > half:
+                raise ConfigError("ranks", f"rank {self.rank}'s neighbour band is {sim.band.half} wide, more than the "
+                                  f"{half} of the whole set")
+            self._compile_noted = bool(shown)
+            return sim
+
+        self.local = agree(comm, build)
+        sim = self.local
+        self.device, self.kernel, self.radius = sim.device, sim.kernel, sim.radius
+        self.halo = Halo(comm, sim, depth, self.rank - 1 if self.rank > 0 else None,
+                         self.rank + 1 if self.rank < ranks - 1 else None, (lo - a, hi - a))
+        self.counts = np.diff(bounds)
+        counts = sim.neighbour_counts
+        self.neighbour_counts = (None if counts is None else
+                                 self._gather(np.ascontiguousarray(counts[lo - a:hi - a], dtype=np.int64)))
+        self.neighbour_time_s = max(comm.allgather(sim.neighbour_time_s))
+        self.load_time_s = sim.load_time_s
+        self.compile_time_s = 0.0
+        self.halo_time_s = 0.0
+
+    # -- gathering ------------------------------------------------------------
+
+    def _gather(self, owned: np.ndarray) -> np.ndarray:
+        """The whole-set array from every rank's owned part, on every rank."""
+        out = np.empty(int(self.slabs[-1]), dtype=owned.dtype)
+        self.comm.Allgatherv(np.ascontiguousarray(owned), [out, self.counts])
+        return out
+
+    def _owned(self, a: np.ndarray) -> np.ndarray:
+        lo, hi = self._own
+        a0 = self._range[0]
+        return a[lo - a0:hi - a0]
+
+    def _whole_snapshot(self, snap: Snapshot) -> Snapshot:
+        drho = self._gather(self._owned(snap.drho))
+        return Snapshot(snap.step, snap.t, self.particles.x, drho, self.medium.c0**2 * drho,
+                        self._gather(self._owned(snap.u)))
+
+    def checkpoint_state(self) -> dict:
+        """The whole set's :meth:`Simulation.checkpoint_state` (the same layout), on every rank."""
+        local = self.local.state_arrays()
+        out = {k: self._gather(self._owned(local[k])) for k in STATE_ARRAYS if k != "clock"}
+        info = self._run_info
+        out.update(clock=local["clock"], cur=local["cur"], step=np.int64(info["done"]),
+                   n_steps=np.int64(info["n_steps"]), dt=np.float64(info["dt"]),
+                   interval=np.int64(info["interval"]), chunk_steps=np.int64(info["chunk_steps"]),
+                   e0=np.float64(info["e0"]), n_particles=np.int64(self.particles.n))
+        return out
+
+    def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
+        if not isinstance(state, dict):
+            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got {type(state).__name__}")
+        missing = [k for k in STATE_ARRAYS + ("cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
+                   if k not in state]
+        if missing:
+            raise ConfigError("resume", f"the state lacks {', '.join(missing)}")
+        for key, value in {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk_steps}.items():
+            got = np.asarray(state[key]).item()
+            if got != value:
+                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
+                                  "(not the same run)")
+        n = self.particles.n
+        for key in STATE_ARRAYS:
+            if key != "clock" and np.shape(state[key]) != (n,):
+                raise ConfigError("resume", f"{key} has shape {np.shape(state[key])}, this run needs ({n},) "
+                                  "(not the same run)")
+        return state
+
+    # -- the loop -------------------------------------------------------------
+
+    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
+            on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
+            checkpoint_seconds: float = 0.0) -> Snapshot:
+        """As :meth:`Simulation.run`, on every rank; returns the whole set's final Snapshot."""
+        t_end = validation.positive("t_end", t_end)
+        if on_check is not None and not callable(on_check):
+            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
+        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
+        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
+        if on_checkpoint is not None and not callable(on_checkpoint):
+            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
+        n = self.particles.n
+        a, b = self._range
+        if initial is not None:
+            try:
+                drho0, u0 = initial
+            except (TypeError, ValueError):
+                raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shape (N,)") from None
+            parts = []
+            for name, arr in (("drho0", drho0), ("u0", u0)):
+                arr = np.asarray(arr)
+                if arr.shape != (n,):
+                    raise ConfigError(f"initial {name}", f"must be an array of {n} numbers (one per particle)")
+                parts.append(arr[a:b])
+            initial = tuple(parts)
+        sim, comm = self.local, self.comm
+        dt, n_steps, interval, chunk_steps = sim.schedule(t_end)
+        self.dt, self.n_steps = dt, n_steps
+        if resume is not None:
+            resume = self._check_resume(resume, dt, n_steps, interval, chunk_steps)
+        talk = self.config.progress and self.rank == 0
+        lead = self.rank == 0
+
+        try:
+            t0 = time.perf_counter()
+            graph = self.config.graph and chunk_steps >= 2
+            drift, kick = sim.step_halves(dt, graph)
+            halo = self.halo
+
+            def step():
+                drift()
+                halo.exchange(sim.halo_fields("drift"))
+                kick()
+                halo.exchange(sim.halo_fields("kick"))
+
+            agree(comm, lambda: sim.start(dt, initial))  # refuses a bad initial state on every rank
+            halo.exchange(sim.halo_fields("kick"))
+            step()  # compiles and warms up what the loop uses
+            comm.Barrier()
+            t_warm = time.perf_counter()
+            step()
+            comm.Barrier()
+            per_step = time.perf_counter() - t_warm
+            sim.start(dt, initial)
+            halo.exchange(sim.halo_fields("kick"))
+            self.compile_time_s = time.perf_counter() - t0
+
+            power = sim.source_power_bound()
+            if resume is not None:
+                local = {k: np.asarray(resume[k])[a:b] if k != "clock" else np.asarray(resume[k])
+                         for k in STATE_ARRAYS}
+                local["cur"] = resume["cur"]
+                dtype = np.float64 if self.config.precision == "float64" else np.float32
+                local = {k: (v.astype(dtype) if k not in ("clock", "cur") else v) for k, v in local.items()}
+                sim.load_state(local)
+                done, e0 = int(np.asarray(resume["step"])), float(np.asarray(resume["e0"]))
+            else:
+                done = 0
+                e0 = self._sum(sim.energy(dt))[0]
+            self._run_info = {"done": done, "n_steps": n_steps, "dt": dt, "interval": interval,
+                              "chunk_steps": chunk_steps, "e0": e0}
+            sim.keep_good()
+            last_checkpoint = done
+            stop = report.StopRequest()
+            signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
+            bar = None
+            halo.seconds = 0.0
+            try:
+                with signals:
+                    report.say(talk, self._start_line(n_steps, dt, done, per_step))
+                    bar = report.Progress(talk, n_steps, done, dt)
+                    t_wall = time.perf_counter()
+                    last_checkpoint_t = t_wall
+                    while done < n_steps:
+                        todo = min(chunk_steps if graph else interval, n_steps - done)
+                        for _ in range(todo):
+                            step()
+                        done += todo
+                        self._run_info["done"] = done
+                        due = lead and bool(checkpoint_seconds) and (
+                            time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)
+                        energy, bad, stopped, due = self._sum(sim.energy(dt), stop.reason is not None, due)
+                        bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
+                        if bad or not math.isfinite(energy) or energy > bound:
+                            self.wall_time_s = time.perf_counter() - t_wall
+                            self.halo_time_s = halo.seconds
+                            what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy)
+                                    else f"acoustic energy {energy:.4g} J/m^2 exceeds "
+                                    f"{self.config.energy_growth_limit:g} x the "
+                                    f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the "
+                                    "sources could supply")
+                            raise SimulationDiverged(done, done * dt, what,
+                                                     partial=self._whole_snapshot(sim.good_snapshot(dt)))
+                        if done < n_steps:
+                            sim.keep_good()
+                        if on_check is not None:
+                            on_check(done, n_steps)
+                        bar.update(done)
+                        if done < n_steps and stopped:
+                            self.wall_time_s = time.perf_counter() - t_wall
+                            self.halo_time_s = halo.seconds
+                            reasons = comm.allgather(stop.reason)
+                            reason = next(r for r in reasons if r is not None)
+                            state = self.checkpoint_state()
+                            raise SimulationInterrupted(done, done * dt, reason,
+                                                        partial=self._whole_snapshot(sim.snapshot(dt)), state=state)
+                        if on_checkpoint is not None and done < n_steps and (
+                                (checkpoint_every and done - last_checkpoint >= checkpoint_every) or due):
+                            on_checkpoint(self.checkpoint_state())
+                            last_checkpoint, last_checkpoint_t = done, time.perf_counter()
+            finally:
+                if bar is not None:
+                    bar.close()
+            self.wall_time_s = time.perf_counter() - t_wall
+            self.halo_time_s = halo.seconds
+            return self._whole_snapshot(sim.snapshot(dt))
+        except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
+            raise  # raised alike on every rank
+        except BaseException as e:  # noqa: BLE001 - a failure of this rank alone: take the others down
+            abort(e)
+            raise
+
+    def _sum(self, values, *flags) -> tuple:
+        """(Σ energy, Σ non-finite count, any flag...) over the ranks, the same on every rank."""
+        energy, bad = values
+        mine = np.array([energy, bad] + [float(bool(f)) for f in flags], dtype=np.float64)
+        every = np.empty((self.ranks, mine.size), dtype=np.float64)
+        self.comm.Allgather(mine, every)
+        total = 0.0
+        for e in every[:, 0]:  # rank order, on every rank: the same sum everywhere
+            total += float(e)
+        return (total, float(every[:, 1].sum())) + tuple(bool(every[:, 2 + k].any()) for k in range(len(flags)))
+
+    def _start_line(self, n_steps, dt, done, per_step_s) -> str:
+        counts = self.neighbour_counts
+        free = self.particles.free
+        nb = (f"{float(np.median(counts[free])):g}" if counts is not None and free.any() else
+              f"about {2.0 * self.radius / self.config.dx:.0f}")
+        where = f", resuming at step {done}" if done else ""
+        sizes = np.diff(self.slabs)
+        return (f"  N = {self.particles.n} particles on {self.ranks} MPI ranks ({sizes.min()}-{sizes.max()} each, "
+                f"halo {self.halo_depth} a side), {nb} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps{where}, "
+                f"{self.device} {self.config.precision}; about "
+                f"{report.format_seconds(per_step_s * (n_steps - done))} of stepping (from a warm-up)")
