@@ -202,7 +202,9 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     out = None
     try:
         return _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
+        if distributed.world_size() > 1:  # this rank alone stopped outside the loop's agreed checks
+            distributed.abort(e)
         print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as e:

@@ -114,6 +114,7 @@ def abort(exc: BaseException) -> None:
     print(f"error: rank {comm.Get_rank()} of {comm.Get_size()} failed ({text}); stopping all ranks",
           file=sys.__stderr__, flush=True)
     comm.Abort(1)
+    os._exit(1)  # Abort ends the job; should it return, this rank does not go on
 
 
 def agree(comm, build: Callable):
@@ -290,14 +291,14 @@ class DistributedSimulation:
         bounds = slab_bounds(n, ranks)
         smallest = int(np.min(np.diff(bounds)))
         if smallest < max(depth, 1):
-            raise ConfigError("ranks", f"{ranks} ranks leave {smallest} of the {n} particles to a rank, fewer than "
+            raise ConfigError("ranks (mpiexec -n)", f"{ranks} ranks leave {smallest} of the {n} particles to a rank, fewer than "
                               f"the halo of {depth} (two band half-widths); use at most {max(1, n // max(depth, 1))} "
                               "ranks or a finer dx")
         if prepared is not None and prepared.ghost.size:
             owner = np.searchsorted(bounds, prepared.ghost, side="right") - 1
             partner_owner = np.searchsorted(bounds, prepared.partner, side="right") - 1
             if np.any(owner != partner_owner):
-                raise ConfigError("ranks", f"{ranks} ranks put a wall's ghost and its mirror partner on different "
+                raise ConfigError("ranks (mpiexec -n)", f"{ranks} ranks put a wall's ghost and its mirror partner on different "
                                   "ranks; use fewer ranks or a finer dx")
         self.slabs, self.halo_depth, self.half = bounds, depth, half
         lo, hi = int(bounds[self.rank]), int(bounds[self.rank + 1])
@@ -317,7 +318,7 @@ class DistributedSimulation:
                                   f"{ranks} ranks (compiled on first use, then cached) ...") as shown:
                 sim = Simulation(local, medium, local_config, boundaries=local_boundary, owned=(lo - a, hi - a))
             if sim.band is not None and sim.band.half > half:
-                raise ConfigError("ranks", f"rank {self.rank}'s neighbour band is {sim.band.half} wide, more than the "
+                raise ConfigError("ranks (mpiexec -n)", f"rank {self.rank}'s neighbour band is {sim.band.half} wide, more than the "
                                   f"{half} of the whole set")
             self._compile_noted = bool(shown)
             return sim
@@ -448,9 +449,9 @@ class DistributedSimulation:
             if resume is not None:
                 local = {k: np.asarray(resume[k])[a:b] if k != "clock" else np.asarray(resume[k])
                          for k in STATE_ARRAYS}
-                local["cur"] = resume["cur"]
+                local.update(cur=resume["cur"], step=resume["step"], e0=resume["e0"])
                 dtype = np.float64 if self.config.precision == "float64" else np.float32
-                local = {k: (v.astype(dtype) if k not in ("clock", "cur") else v) for k, v in local.items()}
+                local = {k: (v.astype(dtype) if k in STATE_ARRAYS and k != "clock" else v) for k, v in local.items()}
                 sim.load_state(local)
                 done, e0 = int(np.asarray(resume["step"])), float(np.asarray(resume["e0"]))
             else:

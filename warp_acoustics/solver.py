@@ -770,8 +770,8 @@ class Simulation:
         return out
 
     def load_state(self, state: dict) -> None:
-        """Put ``state`` (:data:`STATE_ARRAYS` and ``cur`` of a :meth:`checkpoint_state`, one per
-        particle of this set) back on the device."""
+        """Put ``state`` (:data:`STATE_ARRAYS`, ``cur``, ``step`` and ``e0`` of a
+        :meth:`checkpoint_state`, one value per particle of this set) back on the device."""
         self._load_state(state)
 
     def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:

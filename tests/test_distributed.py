@@ -1,0 +1,172 @@
+"""Runs on several MPI ranks (warp_acoustics/distributed.py) against the single process.
+
+Each test starts the real command line under ``mpiexec -n R`` in a subprocess
+with a timeout, and compares its result.npz, bit for bit, with the same command
+run in this process. Skipped, with the reason, where mpi4py or mpiexec (the
+``[mpi]`` extra) is missing. The ranks oversubscribe this machine's cores.
+"""
+
+import importlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from warp_acoustics import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _mpiexec():
+    here = Path(sys.executable).parent / "mpiexec"  # the mpich wheel's, next to this interpreter
+    return str(here) if here.exists() else shutil.which("mpiexec")
+
+
+try:
+    import mpi4py  # noqa: F401
+    MISSING = None if _mpiexec() else "no mpiexec found (install the extra: pip install -e '.[mpi]')"
+except ImportError:
+    MISSING = "mpi4py is not installed (install the extra: pip install -e '.[mpi]')"
+
+pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
+TIMEOUT = 120  # s: a hang fails the test instead of the suite
+
+
+def _env():
+    env = dict(os.environ)
+    env.pop("PMI_SIZE", None)
+    env.pop("PMI_RANK", None)
+    return env
+
+
+def _mpi(n, scene, args, **kw):
+    cmd = [_mpiexec(), "-n", str(n), sys.executable, "-m", f"scenarios.{scene}", *args]
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT, env=_env(), **kw)
+
+
+def _single(scene, args, out):
+    mod = importlib.import_module(f"scenarios.{scene}")
+    rc = cli.main(mod.NAME, "single process", mod.add_arguments, mod.build,
+                  argv=[*args, "--out", str(out), "--no-figures", "--quiet"])
+    assert rc == 0
+    return np.load(out / "result.npz")
+
+
+def _same(a, b):
+    assert sorted(a.files) == sorted(b.files)
+    for k in a.files:
+        assert a[k].dtype == b[k].dtype and a[k].shape == b[k].shape, k
+        assert a[k].tobytes() == b[k].tobytes(), f"{k} differs"
+
+
+CASES = [
+    ("one_way", [], 2),
+    ("one_way", [], 3),
+    ("counter_propagating", [], 2),  # transparent zones: relaxed particles on both end ranks
+    ("counter_propagating", [], 3),
+    ("one_way", ["--preset", "accurate"], 2),  # gradient correction, linear rates
+    ("one_way", ["--correction", "kgc", "--formulation", "linear", "--diffusion", "0.1"], 3),  # Antuono's G_j
+    ("counter_propagating", ["--zones", "driven", "--diffusion", "0.1", "--diffusion-form", "molteni"], 2),
+    ("tube_reflection", [], 2),  # a rigid wall's ghosts
+    ("one_way", ["--end", "absorbing", "--t-end", "0.3", "--precision", "float32"], 2),  # a layer, float32
+]
+
+
+@pytest.mark.parametrize("scene, args, ranks", CASES, ids=[f"{s}{''.join(a)}-{r}" for s, a, r in CASES])
+def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args, ranks):
+    ref = _single(scene, args, tmp_path / "one")
+    proc = _mpi(ranks, scene, [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
+    assert proc.returncode == 0, proc.stderr
+    _same(ref, np.load(tmp_path / "many" / "result.npz"))
+    import json
+
+    assert json.loads((tmp_path / "many" / "metrics.json").read_text())["ranks"] == ranks
+    assert json.loads((tmp_path / "one" / "metrics.json").read_text())["ranks"] == 1
+
+
+@pytest.mark.parametrize("args, ranks, says", [
+    (["--dx", "-1"], 2, "error: --dx: must be a finite number > 0"),
+    (["--length", "0.5", "--x-min", "-0.5", "--t-end", "0.001"], 3, "error: ranks (mpiexec -n): 3 ranks leave 7"),
+])
+def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit(tmp_path, args, ranks, says):
+    proc = _mpi(ranks, "one_way", [*args, "--out", str(tmp_path / "out"), "--quiet"])
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(says), proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def _ranks_of(proc, n, timeout=60.0):
+    """{rank: pid} of the python processes mpiexec started (read from their PMI_RANK)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        found = {}
+        for pid in os.listdir("/proc"):
+            if not pid.isdigit():
+                continue
+            try:
+                env = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"scenarios.counter_propagating" in cmd:
+                tag = f"--out\0{proc.args[-1]}".encode()
+                if tag in cmd:
+                    for e in env:
+                        if e.startswith(b"PMI_RANK="):
+                            found[int(e[9:])] = int(pid)
+        if len(found) == n:
+            return found
+        time.sleep(0.1)
+    raise AssertionError("the ranks did not start")
+
+
+def _long(out):
+    cmd = [_mpiexec(), "-n", "2", sys.executable, "-m", "scenarios.counter_propagating", "--t-end", "1.5",
+           "--no-figures", "--out", str(out)]
+    return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+
+
+def _wait_for_start_line(proc):
+    for line in proc.stdout:  # rank 0 says the start line once every rank is past its set-up
+        if "MPI ranks" in line:
+            time.sleep(0.5)
+            return
+    raise AssertionError("no start line")
+
+
+def test_sigterm_to_one_rank_stops_all_at_a_check_and_resumes_bit_identically(tmp_path):
+    ref = _single("counter_propagating", ["--t-end", "1.5"], tmp_path / "one")
+    out = tmp_path / "many"
+    proc = _long(out)
+    try:
+        _wait_for_start_line(proc)
+        os.kill(_ranks_of(proc, 2)[1], signal.SIGTERM)  # rank 1 only: rank 0 hears of it at the next check
+        _, err = proc.communicate(timeout=TIMEOUT)
+    finally:
+        proc.kill()
+    assert proc.returncode == 4, err
+    assert "interrupted by SIGTERM" in err and err.count("\n") == 1, err
+    assert (out / "checkpoint.json").exists()
+    resumed = _mpi(2, "counter_propagating", ["--resume", str(out), "--quiet"])
+    assert resumed.returncode == 0, resumed.stderr
+    _same(ref, np.load(out / "result.npz"))
+
+
+def test_a_killed_rank_takes_the_job_down_without_a_hang(tmp_path):
+    out = tmp_path / "many"
+    proc = _long(out)
+    try:
+        _wait_for_start_line(proc)
+        os.kill(_ranks_of(proc, 2)[1], signal.SIGKILL)
+        proc.communicate(timeout=TIMEOUT)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0
+    assert not (out / "result.npz").exists()
