@@ -512,7 +512,8 @@ class DistributedSimulation:
                 if bar is not None:
                     bar.close()
             self.wall_time_s = time.perf_counter() - t_wall
-            self.halo_time_s = halo.seconds
+            # the slowest rank's time in the exchange: the transfers and the waits for the neighbours
+            self.halo_time_s = max(comm.allgather(halo.seconds))
             return self._whole_snapshot(sim.snapshot(dt))
         except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
             raise  # raised alike on every rank

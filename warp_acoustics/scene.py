@@ -184,6 +184,8 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         "precision": sim.config.precision,
         "ranks": getattr(sim, "ranks", 1),
     })
+    if out["ranks"] > 1:  # the slowest rank's seconds in the halo exchange (distributed.py)
+        out["halo_time_s"] = getattr(sim, "halo_time_s", None)
     return out
 
 
