@@ -15,14 +15,38 @@ each source (a volume velocity Q_s injected through the normalised smoothing
 weights ŵ_is, Σ_i V_i ŵ_is = 1), and record the work they did on the field so
 that the energy guard knows what the sources could supply.
 
-Units: δρ kg/m^3, p Pa, u m/s, w kg/m^(d+1), Q m^d/s, time float64 s.
+Several media (``multi``: ρ0_i and c0_i per particle, solver_nd.SimulationND's
+``regions``): the weights are then geometric, w_ij = V_j ∇_i W_ij (m^d/m, the
+mass m_j = ρ0_j V_j enters through a per-particle ρ0 array where a form needs
+it), and ``form`` (INTERFACE_FORMS) picks the summands:
+
+=============  =================================================================
+``paper``      eqs. (4)-(5) with local densities: m_j/ρ_j (u_i - u_j)·∇W and
+               -m_j (p_i/ρ_i^2 + p_j/ρ_j^2) ∇W, m_j = ρ0_j V_j
+``colagrossi`` the volume form of Colagrossi & Landrini (2003):
+               dδρ_i/dt = ρ_i Σ V_j (u_i - u_j)·∇W, du_i/dt = -(1/ρ_i) Σ V_j (p_i + p_j) ∇W
+``hu_adams``   Hu & Adams (2006): the same continuity, and the density-weighted
+               inter-particle pressure p̃ = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j) in
+               du_i/dt = -(2/ρ_i) Σ V_j p̃_ij ∇W (their (V_i^2 + V_j^2)/m_i on equal volumes)
+``riemann``    the interface states of the linear acoustic Riemann problem
+               between i and j (Z = ρ0 c0): p* = (Z_j p_i + Z_i p_j)/(Z_i + Z_j),
+               u* = (Z_i u_i + Z_j u_j)/(Z_i + Z_j), without the dissipative
+               jump terms: dδρ_i/dt = 2 ρ_i Σ V_j (u_i - u*)·∇W,
+               du_i/dt = -(2/ρ_i) Σ V_j p* ∇W
+=============  =================================================================
+
+In one medium colagrossi, hu_adams and riemann are one scheme (p̃ = p* = (p_i + p_j)/2).
+Which keeps p and u_n continuous at the interface, and why: docs/interface.md.
+
+Units: δρ kg/m^3, p Pa, u m/s, w kg/m^(d+1) (one medium) or m^(d-1) (several), Q m^d/s,
+time float64 s.
 """
 
 from typing import Any
 
 import warp as wp
 
-from .equations import continuity_eq4, momentum_eq5, state_eq6, store_density
+from .equations import continuity_eq4, inner, momentum_eq5, state_eq6, store_density
 
 ENERGY_CHUNK = 256
 
@@ -39,44 +63,154 @@ def pair_momentum(i: int, j: int, w: Any, pr: wp.array(dtype=Any), unused: wp.ar
     return momentum_eq5(pr[i], pr[j], w)
 
 
+# -- several media: the interface forms' summands (w_ij = V_j ∇_i W_ij) ----------
+
+INTERFACE_FORMS = ("paper", "colagrossi", "hu_adams", "riemann")
+PAPER, COLAGROSSI, HU_ADAMS, RIEMANN = range(4)
+
+
+@wp.func
+def pair_continuity_volume(i: int, j: int, w: Any, u: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Colagrossi & Landrini / Hu & Adams continuity summand: (u_i - u_j) · V_j ∇_i W_ij."""
+    return inner(u[i] - u[j], w)
+
+
+@wp.func
+def pair_continuity_riemann(i: int, j: int, w: Any, u: wp.array(dtype=Any), z: wp.array(dtype=Any)):
+    """2 (u_i - u*)·V_j ∇W with u* = (Z_i u_i + Z_j u_j)/(Z_i + Z_j): 2 Z_j/(Z_i + Z_j) (u_i - u_j)·w."""
+    zi = z[i]
+    zj = z[j]
+    return (zj + zj) / (zi + zj) * inner(u[i] - u[j], w)
+
+
+@wp.func
+def pair_momentum_mass(i: int, j: int, w: Any, pr: wp.array(dtype=Any), rho0: wp.array(dtype=Any)):
+    """Eq. (5) with local masses m_j = ρ0_j V_j: -(p_i/ρ_i^2 + p_j/ρ_j^2) ρ0_j V_j ∇W."""
+    return momentum_eq5(pr[i], pr[j], rho0[j] * w)
+
+
+@wp.func
+def pair_momentum_volume(i: int, j: int, w: Any, p: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Colagrossi & Landrini: -(p_i + p_j) V_j ∇W (the kick multiplies by 1/ρ_i)."""
+    return -(p[i] + p[j]) * w
+
+
+@wp.func
+def pair_momentum_hu_adams(i: int, j: int, w: Any, p: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any)):
+    """Hu & Adams: -2 p̃ V_j ∇W, p̃ = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j) = (p_i/ρ_i + p_j/ρ_j)/(1/ρ_i + 1/ρ_j)."""
+    a = inv_rho[i]
+    b = inv_rho[j]
+    pt = (p[i] * a + p[j] * b) / (a + b)
+    return -(pt + pt) * w
+
+
+@wp.func
+def pair_momentum_riemann(i: int, j: int, w: Any, p: wp.array(dtype=Any), z: wp.array(dtype=Any)):
+    """-2 p* V_j ∇W, p* = (Z_j p_i + Z_i p_j)/(Z_i + Z_j) (the kick multiplies by 1/ρ_i)."""
+    zi = z[i]
+    zj = z[j]
+    ps = (zj * p[i] + zi * p[j]) / (zi + zj)
+    return -(ps + ps) * w
+
+
+_CONTINUITY = {PAPER: pair_continuity, COLAGROSSI: pair_continuity_volume, HU_ADAMS: pair_continuity_volume,
+               RIEMANN: pair_continuity_riemann}
+_MOMENTUM = {PAPER: pair_momentum_mass, COLAGROSSI: pair_momentum_volume, HU_ADAMS: pair_momentum_hu_adams,
+             RIEMANN: pair_momentum_riemann}
+
+
+@wp.func
+def store_density_media(i: int, drho: Any, rho0: Any, c0: Any, linear: int, form: int,
+                        drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any), pr_out: wp.array(dtype=Any)):
+    """Store δρ_i and what the interface form's summands read of particle i (ρ0_i, c0_i its medium's):
+
+    paper: ρ0_i/ρ_i (so that m_i/ρ_i = V_i ρ0_i/ρ_i) and p_i/ρ_i^2; the other forms: 1/ρ_i and p_i.
+    """
+    rho = rho0 + drho
+    if linear != 0:
+        rho = rho0
+    inv_rho = type(drho)(1.0) / rho
+    p = state_eq6(drho, c0)
+    drho_out[i] = drho
+    if form == 0:
+        inv_rho_out[i] = rho0 * inv_rho
+        pr_out[i] = p * inv_rho * inv_rho
+    else:
+        inv_rho_out[i] = inv_rho
+        pr_out[i] = p
+
+
 _STEP = {}
 
 
-def make_step_kernels(structure, linear: bool):
-    """(drift, kick) for ``structure`` (a structures.* object) and the formulation flag, cached."""
-    key = (structure.key, bool(linear))
+def make_step_kernels(structure, linear: bool, form: int = -1):
+    """(drift, kick) for ``structure`` (a structures.* object) and the formulation flag, cached.
+
+    ``form`` -1: one medium (the weights hold m_j); else an index into INTERFACE_FORMS
+    (several media, geometric weights, per-particle ρ0, c0 and Z arrays read).
+    """
+    key = (structure.key, bool(linear), int(form))
     if key in _STEP:
         return _STEP[key]
     Arrays = structure.arrays_type
     vec = wp.types.vector(structure.dim, structure.scalar)
     s = structure.scalar
-    L4 = structure.loop(pair_continuity)
-    L5 = structure.loop(pair_momentum)
+    MULTI = int(form >= 0)
+    FORM = int(form)
+    L4 = structure.loop(_CONTINUITY[FORM] if MULTI else pair_continuity)
+    L5 = structure.loop(_MOMENTUM[FORM] if MULTI else pair_momentum)
     LIN = int(bool(linear))
 
     @wp.kernel(module="unique")
     def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
               clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
-              drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
-        """δρ^{n+1} = δρ^n + dt · eq. (4); stores 1/ρ and p/ρ^2; clock[1] = n + 1."""
+              drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s),
+              rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), aux: wp.array(dtype=s)):
+        """δρ^{n+1} = δρ^n + dt · eq. (4); stores 1/ρ and p/ρ^2; clock[1] = n + 1.
+
+        Several media: the form's continuity summand (``aux``: Z per particle for riemann),
+        ρ0 and c0 of the particle's own medium (``rho0_i``, ``c0_i``; unread with one medium).
+        """
         i = wp.tid()
         if i == 0:
             clock[1] = clock[0] + 1
-        rate = L4(i, nb, u, inv_rho_in, s(0.0))
         d = drho_in[i]
-        rho_i = rho0 + d
-        if wp.static(LIN):
-            rho_i = rho0
-        store_density(i, d + dt * (rho_i * rate), rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
+        if wp.static(MULTI):
+            if wp.static(FORM == PAPER):
+                rate = L4(i, nb, u, inv_rho_in, s(0.0))
+            else:
+                rate = L4(i, nb, u, aux, s(0.0))
+            r0 = rho0_i[i]
+            rho_m = r0 + d
+            if wp.static(LIN):
+                rho_m = r0
+            store_density_media(i, d + dt * (rho_m * rate), r0, c0_i[i], LIN, FORM, drho_out, inv_rho_out,
+                                pr_out)
+        else:
+            rate = L4(i, nb, u, inv_rho_in, s(0.0))
+            rho_i = rho0 + d
+            if wp.static(LIN):
+                rho_i = rho0
+            store_density(i, d + dt * (rho_i * rate), rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
     def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
-             u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
-        """a = eq. (5); u += kick_dt a (dt, or dt/2 at the start); clock[0] = clock[1]."""
+             u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), inv_rho: wp.array(dtype=s),
+             aux: wp.array(dtype=s)):
+        """a = eq. (5); u += kick_dt a (dt, or dt/2 at the start); clock[0] = clock[1].
+
+        Several media: the form's momentum summand (``aux``: ρ0 per particle for paper,
+        1/ρ for hu_adams, Z for riemann), times 1/ρ_i but for paper (unread with one medium).
+        """
         i = wp.tid()
         if i == 0:
             clock[0] = clock[1]
-        a = L5(i, nb, pr, pr, vec())
+        if wp.static(MULTI):
+            a = L5(i, nb, pr, aux, vec())
+            if wp.static(FORM != PAPER):
+                a = inv_rho[i] * a
+        else:
+            a = L5(i, nb, pr, pr, vec())
         u[i] = u[i] + kick_dt * a
         du_dt[i] = a
 
@@ -87,20 +221,28 @@ def make_step_kernels(structure, linear: bool):
 _AUX = {}
 
 
-def make_aux_kernels(dim: int, scalar):
-    """(derive, synchronise, energy) kernels for vectors of ``dim`` components of ``scalar``, cached."""
-    key = (dim, scalar)
+def make_aux_kernels(dim: int, scalar, form: int = -1):
+    """(derive, synchronise, energy) kernels for vectors of ``dim`` components of ``scalar``, cached.
+
+    ``form`` >= 0: several media (per-particle ρ0 and c0; the form's stored quantities).
+    """
+    key = (dim, scalar, int(form))
     if key in _AUX:
         return _AUX[key]
     vec = wp.types.vector(dim, scalar)
     s = scalar
+    MULTI = int(form >= 0)
+    FORM = int(form)
 
     @wp.kernel(module="unique")
     def derive(drho: wp.array(dtype=s), rho0: s, c0: s, linear: int, inv_rho: wp.array(dtype=s),
-               pr: wp.array(dtype=s)):
+               pr: wp.array(dtype=s), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s)):
         """1/ρ and p/ρ^2 from δρ (used at the start)."""
         i = wp.tid()
-        store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
+        if wp.static(MULTI):
+            store_density_media(i, drho[i], rho0_i[i], c0_i[i], linear, FORM, drho, inv_rho, pr)
+        else:
+            store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def synchronise(u_half: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), half_dt: s, u_out: wp.array(dtype=vec)):
@@ -110,7 +252,8 @@ def make_aux_kernels(dim: int, scalar):
 
     @wp.kernel(module="unique")
     def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s), rho0: s, c0: s,
-               total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
+               total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s),
+               c0_i: wp.array(dtype=s)):
         """E = Σ V_i (ρ0 |u_i|^2 / 2 + p_i^2 / (2 ρ0 c0^2)), J (per unit length in 2D); counts non-finite values."""
         t = wp.tid()
         n = drho.shape[0]
@@ -124,6 +267,11 @@ def make_aux_kernels(dim: int, scalar):
                 ok = ok and wp.isfinite(v[c])
             if not ok:
                 bad += 1
+            elif wp.static(MULTI):
+                r0 = rho0_i[i]
+                ci = c0_i[i]
+                p = state_eq6(d, ci)
+                e += wp.float64(volume[i] * (s(0.5) * r0 * wp.dot(v, v) + p * p / (s(2.0) * r0 * ci * ci)))
             else:
                 p = state_eq6(d, c0)
                 e += wp.float64(volume[i] * (s(0.5) * rho0 * wp.dot(v, v) + p * p / (s(2.0) * rho0 * c0 * c0)))

@@ -47,6 +47,8 @@ class FieldScene:
         structure: neighbour structure (``auto``, ``lattice``, ``csr``).
         source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
+        regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
+        interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
     """
 
     name: str
@@ -64,6 +66,8 @@ class FieldScene:
     structure: str = "auto"
     source_h_ratio: Optional[float] = None
     jitter: float = 0.0
+    regions: Sequence = ()
+    interface_form: str = "riemann"
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -124,7 +128,8 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     scene.validate()
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
     return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
-                        source_h_ratio=scene.source_h_ratio)
+                        source_h_ratio=scene.source_h_ratio, regions=scene.regions,
+                        interface_form=scene.interface_form)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
@@ -140,7 +145,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
     initial = None
     if scene.initial is not None:
         p0, u0 = scene.initial(ps.x)
-        initial = (np.asarray(p0) / scene.medium.c0**2, u0)
+        initial = (np.asarray(p0) / sim.c0_i**2, u0)  # δρ = p / c0^2 of each particle's medium
     mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
     base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
             "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),

@@ -19,7 +19,14 @@ The parts, each small:
   the energy may not exceed ``energy_growth_limit`` times the initial energy
   plus the work the sources did on the field;
 * state in and out — :meth:`SimulationND.snapshot`, the last good state kept
-  on the device for :class:`SimulationDiverged`.
+  on the device for :class:`SimulationDiverged`;
+* several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
+  p_i = c0_i^2 δρ_i, the time step and the CFL number from the fastest medium,
+  and an interface form (equations_nd.INTERFACE_FORMS) that couples them. The
+  structure then stores geometric weights V_j ∇_i W_ij (the lattice structure
+  keeps its one weight per offset: the volumes are equal, only the masses
+  differ) and the kernels read per-particle ρ0, c0 and Z = ρ0 c0 arrays; with one
+  medium none of this is compiled in (the kernels and weights are the ones above).
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
 fast path; this solver runs d = 1 too (through the lattice or CSR structures),
@@ -103,16 +110,23 @@ class SimulationND:
             (1.3 dx) pumps grid-scale noise into its core that the wave carries
             away; spread over 3 dx it excites the resolved waves only, and much
             wider it smears the source itself (docs/multidimensional.md).
+        regions: several media: a sequence of (Medium, inside) pairs, ``inside(x (N, d))
+            -> bool mask``; a particle takes the medium of the last region that contains
+            it, ``medium`` where none does. Empty (default): one medium, ``medium``.
+        interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS;
+            read only with ``regions``).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
-                 structure: str = "auto", source_h_ratio: float = None):
+                 structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
+                 interface_form: str = "riemann"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
         self.dim = particles.dim
         self.cfl_limit = check_config_nd(config, self.dim)
         self.config, self.medium, self.particles = config, medium.validate(), particles
+        self._assign_media(regions, interface_form)
         validation.choice("structure", structure, STRUCTURES)
         self.kernel = get_kernel(config.kernel)
         self.device = resolve_device(config.device)
@@ -136,6 +150,35 @@ class SimulationND:
 
     # -- set-up -------------------------------------------------------------
 
+    def _assign_media(self, regions, interface_form):
+        """rho0_i, c0_i (host float64 (N,)) and the form index (-1: one medium)."""
+        n = self.particles.n
+        rho0 = np.full(n, self.medium.rho0)
+        c0 = np.full(n, self.medium.c0)
+        try:
+            regions = list(regions)
+        except TypeError:
+            raise ConfigError("regions", "must be a sequence of (Medium, inside) pairs") from None
+        for k, region in enumerate(regions):
+            try:
+                med, inside = region
+            except (TypeError, ValueError):
+                raise ConfigError("regions", f"region {k} must be a pair (Medium, inside)") from None
+            validation.instance("regions", med, Medium)
+            med.validate()
+            mask = np.asarray(inside(self.particles.x), dtype=bool).reshape(-1)
+            if mask.shape != (n,):
+                raise ConfigError("regions", f"region {k}'s inside() must return {n} booleans, got {mask.shape}")
+            rho0[mask], c0[mask] = med.rho0, med.c0
+        self.multi = bool(regions)
+        self.form = -1
+        if self.multi:
+            self.form = eqn.INTERFACE_FORMS.index(validation.choice("interface_form", interface_form,
+                                                                    eqn.INTERFACE_FORMS))
+        self.rho0_i, self.c0_i = rho0, c0
+        self.c_max = float(c0.max())
+        self.interface_form = interface_form if self.multi else None
+
     def _check_geometry(self):
         p, box = self.particles, self.particles.box
         span = box.lengths
@@ -155,6 +198,9 @@ class SimulationND:
     def _check_sources(self):
         if not self.sources:
             return
+        if self.multi:
+            raise ConfigError("sources", "point sources are not implemented with several media (regions); start "
+                              "the wave from an initial state instead")
         from .point_sources import PointSource
 
         box = self.particles.box
@@ -175,15 +221,20 @@ class SimulationND:
         if structure == "lattice" and not lattice_ok:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
+        rho_w = self._weight_rho0()  # several media: geometric weights, V_j ∇W
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.neighbours == "hashgrid"):
-            return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), m.rho0, self.kernel,
+            return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
-        return build_csr(p.x, p.mass(m.rho0), p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
+        return build_csr(p.x, p.mass(rho_w), p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
                          self.device, search=c.neighbours)
+
+    def _weight_rho0(self) -> float:
+        """The density folded into the stored weights: ρ0 with one medium, 1 (volumes only) with several."""
+        return 1.0 if self.multi else self.medium.rho0
 
     def _correct(self) -> np.ndarray:
         """Fold the kernel gradient correction L_i = M_i^-1 into the weights; returns the L_i (N, d, d)."""
-        p, st, rho0 = self.particles, self.structure, self.medium.rho0
+        p, st, rho0 = self.particles, self.structure, self._weight_rho0()
         if st.kind == "lattice":  # one moment for the whole periodic lattice
             moment = gradient_moment_nd(self.kernel, self.config.h_ratio, self.dim)  # dimensionless
             lmat = np.linalg.inv(moment)
@@ -235,6 +286,12 @@ class SimulationND:
                       "du_dt": wp.zeros(p.n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
+        if self.multi:
+            self._rho0_arr = wp.array(self.rho0_i, dtype=s, device=dev)
+            self._c0_arr = wp.array(self.c0_i, dtype=s, device=dev)
+            self._z_arr = wp.array(self.rho0_i * self.c0_i, dtype=s, device=dev)
+        else:  # one medium: the kernels take these arguments but do not read them
+            self._rho0_arr = self._c0_arr = self._z_arr = wp.zeros(1, dtype=s, device=dev)
         self._src = []
         if self.sources:
             from .point_sources import source_table
@@ -246,8 +303,8 @@ class SimulationND:
 
     def _prepare(self):
         self.linear = self.config.formulation == "linear"
-        self._drift, self._kick = eqn.make_step_kernels(self.structure, self.linear)
-        self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar)
+        self._drift, self._kick = eqn.make_step_kernels(self.structure, self.linear, self.form)
+        self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar, self.form)
         kernels = [self._drift, self._kick, self._derive, self._sync, self._energy_k]
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar)
@@ -276,7 +333,8 @@ class SimulationND:
         src, dst = self._cur, 1 - self._cur
         wp.launch(self._drift, n, inputs=[self.structure.arrays, self._drho[src], self._inv_rho[src], self._u,
                                           self._clock, s(m.rho0), s(m.c0), s(dt)],
-                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr], device=self.device)
+                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._rho0_arr, self._c0_arr, self._z_arr],
+                  device=self.device)
         for k, (idx, wts) in enumerate(self._src):
             wp.launch(self._inject, idx.shape[0],
                       inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),
@@ -284,10 +342,14 @@ class SimulationND:
                       outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
         self._cur = dst
 
+    def _kick_aux(self):
+        # what the form's momentum summand reads of particle j besides p (see equations_nd)
+        return {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
+
     def _launch_kick(self, kick):
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
-                  outputs=[self._u, self._du_dt], device=self.device)
+                  outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
 
     def _step(self, dt):
         self._launch_drift(dt)
@@ -312,8 +374,8 @@ class SimulationND:
             if not np.all(np.isfinite(a)):
                 raise ConfigError(f"initial {name}", "must be finite")
             out.append(a)
-        if np.any(self.medium.rho0 + out[0] <= 0.0):
-            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.medium.rho0})")
+        if np.any(self.rho0_i + out[0] <= 0.0):
+            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.rho0_i.min()})")
         return out[0], out[1]
 
     def _start(self, dt, initial):
@@ -324,7 +386,7 @@ class SimulationND:
         self._cur = 0
         self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
         wp.launch(self._derive, self.particles.n, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
-                  outputs=[self._inv_rho[0], self._pr], device=dev)
+                  outputs=[self._inv_rho[0], self._pr, self._rho0_arr, self._c0_arr], device=dev)
         self._u.assign(wp.array(u0, dtype=vec, device=dev))
         self._clock.zero_()
         self._work.zero_()
@@ -340,7 +402,8 @@ class SimulationND:
         step = int(self._clock.numpy()[0])
         drho = self._drho[self._cur].numpy().astype(np.float64)
         u = self._u_sync.numpy().astype(np.float64).reshape(-1, self.dim)
-        return SnapshotND(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho, u)
+        p = self.c0_i**2 * drho if self.multi else self.medium.c0**2 * drho
+        return SnapshotND(step, step * dt, self.particles.x, drho, p, u)
 
     def energy(self, dt) -> tuple:
         """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values)."""
@@ -350,7 +413,8 @@ class SimulationND:
         self._synchronise(dt)
         chunks = (self.particles.n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
         wp.launch(self._energy_k, chunks, inputs=[self._drho[self._cur], self._u_sync, self._volume, s(m.rho0),
-                                                   s(m.c0)], outputs=[self._energy, self._n_bad], device=self.device)
+                                                   s(m.c0)],
+                  outputs=[self._energy, self._n_bad, self._rho0_arr, self._c0_arr], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
     def _keep_good(self):
@@ -371,8 +435,9 @@ class SimulationND:
     # -- the loop -------------------------------------------------------------
 
     def time_step(self, t_end: float) -> tuple:
-        """(dt, n_steps): the largest dt <= cfl h / c0 that divides t_end into whole steps."""
-        dt_max = self.config.cfl * self.h / self.medium.c0
+        """(dt, n_steps): the largest dt <= cfl h / c0 that divides t_end into whole steps (c0 of the fastest
+        medium)."""
+        dt_max = self.config.cfl * self.h / (self.c_max if self.multi else self.medium.c0)
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
