@@ -123,17 +123,19 @@ def measure(sc: FieldScene, config: SolverConfig):
     xi = prm["x_interface_effective"]
     cross = field_scene.run_field_scene(dataclasses.replace(sc, t_end=t_cross, figure=None), config)
     result = field_scene.run_field_scene(sc, config)
+    r_ex, t_ex = interface.coefficients(prm["rho1"] * prm["c1"], prm["rho2"] * prm["c2"])
+    result.metrics.update(R_exact=r_ex, T_exact=t_ex)
+    ref = against_scheme(sc, config, result, cross)
     x = result.x[:, 0]
     m = result.metrics
-    r_ex, t_ex = interface.coefficients(prm["rho1"] * prm["c1"], prm["rho2"] * prm["c2"])
     t = result.t
     c1, c2, lam, sig = prm["c1"], prm["c2"], prm["wavelength1"], prm["sigma"]
     left, right = x <= xi, x > xi
     s_r = (2.0 * xi - x - c1 * t) - prm["x_source"]  # the reflected wave's argument, from the packet's centre
     s_t = (xi + (c1 / c2) * (x - xi) - c1 * t) - prm["x_source"]
     a = prm["amplitude"]
-    fr = interface.fit_amplitude(result.p / a, s_r, left, prm["wave"], sig, lam)
-    ft = interface.fit_amplitude(result.p / a, s_t, right, prm["wave"], sig, lam)
+    fr = interface.fit_amplitude(result.p / a, s_r, left, prm["wave"], sig, lam, phase_ref=ref["phase_reference"])
+    ft = interface.fit_amplitude(result.p / a, s_t, right, prm["wave"], sig, lam, phase_ref=ref["phase_reference"])
     err = (result.p - result.p_exact) / a
     near = np.abs(x - xi) < NEAR_H * h
     err_cross = (cross.p - cross.p_exact) / a
@@ -153,46 +155,68 @@ def measure(sc: FieldScene, config: SolverConfig):
     })
     # the CFL number of the faster medium is the one the stability limit applies to
     m["cfl_effective"] = max(c1, c2) * result.metrics["dt"] / h
-    m.update(against_scheme(sc, config, result))
+    m.update(ref)
     result.crossing = cross
     return result
 
 
-def against_scheme(sc: FieldScene, config: SolverConfig, result) -> dict:
-    """R and T against the scheme's own incident wave: the same particles, medium 1 everywhere, the same dt.
+def against_scheme(sc: FieldScene, config: SolverConfig, result, cross) -> dict:
+    """R, T and the error next to the interface against the scheme's own incident wave.
 
-    The exact reflected wave is R times the incident wave continued past x_I and
-    mirrored about it; the continued wave of the homogeneous run has travelled as
-    far in medium 1 as the reflected one, so it carries the same numerical
+    The reference is the same run with medium 1 everywhere (same particles, same
+    dt). The exact reflected wave is R times the incident wave continued past x_I
+    and mirrored about it; the continued wave of the homogeneous run has travelled
+    as far in medium 1 as the reflected one, so it carries the same numerical
     dispersion, and R = <p - p_hom, M p_hom> / <M p_hom, M p_hom> over x < x_I
     (p - p_hom removes the incident wave's dispersive tail; the mirror about the
     midpoint between two particles maps particles onto particles). With c2 = c1
-    the transmitted wave is T p_hom on x > x_I; with c2 != c1 its dispersion differs
-    and no T is given this way (None).
+    the transmitted wave is T p_hom on x > x_I; with c2 != c1 its dispersion
+    differs and no T is given this way (None). The same references at the
+    crossing give the error next to the interface that propagation does not
+    explain: max |p - (p_hom + R_exact M p_hom)| (left), |p - T_exact p_hom| (right,
+    c2 = c1 only), within NEAR_H h of x_I.
+    Also returns the carrier phase of the free fit of the homogeneous run's
+    transported packet (``phase_reference``), which fixes the free fits' signs.
     """
     prm = sc.params
     c1, c2 = prm["c1"], prm["c2"]
     cfl = config.cfl * c1 / max(c1, c2)  # the same dt with c1 as the fastest speed
-    hom = field_scene.run_field_scene(dataclasses.replace(sc, regions=(), figure=None),
-                                      dataclasses.replace(config, cfl=cfl, allow_unstable=True))
-    if hom.metrics["n_steps"] != result.metrics["n_steps"]:
+    cfg = dataclasses.replace(config, cfl=cfl, allow_unstable=True)
+    hom = field_scene.run_field_scene(dataclasses.replace(sc, regions=(), figure=None), cfg)
+    hom_cross = field_scene.run_field_scene(dataclasses.replace(sc, regions=(), figure=None, t_end=cross.t), cfg)
+    if hom.metrics["n_steps"] != result.metrics["n_steps"] or hom_cross.metrics["n_steps"] != cross.metrics["n_steps"]:
         raise ConfigError("cfl", "the homogeneous reference run did not take the interface run's time step")
     x = result.x[:, 0]
-    dx = config.dx
     xi = prm["x_interface_effective"]
-    k_mirror = np.rint((2.0 * xi - x - x[0]) / dx).astype(np.int64)
+    r_ex, t_ex = result.metrics["R_exact"], result.metrics["T_exact"]
+    k_mirror = np.rint((2.0 * xi - x - x[0]) / config.dx).astype(np.int64)
     left = (x <= xi) & (k_mirror >= 0) & (k_mirror < x.size)
-    mirrored = np.zeros_like(x)
-    mirrored[left] = hom.p[k_mirror[left]]
-    r = float(np.dot(result.p[left] - hom.p[left], mirrored[left]) / np.dot(mirrored[left], mirrored[left]))
-    out = {"reflection_coefficient_vs_scheme": r, "R_error_vs_scheme": abs(r - result.metrics["R_exact"])}
     right = x > xi
-    if c1 == c2:
+    same_speed = c1 == c2
+
+    def mirrored(field):
+        out = np.zeros_like(x)
+        out[left] = field[k_mirror[left]]
+        return out
+
+    mh = mirrored(hom.p)
+    r = float(np.dot(result.p[left] - hom.p[left], mh[left]) / np.dot(mh[left], mh[left]))
+    out = {"reflection_coefficient_vs_scheme": r, "R_error_vs_scheme": abs(r - r_ex),
+           "transmission_coefficient_vs_scheme": None, "T_error_vs_scheme": None}
+    if same_speed:
         t = float(np.dot(result.p[right], hom.p[right]) / np.dot(hom.p[right], hom.p[right]))
-        out.update(transmission_coefficient_vs_scheme=t, T_error_vs_scheme=abs(t - result.metrics["T_exact"]))
-    else:
-        out.update(transmission_coefficient_vs_scheme=None, T_error_vs_scheme=None)
+        out.update(transmission_coefficient_vs_scheme=t, T_error_vs_scheme=abs(t - t_ex))
+    a = prm["amplitude"]
+    h = config.h_ratio * config.dx
+    near = np.abs(x - xi) < NEAR_H * h
+    expected = np.where(x <= xi, hom_cross.p + r_ex * mirrored(hom_cross.p), t_ex * hom_cross.p)
+    side = near & (left | (right & same_speed))
+    out["max_error_near_interface_vs_scheme_rel"] = float(np.abs(cross.p - expected)[side].max() / a)
     out["incident_rms_error_rel_homogeneous"] = hom.metrics["rms_error_rel"]
+    s_inc = x - c1 * hom.t - prm["x_source"]
+    f = interface.fit_amplitude(hom.p / a, s_inc, x > xi, prm["wave"], prm["sigma"], prm["wavelength1"])
+    # the carrier phase of the transported incident wave taken with a positive amplitude
+    out["phase_reference"] = f["phase"] if f["amplitude"] > 0 else f["phase"] + math.pi
     return out
 
 

@@ -95,20 +95,22 @@ def exact_1d(x, t, kind, x_source, sigma, wavelength, amplitude, x_interface, rh
     return p, u
 
 
-def fit_amplitude(p, s, mask, kind, sigma, wavelength, max_delay=None):
+def fit_amplitude(p, s, mask, kind, sigma, wavelength, max_delay=None, phase_ref=0.0):
     """Least-squares amplitude of ``packet(kind, s - δ)`` in the field ``p`` over ``mask``.
 
     ``s`` is the distance from the exact packet's centre, in the waveform's own
     units (medium 1's metres). δ, the packet's delay (m), is searched over
-    ±``max_delay`` (default σ/2); for the tone burst the carrier's phase φ is free
-    too (p ≈ a env sin + b env cos, amplitude sign(a) √(a² + b²), φ = atan2(b, a)).
+    ±``max_delay`` (default 1.5 σ); for the tone burst the carrier's phase φ is free
+    too (p ≈ a env sin + b env cos, amplitude ±√(a² + b²), φ = atan2(b, a)); the sign is
+    the one that puts φ within 90 degrees of ``phase_ref`` (the phase the scheme's
+    propagation alone gives the packet, measured on a run without the interface).
     Returns dict(amplitude, delay, phase, residual_rel): residual_rel = |p - fit| / |p| over the mask.
     """
     p = np.asarray(p, dtype=np.float64)[mask]
     s = np.asarray(s, dtype=np.float64)[mask]
     if p.size < 4:
         raise ConfigError("t-end", "leaves too few particles in the wave to fit its amplitude; lengthen the run")
-    span = 0.5 * sigma if max_delay is None else max_delay
+    span = 1.5 * sigma if max_delay is None else max_delay
 
     def solve(delay):
         cols = [packet(kind, s - delay, sigma, wavelength)]
@@ -119,7 +121,7 @@ def fit_amplitude(p, s, mask, kind, sigma, wavelength, max_delay=None):
         coef, *_ = np.linalg.lstsq(a, p, rcond=None)
         return float(np.sum((a @ coef - p) ** 2)), coef
 
-    grid = np.linspace(-span, span, 41)
+    grid = np.linspace(-span, span, 121)
     res = [solve(d)[0] for d in grid]
     k = int(np.argmin(res))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
@@ -133,7 +135,12 @@ def fit_amplitude(p, s, mask, kind, sigma, wavelength, max_delay=None):
     res, coef = solve(delay)
     a = float(coef[0])
     b = float(coef[1]) if coef.size > 1 else 0.0
-    amp = math.copysign(math.hypot(a, b), a if abs(a) >= abs(b) else b)
+    phase = math.atan2(b, a)
+    amp = math.hypot(a, b)
+    if coef.size > 1 and math.cos(phase - phase_ref) < 0.0:
+        amp, phase = -amp, math.atan2(-b, -a)
+    elif coef.size == 1:
+        amp = a
     norm = float(np.sum(p**2))
-    return {"amplitude": amp, "delay": float(delay), "phase": float(math.atan2(b, a)) if coef.size > 1 else 0.0,
+    return {"amplitude": amp, "delay": float(delay), "phase": float(phase) if coef.size > 1 else 0.0,
             "residual_rel": math.sqrt(res / norm) if norm > 0 else float("nan")}
