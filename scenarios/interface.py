@@ -50,7 +50,7 @@ from warp_acoustics.solver import Medium, SolverConfig
 
 NAME = "interface"
 DEFAULTS = dict(rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, interface_form="riemann", wave="harmonic",
-                frequency=343.0, sigma=1.0, x_source=None, amplitude=1.0, t_end=None, ppw=40.0)
+                frequency=343.0, sigma=1.0, x_source=None, amplitude=1.0, t_end=None, ppw=40.0, domain=None)
 #: the method (SolverConfig fields) this scene runs by default; dx comes from --ppw
 METHOD_DEFAULTS = dict(h_ratio=1.2, kernel="cubic", cfl=1.0, formulation="linear", correction="kgc")
 NEAR_H = 3.0  # "next to the interface": within this many h
@@ -69,8 +69,12 @@ def _geometry(dx, h, c1, c2, x_interface, x_source, sigma, t_end):
 
 def scene(dx: float, rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, interface_form="riemann",
           wave="harmonic", frequency=343.0, sigma=1.0, x_source=None, amplitude=1.0, t_end=None,
-          h_ratio=2.0) -> FieldScene:
-    """The scene on particles of spacing ``dx`` (m); ρ kg/m^3, c m/s, lengths m, f Hz, sigma in wavelengths."""
+          h_ratio=2.0, domain=None) -> FieldScene:
+    """The scene on particles of spacing ``dx`` (m); ρ kg/m^3, c m/s, lengths m, f Hz, sigma in wavelengths.
+
+    ``domain`` (lo, hi), m: the particle set's extent; None: the shortest on which no wave reaches
+    an end by t_end (a given one must contain it).
+    """
     for name, value in (("rho1", rho1), ("c1", c1), ("rho2", rho2), ("c2", c2), ("frequency", frequency),
                         ("sigma", sigma), ("amplitude", amplitude), ("dx", dx), ("h_ratio", h_ratio)):
         validation.positive(name, value)
@@ -88,6 +92,17 @@ def scene(dx: float, rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, in
     t_end = (x_interface - x_source + 5.0 * sig) / c1 if t_end is None else validation.positive("t-end", t_end)
     h = h_ratio * dx
     lo, hi = _geometry(dx, h, c1, c2, x_interface, x_source, sig, t_end)
+    if domain is not None:
+        try:
+            d_lo, d_hi = (validation.finite("domain", v) for v in domain)
+        except (TypeError, ValueError):
+            raise ConfigError("domain", f"must be two numbers lo,hi (m), got {domain!r}") from None
+        if not d_lo < x_interface < d_hi:
+            raise ConfigError("x-interface", f"{x_interface:g} m lies outside the domain [{d_lo:g}, {d_hi:g}] m")
+        if d_lo > lo or d_hi < hi:
+            raise ConfigError("domain", f"[{d_lo:g}, {d_hi:g}] m is too short: the waves reach its ends by t_end = "
+                              f"{t_end:.4g} s; need at least [{lo:.4g}, {hi:.4g}] m (no boundary is modelled)")
+        lo, hi = d_lo, d_hi
     box = Box((lo,), (hi,), (False,))
     # the effective interface: midway between the particles either side of x_I (lattice at j dx)
     j = math.floor(x_interface / dx + 1e-9)
@@ -269,6 +284,8 @@ def add_arguments(parser):
     g.add_argument("--t-end", type=float, default=None,
                    help="end time, s (default: the packet's centre 5 sigma past the interface)")
     add_float(g, "--ppw", DEFAULTS["ppw"], "points per wavelength in the slower medium (sets dx unless --dx)")
+    g.add_argument("--domain", default=None,
+                   help="extent of the particle set lo,hi in m (default: the shortest no wave leaves by t_end)")
 
 
 def method_defaults(args) -> dict:
@@ -278,8 +295,10 @@ def method_defaults(args) -> dict:
 
 
 def build(args, config) -> FieldScene:
+    domain = field_scene.parse_point(args.domain, 2, "domain") if args.domain is not None else None
     return scene(config.dx, args.rho1, args.c1, args.rho2, args.c2, args.x_interface, args.interface_form,
-                 args.wave, args.frequency, args.sigma, args.x_source, args.amplitude, args.t_end, config.h_ratio)
+                 args.wave, args.frequency, args.sigma, args.x_source, args.amplitude, args.t_end, config.h_ratio,
+                 domain)
 
 
 def figure(result, path) -> None:
