@@ -117,9 +117,9 @@ def chart(rows, meta, path, ppw):
         for k, key in enumerate(("R", "T")):
             ok = [r for r in imp if r["status"] == "ok"]
             z = [r["impedance_ratio"] for r in ok]
-            ax[0, k].loglog(z, [max(r[f"{key}_error"], 1e-12) for r in ok], "o-", color=c, label=f"{form}: free fit")
+            ax[0, k].loglog(z, [max(r[f"{key}_error"], 1e-7) for r in ok], "o-", color=c, label=f"{form}: free fit")
             zv = [r["impedance_ratio"] for r in ok if r[f"{key}_error_vs_scheme"] is not None]
-            ax[0, k].loglog(zv, [max(r[f"{key}_error_vs_scheme"], 1e-12) for r in ok
+            ax[0, k].loglog(zv, [max(r[f"{key}_error_vs_scheme"], 1e-7) for r in ok
                                  if r[f"{key}_error_vs_scheme"] is not None], "s--", ms=4, color=c, mfc="none",
                             label=f"{form}: vs scheme")
             bad = [r["impedance_ratio"] for r in imp if r["status"] != "ok"]
@@ -135,6 +135,7 @@ def chart(rows, meta, path, ppw):
     for k, key in enumerate(("R", "T")):
         ax[0, k].axhline(1e-3, color="k", lw=0.8, ls=":")
         ax[0, k].axvspan(0.1, 10.0, color="tab:green", alpha=0.08)
+        ax[0, k].set_ylim(1e-7, 10.0)  # Z2/Z1 = 1 (no interface) gives round-off: drawn at the floor
         ax[0, k].set_xlabel("Z2 / Z1 (by rho2; c2 = c1)")
         ax[0, k].set_ylabel(f"|{key} - {key}_exact|")
         ax[0, k].set_title(f"({'ab'[k]}) {key} error at {ppw:g} points per wavelength (x: diverged)")
