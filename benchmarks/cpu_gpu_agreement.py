@@ -29,6 +29,14 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.log_level = 30
+    from warp_acoustics.errors import ConfigError
+    from warp_acoustics.solver import resolve_device
+
+    try:
+        resolve_device(args.device)
+    except ConfigError as e:  # a GPU benchmark on a machine without one: one line, not a traceback
+        print(f"error: --{e}", file=sys.stderr)
+        return 2
     out = io.prepare_output_dir(args.out)
     rows = []
     print(f"{'scene':>20} {'precision':>9} {'max|dp|/p_ref':>14} {'rms dp/p_ref':>13} {'cpu rms err':>12} "
@@ -36,8 +44,9 @@ def main(argv=None) -> int:
     for name in args.scenes:
         scene_mod = importlib.import_module(f"scenarios.{name}")
         for prec in ("float64", "float32"):
-            cpu = scene_mod.run(dx=args.dx, precision=prec, device="cpu")
-            dev = scene_mod.run(dx=args.dx, precision=prec, device=args.device)
+            zones = dict(zones="driven") if name == "counter_propagating" else {}  # the paper's, as published
+            cpu = scene_mod.run(dx=args.dx, precision=prec, device="cpu", **zones)
+            dev = scene_mod.run(dx=args.dx, precision=prec, device=args.device, **zones)
             p_ref = cpu.scene.p_ref
             d = dev.p - cpu.p
             row = dict(scene=name, precision=prec, n=int(cpu.x.size), steps=cpu.metrics["n_steps"],

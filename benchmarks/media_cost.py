@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     wp.config.log_level = 30
     from warp_acoustics import io
     from warp_acoustics.errors import SimulationDiverged
-    from warp_acoustics.lattice import box_lattice, cube
+    from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
     from warp_acoustics.solver_nd import SimulationND
 

@@ -42,7 +42,7 @@ from warp_acoustics import field_scene, interface, validation
 from warp_acoustics.equations_nd import INTERFACE_FORMS
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.lattice import Box
+from warp_acoustics.geometry import Box
 from warp_acoustics.solver import Medium, SolverConfig
 
 NAME = "refraction"

@@ -269,7 +269,10 @@ def test_searching_paths_refuse_the_options(kwargs):
     (dict(diffusion=-0.1), "diffusion"),
     (dict(diffusion=float("nan")), "diffusion"),
     (dict(diffusion=0.1, diffusion_form="fourth"), "diffusion_form"),
-    (dict(diffusion=1.0, cfl=1.0), "cfl"),  # the limit with delta = 1 is about 0.37
+    # the limit with delta = 1 is about 0.37: cfl 1 is stable without diffusion, so diffusion is named
+    (dict(diffusion=1.0, cfl=1.0), "diffusion"),
+    (dict(diffusion=1e9), "diffusion"),
+    (dict(diffusion=0.1, cfl=1.95), "cfl"),  # above the limit 1.93 even without diffusion
 ])
 def test_bad_options_name_the_parameter(kwargs, name):
     with pytest.raises(ConfigError) as e:
@@ -311,6 +314,8 @@ def test_every_kernel_runs_end_to_end_from_the_cli(scene_module, kernel, tmp_pat
 
     argv = ["--kernel", kernel, "--dx", "0.2", "--correction", "kgc", "--formulation", "linear", "--out",
             str(tmp_path), "--no-figures", "--quiet"]
+    if scene_module is cp:  # the paper's zones: a transparent zone adds its own small phase error
+        argv += ["--zones", "driven"]
     assert cli.main(scene_module.NAME, "test", scene_module.add_arguments, scene_module.build, argv) == 0
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["config"]["kernel"] == kernel and m["config"]["correction"] == "kgc"

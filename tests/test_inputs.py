@@ -31,7 +31,7 @@ def test_bad_input_is_refused_naming_the_parameter(case):
         assert "Traceback" not in message
         assert len(message.splitlines()) == 1, message
         assert param in message, message
-        if not param.startswith("--"):  # ours, not argparse's
+        if not message.startswith("python -m"):  # ours, not argparse's
             assert message.startswith(f"error: {param}:"), message
     else:
         assert kind == "ConfigError", message
@@ -45,7 +45,7 @@ def test_bad_command_line_input_in_a_real_process_exits_2_with_one_line():
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.strip().splitlines() == ["error: dx: must be a finite number > 0, got nan"]
+    assert proc.stderr.strip().splitlines() == ["error: --dx: must be a finite number > 0, got nan"]
 
 
 def test_out_of_memory_names_the_spacing_in_use(monkeypatch, tmp_path, capsys):
@@ -60,7 +60,7 @@ def test_out_of_memory_names_the_spacing_in_use(monkeypatch, tmp_path, capsys):
     assert cli.main(one_way.NAME, "test", one_way.add_arguments, one_way.build, argv) == 2
     dx = presets.PRESETS["fast"]["dx"]
     assert capsys.readouterr().err.strip().splitlines() == [
-        f"error: dx: {dx:g} m needs more memory than this machine has; use a larger dx"]
+        f"error: --dx: {dx:g} m needs more memory than this machine has; use a larger dx"]
 
 
 def test_good_inputs_are_accepted():

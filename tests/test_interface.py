@@ -20,7 +20,7 @@ from scenarios import refraction
 from warp_acoustics import field_scene
 from warp_acoustics import interface as exact
 from warp_acoustics.errors import ConfigError, SimulationDiverged
-from warp_acoustics.lattice import Box, box_lattice, cube
+from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 

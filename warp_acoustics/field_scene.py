@@ -21,7 +21,7 @@ import numpy as np
 
 from . import io, validation
 from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
-from .lattice import Box, ParticleSet, box_lattice
+from .geometry import Box, ParticleSet, box_lattice
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -212,7 +212,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     wp.config.log_level = 30
     wp.config.quiet = True
     cli._init_warp_quietly()
-    parser = cli.make_parser(f"python -m scenarios.{name}", description)
+    parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
