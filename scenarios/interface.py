@@ -294,7 +294,11 @@ def method_defaults(args) -> dict:
     return out
 
 
+_CLI = {"quiet": False}
+
+
 def build(args, config) -> FieldScene:
+    _CLI["quiet"] = bool(args.quiet)
     domain = field_scene.parse_point(args.domain, 2, "domain") if args.domain is not None else None
     return scene(config.dx, args.rho1, args.c1, args.rho2, args.c2, args.x_interface, args.interface_form,
                  args.wave, args.frequency, args.sigma, args.x_source, args.amplitude, args.t_end, config.h_ratio,
@@ -346,6 +350,8 @@ def figure(result, path) -> None:
 
 def _summary(result):
     m = result.metrics
+    if _CLI["quiet"]:
+        return result
     print(f"  R = {m['reflection_coefficient']:.6f} (exact {m['R_exact']:.6f}, error {m['R_error']:.2e}), "
           f"T = {m['transmission_coefficient']:.6f} (exact {m['T_exact']:.6f}, error {m['T_error']:.2e}); "
           f"rms left {m['rms_error_rel_left']:.2e}, right {m['rms_error_rel_right']:.2e}; "

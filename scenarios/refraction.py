@@ -249,7 +249,11 @@ def method_defaults(args) -> dict:
     return out
 
 
+_CLI = {"quiet": False}
+
+
 def build(args, config) -> FieldScene:
+    _CLI["quiet"] = bool(args.quiet)
     sc, dx = scene(config.dx, args.rho1, args.c1, args.rho2, args.c2, args.theta1, args.frequency, args.sigma,
                    args.periods, args.amplitude, args.interface_form, config.h_ratio)
     if abs(dx - config.dx) > 1e-12 * dx:
@@ -261,6 +265,8 @@ def build(args, config) -> FieldScene:
 def _runner(sc, config):
     result = measure(sc, config)
     m = result.metrics
+    if _CLI["quiet"]:
+        return result
     print(f"  theta1 = {m['theta1_deg']:g} deg (as carried {m['theta1_measured_deg']:.3f}); theta2 measured "
           f"{m['theta2_measured_deg']:.3f} deg, Snell {m['theta2_snell_deg']:.3f} deg; transmitted energy "
           f"{m['transmitted_energy_fraction']:.4f} (plane wave {m['transmitted_energy_fraction_exact']:.4f})")
