@@ -356,6 +356,9 @@ def _summary(result):
           f"T = {m['transmission_coefficient']:.6f} (exact {m['T_exact']:.6f}, error {m['T_error']:.2e}); "
           f"rms left {m['rms_error_rel_left']:.2e}, right {m['rms_error_rel_right']:.2e}; "
           f"near the interface {m['max_error_near_interface_rel']:.2e}")
+    vs = lambda v: "-" if v is None else f"{v:.2e}"  # noqa: E731
+    print(f"  against the scheme's own incident wave: R error {vs(m['R_error_vs_scheme'])}, T error "
+          f"{vs(m['T_error_vs_scheme'])}, near the interface {vs(m['max_error_near_interface_vs_scheme_rel'])}")
     return result
 
 
