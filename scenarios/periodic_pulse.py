@@ -73,25 +73,11 @@ def scene(dim: int = 2, dx: float = 0.1, box: float = None, sigma: float = None,
 
 def run(dim: int = 2, preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters or SolverConfig fields (on the scene's defaults)."""
-    from dataclasses import fields
-
-    from warp_acoustics import presets
-    from warp_acoustics.solver import SolverConfig
-
-    scene_keys = ("box", "sigma", "amplitude", "c0", "rho0", "t_end")
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in scene_keys}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of periodic_pulse.run; scene: dim, {', '.join(scene_keys)}; "
-                              f"method: {', '.join(sorted(known))}")
     if isinstance(dim, (bool, np.bool_)) or dim not in (2, 3):
         raise ConfigError("dim", f"must be 2 or 3, got {dim!r}")
-    method = dict(METHOD_DEFAULTS[dim])
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
-    config = SolverConfig(**method)
-    return field_scene.run_field_scene(scene(dim, config.dx, **scene_kw), config)
+    return field_scene.run_scene_module(NAME, lambda dx, **kw: scene(dim, dx, **kw),
+                                        ("box", "sigma", "amplitude", "c0", "rho0", "t_end"), METHOD_DEFAULTS[dim],
+                                        preset, **kwargs)
 
 
 def add_arguments(parser):

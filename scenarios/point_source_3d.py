@@ -78,23 +78,7 @@ def scene(dx: float = 0.05, frequency=150.0, amplitude=1e-3, c0=340.0, rho0=1.0,
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords)."""
-    from dataclasses import fields
-
-    from warp_acoustics import presets
-    from warp_acoustics.errors import ConfigError
-    from warp_acoustics.solver import SolverConfig
-
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of point_source_3d.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(METHOD_DEFAULTS)
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
-    config = SolverConfig(**method)
-    return field_scene.run_field_scene(scene(config.dx, **scene_kw), config)
+    return field_scene.run_scene_module(NAME, scene, tuple(DEFAULTS), METHOD_DEFAULTS, preset, **kwargs)
 
 
 def add_arguments(parser):

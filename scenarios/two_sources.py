@@ -135,22 +135,8 @@ def measured_nodes(x_line, amp2):
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords) with the nodal-line metrics."""
-    from dataclasses import fields
-
-    from warp_acoustics import presets
-    from warp_acoustics.solver import SolverConfig
-
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of two_sources.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(METHOD_DEFAULTS)
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
-    config = SolverConfig(**method)
-    return run_with_nodes(scene(config.dx, **scene_kw), config)
+    return field_scene.run_scene_module(NAME, scene, tuple(DEFAULTS), METHOD_DEFAULTS, preset, run_with_nodes,
+                                        **kwargs)
 
 
 def run_with_nodes(sc: FieldScene, config):

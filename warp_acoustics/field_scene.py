@@ -191,6 +191,28 @@ def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConf
         raise ConfigError("config", str(e)) from None
 
 
+def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults: dict, preset=None,
+                     runner: Optional[Callable] = None, **kwargs):
+    """What a scene module's ``run(**kwargs)`` does: split ``kwargs`` into the scene's parameters
+    (``scene_keys``) and SolverConfig fields, refuse anything else with one line, build the config from
+    ``method_defaults`` < ``preset`` < the keywords, and run ``make_scene(dx, **scene_kw)``."""
+    from dataclasses import fields
+
+    from . import presets
+
+    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in scene_keys}
+    known = {f.name for f in fields(SolverConfig)}
+    for key in kwargs:
+        if key not in known:
+            raise ConfigError(key, f"is no parameter of {name}.run; scene: {', '.join(scene_keys)}; "
+                              f"method: {', '.join(sorted(known))}")
+    method = dict(method_defaults)
+    method.update(presets.preset_fields(preset))
+    method.update(kwargs)
+    config = SolverConfig(**method)
+    return (runner or run_field_scene)(make_scene(config.dx, **scene_kw), config)
+
+
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
          runner: Optional[Callable] = None) -> int:
