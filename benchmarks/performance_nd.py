@@ -21,6 +21,7 @@ import platform
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -41,6 +42,45 @@ def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
         acc = -np.stack([np.bincount(rows, weights=s * w[:, a], minlength=n) for a in range(dim)], axis=1)
         u = u + dt * acc
     return time.perf_counter() - t0
+
+
+def _copy_kernel():
+    import warp as wp
+
+    @wp.kernel
+    def copy(src: wp.array(dtype=Any), dst: wp.array(dtype=Any)):
+        i = wp.tid()
+        dst[i] = src[i]
+
+    return copy
+
+
+def copy_bandwidth(device: str, n: int, scalar, repeats: int = 5) -> float:
+    """Bytes per second of a plain copy kernel (read + write) over ``n`` values: the roofline."""
+    import warp as wp
+
+    copy = _copy_kernel()
+    a = wp.zeros(n, dtype=scalar, device=device)
+    b = wp.zeros(n, dtype=scalar, device=device)
+    wp.launch(copy, n, inputs=[a], outputs=[b], device=device)
+    wp.synchronize_device(device)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        wp.launch(copy, n, inputs=[a], outputs=[b], device=device)
+        wp.synchronize_device(device)
+        times.append(time.perf_counter() - t0)
+    return 2.0 * n * wp.types.type_size_in_bytes(scalar) / float(np.median(times))
+
+
+def bytes_per_particle_step(dim: int, size: int, linear: bool) -> int:
+    """Bytes a leapfrog step must move per particle if every neighbour read hits the cache.
+
+    drift: reads δρ, u (and 1/ρ unless linear), writes δρ, 1/ρ, p/ρ^2; kick: reads p/ρ^2, u, writes u, du/dt.
+    """
+    drift = size * (1 + dim + (0 if linear else 1) + 3)
+    kick = size * (1 + dim + 2 * dim)
+    return drift + kick
 
 
 def main(argv=None) -> int:
@@ -103,9 +143,16 @@ def main(argv=None) -> int:
                 del sim
     device = str(wp.get_device(args.device))
     name = wp.get_device(args.device).name
+    scalar = {"float32": wp.float32, "float64": wp.float64}[args.precision]
+    bandwidth = copy_bandwidth(args.device, int(1e7 if wp.get_device(args.device).is_cuda else 4e6), scalar)
+    size = wp.types.type_size_in_bytes(scalar)
+    roofline = {d: bandwidth / bytes_per_particle_step(d, size, True) for d in (2, 3)}
     meta = dict(command="python -m benchmarks.performance_nd " + " ".join(argv or []), commit=commit, device=device,
                 device_name=name, precision=args.precision, warp=wp.__version__, host=platform.node(),
                 kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear",
+                copy_bandwidth_bytes_per_s=bandwidth,
+                bytes_per_particle_step={d: bytes_per_particle_step(d, size, True) for d in (2, 3)},
+                roofline_particle_steps_per_s=roofline,
                 created=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
     tag = device.replace(":", "")
     (out / f"performance_nd_{tag}.json").write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
@@ -125,6 +172,9 @@ def main(argv=None) -> int:
         if pts:
             ax.loglog([r["n"] for r in pts], [r["numpy_particle_steps_per_s"] for r in pts], ":", marker=mk,
                       color="grey", label=f"{dim}D NumPy reference")
+    for dim, color in ((2, "tab:blue"), (3, "tab:orange")):
+        ax.axhline(roofline[dim], color=color, lw=1, ls="-.", alpha=0.6,
+                   label=f"{dim}D roofline: copy bandwidth / {bytes_per_particle_step(dim, size, True)} B")
     ax.set_xlabel("N particles")
     ax.set_ylabel("particle-steps per second")
     ax.set_title(f"{name}, {args.precision}, commit {commit}")
