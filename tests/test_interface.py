@@ -134,7 +134,7 @@ def test_bad_refraction_input_is_one_line_naming_the_parameter():
         assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {parameter}:")
 
 
-def test_solver_refuses_bad_regions_and_sources_with_several_media():
+def test_solver_refuses_bad_regions():
     ps = box_lattice(Box((0.0,), (2.0,), (False,)), 0.05)
     cfg = SolverConfig(dx=0.05)
     with pytest.raises(ConfigError, match="^rho0"):
@@ -142,8 +142,42 @@ def test_solver_refuses_bad_regions_and_sources_with_several_media():
     with pytest.raises(ConfigError, match="^interface_form"):
         SimulationND(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:, 0] > 1.0)],
                      interface_form="mean")
+    with pytest.raises(ConfigError, match="^regions"):
+        SimulationND(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:5, 0] > 1.0)])
+
+
+def _point_source_field(x, t, src, weights, xs_particles, vol, x_i, rho1, c1, rho2, c2):
+    """Exact 1D field of the injected distribution of a source in medium 2 (x > x_I), with the interface:
+    direct + R21 x reflected on the right, T21 x transmitted on the left; p = rho c Q(t - r/c) / 2 per point."""
+    z1, z2 = rho1 * c1, rho2 * c2
+    r21, t21 = (z1 - z2) / (z1 + z2), 2.0 * z1 / (z1 + z2)
+    p = np.zeros_like(x)
+    right = x > x_i
+    idx, w = weights
+    for k, wk in zip(idx, w):
+        xk, a = xs_particles[k], vol[k] * wk
+        assert xk > x_i
+        q = lambda tau: a * src.q(tau)  # noqa: E731
+        d = xk - x_i
+        p[right] += 0.5 * z2 * (q(t - np.abs(x[right] - xk) / c2) + r21 * q(t - (d + x[right] - x_i) / c2))
+        p[~right] += 0.5 * z2 * t21 * q(t - d / c2 - (x_i - x[~right]) / c1)
+    return p
+
+
+def test_a_point_source_in_the_second_medium_against_the_exact_field():
     from warp_acoustics.point_sources import PointSource
 
-    with pytest.raises(ConfigError, match="^sources"):
-        SimulationND(ps, Medium(340.0, 1.0), cfg, sources=[PointSource((0.5,), 1e-3, "ricker", 300.0)],
-                     regions=[(Medium(340.0, 2.0), lambda x: x[:, 0] > 1.0)])
+    dx, x_i = 0.05, 0.025
+    ps = box_lattice(Box((-12.0,), (20.0,), (False,)), dx)
+    m1, m2 = Medium(343.0, 1.2), Medium(514.5, 4.8)
+    src = PointSource((3.0,), 1e-3, "ricker", 100.0, delay=0.012)
+    cfg = SolverConfig(dx=dx, h_ratio=1.2, correction="kgc", formulation="linear", cfl=1.0)
+    sim = SimulationND(ps, m1, cfg, sources=[src], regions=[(m2, lambda x: x[:, 0] > x_i)])
+    snap = sim.run(0.03)
+    x = ps.x[:, 0]
+    exact = _point_source_field(x, snap.t, src, sim.source_weights()[0], x, ps.volume, x_i, 1.2, 343.0, 4.8, 514.5)
+    peak = np.abs(exact).max()
+    far = np.abs(x - 3.0) > 0.5  # outside the source's core
+    assert np.abs(exact[x < -2.0]).max() > 0.1 * peak  # the transmitted wave is in the domain
+    rms = np.sqrt(np.mean((snap.p - exact)[far] ** 2)) / peak
+    assert rms < 1e-2, rms  # measured 5.8e-3: the Ricker's upper band at about 23 points per wavelength

@@ -300,27 +300,43 @@ def make_aux_kernels(dim: int, scalar, form: int = -1):
 _INJECT = {}
 
 
-def make_inject_kernel(scalar):
-    """The point-source kernel for ``scalar`` state (point_sources.py gives Q(t)), cached."""
-    if scalar in _INJECT:
-        return _INJECT[scalar]
+def make_inject_kernel(scalar, form: int = -1):
+    """The point-source kernel for ``scalar`` state (point_sources.py gives Q(t)), cached.
+
+    ``form`` >= 0: several media (each particle injects with its own ρ0 and c0, and stores
+    the form's quantities, as the drift does).
+    """
+    key = (scalar, int(form))
+    if key in _INJECT:
+        return _INJECT[key]
     from .point_sources import source_strength
 
     s = scalar
+    MULTI = int(form >= 0)
+    FORM = int(form)
 
     @wp.kernel(module="unique")
     def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
                src: int, clock: wp.array(dtype=wp.int32), dt64: wp.float64, rho0: s, c0: s, dt: s, linear: int,
                volume: wp.array(dtype=s), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
-               pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64)):
+               pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64), rho0_i: wp.array(dtype=s),
+               c0_i: wp.array(dtype=s)):
         """δρ_i += dt ρ0 Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1; adds |work| done to ``work``."""
         k = wp.tid()
         i = idx[k]
         q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-        d = drho[i] + dt * (rho0 * s(q) * wts[k])
-        store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
+        r0 = rho0
+        c = c0
+        if wp.static(MULTI):
+            r0 = rho0_i[i]
+            c = c0_i[i]
+        d = drho[i] + dt * (r0 * s(q) * wts[k])
+        if wp.static(MULTI):
+            store_density_media(i, d, r0, c, linear, FORM, drho, inv_rho, pr)
+        else:
+            store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
         # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
-        wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c0) * wts[k]) * q * dt64))
+        wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * wts[k]) * q * dt64))
 
-    _INJECT[scalar] = inject
+    _INJECT[key] = inject
     return inject

@@ -25,8 +25,9 @@ The parts, each small:
   and an interface form (equations_nd.INTERFACE_FORMS) that couples them. The
   structure then stores geometric weights V_j ∇_i W_ij (the lattice structure
   keeps its one weight per offset: the volumes are equal, only the masses
-  differ) and the kernels read per-particle ρ0, c0 and Z = ρ0 c0 arrays; with one
-  medium none of this is compiled in (the kernels and weights are the ones above).
+  differ) and the kernels read per-particle ρ0, c0 and Z = ρ0 c0 arrays (point sources
+  inject with their particles' own ρ0 and c0); with one medium none of this is compiled in
+  (the kernels and weights are the ones above).
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
 fast path; this solver runs d = 1 too (through the lattice or CSR structures),
@@ -198,9 +199,6 @@ class SimulationND:
     def _check_sources(self):
         if not self.sources:
             return
-        if self.multi:
-            raise ConfigError("sources", "point sources are not implemented with several media (regions); start "
-                              "the wave from an initial state instead")
         from .point_sources import PointSource
 
         box = self.particles.box
@@ -307,7 +305,7 @@ class SimulationND:
         self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar, self.form)
         kernels = [self._drift, self._kick, self._derive, self._sync, self._energy_k]
         if self.sources:
-            self._inject = eqn.make_inject_kernel(self.scalar)
+            self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
@@ -339,7 +337,8 @@ class SimulationND:
             wp.launch(self._inject, idx.shape[0],
                       inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),
                               int(self.linear), self._volume],
-                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
+                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work, self._rho0_arr,
+                               self._c0_arr], device=self.device)
         self._cur = dst
 
     def _kick_aux(self):
