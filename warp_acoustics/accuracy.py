@@ -221,17 +221,23 @@ class FastPathOptions:
 
     Built from the float64 neighbour list before it is dropped; holds the
     diffusion and gradient weight bands (the correction is folded into the
-    Simulation's own band).
+    Simulation's own band). Its interface is public: the flags the band kernels
+    compile in, the kernels it launches, the arrays they read and the launch before
+    each drift; it sees nothing of the Simulation but what it is given.
     """
 
-    def __init__(self, sim, nl):
-        c = sim.config
+    def __init__(self, config, band, particles, medium, h: float, scalar, device, nl):
+        """Args: the SolverConfig; the run's neighbours.NeighbourBand (its rows are scaled
+        in place by the correction); the particles and medium; h in m; the run's scalar
+        type and device; the float64 neighbours.NeighbourList the weights are built from."""
+        c = config
         self.linear = c.formulation == "linear"
         self.diffuse = c.diffusion > 0.0
         self.antuono = self.diffuse and c.diffusion_form == "antuono"
-        band, s, dev = sim.band, sim.scalar, sim.device
-        x = sim.particles.x
-        vol = sim.particles.volume  # V_j = m_j / ρ0
+        s, dev = scalar, device
+        self.device, self.n = device, particles.n
+        x = particles.x
+        vol = particles.volume  # V_j = m_j / ρ0
         offsets, nbr, dwdx = nl.offsets.numpy(), nl.nbr.numpy(), nl.dwdx.numpy().astype(np.float64)
         factors = kgc_factors(x, vol, offsets, nbr, dwdx)
         self.kgc_factors = factors
@@ -243,7 +249,7 @@ class FastPathOptions:
         if self.diffuse:
             rows = _rows(offsets)
             xji = x[nbr] - x[rows]
-            nu = c.diffusion * sim.h * sim.medium.c0
+            nu = c.diffusion * h * medium.c0
             lap_v = nu * 2.0 * vol[nbr] * xji * dwdx / xji**2
             lapx_v = 0.5 * lap_v * xji if c.diffusion_form == "antuono" else np.zeros_like(lap_v)
             g_v = factors[rows] * vol[nbr] * dwdx
@@ -253,8 +259,10 @@ class FastPathOptions:
         self.lap = wp.array(lap, dtype=s, device=dev)
         self.lapx = wp.array(lapx, dtype=s, device=dev)
         self.grad_w = wp.array(gw, dtype=s, device=dev)
-        self.grad = wp.zeros(sim.particles.n if self.antuono else 1, dtype=s, device=dev)
-        self.gradient_kernel = make_gradient_kernel(band.width, band.half, band.column_major)
+        self.grad = wp.zeros(particles.n if self.antuono else 1, dtype=s, device=dev)
+        # the overload for the run's types, resolved once by the argument types
+        self.gradient_kernel = wp.overload(make_gradient_kernel(band.width, band.half, band.column_major),
+                                           [wp.array2d(dtype=s), wp.array(dtype=s), wp.array(dtype=s)])
 
     def flags(self) -> tuple:
         """(linear, diffuse, antuono): what equations.make_band_kernels compiles in."""
@@ -264,8 +272,8 @@ class FastPathOptions:
         """The kernels the options launch themselves (for registration before graph capture)."""
         return (self.gradient_kernel,) if self.antuono else ()
 
-    def before_drift(self, sim, drho) -> None:
+    def before_drift(self, drho) -> None:
         """The corrected density gradient of δρ^n that Antuono's diffusion needs, if on."""
         if self.antuono:
-            wp.launch(sim._k(self.gradient_kernel), sim.particles.n, inputs=[self.grad_w, drho],
-                      outputs=[self.grad], device=sim.device)
+            wp.launch(self.gradient_kernel, self.n, inputs=[self.grad_w, drho], outputs=[self.grad],
+                      device=self.device)

@@ -325,7 +325,8 @@ class Simulation:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
             del grid, points, mass  # nothing but the band is needed to step
             # the options need the float64 neighbour list once, for their weights
-            self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(self, self.neighbours)
+            self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(
+                config, self.band, p, medium, self.h, s, dev, self.neighbours)
             self._neighbours = None
             # the band kernels always take the diffusion bands; without them, 1 x 1 placeholders
             o = self._options
@@ -466,7 +467,7 @@ class Simulation:
         src, dst = self._cur, 1 - self._cur
         if self.config.update == "once":
             if self._options is not None:
-                self._options.before_drift(self, self._drho[src])
+                self._options.before_drift(self._drho[src])
             head = [self.band.m_dwdx, *self._diffusion_args]
         else:
             head = self._search_args()
