@@ -154,9 +154,25 @@ def test_sigterm_to_one_rank_stops_all_at_a_check_and_resumes_bit_identically(tm
     assert proc.returncode == 4, err
     assert "interrupted by SIGTERM" in err and err.count("\n") == 1, err
     assert (out / "checkpoint.json").exists()
+    alone = tmp_path / "alone"
+    shutil.copytree(out, alone)
     resumed = _mpi(2, "counter_propagating", ["--resume", str(out), "--quiet"])
     assert resumed.returncode == 0, resumed.stderr
     _same(ref, np.load(out / "result.npz"))
+    mod = importlib.import_module("scenarios.counter_propagating")  # the 2 ranks' checkpoint, one process
+    assert cli.main(mod.NAME, "single", mod.add_arguments, mod.build, argv=["--resume", str(alone), "--quiet"]) == 0
+    _same(ref, np.load(alone / "result.npz"))
+
+
+def test_divergence_stops_every_rank_at_the_same_check_with_the_single_process_partial_result(tmp_path):
+    args = ["--cfl", "2.2", "--allow-unstable"]  # above the leapfrog limit 1.93: blows up within 12 steps
+    mod = importlib.import_module("scenarios.one_way")
+    assert cli.main(mod.NAME, "single", mod.add_arguments, mod.build,
+                    argv=[*args, "--out", str(tmp_path / "one"), "--no-figures", "--quiet"]) == cli.EXIT_DIVERGED
+    proc = _mpi(2, "one_way", [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
+    assert proc.returncode == cli.EXIT_DIVERGED, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "diverged at step 12" in proc.stderr, proc.stderr
+    _same(np.load(tmp_path / "one" / "result.npz"), np.load(tmp_path / "many" / "result.npz"))
 
 
 def test_a_killed_rank_takes_the_job_down_without_a_hang(tmp_path):
