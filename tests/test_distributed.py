@@ -186,3 +186,16 @@ def test_a_killed_rank_takes_the_job_down_without_a_hang(tmp_path):
         proc.kill()
     assert proc.returncode != 0
     assert not (out / "result.npz").exists()
+
+
+def test_an_exception_on_one_rank_is_one_line_and_aborts_the_others(tmp_path):
+    code = ("from warp_acoustics import distributed as d\n"
+            "comm = d.world()\n"
+            "d.agree(comm, lambda: 1 / 0 if comm.Get_rank() == 1 else None)\n"  # rank 0 waits in the gather
+            "print('rank', comm.Get_rank(), 'went on')\n")
+    proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=TIMEOUT, env=_env())
+    assert proc.returncode != 0
+    assert "went on" not in proc.stdout
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
+    assert lines == ["error: rank 1 of 2 failed (ZeroDivisionError: division by zero); stopping all ranks"], proc.stderr

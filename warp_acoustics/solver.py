@@ -274,6 +274,13 @@ class Simulation:
     transparent zones; ``particles`` then holds the set with the walls' ghosts,
     zone_of = -2); call :meth:`run` to advance to an end time and get a
     :class:`Snapshot` back.
+
+    ``owned=(lo, hi)`` makes it one slab of a larger set with halo particles around
+    [lo, hi) (distributed.py, which also passes the slab's share of a prepared
+    :class:`warp_acoustics.boundaries.Prepared` as ``boundaries``): the whole-set
+    checks are then the caller's and :meth:`energy` sums over [lo, hi) only. Such a
+    caller steps with the public halves (:meth:`schedule`, :meth:`start`,
+    :meth:`step_halves`, :meth:`halo_fields`) instead of :meth:`run`.
     """
 
     def __init__(self, particles: Particles, medium: Medium, config: SolverConfig,
