@@ -199,3 +199,12 @@ def test_an_exception_on_one_rank_is_one_line_and_aborts_the_others(tmp_path):
     assert "went on" not in proc.stdout
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
     assert lines == ["error: rank 1 of 2 failed (ZeroDivisionError: division by zero); stopping all ranks"], proc.stderr
+
+
+def test_a_single_process_never_starts_mpi(tmp_path):
+    code = ("import sys\nfrom scenarios import one_way\nr = one_way.run(t_end=0.01)\n"
+            "print(r.metrics['ranks'], 'mpi4py.MPI' in sys.modules)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT,
+                          env=_env())
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["1", "False"]
