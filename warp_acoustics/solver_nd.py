@@ -37,6 +37,7 @@ from typing import Optional, Sequence
 import numpy as np
 import warp as wp
 
+from . import boundaries_nd as bnd
 from . import equations_nd as eqn
 from . import validation
 from .errors import ConfigError, SimulationDiverged
@@ -103,10 +104,17 @@ class SimulationND:
             (1.3 dx) pumps grid-scale noise into its core that the wave carries
             away; spread over 3 dx it excites the resolved waves only, and much
             wider it smears the source itself (docs/multidimensional.md).
+        walls: boundaries.Wall list: rigid / pressure-release planes normal to an
+            open axis, by mirror particles (boundaries_nd.py); the particles beyond
+            a wall are cut away. With walls the structure is CSR.
+        layers: boundaries.Layer list: graded damping layers on open axes.
+        probes: positions (P, d), m: each records p and u at its nearest particle
+            every ``probe_interval`` steps (:meth:`probe_record`).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
-                 structure: str = "auto", source_h_ratio: float = None):
+                 structure: str = "auto", source_h_ratio: float = None, walls: Sequence = (),
+                 layers: Sequence = (), probes: Sequence = (), probe_interval: int = 1):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -122,6 +130,18 @@ class SimulationND:
         self._check_geometry()
         self.sources = tuple(sources)
         self._check_sources()
+        self.boundary = None
+        self._n_all = particles.n
+        if len(walls) or len(layers):
+            self._prepare_boundaries(walls, layers, source_h_ratio)
+            if self.boundary.ghost_x.shape[0] and structure == "lattice":
+                raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
+            if self.boundary.ghost_x.shape[0]:
+                structure = "csr"
+        self._probe_index = None
+        if len(probes):
+            self._probe_index, self._probe_requested = bnd.nearest_particles(self.particles.x, particles.box, probes)
+            self.probe_interval = validation.positive_int("probe_interval", probe_interval)
 
         t0 = time.perf_counter()
         self.structure = self._build_structure(structure)
@@ -167,6 +187,23 @@ class SimulationND:
                 raise ConfigError("source position", f"source {k} at {tuple(pos)} lies outside the domain "
                                   f"[{box.lo}, {box.hi}] m")
 
+    def _prepare_boundaries(self, walls, layers, source_h_ratio):
+        """Cut at the walls, make the ghosts (appended after the real particles), grade the layers."""
+        p, hs = self.particles, (source_h_ratio if source_h_ratio is not None else SOURCE_H_RATIO) * self.particles.dx
+        supports = [(np.asarray(s.position, dtype=np.float64), self.kernel.radius(hs)) for s in self.sources]
+        b = bnd.prepare_nd(p.x, p.volume, p.box, p.dx, walls, layers, self.radius, self.medium.c0, supports)
+        if not np.all(b.keep):
+            self.particles = ParticleSet(p.x[b.keep], p.volume[b.keep], p.box, None, p.dx).validate()
+        self.boundary = b
+        self._n_all = self.particles.n + b.ghost_x.shape[0]
+
+    def _all_points(self):
+        """(positions (N + G, d), volumes (N + G,)): the real particles, then the ghosts."""
+        p, b = self.particles, self.boundary
+        if b is None or not b.ghost_x.shape[0]:
+            return p.x, p.volume
+        return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
+
     def _build_structure(self, structure: str):
         c, p, m = self.config, self.particles, self.medium
         exact_lattice = p.shape is not None and np.all(p.volume == p.volume[0])
@@ -178,7 +215,8 @@ class SimulationND:
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.neighbours == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), m.rho0, self.kernel,
                                  self.h, self.scalar, self.device)
-        return build_csr(p.x, p.mass(m.rho0), p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
+        x_all, v_all = self._all_points()
+        return build_csr(x_all, m.rho0 * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
                          self.device, search=c.neighbours)
 
     def _correct(self) -> np.ndarray:
@@ -190,17 +228,32 @@ class SimulationND:
             st.scale_weights(lmat)
             return np.broadcast_to(lmat, (p.n, self.dim, self.dim))
         offsets, nbr, w = st.host_lists()
-        rows = np.repeat(np.arange(p.n), np.diff(offsets))
-        xji = p.box.minimum_image(p.x[nbr] - p.x[rows])
+        x_all, _ = self._all_points()
+        n_all = x_all.shape[0]
+        rows = np.repeat(np.arange(n_all), np.diff(offsets))
+        xji = p.box.minimum_image(x_all[nbr] - x_all[rows])
         grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
+        if n_all > p.n:  # ghosts' rows are never evaluated: leave them uncorrected
+            real = rows < p.n
+            moment = np.zeros((p.n, self.dim, self.dim))
+            np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
+            self._check_moment(moment)
+            lmat = np.linalg.inv(moment)
+            w = w.copy()
+            w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
+            st.set_weights(w)
+            return lmat
         moment = np.zeros((p.n, self.dim, self.dim))
         np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
-        if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** self.dim):
-            raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
-                              "collinear neighbours); raise h_ratio or use correction='none'")
+        self._check_moment(moment)
         lmat = np.linalg.inv(moment)
         st.set_weights(np.einsum("kab,kb->ka", lmat[rows], w))
         return lmat
+
+    def _check_moment(self, moment):
+        if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** self.dim):
+            raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
+                              "collinear neighbours); raise h_ratio or use correction='none'")
 
     def _weights_of(self, source, h_ratio):
         """(particle indices, ŵ_i) of a source: W(|x_i - x_s|, h_s) / Σ_k V_k W_ks, Σ_i V_i ŵ_i = 1."""
@@ -222,17 +275,18 @@ class SimulationND:
     def _allocate(self):
         p, s, dev, d = self.particles, self.scalar, self.device, self.dim
         vec = wp.types.vector(d, s)
+        n = self._n_all  # the real particles, then the walls' ghosts
         self._volume = wp.array(p.volume, dtype=s, device=dev)
-        self._drho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
-        self._inv_rho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
-        self._pr = wp.zeros(p.n, dtype=s, device=dev)
-        self._u = wp.zeros(p.n, dtype=vec, device=dev)
-        self._du_dt = wp.zeros(p.n, dtype=vec, device=dev)
-        self._u_sync = wp.zeros(p.n, dtype=vec, device=dev)
+        self._drho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
+        self._inv_rho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
+        self._pr = wp.zeros(n, dtype=s, device=dev)
+        self._u = wp.zeros(n, dtype=vec, device=dev)
+        self._du_dt = wp.zeros(n, dtype=vec, device=dev)
+        self._u_sync = wp.zeros(n, dtype=vec, device=dev)
         self._clock = wp.zeros(2, dtype=wp.int32, device=dev)
         self._work = wp.zeros(1, dtype=wp.float64, device=dev)
-        self._good = {"drho": wp.zeros(p.n, dtype=s, device=dev), "u": wp.zeros(p.n, dtype=vec, device=dev),
-                      "du_dt": wp.zeros(p.n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
+        self._good = {"drho": wp.zeros(n, dtype=s, device=dev), "u": wp.zeros(n, dtype=vec, device=dev),
+                      "du_dt": wp.zeros(n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         self._src = []
@@ -242,6 +296,14 @@ class SimulationND:
             self._table = wp.array(source_table(self.sources), dtype=wp.float64, device=dev)
             self._src = [(wp.array(i, dtype=wp.int32, device=dev), wp.array(w, dtype=s, device=dev))
                          for i, w in self._source_weights]
+        b = self.boundary
+        if b is not None:
+            i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
+            self._partner, self._relax = i32(b.partner), i32(b.relax)
+            self._drho_sign = wp.array(b.drho_sign, dtype=s, device=dev)
+            self._u_sign = wp.array(np.ascontiguousarray(b.u_sign), dtype=vec, device=dev)
+        if self._probe_index is not None:
+            self._probes = wp.array(self._probe_index, dtype=wp.int32, device=dev)
         self._cur = 0
 
     def _prepare(self):
@@ -252,6 +314,9 @@ class SimulationND:
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar)
             kernels.append(self._inject)
+        if self.boundary is not None or self._probe_index is not None:
+            self._bk = bnd.make_kernels(self.dim, self.scalar)
+            kernels += list(self._bk.values())
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
@@ -282,16 +347,87 @@ class SimulationND:
                       inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),
                               int(self.linear), self._volume],
                       outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
+        if self.boundary is not None:
+            self._after_drift(src, dst)
         self._cur = dst
 
-    def _launch_kick(self, kick):
+    def _launch_kick(self, kick, dt, factors=None):
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
                   outputs=[self._u, self._du_dt], device=self.device)
+        if self.boundary is not None:
+            self._after_kick(kick, factors if factors is not None else self._factor)
+        if self._probe_index is not None:
+            s = self.scalar
+            wp.launch(self._bk["record_probes"], self._probe_index.size,
+                      inputs=[self._probes, self._clock, self.probe_interval, s(self.medium.c0), s(0.5 * dt),
+                              self._drho[self._cur], self._u, self._du_dt],
+                      outputs=[self._probe_p, self._probe_u], device=self.device)
 
     def _step(self, dt):
         self._launch_drift(dt)
-        self._launch_kick(dt)
+        self._launch_kick(dt, dt)
+
+    # -- walls and layers (boundaries_nd.py) -----------------------------------
+
+    def _linear_flag(self):
+        return int(self.config.formulation == "linear")
+
+    def _after_drift(self, src, dst):
+        """Damp the layer particles' δρ^{n+1}, then copy δρ to the ghosts."""
+        b, s, m, k = self.boundary, self.scalar, self.medium, self._bk
+        out = [self._drho[dst], self._inv_rho[dst], self._pr]
+        if b.relax.size:
+            wp.launch(k["damp_density"], b.relax.size,
+                      inputs=[self._relax, *self._factor, self._drho[src], s(m.rho0), s(m.c0), self._linear_flag()],
+                      outputs=out, device=self.device)
+        self._mirror_density(dst)
+
+    def _mirror_density(self, buf):
+        b, s, m = self.boundary, self.scalar, self.medium
+        if b.partner.size:
+            wp.launch(self._bk["mirror_density"], b.partner.size,
+                      inputs=[self.particles.n, self._partner, self._drho_sign, s(m.rho0), s(m.c0),
+                              self._linear_flag()],
+                      outputs=[self._drho[buf], self._inv_rho[buf], self._pr], device=self.device)
+
+    def _after_kick(self, kick, factors):
+        """Damp the layer particles' kick of length ``kick``, then copy u to the ghosts."""
+        b, k = self.boundary, self._bk
+        if b.relax.size:
+            wp.launch(k["damp_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
+                      outputs=[self._u, self._du_dt], device=self.device)
+        self._mirror_velocity()
+
+    def _mirror_velocity(self):
+        if self.boundary.partner.size:
+            wp.launch(self._bk["mirror_velocity"], self.boundary.partner.size,
+                      inputs=[self.particles.n, self._partner, self._u_sign], outputs=[self._u, self._du_dt],
+                      device=self.device)
+
+    def _set_factors(self, dt):
+        """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""
+        s, dev, sig = self.scalar, self.device, self.boundary.sigma
+        self._factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (1.0, 0.5)]
+        self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (0.5, 0.25)]
+
+    def probe_record(self) -> Optional[dict]:
+        """The probes' record of the last run, or None without probes.
+
+        Returns a dict: ``t`` (R,) s; ``p`` (R, P) Pa; ``u`` (R, P, d) m/s (synchronised to t);
+        ``x`` (P, d) the positions of the particles recorded (the nearest to each probe:
+        no interpolation); ``requested`` (P, d) the positions asked for; ``index`` (P,).
+        Row r is step r k (k = ``probe_interval``); rows past the run's end are dropped.
+        """
+        if self._probe_index is None or not hasattr(self, "_probe_p"):
+            return None
+        rows = self.n_steps // self.probe_interval + 1
+        d = self.dim
+        return {"t": np.arange(rows) * self.probe_interval * self.dt,
+                "p": self._probe_p.numpy()[:rows].astype(np.float64),
+                "u": self._probe_u.numpy()[:rows].astype(np.float64).reshape(rows, -1, d),
+                "x": self.particles.x[self._probe_index].copy(), "requested": self._probe_requested.copy(),
+                "index": self._probe_index.copy()}
 
     # -- state in and out -----------------------------------------------------
 
@@ -322,13 +458,20 @@ class SimulationND:
         s, m, dev = self.scalar, self.medium, self.device
         vec = wp.types.vector(self.dim, s)
         self._cur = 0
+        if self._n_all > self.particles.n:  # the ghosts' state is copied from their partners below
+            extra = self._n_all - self.particles.n
+            drho0 = np.concatenate([drho0, np.zeros(extra)])
+            u0 = np.concatenate([u0, np.zeros((extra, self.dim))])
         self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
-        wp.launch(self._derive, self.particles.n, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
+        wp.launch(self._derive, self._n_all, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
                   outputs=[self._inv_rho[0], self._pr], device=dev)
         self._u.assign(wp.array(u0, dtype=vec, device=dev))
+        if self.boundary is not None:
+            self._mirror_density(0)
+            self._mirror_velocity()
         self._clock.zero_()
         self._work.zero_()
-        self._launch_kick(0.5 * dt)
+        self._launch_kick(0.5 * dt, dt, self._half_factor if self.boundary is not None else None)
 
     def _synchronise(self, dt):
         wp.launch(self._sync, self.particles.n, inputs=[self._u, self._du_dt, self.scalar(0.5 * dt)],
@@ -338,8 +481,9 @@ class SimulationND:
         """The current state on the host (u synchronised to δρ's time level)."""
         self._synchronise(dt)
         step = int(self._clock.numpy()[0])
-        drho = self._drho[self._cur].numpy().astype(np.float64)
-        u = self._u_sync.numpy().astype(np.float64).reshape(-1, self.dim)
+        n = self.particles.n
+        drho = self._drho[self._cur].numpy()[:n].astype(np.float64)
+        u = self._u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
         return SnapshotND(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho, u)
 
     def energy(self, dt) -> tuple:
@@ -348,9 +492,13 @@ class SimulationND:
         self._n_bad.zero_()
         s, m = self.scalar, self.medium
         self._synchronise(dt)
-        chunks = (self.particles.n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
-        wp.launch(self._energy_k, chunks, inputs=[self._drho[self._cur], self._u_sync, self._volume, s(m.rho0),
-                                                   s(m.c0)], outputs=[self._energy, self._n_bad], device=self.device)
+        n = self.particles.n
+        chunks = (n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
+        drho, u = self._drho[self._cur], self._u_sync
+        if self._n_all > n:  # the real particles only: the ghosts are their copies
+            drho, u = drho[:n], u[:n]
+        wp.launch(self._energy_k, chunks, inputs=[drho, u, self._volume, s(m.rho0), s(m.c0)],
+                  outputs=[self._energy, self._n_bad], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
     def _keep_good(self):
@@ -387,6 +535,12 @@ class SimulationND:
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
+        if self.boundary is not None:
+            self._set_factors(dt)
+        if self._probe_index is not None:
+            rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
+            self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
+            self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
         interval = self.config.check_interval or max(2, n_steps // 50)
         interval += interval % 2  # even: the δρ buffers are back in place after a chunk
         t0 = time.perf_counter()

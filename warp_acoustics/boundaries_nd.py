@@ -1,0 +1,264 @@
+"""Walls, absorbing layers and probes of the d-dimensional solver (solver_nd.py), on (N, d) particle sets.
+
+Walls: mirror particles, as in 1D (boundaries.py)
+-------------------------------------------------
+A :class:`warp_acoustics.boundaries.Wall` is a plane normal to an axis. The
+particles beyond it are cut away; for every remaining particle within one
+kernel support of the wall a ghost sits at its mirror image (with its volume)
+and, after every drift and every kick, a launch over the ghosts alone copies
+the partner's state with the wall's signs:
+
+* rigid (u·n = 0, ∂p/∂n = 0): δρ_g = δρ_m, u_g = u_m with the normal component flipped;
+* pressure-release (p = 0): δρ_g = -δρ_m, u_g = -u_m with the normal component kept,
+  i.e. the tangential components flip. The mirror image of a field with odd p
+  (p(2 x_w - x) = -p(x)) has, by ρ0 ∂u/∂t = -∇p, an even normal velocity and odd
+  tangential ones: keeping the tangential components would make the image's
+  velocity inconsistent with its pressure (a wave at oblique incidence would see
+  a wrong tangential shear across the wall).
+
+Where two walls meet (the edges and corners of a room) the ghosts of one wall
+are themselves mirrored by the other — ghosts of ghosts — so that a particle in
+a corner sees the full image lattice. Walls are processed in turn, the
+candidates of each being the particles and the ghosts made so far; a ghost of
+a ghost copies directly from the original fluid particle with the product of
+the two walls' signs, so the copy launch reads fluid particles only.
+
+The ghosts are appended after the real particles (indices n .. n + G - 1), the
+neighbour lists (CSR) are built once over both, the step's rate launches run
+over the real particles only, and the energy guard sums the real particles
+only. A box face with a wall must not be periodic.
+
+A wall lies within one spacing beyond the particles it closes (on a particle,
+which then is its own mirror and gets no ghost, or between two lattice planes;
+the image lattice is uniform when the wall is on a lattice plane or half-way
+between two).
+
+Absorbing layers: the graded damping of boundaries.py
+-----------------------------------------------------
+A :class:`warp_acoustics.boundaries.Layer` on an axis damps δρ and every
+component of u at the same rate σ(ξ) (ξ the depth into the layer along its
+axis), integrated exactly over each half of the leapfrog step as in 1D. With
+several layers (a corner) the rates add. It is not a split-field PML: its
+reflection at oblique incidence is measured (docs/boundaries.md).
+
+Probes
+------
+A probe records p and u (synchronised to the whole step) at the particle
+nearest to its position (no interpolation) every ``probe_interval`` steps: a
+launch over the probes after each kick, inside the captured graph, writes row
+n / k of the record from the device's step clock n.
+"""
+
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import warp as wp
+
+from . import validation
+from .boundaries import Layer, Wall
+from .equations import store_density
+from .errors import ConfigError
+
+
+@dataclass
+class PreparedND:
+    """A d-dimensional particle set's boundary treatment, on the host.
+
+    Attributes:
+        keep: mask of the input particles that stay (on the fluid side of every wall).
+        ghost_x: ghost positions (G, d); ghosts are particles n .. n + G - 1.
+        partner: the fluid particle (index among the kept ones) each ghost copies, (G,).
+        drho_sign: (G,) +1 / -1;  u_sign: (G, d) +1 / -1 per component.
+        ghost_volume: (G,).
+        relax: indices of the damped particles;  sigma: their rates, 1/s.
+    """
+
+    keep: np.ndarray
+    ghost_x: np.ndarray
+    partner: np.ndarray
+    drho_sign: np.ndarray
+    u_sign: np.ndarray
+    ghost_volume: np.ndarray
+    relax: np.ndarray
+    sigma: np.ndarray
+
+
+def _wall_signs(wall: Wall, d: int):
+    u = np.ones(d)
+    if wall.kind == "rigid":
+        u[wall.axis] = -1.0
+        return 1.0, u
+    u[:] = -1.0
+    u[wall.axis] = 1.0
+    return -1.0, u
+
+
+def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequence[Wall], layers: Sequence[Layer],
+               radius: float, c0: float, source_supports=()) -> PreparedND:
+    """Cut the particles at the walls, add the ghosts (of ghosts at edges and corners), grade the layers.
+
+    ``source_supports``: (position (d,), radius) of each point source's distribution: a
+    wall may not cross one (the wall would lie inside the source's zone).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n, d = x.shape
+    tol = 1e-6 * dx
+    walls, layers = tuple(walls), tuple(layers)
+    keep = np.ones(n, dtype=bool)
+    for k, w in enumerate(walls):
+        validation.instance("walls", w, Wall)
+        if w.axis >= d:
+            raise ConfigError("wall axis", f"wall {k}: axis {w.axis} does not exist in {d} dimensions")
+        if box.periodic[w.axis]:
+            raise ConfigError("walls", f"wall {k} closes axis {w.axis}, which is periodic; a face with a wall "
+                              f"must be open")
+        keep &= w.fluid(x, tol)
+    for k, w in enumerate(walls):
+        fluid = x[keep, w.axis]
+        if fluid.size == 0:
+            raise ConfigError("wall position", "the walls leave no particle")
+        edge = fluid.max() if w.side == "high" else fluid.min()
+        gap = w.outward * (w.position - edge)
+        if not (-tol <= gap <= dx + tol):
+            raise ConfigError("wall position", f"wall {k} at {w.position} m (axis {w.axis}) must lie within one "
+                              f"spacing ({dx:.4g} m) beyond the particles it closes (the last at {edge:.6g} m)")
+        for s, (pos, rs) in enumerate(source_supports):
+            if abs(pos[w.axis] - w.position) < rs or not w.fluid(np.asarray(pos, dtype=np.float64)[None, :])[0]:
+                raise ConfigError("wall position", f"wall {k} at {w.position} m lies inside point source {s}'s "
+                                  f"distribution (radius {rs:.4g} m around {tuple(pos)}); move the wall or the "
+                                  f"source")
+    for a in range(d):
+        closers = [w for w in walls if w.axis == a]
+        if len(closers) == 2 and {w.side for w in closers} == {"low", "high"}:
+            span = abs(closers[0].position - closers[1].position)
+            if span <= radius:
+                raise ConfigError("walls", f"the walls on axis {a} are {span:.4g} m apart, not more than the "
+                                  f"kernel support {radius:.4g} m; enlarge the room or refine dx")
+    xf, vf = x[keep], np.asarray(volume, dtype=np.float64)[keep]
+    nf = xf.shape[0]
+    # candidates: every particle and every ghost so far, as (position, fluid partner, signs)
+    pos, part, ds, us = xf, np.arange(nf), np.ones(nf), np.ones((nf, d))
+    for w in walls:
+        dist = w.outward * (w.position - pos[:, w.axis])
+        sel = (dist > tol) & (dist < radius)
+        gx = pos[sel].copy()
+        gx[:, w.axis] = 2.0 * w.position - gx[:, w.axis]
+        sd, su = _wall_signs(w, d)
+        pos = np.concatenate([pos, gx])
+        part = np.concatenate([part, part[sel]])
+        ds = np.concatenate([ds, ds[sel] * sd])
+        us = np.concatenate([us, us[sel] * su])
+    gx, partner, drho_sign, u_sign = pos[nf:], part[nf:], ds[nf:], us[nf:]
+    sigma = np.zeros(nf)
+    for k, layer in enumerate(layers):
+        validation.instance("layers", layer, Layer)
+        a = layer.axis
+        if a >= d:
+            raise ConfigError("layer axis", f"layer {k}: axis {a} does not exist in {d} dimensions")
+        if box.periodic[a]:
+            raise ConfigError("layers", f"layer {k} is on axis {a}, which is periodic; a layer ends an open axis")
+        span = float(box.lengths[a])
+        if layer.thickness > span:
+            raise ConfigError("thickness", f"layer {k} is {layer.thickness:.4g} m thick, thicker than the domain "
+                              f"({span:.4g} m along axis {a}); allowed: 0 < thickness <= {span:.4g} m")
+        depth = layer.depth(xf)
+        inside = (depth >= -tol) & (depth <= layer.thickness + tol)
+        if not np.any(inside):
+            raise ConfigError("thickness", f"layer {k} from {layer.start} m holds no particle")
+        for s, (p, rs) in enumerate(source_supports):
+            q = (1 if layer.side == "high" else -1) * (p[a] - layer.start)
+            if q > -rs:
+                raise ConfigError("thickness", f"layer {k} from {layer.start} m overlaps point source {s}'s "
+                                  f"distribution (radius {rs:.4g} m around {tuple(p)})")
+        sigma += layer.profile.rate(depth, layer.thickness, c0)
+    relax = np.flatnonzero(sigma > 0.0)
+    return PreparedND(keep, gx, partner.astype(np.int32), drho_sign, u_sign, vf[partner], relax.astype(np.int32),
+                      sigma[relax])
+
+
+def nearest_particles(x: np.ndarray, box, probes) -> tuple:
+    """(indices (P,), requested positions (P, d)) of the particles nearest each probe position; in the box."""
+    try:
+        pts = np.array(probes, dtype=np.float64).reshape(-1, x.shape[1])
+    except (TypeError, ValueError):
+        raise ConfigError("probes", f"must be positions of {x.shape[1]} coordinates each, m") from None
+    lo, hi = np.asarray(box.lo), np.asarray(box.hi)
+    for k, p in enumerate(pts):
+        if not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
+            raise ConfigError("probes", f"probe {k} at {tuple(p)} lies outside the domain [{box.lo}, {box.hi}] m")
+    idx = np.empty(pts.shape[0], dtype=np.int32)
+    for k, p in enumerate(pts):
+        idx[k] = int(np.argmin(np.linalg.norm(box.minimum_image(x - p), axis=1)))
+    return idx, pts
+
+
+# ---------------------------------------------------------------------------
+# Device kernels (any d, float32 / float64): ghosts, damping, probes
+# ---------------------------------------------------------------------------
+
+_KERNELS = {}
+
+
+def make_kernels(dim: int, scalar) -> dict:
+    """The boundary and probe kernels for vectors of ``dim`` components of ``scalar``, cached by (dim, scalar)."""
+    key = (dim, scalar)
+    if key in _KERNELS:
+        return _KERNELS[key]
+    s = scalar
+    vec = wp.types.vector(dim, s)
+
+    @wp.kernel(module="unique")
+    def mirror_density(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=s), rho0: s, c0: s,
+                       linear: int, drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_g = sign δρ_m with 1/ρ_g and p_g/ρ_g^2, for ghost g = ghost0 + e and its partner m."""
+        e = wp.tid()
+        store_density(ghost0 + e, sign[e] * drho[partner[e]], rho0, c0, linear, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def mirror_velocity(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=vec),
+                        u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+        """u_g = sign ⊙ u_m per component, and its rate (for the synchronised output velocity)."""
+        e = wp.tid()
+        g = ghost0 + e
+        m = partner[e]
+        u[g] = wp.cw_mul(sign[e], u[m])
+        du_dt[g] = wp.cw_mul(sign[e], du_dt[m])
+
+    @wp.kernel(module="unique")
+    def damp_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
+                     drho_old: wp.array(dtype=s), rho0: s, c0: s, linear: int, drho: wp.array(dtype=s),
+                     inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2} dt D on the layer particles (the drift wrote δρ^n + dt D)."""
+        e = wp.tid()
+        i = index[e]
+        old = drho_old[i]
+        store_density(i, decay[e] * old + half_decay[e] * (drho[i] - old), rho0, c0, linear, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def damp_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
+                      kick: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+        """u = e^{-σ τ} u_old + e^{-σ τ/2} τ a over a kick of length τ (the kick wrote u_old + τ a)."""
+        e = wp.tid()
+        i = index[e]
+        step = kick * du_dt[i]
+        u[i] = decay[e] * (u[i] - step) + half_decay[e] * step
+
+    @wp.kernel(module="unique")
+    def record_probes(index: wp.array(dtype=wp.int32), clock: wp.array(dtype=wp.int32), every: int, c0: s,
+                      half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec),
+                      p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
+        """Row n / every at step n = clock[0] (after the kick): p = c0^2 δρ^n, u^n = u^{n+1/2} - dt/2 a^n."""
+        k = wp.tid()
+        n = clock[0]
+        if n % every == 0:
+            row = n / every
+            if row < p_out.shape[0]:
+                i = index[k]
+                p_out[row, k] = c0 * c0 * drho[i]
+                u_out[row, k] = u[i] - half_dt * du_dt[i]
+
+    _KERNELS[key] = dict(mirror_density=mirror_density, mirror_velocity=mirror_velocity, damp_density=damp_density,
+                         damp_velocity=damp_velocity, record_probes=record_probes)
+    return _KERNELS[key]
