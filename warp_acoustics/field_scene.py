@@ -47,6 +47,9 @@ class FieldScene:
         structure: neighbour structure (``auto``, ``lattice``, ``csr``).
         source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
+        walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py).
+        probes: positions (P, d), m, recorded every ``probe_interval`` steps at the
+            nearest particle (SimulationND.probe_record); empty: none.
     """
 
     name: str
@@ -64,6 +67,10 @@ class FieldScene:
     structure: str = "auto"
     source_h_ratio: Optional[float] = None
     jitter: float = 0.0
+    walls: Sequence = ()
+    layers: Sequence = ()
+    probes: Sequence = ()
+    probe_interval: int = 1
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -83,6 +90,7 @@ class FieldResult:
         u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
         metrics: numbers for metrics.json.   status: ``ok`` or ``diverged``.
         source_weights: the sources' injected distributions (indices, ŵ) per source.
+        probes: SimulationND.probe_record() (t, p, u, x, requested, index) or None.
     """
 
     scene: FieldScene
@@ -97,6 +105,7 @@ class FieldResult:
     metrics: dict
     status: str = "ok"
     source_weights: list = field(default_factory=list)
+    probes: Optional[dict] = None
 
     def save(self, out_dir, figures: bool = True) -> Path:
         """Write result.npz, metrics.json and the scene's figure into ``out_dir``."""
@@ -104,6 +113,8 @@ class FieldResult:
         arrays = dict(x=self.x, p=self.p, p_exact=self.p_exact, u=self.u, mask=self.mask, t=np.float64(self.t))
         if self.u_exact is not None:
             arrays["u_exact"] = self.u_exact
+        if self.probes is not None:
+            arrays.update({f"probe_{k}": v for k, v in self.probes.items()})
         io.write_npz(out / "result.npz", **arrays)
         io.write_json(out / "metrics.json", self.metrics)
         if figures and self.scene.figure is not None:
@@ -123,8 +134,11 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
     scene.validate()
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
+    extra = {}
+    if len(scene.walls) or len(scene.layers) or len(scene.probes):
+        extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval)
     return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
-                        source_h_ratio=scene.source_h_ratio)
+                        source_h_ratio=scene.source_h_ratio, **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
@@ -164,7 +178,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
         })
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
-                           sim.source_weights())
+                           sim.source_weights(), sim.probe_record() if status == "ok" else None)
 
     try:
         snap = sim.run(scene.t_end, initial=initial)
