@@ -198,13 +198,12 @@ def mode_metrics(result) -> list:
     per_probe = [spectrum_peaks(rec["t"], rec["p"][:, k], f_hi) for k in range(rec["p"].shape[1])]
     dt = result.metrics["dt"]
     out = []
-    for mode in modes:
+    strong = [[pk for pk in peaks if pk[1] > 1e-3 * max((q[1] for q in peaks), default=0.0)] for peaks in per_probe]
+    for j, mode in enumerate(modes):
         best = None
-        for peaks in per_probe:  # the peak nearest the mode, from the probe where it is strongest
-            strong = [pk for pk in peaks if pk[1] > 1e-3 * max(q[1] for q in peaks)]
-            near = min(strong, key=lambda pk: abs(pk[0] - mode["f_hz"]), default=None)
-            if near is not None and (best is None or near[1] > best[1]):
-                best = near
+        for peaks in strong:  # the j-th peak, from the probe where it is strongest
+            if len(peaks) > j and (best is None or peaks[j][1] > best[1]):
+                best = peaks[j]
         f_meas = best[0] if best is not None else float("nan")
         f_s = scheme_frequency(mode, lengths, result.config, prm["c0"], dt)
         row = {k: mode[k] for k in ("m", "n", "l") if k in mode}

@@ -529,7 +529,8 @@ class SimulationND:
 
         ``initial`` = (δρ0 kg/m^3 (N,), u0 m/s (N, d)) or None (rest). Raises
         :class:`SimulationDiverged` with the last state that passed the guard.
-        Sets ``wall_time_s`` (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``.
+        Sets ``wall_time_s`` (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``,
+        ``initial_energy`` (J, at t = 0).
         """
         t_end = validation.positive("t_end", t_end)
         initial = self._initial_state(initial)
@@ -561,6 +562,7 @@ class SimulationND:
         self.compile_time_s = time.perf_counter() - t0
 
         e0, _ = self.energy(dt)
+        self.initial_energy = e0
         self._keep_good()
         done = 0
         t_wall = time.perf_counter()
