@@ -15,7 +15,21 @@ free of the scheme's dispersion and of the small left-going part of the discrete
 start, which both runs share. ``rms_error_rel``: against the exact solution,
 which is silence in the domain at t_end.
 
+In 2D (``--dim 2 --angle A``, degrees) the burst is a plane-wave packet,
+p = A exp(-((x - x_c)/w)^2) sin(k (cos A (x - x_c) + sin A y)) with w = 0.75
+wavelengths / cos A (0.75 wavelengths across its fronts), u = p/(rho0 c0) (cos A,
+sin A), on the lattice 0 <= x <= D + d, periodic in y over L_y = n_y dx with one
+wavelength across it, sin A = lambda / L_y: the wavelength is adjusted to
+lambda = n_y dx sin A, n_y = round(ppw / sin A), so that the angle is exact
+(metrics.json ``ppw_actual``); at normal incidence L_y = 10 dx. The layer
+(boundaries_nd.py) ends the domain at x = D; the run lasts D / (c0 cos A), the
+time the packet's reflection needs to come back to the middle of the domain.
+``reflection_coefficient`` is max |p - p_ref| / A over 0 <= x <= D, p_ref the same
+packet run without a layer on a lattice 2 D + d long; ``rms_error_rel`` is against
+the packet carried at c0 cos A along x (the plane-wave packet's group velocity).
+
     python -m scenarios.absorbing_layer --ppw 20 --thickness 1 --out results/absorbing_layer
+    python -m scenarios.absorbing_layer --dim 2 --angle 45 --out results/absorbing_layer_45
 """
 
 from __future__ import annotations
@@ -34,6 +48,7 @@ NAME = "absorbing_layer"
 ENVELOPE_WAVELENGTHS = 0.75
 DEFAULTS = dict(ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
                 domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0)
+MAX_ANGLE = 80.0
 
 
 def burst(x, t, amplitude, wavelength, centre, c0):
@@ -104,11 +119,124 @@ def reflection_metrics(result) -> dict:
             "reference_max_rel": float(np.max(np.abs(p_ref)) / p["amplitude"])}
 
 
-def run(dx: float = None, preset: str = None, **kwargs):
-    """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run)."""
+def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, **kwargs):
+    """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
+    ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult."""
     scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dx=dx, **kwargs)
+    if dim == 2:
+        return run_2d(scene_2d(config.dx, angle=angle, **scene_kw), config)
+    _check_dim(dim, angle)
     return run_scene(scene(config.dx, **scene_kw), config)
+
+
+def _check_dim(dim, angle):
+    if isinstance(dim, (bool, np.bool_)) or dim not in (1, 2):
+        raise ConfigError("dim", f"must be 1 or 2, got {dim!r}")
+    if dim == 1 and validation.finite("angle", angle) != 0.0:
+        raise ConfigError("angle", f"oblique incidence needs --dim 2 (got {angle:g} degrees in 1D)")
+
+
+# -- 2D: oblique incidence -----------------------------------------------------------------------
+
+
+def packet(x, t, amplitude, wavelength, centre, c0, rho0, angle_rad):
+    """The plane-wave packet (module doc) carried at c0 cos A along x: p (N,), Pa, and u (N, 2), m/s."""
+    ca, sa = math.cos(angle_rad), math.sin(angle_rad)
+    s = x[:, 0] - centre - c0 * ca * t
+    k = 2 * math.pi / wavelength
+    p = amplitude * np.exp(-((s * ca / (ENVELOPE_WAVELENGTHS * wavelength)) ** 2)) * np.sin(k * (ca * s + sa * x[:, 1]))
+    return p, p[:, None] / (rho0 * c0) * np.array([ca, sa])[None, :]
+
+
+def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
+             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True):
+    """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); other arguments as :func:`scene`."""
+    from warp_acoustics.boundaries import Layer as _Layer
+    from warp_acoustics.field_scene import FieldScene
+    from warp_acoustics.geometry import Box
+
+    scene(dx, ppw, thickness, order, strength, domain, amplitude, c0, rho0)  # the 1D checks of every value
+    angle = validation.finite("angle", angle)
+    if not 0.0 <= angle <= MAX_ANGLE:
+        raise ConfigError("angle", f"must be in [0, {MAX_ANGLE:g}] degrees, got {angle:g}")
+    a = math.radians(angle)
+    if angle > 0.0:
+        n_y = max(int(round(ppw / math.sin(a))), 10)
+        lam = n_y * dx * math.sin(a)
+    else:
+        n_y, lam = 10, ppw * dx
+    big_d, d = domain * lam, thickness * lam
+    x_max = big_d + d if layer else 2 * big_d + d
+    box = Box((0.0, 0.0), (x_max, n_y * dx), (False, True))
+    t_end = big_d / (c0 * math.cos(a))
+    centre = 0.5 * big_d
+    layers = [_Layer(big_d, d, "high", Profile(order, strength), axis=0)] if layer else []
+
+    def initial(x):
+        return packet(x, 0.0, amplitude, lam, centre, c0, rho0, a)
+
+    def exact(x, t, sim):
+        return packet(x, t, amplitude, lam, centre, c0, rho0, a)
+
+    params = dict(ppw=ppw, ppw_actual=lam / dx, thickness=thickness, order=order, strength=strength, domain=domain,
+                  amplitude=amplitude, c0=c0, rho0=rho0, angle=angle, wavelength=lam, dx=dx, layer=layer, n_y=n_y)
+    return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
+                      initial=initial, region=lambda x: x[:, 0] <= big_d + 1e-9 * lam,
+                      region_name="the domain 0 <= x <= D", params=params, figure=figure_2d if layer else None,
+                      structure="csr", layers=layers)
+
+
+def run_2d(sc, config):
+    """The 2D run and its reflection coefficient against the layer-free long run (module doc)."""
+    from warp_acoustics import field_scene
+
+    result = field_scene.run_field_scene(sc, config)
+    prm = sc.params
+    kw = {k: prm[k] for k in DEFAULTS}
+    ref = field_scene.run_field_scene(scene_2d(prm["dx"], angle=prm["angle"], **kw, layer=False), config)
+    key = lambda x: [tuple(v) for v in np.rint(x / prm["dx"]).astype(np.int64)]  # noqa: E731
+    where = {k: i for i, k in enumerate(key(ref.x))}
+    inside = result.mask
+    p_ref = ref.p[[where[k] for k in key(result.x[inside])]]
+    diff = result.p[inside] - p_ref
+    result.metrics.update(reflection_coefficient=float(np.max(np.abs(diff)) / prm["amplitude"]),
+                          reflection_rms_rel=float(np.sqrt(np.mean(diff**2)) / prm["amplitude"]),
+                          reference_max_rel=float(np.max(np.abs(p_ref)) / prm["amplitude"]))
+    result.reflected = diff
+    return result
+
+
+def figure_2d(result, path) -> None:
+    """The field at t_end and what the layer sent back (the run less the layer-free one)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    prm, x = result.scene.params, result.x
+    lam = prm["wavelength"]
+    fig, ax = plt.subplots(2, 1, figsize=(12, 5.5), sharex=True)
+    vmax = prm["amplitude"]
+    ax[0].scatter(x[:, 0] / lam, x[:, 1] / lam, c=result.p, s=4, cmap="RdBu_r", vmin=-vmax, vmax=vmax, marker="s")
+    ax[0].axvline(prm["domain"], color="k", lw=1)
+    ax[0].set_ylabel("y / wavelength")
+    ax[0].set_title(f"(a) p at t_end = {result.t:.4g} s; the layer starts at x = {prm['domain']:g} wavelengths")
+    if hasattr(result, "reflected"):
+        inside = result.mask
+        r = result.reflected
+        scale = max(np.abs(r).max(), 1e-30)
+        sc = ax[1].scatter(x[inside, 0] / lam, x[inside, 1] / lam, c=r, s=4, cmap="RdBu_r", vmin=-scale,
+                           vmax=scale, marker="s")
+        fig.colorbar(sc, ax=ax[1], label="p - p_ref (Pa)")
+        ax[1].set_title(f"(b) reflected: max |p - p_ref| / A = {result.metrics['reflection_coefficient']:.2e}")
+    ax[1].set_xlabel("x / wavelength")
+    ax[1].set_ylabel("y / wavelength")
+    fig.suptitle(f"absorbing layer at {prm['angle']:g} degrees: {prm['ppw_actual']:.3g} points per wavelength, "
+                 f"{prm['thickness']:g} wavelength(s), order {prm['order']:g}, strength {prm['strength']:g}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def add_arguments(parser):
@@ -126,12 +254,36 @@ def add_arguments(parser):
     g.add_argument("--amplitude", type=float, default=DEFAULTS["amplitude"], help="A, Pa (default %(default)s)")
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
+    g.add_argument("--dim", type=int, default=1, help="1 (a tube) or 2 (oblique incidence) (default %(default)s)")
+    g.add_argument("--angle", type=float, default=0.0,
+                   help=f"incidence angle in 2D, degrees, 0 .. {MAX_ANGLE:g} (default %(default)s)")
 
 
 def build(args) -> Scene:
+    _check_dim(args.dim, args.angle)
+    if args.dim != 1:
+        raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
     dx = cli.config_from_args(args).dx
     return scene(dx, **{k: getattr(args, k) for k in DEFAULTS})
 
 
+def build_2d(args, config):
+    return scene_2d(config.dx, angle=args.angle, **{k: getattr(args, k) for k in DEFAULTS})
+
+
+def main(argv=None) -> int:
+    """The command line: the 1D scene, or with ``--dim 2`` the 2D one (d-dimensional solver)."""
+    import argparse
+
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--dim", default="1")
+    known, _ = pre.parse_known_args(argv)
+    if known.dim == "2":
+        from warp_acoustics import field_scene
+
+        return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, runner=run_2d)
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.main(NAME, __doc__.splitlines()[0], add_arguments, build))
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""Reflection coefficient of the absorbing layer in 2D against incidence angle, points per wavelength and thickness.
+
+Runs ``scenarios/absorbing_layer.py --dim 2`` (a plane-wave packet, periodic
+along the layer; the reflection measured against a layer-free long run of the
+same method) with the method of the 1D study (cubic spline, h = 2 dx, CFL 1,
+float64, dx = 0.05 m) over
+
+* angle 0 ... 75 degrees at 20 points per wavelength, for the default layer
+  (1.5 wavelengths, order 3, strength 4) and thicker, weaker ones;
+* points per wavelength 10 ... 40 at 45 degrees;
+* thickness 1 ... 4 wavelengths at 45 degrees and 20 points per wavelength.
+
+Writes docs/data/absorbing_layer_2d.json (command, commit, every point) and
+docs/figures/absorbing_layer_2d.png (a few minutes on one loaded CPU core).
+
+    python -m benchmarks.absorbing_layer_angle_study
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from benchmarks.absorbing_layer_study import commit
+from scenarios import absorbing_layer
+from warp_acoustics import io
+
+DX = 0.05
+ANGLES = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
+PPWS = (10.0, 15.0, 20.0, 30.0, 40.0)
+THICKNESSES = (1.0, 1.5, 2.0, 3.0, 4.0)
+#: (thickness in wavelengths, order, strength)
+LAYERS = ((1.5, 3.0, 4.0), (2.0, 2.0, 1.5), (3.0, 3.0, 2.0))
+
+
+def point(**kw) -> dict:
+    m = absorbing_layer.run(dx=DX, dim=2, **kw).metrics
+    prm = m["scene_params"]
+    return {**kw, "ppw_actual": prm["ppw_actual"], "reflection_coefficient": m["reflection_coefficient"],
+            "reflection_rms_rel": m["reflection_rms_rel"], "n_particles": m["n_particles"], "n_steps": m["n_steps"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--figure", default="docs/figures/absorbing_layer_2d.png")
+    ap.add_argument("--data", default="docs/data/absorbing_layer_2d.json")
+    args = ap.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import warp as wp
+
+    wp.config.log_level = 30
+    wp.config.quiet = True
+    t0 = time.perf_counter()
+    angle = [point(angle=a, thickness=th, order=o, strength=s) for th, o, s in LAYERS for a in ANGLES]
+    resolution = [point(angle=45.0, ppw=n, thickness=th, order=o, strength=s) for th, o, s in (LAYERS[0], LAYERS[2])
+                  for n in PPWS]
+    thickness = [point(angle=45.0, thickness=th, order=3.0, strength=s) for s in (2.0, 4.0) for th in THICKNESSES]
+    data = {"command": "python -m benchmarks.absorbing_layer_angle_study", "commit": commit(), "device": "cpu",
+            "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
+            "angle_sweep": angle, "resolution_sweep_45deg": resolution, "thickness_sweep_45deg": thickness,
+            "elapsed_s": time.perf_counter() - t0, "versions": io.versions()}
+    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
+    io.write_json(args.data, data)
+
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
+    for th, o, s in LAYERS:
+        rows = [r for r in angle if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
+        ax[0].semilogy([r["angle"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
+                       label=f"{th:g} wavelengths, order {o:g}, strength {s:g}")
+    ax[0].set_xlabel("incidence angle (degrees)")
+    ax[0].set_title("(a) angle, 20 points per wavelength", fontsize=10)
+    for th, o, s in (LAYERS[0], LAYERS[2]):
+        rows = [r for r in resolution if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
+        ax[1].loglog([r["ppw_actual"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
+                     label=f"{th:g} wavelengths, order {o:g}, strength {s:g}")
+    ax[1].set_xlabel("points per wavelength")
+    ax[1].set_title("(b) resolution at 45 degrees", fontsize=10)
+    for s in (2.0, 4.0):
+        rows = [r for r in thickness if r["strength"] == s]
+        ax[2].semilogy([r["thickness"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
+                       label=f"order 3, strength {s:g}")
+    ax[2].set_xlabel("layer thickness (wavelengths)")
+    ax[2].set_title("(c) thickness at 45 degrees, 20 points per wavelength", fontsize=10)
+    for a in ax:
+        a.axhline(1e-2, color="0.4", lw=0.8, ls="--")
+        a.axhline(1e-3, color="0.6", lw=0.8, ls=":")
+        a.set_ylabel("reflection coefficient")
+        a.grid(alpha=0.3, which="both")
+        a.legend(fontsize=7)
+    fig.suptitle("graded damping layer in 2D (plane-wave packet): cubic spline, h = 2 dx, CFL 1; dashed: 1e-2, "
+                 "dotted: 1e-3", fontsize=10)
+    fig.tight_layout()
+    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.figure, dpi=130)
+    plt.close(fig)
+    print(f"wrote {args.data} and {args.figure} in {data['elapsed_s']:.1f} s")
+    for th, o, s in LAYERS:
+        rows = [r for r in angle if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
+        print(f"{th:g} wl, order {o:g}, strength {s:g}: " + ", ".join(
+            f"{r['angle']:g} deg {r['reflection_coefficient']:.2e}" for r in rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
