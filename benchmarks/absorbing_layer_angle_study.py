@@ -5,8 +5,9 @@ along the layer; the reflection measured against a layer-free long run of the
 same method) with the method of the 1D study (cubic spline, h = 2 dx, CFL 1,
 float64, dx = 0.05 m) over
 
-* angle 0 ... 75 degrees at 20 points per wavelength, for the default layer
-  (1.5 wavelengths, order 3, strength 4) and thicker, weaker ones;
+* angle 0 ... 75 degrees at 20 points per wavelength, for the graded damping
+  layer (``--absorber damping``: the default 1.5 wavelengths, order 3, strength
+  4, and a thicker, weaker one) and the split-field PML (``--absorber pml``);
 * points per wavelength 10 ... 40 at 45 degrees;
 * thickness 1 ... 4 wavelengths at 45 degrees and 20 points per wavelength.
 
@@ -29,8 +30,9 @@ DX = 0.05
 ANGLES = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
 PPWS = (10.0, 15.0, 20.0, 30.0, 40.0)
 THICKNESSES = (1.0, 1.5, 2.0, 3.0, 4.0)
-#: (thickness in wavelengths, order, strength)
-LAYERS = ((1.5, 3.0, 4.0), (2.0, 2.0, 1.5), (3.0, 3.0, 2.0))
+#: (absorber, thickness in wavelengths, order, strength)
+LAYERS = (("damping", 1.5, 3.0, 4.0), ("damping", 3.0, 3.0, 2.0), ("pml", 1.5, 3.0, 4.0), ("pml", 1.5, 3.0, 6.0),
+          ("pml", 1.0, 3.0, 6.0))
 
 
 def point(**kw) -> dict:
@@ -54,10 +56,12 @@ def main(argv=None) -> int:
     wp.config.log_level = 30
     wp.config.quiet = True
     t0 = time.perf_counter()
-    angle = [point(angle=a, thickness=th, order=o, strength=s) for th, o, s in LAYERS for a in ANGLES]
-    resolution = [point(angle=45.0, ppw=n, thickness=th, order=o, strength=s) for th, o, s in (LAYERS[0], LAYERS[2])
-                  for n in PPWS]
-    thickness = [point(angle=45.0, thickness=th, order=3.0, strength=s) for s in (2.0, 4.0) for th in THICKNESSES]
+    angle = [point(angle=a, absorber=ab, thickness=th, order=o, strength=s) for ab, th, o, s in LAYERS
+             for a in ANGLES]
+    resolution = [point(angle=45.0, ppw=n, absorber=ab, thickness=th, order=o, strength=s)
+                  for ab, th, o, s in (LAYERS[0], LAYERS[2]) for n in PPWS]
+    thickness = [point(angle=45.0, absorber=ab, thickness=th, order=3.0, strength=s)
+                 for ab, s in (("damping", 2.0), ("damping", 4.0), ("pml", 4.0)) for th in THICKNESSES]
     data = {"command": "python -m benchmarks.absorbing_layer_angle_study", "commit": commit(), "device": "cpu",
             "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
             "angle_sweep": angle, "resolution_sweep_45deg": resolution, "thickness_sweep_45deg": thickness,
@@ -65,23 +69,23 @@ def main(argv=None) -> int:
     Path(args.data).parent.mkdir(parents=True, exist_ok=True)
     io.write_json(args.data, data)
 
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
-    for th, o, s in LAYERS:
-        rows = [r for r in angle if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+    for ab, th, o, s in LAYERS:
+        rows = [r for r in angle if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
         ax[0].semilogy([r["angle"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
-                       label=f"{th:g} wavelengths, order {o:g}, strength {s:g}")
+                       ls="-" if ab == "pml" else "--", label=f"{ab}: {th:g} wavelengths, order {o:g}, strength {s:g}")
     ax[0].set_xlabel("incidence angle (degrees)")
     ax[0].set_title("(a) angle, 20 points per wavelength", fontsize=10)
-    for th, o, s in (LAYERS[0], LAYERS[2]):
-        rows = [r for r in resolution if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
+    for ab, th, o, s in (LAYERS[0], LAYERS[2]):
+        rows = [r for r in resolution if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
         ax[1].loglog([r["ppw_actual"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
-                     label=f"{th:g} wavelengths, order {o:g}, strength {s:g}")
+                     label=f"{ab}: {th:g} wavelengths, order {o:g}, strength {s:g}")
     ax[1].set_xlabel("points per wavelength")
     ax[1].set_title("(b) resolution at 45 degrees", fontsize=10)
-    for s in (2.0, 4.0):
-        rows = [r for r in thickness if r["strength"] == s]
+    for ab, s in (("damping", 2.0), ("damping", 4.0), ("pml", 4.0)):
+        rows = [r for r in thickness if r["strength"] == s and r["absorber"] == ab]
         ax[2].semilogy([r["thickness"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
-                       label=f"order 3, strength {s:g}")
+                       label=f"{ab}: order 3, strength {s:g}")
     ax[2].set_xlabel("layer thickness (wavelengths)")
     ax[2].set_title("(c) thickness at 45 degrees, 20 points per wavelength", fontsize=10)
     for a in ax:
@@ -90,16 +94,16 @@ def main(argv=None) -> int:
         a.set_ylabel("reflection coefficient")
         a.grid(alpha=0.3, which="both")
         a.legend(fontsize=7)
-    fig.suptitle("graded damping layer in 2D (plane-wave packet): cubic spline, h = 2 dx, CFL 1; dashed: 1e-2, "
-                 "dotted: 1e-3", fontsize=10)
+    fig.suptitle("absorbing layers in 2D (plane-wave packet): graded damping and split-field PML; cubic spline, "
+                 "h = 2 dx, CFL 1; grey dashed: 1e-2, dotted: 1e-3", fontsize=10)
     fig.tight_layout()
     Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.figure, dpi=130)
     plt.close(fig)
     print(f"wrote {args.data} and {args.figure} in {data['elapsed_s']:.1f} s")
-    for th, o, s in LAYERS:
-        rows = [r for r in angle if (r["thickness"], r["order"], r["strength"]) == (th, o, s)]
-        print(f"{th:g} wl, order {o:g}, strength {s:g}: " + ", ".join(
+    for ab, th, o, s in LAYERS:
+        rows = [r for r in angle if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
+        print(f"{ab} {th:g} wl, order {o:g}, strength {s:g}: " + ", ".join(
             f"{r['angle']:g} deg {r['reflection_coefficient']:.2e}" for r in rows))
     return 0
 

@@ -301,9 +301,79 @@ def _cli_cases():
                (lambda m, a: lambda: _cli("--dx", "0.25", *a, module=m))(module, argv))
 
 
+def _field_cli(module, *argv):
+    """Run a d-dimensional scene's command line (field_scene.main) in-process; return (status, stderr)."""
+    from warp_acoustics import field_scene
+
+    argv = list(argv) + ["--quiet", "--no-figures", "--out", tempfile.mkdtemp(prefix="bad_inputs_")]
+    err = _io.StringIO()
+    main = getattr(module, "main", None)
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        try:
+            if main is not None:
+                status = main(argv)
+            else:
+                status = field_scene.main(module.NAME, module.NAME, module.add_arguments, module.build, argv,
+                                          method_defaults=getattr(module, "method_defaults", None))
+        except SystemExit as e:  # argparse
+            status = e.code
+    text = err.getvalue()
+    if os.path.exists(os.path.join(argv[-1], "metrics.json")):
+        text = text.rstrip("\n") + "\n(and it wrote metrics.json)\n"
+    return status, text
+
+
+def _boundary_nd_cases():
+    """Issue 10's 2D/3D parts: walls, layers, probes and their scenes."""
+    from scenarios import absorbing_layer, room_modes, wall_source
+
+    rows = [
+        (room_modes, "--ly 0.05 (a room smaller than the kernel support)", "ly", ["--ly", "0.05", "--dx", "0.025"]),
+        (room_modes, "--dx 0.03 (does not divide the room)", "dx", ["--dx", "0.03"]),
+        (room_modes, "--centre 2,0.5", "centre", ["--centre", "2,0.5"]),
+        (room_modes, "--lz -1", "lz", ["--lz", "-1"]),
+        (wall_source, "--distance 13 (above the particle set)", "distance", ["--distance", "13"]),
+        (absorbing_layer, "--dim 2 --angle 85", "angle", ["--dim", "2", "--angle", "85"]),
+        (absorbing_layer, "--dim 2 --thickness 13 (thicker than the domain)", "thickness",
+         ["--dim", "2", "--thickness", "13"]),
+        (absorbing_layer, "--dim 2 --absorber foam", "absorber", ["--dim", "2", "--absorber", "foam"]),
+        (absorbing_layer, "--angle 30 (in 1D)", "angle", ["--angle", "30"]),
+        (absorbing_layer, "--dim 4", "dim", ["--dim", "4"]),
+    ]
+    for module, label, param, argv in rows:
+        yield ("command line", f"{module.NAME} {label}", param,
+               (lambda m, a: lambda: _field_cli(m, "--t-end", "0.001", *a) if m is not absorbing_layer
+                else _field_cli(m, "--dx", "0.25", *a))(module, argv))
+    from warp_acoustics.boundaries import Layer, Wall
+    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.solver_nd import SimulationND
+
+    def sim(correction="none", **kw):
+        ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.05)
+        return SimulationND(ps, Medium(), SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.5, correction=correction), **kw)
+
+    api = [
+        ("SimulationND probe outside the domain", "probes", dict(probes=[(2.0, 0.5)])),
+        ("SimulationND wall inside a point source's distribution", "wall position",
+         dict(walls=[Wall("rigid", 0.5, "high", 0)], sources=[PointSource((0.45, 0.5), 1e-3, "harmonic", 340.0)])),
+        ("SimulationND wall 1.5 spacings beyond the particles", "wall position",
+         dict(walls=[Wall("rigid", 1.075, "high", 0)])),
+        ("SimulationND walls closer than the kernel support", "walls",
+         dict(walls=[Wall("rigid", 0.0, "low", 0), Wall("rigid", 0.1, "high", 0)])),
+        ("SimulationND layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
+        ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
+        ("SimulationND PML with the gradient correction", "absorber",
+         dict(layers=[Layer(0.5, 0.5, "high")], absorber="pml", correction="kgc")),
+    ]
+    for label, param, kw in api:
+        yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))
+
+
 def cases():
     """All cases as (where, what, parameter, callable)."""
-    return list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
+    return (list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
+            + list(_boundary_nd_cases()))
 
 
 def outcome(case) -> tuple:

@@ -119,22 +119,26 @@ def reflection_metrics(result) -> dict:
             "reference_max_rel": float(np.max(np.abs(p_ref)) / p["amplitude"])}
 
 
-def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, **kwargs):
+def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, absorber: str = "damping",
+        **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
     ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult."""
     scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dx=dx, **kwargs)
     if dim == 2:
-        return run_2d(scene_2d(config.dx, angle=angle, **scene_kw), config)
-    _check_dim(dim, angle)
+        return run_2d(scene_2d(config.dx, angle=angle, absorber=absorber, **scene_kw), config)
+    _check_dim(dim, angle, absorber)
     return run_scene(scene(config.dx, **scene_kw), config)
 
 
-def _check_dim(dim, angle):
+def _check_dim(dim, angle, absorber="damping"):
     if isinstance(dim, (bool, np.bool_)) or dim not in (1, 2):
         raise ConfigError("dim", f"must be 1 or 2, got {dim!r}")
+    validation.choice("absorber", absorber, ("damping", "pml"))
     if dim == 1 and validation.finite("angle", angle) != 0.0:
         raise ConfigError("angle", f"oblique incidence needs --dim 2 (got {angle:g} degrees in 1D)")
+    if dim == 1 and absorber != "damping":
+        raise ConfigError("absorber", "in 1D the damping layer is the PML already: use --absorber damping")
 
 
 # -- 2D: oblique incidence -----------------------------------------------------------------------
@@ -150,8 +154,9 @@ def packet(x, t, amplitude, wavelength, centre, c0, rho0, angle_rad):
 
 
 def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
-             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True):
-    """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); other arguments as :func:`scene`."""
+             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="damping"):
+    """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); ``absorber`` ``damping`` (the
+    graded layer) or ``pml`` (the split-field PML, boundaries_nd.py); other arguments as :func:`scene`."""
     from warp_acoustics.boundaries import Layer as _Layer
     from warp_acoustics.field_scene import FieldScene
     from warp_acoustics.geometry import Box
@@ -180,11 +185,12 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
         return packet(x, t, amplitude, lam, centre, c0, rho0, a)
 
     params = dict(ppw=ppw, ppw_actual=lam / dx, thickness=thickness, order=order, strength=strength, domain=domain,
-                  amplitude=amplitude, c0=c0, rho0=rho0, angle=angle, wavelength=lam, dx=dx, layer=layer, n_y=n_y)
+                  amplitude=amplitude, c0=c0, rho0=rho0, angle=angle, wavelength=lam, dx=dx, layer=layer, n_y=n_y,
+                  absorber=absorber)
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
                       initial=initial, region=lambda x: x[:, 0] <= big_d + 1e-9 * lam,
                       region_name="the domain 0 <= x <= D", params=params, figure=figure_2d if layer else None,
-                      structure="csr", layers=layers)
+                      structure="csr", layers=layers, absorber=absorber)
 
 
 def run_2d(sc, config):
@@ -257,10 +263,12 @@ def add_arguments(parser):
     g.add_argument("--dim", type=int, default=1, help="1 (a tube) or 2 (oblique incidence) (default %(default)s)")
     g.add_argument("--angle", type=float, default=0.0,
                    help=f"incidence angle in 2D, degrees, 0 .. {MAX_ANGLE:g} (default %(default)s)")
+    g.add_argument("--absorber", default="damping",
+                   help="2D: damping (the graded layer) or pml (split-field PML) (default %(default)s)")
 
 
 def build(args) -> Scene:
-    _check_dim(args.dim, args.angle)
+    _check_dim(args.dim, args.angle, args.absorber)
     if args.dim != 1:
         raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
     dx = cli.config_from_args(args).dx
@@ -268,7 +276,7 @@ def build(args) -> Scene:
 
 
 def build_2d(args, config):
-    return scene_2d(config.dx, angle=args.angle, **{k: getattr(args, k) for k in DEFAULTS})
+    return scene_2d(config.dx, angle=args.angle, absorber=args.absorber, **{k: getattr(args, k) for k in DEFAULTS})
 
 
 def main(argv=None) -> int:

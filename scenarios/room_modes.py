@@ -141,16 +141,18 @@ def blackman_harris(n: int) -> np.ndarray:
     return 0.35875 - 0.48829 * np.cos(k) + 0.14128 * np.cos(2 * k) - 0.01168 * np.cos(3 * k)
 
 
-def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4):
-    """Peaks (f_hz, amplitude) below ``f_hi`` of the windowed record, refined by maximising the windowed DTFT."""
-    x = (p - p.mean()) * blackman_harris(t.size)
+def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4, f_lo: float = 0.0):
+    """Peaks (f_hz, amplitude) in (``f_lo``, ``f_hi``) of the windowed record, refined by maximising the windowed
+    DTFT. The record's windowed mean (the constant mode) is removed first."""
+    w = blackman_harris(t.size)
+    x = (p - np.dot(p, w) / w.sum()) * w
     dt = t[1] - t[0]
     pad = 16 * int(2 ** math.ceil(math.log2(t.size)))
     mag = np.abs(np.fft.rfft(x, pad))
     freqs = np.fft.rfftfreq(pad, dt)
     top = mag[freqs < f_hi].max()
-    cand = [k for k in range(1, mag.size - 1) if freqs[k] < f_hi and mag[k] >= mag[k - 1] and mag[k] > mag[k + 1]
-            and mag[k] > threshold * top]
+    cand = [k for k in range(1, mag.size - 1) if f_lo < freqs[k] < f_hi and mag[k] >= mag[k - 1]
+            and mag[k] > mag[k + 1] and mag[k] > threshold * top]
 
     def dtft(f):
         return abs(np.dot(x, np.exp(-2j * np.pi * f * (t - t[0]))))
@@ -195,7 +197,8 @@ def mode_metrics(result) -> list:
     modes = analytic.room_mode_frequencies(lengths, N_MODES, c0=prm["c0"])
     f_hi = 0.5 * (modes[-1]["f_hz"] + analytic.room_mode_frequencies(lengths, N_MODES + 1,
                                                                      c0=prm["c0"])[-1]["f_hz"])
-    per_probe = [spectrum_peaks(rec["t"], rec["p"][:, k], f_hi) for k in range(rec["p"].shape[1])]
+    f_lo = 0.5 * modes[0]["f_hz"]  # below the lowest mode: only the constant one
+    per_probe = [spectrum_peaks(rec["t"], rec["p"][:, k], f_hi, f_lo=f_lo) for k in range(rec["p"].shape[1])]
     dt = result.metrics["dt"]
     out = []
     strong = [[pk for pk in peaks if pk[1] > 1e-3 * max((q[1] for q in peaks), default=0.0)] for peaks in per_probe]
@@ -220,7 +223,8 @@ def run_with_modes(sc: FieldScene, config):
     result.metrics["max_mode_rel_error"] = max(abs(m["rel_error"]) for m in modes)
     result.metrics["max_mode_scheme_rel_error"] = max(abs(m["scheme_rel_error"]) for m in modes)
     result.metrics["n_peaks_per_probe"] = [len(spectrum_peaks(result.probes["t"], result.probes["p"][:, k],
-                                                              1.05 * modes[-1]["f_exact_hz"]))
+                                                              1.05 * modes[-1]["f_exact_hz"], 1e-3,
+                                                              0.5 * modes[0]["f_exact_hz"]))
                                            for k in range(result.probes["p"].shape[1])]
     return result
 
@@ -291,7 +295,8 @@ def figure(result, path) -> None:
     rec, modes = result.probes, result.metrics.get("modes", [])
     fig, ax = plt.subplots(1, 2, figsize=(13, 4.8))
     t, p = rec["t"], rec["p"][:, -1]
-    x = (p - p.mean()) * blackman_harris(t.size)
+    w = blackman_harris(t.size)
+    x = (p - np.dot(p, w) / w.sum()) * w
     pad = 8 * int(2 ** math.ceil(math.log2(t.size)))
     mag = np.abs(np.fft.rfft(x, pad))
     freqs = np.fft.rfftfreq(pad, t[1] - t[0])

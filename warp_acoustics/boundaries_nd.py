@@ -51,7 +51,7 @@ n / k of the record from the device's step clock n.
 
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import warp as wp
@@ -72,7 +72,8 @@ class PreparedND:
         partner: the fluid particle (index among the kept ones) each ghost copies, (G,).
         drho_sign: (G,) +1 / -1;  u_sign: (G, d) +1 / -1 per component.
         ghost_volume: (G,).
-        relax: indices of the damped particles;  sigma: their rates, 1/s.
+        relax: indices of the damped particles;  sigma: their rates, 1/s (summed over the layers);
+        sigma_axes: (R, d) the rates per axis (a layer on axis a adds to column a), for the PML.
     """
 
     keep: np.ndarray
@@ -83,6 +84,7 @@ class PreparedND:
     ghost_volume: np.ndarray
     relax: np.ndarray
     sigma: np.ndarray
+    sigma_axes: np.ndarray
 
 
 def _wall_signs(wall: Wall, d: int):
@@ -152,6 +154,7 @@ def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequenc
         us = np.concatenate([us, us[sel] * su])
     gx, partner, drho_sign, u_sign = pos[nf:], part[nf:], ds[nf:], us[nf:]
     sigma = np.zeros(nf)
+    sigma_axes = np.zeros((nf, d))
     for k, layer in enumerate(layers):
         validation.instance("layers", layer, Layer)
         a = layer.axis
@@ -172,10 +175,12 @@ def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequenc
             if q > -rs:
                 raise ConfigError("thickness", f"layer {k} from {layer.start} m overlaps point source {s}'s "
                                   f"distribution (radius {rs:.4g} m around {tuple(p)})")
-        sigma += layer.profile.rate(depth, layer.thickness, c0)
+        rate = layer.profile.rate(depth, layer.thickness, c0)
+        sigma += rate
+        sigma_axes[:, a] += rate
     relax = np.flatnonzero(sigma > 0.0)
     return PreparedND(keep, gx, partner.astype(np.int32), drho_sign, u_sign, vf[partner], relax.astype(np.int32),
-                      sigma[relax])
+                      sigma[relax], sigma_axes[relax])
 
 
 def nearest_particles(x: np.ndarray, box, probes) -> tuple:
@@ -262,3 +267,70 @@ def make_kernels(dim: int, scalar) -> dict:
     _KERNELS[key] = dict(mirror_density=mirror_density, mirror_velocity=mirror_velocity, damp_density=damp_density,
                          damp_velocity=damp_velocity, record_probes=record_probes)
     return _KERNELS[key]
+
+
+# ---------------------------------------------------------------------------
+# The split-field perfectly matched layer (``absorber="pml"``)
+# ---------------------------------------------------------------------------
+
+
+@wp.func
+def pair_continuity_split(i: int, j: int, w: Any, u: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any)):
+    """Eq. (4)'s summand split by axis: (1/ρ_j) (u_i - u_j) ⊙ w_ij (its components sum to the summand)."""
+    return inv_rho[j] * wp.cw_mul(u[i] - u[j], w)
+
+
+_PML = {}
+
+
+def make_pml_kernels(structure, linear: bool) -> dict:
+    """(density, velocity) kernels of the split-field PML for ``structure``, cached.
+
+    On the layer particles δρ is split into one part per axis, δρ = Σ_a δρ_a,
+    each driven by its own part of eq. (4) and damped at the axis's rate σ_a:
+    ∂δρ_a/∂t = -σ_a δρ_a + ρ Σ_j (1/ρ_j) (u_i - u_j)_a w_ij,a; and each velocity
+    component by its own, ∂u_a/∂t = -σ_a u_a + a_a (Berenger's split PML). A
+    wave's dependence along the layer is then not damped, only its progress
+    into it: the layer is matched at every angle in the continuum. The damping
+    is integrated over each half step as in the graded layer.
+    """
+    key = (structure.key, bool(linear))
+    if key in _PML:
+        return _PML[key]
+    Arrays = structure.arrays_type
+    s = structure.scalar
+    vec = wp.types.vector(structure.dim, s)
+    LS = structure.loop(pair_continuity_split)
+    LIN = int(bool(linear))
+    D = structure.dim
+
+    @wp.kernel(module="unique")
+    def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
+                    half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), inv_rho_old: wp.array(dtype=s),
+                    u: wp.array(dtype=vec), rho0: s, c0: s, dt: s, split: wp.array(dtype=vec),
+                    drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt R_a on the layer particles; δρ = Σ_a δρ_a."""
+        e = wp.tid()
+        i = index[e]
+        r = LS(i, nb, u, inv_rho_old, vec())
+        rho_i = rho0 + drho_old[i]
+        if wp.static(LIN):
+            rho_i = rho0
+        new = wp.cw_mul(decay[e], split[e]) + (dt * rho_i) * wp.cw_mul(half_decay[e], r)
+        split[e] = new
+        total = s(0.0)
+        for c in range(wp.static(D)):
+            total += new[c]
+        store_density(i, total, rho0, c0, LIN, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def pml_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec), half_decay: wp.array(dtype=vec),
+                     kick: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+        """u_a = e^{-σ_a τ} u_old,a + e^{-σ_a τ/2} τ a_a over a kick of length τ (the kick wrote u_old + τ a)."""
+        e = wp.tid()
+        i = index[e]
+        step = kick * du_dt[i]
+        u[i] = wp.cw_mul(decay[e], u[i] - step) + wp.cw_mul(half_decay[e], step)
+
+    _PML[key] = dict(pml_density=pml_density, pml_velocity=pml_velocity)
+    return _PML[key]

@@ -47,7 +47,8 @@ class FieldScene:
         structure: neighbour structure (``auto``, ``lattice``, ``csr``).
         source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
-        walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py).
+        walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
+            ``absorber``: what the layers do, ``damping`` or ``pml`` (SimulationND).
         probes: positions (P, d), m, recorded every ``probe_interval`` steps at the
             nearest particle (SimulationND.probe_record); empty: none.
     """
@@ -71,6 +72,7 @@ class FieldScene:
     layers: Sequence = ()
     probes: Sequence = ()
     probe_interval: int = 1
+    absorber: str = "damping"
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -136,7 +138,8 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
     extra = {}
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
-        extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval)
+        extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
+                     absorber=scene.absorber)
     return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
                         source_h_ratio=scene.source_h_ratio, **extra)
 

@@ -48,6 +48,7 @@ from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
 
 ND_SEARCHES = ("hashgrid", "allpairs")
+ABSORBERS = ("damping", "pml")
 #: smoothing length of a point source's distribution over dx (the cubic spline's support is twice it)
 SOURCE_H_RATIO = 3.0
 
@@ -108,13 +109,17 @@ class SimulationND:
             open axis, by mirror particles (boundaries_nd.py); the particles beyond
             a wall are cut away. With walls the structure is CSR.
         layers: boundaries.Layer list: graded damping layers on open axes.
+        absorber: what the layers do: ``damping`` (δρ and u damped at the rate σ,
+            boundaries.py's layer) or ``pml`` (the split-field perfectly matched
+            layer of boundaries_nd.make_pml_kernels: only the progress into the layer
+            is damped).
         probes: positions (P, d), m: each records p and u at its nearest particle
             every ``probe_interval`` steps (:meth:`probe_record`).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  structure: str = "auto", source_h_ratio: float = None, walls: Sequence = (),
-                 layers: Sequence = (), probes: Sequence = (), probe_interval: int = 1):
+                 layers: Sequence = (), probes: Sequence = (), probe_interval: int = 1, absorber: str = "damping"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -132,6 +137,10 @@ class SimulationND:
         self._check_sources()
         self.boundary = None
         self._n_all = particles.n
+        self.absorber = validation.choice("absorber", absorber, ABSORBERS)
+        if self.absorber == "pml" and config.correction != "none" and len(layers):
+            raise ConfigError("absorber", "the split-field PML diverged with the gradient correction in trials "
+                              "(docs/boundaries.md); use correction='none' or absorber='damping'")
         if len(walls) or len(layers):
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
@@ -302,6 +311,9 @@ class SimulationND:
             self._partner, self._relax = i32(b.partner), i32(b.relax)
             self._drho_sign = wp.array(b.drho_sign, dtype=s, device=dev)
             self._u_sign = wp.array(np.ascontiguousarray(b.u_sign), dtype=vec, device=dev)
+            self._pml = self.absorber == "pml" and b.relax.size > 0
+            if self._pml:
+                self._split = wp.zeros(b.relax.size, dtype=vec, device=dev)
         if self._probe_index is not None:
             self._probes = wp.array(self._probe_index, dtype=wp.int32, device=dev)
         self._cur = 0
@@ -317,6 +329,9 @@ class SimulationND:
         if self.boundary is not None or self._probe_index is not None:
             self._bk = bnd.make_kernels(self.dim, self.scalar)
             kernels += list(self._bk.values())
+            if self.boundary is not None and self._pml:
+                self._pk = bnd.make_pml_kernels(self.structure, self.linear)
+                kernels += list(self._pk.values())
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
@@ -348,7 +363,7 @@ class SimulationND:
                               int(self.linear), self._volume],
                       outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
         if self.boundary is not None:
-            self._after_drift(src, dst)
+            self._after_drift(src, dst, dt)
         self._cur = dst
 
     def _launch_kick(self, kick, dt, factors=None):
@@ -373,11 +388,15 @@ class SimulationND:
     def _linear_flag(self):
         return int(self.config.formulation == "linear")
 
-    def _after_drift(self, src, dst):
+    def _after_drift(self, src, dst, dt):
         """Damp the layer particles' δρ^{n+1}, then copy δρ to the ghosts."""
         b, s, m, k = self.boundary, self.scalar, self.medium, self._bk
         out = [self._drho[dst], self._inv_rho[dst], self._pr]
-        if b.relax.size:
+        if self._pml:
+            wp.launch(self._pk["pml_density"], b.relax.size,
+                      inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], self._inv_rho[src],
+                              self._u, s(m.rho0), s(m.c0), s(dt), self._split], outputs=out, device=self.device)
+        elif b.relax.size:
             wp.launch(k["damp_density"], b.relax.size,
                       inputs=[self._relax, *self._factor, self._drho[src], s(m.rho0), s(m.c0), self._linear_flag()],
                       outputs=out, device=self.device)
@@ -394,7 +413,10 @@ class SimulationND:
     def _after_kick(self, kick, factors):
         """Damp the layer particles' kick of length ``kick``, then copy u to the ghosts."""
         b, k = self.boundary, self._bk
-        if b.relax.size:
+        if self._pml:
+            wp.launch(self._pk["pml_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
+                      outputs=[self._u, self._du_dt], device=self.device)
+        elif b.relax.size:
             wp.launch(k["damp_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
                       outputs=[self._u, self._du_dt], device=self.device)
         self._mirror_velocity()
@@ -408,8 +430,11 @@ class SimulationND:
     def _set_factors(self, dt):
         """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""
         s, dev, sig = self.scalar, self.device, self.boundary.sigma
-        self._factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (1.0, 0.5)]
-        self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (0.5, 0.25)]
+        dtype = s
+        if self._pml:  # one rate per axis
+            sig, dtype = self.boundary.sigma_axes, wp.types.vector(self.dim, s)
+        self._factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
+        self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (0.5, 0.25)]
 
     def probe_record(self) -> Optional[dict]:
         """The probes' record of the last run, or None without probes.
@@ -469,6 +494,9 @@ class SimulationND:
         if self.boundary is not None:
             self._mirror_density(0)
             self._mirror_velocity()
+            if self._pml:  # δρ^0 shared equally by the axes' parts
+                part = np.repeat(drho0[self.boundary.relax][:, None] / self.dim, self.dim, axis=1)
+                self._split.assign(wp.array(part, dtype=vec, device=dev))
         self._clock.zero_()
         self._work.zero_()
         self._launch_kick(0.5 * dt, dt, self._half_factor if self.boundary is not None else None)
