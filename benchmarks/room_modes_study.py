@@ -1,13 +1,13 @@
 """Room-mode frequency errors against points per wavelength and method (2D), and one 3D room.
 
 Runs scenarios/room_modes.py (rigid room 1 x 0.7 m, 3 s record; 3D: 1 x 0.7 x
-0.55 m, 1.5 s) and records, per run, the largest relative error of the ten
+0.55 m, 1 s) and records, per run, the largest relative error of the ten
 lowest modes against f = (c0/2) |(m/Lx, n/Ly[, l/Lz])| and against the scheme's
 own mode frequencies (lattice symbol through leapfrog), at 20 ... 50 points per
-wavelength of the highest of the ten modes, for
+wavelength of the highest of the ten modes (20 and 40 for the alternatives), for
 
 * the scene's method: cubic spline, h = 1.3 dx, gradient correction, linear
-  rates, CFL 1.85 (0.98 of the 2D limit 1.887);
+  rates, CFL 1.849 (0.98 of the 2D limit 1.887);
 * the same at CFL 1.0 (leapfrog's phase lead then cancels less of the SPH lag);
 * cubic spline, h = dx, correction, CFL 1.878 (0.98 of its limit 1.917);
 * cubic spline, h = 2 dx, no correction, CFL 1.846 (0.98 of its limit).
@@ -28,7 +28,7 @@ from warp_acoustics import io
 
 PPWS = (20.0, 30.0, 40.0, 50.0)
 METHODS = (
-    ("cubic, h = 1.3 dx, kgc, CFL 1.85 (the scene's)", dict(h_ratio=1.3, correction="kgc", cfl=1.85)),
+    ("cubic, h = 1.3 dx, kgc, CFL 1.849 (the scene's)", dict(h_ratio=1.3, correction="kgc", cfl=1.849)),
     ("cubic, h = 1.3 dx, kgc, CFL 1.0", dict(h_ratio=1.3, correction="kgc", cfl=1.0)),
     ("cubic, h = dx, kgc, CFL 1.878", dict(h_ratio=1.0, correction="kgc", cfl=1.878)),
     ("cubic, h = 2 dx, no correction, CFL 1.846", dict(h_ratio=2.0, correction="none", cfl=1.846)),
@@ -58,8 +58,10 @@ def main(argv=None) -> int:
     wp.config.log_level = 30
     wp.config.quiet = True
     t0 = time.perf_counter()
-    rows = [point(label, method, ppw=n) for label, method in METHODS for n in PPWS]
-    rows_3d = [point(METHODS[0][0], METHODS[0][1], lz=0.55, t_end=1.5, ppw=20.0)]
+    rows = [point(label, method, ppw=n) for k, (label, method) in enumerate(METHODS) for n in PPWS
+            if k == 0 or n in (20.0, 40.0)]
+    rows_3d = [point("cubic, h = 1.3 dx, kgc, CFL 1.787 (the scene's in 3D)",
+                     dict(METHODS[0][1], cfl=room_modes.default_cfl(3)), lz=0.55, t_end=1.0, ppw=20.0)]
     data = {"command": "python -m benchmarks.room_modes_study", "commit": commit(), "device": "cpu",
             "room": {"lx": 1.0, "ly": 0.7, "lz_3d": 0.55}, "sweep_2d": rows, "room_3d": rows_3d,
             "elapsed_s": time.perf_counter() - t0, "versions": io.versions(),

@@ -50,9 +50,17 @@ NAME = "room_modes"
 N_MODES = 10
 DEFAULTS = dict(lx=1.0, ly=0.7, lz=None, centre=None, sigma=None, amplitude=1.0, c0=340.0, rho0=1.0,
                 t_end=3.0, ppw=20.0)
-#: the method: cubic spline, h = 1.3 dx, gradient correction, linear rates, CFL near the 2D/3D limit
-#: (docs/boundaries.md measures the alternatives)
-METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.85)
+#: the method: cubic spline, h = 1.3 dx, gradient correction, linear rates, CFL 0.98 of the limit in the
+#: room's dimension (1.85 in 2D, 1.78 in 3D; docs/boundaries.md measures the alternatives)
+METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear")
+CFL_OF_LIMIT = 0.98
+
+
+def default_cfl(dim: int, kernel="cubic", h_ratio=1.3, correction="kgc") -> float:
+    """CFL_OF_LIMIT of the lattice limit in ``dim`` dimensions, rounded down to 3 digits."""
+    from warp_acoustics.stability import max_stable_cfl_nd
+
+    return math.floor(1000 * CFL_OF_LIMIT * max_stable_cfl_nd(get_kernel(kernel), h_ratio, dim, correction)) / 1000
 
 
 def room_dx(lengths, c0: float, ppw: float = 20.0) -> float:
@@ -247,7 +255,7 @@ def run(preset: str = None, **kwargs):
             raise ConfigError(key, f"is no parameter of room_modes.run; scene: {', '.join(DEFAULTS)}; "
                               f"method: {', '.join(sorted(known))}")
     kw = dict(DEFAULTS, **scene_kw)
-    method = dict(METHOD_DEFAULTS, dx=_default_dx(kw))
+    method = dict(METHOD_DEFAULTS, dx=_default_dx(kw), cfl=default_cfl(2 if kw.get("lz") is None else 3))
     method.update(presets.preset_fields(preset))
     method.update(kwargs)
     config = SolverConfig(**method)
@@ -282,7 +290,7 @@ def build(args, config) -> FieldScene:
 
 
 def method_defaults(args) -> dict:
-    return dict(METHOD_DEFAULTS, dx=_default_dx(vars(args)))
+    return dict(METHOD_DEFAULTS, dx=_default_dx(vars(args)), cfl=default_cfl(2 if args.lz is None else 3))
 
 
 def figure(result, path) -> None:
