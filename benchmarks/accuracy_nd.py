@@ -3,7 +3,7 @@
 Each SPH point is ``scenarios.periodic_pulse`` in 2D (box 10 m, sigma 0.5 m,
 t = 0.01 s) with one method configuration; its error is the rms of p - p_exact
 over the disc r < 4 m (relative to the amplitude) and its cost the median
-stepping time of ``--repeats`` runs on one CPU core. The finite-difference
+stepping CPU time of ``--repeats`` runs on one core (``TIME``). The finite-difference
 points solve p_tt = c0^2 lap p with Devito (space orders 2 and 4, second order
 in time, CFL 0.7 / sqrt(2)) on the same box with zero boundary values, timed
 the same way (operator apply, compilation excluded); inside r < 4 m neither the
@@ -41,21 +41,26 @@ SPH_FAMILIES = {
                                             formulation="linear"),
 }
 DXS = (0.125, 0.1, 0.0625, 0.05)
+#: the cost axis: the process's CPU seconds over the stepping (one core's work; both codes run on one
+#: thread), which other load on a shared machine inflates much less than the wall time (also recorded)
+TIME = "cpu_time_s"
 CFLS = (1.0, 1.8, 1.85)
 
 
 def sph_point(fields, dx, cfl, repeats):
     from scenarios import periodic_pulse
 
-    walls, result = [], None
+    walls, cpus, result = [], [], None
     for _ in range(repeats):
         result = periodic_pulse.run(dim=2, dx=dx, cfl=cfl, **fields)
         walls.append(result.metrics["wall_time_s"])
+        cpus.append(result.metrics["cpu_time_s"])
     r = np.linalg.norm(result.x, axis=1)
     disc = r < R_MAX
     err = float(np.sqrt(np.mean((result.p[disc] - result.p_exact[disc]) ** 2)))
     return dict(method="SPH", dx=dx, cfl=cfl, **fields, rms_error_rel=err,
                 rms_error_rel_all=result.metrics["rms_error_rel"], wall_time_s=float(np.median(walls)),
+                cpu_time_s=float(np.median(cpus)),
                 n=result.metrics["n_particles"], n_steps=result.metrics["n_steps"],
                 neighbours=result.metrics["neighbours_per_particle"])
 
@@ -84,29 +89,30 @@ def devito_point(space_order, n, repeats):
 
     start()
     op.apply(time_m=1, time_M=1, dt=dt)  # compiles
-    walls = []
+    walls, cpus = [], []
     for _ in range(repeats):
         start()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         op.apply(time_m=1, time_M=nt, dt=dt)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     field = u.data[(nt + 1) % 3][:n, :n]
     pe, _ = analytic.periodic_gaussian((n, n), (-BOX / 2, -BOX / 2), dx, (0.0, 0.0), SIGMA, 1.0, C0, 1.0, T_END)
     pe = pe.reshape(n, n, order="F")
     disc = gx[:n, :n] ** 2 + gy[:n, :n] ** 2 < R_MAX**2
     err = float(np.sqrt(np.mean((field[disc] - pe[disc]) ** 2)))
     return dict(method=f"FD (Devito) space order {space_order}", dx=dx, n=(n + 1) ** 2, n_steps=nt,
-                rms_error_rel=err, wall_time_s=float(np.median(walls)))
+                rms_error_rel=err, wall_time_s=float(np.median(walls)), cpu_time_s=float(np.median(cpus)))
 
 
 def pareto(points):
     """Points not beaten on both error and time by another point."""
     out = []
     for p in points:
-        if not any(q["rms_error_rel"] <= p["rms_error_rel"] and q["wall_time_s"] < p["wall_time_s"] or
-                   q["rms_error_rel"] < p["rms_error_rel"] and q["wall_time_s"] <= p["wall_time_s"] for q in points):
+        if not any(q["rms_error_rel"] <= p["rms_error_rel"] and q[TIME] < p[TIME] or
+                   q["rms_error_rel"] < p["rms_error_rel"] and q[TIME] <= p[TIME] for q in points):
             out.append(p)
-    return sorted(out, key=lambda p: p["wall_time_s"])
+    return sorted(out, key=lambda p: p[TIME])
 
 
 def main(argv=None) -> int:
@@ -166,16 +172,16 @@ def main(argv=None) -> int:
         key = p.get("family", p["method"]) + (f", CFL {p['cfl']:g}" if "cfl" in p else "")
         groups.setdefault(key, []).append(p)
     for key, pts in groups.items():
-        pts = sorted(pts, key=lambda p: p["wall_time_s"])
+        pts = sorted(pts, key=lambda p: p[TIME])
         fd = key.startswith("FD")
-        ax.loglog([p["wall_time_s"] for p in pts], [p["rms_error_rel"] for p in pts], "s--" if fd else "o-",
+        ax.loglog([p[TIME] for p in pts], [p["rms_error_rel"] for p in pts], "s--" if fd else "o-",
                   ms=5, label=key)
-    ax.loglog([p["wall_time_s"] for p in front], [p["rms_error_rel"] for p in front], "k-", lw=3, alpha=0.25,
+    ax.loglog([p[TIME] for p in front], [p["rms_error_rel"] for p in front], "k-", lw=3, alpha=0.25,
               label="Pareto front, all")
-    ax.loglog([p["wall_time_s"] for p in sph_front], [p["rms_error_rel"] for p in sph_front], "r-", lw=3,
+    ax.loglog([p[TIME] for p in sph_front], [p["rms_error_rel"] for p in sph_front], "r-", lw=3,
               alpha=0.25, label="Pareto front, SPH")
     ax.axhline(1e-3, color="grey", lw=1, ls=":")
-    ax.set_xlabel("stepping time on one CPU core, s (median)")
+    ax.set_xlabel("stepping CPU time on one core, s (median)")
     ax.set_ylabel("rms error / amplitude, r < 4 m")
     ax.set_title(f"2D Gaussian pulse, t = {T_END} s: SPH against finite differences (commit {commit})")
     ax.legend(fontsize=7, ncol=2)

@@ -4,7 +4,9 @@ Each point: a periodic square/cubic lattice (cubic spline, h = 1.3 dx: 20
 neighbours in 2D, 80 in 3D), the correction and linear rates on, a Gaussian
 pulse as the initial state; the median of ``--repeats`` runs of ``--steps``
 steps, stepping only (set-up and compilation excluded), with bytes per particle
-from the solver. The NumPy reference is the same scheme on the same CSR pairs
+from the solver. On the CPU device the process's CPU time over the same span is
+recorded too (``particle_steps_per_cpu_s``): one core's work, which other load
+on a shared machine inflates much less than the wall time. The NumPy reference is the same scheme on the same CSR pairs
 (precomputed once) with np.bincount sums, timed in the same run.
 
     python -m benchmarks.performance_nd --out docs/data [--device cuda:0 --precision float32]
@@ -27,13 +29,15 @@ import numpy as np
 
 
 def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
-    """Seconds for ``steps`` leapfrog steps of the linear scheme on precomputed pairs (float64)."""
+    """(wall, CPU) seconds for ``steps`` leapfrog steps of the linear scheme on precomputed pairs (float64).
+
+    NumPy's bincount and einsum run on one thread, so its CPU seconds compare with one core's."""
     n = offsets.shape[0] - 1
     rows = np.repeat(np.arange(n), np.diff(offsets))
     rng = np.random.default_rng(0)
     drho = 1e-6 * rng.standard_normal(n)
     u = np.zeros((n, dim))
-    t0 = time.perf_counter()
+    t0, c0_ = time.perf_counter(), time.process_time()
     for _ in range(steps):
         rate = np.bincount(rows, weights=np.einsum("kd,kd->k", u[rows] - u[nbr], w), minlength=n)
         drho = drho + dt * rate
@@ -41,7 +45,7 @@ def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
         s = pr[rows] + pr[nbr]
         acc = -np.stack([np.bincount(rows, weights=s * w[:, a], minlength=n) for a in range(dim)], axis=1)
         u = u + dt * acc
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0_
 
 
 def _copy_kernel():
@@ -126,18 +130,22 @@ def main(argv=None) -> int:
                     rows.append(dict(dim=dim, n=ps.n, structure=structure, error=str(e)))
                     continue
                 dt = cfg.cfl * sim.h / 340.0
-                times = []
+                times, cpu = [], []
                 for _ in range(args.repeats):
                     sim.run(args.steps * dt, initial=(p0 / 340.0**2, np.zeros((ps.n, dim))))
                     times.append(sim.wall_time_s)
+                    cpu.append(sim.cpu_time_s)
                 med = float(np.median(times))
                 row = dict(dim=dim, n=ps.n, structure=structure, neighbours=float(np.median(sim.neighbour_counts)),
                            steps=args.steps, median_s=med, particle_steps_per_s=ps.n * args.steps / med,
-                           bytes_per_particle=sim.memory_bytes() / ps.n)
+                           median_cpu_s=float(np.median(cpu)), bytes_per_particle=sim.memory_bytes() / ps.n)
+                if not wp.get_device(args.device).is_cuda:
+                    row["particle_steps_per_cpu_s"] = ps.n * args.steps / row["median_cpu_s"]
                 if structure == "csr" and ps.n <= args.numpy_max:
                     o, nb, w = sim.structure.host_lists()
                     tn = [numpy_steps(o, nb, w, ps.volume, 1.0, 340.0, dt, args.steps, dim) for _ in range(args.repeats)]
-                    row["numpy_particle_steps_per_s"] = ps.n * args.steps / float(np.median(tn))
+                    row["numpy_particle_steps_per_s"] = ps.n * args.steps / float(np.median([t for t, _ in tn]))
+                    row["numpy_particle_steps_per_cpu_s"] = ps.n * args.steps / float(np.median([c for _, c in tn]))
                 rows.append(row)
                 print(json.dumps(row), flush=True)
                 del sim

@@ -163,7 +163,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
             "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
             "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
             "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
-            "wall_time_s": wall,
+            "wall_time_s": wall, "cpu_time_s": getattr(sim, "cpu_time_s", float("nan")),
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,

@@ -473,7 +473,7 @@ class SimulationND:
         e0, _ = self.energy(dt)
         self._keep_good()
         done = 0
-        t_wall = time.perf_counter()
+        t_wall, t_cpu = time.perf_counter(), time.process_time()
         limit = self.config.energy_growth_limit
         while done < n_steps:
             todo = min(chunk if graph is not None else interval, n_steps - done)
@@ -497,4 +497,7 @@ class SimulationND:
                 on_check(done, n_steps)
         wp.synchronize_device(self.device)
         self.wall_time_s = time.perf_counter() - t_wall
+        # the process's CPU time over the same span: on a CPU device, the core's own work, which
+        # other load on a shared machine does not inflate as it does the wall time
+        self.cpu_time_s = time.process_time() - t_cpu
         return self.snapshot(dt)
