@@ -87,6 +87,38 @@ def bytes_per_particle_step(dim: int, size: int, linear: bool) -> int:
     return drift + kick
 
 
+def plot(meta: dict, rows: list, path) -> None:
+    """Throughput against N (per CPU second on the CPU device, per wall second on a GPU) with the rooflines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cpu = meta["device"] == "cpu"
+    key, np_key = (("particle_steps_per_cpu_s", "numpy_particle_steps_per_cpu_s") if cpu else
+                   ("particle_steps_per_s", "numpy_particle_steps_per_s"))
+    roofline = {int(d): v for d, v in meta["roofline_particle_steps_per_s"].items()}
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for dim, mk in ((2, "o"), (3, "s")):
+        for structure, ls in (("lattice", "-"), ("csr", "--")):
+            pts = [r for r in rows if r["dim"] == dim and r.get("structure") == structure and key in r]
+            if pts:
+                ax.loglog([r["n"] for r in pts], [r[key] for r in pts], ls, marker=mk, label=f"{dim}D {structure}")
+        pts = [r for r in rows if r["dim"] == dim and np_key in r]
+        if pts:
+            ax.loglog([r["n"] for r in pts], [r[np_key] for r in pts], ":", marker=mk, color="grey",
+                      label=f"{dim}D NumPy reference")
+    for dim, color in ((2, "tab:blue"), (3, "tab:orange")):
+        ax.axhline(roofline[dim], color=color, lw=1, ls="-.", alpha=0.6,
+                   label=f"{dim}D roofline: copy bandwidth / {meta['bytes_per_particle_step'][str(dim)]} B")
+    ax.set_xlabel("N particles")
+    ax.set_ylabel("particle-steps per CPU second (one core)" if cpu else "particle-steps per second")
+    ax.set_title(f"{meta['device_name']}, {meta['precision']}, commit {meta['commit']}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv=None) -> int:
     import warp as wp
 
@@ -103,7 +135,12 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes-2d", default="100,316,1000", help="lattice points per axis in 2D")
     ap.add_argument("--sizes-3d", default="22,46,100", help="lattice points per axis in 3D")
     ap.add_argument("--numpy-max", type=float, default=2e5, help="largest N timed with NumPy")
+    ap.add_argument("--replot", default=None, help="redraw the chart of this JSON and exit")
     args = ap.parse_args(argv)
+    if args.replot:
+        data = json.loads(Path(args.replot).read_text())
+        plot(data["meta"], data["rows"], Path(args.replot).with_suffix(".png"))
+        return 0
     wp.config.log_level = 30
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -164,31 +201,7 @@ def main(argv=None) -> int:
                 created=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
     tag = device.replace(":", "")
     (out / f"performance_nd_{tag}.json").write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for dim, mk in ((2, "o"), (3, "s")):
-        for structure, ls in (("lattice", "-"), ("csr", "--")):
-            pts = [r for r in rows if r["dim"] == dim and r.get("structure") == structure and "error" not in r]
-            if pts:
-                ax.loglog([r["n"] for r in pts], [r["particle_steps_per_s"] for r in pts], ls, marker=mk,
-                          label=f"{dim}D {structure}")
-        pts = [r for r in rows if r["dim"] == dim and "numpy_particle_steps_per_s" in r]
-        if pts:
-            ax.loglog([r["n"] for r in pts], [r["numpy_particle_steps_per_s"] for r in pts], ":", marker=mk,
-                      color="grey", label=f"{dim}D NumPy reference")
-    for dim, color in ((2, "tab:blue"), (3, "tab:orange")):
-        ax.axhline(roofline[dim], color=color, lw=1, ls="-.", alpha=0.6,
-                   label=f"{dim}D roofline: copy bandwidth / {bytes_per_particle_step(dim, size, True)} B")
-    ax.set_xlabel("N particles")
-    ax.set_ylabel("particle-steps per second")
-    ax.set_title(f"{name}, {args.precision}, commit {commit}")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / f"performance_nd_{tag}.png", dpi=110)
+    plot(meta, rows, out / f"performance_nd_{tag}.png")
     return 0
 
 
