@@ -115,6 +115,40 @@ def pareto(points):
     return sorted(out, key=lambda p: p[TIME])
 
 
+def plot(data: dict, path) -> None:
+    """Error against stepping CPU time: a colour per method family, a line style per CFL, both Pareto fronts."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [p for p in data["points"] if "error" not in p]
+    families = list(dict.fromkeys(p.get("family", p["method"]) for p in ok))
+    colours = dict(zip(families, plt.cm.tab10.colors))
+    styles = {1.0: ":", 1.8: "-", 1.85: "-."}
+    fig, ax = plt.subplots(figsize=(8.5, 5.8))
+    for fam in families:
+        for cfl in sorted({p.get("cfl") for p in ok if p.get("family", p["method"]) == fam}, key=lambda c: c or 0):
+            pts = sorted([p for p in ok if p.get("family", p["method"]) == fam and p.get("cfl") == cfl],
+                         key=lambda p: p[TIME])
+            fd = fam.startswith("FD")
+            ax.loglog([p[TIME] for p in pts], [p["rms_error_rel"] for p in pts], "s--" if fd else "o" + styles[cfl],
+                      ms=5, color=colours[fam], label=fam + ("" if fd else f", CFL {cfl:g}"))
+    for key, colour, label in (("pareto", "k", "Pareto front, all"), ("pareto_sph", "r", "Pareto front, SPH")):
+        front = data[key]
+        ax.loglog([p[TIME] for p in front], [p["rms_error_rel"] for p in front], "-", color=colour, lw=4, alpha=0.2,
+                  label=label)
+    ax.axhline(1e-3, color="grey", lw=1, ls=":")
+    ax.set_xlabel("stepping CPU time on one core, s (median)")
+    ax.set_ylabel("rms error / amplitude, r < 4 m")
+    ax.set_title(f"2D Gaussian pulse, t = {T_END} s: SPH against finite differences (commit {data['meta']['commit']})")
+    ax.legend(fontsize=6.5, ncol=2)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     import warp as wp
 
@@ -122,7 +156,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="docs/data")
     ap.add_argument("--figures", default="docs/figures")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--replot", default=None, help="redraw the chart of this JSON into --figures and exit")
     args = ap.parse_args(argv)
+    if args.replot:
+        plot(json.loads(Path(args.replot).read_text()), Path(args.figures) / "accuracy_nd.png")
+        return 0
     wp.config.log_level = 30
     points = []
     for label, fields in SPH_FAMILIES.items():
@@ -161,33 +199,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "accuracy_nd.json").write_text(json.dumps(dict(meta=meta, points=points, pareto=front,
                                                                 pareto_sph=sph_front), indent=1) + "\n")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    groups = {}
-    for p in ok:
-        key = p.get("family", p["method"]) + (f", CFL {p['cfl']:g}" if "cfl" in p else "")
-        groups.setdefault(key, []).append(p)
-    for key, pts in groups.items():
-        pts = sorted(pts, key=lambda p: p[TIME])
-        fd = key.startswith("FD")
-        ax.loglog([p[TIME] for p in pts], [p["rms_error_rel"] for p in pts], "s--" if fd else "o-",
-                  ms=5, label=key)
-    ax.loglog([p[TIME] for p in front], [p["rms_error_rel"] for p in front], "k-", lw=3, alpha=0.25,
-              label="Pareto front, all")
-    ax.loglog([p[TIME] for p in sph_front], [p["rms_error_rel"] for p in sph_front], "r-", lw=3,
-              alpha=0.25, label="Pareto front, SPH")
-    ax.axhline(1e-3, color="grey", lw=1, ls=":")
-    ax.set_xlabel("stepping CPU time on one core, s (median)")
-    ax.set_ylabel("rms error / amplitude, r < 4 m")
-    ax.set_title(f"2D Gaussian pulse, t = {T_END} s: SPH against finite differences (commit {commit})")
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    Path(args.figures).mkdir(parents=True, exist_ok=True)
-    fig.savefig(Path(args.figures) / "accuracy_nd.png", dpi=110)
+    plot(dict(meta=meta, points=points, pareto=front, pareto_sph=sph_front), Path(args.figures) / "accuracy_nd.png")
     return 0
 
 
