@@ -73,7 +73,28 @@ def make_parser(prog: str, description: str, run_flags: bool = True) -> argparse
     e.add_argument("--no-graph", action="store_true", help="launch kernels one by one instead of a graph")
     e.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     e.add_argument("--quiet", action="store_true", help="print nothing but errors (no start line, no progress)")
+    if run_flags:
+        add_output_flags(p)
     return p
+
+
+def add_output_flags(p) -> None:
+    """--probes, --probe-every, --probe-method, --fields-every, --animate (see probes.py, output.py)."""
+    from .probes import METHODS
+
+    o = p.add_argument_group("output (probes, ParaView fields, animation)")
+    o.add_argument("--probes", default=None, metavar="'X1[,Y1[,Z1]];X2...'",
+                   help="record p(t), u(t) at these positions, m (probes.csv, probes.npz, probes.png)")
+    o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
+                   help="steps between probe samples (default %(default)s)")
+    o.add_argument("--probe-method", default="sph",
+                   help=f"{', '.join(METHODS)}: SPH interpolation at the probe or the nearest particle "
+                        "(default %(default)s)")
+    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
+                   help="write the fields for ParaView (fields/*.vtu, fields.pvd) at the first check at least "
+                        "STEPS steps after the last, and at the end (default 0: none)")
+    o.add_argument("--animate", action="store_true",
+                   help="write <scene>.gif (and .mp4 with imageio-ffmpeg) of the field at every check")
 
 
 def _add_run_flags(p) -> None:
@@ -207,6 +228,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
 def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
     say = (lambda *a: None) if args.quiet else print
     state = config = None
+    writers = {}
     try:
         if args.resume is not None:
             args, state = _resume_args(parser, args, name)
@@ -234,12 +256,15 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
                                           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
+        probes, writers, on_check = output_options(args, scene, out, state)
         result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
                            checkpoint_seconds=60.0 * args.checkpoint_minutes,
-                           on_checkpoint=write_checkpoint if periodic else None)
+                           on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
         result.save(out, figures=not args.no_figures)
+        extra = finish_output(writers, out, say)
     except SimulationInterrupted as e:
         e.partial.save(out, figures=not args.no_figures)
+        finish_output(writers, out, say)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
               f"{_python()} -m scenarios.{name} --resume {out}", file=sys.stderr)
@@ -247,6 +272,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
     except SimulationDiverged as e:
         if e.partial is not None:
             e.partial.save(out, figures=not args.no_figures)
+            finish_output(writers, out, say)
             print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
                   file=sys.stderr)
         else:
@@ -278,5 +304,54 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     for w in m.get("warnings", []):
         say(f"  warning (forced): {w}")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
+    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+        + "".join(f", {p}" for p in extra))
     return EXIT_OK
+
+
+def output_options(args, scene, out, state, dim: int = 1):
+    """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}, on_check or None) from the flags."""
+    from . import output
+    from .probes import ProbeSpec, check_every, parse_positions
+
+    probes = None
+    every = check_every(getattr(args, "probe_every", 1))
+    method = getattr(args, "probe_method", "sph")
+    if getattr(args, "probes", None) is not None:
+        probes = ProbeSpec(parse_positions(args.probes, dim), every, method).validate(dim)
+    elif getattr(scene, "probes", None) is not None:
+        probes = scene.probes
+    writers = {}
+    fields_every = output.check_every(getattr(args, "fields_every", 0))
+    if fields_every:
+        writers["fields"] = output.FieldWriter(out, scene.name, fields_every)
+        if state is not None:  # resumed: keep the entries written before the stop
+            pvd = out / "fields.pvd"
+            step = int(state["step"])
+            if pvd.exists():
+                writers["fields"].entries = [(t, f) for t, f in output.read_pvd(pvd)
+                                             if int(f.rsplit("_", 1)[-1].split(".")[0]) <= step]
+                writers["fields"].last = step
+    if getattr(args, "animate", False):
+        lo_hi = getattr(scene, "physical", None)
+        writers["animation"] = output.Animator(scene.name, getattr(scene, "exact_pressure", None), lo_hi)
+    if not writers:
+        return probes, writers, None
+
+    def on_check(sim, done, n_steps):
+        for w in writers.values():
+            w.on_check(sim, done, n_steps)
+
+    return probes, writers, on_check
+
+
+def finish_output(writers, out, say) -> list:
+    """Write the .pvd and the animation; the paths written."""
+    written = []
+    if "fields" in writers:
+        pvd = writers["fields"].close()
+        if pvd is not None:
+            written.append(pvd)
+    if "animation" in writers:
+        written += writers["animation"].save(out)
+    return written

@@ -61,6 +61,8 @@ class Scene:
             with ``t_valid_reason`` saying what happens then.
         wavelength: shortest wavelength of a scene whose waves do not come from
             the zones, m, for the resolution check.
+        probes: receivers recorded in every run of the scene (probes.ProbeSpec; None: none;
+            a run's own ``probes`` replace them).
     """
 
     name: str
@@ -81,6 +83,7 @@ class Scene:
     t_valid: Optional[float] = None
     t_valid_reason: str = ""
     wavelength: Optional[float] = None
+    probes: Optional[object] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
@@ -125,6 +128,7 @@ class Result:
         t: time of the fields, s.
         metrics: numbers written to metrics.json.
         status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+        probes: the probes' samples (probes.ProbeSamples), or None without probes.
     """
 
     scene: Scene
@@ -138,6 +142,7 @@ class Result:
     t: float
     metrics: dict
     status: str = "ok"
+    probes: Optional[object] = None
 
     def save(self, out_dir, figures: bool = True) -> Path:
         """Write result.npz, metrics.json and (optionally) the scene's figure into ``out_dir``."""
@@ -145,11 +150,18 @@ class Result:
         io.write_npz(out / "result.npz", x=self.x, p=self.p, p_exact=self.p_exact, u=self.u,
                      u_exact=self.u_exact, driven=self.driven, t=np.float64(self.t))
         io.write_json(out / "metrics.json", self.metrics)
+        if self.probes is not None:
+            self.probes.save(out)
         if figures:
             from .plotting import comparison_figure
 
             with io.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
                 comparison_figure(self, f)
+            if self.probes is not None:
+                from .output import probe_figure
+
+                with io.atomic_file(out / "probes.png", "wb") as f:
+                    probe_figure(self.probes, f, self.scene.exact_pressure, self.scene.name)
         return out
 
 
@@ -220,7 +232,7 @@ def check_limits(scene: Scene, config: SolverConfig) -> list:
 
 def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
               checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
-              checkpoint_seconds: float = 0.0) -> Result:
+              checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
@@ -229,6 +241,9 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     ``"interrupted"`` (and the solver ``state`` to resume from). ``resume``,
     ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``, ``handle_signals``: see
     :meth:`Simulation.run`. Refuses runs outside :func:`check_limits`.
+    ``probes``: a probes.ProbeSpec recorded in the run (None: the scene's own, if any);
+    ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's
+    frame and field writers take their snapshots there).
     """
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig).validate()
@@ -244,6 +259,11 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
                           f"kernel support {support:.4g} m; refine dx")
     sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
     particles = sim.particles  # walls add their ghosts
+    probes = probes if probes is not None else scene.probes
+    if probes is not None:
+        sim.attach_probes(probes)
+    if on_check is not None and not callable(on_check):
+        raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     if warnings:
@@ -254,8 +274,13 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     def result(snap: Snapshot, status: str) -> Result:
         p_exact = scene.exact_pressure(snap.x, snap.t)
         metrics = dict(base, status=status, **_metrics(scene, snap, p_exact, sim, particles.free))
+        samples = sim.probe_samples()
+        if samples is not None:
+            from .output import probe_errors
+
+            metrics["probes"] = probe_errors(samples, scene.exact_pressure, scene.p_ref)
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
-                      ~particles.free, snap.t, metrics, status)
+                      ~particles.free, snap.t, metrics, status, samples)
 
     initial = None
     if scene.initial is not None:
@@ -263,7 +288,8 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         free = particles.free
         initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
     try:
-        snap = sim.run(scene.t_end, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
+        check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
+        snap = sim.run(scene.t_end, check, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
                        on_checkpoint=on_checkpoint, handle_signals=handle_signals,
                        checkpoint_seconds=checkpoint_seconds)
     except SimulationInterrupted as e:

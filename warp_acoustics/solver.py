@@ -358,6 +358,7 @@ class Simulation:
         self._kernels = {}
         self.compile_time_s = 0.0
         self._factor = self._half_factor = None
+        self._probes = None  # see attach_probes
         self._upload_boundary()
         self._prepare()
 
@@ -448,6 +449,22 @@ class Simulation:
         if kernel.key not in self._kernels:
             self._kernels[kernel.key] = _concrete(kernel, self.scalar, self._x_kernels().dtype)
         return self._kernels[kernel.key]
+
+    def attach_probes(self, spec) -> None:
+        """Record p and u at ``spec``'s positions (a probes.ProbeSpec) in the next runs; None: no probes."""
+        from .probes import ProbeRecorder
+
+        self._probes = None if spec is None else ProbeRecorder(self, spec)
+
+    def probe_samples(self):
+        """The probes' samples of the steps run so far (probes.ProbeSamples), or None without probes."""
+        if self._probes is None:
+            return None
+        return self._probes.samples(self.dt, int(self._clock.numpy()[0]))
+
+    def _sample_probes(self, dt, step, chunk=None):
+        if self._probes is not None:
+            self._probes.after_step(self, dt, step, chunk)
 
     # -- the two halves of a step ---------------------------------------------
 
@@ -598,6 +615,9 @@ class Simulation:
         self._clock.zero_()
         self._launch_momentum(dt, 0.5 * dt)
         self._after_kick(dt, 0.5 * dt, self._half_factor)
+        if self._probes is not None:
+            self._probes.allocate(self, self.n_steps)
+            self._probes.launch(self, dt)  # step 0
 
     def _synchronise_velocity(self, dt):
         """u^n into ``_u_sync`` from the u^{n+1/2} the loop keeps (see equations.synchronise_velocity)."""
@@ -676,6 +696,8 @@ class Simulation:
         arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
                   "du_dt": self._du_dt, "clock": self._clock}
         out = {k: a.numpy().copy() for k, a in arrays.items()}
+        if self._probes is not None:
+            out.update(self._probes.state())
         out.update(cur=np.int64(cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
                    dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
                    chunk_steps=np.int64(info["chunk_steps"]), e0=np.float64(info["e0"]),
@@ -710,6 +732,9 @@ class Simulation:
                               f"clock {state['clock'].tolist()}")
         if not math.isfinite(float(state["e0"])):
             raise ConfigError("resume", "the guard's reference energy e0 is not finite")
+        if self._probes is not None:
+            self._probes.rows = n_steps // self._probes.spec.every + 1
+            self._probes.check_state(state)
         return state
 
     def _load_state(self, state) -> tuple:
@@ -721,6 +746,8 @@ class Simulation:
                    "du_dt": self._du_dt, "clock": self._clock}
         for key, target in targets.items():
             target.assign(wp.array(np.ascontiguousarray(state[key]), dtype=target.dtype, device=dev))
+        if self._probes is not None:
+            self._probes.load_state(state, dev)
         return int(np.asarray(state["step"])), float(np.asarray(state["e0"]))
 
     def _start_line(self, n_steps, dt, done, per_step_s) -> str:
@@ -779,8 +806,9 @@ class Simulation:
             graph = None
             if self.config.graph and chunk_steps >= 2:
                 with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
-                    for _ in range(chunk_steps):
+                    for j in range(chunk_steps):
                         self._step(dt)
+                        self._sample_probes(dt, j + 1, chunk_steps)
                 graph = cap.graph
                 # The first replay of a new graph is slow (on an H100, runs of one replay
                 # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
@@ -826,8 +854,9 @@ class Simulation:
                     if graph is not None and todo == chunk_steps:
                         wp.capture_launch(graph)
                     else:
-                        for _ in range(todo):
+                        for j in range(todo):
                             self._step(dt)
+                            self._sample_probes(dt, done + j + 1)
                     done += todo
                     self._run_info["done"] = done
                     energy, bad = self.energy(dt)
