@@ -165,6 +165,11 @@ def _python() -> str:
     return rel if not rel.startswith("..") else exe
 
 
+def _command(prog: str) -> str:
+    """``prog`` as a user types it again (python: the interpreter that runs this)."""
+    return _python() + prog[len("python"):] if prog.startswith("python ") else prog
+
+
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -184,7 +189,8 @@ def _resume_args(parser, args, name: str):
     scene = meta.get("scene")
     if scene != name:
         raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
-                          f"{_python()} -m scenarios.{scene} --resume {folder}")
+                          f"{_python()} -m scenarios.{scene} --resume {folder} (a scene file: warp-acoustics run "
+                          "FILE.toml --resume)")
     saved = meta.get("args")
     unknown = [k for k in saved if k not in defaults] if isinstance(saved, dict) else ["(not a dict)"]
     if unknown:
@@ -197,8 +203,13 @@ def _resume_args(parser, args, name: str):
 
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
-         argv: Optional[Sequence[str]] = None) -> int:
-    """Run a scene from the command line; returns the exit status (see EXIT_CODES)."""
+         argv: Optional[Sequence[str]] = None, *, prog: Optional[str] = None,
+         defaults: Optional[dict] = None) -> int:
+    """Run a scene from the command line; returns the exit status (see EXIT_CODES).
+
+    ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
+    ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]).
+    """
     import signal
     import threading
     import time
@@ -207,8 +218,10 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from . import io
     from .scene import check_limits, run_scene
 
-    parser = make_parser(f"python -m scenarios.{name}", description)
+    parser = make_parser(prog or f"python -m scenarios.{name}", description)
     add_arguments(parser)
+    if defaults:
+        parser.set_defaults(**defaults)
     args = parser.parse_args(argv)
     spell = _speller(parser)
     old_term = None
@@ -267,7 +280,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         finish_output(writers, out, say)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
-              f"{_python()} -m scenarios.{name} --resume {out}", file=sys.stderr)
+              f"{_command(parser.prog)} --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:

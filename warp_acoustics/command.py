@@ -1,0 +1,141 @@
+"""The ``warp-acoustics`` command: ``run``, ``scenes``, ``info``.
+
+    warp-acoustics run one_way --out results/one_way        # a scene module, its flags after the name
+    warp-acoustics run examples/one_way.toml --out DIR       # a scene file (scene_file.py)
+    warp-acoustics scenes                                    # the scene modules, one line each
+    warp-acoustics info                                      # versions, devices, kernel cache, optional tools
+
+``run NAME`` runs ``scenarios/NAME.py`` exactly as ``python -m scenarios.NAME``
+does (same flags, files and exit status); ``run FILE.toml`` reads the file and
+runs it through the same command line, the file's [method] and [output] tables
+giving the flags' defaults.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+from typing import Optional, Sequence
+
+USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acoustics run SCENE --help)
+       warp-acoustics scenes
+       warp-acoustics info"""
+
+
+def scene_modules() -> list:
+    """[(name, first docstring line)] of the scene modules, read without importing them."""
+    import scenarios
+
+    out = []
+    for folder in scenarios.__path__:
+        for path in sorted(Path(folder).glob("*.py")):
+            if path.name.startswith("_"):
+                continue
+            try:
+                doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+            except (OSError, SyntaxError):
+                doc = ""
+            if "__main__" in path.read_text(encoding="utf-8"):
+                out.append((path.stem, doc.splitlines()[0] if doc else ""))
+    return out
+
+
+def _scenes(argv) -> int:
+    mods = scene_modules()
+    width = max(len(n) for n, _ in mods)
+    for name, line in mods:
+        print(f"{name:<{width}}  {line}")
+    return 0
+
+
+def _info(argv) -> int:
+    import platform
+
+    import numpy as np
+
+    from . import _warp_init
+
+    _warp_init.init_quietly()
+    import warp as wp
+
+    print(f"warp-acoustics {__import__('warp_acoustics').__version__}, Python {platform.python_version()}, "
+          f"warp {wp.__version__}, numpy {np.__version__}")
+    for d in wp.get_devices():
+        extra = f", {d.total_memory / 2**30:.1f} GiB" if d.is_cuda else ""
+        print(f"device {d}: {d.name}{extra}")
+    print(f"kernel cache: {wp.config.kernel_cache_dir}")
+    for mod, what in (("meshio", "ParaView fields (--fields-every)"), ("imageio_ffmpeg", "MP4 with --animate"),
+                      ("PIL", "GIF with --animate"), ("tqdm", "progress bars")):
+        try:
+            m = __import__(mod)
+            print(f"{mod} {getattr(m, '__version__', '')}: {what}")
+        except ImportError:
+            print(f"{mod}: not installed ({what} unavailable)")
+    return 0
+
+
+def run_file(path: str, argv: Sequence[str]) -> int:
+    """Run the scene file ``path`` with the command-line flags ``argv``."""
+    from . import cli
+    from .errors import ConfigError
+    from .scene_file import load
+
+    try:
+        f = load(path)
+    except ConfigError as e:
+        print(f"error: {e.parameter}: {e.message}", file=sys.stderr)
+        return cli.EXIT_BAD_INPUT
+    defaults = dict(f.method)
+    defaults.update(f.output)
+    if f.scene.probes is not None:
+        defaults.pop("probe_every", None)  # the file's probes carry their own
+        defaults.pop("probe_method", None)
+    return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
+                    lambda args: f.scene, list(argv), prog=f"warp-acoustics run {path}", defaults=defaults)
+
+
+def run_module(name: str, argv: Sequence[str]) -> int:
+    """Run ``scenarios.<name>`` as ``python -m scenarios.<name> argv`` would."""
+    import runpy
+
+    names = [n for n, _ in scene_modules()]
+    if name not in names:
+        print(f"error: run: no scene {name!r} (not a .toml file either); scenes: {', '.join(names)}",
+              file=sys.stderr)
+        return 2
+    old = sys.argv
+    sys.argv = [f"python -m scenarios.{name}", *argv]
+    try:
+        runpy.run_module(f"scenarios.{name}", run_name="__main__", alter_sys=True)
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    finally:
+        sys.argv = old
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(USAGE + "\n\n" + __doc__.split("\n\n")[2])
+        return 0 if argv else 2
+    cmd, rest = argv[0], argv[1:]
+    if cmd == "scenes":
+        return _scenes(rest)
+    if cmd == "info":
+        return _info(rest)
+    if cmd == "run":
+        if not rest:
+            print(f"error: run: name a scene or a .toml file\n{USAGE}", file=sys.stderr)
+            return 2
+        target = rest[0]
+        if target.endswith(".toml") or Path(target).is_file():
+            return run_file(target, rest[1:])
+        return run_module(target, rest[1:])
+    print(f"error: unknown command {cmd!r}; commands: run, scenes, info\n{USAGE}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
