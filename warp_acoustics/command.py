@@ -104,7 +104,7 @@ def run_module(name: str, argv: Sequence[str]) -> int:
         print(f"error: run: no scene {name!r} (not a .toml file either); scenes: {', '.join(names)}",
               file=sys.stderr)
         return 2
-    old = sys.argv
+    old, module = sys.argv, sys.modules.pop(f"scenarios.{name}", None)  # run afresh as __main__, as -m does
     sys.argv = [f"python -m scenarios.{name}", *argv]
     try:
         runpy.run_module(f"scenarios.{name}", run_name="__main__", alter_sys=True)
@@ -112,6 +112,8 @@ def run_module(name: str, argv: Sequence[str]) -> int:
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
     finally:
         sys.argv = old
+        if module is not None:
+            sys.modules[f"scenarios.{name}"] = module
     return 0
 
 

@@ -47,6 +47,7 @@ else:  # pragma: no cover
 
 METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "neighbours", "update", "precision", "device",
                "correction", "formulation", "diffusion", "diffusion_form")
+NUMERIC_METHOD_KEYS = ("dx", "h_ratio", "cfl", "diffusion")
 OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
 TABLES = ("scene", "medium", "domain", "zones", "boundaries", "regions", "details", "probes", "output", "method")
 
@@ -290,9 +291,10 @@ def parse(data: dict, r: _Reader) -> SceneFile:
     _keys(r, "method", None, meth, METHOD_KEYS)
     method = {}
     for key, v in meth.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            r.fail("method", None, key, f"must be a number or a string, got {v!r}")
-        method[key] = float(v) if isinstance(v, int) and key not in ("preset",) else v
+        if key in NUMERIC_METHOD_KEYS:
+            method[key] = _num(r, "method", None, meth, key)
+        else:
+            method[key] = _str(r, "method", None, meth, key)
     t_valid = _num(r, "scene", None, s, "t_valid", positive=True) if "t_valid" in s else None
     params = {"file": str(r.path)}
     scene = Scene(name=name, medium=medium, x_min=x_min, x_max=x_max, physical=physical, zones=zones, t_end=t_end,
