@@ -199,3 +199,26 @@ def test_command_lists_scenes_and_tells_info(capsys):
     out = capsys.readouterr().out
     assert "warp" in out and "kernel cache" in out and "device cpu" in out
     assert command(["run", "no_such_scene"]) == 2
+
+
+def test_a_2d_scene_writes_fields_and_an_animation(tmp_path):
+    import meshio
+    from PIL import Image
+
+    from scenarios import periodic_pulse
+    from warp_acoustics import field_scene
+    from warp_acoustics.output import read_pvd
+
+    out = tmp_path / "pp"
+    rc = field_scene.main(periodic_pulse.NAME, "", periodic_pulse.add_arguments, periodic_pulse.build,
+                          ["--out", str(out), "--quiet", "--no-figures", "--box", "4", "--dx", "0.1",
+                           "--fields-every", "1", "--animate"], method_defaults=periodic_pulse.method_defaults)
+    assert rc == 0
+    res = np.load(out / "result.npz")
+    t, last = read_pvd(out / "fields.pvd")[-1]
+    assert t == pytest.approx(float(res["t"]))
+    mesh = meshio.read(out / last)
+    np.testing.assert_array_equal(mesh.points[:, :2], res["x"])
+    np.testing.assert_array_equal(mesh.point_data["p"], res["p"])
+    np.testing.assert_array_equal(mesh.point_data["u"][:, :2], res["u"])
+    assert Image.open(out / "periodic_pulse.gif").n_frames == len(read_pvd(out / "fields.pvd"))

@@ -127,8 +127,10 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
                         source_h_ratio=scene.source_h_ratio)
 
 
-def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
+
+    ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
@@ -167,7 +169,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
                            sim.source_weights())
 
     try:
-        snap = sim.run(scene.t_end, initial=initial)
+        snap = sim.run(scene.t_end, initial=initial,
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
@@ -209,8 +212,14 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     cli._init_warp_quietly()
     parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
+    o = parser.add_argument_group("output (ParaView fields, animation; see output.py)")
+    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
+                   help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
+                        "and at the end (default 0: none)")
+    o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
+    writers = {}
     out = None
     try:
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
@@ -219,7 +228,17 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
-        result = (runner or run_field_scene)(scene, config)
+        from . import output
+
+        if output.check_every(args.fields_every):
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+        if args.animate:
+            writers["animation"] = output.Animator(scene.name)
+        if writers and runner is not None:
+            raise ConfigError("fields_every" if "fields" in writers else "animate",
+                              f"is not available for the {name} scene (it runs more than once)")
+        hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
+        result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             e.partial.save(out, figures=not args.no_figures)
@@ -236,6 +255,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
               file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
+    written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
         f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}")
@@ -243,7 +263,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         f"{scene.p_ref:g} Pa, over {m['error_region']})")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"setup {m['setup_time_s']:.3f} s")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
+    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+        + "".join(f", {p}" for p in written))
     return 0
 
 

@@ -124,8 +124,9 @@ class FieldWriter:
             zone = np.asarray(zone, dtype=np.int32)
             fields["zone"] = zone
             fields["driven"] = (zone >= 0).astype(np.int32)
-        elif self.driven is not None:
-            fields["driven"] = np.asarray(self.driven, dtype=np.int32)
+        else:  # no source zones (the 2D/3D scenes' sources are point sources): nothing is driven
+            fields["driven"] = (np.asarray(self.driven, dtype=np.int32) if self.driven is not None
+                                else np.zeros(len(snap.p), dtype=np.int32))
         name = f"{self.name}_{step:07d}.vtu"
         write_vtu(folder / name, snap.x, fields)
         self.entries.append((snap.t, f"fields/{name}"))

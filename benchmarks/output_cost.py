@@ -1,0 +1,120 @@
+"""What probes, field files and animation frames cost a run: stepping wall time with and without them.
+
+The one-way scene at ``--dx`` values (default 0.05 m: 1801 particles, 680 steps;
+0.01 m: 9001 particles, 3400 steps), each configuration run ``--repeats`` times,
+median and minimum of the stepping wall time (the cases run round robin) (metrics.json's ``wall_time_s``: the steps, the
+checks and whatever runs at the checks — the field writer's snapshot and file, the
+animator's snapshot; compilation and graph capture excluded):
+
+* none — the plain run;
+* probes 3 / 30, every 1 step; probes 3 every 10 steps (SPH interpolation);
+* fields at every check (about 50 .vtu files; ``--fields-every 1``);
+* animation frames at every check (copy only; the GIF is drawn after the run,
+  its drawing time reported apart).
+
+Also checks that every configuration leaves result.npz's p bit-identical to the
+plain run. Writes ``output_cost.json`` into ``--out``.
+
+    python -m benchmarks.output_cost --out docs/data
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from scenarios import one_way
+from warp_acoustics import io, presets, run_scene
+from warp_acoustics.output import Animator, FieldWriter
+from warp_acoustics.probes import ProbeSpec
+
+
+def _probes(n, every, length):
+    return ProbeSpec(np.linspace(1.0, length - 1.0, n)[:, None] + 0.0125, every, "sph")
+
+
+def measure(dx: float, repeats: int, device: str) -> dict:
+    sc = one_way.scene()
+    cfg = presets.solver_config(None, dx=dx, device=device)
+    cases = {
+        "none": {},
+        "probes_3_every_1": {"probes": _probes(3, 1, 80.0)},
+        "probes_30_every_1": {"probes": _probes(30, 1, 80.0)},
+        "probes_3_every_10": {"probes": _probes(3, 10, 80.0)},
+        "fields_every_check": {"fields": True},
+        "animation_frames": {"animate": True},
+    }
+    runs = {name: {"wall": [], "extra": [], "draw": []} for name in cases}
+    ref, files = None, None
+    for _ in range(repeats):  # round robin: a change of the machine's load hits every case alike
+        for name, case in cases.items():
+            with tempfile.TemporaryDirectory() as tmp:
+                writer = FieldWriter(tmp, sc.name, 1) if case.get("fields") else None
+                anim = Animator(sc.name, sc.exact_pressure, sc.physical) if case.get("animate") else None
+                hook = writer or anim
+                r = run_scene(sc, cfg, probes=case.get("probes"),
+                              on_check=None if hook is None else hook.on_check)
+                runs[name]["wall"].append(r.metrics["wall_time_s"])
+                if hook is not None:
+                    runs[name]["extra"].append(hook.seconds)
+                if anim is not None:
+                    t0 = time.perf_counter()
+                    anim.save(tmp)
+                    runs[name]["draw"].append(time.perf_counter() - t0)
+                if writer is not None:
+                    writer.close()
+                    files = len(writer.entries)
+            if ref is None:
+                ref = r.p.tobytes()
+            assert r.p.tobytes() == ref, f"{name} changed the fields"
+    out = {}
+    for name, case in cases.items():
+        walls = runs[name]["wall"]
+        row = {"wall_time_s_median": float(np.median(walls)), "wall_time_s_min": float(np.min(walls)),
+               "wall_time_s": walls}
+        if runs[name]["extra"]:
+            row["at_checks_s_median"] = float(np.median(runs[name]["extra"]))
+        if runs[name]["draw"]:
+            row["gif_drawing_s_median"] = float(np.median(runs[name]["draw"]))
+        if case.get("fields"):
+            row["files"] = files
+        out[name] = row
+    base, low = out["none"]["wall_time_s_median"], out["none"]["wall_time_s_min"]
+    for row in out.values():
+        row["relative_to_none"] = row["wall_time_s_median"] / base
+        row["min_relative_to_none"] = row["wall_time_s_min"] / low
+    return {"dx": dx, "n_particles": int(r.metrics["n_particles"]), "n_steps": int(r.metrics["n_steps"]),
+            "cases": out}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.output_cost", description=__doc__.splitlines()[0])
+    ap.add_argument("--dx", type=float, nargs="+", default=[0.05, 0.01])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--out", default="results/output_cost")
+    args = ap.parse_args(argv)
+    rows = [measure(dx, args.repeats, args.device) for dx in args.dx]
+    for r in rows:
+        print(f"dx = {r['dx']:g} m: N = {r['n_particles']}, {r['n_steps']} steps")
+        for name, c in r["cases"].items():
+            more = (f", at checks {c['at_checks_s_median']:.3f} s" if "at_checks_s_median" in c else "") + (
+                f", GIF drawn in {c['gif_drawing_s_median']:.2f} s after the run" if "gif_drawing_s_median" in c
+                else "")
+            print(f"  {name:<20} median {c['wall_time_s_median']:.4f} s ({c['relative_to_none']:.2f}x), "
+                  f"min {c['wall_time_s_min']:.4f} s ({c['min_relative_to_none']:.2f}x){more}")
+    out = io.prepare_output_dir(args.out)
+    io.write_json(Path(out) / "output_cost.json", {"command": "python -m benchmarks.output_cost " + " ".join(
+        sys.argv[1:] if argv is None else argv), "device": args.device, "repeats": args.repeats, "versions": io.versions(),
+        "note": "measured on a shared 2-core machine under load", "results": rows})
+    print(f"wrote {out}/output_cost.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
