@@ -252,9 +252,6 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         out = Path(args.out or f"results/{name}")
-        say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
-            f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
-            f"{config.precision} on {config.device}")
         from . import output
 
         if output.check_every(args.fields_every):
@@ -263,8 +260,12 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
             writers["animation"] = output.Animator(scene.name)
         if writers and runner is not None:
             raise ConfigError("fields_every" if "fields" in writers else "animate",
-                              f"is not available for the {name} scene (it runs more than once)")
+                              f"is not available for the {name} scene: it runs through its own measuring runner, "
+                              "not the shared run that the writers hook into")
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
+        say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
+            f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
+            f"{config.precision} on {config.device}")
         result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:

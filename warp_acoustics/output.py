@@ -157,7 +157,8 @@ class Animator:
         t0 = time.perf_counter()
         snap = sim.snapshot(sim.dt)
         if self.x is None:
-            self.x = np.array(snap.x, dtype=np.float64)
+            x = np.array(snap.x, dtype=np.float64)
+            self.x = x[:, 0] if x.ndim == 2 and x.shape[1] == 1 else x  # a 1D field scene: positions (N, 1)
         self.frames.append((snap.t, np.array(snap.p, dtype=np.float64)))
         self.seconds += time.perf_counter() - t0
 
