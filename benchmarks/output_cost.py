@@ -8,12 +8,15 @@ animator's snapshot; compilation and graph capture excluded):
 
 * none — the plain run;
 * probes 3 / 30, every 1 step; probes 3 every 10 steps (SPH interpolation);
-* fields at every check (about 50 .vtu files; ``--fields-every 1``);
+* fields at every check (about 50 .vtu files; ``--fields-every 1``; written by a
+  background thread, waited for after the run);
 * animation frames at every check (copy only; the GIF is drawn after the run,
   its drawing time reported apart).
 
 Also checks that every configuration leaves result.npz's p bit-identical to the
-plain run. Writes ``output_cost.json`` into ``--out``.
+plain run. The wall times are those of a shared machine: the process CPU time of
+the whole run_scene call (set-up, stepping, the writer thread) is less disturbed by
+other processes, and its differences are the cost. Writes ``output_cost.json`` into ``--out``.
 
     python -m benchmarks.output_cost --out docs/data
 """
@@ -49,7 +52,7 @@ def measure(dx: float, repeats: int, device: str) -> dict:
         "fields_every_check": {"fields": True},
         "animation_frames": {"animate": True},
     }
-    runs = {name: {"wall": [], "extra": [], "draw": []} for name in cases}
+    runs = {name: {"wall": [], "cpu": [], "extra": [], "draw": [], "close": []} for name in cases}
     ref, files = None, None
     for _ in range(repeats):  # round robin: a change of the machine's load hits every case alike
         for name, case in cases.items():
@@ -57,8 +60,14 @@ def measure(dx: float, repeats: int, device: str) -> dict:
                 writer = FieldWriter(tmp, sc.name, 1) if case.get("fields") else None
                 anim = Animator(sc.name, sc.exact_pressure, sc.physical) if case.get("animate") else None
                 hook = writer or anim
+                c0 = time.process_time()
                 r = run_scene(sc, cfg, probes=case.get("probes"),
                               on_check=None if hook is None else hook.on_check)
+                if writer is not None:
+                    writer.close()
+                    files = len(writer.entries)
+                    runs[name]["close"].append(writer.close_seconds)
+                runs[name]["cpu"].append(time.process_time() - c0)
                 runs[name]["wall"].append(r.metrics["wall_time_s"])
                 if hook is not None:
                     runs[name]["extra"].append(hook.seconds)
@@ -66,9 +75,6 @@ def measure(dx: float, repeats: int, device: str) -> dict:
                     t0 = time.perf_counter()
                     anim.save(tmp)
                     runs[name]["draw"].append(time.perf_counter() - t0)
-                if writer is not None:
-                    writer.close()
-                    files = len(writer.entries)
             if ref is None:
                 ref = r.p.tobytes()
             assert r.p.tobytes() == ref, f"{name} changed the fields"
@@ -76,7 +82,9 @@ def measure(dx: float, repeats: int, device: str) -> dict:
     for name, case in cases.items():
         walls = runs[name]["wall"]
         row = {"wall_time_s_median": float(np.median(walls)), "wall_time_s_min": float(np.min(walls)),
-               "wall_time_s": walls}
+               "wall_time_s": walls, "cpu_time_s_median": float(np.median(runs[name]["cpu"]))}
+        if runs[name]["close"]:
+            row["close_wait_s_median"] = float(np.median(runs[name]["close"]))
         if runs[name]["extra"]:
             row["at_checks_s_median"] = float(np.median(runs[name]["extra"]))
         if runs[name]["draw"]:
@@ -88,6 +96,7 @@ def measure(dx: float, repeats: int, device: str) -> dict:
     for row in out.values():
         row["relative_to_none"] = row["wall_time_s_median"] / base
         row["min_relative_to_none"] = row["wall_time_s_min"] / low
+        row["cpu_relative_to_none"] = row["cpu_time_s_median"] / out["none"]["cpu_time_s_median"]
     return {"dx": dx, "n_particles": int(r.metrics["n_particles"]), "n_steps": int(r.metrics["n_steps"]),
             "cases": out}
 
@@ -103,11 +112,13 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"dx = {r['dx']:g} m: N = {r['n_particles']}, {r['n_steps']} steps")
         for name, c in r["cases"].items():
-            more = (f", at checks {c['at_checks_s_median']:.3f} s" if "at_checks_s_median" in c else "") + (
+            more = (f", waiting for the files after the run {c['close_wait_s_median']:.3f} s"
+                    if "close_wait_s_median" in c else "") + (f", at checks {c['at_checks_s_median']:.3f} s" if "at_checks_s_median" in c else "") + (
                 f", GIF drawn in {c['gif_drawing_s_median']:.2f} s after the run" if "gif_drawing_s_median" in c
                 else "")
             print(f"  {name:<20} median {c['wall_time_s_median']:.4f} s ({c['relative_to_none']:.2f}x), "
-                  f"min {c['wall_time_s_min']:.4f} s ({c['min_relative_to_none']:.2f}x){more}")
+                  f"min {c['wall_time_s_min']:.4f} s ({c['min_relative_to_none']:.2f}x); process CPU time of the "
+                  f"whole run {c['cpu_time_s_median']:.3f} s ({c['cpu_relative_to_none']:.2f}x){more}")
     out = io.prepare_output_dir(args.out)
     io.write_json(Path(out) / "output_cost.json", {"command": "python -m benchmarks.output_cost " + " ".join(
         sys.argv[1:] if argv is None else argv), "device": args.device, "repeats": args.repeats, "versions": io.versions(),

@@ -10,7 +10,8 @@ writer, the file it writes; the animation is drawn after the run.
   vertices with point data p, u (a 3-vector), drho, driven, zone) through meshio,
   and ``DIR/fields.pvd``, the collection that ParaView opens as a time series.
   A field is written at the first check at least ``every`` steps after the last
-  written one, and at the end of the run (checks fall every check_interval steps).
+  written one, and at the end of the run (checks fall every check_interval steps);
+  the check copies it to the host, a background thread writes the file.
 * :class:`Animator` — the field at every check; :meth:`Animator.save` writes
   ``DIR/<scene>.gif`` (matplotlib's PillowWriter) and, where imageio-ffmpeg is
   installed, ``DIR/<scene>.mp4``: a line plot against the exact solution in 1D,
@@ -93,16 +94,27 @@ def check_every(every, parameter: str = "fields_every") -> int:
 
 
 class FieldWriter:
-    """Writes the fields at checks (see the module doc) and, on :meth:`close`, the .pvd."""
+    """Writes the fields at checks (see the module doc) and, on :meth:`close`, the .pvd.
 
-    def __init__(self, out_dir, name: str, every: int, driven=None, zone=None):
+    At a check the run copies the field to the host; the file is written by one
+    background thread while the run goes on (``background=False``: at the check).
+    """
+
+    def __init__(self, out_dir, name: str, every: int, driven=None, zone=None, background: bool = True):
         self.every = check_every(every)
         self.out = Path(out_dir)
         self.name = name
         self.entries = []
         self.last = None
         self.driven, self.zone = driven, zone
-        self.seconds = 0.0
+        self.seconds = 0.0  # spent at the checks (the copy; the file too without background)
+        self.close_seconds = 0.0  # spent in close() waiting for the last files
+        self._pool = None
+        self._pending = []
+        if background:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fields")
 
     def on_check(self, sim, done: int, n_steps: int) -> None:
         if self.last is not None and done < n_steps and done - self.last < self.every:
@@ -111,15 +123,19 @@ class FieldWriter:
 
         t0 = time.perf_counter()
         snap = sim.snapshot(sim.dt)
-        self.write(snap, done, sim)
+        zone = self.zone if self.zone is not None else getattr(getattr(sim, "particles", None), "zone_of", None)
+        if self._pool is not None:
+            self._pending.append(self._pool.submit(self.write, snap, done, None, zone))
+        else:
+            self.write(snap, done, None, zone)
         self.last = done
         self.seconds += time.perf_counter() - t0
 
-    def write(self, snap, step: int, sim=None) -> None:
+    def write(self, snap, step: int, sim=None, zone=None) -> None:
         folder = io.prepare_output_dir(self.out / "fields")
         fields = {"p": snap.p, "u": np.asarray(snap.u).reshape(len(snap.p), -1), "drho": snap.drho}
-        particles = getattr(sim, "particles", None)
-        zone = self.zone if self.zone is not None else getattr(particles, "zone_of", None)
+        if zone is None:
+            zone = self.zone if self.zone is not None else getattr(getattr(sim, "particles", None), "zone_of", None)
         if zone is not None:
             zone = np.asarray(zone, dtype=np.int32)
             fields["zone"] = zone
@@ -132,6 +148,19 @@ class FieldWriter:
         self.entries.append((snap.t, f"fields/{name}"))
 
     def close(self) -> Optional[Path]:
+        """Wait for the files being written (their errors raised here), then write the .pvd."""
+        import time
+
+        t0 = time.perf_counter()
+        if self._pool is not None:
+            try:
+                for f in self._pending:
+                    f.result()
+            finally:
+                self._pool.shutdown(wait=True)
+                self._pool, self._pending = None, []
+        self.entries.sort()
+        self.close_seconds += time.perf_counter() - t0
         if not self.entries:
             return None
         path = self.out / "fields.pvd"
