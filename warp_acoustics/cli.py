@@ -342,9 +342,10 @@ def output_options(args, scene, out, state, dim: int = 1):
             pvd = out / "fields.pvd"
             step = int(state["step"])
             if pvd.exists():
-                writers["fields"].entries = [(t, f) for t, f in output.read_pvd(pvd)
-                                             if int(f.rsplit("_", 1)[-1].split(".")[0]) <= step]
-                writers["fields"].last = step
+                kept = [(t, f, int(f.rsplit("_", 1)[-1].split(".")[0])) for t, f in output.read_pvd(pvd)]
+                kept = [k for k in kept if k[2] <= step]
+                writers["fields"].entries = [(t, f) for t, f, _ in kept]
+                writers["fields"].last = max((n for _, _, n in kept), default=None)
     if getattr(args, "animate", False):
         lo_hi = getattr(scene, "physical", None)
         writers["animation"] = output.Animator(scene.name, getattr(scene, "exact_pressure", None), lo_hi)
