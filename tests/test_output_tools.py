@@ -222,3 +222,14 @@ def test_a_2d_scene_writes_fields_and_an_animation(tmp_path):
     np.testing.assert_array_equal(mesh.point_data["p"], res["p"])
     np.testing.assert_array_equal(mesh.point_data["u"][:, :2], res["u"])
     assert Image.open(out / "periodic_pulse.gif").n_frames == len(read_pvd(out / "fields.pvd"))
+
+
+@pytest.mark.parametrize("flags, name", [(["--probes", "10", "--probe-every", "0"], "--probe-every"),
+                                         (["--probes", "10", "--probe-method", "cubic"], "--probe-method"),
+                                         (["--fields-every", "-1"], "--fields-every"),
+                                         (["--probes", "10;x"], "--probes")])
+def test_bad_output_flags_are_refused_in_one_line(tmp_path, capsys, flags, name):
+    out = tmp_path / "o"
+    assert cli.main("one_way", "", one_way.add_arguments, one_way.build, ["--out", str(out), "--quiet", *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith(f"error: {name}") and not out.exists(), err

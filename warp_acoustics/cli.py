@@ -253,6 +253,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         scene = build(args).validate()
         config = config_from_args(args)
         check_limits(scene, config)  # refuse before saying anything
+        probes, writers, on_check = output_options(args, scene, out, state)
         options = "" if accuracy.is_plain(config) else (
             f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
             + (f" ({config.diffusion_form})" if config.diffusion else ""))
@@ -269,7 +270,6 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
                                           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
-        probes, writers, on_check = output_options(args, scene, out, state)
         result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
                            checkpoint_seconds=60.0 * args.checkpoint_minutes,
                            on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
