@@ -275,6 +275,8 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
                            on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
         result.save(out, figures=not args.no_figures)
         extra = finish_output(writers, out, say)
+        if result.probes is not None:
+            extra = [out / "probes.csv", out / "probes.npz"] + ([] if args.no_figures else [out / "probes.png"]) + extra
     except SimulationInterrupted as e:
         e.partial.save(out, figures=not args.no_figures)
         finish_output(writers, out, say)
