@@ -58,14 +58,7 @@ def check(values: dict, spell=lambda name: name) -> None:
         validation.positive(spell(name), values[name])
     if values["zone_width"] is not None:
         validation.positive(spell("zone_width"), values["zone_width"])
-    # A driven zone prescribes only its own wave, so once a wave reaches the other
-    # end it is reflected there and the superposition is no longer exact.
-    t_max = values["length"] / values["c0"]
-    if values.get("zones", "transparent") == "driven" and values["t_end"] > t_max * (1 + 1e-12):
-        raise ConfigError(spell("t_end"), f"must be <= {spell('length')} / c0 = {t_max:.6g} s with driven zones (got "
-                          f"{values['t_end']}): later, each wave reaches the other's source zone, which reflects "
-                          "it, and the superposed incoming waves are no longer the exact solution; "
-                          f"{spell('zones')} transparent runs to any t_end")
+    # driven zones past length / c0: refused by run_scene (Scene.t_valid) unless allow_long_run
 
 
 def overlap_zone(length: float, c0: float, t: float):
@@ -111,6 +104,11 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
         regions={"overlap": overlap} if overlap else {},
         params=params,
         boundaries=Boundaries(transparent=zone_profile()) if zones_kind == "transparent" else None,
+        # A driven zone prescribes only its own wave, so once a wave reaches the other
+        # end it is reflected there and the superposition is no longer exact.
+        t_valid=length / c0 if zones_kind == "driven" else None,
+        t_valid_reason="when each wave reaches the other's driven source zone (length / c0), which reflects it "
+                       "(zones transparent runs to any t_end)",
     )
     # detail windows as in Fig. 4: a peak and a valley of the exact interference pattern
     lo, hi = overlap if overlap else (0.0, length)
@@ -152,7 +150,8 @@ def add_arguments(parser):
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
     g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"],
-                   help="end time, s; with --zones driven at most length/c0 (default %(default)s)")
+                   help="end time, s; with --zones driven at most length/c0 unless --allow-long-run "
+                        "(default %(default)s)")
     g.add_argument("--length", type=float, default=DEFAULTS["length"],
                    help="length L of the physical domain 0 <= x <= L, m (default %(default)s)")
     g.add_argument("--zone-width", type=float, default=DEFAULTS["zone_width"],
@@ -165,10 +164,10 @@ def add_arguments(parser):
 
 def build(args) -> Scene:
     values = {name: getattr(args, name) for name in DEFAULTS}
-    check(values, spell=lambda name: name.replace("_", "-"))
+    check(values)
     sc = scene(**values)
     if "overlap" not in sc.regions and not args.quiet:
-        print(f"note: the waves meet at t = {sc.params['t_meet']:.4g} s, after t-end = {args.t_end:g} s: "
+        print(f"note: the waves meet at t = {sc.params['t_meet']:.4g} s, after --t-end (t_end) = {args.t_end:g} s: "
               "no interference zone, so no overlap errors are reported")
     return sc
 

@@ -7,7 +7,8 @@ Defaults are the paper's: pA = 50 Pa, omega = 50 rad/s, c0 = 340 m/s,
 rho0 = 1 kg/m^3, domain -10 m to 80 m, compared at t = 0.2 s.
 
 The far end (``end``): ``"open"`` (default) — the particles just stop at the
-length, which reflects the wave, so t_end may not exceed length / c0;
+length, which reflects the wave, so t_end may not exceed length / c0 (unless
+``allow_long_run`` / ``--allow-long-run`` forces it);
 ``"absorbing"`` — an absorbing layer (boundaries.py, default thickness in
 wavelengths) beyond the length lets the wave leave: any t_end.
 
@@ -39,10 +40,7 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
     if validation.finite("x_min", x_min) >= 0.0:
         raise ConfigError("x_min", f"must be < 0 (the source zone lies at x < 0), got {x_min}")
     validation.choice("end", end, ENDS)
-    if end == "open" and t_end > length / c0 * (1 + 1e-12):
-        raise ConfigError("t_end", f"must be <= length / c0 = {length / c0:.6g} s with an open end (got {t_end}): "
-                          "later the front reaches the end of the particles, which reflects it, and the "
-                          "incoming wave is no longer the exact solution; end absorbing runs to any t_end")
+    # t_end past length / c0 with an open end: refused by run_scene (Scene.t_valid) unless allow_long_run
     k = omega / c0
     front = c0 * t_end
     # detail windows as in Fig. 2: the crest nearest the front, and the front itself
@@ -69,6 +67,10 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
                     end=end),
         details=details,
         boundaries=Boundaries(layers=(Layer(length, layer, "high"),)) if end == "absorbing" else None,
+        # an open end reflects the front: the incoming wave is exact until it gets there
+        t_valid=length / c0 if end == "open" else None,
+        t_valid_reason="when the front reaches the open far end of the particles (length / c0), which reflects "
+                       "it (end absorbing runs to any t_end)",
     )
 
 
@@ -94,7 +96,7 @@ def add_arguments(parser):
     g.add_argument("--c0", type=float, default=DEFAULTS["c0"], help="sound speed, m/s (default %(default)s)")
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
     g.add_argument("--t-end", type=float, default=DEFAULTS["t_end"],
-                   help="end time, s; with --end open at most length/c0 (default %(default)s)")
+                   help="end time, s; with --end open at most length/c0 unless --allow-long-run (default %(default)s)")
     g.add_argument("--end", default=DEFAULTS["end"],
                    help="the far end: open (the particles stop; reflects) or absorbing (a layer; any t-end) "
                         "(default %(default)s)")
@@ -110,19 +112,13 @@ def build(args) -> Scene:
     validation.positive("omega", args.omega)
     validation.positive("c0", args.c0)
     validation.positive("rho0", args.rho0)
-    validation.positive("t-end", args.t_end)
+    validation.positive("t_end", args.t_end)
     validation.positive("length", args.length)
     if not (math.isfinite(args.x_min) and args.x_min < 0):
         from warp_acoustics import ConfigError
 
-        raise ConfigError("x-min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
+        raise ConfigError("x_min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
     validation.choice("end", args.end, ENDS)
-    if args.end == "open" and args.t_end > args.length / args.c0 * (1 + 1e-12):
-        from warp_acoustics import ConfigError
-
-        raise ConfigError("t-end", f"must be <= length / c0 = {args.length / args.c0:.6g} s with --end open (got "
-                          f"{args.t_end}): later the front reaches the end of the particles, which reflects it; "
-                          "--end absorbing runs to any t-end")
     return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length, args.end)
 
 

@@ -115,7 +115,6 @@ def test_no_overlap_before_the_waves_meet():
     (dict(c0=0.0), "c0"),
     (dict(rho0=float("nan")), "rho0"),
     (dict(t_end=0.0), "t_end"),
-    (dict(t_end=0.5, zones="driven"), "t_end"),  # > L / c0: the waves would reflect at the far zones
     (dict(zones="open"), "zones"),
     (dict(zone_width=0.0), "zone_width"),
 ])

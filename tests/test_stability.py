@@ -96,7 +96,7 @@ def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog
 def test_unstable_run_raises_naming_step_time_and_what_grew(guard, device):
     cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
     cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, energy_growth_limit=guard, check_interval=4,
-                       device=device)
+                       device=device, allow_long_run=True)
     with pytest.raises(SimulationDiverged) as info:
         run_scene(one_way.scene(t_end=0.5, length=200.0), cfg)
     e = info.value

@@ -51,6 +51,8 @@ class FieldScene:
             ``absorber``: what the layers do, ``damping`` or ``pml`` (SimulationND).
         probes: positions (P, d), m, recorded every ``probe_interval`` steps at the
             nearest particle (SimulationND.probe_record); empty: none.
+        regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
+        interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
     """
 
     name: str
@@ -73,6 +75,8 @@ class FieldScene:
     probes: Sequence = ()
     probe_interval: int = 1
     absorber: str = "damping"
+    regions: Sequence = ()
+    interface_form: str = "riemann"
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -141,11 +145,14 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
                      absorber=scene.absorber)
     return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
-                        source_h_ratio=scene.source_h_ratio, **extra)
+                        source_h_ratio=scene.source_h_ratio, regions=scene.regions,
+                        interface_form=scene.interface_form, **extra)
 
 
-def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
+
+    ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
@@ -157,7 +164,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
     initial = None
     if scene.initial is not None:
         p0, u0 = scene.initial(ps.x)
-        initial = (np.asarray(p0) / scene.medium.c0**2, u0)
+        initial = (np.asarray(p0) / sim.c0_i**2, u0)  # δρ = p / c0^2 of each particle's medium
     mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
     base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
             "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),
@@ -175,7 +182,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
             "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
             "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
             "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
-            "wall_time_s": wall,
+            "wall_time_s": wall, "cpu_time_s": getattr(sim, "cpu_time_s", float("nan")),
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
@@ -184,7 +191,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
                            sim.source_weights(), sim.probe_record() if status == "ok" else None)
 
     try:
-        snap = sim.run(scene.t_end, initial=initial)
+        snap = sim.run(scene.t_end, initial=initial,
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
@@ -208,6 +216,28 @@ def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConf
         raise ConfigError("config", str(e)) from None
 
 
+def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults: dict, preset=None,
+                     runner: Optional[Callable] = None, **kwargs):
+    """What a scene module's ``run(**kwargs)`` does: split ``kwargs`` into the scene's parameters
+    (``scene_keys``) and SolverConfig fields, refuse anything else with one line, build the config from
+    ``method_defaults`` < ``preset`` < the keywords, and run ``make_scene(dx, **scene_kw)``."""
+    from dataclasses import fields
+
+    from . import presets
+
+    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in scene_keys}
+    known = {f.name for f in fields(SolverConfig)}
+    for key in kwargs:
+        if key not in known:
+            raise ConfigError(key, f"is no parameter of {name}.run; scene: {', '.join(scene_keys)}; "
+                              f"method: {', '.join(sorted(known))}")
+    method = dict(method_defaults)
+    method.update(presets.preset_fields(preset))
+    method.update(kwargs)
+    config = SolverConfig(**method)
+    return (runner or run_field_scene)(make_scene(config.dx, **scene_kw), config)
+
+
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
          runner: Optional[Callable] = None) -> int:
@@ -224,19 +254,36 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     wp.config.log_level = 30
     wp.config.quiet = True
     cli._init_warp_quietly()
-    parser = cli.make_parser(f"python -m scenarios.{name}", description)
+    parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
+    o = parser.add_argument_group("output (ParaView fields, animation; see output.py)")
+    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
+                   help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
+                        "and at the end (default 0: none)")
+    o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
+    writers = {}
     out = None
     try:
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         out = Path(args.out or f"results/{name}")
+        from . import output
+
+        if output.check_every(args.fields_every):
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+        if args.animate:
+            writers["animation"] = output.Animator(scene.name)
+        if writers and runner is not None:
+            raise ConfigError("fields_every" if "fields" in writers else "animate",
+                              f"is not available for the {name} scene: it runs through its own measuring runner, "
+                              "not the shared run that the writers hook into")
+        hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
-        result = (runner or run_field_scene)(scene, config)
+        result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             e.partial.save(out, figures=not args.no_figures)
@@ -253,6 +300,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
               file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
+    written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
         f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}")
@@ -260,7 +308,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         f"{scene.p_ref:g} Pa, over {m['error_region']})")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"setup {m['setup_time_s']:.3f} s")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
+    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+        + "".join(f", {p}" for p in written))
     return 0
 
 

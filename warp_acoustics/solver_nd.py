@@ -19,7 +19,15 @@ The parts, each small:
   the energy may not exceed ``energy_growth_limit`` times the initial energy
   plus the work the sources did on the field;
 * state in and out — :meth:`SimulationND.snapshot`, the last good state kept
-  on the device for :class:`SimulationDiverged`.
+  on the device for :class:`SimulationDiverged`;
+* several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
+  p_i = c0_i^2 δρ_i, the time step and the CFL number from the fastest medium,
+  and an interface form (equations_nd.INTERFACE_FORMS) that couples them. The
+  structure then stores geometric weights V_j ∇_i W_ij (the lattice structure
+  keeps its one weight per offset: the volumes are equal, only the masses
+  differ) and the kernels read per-particle ρ0, c0 and Z = ρ0 c0 arrays (point sources
+  inject with their particles' own ρ0 and c0); with one medium none of this is compiled in
+  (the kernels and weights are the ones above).
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
 fast path; this solver runs d = 1 too (through the lattice or CSR structures),
@@ -115,17 +123,24 @@ class SimulationND:
             is damped).
         probes: positions (P, d), m: each records p and u at its nearest particle
             every ``probe_interval`` steps (:meth:`probe_record`).
+        regions: several media: a sequence of (Medium, inside) pairs, ``inside(x (N, d))
+            -> bool mask``; a particle takes the medium of the last region that contains
+            it, ``medium`` where none does. Empty (default): one medium, ``medium``.
+        interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS;
+            read only with ``regions``).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
-                 structure: str = "auto", source_h_ratio: float = None, walls: Sequence = (),
-                 layers: Sequence = (), probes: Sequence = (), probe_interval: int = 1, absorber: str = "damping"):
+                 structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
+                 interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
+                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "damping"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
         self.dim = particles.dim
         self.cfl_limit = check_config_nd(config, self.dim)
         self.config, self.medium, self.particles = config, medium.validate(), particles
+        self._assign_media(regions, interface_form)
         validation.choice("structure", structure, STRUCTURES)
         self.kernel = get_kernel(config.kernel)
         self.device = resolve_device(config.device)
@@ -141,6 +156,9 @@ class SimulationND:
         if self.absorber == "pml" and config.correction != "none" and len(layers):
             raise ConfigError("absorber", "the split-field PML diverged with the gradient correction in trials "
                               "(docs/boundaries.md); use correction='none' or absorber='damping'")
+        if self.multi and (len(walls) or len(layers) or len(probes)):
+            raise ConfigError("regions", "walls, layers and probes take one medium for now; run them without "
+                              "regions")
         if len(walls) or len(layers):
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
@@ -164,6 +182,35 @@ class SimulationND:
         self._prepare()
 
     # -- set-up -------------------------------------------------------------
+
+    def _assign_media(self, regions, interface_form):
+        """rho0_i, c0_i (host float64 (N,)) and the form index (-1: one medium)."""
+        n = self.particles.n
+        rho0 = np.full(n, self.medium.rho0)
+        c0 = np.full(n, self.medium.c0)
+        try:
+            regions = list(regions)
+        except TypeError:
+            raise ConfigError("regions", "must be a sequence of (Medium, inside) pairs") from None
+        for k, region in enumerate(regions):
+            try:
+                med, inside = region
+            except (TypeError, ValueError):
+                raise ConfigError("regions", f"region {k} must be a pair (Medium, inside)") from None
+            validation.instance("regions", med, Medium)
+            med.validate()
+            mask = np.asarray(inside(self.particles.x), dtype=bool).reshape(-1)
+            if mask.shape != (n,):
+                raise ConfigError("regions", f"region {k}'s inside() must return {n} booleans, got {mask.shape}")
+            rho0[mask], c0[mask] = med.rho0, med.c0
+        self.multi = bool(regions)
+        self.form = -1
+        if self.multi:
+            self.form = eqn.INTERFACE_FORMS.index(validation.choice("interface_form", interface_form,
+                                                                    eqn.INTERFACE_FORMS))
+        self.rho0_i, self.c0_i = rho0, c0
+        self.c_max = float(c0.max())
+        self.interface_form = interface_form if self.multi else None
 
     def _check_geometry(self):
         p, box = self.particles, self.particles.box
@@ -221,16 +268,21 @@ class SimulationND:
         if structure == "lattice" and not lattice_ok:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
+        rho_w = self._weight_rho0()  # several media: geometric weights, V_j ∇W
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.neighbours == "hashgrid"):
-            return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), m.rho0, self.kernel,
+            return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
         x_all, v_all = self._all_points()
-        return build_csr(x_all, m.rho0 * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
+        return build_csr(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
                          self.device, search=c.neighbours)
+
+    def _weight_rho0(self) -> float:
+        """The density folded into the stored weights: ρ0 with one medium, 1 (volumes only) with several."""
+        return 1.0 if self.multi else self.medium.rho0
 
     def _correct(self) -> np.ndarray:
         """Fold the kernel gradient correction L_i = M_i^-1 into the weights; returns the L_i (N, d, d)."""
-        p, st, rho0 = self.particles, self.structure, self.medium.rho0
+        p, st, rho0 = self.particles, self.structure, self._weight_rho0()
         if st.kind == "lattice":  # one moment for the whole periodic lattice
             moment = gradient_moment_nd(self.kernel, self.config.h_ratio, self.dim)  # dimensionless
             lmat = np.linalg.inv(moment)
@@ -298,6 +350,12 @@ class SimulationND:
                       "du_dt": wp.zeros(n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
+        if self.multi:
+            self._rho0_arr = wp.array(self.rho0_i, dtype=s, device=dev)
+            self._c0_arr = wp.array(self.c0_i, dtype=s, device=dev)
+            self._z_arr = wp.array(self.rho0_i * self.c0_i, dtype=s, device=dev)
+        else:  # one medium: the kernels take these arguments but do not read them
+            self._rho0_arr = self._c0_arr = self._z_arr = wp.zeros(1, dtype=s, device=dev)
         self._src = []
         if self.sources:
             from .point_sources import source_table
@@ -320,11 +378,11 @@ class SimulationND:
 
     def _prepare(self):
         self.linear = self.config.formulation == "linear"
-        self._drift, self._kick = eqn.make_step_kernels(self.structure, self.linear)
-        self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar)
+        self._drift, self._kick = eqn.make_step_kernels(self.structure, self.linear, self.form)
+        self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar, self.form)
         kernels = [self._drift, self._kick, self._derive, self._sync, self._energy_k]
         if self.sources:
-            self._inject = eqn.make_inject_kernel(self.scalar)
+            self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
         if self.boundary is not None or self._probe_index is not None:
             self._bk = bnd.make_kernels(self.dim, self.scalar)
@@ -356,20 +414,26 @@ class SimulationND:
         src, dst = self._cur, 1 - self._cur
         wp.launch(self._drift, n, inputs=[self.structure.arrays, self._drho[src], self._inv_rho[src], self._u,
                                           self._clock, s(m.rho0), s(m.c0), s(dt)],
-                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr], device=self.device)
+                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._rho0_arr, self._c0_arr, self._z_arr],
+                  device=self.device)
         for k, (idx, wts) in enumerate(self._src):
             wp.launch(self._inject, idx.shape[0],
                       inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),
                               int(self.linear), self._volume],
-                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
+                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work, self._rho0_arr,
+                               self._c0_arr], device=self.device)
         if self.boundary is not None:
             self._after_drift(src, dst, dt)
         self._cur = dst
 
+    def _kick_aux(self):
+        # what the form's momentum summand reads of particle j besides p (see equations_nd)
+        return {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
+
     def _launch_kick(self, kick, dt, factors=None):
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
-                  outputs=[self._u, self._du_dt], device=self.device)
+                  outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
         if self.boundary is not None:
             self._after_kick(kick, factors if factors is not None else self._factor)
         if self._probe_index is not None:
@@ -473,8 +537,8 @@ class SimulationND:
             if not np.all(np.isfinite(a)):
                 raise ConfigError(f"initial {name}", "must be finite")
             out.append(a)
-        if np.any(self.medium.rho0 + out[0] <= 0.0):
-            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.medium.rho0})")
+        if np.any(self.rho0_i + out[0] <= 0.0):
+            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.rho0_i.min()})")
         return out[0], out[1]
 
     def _start(self, dt, initial):
@@ -489,7 +553,7 @@ class SimulationND:
             u0 = np.concatenate([u0, np.zeros((extra, self.dim))])
         self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
         wp.launch(self._derive, self._n_all, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
-                  outputs=[self._inv_rho[0], self._pr], device=dev)
+                  outputs=[self._inv_rho[0], self._pr, self._rho0_arr, self._c0_arr], device=dev)
         self._u.assign(wp.array(u0, dtype=vec, device=dev))
         if self.boundary is not None:
             self._mirror_density(0)
@@ -512,7 +576,8 @@ class SimulationND:
         n = self.particles.n
         drho = self._drho[self._cur].numpy()[:n].astype(np.float64)
         u = self._u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
-        return SnapshotND(step, step * dt, self.particles.x, drho, self.medium.c0**2 * drho, u)
+        p = self.c0_i**2 * drho if self.multi else self.medium.c0**2 * drho
+        return SnapshotND(step, step * dt, self.particles.x, drho, p, u)
 
     def energy(self, dt) -> tuple:
         """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values)."""
@@ -526,7 +591,7 @@ class SimulationND:
         if self._n_all > n:  # the real particles only: the ghosts are their copies
             drho, u = drho[:n], u[:n]
         wp.launch(self._energy_k, chunks, inputs=[drho, u, self._volume, s(m.rho0), s(m.c0)],
-                  outputs=[self._energy, self._n_bad], device=self.device)
+                  outputs=[self._energy, self._n_bad, self._rho0_arr, self._c0_arr], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
     def _keep_good(self):
@@ -547,8 +612,9 @@ class SimulationND:
     # -- the loop -------------------------------------------------------------
 
     def time_step(self, t_end: float) -> tuple:
-        """(dt, n_steps): the largest dt <= cfl h / c0 that divides t_end into whole steps."""
-        dt_max = self.config.cfl * self.h / self.medium.c0
+        """(dt, n_steps): the largest dt <= cfl h / c0 that divides t_end into whole steps (c0 of the fastest
+        medium)."""
+        dt_max = self.config.cfl * self.h / (self.c_max if self.multi else self.medium.c0)
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
@@ -593,7 +659,7 @@ class SimulationND:
         self.initial_energy = e0
         self._keep_good()
         done = 0
-        t_wall = time.perf_counter()
+        t_wall, t_cpu = time.perf_counter(), time.process_time()
         limit = self.config.energy_growth_limit
         while done < n_steps:
             todo = min(chunk if graph is not None else interval, n_steps - done)
@@ -617,4 +683,7 @@ class SimulationND:
                 on_check(done, n_steps)
         wp.synchronize_device(self.device)
         self.wall_time_s = time.perf_counter() - t_wall
+        # the process's CPU time over the same span: on a CPU device, the core's own work, which
+        # other load on a shared machine does not inflate as it does the wall time
+        self.cpu_time_s = time.process_time() - t_cpu
         return self.snapshot(dt)
