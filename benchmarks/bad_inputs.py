@@ -378,6 +378,8 @@ def _boundary_nd_cases():
         ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
         ("SimulationND PML with the gradient correction", "absorber",
          dict(layers=[Layer(0.5, 0.5, "high")], absorber="pml", correction="kgc")),
+        ("SimulationND walls with several media", "regions",
+         dict(walls=[Wall("rigid", 1.0, "high", 0)], regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.5)])),
     ]
     for label, param, kw in api:
         yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))
