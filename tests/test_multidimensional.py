@@ -222,3 +222,29 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
     np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-11 * np.abs(ref["u"]).max())
     # and the run moved the state well beyond that tolerance
     assert np.abs(ref["drho"] - drho0).max() > 1e-3 * scale
+
+
+def test_probes_on_a_2d_scene_write_the_nearest_particles_record(tmp_path):
+    from warp_acoustics import field_scene
+    from warp_acoustics.probes import read_csv
+
+    out = tmp_path / "pp"
+    code = field_scene.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
+                            ["--dim", "2", "--dx", "0.1", "--cfl", "1", "--out", str(out), "--quiet", "--no-figures",
+                             "--probes", "0,0;2.02,-0.03", "--probe-every", "3"],
+                            method_defaults=periodic_pulse.method_defaults)
+    assert code == 0
+    table = read_csv(out / "probes.csv")
+    assert list(table) == ["t", "probe", "x", "y", "p", "u", "v"]
+    res = np.load(out / "result.npz")
+    first = table["probe"] == 1
+    # the first sample is the initial pulse's peak at the centre; the probes sit on the nearest particles
+    assert table["p"][first][0] == pytest.approx(1.0, abs=1e-12)
+    assert set(np.round(table["x"][table["probe"] == 2], 9)) == {2.0}
+    # every third step up to the end (27 steps here), and the last sample is the final field at that particle
+    import json
+
+    n_steps = json.loads((out / "metrics.json").read_text())["n_steps"]
+    assert n_steps % 3 == 0 and res["probe_t"].size == n_steps // 3 + 1
+    k = int(np.argmin(np.linalg.norm(res["x"] - [2.0, 0.0], axis=1)))
+    assert table["p"][table["probe"] == 2][-1] == pytest.approx(res["p"][k], rel=1e-12)

@@ -192,7 +192,8 @@ def nearest_particles(x: np.ndarray, box, probes) -> tuple:
     lo, hi = np.asarray(box.lo), np.asarray(box.hi)
     for k, p in enumerate(pts):
         if not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
-            raise ConfigError("probes", f"probe {k} at {tuple(p)} lies outside the domain [{box.lo}, {box.hi}] m")
+            at = ", ".join(f"{float(c):g}" for c in p)
+            raise ConfigError("probes", f"probe {k + 1} at ({at}) m lies outside the domain [{box.lo}, {box.hi}] m")
     idx = np.empty(pts.shape[0], dtype=np.int32)
     for k, p in enumerate(pts):
         idx[k] = int(np.argmin(np.linalg.norm(box.minimum_image(x - p), axis=1)))

@@ -125,7 +125,25 @@ class FieldResult:
         io.write_json(out / "metrics.json", self.metrics)
         if figures and self.scene.figure is not None:
             self.scene.figure(self, out / f"{self.scene.name}.png")
+        samples = self.probe_samples()
+        if samples is not None:
+            samples.save(out)  # probes.csv, probes.npz
+            if figures:
+                from .output import probe_figure
+
+                with io.atomic_file(out / "probes.png", "wb") as f:
+                    probe_figure(samples, f, None, self.scene.name)
         return out
+
+    def probe_samples(self):
+        """The probes' record as probes.ProbeSamples (nearest particle: its position is the probe's), or None."""
+        if self.probes is None:
+            return None
+        from .probes import ProbeSamples
+
+        r = self.probes
+        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method="nearest",
+                            every=int(self.scene.probe_interval))
 
 
 def errors(p, p_exact, mask, p_ref) -> dict:
@@ -261,6 +279,11 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
                    help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
                         "and at the end (default 0: none)")
     o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
+    o.add_argument("--probes", default=None, metavar="'X1,Y1[,Z1];X2,...'",
+                   help="record p(t), u(t) at the particles nearest these positions, m (probes.csv, probes.npz, "
+                        "probes.png)")
+    o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
+                   help="steps between probe samples (default %(default)s)")
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
     writers = {}
@@ -268,6 +291,13 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     try:
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
+        if args.probes is not None:
+            from dataclasses import replace as _replace
+
+            from .probes import check_every, parse_positions
+
+            scene = _replace(scene, probes=parse_positions(args.probes, scene.box.dim),
+                             probe_interval=check_every(args.probe_every, "probe_every"))
         out = Path(args.out or f"results/{name}")
         from . import output
 

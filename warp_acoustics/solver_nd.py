@@ -240,7 +240,7 @@ class SimulationND:
             if pos.shape != (self.dim,):
                 raise ConfigError("source position", f"source {k} needs {self.dim} coordinates, got {pos.shape[0]}")
             if np.any(pos < np.asarray(box.lo)) or np.any(pos > np.asarray(box.hi)):
-                raise ConfigError("source position", f"source {k} at {tuple(pos)} lies outside the domain "
+                raise ConfigError("source position", f"source {k + 1} at ({', '.join(f'{float(c):g}' for c in pos)}) m lies outside the domain "
                                   f"[{box.lo}, {box.hi}] m")
 
     def _prepare_boundaries(self, walls, layers, source_h_ratio):
