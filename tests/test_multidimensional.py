@@ -248,3 +248,54 @@ def test_probes_on_a_2d_scene_write_the_nearest_particles_record(tmp_path):
     assert n_steps % 3 == 0 and res["probe_t"].size == n_steps // 3 + 1
     k = int(np.argmin(np.linalg.norm(res["x"] - [2.0, 0.0], axis=1)))
     assert table["p"][table["probe"] == 2][-1] == pytest.approx(res["p"][k], rel=1e-12)
+
+
+def test_a_2d_scene_file_runs_end_to_end_against_its_exact_solution(tmp_path):
+    import json
+
+    from warp_acoustics.command import run_file
+
+    out = tmp_path / "m"
+    assert run_file("examples/monopole_2d.toml", ["--out", str(out), "--quiet", "--no-figures"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["dim"] == 2 and m["n_error_points"] > 1000
+    # the Gaussian monopole against the superposed 2D Green's functions: a factor 2 on the source
+    # (or a sign) would leave an error of order one
+    assert m["rms_error_rel"] < 0.03
+    assert (out / "probes.csv").read_text().splitlines()[0] == "t,probe,x,y,p,u,v"
+
+
+def test_a_2d_scene_file_with_walls_and_probes(tmp_path):
+    import json
+
+    from warp_acoustics.command import run_file
+    from warp_acoustics.probes import read_csv
+
+    out = tmp_path / "r"
+    assert run_file("examples/room_2d.toml", ["--out", str(out), "--quiet", "--no-figures", "--dx", "0.08"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["rms_error_rel"] is None and m["structure"] == "csr"  # no exact solution in a closed room
+    table = read_csv(out / "probes.csv")
+    assert set(table["probe"]) == {1.0, 2.0} and np.abs(table["p"]).max() > 0.0
+
+
+@pytest.mark.parametrize("body, key", [
+    ('[scene]\nname = "b"\ndimension = 2\nt_end = 0.01\n[domain]\nlo = [0.0, 0.0]\nhi = [1.0]\n', "domain.hi"),
+    ('[scene]\nname = "b"\ndimension = 2\nt_end = 0.01\n[domain]\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n'
+     '[boundaries]\n[[boundaries.walls]]\nkind = "rigid"\nposition = 0.0\nside = "low"\naxis = 2\n',
+     "boundaries.walls[0].axis"),
+    ('[scene]\nname = "b"\ndimension = 2\nt_end = 0.01\n[domain]\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n'
+     '[[sources]]\nposition = [0.5, 0.5]\namplitude = 1e-3\nwaveform = "square"\n', "sources[0].waveform"),
+    ('[scene]\nname = "b"\ndimension = 4\nt_end = 0.01\n', "scene.dimension"),
+    ('[scene]\nname = "b"\ndimension = 2\nt_end = 0.01\n[domain]\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n'
+     '[zones]\n', ".zones"),
+])
+def test_a_bad_2d_scene_file_is_refused_naming_the_file_and_key(tmp_path, body, key, capsys):
+    from warp_acoustics.command import run_file
+
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    assert run_file(str(path), ["--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: {key}:"), err
+    assert not (tmp_path / "o").exists()

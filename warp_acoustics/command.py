@@ -86,6 +86,18 @@ def run_file(path: str, argv: Sequence[str]) -> int:
     except ConfigError as e:
         print(f"error: {e.parameter}: {e.message}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
+    from .field_scene import FieldScene
+
+    if isinstance(f.scene, FieldScene):  # a 2D/3D file
+        from . import field_scene
+
+        method = dict(f.method)
+        flags = {k: v for k, v in f.output.items()}
+        if "preset" in method:
+            flags["preset"] = method.pop("preset")
+        return field_scene.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
+                                lambda args, config: f.scene, list(argv), method_defaults=lambda args: method,
+                                prog=f"warp-acoustics run {path}", defaults=flags)
     defaults = dict(f.method)
     defaults.update(f.output)
     if f.scene.probes is not None:

@@ -146,6 +146,105 @@ class FieldResult:
                             every=int(self.scene.probe_interval))
 
 
+def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: float, sources=(), pulses=(),
+                     walls=(), layers=(), probes=None, probe_interval: int = 1, params=None) -> FieldScene:
+    """A scene of point sources and initial Gaussian pulses (``(center, sigma, amplitude)``) in ``box``.
+
+    What a scene file describes. Its exact solution is the free field of the sources (each summed over
+    its injected distribution and over the periodic images whose signal has arrived) when there are
+    sources and no pulses, walls or layers; it is measured on every third particle per axis outside
+    the sources' cores. Otherwise the scene has no exact solution: p_exact is NaN and the errors are
+    not measured (their metrics are null).
+    """
+    from . import analytic
+    from .solver_nd import SOURCE_H_RATIO
+
+    sources, pulses = list(sources), list(pulses)
+    dim = box.dim
+    exact_known = bool(sources) and not pulses and not walls and not layers
+
+    def region(x):
+        if not exact_known:
+            return np.zeros(x.shape[0], dtype=bool)
+        dx = float(np.min(np.diff(np.unique(np.round(x[:, 0], 9)))) if x.shape[0] > 1 else 1.0)
+        core = 4.0 * SOURCE_H_RATIO * dx
+        far = np.all([np.linalg.norm(box.minimum_image(x - np.asarray(s.position)), axis=1) > core
+                      for s in sources], axis=0)
+        k = np.round((x - np.asarray(box.lo)) / dx).astype(np.int64)
+        return far & np.all(k % 3 == 0, axis=1)
+
+    def exact(x, t, sim):
+        p = np.full(x.shape[0], np.nan)
+        if not exact_known:
+            return p, None
+        from dataclasses import replace
+
+        virt = []
+        for src, (idx, w) in zip(sources, sim.source_weights()):
+            virt += [replace(src, position=tuple(sim.particles.x[i]), amplitude=src.amplitude * sim.particles.volume[i]
+                             * wi) for i, wi in zip(idx, w)]
+        mask = region(x)
+        p[mask] = analytic.superpose(x[mask], virt, t, medium.rho0, medium.c0, dim, box=box.period())
+        return p, None
+
+    def initial(x):
+        p0 = np.zeros(x.shape[0])
+        for center, sigma, amplitude in pulses:
+            r2 = np.sum(box.minimum_image(x - center) ** 2, axis=1)
+            p0 += amplitude * np.exp(-r2 / (2.0 * sigma**2))
+        return p0, np.zeros_like(x)
+
+    return FieldScene(name=name, box=box, medium=medium, t_end=t_end, p_ref=p_ref, exact=exact,
+                      initial=initial if pulses else None, sources=sources, region=region,
+                      region_name=("every third particle per axis outside the sources' cores" if exact_known else
+                                   "none: no exact solution for this scene"),
+                      params=dict(params or {}), figure=field_figure, walls=tuple(walls), layers=tuple(layers),
+                      probes=np.asarray(probes if probes is not None else np.zeros((0, dim))),
+                      probe_interval=probe_interval)
+
+
+def field_figure(result, path) -> None:
+    """The field at the end (2D; the mid-plane z in 3D) and a cut along x through the box's centre."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, p = result.x, result.p
+    box = result.scene.box
+    c = 0.5 * (np.asarray(box.lo) + np.asarray(box.hi))
+    dx = result.config.dx
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5))
+    sl = np.ones(x.shape[0], dtype=bool) if x.shape[1] == 2 else np.abs(x[:, 2] - c[2]) <= 0.5 * dx
+    vmax = float(np.abs(p).max()) or 1.0
+    sc = ax[0].scatter(x[sl, 0], x[sl, 1], c=p[sl], s=3, cmap="RdBu_r", vmin=-vmax, vmax=vmax, marker="s")
+    fig.colorbar(sc, ax=ax[0], label="p (Pa)")
+    for s in result.scene.sources:
+        ax[0].plot(s.position[0], s.position[1], "k*", ms=10)
+    if len(result.scene.probes):
+        pr = np.asarray(result.scene.probes)
+        ax[0].plot(pr[:, 0], pr[:, 1], "g^", ms=7, label="probes")
+        ax[0].legend(loc="upper right")
+    ax[0].set_aspect("equal")
+    ax[0].set_title(f"(a) p at t = {result.t:.4g} s" + (" (mid-plane z)" if x.shape[1] == 3 else ""))
+    ax[0].set_xlabel("x (m)")
+    ax[0].set_ylabel("y (m)")
+    row = x[sl, 1][np.argmin(np.abs(x[sl, 1] - c[1]))]  # the lattice row nearest the centre
+    cut = sl & (np.abs(x[:, 1] - row) < 0.25 * dx)
+    order = np.argsort(x[cut, 0])
+    if np.any(np.isfinite(result.p_exact[cut])):  # NaN where not evaluated: the line breaks there
+        ax[1].plot(x[cut, 0][order], result.p_exact[cut][order], "k-", lw=2.5, label="exact", zorder=1)
+    ax[1].plot(x[cut, 0][order], p[cut][order], "o", ms=3, color="tab:red", label="SPH", zorder=2)
+    ax[1].set_xlabel(f"x (m), along y = {row:.4g} m")
+    ax[1].set_ylabel("p (Pa)")
+    ax[1].legend()
+    ax[1].set_title("(b) cut through the centre")
+    fig.suptitle(f"{result.scene.name}: {x.shape[1]}D, dx = {dx:g} m, h = {result.config.h_ratio:g} dx")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def errors(p, p_exact, mask, p_ref) -> dict:
     """rms and max |p - p_exact| over ``mask``, relative to ``p_ref``."""
     e = (np.asarray(p) - np.asarray(p_exact))[mask]
@@ -258,7 +357,7 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
-         runner: Optional[Callable] = None) -> int:
+         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None) -> int:
     """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
@@ -272,7 +371,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     wp.config.log_level = 30
     wp.config.quiet = True
     cli._init_warp_quietly()
-    parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
+    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
     o = parser.add_argument_group("output (ParaView fields, animation; see output.py)")
     o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
@@ -284,6 +383,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
                         "probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
+    if defaults:
+        parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
     writers = {}

@@ -1,4 +1,5 @@
-"""Scene files: a 1D scene described in TOML, read into a :class:`warp_acoustics.scene.Scene`.
+"""Scene files: a scene described in TOML, read into a 1D :class:`warp_acoustics.scene.Scene` or a 2D/3D
+:class:`warp_acoustics.field_scene.FieldScene` (``dimension = 2`` or ``3``: :func:`parse_nd` lists its tables).
 
 ``warp-acoustics run FILE.toml --out DIR`` runs one (see docs/howto.md for the
 format). The file is data: it is parsed with ``tomllib`` (``tomli`` before Python
@@ -50,6 +51,8 @@ METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "neighbours", "update
 NUMERIC_METHOD_KEYS = ("dx", "h_ratio", "cfl", "diffusion")
 OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
 TABLES = ("scene", "medium", "domain", "zones", "boundaries", "regions", "details", "probes", "output", "method")
+TABLES_ND = ("scene", "medium", "domain", "sources", "pulses", "boundaries", "probes", "output", "method")
+ND_OUTPUT_KEYS = {"probe_every": int, "fields_every": int, "animate": bool}
 
 
 @dataclass
@@ -183,18 +186,19 @@ def parse(data: dict, r: _Reader) -> SceneFile:
     from .solver import Medium
     from .sources import left_zone, right_zone
 
+    s = _table(r, data, "scene")
+    dim = s.get("dimension", 1)
+    if isinstance(dim, bool) or dim not in (1, 2, 3):
+        r.fail("scene", None, "dimension", f"must be 1, 2 or 3, got {dim!r}")
+    if dim > 1:
+        return parse_nd(data, r, dim)
     for key in data:
         if key not in TABLES:
             r.fail("", None, key, f"unknown table or key; allowed: {', '.join(TABLES)}")
-    s = _table(r, data, "scene")
     _keys(r, "scene", None, s, ("name", "t_end", "p_ref", "dimension", "t_valid", "t_valid_reason", "description"))
     name = _str(r, "scene", None, s, "name")
     if not re.match(r"^[A-Za-z0-9_.-]+$", name):
         r.fail("scene", None, "name", f"must be letters, digits, '_', '-', '.' (it names files), got {name!r}")
-    dim = s.get("dimension", 1)
-    if dim != 1 or isinstance(dim, bool):
-        r.fail("scene", None, "dimension", f"scene files describe 1D scenes (dimension = 1) for now, got {dim!r}; "
-               "the 2D/3D scenes are modules: warp-acoustics scenes lists them")
     t_end = _num(r, "scene", None, s, "t_end", positive=True)
     m = _table(r, data, "medium", required=False)
     _keys(r, "medium", None, m, ("c0", "rho0"))
@@ -307,4 +311,129 @@ def parse(data: dict, r: _Reader) -> SceneFile:
         table = {"x_min": "domain", "x_max": "domain", "physical": "domain", "domain": "domain", "c0": "medium",
                  "rho0": "medium"}.get(e.parameter, "scene")
         r.fail(table, None, e.parameter if table != "scene" or e.parameter in s else None, e.message)
+    return SceneFile(r.path, scene, method, output, _str(r, "scene", None, s, "description", ""))
+
+
+def _vector(r, table, index, value: dict, key, dim, default=None, kind=float):
+    if key not in value:
+        if default is None:
+            r.fail(table, index, key, f"is required ({dim} numbers)")
+        return tuple(default)
+    v = value[key]
+    ok = isinstance(v, list) and len(v) == dim
+    if kind is bool:
+        ok = ok and all(isinstance(a, bool) for a in v)
+    else:
+        ok = ok and all(not isinstance(a, bool) and isinstance(a, (int, float)) and np.isfinite(a) for a in v)
+    if not ok:
+        what = "true/false values" if kind is bool else "finite numbers"
+        r.fail(table, index, key, f"must be a list of {dim} {what}, got {v!r}")
+    return tuple(kind(a) for a in v)
+
+
+def _axis(r, table, index, value: dict, dim):
+    if "axis" not in value:
+        r.fail(table, index, "axis", f"is required: 0 .. {dim - 1} or one of {', '.join('xyz'[:dim])}")
+    a = value["axis"]
+    if isinstance(a, str) and a in "xyz"[:dim] and len(a) == 1:
+        return "xyz".index(a)
+    if isinstance(a, bool) or not isinstance(a, int) or not 0 <= a < dim:
+        r.fail(table, index, "axis", f"must be 0 .. {dim - 1} or one of {', '.join('xyz'[:dim])}, got {a!r}")
+    return a
+
+
+def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
+    """A 2D/3D scene file: box, medium, point sources, initial Gaussian pulses, walls, layers, probes.
+
+    Tables: ``[scene]`` name, dimension, t_end, [p_ref = 1 Pa], [description]; ``[medium]`` [c0], [rho0];
+    ``[domain]`` lo, hi (d numbers, m), [periodic = d booleans, default all false]; ``[[sources]]``
+    position, amplitude (m^d/s), [waveform = "ricker"], [frequency = 100 Hz], [delay = 0 s], [phase],
+    [ramp] (point_sources.PointSource); ``[[pulses]]`` center, sigma (m), amplitude (Pa): an initial
+    pressure at rest; ``[boundaries]`` [[walls]] kind, position, side, axis; [[layers]] start,
+    thickness, side, axis, [order], [strength]; ``[[probes]]`` x (d numbers); ``[output]``
+    [probe_every], [fields_every], [animate]; ``[method]`` as in 1D. The exact solution is the
+    free field of the sources (summed over their injected distributions and the periodic images)
+    when the scene has sources, no pulses, no walls and no layers; otherwise the scene has none and
+    its errors are not measured.
+    """
+    from .boundaries import Layer, Profile, Wall
+    from .field_scene import free_field_scene
+    from .geometry import Box
+    from .point_sources import WAVEFORMS, PointSource
+    from .solver import Medium
+
+    for key in data:
+        if key not in TABLES_ND:
+            r.fail("", None, key, f"unknown table or key in a {dim}D scene file; allowed: {', '.join(TABLES_ND)}")
+    s = _table(r, data, "scene")
+    _keys(r, "scene", None, s, ("name", "t_end", "p_ref", "dimension", "description"))
+    name = _str(r, "scene", None, s, "name")
+    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
+        r.fail("scene", None, "name", f"must be letters, digits, '_', '-', '.' (it names files), got {name!r}")
+    t_end = _num(r, "scene", None, s, "t_end", positive=True)
+    p_ref = _num(r, "scene", None, s, "p_ref", 1.0, positive=True)
+    m = _table(r, data, "medium", required=False)
+    _keys(r, "medium", None, m, ("c0", "rho0"))
+    medium = Medium(_num(r, "medium", None, m, "c0", 340.0, positive=True),
+                    _num(r, "medium", None, m, "rho0", 1.0, positive=True))
+    d = _table(r, data, "domain")
+    _keys(r, "domain", None, d, ("lo", "hi", "periodic"))
+    lo, hi = _vector(r, "domain", None, d, "lo", dim), _vector(r, "domain", None, d, "hi", dim)
+    periodic = _vector(r, "domain", None, d, "periodic", dim, (False,) * dim, kind=bool)
+    box = _build(r, "domain", None, Box, lo, hi, periodic)
+    sources = []
+    for i, src in enumerate(_array(r, data, "sources")):
+        t = "sources"
+        _keys(r, t, i, src, ("position", "amplitude", "waveform", "frequency", "delay", "phase", "ramp"))
+        sources.append(_build(r, t, i, PointSource, _vector(r, t, i, src, "position", dim),
+                              _num(r, t, i, src, "amplitude"), _str(r, t, i, src, "waveform", "ricker", WAVEFORMS),
+                              _num(r, t, i, src, "frequency", 100.0, positive=True),
+                              _num(r, t, i, src, "delay", 0.0, non_negative=True), _num(r, t, i, src, "phase", 0.0),
+                              _num(r, t, i, src, "ramp", 2.0, non_negative=True)))
+    pulses = []
+    for i, pu in enumerate(_array(r, data, "pulses")):
+        _keys(r, "pulses", i, pu, ("center", "sigma", "amplitude"))
+        pulses.append((np.array(_vector(r, "pulses", i, pu, "center", dim)),
+                       _num(r, "pulses", i, pu, "sigma", positive=True), _num(r, "pulses", i, pu, "amplitude")))
+    b = _table(r, data, "boundaries", required=False)
+    _keys(r, "boundaries", None, b, ("walls", "layers"))
+    walls, layers = [], []
+    for i, w in enumerate(_array(r, b, "walls") if "walls" in b else []):
+        t = "boundaries.walls"
+        _keys(r, t, i, w, ("kind", "position", "side", "axis"))
+        walls.append(_build(r, t, i, Wall, _str(r, t, i, w, "kind"), _num(r, t, i, w, "position"),
+                            _str(r, t, i, w, "side"), _axis(r, t, i, w, dim)))
+    for i, ly in enumerate(_array(r, b, "layers") if "layers" in b else []):
+        t = "boundaries.layers"
+        _keys(r, t, i, ly, ("start", "thickness", "side", "axis", "order", "strength"))
+        prof = _build(r, t, i, Profile, _num(r, t, i, ly, "order", Profile.order, non_negative=True),
+                      _num(r, t, i, ly, "strength", Profile.strength, positive=True))
+        layers.append(_build(r, t, i, Layer, _num(r, t, i, ly, "start"), _num(r, t, i, ly, "thickness", positive=True),
+                             _str(r, t, i, ly, "side"), prof, _axis(r, t, i, ly, dim)))
+    o = _table(r, data, "output", required=False)
+    _keys(r, "output", None, o, tuple(ND_OUTPUT_KEYS))
+    output = {}
+    for key, kind in ND_OUTPUT_KEYS.items():
+        if key in o:
+            v = o[key]
+            if kind is int and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
+                r.fail("output", None, key, f"must be an integer >= 0 (steps), got {v!r}")
+            if kind is bool and not isinstance(v, bool):
+                r.fail("output", None, key, f"must be true or false, got {v!r}")
+            output[key] = v
+    if output.get("probe_every", 1) < 1:
+        r.fail("output", None, "probe_every", "must be an integer >= 1 (steps between probe samples)")
+    probes = []
+    for i, pr in enumerate(_array(r, data, "probes")):
+        _keys(r, "probes", i, pr, ("x",))
+        probes.append(_vector(r, "probes", i, pr, "x", dim))
+    meth = _table(r, data, "method", required=False)
+    _keys(r, "method", None, meth, METHOD_KEYS)
+    method = {}
+    for key, v in meth.items():
+        method[key] = _num(r, "method", None, meth, key) if key in NUMERIC_METHOD_KEYS else _str(r, "method", None,
+                                                                                               meth, key)
+    scene = free_field_scene(name, box, medium, t_end, p_ref, sources, pulses, walls, layers,
+                             np.array(probes, dtype=np.float64).reshape(-1, dim), output.get("probe_every", 1),
+                             params={"file": str(r.path)})
     return SceneFile(r.path, scene, method, output, _str(r, "scene", None, s, "description", ""))
