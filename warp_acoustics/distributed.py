@@ -144,6 +144,18 @@ def agree(comm, build: Callable):
     return out
 
 
+NOT_YET = "is not available on several MPI ranks yet (they write result.npz, metrics.json and the figure); run it " \
+          "in one process"
+
+
+def refuse_outputs(probes, writers) -> None:
+    """ConfigError for the outputs a run on several ranks does not write yet (probes, fields, animation)."""
+    if probes is not None:
+        raise ConfigError("probes", NOT_YET)
+    name = next(iter(writers))
+    raise ConfigError({"fields": "fields_every", "animation": "animate"}.get(name, name), NOT_YET)
+
+
 def band_half(x: np.ndarray, radius: float) -> int:
     """Largest |j - i| of two sorted particles closer than ``radius`` (an upper bound of the band's half)."""
     idx = np.arange(x.size)
@@ -336,6 +348,14 @@ class DistributedSimulation:
         self.load_time_s = sim.load_time_s
         self.compile_time_s = 0.0
         self.halo_time_s = 0.0
+
+    def attach_probes(self, spec) -> None:
+        """Probes are recorded by one process only for now: ConfigError on every rank (None: fine)."""
+        if spec is not None:
+            raise ConfigError("probes", NOT_YET)
+
+    def probe_samples(self):
+        return None
 
     # -- gathering ------------------------------------------------------------
 

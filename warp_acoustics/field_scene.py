@@ -47,6 +47,10 @@ class FieldScene:
         structure: neighbour structure (``auto``, ``lattice``, ``csr``).
         source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
+        walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
+            ``absorber``: what the layers do, ``damping`` or ``pml`` (SimulationND).
+        probes: positions (P, d), m, recorded every ``probe_interval`` steps at the
+            nearest particle (SimulationND.probe_record); empty: none.
         regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
     """
@@ -66,6 +70,11 @@ class FieldScene:
     structure: str = "auto"
     source_h_ratio: Optional[float] = None
     jitter: float = 0.0
+    walls: Sequence = ()
+    layers: Sequence = ()
+    probes: Sequence = ()
+    probe_interval: int = 1
+    absorber: str = "damping"
     regions: Sequence = ()
     interface_form: str = "riemann"
 
@@ -87,6 +96,7 @@ class FieldResult:
         u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
         metrics: numbers for metrics.json.   status: ``ok`` or ``diverged``.
         source_weights: the sources' injected distributions (indices, ŵ) per source.
+        probes: SimulationND.probe_record() (t, p, u, x, requested, index) or None.
     """
 
     scene: FieldScene
@@ -101,6 +111,7 @@ class FieldResult:
     metrics: dict
     status: str = "ok"
     source_weights: list = field(default_factory=list)
+    probes: Optional[dict] = None
 
     def save(self, out_dir, figures: bool = True) -> Path:
         """Write result.npz, metrics.json and the scene's figure into ``out_dir``."""
@@ -108,11 +119,130 @@ class FieldResult:
         arrays = dict(x=self.x, p=self.p, p_exact=self.p_exact, u=self.u, mask=self.mask, t=np.float64(self.t))
         if self.u_exact is not None:
             arrays["u_exact"] = self.u_exact
+        if self.probes is not None:
+            arrays.update({f"probe_{k}": v for k, v in self.probes.items()})
         io.write_npz(out / "result.npz", **arrays)
         io.write_json(out / "metrics.json", self.metrics)
         if figures and self.scene.figure is not None:
             self.scene.figure(self, out / f"{self.scene.name}.png")
+        samples = self.probe_samples()
+        if samples is not None:
+            samples.save(out)  # probes.csv, probes.npz
+            if figures:
+                from .output import probe_figure
+
+                with io.atomic_file(out / "probes.png", "wb") as f:
+                    probe_figure(samples, f, None, self.scene.name)
         return out
+
+    def probe_samples(self):
+        """The probes' record as probes.ProbeSamples (nearest particle: its position is the probe's), or None."""
+        if self.probes is None:
+            return None
+        from .probes import ProbeSamples
+
+        r = self.probes
+        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method="nearest",
+                            every=int(self.scene.probe_interval))
+
+
+def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: float, sources=(), pulses=(),
+                     walls=(), layers=(), probes=None, probe_interval: int = 1, params=None) -> FieldScene:
+    """A scene of point sources and initial Gaussian pulses (``(center, sigma, amplitude)``) in ``box``.
+
+    What a scene file describes. Its exact solution is the free field of the sources (each summed over
+    its injected distribution and over the periodic images whose signal has arrived) when there are
+    sources and no pulses, walls or layers; it is measured on every third particle per axis outside
+    the sources' cores. Otherwise the scene has no exact solution: p_exact is NaN and the errors are
+    not measured (their metrics are null).
+    """
+    from . import analytic
+    from .solver_nd import SOURCE_H_RATIO
+
+    sources, pulses = list(sources), list(pulses)
+    dim = box.dim
+    exact_known = bool(sources) and not pulses and not walls and not layers
+
+    def region(x):
+        if not exact_known:
+            return np.zeros(x.shape[0], dtype=bool)
+        dx = float(np.min(np.diff(np.unique(np.round(x[:, 0], 9)))) if x.shape[0] > 1 else 1.0)
+        core = 4.0 * SOURCE_H_RATIO * dx
+        far = np.all([np.linalg.norm(box.minimum_image(x - np.asarray(s.position)), axis=1) > core
+                      for s in sources], axis=0)
+        k = np.round((x - np.asarray(box.lo)) / dx).astype(np.int64)
+        return far & np.all(k % 3 == 0, axis=1)
+
+    def exact(x, t, sim):
+        p = np.full(x.shape[0], np.nan)
+        if not exact_known:
+            return p, None
+        from dataclasses import replace
+
+        virt = []
+        for src, (idx, w) in zip(sources, sim.source_weights()):
+            virt += [replace(src, position=tuple(sim.particles.x[i]), amplitude=src.amplitude * sim.particles.volume[i]
+                             * wi) for i, wi in zip(idx, w)]
+        mask = region(x)
+        p[mask] = analytic.superpose(x[mask], virt, t, medium.rho0, medium.c0, dim, box=box.period())
+        return p, None
+
+    def initial(x):
+        p0 = np.zeros(x.shape[0])
+        for center, sigma, amplitude in pulses:
+            r2 = np.sum(box.minimum_image(x - center) ** 2, axis=1)
+            p0 += amplitude * np.exp(-r2 / (2.0 * sigma**2))
+        return p0, np.zeros_like(x)
+
+    return FieldScene(name=name, box=box, medium=medium, t_end=t_end, p_ref=p_ref, exact=exact,
+                      initial=initial if pulses else None, sources=sources, region=region,
+                      region_name=("every third particle per axis outside the sources' cores" if exact_known else
+                                   "none: no exact solution for this scene"),
+                      params=dict(params or {}), figure=field_figure, walls=tuple(walls), layers=tuple(layers),
+                      probes=np.asarray(probes if probes is not None else np.zeros((0, dim))),
+                      probe_interval=probe_interval)
+
+
+def field_figure(result, path) -> None:
+    """The field at the end (2D; the mid-plane z in 3D) and a cut along x through the box's centre."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, p = result.x, result.p
+    box = result.scene.box
+    c = 0.5 * (np.asarray(box.lo) + np.asarray(box.hi))
+    dx = result.config.dx
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5))
+    sl = np.ones(x.shape[0], dtype=bool) if x.shape[1] == 2 else np.abs(x[:, 2] - c[2]) <= 0.5 * dx
+    vmax = float(np.abs(p).max()) or 1.0
+    sc = ax[0].scatter(x[sl, 0], x[sl, 1], c=p[sl], s=3, cmap="RdBu_r", vmin=-vmax, vmax=vmax, marker="s")
+    fig.colorbar(sc, ax=ax[0], label="p (Pa)")
+    for s in result.scene.sources:
+        ax[0].plot(s.position[0], s.position[1], "k*", ms=10)
+    if len(result.scene.probes):
+        pr = np.asarray(result.scene.probes)
+        ax[0].plot(pr[:, 0], pr[:, 1], "g^", ms=7, label="probes")
+        ax[0].legend(loc="upper right")
+    ax[0].set_aspect("equal")
+    ax[0].set_title(f"(a) p at t = {result.t:.4g} s" + (" (mid-plane z)" if x.shape[1] == 3 else ""))
+    ax[0].set_xlabel("x (m)")
+    ax[0].set_ylabel("y (m)")
+    row = x[sl, 1][np.argmin(np.abs(x[sl, 1] - c[1]))]  # the lattice row nearest the centre
+    cut = sl & (np.abs(x[:, 1] - row) < 0.25 * dx)
+    order = np.argsort(x[cut, 0])
+    if np.any(np.isfinite(result.p_exact[cut])):  # NaN where not evaluated: the line breaks there
+        ax[1].plot(x[cut, 0][order], result.p_exact[cut][order], "k-", lw=2.5, label="exact", zorder=1)
+    ax[1].plot(x[cut, 0][order], p[cut][order], "o", ms=3, color="tab:red", label="SPH", zorder=2)
+    ax[1].set_xlabel(f"x (m), along y = {row:.4g} m")
+    ax[1].set_ylabel("p (Pa)")
+    ax[1].legend()
+    ax[1].set_title("(b) cut through the centre")
+    fig.suptitle(f"{result.scene.name}: {x.shape[1]}D, dx = {dx:g} m, h = {result.config.h_ratio:g} dx")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def errors(p, p_exact, mask, p_ref) -> dict:
@@ -127,13 +257,19 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
     scene.validate()
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
+    extra = {}
+    if len(scene.walls) or len(scene.layers) or len(scene.probes):
+        extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
+                     absorber=scene.absorber)
     return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
                         source_h_ratio=scene.source_h_ratio, regions=scene.regions,
-                        interface_form=scene.interface_form)
+                        interface_form=scene.interface_form, **extra)
 
 
-def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
+
+    ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
@@ -163,16 +299,17 @@ def run_field_scene(scene: FieldScene, config: SolverConfig) -> FieldResult:
             "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
             "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
             "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
-            "wall_time_s": wall,
+            "wall_time_s": wall, "cpu_time_s": getattr(sim, "cpu_time_s", float("nan")),
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
         })
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
-                           sim.source_weights())
+                           sim.source_weights(), sim.probe_record() if status == "ok" else None)
 
     try:
-        snap = sim.run(scene.t_end, initial=initial)
+        snap = sim.run(scene.t_end, initial=initial,
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
@@ -220,7 +357,7 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
-         runner: Optional[Callable] = None) -> int:
+         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None) -> int:
     """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
@@ -234,19 +371,50 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     wp.config.log_level = 30
     wp.config.quiet = True
     cli._init_warp_quietly()
-    parser = cli.make_parser(f"python -m scenarios.{name}", description, run_flags=False)
+    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False)
     add_arguments(parser)
+    o = parser.add_argument_group("output (ParaView fields, animation; see output.py)")
+    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
+                   help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
+                        "and at the end (default 0: none)")
+    o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
+    o.add_argument("--probes", default=None, metavar="'X1,Y1[,Z1];X2,...'",
+                   help="record p(t), u(t) at the particles nearest these positions, m (probes.csv, probes.npz, "
+                        "probes.png)")
+    o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
+                   help="steps between probe samples (default %(default)s)")
+    if defaults:
+        parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
+    writers = {}
     out = None
     try:
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
+        if args.probes is not None:
+            from dataclasses import replace as _replace
+
+            from .probes import check_every, parse_positions
+
+            scene = _replace(scene, probes=parse_positions(args.probes, scene.box.dim),
+                             probe_interval=check_every(args.probe_every, "probe_every"))
         out = Path(args.out or f"results/{name}")
+        from . import output
+
+        if output.check_every(args.fields_every):
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+        if args.animate:
+            writers["animation"] = output.Animator(scene.name)
+        if writers and runner is not None:
+            raise ConfigError("fields_every" if "fields" in writers else "animate",
+                              f"is not available for the {name} scene: it runs through its own measuring runner, "
+                              "not the shared run that the writers hook into")
+        hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
-        result = (runner or run_field_scene)(scene, config)
+        result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             e.partial.save(out, figures=not args.no_figures)
@@ -263,6 +431,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
               file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
+    written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
         f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}")
@@ -270,7 +439,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         f"{scene.p_ref:g} Pa, over {m['error_region']})")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
         f"setup {m['setup_time_s']:.3f} s")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png"))
+    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+        + "".join(f", {p}" for p in written))
     return 0
 
 

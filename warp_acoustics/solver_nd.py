@@ -45,6 +45,7 @@ from typing import Optional, Sequence
 import numpy as np
 import warp as wp
 
+from . import boundaries_nd as bnd
 from . import equations_nd as eqn
 from . import validation
 from .errors import ConfigError, SimulationDiverged
@@ -55,6 +56,7 @@ from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
 
 ND_SEARCHES = ("hashgrid", "allpairs")
+ABSORBERS = ("damping", "pml")
 #: smoothing length of a point source's distribution over dx (the cubic spline's support is twice it)
 SOURCE_H_RATIO = 3.0
 
@@ -111,6 +113,16 @@ class SimulationND:
             (1.3 dx) pumps grid-scale noise into its core that the wave carries
             away; spread over 3 dx it excites the resolved waves only, and much
             wider it smears the source itself (docs/multidimensional.md).
+        walls: boundaries.Wall list: rigid / pressure-release planes normal to an
+            open axis, by mirror particles (boundaries_nd.py); the particles beyond
+            a wall are cut away. With walls the structure is CSR.
+        layers: boundaries.Layer list: graded damping layers on open axes.
+        absorber: what the layers do: ``damping`` (δρ and u damped at the rate σ,
+            boundaries.py's layer) or ``pml`` (the split-field perfectly matched
+            layer of boundaries_nd.make_pml_kernels: only the progress into the layer
+            is damped).
+        probes: positions (P, d), m: each records p and u at its nearest particle
+            every ``probe_interval`` steps (:meth:`probe_record`).
         regions: several media: a sequence of (Medium, inside) pairs, ``inside(x (N, d))
             -> bool mask``; a particle takes the medium of the last region that contains
             it, ``medium`` where none does. Empty (default): one medium, ``medium``.
@@ -120,7 +132,8 @@ class SimulationND:
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
-                 interface_form: str = "riemann"):
+                 interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
+                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "damping"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -137,6 +150,25 @@ class SimulationND:
         self._check_geometry()
         self.sources = tuple(sources)
         self._check_sources()
+        self.boundary = None
+        self._n_all = particles.n
+        self.absorber = validation.choice("absorber", absorber, ABSORBERS)
+        if self.absorber == "pml" and config.correction != "none" and len(layers):
+            raise ConfigError("absorber", "the split-field PML diverged with the gradient correction in trials "
+                              "(docs/boundaries.md); use correction='none' or absorber='damping'")
+        if self.multi and (len(walls) or len(layers) or len(probes)):
+            raise ConfigError("regions", "walls, layers and probes take one medium for now; run them without "
+                              "regions")
+        if len(walls) or len(layers):
+            self._prepare_boundaries(walls, layers, source_h_ratio)
+            if self.boundary.ghost_x.shape[0] and structure == "lattice":
+                raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
+            if self.boundary.ghost_x.shape[0]:
+                structure = "csr"
+        self._probe_index = None
+        if len(probes):
+            self._probe_index, self._probe_requested = bnd.nearest_particles(self.particles.x, particles.box, probes)
+            self.probe_interval = validation.positive_int("probe_interval", probe_interval)
 
         t0 = time.perf_counter()
         self.structure = self._build_structure(structure)
@@ -208,8 +240,25 @@ class SimulationND:
             if pos.shape != (self.dim,):
                 raise ConfigError("source position", f"source {k} needs {self.dim} coordinates, got {pos.shape[0]}")
             if np.any(pos < np.asarray(box.lo)) or np.any(pos > np.asarray(box.hi)):
-                raise ConfigError("source position", f"source {k} at {tuple(pos)} lies outside the domain "
+                raise ConfigError("source position", f"source {k + 1} at ({', '.join(f'{float(c):g}' for c in pos)}) m lies outside the domain "
                                   f"[{box.lo}, {box.hi}] m")
+
+    def _prepare_boundaries(self, walls, layers, source_h_ratio):
+        """Cut at the walls, make the ghosts (appended after the real particles), grade the layers."""
+        p, hs = self.particles, (source_h_ratio if source_h_ratio is not None else SOURCE_H_RATIO) * self.particles.dx
+        supports = [(np.asarray(s.position, dtype=np.float64), self.kernel.radius(hs)) for s in self.sources]
+        b = bnd.prepare_nd(p.x, p.volume, p.box, p.dx, walls, layers, self.radius, self.medium.c0, supports)
+        if not np.all(b.keep):
+            self.particles = ParticleSet(p.x[b.keep], p.volume[b.keep], p.box, None, p.dx).validate()
+        self.boundary = b
+        self._n_all = self.particles.n + b.ghost_x.shape[0]
+
+    def _all_points(self):
+        """(positions (N + G, d), volumes (N + G,)): the real particles, then the ghosts."""
+        p, b = self.particles, self.boundary
+        if b is None or not b.ghost_x.shape[0]:
+            return p.x, p.volume
+        return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
 
     def _build_structure(self, structure: str):
         c, p, m = self.config, self.particles, self.medium
@@ -223,7 +272,8 @@ class SimulationND:
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.neighbours == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
-        return build_csr(p.x, p.mass(rho_w), p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
+        x_all, v_all = self._all_points()
+        return build_csr(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
                          self.device, search=c.neighbours)
 
     def _weight_rho0(self) -> float:
@@ -239,17 +289,32 @@ class SimulationND:
             st.scale_weights(lmat)
             return np.broadcast_to(lmat, (p.n, self.dim, self.dim))
         offsets, nbr, w = st.host_lists()
-        rows = np.repeat(np.arange(p.n), np.diff(offsets))
-        xji = p.box.minimum_image(p.x[nbr] - p.x[rows])
+        x_all, _ = self._all_points()
+        n_all = x_all.shape[0]
+        rows = np.repeat(np.arange(n_all), np.diff(offsets))
+        xji = p.box.minimum_image(x_all[nbr] - x_all[rows])
         grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
+        if n_all > p.n:  # ghosts' rows are never evaluated: leave them uncorrected
+            real = rows < p.n
+            moment = np.zeros((p.n, self.dim, self.dim))
+            np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
+            self._check_moment(moment)
+            lmat = np.linalg.inv(moment)
+            w = w.copy()
+            w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
+            st.set_weights(w)
+            return lmat
         moment = np.zeros((p.n, self.dim, self.dim))
         np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
-        if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** self.dim):
-            raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
-                              "collinear neighbours); raise h_ratio or use correction='none'")
+        self._check_moment(moment)
         lmat = np.linalg.inv(moment)
         st.set_weights(np.einsum("kab,kb->ka", lmat[rows], w))
         return lmat
+
+    def _check_moment(self, moment):
+        if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** self.dim):
+            raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
+                              "collinear neighbours); raise h_ratio or use correction='none'")
 
     def _weights_of(self, source, h_ratio):
         """(particle indices, ŵ_i) of a source: W(|x_i - x_s|, h_s) / Σ_k V_k W_ks, Σ_i V_i ŵ_i = 1."""
@@ -271,17 +336,18 @@ class SimulationND:
     def _allocate(self):
         p, s, dev, d = self.particles, self.scalar, self.device, self.dim
         vec = wp.types.vector(d, s)
+        n = self._n_all  # the real particles, then the walls' ghosts
         self._volume = wp.array(p.volume, dtype=s, device=dev)
-        self._drho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
-        self._inv_rho = [wp.zeros(p.n, dtype=s, device=dev), wp.zeros(p.n, dtype=s, device=dev)]
-        self._pr = wp.zeros(p.n, dtype=s, device=dev)
-        self._u = wp.zeros(p.n, dtype=vec, device=dev)
-        self._du_dt = wp.zeros(p.n, dtype=vec, device=dev)
-        self._u_sync = wp.zeros(p.n, dtype=vec, device=dev)
+        self._drho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
+        self._inv_rho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
+        self._pr = wp.zeros(n, dtype=s, device=dev)
+        self._u = wp.zeros(n, dtype=vec, device=dev)
+        self._du_dt = wp.zeros(n, dtype=vec, device=dev)
+        self._u_sync = wp.zeros(n, dtype=vec, device=dev)
         self._clock = wp.zeros(2, dtype=wp.int32, device=dev)
         self._work = wp.zeros(1, dtype=wp.float64, device=dev)
-        self._good = {"drho": wp.zeros(p.n, dtype=s, device=dev), "u": wp.zeros(p.n, dtype=vec, device=dev),
-                      "du_dt": wp.zeros(p.n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
+        self._good = {"drho": wp.zeros(n, dtype=s, device=dev), "u": wp.zeros(n, dtype=vec, device=dev),
+                      "du_dt": wp.zeros(n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         if self.multi:
@@ -297,6 +363,17 @@ class SimulationND:
             self._table = wp.array(source_table(self.sources), dtype=wp.float64, device=dev)
             self._src = [(wp.array(i, dtype=wp.int32, device=dev), wp.array(w, dtype=s, device=dev))
                          for i, w in self._source_weights]
+        b = self.boundary
+        if b is not None:
+            i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
+            self._partner, self._relax = i32(b.partner), i32(b.relax)
+            self._drho_sign = wp.array(b.drho_sign, dtype=s, device=dev)
+            self._u_sign = wp.array(np.ascontiguousarray(b.u_sign), dtype=vec, device=dev)
+            self._pml = self.absorber == "pml" and b.relax.size > 0
+            if self._pml:
+                self._split = wp.zeros(b.relax.size, dtype=vec, device=dev)
+        if self._probe_index is not None:
+            self._probes = wp.array(self._probe_index, dtype=wp.int32, device=dev)
         self._cur = 0
 
     def _prepare(self):
@@ -307,6 +384,12 @@ class SimulationND:
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
+        if self.boundary is not None or self._probe_index is not None:
+            self._bk = bnd.make_kernels(self.dim, self.scalar)
+            kernels += list(self._bk.values())
+            if self.boundary is not None and self._pml:
+                self._pk = bnd.make_pml_kernels(self.structure, self.linear)
+                kernels += list(self._pk.values())
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
@@ -339,20 +422,101 @@ class SimulationND:
                               int(self.linear), self._volume],
                       outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work, self._rho0_arr,
                                self._c0_arr], device=self.device)
+        if self.boundary is not None:
+            self._after_drift(src, dst, dt)
         self._cur = dst
 
     def _kick_aux(self):
         # what the form's momentum summand reads of particle j besides p (see equations_nd)
         return {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
 
-    def _launch_kick(self, kick):
+    def _launch_kick(self, kick, dt, factors=None):
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
                   outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
+        if self.boundary is not None:
+            self._after_kick(kick, factors if factors is not None else self._factor)
+        if self._probe_index is not None:
+            s = self.scalar
+            wp.launch(self._bk["record_probes"], self._probe_index.size,
+                      inputs=[self._probes, self._clock, self.probe_interval, s(self.medium.c0), s(0.5 * dt),
+                              self._drho[self._cur], self._u, self._du_dt],
+                      outputs=[self._probe_p, self._probe_u], device=self.device)
 
     def _step(self, dt):
         self._launch_drift(dt)
-        self._launch_kick(dt)
+        self._launch_kick(dt, dt)
+
+    # -- walls and layers (boundaries_nd.py) -----------------------------------
+
+    def _linear_flag(self):
+        return int(self.config.formulation == "linear")
+
+    def _after_drift(self, src, dst, dt):
+        """Damp the layer particles' δρ^{n+1}, then copy δρ to the ghosts."""
+        b, s, m, k = self.boundary, self.scalar, self.medium, self._bk
+        out = [self._drho[dst], self._inv_rho[dst], self._pr]
+        if self._pml:
+            wp.launch(self._pk["pml_density"], b.relax.size,
+                      inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], self._inv_rho[src],
+                              self._u, s(m.rho0), s(m.c0), s(dt), self._split], outputs=out, device=self.device)
+        elif b.relax.size:
+            wp.launch(k["damp_density"], b.relax.size,
+                      inputs=[self._relax, *self._factor, self._drho[src], s(m.rho0), s(m.c0), self._linear_flag()],
+                      outputs=out, device=self.device)
+        self._mirror_density(dst)
+
+    def _mirror_density(self, buf):
+        b, s, m = self.boundary, self.scalar, self.medium
+        if b.partner.size:
+            wp.launch(self._bk["mirror_density"], b.partner.size,
+                      inputs=[self.particles.n, self._partner, self._drho_sign, s(m.rho0), s(m.c0),
+                              self._linear_flag()],
+                      outputs=[self._drho[buf], self._inv_rho[buf], self._pr], device=self.device)
+
+    def _after_kick(self, kick, factors):
+        """Damp the layer particles' kick of length ``kick``, then copy u to the ghosts."""
+        b, k = self.boundary, self._bk
+        if self._pml:
+            wp.launch(self._pk["pml_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
+                      outputs=[self._u, self._du_dt], device=self.device)
+        elif b.relax.size:
+            wp.launch(k["damp_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
+                      outputs=[self._u, self._du_dt], device=self.device)
+        self._mirror_velocity()
+
+    def _mirror_velocity(self):
+        if self.boundary.partner.size:
+            wp.launch(self._bk["mirror_velocity"], self.boundary.partner.size,
+                      inputs=[self.particles.n, self._partner, self._u_sign], outputs=[self._u, self._du_dt],
+                      device=self.device)
+
+    def _set_factors(self, dt):
+        """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""
+        s, dev, sig = self.scalar, self.device, self.boundary.sigma
+        dtype = s
+        if self._pml:  # one rate per axis
+            sig, dtype = self.boundary.sigma_axes, wp.types.vector(self.dim, s)
+        self._factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
+        self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (0.5, 0.25)]
+
+    def probe_record(self) -> Optional[dict]:
+        """The probes' record of the last run, or None without probes.
+
+        Returns a dict: ``t`` (R,) s; ``p`` (R, P) Pa; ``u`` (R, P, d) m/s (synchronised to t);
+        ``x`` (P, d) the positions of the particles recorded (the nearest to each probe:
+        no interpolation); ``requested`` (P, d) the positions asked for; ``index`` (P,).
+        Row r is step r k (k = ``probe_interval``); rows past the run's end are dropped.
+        """
+        if self._probe_index is None or not hasattr(self, "_probe_p"):
+            return None
+        rows = self.n_steps // self.probe_interval + 1
+        d = self.dim
+        return {"t": np.arange(rows) * self.probe_interval * self.dt,
+                "p": self._probe_p.numpy()[:rows].astype(np.float64),
+                "u": self._probe_u.numpy()[:rows].astype(np.float64).reshape(rows, -1, d),
+                "x": self.particles.x[self._probe_index].copy(), "requested": self._probe_requested.copy(),
+                "index": self._probe_index.copy()}
 
     # -- state in and out -----------------------------------------------------
 
@@ -383,13 +547,23 @@ class SimulationND:
         s, m, dev = self.scalar, self.medium, self.device
         vec = wp.types.vector(self.dim, s)
         self._cur = 0
+        if self._n_all > self.particles.n:  # the ghosts' state is copied from their partners below
+            extra = self._n_all - self.particles.n
+            drho0 = np.concatenate([drho0, np.zeros(extra)])
+            u0 = np.concatenate([u0, np.zeros((extra, self.dim))])
         self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
-        wp.launch(self._derive, self.particles.n, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
+        wp.launch(self._derive, self._n_all, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
                   outputs=[self._inv_rho[0], self._pr, self._rho0_arr, self._c0_arr], device=dev)
         self._u.assign(wp.array(u0, dtype=vec, device=dev))
+        if self.boundary is not None:
+            self._mirror_density(0)
+            self._mirror_velocity()
+            if self._pml:  # δρ^0 shared equally by the axes' parts
+                part = np.repeat(drho0[self.boundary.relax][:, None] / self.dim, self.dim, axis=1)
+                self._split.assign(wp.array(part, dtype=vec, device=dev))
         self._clock.zero_()
         self._work.zero_()
-        self._launch_kick(0.5 * dt)
+        self._launch_kick(0.5 * dt, dt, self._half_factor if self.boundary is not None else None)
 
     def _synchronise(self, dt):
         wp.launch(self._sync, self.particles.n, inputs=[self._u, self._du_dt, self.scalar(0.5 * dt)],
@@ -399,8 +573,9 @@ class SimulationND:
         """The current state on the host (u synchronised to δρ's time level)."""
         self._synchronise(dt)
         step = int(self._clock.numpy()[0])
-        drho = self._drho[self._cur].numpy().astype(np.float64)
-        u = self._u_sync.numpy().astype(np.float64).reshape(-1, self.dim)
+        n = self.particles.n
+        drho = self._drho[self._cur].numpy()[:n].astype(np.float64)
+        u = self._u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
         p = self.c0_i**2 * drho if self.multi else self.medium.c0**2 * drho
         return SnapshotND(step, step * dt, self.particles.x, drho, p, u)
 
@@ -410,9 +585,12 @@ class SimulationND:
         self._n_bad.zero_()
         s, m = self.scalar, self.medium
         self._synchronise(dt)
-        chunks = (self.particles.n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
-        wp.launch(self._energy_k, chunks, inputs=[self._drho[self._cur], self._u_sync, self._volume, s(m.rho0),
-                                                   s(m.c0)],
+        n = self.particles.n
+        chunks = (n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
+        drho, u = self._drho[self._cur], self._u_sync
+        if self._n_all > n:  # the real particles only: the ghosts are their copies
+            drho, u = drho[:n], u[:n]
+        wp.launch(self._energy_k, chunks, inputs=[drho, u, self._volume, s(m.rho0), s(m.c0)],
                   outputs=[self._energy, self._n_bad, self._rho0_arr, self._c0_arr], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
@@ -445,12 +623,19 @@ class SimulationND:
 
         ``initial`` = (δρ0 kg/m^3 (N,), u0 m/s (N, d)) or None (rest). Raises
         :class:`SimulationDiverged` with the last state that passed the guard.
-        Sets ``wall_time_s`` (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``.
+        Sets ``wall_time_s`` (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``,
+        ``initial_energy`` (J, at t = 0).
         """
         t_end = validation.positive("t_end", t_end)
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
+        if self.boundary is not None:
+            self._set_factors(dt)
+        if self._probe_index is not None:
+            rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
+            self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
+            self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
         interval = self.config.check_interval or max(2, n_steps // 50)
         interval += interval % 2  # even: the δρ buffers are back in place after a chunk
         t0 = time.perf_counter()
@@ -471,9 +656,10 @@ class SimulationND:
         self.compile_time_s = time.perf_counter() - t0
 
         e0, _ = self.energy(dt)
+        self.initial_energy = e0
         self._keep_good()
         done = 0
-        t_wall = time.perf_counter()
+        t_wall, t_cpu = time.perf_counter(), time.process_time()
         limit = self.config.energy_growth_limit
         while done < n_steps:
             todo = min(chunk if graph is not None else interval, n_steps - done)
@@ -497,4 +683,7 @@ class SimulationND:
                 on_check(done, n_steps)
         wp.synchronize_device(self.device)
         self.wall_time_s = time.perf_counter() - t_wall
+        # the process's CPU time over the same span: on a CPU device, the core's own work, which
+        # other load on a shared machine does not inflate as it does the wall time
+        self.cpu_time_s = time.process_time() - t_cpu
         return self.snapshot(dt)
