@@ -93,6 +93,7 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
 @pytest.mark.parametrize("args, ranks, says", [
     (["--dx", "-1"], 2, "error: --dx: must be a finite number > 0"),
     (["--length", "0.5", "--x-min", "-0.5", "--t-end", "0.001"], 3, "error: ranks (mpiexec -n): 3 ranks leave 7"),
+    (["--probes", "10"], 2, "error: --probes: is not available on several MPI ranks yet"),
 ])
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit(tmp_path, args, ranks, says):
     proc = _mpi(ranks, "one_way", [*args, "--out", str(tmp_path / "out"), "--quiet"])
