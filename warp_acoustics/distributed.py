@@ -113,6 +113,7 @@ def abort(exc: BaseException) -> None:
     text = f"{type(exc).__name__}: {exc}".strip().splitlines()[0] if str(exc) else type(exc).__name__
     print(f"error: rank {comm.Get_rank()} of {comm.Get_size()} failed ({text}); stopping all ranks",
           file=sys.__stderr__, flush=True)
+    time.sleep(0.5)  # the launcher forwards the line before Abort makes it kill the ranks (else it can drop it)
     comm.Abort(1)
     os._exit(1)  # Abort ends the job; should it return, this rank does not go on
 
