@@ -218,6 +218,12 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from . import io
     from .scene import check_limits, run_scene
 
+    from . import distributed
+
+    if distributed.rank() != 0:  # under mpiexec: rank 0 speaks and writes (distributed.py)
+        import os
+
+        sys.stdout = sys.stderr = open(os.devnull, "w")
     parser = make_parser(prog or f"python -m scenarios.{name}", description)
     add_arguments(parser)
     if defaults:
@@ -230,16 +236,25 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     out = None
     try:
         return _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
+        if distributed.world_size() > 1:  # this rank alone stopped outside the loop's agreed checks
+            distributed.abort(e)
         print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Exception as e:
+        if distributed.world_size() > 1:
+            distributed.abort(e)  # one rank's failure: the others must not wait for it
+        raise
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
 
 
 def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
+    from . import distributed
+
     say = (lambda *a: None) if args.quiet else print
+    lead = distributed.rank() == 0  # several MPI ranks: rank 0 writes the files
     state = config = None
     writers = {}
     try:
@@ -254,6 +269,8 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         config = config_from_args(args)
         check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
+        if distributed.world_size() > 1 and (probes is not None or writers):
+            distributed.refuse_outputs(probes, writers)
         options = "" if accuracy.is_plain(config) else (
             f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
             + (f" ({config.diffusion_form})" if config.diffusion else ""))
@@ -264,21 +281,24 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
         def write_checkpoint(st):
-            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
-                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
-                                          "config": config.as_dict(),
-                                          "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+            if lead:
+                io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                                    "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
+                                    "config": config.as_dict(),
+                                    "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
         result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
                            checkpoint_seconds=60.0 * args.checkpoint_minutes,
                            on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
-        result.save(out, figures=not args.no_figures)
+        if lead:
+            result.save(out, figures=not args.no_figures)
         extra = finish_output(writers, out, say)
         if result.probes is not None:
             extra = [out / "probes.csv", out / "probes.npz"] + ([] if args.no_figures else [out / "probes.png"]) + extra
     except SimulationInterrupted as e:
-        e.partial.save(out, figures=not args.no_figures)
+        if lead:
+            e.partial.save(out, figures=not args.no_figures)
         finish_output(writers, out, say)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
@@ -286,7 +306,8 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:
-            e.partial.save(out, figures=not args.no_figures)
+            if lead:
+                e.partial.save(out, figures=not args.no_figures)
             finish_output(writers, out, say)
             print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
                   file=sys.stderr)
@@ -303,7 +324,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         dx = f"{config.dx:g} m" if config is not None else "the spacing"  # --dx, a preset's or the default
         print(f"error: --dx: {dx} needs more memory than this machine has; use a larger dx", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if periodic or state is not None:
+    if (periodic or state is not None) and lead:
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "

@@ -194,7 +194,10 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         "compile_time_s": sim.compile_time_s + sim.load_time_s,
         "device": str(sim.device),
         "precision": sim.config.precision,
+        "ranks": getattr(sim, "ranks", 1),
     })
+    if out["ranks"] > 1:  # the slowest rank's seconds in the halo exchange (distributed.py)
+        out["halo_time_s"] = getattr(sim, "halo_time_s", None)
     return out
 
 
@@ -257,7 +260,10 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
                           f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
                           f"kernel support {support:.4g} m; refine dx")
-    sim = Simulation(particles, scene.medium, config, boundaries=scene.boundaries)
+    from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
+
+    make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
+    sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
     particles = sim.particles  # walls add their ghosts
     probes = probes if probes is not None else scene.probes
     if probes is not None:
