@@ -58,6 +58,7 @@ from . import equations as eq
 from . import progress as report
 from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from .guard import KeptState
 from .kernels import get_kernel
 from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, points_from_x
 from .particles import Particles
@@ -378,10 +379,7 @@ class Simulation:
         self._du_dt = wp.zeros(p.n, dtype=s, device=dev)
         self._u_sync = wp.zeros(p.n, dtype=s, device=dev)
         self._clock = wp.zeros(2, dtype=wp.int32, device=dev)  # see equations.drift_clock
-        # the last state that passed the guard, kept on the device and copied to
-        # the host only if a run fails (a host copy at every check costs PCIe time)
-        self._good = {"drho": wp.zeros(p.n, dtype=s, device=dev), "u": wp.zeros(p.n, dtype=s, device=dev),
-                      "du_dt": wp.zeros(p.n, dtype=s, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
+        self._good = KeptState(self._drho[0], self._u, self._du_dt, self._clock)  # see guard.py
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         self._cur = 0
@@ -712,19 +710,11 @@ class Simulation:
         return self._good_snapshot(dt)
 
     def _keep_good(self):
-        g = self._good
-        wp.copy(g["drho"], self._drho[self._cur])
-        wp.copy(g["u"], self._u)
-        wp.copy(g["du_dt"], self._du_dt)
-        wp.copy(g["clock"], self._clock)
+        self._good.keep(self._drho[self._cur], self._u, self._du_dt, self._clock)
 
     def _good_snapshot(self, dt) -> Snapshot:
         """The kept state as a host :class:`Snapshot` (used when a run fails)."""
-        g, cur = self._good, self._cur
-        wp.copy(self._drho[cur], g["drho"])
-        wp.copy(self._u, g["u"])
-        wp.copy(self._du_dt, g["du_dt"])
-        wp.copy(self._clock, g["clock"])
+        self._good.restore(self._drho[self._cur], self._u, self._du_dt, self._clock)
         return self.snapshot(dt)
 
     def energy(self, dt) -> tuple:

@@ -49,6 +49,7 @@ from . import boundaries_nd as bnd
 from . import equations_nd as eqn
 from . import validation
 from .errors import ConfigError, SimulationDiverged
+from .guard import KeptState
 from .kernels import get_kernel
 from .geometry import ParticleSet
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
@@ -346,8 +347,7 @@ class SimulationND:
         self._u_sync = wp.zeros(n, dtype=vec, device=dev)
         self._clock = wp.zeros(2, dtype=wp.int32, device=dev)
         self._work = wp.zeros(1, dtype=wp.float64, device=dev)
-        self._good = {"drho": wp.zeros(n, dtype=s, device=dev), "u": wp.zeros(n, dtype=vec, device=dev),
-                      "du_dt": wp.zeros(n, dtype=vec, device=dev), "clock": wp.zeros(2, dtype=wp.int32, device=dev)}
+        self._good = KeptState(self._drho[0], self._u, self._du_dt, self._clock)  # see guard.py
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         if self.multi:
@@ -595,18 +595,10 @@ class SimulationND:
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
     def _keep_good(self):
-        g = self._good
-        wp.copy(g["drho"], self._drho[self._cur])
-        wp.copy(g["u"], self._u)
-        wp.copy(g["du_dt"], self._du_dt)
-        wp.copy(g["clock"], self._clock)
+        self._good.keep(self._drho[self._cur], self._u, self._du_dt, self._clock)
 
     def _good_snapshot(self, dt) -> SnapshotND:
-        g, cur = self._good, self._cur
-        wp.copy(self._drho[cur], g["drho"])
-        wp.copy(self._u, g["u"])
-        wp.copy(self._du_dt, g["du_dt"])
-        wp.copy(self._clock, g["clock"])
+        self._good.restore(self._drho[self._cur], self._u, self._du_dt, self._clock)
         return self.snapshot(dt)
 
     # -- the loop -------------------------------------------------------------
