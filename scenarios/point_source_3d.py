@@ -18,7 +18,6 @@ c0 = 340 m/s, rho0 = 1 kg/m^3.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 

@@ -179,9 +179,31 @@ def _build(r, table, index, fn, *args, **kwargs):
         r.fail(table, index, key, e.message)
 
 
+def _output(r, data, keys: dict) -> dict:
+    """The [output] table, each of ``keys`` (name -> int, bool or str) checked."""
+    from .probes import METHODS
+
+    o = _table(r, data, "output", required=False)
+    _keys(r, "output", None, o, tuple(keys))
+    output = {}
+    for key, kind in keys.items():
+        if key in o:
+            v = o[key]
+            if kind is int and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
+                r.fail("output", None, key, f"must be an integer >= 0 (steps), got {v!r}")
+            if kind is bool and not isinstance(v, bool):
+                r.fail("output", None, key, f"must be true or false, got {v!r}")
+            if kind is str:
+                _str(r, "output", None, o, key, choices=METHODS)
+            output[key] = v
+    if output.get("probe_every", 1) < 1:
+        r.fail("output", None, "probe_every", "must be an integer >= 1 (steps between probe samples)")
+    return output
+
+
 def parse(data: dict, r: _Reader) -> SceneFile:
     from .boundaries import Boundaries, Layer, Profile, Wall, zone_profile
-    from .probes import METHODS, ProbeSpec
+    from .probes import ProbeSpec
     from .scene import Scene
     from .solver import Medium
     from .sources import left_zone, right_zone
@@ -269,21 +291,7 @@ def parse(data: dict, r: _Reader) -> SceneFile:
     for i, dt in enumerate(_array(r, data, "details")):
         _keys(r, "details", i, dt, ("title", "window"))
         details.append((_str(r, "details", i, dt, "title"), _interval(r, "details", i, "window", dt.get("window"))))
-    o = _table(r, data, "output", required=False)
-    _keys(r, "output", None, o, tuple(OUTPUT_KEYS))
-    output = {}
-    for key, kind in OUTPUT_KEYS.items():
-        if key in o:
-            v = o[key]
-            if kind is int and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
-                r.fail("output", None, key, f"must be an integer >= 0 (steps), got {v!r}")
-            if kind is bool and not isinstance(v, bool):
-                r.fail("output", None, key, f"must be true or false, got {v!r}")
-            if kind is str:
-                _str(r, "output", None, o, key, choices=METHODS)
-            output[key] = v
-    if output.get("probe_every", 1) < 1:
-        r.fail("output", None, "probe_every", "must be an integer >= 1 (steps between probe samples)")
+    output = _output(r, data, OUTPUT_KEYS)
     probes = None
     rows = []
     for i, pr in enumerate(_array(r, data, "probes")):
@@ -410,19 +418,7 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
                       _num(r, t, i, ly, "strength", Profile.strength, positive=True))
         layers.append(_build(r, t, i, Layer, _num(r, t, i, ly, "start"), _num(r, t, i, ly, "thickness", positive=True),
                              _str(r, t, i, ly, "side"), prof, _axis(r, t, i, ly, dim)))
-    o = _table(r, data, "output", required=False)
-    _keys(r, "output", None, o, tuple(ND_OUTPUT_KEYS))
-    output = {}
-    for key, kind in ND_OUTPUT_KEYS.items():
-        if key in o:
-            v = o[key]
-            if kind is int and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
-                r.fail("output", None, key, f"must be an integer >= 0 (steps), got {v!r}")
-            if kind is bool and not isinstance(v, bool):
-                r.fail("output", None, key, f"must be true or false, got {v!r}")
-            output[key] = v
-    if output.get("probe_every", 1) < 1:
-        r.fail("output", None, "probe_every", "must be an integer >= 1 (steps between probe samples)")
+    output = _output(r, data, ND_OUTPUT_KEYS)
     probes = []
     for i, pr in enumerate(_array(r, data, "probes")):
         _keys(r, "probes", i, pr, ("x",))

@@ -262,7 +262,7 @@ class SimulationND:
         return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
 
     def _build_structure(self, structure: str):
-        c, p, m = self.config, self.particles, self.medium
+        c, p = self.config, self.particles
         exact_lattice = p.shape is not None and np.all(p.volume == p.volume[0])
         fully_periodic = all(p.box.periodic)
         lattice_ok = exact_lattice and (c.correction == "none" or fully_periodic)
