@@ -61,7 +61,8 @@ from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import get_kernel
 from .particles import Particles
-from .solver import STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry
+from .solver import (PRECISIONS, STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry,
+                     check_resume_state)
 
 LAUNCHER_SIZE = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE")
 LAUNCHER_RANK = ("PMI_RANK", "OMPI_COMM_WORLD_RANK")
@@ -388,23 +389,9 @@ class DistributedSimulation:
         return out
 
     def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
-        if not isinstance(state, dict):
-            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got {type(state).__name__}")
-        missing = [k for k in STATE_ARRAYS + ("cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
-                   if k not in state]
-        if missing:
-            raise ConfigError("resume", f"the state lacks {', '.join(missing)}")
-        for key, value in {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk_steps}.items():
-            got = np.asarray(state[key]).item()
-            if got != value:
-                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
-                                  "(not the same run)")
-        n = self.particles.n
-        for key in STATE_ARRAYS:
-            if key != "clock" and np.shape(state[key]) != (n,):
-                raise ConfigError("resume", f"{key} has shape {np.shape(state[key])}, this run needs ({n},) "
-                                  "(not the same run)")
-        return state
+        """The checkpoint of the whole set checked as Simulation checks its own (solver.check_resume_state)."""
+        return check_resume_state(state, self.particles.n, PRECISIONS[self.config.precision], dt, n_steps,
+                                  interval, chunk_steps)
 
     # -- the loop -------------------------------------------------------------
 

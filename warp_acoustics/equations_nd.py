@@ -46,9 +46,7 @@ from typing import Any
 
 import warp as wp
 
-from .equations import continuity_eq4, inner, momentum_eq5, state_eq6, store_density
-
-ENERGY_CHUNK = 256
+from .equations import ENERGY_CHUNK, continuity_eq4, inner, momentum_eq5, state_eq6, store_density
 
 
 @wp.func

@@ -267,6 +267,37 @@ def _concrete(kernel, scalar, x_scalar):
     return wp.overload(kernel, types)
 
 
+def check_resume_state(state, n: int, scalar, dt, n_steps, interval, chunk_steps) -> dict:
+    """A :meth:`Simulation.checkpoint_state` checked against a run of ``n`` particles in ``scalar``
+    precision with this schedule: ConfigError naming ``resume`` and what differs; returns ``state``."""
+    if not isinstance(state, dict):
+        raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got {type(state).__name__}")
+    missing = [k for k in STATE_ARRAYS + ("cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
+               if k not in state]
+    if missing:
+        raise ConfigError("resume", f"the state lacks {', '.join(missing)}")
+    want = {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk_steps}
+    for key, value in want.items():
+        got = np.asarray(state[key]).item()
+        if got != value:
+            raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
+                              "(not the same run)")
+    dtype = np.dtype(np.float64 if scalar == wp.float64 else np.float32)
+    for key in STATE_ARRAYS:
+        a = np.asarray(state[key])
+        shape, dt_ = ((2,), np.dtype(np.int32)) if key == "clock" else ((n,), dtype)
+        if a.shape != shape or a.dtype != dt_:
+            raise ConfigError("resume", f"{key} has shape {a.shape} and type {a.dtype}, this run needs "
+                              f"{shape} of {dt_} (not the same run or precision)")
+    step, cur = int(np.asarray(state["step"])), int(np.asarray(state["cur"]))
+    if not (0 < step < n_steps) or cur not in (0, 1) or int(state["clock"][0]) != step:
+        raise ConfigError("resume", f"inconsistent state: step {step} of {n_steps}, buffer {cur}, "
+                          f"clock {state['clock'].tolist()}")
+    if not math.isfinite(float(state["e0"])):
+        raise ConfigError("resume", "the guard's reference energy e0 is not finite")
+    return state
+
+
 class Simulation:
     """SPH linear acoustics on a fixed 1D particle set.
 
@@ -796,32 +827,7 @@ class Simulation:
 
     def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
         """``state`` checked against this run: ConfigError naming ``resume`` and what differs."""
-        if not isinstance(state, dict):
-            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got {type(state).__name__}")
-        missing = [k for k in STATE_ARRAYS + ("cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
-                   if k not in state]
-        if missing:
-            raise ConfigError("resume", f"the state lacks {', '.join(missing)}")
-        n = self.particles.n
-        want = {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk_steps}
-        for key, value in want.items():
-            got = np.asarray(state[key]).item()
-            if got != value:
-                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
-                                  "(not the same run)")
-        dtype = np.dtype(np.float64 if self.scalar == wp.float64 else np.float32)
-        for key in STATE_ARRAYS:
-            a = np.asarray(state[key])
-            shape, dt_ = ((2,), np.dtype(np.int32)) if key == "clock" else ((n,), dtype)
-            if a.shape != shape or a.dtype != dt_:
-                raise ConfigError("resume", f"{key} has shape {a.shape} and type {a.dtype}, this run needs "
-                                  f"{shape} of {dt_} (not the same run or precision)")
-        step, cur = int(np.asarray(state["step"])), int(np.asarray(state["cur"]))
-        if not (0 < step < n_steps) or cur not in (0, 1) or int(state["clock"][0]) != step:
-            raise ConfigError("resume", f"inconsistent state: step {step} of {n_steps}, buffer {cur}, "
-                              f"clock {state['clock'].tolist()}")
-        if not math.isfinite(float(state["e0"])):
-            raise ConfigError("resume", "the guard's reference energy e0 is not finite")
+        check_resume_state(state, self.particles.n, self.scalar, dt, n_steps, interval, chunk_steps)
         if self._probes is not None:
             self._probes.rows = n_steps // self._probes.spec.every + 1
             self._probes.check_state(state)
