@@ -360,10 +360,11 @@ def test_memory_bytes_counts_the_arrays_of_the_options(device):
     """Antuono's diffusion in float32 holds three weight bands and the density gradient: (3 width + 1) 4 B more.
 
     Cubic spline at h = 1.3 dx: neighbours reach |j - i| = 2 (support 2.6 dx), a band
-    5 wide; without diffusion the kernels get 1 x 1 placeholders (three 4-byte words).
+    5 wide; without diffusion the drift kernel reads its own band in place of the diffusion
+    tables and gets a one-word placeholder for the gradient (one 4-byte word).
     """
     parts = lattice(0.0, 50.0, 0.1)
     kw = dict(dx=0.1, h_ratio=1.3, precision="float32", device=device)
     plain = Simulation(parts, Medium(), SolverConfig(**kw))
     diffused = Simulation(parts, Medium(), SolverConfig(diffusion=0.05, **kw))
-    assert diffused.memory_bytes() - plain.memory_bytes() == (3 * 5 + 1) * 4 * parts.n - 3 * 4
+    assert diffused.memory_bytes() - plain.memory_bytes() == (3 * 5 + 1) * 4 * parts.n - 1 * 4

@@ -48,9 +48,6 @@ Only the fast path (``update="once"``) implements the options; the searching
 paths refuse them (:func:`check_supported`).
 """
 
-from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 import warp as wp
@@ -193,26 +190,20 @@ def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str 
 _CACHE = {}
 
 
-def make_gradient_kernel(width: int, half: int, column_major: bool):
-    """The band kernel of the corrected density gradient G_i (Antuono's diffusion), cached."""
-    key = (int(width), int(half), bool(column_major))
-    if key in _CACHE:
-        return _CACHE[key]
-    W, H = key[0], key[1]
-    weight = eq.band_weight(key[2])
+def make_gradient_kernel(band):
+    """The kernel of the corrected density gradient G_i (Antuono's diffusion) over ``band``'s loop, cached."""
+    if band.key in _CACHE:
+        return _CACHE[band.key]
+    Arrays, s = band.arrays_type, band.scalar
+    gradient = band.loop(eq.pair_difference)
 
     @wp.kernel(module="unique")
-    def density_gradient(g_w: wp.array2d(dtype=Any), drho: wp.array(dtype=Any), grad: wp.array(dtype=Any)):
+    def density_gradient(g_w: Arrays, drho: wp.array(dtype=s), grad: wp.array(dtype=s)):
         """G_i = Σ_j L_i V_j (δρ_j - δρ_i) ∂W_ij/∂x_i, on every particle."""
         i = wp.tid()
-        di = drho[i]
-        j0 = eq.band_start(i, drho.shape[0], wp.static(H), wp.static(W))
-        g = type(di)(0.0)
-        for k in range(wp.static(W)):
-            g += weight(g_w, i, k) * (drho[j0 + k] - di)
-        grad[i] = g
+        grad[i] = gradient(i, g_w, drho, drho, s(0.0))
 
-    _CACHE[key] = density_gradient
+    _CACHE[band.key] = density_gradient
     return density_gradient
 
 
@@ -220,10 +211,11 @@ class FastPathOptions:
     """What the Simulation needs to run the fast path with the options of this module.
 
     Built from the float64 neighbour list before it is dropped; holds the
-    diffusion and gradient weight bands (the correction is folded into the
-    Simulation's own band). Its interface is public: the flags the band kernels
-    compile in, the kernels it launches, the arrays they read and the launch before
-    each drift; it sees nothing of the Simulation but what it is given.
+    diffusion and gradient weight tables in the band's layout (the correction is
+    folded into the Simulation's own band). Its interface is public: the flags the
+    step kernels compile in (:meth:`flags`), the tables their diffusion summands
+    read (:meth:`tables`), the kernels it launches and the launch before each
+    drift; it sees nothing of the Simulation but what it is given.
     """
 
     def __init__(self, config, band, particles, medium, h: float, scalar, device, nl):
@@ -244,7 +236,7 @@ class FastPathOptions:
         if c.correction == "kgc":
             scale_band_rows(band, factors)
         first = band.first()
-        # without diffusion the kernel never reads these bands: keep 1 x 1 placeholders
+        # without diffusion the kernels never read these tables: keep 1 x 1 placeholders
         lap = lapx = gw = np.zeros((1, 1))
         if self.diffuse:
             rows = _rows(offsets)
@@ -260,13 +252,22 @@ class FastPathOptions:
         self.lapx = wp.array(lapx, dtype=s, device=dev)
         self.grad_w = wp.array(gw, dtype=s, device=dev)
         self.grad = wp.zeros(particles.n if self.antuono else 1, dtype=s, device=dev)
-        # the overload for the run's types, resolved once by the argument types
-        self.gradient_kernel = wp.overload(make_gradient_kernel(band.width, band.half, band.column_major),
-                                           [wp.array2d(dtype=s), wp.array(dtype=s), wp.array(dtype=s)])
+        self.gradient_kernel = make_gradient_kernel(band)
+        self._tables = (band.table(self.lap), band.table(self.lapx), self.grad)
+        self._grad_table = band.table(self.grad_w)
 
     def flags(self) -> tuple:
-        """(linear, diffuse, antuono): what equations.make_band_kernels compiles in."""
+        """(linear, diffuse, antuono): what equations.make_step_kernels compiles in."""
         return self.linear, self.diffuse, self.antuono
+
+    def tables(self) -> tuple:
+        """(lap, lapx, grad): the diffusion's Laplacian and Antuono tables as the band loop's
+        arguments, and the density gradient array G, for the drift kernel."""
+        return self._tables
+
+    def nbytes(self) -> int:
+        """Device memory of the options' tables and gradient, bytes."""
+        return sum(a.capacity for a in (self.lap, self.lapx, self.grad_w, self.grad))
 
     def kernels(self) -> tuple:
         """The kernels the options launch themselves (for registration before graph capture)."""
@@ -275,5 +276,5 @@ class FastPathOptions:
     def before_drift(self, drho) -> None:
         """The corrected density gradient of δρ^n that Antuono's diffusion needs, if on."""
         if self.antuono:
-            wp.launch(self.gradient_kernel, self.n, inputs=[self.grad_w, drho], outputs=[self.grad],
-                      device=self.device)
+            wp.launch(self.gradient_kernel, self.n, inputs=[self._grad_table, drho],
+                      outputs=[self.grad], device=self.device)

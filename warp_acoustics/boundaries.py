@@ -428,7 +428,7 @@ def _relaxed(old: Any, rate_part: Any, goal_old: Any, goal_new: Any, a: Any, b: 
 
 @wp.kernel
 def relax_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
-                  target: wp.array(dtype=wp.int32), x: wp.array(dtype=Any), zones: wp.array2d(dtype=wp.float64),
+                  target: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.float64), zones: wp.array2d(dtype=wp.float64),
                   clock: wp.array(dtype=wp.int32), dt64: wp.float64, drho_old: wp.array(dtype=Any),
                   rho0: Any, c0: Any, linear: int, drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
                   pr: wp.array(dtype=Any)):
@@ -447,7 +447,7 @@ def relax_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), h
 
 @wp.kernel
 def relax_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
-                   target: wp.array(dtype=wp.int32), x: wp.array(dtype=Any), zones: wp.array2d(dtype=wp.float64),
+                   target: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.float64), zones: wp.array2d(dtype=wp.float64),
                    clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, kick: Any,
                    u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
     """The kick's u (to t^n + dt/2) with the damping towards the goal over the kick."""

@@ -1,8 +1,8 @@
 """The paper's SPH equations of linear acoustics as Warp functions and kernels.
 
 Units: positions m, δρ kg/m^3, p Pa, u m/s, masses kg (per unit cross-section in
-1D), ∂W/∂x 1/m^2 in 1D. Every kernel is generic over float32/float64 (``Any``
-arguments are instantiated with the run's precision); time is always float64.
+1D), ∂W/∂x 1/m^2 in 1D. Every function is generic over float32/float64 (``Any``
+arguments take the run's precision); time is always float64.
 
 The three equations each live in one function:
 
@@ -15,29 +15,26 @@ They are written over per-particle quantities that change only when δρ does �
 1/ρ_j and p_j/ρ_j^2, stored by the kernel that updates δρ — and over the pair
 weight m_j ∂W_ij/∂x_i, so that no pair recomputes a division.
 
-Three families of kernels sum them over the neighbours j of particle i:
-
-* ``make_band_kernels(width)``: over a band of neighbour indices with the pair
-  weights precomputed once. Particles do not move in linear acoustics, so
-  neither the neighbours nor the weights can change — this is the fast path;
-  in 1D, sorted particles have contiguous neighbour indices, so no index
-  table is stored, and the compile-time width lets the compiler unroll the loop;
-* ``make_search_kernels("hashgrid")``: querying a ``wp.HashGrid`` and
-  evaluating ∂W/∂x in every call, as a solver with moving particles must;
-* ``make_search_kernels("allpairs")``: testing all N particles, the paper's
-  search, O(N^2).
+The per-pair summands (:func:`pair_continuity`, :func:`pair_momentum`, and the
+diffusion's :func:`pair_difference`, :func:`pair_antuono`) hand them to a
+neighbour structure's loop, which decides which j are visited and with which
+weight (structures/): in 1D the band (structures/band.py, weights precomputed
+once — particles do not move in linear acoustics, so neither the neighbours nor
+the weights can change; this is the fast path) and the searches
+(structures/search1d.py: a ``wp.HashGrid`` or all pairs, ∂W/∂x evaluated in
+every call); in 2D and 3D the structures of equations_nd.py. So
+:func:`make_step_kernels` writes the 1D drift and kick once for every structure.
 
 Each rate is fused with the leapfrog update that consumes it (drift of δρ, kick
-of u); driven particles get the prescribed wave instead.
+of u); driven particles get the prescribed wave instead. Kernels are typed for
+the run's precision when they are made (``x``, read only for the driven phase,
+is float64).
 """
-
-from __future__ import annotations
 
 from typing import Any
 
 import warp as wp
 
-from .kernels import dshape_dq
 
 # ---------------------------------------------------------------------------
 # The equations
@@ -105,20 +102,49 @@ def pressure_over_rho2(drho: Any, inv_rho: Any, c0: Any):
     return state_eq6(drho, c0) * inv_rho * inv_rho
 
 
-@wp.func
-def band_start(i: int, n: int, half: int, width: int):
-    """First index of particle i's neighbour band: the ``width`` indices centred on i, clamped to [0, n)."""
-    return wp.max(0, wp.min(i - half, n - width))
+# ---------------------------------------------------------------------------
+# The per-pair summands: handed to a neighbour structure's loop (structures/)
+# ---------------------------------------------------------------------------
+#
+# A structure's ``loop(summand)`` sums summand(i, j, w_ij, a, b) over the
+# neighbours j of i, w_ij its pair weight (m_j ∇_i W_ij for eqs. (4)-(5); the
+# band's other tables for the diffusion), a and b per-particle arrays. Each
+# equation is written here once for every structure and dimension.
 
 
 @wp.func
-def kernel_dwdx(xi: Any, xj: Any, kind: int, inv_h: Any, grad_scale: Any):
-    """∂W_ij/∂x_i = dW/dr (x_i - x_j)/r in 1D; ``grad_scale`` = sigma_1 / h^2."""
-    dx = xi - xj
-    r = wp.abs(dx)
-    if r == type(r)(0.0):
-        return type(r)(0.0)
-    return grad_scale * dshape_dq(kind, 1, r * inv_h) * dx / r
+def pair_continuity(i: int, j: int, w: Any, u: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any)):
+    """Summand of eq. (4) for the pair (i, j): (1/ρ_j) (u_i - u_j) · w_ij."""
+    return continuity_eq4(inv_rho[j], u[i] - u[j], w)
+
+
+@wp.func
+def pair_continuity_linear(i: int, j: int, w: Any, u: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Summand of eq. (4) with the linearised rates (ρ = ρ0 throughout): ρ_i / ρ_j = 1, so (u_i - u_j) · w_ij.
+
+    Reads no 1/ρ_j: one load per neighbour fewer than :func:`pair_continuity`.
+    """
+    return continuity_eq4(type(w[0])(1.0), u[i] - u[j], w)
+
+
+@wp.func
+def pair_momentum(i: int, j: int, w: Any, pr: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Summand of eq. (5) for the pair (i, j): -(p_i/ρ_i^2 + p_j/ρ_j^2) w_ij."""
+    return momentum_eq5(pr[i], pr[j], w)
+
+
+@wp.func
+def pair_difference(i: int, j: int, w: Any, f: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """w_ij (f_j - f_i): with the Laplacian weights the diffusion's δρ term (accuracy.py),
+    2 ν V_j (-W'/r) (δρ_j - δρ_i); with the gradient weights L_i V_j ∂W_ij/∂x_i the corrected
+    density gradient G_i of Antuono's form."""
+    return w * (f[j] - f[i])
+
+
+@wp.func
+def pair_antuono(i: int, j: int, w: Any, grad: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """Antuono's correction of the diffusion, -w_ij (G_i + G_j) with w_ij = ν V_j ∂W_ij/∂x_i (accuracy.py)."""
+    return -(w * (grad[i] + grad[j]))
 
 
 # ---------------------------------------------------------------------------
@@ -154,14 +180,6 @@ def store_density(i: int, drho: Any, rho0: Any, c0: Any, linear: int, drho_out: 
     drho_out[i] = drho
     inv_rho_out[i] = inv_rho
     pr_out[i] = pressure_over_rho2(drho, inv_rho, c0)
-
-
-@wp.kernel
-def derive_density(drho: wp.array(dtype=Any), rho0: Any, c0: Any, linear: int,
-                   inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
-    """1/ρ and p/ρ^2 from δρ (used once, at the start)."""
-    i = wp.tid()
-    store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
 
 
 @wp.func
@@ -224,230 +242,168 @@ def kick_or_drive(i: int, accel: Any, x: wp.array(dtype=Any), kick: Any, t_half:
 
 
 # ---------------------------------------------------------------------------
-# Fast path: banded neighbour table, weights precomputed
+# The step kernels, written once for every 1D neighbour structure
 # ---------------------------------------------------------------------------
 
-_BAND_CACHE = {}
-_WEIGHT_FUNCS = {}
+_STEP = {}
 
 
-def band_weight(column_major: bool):
-    """The device function ``weight(table, i, k)``: band entry k of particle i in either layout."""
-    CM = bool(column_major)
-    if CM not in _WEIGHT_FUNCS:
+def make_step_kernels(structure, linear: bool = False, diffuse: bool = False, antuono: bool = False):
+    """(continuity, momentum): the drift and kick kernels over ``structure``'s loop, cached.
 
-        @wp.func
-        def weight(table: wp.array2d(dtype=Any), i: int, k: int):
-            if wp.static(CM):
-                return table[k, i]
-            return table[i, k]
-
-        _WEIGHT_FUNCS[CM] = weight
-    return _WEIGHT_FUNCS[CM]
-
-
-def make_band_kernels(width: int, half: int, column_major: bool, linear: bool = False, diffuse: bool = False,
-                      antuono: bool = False):
-    """The (continuity, momentum) kernels for a neighbour band ``width`` wide.
-
-    In 1D, with particles sorted by x, the neighbours of i lie in the ``width``
-    indices centred on i (:func:`band_start`; entries that are not neighbours,
-    i itself included, carry weight 0). The compile-time width lets the
-    compiler unroll the loop. ``column_major`` stores weight k of particle i at
-    [k, i]: adjacent GPU threads then read adjacent words; the CPU, one thread
-    streaming a whole row, prefers [i, k]. ``linear``, ``diffuse`` and
-    ``antuono`` compile in the accuracy options of accuracy.py (linearised
-    rates; density diffusion, in Antuono's form); all off is the paper's scheme.
+    ``structure`` is a 1D neighbour structure (structures.band.Band, structures.search1d.Search):
+    it decides which j are visited and with which weight; the summands above say what is
+    summed. The kernels are typed for the structure's precision; ``x`` (float64) is read only
+    for the driven particles' phase. ``linear``, ``diffuse`` and ``antuono`` compile in the
+    accuracy options of accuracy.py (linearised rates; density diffusion, in Antuono's form),
+    whose tables ``lap``, ``lapx`` come in the structure's layout (unread when off); all off
+    is the paper's scheme.
     """
-    key = (int(width), int(half), bool(column_major), bool(linear), bool(diffuse), bool(diffuse and antuono))
-    if key in _BAND_CACHE:
-        return _BAND_CACHE[key]
-    W, H, LIN, DIF, ANT = key[0], key[1], int(key[3]), key[4], key[5]
-    weight = band_weight(key[2])
+    key = (structure.key, bool(linear), bool(diffuse), bool(diffuse and antuono))
+    if key in _STEP:
+        return _STEP[key]
+    LIN, DIF, ANT = int(key[1]), key[2], key[3]
+    Arrays = structure.arrays_type
+    s = structure.scalar
+    L4 = structure.loop(pair_continuity)
+    L5 = structure.loop(pair_momentum)
+    LD = structure.loop(pair_difference) if DIF else L4
+    LA = structure.loop(pair_antuono) if ANT else L4
 
     @wp.kernel(module="unique")
-    def continuity_band(m_dwdx: wp.array2d(dtype=Any), lap_w: wp.array2d(dtype=Any), lapx_w: wp.array2d(dtype=Any),
-                        grad: wp.array(dtype=Any),
-                        drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
-                        x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                        zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                        rho0: Any, c0: Any, dt: Any,
-                        drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any),
-                        pr_out: wp.array(dtype=Any)):
-        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbour band.
+    def continuity(nb: Arrays, lap: Arrays, lapx: Arrays, grad: wp.array(dtype=s),
+                   drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=s),
+                   x: wp.array(dtype=wp.float64), zone_of: wp.array(dtype=wp.int32),
+                   zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                   rho0: s, c0: s, dt: s,
+                   drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+        """δρ^{n+1} = δρ^n + dt · eq. (4)(u^{n+1/2}, δρ^n) over the neighbours.
 
-        With diffusion, D_i = Σ_j lap_w_ij (δρ_j - δρ_i) [- lapx_w_ij (G_i + G_j)]
-        is added (weights from accuracy.FastPathOptions; unused otherwise).
+        With diffusion, D_i = Σ_j lap_ij (δρ_j - δρ_i) [- Σ_j lapx_ij (G_i + G_j)]
+        is added (tables from accuracy.FastPathOptions).
         """
         i = wp.tid()
-        s = type(rho0)(0.0)
-        diff = type(rho0)(0.0)
+        rate = s(0.0)
+        diff = s(0.0)
         if zone_of[i] < 0:
-            ui = u[i]
-            di = drho_in[i]
-            j0 = band_start(i, u.shape[0], wp.static(H), wp.static(W))
-            for k in range(wp.static(W)):
-                j = j0 + k
-                s += continuity_eq4(inv_rho_in[j], ui - u[j], weight(m_dwdx, i, k))
-                if wp.static(DIF):
-                    diff += weight(lap_w, i, k) * (drho_in[j] - di)
-                if wp.static(ANT):
-                    diff -= weight(lapx_w, i, k) * (grad[i] + grad[j])
+            rate = L4(i, nb, u, inv_rho_in, s(0.0))
+            if wp.static(DIF):
+                diff = LD(i, lap, drho_in, drho_in, s(0.0))
+            if wp.static(ANT):
+                diff = diff + LA(i, lapx, grad, grad, s(0.0))
         t_new = drift_clock(clock, i, dt64)
-        drift_or_drive(i, s, diff, wp.static(LIN), drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out,
+        drift_or_drive(i, rate, diff, wp.static(LIN), drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out,
                        inv_rho_out, pr_out)
 
     @wp.kernel(module="unique")
-    def momentum_band(m_dwdx: wp.array2d(dtype=Any), pr: wp.array(dtype=Any),
-                      x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                      zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                      kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-        """a^n = eq. (5)(δρ^n);  u += kick · a^n over the neighbour band.
+    def momentum(nb: Arrays, pr: wp.array(dtype=s), x: wp.array(dtype=wp.float64),
+                 zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                 clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick: s, u: wp.array(dtype=s),
+                 du_dt: wp.array(dtype=s)):
+        """a^n = eq. (5)(δρ^n);  u += kick · a^n over the neighbours.
 
         Reads only δρ-derived values, so updating u in place is race-free. Driven
         particles get the prescribed u at t^n + dt/2, where the loop keeps u.
         """
         i = wp.tid()
-        a = type(kick)(0.0)
+        a = s(0.0)
         if zone_of[i] < 0:
-            pri = pr[i]
-            j0 = band_start(i, pr.shape[0], wp.static(H), wp.static(W))
-            for k in range(wp.static(W)):
-                a += momentum_eq5(pri, pr[j0 + k], weight(m_dwdx, i, k))
+            a = L5(i, nb, pr, pr, s(0.0))
         t_half = kick_clock(clock, i, dt64)
         kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
 
-    _BAND_CACHE[key] = (continuity_band, momentum_band)
-    return _BAND_CACHE[key]
-
-
-# ---------------------------------------------------------------------------
-# Searching paths: neighbours and ∂W/∂x found in every call
-# ---------------------------------------------------------------------------
-
-
-_SEARCH_CACHE = {}
-
-
-@wp.func
-def search_weight(i: int, j: int, x: wp.array(dtype=Any), radius: Any, kind: int, inv_h: Any, grad_scale: Any,
-                  mass: wp.array(dtype=Any)):
-    """m_j ∂W_ij/∂x_i if j != i lies within the support (the search returns candidates), else 0."""
-    w = type(radius)(0.0)
-    if j != i and wp.abs(x[j] - x[i]) < radius:
-        w = mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale)
-    return w
-
-
-def make_search_kernels(search: str):
-    """The (continuity, momentum) kernels that search in every call: ``hashgrid`` or ``allpairs``.
-
-    ``hashgrid`` queries the ``wp.HashGrid`` ``grid`` built over ``points``;
-    ``allpairs`` (the paper's search) tests every particle and ignores both.
-    """
-    if search in _SEARCH_CACHE:
-        return _SEARCH_CACHE[search]
-    GRID = search == "hashgrid"
-
-    @wp.kernel(module="unique")
-    def continuity_search(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                          kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                          drho_in: wp.array(dtype=Any), inv_rho_in: wp.array(dtype=Any), u: wp.array(dtype=Any),
-                          x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                          zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                          rho0: Any, c0: Any, dt: Any,
-                          drho_out: wp.array(dtype=Any), inv_rho_out: wp.array(dtype=Any),
-                          pr_out: wp.array(dtype=Any)):
-        """Drift with eq. (4), searching the neighbours and ∂W/∂x in each call."""
-        i = wp.tid()
-        s = type(rho0)(0.0)
-        if zone_of[i] < 0:
-            ui = u[i]
-            if wp.static(GRID):
-                for j in wp.hash_grid_query(grid, points[i], radius):
-                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
-                    if w != type(w)(0.0):
-                        s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-            else:
-                for j in range(x.shape[0]):
-                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
-                    if w != type(w)(0.0):
-                        s += continuity_eq4(inv_rho_in[j], ui - u[j], w)
-        t_new = drift_clock(clock, i, dt64)
-        drift_or_drive(i, s, type(rho0)(0.0), 0, drho_in, x, rho0, c0, dt, t_new, zone_of, zones, drho_out,
-                       inv_rho_out, pr_out)
-
-    @wp.kernel(module="unique")
-    def momentum_search(grid: wp.uint64, points: wp.array(dtype=Any), radius: Any,
-                        kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any), pr: wp.array(dtype=Any),
-                        x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32),
-                        zones: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                        kick: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-        """Kick with eq. (5), searching the neighbours and ∂W/∂x in each call."""
-        i = wp.tid()
-        a = type(kick)(0.0)
-        if zone_of[i] < 0:
-            pri = pr[i]
-            if wp.static(GRID):
-                for j in wp.hash_grid_query(grid, points[i], radius):
-                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
-                    if w != type(w)(0.0):
-                        a += momentum_eq5(pri, pr[j], w)
-            else:
-                for j in range(x.shape[0]):
-                    w = search_weight(i, j, x, radius, kind, inv_h, grad_scale, mass)
-                    if w != type(w)(0.0):
-                        a += momentum_eq5(pri, pr[j], w)
-        t_half = kick_clock(clock, i, dt64)
-        kick_or_drive(i, a, x, kick, t_half, zone_of, zones, u, du_dt)
-
-    _SEARCH_CACHE[search] = (continuity_search, momentum_search)
-    return _SEARCH_CACHE[search]
-
+    _STEP[key] = (continuity, momentum)
+    return _STEP[key]
 
 # ---------------------------------------------------------------------------
 # Bookkeeping kernels
 # ---------------------------------------------------------------------------
 
 
-@wp.kernel
-def synchronise_velocity(u_half: wp.array(dtype=Any), du_dt: wp.array(dtype=Any), x: wp.array(dtype=Any),
-                         zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
-                         clock: wp.array(dtype=wp.int32), dt64: wp.float64, half_dt: Any,
-                         u_out: wp.array(dtype=Any)):
-    """u^n = u^{n+1/2} - dt/2 a^n: the velocity at the time level of δρ^n."""
-    i = wp.tid()
-    z = zone_of[i]
-    if z >= 0:
-        u_out[i] = type(half_dt)(driven_velocity(zones, z, wp.float64(x[i]), wp.float64(clock[0]) * dt64))
-    else:
-        u_out[i] = u_half[i] - half_dt * du_dt[i]
-
+# ---------------------------------------------------------------------------
+# Bookkeeping kernels
+# ---------------------------------------------------------------------------
 
 ENERGY_CHUNK = 256
+_AUX = {}
 
 
-@wp.kernel
-def acoustic_energy(drho: wp.array(dtype=Any), u: wp.array(dtype=Any), volume: wp.array(dtype=Any),
-                    zone_of: wp.array(dtype=wp.int32), rho0: Any, c0: Any,
-                    energy: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
-    """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values.
+def make_aux_kernels(scalar) -> dict:
+    """``derive`` (1/ρ and p/ρ^2 from δρ), ``synchronise`` (u^n) and ``energy`` (the guard's sum) for
+    state in ``scalar`` (``x`` float64, read for the driven phase), cached."""
+    if scalar in _AUX:
+        return _AUX[scalar]
+    s = scalar
 
-    Each thread sums ENERGY_CHUNK consecutive particles before one atomic add: a
-    single atomic per particle serialises on a GPU (docs/performance.md).
+    @wp.kernel(module="unique")
+    def derive(drho: wp.array(dtype=s), rho0: s, c0: s, linear: int, inv_rho: wp.array(dtype=s),
+               pr: wp.array(dtype=s)):
+        """1/ρ and p/ρ^2 from δρ (used once, at the start)."""
+        i = wp.tid()
+        store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def synchronise(u_half: wp.array(dtype=s), du_dt: wp.array(dtype=s), x: wp.array(dtype=wp.float64),
+                    zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                    clock: wp.array(dtype=wp.int32), dt64: wp.float64, half_dt: s, u_out: wp.array(dtype=s)):
+        """u^n = u^{n+1/2} - dt/2 a^n: the velocity at the time level of δρ^n."""
+        i = wp.tid()
+        z = zone_of[i]
+        if z >= 0:
+            u_out[i] = s(driven_velocity(zones, z, x[i], wp.float64(clock[0]) * dt64))
+        else:
+            u_out[i] = u_half[i] - half_dt * du_dt[i]
+
+    @wp.kernel(module="unique")
+    def energy(drho: wp.array(dtype=s), u: wp.array(dtype=s), volume: wp.array(dtype=s),
+               zone_of: wp.array(dtype=wp.int32), rho0: s, c0: s,
+               total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
+        """E = Σ_free V_i (ρ0 u_i^2 / 2 + p_i^2 / (2 ρ0 c0^2)) in J/m^2; counts non-finite values.
+
+        Each thread sums ENERGY_CHUNK consecutive particles before one atomic add: a
+        single atomic per particle serialises on a GPU (docs/performance.md).
+        """
+        t = wp.tid()
+        n = drho.shape[0]
+        e = wp.float64(0.0)
+        bad = int(0)
+        for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
+            d = drho[i]
+            v = u[i]
+            if not (wp.isfinite(d) and wp.isfinite(v)):
+                bad += 1
+            elif zone_of[i] == -1:  # free (ghosts, -2, mirror free particles: not counted twice)
+                p = state_eq6(d, c0)
+                e += wp.float64(volume[i] * (s(0.5) * rho0 * v * v + p * p / (s(2.0) * rho0 * c0 * c0)))
+        wp.atomic_add(total, 0, e)
+        if bad > 0:
+            wp.atomic_add(n_bad, 0, bad)
+
+    _AUX[scalar] = dict(derive=derive, synchronise=synchronise, energy=energy)
+    return _AUX[scalar]
+
+
+_TYPED = {}
+
+
+def typed(kernel, scalar):
+    """The overload of a generic kernel with every ``Any`` (a scalar, or an array's dtype) taken as ``scalar``.
+
+    For the kernels other modules define generically (boundaries.py, probes.py), resolved
+    once by their annotations' types, so that no launch matches types.
     """
-    t = wp.tid()
-    n = drho.shape[0]
-    e = wp.float64(0.0)
-    bad = int(0)
-    for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
-        d = drho[i]
-        v = u[i]
-        if not (wp.isfinite(d) and wp.isfinite(v)):
-            bad += 1
-        elif zone_of[i] == -1:  # free (ghosts, -2, mirror free particles: not counted twice)
-            p = state_eq6(d, c0)
-            e += wp.float64(volume[i] * (type(d)(0.5) * rho0 * v * v + p * p / (type(d)(2.0) * rho0 * c0 * c0)))
-    wp.atomic_add(energy, 0, e)
-    if bad > 0:
-        wp.atomic_add(n_bad, 0, bad)
+    if not kernel.is_generic:
+        return kernel
+    key = (kernel.key, scalar)
+    if key not in _TYPED:
+        types = []
+        for a in kernel.adj.args:
+            t = a.type
+            if t is Any:
+                types.append(scalar)
+            elif wp.types.is_array(t) and t.dtype is Any:
+                types.append(wp.array(dtype=scalar, ndim=t.ndim))
+            else:
+                types.append(t)
+        _TYPED[key] = wp.overload(kernel, types)
+    return _TYPED[key]

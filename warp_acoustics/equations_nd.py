@@ -1,8 +1,10 @@
 """The step kernels of the d-dimensional solver, written once over any neighbour structure.
 
-The per-pair summands below hand eqs. (4) and (5) of equations.py (vector form)
-to a structure's loop (structures/): the structure decides which j are visited
-and with which weight w_ij = m_j ∇_i W_ij, the summand what is summed. With the
+The per-pair summands of equations.py (``pair_continuity``, ``pair_momentum``,
+written once for the 1D and the d-dimensional solver) and those below hand
+eqs. (4) and (5) (vector form) to a structure's loop (structures/): the
+structure decides which j are visited and with which weight
+w_ij = m_j ∇_i W_ij, the summand what is summed. With the
 loops ``L4`` and ``L5`` the two launches of a leapfrog step are
 
     drift:  δρ_i^{n+1} = δρ_i^n + dt ρ_i Σ_j (1/ρ_j) (u_i - u_j)·w_ij      (eq. 4, u = u^{n+1/2})
@@ -46,28 +48,8 @@ from typing import Any
 
 import warp as wp
 
-from .equations import ENERGY_CHUNK, continuity_eq4, inner, momentum_eq5, state_eq6, store_density
-
-
-@wp.func
-def pair_continuity(i: int, j: int, w: Any, u: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any)):
-    """Summand of eq. (4) for the pair (i, j): (1/ρ_j) (u_i - u_j) · w_ij."""
-    return continuity_eq4(inv_rho[j], u[i] - u[j], w)
-
-
-@wp.func
-def pair_continuity_linear(i: int, j: int, w: Any, u: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
-    """Summand of eq. (4) with the linearised rates (ρ = ρ0 throughout): ρ_i / ρ_j = 1, so (u_i - u_j) · w_ij.
-
-    Reads no 1/ρ_j: one load per neighbour fewer than :func:`pair_continuity`.
-    """
-    return continuity_eq4(type(w[0])(1.0), u[i] - u[j], w)
-
-
-@wp.func
-def pair_momentum(i: int, j: int, w: Any, pr: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
-    """Summand of eq. (5) for the pair (i, j): -(p_i/ρ_i^2 + p_j/ρ_j^2) w_ij."""
-    return momentum_eq5(pr[i], pr[j], w)
+from .equations import (ENERGY_CHUNK, inner, momentum_eq5, pair_continuity, pair_continuity_linear,  # noqa: F401
+                        pair_momentum, state_eq6, store_density)
 
 
 # -- several media: the interface forms' summands (w_ij = V_j ∇_i W_ij) ----------

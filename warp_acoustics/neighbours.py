@@ -7,13 +7,17 @@ Two searches give the same sets:
   candidate's distance is tested);
 * ``allpairs`` — every pair tested, O(N^2), the search the paper used.
 
-Because particles do not move in linear acoustics, :func:`build_neighbour_list`
-runs a search once and stores the result in compressed-row form, each row sorted
-by j so that both searches produce bit-identical lists, together with ∂W_ij/∂x_i.
-The rate kernels then only stream through these arrays.
-"""
+Each search owns one candidate loop (structures/search1d.py); the set-up
+kernels here are that loop with a visitor each — count, append to a row, the
+row's extent, put a weight into the band — so none repeats the loop.
 
-from __future__ import annotations
+Because particles do not move in linear acoustics, the fast path searches once:
+:func:`build_band` stores the weights of particles sorted by x as a band
+(structures/band.py), the structure the step kernels stream through, and
+:func:`build_neighbour_list` the same pairs in compressed-row form, each row
+sorted by j so that both searches produce bit-identical lists, with ∂W_ij/∂x_i
+(for the accuracy options' weights, inspection and tests).
+"""
 
 from dataclasses import dataclass
 from typing import Any
@@ -21,9 +25,10 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from .equations import band_start, kernel_dwdx
+from .structures.band import Band, band_start
+from .structures.search1d import SEARCHES, Search, kernel_dwdx, pair_weight
 
-SEARCHES = ("hashgrid", "allpairs")
+NeighbourBand = Band  # the band of weights the fast path steps with (structures/band.py)
 
 
 @dataclass
@@ -59,106 +64,100 @@ def _sort_row(nbr: wp.array(dtype=wp.int32), start: int, end: int):
         nbr[b + 1] = v
 
 
+# -- the set-up's visitors: what each set-up kernel does with a neighbour j of i --
+
+
 @wp.func
-def _fill_gradients(i: int, start: int, end: int, nbr: wp.array(dtype=wp.int32), x: wp.array(dtype=Any),
-                    kind: int, inv_h: Any, grad_scale: Any, dwdx: wp.array(dtype=Any)):
-    _sort_row(nbr, start, end)
-    for k in range(start, end):
-        dwdx[k] = kernel_dwdx(x[i], x[nbr[k]], kind, inv_h, grad_scale)
+def _count(i: int, j: int, nb: Any, n: int, unused: Any, unused2: Any):
+    return n + 1
 
 
-_SEARCH_KERNELS = {}
+@wp.func
+def _append(i: int, j: int, nb: Any, k: int, nbr: Any, unused: Any):
+    nbr[k] = j
+    return k + 1
 
 
-def _search_kernels(search: str) -> dict:
-    """The set-up kernels of one search, ``hashgrid`` or ``allpairs`` (which ignores grid and points).
+@wp.func
+def _extent(i: int, j: int, nb: Any, e: wp.vec3i, unused: Any, unused2: Any):
+    # (lowest j, highest j, how many)
+    return wp.vec3i(wp.min(e[0], j), wp.max(e[1], j), e[2] + 1)
 
-    Each visits the candidates j of particle i — the grid's nearby cells, or all
-    particles — and keeps those with j != i within ``radius`` (the grid's
-    candidates must be tested: cells are coarse and their indices wrap).
+
+_SETUP = {}
+
+
+def _setup_kernels(search: Search, band_scalar=None, column_major: bool = False) -> dict:
+    """The set-up kernels of ``search``: its one candidate loop with the visitors above.
+
+    ``count`` (neighbours per particle), ``fill_list`` (compressed rows, sorted by j, with
+    ∂W/∂x), ``band_extent`` (each row's lowest and highest j, and whether the row is a
+    contiguous run) and, given the band's precision and layout, ``fill_band`` (the weights
+    m_j ∂W_ij/∂x_i of the band). Typed for the search's precision, cached.
     """
-    if search in _SEARCH_KERNELS:
-        return _SEARCH_KERNELS[search]
-    GRID = search == "hashgrid"
-
-    @wp.func
-    def near(i: int, j: int, x: wp.array(dtype=Any), radius: Any):
-        return j != i and wp.abs(x[j] - x[i]) < radius
-
-    @wp.kernel(module="unique")
-    def count(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-              counts: wp.array(dtype=wp.int32)):
-        i = wp.tid()
-        n = int(0)
-        if wp.static(GRID):
-            for j in wp.hash_grid_query(grid, points[i], radius):
-                if near(i, j, x, radius):
-                    n += 1
-        else:
-            for j in range(x.shape[0]):
-                if near(i, j, x, radius):
-                    n += 1
-        counts[i] = n
+    key = (search.key, band_scalar, bool(column_major))
+    if key in _SETUP:
+        return _SETUP[key]
+    Arrays, g = search.arrays_type, search.scalar
+    count_loop = search.candidates(_count)
+    append_loop = search.candidates(_append)
+    extent_loop = search.candidates(_extent)
 
     @wp.kernel(module="unique")
-    def fill_list(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                  offsets: wp.array(dtype=wp.int32), kind: int, inv_h: Any, grad_scale: Any,
-                  nbr: wp.array(dtype=wp.int32), dwdx: wp.array(dtype=Any)):
+    def count(nb: Arrays, counts: wp.array(dtype=wp.int32)):
         i = wp.tid()
-        k = offsets[i]
-        if wp.static(GRID):
-            for j in wp.hash_grid_query(grid, points[i], radius):
-                if near(i, j, x, radius):
-                    nbr[k] = j
-                    k += 1
-        else:
-            for j in range(x.shape[0]):
-                if near(i, j, x, radius):
-                    nbr[k] = j
-                    k += 1
-        _fill_gradients(i, offsets[i], k, nbr, x, kind, inv_h, grad_scale, dwdx)
+        counts[i] = count_loop(i, nb, int(0), counts, counts)
 
     @wp.kernel(module="unique")
-    def band_extent(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                    lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32), gaps: wp.array(dtype=wp.int32)):
+    def fill_list(nb: Arrays, offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                  dwdx: wp.array(dtype=g)):
         i = wp.tid()
-        a = int(i)
-        b = int(i)
-        n = int(0)
-        if wp.static(GRID):
-            for j in wp.hash_grid_query(grid, points[i], radius):
-                if near(i, j, x, radius):
-                    a = wp.min(a, j)
-                    b = wp.max(b, j)
-                    n += 1
-        else:
-            for j in range(x.shape[0]):
-                if near(i, j, x, radius):
-                    a = wp.min(a, j)
-                    b = wp.max(b, j)
-                    n += 1
-        lo[i] = a
-        span[i] = b - a + 1
-        if n != b - a:  # a contiguous run a..b holds b - a indices besides i
+        start = offsets[i]
+        end = append_loop(i, nb, start, nbr, nbr)
+        _sort_row(nbr, start, end)
+        for k in range(start, end):
+            dwdx[k] = kernel_dwdx(nb.x[i], nb.x[nbr[k]], nb.kind, nb.inv_h, nb.grad_scale)
+
+    @wp.kernel(module="unique")
+    def band_extent(nb: Arrays, lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32),
+                    gaps: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        e = extent_loop(i, nb, wp.vec3i(i, i, 0), lo, lo)
+        lo[i] = e[0]
+        span[i] = e[1] - e[0] + 1
+        if e[2] != e[1] - e[0]:  # a contiguous run a..b holds b - a indices besides i
             wp.atomic_add(gaps, 0, 1)
 
-    @wp.kernel(module="unique")
-    def fill_band(grid: wp.uint64, points: wp.array(dtype=Any), x: wp.array(dtype=Any), radius: Any,
-                  kind: int, inv_h: Any, grad_scale: Any, mass: wp.array(dtype=Any),
-                  half: int, width: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
-        i = wp.tid()
-        f = _band_clear(i, half, width, x.shape[0], column_major, zero, band)
-        if wp.static(GRID):
-            for j in wp.hash_grid_query(grid, points[i], radius):
-                if near(i, j, x, radius):
-                    _band_put(i, j, f, _pair_weight(i, j, x, kind, inv_h, grad_scale, mass, zero), column_major, band)
-        else:
-            for j in range(x.shape[0]):
-                if near(i, j, x, radius):
-                    _band_put(i, j, f, _pair_weight(i, j, x, kind, inv_h, grad_scale, mass, zero), column_major, band)
+    kernels = dict(count=count, fill_list=fill_list, band_extent=band_extent)
+    if band_scalar is not None:
+        bs = band_scalar
+        CM = bool(column_major)
 
-    _SEARCH_KERNELS[search] = dict(count=count, fill_list=fill_list, band_extent=band_extent, fill_band=fill_band)
-    return _SEARCH_KERNELS[search]
+        @wp.func
+        def put(i: int, j: int, nb: Arrays, f: int, band: wp.array2d(dtype=bs), unused: wp.array2d(dtype=bs)):
+            w = bs(pair_weight(i, j, nb))  # geometry may be float64 and the band float32
+            if wp.static(CM):
+                band[j - f, i] = w
+            else:
+                band[i, j - f] = w
+            return f
+
+        put_loop = search.candidates(put)
+
+        @wp.kernel(module="unique")
+        def fill_band(nb: Arrays, half: int, width: int, band: wp.array2d(dtype=bs)):
+            i = wp.tid()
+            f = band_start(i, nb.x.shape[0], half, width)
+            for k in range(width):
+                if wp.static(CM):
+                    band[k, i] = bs(0.0)
+                else:
+                    band[i, k] = bs(0.0)
+            put_loop(i, nb, f, band, band)
+
+        kernels["fill_band"] = fill_band
+    _SETUP[key] = kernels
+    return kernels
 
 
 @wp.kernel
@@ -189,18 +188,16 @@ def make_hash_grid(points: wp.array, radius: float, scalar, device) -> wp.HashGr
     return grid
 
 
-def _search_head(search, x, points, radius, scalar, device, grid):
-    """(the arguments every search kernel starts with: grid id, points, x, radius; the grid).
-
-    The caller must hold on to the returned grid while the kernels run: the id
-    alone does not keep a HashGrid alive.
-    """
-    grid_id = 0
-    if search == "hashgrid":
-        if grid is None:
-            grid = make_hash_grid(points, radius, scalar, device)
-        grid_id = grid.id
-    return [wp.uint64(grid_id), points, x, scalar(radius)], grid
+def make_search(search: str, x: wp.array, points: wp.array, radius: float, kind: int, h: float,
+                grad_scale: float, mass, scalar, device, grid=None) -> Search:
+    """The :class:`structures.search1d.Search` ``search`` over ``x`` (and ``points``, its vec3 form),
+    building the hash grid unless one is given; ``mass`` None: unit masses are not needed (lists)."""
+    if search == "hashgrid" and grid is None:
+        grid = make_hash_grid(points, radius, scalar, device)
+    if mass is None:
+        mass = wp.zeros(1, dtype=scalar, device=device)
+    return Search(search, x, points, radius, kind, h, grad_scale, mass, scalar,
+                  grid=grid if search == "hashgrid" else None)
 
 
 def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int, h: float,
@@ -219,88 +216,24 @@ def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int
         grid: an already built hash grid to reuse (optional).
     """
     n = x.shape[0]
-    k = _search_kernels(search)
-    head, grid = _search_head(search, x, points, radius, scalar, device, grid)
+    nb = make_search(search, x, points, radius, kind, h, grad_scale, None, scalar, device, grid)
+    k = _setup_kernels(nb)
     counts = wp.zeros(n, dtype=wp.int32, device=device)
-    wp.launch(k["count"], n, inputs=head, outputs=[counts], device=device)
+    wp.launch(k["count"], n, inputs=[nb.arrays], outputs=[counts], device=device)
     offsets = wp.zeros(n + 1, dtype=wp.int32, device=device)
     wp.utils.array_scan(counts, offsets[1:], inclusive=True)
     nnz = int(offsets.numpy()[-1])
     nbr = wp.zeros(max(nnz, 1), dtype=wp.int32, device=device)
     dwdx = wp.zeros(max(nnz, 1), dtype=scalar, device=device)
-    wp.launch(k["fill_list"], n, inputs=head + [offsets, kind, scalar(1.0 / h), scalar(grad_scale)],
-              outputs=[nbr, dwdx], device=device)
+    wp.launch(k["fill_list"], n, inputs=[nb.arrays, offsets], outputs=[nbr, dwdx], device=device)
     wp.synchronize_device(device)  # the kernels have run before a grid made here is dropped
     return NeighbourList(offsets, nbr[:nnz] if nnz else nbr[:0], dwdx[:nnz] if nnz else dwdx[:0], search)
 
 
-@dataclass
-class NeighbourBand:
-    """Neighbours of sorted 1D particles as index bands, with pair weights m_j ∂W_ij/∂x_i.
-
-    In 1D the particles within a distance of x_i are a contiguous run of indices
-    once the particles are sorted by x. Row i is the run of ``width`` indices
-    centred on i, j = first_i + k with first_i = clamp(i - half, 0, N - width)
-    (equations.band_start), which holds all of i's neighbours: no index is
-    stored, only the weights. Band entries that are not neighbours (i itself
-    among them) carry weight 0 and add nothing to either rate.
-
-    Attributes:
-        m_dwdx: run precision, shape (N, width), or (width, N) when
-            ``column_major``: m_j ∂W_ij/∂x_i for j = first_i + k, kg/m^2 (1D).
-        half: the largest |j - i| of any neighbour pair.
-        width: band width, 2 half + 1 (or N if fewer particles).
-        column_major: layout flag (see equations.make_band_kernels).
-        counts: neighbours of each particle (host int array, shape (N,)); since
-            a particle's neighbours fill its run, this is the run length - 1.
-    """
-
-    m_dwdx: wp.array
-    half: int
-    width: int
-    column_major: bool
-    counts: np.ndarray
-
-    def first(self) -> np.ndarray:
-        """first_i of every row (host int array), as the kernels compute it."""
-        n = self.counts.shape[0]
-        return np.clip(np.arange(n) - self.half, 0, n - self.width)
-
-    def nbytes(self) -> int:
-        """Device memory held by the band, bytes."""
-        return self.m_dwdx.capacity
-
-
-@wp.func
-def _band_clear(i: int, half: int, width: int, n: int, column_major: int, zero: Any, band: wp.array2d(dtype=Any)):
-    f = band_start(i, n, half, width)
-    for k in range(width):
-        if column_major != 0:
-            band[k, i] = zero
-        else:
-            band[i, k] = zero
-    return f
-
-
-@wp.func
-def _band_put(i: int, j: int, f: int, w: Any, column_major: int, band: wp.array2d(dtype=Any)):
-    if column_major != 0:
-        band[j - f, i] = w
-    else:
-        band[i, j - f] = w
-
-
-@wp.func
-def _pair_weight(i: int, j: int, x: wp.array(dtype=Any), kind: int, inv_h: Any, grad_scale: Any,
-                 mass: wp.array(dtype=Any), zero: Any):
-    # geometry may be float64 and the band float32
-    return type(zero)(mass[j] * kernel_dwdx(x[i], x[j], kind, inv_h, grad_scale))
-
-
 def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float, grad_scale: float,
                mass: wp.array, search: str, geometry_scalar, band_scalar, device, column_major: bool,
-               grid=None) -> NeighbourBand:
-    """Search once and store the neighbours of particles sorted by x as a :class:`NeighbourBand`.
+               grid=None) -> Band:
+    """Search once and store the neighbours of particles sorted by x as a :class:`structures.band.Band`.
 
     Args:
         x, points: positions as scalars and as vec3 (y = z = 0), m, in ``geometry_scalar``.
@@ -314,13 +247,12 @@ def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float
     (the particles were not sorted by x).
     """
     n = x.shape[0]
-    g = geometry_scalar
-    k = _search_kernels(search)
-    head, grid = _search_head(search, x, points, radius, g, device, grid)
+    nb = make_search(search, x, points, radius, kind, h, grad_scale, mass, geometry_scalar, device, grid)
+    k = _setup_kernels(nb, band_scalar, column_major)
     lo = wp.empty(n, dtype=wp.int32, device=device)
     span = wp.empty(n, dtype=wp.int32, device=device)
     gaps = wp.zeros(1, dtype=wp.int32, device=device)
-    wp.launch(k["band_extent"], n, inputs=head, outputs=[lo, span, gaps], device=device)
+    wp.launch(k["band_extent"], n, inputs=[nb.arrays], outputs=[lo, span, gaps], device=device)
     if int(gaps.numpy()[0]):
         raise ValueError("neighbour sets are not contiguous runs of indices: particles must be sorted by x")
     lo_h, span_h = lo.numpy(), span.numpy()
@@ -330,7 +262,6 @@ def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float
     width = min(2 * half + 1, n)
     shape = (width, n) if column_major else (n, width)
     band = wp.empty(shape, dtype=band_scalar, device=device)
-    wp.launch(k["fill_band"], n, inputs=head + [kind, g(1.0 / h), g(grad_scale), mass, half, width, int(column_major),
-                                        band_scalar(0.0)], outputs=[band], device=device)
+    wp.launch(k["fill_band"], n, inputs=[nb.arrays, half, width], outputs=[band], device=device)
     wp.synchronize_device(device)  # the kernels have run before a grid made here is dropped
-    return NeighbourBand(band, half, width, column_major, counts)
+    return Band(band, half, width, column_major, counts)

@@ -145,7 +145,7 @@ def _span(pts) -> str:
 @wp.kernel
 def sample_probes(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=wp.float64),
                   drho: wp.array(dtype=Any), u_half: wp.array(dtype=Any), du_dt: wp.array(dtype=Any),
-                  x: wp.array(dtype=Any), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
+                  x: wp.array(dtype=wp.float64), zone_of: wp.array(dtype=wp.int32), zones: wp.array2d(dtype=wp.float64),
                   clock: wp.array(dtype=wp.int32), dt64: wp.float64, half_dt: Any, c0sq: wp.float64,
                   every: int, p_out: wp.array2d(dtype=wp.float64), u_out: wp.array2d(dtype=wp.float64)):
     """Row clock[0] / every of (p, u) at each probe, if step clock[0] is a multiple of ``every``."""

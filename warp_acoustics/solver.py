@@ -60,7 +60,7 @@ from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .guard import KeptState
 from .kernels import get_kernel
-from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, points_from_x
+from .neighbours import SEARCHES, build_band, build_neighbour_list, make_hash_grid, make_search, points_from_x
 from .particles import Particles
 from .sources import zone_table
 from .stability import max_stable_cfl
@@ -365,6 +365,9 @@ class Simulation:
         p = particles
         self._x64 = wp.array(p.x, dtype=wp.float64, device=dev)
         self._x = self._x64 if s == wp.float64 else wp.array(p.x, dtype=s, device=dev)
+        # x as the kernels read it for the driven phase, in float64: the geometry's own
+        # positions (float64 on the fast path, the run's precision when searching)
+        self._x_phase = self._x64 if g == wp.float64 else wp.array(self._x.numpy().astype(np.float64), device=dev)
         self._volume = wp.array(p.volume, dtype=s, device=dev)
         self._zone_of = wp.array(p.zone_of, dtype=wp.int32, device=dev)
         self._zones = wp.array(zone_table(p.zones, medium.c0, medium.rho0).reshape(-1, 5) if p.zones
@@ -376,7 +379,6 @@ class Simulation:
         points = points_from_x(x_geom, g, dev)
         mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
         grid = make_hash_grid(points, self.radius, g, dev) if config.neighbours == "hashgrid" else None
-        self.grid, self._points, self._mass = None, None, None
         self._neighbours = None
         if config.update == "once":
             self.band = build_band(x_geom, points, self.radius, self.kernel.kind, self.h, self._grad_scale, mass,
@@ -389,15 +391,18 @@ class Simulation:
             self._options = None if accuracy.is_plain(config) else accuracy.FastPathOptions(
                 config, self.band, p, medium, self.h, s, dev, self.neighbours)
             self._neighbours = None
-            # the band kernels always take the diffusion bands; without them, 1 x 1 placeholders
-            o = self._options
-            self._diffusion_args = ((o.lap, o.lapx, o.grad) if o is not None else
-                                    (wp.zeros((1, 1), dtype=s, device=dev), wp.zeros((1, 1), dtype=s, device=dev),
-                                     wp.zeros(1, dtype=s, device=dev)))
+            self.structure = self.band
         else:
             self.band, self.neighbour_counts = None, None
             self._options = None
-            self.grid, self._points, self._mass = grid, points, mass
+            self.structure = make_search(config.neighbours, self._x, points, self.radius, self.kernel.kind, self.h,
+                                         self._grad_scale, mass, s, dev, grid)
+            del grid, points, mass
+        # the drift kernel always takes the diffusion's tables; without them, the structure's own
+        # (unread) and a one-word gradient
+        o = self._options
+        nb = self.structure.arrays
+        self._diffusion_args = o.tables() if o is not None else (nb, nb, wp.zeros(1, dtype=s, device=dev))
         wp.synchronize_device(dev)
         self.neighbour_time_s = time.perf_counter() - t0
 
@@ -415,6 +420,8 @@ class Simulation:
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
         self._cur = 0
         self._kernels = {}
+        self._aux = eq.make_aux_kernels(s)
+        self._nb = self.structure.arrays
         self.compile_time_s = 0.0
         self._factor = self._half_factor = None
         self._probes = None  # see attach_probes
@@ -485,17 +492,13 @@ class Simulation:
                                   f"{self.radius:.4g} m (= {self.kernel.support:g} h); widen it or reduce h")
 
     def _rate_kernels(self):
-        c = self.config
-        if c.update == "once":
-            flags = self._options.flags() if self._options is not None else ()
-            return eq.make_band_kernels(self.band.width, self.band.half, self.band.column_major, *flags)
-        return eq.make_search_kernels(c.neighbours)
+        flags = self._options.flags() if self._options is not None else ()
+        return eq.make_step_kernels(self.structure, *flags)
 
     def _prepare(self):
         # Register every overload the loop launches before anything is captured:
         # a new overload changes its module and would force a reload mid-capture.
-        kernels = self._rate_kernels() + (eq.derive_density, eq.synchronise_velocity,
-                                          eq.acoustic_energy)
+        kernels = self._rate_kernels() + tuple(self._aux.values())
         if self.boundary is not None:
             kernels += bd.KERNELS
         if self._options is not None:
@@ -529,34 +532,23 @@ class Simulation:
 
     # -- the two halves of a step ---------------------------------------------
 
-    def _search_args(self):
-        s = self.scalar
-        grid = wp.uint64(self.grid.id if self.grid is not None else 0)  # all-pairs ignores the grid
-        return [grid, self._points, s(self.radius), self.kernel.kind, s(1.0 / self.h), s(self._grad_scale),
-                self._mass]
-
     def _x_kernels(self):
-        # the band kernels read x only for the driven particles' phase: float64
-        return self._x64 if self.config.update == "once" else self._x
+        # the kernels read x only for the driven particles' phase: float64
+        return self._x_phase
 
     def _launch_continuity(self, dt):
         s, m = self.scalar, self.medium
         src, dst = self._cur, 1 - self._cur
-        if self.config.update == "once":
-            if self._options is not None:
-                self._options.before_drift(self._drho[src])
-            head = [self.band.m_dwdx, *self._diffusion_args]
-        else:
-            head = self._search_args()
-        inputs = head + [self._drho[src], self._inv_rho[src], self._u, self._x_kernels(), self._zone_of, self._zones,
+        if self._options is not None:
+            self._options.before_drift(self._drho[src])
+        inputs = [self._nb, *self._diffusion_args, self._drho[src], self._inv_rho[src], self._u, self._x_kernels(), self._zone_of, self._zones,
                          self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt)]
         wp.launch(self._k(self._rate_kernels()[0]), self.particles.n, inputs=inputs,
                   outputs=[self._drho[dst], self._inv_rho[dst], self._pr], device=self.device)
         self._cur = dst
 
     def _launch_momentum(self, dt, kick):
-        head = ([self.band.m_dwdx] if self.config.update == "once" else self._search_args())
-        inputs = head + [self._pr, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
+        inputs = [self._nb, self._pr, self._x_kernels(), self._zone_of, self._zones, self._clock, wp.float64(dt),
                          self.scalar(kick)]
         wp.launch(self._k(self._rate_kernels()[1]), self.particles.n, inputs=inputs,
                   outputs=[self._u, self._du_dt], device=self.device)
@@ -698,7 +690,7 @@ class Simulation:
         self._cur = 0
         self._drho[0].assign(wp.array(drho0, dtype=self.scalar, device=self.device))
         linear = int(self._options is not None and self._options.linear)
-        wp.launch(self._k(eq.derive_density), p.n,
+        wp.launch(self._aux["derive"], p.n,
                   inputs=[self._drho[0], self.scalar(m.rho0), self.scalar(m.c0), linear],
                   outputs=[self._inv_rho[0], self._pr], device=self.device)
         if self.boundary is not None and self.boundary.ghost.size:
@@ -716,7 +708,7 @@ class Simulation:
 
     def _synchronise_velocity(self, dt):
         """u^n into ``_u_sync`` from the u^{n+1/2} the loop keeps (see equations.synchronise_velocity)."""
-        wp.launch(self._k(eq.synchronise_velocity), self.particles.n,
+        wp.launch(self._aux["synchronise"], self.particles.n,
                   inputs=[self._u, self._du_dt, self._x_kernels(), self._zone_of, self._zones, self._clock,
                           wp.float64(dt), self.scalar(0.5 * dt)], outputs=[self._u_sync], device=self.device)
 
@@ -759,7 +751,7 @@ class Simulation:
             lo, hi = self.owned
             arrays = [a[lo:hi] for a in arrays]
         chunks = (arrays[0].shape[0] + eq.ENERGY_CHUNK - 1) // eq.ENERGY_CHUNK
-        wp.launch(self._k(eq.acoustic_energy), chunks, inputs=arrays + [s(m.rho0), s(m.c0)],
+        wp.launch(self._aux["energy"], chunks, inputs=arrays + [s(m.rho0), s(m.c0)],
                   outputs=[self._energy, self._n_bad], device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 

@@ -1,4 +1,4 @@
-"""Neighbour structures of the d-dimensional solver, each owning its one pair loop.
+"""Neighbour structures of the solvers, each owning its one pair loop.
 
 Particles do not move in linear acoustics, so the neighbours of a particle and
 the pair weights w_ij = m_j ∇_i W_ij are found once. A structure stores them in
@@ -15,7 +15,7 @@ the form its loop reads fastest, and provides
 * ``nbytes()``: device memory held;
 * ``key``: what the compiled kernels depend on (for caching).
 
-Structures:
+Structures of the d-dimensional solver (equations_nd.py):
 
 =============  ==============================================================
 ``lattice``    an exact square/cubic lattice: neighbours at fixed index offsets,
@@ -24,6 +24,17 @@ Structures:
 ``csr``        any particle set: compressed rows of neighbour indices and
                stored weights, searched once through ``wp.HashGrid``
                (or all pairs) in float64 geometry (structures/csr.py)
+=============  ==============================================================
+
+and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
+
+=============  ==============================================================
+``band``       particles sorted by x: the neighbours of i at contiguous
+               indices around i, weights stored, no index array, compile-time
+               width (structures/band.py; the fast path)
+``search``     ``hashgrid`` or ``allpairs``: neighbours and weights found in
+               every call, one candidate loop per search that the set-up
+               kernels of neighbours.py also use (structures/search1d.py)
 =============  ==============================================================
 """
 

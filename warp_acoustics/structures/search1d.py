@@ -1,0 +1,145 @@
+"""The 1D searches: neighbours and pair weights found in every call, as a solver with moving particles must.
+
+Two searches visit the candidates j of particle i and keep those with j != i
+within the kernel support (the hash grid's candidates must be tested: cells are
+coarse and their indices wrap):
+
+* ``hashgrid`` — a ``wp.HashGrid`` over the positions as vec3 (y = z = 0);
+* ``allpairs`` — every particle, O(N^2), the paper's search and the reference.
+
+Each search owns ONE candidate loop, :meth:`Search.candidates`, which hands
+every kept j to a visitor ``wp.func (i, j, nb, state, a, b) -> state``. The
+step's loop (:meth:`Search.loop`) is that loop with a visitor that evaluates
+the weight m_j ∂W_ij/∂x_i from the positions and adds summand(i, j, w, a, b);
+the set-up kernels of neighbours.py (counting, filling the list or the band)
+are the same loop with their own visitors.
+"""
+
+from typing import Any
+
+import warp as wp
+
+from ..kernels import dshape_dq
+
+SEARCHES = ("hashgrid", "allpairs")
+
+_STRUCTS = {}
+_CANDIDATES = {}
+_LOOPS = {}
+
+
+@wp.func
+def kernel_dwdx(xi: Any, xj: Any, kind: int, inv_h: Any, grad_scale: Any):
+    """∂W_ij/∂x_i = dW/dr (x_i - x_j)/r in 1D; ``grad_scale`` = sigma_1 / h^2."""
+    dx = xi - xj
+    r = wp.abs(dx)
+    if r == type(r)(0.0):
+        return type(r)(0.0)
+    return grad_scale * dshape_dq(kind, 1, r * inv_h) * dx / r
+
+
+def arrays_type(scalar):
+    """The ``wp.struct`` a search reads: the grid, positions, support, kernel and masses in ``scalar``."""
+    if scalar not in _STRUCTS:
+
+        @wp.struct
+        class SearchArrays:
+            grid: wp.uint64
+            points: wp.array(dtype=wp.types.vector(3, scalar))
+            x: wp.array(dtype=scalar)
+            radius: scalar
+            kind: int
+            inv_h: scalar
+            grad_scale: scalar
+            mass: wp.array(dtype=scalar)
+
+        _STRUCTS[scalar] = SearchArrays
+    return _STRUCTS[scalar]
+
+
+@wp.func
+def pair_weight(i: int, j: int, nb: Any):
+    """m_j ∂W_ij/∂x_i from the positions."""
+    return nb.mass[j] * kernel_dwdx(nb.x[i], nb.x[j], nb.kind, nb.inv_h, nb.grad_scale)
+
+
+class Search:
+    """A 1D search over particles ``x`` (see the module docstring).
+
+    Attributes:
+        search: ``hashgrid`` or ``allpairs``.
+        arrays: the ``wp.struct`` value the loops read.
+        grid: the ``wp.HashGrid`` (hashgrid; kept alive with the structure), else None.
+        counts: None (the neighbours are not counted ahead).
+        key: (search, precision), what compiled kernels depend on.
+    """
+
+    kind = "search"
+
+    def __init__(self, search: str, x: wp.array, points: wp.array, radius: float, kernel_kind: int, h: float,
+                 grad_scale: float, mass: wp.array, scalar, grid=None):
+        self.search = search
+        self.scalar = scalar
+        self.grid = grid
+        self.counts = None
+        self.key = (search, scalar)
+        self.arrays_type = arrays_type(scalar)
+        a = self.arrays_type()
+        a.grid = wp.uint64(grid.id if grid is not None else 0)  # all-pairs ignores the grid
+        a.points, a.x, a.mass = points, x, mass
+        a.radius, a.kind, a.inv_h, a.grad_scale = scalar(radius), int(kernel_kind), scalar(1.0 / h), scalar(grad_scale)
+        self.arrays = a
+
+    def candidates(self, visit):
+        """``wp.func (i, nb, state, a, b)``: state = visit(i, j, nb, state, a, b) for every j != i within the
+        support, in the search's order (ascending j for sorted positions), returning the last state."""
+        key = (self.key, visit)
+        if key not in _CANDIDATES:
+            Arrays = self.arrays_type
+            GRID = self.search == "hashgrid"
+
+            @wp.func
+            def candidate_loop(i: int, nb: Arrays, state: Any, a: Any, b: Any):
+                xi = nb.x[i]
+                st = state
+                if wp.static(GRID):
+                    for j in wp.hash_grid_query(nb.grid, nb.points[i], nb.radius):
+                        if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
+                            st = visit(i, j, nb, st, a, b)
+                else:
+                    for j in range(nb.x.shape[0]):
+                        if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
+                            st = visit(i, j, nb, st, a, b)
+                return st
+
+            _CANDIDATES[key] = candidate_loop
+        return _CANDIDATES[key]
+
+    def loop(self, summand):
+        """``wp.func (i, nb, a, b, zero)``: Σ over the neighbours j of summand(i, j, w_ij, a, b), from ``zero``,
+        with w_ij = m_j ∂W_ij/∂x_i evaluated in the call (pairs of weight 0 skipped)."""
+        key = (self.key, summand)
+        if key not in _LOOPS:
+            Arrays = self.arrays_type
+
+            @wp.func
+            def add_pair(i: int, j: int, nb: Arrays, s: Any, a: Any, b: Any):
+                w = pair_weight(i, j, nb)
+                out = s
+                if w != type(w)(0.0):
+                    out = s + summand(i, j, w, a, b)
+                return out
+
+            candidates = self.candidates(add_pair)
+
+            @wp.func
+            def search_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                return candidates(i, nb, zero, a, b)
+
+            _LOOPS[key] = search_loop
+        return _LOOPS[key]
+
+    def nbytes(self) -> int:
+        """Device memory held: positions as scalars and vec3, masses (the grid's cells not counted)."""
+        a = self.arrays
+        return a.points.capacity + a.x.capacity + a.mass.capacity
