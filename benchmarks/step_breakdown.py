@@ -71,15 +71,15 @@ def main(argv=None) -> int:
         parts = lattice(sc.x_min, sc.x_max, dx, sc.zones)
         sim = Simulation(parts, sc.medium, SolverConfig(dx=dx, precision=args.precision, device=args.device))
         dt = sim.time_step(sc.t_end)[0]
-        sim._start(dt)
+        sim.start(dt)
         dummy = wp.zeros(1, dtype=wp.float32, device=args.device)
         n = parts.n
         empty = _per_launch(lambda: wp.launch(_empty, n, inputs=[dummy], device=args.device), args.reps,
                             args.repeats, args.device)
-        drift = _per_launch(lambda: (sim._launch_continuity(dt), sim._launch_continuity(dt)), args.reps // 2,
+        drift = _per_launch(lambda: (sim.stepper.continuity(dt), sim.stepper.continuity(dt)), args.reps // 2,
                             args.repeats, args.device) / 2
-        kick = _per_launch(lambda: sim._launch_momentum(dt, dt), args.reps, args.repeats, args.device)
-        step = _per_launch(lambda: (sim._step(dt), sim._step(dt)), args.reps // 2, args.repeats, args.device) / 2
+        kick = _per_launch(lambda: sim.stepper.momentum(dt, dt), args.reps, args.repeats, args.device)
+        step = _per_launch(lambda: (sim.stepper.step(dt), sim.stepper.step(dt)), args.reps // 2, args.repeats, args.device) / 2
         a = wp.ones(n, dtype=wp.float32, device=args.device)
         b = wp.zeros(n, dtype=wp.float32, device=args.device)
         copy = _per_launch(lambda: wp.launch(_copy, n, inputs=[a], outputs=[b], device=args.device), args.reps,

@@ -122,14 +122,14 @@ def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, devic
     assert np.abs(lhs - rhs).max() <= 1e-13 * np.abs(lhs).max()
     assert np.abs(lhs).max() > 0.1
     if cfg.diffusion > 0.0:
-        lap = _dense(sim, sim._options.lap)
+        lap = _dense(sim, sim.options.lap)
         lap_op = lap - np.diag(lap.sum(axis=1))                  # sum_j lap_ij (f_j - f_i)
         sym = v[:, None] * lap_op
         assert lap.min() >= 0.0 and np.abs(lap).max() > 0.0
         assert np.abs(sym - sym.T).max() <= 1e-13 * np.abs(sym).max()
         assert np.linalg.eigvalsh(0.5 * (sym + sym.T)).max() <= 1e-12 * np.abs(sym).max()
-        lapx = _dense(sim, sim._options.lapx)
-        gw = _dense(sim, sim._options.grad_w)
+        lapx = _dense(sim, sim.options.lapx)
+        gw = _dense(sim, sim.options.grad_w)
         g_op = gw - np.diag(gw.sum(axis=1))                     # G_i = sum_j gw_ij (drho_j - drho_i)
         d_op = lap_op - (np.diag(lapx.sum(axis=1)) + lapx) @ g_op  # D_i, as the drift kernel sums it
         if cfg.diffusion_form == "molteni":
@@ -338,9 +338,9 @@ def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl, device):
 
 def test_column_major_band_gives_the_same_run(monkeypatch):
     """The GPU layout (weights stored [k, i]) of the options' bands, forced on the CPU: the same field."""
-    from warp_acoustics import solver
+    from warp_acoustics import particle_setup
 
-    real, used = solver.build_band, []
+    real, used = particle_setup.build_band, []
 
     def column_major(*args, **kwargs):
         kwargs["column_major"] = True
@@ -349,7 +349,7 @@ def test_column_major_band_gives_the_same_run(monkeypatch):
 
     kw = dict(dx=0.2, h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, cfl=1.5)
     row_major = one_way.run(**kw)
-    monkeypatch.setattr(solver, "build_band", column_major)
+    monkeypatch.setattr(particle_setup, "build_band", column_major)
     col_major = one_way.run(**kw)
     assert used
     np.testing.assert_allclose(col_major.p, row_major.p, rtol=0, atol=1e-12 * PA)

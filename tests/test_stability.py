@@ -120,7 +120,7 @@ def _planted(field, value, device, at=None):
     sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device))
     sim.run(20 * 0.5 / 340.0)
     i = int(np.flatnonzero(parts.x == 4.0)[0]) if at is None else at
-    array = sim._u if field == "u" else sim._drho[sim._cur]
+    array = sim.stepper.u if field == "u" else sim.stepper.drho_now
     a = array.numpy()
     a[i] = value
     array.assign(a)
@@ -155,7 +155,7 @@ def test_a_nan_planted_mid_run_stops_the_run_at_the_next_check(field, device):
 
     def plant(done, n_steps):
         if done == 10:
-            array = sim._u if field == "u" else sim._drho[sim._cur]
+            array = sim.stepper.u if field == "u" else sim.stepper.drho_now
             a = array.numpy()
             a[i] = float("nan")
             array.assign(a)

@@ -100,7 +100,7 @@ def kgc_factors(x: np.ndarray, volume: np.ndarray, offsets: np.ndarray, nbr: np.
 
 
 def scale_band_rows(band, factors: np.ndarray) -> None:
-    """Multiply the weights of row i of a neighbours.NeighbourBand by ``factors[i]``, in place."""
+    """Multiply the weights of row i of a structures.band.Band by ``factors[i]``, in place."""
     w = band.m_dwdx.numpy().astype(np.float64)
     w = w * (factors[None, :] if band.column_major else factors[:, None])
     band.m_dwdx.assign(wp.array(w, dtype=band.m_dwdx.dtype, device=band.m_dwdx.device))
@@ -219,7 +219,7 @@ class FastPathOptions:
     """
 
     def __init__(self, config, band, particles, medium, h: float, scalar, device, nl):
-        """Args: the SolverConfig; the run's neighbours.NeighbourBand (its rows are scaled
+        """Args: the SolverConfig; the run's structures.band.Band (its rows are scaled
         in place by the correction); the particles and medium; h in m; the run's scalar
         type and device; the float64 neighbours.NeighbourList the weights are built from."""
         c = config

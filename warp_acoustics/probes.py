@@ -188,7 +188,7 @@ class ProbeRecorder:
         self.weight = wp.array(weight, dtype=wp.float64, device=dev)
         self.p = self.u = None
         self.rows = 0
-        self.kernel = sim._k(sample_probes)
+        self.kernel = eq.typed(sample_probes, sim.scalar)
         wp.force_load(device=dev, modules=[sample_probes.module])
 
     def allocate(self, sim, n_steps: int) -> None:
@@ -204,10 +204,10 @@ class ProbeRecorder:
             self.u.zero_()
 
     def launch(self, sim, dt: float) -> None:
-        s = sim.scalar
+        s, st, su = sim.scalar, sim.stepper, sim.setup
         wp.launch(self.kernel, len(self.spec.positions),
-                  inputs=[self.index, self.weight, sim._drho[sim._cur], sim._u, sim._du_dt, sim._x_kernels(),
-                          sim._zone_of, sim._zones, sim._clock, wp.float64(dt), s(0.5 * dt),
+                  inputs=[self.index, self.weight, st.drho_now, st.u, st.du_dt, su.x_phase, su.zone_of, su.zones,
+                          st.clock, wp.float64(dt), s(0.5 * dt),
                           wp.float64(sim.medium.c0 ** 2), self.spec.every],
                   outputs=[self.p, self.u], device=sim.device)
 

@@ -140,6 +140,7 @@ class Search:
         return _LOOPS[key]
 
     def nbytes(self) -> int:
-        """Device memory held: positions as scalars and vec3, masses (the grid's cells not counted)."""
+        """Device memory held besides the positions ``x`` (the particle set's): the vec3 points and the
+        masses (the grid's cells not counted), bytes."""
         a = self.arrays
-        return a.points.capacity + a.x.capacity + a.mass.capacity
+        return a.points.capacity + a.mass.capacity
