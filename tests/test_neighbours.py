@@ -136,3 +136,30 @@ def test_searches_give_bit_identical_runs(update, precision, device):
     np.testing.assert_array_equal(a.drho, b.drho)
     np.testing.assert_array_equal(a.p, b.p)
     np.testing.assert_array_equal(a.u, b.u)
+
+
+@pytest.mark.parametrize("scene", ["one_way", "counter_propagating"])
+def test_every_1d_structure_gives_the_same_float64_run(scene, device):
+    """The band, the hash grid and all pairs hand the same pairs and weights to the same summands.
+
+    The step kernels are written once over a structure's loop (equations.make_step_kernels):
+    the band sums its stored float64 weights in ascending j (its non-neighbour entries add
+    exact zeros), the searches evaluate the same float64 weights in every call, also in
+    ascending j. So the three runs agree bit for bit; a structure that visits a wrong j,
+    misses one or weighs one wrongly does not.
+    """
+    from scenarios import counter_propagating
+
+    module = one_way if scene == "one_way" else counter_propagating
+    sc = module.scene(t_end=0.05) if scene == "one_way" else module.scene(t_end=0.05, zones="driven")
+    runs = {}
+    for name, kw in (("band", dict(update="once")), ("hashgrid", dict(update="every_step", neighbours="hashgrid")),
+                     ("allpairs", dict(update="every_step", neighbours="allpairs"))):
+        cfg = SolverConfig(dx=0.5, h_ratio=1.3, precision="float64", device=device, **kw)
+        p = lattice(sc.x_min, sc.x_max, cfg.dx, sc.zones)
+        runs[name] = Simulation(p, sc.medium, cfg).run(sc.t_end)
+    band = runs["band"]
+    assert np.max(np.abs(band.p)) > 1.0  # the wave has entered
+    for name in ("hashgrid", "allpairs"):
+        np.testing.assert_array_equal(runs[name].p, band.p)
+        np.testing.assert_array_equal(runs[name].u, band.u)
