@@ -29,14 +29,15 @@ import json
 import math
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from scenarios import closed_tube, one_way
-from warp_acoustics import (ConfigError, KERNELS, Scene, SimulationDiverged, SolverConfig, get_kernel, io,
-                            left_zone, run_scene, stability)
+from warp_acoustics import (ConfigError, KERNELS, SimulationDiverged, SolverConfig, get_kernel, io,
+                            run_scene, stability)
+from warp_acoustics.cfl_search import find_limit
+from warp_acoustics.scene import shifted
 
 MODES = ("cfl", "h_ratio", "jitter", "precision", "long_run")
 # The jitter study's curves: label -> extra SolverConfig fields. Add e.g.
@@ -52,17 +53,6 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def shifted_one_way(offset: float, **scene_kw) -> Scene:
-    """The one-way scene with every position moved by ``offset`` m (zone, domain, windows)."""
-    s = one_way.scene(**scene_kw)
-    z = s.zones[0]
-    return replace(s, x_min=s.x_min + offset, x_max=s.x_max + offset,
-                   physical=(s.physical[0] + offset, s.physical[1] + offset),
-                   zones=[left_zone(z.x_min + offset, z.x_ref + offset, z.amplitude, z.omega)],
-                   details=[(t, (a + offset, b + offset)) for t, (a, b) in s.details],
-                   params=dict(s.params, offset=offset))
 
 
 # ---------------------------------------------------------------------------
@@ -196,8 +186,6 @@ def mode_h_ratio(out: Path, dx=0.2, cfl=0.5) -> dict:
 
 def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4), seeds=(0, 1, 2), dx=0.2,
                 limit_h_ratios=(1.0, 1.3, 2.0), tube_n=200, tube_steps=4000) -> dict:
-    from benchmarks.stability_map import find_limit
-
     plt = _plt()
     curves = curves or CURVES
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
@@ -225,7 +213,8 @@ def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
             for s in seeds:
                 parts = closed_tube.tube_particles(tube_n, 1.0, h_ratio=hr, jitter=j, seed=s)
                 pred = stability.operator_max_stable_cfl(parts.x, parts.volume, k, hr, parts.free)
-                f = find_limit("cubic", hr, tube_steps, tube_n, rel_tol=1e-4, jitter=j, seed=s)
+                f = find_limit(closed_tube.run, 1e-4, kernel="cubic", h_ratio=hr, n_steps=tube_steps, n=tube_n,
+                               jitter=j, seed=s, record=False)
                 limits.append(dict(h_ratio=hr, jitter=j, seed=s, predicted_operator=pred, **f,
                                    von_neumann=stability.max_stable_cfl(k, hr)))
         mine = [r for r in limits if r["h_ratio"] == hr]
@@ -262,7 +251,7 @@ def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.
         row = dict(offset=off)
         for name, kw in PRECISION_VARIANTS.items():
             try:
-                r = run_scene(shifted_one_way(off), SolverConfig(dx=dx, **kw))
+                r = run_scene(shifted(one_way.scene(), off), SolverConfig(dx=dx, **kw))
                 row[name] = dict(rms_error_rel=r.metrics["rms_error_rel"], max_error_rel=r.metrics["max_error_rel"],
                                  p=r.p, status="ok")
             except SimulationDiverged as e:

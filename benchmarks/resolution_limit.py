@@ -16,43 +16,15 @@ is the default method's threshold from this study.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
 from scenarios import one_way
 from warp_acoustics import io
-from warp_acoustics.errors import SimulationDiverged
+from warp_acoustics.resolution import resolution_point, threshold
 
 PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)
 METHODS = {"default": None, "paper": "paper", "accurate": "accurate", "fast": "fast"}
-
-
-def run_point(method, ppw, dx, wavelengths, c0=340.0) -> dict:
-    lam = ppw * dx
-    omega = 2.0 * math.pi * c0 / lam
-    t_end = wavelengths * lam / c0
-    try:
-        m = one_way.run(dx=dx, preset=METHODS[method], omega=omega, t_end=t_end, length=wavelengths * lam,
-                        x_min=-max(lam, 8 * dx), allow_under_resolved=True).metrics
-        status = m["status"]
-    except SimulationDiverged as e:
-        m, status = (e.partial.metrics if e.partial is not None else {}), "diverged"
-    keys = ("rms_error_rel", "max_error_rel", "rms_error_rel_smooth", "phase_error_rad", "amplitude_error_rel",
-            "n_particles", "n_steps")
-    return dict(method=method, points_per_wavelength=ppw, omega=omega, t_end=t_end, status=status,
-                **{k: m.get(k) for k in keys})
-
-
-def threshold(rows, tolerance) -> float:
-    """Smallest ppw from which on every point is ok and has rms_error_rel <= tolerance (nan if none)."""
-    good = None
-    for r in sorted(rows, key=lambda r: -r["points_per_wavelength"]):
-        ok = r["status"] == "ok" and r["rms_error_rel"] is not None and r["rms_error_rel"] <= tolerance
-        if not ok:
-            break
-        good = r["points_per_wavelength"]
-    return good if good is not None else float("nan")
 
 
 def main(argv=None) -> int:
@@ -69,7 +41,7 @@ def main(argv=None) -> int:
     print(f"{'method':>9} {'ppw':>6} {'rms/pA':>10} {'smooth/pA':>10} {'phase rad':>10} {'status':>8}")
     for method in args.methods:
         for ppw in PPW:
-            r = run_point(method, ppw, args.dx, args.wavelengths)
+            r = resolution_point(one_way, METHODS[method], ppw, args.dx, args.wavelengths)
             rows.append(r)
             f = (lambda v: f"{v:10.3e}" if isinstance(v, float) else f"{str(v):>10}")
             print(f"{method:>9} {ppw:6g} {f(r['rms_error_rel'])} {f(r['rms_error_rel_smooth'])} "

@@ -31,46 +31,7 @@ import numpy as np
 
 from scenarios import closed_tube
 from warp_acoustics import KERNELS, get_kernel, io, stability
-
-
-def diverges(kernel: str, h_ratio: float, cfl: float, steps: int, n: int, precision: str, jitter: float = 0.0,
-             seed: int = 0) -> tuple:
-    """(diverged?, the CFL actually run, the step at which the guard fired or None)."""
-    r = closed_tube.run(kernel=kernel, h_ratio=h_ratio, cfl=cfl, n=n, n_steps=steps, precision=precision,
-                        jitter=jitter, seed=seed, record=False)
-    return r.diverged is not None, r.cfl, (r.diverged.step if r.diverged is not None else None)
-
-
-def find_limit(kernel: str, h_ratio: float, steps: int = 4000, n: int = 200, precision: str = "float64",
-               rel_tol: float = 1e-4, lo: float = 1.0, hi: float = 3.0, jitter: float = 0.0, seed: int = 0) -> dict:
-    """Bisect the CFL between a bounded run (lo) and a diverging one (hi) to ``rel_tol``.
-
-    The bracket starts at [lo, hi] and is widened if it does not bracket. The
-    prediction is not used, so the search cannot be steered towards it.
-    """
-    runs = 0
-    while True:
-        d, lo_run, _ = diverges(kernel, h_ratio, lo, steps, n, precision, jitter, seed)
-        runs += 1
-        if not d:
-            break
-        hi, lo = lo, lo / 2
-    while True:
-        d, hi_run, hi_step = diverges(kernel, h_ratio, hi, steps, n, precision, jitter, seed)
-        runs += 1
-        if d:
-            break
-        lo_run, hi = hi_run, hi * 2
-    lo, hi = lo_run, hi_run
-    while hi - lo > rel_tol * lo:
-        mid = 0.5 * (lo + hi)
-        d, run_cfl, step = diverges(kernel, h_ratio, mid, steps, n, precision, jitter, seed)
-        runs += 1
-        if d:
-            hi, hi_step = run_cfl, step
-        else:
-            lo = run_cfl
-    return dict(found_lo=lo, found_hi=hi, found=0.5 * (lo + hi), runs=runs, step_detected_at_found_hi=hi_step)
+from warp_acoustics.cfl_search import find_limit
 
 
 def chart(rows, kernels, path, steps) -> None:
@@ -137,7 +98,8 @@ def main(argv=None) -> int:
             parts = closed_tube.tube_particles(args.n, 1.0, h_ratio=hr, kernel=name)
             pred = stability.max_stable_cfl(k, hr)
             pred_tube = stability.operator_max_stable_cfl(parts.x, parts.volume, k, hr, parts.free)
-            f = find_limit(name, hr, args.steps, args.n, args.precision, args.rel_tol)
+            f = find_limit(closed_tube.run, args.rel_tol, kernel=name, h_ratio=hr, n_steps=args.steps, n=args.n,
+                           precision=args.precision, record=False)
             row = dict(kernel=name, h_ratio=hr, predicted_von_neumann=pred, predicted_tube=pred_tube, **f,
                        rel_diff_von_neumann=f["found"] / pred - 1, rel_diff_tube=f["found"] / pred_tube - 1,
                        wall_time_s=time.perf_counter() - t0)

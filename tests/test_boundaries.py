@@ -187,7 +187,7 @@ def test_wall_inside_a_source_zone_is_refused():
 
 
 # the command line's bad input (one_way --t-end past the open end, absorbing_layer --thickness
-# thicker than the domain, tube_reflection --end soft, ...) is in benchmarks/bad_inputs.py's table
+# thicker than the domain, tube_reflection --end soft, ...) is in tests/bad_input_cases.py's table
 
 
 def test_tube_reflection_cli_writes_its_files(tmp_path):

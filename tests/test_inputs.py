@@ -1,8 +1,8 @@
 """Every bad input a user can pass ends in one clear ConfigError (or exit 2) naming the parameter.
 
-The cases live in benchmarks/bad_inputs.py, which also prints them with their
-real messages for docs/stability.md. Each expected parameter name there is
-written by hand, not taken from the code under test. The command-line cases run
+The cases live in tests/bad_input_cases.py (``python -m benchmarks.bad_inputs``
+prints them with their real messages for docs/stability.md). Each expected
+parameter name there is written by hand, not taken from the code under test. The command-line cases run
 in-process; one real subprocess checks what only a process shows: the exit
 status and that no traceback reaches stderr.
 """
@@ -14,18 +14,18 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import bad_inputs
+import bad_input_cases
 from scenarios import one_way
 from warp_acoustics import cli, presets
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = bad_inputs.cases()
+CASES = bad_input_cases.cases()
 
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{c[0]}: {c[1]}" for c in CASES])
 def test_bad_input_is_refused_naming_the_parameter(case):
     where, what, param, _ = case
-    kind, message = bad_inputs.outcome(case)
+    kind, message = bad_input_cases.outcome(case)
     if where == "command line":
         assert kind == "exit 2", message
         assert "Traceback" not in message

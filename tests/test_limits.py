@@ -7,23 +7,18 @@ where the exact solution stops holding: past it the wave reflects at the open
 far end and the run no longer matches the incoming wave.
 """
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not installed
-
-from benchmarks.resolution_limit import run_point  # noqa: E402
-from scenarios import counter_propagating, one_way  # noqa: E402
-from warp_acoustics import ConfigError, scene as scene_mod  # noqa: E402
+from scenarios import counter_propagating, one_way
+from warp_acoustics import ConfigError, scene as scene_mod
+from warp_acoustics.resolution import resolution_point
 
 LIMIT = scene_mod.MIN_POINTS_PER_WAVELENGTH
 
 
 def test_the_resolution_limit_is_where_the_best_method_stops_carrying_the_wave():
-    below = run_point("accurate", 0.8 * LIMIT, 0.05, 4.0)
-    above = run_point("accurate", 1.2 * LIMIT, 0.05, 4.0)
+    below = resolution_point(one_way, "accurate", 0.8 * LIMIT, 0.05, 4.0)
+    above = resolution_point(one_way, "accurate", 1.2 * LIMIT, 0.05, 4.0)
     assert below["rms_error_rel"] > 0.1, below   # the refusal is justified
     assert above["rms_error_rel"] <= 0.1, above  # and not stricter than the best method needs
 

@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.failure_modes import shifted_one_way
-from benchmarks.stability_map import find_limit
 from scenarios import closed_tube, one_way
 from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged, SolverConfig, get_kernel,
                             lattice, left_zone, run_scene, stability)
+from warp_acoustics.cfl_search import find_limit
+from warp_acoustics.scene import shifted
 
 ROOT = Path(__file__).resolve().parents[1]
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
@@ -52,9 +52,23 @@ def test_just_below_the_predicted_limit_is_bounded_and_just_above_is_stopped(nam
 def test_bisected_blow_up_cfl_matches_von_neumann_within_0_2_percent():
     for h_ratio in (1.0, 2.0):
         predicted = stability.max_stable_cfl(get_kernel("cubic"), h_ratio)
-        found = find_limit("cubic", h_ratio, steps=3000, n=120, rel_tol=2e-4)
+        found = find_limit(closed_tube.run, rel_tol=2e-4, kernel="cubic", h_ratio=h_ratio, n_steps=3000, n=120,
+                           record=False)
         assert found["found_lo"] <= found["found_hi"]
         assert abs(found["found"] / predicted - 1.0) < 2e-3, (h_ratio, found, predicted)
+
+
+def test_bisection_brackets_a_known_limit_below_inside_and_above_its_start_bracket():
+    """A stand-in run that diverges exactly above ``limit``: the bracket must widen to it and close on it."""
+    from types import SimpleNamespace
+
+    def run(cfl, limit):
+        return SimpleNamespace(cfl=cfl, diverged=SimpleNamespace(step=7) if cfl > limit else None)
+
+    for limit in (0.3, 1.7, 11.0):  # below lo = 1, inside [1, 3], above hi = 3
+        f = find_limit(run, rel_tol=1e-6, limit=limit)
+        assert f["found_lo"] <= limit < f["found_hi"] <= limit * (1 + 1e-6), (limit, f)
+        assert f["step_detected_at_found_hi"] == 7
 
 
 def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
@@ -243,7 +257,7 @@ def test_float32_far_from_the_origin_needs_float64_geometry(device):
     (update 'every_step') computes distances in float32 in every call and loses.
     """
     def p(offset, precision, update="once"):
-        return run_scene(shifted_one_way(offset), SolverConfig(dx=0.2, precision=precision, update=update,
+        return run_scene(shifted(one_way.scene(), offset), SolverConfig(dx=0.2, precision=precision, update=update,
                                                                   device=device)).p
 
     ref = p(0.0, "float64")
@@ -255,6 +269,22 @@ def test_float32_far_from_the_origin_needs_float64_geometry(device):
     assert dev(p(1e5, "float32", "every_step")) > 1e-3
     assert dev(p(1e5, "float32")) < 1e-4
     assert dev(p(1e5, "float64")) < 1e-9
+
+
+def test_a_shifted_scene_carries_the_same_wave_moved_by_the_offset():
+    """Plane waves are translation invariant: p_shifted(x + a, t) = p(x, t), zones and windows moved by a."""
+    base = one_way.scene()
+    a = 1234.5
+    moved = shifted(base, a)
+    x = np.linspace(-9.0, 79.0, 401)
+    for t in (0.05, 0.2):
+        assert np.allclose(moved.exact_pressure(x + a, t), base.exact_pressure(x, t), rtol=0, atol=1e-9 * base.p_ref)
+    assert (moved.x_min, moved.x_max) == (base.x_min + a, base.x_max + a)
+    assert moved.physical == (base.physical[0] + a, base.physical[1] + a)
+    assert moved.zones[0].x_min == base.zones[0].x_min + a and moved.zones[0].x_ref == base.zones[0].x_ref + a
+    with pytest.raises(ConfigError) as e:  # an absorbing end is a layer at a position: not moved, refused
+        shifted(one_way.scene(end="absorbing"), a)
+    assert e.value.parameter == "offset" and "boundaries" in str(e.value)
 
 
 @pytest.mark.parametrize("ends", closed_tube.ENDS)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Dict, Optional, Sequence, Tuple
 
@@ -336,3 +336,25 @@ def split_run_kwargs(scene_name: str, defaults: Dict[str, object], kwargs: dict)
                               f"method: {', '.join(sorted(known))}")
     return ({k: v for k, v in kwargs.items() if k in defaults},
             {k: v for k, v in kwargs.items() if k not in defaults})
+
+
+def shifted(scene: Scene, offset: float) -> Scene:
+    """``scene`` with every position moved by ``offset`` m: domain, physical domain, zones, regions, details.
+
+    The exact solution moves with the zones (waves are translation invariant), so a run
+    of the shifted scene differs from the original only by what the positions' floating
+    point does far from the origin (docs/stability.md, float32 far from the origin).
+    A scene holding position-dependent callables or objects this cannot move
+    (``initial``, ``exact``, ``post``, ``boundaries``, ``probes``) is refused.
+    """
+    offset = validation.finite("offset", offset)
+    for name in ("initial", "exact", "post", "boundaries", "probes"):
+        if getattr(scene, name) is not None:
+            raise ConfigError("offset", f"cannot shift a scene with {name} set (scene {scene.name!r}); "
+                              f"shift only scenes of zones, domains and windows")
+    zones = [replace(z, x_min=z.x_min + offset, x_max=z.x_max + offset, x_ref=z.x_ref + offset) for z in scene.zones]
+    return replace(scene, x_min=scene.x_min + offset, x_max=scene.x_max + offset,
+                   physical=(scene.physical[0] + offset, scene.physical[1] + offset), zones=zones,
+                   regions={k: (a + offset, b + offset) for k, (a, b) in scene.regions.items()},
+                   details=[(t, (a + offset, b + offset)) for t, (a, b) in scene.details],
+                   params=dict(scene.params, offset=offset))

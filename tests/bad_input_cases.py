@@ -1,0 +1,402 @@
+"""The table of bad inputs: every kind a user can pass, and the parameter its one-line error must name.
+
+Each case is (where, what is passed, the parameter the message must name, a
+callable that passes it); each expected parameter name is written here by hand,
+not taken from the code under test. ``tests/test_inputs.py`` runs them all;
+``python -m benchmarks.bad_inputs --update docs/stability.md`` prints them with
+their real messages into the docs. A new kind of bad input is a new row here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io as _io
+import os
+import tempfile
+from dataclasses import replace
+
+import numpy as np
+
+from scenarios import counter_propagating, one_way
+from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
+                            lattice, left_zone, presets, run_scene)
+from warp_acoustics.reference import ReferenceScheme
+
+NAN, INF = float("nan"), float("inf")
+
+
+def _scene(**changes) -> Scene:
+    return replace(one_way.scene(t_end=0.01), **changes)
+
+
+_DEFAULT = object()
+
+
+def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT) -> Simulation:
+    return Simulation(lattice(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
+                      Medium() if medium is _DEFAULT else medium,
+                      SolverConfig(dx=0.5) if config is _DEFAULT else config)
+
+
+def _particles(x, volume=None, zone_of=None) -> Particles:
+    x = np.asarray(x, dtype=np.float64)
+    return Particles(x, np.full(x.shape, 0.5) if volume is None else np.asarray(volume),
+                     np.full(x.shape, -1, np.int32) if zone_of is None else np.asarray(zone_of, np.int32))
+
+
+def _run(**initial_or_args):
+    sim = _sim()
+    return sim.run(**initial_or_args)
+
+
+def _cfg(**kw):
+    return SolverConfig(**kw).validate()
+
+
+def _config_cases():
+    yield from [
+        ("SolverConfig", "dx=0", "dx", lambda: _cfg(dx=0)),
+        ("SolverConfig", "dx=-0.1", "dx", lambda: _cfg(dx=-0.1)),
+        ("SolverConfig", "dx=nan", "dx", lambda: _cfg(dx=NAN)),
+        ("SolverConfig", "dx=inf", "dx", lambda: _cfg(dx=INF)),
+        ("SolverConfig", "dx='0.05' (a string)", "dx", lambda: _cfg(dx="0.05")),
+        ("SolverConfig", "h_ratio=0", "h_ratio", lambda: _cfg(h_ratio=0.0)),
+        ("SolverConfig", "h_ratio=0.4 (cubic: support 0.8 dx)", "h_ratio", lambda: _cfg(h_ratio=0.4)),
+        ("SolverConfig", "h_ratio=0.3, kernel='quintic'", "h_ratio", lambda: _cfg(h_ratio=0.3, kernel="quintic")),
+        ("SolverConfig", "kernel='gaussian'", "kernel", lambda: _cfg(kernel="gaussian")),
+        ("SolverConfig", "kernel=None", "kernel", lambda: _cfg(kernel=None)),
+        ("SolverConfig", "cfl=0", "cfl", lambda: _cfg(cfl=0.0)),
+        ("SolverConfig", "cfl=nan", "cfl", lambda: _cfg(cfl=NAN)),
+        ("SolverConfig", "cfl=2.5 (above the limit)", "cfl", lambda: _cfg(cfl=2.5)),
+        ("SolverConfig", "neighbours='kdtree'", "neighbours", lambda: _cfg(neighbours="kdtree")),
+        ("SolverConfig", "update='never'", "update", lambda: _cfg(update="never")),
+        ("SolverConfig", "precision='float16'", "precision", lambda: _cfg(precision="float16")),
+        ("SolverConfig", "device='cuda:7'", "device", lambda: _cfg(device="cuda:7")),
+        ("SolverConfig", "device=0", "device", lambda: _cfg(device=0)),
+        ("SolverConfig", "graph='yes'", "graph", lambda: _cfg(graph="yes")),
+        ("SolverConfig", "allow_unstable=1", "allow_unstable", lambda: _cfg(allow_unstable=1)),
+        ("SolverConfig", "progress=None", "progress", lambda: _cfg(progress=None)),
+        ("SolverConfig", "check_interval=-2", "check_interval", lambda: _cfg(check_interval=-2)),
+        ("SolverConfig", "check_interval=2.5", "check_interval", lambda: _cfg(check_interval=2.5)),
+        ("SolverConfig", "check_interval=True", "check_interval", lambda: _cfg(check_interval=True)),
+        ("SolverConfig", "energy_growth_limit=0.5", "energy_growth_limit", lambda: _cfg(energy_growth_limit=0.5)),
+        ("SolverConfig", "energy_growth_limit=nan", "energy_growth_limit", lambda: _cfg(energy_growth_limit=NAN)),
+        ("Medium", "c0=0", "c0", lambda: Medium(c0=0.0).validate()),
+        ("Medium", "c0=-340", "c0", lambda: Medium(c0=-340.0).validate()),
+        ("Medium", "c0=inf", "c0", lambda: Medium(c0=INF).validate()),
+        ("Medium", "rho0=0", "rho0", lambda: Medium(rho0=0.0).validate()),
+        ("Medium", "rho0=nan", "rho0", lambda: Medium(rho0=NAN).validate()),
+    ]
+
+
+def _geometry_cases():
+    yield from [
+        ("lattice", "dx=0", "dx", lambda: lattice(0.0, 1.0, 0.0)),
+        ("lattice", "x_min=nan", "x_min", lambda: lattice(NAN, 1.0, 0.1)),
+        ("lattice", "x_max=inf", "x_max", lambda: lattice(0.0, INF, 0.1)),
+        ("lattice", "x_max=-1 < x_min=0", "x_max", lambda: lattice(0.0, -1.0, 0.1)),
+        ("lattice", "dx=5 on [0, 1] (one particle)", "dx", lambda: lattice(0.0, 1.0, 5.0)),
+        ("lattice", "dx=1e-12 on [0, 80] (8e13 particles)", "dx", lambda: lattice(0.0, 80.0, 1e-12)),
+        ("lattice", "jitter=-0.1", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=-0.1)),
+        ("lattice", "jitter=0.5", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=0.5)),
+        ("lattice", "seed=-1", "seed", lambda: lattice(0.0, 1.0, 0.1, jitter=0.1, seed=-1)),
+        ("lattice", "seed=1.5", "seed", lambda: lattice(0.0, 1.0, 0.1, seed=1.5)),
+        ("lattice", "zones=['left']", "zones", lambda: lattice(0.0, 1.0, 0.1, zones=["left"])),
+        ("lattice", "overlapping zones", "zones",
+         lambda: lattice(-2.0, 1.0, 0.1, zones=[left_zone(-2.0, 0.0, 1.0, 1.0), left_zone(-1.0, 0.5, 1.0, 1.0)])),
+        ("SourceZone", "x_max=-5 < x_min=-1", "zone", lambda: SourceZone(-1.0, -5.0, 1.0, 1.0, 1, 0.0)),
+        ("SourceZone", "x_min=nan", "zone x_min", lambda: SourceZone(NAN, 0.0, 1.0, 1.0, 1, 0.0)),
+        ("SourceZone", "amplitude=-50", "amplitude", lambda: SourceZone(-1.0, 0.0, -50.0, 1.0, 1, 0.0)),
+        ("SourceZone", "omega=0", "omega", lambda: SourceZone(-1.0, 0.0, 50.0, 0.0, 1, 0.0)),
+        ("SourceZone", "direction=0", "direction", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, 0, 0.0)),
+        ("SourceZone", "direction=True", "direction", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, True, 0.0)),
+        ("SourceZone", "x_ref=inf", "zone x_ref", lambda: SourceZone(-1.0, 0.0, 50.0, 1.0, 1, INF)),
+        ("Scene.validate", "name=''", "name", lambda: _scene(name="").validate()),
+        ("Scene.validate", "name='a/b'", "name", lambda: _scene(name="a/b").validate()),
+        ("Scene.validate", "medium=None", "medium", lambda: _scene(medium=None).validate()),
+        ("Scene.validate", "medium=Medium(c0=nan)", "c0", lambda: _scene(medium=Medium(c0=NAN)).validate()),
+        ("Scene.validate", "x_min=nan", "x_min", lambda: _scene(x_min=NAN).validate()),
+        ("Scene.validate", "x_max=-20 < x_min", "x_max", lambda: _scene(x_max=-20.0).validate()),
+        ("Scene.validate", "physical=(10, 5)", "physical", lambda: _scene(physical=(10.0, 5.0)).validate()),
+        ("Scene.validate", "physical=(0, 100) beyond x_max=80", "domain",
+         lambda: _scene(physical=(0.0, 100.0)).validate()),
+        ("Scene.validate", "physical=5", "physical", lambda: _scene(physical=5.0).validate()),
+        ("Scene.validate", "zones='left'", "zones", lambda: _scene(zones="left").validate()),
+        ("Scene.validate", "t_end=0", "t_end", lambda: _scene(t_end=0.0).validate()),
+        ("Scene.validate", "p_ref=0", "p_ref", lambda: _scene(p_ref=0.0).validate()),
+        ("Scene.validate", "regions={'r': (5, 1)}", "regions", lambda: _scene(regions={"r": (5.0, 1.0)}).validate()),
+        ("run_scene", "scene=None", "scene", lambda: run_scene(None, SolverConfig())),
+        ("run_scene", "config={'dx': 0.1}", "config", lambda: run_scene(one_way.scene(), {"dx": 0.1})),
+        ("run_scene", "jitter=0.7", "jitter", lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=0.5),
+                                                                jitter=0.7)),
+        ("run_scene", "zone outside [x_min, x_max]", "zones",
+         lambda: run_scene(_scene(zones=[left_zone(-30.0, -20.0, 50.0, 50.0)]), SolverConfig(dx=0.5))),
+        ("run_scene", "dx=5: source zone narrower than the kernel support", "zones",
+         lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=5.0, allow_under_resolved=True))),
+        ("run_scene", "dx=5: 8.5 points per wavelength", "dx",
+         lambda: run_scene(one_way.scene(t_end=0.01), SolverConfig(dx=5.0))),
+        ("run_scene", "t_end=0.5: the front has left the domain at 0.235 s", "t_end",
+         lambda: run_scene(one_way.scene(t_end=0.5), SolverConfig(dx=0.5))),
+        ("SolverConfig", "diffusion=1e9 (stable only at a tiny CFL)", "diffusion", lambda: _cfg(diffusion=1e9)),
+    ]
+
+
+def _boundary_sim(walls=(), layers=()):
+    from warp_acoustics.boundaries import Boundaries, Layer, Wall
+
+    parts = lattice(-10.0, 40.0, 0.5, [left_zone(-10.0, 0.0, 50.0, 50.0)])
+    bnd = Boundaries(walls=tuple(Wall(*w) for w in walls), layers=tuple(Layer(*layer) for layer in layers))
+    return Simulation(parts, Medium(), SolverConfig(dx=0.5), boundaries=bnd)
+
+
+def _simulation_cases():
+    yield from [
+        ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
+        ("Simulation", "medium='air'", "medium", lambda: _sim(medium="air")),
+        ("Simulation", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
+        ("Simulation", "positions not ascending", "x", lambda: _sim(_particles(np.arange(20.0)[::-1] * 0.5))),
+        ("Simulation", "two particles at one position", "x", lambda: _sim(_particles([0, 0.5, 0.5, 1, 1.5, 2, 2.5]))),
+        ("Simulation", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
+        ("Simulation", "zone_of = 3 with no zones", "zone_of",
+         lambda: _sim(_particles(np.arange(20) * 0.5, None, np.full(20, 3)))),
+        ("Simulation", "3 particles, shorter than the support", "dx", lambda: _sim(lattice(0.0, 1.0, 0.5))),
+        ("Simulation", "a wall inside a source zone", "wall position", lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
+        ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
+         lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
+        ("Simulation", "an absorbing layer over a source zone", "thickness",
+         lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
+        ("Boundaries", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
+        ("Boundaries", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
+        ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
+        ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
+        ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
+        ("Simulation.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
+        ("Simulation.run", "initial drho0 of the wrong length", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(3), np.zeros(21)))),
+        ("Simulation.run", "initial u0 with a nan", "initial u0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(21), np.full(21, NAN)))),
+        ("Simulation.run", "initial drho0 = -2 rho0", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.full(21, -2.0), np.zeros(21)))),
+        ("one_way.run", "dx=0", "dx", lambda: one_way.run(dx=0.0)),
+        ("one_way.run", "cfll=1.0 (typo)", "cfll", lambda: one_way.run(dx=0.5, cfll=1.0)),
+        ("one_way.run", "amplitude=-50", "amplitude", lambda: one_way.run(dx=0.5, amplitude=-50.0)),
+        ("one_way.run", "omega=0", "omega", lambda: one_way.run(dx=0.5, omega=0.0)),
+        ("one_way.run", "c0=inf", "c0", lambda: one_way.run(dx=0.5, c0=INF)),
+        ("one_way.run", "x_min=5", "x_min", lambda: one_way.run(dx=0.5, x_min=5.0)),
+        ("one_way.run", "length=-80", "length", lambda: one_way.run(dx=0.5, length=-80.0)),
+        ("one_way.run", "t_end=nan", "t_end", lambda: one_way.run(dx=0.5, t_end=NAN)),
+        ("one_way.run", "kernel='cubic spline'", "kernel", lambda: one_way.run(dx=0.5, kernel="cubic spline")),
+        ("one_way.run", "device='cuda:99'", "device", lambda: one_way.run(dx=0.5, device="cuda:99")),
+        ("counter_propagating.run", "amplitude_rigth=0 (typo)", "amplitude_rigth",
+         lambda: counter_propagating.run(dx=0.5, amplitude_rigth=0.0)),
+        ("counter_propagating.run", "zone_width=0", "zone_width", lambda: counter_propagating.run(dx=0.5, zone_width=0.0)),
+        ("presets.solver_config", "preset='best'", "preset", lambda: presets.solver_config("best")),
+        ("ReferenceScheme", "correction='cspm'", "correction",
+         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, correction="cspm")),
+        ("ReferenceScheme", "diffusion=-0.1", "diffusion",
+         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, diffusion=-0.1)),
+        ("Result.save", "out_dir below a regular file", "out",
+         lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
+    ]
+
+
+def _cli(*argv, module=one_way):
+    """Run a scene's command line in-process; return (status, stderr).
+
+    A bad input must leave no result behind: if metrics.json was written anyway,
+    a second line saying so is added to stderr (and the one-line check fails).
+    """
+    argv = list(argv) + ["--quiet", "--no-figures"]
+    if "--t-end" not in argv and module is one_way:
+        argv += ["--t-end", "0.01"]
+    out = None
+    if "--out" not in argv:
+        out = tempfile.mkdtemp(prefix="bad_inputs_")
+        argv += ["--out", out]
+    err = _io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        try:
+            status = cli.main(module.NAME, module.NAME, module.add_arguments, module.build, argv)
+        except SystemExit as e:  # argparse
+            status = e.code
+    text = err.getvalue()
+    if out is not None and os.path.exists(os.path.join(out, "metrics.json")):
+        text = text.rstrip("\n") + "\n(and it wrote metrics.json)\n"
+    return status, text
+
+
+def _unwritable_dir() -> str:
+    path = os.path.join(tempfile.mkdtemp(prefix="bad_out_"), "a_file")
+    with open(path, "w") as f:
+        f.write("x")
+    return os.path.join(path, "sub")  # a directory below a regular file cannot exist
+
+
+def _cli_cases():
+    # our messages spell a parameter as its flag, with the Python name where it differs
+    flags = [
+        ("--dx 0", "--dx", ["--dx", "0"]),
+        ("--dx -1", "--dx", ["--dx", "-1"]),
+        ("--dx nan", "--dx", ["--dx", "nan"]),
+        ("--dx abc", "--dx", ["--dx", "abc"]),
+        ("--dx 1e-12", "--dx", ["--dx", "1e-12"]),
+        ("--dx 20", "--dx", ["--dx", "20"]),
+        ("--dx 20 --allow-under-resolved", "zones", ["--dx", "20", "--allow-under-resolved"]),
+        ("--omega 1e6", "--dx", ["--omega", "1e6"]),
+        ("--t-end 100", "--t-end (t_end)", ["--t-end", "100"]),
+        ("--h-ratio 0.3", "--h-ratio (h_ratio)", ["--h-ratio", "0.3"]),
+        ("--kernel foo", "--kernel", ["--kernel", "foo"]),
+        ("--cfl 3", "--cfl", ["--cfl", "3"]),
+        ("--cfl 5", "--cfl", ["--cfl", "5"]),
+        ("--cfl -1", "--cfl", ["--cfl", "-1"]),
+        ("--diffusion 1e9", "--diffusion", ["--diffusion", "1e9"]),
+        ("--neighbours octree", "--neighbours", ["--neighbours", "octree"]),
+        ("--update sometimes", "--update", ["--update", "sometimes"]),
+        ("--precision half", "--precision", ["--precision", "half"]),
+        ("--precision float16", "--precision", ["--precision", "float16"]),
+        ("--device cuda:9", "--device", ["--device", "cuda:9"]),
+        ("--device foo", "--device", ["--device", "foo"]),
+        ("--preset best", "--preset", ["--preset", "best"]),
+        ("--amplitude -50", "--amplitude", ["--amplitude", "-50"]),
+        ("--omega 0", "--omega", ["--omega", "0"]),
+        ("--c0 0", "--c0", ["--c0", "0"]),
+        ("--c0 inf", "--c0", ["--c0", "inf"]),
+        ("--rho0 0", "--rho0", ["--rho0", "0"]),
+        ("--rho0 -1", "--rho0", ["--rho0", "-1"]),
+        ("--t-end 0", "--t-end (t_end)", ["--t-end", "0"]),
+        ("--length -1", "--length", ["--length", "-1"]),
+        ("--x-min 5", "--x-min (x_min)", ["--x-min", "5"]),
+        ("--checkpoint-every -1", "--checkpoint-every (checkpoint_every)", ["--checkpoint-every", "-1"]),
+        ("--resume <a folder without a checkpoint>", "--resume", ["--resume", tempfile.gettempdir()]),
+        ("--out <a path below a regular file>", "--out", None),
+        ("--frobnicate", "--frobnicate", ["--frobnicate"]),
+    ]
+    for label, param, argv in flags:
+        if argv is None:
+            yield ("command line", label, param, lambda: _cli("--out", _unwritable_dir()))
+        else:
+            yield ("command line", label, param, (lambda a: lambda: _cli(*a))(argv))
+    cp_flags = [
+        ("--amplitude -1", "--amplitude", ["--amplitude", "-1"]),
+        ("--amplitude-right nan", "--amplitude-right (amplitude_right)", ["--amplitude-right", "nan"]),
+        ("--amplitude 0 --amplitude-right 0", "--amplitude", ["--amplitude", "0", "--amplitude-right", "0"]),
+        ("--length 0", "--length", ["--length", "0"]),
+        ("--length inf", "--length", ["--length", "inf"]),
+        ("--omega 0", "--omega", ["--omega", "0"]),
+        ("--t-end -0.3", "--t-end (t_end)", ["--t-end", "-0.3"]),
+        ("--t-end 1 --zones driven (the waves reach the far zones)", "--t-end (t_end)",
+         ["--t-end", "1", "--zones", "driven"]),
+        ("--zones open", "--zones", ["--zones", "open"]),
+        ("--zone-width -10", "--zone-width (zone_width)", ["--zone-width", "-10"]),
+        ("--c0 nan", "--c0", ["--c0", "nan"]),
+    ]
+    for label, param, argv in cp_flags:
+        yield ("command line", f"counter_propagating {label}", param,
+               (lambda a: lambda: _cli("--dx", "0.25", *a, module=counter_propagating))(argv))
+    from scenarios import absorbing_layer, tube_reflection
+
+    boundary_flags = [  # issue 10: walls, layers, validity of t_end
+        (one_way, "--t-end 0.3 (the front passes the open end)", "--t-end (t_end)", ["--t-end", "0.3"]),
+        (one_way, "--end closed", "--end", ["--end", "closed"]),
+        (absorbing_layer, "--thickness 13 (thicker than the 12-wavelength domain)", "--thickness", ["--thickness", "13"]),
+        (absorbing_layer, "--ppw 2", "--ppw", ["--ppw", "2"]),
+        (tube_reflection, "--end soft", "--end", ["--end", "soft"]),
+        (tube_reflection, "--signal noise", "--signal", ["--signal", "noise"]),
+        (tube_reflection, "--width 20 (the pulse does not fit)", "--width", ["--width", "20"]),
+        (tube_reflection, "--t-end -1", "--t-end (t_end)", ["--t-end", "-1"]),
+    ]
+    for module, label, param, argv in boundary_flags:
+        yield ("command line", f"{module.NAME} {label}", param,
+               (lambda m, a: lambda: _cli("--dx", "0.25", *a, module=m))(module, argv))
+
+
+def _field_cli(module, *argv):
+    """Run a d-dimensional scene's command line (field_scene.main) in-process; return (status, stderr)."""
+    from warp_acoustics import field_scene
+
+    argv = list(argv) + ["--quiet", "--no-figures", "--out", tempfile.mkdtemp(prefix="bad_inputs_")]
+    err = _io.StringIO()
+    main = getattr(module, "main", None)
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        try:
+            if main is not None:
+                status = main(argv)
+            else:
+                status = field_scene.main(module.NAME, module.NAME, module.add_arguments, module.build, argv,
+                                          method_defaults=getattr(module, "method_defaults", None))
+        except SystemExit as e:  # argparse
+            status = e.code
+    text = err.getvalue()
+    if os.path.exists(os.path.join(argv[-1], "metrics.json")):
+        text = text.rstrip("\n") + "\n(and it wrote metrics.json)\n"
+    return status, text
+
+
+def _boundary_nd_cases():
+    """Issue 10's 2D/3D parts: walls, layers, probes and their scenes."""
+    from scenarios import absorbing_layer, room_modes, wall_source
+
+    rows = [
+        (room_modes, "--ly 0.05 (a room smaller than the kernel support)", "ly", ["--ly", "0.05", "--dx", "0.025"]),
+        (room_modes, "--dx 0.03 (does not divide the room)", "dx", ["--dx", "0.03"]),
+        (room_modes, "--centre 2,0.5", "centre", ["--centre", "2,0.5"]),
+        (room_modes, "--lz -1", "lz", ["--lz", "-1"]),
+        (wall_source, "--distance 13 (above the particle set)", "distance", ["--distance", "13"]),
+        (absorbing_layer, "--dim 2 --angle 85", "angle", ["--dim", "2", "--angle", "85"]),
+        (absorbing_layer, "--dim 2 --thickness 13 (thicker than the domain)", "thickness",
+         ["--dim", "2", "--thickness", "13"]),
+        (absorbing_layer, "--dim 2 --absorber foam", "absorber", ["--dim", "2", "--absorber", "foam"]),
+        (absorbing_layer, "--angle 30 (in 1D)", "--angle", ["--angle", "30"]),
+        (absorbing_layer, "--dim 4", "--dim", ["--dim", "4"]),
+    ]
+    for module, label, param, argv in rows:
+        yield ("command line", f"{module.NAME} {label}", param,
+               (lambda m, a: lambda: _field_cli(m, "--t-end", "0.001", *a) if m is not absorbing_layer
+                else _field_cli(m, "--dx", "0.25", *a))(module, argv))
+    from warp_acoustics.boundaries import Layer, Wall
+    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.solver_nd import SimulationND
+
+    def sim(correction="none", **kw):
+        ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.05)
+        return SimulationND(ps, Medium(), SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.5, correction=correction), **kw)
+
+    api = [
+        ("SimulationND probe outside the domain", "probes", dict(probes=[(2.0, 0.5)])),
+        ("SimulationND wall inside a point source's distribution", "wall position",
+         dict(walls=[Wall("rigid", 0.5, "high", 0)], sources=[PointSource((0.45, 0.5), 1e-3, "harmonic", 340.0)])),
+        ("SimulationND wall 1.5 spacings beyond the particles", "wall position",
+         dict(walls=[Wall("rigid", 1.075, "high", 0)])),
+        ("SimulationND walls closer than the kernel support", "walls",
+         dict(walls=[Wall("rigid", 0.0, "low", 0), Wall("rigid", 0.1, "high", 0)])),
+        ("SimulationND layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
+        ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
+        ("SimulationND PML with the gradient correction", "absorber",
+         dict(layers=[Layer(0.5, 0.5, "high")], absorber="pml", correction="kgc")),
+        ("SimulationND walls with several media", "regions",
+         dict(walls=[Wall("rigid", 1.0, "high", 0)], regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.5)])),
+    ]
+    for label, param, kw in api:
+        yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))
+
+
+def cases():
+    """All cases as (where, what, parameter, callable)."""
+    return (list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
+            + list(_boundary_nd_cases()))
+
+
+def outcome(case) -> tuple:
+    """(kind, message): ('ConfigError', msg), ('exit N', stderr) or ('accepted', '') / ('other', repr)."""
+    where, what, param, call = case
+    if where == "command line":
+        status, err = call()
+        return f"exit {status}", err.strip()
+    try:
+        call()
+    except ConfigError as e:
+        return "ConfigError", str(e)
+    except Exception as e:  # noqa: BLE001 - reported, and the test fails on it
+        return "other", f"{type(e).__name__}: {e}"
+    return "accepted", ""
