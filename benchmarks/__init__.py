@@ -1,1 +1,4 @@
-"""Benchmark and study scripts: they write data files and charts; tests stay fast."""
+"""Benchmark and study scripts, run from the repository root: they write data files and charts (harness.py).
+
+Not installed with the package, and never imported by the library or the tests.
+"""

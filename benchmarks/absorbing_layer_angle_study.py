@@ -17,14 +17,13 @@ docs/figures/absorbing_layer_2d.png (a few minutes on one loaded CPU core).
     python -m benchmarks.absorbing_layer_angle_study
 """
 
-import argparse
 import sys
 import time
-from pathlib import Path
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import absorbing_layer
-from warp_acoustics import io
+
+NAME = "absorbing_layer_angle_study"
 
 DX = 0.05
 ANGLES = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
@@ -43,18 +42,12 @@ def point(**kw) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--figure", default="docs/figures/absorbing_layer_2d.png")
     ap.add_argument("--data", default="docs/data/absorbing_layer_2d.json")
     args = ap.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
+    plt = harness.pyplot()
+    harness.quiet_warp()
     t0 = time.perf_counter()
     angle = [point(angle=a, absorber=ab, thickness=th, order=o, strength=s) for ab, th, o, s in LAYERS
              for a in ANGLES]
@@ -62,12 +55,10 @@ def main(argv=None) -> int:
                   for ab, th, o, s in (LAYERS[0], LAYERS[2]) for n in PPWS]
     thickness = [point(angle=45.0, absorber=ab, thickness=th, order=3.0, strength=s)
                  for ab, s in (("damping", 2.0), ("damping", 4.0), ("pml", 4.0)) for th in THICKNESSES]
-    data = {"command": "python -m benchmarks.absorbing_layer_angle_study", "commit": commit(), "device": "cpu",
-            "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
+    data = {"method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
             "angle_sweep": angle, "resolution_sweep_45deg": resolution, "thickness_sweep_45deg": thickness,
-            "elapsed_s": time.perf_counter() - t0, "versions": io.versions()}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+            "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
 
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     for ab, th, o, s in LAYERS:
@@ -97,9 +88,7 @@ def main(argv=None) -> int:
     fig.suptitle("absorbing layers in 2D (plane-wave packet): graded damping and split-field PML; cubic spline, "
                  "h = 2 dx, CFL 1; grey dashed: 1e-2, dotted: 1e-3", fontsize=10)
     fig.tight_layout()
-    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.figure, dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, args.figure)
     print(f"wrote {args.data} and {args.figure} in {data['elapsed_s']:.1f} s")
     for ab, th, o, s in LAYERS:
         rows = [r for r in angle if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
@@ -109,4 +98,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -18,16 +18,13 @@ docs/figures/absorbing_layer.png (well under a minute on one CPU core).
 
 from __future__ import annotations
 
-import argparse
-import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import absorbing_layer
-from warp_acoustics import io
 from warp_acoustics.boundaries import DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS
 
 ORDERS = (1.0, 2.0, 3.0)
@@ -35,16 +32,7 @@ STRENGTHS = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
 PPWS = (10.0, 15.0, 20.0, 30.0, 40.0)
 THICKNESSES = (0.5, 1.0, 1.5, 2.0)
 DX = 0.05
-
-
-def commit() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True).stdout.strip()
-        return out + ("+uncommitted" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+NAME = "absorbing_layer_study"
 
 
 def point(**kw) -> dict:
@@ -55,34 +43,25 @@ def point(**kw) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--figure", default="docs/figures/absorbing_layer.png")
     ap.add_argument("--data", default="docs/data/absorbing_layer.json")
     args = ap.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import warp as wp
-
-    wp.config.log_level = 30
+    plt = harness.pyplot()
+    harness.quiet_warp()
     t0 = time.perf_counter()
     profile = [point(ppw=20.0, thickness=th, order=o, strength=s) for th in (1.0, 1.5, 2.0) for o in ORDERS
                for s in STRENGTHS]
     resolution = [point(ppw=n, thickness=th) for th in THICKNESSES for n in PPWS]
     paper_h = [point(ppw=n, thickness=1.0, h_ratio=1.3) for n in PPWS]
     data = {
-        "command": "python -m benchmarks.absorbing_layer_study",
-        "commit": commit(),
-        "device": "cpu",
         "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
         "defaults": {"order": DEFAULT_ORDER, "strength": DEFAULT_STRENGTH,
                      "thickness_wavelengths": DEFAULT_THICKNESS_WAVELENGTHS},
         "profile_sweep": profile, "resolution_sweep": resolution, "paper_h_ratio_sweep": paper_h,
-        "elapsed_s": time.perf_counter() - t0, "versions": io.versions(),
+        "elapsed_s": time.perf_counter() - t0,
     }
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for th, ls in ((1.0, "-"), (1.5, "--"), (2.0, ":")):
@@ -111,9 +90,7 @@ def main(argv=None) -> int:
     b.grid(alpha=0.3, which="both")
     fig.suptitle("absorbing layer at normal incidence (1D): cubic spline, h = 2 dx, CFL 1", fontsize=10)
     fig.tight_layout()
-    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.figure, dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, args.figure)
     print(f"wrote {args.data} and {args.figure} in {data['elapsed_s']:.1f} s")
     for th in THICKNESSES:
         rows = [r for r in resolution if r["thickness"] == th]
@@ -122,4 +99,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

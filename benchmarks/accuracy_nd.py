@@ -19,16 +19,16 @@ machine) and ``accuracy_nd.png`` (error against stepping time).
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
-import platform
-import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
+
+NAME = "accuracy_nd"
 BOX, SIGMA, C0, T_END, R_MAX = 10.0, 0.5, 340.0, 0.01, 4.0
 
 SPH_FAMILIES = {
@@ -117,11 +117,7 @@ def pareto(points):
 
 def plot(data: dict, path) -> None:
     """Error against stepping CPU time: a colour per method family, a line style per CFL, both Pareto fronts."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     ok = [p for p in data["points"] if "error" not in p]
     families = list(dict.fromkeys(p.get("family", p["method"]) for p in ok))
     colours = dict(zip(families, plt.cm.tab10.colors))
@@ -141,27 +137,23 @@ def plot(data: dict, path) -> None:
     ax.axhline(1e-3, color="grey", lw=1, ls=":")
     ax.set_xlabel("stepping CPU time on one core, s (median)")
     ax.set_ylabel("rms error / amplitude, r < 4 m")
-    ax.set_title(f"2D Gaussian pulse, t = {T_END} s: SPH against finite differences (commit {data['meta']['commit']})")
+    ax.set_title(f"2D Gaussian pulse, t = {T_END} s: SPH against finite differences (commit {harness.of(data, 'commit')})")
     ax.legend(fontsize=6.5, ncol=2)
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    harness.save_figure(fig, path, dpi=110)
 
 
 def main(argv=None) -> int:
-    import warp as wp
-
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.accuracy_nd", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/data")
+    ap = harness.parser(NAME, __doc__, out="docs/data", replot="redraw the chart of this JSON into --figures and exit",
+                        replot_path=True)
     ap.add_argument("--figures", default="docs/figures")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--replot", default=None, help="redraw the chart of this JSON into --figures and exit")
     args = ap.parse_args(argv)
     if args.replot:
         plot(json.loads(Path(args.replot).read_text()), Path(args.figures) / "accuracy_nd.png")
         return 0
-    wp.config.log_level = 30
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     points = []
     for label, fields in SPH_FAMILIES.items():
         for dx in DXS:
@@ -189,19 +181,13 @@ def main(argv=None) -> int:
     ok = [p for p in points if "error" not in p]
     front = pareto(ok)
     sph_front = pareto([p for p in ok if p["method"] == "SPH"])
-    commit = os.environ.get("COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                                        text=True).stdout.strip()
-    meta = dict(command="python -m benchmarks.accuracy_nd " + " ".join(argv or []), commit=commit,
-                machine=platform.processor() or platform.machine(), host=platform.node(), warp=wp.__version__,
-                load_average=os.getloadavg(), created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                problem=dict(box=BOX, sigma=SIGMA, c0=C0, t_end=T_END, error_disc_radius=R_MAX))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "accuracy_nd.json").write_text(json.dumps(dict(meta=meta, points=points, pareto=front,
-                                                                pareto_sph=sph_front), indent=1) + "\n")
-    plot(dict(meta=meta, points=points, pareto=front, pareto_sph=sph_front), Path(args.figures) / "accuracy_nd.png")
+    data = dict(header=harness.header(NAME, argv, precision="float64"),
+                meta=dict(problem=dict(box=BOX, sigma=SIGMA, c0=C0, t_end=T_END, error_disc_radius=R_MAX)),
+                points=points, pareto=front, pareto_sph=sph_front)
+    harness.write_json(out / "accuracy_nd.json", {k: v for k, v in data.items() if k != "header"}, data["header"])
+    plot(data, Path(args.figures) / "accuracy_nd.png")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(harness.main(main))

@@ -22,18 +22,19 @@ runs when a run takes under 0.2 s.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import importlib
 import math
 import sys
 import time
+from io import StringIO
 from pathlib import Path
 
-
-from warp_acoustics import SolverConfig, accuracy, get_kernel, io, run_scene
+from benchmarks import harness
+from warp_acoustics import SolverConfig, accuracy, get_kernel, run_scene
 from warp_acoustics.metrics import relative_errors, wave_metrics
 
+NAME = "accuracy_sweep"
 SCENES = ("one_way", "counter_propagating")
 DX_FULL = (0.8, 0.4, 0.2, 0.1, 0.05, 0.025, 0.0125)
 DX_QUICK = (0.2, 0.1)
@@ -240,16 +241,15 @@ def suggest_presets(rows, scene_names) -> dict:
     return out
 
 
-def write_tables(rows, json_path: Path, csv_path: Path, extra: dict) -> None:
-    io.write_json(json_path, dict(extra, rows=rows))
+def write_tables(rows, json_path: Path, csv_path: Path, extra: dict, head: dict) -> None:
+    harness.write_json(json_path, dict(extra, rows=rows), head)
     fields = list(rows[0].keys()) if rows else []
-    tmp = Path(str(csv_path) + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if v is None else v) for k, v in r.items()})
-    tmp.replace(csv_path)
+    text = StringIO()
+    w = csv.DictWriter(text, fieldnames=fields)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    harness.write_text(csv_path, text.getvalue())
 
 
 def short(r) -> str:
@@ -288,11 +288,7 @@ def preset_rows(rows) -> dict:
 
 
 def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     families = list(dict.fromkeys(r["family"] for r in rows))
     cmap = plt.get_cmap("tab20")
     markers = "os^vD<>phH*Xd8P"
@@ -351,8 +347,7 @@ def chart(rows, scene_names, path: Path, title_extra: str = "") -> None:
                  "green: targets; gold stars: presets)" + title_extra, fontsize=11)
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0.09, 1, 0.98))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    harness.save_figure(fig, path, dpi=110)
 
 
 def print_tables(rows, scene_names) -> None:
@@ -375,13 +370,12 @@ def print_tables(rows, scene_names) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="smoke run: two coarse spacings")
+    ap = harness.parser(NAME, __doc__, quick="smoke run: two coarse spacings",
+                        replot="redraw the chart from the JSON file, run nothing")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene modules under scenarios/")
     ap.add_argument("--families", nargs="+", default=None, help=f"subset of: {', '.join(FAMILIES)}")
     ap.add_argument("--figure", default="docs/figures/accuracy_chart.png")
     ap.add_argument("--data", default="docs/data/accuracy_sweep", help="path stem of the .json and .csv files")
-    ap.add_argument("--replot", action="store_true", help="redraw the chart from the JSON file, run nothing")
     ap.add_argument("--tables", action="store_true",
                     help="print the Pareto tables (rms <= 1e-2) and the preset rules' choice from the JSON file")
     args = ap.parse_args(argv)
@@ -397,9 +391,7 @@ def main(argv=None) -> int:
             chart(rows, names, Path(args.figure), " — quick" if data.get("quick") else "")
             print(f"redrew {args.figure} from {Path(args.data).with_suffix('.json')}")
         return 0
-    import warp as wp
-
-    wp.config.log_level = 30
+    harness.quiet_warp()
     if args.families:
         unknown = set(args.families) - set(FAMILIES)
         if unknown:
@@ -410,8 +402,8 @@ def main(argv=None) -> int:
     mods = load_scenes(args.scenes)
     points = plan(mods, args.quick)
     stem = Path(args.data)
-    io.prepare_output_dir(stem.parent)
-    io.prepare_output_dir(Path(args.figure).parent)
+    harness.output_dir(stem.parent)
+    harness.output_dir(Path(args.figure).parent)
     rows = []
     t_start = time.perf_counter()
     for n, (scene_name, family, label, config) in enumerate(points, 1):
@@ -438,10 +430,8 @@ def main(argv=None) -> int:
              "families": {k: dict(label=v[0], fields=v[1], cfl=str(v[2])) for k, v in FAMILIES.items()},
              "pareto": {s: {k: [short(r) for r in pareto([r for r in rows if r["scene"] == s], k)]
                             for k in ("rms_error_rel", "front_overshoot_rel")} for s in scene_names},
-             "suggested_presets": presets, "versions": io.versions(),
-             "sweep_wall_s": time.perf_counter() - t_start,
-             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-    write_tables(rows, stem.with_suffix(".json"), stem.with_suffix(".csv"), extra)
+             "suggested_presets": presets, "sweep_wall_s": time.perf_counter() - t_start}
+    write_tables(rows, stem.with_suffix(".json"), stem.with_suffix(".csv"), extra, harness.header(NAME, argv))
     chart(rows, scene_names, Path(args.figure), " — quick" if args.quick else "")
     for s in scene_names:
         print(f"Pareto front ({s}, rms): " + "; ".join(extra["pareto"][s]["rms_error_rel"]))
@@ -452,4 +442,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -9,11 +9,13 @@ this script prints them with their real messages:
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import sys
 from pathlib import Path
 
+from benchmarks import harness
+
+NAME = "bad_inputs"
 BEGIN, END = "<!-- bad-inputs -->", "<!-- /bad-inputs -->"
 CASES_FILE = Path(__file__).resolve().parents[1] / "tests" / "bad_input_cases.py"
 
@@ -37,12 +39,10 @@ def markdown() -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--update", metavar="MARKDOWN", help=f"replace the text between {BEGIN} and {END} in this file")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
+    harness.quiet_warp()
     table = markdown()
     if not args.update:
         print(table)
@@ -50,11 +50,10 @@ def main(argv=None) -> int:
     with open(args.update) as f:
         text = f.read()
     a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
-    with open(args.update, "w") as f:
-        f.write(text[:a] + "\n" + table + "\n" + text[b:])
+    harness.write_text(args.update, text[:a] + "\n" + table + "\n" + text[b:])
     print(f"updated {args.update}: {table.count(chr(10)) - 1} bad inputs")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -10,10 +10,11 @@ refinement removes), so its error stalls; the correction restores second order.
 
 from __future__ import annotations
 
-import argparse
-import json
-from pathlib import Path
+import sys
 
+from benchmarks import harness
+
+NAME = "convergence_nd"
 FAMILIES = {
     "cubic h=1.3dx, paper (uncorrected)": dict(h_ratio=1.3, correction="none", formulation="paper"),
     "cubic h=1.3dx, KGC + linear": dict(h_ratio=1.3, correction="kgc", formulation="linear"),
@@ -23,15 +24,15 @@ DXS = (0.125, 0.1, 0.0625, 0.05, 0.04)
 
 
 def main(argv=None) -> int:
-    import warp as wp
-
     from scenarios import periodic_pulse
     from warp_acoustics.convergence import fit_order
 
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.convergence_nd", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=None)
+    ap = harness.parser(NAME, __doc__)
+    ap.add_argument("--out", default=None, help="folder of convergence_nd.json (default: print only)")
     args = ap.parse_args(argv)
-    wp.config.log_level = 30
+    harness.quiet_warp()
+    if args.out:
+        harness.output_dir(args.out)
     rows = []
     print("| configuration | " + " | ".join(f"dx = {dx:g} m" for dx in DXS) + " | fitted order |")
     print("|---|" + "---|" * (len(DXS) + 1))
@@ -41,11 +42,10 @@ def main(argv=None) -> int:
         rows.append(dict(family=label, dx=list(DXS), rms_error_rel=errs, order=order, **fields))
         print(f"| {label} | " + " | ".join(f"{e:.3e}" for e in errs) + f" | {order:.2f} |", flush=True)
     if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "convergence_nd.json").write_text(json.dumps(dict(
-            command="python -m benchmarks.convergence_nd " + " ".join(argv or []), rows=rows), indent=1) + "\n")
+        harness.write_json(f"{args.out}/convergence_nd.json", dict(rows=rows),
+                           harness.header(NAME, argv, precision="float64"))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(harness.main(main))

@@ -7,12 +7,14 @@ Prints a Markdown table and writes docs/data/convergence_slopes.json (about half
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import sys
+from pathlib import Path
 
-from warp_acoustics import io
+from benchmarks import harness
 from warp_acoustics.convergence import convergence_study
+
+NAME = "convergence_slopes"
 
 CONFIGS = {
     "paper scheme (cubic 1.3)": dict(h_ratio=1.3),
@@ -27,13 +29,12 @@ KEYS = ("rms_error_rel", "rms_error_rel_smooth", "front_overshoot_rel", "phase_e
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--dx", type=float, nargs="+", default=[0.4, 0.2, 0.1, 0.05, 0.025])
     ap.add_argument("--data", default="docs/data/convergence_slopes.json")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
+    harness.quiet_warp()
+    harness.output_dir(Path(args.data).parent)  # before the runs
     out = []
     print("| configuration | scene | whole-domain rms | smooth-region rms | front overshoot | phase |")
     print("|---|---|---|---|---|---|")
@@ -46,10 +47,10 @@ def main(argv=None) -> int:
             sl = s["slopes"]
             print(f"| {name} | {scene} | {sl['rms_error_rel']:.2f} | {sl['rms_error_rel_smooth']:.2f} | "
                   f"{sl['front_overshoot_rel']:.2f} | {sl['phase_error_rad']:.2f} |", flush=True)
-    io.write_json(args.data, {"dx": args.dx, "studies": out, "versions": io.versions()})
+    harness.write_json(args.data, {"dx": args.dx, "studies": out}, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.data}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

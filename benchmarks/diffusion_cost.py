@@ -13,15 +13,15 @@ docs/figures/diffusion_cost.png (about half a minute).
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import counter_propagating, one_way
-from warp_acoustics import io
 from warp_acoustics.metrics import wave_regions
+
+NAME = "diffusion_cost"
 
 DELTAS = (0.0, 0.01, 0.02, 0.05, 0.1, 0.2)
 BASE = dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5, dx=0.05)
@@ -38,17 +38,12 @@ def predicted_laplacian_loss(delta: float) -> float:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--figure", default="docs/figures/diffusion_cost.png")
     ap.add_argument("--data", default="docs/data/diffusion_cost.json")
     args = ap.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import warp as wp
-
-    wp.config.log_level = 30
+    plt = harness.pyplot()
+    harness.quiet_warp()
     rows = []
     for mod in (one_way, counter_propagating):
         for form in ("antuono", "molteni"):
@@ -96,14 +91,11 @@ def main(argv=None) -> int:
         a.grid(alpha=0.3, which="both")
         a.legend(fontsize=6)
     fig.tight_layout()
-    io.prepare_output_dir(Path(args.figure).parent)
-    io.prepare_output_dir(Path(args.data).parent)
-    fig.savefig(args.figure, dpi=110)
-    plt.close(fig)
-    io.write_json(args.data, {"base": BASE, "rows": rows, "versions": io.versions()})
+    harness.save_figure(fig, args.figure, dpi=110)
+    harness.write_json(args.data, {"base": BASE, "rows": rows}, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.figure}, {args.data}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import sys
 
+from benchmarks import harness
 from scenarios import one_way
 from warp_acoustics import SimulationDiverged, SolverConfig, run_scene
+
+NAME = "disorder_check"
 
 CONFIGS = {
     "cubic h = dx, linear, CFL 1.96": dict(h_ratio=1.0, formulation="linear", cfl=1.96),
@@ -25,9 +28,8 @@ CONFIGS = {
 
 
 def main(argv=None) -> int:
-    import warp as wp
-
-    wp.config.log_level = 30
+    harness.parser(NAME, __doc__).parse_args(argv)
+    harness.quiet_warp()
     print("| configuration | jitter (of dx) | rms / pA | front overshoot / pA |")
     print("|---|---|---|---|")
     for name, kw in CONFIGS.items():
@@ -42,4 +44,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -14,7 +14,6 @@ into ``--out``. Needs the ``[mpi]`` extra.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -22,12 +21,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks import harness
+
+NAME = "distributed_scaling"
+ROOT = harness.ROOT
 X_MIN, LENGTH, C0 = -10.0, 80.0, 340.0
 
 
@@ -75,16 +76,14 @@ def measure(n: int, ranks: int, steps: int, repeats: int, work: Path, reference=
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.distributed_scaling", description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="results/distributed_scaling")
+    p = harness.parser(NAME, __doc__, out="results/distributed_scaling")
     p.add_argument("--n", type=float, nargs="+", default=[1e5, 1e6, 3e6], help="strong scaling: particle counts")
     p.add_argument("--weak", type=float, default=1e6, help="weak scaling: particles per rank (0: skip)")
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--repeats", type=int, default=3)
     a = p.parse_args(argv)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = harness.output_dir(a.out)
     strong, weak = [], []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -107,16 +106,13 @@ def main(argv=None) -> int:
                       f"{row['wall_time_s']:.3f} s, halo {100 * row['halo_share']:.1f} %", flush=True)
     for row in strong + weak:
         row.pop("folder")
-    load = os.getloadavg()
-    doc = {"command": "python -m benchmarks.distributed_scaling " + " ".join(argv if argv is not None else sys.argv[1:]),
-           "scene": "one_way (paper defaults but dx and t_end), float64, CPU, one Warp CPU device per rank",
-           "cpu_cores": os.cpu_count(), "load_average_at_end": load,
-           "note": "measured on a 2-core machine shared with other work while it ran: the numbers carry its load",
-           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "strong": strong, "weak": weak}
-    (out / "distributed_scaling.json").write_text(json.dumps(doc, indent=2) + "\n")
+    doc = {"scene": "one_way (paper defaults but dx and t_end), float64, CPU, one Warp CPU device per rank",
+           "note": "the header's load average (at the end) says how loaded the machine was: the numbers carry it",
+           "strong": strong, "weak": weak}
+    harness.write_json(out / "distributed_scaling.json", doc, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {out / 'distributed_scaling.json'}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

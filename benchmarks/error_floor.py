@@ -17,15 +17,15 @@ about half a minute on one CPU core).
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import io
 from warp_acoustics.metrics import wave_regions
+
+NAME = "error_floor"
 
 C0, RHO0, OMEGA, T = 340.0, 1.0, 50.0, 0.2
 K = OMEGA / C0
@@ -40,18 +40,12 @@ def harmonic_fit(x, err, pa):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="three coarse spacings only")
+    ap = harness.parser(NAME, __doc__, quick="three coarse spacings only")
     ap.add_argument("--figure", default="docs/figures/error_floor.png")
     ap.add_argument("--data", default="docs/data/error_floor.json")
     args = ap.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import warp as wp
-
-    wp.config.log_level = 30
+    plt = harness.pyplot()
+    harness.quiet_warp()
     dxs = [0.2, 0.1, 0.05] if args.quick else [0.1, 0.05, 0.025, 0.0125]
     base = dict(h_ratio=1.3, correction="kgc")
     rows, fields = [], {}
@@ -130,15 +124,12 @@ def main(argv=None) -> int:
     a.grid(alpha=0.3, which="both")
     a.legend(fontsize=7)
     fig.tight_layout()
-    io.prepare_output_dir(Path(args.figure).parent)
-    io.prepare_output_dir(Path(args.data).parent)
-    fig.savefig(args.figure, dpi=120)
-    plt.close(fig)
-    io.write_json(args.data, {"config": dict(base, kernel="cubic", scene="one_way"), "rows": rows,
-                              "amplitude_rows": amp_rows, "versions": io.versions()})
+    harness.save_figure(fig, args.figure, dpi=120)
+    harness.write_json(args.data, {"config": dict(base, kernel="cubic", scene="one_way"), "rows": rows,
+                                   "amplitude_rows": amp_rows}, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.figure}, {args.data}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

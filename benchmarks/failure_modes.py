@@ -24,7 +24,6 @@ SolverConfig fields — e.g. the kernel gradient correction, ``correction=kgc``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -33,26 +32,19 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import closed_tube, one_way
-from warp_acoustics import (ConfigError, KERNELS, SimulationDiverged, SolverConfig, get_kernel, io,
-                            run_scene, stability)
+from warp_acoustics import (ConfigError, KERNELS, SimulationDiverged, SolverConfig, get_kernel, run_scene,
+                            stability)
 from warp_acoustics.cfl_search import find_limit
 from warp_acoustics.scene import shifted
 
+NAME = "failure_modes"
 MODES = ("cfl", "h_ratio", "jitter", "precision", "long_run")
 # The jitter study's curves: label -> extra SolverConfig fields. Add e.g.
 # "with correction": {"correction": "kgc"} once the solver has that option,
 # or pass --curve on the command line.
 CURVES = {"without correction": {}}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 # ---------------------------------------------------------------------------
@@ -65,7 +57,7 @@ def leapfrog_amplification(theta: float) -> float:
 
 
 def mode_cfl(out: Path, kernel="cubic", h_ratio=2.0, steps=4000, n=200, margin=0.01) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     k = get_kernel(kernel)
     limit = stability.max_stable_cfl(k, h_ratio)
     theta = np.linspace(0.0, np.pi, 4097)
@@ -131,14 +123,13 @@ def mode_cfl(out: Path, kernel="cubic", h_ratio=2.0, steps=4000, n=200, margin=0
     b.legend(fontsize=6.5, loc="upper center")
     b.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "failure_cfl.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_cfl.png")
     return dict(kernel=kernel, h_ratio=h_ratio, predicted_limit=limit, steps=steps, n=n,
                 predicted_unstable_wavelength_dx=2 * np.pi / k_star, runs=res)
 
 
 def mode_h_ratio(out: Path, dx=0.2, cfl=0.5) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
     colours = dict(zip(KERNELS, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
@@ -179,14 +170,13 @@ def mode_h_ratio(out: Path, dx=0.2, cfl=0.5) -> dict:
     b.set_title(f"(b) one-way scene, dx = {dx:g} m, CFL {cfl:g}", fontsize=10)
     b.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "failure_h_ratio.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_h_ratio.png")
     return dict(dx=dx, cfl=cfl, refused_message_at_0_99_bound=refused, rows=rows)
 
 
 def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4), seeds=(0, 1, 2), dx=0.2,
                 limit_h_ratios=(1.0, 1.3, 2.0), tube_n=200, tube_steps=4000) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     curves = curves or CURVES
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     err = {}
@@ -229,8 +219,7 @@ def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
     b.grid(alpha=0.3)
     b.legend(fontsize=6.5)
     fig.tight_layout()
-    fig.savefig(out / "failure_jitter.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_jitter.png")
     return dict(dx=dx, seeds=list(seeds), errors=err, cfl_limits=limits, tube=dict(n=tube_n, steps=tube_steps))
 
 
@@ -244,7 +233,7 @@ PRECISION_VARIANTS = {
 
 
 def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.2) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     rows = []
     ref = None
     for off in offsets:
@@ -283,8 +272,7 @@ def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.
     b.grid(alpha=0.3, which="both")
     b.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "failure_precision.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_precision.png")
     for r in rows:
         for name in PRECISION_VARIANTS:
             r[name].pop("p")
@@ -301,7 +289,7 @@ def _envelope(t, e, width):
 
 
 def mode_long_run(out: Path, periods=1000, n=100, mode=4, cfls=(1.0, 1.9)) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     res = []
     for ax, ends in zip(axes, closed_tube.ENDS):
@@ -342,8 +330,7 @@ def mode_long_run(out: Path, periods=1000, n=100, mode=4, cfls=(1.0, 1.9)) -> di
     axes[0].set_ylim(0.9, 1.01)
     fig.suptitle(f"closed tube, no viscosity: the energy stays bounded for {periods} periods", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / "failure_long_run.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_long_run.png")
     return dict(periods=periods, n=n, mode=mode, kernel="cubic", h_ratio=2.0, runs=res)
 
 
@@ -360,30 +347,30 @@ def _parse_curve(text: str) -> tuple:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/figures", help="output directory (default %(default)s)")
+    ap = harness.parser(NAME, __doc__, out="docs/figures")
     ap.add_argument("--only", nargs="+", choices=MODES, default=list(MODES), help="modes to run (default: all)")
     ap.add_argument("--curve", action="append", default=[], metavar="LABEL:key=value,...",
                     help="extra jitter-study curve with these SolverConfig fields")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     path = out / "failure_modes.json"
     data = json.loads(path.read_text()) if path.exists() else {}
     curves = dict(CURVES, **dict(_parse_curve(c) for c in args.curve))
+    head = harness.header(NAME, argv)
     for m in args.only:
         t0 = time.perf_counter()
         fn = globals()[f"mode_{m}"]
         data[m] = fn(out, curves=curves) if m == "jitter" else fn(out)
         data[m]["wall_time_s"] = time.perf_counter() - t0
+        data[m]["run"] = {k: head[k] for k in ("commit", "date", "command")}  # modes of earlier runs keep theirs
         print(f"{m}: {data[m]['wall_time_s']:.1f} s -> {out}/failure_{m}.png", flush=True)
-    data["versions"] = io.versions()
-    io.write_json(path, data)
+    data.pop("versions", None)  # written before the header had them
+    data.pop("header", None)
+    harness.write_json(path, data, head)
     print(f"wrote {path}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

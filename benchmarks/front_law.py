@@ -13,11 +13,13 @@ measured front overshoot for the linearised, diffusion-free, float64 families.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
+from benchmarks import harness
 from warp_acoustics import accuracy, get_kernel
+
+NAME = "front_law"
 
 MINUS_AI_PRIME_0 = 0.258819403792807
 # per scene: distance travelled by the front at the end time (m), and the largest
@@ -34,11 +36,12 @@ def predicted(row, k: float = 50.0 / 340.0) -> float:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--data", default="docs/data/accuracy_sweep.json")
     ap.add_argument("--dx", type=float, nargs="+", default=[0.1, 0.025])
     args = ap.parse_args(argv)
-    rows = json.load(open(args.data))["rows"]
+    with open(args.data) as f:
+        rows = json.load(f)["rows"]
     print("| family | scene | dx (m) | CFL | beta - CFL^2/24 | predicted | measured | ratio |")
     print("|---|---|---|---|---|---|---|---|")
     ratios = []
@@ -56,4 +59,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -15,7 +15,8 @@ python3 -m benchmarks.performance_nd --device cuda:0 --precision float32 --out "
   --sizes-2d 1000,3162,4472 --sizes-3d 100,216,271 --steps 20 --repeats 3 --numpy-max 0 2>&1 | tee "$out/performance_float32.txt"
 python3 -m benchmarks.performance_nd --device cuda:0 --precision float64 --out "$out/float64" \
   --sizes-2d 1000,3162 --sizes-3d 100,216 --steps 20 --repeats 3 --numpy-max 0 2>&1 | tee "$out/performance_float64.txt"
-python3 -m benchmarks.agreement_nd --device cuda:0 --out "$out" 2>&1 | tee "$out/agreement.txt"
+python3 -m benchmarks.cpu_gpu_agreement --device cuda:0 --scenes periodic_pulse_2d periodic_pulse_3d --out "$out" 2>&1 \
+  | tee "$out/agreement.txt"
 if python3 -c "import pytest" 2>/dev/null; then
   { echo "# python3 -m pytest -q -p no:cacheprovider (commit $COMMIT, host $(hostname))"
     python3 -m pytest -q -p no:cacheprovider 2>&1 | tail -15; } | tee "$out/pytest.txt"

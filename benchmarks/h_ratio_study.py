@@ -10,26 +10,25 @@ fixed h/dx cannot remove.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import get_kernel, io, stability
+from warp_acoustics import get_kernel, stability
+
+NAME = "h_ratio_study"
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/h_ratio_study")
+    ap = harness.parser(NAME, __doc__, out="results/h_ratio_study")
     ap.add_argument("--kernel", default="cubic")
     ap.add_argument("--dx", type=float, nargs="+", default=[0.2, 0.1, 0.05])
     ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.3, 2.0])
     ap.add_argument("--cfl", type=float, nargs="+", default=[0.1, 0.25, 0.5, 1.0, 1.5, 1.9],
                     help="CFL numbers of the second table (dx = the last --dx, h/dx = 2)")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     rows = []
     print(f"{'h/dx':>5} {'M1':>9} {'dx (m)':>7} {'N':>6} {'steps':>6} {'rms/pA':>10} {'max/pA':>10}")
     for hr in args.h_ratio:
@@ -50,10 +49,10 @@ def main(argv=None) -> int:
                              max_error_rel=m["max_error_rel"]))
         print(f"{cfl:5.2f} {dx:7.3f} {m['n_steps']:6d} {m['rms_error_rel']:10.3e} {m['max_error_rel']:10.3e}",
               flush=True)
-    io.write_json(out / "h_ratio_study.json", {"kernel": args.kernel, "rows": rows, "cfl_rows": cfl_rows,
-                                               "versions": io.versions()})
+    harness.write_json(out / "h_ratio_study.json", {"kernel": args.kernel, "rows": rows, "cfl_rows": cfl_rows},
+                       harness.header(NAME, argv, precision="float64"))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

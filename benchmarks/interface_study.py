@@ -20,19 +20,17 @@ as diverged. Writes ``interface_study.json`` (rows, command, commit, device) to
 
 from __future__ import annotations
 
-import argparse
-import math
-import subprocess
 import sys
 import time
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import interface as scene_mod
-from warp_acoustics import io
 from warp_acoustics.equations_nd import INTERFACE_FORMS
 from warp_acoustics.errors import SimulationDiverged
 
+NAME = "interface_study"
 KEYS = ("reflection_coefficient", "transmission_coefficient", "R_exact", "T_exact", "R_error", "T_error",
         "reflection_coefficient_vs_scheme", "transmission_coefficient_vs_scheme", "R_error_vs_scheme",
         "T_error_vs_scheme", "rms_error_rel_left", "rms_error_rel_right", "max_error_near_interface_rel",
@@ -53,18 +51,15 @@ def one(form, rho2, c2, ppw, sweep):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/interface_study")
+    ap = harness.parser(NAME, __doc__, out="results/interface_study")
     ap.add_argument("--figure", default=None, help="chart path (default: OUT/interface_study.png)")
     ap.add_argument("--forms", nargs="+", default=list(INTERFACE_FORMS))
     ap.add_argument("--ppw", type=float, default=40.0)
     ap.add_argument("--ratios", type=float, nargs="+", default=list(np.logspace(-3, 4, 15)))
     ap.add_argument("--ppw-sweep", type=float, nargs="+", default=[10.0, 20.0, 40.0, 80.0])
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     rho1, c1 = scene_mod.DEFAULTS["rho1"], scene_mod.DEFAULTS["c1"]
     rows = []
     t0 = time.perf_counter()
@@ -90,24 +85,15 @@ def main(argv=None) -> int:
                 show(rows[-1])
         rows.append(one(form, 1000.0, 1480.0, args.ppw, "air_water"))
         show(rows[-1])
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    except OSError:
-        commit = "unknown"
-    meta = dict(command="python -m benchmarks.interface_study " + " ".join(sys.argv[1:] if argv is None else argv),
-                commit=commit, device="cpu", method=dict(scene_mod.METHOD_DEFAULTS), wall_time_s=time.perf_counter() - t0,
-                versions=io.versions())
-    io.write_json(out / "interface_study.json", dict(meta, rows=rows))
-    chart(rows, meta, args.figure or str(out / "interface_study.png"), args.ppw)
+    head = harness.header(NAME, argv)
+    meta = dict(method=dict(scene_mod.METHOD_DEFAULTS), wall_time_s=time.perf_counter() - t0)
+    harness.write_json(out / "interface_study.json", dict(meta, rows=rows), head)
+    chart(rows, dict(meta, commit=head["commit"]), args.figure or str(out / "interface_study.png"), args.ppw)
     return 0
 
 
 def chart(rows, meta, path, ppw):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     forms = list(dict.fromkeys(r["interface_form"] for r in rows))
     colours = dict(zip(INTERFACE_FORMS, ["tab:grey", "tab:orange", "tab:blue", "tab:red"]))
     fig, ax = plt.subplots(2, 2, figsize=(13, 9))
@@ -150,9 +136,8 @@ def chart(rows, meta, path, ppw):
     fig.suptitle(f"Interface forms: cubic, h = {m['h_ratio']:g} dx, correction {m['correction']}, CFL {m['cfl']:g} "
                  f"(of the faster medium), commit {meta['commit']}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    harness.save_figure(fig, path, dpi=110)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

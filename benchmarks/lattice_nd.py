@@ -10,18 +10,22 @@ with the gradient correction. Prints a Markdown table and writes lattice_nd.json
 
 from __future__ import annotations
 
-import argparse
-import json
-from pathlib import Path
+import sys
+
+from benchmarks import harness
+
+NAME = "lattice_nd"
 
 
 def main(argv=None) -> int:
     from warp_acoustics.kernels import KERNELS, get_kernel
     from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl_nd
 
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.lattice_nd", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=None)
+    ap = harness.parser(NAME, __doc__)
+    ap.add_argument("--out", default=None, help="folder of lattice_nd.json (default: print only)")
     args = ap.parse_args(argv)
+    if args.out:
+        harness.output_dir(args.out)
     rows = []
     print("| kernel | h/dx | d | M1 | CFL limit | CFL limit with KGC |")
     print("|---|---|---|---|---|---|")
@@ -39,10 +43,9 @@ def main(argv=None) -> int:
                 rows.append(row)
                 print(f"| {name} | {hr:g} | {d} | {m1:.6f} | {row['cfl']:.4f} | {row['cfl_kgc']:.4f} |")
     if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "lattice_nd.json").write_text(json.dumps(rows, indent=1) + "\n")
+        harness.write_json(f"{args.out}/lattice_nd.json", dict(rows=rows), harness.header(NAME, argv, device=None))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(harness.main(main))

@@ -12,27 +12,24 @@ Writes ``media_cost.json`` (rows, command, commit, device) to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import inspect
-import subprocess
 import sys
 
 import numpy as np
 
+from benchmarks import harness
+
+NAME = "media_cost"
+
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/media_cost")
+    ap = harness.parser(NAME, __doc__, out="results/media_cost", device="cpu", precision="float32")
     ap.add_argument("--n", type=int, default=200, help="lattice points per axis (N = n^2)")
     ap.add_argument("--t-end", type=float, default=0.02)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--precision", default="float32")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    from warp_acoustics import io
+    harness.check_device(args.device)
+    out = harness.output_dir(args.out)
     from warp_acoustics.errors import SimulationDiverged
     from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
@@ -70,17 +67,10 @@ def main(argv=None) -> int:
             print(f"{structure:>8} {rows[-1]['media']:>4} {str(form):>10}  N {ps.n}  steps {sim.n_steps}  "
                   f"median {rows[-1]['wall_time_s_median']:.4f} s  ({rows[-1]['particle_steps_per_s']:.3g} "
                   f"particle-steps/s)", flush=True)
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    except OSError:
-        commit = "unknown"
-    meta = dict(command="python -m benchmarks.media_cost " + " ".join(sys.argv[1:] if argv is None else argv),
-                commit=commit, device=args.device, precision=args.precision, versions=io.versions(),
-                note="CPU timings on a shared 2-core machine under load from other work")
-    out = io.prepare_output_dir(args.out)
-    io.write_json(out / "media_cost.json", dict(meta, rows=rows))
+    harness.write_json(out / "media_cost.json", dict(rows=rows),
+                       harness.header(NAME, argv, device=args.device, precision=args.precision))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -23,18 +23,20 @@ other processes, and its differences are the cost. Writes ``output_cost.json`` i
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import io, presets, run_scene
+from warp_acoustics import presets, run_scene
 from warp_acoustics.output import Animator, FieldWriter
 from warp_acoustics.probes import ProbeSpec
+
+
+NAME = "output_cost"
 
 
 def _probes(n, every, length):
@@ -102,12 +104,12 @@ def measure(dx: float, repeats: int, device: str) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.output_cost", description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__, out="results/output_cost", device="cpu")
     ap.add_argument("--dx", type=float, nargs="+", default=[0.05, 0.01])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--out", default="results/output_cost")
     args = ap.parse_args(argv)
+    harness.check_device(args.device)
+    out = harness.output_dir(args.out)
     rows = [measure(dx, args.repeats, args.device) for dx in args.dx]
     for r in rows:
         print(f"dx = {r['dx']:g} m: N = {r['n_particles']}, {r['n_steps']} steps")
@@ -119,13 +121,11 @@ def main(argv=None) -> int:
             print(f"  {name:<20} median {c['wall_time_s_median']:.4f} s ({c['relative_to_none']:.2f}x), "
                   f"min {c['wall_time_s_min']:.4f} s ({c['min_relative_to_none']:.2f}x); process CPU time of the "
                   f"whole run {c['cpu_time_s_median']:.3f} s ({c['cpu_relative_to_none']:.2f}x){more}")
-    out = io.prepare_output_dir(args.out)
-    io.write_json(Path(out) / "output_cost.json", {"command": "python -m benchmarks.output_cost " + " ".join(
-        sys.argv[1:] if argv is None else argv), "device": args.device, "repeats": args.repeats, "versions": io.versions(),
-        "note": "measured on a shared 2-core machine under load", "results": rows})
+    harness.write_json(out / "output_cost.json", {"repeats": args.repeats, "results": rows},
+                       harness.header(NAME, argv, device=args.device))
     print(f"wrote {out}/output_cost.json")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -22,7 +22,6 @@ step vs N with the fitted growth exponent) into ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import resource
@@ -31,8 +30,11 @@ import time
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import Simulation, SolverConfig, io, lattice
+from warp_acoustics import Simulation, SolverConfig, lattice
+
+NAME = "performance"
 
 METHODS = {
     "fast": dict(neighbours="hashgrid", update="once"),
@@ -111,11 +113,7 @@ def growth_exponent(rows, method: str, n_min: float = 1e4):
 
 
 def charts(rows, out, device: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for method in METHODS:
         for prec, style in (("float32", "--"), ("float64", "-")):
@@ -136,25 +134,19 @@ def charts(rows, out, device: str) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(f"warp-acoustics throughput on {device}: median of repeats, stepping only", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / f"performance_{device.replace(':', '')}.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / f"performance_{device.replace(':', '')}.png")
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/performance")
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--precision", nargs="+", default=["float32", "float64"])
+    ap = harness.parser(NAME, __doc__, out="results/performance", device="cpu", precision=["float32", "float64"])
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
     ap.add_argument("--n", nargs="+", type=float, default=[1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6, 3e6, 1e7])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--target-seconds", type=float, default=0.3, help="wall time of one repeat")
     ap.add_argument("--max-seconds", type=float, default=60.0, help="skip larger N of a method beyond this")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.check_device(args.device)
+    out = harness.output_dir(args.out)
     rows = []
     print(f"{'method':>9} {'prec':>7} {'N':>9} {'nbrs':>5} {'steps':>6} {'s/step':>10} {'p-steps/s':>10} "
           f"{'B/part':>7} {'setup s':>8} {'compile s':>9}", flush=True)
@@ -182,18 +174,13 @@ def main(argv=None) -> int:
                     break
     summary = {f"{m} {p}": growth_exponent([r for r in rows if r["precision"] == p], m)
                for m in args.methods for p in args.precision}
-    device_name = str(wp.get_device(args.device))
-    try:
-        device_name += f" ({wp.get_device(args.device).name})"
-    except Exception:
-        pass
-    io.write_json(out / f"performance_{args.device.replace(':', '')}.json",
-                  {"device": device_name, "rows": rows, "growth_exponent_n_ge_1e4": summary,
-                   "versions": io.versions(), "argv": sys.argv[1:]})
+    head = harness.header(NAME, argv, device=args.device, precision=args.precision)
+    harness.write_json(out / f"performance_{args.device.replace(':', '')}.json",
+                       {"device": head["device"], "rows": rows, "growth_exponent_n_ge_1e4": summary}, head)
     charts(rows, out, args.device)
     print("growth exponents (time per step ~ N^a, N >= 1e4):", json.dumps(summary))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -16,16 +16,17 @@ Writes ``performance_nd_<device>.json`` and ``performance_nd_<device>.png``.
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
-import platform
-import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from benchmarks import harness
+
+NAME = "performance_nd"
 
 
 def numpy_steps(offsets, nbr, w, volume, rho0, c0, dt, steps, dim):
@@ -87,17 +88,15 @@ def bytes_per_particle_step(dim: int, size: int, linear: bool) -> int:
     return drift + kick
 
 
-def plot(meta: dict, rows: list, path) -> None:
+def plot(data: dict, path) -> None:
     """Throughput against N (per CPU second on the CPU device, per wall second on a GPU) with the rooflines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
+    meta, rows = data["meta"], data["rows"]
     cpu = meta["device"] == "cpu"
     key, np_key = (("particle_steps_per_cpu_s", "numpy_particle_steps_per_cpu_s") if cpu else
                    ("particle_steps_per_s", "numpy_particle_steps_per_s"))
-    roofline = {int(d): v for d, v in meta["roofline_particle_steps_per_s"].items()}
+    roofline = {int(d): v for d, v in meta["roofline_particle_steps_per_s"].items()}  # str keys once read from JSON
+    moved = {int(d): v for d, v in meta["bytes_per_particle_step"].items()}
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for dim, mk in ((2, "o"), (3, "s")):
         for structure, ls in (("lattice", "-"), ("csr", "--")):
@@ -110,47 +109,34 @@ def plot(meta: dict, rows: list, path) -> None:
                       label=f"{dim}D NumPy reference")
     for dim, color in ((2, "tab:blue"), (3, "tab:orange")):
         ax.axhline(roofline[dim], color=color, lw=1, ls="-.", alpha=0.6,
-                   label=f"{dim}D roofline: copy bandwidth / {meta['bytes_per_particle_step'][str(dim)]} B")
+                   label=f"{dim}D roofline: copy bandwidth / {moved[dim]} B")
     ax.set_xlabel("N particles")
     ax.set_ylabel("particle-steps per CPU second (one core)" if cpu else "particle-steps per second")
-    ax.set_title(f"{meta['device_name']}, {meta['precision']}, commit {meta['commit']}")
+    ax.set_title(f"{meta['device_name']}, {meta['precision']}, commit {harness.of(data, 'commit')}")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    harness.save_figure(fig, path, dpi=110)
 
 
 def main(argv=None) -> int:
-    import warp as wp
-
     from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
     from warp_acoustics.solver_nd import SimulationND
 
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.performance_nd", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/data")
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--precision", default="float64")
+    ap = harness.parser(NAME, __doc__, out="docs/data", device="cpu", precision="float64",
+                        replot="redraw the chart of this JSON and exit", replot_path=True)
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--sizes-2d", default="100,316,1000", help="lattice points per axis in 2D")
     ap.add_argument("--sizes-3d", default="22,46,100", help="lattice points per axis in 3D")
     ap.add_argument("--numpy-max", type=float, default=2e5, help="largest N timed with NumPy")
-    ap.add_argument("--replot", default=None, help="redraw the chart of this JSON and exit")
     args = ap.parse_args(argv)
     if args.replot:
-        data = json.loads(Path(args.replot).read_text())
-        plot(data["meta"], data["rows"], Path(args.replot).with_suffix(".png"))
+        plot(json.loads(Path(args.replot).read_text()), Path(args.replot).with_suffix(".png"))
         return 0
-    wp.config.log_level = 30
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    commit = os.environ.get("COMMIT", "")
-    if not commit:
-        try:
-            commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                    text=True).stdout.strip() or "unknown"
-        except OSError:
-            commit = "unknown"
+    wp = harness.quiet_warp()
+    harness.check_device(args.device)
+    out = harness.output_dir(args.out)
     rows = []
     for dim, sizes in ((2, args.sizes_2d), (3, args.sizes_3d)):
         for m in (int(v) for v in sizes.split(",")):
@@ -192,18 +178,16 @@ def main(argv=None) -> int:
     bandwidth = copy_bandwidth(args.device, int(1e7 if wp.get_device(args.device).is_cuda else 4e6), scalar)
     size = wp.types.type_size_in_bytes(scalar)
     roofline = {d: bandwidth / bytes_per_particle_step(d, size, True) for d in (2, 3)}
-    meta = dict(command="python -m benchmarks.performance_nd " + " ".join(argv or []), commit=commit, device=device,
-                device_name=name, precision=args.precision, warp=wp.__version__, host=platform.node(),
-                kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear",
+    meta = dict(device=device, device_name=name, precision=args.precision, kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear",
                 copy_bandwidth_bytes_per_s=bandwidth,
                 bytes_per_particle_step={d: bytes_per_particle_step(d, size, True) for d in (2, 3)},
-                roofline_particle_steps_per_s=roofline,
-                created=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+                roofline_particle_steps_per_s=roofline)
     tag = device.replace(":", "")
-    (out / f"performance_nd_{tag}.json").write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
-    plot(meta, rows, out / f"performance_nd_{tag}.png")
+    head = harness.header(NAME, argv, device=args.device, precision=args.precision)
+    harness.write_json(out / f"performance_nd_{tag}.json", dict(meta=meta, rows=rows), head)
+    plot(dict(header=head, meta=meta, rows=rows), out / f"performance_nd_{tag}.png")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(harness.main(main))

@@ -12,25 +12,26 @@ to pA. Prints a table and writes ``probe_accuracy.json`` into ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import io, presets, run_scene
+from warp_acoustics import presets, run_scene
 from warp_acoustics.probes import ProbeSpec
 
+NAME = "probe_accuracy"
 POSITIONS = (10.025, 30.0125, 60.0)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.probe_accuracy", description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__, out="results/probe_accuracy")
     ap.add_argument("--dx", type=float, default=0.05)
     ap.add_argument("--margin", type=float, default=4.0, help="m behind the front (default %(default)s)")
-    ap.add_argument("--out", default="results/probe_accuracy")
     args = ap.parse_args(argv)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     sc = one_way.scene()
     c0, omega, pa = sc.medium.c0, sc.zones[0].omega, sc.zones[0].amplitude
     cfg = presets.solver_config(None, dx=args.dx)
@@ -49,13 +50,11 @@ def main(argv=None) -> int:
     print(f"{'probe x (m)':>12} {'method':>8} {'rms behind':>11} {'rms all':>9} {'max all':>9}")
     for r in rows:
         print(f"{r['x']:>12g} {r['method']:>8} {r['rms_behind_front']:>11.2e} {r['rms_all']:>9.2e} {r['max_all']:>9.2e}")
-    out = io.prepare_output_dir(args.out)
-    io.write_json(Path(out) / "probe_accuracy.json", {"command": "python -m benchmarks.probe_accuracy " + " ".join(
-        sys.argv[1:] if argv is None else argv), "dx": args.dx, "margin_m": args.margin, "rows": rows,
-        "versions": io.versions()})
+    harness.write_json(out / "probe_accuracy.json", {"dx": args.dx, "margin_m": args.margin, "rows": rows},
+                       harness.header(NAME, argv, precision="float64"))
     print(f"wrote {out}/probe_accuracy.json")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -15,27 +15,27 @@ is the default method's threshold from this study.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import io
 from warp_acoustics.resolution import resolution_point, threshold
 
+NAME = "resolution_limit"
 PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)
 METHODS = {"default": None, "paper": "paper", "accurate": "accurate", "fast": "fast"}
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/resolution_limit")
+    ap = harness.parser(NAME, __doc__, out="results/resolution_limit")
     ap.add_argument("--dx", type=float, default=0.05)
     ap.add_argument("--wavelengths", type=float, default=4.0, help="distance the wave travels, in wavelengths")
     ap.add_argument("--tolerance", type=float, default=0.1, help="largest acceptable rms error / pA")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
     args = ap.parse_args(argv)
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     t0 = time.perf_counter()
     rows = []
     print(f"{'method':>9} {'ppw':>6} {'rms/pA':>10} {'smooth/pA':>10} {'phase rad':>10} {'status':>8}")
@@ -49,13 +49,12 @@ def main(argv=None) -> int:
     limits = {m: threshold([r for r in rows if r["method"] == m], args.tolerance) for m in args.methods}
     for m, v in limits.items():
         print(f"threshold ({m}): rms error <= {args.tolerance:g} pA from {v:g} points per wavelength on")
-    io.write_json(out / "resolution_limit.json", {
-        "command": "python -m benchmarks.resolution_limit " + " ".join(argv if argv is not None else sys.argv[1:]),
+    harness.write_json(out / "resolution_limit.json", {
         "dx": args.dx, "wavelengths": args.wavelengths, "tolerance": args.tolerance, "thresholds": limits,
-        "rows": rows, "versions": io.versions(), "wall_s": time.perf_counter() - t0})
+        "rows": rows, "wall_s": time.perf_counter() - t0}, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {out / 'resolution_limit.json'}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -17,14 +17,13 @@ Writes docs/data/room_modes.json and docs/figures/room_modes_study.png.
     python -m benchmarks.room_modes_study
 """
 
-import argparse
 import sys
 import time
-from pathlib import Path
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import room_modes
-from warp_acoustics import io
+
+NAME = "room_modes_study"
 
 PPWS = (20.0, 30.0, 40.0, 50.0)
 METHODS = (
@@ -45,29 +44,20 @@ def point(label, method, **scene) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--figure", default="docs/figures/room_modes_study.png")
     ap.add_argument("--data", default="docs/data/room_modes.json")
     args = ap.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
+    plt = harness.pyplot()
+    harness.quiet_warp()
     t0 = time.perf_counter()
     rows = [point(label, method, ppw=n) for k, (label, method) in enumerate(METHODS) for n in PPWS
             if k == 0 or n in (20.0, 40.0)]
     rows_3d = [point("cubic, h = 1.3 dx, kgc, CFL 1.787 (the scene's in 3D)",
                      dict(METHODS[0][1], cfl=room_modes.default_cfl(3)), lz=0.55, t_end=1.0, ppw=20.0)]
-    data = {"command": "python -m benchmarks.room_modes_study", "commit": commit(), "device": "cpu",
-            "room": {"lx": 1.0, "ly": 0.7, "lz_3d": 0.55}, "sweep_2d": rows, "room_3d": rows_3d,
-            "elapsed_s": time.perf_counter() - t0, "versions": io.versions(),
-            "note": "wall times measured on a shared, loaded 2-core machine"}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+    data = {"room": {"lx": 1.0, "ly": 0.7, "lz_3d": 0.55}, "sweep_2d": rows, "room_3d": rows_3d,
+            "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for label, _ in METHODS:
@@ -80,9 +70,7 @@ def main(argv=None) -> int:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.figure, dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, args.figure)
     print(f"wrote {args.data} and {args.figure} in {data['elapsed_s']:.1f} s")
     for r in rows + rows_3d:
         print(f"{r['method']}, {r['ppw_highest']:.1f} ppw{' (3D)' if 'lz' in r else ''}: max error "
@@ -92,4 +80,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -23,23 +23,21 @@ Prints a table, writes ``stability_map.json`` and ``stability_map.png`` into ``-
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import closed_tube
-from warp_acoustics import KERNELS, get_kernel, io, stability
+from warp_acoustics import KERNELS, get_kernel, stability
 from warp_acoustics.cfl_search import find_limit
+
+NAME = "stability_map"
 
 
 def chart(rows, kernels, path, steps) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     colours = dict(zip(kernels, ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]))
     for name in kernels:
@@ -68,24 +66,19 @@ def chart(rows, kernels, path, steps) -> None:
     b.grid(alpha=0.3)
     b.legend(fontsize=6.5, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, path)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/figures", help="output directory (default %(default)s)")
+    ap = harness.parser(NAME, __doc__, out="docs/figures", precision="float64")
     ap.add_argument("--kernels", nargs="+", default=list(KERNELS), help="kernels (default: all)")
     ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.0, 1.3, 1.5, 2.0], help="h/dx values")
     ap.add_argument("--steps", type=int, default=8000, help="steps per run (default %(default)s)")
     ap.add_argument("--n", type=int, default=200, help="particles in the tube (default %(default)s)")
-    ap.add_argument("--precision", default="float64", help="float32 or float64 (default %(default)s)")
     ap.add_argument("--rel-tol", type=float, default=2e-5, help="bisection tolerance, relative (default %(default)s)")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     rows = []
     t_all = time.perf_counter()
     print(f"closed tube, n = {args.n}, {args.steps} steps per run, {args.precision}, bisection to {args.rel_tol:g}")
@@ -109,15 +102,15 @@ def main(argv=None) -> int:
                   f"{100 * row['rel_diff_tube']:+8.3f}% {f['runs']:4d}", flush=True)
     worst = max(abs(r["rel_diff_von_neumann"]) for r in rows)
     print(f"largest |found - von Neumann| / von Neumann: {100 * worst:.3f} %; total {time.perf_counter() - t_all:.1f} s")
-    io.write_json(out / "stability_map.json",
-                  {"setup": dict(scene="closed_tube", ends="open", initial="pulse", n=args.n, dx=1.0, c0=340.0,
-                                 steps=args.steps, precision=args.precision, rel_tol=args.rel_tol,
-                                 criterion="SimulationDiverged from the energy guard (energy > 4 x initial)"),
-                   "rows": rows, "versions": io.versions()})
+    harness.write_json(out / "stability_map.json",
+                       {"setup": dict(scene="closed_tube", ends="open", initial="pulse", n=args.n, dx=1.0, c0=340.0,
+                                      steps=args.steps, precision=args.precision, rel_tol=args.rel_tol,
+                                      criterion="SimulationDiverged from the energy guard (energy > 4 x initial)"),
+                        "rows": rows}, harness.header(NAME, argv, precision=args.precision))
     chart(rows, args.kernels, out / "stability_map.png", args.steps)
     print(f"wrote {out}/stability_map.json, {out}/stability_map.png")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

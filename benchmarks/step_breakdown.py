@@ -12,15 +12,17 @@ Prints a table and writes ``step_breakdown_<device>.json`` into ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
 import numpy as np
 import warp as wp
 
+from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import Simulation, SolverConfig, io, lattice
+from warp_acoustics import Simulation, SolverConfig, lattice
+
+NAME = "step_breakdown"
 
 
 @wp.kernel
@@ -52,16 +54,13 @@ def _per_launch(fn, reps, repeats, device):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--precision", default="float32")
+    ap = harness.parser(NAME, __doc__, out="results/breakdown", device="cpu", precision="float32")
     ap.add_argument("--n", nargs="+", type=float, default=[1e3, 1e4, 1e5, 1e6, 1e7])
     ap.add_argument("--reps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--out", default="results/breakdown")
     args = ap.parse_args(argv)
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.check_device(args.device)
+    out = harness.output_dir(args.out)
     rows = []
     print(f"{'N':>9} {'empty us':>9} {'drift us':>9} {'kick us':>9} {'step us':>9} {'p-steps/s':>10} "
           f"{'copy GB/s':>9}")
@@ -89,10 +88,10 @@ def main(argv=None) -> int:
         rows.append(row)
         print(f"{n:>9} {empty * 1e6:9.2f} {drift * 1e6:9.2f} {kick * 1e6:9.2f} {step * 1e6:9.2f} {n / step:10.3e} "
               f"{8.0 * n / copy / 1e9:9.2f}", flush=True)
-    io.write_json(out / f"step_breakdown_{args.device.replace(':', '')}.json",
-                  {"rows": rows, "versions": io.versions()})
+    harness.write_json(out / f"step_breakdown_{args.device.replace(':', '')}.json", {"rows": rows},
+                       harness.header(NAME, argv, device=args.device, precision=args.precision))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -11,18 +11,18 @@ docs/data/transparent_zones.json (with the command, commit and device).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import counter_propagating as cp
-from warp_acoustics import io, presets, run_scene
+from warp_acoustics import presets, run_scene
 from warp_acoustics.boundaries import Boundaries, Profile
 
+NAME = "transparent_zones"
 PROFILES = ((1.0, 4.0, 1.0), (1.0, 6.0, 1.0), (2.0, 3.0, 1.0), (2.0, 4.0, 1.0), (2.0, 6.0, 1.0), (2.0, 8.0, 1.0),
             (2.0, 12.0, 1.0), (2.0, 6.0, 1.5), (3.0, 4.0, 1.5))
 TIMES = (0.3, 3.0)
@@ -42,12 +42,11 @@ def errors(dx, profile=None, width=None) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--data", default="docs/data/transparent_zones.json")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
+    harness.quiet_warp()
+    harness.output_dir(Path(args.data).parent)  # before the runs
     t0 = time.perf_counter()
     lam = 2 * math.pi * cp.DEFAULTS["c0"] / cp.DEFAULTS["omega"]
     rows = []
@@ -60,14 +59,11 @@ def main(argv=None) -> int:
     default = dict(dx=0.05, **errors(0.05))
     print(f"default zones, dx = 0.05: t=0.3 {default['rms_error_rel_t0.3']:.3e}, t=3 {default['rms_error_rel_t3']:.3e}, "
           f"ratio {default['ratio']:.2f}")
-    data = {"command": "python -m benchmarks.transparent_zones", "commit": commit(), "device": "cpu",
-            "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64"},
-            "profiles": rows, "default_dx_0.05": default, "elapsed_s": time.perf_counter() - t0,
-            "versions": io.versions()}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+    data = {"method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64"},
+            "profiles": rows, "default_dx_0.05": default, "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))
