@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The MPI path on a CUDA machine: ranks on GPUs with the halo staged through pinned host buffers.
+# On a one-GPU host every rank shares cuda:0 (distributed.py maps local rank modulo the GPUs), which
+# checks the staging path and the bit-identity; on a multi-GPU host it is one rank per GPU.
+# Needs mpi4py and an MPI (the mpich wheel) importable. Results go to ${1:-results/gpu_mpi}.
+#   COMMIT=$(git rev-parse --short HEAD) bash benchmarks/gpu_mpi.sh results/gpu_mpi
+set -uo pipefail
+out=${1:-results/gpu_mpi}
+mkdir -p "$out"
+export PYTHONUNBUFFERED=1
+export COMMIT=${COMMIT:-$(git rev-parse --short HEAD 2>/dev/null || echo unknown)}
+MPIEXEC=${MPIEXEC:-mpiexec}
+{ echo "commit: $COMMIT"; echo "host: $(hostname)"; nvidia-smi --query-gpu=name,memory.total --format=csv,noheader
+  python3 -c "from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])"; } | tee "$out/device.txt"
+for prec in float64 float32; do
+  for n in 1 2 3; do
+    # the default one-way scene at a finer spacing: 1.8e4 particles, 6800 steps
+    "$MPIEXEC" -n $n python3 -m scenarios.one_way --device cuda --precision $prec --dx 0.005 --quiet --no-figures \
+      --out "$out/one_way_${prec}_n$n" > "$out/one_way_${prec}_n$n.log" 2>&1
+    echo "one_way $prec ranks=$n rc=$?"
+  done
+  for n in 2 3; do
+    if cmp -s "$out/one_way_${prec}_n1/result.npz" "$out/one_way_${prec}_n$n/result.npz"; then
+      echo "one_way $prec: result.npz of $n ranks == 1 rank (bytes)"
+    else
+      echo "one_way $prec: result.npz of $n ranks DIFFERS from 1 rank"
+    fi
+  done
+done 2>&1 | tee "$out/identity.txt"
+python3 - "$out" <<'PY' | tee "$out/throughput.txt"
+import json, sys, pathlib
+for m in sorted(pathlib.Path(sys.argv[1]).glob("one_way_*/metrics.json")):
+    d = json.loads(m.read_text())
+    print(m.parent.name, "ranks", d.get("ranks", 1), "N", d.get("n_particles"),
+          "particle_steps_per_s %.3g" % d.get("particle_steps_per_s", float("nan")), "wall_s %.3g" % d.get("wall_time_s", 0))
+PY
