@@ -37,7 +37,7 @@ PRECISIONS = ("float32", "float64")
 def parser(name: str, doc: str, *, out: Optional[str] = None, device: Optional[str] = None,
            precision=None, quick: Optional[str] = None, replot: Optional[str] = None,
            replot_path: bool = False) -> argparse.ArgumentParser:
-    """The parser of ``python -m NAME`` (``name``: the module's ``__name__`` or ``__spec__.name``).
+    """The parser of ``python -m benchmarks.NAME`` (``name``: the script's module name, e.g. ``"performance"``).
 
     Each shared flag is added only when its default (``out``, ``device``, ``precision``)
     or help text (``quick``, ``replot``) is given. ``precision`` given as a list takes
