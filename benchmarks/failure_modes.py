@@ -24,45 +24,27 @@ SolverConfig fields — e.g. the kernel gradient correction, ``correction=kgc``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import closed_tube, one_way
-from warp_acoustics import (ConfigError, KERNELS, Scene, SimulationDiverged, SolverConfig, get_kernel, io,
-                            left_zone, run_scene, stability)
+from warp_acoustics import (ConfigError, KERNELS, SimulationDiverged, SolverConfig, get_kernel, run_scene,
+                            stability)
+from warp_acoustics.cfl_search import find_limit
+from warp_acoustics.scene import shifted
 
+NAME = "failure_modes"
 MODES = ("cfl", "h_ratio", "jitter", "precision", "long_run")
 # The jitter study's curves: label -> extra SolverConfig fields. Add e.g.
 # "with correction": {"correction": "kgc"} once the solver has that option,
 # or pass --curve on the command line.
 CURVES = {"without correction": {}}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def shifted_one_way(offset: float, **scene_kw) -> Scene:
-    """The one-way scene with every position moved by ``offset`` m (zone, domain, windows)."""
-    s = one_way.scene(**scene_kw)
-    z = s.zones[0]
-    return replace(s, x_min=s.x_min + offset, x_max=s.x_max + offset,
-                   physical=(s.physical[0] + offset, s.physical[1] + offset),
-                   zones=[left_zone(z.x_min + offset, z.x_ref + offset, z.amplitude, z.omega)],
-                   details=[(t, (a + offset, b + offset)) for t, (a, b) in s.details],
-                   params=dict(s.params, offset=offset))
 
 
 # ---------------------------------------------------------------------------
@@ -75,7 +57,7 @@ def leapfrog_amplification(theta: float) -> float:
 
 
 def mode_cfl(out: Path, kernel="cubic", h_ratio=2.0, steps=4000, n=200, margin=0.01) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     k = get_kernel(kernel)
     limit = stability.max_stable_cfl(k, h_ratio)
     theta = np.linspace(0.0, np.pi, 4097)
@@ -141,14 +123,13 @@ def mode_cfl(out: Path, kernel="cubic", h_ratio=2.0, steps=4000, n=200, margin=0
     b.legend(fontsize=6.5, loc="upper center")
     b.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "failure_cfl.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_cfl.png")
     return dict(kernel=kernel, h_ratio=h_ratio, predicted_limit=limit, steps=steps, n=n,
                 predicted_unstable_wavelength_dx=2 * np.pi / k_star, runs=res)
 
 
 def mode_h_ratio(out: Path, dx=0.2, cfl=0.5) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
     colours = dict(zip(KERNELS, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
@@ -189,16 +170,13 @@ def mode_h_ratio(out: Path, dx=0.2, cfl=0.5) -> dict:
     b.set_title(f"(b) one-way scene, dx = {dx:g} m, CFL {cfl:g}", fontsize=10)
     b.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "failure_h_ratio.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_h_ratio.png")
     return dict(dx=dx, cfl=cfl, refused_message_at_0_99_bound=refused, rows=rows)
 
 
 def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4), seeds=(0, 1, 2), dx=0.2,
                 limit_h_ratios=(1.0, 1.3, 2.0), tube_n=200, tube_steps=4000) -> dict:
-    from benchmarks.stability_map import find_limit
-
-    plt = _plt()
+    plt = harness.pyplot()
     curves = curves or CURVES
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     err = {}
@@ -225,7 +203,8 @@ def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
             for s in seeds:
                 parts = closed_tube.tube_particles(tube_n, 1.0, h_ratio=hr, jitter=j, seed=s)
                 pred = stability.operator_max_stable_cfl(parts.x, parts.volume, k, hr, parts.free)
-                f = find_limit("cubic", hr, tube_steps, tube_n, rel_tol=1e-4, jitter=j, seed=s)
+                f = find_limit(closed_tube.run, 1e-4, kernel="cubic", h_ratio=hr, n_steps=tube_steps, n=tube_n,
+                               jitter=j, seed=s, record=False)
                 limits.append(dict(h_ratio=hr, jitter=j, seed=s, predicted_operator=pred, **f,
                                    von_neumann=stability.max_stable_cfl(k, hr)))
         mine = [r for r in limits if r["h_ratio"] == hr]
@@ -240,8 +219,7 @@ def mode_jitter(out: Path, curves=None, jitters=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
     b.grid(alpha=0.3)
     b.legend(fontsize=6.5)
     fig.tight_layout()
-    fig.savefig(out / "failure_jitter.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_jitter.png")
     return dict(dx=dx, seeds=list(seeds), errors=err, cfl_limits=limits, tube=dict(n=tube_n, steps=tube_steps))
 
 
@@ -255,14 +233,14 @@ PRECISION_VARIANTS = {
 
 
 def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.2) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     rows = []
     ref = None
     for off in offsets:
         row = dict(offset=off)
         for name, kw in PRECISION_VARIANTS.items():
             try:
-                r = run_scene(shifted_one_way(off), SolverConfig(dx=dx, **kw))
+                r = run_scene(shifted(one_way.scene(), off), SolverConfig(dx=dx, **kw))
                 row[name] = dict(rms_error_rel=r.metrics["rms_error_rel"], max_error_rel=r.metrics["max_error_rel"],
                                  p=r.p, status="ok")
             except SimulationDiverged as e:
@@ -294,8 +272,7 @@ def mode_precision(out: Path, offsets=(0.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6), dx=0.
     b.grid(alpha=0.3, which="both")
     b.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "failure_precision.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_precision.png")
     for r in rows:
         for name in PRECISION_VARIANTS:
             r[name].pop("p")
@@ -312,7 +289,7 @@ def _envelope(t, e, width):
 
 
 def mode_long_run(out: Path, periods=1000, n=100, mode=4, cfls=(1.0, 1.9)) -> dict:
-    plt = _plt()
+    plt = harness.pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     res = []
     for ax, ends in zip(axes, closed_tube.ENDS):
@@ -353,8 +330,7 @@ def mode_long_run(out: Path, periods=1000, n=100, mode=4, cfls=(1.0, 1.9)) -> di
     axes[0].set_ylim(0.9, 1.01)
     fig.suptitle(f"closed tube, no viscosity: the energy stays bounded for {periods} periods", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / "failure_long_run.png", dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, out / "failure_long_run.png")
     return dict(periods=periods, n=n, mode=mode, kernel="cubic", h_ratio=2.0, runs=res)
 
 
@@ -371,30 +347,30 @@ def _parse_curve(text: str) -> tuple:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/figures", help="output directory (default %(default)s)")
+    ap = harness.parser(NAME, __doc__, out="docs/figures")
     ap.add_argument("--only", nargs="+", choices=MODES, default=list(MODES), help="modes to run (default: all)")
     ap.add_argument("--curve", action="append", default=[], metavar="LABEL:key=value,...",
                     help="extra jitter-study curve with these SolverConfig fields")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     path = out / "failure_modes.json"
     data = json.loads(path.read_text()) if path.exists() else {}
     curves = dict(CURVES, **dict(_parse_curve(c) for c in args.curve))
+    head = harness.header(NAME, argv)
     for m in args.only:
         t0 = time.perf_counter()
         fn = globals()[f"mode_{m}"]
         data[m] = fn(out, curves=curves) if m == "jitter" else fn(out)
         data[m]["wall_time_s"] = time.perf_counter() - t0
+        data[m]["run"] = {k: head[k] for k in ("commit", "date", "command")}  # modes of earlier runs keep theirs
         print(f"{m}: {data[m]['wall_time_s']:.1f} s -> {out}/failure_{m}.png", flush=True)
-    data["versions"] = io.versions()
-    io.write_json(path, data)
+    data.pop("versions", None)  # written before the header had them
+    data.pop("header", None)
+    harness.write_json(path, data, head)
     print(f"wrote {path}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))
