@@ -28,8 +28,6 @@ import warp as wp
 from .structures.band import Band, band_start
 from .structures.search1d import SEARCHES, Search, kernel_dwdx, pair_weight  # noqa: F401 (SEARCHES: re-exported)
 
-NeighbourBand = Band  # the band of weights the fast path steps with (structures/band.py)
-
 
 @dataclass
 class NeighbourList:
