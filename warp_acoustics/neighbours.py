@@ -26,7 +26,8 @@ import numpy as np
 import warp as wp
 
 from .structures.band import Band, band_start
-from .structures.search1d import SEARCHES, Search, kernel_dwdx, pair_weight  # noqa: F401 (SEARCHES: re-exported)
+from .structures.search1d import SEARCHES  # noqa: F401 (re-exported)
+from .structures.search1d import SEARCH_TYPES, Search, kernel_dwdx, pair_weight
 
 
 @dataclass
@@ -194,8 +195,8 @@ def make_search(search: str, x: wp.array, points: wp.array, radius: float, kind:
         grid = make_hash_grid(points, radius, scalar, device)
     if mass is None:
         mass = wp.zeros(1, dtype=scalar, device=device)
-    return Search(search, x, points, radius, kind, h, grad_scale, mass, scalar,
-                  grid=grid if search == "hashgrid" else None)
+    return SEARCH_TYPES[search](x, points, radius, kind, h, grad_scale, mass, scalar,
+                                grid=grid if search == "hashgrid" else None)
 
 
 def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int, h: float,

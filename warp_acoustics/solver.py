@@ -274,7 +274,8 @@ class Simulation:
         self.config = config.validate()
         self.medium = medium.validate()
         self.device = resolve_device(config.device)
-        self.setup = particle_setup.ParticleSetup(particles, self.medium, self.config, self.device, boundaries, self.owned)
+        self.setup = particle_setup.ParticleSetup(particles, self.medium, self.config, self.device, boundaries,
+                                                  self.owned)
         self.stepper = Stepper(self.setup, self.medium)
         self.run_state = RunState(self.stepper, self.setup.particles, self.medium)
         self.compile_time_s = 0.0
@@ -348,7 +349,7 @@ class Simulation:
 
     @property
     def neighbours(self):
-        """The neighbour list (CSR, float64 ∂W/∂x) of the fast path, searched again on demand (None when searching)."""
+        """The neighbour list (CSR, float64 ∂W/∂x) of the fast path, searched again on demand (None: searching)."""
         return self.setup.neighbours
 
     def memory_bytes(self) -> int:

@@ -7,8 +7,8 @@ coarse and their indices wrap):
 * ``hashgrid`` — a ``wp.HashGrid`` over the positions as vec3 (y = z = 0);
 * ``allpairs`` — every particle, O(N^2), the paper's search and the reference.
 
-Each search owns ONE candidate loop, :meth:`Search.candidates`, which hands
-every kept j to a visitor ``wp.func (i, j, nb, state, a, b) -> state``. The
+Each search (a :class:`Search` subclass) owns ONE candidate loop,
+:meth:`Search.candidates`, which hands every kept j to a visitor ``wp.func (i, j, nb, state, a, b) -> state``. The
 step's loop (:meth:`Search.loop`) is that loop with a visitor that evaluates
 the weight m_j ∂W_ij/∂x_i from the positions and adds summand(i, j, w, a, b);
 the set-up kernels of neighbours.py (counting, filling the list or the band)
@@ -21,7 +21,6 @@ import warp as wp
 
 from ..kernels import dshape_dq
 
-SEARCHES = ("hashgrid", "allpairs")
 
 _STRUCTS = {}
 _CANDIDATES = {}
@@ -64,7 +63,7 @@ def pair_weight(i: int, j: int, nb: Any):
 
 
 class Search:
-    """A 1D search over particles ``x`` (see the module docstring).
+    """A 1D search over particles ``x`` (see the module docstring): a subclass gives its candidate loop.
 
     Attributes:
         search: ``hashgrid`` or ``allpairs``.
@@ -75,14 +74,14 @@ class Search:
     """
 
     kind = "search"
+    search = None  # the subclass's name
 
-    def __init__(self, search: str, x: wp.array, points: wp.array, radius: float, kernel_kind: int, h: float,
+    def __init__(self, x: wp.array, points: wp.array, radius: float, kernel_kind: int, h: float,
                  grad_scale: float, mass: wp.array, scalar, grid=None):
-        self.search = search
         self.scalar = scalar
         self.grid = grid
         self.counts = None
-        self.key = (search, scalar)
+        self.key = (self.search, scalar)
         self.arrays_type = arrays_type(scalar)
         a = self.arrays_type()
         a.grid = wp.uint64(grid.id if grid is not None else 0)  # all-pairs ignores the grid
@@ -95,25 +94,11 @@ class Search:
         support, in the search's order (ascending j for sorted positions), returning the last state."""
         key = (self.key, visit)
         if key not in _CANDIDATES:
-            Arrays = self.arrays_type
-            GRID = self.search == "hashgrid"
-
-            @wp.func
-            def candidate_loop(i: int, nb: Arrays, state: Any, a: Any, b: Any):
-                xi = nb.x[i]
-                st = state
-                if wp.static(GRID):
-                    for j in wp.hash_grid_query(nb.grid, nb.points[i], nb.radius):
-                        if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
-                            st = visit(i, j, nb, st, a, b)
-                else:
-                    for j in range(nb.x.shape[0]):
-                        if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
-                            st = visit(i, j, nb, st, a, b)
-                return st
-
-            _CANDIDATES[key] = candidate_loop
+            _CANDIDATES[key] = self._candidate_loop(visit)
         return _CANDIDATES[key]
+
+    def _candidate_loop(self, visit):
+        raise NotImplementedError
 
     def loop(self, summand):
         """``wp.func (i, nb, a, b, zero)``: Σ over the neighbours j of summand(i, j, w_ij, a, b), from ``zero``,
@@ -144,3 +129,47 @@ class Search:
         masses (the grid's cells not counted), bytes."""
         a = self.arrays
         return a.points.capacity + a.mass.capacity
+
+
+class HashGridSearch(Search):
+    """Candidates from the ``wp.HashGrid`` cells around x_i, each tested."""
+
+    search = "hashgrid"
+
+    def _candidate_loop(self, visit):
+        Arrays = self.arrays_type
+
+        @wp.func
+        def grid_candidates(i: int, nb: Arrays, state: Any, a: Any, b: Any):
+            xi = nb.x[i]
+            st = state
+            for j in wp.hash_grid_query(nb.grid, nb.points[i], nb.radius):
+                if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
+                    st = visit(i, j, nb, st, a, b)
+            return st
+
+        return grid_candidates
+
+
+class AllPairsSearch(Search):
+    """Every particle a candidate, each tested: O(N^2), the paper's search and the reference."""
+
+    search = "allpairs"
+
+    def _candidate_loop(self, visit):
+        Arrays = self.arrays_type
+
+        @wp.func
+        def all_candidates(i: int, nb: Arrays, state: Any, a: Any, b: Any):
+            xi = nb.x[i]
+            st = state
+            for j in range(nb.x.shape[0]):
+                if j != i and wp.abs(nb.x[j] - xi) < nb.radius:
+                    st = visit(i, j, nb, st, a, b)
+            return st
+
+        return all_candidates
+
+
+SEARCH_TYPES = {c.search: c for c in (HashGridSearch, AllPairsSearch)}
+SEARCHES = tuple(SEARCH_TYPES)
