@@ -29,7 +29,9 @@ and CUDA), which removes the per-launch overhead on small problems.
 the particles and their neighbour structure (particle_setup.py), the stepper — the
 state arrays, the two halves of a step and their graphs (stepper.py) — and state
 in and out: snapshots, the guard's kept state, checkpoints (run_state.py). This
-module holds the configuration and the loop that drives them.
+module holds the configuration and hands the parts to the run loop that drives
+them (run_loop.py, shared with the 2D/3D solver): the schedule, the checks, the
+guard, stop requests, checkpoints and progress.
 
 Walls, absorbing layers and transparent source zones (``boundaries``, see
 boundaries.py) add mirror particles to the set and, in every step, two small
@@ -48,9 +50,7 @@ would have, so its result is bit-identical on the same device and precision.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import time
 from dataclasses import asdict, dataclass
 from typing import Callable, Optional
 
@@ -62,18 +62,18 @@ from . import boundaries as bd
 from . import particle_setup
 from . import progress as report
 from . import validation
-from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from .errors import ConfigError
 from .kernels import get_kernel
 from .neighbours import SEARCHES
 from .particle_setup import PRECISIONS
 from .particles import Particles
+from .run_loop import COMPILE_NOTE, Parts, RunLoop, chunk_schedule
 from .run_state import STATE_ARRAYS, RunState, Snapshot, check_resume_state, initial_state, start_fields
 from .stepper import Stepper
 from .stability import max_stable_cfl
 
 __all__ = ["SolverConfig", "Medium", "Snapshot", "Simulation", "resolve_device", "check_geometry",
            "check_resume_state", "PRECISIONS", "STATE_ARRAYS", "UPDATES", "DEFAULT_CFL"]
-COMPILE_NOTE = "  setting up: neighbour search and Warp kernels (compiled on first use, then cached) ..."
 UPDATES = ("once", "every_step")
 DEFAULT_CFL = 1.0
 
@@ -244,8 +244,8 @@ class Simulation:
     * ``run_state`` (run_state.RunState): state in and out — snapshots, the energy
       guard's kept state, checkpoints.
 
-    :meth:`run` drives them: the schedule, the chunks of steps between checks, the
-    guard, stop requests, checkpoints and progress.
+    :meth:`run` drives them through run_loop.RunLoop: the schedule, the chunks of
+    steps between checks, the guard, stop requests, checkpoints and progress.
 
     ``owned=(lo, hi)`` makes it one slab of a larger set with halo particles around
     [lo, hi) (distributed.py, which also passes the slab's share of a prepared
@@ -468,10 +468,7 @@ class Simulation:
         """(dt, n_steps, interval, chunk_steps) of a run to ``t_end``, set up for stepping (the
         layers' damping factors); what :meth:`run` does first."""
         dt, n_steps = self.time_step(t_end)
-        interval = self.config.check_interval or max(2, n_steps // 50)
-        interval += interval % 2  # even: the δρ buffers are back in place after a chunk
-        chunk_steps = min(interval, n_steps)
-        chunk_steps -= chunk_steps % 2
+        interval, chunk_steps = chunk_schedule(n_steps, self.config.check_interval)
         self.dt, self.n_steps = dt, n_steps
         self.stepper.set_factors(dt)
         return dt, n_steps, interval, chunk_steps
@@ -522,88 +519,30 @@ class Simulation:
         dt, n_steps, interval, chunk_steps = self.schedule(t_end)
         if resume is not None:
             resume = self._check_resume(resume, dt, n_steps, interval, chunk_steps)
-        talk = self.config.progress
-
-        t0 = time.perf_counter()
-        with report.slow_note(talk and not self._compile_noted, COMPILE_NOTE) as shown:
-            self._start(dt, initial)
-            graph = None
-            if self.config.graph and chunk_steps >= 2:
-                graph = self.stepper.capture(dt, chunk_steps)
-                # The first replay of a new graph is slow (on an H100, runs of one replay
-                # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
-                # had run): replay it once now, untimed, then start over. Its time
-                # gives the start line's estimate (an upper bound).
-                t_warm = time.perf_counter()
-                wp.capture_launch(graph)
-                wp.synchronize_device(self.device)
-                per_step = (time.perf_counter() - t_warm) / chunk_steps
-                self._start(dt, initial)
-            else:
-                self.stepper.step(dt)  # compiles everything the loop uses
-                wp.synchronize_device(self.device)
-                t_warm = time.perf_counter()
-                self.stepper.step(dt)
-                wp.synchronize_device(self.device)
-                per_step = time.perf_counter() - t_warm
-                self._start(dt, initial)
-            wp.synchronize_device(self.device)
-        self.compile_time_s = time.perf_counter() - t0
-        self._compile_noted = self._compile_noted or bool(shown)
-
+        limit = self.config.energy_growth_limit
         power = self.source_power_bound()
-        if resume is not None:
-            done, e0 = self.run_state.load(resume, self._probes)
-        else:
-            done, (e0, _) = 0, self.energy(dt)
-        self._run_info = {"done": done, "n_steps": n_steps, "dt": dt, "interval": interval,
-                          "chunk_steps": chunk_steps, "e0": e0}
-        self.run_state.keep_good()
-        last_checkpoint = done
-        stop = report.StopRequest()
-        signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
-        bar = None
+        parts = Parts(
+            start=lambda: self._start(dt, initial), step=lambda: self.stepper.step(dt),
+            steps=lambda first, count: self.stepper.run_steps(dt, first, count),
+            capture=lambda count: self.stepper.capture(dt, count), energy=lambda: self.energy(dt),
+            supplied=lambda done, e0: e0 + power * done * dt,
+            excess=lambda energy, supplied, bound: (
+                f"acoustic energy {energy:.4g} J/m^2 exceeds {limit:g} x the {bound / limit:.4g} J/m^2 the "
+                f"initial state and the sources could supply"),
+            keep_good=self.run_state.keep_good, good_snapshot=lambda: self.run_state.good_snapshot(dt),
+            snapshot=lambda: self.snapshot(dt),
+            start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step),
+            resume=None if resume is None else (lambda: self.run_state.load(resume, self._probes)),
+            checkpoint=self.checkpoint_state)
+        loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk_steps,
+                       device=self.device, graph=self.config.graph, energy_growth_limit=limit,
+                       progress=self.config.progress, compile_note=not self._compile_noted)
+        self._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
-            with signals:
-                report.say(talk, self._start_line(n_steps, dt, done, per_step))
-                bar = report.Progress(talk, n_steps, done, dt)
-                t_wall = time.perf_counter()
-                last_checkpoint_t = t_wall
-                while done < n_steps:
-                    todo = min(chunk_steps if graph is not None else interval, n_steps - done)
-                    if graph is not None and todo == chunk_steps:
-                        wp.capture_launch(graph)
-                    else:
-                        self.stepper.run_steps(dt, done, todo)
-                    done += todo
-                    self._run_info["done"] = done
-                    energy, bad = self.energy(dt)
-                    bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
-                    if bad or not math.isfinite(energy) or energy > bound:
-                        self.wall_time_s = time.perf_counter() - t_wall
-                        what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
-                                f"acoustic energy {energy:.4g} J/m^2 exceeds {self.config.energy_growth_limit:g} x "
-                                f"the {bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and "
-                                f"the sources could supply")
-                        raise SimulationDiverged(done, done * dt, what, partial=self.run_state.good_snapshot(dt))
-                    if done < n_steps:
-                        self.run_state.keep_good()
-                    if on_check is not None:
-                        on_check(done, n_steps)
-                    bar.update(done)
-                    if done < n_steps and stop.reason is not None:
-                        self.wall_time_s = time.perf_counter() - t_wall
-                        state = self.checkpoint_state()
-                        raise SimulationInterrupted(done, done * dt, stop.reason, partial=self.snapshot(dt),
-                                                    state=state)
-                    if on_checkpoint is not None and done < n_steps and (
-                            (checkpoint_every and done - last_checkpoint >= checkpoint_every)
-                            or (checkpoint_seconds and time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)):
-                        on_checkpoint(self.checkpoint_state())
-                        last_checkpoint, last_checkpoint_t = done, time.perf_counter()
+            return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
+                            on_checkpoint=on_checkpoint, handle_signals=handle_signals)
         finally:
-            if bar is not None:
-                bar.close()
-        wp.synchronize_device(self.device)
-        self.wall_time_s = time.perf_counter() - t_wall
-        return self.snapshot(dt)
+            self.compile_time_s = loop.compile_time_s
+            self._compile_noted = self._compile_noted or loop.compile_noted
+            if loop.wall_time_s is not None:
+                self.wall_time_s = loop.wall_time_s

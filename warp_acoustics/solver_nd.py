@@ -17,7 +17,9 @@ The parts, each small:
 * the step (two launches plus one per point source) and its graph;
 * the guard — acoustic energy and finiteness every ``check_interval`` steps;
   the energy may not exceed ``energy_growth_limit`` times the initial energy
-  plus the work the sources did on the field;
+  plus the work the sources did on the field; the loop of checks, the start
+  line and progress bar, and SIGINT/SIGTERM stopping the run at the next check
+  are the shared run loop's (run_loop.py), as for the 1D solver;
 * state in and out — :meth:`SimulationND.snapshot`, the last good state kept
   on the device for :class:`SimulationDiverged`;
 * several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
@@ -47,11 +49,13 @@ import warp as wp
 
 from . import boundaries_nd as bnd
 from . import equations_nd as eqn
+from . import progress as report
 from . import validation
-from .errors import ConfigError, SimulationDiverged
+from .errors import ConfigError
 from .guard import KeptState
 from .kernels import get_kernel
 from .geometry import ParticleSet
+from .run_loop import Parts, RunLoop, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
@@ -500,17 +504,17 @@ class SimulationND:
         self._factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
         self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (0.5, 0.25)]
 
-    def probe_record(self) -> Optional[dict]:
-        """The probes' record of the last run, or None without probes.
+    def probe_record(self, step: Optional[int] = None) -> Optional[dict]:
+        """The probes' record of the last run (up to ``step``, None: its end), or None without probes.
 
         Returns a dict: ``t`` (R,) s; ``p`` (R, P) Pa; ``u`` (R, P, d) m/s (synchronised to t);
         ``x`` (P, d) the positions of the particles recorded (the nearest to each probe:
         no interpolation); ``requested`` (P, d) the positions asked for; ``index`` (P,).
-        Row r is step r k (k = ``probe_interval``); rows past the run's end are dropped.
+        Row r is step r k (k = ``probe_interval``); rows past the run's end (or ``step``) are dropped.
         """
         if self._probe_index is None or not hasattr(self, "_probe_p"):
             return None
-        rows = self.n_steps // self.probe_interval + 1
+        rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.probe_interval + 1
         d = self.dim
         return {"t": np.arange(rows) * self.probe_interval * self.dt,
                 "p": self._probe_p.numpy()[:rows].astype(np.float64),
@@ -610,15 +614,34 @@ class SimulationND:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None) -> SnapshotND:
+    def _start_line(self, n_steps, dt, per_step_s) -> str:
+        return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}), "
+                f"{float(np.median(self.neighbour_counts)):g} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps, "
+                f"{self.device} {self.config.precision}; about "
+                f"{report.format_seconds(per_step_s * n_steps)} of stepping (from a warm-up)")
+
+    def _capture(self, dt, steps):
+        with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
+            for _ in range(steps):
+                self._step(dt)
+        return cap.graph
+
+    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *,
+            handle_signals: bool = True) -> SnapshotND:
         """Advance from t = 0 to ``t_end`` (s); returns the final :class:`SnapshotND`.
 
         ``initial`` = (δρ0 kg/m^3 (N,), u0 m/s (N, d)) or None (rest). Raises
-        :class:`SimulationDiverged` with the last state that passed the guard.
-        Sets ``wall_time_s`` (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``,
-        ``initial_energy`` (J, at t = 0).
+        :class:`SimulationDiverged` with the last state that passed the guard. With
+        ``handle_signals`` (in the main thread) SIGINT/SIGTERM stop the run at the next
+        check with :class:`SimulationInterrupted`, whose ``partial`` is the state there
+        (``state`` is None: 2D/3D runs have no checkpoints yet); a second signal acts at
+        once. With ``config.progress`` it says what it does (a start line, a progress bar:
+        run_loop.py). Sets ``wall_time_s`` and ``cpu_time_s`` (stepping and checks),
+        ``compile_time_s``, ``dt``, ``n_steps``, ``initial_energy`` (J, at t = 0).
         """
         t_end = validation.positive("t_end", t_end)
+        if on_check is not None and not callable(on_check):
+            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
@@ -628,54 +651,30 @@ class SimulationND:
             rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
             self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
             self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
-        interval = self.config.check_interval or max(2, n_steps // 50)
-        interval += interval % 2  # even: the δρ buffers are back in place after a chunk
-        t0 = time.perf_counter()
-        self._start(dt, initial)
-        graph = None
-        chunk = min(interval, n_steps)
-        chunk -= chunk % 2
-        if self.config.graph and chunk >= 2:
-            with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
-                for _ in range(chunk):
-                    self._step(dt)
-            graph = cap.graph
-            wp.capture_launch(graph)  # a new graph's first replay is slow: once, untimed
-        else:
-            self._step(dt)
-        self._start(dt, initial)
-        wp.synchronize_device(self.device)
-        self.compile_time_s = time.perf_counter() - t0
-
-        e0, _ = self.energy(dt)
-        self.initial_energy = e0
-        self._keep_good()
-        done = 0
-        t_wall, t_cpu = time.perf_counter(), time.process_time()
+        interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         limit = self.config.energy_growth_limit
-        while done < n_steps:
-            todo = min(chunk if graph is not None else interval, n_steps - done)
-            if graph is not None and todo == chunk:
-                wp.capture_launch(graph)
-            else:
-                for _ in range(todo):
-                    self._step(dt)
-            done += todo
-            energy, bad = self.energy(dt)
-            supplied = e0 + float(self._work.numpy()[0])
-            if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
-                self.wall_time_s = time.perf_counter() - t_wall
-                what = (f"{bad} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
-                        f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial "
-                        f"state and the sources supplied")
-                raise SimulationDiverged(done, done * dt, what, partial=self._good_snapshot(dt))
-            if done < n_steps:
-                self._keep_good()
-            if on_check is not None:
-                on_check(done, n_steps)
-        wp.synchronize_device(self.device)
-        self.wall_time_s = time.perf_counter() - t_wall
-        # the process's CPU time over the same span: on a CPU device, the core's own work, which
-        # other load on a shared machine does not inflate as it does the wall time
-        self.cpu_time_s = time.process_time() - t_cpu
-        return self.snapshot(dt)
+
+        def steps(first, count):
+            for _ in range(count):
+                self._step(dt)
+
+        parts = Parts(
+            start=lambda: self._start(dt, initial), step=lambda: self._step(dt), steps=steps,
+            capture=lambda count: self._capture(dt, count), energy=lambda: self.energy(dt),
+            supplied=lambda done, e0: e0 + float(self._work.numpy()[0]),
+            excess=lambda energy, supplied, bound: (
+                f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
+                f"the sources supplied"),
+            keep_good=self._keep_good, good_snapshot=lambda: self._good_snapshot(dt),
+            snapshot=lambda: self.snapshot(dt),
+            start_line=lambda done, per_step: self._start_line(n_steps, dt, per_step))
+        loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=self.device,
+                       graph=self.config.graph, energy_growth_limit=limit, progress=self.config.progress)
+        try:
+            return loop.run(on_check, handle_signals=handle_signals)
+        finally:
+            self.compile_time_s = loop.compile_time_s
+            if loop.info["e0"] is not None:
+                self.initial_energy = loop.info["e0"]
+            if loop.wall_time_s is not None:
+                self.wall_time_s, self.cpu_time_s = loop.wall_time_s, loop.cpu_time_s
