@@ -6,6 +6,13 @@ touch the solver's internals. The result follows the 1D output contract:
 ``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
 ``metrics.json`` (errors over the scene's validity region, N, steps, dt,
 neighbours per particle, wall time, throughput, device, config, versions).
+
+A run says what it does only when asked (``config.progress``; the command line
+asks unless ``--quiet``): a note while the set-up is slow, the solver's start
+line (N, neighbours, dt, steps, device, an estimate) and a progress bar
+(run_loop.py). SIGINT/SIGTERM stop it at the next check: the command line then
+writes the state there with status ``interrupted`` and exits 4; a diverged run
+writes the last state that passed the guard and exits 3.
 """
 
 from __future__ import annotations
@@ -20,8 +27,10 @@ from typing import Callable, Dict, Optional, Sequence
 import numpy as np
 
 from . import io, validation
-from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
+from . import progress as report
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
+from .run_loop import COMPILE_NOTE
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -94,7 +103,7 @@ class FieldResult:
         scene, config: what was run.   t: time of the fields, s.
         x: positions (N, d), m.   p, p_exact: pressure (N,), Pa.   u: velocity (N, d), m/s.
         u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
-        metrics: numbers for metrics.json.   status: ``ok`` or ``diverged``.
+        metrics: numbers for metrics.json.   status: ``ok``, ``diverged`` or ``interrupted``.
         source_weights: the sources' injected distributions (indices, ŵ) per source.
         probes: SimulationND.probe_record() (t, p, u, x, requested, index) or None.
     """
@@ -272,11 +281,14 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
-    :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
+    :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
+    SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a FieldResult
+    (``status = "interrupted"``, the probes' record up to there) of the state at the check.
     """
     validation.instance("scene", scene, FieldScene)
     validation.instance("config", config, SolverConfig)
-    sim = build(scene, config)
+    with report.slow_note(config.progress is True, COMPILE_NOTE):
+        sim = build(scene, config)
     ps: ParticleSet = sim.particles
     initial = None
     if scene.initial is not None:
@@ -304,12 +316,19 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
         })
+        probes = None  # a diverged run's record holds the steps past the state kept
+        if status in ("ok", "interrupted"):
+            probes = sim.probe_record(None if status == "ok" else snap.step)
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
-                           sim.source_weights(), sim.probe_record() if status == "ok" else None)
+                           sim.source_weights(), probes)
 
     try:
         snap = sim.run(scene.t_end, initial=initial,
                        on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
+    except SimulationInterrupted as e:
+        partial = result(e.partial, "interrupted")
+        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
+        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
@@ -358,12 +377,36 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
          runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None) -> int:
-    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
+    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged,
+    4 interrupted: cli.EXIT_CODES).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
     SolverConfig fields the scene prefers over SolverConfig's own defaults; ``runner(scene,
     config) -> FieldResult`` replaces :func:`run_field_scene` for scenes that measure more.
+
+    SIGINT/SIGTERM during the run stop it at the next check: the state there is written
+    (status ``interrupted``) and the exit status is 4; before the run's first check they
+    stop at once, write nothing, and exit 4 too.
     """
+    import signal
+    import threading
+
+    from . import cli
+
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, cli._raise_interrupt)  # as Ctrl-C until the loop takes over
+    try:
+        return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults)
+    except KeyboardInterrupt:
+        print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
+        return cli.EXIT_INTERRUPTED
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+
+
+def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults) -> int:
     import warp as wp
 
     from . import cli
@@ -415,6 +458,11 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
         result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
+    except SimulationInterrupted as e:
+        e.partial.save(out, figures=not args.no_figures)
+        cli.finish_output(writers, out, say)
+        print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
+        return cli.EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             e.partial.save(out, figures=not args.no_figures)

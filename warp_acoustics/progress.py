@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+from typing import Optional
 
 log = logging.getLogger("warp_acoustics")
 
@@ -68,14 +69,22 @@ def slow_note(enabled: bool, message: str, after_s: float = 1.0):
         timer.cancel()
 
 
-class Progress:
-    """Progress of ``total`` steps from ``initial``; ``update(done)`` at each check, ``close()`` at the end."""
+#: the least time between two plain progress lines, s (read when a Progress is made)
+PLAIN_INTERVAL_S = 5.0
 
-    def __init__(self, enabled: bool, total: int, initial: int = 0, dt: float = 0.0, min_interval_s: float = 5.0):
+
+class Progress:
+    """Progress of ``total`` steps from ``initial``; ``update(done)`` at each check, ``close()`` at the end.
+
+    ``min_interval_s``: the least time between plain lines (None: :data:`PLAIN_INTERVAL_S`).
+    """
+
+    def __init__(self, enabled: bool, total: int, initial: int = 0, dt: float = 0.0,
+                 min_interval_s: Optional[float] = None):
         self.enabled, self.total, self.dt = enabled, total, dt
         self.t0 = time.perf_counter()
         self.start, self.last_done, self.last_t = initial, initial, self.t0
-        self.min_interval_s = min_interval_s
+        self.min_interval_s = PLAIN_INTERVAL_S if min_interval_s is None else min_interval_s
         self.bar = None
         if enabled and _is_terminal(sys.stderr):
             from tqdm import tqdm

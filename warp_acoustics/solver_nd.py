@@ -669,7 +669,8 @@ class SimulationND:
             snapshot=lambda: self.snapshot(dt),
             start_line=lambda done, per_step: self._start_line(n_steps, dt, per_step))
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=self.device,
-                       graph=self.config.graph, energy_growth_limit=limit, progress=self.config.progress)
+                       graph=self.config.graph, energy_growth_limit=limit, progress=self.config.progress,
+                       compile_note=False)  # the kernels load in __init__: field_scene notes a slow set-up
         try:
             return loop.run(on_check, handle_signals=handle_signals)
         finally:

@@ -1,0 +1,95 @@
+"""2D/3D runs say what they do and keep what they computed (the shared run loop, run_loop.py).
+
+The signal test starts the real command line of a 2D scene in a subprocess, waits
+for its start line (printed once the loop listens for signals), sends SIGINT or
+SIGTERM and checks that the state at the next check is written with status
+"interrupted", measured against the exact solution at its own time, and that
+the exit status is 4.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scenarios import periodic_pulse
+from warp_acoustics import field_scene, progress
+
+ROOT = Path(__file__).resolve().parents[1]
+# 10 000 particles, 7265 steps (several seconds of stepping): long enough to be stopped part-way
+LONG = ["--dim", "2", "--dx", "0.1", "--t-end", "5", "--no-figures"]
+# 1600 particles, 6 steps: a quick run
+SMALL = ["--dim", "2", "--dx", "0.25", "--sigma", "1", "--t-end", "0.01", "--no-figures"]
+
+
+def _main(args):
+    return field_scene.main(periodic_pulse.NAME, "pulse", periodic_pulse.add_arguments, periodic_pulse.build, args,
+                            method_defaults=periodic_pulse.method_defaults)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_and_exits_4(tmp_path, sig):
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([sys.executable, "-m", "scenarios.periodic_pulse", *LONG, "--out", str(out)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        seen = []
+        for line in proc.stdout:  # the start line comes once the loop listens for the signal
+            seen.append(line)
+            if "neighbours/particle" in line and "about" in line:
+                break
+        else:
+            pytest.fail(f"no start line: {seen} {proc.communicate()}")
+        assert "N = 10000 particles" in line and "7265 steps" in line and "cpu float64" in line
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 4, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: interrupted by {signal.Signals(sig).name} at step"), err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "interrupted" and m["interrupted_by"] == signal.Signals(sig).name
+    assert 0 < m["n_steps"] < 7265 and m["interrupted_step"] == m["n_steps"]
+    with np.load(out / "result.npz", allow_pickle=False) as z:
+        p, p_exact, t = z["p"], z["p_exact"], float(z["t"])
+    assert t == pytest.approx(m["n_steps"] * m["dt"]) and t == pytest.approx(m["t"]) and t < 5.0
+    assert np.all(np.isfinite(p)) and np.abs(p).max() > 0.05  # a real state part-way (1 Pa at t = 0)
+    # measured against the spectral solution at its own time: the 10 000-particle run stays within
+    # 6e-2 of the amplitude up to t = 1 s (5e-3 at 0.02 s)
+    assert m["rms_error_rel"] < 0.1
+    assert np.sqrt(np.mean((p - p_exact) ** 2)) == pytest.approx(m["rms_error_rel"], rel=1e-9)
+
+
+def test_2d_progress_lines_with_progress_and_none_with_quiet(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(progress, "PLAIN_INTERVAL_S", 0.0)  # a plain line at each tenth of the run
+    assert _main([*LONG[:4], "--t-end", "0.1", "--no-figures", "--out", str(tmp_path / "talk")]) == 0
+    cap = capsys.readouterr()
+    start = [line for line in cap.out.splitlines() if "neighbours/particle" in line and "about" in line]
+    assert start and "N = 10000 particles" in start[0] and "146 steps" in start[0]
+    steps = [line for line in cap.err.splitlines() if line.strip().startswith("step ")]
+    assert len(steps) >= 3 and all("/146" in line and "eta" in line for line in steps), cap.err
+
+    assert _main([*SMALL, "--quiet", "--out", str(tmp_path / "quiet")]) == 0
+    cap = capsys.readouterr()
+    assert cap.out == "" and cap.err == ""
+    assert json.loads((tmp_path / "quiet" / "metrics.json").read_text())["status"] == "ok"
+
+
+def test_2d_library_is_quiet_unless_progress_is_asked_for(capsys):
+    code = ("from scenarios import periodic_pulse; r = periodic_pulse.run(dim=2, dx=0.25, sigma=1.0, t_end=0.01); "
+            "assert r.status == 'ok'")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "" and proc.stderr == ""
+    r = periodic_pulse.run(dim=2, dx=0.25, sigma=1.0, t_end=0.01, progress=True)
+    assert r.status == "ok"
+    out = capsys.readouterr().out
+    assert "N = 1600 particles" in out and "6 steps" in out and "of stepping (from a warm-up)" in out
