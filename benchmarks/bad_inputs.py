@@ -376,8 +376,6 @@ def _boundary_nd_cases():
          dict(walls=[Wall("rigid", 0.0, "low", 0), Wall("rigid", 0.1, "high", 0)])),
         ("SimulationND layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
         ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
-        ("SimulationND PML with the gradient correction", "absorber",
-         dict(layers=[Layer(0.5, 0.5, "high")], absorber="pml", correction="kgc")),
         ("SimulationND walls with several media", "regions",
          dict(walls=[Wall("rigid", 1.0, "high", 0)], regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.5)])),
     ]

@@ -119,16 +119,25 @@ def reflection_metrics(result) -> dict:
             "reference_max_rel": float(np.max(np.abs(p_ref)) / p["amplitude"])}
 
 
-def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, absorber: str = "damping",
+def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, absorber: str = None,
         **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
     ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult."""
     scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dx=dx, **kwargs)
+    absorber = _absorber(dim, absorber)
     if dim == 2:
         return run_2d(scene_2d(config.dx, angle=angle, absorber=absorber, **scene_kw), config)
     _check_dim(dim, angle, absorber)
     return run_scene(scene(config.dx, **scene_kw), config)
+
+
+def _absorber(dim, absorber):
+    """The absorber asked for, or the dimension's default: the graded layer in 1D (it is the PML there), the
+    split-field PML in 2D (matched at oblique incidence, docs/boundaries.md)."""
+    if absorber is None:
+        return "pml" if dim == 2 else "damping"
+    return absorber
 
 
 def _check_dim(dim, angle, absorber="damping"):
@@ -154,9 +163,10 @@ def packet(x, t, amplitude, wavelength, centre, c0, rho0, angle_rad):
 
 
 def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
-             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="damping"):
-    """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); ``absorber`` ``damping`` (the
-    graded layer) or ``pml`` (the split-field PML, boundaries_nd.py); other arguments as :func:`scene`."""
+             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="pml"):
+    """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); ``absorber`` ``pml`` (the
+    split-field PML, boundaries_nd.py; default) or ``damping`` (the graded layer); other arguments as
+    :func:`scene`."""
     from warp_acoustics.boundaries import Layer as _Layer
     from warp_acoustics.field_scene import FieldScene
     from warp_acoustics.geometry import Box
@@ -263,12 +273,13 @@ def add_arguments(parser):
     g.add_argument("--dim", type=int, default=1, help="1 (a tube) or 2 (oblique incidence) (default %(default)s)")
     g.add_argument("--angle", type=float, default=0.0,
                    help=f"incidence angle in 2D, degrees, 0 .. {MAX_ANGLE:g} (default %(default)s)")
-    g.add_argument("--absorber", default="damping",
-                   help="2D: damping (the graded layer) or pml (split-field PML) (default %(default)s)")
+    g.add_argument("--absorber", default=None,
+                   help="pml (split-field PML; the 2D default) or damping (the graded layer; the 1D default, "
+                        "where it is the PML already)")
 
 
 def build(args) -> Scene:
-    _check_dim(args.dim, args.angle, args.absorber)
+    _check_dim(args.dim, args.angle, _absorber(args.dim, args.absorber))
     if args.dim != 1:
         raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
     dx = cli.config_from_args(args).dx
@@ -276,7 +287,8 @@ def build(args) -> Scene:
 
 
 def build_2d(args, config):
-    return scene_2d(config.dx, angle=args.angle, absorber=args.absorber, **{k: getattr(args, k) for k in DEFAULTS})
+    return scene_2d(config.dx, angle=args.angle, absorber=_absorber(2, args.absorber),
+                    **{k: getattr(args, k) for k in DEFAULTS})
 
 
 def main(argv=None) -> int:

@@ -153,15 +153,19 @@ def test_room_modes_ring_at_the_scheme_frequencies_near_the_exact_ones():
     assert modes[-1]["rel_error"] < -1e-3
 
 
-@pytest.mark.parametrize("absorber, correction", [("damping", "kgc"), ("pml", "none")])
-def test_absorbing_layers_take_the_energy_out_of_a_box(absorber, correction):
+@pytest.mark.parametrize("absorber, correction, cfl, travel", [("damping", "kgc", 1.5, 6.0), ("pml", "none", 1.5, 6.0),
+                                                          ("pml", "kgc", 1.8, 12.0)])
+def test_absorbing_layers_take_the_energy_out_of_a_box(absorber, correction, cfl, travel):
     box = Box((-1.5, -1.5), (1.5, 1.5), (False, False))
     ps = box_lattice(box, DX)
     layers = [Layer(0.75, 0.75, "high", Profile(3.0, 4.0), axis=a) for a in (0, 1)]
     layers += [Layer(-0.75, 0.75, "low", Profile(3.0, 4.0), axis=a) for a in (0, 1)]
-    cfg = SolverConfig(dx=DX, h_ratio=1.3, correction=correction, formulation="linear", cfl=1.5, check_interval=4)
+    cfg = SolverConfig(dx=DX, h_ratio=1.3, correction=correction, formulation="linear", cfl=cfl, check_interval=4)
     p0 = np.exp(-np.sum(ps.x**2, axis=1) / (2 * 0.15**2))
-    t_end = 6.0 / C0  # the ring has crossed the layers, corners included, twice over
+    # the ring has crossed the layers, corners included, twice over (6 m); the PML with the gradient
+    # correction near the stability limit runs twice as long: its cut outer ends grew within 100 steps
+    # before they were damped in every component (boundaries_nd.py)
+    t_end = travel / C0
     sim = SimulationND(ps, Medium(C0, 1.0), cfg, layers=layers, absorber=absorber)
     energies = []
     sim.run(t_end, initial=(p0 / C0**2, np.zeros((ps.n, 2))),
@@ -229,10 +233,11 @@ def test_pml_is_matched_at_oblique_incidence_where_the_damping_layer_is_not():
 
     # a plane-wave packet at 45 degrees on a 1.5-wavelength layer (order 3, strength 4), 20 points per
     # wavelength, h = 2 dx: damping every component of u reflects at the grading, stretching only the
-    # progress into the layer does not (its round trip attenuates by exp(-2 strength cos 45) = 3.5e-3)
+    # progress into the layer does not (its round trip attenuates by exp(-2 strength cos 45) = 3.5e-3).
+    # The default 2D absorber is the PML: issue 10's goal, reflection <= 1e-2 at 45 degrees, with margin.
     r = {ab: absorbing_layer.run(dx=0.05, dim=2, angle=45.0, absorber=ab).metrics["reflection_coefficient"]
-         for ab in ("damping", "pml")}
-    assert r["pml"] < 5e-3 < 2e-2 < r["damping"], r
+         for ab in ("damping", None)}
+    assert r[None] < 5e-3 < 2e-2 < r["damping"], r
     # at normal incidence the two are the same layer
     r0 = {ab: absorbing_layer.run(dx=0.05, dim=2, angle=0.0, absorber=ab).metrics["reflection_coefficient"]
           for ab in ("damping", "pml")}

@@ -33,13 +33,29 @@ which then is its own mirror and gets no ghost, or between two lattice planes;
 the image lattice is uniform when the wall is on a lattice plane or half-way
 between two).
 
-Absorbing layers: the graded damping of boundaries.py
------------------------------------------------------
-A :class:`warp_acoustics.boundaries.Layer` on an axis damps δρ and every
-component of u at the same rate σ(ξ) (ξ the depth into the layer along its
-axis), integrated exactly over each half of the leapfrog step as in 1D. With
-several layers (a corner) the rates add. It is not a split-field PML: its
-reflection at oblique incidence is measured (docs/boundaries.md).
+Absorbing layers: split-field PML (default) or the graded damping of boundaries.py
+---------------------------------------------------------------------------------
+A :class:`warp_acoustics.boundaries.Layer` on an axis grades a rate σ(ξ) (ξ the
+depth into the layer along its axis). With ``absorber="damping"`` δρ and every
+component of u are damped at that rate, integrated exactly over each half of
+the leapfrog step as in 1D; with several layers (a corner) the rates add. That
+changes the layer's impedance for oblique fronts, so it reflects more as the
+angle grows. The split-field PML (:func:`make_pml_kernels`, the solver's
+default) damps only the progress into the layer and is matched at every angle
+in the continuum. Its split of eq. (4) by axis holds with the gradient
+correction as without: the corrected weight w_ij = L_i ∇W_ij is a vector, and
+the part of axis a is (u_i - u_j)_a w_ij,a (the a-th component of the corrected
+gradient of u_a), the parts summing to the corrected divergence.
+
+On the outermost plane of particles of each layer (within half a spacing of
+its deepest particle) the PML damps every component, as the graded layer
+does. There the particle set ends and the neighbourhoods are one-sided; with
+the gradient correction (whose L_i grows where the neighbourhood is cut) the
+discrete operator there is not the free one, and left undamped in its
+tangential parts — the split PML's σ of the other axes is 0 — that plane grew
+without bound near the stability limit (a box closed by layers, h = 1.3 dx,
+CFL 1.8: diverged within 100 steps; tests/test_boundaries_nd.py). What reaches
+that plane has crossed the layer and is attenuated already.
 
 Probes
 ------
@@ -62,6 +78,10 @@ from .equations import store_density
 from .errors import ConfigError
 
 
+# the PML's outer end damped in every component: a layer's particles within this many spacings of its deepest
+END_SPACINGS = 0.5
+
+
 @dataclass
 class PreparedND:
     """A d-dimensional particle set's boundary treatment, on the host.
@@ -73,7 +93,8 @@ class PreparedND:
         drho_sign: (G,) +1 / -1;  u_sign: (G, d) +1 / -1 per component.
         ghost_volume: (G,).
         relax: indices of the damped particles;  sigma: their rates, 1/s (summed over the layers);
-        sigma_axes: (R, d) the rates per axis (a layer on axis a adds to column a), for the PML.
+        sigma_axes: (R, d) the rates per axis (a layer on axis a adds to column a; on its
+            outermost plane of particles to every column), for the PML.
     """
 
     keep: np.ndarray
@@ -178,6 +199,11 @@ def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequenc
         rate = layer.profile.rate(depth, layer.thickness, c0)
         sigma += rate
         sigma_axes[:, a] += rate
+        # the PML's outermost plane: every component is damped there (module doc)
+        end = inside & (depth >= depth[inside].max() - END_SPACINGS * dx)
+        for b in range(d):
+            if b != a:
+                sigma_axes[end, b] += rate[end]
     relax = np.flatnonzero(sigma > 0.0)
     return PreparedND(keep, gx, partner.astype(np.int32), drho_sign, u_sign, vf[partner], relax.astype(np.int32),
                       sigma[relax], sigma_axes[relax])

@@ -74,7 +74,7 @@ class FieldScene:
     layers: Sequence = ()
     probes: Sequence = ()
     probe_interval: int = 1
-    absorber: str = "damping"
+    absorber: str = "pml"
     regions: Sequence = ()
     interface_form: str = "riemann"
 

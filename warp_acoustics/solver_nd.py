@@ -118,10 +118,10 @@ class SimulationND:
             open axis, by mirror particles (boundaries_nd.py); the particles beyond
             a wall are cut away. With walls the structure is CSR.
         layers: boundaries.Layer list: graded damping layers on open axes.
-        absorber: what the layers do: ``damping`` (δρ and u damped at the rate σ,
-            boundaries.py's layer) or ``pml`` (the split-field perfectly matched
-            layer of boundaries_nd.make_pml_kernels: only the progress into the layer
-            is damped).
+        absorber: what the layers do: ``pml`` (default: the split-field perfectly
+            matched layer of boundaries_nd.make_pml_kernels, only the progress into the
+            layer is damped) or ``damping`` (δρ and u damped at the rate σ,
+            boundaries.py's layer; it reflects more at oblique incidence).
         probes: positions (P, d), m: each records p and u at its nearest particle
             every ``probe_interval`` steps (:meth:`probe_record`).
         regions: several media: a sequence of (Medium, inside) pairs, ``inside(x (N, d))
@@ -134,7 +134,7 @@ class SimulationND:
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
                  interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
-                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "damping"):
+                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -154,9 +154,6 @@ class SimulationND:
         self.boundary = None
         self._n_all = particles.n
         self.absorber = validation.choice("absorber", absorber, ABSORBERS)
-        if self.absorber == "pml" and config.correction != "none" and len(layers):
-            raise ConfigError("absorber", "the split-field PML diverged with the gradient correction in trials "
-                              "(docs/boundaries.md); use correction='none' or absorber='damping'")
         if self.multi and (len(walls) or len(layers) or len(probes)):
             raise ConfigError("regions", "walls, layers and probes take one medium for now; run them without "
                               "regions")
