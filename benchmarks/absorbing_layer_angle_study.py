@@ -9,7 +9,11 @@ float64, dx = 0.05 m) over
   layer (``--absorber damping``: the default 1.5 wavelengths, order 3, strength
   4, and a thicker, weaker one) and the split-field PML (``--absorber pml``);
 * points per wavelength 10 ... 40 at 45 degrees;
-* thickness 1 ... 4 wavelengths at 45 degrees and 20 points per wavelength.
+* thickness 1 ... 4 wavelengths at 45 degrees and 20 points per wavelength;
+* the angle sweep of the default damping layer and PML again with the 2D scenes'
+  method (h = 1.3 dx, gradient correction, linear rates, CFL 1.5), the tube closed
+  by rigid walls outside the layer (``--closed``: a cut open end is unstable with
+  the correction).
 
 Writes docs/data/absorbing_layer_2d.json (command, commit, every point) and
 docs/figures/absorbing_layer_2d.png (a few minutes on one loaded CPU core).
@@ -33,6 +37,7 @@ THICKNESSES = (1.0, 1.5, 2.0, 3.0, 4.0)
 #: (absorber, thickness in wavelengths, order, strength)
 LAYERS = (("damping", 1.5, 3.0, 4.0), ("damping", 3.0, 3.0, 2.0), ("pml", 1.5, 3.0, 4.0), ("pml", 1.5, 3.0, 6.0),
           ("pml", 1.0, 3.0, 6.0))
+KGC = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5, closed=True)
 
 
 def point(**kw) -> dict:
@@ -62,9 +67,12 @@ def main(argv=None) -> int:
                   for ab, th, o, s in (LAYERS[0], LAYERS[2]) for n in PPWS]
     thickness = [point(angle=45.0, absorber=ab, thickness=th, order=3.0, strength=s)
                  for ab, s in (("damping", 2.0), ("damping", 4.0), ("pml", 4.0)) for th in THICKNESSES]
+    kgc = [point(angle=a, absorber=ab, thickness=th, order=o, strength=s, **KGC) for ab, th, o, s in
+           (LAYERS[0], LAYERS[2]) for a in ANGLES]
     data = {"command": "python -m benchmarks.absorbing_layer_angle_study", "commit": commit(), "device": "cpu",
             "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
             "angle_sweep": angle, "resolution_sweep_45deg": resolution, "thickness_sweep_45deg": thickness,
+            "angle_sweep_kgc": kgc, "kgc_method": KGC,
             "elapsed_s": time.perf_counter() - t0, "versions": io.versions()}
     Path(args.data).parent.mkdir(parents=True, exist_ok=True)
     io.write_json(args.data, data)
@@ -74,6 +82,11 @@ def main(argv=None) -> int:
         rows = [r for r in angle if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
         ax[0].semilogy([r["angle"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="o",
                        ls="-" if ab == "pml" else "--", label=f"{ab}: {th:g} wavelengths, order {o:g}, strength {s:g}")
+    for ab, th, o, s in (LAYERS[0], LAYERS[2]):
+        rows = [r for r in kgc if (r["absorber"], r["thickness"]) == (ab, th)]
+        ax[0].semilogy([r["angle"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="x", ls=":",
+                       color="k" if ab == "pml" else "0.5",
+                       label=f"{ab}: {th:g} wavelengths, h = 1.3 dx, correction, CFL 1.5")
     ax[0].set_xlabel("incidence angle (degrees)")
     ax[0].set_title("(a) angle, 20 points per wavelength", fontsize=10)
     for ab, th, o, s in (LAYERS[0], LAYERS[2]):
@@ -104,6 +117,10 @@ def main(argv=None) -> int:
     for ab, th, o, s in LAYERS:
         rows = [r for r in angle if (r["absorber"], r["thickness"], r["order"], r["strength"]) == (ab, th, o, s)]
         print(f"{ab} {th:g} wl, order {o:g}, strength {s:g}: " + ", ".join(
+            f"{r['angle']:g} deg {r['reflection_coefficient']:.2e}" for r in rows))
+    for ab in ("damping", "pml"):
+        rows = [r for r in kgc if r["absorber"] == ab]
+        print(f"{ab} with the correction: " + ", ".join(
             f"{r['angle']:g} deg {r['reflection_coefficient']:.2e}" for r in rows))
     return 0
 

@@ -120,15 +120,16 @@ def reflection_metrics(result) -> dict:
 
 
 def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, absorber: str = None,
-        **kwargs):
+        closed: bool = False, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
-    ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult."""
+    ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult
+    (``closed``: see :func:`scene_2d`)."""
     scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dx=dx, **kwargs)
     absorber = _absorber(dim, absorber)
     if dim == 2:
-        return run_2d(scene_2d(config.dx, angle=angle, absorber=absorber, **scene_kw), config)
-    _check_dim(dim, angle, absorber)
+        return run_2d(scene_2d(config.dx, angle=angle, absorber=absorber, closed=closed, **scene_kw), config)
+    _check_dim(dim, angle, absorber, closed)
     return run_scene(scene(config.dx, **scene_kw), config)
 
 
@@ -140,7 +141,7 @@ def _absorber(dim, absorber):
     return absorber
 
 
-def _check_dim(dim, angle, absorber="damping"):
+def _check_dim(dim, angle, absorber="damping", closed=False):
     if isinstance(dim, (bool, np.bool_)) or dim not in (1, 2):
         raise ConfigError("dim", f"must be 1 or 2, got {dim!r}")
     validation.choice("absorber", absorber, ("damping", "pml"))
@@ -148,6 +149,8 @@ def _check_dim(dim, angle, absorber="damping"):
         raise ConfigError("angle", f"oblique incidence needs --dim 2 (got {angle:g} degrees in 1D)")
     if dim == 1 and absorber != "damping":
         raise ConfigError("absorber", "in 1D the damping layer is the PML already: use --absorber damping")
+    if dim == 1 and closed:
+        raise ConfigError("closed", "closes the 2D scene's tube; the 1D scene has no open end to close")
 
 
 # -- 2D: oblique incidence -----------------------------------------------------------------------
@@ -163,11 +166,14 @@ def packet(x, t, amplitude, wavelength, centre, c0, rho0, angle_rad):
 
 
 def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
-             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="pml"):
+             domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="pml",
+             closed=False):
     """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); ``absorber`` ``pml`` (the
     split-field PML, boundaries_nd.py; default) or ``damping`` (the graded layer); other arguments as
-    :func:`scene`."""
-    from warp_acoustics.boundaries import Layer as _Layer
+    :func:`scene`. ``closed``: a rigid wall half a spacing before x = 0 (and, in the layer-free
+    reference, half a spacing beyond its last particles), so that no end of the particle set is cut
+    open outside a layer — what the gradient correction needs to stay stable near its CFL limit."""
+    from warp_acoustics.boundaries import Layer as _Layer, Wall
     from warp_acoustics.field_scene import FieldScene
     from warp_acoustics.geometry import Box
 
@@ -187,6 +193,11 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
     t_end = big_d / (c0 * math.cos(a))
     centre = 0.5 * big_d
     layers = [_Layer(big_d, d, "high", Profile(order, strength), axis=0)] if layer else []
+    walls = []
+    if closed:
+        walls.append(Wall("rigid", -0.5 * dx, "low", axis=0))
+        if not layer:
+            walls.append(Wall("rigid", (math.floor(x_max / dx + 1e-9) + 0.5) * dx, "high", axis=0))
 
     def initial(x):
         return packet(x, 0.0, amplitude, lam, centre, c0, rho0, a)
@@ -196,11 +207,11 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
 
     params = dict(ppw=ppw, ppw_actual=lam / dx, thickness=thickness, order=order, strength=strength, domain=domain,
                   amplitude=amplitude, c0=c0, rho0=rho0, angle=angle, wavelength=lam, dx=dx, layer=layer, n_y=n_y,
-                  absorber=absorber)
+                  absorber=absorber, closed=bool(closed))
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
                       initial=initial, region=lambda x: x[:, 0] <= big_d + 1e-9 * lam,
                       region_name="the domain 0 <= x <= D", params=params, figure=figure_2d if layer else None,
-                      structure="csr", layers=layers, absorber=absorber)
+                      structure="csr", layers=layers, absorber=absorber, walls=walls)
 
 
 def run_2d(sc, config):
@@ -210,7 +221,8 @@ def run_2d(sc, config):
     result = field_scene.run_field_scene(sc, config)
     prm = sc.params
     kw = {k: prm[k] for k in DEFAULTS}
-    ref = field_scene.run_field_scene(scene_2d(prm["dx"], angle=prm["angle"], **kw, layer=False), config)
+    ref = field_scene.run_field_scene(scene_2d(prm["dx"], angle=prm["angle"], **kw, layer=False,
+                                               closed=prm["closed"]), config)
     key = lambda x: [tuple(v) for v in np.rint(x / prm["dx"]).astype(np.int64)]  # noqa: E731
     where = {k: i for i, k in enumerate(key(ref.x))}
     inside = result.mask
@@ -276,10 +288,13 @@ def add_arguments(parser):
     g.add_argument("--absorber", default=None,
                    help="pml (split-field PML; the 2D default) or damping (the graded layer; the 1D default, "
                         "where it is the PML already)")
+    g.add_argument("--closed", action="store_true",
+                   help="2D: rigid walls close the tube's ends outside the layer (needed by the gradient "
+                        "correction near its CFL limit)")
 
 
 def build(args) -> Scene:
-    _check_dim(args.dim, args.angle, _absorber(args.dim, args.absorber))
+    _check_dim(args.dim, args.angle, _absorber(args.dim, args.absorber), args.closed)
     if args.dim != 1:
         raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
     dx = cli.config_from_args(args).dx
@@ -287,7 +302,7 @@ def build(args) -> Scene:
 
 
 def build_2d(args, config):
-    return scene_2d(config.dx, angle=args.angle, absorber=_absorber(2, args.absorber),
+    return scene_2d(config.dx, angle=args.angle, absorber=_absorber(2, args.absorber), closed=args.closed,
                     **{k: getattr(args, k) for k in DEFAULTS})
 
 
