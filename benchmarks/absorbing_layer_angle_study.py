@@ -11,7 +11,8 @@ float64, dx = 0.05 m) over
 * points per wavelength 10 ... 40 at 45 degrees;
 * thickness 1 ... 4 wavelengths at 45 degrees and 20 points per wavelength;
 * the angle sweep of the default damping layer and PML again with the 2D scenes'
-  method (h = 1.3 dx, gradient correction, linear rates, CFL 1.5), the tube closed
+  method (h = 1.3 dx, gradient correction, linear rates; CFL 1.0: at 1.5 both
+  absorbers diverged at 60 and 75 degrees in this tube), the tube closed
   by rigid walls outside the layer (``--closed``: a cut open end is unstable with
   the correction).
 
@@ -37,7 +38,7 @@ THICKNESSES = (1.0, 1.5, 2.0, 3.0, 4.0)
 #: (absorber, thickness in wavelengths, order, strength)
 LAYERS = (("damping", 1.5, 3.0, 4.0), ("damping", 3.0, 3.0, 2.0), ("pml", 1.5, 3.0, 4.0), ("pml", 1.5, 3.0, 6.0),
           ("pml", 1.0, 3.0, 6.0))
-KGC = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5, closed=True)
+KGC = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0, closed=True)
 
 
 def point(**kw) -> dict:
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
         rows = [r for r in kgc if (r["absorber"], r["thickness"]) == (ab, th)]
         ax[0].semilogy([r["angle"] for r in rows], [r["reflection_coefficient"] for r in rows], marker="x", ls=":",
                        color="k" if ab == "pml" else "0.5",
-                       label=f"{ab}: {th:g} wavelengths, h = 1.3 dx, correction, CFL 1.5")
+                       label=f"{ab}: {th:g} wavelengths, h = 1.3 dx, correction, CFL 1")
     ax[0].set_xlabel("incidence angle (degrees)")
     ax[0].set_title("(a) angle, 20 points per wavelength", fontsize=10)
     for ab, th, o, s in (LAYERS[0], LAYERS[2]):

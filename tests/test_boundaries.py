@@ -64,6 +64,19 @@ def test_layer_profile_attenuates_by_its_strength():
     assert sig.max() == pytest.approx((m + 1) * s * C0 / d, rel=1e-9)
 
 
+def test_staged_profile_attenuates_by_the_sum_of_its_strengths():
+    """A profile graded in stages adds its power laws: ∫σ dξ / c0 = Σ S_k, σ(d) = Σ (m_k+1) S_k c0/d."""
+    d = 2.0
+    prof = Profile(2.5, 2.0, terms=((9.3, 1.6), (30.0, 3.0)))
+    xi = np.linspace(1.0, 1.0 + d, 200001)
+    sig = damping_rate(xi, Layer(1.0, d, "high", prof), C0)
+    assert np.trapezoid(sig, xi) / C0 == pytest.approx(2.0 + 1.6 + 3.0, rel=1e-6)
+    assert sig[-1] == pytest.approx((3.5 * 2.0 + 10.3 * 1.6 + 31.0 * 3.0) * C0 / d, rel=1e-9)
+    assert sig[0] == 0.0
+    with pytest.raises(ConfigError, match="^strength:"):
+        Profile(3.0, 4.0, terms=((2.0, -1.0),))
+
+
 # -- walls against the image principle ----------------------------------------------
 
 

@@ -130,20 +130,32 @@ class Profile:
     Attributes:
         order: polynomial order of the grading (0: constant).
         strength: one-way attenuation exponent ∫σ dξ / c0 across the layer (dimensionless).
+        terms: further (order, strength) pairs whose gradings are added (a layer graded in
+            stages); the layer's whole attenuation exponent is the sum of the strengths.
     """
 
     order: float = DEFAULT_ORDER
     strength: float = DEFAULT_STRENGTH
+    terms: tuple = ()
 
     def __post_init__(self):
         validation.non_negative("order", self.order)
         validation.positive("strength", self.strength)
+        try:
+            terms = tuple((float(m), float(s)) for m, s in self.terms)
+        except (TypeError, ValueError):
+            raise ConfigError("terms", f"must be (order, strength) pairs, got {self.terms!r}") from None
+        for m, s in terms:
+            validation.non_negative("order", m)
+            validation.positive("strength", s)
+        object.__setattr__(self, "terms", terms)
 
     def rate(self, depth: np.ndarray, thickness: float, c0: float) -> np.ndarray:
         """σ in 1/s at ``depth`` (m, 0 at the inner face) into a layer ``thickness`` m thick; 0 outside."""
         q = np.asarray(depth, dtype=np.float64) / thickness
         inside = (q >= 0.0) & (q <= 1.0 + 1e-12)
-        s = (self.order + 1.0) * self.strength * c0 / thickness * np.clip(q, 0.0, 1.0) ** self.order
+        qc = np.clip(q, 0.0, 1.0)
+        s = sum((m + 1.0) * st * c0 / thickness * qc**m for m, st in ((self.order, self.strength),) + self.terms)
         return np.where(inside, s, 0.0)
 
 
