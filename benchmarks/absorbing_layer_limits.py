@@ -24,20 +24,19 @@ Writes docs/data/absorbing_layer_limits.json (about a minute on one loaded core)
     python -m benchmarks.absorbing_layer_limits
 """
 
-import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import absorbing_layer
-from warp_acoustics import get_kernel, io, presets, run_scene
+from warp_acoustics import get_kernel, presets, run_scene
 from warp_acoustics.boundaries import Boundaries, Layer, Profile, Wall
 from warp_acoustics.stability import symbol
 
+NAME = "absorbing_layer_limits"
 DX = 0.05
 STAGED = Profile(2.5, 2.0, terms=((9.3, 1.6), (30.0, 3.0)))
 PPWS = (10.0, 15.0, 20.0, 30.0, 40.0)
@@ -86,13 +85,10 @@ def second_branch(h_ratio: float, ppw: float = 20.0) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--data", default="docs/data/absorbing_layer_limits.json")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
+    harness.quiet_warp()
     t0 = time.perf_counter()
     default = measure()
     default["second_branch"] = [second_branch(2.0), second_branch(1.3)]
@@ -106,17 +102,17 @@ def main(argv=None) -> int:
     chart = [{"profile": name, "ppw": n, "thickness": th,
               "reflection_coefficient": measure(prof, ppw=n, thickness=th)["reflection_coefficient"]}
              for name, prof in (("default", None), ("staged", STAGED)) for th in THICKNESSES for n in PPWS]
-    data = {"command": "python -m benchmarks.absorbing_layer_limits", "commit": commit(), "device": "cpu",
-            "method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
+    data = {"method": {"kernel": "cubic", "h_ratio": 2.0, "cfl": 1.0, "precision": "float64", "dx": DX},
             "default_layer_1wl_20ppw": default, "cfl_sweep": cfl, "end_sweep": ends, "profile_grid": grid,
-            "staged": staged, "chart": chart, "elapsed_s": time.perf_counter() - t0, "versions": io.versions()}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+            "staged": staged, "chart": chart, "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.data} in {data['elapsed_s']:.1f} s")
-    print("default, 1 wavelength, 20 ppw:", {k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in default.items()})
+    print("default, 1 wavelength, 20 ppw:",
+          {k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in default.items()})
     print("CFL:", {k: f"{v:.3e}" for k, v in cfl.items()}, " end:", {k: f"{v:.3e}" for k, v in ends.items()})
     best = min(grid, key=lambda r: r["reflection_coefficient"])
-    print(f"best power law: order {best['order']:g}, strength {best['strength']:g}: {best['reflection_coefficient']:.3e}")
+    print(f"best power law: order {best['order']:g}, strength {best['strength']:g}: "
+          f"{best['reflection_coefficient']:.3e}")
     print(f"staged: {staged['parts']['reflection_coefficient']:.3e}, later: "
           + ", ".join(f"{k:g} wl {v:.3e}" for k, v in staged["later_times"].items()))
     for name in ("default", "staged"):
@@ -128,4 +124,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

@@ -19,20 +19,19 @@ Writes docs/data/interface_transmission.json (about half a minute on one loaded 
     python -m benchmarks.interface_transmission
 """
 
-import argparse
 import dataclasses
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import interface as scene_mod
-from warp_acoustics import field_scene, io
+from warp_acoustics import field_scene
 from warp_acoustics.solver import SolverConfig
 
+NAME = "interface_transmission"
 RHO1 = scene_mod.DEFAULTS["rho1"]
 
 
@@ -65,29 +64,24 @@ def transmission(z: float, ppw: float = 40.0, **method) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--data", default="docs/data/interface_transmission.json")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
+    harness.quiet_warp()
     t0 = time.perf_counter()
     ratios = [transmission(z) for z in (10.0, 0.1, 4.0)]
     cfl = [transmission(10.0, cfl=c) for c in (1.0, 0.5)]
     ppw = [transmission(10.0, ppw=n) for n in (20.0, 40.0, 80.0, 160.0)]
     orders = [math.log(abs(a["T_error_signed"]) / abs(b["T_error_signed"])) / math.log(b["ppw"] / a["ppw"])
               for a, b in zip(ppw, ppw[1:])]
-    data = {"command": "python -m benchmarks.interface_transmission", "commit": commit(), "device": "cpu",
-            "method": dict(scene_mod.METHOD_DEFAULTS), "ratios": ratios, "cfl": cfl, "resolution": ppw,
-            "observed_orders": orders, "elapsed_s": time.perf_counter() - t0, "versions": io.versions()}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+    data = {"method": dict(scene_mod.METHOD_DEFAULTS), "ratios": ratios, "cfl": cfl, "resolution": ppw,
+            "observed_orders": orders, "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.data} in {data['elapsed_s']:.1f} s")
     for r in ratios + cfl + ppw:
         extra = f" cfl {r['cfl']:g}" if "cfl" in r else ""
-        print(f"Z2/Z1 {r['impedance_ratio']:g} ppw {r['ppw']:g}{extra}: T {r['T_phase_fixed']:.6f} (free {r['T_phase_free']:.6f},"
-              f" phase {r['T_phase_rad']:.1e}) exact {r['T_exact']:.6f}: error {r['T_error_signed']:+.3e}, relative "
+        print(f"Z2/Z1 {r['impedance_ratio']:g} ppw {r['ppw']:g}{extra}: T {r['T_phase_fixed']:.6f} "
+              f"(free {r['T_phase_free']:.6f}, phase {r['T_phase_rad']:.1e}) exact {r['T_exact']:.6f}: error {r['T_error_signed']:+.3e}, relative "
               f"{r['T_rel_error']:+.3e}; R {r['R_vs_scheme']:.6f} (energy: {r['R_implied_by_energy']:.6f}, exact "
               f"{r['R_exact']:.6f})")
     print("observed orders:", ", ".join(f"{o:.2f}" for o in orders))
@@ -95,4 +89,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

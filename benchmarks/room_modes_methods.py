@@ -16,20 +16,19 @@ Writes docs/data/room_modes_methods.json (about half a minute on one loaded core
     python -m benchmarks.room_modes_methods
 """
 
-import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from benchmarks.absorbing_layer_study import commit
+from benchmarks import harness
 from scenarios import room_modes
-from warp_acoustics import analytic, io
+from warp_acoustics import analytic
 from warp_acoustics.kernels import get_kernel
 from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl_nd, symbol_nd
 
+NAME = "room_modes_methods"
 LENGTHS = (1.0, 0.7)
 C0 = 340.0
 KERNELS = ("cubic", "quintic", "wendland_c2", "wendland_c4")
@@ -52,13 +51,10 @@ def predicted(kernel: str, h_ratio: float, correction: str, cfl: float, dx: floa
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = harness.parser(NAME, __doc__)
     ap.add_argument("--data", default="docs/data/room_modes_methods.json")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
+    harness.quiet_warp()
     t0 = time.perf_counter()
     dx = room_modes.room_dx(list(LENGTHS), C0, 20.0)
     rows = []
@@ -83,14 +79,11 @@ def main(argv=None) -> int:
             m["kernel"], m["h_ratio"], m["correction"], m["cfl"], dx)))),
             "measured_max_rel_error": r.metrics["max_mode_rel_error"],
             "measured_vs_scheme": r.metrics["max_mode_scheme_rel_error"], "n_particles": r.metrics["n_particles"]}
-    data = {"command": "python -m benchmarks.room_modes_methods", "commit": commit(), "device": "cpu",
-            "room": LENGTHS, "dx": dx, "goal": GOAL, "n_methods": len(rows),
+    data = {"room": LENGTHS, "dx": dx, "goal": GOAL, "n_methods": len(rows),
             "n_meeting_goal": sum(r["max_rel_error_predicted"] <= GOAL for r in rows),
             "best_per_kernel": {k: next(r for r in rows if r["kernel"] == k) for k in KERNELS},
-            "top": rows[:20], "checked_runs": check, "elapsed_s": time.perf_counter() - t0,
-            "versions": io.versions()}
-    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-    io.write_json(args.data, data)
+            "top": rows[:20], "checked_runs": check, "elapsed_s": time.perf_counter() - t0}
+    harness.write_json(args.data, data, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {args.data} in {data['elapsed_s']:.1f} s; {data['n_meeting_goal']} of {len(rows)} methods "
           f"predicted within {GOAL:g}")
     for k, r in data["best_per_kernel"].items():
@@ -103,4 +96,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))
