@@ -93,3 +93,42 @@ def test_2d_library_is_quiet_unless_progress_is_asked_for(capsys):
     assert r.status == "ok"
     out = capsys.readouterr().out
     assert "N = 1600 particles" in out and "6 steps" in out and "of stepping (from a warm-up)" in out
+
+
+def _layered_scene(t_end=0.04):
+    """A Ricker monopole between two PML layers (x open, y periodic), recorded at two probes: every
+    kind of state a 2D run carries (ghost-free CSR rows, the sources' work, the PML's split δρ, probes)."""
+    from warp_acoustics.boundaries import Layer
+    from warp_acoustics.geometry import Box
+    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.solver import Medium
+
+    box = Box((-2.0, -2.0), (2.0, 2.0), (False, True))
+    return field_scene.free_field_scene("ck", box, Medium(), t_end, 1.0,
+                                        sources=[PointSource((0.0, 0.0), 1e-3, "ricker", 200.0, 0.005)],
+                                        layers=[Layer(1.4, 0.6, "high"), Layer(-1.4, 0.6, "low")],
+                                        probes=[(0.5, 0.0), (1.45, 0.5)], probe_interval=2)
+
+
+def test_2d_run_resumed_from_a_checkpoint_is_bit_identical():
+    from warp_acoustics import ConfigError
+    from warp_acoustics.solver import SolverConfig
+
+    config = SolverConfig(dx=0.05, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5)
+    scene = _layered_scene()
+    whole = field_scene.build(scene, config)
+    states = []
+    end = whole.run(scene.t_end, checkpoint_every=30, on_checkpoint=states.append)
+    assert len(states) >= 2 and 0 < int(states[1]["step"]) < whole.n_steps
+    assert "pml_split" in states[1] and "probe_p" in states[1] and float(states[1]["work"][0]) != 0.0
+    resumed = field_scene.build(scene, config)
+    again = resumed.run(scene.t_end, resume=states[1])
+    assert again.step == end.step == whole.n_steps
+    for a, b in ((end.drho, again.drho), (end.u, again.u)):
+        assert a.tobytes() == b.tobytes(), f"max |diff| {np.max(np.abs(a - b))}"
+    r1, r2 = whole.probe_record(), resumed.probe_record()
+    assert np.abs(r1["p"]).max() > 0.0
+    assert r1["p"].tobytes() == r2["p"].tobytes() and r1["u"].tobytes() == r2["u"].tobytes()
+    other = field_scene.build(scene, config)
+    with pytest.raises(ConfigError, match="resume: the state was saved with n_steps"):
+        other.run(2 * scene.t_end, resume=states[1])

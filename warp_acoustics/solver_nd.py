@@ -611,11 +611,73 @@ class SimulationND:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
-    def _start_line(self, n_steps, dt, per_step_s) -> str:
+    def _start_line(self, n_steps, dt, done, per_step_s) -> str:
+        where = f", resuming at step {done}" if done else ""
         return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}), "
-                f"{float(np.median(self.neighbour_counts)):g} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps, "
-                f"{self.device} {self.config.precision}; about "
-                f"{report.format_seconds(per_step_s * n_steps)} of stepping (from a warm-up)")
+                f"{float(np.median(self.neighbour_counts)):g} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps"
+                f"{where}, {self.device} {self.config.precision}; about "
+                f"{report.format_seconds(per_step_s * (n_steps - done))} of stepping (from a warm-up)")
+
+    def _state_arrays(self) -> dict:
+        """The device arrays the rest of a run depends on, by name (those a checkpoint holds)."""
+        cur = self._cur
+        arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
+                  "du_dt": self._du_dt, "clock": self._clock, "work": self._work}
+        if self.boundary is not None and self._pml:
+            arrays["pml_split"] = self._split
+        if self._probe_index is not None:
+            arrays.update(probe_p=self._probe_p, probe_u=self._probe_u)
+        return arrays
+
+    def checkpoint_state(self) -> dict:
+        """The run's state at the last check as plain NumPy arrays, to pass back as :meth:`run`'s ``resume``.
+
+        δρ, 1/ρ and p/ρ² of the current buffer, u at the half step and du/dt (walls' ghosts
+        included), the step clock, the sources' work (the guard's bound), the PML's per-axis
+        parts of δρ, the probes' rows, which buffer is current, and the schedule (step,
+        n_steps, dt, interval, chunk_steps) and the guard's e0.
+        """
+        info = self._run_info
+        out = {k: a.numpy().copy() for k, a in self._state_arrays().items()}
+        out.update(cur=np.int64(self._cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
+                   dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
+                   chunk_steps=np.int64(info["chunk_steps"]), e0=np.float64(info["e0"]),
+                   n_particles=np.int64(self.particles.n), dim=np.int64(self.dim))
+        return out
+
+    def _check_resume(self, state, dt, n_steps, interval, chunk) -> dict:
+        """``state`` (a :meth:`checkpoint_state`) checked against this run: ConfigError naming ``resume``."""
+        if not isinstance(state, dict):
+            raise ConfigError("resume", f"must be a dict from SimulationND.checkpoint_state, got "
+                              f"{type(state).__name__}")
+        want = self._state_arrays()
+        missing = [k for k in (*want, "cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
+                   if k not in state]
+        if missing:
+            raise ConfigError("resume", f"the state lacks {', '.join(missing)} (not a state of this run)")
+        for key, value in {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk}.items():
+            got = np.asarray(state[key]).item()
+            if got != value:
+                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
+                                  "(not the same run)")
+        for key, target in want.items():
+            a, like = np.asarray(state[key]), target.numpy()
+            if a.shape != like.shape or a.dtype != like.dtype:
+                raise ConfigError("resume", f"{key} has shape {a.shape} and type {a.dtype}, this run needs "
+                                  f"{like.shape} of {like.dtype} (not the same run or precision)")
+        step, cur = int(np.asarray(state["step"])), int(np.asarray(state["cur"]))
+        if not (0 < step < n_steps) or cur not in (0, 1) or int(np.asarray(state["clock"])[0]) != step:
+            raise ConfigError("resume", f"inconsistent state: step {step} of {n_steps}, buffer {cur}")
+        if not math.isfinite(float(np.asarray(state["e0"]))):
+            raise ConfigError("resume", "the guard's reference energy e0 is not finite")
+        return state
+
+    def _load_state(self, state) -> tuple:
+        """Put a checked :meth:`checkpoint_state` back on the device; returns (step, e0)."""
+        self._cur = int(np.asarray(state["cur"]))
+        for key, target in self._state_arrays().items():
+            target.assign(wp.array(np.ascontiguousarray(state[key]), dtype=target.dtype, device=self.device))
+        return int(np.asarray(state["step"])), float(np.asarray(state["e0"]))
 
     def _capture(self, dt, steps):
         with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
@@ -623,7 +685,8 @@ class SimulationND:
                 self._step(dt)
         return cap.graph
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *,
+    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
+            checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
         """Advance from t = 0 to ``t_end`` (s); returns the final :class:`SnapshotND`.
 
@@ -631,14 +694,23 @@ class SimulationND:
         :class:`SimulationDiverged` with the last state that passed the guard. With
         ``handle_signals`` (in the main thread) SIGINT/SIGTERM stop the run at the next
         check with :class:`SimulationInterrupted`, whose ``partial`` is the state there
-        (``state`` is None: 2D/3D runs have no checkpoints yet); a second signal acts at
-        once. With ``config.progress`` it says what it does (a start line, a progress bar:
-        run_loop.py). Sets ``wall_time_s`` and ``cpu_time_s`` (stepping and checks),
-        ``compile_time_s``, ``dt``, ``n_steps``, ``initial_energy`` (J, at t = 0).
+        and ``state`` its :meth:`checkpoint_state`; a second signal acts at once.
+        ``resume``: a :meth:`checkpoint_state` of the same run (same scene, configuration,
+        ``t_end``, ``initial``): stepping continues from it, bit-identically to the run
+        never stopped (same device and precision). ``on_checkpoint(checkpoint_state())``
+        at the first check ``checkpoint_every`` steps or ``checkpoint_seconds`` of
+        wall-clock time after the last. With ``config.progress`` it says what it does (a
+        start line, a progress bar: run_loop.py). Sets ``wall_time_s`` and ``cpu_time_s``
+        (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``, ``initial_energy``
+        (J, at t = 0; a resumed run: the one recorded).
         """
         t_end = validation.positive("t_end", t_end)
         if on_check is not None and not callable(on_check):
             raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
+        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
+        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
+        if on_checkpoint is not None and not callable(on_checkpoint):
+            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
@@ -649,6 +721,8 @@ class SimulationND:
             self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
             self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
         interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
+        if resume is not None:
+            resume = self._check_resume(resume, dt, n_steps, interval, chunk)
         limit = self.config.energy_growth_limit
 
         def steps(first, count):
@@ -664,12 +738,16 @@ class SimulationND:
                 f"the sources supplied"),
             keep_good=self._keep_good, good_snapshot=lambda: self._good_snapshot(dt),
             snapshot=lambda: self.snapshot(dt),
-            start_line=lambda done, per_step: self._start_line(n_steps, dt, per_step))
+            start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step),
+            resume=None if resume is None else (lambda: self._load_state(resume)),
+            checkpoint=self.checkpoint_state)
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=self.device,
                        graph=self.config.graph, energy_growth_limit=limit, progress=self.config.progress,
                        compile_note=False)  # the kernels load in __init__: field_scene notes a slow set-up
+        self._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
-            return loop.run(on_check, handle_signals=handle_signals)
+            return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
+                            on_checkpoint=on_checkpoint, handle_signals=handle_signals)
         finally:
             self.compile_time_s = loop.compile_time_s
             if loop.info["e0"] is not None:
