@@ -3,8 +3,9 @@
 The signal test starts the real command line of a 2D scene in a subprocess, waits
 for its start line (printed once the loop listens for signals), sends SIGINT or
 SIGTERM and checks that the state at the next check is written with status
-"interrupted", measured against the exact solution at its own time, and that
-the exit status is 4.
+"interrupted", measured against the exact solution at its own time, that the
+exit status is 4, and that ``--resume`` then finishes the run with a result.npz
+identical, byte for byte, to that of the run never stopped.
 """
 
 import json
@@ -20,8 +21,8 @@ from scenarios import periodic_pulse
 from warp_acoustics import field_scene, progress
 
 ROOT = Path(__file__).resolve().parents[1]
-# 10 000 particles, 7265 steps (several seconds of stepping): long enough to be stopped part-way
-LONG = ["--dim", "2", "--dx", "0.1", "--t-end", "5", "--no-figures"]
+# 10 000 particles, 1453 steps (about two seconds of stepping): long enough to be stopped part-way
+LONG = ["--dim", "2", "--dx", "0.1", "--t-end", "1", "--no-figures"]
 # 1600 particles, 6 steps: a quick run
 SMALL = ["--dim", "2", "--dx", "0.25", "--sigma", "1", "--t-end", "0.01", "--no-figures"]
 
@@ -31,11 +32,34 @@ def _main(args):
                             method_defaults=periodic_pulse.method_defaults)
 
 
+def _start(out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "scenarios.periodic_pulse", *LONG, *extra, "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted run (started in the background while the tests below set up theirs)."""
+    out = tmp_path_factory.mktemp("reference_nd")
+    proc = _start(out, "--quiet")
+    yield proc, out
+    if proc.poll() is None:
+        proc.kill()
+        proc.communicate()
+
+
+def _reference_result(reference):
+    proc, out = reference
+    if proc.returncode is None:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+    return out / "result.npz"
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_and_exits_4(tmp_path, sig):
+def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_exits_4_and_resumes(tmp_path, reference, sig):
     out = tmp_path / "stopped"
-    proc = subprocess.Popen([sys.executable, "-m", "scenarios.periodic_pulse", *LONG, "--out", str(out)], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = _start(out)
     try:
         seen = []
         for line in proc.stdout:  # the start line comes once the loop listens for the signal
@@ -44,7 +68,7 @@ def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_and_exits_4(tmp_pat
                 break
         else:
             pytest.fail(f"no start line: {seen} {proc.communicate()}")
-        assert "N = 10000 particles" in line and "7265 steps" in line and "cpu float64" in line
+        assert "N = 10000 particles" in line and "1453 steps" in line and "cpu float64" in line
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
     finally:
@@ -55,17 +79,27 @@ def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_and_exits_4(tmp_pat
     assert "Traceback" not in err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: interrupted by {signal.Signals(sig).name} at step"), err
+    assert lines[0].endswith(f"--resume {out}")
     m = json.loads((out / "metrics.json").read_text())
     assert m["status"] == "interrupted" and m["interrupted_by"] == signal.Signals(sig).name
-    assert 0 < m["n_steps"] < 7265 and m["interrupted_step"] == m["n_steps"]
+    assert 0 < m["n_steps"] < 1453 and m["interrupted_step"] == m["n_steps"]
+    assert json.loads((out / "checkpoint.json").read_text())["step"] == m["n_steps"]
     with np.load(out / "result.npz", allow_pickle=False) as z:
         p, p_exact, t = z["p"], z["p_exact"], float(z["t"])
-    assert t == pytest.approx(m["n_steps"] * m["dt"]) and t == pytest.approx(m["t"]) and t < 5.0
+    assert t == pytest.approx(m["n_steps"] * m["dt"]) and t == pytest.approx(m["t"]) and t < 1.0
     assert np.all(np.isfinite(p)) and np.abs(p).max() > 0.05  # a real state part-way (1 Pa at t = 0)
     # measured against the spectral solution at its own time: the 10 000-particle run stays within
     # 6e-2 of the amplitude up to t = 1 s (5e-3 at 0.02 s)
     assert m["rms_error_rel"] < 0.1
     assert np.sqrt(np.mean((p - p_exact) ** 2)) == pytest.approx(m["rms_error_rel"], rel=1e-9)
+    done = subprocess.run([sys.executable, "-m", "scenarios.periodic_pulse", "--resume", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    assert f"1453 steps, resuming at step {m['n_steps']}," in done.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "ok" and m["n_steps"] == 1453 and m["resumed_from_step"] > 0
+    assert (out / "result.npz").read_bytes() == _reference_result(reference).read_bytes()
+    assert not (out / "checkpoint.json").exists()  # a finished run clears its checkpoint
 
 
 def test_2d_progress_lines_with_progress_and_none_with_quiet(tmp_path, capsys, monkeypatch):
@@ -122,8 +156,10 @@ def test_2d_run_resumed_from_a_checkpoint_is_bit_identical():
     assert len(states) >= 2 and 0 < int(states[1]["step"]) < whole.n_steps
     assert "pml_split" in states[1] and "probe_p" in states[1] and float(states[1]["work"][0]) != 0.0
     resumed = field_scene.build(scene, config)
-    again = resumed.run(scene.t_end, resume=states[1])
+    checks = []
+    again = resumed.run(scene.t_end, resume=states[1], on_check=lambda done, n: checks.append(done))
     assert again.step == end.step == whole.n_steps
+    assert checks[0] > int(states[1]["step"])  # it went on from the checkpoint, not from t = 0
     for a, b in ((end.drho, again.drho), (end.u, again.u)):
         assert a.tobytes() == b.tobytes(), f"max |diff| {np.max(np.abs(a - b))}"
     r1, r2 = whole.probe_record(), resumed.probe_record()

@@ -275,10 +275,14 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
                         interface_form=scene.interface_form, **extra)
 
 
-def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
+                    resume: Optional[dict] = None, checkpoint_every: int = 0, checkpoint_seconds: float = 0.0,
+                    on_checkpoint: Optional[Callable] = None) -> FieldResult:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
 
     ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
+    ``resume``, ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``: see
+    :meth:`SimulationND.run`.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
@@ -298,6 +302,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
             "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),
             "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if resume is not None:
+        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
     def result(snap: SnapshotND, status: str) -> FieldResult:
         p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
@@ -324,7 +330,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
 
     try:
         snap = sim.run(scene.t_end, initial=initial,
-                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)),
+                       resume=resume, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
+                       on_checkpoint=on_checkpoint)
     except SimulationInterrupted as e:
         partial = result(e.partial, "interrupted")
         partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
@@ -426,13 +434,34 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
                         "probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
+    r = parser.add_argument_group("runs (checkpoints; not for scenes that measure through several runs)")
+    r.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
+                        "recorded there (no other flag but --quiet)")
+    r.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
+                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
+                        "the last (default 0: none; an interrupted run writes one anyway)")
+    r.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
+                   help="also write one at the first check MIN minutes of wall-clock time after the last "
+                        "(default 0: none)")
     if defaults:
         parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
     writers = {}
-    out = None
+    out = state = None
     try:
+        if args.resume is not None:
+            if runner is not None:
+                raise ConfigError("resume", f"is not available for the {name} scene: it measures through "
+                                  "several runs of its own")
+            args, state = cli._resume_args(parser, args, name)
+        validation.integer("checkpoint_every", args.checkpoint_every, 0)
+        validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
+        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
+        if periodic and runner is not None:
+            raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
+                              f"is not available for the {name} scene: it measures through several runs of its own")
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         if args.probes is not None:
@@ -447,6 +476,12 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
 
         if output.check_every(args.fields_every):
             writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+            if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
+                kept = [(t, f) for t, f in output.read_pvd(out / "fields.pvd")
+                        if int(f.rsplit("_", 1)[-1].split(".")[0]) <= int(state["step"])]
+                writers["fields"].entries = kept
+                writers["fields"].last = max((int(f.rsplit("_", 1)[-1].split(".")[0]) for _, f in kept),
+                                             default=None)
         if args.animate:
             writers["animation"] = output.Animator(scene.name)
         if writers and runner is not None:
@@ -456,12 +491,30 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
-            f"{config.precision} on {config.device}")
-        result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
+            f"{config.precision} on {config.device}"
+            + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
+        saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
+
+        def write_checkpoint(st):
+            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
+                                          "config": config.as_dict(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+
+        if runner is not None:
+            result = runner(scene, config)
+        else:
+            result = run_field_scene(scene, config, hook, resume=state, checkpoint_every=args.checkpoint_every,
+                                     checkpoint_seconds=60.0 * args.checkpoint_minutes,
+                                     on_checkpoint=write_checkpoint if periodic else None)
     except SimulationInterrupted as e:
         e.partial.save(out, figures=not args.no_figures)
         cli.finish_output(writers, out, say)
-        print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
+        if runner is None and e.state is not None:
+            write_checkpoint(e.state)
+            print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
+                  f"with: {cli._command(parser.prog)} --resume {out}", file=sys.stderr)
+        else:
+            print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
         return cli.EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
@@ -479,6 +532,8 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
               file=sys.stderr)
         return 2
     result.save(out, figures=not args.no_figures)
+    if periodic or state is not None:
+        io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
