@@ -329,10 +329,12 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
                            sim.source_weights(), probes)
 
     try:
+        # only what is asked for: a solver without checkpoints (one on several MPI ranks) takes the rest
+        runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
+                                      checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
+                if v is not None and not (isinstance(v, (int, float)) and v == 0)}
         snap = sim.run(scene.t_end, initial=initial,
-                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)),
-                       resume=resume, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
-                       on_checkpoint=on_checkpoint)
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)), **runs)
     except SimulationInterrupted as e:
         partial = result(e.partial, "interrupted")
         partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)

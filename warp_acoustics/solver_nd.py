@@ -21,7 +21,8 @@ The parts, each small:
   line and progress bar, and SIGINT/SIGTERM stopping the run at the next check
   are the shared run loop's (run_loop.py), as for the 1D solver;
 * state in and out — :meth:`SimulationND.snapshot`, the last good state kept
-  on the device for :class:`SimulationDiverged`;
+  on the device for :class:`SimulationDiverged`, :meth:`SimulationND.checkpoint_state`
+  and ``run(resume=...)``;
 * several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
   p_i = c0_i^2 δρ_i, the time step and the CFL number from the fastest medium,
   and an interface form (equations_nd.INTERFACE_FORMS) that couples them. The
