@@ -202,6 +202,28 @@ def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]  # no temporary left
 
 
+def test_atomic_write_leaves_a_pipe_a_pipe_and_gives_plain_file_modes(tmp_path):
+    """A target that is not a regular file (here a named pipe, as /dev/null is a device) is written in
+    place, not replaced by a plain file; a new file gets 0666 less the umask, as open() would give."""
+    import os
+    import stat
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_text()), daemon=True)
+    reader.start()
+    io.write_json(fifo, {"a": 1})
+    reader.join(timeout=10)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert json.loads(got[0]) == {"a": 1}
+    umask = os.umask(0)
+    os.umask(umask)
+    io.write_json(tmp_path / "m.json", {"a": 1})
+    assert stat.S_IMODE(os.stat(tmp_path / "m.json").st_mode) == 0o666 & ~umask
+
+
 def test_library_prints_nothing(tmp_path):
     """Importing and running from Python: no Warp banner, no module lines, no CUDA-driver notice."""
     code = "from scenarios import one_way; r = one_way.run(dx=0.5, t_end=0.05); assert r.status == 'ok'"

@@ -94,11 +94,21 @@ def _clean(obj):
 def atomic_file(path, mode: str = "wb"):
     """Open a temporary file beside ``path``; on success flush, fsync and rename it to ``path``.
 
-    On an exception the temporary file is removed and ``path`` is left as it was.
+    On an exception the temporary file is removed and ``path`` is left as it was. A ``path``
+    that exists and is not a regular file (``/dev/null``, a named pipe) is written in place:
+    renaming onto it would replace the device or pipe with a plain file. The file gets the
+    mode a plain ``open`` would give it (0666 less the umask), not the temporary file's 0600.
     """
     path = Path(path)
+    if path.exists() and not path.is_file() and not path.is_dir():
+        with open(path, mode) as f:
+            yield f
+        return
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(fd, mode) as f:
             yield f
             f.flush()
