@@ -146,6 +146,32 @@ def agree(comm, build: Callable):
     return out
 
 
+def gather_owned(comm, owned: np.ndarray, counts) -> np.ndarray:
+    """Every rank's ``owned`` rows (``counts[r]`` rows on rank r) joined in rank order, on every rank."""
+    owned = np.ascontiguousarray(owned)
+    tail = owned.shape[1:]
+    width = int(np.prod(tail, dtype=np.int64)) if tail else 1
+    out = np.empty((int(np.sum(counts)),) + tail, dtype=owned.dtype)
+    comm.Allgatherv(owned.reshape(-1), [out.reshape(-1), np.asarray(counts, dtype=np.int64) * width])
+    return out
+
+
+def sum_over_ranks(comm, values, *flags) -> tuple:
+    """(Σ energy, Σ non-finite count, any flag...) over the ranks, the same on every rank.
+
+    ``values`` = (energy, non-finite count) of this rank; the energies are summed in rank
+    order on every rank, so that every rank takes the same decision.
+    """
+    energy, bad = values
+    mine = np.array([energy, bad] + [float(bool(f)) for f in flags], dtype=np.float64)
+    every = np.empty((comm.Get_size(), mine.size), dtype=np.float64)
+    comm.Allgather(mine, every)
+    total = 0.0
+    for e in every[:, 0]:
+        total += float(e)
+    return (total, float(every[:, 1].sum())) + tuple(bool(every[:, 2 + k].any()) for k in range(len(flags)))
+
+
 NOT_YET = "is not available on several MPI ranks yet (they write result.npz, metrics.json and the figure); run it " \
           "in one process"
 
@@ -363,9 +389,7 @@ class DistributedSimulation:
 
     def _gather(self, owned: np.ndarray) -> np.ndarray:
         """The whole-set array from every rank's owned part, on every rank."""
-        out = np.empty(int(self.slabs[-1]), dtype=owned.dtype)
-        self.comm.Allgatherv(np.ascontiguousarray(owned), [out, self.counts])
-        return out
+        return gather_owned(self.comm, owned, self.counts)
 
     def _owned(self, a: np.ndarray) -> np.ndarray:
         lo, hi = self._own
@@ -530,15 +554,7 @@ class DistributedSimulation:
             raise
 
     def _sum(self, values, *flags) -> tuple:
-        """(Σ energy, Σ non-finite count, any flag...) over the ranks, the same on every rank."""
-        energy, bad = values
-        mine = np.array([energy, bad] + [float(bool(f)) for f in flags], dtype=np.float64)
-        every = np.empty((self.ranks, mine.size), dtype=np.float64)
-        self.comm.Allgather(mine, every)
-        total = 0.0
-        for e in every[:, 0]:  # rank order, on every rank: the same sum everywhere
-            total += float(e)
-        return (total, float(every[:, 1].sum())) + tuple(bool(every[:, 2 + k].any()) for k in range(len(flags)))
+        return sum_over_ranks(self.comm, values, *flags)
 
     def _start_line(self, n_steps, dt, done, per_step_s) -> str:
         counts = self.neighbour_counts

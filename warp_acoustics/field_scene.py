@@ -261,9 +261,14 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
                      absorber=scene.absorber)
-    return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
-                        source_h_ratio=scene.source_h_ratio, regions=scene.regions,
-                        interface_form=scene.interface_form, **extra)
+    from . import distributed
+
+    make = SimulationND
+    if distributed.world_size() > 1:  # several MPI ranks (mpiexec): the slabs of distributed_nd.py
+        from .distributed_nd import DistributedND as make
+    return make(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
+                source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
+                **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
@@ -303,7 +308,11 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
+            "ranks": getattr(sim, "ranks", 1),
         })
+        if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
+            m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
+                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None))
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
                            sim.source_weights(), sim.probe_record() if status == "ok" else None)
 
@@ -366,6 +375,25 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     """
     import warp as wp
 
+    from . import cli, distributed
+
+    lead = distributed.rank() == 0  # under mpiexec: rank 0 speaks and writes (distributed_nd.py)
+    if not lead:
+        import os
+
+        sys.stdout = sys.stderr = open(os.devnull, "w")
+    try:
+        return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults,
+                     lead)
+    except Exception as e:
+        if distributed.world_size() > 1:
+            distributed.abort(e)  # one rank's failure: the others must not wait for it
+        raise
+
+
+def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults, lead) -> int:
+    import warp as wp
+
     from . import cli
 
     wp.config.log_level = 30
@@ -403,7 +431,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         from . import output
 
         if output.check_every(args.fields_every):
-            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
         if args.animate:
             writers["animation"] = output.Animator(scene.name)
         if writers and runner is not None:
@@ -411,13 +439,17 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
                               f"is not available for the {name} scene: it runs through its own measuring runner, "
                               "not the shared run that the writers hook into")
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
+        if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
+            shadow, writers = writers, {}
+            hook = lambda sim, d, n: sim.snapshot(sim.dt) if _due(shadow, d, n) else None  # noqa: E731
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
         result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
-            e.partial.save(out, figures=not args.no_figures)
+            if lead:
+                e.partial.save(out, figures=not args.no_figures)
             print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
                   file=sys.stderr)
         else:
@@ -430,7 +462,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         print("error: dx: the particle set needs more memory than this machine has; use a larger dx",
               file=sys.stderr)
         return 2
-    result.save(out, figures=not args.no_figures)
+    if lead:
+        result.save(out, figures=not args.no_figures)
     written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
@@ -442,6 +475,17 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
         + "".join(f", {p}" for p in written))
     return 0
+
+
+def _due(writers, done: int, n_steps: int) -> bool:
+    """Whether rank 0's writers take a snapshot at this check (the field writer's spacing; the animation: always)."""
+    fields = writers.get("fields")
+    if "animation" in writers or fields is None:
+        return True
+    due = fields.last is None or done >= n_steps or done - fields.last >= fields.every
+    if due:
+        fields.last = done
+    return due
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:

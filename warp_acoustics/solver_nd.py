@@ -424,6 +424,8 @@ class SimulationND:
                                self._c0_arr], device=self.device)
         if self.boundary is not None:
             self._after_drift(src, dst, dt)
+        else:
+            self._share(self._drho[dst], self._inv_rho[dst], self._pr)
         self._cur = dst
 
     def _kick_aux(self):
@@ -436,6 +438,8 @@ class SimulationND:
                   outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
         if self.boundary is not None:
             self._after_kick(kick, factors if factors is not None else self._factor)
+        else:
+            self._share(self._u, self._du_dt)
         if self._probe_index is not None:
             s = self.scalar
             wp.launch(self._bk["record_probes"], self._probe_index.size,
@@ -446,6 +450,14 @@ class SimulationND:
     def _step(self, dt):
         self._launch_drift(dt)
         self._launch_kick(dt, dt)
+
+    #: on several MPI ranks (distributed_nd.py): ``halo(*arrays)`` fills the halo's entries of the arrays
+    #: a half step wrote, after the particles' own updates and before the walls' ghosts copy them
+    halo = None
+
+    def _share(self, *arrays):
+        if self.halo is not None:
+            self.halo(*arrays)
 
     # -- walls and layers (boundaries_nd.py) -----------------------------------
 
@@ -464,6 +476,7 @@ class SimulationND:
             wp.launch(k["damp_density"], b.relax.size,
                       inputs=[self._relax, *self._factor, self._drho[src], s(m.rho0), s(m.c0), self._linear_flag()],
                       outputs=out, device=self.device)
+        self._share(self._drho[dst], self._inv_rho[dst], self._pr)
         self._mirror_density(dst)
 
     def _mirror_density(self, buf):
@@ -483,6 +496,7 @@ class SimulationND:
         elif b.relax.size:
             wp.launch(k["damp_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
                       outputs=[self._u, self._du_dt], device=self.device)
+        self._share(self._u, self._du_dt)
         self._mirror_velocity()
 
     def _mirror_velocity(self):

@@ -1,0 +1,405 @@
+"""The 2D/3D solver (solver_nd.SimulationND) on several MPI ranks: slabs with halos, bit-identical to one process.
+
+The parts shared with the 1D slabs (world size, rank, :func:`distributed.abort`,
+:func:`distributed.agree`, the gathers and the energy sum) are distributed.py's;
+this module adds what the d-dimensional set needs.
+
+Set-up. Every rank builds the single process's :class:`SimulationND` of the whole
+set on the host (walls cut, ghosts made, neighbours found, the gradient correction
+folded into the weights, sources' weights, probes' particles): everything that can
+refuse the input does so here, on every rank alike, before any communication. Its
+neighbour rows are then read in the order its structure sums them — a CSR row in
+ascending j; a lattice row in the order of its offsets, wrapped indices included —
+with the stored weights' bits, and the whole-set arrays are dropped.
+
+Decomposition. The real particles are sorted along the longest axis of the set
+(ties by index) and cut into R slabs of equal counts (±1). Rank r owns its slab and
+holds, besides, a halo: every particle an owned row reads (one kernel support; the
+gradient correction is folded into the stored weights, so no second support is
+read), and the fluid partners of the walls' ghosts those rows read. A periodic slab
+axis needs nothing of its own: the first and last slabs simply read each other's
+particles. Locally the rank numbers its owned particles first, then the halo, then
+the ghosts (each group in global order), and runs a :class:`SimulationND` whose CSR
+rows are the owned particles' single-process rows, remapped (the halo's rows are
+empty: their values come from their owners). Every owned particle thus sums the
+same terms in the same order with the same weights: the same bits.
+
+Halo exchange. After each half step's own updates (the drift with the sources'
+injection and the layers' damping; the kick with the damping), and before the walls'
+ghosts copy their partners, each rank sends the values its neighbours' halos hold
+(after the drift δρ, 1/ρ and p/ρ², after the kick u and du/dt) with Isend/Irecv to
+each peer rank and waits for its own halo (solver_nd.SimulationND.halo).
+
+Collectives. The energy guard and the sources' work are summed over the ranks
+(distributed.sum_over_ranks): every rank takes the same decision at the same check,
+a non-finite value on one rank stops all with the whole set's last good state.
+Snapshots (the result, field files, animation frames) are gathered on every rank in
+the single-process order; the probes' records are gathered likewise. The nD solver
+has no interrupts or checkpoints; nor does this.
+
+Devices: ``cpu`` only for now (the exchange reads the arrays in place on the host);
+another device is refused on every rank in one line.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+import types
+from typing import Optional, Sequence
+
+import numpy as np
+
+from . import boundaries_nd as bnd
+from . import distributed as dist
+from . import validation
+from .errors import ConfigError, SimulationDiverged
+from .geometry import ParticleSet
+from .solver_nd import SimulationND, SnapshotND
+from .structures.csr import CSR, arrays_type
+
+
+def structure_rows(sim: SimulationND, rows: np.ndarray):
+    """(offsets, nbr, w) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
+
+    ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored).
+    """
+    st = sim.structure
+    rows = np.asarray(rows, dtype=np.int64)
+    if st.kind == "csr":
+        a = st.arrays
+        off, nbr, w = a.offsets.numpy(), a.nbr.numpy(), a.w.numpy().reshape(-1, sim.dim)
+        start, stop = off[rows].astype(np.int64), off[rows + 1].astype(np.int64)
+        counts = stop - start
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        take = np.repeat(start - offsets[:-1], counts) + np.arange(offsets[-1])
+        return offsets, nbr[take].astype(np.int64), w[take]
+    # the lattice loop: every offset k in order, j wrapped on periodic axes, skipped off an open one
+    shape = np.asarray(st.arrays.shape, dtype=np.int64)
+    periodic = np.asarray(st.arrays.periodic, dtype=bool)
+    o = st.offsets.astype(np.int64)
+    w_k = st.arrays.w.numpy().reshape(-1, sim.dim)
+    nx, ny = shape[0], shape[1]
+    idx = [rows % nx, (rows // nx) % ny, rows // (nx * ny)]
+    ok = np.ones((rows.size, o.shape[0]), dtype=bool)
+    jj = []
+    for a in range(3):
+        j = idx[a][:, None] + o[None, :, a]
+        if periodic[a]:
+            j = j % shape[a]
+        else:
+            ok &= (j >= 0) & (j < shape[a])
+        jj.append(j)
+    j = jj[0] + nx * (jj[1] + ny * jj[2])
+    counts = ok.sum(axis=1)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    kk = np.broadcast_to(np.arange(o.shape[0]), ok.shape)[ok]
+    return offsets, j[ok], w_k[kk]
+
+
+def slab_owners(x: np.ndarray, ranks: int) -> tuple:
+    """(owner rank per particle, the slab axis): slabs of equal counts along the set's longest axis."""
+    axis = int(np.argmax(x.max(axis=0) - x.min(axis=0)))
+    order = np.lexsort((np.arange(x.shape[0]), x[:, axis]))
+    bounds = dist.slab_bounds(x.shape[0], ranks)
+    owner = np.empty(x.shape[0], dtype=np.int64)
+    for r in range(ranks):
+        owner[order[bounds[r]:bounds[r + 1]]] = r
+    return owner, axis
+
+
+class HaloND:
+    """Isend/Irecv of the halo entries of a rank's arrays with each peer rank (host arrays, in place)."""
+
+    def __init__(self, comm, peers):
+        self.comm = comm
+        self.peers = peers  # [(peer rank, local indices I send, local indices I receive)]
+        self.seconds = 0.0
+        self._views = {}
+
+    def _host(self, a):
+        key = a.ptr
+        if key not in self._views:
+            v = a.numpy()
+            self._views[key] = v.reshape(v.shape[0], -1)
+        return self._views[key]
+
+    def __call__(self, *arrays) -> None:
+        from mpi4py import MPI
+
+        t0 = time.perf_counter()
+        views = [self._host(a) for a in arrays]
+        requests, landing = [], []
+        for peer, send, recv in self.peers:
+            inb = np.empty((recv.size, sum(v.shape[1] for v in views)), dtype=views[0].dtype)
+            requests.append(self.comm.Irecv(inb, source=peer, tag=7))
+            landing.append((inb, recv))
+        for peer, send, recv in self.peers:
+            out = np.concatenate([v[send] for v in views], axis=1) if len(views) > 1 else views[0][send]
+            requests.append(self.comm.Isend(np.ascontiguousarray(out), dest=peer, tag=7))
+        MPI.Request.Waitall(requests)
+        for inb, recv in landing:
+            c = 0
+            for v in views:
+                v[recv] = inb[:, c:c + v.shape[1]]
+                c += v.shape[1]
+        self.seconds += time.perf_counter() - t0
+
+
+class DistributedND:
+    """A :class:`SimulationND` of the whole set, run as slabs on MPI ranks (every rank calls it alike).
+
+    Same constructor and :meth:`run` as SimulationND; what the scenes read of it
+    (``particles``, ``c0_i``, ``structure``, ``neighbour_counts``, ``dt``, ``h``,
+    ``source_weights()``, ``probe_record()``, ``snapshot()``, ...) is the whole set's,
+    on every rank. Also ``ranks``, ``slab_axis``, ``halo_sizes`` (halo particles per
+    rank) and ``halo_time_s`` (the slowest rank's seconds in the exchange).
+    """
+
+    def __init__(self, particles: ParticleSet, medium, config, sources: Sequence = (), comm=None, **kwargs):
+        comm = comm if comm is not None else dist.world()
+        self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
+        if config.device != "cpu":
+            raise ConfigError("device", f"2D/3D scenes on several MPI ranks run on cpu for now, got "
+                              f"{config.device!r}; use --device cpu or one process")
+        full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
+        self.config, self.medium, self.dim = full.config, full.medium, full.dim
+        self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
+        self.h, self.radius, self.cfl_limit, self.kernel = full.h, full.radius, full.cfl_limit, full.kernel
+        self.structure = types.SimpleNamespace(kind=full.structure.kind)  # the single process's, for metrics
+        self.neighbour_counts = full.neighbour_counts
+        self._source_weights = full.source_weights()
+        self._probe_global = full._probe_index
+        if full._probe_index is not None:
+            self._probe_requested = full._probe_requested.copy()
+        n = full.particles.n
+        owner, self.slab_axis = slab_owners(full.particles.x, self.ranks)
+        self.owner = owner
+        self.owned_of = [np.nonzero(owner == r)[0] for r in range(self.ranks)]
+        self.counts = np.array([o.size for o in self.owned_of], dtype=np.int64)
+        if self.counts.min() < 1:
+            raise ConfigError("ranks (mpiexec -n)", f"{self.ranks} ranks for {n} particles leave a rank none; use "
+                              f"at most {n} ranks")
+        self.time_step = full.time_step
+        t0 = time.perf_counter()
+
+        def build():
+            local, halo_sizes = self._restrict(full, self.owned_of[self.rank])
+            return local, halo_sizes
+
+        self.local, need = dist.agree(comm, build)
+        del full
+        # what each peer needs of mine: its halo's particles that I own (global indices, in its order)
+        wanted = comm.alltoall([need.get(r, np.zeros(0, dtype=np.int64)) for r in range(self.ranks)])
+        peers = []
+        for r in range(self.ranks):
+            if r == self.rank:
+                continue
+            send, recv = wanted[r], need.get(r, np.zeros(0, dtype=np.int64))
+            if send.size or recv.size:
+                peers.append((r, self._loc[send].astype(np.int64), self._loc[recv].astype(np.int64)))
+        self.halo = HaloND(comm, peers)
+        self.local.halo = self.halo
+        self.halo_sizes = comm.allgather(int(sum(v.size for v in need.values())))
+        self.neighbour_time_s = time.perf_counter() - t0 + self.local.neighbour_time_s
+        self.load_time_s, self.compile_time_s = self.local.load_time_s, 0.0
+        self.device = self.local.device
+        self.halo_time_s = 0.0
+
+    # -- the rank's share -----------------------------------------------------
+
+    def _restrict(self, full: SimulationND, owned: np.ndarray):
+        """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices})."""
+        n = full.particles.n
+        offsets, nbr, w = structure_rows(full, owned)
+        b = full.boundary
+        ghosts = np.unique(nbr[nbr >= n])
+        reals = np.unique(nbr[nbr < n])
+        if ghosts.size:
+            reals = np.union1d(reals, b.partner[ghosts - n].astype(np.int64))
+        is_owned = np.zeros(n, dtype=bool)
+        is_owned[owned] = True
+        halo = reals[~is_owned[reals]]
+        order = np.concatenate([owned, halo, ghosts])
+        loc = np.full(full._n_all, -1, dtype=np.int64)
+        loc[order] = np.arange(order.size)
+        self._loc, self._order = loc, order
+        n_own, n_real = owned.size, owned.size + halo.size
+        local = copy.copy(full)
+        p = full.particles
+        local.particles = ParticleSet(p.x[order[:n_real]], p.volume[order[:n_real]], p.box, None, p.dx)
+        local.rho0_i, local.c0_i = full.rho0_i[order[:n_real]], full.c0_i[order[:n_real]]
+        local._n_all = order.size
+        if b is not None:
+            g = ghosts - n
+            relax_own = is_owned[b.relax]
+            local.boundary = bnd.PreparedND(np.ones(n_real, dtype=bool), b.ghost_x[g], loc[b.partner[g]].astype(np.int32),
+                                            b.drho_sign[g], b.u_sign[g], b.ghost_volume[g],
+                                            loc[b.relax[relax_own]].astype(np.int32), b.sigma[relax_own],
+                                            b.sigma_axes[relax_own])
+        # the structure: owned rows as the single process sums them, empty rows for the halo and the ghosts
+        row_off = np.concatenate([offsets, np.full(order.size - n_own, offsets[-1])]).astype(np.int32)
+        import warp as wp
+
+        dev, s, d = full.device, full.scalar, full.dim
+        arrays = arrays_type(d, s)()
+        arrays.offsets = wp.array(row_off, dtype=wp.int32, device=dev)
+        arrays.nbr = wp.array(np.ascontiguousarray(loc[nbr]).astype(np.int32) if nbr.size else np.zeros(1, np.int32),
+                              dtype=wp.int32, device=dev)
+        arrays.w = wp.array(np.ascontiguousarray(w) if nbr.size else np.zeros((1, d)),
+                            dtype=wp.types.vector(d, s), device=dev)
+        counts = np.diff(row_off).astype(np.int64)
+        local.structure = CSR(arrays, counts, "hashgrid", d, s)
+        local._source_weights = []
+        for idx, wt in full.source_weights():
+            mine = is_owned[idx]
+            local._source_weights.append((loc[idx[mine]].astype(np.int32), wt[mine]))
+        if full._probe_index is not None:
+            mine = is_owned[full._probe_index]
+            self._probe_columns = np.nonzero(mine)[0]
+            local._probe_index = loc[full._probe_index[mine]].astype(np.int32)
+            local._probe_requested = full._probe_requested[mine]
+        local.halo, local.kgc_matrices = None, None
+        local._allocate()
+        local._prepare()
+        owner = self.owner
+        need = {}
+        for r in np.unique(owner[halo]):
+            need[int(r)] = halo[owner[halo] == r]
+        self.n_own = n_own
+        return local, need
+
+    # -- gathering ------------------------------------------------------------
+
+    def _gather(self, mine: np.ndarray) -> np.ndarray:
+        """The whole-set array (N, ...) from every rank's owned rows, on every rank."""
+        joined = dist.gather_owned(self.comm, mine, self.counts)
+        out = np.empty_like(joined)
+        out[np.concatenate(self.owned_of)] = joined
+        return out
+
+    def _whole(self, snap: SnapshotND) -> SnapshotND:
+        k = self.n_own
+        drho = self._gather(snap.drho[:k])
+        return SnapshotND(snap.step, snap.t, self.particles.x, drho, self._gather(snap.p[:k]),
+                          self._gather(snap.u[:k]))
+
+    def snapshot(self, dt) -> SnapshotND:
+        """The whole set's current state, on every rank (collective: every rank calls it)."""
+        return self._whole(self.local.snapshot(dt))
+
+    def source_weights(self):
+        return [(i.copy(), w.copy()) for i, w in self._source_weights]
+
+    def probe_record(self) -> Optional[dict]:
+        """The whole set's probe record (SimulationND.probe_record), gathered on every rank (collective)."""
+        if self._probe_global is None:
+            return None
+        mine = self.local.probe_record()
+        rows = self.n_steps // self.local.probe_interval + 1
+        cols = self.comm.allgather(self._probe_columns)
+        counts = np.array([c.size for c in cols], dtype=np.int64)
+        order = np.concatenate(cols)
+        out = {}
+        for key in ("p", "u"):
+            part = np.ascontiguousarray(np.swapaxes(mine[key], 0, 1))  # (P_mine, rows, ...)
+            joined = dist.gather_owned(self.comm, part, counts)
+            whole = np.empty_like(joined)
+            whole[order] = joined
+            out[key] = np.ascontiguousarray(np.swapaxes(whole, 0, 1))
+        x = self.particles.x[self._probe_global].copy()
+        return {"t": np.arange(rows) * self.local.probe_interval * self.dt, "p": out["p"], "u": out["u"], "x": x,
+                "requested": self._probe_requested.copy(), "index": self._probe_global.copy()}
+
+    def memory_bytes(self) -> int:
+        """This rank's device bytes (its slab, halo and structure)."""
+        return self.local.memory_bytes()
+
+    # -- the loop -------------------------------------------------------------
+
+    def _energy(self, dt) -> tuple:
+        """(energy, non-finite count) of this rank's owned particles."""
+        import warp as wp
+
+        from . import equations_nd as eqn
+
+        sim, k = self.local, self.n_own
+        sim._energy.zero_()
+        sim._n_bad.zero_()
+        s, m = sim.scalar, sim.medium
+        sim._synchronise(dt)
+        chunks = (k + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
+        wp.launch(sim._energy_k, chunks, inputs=[sim._drho[sim._cur][:k], sim._u_sync[:k], sim._volume, s(m.rho0),
+                                                 s(m.c0)],
+                  outputs=[sim._energy, sim._n_bad, sim._rho0_arr, sim._c0_arr], device=sim.device)
+        return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
+
+    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None) -> SnapshotND:
+        """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot."""
+        t_end = validation.positive("t_end", t_end)
+        sim, comm = self.local, self.comm
+        drho0, u0 = SimulationND._initial_state(self._whole_view(), initial)
+        real = self._order[:sim.particles.n]
+        initial = (drho0[real], u0[real])
+        dt, n_steps = self.time_step(t_end)
+        self.dt, self.n_steps = sim.dt, sim.n_steps = dt, n_steps
+        try:
+            import warp as wp
+
+            if sim.boundary is not None:
+                sim._set_factors(dt)
+            if sim._probe_index is not None:
+                rows, vec = n_steps // sim.probe_interval + 1, wp.types.vector(sim.dim, sim.scalar)
+                sim._probe_p = wp.zeros((rows, sim._probe_index.size), dtype=sim.scalar, device=sim.device)
+                sim._probe_u = wp.zeros((rows, sim._probe_index.size), dtype=vec, device=sim.device)
+            interval = self.config.check_interval or max(2, n_steps // 50)
+            interval += interval % 2
+            t0 = time.perf_counter()
+            sim._start(dt, initial)
+            sim._step(dt)
+            sim._start(dt, initial)
+            self.compile_time_s = time.perf_counter() - t0
+            e0, _ = dist.sum_over_ranks(comm, self._energy(dt))
+            self.initial_energy = e0
+            sim._keep_good()
+            done = 0
+            self.halo.seconds = 0.0
+            t_wall, t_cpu = time.perf_counter(), time.process_time()
+            limit = self.config.energy_growth_limit
+            while done < n_steps:
+                todo = min(interval, n_steps - done)
+                for _ in range(todo):
+                    sim._step(dt)
+                done += todo
+                energy, bad = dist.sum_over_ranks(comm, self._energy(dt))
+                work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
+                supplied = e0 + work
+                if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
+                    self.wall_time_s = time.perf_counter() - t_wall
+                    self.cpu_time_s = time.process_time() - t_cpu
+                    self.halo_time_s = max(comm.allgather(self.halo.seconds))
+                    what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
+                            f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial "
+                            f"state and the sources supplied")
+                    raise SimulationDiverged(done, done * dt, what, partial=self._whole(sim._good_snapshot(dt)))
+                if done < n_steps:
+                    sim._keep_good()
+                if on_check is not None:
+                    on_check(done, n_steps)
+            self.wall_time_s = time.perf_counter() - t_wall
+            self.cpu_time_s = time.process_time() - t_cpu
+            self.halo_time_s = max(comm.allgather(self.halo.seconds))
+            self.cpu_times_s = comm.allgather(self.cpu_time_s)
+            return self.snapshot(dt)
+        except (SimulationDiverged, ConfigError, MemoryError):
+            raise  # alike on every rank
+        except BaseException as e:  # noqa: BLE001 - this rank alone failed: take the others down
+            dist.abort(e)
+            raise
+
+    def _whole_view(self):
+        """What SimulationND._initial_state reads of the whole set (its particle count, d, ρ0)."""
+        view = copy.copy(self.local)
+        view.particles, view.rho0_i, view.dim = self.particles, self.rho0_i, self.dim
+        return view
