@@ -441,7 +441,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
             shadow, writers = writers, {}
-            hook = lambda sim, d, n: sim.snapshot(sim.dt) if _due(shadow, d, n) else None  # noqa: E731
+            hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}")
@@ -477,15 +477,14 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
     return 0
 
 
-def _due(writers, done: int, n_steps: int) -> bool:
-    """Whether rank 0's writers take a snapshot at this check (the field writer's spacing; the animation: always)."""
+def _snapshots(writers, done: int, n_steps: int) -> int:
+    """How many snapshots rank 0's writers take at this check (the field writer's spacing; the animation: one)."""
+    count = int("animation" in writers)
     fields = writers.get("fields")
-    if "animation" in writers or fields is None:
-        return True
-    due = fields.last is None or done >= n_steps or done - fields.last >= fields.every
-    if due:
+    if fields is not None and (fields.last is None or done >= n_steps or done - fields.last >= fields.every):
         fields.last = done
-    return due
+        count += 1
+    return count
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:

@@ -1,0 +1,222 @@
+"""The 2D/3D scenes on several MPI ranks (warp_acoustics/distributed_nd.py) against the single process.
+
+One driver process runs several scene command lines in a row (``runpy``, as ``python -m
+scenarios.X`` would): once alone, and once under ``mpiexec -n R`` for R = 2, 3, 4, each
+with a timeout; every result.npz (and the probes' and field files) must be the single
+process's, bit for bit. Skipped, with the reason, where mpi4py or mpiexec (the ``[mpi]``
+extra) is missing; the ranks oversubscribe this machine's cores.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec, _same
+
+pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
+
+# each case: a scene module and its flags (the driver adds --out, --no-figures, --quiet)
+DRIVER = r"""
+import json, runpy, sys, warnings
+import numpy as np
+from warp_acoustics import distributed
+warnings.filterwarnings("ignore", category=RuntimeWarning)
+cases = json.loads(sys.argv[1])
+codes = []
+for module, args, out in cases:
+    if distributed.rank() == 0:
+        print(f"== {out}", file=sys.__stderr__, flush=True)
+    sys.argv = [module, *args, "--out", out, "--quiet"] + (["--no-figures"] if "--animate" not in args else [])
+    try:
+        runpy.run_module(module, run_name="__main__")
+        codes.append(0)
+    except SystemExit as e:
+        codes.append(int(e.code or 0))
+every = distributed.world().allgather(codes) if distributed.world_size() > 1 else [codes]
+if distributed.rank() == 0:
+    print(json.dumps(every), file=sys.__stdout__, flush=True)
+"""
+
+SCENE_FILE = """[scene]
+name = "monopole_3d"
+dimension = 3
+t_end = 0.006
+p_ref = 0.05
+[domain]
+lo = [-0.6, -0.6, -0.6]
+hi = [0.6, 0.6, 0.6]
+periodic = [true, true, true]
+[[sources]]
+position = [0.0, 0.03, 0.0]
+amplitude = 1e-3
+waveform = "gaussian"
+frequency = 400.0
+delay = 0.002
+[method]
+dx = 0.1
+h_ratio = 1.3
+correction = "kgc"
+formulation = "linear"
+cfl = 1.8
+"""
+
+PULSE_2D = ["--dim", "2", "--dx", "0.125", "--t-end", "0.01"]
+CASES = {  # name: (module, flags, exit status)
+    # the main scene, periodic along the slab axis (the end ranks are neighbours), kgc on the lattice;
+    # probes (on their owning ranks, gathered), field files and animation frames (gathered on rank 0)
+    "pulse2d": ("scenarios.periodic_pulse", PULSE_2D + ["--probes", "0,0;1,1;-3,2;4.9,-4.9", "--probe-every", "3",
+                                                       "--fields-every", "4", "--animate"], 0),
+    "pulse2d_plain": ("scenarios.periodic_pulse", PULSE_2D + ["--correction", "none", "--formulation", "paper"], 0),
+    "pulse3d": ("scenarios.periodic_pulse", ["--dim", "3", "--dx", "0.2", "--t-end", "0.004"], 0),
+    # a 3D point source whose injection kernel spans the cut at x = 0 (a scene file)
+    "monopole3d": ("warp_acoustics.command", ["run", "{scene_file}"], 0),
+    "pml": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1", "--absorber", "pml"], 0),
+    "layer": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1"], 0),
+    "room2d": ("scenarios.room_modes", ["--dx", "0.1", "--t-end", "0.01"], 0),  # walls' ghosts and corners
+    "room3d": ("scenarios.room_modes", ["--dx", "0.1", "--t-end", "0.01", "--lz", "0.5"], 0),
+    # a source above a rigid wall, its support across the cut at y = 0.75 m on 2 ranks
+    "wall_source": ("scenarios.wall_source", ["--width", "1", "--height", "1.5", "--t-end", "0.003"], 0),
+    "interface": ("scenarios.interface", ["--t-end", "0.003"], 0),  # two media
+    # above the leapfrog limit: every rank stops at the same check with the single process's partial state
+    "diverged": ("scenarios.periodic_pulse", PULSE_2D + ["--cfl", "2.4", "--allow-unstable"], 3),
+}
+RANKS = {2: ["pulse2d", "pml", "wall_source", "interface", "diverged"],
+         3: ["pulse3d", "room3d", "layer", "pulse2d"],
+         4: ["monopole3d", "pulse2d_plain", "room2d"]}
+
+
+def _cases(names, folder, scene_file):
+    return [(CASES[n][0], [a.format(scene_file=scene_file) for a in CASES[n][1]], str(folder / n)) for n in names]
+
+
+def _drive(cases, ranks=None):
+    cmd = ([_mpiexec(), "-n", str(ranks)] if ranks else []) + [sys.executable, "-c", DRIVER, json.dumps(cases)]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=3 * TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+
+
+def _errors_of(stderr, out):
+    """rank 0's error lines of the case writing ``out``."""
+    block = ("\n" + stderr.split(f"== {out}\n", 1)[1]).split("\n== ", 1)[0]
+    return [ln for ln in block.splitlines() if ln.strip()]
+
+
+@pytest.fixture(scope="module")
+def single(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("nd")
+    scene_file = folder / "monopole_3d.toml"
+    scene_file.write_text(SCENE_FILE)
+    names = sorted({n for v in RANKS.values() for n in v})
+    codes, _ = _drive(_cases(names, folder / "one", scene_file))
+    assert codes == [[CASES[n][2] for n in names]]
+    return folder, scene_file
+
+
+@pytest.mark.parametrize("ranks", sorted(RANKS))
+def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
+    folder, scene_file = single
+    names = RANKS[ranks]
+    cases = _cases(names, folder / f"n{ranks}", scene_file)
+    codes, stderr = _drive(cases, ranks)
+    assert codes == [[CASES[n][2] for n in names]] * ranks  # every rank, every case
+    for name, (_, _, out) in zip(names, cases):
+        one, many = folder / "one" / name, folder / f"n{ranks}" / name
+        _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
+        metrics = json.loads((many / "metrics.json").read_text())
+        assert metrics["ranks"] == ranks and json.loads((one / "metrics.json").read_text())["ranks"] == 1
+        if CASES[name][2] == 3:
+            lines = _errors_of(stderr, out)
+            assert len(lines) == 1 and "diverged at step" in lines[0], lines
+            assert metrics["status"] == "diverged"
+        else:
+            assert _errors_of(stderr, out) == []
+    if "pulse2d" in names:
+        one, many = folder / "one" / "pulse2d", folder / f"n{ranks}" / "pulse2d"
+        _same(np.load(one / "probes.npz"), np.load(many / "probes.npz"))
+        files = sorted(p.name for p in (one / "fields").iterdir())
+        assert len(files) == 4 and files == sorted(p.name for p in (many / "fields").iterdir())
+        for f in files:
+            assert (one / "fields" / f).read_bytes() == (many / "fields" / f).read_bytes(), f
+        assert (many / "periodic_pulse.gif").exists() and (many / "probes.csv").read_text() == (
+            one / "probes.csv").read_text()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--dx", "-1"], "error: dx: must be a finite number > 0"),
+    (["--device", "cuda"], "error: device: 2D/3D scenes on several MPI ranks run on cpu for now"),
+])
+def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit_on_every_rank(tmp_path, args, says):
+    out = str(tmp_path / "out")
+    codes, stderr = _drive([("scenarios.periodic_pulse", PULSE_2D + args, out)], 2)
+    assert codes == [[2], [2]]
+    lines = _errors_of(stderr, out)
+    assert len(lines) == 1 and lines[0].startswith(says), stderr
+    assert not (tmp_path / "out").exists()
+
+
+PLANT = r"""
+import sys
+import numpy as np
+from warp_acoustics import distributed, field_scene
+from warp_acoustics.errors import SimulationDiverged
+from warp_acoustics.solver import SolverConfig
+from scenarios import periodic_pulse
+K = 1234  # the particle poisoned at the second check, on the rank that owns it
+scene = periodic_pulse.scene(2, 0.125, t_end=0.02)
+config = SolverConfig(**dict(periodic_pulse.METHOD_DEFAULTS[2], dx=0.125), progress=False, check_interval=4)
+def plant(sim, done, n):
+    if done == 8:
+        if distributed.world_size() > 1:
+            local = sim.local
+            if sim.owner[K] == sim.rank:
+                local._drho[local._cur].numpy()[sim._loc[K]] = np.nan
+        else:
+            sim._drho[sim._cur].numpy()[K] = np.nan
+try:
+    field_scene.run_field_scene(scene, config, on_check=plant)
+    print("no divergence", flush=True)
+except SimulationDiverged as e:
+    with open(f"{sys.argv[1]}.rank{distributed.rank()}.txt", "w") as f:
+        f.write(f"diverged at step {e.step}: {e.reason}")
+    if distributed.rank() == 0:
+        np.savez(sys.argv[1], p=e.partial.p, u=e.partial.u, t=e.partial.t)
+"""
+
+
+def test_a_nan_on_one_rank_stops_every_rank_with_the_single_process_partial_result(tmp_path):
+    run = lambda pre, out: subprocess.run(pre + [sys.executable, "-c", PLANT, str(out)], cwd=ROOT,  # noqa: E731
+                                          capture_output=True, text=True, timeout=TIMEOUT, env=_env())
+    one = run([], tmp_path / "one.npz")
+    assert one.returncode == 0, one.stderr
+    said = (tmp_path / "one.npz.rank0.txt").read_text()
+    assert said.startswith("diverged at step 12: ") and said.endswith("non-finite values of δρ or u"), said
+    many = run([_mpiexec(), "-n", "3"], tmp_path / "many.npz")
+    assert many.returncode == 0, many.stderr
+    assert "no divergence" not in many.stdout
+    for r in range(3):  # every rank stops at the same check, the count of non-finite values summed over them
+        assert (tmp_path / f"many.npz.rank{r}.txt").read_text() == said
+    _same(np.load(tmp_path / "one.npz"), np.load(tmp_path / "many.npz"))  # the state of step 8 that passed
+
+
+def test_an_exception_on_one_rank_mid_run_is_one_line_and_aborts_the_others(tmp_path):
+    code = ("from warp_acoustics import distributed, field_scene\n"
+            "from warp_acoustics.solver import SolverConfig\n"
+            "from scenarios import periodic_pulse\n"
+            "scene = periodic_pulse.scene(2, 0.125, t_end=0.02)\n"
+            "config = SolverConfig(**dict(periodic_pulse.METHOD_DEFAULTS[2], dx=0.125), progress=False, "
+            "check_interval=4)\n"
+            "def fail(sim, done, n):\n"
+            "    if done == 8 and distributed.rank() == 1:\n"
+            "        raise RuntimeError('planted')\n"
+            "field_scene.run_field_scene(scene, config, on_check=fail)\n"
+            "print('rank', distributed.rank(), 'finished')\n")
+    proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=TIMEOUT, env=_env())
+    assert proc.returncode != 0
+    assert "finished" not in proc.stdout
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
+    assert lines == ["error: rank 1 of 2 failed (RuntimeError: planted); stopping all ranks"], proc.stderr
