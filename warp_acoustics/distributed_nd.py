@@ -109,13 +109,23 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
     return owner, axis
 
 
+def _as_slice(idx: np.ndarray):
+    """``idx`` as a slice where it is a run of consecutive indices (a view, no gather), else itself."""
+    idx = np.asarray(idx, dtype=np.int64)
+    if idx.size and np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
 class HaloND:
     """Isend/Irecv of the halo entries of a rank's arrays with each peer rank (host arrays, in place)."""
 
     def __init__(self, comm, peers):
         self.comm = comm
-        self.peers = peers  # [(peer rank, local indices I send, local indices I receive)]
-        self.seconds = 0.0
+        # [(peer rank, local indices I send, local indices I receive)]; a run of consecutive indices as a slice
+        self.peers = [(peer, _as_slice(send), _as_slice(recv), len(recv)) for peer, send, recv in peers]
+        self.seconds = 0.0  # in the exchange: copies in and out, and the wait for the peers
+        self.wait_seconds = 0.0  # of which in the wait
         self._views = {}
 
     def _host(self, a):
@@ -131,14 +141,16 @@ class HaloND:
         t0 = time.perf_counter()
         views = [self._host(a) for a in arrays]
         requests, landing = [], []
-        for peer, send, recv in self.peers:
-            inb = np.empty((recv.size, sum(v.shape[1] for v in views)), dtype=views[0].dtype)
+        for peer, send, recv, k in self.peers:
+            inb = np.empty((k, sum(v.shape[1] for v in views)), dtype=views[0].dtype)
             requests.append(self.comm.Irecv(inb, source=peer, tag=7))
             landing.append((inb, recv))
-        for peer, send, recv in self.peers:
+        for peer, send, recv, k in self.peers:
             out = np.concatenate([v[send] for v in views], axis=1) if len(views) > 1 else views[0][send]
             requests.append(self.comm.Isend(np.ascontiguousarray(out), dest=peer, tag=7))
+        t1 = time.perf_counter()
         MPI.Request.Waitall(requests)
+        self.wait_seconds += time.perf_counter() - t1
         for inb, recv in landing:
             c = 0
             for v in views:
@@ -174,7 +186,12 @@ class DistributedND:
         if full._probe_index is not None:
             self._probe_requested = full._probe_requested.copy()
         n = full.particles.n
-        owner, self.slab_axis = slab_owners(full.particles.x, self.ranks)
+        self._plan = self._lattice_plan(full)
+        if self._plan is not None:
+            owner, self.slab_axis = self._plan["owner"], full.dim - 1
+        else:
+            owner, self.slab_axis = slab_owners(full.particles.x, self.ranks)
+        self.mode = "lattice" if self._plan is not None else "rows"
         self.owner = owner
         self.owned_of = [np.nonzero(owner == r)[0] for r in range(self.ranks)]
         self.counts = np.array([o.size for o in self.owned_of], dtype=np.int64)
@@ -185,8 +202,9 @@ class DistributedND:
         t0 = time.perf_counter()
 
         def build():
-            local, halo_sizes = self._restrict(full, self.owned_of[self.rank])
-            return local, halo_sizes
+            if self._plan is not None:
+                return self._restrict_lattice(full)
+            return self._restrict(full, self.owned_of[self.rank])
 
         self.local, need = dist.agree(comm, build)
         del full
@@ -216,7 +234,8 @@ class DistributedND:
         b = full.boundary
         ghosts = np.unique(nbr[nbr >= n])
         reals = np.unique(nbr[nbr < n])
-        if ghosts.size:
+        if ghosts.size:  # a mirror ghost's partner is nearer an owned particle than the ghost is: already a
+            # neighbour for plane walls and corners; kept in the halo for any ghost that is not a plain mirror
             reals = np.union1d(reals, b.partner[ghosts - n].astype(np.int64))
         is_owned = np.zeros(n, dtype=bool)
         is_owned[owned] = True
@@ -226,11 +245,7 @@ class DistributedND:
         loc[order] = np.arange(order.size)
         self._loc, self._order = loc, order
         n_own, n_real = owned.size, owned.size + halo.size
-        local = copy.copy(full)
-        p = full.particles
-        local.particles = ParticleSet(p.x[order[:n_real]], p.volume[order[:n_real]], p.box, None, p.dx)
-        local.rho0_i, local.c0_i = full.rho0_i[order[:n_real]], full.c0_i[order[:n_real]]
-        local._n_all = order.size
+        local = self._local_copy(full, order, order.size)
         if b is not None:
             g = ghosts - n
             relax_own = is_owned[b.relax]
@@ -251,6 +266,94 @@ class DistributedND:
                             dtype=wp.types.vector(d, s), device=dev)
         counts = np.diff(row_off).astype(np.int64)
         local.structure = CSR(arrays, counts, "hashgrid", d, s)
+        self._own_slice = (0, n_own)
+        return self._finish(full, local, is_owned, halo)
+
+    def _lattice_plan(self, full: SimulationND) -> Optional[dict]:
+        """Slabs of whole lattice planes along the last axis, or None where they do not apply.
+
+        They apply to a set on the lattice structure (no walls' ghosts) whose last axis is a longest
+        one, when every rank gets a plane and its halo planes (the offsets' reach along the axis, on
+        each side) are other ranks' planes, none twice.
+        """
+        st = full.structure
+        if st.kind != "lattice" or full.boundary is not None:
+            return None
+        d = full.dim
+        shape = [int(v) for v in st.arrays.shape]
+        a = d - 1
+        if shape[a] < max(shape[:d]):
+            return None
+        planes, reach, periodic = shape[a], int(st.arrays.reach[a]), bool(st.arrays.periodic[a])
+        bounds = dist.slab_bounds(planes, self.ranks)
+        own = np.diff(bounds)
+        if own.min() < 1 or (periodic and np.any(planes - own < 2 * reach)):
+            return None
+        per_plane = full.particles.n // planes
+        plane_rank = np.repeat(np.arange(self.ranks), own)
+        return {"owner": np.repeat(plane_rank, per_plane), "bounds": bounds, "reach": reach, "periodic": periodic,
+                "planes": planes, "per_plane": per_plane, "shape": shape}
+
+    def _restrict_lattice(self, full: SimulationND):
+        """The local SimulationND of this rank's planes and their halo planes on a lattice structure of their own.
+
+        The local lattice is not periodic along the slab axis (the halo planes stand for the wrap), and an
+        owned row never reaches past the local faces: each takes the same path through the offsets as the
+        single process's row, j = i + the offset's linear index or a wrap on the other axes, and sums the
+        same neighbours' values in the same order with the same stored weights.
+        """
+        import warp as wp
+
+        from .structures import build_lattice
+
+        plan, r = self._plan, self.rank
+        lo, hi, m = int(plan["bounds"][r]), int(plan["bounds"][r + 1]), plan["reach"]
+        planes = np.arange(lo - m, hi + m)
+        if plan["periodic"]:
+            planes %= plan["planes"]
+        else:
+            planes = planes[(planes >= 0) & (planes < plan["planes"])]
+        lead = int(np.nonzero(planes == lo)[0][0])
+        per = plan["per_plane"]
+        order = (planes[:, None] * per + np.arange(per)[None, :]).ravel()
+        n = full.particles.n
+        is_owned = np.zeros(n, dtype=bool)
+        is_owned[order[lead * per:(lead + hi - lo) * per]] = True
+        halo = order[~is_owned[order]]
+        loc = np.full(n, -1, dtype=np.int64)
+        loc[order] = np.arange(order.size)
+        self._loc, self._order = loc, order
+        local = self._local_copy(full, order, order.size)
+        shape = list(plan["shape"])
+        shape[full.dim - 1] = planes.size
+        st = full.structure
+        periodic = [bool(v) for v in st.arrays.periodic]
+        periodic[full.dim - 1] = False
+        p = full.particles
+        ls = build_lattice(tuple(shape), tuple(periodic), full.dim, p.dx, float(p.volume[0]), full._weight_rho0(),
+                           full.kernel, full.h, full.scalar, full.device)
+        if not np.array_equal(ls.offsets, st.offsets):
+            raise ConfigError("ranks (mpiexec -n)", "the slab's lattice offsets differ from the whole set's")
+        ls.arrays.w = wp.clone(st.arrays.w)  # the stored weights' bits (the gradient correction folded in)
+        ls.weights = st.weights
+        local.structure = ls
+        self._own_slice = (lead * per, (lead + hi - lo) * per)
+        return self._finish(full, local, is_owned, halo)
+
+    def _local_copy(self, full: SimulationND, order: np.ndarray, n_all: int) -> SimulationND:
+        """A shallow copy of ``full`` whose particles are the real ones of ``order`` (the ghosts follow)."""
+        local = copy.copy(full)
+        n_real = int(np.sum(order < full.particles.n))
+        real = order[:n_real]
+        p = full.particles
+        local.particles = ParticleSet(p.x[real], p.volume[real], p.box, None, p.dx)
+        local.rho0_i, local.c0_i = full.rho0_i[real], full.c0_i[real]
+        local._n_all = n_all
+        return local
+
+    def _finish(self, full: SimulationND, local: SimulationND, is_owned: np.ndarray, halo: np.ndarray):
+        """Sources and probes of the owned particles, the arrays and kernels; (local, {owner: halo indices})."""
+        loc = self._loc
         local._source_weights = []
         for idx, wt in full.source_weights():
             mine = is_owned[idx]
@@ -267,7 +370,6 @@ class DistributedND:
         need = {}
         for r in np.unique(owner[halo]):
             need[int(r)] = halo[owner[halo] == r]
-        self.n_own = n_own
         return local, need
 
     # -- gathering ------------------------------------------------------------
@@ -280,10 +382,9 @@ class DistributedND:
         return out
 
     def _whole(self, snap: SnapshotND) -> SnapshotND:
-        k = self.n_own
-        drho = self._gather(snap.drho[:k])
-        return SnapshotND(snap.step, snap.t, self.particles.x, drho, self._gather(snap.p[:k]),
-                          self._gather(snap.u[:k]))
+        a, b = self._own_slice
+        return SnapshotND(snap.step, snap.t, self.particles.x, self._gather(snap.drho[a:b]),
+                          self._gather(snap.p[a:b]), self._gather(snap.u[a:b]))
 
     def snapshot(self, dt) -> SnapshotND:
         """The whole set's current state, on every rank (collective: every rank calls it)."""
@@ -324,15 +425,16 @@ class DistributedND:
 
         from . import equations_nd as eqn
 
-        sim, k = self.local, self.n_own
+        sim, (a, b) = self.local, self._own_slice
         sim._energy.zero_()
         sim._n_bad.zero_()
         s, m = sim.scalar, sim.medium
         sim._synchronise(dt)
-        chunks = (k + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
-        wp.launch(sim._energy_k, chunks, inputs=[sim._drho[sim._cur][:k], sim._u_sync[:k], sim._volume, s(m.rho0),
-                                                 s(m.c0)],
-                  outputs=[sim._energy, sim._n_bad, sim._rho0_arr, sim._c0_arr], device=sim.device)
+        chunks = (b - a + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
+        media = [sim._rho0_arr[a:b], sim._c0_arr[a:b]] if sim.multi else [sim._rho0_arr, sim._c0_arr]
+        wp.launch(sim._energy_k, chunks, inputs=[sim._drho[sim._cur][a:b], sim._u_sync[a:b], sim._volume[a:b],
+                                                 s(m.rho0), s(m.c0)],
+                  outputs=[sim._energy, sim._n_bad, *media], device=sim.device)
         return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
 
     def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None) -> SnapshotND:
@@ -364,7 +466,7 @@ class DistributedND:
             self.initial_energy = e0
             sim._keep_good()
             done = 0
-            self.halo.seconds = 0.0
+            self.halo.seconds = self.halo.wait_seconds = 0.0
             t_wall, t_cpu = time.perf_counter(), time.process_time()
             limit = self.config.energy_growth_limit
             while done < n_steps:
@@ -390,6 +492,8 @@ class DistributedND:
             self.wall_time_s = time.perf_counter() - t_wall
             self.cpu_time_s = time.process_time() - t_cpu
             self.halo_time_s = max(comm.allgather(self.halo.seconds))
+            self.halo_wait_s = comm.allgather(self.halo.wait_seconds)
+            self.halo_times_s = comm.allgather(self.halo.seconds)
             self.cpu_times_s = comm.allgather(self.cpu_time_s)
             return self.snapshot(dt)
         except (SimulationDiverged, ConfigError, MemoryError):

@@ -312,7 +312,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         })
         if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
             m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
-                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None))
+                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
+                     halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
+                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None), decomposition=sim.mode)
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
                            sim.source_weights(), sim.probe_record() if status == "ok" else None)
 
