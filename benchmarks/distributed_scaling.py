@@ -158,9 +158,15 @@ def figure_nd(doc: dict, path: Path) -> None:
             ax[0].plot(x, r["particle_steps_per_cpu_s"] * 1.0, "k_", ms=18, mew=2,
                        label="per CPU second of the busiest rank" if k == 0 and j == 0 else None)
             if r["ranks"] > 1:
-                ax[1].bar(k, 100 * r["halo_share"], 0.5, color="C1")
-                ax[1].text(k, 100 * r["halo_share"], f"{100 * r['halo_share']:.1f} %\nhalo/owned "
-                           f"{100 * r['halo_over_owned']:.1f} %", ha="center", va="bottom", fontsize=8)
+                ax[1].bar(k, 100 * r["halo_share"], 0.5, color="C1", label="waiting for the other rank"
+                          if k == 0 else None)
+                ax[1].bar(k, 100 * r["halo_copy_share"], 0.5, color="C3", label="copies and MPI calls"
+                          if k == 0 else None)
+                ax[1].text(k, 100 * r["halo_share"], f"{100 * r['halo_share']:.1f} % ({100 * r['halo_copy_share']:.1f}"
+                           f" % without the wait)\nhalo/owned {100 * r['halo_over_owned']:.1f} %", ha="center",
+                           va="bottom", fontsize=8)
+    ax[1].set_ylim(0, 1.3 * max([100 * r["halo_share"] for r in rows] + [1.0]))
+    ax[1].legend(fontsize=8, loc="upper left")
     labels = [f"{d}D, N = {n:.3g}" for d, n in cases]
     for a in ax:
         a.set_xticks(range(len(cases)))
