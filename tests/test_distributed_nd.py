@@ -55,6 +55,31 @@ amplitude = 1e-3
 waveform = "gaussian"
 frequency = 400.0
 delay = 0.002
+[[pulses]]  # with a pulse the file has no exact solution: the superposition of the source's images is not run
+center = [0.3, 0.0, 0.0]
+sigma = 0.25
+amplitude = 0.01
+[method]
+dx = 0.1
+h_ratio = 1.3
+correction = "kgc"
+formulation = "linear"
+cfl = 1.8
+"""
+
+WIDE_FILE = """[scene]
+name = "wide_pulse_2d"
+dimension = 2
+t_end = 0.006
+p_ref = 1.0
+[domain]
+lo = [-2.0, -0.5]
+hi = [2.0, 0.5]
+periodic = [true, true]
+[[pulses]]
+center = [1.7, 0.1]
+sigma = 0.3
+amplitude = 1.0
 [method]
 dx = 0.1
 h_ratio = 1.3
@@ -71,8 +96,11 @@ CASES = {  # name: (module, flags, exit status)
                                                        "--fields-every", "4", "--animate"], 0),
     "pulse2d_plain": ("scenarios.periodic_pulse", PULSE_2D + ["--correction", "none", "--formulation", "paper"], 0),
     "pulse3d": ("scenarios.periodic_pulse", ["--dim", "3", "--dx", "0.2", "--t-end", "0.004"], 0),
-    # a 3D point source whose injection kernel spans the cut at x = 0 (a scene file)
+    # a 3D point source whose injection kernel spans the cut at z = 0 (a scene file)
     "monopole3d": ("warp_acoustics.command", ["run", "{scene_file}"], 0),
+    # a lattice whose longest axis is x, periodic: slabs along x with the lattice's rows (wrapped ones in the
+    # order of its offsets), the pulse across the wrap between the first and the last rank
+    "wide2d": ("warp_acoustics.command", ["run", "{wide_file}"], 0),
     "pml": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1", "--absorber", "pml"], 0),
     "layer": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1"], 0),
     "room2d": ("scenarios.room_modes", ["--dx", "0.1", "--t-end", "0.01"], 0),  # walls' ghosts and corners
@@ -83,13 +111,14 @@ CASES = {  # name: (module, flags, exit status)
     # above the leapfrog limit: every rank stops at the same check with the single process's partial state
     "diverged": ("scenarios.periodic_pulse", PULSE_2D + ["--cfl", "2.4", "--allow-unstable"], 3),
 }
-RANKS = {2: ["pulse2d", "pml", "wall_source", "interface", "diverged"],
-         3: ["pulse3d", "room3d", "layer", "pulse2d"],
-         4: ["monopole3d", "pulse2d_plain", "room2d"]}
+RANKS = {2: ["pulse2d", "monopole3d", "pml", "wall_source", "interface", "diverged"],
+         3: ["pulse3d", "room3d", "layer", "wide2d"],
+         4: ["pulse2d", "pulse2d_plain", "room2d"]}
 
 
 def _cases(names, folder, scene_file):
-    return [(CASES[n][0], [a.format(scene_file=scene_file) for a in CASES[n][1]], str(folder / n)) for n in names]
+    files = dict(scene_file=scene_file, wide_file=scene_file.with_name("wide_2d.toml"))
+    return [(CASES[n][0], [a.format(**files) for a in CASES[n][1]], str(folder / n)) for n in names]
 
 
 def _drive(cases, ranks=None):
@@ -110,6 +139,7 @@ def single(tmp_path_factory):
     folder = tmp_path_factory.mktemp("nd")
     scene_file = folder / "monopole_3d.toml"
     scene_file.write_text(SCENE_FILE)
+    scene_file.with_name("wide_2d.toml").write_text(WIDE_FILE)
     names = sorted({n for v in RANKS.values() for n in v})
     codes, _ = _drive(_cases(names, folder / "one", scene_file))
     assert codes == [[CASES[n][2] for n in names]]
@@ -127,6 +157,8 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
         one, many = folder / "one" / name, folder / f"n{ranks}" / name
         _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
         metrics = json.loads((many / "metrics.json").read_text())
+        if name in ("pulse2d", "pulse3d", "monopole3d", "wide2d"):  # which decomposition ran
+            assert metrics["decomposition"] == ("rows" if name == "wide2d" else "lattice")
         assert metrics["ranks"] == ranks and json.loads((one / "metrics.json").read_text())["ranks"] == 1
         if CASES[name][2] == 3:
             lines = _errors_of(stderr, out)
