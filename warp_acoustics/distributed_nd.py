@@ -7,22 +7,28 @@ this module adds what the d-dimensional set needs.
 Set-up. Every rank builds the single process's :class:`SimulationND` of the whole
 set on the host (walls cut, ghosts made, neighbours found, the gradient correction
 folded into the weights, sources' weights, probes' particles): everything that can
-refuse the input does so here, on every rank alike, before any communication. Its
-neighbour rows are then read in the order its structure sums them — a CSR row in
+refuse the input does so here, on every rank alike, before any communication. In the
+rows decomposition (below) its neighbour rows are then read in the order its structure sums them — a CSR row in
 ascending j; a lattice row in the order of its offsets, wrapped indices included —
 with the stored weights' bits, and the whole-set arrays are dropped.
 
-Decomposition. The real particles are sorted along the longest axis of the set
-(ties by index) and cut into R slabs of equal counts (±1). Rank r owns its slab and
-holds, besides, a halo: every particle an owned row reads (one kernel support; the
-gradient correction is folded into the stored weights, so no second support is
-read), and the fluid partners of the walls' ghosts those rows read. A periodic slab
-axis needs nothing of its own: the first and last slabs simply read each other's
-particles. Locally the rank numbers its owned particles first, then the halo, then
-the ghosts (each group in global order), and runs a :class:`SimulationND` whose CSR
-rows are the owned particles' single-process rows, remapped (the halo's rows are
-empty: their values come from their owners). Every owned particle thus sums the
-same terms in the same order with the same weights: the same bits.
+Decomposition, two ways. *Lattice planes*, where the set is on the lattice structure
+(an exact lattice, no walls' ghosts) and its last axis is one of its longest: rank r
+owns whole planes of that axis (counts within one plane of each other) and holds the
+offsets' reach of planes on each side, wrapped around a periodic axis (the first and
+last ranks are then neighbours). Its own lattice structure is the slab and halo, not
+periodic along the cut, with the whole set's stored weights: an owned row never
+reaches past the slab's faces, so it takes the same path through the same offsets as
+the single process's row and sums the same values in the same order. *Rows*, for any
+other set: the real particles are sorted along the longest axis of the set (ties by
+index) and cut into R slabs of equal counts (±1). Rank r holds its particles and a
+halo: every particle an owned row reads (one kernel support; the gradient correction
+is folded into the stored weights, so no second support is read) and the fluid
+partners of the walls' ghosts those rows read. Locally it numbers its owned particles
+first, then the halo, then the ghosts, and runs a :class:`SimulationND` whose CSR rows
+are the owned particles' single-process rows, remapped (the halo's rows are empty:
+their values come from their owners). Either way every owned particle sums the same
+terms in the same order with the same weights: the same bits.
 
 Halo exchange. After each half step's own updates (the drift with the sources'
 injection and the layers' damping; the kick with the damping), and before the walls'
