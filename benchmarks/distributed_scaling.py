@@ -23,7 +23,6 @@ into ``--out`` and its chart into ``--figure``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -31,12 +30,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks import harness
+
+NAME = "distributed_scaling"
+ROOT = harness.ROOT
 X_MIN, LENGTH, C0 = -10.0, 80.0, 340.0
 
 
@@ -140,11 +141,7 @@ def measure_nd(dim, n, ranks, steps, repeats, work: Path, reference=None) -> dic
 
 
 def figure_nd(doc: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     rows = doc["strong"]
     cases = sorted({(r["dim"], r["n_particles"]) for r in rows})
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
@@ -178,13 +175,11 @@ def figure_nd(doc: dict, path: Path) -> None:
     ax[1].set_title("(b) the slowest rank's time in the exchange")
     fig.suptitle("periodic_pulse on MPI ranks (2-core machine shared with other work)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    harness.save_figure(fig, path, dpi=110)
 
 
 def main_nd(a, argv) -> int:
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = harness.output_dir(a.out)
     strong = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -206,30 +201,27 @@ def main_nd(a, argv) -> int:
                           f"halo/owned {100 * row['halo_over_owned']:.1f} %", flush=True)
     for row in strong:
         row.pop("folder")
-    doc = {"command": "python -m benchmarks.distributed_scaling " + " ".join(argv if argv is not None else sys.argv[1:]),
-           "scene": "periodic_pulse (its default method: h = 1.3 dx, kgc on the lattice, linear rates, cfl 1.8), "
+    doc = {"scene": "periodic_pulse (its default method: h = 1.3 dx, kgc on the lattice, linear rates, cfl 1.8), "
                     "float64, CPU, one Warp CPU device per rank",
-           "cpu_cores": os.cpu_count(), "load_average_at_end": os.getloadavg(),
-           "note": "measured on a 2-core machine shared with other work while it ran: wall times carry its load; "
-                   "cpu_time_s is the busiest rank's time.process_time over the stepping",
-           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "strong": strong}
-    (out / "distributed_scaling_nd.json").write_text(json.dumps(doc, indent=2) + "\n")
+           "note": "measured on a 2-core machine shared with other work while it ran (the header's load average, "
+                   "at the end): wall times carry its load; cpu_time_s is the busiest rank's time.process_time over "
+                   "the stepping",
+           "strong": strong}
+    harness.write_json(out / "distributed_scaling_nd.json", doc, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {out / 'distributed_scaling_nd.json'}")
     if a.figure:
-        fig = Path(a.figure)
-        fig.mkdir(parents=True, exist_ok=True)
+        fig = harness.output_dir(a.figure)
         figure_nd(doc, fig / "distributed_scaling_nd.png")
         print(f"wrote {fig / 'distributed_scaling_nd.png'}")
     return 0
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.distributed_scaling", description=__doc__.splitlines()[0])
+    p = harness.parser(NAME, __doc__, out="results/distributed_scaling")
     p.add_argument("--nd", action="store_true", help="the 2D/3D solver (periodic_pulse) instead of the 1D one")
     p.add_argument("--n2", type=float, nargs="+", default=[1e6], help="--nd: 2D particle counts")
     p.add_argument("--n3", type=float, nargs="+", default=[2.6e5], help="--nd: 3D particle counts")
     p.add_argument("--figure", default=None, help="--nd: folder for the chart (default: none)")
-    p.add_argument("--out", default="results/distributed_scaling")
     p.add_argument("--n", type=float, nargs="+", default=[1e5, 1e6, 3e6], help="strong scaling: particle counts")
     p.add_argument("--weak", type=float, default=1e6, help="weak scaling: particles per rank (0: skip)")
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
@@ -238,8 +230,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     if a.nd:
         return main_nd(a, argv)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = harness.output_dir(a.out)
     strong, weak = [], []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -262,16 +253,13 @@ def main(argv=None) -> int:
                       f"{row['wall_time_s']:.3f} s, halo {100 * row['halo_share']:.1f} %", flush=True)
     for row in strong + weak:
         row.pop("folder")
-    load = os.getloadavg()
-    doc = {"command": "python -m benchmarks.distributed_scaling " + " ".join(argv if argv is not None else sys.argv[1:]),
-           "scene": "one_way (paper defaults but dx and t_end), float64, CPU, one Warp CPU device per rank",
-           "cpu_cores": os.cpu_count(), "load_average_at_end": load,
-           "note": "measured on a 2-core machine shared with other work while it ran: the numbers carry its load",
-           "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "strong": strong, "weak": weak}
-    (out / "distributed_scaling.json").write_text(json.dumps(doc, indent=2) + "\n")
+    doc = {"scene": "one_way (paper defaults but dx and t_end), float64, CPU, one Warp CPU device per rank",
+           "note": "the header's load average (at the end) says how loaded the machine was: the numbers carry it",
+           "strong": strong, "weak": weak}
+    harness.write_json(out / "distributed_scaling.json", doc, harness.header(NAME, argv, precision="float64"))
     print(f"wrote {out / 'distributed_scaling.json'}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))

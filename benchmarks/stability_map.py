@@ -23,62 +23,21 @@ Prints a table, writes ``stability_map.json`` and ``stability_map.png`` into ``-
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import closed_tube
-from warp_acoustics import KERNELS, get_kernel, io, stability
+from warp_acoustics import KERNELS, get_kernel, stability
+from warp_acoustics.cfl_search import find_limit
 
-
-def diverges(kernel: str, h_ratio: float, cfl: float, steps: int, n: int, precision: str, jitter: float = 0.0,
-             seed: int = 0) -> tuple:
-    """(diverged?, the CFL actually run, the step at which the guard fired or None)."""
-    r = closed_tube.run(kernel=kernel, h_ratio=h_ratio, cfl=cfl, n=n, n_steps=steps, precision=precision,
-                        jitter=jitter, seed=seed, record=False)
-    return r.diverged is not None, r.cfl, (r.diverged.step if r.diverged is not None else None)
-
-
-def find_limit(kernel: str, h_ratio: float, steps: int = 4000, n: int = 200, precision: str = "float64",
-               rel_tol: float = 1e-4, lo: float = 1.0, hi: float = 3.0, jitter: float = 0.0, seed: int = 0) -> dict:
-    """Bisect the CFL between a bounded run (lo) and a diverging one (hi) to ``rel_tol``.
-
-    The bracket starts at [lo, hi] and is widened if it does not bracket. The
-    prediction is not used, so the search cannot be steered towards it.
-    """
-    runs = 0
-    while True:
-        d, lo_run, _ = diverges(kernel, h_ratio, lo, steps, n, precision, jitter, seed)
-        runs += 1
-        if not d:
-            break
-        hi, lo = lo, lo / 2
-    while True:
-        d, hi_run, hi_step = diverges(kernel, h_ratio, hi, steps, n, precision, jitter, seed)
-        runs += 1
-        if d:
-            break
-        lo_run, hi = hi_run, hi * 2
-    lo, hi = lo_run, hi_run
-    while hi - lo > rel_tol * lo:
-        mid = 0.5 * (lo + hi)
-        d, run_cfl, step = diverges(kernel, h_ratio, mid, steps, n, precision, jitter, seed)
-        runs += 1
-        if d:
-            hi, hi_step = run_cfl, step
-        else:
-            lo = run_cfl
-    return dict(found_lo=lo, found_hi=hi, found=0.5 * (lo + hi), runs=runs, step_detected_at_found_hi=hi_step)
+NAME = "stability_map"
 
 
 def chart(rows, kernels, path, steps) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = harness.pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     colours = dict(zip(kernels, ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]))
     for name in kernels:
@@ -107,24 +66,19 @@ def chart(rows, kernels, path, steps) -> None:
     b.grid(alpha=0.3)
     b.legend(fontsize=6.5, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    harness.save_figure(fig, path)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/figures", help="output directory (default %(default)s)")
+    ap = harness.parser(NAME, __doc__, out="docs/figures", precision="float64")
     ap.add_argument("--kernels", nargs="+", default=list(KERNELS), help="kernels (default: all)")
     ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.0, 1.3, 1.5, 2.0], help="h/dx values")
     ap.add_argument("--steps", type=int, default=8000, help="steps per run (default %(default)s)")
     ap.add_argument("--n", type=int, default=200, help="particles in the tube (default %(default)s)")
-    ap.add_argument("--precision", default="float64", help="float32 or float64 (default %(default)s)")
     ap.add_argument("--rel-tol", type=float, default=2e-5, help="bisection tolerance, relative (default %(default)s)")
     args = ap.parse_args(argv)
-    import warp as wp
-
-    wp.config.log_level = 30
-    out = io.prepare_output_dir(args.out)
+    harness.quiet_warp()
+    out = harness.output_dir(args.out)
     rows = []
     t_all = time.perf_counter()
     print(f"closed tube, n = {args.n}, {args.steps} steps per run, {args.precision}, bisection to {args.rel_tol:g}")
@@ -137,7 +91,8 @@ def main(argv=None) -> int:
             parts = closed_tube.tube_particles(args.n, 1.0, h_ratio=hr, kernel=name)
             pred = stability.max_stable_cfl(k, hr)
             pred_tube = stability.operator_max_stable_cfl(parts.x, parts.volume, k, hr, parts.free)
-            f = find_limit(name, hr, args.steps, args.n, args.precision, args.rel_tol)
+            f = find_limit(closed_tube.run, args.rel_tol, kernel=name, h_ratio=hr, n_steps=args.steps, n=args.n,
+                           precision=args.precision, record=False)
             row = dict(kernel=name, h_ratio=hr, predicted_von_neumann=pred, predicted_tube=pred_tube, **f,
                        rel_diff_von_neumann=f["found"] / pred - 1, rel_diff_tube=f["found"] / pred_tube - 1,
                        wall_time_s=time.perf_counter() - t0)
@@ -147,15 +102,15 @@ def main(argv=None) -> int:
                   f"{100 * row['rel_diff_tube']:+8.3f}% {f['runs']:4d}", flush=True)
     worst = max(abs(r["rel_diff_von_neumann"]) for r in rows)
     print(f"largest |found - von Neumann| / von Neumann: {100 * worst:.3f} %; total {time.perf_counter() - t_all:.1f} s")
-    io.write_json(out / "stability_map.json",
-                  {"setup": dict(scene="closed_tube", ends="open", initial="pulse", n=args.n, dx=1.0, c0=340.0,
-                                 steps=args.steps, precision=args.precision, rel_tol=args.rel_tol,
-                                 criterion="SimulationDiverged from the energy guard (energy > 4 x initial)"),
-                   "rows": rows, "versions": io.versions()})
+    harness.write_json(out / "stability_map.json",
+                       {"setup": dict(scene="closed_tube", ends="open", initial="pulse", n=args.n, dx=1.0, c0=340.0,
+                                      steps=args.steps, precision=args.precision, rel_tol=args.rel_tol,
+                                      criterion="SimulationDiverged from the energy guard (energy > 4 x initial)"),
+                        "rows": rows}, harness.header(NAME, argv, precision=args.precision))
     chart(rows, args.kernels, out / "stability_map.png", args.steps)
     print(f"wrote {out}/stability_map.json, {out}/stability_map.png")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(harness.main(main))
