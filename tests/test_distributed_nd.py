@@ -252,3 +252,13 @@ def test_an_exception_on_one_rank_mid_run_is_one_line_and_aborts_the_others(tmp_
     assert "finished" not in proc.stdout
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
     assert lines == ["error: rank 1 of 2 failed (RuntimeError: planted); stopping all ranks"], proc.stderr
+
+
+def test_a_single_process_2d_scene_never_starts_mpi():
+    code = ("import sys\nfrom scenarios import periodic_pulse\n"
+            "r = periodic_pulse.run(dim=2, dx=0.125, t_end=0.002)\n"
+            "print(r.metrics['ranks'], 'mpi4py.MPI' in sys.modules, 'decomposition' in r.metrics)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT,
+                          env=_env())
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["1", "False", "False"]
