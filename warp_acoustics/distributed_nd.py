@@ -204,7 +204,6 @@ class DistributedND:
         if self.counts.min() < 1:
             raise ConfigError("ranks (mpiexec -n)", f"{self.ranks} ranks for {n} particles leave a rank none; use "
                               f"at most {n} ranks")
-        self.time_step = full.time_step
         t0 = time.perf_counter()
 
         def build():
@@ -213,7 +212,8 @@ class DistributedND:
             return self._restrict(full, self.owned_of[self.rank])
 
         self.local, need = dist.agree(comm, build)
-        del full
+        self.time_step = self.local.time_step  # the whole set's c0 and h: the same dt
+        del full  # the whole-set arrays go with it
         # what each peer needs of mine: its halo's particles that I own (global indices, in its order)
         wanted = comm.alltoall([need.get(r, np.zeros(0, dtype=np.int64)) for r in range(self.ranks)])
         peers = []
