@@ -270,9 +270,14 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
                      absorber=scene.absorber)
-    return SimulationND(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
-                        source_h_ratio=scene.source_h_ratio, regions=scene.regions,
-                        interface_form=scene.interface_form, **extra)
+    from . import distributed
+
+    make = SimulationND
+    if distributed.world_size() > 1:  # several MPI ranks (mpiexec): the slabs of distributed_nd.py
+        from .distributed_nd import DistributedND as make
+    return make(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
+                source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
+                **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
@@ -321,10 +326,18 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
+            "ranks": getattr(sim, "ranks", 1),
         })
+        if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
+            m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
+                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
+                     halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
+                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None), decomposition=sim.mode)
         probes = None  # a diverged run's record holds the steps past the state kept
-        if status in ("ok", "interrupted"):
-            probes = sim.probe_record(None if status == "ok" else snap.step)
+        if status == "ok":
+            probes = sim.probe_record()
+        elif status == "interrupted":
+            probes = sim.probe_record(snap.step)
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
                            sim.source_weights(), probes)
 
@@ -401,22 +414,34 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     import signal
     import threading
 
-    from . import cli
+    from . import cli, distributed
 
+    lead = distributed.rank() == 0  # under mpiexec: rank 0 speaks and writes (distributed_nd.py)
+    if not lead:
+        import os
+
+        sys.stdout = sys.stderr = open(os.devnull, "w")
     old_term = None
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, cli._raise_interrupt)  # as Ctrl-C until the loop takes over
     try:
-        return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults)
-    except KeyboardInterrupt:
+        return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults,
+                     lead)
+    except KeyboardInterrupt as e:
+        if distributed.world_size() > 1:  # this rank alone stopped outside a loop's agreed checks
+            distributed.abort(e)
         print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
         return cli.EXIT_INTERRUPTED
+    except Exception as e:
+        if distributed.world_size() > 1:
+            distributed.abort(e)  # one rank's failure: the others must not wait for it
+        raise
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
 
 
-def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults) -> int:
+def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults, lead) -> int:
     import warp as wp
 
     from . import cli
@@ -464,6 +489,12 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         if periodic and runner is not None:
             raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
                               f"is not available for the {name} scene: it measures through several runs of its own")
+        from . import distributed
+
+        if (periodic or state is not None) and distributed.world_size() > 1:
+            raise ConfigError("resume" if state is not None else
+                              "checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
+                              "is not available for 2D/3D scenes on several MPI ranks yet; run on one process")
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         if args.probes is not None:
@@ -477,7 +508,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         from . import output
 
         if output.check_every(args.fields_every):
-            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every)
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
             if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
                 kept = [(t, f) for t, f in output.read_pvd(out / "fields.pvd")
                         if int(f.rsplit("_", 1)[-1].split(".")[0]) <= int(state["step"])]
@@ -491,6 +522,9 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
                               f"is not available for the {name} scene: it runs through its own measuring runner, "
                               "not the shared run that the writers hook into")
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
+        if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
+            shadow, writers = writers, {}
+            hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}"
@@ -509,10 +543,12 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
                                      checkpoint_seconds=60.0 * args.checkpoint_minutes,
                                      on_checkpoint=write_checkpoint if periodic else None)
     except SimulationInterrupted as e:
-        e.partial.save(out, figures=not args.no_figures)
+        if lead:
+            e.partial.save(out, figures=not args.no_figures)
         cli.finish_output(writers, out, say)
         if runner is None and e.state is not None:
-            write_checkpoint(e.state)
+            if lead:
+                write_checkpoint(e.state)
             print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
                   f"with: {cli._command(parser.prog)} --resume {out}", file=sys.stderr)
         else:
@@ -520,7 +556,8 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         return cli.EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
-            e.partial.save(out, figures=not args.no_figures)
+            if lead:
+                e.partial.save(out, figures=not args.no_figures)
             print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
                   file=sys.stderr)
         else:
@@ -533,9 +570,10 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         print("error: dx: the particle set needs more memory than this machine has; use a larger dx",
               file=sys.stderr)
         return 2
-    result.save(out, figures=not args.no_figures)
-    if periodic or state is not None:
-        io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
+    if lead:
+        result.save(out, figures=not args.no_figures)
+        if periodic or state is not None:
+            io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
@@ -547,6 +585,16 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
     say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
         + "".join(f", {p}" for p in written))
     return 0
+
+
+def _snapshots(writers, done: int, n_steps: int) -> int:
+    """How many snapshots rank 0's writers take at this check (the field writer's spacing; the animation: one)."""
+    count = int("animation" in writers)
+    fields = writers.get("fields")
+    if fields is not None and (fields.last is None or done >= n_steps or done - fields.last >= fields.every):
+        fields.last = done
+        count += 1
+    return count
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:
