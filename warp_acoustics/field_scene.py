@@ -6,6 +6,13 @@ touch the solver's internals. The result follows the 1D output contract:
 ``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
 ``metrics.json`` (errors over the scene's validity region, N, steps, dt,
 neighbours per particle, wall time, throughput, device, config, versions).
+
+A run says what it does only when asked (``config.progress``; the command line
+asks unless ``--quiet``): a note while the set-up is slow, the solver's start
+line (N, neighbours, dt, steps, device, an estimate) and a progress bar
+(run_loop.py). SIGINT/SIGTERM stop it at the next check: the command line then
+writes the state there with status ``interrupted`` and exits 4; a diverged run
+writes the last state that passed the guard and exits 3.
 """
 
 from __future__ import annotations
@@ -20,8 +27,10 @@ from typing import Callable, Dict, Optional, Sequence
 import numpy as np
 
 from . import io, validation
-from .errors import ConfigError, SimulationDiverged, WarpAcousticsError
+from . import progress as report
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
+from .run_loop import COMPILE_NOTE
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -94,7 +103,7 @@ class FieldResult:
         scene, config: what was run.   t: time of the fields, s.
         x: positions (N, d), m.   p, p_exact: pressure (N,), Pa.   u: velocity (N, d), m/s.
         u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
-        metrics: numbers for metrics.json.   status: ``ok`` or ``diverged``.
+        metrics: numbers for metrics.json.   status: ``ok``, ``diverged`` or ``interrupted``.
         source_weights: the sources' injected distributions (indices, ŵ) per source.
         probes: SimulationND.probe_record() (t, p, u, x, requested, index) or None.
     """
@@ -271,17 +280,24 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
                 **extra)
 
 
-def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None) -> FieldResult:
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
+                    resume: Optional[dict] = None, checkpoint_every: int = 0, checkpoint_seconds: float = 0.0,
+                    on_checkpoint: Optional[Callable] = None) -> FieldResult:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
 
     ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
+    ``resume``, ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``: see
+    :meth:`SimulationND.run`.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
-    :class:`FieldResult` (``status = "diverged"``) of the last state that passed.
+    :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
+    SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a FieldResult
+    (``status = "interrupted"``, the probes' record up to there) of the state at the check.
     """
     validation.instance("scene", scene, FieldScene)
     validation.instance("config", config, SolverConfig)
-    sim = build(scene, config)
+    with report.slow_note(config.progress is True, COMPILE_NOTE):
+        sim = build(scene, config)
     ps: ParticleSet = sim.particles
     initial = None
     if scene.initial is not None:
@@ -291,6 +307,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
             "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),
             "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if resume is not None:
+        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
     def result(snap: SnapshotND, status: str) -> FieldResult:
         p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
@@ -315,12 +333,25 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
                      cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
                      halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
                      halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None), decomposition=sim.mode)
+        probes = None  # a diverged run's record holds the steps past the state kept
+        if status == "ok":
+            probes = sim.probe_record()
+        elif status == "interrupted":
+            probes = sim.probe_record(snap.step)
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
-                           sim.source_weights(), sim.probe_record() if status == "ok" else None)
+                           sim.source_weights(), probes)
 
     try:
+        # only what is asked for: a solver without checkpoints (one on several MPI ranks) takes the rest
+        runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
+                                      checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
+                if v is not None and not (isinstance(v, (int, float)) and v == 0)}
         snap = sim.run(scene.t_end, initial=initial,
-                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)))
+                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)), **runs)
+    except SimulationInterrupted as e:
+        partial = result(e.partial, "interrupted")
+        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
+        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
     except SimulationDiverged as e:
         partial = result(e.partial, "diverged") if e.partial is not None else None
         if partial is not None:
@@ -369,13 +400,19 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
          runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None) -> int:
-    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged).
+    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged,
+    4 interrupted: cli.EXIT_CODES).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
     SolverConfig fields the scene prefers over SolverConfig's own defaults; ``runner(scene,
     config) -> FieldResult`` replaces :func:`run_field_scene` for scenes that measure more.
+
+    SIGINT/SIGTERM during the run stop it at the next check: the state there is written
+    (status ``interrupted``) and the exit status is 4; before the run's first check they
+    stop at once, write nothing, and exit 4 too.
     """
-    import warp as wp
+    import signal
+    import threading
 
     from . import cli, distributed
 
@@ -384,13 +421,24 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
         import os
 
         sys.stdout = sys.stderr = open(os.devnull, "w")
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, cli._raise_interrupt)  # as Ctrl-C until the loop takes over
     try:
         return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults,
                      lead)
+    except KeyboardInterrupt as e:
+        if distributed.world_size() > 1:  # this rank alone stopped outside a loop's agreed checks
+            distributed.abort(e)
+        print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
+        return cli.EXIT_INTERRUPTED
     except Exception as e:
         if distributed.world_size() > 1:
             distributed.abort(e)  # one rank's failure: the others must not wait for it
         raise
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
 
 
 def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults, lead) -> int:
@@ -413,13 +461,40 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
                         "probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
+    r = parser.add_argument_group("runs (checkpoints; not for scenes that measure through several runs)")
+    r.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
+                        "recorded there (no other flag but --quiet)")
+    r.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
+                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
+                        "the last (default 0: none; an interrupted run writes one anyway)")
+    r.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
+                   help="also write one at the first check MIN minutes of wall-clock time after the last "
+                        "(default 0: none)")
     if defaults:
         parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
     writers = {}
-    out = None
+    out = state = None
     try:
+        if args.resume is not None:
+            if runner is not None:
+                raise ConfigError("resume", f"is not available for the {name} scene: it measures through "
+                                  "several runs of its own")
+            args, state = cli._resume_args(parser, args, name)
+        validation.integer("checkpoint_every", args.checkpoint_every, 0)
+        validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
+        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
+        if periodic and runner is not None:
+            raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
+                              f"is not available for the {name} scene: it measures through several runs of its own")
+        from . import distributed
+
+        if (periodic or state is not None) and distributed.world_size() > 1:
+            raise ConfigError("resume" if state is not None else
+                              "checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
+                              "is not available for 2D/3D scenes on several MPI ranks yet; run on one process")
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         if args.probes is not None:
@@ -434,6 +509,12 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
 
         if output.check_every(args.fields_every):
             writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
+            if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
+                kept = [(t, f) for t, f in output.read_pvd(out / "fields.pvd")
+                        if int(f.rsplit("_", 1)[-1].split(".")[0]) <= int(state["step"])]
+                writers["fields"].entries = kept
+                writers["fields"].last = max((int(f.rsplit("_", 1)[-1].split(".")[0]) for _, f in kept),
+                                             default=None)
         if args.animate:
             writers["animation"] = output.Animator(scene.name)
         if writers and runner is not None:
@@ -446,8 +527,33 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
             hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
-            f"{config.precision} on {config.device}")
-        result = runner(scene, config) if runner is not None else run_field_scene(scene, config, hook)
+            f"{config.precision} on {config.device}"
+            + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
+        saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
+
+        def write_checkpoint(st):
+            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
+                                          "config": config.as_dict(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+
+        if runner is not None:
+            result = runner(scene, config)
+        else:
+            result = run_field_scene(scene, config, hook, resume=state, checkpoint_every=args.checkpoint_every,
+                                     checkpoint_seconds=60.0 * args.checkpoint_minutes,
+                                     on_checkpoint=write_checkpoint if periodic else None)
+    except SimulationInterrupted as e:
+        if lead:
+            e.partial.save(out, figures=not args.no_figures)
+        cli.finish_output(writers, out, say)
+        if runner is None and e.state is not None:
+            if lead:
+                write_checkpoint(e.state)
+            print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
+                  f"with: {cli._command(parser.prog)} --resume {out}", file=sys.stderr)
+        else:
+            print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
+        return cli.EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None and out is not None:
             if lead:
@@ -466,6 +572,8 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         return 2
     if lead:
         result.save(out, figures=not args.no_figures)
+        if periodic or state is not None:
+            io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
