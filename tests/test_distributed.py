@@ -7,6 +7,7 @@ run in this process. Skipped, with the reason, where mpi4py or mpiexec (the
 """
 
 import importlib
+import json
 import os
 import shutil
 import signal
@@ -93,7 +94,7 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
 @pytest.mark.parametrize("args, ranks, says", [
     (["--dx", "-1"], 2, "error: --dx: must be a finite number > 0"),
     (["--length", "0.5", "--x-min", "-0.5", "--t-end", "0.001"], 3, "error: ranks (mpiexec -n): 3 ranks leave 7"),
-    (["--probes", "10"], 2, "error: --probes: is not available on several MPI ranks yet"),
+    (["--probes", "1;100"], 2, "error: --probes: probe 2 at 100 m has no particle within the kernel support"),
 ])
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit(tmp_path, args, ranks, says):
     proc = _mpi(ranks, "one_way", [*args, "--out", str(tmp_path / "out"), "--quiet"])
@@ -209,3 +210,112 @@ def test_a_single_process_never_starts_mpi(tmp_path):
                           env=_env())
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["1", "False"]
+
+
+# -- probes, field files and animation on ranks ---------------------------------------------
+
+# one process per rank count runs every case in a row (run_cases, the command line of each scene);
+# ["api", out] runs a checkpoint and a resume with probes through run_scene (checkpoint_and_resume)
+DRIVER = r"""
+import json, sys
+sys.path.insert(0, "tests")
+import test_distributed as t
+from warp_acoustics import distributed
+codes = t.run_cases(json.loads(sys.argv[1]))
+every = distributed.world().allgather(codes) if distributed.world_size() > 1 else [codes]
+if distributed.rank() == 0:
+    print(json.dumps(every), file=sys.__stdout__, flush=True)
+"""
+
+
+def run_cases(cases) -> list:
+    """The exit status of each case: [scene module, flags, out] through its command line, or ["api", out]."""
+    from warp_acoustics import distributed
+
+    codes = []
+    for case in cases:
+        if case[0] == "api":
+            checkpoint_and_resume(case[1], distributed.rank() == 0)
+            codes.append(0)
+            continue
+        module, args, out = case
+        mod = importlib.import_module(module)
+        codes.append(cli.main(mod.NAME, "", mod.add_arguments, mod.build,
+                              argv=[*args, "--out", out, "--quiet", "--no-figures"]))
+    return codes
+
+
+# a short pipe and a high frequency: 48 particles, the wave across every cut of 2 and 3 ranks (at 0.66 m,
+# and 0.34 and 0.98 m; the halos are 8 particles a side) within 17 steps, 9 checks (animation frames)
+SHORT = ["--omega", "1000", "--dx", "0.04", "--x-min", "-0.3", "--length", "1.6", "--t-end", "0.004"]
+COMB = ";".join(f"{x:.4f}" for x in np.arange(0.0, 1.3, 0.0125))  # every quarter spacing, on and between
+OUTPUT_CASES = {
+    # SPH probes across every cut (sampled in a rank's halo or its own slab), fields, animation
+    "outputs": ("scenarios.one_way", SHORT + ["--probes", COMB, "--probe-every", "3", "--fields-every", "6",
+                                              "--animate"]),
+    # the nearest particle's value, with the options that read the halo's outer half (Antuono's G_j)
+    "nearest": ("scenarios.one_way", SHORT + ["--probes", COMB, "--probe-method", "nearest", "--correction", "kgc",
+                                              "--formulation", "linear", "--diffusion", "0.1"]),
+    # a rigid wall's ghosts in the probes' support, on the last rank
+    "wall": ("scenarios.tube_reflection", ["--length", "2", "--width", "0.2", "--omega", "2000", "--dx", "0.02",
+                                           "--t-end", "0.004", "--probes", "0.5;1.5;1.9;1.99", "--fields-every", "10"]),
+}
+
+
+def checkpoint_and_resume(out, lead):
+    """A run of the short pipe with probes checkpointed at step 10, then resumed from that checkpoint:
+    ``out``.npz holds the checkpoint's probe arrays and the resumed run's samples (on rank 0)."""
+    from scenarios import one_way
+    from warp_acoustics import SolverConfig, run_scene
+    from warp_acoustics.probes import ProbeSpec
+
+    scene = one_way.scene(omega=2000.0, x_min=-0.3, length=1.6, t_end=0.004)
+    config = SolverConfig(dx=0.02, progress=False)
+    spec = ProbeSpec(np.arange(0.0, 1.3, 0.05)[:, None], every=2)
+    states = []
+    run_scene(scene, config, probes=spec, checkpoint_every=10, on_checkpoint=states.append)
+    resumed = run_scene(scene, config, probes=spec, resume=states[0])
+    if lead:
+        np.savez(out, state_p=states[0]["probe_p"], state_u=states[0]["probe_u"], p=resumed.probes.p,
+                 u=resumed.probes.u, step=states[0]["step"])
+
+
+def _drive(cases, ranks):
+    cmd = [_mpiexec(), "-n", str(ranks), sys.executable, "-c", DRIVER, json.dumps(cases)]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _cases(folder):
+    return [[m, a, str(folder / name)] for name, (m, a) in OUTPUT_CASES.items()] + [["api", str(folder / "api.npz")]]
+
+
+@pytest.fixture(scope="module")
+def outputs_alone(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("outputs")
+    assert run_cases(_cases(folder / "one")) == [0] * (len(OUTPUT_CASES) + 1)  # in this process
+    return folder
+
+
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_probes_fields_and_animation_on_ranks_are_the_single_process_files_byte_for_byte(outputs_alone, ranks):
+    folder = outputs_alone
+    assert _drive(_cases(folder / f"n{ranks}"), ranks) == [[0] * (len(OUTPUT_CASES) + 1)] * ranks
+    for name, (_, args) in OUTPUT_CASES.items():
+        one, many = folder / "one" / name, folder / f"n{ranks}" / name
+        _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
+        _same(np.load(one / "probes.npz"), np.load(many / "probes.npz"))
+        assert (one / "probes.csv").read_bytes() == (many / "probes.csv").read_bytes(), name
+        if "--fields-every" not in args:
+            continue
+        assert (one / "fields.pvd").read_bytes() == (many / "fields.pvd").read_bytes(), name
+        files = sorted(p.name for p in (one / "fields").iterdir())
+        assert len(files) >= 3 and files == sorted(p.name for p in (many / "fields").iterdir())
+        for f in files:
+            assert (one / "fields" / f).read_bytes() == (many / "fields" / f).read_bytes(), f"{name}: {f} differs"
+    gif = "one_way.gif"
+    assert (folder / "one" / "outputs" / gif).read_bytes() == (folder / f"n{ranks}" / "outputs" / gif).read_bytes()
+    one, many = np.load(folder / "one" / "api.npz"), np.load(folder / f"n{ranks}" / "api.npz")
+    assert int(one["step"]) == 10 and np.any(one["state_p"][6:] == 0.0)  # the checkpoint: a record in progress
+    _same(one, many)  # the gathered checkpoint's probe arrays, and the samples of the run resumed from it

@@ -269,8 +269,11 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         config = config_from_args(args)
         check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
-        if distributed.world_size() > 1 and (probes is not None or writers):
-            distributed.refuse_outputs(probes, writers)
+        if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing
+            from .field_scene import _snapshots
+
+            shadow, writers = writers, {}
+            on_check = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
         options = "" if accuracy.is_plain(config) else (
             f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
             + (f" ({config.diffusion_form})" if config.diffusion else ""))

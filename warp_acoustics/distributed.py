@@ -172,24 +172,30 @@ def sum_over_ranks(comm, values, *flags) -> tuple:
     return (total, float(every[:, 1].sum())) + tuple(bool(every[:, 2 + k].any()) for k in range(len(flags)))
 
 
-NOT_YET = "is not available on several MPI ranks yet (they write result.npz, metrics.json and the figure); run it " \
-          "in one process"
-
-
-def refuse_outputs(probes, writers) -> None:
-    """ConfigError for the outputs a run on several ranks does not write yet (probes, fields, animation)."""
-    if probes is not None:
-        raise ConfigError("probes", NOT_YET)
-    name = next(iter(writers))
-    raise ConfigError({"fields": "fields_every", "animation": "animate"}.get(name, name), NOT_YET)
-
-
 def band_half(x: np.ndarray, radius: float) -> int:
     """Largest |j - i| of two sorted particles closer than ``radius`` (an upper bound of the band's half)."""
     idx = np.arange(x.size)
     lo = np.searchsorted(x, x - radius, side="left")
     hi = np.searchsorted(x, x + radius, side="right") - 1
     return int(max(np.max(idx - lo, initial=0), np.max(hi - idx, initial=0)))
+
+
+def probe_ranks(index: np.ndarray, weight: np.ndarray, ranges) -> np.ndarray:
+    """The rank that samples each probe: the lowest whose slab and halo [a_r, b_r) hold all its particles.
+
+    ``index``, ``weight`` (M, K): probes.table of the whole set (unused slots weigh 0);
+    ``ranges``: [(a_r, b_r)] per rank. ConfigError naming ``probes`` for a probe no rank
+    holds whole (its support wider than a halo).
+    """
+    ranks = np.full(index.shape[0], -1, dtype=np.int64)
+    for k in range(index.shape[0]):
+        used = index[k][(weight[k] != 0.0) | (np.arange(index.shape[1]) == 0)]
+        first, last = int(used.min()), int(used.max())
+        ranks[k] = next((r for r, (a, b) in enumerate(ranges) if a <= first and last < b), -1)
+        if ranks[k] < 0:
+            raise ConfigError("probes", f"probe {k + 1} reads particles {first} to {last}, more than one rank's slab "
+                              f"and halo hold on {len(ranges)} ranks; use fewer ranks or a finer dx")
+    return ranks
 
 
 def slab_bounds(n: int, ranks: int) -> np.ndarray:
@@ -344,6 +350,8 @@ class DistributedSimulation:
         lo, hi = int(bounds[self.rank]), int(bounds[self.rank + 1])
         a, b = max(0, lo - depth), min(n, hi + depth)
         self._own, self._range = (lo, hi), (a, b)
+        self._ranges = [(max(0, int(bounds[r]) - depth), min(n, int(bounds[r + 1]) + depth)) for r in range(ranks)]
+        self._probes = None  # see attach_probes
         local_config = dataclasses.replace(config, progress=False, device=_device_for(config, comm))
         if prepared is not None:
             local_boundary = _slab_boundary(prepared, a, b)
@@ -378,12 +386,69 @@ class DistributedSimulation:
         self.halo_time_s = 0.0
 
     def attach_probes(self, spec) -> None:
-        """Probes are recorded by one process only for now: ConfigError on every rank (None: fine)."""
-        if spec is not None:
-            raise ConfigError("probes", NOT_YET)
+        """Record p and u at ``spec``'s positions (a probes.ProbeSpec) in the next runs; None: no probes.
+
+        The whole set's weights (probes.table, on every rank alike: a probe outside the set
+        is refused everywhere); each probe is sampled by :func:`probe_ranks`' rank, from its
+        slab and halo, with the same weights in the same order as in one process, after the
+        step's last exchange (every value it reads is then the single process's).
+        """
+        from . import probes as pr
+
+        if spec is None:
+            self._probes = None
+            return
+        spec = validation.instance("probes", spec, pr.ProbeSpec).validate(1)
+        index, weight = pr.table(self.particles, spec, self.kernel, self.h)
+        ranks = probe_ranks(index, weight, self._ranges)
+        columns = [np.nonzero(ranks == r)[0] for r in range(self.ranks)]
+        mine = columns[self.rank]
+        a0 = self._range[0]
+
+        def build():
+            if not mine.size:
+                return None
+            local = index[mine].astype(np.int64) - a0
+            unused = (weight[mine] == 0.0) & (np.arange(index.shape[1]) > 0)
+            local = np.where(unused, local[:, :1], local)  # weight 0: any particle held; the probe's first
+            own = pr.ProbeSpec(spec.positions[mine], spec.every, spec.method)
+            return pr.ProbeRecorder(self.local, own, tables=(local.astype(np.int32), weight[mine]))
+
+        recorder = agree(self.comm, build)
+        self._probes = {"spec": spec, "columns": columns, "order": np.concatenate(columns),
+                        "counts": np.array([c.size for c in columns], dtype=np.int64), "recorder": recorder}
+
+    def _gather_probes(self, rows: int) -> tuple:
+        """(p, u) (rows, M) of every probe, from the ranks that sample them, on every rank (collective)."""
+        info = self._probes
+        rec = info["recorder"]
+        out = []
+        for arr in ("p", "u"):
+            mine = (np.ascontiguousarray(getattr(rec, arr).numpy()[:rows].T) if rec is not None
+                    else np.zeros((0, rows), dtype=np.float64))
+            joined = gather_owned(self.comm, mine, info["counts"])
+            whole = np.empty_like(joined)
+            whole[info["order"]] = joined
+            out.append(np.ascontiguousarray(whole.T))
+        return tuple(out)
 
     def probe_samples(self):
-        return None
+        """The probes' samples of the steps run so far (probes.ProbeSamples), or None without probes;
+        on every rank (collective: every rank calls it)."""
+        if self._probes is None:
+            return None
+        from .probes import ProbeSamples
+
+        spec = self._probes["spec"]
+        every = spec.every
+        rows = int(self.local.stepper.clock.numpy()[0]) // every + 1
+        p, u = self._gather_probes(rows)
+        return ProbeSamples(t=np.arange(rows) * every * self.dt, positions=spec.positions.copy(), p=p,
+                            u=u[:, :, None].copy(), method=spec.method, every=every)
+
+    def snapshot(self, dt) -> Snapshot:
+        """The whole set's current state, on every rank (collective: every rank calls it; the writers' hook)."""
+        return self._whole_snapshot(self.local.snapshot(dt))
 
     # -- gathering ------------------------------------------------------------
 
@@ -410,12 +475,22 @@ class DistributedSimulation:
                    n_steps=np.int64(info["n_steps"]), dt=np.float64(info["dt"]),
                    interval=np.int64(info["interval"]), chunk_steps=np.int64(info["chunk_steps"]),
                    e0=np.float64(info["e0"]), n_particles=np.int64(self.particles.n))
+        if self._probes is not None:  # the whole record, as Simulation's (probes.ProbeRecorder.state)
+            out["probe_p"], out["probe_u"] = self._gather_probes(self._probe_rows(info["n_steps"]))
         return out
+
+    def _probe_rows(self, n_steps: int) -> int:
+        return n_steps // self._probes["spec"].every + 1
 
     def _check_resume(self, state, dt, n_steps, interval, chunk_steps) -> dict:
         """The checkpoint of the whole set checked as Simulation checks its own (solver.check_resume_state)."""
-        return check_resume_state(state, self.particles.n, PRECISIONS[self.config.precision], dt, n_steps,
-                                  interval, chunk_steps)
+        state = check_resume_state(state, self.particles.n, PRECISIONS[self.config.precision], dt, n_steps,
+                                   interval, chunk_steps)
+        if self._probes is not None:
+            from .probes import check_state
+
+            check_state(state, self._probe_rows(n_steps), len(self._probes["spec"].positions))
+        return state
 
     # -- the loop -------------------------------------------------------------
 
@@ -458,12 +533,19 @@ class DistributedSimulation:
             graph = self.config.graph and chunk_steps >= 2
             drift, kick = sim.step_halves(dt, graph)
             halo = self.halo
+            # this rank's probes (attach_probes): sampled once the step's last exchange has filled the halo;
+            # the kernel returns at once unless the step is a multiple of the probes' ``every``
+            probe = self._probes["recorder"] if self._probes is not None else None
+            if probe is not None:
+                probe.allocate(sim, n_steps)
 
             def step():
                 drift()
                 halo.exchange(sim.halo_fields("drift"))
                 kick()
                 halo.exchange(sim.halo_fields("kick"))
+                if probe is not None:
+                    probe.launch(sim, dt)
 
             agree(comm, lambda: sim.start(dt, initial))  # refuses a bad initial state on every rank
             halo.exchange(sim.halo_fields("kick"))
@@ -475,6 +557,9 @@ class DistributedSimulation:
             per_step = time.perf_counter() - t_warm
             sim.start(dt, initial)
             halo.exchange(sim.halo_fields("kick"))
+            if probe is not None:
+                probe.allocate(sim, n_steps)
+                probe.launch(sim, dt)  # step 0
             self.compile_time_s = time.perf_counter() - t0
 
             power = sim.source_power_bound()
@@ -485,6 +570,9 @@ class DistributedSimulation:
                 dtype = np.float64 if self.config.precision == "float64" else np.float32
                 local = {k: (v.astype(dtype) if k in STATE_ARRAYS and k != "clock" else v) for k, v in local.items()}
                 sim.load_state(local)
+                if probe is not None:
+                    cols = self._probes["columns"][self.rank]
+                    probe.load_state({k: np.asarray(resume[k])[:, cols] for k in ("probe_p", "probe_u")}, sim.device)
                 done, e0 = int(np.asarray(resume["step"])), float(np.asarray(resume["e0"]))
             else:
                 done = 0

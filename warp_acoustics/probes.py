@@ -172,17 +172,39 @@ def sample_probes(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=wp
     u_out[row, a] = u
 
 
-class ProbeRecorder:
-    """The device side of a :class:`ProbeSpec` on a 1D :class:`warp_acoustics.solver.Simulation`."""
+def table(particles, spec: ProbeSpec, kernel, h: float) -> tuple:
+    """(index, weight) of :func:`weights` for a 1D particle set (walls' ghosts included), checked.
 
-    def __init__(self, sim, spec: ProbeSpec):
+    ConfigError naming ``probes`` for a probe outside the set or, by ``nearest``, nearest to
+    a wall's mirror particle.
+    """
+    free_or_driven = particles.zone_of >= -1  # ghosts carry mirrored values: they may take part, not be nearest
+    index, weight = weights(particles.x, particles.volume, spec.positions, kernel, h, spec.method)
+    if spec.method == "nearest" and not np.all(free_or_driven[index[:, 0]]):
+        raise ConfigError("probes", "a probe lies nearest to a wall's mirror particle: put it inside the fluid")
+    return index, weight
+
+
+def check_state(state, rows: int, m: int) -> None:
+    """ConfigError naming ``resume`` unless ``state`` holds probe_p and probe_u of shape (rows, m), float64."""
+    for key in ("probe_p", "probe_u"):
+        a = np.asarray(state.get(key)) if key in state else None
+        if a is None or a.shape != (rows, m) or a.dtype != np.float64:
+            raise ConfigError("resume", f"the state has no {key} of shape ({rows}, {m}) float64: not saved with "
+                              "the same probes")
+
+
+class ProbeRecorder:
+    """The device side of a :class:`ProbeSpec` on a 1D :class:`warp_acoustics.solver.Simulation`.
+
+    ``tables``: the (index, weight) of :func:`table` already made for ``sim``'s particles
+    (a slab's share of the whole set's, distributed.py); None: made here.
+    """
+
+    def __init__(self, sim, spec: ProbeSpec, tables: Optional[tuple] = None):
         spec.validate(1)
         self.spec = spec
-        p = sim.particles
-        free_or_driven = p.zone_of >= -1  # ghosts carry mirrored values: they may take part, not be nearest
-        index, weight = weights(p.x, p.volume, spec.positions, sim.kernel, sim.h, spec.method)
-        if spec.method == "nearest" and not np.all(free_or_driven[index[:, 0]]):
-            raise ConfigError("probes", "a probe lies nearest to a wall's mirror particle: put it inside the fluid")
+        index, weight = tables if tables is not None else table(sim.particles, spec, sim.kernel, sim.h)
         dev = sim.device
         self.index = wp.array(index, dtype=wp.int32, device=dev)
         self.weight = wp.array(weight, dtype=wp.float64, device=dev)
@@ -222,11 +244,7 @@ class ProbeRecorder:
         return {"probe_p": self.p.numpy().copy(), "probe_u": self.u.numpy().copy()}
 
     def check_state(self, state) -> None:
-        for key in ("probe_p", "probe_u"):
-            a = np.asarray(state.get(key)) if key in state else None
-            if a is None or a.shape != (self.rows, len(self.spec.positions)) or a.dtype != np.float64:
-                raise ConfigError("resume", f"the state has no {key} of shape ({self.rows}, "
-                                  f"{len(self.spec.positions)}) float64: not saved with the same probes")
+        check_state(state, self.rows, len(self.spec.positions))
 
     def load_state(self, state, device) -> None:
         self.p.assign(wp.array(np.ascontiguousarray(state["probe_p"]), dtype=wp.float64, device=device))
