@@ -253,13 +253,19 @@ OUTPUT_CASES = {
     # SPH probes across every cut (sampled in a rank's halo or its own slab), fields, animation
     "outputs": ("scenarios.one_way", SHORT + ["--probes", COMB, "--probe-every", "3", "--fields-every", "6",
                                               "--animate"]),
-    # the nearest particle's value, with the options that read the halo's outer half (Antuono's G_j)
-    "nearest": ("scenarios.one_way", SHORT + ["--probes", COMB, "--probe-method", "nearest", "--correction", "kgc",
-                                              "--formulation", "linear", "--diffusion", "0.1"]),
+    # the nearest particle's value (the probes from right to left: the gathered columns put back in the
+    # user's order), with the options that read the halo's outer half (Antuono's G_j)
+    "nearest": ("scenarios.one_way", SHORT + ["--probes", ";".join(COMB.split(";")[::-1]), "--probe-method",
+                                              "nearest", "--correction", "kgc", "--formulation", "linear",
+                                              "--diffusion", "0.1"]),
     # a rigid wall's ghosts in the probes' support, on the last rank
     "wall": ("scenarios.tube_reflection", ["--length", "2", "--width", "0.2", "--omega", "2000", "--dx", "0.02",
                                            "--t-end", "0.004", "--probes", "0.5;1.5;1.9;1.99", "--fields-every", "10"]),
+    # above the leapfrog limit: diverged at step 8, the partial result, probes and fields of step 6 (exit 3)
+    "diverged": ("scenarios.one_way", SHORT + ["--t-end", "0.02", "--allow-long-run", "--cfl", "2.2",
+                                               "--allow-unstable", "--probes", COMB, "--fields-every", "2"]),
 }
+CODES = {"diverged": cli.EXIT_DIVERGED}
 
 
 def checkpoint_and_resume(out, lead):
@@ -291,17 +297,21 @@ def _cases(folder):
     return [[m, a, str(folder / name)] for name, (m, a) in OUTPUT_CASES.items()] + [["api", str(folder / "api.npz")]]
 
 
+EXPECTED = [CODES.get(name, 0) for name in OUTPUT_CASES] + [0]
+
+
 @pytest.fixture(scope="module")
 def outputs_alone(tmp_path_factory):
     folder = tmp_path_factory.mktemp("outputs")
-    assert run_cases(_cases(folder / "one")) == [0] * (len(OUTPUT_CASES) + 1)  # in this process
+    assert run_cases(_cases(folder / "one")) == EXPECTED  # in this process
     return folder
 
 
 @pytest.mark.parametrize("ranks", [2, 3])
 def test_probes_fields_and_animation_on_ranks_are_the_single_process_files_byte_for_byte(outputs_alone, ranks):
     folder = outputs_alone
-    assert _drive(_cases(folder / f"n{ranks}"), ranks) == [[0] * (len(OUTPUT_CASES) + 1)] * ranks
+    assert _drive(_cases(folder / f"n{ranks}"), ranks) == [EXPECTED] * ranks  # every rank, every case
+    assert json.loads((folder / "one" / "diverged" / "metrics.json").read_text())["status"] == "diverged"
     for name, (_, args) in OUTPUT_CASES.items():
         one, many = folder / "one" / name, folder / f"n{ranks}" / name
         _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
