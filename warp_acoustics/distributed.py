@@ -35,7 +35,14 @@ order on every rank, so every rank takes the same decision); a stop request
 ranks stop, check and checkpoint at the same step. Snapshots, checkpoints and
 divergence reports are gathered into whole-set arrays on every rank, in the
 single-process layout: a checkpoint of R ranks resumes on any number of ranks.
-The command line writes files on rank 0 only.
+The command line writes files on rank 0 only; for its field writer and animation
+the other ranks take part in the same snapshots' gathers (:meth:`DistributedSimulation.snapshot`).
+
+Probes. The whole set's weights (probes.table) on every rank; each probe is sampled
+by the lowest rank whose slab and halo hold all its particles (:func:`probe_ranks`),
+with the same weights in the same order, after the step's last exchange: then every
+value it reads is the single process's. The samples are gathered by columns
+(:meth:`DistributedSimulation.probe_samples`), and travel with the checkpoints whole.
 
 No hangs. Everything that can refuse the input runs on every rank before any
 communication, on the same data, so every rank refuses it alike; what only one
