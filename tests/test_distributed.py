@@ -269,7 +269,7 @@ CODES = {"diverged": cli.EXIT_DIVERGED}
 
 
 def checkpoint_and_resume(out, lead):
-    """A run of the short pipe with probes checkpointed at step 10, then resumed from that checkpoint:
+    """A run of the short pipe with probes, checkpointed at step 10, then resumed from that checkpoint:
     ``out``.npz holds the checkpoint's probe arrays and the resumed run's samples (on rank 0)."""
     from scenarios import one_way
     from warp_acoustics import SolverConfig, run_scene
@@ -277,7 +277,7 @@ def checkpoint_and_resume(out, lead):
 
     scene = one_way.scene(omega=2000.0, x_min=-0.3, length=1.6, t_end=0.004)
     config = SolverConfig(dx=0.02, progress=False)
-    spec = ProbeSpec(np.arange(0.0, 1.3, 0.05)[:, None], every=2)
+    spec = ProbeSpec(np.arange(0.0, 1.3, 0.05)[:, None], every=3)  # resumed at step 10: not a sample
     states = []
     run_scene(scene, config, probes=spec, checkpoint_every=10, on_checkpoint=states.append)
     resumed = run_scene(scene, config, probes=spec, resume=states[0])
@@ -327,5 +327,6 @@ def test_probes_fields_and_animation_on_ranks_are_the_single_process_files_byte_
     gif = "one_way.gif"
     assert (folder / "one" / "outputs" / gif).read_bytes() == (folder / f"n{ranks}" / "outputs" / gif).read_bytes()
     one, many = np.load(folder / "one" / "api.npz"), np.load(folder / f"n{ranks}" / "api.npz")
-    assert int(one["step"]) == 10 and np.any(one["state_p"][6:] == 0.0)  # the checkpoint: a record in progress
+    # the checkpoint: a record in progress, samples of steps 0 to 9 in it
+    assert int(one["step"]) == 10 and np.all(one["state_p"][4:] == 0.0) and np.any(one["state_p"][:4] != 0.0)
     _same(one, many)  # the gathered checkpoint's probe arrays, and the samples of the run resumed from it

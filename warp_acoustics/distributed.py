@@ -540,9 +540,10 @@ class DistributedSimulation:
             graph = self.config.graph and chunk_steps >= 2
             drift, kick = sim.step_halves(dt, graph)
             halo = self.halo
-            # this rank's probes (attach_probes): sampled once the step's last exchange has filled the halo;
-            # the kernel returns at once unless the step is a multiple of the probes' ``every``
+            # this rank's probes (attach_probes): sampled once the step's last exchange has filled the halo,
+            # launched after the steps that are samples (``clock``: the step on the host, as the device's)
             probe = self._probes["recorder"] if self._probes is not None else None
+            every, clock = (probe.spec.every if probe is not None else 1), [0]
             if probe is not None:
                 probe.allocate(sim, n_steps)
 
@@ -552,7 +553,9 @@ class DistributedSimulation:
                 kick()
                 halo.exchange(sim.halo_fields("kick"))
                 if probe is not None:
-                    probe.launch(sim, dt)
+                    clock[0] += 1
+                    if clock[0] % every == 0:
+                        probe.launch(sim, dt)
 
             agree(comm, lambda: sim.start(dt, initial))  # refuses a bad initial state on every rank
             halo.exchange(sim.halo_fields("kick"))
@@ -567,6 +570,7 @@ class DistributedSimulation:
             if probe is not None:
                 probe.allocate(sim, n_steps)
                 probe.launch(sim, dt)  # step 0
+            clock[0] = 0
             self.compile_time_s = time.perf_counter() - t0
 
             power = sim.source_power_bound()
@@ -581,6 +585,7 @@ class DistributedSimulation:
                     cols = self._probes["columns"][self.rank]
                     probe.load_state({k: np.asarray(resume[k])[:, cols] for k in ("probe_p", "probe_u")}, sim.device)
                 done, e0 = int(np.asarray(resume["step"])), float(np.asarray(resume["e0"]))
+                clock[0] = done
             else:
                 done = 0
                 e0 = self._sum(sim.energy(dt))[0]
