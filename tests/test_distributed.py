@@ -330,3 +330,16 @@ def test_probes_fields_and_animation_on_ranks_are_the_single_process_files_byte_
     # the checkpoint: a record in progress, samples of steps 0 to 9 in it
     assert int(one["step"]) == 10 and np.all(one["state_p"][4:] == 0.0) and np.any(one["state_p"][:4] != 0.0)
     _same(one, many)  # the gathered checkpoint's probe arrays, and the samples of the run resumed from it
+
+
+def test_a_probe_no_rank_holds_whole_is_refused_naming_probes():
+    from warp_acoustics.distributed import probe_ranks
+    from warp_acoustics.errors import ConfigError
+
+    index = np.array([[3, 4, 0], [8, 9, 12]])  # the first probe's last slot unused (weight 0)
+    weight = np.array([[0.5, 0.5, 0.0], [0.3, 0.3, 0.4]])
+    assert probe_ranks(index[:1], weight[:1], [(0, 10), (2, 20)]).tolist() == [0]  # the lowest that holds it
+    assert probe_ranks(index, weight, [(0, 10), (2, 20)]).tolist() == [0, 1]
+    with pytest.raises(ConfigError) as e:
+        probe_ranks(index, weight, [(0, 10), (9, 20)])  # particle 8 on rank 0 only, 12 on rank 1 only
+    assert e.value.parameter == "probes" and "probe 2 reads particles 8 to 12" in e.value.message

@@ -200,8 +200,8 @@ def probe_ranks(index: np.ndarray, weight: np.ndarray, ranges) -> np.ndarray:
         first, last = int(used.min()), int(used.max())
         ranks[k] = next((r for r, (a, b) in enumerate(ranges) if a <= first and last < b), -1)
         if ranks[k] < 0:
-            raise ConfigError("probes", f"probe {k + 1} reads particles {first} to {last}, more than one rank's slab "
-                              f"and halo hold on {len(ranges)} ranks; use fewer ranks or a finer dx")
+            raise ConfigError("probes", f"probe {k + 1} reads particles {first} to {last}, which no one rank's slab and "
+                              f"halo hold on {len(ranges)} ranks; use fewer ranks")
     return ranks
 
 
