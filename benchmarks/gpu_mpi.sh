@@ -9,18 +9,21 @@ out=${1:-results/gpu_mpi}
 mkdir -p "$out"
 export PYTHONUNBUFFERED=1
 export COMMIT=${COMMIT:-$(git rev-parse --short HEAD 2>/dev/null || echo unknown)}
+# MPIEXEC may carry flags, e.g. "mpiexec --allow-run-as-root --oversubscribe" for Open MPI as root
 MPIEXEC=${MPIEXEC:-mpiexec}
 { echo "commit: $COMMIT"; echo "host: $(hostname)"; nvidia-smi --query-gpu=name,memory.total --format=csv,noheader
   python3 -c "from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])"; } | tee "$out/device.txt"
 for prec in float64 float32; do
   for n in 1 2 3; do
     # the default one-way scene at a finer spacing: 1.8e4 particles, 6800 steps
-    "$MPIEXEC" -n $n python3 -m scenarios.one_way --device cuda --precision $prec --dx 0.005 --quiet --no-figures \
+    $MPIEXEC -n $n python3 -m scenarios.one_way --device cuda --precision $prec --dx 0.005 --quiet --no-figures \
       --out "$out/one_way_${prec}_n$n" > "$out/one_way_${prec}_n$n.log" 2>&1
     echo "one_way $prec ranks=$n rc=$?"
   done
   for n in 2 3; do
-    if cmp -s "$out/one_way_${prec}_n1/result.npz" "$out/one_way_${prec}_n$n/result.npz"; then
+    if [[ ! -f "$out/one_way_${prec}_n1/result.npz" || ! -f "$out/one_way_${prec}_n$n/result.npz" ]]; then
+      echo "one_way $prec: no result.npz to compare (see the .log files)"
+    elif cmp -s "$out/one_way_${prec}_n1/result.npz" "$out/one_way_${prec}_n$n/result.npz"; then
       echo "one_way $prec: result.npz of $n ranks == 1 rank (bytes)"
     else
       echo "one_way $prec: result.npz of $n ranks DIFFERS from 1 rank"
