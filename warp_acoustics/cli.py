@@ -210,40 +210,58 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
     ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]).
     """
-    import signal
-    import threading
     import time
     from pathlib import Path
 
     from . import io
     from .scene import check_limits, run_scene
 
-    from . import distributed
-
-    if distributed.rank() != 0:  # under mpiexec: rank 0 speaks and writes (distributed.py)
-        import os
-
-        sys.stdout = sys.stderr = open(os.devnull, "w")
+    silence_other_ranks()
     parser = make_parser(prog or f"python -m scenarios.{name}", description)
     add_arguments(parser)
     if defaults:
         parser.set_defaults(**defaults)
     args = parser.parse_args(argv)
     spell = _speller(parser)
+    return as_command(lambda: _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path))
+
+
+def silence_other_ranks() -> None:
+    """Under mpiexec, rank 0 speaks and writes: every other rank's stdout and stderr go to the null device."""
+    from . import distributed
+
+    if distributed.rank() != 0:
+        import os
+
+        sys.stdout = sys.stderr = open(os.devnull, "w")
+
+
+def as_command(body: Callable[[], int]) -> int:
+    """``body()``, the command line's run, with the stop and failure handling every scene shares.
+
+    SIGTERM acts as Ctrl-C until the run loop takes the signals over; a stop before the
+    run's first check writes nothing and exits EXIT_INTERRUPTED with one line. On several
+    MPI ranks, one rank's stop outside the loop's agreed checks, or its failure, aborts the
+    job: the others must not wait for it.
+    """
+    import signal
+    import threading
+
+    from . import distributed
+
     old_term = None
     if threading.current_thread() is threading.main_thread():
-        old_term = signal.signal(signal.SIGTERM, _raise_interrupt)  # as Ctrl-C until the loop takes over
-    out = None
+        old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        return _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path)
+        return body()
     except KeyboardInterrupt as e:
-        if distributed.world_size() > 1:  # this rank alone stopped outside the loop's agreed checks
+        if distributed.world_size() > 1:
             distributed.abort(e)
         print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as e:
         if distributed.world_size() > 1:
-            distributed.abort(e)  # one rank's failure: the others must not wait for it
+            distributed.abort(e)
         raise
     finally:
         if old_term is not None:

@@ -67,6 +67,7 @@ from . import progress as report
 from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import get_kernel
+from .run_loop import check_run_arguments
 from .particles import Particles
 from .solver import (PRECISIONS, STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry,
                      check_resume_state)
@@ -506,13 +507,8 @@ class DistributedSimulation:
             on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
             checkpoint_seconds: float = 0.0) -> Snapshot:
         """As :meth:`Simulation.run`, on every rank; returns the whole set's final Snapshot."""
-        t_end = validation.positive("t_end", t_end)
-        if on_check is not None and not callable(on_check):
-            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
-        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
-        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
-        if on_checkpoint is not None and not callable(on_checkpoint):
-            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
+        t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
+            t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         n = self.particles.n
         a, b = self._range
         if initial is not None:

@@ -411,34 +411,12 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     (status ``interrupted``) and the exit status is 4; before the run's first check they
     stop at once, write nothing, and exit 4 too.
     """
-    import signal
-    import threading
-
     from . import cli, distributed
 
     lead = distributed.rank() == 0  # under mpiexec: rank 0 speaks and writes (distributed_nd.py)
-    if not lead:
-        import os
-
-        sys.stdout = sys.stderr = open(os.devnull, "w")
-    old_term = None
-    if threading.current_thread() is threading.main_thread():
-        old_term = signal.signal(signal.SIGTERM, cli._raise_interrupt)  # as Ctrl-C until the loop takes over
-    try:
-        return _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults,
-                     lead)
-    except KeyboardInterrupt as e:
-        if distributed.world_size() > 1:  # this rank alone stopped outside a loop's agreed checks
-            distributed.abort(e)
-        print("error: interrupted before the first check of the run; nothing was written", file=sys.stderr)
-        return cli.EXIT_INTERRUPTED
-    except Exception as e:
-        if distributed.world_size() > 1:
-            distributed.abort(e)  # one rank's failure: the others must not wait for it
-        raise
-    finally:
-        if old_term is not None:
-            signal.signal(signal.SIGTERM, old_term)
+    cli.silence_other_ranks()
+    return cli.as_command(lambda: _main(name, description, add_arguments, build_scene, argv, method_defaults, runner,
+                                        prog, defaults, lead))
 
 
 def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults, lead) -> int:

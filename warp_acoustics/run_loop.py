@@ -40,10 +40,25 @@ from typing import Callable, Optional
 import warp as wp
 
 from . import progress as report
-from .errors import SimulationDiverged, SimulationInterrupted
+from . import validation
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 
 #: a note shown when a run's set-up (neighbours, kernel compilation) takes more than a second
 COMPILE_NOTE = "  setting up: neighbour search and Warp kernels (compiled on first use, then cached) ..."
+
+
+def check_run_arguments(t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint) -> tuple:
+    """The arguments every solver's ``run`` shares, checked: (t_end, checkpoint_every, checkpoint_seconds).
+
+    ConfigError naming the argument for a non-positive t_end, a negative or non-integer
+    checkpoint_every, a negative checkpoint_seconds, or a callback that is not callable.
+    """
+    t_end = validation.positive("t_end", t_end)
+    for name, f in (("on_check", on_check), ("on_checkpoint", on_checkpoint)):
+        if f is not None and not callable(f):
+            raise ConfigError(name, f"must be callable or None, got {f!r}")
+    return (t_end, validation.integer("checkpoint_every", checkpoint_every, 0),
+            validation.non_negative("checkpoint_seconds", checkpoint_seconds))
 
 
 def chunk_schedule(n_steps: int, check_interval: int = 0) -> tuple:

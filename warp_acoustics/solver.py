@@ -67,7 +67,7 @@ from .kernels import get_kernel
 from .neighbours import SEARCHES
 from .particle_setup import PRECISIONS
 from .particles import Particles
-from .run_loop import COMPILE_NOTE, Parts, RunLoop, chunk_schedule
+from .run_loop import COMPILE_NOTE, Parts, RunLoop, check_run_arguments, chunk_schedule
 from .run_state import STATE_ARRAYS, RunState, Snapshot, check_resume_state, initial_state, start_fields
 from .stepper import Stepper
 from .stability import max_stable_cfl
@@ -508,13 +508,8 @@ class Simulation:
         guard's checks; compilation, graph capture and the graph's first replay
         excluded, in ``compile_time_s``), ``n_steps`` and ``dt``.
         """
-        t_end = validation.positive("t_end", t_end)
-        if on_check is not None and not callable(on_check):
-            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
-        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
-        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
-        if on_checkpoint is not None and not callable(on_checkpoint):
-            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
+        t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
+            t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         initial = initial_state(initial, self.particles.n, self.medium.rho0)
         dt, n_steps, interval, chunk_steps = self.schedule(t_end)
         if resume is not None:

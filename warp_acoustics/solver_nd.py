@@ -56,7 +56,7 @@ from .errors import ConfigError
 from .guard import KeptState
 from .kernels import get_kernel
 from .geometry import ParticleSet
-from .run_loop import Parts, RunLoop, chunk_schedule
+from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import gradient_moment_nd, max_stable_cfl_nd
 from .structures import STRUCTURES, build_csr, build_lattice
@@ -719,13 +719,8 @@ class SimulationND:
         (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``, ``initial_energy``
         (J, at t = 0; a resumed run: the one recorded).
         """
-        t_end = validation.positive("t_end", t_end)
-        if on_check is not None and not callable(on_check):
-            raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
-        checkpoint_every = validation.integer("checkpoint_every", checkpoint_every, 0)
-        checkpoint_seconds = validation.non_negative("checkpoint_seconds", checkpoint_seconds)
-        if on_checkpoint is not None and not callable(on_checkpoint):
-            raise ConfigError("on_checkpoint", f"must be callable or None, got {on_checkpoint!r}")
+        t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
+            t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
