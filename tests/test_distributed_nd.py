@@ -262,3 +262,82 @@ def test_a_single_process_2d_scene_never_starts_mpi():
                           env=_env())
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["1", "False", "False"]
+
+
+def _rank_pids(out, n, timeout=60.0):
+    """{rank: pid} of the scene's processes under mpiexec writing into ``out`` (read from their PMI_RANK)."""
+    import os
+    import time
+    from pathlib import Path
+
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        found = {}
+        for pid in filter(str.isdigit, os.listdir("/proc")):
+            try:
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+                env = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"scenarios.periodic_pulse" in cmd and f"--out\0{out}\0".encode() in cmd + b"\0":
+                found.update({int(e[9:]): int(pid) for e in env if e.startswith(b"PMI_RANK=")})
+        if len(found) == n:
+            return found
+        time.sleep(0.05)
+    raise AssertionError("the ranks did not start")
+
+
+def test_sigterm_to_one_rank_stops_every_rank_at_a_check_with_the_single_process_state_there(tmp_path):
+    import os
+    import signal
+
+    from scenarios import periodic_pulse
+    from warp_acoustics import field_scene
+    from warp_acoustics.errors import SimulationInterrupted
+    from warp_acoustics.solver import SolverConfig
+
+    out = tmp_path / "many"
+    # 10 000 particles, 2906 steps on two lattice slabs: the stop comes part-way
+    cmd = [_mpiexec(), "-n", "2", sys.executable, "-m", "scenarios.periodic_pulse", "--dim", "2", "--dx", "0.1",
+           "--t-end", "2", "--no-figures", "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+    try:
+        for line in proc.stdout:  # rank 0's start line: every rank listens for the signals from here
+            if "MPI ranks" in line:
+                break
+        else:
+            pytest.fail(f"no start line: {proc.communicate()}")
+        assert "N = 10000 particles" in line and "2906 steps" in line, line
+        os.kill(_rank_pids(out, 2)[1], signal.SIGTERM)  # rank 1 only: rank 0 hears of it at the next check
+        _, err = proc.communicate(timeout=TIMEOUT)  # a rank left waiting would hang: the timeout fails the test
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 4, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: interrupted by SIGTERM at step"), err
+    m = json.loads((out / "metrics.json").read_text())
+    k = m["n_steps"]
+    assert m["status"] == "interrupted" and m["interrupted_by"] == "SIGTERM" and m["interrupted_step"] == k
+    assert 0 < k < 2906 and m["ranks"] == 2
+    assert not (out / "checkpoint.json").exists()
+    many = np.load(out / "result.npz")
+    # against the spectral solution at its own time (the 10 000-particle run stays within 6e-2 of the amplitude
+    # up to t = 1 s, tests/test_run_safety_nd.py)
+    assert float(many["t"]) == pytest.approx(k * m["dt"]) and np.abs(many["p"]).max() > 0.05
+    assert m["rms_error_rel"] < 0.15
+    mask = many["mask"]
+    assert np.sqrt(np.mean((many["p"] - many["p_exact"])[mask] ** 2)) == pytest.approx(m["rms_error_rel"], rel=1e-9)
+    # the single process stopped by a signal at the same check: the same state, bit for bit
+    scene = periodic_pulse.scene(2, 0.1, t_end=2.0)
+    config = SolverConfig(**dict(periodic_pulse.METHOD_DEFAULTS[2], dx=0.1), progress=False)
+    stop_at = lambda sim, done, n: os.kill(os.getpid(), signal.SIGTERM) if done == k else None  # noqa: E731
+    with pytest.raises(SimulationInterrupted) as e:
+        field_scene.run_field_scene(scene, config, on_check=stop_at)
+    one = e.value.partial
+    assert e.value.step == k and one.metrics["n_steps"] == k
+    for key in ("x", "p", "u", "p_exact"):
+        a, b = np.asarray(getattr(one, key)), many[key]
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), f"{key} differs"
+    assert np.float64(one.t).tobytes() == many["t"].tobytes()

@@ -39,9 +39,12 @@ each peer rank and waits for its own halo (solver_nd.SimulationND.halo).
 Collectives. The energy guard and the sources' work are summed over the ranks
 (distributed.sum_over_ranks): every rank takes the same decision at the same check,
 a non-finite value on one rank stops all with the whole set's last good state.
-Snapshots (the result, field files, animation frames) are gathered on every rank in
-the single-process order; the probes' records are gathered likewise. The nD solver
-has no interrupts or checkpoints; nor does this.
+A stop request (SIGINT/SIGTERM on any rank) travels with the energies of each
+check, so every rank stops at the same step and the whole set's state there is the
+interrupted run's partial result (as the single process's at that step). Snapshots
+(the result, field files, animation frames) are gathered on every rank in the
+single-process order; the probes' records are gathered likewise. No checkpoints
+on several ranks yet: the command line refuses their flags in one line.
 
 Devices: ``cpu`` only for now (the exchange reads the arrays in place on the host);
 another device is refused on every rank in one line.
@@ -49,6 +52,7 @@ another device is refused on every rank in one line.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import time
@@ -59,8 +63,9 @@ import numpy as np
 
 from . import boundaries_nd as bnd
 from . import distributed as dist
+from . import progress as report
 from . import validation
-from .errors import ConfigError, SimulationDiverged
+from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
 from .solver_nd import SimulationND, SnapshotND
 from .structures.csr import CSR, arrays_type
@@ -399,12 +404,13 @@ class DistributedND:
     def source_weights(self):
         return [(i.copy(), w.copy()) for i, w in self._source_weights]
 
-    def probe_record(self) -> Optional[dict]:
-        """The whole set's probe record (SimulationND.probe_record), gathered on every rank (collective)."""
+    def probe_record(self, step: Optional[int] = None) -> Optional[dict]:
+        """The whole set's probe record (SimulationND.probe_record, up to ``step``), gathered on every rank
+        (collective)."""
         if self._probe_global is None:
             return None
-        mine = self.local.probe_record()
-        rows = self.n_steps // self.local.probe_interval + 1
+        mine = self.local.probe_record(step)
+        rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.local.probe_interval + 1
         cols = self.comm.allgather(self._probe_columns)
         counts = np.array([c.size for c in cols], dtype=np.int64)
         order = np.concatenate(cols)
@@ -443,8 +449,15 @@ class DistributedND:
                   outputs=[sim._energy, sim._n_bad, *media], device=sim.device)
         return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None) -> SnapshotND:
-        """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot."""
+    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *,
+            handle_signals: bool = True) -> SnapshotND:
+        """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot.
+
+        SIGINT/SIGTERM on any rank (with ``handle_signals``, main thread only) stop every rank at
+        the next check: each rank's stop flag travels with the energies of that check, so all see
+        it at the same step, and :class:`SimulationInterrupted` is raised on every rank with the
+        whole set's state there as ``partial`` (no ``state``: no checkpoints on several ranks yet).
+        """
         t_end = validation.positive("t_end", t_end)
         sim, comm = self.local, self.comm
         drho0, u0 = SimulationND._initial_state(self._whole_view(), initial)
@@ -473,40 +486,56 @@ class DistributedND:
             sim._keep_good()
             done = 0
             self.halo.seconds = self.halo.wait_seconds = 0.0
-            t_wall, t_cpu = time.perf_counter(), time.process_time()
             limit = self.config.energy_growth_limit
-            while done < n_steps:
-                todo = min(interval, n_steps - done)
-                for _ in range(todo):
-                    sim._step(dt)
-                done += todo
-                energy, bad = dist.sum_over_ranks(comm, self._energy(dt))
-                work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
-                supplied = e0 + work
-                if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
-                    self.wall_time_s = time.perf_counter() - t_wall
-                    self.cpu_time_s = time.process_time() - t_cpu
-                    self.halo_time_s = max(comm.allgather(self.halo.seconds))
-                    what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
-                            f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial "
-                            f"state and the sources supplied")
-                    raise SimulationDiverged(done, done * dt, what, partial=self._whole(sim._good_snapshot(dt)))
-                if done < n_steps:
-                    sim._keep_good()
-                if on_check is not None:
-                    on_check(done, n_steps)
-            self.wall_time_s = time.perf_counter() - t_wall
-            self.cpu_time_s = time.process_time() - t_cpu
-            self.halo_time_s = max(comm.allgather(self.halo.seconds))
-            self.halo_wait_s = comm.allgather(self.halo.wait_seconds)
-            self.halo_times_s = comm.allgather(self.halo.seconds)
-            self.cpu_times_s = comm.allgather(self.cpu_time_s)
+            stop = report.StopRequest()
+            signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
+            with signals:
+                report.say(self.config.progress, self._start_line(n_steps, dt))
+                t_wall, t_cpu = time.perf_counter(), time.process_time()
+                while done < n_steps:
+                    todo = min(interval, n_steps - done)
+                    for _ in range(todo):
+                        sim._step(dt)
+                    done += todo
+                    # one collective per check: the energies summed in rank order, any rank's stop request
+                    energy, bad, stopped = dist.sum_over_ranks(comm, self._energy(dt), stop.reason is not None)
+                    work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
+                    supplied = e0 + work
+                    if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
+                        self._stop_clocks(t_wall, t_cpu)
+                        what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
+                                f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the "
+                                f"initial state and the sources supplied")
+                        raise SimulationDiverged(done, done * dt, what, partial=self._whole(sim._good_snapshot(dt)))
+                    if done < n_steps:
+                        sim._keep_good()
+                    if on_check is not None:
+                        on_check(done, n_steps)
+                    if done < n_steps and stopped:  # every rank here at the same step (the flag was reduced)
+                        self._stop_clocks(t_wall, t_cpu)
+                        reason = next(r for r in comm.allgather(stop.reason) if r is not None)
+                        raise SimulationInterrupted(done, done * dt, reason, partial=self.snapshot(dt))
+            self._stop_clocks(t_wall, t_cpu)
             return self.snapshot(dt)
-        except (SimulationDiverged, ConfigError, MemoryError):
+        except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
             raise  # alike on every rank
         except BaseException as e:  # noqa: BLE001 - this rank alone failed: take the others down
             dist.abort(e)
             raise
+
+    def _stop_clocks(self, t_wall, t_cpu) -> None:
+        """The run's clocks and every rank's seconds in the exchange, at its end or a stop (collective)."""
+        self.wall_time_s = time.perf_counter() - t_wall
+        self.cpu_time_s = time.process_time() - t_cpu
+        self.halo_times_s = self.comm.allgather(self.halo.seconds)
+        self.halo_time_s = max(self.halo_times_s)  # the slowest rank's
+        self.halo_wait_s = self.comm.allgather(self.halo.wait_seconds)
+        self.cpu_times_s = self.comm.allgather(self.cpu_time_s)
+
+    def _start_line(self, n_steps, dt) -> str:
+        return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}) on {self.ranks} MPI ranks "
+                f"({self.mode} slabs along axis {self.slab_axis}), {float(np.median(self.neighbour_counts)):g} "
+                f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps, {self.device} {self.config.precision}")
 
     def _whole_view(self):
         """What SimulationND._initial_state reads of the whole set (its particle count, d, ρ0)."""
