@@ -321,7 +321,8 @@ def test_sigterm_to_one_rank_stops_every_rank_at_a_check_with_the_single_process
     k = m["n_steps"]
     assert m["status"] == "interrupted" and m["interrupted_by"] == "SIGTERM" and m["interrupted_step"] == k
     assert 0 < k < 2906 and m["ranks"] == 2
-    assert not (out / "checkpoint.json").exists()
+    assert lines[0].endswith(f"--resume {out}")  # the whole set's checkpoint there (resumed: the test below)
+    assert json.loads((out / "checkpoint.json").read_text())["step"] == k
     many = np.load(out / "result.npz")
     # against the spectral solution at its own time (the 10 000-particle run stays within 6e-2 of the amplitude
     # up to t = 1 s, tests/test_run_safety_nd.py)
@@ -341,3 +342,91 @@ def test_sigterm_to_one_rank_stops_every_rank_at_a_check_with_the_single_process
         a, b = np.asarray(getattr(one, key)), many[key]
         assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), f"{key} differs"
     assert np.float64(one.t).tobytes() == many["t"].tobytes()
+
+
+# a 2D scene on the CSR rows (a rigid wall's ghosts, a PML layer, a point source whose support spans the cut,
+# two probes), kgc with linear rates
+CHECKPOINT_FILE = """[scene]
+name = "checkpoint_2d"
+dimension = 2
+t_end = 0.015
+[domain]
+lo = [0.0, 0.0]
+hi = [3.0, 2.0]
+periodic = [true, false]
+[[sources]]
+position = [1.5, 0.95]
+amplitude = 1e-3
+waveform = "ricker"
+frequency = 250.0
+delay = 0.004
+[boundaries]
+[[boundaries.walls]]
+kind = "rigid"
+position = 0.0
+side = "low"
+axis = "y"
+[[boundaries.layers]]
+start = 1.6
+thickness = 0.4
+side = "high"
+axis = "y"
+[[probes]]
+x = [2.0, 1.0]
+[[probes]]
+x = [0.5, 0.3]
+[method]
+dx = 0.05
+correction = "kgc"
+formulation = "linear"
+"""
+# the command line, keeping the run's last checkpoint beside its result (a finished run removes it)
+KEEP = ("import runpy, sys\nfrom warp_acoustics import io\nio.remove_checkpoint = lambda out: None\n"
+        "sys.argv = ['warp-acoustics'] + sys.argv[1:]\nrunpy.run_module('warp_acoustics.command', run_name='__main__')\n")
+
+
+@pytest.mark.parametrize("scene", ["file", "lattice"])
+def test_checkpoints_are_the_single_process_ones_and_resume_on_any_rank_count(tmp_path, scene):
+    import shutil
+
+    if scene == "file":
+        path = tmp_path / "checkpoint_2d.toml"
+        path.write_text(CHECKPOINT_FILE)
+        args, every, decomposition = [str(path)], 20, "rows"  # 51 steps: checkpoints at 20 and 40
+    else:
+        args, every, decomposition = ["periodic_pulse", *PULSE_2D, "--t-end", "0.02"], 10, "lattice"  # 30 steps
+    flags = ["--checkpoint-every", str(every), "--no-figures", "--quiet"]
+
+    def run(pre, *extra):
+        proc = subprocess.run(pre + [sys.executable, "-c", KEEP, "run", *extra], cwd=ROOT,
+                              capture_output=True, text=True, timeout=TIMEOUT, env=_env())
+        assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+        return proc
+
+    run([], *args, *flags, "--out", str(tmp_path / "one"))
+    run([_mpiexec(), "-n", "2"], *args, *flags, "--out", str(tmp_path / "two"))
+    assert json.loads((tmp_path / "two" / "metrics.json").read_text())["decomposition"] == decomposition
+    one_meta = json.loads((tmp_path / "one" / "checkpoint.json").read_text())
+    two_meta = json.loads((tmp_path / "two" / "checkpoint.json").read_text())
+    assert one_meta["step"] == two_meta["step"] == 2 * every
+    name = f"checkpoint_{2 * every:09d}.npz"
+    one, two = np.load(tmp_path / "one" / name), np.load(tmp_path / "two" / name)
+    assert sorted(one.files) == sorted(two.files)
+    assert {"drho", "u", "clock"} | ({"pml_split", "probe_p"} if scene == "file" else set()) <= set(one.files)
+    for k in one.files:  # the whole set's state, bit for bit; the guard's e0 and the sources' work (energies
+        # summed over the ranks) to their rounding
+        if k in ("e0", "work"):
+            assert two[k] == pytest.approx(one[k], rel=1e-12)
+        else:
+            assert one[k].dtype == two[k].dtype and one[k].tobytes() == two[k].tobytes(), f"{k} differs"
+    ref = tmp_path / "one"
+    for written, ranks in (("two", 1), ("two", 3), ("one", 2)):
+        out = tmp_path / f"{written}_on_{ranks}"
+        shutil.copytree(tmp_path / written, out)
+        (out / "result.npz").unlink()
+        run([_mpiexec(), "-n", str(ranks)] if ranks > 1 else [], args[0], "--resume", str(out), "--quiet")
+        m = json.loads((out / "metrics.json").read_text())
+        assert m["status"] == "ok" and m["resumed_from_step"] == 2 * every and m["ranks"] == ranks
+        _same(np.load(ref / "result.npz"), np.load(out / "result.npz"))
+        if scene == "file":
+            _same(np.load(ref / "probes.npz"), np.load(out / "probes.npz"))

@@ -41,10 +41,13 @@ Collectives. The energy guard and the sources' work are summed over the ranks
 a non-finite value on one rank stops all with the whole set's last good state.
 A stop request (SIGINT/SIGTERM on any rank) travels with the energies of each
 check, so every rank stops at the same step and the whole set's state there is the
-interrupted run's partial result (as the single process's at that step). Snapshots
-(the result, field files, animation frames) are gathered on every rank in the
-single-process order; the probes' records are gathered likewise. No checkpoints
-on several ranks yet: the command line refuses their flags in one line.
+interrupted run's partial result (as the single process's at that step), with its
+checkpoint. Snapshots (the result, field files, animation frames) are gathered on
+every rank in the single-process order; the probes' records are gathered likewise,
+and so are the checkpoints: the whole set's SimulationND.checkpoint_state, in the single process's
+layout (walls' ghosts, layers' split density and probes' rows included), so one
+written on R ranks resumes on any number of ranks; rank 0's checkpoint clock travels
+with the check's collective.
 
 Devices: ``cpu`` only for now (the exchange reads the arrays in place on the host);
 another device is refused on every rank in one line.
@@ -64,9 +67,9 @@ import numpy as np
 from . import boundaries_nd as bnd
 from . import distributed as dist
 from . import progress as report
-from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
+from .run_loop import check_run_arguments, chunk_schedule
 from .solver_nd import SimulationND, SnapshotND
 from .structures.csr import CSR, arrays_type
 
@@ -216,6 +219,9 @@ class DistributedND:
                 return self._restrict_lattice(full)
             return self._restrict(full, self.owned_of[self.rank])
 
+        self._n_all_whole = full._n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
+        self._relax_whole = 0 if full.boundary is None else int(full.boundary.relax.size)
+        self._relax_pos = np.zeros(0, dtype=np.int64)  # this rank's layer particles among the whole set's
         self.local, need = dist.agree(comm, build)
         self.time_step = self.local.time_step  # the whole set's c0 and h: the same dt
         del full  # the whole-set arrays go with it
@@ -260,6 +266,7 @@ class DistributedND:
         if b is not None:
             g = ghosts - n
             relax_own = is_owned[b.relax]
+            self._relax_pos = np.nonzero(relax_own)[0]
             local.boundary = bnd.PreparedND(np.ones(n_real, dtype=bool), b.ghost_x[g], loc[b.partner[g]].astype(np.int32),
                                             b.drho_sign[g], b.u_sign[g], b.ghost_volume[g],
                                             loc[b.relax[relax_own]].astype(np.int32), b.sigma[relax_own],
@@ -429,6 +436,77 @@ class DistributedND:
         """This rank's device bytes (its slab, halo and structure)."""
         return self.local.memory_bytes()
 
+    # -- checkpoints ----------------------------------------------------------
+
+    def _gather_rows(self, key: str, mine: np.ndarray) -> np.ndarray:
+        """The whole set's rows of a per-particle or per-layer state array, on every rank (collective)."""
+        if key == "pml_split":  # the layer particles', in the whole set's order
+            parts = self.comm.allgather((self._relax_pos, mine))
+            out = np.zeros((self._relax_whole,) + mine.shape[1:], dtype=mine.dtype)
+            for pos, vals in parts:
+                out[pos] = vals
+            return out
+        a, b = self._own_slice
+        n = self.particles.n
+        real = self._gather(mine[a:b])
+        out = np.zeros((self._n_all_whole,) + mine.shape[1:], dtype=mine.dtype)
+        out[:n] = real
+        if self._n_all_whole > n:  # the walls' ghosts: each holder's copy is its partner's (the same bits)
+            n_real = self.local.particles.n
+            for ids, vals in self.comm.allgather((self._order[n_real:] - n, mine[n_real:])):
+                out[n + ids] = vals
+        return out
+
+    def checkpoint_state(self) -> dict:
+        """The whole set's SimulationND.checkpoint_state (the single process's layout), on every rank
+        (collective): it resumes on any number of ranks, one included."""
+        mine = self.local.checkpoint_state()
+        out = {}
+        for key, value in mine.items():
+            if key in ("drho", "inv_rho", "pr", "u", "du_dt", "pml_split"):
+                out[key] = self._gather_rows(key, value)
+            elif key in ("probe_p", "probe_u"):
+                cols = self.comm.allgather(self._probe_columns)
+                parts = self.comm.allgather(value)
+                whole = np.zeros((value.shape[0], self._probe_global.size) + value.shape[2:], dtype=value.dtype)
+                for c, v in zip(cols, parts):
+                    whole[:, c] = v
+                out[key] = whole
+            elif key == "work":  # the sources' work, summed in rank order
+                total = 0.0
+                for w in self.comm.allgather(float(value[0])):
+                    total += w
+                out[key] = np.array([total], dtype=value.dtype)
+            else:
+                out[key] = value
+        out["n_particles"] = np.int64(self.particles.n)
+        return out
+
+    def _local_state(self, state) -> dict:
+        """A whole-set checkpoint cut to this rank's rows (ConfigError naming ``resume`` where it is not one)."""
+        if not isinstance(state, dict):
+            raise ConfigError("resume", f"must be a dict from checkpoint_state, got {type(state).__name__}")
+        rows = {"drho": self._n_all_whole, "inv_rho": self._n_all_whole, "pr": self._n_all_whole,
+                "u": self._n_all_whole, "du_dt": self._n_all_whole, "pml_split": self._relax_whole}
+        out = dict(state)
+        for key, n in rows.items():
+            if key not in state:
+                continue  # a missing array is named by SimulationND's own check
+            a = np.asarray(state[key])
+            if a.ndim < 1 or a.shape[0] != n:
+                raise ConfigError("resume", f"{key} has {a.shape[0] if a.ndim else 0} rows, this run needs {n} "
+                                  "(not the same run)")
+            out[key] = a[self._relax_pos] if key == "pml_split" else a[self._order]
+        for key in ("probe_p", "probe_u"):
+            if key in state:
+                a = np.asarray(state[key])
+                if a.ndim < 2 or self._probe_global is None or a.shape[1] != self._probe_global.size:
+                    raise ConfigError("resume", f"{key} has shape {a.shape}, not this run's probes")
+                out[key] = a[:, self._probe_columns]
+        if "work" in state and self.rank != 0:  # rank 0 carries the whole work: the rank-order sum is the same
+            out["work"] = np.zeros_like(np.asarray(state["work"]))
+        return out
+
     # -- the loop -------------------------------------------------------------
 
     def _energy(self, dt) -> tuple:
@@ -449,16 +527,20 @@ class DistributedND:
                   outputs=[sim._energy, sim._n_bad, *media], device=sim.device)
         return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *,
+    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
+            checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
         """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot.
 
         SIGINT/SIGTERM on any rank (with ``handle_signals``, main thread only) stop every rank at
         the next check: each rank's stop flag travels with the energies of that check, so all see
         it at the same step, and :class:`SimulationInterrupted` is raised on every rank with the
-        whole set's state there as ``partial`` (no ``state``: no checkpoints on several ranks yet).
+        whole set's state there as ``partial`` and its :meth:`checkpoint_state` as ``state``.
+        ``resume``, ``checkpoint_every``, ``checkpoint_seconds`` (rank 0's clock decides),
+        ``on_checkpoint`` (called on every rank): as SimulationND's, with whole-set checkpoints.
         """
-        t_end = validation.positive("t_end", t_end)
+        t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
+            t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         sim, comm = self.local, self.comm
         drho0, u0 = SimulationND._initial_state(self._whole_view(), initial)
         real = self._order[:sim.particles.n]
@@ -474,31 +556,45 @@ class DistributedND:
                 rows, vec = n_steps // sim.probe_interval + 1, wp.types.vector(sim.dim, sim.scalar)
                 sim._probe_p = wp.zeros((rows, sim._probe_index.size), dtype=sim.scalar, device=sim.device)
                 sim._probe_u = wp.zeros((rows, sim._probe_index.size), dtype=vec, device=sim.device)
-            interval = self.config.check_interval or max(2, n_steps // 50)
-            interval += interval % 2
+            interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
+            if resume is not None:  # refused alike on every rank: every rank reads the same checkpoint
+                resume = sim._check_resume(self._local_state(resume), dt, n_steps, interval, chunk)
+            self._run_info = sim._run_info = {"done": 0, "n_steps": n_steps, "dt": dt, "interval": interval,
+                                              "chunk_steps": chunk, "e0": None}
             t0 = time.perf_counter()
             sim._start(dt, initial)
             sim._step(dt)
             sim._start(dt, initial)
             self.compile_time_s = time.perf_counter() - t0
-            e0, _ = dist.sum_over_ranks(comm, self._energy(dt))
+            if resume is not None:
+                done, e0 = sim._load_state(resume)
+            else:
+                done, (e0, _) = 0, dist.sum_over_ranks(comm, self._energy(dt))
             self.initial_energy = e0
+            self._run_info.update(done=done, e0=e0)
             sim._keep_good()
-            done = 0
+            last_checkpoint = done
+            lead = self.rank == 0
             self.halo.seconds = self.halo.wait_seconds = 0.0
             limit = self.config.energy_growth_limit
             stop = report.StopRequest()
             signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
             with signals:
-                report.say(self.config.progress, self._start_line(n_steps, dt))
+                report.say(self.config.progress, self._start_line(n_steps, dt, done))
                 t_wall, t_cpu = time.perf_counter(), time.process_time()
+                last_checkpoint_t = t_wall
                 while done < n_steps:
                     todo = min(interval, n_steps - done)
                     for _ in range(todo):
                         sim._step(dt)
                     done += todo
-                    # one collective per check: the energies summed in rank order, any rank's stop request
-                    energy, bad, stopped = dist.sum_over_ranks(comm, self._energy(dt), stop.reason is not None)
+                    self._run_info["done"] = done
+                    due = lead and bool(checkpoint_seconds) and (
+                        time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)
+                    # one collective per check: the energies summed in rank order, any rank's stop request,
+                    # rank 0's checkpoint clock
+                    energy, bad, stopped, due = dist.sum_over_ranks(comm, self._energy(dt), stop.reason is not None,
+                                                                    due)
                     work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
                     supplied = e0 + work
                     if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
@@ -514,7 +610,12 @@ class DistributedND:
                     if done < n_steps and stopped:  # every rank here at the same step (the flag was reduced)
                         self._stop_clocks(t_wall, t_cpu)
                         reason = next(r for r in comm.allgather(stop.reason) if r is not None)
-                        raise SimulationInterrupted(done, done * dt, reason, partial=self.snapshot(dt))
+                        raise SimulationInterrupted(done, done * dt, reason, partial=self.snapshot(dt),
+                                                    state=self.checkpoint_state())
+                    if on_checkpoint is not None and done < n_steps and (
+                            (checkpoint_every and done - last_checkpoint >= checkpoint_every) or due):
+                        on_checkpoint(self.checkpoint_state())
+                        last_checkpoint, last_checkpoint_t = done, time.perf_counter()
             self._stop_clocks(t_wall, t_cpu)
             return self.snapshot(dt)
         except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
@@ -532,10 +633,11 @@ class DistributedND:
         self.halo_wait_s = self.comm.allgather(self.halo.wait_seconds)
         self.cpu_times_s = self.comm.allgather(self.cpu_time_s)
 
-    def _start_line(self, n_steps, dt) -> str:
+    def _start_line(self, n_steps, dt, done=0) -> str:
+        where = f", resuming at step {done}" if done else ""
         return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}) on {self.ranks} MPI ranks "
                 f"({self.mode} slabs along axis {self.slab_axis}), {float(np.median(self.neighbour_counts)):g} "
-                f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps, {self.device} {self.config.precision}")
+                f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps{where}, {self.device} {self.config.precision}")
 
     def _whole_view(self):
         """What SimulationND._initial_state reads of the whole set (its particle count, d, ρ0)."""

@@ -342,7 +342,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
                            sim.source_weights(), probes)
 
     try:
-        # only what is asked for: a solver without checkpoints (one on several MPI ranks) takes the rest
+        # only what is asked for
         runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
                                       checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
                 if v is not None and not (isinstance(v, (int, float)) and v == 0)}
@@ -467,12 +467,6 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         if periodic and runner is not None:
             raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
                               f"is not available for the {name} scene: it measures through several runs of its own")
-        from . import distributed
-
-        if (periodic or state is not None) and distributed.world_size() > 1:
-            raise ConfigError("resume" if state is not None else
-                              "checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
-                              "is not available for 2D/3D scenes on several MPI ranks yet; run on one process")
         config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
         scene = build_scene(args, config).validate()
         if args.probes is not None:
@@ -510,6 +504,8 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
         def write_checkpoint(st):
+            if not lead:  # on several MPI ranks every rank has the whole set's checkpoint: rank 0 writes it
+                return
             io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
                                           "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
                                           "config": config.as_dict(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
@@ -525,8 +521,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
             e.partial.save(out, figures=not args.no_figures)
         cli.finish_output(writers, out, say)
         if runner is None and e.state is not None:
-            if lead:
-                write_checkpoint(e.state)
+            write_checkpoint(e.state)
             print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
                   f"with: {cli._command(parser.prog)} --resume {out}", file=sys.stderr)
         else:
