@@ -237,20 +237,10 @@ def against_scheme(sc: FieldScene, config: SolverConfig, result, cross) -> dict:
 
 def run(preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters (DEFAULTS) or SolverConfig fields."""
-    from dataclasses import fields
+    from warp_acoustics.field_scene import split_run_keywords
 
-    from warp_acoustics import presets
-
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    ppw = scene_kw.pop("ppw", DEFAULTS["ppw"])
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of interface.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(METHOD_DEFAULTS)
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
+    ppw = kwargs.pop("ppw", DEFAULTS["ppw"])
+    scene_kw, method = split_run_keywords("interface", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
     if "dx" not in kwargs:
         method["dx"] = default_dx(scene_kw, ppw)
     config = SolverConfig(**method)

@@ -194,20 +194,10 @@ def measure(sc: FieldScene, config: SolverConfig):
 
 def run(preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters (DEFAULTS) or SolverConfig fields."""
-    from dataclasses import fields
+    from warp_acoustics.field_scene import split_run_keywords
 
-    from warp_acoustics import presets
-
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    ppw = validation.positive("ppw", scene_kw.pop("ppw", DEFAULTS["ppw"]))
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of refraction.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(METHOD_DEFAULTS)
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
+    ppw = validation.positive("ppw", kwargs.pop("ppw", DEFAULTS["ppw"]))
+    scene_kw, method = split_run_keywords("refraction", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
     c1 = scene_kw.get("c1", DEFAULTS["c1"])
     f = scene_kw.get("frequency", DEFAULTS["frequency"])
     sc, dx = scene(method.get("dx", c1 / f / ppw), h_ratio=method["h_ratio"], **scene_kw)

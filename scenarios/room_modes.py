@@ -243,21 +243,15 @@ def _support(config) -> float:
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords); dx defaults as on the command line."""
-    from dataclasses import fields
-
-    from warp_acoustics import presets
+    from warp_acoustics.field_scene import split_run_keywords
     from warp_acoustics.solver import SolverConfig
 
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of room_modes.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
+    def method_defaults(scene_kw):
+        kw = dict(DEFAULTS, **scene_kw)
+        return dict(METHOD_DEFAULTS, dx=_default_dx(kw), cfl=default_cfl(2 if kw.get("lz") is None else 3))
+
+    scene_kw, method = split_run_keywords("room_modes", DEFAULTS, kwargs, method_defaults, preset)
     kw = dict(DEFAULTS, **scene_kw)
-    method = dict(METHOD_DEFAULTS, dx=_default_dx(kw), cfl=default_cfl(2 if kw.get("lz") is None else 3))
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
     config = SolverConfig(**method)
     return run_with_modes(scene(config.dx, **kw, support=_support(config)), config)
 

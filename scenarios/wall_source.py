@@ -115,20 +115,10 @@ def run_with_free_field(sc: FieldScene, config):
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords) with the free-field comparison."""
-    from dataclasses import fields
-
-    from warp_acoustics import presets
+    from warp_acoustics.field_scene import split_run_keywords
     from warp_acoustics.solver import SolverConfig
 
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in DEFAULTS}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of wall_source.run; scene: {', '.join(DEFAULTS)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(METHOD_DEFAULTS)
-    method.update(presets.preset_fields(preset))
-    method.update(kwargs)
+    scene_kw, method = split_run_keywords("wall_source", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
     config = SolverConfig(**method)
     return run_with_free_field(scene(config.dx, **scene_kw), config)
 

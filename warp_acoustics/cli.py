@@ -97,7 +97,8 @@ def add_output_flags(p) -> None:
                    help="write <scene>.gif (and .mp4 with imageio-ffmpeg) of the field at every check")
 
 
-def _add_run_flags(p) -> None:
+def add_checkpoint_flags(p) -> None:
+    """--resume, --checkpoint-every, --checkpoint-minutes (the 1D and the 2D/3D command lines)."""
     p.add_argument("--resume", default=None, metavar="DIR",
                    help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
                         "recorded there (no other flag but --quiet)")
@@ -107,6 +108,10 @@ def _add_run_flags(p) -> None:
     p.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
                    help="also write one at the first check MIN minutes of wall-clock time after the last "
                         "(default 0: none)")
+
+
+def _add_run_flags(p) -> None:
+    add_checkpoint_flags(p)
     p.add_argument("--allow-under-resolved", action="store_true",
                    help="run even with fewer points per wavelength than the method carries (marked in metrics.json)")
     p.add_argument("--allow-long-run", action="store_true",

@@ -546,16 +546,9 @@ class DistributedND:
         real = self._order[:sim.particles.n]
         initial = (drho0[real], u0[real])
         dt, n_steps = self.time_step(t_end)
-        self.dt, self.n_steps = sim.dt, sim.n_steps = dt, n_steps
+        self.dt, self.n_steps = dt, n_steps
         try:
-            import warp as wp
-
-            if sim.boundary is not None:
-                sim._set_factors(dt)
-            if sim._probe_index is not None:
-                rows, vec = n_steps // sim.probe_interval + 1, wp.types.vector(sim.dim, sim.scalar)
-                sim._probe_p = wp.zeros((rows, sim._probe_index.size), dtype=sim.scalar, device=sim.device)
-                sim._probe_u = wp.zeros((rows, sim._probe_index.size), dtype=vec, device=sim.device)
+            sim._prepare_run(dt, n_steps)
             interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
             if resume is not None:  # refused alike on every rank: every rank reads the same checkpoint
                 resume = sim._check_resume(self._local_state(resume), dt, n_steps, interval, chunk)

@@ -31,6 +31,7 @@ from . import progress as report
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
 from .run_loop import COMPILE_NOTE
+from .scene import run_to_result
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -341,23 +342,12 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
                            sim.source_weights(), probes)
 
-    try:
-        # only what is asked for
-        runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
-                                      checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
-                if v is not None and not (isinstance(v, (int, float)) and v == 0)}
-        snap = sim.run(scene.t_end, initial=initial,
-                       on_check=None if on_check is None else (lambda done, n: on_check(sim, done, n)), **runs)
-    except SimulationInterrupted as e:
-        partial = result(e.partial, "interrupted")
-        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
-        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
-    except SimulationDiverged as e:
-        partial = result(e.partial, "diverged") if e.partial is not None else None
-        if partial is not None:
-            partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
-        raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
-    return result(snap, "ok")
+    # only what is asked for
+    runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
+                                  checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
+            if v is not None and not (isinstance(v, (int, float)) and v == 0)}
+    return run_to_result(lambda: sim.run(scene.t_end, initial=initial, on_check=None if on_check is None else (
+        lambda done, n: on_check(sim, done, n)), **runs), result)
 
 
 def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConfig:
@@ -380,21 +370,31 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
     """What a scene module's ``run(**kwargs)`` does: split ``kwargs`` into the scene's parameters
     (``scene_keys``) and SolverConfig fields, refuse anything else with one line, build the config from
     ``method_defaults`` < ``preset`` < the keywords, and run ``make_scene(dx, **scene_kw)``."""
+    scene_kw, method = split_run_keywords(name, scene_keys, kwargs, method_defaults, preset)
+    config = SolverConfig(**method)
+    return (runner or run_field_scene)(make_scene(config.dx, **scene_kw), config)
+
+
+def split_run_keywords(name: str, scene_keys, kwargs: dict, method_defaults, preset=None) -> tuple:
+    """(scene_kw, method) of a scene module's ``run(preset, **kwargs)``: the keywords that name the
+    scene's parameters (``scene_keys``), and the SolverConfig fields as ``method_defaults`` (a dict,
+    or a callable of scene_kw) < ``preset`` < the keywords. Any other keyword: ConfigError in one
+    line naming it and what ``{name}.run`` takes."""
     from dataclasses import fields
 
     from . import presets
 
-    scene_kw = {k: kwargs.pop(k) for k in list(kwargs) if k in scene_keys}
+    scene_kw = {k: v for k, v in kwargs.items() if k in scene_keys}
+    rest = {k: v for k, v in kwargs.items() if k not in scene_keys}
     known = {f.name for f in fields(SolverConfig)}
-    for key in kwargs:
+    for key in rest:
         if key not in known:
             raise ConfigError(key, f"is no parameter of {name}.run; scene: {', '.join(scene_keys)}; "
                               f"method: {', '.join(sorted(known))}")
-    method = dict(method_defaults)
+    method = dict(method_defaults(scene_kw) if callable(method_defaults) else method_defaults)
     method.update(presets.preset_fields(preset))
-    method.update(kwargs)
-    config = SolverConfig(**method)
-    return (runner or run_field_scene)(make_scene(config.dx, **scene_kw), config)
+    method.update(rest)
+    return scene_kw, method
 
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
@@ -439,16 +439,8 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
                         "probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
-    r = parser.add_argument_group("runs (checkpoints; not for scenes that measure through several runs)")
-    r.add_argument("--resume", default=None, metavar="DIR",
-                   help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
-                        "recorded there (no other flag but --quiet)")
-    r.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
-                   help="write a checkpoint into the output folder at the first check at least STEPS steps after "
-                        "the last (default 0: none; an interrupted run writes one anyway)")
-    r.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
-                   help="also write one at the first check MIN minutes of wall-clock time after the last "
-                        "(default 0: none)")
+    cli.add_checkpoint_flags(parser.add_argument_group(
+        "runs (checkpoints; not for scenes that measure through several runs)"))
     if defaults:
         parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     args = parser.parse_args(argv)

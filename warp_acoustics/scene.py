@@ -233,6 +233,28 @@ def check_limits(scene: Scene, config: SolverConfig) -> list:
     return warnings
 
 
+def run_to_result(run: Callable, result: Callable):
+    """``result(run(), "ok")``; a run that stops early re-raises with its partial state made a result too.
+
+    ``result(snapshot, status)`` turns a solver's snapshot into the scene's result. On
+    SimulationInterrupted the partial gets status ``interrupted`` (metrics: interrupted_by,
+    interrupted_step); on SimulationDiverged ``diverged`` (failure, failed_step, failed_time).
+    Shared by the 1D and the 2D/3D scenes.
+    """
+    try:
+        snap = run()
+    except SimulationInterrupted as e:
+        partial = result(e.partial, "interrupted")
+        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
+        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
+    except SimulationDiverged as e:
+        partial = result(e.partial, "diverged") if e.partial is not None else None
+        if partial is not None:
+            partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
+        raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
+    return result(snap, "ok")
+
+
 def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
               checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
               checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
@@ -293,21 +315,11 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         drho0, u0 = scene.initial(particles.x)
         free = particles.free
         initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
-    try:
-        check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
-        snap = sim.run(scene.t_end, check, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
-                       on_checkpoint=on_checkpoint, handle_signals=handle_signals,
-                       checkpoint_seconds=checkpoint_seconds)
-    except SimulationInterrupted as e:
-        partial = result(e.partial, "interrupted")
-        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
-        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
-    except SimulationDiverged as e:
-        partial = result(e.partial, "diverged") if e.partial is not None else None
-        if partial is not None:
-            partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
-        raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
-    out = result(snap, "ok")
+    check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
+    out = run_to_result(lambda: sim.run(scene.t_end, check, initial=initial, resume=resume,
+                                        checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
+                                        handle_signals=handle_signals, checkpoint_seconds=checkpoint_seconds),
+                        result)
     if scene.post is not None:
         out.metrics.update(scene.post(out))
     return out

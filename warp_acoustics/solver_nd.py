@@ -700,6 +700,17 @@ class SimulationND:
                 self._step(dt)
         return cap.graph
 
+    def _prepare_run(self, dt: float, n_steps: int) -> None:
+        """What a run of ``n_steps`` steps of ``dt`` needs before its start: dt and n_steps recorded,
+        the layers' factors for dt, the probes' record sized (also used by distributed_nd.py)."""
+        self.dt, self.n_steps = dt, n_steps
+        if self.boundary is not None:
+            self._set_factors(dt)
+        if self._probe_index is not None:
+            rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
+            self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
+            self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
+
     def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
@@ -723,13 +734,7 @@ class SimulationND:
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         initial = self._initial_state(initial)
         dt, n_steps = self.time_step(t_end)
-        self.dt, self.n_steps = dt, n_steps
-        if self.boundary is not None:
-            self._set_factors(dt)
-        if self._probe_index is not None:
-            rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
-            self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
-            self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
+        self._prepare_run(dt, n_steps)
         interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         if resume is not None:
             resume = self._check_resume(resume, dt, n_steps, interval, chunk)
