@@ -42,6 +42,9 @@ X_MIN, LENGTH, C0 = -10.0, 80.0, 340.0
 
 
 def _mpiexec() -> str:
+    """The launcher: $MPIEXEC (may carry flags, e.g. Open MPI's as root), else the mpich wheel's, else PATH's."""
+    if os.environ.get("MPIEXEC"):
+        return os.environ["MPIEXEC"]
     here = Path(sys.executable).parent / "mpiexec"
     found = str(here) if here.exists() else shutil.which("mpiexec")
     if not found:
@@ -49,12 +52,12 @@ def _mpiexec() -> str:
     return found
 
 
-def run_once(n: int, ranks: int, steps: int, folder: Path) -> dict:
+def run_once(n: int, ranks: int, steps: int, folder: Path, device: str = "cpu") -> dict:
     dx = (LENGTH - X_MIN) / (n - 1)
     t_end = steps * 2.0 * dx / C0  # cfl 1, h = 2 dx: exactly ``steps`` steps
     args = ["-m", "scenarios.one_way", "--dx", repr(dx), "--t-end", repr(t_end), "--no-figures", "--quiet",
-            "--out", str(folder)]
-    cmd = [sys.executable, *args] if ranks == 1 else [_mpiexec(), "-n", str(ranks), sys.executable, *args]
+            "--device", device, "--out", str(folder)]
+    cmd = [sys.executable, *args] if ranks == 1 else [*_mpiexec().split(), "-n", str(ranks), sys.executable, *args]
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
     if proc.returncode:
@@ -64,11 +67,11 @@ def run_once(n: int, ranks: int, steps: int, folder: Path) -> dict:
             "wall_time_s": m["wall_time_s"], "halo_time_s": m.get("halo_time_s", 0.0)}
 
 
-def measure(n: int, ranks: int, steps: int, repeats: int, work: Path, reference=None) -> dict:
+def measure(n: int, ranks: int, steps: int, repeats: int, work: Path, reference=None, device: str = "cpu") -> dict:
     runs = []
     for k in range(repeats):
         folder = work / f"n{n}_r{ranks}_{k}"
-        runs.append(run_once(n, ranks, steps, folder))
+        runs.append(run_once(n, ranks, steps, folder, device))
         if reference is not None:
             a, b = np.load(reference / "result.npz"), np.load(folder / "result.npz")
             if not all(a[f].tobytes() == b[f].tobytes() for f in a.files):
@@ -88,14 +91,14 @@ BOX = {2: 10.0, 3: 6.0}  # periodic_pulse's default boxes, m
 CFL, H_RATIO, C0_ND = 1.8, 1.3, 340.0  # its default method and sound speed
 
 
-def run_nd(dim: int, n: float, ranks: int, steps: int, folder: Path) -> dict:
+def run_nd(dim: int, n: float, ranks: int, steps: int, folder: Path, device: str = "cpu") -> dict:
     """periodic_pulse in ``dim`` D on about ``n`` particles, ``steps`` steps, under ``mpiexec -n ranks``."""
     side = max(8, int(round(n ** (1.0 / dim))))
     dx = BOX[dim] / side
     t_end = steps * CFL * H_RATIO * dx / C0_ND
     args = ["-m", "scenarios.periodic_pulse", "--dim", str(dim), "--dx", repr(dx), "--t-end", repr(t_end),
-            "--sigma", repr(max(BOX[dim] / 12.0, 3.0 * dx)), "--no-figures", "--quiet", "--out", str(folder)]
-    cmd = [sys.executable, *args] if ranks == 1 else [_mpiexec(), "-n", str(ranks), sys.executable, *args]
+            "--sigma", repr(max(BOX[dim] / 12.0, 3.0 * dx)), "--no-figures", "--quiet", "--device", device, "--out", str(folder)]
+    cmd = [sys.executable, *args] if ranks == 1 else [*_mpiexec().split(), "-n", str(ranks), sys.executable, *args]
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
     if proc.returncode:
@@ -106,14 +109,15 @@ def run_nd(dim: int, n: float, ranks: int, steps: int, folder: Path) -> dict:
             "dx": dx, "wall_time_s": m["wall_time_s"], "cpu_time_s_per_rank": cpu,
             "halo_time_s": m.get("halo_time_s", 0.0), "halo_particles": m.get("halo_particles", [0]),
             "halo_time_s_per_rank": m.get("halo_time_s_per_rank"), "halo_wait_s_per_rank": m.get("halo_wait_s_per_rank"),
+            "halo_stage_s_per_rank": m.get("halo_stage_s_per_rank"), "device": m.get("device"),
             "neighbours_per_particle": m["neighbours_per_particle"]}
 
 
-def measure_nd(dim, n, ranks, steps, repeats, work: Path, reference=None) -> dict:
+def measure_nd(dim, n, ranks, steps, repeats, work: Path, reference=None, device: str = "cpu") -> dict:
     runs = []
     for k in range(repeats):
         folder = work / f"d{dim}_n{int(n)}_r{ranks}_{k}"
-        runs.append(run_nd(dim, n, ranks, steps, folder))
+        runs.append(run_nd(dim, n, ranks, steps, folder, device))
         if reference is not None:
             a, b = np.load(reference / "result.npz"), np.load(folder / "result.npz")
             if not all(a[f].tobytes() == b[f].tobytes() for f in a.files):
@@ -134,7 +138,10 @@ def measure_nd(dim, n, ranks, steps, repeats, work: Path, reference=None) -> dic
             "particle_steps_per_s": nn * steps_done / wall, "particle_steps_per_cpu_s": nn * steps_done / cpu,
             "halo_time_s": halo, "halo_share": halo / wall if ranks > 1 else 0.0,
             "halo_copy_s": copies, "halo_copy_share": copies / wall if ranks > 1 else 0.0,
-            "halo_runs": [{"total_s": r["halo_time_s_per_rank"], "wait_s": r["halo_wait_s_per_rank"]} for r in runs],
+            "halo_runs": [{"total_s": r["halo_time_s_per_rank"], "wait_s": r["halo_wait_s_per_rank"],
+                           "stage_s": r["halo_stage_s_per_rank"]} for r in runs],
+            "halo_stage_s": statistics.median(max(r["halo_stage_s_per_rank"] or [0.0]) for r in runs),
+            "device": best["device"],
             "halo_particles_per_rank": best["halo_particles"],
             "halo_over_owned": (max(best["halo_particles"]) / owned) if ranks > 1 else 0.0,
             "folder": str(work / f"d{dim}_n{int(n)}_r{ranks}_0")}
@@ -173,7 +180,8 @@ def figure_nd(doc: dict, path: Path) -> None:
     ax[0].legend(fontsize=8)
     ax[1].set_ylabel("halo exchange, % of the stepping (2 ranks)")
     ax[1].set_title("(b) the slowest rank's time in the exchange")
-    fig.suptitle("periodic_pulse on MPI ranks (2-core machine shared with other work)")
+    where = "2-core machine shared with other work" if doc.get("device", "cpu") == "cpu" else doc["device"]
+    fig.suptitle(f"periodic_pulse on MPI ranks ({where})")
     fig.tight_layout()
     harness.save_figure(fig, path, dpi=110)
 
@@ -188,7 +196,7 @@ def main_nd(a, argv) -> int:
                 base = None
                 for r in a.ranks:
                     row = measure_nd(dim, n, r, a.steps, a.repeats, work,
-                                     reference=None if r == 1 else Path(base["folder"]))
+                                     reference=None if r == 1 else Path(base["folder"]), device=a.device)
                     if r == 1:
                         base = row
                     row["speedup_wall"] = base["wall_time_s"] / row["wall_time_s"]
@@ -202,12 +210,16 @@ def main_nd(a, argv) -> int:
     for row in strong:
         row.pop("folder")
     doc = {"scene": "periodic_pulse (its default method: h = 1.3 dx, kgc on the lattice, linear rates, cfl 1.8), "
-                    "float64, CPU, one Warp CPU device per rank",
-           "note": "measured on a 2-core machine shared with other work while it ran (the header's load average, "
-                   "at the end): wall times carry its load; cpu_time_s is the busiest rank's time.process_time over "
-                   "the stepping",
-           "strong": strong}
-    harness.write_json(out / "distributed_scaling_nd.json", doc, harness.header(NAME, argv, precision="float64"))
+                    f"float64, device {a.device} (cuda: local rank k on cuda:<k modulo the GPUs>)",
+           "note": ("measured on a 2-core machine shared with other work while it ran (the header's load average, "
+                    "at the end): wall times carry its load; cpu_time_s is the busiest rank's time.process_time over "
+                    "the stepping") if a.device == "cpu" else (
+                    "ranks on the node's GPUs (several ranks on one GPU time-share it: the exchange's cost, not a "
+                    "speed-up); halo_stage_s: the slowest rank's seconds packing, copying and unpacking the staged "
+                    "halo, halo_time_s with MPI and the wait"),
+           "device": a.device, "strong": strong}
+    harness.write_json(out / "distributed_scaling_nd.json", doc,
+                       harness.header(NAME, argv, device=a.device, precision="float64"))
     print(f"wrote {out / 'distributed_scaling_nd.json'}")
     if a.figure:
         fig = harness.output_dir(a.figure)
@@ -217,7 +229,7 @@ def main_nd(a, argv) -> int:
 
 
 def main(argv=None) -> int:
-    p = harness.parser(NAME, __doc__, out="results/distributed_scaling")
+    p = harness.parser(NAME, __doc__, out="results/distributed_scaling", device="cpu")
     p.add_argument("--nd", action="store_true", help="the 2D/3D solver (periodic_pulse) instead of the 1D one")
     p.add_argument("--n2", type=float, nargs="+", default=[1e6], help="--nd: 2D particle counts")
     p.add_argument("--n3", type=float, nargs="+", default=[2.6e5], help="--nd: 3D particle counts")
@@ -237,7 +249,8 @@ def main(argv=None) -> int:
         for n in (int(v) for v in a.n):
             base = None
             for r in a.ranks:
-                row = measure(n, r, a.steps, a.repeats, work, reference=None if r == 1 else Path(base["folder"]))
+                row = measure(n, r, a.steps, a.repeats, work, reference=None if r == 1 else Path(base["folder"]),
+                              device=a.device)
                 if r == 1:
                     base = row
                 row["speedup"] = base["wall_time_s"] / row["wall_time_s"]
@@ -247,16 +260,18 @@ def main(argv=None) -> int:
                       flush=True)
         if a.weak:
             for r in a.ranks:
-                row = measure(int(a.weak * r), r, a.steps, a.repeats, work)
+                row = measure(int(a.weak * r), r, a.steps, a.repeats, work, device=a.device)
                 weak.append(row)
                 print(f"weak: N = {row['n_particles']:>9} R = {r}: {row['particle_steps_per_s']:.3g} particle-steps/s, "
                       f"{row['wall_time_s']:.3f} s, halo {100 * row['halo_share']:.1f} %", flush=True)
     for row in strong + weak:
         row.pop("folder")
-    doc = {"scene": "one_way (paper defaults but dx and t_end), float64, CPU, one Warp CPU device per rank",
+    doc = {"scene": f"one_way (paper defaults but dx and t_end), float64, device {a.device} (cuda: local rank k on "
+                    "cuda:<k modulo the GPUs>)",
            "note": "the header's load average (at the end) says how loaded the machine was: the numbers carry it",
            "strong": strong, "weak": weak}
-    harness.write_json(out / "distributed_scaling.json", doc, harness.header(NAME, argv, precision="float64"))
+    harness.write_json(out / "distributed_scaling.json", doc,
+                       harness.header(NAME, argv, device=a.device, precision="float64"))
     print(f"wrote {out / 'distributed_scaling.json'}")
     return 0
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import DEVICES
 from warp_acoustics import cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,10 +86,26 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
     proc = _mpi(ranks, scene, [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
     assert proc.returncode == 0, proc.stderr
     _same(ref, np.load(tmp_path / "many" / "result.npz"))
-    import json
 
     assert json.loads((tmp_path / "many" / "metrics.json").read_text())["ranks"] == ranks
     assert json.loads((tmp_path / "one" / "metrics.json").read_text())["ranks"] == 1
+
+
+CUDA = [d for d in DEVICES if d.startswith("cuda")]
+
+
+@pytest.mark.skipif(not CUDA, reason="no CUDA device here")
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_cuda_ranks_give_the_single_process_cuda_result_bit_for_bit(tmp_path, precision):
+    """2 ranks on this node's GPUs (sharing one where there is one), the halo staged through pinned host buffers."""
+    args = ["--device", "cuda", "--precision", precision, "--dx", "0.005"]
+    ref = _single("one_way", args, tmp_path / "one")
+    proc = _mpi(2, "one_way", [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
+    assert proc.returncode == 0, proc.stderr
+    _same(ref, np.load(tmp_path / "many" / "result.npz"))
+
+    metrics = json.loads((tmp_path / "many" / "metrics.json").read_text())
+    assert metrics["ranks"] == 2 and metrics["device"].startswith("cuda")
 
 
 @pytest.mark.parametrize("args, ranks, says", [

@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import DEVICES
 from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec, _same
 
 pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
@@ -177,9 +178,39 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
             one / "probes.csv").read_text()
 
 
+CUDA = [d for d in DEVICES if d.startswith("cuda")]
+CUDA_CASES = ["pulse2d", "pulse3d", "room2d", "pml", "monopole3d"]  # lattice planes and CSR rows, walls, a layer, a source
+
+
+@pytest.mark.skipif(not CUDA, reason="no CUDA device here")
+def test_cuda_ranks_give_the_single_process_cuda_results_bit_for_bit(tmp_path):
+    """2 ranks on this node's GPUs (sharing one where there is one), the halos staged through pinned host buffers:
+    result, probes and field files equal to one process on the GPU, bit for bit."""
+    scene_file = tmp_path / "monopole_3d.toml"
+    scene_file.write_text(SCENE_FILE)
+    scene_file.with_name("wide_2d.toml").write_text(WIDE_FILE)
+
+    def cases(folder):
+        return [(m, [*a, "--device", "cuda"], o) for m, a, o in _cases(CUDA_CASES, folder, scene_file)]
+
+    one, many = cases(tmp_path / "one"), cases(tmp_path / "two")
+    assert _drive(one)[0] == [[0] * len(one)]
+    codes, stderr = _drive(many, 2)
+    assert codes == [[0] * len(many)] * 2, stderr
+    for name in CUDA_CASES:
+        a, b = tmp_path / "one" / name, tmp_path / "two" / name
+        _same(np.load(a / "result.npz"), np.load(b / "result.npz"))
+        metrics = json.loads((b / "metrics.json").read_text())
+        assert metrics["ranks"] == 2 and metrics["device"].startswith("cuda"), name
+        assert all(s > 0 for s in metrics["halo_stage_s_per_rank"]), name
+    _same(np.load(tmp_path / "one" / "pulse2d" / "probes.npz"), np.load(tmp_path / "two" / "pulse2d" / "probes.npz"))
+    for f in sorted((tmp_path / "one" / "pulse2d" / "fields").iterdir()):
+        assert f.read_bytes() == (tmp_path / "two" / "pulse2d" / "fields" / f.name).read_bytes(), f.name
+
+
 @pytest.mark.parametrize("args, says", [
     (["--dx", "-1"], "error: dx: must be a finite number > 0"),
-    (["--device", "cuda"], "error: device: 2D/3D scenes on several MPI ranks run on cpu for now"),
+    (["--device", "cuda:99"], "error: device: 'cuda:99' is not available here"),
 ])
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit_on_every_rank(tmp_path, args, says):
     out = str(tmp_path / "out")
@@ -188,6 +219,39 @@ def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit_on_every_rank(tmp_
     lines = _errors_of(stderr, out)
     assert len(lines) == 1 and lines[0].startswith(says), stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("dtype", ["float32", "float64"])
+def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dtype):
+    """HaloND on MPI.COMM_SELF (a rank its own peer, two entries): scalar and vector arrays, in place
+    (cpu) and staged through a device buffer and a host buffer (pinned on a GPU), against NumPy."""
+    import warp as wp
+    from mpi4py import MPI
+
+    from warp_acoustics.distributed_nd import HaloND
+
+    rng = np.random.default_rng(3)
+    n, d = 40, 3
+    scalar, vec = (wp.float32, wp.vec3f) if dtype == "float32" else (wp.float64, wp.vec3d)
+    # two peers' worth (both this rank): a run of consecutive indices and a scattered set
+    peers = [(0, np.arange(4, 9), np.array([30, 31, 32, 33, 34])), (0, np.array([1, 17, 3]), np.array([39, 20, 25]))]
+    staged_ways = [False, True] if device == "cpu" else [True]
+    for staged in staged_ways:
+        a = rng.standard_normal(n).astype(dtype)
+        b = rng.standard_normal(n).astype(dtype)
+        v = rng.standard_normal((n, d)).astype(dtype)
+        arrays = [wp.array(a, dtype=scalar, device=device), wp.array(b, dtype=scalar, device=device)]
+        vectors = [wp.array(v, dtype=vec, device=device)]
+        halo = HaloND(MPI.COMM_SELF, peers, device, staged=staged)
+        assert halo.staged == staged
+        for _ in range(2):  # twice: the buffers are kept between exchanges
+            halo(*arrays)
+            halo(*vectors)
+        for send, recv in ((p[1], p[2]) for p in peers):
+            a[recv], b[recv], v[recv] = a[send], b[send], v[send]
+        for got, want in zip([*arrays, *vectors], [a, b, v]):
+            assert got.numpy().tobytes() == want.tobytes(), (staged, device)
+        assert halo.seconds > 0 and (halo.stage_seconds > 0) == staged
 
 
 PLANT = r"""

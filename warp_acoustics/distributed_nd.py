@@ -49,20 +49,28 @@ layout (walls' ghosts, layers' split density and probes' rows included), so one
 written on R ranks resumes on any number of ranks; rank 0's checkpoint clock travels
 with the check's collective.
 
-Devices: ``cpu`` only for now (the exchange reads the arrays in place on the host);
-another device is refused on every rank in one line.
+Devices: ``cpu``, or CUDA: ``--device cuda`` puts local rank k on ``cuda:<k modulo the
+node's GPUs>`` (distributed.py's mapping; ``cuda:N`` given explicitly is every rank's). On a
+CPU the exchange reads and writes the arrays in place through NumPy views. On a GPU it is
+staged, as the 1D slabs' (the MPI wheels are not CUDA-aware): a kernel gathers the values a
+peer needs into one device buffer per peer (the arrays' components side by side), which is
+copied to a pinned host buffer; after the device is synchronised the host buffers go to
+MPI; what arrives is copied to a device buffer and a kernel scatters it into the halo's
+entries. The values are moved, not computed: the same bits as on the host.
 """
 
 from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 import math
 import time
 import types
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
+import warp as wp
 
 from . import boundaries_nd as bnd
 from . import distributed as dist
@@ -131,16 +139,52 @@ def _as_slice(idx: np.ndarray):
     return idx
 
 
-class HaloND:
-    """Isend/Irecv of the halo entries of a rank's arrays with each peer rank (host arrays, in place)."""
+@wp.kernel
+def _pack(src: wp.array2d(dtype=Any), rows: wp.array(dtype=wp.int32), col: int, out: wp.array2d(dtype=Any)):
+    """out[k, col + c] = src[rows[k], c]: a peer's entries of one array, its components at column ``col``."""
+    k, c = wp.tid()
+    out[k, col + c] = src[rows[k], c]
 
-    def __init__(self, comm, peers):
+
+@wp.kernel
+def _unpack(inb: wp.array2d(dtype=Any), col: int, rows: wp.array(dtype=wp.int32), dst: wp.array2d(dtype=Any)):
+    """dst[rows[k], c] = inb[k, col + c]: what a peer sent, into the halo's entries of one array."""
+    k, c = wp.tid()
+    dst[rows[k], c] = inb[k, col + c]
+
+
+def _columns(a):
+    """A (n, components) view of a Warp array of scalars or vectors (no copy)."""
+    if a.ndim == 1 and wp.types.type_is_vector(a.dtype):
+        return a.view(a.dtype._wp_scalar_type_)
+    return a.reshape((a.shape[0], 1)) if a.ndim == 1 else a
+
+
+class HaloND:
+    """Isend/Irecv of the halo entries of a rank's arrays with each peer rank.
+
+    ``peers``: [(peer rank, local indices this rank sends, local indices it receives)].
+    On a CPU the arrays are read and written in place (NumPy views); ``staged`` (the default on
+    a CUDA device) gathers each peer's entries into a device buffer with a kernel, copies it to a
+    host buffer (pinned on a GPU), and back and scattered on arrival.
+    """
+
+    def __init__(self, comm, peers, device=None, staged: Optional[bool] = None):
         self.comm = comm
-        # [(peer rank, local indices I send, local indices I receive)]; a run of consecutive indices as a slice
-        self.peers = [(peer, _as_slice(send), _as_slice(recv), len(recv)) for peer, send, recv in peers]
+        self.device = wp.get_device(device if device is not None else "cpu")
+        self.staged = self.device.is_cuda if staged is None else bool(staged)
+        # [(peer rank, local indices I send, local indices I receive, count received)]; a run of
+        # consecutive indices as a slice (a view, no gather) on the host path, device index arrays staged
+        if self.staged:
+            self.peers = [(peer, wp.array(np.asarray(send, dtype=np.int32), dtype=wp.int32, device=self.device),
+                           wp.array(np.asarray(recv, dtype=np.int32), dtype=wp.int32, device=self.device), len(recv))
+                          for peer, send, recv in peers]
+        else:
+            self.peers = [(peer, _as_slice(send), _as_slice(recv), len(recv)) for peer, send, recv in peers]
         self.seconds = 0.0  # in the exchange: copies in and out, and the wait for the peers
         self.wait_seconds = 0.0  # of which in the wait
-        self._views = {}
+        self.stage_seconds = 0.0  # of which, staged, in the device's packing, copies and unpacking
+        self._views, self._buffers = {}, {}
 
     def _host(self, a):
         key = a.ptr
@@ -152,6 +196,8 @@ class HaloND:
     def __call__(self, *arrays) -> None:
         from mpi4py import MPI
 
+        if self.staged:
+            return self._staged(arrays)
         t0 = time.perf_counter()
         views = [self._host(a) for a in arrays]
         requests, landing = [], []
@@ -172,6 +218,54 @@ class HaloND:
                 c += v.shape[1]
         self.seconds += time.perf_counter() - t0
 
+    def _buffers_for(self, peer, rows, width, dtype):
+        """(device buffer, host buffer, its NumPy view) of ``rows`` x ``width``, kept per peer and shape."""
+        key = (peer, rows, width, dtype)
+        if key not in self._buffers:
+            dev = wp.empty((max(rows, 1), width), dtype=dtype, device=self.device)
+            host = wp.empty((max(rows, 1), width), dtype=dtype, device="cpu", pinned=self.device.is_cuda)
+            self._buffers[key] = (dev, host, host.numpy()[:rows])
+        return self._buffers[key]
+
+    def _staged(self, arrays) -> None:
+        from mpi4py import MPI
+
+        t0 = time.perf_counter()
+        cols = [_columns(a) for a in arrays]
+        width, dtype = sum(c.shape[1] for c in cols), cols[0].dtype
+        plan = []
+        for i, (peer, send, recv, k) in enumerate(self.peers):
+            out_dev, out_host, out_np = self._buffers_for((peer, "send"), send.shape[0], width, dtype)
+            in_dev, in_host, in_np = self._buffers_for((peer, "recv"), k, width, dtype)
+            col = 0
+            for c in cols:
+                if send.shape[0]:
+                    wp.launch(_pack, (send.shape[0], c.shape[1]), inputs=[c, send, col], outputs=[out_dev],
+                              device=self.device)
+                col += c.shape[1]
+            if send.shape[0]:
+                wp.copy(out_host, out_dev)
+            plan.append((peer, recv, k, out_np, in_dev, in_host, in_np))
+        wp.synchronize_device(self.device)  # the host buffers hold what goes out; the last unpack is done
+        t1 = time.perf_counter()
+        requests = [self.comm.Irecv(in_np, source=peer, tag=7) for peer, _, _, _, _, _, in_np in plan]
+        requests += [self.comm.Isend(out_np, dest=peer, tag=7) for peer, _, _, out_np, _, _, _ in plan]
+        MPI.Request.Waitall(requests)
+        t2 = time.perf_counter()
+        for peer, recv, k, _, in_dev, in_host, _ in plan:
+            if not k:
+                continue
+            wp.copy(in_dev, in_host)
+            col = 0
+            for c in cols:
+                wp.launch(_unpack, (k, c.shape[1]), inputs=[in_dev, col, recv], outputs=[c], device=self.device)
+                col += c.shape[1]
+        wp.synchronize_device(self.device)
+        t3 = time.perf_counter()
+        self.wait_seconds += t2 - t1
+        self.stage_seconds += (t1 - t0) + (t3 - t2)
+        self.seconds += t3 - t0
+
 
 class DistributedND:
     """A :class:`SimulationND` of the whole set, run as slabs on MPI ranks (every rank calls it alike).
@@ -186,9 +280,7 @@ class DistributedND:
     def __init__(self, particles: ParticleSet, medium, config, sources: Sequence = (), comm=None, **kwargs):
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
-        if config.device != "cpu":
-            raise ConfigError("device", f"2D/3D scenes on several MPI ranks run on cpu for now, got "
-                              f"{config.device!r}; use --device cpu or one process")
+        config = dataclasses.replace(config, device=dist._device_for(config, comm))  # cuda: a GPU per local rank
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
         self.config, self.medium, self.dim = full.config, full.medium, full.dim
         self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
@@ -224,7 +316,7 @@ class DistributedND:
         self._relax_pos = np.zeros(0, dtype=np.int64)  # this rank's layer particles among the whole set's
         self.local, need = dist.agree(comm, build)
         self.time_step = self.local.time_step  # the whole set's c0 and h: the same dt
-        del full  # the whole-set arrays go with it
+        full = None  # the whole-set arrays go with it (build, which read them, has run)
         # what each peer needs of mine: its halo's particles that I own (global indices, in its order)
         wanted = comm.alltoall([need.get(r, np.zeros(0, dtype=np.int64)) for r in range(self.ranks)])
         peers = []
@@ -234,7 +326,7 @@ class DistributedND:
             send, recv = wanted[r], need.get(r, np.zeros(0, dtype=np.int64))
             if send.size or recv.size:
                 peers.append((r, self._loc[send].astype(np.int64), self._loc[recv].astype(np.int64)))
-        self.halo = HaloND(comm, peers)
+        self.halo = HaloND(comm, peers, self.local.device)
         self.local.halo = self.halo
         self.halo_sizes = comm.allgather(int(sum(v.size for v in need.values())))
         self.neighbour_time_s = time.perf_counter() - t0 + self.local.neighbour_time_s
@@ -568,7 +660,7 @@ class DistributedND:
             sim._keep_good()
             last_checkpoint = done
             lead = self.rank == 0
-            self.halo.seconds = self.halo.wait_seconds = 0.0
+            self.halo.seconds = self.halo.wait_seconds = self.halo.stage_seconds = 0.0
             limit = self.config.energy_growth_limit
             stop = report.StopRequest()
             signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
@@ -624,6 +716,7 @@ class DistributedND:
         self.halo_times_s = self.comm.allgather(self.halo.seconds)
         self.halo_time_s = max(self.halo_times_s)  # the slowest rank's
         self.halo_wait_s = self.comm.allgather(self.halo.wait_seconds)
+        self.halo_stage_s = self.comm.allgather(self.halo.stage_seconds)  # staged on a GPU: copies, (un)packing
         self.cpu_times_s = self.comm.allgather(self.cpu_time_s)
 
     def _start_line(self, n_steps, dt, done=0) -> str:

@@ -333,7 +333,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
                      cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
                      halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
-                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None), decomposition=sim.mode)
+                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None),
+                     halo_stage_s_per_rank=getattr(sim, "halo_stage_s", None), decomposition=sim.mode)
         probes = None  # a diverged run's record holds the steps past the state kept
         if status == "ok":
             probes = sim.probe_record()
