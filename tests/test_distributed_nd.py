@@ -122,8 +122,16 @@ def _cases(names, folder, scene_file):
     return [(CASES[n][0], [a.format(**files) for a in CASES[n][1]], str(folder / n)) for n in names]
 
 
-def _drive(cases, ranks=None):
-    cmd = ([_mpiexec(), "-n", str(ranks)] if ranks else []) + [sys.executable, "-c", DRIVER, json.dumps(cases)]
+# the driver with every rank's halo exchange staged (device buffers, host buffers), as on a GPU, on the CPU
+STAGED = r"""
+import functools
+from warp_acoustics import distributed_nd
+distributed_nd.HaloND.__init__ = functools.partialmethod(distributed_nd.HaloND.__init__, staged=True)
+""" + DRIVER
+
+
+def _drive(cases, ranks=None, driver=DRIVER):
+    cmd = ([_mpiexec(), "-n", str(ranks)] if ranks else []) + [sys.executable, "-c", driver, json.dumps(cases)]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=3 * TIMEOUT, env=_env())
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
@@ -206,6 +214,21 @@ def test_cuda_ranks_give_the_single_process_cuda_results_bit_for_bit(tmp_path):
     _same(np.load(tmp_path / "one" / "pulse2d" / "probes.npz"), np.load(tmp_path / "two" / "pulse2d" / "probes.npz"))
     for f in sorted((tmp_path / "one" / "pulse2d" / "fields").iterdir()):
         assert f.read_bytes() == (tmp_path / "two" / "pulse2d" / "fields" / f.name).read_bytes(), f.name
+
+
+def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_results_bit_for_bit(single):
+    """The GPU's exchange path (gather kernel, host buffer, MPI, scatter kernel) on 2 CPU ranks: lattice planes,
+    CSR rows with walls, a layer, a source across the cut."""
+    folder, scene_file = single
+    names = CUDA_CASES
+    cases = _cases(names, folder / "staged", scene_file)
+    codes, stderr = _drive(cases, 2, STAGED)
+    assert codes == [[0] * len(names)] * 2, stderr
+    for name in names:
+        _same(np.load(folder / "one" / name / "result.npz"), np.load(folder / "staged" / name / "result.npz"))
+        assert all(t > 0 for t in json.loads((folder / "staged" / name / "metrics.json").read_text())[
+            "halo_stage_s_per_rank"]), name
+    _same(np.load(folder / "one" / "pulse2d" / "probes.npz"), np.load(folder / "staged" / "pulse2d" / "probes.npz"))
 
 
 @pytest.mark.parametrize("args, says", [
