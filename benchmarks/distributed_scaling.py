@@ -52,17 +52,22 @@ def _mpiexec() -> str:
     return found
 
 
-def run_once(n: int, ranks: int, steps: int, folder: Path, device: str = "cpu") -> dict:
-    dx = (LENGTH - X_MIN) / (n - 1)
-    t_end = steps * 2.0 * dx / C0  # cfl 1, h = 2 dx: exactly ``steps`` steps
-    args = ["-m", "scenarios.one_way", "--dx", repr(dx), "--t-end", repr(t_end), "--no-figures", "--quiet",
-            "--device", device, "--out", str(folder)]
+def _launch(args, ranks: int, folder: Path) -> dict:
+    """``python args`` alone (1 rank) or under ``mpiexec -n ranks``; its metrics.json (exit with its error)."""
     cmd = [sys.executable, *args] if ranks == 1 else [*_mpiexec().split(), "-n", str(ranks), sys.executable, *args]
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
     if proc.returncode:
         sys.exit(f"error: {' '.join(cmd)} failed: {proc.stderr.strip()}")
-    m = json.loads((folder / "metrics.json").read_text())
+    return json.loads((folder / "metrics.json").read_text())
+
+
+def run_once(n: int, ranks: int, steps: int, folder: Path, device: str = "cpu") -> dict:
+    dx = (LENGTH - X_MIN) / (n - 1)
+    t_end = steps * 2.0 * dx / C0  # cfl 1, h = 2 dx: exactly ``steps`` steps
+    args = ["-m", "scenarios.one_way", "--dx", repr(dx), "--t-end", repr(t_end), "--no-figures", "--quiet",
+            "--device", device, "--out", str(folder)]
+    m = _launch(args, ranks, folder)
     return {"n_particles": m["n_particles"], "n_steps": m["n_steps"], "ranks": m["ranks"],
             "wall_time_s": m["wall_time_s"], "halo_time_s": m.get("halo_time_s", 0.0)}
 
@@ -97,13 +102,9 @@ def run_nd(dim: int, n: float, ranks: int, steps: int, folder: Path, device: str
     dx = BOX[dim] / side
     t_end = steps * CFL * H_RATIO * dx / C0_ND
     args = ["-m", "scenarios.periodic_pulse", "--dim", str(dim), "--dx", repr(dx), "--t-end", repr(t_end),
-            "--sigma", repr(max(BOX[dim] / 12.0, 3.0 * dx)), "--no-figures", "--quiet", "--device", device, "--out", str(folder)]
-    cmd = [sys.executable, *args] if ranks == 1 else [*_mpiexec().split(), "-n", str(ranks), sys.executable, *args]
-    env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
-    if proc.returncode:
-        sys.exit(f"error: {' '.join(cmd)} failed: {proc.stderr.strip()}")
-    m = json.loads((folder / "metrics.json").read_text())
+            "--sigma", repr(max(BOX[dim] / 12.0, 3.0 * dx)), "--no-figures", "--quiet", "--device", device,
+            "--out", str(folder)]
+    m = _launch(args, ranks, folder)
     cpu = m.get("cpu_time_s_per_rank") or [m["cpu_time_s"]]
     return {"dim": dim, "n_particles": m["n_particles"], "n_steps": m["n_steps"], "ranks": m["ranks"],
             "dx": dx, "wall_time_s": m["wall_time_s"], "cpu_time_s_per_rank": cpu,
