@@ -222,7 +222,8 @@ def _slab_boundary(prep: "bd.Prepared", a: int, b: int) -> "bd.Prepared":
                        prep.target[r])
 
 
-def _device_for(config: SolverConfig, comm) -> str:
+def device_for(config, comm) -> str:
+    """This rank's Warp device: ``cuda`` is ``cuda:<local rank modulo the node's GPUs>``; any other as given."""
     if config.device != "cuda":
         return config.device  # cpu, or a cuda:N given explicitly
     import warp as wp
@@ -360,7 +361,7 @@ class DistributedSimulation:
         self._own, self._range = (lo, hi), (a, b)
         self._ranges = [(max(0, int(bounds[r]) - depth), min(n, int(bounds[r + 1]) + depth)) for r in range(ranks)]
         self._probes = None  # see attach_probes
-        local_config = dataclasses.replace(config, progress=False, device=_device_for(config, comm))
+        local_config = dataclasses.replace(config, progress=False, device=device_for(config, comm))
         if prepared is not None:
             local_boundary = _slab_boundary(prepared, a, b)
             local = local_boundary.particles

@@ -154,10 +154,10 @@ def _unpack(inb: wp.array2d(dtype=Any), col: int, rows: wp.array(dtype=wp.int32)
 
 
 def _columns(a):
-    """A (n, components) view of a Warp array of scalars or vectors (no copy)."""
-    if a.ndim == 1 and wp.types.type_is_vector(a.dtype):
+    """A (n, components) view of a 1D Warp array of scalars or vectors (no copy)."""
+    if wp.types.type_is_vector(a.dtype):
         return a.view(a.dtype._wp_scalar_type_)
-    return a.reshape((a.shape[0], 1)) if a.ndim == 1 else a
+    return a.reshape((a.shape[0], 1))
 
 
 class HaloND:
@@ -232,34 +232,30 @@ class HaloND:
 
         t0 = time.perf_counter()
         cols = [_columns(a) for a in arrays]
-        width, dtype = sum(c.shape[1] for c in cols), cols[0].dtype
-        plan = []
-        for i, (peer, send, recv, k) in enumerate(self.peers):
+        widths = [c.shape[1] for c in cols]
+        starts = np.cumsum([0] + widths[:-1]).tolist()  # each array's first column in a peer's buffer
+        width, dtype = sum(widths), cols[0].dtype
+        landing, outgoing = [], []
+        for peer, send, recv, k in self.peers:
             out_dev, out_host, out_np = self._buffers_for((peer, "send"), send.shape[0], width, dtype)
-            in_dev, in_host, in_np = self._buffers_for((peer, "recv"), k, width, dtype)
-            col = 0
-            for c in cols:
-                if send.shape[0]:
+            if send.shape[0]:
+                for c, col in zip(cols, starts):
                     wp.launch(_pack, (send.shape[0], c.shape[1]), inputs=[c, send, col], outputs=[out_dev],
                               device=self.device)
-                col += c.shape[1]
-            if send.shape[0]:
                 wp.copy(out_host, out_dev)
-            plan.append((peer, recv, k, out_np, in_dev, in_host, in_np))
+            outgoing.append((peer, out_np))
+            landing.append((peer, recv, k, self._buffers_for((peer, "recv"), k, width, dtype)))
         wp.synchronize_device(self.device)  # the host buffers hold what goes out; the last unpack is done
         t1 = time.perf_counter()
-        requests = [self.comm.Irecv(in_np, source=peer, tag=7) for peer, _, _, _, _, _, in_np in plan]
-        requests += [self.comm.Isend(out_np, dest=peer, tag=7) for peer, _, _, out_np, _, _, _ in plan]
+        requests = [self.comm.Irecv(in_np, source=peer, tag=7) for peer, _, _, (_, _, in_np) in landing]
+        requests += [self.comm.Isend(out_np, dest=peer, tag=7) for peer, out_np in outgoing]
         MPI.Request.Waitall(requests)
         t2 = time.perf_counter()
-        for peer, recv, k, _, in_dev, in_host, _ in plan:
-            if not k:
-                continue
-            wp.copy(in_dev, in_host)
-            col = 0
-            for c in cols:
-                wp.launch(_unpack, (k, c.shape[1]), inputs=[in_dev, col, recv], outputs=[c], device=self.device)
-                col += c.shape[1]
+        for _, recv, k, (in_dev, in_host, _) in landing:
+            if k:
+                wp.copy(in_dev, in_host)
+                for c, col in zip(cols, starts):
+                    wp.launch(_unpack, (k, c.shape[1]), inputs=[in_dev, col, recv], outputs=[c], device=self.device)
         wp.synchronize_device(self.device)
         t3 = time.perf_counter()
         self.wait_seconds += t2 - t1
@@ -280,7 +276,7 @@ class DistributedND:
     def __init__(self, particles: ParticleSet, medium, config, sources: Sequence = (), comm=None, **kwargs):
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
-        config = dataclasses.replace(config, device=dist._device_for(config, comm))  # cuda: a GPU per local rank
+        config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
         self.config, self.medium, self.dim = full.config, full.medium, full.dim
         self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
