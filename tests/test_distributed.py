@@ -86,7 +86,6 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
     proc = _mpi(ranks, scene, [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
     assert proc.returncode == 0, proc.stderr
     _same(ref, np.load(tmp_path / "many" / "result.npz"))
-
     assert json.loads((tmp_path / "many" / "metrics.json").read_text())["ranks"] == ranks
     assert json.loads((tmp_path / "one" / "metrics.json").read_text())["ranks"] == 1
 
@@ -103,7 +102,6 @@ def test_cuda_ranks_give_the_single_process_cuda_result_bit_for_bit(tmp_path, pr
     proc = _mpi(2, "one_way", [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
     assert proc.returncode == 0, proc.stderr
     _same(ref, np.load(tmp_path / "many" / "result.npz"))
-
     metrics = json.loads((tmp_path / "many" / "metrics.json").read_text())
     assert metrics["ranks"] == 2 and metrics["device"].startswith("cuda")
 

@@ -14,8 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import DEVICES
-from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec, _same
+from test_distributed import CUDA, MISSING, ROOT, TIMEOUT, _env, _mpiexec, _same
 
 pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
 
@@ -130,6 +129,14 @@ distributed_nd.HaloND.__init__ = functools.partialmethod(distributed_nd.HaloND._
 """ + DRIVER
 
 
+def _scene_files(folder):
+    """The cases' scene files written into ``folder``; the 3D point source's path (the wide lattice's beside it)."""
+    scene_file = folder / "monopole_3d.toml"
+    scene_file.write_text(SCENE_FILE)
+    scene_file.with_name("wide_2d.toml").write_text(WIDE_FILE)
+    return scene_file
+
+
 def _drive(cases, ranks=None, driver=DRIVER):
     cmd = ([_mpiexec(), "-n", str(ranks)] if ranks else []) + [sys.executable, "-c", driver, json.dumps(cases)]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=3 * TIMEOUT, env=_env())
@@ -146,9 +153,7 @@ def _errors_of(stderr, out):
 @pytest.fixture(scope="module")
 def single(tmp_path_factory):
     folder = tmp_path_factory.mktemp("nd")
-    scene_file = folder / "monopole_3d.toml"
-    scene_file.write_text(SCENE_FILE)
-    scene_file.with_name("wide_2d.toml").write_text(WIDE_FILE)
+    scene_file = _scene_files(folder)
     names = sorted({n for v in RANKS.values() for n in v})
     codes, _ = _drive(_cases(names, folder / "one", scene_file))
     assert codes == [[CASES[n][2] for n in names]]
@@ -186,32 +191,34 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
             one / "probes.csv").read_text()
 
 
-CUDA = [d for d in DEVICES if d.startswith("cuda")]
-CUDA_CASES = ["pulse2d", "pulse3d", "room2d", "pml", "monopole3d"]  # lattice planes and CSR rows, walls, a layer, a source
+STAGED_CASES = ["pulse2d", "pulse3d", "room2d", "pml", "monopole3d"]  # lattice planes and CSR rows, walls, a layer, a source
+
+
+def _same_staged_runs(one, many):
+    """Each STAGED_CASES run in ``many`` (2 ranks, staged halos) is the one in ``one``: result, probes, metrics."""
+    for name in STAGED_CASES:
+        _same(np.load(one / name / "result.npz"), np.load(many / name / "result.npz"))
+        metrics = json.loads((many / name / "metrics.json").read_text())
+        assert metrics["ranks"] == 2 and all(t > 0 for t in metrics["halo_stage_s_per_rank"]), name
+    _same(np.load(one / "pulse2d" / "probes.npz"), np.load(many / "pulse2d" / "probes.npz"))
 
 
 @pytest.mark.skipif(not CUDA, reason="no CUDA device here")
 def test_cuda_ranks_give_the_single_process_cuda_results_bit_for_bit(tmp_path):
     """2 ranks on this node's GPUs (sharing one where there is one), the halos staged through pinned host buffers:
     result, probes and field files equal to one process on the GPU, bit for bit."""
-    scene_file = tmp_path / "monopole_3d.toml"
-    scene_file.write_text(SCENE_FILE)
-    scene_file.with_name("wide_2d.toml").write_text(WIDE_FILE)
+    scene_file = _scene_files(tmp_path)
 
     def cases(folder):
-        return [(m, [*a, "--device", "cuda"], o) for m, a, o in _cases(CUDA_CASES, folder, scene_file)]
+        return [(m, [*a, "--device", "cuda"], o) for m, a, o in _cases(STAGED_CASES, folder, scene_file)]
 
     one, many = cases(tmp_path / "one"), cases(tmp_path / "two")
     assert _drive(one)[0] == [[0] * len(one)]
     codes, stderr = _drive(many, 2)
     assert codes == [[0] * len(many)] * 2, stderr
-    for name in CUDA_CASES:
-        a, b = tmp_path / "one" / name, tmp_path / "two" / name
-        _same(np.load(a / "result.npz"), np.load(b / "result.npz"))
-        metrics = json.loads((b / "metrics.json").read_text())
-        assert metrics["ranks"] == 2 and metrics["device"].startswith("cuda"), name
-        assert all(s > 0 for s in metrics["halo_stage_s_per_rank"]), name
-    _same(np.load(tmp_path / "one" / "pulse2d" / "probes.npz"), np.load(tmp_path / "two" / "pulse2d" / "probes.npz"))
+    _same_staged_runs(tmp_path / "one", tmp_path / "two")
+    for name in STAGED_CASES:
+        assert json.loads((tmp_path / "two" / name / "metrics.json").read_text())["device"].startswith("cuda"), name
     for f in sorted((tmp_path / "one" / "pulse2d" / "fields").iterdir()):
         assert f.read_bytes() == (tmp_path / "two" / "pulse2d" / "fields" / f.name).read_bytes(), f.name
 
@@ -220,15 +227,9 @@ def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_results_bit_f
     """The GPU's exchange path (gather kernel, host buffer, MPI, scatter kernel) on 2 CPU ranks: lattice planes,
     CSR rows with walls, a layer, a source across the cut."""
     folder, scene_file = single
-    names = CUDA_CASES
-    cases = _cases(names, folder / "staged", scene_file)
-    codes, stderr = _drive(cases, 2, STAGED)
-    assert codes == [[0] * len(names)] * 2, stderr
-    for name in names:
-        _same(np.load(folder / "one" / name / "result.npz"), np.load(folder / "staged" / name / "result.npz"))
-        assert all(t > 0 for t in json.loads((folder / "staged" / name / "metrics.json").read_text())[
-            "halo_stage_s_per_rank"]), name
-    _same(np.load(folder / "one" / "pulse2d" / "probes.npz"), np.load(folder / "staged" / "pulse2d" / "probes.npz"))
+    codes, stderr = _drive(_cases(STAGED_CASES, folder / "staged", scene_file), 2, STAGED)
+    assert codes == [[0] * len(STAGED_CASES)] * 2, stderr
+    _same_staged_runs(folder / "one", folder / "staged")
 
 
 @pytest.mark.parametrize("args, says", [
