@@ -90,6 +90,31 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
     assert json.loads((tmp_path / "one" / "metrics.json").read_text())["ranks"] == 1
 
 
+# a scene's command line with every rank's halo exchange staged (device and host buffers), as on a GPU
+STAGED = r"""
+import functools, runpy, sys
+from warp_acoustics import halo
+halo.Halo.__init__ = functools.partialmethod(halo.Halo.__init__, staged=True)
+scene = sys.argv.pop(1)
+sys.argv[0] = scene
+runpy.run_module("scenarios." + scene, run_name="__main__", alter_sys=True)
+"""
+
+
+def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_result_bit_for_bit(tmp_path):
+    """The 1D slabs' halo through halo.Halo's staged path (kernels gather and scatter the index runs, host
+    buffers in between) on 3 CPU ranks, the middle one with a peer on each side, Antuono's diffusion reading
+    the second band: the single process's result, bit for bit."""
+    args = ["--correction", "kgc", "--diffusion", "0.1", "--dx", "0.1"]
+    ref = _single("one_way", args, tmp_path / "one")
+    cmd = [_mpiexec(), "-n", "3", sys.executable, "-c", STAGED, "one_way", *args, "--out", str(tmp_path / "many"),
+           "--no-figures", "--quiet"]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    _same(ref, np.load(tmp_path / "many" / "result.npz"))
+    assert json.loads((tmp_path / "many" / "metrics.json").read_text())["ranks"] == 3
+
+
 CUDA = [d for d in DEVICES if d.startswith("cuda")]
 
 

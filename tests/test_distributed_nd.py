@@ -122,10 +122,11 @@ def _cases(names, folder, scene_file):
 
 
 # the driver with every rank's halo exchange staged (device buffers, host buffers), as on a GPU, on the CPU
+# (the 1D slabs' exchange is the same class: tests/test_distributed.py runs it staged too)
 STAGED = r"""
 import functools
-from warp_acoustics import distributed_nd
-distributed_nd.HaloND.__init__ = functools.partialmethod(distributed_nd.HaloND.__init__, staged=True)
+from warp_acoustics import halo
+halo.Halo.__init__ = functools.partialmethod(halo.Halo.__init__, staged=True)
 """ + DRIVER
 
 
@@ -247,12 +248,12 @@ def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit_on_every_rank(tmp_
 
 @pytest.mark.parametrize("dtype", ["float32", "float64"])
 def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dtype):
-    """HaloND on MPI.COMM_SELF (a rank its own peer, two entries): scalar and vector arrays, in place
+    """Halo on MPI.COMM_SELF (a rank its own peer, two entries): scalar and vector arrays, in place
     (cpu) and staged through a device buffer and a host buffer (pinned on a GPU), against NumPy."""
     import warp as wp
     from mpi4py import MPI
 
-    from warp_acoustics.distributed_nd import HaloND
+    from warp_acoustics.halo import Halo
 
     rng = np.random.default_rng(3)
     n, d = 40, 3
@@ -266,7 +267,7 @@ def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dty
         v = rng.standard_normal((n, d)).astype(dtype)
         arrays = [wp.array(a, dtype=scalar, device=device), wp.array(b, dtype=scalar, device=device)]
         vectors = [wp.array(v, dtype=vec, device=device)]
-        halo = HaloND(MPI.COMM_SELF, peers, device, staged=staged)
+        halo = Halo(MPI.COMM_SELF, peers, device, staged=staged)
         assert halo.staged == staged
         for _ in range(2):  # twice: the buffers are kept between exchanges
             halo(*arrays)
@@ -276,6 +277,28 @@ def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dty
         for got, want in zip([*arrays, *vectors], [a, b, v]):
             assert got.numpy().tobytes() == want.tobytes(), (staged, device)
         assert halo.seconds > 0 and (halo.stage_seconds > 0) == staged
+
+
+def test_two_entries_for_one_peer_keep_apart_by_their_tags(device):
+    """Two entries naming the same peer (the two sides of a periodic pair of slabs: distributed.slab_peers
+    gives them the direction of travel as tags): what goes out through one side lands in the other side's
+    halo, staged and in place. Matched by order instead of tag, each would land in its own side's halo."""
+    import warp as wp
+    from mpi4py import MPI
+
+    from warp_acoustics.distributed import slab_peers
+    from warp_acoustics.halo import Halo
+
+    n, depth = 30, 3
+    peers = slab_peers(0, 0, (depth, n - depth), depth)  # this rank on both sides: a periodic ring of one
+    a = np.arange(n, dtype=np.float64) + 0.5
+    want = a.copy()
+    want[:depth] = a[n - 2 * depth:n - depth]  # the left halo holds the right edge's owned values
+    want[n - depth:] = a[depth:2 * depth]  # and the right halo the left edge's
+    for staged in ([False, True] if device == "cpu" else [True]):
+        arr = wp.array(a, dtype=wp.float64, device=device)
+        Halo(MPI.COMM_SELF, peers, device, staged=staged)(arr)
+        assert arr.numpy().tobytes() == want.tobytes(), staged
 
 
 PLANT = r"""

@@ -25,9 +25,9 @@ too (computed from the same neighbours). Entries that are not neighbours add exa
 zeros. After each half step the rank sends the values its neighbours' halos hold —
 after the drift δρ, 1/ρ and p/ρ², after the kick u and du/dt — with non-blocking
 Isend/Irecv and waits for its own halos: every value the next half step reads is
-then the single process's, bit for bit. On a GPU the halo is staged through pinned
-host buffers (the wheels' MPIs are not CUDA-aware); that path is written but was
-not run on GPUs here.
+then the single process's, bit for bit. The exchange is halo.py's, the one the 2D/3D
+slabs use: in place on a CPU, staged through device and pinned host buffers on a GPU
+(the wheels' MPIs are not CUDA-aware).
 
 Collectives. The energy guard sums the ranks' energies (gathered, summed in rank
 order on every rank, so every rank takes the same decision); a stop request
@@ -66,6 +66,7 @@ from . import boundaries as bd
 from . import progress as report
 from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
+from .halo import Halo
 from .kernels import get_kernel
 from .run_loop import check_run_arguments
 from .particles import Particles
@@ -237,76 +238,19 @@ def device_for(config, comm) -> str:
     return f"cuda:{local_rank % count}" if count else "cuda"  # none: Simulation refuses it, on every rank
 
 
-class Halo:
-    """Non-blocking exchange of the halo values of a slab with its neighbour ranks."""
-
-    def __init__(self, comm, sim: Simulation, depth: int, left: int, right: int, own: tuple):
-        self.comm, self.sim, self.depth = comm, sim, depth
-        self.left, self.right = left, right  # neighbour ranks, or None
-        lo, hi = own
-        d = depth
-        # (what I send, where what I receive goes), local index ranges
-        self.to_left, self.from_left = (lo, lo + d), (lo - d, lo)
-        self.to_right, self.from_right = (hi - d, hi), (hi, hi + d)
-        self.staged = sim.device.is_cuda  # the wheels' MPIs read host memory only: pinned buffers
-        self._views, self._buffers = {}, {}
-        self.seconds = 0.0
-
-    def _host(self, a):
-        """A NumPy view of a CPU array (no copy), cached per array."""
-        key = a.ptr
-        if key not in self._views:
-            self._views[key] = a.numpy()
-        return self._views[key]
-
-    def _buf(self, key, k, dtype):
-        if key not in self._buffers:
-            import warp as wp
-
-            if self.staged:
-                arr = wp.empty((k, self.depth), dtype=dtype, device="cpu", pinned=True)
-                self._buffers[key] = (arr, arr.numpy())
-            else:
-                self._buffers[key] = (None, np.empty((k, self.depth), dtype=wp.dtype_to_numpy(dtype)))
-        return self._buffers[key]
-
-    def exchange(self, fields) -> None:
-        """Send the owned edge values of ``fields`` (device arrays of this slab) and fill the halos."""
-        import warp as wp
-        from mpi4py import MPI
-
-        t0 = time.perf_counter()
-        k, dtype = len(fields), fields[0].dtype
-        plan = [(side, peer, send, recv) for side, peer, send, recv in
-                (("left", self.left, self.to_left, self.from_left), ("right", self.right, self.to_right,
-                                                                     self.from_right)) if peer is not None]
-        requests, landing = [], []
-        for side, peer, (s0, s1), recv in plan:
-            out_dev, out = self._buf((side, "send", k, dtype), k, dtype)
-            in_dev, inb = self._buf((side, "recv", k, dtype), k, dtype)
-            if self.staged:
-                for f, a in enumerate(fields):
-                    wp.copy(out_dev[f], a, 0, s0, s1 - s0)
-            else:
-                for f, a in enumerate(fields):
-                    out[f] = self._host(a)[s0:s1]
-            landing.append((in_dev, inb, recv))
-        if self.staged:
-            wp.synchronize_device(self.sim.device)
-        for side, peer, _, _ in plan:  # tag: the direction of travel
-            requests.append(self.comm.Irecv(self._buffers[(side, "recv", k, dtype)][1], source=peer,
-                                            tag=0 if side == "left" else 1))
-        for side, peer, _, _ in plan:
-            requests.append(self.comm.Isend(self._buffers[(side, "send", k, dtype)][1], dest=peer,
-                                            tag=1 if side == "left" else 0))
-        MPI.Request.Waitall(requests)
-        for in_dev, inb, (r0, r1) in landing:
-            for f, a in enumerate(fields):
-                if self.staged:
-                    wp.copy(a, in_dev[f], r0, 0, r1 - r0)
-                else:
-                    self._host(a)[r0:r1] = inb[f]
-        self.seconds += time.perf_counter() - t0
+def slab_peers(left: Optional[int], right: Optional[int], own: tuple, depth: int) -> list:
+    """The :class:`warp_acoustics.halo.Halo` entries of a slab owning local indices [lo, hi) with a halo of
+    ``depth`` particles on each side: to the ``left`` rank its first ``depth`` owned particles, from it
+    the ``depth`` before them; to the ``right`` rank its last ``depth``, from it the ``depth`` after
+    (None: no neighbour that side). The tags are the direction of travel (0: towards -x, 1: towards +x),
+    so that the two entries stay apart where both sides are one rank."""
+    lo, hi = own
+    entries = []
+    if left is not None:
+        entries.append((left, np.arange(lo, lo + depth), np.arange(lo - depth, lo), 0, 1))
+    if right is not None:
+        entries.append((right, np.arange(hi - depth, hi), np.arange(hi, hi + depth), 1, 0))
+    return entries
 
 
 class DistributedSimulation:
@@ -383,8 +327,9 @@ class DistributedSimulation:
         self.local = agree(comm, build)
         sim = self.local
         self.device, self.kernel, self.radius = sim.device, sim.kernel, sim.radius
-        self.halo = Halo(comm, sim, depth, self.rank - 1 if self.rank > 0 else None,
-                         self.rank + 1 if self.rank < ranks - 1 else None, (lo - a, hi - a))
+        self.halo = Halo(comm, slab_peers(self.rank - 1 if self.rank > 0 else None,
+                                          self.rank + 1 if self.rank < ranks - 1 else None, (lo - a, hi - a), depth),
+                         sim.device)
         self.counts = np.diff(bounds)
         counts = sim.neighbour_counts
         self.neighbour_counts = (None if counts is None else
@@ -546,16 +491,16 @@ class DistributedSimulation:
 
             def step():
                 drift()
-                halo.exchange(sim.halo_fields("drift"))
+                halo(*sim.halo_fields("drift"))
                 kick()
-                halo.exchange(sim.halo_fields("kick"))
+                halo(*sim.halo_fields("kick"))
                 if probe is not None:
                     clock[0] += 1
                     if clock[0] % every == 0:
                         probe.launch(sim, dt)
 
             agree(comm, lambda: sim.start(dt, initial))  # refuses a bad initial state on every rank
-            halo.exchange(sim.halo_fields("kick"))
+            halo(*sim.halo_fields("kick"))
             step()  # compiles and warms up what the loop uses
             comm.Barrier()
             t_warm = time.perf_counter()
@@ -563,7 +508,7 @@ class DistributedSimulation:
             comm.Barrier()
             per_step = time.perf_counter() - t_warm
             sim.start(dt, initial)
-            halo.exchange(sim.halo_fields("kick"))
+            halo(*sim.halo_fields("kick"))
             if probe is not None:
                 probe.allocate(sim, n_steps)
                 probe.launch(sim, dt)  # step 0
