@@ -185,12 +185,14 @@ def test_probes_record_the_nearest_particle_every_k_steps():
     ps = box_lattice(Box((0.0, 0.0), (1.0, 0.8), (True, True)), DX)
     cfg = SolverConfig(dx=DX, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5)
     probes = [(0.52, 0.41), (0.0, 0.0)]
-    sim = SimulationND(ps, Medium(C0, 1.0), cfg, probes=probes, probe_interval=3)
+    sim = SimulationND(ps, Medium(C0, 1.0), cfg, probes=probes, probe_interval=3, probe_method="nearest")
     p0 = np.exp(-np.sum((ps.x - 0.5) ** 2, axis=1) / (2 * 0.1**2))
     snap = sim.run(30 * 3 * 1.5 * 1.3 * DX / C0, initial=(p0 / C0**2, np.zeros((ps.n, 2))))
     rec = sim.probe_record()
     assert sim.n_steps == 90 and rec["p"].shape == (31, 2) and rec["u"].shape == (31, 2, 2)
     assert np.allclose(rec["x"], [(0.5, 0.4), (0.0, 0.0)])
+    # the record says that the first probe moved to its particle (by |(0.02, 0.01)| m), the second did not
+    assert rec["method"] == "nearest" and np.allclose(rec["moved"], [math.hypot(0.02, 0.01), 0.0], atol=1e-12)
     assert np.allclose(rec["t"], np.arange(31) * 3 * sim.dt)
     assert np.allclose(rec["p"][0], p0[rec["index"]], rtol=1e-14, atol=0)  # (p0 / c0^2) c0^2
     assert np.allclose(rec["p"][-1], snap.p[rec["index"]], rtol=0, atol=1e-14)

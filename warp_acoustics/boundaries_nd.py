@@ -75,6 +75,7 @@ import warp as wp
 from . import validation
 from .boundaries import Layer, Wall
 from .equations import store_density
+from .equations_nd import PAPER, RIEMANN, store_density_media
 from .errors import ConfigError
 
 
@@ -119,9 +120,13 @@ def _wall_signs(wall: Wall, d: int):
 
 
 def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequence[Wall], layers: Sequence[Layer],
-               radius: float, c0: float, source_supports=()) -> PreparedND:
+               radius: float, c0, source_supports=()) -> PreparedND:
     """Cut the particles at the walls, add the ghosts (of ghosts at edges and corners), grade the layers.
 
+    ``c0``: the sound speed, m/s, that grades the layers' rate σ: one number (one medium) or
+    one per input particle (N,) (several media: each layer particle's own medium, so that the
+    attenuation exponent ∫σ dξ / c0 is the profile's in whichever medium the layer lies,
+    one crossing an interface included).
     ``source_supports``: (position (d,), radius) of each point source's distribution: a
     wall may not cross one (the wall would lie inside the source's zone).
     """
@@ -161,6 +166,8 @@ def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequenc
                                   f"kernel support {radius:.4g} m; enlarge the room or refine dx")
     xf, vf = x[keep], np.asarray(volume, dtype=np.float64)[keep]
     nf = xf.shape[0]
+    if np.ndim(c0):  # one per particle: the kept ones'
+        c0 = np.asarray(c0, dtype=np.float64).reshape(n)[keep]
     # candidates: every particle and every ghost so far, as (position, fluid partner, signs)
     pos, part, ds, us = xf, np.arange(nf), np.ones(nf), np.ones((nf, d))
     for w in walls:
@@ -209,21 +216,59 @@ def prepare_nd(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequenc
                       sigma[relax], sigma_axes[relax])
 
 
-def nearest_particles(x: np.ndarray, box, probes) -> tuple:
-    """(indices (P,), requested positions (P, d)) of the particles nearest each probe position; in the box."""
+def probe_positions(dim: int, box, probes) -> np.ndarray:
+    """The probe positions as (P, d) float64, each finite and in the box; ConfigError naming ``probes``."""
     try:
-        pts = np.array(probes, dtype=np.float64).reshape(-1, x.shape[1])
+        pts = np.array(probes, dtype=np.float64).reshape(-1, dim)
     except (TypeError, ValueError):
-        raise ConfigError("probes", f"must be positions of {x.shape[1]} coordinates each, m") from None
+        raise ConfigError("probes", f"must be positions of {dim} coordinates each, m") from None
     lo, hi = np.asarray(box.lo), np.asarray(box.hi)
     for k, p in enumerate(pts):
         if not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
             at = ", ".join(f"{float(c):g}" for c in p)
             raise ConfigError("probes", f"probe {k + 1} at ({at}) m lies outside the domain [{box.lo}, {box.hi}] m")
+    return pts
+
+
+def nearest_particles(x: np.ndarray, box, probes) -> tuple:
+    """(indices (P,), requested positions (P, d)) of the particles nearest each probe position; in the box."""
+    pts = probe_positions(x.shape[1], box, probes)
     idx = np.empty(pts.shape[0], dtype=np.int32)
     for k, p in enumerate(pts):
         idx[k] = int(np.argmin(np.linalg.norm(box.minimum_image(x - p), axis=1)))
     return idx, pts
+
+
+def interpolation_table(x_all: np.ndarray, volume_all: np.ndarray, box, probes, kernel, h: float,
+                        walls: Sequence[Wall] = ()) -> tuple:
+    """SPH probes: (index (P, K) int32, weight (P, K) float64, requested positions (P, d)).
+
+    The Shepard-normalised weights V_j W(|x_a - x_j|, h) / Σ_k V_k W(|x_a - x_k|, h) of
+    probes.weights over the real particles and the walls' ghosts (``x_all`` (N + G, d),
+    ``volume_all``), periodic axes by their minimum image; unused slots weigh 0. A probe
+    beyond a wall (in the cut-away part of the box) is refused naming ``probes``.
+    """
+    from .probes import weights
+
+    pts = probe_positions(x_all.shape[1], box, probes)
+    for k, w in enumerate(walls):
+        outside = ~w.fluid(pts)
+        if np.any(outside):
+            a = int(np.flatnonzero(outside)[0])
+            at = ", ".join(f"{float(c):g}" for c in pts[a])
+            raise ConfigError("probes", f"probe {a + 1} at ({at}) m lies beyond wall {k} (x[{w.axis}] = "
+                              f"{w.position:g} m): put it in the fluid")
+    index, weight = weights(x_all, volume_all, pts, kernel, h, "sph", minimum_image=box.minimum_image)
+    return index, weight, pts
+
+
+def extend_to_ghosts(values: np.ndarray, partner: np.ndarray) -> np.ndarray:
+    """A per-particle array (N, ...) followed by its walls' ghosts' entries, each its partner's: (N + G, ...).
+
+    Several media: a ghost is its partner's mirror image, medium included (ρ0, c0, Z = ρ0 c0).
+    """
+    values = np.asarray(values)
+    return np.concatenate([values, values[np.asarray(partner, dtype=np.int64)]])
 
 
 # ---------------------------------------------------------------------------
@@ -296,6 +341,112 @@ def make_kernels(dim: int, scalar) -> dict:
     return _KERNELS[key]
 
 
+_MEDIA = {}
+
+
+def make_media_kernels(dim: int, scalar, form: int) -> dict:
+    """The ghosts' and the graded layer's density kernels with several media, cached by (dim, scalar, form).
+
+    As :func:`make_kernels`' mirror_density and damp_density, but each particle (ghost or
+    layer particle) stores δρ with its own ρ0_i and c0_i (per-particle arrays, the ghosts'
+    entries their partners', :func:`extend_to_ghosts`) and what the interface form
+    ``form`` (equations_nd.INTERFACE_FORMS) reads of it (equations_nd.store_density_media).
+    The velocity kernels do not depend on the medium: they are make_kernels'.
+    """
+    key = (dim, scalar, int(form))
+    if key in _MEDIA:
+        return _MEDIA[key]
+    s = scalar
+    FORM = int(form)
+
+    @wp.kernel(module="unique")
+    def mirror_density(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=s),
+                       rho0: wp.array(dtype=s), c0: wp.array(dtype=s), linear: int, drho: wp.array(dtype=s),
+                       inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_g = sign δρ_m for ghost g = ghost0 + e of partner m, stored with the ghost's ρ0_g, c0_g (m's)."""
+        e = wp.tid()
+        g = ghost0 + e
+        store_density_media(g, sign[e] * drho[partner[e]], rho0[g], c0[g], linear, FORM, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def damp_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
+                     drho_old: wp.array(dtype=s), rho0: wp.array(dtype=s), c0: wp.array(dtype=s), linear: int,
+                     drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2} dt D on the layer particles, each with its own ρ0_i, c0_i."""
+        e = wp.tid()
+        i = index[e]
+        old = drho_old[i]
+        store_density_media(i, decay[e] * old + half_decay[e] * (drho[i] - old), rho0[i], c0[i], linear, FORM,
+                            drho, inv_rho, pr)
+
+    _MEDIA[key] = dict(mirror_density=mirror_density, damp_density=damp_density)
+    return _MEDIA[key]
+
+
+_GATHER = {}
+
+
+def make_probe_kernel(dim: int, scalar, multi: bool):
+    """The probes' gather kernel (SPH-interpolated probes, and nearest ones with several media), cached.
+
+    Row n / every at step n = clock[0] (after the kick) of probe a:
+    p_a = Σ_k w_ak p_j(k), u_a = Σ_k w_ak (u_j^{n+1/2} - dt/2 a_j^n), j(k) = index[a, k], with
+    p_j = c0_j^2 δρ_j of each particle's own medium (``multi``: the per-particle c0 array;
+    else c0^2 Σ_k w_ak δρ_j). The pressure is interpolated, not δρ: p is continuous across an
+    interface, δρ jumps with 1/c0^2. Nearest: one slot of weight 1 (the particle's own values).
+    """
+    key = (dim, scalar, bool(multi))
+    if key in _GATHER:
+        return _GATHER[key]
+    s = scalar
+    vec = wp.types.vector(dim, s)
+
+    if multi:
+        @wp.kernel(module="unique")
+        def gather(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=s), clock: wp.array(dtype=wp.int32),
+                   every: int, c0: wp.array(dtype=s), half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec),
+                   du_dt: wp.array(dtype=vec), p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
+            """Row clock[0] / every: p = Σ w c0_j^2 δρ_j and u = Σ w u_j^n at each probe (several media)."""
+            a = wp.tid()
+            n = clock[0]
+            if n % every == 0:
+                row = n / every
+                if row < p_out.shape[0]:
+                    p = s(0.0)
+                    v = vec()
+                    for k in range(index.shape[1]):
+                        j = index[a, k]
+                        w = weight[a, k]
+                        c = c0[j]
+                        p = p + w * (c * c * drho[j])
+                        v = v + w * (u[j] - half_dt * du_dt[j])
+                    p_out[row, a] = p
+                    u_out[row, a] = v
+    else:
+        @wp.kernel(module="unique")
+        def gather(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=s), clock: wp.array(dtype=wp.int32),
+                   every: int, c0: s, half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec),
+                   du_dt: wp.array(dtype=vec), p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
+            """Row clock[0] / every: p = c0^2 Σ w δρ_j and u = Σ w u_j^n at each probe (one medium)."""
+            a = wp.tid()
+            n = clock[0]
+            if n % every == 0:
+                row = n / every
+                if row < p_out.shape[0]:
+                    d = s(0.0)
+                    v = vec()
+                    for k in range(index.shape[1]):
+                        j = index[a, k]
+                        w = weight[a, k]
+                        d = d + w * drho[j]
+                        v = v + w * (u[j] - half_dt * du_dt[j])
+                    p_out[row, a] = c0 * c0 * d
+                    u_out[row, a] = v
+
+    _GATHER[key] = gather
+    return gather
+
+
 # ---------------------------------------------------------------------------
 # The split-field perfectly matched layer (``absorber="pml"``)
 # ---------------------------------------------------------------------------
@@ -361,3 +512,69 @@ def make_pml_kernels(structure, linear: bool) -> dict:
 
     _PML[key] = dict(pml_density=pml_density, pml_velocity=pml_velocity)
     return _PML[key]
+
+
+@wp.func
+def pair_continuity_split_volume(i: int, j: int, w: Any, u: wp.array(dtype=Any), unused: wp.array(dtype=Any)):
+    """The colagrossi / hu_adams continuity summand split by axis: (u_i - u_j) ⊙ V_j ∇_i W_ij."""
+    return wp.cw_mul(u[i] - u[j], w)
+
+
+@wp.func
+def pair_continuity_split_riemann(i: int, j: int, w: Any, u: wp.array(dtype=Any), z: wp.array(dtype=Any)):
+    """The riemann continuity summand split by axis: 2 Z_j/(Z_i + Z_j) (u_i - u_j) ⊙ V_j ∇_i W_ij."""
+    zi = z[i]
+    zj = z[j]
+    return (zj + zj) / (zi + zj) * wp.cw_mul(u[i] - u[j], w)
+
+
+_PML_MEDIA = {}
+
+
+def make_pml_media_kernels(structure, linear: bool, form: int) -> dict:
+    """The split-field PML's density kernel with several media (``form`` of equations_nd.INTERFACE_FORMS), cached.
+
+    As :func:`make_pml_kernels`' pml_density, with the interface form's continuity summand
+    split by axis (paper: (ρ0_j/ρ_j) (u_i - u_j) ⊙ V_j ∇W; colagrossi, hu_adams: (u_i - u_j) ⊙
+    V_j ∇W; riemann: 2 Z_j/(Z_i + Z_j) (u_i - u_j) ⊙ V_j ∇W), the parts summing to the drift's
+    rate; ∂δρ_a/∂t = -σ_a δρ_a + ρ_i R_a with the particle's own ρ0_i (ρ_i = ρ0_i + δρ_i, or ρ0_i
+    linear), and δρ = Σ_a δρ_a stored with its own ρ0_i, c0_i. ``aux``: what the summand reads
+    of j (1/ρ as stored for paper, Z for riemann, unread otherwise). The velocity kernel is
+    make_pml_kernels' (it does not depend on the medium).
+    """
+    key = (structure.key, bool(linear), int(form))
+    if key in _PML_MEDIA:
+        return _PML_MEDIA[key]
+    Arrays = structure.arrays_type
+    s = structure.scalar
+    vec = wp.types.vector(structure.dim, s)
+    FORM = int(form)
+    summand = {PAPER: pair_continuity_split, RIEMANN: pair_continuity_split_riemann}.get(
+        FORM, pair_continuity_split_volume)
+    LS = structure.loop(summand)
+    LIN = int(bool(linear))
+    D = structure.dim
+
+    @wp.kernel(module="unique")
+    def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
+                    half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), aux: wp.array(dtype=s),
+                    u: wp.array(dtype=vec), rho0: wp.array(dtype=s), c0: wp.array(dtype=s), dt: s,
+                    split: wp.array(dtype=vec), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
+                    pr: wp.array(dtype=s)):
+        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt ρ_i R_a on the layer particles; δρ = Σ_a δρ_a."""
+        e = wp.tid()
+        i = index[e]
+        r = LS(i, nb, u, aux, vec())
+        r0 = rho0[i]
+        rho_i = r0 + drho_old[i]
+        if wp.static(LIN):
+            rho_i = r0
+        new = wp.cw_mul(decay[e], split[e]) + (dt * rho_i) * wp.cw_mul(half_decay[e], r)
+        split[e] = new
+        total = s(0.0)
+        for c in range(wp.static(D)):
+            total += new[c]
+        store_density_media(i, total, r0, c0[i], LIN, FORM, drho, inv_rho, pr)
+
+    _PML_MEDIA[key] = dict(pml_density=pml_density)
+    return _PML_MEDIA[key]

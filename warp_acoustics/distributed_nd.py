@@ -278,6 +278,9 @@ class DistributedND:
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
+        if full.probe_method == "sph":
+            raise ConfigError("probe_method", "SPH-interpolated probes do not run on several ranks of the 2D/3D "
+                              "solver yet; use probe_method='nearest'")
         self.config, self.medium, self.dim = full.config, full.medium, full.dim
         self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
         self.h, self.radius, self.cfl_limit, self.kernel = full.h, full.radius, full.cfl_limit, full.kernel
@@ -517,8 +520,10 @@ class DistributedND:
             whole[order] = joined
             out[key] = np.ascontiguousarray(np.swapaxes(whole, 0, 1))
         x = self.particles.x[self._probe_global].copy()
+        moved = np.linalg.norm(self.particles.box.minimum_image(x - self._probe_requested), axis=1)
         return {"t": np.arange(rows) * self.local.probe_interval * self.dt, "p": out["p"], "u": out["u"], "x": x,
-                "requested": self._probe_requested.copy(), "index": self._probe_global.copy()}
+                "requested": self._probe_requested.copy(), "method": "nearest", "moved": moved,
+                "index": self._probe_global.copy()}
 
     def memory_bytes(self) -> int:
         """This rank's device bytes (its slab, halo and structure)."""

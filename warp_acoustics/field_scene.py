@@ -59,8 +59,9 @@ class FieldScene:
         jitter: particle disorder, fraction of dx.
         walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
             ``absorber``: what the layers do, ``damping`` or ``pml`` (SimulationND).
-        probes: positions (P, d), m, recorded every ``probe_interval`` steps at the
-            nearest particle (SimulationND.probe_record); empty: none.
+        probes: positions (P, d), m, recorded every ``probe_interval`` steps
+            (SimulationND.probe_record); empty: none. ``probe_method``: ``nearest``
+            (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
         regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
     """
@@ -84,6 +85,7 @@ class FieldScene:
     layers: Sequence = ()
     probes: Sequence = ()
     probe_interval: int = 1
+    probe_method: str = "nearest"
     absorber: str = "pml"
     regions: Sequence = ()
     interface_form: str = "riemann"
@@ -146,13 +148,13 @@ class FieldResult:
         return out
 
     def probe_samples(self):
-        """The probes' record as probes.ProbeSamples (nearest particle: its position is the probe's), or None."""
+        """The probes' record as probes.ProbeSamples (its positions where each recorded), or None."""
         if self.probes is None:
             return None
         from .probes import ProbeSamples
 
         r = self.probes
-        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method="nearest",
+        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method=str(r.get("method", "nearest")),
                             every=int(self.scene.probe_interval))
 
 
@@ -270,7 +272,7 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     extra = {}
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
-                     absorber=scene.absorber)
+                     absorber=scene.absorber, probe_method=scene.probe_method)
     from . import distributed
 
     make = SimulationND

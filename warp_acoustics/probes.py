@@ -98,11 +98,13 @@ class ProbeSpec:
 
 
 def weights(x: np.ndarray, volume: np.ndarray, positions: np.ndarray, kernel, h: float,
-            method: str = "sph") -> tuple:
+            method: str = "sph", minimum_image=None) -> tuple:
     """(index (M, K) int32, weight (M, K) float64) of each probe's particles; unused slots weight 0.
 
-    ``x`` (N,) or (N, d) particle positions, ``volume`` (N,). ConfigError naming
-    ``probes`` for a probe with no particle within the kernel support.
+    ``x`` (N,) or (N, d) particle positions, ``volume`` (N,). ``minimum_image``: maps
+    separations (N, d) to their periodic images (geometry.Box.minimum_image; None: the
+    plain differences). ConfigError naming ``probes`` for a probe with no particle within
+    the kernel support.
     """
     x = np.asarray(x, dtype=np.float64)
     pts = x[:, None] if x.ndim == 1 else x
@@ -111,7 +113,8 @@ def weights(x: np.ndarray, volume: np.ndarray, positions: np.ndarray, kernel, h:
     radius = kernel.radius(h)
     rows = []
     for a, pos in enumerate(positions):
-        r = np.sqrt(((pts - pos) ** 2).sum(axis=1))
+        sep = pts - pos if minimum_image is None else minimum_image(pts - pos)
+        r = np.sqrt((sep ** 2).sum(axis=1))
         if method == "nearest":
             j = int(np.argmin(r))
             if r[j] > radius:

@@ -55,6 +55,7 @@ from . import validation
 from .errors import ConfigError
 from .guard import KeptState
 from .kernels import get_kernel
+from .probes import METHODS as PROBE_METHODS
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
@@ -127,8 +128,13 @@ class SimulationND:
             matched layer of boundaries_nd.make_pml_kernels, only the progress into the
             layer is damped) or ``damping`` (δρ and u damped at the rate σ,
             boundaries.py's layer; it reflects more at oblique incidence).
-        probes: positions (P, d), m: each records p and u at its nearest particle
-            every ``probe_interval`` steps (:meth:`probe_record`).
+        probes: positions (P, d), m: each records p and u every ``probe_interval``
+            steps (:meth:`probe_record`), by ``probe_method`` (probes.METHODS):
+            ``sph`` (default) the Shepard-normalised SPH interpolation at the probe over
+            the particles and walls' ghosts within the kernel support (the pressure
+            interpolated, p_j = c0_j^2 δρ_j: continuous across an interface), or
+            ``nearest`` the values of the particle nearest to it (the probe moves there:
+            the record says where and how far).
         regions: several media: a sequence of (Medium, inside) pairs, ``inside(x (N, d))
             -> bool mask``; a particle takes the medium of the last region that contains
             it, ``medium`` where none does. Empty (default): one medium, ``medium``.
@@ -139,7 +145,8 @@ class SimulationND:
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
                  interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
-                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml"):
+                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml",
+                 probe_method: str = "sph"):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -159,18 +166,23 @@ class SimulationND:
         self.boundary = None
         self._n_all = particles.n
         self.absorber = validation.choice("absorber", absorber, ABSORBERS)
-        if self.multi and (len(walls) or len(layers) or len(probes)):
-            raise ConfigError("regions", "walls, layers and probes take one medium for now; run them without "
-                              "regions")
         if len(walls) or len(layers):
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
                 raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
             if self.boundary.ghost_x.shape[0]:
                 structure = "csr"
-        self._probe_index = None
+        self._probe_index = self._probe_table = None
+        self.probe_method = None  # without probes
         if len(probes):
-            self._probe_index, self._probe_requested = bnd.nearest_particles(self.particles.x, particles.box, probes)
+            self.probe_method = validation.choice("probe_method", probe_method, PROBE_METHODS)
+            if probe_method == "nearest":
+                self._probe_index, self._probe_requested = bnd.nearest_particles(self.particles.x, particles.box,
+                                                                                 probes)
+            else:
+                x_all, v_all = self._all_points()
+                *self._probe_table, self._probe_requested = bnd.interpolation_table(
+                    x_all, v_all, particles.box, probes, self.kernel, self.h, walls)
             self.probe_interval = validation.positive_int("probe_interval", probe_interval)
 
         t0 = time.perf_counter()
@@ -250,9 +262,12 @@ class SimulationND:
         """Cut at the walls, make the ghosts (appended after the real particles), grade the layers."""
         p, hs = self.particles, (source_h_ratio if source_h_ratio is not None else SOURCE_H_RATIO) * self.particles.dx
         supports = [(np.asarray(s.position, dtype=np.float64), self.kernel.radius(hs)) for s in self.sources]
-        b = bnd.prepare_nd(p.x, p.volume, p.box, p.dx, walls, layers, self.radius, self.medium.c0, supports)
+        c0 = self.c0_i if self.multi else self.medium.c0  # several media: each layer particle's own
+        b = bnd.prepare_nd(p.x, p.volume, p.box, p.dx, walls, layers, self.radius, c0, supports)
         if not np.all(b.keep):
             self.particles = ParticleSet(p.x[b.keep], p.volume[b.keep], p.box, None, p.dx).validate()
+            self.rho0_i, self.c0_i = self.rho0_i[b.keep], self.c0_i[b.keep]
+            self.c_max = float(self.c0_i.max())
         self.boundary = b
         self._n_all = self.particles.n + b.ghost_x.shape[0]
 
@@ -352,10 +367,11 @@ class SimulationND:
         self._good = KeptState(self._drho[0], self._u, self._du_dt, self._clock)  # see guard.py
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
-        if self.multi:
-            self._rho0_arr = wp.array(self.rho0_i, dtype=s, device=dev)
-            self._c0_arr = wp.array(self.c0_i, dtype=s, device=dev)
-            self._z_arr = wp.array(self.rho0_i * self.c0_i, dtype=s, device=dev)
+        if self.multi:  # the walls' ghosts take their partners' media
+            rho0, c0 = self.media_with_ghosts()
+            self._rho0_arr = wp.array(rho0, dtype=s, device=dev)
+            self._c0_arr = wp.array(c0, dtype=s, device=dev)
+            self._z_arr = wp.array(rho0 * c0, dtype=s, device=dev)
         else:  # one medium: the kernels take these arguments but do not read them
             self._rho0_arr = self._c0_arr = self._z_arr = wp.zeros(1, dtype=s, device=dev)
         self._src = []
@@ -374,9 +390,33 @@ class SimulationND:
             self._pml = self.absorber == "pml" and b.relax.size > 0
             if self._pml:
                 self._split = wp.zeros(b.relax.size, dtype=vec, device=dev)
-        if self._probe_index is not None:
+        self._gather_table = None  # (index (P, K), weight (P, K)) of the gather kernel
+        if self._probe_table is not None:
+            self._gather_table = self._probe_table
+        elif self._probe_index is not None and self.multi:  # nearest with several media: one slot of weight 1
+            self._gather_table = (self._probe_index[:, None], np.ones((self._probe_index.size, 1)))
+        elif self._probe_index is not None:
             self._probes = wp.array(self._probe_index, dtype=wp.int32, device=dev)
+        if self._gather_table is not None:
+            index, weight = self._gather_table
+            self._probe_slots = wp.array(np.ascontiguousarray(index, dtype=np.int32), dtype=wp.int32, device=dev)
+            self._probe_weights = wp.array(np.ascontiguousarray(weight, dtype=np.float64), dtype=s, device=dev)
         self._cur = 0
+
+    def media_with_ghosts(self) -> tuple:
+        """(ρ0 (N + G,), c0 (N + G,)) per particle, kg/m^3 and m/s: the real particles', then each
+        wall's ghost's, which is its partner's (boundaries_nd.extend_to_ghosts)."""
+        b = self.boundary
+        if b is None or not b.partner.size:
+            return self.rho0_i, self.c0_i
+        return bnd.extend_to_ghosts(self.rho0_i, b.partner), bnd.extend_to_ghosts(self.c0_i, b.partner)
+
+    @property
+    def _has_probes(self) -> bool:
+        return self._probe_index is not None or self._probe_table is not None
+
+    def _probe_count(self) -> int:
+        return self._probe_index.size if self._probe_index is not None else self._probe_table[0].shape[0]
 
     def _prepare(self):
         self.linear = self.config.formulation == "linear"
@@ -386,12 +426,21 @@ class SimulationND:
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
-        if self.boundary is not None or self._probe_index is not None:
+        if self.boundary is not None or self._has_probes:
             self._bk = bnd.make_kernels(self.dim, self.scalar)
             kernels += list(self._bk.values())
             if self.boundary is not None and self._pml:
                 self._pk = bnd.make_pml_kernels(self.structure, self.linear)
                 kernels += list(self._pk.values())
+            if self.multi and self.boundary is not None:  # several media: the densities with each one's own
+                self._mk = bnd.make_media_kernels(self.dim, self.scalar, self.form)
+                kernels += list(self._mk.values())
+                if self._pml:
+                    self._mk.update(bnd.make_pml_media_kernels(self.structure, self.linear, self.form))
+                    kernels.append(self._mk["pml_density"])
+            if self._gather_table is not None:
+                self._gather = bnd.make_probe_kernel(self.dim, self.scalar, self.multi)
+                kernels.append(self._gather)
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
@@ -442,7 +491,14 @@ class SimulationND:
             self._after_kick(kick, factors if factors is not None else self._factor)
         else:
             self._share(self._u, self._du_dt)
-        if self._probe_index is not None:
+        if self._gather_table is not None:
+            s = self.scalar
+            c0 = self._c0_arr if self.multi else s(self.medium.c0)
+            wp.launch(self._gather, self._probe_count(),
+                      inputs=[self._probe_slots, self._probe_weights, self._clock, self.probe_interval, c0,
+                              s(0.5 * dt), self._drho[self._cur], self._u, self._du_dt],
+                      outputs=[self._probe_p, self._probe_u], device=self.device)
+        elif self._probe_index is not None:
             s = self.scalar
             wp.launch(self._bk["record_probes"], self._probe_index.size,
                       inputs=[self._probes, self._clock, self.probe_interval, s(self.medium.c0), s(0.5 * dt),
@@ -470,7 +526,17 @@ class SimulationND:
         """Damp the layer particles' δρ^{n+1}, then copy δρ to the ghosts."""
         b, s, m, k = self.boundary, self.scalar, self.medium, self._bk
         out = [self._drho[dst], self._inv_rho[dst], self._pr]
-        if self._pml:
+        if self.multi and b.relax.size:  # several media: each layer particle with its own ρ0, c0
+            if self._pml:
+                aux = self._inv_rho[src] if self.form == eqn.PAPER else self._z_arr
+                wp.launch(self._mk["pml_density"], b.relax.size,
+                          inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], aux, self._u,
+                                  self._rho0_arr, self._c0_arr, s(dt), self._split], outputs=out, device=self.device)
+            else:
+                wp.launch(self._mk["damp_density"], b.relax.size,
+                          inputs=[self._relax, *self._factor, self._drho[src], self._rho0_arr, self._c0_arr,
+                                  self._linear_flag()], outputs=out, device=self.device)
+        elif self._pml:
             wp.launch(self._pk["pml_density"], b.relax.size,
                       inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], self._inv_rho[src],
                               self._u, s(m.rho0), s(m.c0), s(dt), self._split], outputs=out, device=self.device)
@@ -483,7 +549,12 @@ class SimulationND:
 
     def _mirror_density(self, buf):
         b, s, m = self.boundary, self.scalar, self.medium
-        if b.partner.size:
+        if b.partner.size and self.multi:  # several media: the ghost's own (its partner's) ρ0, c0
+            wp.launch(self._mk["mirror_density"], b.partner.size,
+                      inputs=[self.particles.n, self._partner, self._drho_sign, self._rho0_arr, self._c0_arr,
+                              self._linear_flag()],
+                      outputs=[self._drho[buf], self._inv_rho[buf], self._pr], device=self.device)
+        elif b.partner.size:
             wp.launch(self._bk["mirror_density"], b.partner.size,
                       inputs=[self.particles.n, self._partner, self._drho_sign, s(m.rho0), s(m.c0),
                               self._linear_flag()],
@@ -520,19 +591,27 @@ class SimulationND:
         """The probes' record of the last run (up to ``step``, None: its end), or None without probes.
 
         Returns a dict: ``t`` (R,) s; ``p`` (R, P) Pa; ``u`` (R, P, d) m/s (synchronised to t);
-        ``x`` (P, d) the positions of the particles recorded (the nearest to each probe:
-        no interpolation); ``requested`` (P, d) the positions asked for; ``index`` (P,).
+        ``x`` (P, d) where each was recorded; ``requested`` (P, d) the positions asked for;
+        ``method`` (``sph`` or ``nearest``); ``moved`` (P,) m, |x - requested| (periodic axes by
+        their minimum image): a nearest probe moves to its particle, an SPH probe records where
+        it was asked (0); ``index`` (P,) the particles recorded (nearest only).
         Row r is step r k (k = ``probe_interval``); rows past the run's end (or ``step``) are dropped.
         """
-        if self._probe_index is None or not hasattr(self, "_probe_p"):
+        if not self._has_probes or not hasattr(self, "_probe_p"):
             return None
         rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.probe_interval + 1
         d = self.dim
-        return {"t": np.arange(rows) * self.probe_interval * self.dt,
-                "p": self._probe_p.numpy()[:rows].astype(np.float64),
-                "u": self._probe_u.numpy()[:rows].astype(np.float64).reshape(rows, -1, d),
-                "x": self.particles.x[self._probe_index].copy(), "requested": self._probe_requested.copy(),
-                "index": self._probe_index.copy()}
+        out = {"t": np.arange(rows) * self.probe_interval * self.dt,
+               "p": self._probe_p.numpy()[:rows].astype(np.float64),
+               "u": self._probe_u.numpy()[:rows].astype(np.float64).reshape(rows, -1, d),
+               "requested": self._probe_requested.copy(), "method": self.probe_method}
+        if self._probe_index is not None:
+            out.update(x=self.particles.x[self._probe_index].copy(), index=self._probe_index.copy())
+        else:
+            out["x"] = self._probe_requested.copy()
+        box = self.particles.box
+        out["moved"] = np.linalg.norm(box.minimum_image(out["x"] - out["requested"]), axis=1)
+        return out
 
     # -- state in and out -----------------------------------------------------
 
@@ -640,7 +719,7 @@ class SimulationND:
                   "du_dt": self._du_dt, "clock": self._clock, "work": self._work}
         if self.boundary is not None and self._pml:
             arrays["pml_split"] = self._split
-        if self._probe_index is not None:
+        if self._has_probes:
             arrays.update(probe_p=self._probe_p, probe_u=self._probe_u)
         return arrays
 
@@ -706,10 +785,10 @@ class SimulationND:
         self.dt, self.n_steps = dt, n_steps
         if self.boundary is not None:
             self._set_factors(dt)
-        if self._probe_index is not None:
+        if self._has_probes:
             rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
-            self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
-            self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
+            self._probe_p = wp.zeros((rows, self._probe_count()), dtype=self.scalar, device=self.device)
+            self._probe_u = wp.zeros((rows, self._probe_count()), dtype=vec, device=self.device)
 
     def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
