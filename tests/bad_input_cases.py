@@ -372,8 +372,9 @@ def _boundary_nd_cases():
          dict(walls=[Wall("rigid", 0.0, "low", 0), Wall("rigid", 0.1, "high", 0)])),
         ("SimulationND layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
         ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
-        ("SimulationND walls with several media", "regions",
-         dict(walls=[Wall("rigid", 1.0, "high", 0)], regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.5)])),
+        ("SimulationND SPH probe beyond a wall", "probes",
+         dict(walls=[Wall("rigid", 0.9 + 0.025, "high", 0)], probes=[(0.95, 0.5)])),
+        ("SimulationND probe_method 'linear'", "probe_method", dict(probes=[(0.5, 0.5)], probe_method="linear")),
     ]
     for label, param, kw in api:
         yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))
