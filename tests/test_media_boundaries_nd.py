@@ -236,17 +236,14 @@ def _shifted_lattice(centre, frac, dx, half=0.6):
     return ParticleSet(x, np.full(x.shape[0], dx**2), box, None, dx)
 
 
-@pytest.mark.parametrize("multi", [False, True])
-def test_an_interpolated_probe_between_particles_converges_at_second_order(multi):
-    """p = cos(2π x + 0.3) cos(2π y - 0.2) + 1 and u = (p, -p)/Z at t = 0, sampled at a fixed point that sits
-    at the same fraction (0.3, 0.71) of a cell for dx = 1/16, 1/24, 1/32: the Shepard interpolation is
-    exact for constants and its first moment vanishes but for 0.3 % of dx on the lattice, so the error
-    falls as dx^2. With two media (an interface through the support; the field given in p, δρ = p / c0_i^2), the
-    interpolated p is that of p, not of δρ."""
+DXS = np.array([1 / 16, 1 / 24, 1 / 32])
+
+
+def _interpolation_errors(multi):
+    """max(|p_probe - p|, Z |u_probe - u|) at t = 0 for each of DXS (module doc of the test below)."""
     centre = np.array([0.137, -0.093])
     errs = []
-    dxs = np.array([1 / 16, 1 / 24, 1 / 32])
-    for dx in dxs:
+    for dx in DXS:
         ps = _shifted_lattice(centre, (0.3, 0.71), dx)
         cfg = SolverConfig(dx=dx, h_ratio=1.3, correction="none", formulation="linear", cfl=0.5)
         regions = [(M2, lambda x: x[:, 0] > centre[0] + 0.01)] if multi else []
@@ -258,6 +255,37 @@ def test_an_interpolated_probe_between_particles_converges_at_second_order(multi
         rec = sim.probe_record()
         want = f(centre[None, :])[0]
         errs.append(max(abs(rec["p"][0, 0] - want), np.abs(M1.rho0 * M1.c0 * rec["u"][0, 0] - [want, -want]).max()))
-    order = np.polyfit(np.log(dxs), np.log(errs), 1)[0]
+    return np.array(errs), np.polyfit(np.log(DXS), np.log(errs), 1)[0]
+
+
+@pytest.mark.parametrize("multi", [False, True])
+def test_an_interpolated_probe_between_particles_converges_at_second_order(multi):
+    """p = cos(2π x + 0.3) cos(2π y - 0.2) + 1 and u = (p, -p)/Z at t = 0, sampled at a fixed point that sits
+    at the same fraction (0.3, 0.71) of a cell for dx = 1/16, 1/24, 1/32: the Shepard interpolation is
+    exact for constants and its first moment vanishes but for 0.3 % of dx on the lattice, so the error
+    falls as dx^2. With two media (an interface through the support; the field given in p, δρ = p / c0_i^2),
+    the interpolated p is that of p, not of δρ."""
+    errs, order = _interpolation_errors(multi)
     assert 1.7 < order < 2.3, (errs, order)
     assert errs[-1] < 1e-2, errs
+
+
+if __name__ == "__main__":  # the numbers of docs/interface.md: PYTHONPATH=. python tests/test_media_boundaries_nd.py
+    for kind, rw in (("rigid", 1.0), ("release", -1.0)):
+        sim, snap = _run(walls=[Wall(kind, L, "high", 0)], probes=PROBES)
+        rec = sim.probe_record()
+        probe_err = max(np.abs(rec["p"][:, k] - [layered(np.array([pos[0]]), t, rw)[0] for t in rec["t"]]).max()
+                        for k, pos in enumerate(PROBES))
+        print(f"{kind} wall: max |p - exact| {_field_error(snap, rw)[0]:.3g} (incident amplitude 1); "
+              f"SPH probes {probe_err:.3g}")
+    _, free = _run(x_hi=L + 5.0)
+    key = {tuple(k): i for i, k in enumerate(np.round(free.x / DX).astype(int).tolist())}
+    for absorber in ("pml", "damping"):
+        sim, snap = _run(layers=[Layer(3.0, L - 3.0, "high", Profile(), 0)], absorber=absorber)
+        same = np.array([key[tuple(k)] for k in np.round(snap.x / DX).astype(int).tolist()])
+        front = snap.x[:, 0] < 3.0
+        print(f"{absorber} layer in medium 2: reflection {np.abs(snap.p - free.p[same])[front].max() / 1.5:.3g} of T")
+    for multi in (False, True):
+        errs, order = _interpolation_errors(multi)
+        print(f"SPH probe between particles ({'two media' if multi else 'one medium'}): errors "
+              f"{', '.join(f'{e:.3g}' for e in errs)} at dx = 1/16, 1/24, 1/32; order {order:.2f}")

@@ -57,12 +57,30 @@ without bound near the stability limit (a box closed by layers, h = 1.3 dx,
 CFL 1.8: diverged within 100 steps; tests/test_boundaries_nd.py). What reaches
 that plane has crossed the layer and is attenuated already.
 
+Several media
+-------------
+With ``regions`` a ghost is its partner's mirror image, medium included: the
+per-particle ρ0, c0 and Z = ρ0 c0 arrays are extended to the ghosts with their
+partners' entries (:func:`extend_to_ghosts`), and the density kernels of the
+ghosts and the layers (:func:`make_media_kernels`, :func:`make_pml_media_kernels`)
+store each particle's δρ with its own ρ0_i, c0_i and the quantities its interface
+form reads (equations_nd.store_density_media). The structure's weights are the
+geometric V_j ∇W of several media, the ghosts' volumes their partners'. A layer's
+rate σ is graded with the c0 of the medium each of its particles is in, so that its
+attenuation exponent ∫σ dξ / c0 is the profile's in either medium (a layer may
+cross an interface). The velocity kernels do not depend on the medium.
+
 Probes
 ------
-A probe records p and u (synchronised to the whole step) at the particle
-nearest to its position (no interpolation) every ``probe_interval`` steps: a
-launch over the probes after each kick, inside the captured graph, writes row
-n / k of the record from the device's step clock n.
+A probe records p and u (synchronised to the whole step) every ``probe_interval``
+steps: a launch over the probes after each kick, inside the captured graph, writes
+row n / k of the record from the device's step clock n. By ``sph`` (the solver's
+default) the values are the Shepard-normalised SPH interpolation at the probe's
+position over the particles and ghosts within the kernel support, weights found
+once on the host (probes.weights, :func:`interpolation_table`); the pressure is
+interpolated as p_j = c0_j^2 δρ_j (continuous at an interface, where δρ jumps).
+By ``nearest`` they are the values of the particle nearest to the probe (which
+thus moves there: the solver's record says how far).
 """
 
 

@@ -29,8 +29,9 @@ The parts, each small:
   structure then stores geometric weights V_j ∇_i W_ij (the lattice structure
   keeps its one weight per offset: the volumes are equal, only the masses
   differ) and the kernels read per-particle ρ0, c0 and Z = ρ0 c0 arrays (point sources
-  inject with their particles' own ρ0 and c0); with one medium none of this is compiled in
-  (the kernels and weights are the ones above).
+  inject with their particles' own ρ0 and c0; walls' ghosts take their partners' media,
+  layers and probes each particle's own: boundaries_nd.py); with one medium none of this
+  is compiled in (the kernels and weights are the ones above).
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
 fast path; this solver runs d = 1 too (through the lattice or CSR structures),
