@@ -270,6 +270,23 @@ def test_an_interpolated_probe_between_particles_converges_at_second_order(multi
     assert errs[-1] < 1e-2, errs
 
 
+@pytest.mark.parametrize("dim", [1, 3])
+def test_sph_probes_in_one_and_three_dimensions_reproduce_a_linear_field_at_a_cell_centre(dim):
+    """At the centre of a lattice cell the Shepard weights are symmetric (first moment 0): a linear p is
+    recovered to round-off, here with two media whose interface crosses the probe's support."""
+    dx = 0.1
+    box = Box((0.0,) * dim, (1.6,) * dim, (True,) * dim)
+    ps = box_lattice(box, dx)
+    centre = np.full(dim, 0.8 + 0.5 * dx)
+    cfg = SolverConfig(dx=dx, h_ratio=1.3, correction="none", formulation="linear", cfl=0.5)
+    sim = SimulationND(ps, M1, cfg, regions=[(M2, lambda x: x[:, 0] > centre[0])], probes=[centre],
+                       probe_method="sph")
+    p0 = 2.0 + 0.5 * (ps.x[:, 0] - 0.8) - 0.25 * (ps.x[:, -1] - 0.8)
+    sim.run(1e-6, initial=(p0 / sim.c0_i**2, np.zeros((ps.n, dim))))
+    want = 2.0 + 0.5 * (centre[0] - 0.8) - 0.25 * (centre[-1] - 0.8)
+    assert sim.probe_record()["p"][0, 0] == pytest.approx(want, abs=1e-12)
+
+
 if __name__ == "__main__":  # the numbers of docs/interface.md: PYTHONPATH=. python tests/test_media_boundaries_nd.py
     for kind, rw in (("rigid", 1.0), ("release", -1.0)):
         sim, snap = _run(walls=[Wall(kind, L, "high", 0)], probes=PROBES)
