@@ -186,6 +186,26 @@ def test_an_absorbing_layer_in_the_second_medium_takes_the_transmitted_wave(abso
     assert np.abs(layered(x[x > start], snap.t, 0.0)).max() > 0.03 and np.abs(snap.p[x > start]).max() < 0.02
 
 
+@pytest.mark.parametrize("form", ["riemann", "colagrossi", "hu_adams"])
+@pytest.mark.parametrize("absorber", ["pml", "damping"])
+def test_a_layer_across_the_interface_without_damping_is_the_run_without_it(absorber, form):
+    """A layer over both media (the interface inside it) whose rate is 1e-30 of the default: the PML's split
+    continuity parts, each the interface form's, sum to the drift's rate, and the layer particles store
+    their densities with their own media, so the run is the one without the layer to round-off."""
+    ps = _duct()
+    x = ps.x[:, 0]
+    p0 = np.exp(-(x + 0.4) ** 2 / (2.0 * SIGMA**2))
+    runs = []
+    for layers in ((), (Layer(-3.0, L + 3.0, "high", Profile(strength=1e-30), 0),)):
+        sim = SimulationND(ps, M1, CFG, regions=[(M2, _in_medium2)], interface_form=form, layers=layers,
+                           absorber=absorber)
+        u0 = np.zeros_like(ps.x)
+        u0[:, 0] = p0 / (M1.rho0 * M1.c0)
+        runs.append(sim.run(3e-3, initial=(p0 / sim.c0_i**2, u0)))
+    assert np.abs(runs[0].p[x > X_I]).max() > 0.5  # the pulse has crossed into medium 2
+    np.testing.assert_allclose(runs[1].p, runs[0].p, rtol=0, atol=1e-12)
+
+
 # -- probes in two media ------------------------------------------------------------------------------
 
 
