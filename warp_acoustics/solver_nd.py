@@ -182,8 +182,9 @@ class SimulationND:
                                                                                  probes)
             else:
                 x_all, v_all = self._all_points()
-                *self._probe_table, self._probe_requested = bnd.interpolation_table(
+                index, weight, self._probe_requested = bnd.interpolation_table(
                     x_all, v_all, particles.box, probes, self.kernel, self.h, walls)
+                self._probe_table = (index, weight)
             self.probe_interval = validation.positive_int("probe_interval", probe_interval)
 
         t0 = time.perf_counter()
