@@ -50,7 +50,7 @@ ALLPAIRS_BUDGET = 1.2e10   # skip all-pair points with more than N^2 * steps pai
 # name: (short label, SolverConfig fields, cfl)
 FAMILIES = {
     "paper_allpairs": ("paper: cubic 1.3, all pairs every step",
-                       dict(kernel="cubic", h_ratio=1.3, neighbours="allpairs", update="every_step"), 1.0),
+                       dict(kernel="cubic", h_ratio=1.3, search="allpairs", update="every_step"), 1.0),
     "paper_fast": ("paper scheme, fast path", dict(kernel="cubic", h_ratio=1.3), 1.0),
     "default": ("cubic 2.0 (library default)", dict(kernel="cubic", h_ratio=2.0), 1.0),
     "c20_lin": ("cubic 2.0 linear", dict(kernel="cubic", h_ratio=2.0, formulation="linear"), 1.0),
@@ -120,7 +120,7 @@ def _row(scene_name, family, label, config: SolverConfig, m: dict) -> dict:
     row = dict(scene=scene_name, family=family, label=label, dx=config.dx, h_ratio=config.h_ratio,
                kernel=config.kernel, correction=config.correction, formulation=config.formulation,
                diffusion=config.diffusion, diffusion_form=config.diffusion_form if config.diffusion else "",
-               cfl=config.cfl, precision=config.precision, neighbours=config.neighbours, update=config.update,
+               cfl=config.cfl, precision=config.precision, search=config.search, update=config.update,
                implementation="numpy" if family == REFERENCE_FAMILY[0] else "warp")
     row.update({k: m.get(k) for k in keys})
     row["status"] = m.get("status", "ok")
@@ -180,7 +180,7 @@ def plan(mods, quick: bool) -> list:
                 fam_dx = tuple(d for d in REFERENCE_DX if not quick or d in DX_QUICK)
             for dx in fam_dx:
                 config = SolverConfig(dx=dx, cfl=resolve_cfl(fields, cfl), **fields)
-                if config.neighbours == "allpairs" and config.update == "every_step":
+                if config.search == "allpairs" and config.update == "every_step":
                     sc = paper_scene(mod)
                     n = (sc.x_max - sc.x_min) / dx
                     steps = sc.t_end * sc.medium.c0 / (config.cfl * config.h_ratio * dx)
@@ -282,7 +282,7 @@ def preset_rows(rows) -> dict:
         for r in rows:
             if r["implementation"] == "warp" and all(
                     r[f] == getattr(want, f) for f in ("dx", "h_ratio", "kernel", "correction", "formulation",
-                                                       "diffusion", "cfl", "precision", "neighbours", "update")):
+                                                       "diffusion", "cfl", "precision", "search", "update")):
                 out[name] = r
     return out
 
@@ -384,6 +384,9 @@ def main(argv=None) -> int:
 
         data = json.loads(Path(args.data).with_suffix(".json").read_text())
         rows = data["rows"]
+        for r in rows:  # data written before SolverConfig.neighbours became search
+            if "neighbours" in r and "search" not in r:
+                r["search"] = r.pop("neighbours")
         names = list(dict.fromkeys(r["scene"] for r in rows))
         if args.tables:
             print_tables(rows, names)

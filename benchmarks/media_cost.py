@@ -12,6 +12,7 @@ Writes ``media_cost.json`` (rows, command, commit, device) to ``--out``.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import sys
 
@@ -48,7 +49,7 @@ def main(argv=None) -> int:
     for structure in ("lattice", "csr"):
         for form in [None] + forms:
             kw = {} if form is None else dict(regions=[(med2, lambda x: x[:, 0] > 0.0)], interface_form=form)
-            sim = SimulationND(ps, med, cfg, structure=structure, **kw)
+            sim = SimulationND(ps, med, dataclasses.replace(cfg, structure=structure), **kw)
             c0 = getattr(sim, "c0_i", np.full(ps.n, med.c0))
             init = (p0 / c0**2, np.zeros((ps.n, 2)))
             times = []

@@ -37,9 +37,9 @@ from warp_acoustics import Simulation, SolverConfig, lattice
 NAME = "performance"
 
 METHODS = {
-    "fast": dict(neighbours="hashgrid", update="once"),
-    "hashgrid": dict(neighbours="hashgrid", update="every_step"),
-    "allpairs": dict(neighbours="allpairs", update="every_step"),
+    "fast": dict(search="hashgrid", update="once"),
+    "hashgrid": dict(search="hashgrid", update="every_step"),
+    "allpairs": dict(search="allpairs", update="every_step"),
     "numpy": None,
 }
 

@@ -146,9 +146,10 @@ def main(argv=None) -> int:
             p0 = np.exp(-r2 / (2 * (0.1 * m * dx) ** 2))
             for structure in ("lattice", "csr"):
                 cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, correction="kgc", formulation="linear",
-                                   device=args.device, precision=args.precision, check_interval=args.steps)
+                                   device=args.device, precision=args.precision, check_interval=args.steps,
+                                   structure=structure)
                 try:
-                    sim = SimulationND(ps, Medium(340.0, 1.0), cfg, structure=structure)
+                    sim = SimulationND(ps, Medium(340.0, 1.0), cfg)
                 except Exception as e:  # noqa: BLE001 (a size that does not fit is recorded, not fatal)
                     rows.append(dict(dim=dim, n=ps.n, structure=structure, error=str(e)))
                     continue

@@ -40,7 +40,7 @@ import sys
 import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, presets, run_scene, validation
-from warp_acoustics.scene import split_run_kwargs
+from warp_acoustics.scene import split_run_keywords
 from warp_acoustics.boundaries import (DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS, Boundaries,
                                        Layer, Profile)
 
@@ -49,6 +49,8 @@ ENVELOPE_WAVELENGTHS = 0.75
 DEFAULTS = dict(ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAULT_ORDER, strength=DEFAULT_STRENGTH,
                 domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0)
 MAX_ANGLE = 80.0
+#: the 2D scene's method over SolverConfig's defaults: the CSR structure (the 1D scene: SolverConfig's own)
+METHOD_DEFAULTS_2D = dict(structure="csr")
 
 
 def burst(x, t, amplitude, wavelength, centre, c0):
@@ -124,8 +126,9 @@ def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, 
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
     ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult
     (``closed``: see :func:`scene_2d`)."""
-    scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
-    config = presets.solver_config(preset, dx=dx, **kwargs)
+    scene_kw, kwargs = split_run_keywords(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
+    config = presets.solver_config(preset, dim=2 if dim == 2 else 1, defaults=METHOD_DEFAULTS_2D if dim == 2 else None,
+                                   dx=dx, **kwargs)
     absorber = _absorber(dim, absorber)
     if dim == 2:
         return run_2d(scene_2d(config.dx, angle=angle, absorber=absorber, closed=closed, **scene_kw), config)
@@ -211,7 +214,7 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
                       initial=initial, region=lambda x: x[:, 0] <= big_d + 1e-9 * lam,
                       region_name="the domain 0 <= x <= D", params=params, figure=figure_2d if layer else None,
-                      structure="csr", layers=layers, absorber=absorber, walls=walls)
+                      layers=layers, absorber=absorber, walls=walls)
 
 
 def run_2d(sc, config):
@@ -306,18 +309,21 @@ def build_2d(args, config):
                     **{k: getattr(args, k) for k in DEFAULTS})
 
 
-def main(argv=None) -> int:
-    """The command line: the 1D scene, or with ``--dim 2`` the 2D one (d-dimensional solver)."""
+def main(argv=None, **kw):
+    """The command line: the 1D scene, or with ``--dim 2`` the 2D one (d-dimensional solver);
+    ``setup_only=True``: the scene and config it would run (cli.main, field_scene.main)."""
     import argparse
 
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--dim", default="1")
     known, _ = pre.parse_known_args(argv)
+    table = {"1D": {}, "2D": METHOD_DEFAULTS_2D}
     if known.dim == "2":
         from warp_acoustics import field_scene
 
-        return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, runner=run_2d)
-    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv)
+        return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, runner=run_2d,
+                                method_defaults=lambda args: dict(METHOD_DEFAULTS_2D), method_table=table, **kw)
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_table=table, **kw)
 
 
 if __name__ == "__main__":

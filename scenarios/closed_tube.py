@@ -228,5 +228,10 @@ def build(args) -> Scene:
     return scene(dx, args.length, args.mode, args.amplitude, args.periods, args.c0, args.rho0)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, "A closed lossless tube with a standing wave", add_arguments, build, argv, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.main(NAME, "A closed lossless tube with a standing wave", add_arguments, build))
+    sys.exit(main())

@@ -32,7 +32,7 @@ import numpy as np
 from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
                             validation)
 from warp_acoustics.boundaries import ZONE_WIDTH_WAVELENGTHS, Boundaries, zone_profile
-from warp_acoustics.scene import scene_defaults, split_run_kwargs
+from warp_acoustics.scene import scene_defaults, split_run_keywords
 
 NAME = "counter_propagating"
 ZONES = ("transparent", "driven")
@@ -135,7 +135,7 @@ def run(dx: float = None, preset: str = None, **kwargs):
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``.
     """
-    scene_kw, method_kw = split_run_kwargs(NAME, DEFAULTS, kwargs)
+    scene_kw, method_kw = split_run_keywords(NAME, DEFAULTS, kwargs)
     return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
 
 
@@ -172,5 +172,10 @@ def build(args) -> Scene:
     return sc
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.main(NAME, __doc__.splitlines()[0], add_arguments, build))
+    sys.exit(main())

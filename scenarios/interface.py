@@ -53,6 +53,8 @@ DEFAULTS = dict(rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, interfa
                 frequency=343.0, sigma=1.0, x_source=None, amplitude=1.0, t_end=None, ppw=40.0, domain=None)
 #: the method (SolverConfig fields) this scene runs by default; dx comes from --ppw
 METHOD_DEFAULTS = dict(h_ratio=1.2, kernel="cubic", cfl=1.0, formulation="linear", correction="kgc")
+#: the help's words for the default dx (default_dx)
+DX_HELP = "the wavelength in the slower medium / --ppw"
 NEAR_H = 3.0  # "next to the interface": within this many h
 
 
@@ -126,7 +128,7 @@ def scene(dx: float, rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, in
 
     inside2 = lambda x: x[:, 0] > x_eff  # noqa: E731
     return FieldScene(name=NAME, box=box, medium=Medium(c1, rho1), t_end=t_end, p_ref=amplitude, exact=exact,
-                      initial=initial, params=prm, figure=figure, structure="auto",
+                      initial=initial, params=prm, figure=figure,
                       regions=[(Medium(c2, rho2), inside2)], interface_form=interface_form)
 
 
@@ -237,13 +239,9 @@ def against_scheme(sc: FieldScene, config: SolverConfig, result, cross) -> dict:
 
 def run(preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters (DEFAULTS) or SolverConfig fields."""
-    from warp_acoustics.field_scene import split_run_keywords
-
     ppw = kwargs.pop("ppw", DEFAULTS["ppw"])
-    scene_kw, method = split_run_keywords("interface", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
-    if "dx" not in kwargs:
-        method["dx"] = default_dx(scene_kw, ppw)
-    config = SolverConfig(**method)
+    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs,
+                                              lambda kw: dict(METHOD_DEFAULTS, dx=default_dx(kw, ppw)), preset, dim=1)
     return measure(scene(config.dx, h_ratio=config.h_ratio, **scene_kw), config)
 
 
@@ -352,6 +350,12 @@ def _summary(result):
     return result
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+                            runner=lambda sc, cfg: _summary(measure(sc, cfg)),
+                            method_table={"1D": dict(METHOD_DEFAULTS, dx=DX_HELP)}, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, method_defaults=method_defaults,
-                              runner=lambda sc, cfg: _summary(measure(sc, cfg))))
+    sys.exit(main())

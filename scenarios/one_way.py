@@ -23,7 +23,7 @@ import sys
 
 from warp_acoustics import Medium, Scene, cli, left_zone, presets, run_scene
 from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer
-from warp_acoustics.scene import scene_defaults, split_run_kwargs
+from warp_acoustics.scene import scene_defaults, split_run_keywords
 
 NAME = "one_way"
 ENDS = ("open", "absorbing")
@@ -85,7 +85,7 @@ def run(dx: float = None, preset: str = None, **kwargs):
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
     """
-    scene_kw, method_kw = split_run_kwargs(NAME, DEFAULTS, kwargs)
+    scene_kw, method_kw = split_run_keywords(NAME, DEFAULTS, kwargs)
     return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
 
 
@@ -122,5 +122,10 @@ def build(args) -> Scene:
     return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length, args.end)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.main(NAME, __doc__.splitlines()[0], add_arguments, build))
+    sys.exit(main())

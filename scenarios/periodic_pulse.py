@@ -32,8 +32,7 @@ NAME = "periodic_pulse"
 SCENE_DEFAULTS = {2: dict(box=10.0, sigma=0.5), 3: dict(box=6.0, sigma=0.6)}
 COMMON = dict(amplitude=1.0, c0=340.0, rho0=1.0, t_end=0.01)
 #: the method this scene runs by default (SolverConfig fields), per dimension: see docs/multidimensional.md
-METHOD_DEFAULTS = {2: dict(dx=0.0625, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8),
-                   3: dict(dx=0.1, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)}
+METHOD_DEFAULTS = {2: dict(field_scene.METHOD_DEFAULTS, dx=0.0625), 3: dict(field_scene.METHOD_DEFAULTS, dx=0.1)}
 
 
 def scene(dim: int = 2, dx: float = 0.1, box: float = None, sigma: float = None, amplitude: float = 1.0,
@@ -68,16 +67,16 @@ def scene(dim: int = 2, dx: float = 0.1, box: float = None, sigma: float = None,
 
     params = dict(dim=dim, box=box, sigma=sigma, amplitude=amplitude, c0=c0, rho0=rho0, t_end=t_end)
     return FieldScene(name=NAME, box=domain, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
-                      initial=initial, params=params, figure=figure, structure="auto")
+                      initial=initial, params=params, figure=figure)
 
 
 def run(dim: int = 2, preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters or SolverConfig fields (on the scene's defaults)."""
     if isinstance(dim, (bool, np.bool_)) or dim not in (2, 3):
         raise ConfigError("dim", f"must be 2 or 3, got {dim!r}")
-    return field_scene.run_scene_module(NAME, lambda dx, **kw: scene(dim, dx, **kw),
+    return field_scene.run_scene_module(NAME, lambda config, **kw: scene(dim, config.dx, **kw),
                                         ("box", "sigma", "amplitude", "c0", "rho0", "t_end"), METHOD_DEFAULTS[dim],
-                                        preset, **kwargs)
+                                        preset, dim=dim, **kwargs)
 
 
 def add_arguments(parser):
@@ -153,5 +152,11 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+                            method_table={"2D": METHOD_DEFAULTS[2], "3D": METHOD_DEFAULTS[3]}, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, method_defaults=method_defaults))
+    sys.exit(main())

@@ -32,7 +32,7 @@ from scenarios.two_sources import virtual_sources
 
 NAME = "point_source_3d"
 DEFAULTS = dict(frequency=150.0, amplitude=1e-3, c0=340.0, rho0=1.0, box=4.0, travel=1.5, sample=4000)
-METHOD_DEFAULTS = dict(dx=0.05, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+METHOD_DEFAULTS = dict(field_scene.METHOD_DEFAULTS, dx=0.05)
 SOURCE_H_RATIO = 2.0
 
 
@@ -77,7 +77,8 @@ def scene(dx: float = 0.05, frequency=150.0, amplitude=1e-3, c0=340.0, rho0=1.0,
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords)."""
-    return field_scene.run_scene_module(NAME, scene, tuple(DEFAULTS), METHOD_DEFAULTS, preset, **kwargs)
+    return field_scene.run_scene_module(NAME, lambda config, **kw: scene(config.dx, **kw), tuple(DEFAULTS),
+                                        METHOD_DEFAULTS, preset, dim=3, **kwargs)
 
 
 def add_arguments(parser):
@@ -132,6 +133,12 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
+                            method_defaults=lambda args: dict(METHOD_DEFAULTS), method_table={"3D": METHOD_DEFAULTS},
+                            **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build,
-                              method_defaults=lambda args: dict(METHOD_DEFAULTS)))
+    sys.exit(main())

@@ -49,6 +49,8 @@ NAME = "refraction"
 DEFAULTS = dict(rho1=1.2, c1=343.0, rho2=1.2, c2=514.5, theta1=30.0, frequency=343.0, sigma=1.0, periods=1,
                 amplitude=1.0, interface_form="riemann", ppw=30.0)
 METHOD_DEFAULTS = dict(h_ratio=1.2, kernel="cubic", cfl=1.0, formulation="linear", correction="kgc")
+#: the help's words for the default dx (method_defaults)
+DX_HELP = "the wavelength in medium 1 / --ppw, made to divide the periodic y axis"
 
 
 def oblique_coefficients(theta1_deg, rho1, c1, rho2, c2):
@@ -194,15 +196,12 @@ def measure(sc: FieldScene, config: SolverConfig):
 
 def run(preset: str = None, **kwargs):
     """Run from Python; keywords name scene parameters (DEFAULTS) or SolverConfig fields."""
-    from warp_acoustics.field_scene import split_run_keywords
-
     ppw = validation.positive("ppw", kwargs.pop("ppw", DEFAULTS["ppw"]))
-    scene_kw, method = split_run_keywords("refraction", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
-    c1 = scene_kw.get("c1", DEFAULTS["c1"])
-    f = scene_kw.get("frequency", DEFAULTS["frequency"])
-    sc, dx = scene(method.get("dx", c1 / f / ppw), h_ratio=method["h_ratio"], **scene_kw)
-    method["dx"] = dx
-    return measure(sc, SolverConfig(**method))
+    c1 = kwargs.get("c1", DEFAULTS["c1"])
+    f = kwargs.get("frequency", DEFAULTS["frequency"])
+    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs, dict(METHOD_DEFAULTS, dx=c1 / f / ppw), preset)
+    sc, dx = scene(config.dx, h_ratio=config.h_ratio, **scene_kw)
+    return measure(sc, dataclasses.replace(config, dx=dx))
 
 
 def add_arguments(parser):
@@ -315,6 +314,11 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+                            runner=_runner, method_table={"2D": dict(METHOD_DEFAULTS, dx=DX_HELP)}, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, method_defaults=method_defaults,
-                              runner=_runner))
+    sys.exit(main())

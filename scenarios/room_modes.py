@@ -53,6 +53,8 @@ DEFAULTS = dict(lx=1.0, ly=0.7, lz=None, centre=None, sigma=None, amplitude=1.0,
 #: the method: cubic spline, h = 1.3 dx, gradient correction, linear rates, CFL 0.98 of the limit in the
 #: room's dimension (1.85 in 2D, 1.78 in 3D; docs/boundaries.md measures the alternatives)
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear")
+#: the help's words for the default dx (room_dx)
+DX_HELP = "the largest with --ppw points per wavelength of the highest mode that divides 2 L"
 CFL_OF_LIMIT = 0.98
 
 
@@ -140,7 +142,7 @@ def scene(dx: float, lx=1.0, ly=0.7, lz=None, centre=None, sigma=None, amplitude
     params = dict(lx=lx, ly=ly, lz=lz, centre=list(map(float, centre_m)), sigma=sigma, amplitude=amplitude, c0=c0,
                   rho0=rho0, t_end=t_end, dx=dx, ppw_highest=lam_min / dx, ppw_target=ppw)
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
-                      initial=initial, params=params, figure=figure, structure="csr", walls=walls,
+                      initial=initial, params=params, figure=figure, walls=walls,
                       probes=corners, probe_interval=1)
 
 
@@ -243,16 +245,13 @@ def _support(config) -> float:
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords); dx defaults as on the command line."""
-    from warp_acoustics.field_scene import split_run_keywords
-    from warp_acoustics.solver import SolverConfig
-
     def method_defaults(scene_kw):
         kw = dict(DEFAULTS, **scene_kw)
         return dict(METHOD_DEFAULTS, dx=_default_dx(kw), cfl=default_cfl(2 if kw.get("lz") is None else 3))
 
-    scene_kw, method = split_run_keywords("room_modes", DEFAULTS, kwargs, method_defaults, preset)
+    dim = 2 if kwargs.get("lz") is None else 3
+    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs, method_defaults, preset, dim)
     kw = dict(DEFAULTS, **scene_kw)
-    config = SolverConfig(**method)
     return run_with_modes(scene(config.dx, **kw, support=_support(config)), config)
 
 
@@ -337,6 +336,17 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def method_table() -> dict:
+    """What the help says of the method's defaults, in 2D and 3D."""
+    return {"2D": dict(METHOD_DEFAULTS, dx=DX_HELP, cfl=default_cfl(2)),
+            "3D (--lz)": dict(METHOD_DEFAULTS, dx=DX_HELP, cfl=default_cfl(3))}
+
+
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+                            runner=run_with_modes, method_table=method_table(), **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, method_defaults=method_defaults,
-                              runner=run_with_modes))
+    sys.exit(main())

@@ -44,7 +44,7 @@ import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, presets, run_scene, validation
 from warp_acoustics.analytic import incoming_wave
-from warp_acoustics.scene import split_run_kwargs
+from warp_acoustics.scene import split_run_keywords
 from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Profile,
                                        Wall, zone_profile)
 
@@ -159,7 +159,7 @@ def reflection_metrics(result, f, r_exact) -> dict:
 
 def run(dx: float = None, preset: str = None, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run)."""
-    scene_kw, kwargs = split_run_kwargs(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
+    scene_kw, kwargs = split_run_keywords(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **kwargs))
 
 
@@ -188,5 +188,10 @@ def build(args) -> Scene:
         raise ConfigError(e.parameter.replace("_", "-"), str(e)[len(e.parameter) + 2:]) from None
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.main(NAME, __doc__.splitlines()[0], add_arguments, build))
+    sys.exit(main())

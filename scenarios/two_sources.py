@@ -43,7 +43,7 @@ from warp_acoustics.solver import Medium
 NAME = "two_sources"
 DEFAULTS = dict(frequency=340.0, separation=2.0, amplitude=1e-3, ramp=2.0, c0=340.0, rho0=1.0, box=18.0,
                 t_end=0.022, line_y=2.0, valid_radius=4.5)
-METHOD_DEFAULTS = dict(dx=1.0 / 30.0, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+METHOD_DEFAULTS = dict(field_scene.METHOD_DEFAULTS, dx=1.0 / 30.0)
 
 
 def virtual_sources(sources, weights, x, volume):
@@ -135,8 +135,8 @@ def measured_nodes(x_line, amp2):
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords) with the nodal-line metrics."""
-    return field_scene.run_scene_module(NAME, scene, tuple(DEFAULTS), METHOD_DEFAULTS, preset, run_with_nodes,
-                                        **kwargs)
+    return field_scene.run_scene_module(NAME, lambda config, **kw: scene(config.dx, **kw), tuple(DEFAULTS),
+                                        METHOD_DEFAULTS, preset, run_with_nodes, **kwargs)
 
 
 def run_with_nodes(sc: FieldScene, config):
@@ -234,6 +234,12 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
+                            method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_nodes,
+                            method_table={"2D": METHOD_DEFAULTS}, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build,
-                              method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_nodes))
+    sys.exit(main())

@@ -46,7 +46,7 @@ from scenarios.two_sources import virtual_sources
 NAME = "wall_source"
 DEFAULTS = dict(frequency=340.0, distance=1.0, amplitude=1e-3, ramp=2.0, c0=340.0, rho0=1.0, width=18.0,
                 height=12.0, t_end=0.022, valid_radius=4.5)
-METHOD_DEFAULTS = dict(dx=0.05, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+METHOD_DEFAULTS = dict(field_scene.METHOD_DEFAULTS, dx=0.05)
 
 
 def mirrored(sources, axis=1, position=0.0):
@@ -115,11 +115,7 @@ def run_with_free_field(sc: FieldScene, config):
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords) with the free-field comparison."""
-    from warp_acoustics.field_scene import split_run_keywords
-    from warp_acoustics.solver import SolverConfig
-
-    scene_kw, method = split_run_keywords("wall_source", DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
-    config = SolverConfig(**method)
+    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs, METHOD_DEFAULTS, preset)
     return run_with_free_field(scene(config.dx, **scene_kw), config)
 
 
@@ -187,6 +183,12 @@ def figure(result, path) -> None:
     plt.close(fig)
 
 
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
+                            method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_free_field,
+                            method_table={"2D": METHOD_DEFAULTS}, **kw)
+
+
 if __name__ == "__main__":
-    sys.exit(field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build,
-                              method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_free_field))
+    sys.exit(main())

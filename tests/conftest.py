@@ -24,9 +24,9 @@ wp.config.log_level = 30
 
 def _devices():
     """["cpu", "cuda:0", ...]: Warp initialised without its "no CUDA driver" notice on CPU-only machines."""
-    from warp_acoustics.cli import _init_warp_quietly
+    from warp_acoustics.cli import init_warp_quietly
 
-    _init_warp_quietly()
+    init_warp_quietly()
     return ["cpu"] + [str(d) for d in wp.get_cuda_devices()]
 
 

@@ -9,6 +9,7 @@ f = (c0/2) |(m/Lx, n/Ly)|. A closed room keeps its energy within leapfrog's
 bound; absorbing layers take it out.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -78,7 +79,7 @@ def test_closed_room_is_the_periodic_box_of_its_images(kind, counts, correction)
     t_end = 1.5 * max(lengths) / C0  # the pulse has met every wall and corner
     a = SimulationND(room, Medium(C0, 1.0), cfg, walls=_room_walls(kind, lengths))
     sa = a.run(t_end, initial=(_images(room.x, centre, kind, sigma) / C0**2, np.zeros((room.n, d))))
-    b = SimulationND(doubled, Medium(C0, 1.0), cfg, structure="csr")
+    b = SimulationND(doubled, Medium(C0, 1.0), dataclasses.replace(cfg, structure="csr"))
     sb = b.run(t_end, initial=(_images(doubled.x, centre, kind, sigma) / C0**2, np.zeros((doubled.n, d))))
     scale = np.abs(sb.p).max()
     assert scale > 0.05  # something is left to compare

@@ -58,7 +58,7 @@ def test_out_of_memory_names_the_spacing_in_use(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(scene, "run_scene", no_memory)
     argv = ["--preset", "fast", "--out", str(tmp_path), "--no-figures", "--quiet"]
     assert cli.main(one_way.NAME, "test", one_way.add_arguments, one_way.build, argv) == 2
-    dx = presets.PRESETS["fast"]["dx"]
+    dx = presets.preset_fields("fast")["dx"]
     assert capsys.readouterr().err.strip().splitlines() == [
         f"error: --dx: {dx:g} m needs more memory than this machine has; use a larger dx"]
 

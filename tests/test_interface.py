@@ -82,10 +82,10 @@ def test_several_media_of_one_medium_equal_the_single_medium_run(structure):
     r = np.linalg.norm(ps.x, axis=1)
     p0 = np.exp(-(r / 0.3) ** 2)
     med = Medium(340.0, 1.2)
-    cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.0, formulation="linear")
-    one = SimulationND(ps, med, cfg, structure=structure).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
+    cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.0, formulation="linear", structure=structure)
+    one = SimulationND(ps, med, cfg).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
     for form in ("paper", "colagrossi", "hu_adams", "riemann"):
-        sim = SimulationND(ps, med, cfg, structure=structure, regions=[(med, lambda x: x[:, 0] > 0.0)],
+        sim = SimulationND(ps, med, cfg, regions=[(med, lambda x: x[:, 0] > 0.0)],
                            interface_form=form)
         two = sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
         np.testing.assert_allclose(two.p, one.p, rtol=0, atol=1e-12)

@@ -73,8 +73,8 @@ def test_lattice_structure_equals_csr(device, dim, correction):
     p0, _ = _pulse_state(ps, 0.3)
     out = []
     for structure in ("lattice", "csr"):
-        cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction=correction, device=device)
-        sim = SimulationND(ps, Medium(340.0, 1.0), cfg, structure=structure)
+        cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction=correction, device=device, structure=structure)
+        sim = SimulationND(ps, Medium(340.0, 1.0), cfg)
         assert sim.structure.kind == structure
         out.append(sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, dim)))))
     np.testing.assert_allclose(out[0].p, out[1].p, rtol=0, atol=1e-13)
@@ -100,8 +100,7 @@ def test_periodic_pulse_at_the_scene_defaults_and_the_time_of_its_spectral_solut
 
 def test_corrected_weights_differentiate_linear_fields_exactly_on_jittered_particles():
     ps = box_lattice(Box((-1.0, -1.0), (1.0, 1.0), (False, False)), 0.1, jitter=0.2, seed=1)
-    sim = SimulationND(ps, Medium(340.0, 1.2), SolverConfig(dx=0.1, h_ratio=1.5, correction="kgc"),
-                       structure="csr")
+    sim = SimulationND(ps, Medium(340.0, 1.2), SolverConfig(dx=0.1, h_ratio=1.5, correction="kgc", structure="csr"))
     offsets, nbr, w = sim.structure.host_lists()
     rows = np.repeat(np.arange(ps.n), np.diff(offsets))
     a = np.array([0.7, -1.9])
@@ -210,8 +209,8 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
     u0 = 1e-1 * rng.standard_normal((ps.n, dim))
     sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=0.9, correction=correction, formulation=formulation,
-                       device=device, check_interval=4)
-    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources, structure="csr", source_h_ratio=2.0)
+                       device=device, check_interval=4, structure="csr")
+    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources, source_h_ratio=2.0)
     snap = sim.run(12 * 0.9 * 0.13 / 340.0, initial=(drho0, u0))
     ref = reference_nd.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 0.13, sim.dt, sim.n_steps, box=box.period(),
                            initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,

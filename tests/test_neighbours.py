@@ -14,7 +14,7 @@ from warp_acoustics.reference import kernel_gradient, neighbour_pairs
 
 
 def neighbour_list(particles, dx, search, h_ratio=2.0, kernel="cubic", precision="float64", device="cpu"):
-    cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, neighbours=search, update="once",
+    cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, search=search, update="once",
                        precision=precision, device=device)
     sim = Simulation(particles, Medium(), cfg)
     nl = sim.neighbours
@@ -126,7 +126,7 @@ def test_searches_give_bit_identical_runs(update, precision, device):
     sc = one_way.scene(t_end=0.05)
     snaps = {}
     for search in ("hashgrid", "allpairs"):
-        cfg = SolverConfig(dx=0.5, h_ratio=1.3, neighbours=search, update=update, precision=precision,
+        cfg = SolverConfig(dx=0.5, h_ratio=1.3, search=search, update=update, precision=precision,
                            device=device)
         p = lattice(sc.x_min, sc.x_max, cfg.dx, sc.zones)
         snaps[search] = Simulation(p, sc.medium, cfg).run(sc.t_end)
@@ -153,8 +153,8 @@ def test_every_1d_structure_gives_the_same_float64_run(scene, device):
     module = one_way if scene == "one_way" else counter_propagating
     sc = module.scene(t_end=0.05) if scene == "one_way" else module.scene(t_end=0.05, zones="driven")
     runs = {}
-    for name, kw in (("band", dict(update="once")), ("hashgrid", dict(update="every_step", neighbours="hashgrid")),
-                     ("allpairs", dict(update="every_step", neighbours="allpairs"))):
+    for name, kw in (("band", dict(update="once")), ("hashgrid", dict(update="every_step", search="hashgrid")),
+                     ("allpairs", dict(update="every_step", search="allpairs"))):
         cfg = SolverConfig(dx=0.5, h_ratio=1.3, precision="float64", device=device, **kw)
         p = lattice(sc.x_min, sc.x_max, cfg.dx, sc.zones)
         runs[name] = Simulation(p, sc.medium, cfg).run(sc.t_end)

@@ -33,7 +33,7 @@ def test_no_flags_give_the_solver_defaults(scene_module):
     """Flags that are not given leave SolverConfig's defaults: 'not given' is told apart from a default."""
     c = _config(scene_module, ["--quiet"])
     d = SolverConfig()
-    for field in ("dx", "h_ratio", "kernel", "cfl", "neighbours", "update", "precision", "device", "correction",
+    for field in ("dx", "h_ratio", "kernel", "cfl", "search", "structure", "update", "precision", "device", "correction",
                   "formulation", "diffusion", "diffusion_form"):
         assert getattr(c, field) == getattr(d, field), field
 
@@ -54,7 +54,7 @@ def test_explicit_flags_override_the_preset(name):
 def test_run_api_takes_a_preset_and_overrides(device):
     r = one_way.run(preset="fast", dx=0.4, precision="float32", device=device)
     assert r.config.dx == 0.4 and r.config.precision == "float32"
-    assert r.config.formulation == presets.PRESETS["fast"]["formulation"]
+    assert r.config.formulation == presets.preset_fields("fast")["formulation"]
 
 
 @pytest.mark.parametrize("scene_module", SCENES)
@@ -79,7 +79,7 @@ def test_paper_preset_is_the_papers_scheme(device):
     by k x (1 - 1/M1), which the fit over the smooth region reports at its middle x.
     """
     r = one_way.run(preset="paper", dx=0.4, device=device)
-    assert (r.config.neighbours, r.config.update, r.config.kernel, r.config.h_ratio) == ("allpairs", "every_step",
+    assert (r.config.search, r.config.update, r.config.kernel, r.config.h_ratio) == ("allpairs", "every_step",
                                                                                           "cubic", 1.3)
     h = 1.3
     m1 = 4 / (3 * h**2) * (3 / h - 2.25 / h**2 + 1.5 * (2 - 2 / h) ** 2)
@@ -98,5 +98,5 @@ def test_cli_preset_writes_the_wave_metrics(scene_module, tmp_path):
         assert isinstance(m[key], float), key
     assert 0 < m["rms_error_rel_smooth"] < 1 and 0 < m["front_overshoot_rel"] < 1
     assert abs(m["phase_error_rad"]) < 0.1 and abs(m["amplitude_error_rel"]) < 0.1
-    for field, value in presets.PRESETS["fast"].items():
+    for field, value in presets.preset_fields("fast").items():
         assert m["config"][field] == value, field

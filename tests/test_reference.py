@@ -62,7 +62,7 @@ def test_float64_matches_reference_other_medium_and_jitter(device):
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
 def test_float64_every_step_matches_reference(search, device):
     """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", neighbours=search, update="every_step",
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", search=search, update="every_step",
                        device=device)
     assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, jitter=0.2, seed=1), rel=1e-10)
 

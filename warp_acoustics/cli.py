@@ -21,12 +21,32 @@ from . import accuracy, presets, validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
-from .solver import DEFAULT_CFL, PRECISIONS, UPDATES, SolverConfig
+from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
-# argparse default is None ("not given"): the preset's value, else SolverConfig's.
-_METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "neighbours", "update", "precision", "device", "correction",
-                 "formulation", "diffusion", "diffusion_form")
+# argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
+METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "search", "structure", "update", "precision", "device",
+                "correction", "formulation", "diffusion", "diffusion_form")
+
+
+def _default_text(name: str, table: Optional[dict]) -> str:
+    """How the help states the default of SolverConfig field ``name`` in the scene's ``table``
+    ({case label: fields over SolverConfig's}, e.g. {"2D": {...}, "3D": {...}}; a value may be a text
+    saying what it follows from): "default 1.8", or "default 0.0625 in 2D, 0.1 in 3D"."""
+    table = table or {"": {}}
+    values = {}
+    for label, fields in table.items():
+        v = fields.get(name, getattr(SolverConfig, name))
+        values.setdefault(v if isinstance(v, str) else f"{v:g}" if isinstance(v, float) else str(v), []).append(label)
+    if len(values) == 1:
+        return f"default {next(iter(values))}"
+    return "default " + ", ".join(f"{v} in {'/'.join(labels)}" for v, labels in values.items())
+
+
+class _RenamedFlag(argparse.Action):
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(f"{option_string} is now two flags: --search {'|'.join(SEARCHES)} (how neighbours are found) "
+                     f"and --structure {'|'.join(STRUCTURES)} (what the solver builds)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,42 +54,52 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def make_parser(prog: str, description: str, run_flags: bool = True) -> argparse.ArgumentParser:
+def make_parser(prog: str, description: str, run_flags: bool = True,
+                method_table: Optional[dict] = None) -> argparse.ArgumentParser:
     """Parser with the method and execution flags every scene shares.
 
     ``run_flags``: also the flags that :func:`main` implements (checkpoints, resume,
     the forcing of the resolution and duration checks); a front end of its own
-    leaves them out rather than accept and ignore them.
+    leaves them out rather than accept and ignore them. ``method_table``: the scene's
+    method defaults as ``{case: SolverConfig fields}`` (cases such as "2D", "3D";
+    None: SolverConfig's own), which the help of each method flag states.
     """
+    d = lambda name: _default_text(name, method_table)  # noqa: E731
     p = _Parser(prog=prog, description=description, epilog=EXIT_CODES if run_flags else None)
     p.add_argument("--out", default=None, help="output directory (default: results/<scene>)")
     if run_flags:
         _add_run_flags(p)
-    m = p.add_argument_group("method (explicit flags override --preset)")
+    m = p.add_argument_group("method (explicit flags override --preset, which overrides the scene's defaults)")
     m.add_argument("--preset", default=None,
-                   help=f"named configuration: {', '.join(presets.PRESETS)} (see warp_acoustics/presets.py)")
-    m.add_argument("--dx", type=float, default=None, help=f"particle spacing, m (default {SolverConfig.dx})")
+                   help=f"named method: {', '.join(presets.PRESETS)}, valid in every dimension (see "
+                        "warp_acoustics/presets.py)")
+    m.add_argument("--dx", type=float, default=None, help=f"particle spacing, m ({d('dx')})")
     m.add_argument("--h-ratio", type=float, default=None,
-                   help=f"smoothing length over spacing h/dx (default {SolverConfig.h_ratio})")
-    m.add_argument("--kernel", default=None, help=f"one of {', '.join(KERNELS)} (default {SolverConfig.kernel})")
-    m.add_argument("--cfl", type=float, default=None, help=f"c0 dt / h (default {DEFAULT_CFL})")
-    m.add_argument("--neighbours", default=None,
-                   help=f"neighbour search: {', '.join(SEARCHES)} (default {SolverConfig.neighbours})")
+                   help=f"smoothing length over spacing h/dx ({d('h_ratio')})")
+    m.add_argument("--kernel", default=None, help=f"one of {', '.join(KERNELS)} ({d('kernel')})")
+    m.add_argument("--cfl", type=float, default=None, help=f"c0 dt / h ({d('cfl')})")
+    m.add_argument("--structure", default=None,
+                   help=f"neighbour structure built: {', '.join(STRUCTURES)} (auto: the band in 1D, the lattice "
+                        f"on an exact lattice in 2D/3D where it applies, else csr; {d('structure')})")
+    m.add_argument("--search", default=None,
+                   help=f"how neighbours are found: {', '.join(SEARCHES)} (the lattice searches nothing; "
+                        f"{d('search')})")
+    m.add_argument("--neighbours", nargs="?", action=_RenamedFlag, help=argparse.SUPPRESS)
     m.add_argument("--update", default=None,
-                   help=f"neighbour update: {', '.join(UPDATES)} (default {SolverConfig.update})")
+                   help=f"neighbour update: {', '.join(UPDATES)} ({d('update')})")
     m.add_argument("--correction", default=None,
-                   help=f"kernel gradient correction: {', '.join(accuracy.CORRECTIONS)} (default none)")
+                   help=f"kernel gradient correction: {', '.join(accuracy.CORRECTIONS)} ({d('correction')})")
     m.add_argument("--formulation", default=None,
                    help=f"rates with rho0 + drho as printed or linearised: {', '.join(accuracy.FORMULATIONS)} "
-                        "(default paper)")
+                        f"({d('formulation')})")
     m.add_argument("--diffusion", type=float, default=None,
-                   help="delta-SPH density diffusion coefficient delta (default 0: none)")
+                   help=f"delta-SPH density diffusion coefficient delta (0: none; {d('diffusion')})")
     m.add_argument("--diffusion-form", default=None,
-                   help=f"{', '.join(accuracy.DIFFUSION_FORMS)} (default {SolverConfig.diffusion_form})")
+                   help=f"{', '.join(accuracy.DIFFUSION_FORMS)} ({d('diffusion_form')})")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
     e = p.add_argument_group("execution")
-    e.add_argument("--device", default=None, help="Warp device: cpu or cuda[:n] (default cpu)")
-    e.add_argument("--precision", default=None, help=f"{', '.join(PRECISIONS)} (default float64)")
+    e.add_argument("--device", default=None, help=f"Warp device: cpu or cuda[:n] ({d('device')})")
+    e.add_argument("--precision", default=None, help=f"{', '.join(PRECISIONS)} ({d('precision')})")
     e.add_argument("--no-graph", action="store_true", help="launch kernels one by one instead of a graph")
     e.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     e.add_argument("--quiet", action="store_true", help="print nothing but errors (no start line, no progress)")
@@ -118,10 +148,11 @@ def _add_run_flags(p) -> None:
                    help="run even past the time the scene's exact solution holds (marked in metrics.json)")
 
 
-def config_from_args(args) -> SolverConfig:
-    """SolverConfig from parsed flags on top of ``--preset`` (validated)."""
-    given = {name: getattr(args, name, None) for name in _METHOD_FLAGS}
-    return presets.solver_config(getattr(args, "preset", None), graph=not args.no_graph,
+def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConfig:
+    """SolverConfig of the 1D solver from parsed flags: SolverConfig's defaults < ``method_defaults``
+    < ``--preset`` < flags given (validated)."""
+    given = {name: getattr(args, name, None) for name in METHOD_FLAGS}
+    return presets.solver_config(getattr(args, "preset", None), defaults=method_defaults, graph=not args.no_graph,
                                  allow_unstable=args.allow_unstable, progress=not args.quiet,
                                  allow_under_resolved=getattr(args, "allow_under_resolved", False),
                                  allow_long_run=getattr(args, "allow_long_run", False),
@@ -135,7 +166,7 @@ EXIT_CODES = """exit status: 0 ok; 2 bad input (one line naming the parameter; n
 a checkpoint: continue with --resume OUT)"""
 
 
-def _speller(parser) -> Callable[[str], str]:
+def speller(parser) -> Callable[[str], str]:
     """name -> how messages spell it: the flag, with the Python name where it differs (--t-end (t_end))."""
     flags = {}
     for action in parser._actions:
@@ -154,11 +185,17 @@ def _speller(parser) -> Callable[[str], str]:
     return spell
 
 
-def _init_warp_quietly() -> None:
+def spell_parameter(parser, name: str) -> str:
+    """``name`` (a ConfigError's parameter) as the messages of ``parser``'s command line spell it."""
+    return speller(parser)(name)
+
+
+def init_warp_quietly() -> None:
     """Warp initialised without its info messages and no-driver notice (importing the package does this)."""
     from ._warp_init import init_quietly
 
     init_quietly()
+
 
 
 def _python() -> str:
@@ -170,7 +207,7 @@ def _python() -> str:
     return rel if not rel.startswith("..") else exe
 
 
-def _command(prog: str) -> str:
+def command_again(prog: str) -> str:
     """``prog`` as a user types it again (python: the interpreter that runs this)."""
     return _python() + prog[len("python"):] if prog.startswith("python ") else prog
 
@@ -179,13 +216,13 @@ def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def _resume_args(parser, args, name: str):
+def resume_args(parser, args, name: str):
     """(the parsed flags recorded in ``args.resume``'s checkpoint, the solver state to resume from)."""
     from . import io
 
     folder = args.resume
     defaults = {a.dest: a.default for a in parser._actions if a.dest != "help"}
-    spell = _speller(parser)
+    spell = speller(parser)
     given = [spell(d) for d in defaults if d not in ("resume", "quiet") and getattr(args, d) != defaults[d]]
     if given:
         raise ConfigError("resume", f"continues with the configuration recorded in {folder}/{io.CHECKPOINT_JSON} and "
@@ -209,11 +246,13 @@ def _resume_args(parser, args, name: str):
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
          argv: Optional[Sequence[str]] = None, *, prog: Optional[str] = None,
-         defaults: Optional[dict] = None) -> int:
-    """Run a scene from the command line; returns the exit status (see EXIT_CODES).
+         defaults: Optional[dict] = None, method_table: Optional[dict] = None, setup_only: bool = False):
+    """Run a 1D scene from the command line; returns the exit status (see EXIT_CODES).
 
     ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
-    ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]).
+    ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]);
+    ``method_table``: what the help says of the method's defaults (see :func:`make_parser`; None:
+    SolverConfig's). ``setup_only``: parse and build, run nothing, and return (scene, config).
     """
     import time
     from pathlib import Path
@@ -222,13 +261,26 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from .scene import check_limits, run_scene
 
     silence_other_ranks()
-    parser = make_parser(prog or f"python -m scenarios.{name}", description)
+    parser = make_parser(prog or f"python -m scenarios.{name}", description, method_table=method_table)
     add_arguments(parser)
     if defaults:
         parser.set_defaults(**defaults)
     args = parser.parse_args(argv)
-    spell = _speller(parser)
+    if setup_only:
+        return build(args).validate(), config_from_args(args)
+    spell = speller(parser)
     return as_command(lambda: _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path))
+
+
+def snapshots_taken(writers, done: int, n_steps: int) -> int:
+    """How many snapshots rank 0's writers take at this check (the field writer's spacing; the animation: one):
+    what the other ranks, which write nothing, take part in."""
+    count = int("animation" in writers)
+    fields = writers.get("fields")
+    if fields is not None and (fields.last is None or done >= n_steps or done - fields.last >= fields.every):
+        fields.last = done
+        count += 1
+    return count
 
 
 def silence_other_ranks() -> None:
@@ -282,7 +334,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
     writers = {}
     try:
         if args.resume is not None:
-            args, state = _resume_args(parser, args, name)
+            args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
         io.check_output_dir(out)
         if not (isinstance(args.checkpoint_every, int) and args.checkpoint_every >= 0):
@@ -293,16 +345,14 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing
-            from .field_scene import _snapshots
-
             shadow, writers = writers, {}
-            on_check = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
+            on_check = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(snapshots_taken(shadow, d, n))]  # noqa: E731
         options = "" if accuracy.is_plain(config) else (
             f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
             + (f" ({config.diffusion_form})" if config.diffusion else ""))
         say(f"{name}: " + (f"preset {args.preset}, " if args.preset else "")
             + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
-            f"{config.neighbours}/{config.update}, {config.precision} on {config.device}{options}"
+            f"structure {config.structure}, search {config.search}, update {config.update}, {config.precision} on {config.device}{options}"
             + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
@@ -328,7 +378,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         finish_output(writers, out, say)
         write_checkpoint(e.state)
         print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
-              f"{_command(parser.prog)} --resume {out}", file=sys.stderr)
+              f"{command_again(parser.prog)} --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
         if e.partial is not None:
@@ -354,7 +404,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
-        f"neighbours/particle = {m['neighbours_per_particle']}")
+        f"neighbours/particle = {m['neighbours_per_particle']}, structure {m['structure']}, search {m['search']}")
     say(f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref")
     for key in m:
         if key.startswith("rms_error_rel_"):

@@ -88,23 +88,24 @@ def run_file(path: str, argv: Sequence[str]) -> int:
         return cli.EXIT_BAD_INPUT
     from .field_scene import FieldScene
 
-    if isinstance(f.scene, FieldScene):  # a 2D/3D file
+    method = {k: v for k, v in f.method.items() if k != "preset"}  # the file's [method]: as flags given
+    if isinstance(f.scene, FieldScene):  # a 2D/3D file: on the 2D/3D scenes' method
         from . import field_scene
 
-        method = dict(f.method)
-        flags = {k: v for k, v in f.output.items()}
-        if "preset" in method:
-            flags["preset"] = method.pop("preset")
+        flags = dict(f.output, **f.method)
         return field_scene.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
-                                lambda args, config: f.scene, list(argv), method_defaults=lambda args: method,
-                                prog=f"warp-acoustics run {path}", defaults=flags)
+                                lambda args, config: f.scene, list(argv),
+                                method_defaults=lambda args: dict(field_scene.METHOD_DEFAULTS),
+                                prog=f"warp-acoustics run {path}", defaults=flags,
+                                method_table={f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)})
     defaults = dict(f.method)
     defaults.update(f.output)
     if f.scene.probes is not None:
         defaults.pop("probe_every", None)  # the file's probes carry their own
         defaults.pop("probe_method", None)
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
-                    lambda args: f.scene, list(argv), prog=f"warp-acoustics run {path}", defaults=defaults)
+                    lambda args: f.scene, list(argv), prog=f"warp-acoustics run {path}", defaults=defaults,
+                    method_table={"1D": method})
 
 
 def run_module(name: str, argv: Sequence[str]) -> int:

@@ -394,6 +394,10 @@ class DistributedSimulation:
         self.compile_time_s = 0.0
         self.halo_time_s = 0.0
 
+    @property
+    def structure(self):
+        """This rank's neighbour structure (the band of its slab and halo)."""
+        return self.local.structure
     def attach_probes(self, spec) -> None:
         """Record p and u at ``spec``'s positions (a probes.ProbeSpec) in the next runs; None: no probes.
 

@@ -26,12 +26,12 @@ from typing import Callable, Dict, Optional, Sequence
 
 import numpy as np
 
-from . import io, validation
+from . import cli, io, validation
 from . import progress as report
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
 from .run_loop import COMPILE_NOTE
-from .scene import run_to_result
+from .scene import run_to_result, structure_metrics
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -54,7 +54,6 @@ class FieldScene:
             errors are measured (None: everywhere); ``region_name`` says what it is.
         params: the scene's own parameters for metrics.json.
         figure: ``figure(result, path)`` drawing the scene's PNG (None: no figure).
-        structure: neighbour structure (``auto``, ``lattice``, ``csr``).
         source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
         walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
@@ -77,7 +76,6 @@ class FieldScene:
     region_name: str = "all particles"
     params: Dict[str, object] = field(default_factory=dict)
     figure: Optional[Callable] = None
-    structure: str = "auto"
     source_h_ratio: Optional[float] = None
     jitter: float = 0.0
     walls: Sequence = ()
@@ -276,7 +274,7 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     make = SimulationND
     if distributed.world_size() > 1:  # several MPI ranks (mpiexec): the slabs of distributed_nd.py
         from .distributed_nd import DistributedND as make
-    return make(particles, scene.medium, config, sources=scene.sources, structure=scene.structure,
+    return make(particles, scene.medium, config, sources=scene.sources,
                 source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
                 **extra)
 
@@ -306,7 +304,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         initial = (np.asarray(p0) / sim.c0_i**2, u0)  # δρ = p / c0^2 of each particle's medium
     mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
     base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
-            "structure": sim.structure.kind, "error_region": scene.region_name, "n_error_points": int(mask.sum()),
+            **structure_metrics(sim.structure.kind, config), "error_region": scene.region_name, "n_error_points": int(mask.sum()),
             "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     if resume is not None:
         base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
@@ -351,84 +349,84 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         lambda done, n: on_check(sim, done, n)), **runs), result)
 
 
-def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConfig:
+#: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
+#: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
+#: below the lattice limit in 2D and 3D; docs/multidimensional.md)
+METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+
+
+def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 2) -> SolverConfig:
     """SolverConfig from the shared method flags: SolverConfig's defaults < the scene's ``method_defaults``
-    < ``--preset`` < flags given explicitly (checked for the scene's dimension by the solver)."""
-    from . import cli, presets
-
-    fields = dict(method_defaults or {})
-    fields.update(presets.preset_fields(getattr(args, "preset", None)))
-    fields.update({k: v for k in cli._METHOD_FLAGS if (v := getattr(args, k, None)) is not None})
-    fields.update(graph=not args.no_graph, allow_unstable=args.allow_unstable, progress=not args.quiet)
-    try:
-        return SolverConfig(**fields)
-    except TypeError as e:
-        raise ConfigError("config", str(e)) from None
-
-
-def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults: dict, preset=None,
-                     runner: Optional[Callable] = None, **kwargs):
-    """What a scene module's ``run(**kwargs)`` does: split ``kwargs`` into the scene's parameters
-    (``scene_keys``) and SolverConfig fields, refuse anything else with one line, build the config from
-    ``method_defaults`` < ``preset`` < the keywords, and run ``make_scene(dx, **scene_kw)``."""
-    scene_kw, method = split_run_keywords(name, scene_keys, kwargs, method_defaults, preset)
-    config = SolverConfig(**method)
-    return (runner or run_field_scene)(make_scene(config.dx, **scene_kw), config)
-
-
-def split_run_keywords(name: str, scene_keys, kwargs: dict, method_defaults, preset=None) -> tuple:
-    """(scene_kw, method) of a scene module's ``run(preset, **kwargs)``: the keywords that name the
-    scene's parameters (``scene_keys``), and the SolverConfig fields as ``method_defaults`` (a dict,
-    or a callable of scene_kw) < ``preset`` < the keywords. Any other keyword: ConfigError in one
-    line naming it and what ``{name}.run`` takes."""
-    from dataclasses import fields
-
+    < ``--preset`` (its CFL for ``dim`` dimensions) < flags given explicitly (checked by the solver)."""
     from . import presets
 
-    scene_kw = {k: v for k, v in kwargs.items() if k in scene_keys}
-    rest = {k: v for k, v in kwargs.items() if k not in scene_keys}
-    known = {f.name for f in fields(SolverConfig)}
-    for key in rest:
-        if key not in known:
-            raise ConfigError(key, f"is no parameter of {name}.run; scene: {', '.join(scene_keys)}; "
-                              f"method: {', '.join(sorted(known))}")
-    method = dict(method_defaults(scene_kw) if callable(method_defaults) else method_defaults)
-    method.update(presets.preset_fields(preset))
-    method.update(rest)
-    return scene_kw, method
+    given = {k: getattr(args, k, None) for k in cli.METHOD_FLAGS}
+    return presets.solver_config(getattr(args, "preset", None), dim=dim, solver="nd", defaults=method_defaults,
+                                 graph=not args.no_graph, allow_unstable=args.allow_unstable,
+                                 progress=not args.quiet, **given)
+
+
+def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:
+    """(scene, config) of the parsed flags ``args``, nothing run: the config (:func:`config_from_args` with
+    ``method_defaults(args)``) gives the scene its spacing, and the scene's dimension the preset's CFL."""
+    defaults = method_defaults(args) if method_defaults is not None else None
+    config = config_from_args(args, defaults)
+    scene = build_scene(args, config).validate()
+    if scene.box.dim != 2:
+        config = config_from_args(args, defaults, scene.box.dim)
+    return scene, config
+
+
+def run_config(name: str, scene_keys, kwargs: dict, method_defaults, preset=None, dim: int = 2) -> tuple:
+    """(scene keywords, SolverConfig) of a scene module's ``run(preset, **kwargs)`` in ``dim`` dimensions:
+    the keywords split by scene.split_run_keywords, the config from ``method_defaults`` (a dict, or a
+    callable of the scene keywords) < ``preset`` < the method keywords."""
+    from . import presets
+    from .scene import split_run_keywords
+
+    scene_kw, method = split_run_keywords(name, scene_keys, kwargs)
+    defaults = method_defaults(scene_kw) if callable(method_defaults) else method_defaults
+    return scene_kw, presets.solver_config(preset, dim=dim, solver="nd", defaults=defaults, **method)
+
+
+def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults, preset=None,
+                     runner: Optional[Callable] = None, dim: int = 2, **kwargs):
+    """What a scene module's ``run(**kwargs)`` does: :func:`run_config` (a keyword neither a scene
+    parameter nor a SolverConfig field refused in one line), then ``make_scene(config, **scene_kw)`` run."""
+    scene_kw, config = run_config(name, scene_keys, kwargs, method_defaults, preset, dim)
+    return (runner or run_field_scene)(make_scene(config, **scene_kw), config)
 
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
          argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
-         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None) -> int:
+         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None, *,
+         method_table: Optional[dict] = None, setup_only: bool = False):
     """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged,
     4 interrupted: cli.EXIT_CODES).
 
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
-    SolverConfig fields the scene prefers over SolverConfig's own defaults; ``runner(scene,
-    config) -> FieldResult`` replaces :func:`run_field_scene` for scenes that measure more.
+    SolverConfig fields the scene prefers over SolverConfig's own defaults; ``method_table``:
+    what the help says of them ({case: fields}, cli.make_parser); ``runner(scene, config) ->
+    FieldResult`` replaces :func:`run_field_scene` for scenes that measure more. ``setup_only``:
+    parse and build, run nothing, and return (scene, config) (:func:`configure`).
 
     SIGINT/SIGTERM during the run stop it at the next check: the state there is written
     (status ``interrupted``) and the exit status is 4; before the run's first check they
     stop at once, write nothing, and exit 4 too.
     """
-    from . import cli, distributed
+    from . import distributed
 
+    parser = _parser(name, description, add_arguments, prog, defaults, method_table)
+    if setup_only:
+        return configure(parser.parse_args(argv), build_scene, method_defaults)
     lead = distributed.rank() == 0  # under mpiexec: rank 0 speaks and writes (distributed_nd.py)
     cli.silence_other_ranks()
-    return cli.as_command(lambda: _main(name, description, add_arguments, build_scene, argv, method_defaults, runner,
-                                        prog, defaults, lead))
+    return cli.as_command(lambda: _main(name, parser, build_scene, argv, method_defaults, runner, lead))
 
 
-def _main(name, description, add_arguments, build_scene, argv, method_defaults, runner, prog, defaults, lead) -> int:
-    import warp as wp
-
-    from . import cli
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
-    cli._init_warp_quietly()
-    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False)
+def _parser(name, description, add_arguments, prog, defaults, method_table):
+    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False,
+                             method_table=method_table)
     add_arguments(parser)
     o = parser.add_argument_group("output (ParaView fields, animation; see output.py)")
     o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
@@ -444,6 +442,15 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         "runs (checkpoints; not for scenes that measure through several runs)"))
     if defaults:
         parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
+    return parser
+
+
+def _main(name, parser, build_scene, argv, method_defaults, runner, lead) -> int:
+    import warp as wp
+
+    wp.config.log_level = 30
+    wp.config.quiet = True
+    cli.init_warp_quietly()
     args = parser.parse_args(argv)
     say = (lambda *a: None) if args.quiet else print
     writers = {}
@@ -453,15 +460,14 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
             if runner is not None:
                 raise ConfigError("resume", f"is not available for the {name} scene: it measures through "
                                   "several runs of its own")
-            args, state = cli._resume_args(parser, args, name)
+            args, state = cli.resume_args(parser, args, name)
         validation.integer("checkpoint_every", args.checkpoint_every, 0)
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
         if periodic and runner is not None:
             raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
                               f"is not available for the {name} scene: it measures through several runs of its own")
-        config = config_from_args(args, method_defaults(args) if method_defaults is not None else None)
-        scene = build_scene(args, config).validate()
+        scene, config = configure(args, build_scene, method_defaults)
         if args.probes is not None:
             from dataclasses import replace as _replace
 
@@ -489,7 +495,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
             shadow, writers = writers, {}
-            hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(_snapshots(shadow, d, n))]  # noqa: E731
+            hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(cli.snapshots_taken(shadow, d, n))]  # noqa: E731
         say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}"
@@ -516,7 +522,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         if runner is None and e.state is not None:
             write_checkpoint(e.state)
             print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
-                  f"with: {cli._command(parser.prog)} --resume {out}", file=sys.stderr)
+                  f"with: {cli.command_again(parser.prog)} --resume {out}", file=sys.stderr)
         else:
             print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
         return cli.EXIT_INTERRUPTED
@@ -529,11 +535,14 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
         else:
             print(f"error: {e}", file=sys.stderr)
         return 3
-    except (ConfigError, WarpAcousticsError) as e:
+    except ConfigError as e:
+        print(f"error: {cli.spell_parameter(parser, e.parameter)}: {e.message}", file=sys.stderr)
+        return 2
+    except WarpAcousticsError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except MemoryError:
-        print("error: dx: the particle set needs more memory than this machine has; use a larger dx",
+        print("error: --dx: the particle set needs more memory than this machine has; use a larger dx",
               file=sys.stderr)
         return 2
     if lead:
@@ -543,7 +552,7 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
     written = cli.finish_output(writers, out, say)
     m = result.metrics
     say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
-        f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}")
+        f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}, search {m['search']}")
     say(f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
         f"{scene.p_ref:g} Pa, over {m['error_region']})")
     say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
@@ -551,16 +560,6 @@ def _main(name, description, add_arguments, build_scene, argv, method_defaults, 
     say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
         + "".join(f", {p}" for p in written))
     return 0
-
-
-def _snapshots(writers, done: int, n_steps: int) -> int:
-    """How many snapshots rank 0's writers take at this check (the field writer's spacing; the animation: one)."""
-    count = int("animation" in writers)
-    fields = writers.get("fields")
-    if fields is not None and (fields.last is None or done >= n_steps or done - fields.last >= fields.every):
-        fields.last = done
-        count += 1
-    return count
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:

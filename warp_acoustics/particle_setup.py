@@ -144,12 +144,12 @@ class ParticleSetup:
         x_geom = self.x64 if g == wp.float64 else self.x
         points = points_from_x(x_geom, g, dev)
         mass = wp.array(p.mass(medium.rho0), dtype=g, device=dev)
-        grid = make_hash_grid(points, self.radius, g, dev) if config.neighbours == "hashgrid" else None
+        grid = make_hash_grid(points, self.radius, g, dev) if config.search == "hashgrid" else None
         self._neighbours = None
         self.band, self.options, self.neighbour_counts = None, None, None
         if config.update == "once":
             self.band = build_band(x_geom, points, self.radius, self.kernel.kind, self.h, self.grad_scale, mass,
-                                   config.neighbours, g, s, dev, column_major=dev.is_cuda, grid=grid)
+                                   config.search, g, s, dev, column_major=dev.is_cuda, grid=grid)
             self.neighbour_counts = self.band.counts
             if self.neighbour_counts[p.free].min(initial=1) == 0:
                 raise ConfigError("h_ratio", "some free particles have no neighbour within the kernel support")
@@ -160,7 +160,7 @@ class ParticleSetup:
             self._neighbours = None  # nothing but the band is needed to step
             self.structure = self.band
         else:
-            self.structure = make_search(config.neighbours, self.x, points, self.radius, self.kernel.kind, self.h,
+            self.structure = make_search(config.search, self.x, points, self.radius, self.kernel.kind, self.h,
                                          self.grad_scale, mass, s, dev, grid)
 
     @property
@@ -176,7 +176,7 @@ class ParticleSetup:
             dev = self.device
             points = points_from_x(self.x64, wp.float64, dev)
             self._neighbours = build_neighbour_list(self.x64, points, self.radius, self.kernel.kind, self.h,
-                                                    self.grad_scale, self.config.neighbours, wp.float64, dev)
+                                                    self.grad_scale, self.config.search, wp.float64, dev)
         return self._neighbours
 
     @property

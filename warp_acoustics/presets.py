@@ -1,11 +1,18 @@
-"""Named method configurations, chosen from the accuracy sweep (docs/accuracy.md).
+"""Named method configurations, chosen from the accuracy sweep (docs/accuracy.md), valid in every dimension.
 
-A preset fills SolverConfig fields; anything given explicitly — a command-line
-flag or a keyword of ``run()`` — overrides it:
+A preset is a method: kernel, h/dx, the accuracy options, the neighbour search and a
+CFL number chosen as a fraction of the stability limit of the run's own dimension
+and options (the von Neumann analysis, stability.py), so that it holds in 1D, 2D and
+3D alike. Its spacing ``dx`` is the sweep's, and serves the scenes that have no
+spacing of their own (the 1D tubes); a scene whose spacing follows from its
+wavelength or its lengths (every 2D/3D scene, the interface) keeps its own.
+Anything given explicitly — a command-line flag or a keyword of ``run()`` —
+overrides the preset:
 
     one_way.run(preset="accurate")                  # the preset as it is
     one_way.run(preset="accurate", dx=0.05)         # the preset with another spacing
     python -m scenarios.one_way --preset fast --precision float32
+    python -m scenarios.periodic_pulse --dim 3 --preset accurate
 
 =============  ================================================================
 ``accurate``   the sweep's Pareto point that meets the targets on both scenes
@@ -17,50 +24,121 @@ flag or a keyword of ``run()`` — overrides it:
                more accurate still on the exact lattice but breaks down on the
                slightest disorder; see docs/accuracy.md)
 ``paper``      the paper's "standard SPH": cubic spline, h = 1.3 dx, all-pair
-               search evaluated in every step, eqs. (4)-(5) as printed
+               search, eqs. (4)-(5) as printed, CFL 1; the 1D solver evaluates the
+               pairs in every step, the d-dimensional one finds them once (the
+               particles are fixed: the same pairs and weights)
 =============  ================================================================
 
-The numbers behind each choice, and the commands that reproduce them, are in
-docs/accuracy.md; ``python -m benchmarks.accuracy_sweep`` prints the rules'
-choice again on the machine at hand.
+CFL of ``accurate`` and ``fast``: CFL_OF_LIMIT of the leapfrog limit of the run
+(kernel, h/dx, correction, diffusion, dimension), rounded to 3 digits; an explicit
+``cfl`` replaces it. The numbers behind each choice, and the commands that reproduce
+them, are in docs/accuracy.md; ``python -m benchmarks.accuracy_sweep`` prints the
+rules' choice again on the machine at hand.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import fields as _fields
 from typing import Optional
 
 from .errors import ConfigError
-from .solver import SolverConfig
+from .solver import RENAMED, SolverConfig
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
 # (numbers: one_way / counter_propagating):
 # accurate: family "c12_kgc_lin_lim" (cubic spline, h = 1.2 dx, gradient correction, linearised
 #   rates, CFL 0.98 of its lattice limit 1.934) at dx = 0.025 m: rms 3.37e-4 / 2.15e-4 pA,
 #   front overshoot 5.6e-3 / 3.9e-3 pA, stepping 0.12 / 0.31 s;
-# fast: family "c13_kgc_lin_lim" (cubic, h = 1.3 dx, correction, linearised rates, CFL 1.91)
-#   at dx = 0.4 m: rms 7.5e-3 / 4.6e-3 pA, stepping 3.3 / 5.3 ms (at these few milliseconds the
-#   h = 1.2 dx family at dx 0.4 m is within the run-to-run noise: 3.6 / 6.8 ms).
+# fast: family "c13_kgc_lin_lim" (cubic, h = 1.3 dx, correction, linearised rates, CFL 0.98 of the
+#   limit: 1.91) at dx = 0.4 m: rms 7.5e-3 / 4.6e-3 pA, stepping 3.3 / 5.3 ms (at these few
+#   milliseconds the h = 1.2 dx family at dx 0.4 m is within the run-to-run noise: 3.6 / 6.8 ms).
+CFL_OF_LIMIT = 0.98
+_PLAIN = dict(correction="none", formulation="paper", diffusion=0.0)
+#: name -> (method fields, the sweep's dx; cfl None: CFL_OF_LIMIT of the run's limit)
 PRESETS = {
-    "accurate": dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear", cfl=1.895, dx=0.025),
-    "fast": dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.91, dx=0.4),
-    "paper": dict(kernel="cubic", h_ratio=1.3, neighbours="allpairs", update="every_step", cfl=1.0, dx=0.05),
+    "accurate": (dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear", diffusion=0.0, cfl=None),
+                 0.025),
+    "fast": (dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.0, cfl=None), 0.4),
+    "paper": (dict(kernel="cubic", h_ratio=1.3, search="allpairs", cfl=1.0, **_PLAIN), 0.05),
 }
+#: what the paper preset's "every step" is on each solver
+_PAPER_UPDATE = {"1d": dict(update="every_step", structure="auto"), "nd": dict(update="once", structure="csr")}
+SOLVERS = ("1d", "nd")
 
 
-def preset_fields(name: Optional[str]) -> dict:
-    """The SolverConfig fields of preset ``name`` (empty for None); ConfigError naming ``preset`` otherwise."""
+def cfl_limit(config: SolverConfig, dim: int, solver: str = "1d") -> float:
+    """The leapfrog CFL limit the solver checks ``config`` against: the 1D solver's (with its options,
+    diffusion included) or the d-dimensional solver's lattice limit in ``dim`` dimensions."""
+    from . import accuracy, stability
+    from .kernels import get_kernel
+
+    kernel = get_kernel(config.kernel)
+    if solver == "nd":
+        return stability.max_stable_cfl_nd(kernel, config.h_ratio, dim, config.correction)
+    if accuracy.is_plain(config):
+        return stability.max_stable_cfl(kernel, config.h_ratio)
+    return accuracy.max_stable_cfl(kernel, config.h_ratio, config.correction, config.diffusion, config.diffusion_form)
+
+
+def _check(name: Optional[str], dim: int, solver: Optional[str]) -> str:
+    if name is not None and name not in PRESETS:
+        raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}; got {name!r}")
+    if isinstance(dim, bool) or dim not in (1, 2, 3):
+        raise ConfigError("dim", f"must be 1, 2 or 3, got {dim!r}")
+    solver = solver if solver is not None else ("1d" if dim == 1 else "nd")
+    if solver not in SOLVERS or (solver == "1d" and dim != 1):
+        raise ConfigError("solver", f"must be 1d (dim 1) or nd, got {solver!r} in {dim}D")
+    return solver
+
+
+def _method(name: str, solver: str) -> dict:
+    fields = dict(PRESETS[name][0])
+    if name == "paper":
+        fields.update(_PAPER_UPDATE[solver])
+    return fields
+
+
+def preset_fields(name: Optional[str], dim: int = 1, solver: Optional[str] = None) -> dict:
+    """The SolverConfig fields preset ``name`` gives in ``dim`` dimensions on ``solver`` (``1d``: Simulation,
+    ``nd``: SimulationND; default: 1d in 1D) — its method, its CFL there and its dx — or {} for None;
+    ConfigError naming ``preset`` for an unknown name."""
+    solver = _check(name, dim, solver)
     if name is None:
         return {}
-    if name not in PRESETS:
-        raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}; got {name!r}")
-    return dict(PRESETS[name])
+    config = solver_config(name, dim=dim, solver=solver)
+    return {k: getattr(config, k) for k in (*_method(name, solver), "dx")}
 
 
-def solver_config(preset: Optional[str] = None, **overrides) -> SolverConfig:
-    """SolverConfig from ``preset`` with ``overrides`` on top; an override of None means "not given"."""
-    fields = preset_fields(preset)
-    fields.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return SolverConfig(**fields)
-    except TypeError as e:  # an unknown keyword
-        raise ConfigError("config", str(e)) from None
+def solver_config(preset: Optional[str] = None, *, dim: int = 1, solver: Optional[str] = None,
+                  defaults: Optional[dict] = None, **overrides) -> SolverConfig:
+    """The run's SolverConfig (not validated): SolverConfig's defaults < the preset's dx < the scene's
+    ``defaults`` < the preset's method < ``overrides`` (an override of None means "not given").
+
+    The preset's CFL, unless ``cfl`` is given, is CFL_OF_LIMIT of :func:`cfl_limit` of the result in
+    ``dim`` dimensions on ``solver`` (``1d``: Simulation, default in 1D; ``nd``: SimulationND).
+    A renamed or unknown field is a ConfigError naming it.
+    """
+    solver = _check(preset, dim, solver)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    known = {f.name for f in _fields(SolverConfig)}
+    for key in list(given) + list(defaults or {}):
+        if key in RENAMED:
+            raise ConfigError(key, RENAMED[key])
+        if key not in known:
+            raise ConfigError(key, f"is no SolverConfig field; fields: {', '.join(sorted(known))}")
+    fields = {}
+    if preset is not None:
+        fields["dx"] = PRESETS[preset][1]
+    fields.update(defaults or {})
+    method = _method(preset, solver) if preset is not None else {}
+    cfl_rule = "cfl" in method and method["cfl"] is None and "cfl" not in given
+    fields.update({k: v for k, v in method.items() if v is not None})
+    fields.update(given)
+    config = SolverConfig(**fields)
+    if cfl_rule:
+        try:
+            config.cfl = round(CFL_OF_LIMIT * cfl_limit(config, dim, solver), 3)
+        except (ConfigError, KeyError, TypeError, ValueError):
+            pass  # a bad kernel or h_ratio: the validation names it
+    return config

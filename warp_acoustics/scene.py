@@ -195,10 +195,18 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         "device": str(sim.device),
         "precision": sim.config.precision,
         "ranks": getattr(sim, "ranks", 1),
+        **structure_metrics(sim.structure.kind, sim.config),
     })
     if out["ranks"] > 1:  # the slowest rank's seconds in the halo exchange (distributed.py)
         out["halo_time_s"] = getattr(sim, "halo_time_s", None)
     return out
+
+
+def structure_metrics(kind: str, config: SolverConfig) -> dict:
+    """What metrics.json says of the neighbours, as run: ``structure``, the one the solver built
+    (``kind``: band, search, lattice, csr), and ``search``, what searched (config.search), or
+    ``none`` where nothing did (the lattice's fixed offsets)."""
+    return {"structure": kind, "search": "none" if kind == "lattice" else config.search}
 
 
 def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
@@ -333,21 +341,25 @@ def scene_defaults(scene_function) -> Dict[str, object]:
             if p.default is not inspect.Parameter.empty}
 
 
-def split_run_kwargs(scene_name: str, defaults: Dict[str, object], kwargs: dict) -> Tuple[dict, dict]:
-    """(scene keywords, SolverConfig keywords) of a scene module's ``run(**kwargs)``.
+def split_run_keywords(scene_name: str, scene_keys, kwargs: dict) -> Tuple[dict, dict]:
+    """(scene keywords, SolverConfig keywords) of a scene module's ``run(**kwargs)``, 1D or 2D/3D.
 
-    A keyword that is neither a scene parameter (a key of ``defaults``) nor a
-    SolverConfig field raises ConfigError naming it and listing both.
+    A keyword that is neither a scene parameter (in ``scene_keys``) nor a SolverConfig
+    field raises ConfigError naming it and listing both (a renamed field: what replaced it).
     """
     from dataclasses import fields
 
+    from .solver import RENAMED
+
     known = {f.name for f in fields(SolverConfig)}
     for key in kwargs:
-        if key not in defaults and key not in known:
-            raise ConfigError(key, f"is no parameter of {scene_name}.run; scene: {', '.join(defaults)}; "
+        if key in RENAMED and key not in scene_keys:
+            raise ConfigError(key, RENAMED[key])
+        if key not in scene_keys and key not in known:
+            raise ConfigError(key, f"is no parameter of {scene_name}.run; scene: {', '.join(scene_keys)}; "
                               f"method: {', '.join(sorted(known))}")
-    return ({k: v for k, v in kwargs.items() if k in defaults},
-            {k: v for k, v in kwargs.items() if k not in defaults})
+    return ({k: v for k, v in kwargs.items() if k in scene_keys},
+            {k: v for k, v in kwargs.items() if k not in scene_keys})
 
 
 def shifted(scene: Scene, offset: float) -> Scene:

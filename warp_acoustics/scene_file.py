@@ -24,9 +24,11 @@ Tables (keys in brackets are optional, with their defaults):
 * ``[[details]]`` title, window = [lo, hi]: detail panels of the figure;
 * ``[[probes]]`` x (m); ``[output]`` [probe_every = 1], [probe_method = "sph"],
   [fields_every = 0], [animate = false]: the command-line flags' defaults;
-* ``[method]`` [preset] and any of dx, h_ratio, kernel, cfl, neighbours, update,
+* ``[method]`` [preset] and any of dx, h_ratio, kernel, cfl, structure, search, update,
   precision, device, correction, formulation, diffusion, diffusion_form: the
-  defaults of the method flags (flags given on the command line win).
+  defaults of the method flags (flags given on the command line win); what the
+  file leaves out is the scene's method: SolverConfig's in 1D, the 2D/3D scenes'
+  (field_scene.METHOD_DEFAULTS) in 2D and 3D.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "neighbours", "update", "precision", "device",
+METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "structure", "search", "update", "precision", "device",
                "correction", "formulation", "diffusion", "diffusion_form")
 NUMERIC_METHOD_KEYS = ("dx", "h_ratio", "cfl", "diffusion")
 OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
@@ -201,6 +203,19 @@ def _output(r, data, keys: dict) -> dict:
     return output
 
 
+def _method(r, data) -> dict:
+    """The [method] table: each key checked (a renamed one: what replaced it)."""
+    from .solver import RENAMED
+
+    meth = _table(r, data, "method", required=False)
+    for key in meth:
+        if key in RENAMED:
+            r.fail("method", None, key, RENAMED[key])
+    _keys(r, "method", None, meth, METHOD_KEYS)
+    return {key: _num(r, "method", None, meth, key) if key in NUMERIC_METHOD_KEYS else _str(r, "method", None, meth, key)
+            for key in meth}
+
+
 def parse(data: dict, r: _Reader) -> SceneFile:
     from .boundaries import Boundaries, Layer, Profile, Wall, zone_profile
     from .probes import ProbeSpec
@@ -299,14 +314,7 @@ def parse(data: dict, r: _Reader) -> SceneFile:
         rows.append([_num(r, "probes", i, pr, "x")])
     if rows:
         probes = ProbeSpec(np.array(rows), output.get("probe_every", 1), output.get("probe_method", "sph"))
-    meth = _table(r, data, "method", required=False)
-    _keys(r, "method", None, meth, METHOD_KEYS)
-    method = {}
-    for key, v in meth.items():
-        if key in NUMERIC_METHOD_KEYS:
-            method[key] = _num(r, "method", None, meth, key)
-        else:
-            method[key] = _str(r, "method", None, meth, key)
+    method = _method(r, data)
     t_valid = _num(r, "scene", None, s, "t_valid", positive=True) if "t_valid" in s else None
     params = {"file": str(r.path)}
     scene = Scene(name=name, medium=medium, x_min=x_min, x_max=x_max, physical=physical, zones=zones, t_end=t_end,
@@ -423,12 +431,7 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     for i, pr in enumerate(_array(r, data, "probes")):
         _keys(r, "probes", i, pr, ("x",))
         probes.append(_vector(r, "probes", i, pr, "x", dim))
-    meth = _table(r, data, "method", required=False)
-    _keys(r, "method", None, meth, METHOD_KEYS)
-    method = {}
-    for key, v in meth.items():
-        method[key] = _num(r, "method", None, meth, key) if key in NUMERIC_METHOD_KEYS else _str(r, "method", None,
-                                                                                               meth, key)
+    method = _method(r, data)
     scene = free_field_scene(name, box, medium, t_end, p_ref, sources, pulses, walls, layers,
                              np.array(probes, dtype=np.float64).reshape(-1, dim), output.get("probe_every", 1),
                              params={"file": str(r.path)})

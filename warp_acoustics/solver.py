@@ -73,9 +73,15 @@ from .stepper import Stepper
 from .stability import max_stable_cfl
 
 __all__ = ["SolverConfig", "Medium", "Snapshot", "Simulation", "resolve_device", "check_geometry",
-           "check_resume_state", "PRECISIONS", "STATE_ARRAYS", "UPDATES", "DEFAULT_CFL"]
+           "check_resume_state", "PRECISIONS", "STATE_ARRAYS", "UPDATES", "DEFAULT_CFL",
+           "STRUCTURES", "RENAMED", "check_structure_1d"]
 UPDATES = ("once", "every_step")
 DEFAULT_CFL = 1.0
+#: SolverConfig.structure: what the solver builds (structures/); ``auto`` lets the solver choose
+STRUCTURES = ("auto", "lattice", "band", "csr")
+#: old SolverConfig fields (scene files, flags, keywords) -> what replaced them, for a one-line refusal
+RENAMED = {"neighbours": "is now two settings: search (hashgrid or allpairs: how neighbours are found) and "
+                         "structure (auto, lattice, band or csr: what the solver builds)"}
 
 
 @dataclass
@@ -87,7 +93,14 @@ class SolverConfig:
         h_ratio: smoothing length over spacing, h = h_ratio dx (dimensionless).
         kernel: smoothing kernel name (see kernels.KERNELS).
         cfl: c0 dt / h (dimensionless); dt is then shortened so t_end is hit exactly.
-        neighbours: neighbour search, ``hashgrid`` or ``allpairs``.
+        structure: the neighbour structure (structures/): ``auto`` (the solver's choice:
+            the band in 1D; the lattice on an exact lattice in 2D/3D where it applies,
+            else CSR), ``lattice`` (fixed offsets, any d; the d-dimensional solver),
+            ``band`` (d = 1 rows: the 1D fast path, ``update='once'``) or ``csr``
+            (any particle set; the d-dimensional solver).
+        search: how neighbours are found where a structure searches (the band and CSR
+            once, the 1D ``every_step`` update in every rate call): ``hashgrid``
+            (``wp.HashGrid`` cell lists) or ``allpairs``. The lattice searches nothing.
         update: ``once`` — search once and keep the list with ∂W/∂x (particles are
             fixed); ``every_step`` — search and evaluate ∂W/∂x in every rate call.
         precision: ``float32`` or ``float64`` for positions and state.
@@ -112,7 +125,8 @@ class SolverConfig:
     h_ratio: float = 2.0
     kernel: str = "cubic"
     cfl: float = DEFAULT_CFL
-    neighbours: str = "hashgrid"
+    search: str = "hashgrid"
+    structure: str = "auto"
     update: str = "once"
     precision: str = "float64"
     device: str = "cpu"
@@ -134,7 +148,8 @@ class SolverConfig:
         validation.positive("h_ratio", self.h_ratio)
         kernel = get_kernel(self.kernel)
         validation.positive("cfl", self.cfl)
-        validation.choice("neighbours", self.neighbours, SEARCHES)
+        validation.choice("search", self.search, SEARCHES)
+        validation.choice("structure", self.structure, STRUCTURES)
         validation.choice("update", self.update, UPDATES)
         validation.choice("precision", self.precision, tuple(PRECISIONS))
         if not validation.finite("energy_growth_limit", self.energy_growth_limit) > 1.0:
@@ -182,6 +197,17 @@ class SolverConfig:
     def as_dict(self) -> dict:
         """Plain dict for metrics.json."""
         return asdict(self)
+
+
+def check_structure_1d(config: SolverConfig) -> None:
+    """ConfigError unless ``config.structure`` is one the 1D solver builds: ``auto`` or ``band``
+    (``band``: searched once, so ``update='once'``; ``auto`` with ``every_step`` searches in every call)."""
+    if config.structure in ("lattice", "csr"):
+        raise ConfigError("structure", f"{config.structure} runs on the d-dimensional solver (SimulationND); the "
+                          "1D solver builds the band: use auto or band")
+    if config.structure == "band" and config.update != "once":
+        raise ConfigError("structure", "band stores the neighbours found once: it needs update once (auto with "
+                          "update every_step searches in every rate call)")
 
 
 def resolve_device(name: str):
@@ -272,6 +298,7 @@ class Simulation:
         if boundaries is not None and not (self.owned is not None and isinstance(boundaries, bd.Prepared)):
             validation.instance("boundaries", boundaries, bd.Boundaries)
         self.config = config.validate()
+        check_structure_1d(self.config)
         self.medium = medium.validate()
         self.device = resolve_device(config.device)
         self.setup = particle_setup.ParticleSetup(particles, self.medium, self.config, self.device, boundaries,

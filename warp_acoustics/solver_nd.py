@@ -59,7 +59,7 @@ from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import gradient_moment_nd, max_stable_cfl_nd
-from .structures import STRUCTURES, build_csr, build_lattice
+from .structures import build_csr, build_lattice
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
@@ -89,6 +89,12 @@ def check_config_nd(config: SolverConfig, dim: int) -> float:
     """Validate ``config`` for a d-dimensional run; returns the lattice CFL limit. ConfigError otherwise."""
     validation.instance("config", config, SolverConfig)
     dataclasses.replace(config, allow_unstable=True).validate()  # every 1D check but its CFL limit
+    if config.structure == "band":
+        raise ConfigError("structure", "band holds d = 1 rows of the 1D solver (Simulation); the d-dimensional "
+                          "solver builds auto, lattice or csr")
+    if config.structure == "lattice" and config.search != "hashgrid":
+        raise ConfigError("search", f"{config.search}: the lattice finds its neighbours at fixed offsets and "
+                          "searches nothing; a search needs structure csr (or auto)")
     if config.update != "once":
         raise ConfigError("update", f"2D/3D runs search once (particles are fixed): need update='once', got "
                           f"{config.update!r}")
@@ -110,10 +116,10 @@ class SimulationND:
         particles: a geometry.ParticleSet (positions (N, d) float64, volumes, box).
         medium: sound speed and rest density.
         config: the method (dx, h_ratio, kernel, cfl, precision, device, correction,
-            formulation, graph, guard; ``neighbours`` picks the CSR search).
+            formulation, graph, guard; ``structure``: ``auto`` (the lattice structure on an
+            exact lattice where it applies and ``search`` is hashgrid, else CSR), ``lattice``
+            or ``csr``; ``search`` fills the CSR).
         sources: point_sources.PointSource list (volume velocity Q(t) each).
-        structure: ``auto`` (the lattice structure on an exact lattice where it
-            applies, else CSR), ``lattice`` or ``csr``.
         source_h_ratio: smoothing length of the source distribution over dx
             (default SOURCE_H_RATIO). A source spread over the method's own h
             (1.3 dx) pumps grid-scale noise into its core that the wave carries
@@ -137,7 +143,7 @@ class SimulationND:
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
-                 structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
+                 source_h_ratio: float = None, regions: Sequence = (),
                  interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
                  probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml"):
         validation.instance("particles", particles, ParticleSet)
@@ -147,7 +153,7 @@ class SimulationND:
         self.cfl_limit = check_config_nd(config, self.dim)
         self.config, self.medium, self.particles = config, medium.validate(), particles
         self._assign_media(regions, interface_form)
-        validation.choice("structure", structure, STRUCTURES)
+        structure = config.structure
         self.kernel = get_kernel(config.kernel)
         self.device = resolve_device(config.device)
         self.scalar = PRECISIONS[config.precision]
@@ -272,12 +278,12 @@ class SimulationND:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
         rho_w = self._weight_rho0()  # several media: geometric weights, V_j ∇W
-        if structure == "lattice" or (structure == "auto" and lattice_ok and c.neighbours == "hashgrid"):
+        if structure == "lattice" or (structure == "auto" and lattice_ok and c.search == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
         x_all, v_all = self._all_points()
         return build_csr(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
-                         self.device, search=c.neighbours)
+                         self.device, search=c.search)
 
     def _weight_rho0(self) -> float:
         """The density folded into the stored weights: ρ0 with one medium, 1 (volumes only) with several."""

@@ -15,6 +15,9 @@ the form its loop reads fastest, and provides
 * ``nbytes()``: device memory held;
 * ``key``: what the compiled kernels depend on (for caching).
 
+``SolverConfig.structure`` names the one a run builds (``auto``: the solver's choice) and
+``SolverConfig.search`` how the band and the CSR are filled; metrics.json records both as run.
+
 Structures of the d-dimensional solver (equations_nd.py):
 
 =============  ==============================================================
@@ -41,6 +44,4 @@ and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
 from .csr import CSR, build_csr
 from .lattice import LatticeStructure, build_lattice
 
-STRUCTURES = ("auto", "lattice", "csr")
-
-__all__ = ["CSR", "build_csr", "LatticeStructure", "build_lattice", "STRUCTURES"]
+__all__ = ["CSR", "build_csr", "LatticeStructure", "build_lattice"]
