@@ -179,6 +179,8 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
 NAME = "closed_tube"
 DEFAULTS = dict(length=10.0, mode=4, amplitude=1.0, periods=10.0, c0=340.0, rho0=1.0)
 
+#: the scene's own spacing (a preset's dx does not replace it): 100 spacings per wavelength of the default mode
+METHOD_DEFAULTS = dict(dx=0.05)
 
 def scene(dx: float, length=10.0, mode=4, amplitude=1.0, periods=10.0, c0=340.0, rho0=1.0) -> Scene:
     """Open tube of ``length`` m (particles at j dx, ends half a spacing beyond the end ones) with a standing wave."""
@@ -224,13 +226,14 @@ def add_arguments(parser):
 
 
 def build(args) -> Scene:
-    dx = cli.config_from_args(args).dx
+    dx = cli.config_from_args(args, METHOD_DEFAULTS).dx
     return scene(dx, args.length, args.mode, args.amplitude, args.periods, args.c0, args.rho0)
 
 
 def main(argv=None, **kw):
     """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
-    return cli.main(NAME, "A closed lossless tube with a standing wave", add_arguments, build, argv, **kw)
+    return cli.main(NAME, "A closed lossless tube with a standing wave", add_arguments, build, argv,
+                    method_defaults=METHOD_DEFAULTS, **kw)
 
 
 if __name__ == "__main__":

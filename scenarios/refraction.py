@@ -38,7 +38,7 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import field_scene, interface, validation
+from warp_acoustics import analytic, field_scene, interface, validation
 from warp_acoustics.equations_nd import INTERFACE_FORMS
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.field_scene import FieldScene, add_float
@@ -55,9 +55,10 @@ DX_HELP = "the wavelength in medium 1 / --ppw, made to divide the periodic y axi
 
 def oblique_coefficients(theta1_deg, rho1, c1, rho2, c2):
     """(θ2 deg or NaN, R, transmitted energy fraction 1 - R^2) of a plane wave at θ1; R = 1 past θc."""
-    th2 = interface.snell_angle(theta1_deg, c1, c2)
-    if math.isnan(th2):
-        return th2, 1.0, 0.0
+    th2 = analytic.snell_angle(math.radians(theta1_deg), c1, c2)  # rad, None past the critical angle
+    if th2 is None:
+        return float("nan"), 1.0, 0.0
+    th2 = math.degrees(th2)
     z1c, z2c = rho1 * c1 / math.cos(math.radians(theta1_deg)), rho2 * c2 / math.cos(math.radians(th2))
     r = (z2c - z1c) / (z2c + z1c)
     return th2, r, 1.0 - r * r

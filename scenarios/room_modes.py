@@ -339,7 +339,7 @@ def figure(result, path) -> None:
 def method_table() -> dict:
     """What the help says of the method's defaults, in 2D and 3D."""
     return {"2D": dict(METHOD_DEFAULTS, dx=DX_HELP, cfl=default_cfl(2)),
-            "3D (--lz)": dict(METHOD_DEFAULTS, dx=DX_HELP, cfl=default_cfl(3))}
+            "3D": dict(METHOD_DEFAULTS, dx=DX_HELP, cfl=default_cfl(3))}
 
 
 def main(argv=None, **kw):

@@ -34,8 +34,13 @@ def test_exact_coefficients_and_the_exact_field_keep_p_and_u_continuous():
     for t_ in (4.0 / 343.0, 5.0 / 343.0, 5.3 / 343.0):
         p, u = exact.exact_1d(x, t_, *args)
         assert p[0] == pytest.approx(p[1], abs=1e-6) and u[0] == pytest.approx(u[1], abs=1e-9)
-    assert exact.snell_angle(30.0, 343.0, 514.5) == pytest.approx(math.degrees(math.asin(0.75)))
-    assert math.isnan(exact.snell_angle(45.0, 343.0, 514.5))
+    from warp_acoustics import analytic
+    from scenarios import refraction
+
+    assert analytic.snell_angle(math.radians(30.0), 343.0, 514.5) == pytest.approx(math.asin(0.75))
+    assert refraction.oblique_coefficients(30.0, 1.2, 343.0, 1.2, 514.5)[0] == pytest.approx(
+        math.degrees(math.asin(0.75)))
+    assert math.isnan(refraction.oblique_coefficients(45.0, 1.2, 343.0, 1.2, 514.5)[0])
 
 
 @pytest.mark.parametrize("ratio", [4.0, 0.1])

@@ -100,3 +100,159 @@ def test_cli_preset_writes_the_wave_metrics(scene_module, tmp_path):
     assert abs(m["phase_error_rad"]) < 0.1 and abs(m["amplitude_error_rel"]) < 0.1
     for field, value in presets.preset_fields("fast").items():
         assert m["config"][field] == value, field
+
+
+# -- every scene: --help states the defaults it runs, and every preset is valid on it ------------------------
+
+import contextlib  # noqa: E402
+import importlib  # noqa: E402
+import io as _io  # noqa: E402
+import re  # noqa: E402
+
+from warp_acoustics import scene as scene_1d  # noqa: E402
+from warp_acoustics.field_scene import FieldScene  # noqa: E402
+from warp_acoustics.solver import check_structure_1d  # noqa: E402
+from warp_acoustics.solver_nd import check_config_nd  # noqa: E402
+
+#: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
+SCENE_CASES = [
+    ("one_way", [], ""), ("counter_propagating", [], ""), ("tube_reflection", [], ""), ("closed_tube", [], ""),
+    ("absorbing_layer", [], "1D"), ("absorbing_layer", ["--dim", "2"], "2D"),
+    ("periodic_pulse", ["--dim", "2"], "2D"), ("periodic_pulse", ["--dim", "3"], "3D"),
+    ("room_modes", [], "2D"), ("room_modes", ["--lz", "0.55"], "3D"),
+    ("point_source_3d", [], ""), ("two_sources", [], ""), ("wall_source", [], ""),
+    ("interface", [], ""), ("refraction", [], ""),
+]
+FLAGS = {"dx": "dx", "h-ratio": "h_ratio", "kernel": "kernel", "cfl": "cfl", "structure": "structure",
+         "search": "search", "update": "update", "correction": "correction", "formulation": "formulation",
+         "diffusion": "diffusion", "diffusion-form": "diffusion_form", "device": "device", "precision": "precision"}
+
+
+def _module(name):
+    return importlib.import_module(f"scenarios.{name}")
+
+
+def _help(main, argv) -> str:
+    out = _io.StringIO()
+    with contextlib.redirect_stdout(out), pytest.raises(SystemExit):
+        main(argv + ["--help"])
+    return out.getvalue()
+
+
+def help_defaults(text: str, label: str) -> dict:
+    """{flag: the default the help states for the case ``label``} from a --help text."""
+    blocks, current = {}, None
+    for line in text.splitlines():
+        m = re.match(r"^  --([a-z0-9-]+)", line)
+        if m:
+            current = m.group(1)
+            blocks[current] = line
+        elif current is not None and line.startswith("    "):
+            blocks[current] += " " + line.strip()
+        else:
+            current = None
+    out = {}
+    for flag in FLAGS:
+        words = re.sub(r"\s+", " ", blocks[flag])
+        stated = re.findall(r"default ([^()]*?)\)\s*$", words)
+        assert stated, (flag, words)
+        parts = re.findall(r"(.+?) in (\d+D(?:/\d+D)*)(?:, |$)", stated[0])
+        if ", ".join(f"{v} in {c}" for v, c in parts) != stated[0]:
+            out[flag] = stated[0]  # one value for every case
+        else:  # "0.0625 in 2D, 0.1 in 3D": the value of this case
+            cases = {case: value for value, labels in parts for case in labels.split("/")}
+            assert label in cases, (flag, label, stated[0])
+            out[flag] = cases[label]
+    return out
+
+
+def _text(value) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+@pytest.mark.parametrize("name, argv, label", SCENE_CASES, ids=[f"{n} {' '.join(a)}" for n, a, _ in SCENE_CASES])
+def test_help_states_the_defaults_the_scene_runs(name, argv, label):
+    """Each method flag's help states the value the scene's SolverConfig takes when the flag is not given
+    (a default that follows from the scene, such as dx from --ppw, is stated in words naming the flag)."""
+    main = _module(name).main
+    stated = help_defaults(_help(main, argv), label)
+    _, config = main(argv + ["--quiet"], setup_only=True)
+    for flag, field in FLAGS.items():
+        if " " in stated[flag]:  # words: what the default follows from
+            assert "--" in stated[flag], (flag, stated[flag])
+            continue
+        assert stated[flag] == _text(getattr(config, field)), (flag, stated[flag], getattr(config, field))
+
+
+def _valid(scene, config):
+    """The checks a run makes before stepping, for the solver the scene runs on."""
+    if isinstance(scene, FieldScene):
+        check_config_nd(config, scene.box.dim)
+    else:
+        config.validate()
+        check_structure_1d(config)
+        scene_1d.check_limits(scene, config)
+
+
+@pytest.mark.parametrize("preset", sorted(presets.PRESETS))
+@pytest.mark.parametrize("name, argv, label", SCENE_CASES, ids=[f"{n} {' '.join(a)}" for n, a, _ in SCENE_CASES])
+def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
+    """No preset is refused by any scene in any dimension: the scene builds and the config passes the solver's
+    checks (the CFL limit of the scene's dimension among them); the preset's method is what runs."""
+    scene, config = _module(name).main(argv + ["--preset", preset, "--quiet"], setup_only=True)
+    _valid(scene, config)
+    dim = scene.box.dim if isinstance(scene, FieldScene) else 1
+    solver = "nd" if isinstance(scene, FieldScene) else "1d"
+    for field, value in presets.preset_fields(preset, dim, solver).items():
+        if field != "dx":
+            assert getattr(config, field) == value, field
+    assert config.cfl <= presets.cfl_limit(config, dim, solver)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_preset_cfl_is_the_fraction_of_the_limit_of_its_dimension(dim):
+    """accurate and fast: CFL = 0.98 of the limit of the run's own dimension (the 1D values of the sweep:
+    1.895 and 1.91); an explicit cfl or h_ratio is honoured, the CFL following h_ratio."""
+    from warp_acoustics import stability
+    from warp_acoustics.kernels import get_kernel
+
+    solver = "1d" if dim == 1 else "nd"
+    for name, h in (("accurate", 1.2), ("fast", 1.3)):
+        limit = stability.max_stable_cfl_nd(get_kernel("cubic"), h, dim, "kgc")  # the lattice analysis, any d
+        c = presets.solver_config(name, dim=dim, solver=solver)
+        assert c.cfl == pytest.approx(0.98 * limit, abs=5e-4) and c.cfl < limit
+        assert presets.solver_config(name, dim=dim, solver=solver, cfl=1.0).cfl == 1.0
+        other = presets.solver_config(name, dim=dim, solver=solver, h_ratio=1.5)
+        assert other.cfl == pytest.approx(0.98 * stability.max_stable_cfl_nd(get_kernel("cubic"), 1.5, dim, "kgc"),
+                                          abs=5e-4)
+    assert presets.solver_config("accurate").cfl == 1.895 and presets.solver_config("fast").cfl == 1.91
+
+
+def test_a_2d_scene_file_without_method_gets_the_2d_method(tmp_path):
+    """A 2D/3D scene file without [method] runs the 2D/3D scenes' method, not SolverConfig's 1D defaults;
+    its [method] keys act as flags, over the preset."""
+    from warp_acoustics import command, field_scene
+
+    path = tmp_path / "s.toml"
+    base = ('[scene]\nname = "s"\ndimension = 2\nt_end = 0.001\n[domain]\nlo = [0, 0]\nhi = [2, 2]\n'
+            'periodic = [true, true]\n[[pulses]]\ncenter = [1, 1]\nsigma = 0.3\namplitude = 1\n')
+    path.write_text(base)
+    _, config = command.run_file(str(path), ["--quiet"], setup_only=True)
+    for field, value in field_scene.METHOD_DEFAULTS.items():
+        assert getattr(config, field) == value, field
+    stated = help_defaults(_help(lambda a: command.run_file(str(path), a), []), "2D")
+    assert stated["cfl"] == _text(config.cfl) and stated["correction"] == config.correction
+    path.write_text(base + '[method]\npreset = "paper"\nh_ratio = 1.5\n')
+    _, config = command.run_file(str(path), ["--quiet"], setup_only=True)
+    assert (config.h_ratio, config.correction, config.structure) == (1.5, "none", "csr")
+
+
+def test_a_scene_file_with_the_old_neighbours_key_is_refused_naming_the_new_ones(tmp_path, capsys):
+    from warp_acoustics import command
+
+    path = tmp_path / "s.toml"
+    path.write_text('[scene]\nname = "s"\nt_end = 0.01\np_ref = 1\n[domain]\nx_min = 0\nx_max = 4\n'
+                    '[method]\nneighbours = "allpairs"\n')
+    assert command.run_file(str(path), ["--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "method.neighbours" in err[0] and "search" in err[0] and "structure" in err[0], err

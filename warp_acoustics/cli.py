@@ -246,13 +246,15 @@ def resume_args(parser, args, name: str):
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
          argv: Optional[Sequence[str]] = None, *, prog: Optional[str] = None,
-         defaults: Optional[dict] = None, method_table: Optional[dict] = None, setup_only: bool = False):
+         defaults: Optional[dict] = None, method_defaults: Optional[dict] = None,
+         method_table: Optional[dict] = None, setup_only: bool = False):
     """Run a 1D scene from the command line; returns the exit status (see EXIT_CODES).
 
     ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
     ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]);
-    ``method_table``: what the help says of the method's defaults (see :func:`make_parser`; None:
-    SolverConfig's). ``setup_only``: parse and build, run nothing, and return (scene, config).
+    ``method_defaults``: SolverConfig fields the scene prefers over SolverConfig's own (below the
+    preset); ``method_table``: what the help says of them (see :func:`make_parser`; None:
+    ``method_defaults``). ``setup_only``: parse and build, run nothing, and return (scene, config).
     """
     import time
     from pathlib import Path
@@ -261,15 +263,18 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     from .scene import check_limits, run_scene
 
     silence_other_ranks()
+    if method_table is None:
+        method_table = {"": dict(method_defaults or {})}
     parser = make_parser(prog or f"python -m scenarios.{name}", description, method_table=method_table)
     add_arguments(parser)
     if defaults:
         parser.set_defaults(**defaults)
     args = parser.parse_args(argv)
     if setup_only:
-        return build(args).validate(), config_from_args(args)
+        return build(args).validate(), config_from_args(args, method_defaults)
     spell = speller(parser)
-    return as_command(lambda: _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path))
+    return as_command(lambda: _run(name, args, parser, build, method_defaults, run_scene, check_limits, io, spell,
+                                   time, Path))
 
 
 def snapshots_taken(writers, done: int, n_steps: int) -> int:
@@ -325,7 +330,7 @@ def as_command(body: Callable[[], int]) -> int:
             signal.signal(signal.SIGTERM, old_term)
 
 
-def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Path) -> int:
+def _run(name, args, parser, build, method_defaults, run_scene, check_limits, io, spell, time, Path) -> int:
     from . import distributed
 
     say = (lambda *a: None) if args.quiet else print
@@ -341,7 +346,7 @@ def _run(name, args, parser, build, run_scene, check_limits, io, spell, time, Pa
             raise ConfigError("checkpoint_every", f"must be an integer >= 0 (steps), got {args.checkpoint_every!r}")
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         scene = build(args).validate()
-        config = config_from_args(args)
+        config = config_from_args(args, method_defaults)
         check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing

@@ -75,8 +75,9 @@ def _info(argv) -> int:
     return 0
 
 
-def run_file(path: str, argv: Sequence[str]) -> int:
-    """Run the scene file ``path`` with the command-line flags ``argv``."""
+def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
+    """Run the scene file ``path`` with the command-line flags ``argv`` (``setup_only``: return the
+    (scene, config) it would run, nothing run)."""
     from . import cli
     from .errors import ConfigError
     from .scene_file import load
@@ -97,7 +98,8 @@ def run_file(path: str, argv: Sequence[str]) -> int:
                                 lambda args, config: f.scene, list(argv),
                                 method_defaults=lambda args: dict(field_scene.METHOD_DEFAULTS),
                                 prog=f"warp-acoustics run {path}", defaults=flags,
-                                method_table={f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)})
+                                method_table={f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)},
+                                setup_only=setup_only)
     defaults = dict(f.method)
     defaults.update(f.output)
     if f.scene.probes is not None:
@@ -105,7 +107,7 @@ def run_file(path: str, argv: Sequence[str]) -> int:
         defaults.pop("probe_method", None)
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
                     lambda args: f.scene, list(argv), prog=f"warp-acoustics run {path}", defaults=defaults,
-                    method_table={"1D": method})
+                    method_table={"1D": method}, setup_only=setup_only)
 
 
 def run_module(name: str, argv: Sequence[str]) -> int:

@@ -507,8 +507,8 @@ class DistributedSimulation:
 
     # -- the loop -------------------------------------------------------------
 
-    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
-            initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
+    def run(self, t_end: float, *, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None, resume: Optional[dict] = None, checkpoint_every: int = 0,
             on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
             checkpoint_seconds: float = 0.0) -> Snapshot:
         """As :meth:`Simulation.run`, on every rank; returns the whole set's final Snapshot."""

@@ -615,7 +615,7 @@ class DistributedND:
                   outputs=[sim._energy, sim._n_bad, *media], device=sim.device)
         return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
+    def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
         """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot.

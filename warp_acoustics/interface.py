@@ -52,12 +52,6 @@ def coefficients(z1: float, z2: float) -> tuple:
     return (z2 - z1) / (z2 + z1), 2.0 * z2 / (z1 + z2)
 
 
-def snell_angle(theta1_deg: float, c1: float, c2: float) -> float:
-    """Refraction angle θ2 in degrees, or NaN past the critical angle (total internal reflection)."""
-    s = (c2 / c1) * math.sin(math.radians(theta1_deg))
-    return math.degrees(math.asin(s)) if abs(s) <= 1.0 else float("nan")
-
-
 def packet(kind: str, s, sigma: float, wavelength: float, amplitude: float = 1.0):
     """The waveform g at distances ``s`` (m) from the packet's centre (Pa)."""
     s = np.asarray(s, dtype=np.float64)

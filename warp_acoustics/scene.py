@@ -324,7 +324,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         free = particles.free
         initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
     check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
-    out = run_to_result(lambda: sim.run(scene.t_end, check, initial=initial, resume=resume,
+    out = run_to_result(lambda: sim.run(scene.t_end, on_check=check, initial=initial, resume=resume,
                                         checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
                                         handle_signals=handle_signals, checkpoint_seconds=checkpoint_seconds),
                         result)

@@ -510,8 +510,8 @@ class Simulation:
                 f"{where}, {self.device} {self.config.precision}; about "
                 f"{report.format_seconds(per_step_s * (n_steps - done))} of stepping (from a warm-up)")
 
-    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
-            initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
+    def run(self, t_end: float, *, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None, resume: Optional[dict] = None, checkpoint_every: int = 0,
             on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
             checkpoint_seconds: float = 0.0) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s) and return the final :class:`Snapshot`.

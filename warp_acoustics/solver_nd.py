@@ -717,7 +717,7 @@ class SimulationND:
             self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
             self._probe_u = wp.zeros((rows, self._probe_index.size), dtype=vec, device=self.device)
 
-    def run(self, t_end: float, initial: Optional[tuple] = None, on_check=None, *, resume: Optional[dict] = None,
+    def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
         """Advance from t = 0 to ``t_end`` (s); returns the final :class:`SnapshotND`.
