@@ -233,8 +233,8 @@ def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_results_bit_f
 
 
 @pytest.mark.parametrize("args, says", [
-    (["--dx", "-1"], "error: dx: must be a finite number > 0"),
-    (["--device", "cuda:99"], "error: device: 'cuda:99' is not available here"),
+    (["--dx", "-1"], "error: --dx: must be a finite number > 0"),
+    (["--device", "cuda:99"], "error: --device: 'cuda:99' is not available here"),
 ])
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit_on_every_rank(tmp_path, args, says):
     out = str(tmp_path / "out")

@@ -122,11 +122,11 @@ def _cli(module, argv):
 
 
 @pytest.mark.parametrize("argv, parameter", [
-    (["--rho2", "0"], "rho2"), (["--rho1", "-1.2"], "rho1"), (["--c2", "nan"], "c2"), (["--c1", "inf"], "c1"),
-    (["--x-source", "-2"], "x-interface"),                         # inside the source zone
-    (["--domain", "1,40"], "x-interface"),                         # the interface outside the domain
-    (["--domain=-8,8"], "domain"),                                    # too short for the run
-    (["--interface-form", "mean"], "interface-form"),
+    (["--rho2", "0"], "--rho2"), (["--rho1", "-1.2"], "--rho1"), (["--c2", "nan"], "--c2"), (["--c1", "inf"], "--c1"),
+    (["--x-source", "-2"], "--x-interface (x_interface)"),         # inside the source zone
+    (["--domain", "1,40"], "--x-interface (x_interface)"),         # the interface outside the domain
+    (["--domain=-8,8"], "--domain"),                                  # too short for the run
+    (["--interface-form", "mean"], "--interface-form (interface_form)"),
 ])
 def test_bad_interface_input_is_one_line_naming_the_parameter(argv, parameter):
     code, lines = _cli(iface, argv)
@@ -134,7 +134,7 @@ def test_bad_interface_input_is_one_line_naming_the_parameter(argv, parameter):
 
 
 def test_bad_refraction_input_is_one_line_naming_the_parameter():
-    for argv, parameter in ((["--theta1", "90"], "theta1"), (["--c2", "0"], "c2")):
+    for argv, parameter in ((["--theta1", "90"], "--theta1"), (["--c2", "0"], "--c2")):
         code, lines = _cli(refraction, argv)
         assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {parameter}:")
 

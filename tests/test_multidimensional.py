@@ -157,12 +157,12 @@ def test_the_guard_stops_a_run_whose_state_turns_non_finite():
 
 
 @pytest.mark.parametrize("argv, parameter", [
-    (["--dim", "4"], "dim"),
-    (["--dim", "2", "--sigma", "0.1"], "sigma"),
-    (["--dim", "2", "--box", "0.3", "--sigma", "0.045", "--dx", "0.015", "--h-ratio", "8", "--cfl", "1"], "box"),
-    (["--dim", "2", "--t-end", "nan"], "t-end"),
-    (["--dim", "2", "--dx", "inf"], "dx"),
-    (["--dim", "2", "--cfl", "5"], "cfl"),
+    (["--dim", "4"], "--dim"),
+    (["--dim", "2", "--sigma", "0.1"], "--sigma"),
+    (["--dim", "2", "--box", "0.3", "--sigma", "0.045", "--dx", "0.015", "--h-ratio", "8", "--cfl", "1"], "--box"),
+    (["--dim", "2", "--t-end", "nan"], "--t-end (t_end)"),
+    (["--dim", "2", "--dx", "inf"], "--dx"),
+    (["--dim", "2", "--cfl", "5"], "--cfl"),
 ])
 def test_bad_scene_input_is_one_line_naming_the_parameter(argv, parameter, tmp_path):
     from warp_acoustics import field_scene

@@ -256,3 +256,33 @@ def test_a_scene_file_with_the_old_neighbours_key_is_refused_naming_the_new_ones
     assert command.run_file(str(path), ["--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "method.neighbours" in err[0] and "search" in err[0] and "structure" in err[0], err
+
+
+@pytest.mark.parametrize("argv, structure, search", [
+    ([], "lattice", "none"),                               # the lattice's fixed offsets: nothing searched
+    (["--search", "allpairs"], "csr", "allpairs"),          # a search asked for: the CSR it fills
+    (["--structure", "csr"], "csr", "hashgrid"),
+])
+def test_metrics_record_the_structure_and_search_that_ran_2d(argv, structure, search, tmp_path):
+    from scenarios import periodic_pulse
+
+    out = tmp_path / "o"
+    argv = ["--dim", "2", "--box", "2.4", "--sigma", "0.3", "--dx", "0.1", "--t-end", "5e-4", "--quiet",
+            "--no-figures", "--out", str(out)] + argv
+    assert periodic_pulse.main(argv) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert (m["structure"], m["search"]) == (structure, search)
+    assert m["config"]["structure"] == (argv[argv.index("--structure") + 1] if "--structure" in argv else "auto")
+
+
+@pytest.mark.parametrize("argv, structure, search", [
+    ([], "band", "hashgrid"),
+    (["--search", "allpairs", "--structure", "band"], "band", "allpairs"),
+    (["--update", "every_step", "--search", "allpairs"], "search", "allpairs"),
+])
+def test_metrics_record_the_structure_and_search_that_ran_1d(argv, structure, search, tmp_path):
+    out = tmp_path / "o"
+    argv = ["--dx", "0.5", "--quiet", "--no-figures", "--out", str(out)] + argv
+    assert one_way.main(argv) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert (m["structure"], m["search"]) == (structure, search)
