@@ -244,7 +244,7 @@ def test_a_2d_scene_file_without_method_gets_the_2d_method(tmp_path):
     assert stated["cfl"] == _text(config.cfl) and stated["correction"] == config.correction
     path.write_text(base + '[method]\npreset = "paper"\nh_ratio = 1.5\n')
     _, config = command.run_file(str(path), ["--quiet"], setup_only=True)
-    assert (config.h_ratio, config.correction, config.structure) == (1.5, "none", "csr")
+    assert (config.h_ratio, config.correction, config.structure, config.search) == (1.5, "none", "csr", "hashgrid")
 
 
 def test_a_scene_file_with_the_old_neighbours_key_is_refused_naming_the_new_ones(tmp_path, capsys):

@@ -496,7 +496,8 @@ def _main(name, parser, build_scene, argv, method_defaults, runner, lead) -> int
         if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
             shadow, writers = writers, {}
             hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(cli.snapshots_taken(shadow, d, n))]  # noqa: E731
-        say(f"{name}: {scene.box.dim}D, dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
+        say(f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "")
+            + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
             f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
             f"{config.precision} on {config.device}"
             + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))

@@ -23,10 +23,11 @@ overrides the preset:
                (both among h >= 1.2 dx: h = dx, the nearest-neighbour stencil, is
                more accurate still on the exact lattice but breaks down on the
                slightest disorder; see docs/accuracy.md)
-``paper``      the paper's "standard SPH": cubic spline, h = 1.3 dx, all-pair
-               search, eqs. (4)-(5) as printed, CFL 1; the 1D solver evaluates the
-               pairs in every step, the d-dimensional one finds them once (the
-               particles are fixed: the same pairs and weights)
+``paper``      the paper's "standard SPH": cubic spline, h = 1.3 dx, eqs. (4)-(5)
+               as printed, CFL 1; the 1D solver searches all pairs in every step,
+               the d-dimensional one stores every pair's weight once in the CSR,
+               found through the hash grid (the particles are fixed: the same pairs
+               and weights; all pairs would cost N^2 on 2D/3D sets)
 =============  ================================================================
 
 CFL of ``accurate`` and ``fast``: CFL_OF_LIMIT of the leapfrog limit of the run
@@ -60,10 +61,11 @@ PRESETS = {
     "accurate": (dict(kernel="cubic", h_ratio=1.2, correction="kgc", formulation="linear", diffusion=0.0, cfl=None),
                  0.025),
     "fast": (dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.0, cfl=None), 0.4),
-    "paper": (dict(kernel="cubic", h_ratio=1.3, search="allpairs", cfl=1.0, **_PLAIN), 0.05),
+    "paper": (dict(kernel="cubic", h_ratio=1.3, cfl=1.0, **_PLAIN), 0.05),
 }
-#: what the paper preset's "every step" is on each solver
-_PAPER_UPDATE = {"1d": dict(update="every_step", structure="auto"), "nd": dict(update="once", structure="csr")}
+#: how the paper preset evaluates the pairs on each solver
+_PAPER_UPDATE = {"1d": dict(search="allpairs", update="every_step", structure="auto"),
+                 "nd": dict(search="hashgrid", update="once", structure="csr")}
 SOLVERS = ("1d", "nd")
 
 
