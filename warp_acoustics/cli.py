@@ -148,15 +148,18 @@ def _add_run_flags(p) -> None:
                    help="run even past the time the scene's exact solution holds (marked in metrics.json)")
 
 
-def config_from_args(args, method_defaults: Optional[dict] = None) -> SolverConfig:
-    """SolverConfig of the 1D solver from parsed flags: SolverConfig's defaults < ``method_defaults``
-    < ``--preset`` < flags given (validated)."""
+def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1,
+                     solver: Optional[str] = None) -> SolverConfig:
+    """SolverConfig from parsed flags: SolverConfig's defaults < the scene's ``method_defaults`` <
+    ``--preset`` (its CFL for ``dim`` dimensions on ``solver``, presets.solver_config) < flags given.
+    Validated for the 1D solver; the d-dimensional solver checks its own (solver_nd.check_config_nd)."""
     given = {name: getattr(args, name, None) for name in METHOD_FLAGS}
-    return presets.solver_config(getattr(args, "preset", None), defaults=method_defaults, graph=not args.no_graph,
-                                 allow_unstable=args.allow_unstable, progress=not args.quiet,
-                                 allow_under_resolved=getattr(args, "allow_under_resolved", False),
-                                 allow_long_run=getattr(args, "allow_long_run", False),
-                                 **given).validate()
+    config = presets.solver_config(getattr(args, "preset", None), dim=dim, solver=solver, defaults=method_defaults,
+                                   graph=not args.no_graph, allow_unstable=args.allow_unstable,
+                                   progress=not args.quiet,
+                                   allow_under_resolved=getattr(args, "allow_under_resolved", False),
+                                   allow_long_run=getattr(args, "allow_long_run", False), **given)
+    return config.validate() if (solver or ("1d" if dim == 1 else "nd")) == "1d" else config
 
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 4

@@ -355,25 +355,14 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
 
 
-def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 2) -> SolverConfig:
-    """SolverConfig from the shared method flags: SolverConfig's defaults < the scene's ``method_defaults``
-    < ``--preset`` (its CFL for ``dim`` dimensions) < flags given explicitly (checked by the solver)."""
-    from . import presets
-
-    given = {k: getattr(args, k, None) for k in cli.METHOD_FLAGS}
-    return presets.solver_config(getattr(args, "preset", None), dim=dim, solver="nd", defaults=method_defaults,
-                                 graph=not args.no_graph, allow_unstable=args.allow_unstable,
-                                 progress=not args.quiet, **given)
-
-
 def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:
-    """(scene, config) of the parsed flags ``args``, nothing run: the config (:func:`config_from_args` with
+    """(scene, config) of the parsed flags ``args``, nothing run: the config (cli.config_from_args with
     ``method_defaults(args)``) gives the scene its spacing, and the scene's dimension the preset's CFL."""
     defaults = method_defaults(args) if method_defaults is not None else None
-    config = config_from_args(args, defaults)
+    config = cli.config_from_args(args, defaults, 2, "nd")
     scene = build_scene(args, config).validate()
     if scene.box.dim != 2:
-        config = config_from_args(args, defaults, scene.box.dim)
+        config = cli.config_from_args(args, defaults, scene.box.dim, "nd")
     return scene, config
 
 
