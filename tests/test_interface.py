@@ -34,8 +34,13 @@ def test_exact_coefficients_and_the_exact_field_keep_p_and_u_continuous():
     for t_ in (4.0 / 343.0, 5.0 / 343.0, 5.3 / 343.0):
         p, u = exact.exact_1d(x, t_, *args)
         assert p[0] == pytest.approx(p[1], abs=1e-6) and u[0] == pytest.approx(u[1], abs=1e-9)
-    assert exact.snell_angle(30.0, 343.0, 514.5) == pytest.approx(math.degrees(math.asin(0.75)))
-    assert math.isnan(exact.snell_angle(45.0, 343.0, 514.5))
+    from warp_acoustics import analytic
+    from scenarios import refraction
+
+    assert analytic.snell_angle(math.radians(30.0), 343.0, 514.5) == pytest.approx(math.asin(0.75))
+    assert refraction.oblique_coefficients(30.0, 1.2, 343.0, 1.2, 514.5)[0] == pytest.approx(
+        math.degrees(math.asin(0.75)))
+    assert math.isnan(refraction.oblique_coefficients(45.0, 1.2, 343.0, 1.2, 514.5)[0])
 
 
 @pytest.mark.parametrize("ratio", [4.0, 0.1])
@@ -82,10 +87,10 @@ def test_several_media_of_one_medium_equal_the_single_medium_run(structure):
     r = np.linalg.norm(ps.x, axis=1)
     p0 = np.exp(-(r / 0.3) ** 2)
     med = Medium(340.0, 1.2)
-    cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.0, formulation="linear")
-    one = SimulationND(ps, med, cfg, structure=structure).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
+    cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.0, formulation="linear", structure=structure)
+    one = SimulationND(ps, med, cfg).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
     for form in ("paper", "colagrossi", "hu_adams", "riemann"):
-        sim = SimulationND(ps, med, cfg, structure=structure, regions=[(med, lambda x: x[:, 0] > 0.0)],
+        sim = SimulationND(ps, med, cfg, regions=[(med, lambda x: x[:, 0] > 0.0)],
                            interface_form=form)
         two = sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
         np.testing.assert_allclose(two.p, one.p, rtol=0, atol=1e-12)
@@ -117,11 +122,11 @@ def _cli(module, argv):
 
 
 @pytest.mark.parametrize("argv, parameter", [
-    (["--rho2", "0"], "rho2"), (["--rho1", "-1.2"], "rho1"), (["--c2", "nan"], "c2"), (["--c1", "inf"], "c1"),
-    (["--x-source", "-2"], "x-interface"),                         # inside the source zone
-    (["--domain", "1,40"], "x-interface"),                         # the interface outside the domain
-    (["--domain=-8,8"], "domain"),                                    # too short for the run
-    (["--interface-form", "mean"], "interface-form"),
+    (["--rho2", "0"], "--rho2"), (["--rho1", "-1.2"], "--rho1"), (["--c2", "nan"], "--c2"), (["--c1", "inf"], "--c1"),
+    (["--x-source", "-2"], "--x-interface (x_interface)"),         # inside the source zone
+    (["--domain", "1,40"], "--x-interface (x_interface)"),         # the interface outside the domain
+    (["--domain=-8,8"], "--domain"),                                  # too short for the run
+    (["--interface-form", "mean"], "--interface-form (interface_form)"),
 ])
 def test_bad_interface_input_is_one_line_naming_the_parameter(argv, parameter):
     code, lines = _cli(iface, argv)
@@ -129,7 +134,7 @@ def test_bad_interface_input_is_one_line_naming_the_parameter(argv, parameter):
 
 
 def test_bad_refraction_input_is_one_line_naming_the_parameter():
-    for argv, parameter in ((["--theta1", "90"], "theta1"), (["--c2", "0"], "c2")):
+    for argv, parameter in ((["--theta1", "90"], "--theta1"), (["--c2", "0"], "--c2")):
         code, lines = _cli(refraction, argv)
         assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {parameter}:")
 

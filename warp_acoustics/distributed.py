@@ -339,6 +339,10 @@ class DistributedSimulation:
         self.compile_time_s = 0.0
         self.halo_time_s = 0.0
 
+    @property
+    def structure(self):
+        """This rank's neighbour structure (the band of its slab and halo)."""
+        return self.local.structure
     def attach_probes(self, spec) -> None:
         """Record p and u at ``spec``'s positions (a probes.ProbeSpec) in the next runs; None: no probes.
 
@@ -448,8 +452,8 @@ class DistributedSimulation:
 
     # -- the loop -------------------------------------------------------------
 
-    def run(self, t_end: float, on_check: Optional[Callable[[int, int], None]] = None,
-            initial: Optional[tuple] = None, *, resume: Optional[dict] = None, checkpoint_every: int = 0,
+    def run(self, t_end: float, *, on_check: Optional[Callable[[int, int], None]] = None,
+            initial: Optional[tuple] = None, resume: Optional[dict] = None, checkpoint_every: int = 0,
             on_checkpoint: Optional[Callable[[dict], None]] = None, handle_signals: bool = True,
             checkpoint_seconds: float = 0.0) -> Snapshot:
         """As :meth:`Simulation.run`, on every rank; returns the whole set's final Snapshot."""
