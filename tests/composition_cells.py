@@ -1,0 +1,423 @@
+"""The cells of the composition table (tests/test_composition.py): how to build each feature, and a pairwise covering array.
+
+A cell is one value of each feature of :data:`FACTORS` in one dimension d: a tiny
+scene (a few hundred particles, :data:`STEPS` steps) with the fluid along an open
+axis 0 from 0 to ``LENGTH[d]`` m (the other axes periodic: a duct), the source at
+its low end (a point source inside, or a plane-wave zone x < 0), the boundary at
+its high end (a wall just past the last particle, a layer of the last
+``THICKNESS[d]`` m, or none: the particles end), a second medium (faster, denser) beyond the middle, the option,
+the output, the rank count and the checkpoint.
+
+How each feature value is built on each solver is the table :data:`HOW` (one
+function per value and solver, which fills in a :class:`Plan`; None where the
+solver has no such feature, with the reason in :data:`ABSENT`). A feature that
+lands later changes only that table (and the test's list of known refusals).
+Which solvers a dimension may use, in order, is :data:`SOLVERS`: in 1D the 1D
+stack (solver.Simulation, the fast path) and the d-dimensional solver run at
+d = 1 (solver_nd.SimulationND); the first that has every feature of the cell and
+accepts it runs the cell.
+
+:func:`pairwise` builds a covering array greedily and deterministically: rows that
+together hold every allowed pair of feature values. :func:`run_cell` runs one
+cell in this process, or as one rank of an MPI run (``comm``); the test's MPI driver
+imports this module.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+FACTORS = {
+    "source": ("point source", "driven zone", "transparent zone"),
+    "boundary": ("rigid wall", "release wall", "damping layer", "PML", "open end"),
+    "media": ("one medium", "several media"),
+    "option": ("KGC", "linear", "diffusion"),
+    "output": ("probes", "field files", "animation"),
+    "ranks": (1, 2),
+    "checkpoint": ("none", "checkpoint/resume"),
+}
+DIMS = (1, 2, 3)
+SHORT = {"point source": "point", "driven zone": "driven", "transparent zone": "transp.", "rigid wall": "rigid",
+         "release wall": "release", "damping layer": "damping", "PML": "PML", "open end": "open", "one medium": "1 med.",
+         "several media": "2 med.", "KGC": "KGC", "linear": "linear", "diffusion": "diffus.", "probes": "probes",
+         "field files": "fields", "animation": "anim.", 1: "1 rank", 2: "2 ranks", "none": "no ckpt",
+         "checkpoint/resume": "ckpt"}
+
+DX = 0.05  # m
+LENGTH = {1: 3.0, 2: 2.0, 3: 1.2}  # m, the fluid along axis 0
+WIDTH = {2: 0.4, 3: 0.3}  # m, the periodic cross-section (more than two kernel supports)
+THICKNESS = {1: 0.5, 2: 0.5, 3: 0.3}  # m, a layer's
+SOURCE_AT = {1: 0.8, 2: 0.6, 3: 0.35}  # m, a point source's (and a probe's) place on axis 0
+H_RATIO = {1: 2.0, 2: 1.3, 3: 1.3}  # the 1D and the 2D/3D defaults
+ZONE_WIDTH = 0.85  # m: one wavelength at FREQUENCY
+FREQUENCY = 400.0  # Hz
+STEPS = 40
+CHECK = 10  # steps between checks (field files, animation frames and checkpoints fall there)
+C0, RHO0 = 340.0, 1.0
+SECOND = (510.0, 1.5)  # c0 m/s, rho0 kg/m^3 of the second medium
+
+
+@dataclass
+class Plan:
+    """What a cell asks of a solver, filled in by the :data:`HOW` functions."""
+
+    dim: int
+    config: dict = field(default_factory=dict)
+    sources: list = field(default_factory=list)
+    zones: list = field(default_factory=list)
+    transparent: bool = False
+    walls: list = field(default_factory=list)
+    layers: list = field(default_factory=list)
+    absorber: Optional[str] = None
+    regions: list = field(default_factory=list)
+    probes: Optional[np.ndarray] = None
+    output: Optional[str] = None
+
+    @property
+    def x_lo(self) -> float:
+        return -ZONE_WIDTH if self.zones else 0.0
+
+
+def _centre(d, at):
+    return np.array([at] + [0.0] * (d - 1))
+
+
+# -- how to build each feature value -------------------------------------------------------------
+
+
+def _point_source(p: Plan):
+    from warp_acoustics.point_sources import PointSource
+
+    p.sources.append(PointSource(tuple(_centre(p.dim, SOURCE_AT[p.dim])), 1e-3, "ricker", FREQUENCY,
+                                 delay=1.2 / FREQUENCY))
+
+
+def _zone(p: Plan):
+    from warp_acoustics import left_zone
+
+    # from half a spacing below the first particle: every particle below x = 0 is driven
+    p.zones.append(left_zone(-ZONE_WIDTH - 0.5 * DX, 0.0, 1.0, 2 * math.pi * FREQUENCY))
+
+
+def _transparent_zone(p: Plan):
+    _zone(p)
+    p.transparent = True
+
+
+def _wall(kind):
+    def build(p: Plan):
+        from warp_acoustics.boundaries import Wall
+
+        p.walls.append(Wall(kind, LENGTH[p.dim] + 0.5 * DX, "high", 0))
+
+    return build
+
+
+def _layer(absorber):
+    def build(p: Plan):
+        from warp_acoustics.boundaries import Layer
+
+        p.layers.append(Layer(LENGTH[p.dim] - THICKNESS[p.dim], THICKNESS[p.dim], "high", axis=0))
+        p.absorber = absorber
+
+    return build
+
+
+def _one_medium(p: Plan):
+    pass
+
+
+def _several_media(p: Plan):
+    from warp_acoustics import Medium
+
+    half = 0.5 * LENGTH[p.dim]
+    p.regions.append((Medium(*SECOND), lambda x: np.asarray(x).reshape(len(x), -1)[:, 0] > half))
+
+
+def _config(**kw):
+    def build(p: Plan):
+        p.config.update(kw)
+
+    return build
+
+
+def _output(kind):
+    def build(p: Plan):
+        p.output = kind
+        if kind == "probes":
+            p.probes = _centre(p.dim, 0.5 * LENGTH[p.dim] - 0.2)[None, :]
+
+    return build
+
+
+def _nothing(p: Plan):
+    pass
+
+
+# HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why)
+HOW = {
+    ("source", "point source"): {"1d": None, "nd": _point_source},
+    ("source", "driven zone"): {"1d": _zone, "nd": None},
+    ("source", "transparent zone"): {"1d": _transparent_zone, "nd": None},
+    ("boundary", "rigid wall"): {"1d": _wall("rigid"), "nd": _wall("rigid")},
+    ("boundary", "release wall"): {"1d": _wall("release"), "nd": _wall("release")},
+    ("boundary", "damping layer"): {"1d": _layer("damping"), "nd": _layer("damping")},
+    ("boundary", "PML"): {"1d": None, "nd": _layer("pml")},
+    ("boundary", "open end"): {"1d": _nothing, "nd": _nothing},  # the particles just end
+    ("media", "one medium"): {"1d": _one_medium, "nd": _one_medium},
+    ("media", "several media"): {"1d": None, "nd": _several_media},
+    ("option", "KGC"): {"1d": _config(correction="kgc"), "nd": _config(correction="kgc")},
+    ("option", "linear"): {"1d": _config(formulation="linear"), "nd": _config(formulation="linear")},
+    ("option", "diffusion"): {"1d": _config(diffusion=0.1), "nd": _config(diffusion=0.1)},
+    ("output", "probes"): {"1d": _output("probes"), "nd": _output("probes")},
+    ("output", "field files"): {"1d": _output("field files"), "nd": _output("field files")},
+    ("output", "animation"): {"1d": _output("animation"), "nd": _output("animation")},
+    ("ranks", 1): {"1d": _nothing, "nd": _nothing},
+    ("ranks", 2): {"1d": _nothing, "nd": _nothing},  # run_cell with an MPI communicator
+    ("checkpoint", "none"): {"1d": _nothing, "nd": _nothing},
+    ("checkpoint", "checkpoint/resume"): {"1d": _nothing, "nd": _nothing},  # run_cell checkpoints and resumes
+}
+SOLVER_NAMES = {"1d": "solver.Simulation (1D stack)", "nd": "solver_nd.SimulationND"}
+ABSENT = {  # why a None in HOW
+    ("1d", "point source"): "the 1D stack (solver.Simulation) has no point sources",
+    ("1d", "PML"): "the 1D stack has no PML",
+    ("1d", "several media"): "the 1D stack has one medium",
+    ("nd", "driven zone"): "SimulationND has no source zones",
+    ("nd", "transparent zone"): "SimulationND has no source zones",
+}
+SOLVERS = {1: ("1d", "nd"), 2: ("nd",), 3: ("nd",)}  # which solvers a dimension may use, in order
+
+
+# -- a pairwise covering array --------------------------------------------------------------------
+
+
+def pairs_of(row: dict, names) -> set:
+    """The pairs ((feature, value), (feature, value)) of ``row`` over the features ``names`` (in their order)."""
+    return {((a, row[a]), (b, row[b])) for a, b in itertools.combinations(names, 2)}
+
+
+def pairwise(factors: dict, allowed: Callable[[dict], bool]) -> tuple:
+    """(rows, unreachable): a covering array of ``factors`` ({feature: values}) and the pairs it cannot hold.
+
+    Every pair of values of two features that ``allowed`` accepts (``allowed(partial row) -> bool``,
+    monotone: a row that contains a refused part is refused) lies in some row. Greedy and
+    deterministic: a row starts from the first pair not yet held (features and values in their
+    given order), then each other feature takes the allowed value that holds most new pairs
+    (the first such value on ties).
+    """
+    names = list(factors)
+    order = {(a, v): (i, j) for i, a in enumerate(names) for j, v in enumerate(factors[a])}
+    todo = {((a, va), (b, vb)) for a, b in itertools.combinations(names, 2) for va in factors[a]
+            for vb in factors[b] if allowed({a: va, b: vb})}
+    rows, unreachable = [], set()
+    while todo:
+        first = min(todo, key=lambda pr: (order[pr[0]], order[pr[1]]))
+        row = dict(first)
+        ok = True
+        for c in names:
+            if c in row:
+                continue
+            best, gain = None, -1
+            for v in factors[c]:
+                trial = {**row, c: v}
+                if not allowed(trial):
+                    continue
+                g = sum(1 for a in row if (tuple(sorted([(a, row[a]), (c, v)], key=order.get))) in todo)
+                if g > gain:
+                    best, gain = v, g
+            if best is None:
+                ok = False
+                break
+            row[c] = best
+        if not ok:
+            unreachable.add(first)
+            todo.discard(first)
+            continue
+        rows.append({a: row[a] for a in names})
+        todo -= pairs_of(row, names)
+    return rows, unreachable
+
+
+# -- one cell ---------------------------------------------------------------------------------------
+
+
+def plan_of(cell: dict, solver: str) -> Optional[Plan]:
+    """The :class:`Plan` of ``cell`` on ``solver``, or None when the solver lacks one of its features."""
+    plan = Plan(cell["dim"])
+    for feature in FACTORS:
+        how = HOW[(feature, cell[feature])][solver]
+        if how is None:
+            return None
+        how(plan)
+    return plan
+
+
+def absent_reasons(cell: dict) -> list:
+    """Per solver the dimension may use, why it cannot run ``cell`` (the ABSENT lines), [] if it can."""
+    out = []
+    for solver in SOLVERS[cell["dim"]]:
+        missing = [ABSENT[(solver, cell[f])] for f in FACTORS if HOW[(f, cell[f])][solver] is None]
+        if missing:
+            out.append("; ".join(dict.fromkeys(missing)))
+    return out
+
+
+def _config_of(plan: Plan, device="cpu"):
+    from warp_acoustics import SolverConfig
+
+    return SolverConfig(dx=DX, h_ratio=H_RATIO[plan.dim], cfl=1.0, device=device, check_interval=CHECK,
+                        **plan.config)
+
+
+def build(plan: Plan, solver: str, comm=None):
+    """The simulation of ``plan`` on ``solver``: one process (``comm`` None) or this rank's share of an MPI run."""
+    from warp_acoustics import Medium
+
+    medium = Medium(C0, RHO0)
+    cfg = _config_of(plan)
+    if solver == "1d":
+        from warp_acoustics import lattice
+        from warp_acoustics.boundaries import Boundaries, zone_profile
+        from warp_acoustics.probes import ProbeSpec
+
+        parts = lattice(plan.x_lo, LENGTH[1], DX, plan.zones)
+        bnd = None
+        if plan.walls or plan.layers or plan.transparent:
+            bnd = Boundaries(walls=tuple(plan.walls), layers=tuple(plan.layers),
+                             transparent=zone_profile() if plan.transparent else None)
+        if comm is None:
+            from warp_acoustics import Simulation
+
+            sim = Simulation(parts, medium, cfg, bnd)
+        else:
+            from warp_acoustics.distributed import DistributedSimulation
+
+            sim = DistributedSimulation(parts, medium, cfg, bnd, comm=comm)
+        if plan.probes is not None:
+            sim.attach_probes(ProbeSpec(plan.probes, every=2))
+        return sim
+    from warp_acoustics.geometry import Box, box_lattice
+
+    d = plan.dim
+    lo = (plan.x_lo,) + tuple(-0.5 * WIDTH[d] for _ in range(d - 1))
+    hi = (LENGTH[d],) + tuple(0.5 * WIDTH[d] for _ in range(d - 1))
+    ps = box_lattice(Box(lo, hi, (False,) + (True,) * (d - 1)), DX)
+    kw = {}
+    for key in ("sources", "walls", "layers", "regions"):
+        if getattr(plan, key):
+            kw[key] = list(getattr(plan, key))
+    if plan.zones:
+        kw["zones"] = list(plan.zones)  # the d-dimensional zones' argument once they exist (see HOW)
+    if plan.absorber is not None:
+        kw["absorber"] = plan.absorber
+    if plan.probes is not None:
+        kw.update(probes=plan.probes, probe_interval=2)
+    if comm is None:
+        from warp_acoustics.solver_nd import SimulationND
+
+        return SimulationND(ps, medium, cfg, **kw)
+    from warp_acoustics.distributed_nd import DistributedND
+
+    return DistributedND(ps, medium, cfg, comm=comm, **kw)
+
+
+def t_end_of(sim) -> float:
+    return STEPS * sim.config.cfl * sim.h / float(max(C0, SECOND[0]) if _multi(sim) else C0)
+
+
+def _multi(sim) -> bool:
+    c0 = getattr(sim, "c0_i", None)
+    return c0 is not None and float(np.max(c0)) > C0
+
+
+def _probe_p(sim):
+    if hasattr(sim, "probe_record"):
+        rec = sim.probe_record()
+        return None if rec is None else np.asarray(rec["p"], dtype=np.float64)
+    s = sim.probe_samples()
+    return None if s is None else np.asarray(s.p, dtype=np.float64)
+
+
+def run_cell(cell: dict, solver: str, out: Path, comm=None, render: bool = False) -> dict:
+    """Run ``cell`` on ``solver`` to the end; the result's arrays and facts (ConfigError: raised).
+
+    Returns ``drho``, ``u``, ``p`` (final, float64), ``probe_p`` (or None), ``frames`` (the
+    animation's pressures at the checks, or None), ``files`` (the field files and, with ``render``,
+    the animation written), ``resumed`` (the final state of a fresh simulation resumed from the
+    checkpoint at step CHECK, or None), ``n``, ``steps``. With ``comm``, rank 0 writes the files.
+    """
+    from warp_acoustics.output import Animator, FieldWriter
+
+    plan = plan_of(cell, solver)
+    rank0 = comm is None or comm.Get_rank() == 0
+    out = Path(out)
+    sim = build(plan, solver, comm)
+    t_end = t_end_of(sim)
+    writer = FieldWriter(out, "cell", CHECK, background=False) if plan.output == "field files" and rank0 else None
+    anim = Animator("cell") if plan.output == "animation" else None
+    states = []
+
+    def on_check(done, n_steps):
+        if anim is not None:
+            anim.on_check(sim, done, n_steps)  # a snapshot: a gather on every rank
+        if plan.output == "field files":
+            snap = sim.snapshot(sim.dt)  # every rank (a gather); rank 0 writes
+            if writer is not None:
+                writer.write(snap, done, sim=sim)
+
+    ck = cell["checkpoint"] == "checkpoint/resume"
+    kw = dict(on_check=on_check, handle_signals=False)
+    if ck:
+        kw.update(checkpoint_every=CHECK, on_checkpoint=lambda s: states.append(copy.deepcopy(s)))
+    snap = sim.run(t_end, **kw)
+    files = []
+    if writer is not None:
+        writer.close()
+        files = sorted(p.name for p in (out / "fields").iterdir())
+    if anim is not None and render and rank0:
+        files += [p.name for p in anim.save(out, fps=4)]
+    res = dict(drho=np.asarray(snap.drho, dtype=np.float64).copy(), u=np.asarray(snap.u, dtype=np.float64).copy(),
+               p=np.asarray(snap.p, dtype=np.float64).copy(), probe_p=_probe_p(sim),
+               frames=None if anim is None else np.array([p for _, p in anim.frames]), files=files,
+               n=int(len(snap.p)), steps=int(sim.n_steps), resumed=None, checkpoints=len(states))
+    if ck:
+        if not states:
+            raise AssertionError("no checkpoint was handed over")
+        again = build(plan, solver, comm)
+        snap2 = again.run(t_end, resume=states[0], handle_signals=False)
+        res["resumed"] = dict(drho=np.asarray(snap2.drho, dtype=np.float64).copy(),
+                              u=np.asarray(snap2.u, dtype=np.float64).copy(), probe_p=_probe_p(again),
+                              step=int(np.asarray(states[0]["step"])))
+    return res
+
+
+def attempt(cell: dict, out: Path, comm=None, render: bool = False) -> dict:
+    """Run ``cell`` on the first solver of its dimension that has its features and accepts it.
+
+    Returns ``status`` (``ran``, ``refused``: a ConfigError from every solver that has the
+    features; ``absent``: no solver has them all), ``solver``, ``messages`` ([(solver, line)]) and,
+    when it ran, ``result`` (:func:`run_cell`'s).
+    """
+    from warp_acoustics.errors import ConfigError
+
+    messages = []
+    tried = False
+    for solver in SOLVERS[cell["dim"]]:
+        if plan_of(cell, solver) is None:
+            continue
+        tried = True
+        try:
+            return dict(status="ran", solver=solver, messages=messages, result=run_cell(cell, solver, out, comm, render))
+        except ConfigError as e:
+            messages.append((solver, str(e).splitlines()[0]))
+    if not tried:
+        return dict(status="absent", solver=None, messages=[("-", r) for r in absent_reasons(cell)], result=None)
+    return dict(status="refused", solver=None, messages=messages, result=None)
