@@ -42,7 +42,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -391,7 +390,8 @@ def main(argv=None) -> int:
 
             print(f"{case['name']:>16} {f(b['n'] or a['n'], 'd'):>8} {f(b['steps'] or a['steps'], 'd'):>5} "
                   f"{f(a['median_seconds_per_step'], '.4e'):>10} {f(b['median_seconds_per_step'], '.4e'):>10} "
-                  f"{f(ratio, '.3f'):>6} {f(cpu_ratio, '.3f'):>7} {f(a['bytes_per_particle'], '.1f'):>9} {f(b['bytes_per_particle'], '.1f'):>9}"
+                  f"{f(ratio, '.3f'):>6} {f(cpu_ratio, '.3f'):>7} {f(a['bytes_per_particle'], '.1f'):>9} "
+                  f"{f(b['bytes_per_particle'], '.1f'):>9}"
                   + (f"  errors: {ratios[-1]['errors']}" if ratios[-1]["errors"] else ""), flush=True)
     finally:
         for s in sides:

@@ -1,4 +1,4 @@
-"""The cells of the composition table (tests/test_composition.py): how to build each feature, and a pairwise covering array.
+"""The cells of the composition table (tests/test_composition.py): how to build each feature; a covering array.
 
 A cell is one value of each feature of :data:`FACTORS` in one dimension d: a tiny
 scene (a few hundred particles, :data:`STEPS` steps) with the fluid along an open
@@ -26,7 +26,6 @@ imports this module.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -162,7 +161,9 @@ def _nothing(p: Plan):
     pass
 
 
-# HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why)
+# HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why).
+# A feature that lands fills in its None: e.g. zones in SimulationND, a function that appends the zone objects
+# SimulationND(zones=...) takes to plan.zones (build passes them as they are; the box then starts at x_lo < 0).
 HOW = {
     ("source", "point source"): {"1d": None, "nd": _point_source},
     ("source", "driven zone"): {"1d": _zone, "nd": None},

@@ -2,8 +2,9 @@
 
 The features (tests/composition_cells.py, FACTORS): source {point source, driven
 zone, transparent zone} x boundary {rigid wall, release wall, damping layer, PML,
-open end (the particles just end: what several media are run with today)} x media {one, several} x option {KGC, linear, diffusion} x output {probes, field
-files, animation} x ranks {1, 2} x checkpoint {none, checkpoint/resume}, in each
+open end (the particles just end: what several media are run with today)} x media
+{one, several} x option {KGC, linear, diffusion} x output {probes, field files,
+animation} x ranks {1, 2} x checkpoint {none, checkpoint/resume}, in each
 dimension d = 1, 2, 3. The whole product is 1080 cells per d; a pairwise covering
 array (composition_cells.pairwise, greedy and deterministic) holds every pair of
 values in a few rows per d instead. Each row is a tiny scene run to its end: the
@@ -339,7 +340,8 @@ def markdown(table) -> str:
         "",
         f"at commit `{_commit()}`, on the CPU, {BUDGET_NOTE}. The features: source (point source, driven "
         "zone, transparent zone) x boundary (rigid wall, release wall, damping layer, PML, open end: the particles "
-        "just end) x media (one, several) x option (KGC, linear, diffusion) x output (probes, field files, animation) x ranks (1, 2) x "
+        "just end) x media (one, several) x option (KGC, linear, diffusion) x output (probes, field files, "
+        "animation) x ranks (1, 2) x "
         "checkpoint/resume, in d = 1, 2, 3: a pairwise covering array (every pair of values in some row; "
         "built greedily and deterministically, `tests/composition_cells.py`), each row a tiny scene run to its "
         "end. A row runs if its state ends finite and not at rest; on 2 ranks it must equal 1 rank bit for bit "
