@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -422,3 +423,41 @@ def attempt(cell: dict, out: Path, comm=None, render: bool = False) -> dict:
     if not tried:
         return dict(status="absent", solver=None, messages=[("-", r) for r in absent_reasons(cell)], result=None)
     return dict(status="refused", solver=None, messages=messages, result=None)
+
+
+# -- records between processes: JSON and .npz, no pickle -------------------------------------------
+
+def save_records(records: list, path: Path) -> None:
+    """``attempt``'s records written as ``path``.json (everything but arrays) and ``path``.npz (the arrays)."""
+    arrays = {}
+
+    def plain(v, key):
+        if isinstance(v, np.ndarray):
+            arrays[key] = v
+            return {"__array__": key}
+        if isinstance(v, dict):
+            return {k: plain(x, f"{key}/{k}") for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x, f"{key}/{i}") for i, x in enumerate(v)]
+        if isinstance(v, np.generic):
+            return v.item()
+        return v
+
+    doc = [plain(r, str(i)) for i, r in enumerate(records)]
+    np.savez(path.with_suffix(".npz"), **arrays)
+    path.with_suffix(".json").write_text(json.dumps(doc))
+
+
+def load_records(path: Path) -> list:
+    """What :func:`save_records` wrote."""
+    with np.load(path.with_suffix(".npz")) as z:
+        arrays = {k: z[k] for k in z.files}
+
+    def back(v):
+        if isinstance(v, dict):
+            return arrays[v["__array__"]] if set(v) == {"__array__"} else {k: back(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [back(x) for x in v]
+        return v
+
+    return [back(r) for r in json.loads(path.with_suffix(".json").read_text())]

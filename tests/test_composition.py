@@ -34,7 +34,6 @@ from __future__ import annotations
 import itertools
 import json
 import os
-import pickle
 import subprocess
 import sys
 import time
@@ -67,11 +66,6 @@ KNOWN_REFUSALS = [
             "SimulationND has no source zones"),
     Refusal("diffusion-nd", dict(dim=(2, 3), option="diffusion"), "refused",
             "diffusion: density diffusion is implemented on the 1D fast path only"),
-    Refusal("media-walls", dict(dim=ALL, media="several media", boundary=("rigid wall", "release wall",
-                                                                            "damping layer", "PML")),
-            "refused", "regions: walls, layers and probes take one medium for now"),
-    Refusal("media-probes", dict(dim=ALL, media="several media", output="probes"), "refused",
-            "regions: walls, layers and probes take one medium for now"),
     # 1D: the 1D stack has zones and diffusion, the d-dimensional solver (at d = 1) point sources,
     # the PML and several media; a cell that needs one of each runs on neither
     Refusal("1d-point-diffusion", dict(dim=1, source="point source", option="diffusion"), "refused",
@@ -172,7 +166,7 @@ def test_pairwise_covers_a_small_product_in_the_fewest_rows_a_greedy_search_find
 # -- the runs ------------------------------------------------------------------------------------
 
 DRIVER = r"""
-import json, pickle, sys, warnings
+import json, sys, warnings
 from pathlib import Path
 sys.path.insert(0, "tests")
 warnings.filterwarnings("ignore")
@@ -188,8 +182,7 @@ for k, cell in enumerate(cells):
     r = cc.attempt(cell, folder / f"cell{k}", comm=comm)
     out.append(r)
 if comm.Get_rank() == 0:
-    with open(folder / "ranks.pkl", "wb") as f:
-        pickle.dump(out, f)
+    cc.save_records(out, folder / "ranks")
     print(json.dumps([r["status"] for r in out]), flush=True)
 """
 
@@ -218,8 +211,7 @@ def table(tmp_path_factory):
         proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", DRIVER, json.dumps(cells), str(mpi)],
                               cwd=ROOT, capture_output=True, text=True, timeout=3 * TIMEOUT, env=_env())
         if proc.returncode == 0:
-            with open(mpi / "ranks.pkl", "rb") as f:
-                ranks = dict(zip(two, pickle.load(f)))
+            ranks = dict(zip(two, cc.load_records(mpi / "ranks")))
             for (d, k), i in zip(two, range(len(two))):
                 ranks[(d, k)]["folder"] = mpi / f"cell{i}"
         else:

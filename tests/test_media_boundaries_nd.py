@@ -119,8 +119,7 @@ def test_ghosts_take_the_medium_of_their_mirror_image_and_layers_grade_with_thei
 
     layer = Layer(-0.5, 0.5, "low", Profile(), 0)
     walls = [Wall("rigid", L, "high", 0), Wall("release", -0.5 * DX, "low", 1)]
-    sim = SimulationND(ps, M1, CFG, regions=[(M2, _in_medium2), (third, upper)], walls=walls, layers=[layer],
-                       structure="csr")
+    sim = SimulationND(ps, M1, CFG, regions=[(M2, _in_medium2), (third, upper)], walls=walls, layers=[layer])
     rho0, c0 = sim.media_with_ghosts()
     n, gx = sim.particles.n, sim.boundary.ghost_x
     assert gx.shape[0] > 0 and rho0.shape == c0.shape == (n + gx.shape[0],)
