@@ -51,6 +51,7 @@ import warp as wp
 from . import boundaries_nd as bnd
 from . import equations_nd as eqn
 from . import progress as report
+from . import zones_nd
 from . import validation
 from .errors import ConfigError
 from .guard import KeptState
@@ -134,12 +135,15 @@ class SimulationND:
             it, ``medium`` where none does. Empty (default): one medium, ``medium``.
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS;
             read only with ``regions``).
+        zones: plane-wave source zones (zones_nd.py): sources.SourceZone (driven: the
+            wave prescribed) or zones_nd.TransparentZone (relaxing towards it), each a
+            slab across the box at an open end of its ``axis``, in one medium.
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  structure: str = "auto", source_h_ratio: float = None, regions: Sequence = (),
                  interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
-                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml"):
+                 probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml", zones: Sequence = ()):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -162,6 +166,8 @@ class SimulationND:
         if self.multi and (len(walls) or len(layers) or len(probes)):
             raise ConfigError("regions", "walls, layers and probes take one medium for now; run them without "
                               "regions")
+        if len(zones):
+            zones_nd.check_boundaries(zones, walls, layers, self.radius)
         if len(walls) or len(layers):
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
@@ -172,6 +178,13 @@ class SimulationND:
         if len(probes):
             self._probe_index, self._probe_requested = bnd.nearest_particles(self.particles.x, particles.box, probes)
             self.probe_interval = validation.positive_int("probe_interval", probe_interval)
+
+        self.zones = None  # zones_nd.ZonesND: the source zones on the device
+        if len(zones):
+            p = self.particles
+            prepared = zones_nd.prepare_zones(zones, p.x, p.volume, p.box, p.dx, self.radius, self.rho0_i, self.c0_i)
+            self.zones = zones_nd.ZonesND(prepared, p.x, self.dim, self.scalar, self.device, self.form,
+                                          config.formulation == "linear")
 
         t0 = time.perf_counter()
         self.structure = self._build_structure(structure)
@@ -386,6 +399,8 @@ class SimulationND:
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
+        if self.zones is not None:
+            kernels += list(self.zones.kernels.values())
         if self.boundary is not None or self._probe_index is not None:
             self._bk = bnd.make_kernels(self.dim, self.scalar)
             kernels += list(self._bk.values())
@@ -402,6 +417,7 @@ class SimulationND:
         arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
         arrays += [a for v in (self._drho, self._inv_rho, list(self._good.values())) for a in v]
         arrays += [a for pair in self._src for a in pair]
+        arrays += self.zones.device_arrays() if self.zones is not None else []
         return sum(a.capacity for a in {id(a): a for a in arrays}.values()) + self.structure.nbytes()
 
     @property
@@ -424,6 +440,8 @@ class SimulationND:
                               int(self.linear), self._volume],
                       outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work, self._rho0_arr,
                                self._c0_arr], device=self.device)
+        if self.zones is not None:
+            self.zones.after_drift(dt, self._clock, self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr)
         if self.boundary is not None:
             self._after_drift(src, dst, dt)
         else:
@@ -438,6 +456,8 @@ class SimulationND:
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
                   outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
+        if self.zones is not None:
+            self.zones.after_kick(dt, kick, self._clock, self._u, self._du_dt)
         if self.boundary is not None:
             self._after_kick(kick, factors if factors is not None else self._factor)
         else:
@@ -560,6 +580,8 @@ class SimulationND:
     def _start(self, dt, initial):
         """t = 0: δρ^0, u^0 from ``initial``; then u^{1/2} = u^0 + dt/2 a^0."""
         drho0, u0 = initial
+        if self.zones is not None:  # the zones' particles start on their wave
+            drho0, u0 = self.zones.start_fields(drho0, u0)
         s, m, dev = self.scalar, self.medium, self.device
         vec = wp.types.vector(self.dim, s)
         self._cur = 0
@@ -706,6 +728,8 @@ class SimulationND:
         self.dt, self.n_steps = dt, n_steps
         if self.boundary is not None:
             self._set_factors(dt)
+        if self.zones is not None:
+            self.zones.set_time_step(dt)
         if self._probe_index is not None:
             rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
             self._probe_p = wp.zeros((rows, self._probe_index.size), dtype=self.scalar, device=self.device)
@@ -747,7 +771,8 @@ class SimulationND:
         parts = Parts(
             start=lambda: self._start(dt, initial), step=lambda: self._step(dt), steps=steps,
             capture=lambda count: self._capture(dt, count), energy=lambda: self.energy(dt),
-            supplied=lambda done, e0: e0 + float(self._work.numpy()[0]),
+            supplied=lambda done, e0: e0 + float(self._work.numpy()[0]) + (
+                self.zones.supplied(done * dt) if self.zones is not None else 0.0),
             excess=lambda energy, supplied, bound: (
                 f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
                 f"the sources supplied"),

@@ -10,6 +10,11 @@ plane wave travelling in ``direction`` (+1: towards +x, -1: towards -x):
 
 ``x_ref`` is where the wave enters the physical domain: its phase there is zero at
 t = 0, so the incoming wave front leaves ``x_ref`` at t = 0.
+
+In d dimensions (solver_nd.SimulationND, zones_nd.py) a zone is the same wave in a
+slab across the box: x above is the coordinate along the zone's ``axis``, the wave
+travels along ±e_axis and u = direction p / (rho0 c0) e_axis (a plane wave entering a
+2D duct or a 3D pipe). The 1D solver reads axis 0 only.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ class SourceZone:
         omega: angular frequency, rad/s.
         direction: +1 for a wave travelling towards +x, -1 towards -x.
         x_ref: position where the wave's phase is zero at t = 0, m.
+        axis: the axis the wave travels along (0: x; 1, 2: y, z in the d-dimensional
+            solver); the zone is the slab x_min <= x[axis] < x_max across the box.
     """
 
     x_min: float
@@ -45,6 +52,7 @@ class SourceZone:
     omega: float
     direction: int
     x_ref: float
+    axis: int = 0
 
     def __post_init__(self):
         validation.finite("zone x_min", self.x_min)
@@ -56,6 +64,7 @@ class SourceZone:
         if isinstance(self.direction, (bool, np.bool_)) or self.direction not in (1, -1):
             raise ConfigError("direction", f"must be +1 or -1, got {self.direction!r}")
         validation.finite("zone x_ref", self.x_ref)
+        validation.integer("zone axis", self.axis, 0)
 
     @property
     def width(self) -> float:
@@ -69,6 +78,10 @@ class SourceZone:
             return (x >= self.x_min) & (x < self.x_max)
         return (x > self.x_min) & (x <= self.x_max)
 
+    def contains_points(self, x: np.ndarray) -> np.ndarray:
+        """Boolean mask of the positions ``x`` (N, d), m, inside the zone's slab along ``axis``."""
+        return self.contains(np.asarray(x)[:, self.axis])
+
     def pressure(self, x, t: float, c0: float) -> np.ndarray:
         """Prescribed p(x, t) in Pa (NumPy, float64)."""
         k = self.omega / c0
@@ -79,14 +92,14 @@ class SourceZone:
         return self.direction * self.pressure(x, t, c0) / (rho0 * c0)
 
 
-def left_zone(x_min: float, x_ref: float, amplitude: float, omega: float) -> SourceZone:
-    """Zone ``x_min <= x < x_ref`` sending a wave towards +x that enters at ``x_ref``."""
-    return SourceZone(x_min, x_ref, amplitude, omega, +1, x_ref)
+def left_zone(x_min: float, x_ref: float, amplitude: float, omega: float, axis: int = 0) -> SourceZone:
+    """Zone ``x_min <= x < x_ref`` (x along ``axis``) sending a wave towards +x that enters at ``x_ref``."""
+    return SourceZone(x_min, x_ref, amplitude, omega, +1, x_ref, axis)
 
 
-def right_zone(x_ref: float, x_max: float, amplitude: float, omega: float) -> SourceZone:
-    """Zone ``x_ref < x <= x_max`` sending a wave towards -x that enters at ``x_ref``."""
-    return SourceZone(x_ref, x_max, amplitude, omega, -1, x_ref)
+def right_zone(x_ref: float, x_max: float, amplitude: float, omega: float, axis: int = 0) -> SourceZone:
+    """Zone ``x_ref < x <= x_max`` (x along ``axis``) sending a wave towards -x that enters at ``x_ref``."""
+    return SourceZone(x_ref, x_max, amplitude, omega, -1, x_ref, axis)
 
 
 def zone_table(zones, c0: float, rho0: float) -> np.ndarray:

@@ -1,0 +1,268 @@
+"""Plane-wave source zones in the d-dimensional solver (zones_nd.py): driven and transparent, d = 1, 2, 3.
+
+Yardsticks: the exact one-way wave A sin(ωt - k(x - x_ref)) on x <= x_ref + c0 t (silence
+beyond) and the exact superposition of two counter-propagating waves (analytic.py), with
+tolerances taken from the 1D solver's own error on the same dx, h and CFL (a plane wave in a
+duct is the 1D problem: the 2D/3D scheme must do as well, within a small factor, and every
+row across the duct must hold the same wave); the 1D solver's result with zones for d = 1;
+the energy left after a pulse leaves through a transparent zone (its reflection).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from warp_acoustics import analytic
+from warp_acoustics.boundaries import Boundaries, Layer, Wall, zone_profile
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.geometry import Box, box_lattice
+from warp_acoustics.particles import lattice
+from warp_acoustics.point_sources import PointSource
+from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.sources import SourceZone, left_zone, right_zone
+from warp_acoustics.zones_nd import TransparentZone
+
+C0, RHO0, A = 340.0, 1.0, 10.0
+LAM = 2.0                       # wavelength, m: 40 particles per wavelength at DX
+OMEGA = 2 * math.pi * C0 / LAM
+DX = 0.05
+METHOD = dict(dx=DX, h_ratio=1.3, cfl=1.0)
+WIDTH = 0.4                     # duct width, m (a periodic axis must exceed two kernel supports, 0.26 m)
+FACTOR = 1.5                    # 2D/3D error over the 1D scheme's error at the same resolution
+
+
+def duct(dim, x_lo, x_hi, periodic=True, width=WIDTH):
+    """The box [x_lo, x_hi] x [0, width]^(d-1), open along x, periodic (or open) across."""
+    return Box((x_lo,) + (0.0,) * (dim - 1), (x_hi,) + (width,) * (dim - 1), (False,) + (periodic,) * (dim - 1))
+
+
+def rows(ps, a):
+    """``a`` (N,) as rows across the duct: (cross-section points, points along x); box_lattice runs x fastest."""
+    nx = np.unique(ps.x[:, 0]).size
+    return np.asarray(a).reshape(-1, nx)
+
+
+def run_1d(zones, x_lo, x_hi, t_end, transparent=False, **method):
+    parts = lattice(x_lo, x_hi, DX, zones=zones)
+    bnd = Boundaries(transparent=zone_profile()) if transparent else None
+    snap = Simulation(parts, Medium(C0, RHO0), SolverConfig(**{**METHOD, **method}), boundaries=bnd).run(t_end)
+    return parts.x, snap
+
+
+def max_error(x, p, exact, window):
+    m = (x >= window[0]) & (x <= window[1])
+    return float(np.max(np.abs(p[m] - exact[m]))) / A
+
+
+# -- driven zones: one-way propagation into a duct / a pipe ------------------------------
+
+ONE_WAY = dict(x_lo=-1.0, x_hi=5.0, t_end=4.5 / C0)
+
+
+def one_way_errors(x, p, t):
+    """(error behind the front by a wavelength, error over the whole domain x >= 0), over A."""
+    exact = analytic.incoming_wave(x, t, A, OMEGA, C0, 0.0, +1)
+    return max_error(x, p, exact, (0.0, C0 * t - LAM)), max_error(x, p, exact, (0.0, np.inf))
+
+
+@pytest.fixture(scope="module")
+def one_way_1d():
+    o = ONE_WAY
+    x, snap = run_1d([left_zone(o["x_lo"], 0.0, A, OMEGA)], o["x_lo"], o["x_hi"], o["t_end"])
+    return one_way_errors(x, snap.p, o["t_end"])
+
+
+@pytest.mark.parametrize("dim, structure, correction", [(2, "lattice", "none"), (2, "csr", "none"),
+                                                         (3, "lattice", "none")])
+def test_a_driven_zone_sends_the_exact_one_way_wave_into_a_duct(one_way_1d, dim, structure, correction):
+    """2D duct / 3D pipe, periodic across: every row holds the same wave, as exact as the 1D scheme's."""
+    o = ONE_WAY
+    ps = box_lattice(duct(dim, o["x_lo"], o["x_hi"]), DX)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction=correction), structure=structure,
+                       zones=[left_zone(o["x_lo"], 0.0, A, OMEGA)])
+    snap = sim.run(o["t_end"])
+    p = rows(ps, snap.p)
+    assert np.max(np.abs(p - p[0])) <= 1e-12 * A                  # a plane wave: every row alike
+    assert np.max(np.abs(snap.u[:, 1:])) <= 1e-12 * A / (RHO0 * C0)  # and no velocity across the duct
+    body, whole = one_way_errors(ps.x[:, 0], snap.p, o["t_end"])
+    body_1d, whole_1d = one_way_1d
+    assert body <= FACTOR * body_1d and whole <= FACTOR * whole_1d, (body, body_1d, whole, whole_1d)
+    # the zone itself carries the prescribed wave (u synchronised to t as well)
+    z = ps.x[:, 0] < 0.0
+    exact_u = analytic.incoming_wave(ps.x[z, 0], o["t_end"], A, OMEGA, C0, 0.0, +1) / (RHO0 * C0)
+    assert np.max(np.abs(snap.u[z, 0] - exact_u)) <= 1e-9 * A / (RHO0 * C0)
+
+
+def test_rigid_walls_across_the_duct_keep_the_plane_wave_of_the_periodic_duct():
+    """Rigid duct walls half a spacing beyond the particles: the images make the walled duct the periodic one."""
+    o = ONE_WAY
+    n_across = round(WIDTH / DX) + 1
+    walled = box_lattice(duct(2, o["x_lo"], o["x_hi"], periodic=False), DX)
+    periodic = box_lattice(duct(2, o["x_lo"], o["x_hi"], width=n_across * DX), DX)
+    walls = [Wall("rigid", -0.5 * DX, "low", axis=1), Wall("rigid", WIDTH + 0.5 * DX, "high", axis=1)]
+    zone = [left_zone(o["x_lo"], 0.0, A, OMEGA)]
+    a = SimulationND(walled, Medium(C0, RHO0), SolverConfig(**METHOD), walls=walls, zones=zone).run(o["t_end"])
+    b = SimulationND(periodic, Medium(C0, RHO0), SolverConfig(**METHOD), structure="csr",
+                     zones=zone).run(o["t_end"])
+    assert a.p.shape == b.p.shape
+    assert np.max(np.abs(a.p - b.p)) <= 1e-11 * A
+
+
+# -- transparent zones ---------------------------------------------------------------------
+
+L = 4.0                          # the domain between the zones, m (two wavelengths)
+W = LAM                          # zone width: one wavelength (the 1D default)
+COUNTER = [left_zone(-W, 0.0, 4.0, OMEGA), right_zone(L, L + W, 6.0, OMEGA)]
+T_COUNTER = 2.5 * L / C0         # both fronts have crossed the domain and reached the other zone
+
+
+def test_transparent_zones_hold_the_exact_counter_propagating_superposition_in_a_duct():
+    exact = lambda x: analytic.zones_pressure(x, T_COUNTER, COUNTER, C0)  # noqa: E731
+    x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=True)
+    err_1d = max_error(x1, s1.p, exact(x1), (0.0, L))
+    ps = box_lattice(duct(2, -W, L + W), DX)
+    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD),
+                        zones=[TransparentZone(z) for z in COUNTER]).run(T_COUNTER)
+    p = rows(ps, snap.p)
+    assert np.max(np.abs(p - p[0])) <= 1e-12 * A
+    err = max_error(ps.x[:, 0], snap.p, exact(ps.x[:, 0]), (0.0, L))
+    assert err <= FACTOR * err_1d, (err, err_1d)
+    # driven zones reflect the other zone's wave: past L / c0 they are far from the superposition
+    driven = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=COUNTER).run(T_COUNTER)
+    assert max_error(ps.x[:, 0], driven.p, exact(ps.x[:, 0]), (0.0, L)) > 3 * err
+
+
+def _pulse_leaving(zone):
+    """Energy amplitude ratio sqrt(E_end / E_0) in x >= 0 after a left-going pulse has run into ``zone``."""
+    ps = box_lattice(duct(2, -W, 7.0), DX)
+    x = ps.x[:, 0]
+    free = x >= 0.0
+    p0 = np.where(free, np.exp(-0.5 * ((x - 3.0) / 0.25) ** 2), 0.0)
+    u0 = np.zeros_like(ps.x)
+    u0[:, 0] = -p0 / (RHO0 * C0)  # travelling towards -x
+
+    def energy(p, u):
+        return float(np.sum(ps.volume[free] * (0.5 * RHO0 * np.sum(u[free] ** 2, axis=1)
+                                               + p[free] ** 2 / (2 * RHO0 * C0**2))))
+
+    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=[zone]).run(
+        6.5 / C0, initial=(p0 / C0**2, u0))
+    return math.sqrt(energy(snap.p, snap.u) / energy(p0, u0))
+
+
+def test_a_wave_from_inside_leaves_through_a_transparent_zone_with_little_reflection():
+    """A pulse running into a silent zone: the transparent one absorbs it, the driven one sends it back."""
+    silent = left_zone(-W, 0.0, 0.0, OMEGA)
+    r_transparent = _pulse_leaving(TransparentZone(silent))
+    r_driven = _pulse_leaving(silent)
+    assert r_transparent < 0.02, r_transparent
+    assert r_driven > 0.9, r_driven
+
+
+# -- d = 1 on SimulationND against the 1D solver --------------------------------------------
+
+@pytest.mark.parametrize("transparent", [False, True])
+@pytest.mark.parametrize("formulation", ["paper", "linear"])
+def test_d1_zones_agree_with_the_1d_solver_to_round_off(transparent, formulation):
+    """The same particles, zones and method: the two solvers differ only in their sums' order."""
+    x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=transparent, formulation=formulation)
+    ps = box_lattice(Box((-W,), (L + W,), (False,)), DX)
+    assert np.array_equal(ps.x[:, 0], x1)
+    zones = [TransparentZone(z) for z in COUNTER] if transparent else COUNTER
+    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, formulation=formulation),
+                        zones=zones).run(T_COUNTER)
+    assert np.max(np.abs(snap.p - s1.p)) <= 1e-12 * A
+    assert np.max(np.abs(snap.u[:, 0] - s1.u)) <= 1e-12 * A / (RHO0 * C0)
+
+
+# -- several media, point sources, checkpoints ------------------------------------------------
+
+def test_a_zone_takes_its_own_medium():
+    """A region covering the whole duct in another medium: the zone's wave has that medium's k and impedance.
+
+    With the linear formulation the riemann interface form on one medium is the paper's scheme,
+    so the run equals the one-medium run in the region's medium to round-off.
+    """
+    o, other = ONE_WAY, Medium(500.0, 1.6)
+    ps = box_lattice(duct(2, o["x_lo"], o["x_hi"]), DX)
+    zone = [left_zone(o["x_lo"], 0.0, A, OMEGA)]
+    cfg = SolverConfig(**METHOD, formulation="linear")
+    everywhere = [(other, lambda x: np.ones(x.shape[0], dtype=bool))]
+    a = SimulationND(ps, Medium(C0, RHO0), cfg, regions=everywhere, zones=zone).run(o["t_end"])
+    b = SimulationND(ps, other, cfg, zones=zone).run(o["t_end"])
+    assert np.max(np.abs(b.p)) > 0.5 * A
+    assert np.max(np.abs(a.p - b.p)) <= 1e-11 * A
+    assert np.max(np.abs(a.u - b.u)) <= 1e-11 * A / (other.rho0 * other.c0)
+
+
+def test_zones_with_a_point_source_run_and_the_guard_holds():
+    ps = box_lattice(duct(2, -W, L + W), DX)
+    src = PointSource((2.0, 0.2), 1e-3, "ricker", 200.0, delay=0.01)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, check_interval=10), sources=[src],
+                       zones=[TransparentZone(COUNTER[0]), COUNTER[1]])
+    snap = sim.run(T_COUNTER)
+    assert np.all(np.isfinite(snap.p)) and np.max(np.abs(snap.p)) > 0.5 * A
+
+
+def test_a_resumed_run_with_zones_is_bit_identical():
+    ps = box_lattice(duct(2, -W, L + W), DX)
+    zones = [TransparentZone(COUNTER[0]), COUNTER[1]]
+    cfg = SolverConfig(**METHOD, check_interval=10)
+    whole = SimulationND(ps, Medium(C0, RHO0), cfg, zones=zones)
+    states = []
+    end = whole.run(T_COUNTER, checkpoint_every=40, on_checkpoint=states.append)
+    assert len(states) >= 2
+    resumed = SimulationND(ps, Medium(C0, RHO0), cfg, zones=zones)
+    again = resumed.run(T_COUNTER, resume=states[1])
+    assert np.array_equal(end.drho, again.drho) and np.array_equal(end.u, again.u)
+
+
+# -- bad input: one line naming the parameter -----------------------------------------------
+
+def _make(zones, dim=2, walls=(), layers=(), regions=(), periodic=True):
+    ps = box_lattice(duct(dim, -1.0, 3.0, periodic=periodic), DX)
+    return SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=zones, walls=walls, layers=layers,
+                        regions=regions)
+
+
+BAD = [
+    ("outside the box", dict(zones=[left_zone(-3.0, -2.0, A, OMEGA)]), "zones", "outside the box"),
+    ("axis out of range", dict(zones=[SourceZone(-1.0, 0.0, A, OMEGA, 1, 0.0, axis=2)]), "zone axis",
+     "does not exist in 2"),
+    ("periodic axis", dict(zones=[SourceZone(0.0, 0.2, A, OMEGA, 1, 0.2, axis=1)]), "zone axis", "periodic"),
+    ("holds no particle", dict(zones=[SourceZone(-0.99, -0.96, A, OMEGA, 1, -0.96)]), "zones", "holds no particle"),
+    ("narrower than the support", dict(zones=[left_zone(-1.0, -0.9, A, OMEGA)]), "zones",
+     "less than the kernel support"),
+    ("nothing to relax", dict(zones=[TransparentZone(left_zone(-1.0, -0.87, A, OMEGA))]), "zones",
+     "leaves no particle to relax"),
+    ("outer end inside the set", dict(zones=[left_zone(-0.5, 0.0, A, OMEGA)]), "zones", "inside the particle set"),
+    ("overlapping zones", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA), left_zone(-1.0, -0.5, A, OMEGA)]), "zones",
+     "overlap"),
+    ("not a zone", dict(zones=[42]), "zones", "SourceZone or TransparentZone"),
+    ("straddles media", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA)],
+                             regions=[(Medium(500.0, 1.0), lambda x: x[:, 0] < -0.5)]), "zones", "straddles media"),
+    ("release wall along the axis", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA)], periodic=False,
+                                         walls=[Wall("release", -0.5 * DX, "low", axis=1)]), "wall kind",
+     "no wave of that duct"),
+    ("wall in the zone", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA)], walls=[Wall("rigid", -0.5, "low")]),
+     "wall position", "inside source zone 0"),
+    ("layer across the duct", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA)], periodic=False,
+                                   layers=[Layer(0.3, 0.1, "high", axis=1)]), "layers", "crosses source zone 0"),
+    ("layer over the zone", dict(zones=[left_zone(-1.0, 0.0, A, OMEGA)], layers=[Layer(-0.5, 0.6, "low")]),
+     "thickness", "overlaps source zone 0"),
+]
+
+
+@pytest.mark.parametrize("label, kwargs, parameter, words", BAD, ids=[b[0] for b in BAD])
+def test_bad_zones_are_refused_in_one_line_naming_the_parameter(label, kwargs, parameter, words):
+    with pytest.raises(ConfigError) as err:
+        _make(**kwargs)
+    assert err.value.parameter == parameter
+    assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_zone_axis_must_be_an_integer():
+    with pytest.raises(ConfigError, match="zone axis: must be an integer >= 0"):
+        SourceZone(-1.0, 0.0, A, OMEGA, 1, 0.0, axis=-1)
