@@ -74,9 +74,19 @@ def one_way_1d():
     return one_way_errors(x, snap.p, o["t_end"])
 
 
-@pytest.mark.parametrize("dim, structure, correction", [(2, "lattice", "none"), (2, "csr", "none"),
-                                                         (3, "lattice", "none")])
-def test_a_driven_zone_sends_the_exact_one_way_wave_into_a_duct(one_way_1d, dim, structure, correction):
+@pytest.fixture(scope="module")
+def one_way_1d_kgc():
+    o = ONE_WAY
+    x, snap = run_1d([left_zone(o["x_lo"], 0.0, A, OMEGA)], o["x_lo"], o["x_hi"], o["t_end"], correction="kgc")
+    return one_way_errors(x, snap.p, o["t_end"])
+
+
+# with the gradient correction a plane wave on the 2D/3D lattice has the 1D scheme's error; without
+# it the uncorrected kernel's moment differs between 1D and 2D/3D, so the errors differ by more
+@pytest.mark.parametrize("dim, structure, correction, factor", [(2, "csr", "kgc", 1.2), (3, "csr", "kgc", 1.2),
+                                                                 (2, "lattice", "none", FACTOR)])
+def test_a_driven_zone_sends_the_exact_one_way_wave_into_a_duct(one_way_1d, one_way_1d_kgc, dim, structure,
+                                                                 correction, factor):
     """2D duct / 3D pipe, periodic across: every row holds the same wave, as exact as the 1D scheme's."""
     o = ONE_WAY
     ps = box_lattice(duct(dim, o["x_lo"], o["x_hi"]), DX)
@@ -87,8 +97,8 @@ def test_a_driven_zone_sends_the_exact_one_way_wave_into_a_duct(one_way_1d, dim,
     assert np.max(np.abs(p - p[0])) <= 1e-12 * A                  # a plane wave: every row alike
     assert np.max(np.abs(snap.u[:, 1:])) <= 1e-12 * A / (RHO0 * C0)  # and no velocity across the duct
     body, whole = one_way_errors(ps.x[:, 0], snap.p, o["t_end"])
-    body_1d, whole_1d = one_way_1d
-    assert body <= FACTOR * body_1d and whole <= FACTOR * whole_1d, (body, body_1d, whole, whole_1d)
+    body_1d, whole_1d = one_way_1d_kgc if correction == "kgc" else one_way_1d
+    assert body <= factor * body_1d and whole <= factor * whole_1d, (body, body_1d, whole, whole_1d)
     # the zone itself carries the prescribed wave (u synchronised to t as well)
     z = ps.x[:, 0] < 0.0
     exact_u = analytic.incoming_wave(ps.x[z, 0], o["t_end"], A, OMEGA, C0, 0.0, +1) / (RHO0 * C0)
@@ -120,15 +130,15 @@ T_COUNTER = 2.5 * L / C0         # both fronts have crossed the domain and reach
 
 def test_transparent_zones_hold_the_exact_counter_propagating_superposition_in_a_duct():
     exact = lambda x: analytic.zones_pressure(x, T_COUNTER, COUNTER, C0)  # noqa: E731
-    x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=True)
+    x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=True, correction="kgc")
     err_1d = max_error(x1, s1.p, exact(x1), (0.0, L))
     ps = box_lattice(duct(2, -W, L + W), DX)
-    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD),
+    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"),
                         zones=[TransparentZone(z) for z in COUNTER]).run(T_COUNTER)
     p = rows(ps, snap.p)
     assert np.max(np.abs(p - p[0])) <= 1e-12 * A
     err = max_error(ps.x[:, 0], snap.p, exact(ps.x[:, 0]), (0.0, L))
-    assert err <= FACTOR * err_1d, (err, err_1d)
+    assert err <= 1.2 * err_1d, (err, err_1d)
     # driven zones reflect the other zone's wave: past L / c0 they are far from the superposition
     driven = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=COUNTER).run(T_COUNTER)
     assert max_error(ps.x[:, 0], driven.p, exact(ps.x[:, 0]), (0.0, L)) > 3 * err
