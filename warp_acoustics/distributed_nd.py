@@ -277,6 +277,8 @@ class DistributedND:
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
+        if len(kwargs.get("zones", ())):  # their particle indices are the whole set's, not a slab's
+            raise ConfigError("zones", "source zones run on one process for now; run without ranks")
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
         self.config, self.medium, self.dim = full.config, full.medium, full.dim
         self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
