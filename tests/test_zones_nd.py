@@ -121,6 +121,24 @@ def test_rigid_walls_across_the_duct_keep_the_plane_wave_of_the_periodic_duct():
     assert np.max(np.abs(a.p - b.p)) <= 1e-11 * A
 
 
+def test_the_zones_wave_leaves_the_duct_through_an_absorbing_layer_at_its_far_end():
+    """A layer normal to the zone's axis at the other end: past the time the front needs to get out, the
+    duct holds the incoming wave alone, as exactly as the 1D scheme with its layer does."""
+    length, thickness = 4.0, 1.5 * LAM
+    t_end = 2.0 * length / C0
+    zone = [left_zone(-1.0, 0.0, A, OMEGA)]
+    parts = lattice(-1.0, length + thickness, DX, zones=zone)
+    s1 = Simulation(parts, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"),
+                    boundaries=Boundaries(layers=(Layer(length, thickness, "high"),))).run(t_end)
+    err_1d = max_error(parts.x, s1.p, analytic.incoming_wave(parts.x, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
+    ps = box_lattice(duct(2, -1.0, length + thickness), DX)
+    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"), zones=zone,
+                        layers=[Layer(length, thickness, "high")]).run(t_end)
+    x = ps.x[:, 0]
+    err = max_error(x, snap.p, analytic.incoming_wave(x, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
+    assert err <= 1.2 * err_1d, (err, err_1d)
+
+
 # -- transparent zones ---------------------------------------------------------------------
 
 L = 4.0                          # the domain between the zones, m (two wavelengths)

@@ -137,7 +137,8 @@ class SimulationND:
             read only with ``regions``).
         zones: plane-wave source zones (zones_nd.py): sources.SourceZone (driven: the
             wave prescribed) or zones_nd.TransparentZone (relaxing towards it), each a
-            slab across the box at an open end of its ``axis``, in one medium.
+            slab across the box at an open end of its ``axis``, in one medium; their
+            particles start on their wave (``initial`` is not read there).
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),

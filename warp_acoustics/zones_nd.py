@@ -356,9 +356,8 @@ class ZonesND:
         return drho0, u0
 
     def set_time_step(self, dt: float) -> None:
-        """The relaxation factors (e^{-σ τ}, e^{-σ τ/2}) for τ = dt (the steps) and dt/2 (the opening half-kick)."""
+        """The relaxation factors (e^{-σ τ}, e^{-σ τ/2}) for τ = dt (the steps) and dt/2 (the opening kick)."""
         sig, s, dev = self.prepared.sigma, self.scalar, self.device
-        self.dt = dt
         self._factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (1.0, 0.5)]
         self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (0.5, 0.25)]
 
