@@ -9,6 +9,11 @@ particles are free). The zones' launches run over their own particles only, so
 the extra time over "none" should follow their share of the particles. Median of
 ``--repeats`` runs. Writes ``zones_nd_cost.json`` to ``--out``.
 
+``--scene counter_propagating``: instead, the 1D counter_propagating scene at the
+``accurate`` preset (driven zones 10 m wide, transparent ones a wavelength: more particles)
+on the 1D solver and on SimulationND with d = 1, each kind; the issue that asked for
+zones in any d measured 1.20 s against 0.38 s for it on the 1D solver.
+
     python -m benchmarks.zones_nd_cost --out results/zones_nd_cost
 """
 
@@ -32,10 +37,13 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--structure", default="lattice")
+    ap.add_argument("--scene", default="duct", choices=("duct", "counter_propagating"))
     ap.add_argument("--graph", type=int, default=1, help="capture the steps into a graph (1) or not (0)")
     args = ap.parse_args(argv)
     harness.check_device(args.device)
     out = harness.output_dir(args.out)
+    if args.scene == "counter_propagating":
+        return _counter_1d(args, out, argv)
     from warp_acoustics.geometry import Box, box_lattice
     from warp_acoustics.solver import Medium, SolverConfig
     from warp_acoustics.solver_nd import SimulationND
@@ -78,6 +86,44 @@ def main(argv=None) -> int:
     for r in rows[1:]:
         print(f"{r['zones']:>12}  {r['s_per_step_median'] / rows[0]['s_per_step_median']:.3f} x (median), "
               f"{r['s_per_step_min'] / rows[0]['s_per_step_min']:.3f} x (min) the time without zones", flush=True)
+    harness.write_json(out / "zones_nd_cost.json", dict(rows=rows),
+                       harness.header(NAME, argv, device=args.device, precision=args.precision))
+    return 0
+
+
+def _counter_1d(args, out, argv) -> int:
+    from scenarios import counter_propagating
+    from warp_acoustics import presets
+    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.particles import lattice
+    from warp_acoustics.solver import Simulation
+    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.zones_nd import TransparentZone
+
+    cfg = presets.solver_config("accurate", device=args.device, precision=args.precision)
+    rows, runs = [], []
+    for kind in ("driven", "transparent"):
+        sc = counter_propagating.scene(zones=kind)
+        if kind == "driven":
+            sc.t_end = min(sc.t_end, sc.t_valid)  # the scene's own limit for driven zones
+        parts = lattice(sc.x_min, sc.x_max, cfg.dx, zones=sc.zones)
+        ps = box_lattice(Box((sc.x_min,), (sc.x_max,), (False,)), cfg.dx)
+        zones = [TransparentZone(z) for z in sc.zones] if kind == "transparent" else list(sc.zones)
+        one_d = Simulation(parts, sc.medium, cfg, boundaries=sc.boundaries)
+        nd = SimulationND(ps, sc.medium, cfg, zones=zones)
+        runs += [(kind, "Simulation (1D)", one_d, sc.t_end), (kind, "SimulationND (d = 1)", nd, sc.t_end)]
+    times = {i: [] for i in range(len(runs))}
+    for _ in range(args.repeats):
+        for i, (_, _, sim, t_end) in enumerate(runs):
+            sim.run(t_end)
+            times[i].append(sim.cpu_time_s if args.device == "cpu" and hasattr(sim, "cpu_time_s")
+                            else sim.wall_time_s)
+    for i, (kind, solver, sim, t_end) in enumerate(runs):
+        rows.append(dict(zones=kind, solver=solver, n_particles=int(sim.particles.n), n_steps=int(sim.n_steps),
+                         s_median=float(np.median(times[i])), s_min=float(np.min(times[i])), s_all=times[i]))
+        print(f"{kind:>12}  {solver:>22}  N {sim.particles.n}  steps {sim.n_steps}  median "
+              f"{rows[-1]['s_median']:.3f} s (min {rows[-1]['s_min']:.3f})  "
+              f"{rows[-1]['s_min'] / sim.n_steps * 1e3:.3f} ms/step", flush=True)
     harness.write_json(out / "zones_nd_cost.json", dict(rows=rows),
                        harness.header(NAME, argv, device=args.device, precision=args.precision))
     return 0
