@@ -32,7 +32,9 @@ that the 1D solver would have to ignore would let the two stacks read one zone t
 ways. TransparentZone carries what transparency needs, the grading, and nothing else.
 
 The launches run over the zones' particles only (two index lists: driven, relaxed),
-one per half step and kind, so their cost is the zones' share of the particles.
+one per half step and kind, after one launch of one thread per zone that evaluates
+sin and cos of omega t (the particles then evaluate no trigonometric function: see the
+kernels' section), so their cost follows the zones' share of the particles.
 
 Energy: a zone feeds at most its wave's intensity bound A^2 / (ρ0 c0) times its
 cross-section S (the box's extent across the axis; 1 in 1D) per second, and holds at
