@@ -141,6 +141,8 @@ class DistributedND:
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
+        if len(kwargs.get("zones", ())):  # their particle indices are the whole set's, not a slab's
+            raise ConfigError("zones", "source zones run on one process for now; run without ranks")
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
         if full.probe_method == "sph":
             raise ConfigError("probe_method", "SPH-interpolated probes do not run on several ranks of the 2D/3D "
