@@ -52,9 +52,7 @@ An unexpected failure on one rank prints one line and calls ``Abort``.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import math
 import os
 import sys
 import time
@@ -68,7 +66,7 @@ from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .halo import Halo
 from .kernels import get_kernel
-from .run_loop import check_run_arguments
+from .run_loop import Parts, RunLoop, check_run_arguments
 from .particles import Particles
 from .solver import (PRECISIONS, STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry,
                      check_resume_state)
@@ -478,126 +476,87 @@ class DistributedSimulation:
         self.dt, self.n_steps = dt, n_steps
         if resume is not None:
             resume = self._check_resume(resume, dt, n_steps, interval, chunk_steps)
-        talk = self.config.progress and self.rank == 0
-        lead = self.rank == 0
+        halo = self.halo
+        graph = self.config.graph and chunk_steps >= 2
+        drift, kick = sim.step_halves(dt, graph)
+        # this rank's probes (attach_probes): sampled once the step's last exchange has filled the halo,
+        # launched after the steps that are samples (``clock``: the step on the host, as the device's)
+        probe = self._probes["recorder"] if self._probes is not None else None
+        every, clock = (probe.spec.every if probe is not None else 1), [0]
+        first = [True]
 
-        try:
-            t0 = time.perf_counter()
-            graph = self.config.graph and chunk_steps >= 2
-            drift, kick = sim.step_halves(dt, graph)
-            halo = self.halo
-            # this rank's probes (attach_probes): sampled once the step's last exchange has filled the halo,
-            # launched after the steps that are samples (``clock``: the step on the host, as the device's)
-            probe = self._probes["recorder"] if self._probes is not None else None
-            every, clock = (probe.spec.every if probe is not None else 1), [0]
-            if probe is not None:
-                probe.allocate(sim, n_steps)
-
-            def step():
-                drift()
-                halo(*sim.halo_fields("drift"))
-                kick()
-                halo(*sim.halo_fields("kick"))
-                if probe is not None:
-                    clock[0] += 1
-                    if clock[0] % every == 0:
-                        probe.launch(sim, dt)
-
-            agree(comm, lambda: sim.start(dt, initial))  # refuses a bad initial state on every rank
+        def step():
+            drift()
+            halo(*sim.halo_fields("drift"))
+            kick()
             halo(*sim.halo_fields("kick"))
-            step()  # compiles and warms up what the loop uses
-            comm.Barrier()
-            t_warm = time.perf_counter()
-            step()
-            comm.Barrier()
-            per_step = time.perf_counter() - t_warm
-            sim.start(dt, initial)
+            if probe is not None:
+                clock[0] += 1
+                if clock[0] % every == 0:
+                    probe.launch(sim, dt)
+
+        def steps(first_step, count):
+            for _ in range(count):
+                step()
+
+        def start():
+            if first[0]:  # refuses a bad initial state on every rank
+                agree(comm, lambda: sim.start(dt, initial))
+                first[0] = False
+            else:
+                sim.start(dt, initial)
             halo(*sim.halo_fields("kick"))
             if probe is not None:
                 probe.allocate(sim, n_steps)
                 probe.launch(sim, dt)  # step 0
             clock[0] = 0
-            self.compile_time_s = time.perf_counter() - t0
 
-            power = sim.source_power_bound()
-            if resume is not None:
-                local = {k: np.asarray(resume[k])[a:b] if k != "clock" else np.asarray(resume[k])
-                         for k in STATE_ARRAYS}
-                local.update(cur=resume["cur"], step=resume["step"], e0=resume["e0"])
-                dtype = np.float64 if self.config.precision == "float64" else np.float32
-                local = {k: (v.astype(dtype) if k in STATE_ARRAYS and k != "clock" else v) for k, v in local.items()}
-                sim.load_state(local)
-                if probe is not None:
-                    cols = self._probes["columns"][self.rank]
-                    probe.load_state({k: np.asarray(resume[k])[:, cols] for k in ("probe_p", "probe_u")}, sim.device)
-                done, e0 = int(np.asarray(resume["step"])), float(np.asarray(resume["e0"]))
-                clock[0] = done
-            else:
-                done = 0
-                e0 = self._sum(sim.energy(dt))[0]
-            self._run_info = {"done": done, "n_steps": n_steps, "dt": dt, "interval": interval,
-                              "chunk_steps": chunk_steps, "e0": e0}
-            sim.keep_good()
-            last_checkpoint = done
-            stop = report.StopRequest()
-            signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
-            bar = None
-            halo.seconds = 0.0
-            try:
-                with signals:
-                    report.say(talk, self._start_line(n_steps, dt, done, per_step))
-                    bar = report.Progress(talk, n_steps, done, dt)
-                    t_wall = time.perf_counter()
-                    last_checkpoint_t = t_wall
-                    while done < n_steps:
-                        todo = min(chunk_steps if graph else interval, n_steps - done)
-                        for _ in range(todo):
-                            step()
-                        done += todo
-                        self._run_info["done"] = done
-                        due = lead and bool(checkpoint_seconds) and (
-                            time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)
-                        energy, bad, stopped, due = self._sum(sim.energy(dt), stop.reason is not None, due)
-                        bound = self.config.energy_growth_limit * (e0 + power * done * dt) + 1e-300
-                        if bad or not math.isfinite(energy) or energy > bound:
-                            self.wall_time_s = time.perf_counter() - t_wall
-                            self.halo_time_s = halo.seconds
-                            what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy)
-                                    else f"acoustic energy {energy:.4g} J/m^2 exceeds "
-                                    f"{self.config.energy_growth_limit:g} x the "
-                                    f"{bound / self.config.energy_growth_limit:.4g} J/m^2 the initial state and the "
-                                    "sources could supply")
-                            raise SimulationDiverged(done, done * dt, what,
-                                                     partial=self._whole_snapshot(sim.good_snapshot(dt)))
-                        if done < n_steps:
-                            sim.keep_good()
-                        if on_check is not None:
-                            on_check(done, n_steps)
-                        bar.update(done)
-                        if done < n_steps and stopped:
-                            self.wall_time_s = time.perf_counter() - t_wall
-                            self.halo_time_s = halo.seconds
-                            reasons = comm.allgather(stop.reason)
-                            reason = next(r for r in reasons if r is not None)
-                            state = self.checkpoint_state()
-                            raise SimulationInterrupted(done, done * dt, reason,
-                                                        partial=self._whole_snapshot(sim.snapshot(dt)), state=state)
-                        if on_checkpoint is not None and done < n_steps and (
-                                (checkpoint_every and done - last_checkpoint >= checkpoint_every) or due):
-                            on_checkpoint(self.checkpoint_state())
-                            last_checkpoint, last_checkpoint_t = done, time.perf_counter()
-            finally:
-                if bar is not None:
-                    bar.close()
-            self.wall_time_s = time.perf_counter() - t_wall
-            # the slowest rank's time in the exchange: the transfers and the waits for the neighbours
+        def load():
+            local = {k: np.asarray(resume[k])[a:b] if k != "clock" else np.asarray(resume[k]) for k in STATE_ARRAYS}
+            local.update(cur=resume["cur"], step=resume["step"], e0=resume["e0"])
+            dtype = np.float64 if self.config.precision == "float64" else np.float32
+            local = {k: (v.astype(dtype) if k in STATE_ARRAYS and k != "clock" else v) for k, v in local.items()}
+            sim.load_state(local)
+            if probe is not None:
+                cols = self._probes["columns"][self.rank]
+                probe.load_state({k: np.asarray(resume[k])[:, cols] for k in ("probe_p", "probe_u")}, sim.device)
+            clock[0] = int(np.asarray(resume["step"]))
+            return clock[0], float(np.asarray(resume["e0"]))
+
+        def stopped():  # the slowest rank's time in the exchange: the transfers and the waits for the neighbours
             self.halo_time_s = max(comm.allgather(halo.seconds))
-            return self._whole_snapshot(sim.snapshot(dt))
+
+        limit = self.config.energy_growth_limit
+        power = sim.source_power_bound()
+        parts = Parts(
+            start=start, step=step, steps=steps, capture=lambda count: (lambda: steps(0, count)),
+            energy=lambda: sim.energy(dt), supplied=lambda done, e0: e0 + power * done * dt,
+            excess=lambda energy, supplied, bound: (
+                f"acoustic energy {energy:.4g} J/m^2 exceeds {limit:g} x the {bound / limit:.4g} J/m^2 the "
+                f"initial state and the sources could supply"),
+            keep_good=sim.keep_good, good_snapshot=lambda: self._whole_snapshot(sim.good_snapshot(dt)),
+            snapshot=lambda: self._whole_snapshot(sim.snapshot(dt)),
+            start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step),
+            resume=None if resume is None else load, checkpoint=self.checkpoint_state,
+            reduce=lambda values, stop, due: self._sum(values, stop, due),
+            stop_reason=lambda reason: next(r for r in comm.allgather(reason) if r is not None),
+            barrier=comm.Barrier, lead=self.rank == 0, timed=lambda: setattr(halo, "seconds", 0.0), stopped=stopped)
+        loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk_steps, device=sim.device,
+                       graph=graph, energy_growth_limit=limit, progress=self.config.progress and self.rank == 0,
+                       compile_note=not self._compile_noted)
+        self._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
+        try:
+            return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
+                            on_checkpoint=on_checkpoint, handle_signals=handle_signals)
         except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
             raise  # raised alike on every rank
         except BaseException as e:  # noqa: BLE001 - a failure of this rank alone: take the others down
             abort(e)
             raise
+        finally:
+            self.compile_time_s = loop.compile_time_s
+            if loop.wall_time_s is not None:
+                self.wall_time_s = loop.wall_time_s
 
     def _sum(self, values, *flags) -> tuple:
         return sum_over_ranks(self.comm, values, *flags)

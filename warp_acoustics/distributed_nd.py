@@ -57,10 +57,8 @@ and pinned host buffers on a GPU; the values are moved, not computed.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import dataclasses
-import math
 import time
 import types
 from typing import Optional, Sequence
@@ -69,10 +67,9 @@ import numpy as np
 
 from . import boundaries_nd as bnd
 from . import distributed as dist
-from . import progress as report
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
-from .run_loop import check_run_arguments, chunk_schedule
+from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver_nd import SimulationND, SnapshotND
 from .halo import Halo
 from .structures.csr import CSR, arrays_type
@@ -504,80 +501,53 @@ class DistributedND:
         initial = (drho0[real], u0[real])
         dt, n_steps = self.time_step(t_end)
         self.dt, self.n_steps = dt, n_steps
+        sim._prepare_run(dt, n_steps)
+        interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
+        if resume is not None:  # refused alike on every rank: every rank reads the same checkpoint
+            resume = sim._check_resume(self._local_state(resume), dt, n_steps, interval, chunk)
+        limit = self.config.energy_growth_limit
+        halo = self.halo
+
+        def supplied(done, e0):  # the sources' work, summed over the ranks
+            return e0 + dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))[0]
+
+        def timed():
+            halo.seconds = halo.wait_seconds = halo.stage_seconds = 0.0
+
+        parts = Parts(
+            start=lambda: sim._start(dt, initial), step=lambda: sim._step(dt),
+            steps=lambda first, count: [sim._step(dt) for _ in range(count)],
+            energy=lambda: self._energy(dt), supplied=supplied,
+            excess=lambda energy, supplied, bound: (
+                f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
+                f"the sources supplied"),
+            keep_good=sim._keep_good, good_snapshot=lambda: self._whole(sim._good_snapshot(dt)),
+            snapshot=lambda: self.snapshot(dt), start_line=lambda done, per_step: self._start_line(n_steps, dt, done),
+            resume=None if resume is None else (lambda: sim._load_state(resume)), checkpoint=self.checkpoint_state,
+            reduce=lambda values, stop, due: dist.sum_over_ranks(comm, values, stop, due),
+            stop_reason=lambda reason: next(r for r in comm.allgather(reason) if r is not None),
+            barrier=comm.Barrier, lead=self.rank == 0, timed=timed,
+            stopped=lambda: self._gather_clocks(loop.wall_time_s, loop.cpu_time_s))
+        loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=sim.device,
+                       graph=False, energy_growth_limit=limit, progress=self.config.progress and self.rank == 0,
+                       compile_note=False)
+        self._run_info = sim._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
-            sim._prepare_run(dt, n_steps)
-            interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
-            if resume is not None:  # refused alike on every rank: every rank reads the same checkpoint
-                resume = sim._check_resume(self._local_state(resume), dt, n_steps, interval, chunk)
-            self._run_info = sim._run_info = {"done": 0, "n_steps": n_steps, "dt": dt, "interval": interval,
-                                              "chunk_steps": chunk, "e0": None}
-            t0 = time.perf_counter()
-            sim._start(dt, initial)
-            sim._step(dt)
-            sim._start(dt, initial)
-            self.compile_time_s = time.perf_counter() - t0
-            if resume is not None:
-                done, e0 = sim._load_state(resume)
-            else:
-                done, (e0, _) = 0, dist.sum_over_ranks(comm, self._energy(dt))
-            self.initial_energy = e0
-            self._run_info.update(done=done, e0=e0)
-            sim._keep_good()
-            last_checkpoint = done
-            lead = self.rank == 0
-            self.halo.seconds = self.halo.wait_seconds = self.halo.stage_seconds = 0.0
-            limit = self.config.energy_growth_limit
-            stop = report.StopRequest()
-            signals = report.stop_on_signals(stop) if handle_signals else contextlib.nullcontext(stop)
-            with signals:
-                report.say(self.config.progress, self._start_line(n_steps, dt, done))
-                t_wall, t_cpu = time.perf_counter(), time.process_time()
-                last_checkpoint_t = t_wall
-                while done < n_steps:
-                    todo = min(interval, n_steps - done)
-                    for _ in range(todo):
-                        sim._step(dt)
-                    done += todo
-                    self._run_info["done"] = done
-                    due = lead and bool(checkpoint_seconds) and (
-                        time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)
-                    # one collective per check: the energies summed in rank order, any rank's stop request,
-                    # rank 0's checkpoint clock
-                    energy, bad, stopped, due = dist.sum_over_ranks(comm, self._energy(dt), stop.reason is not None,
-                                                                    due)
-                    work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
-                    supplied = e0 + work
-                    if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
-                        self._stop_clocks(t_wall, t_cpu)
-                        what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy) else
-                                f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the "
-                                f"initial state and the sources supplied")
-                        raise SimulationDiverged(done, done * dt, what, partial=self._whole(sim._good_snapshot(dt)))
-                    if done < n_steps:
-                        sim._keep_good()
-                    if on_check is not None:
-                        on_check(done, n_steps)
-                    if done < n_steps and stopped:  # every rank here at the same step (the flag was reduced)
-                        self._stop_clocks(t_wall, t_cpu)
-                        reason = next(r for r in comm.allgather(stop.reason) if r is not None)
-                        raise SimulationInterrupted(done, done * dt, reason, partial=self.snapshot(dt),
-                                                    state=self.checkpoint_state())
-                    if on_checkpoint is not None and done < n_steps and (
-                            (checkpoint_every and done - last_checkpoint >= checkpoint_every) or due):
-                        on_checkpoint(self.checkpoint_state())
-                        last_checkpoint, last_checkpoint_t = done, time.perf_counter()
-            self._stop_clocks(t_wall, t_cpu)
-            return self.snapshot(dt)
+            return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
+                            on_checkpoint=on_checkpoint, handle_signals=handle_signals)
         except (SimulationDiverged, SimulationInterrupted, ConfigError, MemoryError):
             raise  # alike on every rank
         except BaseException as e:  # noqa: BLE001 - this rank alone failed: take the others down
             dist.abort(e)
             raise
+        finally:
+            self.compile_time_s = loop.compile_time_s
+            if loop.info["e0"] is not None:
+                self.initial_energy = loop.info["e0"]
 
-    def _stop_clocks(self, t_wall, t_cpu) -> None:
+    def _gather_clocks(self, wall_s, cpu_s) -> None:
         """The run's clocks and every rank's seconds in the exchange, at its end or a stop (collective)."""
-        self.wall_time_s = time.perf_counter() - t_wall
-        self.cpu_time_s = time.process_time() - t_cpu
+        self.wall_time_s, self.cpu_time_s = wall_s, cpu_s
         self.halo_times_s = self.comm.allgather(self.halo.seconds)
         self.halo_time_s = max(self.halo_times_s)  # the slowest rank's
         self.halo_wait_s = self.comm.allgather(self.halo.wait_seconds)

@@ -27,6 +27,16 @@ state, take a snapshot and (1D) a checkpoint — and the loop owns the rest:
 
 A resumed run (``resume`` in :class:`Parts`) replays exactly the steps and graph
 chunks the uninterrupted run would have, so its result is bit-identical.
+
+On several MPI ranks (distributed.py, distributed_nd.py) the same loop runs on every
+rank, and the collectives are parts of it: ``reduce`` sums the energies and ORs the
+non-finite count, the stop requests and rank 0's checkpoint clock over the ranks (one
+collective per check), so that every rank takes the same decision at the same step;
+``stop_reason`` agrees on the reason a stop was requested; ``barrier`` brackets the
+warm-up's timing; the snapshots and checkpoints the loop takes are the solver's whole-set
+gathers. A solver whose steps cannot be one Warp graph (the ranks exchange halos between
+the halves) hands ``capture`` a callable that replays the chunk instead: the schedule is
+then the single process's, graph chunks included.
 """
 
 from __future__ import annotations
@@ -92,6 +102,14 @@ class Parts:
         resume: () -> (step, e0) after putting a checkpoint on the device (None: from t = 0).
         checkpoint: () -> the state to resume from (None: the solver has none; then an
             interrupted run carries no ``state``).
+        reduce: ``reduce((energy, bad), stop, due)`` -> (energy, bad, stop, due) over every
+            rank (None: one process, the values as they are).
+        stop_reason: ``stop_reason(reason or None)`` -> the reason some rank was asked to
+            stop (None: one process).
+        barrier: () -> every rank there (None: one process).
+        lead: whether this process's wall clock decides ``checkpoint_seconds`` (rank 0).
+        timed: () called as the timed span of stepping begins (to zero counters).
+        stopped: () called as it ends: at the end, a divergence or a stop (every rank alike).
     """
 
     start: Callable[[], None]
@@ -107,6 +125,12 @@ class Parts:
     capture: Optional[Callable[[int], object]] = None
     resume: Optional[Callable[[], tuple]] = None
     checkpoint: Optional[Callable[[], dict]] = None
+    reduce: Optional[Callable[[tuple, bool, bool], tuple]] = None
+    stop_reason: Optional[Callable[[Optional[str]], str]] = None
+    barrier: Optional[Callable[[], None]] = None
+    lead: bool = True
+    timed: Optional[Callable[[], None]] = None
+    stopped: Optional[Callable[[], None]] = None
 
 
 class RunLoop:
@@ -143,10 +167,12 @@ class RunLoop:
         """The state at t = 0, the graph (or one step) compiled and run once untimed, t = 0 again."""
         p, chunk = self.parts, self.info["chunk_steps"]
         t0 = time.perf_counter()
+        barrier = p.barrier if p.barrier is not None else (lambda: None)
         with report.slow_note(self.talk and self.compile_note, COMPILE_NOTE) as shown:
             p.start()
             if self.graph_wanted:
                 self.graph = p.capture(chunk)
+            if self.graph is not None and not callable(self.graph):
                 # The first replay of a new graph is slow (on an H100, runs of one replay
                 # measured 17.6 µs per step at N = 1e4 against 6.4 µs once the graph
                 # had run): replay it once now, untimed, then start over. Its time
@@ -158,9 +184,11 @@ class RunLoop:
             else:
                 p.step()  # compiles everything the loop uses
                 wp.synchronize_device(self.device)
+                barrier()
                 t_warm = time.perf_counter()
                 p.step()
                 wp.synchronize_device(self.device)
+                barrier()
                 self.per_step_s = time.perf_counter() - t_warm
             p.start()
             wp.synchronize_device(self.device)
@@ -182,10 +210,11 @@ class RunLoop:
         n_steps, dt = info["n_steps"], info["dt"]
         interval, chunk = info["interval"], info["chunk_steps"]
         self.warm_up()
+        reduce = p.reduce if p.reduce is not None else (lambda values, stop, due: (*values, stop, due))
         if p.resume is not None:
             done, e0 = p.resume()
         else:
-            done, (e0, _) = 0, p.energy()
+            done, e0 = 0, reduce(p.energy(), False, False)[0]
         info.update(done=done, e0=e0)
         p.keep_good()
         last_checkpoint = done
@@ -197,17 +226,23 @@ class RunLoop:
             with signals:
                 report.say(self.talk, p.start_line(done, self.per_step_s))
                 bar = report.Progress(self.talk, n_steps, done, dt)
+                if p.timed is not None:
+                    p.timed()
                 t_wall, t_cpu = time.perf_counter(), time.process_time()
                 last_checkpoint_t = t_wall
                 while done < n_steps:
                     todo = min(chunk if self.graph is not None else interval, n_steps - done)
                     if self.graph is not None and todo == chunk:
-                        wp.capture_launch(self.graph)
+                        self.graph() if callable(self.graph) else wp.capture_launch(self.graph)
                     else:
                         p.steps(done, todo)
                     done += todo
                     info["done"] = done
-                    energy, bad = p.energy()
+                    due = bool(checkpoint_seconds) and p.lead and (
+                        time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)
+                    # one collective per check on ranks: energies, non-finite values, stop requests, the clock
+                    energy, bad, stopped, due = reduce(p.energy(), stop.reason is not None, due)
+                    bad = int(bad)
                     supplied = p.supplied(done, e0)
                     bound = self.limit * supplied + 1e-300
                     if bad or not math.isfinite(energy) or energy > bound:
@@ -220,13 +255,13 @@ class RunLoop:
                     if on_check is not None:
                         on_check(done, n_steps)
                     bar.update(done)
-                    if done < n_steps and stop.reason is not None:
+                    if done < n_steps and stopped:
                         self._stop_clocks(t_wall, t_cpu)
+                        reason = p.stop_reason(stop.reason) if p.stop_reason is not None else stop.reason
                         state = p.checkpoint() if p.checkpoint is not None else None
-                        raise SimulationInterrupted(done, done * dt, stop.reason, partial=p.snapshot(), state=state)
+                        raise SimulationInterrupted(done, done * dt, reason, partial=p.snapshot(), state=state)
                     if on_checkpoint is not None and done < n_steps and (
-                            (checkpoint_every and done - last_checkpoint >= checkpoint_every)
-                            or (checkpoint_seconds and time.perf_counter() - last_checkpoint_t >= checkpoint_seconds)):
+                            (checkpoint_every and done - last_checkpoint >= checkpoint_every) or due):
                         on_checkpoint(p.checkpoint())
                         last_checkpoint, last_checkpoint_t = done, time.perf_counter()
         finally:
@@ -241,3 +276,5 @@ class RunLoop:
         # the process's CPU time over the same span: on a CPU device, the core's own work, which
         # other load on a shared machine does not inflate as it does the wall time
         self.cpu_time_s = time.process_time() - t_cpu
+        if self.parts.stopped is not None:
+            self.parts.stopped()
