@@ -255,6 +255,9 @@ class RunLoop:
                     if on_check is not None:
                         on_check(done, n_steps)
                     bar.update(done)
+                    if p.reduce is None:  # one process: a request or the clock as of now (on_check included)
+                        stopped = stop.reason is not None
+                        due = bool(checkpoint_seconds) and time.perf_counter() - last_checkpoint_t >= checkpoint_seconds
                     if done < n_steps and stopped:
                         self._stop_clocks(t_wall, t_cpu)
                         reason = p.stop_reason(stop.reason) if p.stop_reason is not None else stop.reason
