@@ -28,6 +28,7 @@ argument or a configuration field), so it runs on either side of a rename.
     python -m benchmarks.ab_speed --base a395afe --sizes 1e4 1e5 1e6 --out results/ab_speed
     python -m benchmarks.ab_speed --sizes 1e4 --repeats 3              # a quick look
     python -m benchmarks.ab_speed --skip 3d-csr-1e6                    # leave the heaviest case out
+    python -m benchmarks.ab_speed --base-dir ab_base --base a395afe     # A from a folder (a machine without git)
 
 Writes ``ab_speed_<device>.json`` (rows: side, commit, dim, structure, N, median
 and every repeat's seconds per step, wall and CPU, bytes per particle; and per
@@ -310,6 +311,9 @@ def main(argv=None) -> int:
                     help="2D/3D structures")
     ap.add_argument("--skip", nargs="*", default=[], metavar="CASE",
                     help="cases to leave out, e.g. 3d-csr-1e6 (names: DIMd-STRUCTURE-SIZE, 1D: 1d-band-SIZE)")
+    ap.add_argument("--base-dir", default=None, help="a folder holding the base's warp_acoustics/ (e.g. `git archive "
+                    "a395afe warp_acoustics | tar -x -C DIR`), for a machine without the repository's history; "
+                    "--base then only names it")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--steps", type=int, default=0, help="steps per repeat (0: about 5e6 / N, at least 5)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds a side may take for one command")
@@ -321,18 +325,25 @@ def main(argv=None) -> int:
         raise harness.ConfigError("--repeats", f"must be an integer >= 1, got {args.repeats}")
     harness.check_device(args.device)
     out = harness.output_dir(args.out)
-    try:
-        base = _git("rev-parse", "--verify", args.base + "^{commit}")
-    except subprocess.CalledProcessError:
-        raise harness.ConfigError("--base", f"{args.base!r} is not a commit of this repository") from None
+    base_dir = None if args.base_dir is None else Path(args.base_dir).resolve()
+    if base_dir is not None:
+        if not (base_dir / "warp_acoustics" / "__init__.py").is_file():
+            raise harness.ConfigError("--base-dir", f"{args.base_dir} holds no warp_acoustics/ package")
+        base = args.base
+    else:
+        try:
+            base = _git("rev-parse", "--verify", args.base + "^{commit}")
+        except subprocess.CalledProcessError:
+            raise harness.ConfigError("--base", f"{args.base!r} is not a commit of this repository") from None
     head = harness.commit()
     todo = cases(sorted(args.sizes), sorted(set(args.dims)), args.structures, set(args.skip), args.steps,
                  args.device, args.precision)
     tmp = Path(tempfile.mkdtemp(prefix="ab_speed_"))
-    tree = tmp / "base"
+    tree = tmp / "base" if base_dir is None else base_dir
     rows, ratios, sides = [], [], []
     try:
-        _git("worktree", "add", "--detach", str(tree), base)
+        if base_dir is None:
+            _git("worktree", "add", "--detach", str(tree), base)
         driver = tmp / "driver.py"
         driver.write_text(DRIVER)
         sides = [Side("A", tree, base, driver, args.timeout), Side("B", harness.ROOT, head, driver, args.timeout)]
@@ -396,12 +407,13 @@ def main(argv=None) -> int:
     finally:
         for s in sides:
             s.close()
-        try:
-            _git("worktree", "remove", "--force", str(tree))
-        except subprocess.CalledProcessError:
-            pass
+        if base_dir is None:
+            try:
+                _git("worktree", "remove", "--force", str(tree))
+            except subprocess.CalledProcessError:
+                pass
+            subprocess.run(["git", "worktree", "prune"], cwd=harness.ROOT, capture_output=True)
         shutil.rmtree(tmp, ignore_errors=True)
-        subprocess.run(["git", "worktree", "prune"], cwd=harness.ROOT, capture_output=True)
     meta = dict(base=base, head=head, device=args.device, precision=args.precision, repeats=args.repeats,
                 band=BAND, order="repeats alternate A B, B A, ... after one warm-up run per side and case")
     tag = args.device.replace(":", "")
