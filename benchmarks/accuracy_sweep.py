@@ -12,7 +12,7 @@ evaluated in every step, cubic spline, h = 1.3 dx), and the plain-NumPy
 implementation of the scheme, ``warp_acoustics.reference``.
 
 A CFL given as ``("limit", f)`` is f times the von Neumann limit of the
-family's options (accuracy.max_stable_cfl). Timings: the stepping wall time of
+family's options (stability.max_stable_cfl). Timings: the stepping wall time of
 the run (``wall_time_s``: no set-up, no compilation), the best of up to three
 runs when a run takes under 0.2 s.
 
@@ -31,7 +31,7 @@ from io import StringIO
 from pathlib import Path
 
 from benchmarks import harness
-from warp_acoustics import SolverConfig, accuracy, get_kernel, run_scene
+from warp_acoustics import SolverConfig, get_kernel, run_scene, stability
 from warp_acoustics.metrics import relative_errors, wave_metrics
 
 NAME = "accuracy_sweep"
@@ -93,7 +93,7 @@ def resolve_cfl(fields: dict, cfl) -> float:
     if not isinstance(cfl, tuple):
         return float(cfl)
     c = SolverConfig(**fields)
-    limit = accuracy.max_stable_cfl(get_kernel(c.kernel), c.h_ratio, c.correction, c.diffusion, c.diffusion_form)
+    limit = stability.max_stable_cfl(get_kernel(c.kernel), c.h_ratio, 1, c.correction, c.diffusion, c.diffusion_form)
     return round(cfl[1] * limit, 3)
 
 

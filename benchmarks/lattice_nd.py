@@ -4,7 +4,7 @@
 
 M1 (stability.gradient_moment_nd) is the long-wave phase speed over c0 of the
 uncorrected scheme on the square/cubic lattice; the limits come from the
-d-dimensional von Neumann symbol (stability.max_stable_cfl_nd), without and
+d-dimensional von Neumann symbol (stability.max_stable_cfl), without and
 with the gradient correction. Prints a Markdown table and writes lattice_nd.json.
 """
 
@@ -19,7 +19,7 @@ NAME = "lattice_nd"
 
 def main(argv=None) -> int:
     from warp_acoustics.kernels import KERNELS, get_kernel
-    from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl_nd
+    from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl
 
     ap = harness.parser(NAME, __doc__)
     ap.add_argument("--out", default=None, help="folder of lattice_nd.json (default: print only)")
@@ -38,8 +38,8 @@ def main(argv=None) -> int:
                     from warp_acoustics.stability import gradient_moment
 
                     m1 = gradient_moment(k, hr)
-                row = dict(kernel=name, h_ratio=hr, dim=d, m1=m1, cfl=max_stable_cfl_nd(k, hr, d),
-                           cfl_kgc=max_stable_cfl_nd(k, hr, d, "kgc"))
+                row = dict(kernel=name, h_ratio=hr, dim=d, m1=m1, cfl=max_stable_cfl(k, hr, d),
+                           cfl_kgc=max_stable_cfl(k, hr, d, "kgc"))
                 rows.append(row)
                 print(f"| {name} | {hr:g} | {d} | {m1:.6f} | {row['cfl']:.4f} | {row['cfl_kgc']:.4f} |")
     if args.out:

@@ -8,7 +8,7 @@ This scans, for the 1 x 0.7 m room at its default dx (20.07 points per
 wavelength of the tenth mode), every kernel (cubic, quintic, Wendland C2 and
 C4), h = 0.8 ... 3.0 dx in steps of 0.05, with and without the gradient
 correction, and CFL from 0.30 to 0.98 of the method's 2D stability limit
-(stability.max_stable_cfl_nd); it records the largest |f_scheme / f_exact - 1| of
+(stability.max_stable_cfl); it records the largest |f_scheme / f_exact - 1| of
 the ten modes for each, and runs the best method once to confirm the prediction.
 
 Writes docs/data/room_modes_methods.json (about half a minute on one loaded core).
@@ -26,7 +26,7 @@ from benchmarks import harness
 from scenarios import room_modes
 from warp_acoustics import analytic
 from warp_acoustics.kernels import get_kernel
-from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl_nd, symbol_nd
+from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl, symbol_nd
 
 NAME = "room_modes_methods"
 LENGTHS = (1.0, 0.7)
@@ -61,7 +61,7 @@ def main(argv=None) -> int:
     for kernel in KERNELS:
         for hr in H_RATIOS:
             for corr in ("none", "kgc"):
-                lim = max_stable_cfl_nd(get_kernel(kernel), hr, 2, corr)
+                lim = max_stable_cfl(get_kernel(kernel), hr, 2, corr)
                 if not (np.isfinite(lim) and lim > 0):
                     continue
                 best = min((float(np.max(np.abs(predicted(kernel, hr, corr, f * lim, dx)))), f) for f in FRACTIONS)

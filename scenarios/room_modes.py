@@ -58,9 +58,9 @@ CFL_OF_LIMIT = 0.98
 
 def default_cfl(dim: int, kernel="cubic", h_ratio=1.3, correction="kgc") -> float:
     """CFL_OF_LIMIT of the lattice limit in ``dim`` dimensions, rounded down to 3 digits."""
-    from warp_acoustics.stability import max_stable_cfl_nd
+    from warp_acoustics.stability import max_stable_cfl
 
-    return math.floor(1000 * CFL_OF_LIMIT * max_stable_cfl_nd(get_kernel(kernel), h_ratio, dim, correction)) / 1000
+    return math.floor(1000 * CFL_OF_LIMIT * max_stable_cfl(get_kernel(kernel), h_ratio, dim, correction)) / 1000
 
 
 def room_dx(lengths, c0: float, ppw: float = 20.0) -> float:

@@ -15,7 +15,8 @@ import warp as wp
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics import ConfigError, Medium, Simulation, SolverConfig, accuracy, get_kernel, lattice, left_zone
+from warp_acoustics import (ConfigError, Medium, Simulation, SolverConfig, accuracy, get_kernel, lattice, left_zone,
+                            stability)
 from warp_acoustics.metrics import wave_regions
 
 wp.config.log_level = 30
@@ -246,7 +247,7 @@ def _step_matrix(kernel, h_ratio, cfl, correction, delta, form, n=160):
 def test_stability_limit_with_options_matches_the_step_matrix(kernel, h_ratio, correction, delta, form):
     """Spectral radius of the dense one-step matrix: <= 1 just below the predicted CFL limit, > 1 just above."""
     k = get_kernel(kernel)
-    limit = accuracy.max_stable_cfl(k, h_ratio, correction, delta, form)
+    limit = stability.max_stable_cfl(k, h_ratio, 1, correction, delta, form)
     below = np.abs(np.linalg.eigvals(_step_matrix(k, h_ratio, 0.98 * limit, correction, delta, form))).max()
     above = np.abs(np.linalg.eigvals(_step_matrix(k, h_ratio, 1.03 * limit, correction, delta, form))).max()
     assert below <= 1 + 1e-8

@@ -20,7 +20,7 @@ from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
-from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl_nd
+from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl
 from warp_acoustics.structures import build_csr
 from scenarios import periodic_pulse
 
@@ -116,7 +116,7 @@ def test_lattice_gradient_moment_is_not_one_at_h_1_3_and_the_cfl_limit_is_enforc
     m3 = gradient_moment_nd(CUBIC, 1.3, 3)
     np.testing.assert_allclose(m2, m2[0, 0] * np.eye(2), atol=1e-14)
     assert abs(m2[0, 0] - 1.0) > 5e-3 and abs(m3[0, 0] - 1.0) > 5e-3
-    limit = max_stable_cfl_nd(CUBIC, 1.3, 2)
+    limit = max_stable_cfl(CUBIC, 1.3, 2)
     ps = box_lattice(cube(2, 2.0), 0.1)
     with pytest.raises(ConfigError, match="^cfl: .*stability limit"):
         SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.001 * limit))

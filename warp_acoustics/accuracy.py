@@ -42,7 +42,8 @@ Density diffusion (``diffusion=delta``, δ-SPH)
     rate delta h c0 M1 k^2 / 2, whatever k h. The ``antuono`` form vanishes on
     linear fields; on the lattice its symbol is O((k h)^4): it damps the
     grid-scale ripples behind a front and leaves a resolved wave almost
-    untouched. :func:`max_stable_cfl` gives the leapfrog limit with it.
+    untouched. :func:`warp_acoustics.stability.max_stable_cfl` gives the leapfrog limit
+    with it, in every dimension (:func:`warp_acoustics.stability.diffusion_symbol_nd`).
 
 Only the fast path (``update="once"``) implements the options; the searching
 paths refuse them (:func:`check_supported`).
@@ -55,11 +56,10 @@ import warp as wp
 from . import equations as eq
 from .errors import ConfigError
 from .kernels import SmoothingKernel
-from .stability import gradient_moment, symbol
+from .stability import DIFFUSION_FORMS, gradient_moment, symbol  # noqa: F401 (DIFFUSION_FORMS: one name)
 
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
-DIFFUSION_FORMS = ("antuono", "molteni")
 
 
 def is_plain(config) -> bool:
@@ -124,47 +124,6 @@ def _band_from_csr(values: np.ndarray, offsets: np.ndarray, nbr: np.ndarray, fir
 # ---------------------------------------------------------------------------
 
 
-def diffusion_symbol(kernel: SmoothingKernel, h_ratio: float, theta, form: str = "antuono") -> np.ndarray:
-    """μ(θ) dx^2 of the diffusion operator Σ_j (ψ_ij / 2) 2 V (-W'/r) for θ = k dx (<= 0: it damps).
-
-    Molteni: Σ_m w_m 2 (cos θm - 1); Antuono adds Σ_m w_m σ_g(θ) m sin θm with
-    σ_g = σ / M1 the corrected gradient's symbol; w_m = 2 (-W'(m)/m).
-    """
-    m = np.arange(1, int(np.ceil(kernel.support * h_ratio)) + 1, dtype=np.float64)
-    w = -2.0 * kernel.dw_dr(m, h_ratio, dim=1) / m
-    theta = np.asarray(theta, dtype=np.float64)
-    tm = np.multiply.outer(theta, m)
-    mu = 2.0 * (np.cos(tm) - 1.0) @ w
-    if form == "antuono":
-        sg = symbol(kernel, h_ratio, theta) / gradient_moment(kernel, h_ratio)
-        mu = mu + sg * ((m * np.sin(tm)) @ w)
-    return mu
-
-
-def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, correction: str = "none", diffusion: float = 0.0,
-                   form: str = "antuono", n_theta: int = 4097) -> float:
-    """Largest CFL = c0 dt / h for which the leapfrog with the options is stable on the lattice.
-
-    Per Fourier mode, with a = c0 dt σ̃ and b = ν dt μ (ν = delta h c0), one step
-    maps (δρ^n, u^{n+1/2}) by a matrix of determinant 1 + b and trace
-    2 + b - a^2: stable iff -2 <= b <= 0 and a^2 <= 4 + 2 b. Without diffusion
-    this is stability.max_stable_cfl (times M1 with the correction).
-    """
-    theta = np.linspace(0.0, np.pi, n_theta)[1:]
-    sig = symbol(kernel, h_ratio, theta)
-    if correction == "kgc":
-        sig = sig / gradient_moment(kernel, h_ratio)
-    alpha = (h_ratio * sig) ** 2                         # a^2 / CFL^2
-    beta = np.zeros_like(theta)
-    if diffusion > 0.0:
-        beta = -diffusion * h_ratio**2 * np.minimum(diffusion_symbol(kernel, h_ratio, theta, form), 0.0)  # -b / CFL
-    # CFL^2 alpha + 2 CFL beta <= 4, solved for CFL in the form free of cancellation
-    with np.errstate(divide="ignore"):
-        lim_wave = 4.0 / (beta + np.sqrt(beta**2 + 4.0 * alpha))
-        lim_diff = np.where(beta > 0, 2.0 / np.where(beta > 0, beta, 1.0), np.inf)
-    return float(min(lim_wave.min(), lim_diff.min()))
-
-
 def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str = "none") -> dict:
     """Leading-order dispersion of the scheme for long waves, from the lattice symbol.
 
@@ -172,7 +131,7 @@ def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str 
     m1 = M1 (1 with the correction); leapfrog adds + CFL^2 (k h)^2 / 24, so the
     fully discrete phase speed error is m1 - 1 - (beta - CFL^2/24)(k h)^2.
     Returns ``m1``, ``beta`` and ``cfl_cancel`` = sqrt(24 beta), the CFL at which
-    the two (k h)^2 terms cancel (compare with :func:`max_stable_cfl`).
+    the two (k h)^2 terms cancel (compare with :func:`warp_acoustics.stability.max_stable_cfl`).
     """
     m1 = gradient_moment(kernel, h_ratio)
     theta = np.array([1e-3, 2e-3])

@@ -25,10 +25,20 @@ a smoothing of the delta function to eq. (4): on the particles within the kernel
 support around x_s, wts_i = W(|x_i - x_s|, h_source) / Σ_k V_k W(|x_k - x_s|, h_source),
 so that Σ_i V_i wts_i = 1 and the injected mass rate is exactly rho0 Q_s.
 
+Density diffusion (δ-SPH, ``diffusion`` = delta > 0) adds to eq. (4), with x_ji = x_j - x_i,
+r_ij = |x_ji| and the kernel's gradient ∇_i W_ij (uncorrected),
+
+    D_i = delta h c0 Σ_j ψ_ij (x_ji · ∇_i W_ij) / r_ij^2 V_j
+    ψ_ij = 2 (δρ_j - δρ_i)                                  (``diffusion_form="molteni"``)
+    ψ_ij = 2 (δρ_j - δρ_i) - (G_i + G_j) · x_ji             (``"antuono"``)
+    G_i = M_i^{-1} Σ_j V_j (δρ_j - δρ_i) ∇_i W_ij            (M_i as for kgc, whatever ``correction``)
+
+evaluated on δρ^n.
+
 Leapfrog, δρ at whole steps and u at half steps (the Warp solver's order):
 
     u^{1/2}    = u^0 + dt/2 a(δρ^0)
-    δρ^{n+1}   = δρ^n + dt (4)(δρ^n, u^{n+1/2}) + dt rho0 Σ_s Q_s(t^n + dt/2) wts_s
+    δρ^{n+1}   = δρ^n + dt [(4)(δρ^n, u^{n+1/2}) + D(δρ^n)] + dt rho0 Σ_s Q_s(t^n + dt/2) wts_s
     u^{n+3/2}  = u^{n+1/2} + dt a(δρ^{n+1})
     output:  δρ^n, p = c0^2 δρ^n, u^n = u^{n+1/2} - dt/2 a(δρ^n)
 
@@ -47,6 +57,7 @@ from .kernels import SmoothingKernel, get_kernel
 
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
+DIFFUSION_FORMS = ("antuono", "molteni")
 
 
 # ---- input checks ------------------------------------------------------------------------------
@@ -295,8 +306,39 @@ def _initial(initial, n, d, c0):
     return drho, u
 
 
+def diffusion_operator(x, volume, c0, kernel, h, delta, form="antuono", box=None):
+    """The density diffusion D(δρ) of the module doc as a function of δρ (N,) -> (N,) kg/(m^3 s)."""
+    x = _positions(x)
+    n, d = x.shape
+    volume = _volumes(volume, n)
+    kern = _kernel(kernel)
+    _choice("diffusion_form", form, DIFFUSION_FORMS)
+    i, j, rv = pairs(x, kern.radius(h), box)
+    r = np.sqrt(np.sum(rv * rv, axis=1))
+    grad = (kern.dw_dr(r, h, dim=d) / r)[:, None] * rv                # grad_i W_ij
+    xji = -rv
+    f = volume[j] * np.sum(xji * grad, axis=1) / r**2                 # (x_ji . grad W) / r^2 V_j
+    nu = delta * h * c0
+    m = np.zeros((n, d, d))
+    for a in range(d):
+        for b in range(d):
+            m[:, a, b] = np.bincount(i, weights=volume[j] * grad[:, a] * xji[:, b], minlength=n)
+    inv = np.linalg.inv(m) if form == "antuono" else None
+
+    def apply(dr):
+        psi = 2.0 * (dr[j] - dr[i])
+        if inv is not None:
+            raw = np.stack([np.bincount(i, weights=volume[j] * (dr[j] - dr[i]) * grad[:, a], minlength=n)
+                            for a in range(d)], axis=-1)
+            g = np.einsum("pab,pb->pa", inv, raw)
+            psi = psi - np.sum((g[i] + g[j]) * xji, axis=1)
+        return nu * np.bincount(i, weights=psi * f, minlength=n)
+
+    return apply
+
+
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None,
-        correction="none", formulation="paper"):
+        correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono"):
     """Advance the scheme of the module doc ``n_steps`` steps of ``dt`` (s) from t = 0.
 
     Args:
@@ -307,6 +349,7 @@ def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sou
             or a pair (drho, u).
         sources: PointSource objects; h_source: their smoothing length, m (default h).
         correction: "none" or "kgc"; formulation: "paper" or "linear".
+        diffusion: delta >= 0 (0: none); diffusion_form: "antuono" or "molteni".
 
     Returns:
         dict(drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step.
@@ -322,6 +365,14 @@ def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sou
     _choice("formulation", formulation, FORMULATIONS)
     sources = list(sources)
     i, j, w = weights(x, volume, rho0, kernel, h, box, correction)
+    try:
+        diffusion = float(diffusion)
+    except (TypeError, ValueError):
+        diffusion = float("nan")
+    if not (math.isfinite(diffusion) and diffusion >= 0.0):
+        raise ConfigError("diffusion", f"must be a finite number >= 0, got {diffusion!r}")
+    _choice("diffusion_form", diffusion_form, DIFFUSION_FORMS)
+    diffuse = diffusion_operator(x, volume, c0, kernel, h, diffusion, diffusion_form, box) if diffusion > 0 else None
     src_w = source_weights(x, volume, sources, kernel, h if h_source is None else h_source, box) if sources else []
     drho, u = _initial(initial, n, d, c0)
     linear = formulation == "linear"
@@ -349,7 +400,10 @@ def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sou
     u = u + 0.5 * dt * a
     for step in range(int(n_steps)):
         t_mid = step * dt + 0.5 * dt
-        drho = drho + dt * continuity(drho, u)
+        rate = continuity(drho, u)
+        if diffuse is not None:
+            rate = rate + diffuse(drho)
+        drho = drho + dt * rate
         for src, (idx, wts) in zip(sources, src_w):
             drho[idx] += dt * rho0 * float(src.q(t_mid)) * wts
         a = acceleration(drho)

@@ -70,7 +70,7 @@ from .particles import Particles
 from .run_loop import COMPILE_NOTE, Parts, RunLoop, check_run_arguments, chunk_schedule
 from .run_state import STATE_ARRAYS, RunState, Snapshot, check_resume_state, initial_state, start_fields
 from .stepper import Stepper
-from .stability import max_stable_cfl
+from .stability import allowed_diffusion, max_stable_cfl
 
 __all__ = ["SolverConfig", "Medium", "Snapshot", "Simulation", "resolve_device", "check_geometry",
            "check_resume_state", "PRECISIONS", "STATE_ARRAYS", "UPDATES", "DEFAULT_CFL"]
@@ -152,20 +152,12 @@ class SolverConfig:
         validation.non_negative("diffusion", self.diffusion)
         validation.choice("diffusion_form", self.diffusion_form, accuracy.DIFFUSION_FORMS)
         accuracy.check_supported(self)
-        if accuracy.is_plain(self):
-            limit = max_stable_cfl(kernel, self.h_ratio)
-        else:
-            limit = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, self.diffusion,
-                                            self.diffusion_form)
+        limit = max_stable_cfl(kernel, self.h_ratio, 1, self.correction, self.diffusion, self.diffusion_form)
         if self.cfl > limit and not self.allow_unstable and self.diffusion > 0.0:
-            plain = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, 0.0, self.diffusion_form)
+            plain = max_stable_cfl(kernel, self.h_ratio, 1, self.correction, 0.0, self.diffusion_form)
             if self.cfl <= plain:  # the diffusion, not the time step, is what is too large
-                lo, hi = 0.0, self.diffusion
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    ok = accuracy.max_stable_cfl(kernel, self.h_ratio, self.correction, mid,
-                                                 self.diffusion_form) >= self.cfl
-                    lo, hi = (mid, hi) if ok else (lo, mid)
+                lo = allowed_diffusion(kernel, self.h_ratio, self.cfl, 1, self.correction, self.diffusion_form,
+                                       self.diffusion)
                 raise ConfigError("diffusion", f"{self.diffusion:g} ({self.diffusion_form}) lowers the leapfrog "
                                   f"stability limit to cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below "
                                   f"this run's cfl {self.cfl:g}; allowed at cfl {self.cfl:g}: "

@@ -7,8 +7,9 @@ leapfrog of solver.py (δρ at whole steps, u at half steps; second order in
 time, one evaluation of each rate per step).
 
 Stability: on the lattice, CFL = c0 dt / h <= 2 / (h max_k |g(k)|) over every
-wavevector k (:func:`warp_acoustics.stability.max_stable_cfl_nd`); a larger
-CFL is refused unless ``allow_unstable``.
+wavevector k (:func:`warp_acoustics.stability.max_stable_cfl`, with the density diffusion's
+damping when it is on); a larger CFL, or a diffusion that lowers the limit below the CFL, is
+refused unless ``allow_unstable``.
 
 The parts, each small:
 
@@ -53,12 +54,13 @@ from . import equations_nd as eqn
 from . import progress as report
 from . import validation
 from .errors import ConfigError
+from .diffusion_nd import DiffusionND
 from .guard import KeptState
 from .kernels import get_kernel
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
-from .stability import gradient_moment_nd, max_stable_cfl_nd
+from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import STRUCTURES, build_csr, build_lattice
 
 ND_SEARCHES = ("hashgrid", "allpairs")
@@ -92,14 +94,19 @@ def check_config_nd(config: SolverConfig, dim: int) -> float:
     if config.update != "once":
         raise ConfigError("update", f"2D/3D runs search once (particles are fixed): need update='once', got "
                           f"{config.update!r}")
-    if config.diffusion != 0.0:
-        raise ConfigError("diffusion", "density diffusion is implemented on the 1D fast path only; use 0 in 2D/3D")
     kernel = get_kernel(config.kernel)
-    limit = max_stable_cfl_nd(kernel, config.h_ratio, dim, config.correction)
+    h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
+    limit = max_stable_cfl(kernel, h, dim, corr, delta, form)
     if config.cfl > limit and not config.allow_unstable:
+        plain = max_stable_cfl(kernel, h, dim, corr, 0.0, form) if delta > 0.0 else limit
+        if config.cfl <= plain:  # the diffusion, not the time step, is what is too large
+            lo = allowed_diffusion(kernel, h, config.cfl, dim, corr, form, delta)
+            raise ConfigError("diffusion", f"{delta:g} ({form}) lowers the leapfrog stability limit in {dim}D to "
+                              f"cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below this run's cfl "
+                              f"{config.cfl:g}; allowed at cfl {config.cfl:g}: 0 <= diffusion <= {lo:.4g}")
+        options = f"correction {corr}" + (f", diffusion {delta:g} ({form})" if delta > 0.0 else "")
         raise ConfigError("cfl", f"{config.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
-                          f"{kernel.name} kernel at h_ratio {config.h_ratio} in {dim}D (correction "
-                          f"{config.correction}); allowed: 0 < cfl <= {limit:.4g}")
+                          f"{kernel.name} kernel at h_ratio {h} in {dim}D ({options}); allowed: 0 < cfl <= {limit:.4g}")
     return limit
 
 
@@ -386,6 +393,9 @@ class SimulationND:
         if self.sources:
             self._inject = eqn.make_inject_kernel(self.scalar, self.form)
             kernels.append(self._inject)
+        self._diffusion = self._make_diffusion()
+        if self._diffusion is not None:
+            kernels += self._diffusion.kernels()
         if self.boundary is not None or self._probe_index is not None:
             self._bk = bnd.make_kernels(self.dim, self.scalar)
             kernels += list(self._bk.values())
@@ -396,6 +406,20 @@ class SimulationND:
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
         self.compile_time_s = 0.0
+
+    def _make_diffusion(self):
+        """The density diffusion's table and kernels (diffusion_nd.py), or None when it is off."""
+        c = self.config
+        if c.diffusion <= 0.0:
+            return None
+        if self.multi:
+            raise ConfigError("regions", "density diffusion takes one medium: δρ jumps at an interface where p is "
+                              "continuous, so diffusing δρ would push mass across it; use diffusion 0 with regions")
+        x_all, v_all = self._all_points()
+        ghosts = (self._partner, self._u_sign) if self.boundary is not None else None
+        return DiffusionND(self.structure, x_all, v_all, self.particles.box, self.particles.dx, self.kernel, self.h,
+                           c.diffusion, c.diffusion_form, self.medium.c0, self.linear, self.particles.n, ghosts,
+                           self._share, self.scalar, self.device)
 
     def memory_bytes(self) -> int:
         """Bytes of device memory held by the arrays the loop uses (structure included)."""
@@ -414,10 +438,15 @@ class SimulationND:
     def _launch_drift(self, dt):
         s, m, n = self.scalar, self.medium, self.particles.n
         src, dst = self._cur, 1 - self._cur
+        if self._diffusion is not None:
+            self._diffusion.before_drift(self._drho[src])
         wp.launch(self._drift, n, inputs=[self.structure.arrays, self._drho[src], self._inv_rho[src], self._u,
                                           self._clock, s(m.rho0), s(m.c0), s(dt)],
                   outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._rho0_arr, self._c0_arr, self._z_arr],
                   device=self.device)
+        if self._diffusion is not None:
+            self._diffusion.after_drift(self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr, s(m.rho0),
+                                        s(m.c0), s(dt))
         for k, (idx, wts) in enumerate(self._src):
             wp.launch(self._inject, idx.shape[0],
                       inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),

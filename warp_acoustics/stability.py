@@ -47,16 +47,6 @@ def gradient_moment(kernel: SmoothingKernel, h_ratio: float) -> float:
     return float(-2.0 * np.sum(m * dw))
 
 
-def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, n_theta: int = 4097) -> float:
-    """Largest CFL = c0 dt / h for which leapfrog is stable on the uniform lattice."""
-    theta = np.linspace(0.0, np.pi, n_theta)
-    s_max = float(np.max(np.abs(symbol(kernel, h_ratio, theta))))
-    if s_max <= 0.0:
-        return float("inf")
-    # dt c0 σ_max <= 2  with  σ_max = s_max / dx,  dt = CFL h / c0,  h = h_ratio dx
-    return 2.0 / (h_ratio * s_max)
-
-
 # ---------------------------------------------------------------------------
 # The same limit for an actual particle set (ends, source zones, disorder)
 # ---------------------------------------------------------------------------
@@ -149,29 +139,146 @@ def symbol_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, theta) -> np.nd
     return np.sin(theta @ o.T) @ g
 
 
-def max_stable_cfl_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, correction: str = "none") -> float:
-    """Largest CFL = c0 dt / h for which leapfrog is stable on the d-dimensional lattice.
 
-    Stable iff dt c0 max_θ |g(θ)| / dx <= 2 (worst wavevector, every direction);
-    the maximum is found on a grid of the Brillouin zone refined twice around
-    its best point. The correction on a periodic lattice divides g by M1.
+# ---------------------------------------------------------------------------
+# Density diffusion (δ-SPH, accuracy.py) on the lattice
+# ---------------------------------------------------------------------------
+
+
+DIFFUSION_FORMS = ("antuono", "molteni")
+
+
+def diffusion_symbol(kernel: SmoothingKernel, h_ratio: float, theta, form: str = "antuono") -> np.ndarray:
+    """μ(θ) dx^2 of the 1D diffusion operator Σ_j (ψ_ij / 2) 2 V (-W'/r) for θ = k dx (<= 0: it damps).
+
+    Molteni: Σ_m w_m 2 (cos θm - 1); Antuono adds Σ_m w_m σ_g(θ) m sin θm with
+    σ_g = σ / M1 the corrected gradient's symbol; w_m = 2 (-W'(m)/m). These are the
+    sums of :func:`diffusion_symbol_nd` for d = 1 with the offsets ±m folded together.
     """
-    if dim == 1:
-        from .accuracy import max_stable_cfl as cfl_1d  # the 1D limit as the 1D solver states it
+    m = np.arange(1, int(np.ceil(kernel.support * h_ratio)) + 1, dtype=np.float64)
+    w = -2.0 * kernel.dw_dr(m, h_ratio, dim=1) / m
+    theta = np.asarray(theta, dtype=np.float64)
+    tm = np.multiply.outer(theta, m)
+    mu = 2.0 * (np.cos(tm) - 1.0) @ w
+    if form == "antuono":
+        sg = symbol(kernel, h_ratio, theta) / gradient_moment(kernel, h_ratio)
+        mu = mu + sg * ((m * np.sin(tm)) @ w)
+    return mu
 
-        return cfl_1d(kernel, h_ratio, correction) if correction != "none" else max_stable_cfl(kernel, h_ratio)
+
+def diffusion_symbol_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, theta, form: str = "antuono") -> np.ndarray:
+    """μ(θ) dx^2 of the d-dimensional diffusion operator for wavevectors θ = k dx, shape (..., dim) (<= 0).
+
+    With F_o = -W'(|o|)/|o| (dx = 1, V = 1: F_o = (x_j - x_i)·∇_i W_ij / r_ij^2 V_j) the
+    diffusion D_i = ν Σ_o ψ_o F_o of accuracy.py maps the mode δρ = e^{iθ·x} to ν μ(θ) δρ with
+
+        Molteni:  μ = Σ_o F_o 2 (cos θ·o - 1),
+        Antuono:  μ = Σ_o F_o [2 (cos θ·o - 1) + sin(θ·o) (g̃(θ)·o)],
+
+    g̃ = g / M1 the symbol of the corrected density gradient G (:func:`symbol_nd`: G = i g̃ δρ;
+    the pair term -(G_i + G_j)·o F_o keeps only its part even in o).
+    """
+    o, g = lattice_weights_nd(kernel, h_ratio, dim)
+    r = np.sqrt((o**2).sum(axis=1))
+    f = -kernel.dw_dr(r, h_ratio, dim=dim) / r
+    theta = np.asarray(theta, dtype=np.float64)
+    phase = theta @ o.T                                   # (..., K)
+    mu = (2.0 * (np.cos(phase) - 1.0)) @ f
+    if form == "antuono":
+        gt = (np.sin(phase) @ g) / float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])   # (..., dim)
+        mu = mu + (np.sin(phase) * (gt @ o.T)) @ f
+    return mu
+
+
+# ---------------------------------------------------------------------------
+# The leapfrog limit, every dimension and option
+# ---------------------------------------------------------------------------
+
+
+def _mode_rates(kernel, h_ratio, dim, correction, diffusion, form, theta):
+    """(α, β) per mode: a^2 = CFL^2 α (the wave), b = -CFL β (the diffusion) of :func:`max_stable_cfl`."""
+    if dim == 1:
+        sig = symbol(kernel, h_ratio, theta)
+        if correction == "kgc":
+            sig = sig / gradient_moment(kernel, h_ratio)
+        mu = diffusion_symbol(kernel, h_ratio, theta, form) if diffusion > 0.0 else None
+    else:
+        sig = np.linalg.norm(symbol_nd(kernel, h_ratio, dim, theta), axis=-1)
+        if correction == "kgc":
+            sig = sig / float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])
+        mu = diffusion_symbol_nd(kernel, h_ratio, dim, theta, form) if diffusion > 0.0 else None
+    alpha = (h_ratio * sig) ** 2                         # a^2 / CFL^2
+    beta = np.zeros_like(alpha)
+    if mu is not None:
+        beta = -diffusion * h_ratio**2 * np.minimum(mu, 0.0)  # -b / CFL
+    return alpha, beta
+
+
+def _largest(score, dim: int, n_theta: int):
+    """max over θ in (0, π]^d of ``score(θ (M, d))`` (M,): a uniform grid in 1D (θ = 0 left out, where
+    every score vanishes), in 2D/3D a grid of the quadrant refined twice around its best point
+    (the scores are even in each component of θ on the lattice)."""
+    if dim == 1:
+        return float(score(np.linspace(0.0, np.pi, n_theta)[1:]).max())
     n = {2: 65, 3: 33}[dim]
-    axes = [np.linspace(0.0, np.pi, n)] * dim  # |g| is even in each component of θ on the lattice
+    axes = [np.linspace(0.0, np.pi, n)] * dim
     th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-    best = th[np.argmax(np.linalg.norm(symbol_nd(kernel, h_ratio, dim, th), axis=1))]
+    val = score(th)
+    best = th[np.argmax(val)]
     step = np.pi / (n - 1)
     for _ in range(2):
         local = [np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best]
         th = np.stack([a.ravel() for a in np.meshgrid(*local, indexing="ij")], axis=1)
-        mag = np.linalg.norm(symbol_nd(kernel, h_ratio, dim, th), axis=1)
-        best = th[np.argmax(mag)]
+        val = score(th)
+        best = th[np.argmax(val)]
         step /= 10.0
-    g_max = float(mag.max())
-    if correction == "kgc":
-        g_max /= float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])
-    return float("inf") if g_max <= 0.0 else 2.0 / (h_ratio * g_max)
+    return float(val.max())
+
+
+def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, correction: str = "none",
+                   diffusion: float = 0.0, diffusion_form: str = "antuono", n_theta: int = 4097) -> float:
+    """Largest CFL = c0 dt / h for which the leapfrog is stable on the uniform ``dim``-dimensional lattice.
+
+    Per Fourier mode θ = k dx only the velocity along g(θ) couples to δρ, so one step
+    maps (δρ^n, u_g^{n+1/2}) by a 2 x 2 matrix, with a = c0 dt |g̃(θ)| / dx (g̃ = g, or
+    g / M1 with the correction ``kgc``; |g| = |σ| in 1D) and b = ν dt μ(θ) / dx^2 the
+    diffusion's factor (ν = diffusion h c0, μ :func:`diffusion_symbol_nd`, b = 0 without):
+    its determinant is 1 + b, its trace 2 + b - a^2, so it is stable iff -2 <= b <= 0 and
+    a^2 <= 4 + 2 b. With a^2 = CFL^2 α(θ) and b = -CFL β(θ), α = (h_ratio |g̃|)^2,
+    β = -diffusion h_ratio^2 min(μ, 0), that is, over every mode,
+
+        CFL <= 4 / (β + sqrt(β^2 + 4 α))   and   CFL <= 2 / β,
+
+    i.e. CFL <= min(4 / max_θ (β + sqrt(β^2 + 4 α)), 2 / max_θ β). Without diffusion
+    this is 2 / (h_ratio max_θ |g̃|). The maxima are found on the grid of :func:`_largest`
+    (``n_theta`` points in 1D).
+    """
+    if dim not in (1, 2, 3):
+        raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+
+    def wave(th):
+        alpha, beta = _mode_rates(kernel, h_ratio, dim, correction, diffusion, diffusion_form, th)
+        return beta + np.sqrt(beta**2 + 4.0 * alpha)
+
+    q_max = _largest(wave, dim, n_theta)
+    limit = 4.0 / q_max if q_max > 0.0 else float("inf")
+    if diffusion > 0.0:
+        b_max = _largest(lambda th: _mode_rates(kernel, h_ratio, dim, correction, diffusion, diffusion_form,
+                                                th)[1], dim, n_theta)
+        if b_max > 0.0:
+            limit = min(limit, 2.0 / b_max)
+    return float(limit)
+
+
+def allowed_diffusion(kernel: SmoothingKernel, h_ratio: float, cfl: float, dim: int = 1, correction: str = "none",
+                      diffusion_form: str = "antuono", upper: float = 1.0) -> float:
+    """The largest diffusion in [0, ``upper``] whose :func:`max_stable_cfl` is at least ``cfl`` (bisection, 60 steps).
+
+    The limit falls as the diffusion grows: what a refusal of a too large diffusion states as allowed.
+    """
+    lo, hi = 0.0, upper
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        ok = max_stable_cfl(kernel, h_ratio, dim, correction, mid, diffusion_form) >= cfl
+        lo, hi = (mid, hi) if ok else (lo, mid)
+    return lo

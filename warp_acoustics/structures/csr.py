@@ -39,11 +39,12 @@ _LOOPS = {}
 _STRUCTS = {}
 
 
-def arrays_type(dim: int, scalar):
-    """The ``wp.struct`` the CSR loop reads, for vectors of ``dim`` components of ``scalar``."""
-    key = (dim, scalar)
+def arrays_type(dim: int, scalar, ncomp: int = None):
+    """The ``wp.struct`` the CSR loop reads, for weights of ``ncomp`` (default ``dim``) components of ``scalar``."""
+    ncomp = dim if ncomp is None else int(ncomp)
+    key = (dim, scalar, ncomp)
     if key not in _STRUCTS:
-        vec = wp.types.vector(dim, scalar)
+        vec = wp.types.vector(ncomp, scalar)
 
         @wp.struct
         class CSRArrays:
@@ -184,11 +185,14 @@ class CSR:
         self.key = ("csr", dim, scalar)
         self.arrays_type = arrays_type(dim, scalar)
 
-    def loop(self, summand):
-        """``wp.func (i, nb, a, b, zero)``: Σ over row i of summand(i, j, w_ij, a, b), from ``zero``."""
-        key = (self.key, summand)
+    def loop(self, summand, ncomp: int = None):
+        """``wp.func (i, nb, a, b, zero)``: Σ over row i of summand(i, j, w_ij, a, b), from ``zero``.
+
+        ``ncomp``: the components of the weights ``nb`` holds (default d; a :meth:`table`'s own).
+        """
+        key = (self.key, summand, ncomp)
         if key not in _LOOPS:
-            Arrays = arrays_type(self.dim, self.scalar)
+            Arrays = arrays_type(self.dim, self.scalar, ncomp)
 
             @wp.func
             def csr_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
@@ -213,6 +217,16 @@ class CSR:
     def nbytes(self) -> int:
         a = self.arrays
         return a.offsets.capacity + a.nbr.capacity + a.w.capacity
+
+    def table(self, values: np.ndarray):
+        """The loop's ``nb`` with the same rows and per-pair weights ``values`` (nnz, c) in place of w_ij
+        (for :meth:`loop` with ``ncomp=c``): what another equation sums with its own pair weights."""
+        a = self.arrays
+        values = np.ascontiguousarray(values, dtype=np.float64).reshape(a.w.shape[0], -1)
+        out = arrays_type(self.dim, self.scalar, values.shape[1])()
+        out.offsets, out.nbr = a.offsets, a.nbr
+        out.w = wp.array(values, dtype=wp.types.vector(values.shape[1], self.scalar), device=a.w.device)
+        return out
 
 
 def grid_dims(span: np.ndarray, radius: float, n: int) -> tuple:

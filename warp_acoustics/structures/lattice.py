@@ -30,11 +30,12 @@ _STRUCTS = {}
 _LOOPS = {}
 
 
-def arrays_type(dim: int, scalar):
-    """The ``wp.struct`` the lattice loop reads."""
-    key = (dim, scalar)
+def arrays_type(dim: int, scalar, ncomp: int = None):
+    """The ``wp.struct`` the lattice loop reads; its weights have ``ncomp`` components (default ``dim``)."""
+    ncomp = dim if ncomp is None else int(ncomp)
+    key = (dim, scalar, ncomp)
     if key not in _STRUCTS:
-        vec = wp.types.vector(dim, scalar)
+        vec = wp.types.vector(ncomp, scalar)
 
         @wp.struct
         class LatticeArrays:
@@ -91,11 +92,14 @@ class LatticeStructure:
         self.key = ("lattice", dim, scalar, int(offsets.shape[0]))
         self.arrays_type = arrays_type(dim, scalar)
 
-    def loop(self, summand):
-        """``wp.func (i, nb, a, b, zero)``: Σ over the K offsets of summand(i, j, w_o, a, b), from ``zero``."""
-        key = (self.key, summand)
+    def loop(self, summand, ncomp: int = None):
+        """``wp.func (i, nb, a, b, zero)``: Σ over the K offsets of summand(i, j, w_o, a, b), from ``zero``.
+
+        ``ncomp``: the components of the weights ``nb`` holds (default d; a :meth:`table`'s own).
+        """
+        key = (self.key, summand, ncomp)
         if key not in _LOOPS:
-            Arrays = arrays_type(self.dim, self.scalar)
+            Arrays = arrays_type(self.dim, self.scalar, ncomp)
             K = int(self.offsets.shape[0])
 
             @wp.func
@@ -143,6 +147,16 @@ class LatticeStructure:
 
     def nbytes(self) -> int:
         return self.arrays.offsets.capacity + self.arrays.linear.capacity + self.arrays.w.capacity
+
+    def table(self, values: np.ndarray):
+        """The loop's ``nb`` with the same neighbours and per-offset weights ``values`` (K, c) in place of w_o
+        (for :meth:`loop` with ``ncomp=c``): what another equation sums with its own pair weights."""
+        values = np.ascontiguousarray(values, dtype=np.float64).reshape(self.offsets.shape[0], -1)
+        a = self.arrays
+        out = arrays_type(self.dim, self.scalar, values.shape[1])()
+        out.shape, out.periodic, out.reach, out.offsets, out.linear = a.shape, a.periodic, a.reach, a.offsets, a.linear
+        out.w = wp.array(values, dtype=wp.types.vector(values.shape[1], self.scalar), device=a.w.device)
+        return out
 
 
 def _counts(shape, periodic, offsets) -> np.ndarray:
