@@ -6,6 +6,7 @@ from the code under test; runs use the closed tube (no source: any growth is
 instability) or the one-way scene, at coarse spacing.
 """
 
+import itertools
 import json
 import math
 import os
@@ -78,6 +79,84 @@ def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
             op = stability.operator_max_stable_cfl(p.x, p.volume, k, h_ratio)
             # a finite tube samples k at spacing pi/300: its top mode misses the peak of sigma by O(1/n^2)
             assert abs(op / stability.max_stable_cfl(k, h_ratio) - 1.0) < 5e-4, (name, h_ratio)
+
+
+def _step_matrix_nd(kernel, h, dim, n, cfl, correction, delta, form):
+    """One leapfrog step of the linearised scheme with the options on the periodic n^dim lattice
+    (dx = 1, c0 = rho0 = 1), assembled densely from the pair sums: drift δρ += dt (eq. (4) + D δρ),
+    then kick u += dt eq. (5); D the δ-SPH diffusion with G = M^-1 Σ (δρ_j - δρ_i) ∇W (accuracy.py)."""
+    x = np.array(list(itertools.product(range(n), repeat=dim)), dtype=float)
+    N = x.shape[0]
+    rv = x[:, None, :] - x[None, :, :]
+    rv = (rv + n / 2) % n - n / 2                                   # x_i - x_j, minimum image
+    r = np.linalg.norm(rv, axis=2)
+    i, j = np.nonzero((r > 0) & (r < kernel.support * h))
+    dist = r[i, j]
+    grad = (kernel.dw_dr(dist, h, dim=dim) / dist)[:, None] * rv[i, j]   # ∇_i W_ij
+    xji = -rv[i, j]
+    moment = np.zeros((N, dim, dim))
+    np.add.at(moment, i, grad[:, :, None] * xji[:, None, :])
+    minv = np.linalg.inv(moment)
+    corrected = np.einsum("pab,pb->pa", minv[i], grad)
+    w = corrected if correction == "kgc" else grad
+    C, A = np.zeros((N, N * dim)), np.zeros((N * dim, N))
+    for a in range(dim):
+        np.add.at(C, (i, i * dim + a), w[:, a])
+        np.add.at(C, (i, j * dim + a), -w[:, a])
+        np.add.at(A, (i * dim + a, i), -w[:, a])
+        np.add.at(A, (i * dim + a, j), -w[:, a])
+    D = np.zeros((N, N))
+    if delta > 0:
+        nu, f = delta * h, np.sum(xji * grad, axis=1) / dist**2
+        np.add.at(D, (i, j), 2 * nu * f)
+        np.add.at(D, (i, i), -2 * nu * f)
+        if form == "antuono":
+            G = np.zeros((N, dim, N))                                # G_i = Σ_b G[i, :, b] δρ_b
+            for a in range(dim):
+                np.add.at(G, (i, a, j), corrected[:, a])
+                np.add.at(G, (i, a, i), -corrected[:, a])
+            for a in range(dim):
+                np.add.at(D, i, (-nu * f * xji[:, a])[:, None] * (G[i, a, :] + G[j, a, :]))
+    dt = cfl * h
+    eye_r, eye_u, zero = np.eye(N), np.eye(N * dim), np.zeros((N, N * dim))
+    drift = np.block([[eye_r + dt * D, dt * C], [zero.T, eye_u]])
+    kick = np.block([[eye_r, zero], [dt * A, eye_u]])
+    return kick @ drift
+
+
+@pytest.mark.parametrize("dim, n, h_ratio, correction, delta, form", [
+    (1, 160, 2.0, "none", 0.0, "antuono"),
+    (1, 160, 1.3, "kgc", 0.2, "antuono"),
+    (1, 160, 2.0, "none", 1.0, "molteni"),
+    (2, 16, 1.3, "none", 0.0, "antuono"),
+    (2, 16, 1.3, "kgc", 0.0, "antuono"),
+    (2, 16, 1.3, "none", 0.1, "molteni"),
+    (2, 16, 1.3, "none", 0.1, "antuono"),
+    (2, 16, 2.0, "kgc", 0.15, "antuono"),
+    (2, 16, 1.3, "kgc", 0.6, "antuono"),
+])
+def test_one_limit_for_every_dimension_and_option_matches_the_assembled_step(dim, n, h_ratio, correction, delta,
+                                                                             form):
+    """max_stable_cfl against the spectral radius of the assembled periodic one-step operator: <= 1 just
+    below the limit, > 1 just above (the lattices hold the worst mode)."""
+    k = get_kernel("cubic")
+    limit = stability.max_stable_cfl(k, h_ratio, dim, correction, delta, form)
+    below = np.abs(np.linalg.eigvals(_step_matrix_nd(k, h_ratio, dim, n, 0.98 * limit, correction, delta,
+                                                     form))).max()
+    above = np.abs(np.linalg.eigvals(_step_matrix_nd(k, h_ratio, dim, n, 1.03 * limit, correction, delta,
+                                                     form))).max()
+    assert below <= 1 + 1e-9
+    assert above > 1 + 1e-2
+
+
+def test_stability_does_not_import_accuracy():
+    """The analysis is below the options in the import graph (accuracy uses stability, not the reverse)."""
+    import ast
+
+    tree = ast.parse((ROOT / "warp_acoustics" / "stability.py").read_text())
+    names = {a.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) for a in node.names}
+    modules = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert "accuracy" not in names and "accuracy" not in modules
 
 
 def test_measured_growth_rate_and_wavelength_of_the_unstable_mode_match_leapfrog(device):
