@@ -17,6 +17,8 @@ Pair weights: one table in the structure's own layout (per offset on the lattice
 is the offset times dx; per stored pair in the CSR list, x_ji from the positions at set-up),
 with c components per pair: (2 ν F_ij) for ``molteni`` (c = 1), (2 ν F_ij, ν g_ij) for
 ``antuono`` (c = d + 1). The moment M_i is summed from the same table (g ⊗ x = g ⊗ g / F).
+On CSR the table is stored rather than recomputed from the positions in every step: c values
+per pair against d float64 coordinates of x_j, a minimum image and a kernel evaluation.
 Nothing of this is built, compiled or launched when the diffusion is off.
 
 Launches per step with diffusion: (antuono) the gradient G over the real particles, then
