@@ -19,6 +19,13 @@ is stable when dt ω <= 2 for every resolved k in (0, π/dx], i.e.
 For k -> 0, σ(k)/k -> M1 = -2 dx Σ_m (m dx) dW/dr(m dx), the discrete first
 moment of the kernel gradient: the long-wave phase speed is M1 c0, so M1 != 1
 is a phase-speed error that no refinement at fixed h/dx removes.
+
+On the square and cubic lattices (d = 2, 3) σ becomes the vector symbol g(θ)
+(:func:`symbol_nd`), and the density diffusion of accuracy.py / diffusion_nd.py
+damps each mode by the factor b = ν dt μ(θ)/dx^2 per step (:func:`diffusion_symbol`,
+:func:`diffusion_symbol_nd`). :func:`max_stable_cfl` is the one limit for every d,
+correction and diffusion (the 1D and the 2D/3D solvers both check it); this module
+imports nothing of the options' modules.
 """
 
 from __future__ import annotations
@@ -178,16 +185,24 @@ def diffusion_symbol_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, theta
     g̃ = g / M1 the symbol of the corrected density gradient G (:func:`symbol_nd`: G = i g̃ δρ;
     the pair term -(G_i + G_j)·o F_o keeps only its part even in o).
     """
+    return _lattice_sums(kernel, h_ratio, dim, theta, form)[1]
+
+
+def _lattice_sums(kernel: SmoothingKernel, h_ratio: float, dim: int, theta, form=None):
+    """(g(θ) of :func:`symbol_nd`, μ(θ) of :func:`diffusion_symbol_nd` or None without ``form``), sharing sin θ·o."""
     o, g = lattice_weights_nd(kernel, h_ratio, dim)
+    phase = np.asarray(theta, dtype=np.float64) @ o.T    # (..., K)
+    sines = np.sin(phase)
+    grad = sines @ g
+    if form is None:
+        return grad, None
     r = np.sqrt((o**2).sum(axis=1))
     f = -kernel.dw_dr(r, h_ratio, dim=dim) / r
-    theta = np.asarray(theta, dtype=np.float64)
-    phase = theta @ o.T                                   # (..., K)
     mu = (2.0 * (np.cos(phase) - 1.0)) @ f
     if form == "antuono":
-        gt = (np.sin(phase) @ g) / float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])   # (..., dim)
-        mu = mu + (np.sin(phase) * (gt @ o.T)) @ f
-    return mu
+        gt = grad / float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])   # (..., dim)
+        mu = mu + (sines * (gt @ o.T)) @ f
+    return grad, mu
 
 
 # ---------------------------------------------------------------------------
@@ -195,44 +210,64 @@ def diffusion_symbol_nd(kernel: SmoothingKernel, h_ratio: float, dim: int, theta
 # ---------------------------------------------------------------------------
 
 
-def _mode_rates(kernel, h_ratio, dim, correction, diffusion, form, theta):
-    """(α, β) per mode: a^2 = CFL^2 α (the wave), b = -CFL β (the diffusion) of :func:`max_stable_cfl`."""
+def _symbols(kernel, h_ratio, dim, correction, form, with_mu, theta):
+    """(|g̃(θ)|, μ(θ) or None) on the modes θ (M,) in 1D, (M, dim) otherwise."""
     if dim == 1:
         sig = symbol(kernel, h_ratio, theta)
         if correction == "kgc":
             sig = sig / gradient_moment(kernel, h_ratio)
-        mu = diffusion_symbol(kernel, h_ratio, theta, form) if diffusion > 0.0 else None
+        mu = diffusion_symbol(kernel, h_ratio, theta, form) if with_mu else None
     else:
-        sig = np.linalg.norm(symbol_nd(kernel, h_ratio, dim, theta), axis=-1)
+        grad, mu = _lattice_sums(kernel, h_ratio, dim, theta, form if with_mu else None)
+        sig = np.linalg.norm(grad, axis=-1)
         if correction == "kgc":
             sig = sig / float(gradient_moment_nd(kernel, h_ratio, dim)[0, 0])
-        mu = diffusion_symbol_nd(kernel, h_ratio, dim, theta, form) if diffusion > 0.0 else None
+    return sig, mu
+
+
+def _scores(sig, mu, h_ratio, diffusion):
+    """(β + sqrt(β^2 + 4 α), β) per mode: a^2 = CFL^2 α (the wave), b = -CFL β (the diffusion)."""
     alpha = (h_ratio * sig) ** 2                         # a^2 / CFL^2
     beta = np.zeros_like(alpha)
     if mu is not None:
         beta = -diffusion * h_ratio**2 * np.minimum(mu, 0.0)  # -b / CFL
-    return alpha, beta
+    return beta + np.sqrt(beta**2 + 4.0 * alpha), beta
 
 
-def _largest(score, dim: int, n_theta: int):
-    """max over θ in (0, π]^d of ``score(θ (M, d))`` (M,): a uniform grid in 1D (θ = 0 left out, where
-    every score vanishes), in 2D/3D a grid of the quadrant refined twice around its best point
-    (the scores are even in each component of θ on the lattice)."""
-    if dim == 1:
-        return float(score(np.linspace(0.0, np.pi, n_theta)[1:]).max())
-    n = {2: 65, 3: 33}[dim]
-    axes = [np.linspace(0.0, np.pi, n)] * dim
-    th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-    val = score(th)
-    best = th[np.argmax(val)]
-    step = np.pi / (n - 1)
-    for _ in range(2):
-        local = [np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best]
-        th = np.stack([a.ravel() for a in np.meshgrid(*local, indexing="ij")], axis=1)
-        val = score(th)
-        best = th[np.argmax(val)]
-        step /= 10.0
-    return float(val.max())
+def _mesh(axes):
+    return np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+
+
+_COARSE = {}
+
+
+def _maxima(kernel, h_ratio, dim, correction, diffusion, form, n_theta):
+    """(max_θ (β + sqrt(β^2 + 4 α)), max_θ β) over θ in (0, π]^d: a uniform grid of ``n_theta`` points in 1D
+    (θ = 0 left out, where both vanish), in 2D/3D a grid of the quadrant refined twice around each
+    maximum's best point (the scores are even in each component of θ on the lattice). The symbols on
+    the first grid do not depend on the diffusion's coefficient: they are kept for the next call."""
+    with_mu = diffusion > 0.0
+    key = (kernel.name, float(h_ratio), dim, correction, form if with_mu else None, n_theta)
+    if key not in _COARSE:
+        if len(_COARSE) > 64:
+            _COARSE.clear()
+        th = np.linspace(0.0, np.pi, n_theta)[1:] if dim == 1 else _mesh([np.linspace(0.0, np.pi, {2: 65, 3: 33}[dim])] * dim)
+        _COARSE[key] = (th, *_symbols(kernel, h_ratio, dim, correction, form, with_mu, th))
+    th0, sig0, mu0 = _COARSE[key]
+    coarse = _scores(sig0, mu0, h_ratio, diffusion)
+    out = []
+    for which in range(2 if with_mu else 1):
+        val = coarse[which]
+        if dim > 1:
+            best, step = th0[np.argmax(val)], np.pi / ({2: 65, 3: 33}[dim] - 1)
+            for _ in range(2):
+                th = _mesh([np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best])
+                val = _scores(*_symbols(kernel, h_ratio, dim, correction, form, with_mu, th), h_ratio,
+                              diffusion)[which]
+                best = th[np.argmax(val)]
+                step /= 10.0
+        out.append(float(val.max()))
+    return out[0], (out[1] if with_mu else 0.0)
 
 
 def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, correction: str = "none",
@@ -250,34 +285,27 @@ def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, correc
         CFL <= 4 / (β + sqrt(β^2 + 4 α))   and   CFL <= 2 / β,
 
     i.e. CFL <= min(4 / max_θ (β + sqrt(β^2 + 4 α)), 2 / max_θ β). Without diffusion
-    this is 2 / (h_ratio max_θ |g̃|). The maxima are found on the grid of :func:`_largest`
+    this is 2 / (h_ratio max_θ |g̃|). The maxima are found on the grids of :func:`_maxima`
     (``n_theta`` points in 1D).
     """
     if dim not in (1, 2, 3):
         raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
-
-    def wave(th):
-        alpha, beta = _mode_rates(kernel, h_ratio, dim, correction, diffusion, diffusion_form, th)
-        return beta + np.sqrt(beta**2 + 4.0 * alpha)
-
-    q_max = _largest(wave, dim, n_theta)
+    q_max, b_max = _maxima(kernel, h_ratio, dim, correction, diffusion, diffusion_form, n_theta)
     limit = 4.0 / q_max if q_max > 0.0 else float("inf")
-    if diffusion > 0.0:
-        b_max = _largest(lambda th: _mode_rates(kernel, h_ratio, dim, correction, diffusion, diffusion_form,
-                                                th)[1], dim, n_theta)
-        if b_max > 0.0:
-            limit = min(limit, 2.0 / b_max)
+    if b_max > 0.0:
+        limit = min(limit, 2.0 / b_max)
     return float(limit)
 
 
 def allowed_diffusion(kernel: SmoothingKernel, h_ratio: float, cfl: float, dim: int = 1, correction: str = "none",
                       diffusion_form: str = "antuono", upper: float = 1.0) -> float:
-    """The largest diffusion in [0, ``upper``] whose :func:`max_stable_cfl` is at least ``cfl`` (bisection, 60 steps).
+    """The largest diffusion in [0, ``upper``] whose :func:`max_stable_cfl` is at least ``cfl`` (bisection:
+    60 steps in 1D, 40 in 2D/3D, a relative 1e-12 of ``upper``).
 
     The limit falls as the diffusion grows: what a refusal of a too large diffusion states as allowed.
     """
     lo, hi = 0.0, upper
-    for _ in range(60):
+    for _ in range(60 if dim == 1 else 40):
         mid = 0.5 * (lo + hi)
         ok = max_stable_cfl(kernel, h_ratio, dim, correction, mid, diffusion_form) >= cfl
         lo, hi = (mid, hi) if ok else (lo, mid)
