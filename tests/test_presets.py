@@ -206,7 +206,7 @@ def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
     for field, value in presets.preset_fields(preset, dim, solver).items():
         if field != "dx":
             assert getattr(config, field) == value, field
-    assert config.cfl <= presets.cfl_limit(config, dim, solver)
+    assert config.cfl <= presets.cfl_limit(config, dim)
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -218,12 +218,12 @@ def test_preset_cfl_is_the_fraction_of_the_limit_of_its_dimension(dim):
 
     solver = "1d" if dim == 1 else "nd"
     for name, h in (("accurate", 1.2), ("fast", 1.3)):
-        limit = stability.max_stable_cfl_nd(get_kernel("cubic"), h, dim, "kgc")  # the lattice analysis, any d
+        limit = stability.max_stable_cfl(get_kernel("cubic"), h, dim=dim, correction="kgc")  # the lattice analysis, any d
         c = presets.solver_config(name, dim=dim, solver=solver)
         assert c.cfl == pytest.approx(0.98 * limit, abs=5e-4) and c.cfl < limit
         assert presets.solver_config(name, dim=dim, solver=solver, cfl=1.0).cfl == 1.0
         other = presets.solver_config(name, dim=dim, solver=solver, h_ratio=1.5)
-        assert other.cfl == pytest.approx(0.98 * stability.max_stable_cfl_nd(get_kernel("cubic"), 1.5, dim, "kgc"),
+        assert other.cfl == pytest.approx(0.98 * stability.max_stable_cfl(get_kernel("cubic"), 1.5, dim=dim, correction="kgc"),
                                           abs=5e-4)
     assert presets.solver_config("accurate").cfl == 1.895 and presets.solver_config("fast").cfl == 1.91
 

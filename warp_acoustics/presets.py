@@ -39,12 +39,13 @@ rules' choice again on the machine at hand.
 
 from __future__ import annotations
 
-import math
 from dataclasses import fields as _fields
 from typing import Optional
 
 from .errors import ConfigError
+from .kernels import get_kernel
 from .solver import RENAMED, SolverConfig
+from .stability import max_stable_cfl
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
 # (numbers: one_way / counter_propagating):
@@ -69,18 +70,12 @@ _PAPER_UPDATE = {"1d": dict(search="allpairs", update="every_step", structure="a
 SOLVERS = ("1d", "nd")
 
 
-def cfl_limit(config: SolverConfig, dim: int, solver: str = "1d") -> float:
-    """The leapfrog CFL limit the solver checks ``config`` against: the 1D solver's (with its options,
-    diffusion included) or the d-dimensional solver's lattice limit in ``dim`` dimensions."""
-    from . import accuracy, stability
-    from .kernels import get_kernel
-
+def cfl_limit(config: SolverConfig, dim: int) -> float:
+    """The leapfrog CFL limit the solvers check ``config`` against in ``dim`` dimensions
+    (stability.max_stable_cfl: the kernel, h, the correction and the diffusion)."""
     kernel = get_kernel(config.kernel)
-    if solver == "nd":
-        return stability.max_stable_cfl_nd(kernel, config.h_ratio, dim, config.correction)
-    if accuracy.is_plain(config):
-        return stability.max_stable_cfl(kernel, config.h_ratio)
-    return accuracy.max_stable_cfl(kernel, config.h_ratio, config.correction, config.diffusion, config.diffusion_form)
+    return max_stable_cfl(kernel, config.h_ratio, dim=dim, correction=config.correction,
+                          diffusion=config.diffusion, diffusion_form=config.diffusion_form)
 
 
 def _check(name: Optional[str], dim: int, solver: Optional[str]) -> str:
@@ -140,7 +135,7 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, solver: Optiona
     config = SolverConfig(**fields)
     if cfl_rule:
         try:
-            config.cfl = round(CFL_OF_LIMIT * cfl_limit(config, dim, solver), 3)
+            config.cfl = round(CFL_OF_LIMIT * cfl_limit(config, dim), 3)
         except (ConfigError, KeyError, TypeError, ValueError):
             pass  # a bad kernel or h_ratio: the validation names it
     return config
