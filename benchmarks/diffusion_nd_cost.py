@@ -30,8 +30,9 @@ def _simulation(structure, n, delta, form, device):
     ps = box_lattice(Box((0.0, 0.0), (n * dx, n * dx), (True, True)), dx,
                      jitter=0.0 if structure == "lattice" else 0.05, seed=1)
     extra = {"diffusion": delta, "diffusion_form": form} if delta > 0 else {}
-    cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", check_interval=100, device=device, **extra)
-    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, structure=structure)
+    cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", check_interval=100, device=device,
+                       structure=structure, **extra)
+    sim = SimulationND(ps, Medium(340.0, 1.2), cfg)
     centre = 0.5 * n * dx
     drho0 = 1e-3 * np.exp(-((ps.x - centre) ** 2).sum(axis=1) / (10 * dx) ** 2)
     return sim, (drho0, np.zeros((ps.n, 2))), dx
