@@ -18,7 +18,12 @@ t > L / c0 the interference pattern fills the whole domain. ``"driven"`` — the
 paper's zones, 10 m wide, which prescribe their wave and reflect the other's:
 exact up to t = L / c0 only.
 
+``dim`` 2 / 3 (``--dim``): the same scene in a duct / a pipe, periodic across, on the
+d-dimensional solver with the 2D/3D method where the run does not say (one_way.py's
+module doc); transparent zones are zones_nd.TransparentZone there.
+
     python -m scenarios.counter_propagating --out results/counter_propagating
+    python -m scenarios.counter_propagating --dim 2 --out results/counter_propagating_2d
     result = counter_propagating.run(dx=0.05)   # from Python: arrays and metrics back
 """
 
@@ -29,10 +34,9 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import (ConfigError, Medium, Scene, cli, left_zone, presets, right_zone, run_scene,
-                            validation)
+from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, right_zone, run_scene, validation
 from warp_acoustics.boundaries import ZONE_WIDTH_WAVELENGTHS, Boundaries, zone_profile
-from warp_acoustics.scene import scene_defaults, split_run_keywords
+from warp_acoustics.scene import check_dim, run_config, scene_defaults, split_run_keywords
 
 NAME = "counter_propagating"
 ZONES = ("transparent", "driven")
@@ -58,6 +62,7 @@ def check(values: dict, spell=lambda name: name) -> None:
         validation.positive(spell(name), values[name])
     if values["zone_width"] is not None:
         validation.positive(spell("zone_width"), values["zone_width"])
+    check_dim(values.get("dim", 1), values.get("across"))
     # driven zones past length / c0: refused by run_scene (Scene.t_valid) unless allow_long_run
 
 
@@ -76,17 +81,20 @@ def _extremum(x: np.ndarray, p: np.ndarray, sign: int) -> float:
 
 
 def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.3, length=150.0,
-          zone_width=None, zones="transparent") -> Scene:
+          zone_width=None, zones="transparent", dim=1, across=None) -> Scene:
     """The scene; amplitudes in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s, lengths in m.
 
     ``amplitude`` is the left (right-going) wave's, ``amplitude_right`` the right
     (left-going) wave's; either may be 0 (that zone then holds its particles at
     rest), not both. ``zone_width`` is the width of each source zone (None: see
-    :func:`zone_width_for`); ``zones`` ``"transparent"`` or ``"driven"`` (module doc).
+    :func:`zone_width_for`); ``zones`` ``"transparent"`` or ``"driven"`` (module doc); ``dim`` 1, 2, 3 and
+    ``across`` as in one_way.scene.
     """
     params = dict(amplitude=amplitude, amplitude_right=amplitude_right, omega=omega, c0=c0, rho0=rho0, t_end=t_end,
-                  length=length, zone_width=zone_width, zones=zones)  # the keys of DEFAULTS
-    check(params)
+                  length=length, zone_width=zone_width, zones=zones)  # the keys of DEFAULTS (dim, across below)
+    check(dict(params, dim=dim, across=across))
+    if dim != 1:
+        params.update(dim=dim, across=across)
     zone_width = params["zone_width"] = zone_width_for(zones, omega, c0, zone_width)
     zones_kind = zones
     zones = [left_zone(-zone_width, 0.0, amplitude, omega), right_zone(length, length + zone_width, amplitude_right,
@@ -109,6 +117,8 @@ def scene(amplitude=40.0, amplitude_right=60.0, omega=50.0, c0=340.0, rho0=1.0, 
         t_valid=length / c0 if zones_kind == "driven" else None,
         t_valid_reason="when each wave reaches the other's driven source zone (length / c0), which reflects it "
                        "(zones transparent runs to any t_end)",
+        dim=dim,
+        across=across,
     )
     # detail windows as in Fig. 4: a peak and a valley of the exact interference pattern
     lo, hi = overlap if overlap else (0.0, length)
@@ -133,10 +143,11 @@ def run(dx: float = None, preset: str = None, **kwargs):
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
     :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
-    ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``.
+    ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``; ``dim=2`` or ``3``: the duct / pipe (one_way.run).
     """
     scene_kw, method_kw = split_run_keywords(NAME, DEFAULTS, kwargs)
-    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
+    sc = scene(**scene_kw)
+    return run_scene(sc, run_config(sc, preset, dx=dx, **method_kw))
 
 
 def add_arguments(parser):
@@ -160,6 +171,7 @@ def add_arguments(parser):
     g.add_argument("--zones", default=DEFAULTS["zones"],
                    help="transparent: drive the incoming wave and absorb the outgoing one (any t-end); driven: "
                         "the paper's prescribed zones, which reflect (t-end <= length/c0) (default %(default)s)")
+    cli.add_dim_flags(g, DEFAULTS["dim"])
 
 
 def build(args) -> Scene:
@@ -174,7 +186,8 @@ def build(args) -> Scene:
 
 def main(argv=None, **kw):
     """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
-    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, **kw)
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=cli.dim_method_defaults,
+                    method_table=cli.DIM_METHOD_TABLE, **kw)
 
 
 if __name__ == "__main__":

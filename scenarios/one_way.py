@@ -12,7 +12,14 @@ length, which reflects the wave, so t_end may not exceed length / c0 (unless
 ``"absorbing"`` — an absorbing layer (boundaries.py, default thickness in
 wavelengths) beyond the length lets the wave leave: any t_end.
 
+``dim`` 2 / 3 (``--dim``): the same scene in a duct / a pipe, periodic across over
+``across`` spacings, on the d-dimensional solver (the zone a slab across it, zones_nd.py),
+with the 2D/3D method (scene.METHOD_BY_DIM) where the run does not say; its errors
+are against the same exact wave at each particle's x, over every row. In 1D
+``--structure lattice|csr`` runs the same scene on the d-dimensional solver at d = 1.
+
     python -m scenarios.one_way --out results/one_way
+    python -m scenarios.one_way --dim 2 --out results/one_way_2d
     result = one_way.run(dx=0.05)       # from Python: arrays and metrics back
 """
 
@@ -21,19 +28,21 @@ from __future__ import annotations
 import math
 import sys
 
-from warp_acoustics import Medium, Scene, cli, left_zone, presets, run_scene
+from warp_acoustics import Medium, Scene, cli, left_zone, run_scene
 from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer
-from warp_acoustics.scene import scene_defaults, split_run_keywords
+from warp_acoustics.scene import check_dim, run_config, scene_defaults, split_run_keywords
 
 NAME = "one_way"
 ENDS = ("open", "absorbing")
 
 
 def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0, length=80.0,
-          end="open") -> Scene:
-    """The scene; lengths in m, amplitude in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s."""
+          end="open", dim=1, across=None) -> Scene:
+    """The scene; lengths in m, amplitude in Pa, omega in rad/s, c0 in m/s, rho0 in kg/m^3, t_end in s;
+    ``dim`` 1 (tube), 2 (duct) or 3 (pipe), ``across`` spacings across (2D/3D; None: scene.default_across)."""
     from warp_acoustics import ConfigError, validation
 
+    check_dim(dim, across)
     for name, value in (("amplitude", amplitude), ("omega", omega), ("c0", c0), ("rho0", rho0),
                         ("t_end", t_end), ("length", length)):
         validation.positive(name, value)
@@ -64,13 +73,15 @@ def scene(amplitude=50.0, omega=50.0, c0=340.0, rho0=1.0, t_end=0.2, x_min=-10.0
         t_end=t_end,
         p_ref=amplitude,
         params=dict(amplitude=amplitude, omega=omega, c0=c0, rho0=rho0, t_end=t_end, x_min=x_min, length=length,
-                    end=end),
+                    end=end, **({} if dim == 1 else dict(dim=dim, across=across))),
         details=details,
         boundaries=Boundaries(layers=(Layer(length, layer, "high"),)) if end == "absorbing" else None,
         # an open end reflects the front: the incoming wave is exact until it gets there
         t_valid=length / c0 if end == "open" else None,
         t_valid_reason="when the front reaches the open far end of the particles (length / c0), which reflects "
                        "it (end absorbing runs to any t_end)",
+        dim=dim,
+        across=across,
     )
 
 
@@ -83,10 +94,12 @@ def run(dx: float = None, preset: str = None, **kwargs):
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
     :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
     warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
-    ``run(dx=0.05, h_ratio=1.3, omega=100.0)``.
+    ``run(dx=0.05, h_ratio=1.3, omega=100.0)``; ``dim=2`` or ``3`` runs the duct / pipe with
+    scene.METHOD_BY_DIM under the preset.
     """
     scene_kw, method_kw = split_run_keywords(NAME, DEFAULTS, kwargs)
-    return run_scene(scene(**scene_kw), presets.solver_config(preset, dx=dx, **method_kw))
+    sc = scene(**scene_kw)
+    return run_scene(sc, run_config(sc, preset, dx=dx, **method_kw))
 
 
 def add_arguments(parser):
@@ -103,6 +116,7 @@ def add_arguments(parser):
     g.add_argument("--length", type=float, default=DEFAULTS["length"], help="end of the domain, m (default %(default)s)")
     g.add_argument("--x-min", type=float, default=DEFAULTS["x_min"],
                    help="start of the source zone, m (default %(default)s)")
+    cli.add_dim_flags(g, DEFAULTS["dim"])
 
 
 def build(args) -> Scene:
@@ -119,12 +133,14 @@ def build(args) -> Scene:
 
         raise ConfigError("x_min", f"must be a finite number < 0 (the source zone lies at x < 0), got {args.x_min}")
     validation.choice("end", args.end, ENDS)
-    return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length, args.end)
+    return scene(args.amplitude, args.omega, args.c0, args.rho0, args.t_end, args.x_min, args.length, args.end,
+                 args.dim, args.across)
 
 
 def main(argv=None, **kw):
     """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
-    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, **kw)
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=cli.dim_method_defaults,
+                    method_table=cli.DIM_METHOD_TABLE, **kw)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from . import accuracy, presets, validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
+from .scene import DIMS, METHOD_BY_DIM, solver_name
 from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -162,6 +163,37 @@ def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1,
     return config.validate() if (solver or ("1d" if dim == 1 else "nd")) == "1d" else config
 
 
+def scene_config(args, method_defaults=None) -> SolverConfig:
+    """The SolverConfig of a plane-wave scene's flags (scene.Scene): ``method_defaults`` a dict, or a callable of
+    ``args`` (per ``--dim``); the preset's CFL for the run's dimension and solver (scene.solver_of: ``--dim``
+    2, 3 or ``--structure lattice|csr`` run on the d-dimensional solver)."""
+    defaults = method_defaults(args) if callable(method_defaults) else method_defaults
+    dim = getattr(args, "dim", 1)
+    dim = dim if dim in DIMS else 1  # a bad --dim: the scene's build names it
+    structure = getattr(args, "structure", None) or (defaults or {}).get("structure")
+    return config_from_args(args, defaults, dim, solver_name(dim, structure))
+
+
+def add_dim_flags(group, dim: int = 1) -> None:
+    """--dim and --across of the plane-wave scenes (scene.Scene.dim, .across)."""
+    group.add_argument("--dim", type=int, default=dim,
+                       help="1: the tube (the 1D solver; --structure lattice|csr: the d-dimensional one); 2: a duct, "
+                            "3: a pipe, periodic across, on the d-dimensional solver (default %(default)s)")
+    group.add_argument("--across", type=int, default=None,
+                       help="particle spacings across the duct or pipe (2D/3D; default: the fewest longer than two "
+                            "kernel supports, 6 at h = 1.3 dx)")
+
+
+def dim_method_defaults(args) -> dict:
+    """The plane-wave scenes' method of ``--dim`` (scene.METHOD_BY_DIM; a bad --dim: the 1D one, the scene
+    names it)."""
+    return dict(METHOD_BY_DIM.get(getattr(args, "dim", 1), {}))
+
+
+#: what the help of a plane-wave scene says of its method defaults, per dimension
+DIM_METHOD_TABLE = {f"{d}D": fields for d, fields in METHOD_BY_DIM.items()}
+
+
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 4
 EXIT_CODES = """exit status: 0 ok; 2 bad input (one line naming the parameter; nothing written); 3 diverged
 (result.npz and metrics.json of the last state that passed the energy guard, status "diverged");
@@ -256,7 +288,8 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
     ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]);
     ``method_defaults``: SolverConfig fields the scene prefers over SolverConfig's own (below the
-    preset); ``method_table``: what the help says of them (see :func:`make_parser`; None:
+    preset), a dict or a callable of the parsed flags (per ``--dim``: :func:`scene_config`);
+    ``method_table``: what the help says of them (see :func:`make_parser`; None:
     ``method_defaults``). ``setup_only``: parse and build, run nothing, and return (scene, config).
     """
     import time
@@ -274,7 +307,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
         parser.set_defaults(**defaults)
     args = parser.parse_args(argv)
     if setup_only:
-        return build(args).validate(), config_from_args(args, method_defaults)
+        return build(args).validate(), scene_config(args, method_defaults)
     spell = speller(parser)
     return as_command(lambda: _run(name, args, parser, build, method_defaults, run_scene, check_limits, io, spell,
                                    time, Path))
@@ -349,7 +382,7 @@ def _run(name, args, parser, build, method_defaults, run_scene, check_limits, io
             raise ConfigError("checkpoint_every", f"must be an integer >= 0 (steps), got {args.checkpoint_every!r}")
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         scene = build(args).validate()
-        config = config_from_args(args, method_defaults)
+        config = scene_config(args, method_defaults)
         check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing

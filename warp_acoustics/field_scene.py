@@ -31,7 +31,7 @@ from . import progress as report
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
 from .run_loop import COMPILE_NOTE
-from .scene import run_to_result, structure_metrics
+from .scene import METHOD_DEFAULTS_ND, run_to_result, structure_metrics
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -351,10 +351,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         lambda done, n: on_check(sim, done, n)), **runs), result)
 
 
-#: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
-#: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
-#: below the lattice limit in 2D and 3D; docs/multidimensional.md)
-METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+#: the method the 2D/3D scenes (and scene files) run unless they say otherwise (scene.METHOD_DEFAULTS_ND: the
+#: plane-wave scenes' ducts and pipes run it too)
+METHOD_DEFAULTS = METHOD_DEFAULTS_ND
 
 
 def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:

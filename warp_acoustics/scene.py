@@ -1,7 +1,17 @@
-"""A 1D scene — medium, domain, source zones, end time — and running it into a :class:`Result`.
+"""A plane-wave scene — medium, domain along x, source zones, end time — and running it into a :class:`Result`.
 
 Scene modules (``scenarios/*.py``) declare a :class:`Scene` and call
 :func:`run_scene`; they never touch the solver's internals.
+
+One declaration serves every dimension and both solvers. ``Scene.dim`` = 1 runs the
+tube; 2 a duct and 3 a pipe: the same x extent, periodic across over ``across``
+spacings (:func:`duct_box`), the zones slabs across it (zones_nd.py), the exact
+solution the 1D one at each particle's x (every row of the duct holds the same plane
+wave). :func:`run_scene` routes (:func:`solver_of`): d = 1 with structure ``auto`` or
+``band`` runs the 1D fast path (solver.Simulation, unchanged); d = 2, 3, or d = 1 with
+``lattice`` or ``csr``, runs solver_nd.SimulationND. Either way the result is a
+:class:`Result` with the same metrics, figure and files (x the positions along the
+axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
 
 Before building anything, :func:`run_scene` refuses a run with fewer than
 :data:`MIN_POINTS_PER_WAVELENGTH` particle spacings per wavelength, or a t_end
@@ -23,18 +33,33 @@ import numpy as np
 from . import analytic, io, validation
 from .boundaries import Boundaries
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from .probes import ProbeSpec
 from .progress import say
 from .metrics import relative_errors, wave_metrics
 from .kernels import get_kernel
 from .particles import lattice
+from .geometry import Box, box_lattice
+from .run_state import Snapshot as _Snapshot1D
 from .solver import Medium, Simulation, Snapshot, SolverConfig
+from .solver_nd import SimulationND, check_config_nd
 from .sources import SourceZone
+from .zones_nd import TransparentZone
 
 # Below 20 spacings per wavelength no configuration measured by
 # benchmarks/resolution_limit.py (docs/data/resolution_limit.json: the default
 # method, the paper's, the accurate and fast presets) keeps the rms error within
 # 10 % of the amplitude over 4 wavelengths of travel.
 MIN_POINTS_PER_WAVELENGTH = 20.0
+#: the structures that run on the d-dimensional solver (SimulationND) also in 1D
+ND_STRUCTURES = ("lattice", "csr")
+DIMS = (1, 2, 3)
+#: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
+#: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
+#: below the lattice limit in 2D and 3D; docs/multidimensional.md); field_scene.METHOD_DEFAULTS
+METHOD_DEFAULTS_ND = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+#: the plane-wave scenes' method per dimension: the 1D scenes' own (SolverConfig's) in 1D, the 2D/3D one in a
+#: duct / pipe
+METHOD_BY_DIM = {1: {}, 2: METHOD_DEFAULTS_ND, 3: METHOD_DEFAULTS_ND}
 
 
 @dataclass
@@ -63,6 +88,10 @@ class Scene:
             the zones, m, for the resolution check.
         probes: receivers recorded in every run of the scene (probes.ProbeSpec; None: none;
             a run's own ``probes`` replace them).
+        dim: 1 (a tube), 2 (a duct) or 3 (a pipe): the scene extruded across, periodic
+            there (:func:`duct_box`); the waves still travel along x.
+        across: spacings across the duct / pipe (2D/3D; None: the fewest longer than
+            two kernel supports, :func:`default_across`).
     """
 
     name: str
@@ -84,9 +113,12 @@ class Scene:
     t_valid_reason: str = ""
     wavelength: Optional[float] = None
     probes: Optional[object] = None
+    dim: int = 1
+    across: Optional[int] = None
 
     def validate(self) -> "Scene":
         validation.scene_fields(self, Medium, SourceZone)
+        check_dim(self.dim, self.across)
         self.medium.validate()
         validation.positive("t_end", self.t_end)
         if self.boundaries is not None:
@@ -129,6 +161,8 @@ class Result:
         metrics: numbers written to metrics.json.
         status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
         probes: the probes' samples (probes.ProbeSamples), or None without probes.
+        positions, velocity: in 2D/3D the particles' positions and velocities (N, d), m and
+            m/s (``x`` and ``u`` are their components along the axis); None in 1D.
     """
 
     scene: Scene
@@ -143,12 +177,23 @@ class Result:
     metrics: dict
     status: str = "ok"
     probes: Optional[object] = None
+    positions: Optional[np.ndarray] = None
+    velocity: Optional[np.ndarray] = None
+
+    def first_row(self) -> "Result":
+        """The particles of the first row along the axis (2D/3D; the result itself in 1D), for figures."""
+        if self.positions is None:
+            return self
+        row = np.all(self.positions[:, 1:] == self.positions[0, 1:], axis=1)
+        return replace(self, x=self.x[row], p=self.p[row], p_exact=self.p_exact[row], u=self.u[row],
+                       u_exact=self.u_exact[row], driven=self.driven[row], positions=None, velocity=None)
 
     def save(self, out_dir, figures: bool = True) -> Path:
         """Write result.npz, metrics.json and (optionally) the scene's figure into ``out_dir``."""
         out = io.prepare_output_dir(out_dir)
+        extra = {} if self.positions is None else dict(positions=self.positions, velocity=self.velocity)
         io.write_npz(out / "result.npz", x=self.x, p=self.p, p_exact=self.p_exact, u=self.u,
-                     u_exact=self.u_exact, driven=self.driven, t=np.float64(self.t))
+                     u_exact=self.u_exact, driven=self.driven, t=np.float64(self.t), **extra)
         io.write_json(out / "metrics.json", self.metrics)
         if self.probes is not None:
             self.probes.save(out)
@@ -156,7 +201,7 @@ class Result:
             from .plotting import comparison_figure
 
             with io.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
-                comparison_figure(self, f)
+                comparison_figure(self.first_row(), f)
             if self.probes is not None:
                 from .output import probe_figure
 
@@ -220,6 +265,8 @@ def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
 def check_limits(scene: Scene, config: SolverConfig) -> list:
     """Refuse (ConfigError) a run below the resolution or past ``t_valid``; forced ones: their warnings."""
     warnings = []
+    if scene.dim > 1:
+        duct_box(scene, config)  # a duct too narrow for its periodic axis: named before anything runs
     ppw = points_per_wavelength(scene, config.dx)
     if ppw is not None and ppw < MIN_POINTS_PER_WAVELENGTH:
         lam = ppw * config.dx
@@ -263,40 +310,148 @@ def run_to_result(run: Callable, result: Callable):
     return result(snap, "ok")
 
 
+def check_dim(dim, across=None) -> None:
+    """ConfigError unless ``dim`` is 1, 2 or 3 and ``across`` None (1D) or a whole number of spacings >= 1."""
+    if isinstance(dim, (bool, np.bool_)) or dim not in DIMS:
+        raise ConfigError("dim", f"must be 1 (a tube), 2 (a duct) or 3 (a pipe), got {dim!r}")
+    if across is None:
+        return
+    if dim == 1:
+        raise ConfigError("across", "sets the spacings across the duct (dim 2) or pipe (dim 3); the 1D tube has "
+                          "no cross-section: leave it out")
+    if isinstance(across, (bool, np.bool_)) or not isinstance(across, (int, np.integer)) or across < 1:
+        raise ConfigError("across", f"must be a whole number of particle spacings >= 1, got {across!r}")
+
+
+def solver_name(dim: int, structure) -> str:
+    """Which solver runs a plane-wave scene in ``dim`` dimensions with ``structure``: ``1d`` (solver.Simulation,
+    the band: d = 1 with structure auto or band) or ``nd`` (solver_nd.SimulationND: d = 2, 3, or lattice, csr)."""
+    return "nd" if dim > 1 or structure in ND_STRUCTURES else "1d"
+
+
+def solver_of(scene: Scene, config: SolverConfig) -> str:
+    """:func:`solver_name` of ``scene`` run with ``config``."""
+    return solver_name(scene.dim, config.structure)
+
+
+def run_config(scene: Scene, preset=None, **method) -> SolverConfig:
+    """The SolverConfig of a plane-wave scene module's ``run(preset, **method)``: METHOD_BY_DIM of the scene's
+    dimension < ``preset`` (its CFL for that dimension and solver) < ``method``."""
+    from . import presets
+
+    return presets.solver_config(preset, dim=scene.dim, solver=solver_name(scene.dim, method.get("structure")),
+                                 defaults=METHOD_BY_DIM[scene.dim], **method)
+
+
+def default_across(config: SolverConfig) -> int:
+    """The fewest whole spacings across a duct that exceed two kernel supports (what a periodic axis needs)."""
+    radius = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+    return int(math.floor(2.0 * radius / config.dx + 1e-9)) + 1
+
+
+def duct_box(scene: Scene, config: SolverConfig) -> Box:
+    """The scene's box in ``scene.dim`` dimensions: [x_min, x_max] along x (open), periodic across over
+    ``across`` spacings (None: :func:`default_across`); in 1D the tube [x_min, x_max]."""
+    d = scene.dim
+    n = scene.across if scene.across is not None else default_across(config)
+    if d > 1 and n <= default_across(config) - 1:
+        radius = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+        raise ConfigError("across", f"{n} spacings ({n * config.dx:.4g} m) across the duct are no longer than two "
+                          f"kernel supports ({2 * radius:.4g} m), which a periodic axis needs; allowed: across >= "
+                          f"{default_across(config)}")
+    w = n * config.dx
+    return Box((scene.x_min,) + (0.0,) * (d - 1), (scene.x_max,) + (w,) * (d - 1), (False,) + (True,) * (d - 1))
+
+
+def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int, probes=None) -> SimulationND:
+    """SimulationND of the scene: the duct's lattice, the zones (transparent where the scene's boundaries say),
+    its walls and layers (the damping layer of the 1D scene: boundaries_nd's ``damping``), the probes
+    (a probes.ProbeSpec along x, on the first row: 0 across)."""
+    particles = box_lattice(duct_box(scene, config), config.dx, jitter=jitter, seed=seed)
+    extra = {}
+    if probes is not None:
+        validation.instance("probes", probes, ProbeSpec).validate(1)
+        at = np.zeros((probes.positions.shape[0], scene.dim))
+        at[:, 0] = probes.positions[:, 0]
+        extra = dict(probes=at, probe_interval=probes.every, probe_method=probes.method)
+    bnd = scene.boundaries if scene.boundaries is not None else Boundaries()
+    zones = list(scene.zones)
+    if bnd.transparent is not None:
+        zones = [TransparentZone(z, bnd.transparent) for z in zones]
+    return SimulationND(particles, scene.medium, config, zones=zones, walls=tuple(bnd.walls),
+                        layers=tuple(bnd.layers), absorber="damping", **extra)
+
+
+def _along_axis(snap) -> Snapshot:
+    """A d-dimensional snapshot as the 1D one: positions and velocity along x (the waves' axis)."""
+    return _Snapshot1D(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
+
+
+def _probe_samples_nd(sim: SimulationND, spec, step=None):
+    """SimulationND's probe record as probes.ProbeSamples along x (positions (M, 1), u's x component)."""
+    from .probes import ProbeSamples
+
+    r = sim.probe_record(step)
+    if r is None:
+        return None
+    return ProbeSamples(t=r["t"], positions=np.asarray(r["x"])[:, :1], p=r["p"], u=r["u"][:, :, :1],
+                        method=str(r["method"]), every=int(spec.every))
+
+
 def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
               checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
               checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
+    The solver is :func:`solver_of`'s: the 1D fast path, or SimulationND for a duct / pipe
+    (``scene.dim`` 2, 3) or a 1D run with structure lattice or csr; the metrics are the
+    same (in 2D/3D over every row, plus ``row_spread_rel``: max |p - p of the first row
+    at the same x| / p_ref, 0 for an exact plane wave).
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`Result` (``status = "diverged"``) of the last state that passed; on
     SIGINT/SIGTERM :class:`SimulationInterrupted` with a Result of status
     ``"interrupted"`` (and the solver ``state`` to resume from). ``resume``,
     ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``, ``handle_signals``: see
     :meth:`Simulation.run`. Refuses runs outside :func:`check_limits`.
-    ``probes``: a probes.ProbeSpec recorded in the run (None: the scene's own, if any);
+    ``probes``: a probes.ProbeSpec recorded in the run (None: the scene's own, if any;
+    in 2D/3D on the first row);
     ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's
     frame and field writers take their snapshots there).
     """
     validation.instance("scene", scene, Scene).validate()
-    validation.instance("config", config, SolverConfig).validate()
+    validation.instance("config", config, SolverConfig)
+    nd = solver_of(scene, config) == "nd"
+    if nd:
+        check_config_nd(config, scene.dim)
+    else:
+        config.validate()
     warnings = check_limits(scene, config)
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
-    particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
-    support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
-    span = float(particles.x[-1] - particles.x[0])
-    if span < support:  # the solver would say the same of the particles alone; this names the domain
-        raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
-                          f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
-                          f"kernel support {support:.4g} m; refine dx")
-    from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
-
-    make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
-    sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
-    particles = sim.particles  # walls add their ghosts
     probes = probes if probes is not None else scene.probes
-    if probes is not None:
+    if nd:
+        sim = _simulation_nd(scene, config, jitter, seed, probes)
+        x_all = sim.particles.x
+        particles_x = x_all[:, 0]
+        driven = np.zeros(particles_x.shape[0], dtype=bool)
+        for z in scene.zones:
+            driven |= z.contains(particles_x)
+        free = ~driven
+    else:
+        particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
+        support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+        span = float(particles.x[-1] - particles.x[0])
+        if span < support:  # the solver would say the same of the particles alone; this names the domain
+            raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
+                              f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
+                              f"kernel support {support:.4g} m; refine dx")
+        from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
+
+        make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
+        sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
+        particles = sim.particles  # walls add their ghosts
+        free = particles.free
+    if probes is not None and not nd:
         sim.attach_probes(probes)
     if on_check is not None and not callable(on_check):
         raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
@@ -307,22 +462,38 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     if resume is not None:
         base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
-    def result(snap: Snapshot, status: str) -> Result:
+    def result(snap, status: str) -> Result:
+        full = snap
+        if nd:
+            snap = _along_axis(snap)
         p_exact = scene.exact_pressure(snap.x, snap.t)
-        metrics = dict(base, status=status, **_metrics(scene, snap, p_exact, sim, particles.free))
-        samples = sim.probe_samples()
+        metrics = dict(base, status=status, **_metrics(scene, snap, p_exact, sim, free))
+        extra = {}
+        if nd:
+            samples = None
+            if probes is not None:
+                samples = _probe_samples_nd(sim, probes, None if status == "ok" else snap.step)
+            metrics.update(dim=scene.dim, **_duct_metrics(full, scene, config))
+            if scene.dim > 1:
+                extra = dict(positions=full.x, velocity=full.u)
+        else:
+            samples = sim.probe_samples()
         if samples is not None:
             from .output import probe_errors
 
             metrics["probes"] = probe_errors(samples, scene.exact_pressure, scene.p_ref)
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
-                      ~particles.free, snap.t, metrics, status, samples)
+                      ~free, snap.t, metrics, status, samples, **extra)
 
     initial = None
     if scene.initial is not None:
-        drho0, u0 = scene.initial(particles.x)
-        free = particles.free
+        x0 = sim.particles.x[:, 0] if nd else particles.x
+        drho0, u0 = scene.initial(x0)
         initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
+        if nd:  # the velocity along x
+            u_nd = np.zeros_like(sim.particles.x)
+            u_nd[:, 0] = initial[1]
+            initial = (initial[0], u_nd)
     check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
     out = run_to_result(lambda: sim.run(scene.t_end, on_check=check, initial=initial, resume=resume,
                                         checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
@@ -331,6 +502,19 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     if scene.post is not None:
         out.metrics.update(scene.post(out))
     return out
+
+
+def _duct_metrics(snap, scene: Scene, config: SolverConfig) -> dict:
+    """What a duct's run says of its cross-section: rows, spacings across, and ``row_spread_rel``, the largest
+    |p - p of the first row at the same x| over every row, relative to p_ref (0 for an exact plane wave)."""
+    x = snap.x
+    if x.shape[1] == 1:
+        return {}
+    nx = int(np.unique(x[:, 0]).size)
+    p = np.asarray(snap.p).reshape(-1, nx)  # box_lattice runs x fastest: one row per line
+    across = scene.across if scene.across is not None else default_across(config)
+    return {"n_rows": int(p.shape[0]), "across": across,
+            "row_spread_rel": float(np.max(np.abs(p - p[0])) / scene.p_ref)}
 
 
 def scene_defaults(scene_function) -> Dict[str, object]:
