@@ -116,7 +116,9 @@ from warp_acoustics.solver_nd import check_config_nd  # noqa: E402
 
 #: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
 SCENE_CASES = [
-    ("one_way", [], ""), ("counter_propagating", [], ""), ("tube_reflection", [], ""), ("closed_tube", [], ""),
+    ("one_way", [], "1D"), ("one_way", ["--dim", "2"], "2D"), ("one_way", ["--dim", "3"], "3D"),
+    ("counter_propagating", [], "1D"), ("counter_propagating", ["--dim", "2"], "2D"),
+    ("counter_propagating", ["--dim", "3"], "3D"), ("tube_reflection", [], ""), ("closed_tube", [], ""),
     ("absorbing_layer", [], "1D"), ("absorbing_layer", ["--dim", "2"], "2D"),
     ("periodic_pulse", ["--dim", "2"], "2D"), ("periodic_pulse", ["--dim", "3"], "3D"),
     ("room_modes", [], "2D"), ("room_modes", ["--lz", "0.55"], "3D"),
@@ -184,13 +186,23 @@ def test_help_states_the_defaults_the_scene_runs(name, argv, label):
         assert stated[flag] == _text(getattr(config, field)), (flag, stated[flag], getattr(config, field))
 
 
+def _dim_solver(scene, config):
+    """(dimension, solver) the scene runs in: a FieldScene on SimulationND; a plane-wave Scene where
+    scene.solver_of routes it (its duct / pipe, or --structure lattice|csr: SimulationND)."""
+    if isinstance(scene, FieldScene):
+        return scene.box.dim, "nd"
+    return scene.dim, scene_1d.solver_of(scene, config)
+
+
 def _valid(scene, config):
     """The checks a run makes before stepping, for the solver the scene runs on."""
-    if isinstance(scene, FieldScene):
-        check_config_nd(config, scene.box.dim)
+    dim, solver = _dim_solver(scene, config)
+    if solver == "nd":
+        check_config_nd(config, dim)
     else:
         config.validate()
         check_structure_1d(config)
+    if not isinstance(scene, FieldScene):
         scene_1d.check_limits(scene, config)
 
 
@@ -201,8 +213,7 @@ def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
     checks (the CFL limit of the scene's dimension among them); the preset's method is what runs."""
     scene, config = _module(name).main(argv + ["--preset", preset, "--quiet"], setup_only=True)
     _valid(scene, config)
-    dim = scene.box.dim if isinstance(scene, FieldScene) else 1
-    solver = "nd" if isinstance(scene, FieldScene) else "1d"
+    dim, solver = _dim_solver(scene, config)
     for field, value in presets.preset_fields(preset, dim, solver).items():
         if field != "dx":
             assert getattr(config, field) == value, field
