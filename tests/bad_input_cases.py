@@ -256,7 +256,11 @@ def _cli_cases():
         ("--diffusion 1e9", "--diffusion", ["--diffusion", "1e9"]),
         ("--search octree", "--search", ["--search", "octree"]),
         ("--neighbours hashgrid (renamed)", "--neighbours", ["--neighbours", "hashgrid"]),
-        ("--structure lattice (1D)", "--structure", ["--structure", "lattice"]),
+        # --structure lattice in 1D runs on the d-dimensional solver; what it cannot do is refused
+        ("--structure lattice --search allpairs (1D)", "--search", ["--structure", "lattice", "--search", "allpairs"]),
+        ("--dim 4", "--dim", ["--dim", "4"]),
+        ("--dim 2 --structure band", "--structure", ["--dim", "2", "--structure", "band"]),
+        ("--across 8 (1D)", "--across", ["--across", "8"]),
         ("--update sometimes", "--update", ["--update", "sometimes"]),
         ("--precision half", "--precision", ["--precision", "half"]),
         ("--precision float16", "--precision", ["--precision", "float16"]),
