@@ -167,3 +167,18 @@ def test_bad_dimension_input_is_one_line_naming_the_flag(module, argv, flag, wor
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and err[0].startswith(f"error: {flag}") and words in err[0], err
     assert not (tmp_path / "o" / "metrics.json").exists()
+
+
+def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
+    """FieldScene.zones: the 2D/3D scene layer given the one-way scene's zone and box gives its result."""
+    from warp_acoustics.field_scene import FieldScene, run_field_scene
+    from warp_acoustics.scene import duct_box, run_config
+
+    sc = one_way.scene(dim=2, **SHORT)
+    config = run_config(sc, dx=DX, progress=False)
+    plane = one_way.run(dx=DX, dim=2, **SHORT)
+    fs = FieldScene(name="duct", box=duct_box(sc, config), medium=sc.medium, t_end=sc.t_end, p_ref=A,
+                    exact=lambda x, t, sim: (one_way_exact(x[:, 0], t), None), zones=sc.zones)
+    r = run_field_scene(fs, config)
+    assert np.array_equal(r.x, plane.positions)
+    assert np.max(np.abs(r.p - plane.p)) <= 1e-12 * A and np.max(np.abs(r.p)) > 0.5 * A

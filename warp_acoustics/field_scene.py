@@ -63,6 +63,9 @@ class FieldScene:
             (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
         regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
+        zones: plane-wave source zones (sources.SourceZone driven, zones_nd.TransparentZone;
+            SimulationND's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
+            from the 1D declaration (scene.run_scene).
     """
 
     name: str
@@ -87,6 +90,7 @@ class FieldScene:
     absorber: str = "pml"
     regions: Sequence = ()
     interface_form: str = "riemann"
+    zones: Sequence = ()
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -278,7 +282,7 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
         from .distributed_nd import DistributedND as make
     return make(particles, scene.medium, config, sources=scene.sources,
                 source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
-                **extra)
+                **(dict(zones=scene.zones) if len(scene.zones) else {}), **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
