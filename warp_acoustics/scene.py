@@ -185,7 +185,9 @@ class Result:
         if self.positions is None:
             return self
         row = np.all(self.positions[:, 1:] == self.positions[0, 1:], axis=1)
-        return replace(self, x=self.x[row], p=self.p[row], p_exact=self.p_exact[row], u=self.u[row],
+        what = {2: "duct", 3: "pipe"}[self.positions.shape[1]]
+        titled = replace(self.scene, name=f"{self.scene.name} ({self.positions.shape[1]}D {what}, first row)")
+        return replace(self, scene=titled, x=self.x[row], p=self.p[row], p_exact=self.p_exact[row], u=self.u[row],
                        u_exact=self.u_exact[row], driven=self.driven[row], positions=None, velocity=None)
 
     def save(self, out_dir, figures: bool = True) -> Path:
