@@ -182,3 +182,18 @@ def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
     r = run_field_scene(fs, config)
     assert np.array_equal(r.x, plane.positions)
     assert np.max(np.abs(r.p - plane.p)) <= 1e-12 * A and np.max(np.abs(r.p)) > 0.5 * A
+
+
+def test_a_resumed_duct_run_is_bit_identical():
+    """Checkpoints pass through the scene layer to SimulationND: resuming gives the run never stopped."""
+    from warp_acoustics import SolverConfig
+    from warp_acoustics.scene import run_scene
+
+    sc = one_way.scene(dim=2, **SHORT)
+    cfg = SolverConfig(dx=0.4, check_interval=10, **METHOD_BY_DIM[2])
+    states = []
+    whole = run_scene(sc, cfg, checkpoint_every=20, on_checkpoint=states.append)
+    assert states
+    again = run_scene(sc, cfg, resume=states[0])
+    assert np.array_equal(whole.p, again.p) and np.array_equal(whole.velocity, again.velocity)
+    assert again.metrics["resumed_from_step"] == int(states[0]["step"])

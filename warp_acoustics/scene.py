@@ -431,7 +431,13 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
     probes = probes if probes is not None else scene.probes
+    from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
+
     if nd:
+        if distributed.world_size() > 1:
+            raise ConfigError("ranks", f"{distributed.world_size()} MPI ranks: the d-dimensional runs of the "
+                              "plane-wave scenes (--dim 2|3, --structure lattice|csr) run on one process (source "
+                              "zones on several ranks are not built yet); run without mpiexec")
         sim = _simulation_nd(scene, config, jitter, seed, probes)
         x_all = sim.particles.x
         particles_x = x_all[:, 0]
@@ -447,8 +453,6 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
             raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
                               f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
                               f"kernel support {support:.4g} m; refine dx")
-        from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
-
         make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
         sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
         particles = sim.particles  # walls add their ghosts
