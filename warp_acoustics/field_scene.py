@@ -31,7 +31,7 @@ from . import progress as report
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
 from .run_loop import COMPILE_NOTE
-from .scene import run_to_result, structure_metrics
+from .scene import METHOD_DEFAULTS_ND, run_to_result, structure_metrics
 from .solver import Medium, SolverConfig
 from .solver_nd import SimulationND, SnapshotND
 
@@ -63,6 +63,9 @@ class FieldScene:
             (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
         regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
+        zones: plane-wave source zones (sources.SourceZone driven, zones_nd.TransparentZone;
+            SimulationND's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
+            from the 1D declaration (scene.run_scene).
     """
 
     name: str
@@ -87,6 +90,7 @@ class FieldScene:
     absorber: str = "pml"
     regions: Sequence = ()
     interface_form: str = "riemann"
+    zones: Sequence = ()
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -278,7 +282,7 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
         from .distributed_nd import DistributedND as make
     return make(particles, scene.medium, config, sources=scene.sources,
                 source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
-                **extra)
+                **(dict(zones=scene.zones) if len(scene.zones) else {}), **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
@@ -351,10 +355,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         lambda done, n: on_check(sim, done, n)), **runs), result)
 
 
-#: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
-#: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
-#: below the lattice limit in 2D and 3D; docs/multidimensional.md)
-METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.8)
+#: the method the 2D/3D scenes (and scene files) run unless they say otherwise (scene.METHOD_DEFAULTS_ND: the
+#: plane-wave scenes' ducts and pipes run it too)
+METHOD_DEFAULTS = METHOD_DEFAULTS_ND
 
 
 def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:
