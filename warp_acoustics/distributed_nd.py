@@ -70,6 +70,7 @@ import numpy as np
 from . import boundaries_nd as bnd
 from . import distributed as dist
 from . import progress as report
+from . import zones_nd
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
 from .run_loop import check_run_arguments, chunk_schedule
@@ -141,21 +142,19 @@ class DistributedND:
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
-        if len(kwargs.get("zones", ())):  # their particle indices are the whole set's, not a slab's
-            raise ConfigError("zones", "source zones run on one process for now; run without ranks")
         full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
-        if full.probe_method == "sph":
-            raise ConfigError("probe_method", "SPH-interpolated probes do not run on several ranks of the 2D/3D "
-                              "solver yet; use probe_method='nearest'")
         self.config, self.medium, self.dim = full.config, full.medium, full.dim
         self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
         self.h, self.radius, self.cfl_limit, self.kernel = full.h, full.radius, full.cfl_limit, full.kernel
         self.structure = types.SimpleNamespace(kind=full.structure.kind)  # the single process's, for metrics
         self.neighbour_counts = full.neighbour_counts
         self._source_weights = full.source_weights()
-        self._probe_global = full._probe_index
-        if full._probe_index is not None:
+        self.probe_method = full.probe_method  # None without probes
+        self._probe_global = full._probe_index  # nearest: the particles recorded (whole-set indices)
+        self._probe_total = 0
+        if full.probe_method is not None:
             self._probe_requested = full._probe_requested.copy()
+            self._probe_total = int(self._probe_requested.shape[0])
         n = full.particles.n
         self._plan = self._lattice_plan(full)
         if self._plan is not None:
@@ -169,6 +168,8 @@ class DistributedND:
         if self.counts.min() < 1:
             raise ConfigError("ranks (mpiexec -n)", f"{self.ranks} ranks for {n} particles leave a rank none; use "
                               f"at most {n} ranks")
+        self._probe_rank = self._probe_ranks(full)
+        self._probe_columns = np.nonzero(self._probe_rank == self.rank)[0]  # the probes this rank records
         t0 = time.perf_counter()
 
         def build():
@@ -201,18 +202,51 @@ class DistributedND:
 
     # -- the rank's share -----------------------------------------------------
 
+    def _probe_ranks(self, full: SimulationND) -> np.ndarray:
+        """The rank that records each probe (P,), alike on every rank: a nearest probe's particle's owner; an
+        SPH probe's, the rank owning most of the particles it reads (a wall's ghost by its partner's owner;
+        the lowest rank on ties): its halo then takes the rest (:meth:`_probe_support`)."""
+        if full._probe_index is not None:
+            return self.owner[full._probe_index]
+        if full._probe_table is None:
+            return np.zeros(0, dtype=np.int64)
+        index, weight = full._probe_table
+        n = full.particles.n
+        real = index.astype(np.int64)
+        ghost = real >= n
+        if np.any(ghost):
+            real[ghost] = full.boundary.partner.astype(np.int64)[real[ghost] - n]
+        used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
+        ranks = np.empty(index.shape[0], dtype=np.int64)
+        for a in range(index.shape[0]):
+            ranks[a] = int(np.argmax(np.bincount(self.owner[real[a][used[a]]], minlength=self.ranks)))
+        return ranks
+
+    def _probe_support(self, full: SimulationND) -> np.ndarray:
+        """Whole-set indices (int64; walls' ghosts from N on) of the particles this rank's SPH probes read;
+        they join its halo and take their values from the exchange (none for nearest probes: the owner's)."""
+        if full._probe_table is None or not self._probe_columns.size:
+            return np.zeros(0, dtype=np.int64)
+        index, weight = (a[self._probe_columns] for a in full._probe_table)
+        used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
+        return np.unique(index[used].astype(np.int64))
+
     def _restrict(self, full: SimulationND, owned: np.ndarray):
         """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices})."""
         n = full.particles.n
         offsets, nbr, w = structure_rows(full, owned)
         b = full.boundary
-        ghosts = np.unique(nbr[nbr >= n])
-        reals = np.unique(nbr[nbr < n])
+        is_owned = np.zeros(n, dtype=bool)
+        is_owned[owned] = True
+        read = np.concatenate([nbr, self._probe_support(full)])  # the rows' neighbours and this rank's probes'
+        ghosts = np.unique(read[read >= n])
+        if b is not None and b.partner.size:  # and the ghosts of owned partners, none read by any row included:
+            # every ghost then has a holder, and the gathered checkpoint is the single process's in every row
+            ghosts = np.union1d(ghosts, n + np.nonzero(is_owned[b.partner])[0])
+        reals = np.unique(read[read < n])
         if ghosts.size:  # a mirror ghost's partner is nearer an owned particle than the ghost is: already a
             # neighbour for plane walls and corners; kept in the halo for any ghost that is not a plain mirror
             reals = np.union1d(reals, b.partner[ghosts - n].astype(np.int64))
-        is_owned = np.zeros(n, dtype=bool)
-        is_owned[owned] = True
         halo = reals[~is_owned[reals]]
         order = np.concatenate([owned, halo, ghosts])
         loc = np.full(full._n_all, -1, dtype=np.int64)
@@ -283,13 +317,25 @@ class DistributedND:
 
         plan, r = self._plan, self.rank
         lo, hi, m = int(plan["bounds"][r]), int(plan["bounds"][r + 1]), plan["reach"]
-        planes = np.arange(lo - m, hi + m)
+        per, total = plan["per_plane"], plan["planes"]
+        first, last = lo - m, hi + m  # the offsets' reach of planes on each side
+        support = self._probe_support(full)
+        if support.size:  # and every plane this rank's probes read (each nearest the slab, across a wrap)
+            k = support // per
+            if plan["periodic"]:
+                k = np.stack([k - total, k, k + total])
+                gap = np.maximum(np.maximum(lo - k, k - (hi - 1)), 0)
+                k = np.take_along_axis(k, np.argmin(gap, axis=0)[None], axis=0)[0]
+            first, last = min(first, int(k.min())), max(last, int(k.max()) + 1)
+        planes = np.arange(first, last)
         if plan["periodic"]:
-            planes %= plan["planes"]
+            if planes.size > total:
+                raise ConfigError("probes", f"rank {r}'s probes read planes that its slab and halo cannot hold "
+                                  f"without one twice on {self.ranks} ranks; use fewer ranks")
+            planes %= total
         else:
-            planes = planes[(planes >= 0) & (planes < plan["planes"])]
+            planes = planes[(planes >= 0) & (planes < total)]
         lead = int(np.nonzero(planes == lo)[0][0])
-        per = plan["per_plane"]
         order = (planes[:, None] * per + np.arange(per)[None, :]).ravel()
         n = full.particles.n
         is_owned = np.zeros(n, dtype=bool)
@@ -333,11 +379,27 @@ class DistributedND:
         for idx, wt in full.source_weights():
             mine = is_owned[idx]
             local._source_weights.append((loc[idx[mine]].astype(np.int32), wt[mine]))
-        if full._probe_index is not None:
-            mine = is_owned[full._probe_index]
-            self._probe_columns = np.nonzero(mine)[0]
+        mine = self._probe_columns
+        if full._probe_index is not None:  # nearest: each probe's particle, on its owner
             local._probe_index = loc[full._probe_index[mine]].astype(np.int32)
             local._probe_requested = full._probe_requested[mine]
+        elif full._probe_table is not None:  # SPH: the single process's weights in its order, on one rank
+            index, weight = (a[mine] for a in full._probe_table)
+            used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
+            index = loc[index]
+            # an unused slot weighs 0: any particle held does (the probe's first), as in the 1D slabs
+            index = np.where(used, index, index[:, :1])
+            if np.any(index < 0):
+                raise AssertionError("a probe's particle is missing from its rank's slab and halo")
+            local._probe_table = (index.astype(np.int32), weight)
+            local._probe_requested = full._probe_requested[mine]
+        if full.zones is not None:  # the owned particles driven and relaxed; the halo's also start on the wave
+            held = np.zeros(full.particles.n, dtype=bool)
+            held[self._order[:local.particles.n]] = True
+            prepared = full.zones.prepared
+            local.zones = zones_nd.ZonesND(zones_nd.restrict_zones(prepared, loc, is_owned), local.particles.x,
+                                           full.dim, full.scalar, full.device, full.form, bool(full.zones.linear),
+                                           start=zones_nd.restrict_zones(prepared, loc, held))
         local.halo, local.kgc_matrices = None, None
         local._allocate()
         local._prepare()
@@ -370,8 +432,8 @@ class DistributedND:
 
     def probe_record(self, step: Optional[int] = None) -> Optional[dict]:
         """The whole set's probe record (SimulationND.probe_record, up to ``step``), gathered on every rank
-        (collective)."""
-        if self._probe_global is None:
+        (collective): each probe's columns from the rank that recorded it, in the single process's order."""
+        if not self._probe_total:
             return None
         mine = self.local.probe_record(step)
         rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.local.probe_interval + 1
@@ -385,11 +447,19 @@ class DistributedND:
             whole = np.empty_like(joined)
             whole[order] = joined
             out[key] = np.ascontiguousarray(np.swapaxes(whole, 0, 1))
-        x = self.particles.x[self._probe_global].copy()
-        moved = np.linalg.norm(self.particles.box.minimum_image(x - self._probe_requested), axis=1)
-        return {"t": np.arange(rows) * self.local.probe_interval * self.dt, "p": out["p"], "u": out["u"], "x": x,
-                "requested": self._probe_requested.copy(), "method": "nearest", "moved": moved,
-                "index": self._probe_global.copy()}
+        record = {"t": np.arange(rows) * self.local.probe_interval * self.dt, "p": out["p"], "u": out["u"],
+                  "requested": self._probe_requested.copy(), "method": self.probe_method}
+        if self._probe_global is not None:  # nearest: where each was recorded
+            record.update(x=self.particles.x[self._probe_global].copy(), index=self._probe_global.copy())
+        else:
+            record["x"] = self._probe_requested.copy()
+        record["moved"] = np.linalg.norm(self.particles.box.minimum_image(record["x"] - record["requested"]), axis=1)
+        return record
+
+    def zones_supplied(self, t: float) -> float:
+        """Most energy the source zones can have fed in by ``t`` (s) and hold, J (zones_nd.ZonesND.supplied):
+        the whole zones' bound, the same on every rank (added once to the guard's bound, not summed)."""
+        return 0.0 if self.local.zones is None else self.local.zones.supplied(t)
 
     def memory_bytes(self) -> int:
         """This rank's device bytes (its slab, halo and structure)."""
@@ -427,7 +497,7 @@ class DistributedND:
             elif key in ("probe_p", "probe_u"):
                 cols = self.comm.allgather(self._probe_columns)
                 parts = self.comm.allgather(value)
-                whole = np.zeros((value.shape[0], self._probe_global.size) + value.shape[2:], dtype=value.dtype)
+                whole = np.zeros((value.shape[0], self._probe_total) + value.shape[2:], dtype=value.dtype)
                 for c, v in zip(cols, parts):
                     whole[:, c] = v
                 out[key] = whole
@@ -459,7 +529,7 @@ class DistributedND:
         for key in ("probe_p", "probe_u"):
             if key in state:
                 a = np.asarray(state[key])
-                if a.ndim < 2 or self._probe_global is None or a.shape[1] != self._probe_global.size:
+                if a.ndim < 2 or not self._probe_total or a.shape[1] != self._probe_total:
                     raise ConfigError("resume", f"{key} has shape {a.shape}, not this run's probes")
                 out[key] = a[:, self._probe_columns]
         if "work" in state and self.rank != 0:  # rank 0 carries the whole work: the rank-order sum is the same
@@ -548,7 +618,7 @@ class DistributedND:
                     energy, bad, stopped, due = dist.sum_over_ranks(comm, self._energy(dt), stop.reason is not None,
                                                                     due)
                     work, _ = dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))
-                    supplied = e0 + work
+                    supplied = e0 + work + self.zones_supplied(done * dt)
                     if bad or not math.isfinite(energy) or energy > limit * supplied + 1e-300:
                         self._stop_clocks(t_wall, t_cpu)
                         what = (f"{int(bad)} non-finite values of δρ or u" if bad or not math.isfinite(energy) else

@@ -41,7 +41,7 @@ cross-section S (the box's extent across the axis; 1 in 1D) per second, and hold
 most A^2 / (ρ0 c0^2) V_zone (:meth:`ZonesND.supplied`): the guard's bound adds both.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -212,6 +212,30 @@ def prepare_zones(zones, x: np.ndarray, volume: np.ndarray, box, dx: float, radi
                          np.asarray(area), np.asarray(vol))
 
 
+def restrict_zones(prepared: PreparedZones, loc: np.ndarray, keep: np.ndarray) -> PreparedZones:
+    """The zones' entries of the particles ``keep`` marks, renumbered by ``loc``: a subset's zones.
+
+    ``keep`` bool (N,) and ``loc`` int (N,) (each kept particle's index in the subset) over the
+    particles the zones were found among. The entries keep their order and their per-particle
+    values (zone, σ); the zones themselves (table, axes, area, volume) stay whole, so
+    :meth:`ZonesND.supplied` of the subset is still the whole zones' bound, counted once
+    (distributed_nd.py: an MPI rank's share).
+    """
+    keep = np.asarray(keep, dtype=bool)
+    loc = np.asarray(loc, dtype=np.int64)
+
+    def cut(idx, *per_entry):
+        sel = keep[idx]
+        if np.any(loc[idx[sel]] < 0):
+            raise ValueError("a kept zone particle has no index in the subset")
+        return (loc[idx[sel]].astype(np.int32),) + tuple(a[sel] for a in per_entry)
+
+    driven, driven_zone = cut(prepared.driven, prepared.driven_zone)
+    relaxed, relaxed_zone, sigma = cut(prepared.relaxed, prepared.relaxed_zone, prepared.sigma)
+    return replace(prepared, driven=driven, driven_zone=driven_zone, relaxed=relaxed, relaxed_zone=relaxed_zone,
+                   sigma=sigma)
+
+
 # ---------------------------------------------------------------------------
 # Device kernels
 # ---------------------------------------------------------------------------
@@ -357,11 +381,16 @@ class ZonesND:
 
     Args: a PreparedZones, the positions (N, d) they were found among, the dimension,
     the run's scalar type and device, the interface form index (-1: one medium) and the
-    linear formulation flag.
+    linear formulation flag; ``start``: the PreparedZones whose entries :meth:`start_fields`
+    puts on their wave (default ``prepared``; on an MPI rank, :func:`restrict_zones` of its
+    owned and halo particles, while the half steps' launches update its owned ones and the
+    halo's values come from their owners).
     """
 
-    def __init__(self, prepared: PreparedZones, x: np.ndarray, dim: int, scalar, device, form: int, linear: bool):
+    def __init__(self, prepared: PreparedZones, x: np.ndarray, dim: int, scalar, device, form: int, linear: bool,
+                 start: PreparedZones = None):
         self.prepared, self.dim, self.scalar, self.device = prepared, dim, scalar, device
+        self._start = prepared if start is None else start
         self.linear = int(bool(linear))
         p, dev, s = prepared, device, scalar
         vec = wp.types.vector(dim, s)
@@ -385,7 +414,7 @@ class ZonesND:
 
     def start_fields(self, drho0: np.ndarray, u0: np.ndarray) -> tuple:
         """(δρ0, u0) at t = 0 with every zone particle (driven and relaxed) on its wave, host float64."""
-        p, x = self.prepared, self._x
+        p, x = self._start, self._x
         drho0, u0 = drho0.copy(), u0.copy()
         for idx, zid in ((p.driven, p.driven_zone), (p.relaxed, p.relaxed_zone)):
             for k, z in enumerate(p.zones):
