@@ -22,6 +22,7 @@ pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
 DRIVER = r"""
 import json, runpy, sys, warnings
 import numpy as np
+sys.path.insert(1, "tests")  # tests/duct_cases.py
 from warp_acoustics import distributed
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 cases = json.loads(sys.argv[1])
@@ -110,9 +111,16 @@ CASES = {  # name: (module, flags, exit status)
     "interface": ("scenarios.interface", ["--t-end", "0.003"], 0),  # two media
     # above the leapfrog limit: every rank stops at the same check with the single process's partial state
     "diverged": ("scenarios.periodic_pulse", PULSE_2D + ["--cfl", "2.4", "--allow-unstable"], 3),
+    # 2D ducts (tests/duct_cases.py) with a driven and a transparent plane-wave zone and SPH probes near the cuts,
+    # across the wrap, in the zones and by a wall: lattice planes cut across both zones, periodic across; CSR rows
+    # along the duct with rigid walls, kgc; and the latter diverging, where the guard holds the zones' bound once
+    "zones_lattice": ("duct_cases", ["zones_lattice"], 0),
+    "zones_rows": ("duct_cases", ["zones_rows"], 0),
+    "zones_guard": ("duct_cases", ["zones_guard"], 3),
 }
-RANKS = {2: ["pulse2d", "monopole3d", "pml", "wall_source", "interface", "diverged"],
-         3: ["pulse3d", "room3d", "layer", "wide2d"],
+DUCTS = ("zones_lattice", "zones_rows", "zones_guard")
+RANKS = {2: ["pulse2d", "monopole3d", "pml", "wall_source", "interface", "diverged", *DUCTS],
+         3: ["pulse3d", "room3d", "layer", "wide2d", "zones_lattice", "zones_rows"],
          4: ["pulse2d", "pulse2d_plain", "room2d"]}
 
 
@@ -172,8 +180,9 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
         one, many = folder / "one" / name, folder / f"n{ranks}" / name
         _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
         metrics = json.loads((many / "metrics.json").read_text())
-        if name in ("pulse2d", "pulse3d", "monopole3d", "wide2d"):  # which decomposition ran
-            assert metrics["decomposition"] == ("rows" if name == "wide2d" else "lattice")
+        if name in ("pulse2d", "pulse3d", "monopole3d", "wide2d", *DUCTS):  # which decomposition ran
+            assert metrics["decomposition"] == ("lattice" if name in ("pulse2d", "pulse3d", "monopole3d",
+                                                                      "zones_lattice") else "rows")
         assert metrics["ranks"] == ranks and json.loads((one / "metrics.json").read_text())["ranks"] == 1
         if CASES[name][2] == 3:
             lines = _errors_of(stderr, out)
@@ -181,6 +190,11 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
             assert metrics["status"] == "diverged"
         else:
             assert _errors_of(stderr, out) == []
+        if name in DUCTS:  # the SPH probes' record (and the checkpoint part-way), bit for bit
+            _same(np.load(one / "probes.npz"), np.load(many / "probes.npz"))
+            assert np.load(one / "probes.npz")["p"].shape == (11 if name != "zones_guard" else 5, 6)
+        if (one / "checkpoint.npz").exists():
+            _same_checkpoint(np.load(one / "checkpoint.npz"), np.load(many / "checkpoint.npz"))
     if "pulse2d" in names:
         one, many = folder / "one" / "pulse2d", folder / f"n{ranks}" / "pulse2d"
         _same(np.load(one / "probes.npz"), np.load(many / "probes.npz"))
@@ -190,6 +204,38 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
             assert (one / "fields" / f).read_bytes() == (many / "fields" / f).read_bytes(), f
         assert (many / "periodic_pulse.gif").exists() and (many / "probes.csv").read_text() == (
             one / "probes.csv").read_text()
+
+
+def _same_checkpoint(one, many):
+    """A checkpoint of R ranks is the single process's bit for bit; the guard's e0 and the sources' work (energies
+    summed over the ranks) to their rounding."""
+    assert sorted(one.files) == sorted(many.files)
+    for k in one.files:
+        if k in ("e0", "work"):
+            assert many[k] == pytest.approx(one[k], rel=1e-12)
+        else:
+            assert one[k].dtype == many[k].dtype and one[k].tobytes() == many[k].tobytes(), f"{k} differs"
+
+
+def test_a_checkpoint_of_zones_and_sph_probes_on_2_ranks_resumes_on_1_and_on_3(single, tmp_path):
+    """The whole set's checkpoint part-way through the zones' duct on CSR rows (walls' ghosts in the probes'
+    support, the zones split between ranks), written on 2 ranks, resumed in one process and on 3 ranks:
+    the result and the probes' record of the run never stopped, bit for bit."""
+    folder, _ = single
+    written = folder / "n2" / "zones_rows" / "checkpoint.npz"  # the 2-rank run's, where it ran before
+    if not written.exists():
+        assert _drive([("duct_cases", ["zones_rows"], str(tmp_path / "two"))], 2)[0] == [[0], [0]]
+        written = tmp_path / "two" / "checkpoint.npz"
+    ref = folder / "one" / "zones_rows"
+    import duct_cases
+
+    assert 0 < int(np.load(written)["step"]) < np.load(written)["n_steps"]  # part-way (the check at step 12)
+    assert duct_cases.run("zones_rows", tmp_path / "on1", resume=written) == 0  # this process: one rank
+    codes, _ = _drive([("duct_cases", ["zones_rows", "--resume", str(written)], str(tmp_path / "on3"))], 3)
+    assert codes == [[0]] * 3
+    for out in ("on1", "on3"):
+        for f in ("result.npz", "probes.npz"):
+            _same(np.load(ref / f), np.load(tmp_path / out / f))
 
 
 STAGED_CASES = ["pulse2d", "pulse3d", "room2d", "pml", "monopole3d"]  # lattice planes and CSR rows, walls, a layer, a source
