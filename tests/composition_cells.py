@@ -163,12 +163,13 @@ def _nothing(p: Plan):
 
 
 # HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why).
-# A feature that lands fills in its None: e.g. zones in SimulationND, a function that appends the zone objects
-# SimulationND(zones=...) takes to plan.zones (build passes them as they are; the box then starts at x_lo < 0).
+# A feature that lands fills in its None (and deletes its ABSENT line). The zones: plan.zones holds the
+# SourceZones and plan.transparent says they relax (the 1D stack: Boundaries(transparent=...); SimulationND:
+# each wrapped in zones_nd.TransparentZone by build); the box then starts at x_lo < 0.
 HOW = {
     ("source", "point source"): {"1d": None, "nd": _point_source},
-    ("source", "driven zone"): {"1d": _zone, "nd": None},
-    ("source", "transparent zone"): {"1d": _transparent_zone, "nd": None},
+    ("source", "driven zone"): {"1d": _zone, "nd": _zone},
+    ("source", "transparent zone"): {"1d": _transparent_zone, "nd": _transparent_zone},
     ("boundary", "rigid wall"): {"1d": _wall("rigid"), "nd": _wall("rigid")},
     ("boundary", "release wall"): {"1d": _wall("release"), "nd": _wall("release")},
     ("boundary", "damping layer"): {"1d": _layer("damping"), "nd": _layer("damping")},
@@ -192,8 +193,6 @@ ABSENT = {  # why a None in HOW
     ("1d", "point source"): "the 1D stack (solver.Simulation) has no point sources",
     ("1d", "PML"): "the 1D stack has no PML",
     ("1d", "several media"): "the 1D stack has one medium",
-    ("nd", "driven zone"): "SimulationND has no source zones",
-    ("nd", "transparent zone"): "SimulationND has no source zones",
 }
 SOLVERS = {1: ("1d", "nd"), 2: ("nd",), 3: ("nd",)}  # which solvers a dimension may use, in order
 
@@ -316,8 +315,10 @@ def build(plan: Plan, solver: str, comm=None):
     for key in ("sources", "walls", "layers", "regions"):
         if getattr(plan, key):
             kw[key] = list(getattr(plan, key))
-    if plan.zones:
-        kw["zones"] = list(plan.zones)  # the d-dimensional zones' argument once they exist (see HOW)
+    if plan.zones:  # the box starts at x_lo < 0: the zone's particles
+        from warp_acoustics.zones_nd import TransparentZone
+
+        kw["zones"] = [TransparentZone(z) for z in plan.zones] if plan.transparent else list(plan.zones)
     if plan.absorber is not None:
         kw["absorber"] = plan.absorber
     if plan.probes is not None:

@@ -62,22 +62,16 @@ class Refusal:
 
 ALL = (1, 2, 3)
 KNOWN_REFUSALS = [
-    Refusal("zones-nd", dict(dim=(2, 3), source=("driven zone", "transparent zone")), "absent",
-            "SimulationND has no source zones"),
     Refusal("diffusion-nd", dict(dim=(2, 3), option="diffusion"), "refused",
             "diffusion: density diffusion is implemented on the 1D fast path only"),
-    # 1D: the 1D stack has zones and diffusion, the d-dimensional solver (at d = 1) point sources,
-    # the PML and several media; a cell that needs one of each runs on neither
+    # 1D: the 1D stack has diffusion, the d-dimensional solver (at d = 1) point sources, the PML and
+    # several media (both have zones); a cell that needs diffusion with one of the others runs on neither
     Refusal("1d-point-diffusion", dict(dim=1, source="point source", option="diffusion"), "refused",
             "diffusion: density diffusion is implemented on the 1D fast path only"),
     Refusal("1d-pml-diffusion", dict(dim=1, boundary="PML", option="diffusion"), "refused",
             "diffusion: density diffusion is implemented on the 1D fast path only"),
     Refusal("1d-media-diffusion", dict(dim=1, media="several media", option="diffusion"), "refused",
             "diffusion: density diffusion is implemented on the 1D fast path only"),
-    Refusal("1d-zones-pml", dict(dim=1, source=("driven zone", "transparent zone"), boundary="PML"), "absent",
-            "the 1D stack has no PML"),
-    Refusal("1d-zones-media", dict(dim=1, source=("driven zone", "transparent zone"), media="several media"),
-            "absent", "the 1D stack has one medium"),
 ]
 
 # pairs that cannot exist in physics: {"when": {...}, "why": reason}; none of today's pairs is such a pair
