@@ -30,6 +30,19 @@ are the owned particles' single-process rows, remapped (the halo's rows are empt
 their values come from their owners). Either way every owned particle sums the same
 terms in the same order with the same weights: the same bits.
 
+Sources on a slab. Point sources inject into their owned particles. Source zones
+(zones_nd.py) drive and relax the rank's owned zone particles with the single process's
+per-particle values (zones_nd.restrict_zones); the halo's zone particles start on the
+wave, then take their owners' values from the exchange; the guard's bound adds the whole
+zones' supply once (:meth:`DistributedND.zones_supplied`).
+
+Probes. A nearest probe is recorded by its particle's owner. An SPH probe is recorded by
+the rank owning most of the particles it reads (a wall's ghost by its partner's owner;
+ties to the lowest rank), with the single process's weights in its slot order; the
+particles it reads beyond that rank's rows join its halo (rows: the particles, a ghost with
+its partner; lattice planes: a wider window of planes), so the values it sums after the
+kick's exchange are the single process's.
+
 Halo exchange. After each half step's own updates (the drift with the sources'
 injection and the layers' damping; the kick with the damping), and before the walls'
 ghosts copy their partners, each rank sends the values its neighbours' halos hold
