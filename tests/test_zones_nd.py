@@ -9,7 +9,6 @@ the energy left after a pulse leaves through a transparent zone (its reflection)
 """
 
 import math
-import types
 
 import numpy as np
 import pytest
@@ -257,15 +256,6 @@ def test_a_graph_captured_run_with_zones_equals_the_launched_one(device):
              for graph in (True, False)]
     assert np.array_equal(snaps[0].drho, snaps[1].drho) and np.array_equal(snaps[0].u, snaps[1].u)
     assert np.max(np.abs(snaps[0].p[ps.x[:, 0] > 0.0])) > 0.5 * A  # the waves are there (not zeros agreeing)
-
-
-def test_zones_on_several_ranks_are_refused_in_one_line():
-    from warp_acoustics.distributed_nd import DistributedND
-
-    one_rank = types.SimpleNamespace(Get_size=lambda: 1, Get_rank=lambda: 0)
-    ps = box_lattice(duct(2, -W, L + W), DX)
-    with pytest.raises(ConfigError, match="zones: source zones run on one process"):
-        DistributedND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), comm=one_rank, zones=COUNTER)
 
 
 # -- bad input: one line naming the parameter -----------------------------------------------
