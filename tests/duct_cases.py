@@ -5,9 +5,9 @@
 runs case NAME of :data:`CASES` with solver_nd.SimulationND, or with distributed_nd.DistributedND
 under ``mpiexec`` (more than one rank), and writes (rank 0) DIR/result.npz (the final δρ, p and
 u), DIR/probes.npz (the probe record: t, p, u, x, requested, moved) and DIR/checkpoint.npz (the
-whole set's checkpoint at the first check :data:`CHECKPOINT_AT` steps in or later: step 12); ``--resume FILE`` continues from such a
-checkpoint (written on any number of ranks). ``--quiet`` and ``--no-figures`` are accepted and
-ignored (the test driver passes them to every case).
+whole set's checkpoint at the first check :data:`CHECKPOINT_AT` steps in or later: step 12);
+``--resume FILE`` continues from such a checkpoint (written on any number of ranks). ``--quiet``
+and ``--no-figures`` are accepted and ignored (the test driver passes them to every case).
 
 Both ducts run along the open axis x with a driven zone (left_zone) at the low end and a
 transparent one (zones_nd.TransparentZone of a right_zone) at the high end, a wave of each
@@ -49,7 +49,8 @@ CASES = {
         # the 2-rank cut between y = 0.9 and 1.0, the 3-rank ones between 0.5/0.6 and 1.2/1.3; the wrap at y = 0
         probes=[(0.3, 0.95), (0.05, 0.55), (0.45, 0.01), (-0.3, 1.25), (0.9, 1.96), (1.15, 0.5)]),
     "zones_rows": dict(
-        lo=(-0.9, 0.0), hi=(1.2, 0.5), periodic=(False, False), walls=(("rigid", -0.05, "low"), ("rigid", 0.55, "high")),
+        lo=(-0.9, 0.0), hi=(1.2, 0.5), periodic=(False, False),
+        walls=(("rigid", -0.05, "low"), ("rigid", 0.55, "high")),
         method=dict(correction="kgc", formulation="linear"),
         left=(-0.95, 0.15), right=(0.45, 1.25),
         # the 2-rank cut between x = 0.1 and 0.2, the 3-rank ones near -0.2 and 0.5; one next to the low wall

@@ -171,6 +171,11 @@ class DistributedND:
         n = full.particles.n
         self._plan = self._lattice_plan(full)
         if self._plan is not None:
+            self.owner = self._plan["owner"]
+            self._probe_rank = self._probe_ranks(full)
+            if any(self._plane_window(full, r) is None for r in range(self.ranks)):
+                self._plan = None  # a probe's planes and a slab's would hold a plane twice: rows instead
+        if self._plan is not None:
             owner, self.slab_axis = self._plan["owner"], full.dim - 1
         else:
             owner, self.slab_axis = slab_owners(full.particles.x, self.ranks)
@@ -235,12 +240,13 @@ class DistributedND:
             ranks[a] = int(np.argmax(np.bincount(self.owner[real[a][used[a]]], minlength=self.ranks)))
         return ranks
 
-    def _probe_support(self, full: SimulationND) -> np.ndarray:
-        """Whole-set indices (int64; walls' ghosts from N on) of the particles this rank's SPH probes read;
+    def _probe_support(self, full: SimulationND, rank: int) -> np.ndarray:
+        """Whole-set indices (int64; walls' ghosts from N on) of the particles ``rank``'s SPH probes read;
         they join its halo and take their values from the exchange (none for nearest probes: the owner's)."""
-        if full._probe_table is None or not self._probe_columns.size:
+        mine = np.nonzero(self._probe_rank == rank)[0]
+        if full._probe_table is None or not mine.size:
             return np.zeros(0, dtype=np.int64)
-        index, weight = (a[self._probe_columns] for a in full._probe_table)
+        index, weight = (a[mine] for a in full._probe_table)
         used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
         return np.unique(index[used].astype(np.int64))
 
@@ -251,7 +257,7 @@ class DistributedND:
         b = full.boundary
         is_owned = np.zeros(n, dtype=bool)
         is_owned[owned] = True
-        read = np.concatenate([nbr, self._probe_support(full)])  # the rows' neighbours and this rank's probes'
+        read = np.concatenate([nbr, self._probe_support(full, self.rank)])  # the rows' and this rank's probes'
         ghosts = np.unique(read[read >= n])
         if b is not None and b.partner.size:  # and the ghosts of owned partners, none read by any row included:
             # every ghost then has a holder, and the gathered checkpoint is the single process's in every row
@@ -316,6 +322,27 @@ class DistributedND:
         return {"owner": np.repeat(plane_rank, per_plane), "bounds": bounds, "reach": reach, "periodic": periodic,
                 "planes": planes, "per_plane": per_plane, "shape": shape}
 
+    def _plane_window(self, full: SimulationND, r: int) -> Optional[np.ndarray]:
+        """The planes rank ``r`` holds, in order: its own and the offsets' reach on each side, widened to every
+        plane its SPH probes read (each taken nearest the slab, across a wrap); None where a periodic window
+        would hold a plane twice."""
+        plan = self._plan
+        lo, hi, m = int(plan["bounds"][r]), int(plan["bounds"][r + 1]), plan["reach"]
+        per, total = plan["per_plane"], plan["planes"]
+        first, last = lo - m, hi + m
+        support = self._probe_support(full, r)
+        if support.size:
+            k = support // per
+            if plan["periodic"]:
+                k = np.stack([k - total, k, k + total])
+                gap = np.maximum(np.maximum(lo - k, k - (hi - 1)), 0)
+                k = np.take_along_axis(k, np.argmin(gap, axis=0)[None], axis=0)[0]
+            first, last = min(first, int(k.min())), max(last, int(k.max()) + 1)
+        planes = np.arange(first, last)
+        if not plan["periodic"]:
+            return planes[(planes >= 0) & (planes < total)]
+        return None if planes.size > total else planes % total
+
     def _restrict_lattice(self, full: SimulationND):
         """The local SimulationND of this rank's planes and their halo planes on a lattice structure of their own.
 
@@ -329,25 +356,9 @@ class DistributedND:
         from .structures import build_lattice
 
         plan, r = self._plan, self.rank
-        lo, hi, m = int(plan["bounds"][r]), int(plan["bounds"][r + 1]), plan["reach"]
-        per, total = plan["per_plane"], plan["planes"]
-        first, last = lo - m, hi + m  # the offsets' reach of planes on each side
-        support = self._probe_support(full)
-        if support.size:  # and every plane this rank's probes read (each nearest the slab, across a wrap)
-            k = support // per
-            if plan["periodic"]:
-                k = np.stack([k - total, k, k + total])
-                gap = np.maximum(np.maximum(lo - k, k - (hi - 1)), 0)
-                k = np.take_along_axis(k, np.argmin(gap, axis=0)[None], axis=0)[0]
-            first, last = min(first, int(k.min())), max(last, int(k.max()) + 1)
-        planes = np.arange(first, last)
-        if plan["periodic"]:
-            if planes.size > total:
-                raise ConfigError("probes", f"rank {r}'s probes read planes that its slab and halo cannot hold "
-                                  f"without one twice on {self.ranks} ranks; use fewer ranks")
-            planes %= total
-        else:
-            planes = planes[(planes >= 0) & (planes < total)]
+        lo, hi = int(plan["bounds"][r]), int(plan["bounds"][r + 1])
+        per = plan["per_plane"]
+        planes = self._plane_window(full, r)
         lead = int(np.nonzero(planes == lo)[0][0])
         order = (planes[:, None] * per + np.arange(per)[None, :]).ravel()
         n = full.particles.n
