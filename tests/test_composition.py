@@ -62,16 +62,10 @@ class Refusal:
 
 ALL = (1, 2, 3)
 KNOWN_REFUSALS = [
-    Refusal("diffusion-nd", dict(dim=(2, 3), option="diffusion"), "refused",
-            "diffusion: density diffusion is implemented on the 1D fast path only"),
-    # 1D: the 1D stack has diffusion, the d-dimensional solver (at d = 1) point sources, the PML and
-    # several media (both have zones); a cell that needs diffusion with one of the others runs on neither
-    Refusal("1d-point-diffusion", dict(dim=1, source="point source", option="diffusion"), "refused",
-            "diffusion: density diffusion is implemented on the 1D fast path only"),
-    Refusal("1d-pml-diffusion", dict(dim=1, boundary="PML", option="diffusion"), "refused",
-            "diffusion: density diffusion is implemented on the 1D fast path only"),
-    Refusal("1d-media-diffusion", dict(dim=1, media="several media", option="diffusion"), "refused",
-            "diffusion: density diffusion is implemented on the 1D fast path only"),
+    # δρ jumps at an interface where p is continuous: diffusing δρ there would move mass across it
+    # (solver_nd.SimulationND refuses it; a form that diffuses a continuous field is not built)
+    Refusal("media-diffusion", dict(dim=ALL, media="several media", option="diffusion"), "refused",
+            "regions: density diffusion takes one medium"),
 ]
 
 # pairs that cannot exist in physics: {"when": {...}, "why": reason}; none of today's pairs is such a pair
