@@ -99,7 +99,7 @@ def resolve_cfl(fields: dict, cfl) -> float:
 
 def paper_scene(mod):
     """The scene of ``mod`` as the paper sets it up: counter_propagating with its driven zones, which the
-    NumPy reference implements and the published sweep used (the scene's default is transparent zones)."""
+    published sweep used for every family, the NumPy reference's too (the scene's default is transparent zones)."""
     return mod.scene(zones="driven") if mod.NAME == "counter_propagating" else mod.scene()
 
 
@@ -142,16 +142,18 @@ def run_warp_point(mod, config: SolverConfig, repeat_below_s=0.2, max_runs=3):
 def run_reference_point(mod, config: SolverConfig, max_runs=3, repeat_below_s=0.2) -> dict:
     """The NumPy reference on the scene: same metrics as run_scene, stepping time of its loop alone."""
     from warp_acoustics import lattice
-    from warp_acoustics.reference import ReferenceScheme, time_step
+    from warp_acoustics.reference import Scheme, time_step
 
     scene = paper_scene(mod)
     parts = lattice(scene.x_min, scene.x_max, config.dx, scene.zones)
     best = None
     for _ in range(max_runs):
-        scheme = ReferenceScheme(parts, scene.medium, config.kernel, config.h_ratio * config.dx)
+        scheme = Scheme(parts.x, parts.volume, scene.medium.rho0, scene.medium.c0, config.kernel,
+                        config.h_ratio * config.dx, zones=parts.zones)
         dt, n = time_step(scene.t_end, config.h_ratio * config.dx, scene.medium.c0, config.cfl)
         t0 = time.perf_counter()
-        x, _, p, _ = scheme.run(dt, n)
+        out = scheme.run(dt, n)
+        x, p = out["x"][:, 0], out["p"]
         wall = time.perf_counter() - t0
         if best is None or wall < best[0]:
             best = (wall, x, p, dt, n)

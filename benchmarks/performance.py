@@ -58,12 +58,13 @@ def measure(method: str, n_target: int, precision: str, device: str, repeats: in
     row = dict(method=method, n=particles.n, dx=dx, precision=precision, device=device, dim=1)
     t0 = time.perf_counter()
     if method == "numpy":
-        from warp_acoustics.reference import ReferenceScheme
+        from warp_acoustics.reference import Scheme
 
         cfg = SolverConfig(**cfg_kw)
-        scheme = ReferenceScheme(particles, sc.medium, cfg.kernel, cfg.h_ratio * dx)
+        scheme = Scheme(particles.x, particles.volume, sc.medium.rho0, sc.medium.c0, cfg.kernel, cfg.h_ratio * dx,
+                        zones=particles.zones)
         row["setup_s"] = time.perf_counter() - t0
-        row["neighbours_per_particle"] = float(np.median(np.bincount(scheme.i, minlength=particles.n)[scheme.free]))
+        row["neighbours_per_particle"] = float(np.median(np.bincount(scheme.i, minlength=particles.n)[~scheme.driven]))
         row["precision"] = "float64"
         dt = cfg.cfl * cfg.h_ratio * dx / sc.medium.c0
 

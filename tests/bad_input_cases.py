@@ -20,7 +20,7 @@ import numpy as np
 from scenarios import counter_propagating, one_way
 from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
                             lattice, left_zone, presets, run_scene)
-from warp_acoustics.reference import ReferenceScheme
+from warp_acoustics import reference
 
 NAN, INF = float("nan"), float("inf")
 
@@ -195,10 +195,10 @@ def _simulation_cases():
         ("presets.solver_config", "neighbours='allpairs' (renamed)", "neighbours",
          lambda: presets.solver_config(neighbours="allpairs")),
         ("one_way.run", "neighbours='allpairs' (renamed)", "neighbours", lambda: one_way.run(dx=0.5, neighbours="allpairs")),
-        ("ReferenceScheme", "correction='cspm'", "correction",
-         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, correction="cspm")),
-        ("ReferenceScheme", "diffusion=-0.1", "diffusion",
-         lambda: ReferenceScheme(lattice(0.0, 10.0, 0.5), Medium(), "cubic", 1.0, diffusion=-0.1)),
+        ("reference.Scheme", "correction='cspm'", "correction",
+         lambda: reference.Scheme(lattice(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, correction="cspm")),
+        ("reference.Scheme", "diffusion=-0.1", "diffusion",
+         lambda: reference.Scheme(lattice(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, diffusion=-0.1)),
         ("Result.save", "out_dir below a regular file", "out",
          lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
     ]

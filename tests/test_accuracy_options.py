@@ -106,15 +106,15 @@ def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, devic
     Antuono's term (V_i lapx_ij antisymmetric) adds no mass: sum_i V_i D_i = 0.
     L_i comes from the NumPy reference, not from the solver.
     """
-    from warp_acoustics.reference import ReferenceScheme
+    from warp_acoustics import reference
 
     parts = lattice(0.0, 15.0, 0.25, jitter=0.2, seed=1)
     medium = Medium(C0, 1.25)
     cfg = SolverConfig(dx=0.25, h_ratio=1.3, device=device, **SBP_OPTIONS[name])
     sim = Simulation(parts, medium, cfg)
-    ref = ReferenceScheme(parts, medium, "cubic", 1.3 * 0.25)
+    kgc = reference.correction_matrices(parts.x, parts.volume, "cubic", 1.3 * 0.25)[:, 0, 0]   # L_i
     v = parts.volume
-    omega = v / (ref.kgc if cfg.correction == "kgc" else 1.0)
+    omega = v / (kgc if cfg.correction == "kgc" else 1.0)
     a = _dense(sim, sim.band.m_dwdx) / medium.rho0
     rows = a.sum(axis=1)
     div = a - np.diag(rows)

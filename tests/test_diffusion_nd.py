@@ -1,6 +1,6 @@
 """Density diffusion (δ-SPH, both forms) in the d-dimensional solver.
 
-Yardsticks: the plain-NumPy pair sums of reference_nd (independent of the kernels and the
+Yardsticks: the plain-NumPy pair sums of warp_acoustics.reference (independent of the kernels and the
 structures), a closed room against the periodic box of its images, the decay per step of a
 lattice mode, which follows from the scheme's two-term recurrence and a symbol summed here,
 and the leapfrog limit with diffusion confirmed by runs just below and just above it.
@@ -11,7 +11,7 @@ import itertools
 import numpy as np
 import pytest
 
-from warp_acoustics import reference_nd, stability
+from warp_acoustics import reference, stability
 from warp_acoustics.boundaries import Wall
 from warp_acoustics.errors import ConfigError, SimulationDiverged
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
@@ -56,9 +56,9 @@ def test_warp_matches_the_numpy_reference_with_diffusion(device, dim, structure,
     snap = sim.run(12 * 0.6 * 0.13 / C0, initial=(drho0, u0))
     kw = dict(box=box.period(), initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,
               formulation="linear")
-    ref = reference_nd.run(ps.x, ps.volume, RHO0, C0, "cubic", 0.13, sim.dt, sim.n_steps, diffusion=0.1,
+    ref = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", 0.13, sim.dt, sim.n_steps, diffusion=0.1,
                            diffusion_form=form, **kw)
-    plain = reference_nd.run(ps.x, ps.volume, RHO0, C0, "cubic", 0.13, sim.dt, sim.n_steps, **kw)
+    plain = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", 0.13, sim.dt, sim.n_steps, **kw)
     scale = np.abs(ref["drho"]).max()
     assert sim.n_steps == 12
     np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-12 * scale)
@@ -97,7 +97,7 @@ def test_a_closed_room_with_diffusion_is_the_periodic_box_of_its_images(kind, fo
                        diffusion_form=form)
     sim = SimulationND(room, Medium(C0, RHO0), cfg, walls=walls)
     snap = sim.run(20 * 0.6 * 1.3 * dx / C0, initial=(drho_room, np.zeros((room.n, 2))))
-    ref = reference_nd.run(doubled.x, doubled.volume, RHO0, C0, "cubic", 1.3 * dx, sim.dt, sim.n_steps,
+    ref = reference.run(doubled.x, doubled.volume, RHO0, C0, "cubic", 1.3 * dx, sim.dt, sim.n_steps,
                            box=doubled.box.period(), initial=(drho_doubled, np.zeros((doubled.n, 2))),
                            correction=correction, formulation="linear", diffusion=0.2, diffusion_form=form)
     mine = np.array([where[k] for k in key(doubled.x[doubled.x.min(axis=1) > 0])])

@@ -195,7 +195,7 @@ REFERENCE_CASES = [
 @pytest.mark.parametrize("dim, periodic, jitter, correction, formulation, with_source", REFERENCE_CASES)
 def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, jitter, correction, formulation,
                                                        with_source):
-    from warp_acoustics import reference_nd
+    from warp_acoustics import reference
 
     per = periodic if isinstance(periodic, tuple) else (periodic,) * dim
     n_axis = 14 if dim == 2 else 8
@@ -212,7 +212,7 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
                        device=device, check_interval=4, structure="csr")
     sim = SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources, source_h_ratio=2.0)
     snap = sim.run(12 * 0.9 * 0.13 / 340.0, initial=(drho0, u0))
-    ref = reference_nd.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 0.13, sim.dt, sim.n_steps, box=box.period(),
+    ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 0.13, sim.dt, sim.n_steps, box=box.period(),
                            initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,
                            formulation=formulation)
     scale = np.abs(ref["drho"]).max()

@@ -1,6 +1,6 @@
 """Neighbour search: the hash-grid and all-pairs searches find the same, correct sets.
 
-The yardstick is an independent NumPy search (warp_acoustics.reference.neighbour_pairs)
+The yardstick is an independent NumPy search (warp_acoustics.reference.pairs)
 and, for float32, the same distance test evaluated with NumPy in float32. Lists are
 taken from the public ``Simulation(...).neighbours``.
 """
@@ -10,7 +10,18 @@ import pytest
 
 from scenarios import one_way
 from warp_acoustics import KERNELS, Medium, Simulation, SolverConfig, lattice
-from warp_acoustics.reference import kernel_gradient, neighbour_pairs
+from warp_acoustics import reference
+
+
+def neighbour_pairs(x, radius):
+    """(i, j) of the reference's exact float64 search, sorted by i then j."""
+    i, j, _ = reference.pairs(x, radius)
+    return i, j
+
+
+def kernel_gradient(x, i, j, kernel, h):
+    """dW_ij/dx_i of the reference for the 1D pairs (i, j), 1/m^2."""
+    return reference.kernel_gradient(x[i] - x[j], kernel, h)[:, 0]
 
 
 def neighbour_list(particles, dx, search, h_ratio=2.0, kernel="cubic", precision="float64", device="cpu"):

@@ -1,7 +1,9 @@
 """The Warp solver against the independent NumPy reference of the same scheme.
 
 warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
-driving from the written equations, with its own search, gradient and sums. In
+driving from the written equations, with its own search, gradient and sums (the same
+module in every d: here at d = 1 for the 1D solver, tests/test_multidimensional.py and
+tests/test_diffusion_nd.py use it in 2D and 3D). In
 float64 the two must agree to round-off after hundreds of steps; any difference in
 an equation, a sign, a factor (ρ0 + δρ), a time level of the driven wave or the
 velocity synchronisation shows up at the 1e-4 level or above (the nonlinear factors
@@ -13,7 +15,7 @@ import pytest
 
 from scenarios import one_way
 from warp_acoustics import Simulation, SolverConfig, lattice
-from warp_acoustics.reference import run_reference
+from warp_acoustics.reference import run_configured
 
 DX = 0.5          # coarse: 241 particles
 LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
@@ -26,13 +28,18 @@ def compare(scene, cfg, jitter=0.0, seed=0):
     p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones, jitter=jitter, seed=seed)
     sim = Simulation(p, scene.medium, cfg)
     snap = sim.run(scene.t_end)
-    ref = run_reference(p, scene.medium, cfg, scene.t_end)
+    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
     a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
     assert snap.step == sim.n_steps >= 200
     # the wave must have travelled well into the domain, or agreement proves little
     front = c0 * scene.t_end
     assert np.max(np.abs(snap.p[(snap.x > 0.25 * front) & (snap.x < 0.75 * front)])) > 0.25 * a
     return snap, ref, (a / c0**2, a, a / (rho0 * c0))
+
+
+def as_1d(out):
+    """The reference's d = 1 result as (x, δρ, p, u) arrays of shape (N,)."""
+    return out["x"][:, 0], out["drho"], out["p"], out["u"][:, 0]
 
 
 def assert_close(snap, ref, scales, rel):
@@ -82,7 +89,8 @@ def test_float32_matches_reference(kernel, h_ratio, device):
 
 
 def test_reference_is_independent_of_the_solver_code():
-    """The yardstick must not share the code it checks: no import of equations, neighbours, solver, accuracy."""
+    """The yardstick must not share the code it checks: no import of warp, the equations, the structures,
+    the boundaries' or zones' kernels, a solver or its parts."""
     import ast
 
     import warp_acoustics.reference as ref
@@ -94,7 +102,10 @@ def test_reference_is_independent_of_the_solver_code():
             names |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             names |= {node.module or ""} | {a.name for a in node.names}
-    assert not {n.split(".")[-1] for n in names} & {"equations", "neighbours", "solver", "accuracy", "warp"}
+    banned = {"equations", "equations_nd", "neighbours", "solver", "solver_nd", "stepper", "particle_setup",
+              "accuracy", "warp", "structures", "lattice", "csr", "band", "search1d", "boundaries", "boundaries_nd",
+              "zones_nd", "stability"}
+    assert not {part for n in names for part in n.split(".")} & banned
 
 
 OPTIONS = {
@@ -118,5 +129,70 @@ def test_float64_accuracy_options_match_reference_on_jittered_particles(name, de
     snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3)
     assert_close(snap, ref, scales, rel=1e-10)
     parts = lattice(scene.x_min, scene.x_max, DX, scene.zones, jitter=0.2, seed=3)
-    plain = run_reference(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"), scene.t_end)
+    plain = as_1d(run_configured(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"),
+                                 scene.t_end))
     assert np.max(np.abs(plain[2] - ref[2])) > 1e-4 * scene.p_ref
+
+
+# -- source zones: transparent in 1D, driven and transparent in 2D ---------------------------------
+
+
+@pytest.mark.parametrize("correction", ["none", "kgc"])
+def test_float64_transparent_zones_match_reference(correction, device):
+    """The interference scene with transparent zones (relaxing towards their waves, the outer kernel
+    support driven): the 1D solver = the reference's transparent zones to round-off.
+
+    The zones must matter far above that agreement: the same particles with driven zones differ at
+    the 1e-2 level once the waves have crossed (each driven zone reflects the other's wave).
+    """
+    from scenarios import counter_propagating as cp
+
+    scene = cp.scene(t_end=0.6)
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
+    p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones)
+    snap = Simulation(p, scene.medium, cfg, scene.boundaries).run(scene.t_end)
+    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end, transparent=scene.boundaries.transparent))
+    a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
+    assert_close(snap, ref, (a / c0**2, a, a / (rho0 * c0)), rel=1e-10)
+    driven = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
+    assert np.max(np.abs(driven[2] - ref[2])) > 1e-2 * a
+
+
+def _duct(zones_kind, dim=2):
+    """A 2D duct, periodic across (axis 1), a zone at each end of axis 0 sending a wave in."""
+    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.sources import left_zone, right_zone
+    from warp_acoustics.zones_nd import TransparentZone
+
+    dx, length, width = 0.25, 12.0, 2.0
+    box = Box((-3.0, 0.0), (length + 3.0, width), (False, True))
+    ps = box_lattice(box, dx, jitter=0.1, seed=4)
+    zones = [left_zone(-3.1, 0.0, 40.0, 50.0), right_zone(length, length + 3.1, 60.0, 50.0)]  # ends beyond the jitter
+    if zones_kind == "transparent":
+        zones = [TransparentZone(z) for z in zones]
+    return ps, box, zones
+
+
+@pytest.mark.parametrize("zones_kind, correction", [("driven", "kgc"), ("transparent", "none"),
+                                                    ("transparent", "kgc")])
+def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, device):
+    """Plane-wave zones entering a 2D duct from both ends (jittered, periodic across): the d-dimensional
+    solver = the reference's zones to round-off, the waves well inside the duct."""
+    from warp_acoustics.solver import Medium
+    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics import reference
+
+    ps, box, zones = _duct(zones_kind)
+    medium = Medium(340.0, 1.2)
+    cfg = SolverConfig(dx=0.25, h_ratio=1.3, cfl=0.8, correction=correction, device=device, check_interval=8,
+                       structure="csr")
+    sim = SimulationND(ps, medium, cfg, zones=zones)
+    t_end = 0.02
+    snap = sim.run(t_end)
+    ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.25, sim.dt, sim.n_steps, box=box.period(),
+                        zones=zones, correction=correction)
+    assert sim.n_steps >= 25
+    inside = (ps.x[:, 0] > 0.5) & (ps.x[:, 0] < 6.0)
+    assert np.max(np.abs(ref["p"][inside])) > 10.0           # the left wave has entered
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-10 * 100.0 / 340.0**2)
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-10 * 100.0 / (1.2 * 340.0))

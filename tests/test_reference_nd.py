@@ -1,11 +1,11 @@
-"""The d-dimensional NumPy reference scheme: its neighbour list, its weights' identities, and its
+"""The NumPy reference scheme (warp_acoustics.reference, any d): its neighbour list, its weights' identities, and its
 waves against exact solutions (the periodic Gaussian pulse, a 3D monopole)."""
 
 import numpy as np
 import pytest
 
 from warp_acoustics import analytic as an
-from warp_acoustics import reference_nd as rn
+from warp_acoustics import reference as rn
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.point_sources import PointSource
 
@@ -261,3 +261,21 @@ def test_bad_input_names_the_parameter(call, field):
     with pytest.raises(ConfigError) as info:
         call()
     assert info.value.parameter == field
+
+
+@pytest.mark.parametrize("n, h_ratio", [(2000, 2.0), (20001, 2.0), (20001, 1.3)])
+def test_pairs_at_the_cut_off_on_a_lattice_equal_the_brute_force_test(n, h_ratio):
+    """Where the cut-off support h is a lattice distance (cubic, h = 2 dx: 4 dx) round-off puts some of
+    those pairs just inside: the cell list must keep exactly the pairs |x_i - x_j| < radius, which a cell
+    index rounded across a cell face would lose."""
+    dx = 130.0 / (n - 1)
+    x = -10.0 + dx * np.arange(n)
+    radius = 2.0 * h_ratio * dx
+    i, j, _ = rn.pairs(x, radius)
+    lo = np.searchsorted(x, x - 1.01 * radius)
+    hi = np.searchsorted(x, x + 1.01 * radius)
+    cand_i = np.repeat(np.arange(n), hi - lo)
+    cand_j = np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)])
+    keep = (cand_i != cand_j) & (np.abs(x[cand_i] - x[cand_j]) < radius)
+    np.testing.assert_array_equal(i, cand_i[keep])
+    np.testing.assert_array_equal(j, cand_j[keep])
