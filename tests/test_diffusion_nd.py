@@ -50,8 +50,8 @@ def test_warp_matches_the_numpy_reference_with_diffusion(device, dim, structure,
     sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
     common = dict(dx=dx, h_ratio=1.3, cfl=0.6, correction=correction, formulation="linear", device=device,
                   check_interval=4)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(diffusion=0.1, diffusion_form=form, **common),
-                       sources=sources, structure=structure, source_h_ratio=2.0)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(diffusion=0.1, diffusion_form=form, structure=structure,
+                                                          **common), sources=sources, source_h_ratio=2.0)
     assert sim.structure.kind == structure
     snap = sim.run(12 * 0.6 * 0.13 / C0, initial=(drho0, u0))
     kw = dict(box=box.period(), initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,
@@ -132,8 +132,8 @@ def test_a_lattice_mode_decays_per_step_as_the_molteni_symbol_says(mode):
     ps = box_lattice(box, dx)
     k = 2 * np.pi * np.array(mode) / (n * dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", diffusion=delta, diffusion_form="molteni",
-                       check_interval=1, graph=False)
-    sim = SimulationND(ps, Medium(C0, RHO0), cfg, structure="lattice")
+                       check_interval=1, graph=False, structure="lattice")
+    sim = SimulationND(ps, Medium(C0, RHO0), cfg)
     phase = np.exp(-1j * ps.x @ k)
     series = []
     n_steps = 40
@@ -166,8 +166,8 @@ def test_the_predicted_2d_limit_with_diffusion_holds_just_below_and_fails_just_a
     runs = {}
     for f in (0.99, 1.01):
         cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=f * limit, formulation="linear", diffusion=delta,
-                           diffusion_form=form, allow_unstable=True, check_interval=20)
-        sim = SimulationND(ps, Medium(C0, RHO0), cfg, structure="lattice")
+                           diffusion_form=form, allow_unstable=True, check_interval=20, structure="lattice")
+        sim = SimulationND(ps, Medium(C0, RHO0), cfg)
         t_end = 1500 * f * limit * 1.3 * dx / C0
         try:
             sim.run(t_end, initial=(drho0, np.zeros((ps.n, 2))))
