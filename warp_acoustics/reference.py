@@ -273,6 +273,11 @@ def _invert(m, what, radius) -> np.ndarray:
     return np.linalg.inv(m)
 
 
+def _corrected(inv, i, w) -> np.ndarray:
+    """L_i w_ij for every pair: the correction of row i applied to its weights (nnz, d)."""
+    return np.einsum("pab,pb->pa", inv[i], w)
+
+
 def correction_matrices(x, volume, kernel, h, box=None) -> np.ndarray:
     """L_i = M_i^{-1} (module doc) on every particle, (N, d, d); in 1D L_i[0, 0] = L_i."""
     x = _positions(x)
@@ -300,8 +305,7 @@ def weights(x, volume, rho0, kernel, h, box=None, correction="none"):
     grad = kernel_gradient(rv, kern, h)
     w = rho0 * volume[j][:, None] * grad
     if correction == "kgc":
-        inv = _invert(_moments(i, rv, grad, volume[j], n, d), "correction", kern.radius(h))
-        w = np.einsum("pab,pb->pa", inv[i], w)
+        w = _corrected(_invert(_moments(i, rv, grad, volume[j], n, d), "correction", kern.radius(h)), i, w)
     return i, j, w
 
 
@@ -496,7 +500,7 @@ class Scheme:
                            radius) if need_l else None
         w = self.rho0 * vj[:, None] * grad
         if correction == "kgc":
-            w = np.einsum("pab,pb->pa", self.kgc[i], w)
+            w = _corrected(self.kgc, i, w)
         self.i, self.j = i, j
         self.zones = _Zones(list(zones), x, radius, self.rho0, self.c0) if len(zones) else None
         self.driven = self.zones.driven if self.zones is not None else np.zeros(n, dtype=bool)
