@@ -10,6 +10,8 @@ velocity synchronisation shows up at the 1e-4 level or above (the nonlinear fact
 alone are δρ/ρ0 ~ 4e-4 at the paper's 50 Pa).
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -151,7 +153,7 @@ def test_float64_transparent_zones_match_reference(correction, device):
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
     p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones)
     snap = Simulation(p, scene.medium, cfg, scene.boundaries).run(scene.t_end)
-    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end, transparent=scene.boundaries.transparent))
+    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end, boundaries=scene.boundaries))
     a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
     assert_close(snap, ref, (a / c0**2, a, a / (rho0 * c0)), rel=1e-10)
     driven = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
@@ -196,3 +198,88 @@ def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, de
     assert np.max(np.abs(ref["p"][inside])) > 10.0           # the left wave has entered
     np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-10 * 100.0 / 340.0**2)
     np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-10 * 100.0 / (1.2 * 340.0))
+
+
+# -- walls: 1D and 2D --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind, position, options", [
+    ("rigid", 40.0, dict()),
+    ("release", 40.25, dict(correction="kgc")),
+    ("rigid", 40.25, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni")),
+    ("release", 40.0, dict(formulation="linear", diffusion=0.1, diffusion_form="molteni")),
+    # the 1D solver evaluates a ghost's G from the ghost's own (cut) neighbourhood; the reference,
+    # like the d-dimensional solver, gives it the partner's G mirrored (the image of the field):
+    # they differ at the 1e-5 level next to the wall
+    pytest.param("rigid", 40.25, dict(correction="kgc", diffusion=0.1), marks=pytest.mark.xfail(
+        strict=True, reason="1D solver: walls' ghosts take their own G, not their partners' mirrored")),
+])
+def test_float64_wall_reflection_matches_reference(kind, position, options, device):
+    """A driven wave reflected by a rigid or release wall (on a particle or half-way between two):
+    the 1D solver's ghosts = the reference's images to round-off, the reflection well under way."""
+    from warp_acoustics import Medium
+    from warp_acoustics.boundaries import Boundaries, Wall
+    from warp_acoustics.sources import left_zone
+
+    medium = Medium(340.0, 1.0)
+    zone = left_zone(-10.0, 0.0, 50.0, 50.0)
+    p = lattice(-10.0, 41.0, DX, [zone])
+    bnd = Boundaries(walls=(Wall(kind, position, "high"),))
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device, **options)
+    t_end = 0.16                                              # the front reaches the wall at 0.118 s
+    sim = Simulation(p, medium, cfg, bnd)
+    snap = sim.run(t_end)
+    real = sim.particles.zone_of != -2                         # the snapshot holds the wall's ghosts too
+    snap = replace(snap, x=snap.x[real], drho=snap.drho[real], p=snap.p[real], u=snap.u[real])
+    ref = as_1d(run_configured(p, medium, cfg, t_end, boundaries=bnd))
+    near = ref[0] > 35.0                                       # the reflection adds to the incident wave
+    assert max(np.abs(ref[2][near]).max(), 340.0 * np.abs(ref[3][near]).max()) > 65.0
+    assert_close(snap, ref, (50.0 / 340.0**2, 50.0, 50.0 / 340.0), rel=1e-10)
+
+
+def _room(kinds, jitter=0.0):
+    """A 2D room [0, 1.2] x [0, 0.9] m of cell-centred particles (dx 0.05 m) closed by four walls."""
+    from warp_acoustics.boundaries import Wall
+    from warp_acoustics.geometry import Box, ParticleSet
+
+    dx, counts = 0.05, (24, 18)
+    lengths = [n * dx for n in counts]
+    axes = [(np.arange(n) + 0.5) * dx for n in counts]
+    x = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    x = x + np.random.default_rng(8).uniform(-jitter, jitter, x.shape) * dx
+    ps = ParticleSet(x, np.full(x.shape[0], dx * dx), Box((0.0, 0.0), tuple(lengths), (False, False)), None, dx)
+    walls = [Wall(kinds[0], 0.0, "low", 0), Wall(kinds[1], lengths[0], "high", 0), Wall(kinds[2], 0.0, "low", 1),
+             Wall(kinds[3], lengths[1], "high", 1)]
+    return ps, walls
+
+
+@pytest.mark.parametrize("kinds, correction, diffusion", [
+    (("rigid",) * 4, "kgc", 0.0),
+    (("rigid", "release", "release", "rigid"), "none", 0.1),
+    (("release", "rigid", "rigid", "release"), "kgc", 0.1),
+])
+def test_float64_2d_room_with_walls_matches_reference(kinds, correction, diffusion, device):
+    """A 2D room closed by rigid and release walls (corners: ghosts of ghosts), a source inside:
+    the d-dimensional solver = the reference's walls to round-off."""
+    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.solver import Medium
+    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics import reference
+
+    ps, walls = _room(kinds)
+    rng = np.random.default_rng(1)
+    drho0 = 1e-4 * rng.standard_normal(ps.n)
+    src = [PointSource((0.4, 0.5), 1e-3, "ricker", 400.0, 2e-3)]
+    cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=0.8, correction=correction, formulation="paper",
+                       diffusion=diffusion, device=device, check_interval=10, structure="csr")
+    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, walls=walls, sources=src, source_h_ratio=2.0)
+    snap = sim.run(30 * 0.8 * 1.3 * 0.05 / 340.0, initial=(drho0, np.zeros((ps.n, 2))))
+    ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.05, sim.dt, sim.n_steps, walls=walls,
+                        initial=(drho0, np.zeros((ps.n, 2))), sources=src, h_source=0.1, correction=correction,
+                        diffusion=diffusion)
+    assert sim.n_steps == 30
+    scale = np.abs(ref["drho"]).max()
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-11 * np.abs(ref["u"]).max())
+    edge = (ps.x.min(axis=1) < 0.1) | (ps.x[:, 0] > 1.1) | (ps.x[:, 1] > 0.8)
+    assert np.abs(ref["drho"][edge] - drho0[edge]).max() > 0.1 * scale     # the walls' rows moved too

@@ -284,3 +284,37 @@ def test_pairs_at_the_cut_off_on_a_lattice_equal_the_brute_force_test(n, h_ratio
     keep = (cand_i != cand_j) & (np.abs(x[cand_i] - x[cand_j]) < radius)
     np.testing.assert_array_equal(i, cand_i[keep])
     np.testing.assert_array_equal(j, cand_j[keep])
+
+
+@pytest.mark.parametrize("kind, correction, diffusion", [("rigid", "kgc", 0.2), ("release", "none", 0.2),
+                                                         ("release", "kgc", 0.0)])
+def test_walls_are_the_periodic_box_of_the_images(kind, correction, diffusion):
+    """A 2D room closed by four walls of one kind (corners: ghosts of ghosts) = the periodic box of its
+    images (the room and its mirror images, δρ even through a rigid wall, odd through a release one):
+    the walls' ghosts, their signs and their mirrored G (Antuono's diffusion) against the definition."""
+    from warp_acoustics.boundaries import Wall
+
+    dx, counts = 0.05, (10, 7)
+    lengths = [n * dx for n in counts]
+    cells = lambda lo, cnt: lattice(cnt, dx, lo=np.asarray(lo) + 0.5 * dx)  # noqa: E731
+    room = cells([0.0, 0.0], counts)
+    doubled = cells([-lengths[0], -lengths[1]], [2 * n for n in counts])
+    walls = [Wall(kind, 0.0, "low", a) for a in range(2)] + [Wall(kind, lengths[a], "high", a) for a in range(2)]
+    rng = np.random.default_rng(7)
+    drho_room = 1e-4 * rng.standard_normal(room.shape[0])
+    key = lambda x: [tuple(v) for v in np.floor(x / dx).astype(np.int64)]  # noqa: E731
+    where = {k: i for i, k in enumerate(key(room))}
+    src = [where[tuple(np.where(c < 0, -c - 1, c))] for c in np.floor(doubled / dx).astype(np.int64)]
+    flips = (doubled < 0).sum(axis=1)
+    drho_doubled = drho_room[src] * ((-1.0) ** flips if kind == "release" else 1.0)
+    h, dt, steps = 1.3 * dx, 0.6 * 1.3 * dx / C0, 20
+    kw = dict(correction=correction, formulation="linear", diffusion=diffusion)
+    mine = rn.run(room, dx * dx, RHO0, C0, "cubic", h, dt, steps, walls=walls, initial=(drho_room, 0.0), **kw)
+    images = rn.run(doubled, dx * dx, RHO0, C0, "cubic", h, dt, steps, box=(2 * lengths[0], 2 * lengths[1]),
+                    initial=(drho_doubled, 0.0), **kw)
+    inside = doubled.min(axis=1) > 0
+    order = [where[k] for k in key(doubled[inside])]
+    scale = np.abs(images["drho"]).max()
+    np.testing.assert_allclose(mine["drho"][order], images["drho"][inside], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(mine["u"][order], images["u"][inside], rtol=0, atol=1e-12 * np.abs(images["u"]).max())
+    assert np.abs(images["drho"][inside] - drho_room[order]).max() > 0.1 * scale

@@ -62,8 +62,11 @@ Leapfrog, δρ at whole steps and u at half steps (the Warp solvers' order):
     (the zones' updates after each drift and kick, as above)
     output:  δρ^n, p = c0^2 δρ^n, u^n = u^{n+1/2} - dt/2 a(δρ^n) (u_z(t^n) on driven particles)
 
-Walls are no part of the scheme here: a closed box is the periodic box of its mirror images
-(tests/test_diffusion_nd.py builds it). Sums over pairs are ``np.bincount`` over the pair
+Walls (:func:`wall_images`): the particles beyond a wall are cut away and every particle
+within one kernel support of it gets a ghost at its mirror image (ghosts of ghosts where walls
+meet), which after every drift and kick copies its partner's state with the wall's signs
+(rigid: δρ even, normal u odd; release: δρ odd, tangential u odd) and, for Antuono's term,
+its G mirrored like u; the ghosts are neighbours, their own rows are never evaluated. Sums over pairs are ``np.bincount`` over the pair
 list built once, so one step costs a few vectorised passes over the pairs.
 """
 
@@ -357,13 +360,13 @@ def _grading(profile, depth, width, c0) -> np.ndarray:
 class _Zones:
     """The zones' particles (driven, relaxed with σ) and their waves on them."""
 
-    def __init__(self, zones, x, radius, rho0, c0):
+    def __init__(self, zones, x, radius, rho0, c0, n_all):
         n, d = x.shape
-        self.entries = []                         # (zone, members, relaxed mask within members, sigma)
-        owner = np.full(n, -1)
-        self.driven = np.zeros(n, dtype=bool)
-        self.relaxed = np.zeros(n, dtype=bool)
-        self.sigma = np.zeros(n)
+        self.entries = []                         # (zone, members, their x along the axis)
+        owner = np.full(n_all, -1)
+        self.driven = np.zeros(n_all, dtype=bool)
+        self.relaxed = np.zeros(n_all, dtype=bool)
+        self.sigma = np.zeros(n_all)
         self.c0, self.rho0 = c0, rho0
         for k, entry in enumerate(zones):
             zone, profile = (entry.zone, entry.profile) if hasattr(entry, "profile") else (entry, None)
@@ -412,6 +415,64 @@ class _Zones:
         a, b = np.exp(-sig * tau), np.exp(-0.5 * sig * tau)
         s_new[r] = goal_new[r] + a * (s_old[r] - goal_old[r]) + b * ((s_new[r] - s_old[r]) - (goal_new[r] - goal_old[r]))
         return s_new
+
+
+# ---- walls -------------------------------------------------------------------------------------------
+
+WALL_KINDS = ("rigid", "release")
+
+
+def wall_images(x, walls, radius, box=None):
+    """Cut ``x`` (N, d) at the walls and mirror what is left within ``radius`` of each wall.
+
+    A wall (``kind`` "rigid" or "release", ``position`` m, ``side`` "high": fluid at x[axis] <
+    position, "low": fluid above, ``axis``; e.g. boundaries.Wall) keeps the particles on its fluid
+    side (within tol = 1e-7 radius of the plane included) and gives each particle at a distance d,
+    tol < d < radius, from the plane a ghost at its mirror image. Walls are taken in turn, each
+    mirroring the particles and the ghosts made so far (ghosts of ghosts at edges and corners);
+    a ghost copies the state of the kept particle it images, with the product of the walls' signs:
+    rigid δρ_g = δρ_m, u_g = u_m with the normal component flipped; release δρ_g = -δρ_m,
+    u_g = -u_m with the normal component kept (the tangential ones flipped).
+
+    Returns:
+        (keep (N,) mask of the kept particles, ghost positions (G, d), partner (G,) index among the
+        kept ones, drho_sign (G,), u_sign (G, d)).
+    """
+    x = _positions(x)
+    n, d = x.shape
+    period = _periods(box, d)
+    tol = 1e-7 * radius
+    keep = np.ones(n, dtype=bool)
+    for k, w in enumerate(walls):
+        kind, side, axis = getattr(w, "kind", None), getattr(w, "side", None), getattr(w, "axis", None)
+        if kind not in WALL_KINDS or side not in ("low", "high") or axis not in range(d):
+            raise ConfigError("walls", f"wall {k} must have kind rigid or release, side low or high and an axis "
+                              f"0 to {d - 1}; got {w!r}")
+        if np.isfinite(period[axis]):
+            raise ConfigError("walls", f"wall {k} closes axis {axis}, which is periodic; a face with a wall must "
+                              "be open")
+        outward = 1.0 if side == "high" else -1.0
+        keep &= outward * (x[:, axis] - float(w.position)) <= tol
+    xf = x[keep]
+    nf = xf.shape[0]
+    pos, part, ds, us = xf, np.arange(nf), np.ones(nf), np.ones((nf, d))
+    for w in walls:
+        outward = 1.0 if w.side == "high" else -1.0
+        dist = outward * (float(w.position) - pos[:, w.axis])
+        sel = (dist > tol) & (dist < radius)
+        gx = pos[sel].copy()
+        gx[:, w.axis] = 2.0 * float(w.position) - gx[:, w.axis]
+        su = np.ones(d)
+        if w.kind == "rigid":
+            sd, su[w.axis] = 1.0, -1.0
+        else:
+            sd, su[:] = -1.0, -1.0
+            su[w.axis] = 1.0
+        pos = np.concatenate([pos, gx])
+        part = np.concatenate([part, part[sel]])
+        ds = np.concatenate([ds, ds[sel] * sd])
+        us = np.concatenate([us, us[sel] * su])
+    return keep, pos[nf:], part[nf:], ds[nf:], us[nf:]
 
 
 # ---- time stepping ---------------------------------------------------------------------------------
@@ -468,20 +529,21 @@ class Scheme:
         box: periods per axis (see :func:`pairs`).
         sources: PointSource objects; h_source: their smoothing length, m (default h).
         zones: SourceZone (driven) or TransparentZone-like (``zone``, ``profile``) entries.
+        walls: boundaries.Wall-like entries (``kind``, ``position``, ``side``, ``axis``): see :func:`wall_images`.
         correction: "none" or "kgc"; formulation: "paper" or "linear".
         diffusion: delta >= 0 (0: none); diffusion_form: "antuono" or "molteni".
 
-    Attributes: ``i``, ``j`` the pairs (sorted by i then j), ``n``, ``dim``, ``driven`` (N,)
-    mask of the driven zone particles, ``kgc`` (N, d, d) L_i when the correction or
-    Antuono's diffusion needs it (else None).
+    Attributes: ``x``, ``volume``, ``n`` the particles the walls keep (``kept``, a mask of the
+    input; all without walls), ``dim``, ``i``, ``j`` the pairs (sorted by i then j; the walls'
+    ghosts are particles n .. n + G - 1), ``driven`` (n,) mask of the driven zone particles,
+    ``kgc`` (n + G, d, d) L_i when the correction or Antuono's diffusion needs it (else None).
     """
 
-    def __init__(self, x, volume, rho0, c0, kernel, h, box=None, sources=(), h_source=None, zones=(),
+    def __init__(self, x, volume, rho0, c0, kernel, h, box=None, sources=(), h_source=None, zones=(), walls=(),
                  correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono"):
         x = _positions(x)
         n, d = x.shape
-        self.x, self.n, self.dim = x, n, d
-        self.volume = _volumes(volume, n)
+        volume = _volumes(volume, n)
         self.rho0 = _positive("rho0", rho0)
         self.c0 = _positive("c0", c0)
         kern = _kernel(kernel)
@@ -492,27 +554,42 @@ class Scheme:
         _choice("diffusion_form", diffusion_form, DIFFUSION_FORMS)
         self.linear = formulation == "linear"
         radius = kern.radius(self.h)
-        i, j, rv = pairs(x, radius, box)
+        walls = tuple(walls)
+        # the walls' ghosts are particles n .. n + G - 1 whose state copies their partners' (wall_images)
+        kept, gx, self._partner, self._drho_sign, self._u_sign = wall_images(x, walls, radius, box) if walls else (
+            np.ones(n, dtype=bool), np.zeros((0, d)), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, d)))
+        x, volume = x[kept], volume[kept]
+        n = x.shape[0]
+        self.x, self.n, self.dim, self.volume, self.kept = x, n, d, volume, kept
+        n_all = self._n_all = n + gx.shape[0]
+        xa, va = np.concatenate([x, gx]), np.concatenate([volume, volume[self._partner]])
+        i, j, rv = pairs(xa, radius, box)
         grad = kernel_gradient(rv, kern, self.h)
-        vj = self.volume[j]
+        vj = va[j]
         need_l = correction == "kgc" or (self.diffusion > 0.0 and diffusion_form == "antuono")
-        self.kgc = _invert(_moments(i, rv, grad, vj, n, d), "correction" if correction == "kgc" else "diffusion_form",
-                           radius) if need_l else None
+        if need_l:
+            m = _moments(i, rv, grad, vj, n_all, d)
+            m[n:] = np.eye(d)                                    # ghosts' rows are never evaluated
+            self.kgc = _invert(m, "correction" if correction == "kgc" else "diffusion_form", radius)
+        else:
+            self.kgc = None
         w = self.rho0 * vj[:, None] * grad
         if correction == "kgc":
             w = _corrected(self.kgc, i, w)
         self.i, self.j = i, j
-        self.zones = _Zones(list(zones), x, radius, self.rho0, self.c0) if len(zones) else None
-        self.driven = self.zones.driven if self.zones is not None else np.zeros(n, dtype=bool)
-        # the rates of driven particles are never used: their rows are left out of the sums
-        keep = ~self.driven[i]
+        self.zones = _Zones(list(zones), x, radius, self.rho0, self.c0, n_all) if len(zones) else None
+        driven = self.zones.driven if self.zones is not None else np.zeros(n_all, dtype=bool)
+        self.driven = driven[:n]
+        # the rates of driven particles and ghosts are never used: their rows are left out of the sums
+        keep = ~driven[i] & (i < n)
         self._ri, self._rj = i[keep], j[keep]
         self._w = [np.ascontiguousarray(w[keep, a]) for a in range(d)]
         self._diff = None
         if self.diffusion > 0.0:
             xji = -rv
             f = self.diffusion * self.h * self.c0 * vj * np.sum(xji * grad, axis=1) / np.sum(xji * xji, axis=1)
-            g = ([np.ascontiguousarray(vj * grad[:, a]) for a in range(d)], self.kgc, i, j) \
+            real = i < n
+            g = ([np.ascontiguousarray(vj[real] * grad[real, a]) for a in range(d)], self.kgc, i[real], j[real]) \
                 if diffusion_form == "antuono" else None
             self._diff = (f[keep], [np.ascontiguousarray(xji[keep, a]) for a in range(d)], g)
         sources = list(sources)
@@ -523,14 +600,20 @@ class Scheme:
     # -- rates ---------------------------------------------------------------------------------------
 
     def _rho(self, dr):
-        return np.full(self.n, self.rho0) if self.linear else self.rho0 + dr
+        return np.full(self._n_all, self.rho0) if self.linear else self.rho0 + dr
 
     def density_gradient(self, dr) -> np.ndarray:
-        """G_i = M_i^{-1} Σ_j V_j (δρ_j - δρ_i) ∇_i W_ij on every particle, (N, d) kg/m^(3+1)."""
+        """G_i = M_i^{-1} Σ_j V_j (δρ_j - δρ_i) ∇_i W_ij on every particle, (N + G, d) kg/m^4.
+
+        A wall's ghost carries its partner's G mirrored as a velocity is (u_sign): the gradient of
+        an even δρ has an odd normal component, that of an odd one odd tangential components.
+        """
         vgrad, inv, i, j = self._diff[2]
         diff = dr[j] - dr[i]
-        raw = np.stack([np.bincount(i, weights=diff * vg, minlength=self.n) for vg in vgrad], axis=-1)
-        return np.einsum("pab,pb->pa", inv, raw)
+        raw = np.stack([np.bincount(i, weights=diff * vg, minlength=self._n_all) for vg in vgrad], axis=-1)
+        g = np.einsum("pab,pb->pa", inv, raw)
+        g[self.n:] = self._u_sign * g[self._partner]
+        return g
 
     def diffusion_rate(self, dr) -> np.ndarray:
         """D_i of the module doc (0 on driven particles), kg/(m^3 s)."""
@@ -541,7 +624,7 @@ class Scheme:
             grad = self.density_gradient(dr)
             for a in range(self.dim):
                 psi = psi - (grad[i, a] + grad[j, a]) * xji[a]
-        return np.bincount(i, weights=psi * f, minlength=self.n)
+        return np.bincount(i, weights=psi * f, minlength=self._n_all)
 
     def continuity_rate(self, dr, vel) -> np.ndarray:
         """Eq. (4) (+ D with diffusion), kg/(m^3 s); 0 on driven particles."""
@@ -551,7 +634,7 @@ class Scheme:
         for a in range(self.dim):
             ua = np.ascontiguousarray(vel[:, a])
             terms += (ua[i] - ua[j]) * self._w[a]
-        rate = rho * np.bincount(i, weights=terms / rho[j], minlength=self.n)
+        rate = rho * np.bincount(i, weights=terms / rho[j], minlength=self._n_all)
         return rate + self.diffusion_rate(dr) if self._diff is not None else rate
 
     def acceleration(self, dr) -> np.ndarray:
@@ -560,7 +643,7 @@ class Scheme:
         rho = self._rho(dr)
         pr = self.c0**2 * dr / rho**2
         s = pr[i] + pr[j]
-        return np.stack([-np.bincount(i, weights=s * wa, minlength=self.n) for wa in self._w], axis=-1)
+        return np.stack([-np.bincount(i, weights=s * wa, minlength=self._n_all) for wa in self._w], axis=-1)
 
     # -- the time loop ---------------------------------------------------------------------------------
 
@@ -573,6 +656,7 @@ class Scheme:
             if z.any_relaxed:
                 u_new = z.relax(u, u_new, z.velocity(t_new - tau, self.dim), goal_new, tau)
             u_new[z.driven] = goal_new[z.driven]
+        u_new[self.n:] = self._u_sign * u_new[self._partner]
         return u_new
 
     def run(self, dt, n_steps, initial=None) -> dict:
@@ -590,9 +674,13 @@ class Scheme:
             raise ConfigError("n_steps", f"must be an integer >= 0, got {n_steps!r}")
         n, d, z = self.n, self.dim, self.zones
         drho, u = _initial(initial, n, d, self.c0)
+        g = self._n_all - n
+        drho, u = np.concatenate([drho, np.zeros(g)]), np.concatenate([u, np.zeros((g, d))])
         if z is not None:
             drho[z.members] = z.density(0.0)[z.members]
             u[z.members] = z.velocity(0.0, d)[z.members]
+        drho[n:] = self._drho_sign * drho[self._partner]
+        u[n:] = self._u_sign * u[self._partner]
         a = self.acceleration(drho)
         u = self._kick(u, a, 0.5 * dt, 0.5 * dt)
         goal = z.density(0.0) if z is not None else None
@@ -607,6 +695,7 @@ class Scheme:
                     new = z.relax(drho, new, goal, goal_new, dt)
                 new[z.driven] = goal_new[z.driven]
                 goal = goal_new
+            new[n:] = self._drho_sign * new[self._partner]
             drho = new
             a = self.acceleration(drho)
             u = self._kick(u, a, dt, t_new + 0.5 * dt)
@@ -614,18 +703,21 @@ class Scheme:
         u_out = u - 0.5 * dt * a
         if z is not None:
             u_out[z.driven] = z.velocity(t, d)[z.driven]
+        drho, u_out = drho[:n], u_out[:n]
         return dict(x=self.x.copy(), drho=drho, p=self.c0**2 * drho, u=u_out, t=t)
 
 
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None, zones=(),
-        correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono") -> dict:
-    """:class:`Scheme` (same arguments) advanced ``n_steps`` steps of ``dt`` from ``initial``: see :meth:`Scheme.run`."""
-    return Scheme(x, volume, rho0, c0, kernel, h, box=box, sources=sources, h_source=h_source, zones=zones,
+        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono") -> dict:
+    """:class:`Scheme` (same arguments) advanced ``n_steps`` steps of ``dt`` from ``initial``: see :meth:`Scheme.run`.
+
+    With walls, ``initial`` and the result are on the particles the walls keep (Scheme.kept)."""
+    return Scheme(x, volume, rho0, c0, kernel, h, box=box, sources=sources, h_source=h_source, zones=zones, walls=walls,
                   correction=correction, formulation=formulation, diffusion=diffusion,
                   diffusion_form=diffusion_form).run(dt, n_steps, initial)
 
 
-def run_configured(particles, medium, config, t_end, transparent=None) -> dict:
+def run_configured(particles, medium, config, t_end, boundaries=None) -> dict:
     """The scheme as a solver would run it from a particle set, a medium and a ``SolverConfig``.
 
     Args:
@@ -636,8 +728,8 @@ def run_configured(particles, medium, config, t_end, transparent=None) -> dict:
         config: ``dx``, ``h_ratio``, ``kernel``, ``cfl``, and where present ``correction``,
             ``formulation``, ``diffusion``, ``diffusion_form``; h = h_ratio dx and dt from :func:`time_step`.
         t_end: end time, s.
-        transparent: None (the zones are driven) or a grading Profile that makes every zone
-            transparent (as the 1D solver's ``Boundaries(transparent=...)``).
+        boundaries: None, or a 1D solver's ``Boundaries``: its ``walls``, and its ``transparent``
+            grading (a Profile: every zone transparent; None: driven). It may hold no layer.
 
     Returns:
         :meth:`Scheme.run`'s dict at t_end, with ``dt`` and ``n_steps``.
@@ -646,11 +738,15 @@ def run_configured(particles, medium, config, t_end, transparent=None) -> dict:
     options = {name: getattr(config, name) for name in ("correction", "formulation", "diffusion", "diffusion_form")
                if hasattr(config, name)}
     zones = tuple(getattr(particles, "zones", ()) or ())
+    walls = tuple(getattr(boundaries, "walls", ()) or ())
+    if tuple(getattr(boundaries, "layers", ()) or ()):
+        raise ConfigError("layers", "the reference has no absorbing layers; leave them out")
+    transparent = getattr(boundaries, "transparent", None)
     if transparent is not None:
         zones = tuple(_Transparent(zn, transparent) for zn in zones)
     box = getattr(particles, "box", None)
     scheme = Scheme(particles.x, particles.volume, medium.rho0, medium.c0, config.kernel, h,
-                    box=box.period() if box is not None else None, zones=zones, **options)
+                    box=box.period() if box is not None else None, zones=zones, walls=walls, **options)
     dt, n_steps = time_step(float(t_end), h, scheme.c0, float(config.cfl))
     out = scheme.run(dt, n_steps)
     out.update(dt=dt, n_steps=n_steps)
