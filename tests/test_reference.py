@@ -149,7 +149,7 @@ def test_float64_transparent_zones_match_reference(correction, device):
     """
     from scenarios import counter_propagating as cp
 
-    scene = cp.scene(t_end=0.6)
+    scene = cp.scene(length=60.0, t_end=0.25)                 # each wave reaches the far zone at 0.18 s
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
     p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones)
     snap = Simulation(p, scene.medium, cfg, scene.boundaries).run(scene.t_end)
