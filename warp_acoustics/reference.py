@@ -66,8 +66,10 @@ Walls (:func:`wall_images`): the particles beyond a wall are cut away and every 
 within one kernel support of it gets a ghost at its mirror image (ghosts of ghosts where walls
 meet), which after every drift and kick copies its partner's state with the wall's signs
 (rigid: δρ even, normal u odd; release: δρ odd, tangential u odd) and, for Antuono's term,
-its G mirrored like u; the ghosts are neighbours, their own rows are never evaluated. Sums over pairs are ``np.bincount`` over the pair
-list built once, so one step costs a few vectorised passes over the pairs.
+its G mirrored like u; the ghosts are neighbours, their own rows are never evaluated.
+
+Sums over pairs are ``np.bincount`` over the pair list built once, so one step costs a few
+vectorised passes over the pairs.
 """
 
 from __future__ import annotations
@@ -413,7 +415,8 @@ class _Zones:
         r = self.relaxed
         sig = self.sigma[r] if s_old.ndim == 1 else self.sigma[r][:, None]
         a, b = np.exp(-sig * tau), np.exp(-0.5 * sig * tau)
-        s_new[r] = goal_new[r] + a * (s_old[r] - goal_old[r]) + b * ((s_new[r] - s_old[r]) - (goal_new[r] - goal_old[r]))
+        step = s_new[r] - s_old[r]                                   # τ rate (and the sources' share)
+        s_new[r] = goal_new[r] + a * (s_old[r] - goal_old[r]) + b * (step - (goal_new[r] - goal_old[r]))
         return s_new
 
 
