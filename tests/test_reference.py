@@ -1,19 +1,23 @@
 """The Warp solver against the independent NumPy reference of the same scheme.
 
 warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
-driving from the written equations, with its own search, gradient and sums. In
+driving from the written equations, with its own search, gradient and sums (the same
+module in every d: here at d = 1 for the 1D solver, tests/test_multidimensional.py and
+tests/test_diffusion_nd.py use it in 2D and 3D). In
 float64 the two must agree to round-off after hundreds of steps; any difference in
 an equation, a sign, a factor (ρ0 + δρ), a time level of the driven wave or the
 velocity synchronisation shows up at the 1e-4 level or above (the nonlinear factors
 alone are δρ/ρ0 ~ 4e-4 at the paper's 50 Pa).
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from scenarios import one_way
 from warp_acoustics import Simulation, SolverConfig, lattice
-from warp_acoustics.reference import run_reference
+from warp_acoustics.reference import run_configured
 
 DX = 0.5          # coarse: 241 particles
 LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
@@ -26,13 +30,18 @@ def compare(scene, cfg, jitter=0.0, seed=0):
     p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones, jitter=jitter, seed=seed)
     sim = Simulation(p, scene.medium, cfg)
     snap = sim.run(scene.t_end)
-    ref = run_reference(p, scene.medium, cfg, scene.t_end)
+    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
     a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
     assert snap.step == sim.n_steps >= 200
     # the wave must have travelled well into the domain, or agreement proves little
     front = c0 * scene.t_end
     assert np.max(np.abs(snap.p[(snap.x > 0.25 * front) & (snap.x < 0.75 * front)])) > 0.25 * a
     return snap, ref, (a / c0**2, a, a / (rho0 * c0))
+
+
+def as_1d(out):
+    """The reference's d = 1 result as (x, δρ, p, u) arrays of shape (N,)."""
+    return out["x"][:, 0], out["drho"], out["p"], out["u"][:, 0]
 
 
 def assert_close(snap, ref, scales, rel):
@@ -82,7 +91,8 @@ def test_float32_matches_reference(kernel, h_ratio, device):
 
 
 def test_reference_is_independent_of_the_solver_code():
-    """The yardstick must not share the code it checks: no import of equations, neighbours, solver, accuracy."""
+    """The yardstick must not share the code it checks: no import of warp, the equations, the structures,
+    the boundaries' or zones' kernels, a solver or its parts."""
     import ast
 
     import warp_acoustics.reference as ref
@@ -94,7 +104,10 @@ def test_reference_is_independent_of_the_solver_code():
             names |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             names |= {node.module or ""} | {a.name for a in node.names}
-    assert not {n.split(".")[-1] for n in names} & {"equations", "neighbours", "solver", "accuracy", "warp"}
+    banned = {"equations", "equations_nd", "neighbours", "solver", "solver_nd", "stepper", "particle_setup",
+              "accuracy", "warp", "structures", "lattice", "csr", "band", "search1d", "boundaries", "boundaries_nd",
+              "zones_nd", "stability"}
+    assert not {part for n in names for part in n.split(".")} & banned
 
 
 OPTIONS = {
@@ -118,5 +131,155 @@ def test_float64_accuracy_options_match_reference_on_jittered_particles(name, de
     snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3)
     assert_close(snap, ref, scales, rel=1e-10)
     parts = lattice(scene.x_min, scene.x_max, DX, scene.zones, jitter=0.2, seed=3)
-    plain = run_reference(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"), scene.t_end)
+    plain = as_1d(run_configured(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"),
+                                 scene.t_end))
     assert np.max(np.abs(plain[2] - ref[2])) > 1e-4 * scene.p_ref
+
+
+# -- source zones: transparent in 1D, driven and transparent in 2D ---------------------------------
+
+
+@pytest.mark.parametrize("correction", ["none", "kgc"])
+def test_float64_transparent_zones_match_reference(correction, device):
+    """The interference scene with transparent zones (relaxing towards their waves, the outer kernel
+    support driven): the 1D solver = the reference's transparent zones to round-off.
+
+    The zones must matter far above that agreement: the same particles with driven zones differ at
+    the 1e-2 level once the waves have crossed (each driven zone reflects the other's wave).
+    """
+    from scenarios import counter_propagating as cp
+
+    scene = cp.scene(length=60.0, t_end=0.25)                 # each wave reaches the far zone at 0.18 s
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
+    p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones)
+    snap = Simulation(p, scene.medium, cfg, scene.boundaries).run(scene.t_end)
+    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end, boundaries=scene.boundaries))
+    a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
+    assert_close(snap, ref, (a / c0**2, a, a / (rho0 * c0)), rel=1e-10)
+    driven = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
+    assert np.max(np.abs(driven[2] - ref[2])) > 1e-2 * a
+
+
+def _duct(zones_kind, dim=2):
+    """A 2D duct, periodic across (axis 1), a zone at each end of axis 0 sending a wave in."""
+    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.sources import left_zone, right_zone
+    from warp_acoustics.zones_nd import TransparentZone
+
+    dx, length, width = 0.25, 12.0, 2.0
+    box = Box((-3.0, 0.0), (length + 3.0, width), (False, True))
+    ps = box_lattice(box, dx, jitter=0.1, seed=4)
+    zones = [left_zone(-3.1, 0.0, 40.0, 50.0), right_zone(length, length + 3.1, 60.0, 50.0)]  # ends beyond the jitter
+    if zones_kind == "transparent":
+        zones = [TransparentZone(z) for z in zones]
+    return ps, box, zones
+
+
+@pytest.mark.parametrize("zones_kind, correction", [("driven", "kgc"), ("transparent", "none"),
+                                                    ("transparent", "kgc")])
+def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, device):
+    """Plane-wave zones entering a 2D duct from both ends (jittered, periodic across): the d-dimensional
+    solver = the reference's zones to round-off, the waves well inside the duct."""
+    from warp_acoustics.solver import Medium
+    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics import reference
+
+    ps, box, zones = _duct(zones_kind)
+    medium = Medium(340.0, 1.2)
+    cfg = SolverConfig(dx=0.25, h_ratio=1.3, cfl=0.8, correction=correction, device=device, check_interval=8,
+                       structure="csr")
+    sim = SimulationND(ps, medium, cfg, zones=zones)
+    t_end = 0.02
+    snap = sim.run(t_end)
+    ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.25, sim.dt, sim.n_steps, box=box.period(),
+                        zones=zones, correction=correction)
+    assert sim.n_steps >= 25
+    inside = (ps.x[:, 0] > 0.5) & (ps.x[:, 0] < 6.0)
+    assert np.max(np.abs(ref["p"][inside])) > 10.0           # the left wave has entered
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-10 * 100.0 / 340.0**2)
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-10 * 100.0 / (1.2 * 340.0))
+
+
+# -- walls: 1D and 2D --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind, position, options", [
+    ("rigid", 40.0, dict()),
+    ("release", 40.25, dict(correction="kgc")),
+    ("rigid", 40.25, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni")),
+    ("release", 40.0, dict(formulation="linear", diffusion=0.1, diffusion_form="molteni")),
+    # the 1D solver evaluates a ghost's G from the ghost's own (cut) neighbourhood; the reference,
+    # like the d-dimensional solver, gives it the partner's G mirrored (the image of the field):
+    # they differ at the 1e-5 level next to the wall
+    pytest.param("rigid", 40.25, dict(correction="kgc", diffusion=0.1), marks=pytest.mark.xfail(
+        strict=True, reason="1D solver: walls' ghosts take their own G, not their partners' mirrored")),
+])
+def test_float64_wall_reflection_matches_reference(kind, position, options, device):
+    """A driven wave reflected by a rigid or release wall (on a particle or half-way between two):
+    the 1D solver's ghosts = the reference's images to round-off, the reflection well under way."""
+    from warp_acoustics import Medium
+    from warp_acoustics.boundaries import Boundaries, Wall
+    from warp_acoustics.sources import left_zone
+
+    medium = Medium(340.0, 1.0)
+    zone = left_zone(-10.0, 0.0, 50.0, 50.0)
+    p = lattice(-10.0, 41.0, DX, [zone])
+    bnd = Boundaries(walls=(Wall(kind, position, "high"),))
+    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device, **options)
+    t_end = 0.16                                              # the front reaches the wall at 0.118 s
+    sim = Simulation(p, medium, cfg, bnd)
+    snap = sim.run(t_end)
+    real = sim.particles.zone_of != -2                         # the snapshot holds the wall's ghosts too
+    snap = replace(snap, x=snap.x[real], drho=snap.drho[real], p=snap.p[real], u=snap.u[real])
+    ref = as_1d(run_configured(p, medium, cfg, t_end, boundaries=bnd))
+    near = ref[0] > 35.0                                       # the reflection adds to the incident wave
+    assert max(np.abs(ref[2][near]).max(), 340.0 * np.abs(ref[3][near]).max()) > 65.0
+    assert_close(snap, ref, (50.0 / 340.0**2, 50.0, 50.0 / 340.0), rel=1e-10)
+
+
+def _room(kinds, jitter=0.0):
+    """A 2D room [0, 1.2] x [0, 0.9] m of cell-centred particles (dx 0.05 m) closed by four walls."""
+    from warp_acoustics.boundaries import Wall
+    from warp_acoustics.geometry import Box, ParticleSet
+
+    dx, counts = 0.05, (24, 18)
+    lengths = [n * dx for n in counts]
+    axes = [(np.arange(n) + 0.5) * dx for n in counts]
+    x = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    x = x + np.random.default_rng(8).uniform(-jitter, jitter, x.shape) * dx
+    ps = ParticleSet(x, np.full(x.shape[0], dx * dx), Box((0.0, 0.0), tuple(lengths), (False, False)), None, dx)
+    walls = [Wall(kinds[0], 0.0, "low", 0), Wall(kinds[1], lengths[0], "high", 0), Wall(kinds[2], 0.0, "low", 1),
+             Wall(kinds[3], lengths[1], "high", 1)]
+    return ps, walls
+
+
+@pytest.mark.parametrize("kinds, correction, diffusion", [
+    (("rigid",) * 4, "kgc", 0.0),
+    (("rigid", "release", "release", "rigid"), "none", 0.1),
+    (("release", "rigid", "rigid", "release"), "kgc", 0.1),
+])
+def test_float64_2d_room_with_walls_matches_reference(kinds, correction, diffusion, device):
+    """A 2D room closed by rigid and release walls (corners: ghosts of ghosts), a source inside:
+    the d-dimensional solver = the reference's walls to round-off."""
+    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.solver import Medium
+    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics import reference
+
+    ps, walls = _room(kinds)
+    rng = np.random.default_rng(1)
+    drho0 = 1e-4 * rng.standard_normal(ps.n)
+    src = [PointSource((0.4, 0.5), 1e-3, "ricker", 400.0, 2e-3)]
+    cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=0.8, correction=correction, formulation="paper",
+                       diffusion=diffusion, device=device, check_interval=10, structure="csr")
+    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, walls=walls, sources=src, source_h_ratio=2.0)
+    snap = sim.run(30 * 0.8 * 1.3 * 0.05 / 340.0, initial=(drho0, np.zeros((ps.n, 2))))
+    ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.05, sim.dt, sim.n_steps, walls=walls,
+                        initial=(drho0, np.zeros((ps.n, 2))), sources=src, h_source=0.1, correction=correction,
+                        diffusion=diffusion)
+    assert sim.n_steps == 30
+    scale = np.abs(ref["drho"]).max()
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-11 * np.abs(ref["u"]).max())
+    edge = (ps.x.min(axis=1) < 0.1) | (ps.x[:, 0] > 1.1) | (ps.x[:, 1] > 0.8)
+    assert np.abs(ref["drho"][edge] - drho0[edge]).max() > 0.1 * scale     # the walls' rows moved too

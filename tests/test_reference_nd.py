@@ -1,11 +1,11 @@
-"""The d-dimensional NumPy reference scheme: its neighbour list, its weights' identities, and its
+"""The NumPy reference scheme (warp_acoustics.reference, any d): its neighbour list, its weights' identities, and its
 waves against exact solutions (the periodic Gaussian pulse, a 3D monopole)."""
 
 import numpy as np
 import pytest
 
 from warp_acoustics import analytic as an
-from warp_acoustics import reference_nd as rn
+from warp_acoustics import reference as rn
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.point_sources import PointSource
 
@@ -261,3 +261,60 @@ def test_bad_input_names_the_parameter(call, field):
     with pytest.raises(ConfigError) as info:
         call()
     assert info.value.parameter == field
+
+
+@pytest.mark.parametrize("n, h_ratio", [(2000, 2.0), (20001, 2.0), (20001, 1.3)])
+def test_pairs_at_the_cut_off_on_a_lattice_equal_the_brute_force_test(n, h_ratio):
+    """Where the cut-off support h is a lattice distance (cubic, h = 2 dx: 4 dx) round-off puts some of
+    those pairs just inside: the cell list must keep exactly the pairs |x_i - x_j| < radius, which a cell
+    index rounded across a cell face would lose."""
+    from warp_acoustics import lattice as line
+    from scenarios import one_way
+
+    sc = one_way.scene()
+    dx = (sc.x_max - sc.x_min) / (n - 1)
+    x = line(sc.x_min, sc.x_max, dx).x                     # x = j dx: the 1D benchmarks' particle sets
+    n = x.size
+    radius = 2.0 * h_ratio * dx
+    i, j, _ = rn.pairs(x, radius)
+    lo = np.searchsorted(x, x - 1.01 * radius)
+    hi = np.searchsorted(x, x + 1.01 * radius)
+    cand_i = np.repeat(np.arange(n), hi - lo)
+    cand_j = np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)])
+    keep = (cand_i != cand_j) & (np.abs(x[cand_i] - x[cand_j]) < radius)
+    np.testing.assert_array_equal(i, cand_i[keep])
+    np.testing.assert_array_equal(j, cand_j[keep])
+
+
+@pytest.mark.parametrize("kind, correction, diffusion", [("rigid", "kgc", 0.2), ("release", "none", 0.2),
+                                                         ("release", "kgc", 0.0)])
+def test_walls_are_the_periodic_box_of_the_images(kind, correction, diffusion):
+    """A 2D room closed by four walls of one kind (corners: ghosts of ghosts) = the periodic box of its
+    images (the room and its mirror images, δρ even through a rigid wall, odd through a release one):
+    the walls' ghosts, their signs and their mirrored G (Antuono's diffusion) against the definition."""
+    from warp_acoustics.boundaries import Wall
+
+    dx, counts = 0.05, (10, 7)
+    lengths = [n * dx for n in counts]
+    cells = lambda lo, cnt: lattice(cnt, dx, lo=np.asarray(lo) + 0.5 * dx)  # noqa: E731
+    room = cells([0.0, 0.0], counts)
+    doubled = cells([-lengths[0], -lengths[1]], [2 * n for n in counts])
+    walls = [Wall(kind, 0.0, "low", a) for a in range(2)] + [Wall(kind, lengths[a], "high", a) for a in range(2)]
+    rng = np.random.default_rng(7)
+    drho_room = 1e-4 * rng.standard_normal(room.shape[0])
+    key = lambda x: [tuple(v) for v in np.floor(x / dx).astype(np.int64)]  # noqa: E731
+    where = {k: i for i, k in enumerate(key(room))}
+    src = [where[tuple(np.where(c < 0, -c - 1, c))] for c in np.floor(doubled / dx).astype(np.int64)]
+    flips = (doubled < 0).sum(axis=1)
+    drho_doubled = drho_room[src] * ((-1.0) ** flips if kind == "release" else 1.0)
+    h, dt, steps = 1.3 * dx, 0.6 * 1.3 * dx / C0, 20
+    kw = dict(correction=correction, formulation="linear", diffusion=diffusion)
+    mine = rn.run(room, dx * dx, RHO0, C0, "cubic", h, dt, steps, walls=walls, initial=(drho_room, 0.0), **kw)
+    images = rn.run(doubled, dx * dx, RHO0, C0, "cubic", h, dt, steps, box=(2 * lengths[0], 2 * lengths[1]),
+                    initial=(drho_doubled, 0.0), **kw)
+    inside = doubled.min(axis=1) > 0
+    order = [where[k] for k in key(doubled[inside])]
+    scale = np.abs(images["drho"]).max()
+    np.testing.assert_allclose(mine["drho"][order], images["drho"][inside], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(mine["u"][order], images["u"][inside], rtol=0, atol=1e-12 * np.abs(images["u"]).max())
+    assert np.abs(images["drho"][inside] - drho_room[order]).max() > 0.1 * scale
