@@ -70,7 +70,6 @@ and pinned host buffers on a GPU; the values are moved, not computed.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import time
 import types
@@ -83,8 +82,8 @@ from . import distributed as dist
 from . import zones_nd
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
-from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
-from .solver_nd import SimulationND, SnapshotND
+from .run_loop import Parts, RunLoop, check_run_arguments
+from .solver_nd import SimulationND, SnapshotND, initial_state
 from .halo import Halo
 from .structures.csr import CSR, arrays_type
 
@@ -160,10 +159,10 @@ class DistributedND:
         self.neighbour_counts = full.neighbour_counts
         self._source_weights = full.source_weights()
         self.probe_method = full.probe_method  # None without probes
-        self._probe_global = full._probe_index  # nearest: the particles recorded (whole-set indices)
+        self._probe_global = full.probe_index  # nearest: the particles recorded (whole-set indices)
         self._probe_total = 0
         if full.probe_method is not None:
-            self._probe_requested = full._probe_requested.copy()
+            self._probe_requested = full.probe_requested.copy()
             self._probe_total = int(self._probe_requested.shape[0])
         n = full.particles.n
         self._plan = self._lattice_plan(full)
@@ -192,7 +191,7 @@ class DistributedND:
                 return self._restrict_lattice(full)
             return self._restrict(full, self.owned_of[self.rank])
 
-        self._n_all_whole = full._n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
+        self._n_all_whole = full.n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
         self._relax_whole = 0 if full.boundary is None else int(full.boundary.relax.size)
         self._relax_pos = np.zeros(0, dtype=np.int64)  # this rank's layer particles among the whole set's
         self.local, need = dist.agree(comm, build)
@@ -221,11 +220,11 @@ class DistributedND:
         """The rank that records each probe (P,), alike on every rank: a nearest probe's particle's owner; an
         SPH probe's, the rank owning most of the particles it reads (a wall's ghost by its partner's owner;
         the lowest rank on ties): its halo then takes the rest (:meth:`_probe_support`)."""
-        if full._probe_index is not None:
-            return self.owner[full._probe_index]
-        if full._probe_table is None:
+        if full.probe_index is not None:
+            return self.owner[full.probe_index]
+        if full.probe_table is None:
             return np.zeros(0, dtype=np.int64)
-        index, weight = full._probe_table
+        index, weight = full.probe_table
         n = full.particles.n
         real = index.astype(np.int64)
         ghost = real >= n
@@ -241,9 +240,9 @@ class DistributedND:
         """Whole-set indices (int64; walls' ghosts from N on) of the particles ``rank``'s SPH probes read;
         they join its halo and take their values from the exchange (none for nearest probes: the owner's)."""
         mine = np.nonzero(self._probe_rank == rank)[0]
-        if full._probe_table is None or not mine.size:
+        if full.probe_table is None or not mine.size:
             return np.zeros(0, dtype=np.int64)
-        index, weight = (a[mine] for a in full._probe_table)
+        index, weight = (a[mine] for a in full.probe_table)
         used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
         return np.unique(index[used].astype(np.int64))
 
@@ -265,16 +264,16 @@ class DistributedND:
             reals = np.union1d(reals, b.partner[ghosts - n].astype(np.int64))
         halo = reals[~is_owned[reals]]
         order = np.concatenate([owned, halo, ghosts])
-        loc = np.full(full._n_all, -1, dtype=np.int64)
+        loc = np.full(full.n_all, -1, dtype=np.int64)
         loc[order] = np.arange(order.size)
         self._loc, self._order = loc, order
         n_own, n_real = owned.size, owned.size + halo.size
-        local = self._local_copy(full, order, order.size)
+        boundary = None
         if b is not None:
             g = ghosts - n
             relax_own = is_owned[b.relax]
             self._relax_pos = np.nonzero(relax_own)[0]
-            local.boundary = bnd.PreparedND(np.ones(n_real, dtype=bool), b.ghost_x[g], loc[b.partner[g]].astype(np.int32),
+            boundary = bnd.PreparedND(np.ones(n_real, dtype=bool), b.ghost_x[g], loc[b.partner[g]].astype(np.int32),
                                             b.drho_sign[g], b.u_sign[g], b.ghost_volume[g],
                                             loc[b.relax[relax_own]].astype(np.int32), b.sigma[relax_own],
                                             b.sigma_axes[relax_own])
@@ -290,9 +289,8 @@ class DistributedND:
         arrays.w = wp.array(np.ascontiguousarray(w) if nbr.size else np.zeros((1, d)),
                             dtype=wp.types.vector(d, s), device=dev)
         counts = np.diff(row_off).astype(np.int64)
-        local.structure = CSR(arrays, counts, "hashgrid", d, s)
         self._own_slice = (0, n_own)
-        return self._finish(full, local, is_owned, halo)
+        return self._finish(full, order, CSR(arrays, counts, "hashgrid", d, s), boundary, is_owned, halo)
 
     def _lattice_plan(self, full: SimulationND) -> Optional[dict]:
         """Slabs of whole lattice planes along the last axis, or None where they do not apply.
@@ -365,65 +363,55 @@ class DistributedND:
         loc = np.full(n, -1, dtype=np.int64)
         loc[order] = np.arange(order.size)
         self._loc, self._order = loc, order
-        local = self._local_copy(full, order, order.size)
         shape = list(plan["shape"])
         shape[full.dim - 1] = planes.size
         st = full.structure
         periodic = [bool(v) for v in st.arrays.periodic]
         periodic[full.dim - 1] = False
         p = full.particles
-        ls = build_lattice(tuple(shape), tuple(periodic), full.dim, p.dx, float(p.volume[0]), full._weight_rho0(),
+        ls = build_lattice(tuple(shape), tuple(periodic), full.dim, p.dx, float(p.volume[0]), full.weight_rho0(),
                            full.kernel, full.h, full.scalar, full.device)
         if not np.array_equal(ls.offsets, st.offsets):
             raise ConfigError("ranks (mpiexec -n)", "the slab's lattice offsets differ from the whole set's")
         ls.arrays.w = wp.clone(st.arrays.w)  # the stored weights' bits (the gradient correction folded in)
         ls.weights = st.weights
-        local.structure = ls
         self._own_slice = (lead * per, (lead + hi - lo) * per)
-        return self._finish(full, local, is_owned, halo)
+        return self._finish(full, order, ls, None, is_owned, halo)
 
-    def _local_copy(self, full: SimulationND, order: np.ndarray, n_all: int) -> SimulationND:
-        """A shallow copy of ``full`` whose particles are the real ones of ``order`` (the ghosts follow)."""
-        local = copy.copy(full)
-        n_real = int(np.sum(order < full.particles.n))
-        real = order[:n_real]
-        p = full.particles
-        local.particles = ParticleSet(p.x[real], p.volume[real], p.box, None, p.dx)
-        local.rho0_i, local.c0_i = full.rho0_i[real], full.c0_i[real]
-        local._n_all = n_all
-        return local
-
-    def _finish(self, full: SimulationND, local: SimulationND, is_owned: np.ndarray, halo: np.ndarray):
-        """Sources and probes of the owned particles, the arrays and kernels; (local, {owner: halo indices})."""
+    def _finish(self, full: SimulationND, order: np.ndarray, structure, boundary, is_owned: np.ndarray,
+                halo: np.ndarray):
+        """Sources, probes and zones of the owned particles, and the slab (SimulationND.slab) of ``order`` with
+        ``structure`` and ``boundary``: (local, {owner: halo indices})."""
         loc = self._loc
-        local._source_weights = []
+        source_weights = []
         for idx, wt in full.source_weights():
             mine = is_owned[idx]
-            local._source_weights.append((loc[idx[mine]].astype(np.int32), wt[mine]))
+            source_weights.append((loc[idx[mine]].astype(np.int32), wt[mine]))
         mine = self._probe_columns
-        if full._probe_index is not None:  # nearest: each probe's particle, on its owner
-            local._probe_index = loc[full._probe_index[mine]].astype(np.int32)
-            local._probe_requested = full._probe_requested[mine]
-        elif full._probe_table is not None:  # SPH: the single process's weights in its order, on one rank
-            index, weight = (a[mine] for a in full._probe_table)
+        probes = {}
+        if full.probe_index is not None:  # nearest: each probe's particle, on its owner
+            probes = dict(probe_index=loc[full.probe_index[mine]].astype(np.int32),
+                          probe_requested=full.probe_requested[mine])
+        elif full.probe_table is not None:  # SPH: the single process's weights in its order, on one rank
+            index, weight = (a[mine] for a in full.probe_table)
             used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
             index = loc[index]
             # an unused slot weighs 0: any particle held does (the probe's first), as in the 1D slabs
             index = np.where(used, index, index[:, :1])
             if np.any(index < 0):
                 raise AssertionError("a probe's particle is missing from its rank's slab and halo")
-            local._probe_table = (index.astype(np.int32), weight)
-            local._probe_requested = full._probe_requested[mine]
+            probes = dict(probe_table=(index.astype(np.int32), weight), probe_requested=full.probe_requested[mine])
+        zones = None
         if full.zones is not None:  # the owned particles driven and relaxed; the halo's also start on the wave
+            real = order[:int(np.sum(order < full.particles.n))]
             held = np.zeros(full.particles.n, dtype=bool)
-            held[self._order[:local.particles.n]] = True
+            held[real] = True
             prepared = full.zones.prepared
-            local.zones = zones_nd.ZonesND(zones_nd.restrict_zones(prepared, loc, is_owned), local.particles.x,
-                                           full.dim, full.scalar, full.device, full.form, bool(full.zones.linear),
-                                           start=zones_nd.restrict_zones(prepared, loc, held))
-        local.halo, local.kgc_matrices = None, None
-        local._allocate()
-        local._prepare()
+            zones = zones_nd.ZonesND(zones_nd.restrict_zones(prepared, loc, is_owned), full.particles.x[real],
+                                     full.dim, full.scalar, full.device, full.form, bool(full.zones.linear),
+                                     start=zones_nd.restrict_zones(prepared, loc, held))
+        local = full.slab(order, structure, owned=self._own_slice, boundary=boundary, source_weights=source_weights,
+                          zones=zones, **probes)
         owner = self.owner
         need = {}
         for r in np.unique(owner[halo]):
@@ -559,24 +547,6 @@ class DistributedND:
 
     # -- the loop -------------------------------------------------------------
 
-    def _energy(self, dt) -> tuple:
-        """(energy, non-finite count) of this rank's owned particles."""
-        import warp as wp
-
-        from . import equations_nd as eqn
-
-        sim, (a, b) = self.local, self._own_slice
-        sim._energy.zero_()
-        sim._n_bad.zero_()
-        s, m = sim.scalar, sim.medium
-        sim._synchronise(dt)
-        chunks = (b - a + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
-        media = [sim._rho0_arr[a:b], sim._c0_arr[a:b]] if sim.multi else [sim._rho0_arr, sim._c0_arr]
-        wp.launch(sim._energy_k, chunks, inputs=[sim._drho[sim._cur][a:b], sim._u_sync[a:b], sim._volume[a:b],
-                                                 s(m.rho0), s(m.c0)],
-                  outputs=[sim._energy, sim._n_bad, *media], device=sim.device)
-        return float(sim._energy.numpy()[0]), int(sim._n_bad.numpy()[0])
-
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
             handle_signals: bool = True) -> SnapshotND:
@@ -592,34 +562,32 @@ class DistributedND:
         t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         sim, comm = self.local, self.comm
-        drho0, u0 = SimulationND._initial_state(self._whole_view(), initial)
+        drho0, u0 = initial_state(initial, self.particles.n, self.dim, self.rho0_i)  # the whole set's
         real = self._order[:sim.particles.n]
         initial = (drho0[real], u0[real])
-        dt, n_steps = self.time_step(t_end)
+        dt, n_steps, interval, chunk = sim.schedule(t_end)
         self.dt, self.n_steps = dt, n_steps
-        sim._prepare_run(dt, n_steps)
-        interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         if resume is not None:  # refused alike on every rank: every rank reads the same checkpoint
-            resume = sim._check_resume(self._local_state(resume), dt, n_steps, interval, chunk)
+            resume = sim.check_resume(self._local_state(resume), dt, n_steps, interval, chunk)
         limit = self.config.energy_growth_limit
         halo = self.halo
 
         def supplied(done, e0):  # the point sources' work summed over the ranks, and the zones' bound (whole)
-            return e0 + dist.sum_over_ranks(comm, (float(sim._work.numpy()[0]), 0))[0] + self.zones_supplied(done * dt)
+            return e0 + dist.sum_over_ranks(comm, (sim.work(), 0))[0] + self.zones_supplied(done * dt)
 
         def timed():
             halo.seconds = halo.wait_seconds = halo.stage_seconds = 0.0
 
         parts = Parts(
-            start=lambda: sim._start(dt, initial), step=lambda: sim._step(dt),
-            steps=lambda first, count: [sim._step(dt) for _ in range(count)],
-            energy=lambda: self._energy(dt), supplied=supplied,
+            start=lambda: sim.start(dt, initial), step=lambda: sim.step(dt),
+            steps=lambda first, count: [sim.step(dt) for _ in range(count)],
+            energy=lambda: sim.energy(dt), supplied=supplied,
             excess=lambda energy, supplied, bound: (
                 f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
                 f"the sources supplied"),
-            keep_good=sim._keep_good, good_snapshot=lambda: self._whole(sim._good_snapshot(dt)),
+            keep_good=sim.keep_good, good_snapshot=lambda: self._whole(sim.good_snapshot(dt)),
             snapshot=lambda: self.snapshot(dt), start_line=lambda done, per_step: self._start_line(n_steps, dt, done),
-            resume=None if resume is None else (lambda: sim._load_state(resume)), checkpoint=self.checkpoint_state,
+            resume=None if resume is None else (lambda: sim.load_state(resume)), checkpoint=self.checkpoint_state,
             reduce=lambda values, stop, due: dist.sum_over_ranks(comm, values, stop, due),
             stop_reason=lambda reason: next(r for r in comm.allgather(reason) if r is not None),
             barrier=comm.Barrier, lead=self.rank == 0, timed=timed,
@@ -627,7 +595,7 @@ class DistributedND:
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=sim.device,
                        graph=False, energy_growth_limit=limit, progress=self.config.progress and self.rank == 0,
                        compile_note=False)
-        self._run_info = sim._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
+        self._run_info = sim.run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
             return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
                             on_checkpoint=on_checkpoint, handle_signals=handle_signals)
@@ -655,9 +623,3 @@ class DistributedND:
         return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}) on {self.ranks} MPI ranks "
                 f"({self.mode} slabs along axis {self.slab_axis}), {float(np.median(self.neighbour_counts)):g} "
                 f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps{where}, {self.device} {self.config.precision}")
-
-    def _whole_view(self):
-        """What SimulationND._initial_state reads of the whole set (its particle count, d, ρ0)."""
-        view = copy.copy(self.local)
-        view.particles, view.rho0_i, view.dim = self.particles, self.rho0_i, self.dim
-        return view

@@ -154,21 +154,18 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
         L4 = structure.loop(pair_continuity_linear if LIN else pair_continuity)
         L5 = structure.loop(pair_momentum)
 
-    @wp.kernel(module="unique")
-    def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
-              clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
-              drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s),
-              rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), aux: wp.array(dtype=s)):
-        """δρ^{n+1} = δρ^n + dt · eq. (4); stores 1/ρ and p/ρ^2; clock[1] = n + 1.
-
-        Several media: the form's continuity summand (``aux``: Z per particle for riemann),
-        ρ0 and c0 of the particle's own medium (``rho0_i``, ``c0_i``; unread with one medium).
-        """
-        i = wp.tid()
-        if i == 0:
-            clock[1] = clock[0] + 1
-        d = drho_in[i]
-        if wp.static(MULTI):
+    if MULTI:
+        @wp.kernel(module="unique")
+        def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                  clock: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), dt: s,
+                  drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s),
+                  aux: wp.array(dtype=s)):
+            """δρ^{n+1} = δρ^n + dt · eq. (4) with the form's continuity summand (``aux``: Z per particle for
+            riemann), ρ0 and c0 of the particle's own medium; stores the form's quantities; clock[1] = n + 1."""
+            i = wp.tid()
+            if i == 0:
+                clock[1] = clock[0] + 1
+            d = drho_in[i]
             if wp.static(FORM == PAPER):
                 rate = L4(i, nb, u, inv_rho_in, s(0.0))
             else:
@@ -179,7 +176,31 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
                 rho_m = r0
             store_density_media(i, d + dt * (rho_m * rate), r0, c0_i[i], LIN, FORM, drho_out, inv_rho_out,
                                 pr_out)
-        else:
+
+        @wp.kernel(module="unique")
+        def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                 u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), inv_rho: wp.array(dtype=s),
+                 aux: wp.array(dtype=s)):
+            """a = eq. (5) with the form's momentum summand (``aux``: ρ0 per particle for paper, 1/ρ for
+            hu_adams, Z for riemann), times 1/ρ_i but for paper; u += kick_dt a; clock[0] = clock[1]."""
+            i = wp.tid()
+            if i == 0:
+                clock[0] = clock[1]
+            a = L5(i, nb, pr, aux, vec())
+            if wp.static(FORM != PAPER):
+                a = inv_rho[i] * a
+            u[i] = u[i] + kick_dt * a
+            du_dt[i] = a
+    else:
+        @wp.kernel(module="unique")
+        def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                  clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                  drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+            """δρ^{n+1} = δρ^n + dt · eq. (4); stores 1/ρ and p/ρ^2; clock[1] = n + 1."""
+            i = wp.tid()
+            if i == 0:
+                clock[1] = clock[0] + 1
+            d = drho_in[i]
             rate = L4(i, nb, u, inv_rho_in, s(0.0))
             if wp.static(LIN):
                 d = d + dt * rate  # ρ_i Σ (1/ρ_j) ... with ρ = ρ0 on both sides
@@ -187,26 +208,16 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
                 d = d + dt * ((rho0 + d) * rate)
             store_density(i, d, rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
 
-    @wp.kernel(module="unique")
-    def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
-             u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), inv_rho: wp.array(dtype=s),
-             aux: wp.array(dtype=s)):
-        """a = eq. (5); u += kick_dt a (dt, or dt/2 at the start); clock[0] = clock[1].
-
-        Several media: the form's momentum summand (``aux``: ρ0 per particle for paper,
-        1/ρ for hu_adams, Z for riemann), times 1/ρ_i but for paper (unread with one medium).
-        """
-        i = wp.tid()
-        if i == 0:
-            clock[0] = clock[1]
-        if wp.static(MULTI):
-            a = L5(i, nb, pr, aux, vec())
-            if wp.static(FORM != PAPER):
-                a = inv_rho[i] * a
-        else:
+        @wp.kernel(module="unique")
+        def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                 u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+            """a = eq. (5); u += kick_dt a (dt, or dt/2 at the start); clock[0] = clock[1]."""
+            i = wp.tid()
+            if i == 0:
+                clock[0] = clock[1]
             a = L5(i, nb, pr, pr, vec())
-        u[i] = u[i] + kick_dt * a
-        du_dt[i] = a
+            u[i] = u[i] + kick_dt * a
+            du_dt[i] = a
 
     _STEP[key] = (drift, kick)
     return _STEP[key]
@@ -228,14 +239,19 @@ def make_aux_kernels(dim: int, scalar, form: int = -1):
     MULTI = int(form >= 0)
     FORM = int(form)
 
-    @wp.kernel(module="unique")
-    def derive(drho: wp.array(dtype=s), rho0: s, c0: s, linear: int, inv_rho: wp.array(dtype=s),
-               pr: wp.array(dtype=s), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s)):
-        """1/ρ and p/ρ^2 from δρ (used at the start)."""
-        i = wp.tid()
-        if wp.static(MULTI):
+    if MULTI:
+        @wp.kernel(module="unique")
+        def derive(drho: wp.array(dtype=s), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), linear: int,
+                   inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+            """The form's stored quantities from δρ, each particle with its medium's ρ0, c0 (used at the start)."""
+            i = wp.tid()
             store_density_media(i, drho[i], rho0_i[i], c0_i[i], linear, FORM, drho, inv_rho, pr)
-        else:
+    else:
+        @wp.kernel(module="unique")
+        def derive(drho: wp.array(dtype=s), rho0: s, c0: s, linear: int, inv_rho: wp.array(dtype=s),
+                   pr: wp.array(dtype=s)):
+            """1/ρ and p/ρ^2 from δρ (used at the start)."""
+            i = wp.tid()
             store_density(i, drho[i], rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
@@ -244,34 +260,56 @@ def make_aux_kernels(dim: int, scalar, form: int = -1):
         i = wp.tid()
         u_out[i] = u_half[i] - half_dt * du_dt[i]
 
-    @wp.kernel(module="unique")
-    def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s), rho0: s, c0: s,
-               total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s),
-               c0_i: wp.array(dtype=s)):
-        """E = Σ V_i (ρ0 |u_i|^2 / 2 + p_i^2 / (2 ρ0 c0^2)), J (per unit length in 2D); counts non-finite values."""
-        t = wp.tid()
-        n = drho.shape[0]
-        e = wp.float64(0.0)
-        bad = int(0)
-        for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
-            d = drho[i]
-            v = u[i]
-            ok = wp.isfinite(d)
-            for c in range(wp.static(dim)):
-                ok = ok and wp.isfinite(v[c])
-            if not ok:
-                bad += 1
-            elif wp.static(MULTI):
-                r0 = rho0_i[i]
-                ci = c0_i[i]
-                p = state_eq6(d, ci)
-                e += wp.float64(volume[i] * (s(0.5) * r0 * wp.dot(v, v) + p * p / (s(2.0) * r0 * ci * ci)))
-            else:
-                p = state_eq6(d, c0)
-                e += wp.float64(volume[i] * (s(0.5) * rho0 * wp.dot(v, v) + p * p / (s(2.0) * rho0 * c0 * c0)))
-        wp.atomic_add(total, 0, e)
-        if bad > 0:
-            wp.atomic_add(n_bad, 0, bad)
+    if MULTI:
+        @wp.kernel(module="unique")
+        def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s),
+                   rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), total: wp.array(dtype=wp.float64),
+                   n_bad: wp.array(dtype=wp.int32)):
+            """E = Σ V_i (ρ0_i |u_i|^2 / 2 + p_i^2 / (2 ρ0_i c0_i^2)), J; counts non-finite values."""
+            t = wp.tid()
+            n = drho.shape[0]
+            e = wp.float64(0.0)
+            bad = int(0)
+            for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
+                d = drho[i]
+                v = u[i]
+                ok = wp.isfinite(d)
+                for c in range(wp.static(dim)):
+                    ok = ok and wp.isfinite(v[c])
+                if not ok:
+                    bad += 1
+                else:
+                    r0 = rho0_i[i]
+                    ci = c0_i[i]
+                    p = state_eq6(d, ci)
+                    e += wp.float64(volume[i] * (s(0.5) * r0 * wp.dot(v, v) + p * p / (s(2.0) * r0 * ci * ci)))
+            wp.atomic_add(total, 0, e)
+            if bad > 0:
+                wp.atomic_add(n_bad, 0, bad)
+    else:
+        @wp.kernel(module="unique")
+        def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s), rho0: s, c0: s,
+                   total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
+            """E = Σ V_i (ρ0 |u_i|^2 / 2 + p_i^2 / (2 ρ0 c0^2)), J (per unit length in 2D); counts non-finite
+            values."""
+            t = wp.tid()
+            n = drho.shape[0]
+            e = wp.float64(0.0)
+            bad = int(0)
+            for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
+                d = drho[i]
+                v = u[i]
+                ok = wp.isfinite(d)
+                for c in range(wp.static(dim)):
+                    ok = ok and wp.isfinite(v[c])
+                if not ok:
+                    bad += 1
+                else:
+                    p = state_eq6(d, c0)
+                    e += wp.float64(volume[i] * (s(0.5) * rho0 * wp.dot(v, v) + p * p / (s(2.0) * rho0 * c0 * c0)))
+            wp.atomic_add(total, 0, e)
+            if bad > 0:
+                wp.atomic_add(n_bad, 0, bad)
 
     _AUX[key] = (derive, synchronise, energy)
     return _AUX[key]
@@ -295,28 +333,37 @@ def make_inject_kernel(scalar, form: int = -1):
     MULTI = int(form >= 0)
     FORM = int(form)
 
-    @wp.kernel(module="unique")
-    def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
-               src: int, clock: wp.array(dtype=wp.int32), dt64: wp.float64, rho0: s, c0: s, dt: s, linear: int,
-               volume: wp.array(dtype=s), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
-               pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64), rho0_i: wp.array(dtype=s),
-               c0_i: wp.array(dtype=s)):
-        """δρ_i += dt ρ0 Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1; adds |work| done to ``work``."""
-        k = wp.tid()
-        i = idx[k]
-        q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-        r0 = rho0
-        c = c0
-        if wp.static(MULTI):
+    if MULTI:
+        @wp.kernel(module="unique")
+        def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
+                   src: int, clock: wp.array(dtype=wp.int32), dt64: wp.float64, rho0_i: wp.array(dtype=s),
+                   c0_i: wp.array(dtype=s), dt: s, linear: int, volume: wp.array(dtype=s), drho: wp.array(dtype=s),
+                   inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64)):
+            """δρ_i += dt ρ0_i Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1 (ρ0_i, c0_i the particle's medium's);
+            adds |work| done to ``work``."""
+            k = wp.tid()
+            i = idx[k]
+            q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
             r0 = rho0_i[i]
             c = c0_i[i]
-        d = drho[i] + dt * (r0 * s(q) * wts[k])
-        if wp.static(MULTI):
+            d = drho[i] + dt * (r0 * s(q) * wts[k])
             store_density_media(i, d, r0, c, linear, FORM, drho, inv_rho, pr)
-        else:
+            # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
+            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * wts[k]) * q * dt64))
+    else:
+        @wp.kernel(module="unique")
+        def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
+                   src: int, clock: wp.array(dtype=wp.int32), dt64: wp.float64, rho0: s, c0: s, dt: s, linear: int,
+                   volume: wp.array(dtype=s), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
+                   pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64)):
+            """δρ_i += dt ρ0 Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1; adds |work| done to ``work``."""
+            k = wp.tid()
+            i = idx[k]
+            q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
+            d = drho[i] + dt * (rho0 * s(q) * wts[k])
             store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
-        # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
-        wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * wts[k]) * q * dt64))
+            # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
+            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c0) * wts[k]) * q * dt64))
 
     _INJECT[key] = inject
     return inject

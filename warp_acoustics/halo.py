@@ -51,10 +51,15 @@ def _unpack(inb: wp.array2d(dtype=Any), col: int, rows: wp.array(dtype=wp.int32)
     dst[rows[k], c] = inb[k, col + c]
 
 
+_SCALARS = (wp.float16, wp.float32, wp.float64, wp.int32, wp.int64)
+
+
 def _columns(a):
     """A (n, components) view of a 1D Warp array of scalars or vectors (no copy)."""
     if wp.types.type_is_vector(a.dtype):
-        return a.view(a.dtype._wp_scalar_type_)
+        k = wp.types.type_size(a.dtype)
+        scalar = next(t for t in _SCALARS if wp.types.types_equal(a.dtype, wp.types.vector(k, t)))
+        return a.view(scalar)
     return a.reshape((a.shape[0], 1))
 
 

@@ -41,6 +41,7 @@ which the tests use to cross-check the two.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -88,6 +89,32 @@ class SnapshotND:
     drho: np.ndarray
     p: np.ndarray
     u: np.ndarray
+
+
+def initial_state(initial, n: int, dim: int, rho0: np.ndarray) -> tuple:
+    """``initial`` = (δρ0 (n,) kg/m^3, u0 (n, dim) m/s) checked and as float64 copies, or None: rest.
+
+    ConfigError where a shape is wrong, a value not finite, or ρ0 + δρ0 <= 0 somewhere
+    (``rho0``: (n,) or a scalar, kg/m^3).
+    """
+    if initial is None:
+        return np.zeros(n), np.zeros((n, dim))
+    try:
+        drho0, u0 = initial
+    except (TypeError, ValueError):
+        raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shapes (N,) and (N, d)") from None
+    out = []
+    for name, a, shape in (("drho0", drho0, (n,)), ("u0", u0, (n, dim))):
+        try:
+            a = np.array(a, dtype=np.float64).reshape(shape)
+        except (TypeError, ValueError):
+            raise ConfigError(f"initial {name}", f"must be an array of shape {shape}") from None
+        if not np.all(np.isfinite(a)):
+            raise ConfigError(f"initial {name}", "must be finite")
+        out.append(a)
+    if np.any(rho0 + out[0] <= 0.0):
+        raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {np.min(rho0)})")
+    return out[0], out[1]
 
 
 def check_config_nd(config: SolverConfig, dim: int) -> float:
@@ -193,8 +220,10 @@ class SimulationND:
                 raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
             if self.boundary.ghost_x.shape[0]:
                 structure = "csr"
-        self._probe_index = self._probe_table = None
+        self._probe_index = self._probe_table = self._probe_requested = None
         self.probe_method = None  # without probes
+        self.owned = None  # (lo, hi): the particles energy() sums (None: every real one); see slab()
+        self.run_info = None  # the run loop's schedule and e0, which checkpoint_state records
         if len(probes):
             self.probe_method = validation.choice("probe_method", probe_method, PROBE_METHODS)
             if probe_method == "nearest":
@@ -315,7 +344,7 @@ class SimulationND:
         if structure == "lattice" and not lattice_ok:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
-        rho_w = self._weight_rho0()  # several media: geometric weights, V_j ∇W
+        rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.search == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
@@ -323,13 +352,13 @@ class SimulationND:
         return build_csr(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
                          self.device, search=c.search)
 
-    def _weight_rho0(self) -> float:
+    def weight_rho0(self) -> float:
         """The density folded into the stored weights: ρ0 with one medium, 1 (volumes only) with several."""
         return 1.0 if self.multi else self.medium.rho0
 
     def _correct(self) -> np.ndarray:
         """Fold the kernel gradient correction L_i = M_i^-1 into the weights; returns the L_i (N, d, d)."""
-        p, st, rho0 = self.particles, self.structure, self._weight_rho0()
+        p, st, rho0 = self.particles, self.structure, self.weight_rho0()
         if st.kind == "lattice":  # one moment for the whole periodic lattice
             moment = gradient_moment_nd(self.kernel, self.config.h_ratio, self.dim)  # dimensionless
             lmat = np.linalg.inv(moment)
@@ -380,6 +409,57 @@ class SimulationND:
         """Per source, (indices, ŵ) as NumPy arrays: the injected distribution (for exact solutions)."""
         return [(i.copy(), w.copy()) for i, w in self._source_weights]
 
+    # -- what a caller that steps it itself reads, and its slabs (distributed_nd.py) ------
+
+    @property
+    def n_all(self) -> int:
+        """Particles the state arrays hold: the real ones, then the walls' ghosts (N + G)."""
+        return self._n_all
+
+    @property
+    def probe_index(self) -> Optional[np.ndarray]:
+        """Nearest probes: the particle each records ((P,) int); None otherwise."""
+        return self._probe_index
+
+    @property
+    def probe_table(self) -> Optional[tuple]:
+        """SPH probes: (index (P, K) int, weight (P, K) float64), the particles (walls' ghosts from N on)
+        and Shepard-normalised weights each probe sums; None otherwise."""
+        return self._probe_table
+
+    @property
+    def probe_requested(self) -> Optional[np.ndarray]:
+        """The probes' positions asked for, m, (P, d); None without probes."""
+        return self._probe_requested
+
+    def slab(self, order: np.ndarray, structure, *, owned: tuple, boundary=None, source_weights: Sequence = (),
+             probe_index=None, probe_table=None, probe_requested=None, zones=None) -> "SimulationND":
+        """This run restricted to the particles ``order``, its arrays allocated and its kernels loaded.
+
+        ``order``: whole-set indices, the real particles (< N) first, then the walls' ghosts (N + g); the
+        slab's particles, ρ0 and c0 are the real ones', in that order. ``structure``: its neighbour
+        structure over the slab's numbering; ``boundary``: its boundaries_nd.PreparedND (None: none);
+        ``source_weights``: per source (slab indices int32, ŵ); the probes it records (nearest: its
+        particles; SPH: the table in slab indices; and the positions asked for); ``zones``: its
+        zones_nd.ZonesND; ``owned`` = (lo, hi): the slab's own particles, those :meth:`energy` sums.
+        The set-up's checks are this run's (the whole set's); the slab takes no halo (set ``halo``).
+        """
+        local = copy.copy(self)
+        order = np.asarray(order)
+        real = order[:int(np.sum(order < self.particles.n))]
+        p = self.particles
+        local.particles = ParticleSet(p.x[real], p.volume[real], p.box, None, p.dx)
+        local.rho0_i, local.c0_i = self.rho0_i[real], self.c0_i[real]
+        local._n_all = int(order.size)
+        local.boundary, local.structure, local.zones = boundary, structure, zones
+        local._source_weights = list(source_weights)
+        local._probe_index, local._probe_table, local._probe_requested = probe_index, probe_table, probe_requested
+        local.halo, local.kgc_matrices, local.run_info = None, None, None
+        local.owned = (int(owned[0]), int(owned[1]))
+        local._allocate()
+        local._prepare()
+        return local
+
     def _allocate(self):
         p, s, dev, d = self.particles, self.scalar, self.device, self.dim
         vec = wp.types.vector(d, s)
@@ -396,13 +476,14 @@ class SimulationND:
         self._good = KeptState(self._drho[0], self._u, self._du_dt, self._clock)  # see guard.py
         self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
         self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
-        if self.multi:  # the walls' ghosts take their partners' media
+        # the medium the step's kernels read (equations_nd: compiled for one medium or several)
+        self._media = [s(self.medium.rho0), s(self.medium.c0)]  # one medium: ρ0, c0
+        if self.multi:  # several: ρ0, c0 per particle (the walls' ghosts take their partners'), and Z
             rho0, c0 = self.media_with_ghosts()
             self._rho0_arr = wp.array(rho0, dtype=s, device=dev)
             self._c0_arr = wp.array(c0, dtype=s, device=dev)
             self._z_arr = wp.array(rho0 * c0, dtype=s, device=dev)
-        else:  # one medium: the kernels take these arguments but do not read them
-            self._rho0_arr = self._c0_arr = self._z_arr = wp.zeros(1, dtype=s, device=dev)
+            self._media = [self._rho0_arr, self._c0_arr]
         self._src = []
         if self.sources:
             from .point_sources import source_table
@@ -515,18 +596,17 @@ class SimulationND:
         if self._diffusion is not None:
             self._diffusion.before_drift(self._drho[src])
         wp.launch(self._drift, n, inputs=[self.structure.arrays, self._drho[src], self._inv_rho[src], self._u,
-                                          self._clock, s(m.rho0), s(m.c0), s(dt)],
-                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._rho0_arr, self._c0_arr, self._z_arr],
+                                          self._clock, *self._media, s(dt)],
+                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr, *([self._z_arr] if self.multi else [])],
                   device=self.device)
         if self._diffusion is not None:
             self._diffusion.after_drift(self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr, s(m.rho0),
                                         s(m.c0), s(dt))
         for k, (idx, wts) in enumerate(self._src):
             wp.launch(self._inject, idx.shape[0],
-                      inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), s(m.rho0), s(m.c0), s(dt),
+                      inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), *self._media, s(dt),
                               int(self.linear), self._volume],
-                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work, self._rho0_arr,
-                               self._c0_arr], device=self.device)
+                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
         if self.zones is not None:
             self.zones.after_drift(dt, self._clock, self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr)
         if self.boundary is not None:
@@ -535,14 +615,18 @@ class SimulationND:
             self._share(self._drho[dst], self._inv_rho[dst], self._pr)
         self._cur = dst
 
-    def _kick_aux(self):
-        # what the form's momentum summand reads of particle j besides p (see equations_nd)
-        return {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
+    def _kick_media(self) -> list:
+        """What the kick reads besides p with several media: 1/ρ and what the form's momentum summand reads of
+        particle j (see equations_nd); nothing with one medium."""
+        if not self.multi:
+            return []
+        aux = {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
+        return [self._inv_rho[self._cur], aux]
 
     def _launch_kick(self, kick, dt, factors=None):
         wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
                                                          self.scalar(kick)],
-                  outputs=[self._u, self._du_dt, self._inv_rho[self._cur], self._kick_aux()], device=self.device)
+                  outputs=[self._u, self._du_dt, *self._kick_media()], device=self.device)
         if self.zones is not None:
             self.zones.after_kick(dt, kick, self._clock, self._u, self._du_dt)
         if self.boundary is not None:
@@ -563,7 +647,9 @@ class SimulationND:
                               self._drho[self._cur], self._u, self._du_dt],
                       outputs=[self._probe_p, self._probe_u], device=self.device)
 
-    def _step(self, dt):
+    def step(self, dt) -> None:
+        """One leapfrog step of ``dt``: the drift (δρ^{n+1}, eq. (4), with the sources', zones', walls' and
+        layers' share, then the halo) and the kick (u^{n+3/2}, eq. (5), likewise; the probes record)."""
         self._launch_drift(dt)
         self._launch_kick(dt, dt)
 
@@ -673,33 +759,17 @@ class SimulationND:
 
     # -- state in and out -----------------------------------------------------
 
-    def _initial_state(self, initial):
-        n, d = self.particles.n, self.dim
-        if initial is None:
-            return np.zeros(n), np.zeros((n, d))
-        try:
-            drho0, u0 = initial
-        except (TypeError, ValueError):
-            raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shapes (N,) and (N, d)") from None
-        out = []
-        for name, a, shape in (("drho0", drho0, (n,)), ("u0", u0, (n, d))):
-            try:
-                a = np.array(a, dtype=np.float64).reshape(shape)
-            except (TypeError, ValueError):
-                raise ConfigError(f"initial {name}", f"must be an array of shape {shape}") from None
-            if not np.all(np.isfinite(a)):
-                raise ConfigError(f"initial {name}", "must be finite")
-            out.append(a)
-        if np.any(self.rho0_i + out[0] <= 0.0):
-            raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {self.rho0_i.min()})")
-        return out[0], out[1]
+    def start(self, dt, initial=None) -> None:
+        """Set the state at t = 0 (``initial`` as for :meth:`run`: checked here) and the opening half-kick;
+        for a caller that steps it itself (after :meth:`schedule`)."""
+        self._start(dt, initial_state(initial, self.particles.n, self.dim, self.rho0_i))
 
     def _start(self, dt, initial):
-        """t = 0: δρ^0, u^0 from ``initial``; then u^{1/2} = u^0 + dt/2 a^0."""
+        """t = 0: δρ^0, u^0 from ``initial`` (checked); then u^{1/2} = u^0 + dt/2 a^0."""
         drho0, u0 = initial
         if self.zones is not None:  # the zones' particles start on their wave
             drho0, u0 = self.zones.start_fields(drho0, u0)
-        s, m, dev = self.scalar, self.medium, self.device
+        s, dev = self.scalar, self.device
         vec = wp.types.vector(self.dim, s)
         self._cur = 0
         if self._n_all > self.particles.n:  # the ghosts' state is copied from their partners below
@@ -707,8 +777,8 @@ class SimulationND:
             drho0 = np.concatenate([drho0, np.zeros(extra)])
             u0 = np.concatenate([u0, np.zeros((extra, self.dim))])
         self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
-        wp.launch(self._derive, self._n_all, inputs=[self._drho[0], s(m.rho0), s(m.c0), int(self.linear)],
-                  outputs=[self._inv_rho[0], self._pr, self._rho0_arr, self._c0_arr], device=dev)
+        wp.launch(self._derive, self._n_all, inputs=[self._drho[0], *self._media, int(self.linear)],
+                  outputs=[self._inv_rho[0], self._pr], device=dev)
         self._u.assign(wp.array(u0, dtype=vec, device=dev))
         if self.boundary is not None:
             self._mirror_density(0)
@@ -735,24 +805,36 @@ class SimulationND:
         return SnapshotND(step, step * dt, self.particles.x, drho, p, u)
 
     def energy(self, dt) -> tuple:
-        """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values)."""
+        """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values) of the
+        real particles, or of those in ``owned`` = (lo, hi) where set (a slab's own, not its halo)."""
         self._energy.zero_()
         self._n_bad.zero_()
-        s, m = self.scalar, self.medium
         self._synchronise(dt)
         n = self.particles.n
-        chunks = (n + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
+        lo, hi = self.owned if self.owned is not None else (0, n)
+        chunks = (hi - lo + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
         drho, u = self._drho[self._cur], self._u_sync
-        if self._n_all > n:  # the real particles only: the ghosts are their copies
-            drho, u = drho[:n], u[:n]
-        wp.launch(self._energy_k, chunks, inputs=[drho, u, self._volume, s(m.rho0), s(m.c0)],
-                  outputs=[self._energy, self._n_bad, self._rho0_arr, self._c0_arr], device=self.device)
+        if self.owned is not None or self._n_all > n:  # the real particles only: the ghosts are their copies
+            drho, u = drho[lo:hi], u[lo:hi]
+        volume = self._volume[lo:hi] if self.owned is not None else self._volume
+        media = self._media
+        if self.owned is not None and self.multi:
+            media = [a[lo:hi] for a in media]
+        wp.launch(self._energy_k, chunks, inputs=[drho, u, volume, *media], outputs=[self._energy, self._n_bad],
+                  device=self.device)
         return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
 
-    def _keep_good(self):
+    def work(self) -> float:
+        """The work the point sources have done on the field since t = 0, J (Σ |V_i p_i Q ŵ_i| dt over the
+        steps): what the guard's bound adds to the initial energy."""
+        return float(self._work.numpy()[0])
+
+    def keep_good(self) -> None:
+        """Keep the current state on the device as the last that passed the guard."""
         self._good.keep(self._drho[self._cur], self._u, self._du_dt, self._clock)
 
-    def _good_snapshot(self, dt) -> SnapshotND:
+    def good_snapshot(self, dt) -> SnapshotND:
+        """The state kept by :meth:`keep_good`, made current, as a host :class:`SnapshotND`."""
         self._good.restore(self._drho[self._cur], self._u, self._du_dt, self._clock)
         return self.snapshot(dt)
 
@@ -791,7 +873,7 @@ class SimulationND:
         parts of δρ, the probes' rows, which buffer is current, and the schedule (step,
         n_steps, dt, interval, chunk_steps) and the guard's e0.
         """
-        info = self._run_info
+        info = self.run_info
         out = {k: a.numpy().copy() for k, a in self._state_arrays().items()}
         out.update(cur=np.int64(self._cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
                    dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
@@ -799,7 +881,7 @@ class SimulationND:
                    n_particles=np.int64(self.particles.n), dim=np.int64(self.dim))
         return out
 
-    def _check_resume(self, state, dt, n_steps, interval, chunk) -> dict:
+    def check_resume(self, state, dt, n_steps, interval, chunk) -> dict:
         """``state`` (a :meth:`checkpoint_state`) checked against this run: ConfigError naming ``resume``."""
         if not isinstance(state, dict):
             raise ConfigError("resume", f"must be a dict from SimulationND.checkpoint_state, got "
@@ -826,7 +908,7 @@ class SimulationND:
             raise ConfigError("resume", "the guard's reference energy e0 is not finite")
         return state
 
-    def _load_state(self, state) -> tuple:
+    def load_state(self, state) -> tuple:
         """Put a checked :meth:`checkpoint_state` back on the device; returns (step, e0)."""
         self._cur = int(np.asarray(state["cur"]))
         for key, target in self._state_arrays().items():
@@ -836,12 +918,15 @@ class SimulationND:
     def _capture(self, dt, steps):
         with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
             for _ in range(steps):
-                self._step(dt)
+                self.step(dt)
         return cap.graph
 
-    def _prepare_run(self, dt: float, n_steps: int) -> None:
-        """What a run of ``n_steps`` steps of ``dt`` needs before its start: dt and n_steps recorded,
-        the layers' factors for dt, the probes' record sized (also used by distributed_nd.py)."""
+    def schedule(self, t_end: float) -> tuple:
+        """(dt, n_steps, interval, chunk_steps) of a run to ``t_end`` (:meth:`time_step`, run_loop.chunk_schedule),
+        set up for stepping: dt and n_steps recorded, the layers' and zones' factors for dt, the probes'
+        record sized; what :meth:`run` does first (and a caller that steps it itself)."""
+        dt, n_steps = self.time_step(t_end)
+        interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         self.dt, self.n_steps = dt, n_steps
         if self.boundary is not None:
             self._set_factors(dt)
@@ -851,6 +936,7 @@ class SimulationND:
             rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
             self._probe_p = wp.zeros((rows, self._probe_count()), dtype=self.scalar, device=self.device)
             self._probe_u = wp.zeros((rows, self._probe_count()), dtype=vec, device=self.device)
+        return dt, n_steps, interval, chunk
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
@@ -873,35 +959,33 @@ class SimulationND:
         """
         t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
-        initial = self._initial_state(initial)
-        dt, n_steps = self.time_step(t_end)
-        self._prepare_run(dt, n_steps)
-        interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
+        initial = initial_state(initial, self.particles.n, self.dim, self.rho0_i)
+        dt, n_steps, interval, chunk = self.schedule(t_end)
         if resume is not None:
-            resume = self._check_resume(resume, dt, n_steps, interval, chunk)
+            resume = self.check_resume(resume, dt, n_steps, interval, chunk)
         limit = self.config.energy_growth_limit
 
         def steps(first, count):
             for _ in range(count):
-                self._step(dt)
+                self.step(dt)
 
         parts = Parts(
-            start=lambda: self._start(dt, initial), step=lambda: self._step(dt), steps=steps,
+            start=lambda: self._start(dt, initial), step=lambda: self.step(dt), steps=steps,
             capture=lambda count: self._capture(dt, count), energy=lambda: self.energy(dt),
-            supplied=lambda done, e0: e0 + float(self._work.numpy()[0]) + (
+            supplied=lambda done, e0: e0 + self.work() + (
                 self.zones.supplied(done * dt) if self.zones is not None else 0.0),
             excess=lambda energy, supplied, bound: (
                 f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
                 f"the sources supplied"),
-            keep_good=self._keep_good, good_snapshot=lambda: self._good_snapshot(dt),
+            keep_good=self.keep_good, good_snapshot=lambda: self.good_snapshot(dt),
             snapshot=lambda: self.snapshot(dt),
             start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step),
-            resume=None if resume is None else (lambda: self._load_state(resume)),
+            resume=None if resume is None else (lambda: self.load_state(resume)),
             checkpoint=self.checkpoint_state)
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=self.device,
                        graph=self.config.graph, energy_growth_limit=limit, progress=self.config.progress,
                        compile_note=False)  # the kernels load in __init__: field_scene notes a slow set-up
-        self._run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
+        self.run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
             return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
                             on_checkpoint=on_checkpoint, handle_signals=handle_signals)
