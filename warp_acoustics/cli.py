@@ -51,6 +51,30 @@ class _RenamedFlag(argparse.Action):
 
 
 class _Parser(argparse.ArgumentParser):
+    """The scenes' parser: one-line errors, and ``actions``, every argument added (directly or through a
+    group, in order: argparse keeps no public list of them)."""
+
+    def __init__(self, *args, **kwargs):
+        self.actions = []
+        super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        self.actions.append(action)
+        return action
+
+    def add_argument_group(self, *args, **kwargs):
+        group = super().add_argument_group(*args, **kwargs)
+        add = group.add_argument
+
+        def add_argument(*a, **k):
+            action = add(*a, **k)
+            self.actions.append(action)
+            return action
+
+        group.add_argument = add_argument
+        return group
+
     def error(self, message):  # one line, no usage dump
         self.exit(2, f"{self.prog}: error: {message}\n")
 
@@ -204,7 +228,7 @@ a checkpoint: continue with --resume OUT)"""
 def speller(parser) -> Callable[[str], str]:
     """name -> how messages spell it: the flag, with the Python name where it differs (--t-end (t_end))."""
     flags = {}
-    for action in parser._actions:
+    for action in parser.actions:
         longs = [o for o in action.option_strings if o.startswith("--")]
         if longs and action.dest != "help":
             flags[action.dest] = longs[0]
@@ -256,7 +280,7 @@ def resume_args(parser, args, name: str):
     from . import io
 
     folder = args.resume
-    defaults = {a.dest: a.default for a in parser._actions if a.dest != "help"}
+    defaults = {a.dest: a.default for a in parser.actions if a.dest != "help"}
     spell = speller(parser)
     given = [spell(d) for d in defaults if d not in ("resume", "quiet") and getattr(args, d) != defaults[d]]
     if given:
