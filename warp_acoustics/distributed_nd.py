@@ -595,7 +595,7 @@ class DistributedND:
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=sim.device,
                        graph=False, energy_growth_limit=limit, progress=self.config.progress and self.rank == 0,
                        compile_note=False)
-        self._run_info = sim.run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
+        sim.run_info = loop.info  # what checkpoint_state records, kept up to date by the loop
         try:
             return loop.run(on_check, checkpoint_every=checkpoint_every, checkpoint_seconds=checkpoint_seconds,
                             on_checkpoint=on_checkpoint, handle_signals=handle_signals)

@@ -136,7 +136,10 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
     """(drift, kick) for ``structure`` (a structures.* object) and the formulation flag, cached.
 
     ``form`` -1: one medium (the weights hold m_j); else an index into INTERFACE_FORMS
-    (several media, geometric weights, per-particle ρ0, c0 and Z arrays read).
+    (several media, geometric weights, per-particle ρ0, c0 and Z arrays read). The form is
+    compiled in, and so is the signature: one medium, the drift takes ρ0 and c0 as numbers
+    and the kick neither 1/ρ nor an ``aux`` array; several, the drift takes the ρ0 and c0
+    arrays in their place and Z, the kick 1/ρ and the form's ``aux``.
     """
     key = (structure.key, bool(linear), int(form))
     if key in _STEP:
@@ -229,7 +232,8 @@ _AUX = {}
 def make_aux_kernels(dim: int, scalar, form: int = -1):
     """(derive, synchronise, energy) kernels for vectors of ``dim`` components of ``scalar``, cached.
 
-    ``form`` >= 0: several media (per-particle ρ0 and c0; the form's stored quantities).
+    ``form`` >= 0: several media (per-particle ρ0 and c0 arrays where one medium's kernels take the
+    two numbers; the form's stored quantities).
     """
     key = (dim, scalar, int(form))
     if key in _AUX:
@@ -321,8 +325,8 @@ _INJECT = {}
 def make_inject_kernel(scalar, form: int = -1):
     """The point-source kernel for ``scalar`` state (point_sources.py gives Q(t)), cached.
 
-    ``form`` >= 0: several media (each particle injects with its own ρ0 and c0, and stores
-    the form's quantities, as the drift does).
+    ``form`` >= 0: several media (each particle injects with its own ρ0 and c0, arrays where one
+    medium's kernel takes the two numbers, and stores the form's quantities, as the drift does).
     """
     key = (scalar, int(form))
     if key in _INJECT:

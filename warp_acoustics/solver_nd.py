@@ -24,6 +24,12 @@ The parts, each small:
 * state in and out — :meth:`SimulationND.snapshot`, the last good state kept
   on the device for :class:`SimulationDiverged`, :meth:`SimulationND.checkpoint_state`
   and ``run(resume=...)``;
+* for a caller that steps it itself (distributed_nd.py's ranks), the public halves of
+  :meth:`SimulationND.run` — ``schedule``, ``start``, ``step``, ``energy`` (over ``owned``),
+  ``work``, ``keep_good``, ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info`` —
+  and ``slab``, the run restricted to a rank's particles (the 1D Simulation's names where
+  it has the concept); no other module reads its private attributes
+  (tests/test_public_interfaces.py);
 * several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
   p_i = c0_i^2 δρ_i, the time step and the CFL number from the fastest medium,
   and an interface form (equations_nd.INTERFACE_FORMS) that couples them. The
