@@ -274,9 +274,9 @@ class DistributedND:
             relax_own = is_owned[b.relax]
             self._relax_pos = np.nonzero(relax_own)[0]
             boundary = bnd.PreparedND(np.ones(n_real, dtype=bool), b.ghost_x[g], loc[b.partner[g]].astype(np.int32),
-                                            b.drho_sign[g], b.u_sign[g], b.ghost_volume[g],
-                                            loc[b.relax[relax_own]].astype(np.int32), b.sigma[relax_own],
-                                            b.sigma_axes[relax_own])
+                                      b.drho_sign[g], b.u_sign[g], b.ghost_volume[g],
+                                      loc[b.relax[relax_own]].astype(np.int32), b.sigma[relax_own],
+                                      b.sigma_axes[relax_own])
         # the structure: owned rows as the single process sums them, empty rows for the halo and the ghosts
         row_off = np.concatenate([offsets, np.full(order.size - n_own, offsets[-1])]).astype(np.int32)
         import warp as wp
