@@ -104,6 +104,14 @@ CASES = {  # name: (module, flags, exit status)
     "wide2d": ("warp_acoustics.command", ["run", "{wide_file}"], 0),
     "pml": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1", "--absorber", "pml"], 0),
     "layer": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1"], 0),
+    # the density diffusion on a lattice set with a layer: CSR rows of the lattice's rows, whose diffusion pair
+    # weights must be the lattice's (x_ji = offset dx), not recomputed from x_j - x_i; Antuono's gradient by the
+    # damping layer, Molteni's with the PML
+    "layer_diffusion": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1", "--structure", "lattice",
+                                                      "--absorber", "damping", "--diffusion", "0.1"], 0),
+    "pml_diffusion": ("scenarios.absorbing_layer", ["--dim", "2", "--dx", "0.1", "--structure", "lattice",
+                                                    "--absorber", "pml", "--diffusion", "0.1", "--diffusion-form",
+                                                    "molteni"], 0),
     "room2d": ("scenarios.room_modes", ["--dx", "0.1", "--t-end", "0.01"], 0),  # walls' ghosts and corners
     "room3d": ("scenarios.room_modes", ["--dx", "0.1", "--t-end", "0.01", "--lz", "0.5"], 0),
     # a source above a rigid wall, its support across the cut at y = 0.75 m on 2 ranks
@@ -119,7 +127,8 @@ CASES = {  # name: (module, flags, exit status)
     "zones_guard": ("duct_cases", ["zones_guard"], 3),
 }
 DUCTS = ("zones_lattice", "zones_rows", "zones_guard")
-RANKS = {2: ["pulse2d", "monopole3d", "pml", "wall_source", "interface", "diverged", *DUCTS],
+RANKS = {2: ["pulse2d", "monopole3d", "pml", "wall_source", "interface", "diverged", "layer_diffusion",
+             "pml_diffusion", *DUCTS],
          3: ["pulse3d", "room3d", "layer", "wide2d", "zones_lattice", "zones_rows"],
          4: ["pulse2d", "pulse2d_plain", "room2d"]}
 
@@ -180,7 +189,7 @@ def test_ranks_give_the_single_process_results_bit_for_bit(single, ranks):
         one, many = folder / "one" / name, folder / f"n{ranks}" / name
         _same(np.load(one / "result.npz"), np.load(many / "result.npz"))
         metrics = json.loads((many / "metrics.json").read_text())
-        if name in ("pulse2d", "pulse3d", "monopole3d", "wide2d", *DUCTS):  # which decomposition ran
+        if name in ("pulse2d", "pulse3d", "monopole3d", "wide2d", "layer_diffusion", *DUCTS):  # which one ran
             assert metrics["decomposition"] == ("lattice" if name in ("pulse2d", "pulse3d", "monopole3d",
                                                                       "zones_lattice") else "rows")
         assert metrics["ranks"] == ranks and json.loads((one / "metrics.json").read_text())["ranks"] == 1

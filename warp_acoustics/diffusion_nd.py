@@ -159,17 +159,28 @@ class DiffusionND:
     (geometry.Box: minimum image); dx m; the kernel and h m; delta, form, c0 (m/s), the
     linear flag; the number of real particles; the walls' (partner, velocity signs) device
     arrays or None; ``share(*arrays)``: the halo exchange (a no-op on one process); the
-    run's scalar type and device.
+    run's scalar type and device; ``values``: the pair weights (P, c) float64 in the structure's
+    loop order, given instead of computed from the geometry (a rank's slab: the whole set's rows,
+    whose x_ji on the lattice is the offset times dx, not x_j - x_i: other bits), or None.
+
+    Attribute ``values``: the pair weights (P, c) float64 the table holds (:func:`pair_table`).
     """
 
     def __init__(self, structure, x_all, v_all, box, dx, kernel, h, delta, form, c0, linear, n_real, ghosts,
-                 share, scalar, device):
+                 share, scalar, device, values=None):
         if form not in FORMS:
             raise ConfigError("diffusion_form", f"must be one of {', '.join(FORMS)}; got {form!r}")
         self.form, self.n, self.device, self.share, self.ghosts = form, int(n_real), device, share, ghosts
         self.nu = float(delta) * h * c0
-        xji, vol = _pair_geometry(structure, np.asarray(x_all), np.asarray(v_all), box, dx)
-        self.table = structure.table(pair_table(kernel, h, xji, vol, self.nu, form))
+        if values is None:
+            xji, vol = _pair_geometry(structure, np.asarray(x_all), np.asarray(v_all), box, dx)
+            values = pair_table(kernel, h, xji, vol, self.nu, form)
+        c = structure.dim + 1 if form == "antuono" else 1
+        values = np.asarray(values, dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] != c:
+            raise ConfigError("diffusion values", f"must have shape (pairs, {c}), got {values.shape}")
+        self.values = values
+        self.table = structure.table(values)
         self.moment_k, self.gradient_k, self.mirror_k, self.diffuse_k = make_kernels(structure, form, linear)
         d = structure.dim
         vec, mat = wp.types.vector(d, scalar), wp.types.matrix((d, d), scalar)

@@ -90,9 +90,11 @@ from .structures.csr import CSR, arrays_type
 
 
 def structure_rows(sim: SimulationND, rows: np.ndarray):
-    """(offsets, nbr, w) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
+    """(offsets, nbr, w, pair) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
 
-    ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored).
+    ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored),
+    ``pair`` (nnz,) each entry's index among the structure's per-pair values (a CSR's stored pair, a
+    lattice's offset): where the diffusion's pair weights are read (diffusion_nd.py).
     """
     st = sim.structure
     rows = np.asarray(rows, dtype=np.int64)
@@ -103,7 +105,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
         counts = stop - start
         offsets = np.concatenate([[0], np.cumsum(counts)])
         take = np.repeat(start - offsets[:-1], counts) + np.arange(offsets[-1])
-        return offsets, nbr[take].astype(np.int64), w[take]
+        return offsets, nbr[take].astype(np.int64), w[take], take
     # the lattice loop: every offset k in order, j wrapped on periodic axes, skipped off an open one
     shape = np.asarray(st.arrays.shape, dtype=np.int64)
     periodic = np.asarray(st.arrays.periodic, dtype=bool)
@@ -124,7 +126,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
     counts = ok.sum(axis=1)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     kk = np.broadcast_to(np.arange(o.shape[0]), ok.shape)[ok]
-    return offsets, j[ok], w_k[kk]
+    return offsets, j[ok], w_k[kk], kk
 
 
 def slab_owners(x: np.ndarray, ranks: int) -> tuple:
@@ -250,7 +252,7 @@ class DistributedND:
     def _restrict(self, full: SimulationND, owned: np.ndarray):
         """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices})."""
         n = full.particles.n
-        offsets, nbr, w = structure_rows(full, owned)
+        offsets, nbr, w, pair = structure_rows(full, owned)
         b = full.boundary
         is_owned = np.zeros(n, dtype=bool)
         is_owned[owned] = True
@@ -291,6 +293,9 @@ class DistributedND:
                             dtype=wp.types.vector(d, s), device=dev)
         counts = np.diff(row_off).astype(np.int64)
         local.structure = CSR(arrays, counts, "hashgrid", d, s)
+        values = full.diffusion_pair_values()  # the whole set's pair weights: on a lattice set x_ji is o dx,
+        if values is not None:  # which x_j - x_i on this CSR would not reproduce bit for bit
+            local.diffusion_values = values[pair] if pair.size else np.zeros((1, values.shape[1]))
         self._own_slice = (0, n_own)
         return self._finish(full, local, is_owned, halo)
 
@@ -379,6 +384,7 @@ class DistributedND:
         ls.arrays.w = wp.clone(st.arrays.w)  # the stored weights' bits (the gradient correction folded in)
         ls.weights = st.weights
         local.structure = ls
+        local.diffusion_values = full.diffusion_pair_values()  # per offset: the whole set's
         self._own_slice = (lead * per, (lead + hi - lo) * per)
         return self._finish(full, local, is_owned, halo)
 

@@ -492,7 +492,16 @@ class SimulationND:
         ghosts = (self._partner, self._u_sign) if self.boundary is not None else None
         return DiffusionND(self.structure, x_all, v_all, self.particles.box, self.particles.dx, self.kernel, self.h,
                            c.diffusion, c.diffusion_form, self.medium.c0, self.linear, self.particles.n, ghosts,
-                           self._share, self.scalar, self.device)
+                           self._share, self.scalar, self.device, values=self.diffusion_values)
+
+    #: on several MPI ranks (distributed_nd.py): the diffusion's pair weights of the local structure's rows,
+    #: taken from the whole set's (diffusion_nd.DiffusionND ``values``); None: computed from the geometry
+    diffusion_values = None
+
+    def diffusion_pair_values(self):
+        """The density diffusion's pair weights (P, c) float64 in the structure's loop order, or None when it
+        is off (diffusion_nd.py)."""
+        return None if self._diffusion is None else self._diffusion.values
 
     def memory_bytes(self) -> int:
         """Bytes of device memory held by the arrays the loop uses (structure included)."""
