@@ -10,7 +10,8 @@ folded into the weights, sources' weights, probes' particles): everything that c
 refuse the input does so here, on every rank alike, before any communication. In the
 rows decomposition (below) its neighbour rows are then read in the order its structure sums them — a CSR row in
 ascending j; a lattice row in the order of its offsets, wrapped indices included —
-with the stored weights' bits, and the whole-set arrays are dropped.
+with the stored weights' bits (and the density diffusion's pair weights: a lattice's x_ji is its
+offset times dx, which x_j - x_i need not reproduce), and the whole-set arrays are dropped.
 
 Decomposition, two ways. *Lattice planes*, where the set is on the lattice structure
 (an exact lattice, no walls' ghosts) and its last axis is one of its longest: rank r
