@@ -10,7 +10,8 @@ folded into the weights, sources' weights, probes' particles): everything that c
 refuse the input does so here, on every rank alike, before any communication. In the
 rows decomposition (below) its neighbour rows are then read in the order its structure sums them — a CSR row in
 ascending j; a lattice row in the order of its offsets, wrapped indices included —
-with the stored weights' bits, and the whole-set arrays are dropped.
+with the stored weights' bits (and the density diffusion's pair weights: a lattice's x_ji is its
+offset times dx, which x_j - x_i need not reproduce), and the whole-set arrays are dropped.
 
 Decomposition, two ways. *Lattice planes*, where the set is on the lattice structure
 (an exact lattice, no walls' ghosts) and its last axis is one of its longest: rank r
@@ -89,9 +90,11 @@ from .structures.csr import CSR, arrays_type
 
 
 def structure_rows(sim: SimulationND, rows: np.ndarray):
-    """(offsets, nbr, w) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
+    """(offsets, nbr, w, pair) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
 
-    ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored).
+    ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored),
+    ``pair`` (nnz,) each entry's index among the structure's per-pair values (a CSR's stored pair, a
+    lattice's offset): where the diffusion's pair weights are read (diffusion_nd.py).
     """
     st = sim.structure
     rows = np.asarray(rows, dtype=np.int64)
@@ -102,7 +105,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
         counts = stop - start
         offsets = np.concatenate([[0], np.cumsum(counts)])
         take = np.repeat(start - offsets[:-1], counts) + np.arange(offsets[-1])
-        return offsets, nbr[take].astype(np.int64), w[take]
+        return offsets, nbr[take].astype(np.int64), w[take], take
     # the lattice loop: every offset k in order, j wrapped on periodic axes, skipped off an open one
     shape = np.asarray(st.arrays.shape, dtype=np.int64)
     periodic = np.asarray(st.arrays.periodic, dtype=bool)
@@ -123,7 +126,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
     counts = ok.sum(axis=1)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     kk = np.broadcast_to(np.arange(o.shape[0]), ok.shape)[ok]
-    return offsets, j[ok], w_k[kk]
+    return offsets, j[ok], w_k[kk], kk
 
 
 def slab_owners(x: np.ndarray, ranks: int) -> tuple:
@@ -249,7 +252,7 @@ class DistributedND:
     def _restrict(self, full: SimulationND, owned: np.ndarray):
         """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices})."""
         n = full.particles.n
-        offsets, nbr, w = structure_rows(full, owned)
+        offsets, nbr, w, pair = structure_rows(full, owned)
         b = full.boundary
         is_owned = np.zeros(n, dtype=bool)
         is_owned[owned] = True
@@ -289,6 +292,10 @@ class DistributedND:
         arrays.w = wp.array(np.ascontiguousarray(w) if nbr.size else np.zeros((1, d)),
                             dtype=wp.types.vector(d, s), device=dev)
         counts = np.diff(row_off).astype(np.int64)
+        values = full.diffusion_pair_values()  # the whole set's pair weights: on a lattice set x_ji is o dx,
+        if values is not None:  # which x_j - x_i on this CSR would not reproduce bit for bit
+            values = values[pair] if pair.size else np.zeros((1, values.shape[1]))
+        self._diffusion_values = values
         self._own_slice = (0, n_own)
         return self._finish(full, order, CSR(arrays, counts, "hashgrid", d, s), boundary, is_owned, halo)
 
@@ -375,6 +382,7 @@ class DistributedND:
             raise ConfigError("ranks (mpiexec -n)", "the slab's lattice offsets differ from the whole set's")
         ls.arrays.w = wp.clone(st.arrays.w)  # the stored weights' bits (the gradient correction folded in)
         ls.weights = st.weights
+        self._diffusion_values = full.diffusion_pair_values()  # per offset: the whole set's
         self._own_slice = (lead * per, (lead + hi - lo) * per)
         return self._finish(full, order, ls, None, is_owned, halo)
 
@@ -411,7 +419,7 @@ class DistributedND:
                                      full.dim, full.scalar, full.device, full.form, bool(full.zones.linear),
                                      start=zones_nd.restrict_zones(prepared, loc, held))
         local = full.slab(order, structure, owned=self._own_slice, boundary=boundary, source_weights=source_weights,
-                          zones=zones, **probes)
+                          zones=zones, diffusion_values=self._diffusion_values, **probes)
         owner = self.owner
         need = {}
         for r in np.unique(owner[halo]):

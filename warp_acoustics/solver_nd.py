@@ -439,7 +439,8 @@ class SimulationND:
         return self._probe_requested
 
     def slab(self, order: np.ndarray, structure, *, owned: tuple, boundary=None, source_weights: Sequence = (),
-             probe_index=None, probe_table=None, probe_requested=None, zones=None) -> "SimulationND":
+             probe_index=None, probe_table=None, probe_requested=None, zones=None,
+             diffusion_values=None) -> "SimulationND":
         """This run restricted to the particles ``order``, its arrays allocated and its kernels loaded.
 
         ``order``: whole-set indices, the real particles (< N) first, then the walls' ghosts (N + g); the
@@ -447,7 +448,9 @@ class SimulationND:
         structure over the slab's numbering; ``boundary``: its boundaries_nd.PreparedND (None: none);
         ``source_weights``: per source (slab indices int32, ŵ); the probes it records (nearest: its
         particles; SPH: the table in slab indices; and the positions asked for); ``zones``: its
-        zones_nd.ZonesND; ``owned`` = (lo, hi): the slab's own particles, those :meth:`energy` sums.
+        zones_nd.ZonesND; ``owned`` = (lo, hi): the slab's own particles, those :meth:`energy` sums;
+        ``diffusion_values``: the density diffusion's pair weights of the slab's rows, taken from the
+        whole set's (:meth:`diffusion_pair_values`; None: computed from the slab's geometry).
         The set-up's checks are this run's (the whole set's); the slab takes no halo (set ``halo``).
         """
         local = copy.copy(self)
@@ -462,6 +465,7 @@ class SimulationND:
         local._probe_index, local._probe_table, local._probe_requested = probe_index, probe_table, probe_requested
         local.halo, local.kgc_matrices, local.run_info = None, None, None
         local.owned = (int(owned[0]), int(owned[1]))
+        local.diffusion_values = diffusion_values
         local._allocate()
         local._prepare()
         return local
@@ -579,7 +583,16 @@ class SimulationND:
         ghosts = (self._partner, self._u_sign) if self.boundary is not None else None
         return DiffusionND(self.structure, x_all, v_all, self.particles.box, self.particles.dx, self.kernel, self.h,
                            c.diffusion, c.diffusion_form, self.medium.c0, self.linear, self.particles.n, ghosts,
-                           self._share, self.scalar, self.device)
+                           self._share, self.scalar, self.device, values=self.diffusion_values)
+
+    #: on several MPI ranks (distributed_nd.py): the diffusion's pair weights of the local structure's rows,
+    #: taken from the whole set's (diffusion_nd.DiffusionND ``values``); None: computed from the geometry
+    diffusion_values = None
+
+    def diffusion_pair_values(self):
+        """The density diffusion's pair weights (P, c) float64 in the structure's loop order, or None when it
+        is off (diffusion_nd.py)."""
+        return None if self._diffusion is None else self._diffusion.values
 
     def memory_bytes(self) -> int:
         """Bytes of device memory held by the arrays the loop uses (structure included)."""
