@@ -237,7 +237,11 @@ class Side:
     def __init__(self, label: str, root: Path, commit: str, driver: Path, timeout: float):
         self.label, self.root, self.commit, self.timeout = label, Path(root), commit, timeout
         env = dict(os.environ)
-        env.pop("PYTHONPATH", None)
+        # the checkout goes first on sys.path in the driver; keep what the environment adds beside it (a
+        # device machine's Warp outside site-packages), but not this or another checkout of the project
+        keep = [p for p in env.get("PYTHONPATH", "").split(os.pathsep)
+                if p and not (Path(p).resolve() / "warp_acoustics").is_dir()]
+        env["PYTHONPATH"] = os.pathsep.join(keep)
         self.proc = subprocess.Popen([sys.executable, str(driver), str(self.root)], cwd=str(self.root),
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, bufsize=1)
 
