@@ -26,6 +26,8 @@ import numpy as np
 
 from . import validation as _validation
 from .errors import ConfigError as _ConfigError
+from .point_sources import PointSource as _PointSource
+from .point_sources import bandwidth_hz as _bandwidth_hz
 
 
 def incoming_wave(x, t: float, amplitude: float, omega: float, c0: float, x_ref: float = 0.0,
@@ -191,10 +193,9 @@ def _support(source):
 
 def _quadrature_frequency(source) -> float:
     """The highest frequency Q' carries (Hz), sets the panels of the 2D time integrals."""
-    from .point_sources import bandwidth_hz
     if source.waveform == "harmonic":
         return source.frequency * (1.0 + (1.0 / source.ramp if source.ramp > 0.0 else 0.0))
-    return bandwidth_hz(source)
+    return _bandwidth_hz(source)
 
 
 def _green2d(r, t, source, c0, weight_cosh):
@@ -274,8 +275,7 @@ def _distances(r, dim):
 
 
 def _monopole_args(t, source, rho0, c0, dim):
-    from .point_sources import PointSource
-    _validation.instance("source", source, PointSource)
+    _validation.instance("source", source, _PointSource)
     if isinstance(dim, (bool, np.bool_)) or dim not in (1, 2, 3):
         raise _ConfigError("dim", f"must be 1, 2 or 3, got {dim!r}")
     return _validation.finite("t", t), _validation.positive("rho0", rho0), _validation.positive("c0", c0)

@@ -95,6 +95,7 @@ from .boundaries import Layer, Wall
 from .equations import store_density
 from .equations_nd import PAPER, RIEMANN, store_density_media
 from .errors import ConfigError
+from .probes import weights
 
 
 # the PML's outer end damped in every component: a layer's particles within this many spacings of its deepest
@@ -266,8 +267,6 @@ def interpolation_table(x_all: np.ndarray, volume_all: np.ndarray, box, probes, 
     ``volume_all``), periodic axes by their minimum image; unused slots weigh 0. A probe
     beyond a wall (in the cut-away part of the box) is refused naming ``probes``.
     """
-    from .probes import weights
-
     pts = probe_positions(x_all.shape[1], box, probes)
     for k, w in enumerate(walls):
         outside = ~w.fluid(pts)

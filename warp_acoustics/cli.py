@@ -14,14 +14,21 @@ run recorded in DIR, into DIR, bit-identically to a run never stopped.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import threading
+import time
+from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from . import accuracy, presets, validation
+from . import accuracy, distributed, io, output, presets, validation
+from ._warp_init import init_quietly
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
-from .scene import DIMS, METHOD_BY_DIM, solver_name
+from .probes import METHODS, ProbeSpec, check_every, parse_positions
+from .scene import DIMS, METHOD_BY_DIM, check_limits, run_scene, solver_name
 from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -135,8 +142,6 @@ def make_parser(prog: str, description: str, run_flags: bool = True,
 
 def add_output_flags(p) -> None:
     """--probes, --probe-every, --probe-method, --fields-every, --animate (see probes.py, output.py)."""
-    from .probes import METHODS
-
     o = p.add_argument_group("output (probes, ParaView fields, animation)")
     o.add_argument("--probes", default=None, metavar="'X1[,Y1[,Z1]];X2...'",
                    help="record p(t), u(t) at these positions, m (probes.csv, probes.npz, probes.png)")
@@ -251,8 +256,6 @@ def spell_parameter(parser, name: str) -> str:
 
 def init_warp_quietly() -> None:
     """Warp initialised without its info messages and no-driver notice (importing the package does this)."""
-    from ._warp_init import init_quietly
-
     init_quietly()
 
 
@@ -277,8 +280,6 @@ def _raise_interrupt(signum, frame):
 
 def resume_args(parser, args, name: str):
     """(the parsed flags recorded in ``args.resume``'s checkpoint, the solver state to resume from)."""
-    from . import io
-
     folder = args.resume
     defaults = {a.dest: a.default for a in parser.actions if a.dest != "help"}
     spell = speller(parser)
@@ -316,12 +317,6 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     ``method_table``: what the help says of them (see :func:`make_parser`; None:
     ``method_defaults``). ``setup_only``: parse and build, run nothing, and return (scene, config).
     """
-    import time
-    from pathlib import Path
-
-    from . import io
-    from .scene import check_limits, run_scene
-
     silence_other_ranks()
     if method_table is None:
         method_table = {"": dict(method_defaults or {})}
@@ -333,8 +328,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     if setup_only:
         return build(args).validate(), scene_config(args, method_defaults)
     spell = speller(parser)
-    return as_command(lambda: _run(name, args, parser, build, method_defaults, run_scene, check_limits, io, spell,
-                                   time, Path))
+    return as_command(lambda: _run(name, args, parser, build, method_defaults, spell))
 
 
 def snapshots_taken(writers, done: int, n_steps: int) -> int:
@@ -350,11 +344,7 @@ def snapshots_taken(writers, done: int, n_steps: int) -> int:
 
 def silence_other_ranks() -> None:
     """Under mpiexec, rank 0 speaks and writes: every other rank's stdout and stderr go to the null device."""
-    from . import distributed
-
     if distributed.rank() != 0:
-        import os
-
         sys.stdout = sys.stderr = open(os.devnull, "w")
 
 
@@ -366,11 +356,6 @@ def as_command(body: Callable[[], int]) -> int:
     MPI ranks, one rank's stop outside the loop's agreed checks, or its failure, aborts the
     job: the others must not wait for it.
     """
-    import signal
-    import threading
-
-    from . import distributed
-
     old_term = None
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
@@ -390,9 +375,7 @@ def as_command(body: Callable[[], int]) -> int:
             signal.signal(signal.SIGTERM, old_term)
 
 
-def _run(name, args, parser, build, method_defaults, run_scene, check_limits, io, spell, time, Path) -> int:
-    from . import distributed
-
+def _run(name, args, parser, build, method_defaults, spell) -> int:
     say = (lambda *a: None) if args.quiet else print
     lead = distributed.rank() == 0  # several MPI ranks: rank 0 writes the files
     state = config = None
@@ -488,9 +471,6 @@ def _run(name, args, parser, build, method_defaults, run_scene, check_limits, io
 
 def output_options(args, scene, out, state, dim: int = 1):
     """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}, on_check or None) from the flags."""
-    from . import output
-    from .probes import ProbeSpec, check_every, parse_positions
-
     probes = None
     every = check_every(getattr(args, "probe_every", 1))
     method = getattr(args, "probe_method", "sph")

@@ -18,6 +18,11 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
+from . import _warp_init, cli, field_scene
+from .errors import ConfigError
+from .field_scene import FieldScene
+from .scene_file import load
+
 USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acoustics run SCENE --help)
        warp-acoustics scenes
        warp-acoustics info"""
@@ -54,8 +59,6 @@ def _info(argv) -> int:
 
     import numpy as np
 
-    from . import _warp_init
-
     _warp_init.init_quietly()
     import warp as wp
 
@@ -78,21 +81,13 @@ def _info(argv) -> int:
 def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
     """Run the scene file ``path`` with the command-line flags ``argv`` (``setup_only``: return the
     (scene, config) it would run, nothing run)."""
-    from . import cli
-    from .errors import ConfigError
-    from .scene_file import load
-
     try:
         f = load(path)
     except ConfigError as e:
         print(f"error: {e.parameter}: {e.message}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
-    from .field_scene import FieldScene
-
     method = {k: v for k, v in f.method.items() if k != "preset"}  # the file's [method]: as flags given
     if isinstance(f.scene, FieldScene):  # a 2D/3D file: on the 2D/3D scenes' method
-        from . import field_scene
-
         flags = dict(f.output, **f.method)
         return field_scene.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
                                 lambda args, config: f.scene, list(argv),

@@ -61,6 +61,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import boundaries as bd
+from . import probes as pr
 from . import progress as report
 from . import validation
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
@@ -68,6 +69,7 @@ from .halo import Halo
 from .kernels import get_kernel
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .particles import Particles
+from .probes import ProbeSamples, check_state
 from .solver import (PRECISIONS, STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry,
                      check_resume_state)
 
@@ -349,8 +351,6 @@ class DistributedSimulation:
         slab and halo, with the same weights in the same order as in one process, after the
         step's last exchange (every value it reads is then the single process's).
         """
-        from . import probes as pr
-
         if spec is None:
             self._probes = None
             return
@@ -393,7 +393,6 @@ class DistributedSimulation:
         on every rank (collective: every rank calls it)."""
         if self._probes is None:
             return None
-        from .probes import ProbeSamples
 
         spec = self._probes["spec"]
         every = spec.every
@@ -443,8 +442,6 @@ class DistributedSimulation:
         state = check_resume_state(state, self.particles.n, PRECISIONS[self.config.precision], dt, n_steps,
                                    interval, chunk_steps)
         if self._probes is not None:
-            from .probes import check_state
-
             check_state(state, self._probe_rows(n_steps), len(self._probes["spec"].positions))
         return state
 

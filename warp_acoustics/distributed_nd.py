@@ -86,6 +86,7 @@ from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .solver_nd import SimulationND, SnapshotND, initial_state
 from .halo import Halo
+from .structures import build_lattice
 from .structures.csr import CSR, arrays_type
 
 
@@ -354,8 +355,6 @@ class DistributedND:
         same neighbours' values in the same order with the same stored weights.
         """
         import warp as wp
-
-        from .structures import build_lattice
 
         plan, r = self._plan, self.rank
         lo, hi = int(plan["bounds"][r]), int(plan["bounds"][r + 1])

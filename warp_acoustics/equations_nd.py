@@ -50,6 +50,7 @@ import warp as wp
 
 from .equations import (ENERGY_CHUNK, inner, momentum_eq5, pair_continuity, pair_continuity_linear,  # noqa: F401
                         pair_momentum, state_eq6, store_density)
+from .point_sources import source_strength
 
 
 # -- several media: the interface forms' summands (w_ij = V_j ∇_i W_ij) ----------
@@ -331,7 +332,6 @@ def make_inject_kernel(scalar, form: int = -1):
     key = (scalar, int(form))
     if key in _INJECT:
         return _INJECT[key]
-    from .point_sources import source_strength
 
     s = scalar
     MULTI = int(form >= 0)

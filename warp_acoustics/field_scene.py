@@ -26,14 +26,17 @@ from typing import Callable, Dict, Optional, Sequence
 
 import numpy as np
 
-from . import cli, io, validation
+from . import analytic, cli, distributed, io, output, presets, validation
 from . import progress as report
+from .distributed_nd import DistributedND
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .geometry import Box, ParticleSet, box_lattice
+from .output import probe_figure
+from .probes import ProbeSamples, check_every, parse_positions
 from .run_loop import COMPILE_NOTE
-from .scene import METHOD_DEFAULTS_ND, run_to_result, structure_metrics
+from .scene import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
 from .solver import Medium, SolverConfig
-from .solver_nd import SimulationND, SnapshotND
+from .solver_nd import SOURCE_H_RATIO, SimulationND, SnapshotND
 
 
 @dataclass
@@ -143,8 +146,6 @@ class FieldResult:
         if samples is not None:
             samples.save(out)  # probes.csv, probes.npz
             if figures:
-                from .output import probe_figure
-
                 with io.atomic_file(out / "probes.png", "wb") as f:
                     probe_figure(samples, f, None, self.scene.name)
         return out
@@ -153,7 +154,6 @@ class FieldResult:
         """The probes' record as probes.ProbeSamples (its positions where each recorded), or None."""
         if self.probes is None:
             return None
-        from .probes import ProbeSamples
 
         r = self.probes
         return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method=str(r.get("method", "nearest")),
@@ -170,9 +170,6 @@ def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: f
     the sources' cores. Otherwise the scene has no exact solution: p_exact is NaN and the errors are
     not measured (their metrics are null).
     """
-    from . import analytic
-    from .solver_nd import SOURCE_H_RATIO
-
     sources, pulses = list(sources), list(pulses)
     dim = box.dim
     exact_known = bool(sources) and not pulses and not walls and not layers
@@ -275,11 +272,8 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
                      absorber=scene.absorber, probe_method=scene.probe_method)
-    from . import distributed
-
-    make = SimulationND
-    if distributed.world_size() > 1:  # several MPI ranks (mpiexec): the slabs of distributed_nd.py
-        from .distributed_nd import DistributedND as make
+    # several MPI ranks (mpiexec): the slabs of distributed_nd.py
+    make = DistributedND if distributed.world_size() > 1 else SimulationND
     return make(particles, scene.medium, config, sources=scene.sources,
                 source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
                 **(dict(zones=scene.zones) if len(scene.zones) else {}), **extra)
@@ -375,9 +369,6 @@ def run_config(name: str, scene_keys, kwargs: dict, method_defaults, preset=None
     """(scene keywords, SolverConfig) of a scene module's ``run(preset, **kwargs)`` in ``dim`` dimensions:
     the keywords split by scene.split_run_keywords, the config from ``method_defaults`` (a dict, or a
     callable of the scene keywords) < ``preset`` < the method keywords."""
-    from . import presets
-    from .scene import split_run_keywords
-
     scene_kw, method = split_run_keywords(name, scene_keys, kwargs)
     defaults = method_defaults(scene_kw) if callable(method_defaults) else method_defaults
     return scene_kw, presets.solver_config(preset, dim=dim, solver="nd", defaults=defaults, **method)
@@ -408,8 +399,6 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     (status ``interrupted``) and the exit status is 4; before the run's first check they
     stop at once, write nothing, and exit 4 too.
     """
-    from . import distributed
-
     parser = _parser(name, description, add_arguments, prog, defaults, method_table)
     if setup_only:
         return configure(parser.parse_args(argv), build_scene, method_defaults)
@@ -465,12 +454,9 @@ def _main(name, parser, build_scene, argv, method_defaults, runner, lead) -> int
         if args.probes is not None:
             from dataclasses import replace as _replace
 
-            from .probes import check_every, parse_positions
-
             scene = _replace(scene, probes=parse_positions(args.probes, scene.box.dim),
                              probe_interval=check_every(args.probe_every, "probe_every"))
         out = Path(args.out or f"results/{name}")
-        from . import output
 
         if output.check_every(args.fields_every):
             writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)

@@ -1,16 +1,20 @@
-"""Figures: SPH against theory over the whole domain plus the scene's detail windows."""
+"""Figures: SPH against theory over the whole domain plus the scene's detail windows.
+
+matplotlib is imported when a figure is drawn (as in output.py), not when the package is.
+"""
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
 
 def comparison_figure(result, path) -> None:
     """Panel (a): p over the whole domain, SPH vs theory; (b), (c), ...: the scene's details."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     scene = result.scene
     panels = [("whole domain", (scene.x_min, scene.x_max))] + list(scene.details)
     fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8), squeeze=False)

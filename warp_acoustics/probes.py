@@ -36,6 +36,7 @@ import numpy as np
 import warp as wp
 
 from . import equations as eq
+from . import io
 from .errors import ConfigError
 
 METHODS = ("sph", "nearest")
@@ -275,16 +276,12 @@ class ProbeSamples:
 
     def save(self, out) -> None:
         """``out``/probes.csv and ``out``/probes.npz (atomically)."""
-        from . import io
-
         write_csv(out / "probes.csv", self)
         io.write_npz(out / "probes.npz", t=self.t, positions=self.positions, p=self.p, u=self.u,
                      method=np.array(self.method), every=np.int64(self.every))
 
 
 def write_csv(path, s: ProbeSamples) -> None:
-    from . import io
-
     d = s.positions.shape[1]
     head = ["t", "probe", *AXES[:d], "p", *(("u", "v", "w")[:d])]
     lines = [",".join(head)]

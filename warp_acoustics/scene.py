@@ -30,17 +30,19 @@ from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import analytic, io, validation
+from . import analytic, distributed, io, presets, validation
 from .boundaries import Boundaries
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
-from .probes import ProbeSpec
-from .progress import say
-from .metrics import relative_errors, wave_metrics
-from .kernels import get_kernel
-from .particles import lattice
 from .geometry import Box, box_lattice
+from .kernels import get_kernel
+from .metrics import relative_errors, wave_metrics
+from .output import probe_errors, probe_figure
+from .particles import lattice
+from .plotting import comparison_figure
+from .probes import ProbeSamples, ProbeSpec
+from .progress import say
 from .run_state import Snapshot as _Snapshot1D
-from .solver import Medium, Simulation, Snapshot, SolverConfig
+from .solver import RENAMED, Medium, Simulation, Snapshot, SolverConfig
 from .solver_nd import SimulationND, check_config_nd
 from .sources import SourceZone
 from .zones_nd import TransparentZone
@@ -200,13 +202,9 @@ class Result:
         if self.probes is not None:
             self.probes.save(out)
         if figures:
-            from .plotting import comparison_figure
-
             with io.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
                 comparison_figure(self.first_row(), f)
             if self.probes is not None:
-                from .output import probe_figure
-
                 with io.atomic_file(out / "probes.png", "wb") as f:
                     probe_figure(self.probes, f, self.scene.exact_pressure, self.scene.name)
         return out
@@ -339,8 +337,6 @@ def solver_of(scene: Scene, config: SolverConfig) -> str:
 def run_config(scene: Scene, preset=None, **method) -> SolverConfig:
     """The SolverConfig of a plane-wave scene module's ``run(preset, **method)``: METHOD_BY_DIM of the scene's
     dimension < ``preset`` (its CFL for that dimension and solver) < ``method``."""
-    from . import presets
-
     return presets.solver_config(preset, dim=scene.dim, solver=solver_name(scene.dim, method.get("structure")),
                                  defaults=METHOD_BY_DIM[scene.dim], **method)
 
@@ -391,8 +387,6 @@ def _along_axis(snap) -> Snapshot:
 
 def _probe_samples_nd(sim: SimulationND, spec, step=None):
     """SimulationND's probe record as probes.ProbeSamples along x (positions (M, 1), u's x component)."""
-    from .probes import ProbeSamples
-
     r = sim.probe_record(step)
     if r is None:
         return None
@@ -431,7 +425,6 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
     probes = probes if probes is not None else scene.probes
-    from . import distributed  # several MPI ranks (mpiexec): the slabs of distributed.py
 
     if nd:
         if distributed.world_size() > 1:
@@ -485,8 +478,6 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         else:
             samples = sim.probe_samples()
         if samples is not None:
-            from .output import probe_errors
-
             metrics["probes"] = probe_errors(samples, scene.exact_pressure, scene.p_ref)
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
                       ~free, snap.t, metrics, status, samples, **extra)
@@ -538,8 +529,6 @@ def split_run_keywords(scene_name: str, scene_keys, kwargs: dict) -> Tuple[dict,
     field raises ConfigError naming it and listing both (a renamed field: what replaced it).
     """
     from dataclasses import fields
-
-    from .solver import RENAMED
 
     known = {f.name for f in fields(SolverConfig)}
     for key in kwargs:

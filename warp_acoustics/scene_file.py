@@ -41,7 +41,15 @@ from typing import Optional
 
 import numpy as np
 
+from .boundaries import Boundaries, Layer, Profile, Wall, zone_profile
 from .errors import ConfigError
+from .field_scene import free_field_scene
+from .geometry import Box
+from .point_sources import WAVEFORMS, PointSource
+from .probes import METHODS, ProbeSpec
+from .scene import Scene
+from .solver import RENAMED, Medium
+from .sources import left_zone, right_zone
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -183,8 +191,6 @@ def _build(r, table, index, fn, *args, **kwargs):
 
 def _output(r, data, keys: dict) -> dict:
     """The [output] table, each of ``keys`` (name -> int, bool or str) checked."""
-    from .probes import METHODS
-
     o = _table(r, data, "output", required=False)
     _keys(r, "output", None, o, tuple(keys))
     output = {}
@@ -205,8 +211,6 @@ def _output(r, data, keys: dict) -> dict:
 
 def _method(r, data) -> dict:
     """The [method] table: each key checked (a renamed one: what replaced it)."""
-    from .solver import RENAMED
-
     meth = _table(r, data, "method", required=False)
     for key in meth:
         if key in RENAMED:
@@ -217,12 +221,6 @@ def _method(r, data) -> dict:
 
 
 def parse(data: dict, r: _Reader) -> SceneFile:
-    from .boundaries import Boundaries, Layer, Profile, Wall, zone_profile
-    from .probes import ProbeSpec
-    from .scene import Scene
-    from .solver import Medium
-    from .sources import left_zone, right_zone
-
     s = _table(r, data, "scene")
     dim = s.get("dimension", 1)
     if isinstance(dim, bool) or dim not in (1, 2, 3):
@@ -372,12 +370,6 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     when the scene has sources, no pulses, no walls and no layers; otherwise the scene has none and
     its errors are not measured.
     """
-    from .boundaries import Layer, Profile, Wall
-    from .field_scene import free_field_scene
-    from .geometry import Box
-    from .point_sources import WAVEFORMS, PointSource
-    from .solver import Medium
-
     for key in data:
         if key not in TABLES_ND:
             r.fail("", None, key, f"unknown table or key in a {dim}D scene file; allowed: {', '.join(TABLES_ND)}")

@@ -71,6 +71,7 @@ from .run_loop import COMPILE_NOTE, Parts, RunLoop, check_run_arguments, chunk_s
 from .run_state import STATE_ARRAYS, RunState, Snapshot, check_resume_state, initial_state, start_fields
 from .stepper import Stepper
 from .stability import allowed_diffusion, max_stable_cfl
+from .probes import ProbeRecorder
 
 __all__ = ["SolverConfig", "Medium", "Snapshot", "Simulation", "resolve_device", "check_geometry",
            "check_resume_state", "PRECISIONS", "STATE_ARRAYS", "UPDATES", "DEFAULT_CFL",
@@ -379,8 +380,6 @@ class Simulation:
 
     def attach_probes(self, spec) -> None:
         """Record p and u at ``spec``'s positions (a probes.ProbeSpec) in the next runs; None: no probes."""
-        from .probes import ProbeRecorder
-
         self._probes = None if spec is None else ProbeRecorder(self, spec)
         self.stepper.after_step = None if spec is None else self._sample_probes
 

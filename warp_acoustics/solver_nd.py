@@ -72,6 +72,7 @@ from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import build_csr, build_lattice
+from .point_sources import PointSource, source_table
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
@@ -310,7 +311,6 @@ class SimulationND:
     def _check_sources(self):
         if not self.sources:
             return
-        from .point_sources import PointSource
 
         box = self.particles.box
         for k, s in enumerate(self.sources):
@@ -496,8 +496,6 @@ class SimulationND:
             self._media = [self._rho0_arr, self._c0_arr]
         self._src = []
         if self.sources:
-            from .point_sources import source_table
-
             self._table = wp.array(source_table(self.sources), dtype=wp.float64, device=dev)
             self._src = [(wp.array(i, dtype=wp.int32, device=dev), wp.array(w, dtype=s, device=dev))
                          for i, w in self._source_weights]
