@@ -334,16 +334,7 @@ def superpose(points, sources, t, rho0, c0, dim, box=None):
         pts = pts[:, None]
     if pts.ndim != 2 or pts.shape[1] != dim or not np.all(np.isfinite(pts)):
         raise _ConfigError("points", f"must be an (N, {dim}) array of finite coordinates in m")
-    if box is None:
-        period = np.full(dim, np.inf)
-    else:
-        try:
-            period = np.asarray(box, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            period = np.array([np.nan])
-        if period.size != dim or np.any(np.isnan(period)) or np.any(period < 0.0):
-            raise _ConfigError("box", f"must be {dim} periods > 0 m (np.inf or 0 for an open axis), got {box!r}")
-        period = np.where(period == 0.0, np.inf, period)
+    period = _validation.periods(box, dim)
     p = np.zeros(pts.shape[0])
     for src in sources:
         pos = np.asarray(src.position, dtype=np.float64)

@@ -23,12 +23,13 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from . import accuracy, distributed, io, output, presets, validation
+from . import scene as scenes  # run_scene, check_limits looked up at call time (tests replace run_scene)
 from ._warp_init import init_quietly
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
 from .neighbours import SEARCHES
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
-from .scene import DIMS, METHOD_BY_DIM, check_limits, run_scene, solver_name
+from .scene import DIMS, METHOD_BY_DIM, solver_name
 from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -390,7 +391,7 @@ def _run(name, args, parser, build, method_defaults, spell) -> int:
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         scene = build(args).validate()
         config = scene_config(args, method_defaults)
-        check_limits(scene, config)  # refuse before saying anything
+        scenes.check_limits(scene, config)  # refuse before saying anything
         probes, writers, on_check = output_options(args, scene, out, state)
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing
             shadow, writers = writers, {}
@@ -412,7 +413,7 @@ def _run(name, args, parser, build, method_defaults, spell) -> int:
                                     "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
-        result = run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
+        result = scenes.run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
                            checkpoint_seconds=60.0 * args.checkpoint_minutes,
                            on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
         if lead:

@@ -26,6 +26,7 @@ import numpy as np
 import warp as wp
 
 from .structures.band import Band, band_start
+from .structures.csr import sort_row
 from .structures.search1d import SEARCHES  # noqa: F401 (re-exported)
 from .structures.search1d import SEARCH_TYPES, Search, kernel_dwdx, pair_weight
 
@@ -49,18 +50,6 @@ class NeighbourList:
     def counts(self) -> np.ndarray:
         """Neighbours per particle, as a NumPy int array."""
         return np.diff(self.offsets.numpy())
-
-
-@wp.func
-def _sort_row(nbr: wp.array(dtype=wp.int32), start: int, end: int):
-    # insertion sort: rows hold a handful of entries
-    for a in range(start + 1, end):
-        v = nbr[a]
-        b = a - 1
-        while b >= start and nbr[b] > v:
-            nbr[b + 1] = nbr[b]
-            b -= 1
-        nbr[b + 1] = v
 
 
 # -- the set-up's visitors: what each set-up kernel does with a neighbour j of i --
@@ -113,7 +102,7 @@ def _setup_kernels(search: Search, band_scalar=None, column_major: bool = False)
         i = wp.tid()
         start = offsets[i]
         end = append_loop(i, nb, start, nbr, nbr)
-        _sort_row(nbr, start, end)
+        sort_row(nbr, start, end)
         for k in range(start, end):
             dwdx[k] = kernel_dwdx(nb.x[i], nb.x[nbr[k]], nb.kind, nb.inv_h, nb.grad_scale)
 

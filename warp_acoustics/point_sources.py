@@ -35,24 +35,13 @@ import numpy as np
 import warp as wp
 
 from .errors import ConfigError
+from .validation import finite
 
 WAVEFORMS = ("ricker", "gaussian", "harmonic")
 RICKER, GAUSSIAN, HARMONIC = 0, 1, 2
 
 #: spectral level, relative to the spectrum's peak, above which content counts (bandwidth_hz)
 SPECTRAL_FLOOR = 1e-3
-
-
-def _finite(name, value) -> float:
-    try:
-        if isinstance(value, (str, bytes, bool, np.bool_)):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a finite number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ConfigError(name, f"must be a finite number, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -92,19 +81,19 @@ class PointSource:
             raise bad
         pos = tuple(float(v) for v in pos)
         object.__setattr__(self, "position", pos)
-        object.__setattr__(self, "amplitude", _finite("amplitude", self.amplitude))
+        object.__setattr__(self, "amplitude", finite("amplitude", self.amplitude))
         if not isinstance(self.waveform, str) or self.waveform not in WAVEFORMS:
             raise ConfigError("waveform", f"must be one of {', '.join(WAVEFORMS)}; got {self.waveform!r}")
-        f0 = _finite("frequency", self.frequency)
+        f0 = finite("frequency", self.frequency)
         if f0 <= 0.0:
             raise ConfigError("frequency", f"must be a finite number > 0 (Hz), got {self.frequency!r}")
         object.__setattr__(self, "frequency", f0)
-        t0 = _finite("delay", self.delay)
+        t0 = finite("delay", self.delay)
         if t0 < 0.0:
             raise ConfigError("delay", f"must be a finite number >= 0 (s), got {self.delay!r}")
         object.__setattr__(self, "delay", t0)
-        object.__setattr__(self, "phase", _finite("phase", self.phase))
-        ramp = _finite("ramp", self.ramp)
+        object.__setattr__(self, "phase", finite("phase", self.phase))
+        ramp = finite("ramp", self.ramp)
         if ramp < 0.0:
             raise ConfigError("ramp", f"must be a finite number >= 0 (periods), got {self.ramp!r}")
         object.__setattr__(self, "ramp", ramp)

@@ -82,6 +82,7 @@ import numpy as np
 from .errors import ConfigError
 from .kernels import SmoothingKernel, get_kernel
 from .sources import SourceZone
+from .validation import non_negative, periods, positive
 
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
@@ -101,42 +102,6 @@ def _positions(x) -> np.ndarray:
         raise ConfigError("x", f"must be an (N, d) array of finite positions in m, d = 1, 2 or 3; got shape {x.shape}")
     return x
 
-
-def _periods(box, d: int) -> np.ndarray:
-    """(d,) periods, np.inf on open axes (box None, or entries np.inf or 0)."""
-    if box is None:
-        return np.full(d, np.inf)
-    try:
-        b = np.asarray(box, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        b = np.array([np.nan])
-    if b.size != d or np.any(np.isnan(b)) or np.any(b < 0.0):
-        raise ConfigError("box", f"must be {d} periods > 0 m (np.inf or 0 for an open axis), got {box!r}")
-    return np.where(b == 0.0, np.inf, b)
-
-
-def _positive(name, value) -> float:
-    try:
-        if isinstance(value, (str, bytes, bool, np.bool_)):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a finite number > 0, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigError(name, f"must be a finite number > 0, got {value!r}")
-    return v
-
-
-def _non_negative(name, value) -> float:
-    try:
-        if isinstance(value, (str, bytes, bool, np.bool_)):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ConfigError(name, f"must be a finite number >= 0, got {value!r}")
-    return v
 
 
 def _kernel(kernel) -> SmoothingKernel:
@@ -186,9 +151,9 @@ def pairs(x, radius, box=None):
         image on periodic axes), float64 (nnz, d).
     """
     x = _positions(x)
-    radius = _positive("radius", radius)
+    radius = positive("radius", radius)
     n, d = x.shape
-    period = _periods(box, d)
+    period = periods(box, d)
     if np.any(np.isfinite(period) & (period < 2.0 * radius)):
         raise ConfigError("box", f"periodic lengths must be at least twice the search radius ({2 * radius:g} m), "
                           f"got {box!r}")
@@ -255,7 +220,7 @@ def kernel_gradient(r_vec, kernel, h) -> np.ndarray:
     r = np.sqrt(np.sum(rv * rv, axis=1))
     if np.any(r == 0.0):
         raise ConfigError("x", f"two particles coincide (pair {int(np.nonzero(r == 0.0)[0][0])} of the list)")
-    return kern.dw_dr(r, _positive("h", h), dim=rv.shape[1])[:, None] * rv / r[:, None]
+    return kern.dw_dr(r, positive("h", h), dim=rv.shape[1])[:, None] * rv / r[:, None]
 
 
 def _moments(i, rv, grad, volume, n, d) -> np.ndarray:
@@ -289,7 +254,7 @@ def correction_matrices(x, volume, kernel, h, box=None) -> np.ndarray:
     n, d = x.shape
     kern = _kernel(kernel)
     volume = _volumes(volume, n)
-    i, j, rv = pairs(x, kern.radius(_positive("h", h)), box)
+    i, j, rv = pairs(x, kern.radius(positive("h", h)), box)
     return _invert(_moments(i, rv, kernel_gradient(rv, kern, h), volume[j], n, d), "correction", kern.radius(h))
 
 
@@ -302,9 +267,9 @@ def weights(x, volume, rho0, kernel, h, box=None, correction="none"):
     x = _positions(x)
     n, d = x.shape
     volume = _volumes(volume, n)
-    rho0 = _positive("rho0", rho0)
+    rho0 = positive("rho0", rho0)
     kern = _kernel(kernel)
-    h = _positive("h", h)
+    h = positive("h", h)
     _choice("correction", correction, CORRECTIONS)
     i, j, rv = pairs(x, kern.radius(h), box)
     grad = kernel_gradient(rv, kern, h)
@@ -330,8 +295,8 @@ def source_weights(x, volume, sources, kernel, h_source, box=None):
     n, d = x.shape
     volume = _volumes(volume, n)
     kern = _kernel(kernel)
-    h_source = _positive("h_source", h_source)
-    period = _periods(box, d)
+    h_source = positive("h_source", h_source)
+    period = periods(box, d)
     out = []
     for s in sources:
         pos = np.asarray(getattr(s, "position", None), dtype=np.float64).reshape(-1)
@@ -443,7 +408,7 @@ def wall_images(x, walls, radius, box=None):
     """
     x = _positions(x)
     n, d = x.shape
-    period = _periods(box, d)
+    period = periods(box, d)
     tol = 1e-7 * radius
     keep = np.ones(n, dtype=bool)
     for k, w in enumerate(walls):
@@ -547,13 +512,13 @@ class Scheme:
         x = _positions(x)
         n, d = x.shape
         volume = _volumes(volume, n)
-        self.rho0 = _positive("rho0", rho0)
-        self.c0 = _positive("c0", c0)
+        self.rho0 = positive("rho0", rho0)
+        self.c0 = positive("c0", c0)
         kern = _kernel(kernel)
-        self.h = _positive("h", h)
+        self.h = positive("h", h)
         _choice("correction", correction, CORRECTIONS)
         _choice("formulation", formulation, FORMULATIONS)
-        self.diffusion = _non_negative("diffusion", diffusion)
+        self.diffusion = non_negative("diffusion", diffusion)
         _choice("diffusion_form", diffusion_form, DIFFUSION_FORMS)
         self.linear = formulation == "linear"
         radius = kern.radius(self.h)
@@ -672,7 +637,7 @@ class Scheme:
         Returns:
             dict(x=(N, d) m, drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step.
         """
-        dt = _positive("dt", dt)
+        dt = positive("dt", dt)
         if isinstance(n_steps, (bool, np.bool_)) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
             raise ConfigError("n_steps", f"must be an integer >= 0, got {n_steps!r}")
         n, d, z = self.n, self.dim, self.zones

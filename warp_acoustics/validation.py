@@ -15,30 +15,28 @@ def _is_text_or_bool(value) -> bool:
     return isinstance(value, (str, bytes, bool, np.bool_))
 
 
-def positive(name: str, value) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise ConfigError."""
+def _number(name: str, value, allowed: str, ok) -> float:
+    """``value`` as a float if it is a finite number (not text, not a flag) for which ``ok(v)`` holds,
+    else ConfigError(name, "must be <allowed>, got ...")."""
     try:
         if _is_text_or_bool(value):
             raise TypeError
         v = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a finite number > 0, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigError(name, f"must be a finite number > 0, got {value!r}")
+        raise ConfigError(name, f"must be {allowed}, got {value!r}") from None
+    if not (math.isfinite(v) and ok(v)):
+        raise ConfigError(name, f"must be {allowed}, got {value!r}")
     return v
+
+
+def positive(name: str, value) -> float:
+    """Return ``value`` as a float if it is finite and > 0, else raise ConfigError."""
+    return _number(name, value, "a finite number > 0", lambda v: v > 0.0)
 
 
 def finite(name: str, value) -> float:
     """Return ``value`` as a float if it is finite, else raise ConfigError."""
-    try:
-        if _is_text_or_bool(value):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a finite number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ConfigError(name, f"must be a finite number, got {value!r}")
-    return v
+    return _number(name, value, "a finite number", lambda v: True)
 
 
 def non_negative(name: str, value) -> float:
@@ -47,6 +45,22 @@ def non_negative(name: str, value) -> float:
     if v < 0.0:
         raise ConfigError(name, f"must be >= 0, got {value!r}")
     return v
+
+
+def periods(box, d: int) -> np.ndarray:
+    """(d,) periods of a box given as None (every axis open) or d numbers, m: np.inf on an open axis.
+
+    An entry np.inf or 0 is an open axis; else ConfigError naming ``box``.
+    """
+    if box is None:
+        return np.full(d, np.inf)
+    try:
+        b = np.asarray(box, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        b = np.array([np.nan])
+    if b.size != d or np.any(np.isnan(b)) or np.any(b < 0.0):
+        raise ConfigError("box", f"must be {d} periods > 0 m (np.inf or 0 for an open axis), got {box!r}")
+    return np.where(b == 0.0, np.inf, b)
 
 
 def choice(name: str, value, allowed) -> str:

@@ -39,6 +39,18 @@ _LOOPS = {}
 _STRUCTS = {}
 
 
+@wp.func
+def sort_row(nbr: wp.array(dtype=wp.int32), start: int, end: int):
+    """Sort the row nbr[start:end] of neighbour indices ascending (insertion sort: rows hold a handful)."""
+    for a in range(start + 1, end):
+        v = nbr[a]
+        b = a - 1
+        while b >= start and nbr[b] > v:
+            nbr[b + 1] = nbr[b]
+            b -= 1
+        nbr[b + 1] = v
+
+
 def arrays_type(dim: int, scalar, ncomp: int = None):
     """The ``wp.struct`` the CSR loop reads, for weights of ``ncomp`` (default ``dim``) components of ``scalar``."""
     ncomp = dim if ncomp is None else int(ncomp)
@@ -141,14 +153,7 @@ def _build_kernels(dim: int, search: str, scalar):
         i = wp.tid()
         start = offsets[i]
         end = search_row(i, points, grid, radius, lo, hi, period, 0, start, nbr)
-        # insertion sort by j: both searches then store identical rows
-        for a in range(start + 1, end):
-            v = nbr[a]
-            b = a - 1
-            while b >= start and nbr[b] > v:
-                nbr[b + 1] = nbr[b]
-                b -= 1
-            nbr[b + 1] = v
+        sort_row(nbr, start, end)  # by j: both searches then store identical rows
         for k in range(start, end):
             j = nbr[k]
             d = minimum_image(points[i], points[j], period)
