@@ -417,48 +417,36 @@ def make_probe_kernel(dim: int, scalar, multi: bool):
         return _GATHER[key]
     s = scalar
     vec = wp.types.vector(dim, s)
+    MULTI = int(bool(multi))
+    C0 = wp.array(dtype=s) if multi else s  # several media: each particle's c0; one medium: the number
 
-    if multi:
-        @wp.kernel(module="unique")
-        def gather(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=s), clock: wp.array(dtype=wp.int32),
-                   every: int, c0: wp.array(dtype=s), half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec),
-                   du_dt: wp.array(dtype=vec), p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
-            """Row clock[0] / every: p = Σ w c0_j^2 δρ_j and u = Σ w u_j^n at each probe (several media)."""
-            a = wp.tid()
-            n = clock[0]
-            if n % every == 0:
-                row = n / every
-                if row < p_out.shape[0]:
-                    p = s(0.0)
-                    v = vec()
-                    for k in range(index.shape[1]):
-                        j = index[a, k]
-                        w = weight[a, k]
+    @wp.kernel(module="unique")
+    def gather(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=s), clock: wp.array(dtype=wp.int32),
+               every: int, c0: C0, half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec),
+               du_dt: wp.array(dtype=vec), p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
+        """Row clock[0] / every: p = Σ w c0_j^2 δρ_j (several media) or c0^2 Σ w δρ_j (one medium), and
+        u = Σ w u_j^n at each probe."""
+        a = wp.tid()
+        n = clock[0]
+        if n % every == 0:
+            row = n / every
+            if row < p_out.shape[0]:
+                d = s(0.0)  # Σ w c0_j^2 δρ_j (several media) or Σ w δρ_j (one medium)
+                v = vec()
+                for k in range(index.shape[1]):
+                    j = index[a, k]
+                    w = weight[a, k]
+                    if wp.static(MULTI):
                         c = c0[j]
-                        p = p + w * (c * c * drho[j])
-                        v = v + w * (u[j] - half_dt * du_dt[j])
-                    p_out[row, a] = p
-                    u_out[row, a] = v
-    else:
-        @wp.kernel(module="unique")
-        def gather(index: wp.array2d(dtype=wp.int32), weight: wp.array2d(dtype=s), clock: wp.array(dtype=wp.int32),
-                   every: int, c0: s, half_dt: s, drho: wp.array(dtype=s), u: wp.array(dtype=vec),
-                   du_dt: wp.array(dtype=vec), p_out: wp.array2d(dtype=s), u_out: wp.array2d(dtype=vec)):
-            """Row clock[0] / every: p = c0^2 Σ w δρ_j and u = Σ w u_j^n at each probe (one medium)."""
-            a = wp.tid()
-            n = clock[0]
-            if n % every == 0:
-                row = n / every
-                if row < p_out.shape[0]:
-                    d = s(0.0)
-                    v = vec()
-                    for k in range(index.shape[1]):
-                        j = index[a, k]
-                        w = weight[a, k]
+                        d = d + w * (c * c * drho[j])
+                    else:
                         d = d + w * drho[j]
-                        v = v + w * (u[j] - half_dt * du_dt[j])
+                    v = v + w * (u[j] - half_dt * du_dt[j])
+                if wp.static(MULTI):
+                    p_out[row, a] = d
+                else:
                     p_out[row, a] = c0 * c0 * d
-                    u_out[row, a] = v
+                u_out[row, a] = v
 
     _GATHER[key] = gather
     return gather

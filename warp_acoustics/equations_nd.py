@@ -265,56 +265,37 @@ def make_aux_kernels(dim: int, scalar, form: int = -1):
         i = wp.tid()
         u_out[i] = u_half[i] - half_dt * du_dt[i]
 
-    if MULTI:
-        @wp.kernel(module="unique")
-        def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s),
-                   rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), total: wp.array(dtype=wp.float64),
-                   n_bad: wp.array(dtype=wp.int32)):
-            """E = Σ V_i (ρ0_i |u_i|^2 / 2 + p_i^2 / (2 ρ0_i c0_i^2)), J; counts non-finite values."""
-            t = wp.tid()
-            n = drho.shape[0]
-            e = wp.float64(0.0)
-            bad = int(0)
-            for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
-                d = drho[i]
-                v = u[i]
-                ok = wp.isfinite(d)
-                for c in range(wp.static(dim)):
-                    ok = ok and wp.isfinite(v[c])
-                if not ok:
-                    bad += 1
+    MEDIUM = wp.array(dtype=s) if MULTI else s  # several media: each particle's ρ0, c0; one medium: the numbers
+
+    @wp.kernel(module="unique")
+    def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s), rho0: MEDIUM,
+               c0: MEDIUM, total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
+        """E = Σ V_i (ρ0_i |u_i|^2 / 2 + p_i^2 / (2 ρ0_i c0_i^2)), J (per unit length in 2D), ρ0_i, c0_i each
+        particle's medium's; counts non-finite values."""
+        t = wp.tid()
+        n = drho.shape[0]
+        e = wp.float64(0.0)
+        bad = int(0)
+        for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
+            d = drho[i]
+            v = u[i]
+            ok = wp.isfinite(d)
+            for c in range(wp.static(dim)):
+                ok = ok and wp.isfinite(v[c])
+            if not ok:
+                bad += 1
+            else:
+                if wp.static(MULTI):
+                    r0 = rho0[i]
+                    ci = c0[i]
                 else:
-                    r0 = rho0_i[i]
-                    ci = c0_i[i]
-                    p = state_eq6(d, ci)
-                    e += wp.float64(volume[i] * (s(0.5) * r0 * wp.dot(v, v) + p * p / (s(2.0) * r0 * ci * ci)))
-            wp.atomic_add(total, 0, e)
-            if bad > 0:
-                wp.atomic_add(n_bad, 0, bad)
-    else:
-        @wp.kernel(module="unique")
-        def energy(drho: wp.array(dtype=s), u: wp.array(dtype=vec), volume: wp.array(dtype=s), rho0: s, c0: s,
-                   total: wp.array(dtype=wp.float64), n_bad: wp.array(dtype=wp.int32)):
-            """E = Σ V_i (ρ0 |u_i|^2 / 2 + p_i^2 / (2 ρ0 c0^2)), J (per unit length in 2D); counts non-finite
-            values."""
-            t = wp.tid()
-            n = drho.shape[0]
-            e = wp.float64(0.0)
-            bad = int(0)
-            for i in range(t * ENERGY_CHUNK, wp.min(n, (t + 1) * ENERGY_CHUNK)):
-                d = drho[i]
-                v = u[i]
-                ok = wp.isfinite(d)
-                for c in range(wp.static(dim)):
-                    ok = ok and wp.isfinite(v[c])
-                if not ok:
-                    bad += 1
-                else:
-                    p = state_eq6(d, c0)
-                    e += wp.float64(volume[i] * (s(0.5) * rho0 * wp.dot(v, v) + p * p / (s(2.0) * rho0 * c0 * c0)))
-            wp.atomic_add(total, 0, e)
-            if bad > 0:
-                wp.atomic_add(n_bad, 0, bad)
+                    r0 = rho0
+                    ci = c0
+                p = state_eq6(d, ci)
+                e += wp.float64(volume[i] * (s(0.5) * r0 * wp.dot(v, v) + p * p / (s(2.0) * r0 * ci * ci)))
+        wp.atomic_add(total, 0, e)
+        if bad > 0:
+            wp.atomic_add(n_bad, 0, bad)
 
     _AUX[key] = (derive, synchronise, energy)
     return _AUX[key]
