@@ -303,12 +303,7 @@ def make_kernels(dim: int, scalar) -> dict:
     s = scalar
     vec = wp.types.vector(dim, s)
 
-    @wp.kernel(module="unique")
-    def mirror_density(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=s), rho0: s, c0: s,
-                       linear: int, drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ_g = sign δρ_m with 1/ρ_g and p_g/ρ_g^2, for ghost g = ghost0 + e and its partner m."""
-        e = wp.tid()
-        store_density(ghost0 + e, sign[e] * drho[partner[e]], rho0, c0, linear, drho, inv_rho, pr)
+    mirror_density, damp_density = _density_kernels(dim, scalar, -1)
 
     @wp.kernel(module="unique")
     def mirror_velocity(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=vec),
@@ -319,16 +314,6 @@ def make_kernels(dim: int, scalar) -> dict:
         m = partner[e]
         u[g] = wp.cw_mul(sign[e], u[m])
         du_dt[g] = wp.cw_mul(sign[e], du_dt[m])
-
-    @wp.kernel(module="unique")
-    def damp_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
-                     drho_old: wp.array(dtype=s), rho0: s, c0: s, linear: int, drho: wp.array(dtype=s),
-                     inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2} dt D on the layer particles (the drift wrote δρ^n + dt D)."""
-        e = wp.tid()
-        i = index[e]
-        old = drho_old[i]
-        store_density(i, decay[e] * old + half_decay[e] * (drho[i] - old), rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def damp_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
@@ -358,7 +343,64 @@ def make_kernels(dim: int, scalar) -> dict:
     return _KERNELS[key]
 
 
-_MEDIA = {}
+_DENSITY = {}
+_STORE = {}
+
+
+def medium_store(scalar, form: int):
+    """``wp.func store(i, δρ_i, rho0, c0, linear, drho, inv_rho, pr)``: δρ_i stored with what the step reads of it.
+
+    ``form`` -1: one medium, ``rho0``, ``c0`` the numbers (equations.store_density: 1/ρ_i and
+    p_i/ρ_i^2); ``form`` >= 0: several media, ``rho0``, ``c0`` per-particle arrays read at i
+    (equations_nd.store_density_media with the interface form's quantities). Cached.
+    """
+    key = (scalar, int(form))
+    if key not in _STORE:
+        MULTI = int(form >= 0)
+        FORM = int(form)
+        MEDIUM = wp.array(dtype=scalar) if MULTI else scalar
+
+        @wp.func
+        def store(i: int, d: Any, rho0: MEDIUM, c0: MEDIUM, linear: int, drho: wp.array(dtype=Any),
+                  inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any)):
+            if wp.static(MULTI):
+                store_density_media(i, d, rho0[i], c0[i], linear, FORM, drho, inv_rho, pr)
+            else:
+                store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
+
+        _STORE[key] = (MEDIUM, store)
+    return _STORE[key]
+
+
+def _density_kernels(dim: int, scalar, form: int) -> tuple:
+    """(mirror_density, damp_density) of one medium (``form`` -1) or several (:func:`medium_store`), cached."""
+    key = (dim, scalar, int(form))
+    if key in _DENSITY:
+        return _DENSITY[key]
+    s = scalar
+    MEDIUM, store = medium_store(scalar, form)
+
+    @wp.kernel(module="unique")
+    def mirror_density(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=s), rho0: MEDIUM,
+                       c0: MEDIUM, linear: int, drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
+                       pr: wp.array(dtype=s)):
+        """δρ_g = sign δρ_m for ghost g = ghost0 + e of partner m, stored with the ghost's ρ0_g, c0_g (m's)."""
+        e = wp.tid()
+        store(ghost0 + e, sign[e] * drho[partner[e]], rho0, c0, linear, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def damp_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
+                     drho_old: wp.array(dtype=s), rho0: MEDIUM, c0: MEDIUM, linear: int, drho: wp.array(dtype=s),
+                     inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2} dt D on the layer particles (the drift wrote δρ^n + dt D),
+        each with its medium's ρ0_i, c0_i."""
+        e = wp.tid()
+        i = index[e]
+        old = drho_old[i]
+        store(i, decay[e] * old + half_decay[e] * (drho[i] - old), rho0, c0, linear, drho, inv_rho, pr)
+
+    _DENSITY[key] = (mirror_density, damp_density)
+    return _DENSITY[key]
 
 
 def make_media_kernels(dim: int, scalar, form: int) -> dict:
@@ -370,34 +412,8 @@ def make_media_kernels(dim: int, scalar, form: int) -> dict:
     ``form`` (equations_nd.INTERFACE_FORMS) reads of it (equations_nd.store_density_media).
     The velocity kernels do not depend on the medium: they are make_kernels'.
     """
-    key = (dim, scalar, int(form))
-    if key in _MEDIA:
-        return _MEDIA[key]
-    s = scalar
-    FORM = int(form)
-
-    @wp.kernel(module="unique")
-    def mirror_density(ghost0: int, partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=s),
-                       rho0: wp.array(dtype=s), c0: wp.array(dtype=s), linear: int, drho: wp.array(dtype=s),
-                       inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ_g = sign δρ_m for ghost g = ghost0 + e of partner m, stored with the ghost's ρ0_g, c0_g (m's)."""
-        e = wp.tid()
-        g = ghost0 + e
-        store_density_media(g, sign[e] * drho[partner[e]], rho0[g], c0[g], linear, FORM, drho, inv_rho, pr)
-
-    @wp.kernel(module="unique")
-    def damp_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=s), half_decay: wp.array(dtype=s),
-                     drho_old: wp.array(dtype=s), rho0: wp.array(dtype=s), c0: wp.array(dtype=s), linear: int,
-                     drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ^{n+1} = e^{-σ dt} δρ^n + e^{-σ dt/2} dt D on the layer particles, each with its own ρ0_i, c0_i."""
-        e = wp.tid()
-        i = index[e]
-        old = drho_old[i]
-        store_density_media(i, decay[e] * old + half_decay[e] * (drho[i] - old), rho0[i], c0[i], linear, FORM,
-                            drho, inv_rho, pr)
-
-    _MEDIA[key] = dict(mirror_density=mirror_density, damp_density=damp_density)
-    return _MEDIA[key]
+    mirror_density, damp_density = _density_kernels(dim, scalar, form)
+    return dict(mirror_density=mirror_density, damp_density=damp_density)
 
 
 _GATHER = {}
@@ -480,31 +496,9 @@ def make_pml_kernels(structure, linear: bool) -> dict:
     key = (structure.key, bool(linear))
     if key in _PML:
         return _PML[key]
-    Arrays = structure.arrays_type
     s = structure.scalar
     vec = wp.types.vector(structure.dim, s)
-    LS = structure.loop(pair_continuity_split)
-    LIN = int(bool(linear))
-    D = structure.dim
-
-    @wp.kernel(module="unique")
-    def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
-                    half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), inv_rho_old: wp.array(dtype=s),
-                    u: wp.array(dtype=vec), rho0: s, c0: s, dt: s, split: wp.array(dtype=vec),
-                    drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt R_a on the layer particles; δρ = Σ_a δρ_a."""
-        e = wp.tid()
-        i = index[e]
-        r = LS(i, nb, u, inv_rho_old, vec())
-        rho_i = rho0 + drho_old[i]
-        if wp.static(LIN):
-            rho_i = rho0
-        new = wp.cw_mul(decay[e], split[e]) + (dt * rho_i) * wp.cw_mul(half_decay[e], r)
-        split[e] = new
-        total = s(0.0)
-        for c in range(wp.static(D)):
-            total += new[c]
-        store_density(i, total, rho0, c0, LIN, drho, inv_rho, pr)
+    pml_density = _pml_density(structure, linear, -1)
 
     @wp.kernel(module="unique")
     def pml_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec), half_decay: wp.array(dtype=vec),
@@ -533,7 +527,7 @@ def pair_continuity_split_riemann(i: int, j: int, w: Any, u: wp.array(dtype=Any)
     return (zj + zj) / (zi + zj) * wp.cw_mul(u[i] - u[j], w)
 
 
-_PML_MEDIA = {}
+_PML_DENSITY = {}
 
 
 def make_pml_media_kernels(structure, linear: bool, form: int) -> dict:
@@ -547,30 +541,44 @@ def make_pml_media_kernels(structure, linear: bool, form: int) -> dict:
     of j (1/ρ as stored for paper, Z for riemann, unread otherwise). The velocity kernel is
     make_pml_kernels' (it does not depend on the medium).
     """
+    return dict(pml_density=_pml_density(structure, linear, form))
+
+
+def _pml_density(structure, linear: bool, form: int):
+    """The split-field PML's density kernel of one medium (``form`` -1: ρ0, c0 the numbers, the
+    continuity summand eq. (4)'s) or several (``form`` >= 0: per-particle arrays, the interface
+    form's summand), cached."""
     key = (structure.key, bool(linear), int(form))
-    if key in _PML_MEDIA:
-        return _PML_MEDIA[key]
+    if key in _PML_DENSITY:
+        return _PML_DENSITY[key]
     Arrays = structure.arrays_type
     s = structure.scalar
     vec = wp.types.vector(structure.dim, s)
-    FORM = int(form)
-    summand = {PAPER: pair_continuity_split, RIEMANN: pair_continuity_split_riemann}.get(
-        FORM, pair_continuity_split_volume)
+    MULTI = int(form >= 0)
+    summand = pair_continuity_split
+    if MULTI:
+        summand = {PAPER: pair_continuity_split, RIEMANN: pair_continuity_split_riemann}.get(
+            int(form), pair_continuity_split_volume)
     LS = structure.loop(summand)
     LIN = int(bool(linear))
     D = structure.dim
+    MEDIUM, store = medium_store(s, form)
 
     @wp.kernel(module="unique")
     def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
                     half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), aux: wp.array(dtype=s),
-                    u: wp.array(dtype=vec), rho0: wp.array(dtype=s), c0: wp.array(dtype=s), dt: s,
-                    split: wp.array(dtype=vec), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
-                    pr: wp.array(dtype=s)):
-        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt ρ_i R_a on the layer particles; δρ = Σ_a δρ_a."""
+                    u: wp.array(dtype=vec), rho0: MEDIUM, c0: MEDIUM, dt: s, split: wp.array(dtype=vec),
+                    drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt ρ_i R_a on the layer particles; δρ = Σ_a δρ_a.
+
+        ``aux``: what the summand reads of j (1/ρ as stored for eq. (4) and paper, Z for riemann)."""
         e = wp.tid()
         i = index[e]
         r = LS(i, nb, u, aux, vec())
-        r0 = rho0[i]
+        if wp.static(MULTI):
+            r0 = rho0[i]
+        else:
+            r0 = rho0
         rho_i = r0 + drho_old[i]
         if wp.static(LIN):
             rho_i = r0
@@ -579,7 +587,7 @@ def make_pml_media_kernels(structure, linear: bool, form: int) -> dict:
         total = s(0.0)
         for c in range(wp.static(D)):
             total += new[c]
-        store_density_media(i, total, r0, c0[i], LIN, FORM, drho, inv_rho, pr)
+        store(i, total, rho0, c0, LIN, drho, inv_rho, pr)
 
-    _PML_MEDIA[key] = dict(pml_density=pml_density)
-    return _PML_MEDIA[key]
+    _PML_DENSITY[key] = pml_density
+    return pml_density
