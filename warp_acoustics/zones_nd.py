@@ -306,6 +306,15 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
     MULTI = int(form >= 0)
     FORM = int(form)
 
+    @wp.func
+    def store(i: int, d: s, r0: s, c0: s, linear: int, drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
+              pr: wp.array(dtype=s)):
+        # δρ_i with what the step reads of it: one medium's (store_density) or the interface form's
+        if wp.static(MULTI):
+            store_density_media(i, d, r0, c0, linear, FORM, drho, inv_rho, pr)
+        else:
+            store_density(i, d, r0, c0, linear, drho, inv_rho, pr)
+
     @wp.kernel(module="unique")
     def drive_density(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
                       table: wp.array2d(dtype=wp.float64), phases: wp.array2d(dtype=wp.float64), linear: int,
@@ -317,10 +326,7 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
         r0 = s(table[z, 5])
         c0 = s(table[z, 6])
         d = s(wave_pressure(table, phases, z, 0, cs[e])) / (c0 * c0)
-        if wp.static(MULTI):
-            store_density_media(i, d, r0, c0, linear, FORM, drho, inv_rho, pr)
-        else:
-            store_density(i, d, r0, c0, linear, drho, inv_rho, pr)
+        store(i, d, r0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def drive_velocity(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
@@ -351,10 +357,7 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
         g_new = s(wave_pressure(table, phases, z, 0, cs[e])) * inv_c2
         g_old = s(wave_pressure(table, phases, z, 2, cs[e])) * inv_c2
         d = relaxed_update(old, drho[i] - old, g_old, g_new, decay[e], half_decay[e])
-        if wp.static(MULTI):
-            store_density_media(i, d, r0, c0, linear, FORM, drho, inv_rho, pr)
-        else:
-            store_density(i, d, r0, c0, linear, drho, inv_rho, pr)
+        store(i, d, r0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def relax_velocity(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
