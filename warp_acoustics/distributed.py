@@ -69,6 +69,7 @@ from .halo import Halo
 from .kernels import get_kernel
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .particles import Particles
+from .run_state import initial_state
 from .probes import ProbeSamples, check_state
 from .solver import (PRECISIONS, STATE_ARRAYS, Medium, Simulation, Snapshot, SolverConfig, check_geometry,
                      check_resume_state)
@@ -456,18 +457,8 @@ class DistributedSimulation:
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
         n = self.particles.n
         a, b = self._range
-        if initial is not None:
-            try:
-                drho0, u0 = initial
-            except (TypeError, ValueError):
-                raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shape (N,)") from None
-            parts = []
-            for name, arr in (("drho0", drho0), ("u0", u0)):
-                arr = np.asarray(arr)
-                if arr.shape != (n,):
-                    raise ConfigError(f"initial {name}", f"must be an array of {n} numbers (one per particle)")
-                parts.append(arr[a:b])
-            initial = tuple(parts)
+        if initial is not None:  # the whole set's, checked alike on every rank; each rank's slab of it
+            initial = tuple(v[a:b] for v in initial_state(initial, n, self.medium.rho0))
         sim, comm = self.local, self.comm
         dt, n_steps, interval, chunk_steps = sim.schedule(t_end)
         self.dt, self.n_steps = dt, n_steps
