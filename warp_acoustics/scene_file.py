@@ -231,14 +231,9 @@ def parse(data: dict, r: _Reader) -> SceneFile:
         if key not in TABLES:
             r.fail("", None, key, f"unknown table or key; allowed: {', '.join(TABLES)}")
     _keys(r, "scene", None, s, ("name", "t_end", "p_ref", "dimension", "t_valid", "t_valid_reason", "description"))
-    name = _str(r, "scene", None, s, "name")
-    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
-        r.fail("scene", None, "name", f"must be letters, digits, '_', '-', '.' (it names files), got {name!r}")
+    name = _scene_name(r, s)
     t_end = _num(r, "scene", None, s, "t_end", positive=True)
-    m = _table(r, data, "medium", required=False)
-    _keys(r, "medium", None, m, ("c0", "rho0"))
-    medium = Medium(_num(r, "medium", None, m, "c0", 340.0, positive=True),
-                    _num(r, "medium", None, m, "rho0", 1.0, positive=True))
+    medium = _medium(r, data)
     d = _table(r, data, "domain")
     _keys(r, "domain", None, d, ("x_min", "x_max", "physical"))
     x_min, x_max = _num(r, "domain", None, d, "x_min"), _num(r, "domain", None, d, "x_max")
@@ -356,6 +351,22 @@ def _axis(r, table, index, value: dict, dim):
     return a
 
 
+def _scene_name(r, s) -> str:
+    """[scene] name: it names the output files."""
+    name = _str(r, "scene", None, s, "name")
+    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
+        r.fail("scene", None, "name", f"must be letters, digits, '_', '-', '.' (it names files), got {name!r}")
+    return name
+
+
+def _medium(r, data) -> Medium:
+    """The optional [medium] table: c0 (m/s, default 340) and rho0 (kg/m^3, default 1.0)."""
+    m = _table(r, data, "medium", required=False)
+    _keys(r, "medium", None, m, ("c0", "rho0"))
+    return Medium(_num(r, "medium", None, m, "c0", 340.0, positive=True),
+                  _num(r, "medium", None, m, "rho0", 1.0, positive=True))
+
+
 def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     """A 2D/3D scene file: box, medium, point sources, initial Gaussian pulses, walls, layers, probes.
 
@@ -375,15 +386,10 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
             r.fail("", None, key, f"unknown table or key in a {dim}D scene file; allowed: {', '.join(TABLES_ND)}")
     s = _table(r, data, "scene")
     _keys(r, "scene", None, s, ("name", "t_end", "p_ref", "dimension", "description"))
-    name = _str(r, "scene", None, s, "name")
-    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
-        r.fail("scene", None, "name", f"must be letters, digits, '_', '-', '.' (it names files), got {name!r}")
+    name = _scene_name(r, s)
     t_end = _num(r, "scene", None, s, "t_end", positive=True)
     p_ref = _num(r, "scene", None, s, "p_ref", 1.0, positive=True)
-    m = _table(r, data, "medium", required=False)
-    _keys(r, "medium", None, m, ("c0", "rho0"))
-    medium = Medium(_num(r, "medium", None, m, "c0", 340.0, positive=True),
-                    _num(r, "medium", None, m, "rho0", 1.0, positive=True))
+    medium = _medium(r, data)
     d = _table(r, data, "domain")
     _keys(r, "domain", None, d, ("lo", "hi", "periodic"))
     lo, hi = _vector(r, "domain", None, d, "lo", dim), _vector(r, "domain", None, d, "hi", dim)
