@@ -40,11 +40,11 @@ import warp as wp
 
 from .equations import store_density
 from .errors import ConfigError
-from .structures import csr, lattice
+from .structures import band_nd, csr, lattice
 
 FORMS = ("antuono", "molteni")
 _KERNELS = {}
-_TABLE_TYPES = {"lattice": lattice.arrays_type, "csr": csr.arrays_type}
+_TABLE_TYPES = {"lattice": lattice.arrays_type, "csr": csr.arrays_type, "band": band_nd.arrays_type}
 
 
 def _pair_geometry(structure, x_all, v_all, box, dx):
@@ -106,8 +106,11 @@ def make_kernels(structure, form: str, linear: bool):
 
     @wp.func
     def pair_moment(i: int, j: int, w: Any, unused: wp.array(dtype=Any), unused2: wp.array(dtype=Any)):
-        """g_ij ⊗ x_ji = (ν g) ⊗ (ν g) / (ν^2 F) = 2 (ν g) ⊗ (ν g) / (ν · 2 ν F): ν times the moment's summand."""
+        """g_ij ⊗ x_ji = (ν g) ⊗ (ν g) / (ν^2 F) = 2 (ν g) ⊗ (ν g) / (ν · 2 ν F): ν times the moment's summand
+        (0 for an entry that is no pair, F = 0: the band's, structures/band_nd.py)."""
         m = mat()
+        if w[0] == s(0.0):
+            return m
         for a in range(wp.static(D)):
             for b in range(wp.static(D)):
                 m[a, b] = s(2.0) * w[a + 1] * w[b + 1] / w[0]

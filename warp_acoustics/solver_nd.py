@@ -72,6 +72,7 @@ from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import build_csr, build_lattice
+from .structures.band_nd import build_band_nd
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
@@ -127,9 +128,9 @@ def check_config_nd(config: SolverConfig, dim: int) -> float:
     """Validate ``config`` for a d-dimensional run; returns the lattice CFL limit. ConfigError otherwise."""
     validation.instance("config", config, SolverConfig)
     dataclasses.replace(config, allow_unstable=True).validate()  # every 1D check but its CFL limit
-    if config.structure == "band":
-        raise ConfigError("structure", "band holds d = 1 rows of the 1D solver (Simulation); the d-dimensional "
-                          "solver builds auto, lattice or csr")
+    if config.structure == "band" and dim != 1:
+        raise ConfigError("structure", f"band holds d = 1 rows (particles sorted along x); in {dim}D use auto, "
+                          "lattice or csr")
     if config.structure == "lattice" and config.search != "hashgrid":
         raise ConfigError("search", f"{config.search}: the lattice finds its neighbours at fixed offsets and "
                           "searches nothing; a search needs structure csr (or auto)")
@@ -224,6 +225,9 @@ class SimulationND:
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
                 raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
+            if self.boundary.ghost_x.shape[0] and structure == "band":
+                raise ConfigError("structure", "walls need the CSR structure (their ghosts are appended after the "
+                                  "particles, not sorted into the band's contiguous rows)")
             if self.boundary.ghost_x.shape[0]:
                 structure = "csr"
         self._probe_index = self._probe_table = self._probe_requested = None
@@ -351,6 +355,9 @@ class SimulationND:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
         rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
+        if structure == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py)
+            return build_band_nd(p.x[:, 0], rho_w * p.volume, float(p.box.period()[0]), self.kernel, self.h,
+                                 self.scalar, self.device, search=c.search)
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.search == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)

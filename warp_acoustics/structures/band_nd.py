@@ -1,0 +1,217 @@
+"""The 1D band as a structure of the d-dimensional solver (d = 1): the 1D fast path in SimulationND.
+
+Particles sorted by x (ascending, float64) have the neighbours of i at contiguous
+indices: row i of the band is the run of ``width`` = 2 half + 1 indices
+
+    open axis:      j = first_i + k,  first_i = clamp(i - half, 0, N - width)   (structures/band.py)
+    periodic axis:  j = (i - half + k) mod N                                      (k = 0 .. width - 1)
+
+with the weights stored, w[i, k] = m_j ∂W_ij/∂x_i (kg/m^2), and no index array;
+entries that are not neighbours (i itself among them) hold 0 and add nothing. The
+weights are those of the 1D fast path, bit for bit: :func:`neighbours.build_band`
+computes them once in float64 (a periodic axis: over the set with its periodic images
+appended at both ends, whose rows of the real particles are the wrapped band), stored in
+the run's precision. The loop is Σ_{k < width} summand(i, j_k, w[i, k], a, b): the
+1D Band's loop, with each weight a vector of d = 1 component (the d-dimensional
+summands' type; a vec1 is one scalar in memory and in the arithmetic). A periodic
+row at least ``half`` from both ends takes the open row's path (no wrapping).
+
+The pairs (i, j) of the neighbours, in the loop's order, are the per-pair order of
+:meth:`BandND.host_lists`, :meth:`BandND.set_weights` and :meth:`BandND.table` (the
+gradient correction and the density diffusion, as on the CSR structure).
+``column_major`` stores entry k of row i at [k, i] (GPUs), else [i, k].
+"""
+
+from typing import Any
+
+import numpy as np
+import warp as wp
+
+from ..errors import ConfigError
+from .band import band_start, band_weight
+
+_STRUCTS = {}
+_LOOPS = {}
+
+
+def arrays_type(dim: int, scalar, ncomp: int = None):
+    """The ``wp.struct`` the band loop reads: a (N, width) or (width, N) table of ``ncomp``-vectors, and N."""
+    ncomp = dim if ncomp is None else int(ncomp)
+    key = (scalar, ncomp)
+    if key not in _STRUCTS:
+        vec = wp.types.vector(ncomp, scalar)
+
+        @wp.struct
+        class BandNDArrays:
+            w: wp.array2d(dtype=vec)
+            n: int
+
+        _STRUCTS[key] = BandNDArrays
+    return _STRUCTS[key]
+
+
+class BandND:
+    """Neighbours of sorted 1D particles as index bands, for the d-dimensional solver (module docstring).
+
+    Attributes:
+        arrays: the loop's argument (weights m_j ∂W_ij/∂x_i as vec1, the run's precision).
+        half, width, column_major, periodic: the band's geometry and layout.
+        counts: neighbours per particle, host int array (N,).
+        mask: host bool (N, width): entry k of row i is a neighbour.
+        key: ("band", 1, precision, width, half, column_major, periodic) for kernel caching.
+    """
+
+    kind = "band"
+    dim = 1
+
+    def __init__(self, w: wp.array, half: int, width: int, column_major: bool, periodic: bool, mask: np.ndarray,
+                 scalar):
+        self.half, self.width = int(half), int(width)
+        self.column_major, self.periodic = bool(column_major), bool(periodic)
+        self.mask = mask
+        self.counts = mask.sum(axis=1).astype(np.int64)
+        self.scalar = scalar
+        self.n = int(mask.shape[0])
+        self.key = ("band", 1, scalar, self.width, self.half, self.column_major, self.periodic)
+        self.arrays_type = arrays_type(1, scalar)
+        self.arrays = self._struct(w)
+
+    def _struct(self, w):
+        a = arrays_type(1, self.scalar, w.dtype._length_)()
+        a.w = w
+        a.n = self.n
+        return a
+
+    def columns(self) -> np.ndarray:
+        """j of every entry (host int array (N, width)), as the loop computes it."""
+        i = np.arange(self.n)[:, None]
+        k = np.arange(self.width)[None, :]
+        if self.periodic:
+            return (i - self.half + k) % self.n
+        return np.clip(i - self.half, 0, self.n - self.width) + k
+
+    def loop(self, summand, ncomp: int = None):
+        """``wp.func (i, nb, a, b, zero)``: Σ over row i of summand(i, j, w_ij, a, b), from ``zero``.
+
+        ``ncomp``: the components of the weights ``nb`` holds (default 1; a :meth:`table`'s own).
+        """
+        key = (self.key, summand, ncomp)
+        if key not in _LOOPS:
+            Arrays = arrays_type(1, self.scalar, ncomp)
+            W, H = self.width, self.half
+            weight = band_weight(self.column_major)
+
+            if self.periodic:
+                @wp.func
+                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                    s = zero
+                    n = nb.n
+                    j0 = i - wp.static(H)
+                    if j0 >= 0 and j0 + wp.static(W) <= n:
+                        for k in range(wp.static(W)):
+                            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+                    else:
+                        for k in range(wp.static(W)):
+                            j = j0 + k
+                            if j < 0:
+                                j += n
+                            elif j >= n:
+                                j -= n
+                            s += summand(i, j, weight(nb.w, i, k), a, b)
+                    return s
+            else:
+                @wp.func
+                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                    s = zero
+                    j0 = band_start(i, nb.n, wp.static(H), wp.static(W))
+                    for k in range(wp.static(W)):
+                        s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+                    return s
+
+            _LOOPS[key] = band_loop
+        return _LOOPS[key]
+
+    def _dense(self, values: np.ndarray, c: int) -> np.ndarray:
+        # per-pair values (P, c) in host_lists order -> the band's table (N, width, c) in its layout
+        dense = np.zeros((self.n, self.width, c))
+        dense[self.mask] = values
+        return np.ascontiguousarray(dense.transpose(1, 0, 2)) if self.column_major else dense
+
+    def _device_array(self, values: np.ndarray):
+        values = np.asarray(values, dtype=np.float64).reshape(int(self.counts.sum()), -1)
+        c = values.shape[1]
+        return wp.array(self._dense(values, c), dtype=wp.types.vector(c, self.scalar), device=self.arrays.w.device)
+
+    def host_lists(self):
+        """(offsets (N+1,), nbr (P,), w (P, 1) float64): the neighbours' rows in the loop's order (as the CSR's)."""
+        w = self.arrays.w.numpy().astype(np.float64).reshape(self.arrays.w.shape + (1,))
+        if self.column_major:
+            w = w.transpose(1, 0, 2)
+        offsets = np.concatenate([[0], np.cumsum(self.counts)]).astype(np.int32)
+        return offsets, self.columns()[self.mask].astype(np.int32), w[self.mask]
+
+    def set_weights(self, w: np.ndarray) -> None:
+        """Replace the stored weights (NumPy (P, 1) in :meth:`host_lists` order, e.g. corrected ones)."""
+        self.arrays = self._struct(self._device_array(w))
+
+    def table(self, values: np.ndarray):
+        """The loop's ``nb`` with the same rows and per-pair weights ``values`` (P, c) in place of w_ij
+        (for :meth:`loop` with ``ncomp=c``); the entries that are not neighbours hold 0."""
+        return self._struct(self._device_array(values))
+
+    def nbytes(self) -> int:
+        return self.arrays.w.capacity
+
+
+def build_band_nd(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float, scalar, device,
+                  search: str = "hashgrid") -> BandND:
+    """The :class:`BandND` of 1D particles ``x`` (N,) m, sorted ascending, with masses ``mass`` (N,) kg.
+
+    ``period``: the box length on a periodic axis, 0 on an open one. The weights are
+    :func:`neighbours.build_band`'s (float64 geometry and search ``search``), stored in ``scalar``.
+    ConfigError where the positions are not strictly ascending.
+    """
+    from ..neighbours import build_band, points_from_x
+
+    x = np.asarray(x, dtype=np.float64).reshape(-1)
+    mass = np.asarray(mass, dtype=np.float64).reshape(-1)
+    n = x.size
+    if not np.all(np.diff(x) > 0.0):
+        raise ConfigError("structure", "band needs the particles sorted by x (strictly ascending); use csr")
+    radius = kernel.radius(h) * (1.0 - 1e-9)  # particle_setup.search_radius of the fast path
+    grad_scale = kernel.norm(1) / h**2
+    lead = 0
+    xe, me = x, mass
+    if period > 0.0:  # the periodic images within two supports of each end, appended in order
+        left = np.nonzero(x > x[-1] - 2.0 * radius)[0]
+        right = np.nonzero(x < x[0] + 2.0 * radius)[0]
+        xe = np.concatenate([x[left] - period, x, x[right] + period])
+        me = np.concatenate([mass[left], mass, mass[right]])
+        lead = left.size
+    x64 = wp.array(xe, dtype=wp.float64, device=device)
+    band = build_band(x64, points_from_x(x64, wp.float64, device), radius, kernel.kind, h, grad_scale,
+                      wp.array(me, dtype=wp.float64, device=device), search, wp.float64, scalar, device,
+                      column_major=device.is_cuda)
+    half, width = band.half, band.width
+    w = band.m_dwdx.numpy()
+    if band.column_major:
+        w = w.T
+    first = band.first()
+    if period > 0.0:
+        rows = np.arange(lead, lead + n)
+        if width > n or np.any(first[rows] != rows - half):
+            raise ConfigError("box", "the periodic axis is too short for the band (its rows wrap onto themselves); "
+                              "use csr")
+        w = w[rows]
+        cols = rows[:, None] - half + np.arange(width)[None, :]
+    else:
+        cols = first[:, None] + np.arange(width)[None, :]
+    r = np.abs(xe[(lead + np.arange(n))[:, None]] - xe[cols])
+    mask = (r < radius) & (r > 0.0)
+    counts = band.counts[lead:lead + n]
+    if not np.array_equal(mask.sum(axis=1), counts) or np.any(w[~mask] != 0.0):
+        raise ValueError("band rows and neighbour sets disagree")  # a broken search: not the user's input
+    w = np.ascontiguousarray(w.T) if band.column_major else np.ascontiguousarray(w)
+    vec1 = wp.types.vector(1, scalar)
+    return BandND(wp.array(w[..., None], dtype=vec1, device=device), half, width, band.column_major,
+                  period > 0.0, mask, scalar)
