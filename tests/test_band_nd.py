@@ -1,0 +1,184 @@
+"""The band structure in the d-dimensional solver (structures/band_nd.py): the 1D fast path in SimulationND.
+
+Against the other structures on the same set (lattice, CSR: the same scheme, sums in another
+order and weights computed by another formula: equal to round-off, not bit for bit), against
+the band holding the CSR's own weights (then the sums are the CSR rows' terms in the CSR's
+order, zeros between them: the same bits on an open axis), against the plain-NumPy reference,
+and against the 1D solver's fast path (solver.Simulation) on one_way-like sets.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from warp_acoustics import reference
+from warp_acoustics.boundaries import Boundaries, Layer, Wall, zone_profile
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.geometry import Box, ParticleSet, box_lattice
+from warp_acoustics.particles import lattice
+from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.sources import left_zone, right_zone
+from warp_acoustics.zones_nd import TransparentZone
+
+C0, RHO0 = 340.0, 1.2
+DX = 0.05
+N_STEPS = 40
+
+
+def rel(a, b) -> float:
+    """max |a - b| / max |b|."""
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.max(np.abs(b)))
+
+
+def line(periodic, jitter=0.0, length=3.0):
+    ps = box_lattice(Box((0.0,), (length,), (periodic,)), DX, jitter=jitter, seed=4)
+    if jitter > 0.0:  # unequal volumes too, so that a V_i in place of a V_j shows
+        ps.volume = ps.volume * np.random.default_rng(1).uniform(0.8, 1.2, ps.n)
+    return ps
+
+
+def random_state(n):
+    rng = np.random.default_rng(7)
+    return 1e-3 * rng.standard_normal(n), 1e-1 * rng.standard_normal((n, 1))
+
+
+def run(ps, structure, t_steps=N_STEPS, **method):
+    cfg = SolverConfig(**{**dict(dx=DX, h_ratio=1.3, cfl=0.9, check_interval=10, structure=structure), **method})
+    sim = SimulationND(ps, Medium(C0, RHO0), cfg)
+    assert sim.structure.kind == structure
+    snap = sim.run(t_steps * cfg.cfl * cfg.h_ratio * DX / C0, initial=random_state(ps.n))
+    return sim, snap
+
+
+OPTIONS = [dict(), dict(correction="kgc"), dict(formulation="linear"), dict(diffusion=0.1),
+           dict(diffusion=0.1, diffusion_form="molteni"), dict(correction="kgc", diffusion=0.1)]
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("options", OPTIONS, ids=lambda o: "-".join(f"{k}={v}" for k, v in o.items()) or "plain")
+def test_band_equals_the_lattice_and_the_csr_to_round_off(periodic, options):
+    ps = line(periodic)
+    _, band = run(ps, "band", **options)
+    _, csr = run(ps, "csr", **options)
+    assert np.max(np.abs(band.drho - random_state(ps.n)[0])) > 1e-4  # the run moved the state
+    assert rel(band.drho, csr.drho) <= 1e-13 and rel(band.u, csr.u) <= 1e-13
+    if periodic or options.get("correction") != "kgc":  # the lattice structure's reach
+        _, lat = run(ps, "lattice", **options)
+        assert rel(band.drho, lat.drho) <= 1e-13 and rel(band.u, lat.u) <= 1e-13
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_band_rows_hold_the_csr_neighbours_and_with_its_weights_sum_its_rows_bit_for_bit(periodic):
+    ps = line(periodic, jitter=0.2)
+    sb, band = run(ps, "band")
+    sc, csr = run(ps, "csr")
+    bo, bn, bw = sb.structure.host_lists()
+    co, cn, cw = sc.structure.host_lists()
+    assert np.array_equal(bo, co)
+    for i in range(ps.n):  # the same neighbours in every row (the band's order is ascending j but where it wraps)
+        assert np.array_equal(np.sort(bn[bo[i]:bo[i + 1]]), cn[co[i]:co[i + 1]]), i
+    pos = np.empty(bn.size, dtype=np.int64)  # where each band pair sits in the CSR
+    for i in range(ps.n):
+        pos[bo[i]:bo[i + 1]] = co[i] + np.searchsorted(cn[co[i]:co[i + 1]], bn[bo[i]:bo[i + 1]])
+    np.testing.assert_allclose(bw, cw[pos], rtol=1e-12, atol=0)  # the fast path's formula against the CSR's (images: x_j - L)
+    assert rel(band.drho, csr.drho) <= 1e-13
+    # the band holding the CSR's weights (in its own pair order): on an open axis the same terms in the same order
+    sb.structure.set_weights(cw[pos])
+    again = sb.run(N_STEPS * 0.9 * 1.3 * DX / C0, initial=random_state(ps.n))
+    if not periodic:
+        assert np.array_equal(again.drho, csr.drho) and np.array_equal(again.u, csr.u)
+    else:  # the wrapped rows sum in another order
+        assert rel(again.drho, csr.drho) <= 1e-13
+
+
+@pytest.mark.parametrize("periodic, jitter, options", [
+    (False, 0.0, dict()), (True, 0.0, dict()), (False, 0.2, dict(correction="kgc")),
+    (True, 0.2, dict(correction="kgc", formulation="linear")), (False, 0.2, dict(diffusion=0.1)),
+    (True, 0.0, dict(diffusion=0.1, diffusion_form="molteni", correction="kgc"))])
+def test_band_matches_the_numpy_reference(periodic, jitter, options):
+    ps = line(periodic, jitter)
+    sim, snap = run(ps, "band", **options)
+    ref = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", 1.3 * DX, sim.dt, sim.n_steps,
+                        box=ps.box.period(), initial=random_state(ps.n), **options)
+    assert sim.n_steps == N_STEPS
+    np.testing.assert_allclose(snap.drho, ref["drho"], rtol=0, atol=1e-12 * np.abs(ref["drho"]).max())
+    np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-12 * np.abs(ref["u"]).max())
+
+
+# -- zones: against the other structures and the 1D solver's fast path ------------------------
+
+A = 10.0
+LAM = 2.0
+OMEGA = 2 * math.pi * C0 / LAM
+COUNTER = [left_zone(-LAM, 0.0, 4.0, OMEGA), right_zone(4.0, 4.0 + LAM, 6.0, OMEGA)]
+T_COUNTER = 10.0 / C0
+ONE_WAY = [left_zone(-1.0, 0.0, A, OMEGA)]
+
+
+def nd_zones(zones, lo, hi, t_end, structure, transparent=False, layers=(), absorber="pml", **method):
+    ps = box_lattice(Box((lo,), (hi,), (False,)), DX)
+    zn = [TransparentZone(z) for z in zones] if transparent else zones
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**dict(dx=DX, structure=structure), **method}),
+                       zones=zn, layers=layers, absorber=absorber)
+    return ps, sim.run(t_end)
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_band_with_driven_and_transparent_zones_equals_the_other_structures(transparent):
+    args = (COUNTER, -LAM, 4.0 + LAM, T_COUNTER)
+    _, band = nd_zones(*args, "band", transparent=transparent, h_ratio=1.3, cfl=1.0, correction="kgc")
+    _, csr = nd_zones(*args, "csr", transparent=transparent, h_ratio=1.3, cfl=1.0, correction="kgc")
+    _, lat = nd_zones(*args, "lattice", transparent=transparent, h_ratio=1.3, cfl=1.0)
+    _, band_plain = nd_zones(*args, "band", transparent=transparent, h_ratio=1.3, cfl=1.0)
+    assert np.max(np.abs(band.p)) > 0.5 * 4.0
+    assert rel(band.p, csr.p) <= 1e-13 and rel(band.u, csr.u) <= 1e-13
+    assert rel(band_plain.p, lat.p) <= 1e-13 and rel(band_plain.u, lat.u) <= 1e-13
+
+
+@pytest.mark.parametrize("absorber", ["damping", "pml"])
+def test_band_with_a_layer_equals_the_csr(absorber):
+    layer = [Layer(5.0, 1.0, "high")]
+    _, band = nd_zones(ONE_WAY, -1.0, 6.0, 8.0 / C0, "band", layers=layer, absorber=absorber, h_ratio=1.3)
+    _, csr = nd_zones(ONE_WAY, -1.0, 6.0, 8.0 / C0, "csr", layers=layer, absorber=absorber, h_ratio=1.3)
+    assert rel(band.p, csr.p) <= 1e-13
+
+
+# the 1D fast path (solver.Simulation) on one_way-like sets: its defaults (h = 2 dx) and the 2D/3D method
+ONE_D_CASES = [("one_way", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict()),
+               ("one_way-h1.3-kgc", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(h_ratio=1.3, cfl=1.0, correction="kgc")),
+               ("counter-transparent", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, True, dict(h_ratio=1.3, cfl=1.0)),
+               ("counter-linear", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(formulation="linear"))]
+LARGEST_1D_DIFFERENCE = {}
+
+
+@pytest.mark.parametrize("name, zones, lo, hi, t_end, transparent, method", ONE_D_CASES, ids=[c[0] for c in ONE_D_CASES])
+def test_band_equals_the_1d_fast_path(name, zones, lo, hi, t_end, transparent, method):
+    parts = lattice(lo, hi, DX, zones=zones)
+    bnd = Boundaries(transparent=zone_profile()) if transparent else None
+    one = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=DX, **method), boundaries=bnd)
+    assert one.structure.kind == "band"
+    s1 = one.run(t_end)
+    ps, snap = nd_zones(zones, lo, hi, t_end, "band", transparent=transparent, **method)
+    assert np.array_equal(ps.x[:, 0], parts.x)
+    d = max(rel(snap.p, s1.p), rel(snap.u[:, 0], s1.u))
+    LARGEST_1D_DIFFERENCE[name] = d
+    print(f"{name}: largest relative difference to the 1D fast path {d:.3g}")
+    assert np.max(np.abs(s1.p)) > 1.0
+    assert d <= 1e-13
+
+
+# -- what the band refuses ---------------------------------------------------------------------
+
+def test_band_refuses_d_above_1_walls_and_unsorted_particles():
+    sq = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (True, True)), 0.1)
+    with pytest.raises(ConfigError, match="structure: band holds d = 1 rows"):
+        SimulationND(sq, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, structure="band"))
+    ps = line(False)
+    walls = [Wall("rigid", -0.5 * DX, "low")]
+    with pytest.raises(ConfigError, match="structure: walls need the CSR structure"):
+        SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
+    flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
+    with pytest.raises(ConfigError, match="structure: band needs the particles sorted by x"):
+        SimulationND(flipped, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"))
