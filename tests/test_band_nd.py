@@ -7,7 +7,10 @@ order, zeros between them: the same bits on an open axis), against the plain-Num
 and against the 1D solver's fast path (solver.Simulation) on one_way-like sets.
 """
 
+import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -117,8 +120,8 @@ T_COUNTER = 10.0 / C0
 ONE_WAY = [left_zone(-1.0, 0.0, A, OMEGA)]
 
 
-def nd_zones(zones, lo, hi, t_end, structure, transparent=False, layers=(), absorber="pml", **method):
-    ps = box_lattice(Box((lo,), (hi,), (False,)), DX)
+def nd_zones(zones, lo, hi, t_end, structure, transparent=False, layers=(), absorber="pml", ps=None, **method):
+    ps = box_lattice(Box((lo,), (hi,), (False,)), DX) if ps is None else ps
     zn = [TransparentZone(z) for z in zones] if transparent else zones
     sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**dict(dx=DX, structure=structure), **method}),
                        zones=zn, layers=layers, absorber=absorber)
@@ -146,27 +149,91 @@ def test_band_with_a_layer_equals_the_csr(absorber):
 
 
 # the 1D fast path (solver.Simulation) on one_way-like sets: its defaults (h = 2 dx) and the 2D/3D method
-ONE_D_CASES = [("one_way", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict()),
-               ("one_way-h1.3-kgc", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(h_ratio=1.3, cfl=1.0, correction="kgc")),
-               ("counter-transparent", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, True, dict(h_ratio=1.3, cfl=1.0)),
-               ("counter-linear", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(formulation="linear"))]
-LARGEST_1D_DIFFERENCE = {}
+ONE_D_CASES = [("one_way", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(), None),
+               ("one_way-h1.3-kgc", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(h_ratio=1.3, cfl=1.0, correction="kgc"),
+                None),
+               ("counter-transparent", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, True, dict(h_ratio=1.3, cfl=1.0), None),
+               ("counter-linear", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(formulation="linear"), None),
+               ("counter-diffusion", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(diffusion=0.1), None)]
 
 
-@pytest.mark.parametrize("name, zones, lo, hi, t_end, transparent, method", ONE_D_CASES, ids=[c[0] for c in ONE_D_CASES])
-def test_band_equals_the_1d_fast_path(name, zones, lo, hi, t_end, transparent, method):
+@pytest.mark.parametrize("name, zones, lo, hi, t_end, transparent, method, bit_identical", ONE_D_CASES,
+                         ids=[c[0] for c in ONE_D_CASES])
+def test_band_equals_the_1d_fast_path(name, zones, lo, hi, t_end, transparent, method, bit_identical):
     parts = lattice(lo, hi, DX, zones=zones)
     bnd = Boundaries(transparent=zone_profile()) if transparent else None
     one = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=DX, **method), boundaries=bnd)
     assert one.structure.kind == "band"
     s1 = one.run(t_end)
-    ps, snap = nd_zones(zones, lo, hi, t_end, "band", transparent=transparent, **method)
-    assert np.array_equal(ps.x[:, 0], parts.x)
+    # the 1D set's own volumes (Voronoi lengths: dx to round-off), so that the masses are the same bits
+    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((lo,), (hi,), (False,)), None, DX)
+    _, snap = nd_zones(zones, lo, hi, t_end, "band", transparent=transparent, ps=same, **method)
     d = max(rel(snap.p, s1.p), rel(snap.u[:, 0], s1.u))
-    LARGEST_1D_DIFFERENCE[name] = d
     print(f"{name}: largest relative difference to the 1D fast path {d:.3g}")
     assert np.max(np.abs(s1.p)) > 1.0
     assert d <= 1e-13
+    if bit_identical:  # the same weights, loop and arithmetic
+        assert np.array_equal(snap.p, s1.p) and np.array_equal(snap.u[:, 0], s1.u)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_band_is_the_1d_fast_path_bit_for_bit_without_zones_and_options(jitter):
+    """The paper's scheme from a random state: the same weights (neighbours.build_band), loop and arithmetic."""
+    parts = lattice(0.0, 3.0, DX, jitter=jitter, seed=3)
+    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((-0.5 * DX,), (3.0 + 0.5 * DX,), (False,)),
+                       None, DX)
+    drho0, u0 = random_state(parts.n)
+    t_end = N_STEPS * DX / C0
+    s1 = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=DX)).run(t_end, initial=(drho0, u0[:, 0]))
+    snap = SimulationND(same, Medium(C0, RHO0), SolverConfig(dx=DX, structure="band")).run(t_end, initial=(drho0, u0))
+    assert np.max(np.abs(s1.drho - drho0)) > 1e-4
+    assert np.array_equal(snap.drho, s1.drho) and np.array_equal(snap.u[:, 0], s1.u)
+
+
+# -- on several MPI ranks (distributed_nd.py: a rank's rows of the band as CSR rows) ------------------
+
+RANKS_DRIVER = r"""
+import json, math, sys
+import numpy as np
+from warp_acoustics import distributed as dist
+from warp_acoustics.boundaries import Layer
+from warp_acoustics.distributed_nd import DistributedND
+from warp_acoustics.geometry import Box, box_lattice
+from warp_acoustics.solver import Medium, SolverConfig
+from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.sources import left_zone, right_zone
+from warp_acoustics.zones_nd import TransparentZone
+om = 2 * math.pi * 340.0 / 2.0
+cases = [(False, dict(correction="kgc", diffusion=0.1),
+          dict(zones=[TransparentZone(left_zone(-2.0, 0.0, 4.0, om)), right_zone(4.0, 6.0, 6.0, om)])),
+         (True, dict(diffusion=0.1, formulation="linear"), dict()),
+         (False, dict(), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)], layers=[Layer(5.0, 1.0, "high")]))]
+same = []
+for periodic, options, kw in cases:
+    ps = box_lattice(Box((-2.0,), (6.0,), (periodic,)), 0.05)
+    rng = np.random.default_rng(5)
+    initial = (1e-3 * rng.standard_normal(ps.n), 1e-1 * rng.standard_normal((ps.n, 1)))
+    cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="band", check_interval=10, **options)
+    many = DistributedND(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
+    if dist.rank() == 0:
+        one = SimulationND(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
+        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
+if dist.rank() == 0:
+    print("@@" + json.dumps(same), flush=True)
+"""
+
+
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_band_on_ranks_gives_the_single_process_bits(ranks):
+    from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
+
+    if MISSING is not None:
+        pytest.skip(MISSING)
+    proc = subprocess.run([_mpiexec(), "-n", str(ranks), sys.executable, "-c", RANKS_DRIVER], cwd=ROOT,
+                          capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    line = [s for s in proc.stdout.splitlines() if s.startswith("@@")]
+    assert json.loads(line[0][2:]) == [True, True, True]
 
 
 # -- what the band refuses ---------------------------------------------------------------------

@@ -94,13 +94,21 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
 
     ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored),
     ``pair`` (nnz,) each entry's index among the structure's per-pair values (a CSR's stored pair, a
-    lattice's offset): where the diffusion's pair weights are read (diffusion_nd.py).
+    lattice's offset, a band's neighbour pair in BandND.host_lists order): where the diffusion's pair
+    weights are read (diffusion_nd.py). A band's row becomes a CSR row of its neighbours in the band's
+    order: the band's sum without its zero terms, the same bits.
     """
     st = sim.structure
     rows = np.asarray(rows, dtype=np.int64)
-    if st.kind == "csr":
-        a = st.arrays
-        off, nbr, w = a.offsets.numpy(), a.nbr.numpy(), a.w.numpy().reshape(-1, sim.dim)
+    if st.kind in ("csr", "band"):  # a band's rows: its neighbours in its loop's order (the zeros between add nothing)
+        if st.kind == "band":
+            off, nbr, w = st.host_lists()
+            import warp as wp
+
+            w = w.astype(wp.dtype_to_numpy(st.scalar))  # the stored bits
+        else:
+            a = st.arrays
+            off, nbr, w = a.offsets.numpy(), a.nbr.numpy(), a.w.numpy().reshape(-1, sim.dim)
         start, stop = off[rows].astype(np.int64), off[rows + 1].astype(np.int64)
         counts = stop - start
         offsets = np.concatenate([[0], np.cumsum(counts)])
