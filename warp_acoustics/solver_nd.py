@@ -41,8 +41,9 @@ The parts, each small:
   is compiled in (the kernels and weights are the ones above).
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
-fast path; this solver runs d = 1 too (through the lattice or CSR structures),
-which the tests use to cross-check the two.
+fast path; this solver runs d = 1 too, through the lattice, the CSR or that same
+band (``structure="band"``: structures/band_nd.py, the fast path's weights and loop;
+particles sorted by x, no walls' ghosts), which the tests use to cross-check the two.
 """
 
 from __future__ import annotations
@@ -161,8 +162,9 @@ class SimulationND:
         medium: sound speed and rest density.
         config: the method (dx, h_ratio, kernel, cfl, precision, device, correction,
             formulation, graph, guard; ``structure``: ``auto`` (the lattice structure on an
-            exact lattice where it applies and ``search`` is hashgrid, else CSR), ``lattice``
-            or ``csr``; ``search`` fills the CSR).
+            exact lattice where it applies and ``search`` is hashgrid, else CSR), ``lattice``,
+            ``csr`` or, in 1D, ``band`` (particles sorted by x, no walls); ``search`` fills the
+            CSR and the band).
         sources: point_sources.PointSource list (volume velocity Q(t) each).
         source_h_ratio: smoothing length of the source distribution over dx
             (default SOURCE_H_RATIO). A source spread over the method's own h

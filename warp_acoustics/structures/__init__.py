@@ -27,6 +27,8 @@ Structures of the d-dimensional solver (equations_nd.py):
 ``csr``        any particle set: compressed rows of neighbour indices and
                stored weights, searched once through ``wp.HashGrid``
                (or all pairs) in float64 geometry (structures/csr.py)
+``band``       d = 1, particles sorted by x: the 1D solver's band (below) with
+               vec1 weights, open or periodic (structures/band_nd.py)
 =============  ==============================================================
 
 and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
@@ -41,7 +43,8 @@ and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
 =============  ==============================================================
 """
 
+from .band_nd import BandND, build_band_nd
 from .csr import CSR, build_csr
 from .lattice import LatticeStructure, build_lattice
 
-__all__ = ["CSR", "build_csr", "LatticeStructure", "build_lattice"]
+__all__ = ["BandND", "build_band_nd", "CSR", "build_csr", "LatticeStructure", "build_lattice"]
