@@ -43,8 +43,7 @@ and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
 =============  ==============================================================
 """
 
-from .band_nd import BandND, build_band_nd
 from .csr import CSR, build_csr
 from .lattice import LatticeStructure, build_lattice
 
-__all__ = ["BandND", "build_band_nd", "CSR", "build_csr", "LatticeStructure", "build_lattice"]
+__all__ = ["CSR", "build_csr", "LatticeStructure", "build_lattice"]

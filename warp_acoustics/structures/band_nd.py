@@ -28,6 +28,7 @@ import numpy as np
 import warp as wp
 
 from ..errors import ConfigError
+from ..neighbours import build_band, points_from_x
 from .band import band_start, band_weight
 
 _STRUCTS = {}
@@ -171,8 +172,6 @@ def build_band_nd(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: flo
     :func:`neighbours.build_band`'s (float64 geometry and search ``search``), stored in ``scalar``.
     ConfigError where the positions are not strictly ascending.
     """
-    from ..neighbours import build_band, points_from_x
-
     x = np.asarray(x, dtype=np.float64).reshape(-1)
     mass = np.asarray(mass, dtype=np.float64).reshape(-1)
     n = x.size
