@@ -60,6 +60,25 @@ def band_weight(column_major: bool):
     return _WEIGHT_FUNCS[CM]
 
 
+
+def open_band_loop(summand, arrays, half: int, width: int, column_major: bool):
+    """The band's loop over row i of an open set, Σ_{k < width} summand(i, first_i + k, w[i, k], a, b) with
+    first_i = :func:`band_start`: a ``wp.func (i, nb, a, b, zero)`` reading ``nb`` of the struct type
+    ``arrays`` (its ``w`` table in either layout and ``n``). Both bands' loops (this module's and
+    structures/band_nd.py's on an open axis) are this one."""
+    W, H = int(width), int(half)
+    weight = band_weight(column_major)
+
+    @wp.func
+    def band_loop(i: int, nb: arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+        s = zero
+        j0 = band_start(i, nb.n, wp.static(H), wp.static(W))
+        for k in range(wp.static(W)):
+            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+        return s
+
+    return band_loop
+
 class Band:
     """Neighbours of sorted 1D particles as index bands, with pair weights m_j ∂W_ij/∂x_i.
 
@@ -103,19 +122,7 @@ class Band:
         """``wp.func (i, nb, a, b, zero)``: Σ over the band of row i of summand(i, j, w_ij, a, b), from ``zero``."""
         key = (self.key, summand)
         if key not in _LOOPS:
-            Arrays = self.arrays_type
-            W, H = self.width, self.half
-            weight = band_weight(self.column_major)
-
-            @wp.func
-            def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
-                s = zero
-                j0 = band_start(i, nb.n, wp.static(H), wp.static(W))
-                for k in range(wp.static(W)):
-                    s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
-                return s
-
-            _LOOPS[key] = band_loop
+            _LOOPS[key] = open_band_loop(summand, self.arrays_type, self.half, self.width, self.column_major)
         return _LOOPS[key]
 
     def first(self) -> np.ndarray:

@@ -29,7 +29,7 @@ import warp as wp
 
 from ..errors import ConfigError
 from ..neighbours import build_band, points_from_x
-from .band import band_start, band_weight
+from .band import band_weight, open_band_loop
 
 _STRUCTS = {}
 _LOOPS = {}
@@ -121,13 +121,7 @@ class BandND:
                             s += summand(i, j, weight(nb.w, i, k), a, b)
                     return s
             else:
-                @wp.func
-                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
-                    s = zero
-                    j0 = band_start(i, nb.n, wp.static(H), wp.static(W))
-                    for k in range(wp.static(W)):
-                        s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
-                    return s
+                band_loop = open_band_loop(summand, Arrays, H, W, self.column_major)
 
             _LOOPS[key] = band_loop
         return _LOOPS[key]
