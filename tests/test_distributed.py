@@ -131,10 +131,19 @@ def test_cuda_ranks_give_the_single_process_cuda_result_bit_for_bit(tmp_path, pr
     assert metrics["ranks"] == 2 and metrics["device"].startswith("cuda")
 
 
+def test_slabs_narrower_than_a_kernel_support_give_the_single_process_result(tmp_path):
+    """11 particles on 3 ranks: each slab (3 or 4 particles) is narrower than the halo it needs (one kernel
+    support, 4 spacings, each side), so the middle rank's halo reaches past its neighbours' slabs."""
+    args = ["--length", "0.5", "--x-min", "-0.5", "--t-end", "0.001", "--dx", "0.1"]
+    ref = _single("one_way", args, tmp_path / "one")
+    proc = _mpi(3, "one_way", [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
+    assert proc.returncode == 0, proc.stderr
+    _same(ref, np.load(tmp_path / "many" / "result.npz"))
+
+
 @pytest.mark.parametrize("args, ranks, says", [
     (["--dx", "-1"], 2, "error: --dx: must be a finite number > 0"),
-    (["--length", "0.5", "--x-min", "-0.5", "--t-end", "0.001"], 3, "error: ranks (mpiexec -n): 3 ranks leave 7"),
-    (["--probes", "1;100"], 2, "error: --probes: probe 2 at 100 m has no particle within the kernel support"),
+    (["--probes", "1;100"], 2, "error: --probes: probe 2 at (100) m lies outside the domain"),
 ])
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit(tmp_path, args, ranks, says):
     proc = _mpi(ranks, "one_way", [*args, "--out", str(tmp_path / "out"), "--quiet"])

@@ -6,6 +6,7 @@ the exact wave p = pA sin(omega t - k x) behind its front; the field test reads 
 their result.npz and metrics.json with the modules' runs.
 """
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -59,9 +60,14 @@ def test_probes_record_the_exact_wave_at_three_positions(runs):
     for k, (x,) in enumerate(s.positions):
         sel = C0 * s.t - x > 4.0
         assert np.max(np.abs(s.u[sel, k, 0] * C0 - s.p[sel, k])) < 2e-3 * PA
-    # the nearest particle to 10.025 m is 0.025 m off: a phase error k dx / 2 that SPH interpolation removes
-    e_sph, e_near = _behind_front_errors(s), _behind_front_errors(nearest.probes)
+    # the nearest particle to 10.025 m is 0.025 m off: a nearest probe records that particle (and says where it
+    # stands); taken for the wave at 10.025 m its record has a phase error k dx / 2 that SPH interpolation removes
+    near = nearest.probes
+    assert abs(near.positions[0, 0] - 10.025) == pytest.approx(0.025, rel=1e-9)
+    asked = dataclasses.replace(near, positions=POSITIONS)
+    e_sph, e_near = _behind_front_errors(s), _behind_front_errors(asked)
     assert e_near[0] > 3 * e_sph[0]
+    assert _behind_front_errors(near)[0] < 3 * e_sph[0]  # where it was recorded, it is the wave there
 
 
 def test_probes_leave_the_fields_bit_identical_and_nearest_is_the_particle_value(runs):

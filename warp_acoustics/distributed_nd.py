@@ -169,6 +169,7 @@ class DistributedND:
         self.h, self.radius, self.cfl_limit, self.kernel = full.h, full.radius, full.cfl_limit, full.kernel
         self.structure = types.SimpleNamespace(kind=full.structure.kind)  # the single process's, for metrics
         self.neighbour_counts = full.neighbour_counts
+        self.zone_of = full.zone_of  # the whole set's
         self._source_weights = full.source_weights()
         self.probe_method = full.probe_method  # None without probes
         self._probe_global = full.probe_index  # nearest: the particles recorded (whole-set indices)

@@ -14,8 +14,10 @@ Particles are numbered with axis 0 fastest: i = ix + nx (iy + ny iz). On an
 exact lattice (no jitter) the set keeps its ``shape`` (nx, ny, nz), which the
 lattice neighbour structure (structures/lattice.py) needs to find neighbours
 at fixed index offsets. ``jitter`` moves each particle by a uniform random
-fraction of dx in [-jitter, jitter] per axis; volumes stay dx^d (the sum is the
-box's measure) and the lattice shape is dropped.
+fraction of dx in [-jitter, jitter] per axis and the lattice shape is dropped; volumes
+stay dx^d in 2D/3D (the sum is the box's measure) and in 1D become the particles'
+Voronoi lengths (:func:`voronoi_lengths`: half the gaps to both neighbours, an open
+end's particle the half gap inside twice), so that the masses follow the spacing.
 """
 
 from __future__ import annotations
@@ -177,4 +179,25 @@ def box_lattice(box: Box, dx: float, jitter: float = 0.0, seed: int = 0) -> Part
             if period[a] > 0.0:
                 x[:, a] = box.lo[a] + np.mod(x[:, a] - box.lo[a], period[a])
     volume = np.full(n, dx**box.dim)
+    if jitter > 0.0 and box.dim == 1:
+        volume = voronoi_lengths(x[:, 0], float(box.period()[0]))
     return ParticleSet(x, volume, box, shape, dx).validate()
+
+
+def voronoi_lengths(x: np.ndarray, period: float = 0.0) -> np.ndarray:
+    """The 1D Voronoi length of each particle at ``x`` (m, any order): the distance between the midpoints to its
+    neighbours along the axis; on an open axis (``period`` 0) an end particle's outer midpoint lies
+    half its inner gap outside, on a periodic one (``period`` > 0, m) the gaps wrap and the lengths
+    sum to the period."""
+    x = np.asarray(x, dtype=np.float64)
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    if period > 0.0:
+        xs = np.concatenate(([xs[-1] - period], xs, [xs[0] + period]))
+        edges = 0.5 * (xs[1:] + xs[:-1])
+    else:
+        edges = np.concatenate(([xs[0] - 0.5 * (xs[1] - xs[0])], 0.5 * (xs[1:] + xs[:-1]),
+                                [xs[-1] + 0.5 * (xs[-1] - xs[-2])]))
+    out = np.empty_like(x)
+    out[order] = np.diff(edges)
+    return out

@@ -59,7 +59,8 @@ def _columns(a):
     if wp.types.type_is_vector(a.dtype):
         k = wp.types.type_size(a.dtype)
         scalar = next(t for t in _SCALARS if wp.types.types_equal(a.dtype, wp.types.vector(k, t)))
-        return a.view(scalar)
+        v = a.view(scalar)
+        return v if v.ndim == 2 else v.reshape((a.shape[0], k))  # a vec1's view drops its axis of one
     return a.reshape((a.shape[0], 1))
 
 

@@ -123,7 +123,7 @@ class FieldWriter:
 
         t0 = time.perf_counter()
         snap = sim.snapshot(sim.dt)
-        zone = self.zone if self.zone is not None else getattr(getattr(sim, "particles", None), "zone_of", None)
+        zone = self.zone if self.zone is not None else getattr(sim, "zone_of", None)
         if self._pool is not None:
             self._pending.append(self._pool.submit(self.write, snap, done, None, zone))
         else:
@@ -135,7 +135,7 @@ class FieldWriter:
         folder = io.prepare_output_dir(self.out / "fields")
         fields = {"p": snap.p, "u": np.asarray(snap.u).reshape(len(snap.p), -1), "drho": snap.drho}
         if zone is None:
-            zone = self.zone if self.zone is not None else getattr(getattr(sim, "particles", None), "zone_of", None)
+            zone = self.zone if self.zone is not None else getattr(sim, "zone_of", None)
         if zone is not None:
             zone = np.asarray(zone, dtype=np.int32)
             fields["zone"] = zone

@@ -7,11 +7,10 @@ One declaration serves every dimension and both solvers. ``Scene.dim`` = 1 runs 
 tube; 2 a duct and 3 a pipe: the same x extent, periodic across over ``across``
 spacings (:func:`duct_box`), the zones slabs across it (zones_nd.py), the exact
 solution the 1D one at each particle's x (every row of the duct holds the same plane
-wave). :func:`run_scene` routes (:func:`solver_of`): d = 1 with structure ``auto`` or
-``band`` runs the 1D fast path (solver.Simulation, unchanged); d = 2, 3, or d = 1 with
-``lattice`` or ``csr``, runs solver_nd.SimulationND. Either way the result is a
-:class:`Result` with the same metrics, figure and files (x the positions along the
-axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
+wave). :func:`run_scene` runs every d on the one solver, solver_nd.SimulationND (the
+band, lattice or CSR structure: ``SolverConfig.structure``); the result is a
+:class:`Result` with the same metrics, figure and files in every d (x the positions
+along the axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
 
 Before building anything, :func:`run_scene` refuses a run with fewer than
 :data:`MIN_POINTS_PER_WAVELENGTH` particle spacings per wavelength, or a t_end
@@ -37,12 +36,12 @@ from .geometry import Box, box_lattice
 from .kernels import get_kernel
 from .metrics import relative_errors, wave_metrics
 from .output import probe_errors, probe_figure
-from .particles import lattice
 from .plotting import comparison_figure
 from .probes import ProbeSamples, ProbeSpec
 from .progress import say
 from .run_state import Snapshot as _Snapshot1D
 from .solver import RENAMED, Medium, Simulation, Snapshot, SolverConfig
+from .distributed_nd import DistributedND
 from .solver_nd import SimulationND, check_config_nd
 from .sources import SourceZone
 from .zones_nd import TransparentZone
@@ -232,7 +231,7 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
         "dt": sim.dt,
         "h": sim.h,
         "cfl_effective": sim.medium.c0 * sim.dt / sim.h,
-        "neighbours_per_particle": float(np.median(counts[free])) if counts is not None else None,
+        "neighbours_per_particle": float(np.median(counts[:free.size][free])) if counts is not None else None,
         "wall_time_s": wall,
         "particle_steps_per_s": sim.particles.n * snap.step / wall if wall and wall > 0 else None,
         "setup_time_s": sim.neighbour_time_s,
@@ -366,6 +365,12 @@ def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int,
     its walls and layers (the damping layer of the 1D scene: boundaries_nd's ``damping``), the probes
     (a probes.ProbeSpec along x, on the first row: 0 across)."""
     particles = box_lattice(duct_box(scene, config), config.dx, jitter=jitter, seed=seed)
+    support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
+    span = float(np.ptp(particles.x[:, 0]))
+    if span < support:  # the solver would say the same of the particles alone; this names the domain
+        raise ConfigError("dx", f"{config.dx:g} m places {np.unique(particles.x[:, 0]).size} particles along the "
+                          f"{scene.x_max - scene.x_min:g} m domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning "
+                          f"{span:.4g} m, less than the kernel support {support:.4g} m; refine dx")
     extra = {}
     if probes is not None:
         validation.instance("probes", probes, ProbeSpec).validate(1)
@@ -376,8 +381,9 @@ def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int,
     zones = list(scene.zones)
     if bnd.transparent is not None:
         zones = [TransparentZone(z, bnd.transparent) for z in zones]
-    return SimulationND(particles, scene.medium, config, zones=zones, walls=tuple(bnd.walls),
-                        layers=tuple(bnd.layers), absorber="damping", **extra)
+    make = DistributedND if distributed.world_size() > 1 else SimulationND
+    return make(particles, scene.medium, config, zones=zones, walls=tuple(bnd.walls), layers=tuple(bnd.layers),
+                absorber="damping", **extra)
 
 
 def _along_axis(snap) -> Snapshot:
@@ -399,10 +405,10 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
               checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
-    The solver is :func:`solver_of`'s: the 1D fast path, or SimulationND for a duct / pipe
-    (``scene.dim`` 2, 3) or a 1D run with structure lattice or csr; the metrics are the
-    same (in 2D/3D over every row, plus ``row_spread_rel``: max |p - p of the first row
-    at the same x| / p_ref, 0 for an exact plane wave).
+    The solver is SimulationND in ``scene.dim`` dimensions (DistributedND on several MPI
+    ranks): a tube, a duct or a pipe; the metrics are the same in every d (in 2D/3D over
+    every row, plus ``row_spread_rel``: max |p - p of the first row at the same x| / p_ref,
+    0 for an exact plane wave).
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`Result` (``status = "diverged"``) of the last state that passed; on
     SIGINT/SIGTERM :class:`SimulationInterrupted` with a Result of status
@@ -416,42 +422,14 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     """
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig)
-    nd = solver_of(scene, config) == "nd"
-    if nd:
-        check_config_nd(config, scene.dim)
-    else:
-        config.validate()
+    check_config_nd(config, scene.dim)
     warnings = check_limits(scene, config)
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
     probes = probes if probes is not None else scene.probes
 
-    if nd:
-        if distributed.world_size() > 1:
-            raise ConfigError("ranks", f"{distributed.world_size()} MPI ranks: the d-dimensional runs of the "
-                              "plane-wave scenes (--dim 2|3, --structure lattice|csr) run on one process (source "
-                              "zones on several ranks are not built yet); run without mpiexec")
-        sim = _simulation_nd(scene, config, jitter, seed, probes)
-        x_all = sim.particles.x
-        particles_x = x_all[:, 0]
-        driven = np.zeros(particles_x.shape[0], dtype=bool)
-        for z in scene.zones:
-            driven |= z.contains(particles_x)
-        free = ~driven
-    else:
-        particles = lattice(scene.x_min, scene.x_max, config.dx, scene.zones, jitter=jitter, seed=seed)
-        support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
-        span = float(particles.x[-1] - particles.x[0])
-        if span < support:  # the solver would say the same of the particles alone; this names the domain
-            raise ConfigError("dx", f"{config.dx:g} m places {particles.n} particles on the {scene.x_max - scene.x_min:g} m "
-                              f"domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning {span:.4g} m, less than the "
-                              f"kernel support {support:.4g} m; refine dx")
-        make = distributed.DistributedSimulation if distributed.world_size() > 1 else Simulation
-        sim = make(particles, scene.medium, config, boundaries=scene.boundaries)
-        particles = sim.particles  # walls add their ghosts
-        free = particles.free
-    if probes is not None and not nd:
-        sim.attach_probes(probes)
+    sim = _simulation_nd(scene, config, jitter, seed, probes)
+    free = sim.zone_of < 0  # neither driven by a zone nor a wall's ghost (a transparent zone's relaxed part: free)
     if on_check is not None and not callable(on_check):
         raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
@@ -462,21 +440,16 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
     def result(snap, status: str) -> Result:
-        full = snap
-        if nd:
-            snap = _along_axis(snap)
+        full, snap = snap, _along_axis(snap)
         p_exact = scene.exact_pressure(snap.x, snap.t)
         metrics = dict(base, status=status, **_metrics(scene, snap, p_exact, sim, free))
         extra = {}
-        if nd:
-            samples = None
-            if probes is not None:
-                samples = _probe_samples_nd(sim, probes, None if status == "ok" else snap.step)
-            metrics.update(dim=scene.dim, **_duct_metrics(full, scene, config))
-            if scene.dim > 1:
-                extra = dict(positions=full.x, velocity=full.u)
-        else:
-            samples = sim.probe_samples()
+        samples = None
+        if probes is not None:
+            samples = _probe_samples_nd(sim, probes, None if status == "ok" else snap.step)
+        metrics.update(dim=scene.dim, **_duct_metrics(full, scene, config))
+        if scene.dim > 1:
+            extra = dict(positions=full.x, velocity=full.u)
         if samples is not None:
             metrics["probes"] = probe_errors(samples, scene.exact_pressure, scene.p_ref)
         return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
@@ -484,13 +457,10 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
 
     initial = None
     if scene.initial is not None:
-        x0 = sim.particles.x[:, 0] if nd else particles.x
-        drho0, u0 = scene.initial(x0)
-        initial = (np.where(free, drho0, 0.0), np.where(free, u0, 0.0))
-        if nd:  # the velocity along x
-            u_nd = np.zeros_like(sim.particles.x)
-            u_nd[:, 0] = initial[1]
-            initial = (initial[0], u_nd)
+        drho0, u0 = scene.initial(sim.particles.x[:, 0])
+        u_nd = np.zeros_like(sim.particles.x)  # the velocity along x
+        u_nd[:, 0] = np.where(free, u0, 0.0)
+        initial = (np.where(free, drho0, 0.0), u_nd)
     check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
     out = run_to_result(lambda: sim.run(scene.t_end, on_check=check, initial=initial, resume=resume,
                                         checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,

@@ -267,6 +267,15 @@ class SimulationND:
         self._allocate()
         self._prepare()
 
+    @property
+    def zone_of(self) -> np.ndarray:
+        """The source zone prescribing each real particle, int32 (N,): its index in ``zones``, -1 where none
+        does (free particles, and those a transparent zone relaxes towards its wave)."""
+        out = np.full(self.particles.n, -1, dtype=np.int32)
+        if self.zones is not None:
+            out[self.zones.prepared.driven] = self.zones.prepared.driven_zone
+        return out
+
     # -- set-up -------------------------------------------------------------
 
     def _assign_media(self, regions, interface_form):

@@ -179,7 +179,7 @@ def prepare_zones(zones, x: np.ndarray, volume: np.ndarray, box, dx: float, radi
                               f"{radius:.4g} m; widen it or reduce h")
         outer = z.x_min if z.direction > 0 else z.x_max
         end = xa.min() if z.direction > 0 else xa.max()
-        if z.direction * (end - outer) < -tol:
+        if z.direction * (end - outer) < -0.5 * dx:  # a jittered end particle may stand up to dx / 2 outside
             raise ConfigError("zones", f"source zone {k}'s outer end {outer} m lies inside the particle set (which "
                               f"ends at {end:g} m on axis {a}): a zone stands at an end of the set; move it there")
         r0, c0 = np.unique(rho0_i[inside]), np.unique(c0_i[inside])
