@@ -75,6 +75,7 @@ from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import build_csr, build_lattice
 from .point_sources import PointSource, source_table
 from .structures.band_nd import build_band_nd
+from .structures.search_nd import build_search_nd
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
@@ -136,9 +137,10 @@ def check_config_nd(config: SolverConfig, dim: int) -> float:
     if config.structure == "lattice" and config.search != "hashgrid":
         raise ConfigError("search", f"{config.search}: the lattice finds its neighbours at fixed offsets and "
                           "searches nothing; a search needs structure csr (or auto)")
-    if config.update != "once":
-        raise ConfigError("update", f"2D/3D runs search once (particles are fixed): need update='once', got "
-                          f"{config.update!r}")
+    if config.update != "once" and config.structure != "auto":
+        raise ConfigError("update", f"every_step searches the neighbours in every rate call (the search "
+                          f"structure, chosen by structure auto); {config.structure} stores those found once: "
+                          f"use structure auto with update every_step, or update once")
     kernel = get_kernel(config.kernel)
     h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
     limit = max_stable_cfl(kernel, h, dim, corr, delta, form)
@@ -165,7 +167,8 @@ class SimulationND:
             formulation, graph, guard; ``structure``: ``auto`` (the lattice structure on an
             exact lattice where it applies and ``search`` is hashgrid, else CSR), ``lattice``,
             ``csr`` or, in 1D, ``band`` (particles sorted by x, no walls); ``search`` fills the
-            CSR and the band).
+            CSR and the band; ``update="every_step"`` with ``auto``: the search structure,
+            structures/search_nd.py, which finds the neighbours and weights in every rate call).
         sources: point_sources.PointSource list (volume velocity Q(t) each).
         source_h_ratio: smoothing length of the source distribution over dx
             (default SOURCE_H_RATIO). A source spread over the method's own h
@@ -357,6 +360,10 @@ class SimulationND:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
         rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
+        if c.update == "every_step":  # found in every rate call (structures/search_nd.py), walls' ghosts included
+            x_all, v_all = self._all_points()
+            return build_search_nd(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h,
+                                   self.scalar, self.device, search=c.search)
         if structure == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py)
             return build_band_nd(p.x[:, 0], rho_w * p.volume, float(p.box.period()[0]), self.kernel, self.h,
                                  self.scalar, self.device, search=c.search)

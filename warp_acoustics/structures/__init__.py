@@ -29,6 +29,10 @@ Structures of the d-dimensional solver (equations_nd.py):
                (or all pairs) in float64 geometry (structures/csr.py)
 ``band``       d = 1, particles sorted by x: the 1D solver's band (below) with
                vec1 weights, open or periodic (structures/band_nd.py)
+``search``     ``update="every_step"``, any set in any d: neighbours found through
+               ``wp.HashGrid`` (or all pairs) and weights evaluated from the device
+               positions in every call, in the run's precision; ``refresh()``
+               rebuilds the grid after the positions move (structures/search_nd.py)
 =============  ==============================================================
 
 and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
