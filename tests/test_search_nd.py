@@ -88,6 +88,30 @@ def test_every_step_with_walls_a_layer_and_several_media_equals_the_csr():
     assert rel(every.p, once.p) <= 1e-12 and rel(every.u, once.u) <= 1e-12
 
 
+@pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
+def test_moved_positions_and_refresh_give_the_neighbours_of_the_moved_set(search):
+    """What moving particles will do: write the device positions, rebuild the grid, and the loop finds the
+    neighbours of the new positions (those a search built on them finds)."""
+    import warp as wp
+
+    from warp_acoustics.kernels import get_kernel
+    from warp_acoustics.structures.search_nd import build_search_nd
+
+    ps = particle_set(2, (1.2, 1.0), (True, False), 0.2)
+    kernel, h, box = get_kernel("cubic"), 0.13, ps.box
+    args = (ps.volume, box.period(), box.lo, box.hi, kernel, h, wp.float64, "cpu")
+    st = build_search_nd(ps.x, *args, search=search)
+    moved = ps.x.copy()
+    moved[:, 1] = 0.1 + 0.7 * moved[:, 1]  # squeezed across the open axis: more neighbours
+    fresh = build_search_nd(moved, *args, search=search)
+    assert fresh.counts.sum() > 1.2 * st.counts.sum()
+    pts = np.zeros((ps.n, 3))
+    pts[:, :2] = moved
+    st.arrays.points.assign(wp.array(pts, dtype=wp.vec3d))
+    st.refresh()
+    assert np.array_equal(st.count_neighbours(), fresh.counts)
+
+
 # -- d = 1: the 1D solver's every_step run -------------------------------------------------------
 
 LAM = 2.0

@@ -134,7 +134,7 @@ class SearchND:
             a.grid = wp.uint64(self.grid.id)
         self.arrays = a
         self.refresh()
-        self.counts = self._count()
+        self.counts = self.count_neighbours()
 
     def refresh(self) -> None:
         """Rebuild the hash grid from the device positions ``arrays.points`` (after they moved); on the device."""
@@ -192,8 +192,8 @@ class SearchND:
         _LOOPS[key] = search_loop
         return search_loop
 
-    def _count(self) -> np.ndarray:
-        """Neighbours per particle (host), by the loop itself."""
+    def count_neighbours(self) -> np.ndarray:
+        """Neighbours per particle of the current device positions (host int array (N,)), by the loop itself."""
         if self.key not in _COUNT:
             Arrays, L = self.arrays_type, self.loop(_count_pair)
 
