@@ -23,10 +23,14 @@ from warp_acoustics.particles import lattice
 from warp_acoustics.scene import structure_metrics
 from warp_acoustics.solver import Medium, Simulation, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.point_sources import PointSource
 from warp_acoustics.sources import left_zone
+from warp_acoustics.zones_nd import TransparentZone
 
 C0, RHO0 = 340.0, 1.2
 STEPS = 30
+LAM = 2.0
+OMEGA = 2 * math.pi * C0 / LAM
 
 
 def rel(a, b) -> float:
@@ -88,6 +92,17 @@ def test_every_step_with_walls_a_layer_and_several_media_equals_the_csr():
     assert rel(every.p, once.p) <= 1e-12 and rel(every.u, once.u) <= 1e-12
 
 
+def test_every_step_with_a_transparent_zone_a_point_source_and_a_damping_layer_equals_the_csr():
+    ps = box_lattice(Box((-1.0,), (6.0,), (False,)), 0.05)
+    kw = dict(zones=[TransparentZone(left_zone(-1.0, 0.0, 10.0, OMEGA))], layers=[Layer(5.0, 1.0, "high")],
+              absorber="damping", sources=[PointSource((2.5,), 1e-2, "ricker", 200.0, 6e-3)])
+    rest = (np.zeros(ps.n), np.zeros((ps.n, 1)))
+    _, once = run_nd(ps, dict(structure="csr"), steps=200, initial=rest, **kw)
+    sim, every = run_nd(ps, dict(update="every_step"), steps=200, initial=rest, **kw)
+    assert sim.structure.kind == "search" and np.max(np.abs(once.p)) > 5.0
+    assert rel(every.p, once.p) <= 1e-12 and rel(every.u, once.u) <= 1e-12
+
+
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
 def test_moved_positions_and_refresh_give_the_neighbours_of_the_moved_set(search):
     """What moving particles will do: write the device positions, rebuild the grid, and the loop finds the
@@ -113,10 +128,6 @@ def test_moved_positions_and_refresh_give_the_neighbours_of_the_moved_set(search
 
 
 # -- d = 1: the 1D solver's every_step run -------------------------------------------------------
-
-LAM = 2.0
-OMEGA = 2 * math.pi * C0 / LAM
-
 
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
 def test_every_step_at_d1_is_the_1d_solvers_every_step_run(search):
