@@ -29,7 +29,7 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, Warp
 from .kernels import KERNELS
 from .neighbours import SEARCHES
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
-from .scene import DIMS, METHOD_BY_DIM, solver_name
+from .scene import DIMS, METHOD_BY_DIM
 from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -179,29 +179,25 @@ def _add_run_flags(p) -> None:
                    help="run even past the time the scene's exact solution holds (marked in metrics.json)")
 
 
-def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1,
-                     solver: Optional[str] = None) -> SolverConfig:
+def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1) -> SolverConfig:
     """SolverConfig from parsed flags: SolverConfig's defaults < the scene's ``method_defaults`` <
-    ``--preset`` (its CFL for ``dim`` dimensions on ``solver``, presets.solver_config) < flags given.
-    Validated for the 1D solver; the d-dimensional solver checks its own (solver_nd.check_config_nd)."""
+    ``--preset`` (its CFL for ``dim`` dimensions, presets.solver_config) < flags given. Not validated:
+    the solver checks it for the run's dimension (solver_nd.check_config_nd)."""
     given = {name: getattr(args, name, None) for name in METHOD_FLAGS}
-    config = presets.solver_config(getattr(args, "preset", None), dim=dim, solver=solver, defaults=method_defaults,
+    return presets.solver_config(getattr(args, "preset", None), dim=dim, defaults=method_defaults,
                                    graph=not args.no_graph, allow_unstable=args.allow_unstable,
                                    progress=not args.quiet,
                                    allow_under_resolved=getattr(args, "allow_under_resolved", False),
                                    allow_long_run=getattr(args, "allow_long_run", False), **given)
-    return config.validate() if (solver or ("1d" if dim == 1 else "nd")) == "1d" else config
 
 
 def scene_config(args, method_defaults=None) -> SolverConfig:
     """The SolverConfig of a plane-wave scene's flags (scene.Scene): ``method_defaults`` a dict, or a callable of
-    ``args`` (per ``--dim``); the preset's CFL for the run's dimension and solver (scene.solver_of: ``--dim``
-    2, 3 or ``--structure lattice|csr`` run on the d-dimensional solver)."""
+    ``args`` (per ``--dim``); the preset's CFL for the run's dimension."""
     defaults = method_defaults(args) if callable(method_defaults) else method_defaults
     dim = getattr(args, "dim", 1)
     dim = dim if dim in DIMS else 1  # a bad --dim: the scene's build names it
-    structure = getattr(args, "structure", None) or (defaults or {}).get("structure")
-    return config_from_args(args, defaults, dim, solver_name(dim, structure))
+    return config_from_args(args, defaults, dim)
 
 
 def add_dim_flags(group, dim: int = 1) -> None:

@@ -358,10 +358,10 @@ def configure(args, build_scene: Callable, method_defaults: Optional[Callable] =
     """(scene, config) of the parsed flags ``args``, nothing run: the config (cli.config_from_args with
     ``method_defaults(args)``) gives the scene its spacing, and the scene's dimension the preset's CFL."""
     defaults = method_defaults(args) if method_defaults is not None else None
-    config = cli.config_from_args(args, defaults, 2, "nd")
+    config = cli.config_from_args(args, defaults, 2)
     scene = build_scene(args, config).validate()
     if scene.box.dim != 2:
-        config = cli.config_from_args(args, defaults, scene.box.dim, "nd")
+        config = cli.config_from_args(args, defaults, scene.box.dim)
     return scene, config
 
 
@@ -371,7 +371,7 @@ def run_config(name: str, scene_keys, kwargs: dict, method_defaults, preset=None
     callable of the scene keywords) < ``preset`` < the method keywords."""
     scene_kw, method = split_run_keywords(name, scene_keys, kwargs)
     defaults = method_defaults(scene_kw) if callable(method_defaults) else method_defaults
-    return scene_kw, presets.solver_config(preset, dim=dim, solver="nd", defaults=defaults, **method)
+    return scene_kw, presets.solver_config(preset, dim=dim, defaults=defaults, **method)
 
 
 def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults, preset=None,

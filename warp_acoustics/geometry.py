@@ -184,6 +184,17 @@ def box_lattice(box: Box, dx: float, jitter: float = 0.0, seed: int = 0) -> Part
     return ParticleSet(x, volume, box, shape, dx).validate()
 
 
+def tube(x_min: float, x_max: float, dx: float, jitter: float = 0.0, seed: int = 0,
+         periodic: bool = False) -> ParticleSet:
+    """The 1D particle set of a tube [x_min, x_max] (m): :func:`box_lattice` of the box along x, open
+    (particles at j dx, anchored at 0) or ``periodic``."""
+    x_min = validation.finite("x_min", x_min)
+    x_max = validation.finite("x_max", x_max)
+    if not x_max > x_min:
+        raise ConfigError("x_max", f"must exceed x_min ({x_min} m), got {x_max} m")
+    return box_lattice(Box((x_min,), (x_max,), (bool(periodic),)), dx, jitter=jitter, seed=seed)
+
+
 def voronoi_lengths(x: np.ndarray, period: float = 0.0) -> np.ndarray:
     """The 1D Voronoi length of each particle at ``x`` (m, any order): the distance between the midpoints to its
     neighbours along the axis; on an open axis (``period`` 0) an end particle's outer midpoint lies

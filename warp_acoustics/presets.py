@@ -24,10 +24,10 @@ overrides the preset:
                more accurate still on the exact lattice but breaks down on the
                slightest disorder; see docs/accuracy.md)
 ``paper``      the paper's "standard SPH": cubic spline, h = 1.3 dx, eqs. (4)-(5)
-               as printed, CFL 1; the 1D solver searches all pairs in every step,
-               the d-dimensional one stores every pair's weight once in the CSR,
-               found through the hash grid (the particles are fixed: the same pairs
-               and weights; all pairs would cost N^2 on 2D/3D sets)
+               as printed, CFL 1; in 1D all pairs searched in every step (the
+               search structure), in 2D/3D every pair's weight stored once in the
+               CSR, found through the hash grid (the particles are fixed: the same
+               pairs and weights; all pairs would cost N^2 on 2D/3D sets)
 =============  ================================================================
 
 CFL of ``accurate`` and ``fast``: CFL_OF_LIMIT of the leapfrog limit of the run
@@ -64,10 +64,9 @@ PRESETS = {
     "fast": (dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.0, cfl=None), 0.4),
     "paper": (dict(kernel="cubic", h_ratio=1.3, cfl=1.0, **_PLAIN), 0.05),
 }
-#: how the paper preset evaluates the pairs on each solver
-_PAPER_UPDATE = {"1d": dict(search="allpairs", update="every_step", structure="auto"),
-                 "nd": dict(search="hashgrid", update="once", structure="csr")}
-SOLVERS = ("1d", "nd")
+#: how the paper preset evaluates the pairs in 1D and in 2D/3D
+_PAPER_UPDATE = {1: dict(search="allpairs", update="every_step", structure="auto"),
+                 2: dict(search="hashgrid", update="once", structure="csr")}
 
 
 def cfl_limit(config: SolverConfig, dim: int) -> float:
@@ -78,45 +77,40 @@ def cfl_limit(config: SolverConfig, dim: int) -> float:
                           diffusion=config.diffusion, diffusion_form=config.diffusion_form)
 
 
-def _check(name: Optional[str], dim: int, solver: Optional[str]) -> str:
+def _check(name: Optional[str], dim: int) -> None:
     if name is not None and name not in PRESETS:
         raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}; got {name!r}")
     if isinstance(dim, bool) or dim not in (1, 2, 3):
         raise ConfigError("dim", f"must be 1, 2 or 3, got {dim!r}")
-    solver = solver if solver is not None else ("1d" if dim == 1 else "nd")
-    if solver not in SOLVERS or (solver == "1d" and dim != 1):
-        raise ConfigError("solver", f"must be 1d (dim 1) or nd, got {solver!r} in {dim}D")
-    return solver
 
 
-def _method(name: str, solver: str) -> dict:
+def _method(name: str, dim: int) -> dict:
     fields = dict(PRESETS[name][0])
     if name == "paper":
-        fields.update(_PAPER_UPDATE[solver])
+        fields.update(_PAPER_UPDATE[min(dim, 2)])
     return fields
 
 
-def preset_fields(name: Optional[str], dim: int = 1, solver: Optional[str] = None) -> dict:
-    """The SolverConfig fields preset ``name`` gives in ``dim`` dimensions on ``solver`` (``1d``: Simulation,
-    ``nd``: SimulationND; default: 1d in 1D) — its method, its CFL there and its dx — or {} for None;
-    ConfigError naming ``preset`` for an unknown name."""
-    solver = _check(name, dim, solver)
+def preset_fields(name: Optional[str], dim: int = 1) -> dict:
+    """The SolverConfig fields preset ``name`` gives in ``dim`` dimensions — its method, its CFL there and
+    its dx — or {} for None; ConfigError naming ``preset`` for an unknown name."""
+    _check(name, dim)
     if name is None:
         return {}
-    config = solver_config(name, dim=dim, solver=solver)
-    return {k: getattr(config, k) for k in (*_method(name, solver), "dx")}
+    config = solver_config(name, dim=dim)
+    return {k: getattr(config, k) for k in (*_method(name, dim), "dx")}
 
 
-def solver_config(preset: Optional[str] = None, *, dim: int = 1, solver: Optional[str] = None,
-                  defaults: Optional[dict] = None, **overrides) -> SolverConfig:
+def solver_config(preset: Optional[str] = None, *, dim: int = 1, defaults: Optional[dict] = None,
+                  **overrides) -> SolverConfig:
     """The run's SolverConfig (not validated): SolverConfig's defaults < the preset's dx < the scene's
     ``defaults`` < the preset's method < ``overrides`` (an override of None means "not given").
 
     The preset's CFL, unless ``cfl`` is given, is CFL_OF_LIMIT of :func:`cfl_limit` of the result in
-    ``dim`` dimensions on ``solver`` (``1d``: Simulation, default in 1D; ``nd``: SimulationND).
+    ``dim`` dimensions.
     A renamed or unknown field is a ConfigError naming it.
     """
-    solver = _check(preset, dim, solver)
+    _check(preset, dim)
     given = {k: v for k, v in overrides.items() if v is not None}
     known = {f.name for f in _fields(SolverConfig)}
     for key in list(given) + list(defaults or {}):
@@ -128,7 +122,7 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, solver: Optiona
     if preset is not None:
         fields["dx"] = PRESETS[preset][1]
     fields.update(defaults or {})
-    method = _method(preset, solver) if preset is not None else {}
+    method = _method(preset, dim) if preset is not None else {}
     cfl_rule = "cfl" in method and method["cfl"] is None and "cfl" not in given
     fields.update({k: v for k, v in method.items() if v is not None})
     fields.update(given)

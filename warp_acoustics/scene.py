@@ -51,8 +51,6 @@ from .zones_nd import TransparentZone
 # method, the paper's, the accurate and fast presets) keeps the rms error within
 # 10 % of the amplitude over 4 wavelengths of travel.
 MIN_POINTS_PER_WAVELENGTH = 20.0
-#: the structures that run on the d-dimensional solver (SimulationND) also in 1D
-ND_STRUCTURES = ("lattice", "csr")
 DIMS = (1, 2, 3)
 #: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
 #: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
@@ -322,22 +320,10 @@ def check_dim(dim, across=None) -> None:
         raise ConfigError("across", f"must be a whole number of particle spacings >= 1, got {across!r}")
 
 
-def solver_name(dim: int, structure) -> str:
-    """Which solver runs a plane-wave scene in ``dim`` dimensions with ``structure``: ``1d`` (solver.Simulation,
-    the band: d = 1 with structure auto or band) or ``nd`` (solver_nd.SimulationND: d = 2, 3, or lattice, csr)."""
-    return "nd" if dim > 1 or structure in ND_STRUCTURES else "1d"
-
-
-def solver_of(scene: Scene, config: SolverConfig) -> str:
-    """:func:`solver_name` of ``scene`` run with ``config``."""
-    return solver_name(scene.dim, config.structure)
-
-
 def run_config(scene: Scene, preset=None, **method) -> SolverConfig:
     """The SolverConfig of a plane-wave scene module's ``run(preset, **method)``: METHOD_BY_DIM of the scene's
     dimension < ``preset`` (its CFL for that dimension and solver) < ``method``."""
-    return presets.solver_config(preset, dim=scene.dim, solver=solver_name(scene.dim, method.get("structure")),
-                                 defaults=METHOD_BY_DIM[scene.dim], **method)
+    return presets.solver_config(preset, dim=scene.dim, defaults=METHOD_BY_DIM[scene.dim], **method)
 
 
 def default_across(config: SolverConfig) -> int:
