@@ -1,7 +1,7 @@
 """warp-acoustics: linear acoustics with Smoothed Particle Hydrodynamics on NVIDIA Warp.
 
 Solves the linearised continuity and momentum equations with the SPH particle
-approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles.
+approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver_nd.py).
 """
 
 import logging as _logging
@@ -15,9 +15,10 @@ _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError  # noqa: E402
 from .kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
-from .particles import Particles, lattice  # noqa: E402
+from .config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
+from .geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
 from .scene import Result, Scene, run_scene  # noqa: E402
-from .solver import DEFAULT_CFL, Medium, Simulation, Snapshot, SolverConfig  # noqa: E402
+from .solver_nd import SimulationND as Simulation, SnapshotND as Snapshot  # noqa: E402
 from .sources import SourceZone, left_zone, right_zone  # noqa: E402
 from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation  # noqa: E402
 
@@ -25,7 +26,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "SimulationDiverged", "SimulationInterrupted", "WarpAcousticsError", "KERNELS", "SmoothingKernel", "get_kernel",
-    "Particles", "lattice", "Result", "Scene", "run_scene", "DEFAULT_CFL", "Medium", "Simulation", "Snapshot",
+    "Box", "ParticleSet", "box_lattice", "tube", "Result", "Scene", "run_scene", "DEFAULT_CFL", "Medium", "Simulation", "Snapshot",
     "SolverConfig", "SourceZone", "left_zone", "right_zone", "analytic", "cli", "metrics", "stability",
     "validation", "accuracy", "convergence", "presets",
 ]

@@ -1,4 +1,4 @@
-"""Accuracy options of the fast path: gradient correction, linearised rates, density diffusion.
+"""Accuracy options of the scheme: gradient correction, linearised rates, density diffusion.
 
 All three are off by default, which is the paper's scheme.
 
@@ -13,8 +13,9 @@ Kernel gradient correction (``correction="kgc"``)
         L_i = 1 / Σ_j V_j (x_j - x_i) ∂W_ij/∂x_i,
 
     which makes the derivative of a linear field exact on every particle, ends
-    of the domain included. Particles do not move, so L_i is computed once and
-    folded into the neighbour band: it costs nothing per step. On the lattice
+    of the domain included (in d dimensions L_i is the inverse of the d x d moment
+    matrix, solver_nd.py). Particles do not move, so L_i is computed once and
+    folded into the stored pair weights: it costs nothing per step. On the lattice
     it scales the operator's symbol by 1/M1, so the stable CFL by M1.
 
 Linearised rates (``formulation="linear"``)
@@ -45,15 +46,14 @@ Density diffusion (``diffusion=delta``, δ-SPH)
     untouched. :func:`warp_acoustics.stability.max_stable_cfl` gives the leapfrog limit
     with it, in every dimension (:func:`warp_acoustics.stability.diffusion_symbol_nd`).
 
-Only the fast path (``update="once"``) implements the options; the searching
-paths refuse them (:func:`check_supported`).
+The structures that store their weights (``update="once"``: band, lattice, CSR)
+implement the options; the search structure (``update="every_step"``) refuses
+them (:func:`check_supported`).
 """
 
 
 import numpy as np
-import warp as wp
 
-from . import equations as eq
 from .errors import ConfigError
 from .kernels import SmoothingKernel
 from .stability import DIFFUSION_FORMS, gradient_moment, symbol  # noqa: F401 (DIFFUSION_FORMS: one name)
@@ -72,56 +72,8 @@ def check_supported(config) -> None:
     if config.update != "once" and not is_plain(config):
         on = [f"{name}={getattr(config, name)!r}" for name, off in
               (("correction", "none"), ("formulation", "paper"), ("diffusion", 0.0)) if getattr(config, name) != off]
-        raise ConfigError("update", f"{', '.join(on)} need update='once' (the neighbour band, where the "
+        raise ConfigError("update", f"{', '.join(on)} need update='once' (a structure that stores its pair weights, where the "
                           f"correction and the diffusion weights are precomputed); got update={config.update!r}")
-
-
-# ---------------------------------------------------------------------------
-# Kernel gradient correction
-# ---------------------------------------------------------------------------
-
-
-def _rows(offsets: np.ndarray) -> np.ndarray:
-    return np.repeat(np.arange(offsets.shape[0] - 1), np.diff(offsets))
-
-
-def kgc_factors(x: np.ndarray, volume: np.ndarray, offsets: np.ndarray, nbr: np.ndarray,
-                dwdx: np.ndarray) -> np.ndarray:
-    """L_i = 1 / Σ_j V_j (x_j - x_i) ∂W_ij/∂x_i from a CSR neighbour list (NumPy, float64).
-
-    ``x`` m, ``volume`` m, ``dwdx`` 1/m^2; particles without neighbours get 1.
-    """
-    rows = _rows(offsets)
-    moment = np.bincount(rows, weights=volume[nbr] * (x[nbr] - x[rows]) * dwdx, minlength=x.shape[0])
-    out = np.ones_like(moment)
-    nz = moment != 0.0
-    out[nz] = 1.0 / moment[nz]
-    return out
-
-
-def scale_band_rows(band, factors: np.ndarray) -> None:
-    """Multiply the weights of row i of a structures.band.Band by ``factors[i]``, in place."""
-    w = band.m_dwdx.numpy().astype(np.float64)
-    w = w * (factors[None, :] if band.column_major else factors[:, None])
-    band.m_dwdx.assign(wp.array(w, dtype=band.m_dwdx.dtype, device=band.m_dwdx.device))
-
-
-def _band_from_csr(values: np.ndarray, offsets: np.ndarray, nbr: np.ndarray, first: np.ndarray, width: int,
-                   column_major: bool) -> np.ndarray:
-    n = offsets.shape[0] - 1
-    rows = _rows(offsets)
-    cols = nbr - first[rows]
-    out = np.zeros((width, n) if column_major else (n, width))
-    if column_major:
-        out[cols, rows] = values
-    else:
-        out[rows, cols] = values
-    return out
-
-
-# ---------------------------------------------------------------------------
-# Von Neumann analysis with the options (uniform lattice, dx = 1, h = h_ratio)
-# ---------------------------------------------------------------------------
 
 
 def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str = "none") -> dict:
@@ -147,93 +99,3 @@ def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str 
 
 
 _CACHE = {}
-
-
-def make_gradient_kernel(band):
-    """The kernel of the corrected density gradient G_i (Antuono's diffusion) over ``band``'s loop, cached."""
-    if band.key in _CACHE:
-        return _CACHE[band.key]
-    Arrays, s = band.arrays_type, band.scalar
-    gradient = band.loop(eq.pair_difference)
-
-    @wp.kernel(module="unique")
-    def density_gradient(g_w: Arrays, drho: wp.array(dtype=s), grad: wp.array(dtype=s)):
-        """G_i = Σ_j L_i V_j (δρ_j - δρ_i) ∂W_ij/∂x_i, on every particle."""
-        i = wp.tid()
-        grad[i] = gradient(i, g_w, drho, drho, s(0.0))
-
-    _CACHE[band.key] = density_gradient
-    return density_gradient
-
-
-class FastPathOptions:
-    """What the Simulation needs to run the fast path with the options of this module.
-
-    Built from the float64 neighbour list before it is dropped; holds the
-    diffusion and gradient weight tables in the band's layout (the correction is
-    folded into the Simulation's own band). Its interface is public: the flags the
-    step kernels compile in (:meth:`flags`), the tables their diffusion summands
-    read (:meth:`tables`), the kernels it launches and the launch before each
-    drift; it sees nothing of the Simulation but what it is given.
-    """
-
-    def __init__(self, config, band, particles, medium, h: float, scalar, device, nl):
-        """Args: the SolverConfig; the run's structures.band.Band (its rows are scaled
-        in place by the correction); the particles and medium; h in m; the run's scalar
-        type and device; the float64 neighbours.NeighbourList the weights are built from."""
-        c = config
-        self.linear = c.formulation == "linear"
-        self.diffuse = c.diffusion > 0.0
-        self.antuono = self.diffuse and c.diffusion_form == "antuono"
-        s, dev = scalar, device
-        self.device, self.n = device, particles.n
-        x = particles.x
-        vol = particles.volume  # V_j = m_j / ρ0
-        offsets, nbr, dwdx = nl.offsets.numpy(), nl.nbr.numpy(), nl.dwdx.numpy().astype(np.float64)
-        factors = kgc_factors(x, vol, offsets, nbr, dwdx)
-        self.kgc_factors = factors
-        if c.correction == "kgc":
-            scale_band_rows(band, factors)
-        first = band.first()
-        # without diffusion the kernels never read these tables: keep 1 x 1 placeholders
-        lap = lapx = gw = np.zeros((1, 1))
-        if self.diffuse:
-            rows = _rows(offsets)
-            xji = x[nbr] - x[rows]
-            nu = c.diffusion * h * medium.c0
-            lap_v = nu * 2.0 * vol[nbr] * xji * dwdx / xji**2
-            lapx_v = 0.5 * lap_v * xji if c.diffusion_form == "antuono" else np.zeros_like(lap_v)
-            g_v = factors[rows] * vol[nbr] * dwdx
-            lap = _band_from_csr(lap_v, offsets, nbr, first, band.width, band.column_major)
-            lapx = _band_from_csr(lapx_v, offsets, nbr, first, band.width, band.column_major)
-            gw = _band_from_csr(g_v, offsets, nbr, first, band.width, band.column_major)
-        self.lap = wp.array(lap, dtype=s, device=dev)
-        self.lapx = wp.array(lapx, dtype=s, device=dev)
-        self.grad_w = wp.array(gw, dtype=s, device=dev)
-        self.grad = wp.zeros(particles.n if self.antuono else 1, dtype=s, device=dev)
-        self.gradient_kernel = make_gradient_kernel(band)
-        self._tables = (band.table(self.lap), band.table(self.lapx), self.grad)
-        self._grad_table = band.table(self.grad_w)
-
-    def flags(self) -> tuple:
-        """(linear, diffuse, antuono): what equations.make_step_kernels compiles in."""
-        return self.linear, self.diffuse, self.antuono
-
-    def tables(self) -> tuple:
-        """(lap, lapx, grad): the diffusion's Laplacian and Antuono tables as the band loop's
-        arguments, and the density gradient array G, for the drift kernel."""
-        return self._tables
-
-    def nbytes(self) -> int:
-        """Device memory of the options' tables and gradient, bytes."""
-        return sum(a.capacity for a in (self.lap, self.lapx, self.grad_w, self.grad))
-
-    def kernels(self) -> tuple:
-        """The kernels the options launch themselves (for registration before graph capture)."""
-        return (self.gradient_kernel,) if self.antuono else ()
-
-    def before_drift(self, drho) -> None:
-        """The corrected density gradient of δρ^n that Antuono's diffusion needs, if on."""
-        if self.antuono:
-            wp.launch(self.gradient_kernel, self.n, inputs=[self._grad_table, drho],
-                      outputs=[self.grad], device=self.device)

@@ -26,9 +26,10 @@ particle is found once: each step only copies the ghosts' state (a launch over
 the ghosts), and the neighbour weights, ghosts included, are built once.
 
 The geometry (:func:`mirror_ghosts`, :func:`damping_rate`) takes positions of
-shape (N, d) so that a solver in d dimensions can reuse it; in d > 1 the velocity
-signs are per component (``u_sign`` has shape (G, d)). The device kernels below
-copy scalar velocities: 1D only.
+shape (N, d); the velocity signs are per component (``u_sign`` has shape (G, d)).
+This module declares the boundaries and computes their geometry on the host; the
+solver's boundaries_nd.py builds the ghosts, layers and PML of a run from them
+and holds their device kernels.
 
 Absorbing layers: graded damping, matched on δρ and u
 -----------------------------------------------------
@@ -67,19 +68,15 @@ waves from inside leave.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
-import warp as wp
 
 from . import validation
-from .equations import driven_pressure, driven_velocity, store_density
 from .errors import ConfigError
-from .particles import Particles
 
 WALL_KINDS = ("rigid", "release")
 SIDES = ("low", "high")
-FREE, GHOST = -1, -2  # zone_of of a free particle and of a ghost
 # Defaults chosen from measurements (docs/boundaries.md): the absorbing layers'
 # from python -m benchmarks.absorbing_layer_study, the transparent zones' from
 # python -m benchmarks.transparent_zones.
@@ -258,11 +255,11 @@ def zone_relaxation_rate(x, zone, profile: Profile, c0: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Boundaries:
-    """The walls, absorbing layers and kind of source zones of a 1D run.
+    """The walls, absorbing layers and kind of source zones of a plane-wave scene (scene.Scene).
 
     Attributes:
-        walls: :class:`Wall` s (axis 0).
-        layers: :class:`Layer` s (axis 0).
+        walls: :class:`Wall` s.
+        layers: :class:`Layer` s.
         transparent: None — source zones prescribe their wave (driven, the paper's);
             a :class:`Profile` — zones are transparent, relaxing towards their wave.
     """
@@ -282,196 +279,3 @@ class Boundaries:
     @property
     def empty(self) -> bool:
         return not self.walls and not self.layers and self.transparent is None
-
-    def prepare(self, particles: Particles, c0: float, radius: float) -> "Prepared":
-        """The particle set with the ghosts added and what the solver applies to it (1D)."""
-        return prepare(particles, self, c0, radius)
-
-
-@dataclass
-class Prepared:
-    """A 1D particle set with its boundary treatment, on the host.
-
-    Attributes:
-        particles: the particles, ghosts included (zone_of = GHOST), sorted by x.
-        ghost, partner: indices of the ghosts and of their mirror partners.
-        drho_sign, u_sign: the ghosts' signs (see :class:`Ghosts`), shape (G,).
-        relax: indices of the damped particles (layers and transparent zones).
-        sigma: their damping rates, 1/s.
-        target: the zone whose wave each relaxes towards, -1 for rest (a layer).
-    """
-
-    particles: Particles
-    ghost: np.ndarray
-    partner: np.ndarray
-    drho_sign: np.ndarray
-    u_sign: np.ndarray
-    relax: np.ndarray
-    sigma: np.ndarray
-    target: np.ndarray
-
-
-def prepare(particles: Particles, bnd: Boundaries, c0: float, radius: float) -> Prepared:
-    """Cut the particles at the walls, add the ghosts, grade the layers and transparent zones (1D)."""
-    p = particles
-    x = np.asarray(p.x, dtype=np.float64)
-    zone_of = np.asarray(p.zone_of, dtype=np.int32).copy()
-    spacing = float(np.min(np.diff(x))) if x.size > 1 else 1.0
-    tol = 1e-6 * spacing
-    keep = np.ones(x.size, dtype=bool)
-    for w in bnd.walls:
-        if w.axis != 0:
-            raise ConfigError("wall axis", f"must be 0 in 1D, got {w.axis}")
-        fluid = x[w.fluid(x[:, None], tol)]
-        gap = w.outward * (w.position - (fluid.max() if w.side == "high" else fluid.min())) if fluid.size else -1.0
-        if not (-tol <= gap <= spacing + tol):
-            raise ConfigError("wall position", f"{w.position} m must lie within one spacing ({spacing:.4g} m) beyond "
-                              f"the particles it closes, inside [{x[0] - spacing:.6g}, {x[-1] + spacing:.6g}] m")
-        for i, z in enumerate(p.zones):
-            if z.x_min - radius < w.position < z.x_max + radius:
-                raise ConfigError("wall position", f"{w.position} m lies inside source zone {i} [{z.x_min}, "
-                                  f"{z.x_max}] m or within a kernel support ({radius:.4g} m) of it; "
-                                  "move the wall or the zone")
-        keep &= w.fluid(x[:, None], tol)
-    x, volume, zone_of = x[keep], np.asarray(p.volume, dtype=np.float64)[keep], zone_of[keep]
-    if x.size < 2:
-        raise ConfigError("wall position", "the walls leave fewer than 2 particles")
-    gx, gvol, gpart, gds, gus = [], [], [], [], []
-    for w in bnd.walls:
-        g = mirror_ghosts(x, w, radius, candidates=zone_of == FREE, tol=tol)
-        gx.append(g.x[:, 0])
-        gvol.append(volume[g.partner])
-        gpart.append(g.partner)
-        gds.append(g.drho_sign)
-        gus.append(g.u_sign[:, 0])
-    n_real = x.size
-    if gx:
-        all_x = np.concatenate([x] + gx)
-        all_vol = np.concatenate([volume] + gvol)
-        all_zone = np.concatenate([zone_of, np.full(sum(a.size for a in gx), GHOST, dtype=np.int32)])
-        order = np.argsort(all_x, kind="stable")
-        new_index = np.empty_like(order)
-        new_index[order] = np.arange(order.size)
-        ghost = new_index[n_real + np.arange(sum(a.size for a in gx))]
-        partner = new_index[np.concatenate(gpart)]
-        x, volume, zone_of = all_x[order], all_vol[order], all_zone[order]
-        drho_sign, u_sign = np.concatenate(gds), np.concatenate(gus)
-        if np.any(np.diff(x) <= tol):
-            raise ConfigError("wall position", "two walls' ghosts overlap: the walls are closer than a kernel "
-                              f"support ({radius:.4g} m)")
-    else:
-        ghost = partner = np.zeros(0, dtype=np.int64)
-        drho_sign = u_sign = np.zeros(0)
-    sigma = np.zeros(x.size)
-    target = np.full(x.size, -1, dtype=np.int32)
-    real = zone_of != GHOST
-    for layer in bnd.layers:
-        if layer.axis != 0:
-            raise ConfigError("layer axis", f"must be 0 in 1D, got {layer.axis}")
-        s = np.where(real, damping_rate(x, layer, c0), 0.0)
-        inside = layer.depth(x[:, None]) >= -tol
-        inside &= layer.depth(x[:, None]) <= layer.thickness + tol
-        if np.any(inside & (zone_of >= 0)):
-            raise ConfigError("thickness", f"the absorbing layer from {layer.start} m overlaps a source zone")
-        if not np.any(inside & real):
-            raise ConfigError("thickness", f"the absorbing layer from {layer.start} m holds no particle")
-        sigma += s
-    if bnd.transparent is not None:
-        for i, z in enumerate(p.zones):
-            # the zone's outer end stays driven over one kernel support: the particles there
-            # have a truncated neighbourhood (the end of the set), where the free equations
-            # (and the gradient correction) do not hold
-            outer = z.x_min if z.direction > 0 else z.x_max
-            sel = (zone_of == i) & (np.abs(x - outer) >= radius)
-            s = zone_relaxation_rate(x, z, bnd.transparent, c0)
-            if np.any(sel & (sigma > 0)):
-                raise ConfigError("thickness", f"an absorbing layer overlaps source zone {i}")
-            sigma = np.where(sel, s, sigma)
-            target = np.where(sel, i, target)
-            zone_of[sel] = FREE
-    relax = np.flatnonzero((sigma > 0) | (target >= 0))
-    out = Particles(x, volume, zone_of, tuple(p.zones))
-    return Prepared(out, ghost.astype(np.int32), partner.astype(np.int32), drho_sign, u_sign,
-                    relax.astype(np.int32), sigma[relax], target[relax].astype(np.int32))
-
-
-# ---------------------------------------------------------------------------
-# Device kernels (1D): copy the ghosts, damp / relax the layer and zone particles
-# ---------------------------------------------------------------------------
-
-
-@wp.kernel
-def mirror_density(ghost: wp.array(dtype=wp.int32), partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=Any),
-                   rho0: Any, c0: Any, linear: int, drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
-                   pr: wp.array(dtype=Any)):
-    """δρ_g = sign δρ_m with 1/ρ_g and p_g/ρ_g^2, for each ghost g and its partner m."""
-    e = wp.tid()
-    store_density(ghost[e], sign[e] * drho[partner[e]], rho0, c0, linear, drho, inv_rho, pr)
-
-
-@wp.kernel
-def mirror_velocity(ghost: wp.array(dtype=wp.int32), partner: wp.array(dtype=wp.int32), sign: wp.array(dtype=Any),
-                    u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """u_g = sign u_m (and its rate, for the synchronised output velocity)."""
-    e = wp.tid()
-    g = ghost[e]
-    m = partner[e]
-    u[g] = sign[e] * u[m]
-    du_dt[g] = sign[e] * du_dt[m]
-
-
-@wp.func
-def _goal(target: int, zones: wp.array2d(dtype=wp.float64), x: wp.float64, t: wp.float64, velocity: int):
-    """The zone's incoming δρ c0^2 (= p) or u at (x, t); 0 without a zone (a layer)."""
-    g = wp.float64(0.0)
-    if target >= 0:
-        if velocity != 0:
-            g = driven_velocity(zones, target, x, t)
-        else:
-            g = driven_pressure(zones, target, x, t)
-    return g
-
-
-@wp.func
-def _relaxed(old: Any, rate_part: Any, goal_old: Any, goal_new: Any, a: Any, b: Any):
-    """s^{n+1} = a s^n + b (dt rate - Δgoal) for s = state - goal: the damped update (module doc)."""
-    return goal_new + a * (old - goal_old) + b * (rate_part - (goal_new - goal_old))
-
-
-@wp.kernel
-def relax_density(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
-                  target: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.float64), zones: wp.array2d(dtype=wp.float64),
-                  clock: wp.array(dtype=wp.int32), dt64: wp.float64, drho_old: wp.array(dtype=Any),
-                  rho0: Any, c0: Any, linear: int, drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
-                  pr: wp.array(dtype=Any)):
-    """The drift's δρ^{n+1} with the damping towards the goal (0, or the zone's wave) over the step."""
-    e = wp.tid()
-    i = index[e]
-    old = drho_old[i]
-    t_new = wp.float64(clock[1]) * dt64  # the drift has just set clock[1] = n + 1
-    xi = wp.float64(x[i])
-    inv_c2 = type(old)(1.0) / (c0 * c0)
-    g_new = type(old)(_goal(target[e], zones, xi, t_new, 0)) * inv_c2
-    g_old = type(old)(_goal(target[e], zones, xi, t_new - dt64, 0)) * inv_c2
-    d = _relaxed(old, drho[i] - old, g_old, g_new, decay[e], half_decay[e])
-    store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
-
-
-@wp.kernel
-def relax_velocity(index: wp.array(dtype=wp.int32), decay: wp.array(dtype=Any), half_decay: wp.array(dtype=Any),
-                   target: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.float64), zones: wp.array2d(dtype=wp.float64),
-                   clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, kick: Any,
-                   u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any)):
-    """The kick's u (to t^n + dt/2) with the damping towards the goal over the kick."""
-    e = wp.tid()
-    i = index[e]
-    step = kick * du_dt[i]
-    old = u[i] - step
-    t_new = (wp.float64(clock[0]) + wp.float64(0.5)) * dt64  # the kick has just set clock[0] = n
-    xi = wp.float64(x[i])
-    g_new = type(old)(_goal(target[e], zones, xi, t_new, 1))
-    g_old = type(old)(_goal(target[e], zones, xi, t_new - kick64, 1))
-    u[i] = _relaxed(old, step, g_old, g_new, decay[e], half_decay[e])
-
-
-KERNELS = (mirror_density, mirror_velocity, relax_density, relax_velocity)

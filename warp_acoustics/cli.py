@@ -27,10 +27,9 @@ from . import scene as scenes  # run_scene, check_limits looked up at call time 
 from ._warp_init import init_quietly
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from .kernels import KERNELS
-from .neighbours import SEARCHES
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
 from .scene import DIMS, METHOD_BY_DIM
-from .solver import PRECISIONS, STRUCTURES, UPDATES, SolverConfig
+from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.

@@ -35,7 +35,7 @@ from .output import probe_figure
 from .probes import ProbeSamples, check_every, parse_positions
 from .run_loop import COMPILE_NOTE
 from .scene import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
-from .solver import Medium, SolverConfig
+from .config import Medium, SolverConfig
 from .solver_nd import SOURCE_H_RATIO, SimulationND, SnapshotND
 
 

@@ -8,62 +8,25 @@ Two searches give the same sets:
 * ``allpairs`` — every pair tested, O(N^2), the search the paper used.
 
 Each search owns one candidate loop (structures/search1d.py); the set-up
-kernels here are that loop with a visitor each — count, append to a row, the
-row's extent, put a weight into the band — so none repeats the loop.
+kernels here are that loop with a visitor each — the row's extent, put a weight
+into the band — so none repeats the loop.
 
-Because particles do not move in linear acoustics, the fast path searches once:
-:func:`build_band` stores the weights of particles sorted by x as a band
-(structures/band.py), the structure the step kernels stream through, and
-:func:`build_neighbour_list` the same pairs in compressed-row form, each row
-sorted by j so that both searches produce bit-identical lists, with ∂W_ij/∂x_i
-(for the accuracy options' weights, inspection and tests).
+Because particles do not move in linear acoustics, the band searches once:
+:func:`build_band` stores the weights of particles sorted by x (d = 1) as a band
+(structures/band.py), which the band structure of the solver
+(structures/band_nd.py) streams through.
 """
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import warp as wp
 
 from .structures.band import Band, band_start
-from .structures.csr import sort_row
-from .structures.search1d import SEARCHES  # noqa: F401 (re-exported)
-from .structures.search1d import SEARCH_TYPES, Search, kernel_dwdx, pair_weight
-
-
-@dataclass
-class NeighbourList:
-    """Neighbours in compressed-row form (self excluded).
-
-    Attributes:
-        offsets: int32, shape (N+1,): row i spans ``offsets[i]:offsets[i+1]``.
-        nbr: int32, shape (nnz,): neighbour indices j, ascending within a row.
-        dwdx: float32/float64, shape (nnz,): ∂W_ij/∂x_i, 1/m^2 (1D).
-        search: which search built it.
-    """
-
-    offsets: wp.array
-    nbr: wp.array
-    dwdx: wp.array
-    search: str
-
-    def counts(self) -> np.ndarray:
-        """Neighbours per particle, as a NumPy int array."""
-        return np.diff(self.offsets.numpy())
+from .structures.search1d import SEARCH_TYPES, Search, pair_weight
 
 
 # -- the set-up's visitors: what each set-up kernel does with a neighbour j of i --
-
-
-@wp.func
-def _count(i: int, j: int, nb: Any, n: int, unused: Any, unused2: Any):
-    return n + 1
-
-
-@wp.func
-def _append(i: int, j: int, nb: Any, k: int, nbr: Any, unused: Any):
-    nbr[k] = j
-    return k + 1
 
 
 @wp.func
@@ -78,33 +41,15 @@ _SETUP = {}
 def _setup_kernels(search: Search, band_scalar=None, column_major: bool = False) -> dict:
     """The set-up kernels of ``search``: its one candidate loop with the visitors above.
 
-    ``count`` (neighbours per particle), ``fill_list`` (compressed rows, sorted by j, with
-    ∂W/∂x), ``band_extent`` (each row's lowest and highest j, and whether the row is a
+    ``band_extent`` (each row's lowest and highest j, and whether the row is a
     contiguous run) and, given the band's precision and layout, ``fill_band`` (the weights
     m_j ∂W_ij/∂x_i of the band). Typed for the search's precision, cached.
     """
     key = (search.key, band_scalar, bool(column_major))
     if key in _SETUP:
         return _SETUP[key]
-    Arrays, g = search.arrays_type, search.scalar
-    count_loop = search.candidates(_count)
-    append_loop = search.candidates(_append)
+    Arrays = search.arrays_type
     extent_loop = search.candidates(_extent)
-
-    @wp.kernel(module="unique")
-    def count(nb: Arrays, counts: wp.array(dtype=wp.int32)):
-        i = wp.tid()
-        counts[i] = count_loop(i, nb, int(0), counts, counts)
-
-    @wp.kernel(module="unique")
-    def fill_list(nb: Arrays, offsets: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
-                  dwdx: wp.array(dtype=g)):
-        i = wp.tid()
-        start = offsets[i]
-        end = append_loop(i, nb, start, nbr, nbr)
-        sort_row(nbr, start, end)
-        for k in range(start, end):
-            dwdx[k] = kernel_dwdx(nb.x[i], nb.x[nbr[k]], nb.kind, nb.inv_h, nb.grad_scale)
 
     @wp.kernel(module="unique")
     def band_extent(nb: Arrays, lo: wp.array(dtype=wp.int32), span: wp.array(dtype=wp.int32),
@@ -116,7 +61,7 @@ def _setup_kernels(search: Search, band_scalar=None, column_major: bool = False)
         if e[2] != e[1] - e[0]:  # a contiguous run a..b holds b - a indices besides i
             wp.atomic_add(gaps, 0, 1)
 
-    kernels = dict(count=count, fill_list=fill_list, band_extent=band_extent)
+    kernels = dict(band_extent=band_extent)
     if band_scalar is not None:
         bs = band_scalar
         CM = bool(column_major)
@@ -186,36 +131,6 @@ def make_search(search: str, x: wp.array, points: wp.array, radius: float, kind:
         mass = wp.zeros(1, dtype=scalar, device=device)
     return SEARCH_TYPES[search](x, points, radius, kind, h, grad_scale, mass, scalar,
                                 grid=grid if search == "hashgrid" else None)
-
-
-def build_neighbour_list(x: wp.array, points: wp.array, radius: float, kind: int, h: float,
-                         grad_scale: float, search: str, scalar, device, grid=None) -> NeighbourList:
-    """Search once and return the :class:`NeighbourList` with ∂W_ij/∂x_i.
-
-    Args:
-        x: particle positions along x, m, shape (N,), run precision.
-        points: the same positions as vec3 (y = z = 0), for the hash grid.
-        radius: kernel support, m.
-        kind: kernel id (see kernels.py).
-        h: smoothing length, m.
-        grad_scale: sigma_1 / h^2, 1/m^2.
-        search: ``"hashgrid"`` or ``"allpairs"``.
-        scalar: ``wp.float32`` or ``wp.float64``.
-        grid: an already built hash grid to reuse (optional).
-    """
-    n = x.shape[0]
-    nb = make_search(search, x, points, radius, kind, h, grad_scale, None, scalar, device, grid)
-    k = _setup_kernels(nb)
-    counts = wp.zeros(n, dtype=wp.int32, device=device)
-    wp.launch(k["count"], n, inputs=[nb.arrays], outputs=[counts], device=device)
-    offsets = wp.zeros(n + 1, dtype=wp.int32, device=device)
-    wp.utils.array_scan(counts, offsets[1:], inclusive=True)
-    nnz = int(offsets.numpy()[-1])
-    nbr = wp.zeros(max(nnz, 1), dtype=wp.int32, device=device)
-    dwdx = wp.zeros(max(nnz, 1), dtype=scalar, device=device)
-    wp.launch(k["fill_list"], n, inputs=[nb.arrays, offsets], outputs=[nbr, dwdx], device=device)
-    wp.synchronize_device(device)  # the kernels have run before a grid made here is dropped
-    return NeighbourList(offsets, nbr[:nnz] if nnz else nbr[:0], dwdx[:nnz] if nnz else dwdx[:0], search)
 
 
 def build_band(x: wp.array, points: wp.array, radius: float, kind: int, h: float, grad_scale: float,

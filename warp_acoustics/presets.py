@@ -44,7 +44,7 @@ from typing import Optional
 
 from .errors import ConfigError
 from .kernels import get_kernel
-from .solver import RENAMED, SolverConfig
+from .config import RENAMED, SolverConfig
 from .stability import max_stable_cfl
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device

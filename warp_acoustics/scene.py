@@ -39,10 +39,9 @@ from .output import probe_errors, probe_figure
 from .plotting import comparison_figure
 from .probes import ProbeSamples, ProbeSpec
 from .progress import say
-from .run_state import Snapshot as _Snapshot1D
-from .solver import RENAMED, Medium, Simulation, Snapshot, SolverConfig
+from .config import RENAMED, Medium, SolverConfig
 from .distributed_nd import DistributedND
-from .solver_nd import SimulationND, check_config_nd
+from .solver_nd import SimulationND, SnapshotND, check_config_nd
 from .sources import SourceZone
 from .zones_nd import TransparentZone
 
@@ -207,7 +206,7 @@ class Result:
         return out
 
 
-def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> dict:
+def _metrics(scene: Scene, snap: SnapshotND, p_exact, sim: SimulationND, free) -> dict:
     lo, hi = scene.physical
     x = snap.x
     m = relative_errors(snap.p, p_exact, (x >= lo) & (x <= hi), scene.p_ref)
@@ -372,9 +371,9 @@ def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int,
                 absorber="damping", **extra)
 
 
-def _along_axis(snap) -> Snapshot:
-    """A d-dimensional snapshot as the 1D one: positions and velocity along x (the waves' axis)."""
-    return _Snapshot1D(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
+def _along_axis(snap: SnapshotND) -> SnapshotND:
+    """The snapshot along x (the waves' axis): positions and velocity as their x components, shape (N,)."""
+    return SnapshotND(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
 
 
 def _probe_samples_nd(sim: SimulationND, spec, step=None):

@@ -48,7 +48,7 @@ from .geometry import Box
 from .point_sources import WAVEFORMS, PointSource
 from .probes import METHODS, ProbeSpec
 from .scene import Scene
-from .solver import RENAMED, Medium
+from .config import RENAMED, Medium
 from .sources import left_zone, right_zone
 
 if sys.version_info >= (3, 11):

@@ -70,7 +70,7 @@ from .kernels import get_kernel
 from .probes import METHODS as PROBE_METHODS
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
-from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
+from .config import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import build_csr, build_lattice
 from .point_sources import PointSource, source_table

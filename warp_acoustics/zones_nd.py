@@ -150,7 +150,6 @@ def prepare_zones(zones, x: np.ndarray, volume: np.ndarray, box, dx: float, radi
     """Find each zone's particles among ``x`` (N, d), grade the transparent ones; ConfigError on bad zones."""
     entries = _split(zones)
     n, d = x.shape
-    tol = 1e-6 * dx
     owner = np.full(n, -1, dtype=np.int64)
     rows, drv, drv_z, rel, rel_z, sig, area, vol = [], [], [], [], [], [], [], []
     lo_box, hi_box = np.asarray(box.lo, dtype=np.float64), np.asarray(box.hi, dtype=np.float64)

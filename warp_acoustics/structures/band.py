@@ -10,10 +10,9 @@ unroll the loop; ``column_major`` stores weight k of particle i at [k, i]
 (adjacent GPU threads then read adjacent words; the CPU, one thread streaming a
 whole row, prefers [i, k]).
 
-The loop (:meth:`Band.loop`) is Σ_{k < width} summand(i, first_i + k, w[i, k], a, b).
-The same layout carries other per-pair tables (the accuracy options' diffusion
-and gradient weights, accuracy.py): :meth:`Band.table` makes the loop's
-argument for any of them. The band is built by neighbours.build_band.
+The loop (:func:`open_band_loop`) is Σ_{k < width} summand(i, first_i + k, w[i, k], a, b).
+The band is built by neighbours.build_band (a :class:`Band` of the weights) and run
+as the solver's band structure (structures/band_nd.py).
 """
 
 from typing import Any
@@ -21,8 +20,6 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-_STRUCTS = {}
-_LOOPS = {}
 _WEIGHT_FUNCS = {}
 
 
@@ -30,19 +27,6 @@ _WEIGHT_FUNCS = {}
 def band_start(i: int, n: int, half: int, width: int):
     """First index of particle i's neighbour band: the ``width`` indices centred on i, clamped to [0, n)."""
     return wp.max(0, wp.min(i - half, n - width))
-
-
-def arrays_type(scalar):
-    """The ``wp.struct`` the band loop reads: a weight table and the number of particles."""
-    if scalar not in _STRUCTS:
-
-        @wp.struct
-        class BandArrays:
-            w: wp.array2d(dtype=scalar)
-            n: int
-
-        _STRUCTS[scalar] = BandArrays
-    return _STRUCTS[scalar]
 
 
 def band_weight(column_major: bool):
@@ -60,12 +44,10 @@ def band_weight(column_major: bool):
     return _WEIGHT_FUNCS[CM]
 
 
-
 def open_band_loop(summand, arrays, half: int, width: int, column_major: bool):
     """The band's loop over row i of an open set, Σ_{k < width} summand(i, first_i + k, w[i, k], a, b) with
     first_i = :func:`band_start`: a ``wp.func (i, nb, a, b, zero)`` reading ``nb`` of the struct type
-    ``arrays`` (its ``w`` table in either layout and ``n``). Both bands' loops (this module's and
-    structures/band_nd.py's on an open axis) are this one."""
+    ``arrays`` (its ``w`` table in either layout and ``n``): structures/band_nd.py's loop on an open axis."""
     W, H = int(width), int(half)
     weight = band_weight(column_major)
 
@@ -90,8 +72,7 @@ class Band:
         column_major: layout flag.
         counts: neighbours of each particle (host int array, shape (N,)); since
             a particle's neighbours fill its run, this is the run length - 1.
-        arrays: the loop's argument for the weights ``m_dwdx`` (see :meth:`table`).
-        key: ("band", width, half, column_major, precision), what compiled kernels depend on.
+        key: ("band", width, half, column_major, precision).
     """
 
     kind = "band"
@@ -104,26 +85,10 @@ class Band:
         self.counts = counts
         self.scalar = m_dwdx.dtype
         self.key = ("band", self.width, self.half, self.column_major, self.scalar)
-        self.arrays_type = arrays_type(self.scalar)
 
-    @property
     def arrays(self):
         """The loop's argument for the pair weights m_j ∂W_ij/∂x_i."""
         return self.table(self.m_dwdx)
-
-    def table(self, w: wp.array):
-        """The loop's argument for another per-pair table ``w`` of this band's shape and layout."""
-        a = self.arrays_type()
-        a.w = w
-        a.n = int(self.counts.shape[0])
-        return a
-
-    def loop(self, summand):
-        """``wp.func (i, nb, a, b, zero)``: Σ over the band of row i of summand(i, j, w_ij, a, b), from ``zero``."""
-        key = (self.key, summand)
-        if key not in _LOOPS:
-            _LOOPS[key] = open_band_loop(summand, self.arrays_type, self.half, self.width, self.column_major)
-        return _LOOPS[key]
 
     def first(self) -> np.ndarray:
         """first_i of every row (host int array), as the loop computes it."""

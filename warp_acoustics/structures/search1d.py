@@ -1,18 +1,18 @@
-"""The 1D searches: neighbours and pair weights found in every call, as a solver with moving particles must.
+"""The band's 1D set-up searches: the neighbours j of each particle i of a sorted 1D set, found once.
 
 Two searches visit the candidates j of particle i and keep those with j != i
 within the kernel support (the hash grid's candidates must be tested: cells are
 coarse and their indices wrap):
 
 * ``hashgrid`` — a ``wp.HashGrid`` over the positions as vec3 (y = z = 0);
-* ``allpairs`` — every particle, O(N^2), the paper's search and the reference.
+* ``allpairs`` — every particle, O(N^2), the paper's search.
 
 Each search (a :class:`Search` subclass) owns ONE candidate loop,
-:meth:`Search.candidates`, which hands every kept j to a visitor ``wp.func (i, j, nb, state, a, b) -> state``. The
-step's loop (:meth:`Search.loop`) is that loop with a visitor that evaluates
-the weight m_j ∂W_ij/∂x_i from the positions and adds summand(i, j, w, a, b);
-the set-up kernels of neighbours.py (counting, filling the list or the band)
-are the same loop with their own visitors.
+:meth:`Search.candidates`, which hands every kept j to a visitor
+``wp.func (i, j, nb, state, a, b) -> state``; the set-up kernels of neighbours.py
+(the rows' extent, the band's weights m_j ∂W_ij/∂x_i of :func:`pair_weight`) are
+that loop with their own visitors. The solver's per-call search in any d is
+structures/search_nd.py.
 """
 
 from typing import Any
@@ -24,7 +24,6 @@ from ..kernels import dshape_dq
 
 _STRUCTS = {}
 _CANDIDATES = {}
-_LOOPS = {}
 
 
 @wp.func
@@ -69,18 +68,15 @@ class Search:
         search: ``hashgrid`` or ``allpairs``.
         arrays: the ``wp.struct`` value the loops read.
         grid: the ``wp.HashGrid`` (hashgrid; kept alive with the structure), else None.
-        counts: None (the neighbours are not counted ahead).
         key: (search, precision), what compiled kernels depend on.
     """
 
-    kind = "search"
     search = None  # the subclass's name
 
     def __init__(self, x: wp.array, points: wp.array, radius: float, kernel_kind: int, h: float,
                  grad_scale: float, mass: wp.array, scalar, grid=None):
         self.scalar = scalar
         self.grid = grid
-        self.counts = None
         self.key = (self.search, scalar)
         self.arrays_type = arrays_type(scalar)
         a = self.arrays_type()
@@ -99,30 +95,6 @@ class Search:
 
     def _candidate_loop(self, visit):
         raise NotImplementedError
-
-    def loop(self, summand):
-        """``wp.func (i, nb, a, b, zero)``: Σ over the neighbours j of summand(i, j, w_ij, a, b), from ``zero``,
-        with w_ij = m_j ∂W_ij/∂x_i evaluated in the call (pairs of weight 0 skipped)."""
-        key = (self.key, summand)
-        if key not in _LOOPS:
-            Arrays = self.arrays_type
-
-            @wp.func
-            def add_pair(i: int, j: int, nb: Arrays, s: Any, a: Any, b: Any):
-                w = pair_weight(i, j, nb)
-                out = s
-                if w != type(w)(0.0):
-                    out = s + summand(i, j, w, a, b)
-                return out
-
-            candidates = self.candidates(add_pair)
-
-            @wp.func
-            def search_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
-                return candidates(i, nb, zero, a, b)
-
-            _LOOPS[key] = search_loop
-        return _LOOPS[key]
 
     def nbytes(self) -> int:
         """Device memory held besides the positions ``x`` (the particle set's): the vec3 points and the
