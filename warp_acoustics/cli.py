@@ -323,8 +323,7 @@ def main(name: str, description: str, add_arguments: Callable, build: Callable,
     args = parser.parse_args(argv)
     if setup_only:
         return build(args).validate(), scene_config(args, method_defaults)
-    spell = speller(parser)
-    return as_command(lambda: _run(name, args, parser, build, method_defaults, spell))
+    return as_command(lambda: _run(name, args, parser, build, method_defaults))
 
 
 def snapshots_taken(writers, done: int, n_steps: int) -> int:
@@ -371,61 +370,71 @@ def as_command(body: Callable[[], int]) -> int:
             signal.signal(signal.SIGTERM, old_term)
 
 
-def _run(name, args, parser, build, method_defaults, spell) -> int:
+def run_command(name: str, args, parser, prepare: Callable, run: Callable, summary: Callable, *,
+                own_runs: bool = False) -> int:
+    """A scene's command-line run, for every kind of scene: resume, output, checkpoints, the stop and failure
+    handling and the exit status (EXIT_CODES). Returns the exit status.
+
+    ``prepare(args, state, out, lead) -> (scene, config, writers, start_line)``: the scene and config of the
+    flags (refusing bad input), the output writers ({"fields", "animation"}: output.py) and the start line;
+    ``run(scene, config, on_check, resume, checkpoint_every, checkpoint_seconds, on_checkpoint) -> result``
+    (a Result or FieldResult: ``save``, ``metrics``); ``summary(result, out, written) -> lines`` said at
+    the end. ``own_runs``: the scene measures through several runs of its own: no resume, checkpoints
+    or writers (refused in one line). Under mpiexec rank 0 speaks and writes; the other ranks take part
+    in the writers' snapshots and write nothing.
+    """
     say = (lambda *a: None) if args.quiet else print
-    lead = distributed.rank() == 0  # several MPI ranks: rank 0 writes the files
-    state = config = None
+    lead = distributed.rank() == 0
+    state = config = out = None
     writers = {}
+    not_here = f"is not available for the {name} scene: it measures through several runs of its own"
     try:
         if args.resume is not None:
+            if own_runs:
+                raise ConfigError("resume", not_here)
             args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
         io.check_output_dir(out)
-        if not (isinstance(args.checkpoint_every, int) and args.checkpoint_every >= 0):
-            raise ConfigError("checkpoint_every", f"must be an integer >= 0 (steps), got {args.checkpoint_every!r}")
+        validation.integer("checkpoint_every", args.checkpoint_every, 0)
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
-        scene = build(args).validate()
-        config = scene_config(args, method_defaults)
-        scenes.check_limits(scene, config)  # refuse before saying anything
-        probes, writers, on_check = output_options(args, scene, out, state)
+        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
+        if periodic and own_runs:
+            raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes", not_here)
+        scene, config, writers, start_line = prepare(args, state, out, lead)
+        if writers and own_runs:
+            raise ConfigError("fields_every" if "fields" in writers else "animate", not_here)
+        on_check = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing
             shadow, writers = writers, {}
             on_check = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(snapshots_taken(shadow, d, n))]  # noqa: E731
-        options = "" if accuracy.is_plain(config) else (
-            f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
-            + (f" ({config.diffusion_form})" if config.diffusion else ""))
-        say(f"{name}: " + (f"preset {args.preset}, " if args.preset else "")
-            + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
-            f"structure {config.structure}, search {config.search}, update {config.update}, {config.precision} on {config.device}{options}"
-            + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
+        say(start_line + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
         def write_checkpoint(st):
-            if lead:
+            if lead:  # on several MPI ranks every rank has the whole set's checkpoint: rank 0 writes it
                 io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
                                     "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
                                     "config": config.as_dict(),
                                     "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
 
-        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
-        result = scenes.run_scene(scene, config, resume=state, checkpoint_every=args.checkpoint_every,
-                           checkpoint_seconds=60.0 * args.checkpoint_minutes,
-                           on_checkpoint=write_checkpoint if periodic else None, probes=probes, on_check=on_check)
+        result = run(scene, config, on_check, state, args.checkpoint_every, 60.0 * args.checkpoint_minutes,
+                     write_checkpoint if periodic else None)
         if lead:
             result.save(out, figures=not args.no_figures)
-        extra = finish_output(writers, out, say)
-        if result.probes is not None:
-            extra = [out / "probes.csv", out / "probes.npz"] + ([] if args.no_figures else [out / "probes.png"]) + extra
+        written = finish_output(writers, out, say)
     except SimulationInterrupted as e:
         if lead:
             e.partial.save(out, figures=not args.no_figures)
         finish_output(writers, out, say)
-        write_checkpoint(e.state)
-        print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue with: "
-              f"{command_again(parser.prog)} --resume {out}", file=sys.stderr)
+        if e.state is not None and not own_runs:
+            write_checkpoint(e.state)
+            print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
+                  f"with: {command_again(parser.prog)} --resume {out}", file=sys.stderr)
+        else:
+            print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SimulationDiverged as e:
-        if e.partial is not None:
+        if e.partial is not None and out is not None:
             if lead:
                 e.partial.save(out, figures=not args.no_figures)
             finish_output(writers, out, say)
@@ -435,7 +444,7 @@ def _run(name, args, parser, build, method_defaults, spell) -> int:
             print(f"error: {e}", file=sys.stderr)
         return EXIT_DIVERGED
     except ConfigError as e:
-        print(f"error: {spell(e.parameter)}: {e.message}", file=sys.stderr)
+        print(f"error: {spell_parameter(parser, e.parameter)}: {e.message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except WarpAcousticsError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -446,23 +455,61 @@ def _run(name, args, parser, build, method_defaults, spell) -> int:
         return EXIT_BAD_INPUT
     if (periodic or state is not None) and lead:
         io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
-    m = result.metrics
-    say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
-        f"neighbours/particle = {m['neighbours_per_particle']}, structure {m['structure']}, search {m['search']}")
-    say(f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref")
-    for key in m:
-        if key.startswith("rms_error_rel_"):
-            region = key[len("rms_error_rel_"):]
-            say(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = {m['max_error_rel_' + region]:.3e} p_ref")
-    if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
-        say(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
-    say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
-        f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
-    for w in m.get("warnings", []):
-        say(f"  warning (forced): {w}")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
-        + "".join(f", {p}" for p in extra))
+    for line in summary(result, out, written):
+        say(line)
     return EXIT_OK
+
+
+def method_text(config: SolverConfig) -> str:
+    """The method as the start line says it: spacing, kernel, CFL, structure, precision, device, options."""
+    options = "" if accuracy.is_plain(config) else (
+        f", correction {config.correction}, {config.formulation} rates, diffusion {config.diffusion:g}"
+        + (f" ({config.diffusion_form})" if config.diffusion else ""))
+    return (f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
+            f"structure {config.structure}, search {config.search}, update {config.update}, "
+            f"{config.precision} on {config.device}{options}")
+
+
+def _run(name, args, parser, build, method_defaults) -> int:
+    """A plane-wave scene's (scene.Scene) command-line run: :func:`run_command` with its parts."""
+
+    chosen = {}
+
+    def prepare(args, state, out, lead):
+        scene = build(args).validate()
+        config = scene_config(args, method_defaults)
+        scenes.check_limits(scene, config)  # refuse before saying anything
+        chosen["probes"], writers, _ = output_options(args, scene, out, state)
+        start = f"{name}: " + (f"preset {args.preset}, " if args.preset else "") + method_text(config)
+        return scene, config, writers, start
+
+    def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
+        return scenes.run_scene(scene, config, resume=resume, checkpoint_every=every, checkpoint_seconds=seconds,
+                                on_checkpoint=on_checkpoint, probes=chosen["probes"], on_check=on_check)
+
+    def summary(result, out, written):
+        m = result.metrics
+        if result.probes is not None:
+            written = [out / "probes.csv", out / "probes.npz"] + ([] if args.no_figures else [out / "probes.png"]) \
+                + written
+        lines = [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, neighbours/particle = "
+                 f"{m['neighbours_per_particle']}, structure {m['structure']}, search {m['search']}",
+                 f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref"]
+        for key in m:
+            if key.startswith("rms_error_rel_"):
+                region = key[len("rms_error_rel_"):]
+                lines.append(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = "
+                             f"{m['max_error_rel_' + region]:.3e} p_ref")
+        if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
+            lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
+        lines.append(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
+                     f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
+        lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
+        lines.append(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else
+                     f", {out}/{name}.png") + "".join(f", {p}" for p in written))
+        return lines
+
+    return run_command(name, args, parser, prepare, run, summary)
 
 
 def output_options(args, scene, out, state, dim: int = 1):

@@ -18,9 +18,8 @@ writes the last state that passed the guard and exits 3.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Dict, Optional, Sequence
 
@@ -29,7 +28,7 @@ import numpy as np
 from . import analytic, cli, distributed, io, output, presets, validation
 from . import progress as report
 from .distributed_nd import DistributedND
-from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
+from .errors import ConfigError
 from .geometry import Box, ParticleSet, box_lattice
 from .output import probe_figure
 from .probes import ProbeSamples, check_every, parse_positions
@@ -402,9 +401,8 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     parser = _parser(name, description, add_arguments, prog, defaults, method_table)
     if setup_only:
         return configure(parser.parse_args(argv), build_scene, method_defaults)
-    lead = distributed.rank() == 0  # under mpiexec: rank 0 speaks and writes (distributed_nd.py)
     cli.silence_other_ranks()
-    return cli.as_command(lambda: _main(name, parser, build_scene, argv, method_defaults, runner, lead))
+    return cli.as_command(lambda: _main(name, parser, build_scene, argv, method_defaults, runner))
 
 
 def _parser(name, description, add_arguments, prog, defaults, method_table):
@@ -428,36 +426,21 @@ def _parser(name, description, add_arguments, prog, defaults, method_table):
     return parser
 
 
-def _main(name, parser, build_scene, argv, method_defaults, runner, lead) -> int:
+def _main(name, parser, build_scene, argv, method_defaults, runner) -> int:
+    """A field scene's command-line run: cli.run_command with its parts."""
     import warp as wp
 
     wp.config.log_level = 30
     wp.config.quiet = True
     cli.init_warp_quietly()
     args = parser.parse_args(argv)
-    say = (lambda *a: None) if args.quiet else print
-    writers = {}
-    out = state = None
-    try:
-        if args.resume is not None:
-            if runner is not None:
-                raise ConfigError("resume", f"is not available for the {name} scene: it measures through "
-                                  "several runs of its own")
-            args, state = cli.resume_args(parser, args, name)
-        validation.integer("checkpoint_every", args.checkpoint_every, 0)
-        validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
-        periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
-        if periodic and runner is not None:
-            raise ConfigError("checkpoint_every" if args.checkpoint_every else "checkpoint_minutes",
-                              f"is not available for the {name} scene: it measures through several runs of its own")
+
+    def prepare(args, state, out, lead):
         scene, config = configure(args, build_scene, method_defaults)
         if args.probes is not None:
-            from dataclasses import replace as _replace
-
-            scene = _replace(scene, probes=parse_positions(args.probes, scene.box.dim),
-                             probe_interval=check_every(args.probe_every, "probe_every"))
-        out = Path(args.out or f"results/{name}")
-
+            scene = replace(scene, probes=parse_positions(args.probes, scene.box.dim),
+                            probe_interval=check_every(args.probe_every, "probe_every"))
+        writers = {}
         if output.check_every(args.fields_every):
             writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
             if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
@@ -468,79 +451,29 @@ def _main(name, parser, build_scene, argv, method_defaults, runner, lead) -> int
                                              default=None)
         if args.animate:
             writers["animation"] = output.Animator(scene.name)
-        if writers and runner is not None:
-            raise ConfigError("fields_every" if "fields" in writers else "animate",
-                              f"is not available for the {name} scene: it runs through its own measuring runner, "
-                              "not the shared run that the writers hook into")
-        hook = (lambda sim, d, n: [w.on_check(sim, d, n) for w in writers.values()]) if writers else None
-        if writers and not lead:  # the other ranks take part in the snapshots' gather, and write nothing
-            shadow, writers = writers, {}
-            hook = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(cli.snapshots_taken(shadow, d, n))]  # noqa: E731
-        say(f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "")
-            + f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, "
-            f"cfl {config.cfl:g}, correction {config.correction}, {config.formulation} rates, "
-            f"{config.precision} on {config.device}"
-            + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
-        saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
+        start = f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "") + \
+            cli.method_text(config)
+        return scene, config, writers, start
 
-        def write_checkpoint(st):
-            if not lead:  # on several MPI ranks every rank has the whole set's checkpoint: rank 0 writes it
-                return
-            io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
-                                          "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
-                                          "config": config.as_dict(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
-
+    def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
         if runner is not None:
-            result = runner(scene, config)
-        else:
-            result = run_field_scene(scene, config, hook, resume=state, checkpoint_every=args.checkpoint_every,
-                                     checkpoint_seconds=60.0 * args.checkpoint_minutes,
-                                     on_checkpoint=write_checkpoint if periodic else None)
-    except SimulationInterrupted as e:
-        if lead:
-            e.partial.save(out, figures=not args.no_figures)
-        cli.finish_output(writers, out, say)
-        if runner is None and e.state is not None:
-            write_checkpoint(e.state)
-            print(f"error: {e}; the state there (status \"interrupted\") and a checkpoint are in {out}; continue "
-                  f"with: {cli.command_again(parser.prog)} --resume {out}", file=sys.stderr)
-        else:
-            print(f"error: {e}; the state there (status \"interrupted\") is in {out}", file=sys.stderr)
-        return cli.EXIT_INTERRUPTED
-    except SimulationDiverged as e:
-        if e.partial is not None and out is not None:
-            if lead:
-                e.partial.save(out, figures=not args.no_figures)
-            print(f"error: {e}; the last state that passed the check (t = {e.partial.t:.6g} s) is in {out}",
-                  file=sys.stderr)
-        else:
-            print(f"error: {e}", file=sys.stderr)
-        return 3
-    except ConfigError as e:
-        print(f"error: {cli.spell_parameter(parser, e.parameter)}: {e.message}", file=sys.stderr)
-        return 2
-    except WarpAcousticsError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except MemoryError:
-        print("error: --dx: the particle set needs more memory than this machine has; use a larger dx",
-              file=sys.stderr)
-        return 2
-    if lead:
-        result.save(out, figures=not args.no_figures)
-        if periodic or state is not None:
-            io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
-    written = cli.finish_output(writers, out, say)
-    m = result.metrics
-    say(f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
-        f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}, search {m['search']}")
-    say(f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
-        f"{scene.p_ref:g} Pa, over {m['error_region']})")
-    say(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
-        f"setup {m['setup_time_s']:.3f} s")
-    say(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
-        + "".join(f", {p}" for p in written))
-    return 0
+            return runner(scene, config)
+        return run_field_scene(scene, config, on_check, resume=resume, checkpoint_every=every,
+                               checkpoint_seconds=seconds, on_checkpoint=on_checkpoint)
+
+    def summary(result, out, written):
+        m = result.metrics
+        return [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
+                f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}, "
+                f"search {m['search']}",
+                f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
+                f"{result.scene.p_ref:g} Pa, over {m['error_region']})",
+                f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
+                f"setup {m['setup_time_s']:.3f} s",
+                f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+                + "".join(f", {p}" for p in written)]
+
+    return cli.run_command(name, args, parser, prepare, run, summary, own_runs=runner is not None)
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:
