@@ -67,6 +67,18 @@ def pair_table(kernel, h: float, xji: np.ndarray, vol: np.ndarray, nu: float, fo
     return np.concatenate([(2.0 * nu * f)[:, None], nu * f[:, None] * xji], axis=1)
 
 
+def viscosity(delta: float, h: float, c0: float) -> float:
+    """ν = delta h c0, m^2/s (module docstring)."""
+    return float(delta) * h * c0
+
+
+def pair_values(structure, x_all, v_all, box, dx, kernel, h: float, nu: float, form: str) -> np.ndarray:
+    """The pair weights (P, c) float64 of every pair ``structure``'s loop visits, in its order (:func:`pair_table`
+    of the pairs' geometry: x_ji the offset times dx on the lattice, x_j - x_i (minimum image) on CSR rows)."""
+    xji, vol = _pair_geometry(structure, np.asarray(x_all), np.asarray(v_all), box, dx)
+    return pair_table(kernel, h, xji, vol, nu, form)
+
+
 def make_kernels(structure, form: str, linear: bool):
     """(moment, gradient, mirror, diffuse) kernels over ``structure``'s loop, cached (moment, gradient
     and mirror None for ``molteni``)."""
@@ -174,10 +186,9 @@ class DiffusionND:
         if form not in FORMS:
             raise ConfigError("diffusion_form", f"must be one of {', '.join(FORMS)}; got {form!r}")
         self.form, self.n, self.device, self.share, self.ghosts = form, int(n_real), device, share, ghosts
-        self.nu = float(delta) * h * c0
+        self.nu = viscosity(delta, h, c0)
         if values is None:
-            xji, vol = _pair_geometry(structure, np.asarray(x_all), np.asarray(v_all), box, dx)
-            values = pair_table(kernel, h, xji, vol, self.nu, form)
+            values = pair_values(structure, x_all, v_all, box, dx, kernel, h, self.nu, form)
         c = structure.dim + 1 if form == "antuono" else 1
         values = np.asarray(values, dtype=np.float64)
         if values.ndim != 2 or values.shape[1] != c:

@@ -84,14 +84,15 @@ from . import zones_nd
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
-from .solver_nd import SimulationND, SnapshotND, initial_state
+from .diffusion_nd import pair_values, viscosity
+from .solver_nd import SimulationND, SnapshotND, initial_state, kgc_lattice, kgc_rows
 from .halo import Halo
-from .structures import build_lattice
+from .structures import build_csr, build_lattice
 from .structures.csr import CSR, arrays_type
 
 
-def structure_rows(sim: SimulationND, rows: np.ndarray):
-    """(offsets, nbr, w, pair) of the rows ``rows`` of ``sim``'s structure, in the order its loop sums them.
+def structure_rows(st, rows: np.ndarray):
+    """(offsets, nbr, w, pair) of the rows ``rows`` of the structure ``st``, in the order its loop sums them.
 
     ``nbr`` global indices (int64), ``w`` (nnz, d) the stored weights (the run's precision, as stored),
     ``pair`` (nnz,) each entry's index among the structure's per-pair values (a CSR's stored pair, a
@@ -99,7 +100,6 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
     weights are read (diffusion_nd.py). A band's row becomes a CSR row of its neighbours in the band's
     order: the band's sum without its zero terms, the same bits.
     """
-    st = sim.structure
     rows = np.asarray(rows, dtype=np.int64)
     if st.kind in ("csr", "band"):  # a band's rows: its neighbours in its loop's order (the zeros between add nothing)
         if st.kind == "band":
@@ -109,7 +109,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
             w = w.astype(wp.dtype_to_numpy(st.scalar))  # the stored bits
         else:
             a = st.arrays
-            off, nbr, w = a.offsets.numpy(), a.nbr.numpy(), a.w.numpy().reshape(-1, sim.dim)
+            off, nbr, w = a.offsets.numpy(), a.nbr.numpy(), a.w.numpy().reshape(-1, st.dim)
         start, stop = off[rows].astype(np.int64), off[rows + 1].astype(np.int64)
         counts = stop - start
         offsets = np.concatenate([[0], np.cumsum(counts)])
@@ -119,7 +119,7 @@ def structure_rows(sim: SimulationND, rows: np.ndarray):
     shape = np.asarray(st.arrays.shape, dtype=np.int64)
     periodic = np.asarray(st.arrays.periodic, dtype=bool)
     o = st.offsets.astype(np.int64)
-    w_k = st.arrays.w.numpy().reshape(-1, sim.dim)
+    w_k = st.arrays.w.numpy().reshape(-1, st.dim)
     nx, ny = shape[0], shape[1]
     idx = [rows % nx, (rows // nx) % ny, rows // (nx * ny)]
     ok = np.ones((rows.size, o.shape[0]), dtype=bool)
@@ -149,6 +149,65 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
     return owner, axis
 
 
+def planned_kind(setup: SimulationND) -> str:
+    """What each rank builds for a host-only set-up (SimulationND(host_only=True)): ``lattice`` (the whole set's
+    lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), or ``full`` (the fallback:
+    the whole set's run built on every rank, then cut: the band, and a lattice asked for where none applies, which
+    that build refuses). The choice of SimulationND._build_structure, read from the same settings
+    (tests/test_rank_slabs.py checks that the two agree)."""
+    c, p = setup.config, setup.particles
+    want = setup.structure_request
+    if want == "band":
+        return "full"
+    exact_lattice = p.shape is not None and bool(np.all(p.volume == p.volume[0]))
+    lattice_ok = exact_lattice and (c.correction == "none" or all(p.box.periodic))
+    if want == "lattice":
+        return "lattice" if lattice_ok else "full"
+    return "lattice" if want == "auto" and lattice_ok and c.search == "hashgrid" else "csr"
+
+
+def whole_lattice(setup: SimulationND):
+    """The whole set's lattice structure (its offsets and per-offset weights on the device, the gradient correction
+    folded in: O(offsets) bytes; its counts on the host), as SimulationND builds it."""
+    p = setup.particles
+    st = build_lattice(p.shape, p.box.periodic, setup.dim, p.dx, float(p.volume[0]), setup.weight_rho0(),
+                       setup.kernel, setup.h, setup.scalar, setup.device)
+    if st.counts.min(initial=1) == 0:
+        raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
+    if setup.config.correction == "kgc":
+        kgc_lattice(st, setup.kernel, setup.config.h_ratio, setup.dim)
+    return st
+
+
+def all_points(setup: SimulationND) -> tuple:
+    """(positions (N + G, d) m, volumes (N + G,) m^d): the real particles, then the walls' ghosts."""
+    p, b = setup.particles, setup.boundary
+    if b is None or not b.ghost_x.shape[0]:
+        return p.x, p.volume
+    return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
+
+
+def window(x: np.ndarray, axis: int, lo: float, hi: float, reach: float, period: float) -> np.ndarray:
+    """Indices (ascending) of the points ``x`` (M, d) whose coordinate along ``axis`` lies within ``reach`` of
+    [lo, hi] (m; across the wrap where ``period`` > 0): a superset of every point within ``reach`` of a point
+    whose coordinate lies in [lo, hi]."""
+    c = x[:, axis]
+    gap = np.maximum(np.maximum(lo - c, c - hi), 0.0)
+    if period > 0.0:
+        for shift in (-period, period):
+            gap = np.minimum(gap, np.maximum(np.maximum(lo - (c + shift), (c + shift) - hi), 0.0))
+    return np.nonzero(gap <= reach * (1.0 + 1e-9) + 1e-12 * max(abs(lo), abs(hi), 1.0))[0]
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident set so far, bytes (getrusage; Linux counts KiB, macOS bytes)."""
+    import resource
+    import sys
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(peak if sys.platform == "darwin" else peak * 1024)
+
+
 class DistributedND:
     """A :class:`SimulationND` of the whole set, run as slabs on MPI ranks (every rank calls it alike).
 
@@ -163,30 +222,48 @@ class DistributedND:
         comm = comm if comm is not None else dist.world()
         self.comm, self.ranks, self.rank = comm, comm.Get_size(), comm.Get_rank()
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
-        full = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
-        self.config, self.medium, self.dim = full.config, full.medium, full.dim
-        self.particles, self.c0_i, self.rho0_i = full.particles, full.c0_i, full.rho0_i
-        self.h, self.radius, self.cfl_limit, self.kernel = full.h, full.radius, full.cfl_limit, full.kernel
-        self.structure = types.SimpleNamespace(kind=full.structure.kind)  # the single process's, for metrics
-        self.neighbour_counts = full.neighbour_counts
-        self._source_weights = full.source_weights()
-        self.probe_method = full.probe_method  # None without probes
-        self._probe_global = full.probe_index  # nearest: the particles recorded (whole-set indices)
+        # the host's set-up of the whole set (checks, media, walls' cut and ghosts, probes' tables, zones' plan,
+        # sources' weights), alike on every rank; the structure and the arrays are each rank's own (below)
+        setup = SimulationND(particles, medium, config, sources=sources, host_only=True, **kwargs)
+        kind = planned_kind(setup)
+        self.whole_build = kind == "full"  # the fallback: the whole set's run built first, then cut
+        t0 = time.perf_counter()
+        if self.whole_build:
+            setup = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
+            kind = setup.structure.kind
+        self.config, self.medium, self.dim = setup.config, setup.medium, setup.dim
+        self.particles, self.c0_i, self.rho0_i = setup.particles, setup.c0_i, setup.rho0_i
+        self.h, self.radius, self.cfl_limit, self.kernel = setup.h, setup.radius, setup.cfl_limit, setup.kernel
+        self.structure = types.SimpleNamespace(kind=kind)  # the single process's, for metrics
+        self._source_weights = setup.source_weights()
+        self.probe_method = setup.probe_method  # None without probes
+        self._probe_global = setup.probe_index  # nearest: the particles recorded (whole-set indices)
         self._probe_total = 0
-        if full.probe_method is not None:
-            self._probe_requested = full.probe_requested.copy()
+        if setup.probe_method is not None:
+            self._probe_requested = setup.probe_requested.copy()
             self._probe_total = int(self._probe_requested.shape[0])
-        n = full.particles.n
-        self._plan = self._lattice_plan(full)
+        n = setup.particles.n
+        # the device bytes of what this rank builds beyond its slab: held while its slab is built (the whole
+        # lattice's offsets, the fallback's whole run), and the window's CSR, dropped before (set below)
+        self._whole_bytes = self._window_bytes = 0
+        whole = None  # the whole set's structure where it is one of offsets (lattice), or the fallback's
+        if kind == "lattice":
+            whole = setup.structure if self.whole_build else dist.agree(comm, lambda: whole_lattice(setup))
+            self._whole_bytes = whole.nbytes()
+        elif self.whole_build:
+            whole = setup.structure
+            self._whole_bytes = setup.memory_bytes()
+
+        self._plan = self._lattice_plan(setup, whole)
         if self._plan is not None:
             self.owner = self._plan["owner"]
-            self._probe_rank = self._probe_ranks(full)
-            if any(self._plane_window(full, r) is None for r in range(self.ranks)):
+            self._probe_rank = self._probe_ranks(setup)
+            if any(self._plane_window(setup, r) is None for r in range(self.ranks)):
                 self._plan = None  # a probe's planes and a slab's would hold a plane twice: rows instead
         if self._plan is not None:
-            owner, self.slab_axis = self._plan["owner"], full.dim - 1
+            owner, self.slab_axis = self._plan["owner"], setup.dim - 1
         else:
-            owner, self.slab_axis = slab_owners(full.particles.x, self.ranks)
+            owner, self.slab_axis = slab_owners(setup.particles.x, self.ranks)
         self.mode = "lattice" if self._plan is not None else "rows"
         self.owner = owner
         self.owned_of = [np.nonzero(owner == r)[0] for r in range(self.ranks)]
@@ -194,21 +271,26 @@ class DistributedND:
         if self.counts.min() < 1:
             raise ConfigError("ranks (mpiexec -n)", f"{self.ranks} ranks for {n} particles leave a rank none; use "
                               f"at most {n} ranks")
-        self._probe_rank = self._probe_ranks(full)
+        self._probe_rank = self._probe_ranks(setup)
         self._probe_columns = np.nonzero(self._probe_rank == self.rank)[0]  # the probes this rank records
-        t0 = time.perf_counter()
 
         def build():
             if self._plan is not None:
-                return self._restrict_lattice(full)
-            return self._restrict(full, self.owned_of[self.rank])
+                return self._restrict_lattice(setup, whole)
+            return self._restrict(setup, self.owned_of[self.rank], self._rows_of(setup, whole))
 
-        self._n_all_whole = full.n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
-        self._relax_whole = 0 if full.boundary is None else int(full.boundary.relax.size)
+        self._n_all_whole = setup.n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
+        self._relax_whole = 0 if setup.boundary is None else int(setup.boundary.relax.size)
         self._relax_pos = np.zeros(0, dtype=np.int64)  # this rank's layer particles among the whole set's
         self.local, need = dist.agree(comm, build)
+        if self.whole_build:
+            self.neighbour_counts = setup.neighbour_counts
+        elif kind == "lattice":
+            self.neighbour_counts = whole.counts  # host (N,): the lattice's rows are its offsets
+        else:  # each row's count from the rank holding it (a ghost's: its partner's owner), on every rank
+            self.neighbour_counts = self._gather_counts(setup.n_all)
         self.time_step = self.local.time_step  # the whole set's c0 and h: the same dt
-        full = None  # the whole-set arrays go with it (build, which read them, has run)
+        setup = whole = None  # the fallback's whole-set arrays go with it (build has read them)
         # what each peer needs of mine: its halo's particles that I own (global indices, in its order)
         wanted = comm.alltoall([need.get(r, np.zeros(0, dtype=np.int64)) for r in range(self.ranks)])
         peers = []
@@ -221,10 +303,15 @@ class DistributedND:
         self.halo = Halo(comm, peers, self.local.device)
         self.local.halo = self.halo
         self.halo_sizes = comm.allgather(int(sum(v.size for v in need.values())))
-        self.neighbour_time_s = time.perf_counter() - t0 + self.local.neighbour_time_s
+        self.neighbour_time_s = time.perf_counter() - t0
         self.load_time_s, self.compile_time_s = self.local.load_time_s, 0.0
         self.device = self.local.device
         self.halo_time_s = 0.0
+        # set-up memory: the most device bytes this rank held at once (its slab's run with the whole lattice's
+        # offsets or the fallback's whole run; before it, the window's CSR), and the process's peak resident set
+        self.setup_memory_bytes = int(max(self._window_bytes, self._whole_bytes + self.local.memory_bytes()))
+        self.setup_memory_bytes_per_rank = comm.allgather(self.setup_memory_bytes)
+        self.setup_rss_bytes_per_rank = comm.allgather(peak_rss_bytes())
 
     # -- the rank's share -----------------------------------------------------
 
@@ -258,14 +345,71 @@ class DistributedND:
         used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
         return np.unique(index[used].astype(np.int64))
 
-    def _restrict(self, full: SimulationND, owned: np.ndarray):
-        """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices})."""
-        n = full.particles.n
-        offsets, nbr, w, pair = structure_rows(full, owned)
-        b = full.boundary
+    def _rows_of(self, setup: SimulationND, whole) -> dict:
+        """The single process's rows of this rank's owned particles, in its structure's summation order.
+
+        ``offsets`` (n_own + 1,), ``nbr`` (whole-set indices, int64), ``w`` (the stored weights, or float64 ones
+        still to be corrected where ``correct``), ``values`` (the diffusion's pair weights of those entries, or
+        None: computed from the slab's rows), and ``ghost_counts`` ({ghost: its row's count} for the ghosts this
+        rank holds rows of). From ``whole`` where it is built (a lattice of offsets; the fallback's whole run),
+        else from the positions: the CSR of a window of the set around the slab (one kernel support along the
+        slab axis beyond its particles and its owned partners' ghosts), whose owned rows are the whole set's
+        (ascending j, the same pair weights: structures/csr.py), then the gradient correction of those rows.
+        """
+        owned = self.owned_of[self.rank]
+        c = setup.config
+        diffusing = c.diffusion > 0.0
+        if whole is not None:
+            offsets, nbr, w, pair = structure_rows(whole, owned)
+            values = None
+            if diffusing and self.whole_build:
+                values = setup.diffusion_pair_values()[pair]
+            elif diffusing:  # per offset, x_ji = o dx (which x_j - x_i on the slab's CSR would not reproduce)
+                nu = viscosity(c.diffusion, setup.h, setup.medium.c0)
+                values = pair_values(whole, None, setup.particles.volume, setup.particles.box, setup.particles.dx,
+                                     setup.kernel, setup.h, nu, c.diffusion_form)[pair]
+            return dict(offsets=offsets, nbr=nbr, w=w, values=values, correct=False, ghost_counts={})
+        x_all, v_all = all_points(setup)
+        n, axis, b = setup.particles.n, self.slab_axis, setup.boundary
+        held = np.zeros(0, dtype=np.int64)  # the ghosts of owned partners: their rows' counts come from here
+        if b is not None and b.partner.size:
+            held = n + np.nonzero(self.owner[b.partner] == self.rank)[0]
+        span = x_all[np.concatenate([owned, held]), axis]
+        period = float(setup.particles.box.period()[axis])
+        near = window(x_all, axis, float(span.min()), float(span.max()), setup.radius, period)
+        box = setup.particles.box
+        sub = build_csr(x_all[near], setup.weight_rho0() * v_all[near], box.period(), box.lo, box.hi, setup.kernel,
+                        setup.h, setup.scalar, setup.device, search=c.search)
+        self._window_bytes = sub.nbytes()
+        at = np.searchsorted(near, np.concatenate([owned, held]))  # their rows in the window's CSR
+        counts = sub.counts[at]
+        if counts[:owned.size].min(initial=1) == 0 or counts.min(initial=1) == 0:
+            raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
+        offsets, nbr, w, _ = structure_rows(sub, at[:owned.size])
+        del sub
+        nbr = near[nbr]  # whole-set indices
+        correct = c.correction == "kgc"
+        if correct:
+            w = w.astype(np.float64)  # as SimulationND's correction reads them (CSR.host_lists)
+        return dict(offsets=offsets, nbr=nbr, w=w, values=None, correct=correct,
+                    ghost_counts=dict(zip(held.tolist(), counts[owned.size:].tolist())))
+
+    def _gather_counts(self, n_all: int) -> np.ndarray:
+        """Neighbours per particle (N + G,) of the whole set, on every rank, from the ranks holding the rows."""
+        out = np.zeros(n_all, dtype=np.int64)
+        for ids, vals in self.comm.allgather(self._row_counts):
+            out[ids] = vals
+        return out
+
+    def _restrict(self, setup: SimulationND, owned: np.ndarray, rows: dict):
+        """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices}), whose rows are
+        ``rows`` (:meth:`_rows_of`)."""
+        n = setup.particles.n
+        offsets, nbr, w = rows["offsets"], rows["nbr"], rows["w"]
+        b = setup.boundary
         is_owned = np.zeros(n, dtype=bool)
         is_owned[owned] = True
-        read = np.concatenate([nbr, self._probe_support(full, self.rank)])  # the rows' and this rank's probes'
+        read = np.concatenate([nbr, self._probe_support(setup, self.rank)])  # the rows' and this rank's probes'
         ghosts = np.unique(read[read >= n])
         if b is not None and b.partner.size:  # and the ghosts of owned partners, none read by any row included:
             # every ghost then has a holder, and the gathered checkpoint is the single process's in every row
@@ -276,10 +420,13 @@ class DistributedND:
             reals = np.union1d(reals, b.partner[ghosts - n].astype(np.int64))
         halo = reals[~is_owned[reals]]
         order = np.concatenate([owned, halo, ghosts])
-        loc = np.full(full.n_all, -1, dtype=np.int64)
+        loc = np.full(setup.n_all, -1, dtype=np.int64)
         loc[order] = np.arange(order.size)
         self._loc, self._order = loc, order
         n_own, n_real = owned.size, owned.size + halo.size
+        ghost_counts = rows["ghost_counts"]
+        self._row_counts = (np.concatenate([owned, np.array(list(ghost_counts), dtype=np.int64)]),
+                            np.concatenate([np.diff(offsets), np.array(list(ghost_counts.values()), dtype=np.int64)]))
         boundary = None
         if b is not None:
             g = ghosts - n
@@ -291,34 +438,38 @@ class DistributedND:
                                       b.sigma_axes[relax_own])
         # the structure: owned rows as the single process sums them, empty rows for the halo and the ghosts
         row_off = np.concatenate([offsets, np.full(order.size - n_own, offsets[-1])]).astype(np.int32)
+        local_nbr = loc[nbr]
+        if rows["correct"]:  # the gradient correction of the owned rows, as SimulationND's of the whole set's
+            x_all, _ = all_points(setup)
+            w, _ = kgc_rows(x_all[order], setup.particles.box, row_off.astype(np.int64), local_nbr, w,
+                            setup.weight_rho0(), n_own)
         import warp as wp
 
-        dev, s, d = full.device, full.scalar, full.dim
+        dev, s, d = setup.device, setup.scalar, setup.dim
         arrays = arrays_type(d, s)()
         arrays.offsets = wp.array(row_off, dtype=wp.int32, device=dev)
-        arrays.nbr = wp.array(np.ascontiguousarray(loc[nbr]).astype(np.int32) if nbr.size else np.zeros(1, np.int32),
+        arrays.nbr = wp.array(np.ascontiguousarray(local_nbr).astype(np.int32) if nbr.size else np.zeros(1, np.int32),
                               dtype=wp.int32, device=dev)
         arrays.w = wp.array(np.ascontiguousarray(w) if nbr.size else np.zeros((1, d)),
                             dtype=wp.types.vector(d, s), device=dev)
         counts = np.diff(row_off).astype(np.int64)
-        values = full.diffusion_pair_values()  # the whole set's pair weights: on a lattice set x_ji is o dx,
-        if values is not None:  # which x_j - x_i on this CSR would not reproduce bit for bit
-            values = values[pair] if pair.size else np.zeros((1, values.shape[1]))
+        values = rows["values"]
+        if values is not None and not values.shape[0]:
+            values = np.zeros((1, values.shape[1]))
         self._diffusion_values = values
         self._own_slice = (0, n_own)
-        return self._finish(full, order, CSR(arrays, counts, "hashgrid", d, s), boundary, is_owned, halo)
+        return self._finish(setup, order, CSR(arrays, counts, "hashgrid", d, s), boundary, is_owned, halo)
 
-    def _lattice_plan(self, full: SimulationND) -> Optional[dict]:
+    def _lattice_plan(self, setup: SimulationND, st) -> Optional[dict]:
         """Slabs of whole lattice planes along the last axis, or None where they do not apply.
 
-        They apply to a set on the lattice structure (no walls' ghosts) whose last axis is a longest
+        They apply to a set on the lattice structure ``st`` (no walls' ghosts) whose last axis is a longest
         one, when every rank gets a plane and its halo planes (the offsets' reach along the axis, on
         each side) are other ranks' planes, none twice.
         """
-        st = full.structure
-        if st.kind != "lattice" or full.boundary is not None:
+        if st is None or st.kind != "lattice" or setup.boundary is not None:
             return None
-        d = full.dim
+        d = setup.dim
         shape = [int(v) for v in st.arrays.shape]
         a = d - 1
         if shape[a] < max(shape[:d]):
@@ -328,7 +479,7 @@ class DistributedND:
         own = np.diff(bounds)
         if own.min() < 1 or (periodic and np.any(planes - own < 2 * reach)):
             return None
-        per_plane = full.particles.n // planes
+        per_plane = setup.particles.n // planes
         plane_rank = np.repeat(np.arange(self.ranks), own)
         return {"owner": np.repeat(plane_rank, per_plane), "bounds": bounds, "reach": reach, "periodic": periodic,
                 "planes": planes, "per_plane": per_plane, "shape": shape}
@@ -354,7 +505,7 @@ class DistributedND:
             return planes[(planes >= 0) & (planes < total)]
         return None if planes.size > total else planes % total
 
-    def _restrict_lattice(self, full: SimulationND):
+    def _restrict_lattice(self, full: SimulationND, st):
         """The local SimulationND of this rank's planes and their halo planes on a lattice structure of their own.
 
         The local lattice is not periodic along the slab axis (the halo planes stand for the wrap), and an
@@ -379,7 +530,6 @@ class DistributedND:
         self._loc, self._order = loc, order
         shape = list(plan["shape"])
         shape[full.dim - 1] = planes.size
-        st = full.structure
         periodic = [bool(v) for v in st.arrays.periodic]
         periodic[full.dim - 1] = False
         p = full.particles
@@ -389,7 +539,7 @@ class DistributedND:
             raise ConfigError("ranks (mpiexec -n)", "the slab's lattice offsets differ from the whole set's")
         ls.arrays.w = wp.clone(st.arrays.w)  # the stored weights' bits (the gradient correction folded in)
         ls.weights = st.weights
-        self._diffusion_values = full.diffusion_pair_values()  # per offset: the whole set's
+        self._diffusion_values = None  # per offset, from the same offsets: the whole set's
         self._own_slice = (lead * per, (lead + hi - lo) * per)
         return self._finish(full, order, ls, None, is_owned, halo)
 
@@ -417,13 +567,14 @@ class DistributedND:
                 raise AssertionError("a probe's particle is missing from its rank's slab and halo")
             probes = dict(probe_table=(index.astype(np.int32), weight), probe_requested=full.probe_requested[mine])
         zones = None
-        if full.zones is not None:  # the owned particles driven and relaxed; the halo's also start on the wave
+        if full.zone_plan is not None:  # the owned particles driven and relaxed; the halo's also start on the wave
             real = order[:int(np.sum(order < full.particles.n))]
             held = np.zeros(full.particles.n, dtype=bool)
             held[real] = True
-            prepared = full.zones.prepared
+            prepared = full.zone_plan
             zones = zones_nd.ZonesND(zones_nd.restrict_zones(prepared, loc, is_owned), full.particles.x[real],
-                                     full.dim, full.scalar, full.device, full.form, bool(full.zones.linear),
+                                     full.dim, full.scalar, full.device, full.form,
+                                     full.config.formulation == "linear",
                                      start=zones_nd.restrict_zones(prepared, loc, held))
         local = full.slab(order, structure, owned=self._own_slice, boundary=boundary, source_weights=source_weights,
                           zones=zones, diffusion_values=self._diffusion_values, **probes)

@@ -325,6 +325,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
+            "setup_memory_bytes": getattr(sim, "setup_memory_bytes", None) or sim.memory_bytes(),  # one process: its own
             "ranks": getattr(sim, "ranks", 1),
         })
         if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
@@ -332,7 +333,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
                      cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
                      halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
                      halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None),
-                     halo_stage_s_per_rank=getattr(sim, "halo_stage_s", None), decomposition=sim.mode)
+                     halo_stage_s_per_rank=getattr(sim, "halo_stage_s", None), decomposition=sim.mode,
+                     setup_memory_bytes_per_rank=sim.setup_memory_bytes_per_rank,
+                     setup_rss_bytes_per_rank=sim.setup_rss_bytes_per_rank, whole_build=sim.whole_build)
         probes = None  # a diverged run's record holds the steps past the state kept
         if status == "ok":
             probes = sim.probe_record()

@@ -155,6 +155,53 @@ def check_config_nd(config: SolverConfig, dim: int) -> float:
     return limit
 
 
+def kgc_lattice(structure, kernel, h_ratio: float, dim: int) -> np.ndarray:
+    """Fold the periodic lattice's one gradient correction L = M^-1 into its per-offset weights (w_o -> L w_o);
+    returns L (d, d), dimensionless (M: stability.gradient_moment_nd)."""
+    lmat = np.linalg.inv(gradient_moment_nd(kernel, h_ratio, dim))
+    structure.scale_weights(lmat)
+    return lmat
+
+
+def kgc_rows(x_all: np.ndarray, box, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, rho0: float,
+             n_real: int) -> tuple:
+    """CSR rows' weights with the kernel gradient correction folded in: (w' (nnz, d) float64, L (n_real, d, d)).
+
+    ``x_all`` (M, d) m: the points the rows index; ``offsets`` (M + 1,), ``nbr`` (nnz,), ``w`` (nnz, d) float64
+    (m_j ∇_i W_ij, kg/m^(d+1)): the rows; ``rho0`` the density folded into w. For each row i < ``n_real``,
+    M_i = Σ_j (w_ij / ρ0) ⊗ x_ji (x_ji = x_j - x_i, minimum image, summed in row order), L_i = M_i^-1 and
+    w'_ij = L_i w_ij; rows from ``n_real`` on (walls' ghosts, or a rank's halo: never evaluated) keep w.
+    ConfigError where some M_i is singular.
+    """
+    dim = x_all.shape[1]
+    n_all = offsets.shape[0] - 1
+    rows = np.repeat(np.arange(n_all), np.diff(offsets))
+    xji = box.minimum_image(x_all[nbr] - x_all[rows])
+    grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
+    if n_all > n_real:  # rows past n_real are never evaluated: leave them uncorrected
+        real = rows < n_real
+        moment = np.zeros((n_real, dim, dim))
+        np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
+        check_moment(moment)
+        lmat = np.linalg.inv(moment)
+        w = w.copy()
+        w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
+        return w, lmat
+    moment = np.zeros((n_real, dim, dim))
+    np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
+    check_moment(moment)
+    lmat = np.linalg.inv(moment)
+    return np.einsum("kab,kb->ka", lmat[rows], w), lmat
+
+
+def check_moment(moment: np.ndarray) -> None:
+    """ConfigError where a gradient moment M_i (n, d, d) is singular (too few or collinear neighbours)."""
+    dim = moment.shape[-1]
+    if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** dim):
+        raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
+                          "collinear neighbours); raise h_ratio or use correction='none'")
+
+
 class SimulationND:
     """SPH linear acoustics on a fixed particle set in 1, 2 or 3 dimensions.
 
@@ -196,13 +243,16 @@ class SimulationND:
             wave prescribed) or zones_nd.TransparentZone (relaxing towards it), each a
             slab across the box at an open end of its ``axis``, in one medium; their
             particles start on their wave (``initial`` is not read there).
+        host_only: the host's set-up alone (checks, media, walls' cut and ghosts, layers, probes' tables,
+            zones' plan ``zone_plan``, sources' weights): no structure, no device arrays, not runnable;
+            the template of :meth:`slab` from which distributed_nd builds each rank's own slab.
     """
 
     def __init__(self, particles: ParticleSet, medium: Medium, config: SolverConfig, sources: Sequence = (),
                  source_h_ratio: float = None, regions: Sequence = (),
                  interface_form: str = "riemann", walls: Sequence = (), layers: Sequence = (),
                  probes: Sequence = (), probe_interval: int = 1, absorber: str = "pml",
-                 probe_method: str = "sph", zones: Sequence = ()):
+                 probe_method: str = "sph", zones: Sequence = (), host_only: bool = False):
         validation.instance("particles", particles, ParticleSet)
         validation.instance("medium", medium, Medium)
         particles.validate()
@@ -250,12 +300,21 @@ class SimulationND:
             self.probe_interval = validation.positive_int("probe_interval", probe_interval)
 
         self.zones = None  # zones_nd.ZonesND: the source zones on the device
+        self.zone_plan = None  # zones_nd.PreparedZones of the whole set (host), None without zones
         if len(zones):
             p = self.particles
             prepared = zones_nd.prepare_zones(zones, p.x, p.volume, p.box, p.dx, self.radius, self.rho0_i, self.c0_i)
-            self.zones = zones_nd.ZonesND(prepared, p.x, self.dim, self.scalar, self.device, self.form,
-                                          config.formulation == "linear")
+            self.zone_plan = prepared
+            if not host_only:
+                self.zones = zones_nd.ZonesND(prepared, p.x, self.dim, self.scalar, self.device, self.form,
+                                              config.formulation == "linear")
 
+        self.structure_request = structure  # what _build_structure is asked for (csr where walls have ghosts)
+        if host_only:  # the host's set-up alone: distributed_nd builds each rank's structure and arrays (slab)
+            self.structure = self.kgc_matrices = None
+            self._source_weights = [self._weights_of(s, source_h_ratio) for s in self.sources]
+            self.neighbour_time_s = 0.0
+            return
         t0 = time.perf_counter()
         self.structure = self._build_structure(structure)
         if self.structure.counts.min(initial=1) == 0:
@@ -373,39 +432,15 @@ class SimulationND:
 
     def _correct(self) -> np.ndarray:
         """Fold the kernel gradient correction L_i = M_i^-1 into the weights; returns the L_i (N, d, d)."""
-        p, st, rho0 = self.particles, self.structure, self.weight_rho0()
+        p, st = self.particles, self.structure
         if st.kind == "lattice":  # one moment for the whole periodic lattice
-            moment = gradient_moment_nd(self.kernel, self.config.h_ratio, self.dim)  # dimensionless
-            lmat = np.linalg.inv(moment)
-            st.scale_weights(lmat)
+            lmat = kgc_lattice(st, self.kernel, self.config.h_ratio, self.dim)
             return np.broadcast_to(lmat, (p.n, self.dim, self.dim))
         offsets, nbr, w = st.host_lists()
         x_all, _ = self._all_points()
-        n_all = x_all.shape[0]
-        rows = np.repeat(np.arange(n_all), np.diff(offsets))
-        xji = p.box.minimum_image(x_all[nbr] - x_all[rows])
-        grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
-        if n_all > p.n:  # ghosts' rows are never evaluated: leave them uncorrected
-            real = rows < p.n
-            moment = np.zeros((p.n, self.dim, self.dim))
-            np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
-            self._check_moment(moment)
-            lmat = np.linalg.inv(moment)
-            w = w.copy()
-            w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
-            st.set_weights(w)
-            return lmat
-        moment = np.zeros((p.n, self.dim, self.dim))
-        np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
-        self._check_moment(moment)
-        lmat = np.linalg.inv(moment)
-        st.set_weights(np.einsum("kab,kb->ka", lmat[rows], w))
+        w, lmat = kgc_rows(x_all, p.box, offsets, nbr, w, self.weight_rho0(), p.n)
+        st.set_weights(w)
         return lmat
-
-    def _check_moment(self, moment):
-        if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** self.dim):
-            raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
-                              "collinear neighbours); raise h_ratio or use correction='none'")
 
     def _weights_of(self, source, h_ratio):
         """(particle indices, ŵ_i) of a source: W(|x_i - x_s|, h_s) / Σ_k V_k W_ks, Σ_i V_i ŵ_i = 1."""

@@ -1,0 +1,148 @@
+"""Set-up memory per MPI rank against the number of ranks (warp_acoustics/distributed_nd.py).
+
+Each problem is set up (not run) as DistributedND under ``mpiexec -n R`` for R in ``--ranks`` (R = 1:
+the single process's SimulationND, no MPI), on the CPU: every rank builds only its slab and halo. Per rank it records ``setup_memory_bytes`` (the
+most device bytes the rank held at once while setting up: its slab's run, and before it the CSR
+of the window of the set it searched, or the whole lattice's offsets), the bytes its slab's run
+keeps (``memory_bytes``), its particles (owned, halo, walls' ghosts) and the process's peak
+resident set (getrusage; it includes the interpreter, Warp and the whole host particle set, the
+caller's input, which every rank holds). Before slabs were built per rank, every rank held at
+least the single process's ``memory_bytes`` while setting up (it built the whole set's run first). Writes ``rank_memory.json`` into ``--out`` and its chart into
+``--figure``. Needs the ``[mpi]`` extra.
+
+    python -m benchmarks.rank_memory --out docs/data --figure docs/figures
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarks import harness
+
+NAME = "rank_memory"
+ROOT = harness.ROOT
+
+#: problem: dimension, the periodic box's axes (m: 1 each), the jitter (of dx), the gradient correction
+PROBLEMS = {
+    "2d_csr": dict(dim=2, lengths=[1.0, 1.0], jitter=0.2, correction="kgc"),  # a jittered set: CSR rows
+    "2d_lattice": dict(dim=2, lengths=[1.0, 1.0], jitter=0.0, correction="kgc"),  # the lattice's planes
+    "3d_csr": dict(dim=3, lengths=[1.0, 1.0, 1.0], jitter=0.2, correction="kgc"),
+}
+
+WORKER = r"""
+import json, sys
+import numpy as np
+from warp_acoustics import distributed
+from warp_acoustics.distributed_nd import DistributedND, peak_rss_bytes
+from warp_acoustics.geometry import Box, box_lattice
+from warp_acoustics.solver import Medium, SolverConfig
+from warp_acoustics.solver_nd import SimulationND
+job = json.loads(sys.argv[1])
+lengths = job["lengths"]
+box = Box(tuple(0.0 for _ in lengths), tuple(lengths), tuple(True for _ in lengths))
+ps = box_lattice(box, job["dx"], jitter=job["jitter"], seed=1)
+config = SolverConfig(dx=job["dx"], h_ratio=1.3, cfl=1.0, correction=job["correction"], formulation="linear",
+                      precision="float64", device="cpu")
+if job["single"]:
+    sim = SimulationND(ps, Medium(), config)
+    print(json.dumps(dict(n=ps.n, memory_bytes=sim.memory_bytes(), structure=sim.structure.kind,
+                          rss_bytes=peak_rss_bytes())), flush=True)
+else:
+    comm = distributed.world()
+    sim = DistributedND(ps, Medium(), config, comm=comm)
+    loc = sim.local
+    mine = dict(rank=sim.rank, owned=int(sim.counts[sim.rank]), held=int(loc.n_all),
+                halo=int(sim.halo_sizes[sim.rank]), setup_memory_bytes=sim.setup_memory_bytes,
+                memory_bytes=sim.memory_bytes())
+    every = comm.gather(mine)
+    if sim.rank == 0:
+        print(json.dumps(dict(n=ps.n, ranks=sim.ranks, mode=sim.mode, structure=sim.structure.kind,
+                              whole_build=sim.whole_build, per_rank=every,
+                              rss_bytes_per_rank=sim.setup_rss_bytes_per_rank)), flush=True)
+"""
+
+
+def _mpiexec() -> str:
+    if os.environ.get("MPIEXEC"):
+        return os.environ["MPIEXEC"]
+    here = Path(sys.executable).parent / "mpiexec"
+    found = str(here) if here.exists() else shutil.which("mpiexec")
+    if not found:
+        sys.exit("error: no mpiexec: install the extra, pip install -e '.[mpi]'")
+    return found
+
+
+def _launch(job: dict, ranks: int) -> dict:
+    cmd = [sys.executable, "-c", WORKER, json.dumps(job)]
+    if ranks:
+        cmd = [*_mpiexec().split(), "-n", str(ranks)] + cmd
+    env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
+    if proc.returncode:
+        sys.exit(f"error: {' '.join(cmd[:4])} ... failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _figure(rows: list, path: Path) -> None:
+    plt = harness.pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    for row in rows:
+        ranks = [r["ranks"] for r in row["runs"]]
+        peak = [max(p["setup_memory_bytes"] for p in r["per_rank"]) / 2**20 for r in row["runs"]]
+        line, = ax.plot(ranks, peak, "o-", label=f"{row['problem']} (N = {row['n']})")
+        ax.axhline(row["single"]["memory_bytes"] / 2**20, color=line.get_color(), ls=":", lw=1)
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("MPI ranks")
+    ax.set_ylabel("set-up device memory per rank, MiB (largest rank)")
+    ax.set_title("each rank builds its slab and halo (dotted: one process)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    harness.save_figure(fig, path)
+
+
+def run(argv=None) -> int:
+    ap = harness.parser(NAME, __doc__, out="docs/data")
+    ap.add_argument("--figure", default="docs/figures", help="chart folder (default %(default)s)")
+    ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2, 4])
+    ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
+    ap.add_argument("--n2", type=int, default=100_000, help="particles of the 2D problems (about)")
+    ap.add_argument("--n3", type=int, default=30_000, help="particles of the 3D problem (about)")
+    args = ap.parse_args(argv)
+    rows = []
+    for name in args.problems:
+        spec = dict(PROBLEMS[name])
+        n = args.n2 if spec["dim"] == 2 else args.n3
+        per_axis = max(8, round(n ** (1.0 / spec["dim"])))  # a whole number of spacings along each 1 m axis
+        job = dict(spec, dx=1.0 / per_axis)
+        single = _launch(dict(job, single=True), 0)
+        runs = []
+        for r in args.ranks:
+            if r == 1:  # one rank is the single process (no MPI): it holds the whole set
+                runs.append(dict(n=single["n"], ranks=1, mode="single process", structure=single["structure"],
+                                 whole_build=True, rss_bytes_per_rank=[single["rss_bytes"]],
+                                 per_rank=[dict(rank=0, owned=single["n"], held=single["n"], halo=0,
+                                                setup_memory_bytes=single["memory_bytes"],
+                                                memory_bytes=single["memory_bytes"])]))
+            else:
+                runs.append(_launch(dict(job, single=False), r))
+        rows.append(dict(problem=name, n=single["n"], dx=job["dx"], single=single, runs=runs))
+        for r in runs:
+            peak = max(p["setup_memory_bytes"] for p in r["per_rank"])
+            print(f"{name}: N = {single['n']}, {r['ranks']} ranks ({r['mode']}): set-up {peak / 2**20:.2f} MiB per "
+                  f"rank at most (one process: {single['memory_bytes'] / 2**20:.2f} MiB), peak RSS "
+                  f"{max(r['rss_bytes_per_rank']) / 2**20:.0f} MiB", flush=True)
+    out = Path(args.out) / f"{NAME}.json"
+    harness.write_json(out, dict(problems=rows), harness.header(NAME, argv, "cpu", "float64"))
+    _figure(rows, Path(args.figure) / f"{NAME}.png")
+    print(f"wrote {out} and {Path(args.figure) / f'{NAME}.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(harness.main(run))
