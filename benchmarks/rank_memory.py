@@ -8,9 +8,11 @@ keeps (``memory_bytes``), its particles (owned, halo, walls' ghosts) and the pro
 resident set (getrusage; it includes the interpreter, Warp and the whole host particle set, the
 caller's input, which every rank holds). Before slabs were built per rank, every rank held at
 least the single process's ``memory_bytes`` while setting up (it built the whole set's run first). Writes ``rank_memory.json`` into ``--out`` and its chart into
-``--figure``. Needs the ``[mpi]`` extra.
+``--figure``. ``--baseline DIR``: also the ranks' peak resident set on an earlier commit's tree (where
+every rank built the whole set first). Needs the ``[mpi]`` extra.
 
-    python -m benchmarks.rank_memory --out docs/data --figure docs/figures
+    git archive dd42eb7 | tar -x -C /tmp/before
+    python -m benchmarks.rank_memory --out docs/data --figure docs/figures --baseline /tmp/before
 """
 
 from __future__ import annotations
@@ -35,14 +37,15 @@ PROBLEMS = {
 }
 
 WORKER = r"""
-import json, sys
+import json, resource, sys
 import numpy as np
 from warp_acoustics import distributed
-from warp_acoustics.distributed_nd import DistributedND, peak_rss_bytes
+from warp_acoustics.distributed_nd import DistributedND
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 job = json.loads(sys.argv[1])
+peak_rss_bytes = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
 lengths = job["lengths"]
 box = Box(tuple(0.0 for _ in lengths), tuple(lengths), tuple(True for _ in lengths))
 ps = box_lattice(box, job["dx"], jitter=job["jitter"], seed=1)
@@ -57,13 +60,14 @@ else:
     sim = DistributedND(ps, Medium(), config, comm=comm)
     loc = sim.local
     mine = dict(rank=sim.rank, owned=int(sim.counts[sim.rank]), held=int(loc.n_all),
-                halo=int(sim.halo_sizes[sim.rank]), setup_memory_bytes=sim.setup_memory_bytes,
-                memory_bytes=sim.memory_bytes())
+                halo=int(sim.halo_sizes[sim.rank]), setup_memory_bytes=getattr(sim, "setup_memory_bytes", None),
+                memory_bytes=sim.memory_bytes())  # a baseline tree (--baseline) has no setup_memory_bytes
     every = comm.gather(mine)
+    rss = comm.gather(peak_rss_bytes())
     if sim.rank == 0:
         print(json.dumps(dict(n=ps.n, ranks=sim.ranks, mode=sim.mode, structure=sim.structure.kind,
-                              whole_build=sim.whole_build, per_rank=every,
-                              rss_bytes_per_rank=sim.setup_rss_bytes_per_rank)), flush=True)
+                              whole_build=getattr(sim, "whole_build", True), per_rank=every,
+                              rss_bytes_per_rank=rss)), flush=True)
 """
 
 
@@ -77,12 +81,14 @@ def _mpiexec() -> str:
     return found
 
 
-def _launch(job: dict, ranks: int) -> dict:
+def _launch(job: dict, ranks: int, tree: str = None) -> dict:
+    """The worker (alone, or under ``mpiexec -n ranks``) on this tree's package, or on ``tree``'s."""
     cmd = [sys.executable, "-c", WORKER, json.dumps(job)]
     if ranks:
         cmd = [*_mpiexec().split(), "-n", str(ranks)] + cmd
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
+    env["PYTHONPATH"] = os.pathsep.join([str(tree or ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    proc = subprocess.run(cmd, cwd=tree or ROOT, capture_output=True, text=True, env=env, timeout=1800)
     if proc.returncode:
         sys.exit(f"error: {' '.join(cmd[:4])} ... failed:\n{proc.stderr[-3000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -90,18 +96,28 @@ def _launch(job: dict, ranks: int) -> dict:
 
 def _figure(rows: list, path: Path) -> None:
     plt = harness.pyplot()
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11.0, 4.0))
     for row in rows:
         ranks = [r["ranks"] for r in row["runs"]]
         peak = [max(p["setup_memory_bytes"] for p in r["per_rank"]) / 2**20 for r in row["runs"]]
         line, = ax.plot(ranks, peak, "o-", label=f"{row['problem']} (N = {row['n']})")
         ax.axhline(row["single"]["memory_bytes"] / 2**20, color=line.get_color(), ls=":", lw=1)
+        if row.get("baseline"):  # the earlier tree's peak resident set per rank, against this tree's
+            rss = [max(r["rss_bytes_per_rank"]) / 2**20 for r in row["runs"] if r["ranks"] > 1]
+            old = [max(r["rss_bytes_per_rank"]) / 2**20 for r in row["baseline"]]
+            at = [r["ranks"] for r in row["runs"] if r["ranks"] > 1]
+            ax2.plot(at, rss, "o-", color=line.get_color())
+            ax2.plot(at, old, "x--", color=line.get_color())
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("MPI ranks")
     ax.set_ylabel("set-up device memory per rank, MiB (largest rank)")
     ax.set_title("each rank builds its slab and halo (dotted: one process)")
     ax.legend(fontsize=8)
+    ax2.set_xscale("log", base=2)
+    ax2.set_xlabel("MPI ranks")
+    ax2.set_ylabel("peak resident set per rank, MiB (largest rank)")
+    ax2.set_title("process memory: this tree (o) against --baseline (x)")
     fig.tight_layout()
     harness.save_figure(fig, path)
 
@@ -113,6 +129,9 @@ def run(argv=None) -> int:
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
     ap.add_argument("--n2", type=int, default=100_000, help="particles of the 2D problems (about)")
     ap.add_argument("--n3", type=int, default=30_000, help="particles of the 3D problem (about)")
+    ap.add_argument("--baseline", default=None, metavar="DIR",
+                    help="a source tree of an earlier commit (git archive COMMIT | tar -x -C DIR): its ranks' peak "
+                         "resident set too, on the same problems")
     args = ap.parse_args(argv)
     rows = []
     for name in args.problems:
@@ -131,12 +150,17 @@ def run(argv=None) -> int:
                                                 memory_bytes=single["memory_bytes"])]))
             else:
                 runs.append(_launch(dict(job, single=False), r))
-        rows.append(dict(problem=name, n=single["n"], dx=job["dx"], single=single, runs=runs))
+        baseline = [_launch(dict(job, single=False), r, args.baseline) for r in args.ranks if r > 1] if args.baseline \
+            else None
+        rows.append(dict(problem=name, n=single["n"], dx=job["dx"], single=single, runs=runs, baseline=baseline))
         for r in runs:
             peak = max(p["setup_memory_bytes"] for p in r["per_rank"])
             print(f"{name}: N = {single['n']}, {r['ranks']} ranks ({r['mode']}): set-up {peak / 2**20:.2f} MiB per "
                   f"rank at most (one process: {single['memory_bytes'] / 2**20:.2f} MiB), peak RSS "
                   f"{max(r['rss_bytes_per_rank']) / 2**20:.0f} MiB", flush=True)
+        for r in baseline or []:
+            print(f"{name}: baseline, {r['ranks']} ranks: peak RSS {max(r['rss_bytes_per_rank']) / 2**20:.0f} MiB",
+                  flush=True)
     out = Path(args.out) / f"{NAME}.json"
     harness.write_json(out, dict(problems=rows), harness.header(NAME, argv, "cpu", "float64"))
     _figure(rows, Path(args.figure) / f"{NAME}.png")

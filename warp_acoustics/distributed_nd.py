@@ -4,14 +4,23 @@ The parts shared with the 1D slabs (world size, rank, :func:`distributed.abort`,
 :func:`distributed.agree`, the gathers and the energy sum) are distributed.py's;
 this module adds what the d-dimensional set needs.
 
-Set-up. Every rank builds the single process's :class:`SimulationND` of the whole
-set on the host (walls cut, ghosts made, neighbours found, the gradient correction
-folded into the weights, sources' weights, probes' particles): everything that can
-refuse the input does so here, on every rank alike, before any communication. In the
-rows decomposition (below) its neighbour rows are then read in the order its structure sums them — a CSR row in
-ascending j; a lattice row in the order of its offsets, wrapped indices included —
-with the stored weights' bits (and the density diffusion's pair weights: a lattice's x_ji is its
-offset times dx, which x_j - x_i need not reproduce), and the whole-set arrays are dropped.
+Set-up. Every rank builds only its slab and halo. It first sets up the whole set on the host
+alone (SimulationND(host_only=True): the checks, the media, the walls' cut and ghosts, the
+layers' grading, the probes' tables, the zones' plan, the sources' weights — the input and what
+is computed from positions once, held by every rank; everything that can refuse the input does so
+here, on every rank alike, before any communication), then its own device structure and arrays:
+on the lattice structure, from the whole lattice's offsets (one weight per offset: O(offsets)
+bytes, the gradient correction folded in) its planes' own lattice; on CSR, the rows of its owned
+particles, in the single process's order (ascending j) with the single process's stored weights'
+bits, from a CSR search of a window of the set (the particles and ghosts within one kernel
+support, along the slab axis, of its particles and of its owned partners' ghosts), the gradient
+correction of those rows alone (their moments need no second support), and the density
+diffusion's pair weights from those rows' geometry (on a lattice set the whole lattice's per
+offset: a lattice's x_ji is its offset times dx, which x_j - x_i need not reproduce). The band
+(d = 1) keeps the whole build: every rank builds the whole set's SimulationND, then reads its
+rows (``whole_build``). ``setup_memory_bytes``: the most device bytes the rank held at once while
+setting up (the window's CSR, then its slab's run and the whole lattice's offsets or the
+fallback's whole run), in metrics.json per rank with the process's peak resident set.
 
 Decomposition, two ways. *Lattice planes*, where the set is on the lattice structure
 (an exact lattice, no walls' ghosts) and its last axis is one of its longest: rank r
@@ -215,7 +224,10 @@ class DistributedND:
     (``particles``, ``c0_i``, ``structure``, ``neighbour_counts``, ``dt``, ``h``,
     ``source_weights()``, ``probe_record()``, ``snapshot()``, ...) is the whole set's,
     on every rank. Also ``ranks``, ``slab_axis``, ``halo_sizes`` (halo particles per
-    rank) and ``halo_time_s`` (the slowest rank's seconds in the exchange).
+    rank), ``halo_time_s`` (the slowest rank's seconds in the exchange), ``whole_build``
+    (the fallback: every rank built the whole set first), ``setup_memory_bytes`` (this rank's
+    most device bytes held at once while setting up) and, per rank, ``setup_memory_bytes_per_rank``
+    and ``setup_rss_bytes_per_rank`` (the process's peak resident set after the set-up, bytes).
     """
 
     def __init__(self, particles: ParticleSet, medium, config, sources: Sequence = (), comm=None, **kwargs):
