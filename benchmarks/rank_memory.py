@@ -1,15 +1,16 @@
 """Set-up memory per MPI rank against the number of ranks (warp_acoustics/distributed_nd.py).
 
-Each problem is set up (not run) as DistributedND under ``mpiexec -n R`` for R in ``--ranks`` (R = 1:
-the single process's SimulationND, no MPI), on the CPU: every rank builds only its slab and halo. Per rank it records ``setup_memory_bytes`` (the
-most device bytes the rank held at once while setting up: its slab's run, and before it the CSR
-of the window of the set it searched, or the whole lattice's offsets), the bytes its slab's run
-keeps (``memory_bytes``), its particles (owned, halo, walls' ghosts) and the process's peak
-resident set (getrusage; it includes the interpreter, Warp and the whole host particle set, the
-caller's input, which every rank holds). Before slabs were built per rank, every rank held at
-least the single process's ``memory_bytes`` while setting up (it built the whole set's run first). Writes ``rank_memory.json`` into ``--out`` and its chart into
-``--figure``. ``--baseline DIR``: also the ranks' peak resident set on an earlier commit's tree (where
-every rank built the whole set first). Needs the ``[mpi]`` extra.
+Each problem is set up (not run) as DistributedND under ``mpiexec -n R`` for R in ``--ranks``
+(R = 1: the single process's SimulationND, no MPI), on the CPU: every rank builds only its slab
+and halo. Per rank it records ``setup_memory_bytes`` (the most device bytes the rank held at
+once while setting up: its slab's run, and before it the CSR of the window of the set it
+searched, or the whole lattice's offsets), the bytes its slab's run keeps (``memory_bytes``),
+its particles (owned, halo, walls' ghosts) and the process's peak resident set (getrusage; it
+includes the interpreter, Warp, MPI and the whole host particle set, the caller's input, which
+every rank holds). Before slabs were built per rank, every rank held at least the single
+process's ``memory_bytes`` while setting up (it built the whole set's run first). Writes
+``rank_memory.json`` into ``--out`` and its chart into ``--figure``. ``--baseline DIR``: also
+the ranks' peak resident set on an earlier commit's tree. Needs the ``[mpi]`` extra.
 
     git archive dd42eb7 | tar -x -C /tmp/before
     python -m benchmarks.rank_memory --out docs/data --figure docs/figures --baseline /tmp/before

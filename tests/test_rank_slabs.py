@@ -1,8 +1,8 @@
 """Each MPI rank builds only its slab and halo (warp_acoustics/distributed_nd.py), with the single process's rows.
 
-Under ``mpiexec -n 2`` every rank builds its :class:`DistributedND` of a scene (walls' ghosts, layers,
-probes, zones, the gradient correction, the density diffusion; CSR rows from the positions, or the
-lattice's planes) and also, as the yardstick, the whole set's :class:`SimulationND` the single process
+Under ``mpiexec -n 2`` every rank builds its :class:`DistributedND` of a scene (walls' ghosts,
+probes, the gradient correction, the density diffusion; CSR rows from the positions, or the
+lattice's planes; the band's whole build, the fallback) and also, as the yardstick, the whole set's :class:`SimulationND` the single process
 runs: each owned row of the rank's structure must be the whole set's row (the same neighbours in the
 same order, the same stored weight bits, the same diffusion pair weights), and the rank must hold
 fewer particles and fewer set-up bytes than the whole set. The bit-identity of whole runs on ranks is
@@ -39,6 +39,9 @@ CASES = {
     "room3d": dict(box=[[0, 0, 0], [1.6, 0.6, 0.6], [False, True, True]], dx=0.1, jitter=0.0,
                    config=dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0),
                    kwargs="dict(walls=[bd.Wall('rigid', 0.0, 'low', 0), bd.Wall('rigid', 1.6, 'high', 0)])"),
+    # d = 1 on the band: the fallback, the whole set built on every rank, then its rows read
+    "band": dict(box=[[0], [2.0], [True]], dx=0.02, jitter=0.0,
+                 config=dict(h_ratio=1.3, formulation="linear", cfl=1.0, structure="band"), kwargs="dict()"),
     # the lattice (planes along the last axis), periodic, kgc: the whole lattice is its offsets only
     "lattice": dict(box=[[-0.5, -1.5], [0.5, 1.5], [True, True]], dx=0.05, jitter=0.0,
                     config=dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0), kwargs="dict()"),
@@ -71,7 +74,8 @@ if sim.mode == "rows":
     order = sim._order
     report.update(rows_same=bool(np.array_equal(o1, o2) and np.array_equal(n1, order[n2])),
                   w_same=bool(w1.dtype == w2.dtype and np.array_equal(w1, w2)),
-                  local_nnz=int(o2[-1]), whole_nnz=int(whole.structure.arrays.nbr.shape[0]))
+                  local_nnz=int(o2[-1]),
+                  whole_nnz=int(dnd.structure_rows(whole.structure, np.arange(whole.n_all))[0][-1]))
     if config.diffusion > 0.0:
         v1, v2 = whole.diffusion_pair_values()[p1], loc.diffusion_pair_values()[p2]
         report["values_same"] = bool(np.array_equal(v1, v2))
@@ -95,10 +99,13 @@ def test_a_rank_builds_its_slab_only_with_the_whole_sets_rows_bit_for_bit(name):
     reports = _run(CASES[name])
     assert len(reports) == 2
     for r in reports:
-        assert not r["whole_build"]
+        assert r["whole_build"] == (name == "band")
         assert r["counts_same"]  # every row's count (the walls' ghosts' included) from the rank holding it
         assert r["local_n"] < r["whole_n"]  # its slab and halo, not the whole set
-        assert r["setup"] < 0.8 * r["whole_bytes"]  # the most it held to set up: well below the whole set's run
+        if name != "band":  # the most it held to set up: well below the whole set's run
+            assert r["setup"] < 0.8 * r["whole_bytes"]
+        else:  # the fallback held the whole set's run besides its slab's
+            assert r["setup"] > r["whole_bytes"]
         if r["mode"] == "rows":
             assert r["rows_same"] and r["w_same"], r
             assert r["local_nnz"] < r["whole_nnz"]

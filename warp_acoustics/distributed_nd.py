@@ -395,7 +395,7 @@ class DistributedND:
         self._window_bytes = sub.nbytes()
         at = np.searchsorted(near, np.concatenate([owned, held]))  # their rows in the window's CSR
         counts = sub.counts[at]
-        if counts[:owned.size].min(initial=1) == 0 or counts.min(initial=1) == 0:
+        if counts.min(initial=1) == 0:  # as the whole set's check, over the rows this rank holds
             raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
         offsets, nbr, w, _ = structure_rows(sub, at[:owned.size])
         del sub

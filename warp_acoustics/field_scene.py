@@ -325,7 +325,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
             "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
             "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
-            "setup_memory_bytes": getattr(sim, "setup_memory_bytes", None) or sim.memory_bytes(),  # one process: its own
+            # the most device bytes held while setting up (a rank's: distributed_nd; one process: its memory_bytes)
+            "setup_memory_bytes": getattr(sim, "setup_memory_bytes", None) or sim.memory_bytes(),
             "ranks": getattr(sim, "ranks", 1),
         })
         if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
