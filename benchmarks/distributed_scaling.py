@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import statistics
 import subprocess
 import sys
@@ -41,20 +40,11 @@ ROOT = harness.ROOT
 X_MIN, LENGTH, C0 = -10.0, 80.0, 340.0
 
 
-def _mpiexec() -> str:
-    """The launcher: $MPIEXEC (may carry flags, e.g. Open MPI's as root), else the mpich wheel's, else PATH's."""
-    if os.environ.get("MPIEXEC"):
-        return os.environ["MPIEXEC"]
-    here = Path(sys.executable).parent / "mpiexec"
-    found = str(here) if here.exists() else shutil.which("mpiexec")
-    if not found:
-        sys.exit("error: no mpiexec: install the extra, pip install -e '.[mpi]'")
-    return found
-
-
 def _launch(args, ranks: int, folder: Path) -> dict:
     """``python args`` alone (1 rank) or under ``mpiexec -n ranks``; its metrics.json (exit with its error)."""
-    cmd = [sys.executable, *args] if ranks == 1 else [*_mpiexec().split(), "-n", str(ranks), sys.executable, *args]
+    cmd = [sys.executable, *args]
+    if ranks > 1:
+        cmd = [*harness.mpiexec().split(), "-n", str(ranks)] + cmd
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
     if proc.returncode:

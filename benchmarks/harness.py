@@ -21,6 +21,7 @@ import argparse
 import os
 import platform
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -204,3 +205,14 @@ def of(data: dict, key: str, default=None):
         if isinstance(block, dict) and key in block:
             return block[key]
     return default
+
+
+def mpiexec() -> str:
+    """The launcher: $MPIEXEC (may carry flags, e.g. Open MPI's as root), else the mpich wheel's, else PATH's."""
+    if os.environ.get("MPIEXEC"):
+        return os.environ["MPIEXEC"]
+    here = Path(sys.executable).parent / "mpiexec"
+    found = str(here) if here.exists() else shutil.which("mpiexec")
+    if not found:
+        sys.exit("error: no mpiexec: install the extra, pip install -e '.[mpi]'")
+    return found

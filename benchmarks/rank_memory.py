@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -72,21 +71,11 @@ else:
 """
 
 
-def _mpiexec() -> str:
-    if os.environ.get("MPIEXEC"):
-        return os.environ["MPIEXEC"]
-    here = Path(sys.executable).parent / "mpiexec"
-    found = str(here) if here.exists() else shutil.which("mpiexec")
-    if not found:
-        sys.exit("error: no mpiexec: install the extra, pip install -e '.[mpi]'")
-    return found
-
-
 def _launch(job: dict, ranks: int, tree: str = None) -> dict:
     """The worker (alone, or under ``mpiexec -n ranks``) on this tree's package, or on ``tree``'s."""
     cmd = [sys.executable, "-c", WORKER, json.dumps(job)]
     if ranks:
-        cmd = [*_mpiexec().split(), "-n", str(ranks)] + cmd
+        cmd = [*harness.mpiexec().split(), "-n", str(ranks)] + cmd
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK")}
     env["PYTHONPATH"] = os.pathsep.join([str(tree or ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     proc = subprocess.run(cmd, cwd=tree or ROOT, capture_output=True, text=True, env=env, timeout=1800)
