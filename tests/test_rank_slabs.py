@@ -71,11 +71,16 @@ report = dict(rank=sim.rank, mode=sim.mode, local_n=loc.particles.n, whole_n=who
 if sim.mode == "rows":
     o1, n1, w1, p1 = dnd.structure_rows(whole.structure, owned)
     o2, n2, w2, p2 = dnd.structure_rows(loc.structure, np.arange(owned.size))
-    order = sim._order
+    order = sim.held
     report.update(rows_same=bool(np.array_equal(o1, o2) and np.array_equal(n1, order[n2])),
                   w_same=bool(w1.dtype == w2.dtype and np.array_equal(w1, w2)),
                   local_nnz=int(o2[-1]),
                   whole_nnz=int(dnd.structure_rows(whole.structure, np.arange(whole.n_all))[0][-1]))
+else:  # lattice planes: the whole lattice's offsets and stored per-offset weights (the correction folded in)
+    a, b = loc.structure, whole.structure
+    report.update(rows_same=bool(np.array_equal(a.offsets, b.offsets)),
+                  w_same=bool(np.array_equal(a.arrays.w.numpy(), b.arrays.w.numpy())))
+if sim.mode == "rows":
     if config.diffusion > 0.0:
         v1, v2 = whole.diffusion_pair_values()[p1], loc.diffusion_pair_values()[p2]
         report["values_same"] = bool(np.array_equal(v1, v2))
@@ -106,8 +111,8 @@ def test_a_rank_builds_its_slab_only_with_the_whole_sets_rows_bit_for_bit(name):
             assert r["setup"] < 0.8 * r["whole_bytes"]
         else:  # the fallback held the whole set's run besides its slab's
             assert r["setup"] > r["whole_bytes"]
+        assert r["rows_same"] and r["w_same"], r
         if r["mode"] == "rows":
-            assert r["rows_same"] and r["w_same"], r
             assert r["local_nnz"] < r["whole_nnz"]
             if "values_same" in r:
                 assert r["values_same"]

@@ -648,6 +648,12 @@ class DistributedND:
         the whole zones' bound, the same on every rank (added once to the guard's bound, not summed)."""
         return 0.0 if self.local.zones is None else self.local.zones.supplied(t)
 
+    @property
+    def held(self) -> np.ndarray:
+        """The whole-set indices of what this rank holds, in its local order: its owned particles, its halo,
+        then the walls' ghosts (N + g) (int64; a copy)."""
+        return self._order.copy()
+
     def memory_bytes(self) -> int:
         """This rank's device bytes (its slab, halo and structure)."""
         return self.local.memory_bytes()
