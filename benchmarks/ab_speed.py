@@ -1,7 +1,10 @@
 """A/B speed in one run: a base commit (A) against the working tree (B), seconds per step and bytes per particle.
 
-The cases: the 1D fast path (the 1D solver on a one_way-like set: a driven zone
-x < 0 and free particles up to 80 m, the 1D defaults, h = 2 dx), and the 2D and
+The cases: the 1D fast path on a one_way-like set (a driven zone x < 0 and free
+particles up to 80 m, the 1D defaults, h = 2 dx): on B the one solver's band at d = 1
+(SimulationND, structure ``band``, on geometry.tube), on A the base's own 1D fast path
+(the 1D stack's ``Simulation`` on ``particles.lattice`` where its tree has that stack,
+else the band as on B); and the 2D and
 3D solver on a periodic square / cubic lattice (cubic spline, h = 1.3 dx, the
 gradient correction and linear rates, a Gaussian pulse as the initial state:
 benchmarks/performance_nd.py's set-up) with the ``lattice`` and the ``csr``
@@ -30,7 +33,7 @@ argument or a configuration field), so it runs on either side of a rename.
     python -m benchmarks.ab_speed --skip 3d-csr-1e6                    # leave the heaviest case out
     python -m benchmarks.ab_speed --base-dir ab_base --base a395afe     # A from a folder (a machine without git)
 
-Writes ``ab_speed_<device>.json`` (rows: side, commit, dim, structure, N, median
+Writes ``ab_speed_<device>.json`` (rows: side, commit, dim, structure, the solver class built, N, median
 and every repeat's seconds per step, wall and CPU, bytes per particle; and per
 case the ratios B/A) and ``ab_speed_<device>.png`` (B/A per case with the ±5 % band) into ``--out``.
 """
@@ -53,12 +56,15 @@ NAME = "ab_speed"
 TAG = "@@ab "  # the driver's replies start with it (Warp and the library may print other lines)
 BAND = 0.05
 
-# The driver: ``python DRIVER ROOT``; ROOT's checkout goes first on sys.path. One JSON command per
-# line on stdin, one TAG-prefixed JSON reply per command on stdout. It looks names up, because
-# the code it measures is being renamed (see the module doc).
+# The driver: ``python DRIVER ROOT MODE``; ROOT's checkout goes first on sys.path; MODE says what the
+# 1D case builds: ``own`` (A: the checkout's 1D stack where it has one, else the one solver's band) or
+# ``band`` (B: the one solver's band). One JSON command per line on stdin, one TAG-prefixed JSON reply
+# per command on stdout. It looks names up, because the code it measures is being renamed (see the
+# module doc).
 DRIVER = r'''
 import dataclasses, gc, importlib, inspect, json, math, pkgutil, sys, time, traceback
 ROOT = sys.argv[1]
+MODE_1D = sys.argv[2]
 sys.path.insert(0, ROOT)
 import numpy as np
 import warp as wp
@@ -133,20 +139,43 @@ def nd_solver():
     return find("Simulation", ("warp_acoustics",))
 
 
+def stack_1d():
+    """(lattice, Simulation) of the checkout's 1D stack (particles.lattice, solver.Simulation), or None without it."""
+    try:
+        lattice = importlib.import_module("warp_acoustics.particles").lattice
+        simulation = importlib.import_module("warp_acoustics.solver").Simulation
+    except (ImportError, AttributeError):
+        return None
+    return lattice, simulation
+
+
 def build(case):
     dev, prec, dim, n_target = case["device"], case["precision"], case["dim"], case["n"]
     if dim == 1:  # the 1D fast path on a one_way-like set
-        lattice = find("lattice", ("warp_acoustics", "warp_acoustics.particles"))
         left_zone = find("left_zone", ("warp_acoustics", "warp_acoustics.sources"))
         Medium = find("Medium", ("warp_acoustics", "warp_acoustics.solver"))
-        Simulation = find("Simulation", ("warp_acoustics", "warp_acoustics.solver"))
         x_min, x_max = -10.0, 80.0
         dx = (x_max - x_min) / (n_target - 1)
-        parts = lattice(x_min, x_max, dx, [left_zone(x_min, 0.0, 50.0, 50.0)])
-        cfg, _ = config(dx=dx, device=dev, precision=prec, check_interval=case["steps"])
-        sim = Simulation(parts, Medium(340.0, 1.0), cfg)
-        n, initial = parts.n, None
+        zones = [left_zone(x_min, 0.0, 50.0, 50.0)]
+        stack = stack_1d() if MODE_1D == "own" else None
+        if stack is not None:  # the 1D stack's Simulation: its band, the zone in its particles
+            lattice, Simulation = stack
+            parts = lattice(x_min, x_max, dx, zones)
+            cfg, _ = config(dx=dx, device=dev, precision=prec, check_interval=case["steps"])
+            sim = Simulation(parts, Medium(340.0, 1.0), cfg)
+            n, solver = parts.n, "Simulation (1D stack)"
+        else:  # the one solver's band at d = 1, the zone driven by zones_nd
+            tube = find("tube", ("warp_acoustics.geometry",))
+            ps = tube(x_min, x_max, dx)
+            cfg, _ = config(dx=dx, device=dev, precision=prec, check_interval=case["steps"], structure="band")
+            Sim = nd_solver()
+            kw = {"structure": "band"} if takes(Sim, "structure") else {}
+            sim = Sim(ps, Medium(340.0, 1.0), cfg, zones=zones, **kw)
+            n, solver = ps.n, type(sim).__name__ + " (d = 1)"
+        initial = None
         kind = getattr(getattr(sim, "structure", None), "kind", None) or type(getattr(sim, "structure", None)).__name__
+        if stack is None and kind != "band":
+            raise RuntimeError(f"asked for the band structure, the solver built {kind}")
     else:
         box_lattice = find("box_lattice", ("warp_acoustics.geometry",))
         cube = find("cube", ("warp_acoustics.geometry",))
@@ -163,12 +192,13 @@ def build(case):
         kw = {"structure": case["structure"]} if takes(Sim, "structure") else {}
         sim = Sim(ps, Medium(340.0, 1.0), cfg, **kw)
         n, initial = ps.n, (p0 / 340.0**2, np.zeros((ps.n, dim)))
+        solver = type(sim).__name__
         kind = getattr(sim.structure, "kind", None)
         if kind is not None and kind != case["structure"]:
             raise RuntimeError(f"asked for the {case['structure']} structure, the solver built {kind}")
     h = getattr(sim, "h", None) or cfg.h_ratio * cfg.dx
     dt = cfg.cfl * h / 340.0
-    return dict(sim=sim, n=n, initial=initial, t_end=case["steps"] * dt, kind=kind)
+    return dict(sim=sim, n=n, initial=initial, t_end=case["steps"] * dt, kind=kind, solver=solver)
 
 
 state = {}
@@ -203,7 +233,7 @@ for line in sys.stdin:
             warm = time_one(st)  # compilation, the graph's capture
             state.update(st)
             mem = getattr(st["sim"], "memory_bytes", None)
-            reply(dict(ok=True, n=st["n"], structure=st["kind"], setup_s=time.perf_counter() - t0,
+            reply(dict(ok=True, n=st["n"], structure=st["kind"], solver=st["solver"], setup_s=time.perf_counter() - t0,
                        warm_up=warm, memory_bytes=int(mem()) if mem else None, package=wa.__file__))
         elif op == "time":
             r = time_one(state)
@@ -234,7 +264,7 @@ def parse_reply(line: str):
 class Side:
     """One side's driver process: its checkout first on sys.path, one command and one reply at a time."""
 
-    def __init__(self, label: str, root: Path, commit: str, driver: Path, timeout: float):
+    def __init__(self, label: str, root: Path, commit: str, driver: Path, timeout: float, mode_1d: str):
         self.label, self.root, self.commit, self.timeout = label, Path(root), commit, timeout
         env = dict(os.environ)
         # the checkout goes first on sys.path in the driver; keep what the environment adds beside it (a
@@ -242,7 +272,7 @@ class Side:
         keep = [p for p in env.get("PYTHONPATH", "").split(os.pathsep)
                 if p and not (Path(p).resolve() / "warp_acoustics").is_dir()]
         env["PYTHONPATH"] = os.pathsep.join(keep)
-        self.proc = subprocess.Popen([sys.executable, str(driver), str(self.root)], cwd=str(self.root),
+        self.proc = subprocess.Popen([sys.executable, str(driver), str(self.root), mode_1d], cwd=str(self.root),
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, bufsize=1)
 
     def ask(self, **cmd) -> dict:
@@ -350,7 +380,8 @@ def main(argv=None) -> int:
             _git("worktree", "add", "--detach", str(tree), base)
         driver = tmp / "driver.py"
         driver.write_text(DRIVER)
-        sides = [Side("A", tree, base, driver, args.timeout), Side("B", harness.ROOT, head, driver, args.timeout)]
+        sides = [Side("A", tree, base, driver, args.timeout, "own"),
+                 Side("B", harness.ROOT, head, driver, args.timeout, "band")]
         print(f"A = {base[:12]} ({tree}), B = {head[:12]} ({harness.ROOT}); {len(todo)} cases, "
               f"{args.repeats} repeats each, {args.device} {args.precision}", flush=True)
         print(f"{'case':>16} {'N':>8} {'steps':>5} {'A s/step':>10} {'B s/step':>10} {'B/A':>6} {'cpu B/A':>7} "
@@ -379,7 +410,7 @@ def main(argv=None) -> int:
                 res, b = results[s.label], results[s.label]["build"]
                 row = dict(side=s.label, commit=s.commit, case=case["name"], dim=case["dim"],
                            structure=case["structure"], n_target=case["n"], n=b.get("n"), steps=res["steps"],
-                           structure_built=b.get("structure"), device=args.device, precision=args.precision,
+                           structure_built=b.get("structure"), solver=b.get("solver"), device=args.device, precision=args.precision,
                            repeats=len(res["seconds"]), seconds_per_step=res["seconds"],
                            median_seconds_per_step=float(np.median(res["seconds"])) if res["seconds"] else None,
                            cpu_seconds_per_step=res["cpu"],
