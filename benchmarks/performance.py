@@ -1,15 +1,17 @@
 """Throughput of the solver paths against N: fast band path, per-step hash grid, all-pair, NumPy.
 
 The 1D one-way scene (paper defaults) at shrinking dx, so that N spans
-``--n`` (default 1e3 ... 1e7). For each method and N: the median over
+``--n`` (default 1e3 ... 1e7), on the one solver at d = 1 (SimulationND on
+geometry.tube, the scene's driven zone). For each method and N: the median over
 ``--repeats`` of the stepping wall time of ``steps`` steps (compilation, graph
 capture and neighbour set-up excluded and reported separately), from which
 particle-steps per second = N * steps / time and time per step. Methods:
 
 * ``fast``      — neighbours searched once through wp.HashGrid into the band of
-                  pair weights; graph-captured steps (the default solver path);
-* ``hashgrid``  — wp.HashGrid queried and ∂W/∂x evaluated in every rate call;
-* ``allpairs``  — the paper's all-pair search in every rate call, O(N^2);
+                  pair weights (structure ``band``: the 1D fast path); graph-captured steps;
+* ``hashgrid``  — the search structure (``update="every_step"``): wp.HashGrid queried
+                  and ∂W/∂x evaluated in every rate call;
+* ``allpairs``  — the same with the paper's all-pair search, O(N^2);
 * ``numpy``     — the plain-NumPy reference of the same scheme (CPU, float64).
 
 A method stops at the first N whose predicted run would exceed ``--max-seconds``.
@@ -32,12 +34,14 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import Simulation, SolverConfig, lattice
+from warp_acoustics.geometry import tube
+from warp_acoustics.solver import SolverConfig
+from warp_acoustics.solver_nd import SimulationND
 
 NAME = "performance"
 
 METHODS = {
-    "fast": dict(search="hashgrid", update="once"),
+    "fast": dict(search="hashgrid", update="once", structure="band"),
     "hashgrid": dict(search="hashgrid", update="every_step"),
     "allpairs": dict(search="allpairs", update="every_step"),
     "numpy": None,
@@ -47,7 +51,7 @@ METHODS = {
 def _scene_particles(n_target: int):
     sc = one_way.scene()
     dx = (sc.x_max - sc.x_min) / (n_target - 1)
-    return sc, dx, lattice(sc.x_min, sc.x_max, dx, sc.zones)
+    return sc, dx, tube(sc.x_min, sc.x_max, dx)
 
 
 def measure(method: str, n_target: int, precision: str, device: str, repeats: int, target_s: float,
@@ -62,7 +66,7 @@ def measure(method: str, n_target: int, precision: str, device: str, repeats: in
 
         cfg = SolverConfig(**cfg_kw)
         scheme = Scheme(particles.x, particles.volume, sc.medium.rho0, sc.medium.c0, cfg.kernel, cfg.h_ratio * dx,
-                        zones=particles.zones)
+                        zones=sc.zones)
         row["setup_s"] = time.perf_counter() - t0
         row["neighbours_per_particle"] = float(np.median(np.bincount(scheme.i, minlength=particles.n)[~scheme.driven]))
         row["precision"] = "float64"
@@ -77,10 +81,10 @@ def measure(method: str, n_target: int, precision: str, device: str, repeats: in
         row["bytes_per_particle"] = None
     else:
         cfg = SolverConfig(**cfg_kw, **METHODS[method], check_interval=0)
-        sim = Simulation(particles, sc.medium, cfg)
+        sim = SimulationND(particles, sc.medium, cfg, zones=sc.zones)
+        row["structure"] = sim.structure.kind
         row["setup_s"] = sim.neighbour_time_s
-        row["neighbours_per_particle"] = (float(np.median(sim.neighbour_counts[particles.free]))
-                                          if sim.neighbour_counts is not None else None)
+        row["neighbours_per_particle"] = float(np.median(sim.neighbour_counts[sim.zone_of < 0]))
         row["bytes_per_particle"] = sim.memory_bytes() / particles.n
         dt_cfl = cfg.cfl * sim.h / sc.medium.c0
 
