@@ -11,8 +11,10 @@ the extra time over "none" should follow their share of the particles. Median of
 
 ``--scene counter_propagating``: instead, the 1D counter_propagating scene at the
 ``accurate`` preset (driven zones 10 m wide, transparent ones a wavelength: more particles)
-on the 1D solver and on SimulationND with d = 1, each kind; the issue that asked for
-zones in any d measured 1.20 s against 0.38 s for it on the 1D solver.
+on SimulationND with d = 1 (geometry.tube), each kind, seconds per run (the process's CPU
+time on the CPU, wall-clock on a GPU); the issue that asked for zones in any d measured
+1.20 s against 0.38 s for it on the 1D solver, which this benchmark also ran until the
+1D stack was deleted.
 
     python -m benchmarks.zones_nd_cost --out results/zones_nd_cost
 """
@@ -95,9 +97,7 @@ def main(argv=None) -> int:
 def _counter_1d(args, out, argv) -> int:
     from scenarios import counter_propagating
     from warp_acoustics import presets
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.particles import lattice
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.geometry import tube
     from warp_acoustics.solver_nd import SimulationND
     from warp_acoustics.zones_nd import TransparentZone
 
@@ -107,18 +107,15 @@ def _counter_1d(args, out, argv) -> int:
         sc = counter_propagating.scene(zones=kind)
         if kind == "driven":
             sc.t_end = min(sc.t_end, sc.t_valid)  # the scene's own limit for driven zones
-        parts = lattice(sc.x_min, sc.x_max, cfg.dx, zones=sc.zones)
-        ps = box_lattice(Box((sc.x_min,), (sc.x_max,), (False,)), cfg.dx)
+        ps = tube(sc.x_min, sc.x_max, cfg.dx)
         zones = [TransparentZone(z) for z in sc.zones] if kind == "transparent" else list(sc.zones)
-        one_d = Simulation(parts, sc.medium, cfg, boundaries=sc.boundaries)
         nd = SimulationND(ps, sc.medium, cfg, zones=zones)
-        runs += [(kind, "Simulation (1D)", one_d, sc.t_end), (kind, "SimulationND (d = 1)", nd, sc.t_end)]
+        runs.append((kind, "SimulationND (d = 1)", nd, sc.t_end))
     times = {i: [] for i in range(len(runs))}
     for _ in range(args.repeats):
         for i, (_, _, sim, t_end) in enumerate(runs):
             sim.run(t_end)
-            times[i].append(sim.cpu_time_s if args.device == "cpu" and hasattr(sim, "cpu_time_s")
-                            else sim.wall_time_s)
+            times[i].append(sim.cpu_time_s if args.device == "cpu" else sim.wall_time_s)
     for i, (kind, solver, sim, t_end) in enumerate(runs):
         rows.append(dict(zones=kind, solver=solver, n_particles=int(sim.particles.n), n_steps=int(sim.n_steps),
                          s_median=float(np.median(times[i])), s_min=float(np.min(times[i])), s_all=times[i]))
