@@ -8,8 +8,10 @@ rms error (log) and the front overshoot (log) against the stepping wall time
 (log), highlights and labels the Pareto front (no point is both cheaper and
 more accurate), and marks the targets (rms <= 1e-3 pA, overshoot <= 1 % pA,
 <= 1 s). Peers on the same chart: the paper's configuration (all-pair search
-evaluated in every step, cubic spline, h = 1.3 dx), and the plain-NumPy
-implementation of the scheme, ``warp_acoustics.reference``.
+evaluated in every step, cubic spline, h = 1.3 dx: SimulationND's search structure,
+``update="every_step"``), and the plain-NumPy implementation of the scheme,
+``warp_acoustics.reference``, on the same particles (geometry.tube). The Warp points run
+through scene.run_scene: the one solver (SimulationND) at d = 1.
 
 A CFL given as ``("limit", f)`` is f times the von Neumann limit of the
 family's options (stability.max_stable_cfl). Timings: the stepping wall time of
@@ -141,15 +143,15 @@ def run_warp_point(mod, config: SolverConfig, repeat_below_s=0.2, max_runs=3):
 
 def run_reference_point(mod, config: SolverConfig, max_runs=3, repeat_below_s=0.2) -> dict:
     """The NumPy reference on the scene: same metrics as run_scene, stepping time of its loop alone."""
-    from warp_acoustics import lattice
+    from warp_acoustics.geometry import tube
     from warp_acoustics.reference import Scheme, time_step
 
     scene = paper_scene(mod)
-    parts = lattice(scene.x_min, scene.x_max, config.dx, scene.zones)
+    parts = tube(scene.x_min, scene.x_max, config.dx)  # the particles run_scene gives the solver at d = 1
     best = None
     for _ in range(max_runs):
         scheme = Scheme(parts.x, parts.volume, scene.medium.rho0, scene.medium.c0, config.kernel,
-                        config.h_ratio * config.dx, zones=parts.zones)
+                        config.h_ratio * config.dx, zones=scene.zones)
         dt, n = time_step(scene.t_end, config.h_ratio * config.dx, scene.medium.c0, config.cfl)
         t0 = time.perf_counter()
         out = scheme.run(dt, n)
