@@ -1,4 +1,4 @@
-"""Strong and weak scaling of the 1D solver over MPI ranks (warp_acoustics/distributed.py).
+"""Strong and weak scaling of the 1D scene over MPI ranks (the one solver at d = 1: warp_acoustics/distributed_nd.py).
 
 The one-way scene at the dx that gives N particles, ``--steps`` steps. For each N
 and R in ``--ranks``: the command line under ``mpiexec -n R`` (R = 1: the plain
