@@ -410,7 +410,8 @@ def main(argv=None) -> int:
                 res, b = results[s.label], results[s.label]["build"]
                 row = dict(side=s.label, commit=s.commit, case=case["name"], dim=case["dim"],
                            structure=case["structure"], n_target=case["n"], n=b.get("n"), steps=res["steps"],
-                           structure_built=b.get("structure"), solver=b.get("solver"), device=args.device, precision=args.precision,
+                           structure_built=b.get("structure"), solver=b.get("solver"), device=args.device,
+                           precision=args.precision,
                            repeats=len(res["seconds"]), seconds_per_step=res["seconds"],
                            median_seconds_per_step=float(np.median(res["seconds"])) if res["seconds"] else None,
                            cpu_seconds_per_step=res["cpu"],

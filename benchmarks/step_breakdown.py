@@ -61,8 +61,8 @@ def _per_launch(fn, reps, repeats, device):
 
 
 def _state(n, scalar, rho0, device) -> dict:
-    """The arrays the drift and kick kernels read and write, for ``n`` particles at rest (δρ = 0, u = 0, 1/ρ = 1/ρ0):
-    two δρ and 1/ρ (the drift reads one, writes the other), p/ρ², u, du/dt (d = 1) and the step clock."""
+    """The arrays the drift and kick kernels read and write, for ``n`` particles at rest (δρ = 0, u = 0,
+    1/ρ = 1/ρ0): two δρ and 1/ρ (the drift reads one, writes the other), p/ρ², u, du/dt (d = 1), the clock."""
     vec = wp.types.vector(1, scalar)
     return dict(drho=[wp.zeros(n, dtype=scalar, device=device) for _ in range(2)],
                 inv_rho=[wp.full(n, 1.0 / rho0, dtype=scalar, device=device) for _ in range(2)],
