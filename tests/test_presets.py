@@ -109,9 +109,8 @@ import importlib  # noqa: E402
 import io as _io  # noqa: E402
 import re  # noqa: E402
 
-from warp_acoustics import scene as scene_1d  # noqa: E402
+from warp_acoustics import scene as plane_wave  # noqa: E402
 from warp_acoustics.field_scene import FieldScene  # noqa: E402
-from warp_acoustics.solver import check_structure_1d  # noqa: E402
 from warp_acoustics.solver_nd import check_config_nd  # noqa: E402
 
 #: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
@@ -186,24 +185,16 @@ def test_help_states_the_defaults_the_scene_runs(name, argv, label):
         assert stated[flag] == _text(getattr(config, field)), (flag, stated[flag], getattr(config, field))
 
 
-def _dim_solver(scene, config):
-    """(dimension, solver) the scene runs in: a FieldScene on SimulationND; a plane-wave Scene where
-    scene.solver_of routes it (its duct / pipe, or --structure lattice|csr: SimulationND)."""
-    if isinstance(scene, FieldScene):
-        return scene.box.dim, "nd"
-    return scene.dim, scene_1d.solver_of(scene, config)
+def _dim(scene) -> int:
+    """The dimension the scene runs in: a FieldScene's box's, a plane-wave Scene's own (tube, duct, pipe)."""
+    return scene.box.dim if isinstance(scene, FieldScene) else scene.dim
 
 
 def _valid(scene, config):
-    """The checks a run makes before stepping, for the solver the scene runs on."""
-    dim, solver = _dim_solver(scene, config)
-    if solver == "nd":
-        check_config_nd(config, dim)
-    else:
-        config.validate()
-        check_structure_1d(config)
+    """The checks a run makes before stepping, in the scene's dimension."""
+    check_config_nd(config, _dim(scene))
     if not isinstance(scene, FieldScene):
-        scene_1d.check_limits(scene, config)
+        plane_wave.check_limits(scene, config)
 
 
 @pytest.mark.parametrize("preset", sorted(presets.PRESETS))
@@ -213,8 +204,8 @@ def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
     checks (the CFL limit of the scene's dimension among them); the preset's method is what runs."""
     scene, config = _module(name).main(argv + ["--preset", preset, "--quiet"], setup_only=True)
     _valid(scene, config)
-    dim, solver = _dim_solver(scene, config)
-    for field, value in presets.preset_fields(preset, dim, solver).items():
+    dim = _dim(scene)
+    for field, value in presets.preset_fields(preset, dim).items():
         if field != "dx":
             assert getattr(config, field) == value, field
     assert config.cfl <= presets.cfl_limit(config, dim)
@@ -227,13 +218,12 @@ def test_preset_cfl_is_the_fraction_of_the_limit_of_its_dimension(dim):
     from warp_acoustics import stability
     from warp_acoustics.kernels import get_kernel
 
-    solver = "1d" if dim == 1 else "nd"
     for name, h in (("accurate", 1.2), ("fast", 1.3)):
         limit = stability.max_stable_cfl(get_kernel("cubic"), h, dim=dim, correction="kgc")  # the lattice analysis, any d
-        c = presets.solver_config(name, dim=dim, solver=solver)
+        c = presets.solver_config(name, dim=dim)
         assert c.cfl == pytest.approx(0.98 * limit, abs=5e-4) and c.cfl < limit
-        assert presets.solver_config(name, dim=dim, solver=solver, cfl=1.0).cfl == 1.0
-        other = presets.solver_config(name, dim=dim, solver=solver, h_ratio=1.5)
+        assert presets.solver_config(name, dim=dim, cfl=1.0).cfl == 1.0
+        other = presets.solver_config(name, dim=dim, h_ratio=1.5)
         assert other.cfl == pytest.approx(0.98 * stability.max_stable_cfl(get_kernel("cubic"), 1.5, dim=dim, correction="kgc"),
                                           abs=5e-4)
     assert presets.solver_config("accurate").cfl == 1.895 and presets.solver_config("fast").cfl == 1.91
