@@ -46,14 +46,15 @@ class SolverConfig:
         cfl: c0 dt / h (dimensionless); dt is then shortened so t_end is hit exactly.
         structure: the neighbour structure (structures/): ``auto`` (the solver's choice:
             the band in 1D; the lattice on an exact lattice in 2D/3D where it applies,
-            else CSR), ``lattice`` (fixed offsets, any d; the d-dimensional solver),
-            ``band`` (d = 1 rows: the 1D fast path, ``update='once'``) or ``csr``
-            (any particle set; the d-dimensional solver).
-        search: how neighbours are found where a structure searches (the band and CSR
-            once, the 1D ``every_step`` update in every rate call): ``hashgrid``
+            else CSR; the search with ``update='every_step'``), ``lattice`` (fixed
+            offsets, any d), ``band`` (d = 1 rows, the 1D fast path) or ``csr`` (any
+            particle set, any d).
+        search: how neighbours are found where a structure searches (the band and the
+            CSR once, the search structure in every rate call): ``hashgrid``
             (``wp.HashGrid`` cell lists) or ``allpairs``. The lattice searches nothing.
-        update: ``once`` — search once and keep the list with ∂W/∂x (particles are
-            fixed); ``every_step`` — search and evaluate ∂W/∂x in every rate call.
+        update: ``once`` — search once and keep the pair weights (particles are
+            fixed); ``every_step`` — search and evaluate ∇W in every rate call (the
+            search structure, structures/search_nd.py).
         precision: ``float32`` or ``float64`` for positions and state.
         device: Warp device, ``cpu`` or ``cuda[:n]``.
         graph: capture the steps between checks into a graph.

@@ -18,7 +18,7 @@ the form its loop reads fastest, and provides
 ``SolverConfig.structure`` names the one a run builds (``auto``: the solver's choice) and
 ``SolverConfig.search`` how the band and the CSR are filled; metrics.json records both as run.
 
-Structures of the d-dimensional solver (equations_nd.py):
+Structures of the solver (equations_nd.py), any of them in 1D:
 
 =============  ==============================================================
 ``lattice``    an exact square/cubic lattice: neighbours at fixed index offsets,
@@ -27,23 +27,14 @@ Structures of the d-dimensional solver (equations_nd.py):
 ``csr``        any particle set: compressed rows of neighbour indices and
                stored weights, searched once through ``wp.HashGrid``
                (or all pairs) in float64 geometry (structures/csr.py)
-``band``       d = 1, particles sorted by x: the 1D solver's band (below) with
-               vec1 weights, open or periodic (structures/band_nd.py)
-``search``     ``update="every_step"``, any set in any d: neighbours found through
-               ``wp.HashGrid`` (or all pairs) and weights evaluated from the device
-               positions in every call, in the run's precision; ``refresh()``
-               rebuilds the grid after the positions move (structures/search_nd.py)
-=============  ==============================================================
-
-and of the 1D solver (equations.make_step_kernels), with the same ``loop``:
-
-=============  ==============================================================
-``band``       particles sorted by x: the neighbours of i at contiguous
-               indices around i, weights stored, no index array, compile-time
-               width (structures/band.py; the fast path)
-``search``     ``hashgrid`` or ``allpairs``: neighbours and weights found in
-               every call, one candidate loop per search that the set-up
-               kernels of neighbours.py also use (structures/search1d.py)
+``band``       d = 1, particles sorted by x (walls' ghosts in the band's
+               order): the neighbours of i at contiguous indices around i,
+               weights stored, no index array, compile-time width; the 1D
+               fast path (structures/band_nd.py, built by neighbours.build_band
+               over the set-up searches of structures/search1d.py)
+``search``     any d: neighbours and weights found in every call
+               (``update="every_step"``, what moving particles need), through
+               ``wp.HashGrid`` or all pairs (structures/search_nd.py)
 =============  ==============================================================
 """
 
