@@ -2,91 +2,126 @@
 
 warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
 driving from the written equations, with its own search, gradient and sums (the same
-module in every d: here at d = 1 for the 1D solver, tests/test_multidimensional.py and
-tests/test_diffusion_nd.py use it in 2D and 3D). In
+module in every d: here at d = 1 for SimulationND on each of its 1D structures, band,
+lattice, CSR and the per-call search (update every_step); tests/test_multidimensional.py
+and tests/test_diffusion_nd.py use it in 2D and 3D). In
 float64 the two must agree to round-off after hundreds of steps; any difference in
 an equation, a sign, a factor (ρ0 + δρ), a time level of the driven wave or the
 velocity synchronisation shows up at the 1e-4 level or above (the nonlinear factors
 alone are δρ/ρ0 ~ 4e-4 at the paper's 50 Pa).
 """
 
-from dataclasses import replace
+import types
 
 import numpy as np
 import pytest
 
 from scenarios import one_way
-from warp_acoustics import Simulation, SolverConfig, lattice
-from warp_acoustics.reference import run_configured
+from warp_acoustics import SolverConfig
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.geometry import tube
+from warp_acoustics.reference import run_configured, time_step
+from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.zones_nd import TransparentZone
 
 DX = 0.5          # coarse: 241 particles
 LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
 T_END = 0.3       # 315 steps at h/dx = 1.3, 204 at 2.0 with
 CFL = 0.5         # this CFL (not the default): many steps test the loop harder
 
+#: the one solver's 1D structures, as SolverConfig keywords: stored once (band, lattice, CSR) or searched
+#: in every rate call (the search structure)
+STRUCTURES = {"band": dict(structure="band"), "lattice": dict(structure="lattice"), "csr": dict(structure="csr"),
+              "search": dict(update="every_step")}
+#: those that take any particle set (the lattice needs an exact lattice, and an open one no correction)
+ANY_SET = ["band", "csr"]
 
-def compare(scene, cfg, jitter=0.0, seed=0):
-    """(Warp snapshot, reference (x, δρ, p, u), scales (δρ, p, u)) for one run."""
-    p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones, jitter=jitter, seed=seed)
-    sim = Simulation(p, scene.medium, cfg)
+
+def as_reference_input(ps, zones=()):
+    """What reference.run_configured reads of a particle set: x, volume, box and the zones."""
+    return types.SimpleNamespace(x=ps.x, volume=ps.volume, box=ps.box, zones=tuple(zones))
+
+
+def compare(scene, cfg, jitter=0.0, seed=0, structure=None):
+    """(Warp snapshot as (x, δρ, p, u), reference (x, δρ, p, u), scales (δρ, p, u)) for one run."""
+    ps = tube(scene.x_min, scene.x_max, cfg.dx, jitter=jitter, seed=seed)
+    sim = SimulationND(ps, scene.medium, cfg, zones=scene.zones)
+    if structure is not None:
+        assert sim.structure.kind == structure
     snap = sim.run(scene.t_end)
-    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
+    ref = run_configured(as_reference_input(ps, scene.zones), scene.medium, cfg, scene.t_end)
     a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
-    assert snap.step == sim.n_steps >= 200
+    assert snap.step == sim.n_steps == ref["n_steps"] >= 200
+    snap = as_1d(dict(x=snap.x, drho=snap.drho, p=snap.p, u=snap.u))
     # the wave must have travelled well into the domain, or agreement proves little
     front = c0 * scene.t_end
-    assert np.max(np.abs(snap.p[(snap.x > 0.25 * front) & (snap.x < 0.75 * front)])) > 0.25 * a
-    return snap, ref, (a / c0**2, a, a / (rho0 * c0))
+    assert np.max(np.abs(snap[2][(snap[0] > 0.25 * front) & (snap[0] < 0.75 * front)])) > 0.25 * a
+    return snap, as_1d(ref), (a / c0**2, a, a / (rho0 * c0))
 
 
 def as_1d(out):
-    """The reference's d = 1 result as (x, δρ, p, u) arrays of shape (N,)."""
+    """A d = 1 result as (x, δρ, p, u) arrays of shape (N,)."""
     return out["x"][:, 0], out["drho"], out["p"], out["u"][:, 0]
+
+
+def config(structure, **kw):
+    """The SolverConfig of ``kw`` on ``structure`` (a key of STRUCTURES)."""
+    return SolverConfig(**{**kw, **STRUCTURES[structure]})
+
+
+def kind_of(structure):
+    return "search" if structure == "search" else structure
 
 
 def assert_close(snap, ref, scales, rel):
     x, drho, p, u = ref
-    np.testing.assert_array_equal(snap.x, x)
-    for name, got, want, scale in (("drho", snap.drho, drho, scales[0]), ("p", snap.p, p, scales[1]),
-                                   ("u", snap.u, u, scales[2])):
+    np.testing.assert_array_equal(snap[0], x)
+    for name, got, want, scale in (("drho", snap[1], drho, scales[0]), ("p", snap[2], p, scales[1]),
+                                   ("u", snap[3], u, scales[2])):
         err = np.max(np.abs(got - want)) / scale
         assert err <= rel, f"{name}: max |warp - reference| = {err:.3e} of its amplitude > {rel:g}"
 
 
+@pytest.mark.parametrize("structure", list(STRUCTURES))
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
 @pytest.mark.parametrize("kernel", ["cubic", "quintic", "wendland_c2", "wendland_c4"])
-def test_float64_matches_reference(kernel, h_ratio, device):
+def test_float64_matches_reference(kernel, h_ratio, structure, device):
     """Paper's one-way scene, float64: Warp = reference within 1e-10 of the amplitude (round-off is far below)."""
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, device=device)
-    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg), rel=1e-10)
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, device=device)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, structure=kind_of(structure)), rel=1e-10)
 
 
-def test_float64_matches_reference_other_medium_and_jitter(device):
+@pytest.mark.parametrize("structure", ANY_SET + ["search"])
+def test_float64_matches_reference_other_medium_and_jitter(structure, device):
     """A strong wave in another medium (δρ/ρ0 = 4 %) on a jittered lattice (unequal masses)."""
     scene = one_way.scene(amplitude=500.0, omega=20.0, c0=100.0, rho0=1.25, t_end=0.7, length=80.0)
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device)
-    assert_close(*compare(scene, cfg, jitter=0.3, seed=5), rel=1e-10)
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device)
+    assert_close(*compare(scene, cfg, jitter=0.3, seed=5, structure=kind_of(structure)), rel=1e-10)
 
 
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
 def test_float64_every_step_matches_reference(search, device):
-    """The kernels that search and evaluate ∂W/∂x in every call agree with the reference too."""
+    """The search structure, which finds the neighbours and evaluates ∂W/∂x in every call, agrees too."""
     cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="wendland_c2", search=search, update="every_step",
                        device=device)
-    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, jitter=0.2, seed=1), rel=1e-10)
+    assert_close(*compare(one_way.scene(t_end=T_END, length=LENGTH), cfg, jitter=0.2, seed=1, structure="search"),
+                 rel=1e-10)
 
 
+@pytest.mark.parametrize("structure", list(STRUCTURES))
 @pytest.mark.parametrize("h_ratio", [1.3, 2.0])
 @pytest.mark.parametrize("kernel", ["cubic", "wendland_c2"])
-def test_float32_matches_reference(kernel, h_ratio, device):
+def test_float32_matches_reference(kernel, h_ratio, structure, device):
     """float32 Warp vs the float64 reference: within n_steps * eps32 of the amplitude.
 
     Round-off of a few float32 epsilons per step, accumulating at worst linearly over
     the 200-300 steps, bounds the difference by about 3e-5.
     """
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32", device=device)
-    snap, ref, scales = compare(one_way.scene(t_end=T_END, length=LENGTH), cfg)
-    rel = snap.step * float(np.finfo(np.float32).eps)
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=h_ratio, kernel=kernel, precision="float32", device=device)
+    scene = one_way.scene(t_end=T_END, length=LENGTH)
+    snap, ref, scales = compare(scene, cfg, structure=kind_of(structure))
+    _, n_steps = time_step(scene.t_end, h_ratio * DX, scene.medium.c0, CFL)
+    rel = n_steps * float(np.finfo(np.float32).eps)
     assert_close(snap, ref, scales, rel=rel)
 
 
@@ -119,30 +154,32 @@ OPTIONS = {
 }
 
 
+@pytest.mark.parametrize("structure", ANY_SET)
 @pytest.mark.parametrize("name", list(OPTIONS))
-def test_float64_accuracy_options_match_reference_on_jittered_particles(name, device):
+def test_float64_accuracy_options_match_reference_on_jittered_particles(name, structure, device):
     """Each accuracy option on a 20 % jittered lattice (unequal volumes, L_i != 1 everywhere): Warp = reference.
 
     The option must also move the field far above that agreement, or the test could
     not tell whether it is on.
     """
     scene = one_way.scene(t_end=T_END, length=LENGTH)
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic", device=device, **OPTIONS[name])
-    snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3)
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic", device=device, **OPTIONS[name])
+    snap, ref, scales = compare(scene, cfg, jitter=0.2, seed=3, structure=structure)
     assert_close(snap, ref, scales, rel=1e-10)
-    parts = lattice(scene.x_min, scene.x_max, DX, scene.zones, jitter=0.2, seed=3)
-    plain = as_1d(run_configured(parts, scene.medium, SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"),
-                                 scene.t_end))
+    ps = tube(scene.x_min, scene.x_max, DX, jitter=0.2, seed=3)
+    plain = as_1d(run_configured(as_reference_input(ps, scene.zones), scene.medium,
+                                 SolverConfig(dx=DX, cfl=CFL, h_ratio=2.0, kernel="cubic"), scene.t_end))
     assert np.max(np.abs(plain[2] - ref[2])) > 1e-4 * scene.p_ref
 
 
 # -- source zones: transparent in 1D, driven and transparent in 2D ---------------------------------
 
 
-@pytest.mark.parametrize("correction", ["none", "kgc"])
-def test_float64_transparent_zones_match_reference(correction, device):
+@pytest.mark.parametrize("structure, correction", [("band", "none"), ("band", "kgc"), ("csr", "kgc"),
+                                                   ("lattice", "none"), ("search", "none")])
+def test_float64_transparent_zones_match_reference(structure, correction, device):
     """The interference scene with transparent zones (relaxing towards their waves, the outer kernel
-    support driven): the 1D solver = the reference's transparent zones to round-off.
+    support driven): SimulationND at d = 1 = the reference's transparent zones to round-off.
 
     The zones must matter far above that agreement: the same particles with driven zones differ at
     the 1e-2 level once the waves have crossed (each driven zone reflects the other's wave).
@@ -150,13 +187,18 @@ def test_float64_transparent_zones_match_reference(correction, device):
     from scenarios import counter_propagating as cp
 
     scene = cp.scene(length=60.0, t_end=0.25)                 # each wave reaches the far zone at 0.18 s
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
-    p = lattice(scene.x_min, scene.x_max, cfg.dx, scene.zones)
-    snap = Simulation(p, scene.medium, cfg, scene.boundaries).run(scene.t_end)
-    ref = as_1d(run_configured(p, scene.medium, cfg, scene.t_end, boundaries=scene.boundaries))
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
+    ps = tube(scene.x_min, scene.x_max, cfg.dx)
+    profile = scene.boundaries.transparent
+    sim = SimulationND(ps, scene.medium, cfg, zones=[TransparentZone(z, profile) for z in scene.zones])
+    assert sim.structure.kind == kind_of(structure)
+    snap = sim.run(scene.t_end)
+    ref = as_1d(run_configured(as_reference_input(ps, scene.zones), scene.medium, cfg, scene.t_end,
+                               boundaries=scene.boundaries))
     a, c0, rho0 = scene.p_ref, scene.medium.c0, scene.medium.rho0
-    assert_close(snap, ref, (a / c0**2, a, a / (rho0 * c0)), rel=1e-10)
-    driven = as_1d(run_configured(p, scene.medium, cfg, scene.t_end))
+    got = as_1d(dict(x=snap.x, drho=snap.drho, p=snap.p, u=snap.u))
+    assert_close(got, ref, (a / c0**2, a, a / (rho0 * c0)), rel=1e-10)
+    driven = as_1d(run_configured(as_reference_input(ps, scene.zones), scene.medium, cfg, scene.t_end))
     assert np.max(np.abs(driven[2] - ref[2])) > 1e-2 * a
 
 
@@ -203,38 +245,50 @@ def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, de
 # -- walls: 1D and 2D --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("kind, position, options", [
+WALL_CASES = [
     ("rigid", 40.0, dict()),
     ("release", 40.25, dict(correction="kgc")),
     ("rigid", 40.25, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni")),
     ("release", 40.0, dict(formulation="linear", diffusion=0.1, diffusion_form="molteni")),
-    # the 1D solver evaluates a ghost's G from the ghost's own (cut) neighbourhood; the reference,
-    # like the d-dimensional solver, gives it the partner's G mirrored (the image of the field):
-    # they differ at the 1e-5 level next to the wall
-    pytest.param("rigid", 40.25, dict(correction="kgc", diffusion=0.1), marks=pytest.mark.xfail(
-        strict=True, reason="1D solver: walls' ghosts take their own G, not their partners' mirrored")),
-])
-def test_float64_wall_reflection_matches_reference(kind, position, options, device):
+    # Antuono's term next to a wall: the ghosts take their partners' G mirrored (the image of the field),
+    # in the reference as in SimulationND (the 1D stack evaluated a ghost's G from its own cut neighbourhood
+    # and differed at the 1e-5 level: the strict xfail this case was)
+    ("rigid", 40.25, dict(correction="kgc", diffusion=0.1)),
+    ("release", 40.0, dict(diffusion=0.1)),
+]
+#: walls' ghosts are appended after the particles: the CSR holds them, the search too (the paper's weights
+#: only: it refuses the options), the lattice cannot (they are not on it); the band holds them once the band
+#: with walls lands (refused today: a strict xfail)
+BAND_WALLS = pytest.mark.xfail(strict=True, raises=ConfigError,
+                               reason="structure band refuses walls' ghosts until the band holds them")
+WALL_RUNS = ([pytest.param(*case, "csr", id=f"csr-{k}") for k, case in enumerate(WALL_CASES)]
+             + [pytest.param(*case, "band", marks=BAND_WALLS, id=f"band-{k}") for k, case in enumerate(WALL_CASES)]
+             + [pytest.param(*case, "search", id=f"search-{k}") for k, case in enumerate(WALL_CASES) if not case[2]])
+
+
+@pytest.mark.parametrize("kind, position, options, structure", WALL_RUNS)
+def test_float64_wall_reflection_matches_reference(kind, position, options, structure, device):
     """A driven wave reflected by a rigid or release wall (on a particle or half-way between two):
-    the 1D solver's ghosts = the reference's images to round-off, the reflection well under way."""
+    SimulationND's ghosts at d = 1 = the reference's images to round-off, the reflection well under way."""
     from warp_acoustics import Medium
     from warp_acoustics.boundaries import Boundaries, Wall
     from warp_acoustics.sources import left_zone
 
     medium = Medium(340.0, 1.0)
     zone = left_zone(-10.0, 0.0, 50.0, 50.0)
-    p = lattice(-10.0, 41.0, DX, [zone])
-    bnd = Boundaries(walls=(Wall(kind, position, "high"),))
-    cfg = SolverConfig(dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device, **options)
+    ps = tube(-10.0, 41.0, DX)
+    wall = Wall(kind, position, "high")
+    cfg = config(structure, dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device, **options)
     t_end = 0.16                                              # the front reaches the wall at 0.118 s
-    sim = Simulation(p, medium, cfg, bnd)
-    snap = sim.run(t_end)
-    real = sim.particles.zone_of != -2                         # the snapshot holds the wall's ghosts too
-    snap = replace(snap, x=snap.x[real], drho=snap.drho[real], p=snap.p[real], u=snap.u[real])
-    ref = as_1d(run_configured(p, medium, cfg, t_end, boundaries=bnd))
+    sim = SimulationND(ps, medium, cfg, zones=[zone], walls=[wall])
+    assert sim.structure.kind == kind_of(structure) and sim.n_all > sim.particles.n   # the ghosts are there
+    snap = sim.run(t_end)                                      # the real particles the wall keeps
+    ref = as_1d(run_configured(as_reference_input(ps, [zone]), medium, cfg, t_end,
+                               boundaries=Boundaries(walls=(wall,))))
     near = ref[0] > 35.0                                       # the reflection adds to the incident wave
     assert max(np.abs(ref[2][near]).max(), 340.0 * np.abs(ref[3][near]).max()) > 65.0
-    assert_close(snap, ref, (50.0 / 340.0**2, 50.0, 50.0 / 340.0), rel=1e-10)
+    got = as_1d(dict(x=snap.x, drho=snap.drho, p=snap.p, u=snap.u))
+    assert_close(got, ref, (50.0 / 340.0**2, 50.0, 50.0 / 340.0), rel=1e-10)
 
 
 def _room(kinds, jitter=0.0):
