@@ -2,10 +2,11 @@
 
 Yardsticks: the exact one-way wave A sin(ωt - k(x - x_ref)) on x <= x_ref + c0 t (silence
 beyond) and the exact superposition of two counter-propagating waves (analytic.py), with
-tolerances taken from the 1D solver's own error on the same dx, h and CFL (a plane wave in a
-duct is the 1D problem: the 2D/3D scheme must do as well, within a small factor, and every
-row across the duct must hold the same wave); the 1D solver's result with zones for d = 1;
-the energy left after a pulse leaves through a transparent zone (its reflection).
+tolerances taken from the 1D scheme's own error on the same dx, h and CFL (SimulationND at
+d = 1 on the band, the 1D fast path: a plane wave in a duct is the 1D problem, so the 2D/3D
+scheme must do as well, within a small factor, and every row across the duct must hold the
+same wave); the NumPy reference's zones for d = 1 (warp_acoustics.reference); the energy left
+after a pulse leaves through a transparent zone (its reflection).
 """
 
 import math
@@ -13,13 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from warp_acoustics import analytic
-from warp_acoustics.boundaries import Boundaries, Layer, Wall, zone_profile
+from warp_acoustics import analytic, reference
+from warp_acoustics.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.particles import lattice
+from warp_acoustics.geometry import Box, box_lattice, tube
 from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 from warp_acoustics.sources import SourceZone, left_zone, right_zone
 from warp_acoustics.zones_nd import TransparentZone
@@ -45,10 +45,12 @@ def rows(ps, a):
 
 
 def run_1d(zones, x_lo, x_hi, t_end, transparent=False, **method):
-    parts = lattice(x_lo, x_hi, DX, zones=zones)
-    bnd = Boundaries(transparent=zone_profile()) if transparent else None
-    snap = Simulation(parts, Medium(C0, RHO0), SolverConfig(**{**METHOD, **method}), boundaries=bnd).run(t_end)
-    return parts.x, snap
+    """The 1D scheme's run: SimulationND at d = 1 on the band (the 1D fast path); (x (N,), snapshot)."""
+    ps = tube(x_lo, x_hi, DX)
+    zones = [TransparentZone(z) for z in zones] if transparent else list(zones)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**METHOD, "structure": "band", **method}), zones=zones)
+    assert sim.structure.kind == "band"
+    return ps.x[:, 0], sim.run(t_end)
 
 
 def max_error(x, p, exact, window):
@@ -126,10 +128,11 @@ def test_the_zones_wave_leaves_the_duct_through_an_absorbing_layer_at_its_far_en
     length, thickness = 4.0, 1.5 * LAM
     t_end = 2.0 * length / C0
     zone = [left_zone(-1.0, 0.0, A, OMEGA)]
-    parts = lattice(-1.0, length + thickness, DX, zones=zone)
-    s1 = Simulation(parts, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"),
-                    boundaries=Boundaries(layers=(Layer(length, thickness, "high"),))).run(t_end)
-    err_1d = max_error(parts.x, s1.p, analytic.incoming_wave(parts.x, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
+    line = tube(-1.0, length + thickness, DX)  # the 1D scheme (the band) with its damping layer
+    s1 = SimulationND(line, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc", structure="band"), zones=zone,
+                      layers=[Layer(length, thickness, "high")], absorber="damping").run(t_end)
+    x1 = line.x[:, 0]
+    err_1d = max_error(x1, s1.p, analytic.incoming_wave(x1, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
     ps = box_lattice(duct(2, -1.0, length + thickness), DX)
     snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"), zones=zone,
                         layers=[Layer(length, thickness, "high")]).run(t_end)
@@ -189,20 +192,25 @@ def test_a_wave_from_inside_leaves_through_a_transparent_zone_with_little_reflec
     assert r_driven > 0.9, r_driven
 
 
-# -- d = 1 on SimulationND against the 1D solver --------------------------------------------
+# -- d = 1 on SimulationND against the NumPy reference --------------------------------------
 
+@pytest.mark.parametrize("structure", ["band", "lattice", "csr"])
 @pytest.mark.parametrize("transparent", [False, True])
 @pytest.mark.parametrize("formulation", ["paper", "linear"])
-def test_d1_zones_agree_with_the_1d_solver_to_round_off(transparent, formulation):
-    """The same particles, zones and method: the two solvers differ only in their sums' order."""
-    x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=transparent, formulation=formulation)
-    ps = box_lattice(Box((-W,), (L + W,), (False,)), DX)
-    assert np.array_equal(ps.x[:, 0], x1)
+def test_d1_zones_agree_with_the_reference_to_round_off(transparent, formulation, structure):
+    """The same particles, zones and method in the plain-NumPy scheme: the two differ only in their sums' order."""
+    ps = tube(-W, L + W, DX)
     zones = [TransparentZone(z) for z in COUNTER] if transparent else COUNTER
-    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, formulation=formulation),
-                        zones=zones).run(T_COUNTER)
-    assert np.max(np.abs(snap.p - s1.p)) <= 1e-12 * A
-    assert np.max(np.abs(snap.u[:, 0] - s1.u)) <= 1e-12 * A / (RHO0 * C0)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, formulation=formulation, structure=structure),
+                       zones=zones)
+    assert sim.structure.kind == structure
+    snap = sim.run(T_COUNTER)
+    ref = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", METHOD["h_ratio"] * DX, sim.dt, sim.n_steps,
+                        zones=zones, formulation=formulation)
+    inside = (ps.x[:, 0] > 0.0) & (ps.x[:, 0] < L)
+    assert sim.n_steps > 100 and np.max(np.abs(ref["p"][inside])) > 2.0  # both waves (4 and 6 Pa) are in
+    assert np.max(np.abs(snap.p - ref["p"])) <= 1e-12 * A
+    assert np.max(np.abs(snap.u - ref["u"])) <= 1e-12 * A / (RHO0 * C0)
 
 
 # -- several media, point sources, checkpoints ------------------------------------------------
