@@ -4,10 +4,9 @@ The search finds the same pairs as the CSR and evaluates the same weights from t
 same positions, in every call: runs with it equal the CSR's (update once) to round-off
 (the sums run in another order, the images' displacements are rounded another way), in
 d = 1, 2, 3, on periodic, open and mixed boxes, with jitter, walls' ghosts, a layer and
-several media. At d = 1 it is the 1D solver's ``every_step`` run (solver.Simulation, the
-same pairs and weights: round-off apart). In float32 it searches in float32 geometry, as
-the 1D solver does: far from the origin it loses the accuracy that the float64 geometry
-of ``update once`` keeps.
+several media. At d = 1 it equals the NumPy reference's run (warp_acoustics.reference: the
+same pairs and weights, round-off apart). In float32 it searches in float32 geometry: far
+from the origin it loses the accuracy that the float64 geometry of ``update once`` keeps.
 """
 
 import json
@@ -18,10 +17,10 @@ import pytest
 
 from warp_acoustics.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.particles import lattice
+from warp_acoustics import reference
+from warp_acoustics.geometry import Box, box_lattice, tube
 from warp_acoustics.scene import structure_metrics
-from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.sources import left_zone
@@ -127,41 +126,31 @@ def test_moved_positions_and_refresh_give_the_neighbours_of_the_moved_set(search
     assert np.array_equal(st.count_neighbours(), fresh.counts)
 
 
-# -- d = 1: the 1D solver's every_step run -------------------------------------------------------
+# -- d = 1: the NumPy reference's run ------------------------------------------------------------
 
 @pytest.mark.parametrize("search", ["hashgrid", "allpairs"])
-def test_every_step_at_d1_is_the_1d_solvers_every_step_run(search):
+def test_every_step_at_d1_is_the_reference_run(search):
     """A driven zone feeding a wave into an open line: the same pairs, weights and zone, round-off apart."""
     dx, zones = 0.05, [left_zone(-1.0, 0.0, 10.0, OMEGA)]
-    parts = lattice(-1.0, 5.0, dx, zones=zones)
-    method = dict(dx=dx, update="every_step", search=search)
-    one = Simulation(parts, Medium(C0, RHO0), SolverConfig(**method))
-    assert one.structure.kind == "search"
-    s1 = one.run(4.5 / C0)
-    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((-1.0,), (5.0,), (False,)), None, dx)
-    nd = SimulationND(same, Medium(C0, RHO0), SolverConfig(**method), zones=zones)
+    ps = tube(-1.0, 5.0, dx)
+    nd = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=dx, update="every_step", search=search), zones=zones)
     assert nd.structure.kind == "search"
     snap = nd.run(4.5 / C0)
-    assert np.max(np.abs(s1.p)) > 5.0  # the wave came in
-    print(f"largest relative difference to the 1D solver: p {rel(snap.p, s1.p):.3g}, u {rel(snap.u[:, 0], s1.u):.3g}")
-    assert rel(snap.p, s1.p) <= 1e-12 and rel(snap.u[:, 0], s1.u) <= 1e-12
+    ref = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", 2.0 * dx, nd.dt, nd.n_steps, zones=zones)
+    assert np.max(np.abs(ref["p"])) > 5.0  # the wave came in
+    print(f"largest relative difference to the reference: p {rel(snap.p, ref['p']):.3g}, u {rel(snap.u, ref['u']):.3g}")
+    assert rel(snap.p, ref["p"]) <= 1e-12 and rel(snap.u, ref["u"]) <= 1e-12
 
 
-def test_float32_every_step_far_from_the_origin_loses_accuracy_as_the_1d_solvers_does():
+def test_float32_every_step_far_from_the_origin_loses_accuracy():
     """dx = 0.2 m at 1e5 m: float32 spaces numbers 2^-7 m apart, 4 % of dx. The search measures the
-    distances in the float32 positions and misplaces the particles (as the 1D solver's every_step
-    run does: tests/test_stability.py); update once searches in float64 and keeps the accuracy."""
+    distances in the float32 positions and misplaces the particles (hashgrid and allpairs alike: the loss
+    is the geometry's, not the search's); update once searches in float64 and keeps the accuracy."""
     dx = 0.2
 
-    def run(offset, precision, update, solver="nd"):
-        method = dict(dx=dx, h_ratio=2.0, cfl=1.0, precision=precision, update=update,
+    def run(offset, precision, update, search="hashgrid"):
+        method = dict(dx=dx, h_ratio=2.0, cfl=1.0, precision=precision, update=update, search=search,
                       structure="csr" if update == "once" else "auto")
-        if solver == "1d":
-            parts = lattice(offset, offset + 40.0, dx)
-            x = parts.x - offset
-            init = (1e-3 * np.exp(-((x - 20.0) / 2.0) ** 2), np.zeros(parts.n))
-            method.pop("structure")
-            return Simulation(parts, Medium(C0, RHO0), SolverConfig(**method)).run(10.0 / C0, initial=init).p
         ps = box_lattice(Box((offset,), (offset + 40.0,), (False,)), dx)
         x = ps.x[:, 0] - offset
         init = (1e-3 * np.exp(-((x - 20.0) / 2.0) ** 2), np.zeros((ps.n, 1)))
@@ -176,9 +165,8 @@ def test_float32_every_step_far_from_the_origin_loses_accuracy_as_the_1d_solvers
     assert dev(run(0.0, "float32", "every_step")) < 1e-4
     assert dev(run(1e5, "float32", "once")) < 1e-4
     assert dev(far) > 1e-3
-    one_d = run(1e5, "float32", "every_step", solver="1d")
-    assert dev(one_d) > 1e-3
-    assert float(np.sqrt(np.mean((far - one_d) ** 2)) / np.max(np.abs(ref))) < 1e-2 * dev(far)  # the same loss
+    all_pairs = run(1e5, "float32", "every_step", search="allpairs")
+    assert float(np.sqrt(np.mean((far - all_pairs) ** 2)) / np.max(np.abs(ref))) < 1e-2 * dev(far)  # the same loss
 
 
 # -- what it refuses, and what metrics say -------------------------------------------------------
