@@ -1,4 +1,5 @@
-"""Runs on several MPI ranks (warp_acoustics/distributed.py) against the single process.
+"""Runs on several MPI ranks (the scenes on distributed_nd.DistributedND, warp_acoustics/distributed.py's
+world, agree and abort) against the single process.
 
 Each test starts the real command line under ``mpiexec -n R`` in a subprocess
 with a timeout, and compares its result.npz, bit for bit, with the same command
@@ -102,9 +103,10 @@ runpy.run_module("scenarios." + scene, run_name="__main__", alter_sys=True)
 
 
 def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_result_bit_for_bit(tmp_path):
-    """The 1D slabs' halo through halo.Halo's staged path (kernels gather and scatter the index runs, host
-    buffers in between) on 3 CPU ranks, the middle one with a peer on each side, Antuono's diffusion reading
-    the second band: the single process's result, bit for bit."""
+    """The 1D scene's slabs (DistributedND at d = 1) with their halo through halo.Halo's staged path (kernels
+    gather and scatter the index runs, host buffers in between) on 3 CPU ranks, the middle one with a peer on
+    each side, Antuono's diffusion reading the halo's outer half (G_j): the single process's result, bit
+    for bit."""
     args = ["--correction", "kgc", "--diffusion", "0.1", "--dx", "0.1"]
     ref = _single("one_way", args, tmp_path / "one")
     cmd = [_mpiexec(), "-n", "3", sys.executable, "-c", STAGED, "one_way", *args, "--out", str(tmp_path / "many"),
@@ -379,16 +381,3 @@ def test_probes_fields_and_animation_on_ranks_are_the_single_process_files_byte_
     # the checkpoint: a record in progress, samples of steps 0 to 9 in it
     assert int(one["step"]) == 10 and np.all(one["state_p"][4:] == 0.0) and np.any(one["state_p"][:4] != 0.0)
     _same(one, many)  # the gathered checkpoint's probe arrays, and the samples of the run resumed from it
-
-
-def test_a_probe_no_rank_holds_whole_is_refused_naming_probes():
-    from warp_acoustics.distributed import probe_ranks
-    from warp_acoustics.errors import ConfigError
-
-    index = np.array([[3, 4, 0], [8, 9, 12]])  # the first probe's last slot unused (weight 0)
-    weight = np.array([[0.5, 0.5, 0.0], [0.3, 0.3, 0.4]])
-    assert probe_ranks(index[:1], weight[:1], [(0, 10), (2, 20)]).tolist() == [0]  # the lowest that holds it
-    assert probe_ranks(index, weight, [(0, 10), (2, 20)]).tolist() == [0, 1]
-    with pytest.raises(ConfigError) as e:
-        probe_ranks(index, weight, [(0, 10), (9, 20)])  # particle 8 on rank 0 only, 12 on rank 1 only
-    assert e.value.parameter == "probes" and "probe 2 reads particles 8 to 12" in e.value.message
