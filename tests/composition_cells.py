@@ -12,10 +12,10 @@ How each feature value is built on each solver is the table :data:`HOW` (one
 function per value and solver, which fills in a :class:`Plan`; None where the
 solver has no such feature, with the reason in :data:`ABSENT`). A feature that
 lands later changes only that table (and the test's list of known refusals).
-Which solvers a dimension may use, in order, is :data:`SOLVERS`: in 1D the 1D
-stack (solver.Simulation, the fast path) and the d-dimensional solver run at
-d = 1 (solver_nd.SimulationND); the first that has every feature of the cell and
-accepts it runs the cell.
+Which solvers a dimension may use, in order, is :data:`SOLVERS`: the one solver
+(solver_nd.SimulationND, DistributedND on ranks) in every d, whose structure
+``auto`` chooses (the table records the one that ran); the first that has every
+feature of the cell and accepts it runs the cell.
 
 :func:`pairwise` builds a covering array greedily and deterministically: rows that
 together hold every allowed pair of feature values. :func:`run_cell` runs one
@@ -164,37 +164,33 @@ def _nothing(p: Plan):
 
 # HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why).
 # A feature that lands fills in its None (and deletes its ABSENT line). The zones: plan.zones holds the
-# SourceZones and plan.transparent says they relax (the 1D stack: Boundaries(transparent=...); SimulationND:
-# each wrapped in zones_nd.TransparentZone by build); the box then starts at x_lo < 0.
+# SourceZones and plan.transparent says they relax (each wrapped in zones_nd.TransparentZone by build); the
+# box then starts at x_lo < 0.
 HOW = {
-    ("source", "point source"): {"1d": None, "nd": _point_source},
-    ("source", "driven zone"): {"1d": _zone, "nd": _zone},
-    ("source", "transparent zone"): {"1d": _transparent_zone, "nd": _transparent_zone},
-    ("boundary", "rigid wall"): {"1d": _wall("rigid"), "nd": _wall("rigid")},
-    ("boundary", "release wall"): {"1d": _wall("release"), "nd": _wall("release")},
-    ("boundary", "damping layer"): {"1d": _layer("damping"), "nd": _layer("damping")},
-    ("boundary", "PML"): {"1d": None, "nd": _layer("pml")},
-    ("boundary", "open end"): {"1d": _nothing, "nd": _nothing},  # the particles just end
-    ("media", "one medium"): {"1d": _one_medium, "nd": _one_medium},
-    ("media", "several media"): {"1d": None, "nd": _several_media},
-    ("option", "KGC"): {"1d": _config(correction="kgc"), "nd": _config(correction="kgc")},
-    ("option", "linear"): {"1d": _config(formulation="linear"), "nd": _config(formulation="linear")},
-    ("option", "diffusion"): {"1d": _config(diffusion=0.1), "nd": _config(diffusion=0.1)},
-    ("output", "probes"): {"1d": _output("probes"), "nd": _output("probes")},
-    ("output", "field files"): {"1d": _output("field files"), "nd": _output("field files")},
-    ("output", "animation"): {"1d": _output("animation"), "nd": _output("animation")},
-    ("ranks", 1): {"1d": _nothing, "nd": _nothing},
-    ("ranks", 2): {"1d": _nothing, "nd": _nothing},  # run_cell with an MPI communicator
-    ("checkpoint", "none"): {"1d": _nothing, "nd": _nothing},
-    ("checkpoint", "checkpoint/resume"): {"1d": _nothing, "nd": _nothing},  # run_cell checkpoints and resumes
+    ("source", "point source"): {"nd": _point_source},
+    ("source", "driven zone"): {"nd": _zone},
+    ("source", "transparent zone"): {"nd": _transparent_zone},
+    ("boundary", "rigid wall"): {"nd": _wall("rigid")},
+    ("boundary", "release wall"): {"nd": _wall("release")},
+    ("boundary", "damping layer"): {"nd": _layer("damping")},
+    ("boundary", "PML"): {"nd": _layer("pml")},
+    ("boundary", "open end"): {"nd": _nothing},  # the particles just end
+    ("media", "one medium"): {"nd": _one_medium},
+    ("media", "several media"): {"nd": _several_media},
+    ("option", "KGC"): {"nd": _config(correction="kgc")},
+    ("option", "linear"): {"nd": _config(formulation="linear")},
+    ("option", "diffusion"): {"nd": _config(diffusion=0.1)},
+    ("output", "probes"): {"nd": _output("probes")},
+    ("output", "field files"): {"nd": _output("field files")},
+    ("output", "animation"): {"nd": _output("animation")},
+    ("ranks", 1): {"nd": _nothing},
+    ("ranks", 2): {"nd": _nothing},  # run_cell with an MPI communicator
+    ("checkpoint", "none"): {"nd": _nothing},
+    ("checkpoint", "checkpoint/resume"): {"nd": _nothing},  # run_cell checkpoints and resumes
 }
-SOLVER_NAMES = {"1d": "solver.Simulation (1D stack)", "nd": "solver_nd.SimulationND"}
-ABSENT = {  # why a None in HOW
-    ("1d", "point source"): "the 1D stack (solver.Simulation) has no point sources",
-    ("1d", "PML"): "the 1D stack has no PML",
-    ("1d", "several media"): "the 1D stack has one medium",
-}
-SOLVERS = {1: ("1d", "nd"), 2: ("nd",), 3: ("nd",)}  # which solvers a dimension may use, in order
+SOLVER_NAMES = {"nd": "solver_nd.SimulationND"}
+ABSENT: dict = {}  # why a None in HOW: (solver, value) -> reason; none today
+SOLVERS = {1: ("nd",), 2: ("nd",), 3: ("nd",)}  # which solvers a dimension may use, in order
 
 
 # -- a pairwise covering array --------------------------------------------------------------------
@@ -284,27 +280,6 @@ def build(plan: Plan, solver: str, comm=None):
 
     medium = Medium(C0, RHO0)
     cfg = _config_of(plan)
-    if solver == "1d":
-        from warp_acoustics import lattice
-        from warp_acoustics.boundaries import Boundaries, zone_profile
-        from warp_acoustics.probes import ProbeSpec
-
-        parts = lattice(plan.x_lo, LENGTH[1], DX, plan.zones)
-        bnd = None
-        if plan.walls or plan.layers or plan.transparent:
-            bnd = Boundaries(walls=tuple(plan.walls), layers=tuple(plan.layers),
-                             transparent=zone_profile() if plan.transparent else None)
-        if comm is None:
-            from warp_acoustics import Simulation
-
-            sim = Simulation(parts, medium, cfg, bnd)
-        else:
-            from warp_acoustics.distributed import DistributedSimulation
-
-            sim = DistributedSimulation(parts, medium, cfg, bnd, comm=comm)
-        if plan.probes is not None:
-            sim.attach_probes(ProbeSpec(plan.probes, every=2))
-        return sim
     from warp_acoustics.geometry import Box, box_lattice
 
     d = plan.dim
@@ -342,11 +317,8 @@ def _multi(sim) -> bool:
 
 
 def _probe_p(sim):
-    if hasattr(sim, "probe_record"):
-        rec = sim.probe_record()
-        return None if rec is None else np.asarray(rec["p"], dtype=np.float64)
-    s = sim.probe_samples()
-    return None if s is None else np.asarray(s.p, dtype=np.float64)
+    rec = sim.probe_record()
+    return None if rec is None else np.asarray(rec["p"], dtype=np.float64)
 
 
 def run_cell(cell: dict, solver: str, out: Path, comm=None, render: bool = False) -> dict:
@@ -390,7 +362,8 @@ def run_cell(cell: dict, solver: str, out: Path, comm=None, render: bool = False
     res = dict(drho=np.asarray(snap.drho, dtype=np.float64).copy(), u=np.asarray(snap.u, dtype=np.float64).copy(),
                p=np.asarray(snap.p, dtype=np.float64).copy(), probe_p=_probe_p(sim),
                frames=None if anim is None else np.array([p for _, p in anim.frames]), files=files,
-               n=int(len(snap.p)), steps=int(sim.n_steps), resumed=None, checkpoints=len(states))
+               n=int(len(snap.p)), steps=int(sim.n_steps), resumed=None, checkpoints=len(states),
+               structure=str(sim.structure.kind))
     if ck:
         if not states:
             raise AssertionError("no checkpoint was handed over")

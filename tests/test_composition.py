@@ -110,8 +110,7 @@ def refusal_cells():
                 for f, values in cc.FACTORS.items():
                     if f in cell:
                         continue
-                    # a value no other refusal holds, where there is one (PML and diffusion in 1D: every
-                    # source value is refused with one of them already)
+                    # a value no other refusal holds, where there is one (else the first)
                     before = {o.key for o in KNOWN_REFUSALS if o is not r and o.matches(cell)}
                     cell[f] = next((v for v in values if {o.key for o in KNOWN_REFUSALS if o is not r and
                                                           o.matches({**cell, f: v})} == before), values[0])
@@ -326,9 +325,10 @@ def markdown(table) -> str:
         "built greedily and deterministically, `tests/composition_cells.py`), each row a tiny scene run to its "
         "end. A row runs if its state ends finite and not at rest; on 2 ranks it must equal 1 rank bit for bit "
         "(state, probes, animation frames, field files), and with checkpoint/resume a fresh run resumed from the "
-        "checkpoint at step 10 must end bit-identical to the run never stopped. In 1D a row runs on the 1D "
-        "stack (`solver.Simulation`) where it has every feature, else on `solver_nd.SimulationND` at d = 1. "
-        "N counts the particles of the final state (the 1D stack's walls' ghosts included).",
+        "checkpoint at step 10 must end bit-identical to the run never stopped. Every row runs on the one "
+        "solver, `solver_nd.SimulationND` (`DistributedND` on 2 ranks), in 1D too, with the neighbour structure "
+        "`auto` chooses (the structure column: the one that ran). N counts the real particles of the final state "
+        "(the walls' ghosts are not in it).",
         "",
         "This table checks composition, not accuracy: the errors against exact solutions are the other tests' "
         "(test_one_way, test_analytic_nd, test_boundaries_nd, test_interface, test_point_sources, ...).",
@@ -336,8 +336,8 @@ def markdown(table) -> str:
     ]
     n_run = sum(1 for r in ran.values() if r["status"] == "ran")
     lines += [f"## Cells that run ({n_run} of {len(ran)} rows)", "",
-              "| # | d | " + " | ".join(names) + " | solver | N | max abs p (Pa) | checked |",
-              "|---|---|" + "---|" * len(names) + "---|---|---|---|"]
+              "| # | d | " + " | ".join(names) + " | solver | structure | N | max abs p (Pa) | checked |",
+              "|---|---|" + "---|" * len(names) + "---|---|---|---|---|"]
     for d in cc.DIMS:
         for k, cell in enumerate(rows[d]):
             r = ran[(d, k)]
@@ -350,8 +350,9 @@ def markdown(table) -> str:
                 if cell["checkpoint"] != "none":
                     checks.append("resume = run")
             lines.append(f"| {d}.{k + 1} | {d} | " + " | ".join(str(cell[f]) for f in names) + " | "
-                         + (f"{cc.SOLVER_NAMES[r['solver']]} | {res['n']} | {np.max(np.abs(res['p'])):.3g} | "
-                            f"{', '.join(checks)} |" if res is not None else f"{r['status']}: {r['messages']} | | | |"))
+                         + (f"{cc.SOLVER_NAMES[r['solver']]} | {res['structure']} | {res['n']} | "
+                            f"{np.max(np.abs(res['p'])):.3g} | {', '.join(checks)} |" if res is not None
+                            else f"{r['status']}: {r['messages']} | | | | |"))
     lines += ["", f"## Refused today ({len(KNOWN_REFUSALS)} combinations)", "",
               "Each is run in a cell of its own (the other features: the first values no other refusal holds) and "
               "must still be refused with this message; the goal is none.", "",
