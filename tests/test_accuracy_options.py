@@ -380,8 +380,6 @@ def test_column_major_band_gives_the_same_run(monkeypatch):
     assert np.abs(col_major.p).max() > 0.5 * PA
 
 
-@pytest.mark.xfail(strict=True, reason="SimulationND.memory_bytes() leaves out the density diffusion's arrays "
-                   "(diffusion_nd.DiffusionND.nbytes(): its pair table, G and L_i)")
 def test_memory_bytes_counts_the_arrays_of_the_options(device):
     """Antuono's diffusion in float32 on the band holds a table of (2 nu F, nu g) per band entry, the density
     gradient G and its L_i per particle: (2 width + 2) 4 B more per particle.

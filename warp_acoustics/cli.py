@@ -29,6 +29,7 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, Warp
 from .kernels import KERNELS
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
 from .scene import DIMS, METHOD_BY_DIM
+from .solver_nd import check_config_nd
 from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -478,6 +479,7 @@ def _run(name, args, parser, build, method_defaults) -> int:
     def prepare(args, state, out, lead):
         scene = build(args).validate()
         config = scene_config(args, method_defaults)
+        check_config_nd(config, scene.dim)  # the method's own checks first (a bad dx before its resolution)
         scenes.check_limits(scene, config)  # refuse before saying anything
         chosen["probes"], writers, _ = output_options(args, scene, out, state)
         start = f"{name}: " + (f"preset {args.preset}, " if args.preset else "") + method_text(config)

@@ -658,7 +658,8 @@ class SimulationND:
         arrays += [a for v in (self._drho, self._inv_rho, list(self._good.values())) for a in v]
         arrays += [a for pair in self._src for a in pair]
         arrays += self.zones.device_arrays() if self.zones is not None else []
-        return sum(a.capacity for a in {id(a): a for a in arrays}.values()) + self.structure.nbytes()
+        options = self._diffusion.nbytes() if self._diffusion is not None else 0
+        return sum(a.capacity for a in {id(a): a for a in arrays}.values()) + self.structure.nbytes() + options
 
     @property
     def neighbour_counts(self) -> np.ndarray:
