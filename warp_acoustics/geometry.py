@@ -135,6 +135,11 @@ class ParticleSet:
             raise ConfigError("x", "particle positions must be finite")
         if v.shape != (x.shape[0],) or not np.all(np.isfinite(v) & (v > 0.0)):
             raise ConfigError("volume", f"must be {x.shape[0]} finite volumes > 0 (one per particle)")
+        rows = x[np.lexsort(x.T[::-1])]
+        same = np.flatnonzero(np.all(rows[1:] == rows[:-1], axis=1))
+        if same.size:  # the pair's distance is 0: its kernel gradient x_ij / r_ij W' is 0 / 0
+            raise ConfigError("x", f"two particles stand at one position {tuple(float(c) for c in rows[same[0]])} "
+                              "m; every particle needs its own position")
         return self
 
 
@@ -147,6 +152,9 @@ def _axis_positions(lo: float, hi: float, dx: float, periodic: bool, axis: int) 
         return lo + np.arange(int(round(n)), dtype=np.float64) * dx
     j0 = math.ceil(lo / dx - 1e-9)
     j1 = math.floor(hi / dx + 1e-9)
+    if j1 - j0 + 1 > MAX_PARTICLES:  # refused before an array of that length is allocated
+        raise ConfigError("dx", f"gives {j1 - j0 + 1} particles along axis {axis}, more than the 2^31-1 this "
+                          "solver indexes")
     return (j0 + np.arange(max(j1 - j0 + 1, 0), dtype=np.float64)) * dx
 
 
