@@ -18,9 +18,10 @@ from dataclasses import replace
 import numpy as np
 
 from scenarios import counter_propagating, one_way
-from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SolverConfig, SourceZone, cli,
-                            lattice, left_zone, presets, run_scene)
+from warp_acoustics import ConfigError, Medium, Scene, SolverConfig, SourceZone, cli, left_zone, presets, run_scene
 from warp_acoustics import reference
+from warp_acoustics.geometry import Box, ParticleSet, tube
+from warp_acoustics.solver_nd import SimulationND
 
 NAN, INF = float("nan"), float("inf")
 
@@ -32,16 +33,17 @@ def _scene(**changes) -> Scene:
 _DEFAULT = object()
 
 
-def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT) -> Simulation:
-    return Simulation(lattice(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
-                      Medium() if medium is _DEFAULT else medium,
-                      SolverConfig(dx=0.5) if config is _DEFAULT else config)
+def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT, **kw) -> SimulationND:
+    return SimulationND(tube(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
+                        Medium() if medium is _DEFAULT else medium,
+                        SolverConfig(dx=0.5) if config is _DEFAULT else config, **kw)
 
 
-def _particles(x, volume=None, zone_of=None) -> Particles:
+def _particles(x, volume=None) -> ParticleSet:
+    """A 1D ParticleSet at ``x`` (m) in the box reaching half a spacing (0.25 m) beyond its ends."""
     x = np.asarray(x, dtype=np.float64)
-    return Particles(x, np.full(x.shape, 0.5) if volume is None else np.asarray(volume),
-                     np.full(x.shape, -1, np.int32) if zone_of is None else np.asarray(zone_of, np.int32))
+    box = Box((float(x.min()) - 0.25,), (float(x.max()) + 0.25,), (False,))
+    return ParticleSet(x[:, None], np.full(x.shape, 0.5) if volume is None else np.asarray(volume), box, None, 0.5)
 
 
 def _run(**initial_or_args):
@@ -92,19 +94,20 @@ def _config_cases():
 
 def _geometry_cases():
     yield from [
-        ("lattice", "dx=0", "dx", lambda: lattice(0.0, 1.0, 0.0)),
-        ("lattice", "x_min=nan", "x_min", lambda: lattice(NAN, 1.0, 0.1)),
-        ("lattice", "x_max=inf", "x_max", lambda: lattice(0.0, INF, 0.1)),
-        ("lattice", "x_max=-1 < x_min=0", "x_max", lambda: lattice(0.0, -1.0, 0.1)),
-        ("lattice", "dx=5 on [0, 1] (one particle)", "dx", lambda: lattice(0.0, 1.0, 5.0)),
-        ("lattice", "dx=1e-12 on [0, 80] (8e13 particles)", "dx", lambda: lattice(0.0, 80.0, 1e-12)),
-        ("lattice", "jitter=-0.1", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=-0.1)),
-        ("lattice", "jitter=0.5", "jitter", lambda: lattice(0.0, 1.0, 0.1, jitter=0.5)),
-        ("lattice", "seed=-1", "seed", lambda: lattice(0.0, 1.0, 0.1, jitter=0.1, seed=-1)),
-        ("lattice", "seed=1.5", "seed", lambda: lattice(0.0, 1.0, 0.1, seed=1.5)),
-        ("lattice", "zones=['left']", "zones", lambda: lattice(0.0, 1.0, 0.1, zones=["left"])),
-        ("lattice", "overlapping zones", "zones",
-         lambda: lattice(-2.0, 1.0, 0.1, zones=[left_zone(-2.0, 0.0, 1.0, 1.0), left_zone(-1.0, 0.5, 1.0, 1.0)])),
+        ("tube", "dx=0", "dx", lambda: tube(0.0, 1.0, 0.0)),
+        ("tube", "x_min=nan", "x_min", lambda: tube(NAN, 1.0, 0.1)),
+        ("tube", "x_max=inf", "x_max", lambda: tube(0.0, INF, 0.1)),
+        ("tube", "x_max=-1 < x_min=0", "x_max", lambda: tube(0.0, -1.0, 0.1)),
+        ("tube", "dx=5 on [0, 1] (one particle)", "dx", lambda: tube(0.0, 1.0, 5.0)),
+        ("tube", "dx=1e-12 on [0, 80] (8e13 particles)", "dx", lambda: tube(0.0, 80.0, 1e-12)),
+        ("tube", "jitter=-0.1", "jitter", lambda: tube(0.0, 1.0, 0.1, jitter=-0.1)),
+        ("tube", "jitter=0.5", "jitter", lambda: tube(0.0, 1.0, 0.1, jitter=0.5)),
+        ("tube", "seed=-1", "seed", lambda: tube(0.0, 1.0, 0.1, jitter=0.1, seed=-1)),
+        ("tube", "seed=1.5", "seed", lambda: tube(0.0, 1.0, 0.1, seed=1.5)),
+        ("SimulationND", "zones=['left']", "zones", lambda: _sim(zones=["left"])),
+        ("SimulationND", "overlapping zones", "zones",
+         lambda: _sim(tube(-2.0, 1.0, 0.1), config=SolverConfig(dx=0.1),
+                      zones=[left_zone(-2.0, 0.0, 1.0, 1.0), left_zone(-1.0, 0.5, 1.0, 1.0)])),
         ("SourceZone", "x_max=-5 < x_min=-1", "zone", lambda: SourceZone(-1.0, -5.0, 1.0, 1.0, 1, 0.0)),
         ("SourceZone", "x_min=nan", "zone x_min", lambda: SourceZone(NAN, 0.0, 1.0, 1.0, 1, 0.0)),
         ("SourceZone", "amplitude=-50", "amplitude", lambda: SourceZone(-1.0, 0.0, -50.0, 1.0, 1, 0.0)),
@@ -143,41 +146,42 @@ def _geometry_cases():
 
 
 def _boundary_sim(walls=(), layers=()):
-    from warp_acoustics.boundaries import Boundaries, Layer, Wall
+    from warp_acoustics.boundaries import Layer, Wall
 
-    parts = lattice(-10.0, 40.0, 0.5, [left_zone(-10.0, 0.0, 50.0, 50.0)])
-    bnd = Boundaries(walls=tuple(Wall(*w) for w in walls), layers=tuple(Layer(*layer) for layer in layers))
-    return Simulation(parts, Medium(), SolverConfig(dx=0.5), boundaries=bnd)
+    return SimulationND(tube(-10.0, 40.0, 0.5), Medium(), SolverConfig(dx=0.5),
+                        zones=[left_zone(-10.0, 0.0, 50.0, 50.0)], walls=[Wall(*w) for w in walls],
+                        layers=[Layer(*layer) for layer in layers], absorber="damping")
 
 
 def _simulation_cases():
     yield from [
-        ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
-        ("Simulation", "medium='air'", "medium", lambda: _sim(medium="air")),
-        ("Simulation", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
-        ("Simulation", "positions not ascending", "x", lambda: _sim(_particles(np.arange(20.0)[::-1] * 0.5))),
-        ("Simulation", "two particles at one position", "x", lambda: _sim(_particles([0, 0.5, 0.5, 1, 1.5, 2, 2.5]))),
-        ("Simulation", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
-        ("Simulation", "zone_of = 3 with no zones", "zone_of",
-         lambda: _sim(_particles(np.arange(20) * 0.5, None, np.full(20, 3)))),
-        ("Simulation", "3 particles, shorter than the support", "dx", lambda: _sim(lattice(0.0, 1.0, 0.5))),
-        ("Simulation", "a wall inside a source zone", "wall position", lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
-        ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
+        ("SimulationND", "particles=None", "particles", lambda: _sim(particles=None)),
+        ("SimulationND", "medium='air'", "medium", lambda: _sim(medium="air")),
+        ("SimulationND", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
+        ("SimulationND", "positions not ascending, structure band", "structure",
+         lambda: _sim(_particles(np.arange(20.0)[::-1] * 0.5), config=SolverConfig(dx=0.5, structure="band"))),
+        ("SimulationND", "two particles at one position", "x",
+         lambda: _sim(_particles([0, 0.5, 0.5, 1, 1.5, 2, 2.5, 3, 3.5, 4, 4.5, 5]))),
+        ("SimulationND", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
+        ("SimulationND", "3 particles, shorter than the support", "box", lambda: _sim(tube(0.0, 1.0, 0.5))),
+        ("SimulationND", "a wall inside a source zone", "wall position",
+         lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
+        ("SimulationND", "a wall 3 spacings beyond the particles", "wall position",
          lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
-        ("Simulation", "an absorbing layer over a source zone", "thickness",
+        ("SimulationND", "an absorbing layer over a source zone", "thickness",
          lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
-        ("Boundaries", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
-        ("Boundaries", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
-        ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
-        ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
-        ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
-        ("Simulation.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
-        ("Simulation.run", "initial drho0 of the wrong length", "initial drho0",
-         lambda: _run(t_end=0.01, initial=(np.zeros(3), np.zeros(21)))),
-        ("Simulation.run", "initial u0 with a nan", "initial u0",
-         lambda: _run(t_end=0.01, initial=(np.zeros(21), np.full(21, NAN)))),
-        ("Simulation.run", "initial drho0 = -2 rho0", "initial drho0",
-         lambda: _run(t_end=0.01, initial=(np.full(21, -2.0), np.zeros(21)))),
+        ("Wall", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
+        ("Layer", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
+        ("SimulationND.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
+        ("SimulationND.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
+        ("SimulationND.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
+        ("SimulationND.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
+        ("SimulationND.run", "initial drho0 of the wrong length", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(3), np.zeros((21, 1))))),
+        ("SimulationND.run", "initial u0 with a nan", "initial u0",
+         lambda: _run(t_end=0.01, initial=(np.zeros(21), np.full((21, 1), NAN)))),
+        ("SimulationND.run", "initial drho0 = -2 rho0", "initial drho0",
+         lambda: _run(t_end=0.01, initial=(np.full(21, -2.0), np.zeros((21, 1))))),
         ("one_way.run", "dx=0", "dx", lambda: one_way.run(dx=0.0)),
         ("one_way.run", "cfll=1.0 (typo)", "cfll", lambda: one_way.run(dx=0.5, cfll=1.0)),
         ("one_way.run", "amplitude=-50", "amplitude", lambda: one_way.run(dx=0.5, amplitude=-50.0)),
@@ -196,9 +200,9 @@ def _simulation_cases():
          lambda: presets.solver_config(neighbours="allpairs")),
         ("one_way.run", "neighbours='allpairs' (renamed)", "neighbours", lambda: one_way.run(dx=0.5, neighbours="allpairs")),
         ("reference.Scheme", "correction='cspm'", "correction",
-         lambda: reference.Scheme(lattice(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, correction="cspm")),
+         lambda: reference.Scheme(tube(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, correction="cspm")),
         ("reference.Scheme", "diffusion=-0.1", "diffusion",
-         lambda: reference.Scheme(lattice(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, diffusion=-0.1)),
+         lambda: reference.Scheme(tube(0.0, 10.0, 0.5).x, 0.5, 1.2, 340.0, "cubic", 1.0, diffusion=-0.1)),
         ("Result.save", "out_dir below a regular file", "out",
          lambda: one_way.run(dx=0.5, t_end=0.01).save(_unwritable_dir(), figures=False)),
     ]

@@ -67,9 +67,10 @@ def test_good_inputs_are_accepted():
     # the checks must not refuse what is fine: numpy scalars, ints for floats, the defaults
     import numpy as np
 
-    from warp_acoustics import Medium, SolverConfig, lattice
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.geometry import tube
 
     SolverConfig(dx=np.float32(0.5), h_ratio=2, cfl=np.float64(1.0), check_interval=np.int64(4)).validate()
     SolverConfig(graph=np.bool_(False), allow_unstable=True, progress=False, cfl=3.0).validate()
     Medium(c0=340, rho0=np.float64(1.2)).validate()
-    assert lattice(0, 1, 0.25, jitter=0.1, seed=np.int64(3)).n == 5
+    assert tube(0, 1, 0.25, jitter=0.1, seed=np.int64(3)).n == 5
