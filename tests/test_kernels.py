@@ -15,7 +15,7 @@ import warp as wp
 
 from warp_acoustics import stability
 from warp_acoustics.kernels import KERNELS, dshape_dq
-from warp_acoustics.particles import lattice
+from warp_acoustics.geometry import tube
 
 DIMS = (1, 2, 3)
 KERNEL_NAMES = sorted(KERNELS)
@@ -181,13 +181,15 @@ def lattice_moment(kernel, h_ratio, dx=0.1):
     This is the SPH derivative of f = x computed the way eqs. (4)-(5) compute it
     (volumes from the lattice, ∂W/∂x from dW/dr); the exact derivative is 1.
     """
-    p = lattice(-10 * dx, 10 * dx, dx)
-    i = int(np.argmin(np.abs(p.x)))
-    xj = np.delete(p.x, i)
+    p = tube(-10 * dx, 10 * dx, dx)
+    x = p.x[:, 0]
+    assert x.size == 21  # j dx for j = -10 .. 10
+    i = int(np.argmin(np.abs(x)))
+    xj = np.delete(x, i)
     vj = np.delete(p.volume, i)
-    d = p.x[i] - xj
+    d = x[i] - xj
     grad = kernel.dw_dr(np.abs(d), h_ratio * dx, 1) * np.sign(d)
-    return float(np.sum(vj * (xj - p.x[i]) * grad))
+    return float(np.sum(vj * (xj - x[i]) * grad))
 
 
 @pytest.mark.parametrize("name", KERNEL_NAMES)
