@@ -13,7 +13,7 @@ Ends (``ends``):
 * ``"held"``: a zone of amplitude 0 at each end holds p = u = 0 on its particles
   (the solver's driven-zone machinery with the wave switched off).
 * ``"rigid"`` / ``"release"``: a rigid (u = 0) or pressure-release (p = 0) wall
-  half a spacing beyond each end particle, by mirror particles (boundaries.py).
+  half a spacing beyond each end particle, by mirror particles (boundaries_nd.py).
   The mirrored set is a periodic lattice of twice the tube's length holding an
   even (rigid) or odd (release) field, whose energy the same argument conserves.
 
@@ -43,19 +43,46 @@ from typing import List, Optional
 
 import numpy as np
 
-from warp_acoustics import (ConfigError, Medium, Particles, Scene, Simulation, SimulationDiverged, Snapshot,
-                            SolverConfig, SourceZone, cli, get_kernel, lattice, validation)
-from warp_acoustics.boundaries import Boundaries, Wall
+from warp_acoustics import ConfigError, Medium, Scene, SimulationDiverged, SolverConfig, SourceZone, cli, get_kernel, validation
+from warp_acoustics.boundaries import Wall
+from warp_acoustics.geometry import ParticleSet, tube
+from warp_acoustics.solver_nd import SimulationND, SnapshotND
 
 ENDS = ("open", "held", "rigid", "release")
 INITIAL = ("pulse", "standing")
 
 
+@dataclass
+class TubeParticles:
+    """The tube's particles, its held zones and which particles are free.
+
+    Attributes:
+        particles: the geometry.ParticleSet (positions (N, 1), m; volumes (N,), m).
+        zones: the held zones (sources.SourceZone of amplitude 0), () unless ``ends="held"``.
+        free: (N,) bool, True outside every zone (the unknowns of the scheme).
+    """
+
+    particles: ParticleSet
+    zones: tuple
+    free: np.ndarray
+
+    @property
+    def x(self) -> np.ndarray:
+        """Positions along the tube, m, (N,)."""
+        return self.particles.x[:, 0]
+
+    @property
+    def volume(self) -> np.ndarray:
+        """Particle lengths, m, (N,)."""
+        return self.particles.volume
+
+
 def tube_particles(n: int, dx: float, x0: float = 0.0, ends: str = "open", h_ratio: float = 2.0,
-                   kernel: str = "cubic", jitter: float = 0.0, seed: int = 0) -> Particles:
+                   kernel: str = "cubic", jitter: float = 0.0, seed: int = 0) -> TubeParticles:
     """``n`` free particles x0, x0 + dx, ...; with ``ends="held"`` plus a held zone at each end.
 
     A held zone is one kernel support plus one spacing wide, the least the solver accepts.
+    ``x0`` is a whole number of spacings (the particles of geometry.tube sit at j dx).
     """
     n = validation.positive_int("n", n)
     dx = validation.positive("dx", dx)
@@ -68,7 +95,13 @@ def tube_particles(n: int, dx: float, x0: float = 0.0, ends: str = "open", h_rat
         zones = (SourceZone(lo - width - half, lo - half, 0.0, 1.0, +1, lo - half),
                  SourceZone(hi + half, hi + width + half, 0.0, 1.0, -1, hi + half))
         lo, hi = lo - width, hi + width
-    return lattice(lo, hi, dx, zones, jitter=jitter, seed=seed)
+    # the box reaches half a spacing beyond the end particles (the tube's ends, where its walls stand)
+    parts = tube(lo - 0.5 * dx, hi + 0.5 * dx, dx, jitter=jitter, seed=seed)
+    x = parts.x[:, 0]
+    free = np.ones(parts.n, dtype=bool)
+    for z in zones:
+        free &= ~z.contains(x)
+    return TubeParticles(parts, zones, free)
 
 
 def gaussian_pulse(x, centre: float, width: float, amplitude: float, c0: float) -> tuple:
@@ -87,9 +120,9 @@ def standing_wave(x, lo: float, hi: float, mode: int, amplitude: float, c0: floa
     return p / c0**2, np.zeros_like(p)
 
 
-def tube_walls(n: int, dx: float, x0: float = 0.0, kind: str = "rigid") -> Boundaries:
+def tube_walls(n: int, dx: float, x0: float = 0.0, kind: str = "rigid") -> tuple:
     """Walls of ``kind`` half a spacing beyond the end particles x0 and x0 + (n - 1) dx."""
-    return Boundaries(walls=(Wall(kind, x0 - 0.5 * dx, "low"), Wall(kind, x0 + (n - 0.5) * dx, "high")))
+    return (Wall(kind, x0 - 0.5 * dx, "low"), Wall(kind, x0 + (n - 0.5) * dx, "high"))
 
 
 @dataclass
@@ -97,7 +130,7 @@ class TubeRun:
     """Outcome of :func:`run`.
 
     Attributes:
-        sim: the Simulation (dt, n_steps, timings).
+        sim: the SimulationND (dt, n_steps, timings; ``structure.kind`` what ran).
         final: the last state (the last one that passed the guard if it diverged).
         diverged: the SimulationDiverged raised, or None.
         e0: initial acoustic energy, J/m^2.
@@ -106,8 +139,8 @@ class TubeRun:
         cfl: the CFL actually run, c0 dt / h.
     """
 
-    sim: Simulation
-    final: Snapshot
+    sim: SimulationND
+    final: SnapshotND
     diverged: Optional[SimulationDiverged]
     e0: float
     steps: List[int] = field(default_factory=list)
@@ -130,7 +163,8 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     mirror-symmetric state has mirror-symmetric round-off, which seeds only the
     symmetric modes and hides the most unstable one if it is antisymmetric.
     Divergence is caught and returned in ``diverged``, not raised. Other keyword
-    arguments go to :class:`SolverConfig`.
+    arguments go to :class:`SolverConfig` (``structure``: auto, lattice, csr or band; walls need csr,
+    which auto picks with them).
     """
     validation.choice("initial", initial, INITIAL)
     n_steps = validation.positive_int("n_steps", n_steps)
@@ -140,11 +174,12 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
     cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, cfl=cfl, precision=precision,
                        allow_unstable=allow_unstable, check_interval=check_interval, **config)
     walls = ends in ("rigid", "release")
-    parts = tube_particles(n, dx, x0, "open" if walls else ends, h_ratio, kernel, jitter, seed)
-    sim = Simulation(parts, medium.validate(), cfg, boundaries=tube_walls(n, dx, x0, ends) if walls else None)
-    parts = sim.particles  # with the walls' ghosts
-    x = parts.x
-    free = parts.free
+    tp = tube_particles(n, dx, x0, "open" if walls else ends, h_ratio, kernel, jitter, seed)
+    sim = SimulationND(tp.particles, medium.validate(), cfg, zones=tp.zones,
+                       walls=tube_walls(n, dx, x0, ends) if walls else ())
+    parts = sim.particles  # the real particles (the walls' ghosts are the solver's own)
+    x = parts.x[:, 0]
+    free = sim.zone_of < 0
     lo, hi = x0 - 0.5 * dx, x0 + (n - 0.5) * dx  # the ends: half a spacing beyond the end particles
     period = None
     if initial == "pulse":
@@ -164,7 +199,7 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
             out.energy.append(sim.energy(sim.dt)[0])
 
     try:
-        out.final = sim.run(t_end, on_check=on_check, initial=(drho0, u0))
+        out.final = sim.run(t_end, on_check=on_check, initial=(drho0, u0[:, None]))
     except SimulationDiverged as e:
         out.diverged = e
         out.final = e.partial
