@@ -18,10 +18,12 @@ import numpy as np
 import pytest
 
 from scenarios import closed_tube, one_way
-from warp_acoustics import (KERNELS, ConfigError, Medium, Simulation, SimulationDiverged, SolverConfig, get_kernel,
-                            lattice, left_zone, run_scene, stability)
+from warp_acoustics import (KERNELS, ConfigError, Medium, SimulationDiverged, SolverConfig, get_kernel, left_zone,
+                            run_scene, stability)
 from warp_acoustics.cfl_search import find_limit
+from warp_acoustics.geometry import tube as tube_set
 from warp_acoustics.scene import shifted
+from warp_acoustics.solver_nd import SimulationND
 
 ROOT = Path(__file__).resolve().parents[1]
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
@@ -75,8 +77,8 @@ def test_bisection_brackets_a_known_limit_below_inside_and_above_its_start_brack
 def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
     for name, k in KERNELS.items():
         for h_ratio in (1.0, 1.3, 2.0):
-            p = lattice(0.0, 299.0, 1.0)
-            op = stability.operator_max_stable_cfl(p.x, p.volume, k, h_ratio)
+            p = tube_set(0.0, 299.0, 1.0)
+            op = stability.operator_max_stable_cfl(p.x[:, 0], p.volume, k, h_ratio)
             # a finite tube samples k at spacing pi/300: its top mode misses the peak of sigma by O(1/n^2)
             assert abs(op / stability.max_stable_cfl(k, h_ratio) - 1.0) < 5e-4, (name, h_ratio)
 
@@ -207,16 +209,27 @@ def test_unstable_run_raises_naming_step_time_and_what_grew(guard, device):
     assert np.abs(part.p).max() > 0.0  # a real state, not a blank one
 
 
+def _plant(sim, field, i, value):
+    """Write ``value`` into u or δρ of particle ``i`` of the run's current state (through its checkpoint)."""
+    state = sim.checkpoint_state()
+    key = "u" if field == "u" else "drho"
+    a = state[key].copy()
+    if field == "u":
+        a[i, 0] = value
+    else:
+        a[i] = value
+    state[key] = a
+    sim.load_state(state)
+
+
 def _planted(field, value, device, at=None):
     """A run of 20 steps of a small one-way set; then ``value`` written into u or δρ of one particle."""
-    parts = lattice(-2.0, 10.0, 0.5, [left_zone(-2.0, 0.0, 50.0, 50.0)])
-    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device))
+    parts = tube_set(-2.0, 10.0, 0.5)
+    sim = SimulationND(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device),
+                       zones=[left_zone(-2.0, 0.0, 50.0, 50.0)])
     sim.run(20 * 0.5 / 340.0)
-    i = int(np.flatnonzero(parts.x == 4.0)[0]) if at is None else at
-    array = sim.stepper.u if field == "u" else sim.stepper.drho_now
-    a = array.numpy()
-    a[i] = value
-    array.assign(a)
+    i = int(np.flatnonzero(parts.x[:, 0] == 4.0)[0]) if at is None else at
+    _plant(sim, field, i, value)
     return sim
 
 
@@ -235,6 +248,7 @@ def test_energy_guard_counts_a_non_finite_value_in_u_and_in_drho(field, value, d
 def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
     """Driven particles carry no energy, but a NaN there would spread: it is counted too."""
     sim = _planted("drho", float("nan"), device, at=0)
+    assert sim.zone_of[0] == 0  # particle 0 (x = -2 m) is driven by the zone
     energy, bad = sim.energy(sim.dt)
     assert bad == 1 and math.isfinite(energy)
 
@@ -242,16 +256,14 @@ def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
 @pytest.mark.parametrize("field", ["u", "drho"])
 def test_a_nan_planted_mid_run_stops_the_run_at_the_next_check(field, device):
     """A NaN written into u or δρ after a check passed: the next check raises, the partial state is clean."""
-    parts = lattice(-2.0, 10.0, 0.5, [left_zone(-2.0, 0.0, 50.0, 50.0)])
-    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, check_interval=10, device=device))
-    i = int(np.flatnonzero(parts.x == 4.0)[0])
+    parts = tube_set(-2.0, 10.0, 0.5)
+    sim = SimulationND(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, check_interval=10, device=device),
+                       zones=[left_zone(-2.0, 0.0, 50.0, 50.0)])
+    i = int(np.flatnonzero(parts.x[:, 0] == 4.0)[0])
 
     def plant(done, n_steps):
         if done == 10:
-            array = sim.stepper.u if field == "u" else sim.stepper.drho_now
-            a = array.numpy()
-            a[i] = float("nan")
-            array.assign(a)
+            _plant(sim, field, i, float("nan"))
 
     with pytest.raises(SimulationDiverged) as info:
         sim.run(100 * 0.5 / 340.0, on_check=plant)
@@ -268,7 +280,7 @@ def test_unstable_simulation_partial_snapshot_is_the_last_good_state(device):
     assert np.all(np.isfinite(e.partial.p)) and np.all(np.isfinite(e.partial.u))
     # energy of the last good state is within the guard, computed here on the host
     v = r.sim.particles.volume
-    energy = np.sum(v * (0.5 * e.partial.u**2 + e.partial.p**2 / (2 * 340.0**2)))
+    energy = np.sum(v * (0.5 * e.partial.u[:, 0] ** 2 + e.partial.p**2 / (2 * 340.0**2)))
     assert energy <= 4.0 * r.e0
 
 
@@ -291,15 +303,16 @@ def test_cli_diverged_run_exits_3_with_one_line_and_writes_the_partial_result(tm
 # --- failure modes ---------------------------------------------------------------
 
 
+@pytest.mark.parametrize("structure", ["lattice", "csr", "band"])
 @pytest.mark.parametrize("name", list(KERNELS))
-def test_h_ratio_too_small_for_any_neighbour_is_refused(name):
+def test_h_ratio_too_small_for_any_neighbour_is_refused(name, structure):
     bound = 1.0 / SUPPORT[name]  # support h = dx: the nearest neighbour sits on the cutoff
     with pytest.raises(ConfigError) as info:
         SolverConfig(dx=0.5, h_ratio=0.99 * bound, kernel=name).validate()
     assert str(info.value).startswith("h_ratio:") and "neighbour" in str(info.value)
-    cfg = SolverConfig(dx=0.5, h_ratio=1.01 * bound, kernel=name).validate()
-    sim = Simulation(lattice(0.0, 10.0, 0.5), Medium(), cfg)
-    assert sim.neighbours.counts().min() >= 1
+    cfg = SolverConfig(dx=0.5, h_ratio=1.01 * bound, kernel=name, structure=structure).validate()
+    sim = SimulationND(tube_set(0.0, 10.0, 0.5), Medium(), cfg)
+    assert sim.structure.kind == structure and sim.neighbour_counts.min() >= 1
 
 
 def test_disorder_lowers_the_stable_cfl_as_the_operator_on_the_particles_predicts(device):
