@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 
 from scenarios import absorbing_layer, closed_tube, counter_propagating as cp, one_way, tube_reflection
-from warp_acoustics import ConfigError, Medium, Simulation, SolverConfig, cli, get_kernel, lattice, left_zone
-from warp_acoustics.boundaries import Boundaries, Layer, Profile, Wall, damping_rate, mirror_ghosts
+from warp_acoustics import ConfigError, Medium, SolverConfig, cli, get_kernel, left_zone
+from warp_acoustics.boundaries import Layer, Profile, Wall, damping_rate, mirror_ghosts
+from warp_acoustics.geometry import tube
+from warp_acoustics.solver_nd import SimulationND
 from warp_acoustics.stability import symbol
 
 C0 = 340.0
@@ -131,18 +133,21 @@ def test_closed_tube_conserves_energy_over_1000_periods(ends):
     assert e.min() < 1.0 - 0.5 * eps  # the band is reached: this is the bound, not a loose one
 
 
-def test_energy_leaves_through_absorbing_layers():
-    """A pulse between two layers splits and leaves: the energy falls monotonically (up to leapfrog's ripple)
-    to below 1e-6 of the start."""
+@pytest.mark.parametrize("structure", ["lattice", "csr", "band"])
+def test_energy_leaves_through_absorbing_layers(structure):
+    """A pulse between two damping layers splits and leaves: the energy falls monotonically (up to leapfrog's
+    ripple) to below 1e-6 of the start, on every 1D structure."""
     dx, c0 = 0.1, C0
     d = 20.0
-    parts = lattice(-d, 40.0 + d, dx)
-    bnd = Boundaries(layers=(Layer(0.0, d, "low"), Layer(40.0, d, "high")))
-    sim = Simulation(parts, Medium(c0, 1.0), SolverConfig(dx=dx, check_interval=20), boundaries=bnd)
-    x = sim.particles.x
+    parts = tube(-d, 40.0 + d, dx)
+    sim = SimulationND(parts, Medium(c0, 1.0), SolverConfig(dx=dx, check_interval=20, structure=structure),
+                       layers=[Layer(0.0, d, "low"), Layer(40.0, d, "high")], absorber="damping")
+    assert sim.structure.kind == structure
+    x = sim.particles.x[:, 0]
     drho0, u0 = closed_tube.gaussian_pulse(x, 20.0, 1.0, 1.0, c0)
     energy = []
-    sim.run(80.0 / c0, on_check=lambda done, total: energy.append(sim.energy(sim.dt)[0]), initial=(drho0, u0))
+    sim.run(80.0 / c0, on_check=lambda done, total: energy.append(sim.energy(sim.dt)[0]),
+            initial=(drho0, u0[:, None]))
     e0 = float(np.sum(sim.particles.volume * (c0**2 * drho0) ** 2 / (2 * c0**2)))
     e = np.asarray(energy) / e0
     assert e[-1] < 1e-6, e[-1]
@@ -179,23 +184,14 @@ def test_one_way_with_an_absorbing_end_runs_past_the_front():
     assert e.value.parameter == "t_end"
 
 
-def test_no_boundaries_is_the_plain_run():
-    """An empty Boundaries changes nothing, bit for bit."""
-    parts = lattice(-10.0, 40.0, 0.25, [left_zone(-10.0, 0.0, 50.0, 50.0)])
-    cfg = SolverConfig(dx=0.25)
-    a = Simulation(parts, Medium(), cfg).run(0.05)
-    b = Simulation(parts, Medium(), cfg, boundaries=Boundaries()).run(0.05)
-    np.testing.assert_array_equal(a.p, b.p)
-    np.testing.assert_array_equal(a.u, b.u)
-
-
 # -- bad input --------------------------------------------------------------------
 
 
 def test_wall_inside_a_source_zone_is_refused():
-    parts = lattice(-10.0, 40.0, 0.25, [left_zone(-10.0, 0.0, 50.0, 50.0)])
+    parts = tube(-10.0, 40.0, 0.25)
     with pytest.raises(ConfigError) as e:
-        Simulation(parts, Medium(), SolverConfig(dx=0.25), boundaries=Boundaries(walls=(Wall("rigid", -5.0, "low"),)))
+        SimulationND(parts, Medium(), SolverConfig(dx=0.25), zones=[left_zone(-10.0, 0.0, 50.0, 50.0)],
+                     walls=[Wall("rigid", -5.0, "low")])
     assert e.value.parameter == "wall position" and "source zone" in str(e.value)
 
 
