@@ -119,11 +119,13 @@ def test_signal_stops_at_a_check_writes_the_state_exits_4_and_resumes(tmp_path, 
 def _checkpoint(tmp_path) -> Path:
     """A small real checkpoint: the first state a run hands to its on_checkpoint, written as the CLI does."""
     out = tmp_path / "ck"
-    from warp_acoustics import Simulation, lattice, presets
+    from warp_acoustics import presets
+    from warp_acoustics.geometry import tube
+    from warp_acoustics.solver_nd import SimulationND
 
     sc = one_way.scene()
     cfg = presets.solver_config(None, dx=0.5)
-    sim = Simulation(lattice(sc.x_min, sc.x_max, 0.5, sc.zones), sc.medium, cfg)
+    sim = SimulationND(tube(sc.x_min, sc.x_max, 0.5), sc.medium, cfg, zones=sc.zones)
     states = []
     sim.run(sc.t_end, checkpoint_every=20, on_checkpoint=states.append)
     assert states
