@@ -135,6 +135,8 @@ class ParticleSet:
             raise ConfigError("x", "particle positions must be finite")
         if v.shape != (x.shape[0],) or not np.all(np.isfinite(v) & (v > 0.0)):
             raise ConfigError("volume", f"must be {x.shape[0]} finite volumes > 0 (one per particle)")
+        if self.shape is not None:  # an exact lattice: every position its own by construction
+            return self
         rows = x[np.lexsort(x.T[::-1])]
         same = np.flatnonzero(np.all(rows[1:] == rows[:-1], axis=1))
         if same.size:  # the pair's distance is 0: its kernel gradient x_ij / r_ij W' is 0 / 0
