@@ -127,6 +127,13 @@ class PreparedND:
     sigma: np.ndarray
     sigma_axes: np.ndarray
 
+    def with_ghost_order(self, order: np.ndarray) -> "PreparedND":
+        """The same treatment with the ghosts renumbered: ghost e of the result is ghost ``order[e]`` of this
+        one (positions, partners, signs and volumes alike; the particles' arrays unchanged)."""
+        order = np.asarray(order, dtype=np.int64)
+        return PreparedND(self.keep, self.ghost_x[order], self.partner[order], self.drho_sign[order],
+                          self.u_sign[order], self.ghost_volume[order], self.relax, self.sigma, self.sigma_axes)
+
 
 def _wall_signs(wall: Wall, d: int):
     u = np.ones(d)

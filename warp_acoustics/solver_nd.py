@@ -42,8 +42,9 @@ The parts, each small:
 
 The 1D scenes run on solver.Simulation, whose banded neighbour table is the 1D
 fast path; this solver runs d = 1 too, through the lattice, the CSR or that same
-band (``structure="band"``: structures/band_nd.py, the fast path's weights and loop;
-particles sorted by x, no walls' ghosts), which the tests use to cross-check the two.
+band (``structure="band"``, and ``auto`` at d = 1: structures/band_nd.py, the fast path's
+weights and loop; particles sorted by x, walls' ghosts in the band's order), which the tests
+use to cross-check the two.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ from .solver import PRECISIONS, Medium, SolverConfig, resolve_device
 from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
 from .structures import build_csr, build_lattice
 from .point_sources import PointSource, source_table
-from .structures.band_nd import build_band_nd
+from .structures.band_nd import build_band_nd, ghost_order, sorted_along_x
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
@@ -162,10 +163,10 @@ class SimulationND:
         particles: a geometry.ParticleSet (positions (N, d) float64, volumes, box).
         medium: sound speed and rest density.
         config: the method (dx, h_ratio, kernel, cfl, precision, device, correction,
-            formulation, graph, guard; ``structure``: ``auto`` (the lattice structure on an
-            exact lattice where it applies and ``search`` is hashgrid, else CSR), ``lattice``,
-            ``csr`` or, in 1D, ``band`` (particles sorted by x, no walls); ``search`` fills the
-            CSR and the band).
+            formulation, graph, guard; ``structure``: ``auto`` (in 1D the band where the
+            particles are sorted by x; else the lattice structure on an exact lattice where it
+            applies and ``search`` is hashgrid, else CSR), ``lattice``, ``csr`` or, in 1D,
+            ``band`` (particles sorted by x); ``search`` fills the CSR and the band).
         sources: point_sources.PointSource list (volume velocity Q(t) each).
         source_h_ratio: smoothing length of the source distribution over dx
             (default SOURCE_H_RATIO). A source spread over the method's own h
@@ -174,7 +175,8 @@ class SimulationND:
             wider it smears the source itself (docs/multidimensional.md).
         walls: boundaries.Wall list: rigid / pressure-release planes normal to an
             open axis, by mirror particles (boundaries_nd.py); the particles beyond
-            a wall are cut away. With walls the structure is CSR.
+            a wall are cut away. With walls the structure is CSR, or in 1D the band (the
+            ghosts after the particles in structures/band_nd.ghost_order).
         layers: boundaries.Layer list: graded damping layers on open axes.
         absorber: what the layers do: ``pml`` (default: the split-field perfectly
             matched layer of boundaries_nd.make_pml_kernels, only the progress into the
@@ -211,6 +213,8 @@ class SimulationND:
         self.config, self.medium, self.particles = config, medium.validate(), particles
         self._assign_media(regions, interface_form)
         structure = config.structure
+        if structure == "auto" and sorted_along_x(particles.x):  # d = 1: the 1D fast path's band
+            structure = "band"
         self.kernel = get_kernel(config.kernel)
         self.device = resolve_device(config.device)
         self.scalar = PRECISIONS[config.precision]
@@ -228,10 +232,10 @@ class SimulationND:
             self._prepare_boundaries(walls, layers, source_h_ratio)
             if self.boundary.ghost_x.shape[0] and structure == "lattice":
                 raise ConfigError("structure", "walls need the CSR structure (their ghosts are not on the lattice)")
-            if self.boundary.ghost_x.shape[0] and structure == "band":
-                raise ConfigError("structure", "walls need the CSR structure (their ghosts are appended after the "
-                                  "particles, not sorted into the band's contiguous rows)")
-            if self.boundary.ghost_x.shape[0]:
+            if self.boundary.ghost_x.shape[0] and structure == "band":  # the ghosts in the band's order
+                b = self.boundary
+                self.boundary = b.with_ghost_order(ghost_order(self.particles.x[:, 0], b.ghost_x[:, 0]))
+            elif self.boundary.ghost_x.shape[0]:
                 structure = "csr"
         self._probe_index = self._probe_table = self._probe_requested = None
         self.probe_method = None  # without probes
@@ -357,9 +361,10 @@ class SimulationND:
             raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
                               "with the gradient correction; use csr")
         rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
-        if structure == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py)
-            return build_band_nd(p.x[:, 0], rho_w * p.volume, float(p.box.period()[0]), self.kernel, self.h,
-                                 self.scalar, self.device, search=c.search)
+        if structure == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py), walls' ghosts included
+            x_all, v_all = self._all_points()
+            return build_band_nd(x_all[:, 0], rho_w * v_all, float(p.box.period()[0]), self.kernel, self.h,
+                                 self.scalar, self.device, search=c.search, n_real=p.n)
         if structure == "lattice" or (structure == "auto" and lattice_ok and c.search == "hashgrid"):
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
@@ -382,7 +387,7 @@ class SimulationND:
         offsets, nbr, w = st.host_lists()
         x_all, _ = self._all_points()
         n_all = x_all.shape[0]
-        rows = np.repeat(np.arange(n_all), np.diff(offsets))
+        rows = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))  # the band has no ghosts' rows
         xji = p.box.minimum_image(x_all[nbr] - x_all[rows])
         grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
         if n_all > p.n:  # ghosts' rows are never evaluated: leave them uncorrected

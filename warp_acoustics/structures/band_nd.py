@@ -16,6 +16,18 @@ the run's precision. The loop is Σ_{k < width} summand(i, j_k, w[i, k], a, b): 
 summands' type; a vec1 is one scalar in memory and in the arithmetic). A periodic
 row at least ``half`` from both ends takes the open row's path (no wrapping).
 
+Walls' ghosts (d = 1, ``lead`` > 0 or ghosts after the particles): the band is built
+over the sorted union [ghosts of a low wall, particles, ghosts of a high wall] (u-indices
+0 .. M - 1, M = N + G), whose rows of the particles are stored (row i of the band is union
+row i + lead). The solver keeps the ghosts after the particles, the high wall's first, the
+low wall's last (both ascending in x): its order is the union's rotated by ``lead``, so
+union index u is the solver's index s = (u - lead) mod M, and the loop is
+
+    walls:          j = first_{i+lead} - lead + k,  plus M where negative
+
+(first as on an open axis, over M). Only the rows within ``half`` of the low wall wrap;
+every other row takes the open row's path (contiguous j, no index array, no wrapping).
+
 The pairs (i, j) of the neighbours, in the loop's order, are the per-pair order of
 :meth:`BandND.host_lists`, :meth:`BandND.set_weights` and :meth:`BandND.table` (the
 gradient correction and the density diffusion, as on the CSR structure).
@@ -29,14 +41,15 @@ import warp as wp
 
 from ..errors import ConfigError
 from ..neighbours import build_band, points_from_x
-from .band import band_weight, open_band_loop
+from .band import band_start, band_weight, open_band_loop
 
 _STRUCTS = {}
 _LOOPS = {}
 
 
 def arrays_type(dim: int, scalar, ncomp: int = None):
-    """The ``wp.struct`` the band loop reads: a (N, width) or (width, N) table of ``ncomp``-vectors, and N."""
+    """The ``wp.struct`` the band loop reads: a (N, width) or (width, N) table of ``ncomp``-vectors, the
+    size M of the index space (N, or N + G with walls' ghosts) and ``lead`` (the low wall's ghosts)."""
     ncomp = dim if ncomp is None else int(ncomp)
     key = (scalar, ncomp)
     if key not in _STRUCTS:
@@ -46,6 +59,7 @@ def arrays_type(dim: int, scalar, ncomp: int = None):
         class BandNDArrays:
             w: wp.array2d(dtype=vec)
             n: int
+            lead: int
 
         _STRUCTS[key] = BandNDArrays
     return _STRUCTS[key]
@@ -57,30 +71,37 @@ class BandND:
     Attributes:
         arrays: the loop's argument (weights m_j ∂W_ij/∂x_i as vec1, the run's precision).
         half, width, column_major, periodic: the band's geometry and layout.
+        n: rows (the particles); n_all: the index space M (the particles, then the walls' ghosts);
+        lead: the low wall's ghosts (union rows before the particles; 0 without).
         counts: neighbours per particle, host int array (N,).
         mask: host bool (N, width): entry k of row i is a neighbour.
-        key: ("band", 1, precision, width, half, column_major, periodic) for kernel caching.
+        key: ("band", 1, precision, width, half, column_major, periodic, walled) for kernel caching
+            (walled: ``lead`` > 0, the loop that wraps the rows next to the low wall).
     """
 
     kind = "band"
     dim = 1
 
     def __init__(self, w: wp.array, half: int, width: int, column_major: bool, periodic: bool, mask: np.ndarray,
-                 scalar):
+                 scalar, n_all: int = None, lead: int = 0):
         self.half, self.width = int(half), int(width)
         self.column_major, self.periodic = bool(column_major), bool(periodic)
         self.mask = mask
         self.counts = mask.sum(axis=1).astype(np.int64)
         self.scalar = scalar
         self.n = int(mask.shape[0])
-        self.key = ("band", 1, scalar, self.width, self.half, self.column_major, self.periodic)
+        self.n_all = self.n if n_all is None else int(n_all)
+        self.lead = int(lead)
+        self.walled = self.lead > 0
+        self.key = ("band", 1, scalar, self.width, self.half, self.column_major, self.periodic, self.walled)
         self.arrays_type = arrays_type(1, scalar)
         self.arrays = self._struct(w)
 
     def _struct(self, w):
         a = arrays_type(1, self.scalar, w.dtype._length_)()
         a.w = w
-        a.n = self.n
+        a.n = self.n_all
+        a.lead = self.lead
         return a
 
     def columns(self) -> np.ndarray:
@@ -89,7 +110,8 @@ class BandND:
         k = np.arange(self.width)[None, :]
         if self.periodic:
             return (i - self.half + k) % self.n
-        return np.clip(i - self.half, 0, self.n - self.width) + k
+        m, lead = self.n_all, self.lead
+        return (np.clip(i + lead - self.half, 0, m - self.width) + k - lead) % m
 
     def loop(self, summand, ncomp: int = None):
         """``wp.func (i, nb, a, b, zero)``: Σ over row i of summand(i, j, w_ij, a, b), from ``zero``.
@@ -118,6 +140,23 @@ class BandND:
                                 j += n
                             elif j >= n:
                                 j -= n
+                            s += summand(i, j, weight(nb.w, i, k), a, b)
+                    return s
+            elif self.walled:
+                @wp.func
+                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                    s = zero
+                    lead = nb.lead
+                    j0 = band_start(i + lead, nb.n, wp.static(H), wp.static(W)) - lead
+                    if j0 >= 0:  # the open row's path (the high wall's ghosts follow the particles)
+                        for k in range(wp.static(W)):
+                            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+                    else:  # next to the low wall: its ghosts are the last lead indices
+                        n = nb.n
+                        for k in range(wp.static(W)):
+                            j = j0 + k
+                            if j < 0:
+                                j += n
                             s += summand(i, j, weight(nb.w, i, k), a, b)
                     return s
             else:
@@ -158,22 +197,48 @@ class BandND:
         return self.arrays.w.capacity
 
 
-def build_band_nd(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float, scalar, device,
-                  search: str = "hashgrid") -> BandND:
-    """The :class:`BandND` of 1D particles ``x`` (N,) m, sorted ascending, with masses ``mass`` (N,) kg.
+def sorted_along_x(x: np.ndarray) -> bool:
+    """Whether positions ``x`` (N, d) are a set the band takes: d = 1, strictly ascending in x."""
+    x = np.asarray(x)
+    return x.ndim == 2 and x.shape[1] == 1 and bool(np.all(np.diff(x[:, 0]) > 0.0))
 
+
+def ghost_order(x: np.ndarray, ghost_x: np.ndarray) -> np.ndarray:
+    """The order of walls' ghosts (G,) after 1D particles ``x`` (N,) that the band indexes: the high wall's
+    ghosts (beyond the particles' largest x), then the low wall's (below their smallest), each ascending in x;
+    the particles then the ghosts so ordered are the sorted set rotated (module docstring)."""
+    g = np.asarray(ghost_x, dtype=np.float64).reshape(-1)
+    low = g < np.min(x)
+    return np.lexsort((g, low))
+
+
+def build_band_nd(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float, scalar, device,
+                  search: str = "hashgrid", n_real: int = None) -> BandND:
+    """The :class:`BandND` of 1D particles ``x`` (M,) m, sorted ascending, with masses ``mass`` (M,) kg.
+
+    ``n_real``: the particles (default M); entries n_real .. M - 1 are walls' ghosts in
+    :func:`ghost_order` (the band's rows are the particles', its columns index all M).
     ``period``: the box length on a periodic axis, 0 on an open one. The weights are
-    :func:`neighbours.build_band`'s (float64 geometry and search ``search``), stored in ``scalar``.
-    ConfigError where the positions are not strictly ascending.
+    :func:`neighbours.build_band`'s (float64 geometry and search ``search``) over the sorted
+    set (ghosts included), stored in ``scalar``. ConfigError where the particles are not
+    strictly ascending.
     """
     x = np.asarray(x, dtype=np.float64).reshape(-1)
     mass = np.asarray(mass, dtype=np.float64).reshape(-1)
-    n = x.size
-    if not np.all(np.diff(x) > 0.0):
+    m_all = x.size
+    n = m_all if n_real is None else int(n_real)
+    if not np.all(np.diff(x[:n]) > 0.0):
         raise ConfigError("structure", "band needs the particles sorted by x (strictly ascending); use csr")
+    lead = 0  # rows of the band's set before the particles: periodic images, or the low wall's ghosts
+    if n < m_all:  # walls' ghosts: the sorted set [low wall's, particles, high wall's] is the solver's rotated
+        if period > 0.0:
+            raise ValueError("walls' ghosts on a periodic axis")
+        lead = int(np.sum(x[n:] < x[0]))
+        x, mass = np.roll(x, lead), np.roll(mass, lead)
+        if not np.all(np.diff(x) > 0.0):
+            raise ValueError("walls' ghosts not in band order (band_nd.ghost_order)")  # the solver's, not the user's
     radius = kernel.radius(h) * (1.0 - 1e-9)  # particle_setup.search_radius of the fast path
     grad_scale = kernel.norm(1) / h**2
-    lead = 0
     xe, me = x, mass
     if period > 0.0:  # the periodic images within two supports of each end, appended in order
         left = np.nonzero(x > x[-1] - 2.0 * radius)[0]
@@ -190,21 +255,21 @@ def build_band_nd(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: flo
     if band.column_major:
         w = w.T
     first = band.first()
+    rows = np.arange(lead, lead + n)
     if period > 0.0:
-        rows = np.arange(lead, lead + n)
         if width > n or np.any(first[rows] != rows - half):
             raise ConfigError("box", "the periodic axis is too short for the band (its rows wrap onto themselves); "
                               "use csr")
-        w = w[rows]
         cols = rows[:, None] - half + np.arange(width)[None, :]
     else:
-        cols = first[:, None] + np.arange(width)[None, :]
-    r = np.abs(xe[(lead + np.arange(n))[:, None]] - xe[cols])
+        cols = first[rows][:, None] + np.arange(width)[None, :]
+    w = w[rows]
+    r = np.abs(xe[rows[:, None]] - xe[cols])
     mask = (r < radius) & (r > 0.0)
-    counts = band.counts[lead:lead + n]
+    counts = band.counts[rows]
     if not np.array_equal(mask.sum(axis=1), counts) or np.any(w[~mask] != 0.0):
         raise ValueError("band rows and neighbour sets disagree")  # a broken search: not the user's input
     w = np.ascontiguousarray(w.T) if band.column_major else np.ascontiguousarray(w)
     vec1 = wp.types.vector(1, scalar)
     return BandND(wp.array(w[..., None], dtype=vec1, device=device), half, width, band.column_major,
-                  period > 0.0, mask, scalar)
+                  period > 0.0, mask, scalar, n_all=m_all, lead=lead if n < m_all else 0)
