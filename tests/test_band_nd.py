@@ -238,14 +238,14 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
 
 # -- what the band refuses ---------------------------------------------------------------------
 
-def test_band_refuses_d_above_1_walls_and_unsorted_particles():
+def test_band_refuses_d_above_1_and_unsorted_particles_and_takes_walls():
     sq = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (True, True)), 0.1)
     with pytest.raises(ConfigError, match="structure: band holds d = 1 rows"):
         SimulationND(sq, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, structure="band"))
     ps = line(False)
-    walls = [Wall("rigid", -0.5 * DX, "low")]
-    with pytest.raises(ConfigError, match="structure: walls need the CSR structure"):
-        SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
+    walls = [Wall("rigid", -0.5 * DX, "low")]  # walls' ghosts are sorted into the band (tests/test_band_walls.py)
+    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
+    assert sim.structure.kind == "band" and sim.n_all > ps.n
     flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
     with pytest.raises(ConfigError, match="structure: band needs the particles sorted by x"):
         SimulationND(flipped, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"))
