@@ -249,3 +249,22 @@ def test_band_refuses_d_above_1_and_unsorted_particles_and_takes_walls():
     flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
     with pytest.raises(ConfigError, match="structure: band needs the particles sorted by x"):
         SimulationND(flipped, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"))
+
+
+# -- auto at d = 1 -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", ["open", "periodic", "walls", "jitter-kgc", "allpairs"])
+def test_auto_in_1d_builds_the_band(case):
+    """``auto`` at d = 1 is the band wherever the set is sorted by x (open, periodic, with walls,
+    jittered, any search); the lattice and the CSR when asked; the CSR for an unsorted set."""
+    ps = line(case == "periodic", jitter=0.2 if case == "jitter-kgc" else 0.0)
+    method = dict(dx=DX, h_ratio=1.3, correction="kgc" if case == "jitter-kgc" else "none",
+                  search="allpairs" if case == "allpairs" else "hashgrid")
+    walls = [Wall("rigid", -0.5 * DX, "low")] if case == "walls" else []
+    kinds = {s: SimulationND(ps, Medium(C0, RHO0), SolverConfig(structure=s, **method), walls=walls).structure.kind
+             for s in ("auto", "csr", *(("lattice",) if case in ("open", "periodic") else ()))}
+    assert kinds.pop("auto") == "band"
+    assert all(k == s for s, k in kinds.items())
+    if case == "open":
+        flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
+        assert SimulationND(flipped, Medium(C0, RHO0), SolverConfig(**method)).structure.kind in ("lattice", "csr")

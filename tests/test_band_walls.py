@@ -168,6 +168,30 @@ def test_band_with_walls_and_antuono_diffusion_matches_the_numpy_reference(kinds
     np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-12 * np.abs(ref["u"]).max())
 
 
+def test_band_with_a_wall_and_antuono_diffusion_is_the_reference_where_the_1d_solver_is_not():
+    """tests/test_reference.py's strict xfail scene (a driven wave reflected by a rigid wall half-way
+    between two particles, kgc and Antuono's diffusion): the 1D solver differs from the reference by
+    about 2e-5 of the amplitude next to the wall (its ghosts take their own G); the band of the one
+    solver, whose ghosts take their partners' G mirrored as the reference's images do, is the
+    reference to the xfail's own tolerance, 1e-10 of the amplitude."""
+    from warp_acoustics.reference import run_configured
+
+    medium, dx = Medium(340.0, 1.0), 0.5
+    zone = left_zone(-10.0, 0.0, 50.0, 50.0)
+    parts = lattice(-10.0, 41.0, dx, [zone])
+    walls = (Wall("rigid", 40.25, "high"),)
+    cfg = SolverConfig(dx=dx, cfl=0.5, h_ratio=1.3, correction="kgc", diffusion=0.1, structure="band")
+    ps = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((-10.0 - 0.5 * dx,), (41.0 + 0.5 * dx,),
+                                                                      (False,)), None, dx)
+    sim = SimulationND(ps, medium, cfg, zones=[zone], walls=list(walls))
+    snap = sim.run(0.16)
+    ref = run_configured(parts, medium, SolverConfig(dx=dx, cfl=0.5, h_ratio=1.3, correction="kgc", diffusion=0.1),
+                         0.16, boundaries=Boundaries(walls=walls))
+    assert sim.n_steps == ref["n_steps"] and np.max(np.abs(ref["p"][ref["x"][:, 0] > 35.0])) > 65.0
+    for got, want, scale in ((snap.drho, ref["drho"], 50.0 / 340.0**2), (snap.u[:, 0], ref["u"][:, 0], 50.0 / 340.0)):
+        assert np.max(np.abs(got - want)) / scale <= 1e-10
+
+
 # -- the closed tube's mode against the exact standing wave --------------------------------------
 
 def lattice_frequency(kernel, h, dx, k, c0, dt, corrected):

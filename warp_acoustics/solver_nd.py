@@ -213,7 +213,7 @@ class SimulationND:
         self.config, self.medium, self.particles = config, medium.validate(), particles
         self._assign_media(regions, interface_form)
         structure = config.structure
-        if structure == "auto" and sorted_along_x(particles.x):  # d = 1: the 1D fast path's band
+        if structure == "auto" and config.update == "once" and sorted_along_x(particles.x):  # d = 1: the fast path
             structure = "band"
         self.kernel = get_kernel(config.kernel)
         self.device = resolve_device(config.device)
