@@ -16,7 +16,7 @@ the run's precision. The loop is Σ_{k < width} summand(i, j_k, w[i, k], a, b): 
 summands' type; a vec1 is one scalar in memory and in the arithmetic). A periodic
 row at least ``half`` from both ends takes the open row's path (no wrapping).
 
-Walls' ghosts (d = 1, ``lead`` > 0 or ghosts after the particles): the band is built
+Walls' ghosts (d = 1, ``n_all`` > N; ``lead`` of them below the particles): the band is built
 over the sorted union [ghosts of a low wall, particles, ghosts of a high wall] (u-indices
 0 .. M - 1, M = N + G), whose rows of the particles are stored (row i of the band is union
 row i + lead). The solver keeps the ghosts after the particles, the high wall's first, the
