@@ -4,8 +4,9 @@ A tube of N particles x = (j + 1/2) dx in [0, 1] m (h = 1.3 dx, CFL 1, float64, 
 rates), run on the CPU from rest with a small random δρ: ``open`` (no wall), ``high`` (a
 release wall at the high end: the ghosts follow the particles, the open band's loop),
 ``low`` (a rigid wall at the low end: its ghosts are the last indices, the loop that wraps
-the rows next to it), ``both``, and for scale ``csr`` (both walls on the CSR) and ``1d`` (both
-walls on the 1D stack's band, its ghosts sorted among the particles). Each is built and
+the rows next to it), ``both``, and for scale ``csr`` (both walls on the CSR). (The table in
+docs/performance.md also has a column for the 1D stack's band with its ghosts sorted among the
+particles, measured before that stack was deleted.) Each is built and
 started once; then blocks of 10 steps alternate over the cases, and each case's time is the
 least process CPU time per step over ``--blocks`` blocks (the shared machine's other load
 inflates a block, never shortens it).
@@ -20,39 +21,26 @@ import time
 
 import numpy as np
 
-CASES = ("open", "high", "low", "both", "csr", "1d")
+CASES = ("open", "high", "low", "both", "csr")
 
 
 def build(case: str, n: int):
-    from warp_acoustics.boundaries import Boundaries, Wall
+    from warp_acoustics.boundaries import Wall
+    from warp_acoustics.config import Medium, SolverConfig
     from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.particles import lattice
-    from warp_acoustics.solver import Medium, Simulation, SolverConfig
     from warp_acoustics.solver_nd import SimulationND
 
     dx = 1.0 / n
     lo, hi = 0.0, 1.0
     low, high = Wall("rigid", lo, "low"), Wall("release", hi, "high")
-    walls = {"open": [], "high": [high], "low": [low], "both": [low, high], "csr": [low, high], "1d": [low, high]}[case]
+    walls = {"open": [], "high": [high], "low": [low], "both": [low, high], "csr": [low, high]}[case]
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, device="cpu", progress=False,
-                       structure="csr" if case == "csr" else ("auto" if case == "1d" else "band"))
+                       structure="csr" if case == "csr" else "band")
     medium = Medium(340.0, 1.0)
-    if case == "1d":
-        sim = Simulation(lattice(0.5 * dx, 1.0 - 0.5 * dx, dx), medium, cfg, boundaries=Boundaries(walls=tuple(walls)))
-        n_all = sim.particles.n
-    else:
-        sim = SimulationND(box_lattice(Box((lo,), (hi,), (False,)), dx), medium, cfg, walls=walls)
-        n_all = sim.n_all
+    sim = SimulationND(box_lattice(Box((lo,), (hi,), (False,)), dx), medium, cfg, walls=walls)
+    n_all = sim.n_all
     dt, *_ = sim.schedule(100 * 1.3 * dx / 340.0)
     rng = np.random.default_rng(1)
-    if case == "1d":
-        sim.start(dt, (1e-6 * rng.standard_normal(n_all), np.zeros(n_all)))
-
-        def step():
-            sim.drift(dt)
-            sim.kick(dt)
-
-        return step, n_all
     sim.start(dt, (1e-6 * rng.standard_normal(sim.particles.n), np.zeros((sim.particles.n, 1))))
     return (lambda: sim.step(dt)), n_all
 

@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 
 from warp_acoustics import reference
-from warp_acoustics.boundaries import Boundaries, Layer, Wall, zone_profile
+from warp_acoustics.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.particles import lattice
-from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.config import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 from warp_acoustics.sources import left_zone, right_zone
 from warp_acoustics.zones_nd import TransparentZone
@@ -146,48 +145,6 @@ def test_band_with_a_layer_equals_the_csr(absorber):
     _, band = nd_zones(ONE_WAY, -1.0, 6.0, 8.0 / C0, "band", layers=layer, absorber=absorber, h_ratio=1.3)
     _, csr = nd_zones(ONE_WAY, -1.0, 6.0, 8.0 / C0, "csr", layers=layer, absorber=absorber, h_ratio=1.3)
     assert rel(band.p, csr.p) <= 1e-13
-
-
-# the 1D fast path (solver.Simulation) on one_way-like sets: its defaults (h = 2 dx) and the 2D/3D method
-ONE_D_CASES = [("one_way", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(), None),
-               ("one_way-h1.3-kgc", ONE_WAY, -1.0, 5.0, 4.5 / C0, False, dict(h_ratio=1.3, cfl=1.0, correction="kgc"),
-                None),
-               ("counter-transparent", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, True, dict(h_ratio=1.3, cfl=1.0), None),
-               ("counter-linear", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(formulation="linear"), None),
-               ("counter-diffusion", COUNTER, -LAM, 4.0 + LAM, T_COUNTER, False, dict(diffusion=0.1), None)]
-
-
-@pytest.mark.parametrize("name, zones, lo, hi, t_end, transparent, method, bit_identical", ONE_D_CASES,
-                         ids=[c[0] for c in ONE_D_CASES])
-def test_band_equals_the_1d_fast_path(name, zones, lo, hi, t_end, transparent, method, bit_identical):
-    parts = lattice(lo, hi, DX, zones=zones)
-    bnd = Boundaries(transparent=zone_profile()) if transparent else None
-    one = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=DX, **method), boundaries=bnd)
-    assert one.structure.kind == "band"
-    s1 = one.run(t_end)
-    # the 1D set's own volumes (Voronoi lengths: dx to round-off), so that the masses are the same bits
-    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((lo,), (hi,), (False,)), None, DX)
-    _, snap = nd_zones(zones, lo, hi, t_end, "band", transparent=transparent, ps=same, **method)
-    d = max(rel(snap.p, s1.p), rel(snap.u[:, 0], s1.u))
-    print(f"{name}: largest relative difference to the 1D fast path {d:.3g}")
-    assert np.max(np.abs(s1.p)) > 1.0
-    assert d <= 1e-13
-    if bit_identical:  # the same weights, loop and arithmetic
-        assert np.array_equal(snap.p, s1.p) and np.array_equal(snap.u[:, 0], s1.u)
-
-
-@pytest.mark.parametrize("jitter", [0.0, 0.2])
-def test_band_is_the_1d_fast_path_bit_for_bit_without_zones_and_options(jitter):
-    """The paper's scheme from a random state: the same weights (neighbours.build_band), loop and arithmetic."""
-    parts = lattice(0.0, 3.0, DX, jitter=jitter, seed=3)
-    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((-0.5 * DX,), (3.0 + 0.5 * DX,), (False,)),
-                       None, DX)
-    drho0, u0 = random_state(parts.n)
-    t_end = N_STEPS * DX / C0
-    s1 = Simulation(parts, Medium(C0, RHO0), SolverConfig(dx=DX)).run(t_end, initial=(drho0, u0[:, 0]))
-    snap = SimulationND(same, Medium(C0, RHO0), SolverConfig(dx=DX, structure="band")).run(t_end, initial=(drho0, u0))
-    assert np.max(np.abs(s1.drho - drho0)) > 1e-4
-    assert np.array_equal(snap.drho, s1.drho) and np.array_equal(snap.u[:, 0], s1.u)
 
 
 # -- on several MPI ranks (distributed_nd.py: a rank's rows of the band as CSR rows) ------------------

@@ -20,10 +20,10 @@ import pytest
 
 from scenarios.closed_tube import standing_wave
 from warp_acoustics import reference
-from warp_acoustics.boundaries import Boundaries, Layer, Wall
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.particles import lattice
-from warp_acoustics.solver import Medium, Simulation, SolverConfig
+from warp_acoustics.boundaries import Layer, Wall
+from warp_acoustics.geometry import Box, box_lattice
+from warp_acoustics.geometry import tube as tube_set
+from warp_acoustics.config import Medium, SolverConfig
 from warp_acoustics.solver_nd import SimulationND
 from warp_acoustics.sources import left_zone
 
@@ -116,46 +116,11 @@ def test_band_rows_with_walls_hold_the_csr_neighbours_with_its_weights():
 
 # -- the 1D solver's fast path with its walls --------------------------------------------------
 
-ONE_D_OPTIONS = [dict(), dict(h_ratio=1.3, cfl=0.9), dict(correction="kgc"), dict(formulation="linear"),
-                 dict(diffusion=0.1, diffusion_form="molteni")]
-
-
-@pytest.mark.parametrize("kinds", KINDS, ids="-".join)
-@pytest.mark.parametrize("options", ONE_D_OPTIONS, ids=ids)
-def test_band_with_walls_equals_the_1d_fast_path_with_walls(kinds, options):
-    """The paper's scheme bit for bit (the same weights over the same sorted set, the same loop and
-    arithmetic); the options, whose arithmetic the two solvers write differently, to round-off."""
-    parts = lattice(0.0, (N - 1) * DX, DX)
-    walls = walls_of(kinds)
-    cfg = SolverConfig(dx=DX, check_interval=10, **options)
-    one = Simulation(parts, Medium(C0, RHO0), cfg, boundaries=Boundaries(walls=tuple(walls)))
-    assert one.structure.kind == "band"
-    free = one.particles.zone_of != -2  # the 1D solver's set holds its ghosts, sorted in
-    drho0, u0 = random_state(N, seed=3)
-    d_all, u_all = np.zeros(one.particles.n), np.zeros(one.particles.n)
-    d_all[free], u_all[free] = drho0, u0[:, 0]
-    t_end = N_STEPS * cfg.cfl * cfg.h_ratio * DX / C0
-    s1 = one.run(t_end, initial=(d_all, u_all))
-    # the 1D set's own volumes, so that the masses are the same bits
-    same = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((LO,), (HI,), (False,)), None, DX)
-    nd = SimulationND(same, Medium(C0, RHO0), SolverConfig(dx=DX, check_interval=10, structure="band", **options),
-                      walls=walls)
-    snap = nd.run(t_end, initial=(drho0, u0))
-    assert nd.n_steps == one.n_steps and np.max(np.abs(s1.drho[free] - d_all[free])) > 1e-4
-    d = max(rel(snap.drho, s1.drho[free]), rel(snap.u[:, 0], s1.u[free]))
-    print(f"{kinds} {options}: largest relative difference to the 1D fast path {d:.3g}")
-    if not options or options == dict(h_ratio=1.3, cfl=0.9):
-        assert np.array_equal(snap.drho, s1.drho[free]) and np.array_equal(snap.u[:, 0], s1.u[free])
-    else:
-        assert d <= 1e-13
-
-
 @pytest.mark.parametrize("kinds", [("rigid", "rigid"), ("release", "rigid")], ids="-".join)
 @pytest.mark.parametrize("options", [dict(diffusion=0.1), dict(h_ratio=1.3, correction="kgc", diffusion=0.1)],
                          ids=ids)
 def test_band_with_walls_and_antuono_diffusion_matches_the_numpy_reference(kinds, options):
-    """The ghosts carry their partners' density gradient G mirrored (the reference's images);
-    the 1D solver's ghosts take their own (tests/test_reference.py's xfail), which differs."""
+    """The ghosts carry their partners' density gradient G mirrored (the reference's images)."""
     ps = tube()
     walls = walls_of(kinds)
     options = dict(options)
@@ -168,26 +133,21 @@ def test_band_with_walls_and_antuono_diffusion_matches_the_numpy_reference(kinds
     np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-12 * np.abs(ref["u"]).max())
 
 
-def test_band_with_a_wall_and_antuono_diffusion_is_the_reference_where_the_1d_solver_is_not():
-    """tests/test_reference.py's strict xfail scene (a driven wave reflected by a rigid wall half-way
-    between two particles, kgc and Antuono's diffusion): the 1D solver differs from the reference by
-    about 2e-5 of the amplitude next to the wall (its ghosts take their own G); the band of the one
-    solver, whose ghosts take their partners' G mirrored as the reference's images do, is the
-    reference to the xfail's own tolerance, 1e-10 of the amplitude."""
-    from warp_acoustics.reference import run_configured
-
+def test_band_with_a_wall_and_antuono_diffusion_is_the_reference():
+    """A driven wave reflected by a rigid wall half-way between two particles, kgc and Antuono's diffusion
+    (the scene where the deleted 1D solver's ghosts, which took their own G, differed from the reference by
+    about 2e-5 of the amplitude next to the wall): the band's ghosts take their partners' G mirrored, as
+    the reference's images do, and the run is the reference to 1e-10 of the amplitude."""
     medium, dx = Medium(340.0, 1.0), 0.5
     zone = left_zone(-10.0, 0.0, 50.0, 50.0)
-    parts = lattice(-10.0, 41.0, dx, [zone])
+    ps = tube_set(-10.0, 41.0, dx)
     walls = (Wall("rigid", 40.25, "high"),)
     cfg = SolverConfig(dx=dx, cfl=0.5, h_ratio=1.3, correction="kgc", diffusion=0.1, structure="band")
-    ps = ParticleSet(parts.x[:, None].copy(), parts.volume.copy(), Box((-10.0 - 0.5 * dx,), (41.0 + 0.5 * dx,),
-                                                                      (False,)), None, dx)
     sim = SimulationND(ps, medium, cfg, zones=[zone], walls=list(walls))
     snap = sim.run(0.16)
-    ref = run_configured(parts, medium, SolverConfig(dx=dx, cfl=0.5, h_ratio=1.3, correction="kgc", diffusion=0.1),
-                         0.16, boundaries=Boundaries(walls=walls))
-    assert sim.n_steps == ref["n_steps"] and np.max(np.abs(ref["p"][ref["x"][:, 0] > 35.0])) > 65.0
+    ref = reference.run(ps.x, ps.volume, medium.rho0, medium.c0, "cubic", 1.3 * dx, sim.dt, sim.n_steps,
+                        zones=[zone], walls=walls, correction="kgc", diffusion=0.1)
+    assert np.max(np.abs(ref["p"][ref["x"][:, 0] > 35.0])) > 65.0
     for got, want, scale in ((snap.drho, ref["drho"], 50.0 / 340.0**2), (snap.u[:, 0], ref["u"][:, 0], 50.0 / 340.0)):
         assert np.max(np.abs(got - want)) / scale <= 1e-10
 
