@@ -335,17 +335,18 @@ def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dty
 
 
 def test_two_entries_for_one_peer_keep_apart_by_their_tags(device):
-    """Two entries naming the same peer (the two sides of a periodic pair of slabs: distributed.slab_peers
-    gives them the direction of travel as tags): what goes out through one side lands in the other side's
+    """Two entries naming the same peer (the two sides of a periodic pair of slabs, tagged with the direction
+    of travel: 0 towards -x, 1 towards +x): what goes out through one side lands in the other side's
     halo, staged and in place. Matched by order instead of tag, each would land in its own side's halo."""
     import warp as wp
     from mpi4py import MPI
 
-    from warp_acoustics.distributed import slab_peers
     from warp_acoustics.halo import Halo
 
     n, depth = 30, 3
-    peers = slab_peers(0, 0, (depth, n - depth), depth)  # this rank on both sides: a periodic ring of one
+    lo, hi = depth, n - depth  # this rank on both sides: a periodic ring of one, owning [lo, hi)
+    peers = [(0, np.arange(lo, lo + depth), np.arange(lo - depth, lo), 0, 1),   # to -x: my first, from it the halo
+             (0, np.arange(hi - depth, hi), np.arange(hi, hi + depth), 1, 0)]   # to +x: my last
     a = np.arange(n, dtype=np.float64) + 0.5
     want = a.copy()
     want[:depth] = a[n - 2 * depth:n - depth]  # the left halo holds the right edge's owned values

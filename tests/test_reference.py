@@ -18,7 +18,6 @@ import pytest
 
 from scenarios import one_way
 from warp_acoustics import SolverConfig
-from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import tube
 from warp_acoustics.reference import run_configured, time_step
 from warp_acoustics.solver_nd import SimulationND
@@ -256,13 +255,10 @@ WALL_CASES = [
     ("rigid", 40.25, dict(correction="kgc", diffusion=0.1)),
     ("release", 40.0, dict(diffusion=0.1)),
 ]
-#: walls' ghosts are appended after the particles: the CSR holds them, the search too (the paper's weights
-#: only: it refuses the options), the lattice cannot (they are not on it); the band holds them once the band
-#: with walls lands (refused today: a strict xfail)
-BAND_WALLS = pytest.mark.xfail(strict=True, raises=ConfigError,
-                               reason="structure band refuses walls' ghosts until the band holds them")
+#: walls' ghosts follow the particles: the CSR holds them, the band too (in its order), the search as well (the
+#: paper's weights only: it refuses the options); the lattice cannot (they are not on it)
 WALL_RUNS = ([pytest.param(*case, "csr", id=f"csr-{k}") for k, case in enumerate(WALL_CASES)]
-             + [pytest.param(*case, "band", marks=BAND_WALLS, id=f"band-{k}") for k, case in enumerate(WALL_CASES)]
+             + [pytest.param(*case, "band", id=f"band-{k}") for k, case in enumerate(WALL_CASES)]
              + [pytest.param(*case, "search", id=f"search-{k}") for k, case in enumerate(WALL_CASES) if not case[2]])
 
 

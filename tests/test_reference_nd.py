@@ -268,12 +268,12 @@ def test_pairs_at_the_cut_off_on_a_lattice_equal_the_brute_force_test(n, h_ratio
     """Where the cut-off support h is a lattice distance (cubic, h = 2 dx: 4 dx) round-off puts some of
     those pairs just inside: the cell list must keep exactly the pairs |x_i - x_j| < radius, which a cell
     index rounded across a cell face would lose."""
-    from warp_acoustics import lattice as line
+    from warp_acoustics.geometry import tube
     from scenarios import one_way
 
     sc = one_way.scene()
     dx = (sc.x_max - sc.x_min) / (n - 1)
-    x = line(sc.x_min, sc.x_max, dx).x                     # x = j dx: the 1D benchmarks' particle sets
+    x = tube(sc.x_min, sc.x_max, dx).x[:, 0]               # x = j dx: the 1D benchmarks' particle sets
     n = x.size
     radius = 2.0 * h_ratio * dx
     i, j, _ = rn.pairs(x, radius)
