@@ -2,7 +2,7 @@
 
 The cases: the 1D fast path on a one_way-like set (a driven zone x < 0 and free
 particles up to 80 m, the 1D defaults, h = 2 dx): on B the one solver's band at d = 1
-(SimulationND, structure ``band``, on geometry.tube), on A the base's own 1D fast path
+(Simulation, structure ``band``, on geometry.tube), on A the base's own 1D fast path
 (the 1D stack's ``Simulation`` on ``particles.lattice`` where its tree has that stack,
 else the band as on B); and the 2D and
 3D solver on a periodic square / cubic lattice (cubic spline, h = 1.3 dx, the
@@ -130,8 +130,8 @@ def takes(cls, name):
 
 
 def nd_solver():
-    """The d-dimensional solver: SimulationND where it exists, else a Simulation that takes a ParticleSet."""
-    for mod, name in (("warp_acoustics.solver_nd", "SimulationND"), ("warp_acoustics", "SimulationND")):
+    """The d-dimensional solver: Simulation where it exists, else a Simulation that takes a ParticleSet."""
+    for mod, name in (("warp_acoustics.solver", "Simulation"), ("warp_acoustics", "Simulation")):
         try:
             return getattr(importlib.import_module(mod), name)
         except (ImportError, AttributeError):

@@ -8,10 +8,10 @@ rms error (log) and the front overshoot (log) against the stepping wall time
 (log), highlights and labels the Pareto front (no point is both cheaper and
 more accurate), and marks the targets (rms <= 1e-3 pA, overshoot <= 1 % pA,
 <= 1 s). Peers on the same chart: the paper's configuration (all-pair search
-evaluated in every step, cubic spline, h = 1.3 dx: SimulationND's search structure,
+evaluated in every step, cubic spline, h = 1.3 dx: Simulation's search structure,
 ``update="every_step"``), and the plain-NumPy implementation of the scheme,
 ``warp_acoustics.reference``, on the same particles (geometry.tube). The Warp points run
-through scene.run_scene: the one solver (SimulationND) at d = 1.
+through scene.run_scene: the one solver (Simulation) at d = 1.
 
 A CFL given as ``("limit", f)`` is f times the von Neumann limit of the
 family's options (stability.max_stable_cfl). Timings: the stepping wall time of

@@ -1,9 +1,9 @@
-"""The 1D structures of the one solver: seconds per step of SimulationND's band, lattice and CSR at d = 1.
+"""The 1D structures of the one solver: seconds per step of Simulation's band, lattice and CSR at d = 1.
 
 The set is ab_speed.py's 1D case, a one_way-like set: particles x = j dx from
 -10 m to 80 m (geometry.tube, N of ``--sizes``), a driven zone x < 0 (amplitude 50 Pa,
 ω = 50 rad/s) and free particles beyond, the 1D defaults (cubic spline, h = 2 dx, the
-default CFL, no correction, the paper's rates). SimulationND steps it with each of
+default CFL, no correction, the paper's rates). Simulation steps it with each of
 ``--structures`` (default ``band``: the 1D fast path, rows of implicit contiguous
 neighbours; ``lattice``: fixed offsets; ``csr``: the list searched once through
 wp.HashGrid); the driven zone is zones_nd's in all three. (Before the 1D stack was
@@ -36,17 +36,17 @@ STRUCTURES = ("band", "lattice", "csr")
 
 
 def build(structure: str, n_target: int, steps: int, device: str, precision: str):
-    """(SimulationND of the one_way-like set with ``structure``, t_end of ``steps`` steps)."""
+    """(Simulation of the one_way-like set with ``structure``, t_end of ``steps`` steps)."""
     from warp_acoustics.geometry import tube
     from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
     from warp_acoustics.sources import left_zone
 
     x_min, x_max = -10.0, 80.0
     dx = (x_max - x_min) / (n_target - 1)
     medium = Medium(340.0, 1.0)
     cfg = SolverConfig(dx=dx, device=device, precision=precision, check_interval=steps, structure=structure)
-    sim = SimulationND(tube(x_min, x_max, dx), medium, cfg, zones=[left_zone(x_min, 0.0, 50.0, 50.0)])
+    sim = Simulation(tube(x_min, x_max, dx), medium, cfg, zones=[left_zone(x_min, 0.0, 50.0, 50.0)])
     if sim.structure.kind != structure:
         raise RuntimeError(f"asked for the {structure} structure, the solver built {sim.structure.kind}")
     return sim, steps * cfg.cfl * sim.h / medium.c0

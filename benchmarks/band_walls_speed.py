@@ -1,4 +1,4 @@
-"""The band of SimulationND (d = 1) with walls' ghosts against the band without: CPU time per step.
+"""The band of Simulation (d = 1) with walls' ghosts against the band without: CPU time per step.
 
 A tube of N particles x = (j + 1/2) dx in [0, 1] m (h = 1.3 dx, CFL 1, float64, the paper's
 rates), run on the CPU from rest with a small random δρ: ``open`` (no wall), ``high`` (a
@@ -28,7 +28,7 @@ def build(case: str, n: int):
     from warp_acoustics.boundaries import Wall
     from warp_acoustics.config import Medium, SolverConfig
     from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
     dx = 1.0 / n
     lo, hi = 0.0, 1.0
@@ -37,7 +37,7 @@ def build(case: str, n: int):
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, device="cpu", progress=False,
                        structure="csr" if case == "csr" else "band")
     medium = Medium(340.0, 1.0)
-    sim = SimulationND(box_lattice(Box((lo,), (hi,), (False,)), dx), medium, cfg, walls=walls)
+    sim = Simulation(box_lattice(Box((lo,), (hi,), (False,)), dx), medium, cfg, walls=walls)
     n_all = sim.n_all
     dt, *_ = sim.schedule(100 * 1.3 * dx / 340.0)
     rng = np.random.default_rng(1)

@@ -24,7 +24,7 @@ VARIANTS = (("none", 0.0), ("molteni", 0.02), ("antuono", 0.02))
 def _simulation(structure, n, delta, form, device):
     from warp_acoustics.geometry import Box, box_lattice
     from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
     dx = 0.01
     ps = box_lattice(Box((0.0, 0.0), (n * dx, n * dx), (True, True)), dx,
@@ -32,7 +32,7 @@ def _simulation(structure, n, delta, form, device):
     extra = {"diffusion": delta, "diffusion_form": form} if delta > 0 else {}
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", check_interval=100, device=device,
                        structure=structure, **extra)
-    sim = SimulationND(ps, Medium(340.0, 1.2), cfg)
+    sim = Simulation(ps, Medium(340.0, 1.2), cfg)
     centre = 0.5 * n * dx
     drho0 = 1e-3 * np.exp(-((ps.x - centre) ** 2).sum(axis=1) / (10 * dx) ** 2)
     return sim, (drho0, np.zeros((ps.n, 2))), dx

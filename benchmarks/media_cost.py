@@ -1,6 +1,6 @@
 """Stepping cost of several media against one: the per-particle ρ0, c0, Z arrays and the interface forms.
 
-Times SimulationND.run (stepping only: wall_time_s) on a 2D periodic lattice
+Times Simulation.run (stepping only: wall_time_s) on a 2D periodic lattice
 (lattice and CSR structures) with one medium, and with two media (half the box,
 x > 0, a second medium) for each interface form; median of ``--repeats`` runs.
 Run it on another checkout (PYTHONPATH) to compare the one-medium path before and
@@ -34,9 +34,9 @@ def main(argv=None) -> int:
     from warp_acoustics.errors import SimulationDiverged
     from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
-    has_regions = "regions" in inspect.signature(SimulationND.__init__).parameters
+    has_regions = "regions" in inspect.signature(Simulation.__init__).parameters
     forms = ["paper", "colagrossi", "hu_adams", "riemann"] if has_regions else []
     dx = 0.05
     ps = box_lattice(cube(2, args.n * dx, periodic=True), dx)
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     for structure in ("lattice", "csr"):
         for form in [None] + forms:
             kw = {} if form is None else dict(regions=[(med2, lambda x: x[:, 0] > 0.0)], interface_form=form)
-            sim = SimulationND(ps, med, dataclasses.replace(cfg, structure=structure), **kw)
+            sim = Simulation(ps, med, dataclasses.replace(cfg, structure=structure), **kw)
             c0 = getattr(sim, "c0_i", np.full(ps.n, med.c0))
             init = (p0 / c0**2, np.zeros((ps.n, 2)))
             times = []

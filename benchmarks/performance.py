@@ -1,7 +1,7 @@
 """Throughput of the solver paths against N: fast band path, per-step hash grid, all-pair, NumPy.
 
 The 1D one-way scene (paper defaults) at shrinking dx, so that N spans
-``--n`` (default 1e3 ... 1e7), on the one solver at d = 1 (SimulationND on
+``--n`` (default 1e3 ... 1e7), on the one solver at d = 1 (Simulation on
 geometry.tube, the scene's driven zone). For each method and N: the median over
 ``--repeats`` of the stepping wall time of ``steps`` steps (compilation, graph
 capture and neighbour set-up excluded and reported separately), from which
@@ -36,7 +36,7 @@ from benchmarks import harness
 from scenarios import one_way
 from warp_acoustics.geometry import tube
 from warp_acoustics.solver import SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 NAME = "performance"
 
@@ -81,7 +81,7 @@ def measure(method: str, n_target: int, precision: str, device: str, repeats: in
         row["bytes_per_particle"] = None
     else:
         cfg = SolverConfig(**cfg_kw, **METHODS[method], check_interval=0)
-        sim = SimulationND(particles, sc.medium, cfg, zones=sc.zones)
+        sim = Simulation(particles, sc.medium, cfg, zones=sc.zones)
         row["structure"] = sim.structure.kind
         row["setup_s"] = sim.neighbour_time_s
         row["neighbours_per_particle"] = float(np.median(sim.neighbour_counts[sim.zone_of < 0]))

@@ -121,7 +121,7 @@ def plot(data: dict, path) -> None:
 def main(argv=None) -> int:
     from warp_acoustics.geometry import box_lattice, cube
     from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
     ap = harness.parser(NAME, __doc__, out="docs/data", device="cpu", precision="float64",
                         replot="redraw the chart of this JSON and exit", replot_path=True)
@@ -149,7 +149,7 @@ def main(argv=None) -> int:
                                    device=args.device, precision=args.precision, check_interval=args.steps,
                                    structure=structure)
                 try:
-                    sim = SimulationND(ps, Medium(340.0, 1.0), cfg)
+                    sim = Simulation(ps, Medium(340.0, 1.0), cfg)
                 except Exception as e:  # noqa: BLE001 (a size that does not fit is recorded, not fatal)
                     rows.append(dict(dim=dim, n=ps.n, structure=structure, error=str(e)))
                     continue

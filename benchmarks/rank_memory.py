@@ -1,7 +1,7 @@
 """Set-up memory per MPI rank against the number of ranks (warp_acoustics/distributed_nd.py).
 
-Each problem is set up (not run) as DistributedND under ``mpiexec -n R`` for R in ``--ranks``
-(R = 1: the single process's SimulationND, no MPI), on the CPU: every rank builds only its slab
+Each problem is set up (not run) as DistributedSimulation under ``mpiexec -n R`` for R in ``--ranks``
+(R = 1: the single process's Simulation, no MPI), on the CPU: every rank builds only its slab
 and halo. Per rank it records ``setup_memory_bytes`` (the most device bytes the rank held at
 once while setting up: its slab's run, and before it the CSR of the window of the set it
 searched, or the whole lattice's offsets), the bytes its slab's run keeps (``memory_bytes``),
@@ -40,10 +40,10 @@ WORKER = r"""
 import json, resource, sys
 import numpy as np
 from warp_acoustics import distributed
-from warp_acoustics.distributed_nd import DistributedND
+from warp_acoustics.distributed_nd import DistributedSimulation
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 job = json.loads(sys.argv[1])
 peak_rss_bytes = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
 lengths = job["lengths"]
@@ -52,12 +52,12 @@ ps = box_lattice(box, job["dx"], jitter=job["jitter"], seed=1)
 config = SolverConfig(dx=job["dx"], h_ratio=1.3, cfl=1.0, correction=job["correction"], formulation="linear",
                       precision="float64", device="cpu")
 if job["single"]:
-    sim = SimulationND(ps, Medium(), config)
+    sim = Simulation(ps, Medium(), config)
     print(json.dumps(dict(n=ps.n, memory_bytes=sim.memory_bytes(), structure=sim.structure.kind,
                           rss_bytes=peak_rss_bytes())), flush=True)
 else:
     comm = distributed.world()
-    sim = DistributedND(ps, Medium(), config, comm=comm)
+    sim = DistributedSimulation(ps, Medium(), config, comm=comm)
     loc = sim.local
     mine = dict(rank=sim.rank, owned=int(sim.counts[sim.rank]), held=int(loc.n_all),
                 halo=int(sim.halo_sizes[sim.rank]), setup_memory_bytes=getattr(sim, "setup_memory_bytes", None),

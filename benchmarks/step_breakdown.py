@@ -1,11 +1,11 @@
 """Where a step's time goes: each launch of the fast path timed alone, inside a captured graph.
 
-The 1D one-way scene on the one solver at d = 1 (SimulationND on geometry.tube, the
+The 1D one-way scene on the one solver at d = 1 (Simulation on geometry.tube, the
 band structure: the 1D fast path, the scene's driven zone). For each N: the time per
 launch of an empty kernel (the device's floor for a graph node), of the drift kernel
 (eq. 4) and of the kick kernel (eq. 5) over every particle (equations_nd.make_step_kernels
 for the solver's structure, on arrays of this benchmark's own: the kernel alone, without
-the zone's launches), and of a whole step (SimulationND.step: both kernels and the
+the zone's launches), and of a whole step (Simulation.step: both kernels and the
 zone's), each replayed ``--reps`` times in one captured graph, median of ``--repeats``; and
 the bandwidth of a plain copy kernel over N float32 (read + write bytes / time),
 the memory roofline the step is compared with.
@@ -27,7 +27,7 @@ from scenarios import one_way
 from warp_acoustics.equations_nd import make_step_kernels
 from warp_acoustics.geometry import tube
 from warp_acoustics.solver import SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 NAME = "step_breakdown"
 
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
         sc = one_way.scene()
         dx = (sc.x_max - sc.x_min) / (n_target - 1)
         cfg = SolverConfig(dx=dx, precision=args.precision, device=args.device, structure="band")
-        sim = SimulationND(tube(sc.x_min, sc.x_max, dx), sc.medium, cfg, zones=sc.zones)
+        sim = Simulation(tube(sc.x_min, sc.x_max, dx), sc.medium, cfg, zones=sc.zones)
         dt = sim.schedule(sc.t_end)[0]
         sim.start(dt)
         dummy = wp.zeros(1, dtype=wp.float32, device=args.device)

@@ -1,6 +1,6 @@
 """Stepping cost of plane-wave source zones in a 2D duct: none, driven, transparent.
 
-Times SimulationND.run (stepping only, seconds per step: cpu_time_s on the CPU, whose
+Times Simulation.run (stepping only, seconds per step: cpu_time_s on the CPU, whose
 wall-clock time on a shared machine follows its load, wall_time_s on a GPU) on a 2D duct
 open along x and periodic across, with no zone, two driven zones and two
 transparent zones (zones_nd.py) of ``--zone-wavelengths`` wavelengths at the two
@@ -11,7 +11,7 @@ the extra time over "none" should follow their share of the particles. Median of
 
 ``--scene counter_propagating``: instead, the 1D counter_propagating scene at the
 ``accurate`` preset (driven zones 10 m wide, transparent ones a wavelength: more particles)
-on SimulationND with d = 1 (geometry.tube), each kind, seconds per run (the process's CPU
+on Simulation with d = 1 (geometry.tube), each kind, seconds per run (the process's CPU
 time on the CPU, wall-clock on a GPU); the issue that asked for zones in any d measured
 1.20 s against 0.38 s for it on the 1D solver, which this benchmark also ran until the
 1D stack was deleted.
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
         return _counter_1d(args, out, argv)
     from warp_acoustics.geometry import Box, box_lattice
     from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
     from warp_acoustics.sources import left_zone, right_zone
     from warp_acoustics.zones_nd import TransparentZone
 
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     x = ps.x[:, 0]
     initial = (np.cos(2 * math.pi * x / lam) / c0**2, np.zeros((ps.n, 2)))
     kinds = (("none", []), ("driven", zones), ("transparent", [TransparentZone(z) for z in zones]))
-    sims = {kind: SimulationND(ps, Medium(c0, rho0), dataclasses.replace(cfg, structure=args.structure), zones=zs) for kind, zs in kinds}
+    sims = {kind: Simulation(ps, Medium(c0, rho0), dataclasses.replace(cfg, structure=args.structure), zones=zs) for kind, zs in kinds}
     times = {kind: [] for kind in sims}
     for _ in range(args.repeats):  # interleaved, so that a busy machine slows every kind alike
         for kind, sim in sims.items():
@@ -98,7 +98,7 @@ def _counter_1d(args, out, argv) -> int:
     from scenarios import counter_propagating
     from warp_acoustics import presets
     from warp_acoustics.geometry import tube
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
     from warp_acoustics.zones_nd import TransparentZone
 
     cfg = presets.solver_config("accurate", device=args.device, precision=args.precision)
@@ -109,8 +109,8 @@ def _counter_1d(args, out, argv) -> int:
             sc.t_end = min(sc.t_end, sc.t_valid)  # the scene's own limit for driven zones
         ps = tube(sc.x_min, sc.x_max, cfg.dx)
         zones = [TransparentZone(z) for z in sc.zones] if kind == "transparent" else list(sc.zones)
-        nd = SimulationND(ps, sc.medium, cfg, zones=zones)
-        runs.append((kind, "SimulationND (d = 1)", nd, sc.t_end))
+        nd = Simulation(ps, sc.medium, cfg, zones=zones)
+        runs.append((kind, "Simulation (d = 1)", nd, sc.t_end))
     times = {i: [] for i in range(len(runs))}
     for _ in range(args.repeats):
         for i, (_, _, sim, t_end) in enumerate(runs):

@@ -46,7 +46,7 @@ import numpy as np
 from warp_acoustics import ConfigError, Medium, Scene, SimulationDiverged, SolverConfig, SourceZone, cli, get_kernel, validation
 from warp_acoustics.boundaries import Wall
 from warp_acoustics.geometry import ParticleSet, tube
-from warp_acoustics.solver_nd import SimulationND, SnapshotND
+from warp_acoustics.solver import Simulation, Snapshot
 
 ENDS = ("open", "held", "rigid", "release")
 INITIAL = ("pulse", "standing")
@@ -130,7 +130,7 @@ class TubeRun:
     """Outcome of :func:`run`.
 
     Attributes:
-        sim: the SimulationND (dt, n_steps, timings; ``structure.kind`` what ran).
+        sim: the Simulation (dt, n_steps, timings; ``structure.kind`` what ran).
         final: the last state (the last one that passed the guard if it diverged).
         diverged: the SimulationDiverged raised, or None.
         e0: initial acoustic energy, J/m^2.
@@ -139,8 +139,8 @@ class TubeRun:
         cfl: the CFL actually run, c0 dt / h.
     """
 
-    sim: SimulationND
-    final: SnapshotND
+    sim: Simulation
+    final: Snapshot
     diverged: Optional[SimulationDiverged]
     e0: float
     steps: List[int] = field(default_factory=list)
@@ -175,7 +175,7 @@ def run(kernel: str = "cubic", h_ratio: float = 2.0, cfl: float = 1.0, n: int = 
                        allow_unstable=allow_unstable, check_interval=check_interval, **config)
     walls = ends in ("rigid", "release")
     tp = tube_particles(n, dx, x0, "open" if walls else ends, h_ratio, kernel, jitter, seed)
-    sim = SimulationND(tp.particles, medium.validate(), cfg, zones=tp.zones,
+    sim = Simulation(tp.particles, medium.validate(), cfg, zones=tp.zones,
                        walls=tube_walls(n, dx, x0, ends) if walls else ())
     parts = sim.particles  # the real particles (the walls' ghosts are the solver's own)
     x = parts.x[:, 0]

@@ -16,7 +16,7 @@ amplitude of the k_y mode of every column of particles, P(x) = (2/N_y) Σ_y p(x,
 exp(-i k_y y); the slope of its phase along x over the transmitted packet (|P| above
 a third of its peak, x > 0) is k_x2, and θ2 = atan2(k_y, k_x2) is the measured
 refraction angle (``theta2_measured_deg`` against ``theta2_snell_deg``). Energy
-fractions (SimulationND's energy density per particle, summed per side) against
+fractions (Simulation's energy density per particle, summed per side) against
 the exact ones, 1 - R^2 transmitted with the oblique-incidence
 R = (Z2 cos θ1 - Z1 cos θ2)/(Z2 cos θ1 + Z1 cos θ2) (0 transmitted past θc).
 The envelope across the plane makes the packet a narrow band of plane waves

@@ -21,7 +21,7 @@ from scenarios import counter_propagating, one_way
 from warp_acoustics import ConfigError, Medium, Scene, SolverConfig, SourceZone, cli, left_zone, presets, run_scene
 from warp_acoustics import reference
 from warp_acoustics.geometry import Box, ParticleSet, tube
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 NAN, INF = float("nan"), float("inf")
 
@@ -33,8 +33,8 @@ def _scene(**changes) -> Scene:
 _DEFAULT = object()
 
 
-def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT, **kw) -> SimulationND:
-    return SimulationND(tube(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
+def _sim(particles=_DEFAULT, medium=_DEFAULT, config=_DEFAULT, **kw) -> Simulation:
+    return Simulation(tube(0.0, 10.0, 0.5) if particles is _DEFAULT else particles,
                         Medium() if medium is _DEFAULT else medium,
                         SolverConfig(dx=0.5) if config is _DEFAULT else config, **kw)
 
@@ -104,8 +104,8 @@ def _geometry_cases():
         ("tube", "jitter=0.5", "jitter", lambda: tube(0.0, 1.0, 0.1, jitter=0.5)),
         ("tube", "seed=-1", "seed", lambda: tube(0.0, 1.0, 0.1, jitter=0.1, seed=-1)),
         ("tube", "seed=1.5", "seed", lambda: tube(0.0, 1.0, 0.1, seed=1.5)),
-        ("SimulationND", "zones=['left']", "zones", lambda: _sim(zones=["left"])),
-        ("SimulationND", "overlapping zones", "zones",
+        ("Simulation", "zones=['left']", "zones", lambda: _sim(zones=["left"])),
+        ("Simulation", "overlapping zones", "zones",
          lambda: _sim(tube(-2.0, 1.0, 0.1), config=SolverConfig(dx=0.1),
                       zones=[left_zone(-2.0, 0.0, 1.0, 1.0), left_zone(-1.0, 0.5, 1.0, 1.0)])),
         ("SourceZone", "x_max=-5 < x_min=-1", "zone", lambda: SourceZone(-1.0, -5.0, 1.0, 1.0, 1, 0.0)),
@@ -148,39 +148,39 @@ def _geometry_cases():
 def _boundary_sim(walls=(), layers=()):
     from warp_acoustics.boundaries import Layer, Wall
 
-    return SimulationND(tube(-10.0, 40.0, 0.5), Medium(), SolverConfig(dx=0.5),
+    return Simulation(tube(-10.0, 40.0, 0.5), Medium(), SolverConfig(dx=0.5),
                         zones=[left_zone(-10.0, 0.0, 50.0, 50.0)], walls=[Wall(*w) for w in walls],
                         layers=[Layer(*layer) for layer in layers], absorber="damping")
 
 
 def _simulation_cases():
     yield from [
-        ("SimulationND", "particles=None", "particles", lambda: _sim(particles=None)),
-        ("SimulationND", "medium='air'", "medium", lambda: _sim(medium="air")),
-        ("SimulationND", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
-        ("SimulationND", "positions not ascending, structure band", "structure",
+        ("Simulation", "particles=None", "particles", lambda: _sim(particles=None)),
+        ("Simulation", "medium='air'", "medium", lambda: _sim(medium="air")),
+        ("Simulation", "config={'dx': 0.5}", "config", lambda: _sim(config={"dx": 0.5})),
+        ("Simulation", "positions not ascending, structure band", "structure",
          lambda: _sim(_particles(np.arange(20.0)[::-1] * 0.5), config=SolverConfig(dx=0.5, structure="band"))),
-        ("SimulationND", "two particles at one position", "x",
+        ("Simulation", "two particles at one position", "x",
          lambda: _sim(_particles([0, 0.5, 0.5, 1, 1.5, 2, 2.5, 3, 3.5, 4, 4.5, 5]))),
-        ("SimulationND", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
-        ("SimulationND", "3 particles, shorter than the support", "box", lambda: _sim(tube(0.0, 1.0, 0.5))),
-        ("SimulationND", "a wall inside a source zone", "wall position",
+        ("Simulation", "a volume of 0", "volume", lambda: _sim(_particles(np.arange(20) * 0.5, np.zeros(20)))),
+        ("Simulation", "3 particles, shorter than the support", "box", lambda: _sim(tube(0.0, 1.0, 0.5))),
+        ("Simulation", "a wall inside a source zone", "wall position",
          lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
-        ("SimulationND", "a wall 3 spacings beyond the particles", "wall position",
+        ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
          lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
-        ("SimulationND", "an absorbing layer over a source zone", "thickness",
+        ("Simulation", "an absorbing layer over a source zone", "thickness",
          lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
         ("Wall", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
         ("Layer", "layer thickness 0", "thickness", lambda: _boundary_sim(layers=((40.0, 0.0, "high"),))),
-        ("SimulationND.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
-        ("SimulationND.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
-        ("SimulationND.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
-        ("SimulationND.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
-        ("SimulationND.run", "initial drho0 of the wrong length", "initial drho0",
+        ("Simulation.run", "t_end=0", "t_end", lambda: _run(t_end=0.0)),
+        ("Simulation.run", "t_end=nan", "t_end", lambda: _run(t_end=NAN)),
+        ("Simulation.run", "on_check=5", "on_check", lambda: _run(t_end=0.01, on_check=5)),
+        ("Simulation.run", "initial=5", "initial", lambda: _run(t_end=0.01, initial=5)),
+        ("Simulation.run", "initial drho0 of the wrong length", "initial drho0",
          lambda: _run(t_end=0.01, initial=(np.zeros(3), np.zeros((21, 1))))),
-        ("SimulationND.run", "initial u0 with a nan", "initial u0",
+        ("Simulation.run", "initial u0 with a nan", "initial u0",
          lambda: _run(t_end=0.01, initial=(np.zeros(21), np.full((21, 1), NAN)))),
-        ("SimulationND.run", "initial drho0 = -2 rho0", "initial drho0",
+        ("Simulation.run", "initial drho0 = -2 rho0", "initial drho0",
          lambda: _run(t_end=0.01, initial=(np.full(21, -2.0), np.zeros((21, 1))))),
         ("one_way.run", "dx=0", "dx", lambda: one_way.run(dx=0.0)),
         ("one_way.run", "cfll=1.0 (typo)", "cfll", lambda: one_way.run(dx=0.5, cfll=1.0)),
@@ -374,25 +374,25 @@ def _boundary_nd_cases():
     from warp_acoustics.boundaries import Layer, Wall
     from warp_acoustics.geometry import Box, box_lattice
     from warp_acoustics.point_sources import PointSource
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
     def sim(correction="none", **kw):
         ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.05)
-        return SimulationND(ps, Medium(), SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.5, correction=correction), **kw)
+        return Simulation(ps, Medium(), SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.5, correction=correction), **kw)
 
     api = [
-        ("SimulationND probe outside the domain", "probes", dict(probes=[(2.0, 0.5)])),
-        ("SimulationND wall inside a point source's distribution", "wall position",
+        ("Simulation probe outside the domain", "probes", dict(probes=[(2.0, 0.5)])),
+        ("Simulation wall inside a point source's distribution", "wall position",
          dict(walls=[Wall("rigid", 0.5, "high", 0)], sources=[PointSource((0.45, 0.5), 1e-3, "harmonic", 340.0)])),
-        ("SimulationND wall 1.5 spacings beyond the particles", "wall position",
+        ("Simulation wall 1.5 spacings beyond the particles", "wall position",
          dict(walls=[Wall("rigid", 1.075, "high", 0)])),
-        ("SimulationND walls closer than the kernel support", "walls",
+        ("Simulation walls closer than the kernel support", "walls",
          dict(walls=[Wall("rigid", 0.0, "low", 0), Wall("rigid", 0.1, "high", 0)])),
-        ("SimulationND layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
-        ("SimulationND absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
-        ("SimulationND SPH probe beyond a wall", "probes",
+        ("Simulation layer thicker than the domain", "thickness", dict(layers=[Layer(0.5, 1.5, "high")])),
+        ("Simulation absorber 'foam'", "absorber", dict(layers=[Layer(0.5, 0.5, "high")], absorber="foam")),
+        ("Simulation SPH probe beyond a wall", "probes",
          dict(walls=[Wall("rigid", 0.9 + 0.025, "high", 0)], probes=[(0.95, 0.5)])),
-        ("SimulationND probe_method 'linear'", "probe_method", dict(probes=[(0.5, 0.5)], probe_method="linear")),
+        ("Simulation probe_method 'linear'", "probe_method", dict(probes=[(0.5, 0.5)], probe_method="linear")),
     ]
     for label, param, kw in api:
         yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))

@@ -13,7 +13,7 @@ function per value and solver, which fills in a :class:`Plan`; None where the
 solver has no such feature, with the reason in :data:`ABSENT`). A feature that
 lands later changes only that table (and the test's list of known refusals).
 Which solvers a dimension may use, in order, is :data:`SOLVERS`: the one solver
-(solver_nd.SimulationND, DistributedND on ranks) in every d, whose structure
+(solver.Simulation, DistributedSimulation on ranks) in every d, whose structure
 ``auto`` chooses (the table records the one that ran); the first that has every
 feature of the cell and accepts it runs the cell.
 
@@ -188,7 +188,7 @@ HOW = {
     ("checkpoint", "none"): {"nd": _nothing},
     ("checkpoint", "checkpoint/resume"): {"nd": _nothing},  # run_cell checkpoints and resumes
 }
-SOLVER_NAMES = {"nd": "solver_nd.SimulationND"}
+SOLVER_NAMES = {"nd": "solver.Simulation"}
 ABSENT: dict = {}  # why a None in HOW: (solver, value) -> reason; none today
 SOLVERS = {1: ("nd",), 2: ("nd",), 3: ("nd",)}  # which solvers a dimension may use, in order
 
@@ -299,12 +299,12 @@ def build(plan: Plan, solver: str, comm=None):
     if plan.probes is not None:
         kw.update(probes=plan.probes, probe_interval=2)
     if comm is None:
-        from warp_acoustics.solver_nd import SimulationND
+        from warp_acoustics.solver import Simulation
 
-        return SimulationND(ps, medium, cfg, **kw)
-    from warp_acoustics.distributed_nd import DistributedND
+        return Simulation(ps, medium, cfg, **kw)
+    from warp_acoustics.distributed_nd import DistributedSimulation
 
-    return DistributedND(ps, medium, cfg, comm=comm, **kw)
+    return DistributedSimulation(ps, medium, cfg, comm=comm, **kw)
 
 
 def t_end_of(sim) -> float:

@@ -2,7 +2,7 @@
 
     python tests/duct_cases.py NAME --out DIR [--resume FILE] [--quiet] [--no-figures]
 
-runs case NAME of :data:`CASES` with solver_nd.SimulationND, or with distributed_nd.DistributedND
+runs case NAME of :data:`CASES` with solver.Simulation, or with distributed_nd.DistributedSimulation
 under ``mpiexec`` (more than one rank), and writes (rank 0) DIR/result.npz (the final δρ, p and
 u), DIR/probes.npz (the probe record: t, p, u, x, requested, moved) and DIR/checkpoint.npz (the
 whole set's checkpoint at the first check :data:`CHECKPOINT_AT` steps in or later: step 12);
@@ -64,7 +64,7 @@ CASES["zones_guard"] = dict(CASES["zones_rows"], t_end=0.04, check=2,
 
 
 def build(name: str):
-    """The case's simulation: SimulationND in one process, DistributedND on several MPI ranks."""
+    """The case's simulation: Simulation in one process, DistributedSimulation on several MPI ranks."""
     from warp_acoustics import distributed
     from warp_acoustics.boundaries import Wall
     from warp_acoustics.geometry import Box, box_lattice
@@ -81,12 +81,12 @@ def build(name: str):
     kw = dict(zones=zones, walls=[Wall(kind, at, side, 1) for kind, at, side in c["walls"]],
               probes=np.array(c["probes"]), probe_interval=2, probe_method="sph")
     if distributed.world_size() > 1:
-        from warp_acoustics.distributed_nd import DistributedND
+        from warp_acoustics.distributed_nd import DistributedSimulation
 
-        return DistributedND(particles, Medium(C0, RHO0), config, **kw)
-    from warp_acoustics.solver_nd import SimulationND
+        return DistributedSimulation(particles, Medium(C0, RHO0), config, **kw)
+    from warp_acoustics.solver import Simulation
 
-    return SimulationND(particles, Medium(C0, RHO0), config, **kw)
+    return Simulation(particles, Medium(C0, RHO0), config, **kw)
 
 
 def run(name: str, out: Path, resume=None) -> int:

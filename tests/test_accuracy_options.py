@@ -3,7 +3,7 @@
 Expected values come from the physics of the continuous equations and from the
 cubic spline's formula, written out here, not from the code under test. Runs
 are of the one-way scene at dx = 0.2 m or 0.1 m (a few hundred steps each), on the
-one solver (SimulationND); the operators are read from its public structure
+one solver (Simulation); the operators are read from its public structure
 (``structure.host_lists()``: the stored, corrected weights) and
 ``diffusion_pair_values()`` (the density diffusion's pair weights), on the band
 (the 1D fast path) and the CSR.
@@ -22,7 +22,7 @@ from scenarios import one_way
 from warp_acoustics import ConfigError, Medium, SolverConfig, accuracy, get_kernel, stability
 from warp_acoustics.geometry import tube
 from warp_acoustics.metrics import wave_regions
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 wp.config.log_level = 30
 PA, OMEGA, C0, RHO0, T = 50.0, 50.0, 340.0, 1.0, 0.2
@@ -78,7 +78,7 @@ def test_corrected_band_differentiates_a_linear_field_exactly(jitter, structure,
     f = 3.0 + 2.5 * x
     for correction, exact_everywhere in (("none", False), ("kgc", True)):
         cfg = SolverConfig(dx=0.2, h_ratio=1.3, correction=correction, structure=structure, device=device)
-        sim = SimulationND(parts, Medium(C0, RHO0), cfg)
+        sim = Simulation(parts, Medium(C0, RHO0), cfg)
         a = _dense(sim) / RHO0
         grad = a @ f - a.sum(axis=1) * f
         interior = slice(3, parts.n - 3)
@@ -123,7 +123,7 @@ def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, struc
     x = parts.x[:, 0]
     medium = Medium(C0, 1.25)
     cfg = SolverConfig(dx=0.25, h_ratio=1.3, structure=structure, device=device, **SBP_OPTIONS[name])
-    sim = SimulationND(parts, medium, cfg)
+    sim = Simulation(parts, medium, cfg)
     kgc = reference.correction_matrices(parts.x, parts.volume, "cubic", 1.3 * 0.25)[:, 0, 0]   # L_i
     v = parts.volume
     omega = v / (kgc if cfg.correction == "kgc" else 1.0)
@@ -274,8 +274,8 @@ def test_stability_limit_with_options_matches_the_step_matrix(kernel, h_ratio, c
 
 
 def _one_solver(**kwargs):
-    """SimulationND at d = 1 with ``kwargs`` on top of dx = 0.1 m: its checks of the config."""
-    return SimulationND(tube(0.0, 5.0, 0.1), Medium(C0, RHO0), SolverConfig(dx=0.1, **kwargs))
+    """Simulation at d = 1 with ``kwargs`` on top of dx = 0.1 m: its checks of the config."""
+    return Simulation(tube(0.0, 5.0, 0.1), Medium(C0, RHO0), SolverConfig(dx=0.1, **kwargs))
 
 
 @pytest.mark.parametrize("kwargs", [dict(correction="kgc"), dict(formulation="linear"), dict(diffusion=0.1)])
@@ -389,7 +389,7 @@ def test_memory_bytes_counts_the_arrays_of_the_options(device):
     """
     parts = tube(0.0, 50.0, 0.1)
     kw = dict(dx=0.1, h_ratio=1.3, precision="float32", structure="band", device=device)
-    plain = SimulationND(parts, Medium(), SolverConfig(**kw))
-    diffused = SimulationND(parts, Medium(), SolverConfig(diffusion=0.05, **kw))
+    plain = Simulation(parts, Medium(), SolverConfig(**kw))
+    diffused = Simulation(parts, Medium(), SolverConfig(diffusion=0.05, **kw))
     assert plain.structure.width == 5
     assert diffused.memory_bytes() - plain.memory_bytes() == (2 * 5 + 2) * 4 * parts.n

@@ -1,4 +1,4 @@
-"""The band structure in the d-dimensional solver (structures/band_nd.py): the 1D fast path in SimulationND.
+"""The band structure in the d-dimensional solver (structures/band_nd.py): the 1D fast path in Simulation.
 
 Against the other structures on the same set (lattice, CSR: the same scheme, sums in another
 order and weights computed by another formula: equal to round-off, not bit for bit), against
@@ -20,7 +20,7 @@ from warp_acoustics.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.config import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.sources import left_zone, right_zone
 from warp_acoustics.zones_nd import TransparentZone
 
@@ -48,7 +48,7 @@ def random_state(n):
 
 def run(ps, structure, t_steps=N_STEPS, **method):
     cfg = SolverConfig(**{**dict(dx=DX, h_ratio=1.3, cfl=0.9, check_interval=10, structure=structure), **method})
-    sim = SimulationND(ps, Medium(C0, RHO0), cfg)
+    sim = Simulation(ps, Medium(C0, RHO0), cfg)
     assert sim.structure.kind == structure
     snap = sim.run(t_steps * cfg.cfl * cfg.h_ratio * DX / C0, initial=random_state(ps.n))
     return sim, snap
@@ -122,7 +122,7 @@ ONE_WAY = [left_zone(-1.0, 0.0, A, OMEGA)]
 def nd_zones(zones, lo, hi, t_end, structure, transparent=False, layers=(), absorber="pml", ps=None, **method):
     ps = box_lattice(Box((lo,), (hi,), (False,)), DX) if ps is None else ps
     zn = [TransparentZone(z) for z in zones] if transparent else zones
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**dict(dx=DX, structure=structure), **method}),
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(**{**dict(dx=DX, structure=structure), **method}),
                        zones=zn, layers=layers, absorber=absorber)
     return ps, sim.run(t_end)
 
@@ -154,10 +154,10 @@ import json, math, sys
 import numpy as np
 from warp_acoustics import distributed as dist
 from warp_acoustics.boundaries import Layer
-from warp_acoustics.distributed_nd import DistributedND
+from warp_acoustics.distributed_nd import DistributedSimulation
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.sources import left_zone, right_zone
 from warp_acoustics.zones_nd import TransparentZone
 om = 2 * math.pi * 340.0 / 2.0
@@ -171,9 +171,9 @@ for periodic, options, kw in cases:
     rng = np.random.default_rng(5)
     initial = (1e-3 * rng.standard_normal(ps.n), 1e-1 * rng.standard_normal((ps.n, 1)))
     cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="band", check_interval=10, **options)
-    many = DistributedND(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
+    many = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
     if dist.rank() == 0:
-        one = SimulationND(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
+        one = Simulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
         same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
 if dist.rank() == 0:
     print("@@" + json.dumps(same), flush=True)
@@ -198,14 +198,14 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
 def test_band_refuses_d_above_1_and_unsorted_particles_and_takes_walls():
     sq = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (True, True)), 0.1)
     with pytest.raises(ConfigError, match="structure: band holds d = 1 rows"):
-        SimulationND(sq, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, structure="band"))
+        Simulation(sq, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, structure="band"))
     ps = line(False)
     walls = [Wall("rigid", -0.5 * DX, "low")]  # walls' ghosts are sorted into the band (tests/test_band_walls.py)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
     assert sim.structure.kind == "band" and sim.n_all > ps.n
     flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
     with pytest.raises(ConfigError, match="structure: band needs the particles sorted by x"):
-        SimulationND(flipped, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"))
+        Simulation(flipped, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"))
 
 
 # -- auto at d = 1 -------------------------------------------------------------------------------
@@ -218,10 +218,10 @@ def test_auto_in_1d_builds_the_band(case):
     method = dict(dx=DX, h_ratio=1.3, correction="kgc" if case == "jitter-kgc" else "none",
                   search="allpairs" if case == "allpairs" else "hashgrid")
     walls = [Wall("rigid", -0.5 * DX, "low")] if case == "walls" else []
-    kinds = {s: SimulationND(ps, Medium(C0, RHO0), SolverConfig(structure=s, **method), walls=walls).structure.kind
+    kinds = {s: Simulation(ps, Medium(C0, RHO0), SolverConfig(structure=s, **method), walls=walls).structure.kind
              for s in ("auto", "csr", *(("lattice",) if case in ("open", "periodic") else ()))}
     assert kinds.pop("auto") == "band"
     assert all(k == s for s, k in kinds.items())
     if case == "open":
         flipped = ParticleSet(ps.x[::-1].copy(), ps.volume[::-1].copy(), ps.box, None, ps.dx)
-        assert SimulationND(flipped, Medium(C0, RHO0), SolverConfig(**method)).structure.kind in ("lattice", "csr")
+        assert Simulation(flipped, Medium(C0, RHO0), SolverConfig(**method)).structure.kind in ("lattice", "csr")

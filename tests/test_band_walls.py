@@ -24,7 +24,7 @@ from warp_acoustics.boundaries import Layer, Wall
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.geometry import tube as tube_set
 from warp_acoustics.config import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.sources import left_zone
 
 C0, RHO0 = 340.0, 1.2
@@ -59,7 +59,7 @@ def run_nd(ps, structure, walls, steps=N_STEPS, initial=None, **kw):
     method = dict(dx=DX, h_ratio=1.3, cfl=0.9, check_interval=10, structure=structure)
     method.update(kw.pop("method", {}))
     cfg = SolverConfig(**method)
-    sim = SimulationND(ps, Medium(C0, RHO0), cfg, walls=walls, **kw)
+    sim = Simulation(ps, Medium(C0, RHO0), cfg, walls=walls, **kw)
     assert sim.structure.kind == structure
     snap = sim.run(steps * cfg.cfl * cfg.h_ratio * DX / C0, initial=random_state(ps.n) if initial is None else initial)
     return sim, snap
@@ -99,8 +99,8 @@ def test_band_rows_with_walls_hold_the_csr_neighbours_with_its_weights():
     """Every row's neighbours (by position: the two runs number the ghosts differently) and weights."""
     ps = tube(jitter=0.2)
     walls = walls_of(("rigid", "release"))
-    sb = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
-    sc = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="csr"), walls=walls)
+    sb = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="band"), walls=walls)
+    sc = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure="csr"), walls=walls)
     xb = np.concatenate([ps.x[:, 0], sb.boundary.ghost_x[:, 0]])
     xc = np.concatenate([ps.x[:, 0], sc.boundary.ghost_x[:, 0]])
     bo, bn, bw = sb.structure.host_lists()
@@ -143,7 +143,7 @@ def test_band_with_a_wall_and_antuono_diffusion_is_the_reference():
     ps = tube_set(-10.0, 41.0, dx)
     walls = (Wall("rigid", 40.25, "high"),)
     cfg = SolverConfig(dx=dx, cfl=0.5, h_ratio=1.3, correction="kgc", diffusion=0.1, structure="band")
-    sim = SimulationND(ps, medium, cfg, zones=[zone], walls=list(walls))
+    sim = Simulation(ps, medium, cfg, zones=[zone], walls=list(walls))
     snap = sim.run(0.16)
     ref = reference.run(ps.x, ps.volume, medium.rho0, medium.c0, "cubic", 1.3 * dx, sim.dt, sim.n_steps,
                         zones=[zone], walls=walls, correction="kgc", diffusion=0.1)
@@ -182,7 +182,7 @@ def test_closed_tube_mode_is_the_exact_standing_wave(kind, method):
     n, mode, amp = 80, 2, 1.0
     lo, hi = -0.5 * DX, (n - 0.5) * DX
     ps = box_lattice(Box((lo,), (hi,), (False,)), DX)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, formulation="linear", **method),
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=DX, formulation="linear", **method),
                        walls=[Wall(kind, lo, "low"), Wall(kind, hi, "high")])
     assert sim.structure.kind == "band"
     x = ps.x[:, 0]
@@ -239,7 +239,7 @@ def test_band_with_a_wall_a_zone_and_a_point_source_equals_the_csr():
     src = [PointSource((2.0,), 1e-3, "ricker", 400.0, 4e-3)]
     out = []
     for st in ("band", "csr"):
-        sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure=st, correction="kgc"),
+        sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=DX, h_ratio=1.3, structure=st, correction="kgc"),
                            zones=zone, walls=[Wall("rigid", HI, "high")], sources=src)
         out.append(sim.run(6.0 / C0))
     assert np.max(np.abs(out[1].p)) > 1.0
@@ -252,10 +252,10 @@ def test_band_with_walls_resumes_bit_for_bit():
     cfg = SolverConfig(dx=DX, h_ratio=1.3, cfl=0.9, check_interval=10, structure="band", diffusion=0.1)
     t_end = N_STEPS * 0.9 * 1.3 * DX / C0
     saved = []
-    whole = SimulationND(ps, Medium(C0, RHO0), cfg, walls=walls).run(
+    whole = Simulation(ps, Medium(C0, RHO0), cfg, walls=walls).run(
         t_end, initial=random_state(ps.n), checkpoint_every=20, on_checkpoint=saved.append)
     assert saved
-    again = SimulationND(ps, Medium(C0, RHO0), cfg, walls=walls).run(t_end, initial=random_state(ps.n),
+    again = Simulation(ps, Medium(C0, RHO0), cfg, walls=walls).run(t_end, initial=random_state(ps.n),
                                                                       resume=saved[0])
     assert np.array_equal(again.drho, whole.drho) and np.array_equal(again.u, whole.u)
 
@@ -267,10 +267,10 @@ import json
 import numpy as np
 from warp_acoustics import distributed as dist
 from warp_acoustics.boundaries import Wall
-from warp_acoustics.distributed_nd import DistributedND
+from warp_acoustics.distributed_nd import DistributedSimulation
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 dx = 0.05
 ps = box_lattice(Box((-0.5 * dx,), (3.0 - 0.5 * dx,), (False,)), dx)
 walls = [Wall("rigid", -0.5 * dx, "low"), Wall("release", 3.0 - 0.5 * dx, "high")]
@@ -279,9 +279,9 @@ initial = (1e-3 * rng.standard_normal(ps.n), 1e-1 * rng.standard_normal((ps.n, 1
 same = []
 for options in (dict(), dict(correction="kgc", diffusion=0.1)):
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, structure="band", check_interval=10, **options)
-    many = DistributedND(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
+    many = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
     if dist.rank() == 0:
-        one = SimulationND(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
+        one = Simulation(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
         same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
 if dist.rank() == 0:
     print("@@" + json.dumps(same), flush=True)

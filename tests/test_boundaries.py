@@ -18,7 +18,7 @@ from scenarios import absorbing_layer, closed_tube, counter_propagating as cp, o
 from warp_acoustics import ConfigError, Medium, SolverConfig, cli, get_kernel, left_zone
 from warp_acoustics.boundaries import Layer, Profile, Wall, damping_rate, mirror_ghosts
 from warp_acoustics.geometry import tube
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.stability import symbol
 
 C0 = 340.0
@@ -140,7 +140,7 @@ def test_energy_leaves_through_absorbing_layers(structure):
     dx, c0 = 0.1, C0
     d = 20.0
     parts = tube(-d, 40.0 + d, dx)
-    sim = SimulationND(parts, Medium(c0, 1.0), SolverConfig(dx=dx, check_interval=20, structure=structure),
+    sim = Simulation(parts, Medium(c0, 1.0), SolverConfig(dx=dx, check_interval=20, structure=structure),
                        layers=[Layer(0.0, d, "low"), Layer(40.0, d, "high")], absorber="damping")
     assert sim.structure.kind == structure
     x = sim.particles.x[:, 0]
@@ -190,7 +190,7 @@ def test_one_way_with_an_absorbing_end_runs_past_the_front():
 def test_wall_inside_a_source_zone_is_refused():
     parts = tube(-10.0, 40.0, 0.25)
     with pytest.raises(ConfigError) as e:
-        SimulationND(parts, Medium(), SolverConfig(dx=0.25), zones=[left_zone(-10.0, 0.0, 50.0, 50.0)],
+        Simulation(parts, Medium(), SolverConfig(dx=0.25), zones=[left_zone(-10.0, 0.0, 50.0, 50.0)],
                      walls=[Wall("rigid", -5.0, "low")])
     assert e.value.parameter == "wall position" and "source zone" in str(e.value)
 

@@ -21,7 +21,7 @@ from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.kernels import get_kernel
 from warp_acoustics.stability import gradient_moment_nd, symbol_nd
 
@@ -77,9 +77,9 @@ def test_closed_room_is_the_periodic_box_of_its_images(kind, counts, correction)
     cfg = SolverConfig(dx=DX, h_ratio=1.3, correction=correction, formulation="linear", cfl=1.5)
     centre, sigma = [0.31 * a for a in lengths], 2.0 * DX
     t_end = 1.5 * max(lengths) / C0  # the pulse has met every wall and corner
-    a = SimulationND(room, Medium(C0, 1.0), cfg, walls=_room_walls(kind, lengths))
+    a = Simulation(room, Medium(C0, 1.0), cfg, walls=_room_walls(kind, lengths))
     sa = a.run(t_end, initial=(_images(room.x, centre, kind, sigma) / C0**2, np.zeros((room.n, d))))
-    b = SimulationND(doubled, Medium(C0, 1.0), dataclasses.replace(cfg, structure="csr"))
+    b = Simulation(doubled, Medium(C0, 1.0), dataclasses.replace(cfg, structure="csr"))
     sb = b.run(t_end, initial=(_images(doubled.x, centre, kind, sigma) / C0**2, np.zeros((doubled.n, d))))
     scale = np.abs(sb.p).max()
     assert scale > 0.05  # something is left to compare
@@ -92,7 +92,7 @@ def test_closed_room_is_the_periodic_box_of_its_images(kind, counts, correction)
 def test_ghosts_of_a_corner_carry_both_walls_signs():
     room = _cell_lattice([0.0, 0.0], (10, 10))
     walls = [Wall("rigid", 0.0, "low", 0), Wall("release", 0.0, "low", 1)]
-    sim = SimulationND(room, Medium(C0, 1.0), SolverConfig(dx=DX, h_ratio=1.3, formulation="linear", cfl=1.5),
+    sim = Simulation(room, Medium(C0, 1.0), SolverConfig(dx=DX, h_ratio=1.3, formulation="linear", cfl=1.5),
                        walls=walls)
     b = sim.boundary
     corner = (b.ghost_x[:, 0] < 0) & (b.ghost_x[:, 1] < 0)
@@ -122,7 +122,7 @@ def test_closed_room_conserves_energy_over_1000_periods(kind):
     lengths = [n * DX for n in counts]
     room = _cell_lattice([0.0, 0.0], counts)
     cfg = SolverConfig(dx=DX, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5, check_interval=6)
-    sim = SimulationND(room, Medium(C0, 1.0), cfg, walls=_room_walls(kind, lengths))
+    sim = Simulation(room, Medium(C0, 1.0), cfg, walls=_room_walls(kind, lengths))
     # the (1, 1) mode: cos cos between rigid walls, sin sin between release walls
     f = np.cos if kind == "rigid" else np.sin
     p0 = f(np.pi * room.x[:, 0] / lengths[0]) * f(np.pi * room.x[:, 1] / lengths[1])
@@ -167,7 +167,7 @@ def test_absorbing_layers_take_the_energy_out_of_a_box(absorber, correction, cfl
     # correction near the stability limit runs twice as long: its cut outer ends grew within 100 steps
     # before they were damped in every component (boundaries_nd.py)
     t_end = travel / C0
-    sim = SimulationND(ps, Medium(C0, 1.0), cfg, layers=layers, absorber=absorber)
+    sim = Simulation(ps, Medium(C0, 1.0), cfg, layers=layers, absorber=absorber)
     energies = []
     sim.run(t_end, initial=(p0 / C0**2, np.zeros((ps.n, 2))),
             on_check=lambda *a: energies.append(sim.energy(sim.dt)[0]))
@@ -176,7 +176,7 @@ def test_absorbing_layers_take_the_energy_out_of_a_box(absorber, correction, cfl
     assert np.all(np.diff(e) < 1e-3)  # falls (to leapfrog's ripple)
     # rigid walls on the same faces instead keep the energy in the box
     shifted = ps.x + 1.5  # the room's walls are at 0 and 3 m: the same set, moved
-    closed = SimulationND(ParticleSet(shifted, ps.volume, Box((0.0, 0.0), (3.0, 3.0), (False, False)), None, DX),
+    closed = Simulation(ParticleSet(shifted, ps.volume, Box((0.0, 0.0), (3.0, 3.0), (False, False)), None, DX),
                           Medium(C0, 1.0), cfg, walls=_room_walls("rigid", [3.0, 3.0]))
     closed.run(t_end, initial=(p0 / C0**2, np.zeros((ps.n, 2))))
     assert closed.energy(closed.dt)[0] > 0.9 * closed.initial_energy
@@ -186,7 +186,7 @@ def test_probes_record_the_nearest_particle_every_k_steps():
     ps = box_lattice(Box((0.0, 0.0), (1.0, 0.8), (True, True)), DX)
     cfg = SolverConfig(dx=DX, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5)
     probes = [(0.52, 0.41), (0.0, 0.0)]
-    sim = SimulationND(ps, Medium(C0, 1.0), cfg, probes=probes, probe_interval=3, probe_method="nearest")
+    sim = Simulation(ps, Medium(C0, 1.0), cfg, probes=probes, probe_interval=3, probe_method="nearest")
     p0 = np.exp(-np.sum((ps.x - 0.5) ** 2, axis=1) / (2 * 0.1**2))
     snap = sim.run(30 * 3 * 1.5 * 1.3 * DX / C0, initial=(p0 / C0**2, np.zeros((ps.n, 2))))
     rec = sim.probe_record()
@@ -198,23 +198,23 @@ def test_probes_record_the_nearest_particle_every_k_steps():
     assert np.allclose(rec["p"][0], p0[rec["index"]], rtol=1e-14, atol=0)  # (p0 / c0^2) c0^2
     assert np.allclose(rec["p"][-1], snap.p[rec["index"]], rtol=0, atol=1e-14)
     assert np.allclose(rec["u"][-1], snap.u[rec["index"]], rtol=0, atol=1e-16)
-    assert SimulationND(ps, Medium(C0, 1.0), cfg).probe_record() is None
+    assert Simulation(ps, Medium(C0, 1.0), cfg).probe_record() is None
 
 
 BAD = [
-    ("a probe outside the domain", "probes", lambda ps, cfg: SimulationND(ps, Medium(), cfg, probes=[(2.0, 0.5)])),
+    ("a probe outside the domain", "probes", lambda ps, cfg: Simulation(ps, Medium(), cfg, probes=[(2.0, 0.5)])),
     ("a wall on a periodic axis", "walls",
-     lambda ps, cfg: SimulationND(_cell_lattice([0, 0], (10, 10), periodic=True), Medium(), cfg,
+     lambda ps, cfg: Simulation(_cell_lattice([0, 0], (10, 10), periodic=True), Medium(), cfg,
                                   walls=[Wall("rigid", 0.0, "low", 0)])),
     ("a wall inside a point source's distribution", "wall position",
-     lambda ps, cfg: SimulationND(ps, Medium(), cfg, walls=[Wall("rigid", 0.5, "high", 0)],
+     lambda ps, cfg: Simulation(ps, Medium(), cfg, walls=[Wall("rigid", 0.5, "high", 0)],
                                   sources=[PointSource((0.45, 0.5), 1e-3, "harmonic", 340.0)])),
     ("a wall a spacing and a half beyond the particles", "wall position",
-     lambda ps, cfg: SimulationND(ps, Medium(), cfg, walls=[Wall("rigid", 1.0 + 1.5 * DX, "high", 0)])),
+     lambda ps, cfg: Simulation(ps, Medium(), cfg, walls=[Wall("rigid", 1.0 + 1.5 * DX, "high", 0)])),
     ("a layer thicker than the domain", "thickness",
-     lambda ps, cfg: SimulationND(ps, Medium(), cfg, layers=[Layer(0.5, 1.5, "high")])),
+     lambda ps, cfg: Simulation(ps, Medium(), cfg, layers=[Layer(0.5, 1.5, "high")])),
     ("a room smaller than the kernel support", "walls",
-     lambda ps, cfg: SimulationND(ps, Medium(), cfg, walls=[Wall("rigid", 0.0, "low", 0),
+     lambda ps, cfg: Simulation(ps, Medium(), cfg, walls=[Wall("rigid", 0.0, "low", 0),
                                                            Wall("rigid", 0.1, "high", 0)])),
     ("room_modes: a room smaller than the kernel support", "ly",
      lambda ps, cfg: room_modes.run(lx=1.0, ly=0.05, dx=0.025)),

@@ -63,7 +63,7 @@ class Refusal:
 ALL = (1, 2, 3)
 KNOWN_REFUSALS = [
     # δρ jumps at an interface where p is continuous: diffusing δρ there would move mass across it
-    # (solver_nd.SimulationND refuses it; a form that diffuses a continuous field is not built)
+    # (solver.Simulation refuses it; a form that diffuses a continuous field is not built)
     Refusal("media-diffusion", dict(dim=ALL, media="several media", option="diffusion"), "refused",
             "regions: density diffusion takes one medium"),
 ]
@@ -326,7 +326,7 @@ def markdown(table) -> str:
         "end. A row runs if its state ends finite and not at rest; on 2 ranks it must equal 1 rank bit for bit "
         "(state, probes, animation frames, field files), and with checkpoint/resume a fresh run resumed from the "
         "checkpoint at step 10 must end bit-identical to the run never stopped. Every row runs on the one "
-        "solver, `solver_nd.SimulationND` (`DistributedND` on 2 ranks), in 1D too, with the neighbour structure "
+        "solver, `solver.Simulation` (`DistributedSimulation` on 2 ranks), in 1D too, with the neighbour structure "
         "`auto` chooses (the structure column: the one that ran). N counts the real particles of the final state "
         "(the walls' ghosts are not in it).",
         "",

@@ -18,7 +18,7 @@ from warp_acoustics.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.kernels import get_kernel
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 C0, RHO0 = 340.0, 1.2
 CUBIC = get_kernel("cubic")
@@ -50,7 +50,7 @@ def test_warp_matches_the_numpy_reference_with_diffusion(device, dim, structure,
     sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
     common = dict(dx=dx, h_ratio=1.3, cfl=0.6, correction=correction, formulation="linear", device=device,
                   check_interval=4)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(diffusion=0.1, diffusion_form=form, structure=structure,
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(diffusion=0.1, diffusion_form=form, structure=structure,
                                                           **common), sources=sources, source_h_ratio=2.0)
     assert sim.structure.kind == structure
     snap = sim.run(12 * 0.6 * 0.13 / C0, initial=(drho0, u0))
@@ -95,7 +95,7 @@ def test_a_closed_room_with_diffusion_is_the_periodic_box_of_its_images(kind, fo
     drho_doubled = drho_room[src] * ((-1.0) ** flips if kind == "release" else 1.0)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, correction=correction, formulation="linear", cfl=0.6, diffusion=0.2,
                        diffusion_form=form)
-    sim = SimulationND(room, Medium(C0, RHO0), cfg, walls=walls)
+    sim = Simulation(room, Medium(C0, RHO0), cfg, walls=walls)
     snap = sim.run(20 * 0.6 * 1.3 * dx / C0, initial=(drho_room, np.zeros((room.n, 2))))
     ref = reference.run(doubled.x, doubled.volume, RHO0, C0, "cubic", 1.3 * dx, sim.dt, sim.n_steps,
                            box=doubled.box.period(), initial=(drho_doubled, np.zeros((doubled.n, 2))),
@@ -133,7 +133,7 @@ def test_a_lattice_mode_decays_per_step_as_the_molteni_symbol_says(mode):
     k = 2 * np.pi * np.array(mode) / (n * dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", diffusion=delta, diffusion_form="molteni",
                        check_interval=1, graph=False, structure="lattice")
-    sim = SimulationND(ps, Medium(C0, RHO0), cfg)
+    sim = Simulation(ps, Medium(C0, RHO0), cfg)
     phase = np.exp(-1j * ps.x @ k)
     series = []
     n_steps = 40
@@ -167,7 +167,7 @@ def test_the_predicted_2d_limit_with_diffusion_holds_just_below_and_fails_just_a
     for f in (0.99, 1.01):
         cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=f * limit, formulation="linear", diffusion=delta,
                            diffusion_form=form, allow_unstable=True, check_interval=20, structure="lattice")
-        sim = SimulationND(ps, Medium(C0, RHO0), cfg)
+        sim = Simulation(ps, Medium(C0, RHO0), cfg)
         t_end = 1500 * f * limit * 1.3 * dx / C0
         try:
             sim.run(t_end, initial=(drho0, np.zeros((ps.n, 2))))
@@ -183,17 +183,17 @@ def test_an_unstable_2d_diffusion_is_refused_naming_diffusion_and_the_allowed_ra
     ps = box_lattice(Box((0.0, 0.0), (16 * dx, 16 * dx), (True, True)), dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", diffusion=1.0, diffusion_form="molteni")
     with pytest.raises(ConfigError) as e:
-        SimulationND(ps, Medium(C0, RHO0), cfg)
+        Simulation(ps, Medium(C0, RHO0), cfg)
     assert e.value.parameter == "diffusion"
     assert "2D" in e.value.message and "0 <= diffusion <= " in e.value.message
     allowed = float(e.value.message.rsplit("<= ", 1)[1])
     # the stated bound: just below it runs, just above it is refused (1D SolverConfig.validate's contract)
-    SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "diffusion": 0.99 * allowed}))
+    Simulation(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "diffusion": 0.99 * allowed}))
     with pytest.raises(ConfigError):
-        SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "diffusion": 1.02 * allowed}))
+        Simulation(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "diffusion": 1.02 * allowed}))
     # above the limit without diffusion the CFL is what is named
     with pytest.raises(ConfigError) as e:
-        SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "cfl": 1.9, "diffusion": 0.01}))
+        Simulation(ps, Medium(C0, RHO0), SolverConfig(**{**cfg.as_dict(), "cfl": 1.9, "diffusion": 0.01}))
     assert e.value.parameter == "cfl"
 
 
@@ -202,5 +202,5 @@ def test_diffusion_with_several_media_is_refused_with_the_reason():
     ps = box_lattice(Box((0.0, 0.0), (16 * dx, 16 * dx), (True, True)), dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, formulation="linear", diffusion=0.05)
     with pytest.raises(ConfigError) as e:
-        SimulationND(ps, Medium(C0, RHO0), cfg, regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.4)])
+        Simulation(ps, Medium(C0, RHO0), cfg, regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 0.4)])
     assert e.value.parameter == "regions" and "interface" in e.value.message

@@ -1,4 +1,4 @@
-"""Runs on several MPI ranks (the scenes on distributed_nd.DistributedND, warp_acoustics/distributed.py's
+"""Runs on several MPI ranks (the scenes on distributed_nd.DistributedSimulation, warp_acoustics/distributed.py's
 world, agree and abort) against the single process.
 
 Each test starts the real command line under ``mpiexec -n R`` in a subprocess
@@ -103,7 +103,7 @@ runpy.run_module("scenarios." + scene, run_name="__main__", alter_sys=True)
 
 
 def test_the_staged_exchange_on_cpu_ranks_gives_the_single_process_result_bit_for_bit(tmp_path):
-    """The 1D scene's slabs (DistributedND at d = 1) with their halo through halo.Halo's staged path (kernels
+    """The 1D scene's slabs (DistributedSimulation at d = 1) with their halo through halo.Halo's staged path (kernels
     gather and scatter the index runs, host buffers in between) on 3 CPU ranks, the middle one with a peer on
     each side, Antuono's diffusion reading the halo's outer half (G_j): the single process's result, bit
     for bit."""

@@ -22,7 +22,7 @@ from warp_acoustics import interface as exact
 from warp_acoustics.errors import ConfigError, SimulationDiverged
 from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 
 def test_exact_coefficients_and_the_exact_field_keep_p_and_u_continuous():
@@ -88,9 +88,9 @@ def test_several_media_of_one_medium_equal_the_single_medium_run(structure):
     p0 = np.exp(-(r / 0.3) ** 2)
     med = Medium(340.0, 1.2)
     cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.0, formulation="linear", structure=structure)
-    one = SimulationND(ps, med, cfg).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
+    one = Simulation(ps, med, cfg).run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
     for form in ("paper", "colagrossi", "hu_adams", "riemann"):
-        sim = SimulationND(ps, med, cfg, regions=[(med, lambda x: x[:, 0] > 0.0)],
+        sim = Simulation(ps, med, cfg, regions=[(med, lambda x: x[:, 0] > 0.0)],
                            interface_form=form)
         two = sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, 2))))
         np.testing.assert_allclose(two.p, one.p, rtol=0, atol=1e-12)
@@ -143,12 +143,12 @@ def test_solver_refuses_bad_regions():
     ps = box_lattice(Box((0.0,), (2.0,), (False,)), 0.05)
     cfg = SolverConfig(dx=0.05)
     with pytest.raises(ConfigError, match="^rho0"):
-        SimulationND(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 0.0), lambda x: x[:, 0] > 1.0)])
+        Simulation(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 0.0), lambda x: x[:, 0] > 1.0)])
     with pytest.raises(ConfigError, match="^interface_form"):
-        SimulationND(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:, 0] > 1.0)],
+        Simulation(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:, 0] > 1.0)],
                      interface_form="mean")
     with pytest.raises(ConfigError, match="^regions"):
-        SimulationND(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:5, 0] > 1.0)])
+        Simulation(ps, Medium(340.0, 1.0), cfg, regions=[(Medium(340.0, 2.0), lambda x: x[:5, 0] > 1.0)])
 
 
 def _point_source_field(x, t, src, weights, xs_particles, vol, x_i, rho1, c1, rho2, c2):
@@ -177,7 +177,7 @@ def test_a_point_source_in_the_second_medium_against_the_exact_field():
     m1, m2 = Medium(343.0, 1.2), Medium(514.5, 4.8)
     src = PointSource((3.0,), 1e-3, "ricker", 100.0, delay=0.012)
     cfg = SolverConfig(dx=dx, h_ratio=1.2, correction="kgc", formulation="linear", cfl=1.0)
-    sim = SimulationND(ps, m1, cfg, sources=[src], regions=[(m2, lambda x: x[:, 0] > x_i)])
+    sim = Simulation(ps, m1, cfg, sources=[src], regions=[(m2, lambda x: x[:, 0] > x_i)])
     snap = sim.run(0.03)
     x = ps.x[:, 0]
     exact = _point_source_field(x, snap.t, src, sim.source_weights()[0], x, ps.volume, x_i, 1.2, 343.0, 4.8, 514.5)

@@ -29,7 +29,7 @@ from warp_acoustics.boundaries import Layer, Profile, Wall
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 DX = 0.05
 M1, M2 = Medium(343.0, 1.2), Medium(514.5, 2.4)   # Z2 / Z1 = 3: R = 0.5, T = 1.5
@@ -84,7 +84,7 @@ def _run(walls=(), layers=(), absorber="pml", probes=(), probe_method="sph", x_h
          regions=None):
     ps = _duct(x_hi)
     regions = [(M2, _in_medium2)] if regions is None else regions
-    sim = SimulationND(ps, medium, CFG, regions=regions, walls=walls, layers=layers, absorber=absorber,
+    sim = Simulation(ps, medium, CFG, regions=regions, walls=walls, layers=layers, absorber=absorber,
                        probes=probes, probe_method=probe_method, probe_interval=2)
     snap = sim.run(t_end, initial=_initial(sim))
     return sim, snap
@@ -119,7 +119,7 @@ def test_ghosts_take_the_medium_of_their_mirror_image_and_layers_grade_with_thei
 
     layer = Layer(-0.5, 0.5, "low", Profile(), 0)
     walls = [Wall("rigid", L, "high", 0), Wall("release", -0.5 * DX, "low", 1)]
-    sim = SimulationND(ps, M1, CFG, regions=[(M2, _in_medium2), (third, upper)], walls=walls, layers=[layer])
+    sim = Simulation(ps, M1, CFG, regions=[(M2, _in_medium2), (third, upper)], walls=walls, layers=[layer])
     rho0, c0 = sim.media_with_ghosts()
     n, gx = sim.particles.n, sim.boundary.ghost_x
     assert gx.shape[0] > 0 and rho0.shape == c0.shape == (n + gx.shape[0],)
@@ -196,7 +196,7 @@ def test_a_layer_across_the_interface_without_damping_is_the_run_without_it(abso
     p0 = np.exp(-(x + 0.4) ** 2 / (2.0 * SIGMA**2))
     runs = []
     for layers in ((), (Layer(-3.0, L + 3.0, "high", Profile(strength=1e-30), 0),)):
-        sim = SimulationND(ps, M1, CFG, regions=[(M2, _in_medium2)], interface_form=form, layers=layers,
+        sim = Simulation(ps, M1, CFG, regions=[(M2, _in_medium2)], interface_form=form, layers=layers,
                            absorber=absorber)
         u0 = np.zeros_like(ps.x)
         u0[:, 0] = p0 / (M1.rho0 * M1.c0)
@@ -236,7 +236,7 @@ def test_nearest_probes_in_two_media_record_their_particles_pressure_and_say_the
 
 def test_sph_probe_beyond_a_wall_is_refused_naming_probes():
     with pytest.raises(ConfigError) as e:
-        SimulationND(_duct(L + 0.5), M1, CFG, regions=[(M2, _in_medium2)], walls=[Wall("rigid", L, "high", 0)],
+        Simulation(_duct(L + 0.5), M1, CFG, regions=[(M2, _in_medium2)], walls=[Wall("rigid", L, "high", 0)],
                      probes=[(L + 0.2, 0.1)])
     assert e.value.parameter == "probes" and "beyond wall 0" in e.value.message
 
@@ -266,7 +266,7 @@ def _interpolation_errors(multi):
         ps = _shifted_lattice(centre, (0.3, 0.71), dx)
         cfg = SolverConfig(dx=dx, h_ratio=1.3, correction="none", formulation="linear", cfl=0.5)
         regions = [(M2, lambda x: x[:, 0] > centre[0] + 0.01)] if multi else []
-        sim = SimulationND(ps, M1, cfg, regions=regions, probes=[centre], probe_method="sph")
+        sim = Simulation(ps, M1, cfg, regions=regions, probes=[centre], probe_method="sph")
         f = lambda x: np.cos(2 * np.pi * x[:, 0] + 0.3) * np.cos(2 * np.pi * x[:, 1] - 0.2) + 1.0  # noqa: E731
         p0 = f(ps.x)
         u0 = np.stack([p0, -p0], axis=1) / (M1.rho0 * M1.c0)
@@ -298,7 +298,7 @@ def test_sph_probes_in_one_and_three_dimensions_reproduce_a_linear_field_at_a_ce
     ps = box_lattice(box, dx)
     centre = np.full(dim, 0.8 + 0.5 * dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, correction="none", formulation="linear", cfl=0.5)
-    sim = SimulationND(ps, M1, cfg, regions=[(M2, lambda x: x[:, 0] > centre[0])], probes=[centre],
+    sim = Simulation(ps, M1, cfg, regions=[(M2, lambda x: x[:, 0] > centre[0])], probes=[centre],
                        probe_method="sph")
     p0 = 2.0 + 0.5 * (ps.x[:, 0] - 0.8) - 0.25 * (ps.x[:, -1] - 0.8)
     sim.run(1e-6, initial=(p0 / sim.c0_i**2, np.zeros((ps.n, dim))))

@@ -19,7 +19,7 @@ from warp_acoustics.kernels import get_kernel
 from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl
 from warp_acoustics.structures import build_csr
 from scenarios import periodic_pulse
@@ -74,7 +74,7 @@ def test_lattice_structure_equals_csr(device, dim, correction):
     out = []
     for structure in ("lattice", "csr"):
         cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction=correction, device=device, structure=structure)
-        sim = SimulationND(ps, Medium(340.0, 1.0), cfg)
+        sim = Simulation(ps, Medium(340.0, 1.0), cfg)
         assert sim.structure.kind == structure
         out.append(sim.run(2e-3, initial=(p0 / 340.0**2, np.zeros((ps.n, dim)))))
     np.testing.assert_allclose(out[0].p, out[1].p, rtol=0, atol=1e-13)
@@ -100,7 +100,7 @@ def test_periodic_pulse_at_the_scene_defaults_and_the_time_of_its_spectral_solut
 
 def test_corrected_weights_differentiate_linear_fields_exactly_on_jittered_particles():
     ps = box_lattice(Box((-1.0, -1.0), (1.0, 1.0), (False, False)), 0.1, jitter=0.2, seed=1)
-    sim = SimulationND(ps, Medium(340.0, 1.2), SolverConfig(dx=0.1, h_ratio=1.5, correction="kgc", structure="csr"))
+    sim = Simulation(ps, Medium(340.0, 1.2), SolverConfig(dx=0.1, h_ratio=1.5, correction="kgc", structure="csr"))
     offsets, nbr, w = sim.structure.host_lists()
     rows = np.repeat(np.arange(ps.n), np.diff(offsets))
     a = np.array([0.7, -1.9])
@@ -118,13 +118,13 @@ def test_lattice_gradient_moment_is_not_one_at_h_1_3_and_the_cfl_limit_is_enforc
     limit = max_stable_cfl(CUBIC, 1.3, 2)
     ps = box_lattice(cube(2, 2.0), 0.1)
     with pytest.raises(ConfigError, match="^cfl: .*stability limit"):
-        SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.001 * limit))
+        Simulation(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.001 * limit))
     # and just above the limit the run does blow up, which the guard reports
     cfg = SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.05 * limit, allow_unstable=True)
     rng = np.random.default_rng(0)
     with pytest.raises(SimulationDiverged):
-        SimulationND(ps, Medium(), cfg).run(0.2, initial=(1e-9 * rng.standard_normal(ps.n), np.zeros((ps.n, 2))))
-    SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.99 * limit)).run(
+        Simulation(ps, Medium(), cfg).run(0.2, initial=(1e-9 * rng.standard_normal(ps.n), np.zeros((ps.n, 2))))
+    Simulation(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.99 * limit)).run(
         0.2, initial=(1e-9 * rng.standard_normal(ps.n), np.zeros((ps.n, 2))))
 
 
@@ -134,7 +134,7 @@ def test_a_1d_point_source_radiates_half_its_volume_velocity_each_way():
     c0, rho0, f0 = 340.0, 1.2, 50.0
     ps = box_lattice(Box((-40.0,), (40.0,), (True,)), 0.1)
     src = PointSource((0.0,), 2e-3, "gaussian", f0, 1.2 / f0)
-    sim = SimulationND(ps, Medium(c0, rho0), SolverConfig(dx=0.1, h_ratio=2.0, cfl=1.0, formulation="linear"),
+    sim = Simulation(ps, Medium(c0, rho0), SolverConfig(dx=0.1, h_ratio=2.0, cfl=1.0, formulation="linear"),
                        sources=[src], source_h_ratio=8.0)
     snap = sim.run(1.2 / f0 + 10.0 / c0)
     (idx, wts), = sim.source_weights()
@@ -151,7 +151,7 @@ def test_the_guard_stops_a_run_whose_state_turns_non_finite():
     ps = box_lattice(cube(2, 2.0), 0.1)
     drho0 = np.zeros(ps.n)
     drho0[7] = np.nan
-    sim = SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3))
+    sim = Simulation(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3))
     with pytest.raises(ConfigError, match="initial drho0"):
         sim.run(1e-3, initial=(drho0, np.zeros((ps.n, 2))))
 
@@ -179,7 +179,7 @@ def test_bad_scene_input_is_one_line_naming_the_parameter(argv, parameter, tmp_p
 def test_a_source_outside_the_domain_is_refused():
     ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.1)
     with pytest.raises(ConfigError, match="^source position: .*outside the domain"):
-        SimulationND(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3), sources=[PointSource((1.5, 0.5), 1e-3)])
+        Simulation(ps, Medium(), SolverConfig(dx=0.1, h_ratio=1.3), sources=[PointSource((1.5, 0.5), 1e-3)])
 
 
 REFERENCE_CASES = [
@@ -210,7 +210,7 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
     sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=0.9, correction=correction, formulation=formulation,
                        device=device, check_interval=4, structure="csr")
-    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources, source_h_ratio=2.0)
+    sim = Simulation(ps, Medium(340.0, 1.2), cfg, sources=sources, source_h_ratio=2.0)
     snap = sim.run(12 * 0.9 * 0.13 / 340.0, initial=(drho0, u0))
     ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 0.13, sim.dt, sim.n_steps, box=box.period(),
                            initial=(drho0, u0), sources=sources, h_source=2.0 * dx, correction=correction,

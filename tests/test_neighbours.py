@@ -2,7 +2,7 @@
 
 The yardstick is an independent NumPy search (warp_acoustics.reference.pairs / weights)
 and, for float32, the same distance test evaluated with NumPy in float32. Lists are
-taken from SimulationND's public structure: ``structure.host_lists()`` (band and CSR:
+taken from Simulation's public structure: ``structure.host_lists()`` (band and CSR:
 rows, neighbours, stored weights) and ``structure.counts`` (every structure, the
 lattice and the per-call search included).
 """
@@ -14,7 +14,7 @@ from scenarios import one_way
 from warp_acoustics import KERNELS, Medium, SolverConfig
 from warp_acoustics import reference
 from warp_acoustics.geometry import tube
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 MEDIUM = Medium(340.0, 1.25)  # rho0 != 1: a weight that forgot m_j = rho0 V_j shows
 STORED = ["band", "csr"]      # the structures that store their rows and weights (host_lists)
@@ -42,7 +42,7 @@ def reference_weights(ps, sim, kernel):
 def simulation(ps, dx, search="hashgrid", h_ratio=2.0, kernel="cubic", precision="float64", device="cpu", **kw):
     cfg = SolverConfig(dx=dx, h_ratio=h_ratio, kernel=kernel, search=search, precision=precision, device=device,
                        **kw)
-    return SimulationND(ps, MEDIUM, cfg)
+    return Simulation(ps, MEDIUM, cfg)
 
 
 def neighbour_lists(ps, dx, structure, search, **kw):
@@ -177,7 +177,7 @@ def test_searches_give_bit_identical_runs(structure, precision, device):
     for search in ("hashgrid", "allpairs"):
         kw = dict(update="every_step") if structure == "search" else dict(structure=structure)
         cfg = SolverConfig(dx=0.5, h_ratio=1.3, search=search, precision=precision, device=device, **kw)
-        sim = SimulationND(ps, sc.medium, cfg, zones=sc.zones)
+        sim = Simulation(ps, sc.medium, cfg, zones=sc.zones)
         assert sim.structure.kind == structure
         snaps[search] = sim.run(sc.t_end)
     a, b = snaps["hashgrid"], snaps["allpairs"]
@@ -211,7 +211,7 @@ def test_every_1d_structure_gives_the_same_float64_run(scene, device):
                      ("hashgrid", dict(update="every_step", search="hashgrid")),
                      ("allpairs", dict(update="every_step", search="allpairs"))):
         cfg = SolverConfig(dx=0.5, h_ratio=1.3, precision="float64", device=device, **kw)
-        runs[name] = SimulationND(ps, sc.medium, cfg, zones=sc.zones).run(sc.t_end)
+        runs[name] = Simulation(ps, sc.medium, cfg, zones=sc.zones).run(sc.t_end)
     band = runs["band"]
     assert np.max(np.abs(band.p)) > 1.0  # the wave has entered
     for name in ("csr", "hashgrid", "allpairs"):

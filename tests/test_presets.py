@@ -111,7 +111,7 @@ import re  # noqa: E402
 
 from warp_acoustics import scene as plane_wave  # noqa: E402
 from warp_acoustics.field_scene import FieldScene  # noqa: E402
-from warp_acoustics.solver_nd import check_config_nd  # noqa: E402
+from warp_acoustics.solver import check_config  # noqa: E402
 
 #: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
 SCENE_CASES = [
@@ -192,7 +192,7 @@ def _dim(scene) -> int:
 
 def _valid(scene, config):
     """The checks a run makes before stepping, in the scene's dimension."""
-    check_config_nd(config, _dim(scene))
+    check_config(config, _dim(scene))
     if not isinstance(scene, FieldScene):
         plane_wave.check_limits(scene, config)
 

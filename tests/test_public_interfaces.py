@@ -1,11 +1,11 @@
-"""The package's parts talk to SimulationND through its public interface.
+"""The package's parts talk to Simulation through its public interface.
 
-The rule (issue 21): no module but solver_nd.py reads or writes a private attribute of a
-SimulationND (``sim._x``); a caller that steps it itself (distributed_nd.py) uses its public
+The rule (issue 21): no module but solver.py reads or writes a private attribute of a
+Simulation (``sim._x``); a caller that steps it itself (distributed_nd.py) uses its public
 methods (``schedule``, ``start``, ``step``, ``energy`` over ``owned``, ``work``, ``keep_good``,
 ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info``, ``slab``). The scan below
 reads every module's syntax tree for ``<expression>._<name>`` where ``_name`` is one of
-SimulationND's private attributes or methods (found in solver_nd.py's own tree: every
+Simulation's private attributes or methods (found in solver.py's own tree: every
 ``self._name`` it sets and every private name its class defines), ``self._name`` excluded
 (a class's own attributes). The stepping test checks that what a caller that steps it
 itself does through that interface is what ``run`` does, to the bit, and that ``energy``
@@ -21,15 +21,15 @@ import pytest
 from warp_acoustics.geometry import box_lattice, cube
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 PACKAGE = Path(__file__).resolve().parents[1] / "warp_acoustics"
 
 
 def _private_names() -> set:
-    """SimulationND's private attributes and methods, from solver_nd.py's syntax tree."""
-    tree = ast.parse((PACKAGE / "solver_nd.py").read_text())
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "SimulationND")
+    """Simulation's private attributes and methods, from solver.py's syntax tree."""
+    tree = ast.parse((PACKAGE / "solver.py").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulation")
     names = set()
     for node in ast.walk(cls):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -60,22 +60,22 @@ def test_the_scan_finds_a_reach_in_and_passes_a_class_s_own_attributes():
     assert reach_ins(code, private) == [(4, "sim._start"), (4, "sim.local._work")]
 
 
-def test_no_module_but_solver_nd_reads_simulation_nd_s_private_attributes():
+def test_no_module_but_the_solver_reads_its_private_attributes():
     private = _private_names()
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
-        if path.name == "solver_nd.py" and path.parent == PACKAGE:
+        if path.name == "solver.py" and path.parent == PACKAGE:
             continue
         found += [f"{path.relative_to(PACKAGE.parent)}:{line}: {expr}"
                   for line, expr in reach_ins(path.read_text(), private)]
-    assert not found, "private SimulationND attributes read from outside solver_nd.py:\n" + "\n".join(found)
+    assert not found, "private Simulation attributes read from outside solver.py:\n" + "\n".join(found)
 
 
 def _simulation(device, sources=()):
     ps = box_lattice(cube(2, 2.0), 0.1)
     cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=1.0, correction="kgc", formulation="linear", device=device,
                        check_interval=4)
-    return SimulationND(ps, Medium(340.0, 1.2), cfg, sources=sources)
+    return Simulation(ps, Medium(340.0, 1.2), cfg, sources=sources)
 
 
 def _initial(ps):

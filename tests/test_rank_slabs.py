@@ -1,8 +1,8 @@
 """Each MPI rank builds only its slab and halo (warp_acoustics/distributed_nd.py), with the single process's rows.
 
-Under ``mpiexec -n 2`` every rank builds its :class:`DistributedND` of a scene (walls' ghosts,
+Under ``mpiexec -n 2`` every rank builds its :class:`DistributedSimulation` of a scene (walls' ghosts,
 probes, the gradient correction, the density diffusion; CSR rows from the positions, or the
-lattice's planes; the band's whole build, the fallback) and also, as the yardstick, the whole set's :class:`SimulationND` the single process
+lattice's planes; the band's whole build, the fallback) and also, as the yardstick, the whole set's :class:`Simulation` the single process
 runs: each owned row of the rank's structure must be the whole set's row (the same neighbours in the
 same order, the same stored weight bits, the same diffusion pair weights), and the rank must hold
 fewer particles and fewer set-up bytes than the whole set. The bit-identity of whole runs on ranks is
@@ -21,9 +21,9 @@ from warp_acoustics import boundaries as bd
 from warp_acoustics import distributed_nd as dnd
 from warp_acoustics.geometry import Box, box_lattice, cube
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
-# each case: (box, dx, jitter, config keywords, SimulationND keywords as an expression of bd)
+# each case: (box, dx, jitter, config keywords, Simulation keywords as an expression of bd)
 CASES = {
     # walls (ghosts, corners) and a layer, kgc with ghosts, SPH probes, on a jittered set: CSR rows
     "walls_kgc": dict(box=[[0, 0], [3.0, 1.0], [False, False]], dx=0.05, jitter=0.2,
@@ -54,15 +54,15 @@ from warp_acoustics import boundaries as bd, distributed
 from warp_acoustics import distributed_nd as dnd
 from warp_acoustics.geometry import Box, box_lattice
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 case = json.loads(sys.argv[1])
 lo, hi, per = case["box"]
 ps = box_lattice(Box(tuple(lo), tuple(hi), tuple(per)), case["dx"], jitter=case["jitter"], seed=3)
 config = SolverConfig(dx=case["dx"], **case["config"])
 kwargs = eval(case["kwargs"])
 comm = distributed.world()
-sim = dnd.DistributedND(ps, Medium(), config, comm=comm, **kwargs)
-whole = SimulationND(ps, Medium(), config, **kwargs)  # the single process's, the yardstick
+sim = dnd.DistributedSimulation(ps, Medium(), config, comm=comm, **kwargs)
+whole = Simulation(ps, Medium(), config, **kwargs)  # the single process's, the yardstick
 loc = sim.local
 owned = sim.owned_of[sim.rank]
 report = dict(rank=sim.rank, mode=sim.mode, local_n=loc.particles.n, whole_n=whole.particles.n, owned=int(owned.size),
@@ -147,8 +147,8 @@ def test_the_window_holds_every_point_within_the_reach_of_the_interval():
 ])
 def test_the_planned_structure_is_the_one_the_single_process_builds(ps, config, kwargs):
     config = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, formulation="linear", **config)
-    setup = SimulationND(ps, Medium(), config, host_only=True, **kwargs)
-    built = SimulationND(ps, Medium(), config, **kwargs).structure.kind
+    setup = Simulation(ps, Medium(), config, host_only=True, **kwargs)
+    built = Simulation(ps, Medium(), config, **kwargs).structure.kind
     planned = dnd.planned_kind(setup)
     assert planned == (built if built != "band" else "full")
     assert setup.structure is None  # nothing built on the device by the host's set-up
@@ -157,6 +157,6 @@ def test_the_planned_structure_is_the_one_the_single_process_builds(ps, config, 
 def test_a_lattice_asked_for_where_none_applies_is_refused_by_the_whole_build():
     ps = box_lattice(cube(2, 1.0), 0.05, jitter=0.2)
     config = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="lattice")
-    assert dnd.planned_kind(SimulationND(ps, Medium(), config, host_only=True)) == "full"
+    assert dnd.planned_kind(Simulation(ps, Medium(), config, host_only=True)) == "full"
     with pytest.raises(Exception, match="lattice needs an exact lattice"):
-        SimulationND(ps, Medium(), config)
+        Simulation(ps, Medium(), config)

@@ -2,7 +2,7 @@
 
 warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
 driving from the written equations, with its own search, gradient and sums (the same
-module in every d: here at d = 1 for SimulationND on each of its 1D structures, band,
+module in every d: here at d = 1 for Simulation on each of its 1D structures, band,
 lattice, CSR and the per-call search (update every_step); tests/test_multidimensional.py
 and tests/test_diffusion_nd.py use it in 2D and 3D). In
 float64 the two must agree to round-off after hundreds of steps; any difference in
@@ -20,7 +20,7 @@ from scenarios import one_way
 from warp_acoustics import SolverConfig
 from warp_acoustics.geometry import tube
 from warp_acoustics.reference import run_configured, time_step
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.zones_nd import TransparentZone
 
 DX = 0.5          # coarse: 241 particles
@@ -44,7 +44,7 @@ def as_reference_input(ps, zones=()):
 def compare(scene, cfg, jitter=0.0, seed=0, structure=None):
     """(Warp snapshot as (x, δρ, p, u), reference (x, δρ, p, u), scales (δρ, p, u)) for one run."""
     ps = tube(scene.x_min, scene.x_max, cfg.dx, jitter=jitter, seed=seed)
-    sim = SimulationND(ps, scene.medium, cfg, zones=scene.zones)
+    sim = Simulation(ps, scene.medium, cfg, zones=scene.zones)
     if structure is not None:
         assert sim.structure.kind == structure
     snap = sim.run(scene.t_end)
@@ -178,7 +178,7 @@ def test_float64_accuracy_options_match_reference_on_jittered_particles(name, st
                                                    ("lattice", "none"), ("search", "none")])
 def test_float64_transparent_zones_match_reference(structure, correction, device):
     """The interference scene with transparent zones (relaxing towards their waves, the outer kernel
-    support driven): SimulationND at d = 1 = the reference's transparent zones to round-off.
+    support driven): Simulation at d = 1 = the reference's transparent zones to round-off.
 
     The zones must matter far above that agreement: the same particles with driven zones differ at
     the 1e-2 level once the waves have crossed (each driven zone reflects the other's wave).
@@ -189,7 +189,7 @@ def test_float64_transparent_zones_match_reference(structure, correction, device
     cfg = config(structure, dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", correction=correction, device=device)
     ps = tube(scene.x_min, scene.x_max, cfg.dx)
     profile = scene.boundaries.transparent
-    sim = SimulationND(ps, scene.medium, cfg, zones=[TransparentZone(z, profile) for z in scene.zones])
+    sim = Simulation(ps, scene.medium, cfg, zones=[TransparentZone(z, profile) for z in scene.zones])
     assert sim.structure.kind == kind_of(structure)
     snap = sim.run(scene.t_end)
     ref = as_1d(run_configured(as_reference_input(ps, scene.zones), scene.medium, cfg, scene.t_end,
@@ -222,14 +222,14 @@ def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, de
     """Plane-wave zones entering a 2D duct from both ends (jittered, periodic across): the d-dimensional
     solver = the reference's zones to round-off, the waves well inside the duct."""
     from warp_acoustics.solver import Medium
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
     from warp_acoustics import reference
 
     ps, box, zones = _duct(zones_kind)
     medium = Medium(340.0, 1.2)
     cfg = SolverConfig(dx=0.25, h_ratio=1.3, cfl=0.8, correction=correction, device=device, check_interval=8,
                        structure="csr")
-    sim = SimulationND(ps, medium, cfg, zones=zones)
+    sim = Simulation(ps, medium, cfg, zones=zones)
     t_end = 0.02
     snap = sim.run(t_end)
     ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.25, sim.dt, sim.n_steps, box=box.period(),
@@ -250,7 +250,7 @@ WALL_CASES = [
     ("rigid", 40.25, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni")),
     ("release", 40.0, dict(formulation="linear", diffusion=0.1, diffusion_form="molteni")),
     # Antuono's term next to a wall: the ghosts take their partners' G mirrored (the image of the field),
-    # in the reference as in SimulationND (the 1D stack evaluated a ghost's G from its own cut neighbourhood
+    # in the reference as in Simulation (the 1D stack evaluated a ghost's G from its own cut neighbourhood
     # and differed at the 1e-5 level: the strict xfail this case was)
     ("rigid", 40.25, dict(correction="kgc", diffusion=0.1)),
     ("release", 40.0, dict(diffusion=0.1)),
@@ -265,7 +265,7 @@ WALL_RUNS = ([pytest.param(*case, "csr", id=f"csr-{k}") for k, case in enumerate
 @pytest.mark.parametrize("kind, position, options, structure", WALL_RUNS)
 def test_float64_wall_reflection_matches_reference(kind, position, options, structure, device):
     """A driven wave reflected by a rigid or release wall (on a particle or half-way between two):
-    SimulationND's ghosts at d = 1 = the reference's images to round-off, the reflection well under way."""
+    Simulation's ghosts at d = 1 = the reference's images to round-off, the reflection well under way."""
     from warp_acoustics import Medium
     from warp_acoustics.boundaries import Boundaries, Wall
     from warp_acoustics.sources import left_zone
@@ -276,7 +276,7 @@ def test_float64_wall_reflection_matches_reference(kind, position, options, stru
     wall = Wall(kind, position, "high")
     cfg = config(structure, dx=DX, cfl=CFL, h_ratio=1.3, kernel="cubic", device=device, **options)
     t_end = 0.16                                              # the front reaches the wall at 0.118 s
-    sim = SimulationND(ps, medium, cfg, zones=[zone], walls=[wall])
+    sim = Simulation(ps, medium, cfg, zones=[zone], walls=[wall])
     assert sim.structure.kind == kind_of(structure) and sim.n_all > sim.particles.n   # the ghosts are there
     snap = sim.run(t_end)                                      # the real particles the wall keeps
     ref = as_1d(run_configured(as_reference_input(ps, [zone]), medium, cfg, t_end,
@@ -313,7 +313,7 @@ def test_float64_2d_room_with_walls_matches_reference(kinds, correction, diffusi
     the d-dimensional solver = the reference's walls to round-off."""
     from warp_acoustics.point_sources import PointSource
     from warp_acoustics.solver import Medium
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
     from warp_acoustics import reference
 
     ps, walls = _room(kinds)
@@ -322,7 +322,7 @@ def test_float64_2d_room_with_walls_matches_reference(kinds, correction, diffusi
     src = [PointSource((0.4, 0.5), 1e-3, "ricker", 400.0, 2e-3)]
     cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=0.8, correction=correction, formulation="paper",
                        diffusion=diffusion, device=device, check_interval=10, structure="csr")
-    sim = SimulationND(ps, Medium(340.0, 1.2), cfg, walls=walls, sources=src, source_h_ratio=2.0)
+    sim = Simulation(ps, Medium(340.0, 1.2), cfg, walls=walls, sources=src, source_h_ratio=2.0)
     snap = sim.run(30 * 0.8 * 1.3 * 0.05 / 340.0, initial=(drho0, np.zeros((ps.n, 2))))
     ref = reference.run(ps.x, ps.volume, 1.2, 340.0, "cubic", 1.3 * 0.05, sim.dt, sim.n_steps, walls=walls,
                         initial=(drho0, np.zeros((ps.n, 2))), sources=src, h_source=0.1, correction=correction,

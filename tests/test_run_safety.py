@@ -121,11 +121,11 @@ def _checkpoint(tmp_path) -> Path:
     out = tmp_path / "ck"
     from warp_acoustics import presets
     from warp_acoustics.geometry import tube
-    from warp_acoustics.solver_nd import SimulationND
+    from warp_acoustics.solver import Simulation
 
     sc = one_way.scene()
     cfg = presets.solver_config(None, dx=0.5)
-    sim = SimulationND(tube(sc.x_min, sc.x_max, 0.5), sc.medium, cfg, zones=sc.zones)
+    sim = Simulation(tube(sc.x_min, sc.x_max, 0.5), sc.medium, cfg, zones=sc.zones)
     states = []
     sim.run(sc.t_end, checkpoint_every=20, on_checkpoint=states.append)
     assert states

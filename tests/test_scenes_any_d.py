@@ -185,7 +185,7 @@ def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
 
 
 def test_a_resumed_duct_run_is_bit_identical():
-    """Checkpoints pass through the scene layer to SimulationND: resuming gives the run never stopped."""
+    """Checkpoints pass through the scene layer to Simulation: resuming gives the run never stopped."""
     from warp_acoustics import SolverConfig
     from warp_acoustics.scene import run_scene
 

@@ -21,7 +21,7 @@ from warp_acoustics import reference
 from warp_acoustics.geometry import Box, box_lattice, tube
 from warp_acoustics.scene import structure_metrics
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.sources import left_zone
 from warp_acoustics.zones_nd import TransparentZone
@@ -44,7 +44,7 @@ def random_state(n, dim, seed=7):
 
 def run_nd(ps, method, steps=STEPS, initial=None, **kw):
     cfg = SolverConfig(**{**dict(dx=ps.dx, h_ratio=1.3, cfl=0.9, check_interval=10), **method})
-    sim = SimulationND(ps, Medium(C0, RHO0), cfg, **kw)
+    sim = Simulation(ps, Medium(C0, RHO0), cfg, **kw)
     snap = sim.run(steps * cfg.cfl * cfg.h_ratio * ps.dx / C0,
                    initial=random_state(ps.n, ps.dim) if initial is None else initial)
     return sim, snap
@@ -133,7 +133,7 @@ def test_every_step_at_d1_is_the_reference_run(search):
     """A driven zone feeding a wave into an open line: the same pairs, weights and zone, round-off apart."""
     dx, zones = 0.05, [left_zone(-1.0, 0.0, 10.0, OMEGA)]
     ps = tube(-1.0, 5.0, dx)
-    nd = SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=dx, update="every_step", search=search), zones=zones)
+    nd = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=dx, update="every_step", search=search), zones=zones)
     assert nd.structure.kind == "search"
     snap = nd.run(4.5 / C0)
     ref = reference.run(ps.x, ps.volume, RHO0, C0, "cubic", 2.0 * dx, nd.dt, nd.n_steps, zones=zones)
@@ -154,7 +154,7 @@ def test_float32_every_step_far_from_the_origin_loses_accuracy():
         ps = box_lattice(Box((offset,), (offset + 40.0,), (False,)), dx)
         x = ps.x[:, 0] - offset
         init = (1e-3 * np.exp(-((x - 20.0) / 2.0) ** 2), np.zeros((ps.n, 1)))
-        return SimulationND(ps, Medium(C0, RHO0), SolverConfig(**method)).run(10.0 / C0, initial=init).p
+        return Simulation(ps, Medium(C0, RHO0), SolverConfig(**method)).run(10.0 / C0, initial=init).p
 
     ref = run(0.0, "float64", "once")
 
@@ -179,7 +179,7 @@ def one_line(e):
 def test_every_step_refuses_the_structures_that_store_neighbours_found_once(structure):
     ps = box_lattice(Box((0.0,), (3.0,), (True,)), 0.1)
     with pytest.raises(ConfigError) as e:
-        SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, update="every_step",
+        Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, update="every_step",
                                                         structure=structure))
     assert e.value.parameter == "update" and "structure auto" in str(e.value) and one_line(e)
 
@@ -189,7 +189,7 @@ def test_every_step_refuses_the_structures_that_store_neighbours_found_once(stru
 def test_every_step_refuses_the_options_that_precompute_weights(option):
     ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (True, True)), 0.1)
     with pytest.raises(ConfigError) as e:
-        SimulationND(ps, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.5, update="every_step",
+        Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.5, update="every_step",
                                                         **option))
     assert e.value.parameter == "update" and "update='once'" in str(e.value) and one_line(e)
 

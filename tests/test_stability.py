@@ -23,7 +23,7 @@ from warp_acoustics import (KERNELS, ConfigError, Medium, SimulationDiverged, So
 from warp_acoustics.cfl_search import find_limit
 from warp_acoustics.geometry import tube as tube_set
 from warp_acoustics.scene import shifted
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 # cutoff radius / h of each kernel, from their definitions (kernels.py module table)
@@ -225,7 +225,7 @@ def _plant(sim, field, i, value):
 def _planted(field, value, device, at=None):
     """A run of 20 steps of a small one-way set; then ``value`` written into u or δρ of one particle."""
     parts = tube_set(-2.0, 10.0, 0.5)
-    sim = SimulationND(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device),
+    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, device=device),
                        zones=[left_zone(-2.0, 0.0, 50.0, 50.0)])
     sim.run(20 * 0.5 / 340.0)
     i = int(np.flatnonzero(parts.x[:, 0] == 4.0)[0]) if at is None else at
@@ -257,7 +257,7 @@ def test_energy_guard_counts_a_non_finite_drho_on_a_driven_particle(device):
 def test_a_nan_planted_mid_run_stops_the_run_at_the_next_check(field, device):
     """A NaN written into u or δρ after a check passed: the next check raises, the partial state is clean."""
     parts = tube_set(-2.0, 10.0, 0.5)
-    sim = SimulationND(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, check_interval=10, device=device),
+    sim = Simulation(parts, Medium(), SolverConfig(dx=0.5, h_ratio=1.0, check_interval=10, device=device),
                        zones=[left_zone(-2.0, 0.0, 50.0, 50.0)])
     i = int(np.flatnonzero(parts.x[:, 0] == 4.0)[0])
 
@@ -311,7 +311,7 @@ def test_h_ratio_too_small_for_any_neighbour_is_refused(name, structure):
         SolverConfig(dx=0.5, h_ratio=0.99 * bound, kernel=name).validate()
     assert str(info.value).startswith("h_ratio:") and "neighbour" in str(info.value)
     cfg = SolverConfig(dx=0.5, h_ratio=1.01 * bound, kernel=name, structure=structure).validate()
-    sim = SimulationND(tube_set(0.0, 10.0, 0.5), Medium(), cfg)
+    sim = Simulation(tube_set(0.0, 10.0, 0.5), Medium(), cfg)
     assert sim.structure.kind == structure and sim.neighbour_counts.min() >= 1
 
 

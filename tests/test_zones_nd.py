@@ -2,7 +2,7 @@
 
 Yardsticks: the exact one-way wave A sin(ωt - k(x - x_ref)) on x <= x_ref + c0 t (silence
 beyond) and the exact superposition of two counter-propagating waves (analytic.py), with
-tolerances taken from the 1D scheme's own error on the same dx, h and CFL (SimulationND at
+tolerances taken from the 1D scheme's own error on the same dx, h and CFL (Simulation at
 d = 1 on the band, the 1D fast path: a plane wave in a duct is the 1D problem, so the 2D/3D
 scheme must do as well, within a small factor, and every row across the duct must hold the
 same wave); the NumPy reference's zones for d = 1 (warp_acoustics.reference); the energy left
@@ -20,7 +20,7 @@ from warp_acoustics.errors import ConfigError
 from warp_acoustics.geometry import Box, box_lattice, tube
 from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver_nd import SimulationND
+from warp_acoustics.solver import Simulation
 from warp_acoustics.sources import SourceZone, left_zone, right_zone
 from warp_acoustics.zones_nd import TransparentZone
 
@@ -45,10 +45,10 @@ def rows(ps, a):
 
 
 def run_1d(zones, x_lo, x_hi, t_end, transparent=False, **method):
-    """The 1D scheme's run: SimulationND at d = 1 on the band (the 1D fast path); (x (N,), snapshot)."""
+    """The 1D scheme's run: Simulation at d = 1 on the band (the 1D fast path); (x (N,), snapshot)."""
     ps = tube(x_lo, x_hi, DX)
     zones = [TransparentZone(z) for z in zones] if transparent else list(zones)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**{**METHOD, "structure": "band", **method}), zones=zones)
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(**{**METHOD, "structure": "band", **method}), zones=zones)
     assert sim.structure.kind == "band"
     return ps.x[:, 0], sim.run(t_end)
 
@@ -92,7 +92,7 @@ def test_a_driven_zone_sends_the_exact_one_way_wave_into_a_duct(one_way_1d, one_
     """2D duct / 3D pipe, periodic across: every row holds the same wave, as exact as the 1D scheme's."""
     o = ONE_WAY
     ps = box_lattice(duct(dim, o["x_lo"], o["x_hi"]), DX)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction=correction, structure=structure),
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction=correction, structure=structure),
                        zones=[left_zone(o["x_lo"], 0.0, A, OMEGA)])
     snap = sim.run(o["t_end"])
     p = rows(ps, snap.p)
@@ -115,8 +115,8 @@ def test_rigid_walls_across_the_duct_keep_the_plane_wave_of_the_periodic_duct():
     periodic = box_lattice(duct(2, o["x_lo"], o["x_hi"], width=n_across * DX), DX)
     walls = [Wall("rigid", -0.5 * DX, "low", axis=1), Wall("rigid", WIDTH + 0.5 * DX, "high", axis=1)]
     zone = [left_zone(o["x_lo"], 0.0, A, OMEGA)]
-    a = SimulationND(walled, Medium(C0, RHO0), SolverConfig(**METHOD), walls=walls, zones=zone).run(o["t_end"])
-    b = SimulationND(periodic, Medium(C0, RHO0), SolverConfig(**METHOD, structure="csr"),
+    a = Simulation(walled, Medium(C0, RHO0), SolverConfig(**METHOD), walls=walls, zones=zone).run(o["t_end"])
+    b = Simulation(periodic, Medium(C0, RHO0), SolverConfig(**METHOD, structure="csr"),
                      zones=zone).run(o["t_end"])
     assert a.p.shape == b.p.shape
     assert np.max(np.abs(a.p - b.p)) <= 1e-11 * A
@@ -129,12 +129,12 @@ def test_the_zones_wave_leaves_the_duct_through_an_absorbing_layer_at_its_far_en
     t_end = 2.0 * length / C0
     zone = [left_zone(-1.0, 0.0, A, OMEGA)]
     line = tube(-1.0, length + thickness, DX)  # the 1D scheme (the band) with its damping layer
-    s1 = SimulationND(line, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc", structure="band"), zones=zone,
+    s1 = Simulation(line, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc", structure="band"), zones=zone,
                       layers=[Layer(length, thickness, "high")], absorber="damping").run(t_end)
     x1 = line.x[:, 0]
     err_1d = max_error(x1, s1.p, analytic.incoming_wave(x1, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
     ps = box_lattice(duct(2, -1.0, length + thickness), DX)
-    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"), zones=zone,
+    snap = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"), zones=zone,
                         layers=[Layer(length, thickness, "high")]).run(t_end)
     x = ps.x[:, 0]
     err = max_error(x, snap.p, analytic.incoming_wave(x, t_end, A, OMEGA, C0, 0.0, +1), (0.0, length))
@@ -154,14 +154,14 @@ def test_transparent_zones_hold_the_exact_counter_propagating_superposition_in_a
     x1, s1 = run_1d(COUNTER, -W, L + W, T_COUNTER, transparent=True, correction="kgc")
     err_1d = max_error(x1, s1.p, exact(x1), (0.0, L))
     ps = box_lattice(duct(2, -W, L + W), DX)
-    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"),
+    snap = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, correction="kgc"),
                         zones=[TransparentZone(z) for z in COUNTER]).run(T_COUNTER)
     p = rows(ps, snap.p)
     assert np.max(np.abs(p - p[0])) <= 1e-12 * A
     err = max_error(ps.x[:, 0], snap.p, exact(ps.x[:, 0]), (0.0, L))
     assert err <= 1.2 * err_1d, (err, err_1d)
     # driven zones reflect the other zone's wave: past L / c0 they are far from the superposition
-    driven = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=COUNTER).run(T_COUNTER)
+    driven = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=COUNTER).run(T_COUNTER)
     assert max_error(ps.x[:, 0], driven.p, exact(ps.x[:, 0]), (0.0, L)) > 3 * err
 
 
@@ -178,7 +178,7 @@ def _pulse_leaving(zone):
         return float(np.sum(ps.volume[free] * (0.5 * RHO0 * np.sum(u[free] ** 2, axis=1)
                                                + p[free] ** 2 / (2 * RHO0 * C0**2))))
 
-    snap = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=[zone]).run(
+    snap = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=[zone]).run(
         6.5 / C0, initial=(p0 / C0**2, u0))
     return math.sqrt(energy(snap.p, snap.u) / energy(p0, u0))
 
@@ -192,7 +192,7 @@ def test_a_wave_from_inside_leaves_through_a_transparent_zone_with_little_reflec
     assert r_driven > 0.9, r_driven
 
 
-# -- d = 1 on SimulationND against the NumPy reference --------------------------------------
+# -- d = 1 on Simulation against the NumPy reference --------------------------------------
 
 @pytest.mark.parametrize("structure", ["band", "lattice", "csr"])
 @pytest.mark.parametrize("transparent", [False, True])
@@ -201,7 +201,7 @@ def test_d1_zones_agree_with_the_reference_to_round_off(transparent, formulation
     """The same particles, zones and method in the plain-NumPy scheme: the two differ only in their sums' order."""
     ps = tube(-W, L + W, DX)
     zones = [TransparentZone(z) for z in COUNTER] if transparent else COUNTER
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, formulation=formulation, structure=structure),
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, formulation=formulation, structure=structure),
                        zones=zones)
     assert sim.structure.kind == structure
     snap = sim.run(T_COUNTER)
@@ -226,8 +226,8 @@ def test_a_zone_takes_its_own_medium():
     zone = [left_zone(o["x_lo"], 0.0, A, OMEGA)]
     cfg = SolverConfig(**METHOD, formulation="linear")
     everywhere = [(other, lambda x: np.ones(x.shape[0], dtype=bool))]
-    a = SimulationND(ps, Medium(C0, RHO0), cfg, regions=everywhere, zones=zone).run(o["t_end"])
-    b = SimulationND(ps, other, cfg, zones=zone).run(o["t_end"])
+    a = Simulation(ps, Medium(C0, RHO0), cfg, regions=everywhere, zones=zone).run(o["t_end"])
+    b = Simulation(ps, other, cfg, zones=zone).run(o["t_end"])
     assert np.max(np.abs(b.p)) > 0.5 * A
     assert np.max(np.abs(a.p - b.p)) <= 1e-11 * A
     assert np.max(np.abs(a.u - b.u)) <= 1e-11 * A / (other.rho0 * other.c0)
@@ -236,7 +236,7 @@ def test_a_zone_takes_its_own_medium():
 def test_zones_with_a_point_source_run_and_the_guard_holds():
     ps = box_lattice(duct(2, -W, L + W), DX)
     src = PointSource((2.0, 0.2), 1e-3, "ricker", 200.0, delay=0.01)
-    sim = SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, check_interval=10), sources=[src],
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, check_interval=10), sources=[src],
                        zones=[TransparentZone(COUNTER[0]), COUNTER[1]])
     snap = sim.run(T_COUNTER)
     assert np.all(np.isfinite(snap.p)) and np.max(np.abs(snap.p)) > 0.5 * A
@@ -246,11 +246,11 @@ def test_a_resumed_run_with_zones_is_bit_identical():
     ps = box_lattice(duct(2, -W, L + W), DX)
     zones = [TransparentZone(COUNTER[0]), COUNTER[1]]
     cfg = SolverConfig(**METHOD, check_interval=10)
-    whole = SimulationND(ps, Medium(C0, RHO0), cfg, zones=zones)
+    whole = Simulation(ps, Medium(C0, RHO0), cfg, zones=zones)
     states = []
     end = whole.run(T_COUNTER, checkpoint_every=40, on_checkpoint=states.append)
     assert len(states) >= 2
-    resumed = SimulationND(ps, Medium(C0, RHO0), cfg, zones=zones)
+    resumed = Simulation(ps, Medium(C0, RHO0), cfg, zones=zones)
     again = resumed.run(T_COUNTER, resume=states[1])
     assert np.array_equal(end.drho, again.drho) and np.array_equal(end.u, again.u)
 
@@ -259,7 +259,7 @@ def test_a_graph_captured_run_with_zones_equals_the_launched_one(device):
     """The zones' launches replay from a graph at the right times (the clock lives on the device)."""
     ps = box_lattice(duct(2, -W, L + W), DX)
     zones = [TransparentZone(COUNTER[0]), COUNTER[1]]
-    snaps = [SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD, device=device, graph=graph,
+    snaps = [Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD, device=device, graph=graph,
                                                              check_interval=25), zones=zones).run(T_COUNTER)
              for graph in (True, False)]
     assert np.array_equal(snaps[0].drho, snaps[1].drho) and np.array_equal(snaps[0].u, snaps[1].u)
@@ -270,7 +270,7 @@ def test_a_graph_captured_run_with_zones_equals_the_launched_one(device):
 
 def _make(zones, dim=2, walls=(), layers=(), regions=(), periodic=True):
     ps = box_lattice(duct(dim, -1.0, 3.0, periodic=periodic), DX)
-    return SimulationND(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=zones, walls=walls, layers=layers,
+    return Simulation(ps, Medium(C0, RHO0), SolverConfig(**METHOD), zones=zones, walls=walls, layers=layers,
                         regions=regions)
 
 

@@ -1,7 +1,7 @@
 """warp-acoustics: linear acoustics with Smoothed Particle Hydrodynamics on NVIDIA Warp.
 
 Solves the linearised continuity and momentum equations with the SPH particle
-approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver_nd.py).
+approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver.py).
 """
 
 import logging as _logging
@@ -18,7 +18,7 @@ from .kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
 from .config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
 from .geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
 from .scene import Result, Scene, run_scene  # noqa: E402
-from .solver_nd import SimulationND as Simulation, SnapshotND as Snapshot  # noqa: E402
+from .solver import Simulation, Snapshot  # noqa: E402
 from .sources import SourceZone, left_zone, right_zone  # noqa: E402
 from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation  # noqa: E402
 

@@ -14,7 +14,7 @@ Kernel gradient correction (``correction="kgc"``)
 
     which makes the derivative of a linear field exact on every particle, ends
     of the domain included (in d dimensions L_i is the inverse of the d x d moment
-    matrix, solver_nd.py). Particles do not move, so L_i is computed once and
+    matrix, solver.py). Particles do not move, so L_i is computed once and
     folded into the stored pair weights: it costs nothing per step. On the lattice
     it scales the operator's symbol by 1/M1, so the stable CFL by M1.
 

@@ -1,4 +1,4 @@
-"""Walls, absorbing layers and probes of the d-dimensional solver (solver_nd.py), on (N, d) particle sets.
+"""Walls, absorbing layers and probes of the d-dimensional solver (solver.py), on (N, d) particle sets.
 
 Walls: mirror particles, as in 1D (boundaries.py)
 -------------------------------------------------

@@ -5,7 +5,7 @@ kernel, h, CFL, the neighbour structure and search, precision, device, the guard
 settings and the accuracy options — and checks each field (:meth:`SolverConfig.validate`:
 one ConfigError naming the first bad one and its allowed range). The stability limit
 it checks is the 1D one; the solver checks the run's own dimension
-(solver.check_config_nd). :class:`Medium` is the resting fluid (c0, ρ0).
+(solver.check_config). :class:`Medium` is the resting fluid (c0, ρ0).
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
-"""The 2D/3D solver (solver_nd.SimulationND) on several MPI ranks: slabs with halos, bit-identical to one process.
+"""The 2D/3D solver (solver.Simulation) on several MPI ranks: slabs with halos, bit-identical to one process.
 
 The parts shared with the 1D slabs (world size, rank, :func:`distributed.abort`,
 :func:`distributed.agree`, the gathers and the energy sum) are distributed.py's;
 this module adds what the d-dimensional set needs.
 
 Set-up. Every rank builds only its slab and halo. It first sets up the whole set on the host
-alone (SimulationND(host_only=True): the checks, the media, the walls' cut and ghosts, the
+alone (Simulation(host_only=True): the checks, the media, the walls' cut and ghosts, the
 layers' grading, the probes' tables, the zones' plan, the sources' weights — the input and what
 is computed from positions once, held by every rank; everything that can refuse the input does so
 here, on every rank alike, before any communication), then its own device structure and arrays:
@@ -17,7 +17,7 @@ support, along the slab axis, of its particles and of its owned partners' ghosts
 correction of those rows alone (their moments need no second support), and the density
 diffusion's pair weights from those rows' geometry (on a lattice set the whole lattice's per
 offset: a lattice's x_ji is its offset times dx, which x_j - x_i need not reproduce). The band
-(d = 1) keeps the whole build: every rank builds the whole set's SimulationND, then reads its
+(d = 1) keeps the whole build: every rank builds the whole set's Simulation, then reads its
 rows (``whole_build``). ``setup_memory_bytes``: the most device bytes the rank held at once while
 setting up (the window's CSR, then its slab's run and the whole lattice's offsets or the
 fallback's whole run), in metrics.json per rank with the process's peak resident set.
@@ -35,7 +35,7 @@ index) and cut into R slabs of equal counts (±1). Rank r holds its particles an
 halo: every particle an owned row reads (one kernel support; the gradient correction
 is folded into the stored weights, so no second support is read) and the fluid
 partners of the walls' ghosts those rows read. Locally it numbers its owned particles
-first, then the halo, then the ghosts, and runs a :class:`SimulationND` whose CSR rows
+first, then the halo, then the ghosts, and runs a :class:`Simulation` whose CSR rows
 are the owned particles' single-process rows, remapped (the halo's rows are empty:
 their values come from their owners). Either way every owned particle sums the same
 terms in the same order with the same weights: the same bits.
@@ -44,7 +44,7 @@ Sources on a slab. Point sources inject into their owned particles. Source zones
 (zones_nd.py) drive and relax the rank's owned zone particles with the single process's
 per-particle values (zones_nd.restrict_zones); the halo's zone particles start on the
 wave, then take their owners' values from the exchange; the guard's bound adds the whole
-zones' supply once (:meth:`DistributedND.zones_supplied`).
+zones' supply once (:meth:`DistributedSimulation.zones_supplied`).
 
 Probes. A nearest probe is recorded by its particle's owner. An SPH probe is recorded by
 the rank owning most of the particles it reads (a wall's ghost by its partner's owner;
@@ -57,7 +57,7 @@ Halo exchange. After each half step's own updates (the drift with the sources'
 injection and the layers' damping; the kick with the damping), and before the walls'
 ghosts copy their partners, each rank sends the values its neighbours' halos hold
 (after the drift δρ, 1/ρ and p/ρ², after the kick u and du/dt) with Isend/Irecv to
-each peer rank and waits for its own halo (solver_nd.SimulationND.halo).
+each peer rank and waits for its own halo (solver.Simulation.halo).
 
 Collectives. The energy guard and the sources' work are summed over the ranks
 (distributed.sum_over_ranks): every rank takes the same decision at the same check,
@@ -67,7 +67,7 @@ check, so every rank stops at the same step and the whole set's state there is t
 interrupted run's partial result (as the single process's at that step), with its
 checkpoint. Snapshots (the result, field files, animation frames) are gathered on
 every rank in the single-process order; the probes' records are gathered likewise,
-and so are the checkpoints: the whole set's SimulationND.checkpoint_state, in the single process's
+and so are the checkpoints: the whole set's Simulation.checkpoint_state, in the single process's
 layout (walls' ghosts, layers' split density and probes' rows included), so one
 written on R ranks resumes on any number of ranks; rank 0's checkpoint clock travels
 with the check's collective.
@@ -94,7 +94,7 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .diffusion_nd import pair_values, viscosity
-from .solver_nd import SimulationND, SnapshotND, initial_state, kgc_lattice, kgc_rows
+from .solver import Simulation, Snapshot, initial_state, kgc_lattice, kgc_rows
 from .halo import Halo
 from .structures import build_csr, build_lattice
 from .structures.csr import CSR, arrays_type
@@ -158,11 +158,11 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
     return owner, axis
 
 
-def planned_kind(setup: SimulationND) -> str:
-    """What each rank builds for a host-only set-up (SimulationND(host_only=True)): ``lattice`` (the whole set's
+def planned_kind(setup: Simulation) -> str:
+    """What each rank builds for a host-only set-up (Simulation(host_only=True)): ``lattice`` (the whole set's
     lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), or ``full`` (the fallback:
     the whole set's run built on every rank, then cut: the band, and a lattice asked for where none applies, which
-    that build refuses). The choice of SimulationND._build_structure, read from the same settings
+    that build refuses). The choice of Simulation._build_structure, read from the same settings
     (tests/test_rank_slabs.py checks that the two agree)."""
     c, p = setup.config, setup.particles
     want = setup.structure_request
@@ -175,9 +175,9 @@ def planned_kind(setup: SimulationND) -> str:
     return "lattice" if want == "auto" and lattice_ok and c.search == "hashgrid" else "csr"
 
 
-def whole_lattice(setup: SimulationND):
+def whole_lattice(setup: Simulation):
     """The whole set's lattice structure (its offsets and per-offset weights on the device, the gradient correction
-    folded in: O(offsets) bytes; its counts on the host), as SimulationND builds it."""
+    folded in: O(offsets) bytes; its counts on the host), as Simulation builds it."""
     p = setup.particles
     st = build_lattice(p.shape, p.box.periodic, setup.dim, p.dx, float(p.volume[0]), setup.weight_rho0(),
                        setup.kernel, setup.h, setup.scalar, setup.device)
@@ -188,7 +188,7 @@ def whole_lattice(setup: SimulationND):
     return st
 
 
-def all_points(setup: SimulationND) -> tuple:
+def all_points(setup: Simulation) -> tuple:
     """(positions (N + G, d) m, volumes (N + G,) m^d): the real particles, then the walls' ghosts."""
     p, b = setup.particles, setup.boundary
     if b is None or not b.ghost_x.shape[0]:
@@ -217,10 +217,10 @@ def peak_rss_bytes() -> int:
     return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
-class DistributedND:
-    """A :class:`SimulationND` of the whole set, run as slabs on MPI ranks (every rank calls it alike).
+class DistributedSimulation:
+    """A :class:`Simulation` of the whole set, run as slabs on MPI ranks (every rank calls it alike).
 
-    Same constructor and :meth:`run` as SimulationND; what the scenes read of it
+    Same constructor and :meth:`run` as Simulation; what the scenes read of it
     (``particles``, ``c0_i``, ``structure``, ``neighbour_counts``, ``dt``, ``h``,
     ``source_weights()``, ``probe_record()``, ``snapshot()``, ...) is the whole set's,
     on every rank. Also ``ranks``, ``slab_axis``, ``halo_sizes`` (halo particles per
@@ -236,12 +236,12 @@ class DistributedND:
         config = dataclasses.replace(config, device=dist.device_for(config, comm))  # cuda: a GPU per local rank
         # the host's set-up of the whole set (checks, media, walls' cut and ghosts, probes' tables, zones' plan,
         # sources' weights), alike on every rank; the structure and the arrays are each rank's own (below)
-        setup = SimulationND(particles, medium, config, sources=sources, host_only=True, **kwargs)
+        setup = Simulation(particles, medium, config, sources=sources, host_only=True, **kwargs)
         kind = planned_kind(setup)
         self.whole_build = kind == "full"  # the fallback: the whole set's run built first, then cut
         t0 = time.perf_counter()
         if self.whole_build:
-            setup = SimulationND(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
+            setup = Simulation(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
             kind = setup.structure.kind
         self.config, self.medium, self.dim = setup.config, setup.medium, setup.dim
         self.particles, self.c0_i, self.rho0_i = setup.particles, setup.c0_i, setup.rho0_i
@@ -328,7 +328,7 @@ class DistributedND:
 
     # -- the rank's share -----------------------------------------------------
 
-    def _probe_ranks(self, full: SimulationND) -> np.ndarray:
+    def _probe_ranks(self, full: Simulation) -> np.ndarray:
         """The rank that records each probe (P,), alike on every rank: a nearest probe's particle's owner; an
         SPH probe's, the rank owning most of the particles it reads (a wall's ghost by its partner's owner;
         the lowest rank on ties): its halo then takes the rest (:meth:`_probe_support`)."""
@@ -348,7 +348,7 @@ class DistributedND:
             ranks[a] = int(np.argmax(np.bincount(self.owner[real[a][used[a]]], minlength=self.ranks)))
         return ranks
 
-    def _probe_support(self, full: SimulationND, rank: int) -> np.ndarray:
+    def _probe_support(self, full: Simulation, rank: int) -> np.ndarray:
         """Whole-set indices (int64; walls' ghosts from N on) of the particles ``rank``'s SPH probes read;
         they join its halo and take their values from the exchange (none for nearest probes: the owner's)."""
         mine = np.nonzero(self._probe_rank == rank)[0]
@@ -358,7 +358,7 @@ class DistributedND:
         used = (weight != 0.0) | (np.arange(index.shape[1]) == 0)
         return np.unique(index[used].astype(np.int64))
 
-    def _rows_of(self, setup: SimulationND, whole) -> dict:
+    def _rows_of(self, setup: Simulation, whole) -> dict:
         """The single process's rows of this rank's owned particles, in its structure's summation order.
 
         ``offsets`` (n_own + 1,), ``nbr`` (whole-set indices, int64), ``w`` (the stored weights, or float64 ones
@@ -403,7 +403,7 @@ class DistributedND:
         nbr = near[nbr]  # whole-set indices
         correct = c.correction == "kgc"
         if correct:
-            w = w.astype(np.float64)  # as SimulationND's correction reads them (CSR.host_lists)
+            w = w.astype(np.float64)  # as Simulation's correction reads them (CSR.host_lists)
         return dict(offsets=offsets, nbr=nbr, w=w, values=None, correct=correct,
                     ghost_counts=dict(zip(held.tolist(), counts[owned.size:].tolist())))
 
@@ -414,8 +414,8 @@ class DistributedND:
             out[ids] = vals
         return out
 
-    def _restrict(self, setup: SimulationND, owned: np.ndarray, rows: dict):
-        """(the local SimulationND of ``owned`` and its halo, {owner rank: halo global indices}), whose rows are
+    def _restrict(self, setup: Simulation, owned: np.ndarray, rows: dict):
+        """(the local Simulation of ``owned`` and its halo, {owner rank: halo global indices}), whose rows are
         ``rows`` (:meth:`_rows_of`)."""
         n = setup.particles.n
         offsets, nbr, w = rows["offsets"], rows["nbr"], rows["w"]
@@ -452,7 +452,7 @@ class DistributedND:
         # the structure: owned rows as the single process sums them, empty rows for the halo and the ghosts
         row_off = np.concatenate([offsets, np.full(order.size - n_own, offsets[-1])]).astype(np.int32)
         local_nbr = loc[nbr]
-        if rows["correct"]:  # the gradient correction of the owned rows, as SimulationND's of the whole set's
+        if rows["correct"]:  # the gradient correction of the owned rows, as Simulation's of the whole set's
             x_all, _ = all_points(setup)
             w, _ = kgc_rows(x_all[order], setup.particles.box, row_off.astype(np.int64), local_nbr, w,
                             setup.weight_rho0(), n_own)
@@ -473,7 +473,7 @@ class DistributedND:
         self._own_slice = (0, n_own)
         return self._finish(setup, order, CSR(arrays, counts, "hashgrid", d, s), boundary, is_owned, halo)
 
-    def _lattice_plan(self, setup: SimulationND, st) -> Optional[dict]:
+    def _lattice_plan(self, setup: Simulation, st) -> Optional[dict]:
         """Slabs of whole lattice planes along the last axis, or None where they do not apply.
 
         They apply to a set on the lattice structure ``st`` (no walls' ghosts) whose last axis is a longest
@@ -497,7 +497,7 @@ class DistributedND:
         return {"owner": np.repeat(plane_rank, per_plane), "bounds": bounds, "reach": reach, "periodic": periodic,
                 "planes": planes, "per_plane": per_plane, "shape": shape}
 
-    def _plane_window(self, full: SimulationND, r: int) -> Optional[np.ndarray]:
+    def _plane_window(self, full: Simulation, r: int) -> Optional[np.ndarray]:
         """The planes rank ``r`` holds, in order: its own and the offsets' reach on each side, widened to every
         plane its SPH probes read (each taken nearest the slab, across a wrap); None where a periodic window
         would hold a plane twice."""
@@ -518,8 +518,8 @@ class DistributedND:
             return planes[(planes >= 0) & (planes < total)]
         return None if planes.size > total else planes % total
 
-    def _restrict_lattice(self, full: SimulationND, st):
-        """The local SimulationND of this rank's planes and their halo planes on a lattice structure of their own.
+    def _restrict_lattice(self, full: Simulation, st):
+        """The local Simulation of this rank's planes and their halo planes on a lattice structure of their own.
 
         The local lattice is not periodic along the slab axis (the halo planes stand for the wrap), and an
         owned row never reaches past the local faces: each takes the same path through the offsets as the
@@ -556,9 +556,9 @@ class DistributedND:
         self._own_slice = (lead * per, (lead + hi - lo) * per)
         return self._finish(full, order, ls, None, is_owned, halo)
 
-    def _finish(self, full: SimulationND, order: np.ndarray, structure, boundary, is_owned: np.ndarray,
+    def _finish(self, full: Simulation, order: np.ndarray, structure, boundary, is_owned: np.ndarray,
                 halo: np.ndarray):
-        """Sources, probes and zones of the owned particles, and the slab (SimulationND.slab) of ``order`` with
+        """Sources, probes and zones of the owned particles, and the slab (Simulation.slab) of ``order`` with
         ``structure`` and ``boundary``: (local, {owner: halo indices})."""
         loc = self._loc
         source_weights = []
@@ -606,12 +606,12 @@ class DistributedND:
         out[np.concatenate(self.owned_of)] = joined
         return out
 
-    def _whole(self, snap: SnapshotND) -> SnapshotND:
+    def _whole(self, snap: Snapshot) -> Snapshot:
         a, b = self._own_slice
-        return SnapshotND(snap.step, snap.t, self.particles.x, self._gather(snap.drho[a:b]),
+        return Snapshot(snap.step, snap.t, self.particles.x, self._gather(snap.drho[a:b]),
                           self._gather(snap.p[a:b]), self._gather(snap.u[a:b]))
 
-    def snapshot(self, dt) -> SnapshotND:
+    def snapshot(self, dt) -> Snapshot:
         """The whole set's current state, on every rank (collective: every rank calls it)."""
         return self._whole(self.local.snapshot(dt))
 
@@ -619,7 +619,7 @@ class DistributedND:
         return [(i.copy(), w.copy()) for i, w in self._source_weights]
 
     def probe_record(self, step: Optional[int] = None) -> Optional[dict]:
-        """The whole set's probe record (SimulationND.probe_record, up to ``step``), gathered on every rank
+        """The whole set's probe record (Simulation.probe_record, up to ``step``), gathered on every rank
         (collective): each probe's columns from the rank that recorded it, in the single process's order."""
         if not self._probe_total:
             return None
@@ -681,7 +681,7 @@ class DistributedND:
         return out
 
     def checkpoint_state(self) -> dict:
-        """The whole set's SimulationND.checkpoint_state (the single process's layout), on every rank
+        """The whole set's Simulation.checkpoint_state (the single process's layout), on every rank
         (collective): it resumes on any number of ranks, one included."""
         mine = self.local.checkpoint_state()
         out = {}
@@ -714,7 +714,7 @@ class DistributedND:
         out = dict(state)
         for key, n in rows.items():
             if key not in state:
-                continue  # a missing array is named by SimulationND's own check
+                continue  # a missing array is named by Simulation's own check
             a = np.asarray(state[key])
             if a.ndim < 1 or a.shape[0] != n:
                 raise ConfigError("resume", f"{key} has {a.shape[0] if a.ndim else 0} rows, this run needs {n} "
@@ -734,15 +734,15 @@ class DistributedND:
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
-            handle_signals: bool = True) -> SnapshotND:
-        """As :meth:`SimulationND.run`, on every rank; returns the whole set's final snapshot.
+            handle_signals: bool = True) -> Snapshot:
+        """As :meth:`Simulation.run`, on every rank; returns the whole set's final snapshot.
 
         SIGINT/SIGTERM on any rank (with ``handle_signals``, main thread only) stop every rank at
         the next check: each rank's stop flag travels with the energies of that check, so all see
         it at the same step, and :class:`SimulationInterrupted` is raised on every rank with the
         whole set's state there as ``partial`` and its :meth:`checkpoint_state` as ``state``.
         ``resume``, ``checkpoint_every``, ``checkpoint_seconds`` (rank 0's clock decides),
-        ``on_checkpoint`` (called on every rank): as SimulationND's, with whole-set checkpoints.
+        ``on_checkpoint`` (called on every rank): as Simulation's, with whole-set checkpoints.
         """
         t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)

@@ -17,7 +17,7 @@ each source (a volume velocity Q_s injected through the normalised smoothing
 weights ŵ_is, Σ_i V_i ŵ_is = 1), and record the work they did on the field so
 that the energy guard knows what the sources could supply.
 
-Several media (``multi``: ρ0_i and c0_i per particle, solver_nd.SimulationND's
+Several media (``multi``: ρ0_i and c0_i per particle, solver.Simulation's
 ``regions``): the weights are then geometric, w_ij = V_j ∇_i W_ij (m^d/m, the
 mass m_j = ρ0_j V_j enters through a per-particle ρ0 array where a form needs
 it), and ``form`` (INTERFACE_FORMS) picks the summands:

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import analytic, cli, distributed, io, output, presets, validation
 from . import progress as report
-from .distributed_nd import DistributedND
+from .distributed_nd import DistributedSimulation
 from .errors import ConfigError
 from .geometry import Box, ParticleSet, box_lattice
 from .output import probe_figure
@@ -35,7 +35,7 @@ from .probes import ProbeSamples, check_every, parse_positions
 from .run_loop import COMPILE_NOTE
 from .scene import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
 from .config import Medium, SolverConfig
-from .solver_nd import SOURCE_H_RATIO, SimulationND, SnapshotND
+from .solver import SOURCE_H_RATIO, Simulation, Snapshot
 
 
 @dataclass
@@ -56,17 +56,17 @@ class FieldScene:
             errors are measured (None: everywhere); ``region_name`` says what it is.
         params: the scene's own parameters for metrics.json.
         figure: ``figure(result, path)`` drawing the scene's PNG (None: no figure).
-        source_h_ratio: source smoothing length over dx (None: solver_nd.SOURCE_H_RATIO).
+        source_h_ratio: source smoothing length over dx (None: solver.SOURCE_H_RATIO).
         jitter: particle disorder, fraction of dx.
         walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
-            ``absorber``: what the layers do, ``damping`` or ``pml`` (SimulationND).
+            ``absorber``: what the layers do, ``damping`` or ``pml`` (Simulation).
         probes: positions (P, d), m, recorded every ``probe_interval`` steps
-            (SimulationND.probe_record); empty: none. ``probe_method``: ``nearest``
+            (Simulation.probe_record); empty: none. ``probe_method``: ``nearest``
             (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
-        regions: several media: (Medium, inside) pairs over ``medium`` (SimulationND's ``regions``).
+        regions: several media: (Medium, inside) pairs over ``medium`` (Simulation's ``regions``).
         interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
         zones: plane-wave source zones (sources.SourceZone driven, zones_nd.TransparentZone;
-            SimulationND's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
+            Simulation's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
             from the 1D declaration (scene.run_scene).
     """
 
@@ -112,7 +112,7 @@ class FieldResult:
         u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
         metrics: numbers for metrics.json.   status: ``ok``, ``diverged`` or ``interrupted``.
         source_weights: the sources' injected distributions (indices, ŵ) per source.
-        probes: SimulationND.probe_record() (t, p, u, x, requested, index) or None.
+        probes: Simulation.probe_record() (t, p, u, x, requested, index) or None.
     """
 
     scene: FieldScene
@@ -263,7 +263,7 @@ def errors(p, p_exact, mask, p_ref) -> dict:
     return {"rms_error_rel": float(np.sqrt(np.mean(e**2)) / p_ref), "max_error_rel": float(np.abs(e).max() / p_ref)}
 
 
-def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
+def build(scene: FieldScene, config: SolverConfig) -> Simulation:
     """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
     scene.validate()
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
@@ -272,7 +272,7 @@ def build(scene: FieldScene, config: SolverConfig) -> SimulationND:
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
                      absorber=scene.absorber, probe_method=scene.probe_method)
     # several MPI ranks (mpiexec): the slabs of distributed_nd.py
-    make = DistributedND if distributed.world_size() > 1 else SimulationND
+    make = DistributedSimulation if distributed.world_size() > 1 else Simulation
     return make(particles, scene.medium, config, sources=scene.sources,
                 source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
                 **(dict(zones=scene.zones) if len(scene.zones) else {}), **extra)
@@ -285,7 +285,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
 
     ``on_check(sim, step, n_steps)`` is called at every check of the run (output.py's writers).
     ``resume``, ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``: see
-    :meth:`SimulationND.run`.
+    :meth:`Simulation.run`.
 
     On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
     :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
@@ -308,7 +308,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     if resume is not None:
         base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
 
-    def result(snap: SnapshotND, status: str) -> FieldResult:
+    def result(snap: Snapshot, status: str) -> FieldResult:
         p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
         wall = getattr(sim, "wall_time_s", float("nan"))
         m = dict(base, status=status, t=snap.t, **errors(snap.p, p_ex, mask, scene.p_ref))

@@ -1,6 +1,6 @@
 """The energy guard's memory: the last state that passed, kept on the device for both solvers.
 
-Every ``check_interval`` steps the solvers (solver.py, solver_nd.py) check the
+Every ``check_interval`` steps the solvers (solver.py, solver.py) check the
 acoustic energy and the finiteness of the state; a state that passes is kept
 here, on the device — a host copy at every check would cost a device-to-host
 transfer each time — and copied back and out only when a later check fails,

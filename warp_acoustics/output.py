@@ -2,7 +2,7 @@
 
 All writers are dimension-general (positions (N, d), d = 1, 2, 3) and take their
 data from the running simulation at its checks (the ``on_check`` hook of
-:func:`warp_acoustics.scene.run_scene` and of ``SimulationND.run``): a check
+:func:`warp_acoustics.scene.run_scene` and of ``Simulation.run``): a check
 costs the copy of the field to the host (``sim.snapshot``) and, for the field
 writer, the file it writes; the animation is drawn after the run.
 

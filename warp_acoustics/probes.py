@@ -11,7 +11,7 @@ velocity there, by one of two rules (``method``):
   result.npz would hold for that particle at that time).
 
 The weights are computed once, in float64, on the host (:func:`weights`); the
-solver records the samples inside its step (solver_nd.py, boundaries_nd's
+solver records the samples inside its step (solver.py, boundaries_nd's
 interpolation table, walls' ghosts included). The velocity is synchronised to the
 time level of δρ as a snapshot is (u^n = u^{n+1/2} − dt/2 a^n).
 

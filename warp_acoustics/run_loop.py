@@ -1,7 +1,7 @@
 """The run loop both solvers share: steps in chunks between checks, and what happens at a check.
 
-:class:`Simulation.run` (1D, solver.py) and :class:`SimulationND.run` (2D/3D,
-solver_nd.py) each hand this loop their :class:`Parts` — how to start, step,
+:class:`Simulation.run` (1D, solver.py) and :class:`Simulation.run` (2D/3D,
+solver.py) each hand this loop their :class:`Parts` — how to start, step,
 capture a graph, measure the energy, bound it, keep and restore the last good
 state, take a snapshot and (1D) a checkpoint — and the loop owns the rest:
 

@@ -7,7 +7,7 @@ One declaration serves every dimension and both solvers. ``Scene.dim`` = 1 runs 
 tube; 2 a duct and 3 a pipe: the same x extent, periodic across over ``across``
 spacings (:func:`duct_box`), the zones slabs across it (zones_nd.py), the exact
 solution the 1D one at each particle's x (every row of the duct holds the same plane
-wave). :func:`run_scene` runs every d on the one solver, solver_nd.SimulationND (the
+wave). :func:`run_scene` runs every d on the one solver, solver.Simulation (the
 band, lattice or CSR structure: ``SolverConfig.structure``); the result is a
 :class:`Result` with the same metrics, figure and files in every d (x the positions
 along the axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
@@ -40,8 +40,8 @@ from .plotting import comparison_figure
 from .probes import ProbeSamples, ProbeSpec
 from .progress import say
 from .config import RENAMED, Medium, SolverConfig
-from .distributed_nd import DistributedND
-from .solver_nd import SimulationND, SnapshotND, check_config_nd
+from .distributed_nd import DistributedSimulation
+from .solver import Simulation, Snapshot, check_config
 from .sources import SourceZone
 from .zones_nd import TransparentZone
 
@@ -206,7 +206,7 @@ class Result:
         return out
 
 
-def _metrics(scene: Scene, snap: SnapshotND, p_exact, sim: SimulationND, free) -> dict:
+def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> dict:
     lo, hi = scene.physical
     x = snap.x
     m = relative_errors(snap.p, p_exact, (x >= lo) & (x <= hi), scene.p_ref)
@@ -345,8 +345,8 @@ def duct_box(scene: Scene, config: SolverConfig) -> Box:
     return Box((scene.x_min,) + (0.0,) * (d - 1), (scene.x_max,) + (w,) * (d - 1), (False,) + (True,) * (d - 1))
 
 
-def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int, probes=None) -> SimulationND:
-    """SimulationND of the scene: the duct's lattice, the zones (transparent where the scene's boundaries say),
+def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int, probes=None) -> Simulation:
+    """Simulation of the scene: the duct's lattice, the zones (transparent where the scene's boundaries say),
     its walls and layers (the damping layer of the 1D scene: boundaries_nd's ``damping``), the probes
     (a probes.ProbeSpec along x, on the first row: 0 across)."""
     particles = box_lattice(duct_box(scene, config), config.dx, jitter=jitter, seed=seed)
@@ -366,18 +366,18 @@ def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int,
     zones = list(scene.zones)
     if bnd.transparent is not None:
         zones = [TransparentZone(z, bnd.transparent) for z in zones]
-    make = DistributedND if distributed.world_size() > 1 else SimulationND
+    make = DistributedSimulation if distributed.world_size() > 1 else Simulation
     return make(particles, scene.medium, config, zones=zones, walls=tuple(bnd.walls), layers=tuple(bnd.layers),
                 absorber="damping", **extra)
 
 
-def _along_axis(snap: SnapshotND) -> SnapshotND:
+def _along_axis(snap: Snapshot) -> Snapshot:
     """The snapshot along x (the waves' axis): positions and velocity as their x components, shape (N,)."""
-    return SnapshotND(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
+    return Snapshot(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
 
 
-def _probe_samples_nd(sim: SimulationND, spec, step=None):
-    """SimulationND's probe record as probes.ProbeSamples along x (positions (M, 1), u's x component)."""
+def _probe_samples_nd(sim: Simulation, spec, step=None):
+    """Simulation's probe record as probes.ProbeSamples along x (positions (M, 1), u's x component)."""
     r = sim.probe_record(step)
     if r is None:
         return None
@@ -390,7 +390,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
               checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
     """Build the particles, run the solver to ``scene.t_end`` and measure the errors.
 
-    The solver is SimulationND in ``scene.dim`` dimensions (DistributedND on several MPI
+    The solver is Simulation in ``scene.dim`` dimensions (DistributedSimulation on several MPI
     ranks): a tube, a duct or a pipe; the metrics are the same in every d (in 2D/3D over
     every row, plus ``row_spread_rel``: max |p - p of the first row at the same x| / p_ref,
     0 for an exact plane wave).
@@ -407,7 +407,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     """
     validation.instance("scene", scene, Scene).validate()
     validation.instance("config", config, SolverConfig)
-    check_config_nd(config, scene.dim)
+    check_config(config, scene.dim)
     warnings = check_limits(scene, config)
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)

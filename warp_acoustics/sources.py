@@ -11,7 +11,7 @@ plane wave travelling in ``direction`` (+1: towards +x, -1: towards -x):
 ``x_ref`` is where the wave enters the physical domain: its phase there is zero at
 t = 0, so the incoming wave front leaves ``x_ref`` at t = 0.
 
-In d dimensions (solver_nd.SimulationND, zones_nd.py) a zone is the same wave in a
+In d dimensions (solver.Simulation, zones_nd.py) a zone is the same wave in a
 slab across the box: x above is the coordinate along the zone's ``axis``, the wave
 travels along ±e_axis and u = direction p / (rho0 c0) e_axis (a plane wave entering a
 2D duct or a 3D pipe). The 1D solver reads axis 0 only.

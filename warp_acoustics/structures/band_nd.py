@@ -1,4 +1,4 @@
-"""The 1D band as a structure of the d-dimensional solver (d = 1): the 1D fast path in SimulationND.
+"""The 1D band as a structure of the d-dimensional solver (d = 1): the 1D fast path in Simulation.
 
 Particles sorted by x (ascending, float64) have the neighbours of i at contiguous
 indices: row i of the band is the run of ``width`` = 2 half + 1 indices

@@ -13,7 +13,7 @@ refused unless ``allow_unstable``.
 
 The parts, each small:
 
-* :class:`SimulationND` set-up — particles and neighbours (the structure, the
+* :class:`Simulation` set-up — particles and neighbours (the structure, the
   gradient correction folded into its weights once), sources' weights;
 * the step (two launches plus one per point source) and its graph;
 * the guard — acoustic energy and finiteness every ``check_interval`` steps;
@@ -21,11 +21,11 @@ The parts, each small:
   plus the work the sources did on the field; the loop of checks, the start
   line and progress bar, and SIGINT/SIGTERM stopping the run at the next check
   are the shared run loop's (run_loop.py), as for the 1D solver;
-* state in and out — :meth:`SimulationND.snapshot`, the last good state kept
-  on the device for :class:`SimulationDiverged`, :meth:`SimulationND.checkpoint_state`
+* state in and out — :meth:`Simulation.snapshot`, the last good state kept
+  on the device for :class:`SimulationDiverged`, :meth:`Simulation.checkpoint_state`
   and ``run(resume=...)``;
 * for a caller that steps it itself (distributed_nd.py's ranks), the public halves of
-  :meth:`SimulationND.run` — ``schedule``, ``start``, ``step``, ``energy`` (over ``owned``),
+  :meth:`Simulation.run` — ``schedule``, ``start``, ``step``, ``energy`` (over ``owned``),
   ``work``, ``keep_good``, ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info`` —
   and ``slab``, the run restricted to a rank's particles (the 1D Simulation's names where
   it has the concept); no other module reads its private attributes
@@ -85,7 +85,7 @@ SOURCE_H_RATIO = 3.0
 
 
 @dataclass
-class SnapshotND:
+class Snapshot:
     """The state at one time level, on the host in float64.
 
     Attributes:
@@ -128,7 +128,7 @@ def initial_state(initial, n: int, dim: int, rho0: np.ndarray) -> tuple:
     return out[0], out[1]
 
 
-def check_config_nd(config: SolverConfig, dim: int) -> float:
+def check_config(config: SolverConfig, dim: int) -> float:
     """Validate ``config`` for a d-dimensional run; returns the lattice CFL limit. ConfigError otherwise."""
     validation.instance("config", config, SolverConfig)
     dataclasses.replace(config, allow_unstable=True).validate()  # every 1D check but its CFL limit
@@ -205,7 +205,7 @@ def check_moment(moment: np.ndarray) -> None:
                           "collinear neighbours); raise h_ratio or use correction='none'")
 
 
-class SimulationND:
+class Simulation:
     """SPH linear acoustics on a fixed particle set in 1, 2 or 3 dimensions.
 
     Args:
@@ -263,7 +263,7 @@ class SimulationND:
         validation.instance("medium", medium, Medium)
         particles.validate()
         self.dim = particles.dim
-        self.cfl_limit = check_config_nd(config, self.dim)
+        self.cfl_limit = check_config(config, self.dim)
         self.config, self.medium, self.particles = config, medium.validate(), particles
         self._assign_media(regions, interface_form)
         structure = config.structure
@@ -506,7 +506,7 @@ class SimulationND:
 
     def slab(self, order: np.ndarray, structure, *, owned: tuple, boundary=None, source_weights: Sequence = (),
              probe_index=None, probe_table=None, probe_requested=None, zones=None,
-             diffusion_values=None) -> "SimulationND":
+             diffusion_values=None) -> "Simulation":
         """This run restricted to the particles ``order``, its arrays allocated and its kernels loaded.
 
         ``order``: whole-set indices, the real particles (< N) first, then the walls' ghosts (N + g); the
@@ -878,7 +878,7 @@ class SimulationND:
         wp.launch(self._sync, self.particles.n, inputs=[self._u, self._du_dt, self.scalar(0.5 * dt)],
                   outputs=[self._u_sync], device=self.device)
 
-    def snapshot(self, dt) -> SnapshotND:
+    def snapshot(self, dt) -> Snapshot:
         """The current state on the host (u synchronised to δρ's time level)."""
         self._synchronise(dt)
         step = int(self._clock.numpy()[0])
@@ -886,7 +886,7 @@ class SimulationND:
         drho = self._drho[self._cur].numpy()[:n].astype(np.float64)
         u = self._u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
         p = self.c0_i**2 * drho if self.multi else self.medium.c0**2 * drho
-        return SnapshotND(step, step * dt, self.particles.x, drho, p, u)
+        return Snapshot(step, step * dt, self.particles.x, drho, p, u)
 
     def energy(self, dt) -> tuple:
         """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values) of the
@@ -917,8 +917,8 @@ class SimulationND:
         """Keep the current state on the device as the last that passed the guard."""
         self._good.keep(self._drho[self._cur], self._u, self._du_dt, self._clock)
 
-    def good_snapshot(self, dt) -> SnapshotND:
-        """The state kept by :meth:`keep_good`, made current, as a host :class:`SnapshotND`."""
+    def good_snapshot(self, dt) -> Snapshot:
+        """The state kept by :meth:`keep_good`, made current, as a host :class:`Snapshot`."""
         self._good.restore(self._drho[self._cur], self._u, self._du_dt, self._clock)
         return self.snapshot(dt)
 
@@ -968,7 +968,7 @@ class SimulationND:
     def check_resume(self, state, dt, n_steps, interval, chunk) -> dict:
         """``state`` (a :meth:`checkpoint_state`) checked against this run: ConfigError naming ``resume``."""
         if not isinstance(state, dict):
-            raise ConfigError("resume", f"must be a dict from SimulationND.checkpoint_state, got "
+            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got "
                               f"{type(state).__name__}")
         want = self._state_arrays()
         missing = [k for k in (*want, "cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
@@ -1024,8 +1024,8 @@ class SimulationND:
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
-            handle_signals: bool = True) -> SnapshotND:
-        """Advance from t = 0 to ``t_end`` (s); returns the final :class:`SnapshotND`.
+            handle_signals: bool = True) -> Snapshot:
+        """Advance from t = 0 to ``t_end`` (s); returns the final :class:`Snapshot`.
 
         ``initial`` = (δρ0 kg/m^3 (N,), u0 m/s (N, d)) or None (rest). Raises
         :class:`SimulationDiverged` with the last state that passed the guard. With
