@@ -1,7 +1,8 @@
 """A d-dimensional scene — box, particles, medium, point sources, initial state, exact solution — and its run.
 
 Scene modules (``scenarios/periodic_pulse.py`` and the other 2D/3D scenes)
-declare a :class:`FieldScene` and call :func:`run_field_scene`; they never
+declare a :class:`FieldScene` (domain.py: the declaration every run of the solver is
+built from, the plane-wave scenes' too) and call :func:`run_field_scene`; they never
 touch the solver's internals. The result follows the 1D output contract:
 ``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
 ``metrics.json`` (errors over the scene's validity region, N, steps, dt,
@@ -21,85 +22,21 @@ import argparse
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable, Dict, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from . import analytic, cli, distributed, io, output, presets, validation
+from . import analytic, cli, io, output, presets, validation
 from . import progress as report
-from .distributed_nd import DistributedSimulation
+from .domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
 from .errors import ConfigError
-from .geometry import Box, ParticleSet, box_lattice
+from .geometry import Box, ParticleSet
 from .output import probe_figure
 from .probes import ProbeSamples, check_every, parse_positions
 from .run_loop import COMPILE_NOTE
 from .scene import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
 from .config import Medium, SolverConfig
-from .solver import SOURCE_H_RATIO, Simulation, Snapshot
-
-
-@dataclass
-class FieldScene:
-    """What a d-dimensional scene declares.
-
-    Attributes:
-        name: short name (file names, titles).
-        box: the domain (its periodic axes wrap).
-        medium: sound speed and rest density.
-        t_end: end time, s.
-        p_ref: pressure the errors are relative to, Pa.
-        exact: ``exact(x (N, d), t, sim) -> (p (N,), u (N, d) or None)``, the exact
-            solution (``sim`` gives e.g. the sources' injected distribution).
-        initial: ``initial(x) -> (p0 (N,), u0 (N, d))`` or None (rest).
-        sources: point_sources.PointSource list.
-        region: ``region(x) -> bool mask`` where the exact solution is valid and
-            errors are measured (None: everywhere); ``region_name`` says what it is.
-        params: the scene's own parameters for metrics.json.
-        figure: ``figure(result, path)`` drawing the scene's PNG (None: no figure).
-        source_h_ratio: source smoothing length over dx (None: solver.SOURCE_H_RATIO).
-        jitter: particle disorder, fraction of dx.
-        walls, layers: boundaries.Wall / boundaries.Layer lists (boundaries_nd.py);
-            ``absorber``: what the layers do, ``damping`` or ``pml`` (Simulation).
-        probes: positions (P, d), m, recorded every ``probe_interval`` steps
-            (Simulation.probe_record); empty: none. ``probe_method``: ``nearest``
-            (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
-        regions: several media: (Medium, inside) pairs over ``medium`` (Simulation's ``regions``).
-        interface_form: how the media are coupled (equations_nd.INTERFACE_FORMS).
-        zones: plane-wave source zones (sources.SourceZone driven, zones_nd.TransparentZone;
-            Simulation's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
-            from the 1D declaration (scene.run_scene).
-    """
-
-    name: str
-    box: Box
-    medium: Medium
-    t_end: float
-    p_ref: float
-    exact: Callable
-    initial: Optional[Callable] = None
-    sources: Sequence = ()
-    region: Optional[Callable] = None
-    region_name: str = "all particles"
-    params: Dict[str, object] = field(default_factory=dict)
-    figure: Optional[Callable] = None
-    source_h_ratio: Optional[float] = None
-    jitter: float = 0.0
-    walls: Sequence = ()
-    layers: Sequence = ()
-    probes: Sequence = ()
-    probe_interval: int = 1
-    probe_method: str = "nearest"
-    absorber: str = "pml"
-    regions: Sequence = ()
-    interface_form: str = "riemann"
-    zones: Sequence = ()
-
-    def validate(self) -> "FieldScene":
-        validation.instance("box", self.box, Box)
-        validation.instance("medium", self.medium, Medium).validate()
-        validation.positive("t_end", self.t_end)
-        validation.positive("p_ref", self.p_ref)
-        return self
+from .solver import SOURCE_H_RATIO, Snapshot
 
 
 @dataclass
@@ -261,21 +198,6 @@ def errors(p, p_exact, mask, p_ref) -> dict:
     if e.size == 0:
         return {"rms_error_rel": float("nan"), "max_error_rel": float("nan")}
     return {"rms_error_rel": float(np.sqrt(np.mean(e**2)) / p_ref), "max_error_rel": float(np.abs(e).max() / p_ref)}
-
-
-def build(scene: FieldScene, config: SolverConfig) -> Simulation:
-    """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
-    scene.validate()
-    particles = box_lattice(scene.box, config.dx, jitter=scene.jitter)
-    extra = {}
-    if len(scene.walls) or len(scene.layers) or len(scene.probes):
-        extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
-                     absorber=scene.absorber, probe_method=scene.probe_method)
-    # several MPI ranks (mpiexec): the slabs of distributed_nd.py
-    make = DistributedSimulation if distributed.world_size() > 1 else Simulation
-    return make(particles, scene.medium, config, sources=scene.sources,
-                source_h_ratio=scene.source_h_ratio, regions=scene.regions, interface_form=scene.interface_form,
-                **(dict(zones=scene.zones) if len(scene.zones) else {}), **extra)
 
 
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,

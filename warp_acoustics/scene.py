@@ -7,7 +7,9 @@ One declaration serves every dimension and both solvers. ``Scene.dim`` = 1 runs 
 tube; 2 a duct and 3 a pipe: the same x extent, periodic across over ``across``
 spacings (:func:`duct_box`), the zones slabs across it (zones_nd.py), the exact
 solution the 1D one at each particle's x (every row of the duct holds the same plane
-wave). :func:`run_scene` runs every d on the one solver, solver.Simulation (the
+wave). A plane-wave scene runs as the FieldScene it builds (:func:`field_scene`:
+domain.py, the one declaration the solver is built from). :func:`run_scene` runs every d
+on the one solver, solver.Simulation (the
 band, lattice or CSR structure: ``SolverConfig.structure``); the result is a
 :class:`Result` with the same metrics, figure and files in every d (x the positions
 along the axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
@@ -29,7 +31,7 @@ from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import analytic, distributed, io, presets, validation
+from . import analytic, io, presets, validation
 from .boundaries import Boundaries
 from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import Box, box_lattice
@@ -40,7 +42,7 @@ from .plotting import comparison_figure
 from .probes import ProbeSamples, ProbeSpec
 from .progress import say
 from .config import RENAMED, Medium, SolverConfig
-from .distributed_nd import DistributedSimulation
+from .domain import FieldScene, build
 from .solver import Simulation, Snapshot, check_config
 from .sources import SourceZone
 from .zones_nd import TransparentZone
@@ -345,15 +347,19 @@ def duct_box(scene: Scene, config: SolverConfig) -> Box:
     return Box((scene.x_min,) + (0.0,) * (d - 1), (scene.x_max,) + (w,) * (d - 1), (False,) + (True,) * (d - 1))
 
 
-def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int, probes=None) -> Simulation:
-    """Simulation of the scene: the duct's lattice, the zones (transparent where the scene's boundaries say),
-    its walls and layers (the damping layer of the 1D scene: boundaries_nd's ``damping``), the probes
-    (a probes.ProbeSpec along x, on the first row: 0 across)."""
-    particles = box_lattice(duct_box(scene, config), config.dx, jitter=jitter, seed=seed)
+def field_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, probes=None) -> FieldScene:
+    """The FieldScene (domain.py) a plane-wave scene runs as with ``config``: the duct's box
+    (:func:`duct_box`), the zones (transparent where the scene's boundaries say), its walls and layers
+    (the damping layer of the 1D scene: ``absorber="damping"``), the probes (a probes.ProbeSpec along x,
+    on the first row: 0 across), the exact wave along x at each particle, and the particles' ``jitter``.
+
+    ConfigError where ``dx`` leaves the domain shorter than a kernel support (naming the domain)."""
+    box = duct_box(scene, config)
     support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
-    span = float(np.ptp(particles.x[:, 0]))
+    along = box_lattice(Box(box.lo[:1], box.hi[:1], (False,)), config.dx).x[:, 0]  # the lattice along x
+    span = float(np.ptp(along))
     if span < support:  # the solver would say the same of the particles alone; this names the domain
-        raise ConfigError("dx", f"{config.dx:g} m places {np.unique(particles.x[:, 0]).size} particles along the "
+        raise ConfigError("dx", f"{config.dx:g} m places {along.size} particles along the "
                           f"{scene.x_max - scene.x_min:g} m domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning "
                           f"{span:.4g} m, less than the kernel support {support:.4g} m; refine dx")
     extra = {}
@@ -366,9 +372,15 @@ def _simulation_nd(scene: Scene, config: SolverConfig, jitter: float, seed: int,
     zones = list(scene.zones)
     if bnd.transparent is not None:
         zones = [TransparentZone(z, bnd.transparent) for z in zones]
-    make = DistributedSimulation if distributed.world_size() > 1 else Simulation
-    return make(particles, scene.medium, config, zones=zones, walls=tuple(bnd.walls), layers=tuple(bnd.layers),
-                absorber="damping", **extra)
+
+    def exact(x, t, sim):
+        u = np.zeros_like(x)
+        u[:, 0] = scene.exact_velocity(x[:, 0], t)
+        return scene.exact_pressure(x[:, 0], t), u
+
+    return FieldScene(name=scene.name, box=box, medium=scene.medium, t_end=scene.t_end, p_ref=scene.p_ref,
+                      exact=exact, params=dict(scene.params), jitter=jitter, seed=seed, walls=tuple(bnd.walls),
+                      layers=tuple(bnd.layers), absorber="damping", zones=zones, **extra)
 
 
 def _along_axis(snap: Snapshot) -> Snapshot:
@@ -413,7 +425,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         say(config.progress, f"warning: {text} (forced)", level=30)
     probes = probes if probes is not None else scene.probes
 
-    sim = _simulation_nd(scene, config, jitter, seed, probes)
+    sim = build(field_scene(scene, config, jitter, seed, probes), config)
     free = sim.zone_of < 0  # neither driven by a zone nor a wall's ghost (a transparent zone's relaxed part: free)
     if on_check is not None and not callable(on_check):
         raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
