@@ -111,7 +111,7 @@ import re  # noqa: E402
 
 from warp_acoustics import scene as plane_wave  # noqa: E402
 from warp_acoustics.field_scene import FieldScene  # noqa: E402
-from warp_acoustics.solver import check_config  # noqa: E402
+from warp_acoustics.config import check_config  # noqa: E402
 
 #: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
 SCENE_CASES = [

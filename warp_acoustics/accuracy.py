@@ -56,7 +56,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .kernels import SmoothingKernel
-from .stability import DIFFUSION_FORMS, gradient_moment, symbol  # noqa: F401 (DIFFUSION_FORMS: one name)
+from .stability import DIFFUSION_FORMS, gradient_moment, gradient_moment_nd, symbol  # noqa: F401 (DIFFUSION_FORMS: one name)
 
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
@@ -99,3 +99,50 @@ def leading_dispersion(kernel: SmoothingKernel, h_ratio: float, correction: str 
 
 
 _CACHE = {}
+
+
+def kgc_lattice(structure, kernel, h_ratio: float, dim: int) -> np.ndarray:
+    """Fold the periodic lattice's one gradient correction L = M^-1 into its per-offset weights (w_o -> L w_o);
+    returns L (d, d), dimensionless (M: stability.gradient_moment_nd)."""
+    lmat = np.linalg.inv(gradient_moment_nd(kernel, h_ratio, dim))
+    structure.scale_weights(lmat)
+    return lmat
+
+
+def kgc_rows(x_all: np.ndarray, box, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, rho0: float,
+             n_real: int) -> tuple:
+    """CSR rows' weights with the kernel gradient correction folded in: (w' (nnz, d) float64, L (n_real, d, d)).
+
+    ``x_all`` (M, d) m: the points the rows index; ``offsets`` (M + 1,), ``nbr`` (nnz,), ``w`` (nnz, d) float64
+    (m_j ∇_i W_ij, kg/m^(d+1)): the rows; ``rho0`` the density folded into w. For each row i < ``n_real``,
+    M_i = Σ_j (w_ij / ρ0) ⊗ x_ji (x_ji = x_j - x_i, minimum image, summed in row order), L_i = M_i^-1 and
+    w'_ij = L_i w_ij; rows from ``n_real`` on (walls' ghosts, or a rank's halo: never evaluated) keep w.
+    ConfigError where some M_i is singular.
+    """
+    dim = x_all.shape[1]
+    n_all = offsets.shape[0] - 1
+    rows = np.repeat(np.arange(n_all), np.diff(offsets))
+    xji = box.minimum_image(x_all[nbr] - x_all[rows])
+    grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
+    if n_all > n_real:  # rows past n_real are never evaluated: leave them uncorrected
+        real = rows < n_real
+        moment = np.zeros((n_real, dim, dim))
+        np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
+        check_moment(moment)
+        lmat = np.linalg.inv(moment)
+        w = w.copy()
+        w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
+        return w, lmat
+    moment = np.zeros((n_real, dim, dim))
+    np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
+    check_moment(moment)
+    lmat = np.linalg.inv(moment)
+    return np.einsum("kab,kb->ka", lmat[rows], w), lmat
+
+
+def check_moment(moment: np.ndarray) -> None:
+    """ConfigError where a gradient moment M_i (n, d, d) is singular (too few or collinear neighbours)."""
+    dim = moment.shape[-1]
+    if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** dim):
+        raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
+                          "collinear neighbours); raise h_ratio or use correction='none'")

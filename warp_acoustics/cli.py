@@ -29,7 +29,7 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, Warp
 from .kernels import KERNELS
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
 from .scene import DIMS, METHOD_BY_DIM
-from .solver import check_config
+from .config import check_config
 from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
@@ -182,7 +182,7 @@ def _add_run_flags(p) -> None:
 def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1) -> SolverConfig:
     """SolverConfig from parsed flags: SolverConfig's defaults < the scene's ``method_defaults`` <
     ``--preset`` (its CFL for ``dim`` dimensions, presets.solver_config) < flags given. Not validated:
-    the solver checks it for the run's dimension (solver.check_config)."""
+    the solver checks it for the run's dimension (config.check_config)."""
     given = {name: getattr(args, name, None) for name in METHOD_FLAGS}
     return presets.solver_config(getattr(args, "preset", None), dim=dim, defaults=method_defaults,
                                    graph=not args.no_graph, allow_unstable=args.allow_unstable,

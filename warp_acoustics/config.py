@@ -4,12 +4,13 @@
 kernel, h, CFL, the neighbour structure and search, precision, device, the guard's
 settings and the accuracy options — and checks each field (:meth:`SolverConfig.validate`:
 one ConfigError naming the first bad one and its allowed range). The stability limit
-it checks is the 1D one; the solver checks the run's own dimension
-(solver.check_config). :class:`Medium` is the resting fluid (c0, ρ0).
+it checks is the 1D one; :func:`check_config` checks a config for the run's own
+dimension (the solver calls it). :class:`Medium` is the resting fluid (c0, ρ0).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict, dataclass
 
 import warp as wp
@@ -21,7 +22,7 @@ from .kernels import get_kernel
 from .stability import allowed_diffusion, max_stable_cfl
 
 __all__ = ["SolverConfig", "Medium", "resolve_device", "PRECISIONS", "UPDATES", "SEARCHES", "DEFAULT_CFL",
-           "STRUCTURES", "RENAMED"]
+           "STRUCTURES", "RENAMED", "check_config"]
 #: run precisions: the Warp scalar of the state (and, on the search structure, of the geometry)
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
 #: SolverConfig.search: how a structure that searches finds the neighbours
@@ -175,3 +176,31 @@ class Medium:
         return self
 
 
+def check_config(config: SolverConfig, dim: int) -> float:
+    """Validate ``config`` for a d-dimensional run; returns the lattice CFL limit. ConfigError otherwise."""
+    validation.instance("config", config, SolverConfig)
+    dataclasses.replace(config, allow_unstable=True).validate()  # every 1D check but its CFL limit
+    if config.structure == "band" and dim != 1:
+        raise ConfigError("structure", f"band holds d = 1 rows (particles sorted along x); in {dim}D use auto, "
+                          "lattice or csr")
+    if config.structure == "lattice" and config.search != "hashgrid":
+        raise ConfigError("search", f"{config.search}: the lattice finds its neighbours at fixed offsets and "
+                          "searches nothing; a search needs structure csr (or auto)")
+    if config.update != "once" and config.structure != "auto":
+        raise ConfigError("update", f"every_step searches the neighbours in every rate call (the search "
+                          f"structure, chosen by structure auto); {config.structure} stores those found once: "
+                          f"use structure auto with update every_step, or update once")
+    kernel = get_kernel(config.kernel)
+    h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
+    limit = max_stable_cfl(kernel, h, dim, corr, delta, form)
+    if config.cfl > limit and not config.allow_unstable:
+        plain = max_stable_cfl(kernel, h, dim, corr, 0.0, form) if delta > 0.0 else limit
+        if config.cfl <= plain:  # the diffusion, not the time step, is what is too large
+            lo = allowed_diffusion(kernel, h, config.cfl, dim, corr, form, delta)
+            raise ConfigError("diffusion", f"{delta:g} ({form}) lowers the leapfrog stability limit in {dim}D to "
+                              f"cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below this run's cfl "
+                              f"{config.cfl:g}; allowed at cfl {config.cfl:g}: 0 <= diffusion <= {lo:.4g}")
+        options = f"correction {corr}" + (f", diffusion {delta:g} ({form})" if delta > 0.0 else "")
+        raise ConfigError("cfl", f"{config.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
+                          f"{kernel.name} kernel at h_ratio {h} in {dim}D ({options}); allowed: 0 < cfl <= {limit:.4g}")
+    return limit

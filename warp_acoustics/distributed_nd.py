@@ -94,7 +94,8 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .diffusion_nd import pair_values, viscosity
-from .solver import Simulation, Snapshot, initial_state, kgc_lattice, kgc_rows
+from .accuracy import kgc_lattice, kgc_rows
+from .solver import Simulation, Snapshot, initial_state
 from .halo import Halo
 from .structures import build_csr, build_lattice
 from .structures.csr import CSR, arrays_type

@@ -41,9 +41,9 @@ from .output import probe_errors, probe_figure
 from .plotting import comparison_figure
 from .probes import ProbeSamples, ProbeSpec
 from .progress import say
-from .config import RENAMED, Medium, SolverConfig
+from .config import RENAMED, Medium, SolverConfig, check_config
 from .domain import FieldScene, build
-from .solver import Simulation, Snapshot, check_config
+from .solver import Simulation, Snapshot
 from .sources import SourceZone
 from .zones_nd import TransparentZone
 

@@ -50,7 +50,6 @@ use to cross-check the two.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -71,8 +70,8 @@ from .kernels import get_kernel
 from .probes import METHODS as PROBE_METHODS
 from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
-from .config import PRECISIONS, Medium, SolverConfig, resolve_device
-from .stability import allowed_diffusion, gradient_moment_nd, max_stable_cfl
+from .accuracy import kgc_lattice, kgc_rows
+from .config import PRECISIONS, Medium, SolverConfig, check_config, resolve_device
 from .structures import build_csr, build_lattice
 from .point_sources import PointSource, source_table
 from .structures.band_nd import build_band_nd, ghost_order, sorted_along_x
@@ -126,83 +125,6 @@ def initial_state(initial, n: int, dim: int, rho0: np.ndarray) -> tuple:
     if np.any(rho0 + out[0] <= 0.0):
         raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {np.min(rho0)})")
     return out[0], out[1]
-
-
-def check_config(config: SolverConfig, dim: int) -> float:
-    """Validate ``config`` for a d-dimensional run; returns the lattice CFL limit. ConfigError otherwise."""
-    validation.instance("config", config, SolverConfig)
-    dataclasses.replace(config, allow_unstable=True).validate()  # every 1D check but its CFL limit
-    if config.structure == "band" and dim != 1:
-        raise ConfigError("structure", f"band holds d = 1 rows (particles sorted along x); in {dim}D use auto, "
-                          "lattice or csr")
-    if config.structure == "lattice" and config.search != "hashgrid":
-        raise ConfigError("search", f"{config.search}: the lattice finds its neighbours at fixed offsets and "
-                          "searches nothing; a search needs structure csr (or auto)")
-    if config.update != "once" and config.structure != "auto":
-        raise ConfigError("update", f"every_step searches the neighbours in every rate call (the search "
-                          f"structure, chosen by structure auto); {config.structure} stores those found once: "
-                          f"use structure auto with update every_step, or update once")
-    kernel = get_kernel(config.kernel)
-    h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
-    limit = max_stable_cfl(kernel, h, dim, corr, delta, form)
-    if config.cfl > limit and not config.allow_unstable:
-        plain = max_stable_cfl(kernel, h, dim, corr, 0.0, form) if delta > 0.0 else limit
-        if config.cfl <= plain:  # the diffusion, not the time step, is what is too large
-            lo = allowed_diffusion(kernel, h, config.cfl, dim, corr, form, delta)
-            raise ConfigError("diffusion", f"{delta:g} ({form}) lowers the leapfrog stability limit in {dim}D to "
-                              f"cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below this run's cfl "
-                              f"{config.cfl:g}; allowed at cfl {config.cfl:g}: 0 <= diffusion <= {lo:.4g}")
-        options = f"correction {corr}" + (f", diffusion {delta:g} ({form})" if delta > 0.0 else "")
-        raise ConfigError("cfl", f"{config.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
-                          f"{kernel.name} kernel at h_ratio {h} in {dim}D ({options}); allowed: 0 < cfl <= {limit:.4g}")
-    return limit
-
-
-def kgc_lattice(structure, kernel, h_ratio: float, dim: int) -> np.ndarray:
-    """Fold the periodic lattice's one gradient correction L = M^-1 into its per-offset weights (w_o -> L w_o);
-    returns L (d, d), dimensionless (M: stability.gradient_moment_nd)."""
-    lmat = np.linalg.inv(gradient_moment_nd(kernel, h_ratio, dim))
-    structure.scale_weights(lmat)
-    return lmat
-
-
-def kgc_rows(x_all: np.ndarray, box, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, rho0: float,
-             n_real: int) -> tuple:
-    """CSR rows' weights with the kernel gradient correction folded in: (w' (nnz, d) float64, L (n_real, d, d)).
-
-    ``x_all`` (M, d) m: the points the rows index; ``offsets`` (M + 1,), ``nbr`` (nnz,), ``w`` (nnz, d) float64
-    (m_j ∇_i W_ij, kg/m^(d+1)): the rows; ``rho0`` the density folded into w. For each row i < ``n_real``,
-    M_i = Σ_j (w_ij / ρ0) ⊗ x_ji (x_ji = x_j - x_i, minimum image, summed in row order), L_i = M_i^-1 and
-    w'_ij = L_i w_ij; rows from ``n_real`` on (walls' ghosts, or a rank's halo: never evaluated) keep w.
-    ConfigError where some M_i is singular.
-    """
-    dim = x_all.shape[1]
-    n_all = offsets.shape[0] - 1
-    rows = np.repeat(np.arange(n_all), np.diff(offsets))
-    xji = box.minimum_image(x_all[nbr] - x_all[rows])
-    grad = w / rho0  # V_j ∇_i W_ij (m_j = rho0 V_j)
-    if n_all > n_real:  # rows past n_real are never evaluated: leave them uncorrected
-        real = rows < n_real
-        moment = np.zeros((n_real, dim, dim))
-        np.add.at(moment, rows[real], grad[real, :, None] * xji[real, None, :])
-        check_moment(moment)
-        lmat = np.linalg.inv(moment)
-        w = w.copy()
-        w[real] = np.einsum("kab,kb->ka", lmat[rows[real]], w[real])
-        return w, lmat
-    moment = np.zeros((n_real, dim, dim))
-    np.add.at(moment, rows, grad[:, :, None] * xji[:, None, :])
-    check_moment(moment)
-    lmat = np.linalg.inv(moment)
-    return np.einsum("kab,kb->ka", lmat[rows], w), lmat
-
-
-def check_moment(moment: np.ndarray) -> None:
-    """ConfigError where a gradient moment M_i (n, d, d) is singular (too few or collinear neighbours)."""
-    dim = moment.shape[-1]
-    if np.any(np.abs(np.linalg.det(moment)) < 1e-12 * np.abs(np.einsum("nii->n", moment)) ** dim):
-        raise ConfigError("correction", "kgc: the gradient moment is singular on some particle (too few or "
-                          "collinear neighbours); raise h_ratio or use correction='none'")
 
 
 class Simulation:
