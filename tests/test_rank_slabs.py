@@ -19,7 +19,8 @@ import pytest
 from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
 from warp_acoustics import boundaries as bd
 from warp_acoustics import distributed_nd as dnd
-from warp_acoustics.geometry import Box, box_lattice, cube
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.geometry import box_lattice, cube
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver import Simulation
 
@@ -154,9 +155,16 @@ def test_the_planned_structure_is_the_one_the_single_process_builds(ps, config, 
     assert setup.structure is None  # nothing built on the device by the host's set-up
 
 
-def test_a_lattice_asked_for_where_none_applies_is_refused_by_the_whole_build():
+def test_a_lattice_asked_for_where_none_applies_and_the_search_are_refused_by_the_set_up():
+    """The ranks' set-up reads the single process's rule (solver.structure_kind): a lattice asked for on a
+    jittered set is refused as the single process refuses it; the per-call search runs on one process only."""
     ps = box_lattice(cube(2, 1.0), 0.05, jitter=0.2)
     config = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="lattice")
-    assert dnd.planned_kind(Simulation(ps, Medium(), config, host_only=True)) == "full"
-    with pytest.raises(Exception, match="lattice needs an exact lattice"):
+    with pytest.raises(ConfigError, match="lattice needs an exact lattice"):
+        dnd.planned_kind(Simulation(ps, Medium(), config, host_only=True))
+    with pytest.raises(ConfigError, match="lattice needs an exact lattice"):
         Simulation(ps, Medium(), config)
+    searching = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, update="every_step")
+    with pytest.raises(ConfigError) as info:
+        dnd.planned_kind(Simulation(ps, Medium(), searching, host_only=True))
+    assert info.value.parameter == "update"

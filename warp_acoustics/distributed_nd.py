@@ -95,7 +95,7 @@ from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .diffusion_nd import pair_values, viscosity
 from .accuracy import kgc_lattice, kgc_rows
-from .solver import Simulation, Snapshot, initial_state
+from .solver import Simulation, Snapshot, initial_state, structure_kind
 from .halo import Halo
 from .structures import build_csr, build_lattice
 from .structures.csr import CSR, arrays_type
@@ -162,18 +162,14 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
 def planned_kind(setup: Simulation) -> str:
     """What each rank builds for a host-only set-up (Simulation(host_only=True)): ``lattice`` (the whole set's
     lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), or ``full`` (the fallback:
-    the whole set's run built on every rank, then cut: the band, and a lattice asked for where none applies, which
-    that build refuses). The choice of Simulation._build_structure, read from the same settings
-    (tests/test_rank_slabs.py checks that the two agree)."""
-    c, p = setup.config, setup.particles
-    want = setup.structure_request
-    if want == "band":
-        return "full"
-    exact_lattice = p.shape is not None and bool(np.all(p.volume == p.volume[0]))
-    lattice_ok = exact_lattice and (c.correction == "none" or all(p.box.periodic))
-    if want == "lattice":
-        return "lattice" if lattice_ok else "full"
-    return "lattice" if want == "auto" and lattice_ok and c.search == "hashgrid" else "csr"
+    the whole set's run built on every rank, then cut: the band). The structure is solver.structure_kind's, the
+    rule the single process builds by; ConfigError (alike on every rank) where it refuses, and for the search
+    (``update="every_step"``), which runs on one process."""
+    kind = structure_kind(setup.structure_request, setup.config, setup.particles)
+    if kind == "search":
+        raise ConfigError("update", "every_step (the search in every rate call) runs on one process; on MPI ranks "
+                          "use update once")
+    return "full" if kind == "band" else kind
 
 
 def whole_lattice(setup: Simulation):

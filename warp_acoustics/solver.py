@@ -127,6 +127,26 @@ def initial_state(initial, n: int, dim: int, rho0: np.ndarray) -> tuple:
     return out[0], out[1]
 
 
+def structure_kind(request: str, config: SolverConfig, particles: ParticleSet) -> str:
+    """The structure a run builds (``search``, ``band``, ``lattice`` or ``csr``) for the structure asked of the
+    set-up (``request``: the config's, ``auto`` made ``band`` on a sorted 1D set and ``csr`` where walls have
+    ghosts, by :class:`Simulation`): ``update="every_step"`` the search; else the band or the lattice where asked,
+    ``auto`` the lattice on an exact lattice (the gradient correction: fully periodic) when ``search`` is hashgrid;
+    else the CSR. ConfigError where a lattice is asked for and none applies. The one rule the solver and the
+    ranks' set-up (distributed_nd.py) read."""
+    p = particles
+    exact_lattice = p.shape is not None and bool(np.all(p.volume == p.volume[0]))
+    lattice_ok = exact_lattice and (config.correction == "none" or all(p.box.periodic))
+    if request == "lattice" and not lattice_ok:
+        raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
+                          "with the gradient correction; use csr")
+    if config.update == "every_step":
+        return "search"
+    if request in ("band", "lattice"):
+        return request
+    return "lattice" if request == "auto" and lattice_ok and config.search == "hashgrid" else "csr"
+
+
 class Simulation:
     """SPH linear acoustics on a fixed particle set in 1, 2 or 3 dimensions.
 
@@ -348,22 +368,17 @@ class Simulation:
 
     def _build_structure(self, structure: str):
         c, p = self.config, self.particles
-        exact_lattice = p.shape is not None and np.all(p.volume == p.volume[0])
-        fully_periodic = all(p.box.periodic)
-        lattice_ok = exact_lattice and (c.correction == "none" or fully_periodic)
-        if structure == "lattice" and not lattice_ok:
-            raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
-                              "with the gradient correction; use csr")
+        kind = structure_kind(structure, c, p)
         rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
-        if c.update == "every_step":  # found in every rate call (structures/search_nd.py), walls' ghosts included
+        if kind == "search":  # found in every rate call (structures/search_nd.py), walls' ghosts included
             x_all, v_all = self._all_points()
             return build_search_nd(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h,
                                    self.scalar, self.device, search=c.search)
-        if structure == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py), walls' ghosts included
+        if kind == "band":  # d = 1: the 1D fast path's band (structures/band_nd.py), walls' ghosts included
             x_all, v_all = self._all_points()
             return build_band_nd(x_all[:, 0], rho_w * v_all, float(p.box.period()[0]), self.kernel, self.h,
                                  self.scalar, self.device, search=c.search, n_real=p.n)
-        if structure == "lattice" or (structure == "auto" and lattice_ok and c.search == "hashgrid"):
+        if kind == "lattice":
             return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
                                  self.h, self.scalar, self.device)
         x_all, v_all = self._all_points()
