@@ -164,19 +164,22 @@ om = 2 * math.pi * 340.0 / 2.0
 cases = [(False, dict(correction="kgc", diffusion=0.1),
           dict(zones=[TransparentZone(left_zone(-2.0, 0.0, 4.0, om)), right_zone(4.0, 6.0, 6.0, om)])),
          (True, dict(diffusion=0.1, formulation="linear"), dict()),
-         (False, dict(), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)], layers=[Layer(5.0, 1.0, "high")]))]
-same = []
+         (False, dict(), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)], layers=[Layer(5.0, 1.0, "high")])),
+         (False, dict(correction="kgc", formulation="linear"), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)]))]
+same, local = [], []
 for periodic, options, kw in cases:
     ps = box_lattice(Box((-2.0,), (6.0,), (periodic,)), 0.05)
     rng = np.random.default_rng(5)
     initial = (1e-3 * rng.standard_normal(ps.n), 1e-1 * rng.standard_normal((ps.n, 1)))
     cfg = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="band", check_interval=10, **options)
-    many = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
+    dsim = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, **kw)
+    local.append(not dsim.whole_build)
+    many = dsim.run(0.01, initial=initial)
     if dist.rank() == 0:
         one = Simulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
         same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
 if dist.rank() == 0:
-    print("@@" + json.dumps(same), flush=True)
+    print("@@" + json.dumps([same, local]), flush=True)
 """
 
 
@@ -190,7 +193,11 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
                           capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
     assert proc.returncode == 0, proc.stderr[-2000:]
     line = [s for s in proc.stdout.splitlines() if s.startswith("@@")]
-    assert json.loads(line[0][2:]) == [True, True, True]
+    same, local = json.loads(line[0][2:])
+    assert same == [True, True, True, True]
+    # an open band without diffusion builds only its slab's rows (a band over a window of the positions);
+    # with diffusion, or periodic, every rank builds the whole band first
+    assert local == [False, False, True, True]
 
 
 # -- what the band refuses ---------------------------------------------------------------------

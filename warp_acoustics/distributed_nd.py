@@ -98,6 +98,7 @@ from .accuracy import kgc_lattice, kgc_rows
 from .solver import Simulation, Snapshot, initial_state, structure_kind
 from .halo import Halo
 from .structures import build_csr, build_lattice
+from .structures.band_nd import build_band_nd
 from .structures.csr import CSR, arrays_type
 
 
@@ -161,15 +162,21 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
 
 def planned_kind(setup: Simulation) -> str:
     """What each rank builds for a host-only set-up (Simulation(host_only=True)): ``lattice`` (the whole set's
-    lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), or ``full`` (the fallback:
-    the whole set's run built on every rank, then cut: the band). The structure is solver.structure_kind's, the
+    lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), ``band`` (its rows of a band
+    over a window of the positions: an open axis without walls or diffusion), or ``full`` (the fallback: the whole
+    set's run built on every rank, then cut: the other bands). The structure is solver.structure_kind's, the
     rule the single process builds by; ConfigError (alike on every rank) where it refuses, and for the search
     (``update="every_step"``), which runs on one process."""
     kind = structure_kind(setup.structure_request, setup.config, setup.particles)
     if kind == "search":
         raise ConfigError("update", "every_step (the search in every rate call) runs on one process; on MPI ranks "
                           "use update once")
-    return "full" if kind == "band" else kind
+    if kind == "band":  # its rows from a window's band where they are the whole band's bits: an open axis,
+        # no walls' ghosts (their rows wrap), no diffusion (its pair weights are the whole band's)
+        ghosts = setup.boundary is not None and setup.boundary.ghost_x.shape[0] > 0
+        local = not (setup.particles.box.periodic[0] or ghosts or setup.config.diffusion > 0.0)
+        return "band" if local else "full"
+    return kind
 
 
 def whole_lattice(setup: Simulation):
@@ -364,7 +371,8 @@ class DistributedSimulation:
         rank holds rows of). From ``whole`` where it is built (a lattice of offsets; the fallback's whole run),
         else from the positions: the CSR of a window of the set around the slab (one kernel support along the
         slab axis beyond its particles and its owned partners' ghosts), whose owned rows are the whole set's
-        (ascending j, the same pair weights: structures/csr.py), then the gradient correction of those rows.
+        (ascending j, the same pair weights: structures/csr.py; a band's over the window on an open axis:
+        the same neighbours, weights and order), then the gradient correction of those rows.
         """
         owned = self.owned_of[self.rank]
         c = setup.config
@@ -388,8 +396,12 @@ class DistributedSimulation:
         period = float(setup.particles.box.period()[axis])
         near = window(x_all, axis, float(span.min()), float(span.max()), setup.radius, period)
         box = setup.particles.box
-        sub = build_csr(x_all[near], setup.weight_rho0() * v_all[near], box.period(), box.lo, box.hi, setup.kernel,
-                        setup.h, setup.scalar, setup.device, search=c.search)
+        if self.structure.kind == "band":  # a band over the window: the whole band's weights, bit for bit
+            sub = build_band_nd(x_all[near, 0], setup.weight_rho0() * v_all[near], 0.0, setup.kernel, setup.h,
+                                setup.scalar, setup.device, search=c.search)
+        else:
+            sub = build_csr(x_all[near], setup.weight_rho0() * v_all[near], box.period(), box.lo, box.hi,
+                            setup.kernel, setup.h, setup.scalar, setup.device, search=c.search)
         self._window_bytes = sub.nbytes()
         at = np.searchsorted(near, np.concatenate([owned, held]))  # their rows in the window's CSR
         counts = sub.counts[at]
