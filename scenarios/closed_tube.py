@@ -46,7 +46,8 @@ import numpy as np
 from warp_acoustics import ConfigError, Medium, Scene, SimulationDiverged, SolverConfig, SourceZone, cli, get_kernel, validation
 from warp_acoustics.boundaries import Wall
 from warp_acoustics.geometry import ParticleSet, tube
-from warp_acoustics.solver import Simulation, Snapshot
+from warp_acoustics.run_state import Snapshot
+from warp_acoustics.solver import Simulation
 
 ENDS = ("open", "held", "rigid", "release")
 INITIAL = ("pulse", "standing")

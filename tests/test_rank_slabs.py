@@ -156,7 +156,7 @@ def test_the_planned_structure_is_the_one_the_single_process_builds(ps, config, 
 
 
 def test_a_lattice_asked_for_where_none_applies_and_the_search_are_refused_by_the_set_up():
-    """The ranks' set-up reads the single process's rule (solver.structure_kind): a lattice asked for on a
+    """The ranks' set-up reads the single process's rule (particle_setup.structure_kind): a lattice asked for on a
     jittered set is refused as the single process refuses it; the per-call search runs on one process only."""
     ps = box_lattice(cube(2, 1.0), 0.05, jitter=0.2)
     config = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, structure="lattice")

@@ -18,7 +18,8 @@ from .kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
 from .config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
 from .geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
 from .scene import Result, Scene, run_scene  # noqa: E402
-from .solver import Simulation, Snapshot  # noqa: E402
+from .run_state import Snapshot  # noqa: E402
+from .solver import Simulation  # noqa: E402
 from .sources import SourceZone, left_zone, right_zone  # noqa: E402
 from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation  # noqa: E402
 

@@ -95,7 +95,9 @@ from .geometry import ParticleSet
 from .run_loop import Parts, RunLoop, check_run_arguments
 from .diffusion_nd import pair_values, viscosity
 from .accuracy import kgc_lattice, kgc_rows
-from .solver import Simulation, Snapshot, initial_state, structure_kind
+from .particle_setup import structure_kind
+from .run_state import Snapshot, initial_state
+from .solver import Simulation
 from .halo import Halo
 from .structures import build_csr, build_lattice
 from .structures.band_nd import build_band_nd
@@ -164,7 +166,7 @@ def planned_kind(setup: Simulation) -> str:
     """What each rank builds for a host-only set-up (Simulation(host_only=True)): ``lattice`` (the whole set's
     lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), ``band`` (its rows of a band
     over a window of the positions: an open axis without walls or diffusion), or ``full`` (the fallback: the whole
-    set's run built on every rank, then cut: the other bands). The structure is solver.structure_kind's, the
+    set's run built on every rank, then cut: the other bands). The structure is particle_setup.structure_kind's, the
     rule the single process builds by; ConfigError (alike on every rank) where it refuses, and for the search
     (``update="every_step"``), which runs on one process."""
     kind = structure_kind(setup.structure_request, setup.config, setup.particles)

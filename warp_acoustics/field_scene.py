@@ -36,7 +36,8 @@ from .probes import ProbeSamples, check_every, parse_positions
 from .run_loop import COMPILE_NOTE
 from .scene import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
 from .config import Medium, SolverConfig
-from .solver import SOURCE_H_RATIO, Snapshot
+from .run_state import Snapshot
+from .solver import SOURCE_H_RATIO
 
 
 @dataclass

@@ -43,7 +43,8 @@ from .probes import ProbeSamples, ProbeSpec
 from .progress import say
 from .config import RENAMED, Medium, SolverConfig, check_config
 from .domain import FieldScene, build
-from .solver import Simulation, Snapshot
+from .run_state import Snapshot
+from .solver import Simulation
 from .sources import SourceZone
 from .zones_nd import TransparentZone
 

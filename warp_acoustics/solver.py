@@ -52,7 +52,6 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
@@ -73,7 +72,9 @@ from .run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
 from .accuracy import kgc_lattice, kgc_rows
 from .config import PRECISIONS, Medium, SolverConfig, check_config, resolve_device
 from .structures import build_csr, build_lattice
-from .point_sources import PointSource, source_table
+from .point_sources import source_table
+from .particle_setup import assign_media, check_geometry, check_sources, structure_kind
+from .run_state import Snapshot, check_resume_state, initial_state
 from .structures.band_nd import build_band_nd, ghost_order, sorted_along_x
 from .structures.search_nd import build_search_nd
 
@@ -81,70 +82,6 @@ ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
 #: smoothing length of a point source's distribution over dx (the cubic spline's support is twice it)
 SOURCE_H_RATIO = 3.0
-
-
-@dataclass
-class Snapshot:
-    """The state at one time level, on the host in float64.
-
-    Attributes:
-        step: step index n.   t: time t^n, s.
-        x: positions, m, (N, d) (the particle set's own array: do not modify).
-        drho: δρ, kg/m^3, (N,).   p: pressure, Pa, (N,).   u: velocity at t^n, m/s, (N, d).
-    """
-
-    step: int
-    t: float
-    x: np.ndarray
-    drho: np.ndarray
-    p: np.ndarray
-    u: np.ndarray
-
-
-def initial_state(initial, n: int, dim: int, rho0: np.ndarray) -> tuple:
-    """``initial`` = (δρ0 (n,) kg/m^3, u0 (n, dim) m/s) checked and as float64 copies, or None: rest.
-
-    ConfigError where a shape is wrong, a value not finite, or ρ0 + δρ0 <= 0 somewhere
-    (``rho0``: (n,) or a scalar, kg/m^3).
-    """
-    if initial is None:
-        return np.zeros(n), np.zeros((n, dim))
-    try:
-        drho0, u0 = initial
-    except (TypeError, ValueError):
-        raise ConfigError("initial", "must be a pair (drho0, u0) of arrays of shapes (N,) and (N, d)") from None
-    out = []
-    for name, a, shape in (("drho0", drho0, (n,)), ("u0", u0, (n, dim))):
-        try:
-            a = np.array(a, dtype=np.float64).reshape(shape)
-        except (TypeError, ValueError):
-            raise ConfigError(f"initial {name}", f"must be an array of shape {shape}") from None
-        if not np.all(np.isfinite(a)):
-            raise ConfigError(f"initial {name}", "must be finite")
-        out.append(a)
-    if np.any(rho0 + out[0] <= 0.0):
-        raise ConfigError("initial drho0", f"must keep rho0 + drho0 > 0 (rho0 = {np.min(rho0)})")
-    return out[0], out[1]
-
-
-def structure_kind(request: str, config: SolverConfig, particles: ParticleSet) -> str:
-    """The structure a run builds (``search``, ``band``, ``lattice`` or ``csr``) for the structure asked of the
-    set-up (``request``: the config's, ``auto`` made ``band`` on a sorted 1D set and ``csr`` where walls have
-    ghosts, by :class:`Simulation`): ``update="every_step"`` the search; else the band or the lattice where asked,
-    ``auto`` the lattice on an exact lattice (the gradient correction: fully periodic) when ``search`` is hashgrid;
-    else the CSR. ConfigError where a lattice is asked for and none applies. The one rule the solver and the
-    ranks' set-up (distributed_nd.py) read."""
-    p = particles
-    exact_lattice = p.shape is not None and bool(np.all(p.volume == p.volume[0]))
-    lattice_ok = exact_lattice and (config.correction == "none" or all(p.box.periodic))
-    if request == "lattice" and not lattice_ok:
-        raise ConfigError("structure", "lattice needs an exact lattice (no jitter), and a fully periodic box "
-                          "with the gradient correction; use csr")
-    if config.update == "every_step":
-        return "search"
-    if request in ("band", "lattice"):
-        return request
-    return "lattice" if request == "auto" and lattice_ok and config.search == "hashgrid" else "csr"
 
 
 class Simulation:
@@ -216,9 +153,9 @@ class Simulation:
         self.scalar = PRECISIONS[config.precision]
         self.h = config.h_ratio * config.dx
         self.radius = self.kernel.radius(self.h)
-        self._check_geometry()
+        check_geometry(self.particles, self.radius)
         self.sources = tuple(sources)
-        self._check_sources()
+        check_sources(self.sources, self.particles.box, self.dim)
         self.boundary = None
         self._n_all = particles.n
         self.absorber = validation.choice("absorber", absorber, ABSORBERS)
@@ -288,63 +225,11 @@ class Simulation:
     # -- set-up -------------------------------------------------------------
 
     def _assign_media(self, regions, interface_form):
-        """rho0_i, c0_i (host float64 (N,)) and the form index (-1: one medium)."""
-        n = self.particles.n
-        rho0 = np.full(n, self.medium.rho0)
-        c0 = np.full(n, self.medium.c0)
-        try:
-            regions = list(regions)
-        except TypeError:
-            raise ConfigError("regions", "must be a sequence of (Medium, inside) pairs") from None
-        for k, region in enumerate(regions):
-            try:
-                med, inside = region
-            except (TypeError, ValueError):
-                raise ConfigError("regions", f"region {k} must be a pair (Medium, inside)") from None
-            validation.instance("regions", med, Medium)
-            med.validate()
-            mask = np.asarray(inside(self.particles.x), dtype=bool).reshape(-1)
-            if mask.shape != (n,):
-                raise ConfigError("regions", f"region {k}'s inside() must return {n} booleans, got {mask.shape}")
-            rho0[mask], c0[mask] = med.rho0, med.c0
-        self.multi = bool(regions)
-        self.form = -1
-        if self.multi:
-            self.form = eqn.INTERFACE_FORMS.index(validation.choice("interface_form", interface_form,
-                                                                    eqn.INTERFACE_FORMS))
-        self.rho0_i, self.c0_i = rho0, c0
-        self.c_max = float(c0.max())
+        """rho0_i, c0_i (host float64 (N,)), the form index (-1: one medium) and what follows from them."""
+        self.rho0_i, self.c0_i, self.form = assign_media(self.particles, self.medium, regions, interface_form)
+        self.multi = self.form >= 0
+        self.c_max = float(self.c0_i.max())
         self.interface_form = interface_form if self.multi else None
-
-    def _check_geometry(self):
-        p, box = self.particles, self.particles.box
-        span = box.lengths
-        if np.any(span < self.radius):
-            a = int(np.argmin(span))
-            raise ConfigError("box", f"axis {a} is {span[a]:.4g} m long, shorter than the kernel support "
-                              f"{self.radius:.4g} m; enlarge the box or refine dx")
-        period = box.period()
-        if np.any((period > 0.0) & (period <= 2.0 * self.radius)):
-            raise ConfigError("box", f"a periodic axis must be longer than two kernel supports "
-                              f"({2 * self.radius:.4g} m)")
-        lo, hi = np.asarray(box.lo), np.asarray(box.hi)
-        tol = 0.5 * p.dx
-        if np.any(p.x < lo - tol) or np.any(p.x > hi + tol):
-            raise ConfigError("x", "particles must lie inside the box")
-
-    def _check_sources(self):
-        if not self.sources:
-            return
-
-        box = self.particles.box
-        for k, s in enumerate(self.sources):
-            validation.instance("sources", s, PointSource)
-            pos = np.asarray(s.position, dtype=np.float64)
-            if pos.shape != (self.dim,):
-                raise ConfigError("source position", f"source {k} needs {self.dim} coordinates, got {pos.shape[0]}")
-            if np.any(pos < np.asarray(box.lo)) or np.any(pos > np.asarray(box.hi)):
-                raise ConfigError("source position", f"source {k + 1} at ({', '.join(f'{float(c):g}' for c in pos)}) m lies outside the domain "
-                                  f"[{box.lo}, {box.hi}] m")
 
     def _prepare_boundaries(self, walls, layers, source_h_ratio):
         """Cut at the walls, make the ghosts (appended after the real particles), grade the layers."""
@@ -904,30 +789,7 @@ class Simulation:
 
     def check_resume(self, state, dt, n_steps, interval, chunk) -> dict:
         """``state`` (a :meth:`checkpoint_state`) checked against this run: ConfigError naming ``resume``."""
-        if not isinstance(state, dict):
-            raise ConfigError("resume", f"must be a dict from Simulation.checkpoint_state, got "
-                              f"{type(state).__name__}")
-        want = self._state_arrays()
-        missing = [k for k in (*want, "cur", "step", "n_steps", "dt", "interval", "chunk_steps", "e0")
-                   if k not in state]
-        if missing:
-            raise ConfigError("resume", f"the state lacks {', '.join(missing)} (not a state of this run)")
-        for key, value in {"n_steps": n_steps, "dt": dt, "interval": interval, "chunk_steps": chunk}.items():
-            got = np.asarray(state[key]).item()
-            if got != value:
-                raise ConfigError("resume", f"the state was saved with {key} = {got!r}, this run has {value!r} "
-                                  "(not the same run)")
-        for key, target in want.items():
-            a, like = np.asarray(state[key]), target.numpy()
-            if a.shape != like.shape or a.dtype != like.dtype:
-                raise ConfigError("resume", f"{key} has shape {a.shape} and type {a.dtype}, this run needs "
-                                  f"{like.shape} of {like.dtype} (not the same run or precision)")
-        step, cur = int(np.asarray(state["step"])), int(np.asarray(state["cur"]))
-        if not (0 < step < n_steps) or cur not in (0, 1) or int(np.asarray(state["clock"])[0]) != step:
-            raise ConfigError("resume", f"inconsistent state: step {step} of {n_steps}, buffer {cur}")
-        if not math.isfinite(float(np.asarray(state["e0"]))):
-            raise ConfigError("resume", "the guard's reference energy e0 is not finite")
-        return state
+        return check_resume_state(state, self._state_arrays(), dt, n_steps, interval, chunk)
 
     def load_state(self, state) -> tuple:
         """Put a checked :meth:`checkpoint_state` back on the device; returns (step, e0)."""
