@@ -11,12 +11,12 @@ import itertools
 import numpy as np
 import pytest
 
+from reference_sets import random_set
 from warp_acoustics import reference, stability
 from warp_acoustics.boundaries import Wall
 from warp_acoustics.errors import ConfigError, SimulationDiverged
 from warp_acoustics.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.kernels import get_kernel
-from warp_acoustics.point_sources import PointSource
 from warp_acoustics.solver import Medium, SolverConfig
 from warp_acoustics.solver import Simulation
 
@@ -38,16 +38,8 @@ CASES = [
 @pytest.mark.parametrize("dim, structure, form, correction, periodic, jitter, with_source", CASES)
 def test_warp_matches_the_numpy_reference_with_diffusion(device, dim, structure, form, correction, periodic, jitter,
                                                          with_source):
-    n_axis = 14 if dim == 2 else 8
-    dx = 0.1
-    box = Box((-0.5 * n_axis * dx,) * dim, (0.5 * n_axis * dx,) * dim, periodic)
-    ps = box_lattice(box, dx, jitter=jitter, seed=5)
-    rng = np.random.default_rng(3)
-    if jitter > 0.0:  # unequal volumes too, so that a V_i in place of a V_j shows
-        ps.volume = ps.volume * rng.uniform(0.8, 1.2, ps.n)
-    drho0 = 1e-3 * rng.standard_normal(ps.n)
-    u0 = 1e-1 * rng.standard_normal((ps.n, dim))
-    sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
+    box, ps, (drho0, u0), sources = random_set(dim, periodic, jitter, 3, with_source)
+    dx = ps.dx
     common = dict(dx=dx, h_ratio=1.3, cfl=0.6, correction=correction, formulation="linear", device=device,
                   check_interval=4)
     sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(diffusion=0.1, diffusion_form=form, structure=structure,

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from reference_sets import random_set
 from warp_acoustics import analytic
 from warp_acoustics.errors import ConfigError, SimulationDiverged
 from warp_acoustics.kernels import get_kernel
@@ -198,16 +199,8 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
     from warp_acoustics import reference
 
     per = periodic if isinstance(periodic, tuple) else (periodic,) * dim
-    n_axis = 14 if dim == 2 else 8
-    dx = 0.1
-    box = Box((-0.5 * n_axis * dx,) * dim, (0.5 * n_axis * dx,) * dim, per)
-    ps = box_lattice(box, dx, jitter=jitter, seed=5)
-    rng = np.random.default_rng(2)
-    if jitter > 0.0:  # unequal volumes too, so that a V_i in place of a V_j shows
-        ps.volume = ps.volume * rng.uniform(0.8, 1.2, ps.n)
-    drho0 = 1e-3 * rng.standard_normal(ps.n)
-    u0 = 1e-1 * rng.standard_normal((ps.n, dim))
-    sources = [PointSource((0.05,) * dim, 1e-2, "ricker", 300.0, 2e-3)] if with_source else []
+    box, ps, (drho0, u0), sources = random_set(dim, per, jitter, 2, with_source)
+    dx = ps.dx
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=0.9, correction=correction, formulation=formulation,
                        device=device, check_interval=4, structure="csr")
     sim = Simulation(ps, Medium(340.0, 1.2), cfg, sources=sources, source_h_ratio=2.0)
