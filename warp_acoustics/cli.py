@@ -19,6 +19,7 @@ import signal
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -29,8 +30,7 @@ from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, Warp
 from .kernels import KERNELS
 from .probes import METHODS, ProbeSpec, check_every, parse_positions
 from .scene import DIMS, METHOD_BY_DIM
-from .config import check_config
-from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig
+from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig, check_config
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
@@ -474,20 +474,19 @@ def method_text(config: SolverConfig) -> str:
 def _run(name, args, parser, build, method_defaults) -> int:
     """A plane-wave scene's (scene.Scene) command-line run: :func:`run_command` with its parts."""
 
-    chosen = {}
-
     def prepare(args, state, out, lead):
         scene = build(args).validate()
         config = scene_config(args, method_defaults)
         check_config(config, scene.dim)  # the method's own checks first (a bad dx before its resolution)
         scenes.check_limits(scene, config)  # refuse before saying anything
-        chosen["probes"], writers, _ = output_options(args, scene, out, state)
+        probes, writers = output_options(args, scene, out, state)
+        scene = replace(scene, probes=probes)  # the flags' probes, else the scene's own (what run_scene records)
         start = f"{name}: " + (f"preset {args.preset}, " if args.preset else "") + method_text(config)
         return scene, config, writers, start
 
     def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
         return scenes.run_scene(scene, config, resume=resume, checkpoint_every=every, checkpoint_seconds=seconds,
-                                on_checkpoint=on_checkpoint, probes=chosen["probes"], on_check=on_check)
+                                on_checkpoint=on_checkpoint, on_check=on_check)
 
     def summary(result, out, written):
         m = result.metrics
@@ -515,7 +514,8 @@ def _run(name, args, parser, build, method_defaults) -> int:
 
 
 def output_options(args, scene, out, state, dim: int = 1):
-    """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}, on_check or None) from the flags."""
+    """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}) from the flags (run_command makes
+    the writers' on_check)."""
     probes = None
     every = check_every(getattr(args, "probe_every", 1))
     method = getattr(args, "probe_method", "sph")
@@ -538,14 +538,7 @@ def output_options(args, scene, out, state, dim: int = 1):
     if getattr(args, "animate", False):
         lo_hi = getattr(scene, "physical", None)
         writers["animation"] = output.Animator(scene.name, getattr(scene, "exact_pressure", None), lo_hi)
-    if not writers:
-        return probes, writers, None
-
-    def on_check(sim, done, n_steps):
-        for w in writers.values():
-            w.on_check(sim, done, n_steps)
-
-    return probes, writers, on_check
+    return probes, writers
 
 
 def finish_output(writers, out, say) -> list:

@@ -425,11 +425,11 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     for _, text in warnings:
         say(config.progress, f"warning: {text} (forced)", level=30)
     probes = probes if probes is not None else scene.probes
+    if on_check is not None and not callable(on_check):  # refused before anything is built
+        raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
 
     sim = build(field_scene(scene, config, jitter, seed, probes), config)
     free = sim.zone_of < 0  # neither driven by a zone nor a wall's ghost (a transparent zone's relaxed part: free)
-    if on_check is not None and not callable(on_check):
-        raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
     base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
             "jitter": jitter, "versions": io.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     if warnings:

@@ -349,6 +349,7 @@ class Simulation:
         local.rho0_i, local.c0_i = self.rho0_i[real], self.c0_i[real]
         local._n_all = int(order.size)
         local.boundary, local.structure, local.zones = boundary, structure, zones
+        local.zone_plan = zones.prepared if zones is not None else None  # the slab's share, in its numbering
         local._source_weights = list(source_weights)
         local._probe_index, local._probe_table, local._probe_requested = probe_index, probe_table, probe_requested
         local.halo, local.kgc_matrices, local.run_info = None, None, None
