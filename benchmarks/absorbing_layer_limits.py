@@ -32,9 +32,10 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import absorbing_layer
-from warp_acoustics import get_kernel, presets, run_scene
-from warp_acoustics.boundaries import Boundaries, Layer, Profile, Wall
-from warp_acoustics.stability import symbol
+from warp_acoustics import get_kernel, run_scene
+from warp_acoustics.model import presets
+from warp_acoustics.model.boundaries import Boundaries, Layer, Profile, Wall
+from warp_acoustics.physics.stability import symbol
 
 NAME = "absorbing_layer_limits"
 DX = 0.05

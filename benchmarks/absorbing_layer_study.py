@@ -25,7 +25,7 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import absorbing_layer
-from warp_acoustics.boundaries import DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS
+from warp_acoustics.model.boundaries import DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS
 
 ORDERS = (1.0, 2.0, 3.0)
 STRENGTHS = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0)

@@ -68,7 +68,7 @@ def sph_point(fields, dx, cfl, repeats):
 def devito_point(space_order, n, repeats):
     from devito import Eq, Grid, Operator, TimeFunction, configuration, solve
 
-    from warp_acoustics import analytic
+    from warp_acoustics.physics import analytic
 
     configuration["log-level"] = "ERROR"
     dx = BOX / n

@@ -10,7 +10,7 @@ more accurate), and marks the targets (rms <= 1e-3 pA, overshoot <= 1 % pA,
 <= 1 s). Peers on the same chart: the paper's configuration (all-pair search
 evaluated in every step, cubic spline, h = 1.3 dx: Simulation's search structure,
 ``update="every_step"``), and the plain-NumPy implementation of the scheme,
-``warp_acoustics.reference``, on the same particles (geometry.tube). The Warp points run
+``warp_acoustics.solver.reference``, on the same particles (geometry.tube). The Warp points run
 through scene.run_scene: the one solver (Simulation) at d = 1.
 
 A CFL given as ``("limit", f)`` is f times the von Neumann limit of the
@@ -33,8 +33,9 @@ from io import StringIO
 from pathlib import Path
 
 from benchmarks import harness
-from warp_acoustics import SolverConfig, get_kernel, run_scene, stability
-from warp_acoustics.metrics import relative_errors, wave_metrics
+from warp_acoustics import SolverConfig, get_kernel, run_scene
+from warp_acoustics.physics import stability
+from warp_acoustics.analysis.metrics import relative_errors, wave_metrics
 
 NAME = "accuracy_sweep"
 SCENES = ("one_way", "counter_propagating")
@@ -143,8 +144,8 @@ def run_warp_point(mod, config: SolverConfig, repeat_below_s=0.2, max_runs=3):
 
 def run_reference_point(mod, config: SolverConfig, max_runs=3, repeat_below_s=0.2) -> dict:
     """The NumPy reference on the scene: same metrics as run_scene, stepping time of its loop alone."""
-    from warp_acoustics.geometry import tube
-    from warp_acoustics.reference import Scheme, time_step
+    from warp_acoustics.model.geometry import tube
+    from warp_acoustics.solver.reference import Scheme, time_step
 
     scene = paper_scene(mod)
     parts = tube(scene.x_min, scene.x_max, config.dx)  # the particles run_scene gives the solver at d = 1
@@ -278,7 +279,7 @@ def short(r) -> str:
 
 def preset_rows(rows) -> dict:
     """The rows of ``rows`` run with a preset's configuration, by preset name."""
-    from warp_acoustics import presets
+    from warp_acoustics.model import presets
 
     out = {}
     for name in ("accurate", "fast"):

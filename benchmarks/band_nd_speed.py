@@ -6,7 +6,7 @@ The set is ab_speed.py's 1D case, a one_way-like set: particles x = j dx from
 default CFL, no correction, the paper's rates). Simulation steps it with each of
 ``--structures`` (default ``band``: the 1D fast path, rows of implicit contiguous
 neighbours; ``lattice``: fixed offsets; ``csr``: the list searched once through
-wp.HashGrid); the driven zone is zones_nd's in all three. (Before the 1D stack was
+wp.HashGrid); the driven zone is zone_kernels's in all three. (Before the 1D stack was
 deleted this benchmark also stepped its solver.Simulation; it now compares the one
 solver's structures only.) Each is built and warmed up (compilation, the graph's
 capture) once; the repeats then alternate them in a rotating order, so that a drift of
@@ -37,10 +37,10 @@ STRUCTURES = ("band", "lattice", "csr")
 
 def build(structure: str, n_target: int, steps: int, device: str, precision: str):
     """(Simulation of the one_way-like set with ``structure``, t_end of ``steps`` steps)."""
-    from warp_acoustics.geometry import tube
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver import Simulation
-    from warp_acoustics.sources import left_zone
+    from warp_acoustics.model.geometry import tube
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.solver.simulation import Simulation
+    from warp_acoustics.model.sources import left_zone
 
     x_min, x_max = -10.0, 80.0
     dx = (x_max - x_min) / (n_target - 1)

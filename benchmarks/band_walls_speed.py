@@ -25,10 +25,10 @@ CASES = ("open", "high", "low", "both", "csr")
 
 
 def build(case: str, n: int):
-    from warp_acoustics.boundaries import Wall
-    from warp_acoustics.config import Medium, SolverConfig
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model.boundaries import Wall
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
 
     dx = 1.0 / n
     lo, hi = 0.0, 1.0

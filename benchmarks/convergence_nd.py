@@ -3,7 +3,7 @@
     python -m benchmarks.convergence_nd [--out docs/data]
 
 Runs scenarios.periodic_pulse in 2D at fixed h/dx and CFL 1.0 for several dx and
-fits the order of the rms error (convergence.py). The uncorrected cubic spline
+fits the order of the rms error (analysis/convergence.py). The uncorrected cubic spline
 at h = 1.3 dx carries its lattice moment M1 != 1 (a phase-speed error no
 refinement removes), so its error stalls; the correction restores second order.
 """
@@ -25,7 +25,7 @@ DXS = (0.125, 0.1, 0.0625, 0.05, 0.04)
 
 def main(argv=None) -> int:
     from scenarios import periodic_pulse
-    from warp_acoustics.convergence import fit_order
+    from warp_acoustics.analysis.convergence import fit_order
 
     ap = harness.parser(NAME, __doc__)
     ap.add_argument("--out", default=None, help="folder of convergence_nd.json (default: print only)")

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from benchmarks import harness
-from warp_acoustics.convergence import convergence_study
+from warp_acoustics.analysis.convergence import convergence_study
 
 NAME = "convergence_slopes"
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import counter_propagating, one_way
-from warp_acoustics.metrics import wave_regions
+from warp_acoustics.analysis.metrics import wave_regions
 
 NAME = "diffusion_cost"
 

@@ -4,7 +4,7 @@ A periodic 2D lattice (the lattice structure) or the same set jittered by 0.05 d
 cubic spline h = 1.3 dx, linearised rates, CFL 1, a Gaussian pulse; each configuration
 is run ``--repeat`` times (interleaved) and the least stepping wall time is kept. Prints
 a table; nothing is written. Without diffusion the step's kernels are those of a build
-without the diffusion (diffusion_nd.py adds its launches only when delta > 0).
+without the diffusion (physics/diffusion.py adds its launches only when delta > 0).
 
     python -m benchmarks.diffusion_nd_cost [--n 160] [--steps 300] [--repeat 3] [--device cpu]
 """
@@ -22,9 +22,9 @@ VARIANTS = (("none", 0.0), ("molteni", 0.02), ("antuono", 0.02))
 
 
 def _simulation(structure, n, delta, form, device):
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.solver.simulation import Simulation
 
     dx = 0.01
     ps = box_lattice(Box((0.0, 0.0), (n * dx, n * dx), (True, True)), dx,

@@ -1,4 +1,4 @@
-"""Strong and weak scaling of the 1D scene over MPI ranks (the one solver at d = 1: warp_acoustics/distributed_nd.py).
+"""Strong and weak scaling of the 1D scene over MPI ranks (the one solver at d = 1: warp_acoustics/parallel/ranks.py).
 
 The one-way scene at the dx that gives N particles, ``--steps`` steps. For each N
 and R in ``--ranks``: the command line under ``mpiexec -n R`` (R = 1: the plain
@@ -11,7 +11,7 @@ into ``--out``. Needs the ``[mpi]`` extra.
 
     python -m benchmarks.distributed_scaling --out docs/data
 
-``--nd``: the 2D and 3D solver instead (warp_acoustics/distributed_nd.py): the
+``--nd``: the 2D and 3D solver instead (warp_acoustics/parallel/ranks.py): the
 periodic_pulse scene (its default method, float64, CPU) at the particle counts
 ``--n2`` (2D) and ``--n3`` (3D), strong scaling over ``--ranks``, each multi-rank
 result checked bit for bit; besides the wall times, every rank's CPU seconds of the

@@ -23,7 +23,7 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.metrics import wave_regions
+from warp_acoustics.analysis.metrics import wave_regions
 
 NAME = "error_floor"
 

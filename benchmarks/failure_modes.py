@@ -36,8 +36,8 @@ from benchmarks import harness
 from scenarios import closed_tube, one_way
 from warp_acoustics import (ConfigError, KERNELS, SimulationDiverged, SolverConfig, get_kernel, run_scene,
                             stability)
-from warp_acoustics.cfl_search import find_limit
-from warp_acoustics.scene import shifted
+from warp_acoustics.analysis.cfl_search import find_limit
+from warp_acoustics.scenes.plane_wave import shifted
 
 NAME = "failure_modes"
 MODES = ("cfl", "h_ratio", "jitter", "precision", "long_run")

@@ -17,7 +17,8 @@ import json
 import sys
 
 from benchmarks import harness
-from warp_acoustics import accuracy, get_kernel
+from warp_acoustics import get_kernel
+from warp_acoustics.physics import accuracy
 
 NAME = "front_law"
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The MPI path on a CUDA machine: ranks on GPUs with the halo staged through pinned host buffers.
-# On a one-GPU host every rank shares cuda:0 (distributed.py maps local rank modulo the GPUs), which
+# On a one-GPU host every rank shares cuda:0 (parallel/distributed.py maps local rank modulo the GPUs), which
 # checks the staging path and the bit-identity; on a multi-GPU host it is one rank per GPU.
 # Needs mpi4py and an MPI (the mpich wheel) importable. Results go to ${1:-results/gpu_mpi}.
 # SECTIONS picks what runs (default both): "1d" the one-way scene's identity and throughput on 1-3 ranks;

@@ -14,7 +14,8 @@ import sys
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import get_kernel, stability
+from warp_acoustics import get_kernel
+from warp_acoustics.physics import stability
 
 NAME = "h_ratio_study"
 

@@ -7,7 +7,7 @@ only where the script has it, with the script's own default), runs under
 in one line naming the flag and exit status 2, not a traceback), creates its
 folders with :func:`output_dir` and writes through :func:`write_json`,
 :func:`write_text` and :func:`save_figure`, which write atomically (a temporary
-file renamed into place: warp_acoustics.io) and put :func:`header` first in
+file renamed into place: warp_acoustics.io.files) and put :func:`header` first in
 every JSON: commit, date, command line, device, precision, Warp/NumPy/Python
 versions, CPU count and load average, so that a file says what produced it.
 
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from warp_acoustics import io
+from warp_acoustics.io import files
 from warp_acoustics.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,7 +75,7 @@ def quiet_warp():
 
 def check_device(device: str) -> str:
     """``device`` if Warp has it here, else ConfigError naming ``--device`` (one line from :func:`main`)."""
-    from warp_acoustics.solver import resolve_device
+    from warp_acoustics.model.config import resolve_device
 
     quiet_warp()
     try:
@@ -97,7 +97,7 @@ def main(run: Callable[[Optional[Sequence[str]]], int], argv: Optional[Sequence[
 def output_dir(path) -> Path:
     """Create the folder ``path`` if needed and check it is writable (ConfigError naming ``--out`` if not)."""
     try:
-        return io.prepare_output_dir(path)
+        return files.prepare_output_dir(path)
     except ConfigError as e:
         raise ConfigError("--out", e.message) from None
 
@@ -149,7 +149,7 @@ def header(name: str, argv: Optional[Sequence[str]] = None, device: Optional[str
         load = None
     return {"commit": commit(), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": command(name, argv),
             "device": device_name(device) if device else None, "precision": precision,
-            **io.versions(), "cpu_count": os.cpu_count(), "load_average": load, "host": platform.node()}
+            **files.versions(), "cpu_count": os.cpu_count(), "load_average": load, "host": platform.node()}
 
 
 def _readable(path: Path) -> Path:
@@ -164,7 +164,7 @@ def write_json(path, data: dict, head: dict) -> Path:
     """Write ``{"header": head, **data}`` to ``path`` atomically (its folder created); return the path."""
     path = Path(path)
     output_dir(path.parent)
-    io.write_json(path, {"header": head, **data})
+    files.write_json(path, {"header": head, **data})
     return _readable(path)
 
 
@@ -172,7 +172,7 @@ def write_text(path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (its folder created)."""
     path = Path(path)
     output_dir(path.parent)
-    with io.atomic_file(path, "w") as f:
+    with files.atomic_file(path, "w") as f:
         f.write(text)
     return _readable(path)
 
@@ -183,7 +183,7 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
 
     path = Path(path)
     output_dir(path.parent)
-    with io.atomic_file(path, "wb") as f:
+    with files.atomic_file(path, "wb") as f:
         fig.savefig(f, format=path.suffix.lstrip(".") or "png", dpi=dpi)
     plt.close(fig)
     return _readable(path)

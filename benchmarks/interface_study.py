@@ -1,7 +1,7 @@
 """R and T errors of each interface form against the impedance ratio Z2/Z1 and against the resolution.
 
 Runs scenarios.interface (1D tone burst from air into medium 2) for every form
-in equations_nd.INTERFACE_FORMS:
+in step_kernels.INTERFACE_FORMS:
 
 * impedance sweep: Z2/Z1 from 1e-3 to 1e4 by ρ2 (c2 = c1, so the wavelength is
   the same on both sides), at ``--ppw`` points per wavelength;
@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import interface as scene_mod
-from warp_acoustics.equations_nd import INTERFACE_FORMS
+from warp_acoustics.solver.step_kernels import INTERFACE_FORMS
 from warp_acoustics.errors import SimulationDiverged
 
 NAME = "interface_study"

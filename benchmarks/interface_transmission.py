@@ -28,8 +28,8 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import interface as scene_mod
-from warp_acoustics import field_scene
-from warp_acoustics.solver import SolverConfig
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.model.config import SolverConfig
 
 NAME = "interface_transmission"
 RHO1 = scene_mod.DEFAULTS["rho1"]

@@ -18,8 +18,8 @@ NAME = "lattice_nd"
 
 
 def main(argv=None) -> int:
-    from warp_acoustics.kernels import KERNELS, get_kernel
-    from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl
+    from warp_acoustics.physics.kernels import KERNELS, get_kernel
+    from warp_acoustics.physics.stability import gradient_moment_nd, max_stable_cfl
 
     ap = harness.parser(NAME, __doc__)
     ap.add_argument("--out", default=None, help="folder of lattice_nd.json (default: print only)")
@@ -35,7 +35,7 @@ def main(argv=None) -> int:
             for d in (1, 2, 3):
                 m1 = float(gradient_moment_nd(k, hr, d)[0, 0]) if d > 1 else None
                 if d == 1:
-                    from warp_acoustics.stability import gradient_moment
+                    from warp_acoustics.physics.stability import gradient_moment
 
                     m1 = gradient_moment(k, hr)
                 row = dict(kernel=name, h_ratio=hr, dim=d, m1=m1, cfl=max_stable_cfl(k, hr, d),

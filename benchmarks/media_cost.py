@@ -32,9 +32,9 @@ def main(argv=None) -> int:
     harness.check_device(args.device)
     out = harness.output_dir(args.out)
     from warp_acoustics.errors import SimulationDiverged
-    from warp_acoustics.geometry import box_lattice, cube
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model.geometry import box_lattice, cube
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.solver.simulation import Simulation
 
     has_regions = "regions" in inspect.signature(Simulation.__init__).parameters
     forms = ["paper", "colagrossi", "hu_adams", "riemann"] if has_regions else []

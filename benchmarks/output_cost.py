@@ -31,9 +31,10 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import presets, run_scene
-from warp_acoustics.output import Animator, FieldWriter
-from warp_acoustics.probes import ProbeSpec
+from warp_acoustics import run_scene
+from warp_acoustics.model import presets
+from warp_acoustics.io.output import Animator, FieldWriter
+from warp_acoustics.model.probes import ProbeSpec
 
 
 NAME = "output_cost"

@@ -34,9 +34,9 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.geometry import tube
-from warp_acoustics.solver import SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.model.config import SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 NAME = "performance"
 
@@ -62,7 +62,7 @@ def measure(method: str, n_target: int, precision: str, device: str, repeats: in
     row = dict(method=method, n=particles.n, dx=dx, precision=precision, device=device, dim=1)
     t0 = time.perf_counter()
     if method == "numpy":
-        from warp_acoustics.reference import Scheme
+        from warp_acoustics.solver.reference import Scheme
 
         cfg = SolverConfig(**cfg_kw)
         scheme = Scheme(particles.x, particles.volume, sc.medium.rho0, sc.medium.c0, cfg.kernel, cfg.h_ratio * dx,

@@ -119,9 +119,9 @@ def plot(data: dict, path) -> None:
 
 
 def main(argv=None) -> int:
-    from warp_acoustics.geometry import box_lattice, cube
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model.geometry import box_lattice, cube
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.solver.simulation import Simulation
 
     ap = harness.parser(NAME, __doc__, out="docs/data", device="cpu", precision="float64",
                         replot="redraw the chart of this JSON and exit", replot_path=True)

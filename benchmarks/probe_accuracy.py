@@ -18,8 +18,9 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics import presets, run_scene
-from warp_acoustics.probes import ProbeSpec
+from warp_acoustics import run_scene
+from warp_acoustics.model import presets
+from warp_acoustics.model.probes import ProbeSpec
 
 NAME = "probe_accuracy"
 POSITIONS = (10.025, 30.0125, 60.0)

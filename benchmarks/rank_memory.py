@@ -1,4 +1,4 @@
-"""Set-up memory per MPI rank against the number of ranks (warp_acoustics/distributed_nd.py).
+"""Set-up memory per MPI rank against the number of ranks (warp_acoustics/parallel/ranks.py).
 
 Each problem is set up (not run) as DistributedSimulation under ``mpiexec -n R`` for R in ``--ranks``
 (R = 1: the single process's Simulation, no MPI), on the CPU: every rank builds only its slab
@@ -39,11 +39,11 @@ PROBLEMS = {
 WORKER = r"""
 import json, resource, sys
 import numpy as np
-from warp_acoustics import distributed
-from warp_acoustics.distributed_nd import DistributedSimulation
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.parallel import distributed
+from warp_acoustics.parallel.ranks import DistributedSimulation
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 job = json.loads(sys.argv[1])
 peak_rss_bytes = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
 lengths = job["lengths"]

@@ -7,7 +7,7 @@ through a source zone one wavelength (at least 8 dx) wide and travels ``--wavele
 scales with ppw, CFL and the travelled distance alone, so dx does not matter.
 For each method (the default configuration and the presets) it records the
 errors, and the threshold: the smallest ppw from which on the rms error stays
-at or below ``--tolerance`` of pA. ``warp_acoustics.scene.MIN_POINTS_PER_WAVELENGTH``
+at or below ``--tolerance`` of pA. ``warp_acoustics.scenes.plane_wave.MIN_POINTS_PER_WAVELENGTH``
 is the default method's threshold from this study.
 
     python -m benchmarks.resolution_limit --out docs/data
@@ -20,7 +20,7 @@ import time
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.resolution import resolution_point, threshold
+from warp_acoustics.analysis.resolution import resolution_point, threshold
 
 NAME = "resolution_limit"
 PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)

@@ -24,9 +24,9 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import room_modes
-from warp_acoustics import analytic
-from warp_acoustics.kernels import get_kernel
-from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl, symbol_nd
+from warp_acoustics.physics import analytic
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.physics.stability import gradient_moment_nd, max_stable_cfl, symbol_nd
 
 NAME = "room_modes_methods"
 LENGTHS = (1.0, 0.7)

@@ -30,8 +30,9 @@ import numpy as np
 
 from benchmarks import harness
 from scenarios import closed_tube
-from warp_acoustics import KERNELS, get_kernel, stability
-from warp_acoustics.cfl_search import find_limit
+from warp_acoustics import KERNELS, get_kernel
+from warp_acoustics.physics import stability
+from warp_acoustics.analysis.cfl_search import find_limit
 
 NAME = "stability_map"
 

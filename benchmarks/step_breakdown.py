@@ -3,7 +3,7 @@
 The 1D one-way scene on the one solver at d = 1 (Simulation on geometry.tube, the
 band structure: the 1D fast path, the scene's driven zone). For each N: the time per
 launch of an empty kernel (the device's floor for a graph node), of the drift kernel
-(eq. 4) and of the kick kernel (eq. 5) over every particle (equations_nd.make_step_kernels
+(eq. 4) and of the kick kernel (eq. 5) over every particle (step_kernels.make_step_kernels
 for the solver's structure, on arrays of this benchmark's own: the kernel alone, without
 the zone's launches), and of a whole step (Simulation.step: both kernels and the
 zone's), each replayed ``--reps`` times in one captured graph, median of ``--repeats``; and
@@ -24,10 +24,10 @@ import warp as wp
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.equations_nd import make_step_kernels
-from warp_acoustics.geometry import tube
-from warp_acoustics.solver import SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.solver.step_kernels import make_step_kernels
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.model.config import SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 NAME = "step_breakdown"
 

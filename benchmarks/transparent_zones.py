@@ -19,8 +19,9 @@ from pathlib import Path
 
 from benchmarks import harness
 from scenarios import counter_propagating as cp
-from warp_acoustics import presets, run_scene
-from warp_acoustics.boundaries import Boundaries, Profile
+from warp_acoustics import run_scene
+from warp_acoustics.model import presets
+from warp_acoustics.model.boundaries import Boundaries, Profile
 
 NAME = "transparent_zones"
 PROFILES = ((1.0, 4.0, 1.0), (1.0, 6.0, 1.0), (2.0, 3.0, 1.0), (2.0, 4.0, 1.0), (2.0, 6.0, 1.0), (2.0, 8.0, 1.0),

@@ -3,7 +3,7 @@
 Times Simulation.run (stepping only, seconds per step: cpu_time_s on the CPU, whose
 wall-clock time on a shared machine follows its load, wall_time_s on a GPU) on a 2D duct
 open along x and periodic across, with no zone, two driven zones and two
-transparent zones (zones_nd.py) of ``--zone-wavelengths`` wavelengths at the two
+transparent zones (solver/zone_kernels.py) of ``--zone-wavelengths`` wavelengths at the two
 ends; the duct is the same set of particles in all three (without zones its end
 particles are free). The zones' launches run over their own particles only, so
 the extra time over "none" should follow their share of the particles. Median of
@@ -47,11 +47,11 @@ def main(argv=None) -> int:
     out = harness.output_dir(args.out)
     if args.scene == "counter_propagating":
         return _counter_1d(args, out, argv)
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.solver import Simulation
-    from warp_acoustics.sources import left_zone, right_zone
-    from warp_acoustics.zones_nd import TransparentZone
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.solver.simulation import Simulation
+    from warp_acoustics.model.sources import left_zone, right_zone
+    from warp_acoustics.solver.zone_kernels import TransparentZone
 
     c0, rho0, lam, dx = 340.0, 1.0, 2.0, 0.05
     omega = 2 * math.pi * c0 / lam
@@ -96,10 +96,10 @@ def main(argv=None) -> int:
 
 def _counter_1d(args, out, argv) -> int:
     from scenarios import counter_propagating
-    from warp_acoustics import presets
-    from warp_acoustics.geometry import tube
-    from warp_acoustics.solver import Simulation
-    from warp_acoustics.zones_nd import TransparentZone
+    from warp_acoustics.model import presets
+    from warp_acoustics.model.geometry import tube
+    from warp_acoustics.solver.simulation import Simulation
+    from warp_acoustics.solver.zone_kernels import TransparentZone
 
     cfg = presets.solver_config("accurate", device=args.device, precision=args.precision)
     rows, runs = [], []

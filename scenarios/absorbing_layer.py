@@ -3,7 +3,7 @@
 A right-going tone burst, p = A exp(-((x - x_c)/s)^2) sin(k (x - x_c)) with an
 envelope s = 0.75 wavelengths (u = p/(rho0 c0)), starts in the middle x_c = D/2
 of the physical domain 0 <= x <= D and runs into an absorbing layer
-(boundaries.py) ``thickness`` wavelengths thick beyond x = D. The wavelength is
+(model/boundaries.py) ``thickness`` wavelengths thick beyond x = D. The wavelength is
 ``ppw`` particle spacings, lambda = ppw dx, so the run is set by dx and ppw.
 At t_end = D / c0 the burst would be a domain length further on: whatever the
 layer sent back is then in the middle of the domain.
@@ -22,7 +22,7 @@ sin A), on the lattice 0 <= x <= D + d, periodic in y over L_y = n_y dx with one
 wavelength across it, sin A = lambda / L_y: the wavelength is adjusted to
 lambda = n_y dx sin A, n_y = round(ppw / sin A), so that the angle is exact
 (metrics.json ``ppw_actual``); at normal incidence L_y = 10 dx. The layer
-(boundaries_nd.py) ends the domain at x = D; the run lasts D / (c0 cos A), the
+(solver/boundary_kernels.py) ends the domain at x = D; the run lasts D / (c0 cos A), the
 time the packet's reflection needs to come back to the middle of the domain.
 ``reflection_coefficient`` is max |p - p_ref| / A over 0 <= x <= D, p_ref the same
 packet run without a layer on a lattice 2 D + d long; ``rms_error_rel`` is against
@@ -39,9 +39,11 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import ConfigError, Medium, Scene, cli, presets, run_scene, validation
-from warp_acoustics.scene import split_run_keywords
-from warp_acoustics.boundaries import (DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS, Boundaries,
+from warp_acoustics import ConfigError, Medium, Scene, cli, run_scene, validation
+
+from warp_acoustics.model import presets
+from warp_acoustics.scenes.plane_wave import split_run_keywords
+from warp_acoustics.model.boundaries import (DEFAULT_ORDER, DEFAULT_STRENGTH, DEFAULT_THICKNESS_WAVELENGTHS, Boundaries,
                                        Layer, Profile)
 
 NAME = "absorbing_layer"
@@ -172,13 +174,13 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
              domain=12.0, amplitude=1.0, c0=340.0, rho0=1.0, angle=0.0, layer=True, absorber="pml",
              closed=False):
     """The 2D scene at spacing ``dx`` (m) and incidence ``angle`` (degrees); ``absorber`` ``pml`` (the
-    split-field PML, boundaries_nd.py; default) or ``damping`` (the graded layer); other arguments as
+    split-field PML, solver/boundary_kernels.py; default) or ``damping`` (the graded layer); other arguments as
     :func:`scene`. ``closed``: a rigid wall half a spacing before x = 0 (and, in the layer-free
     reference, half a spacing beyond its last particles), so that no end of the particle set is cut
     open outside a layer — what the gradient correction needs to stay stable near its CFL limit."""
-    from warp_acoustics.boundaries import Layer as _Layer, Wall
-    from warp_acoustics.field_scene import FieldScene
-    from warp_acoustics.geometry import Box
+    from warp_acoustics.model.boundaries import Layer as _Layer, Wall
+    from warp_acoustics.scenes.field_scene import FieldScene
+    from warp_acoustics.model.geometry import Box
 
     scene(dx, ppw, thickness, order, strength, domain, amplitude, c0, rho0)  # the 1D checks of every value
     angle = validation.finite("angle", angle)
@@ -219,7 +221,7 @@ def scene_2d(dx, ppw=20.0, thickness=DEFAULT_THICKNESS_WAVELENGTHS, order=DEFAUL
 
 def run_2d(sc, config):
     """The 2D run and its reflection coefficient against the layer-free long run (module doc)."""
-    from warp_acoustics import field_scene
+    from warp_acoustics.scenes import field_scene
 
     result = field_scene.run_field_scene(sc, config)
     prm = sc.params
@@ -319,7 +321,7 @@ def main(argv=None, **kw):
     known, _ = pre.parse_known_args(argv)
     table = {"1D": {}, "2D": METHOD_DEFAULTS_2D}
     if known.dim == "2":
-        from warp_acoustics import field_scene
+        from warp_acoustics.scenes import field_scene
 
         return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, runner=run_2d,
                                 method_defaults=lambda args: dict(METHOD_DEFAULTS_2D), method_table=table, **kw)

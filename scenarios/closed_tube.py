@@ -13,7 +13,7 @@ Ends (``ends``):
 * ``"held"``: a zone of amplitude 0 at each end holds p = u = 0 on its particles
   (the solver's driven-zone machinery with the wave switched off).
 * ``"rigid"`` / ``"release"``: a rigid (u = 0) or pressure-release (p = 0) wall
-  half a spacing beyond each end particle, by mirror particles (boundaries_nd.py).
+  half a spacing beyond each end particle, by mirror particles (solver/boundary_kernels.py).
   The mirrored set is a periodic lattice of twice the tube's length holding an
   even (rigid) or odd (release) field, whose energy the same argument conserves.
 
@@ -44,10 +44,10 @@ from typing import List, Optional
 import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, SimulationDiverged, SolverConfig, SourceZone, cli, get_kernel, validation
-from warp_acoustics.boundaries import Wall
-from warp_acoustics.geometry import ParticleSet, tube
-from warp_acoustics.run_state import Snapshot
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.boundaries import Wall
+from warp_acoustics.model.geometry import ParticleSet, tube
+from warp_acoustics.solver.run_state import Snapshot
+from warp_acoustics.solver.simulation import Simulation
 
 ENDS = ("open", "held", "rigid", "release")
 INITIAL = ("pulse", "standing")

@@ -12,7 +12,7 @@ interfere in 48 m < x < 102 m. Errors are relative to p_ref = pL + pR, over
 0 <= x <= L and (``*_overlap``) over the interference zone.
 
 Source zones (``zones``): ``"transparent"`` (default) — each zone drives its wave
-and absorbs the other's as it arrives (a relaxation zone, boundaries.py), one
+and absorbs the other's as it arrives (a relaxation zone, model/boundaries.py), one
 wavelength wide unless ``zone_width`` says otherwise: any t_end is exact, and for
 t > L / c0 the interference pattern fills the whole domain. ``"driven"`` — the
 paper's zones, 10 m wide, which prescribe their wave and reflect the other's:
@@ -20,7 +20,7 @@ exact up to t = L / c0 only.
 
 ``dim`` 2 / 3 (``--dim``): the same scene in a duct / a pipe, periodic across, on the
 d-dimensional solver with the 2D/3D method where the run does not say (one_way.py's
-module doc); transparent zones are zones_nd.TransparentZone there.
+module doc); transparent zones are zone_kernels.TransparentZone there.
 
     python -m scenarios.counter_propagating --out results/counter_propagating
     python -m scenarios.counter_propagating --dim 2 --out results/counter_propagating_2d
@@ -35,8 +35,8 @@ import sys
 import numpy as np
 
 from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, right_zone, run_scene, validation
-from warp_acoustics.boundaries import ZONE_WIDTH_WAVELENGTHS, Boundaries, zone_profile
-from warp_acoustics.scene import check_dim, run_config, scene_defaults, split_run_keywords
+from warp_acoustics.model.boundaries import ZONE_WIDTH_WAVELENGTHS, Boundaries, zone_profile
+from warp_acoustics.scenes.plane_wave import check_dim, run_config, scene_defaults, split_run_keywords
 
 NAME = "counter_propagating"
 ZONES = ("transparent", "driven")
@@ -142,7 +142,7 @@ def run(dx: float = None, preset: str = None, **kwargs):
 
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
     :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
-    warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
+    warp_acoustics.model.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.1, amplitude_right=0.0, h_ratio=1.3)``; ``dim=2`` or ``3``: the duct / pipe (one_way.run).
     """
     scene_kw, method_kw = split_run_keywords(NAME, DEFAULTS, kwargs)

@@ -7,7 +7,7 @@ the default: exp(-s^2/(2σ^2)) sin(2π s/λ), λ = c1/f) or a Gaussian pulse (``
 pulse``), p0 = g(x - x_s), u0 = p0/Z1. Its zone — the 4σ either side of x_s in
 which it starts (the scene's source zone) — must lie in medium 1.
 
-Exact solution (warp_acoustics.interface): incident + R × reflected on the left,
+Exact solution (warp_acoustics.physics.interface): incident + R × reflected on the left,
 T × transmitted (compressed by c2/c1) on the right, R = (Z2 - Z1)/(Z2 + Z1),
 T = 2 Z2/(Z1 + Z2). The run ends when the packet has crossed (t_end = the time
 the packet's centre needs to travel from x_s to 5σ past x_I, unless --t-end) and the
@@ -24,7 +24,7 @@ largest error within 3 h of the interface while the packet's centre crosses it
 (the spurious pressure a wrong coupling leaves there), and at the end.
 
 Flags: --rho1 --c1 --rho2 --c2 --x-interface --interface-form (paper, colagrossi,
-hu_adams, riemann: warp_acoustics/equations_nd.py) --wave --frequency --sigma
+hu_adams, riemann: warp_acoustics/solver/step_kernels.py) --wave --frequency --sigma
 (in wavelengths of medium 1) --x-source --amplitude --t-end, and the method flags;
 --ppw sets dx = λ_slow / ppw from the slower medium's wavelength (default 40)
 unless --dx is given.
@@ -41,12 +41,16 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import field_scene, interface, validation
-from warp_acoustics.equations_nd import INTERFACE_FORMS
+from warp_acoustics import validation
+
+from warp_acoustics.scenes import field_scene
+
+from warp_acoustics.physics import interface
+from warp_acoustics.solver.step_kernels import INTERFACE_FORMS
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import Box
-from warp_acoustics.solver import Medium, SolverConfig
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.config import Medium, SolverConfig
 
 NAME = "interface"
 DEFAULTS = dict(rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, interface_form="riemann", wave="harmonic",

@@ -9,11 +9,11 @@ rho0 = 1 kg/m^3, domain -10 m to 80 m, compared at t = 0.2 s.
 The far end (``end``): ``"open"`` (default) — the particles just stop at the
 length, which reflects the wave, so t_end may not exceed length / c0 (unless
 ``allow_long_run`` / ``--allow-long-run`` forces it);
-``"absorbing"`` — an absorbing layer (boundaries.py, default thickness in
+``"absorbing"`` — an absorbing layer (model/boundaries.py, default thickness in
 wavelengths) beyond the length lets the wave leave: any t_end.
 
 ``dim`` 2 / 3 (``--dim``): the same scene in a duct / a pipe, periodic across over
-``across`` spacings, on the d-dimensional solver (the zone a slab across it, zones_nd.py),
+``across`` spacings, on the d-dimensional solver (the zone a slab across it, solver/zone_kernels.py),
 with the 2D/3D method (scene.METHOD_BY_DIM) where the run does not say; its errors
 are against the same exact wave at each particle's x, over every row. In 1D
 ``--structure lattice|csr`` runs the same scene on the d-dimensional solver at d = 1.
@@ -29,8 +29,8 @@ import math
 import sys
 
 from warp_acoustics import Medium, Scene, cli, left_zone, run_scene
-from warp_acoustics.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer
-from warp_acoustics.scene import check_dim, run_config, scene_defaults, split_run_keywords
+from warp_acoustics.model.boundaries import DEFAULT_THICKNESS_WAVELENGTHS, Boundaries, Layer
+from warp_acoustics.scenes.plane_wave import check_dim, run_config, scene_defaults, split_run_keywords
 
 NAME = "one_way"
 ENDS = ("open", "absorbing")
@@ -93,7 +93,7 @@ def run(dx: float = None, preset: str = None, **kwargs):
 
     Keyword arguments go to :func:`scene` if they name a scene parameter and to
     :class:`warp_acoustics.SolverConfig` otherwise, on top of ``preset`` (see
-    warp_acoustics.presets; dx None: the preset's, else SolverConfig's), e.g.
+    warp_acoustics.model.presets; dx None: the preset's, else SolverConfig's), e.g.
     ``run(dx=0.05, h_ratio=1.3, omega=100.0)``; ``dim=2`` or ``3`` runs the duct / pipe with
     scene.METHOD_BY_DIM under the preset.
     """

@@ -5,7 +5,7 @@ centred in the box and the fluid is at rest; the pulse spreads as a ring (2D) or
 a spherical shell (3D) and wraps through the periodic faces. The exact solution
 of the continuous linear acoustic equations on the same periodic box is the
 Fourier series of the initial field with each mode times cos(c0 |k| t)
-(:func:`warp_acoustics.analytic.periodic_gaussian`), evaluated at the lattice
+(:func:`warp_acoustics.physics.analytic.periodic_gaussian`), evaluated at the lattice
 points: exact to round-off when the pulse is at least ~2.5 spacings wide (a
 narrower one is refused: the lattice cannot carry it).
 
@@ -22,11 +22,15 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, validation
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import cube
-from warp_acoustics.solver import Medium
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import cube
+from warp_acoustics.model.config import Medium
 
 NAME = "periodic_pulse"
 SCENE_DEFAULTS = {2: dict(box=10.0, sigma=0.5), 3: dict(box=6.0, sigma=0.6)}

@@ -23,11 +23,15 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, validation
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import cube
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import cube
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium
 from scenarios.two_sources import virtual_sources
 
 NAME = "point_source_3d"

@@ -38,12 +38,18 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, interface, validation
-from warp_acoustics.equations_nd import INTERFACE_FORMS
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
+
+from warp_acoustics.physics import interface
+from warp_acoustics.solver.step_kernels import INTERFACE_FORMS
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import Box
-from warp_acoustics.solver import Medium, SolverConfig
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.config import Medium, SolverConfig
 
 NAME = "refraction"
 DEFAULTS = dict(rho1=1.2, c1=343.0, rho2=1.2, c2=514.5, theta1=30.0, frequency=343.0, sigma=1.0, periods=1,

@@ -1,7 +1,7 @@
 """The modes of a rigid rectangular room (2D, or 3D with --lz): measured spectrum peaks against f = (c0/2) |(m/Lx, n/Ly[, l/Lz])|.
 
 The room [0, Lx] x [0, Ly] (x [0, Lz]) is closed by four (six) rigid walls
-(mirror particles, boundaries_nd.py). At t = 0 a Gaussian pressure pulse of
+(mirror particles, solver/boundary_kernels.py). At t = 0 a Gaussian pressure pulse of
 width ``sigma`` sits off-centre at ``--centre`` (fractions of the room's
 lengths; the default is on no nodal line of the ten lowest modes) and the air
 is at rest. Probes at the particles nearest the room's corners — antinodes of
@@ -38,13 +38,17 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, validation
-from warp_acoustics.boundaries import Wall
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import Box
-from warp_acoustics.kernels import get_kernel
-from warp_acoustics.solver import Medium
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import Box
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.model.config import Medium
 
 NAME = "room_modes"
 N_MODES = 10
@@ -60,7 +64,7 @@ CFL_OF_LIMIT = 0.98
 
 def default_cfl(dim: int, kernel="cubic", h_ratio=1.3, correction="kgc") -> float:
     """CFL_OF_LIMIT of the lattice limit in ``dim`` dimensions, rounded down to 3 digits."""
-    from warp_acoustics.stability import max_stable_cfl
+    from warp_acoustics.physics.stability import max_stable_cfl
 
     return math.floor(1000 * CFL_OF_LIMIT * max_stable_cfl(get_kernel(kernel), h_ratio, dim, correction)) / 1000
 
@@ -189,7 +193,7 @@ def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float =
 
 def scheme_frequency(mode, lengths, config, c0, dt) -> float:
     """The mode's frequency in the discrete scheme on the (mirrored) lattice: the symbol through leapfrog, Hz."""
-    from warp_acoustics.stability import gradient_moment_nd, symbol_nd
+    from warp_acoustics.physics.stability import gradient_moment_nd, symbol_nd
 
     kernel = get_kernel(config.kernel)
     idx = [mode["m"], mode["n"]] + ([mode["l"]] if "l" in mode else [])

@@ -1,6 +1,6 @@
 """A pulse or a harmonic wave reflected from a rigid or pressure-release end of a tube (1D).
 
-The physical domain is 0 <= x <= L with a wall at x = L (boundaries.py, mirror
+The physical domain is 0 <= x <= L with a wall at x = L (model/boundaries.py, mirror
 particles): ``end="rigid"`` (u = 0, reflection coefficient R = +1) or
 ``end="release"`` (p = 0, R = -1). By the image principle the exact field is the
 incident wave plus R times its mirror image about the wall:
@@ -42,10 +42,12 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, presets, run_scene, validation
-from warp_acoustics.analytic import incoming_wave
-from warp_acoustics.scene import split_run_keywords
-from warp_acoustics.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Profile,
+from warp_acoustics import ConfigError, Medium, Scene, cli, left_zone, run_scene, validation
+
+from warp_acoustics.model import presets
+from warp_acoustics.physics.analytic import incoming_wave
+from warp_acoustics.scenes.plane_wave import split_run_keywords
+from warp_acoustics.model.boundaries import (DEFAULT_THICKNESS_WAVELENGTHS, ZONE_WIDTH_WAVELENGTHS, Boundaries, Layer, Profile,
                                        Wall, zone_profile)
 
 NAME = "tube_reflection"

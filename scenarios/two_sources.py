@@ -33,12 +33,16 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, validation
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import cube
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import cube
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium
 
 NAME = "two_sources"
 DEFAULTS = dict(frequency=340.0, separation=2.0, amplitude=1e-3, ramp=2.0, c0=340.0, rho0=1.0, box=18.0,

@@ -2,7 +2,7 @@
 
 A source of volume velocity Q(t) = Q0 R(t) sin(2 pi f t) (R a smooth start over
 ``ramp`` periods) sits at (0, d) above a rigid wall y = 0 (mirror particles,
-boundaries_nd.py). By the image principle the field above the wall is that of
+solver/boundary_kernels.py). By the image principle the field above the wall is that of
 the source and of its mirror image at (0, -d) in free space: the exact solution
 is analytic.superpose of the causal 2D Green's function over the solver's
 injected distribution (sim.source_weights(), one virtual source per injecting
@@ -33,13 +33,17 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import analytic, field_scene, validation
-from warp_acoustics.boundaries import Wall
+from warp_acoustics import validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.field_scene import FieldScene, add_float
-from warp_acoustics.geometry import Box
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium
 
 from scenarios.two_sources import virtual_sources
 

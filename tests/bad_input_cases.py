@@ -18,10 +18,11 @@ from dataclasses import replace
 import numpy as np
 
 from scenarios import counter_propagating, one_way
-from warp_acoustics import ConfigError, Medium, Scene, SolverConfig, SourceZone, cli, left_zone, presets, run_scene
-from warp_acoustics import reference
-from warp_acoustics.geometry import Box, ParticleSet, tube
-from warp_acoustics.solver import Simulation
+from warp_acoustics import ConfigError, Medium, Scene, SolverConfig, SourceZone, cli, left_zone, run_scene
+from warp_acoustics.model import presets
+from warp_acoustics.solver import reference
+from warp_acoustics.model.geometry import Box, ParticleSet, tube
+from warp_acoustics.solver.simulation import Simulation
 
 NAN, INF = float("nan"), float("inf")
 
@@ -146,7 +147,7 @@ def _geometry_cases():
 
 
 def _boundary_sim(walls=(), layers=()):
-    from warp_acoustics.boundaries import Layer, Wall
+    from warp_acoustics.model.boundaries import Layer, Wall
 
     return Simulation(tube(-10.0, 40.0, 0.5), Medium(), SolverConfig(dx=0.5),
                         zones=[left_zone(-10.0, 0.0, 50.0, 50.0)], walls=[Wall(*w) for w in walls],
@@ -326,7 +327,7 @@ def _cli_cases():
 
 def _field_cli(module, *argv):
     """Run a d-dimensional scene's command line (field_scene.main) in-process; return (status, stderr)."""
-    from warp_acoustics import field_scene
+    from warp_acoustics.scenes import field_scene
 
     argv = list(argv) + ["--quiet", "--no-figures", "--out", tempfile.mkdtemp(prefix="bad_inputs_")]
     err = _io.StringIO()
@@ -371,10 +372,10 @@ def _boundary_nd_cases():
         yield ("command line", f"{module.NAME} {label}", param,
                (lambda m, a: lambda: _field_cli(m, "--t-end", "0.001", *a) if m is not absorbing_layer
                 else _field_cli(m, "--dx", "0.25", *a))(module, argv))
-    from warp_acoustics.boundaries import Layer, Wall
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.point_sources import PointSource
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model.boundaries import Layer, Wall
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.solver.simulation import Simulation
 
     def sim(correction="none", **kw):
         ps = box_lattice(Box((0.0, 0.0), (1.0, 1.0), (False, False)), 0.05)

@@ -94,7 +94,7 @@ def _centre(d, at):
 
 
 def _point_source(p: Plan):
-    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.model.point_sources import PointSource
 
     p.sources.append(PointSource(tuple(_centre(p.dim, SOURCE_AT[p.dim])), 1e-3, "ricker", FREQUENCY,
                                  delay=1.2 / FREQUENCY))
@@ -114,7 +114,7 @@ def _transparent_zone(p: Plan):
 
 def _wall(kind):
     def build(p: Plan):
-        from warp_acoustics.boundaries import Wall
+        from warp_acoustics.model.boundaries import Wall
 
         p.walls.append(Wall(kind, LENGTH[p.dim] + 0.5 * DX, "high", 0))
 
@@ -123,7 +123,7 @@ def _wall(kind):
 
 def _layer(absorber):
     def build(p: Plan):
-        from warp_acoustics.boundaries import Layer
+        from warp_acoustics.model.boundaries import Layer
 
         p.layers.append(Layer(LENGTH[p.dim] - THICKNESS[p.dim], THICKNESS[p.dim], "high", axis=0))
         p.absorber = absorber
@@ -164,7 +164,7 @@ def _nothing(p: Plan):
 
 # HOW[(feature, value)][solver]: a function filling in the Plan, or None (the solver lacks it: ABSENT says why).
 # A feature that lands fills in its None (and deletes its ABSENT line). The zones: plan.zones holds the
-# SourceZones and plan.transparent says they relax (each wrapped in zones_nd.TransparentZone by build); the
+# SourceZones and plan.transparent says they relax (each wrapped in zone_kernels.TransparentZone by build); the
 # box then starts at x_lo < 0.
 HOW = {
     ("source", "point source"): {"nd": _point_source},
@@ -280,7 +280,7 @@ def build(plan: Plan, solver: str, comm=None):
 
     medium = Medium(C0, RHO0)
     cfg = _config_of(plan)
-    from warp_acoustics.geometry import Box, box_lattice
+    from warp_acoustics.model.geometry import Box, box_lattice
 
     d = plan.dim
     lo = (plan.x_lo,) + tuple(-0.5 * WIDTH[d] for _ in range(d - 1))
@@ -291,7 +291,7 @@ def build(plan: Plan, solver: str, comm=None):
         if getattr(plan, key):
             kw[key] = list(getattr(plan, key))
     if plan.zones:  # the box starts at x_lo < 0: the zone's particles
-        from warp_acoustics.zones_nd import TransparentZone
+        from warp_acoustics.solver.zone_kernels import TransparentZone
 
         kw["zones"] = [TransparentZone(z) for z in plan.zones] if plan.transparent else list(plan.zones)
     if plan.absorber is not None:
@@ -299,10 +299,10 @@ def build(plan: Plan, solver: str, comm=None):
     if plan.probes is not None:
         kw.update(probes=plan.probes, probe_interval=2)
     if comm is None:
-        from warp_acoustics.solver import Simulation
+        from warp_acoustics.solver.simulation import Simulation
 
         return Simulation(ps, medium, cfg, **kw)
-    from warp_acoustics.distributed_nd import DistributedSimulation
+    from warp_acoustics.parallel.ranks import DistributedSimulation
 
     return DistributedSimulation(ps, medium, cfg, comm=comm, **kw)
 
@@ -329,7 +329,7 @@ def run_cell(cell: dict, solver: str, out: Path, comm=None, render: bool = False
     the animation written), ``resumed`` (the final state of a fresh simulation resumed from the
     checkpoint at step CHECK, or None), ``n``, ``steps``. With ``comm``, rank 0 writes the files.
     """
-    from warp_acoustics.output import Animator, FieldWriter
+    from warp_acoustics.io.output import Animator, FieldWriter
 
     plan = plan_of(cell, solver)
     rank0 = comm is None or comm.Get_rank() == 0

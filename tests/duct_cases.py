@@ -2,7 +2,7 @@
 
     python tests/duct_cases.py NAME --out DIR [--resume FILE] [--quiet] [--no-figures]
 
-runs case NAME of :data:`CASES` with solver.Simulation, or with distributed_nd.DistributedSimulation
+runs case NAME of :data:`CASES` with solver.Simulation, or with ranks.DistributedSimulation
 under ``mpiexec`` (more than one rank), and writes (rank 0) DIR/result.npz (the final δρ, p and
 u), DIR/probes.npz (the probe record: t, p, u, x, requested, moved) and DIR/checkpoint.npz (the
 whole set's checkpoint at the first check :data:`CHECKPOINT_AT` steps in or later: step 12);
@@ -10,7 +10,7 @@ whole set's checkpoint at the first check :data:`CHECKPOINT_AT` steps in or late
 and ``--no-figures`` are accepted and ignored (the test driver passes them to every case).
 
 Both ducts run along the open axis x with a driven zone (left_zone) at the low end and a
-transparent one (zones_nd.TransparentZone of a right_zone) at the high end, a wave of each
+transparent one (zone_kernels.TransparentZone of a right_zone) at the high end, a wave of each
 entering, and SPH-interpolated probes: near the slabs' cuts on 2 and 3 ranks, across the periodic
 wrap, inside each zone, next to a wall (its support holding the wall's ghosts).
 
@@ -65,12 +65,12 @@ CASES["zones_guard"] = dict(CASES["zones_rows"], t_end=0.04, check=2,
 
 def build(name: str):
     """The case's simulation: Simulation in one process, DistributedSimulation on several MPI ranks."""
-    from warp_acoustics import distributed
-    from warp_acoustics.boundaries import Wall
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.solver import Medium, SolverConfig
-    from warp_acoustics.sources import left_zone, right_zone
-    from warp_acoustics.zones_nd import TransparentZone
+    from warp_acoustics.parallel import distributed
+    from warp_acoustics.model.boundaries import Wall
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.model.sources import left_zone, right_zone
+    from warp_acoustics.solver.zone_kernels import TransparentZone
 
     c = CASES[name]
     particles = box_lattice(Box(c["lo"], c["hi"], c["periodic"]), DX)
@@ -81,10 +81,10 @@ def build(name: str):
     kw = dict(zones=zones, walls=[Wall(kind, at, side, 1) for kind, at, side in c["walls"]],
               probes=np.array(c["probes"]), probe_interval=2, probe_method="sph")
     if distributed.world_size() > 1:
-        from warp_acoustics.distributed_nd import DistributedSimulation
+        from warp_acoustics.parallel.ranks import DistributedSimulation
 
         return DistributedSimulation(particles, Medium(C0, RHO0), config, **kw)
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.solver.simulation import Simulation
 
     return Simulation(particles, Medium(C0, RHO0), config, **kw)
 
@@ -93,7 +93,7 @@ def run(name: str, out: Path, resume=None) -> int:
     """Run case ``name`` to its end and write its files into ``out`` (rank 0); 0, or 3 where it diverged."""
     import json
 
-    from warp_acoustics import distributed
+    from warp_acoustics.parallel import distributed
     from warp_acoustics.errors import SimulationDiverged
 
     sim = build(name)

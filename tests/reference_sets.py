@@ -8,8 +8,8 @@ point source off the centre.
 
 import numpy as np
 
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.point_sources import PointSource
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.point_sources import PointSource
 
 DX = 0.1
 

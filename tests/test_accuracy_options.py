@@ -19,10 +19,12 @@ import warp as wp
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics import ConfigError, Medium, SolverConfig, accuracy, get_kernel, stability
-from warp_acoustics.geometry import tube
-from warp_acoustics.metrics import wave_regions
-from warp_acoustics.solver import Simulation
+from warp_acoustics import ConfigError, Medium, SolverConfig, get_kernel
+from warp_acoustics.physics import accuracy
+from warp_acoustics.physics import stability
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.analysis.metrics import wave_regions
+from warp_acoustics.solver.simulation import Simulation
 
 wp.config.log_level = 30
 PA, OMEGA, C0, RHO0, T = 50.0, 50.0, 340.0, 1.0, 0.2
@@ -111,13 +113,13 @@ def test_summation_by_parts_on_the_solvers_weights_on_a_jittered_set(name, struc
     eq. (5)'s gradient (G p)_i = sum_j A_ij (p_i + p_j). Because dW_ij/dx_i =
     -dW_ji/dx_j, the matrix (V_i / L_i) A_ij = V_i V_j dW_ij/dx_i is antisymmetric,
     and so <D u, p> = -<u, G p> in the inner product <a, b> = sum_i (V_i / L_i) a_i b_i.
-    The diffusion's pair weights (diffusion_nd: 2 nu F_ij and, for Antuono, nu g_ij with
+    The diffusion's pair weights (diffusion: 2 nu F_ij and, for Antuono, nu g_ij with
     F_ij = V_j (-W'(r_ij) / r_ij), g_ij = V_j dW_ij/dx_i) make (V_i 2 nu F_ij) symmetric with
     F_ij >= 0, a self-adjoint, negative semi-definite Laplacian in the V-weighted product, and
     Antuono's term (V_i g_ij antisymmetric) adds no mass: sum_i V_i D_i = 0.
     L_i comes from the NumPy reference, not from the solver.
     """
-    from warp_acoustics import reference
+    from warp_acoustics.solver import reference
 
     parts = tube(0.0, 15.0, 0.25, jitter=0.2, seed=1)
     x = parts.x[:, 0]
@@ -359,11 +361,11 @@ def test_front_overshoot_is_the_airy_dispersion_of_the_kink(cfl, device):
 
 
 def test_column_major_band_gives_the_same_run(monkeypatch):
-    """The GPU layout of the band (weights stored [k, i]: band_nd's ``column_major``), forced on the CPU,
+    """The GPU layout of the band (weights stored [k, i]: band's ``column_major``), forced on the CPU,
     with every option's table in it: the same field."""
-    from warp_acoustics.structures import band_nd
+    from warp_acoustics.structures import band
 
-    real, used = band_nd.build_band, []
+    real, used = band.build_band_rows, []
 
     def column_major(*args, **kwargs):
         kwargs["column_major"] = True
@@ -373,7 +375,7 @@ def test_column_major_band_gives_the_same_run(monkeypatch):
     kw = dict(dx=0.2, h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, cfl=1.5, structure="band")
     row_major = one_way.run(**kw)
     assert row_major.metrics["structure"] == "band"
-    monkeypatch.setattr(band_nd, "build_band", column_major)
+    monkeypatch.setattr(band, "build_band_rows", column_major)
     col_major = one_way.run(**kw)
     assert used
     np.testing.assert_allclose(col_major.p, row_major.p, rtol=0, atol=1e-12 * PA)
@@ -385,7 +387,7 @@ def test_memory_bytes_counts_the_arrays_of_the_options(device):
     gradient G and its L_i per particle: (2 width + 2) 4 B more per particle.
 
     Cubic spline at h = 1.3 dx: neighbours reach |j - i| = 2 (support 2.6 dx), a band
-    5 wide (diffusion_nd.py: c = d + 1 components per pair, a d-vector G and a d x d L_i).
+    5 wide (physics/diffusion.py: c = d + 1 components per pair, a d-vector G and a d x d L_i).
     """
     parts = tube(0.0, 50.0, 0.1)
     kw = dict(dx=0.1, h_ratio=1.3, precision="float32", structure="band", device=device)

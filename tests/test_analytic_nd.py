@@ -6,9 +6,9 @@ import itertools
 import numpy as np
 import pytest
 
-from warp_acoustics import analytic as an
+from warp_acoustics.physics import analytic as an
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.point_sources import PointSource
+from warp_acoustics.model.point_sources import PointSource
 
 RHO0, C0 = 1.2, 340.0
 

@@ -1,4 +1,4 @@
-"""The band structure in the d-dimensional solver (structures/band_nd.py): the 1D fast path in Simulation.
+"""The band structure in the d-dimensional solver (structures/band.py): the 1D fast path in Simulation.
 
 Against the other structures on the same set (lattice, CSR: the same scheme, sums in another
 order and weights computed by another formula: equal to round-off, not bit for bit), against
@@ -15,14 +15,14 @@ import sys
 import numpy as np
 import pytest
 
-from warp_acoustics import reference
-from warp_acoustics.boundaries import Layer, Wall
+from warp_acoustics.solver import reference
+from warp_acoustics.model.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.config import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.sources import left_zone, right_zone
-from warp_acoustics.zones_nd import TransparentZone
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.model.sources import left_zone, right_zone
+from warp_acoustics.solver.zone_kernels import TransparentZone
 
 C0, RHO0 = 340.0, 1.2
 DX = 0.05
@@ -147,19 +147,19 @@ def test_band_with_a_layer_equals_the_csr(absorber):
     assert rel(band.p, csr.p) <= 1e-13
 
 
-# -- on several MPI ranks (distributed_nd.py: a rank's rows of the band as CSR rows) ------------------
+# -- on several MPI ranks (parallel/ranks.py: a rank's rows of the band as CSR rows) ------------------
 
 RANKS_DRIVER = r"""
 import json, math, sys
 import numpy as np
-from warp_acoustics import distributed as dist
-from warp_acoustics.boundaries import Layer
-from warp_acoustics.distributed_nd import DistributedSimulation
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.sources import left_zone, right_zone
-from warp_acoustics.zones_nd import TransparentZone
+from warp_acoustics.parallel import distributed as dist
+from warp_acoustics.model.boundaries import Layer
+from warp_acoustics.parallel.ranks import DistributedSimulation
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.model.sources import left_zone, right_zone
+from warp_acoustics.solver.zone_kernels import TransparentZone
 om = 2 * math.pi * 340.0 / 2.0
 cases = [(False, dict(correction="kgc", diffusion=0.1),
           dict(zones=[TransparentZone(left_zone(-2.0, 0.0, 4.0, om)), right_zone(4.0, 6.0, 6.0, om)])),

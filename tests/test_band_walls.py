@@ -1,7 +1,7 @@
 """Walls with the band of the d-dimensional solver (d = 1): mirror ghosts in the band's order.
 
 The band indexes the sorted set [low wall's ghosts, particles, high wall's ghosts]; the solver
-keeps the ghosts after the particles (structures/band_nd.py: the high wall's, then the low
+keeps the ghosts after the particles (structures/band.py: the high wall's, then the low
 wall's, so that its order is the sorted set rotated). Checked against the CSR on the same set
 (the same scheme summed in another order: round-off), against the 1D solver's fast path with
 its walls (the same weights, loop and arithmetic for the paper's scheme: bit for bit), against
@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 from scenarios.closed_tube import standing_wave
-from warp_acoustics import reference
-from warp_acoustics.boundaries import Layer, Wall
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.geometry import tube as tube_set
-from warp_acoustics.config import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.sources import left_zone
+from warp_acoustics.solver import reference
+from warp_acoustics.model.boundaries import Layer, Wall
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.geometry import tube as tube_set
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.model.sources import left_zone
 
 C0, RHO0 = 340.0, 1.2
 DX = 0.05
@@ -177,7 +177,7 @@ def test_closed_tube_mode_is_the_exact_standing_wave(kind, method):
     (:func:`lattice_frequency`, within 1 % of c0 k at 40 particles per wavelength); the linear
     formulation, so that nothing but round-off is left. ``auto`` runs the band.
     """
-    from warp_acoustics.kernels import get_kernel
+    from warp_acoustics.physics.kernels import get_kernel
 
     n, mode, amp = 80, 2, 1.0
     lo, hi = -0.5 * DX, (n - 0.5) * DX
@@ -232,7 +232,7 @@ def test_band_with_walls_and_several_media_equals_the_csr(form):
 
 
 def test_band_with_a_wall_a_zone_and_a_point_source_equals_the_csr():
-    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.model.point_sources import PointSource
 
     ps = box_lattice(Box((-1.0,), (HI,), (False,)), DX)
     zone = [left_zone(-1.0, 0.0, 5.0, 2 * math.pi * C0 / 1.0)]
@@ -260,17 +260,17 @@ def test_band_with_walls_resumes_bit_for_bit():
     assert np.array_equal(again.drho, whole.drho) and np.array_equal(again.u, whole.u)
 
 
-# -- on several MPI ranks (distributed_nd.py: a rank's rows of the band as CSR rows, ghosts included) --------
+# -- on several MPI ranks (parallel/ranks.py: a rank's rows of the band as CSR rows, ghosts included) --------
 
 RANKS_DRIVER = r"""
 import json
 import numpy as np
-from warp_acoustics import distributed as dist
-from warp_acoustics.boundaries import Wall
-from warp_acoustics.distributed_nd import DistributedSimulation
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.parallel import distributed as dist
+from warp_acoustics.model.boundaries import Wall
+from warp_acoustics.parallel.ranks import DistributedSimulation
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 dx = 0.05
 ps = box_lattice(Box((-0.5 * dx,), (3.0 - 0.5 * dx,), (False,)), dx)
 walls = [Wall("rigid", -0.5 * dx, "low"), Wall("release", 3.0 - 0.5 * dx, "high")]

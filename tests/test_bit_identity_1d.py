@@ -9,10 +9,10 @@ Re-baselined once, when the 1D scenes moved to the one solver (issue 21; Warp 1.
 before: commit 9601c79's fields, which the deleted 1D stack reproduced bit for bit up to
 commit dd42eb7). The one solver's band evaluates the same weights and loop; its source zones
 take sin(ωt) and cos(ωt) once per zone and half step and combine them with each particle's
-stored cos(kx), sin(kx) (zones_nd.py), which changes the last bits. The largest differences of
+stored cos(kx), sin(kx) (solver/zone_kernels.py), which changes the last bits. The largest differences of
 the whole fields, old against new, relative to their largest magnitude: one_way p 4.1e-13,
 u 3.9e-13; counter_propagating p 1.75e-12, u 1.8e-12. Against the NumPy reference
-(warp_acoustics.reference, which shares no code with the solver) the new fields differ by at
+(warp_acoustics.solver.reference, which shares no code with the solver) the new fields differ by at
 most 8.8e-15 (p) and 8.1e-15 (u) where the old ones differed by up to 1.8e-12:
 :func:`test_default_1d_runs_are_the_numpy_reference` holds them to 1e-12.
 
@@ -29,8 +29,8 @@ import numpy as np
 import pytest
 
 from scenarios import counter_propagating, one_way
-from warp_acoustics import reference
-from warp_acoustics.geometry import tube
+from warp_acoustics.solver import reference
+from warp_acoustics.model.geometry import tube
 
 DATA = Path(__file__).parent / "data" / "bit_identity_1d.json"
 CASES = [("one_way", one_way, {}), ("counter_propagating", counter_propagating, {"zones": "driven"})]

@@ -16,10 +16,10 @@ import pytest
 
 from scenarios import absorbing_layer, closed_tube, counter_propagating as cp, one_way, tube_reflection
 from warp_acoustics import ConfigError, Medium, SolverConfig, cli, get_kernel, left_zone
-from warp_acoustics.boundaries import Layer, Profile, Wall, damping_rate, mirror_ghosts
-from warp_acoustics.geometry import tube
-from warp_acoustics.solver import Simulation
-from warp_acoustics.stability import symbol
+from warp_acoustics.model.boundaries import Layer, Profile, Wall, damping_rate, mirror_ghosts
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.physics.stability import symbol
 
 C0 = 340.0
 

@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 
 from scenarios import room_modes
-from warp_acoustics.boundaries import Layer, Profile, Wall
+from warp_acoustics.model.boundaries import Layer, Profile, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.kernels import get_kernel
-from warp_acoustics.stability import gradient_moment_nd, symbol_nd
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.physics.stability import gradient_moment_nd, symbol_nd
 
 C0 = 340.0
 DX = 0.05
@@ -165,7 +165,7 @@ def test_absorbing_layers_take_the_energy_out_of_a_box(absorber, correction, cfl
     p0 = np.exp(-np.sum(ps.x**2, axis=1) / (2 * 0.15**2))
     # the ring has crossed the layers, corners included, twice over (6 m); the PML with the gradient
     # correction near the stability limit runs twice as long: its cut outer ends grew within 100 steps
-    # before they were damped in every component (boundaries_nd.py)
+    # before they were damped in every component (solver/boundary_kernels.py)
     t_end = travel / C0
     sim = Simulation(ps, Medium(C0, 1.0), cfg, layers=layers, absorber=absorber)
     energies = []

@@ -160,7 +160,7 @@ warnings.filterwarnings("ignore")
 import warp as wp
 wp.config.quiet = True
 wp.config.log_level = 30
-from warp_acoustics import distributed
+from warp_acoustics.parallel import distributed
 import composition_cells as cc
 cells, folder = json.loads(sys.argv[1]), Path(sys.argv[2])
 comm = distributed.world()
@@ -405,8 +405,8 @@ def test_the_table_is_written(table, tmp_path):
     text = markdown(table)
     target = (Path(ROOT) / "docs" / "composition.md") if os.environ.get("WA_WRITE_COMPOSITION") == "1" else (
         tmp_path / "composition.md")
-    from warp_acoustics import io
+    from warp_acoustics.io import files
 
-    with io.atomic_file(target, "w") as f:
+    with files.atomic_file(target, "w") as f:
         f.write(text)
     assert "| ? |" not in text, "a pair neither runs nor is a known refusal"

@@ -1,4 +1,4 @@
-"""Order of convergence of the scheme, fitted on log-log axes (warp_acoustics.convergence).
+"""Order of convergence of the scheme, fitted on log-log axes (warp_acoustics.analysis.convergence).
 
 Expected orders, from the analysis of the scheme (docs/accuracy.md): the bulk
 wave's phase error is that of a second-order operator, (k h)^2 k x; the front is
@@ -18,7 +18,7 @@ import warp as wp
 
 from scenarios import one_way
 from warp_acoustics import ConfigError
-from warp_acoustics.convergence import convergence_study, fit_order
+from warp_acoustics.analysis.convergence import convergence_study, fit_order
 
 wp.config.log_level = 30
 

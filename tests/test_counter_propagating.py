@@ -20,7 +20,8 @@ import pytest
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics import ConfigError, analytic, cli
+from warp_acoustics import ConfigError, cli
+from warp_acoustics.physics import analytic
 
 ROOT = Path(__file__).resolve().parents[1]
 PL, PR, OMEGA, C0, RHO0, T, L = 40.0, 60.0, 50.0, 340.0, 1.0, 0.3, 150.0

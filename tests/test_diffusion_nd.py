@@ -1,6 +1,6 @@
 """Density diffusion (δ-SPH, both forms) in the d-dimensional solver.
 
-Yardsticks: the plain-NumPy pair sums of warp_acoustics.reference (independent of the kernels and the
+Yardsticks: the plain-NumPy pair sums of warp_acoustics.solver.reference (independent of the kernels and the
 structures), a closed room against the periodic box of its images, the decay per step of a
 lattice mode, which follows from the scheme's two-term recurrence and a symbol summed here,
 and the leapfrog limit with diffusion confirmed by runs just below and just above it.
@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 
 from reference_sets import random_set
-from warp_acoustics import reference, stability
-from warp_acoustics.boundaries import Wall
+from warp_acoustics.solver import reference
+from warp_acoustics.physics import stability
+from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.errors import ConfigError, SimulationDiverged
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.kernels import get_kernel
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 C0, RHO0 = 340.0, 1.2
 CUBIC = get_kernel("cubic")

@@ -1,4 +1,4 @@
-"""Runs on several MPI ranks (the scenes on distributed_nd.DistributedSimulation, warp_acoustics/distributed.py's
+"""Runs on several MPI ranks (the scenes on ranks.DistributedSimulation, warp_acoustics/parallel/distributed.py's
 world, agree and abort) against the single process.
 
 Each test starts the real command line under ``mpiexec -n R`` in a subprocess
@@ -94,7 +94,7 @@ def test_ranks_give_the_single_process_result_bit_for_bit(tmp_path, scene, args,
 # a scene's command line with every rank's halo exchange staged (device and host buffers), as on a GPU
 STAGED = r"""
 import functools, runpy, sys
-from warp_acoustics import halo
+from warp_acoustics.parallel import halo
 halo.Halo.__init__ = functools.partialmethod(halo.Halo.__init__, staged=True)
 scene = sys.argv.pop(1)
 sys.argv[0] = scene
@@ -242,7 +242,7 @@ def test_a_killed_rank_takes_the_job_down_without_a_hang(tmp_path):
 
 
 def test_an_exception_on_one_rank_is_one_line_and_aborts_the_others(tmp_path):
-    code = ("from warp_acoustics import distributed as d\n"
+    code = ("from warp_acoustics.parallel import distributed as d\n"
             "comm = d.world()\n"
             "d.agree(comm, lambda: 1 / 0 if comm.Get_rank() == 1 else None)\n"  # rank 0 waits in the gather
             "print('rank', comm.Get_rank(), 'went on')\n")
@@ -271,7 +271,7 @@ DRIVER = r"""
 import json, sys
 sys.path.insert(0, "tests")
 import test_distributed as t
-from warp_acoustics import distributed
+from warp_acoustics.parallel import distributed
 codes = t.run_cases(json.loads(sys.argv[1]))
 every = distributed.world().allgather(codes) if distributed.world_size() > 1 else [codes]
 if distributed.rank() == 0:
@@ -281,7 +281,7 @@ if distributed.rank() == 0:
 
 def run_cases(cases) -> list:
     """The exit status of each case: [scene module, flags, out] through its command line, or ["api", out]."""
-    from warp_acoustics import distributed
+    from warp_acoustics.parallel import distributed
 
     codes = []
     for case in cases:
@@ -324,7 +324,7 @@ def checkpoint_and_resume(out, lead):
     ``out``.npz holds the checkpoint's probe arrays and the resumed run's samples (on rank 0)."""
     from scenarios import one_way
     from warp_acoustics import SolverConfig, run_scene
-    from warp_acoustics.probes import ProbeSpec
+    from warp_acoustics.model.probes import ProbeSpec
 
     scene = one_way.scene(omega=2000.0, x_min=-0.3, length=1.6, t_end=0.004)
     config = SolverConfig(dx=0.02, progress=False)

@@ -1,4 +1,4 @@
-"""The 2D/3D scenes on several MPI ranks (warp_acoustics/distributed_nd.py) against the single process.
+"""The 2D/3D scenes on several MPI ranks (warp_acoustics/parallel/ranks.py) against the single process.
 
 One driver process runs several scene command lines in a row (``runpy``, as ``python -m
 scenarios.X`` would): once alone, and once under ``mpiexec -n R`` for R = 2, 3, 4, each
@@ -23,7 +23,7 @@ DRIVER = r"""
 import json, runpy, sys, warnings
 import numpy as np
 sys.path.insert(1, "tests")  # tests/duct_cases.py
-from warp_acoustics import distributed
+from warp_acoustics.parallel import distributed
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 cases = json.loads(sys.argv[1])
 codes = []
@@ -142,7 +142,7 @@ def _cases(names, folder, scene_file):
 # (the 1D slabs' exchange is the same class: tests/test_distributed.py runs it staged too)
 STAGED = r"""
 import functools
-from warp_acoustics import halo
+from warp_acoustics.parallel import halo
 halo.Halo.__init__ = functools.partialmethod(halo.Halo.__init__, staged=True)
 """ + DRIVER
 
@@ -308,7 +308,7 @@ def test_the_staged_exchange_moves_the_same_bits_as_the_in_place_one(device, dty
     import warp as wp
     from mpi4py import MPI
 
-    from warp_acoustics.halo import Halo
+    from warp_acoustics.parallel.halo import Halo
 
     rng = np.random.default_rng(3)
     n, d = 40, 3
@@ -341,7 +341,7 @@ def test_two_entries_for_one_peer_keep_apart_by_their_tags(device):
     import warp as wp
     from mpi4py import MPI
 
-    from warp_acoustics.halo import Halo
+    from warp_acoustics.parallel.halo import Halo
 
     n, depth = 30, 3
     lo, hi = depth, n - depth  # this rank on both sides: a periodic ring of one, owning [lo, hi)
@@ -360,9 +360,10 @@ def test_two_entries_for_one_peer_keep_apart_by_their_tags(device):
 PLANT = r"""
 import sys
 import numpy as np
-from warp_acoustics import distributed, field_scene
+from warp_acoustics.parallel import distributed
+from warp_acoustics.scenes import field_scene
 from warp_acoustics.errors import SimulationDiverged
-from warp_acoustics.solver import SolverConfig
+from warp_acoustics.model.config import SolverConfig
 from scenarios import periodic_pulse
 K = 1234  # the particle poisoned at the second check, on the rank that owns it
 scene = periodic_pulse.scene(2, 0.125, t_end=0.02)
@@ -402,8 +403,8 @@ def test_a_nan_on_one_rank_stops_every_rank_with_the_single_process_partial_resu
 
 
 def test_an_exception_on_one_rank_mid_run_is_one_line_and_aborts_the_others(tmp_path):
-    code = ("from warp_acoustics import distributed, field_scene\n"
-            "from warp_acoustics.solver import SolverConfig\n"
+    code = ("from warp_acoustics.parallel import distributed\nfrom warp_acoustics.scenes import field_scene\n"
+            "from warp_acoustics.model.config import SolverConfig\n"
             "from scenarios import periodic_pulse\n"
             "scene = periodic_pulse.scene(2, 0.125, t_end=0.02)\n"
             "config = SolverConfig(**dict(periodic_pulse.METHOD_DEFAULTS[2], dx=0.125), progress=False, "
@@ -459,9 +460,9 @@ def test_sigterm_to_one_rank_stops_every_rank_at_a_check_with_the_single_process
     import signal
 
     from scenarios import periodic_pulse
-    from warp_acoustics import field_scene
+    from warp_acoustics.scenes import field_scene
     from warp_acoustics.errors import SimulationInterrupted
-    from warp_acoustics.solver import SolverConfig
+    from warp_acoustics.model.config import SolverConfig
 
     out = tmp_path / "many"
     # 10 000 particles, 2906 steps on two lattice slabs: the stop comes part-way
@@ -548,7 +549,7 @@ correction = "kgc"
 formulation = "linear"
 """
 # the command line, keeping the run's last checkpoint beside its result (a finished run removes it)
-KEEP = ("import runpy, sys\nfrom warp_acoustics import io\nio.remove_checkpoint = lambda out: None\n"
+KEEP = ("import runpy, sys\nfrom warp_acoustics.io import files\nfiles.remove_checkpoint = lambda out: None\n"
         "sys.argv = ['warp-acoustics'] + sys.argv[1:]\nrunpy.run_module('warp_acoustics.command', run_name='__main__')\n")
 
 

@@ -16,7 +16,8 @@ import pytest
 
 import bad_input_cases
 from scenarios import one_way
-from warp_acoustics import cli, presets
+from warp_acoustics import cli
+from warp_acoustics.model import presets
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = bad_input_cases.cases()
@@ -50,7 +51,7 @@ def test_bad_command_line_input_in_a_real_process_exits_2_with_one_line():
 
 def test_out_of_memory_names_the_spacing_in_use(monkeypatch, tmp_path, capsys):
     """dx from a preset (no --dx given): the message names the preset's dx, not None."""
-    from warp_acoustics import scene
+    from warp_acoustics.scenes import plane_wave as scene
 
     def no_memory(*args, **kwargs):
         raise MemoryError
@@ -68,7 +69,7 @@ def test_good_inputs_are_accepted():
     import numpy as np
 
     from warp_acoustics import Medium, SolverConfig
-    from warp_acoustics.geometry import tube
+    from warp_acoustics.model.geometry import tube
 
     SolverConfig(dx=np.float32(0.5), h_ratio=2, cfl=np.float64(1.0), check_interval=np.int64(4)).validate()
     SolverConfig(graph=np.bool_(False), allow_unstable=True, progress=False, cfl=3.0).validate()

@@ -1,7 +1,7 @@
 """Two media: R and T at normal incidence against the exact ones, Snell's law and total reflection in 2D.
 
 Exact values come from physics: R = (Z2 - Z1)/(Z2 + Z1), T = 2 Z2/(Z1 + Z2) from
-continuity of p and u at the plane (warp_acoustics/interface.py); sin θ2 / sin θ1
+continuity of p and u at the plane (warp_acoustics/physics/interface.py); sin θ2 / sin θ1
 = c2/c1 from the trace wavenumber. The tolerances are set from the measured
 errors of the riemann form (docs/interface.md) with a margin, and are broken by
 a form that keeps the wrong continuity (the test that checks the colagrossi and
@@ -17,12 +17,12 @@ import pytest
 
 from scenarios import interface as iface
 from scenarios import refraction
-from warp_acoustics import field_scene
-from warp_acoustics import interface as exact
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.physics import interface as exact
 from warp_acoustics.errors import ConfigError, SimulationDiverged
-from warp_acoustics.geometry import Box, box_lattice, cube
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import Box, box_lattice, cube
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 
 def test_exact_coefficients_and_the_exact_field_keep_p_and_u_continuous():
@@ -34,7 +34,7 @@ def test_exact_coefficients_and_the_exact_field_keep_p_and_u_continuous():
     for t_ in (4.0 / 343.0, 5.0 / 343.0, 5.3 / 343.0):
         p, u = exact.exact_1d(x, t_, *args)
         assert p[0] == pytest.approx(p[1], abs=1e-6) and u[0] == pytest.approx(u[1], abs=1e-9)
-    from warp_acoustics import analytic
+    from warp_acoustics.physics import analytic
     from scenarios import refraction
 
     assert analytic.snell_angle(math.radians(30.0), 343.0, 514.5) == pytest.approx(math.asin(0.75))
@@ -170,7 +170,7 @@ def _point_source_field(x, t, src, weights, xs_particles, vol, x_i, rho1, c1, rh
 
 
 def test_a_point_source_in_the_second_medium_against_the_exact_field():
-    from warp_acoustics.point_sources import PointSource
+    from warp_acoustics.model.point_sources import PointSource
 
     dx, x_i = 0.05, 0.025
     ps = box_lattice(Box((-12.0,), (20.0,), (False,)), dx)

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warp_acoustics import stability
-from warp_acoustics.kernels import KERNELS, dshape_dq
-from warp_acoustics.geometry import tube
+from warp_acoustics.physics import stability
+from warp_acoustics.physics.kernels import KERNELS, dshape_dq
+from warp_acoustics.model.geometry import tube
 
 DIMS = (1, 2, 3)
 KERNEL_NAMES = sorted(KERNELS)

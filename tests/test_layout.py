@@ -15,8 +15,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "warp_acoustics"
 
 # (module, imported package module) pairs allowed inside a function, each with its reason.
-# None today: the optional dependencies (mpi4py in distributed.py and halo.py, meshio,
-# imageio_ffmpeg, matplotlib in output.py and plotting.py, tqdm in progress.py) are
+# None today: the optional dependencies (mpi4py in parallel/distributed.py and parallel/halo.py, meshio,
+# imageio_ffmpeg, matplotlib in io/output.py and io/plotting.py, tqdm in io/progress.py) are
 # third-party imports, made lazily inside the package modules that use them.
 ALLOWED_LOCAL: dict = {}
 
@@ -137,7 +137,7 @@ def test_the_checks_see_a_local_import_and_a_cycle():
 
 
 def test_importing_the_package_and_its_command_line_loads_no_mpi():
-    """mpi4py is optional: distributed.py imports it when a run spans several ranks, not before."""
+    """mpi4py is optional: parallel/distributed.py imports it when a run spans several ranks, not before."""
     code = "import sys, warp_acoustics, warp_acoustics.cli, warp_acoustics.command; print('mpi4py' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PACKAGE.parent,
                          check=True)

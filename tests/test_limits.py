@@ -10,8 +10,9 @@ far end and the run no longer matches the incoming wave.
 import pytest
 
 from scenarios import counter_propagating, one_way
-from warp_acoustics import ConfigError, scene as scene_mod
-from warp_acoustics.resolution import resolution_point
+from warp_acoustics import ConfigError
+from warp_acoustics.scenes import plane_wave as scene_mod
+from warp_acoustics.analysis.resolution import resolution_point
 
 LIMIT = scene_mod.MIN_POINTS_PER_WAVELENGTH
 

@@ -24,12 +24,12 @@ import math
 import numpy as np
 import pytest
 
-from warp_acoustics import boundaries_nd as bnd
-from warp_acoustics.boundaries import Layer, Profile, Wall
+from warp_acoustics.solver import boundary_kernels as bnd
+from warp_acoustics.model.boundaries import Layer, Profile, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, ParticleSet, box_lattice
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 DX = 0.05
 M1, M2 = Medium(343.0, 1.2), Medium(514.5, 2.4)   # Z2 / Z1 = 3: R = 0.5, T = 1.5

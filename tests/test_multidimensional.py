@@ -1,6 +1,6 @@
 """The d-dimensional solver: neighbour structures, exact solutions, the correction, input checks.
 
-Exact solutions come from physics (analytic.py): the periodic Gaussian pulse's
+Exact solutions come from physics (physics/analytic.py): the periodic Gaussian pulse's
 Fourier series, the free-field monopole. Structures are cross-checked against
 each other: hash grid == all pairs bit for bit, lattice == CSR to round-off.
 """
@@ -14,14 +14,14 @@ import pytest
 import warp as wp
 
 from reference_sets import random_set
-from warp_acoustics import analytic
+from warp_acoustics.physics import analytic
 from warp_acoustics.errors import ConfigError, SimulationDiverged
-from warp_acoustics.kernels import get_kernel
-from warp_acoustics.geometry import Box, box_lattice, cube
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.stability import gradient_moment_nd, max_stable_cfl
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.model.geometry import Box, box_lattice, cube
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.physics.stability import gradient_moment_nd, max_stable_cfl
 from warp_acoustics.structures import build_csr
 from scenarios import periodic_pulse
 
@@ -166,7 +166,7 @@ def test_the_guard_stops_a_run_whose_state_turns_non_finite():
     (["--dim", "2", "--cfl", "5"], "--cfl"),
 ])
 def test_bad_scene_input_is_one_line_naming_the_parameter(argv, parameter, tmp_path):
-    from warp_acoustics import field_scene
+    from warp_acoustics.scenes import field_scene
 
     err = io.StringIO()
     with redirect_stderr(err):
@@ -196,7 +196,7 @@ REFERENCE_CASES = [
 @pytest.mark.parametrize("dim, periodic, jitter, correction, formulation, with_source", REFERENCE_CASES)
 def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, jitter, correction, formulation,
                                                        with_source):
-    from warp_acoustics import reference
+    from warp_acoustics.solver import reference
 
     per = periodic if isinstance(periodic, tuple) else (periodic,) * dim
     box, ps, (drho0, u0), sources = random_set(dim, per, jitter, 2, with_source)
@@ -217,8 +217,8 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
 
 
 def test_probes_on_a_2d_scene_write_the_nearest_particles_record(tmp_path):
-    from warp_acoustics import field_scene
-    from warp_acoustics.probes import read_csv
+    from warp_acoustics.scenes import field_scene
+    from warp_acoustics.model.probes import read_csv
 
     out = tmp_path / "pp"
     code = field_scene.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
@@ -261,7 +261,7 @@ def test_a_2d_scene_file_with_walls_and_probes(tmp_path):
     import json
 
     from warp_acoustics.command import run_file
-    from warp_acoustics.probes import read_csv
+    from warp_acoustics.model.probes import read_csv
 
     out = tmp_path / "r"
     assert run_file("examples/room_2d.toml", ["--out", str(out), "--quiet", "--no-figures", "--dx", "0.08"]) == 0

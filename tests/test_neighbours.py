@@ -1,6 +1,6 @@
 """Neighbours of the one solver's 1D structures: the hash-grid and all-pairs searches find the same, correct sets.
 
-The yardstick is an independent NumPy search (warp_acoustics.reference.pairs / weights)
+The yardstick is an independent NumPy search (warp_acoustics.solver.reference.pairs / weights)
 and, for float32, the same distance test evaluated with NumPy in float32. Lists are
 taken from Simulation's public structure: ``structure.host_lists()`` (band and CSR:
 rows, neighbours, stored weights) and ``structure.counts`` (every structure, the
@@ -12,9 +12,9 @@ import pytest
 
 from scenarios import one_way
 from warp_acoustics import KERNELS, Medium, SolverConfig
-from warp_acoustics import reference
-from warp_acoustics.geometry import tube
-from warp_acoustics.solver import Simulation
+from warp_acoustics.solver import reference
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.solver.simulation import Simulation
 
 MEDIUM = Medium(340.0, 1.25)  # rho0 != 1: a weight that forgot m_j = rho0 V_j shows
 STORED = ["band", "csr"]      # the structures that store their rows and weights (host_lists)
@@ -22,7 +22,7 @@ STORED = ["band", "csr"]      # the structures that store their rows and weights
 
 def search_radius(sim):
     """The support less 1e-9 of it, m: pairs at the support add F'(support) = 0, and the float64 structures
-    drop them rather than let round-off add them (structures/csr.py, band_nd.py)."""
+    drop them rather than let round-off add them (structures/csr.py, band.py)."""
     return sim.radius * (1.0 - 1e-9)
 
 
@@ -192,7 +192,7 @@ def test_searches_give_bit_identical_runs(structure, precision, device):
 def test_every_1d_structure_gives_the_same_float64_run(scene, device):
     """The band, the CSR and the per-call search hand the same pairs and weights to the same summands.
 
-    The step kernels are written once over a structure's loop (equations_nd): the band sums
+    The step kernels are written once over a structure's loop (step_kernels): the band sums
     its stored float64 weights in ascending j (its non-neighbour entries add exact zeros),
     the CSR its stored rows sorted by j, the search evaluates the same float64 weights in
     every call, also in ascending j. So the runs agree bit for bit; a structure that visits

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from scenarios import one_way
-from warp_acoustics import KERNELS, analytic
+from warp_acoustics import KERNELS
+from warp_acoustics.physics import analytic
 
 ROOT = Path(__file__).resolve().parents[1]
 A, OMEGA, C0, RHO0, T_END = 50.0, 50.0, 340.0, 1.0, 0.2  # the paper's scene

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from scenarios import one_way
-from warp_acoustics import ConfigError, cli, presets, run_scene
+from warp_acoustics import ConfigError, cli, run_scene
+from warp_acoustics.model import presets
 from warp_acoustics.command import main as command
-from warp_acoustics.probes import ProbeSpec, parse_positions, read_csv
+from warp_acoustics.model.probes import ProbeSpec, parse_positions, read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 # between particles (10.025, 30.0125) and on one (60): the interpolation is tested off the lattice
@@ -109,7 +110,7 @@ def test_command_line_output_files(tmp_path):
     import meshio
     from PIL import Image
 
-    from warp_acoustics.output import read_pvd
+    from warp_acoustics.io.output import read_pvd
 
     out = tmp_path / "ow"
     rc = cli.main("one_way", "", one_way.add_arguments, one_way.build,
@@ -212,8 +213,8 @@ def test_a_2d_scene_writes_fields_and_an_animation(tmp_path):
     from PIL import Image
 
     from scenarios import periodic_pulse
-    from warp_acoustics import field_scene
-    from warp_acoustics.output import read_pvd
+    from warp_acoustics.scenes import field_scene
+    from warp_acoustics.io.output import read_pvd
 
     out = tmp_path / "pp"
     rc = field_scene.main(periodic_pulse.NAME, "", periodic_pulse.add_arguments, periodic_pulse.build,

@@ -7,7 +7,7 @@ import pytest
 import warp as wp
 
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.point_sources import (WAVEFORMS, PointSource, bandwidth_hz, source_strength,
+from warp_acoustics.model.point_sources import (WAVEFORMS, PointSource, bandwidth_hz, source_strength,
                                           source_table)
 
 SOURCES = [

@@ -16,7 +16,8 @@ import warp as wp
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics import SolverConfig, cli, presets
+from warp_acoustics import SolverConfig, cli
+from warp_acoustics.model import presets
 
 wp.config.log_level = 30
 SCENES = (one_way, cp)
@@ -109,9 +110,9 @@ import importlib  # noqa: E402
 import io as _io  # noqa: E402
 import re  # noqa: E402
 
-from warp_acoustics import scene as plane_wave  # noqa: E402
-from warp_acoustics.field_scene import FieldScene  # noqa: E402
-from warp_acoustics.config import check_config  # noqa: E402
+from warp_acoustics.scenes import plane_wave  # noqa: E402
+from warp_acoustics.scenes.field_scene import FieldScene  # noqa: E402
+from warp_acoustics.model.config import check_config  # noqa: E402
 
 #: (scene module, argv of the case, the case's label in the help: "" where the scene has one case)
 SCENE_CASES = [
@@ -215,8 +216,8 @@ def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
 def test_preset_cfl_is_the_fraction_of_the_limit_of_its_dimension(dim):
     """accurate and fast: CFL = 0.98 of the limit of the run's own dimension (the 1D values of the sweep:
     1.895 and 1.91); an explicit cfl or h_ratio is honoured, the CFL following h_ratio."""
-    from warp_acoustics import stability
-    from warp_acoustics.kernels import get_kernel
+    from warp_acoustics.physics import stability
+    from warp_acoustics.physics.kernels import get_kernel
 
     for name, h in (("accurate", 1.2), ("fast", 1.3)):
         limit = stability.max_stable_cfl(get_kernel("cubic"), h, dim=dim, correction="kgc")  # the lattice analysis, any d
@@ -232,7 +233,8 @@ def test_preset_cfl_is_the_fraction_of_the_limit_of_its_dimension(dim):
 def test_a_2d_scene_file_without_method_gets_the_2d_method(tmp_path):
     """A 2D/3D scene file without [method] runs the 2D/3D scenes' method, not SolverConfig's 1D defaults;
     its [method] keys act as flags, over the preset."""
-    from warp_acoustics import command, field_scene
+    from warp_acoustics import command
+    from warp_acoustics.scenes import field_scene
 
     path = tmp_path / "s.toml"
     base = ('[scene]\nname = "s"\ndimension = 2\nt_end = 0.001\n[domain]\nlo = [0, 0]\nhi = [2, 2]\n'

@@ -1,11 +1,11 @@
 """The package's parts talk to Simulation through its public interface.
 
-The rule (issue 21): no module but solver.py reads or writes a private attribute of a
-Simulation (``sim._x``); a caller that steps it itself (distributed_nd.py) uses its public
+The rule (issue 21): no module but solver/simulation.py reads or writes a private attribute of a
+Simulation (``sim._x``); a caller that steps it itself (parallel/ranks.py) uses its public
 methods (``schedule``, ``start``, ``step``, ``energy`` over ``owned``, ``work``, ``keep_good``,
 ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info``, ``slab``). The scan below
 reads every module's syntax tree for ``<expression>._<name>`` where ``_name`` is one of
-Simulation's private attributes or methods (found in solver.py's own tree: every
+Simulation's private attributes or methods (found in solver/simulation.py's own tree: every
 ``self._name`` it sets and every private name its class defines), ``self._name`` excluded
 (a class's own attributes). The stepping test checks that what a caller that steps it
 itself does through that interface is what ``run`` does, to the bit, and that ``energy``
@@ -18,17 +18,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from warp_acoustics.geometry import box_lattice, cube
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import box_lattice, cube
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 PACKAGE = Path(__file__).resolve().parents[1] / "warp_acoustics"
 
 
 def _private_names() -> set:
-    """Simulation's private attributes and methods, from solver.py's syntax tree."""
-    tree = ast.parse((PACKAGE / "solver.py").read_text())
+    """Simulation's private attributes and methods, from solver/simulation.py's syntax tree."""
+    tree = ast.parse((PACKAGE / "solver/simulation.py").read_text())
     cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulation")
     names = set()
     for node in ast.walk(cls):
@@ -64,11 +64,11 @@ def test_no_module_but_the_solver_reads_its_private_attributes():
     private = _private_names()
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
-        if path.name == "solver.py" and path.parent == PACKAGE:
+        if path == PACKAGE / "solver" / "simulation.py":
             continue
         found += [f"{path.relative_to(PACKAGE.parent)}:{line}: {expr}"
                   for line, expr in reach_ins(path.read_text(), private)]
-    assert not found, "private Simulation attributes read from outside solver.py:\n" + "\n".join(found)
+    assert not found, "private Simulation attributes read from outside solver/simulation.py:\n" + "\n".join(found)
 
 
 def _simulation(device, sources=()):

@@ -1,4 +1,4 @@
-"""Each MPI rank builds only its slab and halo (warp_acoustics/distributed_nd.py), with the single process's rows.
+"""Each MPI rank builds only its slab and halo (warp_acoustics/parallel/ranks.py), with the single process's rows.
 
 Under ``mpiexec -n 2`` every rank builds its :class:`DistributedSimulation` of a scene (walls' ghosts,
 probes, the gradient correction, the density diffusion; CSR rows from the positions, or the
@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 
 from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
-from warp_acoustics import boundaries as bd
-from warp_acoustics import distributed_nd as dnd
+from warp_acoustics.model import boundaries as bd
+from warp_acoustics.parallel import ranks as dnd
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import box_lattice, cube
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model.geometry import box_lattice, cube
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 
 # each case: (box, dx, jitter, config keywords, Simulation keywords as an expression of bd)
 CASES = {
@@ -51,11 +51,12 @@ CASES = {
 WORKER = r"""
 import json, sys
 import numpy as np
-from warp_acoustics import boundaries as bd, distributed
-from warp_acoustics import distributed_nd as dnd
-from warp_acoustics.geometry import Box, box_lattice
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
+from warp_acoustics.model import boundaries as bd
+from warp_acoustics.parallel import distributed
+from warp_acoustics.parallel import ranks as dnd
+from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
 case = json.loads(sys.argv[1])
 lo, hi, per = case["box"]
 ps = box_lattice(Box(tuple(lo), tuple(hi), tuple(per)), case["dx"], jitter=case["jitter"], seed=3)

@@ -1,6 +1,6 @@
 """The Warp solver against the independent NumPy reference of the same scheme.
 
-warp_acoustics.reference implements eqs. (4)-(6), the leapfrog and the source-zone
+warp_acoustics.solver.reference implements eqs. (4)-(6), the leapfrog and the source-zone
 driving from the written equations, with its own search, gradient and sums (the same
 module in every d: here at d = 1 for Simulation on each of its 1D structures, band,
 lattice, CSR and the per-call search (update every_step); tests/test_multidimensional.py
@@ -18,10 +18,10 @@ import pytest
 
 from scenarios import one_way
 from warp_acoustics import SolverConfig
-from warp_acoustics.geometry import tube
-from warp_acoustics.reference import run_configured, time_step
-from warp_acoustics.solver import Simulation
-from warp_acoustics.zones_nd import TransparentZone
+from warp_acoustics.model.geometry import tube
+from warp_acoustics.solver.reference import run_configured, time_step
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.solver.zone_kernels import TransparentZone
 
 DX = 0.5          # coarse: 241 particles
 LENGTH = 110.0    # the front reaches 102 m: the scene refuses a t_end past its open end
@@ -129,7 +129,7 @@ def test_reference_is_independent_of_the_solver_code():
     the boundaries' or zones' kernels, a solver or its parts."""
     import ast
 
-    import warp_acoustics.reference as ref
+    import warp_acoustics.solver.reference as ref
 
     tree = ast.parse(open(ref.__file__).read())
     names = set()
@@ -138,9 +138,9 @@ def test_reference_is_independent_of_the_solver_code():
             names |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             names |= {node.module or ""} | {a.name for a in node.names}
-    banned = {"equations", "equations_nd", "neighbours", "solver", "solver_nd", "stepper", "particle_setup",
-              "accuracy", "warp", "structures", "lattice", "csr", "band", "search1d", "boundaries", "boundaries_nd",
-              "zones_nd", "stability"}
+    banned = {"equations", "step_kernels", "neighbours", "solver", "solver_nd", "stepper", "particle_setup",
+              "accuracy", "warp", "structures", "lattice", "csr", "band", "band_search", "boundaries", "boundary_kernels",
+              "zone_kernels", "stability"}
     assert not {part for n in names for part in n.split(".")} & banned
 
 
@@ -203,9 +203,9 @@ def test_float64_transparent_zones_match_reference(structure, correction, device
 
 def _duct(zones_kind, dim=2):
     """A 2D duct, periodic across (axis 1), a zone at each end of axis 0 sending a wave in."""
-    from warp_acoustics.geometry import Box, box_lattice
-    from warp_acoustics.sources import left_zone, right_zone
-    from warp_acoustics.zones_nd import TransparentZone
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.sources import left_zone, right_zone
+    from warp_acoustics.solver.zone_kernels import TransparentZone
 
     dx, length, width = 0.25, 12.0, 2.0
     box = Box((-3.0, 0.0), (length + 3.0, width), (False, True))
@@ -221,9 +221,9 @@ def _duct(zones_kind, dim=2):
 def test_float64_2d_duct_with_zones_matches_reference(zones_kind, correction, device):
     """Plane-wave zones entering a 2D duct from both ends (jittered, periodic across): the d-dimensional
     solver = the reference's zones to round-off, the waves well inside the duct."""
-    from warp_acoustics.solver import Medium
-    from warp_acoustics.solver import Simulation
-    from warp_acoustics import reference
+    from warp_acoustics.model.config import Medium
+    from warp_acoustics.solver.simulation import Simulation
+    from warp_acoustics.solver import reference
 
     ps, box, zones = _duct(zones_kind)
     medium = Medium(340.0, 1.2)
@@ -267,8 +267,8 @@ def test_float64_wall_reflection_matches_reference(kind, position, options, stru
     """A driven wave reflected by a rigid or release wall (on a particle or half-way between two):
     Simulation's ghosts at d = 1 = the reference's images to round-off, the reflection well under way."""
     from warp_acoustics import Medium
-    from warp_acoustics.boundaries import Boundaries, Wall
-    from warp_acoustics.sources import left_zone
+    from warp_acoustics.model.boundaries import Boundaries, Wall
+    from warp_acoustics.model.sources import left_zone
 
     medium = Medium(340.0, 1.0)
     zone = left_zone(-10.0, 0.0, 50.0, 50.0)
@@ -289,8 +289,8 @@ def test_float64_wall_reflection_matches_reference(kind, position, options, stru
 
 def _room(kinds, jitter=0.0):
     """A 2D room [0, 1.2] x [0, 0.9] m of cell-centred particles (dx 0.05 m) closed by four walls."""
-    from warp_acoustics.boundaries import Wall
-    from warp_acoustics.geometry import Box, ParticleSet
+    from warp_acoustics.model.boundaries import Wall
+    from warp_acoustics.model.geometry import Box, ParticleSet
 
     dx, counts = 0.05, (24, 18)
     lengths = [n * dx for n in counts]
@@ -311,10 +311,10 @@ def _room(kinds, jitter=0.0):
 def test_float64_2d_room_with_walls_matches_reference(kinds, correction, diffusion, device):
     """A 2D room closed by rigid and release walls (corners: ghosts of ghosts), a source inside:
     the d-dimensional solver = the reference's walls to round-off."""
-    from warp_acoustics.point_sources import PointSource
-    from warp_acoustics.solver import Medium
-    from warp_acoustics.solver import Simulation
-    from warp_acoustics import reference
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.model.config import Medium
+    from warp_acoustics.solver.simulation import Simulation
+    from warp_acoustics.solver import reference
 
     ps, walls = _room(kinds)
     rng = np.random.default_rng(1)

@@ -1,13 +1,13 @@
-"""The NumPy reference scheme (warp_acoustics.reference, any d): its neighbour list, its weights' identities, and its
+"""The NumPy reference scheme (warp_acoustics.solver.reference, any d): its neighbour list, its weights' identities, and its
 waves against exact solutions (the periodic Gaussian pulse, a 3D monopole)."""
 
 import numpy as np
 import pytest
 
-from warp_acoustics import analytic as an
-from warp_acoustics import reference as rn
+from warp_acoustics.physics import analytic as an
+from warp_acoustics.solver import reference as rn
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.point_sources import PointSource
+from warp_acoustics.model.point_sources import PointSource
 
 RHO0, C0 = 1.2, 340.0
 
@@ -268,7 +268,7 @@ def test_pairs_at_the_cut_off_on_a_lattice_equal_the_brute_force_test(n, h_ratio
     """Where the cut-off support h is a lattice distance (cubic, h = 2 dx: 4 dx) round-off puts some of
     those pairs just inside: the cell list must keep exactly the pairs |x_i - x_j| < radius, which a cell
     index rounded across a cell face would lose."""
-    from warp_acoustics.geometry import tube
+    from warp_acoustics.model.geometry import tube
     from scenarios import one_way
 
     sc = one_way.scene()
@@ -292,7 +292,7 @@ def test_walls_are_the_periodic_box_of_the_images(kind, correction, diffusion):
     """A 2D room closed by four walls of one kind (corners: ghosts of ghosts) = the periodic box of its
     images (the room and its mirror images, δρ even through a rigid wall, odd through a release one):
     the walls' ghosts, their signs and their mirrored G (Antuono's diffusion) against the definition."""
-    from warp_acoustics.boundaries import Wall
+    from warp_acoustics.model.boundaries import Wall
 
     dx, counts = 0.05, (10, 7)
     lengths = [n * dx for n in counts]

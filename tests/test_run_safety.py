@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from scenarios import one_way
-from warp_acoustics import ConfigError, cli, io
+from warp_acoustics import ConfigError, cli
+from warp_acoustics.io import files
 
 ROOT = Path(__file__).resolve().parents[1]
 # 9001 particles, 3400 steps (about a second of stepping on one CPU core), a
@@ -119,9 +120,9 @@ def test_signal_stops_at_a_check_writes_the_state_exits_4_and_resumes(tmp_path, 
 def _checkpoint(tmp_path) -> Path:
     """A small real checkpoint: the first state a run hands to its on_checkpoint, written as the CLI does."""
     out = tmp_path / "ck"
-    from warp_acoustics import presets
-    from warp_acoustics.geometry import tube
-    from warp_acoustics.solver import Simulation
+    from warp_acoustics.model import presets
+    from warp_acoustics.model.geometry import tube
+    from warp_acoustics.solver.simulation import Simulation
 
     sc = one_way.scene()
     cfg = presets.solver_config(None, dx=0.5)
@@ -129,7 +130,7 @@ def _checkpoint(tmp_path) -> Path:
     states = []
     sim.run(sc.t_end, checkpoint_every=20, on_checkpoint=states.append)
     assert states
-    io.write_checkpoint(out, states[0], {"scene": "one_way", "args": {}, "step": int(states[0]["step"])})
+    files.write_checkpoint(out, states[0], {"scene": "one_way", "args": {}, "step": int(states[0]["step"])})
     return out
 
 
@@ -143,7 +144,7 @@ def test_bad_or_truncated_checkpoint_is_refused_in_one_line_naming_the_file(tmp_
     out = _checkpoint(tmp_path)
     meta = json.loads((out / "checkpoint.json").read_text())
     npz = out / meta["arrays"]
-    io.read_checkpoint(out)  # the intact one reads
+    files.read_checkpoint(out)  # the intact one reads
 
     cases = []
     cut = tmp_path / "truncated"
@@ -161,7 +162,7 @@ def test_bad_or_truncated_checkpoint_is_refused_in_one_line_naming_the_file(tmp_
     pickled = tmp_path / "pickled"
     shutil.copytree(out, pickled)
     np.savez(pickled / meta["arrays"], drho=np.array([{"a": 1}], dtype=object))
-    m = dict(meta, sha256=io._sha256(pickled / meta["arrays"]))
+    m = dict(meta, sha256=files._sha256(pickled / meta["arrays"]))
     (pickled / "checkpoint.json").write_text(json.dumps(m))
     cases.append((pickled, meta["arrays"], "plain arrays"))
 
@@ -171,7 +172,7 @@ def test_bad_or_truncated_checkpoint_is_refused_in_one_line_naming_the_file(tmp_
 
     for folder, name, what in cases:
         with pytest.raises(ConfigError) as e:
-            io.read_checkpoint(folder)
+            files.read_checkpoint(folder)
         assert e.value.parameter == "resume" and name in str(e.value) and what in str(e.value), str(e.value)
         status, err = _cli_resume(folder, capsys)
         assert status == 2 and len(err) == 1 and err[0].startswith("error: --resume:") and name in err[0], err
@@ -197,9 +198,9 @@ def test_refused_run_leaves_no_folder(tmp_path, capsys):
 
 def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path):
     path = tmp_path / "metrics.json"
-    io.write_json(path, {"a": 1})
+    files.write_json(path, {"a": 1})
     with pytest.raises(TypeError):
-        io.write_json(path, {"a": object()})  # not serialisable: fails half-way through
+        files.write_json(path, {"a": object()})  # not serialisable: fails half-way through
     assert json.loads(path.read_text()) == {"a": 1}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]  # no temporary left
 
@@ -216,13 +217,13 @@ def test_atomic_write_leaves_a_pipe_a_pipe_and_gives_plain_file_modes(tmp_path):
     got = []
     reader = threading.Thread(target=lambda: got.append(fifo.read_text()), daemon=True)
     reader.start()
-    io.write_json(fifo, {"a": 1})
+    files.write_json(fifo, {"a": 1})
     reader.join(timeout=10)
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     assert json.loads(got[0]) == {"a": 1}
     umask = os.umask(0)
     os.umask(umask)
-    io.write_json(tmp_path / "m.json", {"a": 1})
+    files.write_json(tmp_path / "m.json", {"a": 1})
     assert stat.S_IMODE(os.stat(tmp_path / "m.json").st_mode) == 0o666 & ~umask
 
 
@@ -258,7 +259,7 @@ def test_start_line_says_what_the_run_does(tmp_path, capsys):
 
 
 def test_plain_progress_lines_are_few(capsys):
-    from warp_acoustics.progress import Progress
+    from warp_acoustics.io.progress import Progress
 
     bar = Progress(True, 1000, 0, 1e-3, min_interval_s=0.0)
     for done in range(10, 1001, 10):

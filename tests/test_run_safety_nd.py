@@ -1,4 +1,4 @@
-"""2D/3D runs say what they do and keep what they computed (the shared run loop, run_loop.py).
+"""2D/3D runs say what they do and keep what they computed (the shared run loop, solver/run_loop.py).
 
 The signal test starts the real command line of a 2D scene in a subprocess, waits
 for its start line (printed once the loop listens for signals), sends SIGINT or
@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from scenarios import periodic_pulse
-from warp_acoustics import field_scene, progress
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.io import progress
 
 ROOT = Path(__file__).resolve().parents[1]
 # 10 000 particles, 1453 steps (about two seconds of stepping): long enough to be stopped part-way
@@ -132,10 +133,10 @@ def test_2d_library_is_quiet_unless_progress_is_asked_for(capsys):
 def _layered_scene(t_end=0.04):
     """A Ricker monopole between two PML layers (x open, y periodic), recorded at two probes: every
     kind of state a 2D run carries (ghost-free CSR rows, the sources' work, the PML's split δρ, probes)."""
-    from warp_acoustics.boundaries import Layer
-    from warp_acoustics.geometry import Box
-    from warp_acoustics.point_sources import PointSource
-    from warp_acoustics.solver import Medium
+    from warp_acoustics.model.boundaries import Layer
+    from warp_acoustics.model.geometry import Box
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.model.config import Medium
 
     box = Box((-2.0, -2.0), (2.0, 2.0), (False, True))
     return field_scene.free_field_scene("ck", box, Medium(), t_end, 1.0,
@@ -146,7 +147,7 @@ def _layered_scene(t_end=0.04):
 
 def test_2d_run_resumed_from_a_checkpoint_is_bit_identical():
     from warp_acoustics import ConfigError
-    from warp_acoustics.solver import SolverConfig
+    from warp_acoustics.model.config import SolverConfig
 
     config = SolverConfig(dx=0.05, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.5)
     scene = _layered_scene()

@@ -19,7 +19,7 @@ import pytest
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics.scene import METHOD_BY_DIM
+from warp_acoustics.scenes.plane_wave import METHOD_BY_DIM
 
 A, OMEGA, C0, RHO0 = 50.0, 50.0, 340.0, 1.0
 K = OMEGA / C0
@@ -119,8 +119,8 @@ def test_counter_propagating_zones_on_the_lattice_are_the_fast_paths(zones):
 
 def test_probes_on_the_lattice_record_what_the_fast_path_records():
     from warp_acoustics import SolverConfig
-    from warp_acoustics.probes import ProbeSpec
-    from warp_acoustics.scene import run_scene
+    from warp_acoustics.model.probes import ProbeSpec
+    from warp_acoustics.scenes.plane_wave import run_scene
 
     sc = one_way.scene(**SHORT)
     runs = [run_scene(sc, SolverConfig(dx=DX, structure=s), probes=ProbeSpec(np.array([[10.0], [20.3]]), 2, "sph"))
@@ -171,8 +171,8 @@ def test_bad_dimension_input_is_one_line_naming_the_flag(module, argv, flag, wor
 
 def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
     """FieldScene.zones: the 2D/3D scene layer given the one-way scene's zone and box gives its result."""
-    from warp_acoustics.field_scene import FieldScene, run_field_scene
-    from warp_acoustics.scene import duct_box, run_config
+    from warp_acoustics.scenes.field_scene import FieldScene, run_field_scene
+    from warp_acoustics.scenes.plane_wave import duct_box, run_config
 
     sc = one_way.scene(dim=2, **SHORT)
     config = run_config(sc, dx=DX, progress=False)
@@ -187,7 +187,7 @@ def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
 def test_a_resumed_duct_run_is_bit_identical():
     """Checkpoints pass through the scene layer to Simulation: resuming gives the run never stopped."""
     from warp_acoustics import SolverConfig
-    from warp_acoustics.scene import run_scene
+    from warp_acoustics.scenes.plane_wave import run_scene
 
     sc = one_way.scene(dim=2, **SHORT)
     cfg = SolverConfig(dx=0.4, check_interval=10, **METHOD_BY_DIM[2])

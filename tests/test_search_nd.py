@@ -1,10 +1,10 @@
-"""The per-call search in the d-dimensional solver (``update="every_step"``, structures/search_nd.py).
+"""The per-call search in the d-dimensional solver (``update="every_step"``, structures/search.py).
 
 The search finds the same pairs as the CSR and evaluates the same weights from the
 same positions, in every call: runs with it equal the CSR's (update once) to round-off
 (the sums run in another order, the images' displacements are rounded another way), in
 d = 1, 2, 3, on periodic, open and mixed boxes, with jitter, walls' ghosts, a layer and
-several media. At d = 1 it equals the NumPy reference's run (warp_acoustics.reference: the
+several media. At d = 1 it equals the NumPy reference's run (warp_acoustics.solver.reference: the
 same pairs and weights, round-off apart). In float32 it searches in float32 geometry: far
 from the origin it loses the accuracy that the float64 geometry of ``update once`` keeps.
 """
@@ -15,16 +15,16 @@ import math
 import numpy as np
 import pytest
 
-from warp_acoustics.boundaries import Layer, Wall
+from warp_acoustics.model.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics import reference
-from warp_acoustics.geometry import Box, box_lattice, tube
-from warp_acoustics.scene import structure_metrics
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.sources import left_zone
-from warp_acoustics.zones_nd import TransparentZone
+from warp_acoustics.solver import reference
+from warp_acoustics.model.geometry import Box, box_lattice, tube
+from warp_acoustics.scenes.plane_wave import structure_metrics
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.sources import left_zone
+from warp_acoustics.solver.zone_kernels import TransparentZone
 
 C0, RHO0 = 340.0, 1.2
 STEPS = 30
@@ -108,16 +108,16 @@ def test_moved_positions_and_refresh_give_the_neighbours_of_the_moved_set(search
     neighbours of the new positions (those a search built on them finds)."""
     import warp as wp
 
-    from warp_acoustics.kernels import get_kernel
-    from warp_acoustics.structures.search_nd import build_search_nd
+    from warp_acoustics.physics.kernels import get_kernel
+    from warp_acoustics.structures.search import build_search
 
     ps = particle_set(2, (1.2, 1.0), (True, False), 0.2)
     kernel, h, box = get_kernel("cubic"), 0.13, ps.box
     args = (ps.volume, box.period(), box.lo, box.hi, kernel, h, wp.float64, "cpu")
-    st = build_search_nd(ps.x, *args, search=search)
+    st = build_search(ps.x, *args, search=search)
     moved = ps.x.copy()
     moved[:, 1] = 0.1 + 0.7 * moved[:, 1]  # squeezed across the open axis: more neighbours
-    fresh = build_search_nd(moved, *args, search=search)
+    fresh = build_search(moved, *args, search=search)
     assert fresh.counts.sum() > 1.2 * st.counts.sum()
     pts = np.zeros((ps.n, 3))
     pts[:, :2] = moved

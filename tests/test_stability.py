@@ -20,13 +20,13 @@ import pytest
 from scenarios import closed_tube, one_way
 from warp_acoustics import (KERNELS, ConfigError, Medium, SimulationDiverged, SolverConfig, get_kernel, left_zone,
                             run_scene, stability)
-from warp_acoustics.cfl_search import find_limit
-from warp_acoustics.geometry import tube as tube_set
-from warp_acoustics.scene import shifted
-from warp_acoustics.solver import Simulation
+from warp_acoustics.analysis.cfl_search import find_limit
+from warp_acoustics.model.geometry import tube as tube_set
+from warp_acoustics.scenes.plane_wave import shifted
+from warp_acoustics.solver.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
-# cutoff radius / h of each kernel, from their definitions (kernels.py module table)
+# cutoff radius / h of each kernel, from their definitions (physics/kernels.py module table)
 SUPPORT = {"cubic": 2.0, "quintic": 3.0, "wendland_c2": 2.0, "wendland_c4": 2.0}
 
 
@@ -86,7 +86,7 @@ def test_assembled_operator_limit_tends_to_von_neumann_on_a_long_lattice():
 def _step_matrix_nd(kernel, h, dim, n, cfl, correction, delta, form):
     """One leapfrog step of the linearised scheme with the options on the periodic n^dim lattice
     (dx = 1, c0 = rho0 = 1), assembled densely from the pair sums: drift δρ += dt (eq. (4) + D δρ),
-    then kick u += dt eq. (5); D the δ-SPH diffusion with G = M^-1 Σ (δρ_j - δρ_i) ∇W (accuracy.py)."""
+    then kick u += dt eq. (5); D the δ-SPH diffusion with G = M^-1 Σ (δρ_j - δρ_i) ∇W (physics/accuracy.py)."""
     x = np.array(list(itertools.product(range(n), repeat=dim)), dtype=float)
     N = x.shape[0]
     rv = x[:, None, :] - x[None, :, :]
@@ -155,7 +155,7 @@ def test_stability_does_not_import_accuracy():
     """The analysis is below the options in the import graph (accuracy uses stability, not the reverse)."""
     import ast
 
-    tree = ast.parse((ROOT / "warp_acoustics" / "stability.py").read_text())
+    tree = ast.parse((ROOT / "warp_acoustics" / "physics/stability.py").read_text())
     names = {a.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) for a in node.names}
     modules = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
     assert "accuracy" not in names and "accuracy" not in modules

@@ -1,4 +1,4 @@
-"""The wave metrics of metrics.py on synthetic fields with known errors (no solver run).
+"""The wave metrics of analysis/metrics.py on synthetic fields with known errors (no solver run).
 
 The expected regions and fitted values are written out from the definitions in
 docs/accuracy.md (margins lambda/4 around fronts, lambda/8 around entry points,
@@ -14,7 +14,7 @@ import pytest
 
 from scenarios import counter_propagating as cp
 from scenarios import one_way
-from warp_acoustics.metrics import fit_waves, wave_metrics, wave_regions
+from warp_acoustics.analysis.metrics import fit_waves, wave_metrics, wave_regions
 
 C0, OMEGA = 340.0, 50.0
 K = OMEGA / C0

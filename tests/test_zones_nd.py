@@ -1,11 +1,11 @@
-"""Plane-wave source zones in the d-dimensional solver (zones_nd.py): driven and transparent, d = 1, 2, 3.
+"""Plane-wave source zones in the d-dimensional solver (solver/zone_kernels.py): driven and transparent, d = 1, 2, 3.
 
 Yardsticks: the exact one-way wave A sin(ωt - k(x - x_ref)) on x <= x_ref + c0 t (silence
-beyond) and the exact superposition of two counter-propagating waves (analytic.py), with
+beyond) and the exact superposition of two counter-propagating waves (physics/analytic.py), with
 tolerances taken from the 1D scheme's own error on the same dx, h and CFL (Simulation at
 d = 1 on the band, the 1D fast path: a plane wave in a duct is the 1D problem, so the 2D/3D
 scheme must do as well, within a small factor, and every row across the duct must hold the
-same wave); the NumPy reference's zones for d = 1 (warp_acoustics.reference); the energy left
+same wave); the NumPy reference's zones for d = 1 (warp_acoustics.solver.reference); the energy left
 after a pulse leaves through a transparent zone (its reflection).
 """
 
@@ -14,15 +14,17 @@ import math
 import numpy as np
 import pytest
 
-from warp_acoustics import analytic, reference
-from warp_acoustics.boundaries import Layer, Wall
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.solver import reference
+from warp_acoustics.model.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.geometry import Box, box_lattice, tube
-from warp_acoustics.point_sources import PointSource
-from warp_acoustics.solver import Medium, SolverConfig
-from warp_acoustics.solver import Simulation
-from warp_acoustics.sources import SourceZone, left_zone, right_zone
-from warp_acoustics.zones_nd import TransparentZone
+from warp_acoustics.model.geometry import Box, box_lattice, tube
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+from warp_acoustics.model.sources import SourceZone, left_zone, right_zone
+from warp_acoustics.solver.zone_kernels import TransparentZone
 
 C0, RHO0, A = 340.0, 1.0, 10.0
 LAM = 2.0                       # wavelength, m: 40 particles per wavelength at DX

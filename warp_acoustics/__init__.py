@@ -1,27 +1,33 @@
 """warp-acoustics: linear acoustics with Smoothed Particle Hydrodynamics on NVIDIA Warp.
 
 Solves the linearised continuity and momentum equations with the SPH particle
-approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver.py).
+approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver/simulation.py).
 """
 
 import logging as _logging
 
-from ._warp_init import init_quietly as _init_quietly
+from warp_acoustics._warp_init import init_quietly as _init_quietly
 
 _init_quietly()
 # the package says what a run does through this logger (and on stderr when a
 # run is asked for progress): silent unless the application configures logging
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
-from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError  # noqa: E402
-from .kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
-from .config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
-from .geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
-from .scene import Result, Scene, run_scene  # noqa: E402
-from .run_state import Snapshot  # noqa: E402
-from .solver import Simulation  # noqa: E402
-from .sources import SourceZone, left_zone, right_zone  # noqa: E402
-from . import accuracy, analytic, cli, convergence, metrics, presets, stability, validation  # noqa: E402
+from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError  # noqa: E402
+from warp_acoustics.physics.kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
+from warp_acoustics.model.config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
+from warp_acoustics.scenes.plane_wave import Result, Scene, run_scene  # noqa: E402
+from warp_acoustics.solver.run_state import Snapshot  # noqa: E402
+from warp_acoustics.solver.simulation import Simulation  # noqa: E402
+from warp_acoustics.model.sources import SourceZone, left_zone, right_zone  # noqa: E402
+from warp_acoustics import cli, validation  # noqa: E402
+from warp_acoustics.physics import accuracy  # noqa: E402
+from warp_acoustics.physics import analytic  # noqa: E402
+from warp_acoustics.analysis import convergence  # noqa: E402
+from warp_acoustics.analysis import metrics  # noqa: E402
+from warp_acoustics.model import presets  # noqa: E402
+from warp_acoustics.physics import stability  # noqa: E402
 
 __version__ = "0.1.0"
 

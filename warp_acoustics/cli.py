@@ -23,14 +23,24 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from . import accuracy, distributed, io, output, presets, validation
-from . import scene as scenes  # run_scene, check_limits looked up at call time (tests replace run_scene)
-from ._warp_init import init_quietly
-from .errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
-from .kernels import KERNELS
-from .probes import METHODS, ProbeSpec, check_every, parse_positions
-from .scene import DIMS, METHOD_BY_DIM
-from .config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig, check_config
+from warp_acoustics import validation
+
+from warp_acoustics.physics import accuracy
+
+from warp_acoustics.parallel import distributed
+
+from warp_acoustics.io import files
+
+from warp_acoustics.io import output
+
+from warp_acoustics.model import presets
+from warp_acoustics.scenes import plane_wave as scenes  # run_scene, check_limits looked up at call time (tests replace run_scene)
+from warp_acoustics._warp_init import init_quietly
+from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
+from warp_acoustics.physics.kernels import KERNELS
+from warp_acoustics.model.probes import METHODS, ProbeSpec, check_every, parse_positions
+from warp_acoustics.scenes.plane_wave import DIMS, METHOD_BY_DIM
+from warp_acoustics.model.config import PRECISIONS, SEARCHES, STRUCTURES, UPDATES, SolverConfig, check_config
 
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
@@ -105,7 +115,7 @@ def make_parser(prog: str, description: str, run_flags: bool = True,
     m = p.add_argument_group("method (explicit flags override --preset, which overrides the scene's defaults)")
     m.add_argument("--preset", default=None,
                    help=f"named method: {', '.join(presets.PRESETS)}, valid in every dimension (see "
-                        "warp_acoustics/presets.py)")
+                        "warp_acoustics/model/presets.py)")
     m.add_argument("--dx", type=float, default=None, help=f"particle spacing, m ({d('dx')})")
     m.add_argument("--h-ratio", type=float, default=None,
                    help=f"smoothing length over spacing h/dx ({d('h_ratio')})")
@@ -142,7 +152,7 @@ def make_parser(prog: str, description: str, run_flags: bool = True,
 
 
 def add_output_flags(p) -> None:
-    """--probes, --probe-every, --probe-method, --fields-every, --animate (see probes.py, output.py)."""
+    """--probes, --probe-every, --probe-method, --fields-every, --animate (see model/probes.py, io/output.py)."""
     o = p.add_argument_group("output (probes, ParaView fields, animation)")
     o.add_argument("--probes", default=None, metavar="'X1[,Y1[,Z1]];X2...'",
                    help="record p(t), u(t) at these positions, m (probes.csv, probes.npz, probes.png)")
@@ -282,18 +292,18 @@ def resume_args(parser, args, name: str):
     spell = speller(parser)
     given = [spell(d) for d in defaults if d not in ("resume", "quiet") and getattr(args, d) != defaults[d]]
     if given:
-        raise ConfigError("resume", f"continues with the configuration recorded in {folder}/{io.CHECKPOINT_JSON} and "
+        raise ConfigError("resume", f"continues with the configuration recorded in {folder}/{files.CHECKPOINT_JSON} and "
                           f"takes no other flag but --quiet; got {', '.join(given)}")
-    meta, state = io.read_checkpoint(folder)
+    meta, state = files.read_checkpoint(folder)
     scene = meta.get("scene")
     if scene != name:
-        raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
+        raise ConfigError("resume", f"{folder}/{files.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
                           f"{_python()} -m scenarios.{scene} --resume {folder} (a scene file: warp-acoustics run "
                           "FILE.toml --resume)")
     saved = meta.get("args")
     unknown = [k for k in saved if k not in defaults] if isinstance(saved, dict) else ["(not a dict)"]
     if unknown:
-        raise ConfigError("resume", f"{folder}/{io.CHECKPOINT_JSON}: flags {', '.join(map(str, unknown))} are unknown "
+        raise ConfigError("resume", f"{folder}/{files.CHECKPOINT_JSON}: flags {', '.join(map(str, unknown))} are unknown "
                           "to this version")
     ns = argparse.Namespace(**defaults)
     vars(ns).update(saved)
@@ -377,7 +387,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, summa
     handling and the exit status (EXIT_CODES). Returns the exit status.
 
     ``prepare(args, state, out, lead) -> (scene, config, writers, start_line)``: the scene and config of the
-    flags (refusing bad input), the output writers ({"fields", "animation"}: output.py) and the start line;
+    flags (refusing bad input), the output writers ({"fields", "animation"}: io/output.py) and the start line;
     ``run(scene, config, on_check, resume, checkpoint_every, checkpoint_seconds, on_checkpoint) -> result``
     (a Result or FieldResult: ``save``, ``metrics``); ``summary(result, out, written) -> lines`` said at
     the end. ``own_runs``: the scene measures through several runs of its own: no resume, checkpoints
@@ -395,7 +405,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, summa
                 raise ConfigError("resume", not_here)
             args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
-        io.check_output_dir(out)
+        files.check_output_dir(out)
         validation.integer("checkpoint_every", args.checkpoint_every, 0)
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
@@ -408,12 +418,12 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, summa
         if writers and not lead:  # the other ranks take part in the snapshots' gathers, and write nothing
             shadow, writers = writers, {}
             on_check = lambda sim, d, n: [sim.snapshot(sim.dt) for _ in range(snapshots_taken(shadow, d, n))]  # noqa: E731
-        say(start_line + (f"; resuming from {out}/{io.CHECKPOINT_JSON}" if state is not None else ""))
+        say(start_line + (f"; resuming from {out}/{files.CHECKPOINT_JSON}" if state is not None else ""))
         saved_args = {k: v for k, v in vars(args).items() if k != "resume"}
 
         def write_checkpoint(st):
             if lead:  # on several MPI ranks every rank has the whole set's checkpoint: rank 0 writes it
-                io.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
+                files.write_checkpoint(out, st, {"scene": name, "args": saved_args, "step": int(st["step"]),
                                     "n_steps": int(st["n_steps"]), "t": float(st["step"] * st["dt"]),
                                     "config": config.as_dict(),
                                     "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
@@ -455,7 +465,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, summa
         print(f"error: --dx: {dx} needs more memory than this machine has; use a larger dx", file=sys.stderr)
         return EXIT_BAD_INPUT
     if (periodic or state is not None) and lead:
-        io.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
+        files.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
     for line in summary(result, out, written):
         say(line)
     return EXIT_OK

@@ -1,7 +1,7 @@
 """The ``warp-acoustics`` command: ``run``, ``scenes``, ``info``.
 
     warp-acoustics run one_way --out results/one_way        # a scene module, its flags after the name
-    warp-acoustics run examples/one_way.toml --out DIR       # a scene file (scene_file.py)
+    warp-acoustics run examples/one_way.toml --out DIR       # a scene file (io/scene_file.py)
     warp-acoustics scenes                                    # the scene modules, one line each
     warp-acoustics info                                      # versions, devices, kernel cache, optional tools
 
@@ -18,10 +18,12 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from . import _warp_init, cli, field_scene
-from .errors import ConfigError
-from .field_scene import FieldScene
-from .scene_file import load
+from warp_acoustics import _warp_init, cli
+
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.scenes.field_scene import FieldScene
+from warp_acoustics.io.scene_file import load
 
 USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acoustics run SCENE --help)
        warp-acoustics scenes

@@ -35,7 +35,7 @@ class SimulationDiverged(WarpAcousticsError, RuntimeError):
         time: simulated time of that step, s.
         reason: what grew or became non-finite.
         partial: the last state that passed the check, as a
-            :class:`warp_acoustics.run_state.Snapshot` (or ``None``).
+            :class:`warp_acoustics.solver.run_state.Snapshot` (or ``None``).
     """
 
     def __init__(self, step: int, time: float, reason: str, partial=None):
@@ -54,7 +54,7 @@ class SimulationInterrupted(WarpAcousticsError):
         time: simulated time of that step, s.
         reason: what asked it to stop.
         partial: the state at that step, which passed the guard (a
-            :class:`warp_acoustics.run_state.Snapshot`, or a Result from run_scene).
+            :class:`warp_acoustics.solver.run_state.Snapshot`, or a Result from run_scene).
         state: the solver state to resume from (:meth:`Simulation.checkpoint_state`).
     """
 

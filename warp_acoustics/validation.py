@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError
+from warp_acoustics.errors import ConfigError
 
 
 def _is_text_or_bool(value) -> bool:

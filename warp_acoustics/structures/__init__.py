@@ -6,7 +6,7 @@ the form its loop reads fastest, and provides
 
 * ``loop(summand)``: a ``wp.func`` ``(i, nb, a, b, zero) -> Σ_j summand(i, j, w_ij, a, b)``
   over the neighbours j of particle i, starting from ``zero`` (a scalar or a
-  vector: the summand's type). The equations (equations_nd.py) hand their
+  vector: the summand's type). The equations (solver/step_kernels.py) hand their
   per-pair summands to it, as PySPH hands an equation's ``loop(d_idx, s_idx,
   DWIJ, ...)`` to its framework: each equation is written once for every
   structure and dimension, and each structure's loop is written once;
@@ -18,7 +18,7 @@ the form its loop reads fastest, and provides
 ``SolverConfig.structure`` names the one a run builds (``auto``: the solver's choice) and
 ``SolverConfig.search`` how the band and the CSR are filled; metrics.json records both as run.
 
-Structures of the solver (equations_nd.py), any of them in 1D:
+Structures of the solver (solver/step_kernels.py), any of them in 1D:
 
 =============  ==============================================================
 ``lattice``    an exact square/cubic lattice: neighbours at fixed index offsets,
@@ -30,15 +30,15 @@ Structures of the solver (equations_nd.py), any of them in 1D:
 ``band``       d = 1, particles sorted by x (walls' ghosts in the band's
                order): the neighbours of i at contiguous indices around i,
                weights stored, no index array, compile-time width; the 1D
-               fast path (structures/band_nd.py, built by neighbours.build_band
-               over the set-up searches of structures/search1d.py)
+               fast path (structures/band.py, built by band_setup.build_band_rows
+               over the set-up searches of structures/band_search.py)
 ``search``     any d: neighbours and weights found in every call
                (``update="every_step"``, what moving particles need), through
-               ``wp.HashGrid`` or all pairs (structures/search_nd.py)
+               ``wp.HashGrid`` or all pairs (structures/search.py)
 =============  ==============================================================
 """
 
-from .csr import CSR, build_csr
-from .lattice import LatticeStructure, build_lattice
+from warp_acoustics.structures.csr import CSR, build_csr
+from warp_acoustics.structures.lattice import LatticeStructure, build_lattice
 
 __all__ = ["CSR", "build_csr", "LatticeStructure", "build_lattice"]

@@ -1,18 +1,37 @@
-"""The 1D band: neighbours of particles sorted by x at contiguous indices, pair weights stored.
+"""The 1D band as a structure of the d-dimensional solver (d = 1): the 1D fast path in Simulation.
 
-In 1D the particles within a distance of x_i are a contiguous run of indices
-once the particles are sorted by x. Row i of the band is the run of ``width``
-indices centred on i, j = first_i + k with first_i = clamp(i - half, 0, N - width)
-(:func:`band_start`), which holds all of i's neighbours: no index is stored,
-only the weights. Entries that are not neighbours (i itself among them) carry
-weight 0 and add nothing to any sum. The compile-time width lets the compiler
-unroll the loop; ``column_major`` stores weight k of particle i at [k, i]
-(adjacent GPU threads then read adjacent words; the CPU, one thread streaming a
-whole row, prefers [i, k]).
+Particles sorted by x (ascending, float64) have the neighbours of i at contiguous
+indices: row i of the band is the run of ``width`` = 2 half + 1 indices
 
-The loop (:func:`open_band_loop`) is Σ_{k < width} summand(i, first_i + k, w[i, k], a, b).
-The band is built by neighbours.build_band (a :class:`Band` of the weights) and run
-as the solver's band structure (structures/band_nd.py).
+    open axis:      j = first_i + k,  first_i = clamp(i - half, 0, N - width)   (structures/band_rows.py)
+    periodic axis:  j = (i - half + k) mod N                                      (k = 0 .. width - 1)
+
+with the weights stored, w[i, k] = m_j ∂W_ij/∂x_i (kg/m^2), and no index array;
+entries that are not neighbours (i itself among them) hold 0 and add nothing. The
+weights are those of the 1D fast path, bit for bit: :func:`band_setup.build_band_rows`
+computes them once in float64 (a periodic axis: over the set with its periodic images
+appended at both ends, whose rows of the real particles are the wrapped band), stored in
+the run's precision. The loop is Σ_{k < width} summand(i, j_k, w[i, k], a, b): the
+1D BandRows's loop, with each weight a vector of d = 1 component (the d-dimensional
+summands' type; a vec1 is one scalar in memory and in the arithmetic). A periodic
+row at least ``half`` from both ends takes the open row's path (no wrapping).
+
+Walls' ghosts (d = 1, ``n_all`` > N; ``lead`` of them below the particles): the band is built
+over the sorted union [ghosts of a low wall, particles, ghosts of a high wall] (u-indices
+0 .. M - 1, M = N + G), whose rows of the particles are stored (row i of the band is union
+row i + lead). The solver keeps the ghosts after the particles, the high wall's first, the
+low wall's last (both ascending in x): its order is the union's rotated by ``lead``, so
+union index u is the solver's index s = (u - lead) mod M, and the loop is
+
+    walls:          j = first_{i+lead} - lead + k,  plus M where negative
+
+(first as on an open axis, over M). Only the rows within ``half`` of the low wall wrap;
+every other row takes the open row's path (contiguous j, no index array, no wrapping).
+
+The pairs (i, j) of the neighbours, in the loop's order, are the per-pair order of
+:meth:`Band.host_lists`, :meth:`Band.set_weights` and :meth:`Band.table` (the
+gradient correction and the density diffusion, as on the CSR structure).
+``column_major`` stores entry k of row i at [k, i] (GPUs), else [i, k].
 """
 
 from typing import Any
@@ -20,81 +39,237 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-_WEIGHT_FUNCS = {}
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.structures.band_setup import build_band_rows, points_from_x
+from warp_acoustics.structures.band_rows import band_start, band_weight, open_band_loop
+
+_STRUCTS = {}
+_LOOPS = {}
 
 
-@wp.func
-def band_start(i: int, n: int, half: int, width: int):
-    """First index of particle i's neighbour band: the ``width`` indices centred on i, clamped to [0, n)."""
-    return wp.max(0, wp.min(i - half, n - width))
+def arrays_type(dim: int, scalar, ncomp: int = None):
+    """The ``wp.struct`` the band loop reads: a (N, width) or (width, N) table of ``ncomp``-vectors, the
+    size M of the index space (N, or N + G with walls' ghosts) and ``lead`` (the low wall's ghosts)."""
+    ncomp = dim if ncomp is None else int(ncomp)
+    key = (scalar, ncomp)
+    if key not in _STRUCTS:
+        vec = wp.types.vector(ncomp, scalar)
 
+        @wp.struct
+        class BandNDArrays:
+            w: wp.array2d(dtype=vec)
+            n: int
+            lead: int
 
-def band_weight(column_major: bool):
-    """The device function ``weight(table, i, k)``: band entry k of particle i in either layout."""
-    CM = bool(column_major)
-    if CM not in _WEIGHT_FUNCS:
+        _STRUCTS[key] = BandNDArrays
+    return _STRUCTS[key]
 
-        @wp.func
-        def weight(table: wp.array2d(dtype=Any), i: int, k: int):
-            if wp.static(CM):
-                return table[k, i]
-            return table[i, k]
-
-        _WEIGHT_FUNCS[CM] = weight
-    return _WEIGHT_FUNCS[CM]
-
-
-def open_band_loop(summand, arrays, half: int, width: int, column_major: bool):
-    """The band's loop over row i of an open set, Σ_{k < width} summand(i, first_i + k, w[i, k], a, b) with
-    first_i = :func:`band_start`: a ``wp.func (i, nb, a, b, zero)`` reading ``nb`` of the struct type
-    ``arrays`` (its ``w`` table in either layout and ``n``): structures/band_nd.py's loop on an open axis."""
-    W, H = int(width), int(half)
-    weight = band_weight(column_major)
-
-    @wp.func
-    def band_loop(i: int, nb: arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
-        s = zero
-        j0 = band_start(i, nb.n, wp.static(H), wp.static(W))
-        for k in range(wp.static(W)):
-            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
-        return s
-
-    return band_loop
 
 class Band:
-    """Neighbours of sorted 1D particles as index bands, with pair weights m_j ∂W_ij/∂x_i.
+    """Neighbours of sorted 1D particles as index bands, for the d-dimensional solver (module docstring).
 
     Attributes:
-        m_dwdx: run precision, shape (N, width), or (width, N) when ``column_major``:
-            m_j ∂W_ij/∂x_i for j = first_i + k, kg/m^2 (1D).
-        half: the largest |j - i| of any neighbour pair.
-        width: band width, 2 half + 1 (or N if fewer particles).
-        column_major: layout flag.
-        counts: neighbours of each particle (host int array, shape (N,)); since
-            a particle's neighbours fill its run, this is the run length - 1.
-        key: ("band", width, half, column_major, precision).
+        arrays: the loop's argument (weights m_j ∂W_ij/∂x_i as vec1, the run's precision).
+        half, width, column_major, periodic: the band's geometry and layout.
+        n: rows (the particles); n_all: the index space M (the particles, then the walls' ghosts);
+        lead: the low wall's ghosts (union rows before the particles; 0 without).
+        counts: neighbours per particle, host int array (N,).
+        mask: host bool (N, width): entry k of row i is a neighbour.
+        key: ("band", 1, precision, width, half, column_major, periodic, walled) for kernel caching
+            (walled: ``lead`` > 0, the loop that wraps the rows next to the low wall).
     """
 
     kind = "band"
+    dim = 1
 
-    def __init__(self, m_dwdx: wp.array, half: int, width: int, column_major: bool, counts: np.ndarray):
-        self.m_dwdx = m_dwdx
-        self.half = int(half)
-        self.width = int(width)
-        self.column_major = bool(column_major)
-        self.counts = counts
-        self.scalar = m_dwdx.dtype
-        self.key = ("band", self.width, self.half, self.column_major, self.scalar)
+    def __init__(self, w: wp.array, half: int, width: int, column_major: bool, periodic: bool, mask: np.ndarray,
+                 scalar, n_all: int = None, lead: int = 0):
+        self.half, self.width = int(half), int(width)
+        self.column_major, self.periodic = bool(column_major), bool(periodic)
+        self.mask = mask
+        self.counts = mask.sum(axis=1).astype(np.int64)
+        self.scalar = scalar
+        self.n = int(mask.shape[0])
+        self.n_all = self.n if n_all is None else int(n_all)
+        self.lead = int(lead)
+        self.walled = self.lead > 0
+        self.key = ("band", 1, scalar, self.width, self.half, self.column_major, self.periodic, self.walled)
+        self.arrays_type = arrays_type(1, scalar)
+        self.arrays = self._struct(w)
 
-    def arrays(self):
-        """The loop's argument for the pair weights m_j ∂W_ij/∂x_i."""
-        return self.table(self.m_dwdx)
+    def _struct(self, w):
+        a = arrays_type(1, self.scalar, w.dtype._length_)()
+        a.w = w
+        a.n = self.n_all
+        a.lead = self.lead
+        return a
 
-    def first(self) -> np.ndarray:
-        """first_i of every row (host int array), as the loop computes it."""
-        n = self.counts.shape[0]
-        return np.clip(np.arange(n) - self.half, 0, n - self.width)
+    def columns(self) -> np.ndarray:
+        """j of every entry (host int array (N, width)), as the loop computes it."""
+        i = np.arange(self.n)[:, None]
+        k = np.arange(self.width)[None, :]
+        if self.periodic:
+            return (i - self.half + k) % self.n
+        m, lead = self.n_all, self.lead
+        return (np.clip(i + lead - self.half, 0, m - self.width) + k - lead) % m
+
+    def loop(self, summand, ncomp: int = None):
+        """``wp.func (i, nb, a, b, zero)``: Σ over row i of summand(i, j, w_ij, a, b), from ``zero``.
+
+        ``ncomp``: the components of the weights ``nb`` holds (default 1; a :meth:`table`'s own).
+        """
+        key = (self.key, summand, ncomp)
+        if key not in _LOOPS:
+            Arrays = arrays_type(1, self.scalar, ncomp)
+            W, H = self.width, self.half
+            weight = band_weight(self.column_major)
+
+            if self.periodic:
+                @wp.func
+                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                    s = zero
+                    n = nb.n
+                    j0 = i - wp.static(H)
+                    if j0 >= 0 and j0 + wp.static(W) <= n:
+                        for k in range(wp.static(W)):
+                            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+                    else:
+                        for k in range(wp.static(W)):
+                            j = j0 + k
+                            if j < 0:
+                                j += n
+                            elif j >= n:
+                                j -= n
+                            s += summand(i, j, weight(nb.w, i, k), a, b)
+                    return s
+            elif self.walled:
+                @wp.func
+                def band_loop(i: int, nb: Arrays, a: wp.array(dtype=Any), b: wp.array(dtype=Any), zero: Any):
+                    s = zero
+                    lead = nb.lead
+                    j0 = band_start(i + lead, nb.n, wp.static(H), wp.static(W)) - lead
+                    if j0 >= 0:  # the open row's path (the high wall's ghosts follow the particles)
+                        for k in range(wp.static(W)):
+                            s += summand(i, j0 + k, weight(nb.w, i, k), a, b)
+                    else:  # next to the low wall: its ghosts are the last lead indices
+                        n = nb.n
+                        for k in range(wp.static(W)):
+                            j = j0 + k
+                            if j < 0:
+                                j += n
+                            s += summand(i, j, weight(nb.w, i, k), a, b)
+                    return s
+            else:
+                band_loop = open_band_loop(summand, Arrays, H, W, self.column_major)
+
+            _LOOPS[key] = band_loop
+        return _LOOPS[key]
+
+    def _dense(self, values: np.ndarray, c: int) -> np.ndarray:
+        # per-pair values (P, c) in host_lists order -> the band's table (N, width, c) in its layout
+        dense = np.zeros((self.n, self.width, c))
+        dense[self.mask] = values
+        return np.ascontiguousarray(dense.transpose(1, 0, 2)) if self.column_major else dense
+
+    def _device_array(self, values: np.ndarray):
+        values = np.asarray(values, dtype=np.float64).reshape(int(self.counts.sum()), -1)
+        c = values.shape[1]
+        return wp.array(self._dense(values, c), dtype=wp.types.vector(c, self.scalar), device=self.arrays.w.device)
+
+    def host_lists(self):
+        """(offsets (N+1,), nbr (P,), w (P, 1) float64): the neighbours' rows in the loop's order (as the CSR's)."""
+        w = self.arrays.w.numpy().astype(np.float64).reshape(self.arrays.w.shape + (1,))
+        if self.column_major:
+            w = w.transpose(1, 0, 2)
+        offsets = np.concatenate([[0], np.cumsum(self.counts)]).astype(np.int32)
+        return offsets, self.columns()[self.mask].astype(np.int32), w[self.mask]
+
+    def set_weights(self, w: np.ndarray) -> None:
+        """Replace the stored weights (NumPy (P, 1) in :meth:`host_lists` order, e.g. corrected ones)."""
+        self.arrays = self._struct(self._device_array(w))
+
+    def table(self, values: np.ndarray):
+        """The loop's ``nb`` with the same rows and per-pair weights ``values`` (P, c) in place of w_ij
+        (for :meth:`loop` with ``ncomp=c``); the entries that are not neighbours hold 0."""
+        return self._struct(self._device_array(values))
 
     def nbytes(self) -> int:
-        """Device memory held by the band, bytes."""
-        return self.m_dwdx.capacity
+        return self.arrays.w.capacity
+
+
+def sorted_along_x(x: np.ndarray) -> bool:
+    """Whether positions ``x`` (N, d) are a set the band takes: d = 1, strictly ascending in x."""
+    x = np.asarray(x)
+    return x.ndim == 2 and x.shape[1] == 1 and bool(np.all(np.diff(x[:, 0]) > 0.0))
+
+
+def ghost_order(x: np.ndarray, ghost_x: np.ndarray) -> np.ndarray:
+    """The order of walls' ghosts (G,) after 1D particles ``x`` (N,) that the band indexes: the high wall's
+    ghosts (beyond the particles' largest x), then the low wall's (below their smallest), each ascending in x;
+    the particles then the ghosts so ordered are the sorted set rotated (module docstring)."""
+    g = np.asarray(ghost_x, dtype=np.float64).reshape(-1)
+    low = g < np.min(x)
+    return np.lexsort((g, low))
+
+
+def build_band(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float, scalar, device,
+                  search: str = "hashgrid", n_real: int = None) -> Band:
+    """The :class:`Band` of 1D particles ``x`` (M,) m, sorted ascending, with masses ``mass`` (M,) kg.
+
+    ``n_real``: the particles (default M); entries n_real .. M - 1 are walls' ghosts in
+    :func:`ghost_order` (the band's rows are the particles', its columns index all M).
+    ``period``: the box length on a periodic axis, 0 on an open one. The weights are
+    :func:`band_setup.build_band_rows`'s (float64 geometry and search ``search``) over the sorted
+    set (ghosts included), stored in ``scalar``. ConfigError where the particles are not
+    strictly ascending.
+    """
+    x = np.asarray(x, dtype=np.float64).reshape(-1)
+    mass = np.asarray(mass, dtype=np.float64).reshape(-1)
+    m_all = x.size
+    n = m_all if n_real is None else int(n_real)
+    if not np.all(np.diff(x[:n]) > 0.0):
+        raise ConfigError("structure", "band needs the particles sorted by x (strictly ascending); use csr")
+    lead = 0  # rows of the band's set before the particles: periodic images, or the low wall's ghosts
+    if n < m_all:  # walls' ghosts: the sorted set [low wall's, particles, high wall's] is the solver's rotated
+        if period > 0.0:
+            raise ValueError("walls' ghosts on a periodic axis")
+        lead = int(np.sum(x[n:] < x[0]))
+        x, mass = np.roll(x, lead), np.roll(mass, lead)
+        if not np.all(np.diff(x) > 0.0):
+            raise ValueError("walls' ghosts not in band order (band.ghost_order)")  # the solver's, not the user's
+    radius = kernel.radius(h) * (1.0 - 1e-9)  # particle_setup.search_radius of the fast path
+    grad_scale = kernel.norm(1) / h**2
+    xe, me = x, mass
+    if period > 0.0:  # the periodic images within two supports of each end, appended in order
+        left = np.nonzero(x > x[-1] - 2.0 * radius)[0]
+        right = np.nonzero(x < x[0] + 2.0 * radius)[0]
+        xe = np.concatenate([x[left] - period, x, x[right] + period])
+        me = np.concatenate([mass[left], mass, mass[right]])
+        lead = left.size
+    x64 = wp.array(xe, dtype=wp.float64, device=device)
+    band = build_band_rows(x64, points_from_x(x64, wp.float64, device), radius, kernel.kind, h, grad_scale,
+                      wp.array(me, dtype=wp.float64, device=device), search, wp.float64, scalar, device,
+                      column_major=device.is_cuda)
+    half, width = band.half, band.width
+    w = band.m_dwdx.numpy()
+    if band.column_major:
+        w = w.T
+    first = band.first()
+    rows = np.arange(lead, lead + n)
+    if period > 0.0:
+        if width > n or np.any(first[rows] != rows - half):
+            raise ConfigError("box", "the periodic axis is too short for the band (its rows wrap onto themselves); "
+                              "use csr")
+        cols = rows[:, None] - half + np.arange(width)[None, :]
+    else:
+        cols = first[rows][:, None] + np.arange(width)[None, :]
+    w = w[rows]
+    r = np.abs(xe[rows[:, None]] - xe[cols])
+    mask = (r < radius) & (r > 0.0)
+    counts = band.counts[rows]
+    if not np.array_equal(mask.sum(axis=1), counts) or np.any(w[~mask] != 0.0):
+        raise ValueError("band rows and neighbour sets disagree")  # a broken search: not the user's input
+    w = np.ascontiguousarray(w.T) if band.column_major else np.ascontiguousarray(w)
+    vec1 = wp.types.vector(1, scalar)
+    return Band(wp.array(w[..., None], dtype=vec1, device=device), half, width, band.column_major,
+                  period > 0.0, mask, scalar, n_all=m_all, lead=lead if n < m_all else 0)

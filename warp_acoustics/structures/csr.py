@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from ..errors import ConfigError
-from ..kernels import dshape_dq
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.physics.kernels import dshape_dq
 
 SEARCHES = ("hashgrid", "allpairs")
 

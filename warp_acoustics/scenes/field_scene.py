@@ -1,0 +1,427 @@
+"""A d-dimensional scene — box, particles, medium, point sources, initial state, exact solution — and its run.
+
+Scene modules (``scenarios/periodic_pulse.py`` and the other 2D/3D scenes)
+declare a :class:`FieldScene` (model/domain.py: the declaration every run of the solver is
+built from, the plane-wave scenes' too) and call :func:`run_field_scene`; they never
+touch the solver's internals. The result follows the 1D output contract:
+``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
+``metrics.json`` (errors over the scene's validity region, N, steps, dt,
+neighbours per particle, wall time, throughput, device, config, versions).
+
+A run says what it does only when asked (``config.progress``; the command line
+asks unless ``--quiet``): a note while the set-up is slow, the solver's start
+line (N, neighbours, dt, steps, device, an estimate) and a progress bar
+(solver/run_loop.py). SIGINT/SIGTERM stop it at the next check: the command line then
+writes the state there with status ``interrupted`` and exits 4; a diverged run
+writes the last state that passed the guard and exits 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from warp_acoustics import cli, validation
+
+from warp_acoustics.physics import analytic
+
+from warp_acoustics.io import files
+
+from warp_acoustics.io import output
+
+from warp_acoustics.model import presets
+from warp_acoustics.io import progress as report
+from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.model.geometry import Box, ParticleSet
+from warp_acoustics.io.output import probe_figure
+from warp_acoustics.model.probes import ProbeSamples, check_every, parse_positions
+from warp_acoustics.solver.run_loop import COMPILE_NOTE
+from warp_acoustics.scenes.plane_wave import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.run_state import Snapshot
+from warp_acoustics.solver.simulation import SOURCE_H_RATIO
+
+
+@dataclass
+class FieldResult:
+    """A finished (or diverged) d-dimensional run.
+
+    Attributes:
+        scene, config: what was run.   t: time of the fields, s.
+        x: positions (N, d), m.   p, p_exact: pressure (N,), Pa.   u: velocity (N, d), m/s.
+        u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
+        metrics: numbers for metrics.json.   status: ``ok``, ``diverged`` or ``interrupted``.
+        source_weights: the sources' injected distributions (indices, ŵ) per source.
+        probes: Simulation.probe_record() (t, p, u, x, requested, index) or None.
+    """
+
+    scene: FieldScene
+    config: SolverConfig
+    t: float
+    x: np.ndarray
+    p: np.ndarray
+    p_exact: np.ndarray
+    u: np.ndarray
+    u_exact: Optional[np.ndarray]
+    mask: np.ndarray
+    metrics: dict
+    status: str = "ok"
+    source_weights: list = field(default_factory=list)
+    probes: Optional[dict] = None
+
+    def save(self, out_dir, figures: bool = True) -> Path:
+        """Write result.npz, metrics.json and the scene's figure into ``out_dir``."""
+        out = files.prepare_output_dir(out_dir)
+        arrays = dict(x=self.x, p=self.p, p_exact=self.p_exact, u=self.u, mask=self.mask, t=np.float64(self.t))
+        if self.u_exact is not None:
+            arrays["u_exact"] = self.u_exact
+        if self.probes is not None:
+            arrays.update({f"probe_{k}": v for k, v in self.probes.items()})
+        files.write_npz(out / "result.npz", **arrays)
+        files.write_json(out / "metrics.json", self.metrics)
+        if figures and self.scene.figure is not None:
+            self.scene.figure(self, out / f"{self.scene.name}.png")
+        samples = self.probe_samples()
+        if samples is not None:
+            samples.save(out)  # probes.csv, probes.npz
+            if figures:
+                with files.atomic_file(out / "probes.png", "wb") as f:
+                    probe_figure(samples, f, None, self.scene.name)
+        return out
+
+    def probe_samples(self):
+        """The probes' record as probes.ProbeSamples (its positions where each recorded), or None."""
+        if self.probes is None:
+            return None
+
+        r = self.probes
+        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method=str(r.get("method", "nearest")),
+                            every=int(self.scene.probe_interval))
+
+
+def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: float, sources=(), pulses=(),
+                     walls=(), layers=(), probes=None, probe_interval: int = 1, params=None) -> FieldScene:
+    """A scene of point sources and initial Gaussian pulses (``(center, sigma, amplitude)``) in ``box``.
+
+    What a scene file describes. Its exact solution is the free field of the sources (each summed over
+    its injected distribution and over the periodic images whose signal has arrived) when there are
+    sources and no pulses, walls or layers; it is measured on every third particle per axis outside
+    the sources' cores. Otherwise the scene has no exact solution: p_exact is NaN and the errors are
+    not measured (their metrics are null).
+    """
+    sources, pulses = list(sources), list(pulses)
+    dim = box.dim
+    exact_known = bool(sources) and not pulses and not walls and not layers
+
+    def region(x):
+        if not exact_known:
+            return np.zeros(x.shape[0], dtype=bool)
+        dx = float(np.min(np.diff(np.unique(np.round(x[:, 0], 9)))) if x.shape[0] > 1 else 1.0)
+        core = 4.0 * SOURCE_H_RATIO * dx
+        far = np.all([np.linalg.norm(box.minimum_image(x - np.asarray(s.position)), axis=1) > core
+                      for s in sources], axis=0)
+        k = np.round((x - np.asarray(box.lo)) / dx).astype(np.int64)
+        return far & np.all(k % 3 == 0, axis=1)
+
+    def exact(x, t, sim):
+        p = np.full(x.shape[0], np.nan)
+        if not exact_known:
+            return p, None
+        from dataclasses import replace
+
+        virt = []
+        for src, (idx, w) in zip(sources, sim.source_weights()):
+            virt += [replace(src, position=tuple(sim.particles.x[i]), amplitude=src.amplitude * sim.particles.volume[i]
+                             * wi) for i, wi in zip(idx, w)]
+        mask = region(x)
+        p[mask] = analytic.superpose(x[mask], virt, t, medium.rho0, medium.c0, dim, box=box.period())
+        return p, None
+
+    def initial(x):
+        p0 = np.zeros(x.shape[0])
+        for center, sigma, amplitude in pulses:
+            r2 = np.sum(box.minimum_image(x - center) ** 2, axis=1)
+            p0 += amplitude * np.exp(-r2 / (2.0 * sigma**2))
+        return p0, np.zeros_like(x)
+
+    return FieldScene(name=name, box=box, medium=medium, t_end=t_end, p_ref=p_ref, exact=exact,
+                      initial=initial if pulses else None, sources=sources, region=region,
+                      region_name=("every third particle per axis outside the sources' cores" if exact_known else
+                                   "none: no exact solution for this scene"),
+                      params=dict(params or {}), figure=field_figure, walls=tuple(walls), layers=tuple(layers),
+                      probes=np.asarray(probes if probes is not None else np.zeros((0, dim))),
+                      probe_interval=probe_interval)
+
+
+def field_figure(result, path) -> None:
+    """The field at the end (2D; the mid-plane z in 3D) and a cut along x through the box's centre."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, p = result.x, result.p
+    box = result.scene.box
+    c = 0.5 * (np.asarray(box.lo) + np.asarray(box.hi))
+    dx = result.config.dx
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5))
+    sl = np.ones(x.shape[0], dtype=bool) if x.shape[1] == 2 else np.abs(x[:, 2] - c[2]) <= 0.5 * dx
+    vmax = float(np.abs(p).max()) or 1.0
+    sc = ax[0].scatter(x[sl, 0], x[sl, 1], c=p[sl], s=3, cmap="RdBu_r", vmin=-vmax, vmax=vmax, marker="s")
+    fig.colorbar(sc, ax=ax[0], label="p (Pa)")
+    for s in result.scene.sources:
+        ax[0].plot(s.position[0], s.position[1], "k*", ms=10)
+    if len(result.scene.probes):
+        pr = np.asarray(result.scene.probes)
+        ax[0].plot(pr[:, 0], pr[:, 1], "g^", ms=7, label="probes")
+        ax[0].legend(loc="upper right")
+    ax[0].set_aspect("equal")
+    ax[0].set_title(f"(a) p at t = {result.t:.4g} s" + (" (mid-plane z)" if x.shape[1] == 3 else ""))
+    ax[0].set_xlabel("x (m)")
+    ax[0].set_ylabel("y (m)")
+    row = x[sl, 1][np.argmin(np.abs(x[sl, 1] - c[1]))]  # the lattice row nearest the centre
+    cut = sl & (np.abs(x[:, 1] - row) < 0.25 * dx)
+    order = np.argsort(x[cut, 0])
+    if np.any(np.isfinite(result.p_exact[cut])):  # NaN where not evaluated: the line breaks there
+        ax[1].plot(x[cut, 0][order], result.p_exact[cut][order], "k-", lw=2.5, label="exact", zorder=1)
+    ax[1].plot(x[cut, 0][order], p[cut][order], "o", ms=3, color="tab:red", label="SPH", zorder=2)
+    ax[1].set_xlabel(f"x (m), along y = {row:.4g} m")
+    ax[1].set_ylabel("p (Pa)")
+    ax[1].legend()
+    ax[1].set_title("(b) cut through the centre")
+    fig.suptitle(f"{result.scene.name}: {x.shape[1]}D, dx = {dx:g} m, h = {result.config.h_ratio:g} dx")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def errors(p, p_exact, mask, p_ref) -> dict:
+    """rms and max |p - p_exact| over ``mask``, relative to ``p_ref``."""
+    e = (np.asarray(p) - np.asarray(p_exact))[mask]
+    if e.size == 0:
+        return {"rms_error_rel": float("nan"), "max_error_rel": float("nan")}
+    return {"rms_error_rel": float(np.sqrt(np.mean(e**2)) / p_ref), "max_error_rel": float(np.abs(e).max() / p_ref)}
+
+
+def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
+                    resume: Optional[dict] = None, checkpoint_every: int = 0, checkpoint_seconds: float = 0.0,
+                    on_checkpoint: Optional[Callable] = None) -> FieldResult:
+    """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
+
+    ``on_check(sim, step, n_steps)`` is called at every check of the run (io/output.py's writers).
+    ``resume``, ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``: see
+    :meth:`Simulation.run`.
+
+    On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
+    :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
+    SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a FieldResult
+    (``status = "interrupted"``, the probes' record up to there) of the state at the check.
+    """
+    validation.instance("scene", scene, FieldScene)
+    validation.instance("config", config, SolverConfig)
+    with report.slow_note(config.progress is True, COMPILE_NOTE):
+        sim = build(scene, config)
+    ps: ParticleSet = sim.particles
+    initial = None
+    if scene.initial is not None:
+        p0, u0 = scene.initial(ps.x)
+        initial = (np.asarray(p0) / sim.c0_i**2, u0)  # δρ = p / c0^2 of each particle's medium
+    mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
+    base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
+            **structure_metrics(sim.structure.kind, config), "error_region": scene.region_name, "n_error_points": int(mask.sum()),
+            "versions": files.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if resume is not None:
+        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
+
+    def result(snap: Snapshot, status: str) -> FieldResult:
+        p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
+        wall = getattr(sim, "wall_time_s", float("nan"))
+        m = dict(base, status=status, t=snap.t, **errors(snap.p, p_ex, mask, scene.p_ref))
+        if u_ex is not None:
+            du = np.linalg.norm(snap.u - u_ex, axis=1)[mask]
+            m["rms_velocity_error_rel"] = float(np.sqrt(np.mean(du**2)) * scene.medium.rho0 * scene.medium.c0
+                                                / scene.p_ref) if du.size else float("nan")
+        m.update({
+            "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
+            "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
+            "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
+            "wall_time_s": wall, "cpu_time_s": getattr(sim, "cpu_time_s", float("nan")),
+            "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
+            "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
+            "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
+            # the most device bytes held while setting up (a rank's: ranks; one process: its memory_bytes)
+            "setup_memory_bytes": getattr(sim, "setup_memory_bytes", None) or sim.memory_bytes(),
+            "ranks": getattr(sim, "ranks", 1),
+        })
+        if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
+            m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
+                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
+                     halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
+                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None),
+                     halo_stage_s_per_rank=getattr(sim, "halo_stage_s", None), decomposition=sim.mode,
+                     setup_memory_bytes_per_rank=sim.setup_memory_bytes_per_rank,
+                     setup_rss_bytes_per_rank=sim.setup_rss_bytes_per_rank, whole_build=sim.whole_build)
+        probes = None  # a diverged run's record holds the steps past the state kept
+        if status == "ok":
+            probes = sim.probe_record()
+        elif status == "interrupted":
+            probes = sim.probe_record(snap.step)
+        return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
+                           sim.source_weights(), probes)
+
+    # only what is asked for
+    runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
+                                  checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
+            if v is not None and not (isinstance(v, (int, float)) and v == 0)}
+    return run_to_result(lambda: sim.run(scene.t_end, initial=initial, on_check=None if on_check is None else (
+        lambda done, n: on_check(sim, done, n)), **runs), result)
+
+
+#: the method the 2D/3D scenes (and scene files) run unless they say otherwise (scene.METHOD_DEFAULTS_ND: the
+#: plane-wave scenes' ducts and pipes run it too)
+METHOD_DEFAULTS = METHOD_DEFAULTS_ND
+
+
+def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:
+    """(scene, config) of the parsed flags ``args``, nothing run: the config (cli.config_from_args with
+    ``method_defaults(args)``) gives the scene its spacing, and the scene's dimension the preset's CFL."""
+    defaults = method_defaults(args) if method_defaults is not None else None
+    config = cli.config_from_args(args, defaults, 2)
+    scene = build_scene(args, config).validate()
+    if scene.box.dim != 2:
+        config = cli.config_from_args(args, defaults, scene.box.dim)
+    return scene, config
+
+
+def run_config(name: str, scene_keys, kwargs: dict, method_defaults, preset=None, dim: int = 2) -> tuple:
+    """(scene keywords, SolverConfig) of a scene module's ``run(preset, **kwargs)`` in ``dim`` dimensions:
+    the keywords split by scene.split_run_keywords, the config from ``method_defaults`` (a dict, or a
+    callable of the scene keywords) < ``preset`` < the method keywords."""
+    scene_kw, method = split_run_keywords(name, scene_keys, kwargs)
+    defaults = method_defaults(scene_kw) if callable(method_defaults) else method_defaults
+    return scene_kw, presets.solver_config(preset, dim=dim, defaults=defaults, **method)
+
+
+def run_scene_module(name: str, make_scene: Callable, scene_keys, method_defaults, preset=None,
+                     runner: Optional[Callable] = None, dim: int = 2, **kwargs):
+    """What a scene module's ``run(**kwargs)`` does: :func:`run_config` (a keyword neither a scene
+    parameter nor a SolverConfig field refused in one line), then ``make_scene(config, **scene_kw)`` run."""
+    scene_kw, config = run_config(name, scene_keys, kwargs, method_defaults, preset, dim)
+    return (runner or run_field_scene)(make_scene(config, **scene_kw), config)
+
+
+def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
+         argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
+         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None, *,
+         method_table: Optional[dict] = None, setup_only: bool = False):
+    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged,
+    4 interrupted: cli.EXIT_CODES).
+
+    ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
+    SolverConfig fields the scene prefers over SolverConfig's own defaults; ``method_table``:
+    what the help says of them ({case: fields}, cli.make_parser); ``runner(scene, config) ->
+    FieldResult`` replaces :func:`run_field_scene` for scenes that measure more. ``setup_only``:
+    parse and build, run nothing, and return (scene, config) (:func:`configure`).
+
+    SIGINT/SIGTERM during the run stop it at the next check: the state there is written
+    (status ``interrupted``) and the exit status is 4; before the run's first check they
+    stop at once, write nothing, and exit 4 too.
+    """
+    parser = _parser(name, description, add_arguments, prog, defaults, method_table)
+    if setup_only:
+        return configure(parser.parse_args(argv), build_scene, method_defaults)
+    cli.silence_other_ranks()
+    return cli.as_command(lambda: _main(name, parser, build_scene, argv, method_defaults, runner))
+
+
+def _parser(name, description, add_arguments, prog, defaults, method_table):
+    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False,
+                             method_table=method_table)
+    add_arguments(parser)
+    o = parser.add_argument_group("output (ParaView fields, animation; see io/output.py)")
+    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
+                   help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
+                        "and at the end (default 0: none)")
+    o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
+    o.add_argument("--probes", default=None, metavar="'X1,Y1[,Z1];X2,...'",
+                   help="record p(t), u(t) at the particles nearest these positions, m (probes.csv, probes.npz, "
+                        "probes.png)")
+    o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
+                   help="steps between probe samples (default %(default)s)")
+    cli.add_checkpoint_flags(parser.add_argument_group(
+        "runs (checkpoints; not for scenes that measure through several runs)"))
+    if defaults:
+        parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
+    return parser
+
+
+def _main(name, parser, build_scene, argv, method_defaults, runner) -> int:
+    """A field scene's command-line run: cli.run_command with its parts."""
+    import warp as wp
+
+    wp.config.log_level = 30
+    wp.config.quiet = True
+    cli.init_warp_quietly()
+    args = parser.parse_args(argv)
+
+    def prepare(args, state, out, lead):
+        scene, config = configure(args, build_scene, method_defaults)
+        if args.probes is not None:
+            scene = replace(scene, probes=parse_positions(args.probes, scene.box.dim),
+                            probe_interval=check_every(args.probe_every, "probe_every"))
+        writers = {}
+        if output.check_every(args.fields_every):
+            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
+            if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
+                kept = [(t, f) for t, f in output.read_pvd(out / "fields.pvd")
+                        if int(f.rsplit("_", 1)[-1].split(".")[0]) <= int(state["step"])]
+                writers["fields"].entries = kept
+                writers["fields"].last = max((int(f.rsplit("_", 1)[-1].split(".")[0]) for _, f in kept),
+                                             default=None)
+        if args.animate:
+            writers["animation"] = output.Animator(scene.name)
+        start = f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "") + \
+            cli.method_text(config)
+        return scene, config, writers, start
+
+    def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
+        if runner is not None:
+            return runner(scene, config)
+        return run_field_scene(scene, config, on_check, resume=resume, checkpoint_every=every,
+                               checkpoint_seconds=seconds, on_checkpoint=on_checkpoint)
+
+    def summary(result, out, written):
+        m = result.metrics
+        return [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
+                f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}, "
+                f"search {m['search']}",
+                f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
+                f"{result.scene.p_ref:g} Pa, over {m['error_region']})",
+                f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
+                f"setup {m['setup_time_s']:.3f} s",
+                f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
+                + "".join(f", {p}" for p in written)]
+
+    return cli.run_command(name, args, parser, prepare, run, summary, own_runs=runner is not None)
+
+
+def parse_point(text: str, dim: int, name: str) -> tuple:
+    """'x,y[,z]' -> a tuple of ``dim`` finite floats; ConfigError naming ``name`` otherwise."""
+    try:
+        values = tuple(float(v) for v in str(text).split(","))
+    except ValueError:
+        raise ConfigError(name, f"must be {dim} comma-separated numbers, got {text!r}") from None
+    if len(values) != dim or not all(np.isfinite(values)):
+        raise ConfigError(name, f"must be {dim} comma-separated finite numbers, got {text!r}")
+    return values
+
+
+def add_float(group: argparse._ArgumentGroup, flag: str, default, help_text: str) -> None:
+    """A float flag whose help shows its default."""
+    group.add_argument(flag, type=float, default=default, help=f"{help_text} (default %(default)s)")
