@@ -212,6 +212,56 @@ def ghost_order(x: np.ndarray, ghost_x: np.ndarray) -> np.ndarray:
     return np.lexsort((g, low))
 
 
+def search_radius(kernel, h: float) -> float:
+    """The band's neighbour radius, m: the kernel support shrunk by 1e-9 (particle_setup.search_radius of the fast
+    path), so that a pair at exactly the support is no neighbour."""
+    return kernel.radius(h) * (1.0 - 1e-9)
+
+
+def sorted_points(x: np.ndarray, mass: np.ndarray, period: float, radius: float, n_real: int = None) -> tuple:
+    """The sorted set a band is built over: (xe (M',) m, me (M',) kg, src (M',) int64, lead).
+
+    ``x`` (M,), ``mass`` (M,) and ``n_real`` as :func:`build_band`'s. ``src``: the index into ``x`` of each
+    point, ``lead``: the points before the particles (xe[lead + i] = x[i]). Walls' ghosts (``n_real`` < M):
+    the union [low wall's ghosts, particles, high wall's] (the solver's order rotated by ``lead``). A periodic
+    axis (``period`` > 0): the particles with their images within two ``radius`` of each end appended in
+    order, x_j - period below and x_j + period above (a row of a particle then reaches across the wrap
+    through contiguous indices). Otherwise the particles. ConfigError where the particles are not strictly
+    ascending.
+    """
+    x = np.asarray(x, dtype=np.float64).reshape(-1)
+    mass = np.asarray(mass, dtype=np.float64).reshape(-1)
+    m_all = x.size
+    n = m_all if n_real is None else int(n_real)
+    if not np.all(np.diff(x[:n]) > 0.0):
+        raise ConfigError("structure", "band needs the particles sorted by x (strictly ascending); use csr")
+    src = np.arange(m_all, dtype=np.int64)
+    if n < m_all:  # walls' ghosts: the sorted set [low wall's, particles, high wall's] is the solver's rotated
+        if period > 0.0:
+            raise ValueError("walls' ghosts on a periodic axis")
+        lead = int(np.sum(x[n:] < x[0]))
+        src = np.roll(src, lead)
+        if not np.all(np.diff(x[src]) > 0.0):
+            raise ValueError("walls' ghosts not in band order (band.ghost_order)")  # the solver's, not the user's
+        return x[src], mass[src], src, lead
+    if period > 0.0:  # the periodic images within two supports of each end, appended in order
+        left = np.nonzero(x > x[-1] - 2.0 * radius)[0]
+        right = np.nonzero(x < x[0] + 2.0 * radius)[0]
+        xe = np.concatenate([x[left] - period, x, x[right] + period])
+        src = np.concatenate([left, src, right])
+        return xe, mass[src], src, int(left.size)
+    return x, mass, src, 0
+
+
+def check_periodic_rows(half: int, n: int, lead: int, tail: int) -> None:
+    """ConfigError unless a periodic band of ``half`` over ``n`` particles with ``lead`` images below and ``tail``
+    above (:func:`sorted_points`) has every particle's row i - half .. i + half within the images: a row
+    that would wrap onto itself (the axis too short for the band)."""
+    if 2 * half + 1 > n or half > lead or half > tail:
+        raise ConfigError("box", "the periodic axis is too short for the band (its rows wrap onto themselves); "
+                          "use csr")
+
+
 def build_band(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float, scalar, device,
                   search: str = "hashgrid", n_real: int = None) -> Band:
     """The :class:`Band` of 1D particles ``x`` (M,) m, sorted ascending, with masses ``mass`` (M,) kg.
@@ -220,32 +270,14 @@ def build_band(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float,
     :func:`ghost_order` (the band's rows are the particles', its columns index all M).
     ``period``: the box length on a periodic axis, 0 on an open one. The weights are
     :func:`band_setup.build_band_rows`'s (float64 geometry and search ``search``) over the sorted
-    set (ghosts included), stored in ``scalar``. ConfigError where the particles are not
-    strictly ascending.
+    set (:func:`sorted_points`: ghosts included, a periodic axis's images appended), stored in ``scalar``.
+    ConfigError where the particles are not strictly ascending.
     """
-    x = np.asarray(x, dtype=np.float64).reshape(-1)
-    mass = np.asarray(mass, dtype=np.float64).reshape(-1)
-    m_all = x.size
+    m_all = np.asarray(x).size
     n = m_all if n_real is None else int(n_real)
-    if not np.all(np.diff(x[:n]) > 0.0):
-        raise ConfigError("structure", "band needs the particles sorted by x (strictly ascending); use csr")
-    lead = 0  # rows of the band's set before the particles: periodic images, or the low wall's ghosts
-    if n < m_all:  # walls' ghosts: the sorted set [low wall's, particles, high wall's] is the solver's rotated
-        if period > 0.0:
-            raise ValueError("walls' ghosts on a periodic axis")
-        lead = int(np.sum(x[n:] < x[0]))
-        x, mass = np.roll(x, lead), np.roll(mass, lead)
-        if not np.all(np.diff(x) > 0.0):
-            raise ValueError("walls' ghosts not in band order (band.ghost_order)")  # the solver's, not the user's
-    radius = kernel.radius(h) * (1.0 - 1e-9)  # particle_setup.search_radius of the fast path
+    radius = search_radius(kernel, h)
+    xe, me, src, lead = sorted_points(x, mass, period, radius, n_real)
     grad_scale = kernel.norm(1) / h**2
-    xe, me = x, mass
-    if period > 0.0:  # the periodic images within two supports of each end, appended in order
-        left = np.nonzero(x > x[-1] - 2.0 * radius)[0]
-        right = np.nonzero(x < x[0] + 2.0 * radius)[0]
-        xe = np.concatenate([x[left] - period, x, x[right] + period])
-        me = np.concatenate([mass[left], mass, mass[right]])
-        lead = left.size
     x64 = wp.array(xe, dtype=wp.float64, device=device)
     band = build_band_rows(x64, points_from_x(x64, wp.float64, device), radius, kernel.kind, h, grad_scale,
                       wp.array(me, dtype=wp.float64, device=device), search, wp.float64, scalar, device,
@@ -257,9 +289,7 @@ def build_band(x: np.ndarray, mass: np.ndarray, period: float, kernel, h: float,
     first = band.first()
     rows = np.arange(lead, lead + n)
     if period > 0.0:
-        if width > n or np.any(first[rows] != rows - half):
-            raise ConfigError("box", "the periodic axis is too short for the band (its rows wrap onto themselves); "
-                              "use csr")
+        check_periodic_rows(half, n, lead, xe.size - lead - n)  # then first[rows] = rows - half
         cols = rows[:, None] - half + np.arange(width)[None, :]
     else:
         cols = first[rows][:, None] + np.arange(width)[None, :]
