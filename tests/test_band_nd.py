@@ -165,7 +165,9 @@ cases = [(False, dict(correction="kgc", diffusion=0.1),
           dict(zones=[TransparentZone(left_zone(-2.0, 0.0, 4.0, om)), right_zone(4.0, 6.0, 6.0, om)])),
          (True, dict(diffusion=0.1, formulation="linear"), dict()),
          (False, dict(), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)], layers=[Layer(5.0, 1.0, "high")])),
-         (False, dict(correction="kgc", formulation="linear"), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)]))]
+         (False, dict(correction="kgc", formulation="linear"), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)])),
+         (True, dict(correction="kgc"), dict(probes=[[-1.99], [2.0], [5.99]])),
+         (True, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni"), dict())]
 same, local = [], []
 for periodic, options, kw in cases:
     ps = box_lattice(Box((-2.0,), (6.0,), (periodic,)), 0.05)
@@ -175,9 +177,12 @@ for periodic, options, kw in cases:
     dsim = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, **kw)
     local.append(not dsim.whole_build)
     many = dsim.run(0.01, initial=initial)
+    record = dsim.probe_record()
     if dist.rank() == 0:
-        one = Simulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
-        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
+        sim = Simulation(ps, Medium(340.0, 1.0), cfg, **kw)
+        one = sim.run(0.01, initial=initial)
+        probes = record is None or np.array_equal(record["p"], sim.probe_record()["p"])
+        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u) and probes))
 if dist.rank() == 0:
     print("@@" + json.dumps([same, local]), flush=True)
 """
@@ -194,10 +199,10 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
     assert proc.returncode == 0, proc.stderr[-2000:]
     line = [s for s in proc.stdout.splitlines() if s.startswith("@@")]
     same, local = json.loads(line[0][2:])
-    assert same == [True, True, True, True]
-    # an open band without diffusion builds only its slab's rows (a band over a window of the positions);
-    # with diffusion, or periodic, every rank builds the whole band first
-    assert local == [False, False, True, True]
+    assert same == [True] * 6
+    # every rank builds only its slab's rows (a band over a window of the sorted set: on a periodic axis its
+    # images across the wrap), with the diffusion's pair weights from those rows: no rank builds the whole band
+    assert local == [True] * 6
 
 
 # -- what the band refuses ---------------------------------------------------------------------

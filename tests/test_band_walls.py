@@ -276,25 +276,35 @@ ps = box_lattice(Box((-0.5 * dx,), (3.0 - 0.5 * dx,), (False,)), dx)
 walls = [Wall("rigid", -0.5 * dx, "low"), Wall("release", 3.0 - 0.5 * dx, "high")]
 rng = np.random.default_rng(5)
 initial = (1e-3 * rng.standard_normal(ps.n), 1e-1 * rng.standard_normal((ps.n, 1)))
-same = []
-for options in (dict(), dict(correction="kgc", diffusion=0.1)):
+probes = [[0.0], [1.5], [3.0 - dx]]  # SPH probes reading the walls' ghosts
+same, local = [], []
+for options in (dict(), dict(correction="kgc", diffusion=0.1), dict(diffusion=0.1, diffusion_form="molteni")):
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, structure="band", check_interval=10, **options)
-    many = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
+    dsim = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, walls=walls, probes=probes)
+    local.append(not dsim.whole_build)
+    many = dsim.run(0.005, initial=initial)
+    record = dsim.probe_record()
     if dist.rank() == 0:
-        one = Simulation(ps, Medium(340.0, 1.0), cfg, walls=walls).run(0.005, initial=initial)
-        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
+        sim = Simulation(ps, Medium(340.0, 1.0), cfg, walls=walls, probes=probes)
+        one = sim.run(0.005, initial=initial)
+        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)
+                         and np.array_equal(record["p"], sim.probe_record()["p"])))
 if dist.rank() == 0:
-    print("@@" + json.dumps(same), flush=True)
+    print("@@" + json.dumps([same, local]), flush=True)
 """
 
 
-def test_band_with_walls_on_two_ranks_gives_the_single_process_bits():
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_band_with_walls_on_ranks_gives_the_single_process_bits(ranks):
     from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
 
     if MISSING is not None:
         pytest.skip(MISSING)
-    proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", RANKS_DRIVER], cwd=ROOT,
+    proc = subprocess.run([_mpiexec(), "-n", str(ranks), sys.executable, "-c", RANKS_DRIVER], cwd=ROOT,
                           capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
     assert proc.returncode == 0, proc.stderr[-2000:]
     line = [s for s in proc.stdout.splitlines() if s.startswith("@@")]
-    assert json.loads(line[0][2:]) == [True, True]
+    same, local = json.loads(line[0][2:])
+    assert same == [True, True, True]
+    # each rank builds only the ghosts its rows and its probes reach, with its slab's rows: no whole build
+    assert local == [True, True, True]

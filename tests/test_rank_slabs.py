@@ -2,7 +2,7 @@
 
 Under ``mpiexec -n 2`` every rank builds its :class:`DistributedSimulation` of a scene (walls' ghosts,
 probes, the gradient correction, the density diffusion; CSR rows from the positions, or the
-lattice's planes; the band's whole build, the fallback) and also, as the yardstick, the whole set's :class:`Simulation` the single process
+lattice's planes; the band's rows from a window of its sorted set, periodic or with walls) and also, as the yardstick, the whole set's :class:`Simulation` the single process
 runs: each owned row of the rank's structure must be the whole set's row (the same neighbours in the
 same order, the same stored weight bits, the same diffusion pair weights), and the rank must hold
 fewer particles and fewer set-up bytes than the whole set. The bit-identity of whole runs on ranks is
@@ -40,9 +40,19 @@ CASES = {
     "room3d": dict(box=[[0, 0, 0], [1.6, 0.6, 0.6], [False, True, True]], dx=0.1, jitter=0.0,
                    config=dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0),
                    kwargs="dict(walls=[bd.Wall('rigid', 0.0, 'low', 0), bd.Wall('rigid', 1.6, 'high', 0)])"),
-    # d = 1 on the band: the fallback, the whole set built on every rank, then its rows read
+    # d = 1 on the band, periodic: a rank's rows reach across the wrap (the window's images x_j ± period)
     "band": dict(box=[[0], [2.0], [True]], dx=0.02, jitter=0.0,
                  config=dict(h_ratio=1.3, formulation="linear", cfl=1.0, structure="band"), kwargs="dict()"),
+    # the band with walls (their ghosts in the band's order, the low wall's after the high wall's), SPH probes by
+    # the walls, kgc and Antuono's diffusion (its pair weights and moment from the slab's rows)
+    "band_walls": dict(box=[[-0.01], [1.99], [False]], dx=0.02, jitter=0.0,
+                       config=dict(h_ratio=1.3, correction="kgc", cfl=1.0, structure="band", diffusion=0.1),
+                       kwargs="dict(walls=[bd.Wall('rigid', -0.01, 'low'), bd.Wall('release', 1.99, 'high')], "
+                              "probes=[[0.0], [1.0], [1.98]])"),
+    # the periodic band with Molteni's diffusion and kgc
+    "band_diffusion": dict(box=[[0], [2.0], [True]], dx=0.02, jitter=0.0,
+                           config=dict(h_ratio=1.3, correction="kgc", cfl=1.0, structure="band", diffusion=0.1,
+                                       diffusion_form="molteni"), kwargs="dict()"),
     # the lattice (planes along the last axis), periodic, kgc: the whole lattice is its offsets only
     "lattice": dict(box=[[-0.5, -1.5], [0.5, 1.5], [True, True]], dx=0.05, jitter=0.0,
                     config=dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0), kwargs="dict()"),
@@ -77,7 +87,7 @@ if sim.mode == "rows":
     report.update(rows_same=bool(np.array_equal(o1, o2) and np.array_equal(n1, order[n2])),
                   w_same=bool(w1.dtype == w2.dtype and np.array_equal(w1, w2)),
                   local_nnz=int(o2[-1]),
-                  whole_nnz=int(dnd.structure_rows(whole.structure, np.arange(whole.n_all))[0][-1]))
+                  whole_nnz=int(dnd.structure_rows(whole.structure, np.arange(whole.neighbour_counts.size))[0][-1]))
 else:  # lattice planes: the whole lattice's offsets and stored per-offset weights (the correction folded in)
     a, b = loc.structure, whole.structure
     report.update(rows_same=bool(np.array_equal(a.offsets, b.offsets)),
@@ -106,13 +116,10 @@ def test_a_rank_builds_its_slab_only_with_the_whole_sets_rows_bit_for_bit(name):
     reports = _run(CASES[name])
     assert len(reports) == 2
     for r in reports:
-        assert r["whole_build"] == (name == "band")
+        assert not r["whole_build"]
         assert r["counts_same"]  # every row's count (the walls' ghosts' included) from the rank holding it
         assert r["local_n"] < r["whole_n"]  # its slab and halo, not the whole set
-        if name != "band":  # the most it held to set up: well below the whole set's run
-            assert r["setup"] < 0.8 * r["whole_bytes"]
-        else:  # the fallback held the whole set's run besides its slab's
-            assert r["setup"] > r["whole_bytes"]
+        assert r["setup"] < 0.8 * r["whole_bytes"]  # the most it held to set up: well below the whole set's run
         assert r["rows_same"] and r["w_same"], r
         if r["mode"] == "rows":
             assert r["local_nnz"] < r["whole_nnz"]
@@ -145,14 +152,14 @@ def test_the_window_holds_every_point_within_the_reach_of_the_interval():
     (box_lattice(cube(2, 1.0, periodic=False), 0.05), dict(correction="kgc"), {}),  # kgc on an open box: csr
     (box_lattice(cube(2, 1.0), 0.05), dict(search="allpairs"), {}),  # a search asked for: csr
     (box_lattice(cube(2, 1.0, periodic=False), 0.05), dict(), dict(walls=[bd.Wall("rigid", -0.5, "low", 0)])),  # ghosts
-    (box_lattice(cube(1, 1.0), 0.05), dict(structure="band"), {}),  # the band: the whole build (fallback)
+    (box_lattice(cube(1, 1.0), 0.05), dict(structure="band"), {}),  # the band, periodic
+    (box_lattice(cube(1, 1.0, periodic=False), 0.05), dict(diffusion=0.1), dict(walls=[bd.Wall("rigid", -0.5, "low")])),
 ])
 def test_the_planned_structure_is_the_one_the_single_process_builds(ps, config, kwargs):
     config = SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.0, formulation="linear", **config)
     setup = Simulation(ps, Medium(), config, host_only=True, **kwargs)
     built = Simulation(ps, Medium(), config, **kwargs).structure.kind
-    planned = dnd.planned_kind(setup)
-    assert planned == (built if built != "band" else "full")
+    assert dnd.planned_kind(setup) == built
     assert setup.structure is None  # nothing built on the device by the host's set-up
 
 

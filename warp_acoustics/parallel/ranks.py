@@ -16,11 +16,15 @@ bits, from a CSR search of a window of the set (the particles and ghosts within 
 support, along the slab axis, of its particles and of its owned partners' ghosts), the gradient
 correction of those rows alone (their moments need no second support), and the density
 diffusion's pair weights from those rows' geometry (on a lattice set the whole lattice's per
-offset: a lattice's x_ji is its offset times dx, which x_j - x_i need not reproduce). The band
-(d = 1) keeps the whole build: every rank builds the whole set's Simulation, then reads its
-rows (``whole_build``). ``setup_memory_bytes``: the most device bytes the rank held at once while
-setting up (the window's CSR, then its slab's run and the whole lattice's offsets or the
-fallback's whole run), in metrics.json per rank with the process's peak resident set.
+offset: a lattice's x_ji is its offset times dx, which x_j - x_i need not reproduce). On the band
+(d = 1), the rows of its owned particles from a band over a window of the sorted set the whole band
+is built over (structures/band.sorted_points: the walls' ghosts in their places, a periodic axis's
+images at its ends), as CSR rows: the whole band's neighbours, order and weights, the walls' and the
+wrap's included; the correction and the diffusion's pair weights of those rows as on CSR. No rank
+builds the whole set (``whole_build`` is False: the key metrics.json keeps). ``setup_memory_bytes``:
+the most device bytes the rank held at once while setting up (the window's CSR or band, then its
+slab's run and the whole lattice's offsets), in metrics.json per rank with the process's peak
+resident set.
 
 Decomposition, two ways. *Lattice planes*, where the set is on the lattice structure
 (an exact lattice, no walls' ghosts) and its last axis is one of its longest: rank r
@@ -100,7 +104,7 @@ from warp_acoustics.solver.run_state import Snapshot, initial_state
 from warp_acoustics.solver.simulation import Simulation
 from warp_acoustics.parallel.halo import Halo
 from warp_acoustics.structures import build_csr, build_lattice
-from warp_acoustics.structures.band import build_band
+from warp_acoustics.structures.band import build_band, check_periodic_rows, search_radius, sorted_points
 from warp_acoustics.structures.csr import CSR, arrays_type
 
 
@@ -164,20 +168,14 @@ def slab_owners(x: np.ndarray, ranks: int) -> tuple:
 
 def planned_kind(setup: Simulation) -> str:
     """What each rank builds for a host-only set-up (Simulation(host_only=True)): ``lattice`` (the whole set's
-    lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions), ``band`` (its rows of a band
-    over a window of the positions: an open axis without walls or diffusion), or ``full`` (the fallback: the whole
-    set's run built on every rank, then cut: the other bands). The structure is particle_setup.structure_kind's, the
-    rule the single process builds by; ConfigError (alike on every rank) where it refuses, and for the search
-    (``update="every_step"``), which runs on one process."""
+    lattice of offsets, then its slab's), ``csr`` (its rows only, from the positions) or ``band`` (its rows of a
+    band over a window of the sorted set: open or periodic, with walls' ghosts or diffusion alike). The structure
+    is particle_setup.structure_kind's, the rule the single process builds by; ConfigError (alike on every rank)
+    where it refuses, and for the search (``update="every_step"``), which runs on one process."""
     kind = structure_kind(setup.structure_request, setup.config, setup.particles)
     if kind == "search":
         raise ConfigError("update", "every_step (the search in every rate call) runs on one process; on MPI ranks "
                           "use update once")
-    if kind == "band":  # its rows from a window's band where they are the whole band's bits: an open axis,
-        # no walls' ghosts (their rows wrap), no diffusion (its pair weights are the whole band's)
-        ghosts = setup.boundary is not None and setup.boundary.ghost_x.shape[0] > 0
-        local = not (setup.particles.box.periodic[0] or ghosts or setup.config.diffusion > 0.0)
-        return "band" if local else "full"
     return kind
 
 
@@ -231,7 +229,7 @@ class DistributedSimulation:
     ``source_weights()``, ``probe_record()``, ``snapshot()``, ...) is the whole set's,
     on every rank. Also ``ranks``, ``slab_axis``, ``halo_sizes`` (halo particles per
     rank), ``halo_time_s`` (the slowest rank's seconds in the exchange), ``whole_build``
-    (the fallback: every rank built the whole set first), ``setup_memory_bytes`` (this rank's
+    (False: no rank builds the whole set; metrics.json's key), ``setup_memory_bytes`` (this rank's
     most device bytes held at once while setting up) and, per rank, ``setup_memory_bytes_per_rank``
     and ``setup_rss_bytes_per_rank`` (the process's peak resident set after the set-up, bytes).
     """
@@ -244,11 +242,8 @@ class DistributedSimulation:
         # sources' weights), alike on every rank; the structure and the arrays are each rank's own (below)
         setup = Simulation(particles, medium, config, sources=sources, host_only=True, **kwargs)
         kind = planned_kind(setup)
-        self.whole_build = kind == "full"  # the fallback: the whole set's run built first, then cut
+        self.whole_build = False  # every structure is built for the slab alone (no rank builds the whole set)
         t0 = time.perf_counter()
-        if self.whole_build:
-            setup = Simulation(particles, medium, config, sources=sources, **kwargs)  # refuses alike on every rank
-            kind = setup.structure.kind
         self.config, self.medium, self.dim = setup.config, setup.medium, setup.dim
         self.particles, self.c0_i, self.rho0_i = setup.particles, setup.c0_i, setup.rho0_i
         self.h, self.radius, self.cfl_limit, self.kernel = setup.h, setup.radius, setup.cfl_limit, setup.kernel
@@ -263,15 +258,12 @@ class DistributedSimulation:
             self._probe_total = int(self._probe_requested.shape[0])
         n = setup.particles.n
         # the device bytes of what this rank builds beyond its slab: held while its slab is built (the whole
-        # lattice's offsets, the fallback's whole run), and the window's CSR, dropped before (set below)
+        # lattice's offsets), and the window's CSR or band, dropped before (set below)
         self._whole_bytes = self._window_bytes = 0
-        whole = None  # the whole set's structure where it is one of offsets (lattice), or the fallback's
+        whole = None  # the whole set's structure where it is one of offsets (lattice)
         if kind == "lattice":
-            whole = setup.structure if self.whole_build else dist.agree(comm, lambda: whole_lattice(setup))
+            whole = dist.agree(comm, lambda: whole_lattice(setup))
             self._whole_bytes = whole.nbytes()
-        elif self.whole_build:
-            whole = setup.structure
-            self._whole_bytes = setup.memory_bytes()
 
         self._plan = self._lattice_plan(setup, whole)
         if self._plan is not None:
@@ -293,23 +285,28 @@ class DistributedSimulation:
         self._probe_rank = self._probe_ranks(setup)
         self._probe_columns = np.nonzero(self._probe_rank == self.rank)[0]  # the probes this rank records
 
+        rows = None
+        if self._plan is None:
+            rows = dist.agree(comm, lambda: self._rows_of(setup, whole))
+            if rows.get("band") is not None:  # a periodic band: the whole band's check, with its largest half
+                half, lead, tail = rows["band"]
+                check_periodic_rows(max(comm.allgather(half)), n, lead, tail)  # alike on every rank
+
         def build():
             if self._plan is not None:
                 return self._restrict_lattice(setup, whole)
-            return self._restrict(setup, self.owned_of[self.rank], self._rows_of(setup, whole))
+            return self._restrict(setup, self.owned_of[self.rank], rows)
 
         self._n_all_whole = setup.n_all  # the real particles, then the walls' ghosts (a checkpoint's rows)
         self._relax_whole = 0 if setup.boundary is None else int(setup.boundary.relax.size)
         self._relax_pos = np.zeros(0, dtype=np.int64)  # this rank's layer particles among the whole set's
         self.local, need = dist.agree(comm, build)
-        if self.whole_build:
-            self.neighbour_counts = setup.neighbour_counts
-        elif kind == "lattice":
+        if kind == "lattice":
             self.neighbour_counts = whole.counts  # host (N,): the lattice's rows are its offsets
         else:  # each row's count from the rank holding it (a ghost's: its partner's owner), on every rank
-            self.neighbour_counts = self._gather_counts(setup.n_all)
+            self.neighbour_counts = self._gather_counts(n if kind == "band" else setup.n_all)  # a band's: N rows
         self.time_step = self.local.time_step  # the whole set's c0 and h: the same dt
-        setup = whole = None  # the fallback's whole-set arrays go with it (build has read them)
+        setup = whole = None  # the host's set-up and the whole lattice go with it (build has read them)
         # what each peer needs of mine: its halo's particles that I own (global indices, in its order)
         wanted = comm.alltoall([need.get(r, np.zeros(0, dtype=np.int64)) for r in range(self.ranks)])
         peers = []
@@ -327,7 +324,7 @@ class DistributedSimulation:
         self.device = self.local.device
         self.halo_time_s = 0.0
         # set-up memory: the most device bytes this rank held at once (its slab's run with the whole lattice's
-        # offsets or the fallback's whole run; before it, the window's CSR), and the process's peak resident set
+        # offsets; before it, the window's CSR or band), and the process's peak resident set
         self.setup_memory_bytes = int(max(self._window_bytes, self._whole_bytes + self.local.memory_bytes()))
         self.setup_memory_bytes_per_rank = comm.allgather(self.setup_memory_bytes)
         self.setup_rss_bytes_per_rank = comm.allgather(peak_rss_bytes())
@@ -370,11 +367,11 @@ class DistributedSimulation:
         ``offsets`` (n_own + 1,), ``nbr`` (whole-set indices, int64), ``w`` (the stored weights, or float64 ones
         still to be corrected where ``correct``), ``values`` (the diffusion's pair weights of those entries, or
         None: computed from the slab's rows), and ``ghost_counts`` ({ghost: its row's count} for the ghosts this
-        rank holds rows of). From ``whole`` where it is built (a lattice of offsets; the fallback's whole run),
-        else from the positions: the CSR of a window of the set around the slab (one kernel support along the
-        slab axis beyond its particles and its owned partners' ghosts), whose owned rows are the whole set's
-        (ascending j, the same pair weights: structures/csr.py; a band's over the window on an open axis:
-        the same neighbours, weights and order), then the gradient correction of those rows.
+        rank holds rows of). From ``whole`` where it is built (a lattice of offsets), else from the positions:
+        the CSR of a window of the set around the slab (one kernel support along the slab axis beyond its
+        particles and its owned partners' ghosts), whose owned rows are the whole set's (ascending j, the same
+        pair weights: structures/csr.py; on the band, :meth:`_band_rows`), then the gradient correction of
+        those rows.
         """
         owned = self.owned_of[self.rank]
         c = setup.config
@@ -382,13 +379,13 @@ class DistributedSimulation:
         if whole is not None:
             offsets, nbr, w, pair = structure_rows(whole, owned)
             values = None
-            if diffusing and self.whole_build:
-                values = setup.diffusion_pair_values()[pair]
-            elif diffusing:  # per offset, x_ji = o dx (which x_j - x_i on the slab's CSR would not reproduce)
+            if diffusing:  # per offset, x_ji = o dx (which x_j - x_i on the slab's CSR would not reproduce)
                 nu = viscosity(c.diffusion, setup.h, setup.medium.c0)
                 values = pair_values(whole, None, setup.particles.volume, setup.particles.box, setup.particles.dx,
                                      setup.kernel, setup.h, nu, c.diffusion_form)[pair]
             return dict(offsets=offsets, nbr=nbr, w=w, values=values, correct=False, ghost_counts={})
+        if self.structure.kind == "band":
+            return self._band_rows(setup, owned)
         x_all, v_all = all_points(setup)
         n, axis, b = setup.particles.n, self.slab_axis, setup.boundary
         held = np.zeros(0, dtype=np.int64)  # the ghosts of owned partners: their rows' counts come from here
@@ -398,12 +395,8 @@ class DistributedSimulation:
         period = float(setup.particles.box.period()[axis])
         near = window(x_all, axis, float(span.min()), float(span.max()), setup.radius, period)
         box = setup.particles.box
-        if self.structure.kind == "band":  # a band over the window: the whole band's weights, bit for bit
-            sub = build_band(x_all[near, 0], setup.weight_rho0() * v_all[near], 0.0, setup.kernel, setup.h,
-                                setup.scalar, setup.device, search=c.search)
-        else:
-            sub = build_csr(x_all[near], setup.weight_rho0() * v_all[near], box.period(), box.lo, box.hi,
-                            setup.kernel, setup.h, setup.scalar, setup.device, search=c.search)
+        sub = build_csr(x_all[near], setup.weight_rho0() * v_all[near], box.period(), box.lo, box.hi,
+                        setup.kernel, setup.h, setup.scalar, setup.device, search=c.search)
         self._window_bytes = sub.nbytes()
         at = np.searchsorted(near, np.concatenate([owned, held]))  # their rows in the window's CSR
         counts = sub.counts[at]
@@ -417,6 +410,38 @@ class DistributedSimulation:
             w = w.astype(np.float64)  # as Simulation's correction reads them (CSR.host_lists)
         return dict(offsets=offsets, nbr=nbr, w=w, values=None, correct=correct,
                     ghost_counts=dict(zip(held.tolist(), counts[owned.size:].tolist())))
+
+    def _band_rows(self, setup: Simulation, owned: np.ndarray) -> dict:
+        """The whole band's rows of the owned particles (:meth:`_rows_of`'s dict), from a band over a window of the
+        sorted set the whole band is built over (band.sorted_points: the walls' ghosts in their places, a
+        periodic axis's images x_j ± period at its ends): the contiguous points within one kernel support of
+        the owned particles. Its rows of the owned particles are the whole band's: the same neighbours (every
+        point within the support is in the window), in the same order (ascending in the sorted set: the whole
+        band's loop order, across the wrap and past the low wall's ghosts alike), with the same weights (the
+        same float64 positions and masses into the same pair weight). ``band`` = (half, lead, tail): the
+        owned rows' largest reach in the sorted set and its images below and above (periodic), for the whole
+        band's check (band.check_periodic_rows, once every rank's half is known)."""
+        c, n = setup.config, setup.particles.n
+        x_all, v_all = all_points(setup)
+        period = float(setup.particles.box.period()[0])
+        xe, me, src, lead = sorted_points(x_all[:, 0], setup.weight_rho0() * v_all, period,
+                                          search_radius(setup.kernel, setup.h), n_real=n)
+        rows = lead + owned  # the owned particles in the sorted set (a contiguous run: the slab of a sorted set)
+        near = window(xe[:, None], 0, float(xe[rows].min()), float(xe[rows].max()), setup.radius, 0.0)
+        sub = build_band(xe[near], me[near], 0.0, setup.kernel, setup.h, setup.scalar, setup.device, search=c.search)
+        self._window_bytes = sub.nbytes()
+        at = np.searchsorted(near, rows)  # their rows in the window's band
+        if sub.counts[at].min(initial=1) == 0:  # as the whole set's check, over the owned rows
+            raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
+        offsets, nbr, w, _ = structure_rows(sub, at)
+        del sub
+        reach = np.maximum(at - nbr[offsets[:-1]], nbr[offsets[1:] - 1] - at)  # near is contiguous: sorted-set steps
+        nbr = src[near[nbr]]  # the solver's indices (the walls' ghosts from N on, an image its particle's)
+        correct = c.correction == "kgc"
+        if correct:
+            w = w.astype(np.float64)  # as Simulation's correction reads them (Band.host_lists)
+        band = (int(reach.max(initial=0)), lead, xe.size - lead - n) if period > 0.0 else None
+        return dict(offsets=offsets, nbr=nbr, w=w, values=None, correct=correct, ghost_counts={}, band=band)
 
     def _gather_counts(self, n_all: int) -> np.ndarray:
         """Neighbours per particle (N + G,) of the whole set, on every rank, from the ranks holding the rows."""
