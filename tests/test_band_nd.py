@@ -205,6 +205,47 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
     assert local == [True] * 6
 
 
+SHORT_DRIVER = r"""
+import json
+import numpy as np
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.parallel import distributed as dist
+from warp_acoustics.parallel.ranks import DistributedSimulation
+from warp_acoustics.model.geometry import Box, ParticleSet
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+dx = 0.1  # a cluster on a periodic axis of 6 dx (longer than two supports): the row of 3 dx reaches 5 indices down
+x = dx * np.array([0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 5.5])[:, None]
+ps = ParticleSet(x, np.full(7, dx), Box((0.0,), (6 * dx,), (True,)), None, dx)
+cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, structure="band")
+said = []
+for make in (Simulation, DistributedSimulation):
+    try:
+        make(ps, Medium(340.0, 1.0), cfg)
+        said.append(None)
+    except ConfigError as e:
+        said.append(str(e))
+print("@@" + json.dumps(said), flush=True)
+"""
+
+
+def test_a_periodic_axis_too_short_for_the_band_is_refused_on_ranks_as_on_one_process():
+    """The whole band's check (band.check_periodic_rows) on ranks that each build only their rows: over the largest
+    half of every rank's rows, the same refusal on every rank as the single process's."""
+    from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
+
+    if MISSING is not None:
+        pytest.skip(MISSING)
+    proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", SHORT_DRIVER], cwd=ROOT,
+                          capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = [json.loads(s[2:]) for s in proc.stdout.splitlines() if s.startswith("@@")]
+    assert len(lines) == 2  # every rank
+    for one, many in lines:
+        assert one is not None and "periodic axis is too short for the band" in one
+        assert many == one
+
+
 # -- what the band refuses ---------------------------------------------------------------------
 
 def test_band_refuses_d_above_1_and_unsorted_particles_and_takes_walls():
