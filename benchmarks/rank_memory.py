@@ -4,9 +4,9 @@ Each problem is set up (not run) as DistributedSimulation under ``mpiexec -n R``
 (R = 1: the single process's Simulation, no MPI), on the CPU: every rank builds only its slab
 and halo. Per rank it records ``setup_memory_bytes`` (the most device bytes the rank held at
 once while setting up: its slab's run, and before it the CSR of the window of the set it
-searched, or the whole lattice's offsets), the bytes its slab's run keeps (``memory_bytes``),
-its particles (owned, halo, walls' ghosts) and the process's peak resident set (getrusage; it
-includes the interpreter, Warp, MPI and the whole host particle set, the caller's input, which
+searched (at d = 1 the band of its window), or the whole lattice's offsets), the bytes its slab's
+run keeps (``memory_bytes``), its particles (owned, halo, walls' ghosts) and the process's peak
+resident set (getrusage; it includes the interpreter, Warp, MPI and the whole host particle set, the caller's input, which
 every rank holds). Before slabs were built per rank, every rank held at least the single
 process's ``memory_bytes`` while setting up (it built the whole set's run first). Writes
 ``rank_memory.json`` into ``--out`` and its chart into ``--figure``. ``--baseline DIR``: also
@@ -31,6 +31,7 @@ ROOT = harness.ROOT
 
 #: problem: dimension, the periodic box's axes (m: 1 each), the jitter (of dx), the gradient correction
 PROBLEMS = {
+    "1d_band": dict(dim=1, lengths=[1.0], jitter=0.0, correction="kgc"),  # d = 1: the band's rows, across the wrap
     "2d_csr": dict(dim=2, lengths=[1.0, 1.0], jitter=0.2, correction="kgc"),  # a jittered set: CSR rows
     "2d_lattice": dict(dim=2, lengths=[1.0, 1.0], jitter=0.0, correction="kgc"),  # the lattice's planes
     "3d_csr": dict(dim=3, lengths=[1.0, 1.0, 1.0], jitter=0.2, correction="kgc"),
@@ -117,6 +118,7 @@ def run(argv=None) -> int:
     ap.add_argument("--figure", default="docs/figures", help="chart folder (default %(default)s)")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2, 4])
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
+    ap.add_argument("--n1", type=int, default=1_000_000, help="particles of the 1D problem")
     ap.add_argument("--n2", type=int, default=100_000, help="particles of the 2D problems (about)")
     ap.add_argument("--n3", type=int, default=30_000, help="particles of the 3D problem (about)")
     ap.add_argument("--baseline", default=None, metavar="DIR",
@@ -126,7 +128,7 @@ def run(argv=None) -> int:
     rows = []
     for name in args.problems:
         spec = dict(PROBLEMS[name])
-        n = args.n2 if spec["dim"] == 2 else args.n3
+        n = {1: args.n1, 2: args.n2, 3: args.n3}[spec["dim"]]
         per_axis = max(8, round(n ** (1.0 / spec["dim"])))  # a whole number of spacings along each 1 m axis
         job = dict(spec, dx=1.0 / per_axis)
         single = _launch(dict(job, single=True), 0)
