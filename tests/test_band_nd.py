@@ -165,7 +165,9 @@ cases = [(False, dict(correction="kgc", diffusion=0.1),
           dict(zones=[TransparentZone(left_zone(-2.0, 0.0, 4.0, om)), right_zone(4.0, 6.0, 6.0, om)])),
          (True, dict(diffusion=0.1, formulation="linear"), dict()),
          (False, dict(), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)], layers=[Layer(5.0, 1.0, "high")])),
-         (False, dict(correction="kgc", formulation="linear"), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)]))]
+         (False, dict(correction="kgc", formulation="linear"), dict(zones=[left_zone(-2.0, 0.0, 4.0, om)])),
+         (True, dict(correction="kgc"), dict(probes=[[-1.99], [2.0], [5.99]])),
+         (True, dict(correction="kgc", diffusion=0.1, diffusion_form="molteni"), dict())]
 same, local = [], []
 for periodic, options, kw in cases:
     ps = box_lattice(Box((-2.0,), (6.0,), (periodic,)), 0.05)
@@ -175,9 +177,12 @@ for periodic, options, kw in cases:
     dsim = DistributedSimulation(ps, Medium(340.0, 1.0), cfg, **kw)
     local.append(not dsim.whole_build)
     many = dsim.run(0.01, initial=initial)
+    record = dsim.probe_record()
     if dist.rank() == 0:
-        one = Simulation(ps, Medium(340.0, 1.0), cfg, **kw).run(0.01, initial=initial)
-        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u)))
+        sim = Simulation(ps, Medium(340.0, 1.0), cfg, **kw)
+        one = sim.run(0.01, initial=initial)
+        probes = record is None or np.array_equal(record["p"], sim.probe_record()["p"])
+        same.append(bool(np.array_equal(many.drho, one.drho) and np.array_equal(many.u, one.u) and probes))
 if dist.rank() == 0:
     print("@@" + json.dumps([same, local]), flush=True)
 """
@@ -194,10 +199,51 @@ def test_band_on_ranks_gives_the_single_process_bits(ranks):
     assert proc.returncode == 0, proc.stderr[-2000:]
     line = [s for s in proc.stdout.splitlines() if s.startswith("@@")]
     same, local = json.loads(line[0][2:])
-    assert same == [True, True, True, True]
-    # an open band without diffusion builds only its slab's rows (a band over a window of the positions);
-    # with diffusion, or periodic, every rank builds the whole band first
-    assert local == [False, False, True, True]
+    assert same == [True] * 6
+    # every rank builds only its slab's rows (a band over a window of the sorted set: on a periodic axis its
+    # images across the wrap), with the diffusion's pair weights from those rows: no rank builds the whole band
+    assert local == [True] * 6
+
+
+SHORT_DRIVER = r"""
+import json
+import numpy as np
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.parallel import distributed as dist
+from warp_acoustics.parallel.ranks import DistributedSimulation
+from warp_acoustics.model.geometry import Box, ParticleSet
+from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.solver.simulation import Simulation
+dx = 0.1  # a cluster on a periodic axis of 6 dx (longer than two supports): the row of 3 dx reaches 5 indices down
+x = dx * np.array([0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 5.5])[:, None]
+ps = ParticleSet(x, np.full(7, dx), Box((0.0,), (6 * dx,), (True,)), None, dx)
+cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=1.0, structure="band")
+said = []
+for make in (Simulation, DistributedSimulation):
+    try:
+        make(ps, Medium(340.0, 1.0), cfg)
+        said.append(None)
+    except ConfigError as e:
+        said.append(str(e))
+print("@@" + json.dumps(said), flush=True)
+"""
+
+
+def test_a_periodic_axis_too_short_for_the_band_is_refused_on_ranks_as_on_one_process():
+    """The whole band's check (band.check_periodic_rows) on ranks that each build only their rows: over the largest
+    half of every rank's rows, the same refusal on every rank as the single process's."""
+    from test_distributed import MISSING, ROOT, TIMEOUT, _env, _mpiexec
+
+    if MISSING is not None:
+        pytest.skip(MISSING)
+    proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", SHORT_DRIVER], cwd=ROOT,
+                          capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = [json.loads(s[2:]) for s in proc.stdout.splitlines() if s.startswith("@@")]
+    assert len(lines) == 2  # every rank
+    for one, many in lines:
+        assert one is not None and "periodic axis is too short for the band" in one
+        assert many == one
 
 
 # -- what the band refuses ---------------------------------------------------------------------
