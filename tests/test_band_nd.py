@@ -225,7 +225,10 @@ for make in (Simulation, DistributedSimulation):
         said.append(None)
     except ConfigError as e:
         said.append(str(e))
-print("@@" + json.dumps(said), flush=True)
+comm = dist.world()
+every = comm.gather(said, root=0)  # one line from rank 0: two ranks' prints may interleave
+if comm.Get_rank() == 0:
+    print("@@" + json.dumps(every), flush=True)
 """
 
 
@@ -240,8 +243,8 @@ def test_a_periodic_axis_too_short_for_the_band_is_refused_on_ranks_as_on_one_pr
                           capture_output=True, text=True, timeout=2 * TIMEOUT, env=_env())
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = [json.loads(s[2:]) for s in proc.stdout.splitlines() if s.startswith("@@")]
-    assert len(lines) == 2  # every rank
-    for one, many in lines:
+    assert len(lines) == 1 and len(lines[0]) == 2  # every rank's, gathered
+    for one, many in lines[0]:
         assert one is not None and "periodic axis is too short for the band" in one
         assert many == one
 
