@@ -35,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import types
 
 import numpy as np
 
@@ -160,8 +161,11 @@ def energy_per_particle(result, sc):
 
 def measure(sc: FieldScene, config: SolverConfig):
     prm = sc.params
-    start = field_scene.run_field_scene(dataclasses.replace(sc, t_end=1e-12 * sc.t_end, figure=None), config)
     result = field_scene.run_field_scene(sc, config)
+    # the start is the scene's initial field on the (fixed) particles: no run of its own, which would announce
+    # itself as a run of one step of a vanishing dt
+    p0, u0 = sc.initial(result.x)
+    start = types.SimpleNamespace(x=result.x, p=np.asarray(p0), u=np.asarray(u0))
     e0, _ = energy_per_particle(start, sc)
     e, two = energy_per_particle(result, sc)
     xc, amp = mode_amplitude(result.x, result.p, prm["ky"], prm["dx"])
