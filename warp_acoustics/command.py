@@ -14,6 +14,8 @@ giving the flags' defaults.
 from __future__ import annotations
 
 import ast
+import os
+import shlex
 import sys
 from pathlib import Path
 from typing import Optional, Sequence
@@ -28,6 +30,35 @@ from warp_acoustics.io.scene_file import load
 USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acoustics run SCENE --help)
        warp-acoustics scenes
        warp-acoustics info"""
+
+
+def program() -> str:
+    """This command as a user types it again in a shell that has not activated the environment.
+
+    The ``warp-acoustics`` script beside the interpreter (relative when below the current folder,
+    e.g. ``.venv/bin/warp-acoustics``), else the interpreter with ``-m warp_acoustics.command``.
+    """
+    exe = Path(sys.executable or "python")
+    script = exe.parent / "warp-acoustics"
+    if script.is_file():
+        return shlex.quote(_relative(str(script)))
+    return f"{shlex.quote(_relative(str(exe)))} -m warp_acoustics.command"
+
+
+def _relative(path: str) -> str:
+    """``path`` relative to the current folder if it lies below it, else as it is."""
+    rel = os.path.relpath(path)
+    return rel if not rel.startswith("..") else path
+
+
+def _run_help() -> str:
+    """The help of ``warp-acoustics run``: what it takes, and where each scene's flags are told."""
+    names = ", ".join(n for n, _ in scene_modules())
+    return (f"usage: {program()} run SCENE|FILE.toml [flags]\n\n"
+            f"Run the scene module scenarios/SCENE.py (as python -m scenarios.SCENE does) or the scene file\n"
+            f"FILE.toml (its [method] and [output] tables give the flags' defaults).\n\n"
+            f"scenes: {names}\n"
+            f"flags:  {program()} run SCENE --help   (or: {program()} run FILE.toml --help)")
 
 
 def scene_modules() -> list:
@@ -94,7 +125,7 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
         return field_scene.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
                                 lambda args, config: f.scene, list(argv),
                                 method_defaults=lambda args: dict(field_scene.METHOD_DEFAULTS),
-                                prog=f"warp-acoustics run {path}", defaults=flags,
+                                prog=f"{program()} run {shlex.quote(path)}", defaults=flags,
                                 method_table={f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)},
                                 setup_only=setup_only)
     defaults = dict(f.method)
@@ -103,7 +134,7 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
         defaults.pop("probe_every", None)  # the file's probes carry their own
         defaults.pop("probe_method", None)
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
-                    lambda args: f.scene, list(argv), prog=f"warp-acoustics run {path}", defaults=defaults,
+                    lambda args: f.scene, list(argv), prog=f"{program()} run {shlex.quote(path)}", defaults=defaults,
                     method_table={"1D": method}, setup_only=setup_only)
 
 
@@ -144,6 +175,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"error: run: name a scene or a .toml file\n{USAGE}", file=sys.stderr)
             return 2
         target = rest[0]
+        if target in ("-h", "--help", "help"):
+            print(_run_help())
+            return 0
         if target.endswith(".toml") or Path(target).is_file():
             return run_file(target, rest[1:])
         return run_module(target, rest[1:])
