@@ -16,8 +16,8 @@ float64, dx = 0.05 m) over
   by rigid walls outside the layer (``--closed``: a cut open end is unstable with
   the correction).
 
-Writes docs/data/absorbing_layer_2d.json (command, commit, every point) and
-docs/figures/absorbing_layer_2d.png (a few minutes on one loaded CPU core).
+Writes --data (command, commit, every point) and --figure (default under results/absorbing_layer_angle_study/;
+the docs' files: --data docs/data/absorbing_layer_2d.json --figure docs/figures/absorbing_layer_2d.png) (a few minutes on one loaded CPU core).
 
     python -m benchmarks.absorbing_layer_angle_study
 """
@@ -49,8 +49,8 @@ def point(**kw) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--figure", default="docs/figures/absorbing_layer_2d.png")
-    ap.add_argument("--data", default="docs/data/absorbing_layer_2d.json")
+    ap.add_argument("--figure", default="results/absorbing_layer_angle_study/absorbing_layer_2d.png")
+    ap.add_argument("--data", default="results/absorbing_layer_angle_study/absorbing_layer_2d.json")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     harness.quiet_warp()

@@ -19,7 +19,8 @@ taken apart:
   profile also at later measurement times (domain 15, 18, 24 wavelengths) and
   over points per wavelength x thickness against the default profile.
 
-Writes docs/data/absorbing_layer_limits.json (about a minute on one loaded core).
+Writes --data (default results/absorbing_layer_limits/; the docs' file: --data
+docs/data/absorbing_layer_limits.json) (about a minute on one loaded core).
 
     python -m benchmarks.absorbing_layer_limits
 """
@@ -87,7 +88,7 @@ def second_branch(h_ratio: float, ppw: float = 20.0) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--data", default="docs/data/absorbing_layer_limits.json")
+    ap.add_argument("--data", default="results/absorbing_layer_limits/absorbing_layer_limits.json")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     t0 = time.perf_counter()

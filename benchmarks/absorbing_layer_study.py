@@ -10,8 +10,8 @@ default method (cubic spline, h = 2 dx, CFL 1.0, float64) over
   default profile;
 * the same ppw sweep at one wavelength with h = 1.3 dx (the paper's ratio).
 
-Writes docs/data/absorbing_layer.json (with the command, commit and device) and
-docs/figures/absorbing_layer.png (well under a minute on one CPU core).
+Writes --data (with the command, commit and device) and --figure (default under results/absorbing_layer_study/;
+the docs' files: --data docs/data/absorbing_layer.json --figure docs/figures/absorbing_layer.png) (well under a minute on one CPU core).
 
     python -m benchmarks.absorbing_layer_study
 """
@@ -44,8 +44,8 @@ def point(**kw) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--figure", default="docs/figures/absorbing_layer.png")
-    ap.add_argument("--data", default="docs/data/absorbing_layer.json")
+    ap.add_argument("--figure", default="results/absorbing_layer_study/absorbing_layer.png")
+    ap.add_argument("--data", default="results/absorbing_layer_study/absorbing_layer.json")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     harness.quiet_warp()

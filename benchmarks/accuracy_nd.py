@@ -144,9 +144,9 @@ def plot(data: dict, path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = harness.parser(NAME, __doc__, out="docs/data", replot="redraw the chart of this JSON into --figures and exit",
-                        replot_path=True)
-    ap.add_argument("--figures", default="docs/figures")
+    ap = harness.parser(NAME, __doc__, out="results/accuracy_nd",
+                        replot="redraw the chart of this JSON into --figures and exit", replot_path=True)
+    ap.add_argument("--figures", default="results/accuracy_nd")
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     if args.replot:

@@ -379,8 +379,9 @@ def main(argv=None) -> int:
                         replot="redraw the chart from the JSON file, run nothing")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene modules under scenarios/")
     ap.add_argument("--families", nargs="+", default=None, help=f"subset of: {', '.join(FAMILIES)}")
-    ap.add_argument("--figure", default="docs/figures/accuracy_chart.png")
-    ap.add_argument("--data", default="docs/data/accuracy_sweep", help="path stem of the .json and .csv files")
+    ap.add_argument("--figure", default="results/accuracy_sweep/accuracy_chart.png")
+    ap.add_argument("--data", default="results/accuracy_sweep/accuracy_sweep",
+                    help="path stem of the .json and .csv files (default %(default)s)")
     ap.add_argument("--tables", action="store_true",
                     help="print the Pareto tables (rms <= 1e-2) and the preset rules' choice from the JSON file")
     args = ap.parse_args(argv)

@@ -2,7 +2,8 @@
 
     python -m benchmarks.convergence_slopes [--dx 0.4 0.2 0.1 0.05 0.025]
 
-Prints a Markdown table and writes docs/data/convergence_slopes.json (about half a minute).
+Prints a Markdown table and writes --data (default under results/convergence_slopes/; the docs'
+file: --data docs/data/convergence_slopes.json) (about half a minute).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ KEYS = ("rms_error_rel", "rms_error_rel_smooth", "front_overshoot_rel", "phase_e
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
     ap.add_argument("--dx", type=float, nargs="+", default=[0.4, 0.2, 0.1, 0.05, 0.025])
-    ap.add_argument("--data", default="docs/data/convergence_slopes.json")
+    ap.add_argument("--data", default="results/convergence_slopes/convergence_slopes.json")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     harness.output_dir(Path(args.data).parent)  # before the runs

@@ -5,8 +5,8 @@ dx = 0.05 m and CFL 1.5 (stable for every delta here in both forms), on both
 scenes, for delta in 0 ... 0.2 and both forms. The Laplacian (Molteni) form is
 predicted to damp the one-way wave as exp(-alpha x), alpha = delta h M1 k^2 / 2
 (M1 = 1 with the correction); the fitted amplitude over the smooth region is
-then the mean of exp(-alpha x) over it. Writes docs/data/diffusion_cost.json and
-docs/figures/diffusion_cost.png (about half a minute).
+then the mean of exp(-alpha x) over it. Writes --data and --figure (default under
+results/diffusion_cost/; the docs' files: --data docs/data/diffusion_cost.json --figure docs/figures/diffusion_cost.png) (about half a minute).
 
     python -m benchmarks.diffusion_cost
 """
@@ -39,8 +39,8 @@ def predicted_laplacian_loss(delta: float) -> float:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--figure", default="docs/figures/diffusion_cost.png")
-    ap.add_argument("--data", default="docs/data/diffusion_cost.json")
+    ap.add_argument("--figure", default="results/diffusion_cost/diffusion_cost.png")
+    ap.add_argument("--data", default="results/diffusion_cost/diffusion_cost.json")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     harness.quiet_warp()

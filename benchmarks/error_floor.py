@@ -9,7 +9,8 @@ limit of eq. (5) on fixed particles:
 
     p - p_lin = -(pA^2 / (rho0 c0^2)) k x sin 2(omega t - k x).
 
-Writes docs/figures/error_floor.png and docs/data/error_floor.json (bounded:
+Writes --figure and --data (default under results/error_floor/; the docs' files: --figure
+docs/figures/error_floor.png --data docs/data/error_floor.json) (bounded:
 about half a minute on one CPU core).
 
     python -m benchmarks.error_floor [--quick]
@@ -41,8 +42,8 @@ def harmonic_fit(x, err, pa):
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__, quick="three coarse spacings only")
-    ap.add_argument("--figure", default="docs/figures/error_floor.png")
-    ap.add_argument("--data", default="docs/data/error_floor.json")
+    ap.add_argument("--figure", default="results/error_floor/error_floor.png")
+    ap.add_argument("--data", default="results/error_floor/error_floor.json")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     harness.quiet_warp()

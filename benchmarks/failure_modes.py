@@ -1,4 +1,4 @@
-"""Where the method fails, one figure per failure mode, into ``--out`` (default docs/figures).
+"""Where the method fails, one figure per failure mode, into ``--out`` (default results/failure_modes; the docs' figures: --out docs/figures).
 
 Modes (``--only`` picks some):
 
@@ -347,7 +347,7 @@ def _parse_curve(text: str) -> tuple:
 
 
 def main(argv=None) -> int:
-    ap = harness.parser(NAME, __doc__, out="docs/figures")
+    ap = harness.parser(NAME, __doc__, out="results/failure_modes")
     ap.add_argument("--only", nargs="+", choices=MODES, default=list(MODES), help="modes to run (default: all)")
     ap.add_argument("--curve", action="append", default=[], metavar="LABEL:key=value,...",
                     help="extra jitter-study curve with these SolverConfig fields")

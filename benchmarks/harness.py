@@ -12,7 +12,9 @@ every JSON: commit, date, command line, device, precision, Warp/NumPy/Python
 versions, CPU count and load average, so that a file says what produced it.
 
 Benchmarks run from the repository root (``python -m benchmarks.NAME``); tests
-never import them.
+never import them. With no flags a benchmark writes under ``results/NAME/`` (ignored by git): the
+tracked files of docs/data and docs/figures are rewritten only where a command names them
+(``--out docs/data``, ``--data docs/data/...``, ``--figure docs/figures/...``), as the docs' commands do.
 """
 
 from __future__ import annotations

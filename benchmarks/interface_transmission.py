@@ -14,7 +14,8 @@ phase shift at the interface cannot pass for an amplitude error. Then:
 * resolution: 20, 40, 80, 160 points per wavelength at Z2/Z1 = 10, and the
   observed order between successive resolutions.
 
-Writes docs/data/interface_transmission.json (about half a minute on one loaded core).
+Writes --data (default under results/interface_transmission/; the docs' file: --data
+docs/data/interface_transmission.json) (about half a minute on one loaded core).
 
     python -m benchmarks.interface_transmission
 """
@@ -65,7 +66,7 @@ def transmission(z: float, ppw: float = 40.0, **method) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--data", default="docs/data/interface_transmission.json")
+    ap.add_argument("--data", default="results/interface_transmission/interface_transmission.json")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     t0 = time.perf_counter()

@@ -123,7 +123,7 @@ def main(argv=None) -> int:
     from warp_acoustics.model.config import Medium, SolverConfig
     from warp_acoustics.solver.simulation import Simulation
 
-    ap = harness.parser(NAME, __doc__, out="docs/data", device="cpu", precision="float64",
+    ap = harness.parser(NAME, __doc__, out="results/performance_nd", device="cpu", precision="float64",
                         replot="redraw the chart of this JSON and exit", replot_path=True)
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--repeats", type=int, default=3)

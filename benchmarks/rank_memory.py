@@ -113,8 +113,8 @@ def _figure(rows: list, path: Path) -> None:
 
 
 def run(argv=None) -> int:
-    ap = harness.parser(NAME, __doc__, out="docs/data")
-    ap.add_argument("--figure", default="docs/figures", help="chart folder (default %(default)s)")
+    ap = harness.parser(NAME, __doc__, out="results/rank_memory")
+    ap.add_argument("--figure", default="results/rank_memory", help="chart folder (default %(default)s)")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2, 4])
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
     ap.add_argument("--n2", type=int, default=100_000, help="particles of the 2D problems (about)")

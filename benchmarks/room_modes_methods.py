@@ -11,7 +11,8 @@ correction, and CFL from 0.30 to 0.98 of the method's 2D stability limit
 (stability.max_stable_cfl); it records the largest |f_scheme / f_exact - 1| of
 the ten modes for each, and runs the best method once to confirm the prediction.
 
-Writes docs/data/room_modes_methods.json (about half a minute on one loaded core).
+Writes --data (default under results/room_modes_methods/; the docs' file: --data
+docs/data/room_modes_methods.json) (about half a minute on one loaded core).
 
     python -m benchmarks.room_modes_methods
 """
@@ -52,7 +53,7 @@ def predicted(kernel: str, h_ratio: float, correction: str, cfl: float, dx: floa
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--data", default="docs/data/room_modes_methods.json")
+    ap.add_argument("--data", default="results/room_modes_methods/room_modes_methods.json")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     t0 = time.perf_counter()

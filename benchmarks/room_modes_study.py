@@ -12,7 +12,8 @@ wavelength of the highest of the ten modes (20 and 40 for the alternatives), for
 * cubic spline, h = dx, correction, CFL 1.878 (0.98 of its limit 1.917);
 * cubic spline, h = 2 dx, no correction, CFL 1.846 (0.98 of its limit).
 
-Writes docs/data/room_modes.json and docs/figures/room_modes_study.png.
+Writes --data and --figure (default under results/room_modes_study/; the docs' files: --data
+docs/data/room_modes.json --figure docs/figures/room_modes_study.png).
 
     python -m benchmarks.room_modes_study
 """
@@ -45,8 +46,8 @@ def point(label, method, **scene) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--figure", default="docs/figures/room_modes_study.png")
-    ap.add_argument("--data", default="docs/data/room_modes.json")
+    ap.add_argument("--figure", default="results/room_modes_study/room_modes_study.png")
+    ap.add_argument("--data", default="results/room_modes_study/room_modes.json")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     harness.quiet_warp()

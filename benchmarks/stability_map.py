@@ -71,7 +71,7 @@ def chart(rows, kernels, path, steps) -> None:
 
 
 def main(argv=None) -> int:
-    ap = harness.parser(NAME, __doc__, out="docs/figures", precision="float64")
+    ap = harness.parser(NAME, __doc__, out="results/stability_map", precision="float64")
     ap.add_argument("--kernels", nargs="+", default=list(KERNELS), help="kernels (default: all)")
     ap.add_argument("--h-ratio", type=float, nargs="+", default=[1.0, 1.3, 1.5, 2.0], help="h/dx values")
     ap.add_argument("--steps", type=int, default=8000, help="steps per run (default %(default)s)")

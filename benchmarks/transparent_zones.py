@@ -3,10 +3,11 @@
 The issue-10 goal: with transparent zones the rms error at t = 3 s (seven
 crossings of the domain) is no more than twice the error at t = 0.3 s. Runs the
 scene at dx = 0.1 m with the default method for zone profiles (order, strength)
-and widths (wavelengths), and the default zones at dx = 0.05 m. Writes
-docs/data/transparent_zones.json (with the command, commit and device).
+and widths (wavelengths), and the default zones at dx = 0.05 m. Writes --data
+(default under results/transparent_zones/; the docs' file: --data docs/data/transparent_zones.json), with
+the command, commit and device.
 
-    python -m benchmarks.transparent_zones
+    .venv/bin/python -m benchmarks.transparent_zones --data docs/data/transparent_zones.json
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def errors(dx, profile=None, width=None) -> dict:
 
 def main(argv=None) -> int:
     ap = harness.parser(NAME, __doc__)
-    ap.add_argument("--data", default="docs/data/transparent_zones.json")
+    ap.add_argument("--data", default="results/transparent_zones/transparent_zones.json")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     harness.output_dir(Path(args.data).parent)  # before the runs
