@@ -306,7 +306,7 @@ def test_sph_probes_in_one_and_three_dimensions_reproduce_a_linear_field_at_a_ce
     assert sim.probe_record()["p"][0, 0] == pytest.approx(want, abs=1e-12)
 
 
-if __name__ == "__main__":  # the numbers of docs/interface.md: PYTHONPATH=. python tests/test_media_boundaries_nd.py
+if __name__ == "__main__":  # the numbers of docs/interface.md: .venv/bin/python tests/test_media_boundaries_nd.py
     for kind, rw in (("rigid", 1.0), ("release", -1.0)):
         sim, snap = _run(walls=[Wall(kind, L, "high", 0)], probes=PROBES)
         rec = sim.probe_record()
