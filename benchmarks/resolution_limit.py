@@ -20,27 +20,11 @@ import time
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.analysis.resolution import resolution_point, threshold
+from warp_acoustics.analysis.resolution import resolution_point, threshold, threshold_text
 
 NAME = "resolution_limit"
 PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)
 METHODS = {"default": None, "paper": "paper", "accurate": "accurate", "fast": "fast"}
-
-
-def threshold_line(method: str, limit: float, rows, tolerance: float) -> str:
-    """The printed threshold of ``method``; where there is none (``limit`` NaN: even the finest point's rms
-    error is above ``tolerance``, or it did not end ok), what the finest point measured and where it held."""
-    if limit == limit:
-        return f"threshold ({method}): rms error <= {tolerance:g} pA from {limit:g} points per wavelength on"
-    finest = max(rows, key=lambda r: r["points_per_wavelength"])
-    err, ppw = finest["rms_error_rel"], f"{finest['points_per_wavelength']:g}"
-    held = [f"{r['points_per_wavelength']:g}" for r in rows
-            if r["status"] == "ok" and r["rms_error_rel"] is not None and r["rms_error_rel"] <= tolerance]
-    line = f"threshold ({method}): none: "
-    line += (f"at the finest {ppw} points per wavelength the rms error is {err:.3g} pA (> {tolerance:g})"
-             if finest["status"] == "ok" and err is not None else
-             f"the finest {ppw} points per wavelength ended {finest['status']}")
-    return line + (f"; at or below {tolerance:g} pA only at {', '.join(held)}" if held else "")
 
 
 def main(argv=None) -> int:
@@ -64,7 +48,7 @@ def main(argv=None) -> int:
                   f"{f(r['phase_error_rad'])} {r['status']:>8}", flush=True)
     limits = {m: threshold([r for r in rows if r["method"] == m], args.tolerance) for m in args.methods}
     for m, v in limits.items():
-        print(threshold_line(m, v, [r for r in rows if r["method"] == m], args.tolerance))
+        print(threshold_text(m, v, [r for r in rows if r["method"] == m], args.tolerance))
     harness.write_json(out / "resolution_limit.json", {
         "dx": args.dx, "wavelengths": args.wavelengths, "tolerance": args.tolerance, "thresholds": limits,
         "rows": rows, "wall_s": time.perf_counter() - t0}, harness.header(NAME, argv, precision="float64"))

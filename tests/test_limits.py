@@ -7,6 +7,8 @@ where the exact solution stops holding: past it the wave reflects at the open
 far end and the run no longer matches the incoming wave.
 """
 
+import math
+
 import pytest
 
 from scenarios import counter_propagating, one_way
@@ -63,3 +65,18 @@ def test_domain_shorter_than_the_support_names_the_real_domain():
         one_way.run(dx=50.0, allow_under_resolved=True)
     # the default domain is -10 m to 80 m: 90 m, of which two particles at 0 and 50 m span 50 m
     assert e.value.parameter == "dx" and "90 m domain [-10, 80] m" in str(e.value) and "spanning 50 m" in str(e.value)
+
+
+def test_a_method_without_a_threshold_says_what_its_finest_point_measured():
+    """No ppw from which on the error holds (an error floor above the tolerance, as the paper's method has):
+    the line names the finest point's error and where it held, never 'nan points per wavelength'."""
+    from warp_acoustics.analysis.resolution import threshold, threshold_text
+
+    rows = [dict(points_per_wavelength=p, status="ok", rms_error_rel=e)
+            for p, e in ((10, 0.6), (20, 0.09), (40, 0.15), (80, 0.2))]
+    limit = threshold(rows, 0.1)
+    text = threshold_text("paper", limit, rows, 0.1)
+    assert math.isnan(limit) and "nan" not in text
+    assert "finest 80 points per wavelength the rms error is 0.2 pA" in text and "only at 20" in text
+    good = [dict(r, rms_error_rel=r["rms_error_rel"] / 10) for r in rows]
+    assert threshold_text("x", threshold(good, 0.1), good, 0.1).endswith("from 10 points per wavelength on")

@@ -59,3 +59,19 @@ def threshold(rows, tolerance: float) -> float:
             break
         good = r["points_per_wavelength"]
     return good if good is not None else float("nan")
+
+
+def threshold_text(method: str, limit: float, rows, tolerance: float) -> str:
+    """The printed threshold of ``method``; where there is none (``limit`` NaN: even the finest point's rms
+    error is above ``tolerance``, or it did not end ok), what the finest point measured and where it held."""
+    if limit == limit:
+        return f"threshold ({method}): rms error <= {tolerance:g} pA from {limit:g} points per wavelength on"
+    finest = max(rows, key=lambda r: r["points_per_wavelength"])
+    err, ppw = finest["rms_error_rel"], f"{finest['points_per_wavelength']:g}"
+    held = [f"{r['points_per_wavelength']:g}" for r in rows
+            if r["status"] == "ok" and r["rms_error_rel"] is not None and r["rms_error_rel"] <= tolerance]
+    line = f"threshold ({method}): none: "
+    line += (f"at the finest {ppw} points per wavelength the rms error is {err:.3g} pA (> {tolerance:g})"
+             if finest["status"] == "ok" and err is not None else
+             f"the finest {ppw} points per wavelength ended {finest['status']}")
+    return line + (f"; at or below {tolerance:g} pA only at {', '.join(held)}" if held else "")
