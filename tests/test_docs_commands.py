@@ -13,7 +13,10 @@ Each command is checked without being run: no unquoted shell operator (``|``, ``
 ``DIR``, ``[--flag]``); the module it names exists (``-m scenarios.X``,
 ``-m benchmarks.X``, the pytest files, the modules and names a ``-c`` program
 imports); every ``--flag`` is one of that program's flags (a scene's from its
-``--help``, run in this process; a benchmark's read from its source, not imported).
+``--help``, run in this process; a benchmark's read from its source, not imported);
+a scene's command is parsed and its scene and configuration built as the run would
+build them, nothing run (``main(argv, setup_only=True)``), so that a bad value or a
+run refused up front fails here.
 The short ones in :data:`RUN` are run (in a temporary folder, so that what they
 write lands there). The others take longer than a test should: each is listed in
 ``tests/data/docs_commands.json`` with its time (measured, or as the doc states it,
@@ -308,8 +311,30 @@ def _command_problems(args):
         path = ROOT / target if (ROOT / target).is_file() else DOC_FILES.get(target)
         if path is None:
             return [f"no scene file {target} (in the repository, or a ```toml block of the docs naming it)"]
-        return _flag_problems(flags_of("file", str(path)), rest, f"warp-acoustics run {target}")
+        bad = _flag_problems(flags_of("file", str(path)), rest, f"warp-acoustics run {target}")
+        if bad:
+            return bad
+        from warp_acoustics import command
+
+        return _setup_problems(lambda: command.run_file(str(path), list(rest), setup_only=True),
+                               f"warp-acoustics run {target}")
     return _module_problems(f"scenarios.{target}", rest)
+
+
+def _setup_problems(call, what):
+    """Parse the flags and build the scene and its configuration as the run would, run nothing
+    (``setup_only``): a bad value, a refused combination or a check up front fails here."""
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            result = call()
+    except SystemExit as e:
+        return [] if e.code in (0, None) else [f"{what}: exit {e.code}: {err.getvalue().strip()[-300:]}"]
+    except Exception as e:  # a ConfigError of the set-up, or worse
+        return [f"{what}: {type(e).__name__}: {e}"]
+    if isinstance(result, int) and result != 0:
+        return [f"{what}: exit {result}: {err.getvalue().strip()[-300:]}"]
+    return []
 
 
 def _python_problems(args):
@@ -332,7 +357,11 @@ def _module_problems(module, rest):
             name = module[len(package) + 1:]
             if not (ROOT / package / f"{name}.py").is_file():
                 return [f"no module {module} ({package}/{name}.py)"]
-            return _flag_problems(flags_of(kind, name), rest, f"-m {module}")
+            bad = _flag_problems(flags_of(kind, name), rest, f"-m {module}")
+            if bad or kind != "scene":
+                return bad
+            return _setup_problems(lambda: importlib.import_module(module).main(list(rest), setup_only=True),
+                                   f"-m {module}")
     if importlib.util.find_spec(module) is None:
         return [f"no module {module}"]
     return []
@@ -402,6 +431,8 @@ def test_the_check_finds_what_fails_when_pasted():
     assert problems(".venv/bin/python -m benchmarks.accuracy_sweep --no-such-flag")
     assert problems(".venv/bin/python -m benchmarks.no_such_benchmark")
     assert problems(".venv/bin/python -c \"from warp_acoustics.physics import no_such_module\"")
+    assert problems(".venv/bin/python -m scenarios.one_way --end rigid")  # not one of its choices
+    assert problems(".venv/bin/python -m scenarios.one_way --t-end -1")  # refused by the set-up
     assert problems(".venv/bin/python -m scenarios.one_way --out results/x") == []
 
 
