@@ -186,3 +186,11 @@ def test_a_point_source_in_the_second_medium_against_the_exact_field():
     assert np.abs(exact[x < -2.0]).max() > 0.1 * peak  # the transmitted wave is in the domain
     rms = np.sqrt(np.mean((snap.p - exact)[far] ** 2)) / peak
     assert rms < 1e-2, rms  # measured 5.8e-3: the Ricker's upper band at about 23 points per wavelength
+
+
+def test_refraction_measures_against_the_incident_packet_it_starts_from():
+    # the start is the scene's initial field: its k_y mode carries the incident angle, and the scheme (linear,
+    # lossless) ends with the energy it started with
+    m = refraction.run(ppw=16).metrics
+    assert abs(m["theta1_measured_deg"] - m["theta1_deg"]) < 0.1
+    assert abs(m["energy_ratio_end_over_start"] - 1.0) < 1e-3
