@@ -32,6 +32,11 @@ USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acou
        warp-acoustics info"""
 
 
+def usage() -> str:
+    """:data:`USAGE` with the command spelled as this shell can type it again (:func:`program`)."""
+    return USAGE.replace("warp-acoustics", program())
+
+
 def program() -> str:
     """This command as a user types it again in a shell that has not activated the environment.
 
@@ -163,7 +168,7 @@ def run_module(name: str, argv: Sequence[str]) -> int:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
-        print(USAGE + "\n\n" + __doc__.split("\n\n")[2])
+        print(usage() + "\n\n" + __doc__.split("\n\n")[2])
         return 0 if argv else 2
     cmd, rest = argv[0], argv[1:]
     if cmd == "scenes":
@@ -172,7 +177,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _info(rest)
     if cmd == "run":
         if not rest:
-            print(f"error: run: name a scene or a .toml file\n{USAGE}", file=sys.stderr)
+            print(f"error: run: name a scene or a .toml file\n{usage()}", file=sys.stderr)
             return 2
         target = rest[0]
         if target in ("-h", "--help", "help"):
@@ -181,7 +186,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if target.endswith(".toml") or Path(target).is_file():
             return run_file(target, rest[1:])
         return run_module(target, rest[1:])
-    print(f"error: unknown command {cmd!r}; commands: run, scenes, info\n{USAGE}", file=sys.stderr)
+    print(f"error: unknown command {cmd!r}; commands: run, scenes, info\n{usage()}", file=sys.stderr)
     return 2
 
 
