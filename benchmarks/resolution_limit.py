@@ -20,7 +20,7 @@ import time
 
 from benchmarks import harness
 from scenarios import one_way
-from warp_acoustics.analysis.resolution import resolution_point, threshold
+from warp_acoustics.analysis.resolution import resolution_point, threshold, threshold_text
 
 NAME = "resolution_limit"
 PPW = (1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 48, 64, 128)
@@ -48,7 +48,7 @@ def main(argv=None) -> int:
                   f"{f(r['phase_error_rad'])} {r['status']:>8}", flush=True)
     limits = {m: threshold([r for r in rows if r["method"] == m], args.tolerance) for m in args.methods}
     for m, v in limits.items():
-        print(f"threshold ({m}): rms error <= {args.tolerance:g} pA from {v:g} points per wavelength on")
+        print(threshold_text(m, v, [r for r in rows if r["method"] == m], args.tolerance))
     harness.write_json(out / "resolution_limit.json", {
         "dx": args.dx, "wavelengths": args.wavelengths, "tolerance": args.tolerance, "thresholds": limits,
         "rows": rows, "wall_s": time.perf_counter() - t0}, harness.header(NAME, argv, precision="float64"))
