@@ -373,9 +373,9 @@ def plant(sim, done, n):
         if distributed.world_size() > 1:
             local = sim.local
             if sim.owner[K] == sim.rank:
-                local._drho[local._cur].numpy()[sim._loc[K]] = np.nan
+                local.state.current_drho.numpy()[sim._loc[K]] = np.nan
         else:
-            sim._drho[sim._cur].numpy()[K] = np.nan
+            sim.state.current_drho.numpy()[K] = np.nan
 try:
     field_scene.run_field_scene(scene, config, on_check=plant)
     print("no divergence", flush=True)

@@ -1,11 +1,12 @@
 """The package's parts talk to Simulation through its public interface.
 
 The rule (issue 21): no module but solver/simulation.py reads or writes a private attribute of a
-Simulation (``sim._x``); a caller that steps it itself (parallel/ranks.py) uses its public
+Simulation (``sim._x``), and no module but its own one of the Simulation's parts (PARTS: the device
+state, the step, the boundaries' and the probes' share of it); a caller that steps it itself (parallel/ranks.py) uses its public
 methods (``schedule``, ``start``, ``step``, ``energy`` over ``owned``, ``work``, ``keep_good``,
 ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info``, ``slab``). The scan below
 reads every module's syntax tree for ``<expression>._<name>`` where ``_name`` is one of
-Simulation's private attributes or methods (found in solver/simulation.py's own tree: every
+Simulation's (or a part's) private attributes or methods (found in its module's own tree: every
 ``self._name`` it sets and every private name its class defines), ``self._name`` excluded
 (a class's own attributes). The stepping test checks that what a caller that steps it
 itself does through that interface is what ``run`` does, to the bit, and that ``energy``
@@ -26,10 +27,16 @@ from warp_acoustics.solver.simulation import Simulation
 PACKAGE = Path(__file__).resolve().parents[1] / "warp_acoustics"
 
 
-def _private_names() -> set:
-    """Simulation's private attributes and methods, from solver/simulation.py's syntax tree."""
-    tree = ast.parse((PACKAGE / "solver/simulation.py").read_text())
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulation")
+#: the Simulation and its parts: (module, class) — each one's private names are its module's alone
+PARTS = (("solver/simulation.py", "Simulation"), ("solver/state_arrays.py", "StateArrays"),
+         ("solver/stepper.py", "Stepper"), ("solver/boundary_step.py", "BoundaryStep"),
+         ("solver/probe_recorder.py", "ProbeRecorder"))
+
+
+def _private_names(module: str = "solver/simulation.py", name: str = "Simulation") -> set:
+    """The class ``name``'s private attributes and methods, from ``module``'s syntax tree."""
+    tree = ast.parse((PACKAGE / module).read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name)
     names = set()
     for node in ast.walk(cls):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -54,21 +61,22 @@ def reach_ins(source: str, private: set) -> list:
 
 def test_the_scan_finds_a_reach_in_and_passes_a_class_s_own_attributes():
     private = _private_names()
-    assert {"_drho", "_cur", "_start", "_n_all", "_probe_table", "_allocate", "_work"} <= private
-    assert not {"step", "energy", "schedule", "slab"} & private  # the public interface
-    code = "def f(sim, dt):\n    sim.step(dt)\n    self._work = 0\n    return sim.local._work.numpy(), sim._start(dt)\n"
-    assert reach_ins(code, private) == [(4, "sim._start"), (4, "sim.local._work")]
+    assert {"_share", "_start", "_n_all", "_probe_table", "_allocate", "_energy_kernel"} <= private
+    assert not {"step", "energy", "schedule", "slab", "state", "stepper"} & private  # the public interface
+    code = "def f(sim, dt):\n    sim.step(dt)\n    self._n_all = 0\n    return sim.local._n_all, sim._start(dt)\n"
+    assert reach_ins(code, private) == [(4, "sim._start"), (4, "sim.local._n_all")]
 
 
-def test_no_module_but_the_solver_reads_its_private_attributes():
-    private = _private_names()
+def test_no_module_but_the_solver_and_its_parts_read_their_private_attributes():
     found = []
-    for path in sorted(PACKAGE.rglob("*.py")):
-        if path == PACKAGE / "solver" / "simulation.py":
-            continue
-        found += [f"{path.relative_to(PACKAGE.parent)}:{line}: {expr}"
-                  for line, expr in reach_ins(path.read_text(), private)]
-    assert not found, "private Simulation attributes read from outside solver/simulation.py:\n" + "\n".join(found)
+    for module, name in PARTS:
+        private = _private_names(module, name)
+        for path in sorted(PACKAGE.rglob("*.py")):
+            if path == PACKAGE / module:
+                continue
+            found += [f"{path.relative_to(PACKAGE.parent)}:{line}: {expr} ({name}'s)"
+                      for line, expr in reach_ins(path.read_text(), private)]
+    assert not found, "private attributes read from outside their module:\n" + "\n".join(found)
 
 
 def _simulation(device, sources=()):

@@ -544,8 +544,9 @@ def make_pml_media_kernels(structure, linear: bool, form: int) -> dict:
     split by axis (paper: (ρ0_j/ρ_j) (u_i - u_j) ⊙ V_j ∇W; colagrossi, hu_adams: (u_i - u_j) ⊙
     V_j ∇W; riemann: 2 Z_j/(Z_i + Z_j) (u_i - u_j) ⊙ V_j ∇W), the parts summing to the drift's
     rate; ∂δρ_a/∂t = -σ_a δρ_a + ρ_i R_a with the particle's own ρ0_i (ρ_i = ρ0_i + δρ_i, or ρ0_i
-    linear), and δρ = Σ_a δρ_a stored with its own ρ0_i, c0_i. ``aux``: what the summand reads
-    of j (1/ρ as stored for paper, Z for riemann, unread otherwise). The velocity kernel is
+    linear), and δρ = Σ_a δρ_a stored with its own ρ0_i, c0_i. ``of_j``: what the summand reads
+    of j (1/ρ as stored for paper, Z for riemann; colagrossi and hu_adams read nothing of j but u,
+    and their kernel takes no such array). The velocity kernel is
     make_pml_kernels' (it does not depend on the medium).
     """
     return dict(pml_density=_pml_density(structure, linear, form))
@@ -571,17 +572,16 @@ def _pml_density(structure, linear: bool, form: int):
     D = structure.dim
     MEDIUM, store = medium_store(s, form)
 
-    @wp.kernel(module="unique")
-    def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
-                    half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), aux: wp.array(dtype=s),
-                    u: wp.array(dtype=vec), rho0: MEDIUM, c0: MEDIUM, dt: s, split: wp.array(dtype=vec),
-                    drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
-        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt ρ_i R_a on the layer particles; δρ = Σ_a δρ_a.
+    @wp.func
+    def pml_update(e: int, nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
+                   half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), of_j: wp.array(dtype=s),
+                   u: wp.array(dtype=vec), rho0: MEDIUM, c0: MEDIUM, dt: s, split: wp.array(dtype=vec),
+                   drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_a^{n+1} = e^{-σ_a dt} δρ_a^n + e^{-σ_a dt/2} dt ρ_i R_a on layer particle e; δρ = Σ_a δρ_a.
 
-        ``aux``: what the summand reads of j (1/ρ as stored for eq. (4) and paper, Z for riemann)."""
-        e = wp.tid()
+        ``of_j``: what the summand reads of j (1/ρ as stored for eq. (4) and paper, Z for riemann)."""
         i = index[e]
-        r = LS(i, nb, u, aux, vec())
+        r = LS(i, nb, u, of_j, vec())
         if wp.static(MULTI):
             r0 = rho0[i]
         else:
@@ -595,6 +595,25 @@ def _pml_density(structure, linear: bool, form: int):
         for c in range(wp.static(D)):
             total += new[c]
         store(i, total, rho0, c0, LIN, drho, inv_rho, pr)
+
+    if MULTI and summand is pair_continuity_split_volume:  # colagrossi, hu_adams: nothing of j but u
+        @wp.kernel(module="unique")
+        def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
+                        half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), u: wp.array(dtype=vec),
+                        rho0: MEDIUM, c0: MEDIUM, dt: s, split: wp.array(dtype=vec), drho: wp.array(dtype=s),
+                        inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+            """pml_update with the volume forms' summand (its unused slot given δρ^n)."""
+            pml_update(wp.tid(), nb, index, decay, half_decay, drho_old, drho_old, u, rho0, c0, dt, split, drho,
+                       inv_rho, pr)
+    else:
+        @wp.kernel(module="unique")
+        def pml_density(nb: Arrays, index: wp.array(dtype=wp.int32), decay: wp.array(dtype=vec),
+                        half_decay: wp.array(dtype=vec), drho_old: wp.array(dtype=s), of_j: wp.array(dtype=s),
+                        u: wp.array(dtype=vec), rho0: MEDIUM, c0: MEDIUM, dt: s, split: wp.array(dtype=vec),
+                        drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+            """pml_update, ``of_j`` 1/ρ as stored (one medium, paper) or Z (riemann)."""
+            pml_update(wp.tid(), nb, index, decay, half_decay, drho_old, of_j, u, rho0, c0, dt, split, drho,
+                       inv_rho, pr)
 
     _PML_DENSITY[key] = pml_density
     return pml_density

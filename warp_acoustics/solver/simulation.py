@@ -3,7 +3,7 @@
 PDE (linear acoustics, about rest): ∂δρ/∂t = -ρ0 ∇·u (+ ρ0 Σ_s Q_s(t) δ(x - x_s)),
 ρ0 ∂u/∂t = -∇p, p = c0^2 δρ — discretised by the SPH sums of solver/step_kernels.py
 over a neighbour structure built once (structures/), and by the kick-drift-kick
-leapfrog of solver/simulation.py (δρ at whole steps, u at half steps; second order in
+leapfrog of solver/stepper.py (δρ at whole steps, u at half steps; second order in
 time, one evaluation of each rate per step).
 
 Stability: on the lattice, CFL = c0 dt / h <= 2 / (h max_k |g(k)|) over every
@@ -11,11 +11,19 @@ wavevector k (:func:`warp_acoustics.physics.stability.max_stable_cfl`, with the 
 damping when it is on); a larger CFL, or a diffusion that lowers the limit below the CFL, is
 refused unless ``allow_unstable``.
 
-The parts, each small:
+The parts, each small and each in its own module, talking through public methods:
 
-* :class:`Simulation` set-up — particles and neighbours (the structure, the
-  gradient correction folded into its weights once), sources' weights;
-* the step (two launches plus one per point source) and its graph;
+* set-up (here, with solver/particle_setup.py) — particles and neighbours (the structure,
+  the gradient correction folded into its weights once), media, walls' cut and ghosts,
+  probes' tables, zones' plan, sources' weights;
+* the device state — :class:`~warp_acoustics.solver.state_arrays.StateArrays`
+  (solver/state_arrays.py): every array of the run, what it holds, to and from NumPy;
+* the step — :class:`~warp_acoustics.solver.stepper.Stepper` (solver/stepper.py): the
+  drift and the kick (two launches plus one per point source), the zones', walls' and
+  layers' share after each (solver/boundary_step.py's
+  :class:`~warp_acoustics.solver.boundary_step.BoundaryStep`), the probes' record
+  (solver/probe_recorder.py's :class:`~warp_acoustics.solver.probe_recorder.ProbeRecorder`),
+  and the CUDA graph of a chunk of steps;
 * the guard — acoustic energy and finiteness every ``check_interval`` steps;
   the energy may not exceed ``energy_growth_limit`` times the initial energy
   plus the work the sources did on the field; the loop of checks, the start
@@ -23,13 +31,13 @@ The parts, each small:
   are the shared run loop's (solver/run_loop.py), as for the 1D solver;
 * state in and out — :meth:`Simulation.snapshot`, the last good state kept
   on the device for :class:`SimulationDiverged`, :meth:`Simulation.checkpoint_state`
-  and ``run(resume=...)``;
+  and ``run(resume=...)`` (solver/run_state.py checks what comes in);
 * for a caller that steps it itself (parallel/ranks.py's ranks), the public halves of
   :meth:`Simulation.run` — ``schedule``, ``start``, ``step``, ``energy`` (over ``owned``),
   ``work``, ``keep_good``, ``good_snapshot``, ``check_resume``, ``load_state``, ``run_info`` —
   and ``slab``, the run restricted to a rank's particles (the 1D Simulation's names where
-  it has the concept); no other module reads its private attributes
-  (tests/test_public_interfaces.py);
+  it has the concept); no other module reads its private attributes, nor those of its
+  parts (tests/test_public_interfaces.py);
 * several media (``regions``) — ρ0 and c0 per particle, masses m_j = ρ0_j V_j,
   p_i = c0_i^2 δρ_i, the time step and the CFL number from the fastest medium,
   and an interface form (step_kernels.INTERFACE_FORMS) that couples them. The
@@ -64,7 +72,6 @@ from warp_acoustics.solver import zone_kernels
 from warp_acoustics import validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.diffusion import Diffusion
-from warp_acoustics.solver.guard import KeptState
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.probes import METHODS as PROBE_METHODS
 from warp_acoustics.model.geometry import ParticleSet
@@ -72,9 +79,12 @@ from warp_acoustics.solver.run_loop import Parts, RunLoop, check_run_arguments, 
 from warp_acoustics.physics.accuracy import kgc_lattice, kgc_rows
 from warp_acoustics.model.config import PRECISIONS, Medium, SolverConfig, check_config, resolve_device
 from warp_acoustics.structures import build_csr, build_lattice
-from warp_acoustics.model.point_sources import source_table
 from warp_acoustics.solver.particle_setup import assign_media, check_geometry, check_sources, structure_kind
 from warp_acoustics.solver.run_state import Snapshot, check_resume_state, initial_state
+from warp_acoustics.solver.boundary_step import BoundaryStep
+from warp_acoustics.solver.probe_recorder import ProbeRecorder
+from warp_acoustics.solver.state_arrays import StateArrays
+from warp_acoustics.solver.stepper import Stepper
 from warp_acoustics.structures.band import build_band, ghost_order, sorted_along_x
 from warp_acoustics.structures.search import build_search
 
@@ -360,55 +370,10 @@ class Simulation:
         return local
 
     def _allocate(self):
-        p, s, dev, d = self.particles, self.scalar, self.device, self.dim
-        vec = wp.types.vector(d, s)
-        n = self._n_all  # the real particles, then the walls' ghosts
-        self._volume = wp.array(p.volume, dtype=s, device=dev)
-        self._drho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
-        self._inv_rho = [wp.zeros(n, dtype=s, device=dev), wp.zeros(n, dtype=s, device=dev)]
-        self._pr = wp.zeros(n, dtype=s, device=dev)
-        self._u = wp.zeros(n, dtype=vec, device=dev)
-        self._du_dt = wp.zeros(n, dtype=vec, device=dev)
-        self._u_sync = wp.zeros(n, dtype=vec, device=dev)
-        self._clock = wp.zeros(2, dtype=wp.int32, device=dev)
-        self._work = wp.zeros(1, dtype=wp.float64, device=dev)
-        self._good = KeptState(self._drho[0], self._u, self._du_dt, self._clock)  # see solver/guard.py
-        self._energy = wp.zeros(1, dtype=wp.float64, device=dev)
-        self._n_bad = wp.zeros(1, dtype=wp.int32, device=dev)
-        # the medium the step's kernels read (step_kernels: compiled for one medium or several)
-        self._media = [s(self.medium.rho0), s(self.medium.c0)]  # one medium: ρ0, c0
-        if self.multi:  # several: ρ0, c0 per particle (the walls' ghosts take their partners'), and Z
-            rho0, c0 = self.media_with_ghosts()
-            self._rho0_arr = wp.array(rho0, dtype=s, device=dev)
-            self._c0_arr = wp.array(c0, dtype=s, device=dev)
-            self._z_arr = wp.array(rho0 * c0, dtype=s, device=dev)
-            self._media = [self._rho0_arr, self._c0_arr]
-        self._src = []
-        if self.sources:
-            self._table = wp.array(source_table(self.sources), dtype=wp.float64, device=dev)
-            self._src = [(wp.array(i, dtype=wp.int32, device=dev), wp.array(w, dtype=s, device=dev))
-                         for i, w in self._source_weights]
-        b = self.boundary
-        if b is not None:
-            i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
-            self._partner, self._relax = i32(b.partner), i32(b.relax)
-            self._drho_sign = wp.array(b.drho_sign, dtype=s, device=dev)
-            self._u_sign = wp.array(np.ascontiguousarray(b.u_sign), dtype=vec, device=dev)
-            self._pml = self.absorber == "pml" and b.relax.size > 0
-            if self._pml:
-                self._split = wp.zeros(b.relax.size, dtype=vec, device=dev)
-        self._gather_table = None  # (index (P, K), weight (P, K)) of the gather kernel
-        if self._probe_table is not None:
-            self._gather_table = self._probe_table
-        elif self._probe_index is not None and self.multi:  # nearest with several media: one slot of weight 1
-            self._gather_table = (self._probe_index[:, None], np.ones((self._probe_index.size, 1)))
-        elif self._probe_index is not None:
-            self._probes = wp.array(self._probe_index, dtype=wp.int32, device=dev)
-        if self._gather_table is not None:
-            index, weight = self._gather_table
-            self._probe_slots = wp.array(np.ascontiguousarray(index, dtype=np.int32), dtype=wp.int32, device=dev)
-            self._probe_weights = wp.array(np.ascontiguousarray(weight, dtype=np.float64), dtype=s, device=dev)
-        self._cur = 0
+        """The run's device state (solver/state_arrays.py) for the particles and the walls' ghosts."""
+        p, m = self.particles, self.medium
+        rho0, c0 = self.media_with_ghosts() if self.multi else (m.rho0, m.c0)
+        self.state = StateArrays(self._n_all, p.volume, self.dim, self.scalar, self.device, rho0, c0, self.multi)
 
     def media_with_ghosts(self) -> tuple:
         """(ρ0 (N + G,), c0 (N + G,)) per particle, kg/m^3 and m/s: the real particles', then each
@@ -422,44 +387,32 @@ class Simulation:
     def _has_probes(self) -> bool:
         return self._probe_index is not None or self._probe_table is not None
 
-    def _probe_count(self) -> int:
-        return self._probe_index.size if self._probe_index is not None else self._probe_table[0].shape[0]
-
     def _prepare(self):
+        """The step (solver/stepper.py) and its parts on the state, every kernel loaded."""
         self.linear = self.config.formulation == "linear"
-        self._drift, self._kick = eqn.make_step_kernels(self.structure, self.linear, self.form)
-        self._derive, self._sync, self._energy_k = eqn.make_aux_kernels(self.dim, self.scalar, self.form)
-        kernels = [self._drift, self._kick, self._derive, self._sync, self._energy_k]
-        if self.sources:
-            self._inject = eqn.make_inject_kernel(self.scalar, self.form)
-            kernels.append(self._inject)
-        if self.zones is not None:
-            kernels += list(self.zones.kernels.values())
-        self._diffusion = self._make_diffusion()
+        st = self.state
+        boundary = probes = None
+        if self.boundary is not None:
+            boundary = BoundaryStep(self.boundary, st, self.structure, self.particles.n, self.absorber == "pml",
+                                    self.medium, self.form, self.linear, self._share)
+        if self._has_probes:
+            probes = ProbeRecorder(st, self.probe_interval, self.medium.c0, self._probe_index, self._probe_table)
+        self.stepper = Stepper(st, self.structure, self.particles.n, self.medium, self.form, self.linear,
+                               sources=self.sources, source_weights=self._source_weights, zones=self.zones,
+                               boundary=boundary, probes=probes, share=self._share)
+        self._diffusion = self._make_diffusion(boundary)
         if self._diffusion is not None:
-            kernels += self._diffusion.kernels()
-        if self.boundary is not None or self._has_probes:
-            self._bk = bnd.make_kernels(self.dim, self.scalar)
-            kernels += list(self._bk.values())
-            if self.boundary is not None and self._pml:
-                self._pk = bnd.make_pml_kernels(self.structure, self.linear)
-                kernels += list(self._pk.values())
-            if self.multi and self.boundary is not None:  # several media: the densities with each one's own
-                self._mk = bnd.make_media_kernels(self.dim, self.scalar, self.form)
-                kernels += list(self._mk.values())
-                if self._pml:
-                    self._mk.update(bnd.make_pml_media_kernels(self.structure, self.linear, self.form))
-                    kernels.append(self._mk["pml_density"])
-            if self._gather_table is not None:
-                self._gather = bnd.make_probe_kernel(self.dim, self.scalar, self.multi)
-                kernels.append(self._gather)
+            self.stepper.use_diffusion(self._diffusion)
+        self._energy_kernel = eqn.make_aux_kernels(self.dim, self.scalar, self.form)[2]
+        kernels = self.stepper.kernel_list() + [self._energy_kernel]
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
         self.compile_time_s = 0.0
 
-    def _make_diffusion(self):
-        """The density diffusion's table and kernels (physics/diffusion.py), or None when it is off."""
+    def _make_diffusion(self, boundary):
+        """The density diffusion's table and kernels (physics/diffusion.py), or None when it is off
+        (``boundary``: the BoundaryStep whose ghosts it mirrors, or None)."""
         c = self.config
         if c.diffusion <= 0.0:
             return None
@@ -467,7 +420,7 @@ class Simulation:
             raise ConfigError("regions", "density diffusion takes one medium: δρ jumps at an interface where p is "
                               "continuous, so diffusing δρ would push mass across it; use diffusion 0 with regions")
         x_all, v_all = self._all_points()
-        ghosts = (self._partner, self._u_sign) if self.boundary is not None else None
+        ghosts = (boundary.partner, boundary.u_sign) if boundary is not None else None
         return Diffusion(self.structure, x_all, v_all, self.particles.box, self.particles.dx, self.kernel, self.h,
                            c.diffusion, c.diffusion_form, self.medium.c0, self.linear, self.particles.n, ghosts,
                            self._share, self.scalar, self.device, values=self.diffusion_values)
@@ -483,10 +436,7 @@ class Simulation:
 
     def memory_bytes(self) -> int:
         """Bytes of device memory held by the arrays the loop uses (structure included)."""
-        arrays = [v for v in vars(self).values() if isinstance(v, wp.array)]
-        arrays += [a for v in (self._drho, self._inv_rho, list(self._good.values())) for a in v]
-        arrays += [a for pair in self._src for a in pair]
-        arrays += self.zones.device_arrays() if self.zones is not None else []
+        arrays = self.state.device_arrays() + self.stepper.device_arrays()
         options = self._diffusion.nbytes() if self._diffusion is not None else 0
         return sum(a.capacity for a in {id(a): a for a in arrays}.values()) + self.structure.nbytes() + options
 
@@ -495,70 +445,12 @@ class Simulation:
         """Neighbours per particle (host int array)."""
         return self.structure.counts
 
-    # -- the step -------------------------------------------------------------
-
-    def _launch_drift(self, dt):
-        s, m, n = self.scalar, self.medium, self.particles.n
-        src, dst = self._cur, 1 - self._cur
-        if self._diffusion is not None:
-            self._diffusion.before_drift(self._drho[src])
-        wp.launch(self._drift, n, inputs=[self.structure.arrays, self._drho[src], self._inv_rho[src], self._u,
-                                          self._clock, *self._media, s(dt)],
-                  outputs=[self._drho[dst], self._inv_rho[dst], self._pr, *([self._z_arr] if self.multi else [])],
-                  device=self.device)
-        if self._diffusion is not None:
-            self._diffusion.after_drift(self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr, s(m.rho0),
-                                        s(m.c0), s(dt))
-        for k, (idx, wts) in enumerate(self._src):
-            wp.launch(self._inject, idx.shape[0],
-                      inputs=[idx, wts, self._table, k, self._clock, wp.float64(dt), *self._media, s(dt),
-                              int(self.linear), self._volume],
-                      outputs=[self._drho[dst], self._inv_rho[dst], self._pr, self._work], device=self.device)
-        if self.zones is not None:
-            self.zones.after_drift(dt, self._clock, self._drho[src], self._drho[dst], self._inv_rho[dst], self._pr)
-        if self.boundary is not None:
-            self._after_drift(src, dst, dt)
-        else:
-            self._share(self._drho[dst], self._inv_rho[dst], self._pr)
-        self._cur = dst
-
-    def _kick_media(self) -> list:
-        """What the kick reads besides p with several media: 1/ρ and what the form's momentum summand reads of
-        particle j (see step_kernels); nothing with one medium."""
-        if not self.multi:
-            return []
-        aux = {eqn.PAPER: self._rho0_arr, eqn.HU_ADAMS: self._inv_rho[self._cur]}.get(self.form, self._z_arr)
-        return [self._inv_rho[self._cur], aux]
-
-    def _launch_kick(self, kick, dt, factors=None):
-        wp.launch(self._kick, self.particles.n, inputs=[self.structure.arrays, self._pr, self._clock,
-                                                         self.scalar(kick)],
-                  outputs=[self._u, self._du_dt, *self._kick_media()], device=self.device)
-        if self.zones is not None:
-            self.zones.after_kick(dt, kick, self._clock, self._u, self._du_dt)
-        if self.boundary is not None:
-            self._after_kick(kick, factors if factors is not None else self._factor)
-        else:
-            self._share(self._u, self._du_dt)
-        if self._gather_table is not None:
-            s = self.scalar
-            c0 = self._c0_arr if self.multi else s(self.medium.c0)
-            wp.launch(self._gather, self._probe_count(),
-                      inputs=[self._probe_slots, self._probe_weights, self._clock, self.probe_interval, c0,
-                              s(0.5 * dt), self._drho[self._cur], self._u, self._du_dt],
-                      outputs=[self._probe_p, self._probe_u], device=self.device)
-        elif self._probe_index is not None:
-            s = self.scalar
-            wp.launch(self._bk["record_probes"], self._probe_index.size,
-                      inputs=[self._probes, self._clock, self.probe_interval, s(self.medium.c0), s(0.5 * dt),
-                              self._drho[self._cur], self._u, self._du_dt],
-                      outputs=[self._probe_p, self._probe_u], device=self.device)
+    # -- the step (solver/stepper.py) -----------------------------------------
 
     def step(self, dt) -> None:
         """One leapfrog step of ``dt``: the drift (δρ^{n+1}, eq. (4), with the sources', zones', walls' and
         layers' share, then the halo) and the kick (u^{n+3/2}, eq. (5), likewise; the probes record)."""
-        self._launch_drift(dt)
-        self._launch_kick(dt, dt)
+        self.stepper.step(dt)
 
     #: on several MPI ranks (parallel/ranks.py): ``halo(*arrays)`` fills the halo's entries of the arrays
     #: a half step wrote, after the particles' own updates and before the walls' ghosts copy them
@@ -567,76 +459,6 @@ class Simulation:
     def _share(self, *arrays):
         if self.halo is not None:
             self.halo(*arrays)
-
-    # -- walls and layers (solver/boundary_kernels.py) -----------------------------------
-
-    def _linear_flag(self):
-        return int(self.config.formulation == "linear")
-
-    def _after_drift(self, src, dst, dt):
-        """Damp the layer particles' δρ^{n+1}, then copy δρ to the ghosts."""
-        b, s, m, k = self.boundary, self.scalar, self.medium, self._bk
-        out = [self._drho[dst], self._inv_rho[dst], self._pr]
-        if self.multi and b.relax.size:  # several media: each layer particle with its own ρ0, c0
-            if self._pml:
-                aux = self._inv_rho[src] if self.form == eqn.PAPER else self._z_arr
-                wp.launch(self._mk["pml_density"], b.relax.size,
-                          inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], aux, self._u,
-                                  self._rho0_arr, self._c0_arr, s(dt), self._split], outputs=out, device=self.device)
-            else:
-                wp.launch(self._mk["damp_density"], b.relax.size,
-                          inputs=[self._relax, *self._factor, self._drho[src], self._rho0_arr, self._c0_arr,
-                                  self._linear_flag()], outputs=out, device=self.device)
-        elif self._pml:
-            wp.launch(self._pk["pml_density"], b.relax.size,
-                      inputs=[self.structure.arrays, self._relax, *self._factor, self._drho[src], self._inv_rho[src],
-                              self._u, s(m.rho0), s(m.c0), s(dt), self._split], outputs=out, device=self.device)
-        elif b.relax.size:
-            wp.launch(k["damp_density"], b.relax.size,
-                      inputs=[self._relax, *self._factor, self._drho[src], s(m.rho0), s(m.c0), self._linear_flag()],
-                      outputs=out, device=self.device)
-        self._share(self._drho[dst], self._inv_rho[dst], self._pr)
-        self._mirror_density(dst)
-
-    def _mirror_density(self, buf):
-        b, s, m = self.boundary, self.scalar, self.medium
-        if b.partner.size and self.multi:  # several media: the ghost's own (its partner's) ρ0, c0
-            wp.launch(self._mk["mirror_density"], b.partner.size,
-                      inputs=[self.particles.n, self._partner, self._drho_sign, self._rho0_arr, self._c0_arr,
-                              self._linear_flag()],
-                      outputs=[self._drho[buf], self._inv_rho[buf], self._pr], device=self.device)
-        elif b.partner.size:
-            wp.launch(self._bk["mirror_density"], b.partner.size,
-                      inputs=[self.particles.n, self._partner, self._drho_sign, s(m.rho0), s(m.c0),
-                              self._linear_flag()],
-                      outputs=[self._drho[buf], self._inv_rho[buf], self._pr], device=self.device)
-
-    def _after_kick(self, kick, factors):
-        """Damp the layer particles' kick of length ``kick``, then copy u to the ghosts."""
-        b, k = self.boundary, self._bk
-        if self._pml:
-            wp.launch(self._pk["pml_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
-                      outputs=[self._u, self._du_dt], device=self.device)
-        elif b.relax.size:
-            wp.launch(k["damp_velocity"], b.relax.size, inputs=[self._relax, *factors, self.scalar(kick)],
-                      outputs=[self._u, self._du_dt], device=self.device)
-        self._share(self._u, self._du_dt)
-        self._mirror_velocity()
-
-    def _mirror_velocity(self):
-        if self.boundary.partner.size:
-            wp.launch(self._bk["mirror_velocity"], self.boundary.partner.size,
-                      inputs=[self.particles.n, self._partner, self._u_sign], outputs=[self._u, self._du_dt],
-                      device=self.device)
-
-    def _set_factors(self, dt):
-        """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""
-        s, dev, sig = self.scalar, self.device, self.boundary.sigma
-        dtype = s
-        if self._pml:  # one rate per axis
-            sig, dtype = self.boundary.sigma_axes, wp.types.vector(self.dim, s)
-        self._factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
-        self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (0.5, 0.25)]
 
     def probe_record(self, step: Optional[int] = None) -> Optional[dict]:
         """The probes' record of the last run (up to ``step``, None: its end), or None without probes.
@@ -648,13 +470,12 @@ class Simulation:
         it was asked (0); ``index`` (P,) the particles recorded (nearest only).
         Row r is step r k (k = ``probe_interval``); rows past the run's end (or ``step``) are dropped.
         """
-        if not self._has_probes or not hasattr(self, "_probe_p"):
+        probes = self.stepper.probes if hasattr(self, "stepper") else None
+        if probes is None or probes.p is None:
             return None
         rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.probe_interval + 1
-        d = self.dim
-        out = {"t": np.arange(rows) * self.probe_interval * self.dt,
-               "p": self._probe_p.numpy()[:rows].astype(np.float64),
-               "u": self._probe_u.numpy()[:rows].astype(np.float64).reshape(rows, -1, d),
+        p, u = probes.rows(rows, self.dim)
+        out = {"t": np.arange(rows) * self.probe_interval * self.dt, "p": p, "u": u,
                "requested": self._probe_requested.copy(), "method": self.probe_method}
         if self._probe_index is not None:
             out.update(x=self.particles.x[self._probe_index].copy(), index=self._probe_index.copy())
@@ -673,76 +494,48 @@ class Simulation:
 
     def _start(self, dt, initial):
         """t = 0: δρ^0, u^0 from ``initial`` (checked); then u^{1/2} = u^0 + dt/2 a^0."""
-        drho0, u0 = initial
-        if self.zones is not None:  # the zones' particles start on their wave
-            drho0, u0 = self.zones.start_fields(drho0, u0)
-        s, dev = self.scalar, self.device
-        vec = wp.types.vector(self.dim, s)
-        self._cur = 0
-        if self._n_all > self.particles.n:  # the ghosts' state is copied from their partners below
-            extra = self._n_all - self.particles.n
-            drho0 = np.concatenate([drho0, np.zeros(extra)])
-            u0 = np.concatenate([u0, np.zeros((extra, self.dim))])
-        self._drho[0].assign(wp.array(drho0, dtype=s, device=dev))
-        wp.launch(self._derive, self._n_all, inputs=[self._drho[0], *self._media, int(self.linear)],
-                  outputs=[self._inv_rho[0], self._pr], device=dev)
-        self._u.assign(wp.array(u0, dtype=vec, device=dev))
-        if self.boundary is not None:
-            self._mirror_density(0)
-            self._mirror_velocity()
-            if self._pml:  # δρ^0 shared equally by the axes' parts
-                part = np.repeat(drho0[self.boundary.relax][:, None] / self.dim, self.dim, axis=1)
-                self._split.assign(wp.array(part, dtype=vec, device=dev))
-        self._clock.zero_()
-        self._work.zero_()
-        self._launch_kick(0.5 * dt, dt, self._half_factor if self.boundary is not None else None)
-
-    def _synchronise(self, dt):
-        wp.launch(self._sync, self.particles.n, inputs=[self._u, self._du_dt, self.scalar(0.5 * dt)],
-                  outputs=[self._u_sync], device=self.device)
+        self.stepper.start(dt, *initial)
 
     def snapshot(self, dt) -> Snapshot:
         """The current state on the host (u synchronised to δρ's time level)."""
-        self._synchronise(dt)
-        step = int(self._clock.numpy()[0])
-        n = self.particles.n
-        drho = self._drho[self._cur].numpy()[:n].astype(np.float64)
-        u = self._u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
+        self.stepper.synchronise(dt)
+        step, drho, u = self.state.host_fields(self.particles.n)
         p = self.c0_i**2 * drho if self.multi else self.medium.c0**2 * drho
         return Snapshot(step, step * dt, self.particles.x, drho, p, u)
 
     def energy(self, dt) -> tuple:
         """(acoustic energy in J (per unit length in 2D, area in 1D), number of non-finite values) of the
         real particles, or of those in ``owned`` = (lo, hi) where set (a slab's own, not its halo)."""
-        self._energy.zero_()
-        self._n_bad.zero_()
-        self._synchronise(dt)
+        st = self.state
+        st.energy_sum.zero_()
+        st.n_bad.zero_()
+        self.stepper.synchronise(dt)
         n = self.particles.n
         lo, hi = self.owned if self.owned is not None else (0, n)
         chunks = (hi - lo + eqn.ENERGY_CHUNK - 1) // eqn.ENERGY_CHUNK
-        drho, u = self._drho[self._cur], self._u_sync
+        drho, u = st.current_drho, st.u_sync
         if self.owned is not None or self._n_all > n:  # the real particles only: the ghosts are their copies
             drho, u = drho[lo:hi], u[lo:hi]
-        volume = self._volume[lo:hi] if self.owned is not None else self._volume
-        media = self._media
+        volume = st.volume[lo:hi] if self.owned is not None else st.volume
+        media = st.media
         if self.owned is not None and self.multi:
             media = [a[lo:hi] for a in media]
-        wp.launch(self._energy_k, chunks, inputs=[drho, u, volume, *media], outputs=[self._energy, self._n_bad],
+        wp.launch(self._energy_kernel, chunks, inputs=[drho, u, volume, *media], outputs=[st.energy_sum, st.n_bad],
                   device=self.device)
-        return float(self._energy.numpy()[0]), int(self._n_bad.numpy()[0])
+        return st.total()
 
     def work(self) -> float:
         """The work the point sources have done on the field since t = 0, J (Σ |V_i p_i Q ŵ_i| dt over the
         steps): what the guard's bound adds to the initial energy."""
-        return float(self._work.numpy()[0])
+        return float(self.state.work.numpy()[0])
 
     def keep_good(self) -> None:
         """Keep the current state on the device as the last that passed the guard."""
-        self._good.keep(self._drho[self._cur], self._u, self._du_dt, self._clock)
+        self.state.keep_good()
 
     def good_snapshot(self, dt) -> Snapshot:
         """The state kept by :meth:`keep_good`, made current, as a host :class:`Snapshot`."""
-        self._good.restore(self._drho[self._cur], self._u, self._du_dt, self._clock)
+        self.state.restore_good()
         return self.snapshot(dt)
 
     # -- the loop -------------------------------------------------------------
@@ -763,14 +556,7 @@ class Simulation:
 
     def _state_arrays(self) -> dict:
         """The device arrays the rest of a run depends on, by name (those a checkpoint holds)."""
-        cur = self._cur
-        arrays = {"drho": self._drho[cur], "inv_rho": self._inv_rho[cur], "pr": self._pr, "u": self._u,
-                  "du_dt": self._du_dt, "clock": self._clock, "work": self._work}
-        if self.boundary is not None and self._pml:
-            arrays["pml_split"] = self._split
-        if self._has_probes:
-            arrays.update(probe_p=self._probe_p, probe_u=self._probe_u)
-        return arrays
+        return {**self.state.named(), **self.stepper.named()}
 
     def checkpoint_state(self) -> dict:
         """The run's state at the last check as plain NumPy arrays, to pass back as :meth:`run`'s ``resume``.
@@ -782,7 +568,7 @@ class Simulation:
         """
         info = self.run_info
         out = {k: a.numpy().copy() for k, a in self._state_arrays().items()}
-        out.update(cur=np.int64(self._cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
+        out.update(cur=np.int64(self.state.cur), step=np.int64(info["done"]), n_steps=np.int64(info["n_steps"]),
                    dt=np.float64(info["dt"]), interval=np.int64(info["interval"]),
                    chunk_steps=np.int64(info["chunk_steps"]), e0=np.float64(info["e0"]),
                    n_particles=np.int64(self.particles.n), dim=np.int64(self.dim))
@@ -794,16 +580,10 @@ class Simulation:
 
     def load_state(self, state) -> tuple:
         """Put a checked :meth:`checkpoint_state` back on the device; returns (step, e0)."""
-        self._cur = int(np.asarray(state["cur"]))
-        for key, target in self._state_arrays().items():
-            target.assign(wp.array(np.ascontiguousarray(state[key]), dtype=target.dtype, device=self.device))
+        st = self.state
+        st.cur = int(np.asarray(state["cur"]))  # the current buffer first: the arrays by name follow it
+        st.load(st.cur, self._state_arrays(), state)
         return int(np.asarray(state["step"])), float(np.asarray(state["e0"]))
-
-    def _capture(self, dt, steps):
-        with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
-            for _ in range(steps):
-                self.step(dt)
-        return cap.graph
 
     def schedule(self, t_end: float) -> tuple:
         """(dt, n_steps, interval, chunk_steps) of a run to ``t_end`` (:meth:`time_step`, run_loop.chunk_schedule),
@@ -812,14 +592,7 @@ class Simulation:
         dt, n_steps = self.time_step(t_end)
         interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         self.dt, self.n_steps = dt, n_steps
-        if self.boundary is not None:
-            self._set_factors(dt)
-        if self.zones is not None:
-            self.zones.set_time_step(dt)
-        if self._has_probes:
-            rows, vec = n_steps // self.probe_interval + 1, wp.types.vector(self.dim, self.scalar)
-            self._probe_p = wp.zeros((rows, self._probe_count()), dtype=self.scalar, device=self.device)
-            self._probe_u = wp.zeros((rows, self._probe_count()), dtype=vec, device=self.device)
+        self.stepper.set_time_step(dt, n_steps)
         return dt, n_steps, interval, chunk
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
@@ -855,7 +628,7 @@ class Simulation:
 
         parts = Parts(
             start=lambda: self._start(dt, initial), step=lambda: self.step(dt), steps=steps,
-            capture=lambda count: self._capture(dt, count), energy=lambda: self.energy(dt),
+            capture=lambda count: self.stepper.capture(dt, count), energy=lambda: self.energy(dt),
             supplied=lambda done, e0: e0 + self.work() + (
                 self.zones.supplied(done * dt) if self.zones is not None else 0.0),
             excess=lambda energy, supplied, bound: (

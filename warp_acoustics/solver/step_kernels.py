@@ -138,9 +138,11 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
 
     ``form`` -1: one medium (the weights hold m_j); else an index into INTERFACE_FORMS
     (several media, geometric weights, per-particle ρ0, c0 and Z arrays read). The form is
-    compiled in, and so is the signature: one medium, the drift takes ρ0 and c0 as numbers
-    and the kick neither 1/ρ nor an ``aux`` array; several, the drift takes the ρ0 and c0
-    arrays in their place and Z, the kick 1/ρ and the form's ``aux``.
+    compiled in, and so is the signature, each kernel taking only what it reads: one medium,
+    the drift takes ρ0 and c0 as numbers and 1/ρ (not with the linearised rates, whose
+    summand reads nothing of j but u), the kick p alone; several, the drift takes the ρ0 and
+    c0 arrays and the array its summand reads of j (ρ0/ρ for paper, Z for riemann, none for
+    colagrossi and hu_adams), the kick ρ0 (paper) or 1/ρ (the others) and Z (riemann).
     """
     key = (structure.key, bool(linear), int(form))
     if key in _STEP:
@@ -159,21 +161,18 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
         L5 = structure.loop(pair_momentum)
 
     if MULTI:
-        @wp.kernel(module="unique")
-        def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
-                  clock: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), dt: s,
-                  drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s),
-                  aux: wp.array(dtype=s)):
-            """δρ^{n+1} = δρ^n + dt · eq. (4) with the form's continuity summand (``aux``: Z per particle for
-            riemann), ρ0 and c0 of the particle's own medium; stores the form's quantities; clock[1] = n + 1."""
-            i = wp.tid()
+        @wp.func
+        def drift_media(i: int, nb: Arrays, drho_in: wp.array(dtype=s), of_j: wp.array(dtype=s),
+                        u: wp.array(dtype=vec), clock: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s),
+                        c0_i: wp.array(dtype=s), dt: s, drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s),
+                        pr_out: wp.array(dtype=s)):
+            """δρ^{n+1} = δρ^n + dt · eq. (4) with the form's continuity summand (``of_j``: what it reads of j,
+            ρ0/ρ for paper, Z for riemann, unread otherwise), ρ0 and c0 of the particle's own medium; stores
+            the form's quantities; clock[1] = n + 1."""
             if i == 0:
                 clock[1] = clock[0] + 1
             d = drho_in[i]
-            if wp.static(FORM == PAPER):
-                rate = L4(i, nb, u, inv_rho_in, s(0.0))
-            else:
-                rate = L4(i, nb, u, aux, s(0.0))
+            rate = L4(i, nb, u, of_j, s(0.0))
             r0 = rho0_i[i]
             rho_m = r0 + d
             if wp.static(LIN):
@@ -181,36 +180,86 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
             store_density_media(i, d + dt * (rho_m * rate), r0, c0_i[i], LIN, FORM, drho_out, inv_rho_out,
                                 pr_out)
 
-        @wp.kernel(module="unique")
-        def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
-                 u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), inv_rho: wp.array(dtype=s),
-                 aux: wp.array(dtype=s)):
-            """a = eq. (5) with the form's momentum summand (``aux``: ρ0 per particle for paper, 1/ρ for
-            hu_adams, Z for riemann), times 1/ρ_i but for paper; u += kick_dt a; clock[0] = clock[1]."""
-            i = wp.tid()
+        @wp.func
+        def kick_media(i: int, nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                       scale: wp.array(dtype=s), of_j: wp.array(dtype=s), u: wp.array(dtype=vec),
+                       du_dt: wp.array(dtype=vec)):
+            """a = eq. (5) with the form's momentum summand (``of_j``: what it reads of j), times ``scale``_i =
+            1/ρ_i but for paper; u += kick_dt a; clock[0] = clock[1]."""
             if i == 0:
                 clock[0] = clock[1]
-            a = L5(i, nb, pr, aux, vec())
+            a = L5(i, nb, pr, of_j, vec())
             if wp.static(FORM != PAPER):
-                a = inv_rho[i] * a
+                a = scale[i] * a
             u[i] = u[i] + kick_dt * a
             du_dt[i] = a
+
+        if FORM in (PAPER, RIEMANN):  # the continuity summand reads ρ0/ρ (paper) or Z (riemann) of j
+            @wp.kernel(module="unique")
+            def drift(nb: Arrays, drho_in: wp.array(dtype=s), of_j: wp.array(dtype=s), u: wp.array(dtype=vec),
+                      clock: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), dt: s,
+                      drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                """δρ^{n+1} (drift_media), ``of_j`` ρ0/ρ as stored (paper) or Z (riemann)."""
+                drift_media(wp.tid(), nb, drho_in, of_j, u, clock, rho0_i, c0_i, dt, drho_out, inv_rho_out, pr_out)
+        else:  # colagrossi, hu_adams: (u_i - u_j) · V_j ∇W reads nothing of j but u
+            @wp.kernel(module="unique")
+            def drift(nb: Arrays, drho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                      clock: wp.array(dtype=wp.int32), rho0_i: wp.array(dtype=s), c0_i: wp.array(dtype=s), dt: s,
+                      drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                """δρ^{n+1} (drift_media) with the volume form's summand (its unused slot given δρ)."""
+                drift_media(wp.tid(), nb, drho_in, drho_in, u, clock, rho0_i, c0_i, dt, drho_out, inv_rho_out,
+                            pr_out)
+
+        if FORM == PAPER:  # m_j = ρ0_j V_j, no factor 1/ρ_i
+            @wp.kernel(module="unique")
+            def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                     rho0: wp.array(dtype=s), u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+                """a = eq. (5) with local masses (kick_media, ``rho0`` per particle)."""
+                kick_media(wp.tid(), nb, pr, clock, kick_dt, rho0, rho0, u, du_dt)
+        elif FORM == RIEMANN:
+            @wp.kernel(module="unique")
+            def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                     inv_rho: wp.array(dtype=s), z: wp.array(dtype=s), u: wp.array(dtype=vec),
+                     du_dt: wp.array(dtype=vec)):
+                """a = (1/ρ_i) eq. (5) with p* (kick_media, ``z`` = Z per particle)."""
+                kick_media(wp.tid(), nb, pr, clock, kick_dt, inv_rho, z, u, du_dt)
+        else:  # colagrossi reads nothing of j but p, hu_adams 1/ρ_j
+            @wp.kernel(module="unique")
+            def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                     inv_rho: wp.array(dtype=s), u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+                """a = (1/ρ_i) eq. (5) with the form's summand (kick_media, 1/ρ its slot of j)."""
+                kick_media(wp.tid(), nb, pr, clock, kick_dt, inv_rho, inv_rho, u, du_dt)
     else:
-        @wp.kernel(module="unique")
-        def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
-                  clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
-                  drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
-            """δρ^{n+1} = δρ^n + dt · eq. (4); stores 1/ρ and p/ρ^2; clock[1] = n + 1."""
-            i = wp.tid()
+        @wp.func
+        def drift_one(i: int, nb: Arrays, drho_in: wp.array(dtype=s), of_j: wp.array(dtype=s),
+                      u: wp.array(dtype=vec), clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                      drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+            """δρ^{n+1} = δρ^n + dt · eq. (4) (``of_j``: 1/ρ_j, unread with the linearised rates); stores 1/ρ and
+            p/ρ^2; clock[1] = n + 1."""
             if i == 0:
                 clock[1] = clock[0] + 1
             d = drho_in[i]
-            rate = L4(i, nb, u, inv_rho_in, s(0.0))
+            rate = L4(i, nb, u, of_j, s(0.0))
             if wp.static(LIN):
                 d = d + dt * rate  # ρ_i Σ (1/ρ_j) ... with ρ = ρ0 on both sides
             else:
                 d = d + dt * ((rho0 + d) * rate)
             store_density(i, d, rho0, c0, LIN, drho_out, inv_rho_out, pr_out)
+
+        if LIN:  # (u_i - u_j) · w_ij reads nothing of j but u
+            @wp.kernel(module="unique")
+            def drift(nb: Arrays, drho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                      clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                      drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                """δρ^{n+1} (drift_one) with the linearised rates (the summand's unused slot given δρ)."""
+                drift_one(wp.tid(), nb, drho_in, drho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
+        else:
+            @wp.kernel(module="unique")
+            def drift(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                      clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                      drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                """δρ^{n+1} (drift_one), 1/ρ_j read."""
+                drift_one(wp.tid(), nb, drho_in, inv_rho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
 
         @wp.kernel(module="unique")
         def kick(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
