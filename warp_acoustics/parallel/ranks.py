@@ -95,7 +95,7 @@ from warp_acoustics.model.geometry import ParticleSet
 from warp_acoustics.solver.run_loop import Parts, RunLoop, check_run_arguments
 from warp_acoustics.physics.diffusion import pair_values, viscosity
 from warp_acoustics.physics.accuracy import kgc_lattice, kgc_rows
-from warp_acoustics.solver.particle_setup import structure_kind
+from warp_acoustics.solver.particle_setup import all_points as setup_points, structure_kind
 from warp_acoustics.solver.run_state import Snapshot, initial_state
 from warp_acoustics.solver.simulation import Simulation
 from warp_acoustics.parallel.halo import Halo
@@ -196,10 +196,7 @@ def whole_lattice(setup: Simulation):
 
 def all_points(setup: Simulation) -> tuple:
     """(positions (N + G, d) m, volumes (N + G,) m^d): the real particles, then the walls' ghosts."""
-    p, b = setup.particles, setup.boundary
-    if b is None or not b.ghost_x.shape[0]:
-        return p.x, p.volume
-    return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
+    return setup_points(setup.particles, setup.boundary)
 
 
 def window(x: np.ndarray, axis: int, lo: float, hi: float, reach: float, period: float) -> np.ndarray:

@@ -76,22 +76,19 @@ from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.probes import METHODS as PROBE_METHODS
 from warp_acoustics.model.geometry import ParticleSet
 from warp_acoustics.solver.run_loop import Parts, RunLoop, check_run_arguments, chunk_schedule
-from warp_acoustics.physics.accuracy import kgc_lattice, kgc_rows
 from warp_acoustics.model.config import PRECISIONS, Medium, SolverConfig, check_config, resolve_device
-from warp_acoustics.structures import build_csr, build_lattice
-from warp_acoustics.solver.particle_setup import assign_media, check_geometry, check_sources, structure_kind
+from warp_acoustics.solver.particle_setup import (SOURCE_H_RATIO, all_points, assign_media, build_structure,
+                                                 check_geometry, check_sources, correct_weights, source_weights,
+                                                 structure_kind)
 from warp_acoustics.solver.run_state import Snapshot, check_resume_state, initial_state
 from warp_acoustics.solver.boundary_step import BoundaryStep
 from warp_acoustics.solver.probe_recorder import ProbeRecorder
 from warp_acoustics.solver.state_arrays import StateArrays
 from warp_acoustics.solver.stepper import Stepper
-from warp_acoustics.structures.band import build_band, ghost_order, sorted_along_x
-from warp_acoustics.structures.search import build_search
+from warp_acoustics.structures.band import ghost_order, sorted_along_x
 
 ND_SEARCHES = ("hashgrid", "allpairs")
 ABSORBERS = ("damping", "pml")
-#: smoothing length of a point source's distribution over dx (the cubic spline's support is twice it)
-SOURCE_H_RATIO = 3.0
 
 
 class Simulation:
@@ -206,18 +203,25 @@ class Simulation:
                 self.zones = zone_kernels.Zones(prepared, p.x, self.dim, self.scalar, self.device, self.form,
                                               config.formulation == "linear")
 
-        self.structure_request = structure  # what _build_structure is asked for (csr where walls have ghosts)
+        self.structure_request = structure  # what build_structure is asked for (csr where walls have ghosts)
         if host_only:  # the host's set-up alone: ranks builds each rank's structure and arrays (slab)
             self.structure = self.kgc_matrices = None
-            self._source_weights = [self._weights_of(s, source_h_ratio) for s in self.sources]
+            self._source_weights = [source_weights(s, self.particles, self.kernel, source_h_ratio)
+                                    for s in self.sources]
             self.neighbour_time_s = 0.0
             return
         t0 = time.perf_counter()
-        self.structure = self._build_structure(structure)
+        kind = structure_kind(structure, config, self.particles)
+        self.structure = build_structure(kind, config, self.particles, self.boundary, self.weight_rho0(), self.kernel,
+                                         self.h, self.scalar, self.device)
         if self.structure.counts.min(initial=1) == 0:
             raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
-        self.kgc_matrices = self._correct() if config.correction == "kgc" else None
-        self._source_weights = [self._weights_of(s, source_h_ratio) for s in self.sources]
+        self.kgc_matrices = None
+        if config.correction == "kgc":  # folded into the structure's weights
+            self.kgc_matrices = correct_weights(self.structure, self.particles, self.boundary, self.kernel,
+                                                config.h_ratio, self.weight_rho0())
+        self._source_weights = [source_weights(s, self.particles, self.kernel, source_h_ratio)
+                                for s in self.sources]
         wp.synchronize_device(self.device)
         self.neighbour_time_s = time.perf_counter() - t0
         self._allocate()
@@ -256,58 +260,11 @@ class Simulation:
 
     def _all_points(self):
         """(positions (N + G, d), volumes (N + G,)): the real particles, then the ghosts."""
-        p, b = self.particles, self.boundary
-        if b is None or not b.ghost_x.shape[0]:
-            return p.x, p.volume
-        return np.concatenate([p.x, b.ghost_x]), np.concatenate([p.volume, b.ghost_volume])
-
-    def _build_structure(self, structure: str):
-        c, p = self.config, self.particles
-        kind = structure_kind(structure, c, p)
-        rho_w = self.weight_rho0()  # several media: geometric weights, V_j ∇W
-        if kind == "search":  # found in every rate call (structures/search.py), walls' ghosts included
-            x_all, v_all = self._all_points()
-            return build_search(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h,
-                                   self.scalar, self.device, search=c.search)
-        if kind == "band":  # d = 1: the 1D fast path's band (structures/band.py), walls' ghosts included
-            x_all, v_all = self._all_points()
-            return build_band(x_all[:, 0], rho_w * v_all, float(p.box.period()[0]), self.kernel, self.h,
-                                 self.scalar, self.device, search=c.search, n_real=p.n)
-        if kind == "lattice":
-            return build_lattice(p.shape, p.box.periodic, self.dim, p.dx, float(p.volume[0]), rho_w, self.kernel,
-                                 self.h, self.scalar, self.device)
-        x_all, v_all = self._all_points()
-        return build_csr(x_all, rho_w * v_all, p.box.period(), p.box.lo, p.box.hi, self.kernel, self.h, self.scalar,
-                         self.device, search=c.search)
+        return all_points(self.particles, self.boundary)
 
     def weight_rho0(self) -> float:
         """The density folded into the stored weights: ρ0 with one medium, 1 (volumes only) with several."""
         return 1.0 if self.multi else self.medium.rho0
-
-    def _correct(self) -> np.ndarray:
-        """Fold the kernel gradient correction L_i = M_i^-1 into the weights; returns the L_i (N, d, d)."""
-        p, st = self.particles, self.structure
-        if st.kind == "lattice":  # one moment for the whole periodic lattice
-            lmat = kgc_lattice(st, self.kernel, self.config.h_ratio, self.dim)
-            return np.broadcast_to(lmat, (p.n, self.dim, self.dim))
-        offsets, nbr, w = st.host_lists()
-        x_all, _ = self._all_points()
-        w, lmat = kgc_rows(x_all, p.box, offsets, nbr, w, self.weight_rho0(), p.n)
-        st.set_weights(w)
-        return lmat
-
-    def _weights_of(self, source, h_ratio):
-        """(particle indices, ŵ_i) of a source: W(|x_i - x_s|, h_s) / Σ_k V_k W_ks, Σ_i V_i ŵ_i = 1."""
-        p = self.particles
-        hs = validation.positive("source_h_ratio", h_ratio if h_ratio is not None else SOURCE_H_RATIO) * p.dx
-        r = np.linalg.norm(p.box.minimum_image(p.x - np.asarray(source.position, dtype=np.float64)), axis=1)
-        idx = np.nonzero(r < self.kernel.radius(hs))[0]
-        w = self.kernel.w(r[idx], hs, dim=self.dim)
-        total = float(np.sum(p.volume[idx] * w))
-        if idx.size == 0 or total <= 0.0:
-            raise ConfigError("source position", f"no particle lies within the source support around "
-                              f"{tuple(source.position)}")
-        return idx.astype(np.int32), w / total
 
     def source_weights(self):
         """Per source, (indices, ŵ) as NumPy arrays: the injected distribution (for exact solutions)."""
