@@ -537,9 +537,7 @@ class Simulation:
 
     def load_state(self, state) -> tuple:
         """Put a checked :meth:`checkpoint_state` back on the device; returns (step, e0)."""
-        st = self.state
-        st.cur = int(np.asarray(state["cur"]))  # the current buffer first: the arrays by name follow it
-        st.load(st.cur, self._state_arrays(), state)
+        self.state.load(state, self.stepper.named())
         return int(np.asarray(state["step"])), float(np.asarray(state["e0"]))
 
     def schedule(self, t_end: float) -> tuple:

@@ -10,10 +10,10 @@ as the structure numbers them: the N real particles, then the G walls' ghosts (N
 name           shape             dtype       holds
 =============  ================  ==========  =====================================================
 ``drho``       2 × (N + G,)      scalar      δρ, kg/m^3, at the whole step: ``drho[cur]`` current
-``inv_rho``    2 × (N + G,)      scalar      what the rates read of δρ (step_kernels): 1/ρ, 1/m^3 kg
-                                             (one medium; several: ρ0/ρ for paper), per buffer
-``pr``         (N + G,)          scalar      p/ρ^2, Pa m^6/kg^2 (one medium, paper) or p, Pa (the
-                                             other interface forms), of the current buffer
+``inv_rho``    2 × (N + G,)      scalar      what the rates read of δρ (step_kernels), per buffer: 1/ρ,
+                                             m^3/kg (several media: ρ0/ρ, 1, for paper)
+``pr``         (N + G,)          scalar      of the current δρ: p/ρ^2, Pa m^6/kg^2 (one medium; several:
+                                             paper) or p, Pa (the other interface forms)
 ``u``          (N + G,)          vec(d)      u at the half step, m/s
 ``du_dt``      (N + G,)          vec(d)      the last kick's acceleration a = du/dt, m/s^2
 ``u_sync``     (N + G,)          vec(d)      u at the whole step, u^{n+1/2} - dt/2 a^n (outputs)
@@ -115,11 +115,11 @@ class StateArrays:
         u = self.u_sync.numpy()[:n].astype(np.float64).reshape(-1, self.dim)
         return step, drho, u
 
-    def load(self, cur: int, arrays: dict, values: dict) -> None:
-        """Make buffer ``cur`` current, then copy ``values[name]`` (NumPy) into each of ``arrays`` (by name, as
-        :meth:`named` gives them after the switch, with any other part's arrays added)."""
-        self.cur = int(cur)
-        for key, target in arrays.items():
+    def load(self, values: dict, others: dict = None) -> None:
+        """Put a checkpoint back: the buffer ``values["cur"]`` made current, then ``values[name]`` (NumPy) copied
+        into each array of :meth:`named` and of ``others`` (another part's arrays, by name)."""
+        self.cur = int(np.asarray(values["cur"]))
+        for key, target in {**self.named(), **(others or {})}.items():
             target.assign(wp.array(np.ascontiguousarray(values[key]), dtype=target.dtype, device=self.device))
 
     def keep_good(self) -> None:
