@@ -205,7 +205,7 @@ class Simulation:
 
         self.structure_request = structure  # what build_structure is asked for (csr where walls have ghosts)
         if host_only:  # the host's set-up alone: ranks builds each rank's structure and arrays (slab)
-            self.structure = self.kgc_matrices = None
+            self.structure = self.kgc_matrices = self.state = self.stepper = None
             self._source_weights = [source_weights(s, self.particles, self.kernel, source_h_ratio)
                                     for s in self.sources]
             self.neighbour_time_s = 0.0
@@ -427,7 +427,7 @@ class Simulation:
         it was asked (0); ``index`` (P,) the particles recorded (nearest only).
         Row r is step r k (k = ``probe_interval``); rows past the run's end (or ``step``) are dropped.
         """
-        probes = self.stepper.probes if hasattr(self, "stepper") else None
+        probes = self.stepper.probes if self.stepper is not None else None
         if probes is None or probes.p is None:
             return None
         rows = (self.n_steps if step is None else min(int(step), self.n_steps)) // self.probe_interval + 1
