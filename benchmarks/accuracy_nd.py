@@ -55,7 +55,7 @@ def sph_point(fields, dx, cfl, repeats):
         result = periodic_pulse.run(dim=2, dx=dx, cfl=cfl, **fields)
         walls.append(result.metrics["wall_time_s"])
         cpus.append(result.metrics["cpu_time_s"])
-    r = np.linalg.norm(result.x, axis=1)
+    r = np.linalg.norm(result.positions, axis=1)
     disc = r < R_MAX
     err = float(np.sqrt(np.mean((result.p[disc] - result.p_exact[disc]) ** 2)))
     return dict(method="SPH", dx=dx, cfl=cfl, **fields, rms_error_rel=err,

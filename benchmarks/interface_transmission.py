@@ -42,7 +42,7 @@ def transmission(z: float, ppw: float = 40.0, **method) -> dict:
     sc = scene_mod.scene(cfg.dx, rho2=RHO1 * z, h_ratio=cfg.h_ratio)
     res = field_scene.run_field_scene(dataclasses.replace(sc, figure=None), cfg)
     hom = field_scene.run_field_scene(dataclasses.replace(sc, regions=(), figure=None), cfg)
-    right = res.x[:, 0] > sc.params["x_interface_effective"]
+    right = res.x > sc.params["x_interface_effective"]
     ph, pr = hom.p[right], res.p[right]
     n = ph.size
     step = np.zeros(n)

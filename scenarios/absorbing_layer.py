@@ -229,9 +229,9 @@ def run_2d(sc, config):
     ref = field_scene.run_field_scene(scene_2d(prm["dx"], angle=prm["angle"], **kw, layer=False,
                                                closed=prm["closed"]), config)
     key = lambda x: [tuple(v) for v in np.rint(x / prm["dx"]).astype(np.int64)]  # noqa: E731
-    where = {k: i for i, k in enumerate(key(ref.x))}
+    where = {k: i for i, k in enumerate(key(ref.positions))}
     inside = result.mask
-    p_ref = ref.p[[where[k] for k in key(result.x[inside])]]
+    p_ref = ref.p[[where[k] for k in key(result.positions[inside])]]
     diff = result.p[inside] - p_ref
     result.metrics.update(reflection_coefficient=float(np.max(np.abs(diff)) / prm["amplitude"]),
                           reflection_rms_rel=float(np.sqrt(np.mean(diff**2)) / prm["amplitude"]),
@@ -247,7 +247,7 @@ def figure_2d(result, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    prm, x = result.scene.params, result.x
+    prm, x = result.scene.params, result.positions
     lam = prm["wavelength"]
     fig, ax = plt.subplots(2, 1, figsize=(12, 5.5), sharex=True)
     vmax = prm["amplitude"]

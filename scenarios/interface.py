@@ -147,7 +147,7 @@ def measure(sc: FieldScene, config: SolverConfig):
     r_ex, t_ex = interface.coefficients(prm["rho1"] * prm["c1"], prm["rho2"] * prm["c2"])
     result.metrics.update(R_exact=r_ex, T_exact=t_ex)
     ref = against_scheme(sc, config, result, cross)
-    x = result.x[:, 0]
+    x = result.x
     m = result.metrics
     t = result.t
     c1, c2, lam, sig = prm["c1"], prm["c2"], prm["wavelength1"], prm["sigma"]
@@ -207,7 +207,7 @@ def against_scheme(sc: FieldScene, config: SolverConfig, result, cross) -> dict:
     hom_cross = field_scene.run_field_scene(dataclasses.replace(sc, regions=(), figure=None, t_end=cross.t), cfg)
     if hom.metrics["n_steps"] != result.metrics["n_steps"] or hom_cross.metrics["n_steps"] != cross.metrics["n_steps"]:
         raise ConfigError("cfl", "the homogeneous reference run did not take the interface run's time step")
-    x = result.x[:, 0]
+    x = result.x
     xi = prm["x_interface_effective"]
     r_ex, t_ex = result.metrics["R_exact"], result.metrics["T_exact"]
     k_mirror = np.rint((2.0 * xi - x - x[0]) / config.dx).astype(np.int64)
@@ -312,16 +312,16 @@ def figure(result, path) -> None:
     for k, (res, title) in enumerate(views):
         if res is None:
             continue
-        x = res.x[:, 0]
+        x = res.x
         ax[k].plot(x, res.p_exact / a, "k-", lw=2.2, label="exact (incident + reflected | transmitted)", zorder=1)
         ax[k].plot(x, res.p / a, ".", ms=2.5, color="tab:red", label="SPH", zorder=2)
         ax[k].set_title(f"{title}, t = {res.t:.4g} s")
         ax[k].set_ylabel("p / amplitude")
-    x = result.x[:, 0]
+    x = result.x
     ax[2].plot(x, (result.p - result.p_exact) / a, "-", lw=1, color="tab:red", label="end")
     if getattr(result, "crossing", None) is not None:
         c = result.crossing
-        ax[2].plot(c.x[:, 0], (c.p - c.p_exact) / a, "-", lw=1, color="tab:blue", label="crossing")
+        ax[2].plot(c.x, (c.p - c.p_exact) / a, "-", lw=1, color="tab:blue", label="crossing")
     ax[2].set_title(f"(c) SPH - exact: rms left {m.get('rms_error_rel_left', float('nan')):.2e}, right "
                     f"{m.get('rms_error_rel_right', float('nan')):.2e}; largest within {NEAR_H:g} h of the "
                     f"interface at the crossing {m.get('max_error_near_interface_rel', float('nan')):.2e}")

@@ -113,7 +113,7 @@ def figure(result, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    x, p, pe = result.x, result.p, result.p_exact
+    x, p, pe = result.positions, result.p, result.p_exact
     dim = x.shape[1]
     prm = result.scene.params
     c = np.zeros(dim)

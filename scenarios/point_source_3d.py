@@ -109,7 +109,7 @@ def figure(result, path) -> None:
     import matplotlib.pyplot as plt
 
     prm = result.scene.params
-    x, p, pe, m = result.x, result.p, result.p_exact, result.mask
+    x, p, pe, m = result.positions, result.p, result.p_exact, result.mask
     r = np.linalg.norm(x, axis=1)
     src = result.scene.sources[0]
     rr = np.linspace(max(r[m].min(), 1e-3), r[m].max(), 800)

@@ -150,12 +150,12 @@ def phase_slope(xc, amp, mask):
 def energy_per_particle(result, sc):
     """V (ρ0 |u|^2 / 2 + p^2 / (2 ρ0 c0^2)) with each particle's medium, J per unit length."""
     prm = sc.params
-    x = result.x
+    x = result.positions
     two = x[:, 0] > prm["x_interface_effective"]
     rho = np.where(two, prm["rho2"], prm["rho1"])
     c = np.where(two, prm["c2"], prm["c1"])
     vol = prm["dx"] ** 2
-    return vol * (0.5 * rho * np.sum(result.u**2, axis=1) + result.p**2 / (2.0 * rho * c * c)), two
+    return vol * (0.5 * rho * np.sum(result.velocity**2, axis=1) + result.p**2 / (2.0 * rho * c * c)), two
 
 
 def measure(sc: FieldScene, config: SolverConfig):
@@ -164,7 +164,7 @@ def measure(sc: FieldScene, config: SolverConfig):
     result = field_scene.run_field_scene(sc, config)
     e0, _ = energy_per_particle(start, sc)
     e, two = energy_per_particle(result, sc)
-    xc, amp = mode_amplitude(result.x, result.p, prm["ky"], prm["dx"])
+    xc, amp = mode_amplitude(result.positions, result.p, prm["ky"], prm["dx"])
     xi = prm["x_interface_effective"]
     h = config.h_ratio * config.dx
     beyond = xc > xi + 3.0 * h
@@ -173,7 +173,7 @@ def measure(sc: FieldScene, config: SolverConfig):
     kx2 = phase_slope(xc, amp, sel)
     th2 = math.degrees(math.atan2(prm["ky"], kx2)) if np.isfinite(kx2) else float("nan")
     # the incident angle as the scheme carries it: the same slope over the incident packet at the start
-    xc0, amp0 = mode_amplitude(start.x, start.p, prm["ky"], prm["dx"])
+    xc0, amp0 = mode_amplitude(start.positions, start.p, prm["ky"], prm["dx"])
     inc = (xc0 < xi) & (np.abs(amp0) > np.abs(amp0).max() / 3.0)
     th1 = math.degrees(math.atan2(prm["ky"], phase_slope(xc0, amp0, inc)))
     total = float(e0.sum())
@@ -189,7 +189,7 @@ def measure(sc: FieldScene, config: SolverConfig):
         # past the critical angle the field left in medium 2 is evanescent, bound to the plane: beyond a
         # wavelength of medium 1 only a propagating wave carries energy
         "transmitted_energy_fraction_beyond_1_wavelength": float(
-            e[result.x[:, 0] > xi + prm["wavelength1"]].sum() / total),
+            e[result.positions[:, 0] > xi + prm["wavelength1"]].sum() / total),
         "reflected_energy_fraction": float(e[~two].sum() / total),
         "transmitted_energy_fraction_exact": prm["transmitted_energy_fraction_exact"],
         "energy_ratio_end_over_start": float(e.sum() / total),
@@ -277,7 +277,7 @@ def figure(result, path) -> None:
     import matplotlib.pyplot as plt
 
     prm, m = result.scene.params, result.metrics
-    x, p = result.x, result.p
+    x, p = result.positions, result.p
     fig, ax = plt.subplots(2, 1, figsize=(13, 8.5))
     reps = 3  # the periodic strip drawn three times along y, to show the wave fronts
     ly = prm["y_period"]

@@ -212,7 +212,7 @@ def mode_metrics(result) -> list:
     f_hi = 0.5 * (modes[-1]["f_hz"] + analytic.room_mode_frequencies(lengths, N_MODES + 1,
                                                                      c0=prm["c0"])[-1]["f_hz"])
     f_lo = 0.5 * modes[0]["f_hz"]  # below the lowest mode: only the constant one
-    per_probe = [spectrum_peaks(rec["t"], rec["p"][:, k], f_hi, f_lo=f_lo) for k in range(rec["p"].shape[1])]
+    per_probe = [spectrum_peaks(rec.t, rec.p[:, k], f_hi, f_lo=f_lo) for k in range(rec.p.shape[1])]
     dt = result.metrics["dt"]
     out = []
     strong = [[pk for pk in peaks if pk[1] > 1e-3 * max((q[1] for q in peaks), default=0.0)] for peaks in per_probe]
@@ -236,10 +236,10 @@ def run_with_modes(sc: FieldScene, config):
     result.metrics["modes"] = modes
     result.metrics["max_mode_rel_error"] = max(abs(m["rel_error"]) for m in modes)
     result.metrics["max_mode_scheme_rel_error"] = max(abs(m["scheme_rel_error"]) for m in modes)
-    result.metrics["n_peaks_per_probe"] = [len(spectrum_peaks(result.probes["t"], result.probes["p"][:, k],
+    result.metrics["n_peaks_per_probe"] = [len(spectrum_peaks(result.probes.t, result.probes.p[:, k],
                                                               1.05 * modes[-1]["f_exact_hz"], 1e-3,
                                                               0.5 * modes[0]["f_exact_hz"]))
-                                           for k in range(result.probes["p"].shape[1])]
+                                           for k in range(result.probes.p.shape[1])]
     return result
 
 
@@ -299,7 +299,7 @@ def figure(result, path) -> None:
 
     rec, modes = result.probes, result.metrics.get("modes", [])
     fig, ax = plt.subplots(1, 2, figsize=(13, 4.8))
-    t, p = rec["t"], rec["p"][:, -1]
+    t, p = rec.t, rec.p[:, -1]
     w = blackman_harris(t.size)
     x = (p - np.dot(p, w) / w.sum()) * w
     pad = 8 * int(2 ** math.ceil(math.log2(t.size)))

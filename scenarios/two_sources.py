@@ -149,7 +149,7 @@ def run_with_nodes(sc: FieldScene, config):
     prm = sc.params
     period = 1.0 / prm["frequency"]
     later = field_scene.run_field_scene(dataclasses.replace(sc, t_end=sc.t_end + 0.25 * period, figure=None), config)
-    x = result.x
+    x = result.positions
     on_line = np.abs(x[:, 1] - prm["line_y"]) < 0.5 * config.dx
     reach = math.sqrt(max(prm["valid_radius"] ** 2 - prm["line_y"] ** 2, 0.0))
     on_line &= np.abs(x[:, 0]) < reach
@@ -202,7 +202,7 @@ def figure(result, path) -> None:
     import matplotlib.pyplot as plt
 
     prm = result.scene.params
-    x, p = result.x, result.p
+    x, p = result.positions, result.p
     lam = prm["c0"] / prm["frequency"]
     fig, ax = plt.subplots(1, 2, figsize=(14, 5.6))
     lim = prm["valid_radius"]

@@ -150,7 +150,7 @@ def figure(result, path) -> None:
     import matplotlib.pyplot as plt
 
     prm = result.scene.params
-    x, p = result.x, result.p
+    x, p = result.positions, result.p
     fig, ax = plt.subplots(1, 2, figsize=(14, 5.6))
     lim = prm["valid_radius"]
     y0 = prm["distance"]

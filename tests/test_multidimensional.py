@@ -237,8 +237,10 @@ def test_probes_on_a_2d_scene_write_the_nearest_particles_record(tmp_path):
     import json
 
     n_steps = json.loads((out / "metrics.json").read_text())["n_steps"]
-    assert n_steps % 3 == 0 and res["probe_t"].size == n_steps // 3 + 1
-    k = int(np.argmin(np.linalg.norm(res["x"] - [2.0, 0.0], axis=1)))
+    record = np.load(out / "probes.npz")
+    assert n_steps % 3 == 0 and record["t"].size == n_steps // 3 + 1
+    k = int(np.argmin(np.linalg.norm(res["positions"] - [2.0, 0.0], axis=1)))
+    assert np.array_equal(record["positions"][1], res["positions"][k]) and record["index"][1] == k
     assert table["p"][table["probe"] == 2][-1] == pytest.approx(res["p"][k], rel=1e-12)
 
 

@@ -153,7 +153,9 @@ def test_example_scene_files_give_the_modules_numbers(tmp_path, name, extra):
     for k in rb.files:
         assert ra[k].tobytes() == rb[k].tobytes(), k
     ma, mb = json.loads((a / "metrics.json").read_text()), json.loads((b / "metrics.json").read_text())
-    timing = {"wall_time_s", "particle_steps_per_s", "setup_time_s", "compile_time_s", "created", "scene_params"}
+    timing = {"wall_time_s", "cpu_time_s", "particle_steps_per_s", "setup_time_s", "compile_time_s", "created",
+              "scene_params",
+              "memory_bytes", "setup_memory_bytes"}  # the file's probes hold their record on the device
     for key in mb:
         if key not in timing:
             assert ma[key] == mb[key], key
@@ -225,9 +227,9 @@ def test_a_2d_scene_writes_fields_and_an_animation(tmp_path):
     t, last = read_pvd(out / "fields.pvd")[-1]
     assert t == pytest.approx(float(res["t"]))
     mesh = meshio.read(out / last)
-    np.testing.assert_array_equal(mesh.points[:, :2], res["x"])
+    np.testing.assert_array_equal(mesh.points[:, :2], res["positions"])
     np.testing.assert_array_equal(mesh.point_data["p"], res["p"])
-    np.testing.assert_array_equal(mesh.point_data["u"][:, :2], res["u"])
+    np.testing.assert_array_equal(mesh.point_data["u"][:, :2], res["velocity"])
     assert Image.open(out / "periodic_pulse.gif").n_frames == len(read_pvd(out / "fields.pvd"))
 
 

@@ -100,7 +100,7 @@ def test_one_way_on_the_d_dimensional_solver_at_d1_is_the_fast_path(structure, k
     nd = one_way.run(dx=DX, structure=structure, **kwargs)
     assert (band.metrics["structure"], nd.metrics["structure"]) == ("band", structure)
     assert nd.metrics["search"] == ("none" if structure == "lattice" else "hashgrid")
-    assert np.array_equal(band.x, nd.x) and nd.positions is None
+    assert np.array_equal(band.x, nd.x) and np.array_equal(nd.positions, nd.x[:, None])
     assert np.max(np.abs(nd.p - band.p)) <= 1e-12 * A
     assert np.max(np.abs(nd.u - band.u)) <= 1e-12 * A / (RHO0 * C0)
     for key in ("rms_error_rel", "max_error_rel", "rms_error_rel_smooth", "front_overshoot_rel", "phase_error_rad"):
@@ -180,7 +180,8 @@ def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
     fs = FieldScene(name="duct", box=duct_box(sc, config), medium=sc.medium, t_end=sc.t_end, p_ref=A,
                     exact=lambda x, t, sim: (one_way_exact(x[:, 0], t), None), zones=sc.zones)
     r = run_field_scene(fs, config)
-    assert np.array_equal(r.x, plane.positions)
+    assert type(r) is type(plane) and np.array_equal(r.positions, plane.positions)
+    assert np.array_equal(r.driven, plane.driven) and r.driven.any()  # the zone's particles, in both
     assert np.max(np.abs(r.p - plane.p)) <= 1e-12 * A and np.max(np.abs(r.p)) > 0.5 * A
 
 

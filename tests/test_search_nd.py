@@ -19,7 +19,7 @@ from warp_acoustics.model.boundaries import Layer, Wall
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.solver import reference
 from warp_acoustics.model.geometry import Box, box_lattice, tube
-from warp_acoustics.scenes.plane_wave import structure_metrics
+from warp_acoustics.scenes.result import structure_metrics
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.solver.simulation import Simulation
 from warp_acoustics.model.point_sources import PointSource

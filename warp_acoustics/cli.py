@@ -381,16 +381,15 @@ def as_command(body: Callable[[], int]) -> int:
             signal.signal(signal.SIGTERM, old_term)
 
 
-def run_command(name: str, args, parser, prepare: Callable, run: Callable, summary: Callable, *,
-                own_runs: bool = False) -> int:
+def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, own_runs: bool = False) -> int:
     """A scene's command-line run, for every kind of scene: resume, output, checkpoints, the stop and failure
     handling and the exit status (EXIT_CODES). Returns the exit status.
 
     ``prepare(args, state, out, lead) -> (scene, config, writers, start_line)``: the scene and config of the
     flags (refusing bad input), the output writers ({"fields", "animation"}: io/output.py) and the start line;
     ``run(scene, config, on_check, resume, checkpoint_every, checkpoint_seconds, on_checkpoint) -> result``
-    (a Result or FieldResult: ``save``, ``metrics``); ``summary(result, out, written) -> lines`` said at
-    the end. ``own_runs``: the scene measures through several runs of its own: no resume, checkpoints
+    (scenes/result.Result, the result of every run), saved into the output folder and summed up by
+    :func:`summary_lines`. ``own_runs``: the scene measures through several runs of its own: no resume, checkpoints
     or writers (refused in one line). Under mpiexec rank 0 speaks and writes; the other ranks take part
     in the writers' snapshots and write nothing.
     """
@@ -466,9 +465,40 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, summa
         return EXIT_BAD_INPUT
     if (periodic or state is not None) and lead:
         files.remove_checkpoint(out)  # the run is complete: its result replaces the checkpoint
-    for line in summary(result, out, written):
+    for line in summary_lines(name, result, out, written, not args.no_figures):
         say(line)
     return EXIT_OK
+
+
+def _number(value, form: str) -> str:
+    return "n/a" if value is None else format(value, form)
+
+
+def summary_lines(name: str, result, out, written, figures: bool = True) -> list:
+    """What the command line says at the end of a run (a scenes/result.Result written into ``out``; ``written``:
+    the other files the writers wrote): sizes, errors (over the scene's regions too), times, forced warnings,
+    the files."""
+    m = result.metrics
+    where = f", over {m['error_region']}" if "error_region" in m else ""
+    lines = [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, neighbours/particle = "
+             f"{_number(m['neighbours_per_particle'], 'g')}, structure {m['structure']}, search {m['search']}",
+             f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref "
+             f"(p_ref = {result.scene.p_ref:g} Pa{where})"]
+    for key in m:
+        if key.startswith("rms_error_rel_"):
+            region = key[len("rms_error_rel_"):]
+            lines.append(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = "
+                         f"{m['max_error_rel_' + region]:.3e} p_ref")
+    if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
+        lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
+    lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
+                 f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
+    lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
+    if result.probes is not None:
+        written = [out / "probes.csv", out / "probes.npz"] + ([out / "probes.png"] if figures else []) + list(written)
+    lines.append(f"  wrote {out}/result.npz, {out}/metrics.json" + (f", {out}/{name}.png" if figures else "")
+                 + "".join(f", {p}" for p in written))
+    return lines
 
 
 def method_text(config: SolverConfig) -> str:
@@ -498,29 +528,7 @@ def _run(name, args, parser, build, method_defaults) -> int:
         return scenes.run_scene(scene, config, resume=resume, checkpoint_every=every, checkpoint_seconds=seconds,
                                 on_checkpoint=on_checkpoint, on_check=on_check)
 
-    def summary(result, out, written):
-        m = result.metrics
-        if result.probes is not None:
-            written = [out / "probes.csv", out / "probes.npz"] + ([] if args.no_figures else [out / "probes.png"]) \
-                + written
-        lines = [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, neighbours/particle = "
-                 f"{m['neighbours_per_particle']}, structure {m['structure']}, search {m['search']}",
-                 f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref"]
-        for key in m:
-            if key.startswith("rms_error_rel_"):
-                region = key[len("rms_error_rel_"):]
-                lines.append(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = "
-                             f"{m['max_error_rel_' + region]:.3e} p_ref")
-        if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
-            lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
-        lines.append(f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
-                     f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
-        lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
-        lines.append(f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else
-                     f", {out}/{name}.png") + "".join(f", {p}" for p in written))
-        return lines
-
-    return run_command(name, args, parser, prepare, run, summary)
+    return run_command(name, args, parser, prepare, run)
 
 
 def output_options(args, scene, out, state, dim: int = 1):

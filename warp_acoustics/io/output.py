@@ -280,30 +280,25 @@ class Animator:
         return fig, update
 
 
-def probe_errors(samples, exact_pressure: Callable, p_ref: float) -> dict:
-    """Per probe: rms and max |p − p_exact| / p_ref over the samples."""
-    pe = exact_matrix(samples, exact_pressure)
-    err = (samples.p - pe) / p_ref
+def probe_errors(samples, p_ref: float) -> dict:
+    """Per probe: rms and max |p − p_exact| / p_ref over the samples (``samples.p_exact``: probes.ProbeSamples)."""
+    err = (samples.p - samples.p_exact) / p_ref
     return {"method": samples.method, "every": samples.every,
             "positions": samples.positions.tolist(),
             "rms_error_rel": np.sqrt(np.mean(err**2, axis=0)).tolist(),
             "max_error_rel": np.max(np.abs(err), axis=0).tolist()}
 
 
-def exact_matrix(samples, exact_pressure: Callable) -> np.ndarray:
-    pos = samples.positions[:, 0] if samples.positions.shape[1] == 1 else samples.positions
-    return np.array([np.asarray(exact_pressure(pos, t), dtype=np.float64) for t in samples.t]).reshape(samples.p.shape)
-
-
-def probe_figure(samples, f, exact_pressure: Optional[Callable] = None, title: str = "") -> None:
-    """p(t) at each probe (with the exact solution where known) and the amplitude spectrum, as PNG into ``f``."""
+def probe_figure(samples, f, title: str = "") -> None:
+    """p(t) at each probe (with the exact solution ``samples.p_exact`` where known: probes.ProbeSamples) and the
+    amplitude spectrum, as PNG into ``f``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t, p = samples.t, samples.p
-    pe = exact_matrix(samples, exact_pressure) if exact_pressure is not None else None
+    pe = samples.p_exact
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6))
     for k in range(p.shape[1]):
         pos = ", ".join(f"{c:g}" for c in samples.positions[k])

@@ -17,13 +17,15 @@ time level of δρ as a snapshot is (u^n = u^{n+1/2} − dt/2 a^n).
 
 Samples are written as ``probes.csv`` (header ``t,probe,x,(y,z,)p,u(,v,w)``, one row
 per probe and sample, rows ordered by time, then probe) and ``probes.npz``
-(``t`` (S,), ``positions`` (M, d), ``p`` (S, M), ``u`` (S, M, d), ``method``,
-``every``).
+(``t`` (S,), ``positions`` (M, d) where each recorded, ``p`` (S, M), ``u`` (S, M, d), ``method``,
+``every``, ``requested`` (M, d) the positions asked for, ``moved`` (M,), and for nearest probes
+``index`` (M,): :class:`ProbeSamples`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -139,7 +141,12 @@ def _span(pts) -> str:
 
 @dataclass
 class ProbeSamples:
-    """Recorded samples: t (S,) s, positions (M, d) m, p (S, M) Pa, u (S, M, d) m/s."""
+    """Recorded samples: t (S,) s, positions (M, d) m (where each probe recorded: a nearest probe's particle),
+    p (S, M) Pa, u (S, M, d) m/s, the rule (``method``: METHODS) and the steps between samples (``every``).
+
+    ``requested`` (M, d) m: the positions asked for; ``moved`` (M,) m: |positions - requested| (periodic axes by
+    their minimum image; 0 for SPH probes); ``index`` (M,): the particles recorded (nearest; None for SPH);
+    ``p_exact`` (S, M) Pa: the exact pressure at the samples, or None where the scene has none."""
 
     t: np.ndarray
     positions: np.ndarray
@@ -147,12 +154,37 @@ class ProbeSamples:
     u: np.ndarray
     method: str
     every: int
+    requested: Optional[np.ndarray] = None
+    moved: Optional[np.ndarray] = None
+    index: Optional[np.ndarray] = None
+    p_exact: Optional[np.ndarray] = None
+
+    def __post_init__(self):
+        if self.requested is None:
+            self.requested = self.positions
+        if self.moved is None:
+            self.moved = np.zeros(len(self.positions))
+
+    @classmethod
+    def from_record(cls, record: dict, every: int, exact: Optional[Callable] = None) -> "ProbeSamples":
+        """The samples of a solver's probe record (Simulation.probe_record); ``exact(positions (M, d), t) -> p``,
+        Pa, gives ``p_exact`` (None: unknown)."""
+        positions = np.asarray(record["x"])
+        p_exact = None
+        if exact is not None:
+            p_exact = np.array([np.asarray(exact(positions, t), dtype=np.float64) for t in record["t"]])
+            p_exact = p_exact.reshape(np.shape(record["p"]))
+        return cls(t=record["t"], positions=positions, p=record["p"], u=record["u"], method=str(record["method"]),
+                   every=int(every), requested=record["requested"], moved=record["moved"], index=record.get("index"),
+                   p_exact=p_exact)
 
     def save(self, out) -> None:
         """``out``/probes.csv and ``out``/probes.npz (atomically)."""
         write_csv(out / "probes.csv", self)
+        extra = {} if self.index is None else {"index": self.index}
         files.write_npz(out / "probes.npz", t=self.t, positions=self.positions, p=self.p, u=self.u,
-                     method=np.array(self.method), every=np.int64(self.every))
+                        method=np.array(self.method), every=np.int64(self.every), requested=self.requested,
+                        moved=self.moved, **extra)
 
 
 def write_csv(path, s: ProbeSamples) -> None:

@@ -3,10 +3,11 @@
 Scene modules (``scenarios/periodic_pulse.py`` and the other 2D/3D scenes)
 declare a :class:`FieldScene` (model/domain.py: the declaration every run of the solver is
 built from, the plane-wave scenes' too) and call :func:`run_field_scene`; they never
-touch the solver's internals. The result follows the 1D output contract:
-``result.npz`` (x (N, d), p, p_exact, u (N, d), u_exact where known, t) and
-``metrics.json`` (errors over the scene's validity region, N, steps, dt,
-neighbours per particle, wall time, throughput, device, config, versions).
+touch the solver's internals. The run returns the scenes/result.Result of every run and writes
+the same files (``result.npz``: ``positions`` (N, d), ``velocity`` (N, d), ``x``, ``u`` along x,
+p, p_exact, ``mask`` the error region, ...; ``metrics.json``: the errors over the scene's
+validity region, N, steps, dt, neighbours per particle, wall time, throughput, device, config,
+versions).
 
 A run says what it does only when asked (``config.progress``; the command line
 asks unless ``--quiet``): a note while the set-up is slow, the solver's start
@@ -19,9 +20,7 @@ writes the last state that passed the guard and exits 3.
 from __future__ import annotations
 
 import argparse
-import time
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import replace
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -30,8 +29,6 @@ from warp_acoustics import cli, validation
 
 from warp_acoustics.physics import analytic
 
-from warp_acoustics.io import files
-
 from warp_acoustics.io import output
 
 from warp_acoustics.model import presets
@@ -39,70 +36,14 @@ from warp_acoustics.io import progress as report
 from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.geometry import Box, ParticleSet
-from warp_acoustics.io.output import probe_figure
-from warp_acoustics.model.probes import ProbeSamples, check_every, parse_positions
+from warp_acoustics.analysis.metrics import relative_errors
+from warp_acoustics.model.probes import check_every, parse_positions
 from warp_acoustics.solver.run_loop import COMPILE_NOTE
-from warp_acoustics.scenes.plane_wave import METHOD_DEFAULTS_ND, run_to_result, split_run_keywords, structure_metrics
+from warp_acoustics.scenes.plane_wave import METHOD_DEFAULTS_ND, split_run_keywords
+from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.solver.run_state import Snapshot
 from warp_acoustics.solver.simulation import SOURCE_H_RATIO
-
-
-@dataclass
-class FieldResult:
-    """A finished (or diverged) d-dimensional run.
-
-    Attributes:
-        scene, config: what was run.   t: time of the fields, s.
-        x: positions (N, d), m.   p, p_exact: pressure (N,), Pa.   u: velocity (N, d), m/s.
-        u_exact: exact velocity (N, d) or None.   mask: where errors were measured (N,).
-        metrics: numbers for metrics.json.   status: ``ok``, ``diverged`` or ``interrupted``.
-        source_weights: the sources' injected distributions (indices, ŵ) per source.
-        probes: Simulation.probe_record() (t, p, u, x, requested, index) or None.
-    """
-
-    scene: FieldScene
-    config: SolverConfig
-    t: float
-    x: np.ndarray
-    p: np.ndarray
-    p_exact: np.ndarray
-    u: np.ndarray
-    u_exact: Optional[np.ndarray]
-    mask: np.ndarray
-    metrics: dict
-    status: str = "ok"
-    source_weights: list = field(default_factory=list)
-    probes: Optional[dict] = None
-
-    def save(self, out_dir, figures: bool = True) -> Path:
-        """Write result.npz, metrics.json and the scene's figure into ``out_dir``."""
-        out = files.prepare_output_dir(out_dir)
-        arrays = dict(x=self.x, p=self.p, p_exact=self.p_exact, u=self.u, mask=self.mask, t=np.float64(self.t))
-        if self.u_exact is not None:
-            arrays["u_exact"] = self.u_exact
-        if self.probes is not None:
-            arrays.update({f"probe_{k}": v for k, v in self.probes.items()})
-        files.write_npz(out / "result.npz", **arrays)
-        files.write_json(out / "metrics.json", self.metrics)
-        if figures and self.scene.figure is not None:
-            self.scene.figure(self, out / f"{self.scene.name}.png")
-        samples = self.probe_samples()
-        if samples is not None:
-            samples.save(out)  # probes.csv, probes.npz
-            if figures:
-                with files.atomic_file(out / "probes.png", "wb") as f:
-                    probe_figure(samples, f, None, self.scene.name)
-        return out
-
-    def probe_samples(self):
-        """The probes' record as probes.ProbeSamples (its positions where each recorded), or None."""
-        if self.probes is None:
-            return None
-
-        r = self.probes
-        return ProbeSamples(t=r["t"], positions=r["x"], p=r["p"], u=r["u"], method=str(r.get("method", "nearest")),
-                            every=int(self.scene.probe_interval))
 
 
 def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: float, sources=(), pulses=(),
@@ -166,7 +107,7 @@ def field_figure(result, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    x, p = result.x, result.p
+    x, p = result.positions, result.p
     box = result.scene.box
     c = 0.5 * (np.asarray(box.lo) + np.asarray(box.hi))
     dx = result.config.dx
@@ -201,27 +142,20 @@ def field_figure(result, path) -> None:
     plt.close(fig)
 
 
-def errors(p, p_exact, mask, p_ref) -> dict:
-    """rms and max |p - p_exact| over ``mask``, relative to ``p_ref``."""
-    e = (np.asarray(p) - np.asarray(p_exact))[mask]
-    if e.size == 0:
-        return {"rms_error_rel": float("nan"), "max_error_rel": float("nan")}
-    return {"rms_error_rel": float(np.sqrt(np.mean(e**2)) / p_ref), "max_error_rel": float(np.abs(e).max() / p_ref)}
-
-
 def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[Callable] = None, *,
                     resume: Optional[dict] = None, checkpoint_every: int = 0, checkpoint_seconds: float = 0.0,
-                    on_checkpoint: Optional[Callable] = None) -> FieldResult:
+                    on_checkpoint: Optional[Callable] = None) -> Result:
     """Build, run to ``scene.t_end`` and measure the errors against ``scene.exact``.
 
     ``on_check(sim, step, n_steps)`` is called at every check of the run (io/output.py's writers).
     ``resume``, ``checkpoint_every``, ``checkpoint_seconds``, ``on_checkpoint``: see
     :meth:`Simulation.run`.
 
-    On divergence raises :class:`SimulationDiverged` whose ``partial`` is a
-    :class:`FieldResult` (``status = "diverged"``) of the last state that passed; on
-    SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a FieldResult
-    (``status = "interrupted"``, the probes' record up to there) of the state at the check.
+    Returns the scenes/result.Result of every run (``mask``: the scene's error region). On divergence
+    raises :class:`SimulationDiverged` whose ``partial`` is a Result (``status = "diverged"``) of the
+    last state that passed; on SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a
+    Result (``status = "interrupted"``) of the state at the check; either with the probes' record up
+    to that state.
     """
     validation.instance("scene", scene, FieldScene)
     validation.instance("config", config, SolverConfig)
@@ -233,47 +167,21 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
         p0, u0 = scene.initial(ps.x)
         initial = (np.asarray(p0) / sim.c0_i**2, u0)  # δρ = p / c0^2 of each particle's medium
     mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
-    base = {"scene": scene.name, "dim": ps.dim, "scene_params": dict(scene.params), "config": config.as_dict(),
-            **structure_metrics(sim.structure.kind, config), "error_region": scene.region_name, "n_error_points": int(mask.sum()),
-            "versions": files.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-    if resume is not None:
-        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
+    free = sim.zone_of < 0
+    base = run_record(scene, config, resume)
+    base.update(dim=ps.dim, error_region=scene.region_name, n_error_points=int(mask.sum()))
 
-    def result(snap: Snapshot, status: str) -> FieldResult:
+    def result(snap: Snapshot, status: str) -> Result:
         p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
-        wall = getattr(sim, "wall_time_s", float("nan"))
-        m = dict(base, status=status, t=snap.t, **errors(snap.p, p_ex, mask, scene.p_ref))
+        err = relative_errors(snap.p, p_ex, mask, scene.p_ref)
+        m = dict(base, status=status, rms_error_rel=err["rms_error_rel"], max_error_rel=err["max_error_rel"])
         if u_ex is not None:
             du = np.linalg.norm(snap.u - u_ex, axis=1)[mask]
             m["rms_velocity_error_rel"] = float(np.sqrt(np.mean(du**2)) * scene.medium.rho0 * scene.medium.c0
                                                 / scene.p_ref) if du.size else float("nan")
-        m.update({
-            "n_particles": ps.n, "n_steps": int(snap.step), "dt": sim.dt, "h": sim.h,
-            "cfl_effective": scene.medium.c0 * sim.dt / sim.h, "cfl_limit": sim.cfl_limit,
-            "neighbours_per_particle": float(np.median(sim.neighbour_counts)),
-            "wall_time_s": wall, "cpu_time_s": getattr(sim, "cpu_time_s", float("nan")),
-            "particle_steps_per_s": ps.n * snap.step / wall if wall and wall > 0 else None,
-            "setup_time_s": sim.neighbour_time_s, "compile_time_s": sim.compile_time_s + sim.load_time_s,
-            "memory_bytes": sim.memory_bytes(), "device": str(sim.device), "precision": config.precision,
-            # the most device bytes held while setting up (a rank's: ranks; one process: its memory_bytes)
-            "setup_memory_bytes": getattr(sim, "setup_memory_bytes", None) or sim.memory_bytes(),
-            "ranks": getattr(sim, "ranks", 1),
-        })
-        if m["ranks"] > 1:  # the slowest rank's seconds in the halo exchange, each rank's CPU seconds
-            m.update(halo_time_s=sim.halo_time_s, halo_particles=sim.halo_sizes, slab_axis=sim.slab_axis,
-                     cpu_time_s_per_rank=getattr(sim, "cpu_times_s", None),
-                     halo_time_s_per_rank=getattr(sim, "halo_times_s", None),
-                     halo_wait_s_per_rank=getattr(sim, "halo_wait_s", None),
-                     halo_stage_s_per_rank=getattr(sim, "halo_stage_s", None), decomposition=sim.mode,
-                     setup_memory_bytes_per_rank=sim.setup_memory_bytes_per_rank,
-                     setup_rss_bytes_per_rank=sim.setup_rss_bytes_per_rank, whole_build=sim.whole_build)
-        probes = None  # a diverged run's record holds the steps past the state kept
-        if status == "ok":
-            probes = sim.probe_record()
-        elif status == "interrupted":
-            probes = sim.probe_record(snap.step)
-        return FieldResult(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, mask, m, status,
-                           sim.source_weights(), probes)
+        m.update(run_metrics(sim, snap, scene.medium.c0, free))
+        return Result(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, ~free, mask, m, status,
+                      probe_samples(sim, status, snap.step), sim.source_weights())
 
     # only what is asked for
     runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
@@ -326,7 +234,7 @@ def main(name: str, description: str, add_arguments: Callable, build_scene: Call
     ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
     SolverConfig fields the scene prefers over SolverConfig's own defaults; ``method_table``:
     what the help says of them ({case: fields}, cli.make_parser); ``runner(scene, config) ->
-    FieldResult`` replaces :func:`run_field_scene` for scenes that measure more. ``setup_only``:
+    Result`` replaces :func:`run_field_scene` for scenes that measure more. ``setup_only``:
     parse and build, run nothing, and return (scene, config) (:func:`configure`).
 
     SIGINT/SIGTERM during the run stop it at the next check: the state there is written
@@ -396,19 +304,7 @@ def _main(name, parser, build_scene, argv, method_defaults, runner) -> int:
         return run_field_scene(scene, config, on_check, resume=resume, checkpoint_every=every,
                                checkpoint_seconds=seconds, on_checkpoint=on_checkpoint)
 
-    def summary(result, out, written):
-        m = result.metrics
-        return [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, "
-                f"neighbours/particle = {m['neighbours_per_particle']:g}, structure {m['structure']}, "
-                f"search {m['search']}",
-                f"  rms error = {m['rms_error_rel']:.3e}, max error = {m['max_error_rel']:.3e} (relative to "
-                f"{result.scene.p_ref:g} Pa, over {m['error_region']})",
-                f"  stepping {m['wall_time_s']:.3f} s ({m['particle_steps_per_s']:.3g} particle-steps/s), "
-                f"setup {m['setup_time_s']:.3f} s",
-                f"  wrote {out}/result.npz, {out}/metrics.json" + ("" if args.no_figures else f", {out}/{name}.png")
-                + "".join(f", {p}" for p in written)]
-
-    return cli.run_command(name, args, parser, prepare, run, summary, own_runs=runner is not None)
+    return cli.run_command(name, args, parser, prepare, run, own_runs=runner is not None)
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:

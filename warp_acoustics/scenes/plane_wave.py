@@ -1,4 +1,4 @@
-"""A plane-wave scene — medium, domain along x, source zones, end time — and running it into a :class:`Result`.
+"""A plane-wave scene — medium, domain along x, source zones, end time — and running it into a Result.
 
 Scene modules (``scenarios/*.py``) declare a :class:`Scene` and call
 :func:`run_scene`; they never touch the solver's internals.
@@ -10,9 +10,9 @@ solution the 1D one at each particle's x (every row of the duct holds the same p
 wave). A plane-wave scene runs as the FieldScene it builds (:func:`field_scene`:
 model/domain.py, the one declaration the solver is built from). :func:`run_scene` runs every d
 on the one solver, solver.Simulation (the
-band, lattice or CSR structure: ``SolverConfig.structure``); the result is a
-:class:`Result` with the same metrics, figure and files in every d (x the positions
-along the axis; in 2D/3D also ``positions`` (N, d) and ``velocity`` (N, d)).
+band, lattice or CSR structure: ``SolverConfig.structure``); the result is
+scenes/result.Result, the type of every run, with the same metrics, figure and files in every d
+(``x``, ``u`` along the axis, ``positions`` and ``velocity`` (N, d)).
 
 Before building anything, :func:`run_scene` refuses a run with fewer than
 :data:`MIN_POINTS_PER_WAVELENGTH` particle spacings per wavelength, or a t_end
@@ -24,9 +24,7 @@ with a warning in metrics.json (``warnings``, ``forced``).
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
@@ -39,18 +37,18 @@ from warp_acoustics.io import files
 
 from warp_acoustics.model import presets
 from warp_acoustics.model.boundaries import Boundaries
-from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted
+from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.geometry import Box, box_lattice
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.analysis.metrics import relative_errors, wave_metrics
-from warp_acoustics.io.output import probe_errors, probe_figure
+from warp_acoustics.io.output import probe_errors
 from warp_acoustics.io.plotting import comparison_figure
-from warp_acoustics.model.probes import ProbeSamples, ProbeSpec
+from warp_acoustics.model.probes import ProbeSpec
 from warp_acoustics.io.progress import say
 from warp_acoustics.model.config import RENAMED, Medium, SolverConfig, check_config
 from warp_acoustics.model.domain import FieldScene, build
+from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
 from warp_acoustics.solver.run_state import Snapshot
-from warp_acoustics.solver.simulation import Simulation
 from warp_acoustics.model.sources import SourceZone
 from warp_acoustics.solver.zone_kernels import TransparentZone
 
@@ -60,6 +58,7 @@ from warp_acoustics.solver.zone_kernels import TransparentZone
 # 10 % of the amplitude over 4 wavelengths of travel.
 MIN_POINTS_PER_WAVELENGTH = 20.0
 DIMS = (1, 2, 3)
+DUCT = {2: "duct", 3: "pipe"}
 #: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over
 #: SolverConfig's own defaults (cubic spline, h = 1.3 dx, gradient correction, linearised rates, CFL 1.8:
 #: below the lattice limit in 2D and 3D; docs/multidimensional.md); field_scene.METHOD_DEFAULTS
@@ -152,70 +151,28 @@ class Scene:
             return np.asarray(self.exact(x, t)[1], dtype=np.float64)
         return analytic.zones_velocity(x, t, self.zones, self.medium.c0, self.medium.rho0)
 
-
-@dataclass
-class Result:
-    """A finished (or diverged) run.
-
-    Attributes:
-        scene: the scene that was run.
-        config: the solver configuration.
-        x: positions, m, shape (N,).
-        p, p_exact: numerical and exact pressure at ``t``, Pa, shape (N,).
-        u, u_exact: numerical and exact velocity at ``t``, m/s, shape (N,).
-        driven: True where a source zone prescribes the state, shape (N,).
-        t: time of the fields, s.
-        metrics: numbers written to metrics.json.
-        status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
-        probes: the probes' samples (probes.ProbeSamples), or None without probes.
-        positions, velocity: in 2D/3D the particles' positions and velocities (N, d), m and
-            m/s (``x`` and ``u`` are their components along the axis); None in 1D.
-    """
-
-    scene: Scene
-    config: SolverConfig
-    x: np.ndarray
-    p: np.ndarray
-    p_exact: np.ndarray
-    u: np.ndarray
-    u_exact: np.ndarray
-    driven: np.ndarray
-    t: float
-    metrics: dict
-    status: str = "ok"
-    probes: Optional[object] = None
-    positions: Optional[np.ndarray] = None
-    velocity: Optional[np.ndarray] = None
-
-    def first_row(self) -> "Result":
-        """The particles of the first row along the axis (2D/3D; the result itself in 1D), for figures."""
-        if self.positions is None:
-            return self
-        row = np.all(self.positions[:, 1:] == self.positions[0, 1:], axis=1)
-        what = {2: "duct", 3: "pipe"}[self.positions.shape[1]]
-        titled = replace(self.scene, name=f"{self.scene.name} ({self.positions.shape[1]}D {what}, first row)")
-        return replace(self, scene=titled, x=self.x[row], p=self.p[row], p_exact=self.p_exact[row], u=self.u[row],
-                       u_exact=self.u_exact[row], driven=self.driven[row], positions=None, velocity=None)
-
-    def save(self, out_dir, figures: bool = True) -> Path:
-        """Write result.npz, metrics.json and (optionally) the scene's figure into ``out_dir``."""
-        out = files.prepare_output_dir(out_dir)
-        extra = {} if self.positions is None else dict(positions=self.positions, velocity=self.velocity)
-        files.write_npz(out / "result.npz", x=self.x, p=self.p, p_exact=self.p_exact, u=self.u,
-                     u_exact=self.u_exact, driven=self.driven, t=np.float64(self.t), **extra)
-        files.write_json(out / "metrics.json", self.metrics)
-        if self.probes is not None:
-            self.probes.save(out)
-        if figures:
-            with files.atomic_file(out / f"{self.scene.name}.png", "wb") as f:
-                comparison_figure(self.first_row(), f)
-            if self.probes is not None:
-                with files.atomic_file(out / "probes.png", "wb") as f:
-                    probe_figure(self.probes, f, self.scene.exact_pressure, self.scene.name)
-        return out
+    def figure(self, result, path) -> None:
+        """The scene's figure of ``result`` into ``path`` (PNG): SPH against the exact solution along x over the
+        domain and the detail windows (io/plotting.comparison_figure), in 2D/3D of the first row."""
+        with files.atomic_file(path, "wb") as f:
+            comparison_figure(first_row(result), f)
 
 
-def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> dict:
+def first_row(result: Result) -> Result:
+    """The particles of ``result``'s first row along the axis (2D/3D; the result itself in 1D), for figures."""
+    pos = result.positions
+    if pos.shape[1] == 1:
+        return result
+    row = np.all(pos[:, 1:] == pos[0, 1:], axis=1)
+    titled = replace(result.scene, name=f"{result.scene.name} ({pos.shape[1]}D {DUCT[pos.shape[1]]}, first row)")
+    vex = None if result.velocity_exact is None else result.velocity_exact[row]
+    return replace(result, scene=titled, positions=pos[row], p=result.p[row], p_exact=result.p_exact[row],
+                   velocity=result.velocity[row], velocity_exact=vex, driven=result.driven[row], mask=result.mask[row],
+                   probes=None)
+
+
+def _metrics(scene: Scene, snap: Snapshot, p_exact) -> dict:
+    """The errors over the physical domain and the scene's regions, and the incoming waves' fronts and fits."""
     lo, hi = scene.physical
     x = snap.x
     m = relative_errors(snap.p, p_exact, (x >= lo) & (x <= hi), scene.p_ref)
@@ -227,36 +184,7 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact, sim: Simulation, free) -> di
     if any(z.amplitude > 0 for z in scene.zones):  # the incoming waves' fronts and fits
         out.update(wave_metrics(x, snap.p, p_exact, snap.t, scene.zones, scene.medium.c0, scene.physical,
                                 scene.p_ref))
-    counts = sim.neighbour_counts
-    wall = getattr(sim, "wall_time_s", float("nan"))
-    out.update({
-        "t": snap.t,
-        "n_particles": sim.particles.n,
-        "n_free": int(free.sum()),
-        "n_steps": int(snap.step),
-        "dt": sim.dt,
-        "h": sim.h,
-        "cfl_effective": sim.medium.c0 * sim.dt / sim.h,
-        "neighbours_per_particle": float(np.median(counts[:free.size][free])) if counts is not None else None,
-        "wall_time_s": wall,
-        "particle_steps_per_s": sim.particles.n * snap.step / wall if wall and wall > 0 else None,
-        "setup_time_s": sim.neighbour_time_s,
-        "compile_time_s": sim.compile_time_s + sim.load_time_s,
-        "device": str(sim.device),
-        "precision": sim.config.precision,
-        "ranks": getattr(sim, "ranks", 1),
-        **structure_metrics(sim.structure.kind, sim.config),
-    })
-    if out["ranks"] > 1:  # the slowest rank's seconds in the halo exchange (parallel/distributed.py)
-        out["halo_time_s"] = getattr(sim, "halo_time_s", None)
     return out
-
-
-def structure_metrics(kind: str, config: SolverConfig) -> dict:
-    """What metrics.json says of the neighbours, as run: ``structure``, the one the solver built
-    (``kind``: band, search, lattice, csr), and ``search``, what searched (config.search), or
-    ``none`` where nothing did (the lattice's fixed offsets)."""
-    return {"structure": kind, "search": "none" if kind == "lattice" else config.search}
 
 
 def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
@@ -291,28 +219,6 @@ def check_limits(scene: Scene, config: SolverConfig) -> list:
                               "--allow-long-run (allow_long_run)")
         warnings.append(("long_run", text + ": errors are measured against it all the same"))
     return warnings
-
-
-def run_to_result(run: Callable, result: Callable):
-    """``result(run(), "ok")``; a run that stops early re-raises with its partial state made a result too.
-
-    ``result(snapshot, status)`` turns a solver's snapshot into the scene's result. On
-    SimulationInterrupted the partial gets status ``interrupted`` (metrics: interrupted_by,
-    interrupted_step); on SimulationDiverged ``diverged`` (failure, failed_step, failed_time).
-    Shared by the 1D and the 2D/3D scenes.
-    """
-    try:
-        snap = run()
-    except SimulationInterrupted as e:
-        partial = result(e.partial, "interrupted")
-        partial.metrics.update(interrupted_by=e.reason, interrupted_step=e.step)
-        raise SimulationInterrupted(e.step, e.time, e.reason, partial=partial, state=e.state) from None
-    except SimulationDiverged as e:
-        partial = result(e.partial, "diverged") if e.partial is not None else None
-        if partial is not None:
-            partial.metrics.update(failure=str(e), failed_step=e.step, failed_time=e.time)
-        raise SimulationDiverged(e.step, e.time, e.reason, partial=partial) from None
-    return result(snap, "ok")
 
 
 def check_dim(dim, across=None) -> None:
@@ -390,20 +296,6 @@ def field_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: i
                       layers=tuple(bnd.layers), absorber="damping", zones=zones, **extra)
 
 
-def _along_axis(snap: Snapshot) -> Snapshot:
-    """The snapshot along x (the waves' axis): positions and velocity as their x components, shape (N,)."""
-    return Snapshot(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
-
-
-def _probe_samples_nd(sim: Simulation, spec, step=None):
-    """Simulation's probe record as probes.ProbeSamples along x (positions (M, 1), u's x component)."""
-    r = sim.probe_record(step)
-    if r is None:
-        return None
-    return ProbeSamples(t=r["t"], positions=np.asarray(r["x"])[:, :1], p=r["p"], u=r["u"][:, :, :1],
-                        method=str(r["method"]), every=int(spec.every))
-
-
 def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int = 0, *, resume=None,
               checkpoint_every: int = 0, on_checkpoint=None, handle_signals: bool = True,
               checkpoint_seconds: float = 0.0, probes=None, on_check=None) -> Result:
@@ -436,28 +328,27 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
 
     sim = build(field_scene(scene, config, jitter, seed, probes), config)
     free = sim.zone_of < 0  # neither driven by a zone nor a wall's ghost (a transparent zone's relaxed part: free)
-    base = {"scene": scene.name, "scene_params": dict(scene.params), "config": config.as_dict(),
-            "jitter": jitter, "versions": files.versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    base = run_record(scene, config, resume, jitter)
     if warnings:
         base.update(forced=[k for k, _ in warnings], warnings=[t for _, t in warnings])
-    if resume is not None:
-        base["resumed_from_step"] = int(np.asarray(resume.get("step", -1)))
+    lo, hi = scene.physical
+
+    def probe_exact(positions, t):
+        return scene.exact_pressure(positions[:, 0], t)
 
     def result(snap, status: str) -> Result:
-        full, snap = snap, _along_axis(snap)
-        p_exact = scene.exact_pressure(snap.x, snap.t)
-        metrics = dict(base, status=status, **_metrics(scene, snap, p_exact, sim, free))
-        extra = {}
-        samples = None
-        if probes is not None:
-            samples = _probe_samples_nd(sim, probes, None if status == "ok" else snap.step)
-        metrics.update(dim=scene.dim, **_duct_metrics(full, scene, config))
-        if scene.dim > 1:
-            extra = dict(positions=full.x, velocity=full.u)
+        along = Snapshot(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
+        p_exact = scene.exact_pressure(along.x, snap.t)
+        u_exact = np.zeros_like(snap.u)
+        u_exact[:, 0] = scene.exact_velocity(along.x, snap.t)
+        metrics = dict(base, status=status, **_metrics(scene, along, p_exact),
+                       **run_metrics(sim, snap, scene.medium.c0, free))
+        metrics.update(dim=scene.dim, **_duct_metrics(snap, scene, config))
+        samples = probe_samples(sim, status, snap.step, probe_exact) if probes is not None else None
         if samples is not None:
-            metrics["probes"] = probe_errors(samples, scene.exact_pressure, scene.p_ref)
-        return Result(scene, config, snap.x, snap.p, p_exact, snap.u, scene.exact_velocity(snap.x, snap.t),
-                      ~free, snap.t, metrics, status, samples, **extra)
+            metrics["probes"] = probe_errors(samples, scene.p_ref)
+        return Result(scene, config, snap.t, snap.x, snap.p, p_exact, snap.u, u_exact, ~free,
+                      (along.x >= lo) & (along.x <= hi), metrics, status, samples, sim.source_weights())
 
     initial = None
     if scene.initial is not None:
