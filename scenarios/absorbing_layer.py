@@ -126,7 +126,7 @@ def reflection_metrics(result) -> dict:
 def run(dx: float = None, preset: str = None, dim: int = 1, angle: float = 0.0, absorber: str = None,
         closed: bool = False, **kwargs):
     """Run the scene from Python and return a :class:`warp_acoustics.Result` (see one_way.run);
-    ``dim=2`` with ``angle`` (degrees) runs the 2D scene and returns a field_scene.FieldResult
+    ``dim=2`` with ``angle`` (degrees) runs the 2D scene, its Result the same type
     (``closed``: see :func:`scene_2d`)."""
     scene_kw, kwargs = split_run_keywords(NAME, DEFAULTS, kwargs)  # a typo is a ConfigError naming it
     config = presets.solver_config(preset, dim=2 if dim == 2 else 1, defaults=METHOD_DEFAULTS_2D if dim == 2 else None,

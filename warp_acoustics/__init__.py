@@ -17,7 +17,8 @@ from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInt
 from warp_acoustics.physics.kernels import KERNELS, SmoothingKernel, get_kernel  # noqa: E402
 from warp_acoustics.model.config import DEFAULT_CFL, Medium, SolverConfig  # noqa: E402
 from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice, tube  # noqa: E402
-from warp_acoustics.scenes.plane_wave import Result, Scene, run_scene  # noqa: E402
+from warp_acoustics.scenes.plane_wave import Scene, run_scene  # noqa: E402
+from warp_acoustics.scenes.result import Result  # noqa: E402
 from warp_acoustics.solver.run_state import Snapshot  # noqa: E402
 from warp_acoustics.solver.simulation import Simulation  # noqa: E402
 from warp_acoustics.model.sources import SourceZone, left_zone, right_zone  # noqa: E402
