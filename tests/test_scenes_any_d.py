@@ -185,6 +185,47 @@ def test_a_field_scene_with_the_same_zone_runs_the_same_duct():
     assert np.max(np.abs(r.p - plane.p)) <= 1e-12 * A and np.max(np.abs(r.p)) > 0.5 * A
 
 
+def test_a_field_scene_and_a_plane_wave_scene_write_one_result_file(tmp_path):
+    """One Result, one save(): the duct run as a plane-wave scene and as a field scene write result.npz with the
+    same arrays, each field where the exact wave says (x along the axis, the vectors (N, d), the error region)."""
+    from warp_acoustics.model.probes import ProbeSpec
+    from warp_acoustics.scenes.field_scene import FieldScene, run_field_scene
+    from warp_acoustics.scenes.plane_wave import duct_box, run_config, run_scene
+
+    sc = one_way.scene(dim=2, **SHORT)
+    config = run_config(sc, dx=DX, progress=False)
+    plane = run_scene(sc, config, probes=ProbeSpec(np.array([[10.0]]), 1, "nearest"))
+    fs = FieldScene(name="duct", box=duct_box(sc, config), medium=sc.medium, t_end=sc.t_end, p_ref=A,
+                    exact=lambda x, t, sim: (one_way_exact(x[:, 0], t), None), zones=sc.zones,
+                    probes=np.array([[10.0, 0.0]]))
+    field = run_field_scene(fs, config)
+    files = {}
+    for name, r in (("plane", plane), ("field", field)):
+        r.save(tmp_path / name, figures=False)
+        with np.load(tmp_path / name / "result.npz") as f:
+            files[name] = {k: f[k] for k in f.files}
+    a, b = files["plane"], files["field"]
+    assert set(a) - {"u_exact", "velocity_exact"} == set(b)  # the field scene knows no exact velocity
+    for f in (a, b):
+        n = f["p"].size
+        assert f["x"].shape == f["u"].shape == (n,) and f["positions"].shape == f["velocity"].shape == (n, 2)
+        assert np.array_equal(f["x"], f["positions"][:, 0]) and np.array_equal(f["u"], f["velocity"][:, 0])
+        np.testing.assert_allclose(f["p_exact"], one_way_exact(f["x"], float(f["t"])), rtol=0, atol=1e-12 * A)
+        assert np.max(np.abs(f["p"] - f["p_exact"])) <= 0.05 * A < np.max(np.abs(f["p"]))
+        assert f["driven"].any() and not f["driven"].all()
+    assert np.array_equal(a["driven"], b["driven"]) and np.array_equal(a["positions"], b["positions"])
+    np.testing.assert_allclose(a["u_exact"], one_way_exact(a["x"], float(a["t"])) / (RHO0 * C0), rtol=0,
+                               atol=1e-12 * A / (RHO0 * C0))
+    # the plane-wave scene measures over its physical domain [0, length], the field scene everywhere
+    assert np.array_equal(a["mask"], (a["x"] >= 0.0) & (a["x"] <= SHORT["length"])) and b["mask"].all()
+    for name in ("plane", "field"):
+        with np.load(tmp_path / name / "probes.npz") as f:  # the nearest particle at x = 10 m, on the first row
+            assert f["positions"].shape == (1, 2) and abs(f["positions"][0, 0] - 10.0) <= 0.5 * DX
+            assert f["p"].shape == (plane.metrics["n_steps"] + 1, 1) and f["t"][-1] == pytest.approx(plane.t)
+            k = int(f["index"][0])
+            assert f["p"][-1, 0] == a["p"][k]  # the last sample is the final field at that particle
+
+
 def test_a_resumed_duct_run_is_bit_identical():
     """Checkpoints pass through the scene layer to Simulation: resuming gives the run never stopped."""
     from warp_acoustics import SolverConfig

@@ -541,10 +541,18 @@ def output_options(args, scene, out, state, dim: int = 1):
         probes = ProbeSpec(parse_positions(args.probes, dim), every, method).validate(dim)
     elif getattr(scene, "probes", None) is not None:
         probes = scene.probes
+    return probes, output_writers(args, scene, out, state)
+
+
+def output_writers(args, scene, out, state, lead: bool = True) -> dict:
+    """{"fields": io.output.FieldWriter, "animation": io.output.Animator} that ``--fields-every`` and ``--animate``
+    ask for (the animation drawn against ``scene.exact_pressure`` over ``scene.physical`` where the scene has them);
+    resumed (``state``): the field files written before the stop kept. ``lead``: the rank that writes (the others
+    take no writer thread)."""
     writers = {}
     fields_every = output.check_every(getattr(args, "fields_every", 0))
     if fields_every:
-        writers["fields"] = output.FieldWriter(out, scene.name, fields_every)
+        writers["fields"] = output.FieldWriter(out, scene.name, fields_every, background=lead)
         if state is not None:  # resumed: keep the entries written before the stop
             pvd = out / "fields.pvd"
             step = int(state["step"])
@@ -556,7 +564,7 @@ def output_options(args, scene, out, state, dim: int = 1):
     if getattr(args, "animate", False):
         lo_hi = getattr(scene, "physical", None)
         writers["animation"] = output.Animator(scene.name, getattr(scene, "exact_pressure", None), lo_hi)
-    return probes, writers
+    return writers
 
 
 def finish_output(writers, out, say) -> list:

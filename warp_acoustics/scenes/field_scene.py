@@ -29,8 +29,6 @@ from warp_acoustics import cli, validation
 
 from warp_acoustics.physics import analytic
 
-from warp_acoustics.io import output
-
 from warp_acoustics.model import presets
 from warp_acoustics.io import progress as report
 from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
@@ -180,8 +178,9 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
             m["rms_velocity_error_rel"] = float(np.sqrt(np.mean(du**2)) * scene.medium.rho0 * scene.medium.c0
                                                 / scene.p_ref) if du.size else float("nan")
         m.update(run_metrics(sim, snap, scene.medium.c0, free))
-        return Result(scene, config, snap.t, snap.x, snap.p, p_ex, snap.u, u_ex, ~free, mask, m, status,
-                      probe_samples(sim, status, snap.step), sim.source_weights())
+        return Result(scene=scene, config=config, t=snap.t, positions=snap.x, p=snap.p, p_exact=p_ex,
+                      velocity=snap.u, velocity_exact=u_ex, driven=~free, mask=mask, metrics=m, status=status,
+                      probes=probe_samples(sim, status, snap.step, scene.probe_interval), source_weights=sim.source_weights())
 
     # only what is asked for
     runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
@@ -283,17 +282,7 @@ def _main(name, parser, build_scene, argv, method_defaults, runner) -> int:
         if args.probes is not None:
             scene = replace(scene, probes=parse_positions(args.probes, scene.box.dim),
                             probe_interval=check_every(args.probe_every, "probe_every"))
-        writers = {}
-        if output.check_every(args.fields_every):
-            writers["fields"] = output.FieldWriter(out, scene.name, args.fields_every, background=lead)
-            if state is not None and (out / "fields.pvd").exists():  # resumed: keep the entries before the stop
-                kept = [(t, f) for t, f in output.read_pvd(out / "fields.pvd")
-                        if int(f.rsplit("_", 1)[-1].split(".")[0]) <= int(state["step"])]
-                writers["fields"].entries = kept
-                writers["fields"].last = max((int(f.rsplit("_", 1)[-1].split(".")[0]) for _, f in kept),
-                                             default=None)
-        if args.animate:
-            writers["animation"] = output.Animator(scene.name)
+        writers = cli.output_writers(args, scene, out, state, lead)
         start = f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "") + \
             cli.method_text(config)
         return scene, config, writers, start

@@ -344,11 +344,12 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         metrics = dict(base, status=status, **_metrics(scene, along, p_exact),
                        **run_metrics(sim, snap, scene.medium.c0, free))
         metrics.update(dim=scene.dim, **_duct_metrics(snap, scene, config))
-        samples = probe_samples(sim, status, snap.step, probe_exact) if probes is not None else None
+        samples = probe_samples(sim, status, snap.step, probes.every, probe_exact) if probes is not None else None
         if samples is not None:
             metrics["probes"] = probe_errors(samples, scene.p_ref)
-        return Result(scene, config, snap.t, snap.x, snap.p, p_exact, snap.u, u_exact, ~free,
-                      (along.x >= lo) & (along.x <= hi), metrics, status, samples, sim.source_weights())
+        return Result(scene=scene, config=config, t=snap.t, positions=snap.x, p=snap.p, p_exact=p_exact,
+                      velocity=snap.u, velocity_exact=u_exact, driven=~free, mask=(along.x >= lo) & (along.x <= hi),
+                      metrics=metrics, status=status, probes=samples, source_weights=sim.source_weights())
 
     initial = None
     if scene.initial is not None:

@@ -25,7 +25,7 @@ from warp_acoustics.model.config import SolverConfig
 from warp_acoustics.model.probes import ProbeSamples
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Result:
     """A finished (or diverged, or interrupted) run of any scene in d = 1, 2 or 3 dimensions.
 
@@ -48,7 +48,7 @@ class Result:
             or None without probes.
         source_weights: per point source, (particle indices, ŵ) of its injected distribution.
 
-    Along the x axis (the waves' axis of a plane-wave scene) — the arrays a 1D scene is read
+    Built by keyword only. Along the x axis (the waves' axis of a plane-wave scene) — the arrays a 1D scene is read
     through: ``x`` = positions[:, 0], m; ``u`` = velocity[:, 0], m/s; ``u_exact`` =
     velocity_exact[:, 0] (or None), m/s; each shape (N,).
 
@@ -122,8 +122,9 @@ class Result:
         return out
 
 
-def probe_samples(sim, status: str, step: int, exact: Optional[Callable] = None) -> Optional[ProbeSamples]:
-    """The probes' record of ``sim``'s run as probes.ProbeSamples, or None without probes.
+def probe_samples(sim, status: str, step: int, every: int, exact: Optional[Callable] = None) -> Optional[ProbeSamples]:
+    """The probes' record of ``sim``'s run (sampled every ``every`` steps) as probes.ProbeSamples, or None without
+    probes.
 
     A finished run (``status`` ok): the whole record; a stopped or diverged one: up to ``step``, the
     state kept (a diverged run's record holds steps past it). ``exact(positions (M, d), t) -> p (M,)``, Pa:
@@ -131,7 +132,7 @@ def probe_samples(sim, status: str, step: int, exact: Optional[Callable] = None)
     record = sim.probe_record(None if status == "ok" else step)
     if record is None:
         return None
-    return ProbeSamples.from_record(record, sim.probe_interval, exact)
+    return ProbeSamples.from_record(record, every, exact)
 
 
 def run_metrics(sim, snap, c0: float, free: np.ndarray) -> dict:
