@@ -471,6 +471,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
 
 
 def _number(value, form: str) -> str:
+    """``value`` in ``form``, or n/a where metrics.json has none (null)."""
     return "n/a" if value is None else format(value, form)
 
 
@@ -487,8 +488,9 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
     for key in m:
         if key.startswith("rms_error_rel_"):
             region = key[len("rms_error_rel_"):]
-            lines.append(f"  [{region}] rms error = {m[key]:.3e} p_ref, max error = "
-                         f"{m['max_error_rel_' + region]:.3e} p_ref")
+            peak = m.get("max_error_rel_" + region)
+            lines.append(f"  [{region}] rms error = {_number(m[key], '.3e')} p_ref"
+                         + ("" if peak is None else f", max error = {peak:.3e} p_ref"))
     if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
         lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
     lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
