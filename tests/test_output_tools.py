@@ -105,6 +105,24 @@ def test_resume_with_probes_is_bit_identical():
         run_scene(sc, cfg, probes=spec, resume={k: v for k, v in states[0].items() if not k.startswith("probe")})
 
 
+def test_a_diverged_runs_probes_end_at_the_state_it_kept(tmp_path):
+    """The partial result of a run that blows up (CFL above the limit) holds the probes' samples up to its state,
+    not the steps past it, and writes them: the last sample is the kept field at the nearest probe's particle."""
+    from warp_acoustics import SimulationDiverged, SolverConfig, get_kernel, stability
+
+    cfl = 1.2 * stability.max_stable_cfl(get_kernel("cubic"), 2.0)
+    cfg = SolverConfig(dx=0.5, cfl=cfl, allow_unstable=True, check_interval=4, allow_long_run=True)
+    with pytest.raises(SimulationDiverged) as info:
+        run_scene(one_way.scene(t_end=0.5, length=200.0), cfg, probes=ProbeSpec(np.array([[20.0]]), 1, "nearest"))
+    part = info.value.partial
+    s = part.probes
+    assert s.t.size == part.metrics["n_steps"] + 1 and s.t[-1] == pytest.approx(part.t, rel=1e-12)
+    assert s.p[-1, 0] == part.p[int(s.index[0])] and np.all(np.isfinite(s.p))
+    part.save(tmp_path, figures=False)
+    with np.load(tmp_path / "probes.npz") as f:
+        assert f["t"].size == s.t.size and f["p"][-1, 0] == s.p[-1, 0]
+
+
 def test_command_line_output_files(tmp_path):
     """--probes, --fields-every, --animate: probes.csv rows, a .vtu read back with meshio, the GIF's frames."""
     import meshio
