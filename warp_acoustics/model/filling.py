@@ -14,7 +14,9 @@ Each ghost g has its closest surface point c_g, its outward normal n_g and a mir
 inside the fluid with an isometry L_g (x_m - c_g = L_g (x_g - c_g)), Marrone et al. (2011):
 
 * on a face: x_m = x_g - 2 sd(x_g) n_g, L_g = I - 2 n_g n_g^T (the reflection in the local tangent);
-* at a convex corner (c_g one of the domain's ``corners``, where no tangent plane is defined):
+* at a convex corner (c_g one of the domain's ``corners``, where no tangent plane is defined; on a
+  face's normal line through the corner the face's rule, which gives the same point, where that
+  point is in the fluid):
   the point reflection x_m = 2 c_g - x_g, L_g = -I, exact for a right angle (it is the two walls'
   mirrors in turn); where the corner is sharper than a right angle and 2 c_g - x_g falls outside
   the fluid, x_m = c_g + |x_g - c_g| b_c on the corner's interior bisector b_c, L_g = -I kept;
@@ -123,17 +125,20 @@ def fill(domain, dx, radius, origin=None) -> Filling:
     mirror = gx - 2.0 * gsd[:, None] * n
     maps = np.eye(d)[None, :, :] - 2.0 * n[:, :, None] * n[:, None, :]
     at_corner = np.zeros(g, dtype=bool)
-    cpos, cbis = domain.corners()
+    cpos, cbis, cnrm = domain.corners()
     if cpos.shape[0]:
         dist = np.sqrt(np.sum((c[:, None, :] - cpos[None, :, :]) ** 2, axis=2))
         k = np.argmin(dist, axis=1)
-        at_corner = dist[np.arange(g), k] < 1e-9 * domain.scale()
-        v = cpos[k[at_corner]]
-        xm = 2.0 * v - gx[at_corner]
+        near = dist[np.arange(g), k] < 1e-9 * domain.scale()
+        on_face_line = np.any(np.sum(n[:, None, :] * cnrm[k], axis=2) > 1.0 - 1e-12, axis=1)
+        v = cpos[k[near]]
+        xm = 2.0 * v - gx[near]
         out = domain.signed_distance(xm) > tol
-        r = np.sqrt(np.sum((gx[at_corner] - v) ** 2, axis=1))
-        xm[out] = v[out] + r[out, None] * cbis[k[at_corner]][out]
-        mirror[at_corner] = xm
+        r = np.sqrt(np.sum((gx[near] - v) ** 2, axis=1))
+        xm[out] = v[out] + r[out, None] * cbis[k[near]][out]
+        at_corner = near.copy()
+        at_corner[near] = out | ~on_face_line[near]    # on a face's normal line: that face's mirror, if inside
+        mirror[near] = xm
         maps[at_corner] = -np.eye(d)
     out = domain.signed_distance(mirror) > tol if g else np.zeros(0, dtype=bool)
     if np.any(out):                       # near a sharp corner: the deepest point of the chord c_g -> x_m

@@ -7,9 +7,10 @@ A domain Ω ⊂ R^d is known through five questions on points x (an (N, d) float
 * ``closest_point(x)``: (N, d) the point c(x) of ∂Ω nearest to x, m;
 * ``normal(x)``: (N, d) the outward unit normal n(x) = sign(sd) (x - c) / |x - c| (the gradient of
   sd; on the surface itself, the normal of the nearest face), dimensionless;
-* ``corners(tol)``: the convex corners of ∂Ω (where the surface turns by more than
-  ``corner_angle``): their positions (K, d) and the unit interior bisectors (K, d). A point whose
-  closest point is a convex corner has no single mirror plane: the filling mirrors it through the
+* ``corners()``: the convex corners of ∂Ω (where the surface turns by more than
+  CORNER_ANGLE_DEG): their positions (K, d), unit interior bisectors (K, d) and the outward unit
+  normals of the faces that meet there (K, 2, d). A point whose closest point is a convex corner,
+  off the faces' normal lines, has no single mirror plane: the filling mirrors it through the
   corner (model/filling.py).
 
 plus ``bounds()`` ((d,), (d,) corners of a box holding Ω, m), ``dim`` and ``check_thickness(radius)``.
@@ -18,7 +19,7 @@ plus ``bounds()`` ((d,), (d,) corners of a box holding Ω, m), ``dim`` and ``che
 any shapely (Multi)Polygon — polygons with holes (:func:`polygon`), boxes (:func:`box`), unions
 and differences of boxes and discs (:func:`union`, :func:`difference`; a disc inside a union is
 the polygon of ``segments`` chords, whose sagitta R (1 - cos(π / segments)) bounds its distance
-error). 3D domains (spheres, closed triangle meshes) are meant to answer the same questions.
+error, and π / segments its normal's angle). 3D domains (spheres, closed triangle meshes) are meant to answer the same questions.
 
 Bad geometry is refused in one line (ConfigError naming the parameter): a self-intersecting
 polygon, an empty one, and (``check_thickness``) a domain or a passage narrower than a kernel
@@ -95,7 +96,7 @@ class Domain:
         return float(np.max(np.asarray(hi) - np.asarray(lo)))
 
     def corners(self):
-        return np.zeros((0, self.dim)), np.zeros((0, self.dim))
+        return np.zeros((0, self.dim)), np.zeros((0, self.dim)), np.zeros((0, 2, self.dim))
 
     def check_thickness(self, radius: float, name: str = "dx") -> None:
         raise NotImplementedError
@@ -196,7 +197,7 @@ class PolygonDomain(Domain):
 
     def corners(self):
         """Convex corners: vertices where the boundary (fluid on its left) turns left by more than CORNER_ANGLE_DEG."""
-        pos, bis = [], []
+        pos, bis, nrm = [], [], []
         lim = math.sin(math.radians(CORNER_ANGLE_DEG))
         for ring in self._rings():
             e_in = ring - np.roll(ring, 1, axis=0)
@@ -209,7 +210,10 @@ class PolygonDomain(Domain):
             b = e_out[sharp] - e_in[sharp]
             pos.append(ring[sharp])
             bis.append(b / np.linalg.norm(b, axis=1)[:, None])
-        return np.concatenate(pos).reshape(-1, 2), np.concatenate(bis).reshape(-1, 2)
+            right = lambda e: np.stack([e[:, 1], -e[:, 0]], axis=1)  # noqa: E731  (fluid on the left: outward)
+            nrm.append(np.stack([right(e_in[sharp]), right(e_out[sharp])], axis=1))
+        return (np.concatenate(pos).reshape(-1, 2), np.concatenate(bis).reshape(-1, 2),
+                np.concatenate(nrm).reshape(-1, 2, 2))
 
     def check_thickness(self, radius: float, name: str = "dx") -> None:
         eroded = self.geometry.buffer(-0.5 * radius)

@@ -68,6 +68,13 @@ meet), which after every drift and kick copies its partner's state with the wall
 (rigid: δρ even, normal u odd; release: δρ odd, tangential u odd) and, for Antuono's term,
 its G mirrored like u; the ghosts are neighbours, their own rows are never evaluated.
 
+Interpolated ghosts (``ghosts``, a :class:`warp_acoustics.model.filling.GhostWall`, for walls of
+any shape): ghost particles at given positions whose states are linear combinations of the
+fluid's, refreshed where the mirror ghosts are (after every drift and kick, and G for Antuono's
+term): δρ_g = s_g Σ_j A_gj δρ_j, u_g = T_g Σ_j A_gj u_j, G_g = T_g Σ_j A_gj G_j (A a CSR over
+the particles x, s_g and T_g the wall's sign and map). On a box filled on the lattice of its
+mirror walls, with the mirror model, this is the mirror wall (A_g· one particle, weight 1).
+
 Sums over pairs are ``np.bincount`` over the pair list built once, so one step costs a few
 vectorised passes over the pairs.
 """
@@ -498,6 +505,9 @@ class Scheme:
         sources: PointSource objects; h_source: their smoothing length, m (default h).
         zones: SourceZone (driven) or TransparentZone-like (``zone``, ``profile``) entries.
         walls: boundaries.Wall-like entries (``kind``, ``position``, ``side``, ``axis``): see :func:`wall_images`.
+        ghosts: None or an interpolated-ghost wall (filling.GhostWall-like: ``x`` (G, d), ``volume`` (G,),
+            ``indptr``, ``indices``, ``weights`` the CSR over x, ``drho_sign`` (G,), ``u_map`` (G, d, d));
+            not with ``walls``.
         correction: "none" or "kgc"; formulation: "paper" or "linear".
         diffusion: delta >= 0 (0: none); diffusion_form: "antuono" or "molteni".
 
@@ -508,7 +518,7 @@ class Scheme:
     """
 
     def __init__(self, x, volume, rho0, c0, kernel, h, box=None, sources=(), h_source=None, zones=(), walls=(),
-                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono"):
+                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None):
         x = _positions(x)
         n, d = x.shape
         volume = _volumes(volume, n)
@@ -529,8 +539,12 @@ class Scheme:
         x, volume = x[kept], volume[kept]
         n = x.shape[0]
         self.x, self.n, self.dim, self.volume, self.kept = x, n, d, volume, kept
+        self._ghosts = self._ghost_wall(ghosts, walls, n, d) if ghosts is not None else None
+        gv = volume[self._partner]
+        if self._ghosts is not None:
+            gx, gv = self._ghosts[0], self._ghosts[1]
         n_all = self._n_all = n + gx.shape[0]
-        xa, va = np.concatenate([x, gx]), np.concatenate([volume, volume[self._partner]])
+        xa, va = np.concatenate([x, gx]), np.concatenate([volume, gv])
         i, j, rv = pairs(xa, radius, box)
         grad = kernel_gradient(rv, kern, self.h)
         vj = va[j]
@@ -565,6 +579,42 @@ class Scheme:
         self._src = source_weights(x, self.volume, sources, kern, self.h if h_source is None else h_source,
                                    box) if sources else []
 
+    # -- ghosts --------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _ghost_wall(ghosts, walls, n, d):
+        """(positions (G, d), volumes (G,), A as scipy CSR (G x n), s (G,), T (G, d, d)) of an interpolated wall."""
+        from scipy.sparse import csr_matrix
+
+        if walls:
+            raise ConfigError("ghosts", "one wall model at a time: give walls (mirror planes) or ghosts, not both")
+        try:
+            gx = np.asarray(ghosts.x, dtype=np.float64).reshape(-1, d)
+            g = gx.shape[0]
+            gv = _volumes(ghosts.volume, g)
+            a = csr_matrix((np.asarray(ghosts.weights, dtype=np.float64), np.asarray(ghosts.indices),
+                            np.asarray(ghosts.indptr)), shape=(g, n))
+            sign = np.broadcast_to(np.asarray(ghosts.drho_sign, dtype=np.float64), (g,)).copy()
+            umap = np.broadcast_to(np.asarray(ghosts.u_map, dtype=np.float64), (g, d, d)).copy()
+        except (AttributeError, TypeError, ValueError) as err:
+            raise ConfigError("ghosts", f"must be a GhostWall (model.filling) over the {n} particles in {d}D: {err}") \
+                from None
+        return gx, gv, a, sign, umap
+
+    def _ghost_scalar(self, s) -> np.ndarray:
+        """The ghosts' δρ from the fluid's s[:n]: a mirror wall's partner copy with its sign, or s_g (A s)_g."""
+        if self._ghosts is None:
+            return self._drho_sign * s[self._partner]
+        _, _, a, sign, _ = self._ghosts
+        return sign * (a @ s[:self.n])
+
+    def _ghost_vector(self, v) -> np.ndarray:
+        """The ghosts' u (or G) from the fluid's v[:n]: partner copy with u_sign, or T_g (A v)_g."""
+        if self._ghosts is None:
+            return self._u_sign * v[self._partner]
+        _, _, a, _, umap = self._ghosts
+        return np.einsum("gab,gb->ga", umap, a @ v[:self.n])
+
     # -- rates ---------------------------------------------------------------------------------------
 
     def _rho(self, dr):
@@ -580,7 +630,7 @@ class Scheme:
         diff = dr[j] - dr[i]
         raw = np.stack([np.bincount(i, weights=diff * vg, minlength=self._n_all) for vg in vgrad], axis=-1)
         g = np.einsum("pab,pb->pa", inv, raw)
-        g[self.n:] = self._u_sign * g[self._partner]
+        g[self.n:] = self._ghost_vector(g)
         return g
 
     def diffusion_rate(self, dr) -> np.ndarray:
@@ -624,7 +674,7 @@ class Scheme:
             if z.any_relaxed:
                 u_new = z.relax(u, u_new, z.velocity(t_new - tau, self.dim), goal_new, tau)
             u_new[z.driven] = goal_new[z.driven]
-        u_new[self.n:] = self._u_sign * u_new[self._partner]
+        u_new[self.n:] = self._ghost_vector(u_new)
         return u_new
 
     def run(self, dt, n_steps, initial=None) -> dict:
@@ -647,8 +697,8 @@ class Scheme:
         if z is not None:
             drho[z.members] = z.density(0.0)[z.members]
             u[z.members] = z.velocity(0.0, d)[z.members]
-        drho[n:] = self._drho_sign * drho[self._partner]
-        u[n:] = self._u_sign * u[self._partner]
+        drho[n:] = self._ghost_scalar(drho)
+        u[n:] = self._ghost_vector(u)
         a = self.acceleration(drho)
         u = self._kick(u, a, 0.5 * dt, 0.5 * dt)
         goal = z.density(0.0) if z is not None else None
@@ -663,7 +713,7 @@ class Scheme:
                     new = z.relax(drho, new, goal, goal_new, dt)
                 new[z.driven] = goal_new[z.driven]
                 goal = goal_new
-            new[n:] = self._drho_sign * new[self._partner]
+            new[n:] = self._ghost_scalar(new)
             drho = new
             a = self.acceleration(drho)
             u = self._kick(u, a, dt, t_new + 0.5 * dt)
@@ -676,13 +726,13 @@ class Scheme:
 
 
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None, zones=(),
-        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono") -> dict:
+        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None) -> dict:
     """:class:`Scheme` (same arguments) advanced ``n_steps`` steps of ``dt`` from ``initial``: see :meth:`Scheme.run`.
 
     With walls, ``initial`` and the result are on the particles the walls keep (Scheme.kept)."""
     return Scheme(x, volume, rho0, c0, kernel, h, box=box, sources=sources, h_source=h_source, zones=zones, walls=walls,
                   correction=correction, formulation=formulation, diffusion=diffusion,
-                  diffusion_form=diffusion_form).run(dt, n_steps, initial)
+                  diffusion_form=diffusion_form, ghosts=ghosts).run(dt, n_steps, initial)
 
 
 def run_configured(particles, medium, config, t_end, boundaries=None) -> dict:
