@@ -7,8 +7,9 @@ domain's signed distance sd (model/shapes.py; negative in the fluid) and a kerne
 * fluid particles: sd(x) <= tol (tol = 1e-7 radius, so that a particle on the surface is fluid,
   as the box's mirror walls keep it), volume dx^d;
 * wall ghosts: tol < sd(x) < radius, the lattice points outside the fluid within one support of
-  the surface. Every lattice point within one support of a fluid particle is therefore fluid or
-  ghost: no fluid particle sees a gap in its support, at corners included.
+  the surface, less those farther than one support from every fluid particle (they would take no
+  part). Every lattice point within one support of a fluid particle is therefore fluid or ghost:
+  no fluid particle sees a gap in its support, at corners included.
 
 Each ghost g has its closest surface point c_g, its outward normal n_g and a mirror point x_m
 inside the fluid with an isometry L_g (x_m - c_g = L_g (x_g - c_g)), Marrone et al. (2011):
@@ -118,6 +119,12 @@ def fill(domain, dx, radius, origin=None) -> Filling:
     if not np.any(fluid):
         raise ConfigError("dx", f"no lattice point of spacing {dx:g} m lies in the domain; refine dx")
     ghost = (sd > tol) & (sd < radius)
+    if np.any(ghost):                      # only those within one support of a fluid particle take part
+        from scipy.spatial import cKDTree
+
+        dist, _ = cKDTree(pts[fluid]).query(pts[ghost], distance_upper_bound=radius)
+        sel = np.nonzero(ghost)[0]
+        ghost[sel[~(dist < radius)]] = False
     gx, gsd = pts[ghost], sd[ghost]
     c = domain.closest_point(gx)
     n = domain.normal(gx)

@@ -677,15 +677,18 @@ class Scheme:
         u_new[self.n:] = self._ghost_vector(u_new)
         return u_new
 
-    def run(self, dt, n_steps, initial=None) -> dict:
+    def run(self, dt, n_steps, initial=None, record=None) -> dict:
         """Advance ``n_steps`` steps of ``dt`` (s) from t = 0 (module doc).
 
         Args:
             initial: None (rest), a dict with ``drho`` (kg/m^3) or ``p`` (Pa) and ``u`` ((N, d) m/s),
                 or a pair (drho, u); the zones' particles start on their wave whatever it says.
+            record: None, or a (P, N) matrix (dense or scipy.sparse) R: the probes' pressures R p^n
+                at every whole step are returned as ``record`` ((n_steps + 1, P), Pa).
 
         Returns:
-            dict(x=(N, d) m, drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step.
+            dict(x=(N, d) m, drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step
+            (and ``record`` where asked).
         """
         dt = positive("dt", dt)
         if isinstance(n_steps, (bool, np.bool_)) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
@@ -702,6 +705,10 @@ class Scheme:
         a = self.acceleration(drho)
         u = self._kick(u, a, 0.5 * dt, 0.5 * dt)
         goal = z.density(0.0) if z is not None else None
+        rec = None
+        if record is not None:
+            rec = np.empty((int(n_steps) + 1, record.shape[0]))
+            rec[0] = record @ (self.c0**2 * drho[:n])
         for step in range(int(n_steps)):
             t_new = (step + 1) * dt
             new = drho + dt * self.continuity_rate(drho, u)
@@ -715,6 +722,8 @@ class Scheme:
                 goal = goal_new
             new[n:] = self._ghost_scalar(new)
             drho = new
+            if rec is not None:
+                rec[step + 1] = record @ (self.c0**2 * drho[:n])
             a = self.acceleration(drho)
             u = self._kick(u, a, dt, t_new + 0.5 * dt)
         t = int(n_steps) * dt
@@ -722,7 +731,10 @@ class Scheme:
         if z is not None:
             u_out[z.driven] = z.velocity(t, d)[z.driven]
         drho, u_out = drho[:n], u_out[:n]
-        return dict(x=self.x.copy(), drho=drho, p=self.c0**2 * drho, u=u_out, t=t)
+        out = dict(x=self.x.copy(), drho=drho, p=self.c0**2 * drho, u=u_out, t=t)
+        if rec is not None:
+            out["record"] = rec
+        return out
 
 
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None, zones=(),
