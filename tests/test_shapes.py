@@ -170,7 +170,6 @@ def test_ghosts_of_an_exact_disc_mode_carry_its_mirror_image(kind):
     the mirror model's ghosts equal the field at the mirror point with the wall's sign to O(dx^2) — against
     the exact p(x_m) and u(x_m), and the rule: rigid p_g = p(x_m), u_g·n = -u(x_m)·n; release p_g = -p(x_m)."""
     R, dx = 1.0, 0.04
-    z = {"rigid": 3.0542, "release": 5.1356}[kind] if False else None
     row = [r for r in modes.disc_mode_zeros(kind, 10) if r["m"] == 2][0]
     dom = shapes.disc((0.0, 0.0), R)
     f = filling.fill(dom, dx, 2.6 * dx)
@@ -184,10 +183,12 @@ def test_ghosts_of_an_exact_disc_mode_carry_its_mirror_image(kind):
     p_g = gw.scalar(a, shape(f.x))
     u_g = gw.vector(a, grad(f.x))
     sign = 1.0 if kind == "rigid" else -1.0
-    p_m, u_m = shape(gw.mirror), grad(gw.mirror)
+    rg = np.linalg.norm(f.ghost_x, axis=1)
+    x_m = f.ghost_x * ((2 * R - rg) / rg)[:, None]           # the ghost reflected in the circle's tangent, by hand
+    p_m, u_m = shape(x_m), grad(x_m)
     scale = np.abs(shape(f.x)).max()
     assert np.abs(p_g - sign * p_m).max() < 0.02 * scale
-    n = gw.normal
+    n = f.ghost_x / rg[:, None]
     un_g, un_m = np.sum(u_g * n, 1), np.sum(u_m * n, 1)
     ut_g, ut_m = u_g - un_g[:, None] * n, u_m - un_m[:, None] * n
     gscale = np.abs(grad(f.x)).max()
@@ -195,5 +196,5 @@ def test_ghosts_of_an_exact_disc_mode_carry_its_mirror_image(kind):
     assert np.abs(ut_g - sign * ut_m).max() < 0.05 * gscale
     # first-order MLS: a linear field is interpolated exactly at every mirror point
     lin = 0.3 + 1.7 * f.x[:, 0] - 0.6 * f.x[:, 1]
-    np.testing.assert_allclose(a @ lin, 0.3 + 1.7 * gw.mirror[:, 0] - 0.6 * gw.mirror[:, 1], atol=1e-12)
+    np.testing.assert_allclose(a @ lin, 0.3 + 1.7 * x_m[:, 0] - 0.6 * x_m[:, 1], atol=1e-12)
     assert np.abs(p_g).max() > 0.1 * scale
