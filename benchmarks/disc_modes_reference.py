@@ -22,6 +22,11 @@ stability.symbol_nd, over M1 with the correction, through leapfrog, averaged ove
 so that ``scheme_rel_error`` = f_measured / f_scheme - 1 is the walls' (and the filling's) share,
 apart from the interior dispersion.
 
+Stability: the semi-discrete operator of each wall model (Scheme.rates applied to unit states, its
+eigenvalues λ) on small rooms — a box whose walls lie on the lattice (the mirror model is then
+the mirror wall), a disc, the box turned by 0.3 rad — gives the growth rate max Re λ in units of
+c0 / h, with and without the diffusion, under ``growth`` in the JSON.
+
 Writes DIR/disc_modes_reference.json (per run: each mode's m, n, f_exact_hz, f_measured_hz,
 rel_error; worst_mode_error_rel; the observed order of the worst error between resolutions),
 DIR/disc_modes_reference.png (worst error against points per wavelength) and
@@ -53,7 +58,7 @@ N_PROBES = 16
 H_RATIO = 1.3
 
 
-def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusion=0.1) -> dict:
+def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusion=0.1, coupling="interpolated") -> dict:
     """One run: the disc at ``ppw`` points per wavelength of the tenth mode; returns the modes and their errors."""
     exact = modes.disc_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)
     dx = c0 / exact[-1]["f_hz"] / ppw
@@ -78,7 +83,7 @@ def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusi
     dt, n_steps = reference.time_step(t_end, h, c0, cfl)
     t1 = time.perf_counter()
     scheme = reference.Scheme(f.x, f.volume, 1.2, c0, kern, h, ghosts=gw, correction="kgc", formulation="linear",
-                              diffusion=diffusion, diffusion_form="antuono")
+                              diffusion=diffusion, diffusion_form="antuono", ghost_coupling=coupling)
     out = scheme.run(dt, n_steps, initial={"p": p0, "u": 0.0}, record=rec)
     t_run = time.perf_counter() - t1
     p = out["record"]
@@ -111,7 +116,7 @@ def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusi
                          scheme_rel_error=fm / fs - 1.0))
     worst = max(abs(r["rel_error"]) for r in rows)
     worst_scheme = max(abs(r["scheme_rel_error"]) for r in rows)
-    return dict(wall=wall, model=model, ppw=ppw, dx=dx, h=h, n_fluid=int(f.x.shape[0]), n_ghosts=int(gw.x.shape[0]),
+    return dict(wall=wall, model=model, coupling=coupling, ppw=ppw, dx=dx, h=h, n_fluid=int(f.x.shape[0]), n_ghosts=int(gw.x.shape[0]),
                 dt=dt, n_steps=n_steps, t_end=t_end, cfl=cfl, diffusion=diffusion, amplitude_growth=growth, modes=rows,
                 worst_mode_error_rel=worst, worst_scheme_error_rel=worst_scheme, fill_time_s=t_fill, run_time_s=t_run)
 
@@ -125,6 +130,40 @@ def scheme_frequency(k, dx, dt, c0) -> float:
     theta = k * dx * np.stack([np.cos(phi), np.sin(phi)], 1)
     g = np.linalg.norm(symbol_nd(kern, H_RATIO, 2, theta), axis=1) / float(gradient_moment_nd(kern, H_RATIO, 2)[0, 0])
     return float(np.mean(2.0 / dt * np.arcsin(np.minimum(1.0, c0 * dt * g / (2 * dx))))) / (2 * np.pi)
+
+
+def growth_rates(diffusion) -> list:
+    """max Re λ h / c0 of the semi-discrete operator (module doc) per room, wall and model, δ = 0 and ``diffusion``."""
+    kern = get_kernel("cubic")
+    c, s = math.cos(0.3), math.sin(0.3)
+    rooms = [("box on the lattice 1 x 0.8 m", shapes.box((0.0, 0.0), (1.0, 0.8)), 0.08),
+             ("disc R = 0.5 m", shapes.disc((0.0, 0.0), 0.5), 0.06),
+             ("box 1 x 0.8 m turned 0.3 rad", shapes.polygon([[0, 0], [c, s], [c - 0.8 * s, s + 0.8 * c],
+                                                              [-0.8 * s, 0.8 * c]]), 0.08)]
+    out = []
+    for name, dom, dx in rooms:
+        h = H_RATIO * dx
+        f = filling.fill(dom, dx, kern.radius(h))
+        n = f.x.shape[0]
+        for wall in ("rigid", "release"):
+            for model in filling.MODELS:
+                gw = filling.ghost_wall(f, wall, kern, h, model=model)
+                row = dict(room=name, dx=dx, n_fluid=n, wall=wall, model=model)
+                for delta in (0.0, diffusion):
+                    sc = reference.Scheme(f.x, f.volume, 1.2, 340.0, kern, h, ghosts=gw, correction="kgc",
+                                          formulation="linear", diffusion=delta)
+                    m = np.zeros((3 * n, 3 * n))
+                    for k in range(3 * n):
+                        v = np.zeros(3 * n)
+                        v[k] = 1.0
+                        dr, acc = sc.rates(v[:n], v[n:].reshape(n, 2))
+                        m[:n, k], m[n:, k] = dr, acc.reshape(-1)
+                    row[f"max_re_h_over_c0_delta_{delta:g}"] = float(np.linalg.eigvals(m).real.max() * h / 340.0)
+                out.append(row)
+                print(f"growth {name:30s} {wall:7s} {model:6s} max Re λ h/c0: "
+                      + ", ".join(f"{k.split('_')[-1]}: {v:+.2e}" for k, v in row.items() if k.startswith("max_re")),
+                      flush=True)
+    return out
 
 
 def orders(runs, key="worst_mode_error_rel") -> list:
@@ -181,17 +220,22 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=1.0, help="record length, s (default %(default)s)")
     ap.add_argument("--cfl", type=float, default=1.4, help="c0 dt / h (default %(default)s)")
     ap.add_argument("--diffusion", type=float, default=0.1, help="Antuono's delta (default %(default)s)")
+    ap.add_argument("--coupling", default="interpolated", choices=list(reference.GHOST_COUPLINGS),
+                    help="how the ghosts enter eq. (4): solver/reference.py (default %(default)s)")
+    ap.add_argument("--no-growth", action="store_true", help="skip the growth rates of the wall models")
     args = ap.parse_args(argv)
     plt = harness.pyplot()
     out = harness.output_dir(args.out)
     t0 = time.perf_counter()
     filling_figure(out / "filling.png", plt)
+    growth = [] if args.no_growth else growth_rates(args.diffusion)
     series = []
     for wall in args.walls:
         for model in args.models:
             runs = []
             for ppw in (args.ppw if model == "mirror" else args.dummy_ppw):
-                r = run_disc(wall, model, ppw, t_end=args.t_end, cfl=args.cfl, diffusion=args.diffusion)
+                r = run_disc(wall, model, ppw, t_end=args.t_end, cfl=args.cfl, diffusion=args.diffusion,
+                             coupling=args.coupling)
                 runs.append(r)
                 print(f"{wall:7s} {model:6s} {ppw:5.1f} ppw N {r['n_fluid']:6d}: worst {r['worst_mode_error_rel']:.3e} "
                       f"(vs scheme {r['worst_scheme_error_rel']:.3e}) growth {r['amplitude_growth']:.2f} "
@@ -199,8 +243,9 @@ def main(argv=None) -> int:
                       + "\n  vs scheme " + " ".join(f"{x['scheme_rel_error']:+.1e}" for x in r["modes"]), flush=True)
             series.append(dict(wall=wall, model=model, runs=runs, orders=orders(runs),
                                orders_vs_scheme=orders(runs, "worst_scheme_error_rel")))
-    data = dict(radius_m=1.0, c0=340.0, cfl=args.cfl, diffusion=args.diffusion, t_end=args.t_end, series=series,
-                elapsed_s=time.perf_counter() - t0)
+    data = dict(radius_m=1.0, c0=340.0, cfl=args.cfl, diffusion=args.diffusion, coupling=args.coupling,
+                t_end=args.t_end, series=series,
+                growth=growth, elapsed_s=time.perf_counter() - t0)
     harness.write_json(out / f"{NAME}.json", data, harness.header(NAME, argv, precision="float64"))
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for s in series:

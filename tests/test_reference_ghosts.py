@@ -46,3 +46,32 @@ def test_ghosts_and_mirror_walls_together_are_refused():
     with pytest.raises(ConfigError) as e:
         rn.Scheme(f.x, 0.0025, RHO0, C0, "cubic", 0.065, walls=[Wall("rigid", 0.0, "low", 0)], ghosts=gw)
     assert e.value.parameter == "ghosts"
+
+
+@pytest.mark.parametrize("kind", ["rigid", "release"])
+def test_adjoint_coupling_on_a_box_with_walls_half_way_is_the_mirror_wall(kind):
+    """With every wall half-way between lattice lines (no particle on a wall) the adjoint coupling's eq. (4)
+    term is the mirror wall's: the run equals the box with mirror walls to round-off."""
+    dx, h = 0.05, 0.065
+    lo, hi = (-0.025, -0.025), (0.475, 0.325)
+    f = filling.fill(shapes.box(lo, hi), dx, 2.0 * h)
+    gw = filling.ghost_wall(f, kind, "cubic", h)
+    walls = [Wall(kind, lo[a], "low", a) for a in range(2)] + [Wall(kind, hi[a], "high", a) for a in range(2)]
+    rng = np.random.default_rng(5)
+    n = f.x.shape[0]
+    kw = dict(correction="kgc", formulation="linear", initial=(1e-4 * rng.standard_normal(n),
+                                                                1e-3 * rng.standard_normal((n, 2))))
+    dt = 0.5 * h / C0
+    mirror = rn.run(f.x, dx * dx, RHO0, C0, "cubic", h, dt, 25, walls=walls, **kw)
+    adj = rn.run(f.x, dx * dx, RHO0, C0, "cubic", h, dt, 25, ghosts=gw, ghost_coupling="adjoint", **kw)
+    np.testing.assert_allclose(adj["drho"], mirror["drho"], rtol=0, atol=1e-12 * np.abs(mirror["drho"]).max())
+    np.testing.assert_allclose(adj["u"], mirror["u"], rtol=0, atol=1e-12 * np.abs(mirror["u"]).max())
+
+
+def test_adjoint_coupling_needs_ghosts_and_linear_rates():
+    f = filling.fill(shapes.box((0, 0), (0.5, 0.5)), 0.05, 0.13)
+    gw = filling.ghost_wall(f, "rigid", "cubic", 0.065)
+    for kw in (dict(ghosts=gw, formulation="paper"), dict(formulation="linear")):
+        with pytest.raises(ConfigError) as e:
+            rn.Scheme(f.x, 0.0025, RHO0, C0, "cubic", 0.065, ghost_coupling="adjoint", **kw)
+        assert e.value.parameter == "ghost_coupling"

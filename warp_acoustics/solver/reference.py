@@ -75,6 +75,18 @@ term): δρ_g = s_g Σ_j A_gj δρ_j, u_g = T_g Σ_j A_gj u_j, G_g = T_g Σ_j A_
 the particles x, s_g and T_g the wall's sign and map). On a box filled on the lattice of its
 mirror walls, with the mirror model, this is the mirror wall (A_g· one particle, weight 1).
 
+Interpolated ghosts make the semi-discrete operator non-normal, and some of its eigenvalues grow
+(benchmarks/disc_modes_reference.py measures the rates). ``ghost_coupling="adjoint"`` (linear
+rates only) keeps the ghosts' pressure in eq. (5) as above and replaces their velocity in eq. (4)
+by the adjoint of that coupling, so that the pairs (fluid, ghost) exchange no energy that the
+pairs (ghost, fluid) do not return: in eq. (4) of fluid particle i the ghost pairs keep u_i·w_ig
+and, in place of -Σ_g u_g·w_ig,
+
+    + (1 / V_i) Σ_g A_gi s_g Σ_k V_k w_kg · u_k          (k: the fluid neighbours of ghost g)
+
+which is the mirror wall's term where A is a mirror (each ghost one partner, no particle on the
+wall: a particle on the wall is its own image, which this form does not see).
+
 Sums over pairs are ``np.bincount`` over the pair list built once, so one step costs a few
 vectorised passes over the pairs.
 """
@@ -94,6 +106,7 @@ from warp_acoustics.validation import non_negative, periods, positive
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
 DIFFUSION_FORMS = ("antuono", "molteni")
+GHOST_COUPLINGS = ("interpolated", "adjoint")
 
 
 # ---- input checks ------------------------------------------------------------------------------
@@ -508,6 +521,7 @@ class Scheme:
         ghosts: None or an interpolated-ghost wall (filling.GhostWall-like: ``x`` (G, d), ``volume`` (G,),
             ``indptr``, ``indices``, ``weights`` the CSR over x, ``drho_sign`` (G,), ``u_map`` (G, d, d));
             not with ``walls``.
+        ghost_coupling: "interpolated" (the ghosts' states in both equations) or "adjoint" (module doc).
         correction: "none" or "kgc"; formulation: "paper" or "linear".
         diffusion: delta >= 0 (0: none); diffusion_form: "antuono" or "molteni".
 
@@ -518,7 +532,8 @@ class Scheme:
     """
 
     def __init__(self, x, volume, rho0, c0, kernel, h, box=None, sources=(), h_source=None, zones=(), walls=(),
-                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None):
+                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None,
+                 ghost_coupling="interpolated"):
         x = _positions(x)
         n, d = x.shape
         volume = _volumes(volume, n)
@@ -559,6 +574,14 @@ class Scheme:
         if correction == "kgc":
             w = _corrected(self.kgc, i, w)
         self.i, self.j = i, j
+        self._adjoint = None
+        if _choice("ghost_coupling", ghost_coupling, GHOST_COUPLINGS) == "adjoint":
+            if self._ghosts is None or not self.linear:
+                raise ConfigError("ghost_coupling", "adjoint needs interpolated ghosts (ghosts=) and "
+                                  "formulation=\"linear\"; allowed otherwise: interpolated")
+            gp = (i < n) & (j >= n)
+            self._adjoint = (i[gp], j[gp] - n, [np.ascontiguousarray(volume[i[gp]] * w[gp, a]) for a in range(d)],
+                             self._ghosts[2].T.tocsr())
         self.zones = _Zones(list(zones), x, radius, self.rho0, self.c0, n_all) if len(zones) else None
         driven = self.zones.driven if self.zones is not None else np.zeros(n_all, dtype=bool)
         self.driven = driven[:n]
@@ -646,6 +669,20 @@ class Scheme:
 
     def continuity_rate(self, dr, vel) -> np.ndarray:
         """Eq. (4) (+ D with diffusion), kg/(m^3 s); 0 on driven particles."""
+        if self._adjoint is not None:
+            ai, ag, vw, at = self._adjoint
+            g = self._n_all - self.n
+            flux = np.zeros(g)
+            for a in range(self.dim):
+                flux += np.bincount(ag, weights=vw[a] * vel[ai, a], minlength=g)
+            vel = vel.copy()
+            vel[self.n:] = 0.0
+            rate = self._continuity(dr, vel)
+            rate[:self.n] += (at @ (self._ghosts[3] * flux)) / self.volume
+            return rate
+        return self._continuity(dr, vel)
+
+    def _continuity(self, dr, vel) -> np.ndarray:
         i, j = self._ri, self._rj
         rho = self._rho(dr)
         terms = np.zeros(i.size)
@@ -662,6 +699,17 @@ class Scheme:
         pr = self.c0**2 * dr / rho**2
         s = pr[i] + pr[j]
         return np.stack([-np.bincount(i, weights=s * wa, minlength=self._n_all) for wa in self._w], axis=-1)
+
+    def rates(self, drho, u):
+        """The semi-discrete rates of a fluid state: (dδρ/dt (n,), du/dt (n, d)) of eqs. (4)-(5) (+ D),
+        the ghosts (mirror or interpolated) filled from ``drho`` (n,) kg/m^3 and ``u`` (n, d) m/s;
+        zones and sources left out. Linear in the state with ``formulation="linear"``."""
+        g = self._n_all - self.n
+        dr = np.concatenate([np.asarray(drho, dtype=np.float64).reshape(self.n), np.zeros(g)])
+        vel = np.concatenate([np.asarray(u, dtype=np.float64).reshape(self.n, self.dim), np.zeros((g, self.dim))])
+        dr[self.n:] = self._ghost_scalar(dr)
+        vel[self.n:] = self._ghost_vector(vel)
+        return self.continuity_rate(dr, vel)[:self.n], self.acceleration(dr)[:self.n]
 
     # -- the time loop ---------------------------------------------------------------------------------
 
@@ -738,13 +786,14 @@ class Scheme:
 
 
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None, zones=(),
-        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None) -> dict:
+        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None,
+        ghost_coupling="interpolated") -> dict:
     """:class:`Scheme` (same arguments) advanced ``n_steps`` steps of ``dt`` from ``initial``: see :meth:`Scheme.run`.
 
     With walls, ``initial`` and the result are on the particles the walls keep (Scheme.kept)."""
     return Scheme(x, volume, rho0, c0, kernel, h, box=box, sources=sources, h_source=h_source, zones=zones, walls=walls,
                   correction=correction, formulation=formulation, diffusion=diffusion,
-                  diffusion_form=diffusion_form, ghosts=ghosts).run(dt, n_steps, initial)
+                  diffusion_form=diffusion_form, ghosts=ghosts, ghost_coupling=ghost_coupling).run(dt, n_steps, initial)
 
 
 def run_configured(particles, medium, config, t_end, boundaries=None) -> dict:
