@@ -6,7 +6,9 @@ ghosts (``mirror``: Marrone et al. 2011, MLS at the mirror point; ``dummy``: Ada
 Shepard at the ghost), run by solver/reference.py (cubic spline, h = 1.3 dx, gradient correction,
 linear rates, Antuono's density diffusion δ = 0.1 (``--diffusion``; without it the interpolated
 ghosts let a grid-scale mode grow: ``--diffusion 0`` shows it), CFL 1.4 (``--cfl``)). At t = 0 a Gaussian pressure pulse (width 0.12 R) sits
-off-centre at (0.37, 0.21) R, so that every m is excited; the air is at rest.
+off-centre at r0 = 0.68 R, 25 degrees (so that every m is excited; r0 is where the smallest
+|J_m(z_mn r0)| of the ten lowest rigid and release modes is largest: no mode has a node there); the
+air is at rest.
 
 Measurement: three rings of 16 probes (r = 0.45, 0.65, 0.85 R, interpolated by first-order MLS)
 record p(t) at every step. On each ring the azimuthal projections Σ_k p_k(t) cos(m θ_k) and
@@ -75,7 +77,7 @@ def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusi
 
     ip, ix, iw = filling.interpolation_weights(probes, f.x, f.volume, kern, h, order=1)
     rec = csr_matrix((iw, ix, ip), shape=(probes.shape[0], f.x.shape[0]))
-    centre, sigma = np.array([0.37, 0.21]) * radius, 0.12 * radius
+    centre, sigma = 0.68 * radius * np.array([math.cos(math.radians(25)), math.sin(math.radians(25))]), 0.12 * radius
     p0 = np.exp(-np.sum((f.x - centre) ** 2, axis=1) / (2 * sigma**2))
     cfl = default_cfl(2) if cfl is None else cfl
     if not np.all(np.isfinite(p0)):
