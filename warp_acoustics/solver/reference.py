@@ -68,6 +68,25 @@ meet), which after every drift and kick copies its partner's state with the wall
 (rigid: δρ even, normal u odd; release: δρ odd, tangential u odd) and, for Antuono's term,
 its G mirrored like u; the ghosts are neighbours, their own rows are never evaluated.
 
+Interpolated ghosts (``ghosts``, a :class:`warp_acoustics.model.filling.GhostWall`, for walls of
+any shape): ghost particles at given positions whose states are linear combinations of the
+fluid's, refreshed where the mirror ghosts are (after every drift and kick, and G for Antuono's
+term): δρ_g = s_g Σ_j A_gj δρ_j, u_g = T_g Σ_j A_gj u_j, G_g = T_g Σ_j A_gj G_j (A a CSR over
+the particles x, s_g and T_g the wall's sign and map). On a box filled on the lattice of its
+mirror walls, with the mirror model, this is the mirror wall (A_g· one particle, weight 1).
+
+Interpolated ghosts make the semi-discrete operator non-normal, and some of its eigenvalues grow
+(benchmarks/disc_modes_reference.py measures the rates). ``ghost_coupling="adjoint"`` (linear
+rates only) keeps the ghosts' pressure in eq. (5) as above and replaces their velocity in eq. (4)
+by the adjoint of that coupling, so that the pairs (fluid, ghost) exchange no energy that the
+pairs (ghost, fluid) do not return: in eq. (4) of fluid particle i the ghost pairs keep u_i·w_ig
+and, in place of -Σ_g u_g·w_ig,
+
+    + (1 / V_i) Σ_g A_gi s_g Σ_k V_k w_kg · u_k          (k: the fluid neighbours of ghost g)
+
+which is the mirror wall's term where A is a mirror (each ghost one partner, no particle on the
+wall: a particle on the wall is its own image, which this form does not see).
+
 Sums over pairs are ``np.bincount`` over the pair list built once, so one step costs a few
 vectorised passes over the pairs.
 """
@@ -87,6 +106,7 @@ from warp_acoustics.validation import non_negative, periods, positive
 CORRECTIONS = ("none", "kgc")
 FORMULATIONS = ("paper", "linear")
 DIFFUSION_FORMS = ("antuono", "molteni")
+GHOST_COUPLINGS = ("interpolated", "adjoint")
 
 
 # ---- input checks ------------------------------------------------------------------------------
@@ -498,6 +518,10 @@ class Scheme:
         sources: PointSource objects; h_source: their smoothing length, m (default h).
         zones: SourceZone (driven) or TransparentZone-like (``zone``, ``profile``) entries.
         walls: boundaries.Wall-like entries (``kind``, ``position``, ``side``, ``axis``): see :func:`wall_images`.
+        ghosts: None or an interpolated-ghost wall (filling.GhostWall-like: ``x`` (G, d), ``volume`` (G,),
+            ``indptr``, ``indices``, ``weights`` the CSR over x, ``drho_sign`` (G,), ``u_map`` (G, d, d));
+            not with ``walls``.
+        ghost_coupling: "interpolated" (the ghosts' states in both equations) or "adjoint" (module doc).
         correction: "none" or "kgc"; formulation: "paper" or "linear".
         diffusion: delta >= 0 (0: none); diffusion_form: "antuono" or "molteni".
 
@@ -508,7 +532,8 @@ class Scheme:
     """
 
     def __init__(self, x, volume, rho0, c0, kernel, h, box=None, sources=(), h_source=None, zones=(), walls=(),
-                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono"):
+                 correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None,
+                 ghost_coupling="interpolated"):
         x = _positions(x)
         n, d = x.shape
         volume = _volumes(volume, n)
@@ -529,8 +554,12 @@ class Scheme:
         x, volume = x[kept], volume[kept]
         n = x.shape[0]
         self.x, self.n, self.dim, self.volume, self.kept = x, n, d, volume, kept
+        self._ghosts = self._ghost_wall(ghosts, walls, n, d) if ghosts is not None else None
+        gv = volume[self._partner]
+        if self._ghosts is not None:
+            gx, gv = self._ghosts[0], self._ghosts[1]
         n_all = self._n_all = n + gx.shape[0]
-        xa, va = np.concatenate([x, gx]), np.concatenate([volume, volume[self._partner]])
+        xa, va = np.concatenate([x, gx]), np.concatenate([volume, gv])
         i, j, rv = pairs(xa, radius, box)
         grad = kernel_gradient(rv, kern, self.h)
         vj = va[j]
@@ -545,6 +574,14 @@ class Scheme:
         if correction == "kgc":
             w = _corrected(self.kgc, i, w)
         self.i, self.j = i, j
+        self._adjoint = None
+        if _choice("ghost_coupling", ghost_coupling, GHOST_COUPLINGS) == "adjoint":
+            if self._ghosts is None or not self.linear:
+                raise ConfigError("ghost_coupling", "adjoint needs interpolated ghosts (ghosts=) and "
+                                  "formulation=\"linear\"; allowed otherwise: interpolated")
+            gp = (i < n) & (j >= n)
+            self._adjoint = (i[gp], j[gp] - n, [np.ascontiguousarray(volume[i[gp]] * w[gp, a]) for a in range(d)],
+                             self._ghosts[2].T.tocsr())
         self.zones = _Zones(list(zones), x, radius, self.rho0, self.c0, n_all) if len(zones) else None
         driven = self.zones.driven if self.zones is not None else np.zeros(n_all, dtype=bool)
         self.driven = driven[:n]
@@ -565,6 +602,42 @@ class Scheme:
         self._src = source_weights(x, self.volume, sources, kern, self.h if h_source is None else h_source,
                                    box) if sources else []
 
+    # -- ghosts --------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _ghost_wall(ghosts, walls, n, d):
+        """(positions (G, d), volumes (G,), A as scipy CSR (G x n), s (G,), T (G, d, d)) of an interpolated wall."""
+        from scipy.sparse import csr_matrix
+
+        if walls:
+            raise ConfigError("ghosts", "one wall model at a time: give walls (mirror planes) or ghosts, not both")
+        try:
+            gx = np.asarray(ghosts.x, dtype=np.float64).reshape(-1, d)
+            g = gx.shape[0]
+            gv = _volumes(ghosts.volume, g)
+            a = csr_matrix((np.asarray(ghosts.weights, dtype=np.float64), np.asarray(ghosts.indices),
+                            np.asarray(ghosts.indptr)), shape=(g, n))
+            sign = np.broadcast_to(np.asarray(ghosts.drho_sign, dtype=np.float64), (g,)).copy()
+            umap = np.broadcast_to(np.asarray(ghosts.u_map, dtype=np.float64), (g, d, d)).copy()
+        except (AttributeError, TypeError, ValueError) as err:
+            raise ConfigError("ghosts", f"must be a GhostWall (model.filling) over the {n} particles in {d}D: {err}") \
+                from None
+        return gx, gv, a, sign, umap
+
+    def _ghost_scalar(self, s) -> np.ndarray:
+        """The ghosts' δρ from the fluid's s[:n]: a mirror wall's partner copy with its sign, or s_g (A s)_g."""
+        if self._ghosts is None:
+            return self._drho_sign * s[self._partner]
+        _, _, a, sign, _ = self._ghosts
+        return sign * (a @ s[:self.n])
+
+    def _ghost_vector(self, v) -> np.ndarray:
+        """The ghosts' u (or G) from the fluid's v[:n]: partner copy with u_sign, or T_g (A v)_g."""
+        if self._ghosts is None:
+            return self._u_sign * v[self._partner]
+        _, _, a, _, umap = self._ghosts
+        return np.einsum("gab,gb->ga", umap, a @ v[:self.n])
+
     # -- rates ---------------------------------------------------------------------------------------
 
     def _rho(self, dr):
@@ -580,7 +653,7 @@ class Scheme:
         diff = dr[j] - dr[i]
         raw = np.stack([np.bincount(i, weights=diff * vg, minlength=self._n_all) for vg in vgrad], axis=-1)
         g = np.einsum("pab,pb->pa", inv, raw)
-        g[self.n:] = self._u_sign * g[self._partner]
+        g[self.n:] = self._ghost_vector(g)
         return g
 
     def diffusion_rate(self, dr) -> np.ndarray:
@@ -596,6 +669,20 @@ class Scheme:
 
     def continuity_rate(self, dr, vel) -> np.ndarray:
         """Eq. (4) (+ D with diffusion), kg/(m^3 s); 0 on driven particles."""
+        if self._adjoint is not None:
+            ai, ag, vw, at = self._adjoint
+            g = self._n_all - self.n
+            flux = np.zeros(g)
+            for a in range(self.dim):
+                flux += np.bincount(ag, weights=vw[a] * vel[ai, a], minlength=g)
+            vel = vel.copy()
+            vel[self.n:] = 0.0
+            rate = self._continuity(dr, vel)
+            rate[:self.n] += (at @ (self._ghosts[3] * flux)) / self.volume
+            return rate
+        return self._continuity(dr, vel)
+
+    def _continuity(self, dr, vel) -> np.ndarray:
         i, j = self._ri, self._rj
         rho = self._rho(dr)
         terms = np.zeros(i.size)
@@ -613,6 +700,17 @@ class Scheme:
         s = pr[i] + pr[j]
         return np.stack([-np.bincount(i, weights=s * wa, minlength=self._n_all) for wa in self._w], axis=-1)
 
+    def rates(self, drho, u):
+        """The semi-discrete rates of a fluid state: (dδρ/dt (n,), du/dt (n, d)) of eqs. (4)-(5) (+ D),
+        the ghosts (mirror or interpolated) filled from ``drho`` (n,) kg/m^3 and ``u`` (n, d) m/s;
+        zones and sources left out. Linear in the state with ``formulation="linear"``."""
+        g = self._n_all - self.n
+        dr = np.concatenate([np.asarray(drho, dtype=np.float64).reshape(self.n), np.zeros(g)])
+        vel = np.concatenate([np.asarray(u, dtype=np.float64).reshape(self.n, self.dim), np.zeros((g, self.dim))])
+        dr[self.n:] = self._ghost_scalar(dr)
+        vel[self.n:] = self._ghost_vector(vel)
+        return self.continuity_rate(dr, vel)[:self.n], self.acceleration(dr)[:self.n]
+
     # -- the time loop ---------------------------------------------------------------------------------
 
     def _kick(self, u, a, tau, t_new):
@@ -624,18 +722,21 @@ class Scheme:
             if z.any_relaxed:
                 u_new = z.relax(u, u_new, z.velocity(t_new - tau, self.dim), goal_new, tau)
             u_new[z.driven] = goal_new[z.driven]
-        u_new[self.n:] = self._u_sign * u_new[self._partner]
+        u_new[self.n:] = self._ghost_vector(u_new)
         return u_new
 
-    def run(self, dt, n_steps, initial=None) -> dict:
+    def run(self, dt, n_steps, initial=None, record=None) -> dict:
         """Advance ``n_steps`` steps of ``dt`` (s) from t = 0 (module doc).
 
         Args:
             initial: None (rest), a dict with ``drho`` (kg/m^3) or ``p`` (Pa) and ``u`` ((N, d) m/s),
                 or a pair (drho, u); the zones' particles start on their wave whatever it says.
+            record: None, or a (P, N) matrix (dense or scipy.sparse) R: the probes' pressures R p^n
+                at every whole step are returned as ``record`` ((n_steps + 1, P), Pa).
 
         Returns:
-            dict(x=(N, d) m, drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step.
+            dict(x=(N, d) m, drho=(N,) kg/m^3, p=(N,) Pa, u=(N, d) m/s, t=n_steps dt) at the last whole step
+            (and ``record`` where asked).
         """
         dt = positive("dt", dt)
         if isinstance(n_steps, (bool, np.bool_)) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
@@ -647,11 +748,15 @@ class Scheme:
         if z is not None:
             drho[z.members] = z.density(0.0)[z.members]
             u[z.members] = z.velocity(0.0, d)[z.members]
-        drho[n:] = self._drho_sign * drho[self._partner]
-        u[n:] = self._u_sign * u[self._partner]
+        drho[n:] = self._ghost_scalar(drho)
+        u[n:] = self._ghost_vector(u)
         a = self.acceleration(drho)
         u = self._kick(u, a, 0.5 * dt, 0.5 * dt)
         goal = z.density(0.0) if z is not None else None
+        rec = None
+        if record is not None:
+            rec = np.empty((int(n_steps) + 1, record.shape[0]))
+            rec[0] = record @ (self.c0**2 * drho[:n])
         for step in range(int(n_steps)):
             t_new = (step + 1) * dt
             new = drho + dt * self.continuity_rate(drho, u)
@@ -663,8 +768,10 @@ class Scheme:
                     new = z.relax(drho, new, goal, goal_new, dt)
                 new[z.driven] = goal_new[z.driven]
                 goal = goal_new
-            new[n:] = self._drho_sign * new[self._partner]
+            new[n:] = self._ghost_scalar(new)
             drho = new
+            if rec is not None:
+                rec[step + 1] = record @ (self.c0**2 * drho[:n])
             a = self.acceleration(drho)
             u = self._kick(u, a, dt, t_new + 0.5 * dt)
         t = int(n_steps) * dt
@@ -672,17 +779,21 @@ class Scheme:
         if z is not None:
             u_out[z.driven] = z.velocity(t, d)[z.driven]
         drho, u_out = drho[:n], u_out[:n]
-        return dict(x=self.x.copy(), drho=drho, p=self.c0**2 * drho, u=u_out, t=t)
+        out = dict(x=self.x.copy(), drho=drho, p=self.c0**2 * drho, u=u_out, t=t)
+        if rec is not None:
+            out["record"] = rec
+        return out
 
 
 def run(x, volume, rho0, c0, kernel, h, dt, n_steps, box=None, initial=None, sources=(), h_source=None, zones=(),
-        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono") -> dict:
+        walls=(), correction="none", formulation="paper", diffusion=0.0, diffusion_form="antuono", ghosts=None,
+        ghost_coupling="interpolated") -> dict:
     """:class:`Scheme` (same arguments) advanced ``n_steps`` steps of ``dt`` from ``initial``: see :meth:`Scheme.run`.
 
     With walls, ``initial`` and the result are on the particles the walls keep (Scheme.kept)."""
     return Scheme(x, volume, rho0, c0, kernel, h, box=box, sources=sources, h_source=h_source, zones=zones, walls=walls,
                   correction=correction, formulation=formulation, diffusion=diffusion,
-                  diffusion_form=diffusion_form).run(dt, n_steps, initial)
+                  diffusion_form=diffusion_form, ghosts=ghosts, ghost_coupling=ghost_coupling).run(dt, n_steps, initial)
 
 
 def run_configured(particles, medium, config, t_end, boundaries=None) -> dict:
