@@ -164,8 +164,8 @@ def measure(sc: FieldScene, config: SolverConfig):
     result = field_scene.run_field_scene(sc, config)
     # the start is the scene's initial field on the (fixed) particles: no run of its own, which would announce
     # itself as a run of one step of a vanishing dt
-    p0, u0 = sc.initial(result.x)
-    start = types.SimpleNamespace(x=result.x, p=np.asarray(p0), u=np.asarray(u0))
+    p0, u0 = sc.initial(result.positions)
+    start = types.SimpleNamespace(positions=result.positions, p=np.asarray(p0), velocity=np.asarray(u0))
     e0, _ = energy_per_particle(start, sc)
     e, two = energy_per_particle(result, sc)
     xc, amp = mode_amplitude(result.positions, result.p, prm["ky"], prm["dx"])
