@@ -9,12 +9,15 @@ particles and the solver of a FieldScene (on MPI ranks, the slabs of parallel/ra
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Optional, Sequence
 
 from warp_acoustics import validation
 
 from warp_acoustics.parallel import distributed
+from warp_acoustics.io.progress import say
+from warp_acoustics.model.resolution import check_resolution
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.parallel.ranks import DistributedSimulation
 from warp_acoustics.model.geometry import Box, box_lattice
@@ -86,9 +89,36 @@ class FieldScene:
         return self
 
 
+def check_memory(scene: FieldScene, config: SolverConfig):
+    """Refuse (ConfigError naming ``dx``) a run of ``scene`` with ``config`` whose memory estimate
+    (solver/memory.py: from N of the box and dx, before anything is allocated; each MPI rank its slab)
+    exceeds the memory available; returns the estimate."""
+    from warp_acoustics.model.config import resolve_device
+    from warp_acoustics.physics.kernels import get_kernel
+    from warp_acoustics.solver import memory
+
+    n = memory.lattice_count(scene.box, config.dx)
+    ranks = distributed.world_size()
+    dim = scene.box.dim
+    if ranks > 1:  # a rank's slab, its halo of two supports either side
+        reach = 2 * math.ceil(get_kernel(config.kernel).radius(config.h_ratio))
+        n = n // ranks + 2 * reach * max(n, 1) ** ((dim - 1) / dim) if dim > 1 else n // ranks + 2 * reach
+    c_max = max([scene.medium.c0] + [m.c0 for m, _ in scene.regions])
+    n_probes = len(scene.probes)
+    rows = memory.probe_rows(scene.t_end, config, c_max, scene.probe_interval) if n_probes else 0
+    ghosts = memory.ghosts_bound(int(n), dim, len(scene.walls), config.h_ratio, get_kernel(config.kernel))
+    return memory.check_scene(int(n), dim, config, resolve_device(config.device), multi=len(scene.regions) > 0,
+                              pml=len(scene.layers) > 0 and scene.absorber == "pml", n_probes=n_probes,
+                              probe_rows=rows, n_ghosts=ghosts, where=f" in scene {scene.name!r}")
+
+
 def build(scene: FieldScene, config: SolverConfig) -> Simulation:
     """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
     scene.validate()
+    check_memory(scene, config)  # before the particle set: refused in one line where it cannot fit
+    for text in check_resolution(scene.sources, scene.zones, min([scene.medium.c0] + [m.c0 for m, _ in scene.regions]),
+                                 config.dx, config.allow_under_resolved):
+        say(config.progress, f"warning: {text} (forced)", level=30)
     particles = box_lattice(scene.box, config.dx, jitter=scene.jitter, seed=scene.seed)
     extra = {}
     if len(scene.walls) or len(scene.layers) or len(scene.probes):

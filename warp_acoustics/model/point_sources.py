@@ -42,6 +42,11 @@ RICKER, GAUSSIAN, HARMONIC = 0, 1, 2
 
 #: spectral level, relative to the spectrum's peak, above which content counts (bandwidth_hz)
 SPECTRAL_FLOOR = 1e-3
+#: the level, relative to the amplitude spectrum's peak, down to which a source's content must be resolved
+#: (resolution_frequency_hz): half the peak (-6 dB). The 20 points per wavelength the method needs were
+#: measured on tones (benchmarks/resolution_limit.py); a pulse's content below half its peak is carried
+#: with that accuracy's error on a fraction of the signal, so it is not held to it.
+RESOLUTION_LEVEL = 0.5
 
 
 @dataclass(frozen=True)
@@ -207,6 +212,30 @@ def bandwidth_hz(source: PointSource) -> float:
         return f0 if source.ramp > 0.0 else math.inf
     # ricker: Newton on g(y) = y - ln y - (1 + ln(1/floor)), y = x^2 > 1 (g is increasing there)
     target = 1.0 + math.log(1.0 / SPECTRAL_FLOOR)
+    y = target + math.log(target)
+    for _ in range(50):
+        step = (y - math.log(y) - target) / (1.0 - 1.0 / y)
+        y -= step
+        if abs(step) < 1e-15 * y:
+            break
+    return f0 * math.sqrt(y)
+
+
+def resolution_frequency_hz(source: PointSource, level: float = RESOLUTION_LEVEL) -> float:
+    """The highest frequency at which ``source``'s amplitude spectrum is at least ``level`` of its peak, Hz:
+    the frequency the resolution check holds to its points per wavelength.
+
+    ricker: |Q^(f)| ∝ x^2 exp(-x^2), x = f / f0, peak e^-1 at x = 1: the root x > 1 of
+    x^2 exp(-x^2) = level e^-1 (level 1/2: x = 1.64). gaussian: exp(-x^2) = level, x = sqrt(ln(1/level))
+    (1/2: 0.833). harmonic: the tone, f0 (an abrupt start's broadband click is not held to it).
+    """
+    f0 = source.frequency
+    if source.waveform == "gaussian":
+        return f0 * math.sqrt(math.log(1.0 / level))
+    if source.waveform == "harmonic":
+        return f0
+    # ricker: Newton on g(y) = y - ln y - (1 + ln(1/level)), y = x^2 > 1 (g is increasing there)
+    target = 1.0 + math.log(1.0 / level)
     y = target + math.log(target)
     for _ in range(50):
         step = (y - math.log(y) - target) / (1.0 - 1.0 / y)

@@ -38,7 +38,7 @@ from warp_acoustics.io import files
 from warp_acoustics.model import presets
 from warp_acoustics.model.boundaries import Boundaries
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.geometry import Box
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.analysis.metrics import relative_errors, wave_metrics
 from warp_acoustics.io.output import probe_errors
@@ -269,10 +269,11 @@ def field_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: i
     ConfigError where ``dx`` leaves the domain shorter than a kernel support (naming the domain)."""
     box = duct_box(scene, config)
     support = get_kernel(config.kernel).radius(config.h_ratio * config.dx)
-    along = box_lattice(Box(box.lo[:1], box.hi[:1], (False,)), config.dx).x[:, 0]  # the lattice along x
-    span = float(np.ptp(along))
+    # the lattice along x (geometry.box_lattice's j0..j1), counted, not allocated: memory is checked in build
+    j0, j1 = math.ceil(box.lo[0] / config.dx - 1e-9), math.floor(box.hi[0] / config.dx + 1e-9)
+    span = float(j1 * config.dx - j0 * config.dx) if j1 > j0 else 0.0
     if span < support:  # the solver would say the same of the particles alone; this names the domain
-        raise ConfigError("dx", f"{config.dx:g} m places {along.size} particles along the "
+        raise ConfigError("dx", f"{config.dx:g} m places {max(j1 - j0 + 1, 0)} particles along the "
                           f"{scene.x_max - scene.x_min:g} m domain [{scene.x_min:g}, {scene.x_max:g}] m, spanning "
                           f"{span:.4g} m, less than the kernel support {support:.4g} m; refine dx")
     extra = {}

@@ -68,7 +68,7 @@ import warp as wp
 from warp_acoustics.solver import boundary_kernels as bnd
 from warp_acoustics.solver import step_kernels as eqn
 from warp_acoustics.io import progress as report
-from warp_acoustics.solver import zone_kernels
+from warp_acoustics.solver import memory, zone_kernels
 from warp_acoustics import validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.diffusion import Diffusion
@@ -212,6 +212,9 @@ class Simulation:
             return
         t0 = time.perf_counter()
         kind = structure_kind(structure, config, self.particles)
+        memory.check_scene(self.particles.n, self.dim, config, self.device, kind=kind, multi=self.multi,  # before allocating
+                           n_ghosts=0 if self.boundary is None else self.boundary.ghost_x.shape[0],
+                           pml=len(layers) > 0 and self.absorber == "pml")
         self.structure = build_structure(kind, config, self.particles, self.boundary, self.weight_rho0(), self.kernel,
                                          self.h, self.scalar, self.device)
         if self.structure.counts.min(initial=1) == 0:
