@@ -399,10 +399,72 @@ def _boundary_nd_cases():
         yield ("python", label, param, (lambda k: lambda: sim(**k))(kw))
 
 
+def _run_limits_cases():
+    """Issue 25: a run too large for memory, and a source below the resolution, refused before any step."""
+    from scenarios import periodic_pulse
+    from warp_acoustics.model.config import Medium as _Medium
+    from warp_acoustics.model.domain import FieldScene, build
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.solver import memory
+
+    yield ("command line", "one_way --dx 1e-7 (9e8 particles: too large for memory)", "--dx",
+           lambda: _cli("--dx", "1e-7"))
+    yield ("command line", "periodic_pulse --dim 3 --dx 0.01 (2.2e8 particles: too large for memory)", "--dx",
+           lambda: _field_cli(periodic_pulse, "--dim", "3", "--dx", "0.01", "--t-end", "0.001"))
+    yield ("python", "memory.check_scene: 1e10 particles in 3D", "dx",
+           lambda: memory.check_scene(10**10, 3, SolverConfig(dx=1e-3), None))
+    yield ("python", "memory.check of a 1 GiB run with 0.5 GiB free", "dx",
+           lambda: memory.check(memory.estimate(2_000_000, 3, SolverConfig(dx=0.01), "lattice"), host_free=2**29))
+
+    box2 = Box((0.0, 0.0), (4.0, 3.0), (True, True))
+
+    def scene(src, dx=0.04, **kw):
+        return build(FieldScene("room", box2, _Medium(343.0, 1.2), 0.01, 1.0, exact=lambda x, t, s: (x[:, 0], None),
+                                sources=[src], **kw), SolverConfig(dx=dx, h_ratio=1.3, cfl=1.5))
+
+    yield ("python", "2D scene: a 2 kHz Ricker at dx = 0.04 m (2.6 points per wavelength at 1.64 f0)", "dx",
+           lambda: scene(PointSource((1.3, 1.1), 1e-3, "ricker", 2000.0, 6e-4)))
+    yield ("python", "2D scene: a 1 kHz Gaussian at dx = 0.04 m", "dx",
+           lambda: scene(PointSource((1.3, 1.1), 1e-3, "gaussian", 1000.0, 6e-4)))
+    yield ("python", "2D scene: a 500 Hz tone at dx = 0.04 m (17 points per wavelength)", "dx",
+           lambda: scene(PointSource((1.3, 1.1), 1e-3, "harmonic", 500.0)))
+    yield ("python", "2D scene: a 300 Hz tone in a slower second medium (c0 = 200 m/s) at dx = 0.04 m", "dx",
+           lambda: scene(PointSource((1.3, 1.1), 1e-3, "harmonic", 300.0),
+                         regions=[(_Medium(200.0, 1.2), lambda x: x[:, 0] > 3.0)]))
+    cube = Box((0.0,) * 3, (1.0,) * 3, (True,) * 3)
+    yield ("python", "3D Simulation: a 1 kHz Ricker at dx = 0.05 m", "dx",
+           lambda: build(FieldScene("cube", cube, _Medium(), 0.01, 1.0, exact=lambda x, t, s: (x[:, 0], None),
+                                    sources=[PointSource((0.5,) * 3, 1e-3, "ricker", 1000.0, 2e-3)]),
+                         SolverConfig(dx=0.05, h_ratio=1.3, cfl=1.5)))
+    from warp_acoustics.scenes import field_scene as _fs  # noqa: F401 (the scene file's front end)
+    toml = os.path.join(tempfile.mkdtemp(prefix="bad_inputs_"), "room_2k.toml")
+    with open(os.path.join(os.path.dirname(__file__), "..", "examples", "room_2d.toml")) as f:
+        text = f.read().replace("frequency = 250.0", "frequency = 2000.0").replace("delay = 0.0048", "delay = 0.0006")
+    with open(toml, "w") as f:
+        f.write(text)
+    yield ("command line", "scene file: room_2d.toml with a 2 kHz Ricker at dx = 0.04 m", "--dx",
+           lambda: _scene_file_cli(toml))
+
+
+def _scene_file_cli(path):
+    """Run ``warp-acoustics run PATH`` in-process; return (status, stderr)."""
+    from warp_acoustics import command
+
+    err = _io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        try:
+            status = command.main(["run", path, "--quiet", "--no-figures", "--out",
+                                   tempfile.mkdtemp(prefix="bad_inputs_")])
+        except SystemExit as e:
+            status = e.code
+    return status, err.getvalue()
+
+
 def cases():
     """All cases as (where, what, parameter, callable)."""
     return (list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
-            + list(_boundary_nd_cases()))
+            + list(_boundary_nd_cases()) + list(_run_limits_cases()))
 
 
 def outcome(case) -> tuple:
