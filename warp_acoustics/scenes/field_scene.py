@@ -261,8 +261,10 @@ def _parser(name, description, add_arguments, prog, defaults, method_table):
                         "probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
-    cli.add_checkpoint_flags(parser.add_argument_group(
-        "runs (checkpoints; not for scenes that measure through several runs)"))
+    runs = parser.add_argument_group("runs (checkpoints; not for scenes that measure through several runs)")
+    cli.add_checkpoint_flags(runs)
+    runs.add_argument("--allow-under-resolved", action="store_true",  # model/resolution.py's opt-out
+                      help="run even with a source below the points per wavelength the method carries (a warning)")
     if defaults:
         parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
     return parser
