@@ -19,6 +19,9 @@ Further down, in 1, 2 and 3 dimensions: the periodic Gaussian pulse (:func:`peri
 
 from __future__ import annotations
 
+import contextlib as _contextlib
+import contextvars as _contextvars
+import dataclasses as _dataclasses
 import itertools as _itertools
 import math as _math
 
@@ -319,15 +322,146 @@ def monopole_velocity(r, t, source, rho0, c0, dim):
     return _green2d(r, t, source, c0, weight_cosh=True) / (2.0 * _math.pi * c0)
 
 
-def superpose(points, sources, t, rho0, c0, dim, box=None):
+#: relative tolerance of a Green2DTable: its interpolation error estimate, against the table's largest |g|
+GREEN2D_RTOL = 1e-9
+#: source-point pairs per chunk of superpose (closed forms, tables) and of a direct 2D quadrature, between checks
+_CHUNK_PAIRS = 1 << 18
+_CHUNK_DIRECT = 1 << 11
+_CHECK = _contextvars.ContextVar("warp_acoustics_exact_check", default=None)
+
+
+@_contextlib.contextmanager
+def checked(on_check):
+    """Within the block, :func:`superpose` (and the tables it builds) call ``on_check()`` between chunks.
+
+    ``on_check`` raises to stop the evaluation (e.g. on SIGINT: scenes/field_scene.py); a chunk is
+    at most ``_CHUNK_PAIRS`` source-point pairs of closed forms or table look-ups, or ``_CHUNK_DIRECT``
+    2D quadratures, so that checks come often. An ``on_check`` passed to :func:`superpose` itself wins.
+    """
+    token = _CHECK.set(on_check)
+    try:
+        yield
+    finally:
+        _CHECK.reset(token)
+
+
+def _no_check():
+    return None
+
+
+class Green2DTable:
+    """g(r) = ∫_0^inf Q'(t - (r/c0) cosh w) dw of one signal of unit amplitude at one time t, tabulated in r.
+
+    2D monopole fields are p = rho0 / (2 pi) Σ_j A_j g(r_j) (monopole_pressure); at a fixed t, g depends on r
+    alone and is the same for every source of one signal (waveform, frequency, delay, phase, ramp), so it is
+    computed once (by _green2d's quadrature) on nodes uniform in s = ln r (g ~ Q'(t) ln(1/r) near the source
+    is linear in s there) covering [r_lo, r_hi], and interpolated by the cubic through the 4 nodes around s.
+
+    Error: the cubic's error on a cell [s_k, s_k + h] is (σ + 1) σ (σ - 1) (σ - 2) h^4 g''''(ξ) / 24
+    (σ = (s - s_k) / h), largest in magnitude at the midpoint σ = 1/2 (9/16 h^4 |g''''| / 24). The table
+    measures that error at every cell's midpoint against the quadrature and halves h while more than 1/64
+    of the cells (and more than 4) exceed ``rtol`` times the largest |g|. It then keeps the halved grid (the
+    nodes and the midpoints: for g'''' smooth over a cell its error is 1/16 of the one measured) and marks
+    each cell whose measurement failed, with 2 fine cells either side, for direct quadrature: where g is not
+    smooth (an abrupt start's 1/sqrt front, a ramp's end, a pulse's edges) it is evaluated, not interpolated.
+    ``max_nodes`` caps the table's quadratures; cells still failing there are evaluated directly.
+    """
+
+    def __init__(self, source, t, c0, r_lo, r_hi, rtol=GREEN2D_RTOL, max_nodes=1 << 17, on_check=None):
+        _validation.instance("source", source, _PointSource)
+        self.unit = _dataclasses.replace(source, amplitude=1.0)
+        self.t, self.c0 = _validation.finite("t", t), _validation.positive("c0", c0)
+        r_lo = _validation.positive("r_lo", r_lo)
+        r_hi = max(_validation.positive("r_hi", r_hi), r_lo * (1.0 + 1e-6))
+        self.rtol = _validation.positive("rtol", rtol)
+        self._check = on_check or _no_check
+        wavelength = c0 / _quadrature_frequency(self.unit)
+        s_lo, s_hi = _math.log(r_lo), _math.log(r_hi)
+        h = min(wavelength / 64.0 / r_hi, (s_hi - s_lo) / 8.0)
+        n = int(np.ceil((s_hi - s_lo) / h))
+        h = (s_hi - s_lo) / n
+        self.s0 = s_lo - h                          # nodes s0 + k h, k = 0 .. n + 2: cells 1 .. n cover [s_lo, s_hi]
+        g = self._direct(self.s0 + h * np.arange(n + 3))
+        while True:
+            mid = self._direct(self.s0 + h * (np.arange(g.size - 1) + 0.5))
+            interp = (-g[:-3] + 9.0 * g[1:-2] + 9.0 * g[2:-1] - g[3:]) / 16.0   # cells 1 .. size - 3
+            scale = max(float(np.max(np.abs(g))), float(np.max(np.abs(mid))))
+            bad = np.abs(interp - mid[1:-1]) > self.rtol * scale
+            merged = np.empty(2 * g.size - 1)
+            merged[0::2], merged[1::2] = g, mid
+            g, h = merged, 0.5 * h
+            if int(bad.sum()) <= max(4, bad.size // 64) or 2 * g.size > max_nodes:
+                break
+        self.h, self.g, self.scale = h, g, scale
+        direct = np.zeros(g.size - 1, dtype=bool)      # per fine cell
+        for k in np.flatnonzero(bad) + 1:                # coarse cell k: fine cells 2k, 2k + 1
+            direct[max(2 * k - 2, 0):2 * k + 4] = True
+        self.direct = direct
+        self.n_direct_cells = int(direct.sum())
+
+    def _direct(self, s):
+        out = np.empty(s.size)
+        for a in range(0, s.size, _CHUNK_DIRECT):
+            self._check()
+            out[a:a + _CHUNK_DIRECT] = _green2d(np.exp(s[a:a + _CHUNK_DIRECT]), self.t, self.unit, self.c0, False)
+        return out
+
+    def __call__(self, r):
+        """g at distances ``r`` (m, within [r_lo, r_hi]), any shape."""
+        r = np.asarray(r, dtype=np.float64)
+        flat = r.reshape(-1)
+        u = (np.log(flat) - self.s0) / self.h
+        k = np.clip(np.floor(u).astype(np.int64), 1, self.g.size - 3)
+        f = u - k
+        g = self.g
+        out = (-f * (f - 1.0) * (f - 2.0) / 6.0 * g[k - 1] + (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0 * g[k]
+               - (f + 1.0) * f * (f - 2.0) / 2.0 * g[k + 1] + (f + 1.0) * f * (f - 1.0) / 6.0 * g[k + 2])
+        idx = np.flatnonzero(self.direct[k])
+        for a in range(0, idx.size, _CHUNK_DIRECT):
+            self._check()
+            sel = idx[a:a + _CHUNK_DIRECT]
+            out[sel] = _green2d(flat[sel], self.t, self.unit, self.c0, False)
+        return out.reshape(r.shape)
+
+
+def _signal_key(src):
+    return (src.waveform, src.frequency, src.delay, src.phase, src.ramp)
+
+
+def _pair_chunks(n_points, n_sources, per_chunk):
+    """(rows, cols) slices covering n_points x n_sources pairs, about ``per_chunk`` pairs each."""
+    cols = max(1, min(n_sources, per_chunk))
+    rows = max(1, per_chunk // cols)
+    for a in range(0, n_points, rows):
+        for b in range(0, n_sources, cols):
+            yield slice(a, a + rows), slice(b, b + cols)
+
+
+def _near_distances(pts, pos, reach, dim):
+    r = np.linalg.norm(pts[:, None, :] - pos[None, :, :], axis=2)
+    near = r < reach
+    _distances(r[near], dim)
+    return r, near
+
+
+def superpose(points, sources, t, rho0, c0, dim, box=None, on_check=None, method="auto"):
     """Sum of monopole_pressure (Pa) of ``sources`` at ``points`` (N, dim), m.
 
     ``box``: None (free field) or (dim,) periods per axis (np.inf or 0 for an open axis);
     on periodic axes every image source whose signal can have arrived by time t is added.
+
+    Sources of one signal (all fields but position and amplitude alike) are summed together,
+    p = Σ_j A_j f(r_j) with f the unit source's radial field, in chunks of source-point pairs with
+    ``on_check()`` (or that of :func:`checked`) called between them. 3D and 1D: the closed forms.
+    2D (``method``): ``"table"`` interpolates a :class:`Green2DTable` of f (within GREEN2D_RTOL of its
+    largest value, see there), ``"direct"`` integrates every pair (_green2d), ``"auto"`` takes the table
+    where it costs fewer quadratures than the pairs.
     """
     sources = list(sources)
     if isinstance(dim, (bool, np.bool_)) or dim not in (1, 2, 3):
         raise _ConfigError("dim", f"must be 1, 2 or 3, got {dim!r}")
+    if method not in ("auto", "table", "direct"):
+        raise _ConfigError("method", f"must be auto, table or direct, got {method!r}")
     t = _validation.finite("t", t)
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim == 1 and dim == 1:
@@ -335,7 +469,12 @@ def superpose(points, sources, t, rho0, c0, dim, box=None):
     if pts.ndim != 2 or pts.shape[1] != dim or not np.all(np.isfinite(pts)):
         raise _ConfigError("points", f"must be an (N, {dim}) array of finite coordinates in m")
     period = _validation.periods(box, dim)
+    check = on_check or _CHECK.get() or _no_check
     p = np.zeros(pts.shape[0])
+    if pts.shape[0] == 0:
+        return p
+    lo_pt, hi_pt = pts.min(axis=0), pts.max(axis=0)
+    groups = {}
     for src in sources:
         pos = np.asarray(src.position, dtype=np.float64)
         if pos.size != dim:
@@ -346,13 +485,58 @@ def superpose(points, sources, t, rho0, c0, dim, box=None):
             continue
         ranges = [range(-int(np.ceil(reach / L)) - 1, int(np.ceil(reach / L)) + 2) if np.isfinite(L) else range(0, 1)
                   for L in period]
+        group = groups.setdefault(_signal_key(src), (src, reach, [], []))
         for shift in _itertools.product(*ranges):
-            offset = np.array([s * L if np.isfinite(L) else 0.0 for s, L in zip(shift, period)])
-            r = np.linalg.norm(pts - (pos + offset), axis=1)
-            near = r < reach
-            if np.any(near):
-                p[near] += monopole_pressure(r[near], t, src, rho0, c0, dim)
+            image = pos + np.array([s * L if np.isfinite(L) else 0.0 for s, L in zip(shift, period)])
+            gap = np.linalg.norm(np.maximum(np.maximum(lo_pt - image, image - hi_pt), 0.0))
+            if gap < reach:                           # else no point lies within reach of this image
+                group[2].append(image)
+                group[3].append(src.amplitude)
+    for src, reach, positions, amplitudes in groups.values():
+        if not positions:
+            continue
+        pos, amp = np.array(positions), np.array(amplitudes)
+        unit = _dataclasses.replace(src, amplitude=1.0)
+        per_chunk = _CHUNK_PAIRS
+        if dim == 3:
+            radial = lambda r, u=unit: rho0 * u.dq(t - r / c0) / (4.0 * _math.pi * r)  # noqa: E731
+        elif dim == 1:
+            radial = lambda r, u=unit: 0.5 * rho0 * c0 * u.q(t - r / c0)  # noqa: E731
+        else:
+            radial = _radial_2d(pts, pos, unit, t, rho0, c0, reach, method, check)
+            if radial is None:
+                radial = lambda r, u=unit: rho0 / (2.0 * _math.pi) * _green2d(r, t, u, c0, False)  # noqa: E731
+                per_chunk = _CHUNK_DIRECT
+        for rows, cols in _pair_chunks(pts.shape[0], pos.shape[0], per_chunk):
+            check()
+            r, near = _near_distances(pts[rows], pos[cols], reach, dim)
+            f = np.zeros(r.shape)
+            f[near] = radial(r[near])
+            p[rows] += f @ amp[cols]
     return p
+
+
+def _radial_2d(pts, pos, unit, t, rho0, c0, reach, method, check):
+    """rho0 / (2 pi) g(r) by a Green2DTable over the pairs' distances within reach; None: integrate directly."""
+    if method == "direct":
+        return None
+    r_lo, r_hi, n_pairs = np.inf, 0.0, 0
+    for rows, cols in _pair_chunks(pts.shape[0], pos.shape[0], _CHUNK_PAIRS):
+        check()
+        r, near = _near_distances(pts[rows], pos[cols], reach, 2)
+        if np.any(near):
+            r_lo, r_hi = min(r_lo, float(r[near].min())), max(r_hi, float(r[near].max()))
+            n_pairs += int(near.sum())
+    if n_pairs == 0:
+        return lambda r: np.zeros(np.shape(r))
+    budget = n_pairs // 4
+    if method == "auto":
+        first = _math.log(max(r_hi, r_lo * (1.0 + 1e-6)) / r_lo) * r_hi * 64.0 * _quadrature_frequency(unit) / c0
+        if 2.0 * (first + 3.0) > budget:
+            return None
+    table = Green2DTable(unit, t, c0, r_lo, r_hi, max_nodes=max(budget, 1 << 12) if method == "auto" else 1 << 17,
+                         on_check=check)
+    return lambda r: rho0 / (2.0 * _math.pi) * table(r)
 
 
 def nodal_lines_2d(s1, s2, wavelength, n_max, extent=None, n_points=201):
