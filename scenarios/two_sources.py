@@ -171,6 +171,8 @@ def run_with_nodes(sc: FieldScene, config):
     result.metrics["max_node_error_wavelengths"] = max((abs(p["error_wavelengths"]) for p in pairs),
                                                        default=float("nan"))
     result.metrics["wavelength"] = lam
+    both = result.metrics.get("timing", {}), later.metrics.get("timing", {})
+    result.metrics["timing"] = {k: both[0][k] + both[1].get(k, 0.0) for k in both[0]}  # the two runs' phases summed
     result.line = (xl, amp2, amp2_exact, predicted)
     return result
 

@@ -20,6 +20,7 @@ writes the last state that passed the guard and exits 3.
 from __future__ import annotations
 
 import argparse
+import time
 from dataclasses import replace
 from typing import Callable, Optional, Sequence
 
@@ -32,7 +33,7 @@ from warp_acoustics.physics import analytic
 from warp_acoustics.model import presets
 from warp_acoustics.io import progress as report
 from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
-from warp_acoustics.errors import ConfigError
+from warp_acoustics.errors import ConfigError, SimulationInterrupted
 from warp_acoustics.model.geometry import Box, ParticleSet
 from warp_acoustics.analysis.metrics import relative_errors
 from warp_acoustics.model.probes import check_every, parse_positions
@@ -153,10 +154,16 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     raises :class:`SimulationDiverged` whose ``partial`` is a Result (``status = "diverged"``) of the
     last state that passed; on SIGINT/SIGTERM :class:`SimulationInterrupted` whose ``partial`` is a
     Result (``status = "interrupted"``) of the state at the check; either with the probes' record up
-    to that state.
+    to that state. SIGINT/SIGTERM while the exact solution is evaluated stop that evaluation within a chunk
+    (:func:`exact_solution`): SimulationInterrupted then carries the state with p_exact NaN.
+
+    metrics["timing"]: wall seconds of the phases this function runs: ``setup_s`` (the solver built: particles,
+    neighbours, sources), ``stepping_s`` (Simulation.run: warm-up with kernel compilation, steps, checks) and
+    ``exact_solution_s`` (scene.exact at the state returned); writing the output is the caller's.
     """
     validation.instance("scene", scene, FieldScene)
     validation.instance("config", config, SolverConfig)
+    t_setup = time.perf_counter()
     with report.slow_note(config.progress is True, COMPILE_NOTE):
         sim = build(scene, config)
     ps: ParticleSet = sim.particles
@@ -168,26 +175,71 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     free = sim.zone_of < 0
     base = run_record(scene, config, resume)
     base.update(dim=ps.dim, error_region=scene.region_name, n_error_points=int(mask.sum()))
+    timing = {"setup_s": time.perf_counter() - t_setup}
 
     def result(snap: Snapshot, status: str) -> Result:
-        p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
+        if "t_run" in timing:
+            timing["stepping_s"] = time.perf_counter() - timing.pop("t_run")
+        t_exact = time.perf_counter()
+        p_ex, u_ex, stopped = exact_solution(scene, snap, sim)
+        timing["exact_solution_s"] = time.perf_counter() - t_exact
+        if stopped is not None:
+            status = "interrupted"
         err = relative_errors(snap.p, p_ex, mask, scene.p_ref)
         m = dict(base, status=status, rms_error_rel=err["rms_error_rel"], max_error_rel=err["max_error_rel"])
+        m["timing"] = dict(timing)
+        if stopped is not None:
+            m.update(interrupted_by=stopped, interrupted_step=snap.step, exact_solution="interrupted: not evaluated")
         if u_ex is not None:
             du = np.linalg.norm(snap.u - u_ex, axis=1)[mask]
             m["rms_velocity_error_rel"] = float(np.sqrt(np.mean(du**2)) * scene.medium.rho0 * scene.medium.c0
                                                 / scene.p_ref) if du.size else float("nan")
         m.update(run_metrics(sim, snap, scene.medium.c0, free))
-        return Result(scene=scene, config=config, t=snap.t, positions=snap.x, p=snap.p, p_exact=p_ex,
-                      velocity=snap.u, velocity_exact=u_ex, driven=~free, mask=mask, metrics=m, status=status,
-                      probes=probe_samples(sim, status, snap.step, scene.probe_interval), source_weights=sim.source_weights())
+        res = Result(scene=scene, config=config, t=snap.t, positions=snap.x, p=snap.p, p_exact=p_ex,
+                     velocity=snap.u, velocity_exact=u_ex, driven=~free, mask=mask, metrics=m, status=status,
+                     probes=probe_samples(sim, status, snap.step, scene.probe_interval), source_weights=sim.source_weights())
+        if stopped is not None:
+            raise SimulationInterrupted(snap.step, snap.t, stopped, partial=res, state=None)
+        return res
 
     # only what is asked for
     runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
                                   checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
             if v is not None and not (isinstance(v, (int, float)) and v == 0)}
-    return run_to_result(lambda: sim.run(scene.t_end, initial=initial, on_check=None if on_check is None else (
-        lambda done, n: on_check(sim, done, n)), **runs), result)
+
+    def run():
+        timing["t_run"] = time.perf_counter()
+        return sim.run(scene.t_end, initial=initial, on_check=None if on_check is None else (
+            lambda done, n: on_check(sim, done, n)), **runs)
+
+    return run_to_result(run, result)
+
+
+class _ExactStopped(Exception):
+    pass
+
+
+def exact_solution(scene: FieldScene, snap: Snapshot, sim) -> tuple:
+    """(p_exact, u_exact, None) of ``scene.exact`` at the snapshot; (NaN, None, signal name) if SIGINT/SIGTERM
+    came while it was evaluated.
+
+    The evaluation runs under progress.stop_on_signals and analytic.checked: analytic.superpose looks at the
+    stop request between its chunks, so a stop is obeyed within a chunk (well under a second), not at the
+    end of the exact solution's evaluation.
+    """
+    stop = report.StopRequest()
+
+    def check():
+        if stop.reason is not None:
+            raise _ExactStopped
+
+    try:
+        with report.stop_on_signals(stop), analytic.checked(check):
+            p_ex, u_ex = scene.exact(snap.x, snap.t, sim)
+            check()
+    except _ExactStopped:
+        return np.full(snap.x.shape[0], np.nan), None, stop.reason
+    return p_ex, u_ex, None
 
 
 #: the method the 2D/3D scenes (and scene files) run unless they say otherwise (scene.METHOD_DEFAULTS_ND: the
