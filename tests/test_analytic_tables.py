@@ -105,8 +105,14 @@ def test_sigint_during_the_exact_solution_stops_it():
     src = SIGNALS["harmonic ramp"]
     sources = cluster(src, 400, 0.05, 4)
     pts = np.random.default_rng(5).uniform(0.0, 3.0, (400, 2))
-    scene = types.SimpleNamespace(exact=lambda x, t, sim: (an.superpose(x, sources, t, RHO0, C0, 2, method="direct"),
-                                                          None))
+    finished = []
+
+    def exact(x, t, sim):
+        p = an.superpose(x, sources, t, RHO0, C0, 2, method="direct")
+        finished.append(1)
+        return p, None
+
+    scene = types.SimpleNamespace(exact=exact)
     snap = types.SimpleNamespace(x=pts, t=0.02)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
@@ -114,6 +120,6 @@ def test_sigint_during_the_exact_solution_stops_it():
         p, u, stopped = field_scene.exact_solution(scene, snap, None)
     finally:
         timer.cancel()
-    assert stopped == "SIGINT"
+    assert stopped == "SIGINT" and not finished        # stopped inside the evaluation, not after it
     assert np.all(np.isnan(p)) and u is None
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the handler put back
