@@ -12,7 +12,8 @@ Linear waves superpose, so a scene with several zones sums their waves.
 
 Further down, in 1, 2 and 3 dimensions: the periodic Gaussian pulse (:func:`periodic_gaussian`,
 :func:`min_sigma`), the fields of monopole point sources (:func:`monopole_pressure`,
-:func:`monopole_velocity`, :func:`superpose`, :func:`nodal_lines_2d`), rigid-room modes
+:func:`monopole_velocity`, :func:`superpose` with its tabulated 2D Green's function
+:class:`Green2DTable` and its stop checks :func:`checked`, :func:`nodal_lines_2d`), rigid-room modes
 (:func:`room_mode_frequencies`) and the coefficients of an interface between two media
 (:func:`interface_coefficients`, :func:`snell_angle`).
 """
