@@ -123,3 +123,12 @@ def test_sigint_during_the_exact_solution_stops_it():
     assert stopped == "SIGINT" and not finished        # stopped inside the evaluation, not after it
     assert np.all(np.isnan(p)) and u is None
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the handler put back
+
+
+def test_a_field_scene_reports_the_seconds_of_its_phases():
+    from scenarios import wall_source
+
+    res = wall_source.run(width=1.0, height=1.5, t_end=0.003, progress=False)
+    timing = res.metrics["timing"]
+    assert set(timing) == {"setup_s", "stepping_s", "exact_solution_s"} and all(v >= 0.0 for v in timing.values())
+    assert res.status == "ok" and np.isfinite(res.metrics["rms_error_rel"])
