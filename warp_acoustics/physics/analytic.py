@@ -439,7 +439,10 @@ def _pair_chunks(n_points, n_sources, per_chunk):
 
 
 def _near_distances(pts, pos, reach, dim):
-    r = np.linalg.norm(pts[:, None, :] - pos[None, :, :], axis=2)
+    r2 = np.zeros((pts.shape[0], pos.shape[0]))
+    for a in range(pts.shape[1]):
+        r2 += (pts[:, a, None] - pos[None, :, a]) ** 2
+    r = np.sqrt(r2)
     near = r < reach
     _distances(r[near], dim)
     return r, near
@@ -487,16 +490,16 @@ def superpose(points, sources, t, rho0, c0, dim, box=None, on_check=None, method
         ranges = [range(-int(np.ceil(reach / L)) - 1, int(np.ceil(reach / L)) + 2) if np.isfinite(L) else range(0, 1)
                   for L in period]
         group = groups.setdefault(_signal_key(src), (src, reach, [], []))
-        for shift in _itertools.product(*ranges):
-            image = pos + np.array([s * L if np.isfinite(L) else 0.0 for s, L in zip(shift, period)])
-            gap = np.linalg.norm(np.maximum(np.maximum(lo_pt - image, image - hi_pt), 0.0))
-            if gap < reach:                           # else no point lies within reach of this image
-                group[2].append(image)
-                group[3].append(src.amplitude)
+        shifts = np.array(list(_itertools.product(*ranges)), dtype=np.float64).reshape(-1, dim)
+        images = pos[None, :] + shifts * np.where(np.isfinite(period), period, 0.0)[None, :]
+        gap = np.linalg.norm(np.maximum(np.maximum(lo_pt[None, :] - images, images - hi_pt[None, :]), 0.0), axis=1)
+        images = images[gap < reach]                  # else no point lies within reach of the image
+        group[2].append(images)
+        group[3].append(np.full(images.shape[0], src.amplitude))
     for src, reach, positions, amplitudes in groups.values():
-        if not positions:
+        pos, amp = np.concatenate(positions), np.concatenate(amplitudes)
+        if pos.shape[0] == 0:
             continue
-        pos, amp = np.array(positions), np.array(amplitudes)
         unit = _dataclasses.replace(src, amplitude=1.0)
         per_chunk = _CHUNK_PAIRS
         if dim == 3:
