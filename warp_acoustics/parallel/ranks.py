@@ -238,6 +238,9 @@ class DistributedSimulation:
         # the host's set-up of the whole set (checks, media, walls' cut and ghosts, probes' tables, zones' plan,
         # sources' weights), alike on every rank; the structure and the arrays are each rank's own (below)
         setup = Simulation(particles, medium, config, sources=sources, host_only=True, **kwargs)
+        if setup.boundary is not None and setup.boundary.interpolated is not None:
+            raise ConfigError("walls", "an interpolated-ghost wall (a shaped domain) runs on one process; its "
+                              "ghosts read many particles, which the slabs' halos do not carry")
         kind = planned_kind(setup)
         self.whole_build = False  # every structure is built for the slab alone (no rank builds the whole set)
         t0 = time.perf_counter()

@@ -174,7 +174,8 @@ class Diffusion:
     m^d of the particles the structure indexes (real ones, then the walls' ghosts); the box
     (geometry.Box: minimum image); dx m; the kernel and h m; delta, form, c0 (m/s), the
     linear flag; the number of real particles; the walls' (partner, velocity signs) device
-    arrays or None; ``share(*arrays)``: the halo exchange (a no-op on one process); the
+    arrays (or, for an interpolated-ghost wall, ``refresh(G)`` filling the ghosts' G:
+    solver/ghost_walls.py) or None; ``share(*arrays)``: the halo exchange (a no-op on one process); the
     run's scalar type and device; ``values``: the pair weights (P, c) float64 in the structure's
     loop order, given instead of computed from the geometry (a rank's slab: the whole set's rows,
     whose x_ji on the lattice is the offset times dx, not x_j - x_i: other bits), or None.
@@ -231,7 +232,9 @@ class Diffusion:
         wp.launch(self.gradient_k, self.n, inputs=[self.table, drho, self.lmat], outputs=[self.grad],
                   device=self.device)
         self.share(self.grad)
-        if self.ghosts is not None and self.ghosts[0].shape[0]:
+        if callable(self.ghosts):  # an interpolated-ghost wall: G_g = T_g Σ_k A_gk G_k (solver/ghost_walls.py)
+            self.ghosts(self.grad)
+        elif self.ghosts is not None and self.ghosts[0].shape[0]:
             partner, sign = self.ghosts
             wp.launch(self.mirror_k, partner.shape[0], inputs=[self.n, partner, sign], outputs=[self.grad],
                       device=self.device)

@@ -96,6 +96,7 @@ from warp_acoustics.physics.equations import store_density
 from warp_acoustics.solver.step_kernels import PAPER, RIEMANN, store_density_media
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.probes import weights
+from warp_acoustics.solver.ghost_walls import check_ghost_wall, is_ghost_wall
 
 
 # the PML's outer end damped in every component: a layer's particles within this many spacings of its deepest
@@ -126,10 +127,13 @@ class PreparedBoundaries:
     relax: np.ndarray
     sigma: np.ndarray
     sigma_axes: np.ndarray
+    interpolated: Any = None  # a ghost wall's solver/ghost_walls.InterpolatedGhosts (then no partners), or None
 
     def with_ghost_order(self, order: np.ndarray) -> "PreparedBoundaries":
         """The same treatment with the ghosts renumbered: ghost e of the result is ghost ``order[e]`` of this
         one (positions, partners, signs and volumes alike; the particles' arrays unchanged)."""
+        if self.interpolated is not None:
+            raise ConfigError("walls", "an interpolated-ghost wall takes the CSR structure, not the band")
         order = np.asarray(order, dtype=np.int64)
         return PreparedBoundaries(self.keep, self.ghost_x[order], self.partner[order], self.drho_sign[order],
                           self.u_sign[order], self.ghost_volume[order], self.relax, self.sigma, self.sigma_axes)
@@ -160,6 +164,17 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
     n, d = x.shape
     tol = 1e-6 * dx
     walls, layers = tuple(walls), tuple(layers)
+    shaped = [w for w in walls if is_ghost_wall(w)]
+    interpolated = None
+    if shaped:  # a shaped domain's wall (solver/ghost_walls.py): its ghosts, no cut, no partners
+        if len(shaped) != len(walls) or len(shaped) > 1:
+            raise ConfigError("walls", "one wall model at a time: one interpolated-ghost wall (filling.GhostWall) "
+                              "or plane walls (boundaries.Wall), not both")
+        if np.ndim(c0):
+            raise ConfigError("regions", "an interpolated-ghost wall takes one medium (its ghosts carry none of "
+                              "their own); leave regions out")
+        interpolated = check_ghost_wall(shaped[0], n, d)
+        walls = ()
     keep = np.ones(n, dtype=bool)
     for k, w in enumerate(walls):
         validation.instance("walls", w, Wall)
@@ -238,6 +253,10 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
             if b != a:
                 sigma_axes[end, b] += rate[end]
     relax = np.flatnonzero(sigma > 0.0)
+    if interpolated is not None:
+        return PreparedBoundaries(keep, interpolated.x, np.zeros(0, dtype=np.int32), np.zeros(0), np.zeros((0, d)),
+                                  interpolated.volume, relax.astype(np.int32), sigma[relax], sigma_axes[relax],
+                                  interpolated)
     return PreparedBoundaries(keep, gx, partner.astype(np.int32), drho_sign, u_sign, vf[partner], relax.astype(np.int32),
                       sigma[relax], sigma_axes[relax])
 
@@ -276,6 +295,8 @@ def interpolation_table(x_all: np.ndarray, volume_all: np.ndarray, box, probes, 
     """
     pts = probe_positions(x_all.shape[1], box, probes)
     for k, w in enumerate(walls):
+        if is_ghost_wall(w):  # a shaped domain: its filling knows its inside, the run only its particles
+            continue
         outside = ~w.fluid(pts)
         if np.any(outside):
             a = int(np.flatnonzero(outside)[0])

@@ -22,6 +22,7 @@ import warp as wp
 
 from warp_acoustics.solver import boundary_kernels as bnd
 from warp_acoustics.solver import step_kernels as eqn
+from warp_acoustics.solver.ghost_walls import GhostRefresh
 from warp_acoustics.solver.state_arrays import StateArrays
 
 
@@ -52,6 +53,9 @@ class BoundaryStep:
         self.drho_sign = wp.array(boundary.drho_sign, dtype=s, device=dev)
         self.u_sign = wp.array(np.ascontiguousarray(boundary.u_sign), dtype=vec, device=dev)
         self.split = wp.zeros(boundary.relax.size, dtype=vec, device=dev) if self.pml else None
+        self.ghosts = None  # an interpolated-ghost wall's refresh (solver/ghost_walls.py), or None
+        if getattr(boundary, "interpolated", None) is not None:
+            self.ghosts = GhostRefresh(boundary.interpolated, state, n_real, medium.rho0, medium.c0, linear)
         self.factor = self.half_factor = None  # set_time_step
         self.kernels = bnd.make_kernels(state.dim, s)
         if self.pml:
@@ -65,11 +69,12 @@ class BoundaryStep:
 
     def kernel_list(self) -> list:
         """The kernels this part launches (to load them before the run)."""
-        return list(self.kernels.values())
+        return list(self.kernels.values()) + (self.ghosts.kernel_list() if self.ghosts is not None else [])
 
     def device_arrays(self) -> list:
         """The device arrays held here that a run's memory counts (the factors aside, as they are per dt)."""
-        return [a for a in (self.partner, self.relax, self.drho_sign, self.u_sign, self.split) if a is not None]
+        return [a for a in (self.partner, self.relax, self.drho_sign, self.u_sign, self.split) if a is not None] + (
+            self.ghosts.device_arrays() if self.ghosts is not None else [])
 
     def named(self) -> dict:
         """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``), nothing else."""
@@ -121,6 +126,8 @@ class BoundaryStep:
     def mirror_density(self, buf: int) -> None:
         """δρ of the ghosts (buffer ``buf``) from their partners, with the walls' signs."""
         st = self.state
+        if self.ghosts is not None:
+            self.ghosts.density(buf)
         if not self.boundary.partner.size:
             return
         kernel, media = self.kernels["mirror_density"], list(self.medium)
@@ -148,6 +155,13 @@ class BoundaryStep:
     def mirror_velocity(self) -> None:
         """u and du/dt of the ghosts from their partners, with the walls' signs."""
         st = self.state
+        if self.ghosts is not None:
+            self.ghosts.velocity()
         if self.boundary.partner.size:
             wp.launch(self.kernels["mirror_velocity"], self.boundary.partner.size,
                       inputs=[self.n_real, self.partner, self.u_sign], outputs=[st.u, st.du_dt], device=st.device)
+
+    def gradient_ghosts(self):
+        """What the density diffusion mirrors its gradient G with (physics/diffusion.Diffusion's ``ghosts``): the
+        mirror walls' (partner, u_sign) device arrays, or an interpolated wall's refresh ``refresh(G)``."""
+        return self.ghosts.vector if self.ghosts is not None else (self.partner, self.u_sign)

@@ -377,7 +377,7 @@ class Simulation:
             raise ConfigError("regions", "density diffusion takes one medium: δρ jumps at an interface where p is "
                               "continuous, so diffusing δρ would push mass across it; use diffusion 0 with regions")
         x_all, v_all = self._all_points()
-        ghosts = (boundary.partner, boundary.u_sign) if boundary is not None else None
+        ghosts = boundary.gradient_ghosts() if boundary is not None else None
         return Diffusion(self.structure, x_all, v_all, self.particles.box, self.particles.dx, self.kernel, self.h,
                            c.diffusion, c.diffusion_form, self.medium.c0, self.linear, self.particles.n, ghosts,
                            self._share, self.scalar, self.device, values=self.diffusion_values)

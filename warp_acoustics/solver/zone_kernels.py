@@ -99,6 +99,9 @@ def check_boundaries(zones, walls: Sequence[Wall], layers: Sequence[Layer], radi
     a pressure-release one does not (the wave's p is not 0 on it). A layer normal to the axis
     may not overlap the zone; one along the axis crosses the zone's slab and would damp its wave.
     """
+    if any(not isinstance(w, Wall) for w in walls):
+        raise ConfigError("zones", "plane-wave source zones are slabs across a box closed by plane walls; an "
+                          "interpolated-ghost wall (a shaped domain) takes none")
     for k, (z, _) in enumerate(_split(zones)):
         for w in walls:
             if w.axis == z.axis:
