@@ -17,7 +17,7 @@ from warp_acoustics import validation
 from warp_acoustics.parallel import distributed
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.parallel.ranks import DistributedSimulation
-from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.solver.simulation import Simulation
 
 
@@ -48,6 +48,8 @@ class FieldScene:
             (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
         regions: several media: (Medium, inside) pairs over ``medium`` (Simulation's ``regions``).
         interface_form: how the media are coupled (step_kernels.INTERFACE_FORMS).
+        particles: a geometry.ParticleSet to run instead of the box's lattice (a shaped domain's fluid,
+            model/filling.py, whose wall is a filling.GhostWall in ``walls``); None: the box's lattice.
         zones: plane-wave source zones (sources.SourceZone driven, zone_kernels.TransparentZone;
             Simulation's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
             from the 1D declaration (scene.run_scene).
@@ -77,6 +79,7 @@ class FieldScene:
     regions: Sequence = ()
     interface_form: str = "riemann"
     zones: Sequence = ()
+    particles: Optional[ParticleSet] = None
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -89,7 +92,8 @@ class FieldScene:
 def build(scene: FieldScene, config: SolverConfig) -> Simulation:
     """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
     scene.validate()
-    particles = box_lattice(scene.box, config.dx, jitter=scene.jitter, seed=scene.seed)
+    particles = scene.particles if scene.particles is not None else box_lattice(scene.box, config.dx,
+                                                                                  jitter=scene.jitter, seed=scene.seed)
     extra = {}
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,

@@ -1,0 +1,245 @@
+"""The modes of a circular room (2D) with a curved rigid or release wall: measured against f_mn = c0 z_mn / (2 π R).
+
+The disc of radius R is filled by model/filling.py (the square lattice clipped to the disc, wall ghosts
+within one kernel support of the surface) and closed by interpolated ghosts (``mirror`` model:
+first-order MLS at each ghost's mirror point across the local surface, Marrone et al. 2011; the Warp
+solver's walls=[GhostWall], solver/ghost_walls.py). Exact: z_mn the zeros of J'_m (rigid, the
+constant mode left out) or of J_m (release), physics/modes.py.
+
+At t = 0 a Gaussian pressure pulse (width 0.12 R) sits at r0 = 0.68 R, 25 degrees (no one of the
+ten lowest rigid or release modes has a node there), the air at rest. Three rings of 16 probes
+(r = 0.45, 0.65, 0.85 R, SPH-interpolated) record p(t) every step. On each ring the azimuthal
+projections Σ_k p_k(t) cos(m θ_k) and Σ_k p_k(t) sin(m θ_k) keep the modes of angular order m, so
+that modes of different m a fraction of a percent apart are measured apart; each projection's
+spectrum peaks come from scenarios/room_modes.spectrum_peaks, and mode (m, n) is the peak nearest
+f_mn among those of channel m above 1 % of its largest, from the ring and projection where it is
+strongest. The ten lowest distinct frequencies are measured; ``--ppw`` is the points per wavelength
+of the tenth (dx = c0 / (f_10 ppw)).
+
+metrics.json: ``modes`` (the ten lowest as {m, n, multiplicity, f_measured_hz, f_exact_hz, rel_error})
+and ``worst_mode_error_rel``. The field at t_end has no closed form here: ``rms_error_rel`` is NaN
+(an empty error region). The figure: the filling (fluid, ghosts, surface) and each mode's error.
+
+The method's defaults: cubic spline, h = 1.3 dx, gradient correction, linear rates, Antuono's
+density diffusion δ = 0.1 (the interpolated ghosts let grid-scale modes grow without it) and
+CFL 1.4 (docs/shaped_domains.md measures both).
+
+    python -m scenarios.disc_room --radius 1 --c0 340 --wall rigid --ppw 20 --out results/disc_room
+"""
+
+import math
+import sys
+
+import numpy as np
+
+from scenarios.room_modes import spectrum_peaks
+from warp_acoustics import validation
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.model import filling, shapes
+from warp_acoustics.model.config import Medium
+from warp_acoustics.model.geometry import Box, ParticleSet
+from warp_acoustics.physics import modes as disc_modes
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.scenes import field_scene
+from warp_acoustics.scenes.field_scene import FieldScene, add_float
+
+NAME = "disc_room"
+N_MODES = 10
+RINGS = (0.45, 0.65, 0.85)
+N_PROBES = 16
+WALLS = ("rigid", "release")
+DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0)
+#: the method (module doc)
+METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, diffusion_form="antuono",
+                       cfl=1.4)
+DX_HELP = "c0 / (f_10 ppw): --ppw points per wavelength of the tenth mode"
+
+
+def disc_dx(radius: float, c0: float, wall: str, ppw: float) -> float:
+    """dx = c0 / (f_10 ppw), m: ``ppw`` points per wavelength of the tenth lowest mode."""
+    f10 = disc_modes.disc_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)[-1]["f_hz"]
+    return c0 / f10 / validation.positive("ppw", ppw)
+
+
+def probe_positions(radius: float) -> tuple:
+    """(positions (3 * 16, 2) m, their angles (16,)): the rings of probes."""
+    theta = 2.0 * np.pi * np.arange(N_PROBES) / N_PROBES
+    ring = np.stack([np.cos(theta), np.sin(theta)], 1)
+    return np.concatenate([r * radius * ring for r in RINGS]), theta
+
+
+def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0) -> FieldScene:
+    """The disc room at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s, t_end s."""
+    for name, value in (("radius", radius), ("c0", c0), ("rho0", rho0), ("ppw", ppw), ("t-end", t_end),
+                        ("amplitude", amplitude)):
+        validation.positive(name, value)
+    validation.choice("wall", wall, WALLS)
+    kern = get_kernel(config.kernel)
+    h = config.h_ratio * config.dx
+    dom = shapes.disc((0.0, 0.0), radius)
+    fill = filling.fill(dom, config.dx, kern.radius(h))
+    gw = filling.ghost_wall(fill, wall, kern, h, model="mirror")
+    box = Box((-radius, -radius), (radius, radius), (False, False))
+    particles = ParticleSet(fill.x, fill.volume, box, None, config.dx)
+    exact_modes = disc_modes.disc_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)
+    centre = 0.68 * radius * np.array([math.cos(math.radians(25.0)), math.sin(math.radians(25.0))])
+    sigma = 0.12 * radius
+    if sigma < config.dx:
+        raise ConfigError("ppw", f"the pulse (width {sigma:.4g} m) needs dx <= {sigma:.4g} m; raise ppw")
+    probes, _ = probe_positions(radius)
+
+    def initial(x):
+        p = amplitude * np.exp(-np.sum((x - centre) ** 2, axis=1) / (2 * sigma**2))
+        return p, np.zeros_like(x)
+
+    def exact(x, t, sim):  # no closed form for the field at t: the modes are the measurement
+        return np.full(x.shape[0], np.nan), None
+
+    params = dict(radius=radius, c0=c0, rho0=rho0, wall=wall, ppw=ppw, t_end=t_end, amplitude=amplitude,
+                  dx=config.dx, centre=centre.tolist(), sigma=sigma, n_fluid=int(fill.x.shape[0]),
+                  n_ghosts=int(gw.x.shape[0]), f_exact_hz=[m["f_hz"] for m in exact_modes])
+    sc = FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
+                    initial=initial, region=lambda x: np.zeros(x.shape[0], dtype=bool),
+                    region_name="none (the modes are measured)", params=params,
+                    figure=lambda result, path: figure(result, path, fill), walls=[gw], probes=probes,
+                    probe_interval=1, probe_method="sph", particles=particles)
+    return sc
+
+
+def mode_metrics(result) -> list:
+    """The ten lowest modes: exact and measured (module doc), each {m, n, multiplicity, f_exact_hz, f_measured_hz,
+    rel_error}."""
+    prm, rec = result.scene.params, result.probes
+    exact = disc_modes.disc_mode_frequencies(prm["radius"], N_MODES, c0=prm["c0"], wall=prm["wall"])
+    _, theta = probe_positions(prm["radius"])
+    t, p = rec.t, rec.p
+    f_hi, f_lo = 1.25 * exact[-1]["f_hz"], 0.5 * exact[0]["f_hz"]
+    rows = []
+    for mode in exact:
+        m = mode["m"]
+        best = None
+        for k in range(len(RINGS)):
+            ring = p[:, k * N_PROBES:(k + 1) * N_PROBES]
+            for proj in (np.cos(m * theta), np.sin(m * theta)):
+                sig = ring @ proj
+                if not np.any(sig != 0.0) or np.ptp(sig) < 1e-12 * np.abs(p).max():
+                    continue
+                peaks = spectrum_peaks(t, sig, f_hi, f_lo=f_lo)
+                if not peaks:
+                    continue
+                top = max(a for _, a in peaks)
+                fp, a = min(((fq, a) for fq, a in peaks if a > 1e-2 * top), key=lambda q: abs(q[0] - mode["f_hz"]))
+                if best is None or a > best[1]:
+                    best = (fp, a)
+        fm = best[0] if best is not None else float("nan")
+        rows.append(dict(m=m, n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
+                         f_measured_hz=fm, rel_error=fm / mode["f_hz"] - 1.0))
+    return rows
+
+
+def run_with_modes(sc: FieldScene, config):
+    result = field_scene.run_field_scene(sc, config)
+    rows = mode_metrics(result)
+    result.metrics["modes"] = rows
+    result.metrics["worst_mode_error_rel"] = max(abs(r["rel_error"]) for r in rows)
+    return result
+
+
+def _scene_keywords(kw: dict) -> dict:
+    return {k: kw[k] for k in DEFAULTS}
+
+
+def method_defaults_of(kw: dict) -> dict:
+    kw = dict(DEFAULTS, **kw)
+    validation.choice("wall", kw["wall"], WALLS)
+    dx = disc_dx(validation.positive("radius", kw["radius"]), validation.positive("c0", kw["c0"]), kw["wall"],
+                 kw["ppw"])
+    return dict(METHOD_DEFAULTS, dx=dx)
+
+
+def run(preset: str = None, **kwargs):
+    """Run from Python (scene parameters or SolverConfig fields as keywords); dx from ppw as on the command line."""
+    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs, method_defaults_of, preset, 2)
+    return run_with_modes(scene(config, **_scene_keywords(dict(DEFAULTS, **scene_kw))), config)
+
+
+def add_arguments(parser):
+    g = parser.add_argument_group("scene")
+    add_float(g, "--radius", DEFAULTS["radius"], "radius of the room, m")
+    add_float(g, "--c0", DEFAULTS["c0"], "sound speed, m/s")
+    add_float(g, "--rho0", DEFAULTS["rho0"], "density, kg/m^3")
+    g.add_argument("--wall", default=DEFAULTS["wall"], choices=WALLS, help="the wall (default %(default)s)")
+    add_float(g, "--ppw", DEFAULTS["ppw"], "points per wavelength of the tenth mode (sets dx)")
+    add_float(g, "--t-end", DEFAULTS["t_end"], "record length, s")
+    add_float(g, "--amplitude", DEFAULTS["amplitude"], "pulse amplitude, Pa")
+
+
+def build(args, config) -> FieldScene:
+    return scene(config, args.radius, args.c0, args.rho0, args.wall, args.ppw, args.t_end, args.amplitude)
+
+
+def method_defaults(args) -> dict:
+    return method_defaults_of(vars(args))
+
+
+def figure(result, path, fill=None) -> None:
+    """(a) the filling: fluid particles, wall ghosts, the surface, the probes; (b) measured and exact mode
+    frequencies; (c) each mode's relative error. ``fill``: the scene's filling.Filling."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    prm, rows = result.scene.params, result.metrics.get("modes", [])
+    fig, ax = plt.subplots(1, 3, figsize=(17, 5.6))
+    if fill is not None:
+        ax[0].scatter(fill.x[:, 0], fill.x[:, 1], s=2, color="tab:blue", label=f"fluid ({fill.x.shape[0]})")
+        ax[0].scatter(fill.ghost_x[:, 0], fill.ghost_x[:, 1], s=4, marker="x", color="tab:red",
+                      label=f"wall ghosts ({fill.ghost_x.shape[0]})")
+    th = np.linspace(0, 2 * np.pi, 400)
+    ax[0].plot(prm["radius"] * np.cos(th), prm["radius"] * np.sin(th), color="k", lw=1.2, label="wall")
+    probes, _ = probe_positions(prm["radius"])
+    ax[0].scatter(probes[:, 0], probes[:, 1], s=14, facecolors="none", edgecolors="tab:green", label="probes")
+    ax[0].plot(*prm["centre"], "k*", ms=9, label="pulse centre")
+    ax[0].set_aspect("equal")
+    ax[0].set_title(f"(a) filling: dx = {prm['dx']:.4g} m ({prm['ppw']:g} points per wavelength of the 10th mode)",
+                    fontsize=10)
+    ax[0].legend(fontsize=7, loc="upper right")
+    if rows:
+        k = np.arange(len(rows))
+        labels = [f"{r['m']},{r['n']}" for r in rows]
+        ax[1].plot(k, [r["f_exact_hz"] for r in rows], "ks", mfc="none", ms=9, label="exact c0 z_mn / (2 π R)")
+        ax[1].plot(k, [r["f_measured_hz"] for r in rows], "o", color="tab:red", ms=4, label="measured")
+        ax[1].set_ylabel("f (Hz)")
+        ax[1].set_title("(b) mode frequencies", fontsize=10)
+        ax[1].legend(loc="upper left", fontsize=8)
+        ax[2].bar(k, [100 * r["rel_error"] for r in rows], width=0.6, color="tab:blue")
+        ax[2].axhline(0.0, color="k", lw=0.7)
+        ax[2].set_ylabel("measured / exact - 1 (%)")
+        ax[2].set_title(f"(c) relative error: worst {100 * result.metrics['worst_mode_error_rel']:.3f} %",
+                        fontsize=10)
+        ax[2].grid(alpha=0.3)
+        for a in ax[1:]:
+            a.set_xticks(k)
+            a.set_xticklabels(labels, fontsize=8)
+            a.set_xlabel("mode (m, n)")
+    cfg = result.config
+    fig.suptitle(f"Disc room R = {prm['radius']:g} m, {prm['wall']} interpolated-ghost wall, {cfg.kernel} "
+                 f"h = {cfg.h_ratio:g} dx, {cfg.correction}, δ = {cfg.diffusion:g}, CFL {cfg.cfl:g}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def method_table() -> dict:
+    return {"2D": dict(METHOD_DEFAULTS, dx=DX_HELP)}
+
+
+def main(argv=None, **kw):
+    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
+    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+                            runner=run_with_modes, method_table=method_table(), **kw)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
