@@ -28,6 +28,9 @@ neighbour lists (CSR) are built once over both, the step's rate launches run
 over the real particles only, and the energy guard sums the real particles
 only. A box face with a wall must not be periodic.
 
+A wall of any shape (a shaped domain's, model/filling.py's GhostWall) is given in ``walls`` too: its
+ghosts are interpolated from many fluid particles rather than copied from one (solver/ghost_walls.py).
+
 A wall lies within one spacing beyond the particles it closes (on a particle,
 which then is its own mirror and gets no ghost, or between two lattice planes;
 the image lattice is uniform when the wall is on a lattice plane or half-way
@@ -159,6 +162,9 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
     one crossing an interface included).
     ``source_supports``: (position (d,), radius) of each point source's distribution: a
     wall may not cross one (the wall would lie inside the source's zone).
+    ``walls`` may instead hold one interpolated-ghost wall (model.filling.GhostWall, a shaped
+    domain's: solver/ghost_walls.py): nothing is cut, its ghosts follow the particles, and the
+    result's ``interpolated`` holds its CSR, signs and maps (no partners); one medium only.
     """
     x = np.asarray(x, dtype=np.float64)
     n, d = x.shape
