@@ -30,6 +30,7 @@ import numpy as np
 import warp as wp
 
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.model.filling import GhostWall
 from warp_acoustics.physics.equations import store_density
 
 
@@ -54,8 +55,6 @@ class InterpolatedGhosts:
 
 def is_ghost_wall(wall) -> bool:
     """Whether ``wall`` is an interpolated-ghost wall (model.filling.GhostWall) rather than a plane."""
-    from warp_acoustics.model.filling import GhostWall
-
     return isinstance(wall, GhostWall)
 
 
