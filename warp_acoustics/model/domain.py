@@ -20,7 +20,7 @@ from warp_acoustics.io.progress import say
 from warp_acoustics.model.resolution import check_resolution
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.parallel.ranks import DistributedSimulation
-from warp_acoustics.model.geometry import Box, box_lattice
+from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.solver.simulation import Simulation
 
 
@@ -51,6 +51,8 @@ class FieldScene:
             (the scenes' default: the nearest particle's values) or ``sph`` (interpolated).
         regions: several media: (Medium, inside) pairs over ``medium`` (Simulation's ``regions``).
         interface_form: how the media are coupled (step_kernels.INTERFACE_FORMS).
+        particles: a geometry.ParticleSet to run instead of the box's lattice (a shaped domain's fluid,
+            model/filling.py, whose wall is a filling.GhostWall in ``walls``); None: the box's lattice.
         zones: plane-wave source zones (sources.SourceZone driven, zone_kernels.TransparentZone;
             Simulation's ``zones``). The plane-wave scenes (scene.Scene, any d) build theirs
             from the 1D declaration (scene.run_scene).
@@ -80,6 +82,7 @@ class FieldScene:
     regions: Sequence = ()
     interface_form: str = "riemann"
     zones: Sequence = ()
+    particles: Optional[ParticleSet] = None
 
     def validate(self) -> "FieldScene":
         validation.instance("box", self.box, Box)
@@ -119,7 +122,8 @@ def build(scene: FieldScene, config: SolverConfig) -> Simulation:
     for text in check_resolution(scene.sources, scene.zones, min([scene.medium.c0] + [m.c0 for m, _ in scene.regions]),
                                  config.dx, config.allow_under_resolved):
         say(config.progress, f"warning: {text} (forced)", level=30)
-    particles = box_lattice(scene.box, config.dx, jitter=scene.jitter, seed=scene.seed)
+    particles = scene.particles if scene.particles is not None else box_lattice(scene.box, config.dx,
+                                                                                  jitter=scene.jitter, seed=scene.seed)
     extra = {}
     if len(scene.walls) or len(scene.layers) or len(scene.probes):
         extra = dict(walls=scene.walls, layers=scene.layers, probes=scene.probes, probe_interval=scene.probe_interval,
