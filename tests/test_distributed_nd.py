@@ -98,7 +98,7 @@ CASES = {  # name: (module, flags, exit status)
     "pulse2d_plain": ("scenarios.periodic_pulse", PULSE_2D + ["--correction", "none", "--formulation", "paper"], 0),
     "pulse3d": ("scenarios.periodic_pulse", ["--dim", "3", "--dx", "0.2", "--t-end", "0.004"], 0),
     # a 3D point source whose injection kernel spans the cut at z = 0 (a scene file)
-    "monopole3d": ("warp_acoustics.command", ["run", "{scene_file}"], 0),
+    "monopole3d": ("warp_acoustics.command", ["run", "{scene_file}", "--allow-under-resolved"], 0),  # coarse: fast
     # a lattice whose longest axis is x, periodic: slabs along x with the lattice's rows (wrapped ones in the
     # order of its offsets), the pulse across the wrap between the first and the last rank
     "wide2d": ("warp_acoustics.command", ["run", "{wide_file}"], 0),
@@ -526,8 +526,8 @@ periodic = [true, false]
 position = [1.5, 0.95]
 amplitude = 1e-3
 waveform = "ricker"
-frequency = 250.0
-delay = 0.004
+frequency = 150.0  # Hz: 28 points per wavelength at dx = 0.05 m of its content to half its peak
+delay = 0.007
 [boundaries]
 [[boundaries.walls]]
 kind = "rigid"

@@ -266,7 +266,8 @@ def test_a_2d_scene_file_with_walls_and_probes(tmp_path):
     from warp_acoustics.model.probes import read_csv
 
     out = tmp_path / "r"
-    assert run_file("examples/room_2d.toml", ["--out", str(out), "--quiet", "--no-figures", "--dx", "0.08"]) == 0
+    assert run_file("examples/room_2d.toml", ["--out", str(out), "--quiet", "--no-figures", "--dx", "0.08",
+                                                 "--allow-under-resolved"]) == 0  # coarse: a fast smoke run
     m = json.loads((out / "metrics.json").read_text())
     assert m["rms_error_rel"] is None and m["structure"] == "csr"  # no exact solution in a closed room
     table = read_csv(out / "probes.csv")

@@ -18,7 +18,9 @@ from warp_acoustics import validation
 from warp_acoustics.parallel import distributed
 from warp_acoustics.io.progress import say
 from warp_acoustics.model.resolution import check_resolution
-from warp_acoustics.model.config import Medium, SolverConfig
+from warp_acoustics.model.config import Medium, SolverConfig, resolve_device
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.solver import memory
 from warp_acoustics.parallel.ranks import DistributedSimulation
 from warp_acoustics.model.geometry import Box, ParticleSet, box_lattice
 from warp_acoustics.solver.simulation import Simulation
@@ -96,10 +98,6 @@ def check_memory(scene: FieldScene, config: SolverConfig):
     """Refuse (ConfigError naming ``dx``) a run of ``scene`` with ``config`` whose memory estimate
     (solver/memory.py: from N of the box and dx, before anything is allocated; each MPI rank its slab)
     exceeds the memory available; returns the estimate."""
-    from warp_acoustics.model.config import resolve_device
-    from warp_acoustics.physics.kernels import get_kernel
-    from warp_acoustics.solver import memory
-
     n = memory.lattice_count(scene.box, config.dx)
     ranks = distributed.world_size()
     dim = scene.box.dim

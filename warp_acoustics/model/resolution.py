@@ -1,7 +1,7 @@
 """The resolution check of every run, in every d: each source's highest significant frequency against dx.
 
 A wave of frequency f in the slowest medium (c0_min) has the wavelength c0_min / f; the method
-needs at least ``MIN_POINTS_PER_WAVELENGTH`` (scenes/plane_wave.py) spacings dx per wavelength.
+needs at least ``MIN_POINTS_PER_WAVELENGTH`` (below) spacings dx per wavelength.
 Each point source is held to its :func:`~warp_acoustics.model.point_sources.resolution_frequency_hz`
 (the highest frequency where its amplitude spectrum is at least half its peak: a Ricker's 1.64 f0,
 a Gaussian's 0.833 f0, a tone's f0); each sounding plane-wave zone to omega / 2 pi. Below the
@@ -17,6 +17,12 @@ from typing import Sequence
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.point_sources import RESOLUTION_LEVEL, resolution_frequency_hz
 
+# Below 20 spacings per wavelength no configuration measured by
+# benchmarks/resolution_limit.py (docs/data/resolution_limit.json: the default
+# method, the paper's, the accurate and fast presets) keeps the rms error within
+# 10 % of the amplitude over 4 wavelengths of travel.
+MIN_POINTS_PER_WAVELENGTH = 20.0
+
 
 def _zone_of(z):
     return getattr(z, "zone", z)  # a TransparentZone relaxes towards its SourceZone's wave
@@ -25,10 +31,10 @@ def _zone_of(z):
 def check_resolution(sources: Sequence, zones: Sequence, c0_min: float, dx: float, allow: bool = False,
                      minimum: float = None) -> list:
     """Refuse (ConfigError naming ``dx``) a point source or a sounding zone with fewer than ``minimum``
-    (default plane_wave.MIN_POINTS_PER_WAVELENGTH) spacings ``dx`` (m) per wavelength at ``c0_min`` (m/s,
+    (default MIN_POINTS_PER_WAVELENGTH) spacings ``dx`` (m) per wavelength at ``c0_min`` (m/s,
     the slowest medium's); with ``allow``, the warnings (texts) instead."""
     if minimum is None:
-        from warp_acoustics.scenes.plane_wave import MIN_POINTS_PER_WAVELENGTH as minimum
+        minimum = MIN_POINTS_PER_WAVELENGTH
     found = []
     for i, s in enumerate(sources):
         f = resolution_frequency_hz(s)

@@ -45,6 +45,7 @@ from warp_acoustics.io.output import probe_errors
 from warp_acoustics.io.plotting import comparison_figure
 from warp_acoustics.model.probes import ProbeSpec
 from warp_acoustics.io.progress import say
+from warp_acoustics.model.resolution import MIN_POINTS_PER_WAVELENGTH
 from warp_acoustics.model.config import RENAMED, Medium, SolverConfig, check_config
 from warp_acoustics.model.domain import FieldScene, build
 from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
@@ -52,11 +53,6 @@ from warp_acoustics.solver.run_state import Snapshot
 from warp_acoustics.model.sources import SourceZone
 from warp_acoustics.solver.zone_kernels import TransparentZone
 
-# Below 20 spacings per wavelength no configuration measured by
-# benchmarks/resolution_limit.py (docs/data/resolution_limit.json: the default
-# method, the paper's, the accurate and fast presets) keeps the rms error within
-# 10 % of the amplitude over 4 wavelengths of travel.
-MIN_POINTS_PER_WAVELENGTH = 20.0
 DIMS = (1, 2, 3)
 DUCT = {2: "duct", 3: "pipe"}
 #: the method the 2D/3D scenes (and scene files) run unless they say otherwise: SolverConfig fields over

@@ -38,9 +38,10 @@ import math
 import os
 from dataclasses import dataclass
 
-import numpy as np
 
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.structures.lattice import lattice_offsets
 
 #: the share of the available memory a run may plan to fill (the rest: Warp's, the allocator's, the OS's)
 USABLE_SHARE = 0.9
@@ -62,8 +63,6 @@ class MemoryEstimate:
 
 def neighbours_per_particle(kernel, h_ratio: float, dim: int) -> int:
     """K: the lattice neighbours within the kernel support of h = h_ratio dx (itself excluded), d = ``dim``."""
-    from warp_acoustics.structures.lattice import lattice_offsets
-
     return int(lattice_offsets(kernel, h_ratio, 1.0, dim).shape[0])
 
 
@@ -84,8 +83,6 @@ def estimate(n: int, dim: int, config, kind: str, *, n_ghosts: int = 0, multi: b
     dimensions with ``config`` (SolverConfig: dx, h_ratio, kernel, precision, correction, diffusion) on the
     structure ``kind`` (lattice, csr, band, search), several media (``multi``), a PML, ``probes`` probes
     recording ``probe_rows`` rows; ``cpu``: the device is the host (its arrays counted in ``host`` too)."""
-    from warp_acoustics.physics.kernels import get_kernel
-
     s = 4 if config.precision == "float32" else 8
     d, n = int(dim), int(n)
     n_all = n + int(n_ghosts)
