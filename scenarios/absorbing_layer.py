@@ -298,12 +298,11 @@ def add_arguments(parser):
                         "correction near its CFL limit)")
 
 
-def build(args) -> Scene:
+def build(args, config) -> Scene:
     _check_dim(args.dim, args.angle, _absorber(args.dim, args.absorber), args.closed)
     if args.dim != 1:
         raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
-    dx = cli.config_from_args(args).dx
-    return scene(dx, **{k: getattr(args, k) for k in DEFAULTS})
+    return scene(config.dx, **{k: getattr(args, k) for k in DEFAULTS})
 
 
 def build_2d(args, config):
@@ -313,7 +312,7 @@ def build_2d(args, config):
 
 def main(argv=None, **kw):
     """The command line: the 1D scene, or with ``--dim 2`` the 2D one (d-dimensional solver);
-    ``setup_only=True``: the scene and config it would run (cli.main, field_scene.main)."""
+    ``setup_only=True``: the scene and config it would run (cli.main)."""
     import argparse
 
     pre = argparse.ArgumentParser(add_help=False)
@@ -321,10 +320,8 @@ def main(argv=None, **kw):
     known, _ = pre.parse_known_args(argv)
     table = {"1D": {}, "2D": METHOD_DEFAULTS_2D}
     if known.dim == "2":
-        from warp_acoustics.scenes import field_scene
-
-        return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, runner=run_2d,
-                                method_defaults=lambda args: dict(METHOD_DEFAULTS_2D), method_table=table, **kw)
+        return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build_2d, argv, kind="field", runner=run_2d,
+                        method_defaults=lambda args: dict(METHOD_DEFAULTS_2D), method_table=table, **kw)
     return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_table=table, **kw)
 
 

@@ -261,9 +261,8 @@ def add_arguments(parser):
     g.add_argument("--rho0", type=float, default=DEFAULTS["rho0"], help="density, kg/m^3 (default %(default)s)")
 
 
-def build(args) -> Scene:
-    dx = cli.config_from_args(args, METHOD_DEFAULTS).dx
-    return scene(dx, args.length, args.mode, args.amplitude, args.periods, args.c0, args.rho0)
+def build(args, config) -> Scene:
+    return scene(config.dx, args.length, args.mode, args.amplitude, args.periods, args.c0, args.rho0)
 
 
 def main(argv=None, **kw):

@@ -174,7 +174,7 @@ def add_arguments(parser):
     cli.add_dim_flags(g, DEFAULTS["dim"])
 
 
-def build(args) -> Scene:
+def build(args, config) -> Scene:
     values = {name: getattr(args, name) for name in DEFAULTS}
     check(values)
     sc = scene(**values)

@@ -119,7 +119,7 @@ def add_arguments(parser):
     cli.add_dim_flags(g, DEFAULTS["dim"])
 
 
-def build(args) -> Scene:
+def build(args, config) -> Scene:
     from warp_acoustics import validation
 
     validation.positive("amplitude", args.amplitude)

@@ -26,6 +26,7 @@ from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.scenes.field_scene import FieldScene, add_float
@@ -157,9 +158,9 @@ def figure(result, path) -> None:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
-                            method_table={"2D": METHOD_DEFAULTS[2], "3D": METHOD_DEFAULTS[3]}, **kw)
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field", method_defaults=method_defaults,
+                    method_table={"2D": METHOD_DEFAULTS[2], "3D": METHOD_DEFAULTS[3]}, **kw)
 
 
 if __name__ == "__main__":

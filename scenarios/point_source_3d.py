@@ -27,6 +27,7 @@ from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.scenes.field_scene import FieldScene, add_float
 from warp_acoustics.model.geometry import cube
@@ -138,10 +139,10 @@ def figure(result, path) -> None:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
-                            method_defaults=lambda args: dict(METHOD_DEFAULTS), method_table={"3D": METHOD_DEFAULTS},
-                            **kw)
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field",
+                    method_defaults=lambda args: dict(METHOD_DEFAULTS), method_table={"3D": METHOD_DEFAULTS},
+                    **kw)
 
 
 if __name__ == "__main__":

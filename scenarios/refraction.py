@@ -43,6 +43,7 @@ from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 
 from warp_acoustics.physics import interface
@@ -326,9 +327,9 @@ def figure(result, path) -> None:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
-                            runner=_runner, method_table={"2D": dict(METHOD_DEFAULTS, dx=DX_HELP)}, **kw)
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field", method_defaults=method_defaults,
+                    runner=_runner, method_table={"2D": dict(METHOD_DEFAULTS, dx=DX_HELP)}, **kw)
 
 
 if __name__ == "__main__":

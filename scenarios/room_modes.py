@@ -42,6 +42,7 @@ from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.errors import ConfigError
@@ -347,9 +348,9 @@ def method_table() -> dict:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
-                            runner=run_with_modes, method_table=method_table(), **kw)
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field", method_defaults=method_defaults,
+                    runner=run_with_modes, method_table=method_table(), **kw)
 
 
 if __name__ == "__main__":

@@ -182,7 +182,7 @@ def add_arguments(parser):
                    help="end time, s (default L/c0 for the pulse, 3 L/c0 for the harmonic wave)")
 
 
-def build(args) -> Scene:
+def build(args, config) -> Scene:
     values = {k: getattr(args, k) for k in DEFAULTS}
     try:
         return scene(**values)

@@ -37,6 +37,7 @@ from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.errors import ConfigError
@@ -188,10 +189,10 @@ def figure(result, path) -> None:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
-                            method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_free_field,
-                            method_table={"2D": METHOD_DEFAULTS}, **kw)
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field",
+                    method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_free_field,
+                    method_table={"2D": METHOD_DEFAULTS}, **kw)
 
 
 if __name__ == "__main__":

@@ -326,9 +326,7 @@ def _cli_cases():
 
 
 def _field_cli(module, *argv):
-    """Run a d-dimensional scene's command line (field_scene.main) in-process; return (status, stderr)."""
-    from warp_acoustics.scenes import field_scene
-
+    """Run a d-dimensional scene's command line (cli.main, kind "field") in-process; return (status, stderr)."""
     argv = list(argv) + ["--quiet", "--no-figures", "--out", tempfile.mkdtemp(prefix="bad_inputs_")]
     err = _io.StringIO()
     main = getattr(module, "main", None)
@@ -337,8 +335,8 @@ def _field_cli(module, *argv):
             if main is not None:
                 status = main(argv)
             else:
-                status = field_scene.main(module.NAME, module.NAME, module.add_arguments, module.build, argv,
-                                          method_defaults=getattr(module, "method_defaults", None))
+                status = cli.main(module.NAME, module.NAME, module.add_arguments, module.build, argv,
+                                  kind="field", method_defaults=getattr(module, "method_defaults", None))
         except SystemExit as e:  # argparse
             status = e.code
     text = err.getvalue()

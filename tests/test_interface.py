@@ -17,6 +17,7 @@ import pytest
 
 from scenarios import interface as iface
 from scenarios import refraction
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.physics import interface as exact
 from warp_acoustics.errors import ConfigError, SimulationDiverged
@@ -115,9 +116,9 @@ def test_total_internal_reflection_past_the_critical_angle():
 def _cli(module, argv):
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = field_scene.main(module.NAME, "", module.add_arguments, module.build,
-                                argv=argv + ["--no-figures", "--out", "/nonexistent/never"],
-                                method_defaults=module.method_defaults)
+        code = cli.main(module.NAME, "", module.add_arguments, module.build,
+                        argv=argv + ["--no-figures", "--out", "/nonexistent/never"],
+                        kind="field", method_defaults=module.method_defaults)
     return code, err.getvalue().strip().splitlines()
 
 

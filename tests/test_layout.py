@@ -15,10 +15,15 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "warp_acoustics"
 
 # (module, imported package module) pairs allowed inside a function, each with its reason.
-# None today: the optional dependencies (mpi4py in parallel/distributed.py and parallel/halo.py, meshio,
+# One, for now: field_scene.main forwards to cli.main (cli imports field_scene) for the one scene module
+# that still calls it there (scenarios/two_sources.py); it goes when that module calls cli.main. The optional
+# dependencies (mpi4py in parallel/distributed.py and parallel/halo.py, meshio,
 # imageio_ffmpeg, matplotlib in io/output.py and io/plotting.py, tqdm in io/progress.py) are
 # third-party imports, made lazily inside the package modules that use them.
-ALLOWED_LOCAL: dict = {}
+ALLOWED_LOCAL: dict = {
+    ("warp_acoustics.scenes.field_scene", "warp_acoustics.cli"):
+        "field_scene.main, the old name of cli.main(kind='field'), for scenarios/two_sources.py until it calls cli.main",
+}
 
 
 def _modules() -> dict:

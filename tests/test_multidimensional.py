@@ -166,13 +166,13 @@ def test_the_guard_stops_a_run_whose_state_turns_non_finite():
     (["--dim", "2", "--cfl", "5"], "--cfl"),
 ])
 def test_bad_scene_input_is_one_line_naming_the_parameter(argv, parameter, tmp_path):
-    from warp_acoustics.scenes import field_scene
+    from warp_acoustics import cli
 
     err = io.StringIO()
     with redirect_stderr(err):
-        code = field_scene.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
-                                argv + ["--out", str(tmp_path / "o"), "--quiet"],
-                                method_defaults=periodic_pulse.method_defaults)
+        code = cli.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
+                        argv + ["--out", str(tmp_path / "o"), "--quiet"],
+                        kind="field", method_defaults=periodic_pulse.method_defaults)
     lines = err.getvalue().strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {parameter}:")
 
@@ -217,14 +217,14 @@ def test_warp_matches_the_numpy_reference_to_round_off(device, dim, periodic, ji
 
 
 def test_probes_on_a_2d_scene_write_the_nearest_particles_record(tmp_path):
-    from warp_acoustics.scenes import field_scene
+    from warp_acoustics import cli
     from warp_acoustics.model.probes import read_csv
 
     out = tmp_path / "pp"
-    code = field_scene.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
-                            ["--dim", "2", "--dx", "0.1", "--cfl", "1", "--out", str(out), "--quiet", "--no-figures",
-                             "--probes", "0,0;2.02,-0.03", "--probe-every", "3"],
-                            method_defaults=periodic_pulse.method_defaults)
+    code = cli.main("periodic_pulse", "test", periodic_pulse.add_arguments, periodic_pulse.build,
+                    ["--dim", "2", "--dx", "0.1", "--cfl", "1", "--out", str(out), "--quiet", "--no-figures",
+                     "--probes", "0,0;2.02,-0.03", "--probe-every", "3"],
+                    kind="field", method_defaults=periodic_pulse.method_defaults)
     assert code == 0
     table = read_csv(out / "probes.csv")
     assert list(table) == ["t", "probe", "x", "y", "p", "u", "v"]

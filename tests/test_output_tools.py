@@ -233,13 +233,12 @@ def test_a_2d_scene_writes_fields_and_an_animation(tmp_path):
     from PIL import Image
 
     from scenarios import periodic_pulse
-    from warp_acoustics.scenes import field_scene
     from warp_acoustics.io.output import read_pvd
 
     out = tmp_path / "pp"
-    rc = field_scene.main(periodic_pulse.NAME, "", periodic_pulse.add_arguments, periodic_pulse.build,
-                          ["--out", str(out), "--quiet", "--no-figures", "--box", "4", "--dx", "0.1",
-                           "--fields-every", "1", "--animate"], method_defaults=periodic_pulse.method_defaults)
+    rc = cli.main(periodic_pulse.NAME, "", periodic_pulse.add_arguments, periodic_pulse.build,
+                  ["--out", str(out), "--quiet", "--no-figures", "--box", "4", "--dx", "0.1",
+                   "--fields-every", "1", "--animate"], kind="field", method_defaults=periodic_pulse.method_defaults)
     assert rc == 0
     res = np.load(out / "result.npz")
     t, last = read_pvd(out / "fields.pvd")[-1]

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from scenarios import periodic_pulse
+from warp_acoustics import cli
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.io import progress
 
@@ -29,8 +30,8 @@ SMALL = ["--dim", "2", "--dx", "0.25", "--sigma", "1", "--t-end", "0.01", "--no-
 
 
 def _main(args):
-    return field_scene.main(periodic_pulse.NAME, "pulse", periodic_pulse.add_arguments, periodic_pulse.build, args,
-                            method_defaults=periodic_pulse.method_defaults)
+    return cli.main(periodic_pulse.NAME, "pulse", periodic_pulse.add_arguments, periodic_pulse.build, args,
+                    kind="field", method_defaults=periodic_pulse.method_defaults)
 
 
 def _start(out, *extra):

@@ -14,7 +14,10 @@ run recorded in DIR, into DIR, bit-identically to a run never stopped.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
+import shlex
 import signal
 import sys
 import threading
@@ -35,6 +38,7 @@ from warp_acoustics.io import output
 
 from warp_acoustics.model import presets
 from warp_acoustics.scenes import plane_wave as scenes  # run_scene, check_limits looked up at call time (tests replace run_scene)
+from warp_acoustics.scenes import field_scene
 from warp_acoustics._warp_init import init_quietly
 from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted, WarpAcousticsError
 from warp_acoustics.physics.kernels import KERNELS
@@ -97,21 +101,35 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def make_parser(prog: str, description: str, run_flags: bool = True,
-                method_table: Optional[dict] = None) -> argparse.ArgumentParser:
-    """Parser with the method and execution flags every scene shares.
+def make_parser(prog: str, description: str, add_arguments: Optional[Callable] = None, *,
+                method_table: Optional[dict] = None, defaults: Optional[dict] = None,
+                kind: str = "plane_wave") -> argparse.ArgumentParser:
+    """The parser of a scene's command line, for every scene: ``--out`` and ``--overwrite``, the runs'
+    flags (checkpoints, resume), the method and execution flags, the output flags (probes, fields,
+    animation), then the scene's own (``add_arguments(parser)``), with ``defaults`` replacing the
+    parser's (a scene file's [method] and [output]: flags given still win).
 
-    ``run_flags``: also the flags that :func:`main` implements (checkpoints, resume,
-    the forcing of the resolution and duration checks); a front end of its own
-    leaves them out rather than accept and ignore them. ``method_table``: the scene's
-    method defaults as ``{case: SolverConfig fields}`` (cases such as "2D", "3D";
-    None: SolverConfig's own), which the help of each method flag states.
+    ``method_table``: the scene's method defaults as ``{case: SolverConfig fields}`` (cases such as
+    "2D", "3D"; None: SolverConfig's own), which the help of each method flag states. ``kind``
+    (:data:`KINDS`): "plane_wave" scenes (scenes/plane_wave.Scene) also take the flags that force
+    their resolution and duration checks and ``--probe-method``; "field" scenes
+    (model/domain.FieldScene) have neither, and are not offered flags they would ignore.
     """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
     d = lambda name: _default_text(name, method_table)  # noqa: E731
-    p = _Parser(prog=prog, description=description, epilog=EXIT_CODES if run_flags else None)
+    p = _Parser(prog=prog, description=description, epilog=EXIT_CODES)
     p.add_argument("--out", default=None, help="output directory (default: results/<scene>)")
-    if run_flags:
-        _add_run_flags(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the files of a finished run (metrics.json with status \"ok\") in --out; without "
+                        "it such a folder is refused")
+    add_checkpoint_flags(p)
+    if KINDS[kind]["limits"]:
+        p.add_argument("--allow-under-resolved", action="store_true",
+                       help="run even with fewer points per wavelength than the method carries (marked in "
+                            "metrics.json)")
+        p.add_argument("--allow-long-run", action="store_true",
+                       help="run even past the time the scene's exact solution holds (marked in metrics.json)")
     m = p.add_argument_group("method (explicit flags override --preset, which overrides the scene's defaults)")
     m.add_argument("--preset", default=None,
                    help=f"named method: {', '.join(presets.PRESETS)}, valid in every dimension (see "
@@ -146,47 +164,52 @@ def make_parser(prog: str, description: str, run_flags: bool = True,
     e.add_argument("--no-graph", action="store_true", help="launch kernels one by one instead of a graph")
     e.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     e.add_argument("--quiet", action="store_true", help="print nothing but errors (no start line, no progress)")
-    if run_flags:
-        add_output_flags(p)
+    add_output_flags(p, probe_method=KINDS[kind]["probe_method"])
+    if add_arguments is not None:
+        add_arguments(p)
+    if defaults:
+        p.set_defaults(**defaults)
     return p
 
 
-def add_output_flags(p) -> None:
-    """--probes, --probe-every, --probe-method, --fields-every, --animate (see model/probes.py, io/output.py)."""
+#: what each kind of scene's command line offers beyond the flags every scene has (:func:`make_parser`)
+KINDS = {"plane_wave": dict(limits=True, probe_method=True), "field": dict(limits=False, probe_method=False)}
+
+
+def add_output_flags(p, probe_method: bool = True) -> None:
+    """--probes, --probe-every, --probe-method (``probe_method``), --fields-every, --animate (see model/probes.py,
+    io/output.py)."""
     o = p.add_argument_group("output (probes, ParaView fields, animation)")
     o.add_argument("--probes", default=None, metavar="'X1[,Y1[,Z1]];X2...'",
-                   help="record p(t), u(t) at these positions, m (probes.csv, probes.npz, probes.png)")
+                   help="record p(t), u(t) at these positions, m (probes.csv, probes.npz, probes.png)"
+                   if probe_method else "record p(t), u(t) at the particles nearest these positions, m (probes.csv, "
+                                        "probes.npz, probes.png)")
     o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
                    help="steps between probe samples (default %(default)s)")
-    o.add_argument("--probe-method", default="sph",
-                   help=f"{', '.join(METHODS)}: SPH interpolation at the probe or the nearest particle "
-                        "(default %(default)s)")
+    if probe_method:
+        o.add_argument("--probe-method", default="sph",
+                       help=f"{', '.join(METHODS)}: SPH interpolation at the probe or the nearest particle "
+                            "(default %(default)s)")
     o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
                    help="write the fields for ParaView (fields/*.vtu, fields.pvd) at the first check at least "
                         "STEPS steps after the last, and at the end (default 0: none)")
     o.add_argument("--animate", action="store_true",
-                   help="write <scene>.gif (and .mp4 with imageio-ffmpeg) of the field at every check")
+                   help="write <scene>.gif (and .mp4 with imageio-ffmpeg) of the field at every check (3D: the "
+                        "mid-plane z)")
 
 
 def add_checkpoint_flags(p) -> None:
-    """--resume, --checkpoint-every, --checkpoint-minutes (the 1D and the 2D/3D command lines)."""
+    """--resume, --checkpoint-every, --checkpoint-minutes."""
     p.add_argument("--resume", default=None, metavar="DIR",
                    help="continue the run whose output folder DIR holds a checkpoint, with the configuration "
-                        "recorded there (no other flag but --quiet)")
+                        "recorded there (no other flag but --quiet; not for scenes that measure through several "
+                        "runs)")
     p.add_argument("--checkpoint-every", type=int, default=0, metavar="STEPS",
                    help="write a checkpoint into the output folder at the first check at least STEPS steps after "
                         "the last (default 0: none; an interrupted run writes one anyway)")
     p.add_argument("--checkpoint-minutes", type=float, default=0.0, metavar="MIN",
                    help="also write one at the first check MIN minutes of wall-clock time after the last "
                         "(default 0: none)")
-
-
-def _add_run_flags(p) -> None:
-    add_checkpoint_flags(p)
-    p.add_argument("--allow-under-resolved", action="store_true",
-                   help="run even with fewer points per wavelength than the method carries (marked in metrics.json)")
-    p.add_argument("--allow-long-run", action="store_true",
-                   help="run even past the time the scene's exact solution holds (marked in metrics.json)")
 
 
 def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1) -> SolverConfig:
@@ -201,13 +224,20 @@ def config_from_args(args, method_defaults: Optional[dict] = None, dim: int = 1)
                                    allow_long_run=getattr(args, "allow_long_run", False), **given)
 
 
-def scene_config(args, method_defaults=None) -> SolverConfig:
-    """The SolverConfig of a plane-wave scene's flags (scene.Scene): ``method_defaults`` a dict, or a callable of
-    ``args`` (per ``--dim``); the preset's CFL for the run's dimension."""
+def configure(args, build: Callable, method_defaults=None) -> tuple:
+    """(scene, config) of the parsed flags ``args``, nothing run: the config (:func:`config_from_args` with
+    ``method_defaults``, a dict or a callable of ``args``) gives ``build(args, config)`` the spacing; the
+    preset's CFL is that of the scene's dimension (``--dim`` where the scene has it, else the one the built
+    scene has). Returns the validated scene (a plane_wave.Scene or a model/domain.FieldScene) and its config."""
     defaults = method_defaults(args) if callable(method_defaults) else method_defaults
-    dim = getattr(args, "dim", 1)
+    dim = getattr(args, "dim", None)
     dim = dim if dim in DIMS else 1  # a bad --dim: the scene's build names it
-    return config_from_args(args, defaults, dim)
+    config = config_from_args(args, defaults, dim)
+    scene = build(args, config).validate()
+    scene_dim = scene.dim if isinstance(scene, scenes.Scene) else scene.box.dim
+    if scene_dim != dim:
+        config = config_from_args(args, defaults, scene_dim)
+    return scene, config
 
 
 def add_dim_flags(group, dim: int = 1) -> None:
@@ -269,11 +299,26 @@ def init_warp_quietly() -> None:
 
 def _python() -> str:
     """The interpreter running this, as a user would type it again (relative if below the current folder)."""
-    import os
+    return _relative(sys.executable or "python")
 
-    exe = sys.executable or "python"
-    rel = os.path.relpath(exe)
-    return rel if not rel.startswith("..") else exe
+
+def program() -> str:
+    """The ``warp-acoustics`` command as a user types it again in a shell that has not activated the environment.
+
+    The ``warp-acoustics`` script beside the interpreter (relative when below the current folder,
+    e.g. ``.venv/bin/warp-acoustics``), else the interpreter with ``-m warp_acoustics.command``.
+    """
+    exe = Path(sys.executable or "python")
+    script = exe.parent / "warp-acoustics"
+    if script.is_file():
+        return shlex.quote(_relative(str(script)))
+    return f"{shlex.quote(_relative(str(exe)))} -m warp_acoustics.command"
+
+
+def _relative(path: str) -> str:
+    """``path`` relative to the current folder if it lies below it, else as it is."""
+    rel = os.path.relpath(path)
+    return rel if not rel.startswith("..") else path
 
 
 def command_again(prog: str) -> str:
@@ -298,8 +343,8 @@ def resume_args(parser, args, name: str):
     scene = meta.get("scene")
     if scene != name:
         raise ConfigError("resume", f"{folder}/{files.CHECKPOINT_JSON} is a checkpoint of the {scene} scene; run "
-                          f"{_python()} -m scenarios.{scene} --resume {folder} (a scene file: warp-acoustics run "
-                          "FILE.toml --resume)")
+                          f"{_python()} -m scenarios.{scene} --resume {folder} (a scene file: {program()} run FILE.toml "
+                          f"--resume {folder})")
     saved = meta.get("args")
     unknown = [k for k in saved if k not in defaults] if isinstance(saved, dict) else ["(not a dict)"]
     if unknown:
@@ -312,29 +357,32 @@ def resume_args(parser, args, name: str):
 
 
 def main(name: str, description: str, add_arguments: Callable, build: Callable,
-         argv: Optional[Sequence[str]] = None, *, prog: Optional[str] = None,
-         defaults: Optional[dict] = None, method_defaults: Optional[dict] = None,
-         method_table: Optional[dict] = None, setup_only: bool = False):
-    """Run a 1D scene from the command line; returns the exit status (see EXIT_CODES).
+         argv: Optional[Sequence[str]] = None, *, kind: str = "plane_wave", prog: Optional[str] = None,
+         defaults: Optional[dict] = None, method_defaults=None, method_table: Optional[dict] = None,
+         runner: Optional[Callable] = None, setup_only: bool = False):
+    """Run a scene from the command line, any kind and any d; returns the exit status (see EXIT_CODES).
 
-    ``prog``: the command as messages spell it (default ``python -m scenarios.<name>``);
-    ``defaults``: flag defaults replacing the parser's (a scene file's [method], [output]);
-    ``method_defaults``: SolverConfig fields the scene prefers over SolverConfig's own (below the
-    preset), a dict or a callable of the parsed flags (per ``--dim``: :func:`scene_config`);
-    ``method_table``: what the help says of them (see :func:`make_parser`; None:
-    ``method_defaults``). ``setup_only``: parse and build, run nothing, and return (scene, config).
+    ``add_arguments(parser)`` adds the scene's own flags; ``build(args, config)`` returns its scene: a
+    plane-wave scene (scenes/plane_wave.Scene, run by plane_wave.run_scene) or a field scene
+    (model/domain.FieldScene, run by field_scene.run_field_scene), ``kind`` saying which flags the parser
+    offers (:func:`make_parser`). ``prog``: the command as messages spell it (default ``python -m
+    scenarios.<name>``); ``defaults``: flag defaults replacing the parser's (a scene file's [method],
+    [output]); ``method_defaults``: SolverConfig fields the scene prefers over SolverConfig's own (below the
+    preset), a dict or a callable of the parsed flags (per ``--dim``); ``method_table``: what the help says
+    of them (None: ``method_defaults`` where a dict). ``runner(scene, config) -> Result`` replaces the run
+    for scenes that measure through several runs of their own (no resume, checkpoints or writers).
+    ``setup_only``: parse and build, run nothing, and return (scene, config) (:func:`configure`).
     """
-    silence_other_ranks()
     if method_table is None:
-        method_table = {"": dict(method_defaults or {})}
-    parser = make_parser(prog or f"python -m scenarios.{name}", description, method_table=method_table)
-    add_arguments(parser)
-    if defaults:
-        parser.set_defaults(**defaults)
+        method_table = {"": dict(method_defaults)} if isinstance(method_defaults, dict) else None
+    parser = make_parser(prog or f"python -m scenarios.{name}", description, add_arguments,
+                         method_table=method_table, defaults=defaults, kind=kind)
     args = parser.parse_args(argv)
     if setup_only:
-        return build(args).validate(), scene_config(args, method_defaults)
-    return as_command(lambda: _run(name, args, parser, build, method_defaults))
+        return configure(args, build, method_defaults)
+    silence_other_ranks()
+    init_warp_quietly()
+    return as_command(lambda: _run(name, args, parser, build, method_defaults, runner))
 
 
 def snapshots_taken(writers, done: int, n_steps: int) -> int:
@@ -405,6 +453,8 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
             args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
         files.check_output_dir(out)
+        if state is None and not getattr(args, "overwrite", False):
+            refuse_finished(out)
         validation.integer("checkpoint_every", args.checkpoint_every, 0)
         validation.non_negative("checkpoint_minutes", args.checkpoint_minutes)
         periodic = bool(args.checkpoint_every or args.checkpoint_minutes)
@@ -470,6 +520,19 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
     return EXIT_OK
 
 
+def refuse_finished(out: Path) -> None:
+    """ConfigError naming ``--out`` where ``out`` holds a finished run (its metrics.json with status "ok"): what
+    ``--overwrite`` is for. A folder of an interrupted or diverged run is not refused (``--resume`` continues
+    the first)."""
+    try:
+        status = json.loads((out / "metrics.json").read_text(encoding="utf-8")).get("status")
+    except (OSError, ValueError, AttributeError):
+        return  # no metrics.json there, or not one of ours: nothing finished to lose
+    if status == "ok":
+        raise ConfigError("out", f"{out} holds a finished run (metrics.json, status \"ok\"); choose another --out, or "
+                          "pass --overwrite to replace it")
+
+
 def _number(value, form: str) -> str:
     """``value`` in ``form``, or n/a where metrics.json has none (null)."""
     return "n/a" if value is None else format(value, form)
@@ -482,9 +545,11 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
     m = result.metrics
     where = f", over {m['error_region']}" if "error_region" in m else ""
     lines = [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, neighbours/particle = "
-             f"{_number(m['neighbours_per_particle'], 'g')}, structure {m['structure']}, search {m['search']}",
-             f"  rms error = {m['rms_error_rel']:.3e} p_ref, max error = {m['max_error_rel']:.3e} p_ref "
-             f"(p_ref = {result.scene.p_ref:g} Pa{where})"]
+             f"{_number(m['neighbours_per_particle'], 'g')}, structure {m['structure']}, search {m['search']}"]
+    rms = m.get("rms_error_rel")
+    if not (rms is None or (isinstance(rms, float) and math.isnan(rms)) or m.get("n_error_points") == 0):
+        lines.append(f"  rms error = {rms:.3e} p_ref, max error = {_number(m['max_error_rel'], '.3e')} p_ref "
+                     f"(p_ref = {result.scene.p_ref:g} Pa{where})")  # none where the error region is empty
     for key in m:
         if key.startswith("rms_error_rel_"):
             region = key[len("rms_error_rel_"):]
@@ -513,27 +578,37 @@ def method_text(config: SolverConfig) -> str:
             f"{config.precision} on {config.device}{options}")
 
 
-def _run(name, args, parser, build, method_defaults) -> int:
-    """A plane-wave scene's (scene.Scene) command-line run: :func:`run_command` with its parts."""
+def _run(name, args, parser, build, method_defaults, runner) -> int:
+    """A scene's command-line run, any kind: :func:`run_command` with its parts."""
 
     def prepare(args, state, out, lead):
-        scene = build(args).validate()
-        config = scene_config(args, method_defaults)
-        check_config(config, scene.dim)  # the method's own checks first (a bad dx before its resolution)
-        scenes.check_limits(scene, config)  # refuse before saying anything
-        probes, writers = output_options(args, scene, out, state)
-        scene = replace(scene, probes=probes)  # the flags' probes, else the scene's own (what run_scene records)
-        start = f"{name}: " + (f"preset {args.preset}, " if args.preset else "") + method_text(config)
+        scene, config = configure(args, build, method_defaults)
+        if isinstance(scene, scenes.Scene):
+            check_config(config, scene.dim)  # the method's own checks first (a bad dx before its resolution)
+            scenes.check_limits(scene, config)  # refuse before saying anything
+            probes, writers = output_options(args, scene, out, state, lead=lead)
+            scene = replace(scene, probes=probes)  # the flags' probes, else the scene's own (what run_scene records)
+            where = ""
+        else:
+            if args.probes is not None:
+                scene = replace(scene, probes=parse_positions(args.probes, scene.box.dim),
+                                probe_interval=check_every(args.probe_every, "probe_every"))
+            writers = output_writers(args, scene, out, state, lead)
+            where = f"{scene.box.dim}D, "
+        start = f"{name}: {where}" + (f"preset {args.preset}, " if args.preset else "") + method_text(config)
         return scene, config, writers, start
 
     def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
-        return scenes.run_scene(scene, config, resume=resume, checkpoint_every=every, checkpoint_seconds=seconds,
-                                on_checkpoint=on_checkpoint, on_check=on_check)
+        if runner is not None:
+            return runner(scene, config)
+        go = scenes.run_scene if isinstance(scene, scenes.Scene) else field_scene.run_field_scene
+        return go(scene, config, on_check=on_check, resume=resume, checkpoint_every=every,
+                  checkpoint_seconds=seconds, on_checkpoint=on_checkpoint)
 
-    return run_command(name, args, parser, prepare, run)
+    return run_command(name, args, parser, prepare, run, own_runs=runner is not None)
 
 
-def output_options(args, scene, out, state, dim: int = 1):
+def output_options(args, scene, out, state, dim: int = 1, lead: bool = True):
     """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}) from the flags (run_command makes
     the writers' on_check)."""
     probes = None
@@ -543,7 +618,7 @@ def output_options(args, scene, out, state, dim: int = 1):
         probes = ProbeSpec(parse_positions(args.probes, dim), every, method).validate(dim)
     elif getattr(scene, "probes", None) is not None:
         probes = scene.probes
-    return probes, output_writers(args, scene, out, state)
+    return probes, output_writers(args, scene, out, state, lead)
 
 
 def output_writers(args, scene, out, state, lead: bool = True) -> dict:

@@ -14,13 +14,13 @@ giving the flags' defaults.
 from __future__ import annotations
 
 import ast
-import os
 import shlex
 import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
 from warp_acoustics import _warp_init, cli
+from warp_acoustics.cli import program  # noqa: F401 (this command as a shell types it: command.program too)
 
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.errors import ConfigError
@@ -35,25 +35,6 @@ USAGE = """usage: warp-acoustics run SCENE|FILE.toml [flags]   (flags: warp-acou
 def usage() -> str:
     """:data:`USAGE` with the command spelled as this shell can type it again (:func:`program`)."""
     return USAGE.replace("warp-acoustics", program())
-
-
-def program() -> str:
-    """This command as a user types it again in a shell that has not activated the environment.
-
-    The ``warp-acoustics`` script beside the interpreter (relative when below the current folder,
-    e.g. ``.venv/bin/warp-acoustics``), else the interpreter with ``-m warp_acoustics.command``.
-    """
-    exe = Path(sys.executable or "python")
-    script = exe.parent / "warp-acoustics"
-    if script.is_file():
-        return shlex.quote(_relative(str(script)))
-    return f"{shlex.quote(_relative(str(exe)))} -m warp_acoustics.command"
-
-
-def _relative(path: str) -> str:
-    """``path`` relative to the current folder if it lies below it, else as it is."""
-    rel = os.path.relpath(path)
-    return rel if not rel.startswith("..") else path
 
 
 def _run_help() -> str:
@@ -126,21 +107,18 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
         return cli.EXIT_BAD_INPUT
     method = {k: v for k, v in f.method.items() if k != "preset"}  # the file's [method]: as flags given
     if isinstance(f.scene, FieldScene):  # a 2D/3D file: on the 2D/3D scenes' method
-        flags = dict(f.output, **f.method)
-        return field_scene.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
-                                lambda args, config: f.scene, list(argv),
-                                method_defaults=lambda args: dict(field_scene.METHOD_DEFAULTS),
-                                prog=f"{program()} run {shlex.quote(path)}", defaults=flags,
-                                method_table={f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)},
-                                setup_only=setup_only)
-    defaults = dict(f.method)
-    defaults.update(f.output)
-    if f.scene.probes is not None:
-        defaults.pop("probe_every", None)  # the file's probes carry their own
-        defaults.pop("probe_method", None)
+        kind, defaults = "field", dict(f.output, **f.method)
+        method_defaults = dict(field_scene.METHOD_DEFAULTS)
+        table = {f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)}
+    else:
+        kind, defaults, method_defaults, table = "plane_wave", dict(f.method), None, {"1D": method}
+        defaults.update(f.output)
+        if f.scene.probes is not None:
+            defaults.pop("probe_every", None)  # the file's probes carry their own
+            defaults.pop("probe_method", None)
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
-                    lambda args: f.scene, list(argv), prog=f"{program()} run {shlex.quote(path)}", defaults=defaults,
-                    method_table={"1D": method}, setup_only=setup_only)
+                    lambda args, config: f.scene, list(argv), kind=kind, prog=f"{program()} run {shlex.quote(path)}",
+                    defaults=defaults, method_defaults=method_defaults, method_table=table, setup_only=setup_only)
 
 
 def run_module(name: str, argv: Sequence[str]) -> int:

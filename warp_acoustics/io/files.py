@@ -41,7 +41,8 @@ def _writable_ancestor(p: Path) -> Path:
 
 
 def check_output_dir(path) -> Path:
-    """Check that ``path`` exists as a writable folder or could be created; create nothing.
+    """Check that ``path`` exists as a writable folder or could be created: by writing there, and removing what it
+    wrote (a file, and the folders it made); nothing is left.
 
     ConfigError naming ``out`` if not. A refused run then leaves no empty folder behind.
     """
@@ -49,6 +50,23 @@ def check_output_dir(path) -> Path:
     q = _writable_ancestor(p)
     if not os.access(q, os.W_OK | os.X_OK):
         raise ConfigError("out", f"cannot write to {str(p)!r}: {str(q)!r} is not writable")
+    made = []  # access() says yes to root everywhere (/proc too): create the folders and a file, then undo it
+    try:
+        for folder in reversed([p, *p.parents][:len(p.relative_to(q).parts)]):
+            folder.mkdir()
+            made.append(folder)
+        probe = p / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        where = f" ({e.filename})" if e.filename else ""
+        raise ConfigError("out", f"cannot write to {str(p)!r}: {e.strerror or e}{where}") from None
+    finally:
+        for folder in reversed(made):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
     return p
 
 

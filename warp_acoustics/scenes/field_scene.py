@@ -25,7 +25,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from warp_acoustics import cli, validation
+from warp_acoustics import validation
 
 from warp_acoustics.physics import analytic
 
@@ -35,7 +35,6 @@ from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldSc
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.geometry import Box, ParticleSet
 from warp_acoustics.analysis.metrics import relative_errors
-from warp_acoustics.model.probes import check_every, parse_positions
 from warp_acoustics.solver.run_loop import COMPILE_NOTE
 from warp_acoustics.scenes.plane_wave import METHOD_DEFAULTS_ND, split_run_keywords
 from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
@@ -72,8 +71,6 @@ def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: f
         p = np.full(x.shape[0], np.nan)
         if not exact_known:
             return p, None
-        from dataclasses import replace
-
         virt = []
         for src, (idx, w) in zip(sources, sim.source_weights()):
             virt += [replace(src, position=tuple(sim.particles.x[i]), amplitude=src.amplitude * sim.particles.volume[i]
@@ -195,17 +192,6 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
 METHOD_DEFAULTS = METHOD_DEFAULTS_ND
 
 
-def configure(args, build_scene: Callable, method_defaults: Optional[Callable] = None) -> tuple:
-    """(scene, config) of the parsed flags ``args``, nothing run: the config (cli.config_from_args with
-    ``method_defaults(args)``) gives the scene its spacing, and the scene's dimension the preset's CFL."""
-    defaults = method_defaults(args) if method_defaults is not None else None
-    config = cli.config_from_args(args, defaults, 2)
-    scene = build_scene(args, config).validate()
-    if scene.box.dim != 2:
-        config = cli.config_from_args(args, defaults, scene.box.dim)
-    return scene, config
-
-
 def run_config(name: str, scene_keys, kwargs: dict, method_defaults, preset=None, dim: int = 2) -> tuple:
     """(scene keywords, SolverConfig) of a scene module's ``run(preset, **kwargs)`` in ``dim`` dimensions:
     the keywords split by scene.split_run_keywords, the config from ``method_defaults`` (a dict, or a
@@ -224,76 +210,12 @@ def run_scene_module(name: str, make_scene: Callable, scene_keys, method_default
 
 
 def main(name: str, description: str, add_arguments: Callable, build_scene: Callable,
-         argv: Optional[Sequence[str]] = None, method_defaults: Optional[Callable] = None,
-         runner: Optional[Callable] = None, prog: Optional[str] = None, defaults: Optional[dict] = None, *,
-         method_table: Optional[dict] = None, setup_only: bool = False):
-    """Run a d-dimensional scene from the command line; returns the exit status (0, 2 bad input, 3 diverged,
-    4 interrupted: cli.EXIT_CODES).
+         argv: Optional[Sequence[str]] = None, **kw):
+    """The command line of a field scene: cli.main with ``kind="field"`` (the one front end of every scene;
+    kept under this name for scene modules that still call it here)."""
+    from warp_acoustics import cli  # cli imports this module
 
-    ``build_scene(args, config) -> FieldScene``; ``method_defaults(args) -> dict`` of
-    SolverConfig fields the scene prefers over SolverConfig's own defaults; ``method_table``:
-    what the help says of them ({case: fields}, cli.make_parser); ``runner(scene, config) ->
-    Result`` replaces :func:`run_field_scene` for scenes that measure more. ``setup_only``:
-    parse and build, run nothing, and return (scene, config) (:func:`configure`).
-
-    SIGINT/SIGTERM during the run stop it at the next check: the state there is written
-    (status ``interrupted``) and the exit status is 4; before the run's first check they
-    stop at once, write nothing, and exit 4 too.
-    """
-    parser = _parser(name, description, add_arguments, prog, defaults, method_table)
-    if setup_only:
-        return configure(parser.parse_args(argv), build_scene, method_defaults)
-    cli.silence_other_ranks()
-    return cli.as_command(lambda: _main(name, parser, build_scene, argv, method_defaults, runner))
-
-
-def _parser(name, description, add_arguments, prog, defaults, method_table):
-    parser = cli.make_parser(prog or f"python -m scenarios.{name}", description, run_flags=False,
-                             method_table=method_table)
-    add_arguments(parser)
-    o = parser.add_argument_group("output (ParaView fields, animation; see io/output.py)")
-    o.add_argument("--fields-every", type=int, default=0, metavar="STEPS",
-                   help="write fields/*.vtu and fields.pvd at the first check at least STEPS steps after the last, "
-                        "and at the end (default 0: none)")
-    o.add_argument("--animate", action="store_true", help="write <scene>.gif (a field map; 3D: the mid-plane z)")
-    o.add_argument("--probes", default=None, metavar="'X1,Y1[,Z1];X2,...'",
-                   help="record p(t), u(t) at the particles nearest these positions, m (probes.csv, probes.npz, "
-                        "probes.png)")
-    o.add_argument("--probe-every", type=int, default=1, metavar="STEPS",
-                   help="steps between probe samples (default %(default)s)")
-    cli.add_checkpoint_flags(parser.add_argument_group(
-        "runs (checkpoints; not for scenes that measure through several runs)"))
-    if defaults:
-        parser.set_defaults(**defaults)  # e.g. a scene file's [method] and [output]: flags given still win
-    return parser
-
-
-def _main(name, parser, build_scene, argv, method_defaults, runner) -> int:
-    """A field scene's command-line run: cli.run_command with its parts."""
-    import warp as wp
-
-    wp.config.log_level = 30
-    wp.config.quiet = True
-    cli.init_warp_quietly()
-    args = parser.parse_args(argv)
-
-    def prepare(args, state, out, lead):
-        scene, config = configure(args, build_scene, method_defaults)
-        if args.probes is not None:
-            scene = replace(scene, probes=parse_positions(args.probes, scene.box.dim),
-                            probe_interval=check_every(args.probe_every, "probe_every"))
-        writers = cli.output_writers(args, scene, out, state, lead)
-        start = f"{name}: {scene.box.dim}D, " + (f"preset {args.preset}, " if args.preset else "") + \
-            cli.method_text(config)
-        return scene, config, writers, start
-
-    def run(scene, config, on_check, resume, every, seconds, on_checkpoint):
-        if runner is not None:
-            return runner(scene, config)
-        return run_field_scene(scene, config, on_check, resume=resume, checkpoint_every=every,
-                               checkpoint_seconds=seconds, on_checkpoint=on_checkpoint)
-
-    return cli.run_command(name, args, parser, prepare, run, own_runs=runner is not None)
+    return cli.main(name, description, add_arguments, build_scene, argv, kind="field", **kw)
 
 
 def parse_point(text: str, dim: int, name: str) -> tuple:

@@ -1,0 +1,119 @@
+"""The one front end of every scene (cli.main): what it refuses before the set-up, and what it says at the end.
+
+Issue 25: an ``--out`` that cannot be written is refused in one line before the scene is built or a
+step is taken, for every kind of scene and for scene files; a finished run's folder is not overwritten
+without ``--overwrite``; the summary leaves out an error line with nothing measured; the resume hint
+is spelled as a fresh shell types it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from scenarios import one_way, periodic_pulse
+from warp_acoustics import cli, command
+from warp_acoustics.io import files
+
+FAST_1D = ["--t-end", "0.01", "--quiet", "--no-figures"]
+FAST_2D = ["--dim", "2", "--dx", "0.1", "--t-end", "0.001", "--quiet", "--no-figures"]
+
+
+def _unwritable(tmp_path, how: str) -> str:
+    if how == "proc":
+        return "/proc/warp_acoustics_out/run"  # root may write almost anywhere, but not there
+    path = tmp_path / "a_file"
+    path.write_text("x")
+    return str(path) if how == "file" else str(path / "sub")
+
+
+def _main(kind, argv):
+    """(status, stderr lines, how many times the scene was built) of a command-line run."""
+    built = []
+    module = one_way if kind == "plane_wave" else periodic_pulse
+
+    def build(args, config):
+        built.append(1)
+        return module.build(args, config)
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        status = cli.main(module.NAME, "test", module.add_arguments, build, argv, kind=kind,
+                          method_defaults=getattr(module, "method_defaults", None))
+    return status, err.getvalue().strip().splitlines(), len(built)
+
+
+@pytest.mark.parametrize("kind", ["plane_wave", "field"])
+@pytest.mark.parametrize("how", ["proc", "file", "below_file"])
+def test_an_out_that_cannot_be_written_is_refused_before_the_scene_is_built(kind, how, tmp_path):
+    out = _unwritable(tmp_path, how)
+    status, lines, built = _main(kind, (FAST_1D if kind == "plane_wave" else FAST_2D) + ["--out", out])
+    assert status == cli.EXIT_BAD_INPUT and len(lines) == 1, lines
+    assert lines[0].startswith("error: --out: cannot write to"), lines
+    assert built == 0  # refused before the set-up (and so before the first step)
+
+
+@pytest.mark.parametrize("path", ["examples/one_way.toml", "examples/room_2d.toml"])
+def test_a_scene_file_with_an_out_that_cannot_be_written_is_refused(path):
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        status = command.main(["run", path, "--out", "/proc/warp_acoustics_out", "--quiet"])
+    lines = err.getvalue().strip().splitlines()
+    assert status == cli.EXIT_BAD_INPUT and len(lines) == 1, lines
+    assert lines[0].startswith("error: --out: cannot write to"), lines
+
+
+@pytest.mark.parametrize("kind", ["plane_wave", "field"])
+def test_a_finished_run_is_not_overwritten_without_the_flag(kind, tmp_path):
+    out = tmp_path / "run"
+    fast = FAST_1D if kind == "plane_wave" else FAST_2D
+    assert _main(kind, fast + ["--out", str(out)])[0] == cli.EXIT_OK
+    stamp = (out / "metrics.json").read_bytes()
+    status, lines, built = _main(kind, fast + ["--out", str(out)])
+    assert status == cli.EXIT_BAD_INPUT and len(lines) == 1, lines
+    assert lines[0].startswith("error: --out:") and str(out) in lines[0] and "--overwrite" in lines[0], lines
+    assert built == 0 and (out / "metrics.json").read_bytes() == stamp  # nothing built, nothing touched
+    assert _main(kind, fast + ["--out", str(out), "--overwrite"])[0] == cli.EXIT_OK
+
+
+@pytest.mark.parametrize("status", ["interrupted", "diverged"])
+def test_a_folder_of_a_run_that_did_not_finish_is_not_refused(status, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "metrics.json").write_text(json.dumps({"status": status}))
+    assert _main("plane_wave", FAST_1D + ["--out", str(out)])[0] == cli.EXIT_OK
+
+
+def _result(rms, n_points, max_error=None):
+    metrics = dict(n_particles=10, n_steps=1, dt=1e-3, neighbours_per_particle=4.0, structure="band", search="allpairs",
+                   rms_error_rel=rms, max_error_rel=rms if max_error is None else max_error, wall_time_s=0.1,
+                   particle_steps_per_s=100.0, compile_time_s=0.0, setup_time_s=0.0, n_error_points=n_points,
+                   error_region="none: no exact solution")
+    return SimpleNamespace(metrics=metrics, scene=SimpleNamespace(p_ref=1.0), probes=None)
+
+
+@pytest.mark.parametrize("rms, n_points, shown", [
+    (float("nan"), 0, False),    # refraction: no error region
+    (float("nan"), 12, False),   # nothing measured
+    (None, 5, False),            # null in metrics.json
+    (2.5e-3, 12, True),
+    (float("inf"), 12, True),    # a blown-up error is said
+])
+def test_the_summary_leaves_out_an_error_with_nothing_measured(rms, n_points, shown, tmp_path):
+    lines = cli.summary_lines("s", _result(rms, n_points), tmp_path, [], figures=False)
+    assert any("rms error" in line for line in lines) == shown, lines
+    assert not any("nan" in line for line in lines), lines
+
+
+def test_the_resume_hint_for_another_scene_is_what_a_fresh_shell_types(tmp_path):
+    folder = tmp_path / "ck"
+    files.write_checkpoint(folder, {"step": np.array(0)}, {"scene": "some_other_scene", "step": 0, "args": {}})
+    status, lines, _ = _main("plane_wave", ["--resume", str(folder)])
+    assert status == cli.EXIT_BAD_INPUT and len(lines) == 1, lines
+    assert f"{command.program()} run FILE.toml --resume {folder}" in lines[0], lines
+    assert "some_other_scene" in lines[0], lines
