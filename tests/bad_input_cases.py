@@ -241,6 +241,14 @@ def _unwritable_dir() -> str:
     return os.path.join(path, "sub")  # a directory below a regular file cannot exist
 
 
+def _finished_dir() -> str:
+    """A folder holding a finished run: its metrics.json says status "ok"."""
+    path = tempfile.mkdtemp(prefix="finished_")
+    with open(os.path.join(path, "metrics.json"), "w") as f:
+        f.write('{"status": "ok"}')
+    return path
+
+
 def _cli_cases():
     # our messages spell a parameter as its flag, with the Python name where it differs
     flags = [
@@ -284,11 +292,18 @@ def _cli_cases():
         ("--checkpoint-every -1", "--checkpoint-every (checkpoint_every)", ["--checkpoint-every", "-1"]),
         ("--resume <a folder without a checkpoint>", "--resume", ["--resume", tempfile.gettempdir()]),
         ("--out <a path below a regular file>", "--out", None),
+        ("--out <a regular file>", "--out", "file"),
+        ("--out /proc/... (not writable, even by root)", "--out", ["--out", "/proc/warp_acoustics_out"]),
+        ("--out <a finished run's folder> without --overwrite", "--out", "finished"),
         ("--frobnicate", "--frobnicate", ["--frobnicate"]),
     ]
     for label, param, argv in flags:
         if argv is None:
             yield ("command line", label, param, lambda: _cli("--out", _unwritable_dir()))
+        elif argv == "file":
+            yield ("command line", label, param, lambda: _cli("--out", os.path.dirname(_unwritable_dir())))
+        elif argv == "finished":
+            yield ("command line", label, param, lambda: _cli("--out", _finished_dir()))
         else:
             yield ("command line", label, param, (lambda a: lambda: _cli(*a))(argv))
     cp_flags = [
@@ -327,7 +342,8 @@ def _cli_cases():
 
 def _field_cli(module, *argv):
     """Run a d-dimensional scene's command line (cli.main, kind "field") in-process; return (status, stderr)."""
-    argv = list(argv) + ["--quiet", "--no-figures", "--out", tempfile.mkdtemp(prefix="bad_inputs_")]
+    argv = list(argv) + ["--quiet", "--no-figures"] + ([] if "--out" in argv else
+                                                       ["--out", tempfile.mkdtemp(prefix="bad_inputs_")])
     err = _io.StringIO()
     main = getattr(module, "main", None)
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
@@ -340,7 +356,7 @@ def _field_cli(module, *argv):
         except SystemExit as e:  # argparse
             status = e.code
     text = err.getvalue()
-    if os.path.exists(os.path.join(argv[-1], "metrics.json")):
+    if os.path.exists(os.path.join(argv[argv.index("--out") + 1], "metrics.json")):
         text = text.rstrip("\n") + "\n(and it wrote metrics.json)\n"
     return status, text
 
@@ -365,6 +381,8 @@ def _boundary_nd_cases():
          ["--dim", "2", "--structure", "lattice", "--search", "allpairs"]),
         (absorbing_layer, "--angle 30 (in 1D)", "--angle", ["--angle", "30"]),
         (absorbing_layer, "--dim 4", "--dim", ["--dim", "4"]),
+        (room_modes, "--out /proc/... (not writable, even by root)", "--out", ["--out", "/proc/warp_acoustics_out"]),
+        (absorbing_layer, "--dim 2 --out /proc/...", "--out", ["--dim", "2", "--out", "/proc/warp_acoustics_out"]),
     ]
     for module, label, param, argv in rows:
         yield ("command line", f"{module.NAME} {label}", param,
