@@ -1,8 +1,11 @@
-"""The command line shared by the scene modules.
+"""The one command line of every scene module, plane-wave and field scenes alike.
 
 Each scene module supplies ``add_arguments(parser)`` for its own physical
-parameters and ``build(args) -> Scene``; :func:`main` adds the method flags,
-runs, writes the files and prints a summary. User errors end in one line on
+parameters and ``build(args, config)`` returning its scene (a plane_wave.Scene
+or a model/domain.FieldScene); :func:`main` builds the parser (:func:`make_parser`:
+the method, output and run flags), runs, writes the files and prints a summary.
+Before the scene is built, an ``--out`` that cannot be written is refused, and so
+is a folder holding a finished run unless ``--overwrite`` is given. User errors end in one line on
 stderr and exit status 2 (the parameter spelt as its flag, with its Python name
 where that differs: ``--t-end (t_end): ...``), and nothing is written; a diverged
 run writes what it had and exits 3; SIGINT/SIGTERM stop the run at the next
