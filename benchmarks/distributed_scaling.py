@@ -56,7 +56,7 @@ def run_once(n: int, ranks: int, steps: int, folder: Path, device: str = "cpu") 
     dx = (LENGTH - X_MIN) / (n - 1)
     t_end = steps * 2.0 * dx / C0  # cfl 1, h = 2 dx: exactly ``steps`` steps
     args = ["-m", "scenarios.one_way", "--dx", repr(dx), "--t-end", repr(t_end), "--no-figures", "--quiet",
-            "--device", device, "--out", str(folder)]
+            "--device", device, "--out", str(folder), "--overwrite"]
     m = _launch(args, ranks, folder)
     return {"n_particles": m["n_particles"], "n_steps": m["n_steps"], "ranks": m["ranks"],
             "wall_time_s": m["wall_time_s"], "halo_time_s": m.get("halo_time_s", 0.0)}
@@ -93,7 +93,7 @@ def run_nd(dim: int, n: float, ranks: int, steps: int, folder: Path, device: str
     t_end = steps * CFL * H_RATIO * dx / C0_ND
     args = ["-m", "scenarios.periodic_pulse", "--dim", str(dim), "--dx", repr(dx), "--t-end", repr(t_end),
             "--sigma", repr(max(BOX[dim] / 12.0, 3.0 * dx)), "--no-figures", "--quiet", "--device", device,
-            "--out", str(folder)]
+            "--out", str(folder), "--overwrite"]
     m = _launch(args, ranks, folder)
     cpu = m.get("cpu_time_s_per_rank") or [m["cpu_time_s"]]
     return {"dim": dim, "n_particles": m["n_particles"], "n_steps": m["n_steps"], "ranks": m["ranks"],

@@ -25,7 +25,7 @@ for name, args, reps in rows:
     times = []
     for r in range(reps):
         out = f"results/scene_table/{name}_{'_'.join(args)}_{r}"
-        subprocess.run([sys.executable, "-m", f"scenarios.{name}", *args, "--out", out, "--no-figures", "--quiet"], check=True)
+        subprocess.run([sys.executable, "-m", f"scenarios.{name}", *args, "--out", out, "--overwrite", "--no-figures", "--quiet"], check=True)
         m = json.load(open(out + "/metrics.json"))
         times.append(m["wall_time_s"])
     extra = f"; overlap {m['rms_error_rel_overlap']:.4g}" if "rms_error_rel_overlap" in m else ""
