@@ -59,7 +59,11 @@ def test_an_out_that_cannot_be_written_is_refused_before_the_scene_is_built(kind
 
 
 @pytest.mark.parametrize("path", ["examples/one_way.toml", "examples/room_2d.toml"])
-def test_a_scene_file_with_an_out_that_cannot_be_written_is_refused(path):
+def test_a_scene_file_with_an_out_that_cannot_be_written_is_refused(path, monkeypatch):
+    def no_set_up(*args, **kwargs):
+        raise AssertionError("the scene was set up before --out was checked")
+
+    monkeypatch.setattr(cli, "configure", no_set_up)
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         status = command.main(["run", path, "--out", "/proc/warp_acoustics_out", "--quiet"])
