@@ -455,7 +455,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
                 raise ConfigError("resume", not_here)
             args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
-        files.check_output_dir(out)
+        files.check_output_dir(out, shared=distributed.world_size() > 1)  # every rank: they agree on a refusal
         if state is None and not getattr(args, "overwrite", False):
             refuse_finished(out)
         validation.integer("checkpoint_every", args.checkpoint_every, 0)
@@ -589,7 +589,7 @@ def _run(name, args, parser, build, method_defaults, runner) -> int:
         if isinstance(scene, scenes.Scene):
             check_config(config, scene.dim)  # the method's own checks first (a bad dx before its resolution)
             scenes.check_limits(scene, config)  # refuse before saying anything
-            probes, writers = output_options(args, scene, out, state, lead=lead)
+            probes, writers = output_options(args, scene, out, state)
             scene = replace(scene, probes=probes)  # the flags' probes, else the scene's own (what run_scene records)
             where = ""
         else:
@@ -611,7 +611,7 @@ def _run(name, args, parser, build, method_defaults, runner) -> int:
     return run_command(name, args, parser, prepare, run, own_runs=runner is not None)
 
 
-def output_options(args, scene, out, state, dim: int = 1, lead: bool = True):
+def output_options(args, scene, out, state, dim: int = 1):
     """(probes.ProbeSpec or None, {"fields": FieldWriter, "animation": Animator}) from the flags (run_command makes
     the writers' on_check)."""
     probes = None
@@ -621,7 +621,7 @@ def output_options(args, scene, out, state, dim: int = 1, lead: bool = True):
         probes = ProbeSpec(parse_positions(args.probes, dim), every, method).validate(dim)
     elif getattr(scene, "probes", None) is not None:
         probes = scene.probes
-    return probes, output_writers(args, scene, out, state, lead)
+    return probes, output_writers(args, scene, out, state)
 
 
 def output_writers(args, scene, out, state, lead: bool = True) -> dict:

@@ -40,9 +40,11 @@ def _writable_ancestor(p: Path) -> Path:
     return q
 
 
-def check_output_dir(path) -> Path:
+def check_output_dir(path, shared: bool = False) -> Path:
     """Check that ``path`` exists as a writable folder or could be created: by writing there, and removing what it
-    wrote (a file, and the folders it made); nothing is left.
+    wrote (a file, and the folders it made); nothing is left. ``shared``: several processes check the same
+    folder at once (MPI ranks): the folders made are kept (another may be writing its file there), each
+    process writes a file of its own.
 
     ConfigError naming ``out`` if not. A refused run then leaves no empty folder behind.
     """
@@ -52,10 +54,13 @@ def check_output_dir(path) -> Path:
         raise ConfigError("out", f"cannot write to {str(p)!r}: {str(q)!r} is not writable")
     made = []  # access() says yes to root everywhere (/proc too): create the folders and a file, then undo it
     try:
-        for folder in reversed([p, *p.parents][:len(p.relative_to(q).parts)]):
-            folder.mkdir()
-            made.append(folder)
-        probe = p / ".write_test"
+        if shared:
+            p.mkdir(parents=True, exist_ok=True)
+        else:
+            for folder in reversed([p, *p.parents][:len(p.relative_to(q).parts)]):
+                folder.mkdir()
+                made.append(folder)
+        probe = p / f".write_test_{os.getpid()}"
         probe.write_text("")
         probe.unlink()
     except OSError as e:
