@@ -455,7 +455,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
                 raise ConfigError("resume", not_here)
             args, state = resume_args(parser, args, name)
         out = Path(args.out or f"results/{name}")
-        files.check_output_dir(out, shared=distributed.world_size() > 1)  # every rank: they agree on a refusal
+        check_output(out, lead)
         if state is None and not getattr(args, "overwrite", False):
             refuse_finished(out)
         validation.integer("checkpoint_every", args.checkpoint_every, 0)
@@ -521,6 +521,22 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
     for line in summary_lines(name, result, out, written, not args.no_figures):
         say(line)
     return EXIT_OK
+
+
+def check_output(out: Path, lead: bool) -> None:
+    """ConfigError naming ``--out`` unless ``out`` can be written (files.check_output_dir, which writes there and
+    undoes it). On several MPI ranks rank 0 checks and tells the others: two ranks making and removing the same
+    folder at once would fail each other's check."""
+    problem = None
+    if lead:
+        try:
+            files.check_output_dir(out)
+        except ConfigError as e:
+            problem = (e.parameter, e.message)
+    if distributed.world_size() > 1:
+        problem = distributed.world().bcast(problem, root=0)
+    if problem is not None:
+        raise ConfigError(*problem)
 
 
 def refuse_finished(out: Path) -> None:

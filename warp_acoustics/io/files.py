@@ -40,11 +40,9 @@ def _writable_ancestor(p: Path) -> Path:
     return q
 
 
-def check_output_dir(path, shared: bool = False) -> Path:
+def check_output_dir(path) -> Path:
     """Check that ``path`` exists as a writable folder or could be created: by writing there, and removing what it
-    wrote (a file, and the folders it made); nothing is left. ``shared``: several processes check the same
-    folder at once (MPI ranks): the folders made are kept (another may be writing its file there), each
-    process writes a file of its own.
+    wrote (a file, and the folders it made); nothing is left.
 
     ConfigError naming ``out`` if not. A refused run then leaves no empty folder behind.
     """
@@ -54,13 +52,10 @@ def check_output_dir(path, shared: bool = False) -> Path:
         raise ConfigError("out", f"cannot write to {str(p)!r}: {str(q)!r} is not writable")
     made = []  # access() says yes to root everywhere (/proc too): create the folders and a file, then undo it
     try:
-        if shared:
-            p.mkdir(parents=True, exist_ok=True)
-        else:
-            for folder in reversed([p, *p.parents][:len(p.relative_to(q).parts)]):
-                folder.mkdir()
-                made.append(folder)
-        probe = p / f".write_test_{os.getpid()}"
+        for folder in reversed([p, *p.parents][:len(p.relative_to(q).parts)]):
+            folder.mkdir()
+            made.append(folder)
+        probe = p / ".write_test"
         probe.write_text("")
         probe.unlink()
     except OSError as e:
