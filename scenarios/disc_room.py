@@ -33,7 +33,7 @@ import sys
 import numpy as np
 
 from scenarios.room_modes import spectrum_peaks
-from warp_acoustics import validation
+from warp_acoustics import cli, validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model import filling, shapes
 from warp_acoustics.model.config import Medium
@@ -236,8 +236,8 @@ def method_table() -> dict:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, method_defaults=method_defaults,
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field", method_defaults=method_defaults,
                             runner=run_with_modes, method_table=method_table(), **kw)
 
 

@@ -33,7 +33,7 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import validation
+from warp_acoustics import cli, validation
 
 from warp_acoustics.physics import analytic
 
@@ -241,8 +241,8 @@ def figure(result, path) -> None:
 
 
 def main(argv=None, **kw):
-    """The command line (``setup_only=True``: the scene and config it would run, see field_scene.main)."""
-    return field_scene.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv,
+    """The command line (``setup_only=True``: the scene and config it would run, see cli.main)."""
+    return cli.main(NAME, __doc__.splitlines()[0], add_arguments, build, argv, kind="field",
                             method_defaults=lambda args: dict(METHOD_DEFAULTS), runner=run_with_nodes,
                             method_table={"2D": METHOD_DEFAULTS}, **kw)
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "warp_acoustics"
 
-# (module, imported package module) pairs allowed inside a function, each with its reason.
-# None today: the optional dependencies (mpi4py in parallel/distributed.py and parallel/halo.py, meshio,
+# (module, imported package module) pairs allowed inside a function, each with its reason: none. The optional
+# dependencies (mpi4py in parallel/distributed.py and parallel/halo.py, meshio,
 # imageio_ffmpeg, matplotlib in io/output.py and io/plotting.py, tqdm in io/progress.py) are
 # third-party imports, made lazily inside the package modules that use them.
 ALLOWED_LOCAL: dict = {}
