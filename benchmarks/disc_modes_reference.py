@@ -47,7 +47,8 @@ import time
 import numpy as np
 
 from benchmarks import harness
-from scenarios.room_modes import default_cfl, spectrum_peaks
+from scenarios.disc_room import measured_frequencies
+from scenarios.room_modes import default_cfl
 from warp_acoustics.model import filling, shapes
 from warp_acoustics.physics import modes
 from warp_acoustics.physics.kernels import get_kernel
@@ -91,29 +92,10 @@ def run_disc(wall, model, ppw, radius=1.0, c0=340.0, t_end=1.0, cfl=1.4, diffusi
     p = out["record"]
     t = dt * np.arange(n_steps + 1)
     growth = float(np.abs(p[-(n_steps // 10):]).max() / np.abs(p[: n_steps // 10]).max())
-    f_hi = 1.25 * exact[-1]["f_hz"]
-    f_lo = 0.5 * exact[0]["f_hz"]
     rows = []
-    for mode in exact:
-        m = mode["m"]
-        best = None
-        for k in range(len(RINGS)):
-            ring = p[:, k * N_PROBES:(k + 1) * N_PROBES]
-            for proj in (np.cos(m * theta), np.sin(m * theta)):
-                sig = ring @ proj
-                if not np.any(sig != 0.0) or np.ptp(sig) < 1e-12 * np.abs(p).max():
-                    continue
-                peaks = spectrum_peaks(t, sig, f_hi, f_lo=f_lo)
-                if not peaks:
-                    continue
-                top = max(a for _, a in peaks)
-                strong = [(fp, a) for fp, a in peaks if a > 1e-2 * top]
-                fp, a = min(strong, key=lambda q: abs(q[0] - mode["f_hz"]))
-                if best is None or a > best[1]:
-                    best = (fp, a)
-        fm = best[0] if best is not None else float("nan")
+    for mode, fm in zip(exact, measured_frequencies(t, p, theta, exact)):
         fs = scheme_frequency(mode["z"] / radius, dx, dt, c0)
-        rows.append(dict(m=m, n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
+        rows.append(dict(m=mode["m"], n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
                          f_measured_hz=fm, rel_error=fm / mode["f_hz"] - 1.0, f_scheme_hz=fs,
                          scheme_rel_error=fm / fs - 1.0))
     worst = max(abs(r["rel_error"]) for r in rows)

@@ -106,20 +106,19 @@ def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=
     return sc
 
 
-def mode_metrics(result) -> list:
-    """The ten lowest modes: exact and measured (module doc), each {m, n, multiplicity, f_exact_hz, f_measured_hz,
-    rel_error}."""
-    prm, rec = result.scene.params, result.probes
-    exact = disc_modes.disc_mode_frequencies(prm["radius"], N_MODES, c0=prm["c0"], wall=prm["wall"])
-    _, theta = probe_positions(prm["radius"])
-    t, p = rec.t, rec.p
+def measured_frequencies(t, p, theta, exact) -> list:
+    """The measured frequency (Hz; NaN where no peak) of each mode of ``exact`` (physics/modes.py rows): the
+    spectrum peak nearest its exact frequency, among the peaks above 1e-2 of the strongest, of the probe rings'
+    cos(m θ) and sin(m θ) projections (``p`` (T, rings x len(theta)) Pa at times ``t`` s, the probes at angles
+    ``theta``), taken from the ring and projection where that peak is strongest."""
+    n_probes = len(theta)
     f_hi, f_lo = 1.25 * exact[-1]["f_hz"], 0.5 * exact[0]["f_hz"]
-    rows = []
+    found = []
     for mode in exact:
         m = mode["m"]
         best = None
-        for k in range(len(RINGS)):
-            ring = p[:, k * N_PROBES:(k + 1) * N_PROBES]
+        for k in range(p.shape[1] // n_probes):
+            ring = p[:, k * n_probes:(k + 1) * n_probes]
             for proj in (np.cos(m * theta), np.sin(m * theta)):
                 sig = ring @ proj
                 if not np.any(sig != 0.0) or np.ptp(sig) < 1e-12 * np.abs(p).max():
@@ -131,8 +130,19 @@ def mode_metrics(result) -> list:
                 fp, a = min(((fq, a) for fq, a in peaks if a > 1e-2 * top), key=lambda q: abs(q[0] - mode["f_hz"]))
                 if best is None or a > best[1]:
                     best = (fp, a)
-        fm = best[0] if best is not None else float("nan")
-        rows.append(dict(m=m, n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
+        found.append(best[0] if best is not None else float("nan"))
+    return found
+
+
+def mode_metrics(result) -> list:
+    """The ten lowest modes: exact and measured (module doc), each {m, n, multiplicity, f_exact_hz, f_measured_hz,
+    rel_error}."""
+    prm, rec = result.scene.params, result.probes
+    exact = disc_modes.disc_mode_frequencies(prm["radius"], N_MODES, c0=prm["c0"], wall=prm["wall"])
+    _, theta = probe_positions(prm["radius"])
+    rows = []
+    for mode, fm in zip(exact, measured_frequencies(rec.t, rec.p, theta, exact)):
+        rows.append(dict(m=mode["m"], n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
                          f_measured_hz=fm, rel_error=fm / mode["f_hz"] - 1.0))
     return rows
 

@@ -205,20 +205,9 @@ def bandwidth_hz(source: PointSource) -> float:
     its line dwarfs the sidebands of a smooth start (ramp > 0), so f0; an abrupt
     start (ramp = 0) has a spectrum that decays only algebraically: inf.
     """
-    f0 = source.frequency
-    if source.waveform == "gaussian":
-        return f0 * math.sqrt(math.log(1.0 / SPECTRAL_FLOOR))
-    if source.waveform == "harmonic":
-        return f0 if source.ramp > 0.0 else math.inf
-    # ricker: Newton on g(y) = y - ln y - (1 + ln(1/floor)), y = x^2 > 1 (g is increasing there)
-    target = 1.0 + math.log(1.0 / SPECTRAL_FLOOR)
-    y = target + math.log(target)
-    for _ in range(50):
-        step = (y - math.log(y) - target) / (1.0 - 1.0 / y)
-        y -= step
-        if abs(step) < 1e-15 * y:
-            break
-    return f0 * math.sqrt(y)
+    if source.waveform == "harmonic" and source.ramp <= 0.0:
+        return math.inf
+    return resolution_frequency_hz(source, SPECTRAL_FLOOR)
 
 
 def resolution_frequency_hz(source: PointSource, level: float = RESOLUTION_LEVEL) -> float:
