@@ -108,7 +108,7 @@ def find(name, prefer=()):
 
 def config(**kw):
     """A SolverConfig with the fields of ``kw`` that it has (``search`` written to the field that holds it)."""
-    cls = find("SolverConfig", ("warp_acoustics", "warp_acoustics.model.config", "warp_acoustics.solver"))
+    cls = find("SolverConfig", ("warp_acoustics", "warp_acoustics.solver", "warp_acoustics.model.config"))
     fields = {f.name for f in dataclasses.fields(cls)}
     search = kw.pop("search", None)
     structure = kw.pop("structure", None)
@@ -131,8 +131,9 @@ def takes(cls, name):
 
 def nd_solver():
     """The d-dimensional solver: the one Simulation where it exists, else a base's SimulationND."""
-    # this tree's one solver, then a base's d-dimensional one (before the 1D stack's deletion: solver_nd)
-    for mod, name in (("warp_acoustics.solver.simulation", "Simulation"), ("warp_acoustics.solver_nd", "SimulationND")):
+    # a base's d-dimensional solver (before the 1D stack's deletion: solver_nd) first, then this tree's: a base's
+    # names go first everywhere here, as an editable install's finder would hand a base this tree's new modules
+    for mod, name in (("warp_acoustics.solver_nd", "SimulationND"), ("warp_acoustics.solver.simulation", "Simulation")):
         try:
             return getattr(importlib.import_module(mod), name)
         except (ImportError, AttributeError):
@@ -153,8 +154,8 @@ def stack_1d():
 def build(case):
     dev, prec, dim, n_target = case["device"], case["precision"], case["dim"], case["n"]
     if dim == 1:  # the 1D fast path on a one_way-like set
-        left_zone = find("left_zone", ("warp_acoustics", "warp_acoustics.model.sources", "warp_acoustics.sources"))
-        Medium = find("Medium", ("warp_acoustics", "warp_acoustics.model.config", "warp_acoustics.solver"))
+        left_zone = find("left_zone", ("warp_acoustics", "warp_acoustics.sources", "warp_acoustics.model.sources"))
+        Medium = find("Medium", ("warp_acoustics", "warp_acoustics.solver", "warp_acoustics.model.config"))
         x_min, x_max = -10.0, 80.0
         dx = (x_max - x_min) / (n_target - 1)
         zones = [left_zone(x_min, 0.0, 50.0, 50.0)]
@@ -166,7 +167,7 @@ def build(case):
             sim = Simulation(parts, Medium(340.0, 1.0), cfg)
             n, solver = parts.n, "Simulation (1D stack)"
         else:  # the one solver's band at d = 1, the zone driven by zone_kernels
-            tube = find("tube", ("warp_acoustics.model.geometry", "warp_acoustics.geometry"))
+            tube = find("tube", ("warp_acoustics.geometry", "warp_acoustics.model.geometry"))
             ps = tube(x_min, x_max, dx)
             cfg, _ = config(dx=dx, device=dev, precision=prec, check_interval=case["steps"], structure="band")
             Sim = nd_solver()
@@ -178,9 +179,9 @@ def build(case):
         if stack is None and kind != "band":
             raise RuntimeError(f"asked for the band structure, the solver built {kind}")
     else:
-        box_lattice = find("box_lattice", ("warp_acoustics.model.geometry", "warp_acoustics.geometry"))
-        cube = find("cube", ("warp_acoustics.model.geometry", "warp_acoustics.geometry"))
-        Medium = find("Medium", ("warp_acoustics", "warp_acoustics.model.config", "warp_acoustics.solver"))
+        box_lattice = find("box_lattice", ("warp_acoustics.geometry", "warp_acoustics.model.geometry"))
+        cube = find("cube", ("warp_acoustics.geometry", "warp_acoustics.model.geometry"))
+        Medium = find("Medium", ("warp_acoustics", "warp_acoustics.solver", "warp_acoustics.model.config"))
         m = int(round(n_target ** (1.0 / dim)))
         dx = 0.1
         ps = box_lattice(cube(dim, m * dx), dx)
