@@ -114,6 +114,17 @@ def test_the_summary_leaves_out_an_error_with_nothing_measured(rms, n_points, sh
     assert not any("nan" in line for line in lines), lines
 
 
+@pytest.mark.parametrize("key", ["worst_mode_error_rel", "max_mode_rel_error"])  # disc_room's, room_modes'
+def test_a_modal_scene_s_summary_says_its_worst_mode_error(key, tmp_path):
+    res = _result(float("nan"), 0)
+    res.metrics.update({"modes": [{"rel_error": -3.4e-3}, {"rel_error": 1.0e-3}], key: 3.4e-3})
+    lines = cli.summary_lines("s", res, tmp_path, [], figures=False)
+    assert any(line.strip() == "modes: the 2 lowest within 3.400e-03 of the exact frequencies (worst, relative; "
+               "each in metrics.json's modes)" for line in lines), lines
+    plain = cli.summary_lines("s", _result(2.5e-3, 12), tmp_path, [], figures=False)
+    assert not any("modes:" in line for line in plain), plain
+
+
 def test_the_resume_hint_for_another_scene_is_what_a_fresh_shell_types(tmp_path):
     folder = tmp_path / "ck"
     files.write_checkpoint(folder, {"step": np.array(0)}, {"scene": "some_other_scene", "step": 0, "args": {}})

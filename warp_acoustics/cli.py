@@ -578,6 +578,10 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
                          + ("" if peak is None else f", max error = {peak:.3e} p_ref"))
     if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
         lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
+    worst = m.get("worst_mode_error_rel", m.get("max_mode_rel_error"))  # disc_room, room_modes: their headline
+    if m.get("modes") and worst is not None:
+        lines.append(f"  modes: the {len(m['modes'])} lowest within {_number(worst, '.3e')} of the exact frequencies "
+                     "(worst, relative; each in metrics.json's modes)")
     lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
                  f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
