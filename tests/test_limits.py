@@ -9,10 +9,15 @@ far end and the run no longer matches the incoming wave.
 
 import math
 
+import numpy as np
 import pytest
 
 from scenarios import counter_propagating, one_way
-from warp_acoustics import ConfigError
+from warp_acoustics import ConfigError, Medium, SolverConfig
+from warp_acoustics.model.domain import FieldScene
+from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.scenes.field_scene import run_field_scene
 from warp_acoustics.scenes import plane_wave as scene_mod
 from warp_acoustics.analysis.resolution import resolution_point
 
@@ -80,3 +85,21 @@ def test_a_method_without_a_threshold_says_what_its_finest_point_measured():
     assert "finest 80 points per wavelength the rms error is 0.2 pA" in text and "only at 20" in text
     good = [dict(r, rms_error_rel=r["rms_error_rel"] / 10) for r in rows]
     assert threshold_text("x", threshold(good, 0.1), good, 0.1).endswith("from 10 points per wavelength on")
+
+
+def test_a_forced_run_warns_once_and_records_it_in_every_dimension(capsys):
+    """One resolution check for every scene: a forced 1D plane-wave run says its warning once and
+    metrics.json records it; a forced 2D point-source run records it too."""
+    r = one_way.run(dx=0.05, omega=1e6, t_end=0.002, allow_under_resolved=True, progress=True)
+    said = capsys.readouterr()
+    assert (said.out + said.err).count("points per wavelength") == 1, said
+    assert r.metrics["forced"] == ["under_resolved"] and len(r.metrics["warnings"]) == 1
+    box = Box((0.0, 0.0), (1.0, 0.48), (True, True))
+    tone = PointSource((0.5, 0.24), 1e-3, "harmonic", 1000.0)  # 343 / 1000 / 0.04 = 8.6 points per wavelength
+    sc = FieldScene("room", box, Medium(343.0, 1.2), 2e-4, 1.0, exact=lambda x, t, s: (np.zeros(len(x)), None),
+                    sources=[tone])
+    res = run_field_scene(sc, SolverConfig(dx=0.04, h_ratio=1.3, cfl=1.5, allow_under_resolved=True))
+    assert res.metrics["forced"] == ["under_resolved"] and "8.58 points per wavelength" in res.metrics["warnings"][0]
+    with pytest.raises(ConfigError) as e:
+        run_field_scene(sc, SolverConfig(dx=0.04, h_ratio=1.3, cfl=1.5))
+    assert e.value.parameter == "dx"

@@ -113,13 +113,33 @@ def check_memory(scene: FieldScene, config: SolverConfig):
                               probe_rows=rows, n_ghosts=ghosts, where=f" in scene {scene.name!r}")
 
 
-def build(scene: FieldScene, config: SolverConfig) -> Simulation:
-    """The particles and the solver of ``scene`` with ``config`` (validated; nothing run)."""
+def prepare(scene: FieldScene, config: SolverConfig) -> list:
+    """The checks of a run before anything is allocated: ``scene`` validated, its memory estimate
+    (:func:`check_memory`) and every source's resolution (model/resolution.py) refused in one line where
+    they fail. Returns the warnings of what ``config`` forced, as (kind, text) pairs (kind
+    ``under_resolved``), each also said on the progress; runs record them in metrics.json
+    (``forced``, ``warnings``)."""
     scene.validate()
     check_memory(scene, config)  # before the particle set: refused in one line where it cannot fit
-    for text in check_resolution(scene.sources, scene.zones, min([scene.medium.c0] + [m.c0 for m, _ in scene.regions]),
-                                 config.dx, config.allow_under_resolved):
+    c0_min = min([scene.medium.c0] + [m.c0 for m, _ in scene.regions])
+    forced = [("under_resolved", text) for text in
+              check_resolution(scene.sources, scene.zones, c0_min, config.dx, config.allow_under_resolved)]
+    for _, text in forced:
         say(config.progress, f"warning: {text} (forced)", level=30)
+    return forced
+
+
+def forced_metrics(forced: Sequence) -> dict:
+    """What metrics.json says of the (kind, text) warnings of a forced run: ``forced`` (kinds) and
+    ``warnings`` (texts); nothing where none was forced."""
+    return dict(forced=[k for k, _ in forced], warnings=[t for _, t in forced]) if forced else {}
+
+
+def build(scene: FieldScene, config: SolverConfig, prepared: bool = False) -> Simulation:
+    """The particles and the solver of ``scene`` with ``config`` (nothing run); :func:`prepare` first
+    unless ``prepared`` says the caller ran it (to keep its warnings)."""
+    if not prepared:
+        prepare(scene, config)
     particles = scene.particles if scene.particles is not None else box_lattice(scene.box, config.dx,
                                                                                   jitter=scene.jitter, seed=scene.seed)
     extra = {}

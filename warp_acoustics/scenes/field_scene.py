@@ -32,7 +32,7 @@ from warp_acoustics.physics import analytic
 
 from warp_acoustics.model import presets
 from warp_acoustics.io import progress as report
-from warp_acoustics.model.domain import FieldScene, build  # noqa: F401 (FieldScene, build: this module's names too)
+from warp_acoustics.model.domain import FieldScene, build, forced_metrics, prepare  # noqa: F401 (FieldScene, build: this module's names too)
 from warp_acoustics.errors import ConfigError, SimulationInterrupted
 from warp_acoustics.model.geometry import Box, ParticleSet
 from warp_acoustics.analysis.metrics import relative_errors
@@ -162,7 +162,8 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     validation.instance("config", config, SolverConfig)
     t_setup = time.perf_counter()
     with report.slow_note(config.progress is True, COMPILE_NOTE):
-        sim = build(scene, config)
+        forced = prepare(scene, config)
+        sim = build(scene, config, prepared=True)
     ps: ParticleSet = sim.particles
     initial = None
     if scene.initial is not None:
@@ -171,7 +172,7 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     mask = scene.region(ps.x) if scene.region is not None else np.ones(ps.n, dtype=bool)
     free = sim.zone_of < 0
     base = run_record(scene, config, resume)
-    base.update(dim=ps.dim, error_region=scene.region_name, n_error_points=int(mask.sum()))
+    base.update(dim=ps.dim, error_region=scene.region_name, n_error_points=int(mask.sum()), **forced_metrics(forced))
     timing = {"setup_s": time.perf_counter() - t_setup}
 
     def result(snap: Snapshot, status: str) -> Result:

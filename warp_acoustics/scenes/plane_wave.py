@@ -47,7 +47,7 @@ from warp_acoustics.model.probes import ProbeSpec
 from warp_acoustics.io.progress import say
 from warp_acoustics.model.resolution import MIN_POINTS_PER_WAVELENGTH
 from warp_acoustics.model.config import RENAMED, Medium, SolverConfig, check_config
-from warp_acoustics.model.domain import FieldScene, build
+from warp_acoustics.model.domain import FieldScene, build, forced_metrics, prepare
 from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
 from warp_acoustics.solver.run_state import Snapshot
 from warp_acoustics.model.sources import SourceZone
@@ -183,26 +183,19 @@ def _metrics(scene: Scene, snap: Snapshot, p_exact) -> dict:
     return out
 
 
-def points_per_wavelength(scene: Scene, dx: float) -> Optional[float]:
-    """Spacings per wavelength of the scene's shortest sounding wave (None without one)."""
-    omegas = [z.omega for z in scene.zones if z.amplitude > 0]
-    if not omegas:
-        return scene.wavelength / dx if scene.wavelength else None
-    return 2.0 * math.pi * scene.medium.c0 / (max(omegas) * dx)
-
-
 def check_limits(scene: Scene, config: SolverConfig) -> list:
     """Refuse (ConfigError) a run below the resolution or past ``t_valid``; forced ones: their warnings."""
     warnings = []
     if scene.dim > 1:
         duct_box(scene, config)  # a duct too narrow for its periodic axis: named before anything runs
-    ppw = points_per_wavelength(scene, config.dx)
+    # the zones' waves are held to the resolution by domain.prepare, as every scene's sources are; here only
+    # the wavelength a scene without sounding zones declares
+    sounding = any(z.amplitude > 0 for z in scene.zones)
+    ppw = scene.wavelength / config.dx if scene.wavelength and not sounding else None
     if ppw is not None and ppw < MIN_POINTS_PER_WAVELENGTH:
         lam = ppw * config.dx
-        omegas = [z.omega for z in scene.zones if z.amplitude > 0]
-        which = f"2 pi c0 / omega = {lam:.4g} m at omega = {max(omegas):g} rad/s" if omegas else f"{lam:.4g} m"
-        text = (f"{ppw:.3g} points per wavelength (wavelength {which}, dx = {config.dx:g} m), fewer than the {MIN_POINTS_PER_WAVELENGTH:g} the method needs "
-                f"(benchmarks/resolution_limit.py)")
+        text = (f"{ppw:.3g} points per wavelength (wavelength {lam:.4g} m, dx = {config.dx:g} m), fewer than the "
+                f"{MIN_POINTS_PER_WAVELENGTH:g} the method needs (benchmarks/resolution_limit.py)")
         if not config.allow_under_resolved:
             raise ConfigError("dx", f"{text}; use dx <= {lam / MIN_POINTS_PER_WAVELENGTH:.4g} m or a lower omega, "
                               "or force it with --allow-under-resolved (allow_under_resolved)")
@@ -323,11 +316,12 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     if on_check is not None and not callable(on_check):  # refused before anything is built
         raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
 
-    sim = build(field_scene(scene, config, jitter, seed, probes), config)
+    fs = field_scene(scene, config, jitter, seed, probes)
+    warnings = prepare(fs, config) + warnings  # the zones' resolution (refused or forced), then the scene's limits
+    sim = build(fs, config, prepared=True)
     free = sim.zone_of < 0  # neither driven by a zone nor a wall's ghost (a transparent zone's relaxed part: free)
     base = run_record(scene, config, resume, jitter)
-    if warnings:
-        base.update(forced=[k for k, _ in warnings], warnings=[t for _, t in warnings])
+    base.update(forced_metrics(warnings))
     lo, hi = scene.physical
 
     def probe_exact(positions, t):
