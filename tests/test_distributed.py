@@ -22,6 +22,7 @@ import pytest
 
 from conftest import DEVICES
 from warp_acoustics import cli
+from warp_acoustics.parallel import distributed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,9 +44,15 @@ TIMEOUT = 120  # s: a hang fails the test instead of the suite
 
 def _env():
     env = dict(os.environ)
-    env.pop("PMI_SIZE", None)
-    env.pop("PMI_RANK", None)
+    for name in (*distributed.LAUNCHER_SIZE, *distributed.LAUNCHER_RANK):
+        env.pop(name, None)
     return env
+
+
+def _ours(stderr: str) -> list:
+    """The lines the program wrote to stderr: Open MPI's mpiexec appends its own report (a block between lines
+    of dashes) after a rank's non-zero exit, which MPICH's does not."""
+    return stderr.split("\n" + "-" * 20)[0].strip().splitlines()
 
 
 def _mpi(n, scene, args, **kw):
@@ -150,13 +157,14 @@ def test_slabs_narrower_than_a_kernel_support_give_the_single_process_result(tmp
 def test_bad_input_is_one_line_from_rank_0_and_a_nonzero_exit(tmp_path, args, ranks, says):
     proc = _mpi(ranks, "one_way", [*args, "--out", str(tmp_path / "out"), "--quiet"])
     assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
+    lines = _ours(proc.stderr)
     assert len(lines) == 1 and lines[0].startswith(says), proc.stderr
     assert not (tmp_path / "out").exists()
 
 
 def _ranks_of(proc, n, timeout=60.0):
-    """{rank: pid} of the python processes mpiexec started (read from their PMI_RANK)."""
+    """{rank: pid} of the python processes mpiexec started (read from their PMI_RANK, MPICH's, or
+    OMPI_COMM_WORLD_RANK, Open MPI's)."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         found = {}
@@ -172,8 +180,9 @@ def _ranks_of(proc, n, timeout=60.0):
                 tag = f"--out\0{proc.args[-1]}".encode()
                 if tag in cmd:
                     for e in env:
-                        if e.startswith(b"PMI_RANK="):
-                            found[int(e[9:])] = int(pid)
+                        for name in distributed.LAUNCHER_RANK:
+                            if e.startswith(name.encode() + b"="):
+                                found[int(e[len(name) + 1:])] = int(pid)
         if len(found) == n:
             return found
         time.sleep(0.1)
@@ -205,7 +214,7 @@ def test_sigterm_to_one_rank_stops_all_at_a_check_and_resumes_bit_identically(tm
     finally:
         proc.kill()
     assert proc.returncode == 4, err
-    assert "interrupted by SIGTERM" in err and err.count("\n") == 1, err
+    assert "interrupted by SIGTERM" in err and len(_ours(err)) == 1, err
     assert (out / "checkpoint.json").exists()
     alone = tmp_path / "alone"
     shutil.copytree(out, alone)
@@ -224,7 +233,7 @@ def test_divergence_stops_every_rank_at_the_same_check_with_the_single_process_p
                     argv=[*args, "--out", str(tmp_path / "one"), "--no-figures", "--quiet"]) == cli.EXIT_DIVERGED
     proc = _mpi(2, "one_way", [*args, "--out", str(tmp_path / "many"), "--no-figures", "--quiet"])
     assert proc.returncode == cli.EXIT_DIVERGED, proc.stderr
-    assert proc.stderr.count("\n") == 1 and "diverged at step 12" in proc.stderr, proc.stderr
+    assert len(_ours(proc.stderr)) == 1 and "diverged at step 12" in proc.stderr, proc.stderr
     _same(np.load(tmp_path / "one" / "result.npz"), np.load(tmp_path / "many" / "result.npz"))
 
 

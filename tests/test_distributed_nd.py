@@ -14,7 +14,8 @@ import sys
 import numpy as np
 import pytest
 
-from test_distributed import CUDA, MISSING, ROOT, TIMEOUT, _env, _mpiexec, _same
+from test_distributed import CUDA, MISSING, ROOT, TIMEOUT, _env, _mpiexec, _ours, _same
+from warp_acoustics.parallel import distributed
 
 pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
 
@@ -433,7 +434,7 @@ def test_a_single_process_2d_scene_never_starts_mpi():
 
 
 def _rank_pids(out, n, timeout=60.0):
-    """{rank: pid} of the scene's processes under mpiexec writing into ``out`` (read from their PMI_RANK)."""
+    """{rank: pid} of the scene's processes under mpiexec writing into ``out`` (read from their PMI_RANK or OMPI_COMM_WORLD_RANK)."""
     import os
     import time
     from pathlib import Path
@@ -448,7 +449,8 @@ def _rank_pids(out, n, timeout=60.0):
             except OSError:
                 continue
             if b"scenarios.periodic_pulse" in cmd and f"--out\0{out}\0".encode() in cmd + b"\0":
-                found.update({int(e[9:]): int(pid) for e in env if e.startswith(b"PMI_RANK=")})
+                found.update({int(e.split(b"=", 1)[1]): int(pid) for e in env
+                              if e.split(b"=", 1)[0].decode(errors="replace") in distributed.LAUNCHER_RANK})
         if len(found) == n:
             return found
         time.sleep(0.05)
@@ -483,7 +485,7 @@ def test_sigterm_to_one_rank_stops_every_rank_at_a_check_with_the_single_process
             proc.kill()
             proc.communicate()
     assert proc.returncode == 4, err
-    lines = err.strip().splitlines()
+    lines = _ours(err)
     assert len(lines) == 1 and lines[0].startswith("error: interrupted by SIGTERM at step"), err
     m = json.loads((out / "metrics.json").read_text())
     k = m["n_steps"]
