@@ -169,7 +169,14 @@ def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float =
     cand = [k for k in range(1, mag.size - 1) if f_lo < freqs[k] < f_hi and mag[k] >= mag[k - 1]
             and mag[k] > mag[k + 1] and mag[k] > threshold * top]
 
+    uniform = np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0)
+    powers = np.empty(t.size, dtype=np.complex128)
+
     def dtft(f):
+        if uniform:  # |sum_k x_k z^k|, z = exp(-2 pi i f dt): the powers by a running product, one exponential
+            powers.fill(np.exp(-2j * np.pi * f * dt))
+            powers[0] = 1.0
+            return abs(np.dot(x, np.cumprod(powers, out=powers)))
         return abs(np.dot(x, np.exp(-2j * np.pi * f * (t - t[0]))))
 
     out = []
