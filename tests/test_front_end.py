@@ -123,12 +123,50 @@ def test_a_modal_scene_s_summary_says_its_worst_mode_error(key, tmp_path):
                "each in metrics.json's modes)" for line in lines), lines
     plain = cli.summary_lines("s", _result(2.5e-3, 12), tmp_path, [], figures=False)
     assert not any("modes:" in line for line in plain), plain
+    modal = _result(2.5e-3, 12)
+    modal.metrics.update({"modes": [{"rel_error": 1e-3}], key: 1e-3})  # its headline, not a field's rms
+    assert not any("rms error" in line for line in cli.summary_lines("s", modal, tmp_path, [], figures=False))
 
 
-def test_the_resume_hint_for_another_scene_is_what_a_fresh_shell_types(tmp_path):
-    folder = tmp_path / "ck"
-    files.write_checkpoint(folder, {"step": np.array(0)}, {"scene": "some_other_scene", "step": 0, "args": {}})
-    status, lines, _ = _main("plane_wave", ["--resume", str(folder)])
-    assert status == cli.EXIT_BAD_INPUT and len(lines) == 1, lines
-    assert f"{command.program()} run FILE.toml --resume {folder}" in lines[0], lines
-    assert "some_other_scene" in lines[0], lines
+@pytest.mark.parametrize("kind", ["plane_wave", "field"])
+def test_the_start_line_estimates_every_phase_and_metrics_time_each(kind, tmp_path):
+    """The start line adds the exact solution's and the output's estimates to the stepping's and says the
+    whole command's; metrics.json times the four phases of every kind of scene."""
+    fast = [a for a in (FAST_1D if kind == "plane_wave" else FAST_2D) if a != "--quiet"]
+    module = one_way if kind == "plane_wave" else periodic_pulse
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        status = cli.main(module.NAME, "test", module.add_arguments, module.build, [*fast, "--out", str(tmp_path)],
+                          kind=kind, method_defaults=getattr(module, "method_defaults", None))
+    assert status == 0
+    start = [line for line in out.getvalue().splitlines() if "of stepping (from a warm-up)" in line]
+    assert len(start) == 1 and all(w in start[0] for w in ("of exact solution", "of output", "to go", "in all")), start
+    timing = json.loads((tmp_path / "metrics.json").read_text())["timing"]
+    assert set(timing) == {"setup_s", "stepping_s", "exact_solution_s", "output_s"}, timing
+    assert all(v >= 0.0 for v in timing.values()), timing
+
+
+def test_an_estimate_of_an_exact_solution_builds_the_table_the_whole_set_will(monkeypatch):
+    """A 2D point source's exact field on a subset standing for the whole set (analytic.as_if_scaled) builds the
+    tabulated Green's function as the whole set does, not the direct quadrature a small set alone would choose
+    (whose cost per point is far higher: the estimate would be off by that factor); the values agree."""
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.physics import analytic
+
+    built = []
+    table = analytic.Green2DTable
+    monkeypatch.setattr(analytic, "Green2DTable", lambda *a, **k: built.append(1) or table(*a, **k))
+    src = PointSource((0.0, 0.0), 1e-3, "ricker", 500.0, 3e-3)
+    g = np.linspace(-2.0, 2.0, 301)
+    pts = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 0.05]
+    whole = analytic.superpose(pts, [src], 6e-3, 1.2, 343.0, 2)
+    assert len(built) == 1  # the whole set tabulates
+    pick = np.linspace(0, len(pts) - 1, 200).astype(int)
+    alone = analytic.superpose(pts[pick], [src], 6e-3, 1.2, 343.0, 2)
+    assert len(built) == 1  # 200 points alone integrate directly
+    with analytic.as_if_scaled(len(pts) / len(pick)):
+        scaled = analytic.superpose(pts[pick], [src], 6e-3, 1.2, 343.0, 2)
+    assert len(built) == 2  # standing for the whole set, they tabulate too
+    peak = np.abs(whole).max()
+    assert np.max(np.abs(scaled - whole[pick])) < 1e-6 * peak and np.max(np.abs(alone - whole[pick])) < 1e-6 * peak

@@ -172,7 +172,7 @@ def test_example_scene_files_give_the_modules_numbers(tmp_path, name, extra):
         assert ra[k].tobytes() == rb[k].tobytes(), k
     ma, mb = json.loads((a / "metrics.json").read_text()), json.loads((b / "metrics.json").read_text())
     timing = {"wall_time_s", "cpu_time_s", "particle_steps_per_s", "setup_time_s", "compile_time_s", "created",
-              "scene_params",
+              "scene_params", "timing",
               "memory_bytes", "setup_memory_bytes"}  # the file's probes hold their record on the device
     for key in mb:
         if key not in timing:

@@ -4,6 +4,7 @@ Solves the linearised continuity and momentum equations with the SPH particle
 approximations of Zhang et al. (eqs. 4-6), leapfrog in time, on fixed particles, in 1, 2 or 3 dimensions with one solver (solver/simulation.py).
 """
 
+from warp_acoustics.io import progress as _progress  # noqa: F401 (first: its clock starts with the package, before Warp loads)
 import logging as _logging
 
 from warp_acoustics._warp_init import init_quietly as _init_quietly

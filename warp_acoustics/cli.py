@@ -36,6 +36,7 @@ from warp_acoustics.physics import accuracy
 from warp_acoustics.parallel import distributed
 
 from warp_acoustics.io import files
+from warp_acoustics.io import progress as report
 
 from warp_acoustics.io import output
 
@@ -446,6 +447,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
     in the writers' snapshots and write nothing.
     """
     say = (lambda *a: None) if args.quiet else print
+    report.begin_command()  # the start line's estimate then counts the whole command
     lead = distributed.rank() == 0
     state = config = out = None
     writers = {}
@@ -567,7 +569,8 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
     lines = [f"  N = {m['n_particles']}, steps = {m['n_steps']}, dt = {m['dt']:.4g} s, neighbours/particle = "
              f"{_number(m['neighbours_per_particle'], 'g')}, structure {m['structure']}, search {m['search']}"]
     rms = m.get("rms_error_rel")
-    if not (rms is None or (isinstance(rms, float) and math.isnan(rms)) or m.get("n_error_points") == 0):
+    modal = bool(m.get("modes"))  # its headline is the modes' errors, not a field's rms over the room
+    if not (modal or rms is None or (isinstance(rms, float) and math.isnan(rms)) or m.get("n_error_points") == 0):
         lines.append(f"  rms error = {rms:.3e} p_ref, max error = {_number(m['max_error_rel'], '.3e')} p_ref "
                      f"(p_ref = {result.scene.p_ref:g} Pa{where})")  # none where the error region is empty
     for key in m:
@@ -583,7 +586,10 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
         lines.append(f"  modes: the {len(m['modes'])} lowest within {_number(worst, '.3e')} of the exact frequencies "
                      "(worst, relative; each in metrics.json's modes)")
     lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
-                 f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
+                 f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s"
+                 + "".join(f", {what} {m.get('timing', {})[key]:.3g} s" for key, what in
+                           (("exact_solution_s", "exact solution"), ("output_s", "output"))
+                           if key in m.get("timing", {})))
     lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
     if result.probes is not None:
         written = [out / "probes.csv", out / "probes.npz"] + ([out / "probes.png"] if figures else []) + list(written)

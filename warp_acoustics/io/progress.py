@@ -26,6 +26,22 @@ from typing import Optional
 
 log = logging.getLogger("warp_acoustics")
 
+#: time.perf_counter() when this package was first imported (the process's start, its imports included, as
+#: far as this package can see it); a command's clock starts here (:func:`begin_command`)
+IMPORTED_AT = time.perf_counter()
+_command_started: Optional[float] = None
+
+
+def begin_command() -> None:
+    """Mark this process as one command-line run: :func:`command_elapsed_s` counts from the package's import."""
+    global _command_started
+    _command_started = IMPORTED_AT
+
+
+def command_elapsed_s() -> Optional[float]:
+    """Seconds since the command-line run began (its imports included); None outside one (a library call)."""
+    return None if _command_started is None else time.perf_counter() - _command_started
+
 
 def say(enabled: bool, message: str, level: int = logging.INFO) -> None:
     """Log ``message``; also print it if ``enabled``: warnings to stderr, the rest to stdout."""

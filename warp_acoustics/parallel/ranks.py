@@ -87,12 +87,13 @@ from __future__ import annotations
 import dataclasses
 import time
 import types
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 
 from warp_acoustics.solver import boundary_kernels as bnd
 from warp_acoustics.parallel import distributed as dist
+from warp_acoustics.io import progress as report
 from warp_acoustics.solver import zone_kernels
 from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from warp_acoustics.model.geometry import ParticleSet
@@ -770,8 +771,9 @@ class DistributedSimulation:
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
-            handle_signals: bool = True) -> Snapshot:
-        """As :meth:`Simulation.run`, on every rank; returns the whole set's final snapshot.
+            handle_signals: bool = True, then: Optional[Dict[str, float]] = None) -> Snapshot:
+        """As :meth:`Simulation.run`, on every rank; returns the whole set's final snapshot (``then``: the
+        start line names the phases after the run).
 
         SIGINT/SIGTERM on any rank (with ``handle_signals``, main thread only) stop every rank at
         the next check: each rank's stop flag travels with the energies of that check, so all see
@@ -807,7 +809,7 @@ class DistributedSimulation:
                 f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
                 f"the sources supplied"),
             keep_good=sim.keep_good, good_snapshot=lambda: self._whole(sim.good_snapshot(dt)),
-            snapshot=lambda: self.snapshot(dt), start_line=lambda done, per_step: self._start_line(n_steps, dt, done),
+            snapshot=lambda: self.snapshot(dt), start_line=lambda done, per_step: self._start_line(n_steps, dt, done, then),
             resume=None if resume is None else (lambda: sim.load_state(resume)), checkpoint=self.checkpoint_state,
             reduce=lambda values, stop, due: dist.sum_over_ranks(comm, values, stop, due),
             stop_reason=lambda reason: next(r for r in comm.allgather(reason) if r is not None),
@@ -839,8 +841,10 @@ class DistributedSimulation:
         self.halo_stage_s = self.comm.allgather(self.halo.stage_seconds)  # staged on a GPU: copies, (un)packing
         self.cpu_times_s = self.comm.allgather(self.cpu_time_s)
 
-    def _start_line(self, n_steps, dt, done=0) -> str:
+    def _start_line(self, n_steps, dt, done=0, then=None) -> str:
         where = f", resuming at step {done}" if done else ""
+        after = "".join(f", then about {report.format_seconds(s)} of {name}" for name, s in (then or {}).items())
         return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}) on {self.ranks} MPI ranks "
                 f"({self.mode} slabs along axis {self.slab_axis}), {float(np.median(self.neighbour_counts)):g} "
-                f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps{where}, {self.device} {self.config.precision}")
+                f"neighbours/particle, dt = {dt:.4g} s, {n_steps} steps{where}, {self.device} {self.config.precision}"
+                f"{after}")

@@ -346,6 +346,22 @@ def checked(on_check):
         _CHECK.reset(token)
 
 
+_SCALE = _contextvars.ContextVar("warp_acoustics_exact_scale", default=1.0)
+
+
+@_contextlib.contextmanager
+def as_if_scaled(factor: float):
+    """Within the block, :func:`superpose` chooses and sizes its 2D tables as for ``factor`` times the
+    source-point pairs it has: an estimate that evaluates an evenly spread subset of the points then pays
+    what the whole set's evaluation will (the same table, interpolated at fewer points), not a direct
+    quadrature that only a small set would choose."""
+    token = _SCALE.set(float(factor))
+    try:
+        yield
+    finally:
+        _SCALE.reset(token)
+
+
 def _no_check():
     return None
 
@@ -533,7 +549,7 @@ def _radial_2d(pts, pos, unit, t, rho0, c0, reach, method, check):
             n_pairs += int(near.sum())
     if n_pairs == 0:
         return lambda r: np.zeros(np.shape(r))
-    budget = n_pairs // 4
+    budget = int(n_pairs * _SCALE.get()) // 4  # as_if_scaled: as for the whole set a subset stands for
     if method == "auto":
         first = _math.log(max(r_hi, r_lo * (1.0 + 1e-6)) / r_lo) * r_hi * 64.0 * _quadrature_frequency(unit) / c0
         if 2.0 * (first + 3.0) > budget:

@@ -38,7 +38,8 @@ from warp_acoustics.model.geometry import Box, ParticleSet
 from warp_acoustics.analysis.metrics import relative_errors
 from warp_acoustics.solver.run_loop import COMPILE_NOTE
 from warp_acoustics.scenes.plane_wave import METHOD_DEFAULTS_ND, split_run_keywords
-from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
+from warp_acoustics.scenes.result import (Result, exact_estimate_s, output_estimate_s, probe_samples, run_metrics,
+                                          run_record, run_to_result)
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.solver.run_state import Snapshot
 from warp_acoustics.solver.simulation import SOURCE_H_RATIO
@@ -204,6 +205,10 @@ def run_field_scene(scene: FieldScene, config: SolverConfig, on_check: Optional[
     runs = {k: v for k, v in dict(resume=resume, checkpoint_every=checkpoint_every,
                                   checkpoint_seconds=checkpoint_seconds, on_checkpoint=on_checkpoint).items()
             if v is not None and not (isinstance(v, (int, float)) and v == 0)}
+
+    if config.progress:  # the start line's estimate of what follows the stepping
+        runs["then"] = {"exact solution": exact_estimate_s(scene.exact, sim.particles.x, scene.t_end, sim),
+                        "output": output_estimate_s(ps.n)}
 
     def run():
         timing["t_run"] = time.perf_counter()

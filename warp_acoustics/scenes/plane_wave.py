@@ -24,6 +24,7 @@ with a warning in metrics.json (``warnings``, ``forced``).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, Optional, Sequence, Tuple
 
@@ -48,7 +49,8 @@ from warp_acoustics.io.progress import say
 from warp_acoustics.model.resolution import MIN_POINTS_PER_WAVELENGTH
 from warp_acoustics.model.config import RENAMED, Medium, SolverConfig, check_config
 from warp_acoustics.model.domain import FieldScene, build, forced_metrics, prepare
-from warp_acoustics.scenes.result import Result, probe_samples, run_metrics, run_record, run_to_result
+from warp_acoustics.scenes.result import (Result, exact_estimate_s, output_estimate_s, probe_samples, run_metrics,
+                                          run_record, run_to_result)
 from warp_acoustics.solver.run_state import Snapshot
 from warp_acoustics.model.sources import SourceZone
 from warp_acoustics.solver.zone_kernels import TransparentZone
@@ -316,6 +318,7 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     if on_check is not None and not callable(on_check):  # refused before anything is built
         raise ConfigError("on_check", f"must be callable or None, got {on_check!r}")
 
+    t_setup = time.perf_counter()
     fs = field_scene(scene, config, jitter, seed, probes)
     warnings = prepare(fs, config) + warnings  # the zones' resolution (refused or forced), then the scene's limits
     sim = build(fs, config, prepared=True)
@@ -323,17 +326,22 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
     base = run_record(scene, config, resume, jitter)
     base.update(forced_metrics(warnings))
     lo, hi = scene.physical
+    timing = {"setup_s": time.perf_counter() - t_setup}  # metrics["timing"], as a field scene's
 
     def probe_exact(positions, t):
         return scene.exact_pressure(positions[:, 0], t)
 
     def result(snap, status: str) -> Result:
+        if "t_run" in timing:
+            timing["stepping_s"] = time.perf_counter() - timing.pop("t_run")
+        t_exact = time.perf_counter()
         along = Snapshot(snap.step, snap.t, snap.x[:, 0], snap.drho, snap.p, snap.u[:, 0])
         p_exact = scene.exact_pressure(along.x, snap.t)
         u_exact = np.zeros_like(snap.u)
         u_exact[:, 0] = scene.exact_velocity(along.x, snap.t)
+        timing["exact_solution_s"] = time.perf_counter() - t_exact
         metrics = dict(base, status=status, **_metrics(scene, along, p_exact),
-                       **run_metrics(sim, snap, scene.medium.c0, free))
+                       **run_metrics(sim, snap, scene.medium.c0, free), timing=dict(timing))
         metrics.update(dim=scene.dim, **_duct_metrics(snap, scene, config))
         samples = probe_samples(sim, status, snap.step, probes.every, probe_exact) if probes is not None else None
         if samples is not None:
@@ -349,10 +357,20 @@ def run_scene(scene: Scene, config: SolverConfig, jitter: float = 0.0, seed: int
         u_nd[:, 0] = np.where(free, u0, 0.0)
         initial = (np.where(free, drho0, 0.0), u_nd)
     check = None if on_check is None else (lambda done, n_steps: on_check(sim, done, n_steps))
-    out = run_to_result(lambda: sim.run(scene.t_end, on_check=check, initial=initial, resume=resume,
-                                        checkpoint_every=checkpoint_every, on_checkpoint=on_checkpoint,
-                                        handle_signals=handle_signals, checkpoint_seconds=checkpoint_seconds),
-                        result)
+    then = None
+    if config.progress:  # the start line's estimate of what follows the stepping
+        then = {"exact solution": exact_estimate_s(lambda x, t: (scene.exact_pressure(x[:, 0], t),
+                                                                 scene.exact_velocity(x[:, 0], t)),
+                                                   sim.particles.x, scene.t_end),
+                "output": output_estimate_s(sim.particles.n)}
+
+    def run():
+        timing["t_run"] = time.perf_counter()
+        return sim.run(scene.t_end, on_check=check, initial=initial, resume=resume, checkpoint_every=checkpoint_every,
+                       on_checkpoint=on_checkpoint, handle_signals=handle_signals,
+                       checkpoint_seconds=checkpoint_seconds, then=then)
+
+    out = run_to_result(run, result)
     if scene.post is not None:
         out.metrics.update(scene.post(out))
     return out

@@ -20,6 +20,7 @@ import numpy as np
 
 from warp_acoustics.errors import SimulationDiverged, SimulationInterrupted
 from warp_acoustics.io import files
+from warp_acoustics.physics import analytic
 from warp_acoustics.io.output import probe_figure
 from warp_acoustics.model.config import SolverConfig
 from warp_acoustics.model.probes import ProbeSamples
@@ -106,20 +107,62 @@ class Result:
         return out
 
     def save(self, out_dir, figures: bool = True) -> Path:
-        """Write result.npz, metrics.json, the probes' files and (``figures``) the figures into ``out_dir``."""
+        """Write result.npz, the probes' files, (``figures``) the figures and, last, metrics.json into
+        ``out_dir``; metrics["timing"]["output_s"] is the wall time of the writing before metrics.json
+        (written even where a figure fails, which then raises)."""
+        t0 = time.perf_counter()
         out = files.prepare_output_dir(out_dir)
-        files.write_npz(out / "result.npz", **self.arrays())
-        files.write_json(out / "metrics.json", self.metrics)
-        if self.probes is not None:
-            self.probes.save(out)  # probes.csv, probes.npz
-        if figures:
-            draw = getattr(self.scene, "figure", None)
-            if draw is not None:
-                draw(self, out / f"{self.scene.name}.png")
+        try:
+            files.write_npz(out / "result.npz", **self.arrays())
             if self.probes is not None:
-                with files.atomic_file(out / "probes.png", "wb") as f:
-                    probe_figure(self.probes, f, self.scene.name)
+                self.probes.save(out)  # probes.csv, probes.npz
+            if figures:
+                draw = getattr(self.scene, "figure", None)
+                if draw is not None:
+                    draw(self, out / f"{self.scene.name}.png")
+                if self.probes is not None:
+                    with files.atomic_file(out / "probes.png", "wb") as f:
+                        probe_figure(self.probes, f, self.scene.name)
+        finally:
+            self.metrics.setdefault("timing", {})["output_s"] = time.perf_counter() - t0
+            files.write_json(out / "metrics.json", self.metrics)
         return out
+
+
+def exact_estimate_s(exact: Callable, x: np.ndarray, t: float, *args) -> float:
+    """Seconds ``exact(x, t, *args)`` will take on all N points ``x`` (N, d), from two timed evaluations on
+    evenly spread subsets of m and 2m points (m about N / 128, at least 64): fixed + per point x N, each
+    fitted from the two (a cost that does not grow with the points, such as a table or the sources'
+    images, is the fixed part; physics/analytic.as_if_scaled makes a subset build the whole set's table). About 3 m / N of the evaluation's own time; NaN where a subset's evaluation
+    fails (the evaluation after the run then says why)."""
+    n = x.shape[0]
+    m = min(n // 2, max(64, n // 128))
+    if m < 1:
+        return 0.0
+    spent = []
+    for count in (m, 2 * m):
+        pick = np.linspace(0, n - 1, count).astype(np.int64)
+        t0 = time.perf_counter()
+        try:
+            with analytic.as_if_scaled(n / count):  # a 2D table chosen and sized as for all N points
+                exact(x[pick], t, *args)
+        except Exception:  # noqa: BLE001 (an estimate only: the evaluation after the run says what is wrong)
+            return float("nan")
+        spent.append(time.perf_counter() - t0)
+    per_point = max(spent[1] - spent[0], 0.0) / m
+    return max(spent[0] - per_point * m, 0.0) + per_point * n
+
+
+def output_estimate_s(n: int) -> float:
+    """Seconds :meth:`Result.save` will take for N = ``n`` particles, figures included: a fixed part (the
+    figure's drawing, the files' opening) and a part per particle (the arrays' compression, the particles
+    drawn), fitted to the ``output_s`` of the scenes' default runs (benchmarks/run_estimate.py)."""
+    return OUTPUT_FIXED_S + OUTPUT_PER_PARTICLE_S * n
+
+
+#: the fixed and per-particle parts of :func:`output_estimate_s` (benchmarks/run_estimate.py measures them)
+OUTPUT_FIXED_S = 1.9
+OUTPUT_PER_PARTICLE_S = 3.8e-6
 
 
 def probe_samples(sim, status: str, step: int, every: int, exact: Optional[Callable] = None) -> Optional[ProbeSamples]:

@@ -60,7 +60,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 import warp as wp
@@ -507,12 +507,22 @@ class Simulation:
         n_steps = max(1, int(math.ceil(t_end / dt_max - 1e-9)))
         return t_end / n_steps, n_steps
 
-    def _start_line(self, n_steps, dt, done, per_step_s) -> str:
+    def _start_line(self, n_steps, dt, done, per_step_s, then=None) -> str:
         where = f", resuming at step {done}" if done else ""
-        return (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}), "
+        stepping = per_step_s * (n_steps - done)
+        line = (f"  N = {self.particles.n} particles ({self.dim}D, {self.structure.kind}), "
                 f"{float(np.median(self.neighbour_counts)):g} neighbours/particle, dt = {dt:.4g} s, {n_steps} steps"
                 f"{where}, {self.device} {self.config.precision}; about "
-                f"{report.format_seconds(per_step_s * (n_steps - done))} of stepping (from a warm-up)")
+                f"{report.format_seconds(stepping)} of stepping (from a warm-up)")
+        then = {name: s for name, s in (then or {}).items() if math.isfinite(s)}
+        if then:
+            line += "".join(f", {report.format_seconds(s)} of {name}" for name, s in then.items())
+            to_go = stepping + sum(then.values())
+            line += f": about {report.format_seconds(to_go)} to go"
+            elapsed = report.command_elapsed_s()
+            if elapsed is not None:  # a command-line run: what it has taken so far too
+                line += f", {report.format_seconds(elapsed + to_go)} in all"
+        return line
 
     def _state_arrays(self) -> dict:
         """The device arrays the rest of a run depends on, by name (those a checkpoint holds)."""
@@ -555,7 +565,7 @@ class Simulation:
 
     def run(self, t_end: float, *, initial: Optional[tuple] = None, on_check=None, resume: Optional[dict] = None,
             checkpoint_every: int = 0, checkpoint_seconds: float = 0.0, on_checkpoint=None,
-            handle_signals: bool = True) -> Snapshot:
+            handle_signals: bool = True, then: Optional[Dict[str, float]] = None) -> Snapshot:
         """Advance from t = 0 to ``t_end`` (s); returns the final :class:`Snapshot`.
 
         ``initial`` = (δρ0 kg/m^3 (N,), u0 m/s (N, d)) or None (rest). Raises
@@ -570,7 +580,9 @@ class Simulation:
         wall-clock time after the last. With ``config.progress`` it says what it does (a
         start line, a progress bar: solver/run_loop.py). Sets ``wall_time_s`` and ``cpu_time_s``
         (stepping and checks), ``compile_time_s``, ``dt``, ``n_steps``, ``initial_energy``
-        (J, at t = 0; a resumed run: the one recorded).
+        (J, at t = 0; a resumed run: the one recorded). ``then``: {phase: estimated seconds} of what the
+        caller does after the run (e.g. the exact solution, the output), which the start line adds to the
+        stepping's estimate.
         """
         t_end, checkpoint_every, checkpoint_seconds = check_run_arguments(
             t_end, on_check, checkpoint_every, checkpoint_seconds, on_checkpoint)
@@ -594,7 +606,7 @@ class Simulation:
                 f"the sources supplied"),
             keep_good=self.keep_good, good_snapshot=lambda: self.good_snapshot(dt),
             snapshot=lambda: self.snapshot(dt),
-            start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step),
+            start_line=lambda done, per_step: self._start_line(n_steps, dt, done, per_step, then),
             resume=None if resume is None else (lambda: self.load_state(resume)),
             checkpoint=self.checkpoint_state)
         loop = RunLoop(parts, dt=dt, n_steps=n_steps, interval=interval, chunk_steps=chunk, device=self.device,
