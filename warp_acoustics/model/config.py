@@ -15,10 +15,11 @@ from dataclasses import asdict, dataclass
 
 import warp as wp
 
-from warp_acoustics.physics import accuracy
+from warp_acoustics.physics import accuracy, high_order
 from warp_acoustics import validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.physics.high_order import cfl_limit
 from warp_acoustics.physics.stability import allowed_diffusion, max_stable_cfl
 
 __all__ = ["SolverConfig", "Medium", "resolve_device", "PRECISIONS", "UPDATES", "SEARCHES", "DEFAULT_CFL",
@@ -72,6 +73,8 @@ class SolverConfig:
         formulation: ``paper`` (eqs. (4), (5) with ρ = ρ0 + δρ) or ``linear`` (with ρ0).
         diffusion: δ-SPH density diffusion coefficient delta (0: none, the paper's scheme).
         diffusion_form: ``antuono`` (vanishes on linear fields) or ``molteni`` (a Laplacian).
+        order: 2 (the SPH gradient) or 4 (the fitted fourth-order gradient of physics/high_order.py,
+            folded into the stored weights; it includes what ``kgc`` does).
     """
 
     dx: float = 0.05
@@ -94,6 +97,7 @@ class SolverConfig:
     formulation: str = "paper"
     diffusion: float = 0.0
     diffusion_form: str = "antuono"
+    order: int = 2
 
     def validate(self) -> "SolverConfig":
         """Raise ConfigError naming the first bad parameter; return self."""
@@ -120,7 +124,8 @@ class SolverConfig:
         validation.non_negative("diffusion", self.diffusion)
         validation.choice("diffusion_form", self.diffusion_form, accuracy.DIFFUSION_FORMS)
         accuracy.check_supported(self)
-        limit = max_stable_cfl(kernel, self.h_ratio, 1, self.correction, self.diffusion, self.diffusion_form)
+        high_order.check_config(self)
+        limit = cfl_limit(kernel, self.h_ratio, 1, self.correction, self.diffusion, self.diffusion_form, self.order)
         if self.cfl > limit and not self.allow_unstable and self.diffusion > 0.0:
             plain = max_stable_cfl(kernel, self.h_ratio, 1, self.correction, 0.0, self.diffusion_form)
             if self.cfl <= plain:  # the diffusion, not the time step, is what is too large
@@ -133,6 +138,7 @@ class SolverConfig:
         if self.cfl > limit and not self.allow_unstable:
             options = "" if accuracy.is_plain(self) else (f" with correction {self.correction} and diffusion "
                                                           f"{self.diffusion:g} ({self.diffusion_form})")
+            options += f" at order {self.order}" if self.order != 2 else ""
             raise ConfigError("cfl", f"{self.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
                               f"{kernel.name} kernel at h_ratio {self.h_ratio}{options}; "
                               f"allowed: 0 < cfl <= {limit:.4g}")
@@ -192,7 +198,7 @@ def check_config(config: SolverConfig, dim: int) -> float:
                           f"use structure auto with update every_step, or update once")
     kernel = get_kernel(config.kernel)
     h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
-    limit = max_stable_cfl(kernel, h, dim, corr, delta, form)
+    limit = cfl_limit(kernel, h, dim, corr, delta, form, config.order)
     if config.cfl > limit and not config.allow_unstable:
         plain = max_stable_cfl(kernel, h, dim, corr, 0.0, form) if delta > 0.0 else limit
         if config.cfl <= plain:  # the diffusion, not the time step, is what is too large
@@ -201,6 +207,7 @@ def check_config(config: SolverConfig, dim: int) -> float:
                               f"cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below this run's cfl "
                               f"{config.cfl:g}; allowed at cfl {config.cfl:g}: 0 <= diffusion <= {lo:.4g}")
         options = f"correction {corr}" + (f", diffusion {delta:g} ({form})" if delta > 0.0 else "")
+        options += f", order {config.order}" if config.order != 2 else ""
         raise ConfigError("cfl", f"{config.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
                           f"{kernel.name} kernel at h_ratio {h} in {dim}D ({options}); allowed: 0 < cfl <= {limit:.4g}")
     return limit

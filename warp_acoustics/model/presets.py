@@ -45,7 +45,7 @@ from typing import Optional
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.config import RENAMED, SolverConfig
-from warp_acoustics.physics.stability import max_stable_cfl
+from warp_acoustics.physics.high_order import cfl_limit
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
 # (numbers: one_way / counter_propagating):
@@ -71,10 +71,10 @@ _PAPER_UPDATE = {1: dict(search="allpairs", update="every_step", structure="auto
 
 def cfl_limit(config: SolverConfig, dim: int) -> float:
     """The leapfrog CFL limit the solvers check ``config`` against in ``dim`` dimensions
-    (stability.max_stable_cfl: the kernel, h, the correction and the diffusion)."""
+    (stability.max_stable_cfl: the kernel, h, the correction and the diffusion; high_order's at order 4)."""
     kernel = get_kernel(config.kernel)
-    return max_stable_cfl(kernel, config.h_ratio, dim=dim, correction=config.correction,
-                          diffusion=config.diffusion, diffusion_form=config.diffusion_form)
+    return cfl_limit(kernel, config.h_ratio, dim, config.correction, config.diffusion, config.diffusion_form,
+                     config.order)
 
 
 def _check(name: Optional[str], dim: int) -> None:

@@ -173,6 +173,9 @@ def planned_kind(setup: Simulation) -> str:
     is particle_setup.structure_kind's, the rule the single process builds by; ConfigError (alike on every rank)
     where it refuses, and for the search (``update="every_step"``), which runs on one process."""
     kind = structure_kind(setup.structure_request, setup.config, setup.particles)
+    if setup.config.order != 2:
+        raise ConfigError("order", "4 runs on one process for now (its fitted weights are not cut into slabs); "
+                          "use one rank or order 2")
     if kind == "search":
         raise ConfigError("update", "every_step (the search in every rate call) runs on one process; on MPI ranks "
                           "use update once")

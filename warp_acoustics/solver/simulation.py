@@ -71,6 +71,7 @@ from warp_acoustics.io import progress as report
 from warp_acoustics.solver import memory, zone_kernels
 from warp_acoustics import validation
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.physics import high_order
 from warp_acoustics.physics.diffusion import Diffusion
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.probes import METHODS as PROBE_METHODS
@@ -203,6 +204,7 @@ class Simulation:
                 self.zones = zone_kernels.Zones(prepared, p.x, self.dim, self.scalar, self.device, self.form,
                                               config.formulation == "linear")
 
+        high_order.check_scene(config, self.particles, self.multi, len(walls) + len(layers), len(zones))
         self.structure_request = structure  # what build_structure is asked for (csr where walls have ghosts)
         if host_only:  # the host's set-up alone: ranks builds each rank's structure and arrays (slab)
             self.structure = self.kgc_matrices = self.state = self.stepper = None
@@ -220,7 +222,9 @@ class Simulation:
         if self.structure.counts.min(initial=1) == 0:
             raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
         self.kgc_matrices = None
-        if config.correction == "kgc":  # folded into the structure's weights
+        if config.order != 2:  # the fitted gradient, folded into the weights (it includes the correction's)
+            high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0())
+        elif config.correction == "kgc":  # folded into the structure's weights
             self.kgc_matrices = correct_weights(self.structure, self.particles, self.boundary, self.kernel,
                                                 config.h_ratio, self.weight_rho0())
         self._source_weights = [source_weights(s, self.particles, self.kernel, source_h_ratio)

@@ -145,6 +145,12 @@ class LatticeStructure:
         vec = wp.types.vector(self.dim, self.scalar)
         self.arrays.w = wp.array(self.weights, dtype=vec, device=self.arrays.w.device)
 
+    def set_weights(self, weights: np.ndarray) -> None:
+        """Replace the per-offset weights by ``weights`` (K, d) float64 (e.g. physics/high_order.py's fitted ones)."""
+        self.weights = np.ascontiguousarray(weights, dtype=np.float64).reshape(self.offsets.shape[0], self.dim)
+        vec = wp.types.vector(self.dim, self.scalar)
+        self.arrays.w = wp.array(self.weights, dtype=vec, device=self.arrays.w.device)
+
     def nbytes(self) -> int:
         return self.arrays.offsets.capacity + self.arrays.linear.capacity + self.arrays.w.capacity
 

@@ -1,0 +1,235 @@
+"""The fourth-order gradient (``order=4``): a moving-least-squares derivative folded into the stored weights.
+
+Today's pair weight m_j ∇_i W_ij makes the SPH gradient exact for constants (on a
+symmetric support) and, with the kernel gradient correction, for linear fields:
+second order. ``order=4`` replaces it by the derivative of the local weighted
+least-squares fit of degree p = 3 (the MLS / reproducing-kernel family: Lind &
+Stansby 2016, Nasar et al. 2021), in units y = (x_j - x_i)/h:
+
+    P(y) = the monomials y^α of degree |α| <= 3  (nb = 4, 10, 20 in d = 1, 2, 3; P_0 = 1),
+    φ_ij = V_j W(|x_j - x_i|, h)                 (the window: the run's kernel; j = i included),
+    M_i  = Σ_j φ_ij P(y_ij) P(y_ij)^T            (nb x nb),
+    g_ij = (1/h) φ_ij P(y_ij)^T M_i^{-1} E       (E (nb, d): the columns of the monomials y_c),
+
+so that Σ_j g_ij f_j = ∇f(x_i) exactly for every polynomial f of degree <= 3 (the sum
+over j includes i). Because P_0 = 1 is in the basis, Σ_j g_ij = 0: g_ii = -Σ_{j≠i} g_ij
+and Σ_j g_ij f_j = Σ_{j≠i} g_ij (f_j - f_i). On a lattice with a support symmetric
+about i (an exact lattice in a fully periodic box) φ is even and M_i couples the
+odd monomials only to odd ones, so g is odd in x_j - x_i, g_ii = 0, and the even
+moments vanish too: the derivative is exact for degree 4 and its error is O(dx^4).
+The stored pair weight is ρ_w g_ij (ρ_w = ρ0 with one medium, as m_j ∇_i W_ij = ρ0 V_j
+∇_i W_ij), so eqs. (4)-(5) keep their pair forms (u_i - u_j)·w_ij and -(pr_i + pr_j) w_ij
+and the step's cost is that of the support, not of the order: on a symmetric support
+Σ_{j≠i} w_ij = 0 and both give ρ0 times the fourth-order derivative.
+
+Stability (leapfrog, :func:`max_stable_cfl`). On the lattice (dx = 1) a Fourier mode
+e^{iθ·x} is an eigenvector of the derivative with eigenvalue i g(θ),
+
+    g(θ) = Σ_o g_o sin(θ·o)     (g_o = the weights of offset o, odd in o),
+
+and, exactly as for today's scheme (physics/stability.py), one step maps (δρ, u·ĝ) by a
+2 x 2 matrix of trace 2 - a^2 and determinant 1, a = c0 dt |g(θ)| / dx: stable iff a <= 2
+for every θ in the Brillouin zone, i.e.
+
+    CFL = c0 dt / h <= 2 / (h_ratio max_θ |g(θ)|).
+
+In 1D with a support of 2 < support/dx <= 3 the fit interpolates the five points
+i-2 .. i+2 and g is the central difference (8 sin θ - sin 2θ)/6, whatever the kernel.
+
+Phase 1 of the option (issue 26): an exact lattice in a fully periodic box, one medium, no
+walls, layers, zones, density diffusion or neighbour search in every step — each refused
+with the reason (:func:`check_config`, :func:`check_scene`); on the lattice, CSR and band
+structures.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.physics.kernels import SmoothingKernel
+from warp_acoustics.physics.stability import max_stable_cfl as _second_order_limit
+
+#: the orders of the spatial derivative a run may ask for (SolverConfig.order)
+ORDERS = (2, 4)
+#: the degree of the least-squares fit of each order above 2
+DEGREE = {4: 3}
+#: the smallest |det| of a normalised moment matrix taken as invertible
+_SINGULAR = 1e-10
+
+
+def check_order(order) -> int:
+    """``order`` if it is one of ORDERS; ConfigError naming ``order`` otherwise."""
+    if isinstance(order, (bool, np.bool_)) or order not in ORDERS:
+        raise ConfigError("order", f"must be one of {', '.join(map(str, ORDERS))}; got {order!r}")
+    return int(order)
+
+
+def exponents(dim: int, degree: int) -> np.ndarray:
+    """The exponents α (nb, dim) of the monomials y^α with |α| <= ``degree``, by degree; row 0 is α = 0."""
+    out = [a for a in itertools.product(range(degree + 1), repeat=dim) if sum(a) <= degree]
+    return np.array(sorted(out, key=lambda a: (sum(a), tuple(-v for v in a))), dtype=np.int64)
+
+
+def _monomials(y: np.ndarray, expo: np.ndarray) -> np.ndarray:
+    """P (n, nb): y (n, d) raised to each exponent row."""
+    return np.prod(y[:, None, :] ** expo[None, :, :], axis=2)
+
+
+def mls_gradient(rows: np.ndarray, n_rows: int, y: np.ndarray, phi: np.ndarray, phi_self: np.ndarray, h: float,
+                 degree: int = 3) -> np.ndarray:
+    """The MLS derivative weights g_ij (P, d), 1/m, of the module docstring.
+
+    ``rows`` (P,): the row i of each pair; ``y`` (P, d) = (x_j - x_i)/h (minimum image), j ≠ i;
+    ``phi`` (P,) = V_j W_ij and ``phi_self`` (n_rows,) = V_i W(0) (any common unit: it cancels);
+    ``h`` m. ConfigError naming ``h_ratio`` where some M_i is singular (too few neighbours in reach).
+    """
+    d = y.shape[1]
+    expo = exponents(d, degree)
+    nb = expo.shape[0]
+    p = _monomials(y, expo)
+    m = np.zeros((n_rows, nb, nb))
+    for a in range(nb):
+        for b in range(a, nb):
+            m[:, a, b] = m[:, b, a] = np.bincount(rows, weights=phi * p[:, a] * p[:, b], minlength=n_rows)
+    m[:, 0, 0] += phi_self
+    # the moment matrix normalised by its diagonal: its determinant measures how far it is from singular
+    s = 1.0 / np.sqrt(np.einsum("nii->ni", m))
+    if not np.all(np.isfinite(s)) or np.any(np.abs(np.linalg.det(m * s[:, :, None] * s[:, None, :])) < _SINGULAR):
+        raise ConfigError("h_ratio", f"order 4 fits a polynomial of degree {degree} to each particle's neighbours "
+                          f"and some particle has too few in reach; widen the support (raise h_ratio)")
+    lin = [int(np.nonzero((expo == np.eye(d, dtype=np.int64)[c]).all(axis=1))[0][0]) for c in range(d)]
+    e = np.zeros((nb, d))
+    e[lin, np.arange(d)] = 1.0
+    coef = np.linalg.solve(m, np.broadcast_to(e, (n_rows, nb, d)))       # (n_rows, nb, d)
+    g = np.empty((rows.size, d))
+    for c in range(d):
+        g[:, c] = phi * np.einsum("pb,pb->p", p, coef[rows, :, c]) / h
+    return g
+
+
+# ---------------------------------------------------------------------------
+# The uniform lattice: one row of weights per offset, the symbol and the limit
+# ---------------------------------------------------------------------------
+
+
+def lattice_offsets(kernel: SmoothingKernel, h_ratio: float, dim: int) -> np.ndarray:
+    """Integer offsets o (K, dim) with 0 < |o| < support h_ratio (dx = 1), as structures/lattice.py keeps them."""
+    radius = kernel.support * h_ratio * (1.0 - 1e-9)
+    m = int(np.ceil(radius))
+    o = np.array(list(itertools.product(range(-m, m + 1), repeat=dim)), dtype=np.float64)
+    r = np.sqrt((o**2).sum(axis=1))
+    return o[(r > 0.0) & (r < radius)]
+
+
+def offset_gradient(offsets: np.ndarray, kernel: SmoothingKernel, h_ratio: float, dim: int) -> np.ndarray:
+    """g_o (K, dim) of the integer offsets ``offsets`` (K, >= dim) on the lattice with dx = 1, V = 1, h = h_ratio:
+    Σ_o g_o f(x + o) = f'(x) + O(dx^4). Multiply by 1/dx for a lattice of spacing dx."""
+    o = np.asarray(offsets, dtype=np.float64)[:, :dim]
+    r = np.sqrt((o**2).sum(axis=1))
+    phi = kernel.w(r, h_ratio, dim=dim)
+    phi_self = kernel.w(np.zeros(1), h_ratio, dim=dim)
+    rows = np.zeros(o.shape[0], dtype=np.int64)
+    return mls_gradient(rows, 1, o / h_ratio, phi, phi_self, h_ratio, DEGREE[4])
+
+
+def symbol(kernel: SmoothingKernel, h_ratio: float, dim: int, theta) -> np.ndarray:
+    """g(θ) dx = Σ_o g_o sin(θ·o) (..., dim) for wavevectors θ = k dx (..., dim); in 1D θ may be (M,)."""
+    o = lattice_offsets(kernel, h_ratio, dim)
+    g = offset_gradient(o, kernel, h_ratio, dim)
+    theta = np.asarray(theta, dtype=np.float64)
+    if dim == 1 and (theta.ndim == 0 or theta.shape[-1] != 1):
+        theta = theta[..., None]
+    return np.sin(theta @ o.T) @ g
+
+
+def _max_norm(kernel, h_ratio, dim, n_theta):
+    """max over the Brillouin zone of |g(θ)|: a grid of the quadrant (|g| is even in each θ_a on the
+    lattice), refined twice around its best point in 2D/3D."""
+    if dim == 1:
+        th = np.linspace(0.0, np.pi, n_theta)[:, None]
+        return float(np.abs(symbol(kernel, h_ratio, 1, th)).max())
+    n = {2: 65, 3: 33}[dim]
+    axes = [np.linspace(0.0, np.pi, n)] * dim
+    th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    val = np.linalg.norm(symbol(kernel, h_ratio, dim, th), axis=-1)
+    best, step, top = th[np.argmax(val)], np.pi / (n - 1), float(val.max())
+    for _ in range(2):
+        axes = [np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best]
+        th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+        val = np.linalg.norm(symbol(kernel, h_ratio, dim, th), axis=-1)
+        best, step, top = th[np.argmax(val)], step / 10.0, max(top, float(val.max()))
+    return top
+
+
+def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, n_theta: int = 4097) -> float:
+    """Largest CFL = c0 dt / h for which leapfrog with the fourth-order derivative is stable on the uniform
+    lattice: 2 / (h_ratio max_θ |g(θ)|) (module docstring); ``n_theta`` grid points in 1D."""
+    if dim not in (1, 2, 3):
+        raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+    top = _max_norm(kernel, h_ratio, dim, n_theta)
+    return 2.0 / (h_ratio * top) if top > 0.0 else float("inf")
+
+
+def cfl_limit(kernel: SmoothingKernel, h_ratio: float, dim: int, correction: str = "none", diffusion: float = 0.0,
+              diffusion_form: str = "antuono", order: int = 2) -> float:
+    """The leapfrog limit of a run of ``order``: stability.max_stable_cfl for order 2 (correction, diffusion),
+    :func:`max_stable_cfl` for order 4 (which takes no diffusion: :func:`check_config`)."""
+    if order == 2:
+        return _second_order_limit(kernel, h_ratio, dim, correction, diffusion, diffusion_form)
+    return max_stable_cfl(kernel, h_ratio, dim)
+
+
+# ---------------------------------------------------------------------------
+# What order 4 takes, and folding it into a structure
+# ---------------------------------------------------------------------------
+
+
+def check_config(config) -> None:
+    """ConfigError naming the setting that order 4 does not take (yet), with the reason; nothing for order 2."""
+    order = check_order(config.order)
+    if order == 2:
+        return
+    if config.update != "once":
+        raise ConfigError("order", "4 folds its fitted weights into a structure that stores them once; "
+                          "update every_step evaluates ∇W in every rate call: use update once")
+    if config.diffusion > 0.0:
+        raise ConfigError("order", "4 takes no density diffusion yet: its stability limit is derived without "
+                          "it; use diffusion 0 (or order 2)")
+
+
+def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_zones: int) -> None:
+    """ConfigError where the particle set or the scene is one order 4 does not run (yet), with the reason."""
+    if config.order == 2:
+        return
+    if several_media:
+        raise ConfigError("order", "4 takes one medium: at an interface the fitted stencil spans both media and "
+                          "the interface forms are second order; use order 2 with regions")
+    if n_walls_layers or n_zones or not all(particles.box.periodic):
+        raise ConfigError("order", "4 needs a fully periodic box (no walls, layers or zones): near an open face, a "
+                              "wall or a zone the fitted stencil is one-sided and the symmetric pair form of eq. (5) "
+                              "loses its consistency there; use order 2")
+    if particles.shape is None or not np.all(particles.volume == particles.volume[0]):
+        raise ConfigError("order", "4 needs an exact lattice (no jitter): on a disordered set the fitted "
+                          "derivative's pair form is neither consistent in eq. (5) nor analysed for stability; use "
+                          "order 2")
+
+
+def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w: float) -> None:
+    """Replace ``structure``'s pair weights by ρ_w g_ij (kg/m^(d+1) with ρ_w in kg/m^3): per offset on the lattice
+    (one row: every particle's support is the same in a periodic box), per pair on the CSR and the band."""
+    p, d = particles, particles.dim
+    if structure.kind == "lattice":
+        g = offset_gradient(structure.offsets, kernel, h / p.dx, d) / p.dx
+        structure.set_weights(rho_w * g)
+        return
+    offsets, nbr, _ = structure.host_lists()
+    rows = np.repeat(np.arange(offsets.shape[0] - 1), np.diff(offsets))
+    rvec = p.box.minimum_image(p.x[nbr] - p.x[rows])
+    r = np.sqrt((rvec**2).sum(axis=1))
+    phi = p.volume[nbr] * kernel.w(r, h, dim=d)
+    phi_self = p.volume * kernel.w(np.zeros(1), h, dim=d)
+    g = mls_gradient(rows, p.n, rvec / h, phi, phi_self, h, DEGREE[4])
+    structure.set_weights(rho_w * g)
