@@ -89,12 +89,14 @@ def _lattice_2d(dx=0.25, n=12):
     return box_lattice(cube(2, n * dx, periodic=True), dx)
 
 
-@pytest.mark.parametrize("structure", ["lattice", "csr"])
-def test_stored_weights_are_the_numpy_reference(structure):
+@pytest.mark.parametrize("structure,time_correction", [("lattice", True), ("csr", False), ("csr", True)])
+def test_stored_weights_are_the_numpy_reference(structure, time_correction):
+    """The set-up folds the weights for the nominal step dt = cfl h / c0: nu2 = (cfl h)^2 / 24 with the correction."""
     ps = _lattice_2d()
     sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=0.5, order=4,
-                                                        structure=structure))
-    i, j, w = reference_high_order.fitted_weights(ps.x, ps.volume, RHO0, CUBIC, sim.h, ps.box.period())
+                                                        structure=structure, time_correction=time_correction))
+    nu2 = (0.5 * sim.h) ** 2 / 24.0 if time_correction else 0.0
+    i, j, w = reference_high_order.fitted_weights(ps.x, ps.volume, RHO0, CUBIC, sim.h, ps.box.period(), nu2=nu2)
     ref = {(a, b): v for a, b, v in zip(i, j, w)}
     st = sim.structure
     if structure == "lattice":  # every row holds the same weights, offset by offset
@@ -115,7 +117,8 @@ def test_band_weights_are_the_numpy_reference_in_1d():
     ps = box_lattice(Box((0.0,), (3.0,), (True,)), 0.1)
     sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.5, order=4))
     assert sim.structure.kind == "band"
-    i, j, w = reference_high_order.fitted_weights(ps.x, ps.volume, RHO0, CUBIC, sim.h, ps.box.period())
+    i, j, w = reference_high_order.fitted_weights(ps.x, ps.volume, RHO0, CUBIC, sim.h, ps.box.period(),
+                                                  nu2=(0.5 * sim.h) ** 2 / 24.0)
     ref = {(a, b): v for a, b, v in zip(i, j, w)}
     offsets, nbr, ws = sim.structure.host_lists()
     rows = np.repeat(np.arange(ps.n), np.diff(offsets))
@@ -123,20 +126,23 @@ def test_band_weights_are_the_numpy_reference_in_1d():
                                atol=1e-12 * np.abs(w).max())
 
 
-@pytest.mark.parametrize("structure,formulation", [("lattice", "paper"), ("csr", "linear")])
-def test_run_is_the_numpy_reference(structure, formulation):
-    """A 2D pulse, 40 steps of order 4: the Warp solver and the NumPy reference agree to round-off."""
+@pytest.mark.parametrize("structure,formulation,time_correction", [("lattice", "paper", True), ("csr", "linear", True),
+                                                                   ("lattice", "linear", False)])
+def test_run_is_the_numpy_reference(structure, formulation, time_correction):
+    """A 2D pulse, 41 steps of order 4: the Warp solver and the NumPy reference agree to round-off (the
+    leapfrog term folded for the run's own dt)."""
     ps = _lattice_2d()
-    cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=0.8, order=4, structure=structure, formulation=formulation)
+    cfg = SolverConfig(dx=ps.dx, h_ratio=1.3, cfl=0.8, order=4, structure=structure, formulation=formulation,
+                       time_correction=time_correction)
     sim = Simulation(ps, Medium(C0, RHO0), cfg)
     r2 = np.sum((ps.x - 1.5) ** 2, axis=1)
     drho0 = 1e-3 * np.exp(-r2 / (2 * 0.4**2))
     u0 = np.zeros((ps.n, 2))
     u0[:, 0] = 0.2 * drho0
-    snap = sim.run(40 * 0.8 * sim.h / C0, initial=(drho0, u0))
+    snap = sim.run(40.5 * 0.8 * sim.h / C0, initial=(drho0, u0))  # 41 steps of less than the nominal dt
     ref = reference_high_order.run(ps.x, ps.volume, RHO0, C0, CUBIC, sim.h, sim.dt, sim.n_steps, ps.box.period(),
-                                   (drho0, u0), formulation=formulation)
-    assert sim.n_steps == 40
+                                   (drho0, u0), formulation=formulation, time_correction=time_correction)
+    assert sim.n_steps == 41
     scale = np.abs(ref["p"]).max()
     np.testing.assert_allclose(snap.p, ref["p"], rtol=0, atol=1e-11 * scale)
     np.testing.assert_allclose(snap.u, ref["u"], rtol=0, atol=1e-11 * np.abs(ref["u"]).max())
@@ -153,10 +159,16 @@ def test_1d_limit_is_that_of_the_central_difference():
     assert high_order.max_stable_cfl(CUBIC, 1.3, 1) == pytest.approx(2.0 / (1.3 * peak), rel=1e-6)
 
 
-def _pulse_2d_run(cfl, allow_unstable, dx=0.25, n=16, t_end=None):
+def test_1d_limit_with_the_time_correction_is_two_spacings_per_step():
+    """With nu2 = (c0 dt)^2/24 and ν = c0 dt/dx the symbol is σ1 + ν^2/24 (sin 2θ - 2 sin θ); at ν = 2 it is sin θ
+    (ν σ <= 2, reached at θ = π/2), and d(ν σ(π/2))/dν = 4/3 - ν^2/4 = 1/3 > 0 there: the limit is ν = 2."""
+    assert high_order.max_stable_cfl(CUBIC, 1.3, 1, time_correction=True) == pytest.approx(2.0 / 1.3, rel=1e-6)
+
+
+def _pulse_2d_run(cfl, allow_unstable, dx=0.25, n=16, t_end=None, time_correction=True):
     ps = box_lattice(cube(2, n * dx, periodic=True), dx)
     cfg = SolverConfig(dx=dx, h_ratio=1.3, cfl=cfl, order=4, correction="kgc", formulation="linear",
-                       allow_unstable=allow_unstable, check_interval=25, graph=False)
+                       allow_unstable=allow_unstable, check_interval=25, graph=False, time_correction=time_correction)
     sim = Simulation(ps, Medium(C0, RHO0), cfg)
     rng = np.random.default_rng(3)
     drho0 = 1e-6 * rng.standard_normal(ps.n)  # every mode, the grid-scale ones included
@@ -164,53 +176,62 @@ def _pulse_2d_run(cfl, allow_unstable, dx=0.25, n=16, t_end=None):
 
 
 @pytest.mark.parametrize("dim", [1, 2])
-def test_cfl_above_the_limit_is_refused(dim):
-    limit = high_order.max_stable_cfl(CUBIC, 1.3, dim)
-    check_config(SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.99 * limit, order=4), dim)
+@pytest.mark.parametrize("time_correction", [True, False])
+def test_cfl_above_the_limit_is_refused(dim, time_correction):
+    limit = high_order.max_stable_cfl(CUBIC, 1.3, dim, time_correction)
+    check_config(SolverConfig(dx=0.1, h_ratio=1.3, cfl=0.99 * limit, order=4, time_correction=time_correction), dim)
     with pytest.raises(ConfigError, match=r"cfl.*order 4"):
-        check_config(SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.01 * limit, order=4), dim)
+        check_config(SolverConfig(dx=0.1, h_ratio=1.3, cfl=1.01 * limit, order=4, time_correction=time_correction),
+                     dim)
     # order 2's limit is larger: what it allows, order 4 refuses
     assert limit < 0.8 * high_order.cfl_limit(CUBIC, 1.3, dim, "kgc")
 
 
-def test_runs_just_below_the_2d_limit_and_the_guard_stops_one_just_above():
-    limit = high_order.max_stable_cfl(CUBIC, 1.3, 2)
-    snap = _pulse_2d_run(0.99 * limit, False)
+@pytest.mark.parametrize("time_correction", [True, False])
+def test_runs_just_below_the_2d_limit_and_the_guard_stops_one_just_above(time_correction):
+    limit = high_order.max_stable_cfl(CUBIC, 1.3, 2, time_correction)
+    snap = _pulse_2d_run(0.99 * limit, False, time_correction=time_correction)
     start = C0**2 * 1e-6 * np.abs(np.random.default_rng(3).standard_normal(snap.p.size)).max()
     assert np.all(np.isfinite(snap.p)) and np.abs(snap.p).max() < 2.0 * start  # no mode grew in 600 steps
     with pytest.raises(SimulationDiverged):
-        _pulse_2d_run(1.03 * limit, True)
+        _pulse_2d_run(1.03 * limit, True, time_correction=time_correction)
 
 
 # ---- convergence on exact solutions ------------------------------------------------------------------
 
 
 def test_1d_pulse_converges_at_fourth_order_in_space_and_second_for_order_2():
-    """At CFL 0.02 leapfrog's O(dt^2) error is below the spatial one: order 4 fits a slope near 4, order 2
-    near 2, and order 4 is far more accurate at every spacing."""
+    """At CFL 0.02 leapfrog's O(dt^2) error is below the spatial one: order 4 without the time correction fits a
+    slope near 4, order 2 near 2, and order 4 is far more accurate at every spacing."""
     dxs = (0.1, 0.05, 0.025)
-    e4 = [_pulse_1d(dx, 4, 0.02) for dx in dxs]
+    e4 = [_pulse_1d(dx, 4, 0.02, time_correction=False) for dx in dxs]
     e2 = [_pulse_1d(dx, 2, 0.02) for dx in dxs]
     assert 3.6 < _slope(dxs, e4) < 4.6, e4
     assert 1.8 < _slope(dxs, e2) < 2.2, e2
     assert all(a < 0.05 * b for a, b in zip(e4, e2)), (e4, e2)
 
 
-def test_1d_at_a_large_cfl_leapfrog_takes_over():
-    """At CFL 1 (0.9 of order 4's limit) the time error dominates: order 4 converges at second order."""
+def test_1d_at_a_large_cfl_leapfrog_takes_over_unless_corrected():
+    """At CFL 1 (0.9 of the plain order 4's limit) leapfrog's error dominates: without the time correction order
+    4 converges at second order; with it at fourth, and more than 100 times more accurately at dx = 0.025 m."""
     dxs = (0.1, 0.05, 0.025)
-    e4 = [_pulse_1d(dx, 4, 1.0) for dx in dxs]
-    assert 1.8 < _slope(dxs, e4) < 2.2, e4
+    plain = [_pulse_1d(dx, 4, 1.0, time_correction=False) for dx in dxs]
+    assert 1.8 < _slope(dxs, plain) < 2.2, plain
+    corrected = [_pulse_1d(dx, 4, 1.0) for dx in dxs]
+    assert 3.7 < _slope(dxs, corrected) < 4.4, corrected
+    assert corrected[-1] < 0.01 * plain[-1]
 
 
-def test_2d_periodic_pulse_converges_at_fourth_order():
-    """scenarios.periodic_pulse in 2D at CFL 0.05: order 4's fitted slope over dx = 0.125 .. 0.0625 m, and its
-    error at dx = 0.125 m below 1e-3 of the amplitude (issue 26's goal, at this small time step)."""
+@pytest.mark.parametrize("cfl,time_correction", [(0.05, False), (1.3, True)])
+def test_2d_periodic_pulse_converges_at_fourth_order(cfl, time_correction):
+    """scenarios.periodic_pulse in 2D, at CFL 0.05 without the time correction and at 0.94 of the limit with it:
+    order 4's fitted slope over dx = 0.125 .. 0.0625 m, and its error at dx = 0.125 m below 1e-3 of the amplitude
+    (issue 26's goal)."""
     from scenarios import periodic_pulse
 
     dxs = (0.125, 0.1, 0.0625)
-    e4 = [periodic_pulse.run(dim=2, dx=dx, cfl=0.05, order=4, progress=False).metrics["rms_error_rel"]
-          for dx in dxs]
+    e4 = [periodic_pulse.run(dim=2, dx=dx, cfl=cfl, order=4, time_correction=time_correction,
+                             progress=False).metrics["rms_error_rel"] for dx in dxs]
     assert 3.6 < _slope(dxs, e4) < 4.8, e4
     assert e4[0] < 1e-3, e4
 

@@ -52,7 +52,8 @@ from warp_acoustics.model.config import PRECISIONS, SEARCHES, STRUCTURES, UPDATE
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
 METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "search", "structure", "update", "precision", "device",
-                "correction", "formulation", "diffusion", "diffusion_form", "order")
+                "correction", "formulation", "diffusion", "diffusion_form", "order",
+                "time_correction")
 
 
 def _default_text(name: str, table: Optional[dict]) -> str:
@@ -164,6 +165,9 @@ def make_parser(prog: str, description: str, add_arguments: Optional[Callable] =
     m.add_argument("--order", type=int, default=None,
                    help=f"order of the spatial derivative: 2 (SPH) or 4 (fitted to cubics, exact lattice in a "
                         f"periodic box; physics/high_order.py; {d('order')})")
+    m.add_argument("--no-time-correction", dest="time_correction", action="store_false", default=None,
+                   help="order 4 without the leapfrog term (c0 dt)^2/24 grad Laplacian in its weights (then second "
+                        "order in time)")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
     e = p.add_argument_group("execution")
     e.add_argument("--device", default=None, help=f"Warp device: cpu or cuda[:n] ({d('device')})")

@@ -75,6 +75,8 @@ class SolverConfig:
         diffusion_form: ``antuono`` (vanishes on linear fields) or ``molteni`` (a Laplacian).
         order: 2 (the SPH gradient) or 4 (the fitted fourth-order gradient of physics/high_order.py,
             folded into the stored weights; it includes what ``kgc`` does).
+        time_correction: at order 4, fold the term (c0 dt)^2 / 24 ∇Δ into the same weights, which
+            cancels leapfrog's O(dt^2) error (physics/high_order.leapfrog_term); order 2 reads it not.
     """
 
     dx: float = 0.05
@@ -98,6 +100,7 @@ class SolverConfig:
     diffusion: float = 0.0
     diffusion_form: str = "antuono"
     order: int = 2
+    time_correction: bool = True
 
     def validate(self) -> "SolverConfig":
         """Raise ConfigError naming the first bad parameter; return self."""
@@ -113,7 +116,7 @@ class SolverConfig:
             # leapfrog's energy oscillates about the conserved value: a limit <= 1 fails sound runs
             raise ConfigError("energy_growth_limit", f"must be a finite number > 1, got {self.energy_growth_limit!r}")
         validation.integer("check_interval", self.check_interval, 0)
-        for flag in ("graph", "allow_unstable", "progress", "allow_under_resolved", "allow_long_run"):
+        for flag in ("graph", "allow_unstable", "progress", "allow_under_resolved", "allow_long_run", "time_correction"):
             validation.boolean(flag, getattr(self, flag))
         if kernel.support * self.h_ratio <= 1.0:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "
@@ -125,7 +128,8 @@ class SolverConfig:
         validation.choice("diffusion_form", self.diffusion_form, accuracy.DIFFUSION_FORMS)
         accuracy.check_supported(self)
         high_order.check_config(self)
-        limit = cfl_limit(kernel, self.h_ratio, 1, self.correction, self.diffusion, self.diffusion_form, self.order)
+        limit = cfl_limit(kernel, self.h_ratio, 1, self.correction, self.diffusion, self.diffusion_form, self.order,
+                          self.time_correction)
         if self.cfl > limit and not self.allow_unstable and self.diffusion > 0.0:
             plain = max_stable_cfl(kernel, self.h_ratio, 1, self.correction, 0.0, self.diffusion_form)
             if self.cfl <= plain:  # the diffusion, not the time step, is what is too large
@@ -138,7 +142,8 @@ class SolverConfig:
         if self.cfl > limit and not self.allow_unstable:
             options = "" if accuracy.is_plain(self) else (f" with correction {self.correction} and diffusion "
                                                           f"{self.diffusion:g} ({self.diffusion_form})")
-            options += f" at order {self.order}" if self.order != 2 else ""
+            options += (f" at order {self.order}" + ("" if self.time_correction else " without time correction")
+                        if self.order != 2 else "")
             raise ConfigError("cfl", f"{self.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
                               f"{kernel.name} kernel at h_ratio {self.h_ratio}{options}; "
                               f"allowed: 0 < cfl <= {limit:.4g}")
@@ -198,7 +203,7 @@ def check_config(config: SolverConfig, dim: int) -> float:
                           f"use structure auto with update every_step, or update once")
     kernel = get_kernel(config.kernel)
     h, corr, delta, form = config.h_ratio, config.correction, config.diffusion, config.diffusion_form
-    limit = cfl_limit(kernel, h, dim, corr, delta, form, config.order)
+    limit = cfl_limit(kernel, h, dim, corr, delta, form, config.order, config.time_correction)
     if config.cfl > limit and not config.allow_unstable:
         plain = max_stable_cfl(kernel, h, dim, corr, 0.0, form) if delta > 0.0 else limit
         if config.cfl <= plain:  # the diffusion, not the time step, is what is too large
@@ -207,7 +212,8 @@ def check_config(config: SolverConfig, dim: int) -> float:
                               f"cfl <= {limit:.4g} (from {plain:.4g} without diffusion), below this run's cfl "
                               f"{config.cfl:g}; allowed at cfl {config.cfl:g}: 0 <= diffusion <= {lo:.4g}")
         options = f"correction {corr}" + (f", diffusion {delta:g} ({form})" if delta > 0.0 else "")
-        options += f", order {config.order}" if config.order != 2 else ""
+        options += (f", order {config.order}" + ("" if config.time_correction else " without time correction")
+                    if config.order != 2 else "")
         raise ConfigError("cfl", f"{config.cfl} exceeds the leapfrog stability limit {limit:.4g} of the "
                           f"{kernel.name} kernel at h_ratio {h} in {dim}D ({options}); allowed: 0 < cfl <= {limit:.4g}")
     return limit

@@ -74,7 +74,7 @@ def cfl_limit(config: SolverConfig, dim: int) -> float:
     (stability.max_stable_cfl: the kernel, h, the correction and the diffusion; high_order's at order 4)."""
     kernel = get_kernel(config.kernel)
     return cfl_limit(kernel, config.h_ratio, dim, config.correction, config.diffusion, config.diffusion_form,
-                     config.order)
+                     config.order, config.time_correction)
 
 
 def _check(name: Optional[str], dim: int) -> None:

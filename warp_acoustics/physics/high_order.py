@@ -79,8 +79,9 @@ def _monomials(y: np.ndarray, expo: np.ndarray) -> np.ndarray:
 
 
 def mls_gradient(rows: np.ndarray, n_rows: int, y: np.ndarray, phi: np.ndarray, phi_self: np.ndarray, h: float,
-                 degree: int = 3) -> np.ndarray:
-    """The MLS derivative weights g_ij (P, d), 1/m, of the module docstring.
+                 degree: int = 3, nu2: float = 0.0) -> np.ndarray:
+    """The MLS derivative weights g_ij (P, d), 1/m, of the module docstring; with ``nu2`` = (c0 dt)^2 / 24 > 0 (m^2)
+    the weights of ∇ + nu2 ∇Δ (the leapfrog term, :func:`leapfrog_term`).
 
     ``rows`` (P,): the row i of each pair; ``y`` (P, d) = (x_j - x_i)/h (minimum image), j ≠ i;
     ``phi`` (P,) = V_j W_ij and ``phi_self`` (n_rows,) = V_i W(0) (any common unit: it cancels);
@@ -100,14 +101,37 @@ def mls_gradient(rows: np.ndarray, n_rows: int, y: np.ndarray, phi: np.ndarray, 
     if not np.all(np.isfinite(s)) or np.any(np.abs(np.linalg.det(m * s[:, :, None] * s[:, None, :])) < _SINGULAR):
         raise ConfigError("h_ratio", f"order 4 fits a polynomial of degree {degree} to each particle's neighbours "
                           f"and some particle has too few in reach; widen the support (raise h_ratio)")
-    lin = [int(np.nonzero((expo == np.eye(d, dtype=np.int64)[c]).all(axis=1))[0][0]) for c in range(d)]
-    e = np.zeros((nb, d))
-    e[lin, np.arange(d)] = 1.0
+    e = _targets(expo, d, h, nu2)
     coef = np.linalg.solve(m, np.broadcast_to(e, (n_rows, nb, d)))       # (n_rows, nb, d)
     g = np.empty((rows.size, d))
     for c in range(d):
-        g[:, c] = phi * np.einsum("pb,pb->p", p, coef[rows, :, c]) / h
+        g[:, c] = phi * np.einsum("pb,pb->p", p, coef[rows, :, c])
     return g
+
+
+def _targets(expo: np.ndarray, d: int, h: float, nu2: float) -> np.ndarray:
+    """E (nb, d): column c holds ∂_c P(0) + nu2 ∂_c Δ P(0) in x (P in y = x/h): 1/h on y_c; with nu2, 6 nu2/h^3
+    on y_c^3 and 2 nu2/h^3 on y_c y_b^2 (b ≠ c)."""
+    e = np.zeros((expo.shape[0], d))
+    for c in range(d):
+        unit = np.eye(d, dtype=np.int64)[c]
+        e[(expo == unit).all(axis=1), c] = 1.0 / h
+        if nu2 != 0.0:
+            for b in range(d):
+                alpha = unit + 2 * np.eye(d, dtype=np.int64)[b]
+                e[(expo == alpha).all(axis=1), c] = (6.0 if b == c else 2.0) * nu2 / h**3
+    return e
+
+
+def leapfrog_term(c0: float, dt: float) -> float:
+    """nu2 = (c0 dt)^2 / 24, m^2: the coefficient of ∇Δ that cancels leapfrog's leading error.
+
+    Leapfrog maps a mode of the semi-discrete frequency ω = c0 |σ(k)| to sin(ω̃ dt/2) = c0 dt |σ| / 2, so
+    ω̃ = c0 |σ| (1 + (c0 dt |σ|)^2 / 24 + ...). With the symbol σ̃ = σ (1 - nu2 |k|^2), the symbol of
+    ∇ + nu2 ∇Δ, the product is c0 |k| (1 + O(dx^4) + O(dt^4)): fourth order in space and time together.
+    Both eqs. (4) and (5) take the same weights (the divergence and the gradient stay adjoint).
+    """
+    return (c0 * dt) ** 2 / 24.0
 
 
 # ---------------------------------------------------------------------------
@@ -124,62 +148,115 @@ def lattice_offsets(kernel: SmoothingKernel, h_ratio: float, dim: int) -> np.nda
     return o[(r > 0.0) & (r < radius)]
 
 
-def offset_gradient(offsets: np.ndarray, kernel: SmoothingKernel, h_ratio: float, dim: int) -> np.ndarray:
+def offset_gradient(offsets: np.ndarray, kernel: SmoothingKernel, h_ratio: float, dim: int,
+                    nu2: float = 0.0) -> np.ndarray:
     """g_o (K, dim) of the integer offsets ``offsets`` (K, >= dim) on the lattice with dx = 1, V = 1, h = h_ratio:
-    Σ_o g_o f(x + o) = f'(x) + O(dx^4). Multiply by 1/dx for a lattice of spacing dx."""
+    Σ_o g_o f(x + o) = ∇f(x) + nu2 ∇Δf(x) + O(dx^4) (``nu2`` in units of dx^2). Multiply by 1/dx for a
+    lattice of spacing dx (and give nu2 / dx^2)."""
     o = np.asarray(offsets, dtype=np.float64)[:, :dim]
     r = np.sqrt((o**2).sum(axis=1))
     phi = kernel.w(r, h_ratio, dim=dim)
     phi_self = kernel.w(np.zeros(1), h_ratio, dim=dim)
     rows = np.zeros(o.shape[0], dtype=np.int64)
-    return mls_gradient(rows, 1, o / h_ratio, phi, phi_self, h_ratio, DEGREE[4])
+    return mls_gradient(rows, 1, o / h_ratio, phi, phi_self, h_ratio, DEGREE[4], nu2)
 
 
-def symbol(kernel: SmoothingKernel, h_ratio: float, dim: int, theta) -> np.ndarray:
-    """g(θ) dx = Σ_o g_o sin(θ·o) (..., dim) for wavevectors θ = k dx (..., dim); in 1D θ may be (M,)."""
+def symbol(kernel: SmoothingKernel, h_ratio: float, dim: int, theta, nu2: float = 0.0) -> np.ndarray:
+    """g(θ) dx = Σ_o g_o sin(θ·o) (..., dim) for wavevectors θ = k dx (..., dim); in 1D θ may be (M,);
+    ``nu2`` (units of dx^2): the weights of ∇ + nu2 ∇Δ."""
     o = lattice_offsets(kernel, h_ratio, dim)
-    g = offset_gradient(o, kernel, h_ratio, dim)
+    g = offset_gradient(o, kernel, h_ratio, dim, nu2)
     theta = np.asarray(theta, dtype=np.float64)
     if dim == 1 and (theta.ndim == 0 or theta.shape[-1] != 1):
         theta = theta[..., None]
     return np.sin(theta @ o.T) @ g
 
 
-def _max_norm(kernel, h_ratio, dim, n_theta):
-    """max over the Brillouin zone of |g(θ)|: a grid of the quadrant (|g| is even in each θ_a on the
-    lattice), refined twice around its best point in 2D/3D."""
-    if dim == 1:
-        th = np.linspace(0.0, np.pi, n_theta)[:, None]
-        return float(np.abs(symbol(kernel, h_ratio, 1, th)).max())
-    n = {2: 65, 3: 33}[dim]
-    axes = [np.linspace(0.0, np.pi, n)] * dim
-    th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-    val = np.linalg.norm(symbol(kernel, h_ratio, dim, th), axis=-1)
-    best, step, top = th[np.argmax(val)], np.pi / (n - 1), float(val.max())
+def _max_norm(kernel, h_ratio, dim, n_theta, nu2=0.0, refine=True):
+    """max over the Brillouin zone of |g(θ)| (weights of ∇ + nu2 ∇Δ, nu2 in dx^2): a grid of the quadrant (|g| is
+    even in each θ_a on the lattice), refined twice around its best point in 2D/3D (``refine``). The weights are
+    linear in nu2, g = g1 + nu2 g3: the two symbols on the first grid are kept for the next call."""
+    key = (kernel.name, float(h_ratio), dim, n_theta)
+    if key not in _GRIDS:
+        if len(_GRIDS) > 32:
+            _GRIDS.clear()
+        o = lattice_offsets(kernel, h_ratio, dim)
+        g1 = offset_gradient(o, kernel, h_ratio, dim)
+        g3 = offset_gradient(o, kernel, h_ratio, dim, 1.0) - g1
+        if dim == 1:
+            th = np.linspace(0.0, np.pi, n_theta)[:, None]
+        else:
+            n = {2: 65, 3: 33}[dim]
+            th = np.stack([a.ravel() for a in np.meshgrid(*([np.linspace(0.0, np.pi, n)] * dim), indexing="ij")], axis=1)
+        sines = np.sin(th @ o.T)
+        _GRIDS[key] = (o, g1, g3, th, sines @ g1, sines @ g3)
+    o, g1, g3, th, s1, s3 = _GRIDS[key]
+    val = np.linalg.norm(s1 + nu2 * s3, axis=-1)
+    top = float(val.max())
+    if dim == 1 or not refine:
+        return top
+    g = g1 + nu2 * g3
+    best, step = th[np.argmax(val)], np.pi / ({2: 65, 3: 33}[dim] - 1)
     for _ in range(2):
         axes = [np.clip(np.linspace(b - step, b + step, 21), 0.0, np.pi) for b in best]
-        th = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-        val = np.linalg.norm(symbol(kernel, h_ratio, dim, th), axis=-1)
-        best, step, top = th[np.argmax(val)], step / 10.0, max(top, float(val.max()))
+        fine = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+        val = np.linalg.norm(np.sin(fine @ o.T) @ g, axis=-1)
+        best, step, top = fine[np.argmax(val)], step / 10.0, max(top, float(val.max()))
     return top
 
 
-def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, n_theta: int = 4097) -> float:
+_GRIDS = {}
+_LIMITS = {}
+
+
+def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, time_correction: bool = False,
+                   n_theta: int = 4097) -> float:
     """Largest CFL = c0 dt / h for which leapfrog with the fourth-order derivative is stable on the uniform
-    lattice: 2 / (h_ratio max_θ |g(θ)|) (module docstring); ``n_theta`` grid points in 1D."""
+    lattice (module docstring; ``n_theta`` grid points in 1D).
+
+    Without ``time_correction``: 2 / (h_ratio max_θ |g(θ)|). With it the weights are those of ∇ + nu2 ∇Δ,
+    nu2 = (CFL h_ratio)^2 / 24 in units of dx^2 (:func:`leapfrog_term`), so the symbol depends on the CFL:
+    the limit is the smallest CFL at which F(CFL) = CFL h_ratio max_θ |g(θ; CFL)| reaches 2, found by a scan
+    in steps of 2 % of the plain limit and a bisection (every smaller CFL is stable).
+    """
     if dim not in (1, 2, 3):
         raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+    key = (kernel.name, float(h_ratio), dim, bool(time_correction), n_theta)
+    if key in _LIMITS:
+        return _LIMITS[key]
     top = _max_norm(kernel, h_ratio, dim, n_theta)
-    return 2.0 / (h_ratio * top) if top > 0.0 else float("inf")
+    plain = 2.0 / (h_ratio * top) if top > 0.0 else float("inf")
+    limit = plain
+    if time_correction and np.isfinite(plain):
+        def excess(cfl, refine=True):
+            return cfl * h_ratio * _max_norm(kernel, h_ratio, dim, n_theta, (cfl * h_ratio) ** 2 / 24.0,
+                                             refine) - 2.0
+
+        lo = 0.5 * plain
+        hi = lo
+        while excess(hi, refine=False) <= 0.0:  # the coarse grid's crossing; the bisection refines
+            lo, hi = hi, hi + 0.02 * plain
+            if hi > 4.0 * plain:
+                break
+        while lo > 0.25 * plain and excess(lo) > 0.0:  # the refined maximum may cross below the coarse one
+            lo, hi = lo - 0.02 * plain, lo
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if excess(mid) <= 0.0 else (lo, mid)
+        limit = lo
+    if len(_LIMITS) > 256:
+        _LIMITS.clear()
+    _LIMITS[key] = float(limit)
+    return float(limit)
 
 
 def cfl_limit(kernel: SmoothingKernel, h_ratio: float, dim: int, correction: str = "none", diffusion: float = 0.0,
-              diffusion_form: str = "antuono", order: int = 2) -> float:
+              diffusion_form: str = "antuono", order: int = 2, time_correction: bool = False) -> float:
     """The leapfrog limit of a run of ``order``: stability.max_stable_cfl for order 2 (correction, diffusion),
     :func:`max_stable_cfl` for order 4 (which takes no diffusion: :func:`check_config`)."""
     if order == 2:
         return _second_order_limit(kernel, h_ratio, dim, correction, diffusion, diffusion_form)
-    return max_stable_cfl(kernel, h_ratio, dim)
+    return max_stable_cfl(kernel, h_ratio, dim, time_correction)
 
 
 # ---------------------------------------------------------------------------
@@ -217,12 +294,13 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
                           "order 2")
 
 
-def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w: float) -> None:
+def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w: float, nu2: float = 0.0) -> None:
     """Replace ``structure``'s pair weights by ρ_w g_ij (kg/m^(d+1) with ρ_w in kg/m^3): per offset on the lattice
-    (one row: every particle's support is the same in a periodic box), per pair on the CSR and the band."""
+    (one row: every particle's support is the same in a periodic box), per pair on the CSR and the band;
+    ``nu2`` (m^2, :func:`leapfrog_term`): the weights of ∇ + nu2 ∇Δ."""
     p, d = particles, particles.dim
     if structure.kind == "lattice":
-        g = offset_gradient(structure.offsets, kernel, h / p.dx, d) / p.dx
+        g = offset_gradient(structure.offsets, kernel, h / p.dx, d, nu2 / p.dx**2) / p.dx
         structure.set_weights(rho_w * g)
         return
     offsets, nbr, _ = structure.host_lists()
@@ -231,5 +309,5 @@ def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w:
     r = np.sqrt((rvec**2).sum(axis=1))
     phi = p.volume[nbr] * kernel.w(r, h, dim=d)
     phi_self = p.volume * kernel.w(np.zeros(1), h, dim=d)
-    g = mls_gradient(rows, p.n, rvec / h, phi, phi_self, h, DEGREE[4])
+    g = mls_gradient(rows, p.n, rvec / h, phi, phi_self, h, DEGREE[4], nu2)
     structure.set_weights(rho_w * g)

@@ -6,9 +6,10 @@ the solution of least norm Σ_j g_j^2 / φ_ij (φ_ij = V_j W_ij) of the reproduc
 
     Σ_j g_j (x_j - x_i)^α = ∂_c (x - x_i)^α at x_i = [α = e_c]     for every |α| <= 3,
 
-i.e. the derivative along axis c that is exact for every cubic, found per particle with
-``numpy.linalg.lstsq`` on the scaled system (in metres, no change of units). That
-minimiser is the moving-least-squares derivative of the module physics/high_order.py
+i.e. the derivative along axis c that is exact for every cubic. With the leapfrog term ``nu2``
+(m^2) the right-hand side is that of ∂_c + nu2 ∂_c Δ instead: it gains 6 nu2 for α = 3 e_c and
+2 nu2 for α = e_c + 2 e_b (b ≠ c). Found per particle with ``numpy.linalg.lstsq`` on the system
+in metres (no change of units). That minimiser is the moving-least-squares derivative of the module physics/high_order.py
 derives by its normal equations; the two share no code. The pair weight is
 w_ij = ρ0 g_ij (the self weight g_ii folds into the pair forms: Σ_j g_ij = 0).
 
@@ -33,7 +34,7 @@ def _exponents(d: int, degree: int):
     return [a for a in itertools.product(range(degree + 1), repeat=d) if sum(a) <= degree]
 
 
-def fitted_weights(x, volume, rho0: float, kernel, h: float, box=None, degree: int = 3):
+def fitted_weights(x, volume, rho0: float, kernel, h: float, box=None, degree: int = 3, nu2: float = 0.0):
     """(i, j, w): the pairs of :func:`pairs` at radius support h (sorted by i then j) and w (nnz, d) =
     ρ0 g_ij, kg/m^(d+1) (module doc). ``x`` (N, d) m, ``volume`` (N,) m^d, ``box`` the periods (m)."""
     x = np.asarray(x, dtype=np.float64)
@@ -52,21 +53,31 @@ def fitted_weights(x, volume, rho0: float, kernel, h: float, box=None, degree: i
         b = np.array([[np.prod(xji[k] ** np.array(a)) for k in range(xji.shape[0])] for a in expo])  # (nb, K+1)
         root = np.sqrt(phi)
         for c in range(d):
-            rhs = np.array([1.0 if a == tuple(int(v) for v in np.eye(d, dtype=int)[c]) else 0.0 for a in expo])
+            rhs = np.zeros(len(expo))
+            for k, a in enumerate(expo):
+                a = np.array(a)
+                if sum(a) == 1 and a[c] == 1:
+                    rhs[k] = 1.0
+                elif sum(a) == 3 and a[c] == 3:
+                    rhs[k] = 6.0 * nu2                       # ∂_c ∂_c^2 x_c^3
+                elif sum(a) == 3 and a[c] == 1 and np.max(a) == 2:
+                    rhs[k] = 2.0 * nu2                       # ∂_c ∂_b^2 x_c x_b^2
             z = np.linalg.lstsq(b * root[None, :], rhs, rcond=None)[0]
             w[sl, c] = rho0 * (root * z)[1:]
     return i, j, w
 
 
 def run(x, volume, rho0: float, c0: float, kernel, h: float, dt: float, n_steps: int, box, initial,
-        formulation: str = "paper") -> dict:
-    """Leapfrog (module doc) from ``initial`` = (δρ0 (N,) kg/m^3, u0 (N, d) m/s) for ``n_steps`` of ``dt`` s.
+        formulation: str = "paper", time_correction: bool = True) -> dict:
+    """Leapfrog (module doc) from ``initial`` = (δρ0 (N,) kg/m^3, u0 (N, d) m/s) for ``n_steps`` of ``dt`` s;
+    ``time_correction``: the weights of ∇ + (c0 dt)^2/24 ∇Δ (the modified equation of leapfrog:
+    sin(ω dt/2) = c0 dt σ/2 makes ω = c0 σ (1 + (c0 dt σ)^2/24 + ...), which that term cancels).
 
     Returns dict(drho (N,), p (N,) Pa, u (N, d) m/s synchronised to the last whole step, t s)."""
     x = np.asarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
     n, d = x.shape
-    i, j, w = fitted_weights(x, volume, rho0, kernel, h, box)
+    i, j, w = fitted_weights(x, volume, rho0, kernel, h, box, nu2=(c0 * dt) ** 2 / 24.0 if time_correction else 0.0)
     linear = formulation == "linear"
 
     def rho(dr):

@@ -223,7 +223,7 @@ class Simulation:
             raise ConfigError("h_ratio", "some particles have no neighbour within the kernel support")
         self.kgc_matrices = None
         if config.order != 2:  # the fitted gradient, folded into the weights (it includes the correction's)
-            high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0())
+            self._fold_order(config.cfl * self.h / self.medium.c0)
         elif config.correction == "kgc":  # folded into the structure's weights
             self.kgc_matrices = correct_weights(self.structure, self.particles, self.boundary, self.kernel,
                                                 config.h_ratio, self.weight_rho0())
@@ -373,6 +373,11 @@ class Simulation:
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
         self.compile_time_s = 0.0
+
+    def _fold_order(self, dt):
+        """Order 4: the fitted weights of physics/high_order.py in the structure, with the leapfrog term of ``dt``."""
+        nu2 = high_order.leapfrog_term(self.medium.c0, dt) if self.config.time_correction else 0.0
+        high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0(), nu2)
 
     def _make_diffusion(self, boundary):
         """The density diffusion's table and kernels (physics/diffusion.py), or None when it is off
@@ -554,6 +559,8 @@ class Simulation:
         dt, n_steps = self.time_step(t_end)
         interval, chunk = chunk_schedule(n_steps, self.config.check_interval)
         self.dt, self.n_steps = dt, n_steps
+        if self.config.order != 2 and self.config.time_correction:  # the weights' leapfrog term takes this dt
+            self._fold_order(dt)
         self.stepper.set_time_step(dt, n_steps)
         return dt, n_steps, interval, chunk
 
