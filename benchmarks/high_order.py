@@ -2,10 +2,11 @@
 
     python -m benchmarks.high_order [--out results/high_order] [--quick]
 
-Three studies, each for order 2 (cubic, h = 1.3 dx, gradient correction, linear rates) and
-order 4 (the fitted fourth-order gradient on the same support), each at 0.98 of its own
-leapfrog limit (the CFL a run would use) and at CFL 0.05 (leapfrog's O(dt^2) error below
-the spatial one, which shows the spatial order):
+Three studies, of five variants: order 2 (cubic, h = 1.3 dx, gradient correction, linear rates)
+and order 4 without its time correction (the fitted fourth-order gradient on the same support),
+each at 0.98 of its own leapfrog limit (the CFL a run would use) and at CFL 0.05 (leapfrog's
+O(dt^2) error below the spatial one, which shows the spatial order), and order 4 with the time
+correction (the default: the leapfrog term in the weights) at 0.98 of its limit:
 
 * 1D harmonic wave: one wavelength λ = 1 m in a periodic box of 1 m, travelling 10 λ to the
   right (u = p / (ρ0 c0) at t = 0); the rms error of p over the amplitude against the exact
@@ -32,23 +33,32 @@ NAME = "high_order"
 PPW = (8, 10, 12, 16, 20, 24, 32, 48, 64)
 DXS_2D = (0.2, 0.125, 0.1, 0.0625, 0.05)
 C0, RHO0 = 340.0, 1.0
-METHODS = {2: dict(h_ratio=1.3, kernel="cubic", correction="kgc", formulation="linear", order=2),
-           4: dict(h_ratio=1.3, kernel="cubic", correction="kgc", formulation="linear", order=4)}
+_BASE = dict(h_ratio=1.3, kernel="cubic", correction="kgc", formulation="linear")
+#: variant -> (method fields, CFL: "limit" for 0.98 of the variant's own limit, else the number)
+VARIANTS = {
+    "order 2": (dict(_BASE, order=2), "limit"),
+    "order 2, CFL 0.05": (dict(_BASE, order=2), 0.05),
+    "order 4 plain": (dict(_BASE, order=4, time_correction=False), "limit"),
+    "order 4 plain, CFL 0.05": (dict(_BASE, order=4, time_correction=False), 0.05),
+    "order 4 + time correction": (dict(_BASE, order=4, time_correction=True), "limit"),
+}
+COLOURS = {"order 2": "tab:blue", "order 4 plain": "tab:orange", "order 4 + time correction": "tab:red"}
 
 
-def _limit(order: int, dim: int) -> float:
+def _limit(method: dict, dim: int) -> float:
     from warp_acoustics.physics.high_order import cfl_limit
     from warp_acoustics.physics.kernels import get_kernel
 
-    m = METHODS[order]
-    return cfl_limit(get_kernel(m["kernel"]), m["h_ratio"], dim, m["correction"], 0.0, "antuono", order)
+    return cfl_limit(get_kernel(method["kernel"]), method["h_ratio"], dim, method["correction"], 0.0, "antuono",
+                     method["order"], method.get("time_correction", False))
 
 
-def _cfls(order: int, dim: int) -> dict:
-    return {"0.98 limit": round(0.98 * _limit(order, dim), 3), "0.05": 0.05}
+def _cfl(variant: str, dim: int) -> float:
+    method, rule = VARIANTS[variant]
+    return round(0.98 * _limit(method, dim), 3) if rule == "limit" else float(rule)
 
 
-def harmonic_1d(ppw: int, order: int, cfl: float) -> dict:
+def harmonic_1d(ppw: int, method: dict, cfl: float) -> dict:
     """rms error / amplitude of one wavelength travelling 10 wavelengths in a periodic 1 m box."""
     from warp_acoustics.model.config import Medium, SolverConfig
     from warp_acoustics.model.geometry import Box, box_lattice
@@ -59,24 +69,24 @@ def harmonic_1d(ppw: int, order: int, cfl: float) -> dict:
     k = 2.0 * np.pi
     x = ps.x[:, 0]
     t_end = 10.0 / C0
-    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=dx, cfl=cfl, **METHODS[order]))
+    sim = Simulation(ps, Medium(C0, RHO0), SolverConfig(dx=dx, cfl=cfl, **method))
     p0 = np.sin(k * x)
     snap = sim.run(t_end, initial=(p0 / C0**2, (p0 / (RHO0 * C0))[:, None]))
     err = float(np.sqrt(np.mean((snap.p - np.sin(k * (x - C0 * snap.t))) ** 2)) / np.sqrt(0.5))
     return dict(ppw=ppw, dx=dx, rms_error_rel=err, n_steps=sim.n_steps, wall_time_s=sim.wall_time_s)
 
 
-def pulse_2d(dx: float, order: int, cfl: float) -> dict:
+def pulse_2d(dx: float, method: dict, cfl: float) -> dict:
     from scenarios import periodic_pulse
 
-    r = periodic_pulse.run(dim=2, dx=dx, cfl=cfl, progress=False, **METHODS[order])
+    r = periodic_pulse.run(dim=2, dx=dx, cfl=cfl, progress=False, **method)
     m = r.metrics
     return dict(dx=dx, sigma_over_dx=0.5 / dx, rms_error_rel=m["rms_error_rel"], n_steps=m["n_steps"],
                 n_particles=m["n_particles"], wall_time_s=m["wall_time_s"], cpu_time_s=m.get("cpu_time_s"),
                 particle_steps_per_s=m.get("particle_steps_per_s"), structure=m.get("structure"))
 
 
-def _grows(order: int, dim: int, cfl: float) -> bool:
+def _grows(method: dict, dim: int, cfl: float) -> bool:
     from warp_acoustics.errors import SimulationDiverged
     from warp_acoustics.model.config import Medium, SolverConfig
     from warp_acoustics.model.geometry import box_lattice, cube
@@ -84,7 +94,7 @@ def _grows(order: int, dim: int, cfl: float) -> bool:
 
     n = 96 if dim == 1 else 32
     ps = box_lattice(cube(dim, n * 0.1, periodic=True), 0.1)
-    cfg = SolverConfig(dx=0.1, cfl=cfl, allow_unstable=True, check_interval=100, graph=False, **METHODS[order])
+    cfg = SolverConfig(dx=0.1, cfl=cfl, allow_unstable=True, check_interval=100, graph=False, **method)
     sim = Simulation(ps, Medium(C0, RHO0), cfg)
     drho0 = 1e-6 * np.random.default_rng(0).standard_normal(ps.n)
     try:
@@ -94,40 +104,43 @@ def _grows(order: int, dim: int, cfl: float) -> bool:
     return False
 
 
-def found_limit(order: int, dim: int) -> float:
-    lo, hi = 0.8 * _limit(order, dim), 1.2 * _limit(order, dim)
+def found_limit(method: dict, dim: int) -> float:
+    lo, hi = 0.8 * _limit(method, dim), 1.2 * _limit(method, dim)
     while hi - lo > 2e-3 * lo:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if _grows(order, dim, mid) else (mid, hi)
+        lo, hi = (lo, mid) if _grows(method, dim, mid) else (mid, hi)
     return lo
+
+
+def _style(variant: str) -> tuple:
+    base = variant.split(",")[0]
+    return COLOURS[base], ("--" if "0.05" in variant else "-")
 
 
 def figure(data: dict, path) -> None:
     plt = harness.pyplot()
-    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
-    styles = {2: "tab:blue", 4: "tab:red"}
+    fig, ax = plt.subplots(1, 3, figsize=(17, 5))
     for row in data["harmonic_1d"]:
-        ls = "-" if row["cfl_label"] != "0.05" else "--"
-        ax[0].loglog(row["ppw"], row["rms_error_rel"], "o" + ls, color=styles[row["order"]],
-                     label=f"order {row['order']}, CFL {row['cfl']:g}")
+        colour, ls = _style(row["variant"])
+        ax[0].loglog(row["ppw"], row["rms_error_rel"], "o" + ls, color=colour,
+                     label=f"{row['variant'].split(',')[0]}, CFL {row['cfl']:g}")
     ax[0].set_xlabel("points per wavelength")
     ax[0].set_ylabel("rms error / amplitude after 10 wavelengths")
     ax[0].set_title("(a) 1D harmonic wave")
     for row in data["pulse_2d"]:
-        ls = "-" if row["cfl_label"] != "0.05" else "--"
-        lab = f"order {row['order']}, CFL {row['cfl']:g} (slope {row['order_fit']:.2f})"
-        ax[1].loglog(row["dx"], row["rms_error_rel"], "o" + ls, color=styles[row["order"]], label=lab)
-        ax[2].loglog(row["cpu_time_s"], row["rms_error_rel"], "o" + ls, color=styles[row["order"]],
-                     label=f"order {row['order']}, CFL {row['cfl']:g}")
+        colour, ls = _style(row["variant"])
+        lab = f"{row['variant'].split(',')[0]}, CFL {row['cfl']:g}"
+        ax[1].loglog(row["dx"], row["rms_error_rel"], "o" + ls, color=colour, label=lab + f" (slope {row['order_fit']:.2f})")
+        ax[2].loglog(row["cpu_time_s"], row["rms_error_rel"], "o" + ls, color=colour, label=lab)
     ax[1].set_xlabel("dx (m)")
     ax[1].set_ylabel("rms error / amplitude")
-    ax[1].set_title("(b) 2D periodic pulse (σ = 0.5 m)")
+    ax[1].set_title("(b) 2D periodic pulse (σ = 0.5 m, t = 0.01 s)")
     ax[2].set_xlabel("stepping CPU time (s, one core)")
     ax[2].set_ylabel("rms error / amplitude")
     ax[2].set_title("(c) 2D pulse: error against cost")
     for a in ax:
         a.axhline(1e-3, color="0.6", lw=0.8)
-        a.legend(fontsize=8)
+        a.legend(fontsize=7)
         a.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     harness.save_figure(fig, path)
@@ -144,33 +157,32 @@ def main(argv=None) -> int:
     ppws = (8, 16, 32) if args.quick else PPW
     dxs = (0.2, 0.1) if args.quick else DXS_2D
     data = {"harmonic_1d": [], "pulse_2d": [], "limits": []}
-    for order in (2, 4):
-        for label, cfl in _cfls(order, 1).items():
-            rows = [harmonic_1d(p, order, cfl) for p in ppws]
-            errs = [r["rms_error_rel"] for r in rows]
-            fit = fit_order([r["dx"] for r in rows[-3:]], errs[-3:])["slope"]
-            data["harmonic_1d"].append(dict(order=order, cfl=cfl, cfl_label=label, ppw=list(ppws), rms_error_rel=errs,
-                                            order_fit_finest3=fit, n_steps=[r["n_steps"] for r in rows]))
-            print(f"1D harmonic, order {order}, CFL {cfl:g}: " + ", ".join(f"{p} ppw {e:.2e}" for p, e in
-                                                                        zip(ppws, errs)) + f"; slope {fit:.2f}",
-                  flush=True)
-    for order in (2, 4):
-        for label, cfl in _cfls(order, 2).items():
-            rows = [pulse_2d(dx, order, cfl) for dx in dxs]
-            errs = [r["rms_error_rel"] for r in rows]
-            fit = fit_order(dxs, errs)["slope"]
-            entry = dict(order=order, cfl=cfl, cfl_label=label, order_fit=fit,
-                         **{k: [r[k] for r in rows] for k in rows[0]})
-            data["pulse_2d"].append(entry)
-            print(f"2D pulse, order {order}, CFL {cfl:g}: " + ", ".join(
-                f"dx {dx:g} {e:.2e} ({r['cpu_time_s']:.3g} s, {r['particle_steps_per_s']:.3g} p-steps/s)"
-                for dx, e, r in zip(dxs, errs, rows)) + f"; slope {fit:.2f}", flush=True)
+    for variant, (method, _) in VARIANTS.items():
+        cfl = _cfl(variant, 1)
+        rows = [harmonic_1d(p, method, cfl) for p in ppws]
+        errs = [r["rms_error_rel"] for r in rows]
+        fit = fit_order([r["dx"] for r in rows[-3:]], errs[-3:])["slope"]
+        data["harmonic_1d"].append(dict(variant=variant, cfl=cfl, method=method, ppw=list(ppws), rms_error_rel=errs,
+                                        order_fit_finest3=fit, n_steps=[r["n_steps"] for r in rows]))
+        print(f"1D harmonic, {variant}, CFL {cfl:g}: " + ", ".join(f"{p} ppw {e:.2e}" for p, e in zip(ppws, errs))
+              + f"; slope (3 finest) {fit:.2f}", flush=True)
+    for variant, (method, _) in VARIANTS.items():
+        cfl = _cfl(variant, 2)
+        rows = [pulse_2d(dx, method, cfl) for dx in dxs]
+        errs = [r["rms_error_rel"] for r in rows]
+        fit = fit_order(dxs, errs)["slope"]
+        data["pulse_2d"].append(dict(variant=variant, cfl=cfl, method=method, order_fit=fit,
+                                     **{k: [r[k] for r in rows] for k in rows[0]}))
+        print(f"2D pulse, {variant}, CFL {cfl:g}: " + ", ".join(
+            f"dx {dx:g} {e:.2e} ({r['cpu_time_s']:.3g} s, {r['particle_steps_per_s']:.3g} p-steps/s)"
+            for dx, e, r in zip(dxs, errs, rows)) + f"; slope {fit:.2f}", flush=True)
     if not args.quick:
-        for order in (2, 4):
+        for variant in ("order 2", "order 4 plain", "order 4 + time correction"):
+            method = VARIANTS[variant][0]
             for dim in (1, 2):
-                pred, found = _limit(order, dim), found_limit(order, dim)
-                data["limits"].append(dict(order=order, dim=dim, predicted=pred, found=found))
-                print(f"limit order {order} {dim}D: predicted {pred:.4f}, found {found:.4f}", flush=True)
+                pred, found = _limit(method, dim), found_limit(method, dim)
+                data["limits"].append(dict(variant=variant, dim=dim, predicted=pred, found=found))
+                print(f"limit, {variant}, {dim}D: predicted {pred:.4f}, found {found:.4f}", flush=True)
     harness.write_json(out / "high_order.json", data, harness.header(NAME, argv, precision="float64"))
     figure(data, out / "high_order.png")
     print(f"wrote {out / 'high_order.json'} and {out / 'high_order.png'}")

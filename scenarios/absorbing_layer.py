@@ -272,14 +272,19 @@ def figure_2d(result, path) -> None:
     plt.close(fig)
 
 
+def _scene_args(args) -> dict:
+    """The scene's parameters from the flags (the profile's order is --profile-order: --order is the method's)."""
+    return {k: getattr(args, "profile_order" if k == "order" else k) for k in DEFAULTS}
+
+
 def add_arguments(parser):
     g = parser.add_argument_group("scene")
     g.add_argument("--ppw", type=float, default=DEFAULTS["ppw"],
                    help="points (spacings) per wavelength: the wavelength is ppw dx (default %(default)s)")
     g.add_argument("--thickness", type=float, default=DEFAULTS["thickness"],
                    help="layer thickness, wavelengths (default %(default)s)")
-    g.add_argument("--order", type=float, default=DEFAULTS["order"],
-                   help="polynomial order of the damping profile (default %(default)s)")
+    g.add_argument("--profile-order", dest="profile_order", type=float, default=DEFAULTS["order"],
+                   help="polynomial order of the damping profile (default %(default)s; --order is the method's)")
     g.add_argument("--strength", type=float, default=DEFAULTS["strength"],
                    help="one-way attenuation exponent of the layer (default %(default)s)")
     g.add_argument("--domain", type=float, default=DEFAULTS["domain"],
@@ -302,12 +307,12 @@ def build(args, config) -> Scene:
     _check_dim(args.dim, args.angle, _absorber(args.dim, args.absorber), args.closed)
     if args.dim != 1:
         raise ConfigError("dim", "the 2D scene runs from main() (python -m scenarios.absorbing_layer --dim 2)")
-    return scene(config.dx, **{k: getattr(args, k) for k in DEFAULTS})
+    return scene(config.dx, **_scene_args(args))
 
 
 def build_2d(args, config):
     return scene_2d(config.dx, angle=args.angle, absorber=_absorber(2, args.absorber), closed=args.closed,
-                    **{k: getattr(args, k) for k in DEFAULTS})
+                    **_scene_args(args))
 
 
 def main(argv=None, **kw):

@@ -45,7 +45,7 @@ from typing import Optional
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.config import RENAMED, SolverConfig
-from warp_acoustics.physics.high_order import cfl_limit
+from warp_acoustics.physics import high_order
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
 # (numbers: one_way / counter_propagating):
@@ -73,7 +73,7 @@ def cfl_limit(config: SolverConfig, dim: int) -> float:
     """The leapfrog CFL limit the solvers check ``config`` against in ``dim`` dimensions
     (stability.max_stable_cfl: the kernel, h, the correction and the diffusion; high_order's at order 4)."""
     kernel = get_kernel(config.kernel)
-    return cfl_limit(kernel, config.h_ratio, dim, config.correction, config.diffusion, config.diffusion_form,
+    return high_order.cfl_limit(kernel, config.h_ratio, dim, config.correction, config.diffusion, config.diffusion_form,
                      config.order, config.time_correction)
 
 
