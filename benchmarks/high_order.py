@@ -1,6 +1,6 @@
 """Order 2 against order 4 (physics/high_order.py): error against points per wavelength and against stepping time.
 
-    python -m benchmarks.high_order [--out results/high_order] [--quick]
+    python -m benchmarks.high_order [--out results/high_order] [--figures DIR] [--quick]
 
 Three studies, of five variants: order 2 (cubic, h = 1.3 dx, gradient correction, linear rates)
 and order 4 without its time correction (the fitted fourth-order gradient on the same support),
@@ -18,7 +18,7 @@ correction (the default: the leapfrog term in the weights) at 0.98 of its limit:
   found: the largest CFL (bisection to 0.2 %) at which a random δρ on a 1D lattice of 96 and a
   2D lattice of 32^2 particles does not grow 4-fold in energy over 3000 steps.
 
-Writes high_order.json and high_order.png in ``--out``.
+Writes high_order.json in ``--out`` and high_order.png in ``--figures`` (default: ``--out``).
 """
 
 from __future__ import annotations
@@ -112,6 +112,21 @@ def found_limit(method: dict, dim: int) -> float:
     return lo
 
 
+def step_cost(order: int, n: int = 160, steps: int = 200, structure: str = "lattice") -> float:
+    """Particle-steps per CPU second of ``steps`` steps on an n^2 periodic lattice (dx = 0.0625 m), stepping only."""
+    from warp_acoustics.model.config import Medium, SolverConfig
+    from warp_acoustics.model.geometry import box_lattice, cube
+    from warp_acoustics.solver.simulation import Simulation
+
+    ps = box_lattice(cube(2, n * 0.0625, periodic=True), 0.0625)
+    method = dict(_BASE, order=order)
+    cfg = SolverConfig(dx=0.0625, cfl=0.9 * _limit(method, 2), structure=structure, **method)
+    sim = Simulation(ps, Medium(C0, RHO0), cfg)
+    drho0 = 1e-6 * np.random.default_rng(0).standard_normal(ps.n)
+    sim.run(steps * cfg.cfl * sim.h / C0, initial=(drho0, np.zeros((ps.n, 2))))
+    return ps.n * sim.n_steps / sim.cpu_time_s
+
+
 def _style(variant: str) -> tuple:
     base = variant.split(",")[0]
     return COLOURS[base], ("--" if "0.05" in variant else "-")
@@ -151,9 +166,11 @@ def main(argv=None) -> int:
 
     ap = harness.parser(NAME, __doc__, out="results/high_order",
                         quick="fewer spacings (1D ppw 8, 16, 32; 2D dx 0.2, 0.1), no limit search")
+    ap.add_argument("--figures", default=None, help="folder of high_order.png (default: --out)")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     out = harness.output_dir(args.out)
+    figures = harness.output_dir(args.figures) if args.figures else out
     ppws = (8, 16, 32) if args.quick else PPW
     dxs = (0.2, 0.1) if args.quick else DXS_2D
     data = {"harmonic_1d": [], "pulse_2d": [], "limits": []}
@@ -164,7 +181,7 @@ def main(argv=None) -> int:
         fit = fit_order([r["dx"] for r in rows[-3:]], errs[-3:])["slope"]
         data["harmonic_1d"].append(dict(variant=variant, cfl=cfl, method=method, ppw=list(ppws), rms_error_rel=errs,
                                         order_fit_finest3=fit, n_steps=[r["n_steps"] for r in rows]))
-        print(f"1D harmonic, {variant}, CFL {cfl:g}: " + ", ".join(f"{p} ppw {e:.2e}" for p, e in zip(ppws, errs))
+        print(f"1D harmonic, {variant.split(',')[0]}, CFL {cfl:g}: " + ", ".join(f"{p} ppw {e:.2e}" for p, e in zip(ppws, errs))
               + f"; slope (3 finest) {fit:.2f}", flush=True)
     for variant, (method, _) in VARIANTS.items():
         cfl = _cfl(variant, 2)
@@ -173,7 +190,7 @@ def main(argv=None) -> int:
         fit = fit_order(dxs, errs)["slope"]
         data["pulse_2d"].append(dict(variant=variant, cfl=cfl, method=method, order_fit=fit,
                                      **{k: [r[k] for r in rows] for k in rows[0]}))
-        print(f"2D pulse, {variant}, CFL {cfl:g}: " + ", ".join(
+        print(f"2D pulse, {variant.split(',')[0]}, CFL {cfl:g}: " + ", ".join(
             f"dx {dx:g} {e:.2e} ({r['cpu_time_s']:.3g} s, {r['particle_steps_per_s']:.3g} p-steps/s)"
             for dx, e, r in zip(dxs, errs, rows)) + f"; slope {fit:.2f}", flush=True)
     if not args.quick:
@@ -183,9 +200,19 @@ def main(argv=None) -> int:
                 pred, found = _limit(method, dim), found_limit(method, dim)
                 data["limits"].append(dict(variant=variant, dim=dim, predicted=pred, found=found))
                 print(f"limit, {variant}, {dim}D: predicted {pred:.4f}, found {found:.4f}", flush=True)
+    for structure in ("lattice", "csr"):
+        runs = {2: [], 4: []}
+        for _ in range(1 if args.quick else 3):  # alternated, so that a change of the machine's load hits both
+            for order in (2, 4):
+                runs[order].append(step_cost(order, structure=structure))
+        med = {o: float(np.median(v)) for o, v in runs.items()}
+        data.setdefault("step_cost", []).append(dict(structure=structure, n=160**2, particle_steps_per_cpu_s=runs,
+                                                     median=med, ratio_4_over_2=med[2] / med[4]))
+        print(f"step cost, {structure} 160^2: order 2 {med[2]:.3g}, order 4 {med[4]:.3g} particle-steps per CPU s; "
+              f"order 4 / order 2 time per particle-step {med[2] / med[4]:.3f}", flush=True)
     harness.write_json(out / "high_order.json", data, harness.header(NAME, argv, precision="float64"))
-    figure(data, out / "high_order.png")
-    print(f"wrote {out / 'high_order.json'} and {out / 'high_order.png'}")
+    figure(data, figures / "high_order.png")
+    print(f"wrote {out / 'high_order.json'} and {figures / 'high_order.png'}")
     return 0
 
 

@@ -259,3 +259,34 @@ def test_refused_combinations_name_order():
         Simulation(open_box, medium, cfg, walls=[Wall("rigid", 0.0, "low", axis=0)])
     with pytest.raises(ConfigError, match="order.*one medium"):
         Simulation(lat, medium, cfg, regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] > 1.5)])
+
+
+# ---- the contract: every scene takes --order, metrics.json records it ------------------------------------
+
+
+def test_order_flag_reaches_the_config_and_the_metrics():
+    from scenarios import periodic_pulse
+
+    _, cfg = periodic_pulse.main(["--dim", "2", "--order", "4", "--quiet"], setup_only=True)
+    assert cfg.order == 4 and cfg.time_correction
+    _, cfg = periodic_pulse.main(["--dim", "2", "--order", "4", "--no-time-correction", "--quiet"], setup_only=True)
+    assert cfg.order == 4 and not cfg.time_correction
+    _, cfg = periodic_pulse.main(["--dim", "2", "--quiet"], setup_only=True)
+    assert cfg.order == 2
+    r = periodic_pulse.run(dim=2, dx=0.2, order=4, cfl=1.0, progress=False)
+    assert r.metrics["config"]["order"] == 4
+
+
+def test_scene_file_takes_order(tmp_path):
+    from pathlib import Path
+
+    from warp_acoustics.io import scene_file
+
+    text = (Path(__file__).parents[1] / "examples" / "one_way.toml").read_text()
+    assert "[method]" in text
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace("[method]", "[method]\norder = 4", 1))
+    assert scene_file.load(path).method["order"] == 4
+    path.write_text(text.replace("[method]", "[method]\norder = 3", 1))
+    with pytest.raises(ConfigError, match="order"):
+        scene_file.load(path)

@@ -25,7 +25,7 @@ Tables (keys in brackets are optional, with their defaults):
 * ``[[probes]]`` x (m); ``[output]`` [probe_every = 1], [probe_method = "sph"],
   [fields_every = 0], [animate = false]: the command-line flags' defaults;
 * ``[method]`` [preset] and any of dx, h_ratio, kernel, cfl, structure, search, update,
-  precision, device, correction, formulation, diffusion, diffusion_form: the
+  precision, device, correction, formulation, diffusion, diffusion_form, order (2 or 4): the
   defaults of the method flags (flags given on the command line win); what the
   file leaves out is the scene's method: SolverConfig's in 1D, the 2D/3D scenes'
   (field_scene.METHOD_DEFAULTS) in 2D and 3D.
@@ -49,6 +49,7 @@ from warp_acoustics.model.point_sources import WAVEFORMS, PointSource
 from warp_acoustics.model.probes import METHODS, ProbeSpec
 from warp_acoustics.scenes.plane_wave import Scene
 from warp_acoustics.model.config import RENAMED, Medium
+from warp_acoustics.physics.high_order import ORDERS
 from warp_acoustics.model.sources import left_zone, right_zone
 
 if sys.version_info >= (3, 11):
@@ -57,7 +58,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "structure", "search", "update", "precision", "device",
-               "correction", "formulation", "diffusion", "diffusion_form")
+               "correction", "formulation", "diffusion", "diffusion_form", "order")
 NUMERIC_METHOD_KEYS = ("dx", "h_ratio", "cfl", "diffusion")
 OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
 TABLES = ("scene", "medium", "domain", "zones", "boundaries", "regions", "details", "probes", "output", "method")
@@ -216,8 +217,11 @@ def _method(r, data) -> dict:
         if key in RENAMED:
             r.fail("method", None, key, RENAMED[key])
     _keys(r, "method", None, meth, METHOD_KEYS)
-    return {key: _num(r, "method", None, meth, key) if key in NUMERIC_METHOD_KEYS else _str(r, "method", None, meth, key)
-            for key in meth}
+    order = meth.get("order", 2)
+    if isinstance(order, bool) or order not in ORDERS:
+        r.fail("method", None, "order", f"must be one of {', '.join(map(str, ORDERS))}, got {order!r}")
+    return {key: int(meth[key]) if key == "order" else _num(r, "method", None, meth, key)
+            if key in NUMERIC_METHOD_KEYS else _str(r, "method", None, meth, key) for key in meth}
 
 
 def parse(data: dict, r: _Reader) -> SceneFile:
