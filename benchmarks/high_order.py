@@ -14,6 +14,10 @@ correction (the default: the leapfrog term in the weights) at 0.98 of its limit:
 * 2D periodic pulse (scenarios.periodic_pulse: box 10 m, σ = 0.5 m, t = 0.01 s): the rms error
   over the amplitude against dx and against the stepping's CPU time (one core, the lattice
   structure), with the fitted order over the spacings;
+* the 2D pulse's error over the disc r < 4 m (benchmarks.accuracy_nd's metric, its ``sph_point``: median CPU
+  time of 3 runs) for order 2 and order 4 with the time correction at dx = 0.2, 0.125, 0.1 m, beside the
+  finite-difference (Devito) points recorded in docs/data/accuracy_nd.json (another run: Devito is
+  not installed here, so not side by side);
 * the leapfrog limits, predicted (high_order.max_stable_cfl, stability.max_stable_cfl) against
   found: the largest CFL (bisection to 0.2 %) at which a random δρ on a 1D lattice of 96 and a
   2D lattice of 32^2 particles does not grow 4-fold in energy over 3000 steps.
@@ -134,7 +138,7 @@ def _style(variant: str) -> tuple:
 
 def figure(data: dict, path) -> None:
     plt = harness.pyplot()
-    fig, ax = plt.subplots(1, 3, figsize=(17, 5))
+    fig, ax = plt.subplots(1, 4, figsize=(22, 5))
     for row in data["harmonic_1d"]:
         colour, ls = _style(row["variant"])
         ax[0].loglog(row["ppw"], row["rms_error_rel"], "o" + ls, color=colour,
@@ -153,6 +157,20 @@ def figure(data: dict, path) -> None:
     ax[2].set_xlabel("stepping CPU time (s, one core)")
     ax[2].set_ylabel("rms error / amplitude")
     ax[2].set_title("(c) 2D pulse: error against cost")
+    for variant in ("order 2", "order 4 + time correction"):
+        pts = [p for p in data.get("disc_2d", []) if p["variant"] == variant]
+        if pts:
+            ax[3].loglog([p["cpu_time_s"] for p in pts], [p["rms_error_rel"] for p in pts], "o-",
+                         color=COLOURS[variant], label=f"SPH {variant}, CFL {pts[0]['cfl']:g}")
+    fd = data.get("devito_recorded", {}).get("points", [])
+    for method, colour in (("FD (Devito) space order 2", "0.5"), ("FD (Devito) space order 4", "k")):
+        pts = [p for p in fd if p["method"] == method]
+        if pts:
+            ax[3].loglog([p["cpu_time_s"] for p in pts], [p["rms_error_rel"] for p in pts], "s:", color=colour,
+                         label=method + " (recorded, another run)")
+    ax[3].set_xlabel("stepping CPU time (s, one core)")
+    ax[3].set_ylabel("rms error / amplitude over r < 4 m")
+    ax[3].set_title("(d) 2D pulse beside finite differences")
     for a in ax:
         a.axhline(1e-3, color="0.6", lw=0.8)
         a.legend(fontsize=7)
@@ -200,6 +218,23 @@ def main(argv=None) -> int:
                 pred, found = _limit(method, dim), found_limit(method, dim)
                 data["limits"].append(dict(variant=variant, dim=dim, predicted=pred, found=found))
                 print(f"limit, {variant}, {dim}D: predicted {pred:.4f}, found {found:.4f}", flush=True)
+    from benchmarks.accuracy_nd import sph_point
+
+    for variant in ("order 2", "order 4 + time correction"):
+        method = VARIANTS[variant][0]
+        cfl = _cfl(variant, 2)
+        for dx in ((0.2, 0.1) if args.quick else (0.2, 0.125, 0.1)):
+            pt = sph_point(method, dx, cfl, 1 if args.quick else 3)
+            data.setdefault("disc_2d", []).append(dict(variant=variant, **pt))
+            print(f"2D pulse over r < 4 m, {variant}, CFL {cfl:g}, dx {dx:g}: {pt['rms_error_rel']:.2e} in "
+                  f"{pt['cpu_time_s']:.3g} CPU s", flush=True)
+    recorded = harness.ROOT / "docs" / "data" / "accuracy_nd.json"
+    if recorded.exists():
+        import json
+
+        rec = json.loads(recorded.read_text())
+        data["devito_recorded"] = dict(source=str(recorded.relative_to(harness.ROOT)), meta=rec.get("meta"),
+                                       points=[p for p in rec["points"] if p["method"] != "SPH"])
     for structure in ("lattice", "csr"):
         runs = {2: [], 4: []}
         for _ in range(1 if args.quick else 3):  # alternated, so that a change of the machine's load hits both

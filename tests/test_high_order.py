@@ -269,6 +269,10 @@ def test_order_flag_reaches_the_config_and_the_metrics():
 
     _, cfg = periodic_pulse.main(["--dim", "2", "--order", "4", "--quiet"], setup_only=True)
     assert cfg.order == 4 and cfg.time_correction
+    # the scene's CFL (1.8, order 2's) gives way to 0.98 of order 4's limit; a --cfl given is kept
+    assert cfg.cfl == round(0.98 * high_order.max_stable_cfl(CUBIC, 1.3, 2, True), 3)
+    _, cfg = periodic_pulse.main(["--dim", "2", "--order", "4", "--cfl", "0.5", "--quiet"], setup_only=True)
+    assert cfg.cfl == 0.5
     _, cfg = periodic_pulse.main(["--dim", "2", "--order", "4", "--no-time-correction", "--quiet"], setup_only=True)
     assert cfg.order == 4 and not cfg.time_correction
     _, cfg = periodic_pulse.main(["--dim", "2", "--quiet"], setup_only=True)

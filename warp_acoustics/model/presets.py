@@ -107,7 +107,7 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, defaults: Optio
     ``defaults`` < the preset's method < ``overrides`` (an override of None means "not given").
 
     The preset's CFL, unless ``cfl`` is given, is CFL_OF_LIMIT of :func:`cfl_limit` of the result in
-    ``dim`` dimensions.
+    ``dim`` dimensions; so is that of ``order=4`` without a ``cfl`` given (the scenes' CFLs are order 2's).
     A renamed or unknown field is a ConfigError naming it.
     """
     _check(preset, dim)
@@ -127,6 +127,8 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, defaults: Optio
     fields.update({k: v for k, v in method.items() if v is not None})
     fields.update(given)
     config = SolverConfig(**fields)
+    # order 4 without a cfl of its own runs at CFL_OF_LIMIT of its limit (the scenes' defaults are order 2's)
+    cfl_rule = cfl_rule or (fields.get("order", 2) != 2 and "cfl" not in given)
     if cfl_rule:
         try:
             config.cfl = round(CFL_OF_LIMIT * cfl_limit(config, dim), 3)
