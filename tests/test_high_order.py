@@ -294,3 +294,11 @@ def test_scene_file_takes_order(tmp_path):
     path.write_text(text.replace("[method]", "[method]\norder = 3", 1))
     with pytest.raises(ConfigError, match="order"):
         scene_file.load(path)
+
+
+def test_mpi_ranks_refuse_order_4():
+    from warp_acoustics.parallel.ranks import DistributedSimulation
+
+    lat = _lattice_2d()
+    with pytest.raises(ConfigError, match="order.*one process"):
+        DistributedSimulation(lat, Medium(C0, RHO0), SolverConfig(dx=lat.dx, h_ratio=1.3, cfl=0.5, order=4))

@@ -606,7 +606,9 @@ def method_text(config: SolverConfig) -> str:
         + (f" ({config.diffusion_form})" if config.diffusion else ""))
     return (f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
             f"structure {config.structure}, search {config.search}, update {config.update}, "
-            f"{config.precision} on {config.device}{options}")
+            f"{config.precision} on {config.device}{options}"
+            + (f", order {config.order}" + ("" if config.time_correction else " (no time correction)")
+               if config.order != 2 else ""))
 
 
 def _run(name, args, parser, build, method_defaults, runner) -> int:
