@@ -36,6 +36,12 @@ for every θ in the Brillouin zone, i.e.
 In 1D with a support of 2 < support/dx <= 3 the fit interpolates the five points
 i-2 .. i+2 and g is the central difference (8 sin θ - sin 2θ)/6, whatever the kernel.
 
+Leapfrog's own error, ω̃ = c0 |σ| (1 + (c0 dt |σ|)^2 / 24 + ...), is second order; with
+``time_correction`` the weights are those of ∇ + nu2 ∇Δ, nu2 = (c0 dt)^2 / 24
+(:func:`leapfrog_term`: the same fit gives ∇Δ exactly for cubics), which cancels it: the
+fully discrete scheme is fourth order in space and time together, and its limit follows from
+the CFL-dependent symbol (:func:`max_stable_cfl`).
+
 Phase 1 of the option (issue 26): an exact lattice in a fully periodic box, one medium, no
 walls, layers, zones, density diffusion or neighbour search in every step — each refused
 with the reason (:func:`check_config`, :func:`check_scene`); on the lattice, CSR and band
