@@ -53,7 +53,8 @@ from warp_acoustics.model.config import PRECISIONS, SEARCHES, STRUCTURES, UPDATE
 # flag attribute -> SolverConfig field, for the flags a preset may set. Their
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
 METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "search", "structure", "update", "precision", "device",
-                "correction", "formulation", "diffusion", "diffusion_form")
+                "correction", "formulation", "diffusion", "diffusion_form", "order",
+                "time_correction")
 
 
 def _default_text(name: str, table: Optional[dict]) -> str:
@@ -162,6 +163,12 @@ def make_parser(prog: str, description: str, add_arguments: Optional[Callable] =
                    help=f"delta-SPH density diffusion coefficient delta (0: none; {d('diffusion')})")
     m.add_argument("--diffusion-form", default=None,
                    help=f"{', '.join(accuracy.DIFFUSION_FORMS)} ({d('diffusion_form')})")
+    m.add_argument("--order", type=int, default=None,
+                   help=f"order of the spatial derivative: 2 (SPH) or 4 (fitted to cubics, exact lattice in a "
+                        f"periodic box; physics/high_order.py; {d('order')})")
+    m.add_argument("--no-time-correction", dest="time_correction", action="store_false", default=None,
+                   help="order 4 without the leapfrog term (c0 dt)^2/24 grad Laplacian in its weights (then second "
+                        "order in time)")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
     e = p.add_argument_group("execution")
     e.add_argument("--device", default=None, help=f"Warp device: cpu or cuda[:n] ({d('device')})")
@@ -605,7 +612,9 @@ def method_text(config: SolverConfig) -> str:
         + (f" ({config.diffusion_form})" if config.diffusion else ""))
     return (f"dx = {config.dx:g} m, h/dx = {config.h_ratio:g}, kernel {config.kernel}, cfl {config.cfl:g}, "
             f"structure {config.structure}, search {config.search}, update {config.update}, "
-            f"{config.precision} on {config.device}{options}")
+            f"{config.precision} on {config.device}{options}"
+            + (f", order {config.order}" + ("" if config.time_correction else " (no time correction)")
+               if config.order != 2 else ""))
 
 
 def _run(name, args, parser, build, method_defaults, runner) -> int:

@@ -45,7 +45,7 @@ from typing import Optional
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.config import RENAMED, SolverConfig
-from warp_acoustics.physics.stability import max_stable_cfl
+from warp_acoustics.physics import high_order
 
 # From `python -m benchmarks.accuracy_sweep` (docs/data/accuracy_sweep.json), Warp 1.19, CPU device
 # (numbers: one_way / counter_propagating):
@@ -71,10 +71,10 @@ _PAPER_UPDATE = {1: dict(search="allpairs", update="every_step", structure="auto
 
 def cfl_limit(config: SolverConfig, dim: int) -> float:
     """The leapfrog CFL limit the solvers check ``config`` against in ``dim`` dimensions
-    (stability.max_stable_cfl: the kernel, h, the correction and the diffusion)."""
+    (stability.max_stable_cfl: the kernel, h, the correction and the diffusion; high_order's at order 4)."""
     kernel = get_kernel(config.kernel)
-    return max_stable_cfl(kernel, config.h_ratio, dim=dim, correction=config.correction,
-                          diffusion=config.diffusion, diffusion_form=config.diffusion_form)
+    return high_order.cfl_limit(kernel, config.h_ratio, dim, config.correction, config.diffusion, config.diffusion_form,
+                     config.order, config.time_correction)
 
 
 def _check(name: Optional[str], dim: int) -> None:
@@ -107,7 +107,7 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, defaults: Optio
     ``defaults`` < the preset's method < ``overrides`` (an override of None means "not given").
 
     The preset's CFL, unless ``cfl`` is given, is CFL_OF_LIMIT of :func:`cfl_limit` of the result in
-    ``dim`` dimensions.
+    ``dim`` dimensions; so is that of ``order=4`` without a ``cfl`` given (the scenes' CFLs are order 2's).
     A renamed or unknown field is a ConfigError naming it.
     """
     _check(preset, dim)
@@ -127,6 +127,8 @@ def solver_config(preset: Optional[str] = None, *, dim: int = 1, defaults: Optio
     fields.update({k: v for k, v in method.items() if v is not None})
     fields.update(given)
     config = SolverConfig(**fields)
+    # order 4 without a cfl of its own runs at CFL_OF_LIMIT of its limit (the scenes' defaults are order 2's)
+    cfl_rule = cfl_rule or (fields.get("order", 2) != 2 and "cfl" not in given)
     if cfl_rule:
         try:
             config.cfl = round(CFL_OF_LIMIT * cfl_limit(config, dim), 3)
