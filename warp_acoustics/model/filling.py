@@ -236,7 +236,8 @@ class GhostWall:
 
     Attributes: ``x`` (G, d) ghost positions m, ``volume`` (G,) m^d, ``indptr`` (G + 1,), ``indices``,
     ``weights`` the CSR A over the fluid particles, ``drho_sign`` (G,) s_g, ``u_map`` (G, d, d) T_g,
-    ``normal`` (G, d), ``mirror`` (G, d) the points interpolated at, ``kind``, ``model``.
+    ``normal`` (G, d), ``mirror`` (G, d) the points interpolated at, ``kind``, ``model``; ``drive``: None, or an
+    incident wave's share of the ghosts (model/incidence.GhostDrive: the scattered-field formulation).
     """
 
     x: np.ndarray
@@ -250,6 +251,7 @@ class GhostWall:
     mirror: np.ndarray
     kind: str
     model: str
+    drive: object = None
 
     @property
     def n_fluid(self) -> int:

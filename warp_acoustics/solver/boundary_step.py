@@ -83,6 +83,8 @@ class BoundaryStep:
     def set_time_step(self, dt: float) -> None:
         """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""
         dev, sig, dtype = self.state.device, self.boundary.sigma, self.state.scalar
+        if self.ghosts is not None:
+            self.ghosts.set_time_step(dt)
         if self.pml:  # one rate per axis
             sig, dtype = self.boundary.sigma_axes, self.state.vec
         self.factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
@@ -160,6 +162,10 @@ class BoundaryStep:
         if self.boundary.partner.size:
             wp.launch(self.kernels["mirror_velocity"], self.boundary.partner.size,
                       inputs=[self.n_real, self.partner, self.u_sign], outputs=[st.u, st.du_dt], device=st.device)
+
+    def supplied(self, t: float) -> float:
+        """Most energy a driven ghost wall (model/incidence.py) can have fed in by ``t`` (s), J; 0 otherwise."""
+        return self.ghosts.supplied(t) if self.ghosts is not None else 0.0
 
     def gradient_ghosts(self):
         """What the density diffusion mirrors its gradient G with (physics/diffusion.Diffusion's ``ghosts``): the

@@ -16,14 +16,23 @@ so that a ghost's velocity is synchronised as a fluid particle's is (u^n = u^{n+
 the probes). On a box filled on the lattice of its mirror walls with the mirror model every row of
 A is one particle with weight 1 and this is the mirror walls' copy (boundary_kernels.py).
 
+A wall with a ``drive`` (model/incidence.py: an incident wave in the scattered-field formulation)
+adds b_g(t) = Re(B_g e^{-iωt}) R(t) to each of the three after the sum, at the time level of the
+refresh: δρ at t = clock[1] dt (after a drift: step n + 1; 0 at the start), u at (clock[0] + 1/2) dt
+(after a kick), G at clock[0] dt (before a drift), and (du/dt)_g gains db/dt. One launch of one thread
+computes R cos ωt, R sin ωt and the two coefficients of db/dt in float64 before each refresh
+(``coefficients``), so that a captured graph replays the right times.
+
 One medium only (the ghosts carry no medium of their own), d = 2 or 3, no plane walls beside it
 (one wall model at a time), no source zones. The energy guard sums the fluid particles only.
 
 Arrays (device): ``indptr`` (G + 1,) int32, ``nbr`` (nnz,) int32 fluid indices, ``weight`` (nnz,)
-scalar, ``sign`` (G,) scalar, ``umap`` (G,) mat(d, d).
+scalar, ``sign`` (G,) scalar, ``umap`` (G,) mat(d, d); with a drive ``b_rho`` 2 x (G,) scalar (Re, Im of B^ρ),
+``b_u`` and ``b_grad`` 2 x (G,) vec(d), ``coef`` (4,) float64.
 """
 
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +56,7 @@ class InterpolatedGhosts:
     weights: np.ndarray
     sign: np.ndarray
     umap: np.ndarray
+    drive: object = None
 
     @property
     def n(self) -> int:
@@ -82,7 +92,25 @@ def check_ghost_wall(wall, n_fluid: int, dim: int) -> InterpolatedGhosts:
                           f"{n_fluid}: give the particles of the filling it was made from (filling.x, in order)")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(weights)) and np.all(volume > 0.0)):
         raise ConfigError("walls", "the ghost wall's positions and weights must be finite, its volumes > 0")
-    return InterpolatedGhosts(x, volume, indptr, indices, weights, sign, umap)
+    drive = getattr(wall, "drive", None)
+    if drive is not None:
+        check_drive(drive, g, dim)
+    return InterpolatedGhosts(x, volume, indptr, indices, weights, sign, umap, drive)
+
+
+def check_drive(drive, g: int, dim: int) -> None:
+    """ConfigError naming ``walls`` where a ghost wall's drive (model/incidence.GhostDrive) does not fit its G
+    ghosts in ``dim`` D or is not finite."""
+    try:
+        ok = (np.shape(drive.drho) == (g,) and np.shape(drive.u) == (g, dim) and np.shape(drive.grad) == (g, dim)
+              and all(np.all(np.isfinite(np.asarray(a))) for a in (drive.drho, drive.u, drive.grad))
+              and math.isfinite(drive.omega) and drive.omega > 0.0 and math.isfinite(drive.ramp_s)
+              and drive.ramp_s >= 0.0 and math.isfinite(drive.power_bound_w) and drive.power_bound_w >= 0.0)
+    except (AttributeError, TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ConfigError("walls", f"the ghost wall's drive must be a model.incidence.GhostDrive of its {g} ghosts in "
+                          f"{dim}D, finite, with omega > 0 and ramp_s >= 0")
 
 
 _KERNELS = {}
@@ -137,6 +165,84 @@ def make_kernels(dim: int, scalar) -> dict:
     return _KERNELS[key]
 
 
+_DRIVE_KERNELS = {}
+
+
+def make_drive_kernels(dim: int, scalar) -> dict:
+    """The driven refresh (module doc): ``coefficients`` and the driven density, velocity and vector kernels,
+    cached by (dim, scalar)."""
+    key = (dim, scalar)
+    if key in _DRIVE_KERNELS:
+        return _DRIVE_KERNELS[key]
+    s = scalar
+    vec = wp.types.vector(dim, s)
+    mat = wp.types.matrix((dim, dim), s)
+    f64 = wp.float64
+
+    @wp.kernel(module="unique")
+    def coefficients(clock: wp.array(dtype=wp.int32), level: int, offset: f64, dt: f64, omega: f64, ramp_s: f64,
+                     coef: wp.array(dtype=f64)):
+        """t = (clock[level] + offset) dt; coef = (R cos ωt, R sin ωt, -ω R sin ωt + R' cos ωt,
+        ω R cos ωt + R' sin ωt): b = coef0 Re B + coef1 Im B, db/dt = coef2 Re B + coef3 Im B."""
+        t = (f64(clock[level]) + offset) * dt
+        r = f64(1.0)
+        dr = f64(0.0)
+        if ramp_s > f64(0.0) and t < ramp_s:
+            q = wp.max(t / ramp_s, f64(0.0))
+            r = q * q * q * (f64(10.0) - f64(15.0) * q + f64(6.0) * q * q)
+            dr = f64(30.0) * q * q * (f64(1.0) - q) * (f64(1.0) - q) / ramp_s
+        c = wp.cos(omega * t)
+        sn = wp.sin(omega * t)
+        coef[0] = r * c
+        coef[1] = r * sn
+        coef[2] = -omega * r * sn + dr * c
+        coef[3] = omega * r * c + dr * sn
+
+    @wp.kernel(module="unique")
+    def driven_density(ghost0: int, indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                       weight: wp.array(dtype=s), sign: wp.array(dtype=s), b_re: wp.array(dtype=s),
+                       b_im: wp.array(dtype=s), coef: wp.array(dtype=f64), rho0: s, c0: s, linear: int,
+                       drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+        """δρ_g = s_g Σ_k A_gk δρ_k + coef0 Re B^ρ_g + coef1 Im B^ρ_g, stored with 1/ρ_g and p_g/ρ_g^2."""
+        e = wp.tid()
+        acc = s(0.0)
+        for k in range(indptr[e], indptr[e + 1]):
+            acc += weight[k] * drho[nbr[k]]
+        b = s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
+        store_density(ghost0 + e, sign[e] * acc + b, rho0, c0, linear, drho, inv_rho, pr)
+
+    @wp.kernel(module="unique")
+    def driven_velocity(ghost0: int, indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                        weight: wp.array(dtype=s), umap: wp.array(dtype=mat), b_re: wp.array(dtype=vec),
+                        b_im: wp.array(dtype=vec), coef: wp.array(dtype=f64), u: wp.array(dtype=vec),
+                        du_dt: wp.array(dtype=vec)):
+        """u_g = T_g Σ_k A_gk u_k + b^u_g and (du/dt)_g = T_g Σ_k A_gk (du/dt)_k + db^u_g/dt."""
+        e = wp.tid()
+        acc = vec()
+        rate = vec()
+        for k in range(indptr[e], indptr[e + 1]):
+            j = nbr[k]
+            acc += weight[k] * u[j]
+            rate += weight[k] * du_dt[j]
+        u[ghost0 + e] = umap[e] * acc + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
+        du_dt[ghost0 + e] = umap[e] * rate + s(coef[2]) * b_re[e] + s(coef[3]) * b_im[e]
+
+    @wp.kernel(module="unique")
+    def driven_vector(ghost0: int, indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32),
+                      weight: wp.array(dtype=s), umap: wp.array(dtype=mat), b_re: wp.array(dtype=vec),
+                      b_im: wp.array(dtype=vec), coef: wp.array(dtype=f64), v: wp.array(dtype=vec)):
+        """v_g = T_g Σ_k A_gk v_k + b^G_g (Antuono's G)."""
+        e = wp.tid()
+        acc = vec()
+        for k in range(indptr[e], indptr[e + 1]):
+            acc += weight[k] * v[nbr[k]]
+        v[ghost0 + e] = umap[e] * acc + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
+
+    _DRIVE_KERNELS[key] = dict(coefficients=coefficients, driven_density=driven_density,
+                               driven_velocity=driven_velocity, driven_vector=driven_vector)
+    return _DRIVE_KERNELS[key]
+
+
 class GhostRefresh:
     """The ghosts of an :class:`InterpolatedGhosts` on the device, refreshed from the fluid of ``state``.
 
@@ -155,33 +261,84 @@ class GhostRefresh:
         self.sign = wp.array(ghosts.sign, dtype=s, device=dev)
         self.umap = wp.array(ghosts.umap, dtype=wp.types.matrix((d, d), s), device=dev)
         self.kernels = make_kernels(d, s)
+        self.drive = ghosts.drive  # model/incidence.GhostDrive or None
+        self.dt = None  # set_time_step (a drive's times)
+        if self.drive is not None:
+            vec = state.vec
+            parts = lambda a, dtype: [wp.array(np.ascontiguousarray(f(np.asarray(a))), dtype=dtype, device=dev)  # noqa: E731
+                                      for f in (np.real, np.imag)]
+            self.b_rho = parts(self.drive.drho, s)
+            self.b_u, self.b_grad = parts(self.drive.u, vec), parts(self.drive.grad, vec)
+            self.coef = wp.zeros(4, dtype=wp.float64, device=dev)
+            self.kernels = dict(self.kernels, **make_drive_kernels(d, s))
 
     def kernel_list(self) -> list:
         return list(self.kernels.values())
 
     def device_arrays(self) -> list:
-        return [self.indptr, self.nbr, self.weight, self.sign, self.umap]
+        out = [self.indptr, self.nbr, self.weight, self.sign, self.umap]
+        if self.drive is not None:
+            out += [*self.b_rho, *self.b_u, *self.b_grad, self.coef]
+        return out
+
+    def set_time_step(self, dt: float) -> None:
+        """The step a drive's times are counted in (module doc), s."""
+        self.dt = float(dt)
 
     def _csr(self) -> list:
         return [self.n_real, self.indptr, self.nbr, self.weight]
 
+    def _coefficients(self, level: int, offset: float) -> None:
+        dr, f64 = self.drive, wp.float64
+        if self.dt is None:
+            raise RuntimeError("a driven ghost wall needs set_time_step before its refresh")
+        wp.launch(self.kernels["coefficients"], 1,
+                  inputs=[self.state.clock, int(level), f64(offset), f64(self.dt), f64(dr.omega), f64(dr.ramp_s)],
+                  outputs=[self.coef], device=self.state.device)
+
     def density(self, buf: int) -> None:
-        """δρ of the ghosts in buffer ``buf`` (with 1/ρ and p/ρ^2)."""
+        """δρ of the ghosts in buffer ``buf`` (with 1/ρ and p/ρ^2); a drive's b^ρ at clock[1] dt."""
         st = self.state
-        if self.count:
-            wp.launch(self.kernels["ghost_density"], self.count,
-                      inputs=[*self._csr(), self.sign, *self.medium, self.linear],
+        if not self.count:
+            return
+        if self.drive is not None:
+            self._coefficients(1, 0.0)
+            wp.launch(self.kernels["driven_density"], self.count,
+                      inputs=[*self._csr(), self.sign, *self.b_rho, self.coef, *self.medium, self.linear],
                       outputs=[st.drho[buf], st.inv_rho[buf], st.pr], device=st.device)
+            return
+        wp.launch(self.kernels["ghost_density"], self.count,
+                  inputs=[*self._csr(), self.sign, *self.medium, self.linear],
+                  outputs=[st.drho[buf], st.inv_rho[buf], st.pr], device=st.device)
 
     def velocity(self) -> None:
-        """u and du/dt of the ghosts."""
+        """u and du/dt of the ghosts; a drive's b^u at (clock[0] + 1/2) dt."""
         st = self.state
-        if self.count:
-            wp.launch(self.kernels["ghost_velocity"], self.count, inputs=[*self._csr(), self.umap],
-                      outputs=[st.u, st.du_dt], device=st.device)
+        if not self.count:
+            return
+        if self.drive is not None:
+            self._coefficients(0, 0.5)
+            wp.launch(self.kernels["driven_velocity"], self.count,
+                      inputs=[*self._csr(), self.umap, *self.b_u, self.coef], outputs=[st.u, st.du_dt],
+                      device=st.device)
+            return
+        wp.launch(self.kernels["ghost_velocity"], self.count, inputs=[*self._csr(), self.umap],
+                  outputs=[st.u, st.du_dt], device=st.device)
 
     def vector(self, v) -> None:
-        """A vector field's ghost entries (Antuono's G) from its fluid entries, mapped by T_g."""
-        if self.count:
-            wp.launch(self.kernels["ghost_vector"], self.count, inputs=[*self._csr(), self.umap], outputs=[v],
+        """A vector field's ghost entries (Antuono's G) from its fluid entries, mapped by T_g; a drive's b^G at
+        clock[0] dt (before a drift)."""
+        if not self.count:
+            return
+        if self.drive is not None:
+            self._coefficients(0, 0.0)
+            wp.launch(self.kernels["driven_vector"], self.count,
+                      inputs=[*self._csr(), self.umap, *self.b_grad, self.coef], outputs=[v],
                       device=self.state.device)
+            return
+        wp.launch(self.kernels["ghost_vector"], self.count, inputs=[*self._csr(), self.umap], outputs=[v],
+                  device=self.state.device)
+
+    def supplied(self, t: float) -> float:
+        """Most energy a drive can have fed in by ``t`` (s), J (0 without one)."""
+        return self.drive.supplied(t) if self.drive is not None else 0.0

@@ -588,7 +588,8 @@ class Simulation:
             start=lambda: self._start(dt, initial), step=lambda: self.step(dt), steps=steps,
             capture=lambda count: self.stepper.capture(dt, count), energy=lambda: self.energy(dt),
             supplied=lambda done, e0: e0 + self.work() + (
-                self.zones.supplied(done * dt) if self.zones is not None else 0.0),
+                self.zones.supplied(done * dt) if self.zones is not None else 0.0) + (
+                self.stepper.boundary.supplied(done * dt) if self.stepper.boundary is not None else 0.0),
             excess=lambda energy, supplied, bound: (
                 f"acoustic energy {energy:.4g} J exceeds {limit:g} x the {supplied:.4g} J the initial state and "
                 f"the sources supplied"),
