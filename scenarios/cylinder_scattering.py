@@ -257,12 +257,13 @@ def figure(result, path) -> None:
         fig.colorbar(sc, ax=axis, shrink=0.8)
     ring = m.get("ring")
     if ring:
-        tdeg = np.degrees(ring["theta"])
-        meas = np.array(ring["measured_re"]) + 1j * np.array(ring["measured_im"])
-        ex = np.array(ring["exact_re"]) + 1j * np.array(ring["exact_im"])
+        order = np.argsort(ring["theta"])
+        tdeg = np.degrees(np.asarray(ring["theta"])[order])
+        meas = (np.array(ring["measured_re"]) + 1j * np.array(ring["measured_im"]))[order]
+        ex = (np.array(ring["exact_re"]) + 1j * np.array(ring["exact_im"]))[order]
         ax[2].plot(tdeg, np.abs(ex), "k-", lw=2, label="exact")
         ax[2].plot(tdeg, np.abs(meas), "o", ms=3, color="tab:red", label="SPH")
-        ax[2].set_ylabel("|p_s| / Pa on r = 1.5 a")
+        ax[2].set_ylabel("|p_s| / Pa at the ring's particles (r = 1.5 a within dx / sqrt 2)")
         ax[2].set_title(f"(c) amplitude; rms error of P: {m['rms_error_rel']:.3g} p0", fontsize=10)
         ax[3].plot(tdeg, np.degrees(np.angle(ex)), "k-", lw=2, label="exact")
         ax[3].plot(tdeg, np.degrees(np.angle(meas)), "o", ms=3, color="tab:red", label="SPH")
