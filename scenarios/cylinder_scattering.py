@@ -8,7 +8,7 @@ sides by the split-field PML (model/boundaries.py Layer, ``--layer`` wavelengths
 faces lie ``--margin`` wavelengths beyond the ring r = 1.5 a. The fluid is the box's square
 lattice (dx = λ / ``--ppw``) less the cylinder (model/obstacles.py); the cylinder's surface is a
 rigid interpolated-ghost wall (model/filling.py, ``mirror``: first-order MLS at each ghost's
-mirror point across the local surface, Marrone et al. 2011).
+mirror point across the local surface, Marrone et al. 2011; ``--ghost-order 2`` quadratic MLS).
 
 The incident wave: the scattered-field formulation (model/incidence.py). The solver carries the
 scattered field alone, from rest; the exact incident wave enters only through the wall's ghosts,
@@ -61,7 +61,7 @@ N_RING = 64
 #: the least margin between the ring and the layer, wavelengths
 MIN_MARGIN = 0.25
 DEFAULTS = dict(radius=0.1, ka=2.0, ppw=30.0, c0=340.0, rho0=1.2, amplitude=1.0, margin=0.5, layer=1.5,
-                periods=12.0, ramp=2.0, fit=3.0)
+                periods=12.0, ramp=2.0, fit=3.0, ghost_order=1)
 #: the method (module doc)
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, diffusion_form="antuono",
                        cfl=1.0)
@@ -80,9 +80,10 @@ def ring_positions(radius: float) -> tuple:
 
 
 def scene(config, radius=0.1, ka=2.0, ppw=30.0, c0=340.0, rho0=1.2, amplitude=1.0, margin=0.5, layer=1.5,
-          periods=12.0, ramp=2.0, fit=3.0) -> FieldScene:
+          periods=12.0, ramp=2.0, fit=3.0, ghost_order=1) -> FieldScene:
     """The scattering scene at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s;
-    ``margin``, ``layer`` in wavelengths, ``periods``, ``ramp``, ``fit`` in periods of the wave."""
+    ``margin``, ``layer`` in wavelengths, ``periods``, ``ramp``, ``fit`` in periods of the wave; ``ghost_order`` the
+    wall's MLS order (1 or 2, model/filling.py)."""
     for name, value in (("radius", radius), ("ka", ka), ("ppw", ppw), ("c0", c0), ("rho0", rho0),
                         ("amplitude", amplitude), ("layer", layer), ("periods", periods), ("fit", fit)):
         validation.positive(name, value)
@@ -104,7 +105,7 @@ def scene(config, radius=0.1, ka=2.0, ppw=30.0, c0=340.0, rho0=1.2, amplitude=1.
     cyl = obstacles.DiscObstacle((0.0, 0.0), radius, (-edge, -edge), (edge, edge))
     cyl.check_thickness(support, "radius")
     fill = obstacles.fill_around(cyl, config.dx, support)
-    wall = filling.ghost_wall(fill, "rigid", kern, h, model="mirror")
+    wall = filling.ghost_wall(fill, "rigid", kern, h, model="mirror", order=ghost_order)
     freq = ka * c0 / (2.0 * math.pi * radius)
     wave = incidence.PlaneWave(amplitude, freq, c0, rho0)
     wall = incidence.scattered_field_wall(wall, fill.x, wave, surface=2.0 * math.pi * radius, ramp_s=ramp / freq)
@@ -132,7 +133,7 @@ def scene(config, radius=0.1, ka=2.0, ppw=30.0, c0=340.0, rho0=1.2, amplitude=1.
     params = dict(radius=radius, ka=ka, ppw=ppw, c0=c0, rho0=rho0, amplitude=amplitude, margin=margin, layer=layer,
                   periods=periods, ramp=ramp, fit=fit, dx=config.dx, wavelength=lam, k=k, frequency_hz=freq,
                   interior_half_width=half, layer_thickness=thick, n_fluid=int(fill.x.shape[0]),
-                  n_ghosts=int(wall.x.shape[0]), ring_radius=RING * radius, n_ring=N_RING,
+                  n_ghosts=int(wall.x.shape[0]), ghost_order=ghost_order, ring_radius=RING * radius, n_ring=N_RING,
                   formulation="scattered field (exact incident wave through the wall's ghosts)")
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=periods / freq, p_ref=amplitude,
                       exact=exact, region=annulus,
@@ -218,11 +219,13 @@ def add_arguments(parser):
     add_float(g, "--periods", DEFAULTS["periods"], "run length, periods of the wave")
     add_float(g, "--ramp", DEFAULTS["ramp"], "periods over which the incident wave is switched on")
     add_float(g, "--fit", DEFAULTS["fit"], "periods of each fit window at the end of the run")
+    g.add_argument("--ghost-order", type=int, choices=(1, 2), default=DEFAULTS["ghost_order"],
+                   help="MLS order of the wall's ghosts at their mirror points (default %(default)s)")
 
 
 def build(args, config) -> FieldScene:
     return scene(config, args.radius, args.ka, args.ppw, args.c0, args.rho0, args.amplitude, args.margin, args.layer,
-                 args.periods, args.ramp, args.fit)
+                 args.periods, args.ramp, args.fit, args.ghost_order)
 
 
 def method_defaults(args) -> dict:

@@ -48,7 +48,9 @@ edges and corners too. Two ways to fill A:
   exact for every linear field; where M is singular (fewer than d + 1 neighbours off a line),
   the zeroth-order Shepard weights W_j / Σ_k W_k. Where x_m is a fluid particle (within 1e-9 dx),
   A_g· is that particle alone with weight 1: on a straight wall on or half-way between lattice
-  lines the model is exactly the box's mirror wall.
+  lines the model is exactly the box's mirror wall. ``order=2`` (:func:`ghost_wall`): the quadratic basis
+  P_j = (1, x_j - x_m, the d (d + 1) / 2 products (x_j - x_m)_a (x_j - x_m)_b), exact for every quadratic field;
+  where its M is singular, the first-order weights.
 * ``model="dummy"`` (Adami et al. 2012): the fluid state extrapolated to the ghost's own position
   by Shepard weights A_gj = W_j / Σ_k W_k over the fluid within one support of x_g (zeroth order),
   with the same s_g and T_g.
@@ -181,7 +183,8 @@ def _neighbours(points, x, radius):
 def interpolation_weights(points, x, volume, kernel, h, order=1, snap=None):
     """Weights that interpolate a field known on particles ``x`` (N, d) with ``volume`` at ``points`` (P, d).
 
-    ``order`` 1: first-order MLS (module doc; Shepard where the moments are singular), 0: Shepard.
+    ``order`` 1: first-order MLS (module doc; Shepard where the moments are singular), 0: Shepard, 2: quadratic
+    MLS (first order where its moments are singular).
     ``snap`` (m): a point within it of a particle takes that particle alone (weight 1).
 
     Returns:
@@ -205,7 +208,7 @@ def interpolation_weights(points, x, volume, kernel, h, order=1, snap=None):
     wk = np.asarray(volume, dtype=np.float64)[idx] * kern.w(r, h, dim=d)
     shep = wk / np.bincount(row, weights=wk, minlength=p)[row]
     w = shep
-    if order == 1:
+    if order >= 1:
         basis = np.concatenate([np.ones((row.size, 1)), rel / h], axis=1)           # scaled for conditioning
         m = np.zeros((p, d + 1, d + 1))
         for a in range(d + 1):
@@ -219,6 +222,21 @@ def interpolation_weights(points, x, volume, kernel, h, order=1, snap=None):
         coef[ok] = np.linalg.solve(m[ok], e0[ok][:, :, None])[:, :, 0]
         mls = np.sum(coef[row] * basis, axis=1) * wk
         w = np.where(ok[row], mls, shep)
+    if order == 2:
+        quad = [rel[:, a] * rel[:, b] / h**2 for a in range(d) for b in range(a, d)]
+        basis = np.concatenate([basis, np.stack(quad, axis=1)], axis=1)
+        nb = basis.shape[1]
+        m = np.zeros((p, nb, nb))
+        for a in range(nb):
+            for b in range(a, nb):
+                m[:, a, b] = m[:, b, a] = np.bincount(row, weights=wk * basis[:, a] * basis[:, b], minlength=p)
+        scale = np.max(np.abs(m), axis=(1, 2))
+        ok2 = np.abs(np.linalg.det(m)) > 1e-10 * scale ** nb
+        e0 = np.zeros((p, nb))
+        e0[:, 0] = 1.0
+        coef = np.zeros((p, nb))
+        coef[ok2] = np.linalg.solve(m[ok2], e0[ok2][:, :, None])[:, :, 0]
+        w = np.where(ok2[row], np.sum(coef[row] * basis, axis=1) * wk, w)
     if snap is not None:
         near = r < snap
         hit = np.bincount(row, weights=near.astype(float), minlength=p) > 0
@@ -272,13 +290,16 @@ class GhostWall:
         return np.einsum("gab,gb->ga", self.u_map, a @ values)
 
 
-def ghost_wall(filling: Filling, kind: str, kernel, h, model: str = "mirror") -> GhostWall:
+def ghost_wall(filling: Filling, kind: str, kernel, h, model: str = "mirror", order: int = 1) -> GhostWall:
     """The wall of ``filling`` as interpolated ghosts of ``kind`` rigid or release, with the run's ``kernel`` and
-    ``h`` (m), ``model`` mirror (Marrone 2011) or dummy (Adami 2012): see the module doc."""
+    ``h`` (m), ``model`` mirror (Marrone 2011) or dummy (Adami 2012); the mirror model's MLS ``order`` 1 or 2: see
+    the module doc."""
     choice("kind", kind, WALL_KINDS)
     choice("model", model, MODELS)
+    if order not in (1, 2) or (order == 2 and model != "mirror"):
+        raise ConfigError("order", f"the mirror model's MLS order is 1 or 2 (the dummy model's is 0), got {order!r}")
     if model == "mirror":
-        at, order, snap = filling.mirror, 1, 1e-9 * filling.dx
+        at, snap = filling.mirror, 1e-9 * filling.dx
     else:
         at, order, snap = filling.ghost_x, 0, None
     indptr, indices, weights = interpolation_weights(at, filling.x, filling.volume, kernel, h, order=order, snap=snap)
