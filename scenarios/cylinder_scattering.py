@@ -45,7 +45,7 @@ import sys
 import numpy as np
 
 from warp_acoustics import cli, validation
-from warp_acoustics.errors import ConfigError
+from warp_acoustics.errors import ConfigError, SimulationDiverged, SimulationInterrupted
 from warp_acoustics.model import filling, incidence, obstacles
 from warp_acoustics.model.boundaries import Layer, Profile
 from warp_acoustics.model.config import Medium
@@ -177,14 +177,24 @@ def ring_metrics(result) -> dict:
                           exact_re=ex.real.tolist(), exact_im=ex.imag.tolist()))
 
 
-def run_with_ring(sc: FieldScene, config):
-    result = field_scene.run_field_scene(sc, config)
+def _field_errors(result) -> None:
+    """The snapshot's errors (over the annulus) under their own names; the ring's are ``rms_error_rel``, NaN until
+    measured."""
     result.metrics["field_rms_error_rel"] = result.metrics["rms_error_rel"]
     result.metrics["field_max_error_rel"] = result.metrics["max_error_rel"]
+    result.metrics["rms_error_rel"] = result.metrics["max_error_rel"] = float("nan")
+
+
+def run_with_ring(sc: FieldScene, config):
+    try:
+        result = field_scene.run_field_scene(sc, config)
+    except (SimulationDiverged, SimulationInterrupted) as err:  # the state written has no ring measurement
+        if getattr(err, "partial", None) is not None:
+            _field_errors(err.partial)
+        raise
+    _field_errors(result)
     if result.status == "ok":
         result.metrics.update(ring_metrics(result))
-    else:
-        result.metrics["rms_error_rel"] = result.metrics["max_error_rel"] = float("nan")
     result.metrics["scattered_field"] = ("the run itself: the incident wave is exact (scattered-field formulation), "
                                          "the run without the cylinder stays at rest")
     return result
