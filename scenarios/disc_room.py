@@ -11,7 +11,7 @@ ten lowest rigid or release modes has a node there), the air at rest. Three ring
 (r = 0.45, 0.65, 0.85 R, SPH-interpolated) record p(t) every step. On each ring the azimuthal
 projections Σ_k p_k(t) cos(m θ_k) and Σ_k p_k(t) sin(m θ_k) keep the modes of angular order m, so
 that modes of different m a fraction of a percent apart are measured apart; each projection's
-spectrum peaks come from scenarios/room_modes.spectrum_peaks, and mode (m, n) is the peak nearest
+spectrum peaks come from analysis/mode_lines.py, and mode (m, n) is the peak nearest
 f_mn among those of channel m above 1 % of its largest, from the ring and projection where it is
 strongest. The ten lowest distinct frequencies are measured; ``--ppw`` is the points per wavelength
 of the tenth (dx = c0 / (f_10 ppw)).
@@ -32,7 +32,6 @@ import sys
 
 import numpy as np
 
-from scenarios.room_modes import spectrum_peaks
 from warp_acoustics import cli, validation
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model import filling, shapes
@@ -40,7 +39,8 @@ from warp_acoustics.model.config import Medium
 from warp_acoustics.model.geometry import Box, ParticleSet
 from warp_acoustics.physics import modes as disc_modes
 from warp_acoustics.physics.kernels import get_kernel
-from warp_acoustics.scenes import field_scene
+from warp_acoustics.analysis import mode_lines
+from warp_acoustics.scenes import field_scene, modal
 from warp_acoustics.scenes.field_scene import FieldScene, add_float
 
 NAME = "disc_room"
@@ -110,28 +110,17 @@ def measured_frequencies(t, p, theta, exact) -> list:
     """The measured frequency (Hz; NaN where no peak) of each mode of ``exact`` (physics/modes.py rows): the
     spectrum peak nearest its exact frequency, among the peaks above 1e-2 of the strongest, of the probe rings'
     cos(m θ) and sin(m θ) projections (``p`` (T, rings x len(theta)) Pa at times ``t`` s, the probes at angles
-    ``theta``), taken from the ring and projection where that peak is strongest."""
+    ``theta``), taken from the ring and projection where that peak is strongest (analysis/mode_lines.py)."""
     n_probes = len(theta)
-    f_hi, f_lo = 1.25 * exact[-1]["f_hz"], 0.5 * exact[0]["f_hz"]
-    found = []
-    for mode in exact:
-        m = mode["m"]
-        best = None
-        for k in range(p.shape[1] // n_probes):
-            ring = p[:, k * n_probes:(k + 1) * n_probes]
+
+    def channels(k):
+        m = exact[k]["m"]
+        for ring in range(p.shape[1] // n_probes):
             for proj in (np.cos(m * theta), np.sin(m * theta)):
-                sig = ring @ proj
-                if not np.any(sig != 0.0) or np.ptp(sig) < 1e-12 * np.abs(p).max():
-                    continue
-                peaks = spectrum_peaks(t, sig, f_hi, f_lo=f_lo)
-                if not peaks:
-                    continue
-                top = max(a for _, a in peaks)
-                fp, a = min(((fq, a) for fq, a in peaks if a > 1e-2 * top), key=lambda q: abs(q[0] - mode["f_hz"]))
-                if best is None or a > best[1]:
-                    best = (fp, a)
-        found.append(best[0] if best is not None else float("nan"))
-    return found
+                yield p[:, ring * n_probes:(ring + 1) * n_probes] @ proj
+
+    return mode_lines.nearest_lines(t, channels, [mode["f_hz"] for mode in exact], 0.5 * exact[0]["f_hz"],
+                                    1.25 * exact[-1]["f_hz"], floor=1e-12 * np.abs(p).max())
 
 
 def mode_metrics(result) -> list:
@@ -148,11 +137,7 @@ def mode_metrics(result) -> list:
 
 
 def run_with_modes(sc: FieldScene, config):
-    result = field_scene.run_field_scene(sc, config)
-    rows = mode_metrics(result)
-    result.metrics["modes"] = rows
-    result.metrics["worst_mode_error_rel"] = max(abs(r["rel_error"]) for r in rows)
-    return result
+    return modal.run_with_modes(sc, config, mode_metrics)
 
 
 def _scene_keywords(kw: dict) -> dict:

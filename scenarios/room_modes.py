@@ -50,6 +50,7 @@ from warp_acoustics.scenes.field_scene import FieldScene, add_float
 from warp_acoustics.model.geometry import Box
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.config import Medium
+from warp_acoustics.analysis.mode_lines import blackman_harris, spectrum_peaks  # noqa: F401 (this module's names too)
 
 NAME = "room_modes"
 N_MODES = 10
@@ -149,47 +150,6 @@ def scene(dx: float, lx=1.0, ly=0.7, lz=None, centre=None, sigma=None, amplitude
     return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
                       initial=initial, params=params, figure=figure, walls=walls,
                       probes=corners, probe_interval=1)
-
-
-def blackman_harris(n: int) -> np.ndarray:
-    k = 2.0 * np.pi * np.arange(n) / (n - 1)
-    return 0.35875 - 0.48829 * np.cos(k) + 0.14128 * np.cos(2 * k) - 0.01168 * np.cos(3 * k)
-
-
-def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4, f_lo: float = 0.0):
-    """Peaks (f_hz, amplitude) in (``f_lo``, ``f_hi``) of the windowed record, refined by maximising the windowed
-    DTFT. The record's windowed mean (the constant mode) is removed first."""
-    w = blackman_harris(t.size)
-    x = (p - np.dot(p, w) / w.sum()) * w
-    dt = t[1] - t[0]
-    pad = 16 * int(2 ** math.ceil(math.log2(t.size)))
-    mag = np.abs(np.fft.rfft(x, pad))
-    freqs = np.fft.rfftfreq(pad, dt)
-    top = mag[freqs < f_hi].max()
-    cand = [k for k in range(1, mag.size - 1) if f_lo < freqs[k] < f_hi and mag[k] >= mag[k - 1]
-            and mag[k] > mag[k + 1] and mag[k] > threshold * top]
-
-    def dtft(f):
-        return abs(np.dot(x, np.exp(-2j * np.pi * f * (t - t[0]))))
-
-    out = []
-    g = (math.sqrt(5) - 1) / 2
-    for k in cand:
-        a, b = freqs[k - 1], freqs[k + 1]
-        c, d = b - g * (b - a), a + g * (b - a)
-        fc, fd = dtft(c), dtft(d)
-        while b - a > 1e-9:
-            if fc > fd:
-                b, d, fd = d, c, fc
-                c = b - g * (b - a)
-                fc = dtft(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + g * (b - a)
-                fd = dtft(d)
-        f = 0.5 * (a + b)
-        out.append((f, dtft(f)))
-    return out
 
 
 def scheme_frequency(mode, lengths, config, c0, dt) -> float:

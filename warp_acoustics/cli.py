@@ -580,8 +580,10 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
         lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
     worst = m.get("worst_mode_error_rel", m.get("max_mode_rel_error"))  # disc_room, room_modes: their headline
     if m.get("modes") and worst is not None:
-        lines.append(f"  modes: the {len(m['modes'])} lowest within {_number(worst, '.3e')} of the exact frequencies "
-                     "(worst, relative; each in metrics.json's modes)")
+        known = sum("f_exact_hz" in r for r in m["modes"])  # a shaped room's lines above its known ones: no exact
+        lines.append(f"  modes: the {known} lowest within {_number(worst, '.3e')} of the exact frequencies "
+                     "(worst, relative; each in metrics.json's modes)"
+                     + (f"; {len(m['modes']) - known} more measured" if known < len(m["modes"]) else ""))
     lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
                  f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]

@@ -106,6 +106,8 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
         print(f"error: {e.parameter}: {e.message}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
     method = {k: v for k, v in f.method.items() if k != "preset"}  # the file's [method]: as flags given
+    if f.build is not None:  # a shaped room ([geometry]): filled at the run's spacing, its modes on --modes
+        return _run_shaped(path, f, argv, method, setup_only)
     if isinstance(f.scene, FieldScene):  # a 2D/3D file: on the 2D/3D scenes' method
         kind, defaults = "field", dict(f.output, **f.method)
         method_defaults = dict(field_scene.METHOD_DEFAULTS)
@@ -119,6 +121,34 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
                     lambda args, config: f.scene, list(argv), kind=kind, prog=f"{program()} run {shlex.quote(path)}",
                     defaults=defaults, method_defaults=method_defaults, method_table=table, setup_only=setup_only)
+
+
+def _add_modes_flag(parser) -> None:
+    g = parser.add_argument_group("modes (a [geometry] room)")
+    g.add_argument("--modes", type=int, default=None, metavar="N",
+                   help="measure the N lowest spectral lines of the room's probes and write them to metrics.json "
+                        "(modes, and worst_mode_error_rel where the room's exact lines are known: scenes/modal.py)")
+    g.add_argument("--t-end", type=float, default=None, metavar="S",
+                   help="end time, s: the record the lines are measured from (default: the file's t_end)")
+
+
+def _run_shaped(path: str, f, argv: Sequence[str], method: dict, setup_only: bool):
+    """A [geometry] file: its scene built at the run's config; with ``--modes N`` its lowest N lines measured."""
+    from warp_acoustics.scenes import modal
+
+    argv = list(argv)
+    with_modes = any(a == "--modes" or a.startswith("--modes=") for a in argv)
+
+    def build(args, config):
+        if args.modes is not None and args.modes < 1:
+            raise ConfigError("modes", f"must be an integer >= 1 (spectral lines to measure), got {args.modes}")
+        return f.build(config, n_modes=args.modes, t_end=args.t_end)
+
+    table = {f"{f.dim}D": dict(modal.METHOD_DEFAULTS, **method)}
+    return cli.main(f.name, f.description or f"the scene file {path}", _add_modes_flag, build, argv, kind="field",
+                    prog=f"{program()} run {shlex.quote(path)}", defaults=dict(f.output, **f.method),
+                    method_defaults=dict(modal.METHOD_DEFAULTS), method_table=table,
+                    runner=modal.run_polygon_modes if with_modes else None, setup_only=setup_only)
 
 
 def run_module(name: str, argv: Sequence[str]) -> int:

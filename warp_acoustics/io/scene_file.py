@@ -29,6 +29,14 @@ Tables (keys in brackets are optional, with their defaults):
   defaults of the method flags (flags given on the command line win); what the
   file leaves out is the scene's method: SolverConfig's in 1D, the 2D/3D scenes'
   (field_scene.METHOD_DEFAULTS) in 2D and 3D.
+
+A 2D file may give a shaped room instead of a box: ``[geometry]`` polygon = [[x, y], ...] (m, at least three
+vertices, either orientation, the ring not crossing itself), [holes = [[[x, y], ...], ...]] (obstacles inside it),
+wall = "rigid" | "release" (the whole surface). It replaces ``[domain]`` and ``[boundaries]``; its pulses and
+probes must lie inside the polygon. The room is filled and closed at the run's spacing and kernel
+(scenes/modal.py: interpolated ghosts mirrored across the local surface), so :attr:`SceneFile.build` makes its
+scene from the run's config; a room narrower than a kernel support there is refused naming ``geometry.polygon``.
+``warp-acoustics run FILE --modes N`` measures its N lowest spectral lines (scenes/modal.py).
 """
 
 from __future__ import annotations
@@ -61,7 +69,8 @@ METHOD_KEYS = ("preset", "dx", "h_ratio", "kernel", "cfl", "structure", "search"
 NUMERIC_METHOD_KEYS = ("dx", "h_ratio", "cfl", "diffusion")
 OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
 TABLES = ("scene", "medium", "domain", "zones", "boundaries", "regions", "details", "probes", "output", "method")
-TABLES_ND = ("scene", "medium", "domain", "sources", "pulses", "boundaries", "probes", "output", "method")
+TABLES_ND = ("scene", "medium", "domain", "geometry", "sources", "pulses", "boundaries", "probes", "output",
+             "method")
 ND_OUTPUT_KEYS = {"probe_every": int, "fields_every": int, "animate": bool}
 
 
@@ -74,6 +83,12 @@ class SceneFile:
     method: dict = field(default_factory=dict)
     output: dict = field(default_factory=dict)
     description: str = ""
+    #: a file with [geometry]: ``build(config, n_modes=None, t_end=None) -> FieldScene`` (the room filled at
+    #: config's spacing; t_end s: None, the file's);
+    #: ``scene`` is then None, ``name`` and ``dim`` say what it is
+    build: Optional[object] = None
+    name: str = ""
+    dim: int = 0
 
 
 class _Reader:
@@ -390,11 +405,18 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     t_end = _num(r, "scene", None, s, "t_end", positive=True)
     p_ref = _num(r, "scene", None, s, "p_ref", 1.0, positive=True)
     medium = _medium(r, data)
-    d = _table(r, data, "domain")
-    _keys(r, "domain", None, d, ("lo", "hi", "periodic"))
-    lo, hi = _vector(r, "domain", None, d, "lo", dim), _vector(r, "domain", None, d, "hi", dim)
-    periodic = _vector(r, "domain", None, d, "periodic", dim, (False,) * dim, kind=bool)
-    box = _build(r, "domain", None, Box, lo, hi, periodic)
+    geometry = _geometry(r, data, dim) if "geometry" in data else None
+    if geometry is None:
+        d = _table(r, data, "domain")
+        _keys(r, "domain", None, d, ("lo", "hi", "periodic"))
+        lo, hi = _vector(r, "domain", None, d, "lo", dim), _vector(r, "domain", None, d, "hi", dim)
+        periodic = _vector(r, "domain", None, d, "periodic", dim, (False,) * dim, kind=bool)
+        box = _build(r, "domain", None, Box, lo, hi, periodic)
+    else:
+        for table in ("domain", "boundaries"):
+            if table in data:
+                r.fail(table, None, None, f"a file with [geometry] takes its domain and its wall from it; leave "
+                       f"[{table}] out")
     sources = []
     for i, src in enumerate(_array(r, data, "sources")):
         t = "sources"
@@ -430,7 +452,65 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
         _keys(r, "probes", i, pr, ("x",))
         probes.append(_vector(r, "probes", i, pr, "x", dim))
     method = _method(r, data)
+    description = _str(r, "scene", None, s, "description", "")
+    if geometry is not None:
+        domain, wall = geometry
+        for table, key, points in (("pulses", "center", [c for c, _, _ in pulses]), ("probes", "x", probes),
+                                   ("sources", "position", [src.position for src in sources])):
+            for i, x in enumerate(points):
+                if not domain.contains(np.asarray(x, dtype=np.float64)[None, :])[0]:
+                    r.fail(table, i, key, f"{list(x)} lies outside the [geometry] polygon")
+
+        file_t_end = t_end
+
+        def build(config, n_modes=None, t_end=None):
+            from warp_acoustics import validation
+            from warp_acoustics.scenes import modal
+
+            end = file_t_end if t_end is None else validation.positive("t_end", t_end)
+            try:
+                return modal.shaped_room_scene(name, domain, wall, medium, end, config, pulses, sources,
+                                               np.array(probes, dtype=np.float64).reshape(-1, dim),
+                                               output.get("probe_every", 1), n_modes, p_ref,
+                                               params={"file": str(r.path)})
+            except ConfigError as e:
+                if e.parameter != "dx":
+                    raise
+                r.fail("geometry", None, "polygon", f"at dx = {config.dx:g} m: {e.message}")
+
+        return SceneFile(r.path, None, method, output, description, build=build, name=name, dim=dim)
     scene = free_field_scene(name, box, medium, t_end, p_ref, sources, pulses, walls, layers,
                              np.array(probes, dtype=np.float64).reshape(-1, dim), output.get("probe_every", 1),
                              params={"file": str(r.path)})
-    return SceneFile(r.path, scene, method, output, _str(r, "scene", None, s, "description", ""))
+    return SceneFile(r.path, scene, method, output, description, name=name, dim=dim)
+
+
+def _points(r, table, key, value, what) -> list:
+    """A list of [x, y] points (m) of ``value``, checked (no booleans, finite numbers)."""
+    ok = isinstance(value, list) and all(
+        isinstance(v, list) and len(v) == 2 and all(not isinstance(a, bool) and isinstance(a, (int, float))
+                                                    and np.isfinite(a) for a in v) for v in value)
+    if not ok:
+        r.fail(table, None, key, f"must be {what}: a list of [x, y] points of finite numbers (m), got {value!r}")
+    if len(value) < 3:
+        r.fail(table, None, key, f"must be {what} of at least three [x, y] points, got {len(value)}")
+    return [[float(a) for a in v] for v in value]
+
+
+def _geometry(r, data, dim):
+    """The [geometry] table: (shapes.PolygonDomain, wall kind); a bad polygon refused naming its key."""
+    from warp_acoustics.model import shapes
+
+    g = _table(r, data, "geometry")
+    _keys(r, "geometry", None, g, ("polygon", "holes", "wall"))
+    if dim != 2:
+        r.fail("scene", None, "dimension", f"a [geometry] polygon needs dimension = 2, got {dim}")
+    if "polygon" not in g:
+        r.fail("geometry", None, "polygon", "is required: the room's outline as [[x, y], ...] (m)")
+    exterior = _points(r, "geometry", "polygon", g["polygon"], "the room's outline")
+    holes = g.get("holes", [])
+    if not isinstance(holes, list):
+        r.fail("geometry", None, "holes", f"must be a list of polygons [[[x, y], ...], ...], got {holes!r}")
+    holes = [_points(r, "geometry", "holes", h, f"hole {i}") for i, h in enumerate(holes)]
+    wall = _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
+    return _build(r, "geometry", None, shapes.polygon, exterior, holes), wall

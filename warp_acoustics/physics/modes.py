@@ -1,4 +1,5 @@
-"""Exact acoustic modes of a circular room (2D): p_mn(r, θ, t) = J_m(k_mn r) cos(m θ + φ) cos(2π f_mn t).
+"""Exact acoustic modes of a circular room (2D): p_mn(r, θ, t) = J_m(k_mn r) cos(m θ + φ) cos(2π f_mn t); the
+tabulated modes of the L-shaped room and the exact ones of a rectangle (below).
 
 For a disc of radius R and sound speed c0 the modes of the wave equation are separable in polar
 coordinates; the wall condition fixes k_mn = z_mn / R and
@@ -68,3 +69,81 @@ def disc_mode_shape(m: int, z: float, radius: float, x, centre=(0.0, 0.0), phase
     r = np.hypot(v[:, 0], v[:, 1])
     th = np.arctan2(v[:, 1], v[:, 0])
     return jv(m, z * r / positive("radius", radius)) * np.cos(m * th + phase)
+
+
+# ---- the L-shaped room ---------------------------------------------------------------------------------------------
+
+#: The canonical L-shaped domain: the square [-1, 1]^2 less the quadrant [0, 1] x [-1, 0] (side 2, area 3), its
+#: vertices counter-clockwise from the re-entrant corner (0, 0), whose interior angle is 3 π / 2.
+L_SHAPE_VERTICES = ((0.0, 0.0), (0.0, -1.0), (-1.0, -1.0), (-1.0, 1.0), (1.0, 1.0), (1.0, 0.0))
+
+#: The five lowest eigenvalues λ of -Δ on the canonical L (side 2) with u = 0 on the boundary (a membrane; the
+#: pressure-release room), each once per eigenfunction, lowest first. λ_1, λ_2, λ_4, λ_5: Fox, Henrici & Moler,
+#: "Approximations and bounds for eigenvalues of elliptic operators", SIAM J. Numer. Anal. 4 (1967) 89-102, to the
+#: digits of Trefethen & Betcke, "Computed eigenmodes of planar regions", Contemp. Math. 412 (2006) 297-314
+#: (λ_1 = 9.6397238440219 to 14 digits); λ_3 = 2 π^2 exactly: sin(π x) sin(π y) vanishes on every edge of the L.
+L_SHAPE_DIRICHLET = (9.6397238440219, 15.1972519264, 19.7392088022, 29.5214811, 31.9126360)
+
+#: The five lowest non-zero eigenvalues of -Δ on the canonical L (side 2) with ∂u/∂n = 0 on the boundary (the rigid
+#: room; the constant mode λ = 0 left out), each once per eigenfunction: M. Dauge, "Benchmark computations for
+#: Maxwell equations for the approximation of highly singular solutions" (IRMAR, Université de Rennes 1, 2004), the
+#: L-shaped domain's Maxwell eigenvalues, which are the Neumann Laplacian's non-zero ones. λ_3 = λ_4 = π^2 exactly:
+#: cos(π x) and cos(π y) have ∂u/∂n = 0 on every edge.
+L_SHAPE_NEUMANN = (1.4756218241, 3.5340313668, 9.8696044011, 9.8696044011, 11.3894793979)
+
+#: two tabulated eigenvalues within this relative distance are one (multiple) eigenvalue: one spectral line
+_SAME_LINE_REL = 1e-9
+
+
+def l_shape_eigenvalues(wall: str) -> tuple:
+    """The tabulated eigenvalues λ of the canonical L (side 2, module constants), ``wall`` rigid (Neumann) or
+    release (Dirichlet); dimensionless (λ of side 2, in m^-2 for side 2 m)."""
+    choice("wall", wall, WALLS)
+    return L_SHAPE_NEUMANN if wall == "rigid" else L_SHAPE_DIRICHLET
+
+
+def l_shape_mode_frequencies(side: float, c0: float = 343.0, wall: str = "rigid", n_modes: int = None) -> list:
+    """The tabulated mode frequencies of an L-shaped room of ``side`` L (m; the L of module doc scaled by L / 2),
+    ``c0`` (m/s), ``wall`` rigid or release: the distinct spectral lines lowest first, each {n, lam, multiplicity,
+    f_hz} with n the index (from 1) of its first eigenvalue, lam the side-2 eigenvalue and
+
+        f = c0 sqrt(λ) / (2 π) (2 / L)                                        (Hz)
+
+    (λ scales as 1 / L^2). ``n_modes``: at most this many lines (None: every tabulated one)."""
+    side = positive("side", side)
+    c0 = positive("c0", c0)
+    lams = l_shape_eigenvalues(wall)
+    rows = []
+    for k, lam in enumerate(lams):
+        if rows and abs(lam / rows[-1]["lam"] - 1.0) < _SAME_LINE_REL:
+            rows[-1]["multiplicity"] += 1
+            continue
+        rows.append(dict(n=k + 1, lam=lam, multiplicity=1, f_hz=c0 * math.sqrt(lam) / (2.0 * math.pi) * (2.0 / side)))
+    if n_modes is not None:
+        rows = rows[:positive_int("n_modes", n_modes)]
+    return rows
+
+
+def rectangle_mode_frequencies(lengths, n_modes: int = 10, c0: float = 343.0, wall: str = "rigid") -> list:
+    """The ``n_modes`` lowest distinct mode frequencies of the rectangle [0, Lx] x [0, Ly] (``lengths`` m), ``wall``
+    rigid (p = cos(m π x / Lx) cos(n π y / Ly), m, n >= 0, the constant mode left out) or release (sines, m, n >= 1):
+    each {m, n, multiplicity, f_hz}, f = (c0 / 2) sqrt((m / Lx)^2 + (n / Ly)^2), lowest first (ties by m)."""
+    choice("wall", wall, WALLS)
+    lx, ly = (positive("lengths", float(v)) for v in lengths)
+    n_modes = positive_int("n_modes", n_modes)
+    c0 = positive("c0", c0)
+    first = 0 if wall == "rigid" else 1
+    rows = []
+    for m in range(first, n_modes + 2):
+        for n in range(first, n_modes + 2):
+            if m == 0 and n == 0:
+                continue
+            rows.append(dict(m=m, n=n, f_hz=0.5 * c0 * math.hypot(m / lx, n / ly)))
+    rows.sort(key=lambda r: (r["f_hz"], r["m"]))
+    lines = []
+    for r in rows:
+        if lines and abs(r["f_hz"] / lines[-1]["f_hz"] - 1.0) < _SAME_LINE_REL:
+            lines[-1]["multiplicity"] += 1
+            continue
+        lines.append(dict(r, multiplicity=1))
+    return lines[:n_modes]
