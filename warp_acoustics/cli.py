@@ -580,7 +580,7 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
         lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
     worst = m.get("worst_mode_error_rel", m.get("max_mode_rel_error"))  # disc_room, room_modes: their headline
     if m.get("modes") and worst is not None:
-        known = sum("f_exact_hz" in r for r in m["modes"])  # a shaped room's lines above its known ones: no exact
+        known = sum("rel_error" in r for r in m["modes"])  # a shaped room's lines above its known ones: no exact
         lines.append(f"  modes: the {known} lowest within {_number(worst, '.3e')} of the exact frequencies "
                      "(worst, relative; each in metrics.json's modes)"
                      + (f"; {len(m['modes']) - known} more measured" if known < len(m["modes"]) else ""))

@@ -22,7 +22,7 @@ from typing import Optional, Sequence
 from warp_acoustics import _warp_init, cli
 from warp_acoustics.cli import program  # noqa: F401 (this command as a shell types it: command.program too)
 
-from warp_acoustics.scenes import field_scene
+from warp_acoustics.scenes import field_scene, modal
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.scenes.field_scene import FieldScene
 from warp_acoustics.io.scene_file import load
@@ -134,8 +134,6 @@ def _add_modes_flag(parser) -> None:
 
 def _run_shaped(path: str, f, argv: Sequence[str], method: dict, setup_only: bool):
     """A [geometry] file: its scene built at the run's config; with ``--modes N`` its lowest N lines measured."""
-    from warp_acoustics.scenes import modal
-
     argv = list(argv)
     with_modes = any(a == "--modes" or a.startswith("--modes=") for a in argv)
 

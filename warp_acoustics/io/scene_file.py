@@ -51,6 +51,9 @@ import numpy as np
 
 from warp_acoustics.model.boundaries import Boundaries, Layer, Profile, Wall, zone_profile
 from warp_acoustics.errors import ConfigError
+from warp_acoustics import validation
+from warp_acoustics.model import shapes
+from warp_acoustics.scenes import modal
 from warp_acoustics.scenes.field_scene import free_field_scene
 from warp_acoustics.model.geometry import Box
 from warp_acoustics.model.point_sources import WAVEFORMS, PointSource
@@ -464,9 +467,6 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
         file_t_end = t_end
 
         def build(config, n_modes=None, t_end=None):
-            from warp_acoustics import validation
-            from warp_acoustics.scenes import modal
-
             end = file_t_end if t_end is None else validation.positive("t_end", t_end)
             try:
                 return modal.shaped_room_scene(name, domain, wall, medium, end, config, pulses, sources,
@@ -499,8 +499,6 @@ def _points(r, table, key, value, what) -> list:
 
 def _geometry(r, data, dim):
     """The [geometry] table: (shapes.PolygonDomain, wall kind); a bad polygon refused naming its key."""
-    from warp_acoustics.model import shapes
-
     g = _table(r, data, "geometry")
     _keys(r, "geometry", None, g, ("polygon", "holes", "wall"))
     if dim != 2:
