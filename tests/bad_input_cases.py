@@ -463,6 +463,21 @@ def _run_limits_cases():
            lambda: _scene_file_cli(toml))
 
 
+def _geometry_file_cases():
+    """Scene files with a bad [geometry] polygon (io/scene_file.py): refused naming the file and the key."""
+    folder = tempfile.mkdtemp(prefix="bad_inputs_")
+    head = '[scene]\nname = "g"\ndimension = 2\nt_end = 0.01\n[[pulses]]\ncenter = [0.2, 0.02]\nsigma = 0.1\n' \
+           'amplitude = 1.0\n[geometry]\nwall = "rigid"\n'
+    for what, polygon, extra in (("a self-intersecting polygon (a bow-tie)", "[[0, 0], [1, 1], [1, 0], [0, 1]]", ""),
+                                 ("a polygon of two vertices", "[[0, 0], [1, 1]]", ""),
+                                 ("a room 0.05 m wide at dx = 0.02 m (kernel support 0.052 m)",
+                                  "[[0, 0], [2, 0], [2, 0.05], [0, 0.05]]", "[method]\ndx = 0.02\n")):
+        path = os.path.join(folder, f"geometry_{len(os.listdir(folder))}.toml")
+        with open(path, "w") as f:
+            f.write(head + f"polygon = {polygon}\n" + extra)
+        yield ("command line", f"scene file: {what}", f"{path}: geometry.polygon", lambda p=path: _scene_file_cli(p))
+
+
 def _scene_file_cli(path):
     """Run ``warp-acoustics run PATH`` in-process; return (status, stderr)."""
     from warp_acoustics import command
@@ -480,7 +495,7 @@ def _scene_file_cli(path):
 def cases():
     """All cases as (where, what, parameter, callable)."""
     return (list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
-            + list(_boundary_nd_cases()) + list(_run_limits_cases()))
+            + list(_boundary_nd_cases()) + list(_run_limits_cases()) + list(_geometry_file_cases()))
 
 
 def outcome(case) -> tuple:
