@@ -140,6 +140,7 @@ def test_a_coarse_rigid_l_room_finds_its_lowest_lines_near_the_tabulated_ones(tm
     errors = [abs(r["f_measured_hz"] / r["f_exact_hz"] - 1.0) for r in rows[:4]]
     assert m["worst_mode_error_rel"] == pytest.approx(max(errors))
     assert max(errors) < 0.03, rows
+    assert not any("line_of" in r for r in rows[:4])                    # each known line has a line of its own
     assert rows[3]["f_measured_hz"] < rows[4]["f_measured_hz"] < rows[5]["f_measured_hz"]   # counted from below
     assert m["status"] == "ok"
 

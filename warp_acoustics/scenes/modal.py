@@ -160,7 +160,9 @@ def shaped_room_scene(name: str, domain, wall: str, medium: Medium, t_end: float
 
 def polygon_mode_metrics(result) -> list:
     """The lowest ``params["n_modes"]`` distinct lines of a shaped room's probes (module doc): rows {(m, n or n),
-    multiplicity, f_exact_hz, f_measured_hz, rel_error} for the known lines, {f_measured_hz} above them.
+    multiplicity, f_exact_hz, f_measured_hz, rel_error} for the known lines, {f_measured_hz} above them. A known
+    line whose nearest measured line is nearer another known line has no line of its own: its row then says
+    ``line_of``, that line's n (or [m, n]), and its rel_error is that of the other mode's line.
 
     The lines are found without the exact values (mode_lines.lowest_lines over every probe, above
     c0 / (8 diagonal) and below twice Weyl's estimate c0 sqrt(N / (π A)) of the N-th line, N = n_modes + 1, or
@@ -180,15 +182,21 @@ def polygon_mode_metrics(result) -> list:
         f_top = max(f_top, 1.25 * known[-1]["f_hz"])
     lines = np.asarray(mode_lines.lowest_lines(t, p, 10 * n + 10, c0 / (8.0 * diag), f_top,
                                                floor=1e-12 * np.abs(p).max()), dtype=np.float64)
-    rows, top = [], -1
+    rows, top, taken = [], -1, []
     for r in known:
         k = int(np.argmin(np.abs(lines - r["f_hz"]))) if lines.size else -1
         fm = float(lines[k]) if k >= 0 else float("nan")
         top = max(top, k)
+        taken.append(k)
         row = {key: r[key] for key in ("m", "n") if key in r}
         row.update(multiplicity=r["multiplicity"], f_exact_hz=float(r["f_hz"]), f_measured_hz=fm,
                    rel_error=fm / r["f_hz"] - 1.0)
         rows.append(row)
+    for i, k in enumerate(taken):   # one measured line nearest two known ones: the farther has no line of its own
+        for j, other in enumerate(taken):
+            if j != i and other == k >= 0 and abs(rows[j]["rel_error"]) < abs(rows[i]["rel_error"]):
+                rows[i]["line_of"] = known[j].get("n", j + 1) if "m" not in known[j] else [known[j]["m"],
+                                                                                          known[j]["n"]]
     rows += [dict(f_measured_hz=float(f)) for f in lines[top + 1:top + 1 + n - len(rows)]]
     return rows
 
