@@ -164,3 +164,18 @@ def test_a_coarse_release_l_room_finds_its_second_and_third_lines_near_the_tabul
 def test_a_coarse_release_l_room_finds_its_lowest_line_near_the_tabulated_one(release_room):
     row = release_room["modes"][0]
     assert abs(row["f_measured_hz"] / row["f_exact_hz"] - 1.0) < 0.04, row
+
+
+def test_a_room_without_known_lines_gets_its_lowest_lines_counted_from_below(tmp_path):
+    """A pentagon: no exact values, so the rows are measured lines only, lowest first, and no worst error."""
+    path = tmp_path / "pentagon.toml"
+    path.write_text(HEAD.replace("t_end = 0.01", "t_end = 0.3") + "[geometry]\npolygon = [[0, 0], [2, 0], [2.3, 1.2], "
+                    '[1, 2], [-0.3, 1.2]]\nwall = "rigid"\n' + PULSE.replace("[-0.5, 0.5]", "[0.6, 0.7]")
+                    + "[method]\ndx = 0.1\n")
+    out = tmp_path / "o"
+    assert run_file(str(path), ["--modes", "4", "--out", str(out), "--quiet", "--no-figures"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    f = [r["f_measured_hz"] for r in m["modes"]]
+    assert [set(r) for r in m["modes"]] == [{"f_measured_hz"}] * 4 and "worst_mode_error_rel" not in m
+    # the lowest rigid line of a room about 2 m across lies near c0 / (2 x 2 m) = 85 Hz: not below 40, not above 170
+    assert f == sorted(f) and 40.0 < f[0] < 170.0 and len(set(f)) == 4

@@ -584,6 +584,9 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
         lines.append(f"  modes: the {known} lowest within {_number(worst, '.3e')} of the exact frequencies "
                      "(worst, relative; each in metrics.json's modes)"
                      + (f"; {len(m['modes']) - known} more measured" if known < len(m["modes"]) else ""))
+    elif m.get("modes"):
+        lines.append(f"  modes: the {len(m['modes'])} lowest lines measured (no exact values known here; each in "
+                     "metrics.json's modes)")
     lines.append(f"  stepping {m['wall_time_s']:.3f} s ({_number(m['particle_steps_per_s'], '.3g')} particle-steps/s), "
                  f"compile {m['compile_time_s']:.2f} s, setup {m['setup_time_s']:.3f} s")
     lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
