@@ -110,7 +110,7 @@ def figure(rows, path):
 
 
 def run(argv=None) -> int:
-    ap = harness.parser(NAME, __doc__, out=f"results/{NAME}")
+    ap = harness.parser(NAME, __doc__, out="results/run_estimate")
     ap.add_argument("--scenes", nargs="+", choices=SCENES, default=list(SCENES))
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds a run may take (default %(default)s)")
     args = ap.parse_args(argv)

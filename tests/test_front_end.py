@@ -170,3 +170,36 @@ def test_an_estimate_of_an_exact_solution_builds_the_table_the_whole_set_will(mo
     assert len(built) == 2  # standing for the whole set, they tabulate too
     peak = np.abs(whole).max()
     assert np.max(np.abs(scaled - whole[pick])) < 1e-6 * peak and np.max(np.abs(alone - whole[pick])) < 1e-6 * peak
+
+
+def test_a_probe_recorded_away_from_where_it_was_asked_is_said(tmp_path):
+    """A nearest-particle probe asked between particles records at the nearest one: the summary says how far,
+    which probe and both positions; nothing for probes on particles or SPH probes (issue 25 item 6)."""
+    from warp_acoustics.model.probes import ProbeSamples
+
+    asked = np.array([[0.25, 0.35], [0.2, 0.3]])
+    at = np.array([[0.2, 0.3], [0.2, 0.3]])
+    moved = np.linalg.norm(at - asked, axis=1)
+    s = ProbeSamples(np.zeros(1), at, np.zeros((1, 2)), np.zeros((1, 2, 2)), "nearest", 1, requested=asked,
+                     moved=moved)
+    assert cli.probe_moves(s) == ["  probes: 1 of 2 recorded at the particle nearest the position asked, up to 0.0707 m "
+                                  "away (probe 1: asked (0.25, 0.35), recorded (0.2, 0.3) m; probes.npz: requested, "
+                                  "positions, moved)"]
+    on = ProbeSamples(np.zeros(1), at, np.zeros((1, 2)), np.zeros((1, 2, 2)), "nearest", 1)
+    sph = ProbeSamples(np.zeros(1), asked, np.zeros((1, 2)), np.zeros((1, 2, 2)), "sph", 1)
+    assert cli.probe_moves(on) == [] and cli.probe_moves(sph) == [] and cli.probe_moves(None) == []
+
+
+@pytest.mark.parametrize("keys, says", [
+    ({"max_node_error_wavelengths": 5.64e-3, "nodes": [{}]},
+     "nodal lines: the measured nodes within 0.00564 wavelengths of the predicted ones"),  # two_sources
+    ({"ratio_to_free_field": 1.02, "free_field_rms_error_rel": 7.49e-2},
+     "rms error with the wall 1.02 x the free-field run's (7.490e-02 p_ref)"),  # wall_source
+])
+def test_each_scene_s_summary_says_its_headline(keys, says, tmp_path):
+    res = _result(2.5e-3, 12)
+    res.metrics.update(keys)
+    lines = cli.summary_lines("s", res, tmp_path, [], figures=False)
+    assert any(line.strip().startswith(says) for line in lines), lines
+    assert not any(says[:12] in line for line in cli.summary_lines("s", _result(2.5e-3, 12), tmp_path, [],
+                                                                     figures=False))

@@ -96,7 +96,8 @@ def test_signal_stops_a_2d_scene_at_a_check_writes_the_state_exits_4_and_resumes
     assert np.sqrt(np.mean((p - p_exact) ** 2)) == pytest.approx(m["rms_error_rel"], rel=1e-9)
     done = subprocess.run([sys.executable, "-m", "scenarios.periodic_pulse", "--resume", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0 and done.stderr == "", done.stderr
+    # nothing but progress lines on stderr (plain "  step ..." lines where the resumed run lasts long enough)
+    assert done.returncode == 0 and not [l for l in done.stderr.splitlines() if not l.startswith("  step ")], done.stderr
     assert f"1453 steps, resuming at step {m['n_steps']}," in done.stdout
     m = json.loads((out / "metrics.json").read_text())
     assert m["status"] == "ok" and m["n_steps"] == 1453 and m["resumed_from_step"] > 0

@@ -29,6 +29,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+import numpy as np
+
 from warp_acoustics import validation
 
 from warp_acoustics.physics import accuracy
@@ -588,6 +590,12 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
                          + ("" if peak is None else f", max error = {peak:.3e} p_ref"))
     if "reflection_coefficient" in m:  # tube_reflection, absorbing_layer
         lines.append(f"  reflection coefficient = {m['reflection_coefficient']:.6g}")
+    if m.get("max_node_error_wavelengths") is not None:  # two_sources: its headline
+        lines.append(f"  nodal lines: the measured nodes within {m['max_node_error_wavelengths']:.3g} wavelengths of the "
+                     "predicted ones (worst; each in metrics.json's nodes)")
+    if m.get("ratio_to_free_field") is not None:  # wall_source: its headline
+        lines.append(f"  rms error with the wall {m['ratio_to_free_field']:.3g} x the free-field run's "
+                     f"({_number(m.get('free_field_rms_error_rel'), '.3e')} p_ref): what the wall adds")
     worst = m.get("worst_mode_error_rel", m.get("max_mode_rel_error"))  # disc_room, room_modes: their headline
     if m.get("modes") and worst is not None:
         known = sum("rel_error" in r for r in m["modes"])  # a shaped room's lines above its known ones: no exact
@@ -603,11 +611,24 @@ def summary_lines(name: str, result, out, written, figures: bool = True) -> list
                            (("exact_solution_s", "exact solution"), ("output_s", "output"))
                            if key in m.get("timing", {})))
     lines += [f"  warning (forced): {w}" for w in m.get("warnings", [])]
+    lines += probe_moves(result.probes)
     if result.probes is not None:
         written = [out / "probes.csv", out / "probes.npz"] + ([out / "probes.png"] if figures else []) + list(written)
     lines.append(f"  wrote {out}/result.npz, {out}/metrics.json" + (f", {out}/{name}.png" if figures else "")
                  + "".join(f", {p}" for p in written))
     return lines
+
+
+def probe_moves(probes) -> list:
+    """The line that says where nearest-particle probes recorded, when that is not where they were asked
+    (probes.npz's ``requested``, ``positions``, ``moved``); nothing for SPH probes or probes on particles."""
+    if probes is None or probes.method != "nearest" or not np.any(probes.moved > 1e-12):
+        return []
+    k = int(np.argmax(probes.moved))
+    fmt = lambda v: "(" + ", ".join(f"{c:.4g}" for c in v) + ")"  # noqa: E731
+    return [f"  probes: {int(np.sum(probes.moved > 1e-12))} of {len(probes.moved)} recorded at the particle nearest "
+            f"the position asked, up to {probes.moved[k]:.3g} m away (probe {k + 1}: asked {fmt(probes.requested[k])}, "
+            f"recorded {fmt(probes.positions[k])} m; probes.npz: requested, positions, moved)"]
 
 
 def method_text(config: SolverConfig) -> str:
