@@ -32,9 +32,9 @@ that the 1D solver would have to ignore would let the two stacks read one zone t
 ways. TransparentZone carries what transparency needs, the grading, and nothing else.
 
 The launches run over the zones' particles only (two index lists: driven, relaxed),
-one per half step and kind, after one launch of one thread per zone that evaluates
-sin and cos of omega t (the particles then evaluate no trigonometric function: see the
-kernels' section), so their cost follows the zones' share of the particles.
+one per half step and kind, each thread evaluating sin and cos of omega t for its
+particle (see the kernels' section), so their cost follows the zones' share of the
+particles and no launch is spent on the phases alone.
 
 Energy: a zone feeds at most its wave's intensity bound A^2 / (ρ0 c0) times its
 cross-section S (the box's extent across the axis; 1 in 1D) per second, and holds at
@@ -244,23 +244,18 @@ def restrict_zones(prepared: PreparedZones, loc: np.ndarray, keep: np.ndarray) -
 #
 # The wave at particle e of zone z and time t is, by the angle-difference formula,
 #     p = A sin(omega t - φ_e) = A (sin(omega t) cos φ_e - cos(omega t) sin φ_e),  φ_e = dir k (x_a - x_ref),
-# so (cos φ_e, sin φ_e) are stored once per particle (float64, on the host) and one launch
-# of one thread per zone evaluates sin and cos of omega t at the half step's time levels
-# (:func:`zone_phases`): the particles' launches then evaluate no trigonometric function.
-
-#: columns of the zone phases: sin, cos of omega t1, of omega t0, of omega t2 (zone_phases' times)
-PHASE_COLUMNS = 6
+# so (cos φ_e, sin φ_e) are stored once per particle (float64, on the host) and each thread evaluates
+# sin and cos of omega t at the half step's time levels (:func:`zone_times`) in the launch that updates
+# its particle: no launch of its own for the phases (on a GPU a step's cost at small N is its launches).
 
 
-@wp.kernel
-def zone_phases(table: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
-                kick64: wp.float64, after_kick: int, out: wp.array2d(dtype=wp.float64)):
-    """sin and cos of omega t per zone at the half step's times (float64).
+@wp.func
+def zone_times(clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, after_kick: int):
+    """(t1, t0, t2) of the half step, s (float64).
 
     After the drift (clock[1] = n + 1): t1 = t^{n+1}, t0 = t^n, t2 = t1. After a kick of length
     τ = ``kick64`` (clock[0] = n): t1 = t^n + dt/2, t0 = t1 - τ, t2 = t^n.
     """
-    z = wp.tid()
     t1 = wp.float64(clock[1]) * dt64
     t0 = t1 - dt64
     t2 = t1
@@ -268,20 +263,14 @@ def zone_phases(table: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.in
         t2 = wp.float64(clock[0]) * dt64
         t1 = t2 + wp.float64(0.5) * dt64
         t0 = t1 - kick64
-    w = table[z, 1]
-    out[z, 0] = wp.sin(w * t1)
-    out[z, 1] = wp.cos(w * t1)
-    out[z, 2] = wp.sin(w * t0)
-    out[z, 3] = wp.cos(w * t0)
-    out[z, 4] = wp.sin(w * t2)
-    out[z, 5] = wp.cos(w * t2)
+    return wp.vec3d(t1, t0, t2)
 
 
 @wp.func
-def wave_pressure(table: wp.array2d(dtype=wp.float64), phases: wp.array2d(dtype=wp.float64), z: int, col: int,
-                  cs: wp.vec2d):
-    """p = A (sin(omega t) cos φ - cos(omega t) sin φ) of zone z at the time of phase columns col, col + 1, Pa."""
-    return table[z, 0] * (phases[z, col] * cs[0] - phases[z, col + 1] * cs[1])
+def wave_pressure(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs: wp.vec2d):
+    """p = A (sin(omega t) cos φ - cos(omega t) sin φ) of zone z at time ``t``, Pa."""
+    w = table[z, 1]
+    return table[z, 0] * (wp.sin(w * t) * cs[0] - wp.cos(w * t) * cs[1])
 
 
 @wp.func
@@ -296,8 +285,8 @@ _KERNELS = {}
 def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
     """drive_density, drive_velocity, relax_density, relax_velocity for ``dim``-vectors of ``scalar``, cached.
 
-    Each reads its particles' (cos φ, sin φ) (``cs``) and the zones' phases of the half step
-    (:func:`zone_phases`). ``form`` >= 0: several media, δρ stored with the interface form's
+    Each reads its particles' (cos φ, sin φ) (``cs``) and evaluates the wave at the half step's times
+    (:func:`zone_times`: ``clock``, dt, the kick's length). ``form`` >= 0: several media, δρ stored with the interface form's
     quantities (step_kernels.store_density_media), as the drift stores them.
     """
     key = (dim, scalar, int(form))
@@ -319,34 +308,37 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
 
     @wp.kernel(module="unique")
     def drive_density(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
-                      table: wp.array2d(dtype=wp.float64), phases: wp.array2d(dtype=wp.float64), linear: int,
-                      drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
+                      table: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                      linear: int, drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
         """δρ_i^{n+1} = p(x_a, t^{n+1}) / c0^2."""
         e = wp.tid()
         i = index[e]
         z = zone[e]
         r0 = s(table[z, 5])
         c0 = s(table[z, 6])
-        d = s(wave_pressure(table, phases, z, 0, cs[e])) / (c0 * c0)
+        tt = zone_times(clock, dt64, dt64, 0)
+        d = s(wave_pressure(table, z, tt[0], cs[e])) / (c0 * c0)
         store(i, d, r0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def drive_velocity(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
-                       table: wp.array2d(dtype=wp.float64), phases: wp.array2d(dtype=wp.float64),
-                       e_axis: wp.array(dtype=vec), two_over_dt: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+                       table: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32), dt64: wp.float64,
+                       kick64: wp.float64, e_axis: wp.array(dtype=vec), two_over_dt: s, u: wp.array(dtype=vec),
+                       du_dt: wp.array(dtype=vec)):
         """u_i = u(x_a, t^n + dt/2) e_axis; du/dt = 2 (u(t^n + dt/2) - u(t^n)) / dt, u = dir p / (ρ0 c0)."""
         e = wp.tid()
         i = index[e]
         z = zone[e]
-        half = s(table[z, 4] * wave_pressure(table, phases, z, 0, cs[e])) * e_axis[z]
-        now = s(table[z, 4] * wave_pressure(table, phases, z, 4, cs[e])) * e_axis[z]
+        tt = zone_times(clock, dt64, kick64, 1)
+        half = s(table[z, 4] * wave_pressure(table, z, tt[0], cs[e])) * e_axis[z]
+        now = s(table[z, 4] * wave_pressure(table, z, tt[2], cs[e])) * e_axis[z]
         u[i] = half
         du_dt[i] = two_over_dt * (half - now)
 
     @wp.kernel(module="unique")
     def relax_density(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
                       decay: wp.array(dtype=s), half_decay: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
-                      phases: wp.array2d(dtype=wp.float64), linear: int, drho_old: wp.array(dtype=s),
+                      clock: wp.array(dtype=wp.int32), dt64: wp.float64, linear: int, drho_old: wp.array(dtype=s),
                       drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
         """The drift's δρ^{n+1} (δρ^n + dt D, written by the drift) relaxed towards the wave over the step."""
         e = wp.tid()
@@ -356,28 +348,30 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
         r0 = s(table[z, 5])
         c0 = s(table[z, 6])
         inv_c2 = s(1.0) / (c0 * c0)
-        g_new = s(wave_pressure(table, phases, z, 0, cs[e])) * inv_c2
-        g_old = s(wave_pressure(table, phases, z, 2, cs[e])) * inv_c2
+        tt = zone_times(clock, dt64, dt64, 0)
+        g_new = s(wave_pressure(table, z, tt[0], cs[e])) * inv_c2
+        g_old = s(wave_pressure(table, z, tt[1], cs[e])) * inv_c2
         d = relaxed_update(old, drho[i] - old, g_old, g_new, decay[e], half_decay[e])
         store(i, d, r0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def relax_velocity(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
                        decay: wp.array(dtype=s), half_decay: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
-                       phases: wp.array2d(dtype=wp.float64), e_axis: wp.array(dtype=vec), kick: s,
-                       u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+                       clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64,
+                       e_axis: wp.array(dtype=vec), kick: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
         """The kick's u (u_old + τ a, written by the kick; τ = ``kick``) relaxed towards the wave over the kick."""
         e = wp.tid()
         i = index[e]
         z = zone[e]
         step = kick * du_dt[i]
         old = u[i] - step
-        g_new = s(table[z, 4] * wave_pressure(table, phases, z, 0, cs[e])) * e_axis[z]
-        g_old = s(table[z, 4] * wave_pressure(table, phases, z, 2, cs[e])) * e_axis[z]
+        tt = zone_times(clock, dt64, kick64, 1)
+        g_new = s(table[z, 4] * wave_pressure(table, z, tt[0], cs[e])) * e_axis[z]
+        g_old = s(table[z, 4] * wave_pressure(table, z, tt[1], cs[e])) * e_axis[z]
         u[i] = relaxed_update(old, step, g_old, g_new, decay[e], half_decay[e])
 
     _KERNELS[key] = dict(drive_density=drive_density, drive_velocity=drive_velocity, relax_density=relax_density,
-                         relax_velocity=relax_velocity, zone_phases=zone_phases)
+                         relax_velocity=relax_velocity)
     return _KERNELS[key]
 
 
@@ -402,7 +396,6 @@ class Zones:
         i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
         self._table = wp.array(p.table, dtype=wp.float64, device=dev)
         self._e_axis = wp.array(np.eye(dim)[p.axes], dtype=vec, device=dev)
-        self._phases = wp.zeros((len(p.zones), PHASE_COLUMNS), dtype=wp.float64, device=dev)
         self._driven, self._driven_zone = i32(p.driven), i32(p.driven_zone)
         self._driven_cs = wp.array(self._cos_sin(x, p.driven, p.driven_zone), dtype=wp.vec2d, device=dev)
         self._relaxed, self._relaxed_zone = i32(p.relaxed), i32(p.relaxed_zone)
@@ -437,29 +430,22 @@ class Zones:
         self._factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (1.0, 0.5)]
         self._half_factor = [wp.array(np.exp(-f * sig * dt), dtype=s, device=dev) for f in (0.5, 0.25)]
 
-    def _phases_at(self, dt, kick, after_kick, clock):
-        wp.launch(self.kernels["zone_phases"], self._phases.shape[0],
-                  inputs=[self._table, clock, wp.float64(dt), wp.float64(kick), int(after_kick)],
-                  outputs=[self._phases], device=self.device)
-
     def after_drift(self, dt, clock, drho_old, drho, inv_rho, pr) -> None:
         """The zones' δρ^{n+1}: after the drift (and point sources) wrote δρ^n + dt D into ``drho``."""
         k, dev = self.kernels, self.device
         out = [drho, inv_rho, pr]
-        self._phases_at(dt, dt, False, clock)
         if self._relaxed.shape[0]:
             wp.launch(k["relax_density"], self._relaxed.shape[0],
                       inputs=[self._relaxed, self._relaxed_zone, self._relaxed_cs, *self._factor, self._table,
-                              self._phases, self.linear, drho_old], outputs=out, device=dev)
+                              clock, wp.float64(dt), self.linear, drho_old], outputs=out, device=dev)
         if self._driven.shape[0]:
             wp.launch(k["drive_density"], self._driven.shape[0],
-                      inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, self._phases,
+                      inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, clock, wp.float64(dt),
                               self.linear], outputs=out, device=dev)
 
     def after_kick(self, dt, kick, clock, u, du_dt) -> None:
         """The zones' u^{n+1/2}: after a kick of length ``kick`` (dt, or dt/2 at the start) wrote u + kick a."""
         k, dev, s = self.kernels, self.device, self.scalar
-        self._phases_at(dt, kick, True, clock)
         if self._relaxed.shape[0]:
             if kick == dt:
                 factors = self._factor
@@ -469,11 +455,12 @@ class Zones:
                 raise ValueError(f"a kick of {kick} s is neither dt nor dt/2")
             wp.launch(k["relax_velocity"], self._relaxed.shape[0],
                       inputs=[self._relaxed, self._relaxed_zone, self._relaxed_cs, *factors, self._table,
-                              self._phases, self._e_axis, s(kick)], outputs=[u, du_dt], device=dev)
+                              clock, wp.float64(dt), wp.float64(kick), self._e_axis, s(kick)], outputs=[u, du_dt],
+                      device=dev)
         if self._driven.shape[0]:
             wp.launch(k["drive_velocity"], self._driven.shape[0],
-                      inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, self._phases,
-                              self._e_axis, s(2.0 / dt)], outputs=[u, du_dt], device=dev)
+                      inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, clock, wp.float64(dt),
+                              wp.float64(kick), self._e_axis, s(2.0 / dt)], outputs=[u, du_dt], device=dev)
 
     def supplied(self, t: float) -> float:
         """Most energy the zones can have fed in by ``t`` (s) and hold, J: Σ A^2/(ρ0 c0) S t + A^2/(ρ0 c0^2) V."""
@@ -483,6 +470,6 @@ class Zones:
 
     def device_arrays(self) -> list:
         """The device arrays held (for memory accounting)."""
-        out = [self._table, self._e_axis, self._phases, self._driven, self._driven_zone, self._driven_cs,
+        out = [self._table, self._e_axis, self._driven, self._driven_zone, self._driven_cs,
                self._relaxed, self._relaxed_zone, self._relaxed_cs]
         return out + list(self._factor or []) + list(self._half_factor or [])
