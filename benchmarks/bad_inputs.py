@@ -10,7 +10,9 @@ this script prints them with their real messages:
 from __future__ import annotations
 
 import importlib.util
+import re
 import sys
+import tempfile
 from pathlib import Path
 
 from benchmarks import harness
@@ -18,6 +20,7 @@ from benchmarks import harness
 NAME = "bad_inputs"
 BEGIN, END = "<!-- bad-inputs -->", "<!-- /bad-inputs -->"
 CASES_FILE = Path(__file__).resolve().parents[1] / "tests" / "bad_input_cases.py"
+TEMP = re.compile(re.escape(tempfile.gettempdir()) + r"/[^/'\s]+")
 
 
 def _table():
@@ -34,6 +37,7 @@ def markdown() -> str:
     for case in table.cases():
         kind, msg = table.outcome(case)
         msg = msg.replace("|", "\\|").replace("\n", " ⏎ ")
+        msg = TEMP.sub("TMP", msg)  # the cases' temporary folders: one spelling, so the table is the same each run
         rows.append(f"| {case[0]} | `{case[1]}` | {kind} | {msg} |")
     return "\n".join(rows)
 
