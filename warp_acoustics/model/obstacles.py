@@ -24,16 +24,15 @@ import numpy as np
 
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model import filling
-from warp_acoustics.model.shapes import Domain, _points
-from warp_acoustics.validation import positive
+from warp_acoustics.model.shapes import Disc, Domain
 
 
 class DiscObstacle(Domain):
     """The box [lo, hi] (m) less the disc of ``radius`` (m) about ``centre`` (module doc)."""
 
     def __init__(self, centre, radius, lo, hi):
-        self.centre = _points(centre, 2)[0]
-        self.radius = positive("radius", radius)
+        self.disc = Disc(centre, radius)  # its surface is this domain's only wall
+        self.centre, self.radius = self.disc.centre, self.disc.radius
         self.lo, self.hi = np.asarray(lo, dtype=np.float64).reshape(2), np.asarray(hi, dtype=np.float64).reshape(2)
         if not (np.all(self.centre - self.radius > self.lo) and np.all(self.centre + self.radius < self.hi)):
             raise ConfigError("radius", f"the disc of radius {self.radius:g} m about {self.centre.tolist()} must lie "
@@ -44,21 +43,13 @@ class DiscObstacle(Domain):
         return self.lo.copy(), self.hi.copy()
 
     def signed_distance(self, x):
-        x = _points(x, 2)
-        return self.radius - np.sqrt(np.sum((x - self.centre) ** 2, axis=1))
+        return -self.disc.signed_distance(x)  # the disc's, its inside now outside the fluid
 
     def closest_point(self, x):
-        x = _points(x, 2)
-        v = x - self.centre
-        r = np.sqrt(np.sum(v * v, axis=1))
-        if np.any(r == 0.0):
-            raise ConfigError("x", "the centre of a disc has no closest surface point")
-        return self.centre + self.radius * v / r[:, None]
+        return self.disc.closest_point(x)
 
     def normal(self, x):
-        x = _points(x, 2)
-        v = x - self.centre
-        return -v / np.sqrt(np.sum(v * v, axis=1))[:, None]
+        return -self.disc.normal(x)  # out of the fluid: into the body
 
     def check_thickness(self, radius: float, name: str = "dx") -> None:
         if self.radius <= radius:
