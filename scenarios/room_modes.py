@@ -50,7 +50,7 @@ from warp_acoustics.scenes.field_scene import FieldScene, add_float
 from warp_acoustics.model.geometry import Box
 from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.model.config import Medium
-from warp_acoustics.analysis.mode_lines import blackman_harris, spectrum_peaks  # noqa: F401 (this module's names too)
+from warp_acoustics.analysis.mode_lines import blackman_harris, count_peaks, spectrum_peaks  # noqa: F401 (this module's names too)
 
 NAME = "room_modes"
 N_MODES = 10
@@ -197,9 +197,8 @@ def run_with_modes(sc: FieldScene, config):
     result.metrics["modes"] = modes
     result.metrics["max_mode_rel_error"] = max(abs(m["rel_error"]) for m in modes)
     result.metrics["max_mode_scheme_rel_error"] = max(abs(m["scheme_rel_error"]) for m in modes)
-    result.metrics["n_peaks_per_probe"] = [len(spectrum_peaks(result.probes.t, result.probes.p[:, k],
-                                                              1.05 * modes[-1]["f_exact_hz"], 1e-3,
-                                                              0.5 * modes[0]["f_exact_hz"]))
+    result.metrics["n_peaks_per_probe"] = [count_peaks(result.probes.t, result.probes.p[:, k],
+                                                       1.05 * modes[-1]["f_exact_hz"], 1e-3, 0.5 * modes[0]["f_exact_hz"])
                                            for k in range(result.probes.p.shape[1])]
     return result
 

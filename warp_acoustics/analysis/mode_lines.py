@@ -25,9 +25,9 @@ def blackman_harris(n: int) -> np.ndarray:
     return 0.35875 - 0.48829 * np.cos(k) + 0.14128 * np.cos(2 * k) - 0.01168 * np.cos(3 * k)
 
 
-def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4, f_lo: float = 0.0):
-    """Peaks (f_hz, amplitude) in (``f_lo``, ``f_hi``) of the windowed record, refined by maximising the windowed
-    DTFT. The record's windowed mean (the constant mode) is removed first."""
+def _candidates(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float, f_lo: float):
+    """(windowed record x, dt, frequencies, indices of the 16-fold padded spectrum's local maxima in (f_lo, f_hi)
+    above ``threshold`` times its largest value there)."""
     w = blackman_harris(t.size)
     x = (p - np.dot(p, w) / w.sum()) * w
     dt = t[1] - t[0]
@@ -35,8 +35,21 @@ def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float =
     mag = np.abs(np.fft.rfft(x, pad))
     freqs = np.fft.rfftfreq(pad, dt)
     top = mag[freqs < f_hi].max()
-    cand = [k for k in range(1, mag.size - 1) if f_lo < freqs[k] < f_hi and mag[k] >= mag[k - 1]
-            and mag[k] > mag[k + 1] and mag[k] > threshold * top]
+    k = np.arange(1, mag.size - 1)
+    keep = ((freqs[k] > f_lo) & (freqs[k] < f_hi) & (mag[k] >= mag[k - 1]) & (mag[k] > mag[k + 1])
+            & (mag[k] > threshold * top))
+    return x, dt, freqs, k[keep].tolist()
+
+
+def count_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4, f_lo: float = 0.0) -> int:
+    """How many peaks :func:`spectrum_peaks` finds (each of its candidates gives one), without refining them."""
+    return len(_candidates(t, p, f_hi, threshold, f_lo)[3])
+
+
+def spectrum_peaks(t: np.ndarray, p: np.ndarray, f_hi: float, threshold: float = 1e-4, f_lo: float = 0.0):
+    """Peaks (f_hz, amplitude) in (``f_lo``, ``f_hi``) of the windowed record, refined by maximising the windowed
+    DTFT. The record's windowed mean (the constant mode) is removed first."""
+    x, dt, freqs, cand = _candidates(t, p, f_hi, threshold, f_lo)
 
     uniform = np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0)
     powers = np.empty(t.size, dtype=np.complex128)
