@@ -361,12 +361,10 @@ class Simulation:
                                     self.medium, self.form, self.linear, self._share)
         if self._has_probes:
             probes = ProbeRecorder(st, self.probe_interval, self.medium.c0, self._probe_index, self._probe_table)
+        self._diffusion = self._make_diffusion(boundary)
         self.stepper = Stepper(st, self.structure, self.particles.n, self.medium, self.form, self.linear,
                                sources=self.sources, source_weights=self._source_weights, zones=self.zones,
-                               boundary=boundary, probes=probes, share=self._share)
-        self._diffusion = self._make_diffusion(boundary)
-        if self._diffusion is not None:
-            self.stepper.use_diffusion(self._diffusion)
+                               boundary=boundary, probes=probes, share=self._share, diffusion=self._diffusion)
         self._energy_kernel = eqn.make_aux_kernels(self.dim, self.scalar, self.form)[2]
         kernels = self.stepper.kernel_list() + [self._energy_kernel]
         t0 = time.perf_counter()

@@ -130,10 +130,41 @@ def store_density_media(i: int, drho: Any, rho0: Any, c0: Any, linear: int, form
         pr_out[i] = p
 
 
+# The wave of a driven plane-wave zone (solver/zone_kernels.py) at particle e of zone z: by the
+# angle-difference formula p = A sin(omega t - φ_e) = A (sin(omega t) cos φ_e - cos(omega t) sin φ_e),
+# φ_e = dir k (x_a - x_ref), with (cos φ_e, sin φ_e) stored per particle (float64) and sin, cos of omega t
+# evaluated by the thread that updates the particle. The zones' table (zone_kernels.TABLE_COLUMNS):
+# A, omega, dir k, x_ref, dir/(ρ0 c0), ρ0, c0.
+
+
+@wp.func
+def zone_times(clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, after_kick: int):
+    """(t1, t0, t2) of the half step, s (float64), read after the half step's launch set the clock.
+
+    After the drift (clock[1] = n + 1): t1 = t^{n+1}, t0 = t^n, t2 = t1. After a kick of length
+    τ = ``kick64`` (clock[0] = n): t1 = t^n + dt/2, t0 = t1 - τ, t2 = t^n.
+    """
+    t1 = wp.float64(clock[1]) * dt64
+    t0 = t1 - dt64
+    t2 = t1
+    if after_kick != 0:
+        t2 = wp.float64(clock[0]) * dt64
+        t1 = t2 + wp.float64(0.5) * dt64
+        t0 = t1 - kick64
+    return wp.vec3d(t1, t0, t2)
+
+
+@wp.func
+def wave_pressure(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs: wp.vec2d):
+    """p = A (sin(omega t) cos φ - cos(omega t) sin φ) of zone z at time ``t``, Pa."""
+    w = table[z, 1]
+    return table[z, 0] * (wp.sin(w * t) * cs[0] - wp.cos(w * t) * cs[1])
+
+
 _STEP = {}
 
 
-def make_step_kernels(structure, linear: bool, form: int = -1):
+def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = False):
     """(drift, kick) for ``structure`` (a structures.* object) and the formulation flag, cached.
 
     ``form`` -1: one medium (the weights hold m_j); else an index into INTERFACE_FORMS
@@ -143,8 +174,17 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
     summand reads nothing of j but u), the kick p alone; several, the drift takes the ρ0 and
     c0 arrays and the array its summand reads of j (ρ0/ρ for paper, Z for riemann, none for
     colagrossi and hu_adams), the kick ρ0 (paper) or 1/ρ (the others) and Z (riemann).
+
+    ``driven`` (one medium only): the particles of driven zones get their wave in the same launches
+    (δρ^{n+1} = p(t^{n+1}) / c0^2 in the drift; u^{n+1/2} = u(t^n + dt/2) and du/dt = 2 (u(t^n + dt/2) -
+    u(t^n)) / dt in the kick, zone_kernels' drive_density and drive_velocity), read through ``zmap`` (N,):
+    each particle's entry in the zones' driven lists (zone, (cos φ, sin φ)), -1 for the others. The values
+    are those the separate drive launches write, without their launches (a GPU step at small N costs
+    its launches).
     """
-    key = (structure.key, bool(linear), int(form))
+    if driven and form >= 0:
+        raise ValueError("driven zones in the step kernels are for one medium")
+    key = (structure.key, bool(linear), int(form), bool(driven))
     if key in _STEP:
         return _STEP[key]
     Arrays = structure.arrays_type
@@ -271,6 +311,79 @@ def make_step_kernels(structure, linear: bool, form: int = -1):
             a = L5(i, nb, pr, pr, vec())
             u[i] = u[i] + kick_dt * a
             du_dt[i] = a
+
+        if driven:
+            @wp.func
+            def driven_density(i: int, e: int, zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
+                               table: wp.array2d(dtype=wp.float64), clock: wp.array(dtype=wp.int32),
+                               dt64: wp.float64, drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s),
+                               pr_out: wp.array(dtype=s)):
+                # zone_kernels' drive_density; t^{n+1} from clock[0] + 1 (clock[1] is being set in this launch)
+                z = zone[e]
+                r0 = s(table[z, 5])
+                c0z = s(table[z, 6])
+                t1 = wp.float64(clock[0] + 1) * dt64
+                store_density(i, s(wave_pressure(table, z, t1, cs[e])) / (c0z * c0z), r0, c0z, LIN, drho_out,
+                              inv_rho_out, pr_out)
+
+            if LIN:
+                @wp.kernel(module="unique")
+                def drift_driven(nb: Arrays, drho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
+                          clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s, zmap: wp.array(dtype=wp.int32),
+                          zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
+                          table: wp.array2d(dtype=wp.float64), dt64: wp.float64,
+                          drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                    """δρ^{n+1} (drift_one, linearised rates), a driven zone's particles on their wave."""
+                    i = wp.tid()
+                    e = zmap[i]
+                    if e < 0:
+                        drift_one(i, nb, drho_in, drho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
+                    else:
+                        driven_density(i, e, zone, cs, table, clock, dt64, drho_out, inv_rho_out, pr_out)
+                        if i == 0:
+                            clock[1] = clock[0] + 1
+            else:
+                @wp.kernel(module="unique")
+                def drift_driven(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s),
+                          u: wp.array(dtype=vec), clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                          zmap: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
+                          table: wp.array2d(dtype=wp.float64), dt64: wp.float64,
+                          drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
+                    """δρ^{n+1} (drift_one, 1/ρ_j read), a driven zone's particles on their wave."""
+                    i = wp.tid()
+                    e = zmap[i]
+                    if e < 0:
+                        drift_one(i, nb, drho_in, inv_rho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
+                    else:
+                        driven_density(i, e, zone, cs, table, clock, dt64, drho_out, inv_rho_out, pr_out)
+                        if i == 0:
+                            clock[1] = clock[0] + 1
+
+            @wp.kernel(module="unique")
+            def kick_driven(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
+                     zmap: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
+                     table: wp.array2d(dtype=wp.float64), e_axis: wp.array(dtype=vec), dt64: wp.float64,
+                     two_over_dt: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec)):
+                """a = eq. (5); u += kick_dt a; clock[0] = clock[1]; a driven zone's particles on their wave
+                (zone_kernels' drive_velocity: t^n from clock[1], which this launch copies into clock[0])."""
+                i = wp.tid()
+                if i == 0:
+                    clock[0] = clock[1]
+                e = zmap[i]
+                if e < 0:
+                    a = L5(i, nb, pr, pr, vec())
+                    u[i] = u[i] + kick_dt * a
+                    du_dt[i] = a
+                else:
+                    z = zone[e]
+                    t2 = wp.float64(clock[1]) * dt64
+                    t1 = t2 + wp.float64(0.5) * dt64
+                    half = s(table[z, 4] * wave_pressure(table, z, t1, cs[e])) * e_axis[z]
+                    now = s(table[z, 4] * wave_pressure(table, z, t2, cs[e])) * e_axis[z]
+                    u[i] = half
+                    du_dt[i] = two_over_dt * (half - now)
+
+            drift, kick = drift_driven, kick_driven
 
     _STEP[key] = (drift, kick)
     return _STEP[key]

@@ -42,18 +42,27 @@ class Stepper:
         zones: zone_kernels.Zones or None.   boundary: a BoundaryStep or None.
         probes: a ProbeRecorder or None.
         share: ``share(*arrays)`` hands a half step's arrays to the halo (parallel/ranks.py).
+        diffusion: physics/diffusion.Diffusion around each drift, or None.
+    With one medium, no point source and no diffusion, the driven zones' particles get their wave in the
+    drift and the kick themselves (step_kernels.make_step_kernels(driven=True), Zones.fold_driven).
     """
 
     def __init__(self, state: StateArrays, structure, n_real: int, medium, form: int, linear: bool, *,
                  sources: Sequence = (), source_weights: Sequence = (), zones=None, boundary=None, probes=None,
-                 share=None):
+                 share=None, diffusion=None):
         s, dev = state.scalar, state.device
         self.state, self.structure, self.n_real = state, structure, int(n_real)
         self.medium, self.form, self.linear = medium, int(form), bool(linear)
         self.zones, self.boundary, self.probes = zones, boundary, probes
         self.share = share if share is not None else (lambda *arrays: None)
-        self.diffusion = None  # use_diffusion
-        self.drift_kernel, self.kick_kernel = eqn.make_step_kernels(structure, self.linear, self.form)
+        self.diffusion = diffusion  # physics/diffusion.Diffusion around each drift, or None
+        # one medium, nothing changing δρ after the drift (point sources, diffusion): the driven zones' particles
+        # get their wave inside the drift and the kick (two launches a step fewer; the same values)
+        self.zone_arrays = None
+        if zones is not None and zones.driven_count and self.form < 0 and not len(sources) and diffusion is None:
+            self.zone_arrays = zones.fold_driven(self.n_real)
+        self.drift_kernel, self.kick_kernel = eqn.make_step_kernels(structure, self.linear, self.form,
+                                                                    driven=self.zone_arrays is not None)
         self.derive_kernel, self.sync_kernel, _ = eqn.make_aux_kernels(state.dim, s, self.form)
         self.sources = []  # (indices, ŵ) on the device, per source
         self.inject_kernel = self.table = None
@@ -62,10 +71,6 @@ class Stepper:
             self.table = wp.array(source_table(sources), dtype=wp.float64, device=dev)
             self.sources = [(wp.array(i, dtype=wp.int32, device=dev), wp.array(w, dtype=s, device=dev))
                             for i, w in source_weights]
-
-    def use_diffusion(self, diffusion) -> None:
-        """Add the density diffusion (physics/diffusion.Diffusion) around each drift."""
-        self.diffusion = diffusion
 
     def kernel_list(self) -> list:
         """Every kernel the step and its parts launch (to load them before the run)."""
@@ -131,8 +136,9 @@ class Stepper:
         src, dst = st.cur, 1 - st.cur
         if self.diffusion is not None:
             self.diffusion.before_drift(st.drho[src])
+        folded = [] if self.zone_arrays is None else [*self.zone_arrays, wp.float64(dt)]
         wp.launch(self.drift_kernel, self.n_real, inputs=[self.structure.arrays, st.drho[src],
-                                                          *self.drift_arrays(src), s(dt)],
+                                                          *self.drift_arrays(src), s(dt), *folded],
                   outputs=[st.drho[dst], st.inv_rho[dst], st.pr], device=dev)
         if self.diffusion is not None:
             self.diffusion.after_drift(st.drho[src], st.drho[dst], st.inv_rho[dst], st.pr, s(m.rho0), s(m.c0),
@@ -153,8 +159,10 @@ class Stepper:
     def kick(self, kick: float, dt: float, opening: bool = False) -> None:
         """u += ``kick`` a(δρ) (eq. (5)) and what follows it (module doc); ``opening``: the half-kick at t = 0."""
         st = self.state
+        folded = [] if self.zone_arrays is None else [*self.zone_arrays, self.zones.e_axis, wp.float64(dt),
+                                                          st.scalar(2.0 / dt)]
         wp.launch(self.kick_kernel, self.n_real,
-                  inputs=[self.structure.arrays, st.pr, st.clock, st.scalar(kick), *self.kick_arrays()],
+                  inputs=[self.structure.arrays, st.pr, st.clock, st.scalar(kick), *self.kick_arrays(), *folded],
                   outputs=[st.u, st.du_dt], device=st.device)
         if self.zones is not None:
             self.zones.after_kick(dt, kick, st.clock, st.u, st.du_dt)

@@ -49,7 +49,7 @@ import warp as wp
 
 from warp_acoustics.model.boundaries import Layer, Profile, Wall, zone_profile, zone_relaxation_rate
 from warp_acoustics.physics.equations import store_density
-from warp_acoustics.solver.step_kernels import store_density_media
+from warp_acoustics.solver.step_kernels import store_density_media, wave_pressure, zone_times
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.sources import SourceZone
 from warp_acoustics import validation
@@ -245,32 +245,11 @@ def restrict_zones(prepared: PreparedZones, loc: np.ndarray, keep: np.ndarray) -
 # The wave at particle e of zone z and time t is, by the angle-difference formula,
 #     p = A sin(omega t - φ_e) = A (sin(omega t) cos φ_e - cos(omega t) sin φ_e),  φ_e = dir k (x_a - x_ref),
 # so (cos φ_e, sin φ_e) are stored once per particle (float64, on the host) and each thread evaluates
-# sin and cos of omega t at the half step's time levels (:func:`zone_times`) in the launch that updates
+# sin and cos of omega t at the half step's time levels (step_kernels.zone_times) in the launch that updates
 # its particle: no launch of its own for the phases (on a GPU a step's cost at small N is its launches).
-
-
-@wp.func
-def zone_times(clock: wp.array(dtype=wp.int32), dt64: wp.float64, kick64: wp.float64, after_kick: int):
-    """(t1, t0, t2) of the half step, s (float64).
-
-    After the drift (clock[1] = n + 1): t1 = t^{n+1}, t0 = t^n, t2 = t1. After a kick of length
-    τ = ``kick64`` (clock[0] = n): t1 = t^n + dt/2, t0 = t1 - τ, t2 = t^n.
-    """
-    t1 = wp.float64(clock[1]) * dt64
-    t0 = t1 - dt64
-    t2 = t1
-    if after_kick != 0:
-        t2 = wp.float64(clock[0]) * dt64
-        t1 = t2 + wp.float64(0.5) * dt64
-        t0 = t1 - kick64
-    return wp.vec3d(t1, t0, t2)
-
-
-@wp.func
-def wave_pressure(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs: wp.vec2d):
-    """p = A (sin(omega t) cos φ - cos(omega t) sin φ) of zone z at time ``t``, Pa."""
-    w = table[z, 1]
-    return table[z, 0] * (wp.sin(w * t) * cs[0] - wp.cos(w * t) * cs[1])
+# With one medium the driven particles get their wave inside the drift and the kick themselves
+# (step_kernels.make_step_kernels(driven=True), :meth:`Zones.fold_driven`): the drive launches below
+# then serve several media and the runs that add to δρ after the drift (diffusion, point sources).
 
 
 @wp.func
@@ -403,6 +382,27 @@ class Zones:
         self._x = x
         self.kernels = make_zone_kernels(dim, scalar, form)
         self._factor = self._half_factor = None
+        self._zmap = None  # fold_driven: each particle's entry in the driven lists, -1 for the others
+
+    @property
+    def driven_count(self) -> int:
+        """The driven entries (particles on their wave, not relaxed)."""
+        return int(self._driven.shape[0])
+
+    def fold_driven(self, n: int) -> list:
+        """Hand the driven particles to the step kernels (step_kernels.make_step_kernels(driven=True)) of a run
+        of ``n`` particles: :meth:`after_drift` and :meth:`after_kick` then launch only the relaxed ones.
+        Returns the arrays the drift reads after the clock's and medium's (zmap, zone, (cos φ, sin φ), table);
+        the kick reads those and :meth:`e_axis`."""
+        zmap = np.full(int(n), -1, dtype=np.int32)
+        zmap[self.prepared.driven] = np.arange(len(self.prepared.driven), dtype=np.int32)
+        self._zmap = wp.array(zmap, dtype=wp.int32, device=self.device)
+        return [self._zmap, self._driven_zone, self._driven_cs, self._table]
+
+    @property
+    def e_axis(self):
+        """Each zone's axis as a unit vector (Z,) on the device."""
+        return self._e_axis
 
     def _cos_sin(self, x, idx, zid) -> np.ndarray:
         """(cos φ, sin φ) per entry, φ = dir k (x_a - x_ref) of its zone (float64, (E, 2))."""
@@ -438,7 +438,7 @@ class Zones:
             wp.launch(k["relax_density"], self._relaxed.shape[0],
                       inputs=[self._relaxed, self._relaxed_zone, self._relaxed_cs, *self._factor, self._table,
                               clock, wp.float64(dt), self.linear, drho_old], outputs=out, device=dev)
-        if self._driven.shape[0]:
+        if self._driven.shape[0] and self._zmap is None:
             wp.launch(k["drive_density"], self._driven.shape[0],
                       inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, clock, wp.float64(dt),
                               self.linear], outputs=out, device=dev)
@@ -457,7 +457,7 @@ class Zones:
                       inputs=[self._relaxed, self._relaxed_zone, self._relaxed_cs, *factors, self._table,
                               clock, wp.float64(dt), wp.float64(kick), self._e_axis, s(kick)], outputs=[u, du_dt],
                       device=dev)
-        if self._driven.shape[0]:
+        if self._driven.shape[0] and self._zmap is None:
             wp.launch(k["drive_velocity"], self._driven.shape[0],
                       inputs=[self._driven, self._driven_zone, self._driven_cs, self._table, clock, wp.float64(dt),
                               wp.float64(kick), self._e_axis, s(2.0 / dt)], outputs=[u, du_dt], device=dev)
@@ -472,4 +472,5 @@ class Zones:
         """The device arrays held (for memory accounting)."""
         out = [self._table, self._e_axis, self._driven, self._driven_zone, self._driven_cs,
                self._relaxed, self._relaxed_zone, self._relaxed_cs]
-        return out + list(self._factor or []) + list(self._half_factor or [])
+        return out + list(self._factor or []) + list(self._half_factor or []) + ([self._zmap] if self._zmap is not None
+                                                                                  else [])
