@@ -30,6 +30,12 @@ from warp_acoustics.solver import step_kernels as eqn
 from warp_acoustics.solver.state_arrays import StateArrays
 
 
+#: fold the driven zones into the drift and the kick: None (default) on a GPU only (a step there at small N costs
+#: its launches; on the CPU each particle's map read costs more than two launches save); True or False: on
+#: every device or on none (the tests compare the two paths)
+FOLD_ZONES = None
+
+
 class Stepper:
     """The leapfrog step on ``state`` over ``structure``.
 
@@ -59,7 +65,8 @@ class Stepper:
         # one medium, nothing changing δρ after the drift (point sources, diffusion): the driven zones' particles
         # get their wave inside the drift and the kick (two launches a step fewer; the same values)
         self.zone_arrays = None
-        if zones is not None and zones.driven_count and self.form < 0 and not len(sources) and diffusion is None:
+        if (zones is not None and zones.driven_count and self.form < 0 and not len(sources) and diffusion is None
+                and (wp.get_device(state.device).is_cuda if FOLD_ZONES is None else FOLD_ZONES)):
             self.zone_arrays = zones.fold_driven(self.n_real)
         self.drift_kernel, self.kick_kernel = eqn.make_step_kernels(structure, self.linear, self.form,
                                                                     driven=self.zone_arrays is not None)
