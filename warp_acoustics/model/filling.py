@@ -25,7 +25,13 @@ inside the fluid with an isometry L_g (x_m - c_g = L_g (x_g - c_g)), Marrone et 
   sd(x_g)): x_m is then the deepest point (most negative sd) of the chord from c_g to the mirror,
   sampled at 64 points, L_g kept: inside the fluid, and no farther from c_g than x_g is.
 
-Re-entrant corners need no rule of their own: a ghost there is nearer one face than the other,
+* on an edge or a vertex of a 3D mesh (the domain's ``kinks``: the normals of the faces meeting at
+  c_g, off each face's normal line): L_g = I - 2 P_g with P_g the projector onto the span of those
+  normals, x_m = c_g + L_g (x_g - c_g): on a right-angled edge the two faces' mirrors in turn, at a
+  vertex of three the point reflection (the 2D corner's rule, in the normals' span);
+
+Every step above is the same for d = 2 and d = 3: the lattice, the split by sd, the mirror in the
+local tangent line (2D) or plane (3D). Re-entrant corners need no rule of their own: a ghost there is nearer one face than the other,
 and its mirror in that face lies in the fluid. A ghost whose mirror point is not in the fluid
 (a domain thinner than a support) is refused (ConfigError naming ``dx``).
 
@@ -103,7 +109,7 @@ def lattice(lo, hi, dx, origin=None) -> np.ndarray:
     axes = [origin[a] + dx * np.arange(np.floor((lo[a] - origin[a]) / dx), np.ceil((hi[a] - origin[a]) / dx) + 1)
             for a in range(d)]
     grids = np.meshgrid(*axes, indexing="ij")
-    return np.stack([g.T.reshape(-1) if d == 2 else g.transpose(2, 1, 0).reshape(-1) for g in grids], axis=-1)
+    return np.stack([g.transpose(tuple(range(d))[::-1]).reshape(-1) for g in grids], axis=-1)
 
 
 def fill(domain, dx, radius, origin=None) -> Filling:
@@ -115,7 +121,8 @@ def fill(domain, dx, radius, origin=None) -> Filling:
     d = domain.dim
     lo, hi = domain.bounds()
     pts = lattice(np.asarray(lo) - radius - dx, np.asarray(hi) + radius + dx, dx, origin)
-    sd = domain.signed_distance(pts)
+    within = getattr(domain, "signed_distance_within", None)
+    sd = within(pts, radius) if within is not None else domain.signed_distance(pts)
     tol = 1e-7 * radius
     fluid = sd <= tol
     if not np.any(fluid):
@@ -149,6 +156,10 @@ def fill(domain, dx, radius, origin=None) -> Filling:
         at_corner[near] = out | ~on_face_line[near]    # on a face's normal line: that face's mirror, if inside
         mirror[near] = xm
         maps[at_corner] = -np.eye(d)
+    kinks = getattr(domain, "kinks", None)
+    if kinks is not None and g:
+        edge = _mirror_through_kinks(kinks(c), gx, c, n, mirror, maps)
+        at_corner |= edge
     out = domain.signed_distance(mirror) > tol if g else np.zeros(0, dtype=bool)
     if np.any(out):                       # near a sharp corner: the deepest point of the chord c_g -> x_m
         s = np.linspace(0.0, 1.0, 65)[1:]
@@ -165,6 +176,25 @@ def fill(domain, dx, radius, origin=None) -> Filling:
     return Filling(x=x, volume=np.full(x.shape[0], dx**d), ghost_x=gx, ghost_volume=np.full(g, dx**d), ghost_sd=gsd,
                    closest=c, normal=n, mirror=mirror, maps=maps, at_corner=at_corner, dx=dx, radius=radius,
                    domain=domain)
+
+
+def _mirror_through_kinks(normals, gx, c, n, mirror, maps) -> np.ndarray:
+    """Ghosts whose closest point c lies on an edge or a vertex (``normals`` (G, K, d): the outward normals of the
+    distinct faces meeting at c, NaN-padded) and off every such face's normal line: L_g = I - 2 P_g, P_g the
+    projector onto the span of those normals (a right-angled edge's two mirrors in turn; -I at a vertex whose
+    normals span R^d, as at a 2D corner), x_m = c + L_g (x_g - c). ``mirror`` and ``maps`` are updated in place;
+    returns the (G,) mask of those ghosts."""
+    valid = ~np.isnan(normals[:, :, 0])
+    nz = np.where(valid[:, :, None], normals, 0.0)
+    on_line = np.any(np.sum(n[:, None, :] * nz, axis=2) > 1.0 - 1e-9, axis=1)
+    edge = (valid.sum(axis=1) > 1) & ~on_line
+    d = gx.shape[1]
+    for k in np.nonzero(edge)[0]:
+        u, sv, _ = np.linalg.svd(nz[k][valid[k]].T, full_matrices=False)
+        basis = u[:, sv > 1e-6]
+        maps[k] = np.eye(d) - 2.0 * basis @ basis.T
+        mirror[k] = c[k] + maps[k] @ (gx[k] - c[k])
+    return edge
 
 
 # ---- interpolation -------------------------------------------------------------------------------

@@ -19,7 +19,13 @@ plus ``bounds()`` ((d,), (d,) corners of a box holding Ω, m), ``dim`` and ``che
 any shapely (Multi)Polygon — polygons with holes (:func:`polygon`), boxes (:func:`box`), unions
 and differences of boxes and discs (:func:`union`, :func:`difference`; a disc inside a union is
 the polygon of ``segments`` chords, whose sagitta R (1 - cos(π / segments)) bounds its distance
-error, and π / segments its normal's angle). 3D domains (spheres, closed triangle meshes) are meant to answer the same questions.
+error, and π / segments its normal's angle). 3D domains answer the same questions: :class:`Sphere`,
+exact (the d = 3 :class:`Ball`, of which :class:`Disc` is d = 2), and closed triangle meshes
+(:func:`mesh`: model/meshes.py's MeshDomain, from STL, OBJ or PLY files).
+
+A domain may also answer ``kinks(c)`` (meshes do): at surface points c (G, d), the outward unit
+normals of the distinct faces that meet there ((G, K, d), NaN-padded; one row where c lies inside
+a face). model/filling.py mirrors a ghost whose closest point is an edge or a vertex through it.
 
 Bad geometry is refused in one line (ConfigError naming the parameter): a self-intersecting
 polygon, an empty one, and (``check_thickness``) a domain or a passage narrower than a kernel
@@ -102,11 +108,21 @@ class Domain:
         raise NotImplementedError
 
 
-class Disc(Domain):
-    """The disc |x - centre| <= radius (m), exact: sd = |x - c| - R, c(x) = centre + R (x - centre) / |x - centre|."""
+class Ball(Domain):
+    """The ball |x - centre| <= radius (m) in d = len(centre) dimensions, exact: sd = |x - c| - R,
+    c(x) = centre + R (x - centre) / |x - centre|, n(x) = (x - centre) / |x - centre|."""
+
+    dims = (2, 3)
 
     def __init__(self, centre, radius):
-        self.centre = _points(centre, 2)[0]
+        try:
+            d = int(np.asarray(centre, dtype=np.float64).size)
+        except (TypeError, ValueError):
+            d = 0
+        if d not in self.dims:
+            raise ConfigError("centre", f"must be {' or '.join(map(str, self.dims))} coordinates in m, got {centre!r}")
+        self.dim = d
+        self.centre = _points(centre, d)[0]
         self.radius = positive("radius", radius)
         self.tol = 1e-12 * self.radius
 
@@ -114,21 +130,32 @@ class Disc(Domain):
         return self.centre - self.radius, self.centre + self.radius
 
     def signed_distance(self, x):
-        x = _points(x, 2)
+        x = _points(x, self.dim)
         return np.sqrt(np.sum((x - self.centre) ** 2, axis=1)) - self.radius
 
     def closest_point(self, x):
-        x = _points(x, 2)
+        x = _points(x, self.dim)
         v = x - self.centre
         r = np.sqrt(np.sum(v * v, axis=1))
         if np.any(r == 0.0):
-            raise ConfigError("x", "the centre of a disc has no closest surface point")
+            raise ConfigError("x", f"the centre of a {type(self).__name__.lower()} has no closest surface point")
         return self.centre + self.radius * v / r[:, None]
 
     def normal(self, x):
-        x = _points(x, 2)
+        x = _points(x, self.dim)
         v = x - self.centre
         return v / np.sqrt(np.sum(v * v, axis=1))[:, None]
+
+    def check_thickness(self, radius: float, name: str = "dx") -> None:
+        if 2.0 * self.radius <= radius:
+            raise ConfigError(name, f"the {type(self).__name__.lower()}'s diameter ({2 * self.radius:g} m) is not wider "
+                              f"than the kernel support ({radius:.4g} m); refine dx")
+
+
+class Disc(Ball):
+    """The disc |x - centre| <= radius (m), centre (2,): :class:`Ball` in 2D."""
+
+    dims = (2,)
 
     def geometry(self, segments: int = DISC_SEGMENTS):
         """The disc as a shapely polygon of ``segments`` chords (for unions, differences and figures)."""
@@ -136,10 +163,11 @@ class Disc(Domain):
 
         return shapely.Point(*self.centre).buffer(self.radius, quad_segs=max(1, segments // 4))
 
-    def check_thickness(self, radius: float, name: str = "dx") -> None:
-        if 2.0 * self.radius <= radius:
-            raise ConfigError(name, f"the disc's diameter ({2 * self.radius:g} m) is not wider than the kernel support "
-                              f"({radius:.4g} m); refine dx")
+
+class Sphere(Ball):
+    """The sphere (solid ball) |x - centre| <= radius (m), centre (3,): :class:`Ball` in 3D."""
+
+    dims = (3,)
 
 
 class PolygonDomain(Domain):
@@ -256,6 +284,18 @@ def box(lo, hi) -> PolygonDomain:
 def disc(centre, radius) -> Disc:
     """The exact disc of ``radius`` (m) about ``centre`` ((2,), m)."""
     return Disc(centre, radius)
+
+
+def sphere(centre, radius) -> Sphere:
+    """The exact sphere (solid ball) of ``radius`` (m) about ``centre`` ((3,), m)."""
+    return Sphere(centre, radius)
+
+
+def mesh(path):
+    """The closed triangle mesh in the file ``path`` (STL, OBJ or PLY; m) as a 3D domain (model/meshes.py)."""
+    from warp_acoustics.model.meshes import MeshDomain
+
+    return MeshDomain.from_file(path)
 
 
 def _geometry(shape, segments):

@@ -1,5 +1,6 @@
 """Exact acoustic modes of a circular room (2D): p_mn(r, θ, t) = J_m(k_mn r) cos(m θ + φ) cos(2π f_mn t); the
-tabulated modes of the L-shaped room and the exact ones of a rectangle (below).
+tabulated modes of the L-shaped room, the exact ones of a rectangle or a box, and those of a spherical room
+(below: f_ln = c0 x_ln / (2 π R), x_ln the zeros of j_l' (rigid) or j_l (release), multiplicity 2 l + 1).
 
 For a disc of radius R and sound speed c0 the modes of the wave equation are separable in polar
 coordinates; the wall condition fixes k_mn = z_mn / R and
@@ -124,22 +125,35 @@ def l_shape_mode_frequencies(side: float, c0: float = 343.0, wall: str = "rigid"
     return rows
 
 
+#: the mode indices of a box's axes (x, y, z)
+BOX_INDICES = ("m", "n", "q")
+
+
 def rectangle_mode_frequencies(lengths, n_modes: int = 10, c0: float = 343.0, wall: str = "rigid") -> list:
-    """The ``n_modes`` lowest distinct mode frequencies of the rectangle [0, Lx] x [0, Ly] (``lengths`` m), ``wall``
-    rigid (p = cos(m π x / Lx) cos(n π y / Ly), m, n >= 0, the constant mode left out) or release (sines, m, n >= 1):
-    each {m, n, multiplicity, f_hz}, f = (c0 / 2) sqrt((m / Lx)^2 + (n / Ly)^2), lowest first (ties by m)."""
+    """The ``n_modes`` lowest distinct mode frequencies of the rectangle [0, Lx] x [0, Ly] (or the box
+    [0, Lx] x [0, Ly] x [0, Lz]; ``lengths`` m), ``wall`` rigid (p = cos(m π x / Lx) cos(n π y / Ly) (cos(q π z / Lz)),
+    indices >= 0, the constant mode left out) or release (sines, indices >= 1): each {m, n, (q,) multiplicity, f_hz},
+    f = (c0 / 2) sqrt((m / Lx)^2 + (n / Ly)^2 (+ (q / Lz)^2)), lowest first (ties by m, then n)."""
+    import itertools
+
     choice("wall", wall, WALLS)
-    lx, ly = (positive("lengths", float(v)) for v in lengths)
+    try:
+        lengths = [float(v) for v in lengths]
+    except (TypeError, ValueError):
+        lengths = []
+    if len(lengths) not in (2, 3):
+        raise ConfigError("lengths", "must be the 2 or 3 side lengths of a rectangle or a box, m")
+    lengths = [positive("lengths", v) for v in lengths]
     n_modes = positive_int("n_modes", n_modes)
     c0 = positive("c0", c0)
     first = 0 if wall == "rigid" else 1
+    names = BOX_INDICES[:len(lengths)]
     rows = []
-    for m in range(first, n_modes + 2):
-        for n in range(first, n_modes + 2):
-            if m == 0 and n == 0:
-                continue
-            rows.append(dict(m=m, n=n, f_hz=0.5 * c0 * math.hypot(m / lx, n / ly)))
-    rows.sort(key=lambda r: (r["f_hz"], r["m"]))
+    for idx in itertools.product(range(first, n_modes + 2), repeat=len(lengths)):
+        if not any(idx):
+            continue
+        rows.append(dict(zip(names, idx), f_hz=0.5 * c0 * math.sqrt(sum((k / ln) ** 2 for k, ln in zip(idx, lengths)))))
+    rows.sort(key=lambda r: (r["f_hz"],) + tuple(r[k] for k in names[:-1]))
     lines = []
     for r in rows:
         if lines and abs(r["f_hz"] / lines[-1]["f_hz"] - 1.0) < _SAME_LINE_REL:
@@ -147,3 +161,55 @@ def rectangle_mode_frequencies(lengths, n_modes: int = 10, c0: float = 343.0, wa
             continue
         lines.append(dict(r, multiplicity=1))
     return lines[:n_modes]
+
+
+# ---- the spherical room ---------------------------------------------------------------------------------------------
+
+def spherical_bessel_zeros(l: int, n: int, derivative: bool = False) -> np.ndarray:
+    """The ``n`` lowest positive zeros of the spherical Bessel function j_l (or of j_l' where ``derivative``; the zero
+    of j_0' at x = 0 left out): sign changes on a grid of step 0.05 (zeros of j_l and j_l' are more than 2 apart)
+    refined by Brent's method to 1e-14."""
+    from scipy.optimize import brentq
+    from scipy.special import spherical_jn
+
+    f = lambda x: spherical_jn(l, x, derivative=derivative)  # noqa: E731
+    out = []
+    x0 = 1e-6
+    while len(out) < n:
+        grid = np.arange(x0, x0 + 20.0 + 1e-12, 0.05)
+        v = f(grid)
+        for k in np.nonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)[0]:
+            out.append(brentq(f, grid[k], grid[k + 1], xtol=1e-14, rtol=1e-15))
+            if len(out) == n:
+                break
+        x0 = grid[-1]
+    return np.asarray(out)
+
+
+def sphere_mode_zeros(wall: str, n_modes: int) -> list:
+    """The ``n_modes`` lowest distinct x_ln of a spherical room, each {l, n, z, multiplicity = 2 l + 1}, lowest
+    first: the zeros of j_l' (rigid; the constant mode left out, n counts from 1 for every l) or of j_l (release)."""
+    choice("wall", wall, WALLS)
+    n_modes = positive_int("n_modes", n_modes)
+    rows = []
+    l = 0
+    while True:
+        z = spherical_bessel_zeros(l, n_modes, derivative=(wall == "rigid"))
+        if rows and len(rows) >= n_modes and z[0] > sorted(r["z"] for r in rows)[n_modes - 1]:
+            break
+        rows += [dict(l=l, n=k + 1, z=float(v), multiplicity=2 * l + 1) for k, v in enumerate(z)]
+        l += 1
+    rows.sort(key=lambda r: (r["z"], r["l"]))
+    return rows[:n_modes]
+
+
+def sphere_mode_frequencies(radius: float, n_modes: int = 10, c0: float = 343.0, wall: str = "rigid") -> list:
+    """The ``n_modes`` lowest distinct mode frequencies of a spherical room of ``radius`` (m), c0 (m/s), ``wall``
+    rigid or release: p_lmn = j_l(x_ln r / R) Y_lm(θ, φ) cos(2π f t), each {l, n, z, multiplicity, f_hz} with
+    f_hz = c0 x_ln / (2 π R), lowest first."""
+    radius = positive("radius", radius)
+    c0 = positive("c0", c0)
+    out = sphere_mode_zeros(wall, n_modes)
+    for r in out:
+        r["f_hz"] = c0 * r["z"] / (2.0 * math.pi * radius)
+    return out
