@@ -47,7 +47,7 @@ N_MODES = 10
 SHELLS = (0.45, 0.65, 0.85)
 N_PROBES = 64
 WALLS = ("rigid", "release")
-DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.5, amplitude=1.0)
+DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.2, amplitude=1.0)
 #: the method (the disc room's)
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, diffusion_form="antuono",
                        cfl=1.4)
@@ -94,7 +94,7 @@ def real_harmonics(l: int, u) -> np.ndarray:
     return np.asarray(out)
 
 
-def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.5, amplitude=1.0) -> FieldScene:
+def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.2, amplitude=1.0) -> FieldScene:
     """The spherical room at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s, t_end s."""
     for name, value in (("radius", radius), ("c0", c0), ("rho0", rho0), ("ppw", ppw), ("t-end", t_end),
                         ("amplitude", amplitude)):

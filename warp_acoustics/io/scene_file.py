@@ -37,6 +37,10 @@ probes must lie inside the polygon. The room is filled and closed at the run's s
 (scenes/modal.py: interpolated ghosts mirrored across the local surface), so :attr:`SceneFile.build` makes its
 scene from the run's config; a room narrower than a kernel support there is refused naming ``geometry.polygon``.
 ``warp-acoustics run FILE --modes N`` measures its N lowest spectral lines (scenes/modal.py).
+A 3D file gives its shaped room as ``[geometry]`` mesh = "FILE" (a closed triangle surface, STL, OBJ or PLY, m;
+the path relative to the scene file) and wall = "rigid" | "release" (model/meshes.py); an open mesh, an
+unreadable file or a room thinner than a kernel support is refused in one line naming ``geometry.mesh`` and the
+mesh file.
 """
 
 from __future__ import annotations
@@ -462,11 +466,12 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     description = _str(r, "scene", None, s, "description", "")
     if geometry is not None:
         domain, wall = geometry
+        geometry_key = "polygon" if dim == 2 else "mesh"
         for table, key, points in (("pulses", "center", [c for c, _, _ in pulses]), ("probes", "x", probes),
                                    ("sources", "position", [src.position for src in sources])):
             for i, x in enumerate(points):
                 if not domain.contains(np.asarray(x, dtype=np.float64)[None, :])[0]:
-                    r.fail(table, i, key, f"{list(x)} lies outside the [geometry] polygon")
+                    r.fail(table, i, key, f"{list(x)} lies outside the [geometry] {geometry_key}")
 
         file_t_end = t_end
 
@@ -480,7 +485,7 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
             except ConfigError as e:
                 if e.parameter != "dx":
                     raise
-                r.fail("geometry", None, "polygon", f"at dx = {config.dx:g} m: {e.message}")
+                r.fail("geometry", None, geometry_key, f"at dx = {config.dx:g} m: {e.message}")
 
         return SceneFile(r.path, None, method, output, description, build=build, name=name, dim=dim)
     scene = free_field_scene(name, box, medium, t_end, p_ref, sources, pulses, walls, layers,
@@ -502,11 +507,30 @@ def _points(r, table, key, value, what) -> list:
 
 
 def _geometry(r, data, dim):
-    """The [geometry] table: (shapes.PolygonDomain, wall kind); a bad polygon refused naming its key."""
+    """The [geometry] table: (a shapes domain, wall kind): a polygon (2D) or a mesh file (3D, its path relative to the
+    scene file); bad geometry refused naming its key (a bad mesh file: naming the file too)."""
     g = _table(r, data, "geometry")
-    _keys(r, "geometry", None, g, ("polygon", "holes", "wall"))
+    _keys(r, "geometry", None, g, ("polygon", "holes", "mesh", "wall"))
+    if "mesh" in g:
+        if dim != 3:
+            r.fail("geometry", None, "mesh", f"a [geometry] mesh (a closed triangle surface) needs dimension = 3, "
+                   f"got {dim}")
+        for key in ("polygon", "holes"):
+            if key in g:
+                r.fail("geometry", None, key, "a [geometry] mesh is the whole room: leave polygon and holes out")
+        if not isinstance(g["mesh"], str) or not g["mesh"]:
+            r.fail("geometry", None, "mesh", f"must be the path of an STL, OBJ or PLY file, got {g['mesh']!r}")
+        path = Path(g["mesh"])
+        if not path.is_absolute():
+            path = Path(r.path).parent / path
+        wall = _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
+        try:
+            domain = shapes.mesh(path)
+        except ConfigError as e:
+            r.fail("geometry", None, "mesh", f"{e.parameter}: {e.message}")
+        return domain, wall
     if dim != 2:
-        r.fail("scene", None, "dimension", f"a [geometry] polygon needs dimension = 2, got {dim}")
+        r.fail("scene", None, "dimension", f"a [geometry] polygon needs dimension = 2, got {dim} (3D: mesh = \"FILE\")")
     if "polygon" not in g:
         r.fail("geometry", None, "polygon", "is required: the room's outline as [[x, y], ...] (m)")
     exterior = _points(r, "geometry", "polygon", g["polygon"], "the room's outline")

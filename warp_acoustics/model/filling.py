@@ -25,9 +25,9 @@ inside the fluid with an isometry L_g (x_m - c_g = L_g (x_g - c_g)), Marrone et 
   sd(x_g)): x_m is then the deepest point (most negative sd) of the chord from c_g to the mirror,
   sampled at 64 points, L_g kept: inside the fluid, and no farther from c_g than x_g is.
 
-* on an edge or a vertex of a 3D mesh (the domain's ``kinks``: the normals of the faces meeting at
-  c_g, off each face's normal line): L_g = I - 2 P_g with P_g the projector onto the span of those
-  normals, x_m = c_g + L_g (x_g - c_g): on a right-angled edge the two faces' mirrors in turn, at a
+* on an edge or a vertex of a 3D mesh (the domain's ``kinks``: the normals n_f of the faces meeting at
+  c_g), where the ghost lies beyond two or more of them ((x_g - c_g) · n_f > 0): L_g = I - 2 P_g with
+  P_g the projector onto the span of those normals, x_m = c_g + L_g (x_g - c_g): on a right-angled edge the two faces' mirrors in turn, at a
   vertex of three the point reflection (the 2D corner's rule, in the normals' span);
 
 Every step above is the same for d = 2 and d = 3: the lattice, the split by sd, the mirror in the
@@ -179,18 +179,20 @@ def fill(domain, dx, radius, origin=None) -> Filling:
 
 
 def _mirror_through_kinks(normals, gx, c, n, mirror, maps) -> np.ndarray:
-    """Ghosts whose closest point c lies on an edge or a vertex (``normals`` (G, K, d): the outward normals of the
-    distinct faces meeting at c, NaN-padded) and off every such face's normal line: L_g = I - 2 P_g, P_g the
-    projector onto the span of those normals (a right-angled edge's two mirrors in turn; -I at a vertex whose
-    normals span R^d, as at a 2D corner), x_m = c + L_g (x_g - c). ``mirror`` and ``maps`` are updated in place;
-    returns the (G,) mask of those ghosts."""
+    """Ghosts whose closest point c lies on an edge or a vertex: ``normals`` (G, K, d) the outward normals of the
+    distinct faces meeting at c, NaN-padded. The faces the ghost lies beyond, (x_g - c) · n_f > 0, are those whose
+    mirrors take part; where two or more do, L_g = I - 2 P_g, P_g the projector onto the span of their normals
+    (a right-angled edge's two mirrors in turn; -I at a vertex whose normals span R^d, as at a 2D corner), and
+    x_m = c + L_g (x_g - c). ``mirror`` and ``maps`` are updated in place; returns the (G,) mask of those ghosts."""
     valid = ~np.isnan(normals[:, :, 0])
     nz = np.where(valid[:, :, None], normals, 0.0)
-    on_line = np.any(np.sum(n[:, None, :] * nz, axis=2) > 1.0 - 1e-9, axis=1)
-    edge = (valid.sum(axis=1) > 1) & ~on_line
+    v = gx - c
+    r = np.sqrt(np.sum(v * v, axis=1))
+    beyond = valid & (np.sum(v[:, None, :] * nz, axis=2) > 1e-9 * r[:, None])
+    edge = beyond.sum(axis=1) > 1
     d = gx.shape[1]
     for k in np.nonzero(edge)[0]:
-        u, sv, _ = np.linalg.svd(nz[k][valid[k]].T, full_matrices=False)
+        u, sv, _ = np.linalg.svd(nz[k][beyond[k]].T, full_matrices=False)
         basis = u[:, sv > 1e-6]
         maps[k] = np.eye(d) - 2.0 * basis @ basis.T
         mirror[k] = c[k] + maps[k] @ (gx[k] - c[k])

@@ -188,7 +188,8 @@ class MeshDomain(Domain):
         nb = max(1, int(math.ceil(math.sqrt(2.0 * self.faces.shape[0]))))
         self._bin_lo, self._bin_size, self._nb = lo, span / nb, nb
         tri = np.stack([self._a, self._b, self._c], axis=1)[:, :, :2]
-        area2 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        area2 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
         keep = np.nonzero(np.abs(area2) > 1e-14 * float(np.max(span)) ** 2)[0]   # vertical faces: no ray crosses
         i0 = np.clip(((tri[keep].min(axis=1) - lo) / self._bin_size).astype(np.int64), 0, nb - 1)
         i1 = np.clip(((tri[keep].max(axis=1) - lo) / self._bin_size).astype(np.int64), 0, nb - 1)
@@ -282,5 +283,5 @@ class MeshDomain(Domain):
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
         sd = self.signed_distance_within(pts, 0.5 * radius)
         if not np.any(sd < -0.5 * radius):
-            raise ConfigError(self.name, f"is nowhere thicker than the kernel support ({radius:.4g} m); refine dx "
-                              f"({name})")
+            raise ConfigError(name, f"the mesh {self.name} is nowhere thicker than the kernel support "
+                              f"({radius:.4g} m); refine dx")

@@ -2,7 +2,7 @@
 
 :func:`shaped_room_scene` fills a domain (model/shapes.py) at the run's spacing and kernel (model/filling.py: the
 square lattice clipped to the shape, wall ghosts within one kernel support of the surface) and closes it by a
-``rigid`` or ``release`` wall of interpolated ghosts (``mirror`` model: first-order MLS at each ghost's mirror
+``rigid`` or ``release`` wall of interpolated ghosts (2D or 3D: a polygon or a closed mesh) (``mirror`` model: first-order MLS at each ghost's mirror
 point across the local surface, Marrone et al. 2011; solver/ghost_walls.py). Its initial state: Gaussian pressure
 pulses p0 = Σ A exp(-|x - c|^2 / (2 σ^2)) (Pa) at rest. Its probes (SPH-interpolated, every step) are the given
 positions, or, where none are given, :data:`N_PROBES` points of the Halton sequence (bases 2, 3) over the domain's
@@ -18,7 +18,8 @@ below.
 Exact lines known for a polygon (:func:`known_lines`): an axis-aligned rectangle (cosines or sines,
 physics/modes.rectangle_mode_frequencies: rows {m, n, ...}) and an L-shaped room, the square of side L less one
 quadrant, in any of its four orientations (physics/modes.l_shape_mode_frequencies: rows {n, ...}, n the index of
-the eigenvalue; five tabulated eigenvalues per wall).
+the eigenvalue; five tabulated eigenvalues per wall); in 3D a mesh that is an axis-aligned box (its volume that of
+its bounding box: rows {m, n, q, ...}). The line search's upper end in 3D is twice Weyl's c0 (3 N / (4 π V))^(1/3).
 """
 
 from __future__ import annotations
@@ -73,11 +74,12 @@ def _halton(n: int, base: int) -> np.ndarray:
 
 
 def default_probes(domain, depth: float, n: int = N_PROBES) -> np.ndarray:
-    """``n`` points (n, 2), m, of the Halton sequence over ``domain``'s bounding box with sd < -``depth`` (m)."""
+    """``n`` points (n, d), m, of the Halton sequence (bases 2, 3 and in 3D 5) over ``domain``'s bounding box with
+    sd < -``depth`` (m)."""
     lo, hi = (np.asarray(v, dtype=np.float64) for v in domain.bounds())
     k = 4 * n
     while True:
-        pts = lo + (hi - lo) * np.stack([_halton(k, 2), _halton(k, 3)], axis=1)
+        pts = lo + (hi - lo) * np.stack([_halton(k, b) for b in (2, 3, 5)[:lo.size]], axis=1)
         inside = pts[domain.signed_distance(pts) < -depth]
         if inside.shape[0] >= n or k > 4096 * n:
             break
@@ -97,6 +99,15 @@ def known_lines(domain, wall: str, c0: float, n_modes: int = 10):
     import shapely
     from shapely import affinity
 
+    from warp_acoustics.model.meshes import MeshDomain
+
+    if isinstance(domain, MeshDomain):              # a mesh that is an axis-aligned box: the box's lines
+        lo, hi = domain.bounds()
+        size = hi - lo
+        if abs(domain.volume / float(np.prod(size)) - 1.0) < SAME_SHAPE_REL:
+            return modes.rectangle_mode_frequencies(tuple(size), n_modes, c0=c0, wall=wall), \
+                f"box {size[0]:g} m x {size[1]:g} m x {size[2]:g} m"
+        return [], None
     if not isinstance(domain, shapes.PolygonDomain) or domain.geometry.geom_type != "Polygon":
         return [], None
     g = domain.geometry
@@ -128,11 +139,12 @@ def shaped_room_scene(name: str, domain, wall: str, medium: Medium, t_end: float
     fill = filling.fill(domain, config.dx, radius)
     gw = filling.ghost_wall(fill, wall, kern, h, model="mirror")
     lo, hi = domain.bounds()
-    box = Box(tuple(float(v) for v in lo), tuple(float(v) for v in hi), (False, False))
+    d = domain.dim
+    box = Box(tuple(float(v) for v in lo), tuple(float(v) for v in hi), (False,) * d)
     particles = ParticleSet(fill.x, fill.volume, box, None, config.dx)
     if probes is None or len(probes) == 0:
-        probes = default_probes(domain, radius) if n_modes else np.zeros((0, 2))
-    probes = np.asarray(probes, dtype=np.float64).reshape(-1, 2)
+        probes = default_probes(domain, radius) if n_modes else np.zeros((0, d))
+    probes = np.asarray(probes, dtype=np.float64).reshape(-1, d)
     pulses = [(np.asarray(c, dtype=np.float64), float(s), float(a)) for c, s, a in pulses]
     if n_modes and not pulses and not sources:
         raise ConfigError("modes", "the room needs an initial pulse or a source to sound its modes")
@@ -151,6 +163,8 @@ def shaped_room_scene(name: str, domain, wall: str, medium: Medium, t_end: float
                area=float(domain.geometry.area) if hasattr(domain, "geometry") else None, n_modes=n_modes,
                exact_modes=exact_rows, exact_modes_of=what,
                pulses=[dict(center=c.tolist(), sigma=s, amplitude=a) for c, s, a in pulses])
+    if d == 3:
+        prm["volume"] = float(domain.volume) if hasattr(domain, "volume") else None
     return FieldScene(name=name, box=box, medium=medium, t_end=t_end, p_ref=p_ref, exact=exact,
                       initial=initial if pulses else None, sources=tuple(sources),
                       region=lambda x: np.zeros(x.shape[0], dtype=bool), region_name="none (the modes are measured)",
@@ -177,7 +191,10 @@ def polygon_mode_metrics(result) -> list:
     t, p = rec.t, rec.p
     lo, hi = result.scene.box.lo, result.scene.box.hi
     diag = float(np.linalg.norm(np.asarray(hi) - np.asarray(lo)))
-    f_top = 2.0 * c0 * math.sqrt((n + 1) / (math.pi * prm["area"]))
+    if prm.get("volume"):   # 3D Weyl: N(f) = 4 π V f^3 / (3 c0^3)
+        f_top = 2.0 * c0 * (3.0 * (n + 1) / (4.0 * math.pi * prm["volume"])) ** (1.0 / 3.0)
+    else:
+        f_top = 2.0 * c0 * math.sqrt((n + 1) / (math.pi * prm["area"]))
     if known:
         f_top = max(f_top, 1.25 * known[-1]["f_hz"])
     lines = np.asarray(mode_lines.lowest_lines(t, p, 10 * n + 10, c0 / (8.0 * diag), f_top,
@@ -218,9 +235,13 @@ def figure(result, path, fill=None) -> None:
     known = [r for r in rows if "rel_error" in r]
     fig, ax = plt.subplots(1, 2 if known else 1, figsize=(13 if known else 6.5, 5.6), squeeze=False)
     ax = ax[0]
-    if fill is not None:
-        ax[0].scatter(fill.x[:, 0], fill.x[:, 1], s=2, color="tab:blue", label=f"fluid ({fill.x.shape[0]})")
-        ax[0].scatter(fill.ghost_x[:, 0], fill.ghost_x[:, 1], s=4, marker="x", color="tab:red",
+    if fill is not None:     # in 3D the slab of the lattice plane nearest the domain's middle height
+        fx, gx = fill.x, fill.ghost_x
+        if fx.shape[1] == 3:
+            zc = fx[np.argmin(np.abs(fx[:, 2] - np.median(fx[:, 2]))), 2]
+            fx, gx = fx[np.abs(fx[:, 2] - zc) < 0.5 * fill.dx], gx[np.abs(gx[:, 2] - zc) < 0.5 * fill.dx]
+        ax[0].scatter(fx[:, 0], fx[:, 1], s=2, color="tab:blue", label=f"fluid ({fill.x.shape[0]})")
+        ax[0].scatter(gx[:, 0], gx[:, 1], s=4, marker="x", color="tab:red",
                       label=f"wall ghosts ({fill.ghost_x.shape[0]})")
         geom = getattr(fill.domain, "geometry", None)
         if geom is not None:
@@ -230,11 +251,11 @@ def figure(result, path, fill=None) -> None:
                     xy = np.asarray(ring.coords)
                     ax[0].plot(xy[:, 0], xy[:, 1], color="k", lw=1.2, label="wall" if k == 0 and ring is
                                part.exterior else None)
-    probes = np.asarray(result.scene.probes).reshape(-1, 2)
+    probes = np.asarray(result.scene.probes).reshape(-1, result.scene.box.dim)
     if probes.size:
         ax[0].scatter(probes[:, 0], probes[:, 1], s=14, facecolors="none", edgecolors="tab:green", label="probes")
     for pu in prm.get("pulses", []):
-        ax[0].plot(*pu["center"], "k*", ms=9)
+        ax[0].plot(*pu["center"][:2], "k*", ms=9)
     ax[0].set_aspect("equal")
     ax[0].set_title(f"(a) filling: dx = {prm['dx']:.4g} m, {prm['wall']} wall", fontsize=10)
     ax[0].legend(fontsize=7, loc="upper right")
