@@ -134,7 +134,7 @@ class MeshDomain(Domain):
                               f"{str(e).splitlines()[0] if str(e) else ''}") from None
         faces = getattr(tm, "faces", None)
         if faces is None or len(faces) == 0:
-            raise ConfigError(label, "holds no triangles (STL, OBJ, PLY)")
+            raise ConfigError(label, "is not a readable triangle mesh (STL, OBJ, PLY): it holds no triangles")
         return cls(tm.vertices, faces, label)
 
     # ---- geometry -----------------------------------------------------------------------------------------------

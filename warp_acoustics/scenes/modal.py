@@ -205,7 +205,7 @@ def polygon_mode_metrics(result) -> list:
         fm = float(lines[k]) if k >= 0 else float("nan")
         top = max(top, k)
         taken.append(k)
-        row = {key: r[key] for key in ("m", "n") if key in r}
+        row = {key: r[key] for key in ("m", "n", "q") if key in r}
         row.update(multiplicity=r["multiplicity"], f_exact_hz=float(r["f_hz"]), f_measured_hz=fm,
                    rel_error=fm / r["f_hz"] - 1.0)
         rows.append(row)
