@@ -161,7 +161,7 @@ class MeshDomain(Domain):
         dist = np.full(n, np.inf)
         cp = np.full((n, 3), np.nan)
         tri_of = np.full(n, -1, dtype=np.int64)
-        step = max(1, BLOCK // max(1, min(self.faces.shape[0], 64)))
+        step = max(1, (BLOCK // 4) if self._tree is not None else BLOCK // self.faces.shape[0])
         for s in range(0, n, step):
             xs = x[s:s + step]
             if self._tree is not None and np.isfinite(band):
@@ -171,12 +171,18 @@ class MeshDomain(Domain):
                 live = np.arange(xs.shape[0])
             if live.size == 0:
                 continue
-            row, tri = self._candidates(xs[live], np.full(live.size, np.inf))
-            q = closest_on_triangles(xs[live][row], self._a[tri], self._b[tri], self._c[tri])
-            dd = np.sqrt(np.sum((q - xs[live][row]) ** 2, axis=1))
-            order = np.lexsort((dd, row))
-            first = order[np.concatenate([[True], row[order][1:] != row[order][:-1]])]
-            k = s + live[row[first]]
+            xl = xs[live]
+            row, tri = self._candidates(xl, np.full(live.size, np.inf))
+            p = xl[row]
+            q = closest_on_triangles(p, self._a[tri], self._b[tri], self._c[tri])
+            dd = np.sqrt(np.sum((q - p) ** 2, axis=1))
+            start = np.concatenate([[0], np.nonzero(row[1:] != row[:-1])[0] + 1])   # rows come grouped
+            gmin = np.minimum.reduceat(dd, start)
+            rows = row[start]
+            hit = np.nonzero(dd <= np.repeat(gmin, np.diff(np.append(start, row.size))))[0]
+            _, first = np.unique(row[hit], return_index=True)
+            first = hit[first]
+            k = s + live[rows]
             dist[k], cp[k], tri_of[k] = dd[first], q[first], tri[first]
         far = dist >= band
         dist[far], tri_of[far] = np.inf, -1
@@ -275,13 +281,18 @@ class MeshDomain(Domain):
         return out
 
     def check_thickness(self, radius: float, name: str = "dx") -> None:
-        """Refused where no point of a lattice of spacing radius / 4 inside lies deeper than radius / 2."""
-        step = 0.25 * radius
-        axes = [np.arange(self._lo[a] + 0.5 * step, self._hi[a], step) for a in range(3)]
-        if min(a.size for a in axes) == 0 or np.prod([a.size for a in axes]) > 4e6:
+        """Refused where no point inside lies deeper than radius / 2: sought on lattices of spacing
+        max(radius / 4, the mesh size / 32), then (only where none was found) radius / 4."""
+        def deep(step):
+            axes = [np.arange(self._lo[a] + 0.5 * step, self._hi[a], step) for a in range(3)]
+            if min(a.size for a in axes) == 0:
+                return False
+            pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+            return bool(np.any(self.signed_distance_within(pts, 0.5 * radius) < -0.5 * radius))
+
+        fine = 0.25 * radius
+        coarse = max(fine, self.scale() / 32.0)
+        if deep(coarse) or (coarse > fine and np.prod((self._hi - self._lo) / fine) <= 4e6 and deep(fine)):
             return
-        pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        sd = self.signed_distance_within(pts, 0.5 * radius)
-        if not np.any(sd < -0.5 * radius):
-            raise ConfigError(name, f"the mesh {self.name} is nowhere thicker than the kernel support "
-                              f"({radius:.4g} m); refine dx")
+        raise ConfigError(name, f"the mesh {self.name} is nowhere thicker than the kernel support "
+                          f"({radius:.4g} m); refine dx")
