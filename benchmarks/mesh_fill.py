@@ -1,7 +1,7 @@
 """Filling a 3D room read from an STL file against stepping it: wall-clock seconds on this machine.
 
 The room: an icosphere of radius 1 m (``--subdivisions`` 5: 20480 faces) written as a binary STL,
-read back (shapes.mesh), filled at the dx that gives about ``--particles`` fluid particles
+read back (meshes.mesh), filled at the dx that gives about ``--particles`` fluid particles
 (filling.fill: the lattice split by the mesh's signed distance, the wall ghosts and their mirrors),
 and closed by a rigid wall of interpolated ghosts (filling.ghost_wall: the first-order MLS weights).
 Then the room (scenes/modal.shaped_room_scene, the shaped rooms' method, float64 on the CPU, a pulse
@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     import numpy as np
     import trimesh
 
-    from warp_acoustics.model import filling, shapes
+    from warp_acoustics.model import filling, meshes
     from warp_acoustics.model.config import Medium, SolverConfig
     from warp_acoustics.physics.kernels import get_kernel
     from warp_acoustics.scenes import field_scene, modal
@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     h = 1.3 * dx
     row = dict(faces=int(len(ico.faces)), dx=dx)
     t0 = time.perf_counter()
-    dom = shapes.mesh(stl)
+    dom = meshes.mesh(stl)
     row["read_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     fill = filling.fill(dom, dx, kern.radius(h))

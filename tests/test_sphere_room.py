@@ -17,8 +17,7 @@ import trimesh
 
 from scenarios import sphere_room
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.model import filling, shapes
-from warp_acoustics.model.meshes import MeshDomain
+from warp_acoustics.model import filling, meshes, shapes
 from warp_acoustics.physics import modes
 from warp_acoustics.physics.kernels import get_kernel
 
@@ -47,7 +46,7 @@ def test_a_mesh_of_a_sphere_answers_as_the_sphere_within_its_chord_error(tmp_pat
     ico = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
     path = tmp_path / "ball.stl"
     path.write_bytes(trimesh.exchange.stl.export_stl(ico))
-    m = shapes.mesh(path)
+    m = meshes.mesh(path)
     tri = ico.vertices[ico.faces]
     cen = tri.mean(axis=1)
     sag = 1.0 - np.linalg.norm(cen, axis=1).min()            # the deepest face point: a centroid
@@ -71,16 +70,16 @@ def test_an_open_mesh_and_a_bad_file_are_refused_in_one_line_naming_the_file(tmp
     path = tmp_path / "open.stl"
     path.write_text(trimesh.exchange.stl.export_stl_ascii(b))
     with pytest.raises(ConfigError) as e:
-        shapes.mesh(path)
+        meshes.mesh(path)
     assert e.value.parameter == str(path) and "not a closed mesh" in e.value.message
     assert "\n" not in str(e.value)
     bad = tmp_path / "bad.obj"
     bad.write_text("v 0 0 0\nthis is not obj\n")
     with pytest.raises(ConfigError) as e:
-        shapes.mesh(bad)
+        meshes.mesh(bad)
     assert e.value.parameter == str(bad) and "\n" not in str(e.value)
     with pytest.raises(ConfigError, match="no such mesh file"):
-        shapes.mesh(tmp_path / "none.ply")
+        meshes.mesh(tmp_path / "none.ply")
 
 
 def test_the_zeros_of_j_l_and_j_l_prime_satisfy_their_closed_forms():

@@ -56,7 +56,7 @@ import numpy as np
 from warp_acoustics.model.boundaries import Boundaries, Layer, Profile, Wall, zone_profile
 from warp_acoustics.errors import ConfigError
 from warp_acoustics import validation
-from warp_acoustics.model import shapes
+from warp_acoustics.model import meshes, shapes
 from warp_acoustics.scenes import modal
 from warp_acoustics.scenes.field_scene import free_field_scene
 from warp_acoustics.model.geometry import Box
@@ -525,7 +525,7 @@ def _geometry(r, data, dim):
             path = Path(r.path).parent / path
         wall = _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
         try:
-            domain = shapes.mesh(path)
+            domain = meshes.mesh(path)
         except ConfigError as e:
             r.fail("geometry", None, "mesh", f"{e.parameter}: {e.message}")
         return domain, wall

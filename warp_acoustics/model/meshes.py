@@ -296,3 +296,8 @@ class MeshDomain(Domain):
             return
         raise ConfigError(name, f"the mesh {self.name} is nowhere thicker than the kernel support "
                           f"({radius:.4g} m); refine dx")
+
+
+def mesh(path) -> MeshDomain:
+    """The closed triangle mesh in the file ``path`` (STL, OBJ or PLY; m) as a 3D domain (module doc)."""
+    return MeshDomain.from_file(path)

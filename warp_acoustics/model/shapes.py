@@ -21,7 +21,7 @@ and differences of boxes and discs (:func:`union`, :func:`difference`; a disc in
 the polygon of ``segments`` chords, whose sagitta R (1 - cos(π / segments)) bounds its distance
 error, and π / segments its normal's angle). 3D domains answer the same questions: :class:`Sphere`,
 exact (the d = 3 :class:`Ball`, of which :class:`Disc` is d = 2), and closed triangle meshes
-(:func:`mesh`: model/meshes.py's MeshDomain, from STL, OBJ or PLY files).
+(model/meshes.py: ``meshes.mesh(path)``, a MeshDomain from STL, OBJ or PLY files).
 
 A domain may also answer ``kinks(c)`` (meshes do): at surface points c (G, d), the outward unit
 normals of the distinct faces that meet there ((G, K, d), NaN-padded; one row where c lies inside
@@ -289,13 +289,6 @@ def disc(centre, radius) -> Disc:
 def sphere(centre, radius) -> Sphere:
     """The exact sphere (solid ball) of ``radius`` (m) about ``centre`` ((3,), m)."""
     return Sphere(centre, radius)
-
-
-def mesh(path):
-    """The closed triangle mesh in the file ``path`` (STL, OBJ or PLY; m) as a 3D domain (model/meshes.py)."""
-    from warp_acoustics.model.meshes import MeshDomain
-
-    return MeshDomain.from_file(path)
 
 
 def _geometry(shape, segments):

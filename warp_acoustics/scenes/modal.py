@@ -30,7 +30,7 @@ import numpy as np
 
 from warp_acoustics.analysis import mode_lines
 from warp_acoustics.errors import ConfigError
-from warp_acoustics.model import filling, shapes
+from warp_acoustics.model import filling, meshes, shapes
 from warp_acoustics.model.config import Medium
 from warp_acoustics.model.domain import FieldScene
 from warp_acoustics.model.geometry import Box, ParticleSet
@@ -99,9 +99,7 @@ def known_lines(domain, wall: str, c0: float, n_modes: int = 10):
     import shapely
     from shapely import affinity
 
-    from warp_acoustics.model.meshes import MeshDomain
-
-    if isinstance(domain, MeshDomain):              # a mesh that is an axis-aligned box: the box's lines
+    if isinstance(domain, meshes.MeshDomain):              # a mesh that is an axis-aligned box: the box's lines
         lo, hi = domain.bounds()
         size = hi - lo
         if abs(domain.volume / float(np.prod(size)) - 1.0) < SAME_SHAPE_REL:
