@@ -121,8 +121,7 @@ def fill(domain, dx, radius, origin=None) -> Filling:
     d = domain.dim
     lo, hi = domain.bounds()
     pts = lattice(np.asarray(lo) - radius - dx, np.asarray(hi) + radius + dx, dx, origin)
-    within = getattr(domain, "signed_distance_within", None)
-    sd = within(pts, radius) if within is not None else domain.signed_distance(pts)
+    sd = domain.signed_distance_within(pts, radius)
     tol = 1e-7 * radius
     fluid = sd <= tol
     if not np.any(fluid):

@@ -23,7 +23,8 @@ error, and π / segments its normal's angle). 3D domains answer the same questio
 exact (the d = 3 :class:`Ball`, of which :class:`Disc` is d = 2), and closed triangle meshes
 (model/meshes.py: ``meshes.mesh(path)``, a MeshDomain from STL, OBJ or PLY files).
 
-A domain may also answer ``kinks(c)`` (meshes do): at surface points c (G, d), the outward unit
+``signed_distance_within(x, band)`` is sd where |sd| < band (elsewhere only its sign is sure). A domain may
+also answer ``kinks(c)`` (meshes do): at surface points c (G, d), the outward unit
 normals of the distinct faces that meet there ((G, K, d), NaN-padded; one row where c lies inside
 a face). model/filling.py mirrors a ghost whose closest point is an edge or a vertex through it.
 
@@ -73,6 +74,11 @@ class Domain:
 
     def contains(self, x) -> np.ndarray:
         return self.signed_distance(x) <= self.tol
+
+    def signed_distance_within(self, x, band: float) -> np.ndarray:
+        """sd(x), exact where |sd| < ``band`` (m); elsewhere any value of sd's sign with |value| >= band (a mesh
+        answers ±inf there without its distance: what filling.fill asks of a whole lattice). Here: sd itself."""
+        return self.signed_distance(x)
 
     def normal(self, x) -> np.ndarray:
         x = _points(x, self.dim)
