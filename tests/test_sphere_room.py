@@ -127,8 +127,9 @@ def test_the_sphere_ghosts_mirror_across_the_tangent_plane_and_carry_linear_fiel
 
 def test_a_coarse_rigid_spherical_room_finds_its_lowest_lines_near_the_exact_ones(tmp_path):
     """8 points per wavelength of the tenth line, R = 0.5 m, a 0.06 s record: the three lowest lines (l, n) =
-    (1, 1), (2, 1), (0, 1) within 3 % (the scheme's dispersion makes them low by 0.4, 1.3 and 2.2 % here); a
-    release wall's lines, a rigid wall's lost normal or a flipped sign move them by 10 % and more."""
+    (1, 1), (2, 1), (0, 1) within 3 % (the scheme's dispersion makes them low, most the highest); a release wall's
+    lines, a rigid wall's velocity map that ignores the normal, or a flipped normal move them farther or refuse
+    the filling."""
     out = tmp_path / "rigid"
     rc = sphere_room.main(["--radius", "0.5", "--c0", "340", "--wall", "rigid", "--ppw", "8", "--t-end", "0.06",
                            "--out", str(out), "--quiet", "--no-figures"])
