@@ -64,6 +64,8 @@ class PointSource:
         phase: rad, harmonic only.
         ramp: harmonic only: length of the raised-cosine start in periods
             (T_r = ramp / f0); 0 starts the tone abruptly.
+        path: None (the source stays at ``position``) or a model.source_paths path
+            (line, circle, function): the source moves along it, ``position`` being X(0).
     """
 
     position: tuple
@@ -73,6 +75,7 @@ class PointSource:
     delay: float = 0.0
     phase: float = 0.0
     ramp: float = 2.0
+    path: object = None
 
     def __post_init__(self):
         bad = ConfigError("position", f"must be 1 to 3 finite coordinates in m, got {self.position!r}")
@@ -102,6 +105,27 @@ class PointSource:
         if ramp < 0.0:
             raise ConfigError("ramp", f"must be a finite number >= 0 (periods), got {self.ramp!r}")
         object.__setattr__(self, "ramp", ramp)
+        if self.path is not None:
+            from warp_acoustics.model.source_paths import PATHS
+
+            if not isinstance(self.path, PATHS):
+                raise ConfigError("path", f"must be None or a LinePath, CirclePath or FunctionPath, got {self.path!r}")
+            dim = getattr(self.path, "dim", None)
+            if dim is not None and dim != len(pos):
+                raise ConfigError("path", f"has {dim} coordinates, the source's position {len(pos)}")
+            self.path.check_start(np.asarray(pos))
+
+    @property
+    def moves(self) -> bool:
+        """True where the source has a path along which it moves (a line of velocity 0 does not)."""
+        return self.path is not None and self.path.moves
+
+    def position_at(self, t) -> np.ndarray:
+        """X(t) (T, d) m at times ``t`` (T,) s: the path's, or ``position`` repeated for a fixed source."""
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if self.path is None:
+            return np.repeat(np.asarray(self.position)[None, :], t.size, axis=0)
+        return self.path.positions(t, np.asarray(self.position))
 
     @property
     def dim(self) -> int:

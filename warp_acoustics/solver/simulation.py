@@ -83,6 +83,7 @@ from warp_acoustics.solver.particle_setup import (SOURCE_H_RATIO, all_points, as
                                                  structure_kind)
 from warp_acoustics.solver.run_state import Snapshot, check_resume_state, initial_state
 from warp_acoustics.solver.boundary_step import BoundaryStep
+from warp_acoustics.solver.moving_sources import MovingSources, check_moving
 from warp_acoustics.solver.probe_recorder import ProbeRecorder
 from warp_acoustics.solver.state_arrays import StateArrays
 from warp_acoustics.solver.stepper import Stepper
@@ -105,7 +106,9 @@ class Simulation:
             structure, structures/search.py, which finds the neighbours and weights in every
             rate call), ``lattice``, ``csr`` or, in 1D, ``band`` (particles sorted by x, walls'
             ghosts included); ``search`` fills the CSR and the band).
-        sources: point_sources.PointSource list (volume velocity Q(t) each).
+        sources: point_sources.PointSource list (volume velocity Q(t) each); one with a moving
+            ``path`` (model/source_paths.py) is injected where it is in every step, its weights
+            found on the device (solver/moving_sources.py), at Mach <= source_paths.MAX_MACH.
         source_h_ratio: smoothing length of the source distribution over dx
             (default SOURCE_H_RATIO). A source spread over the method's own h
             (1.3 dx) pumps grid-scale noise into its core that the wave carries
@@ -163,7 +166,10 @@ class Simulation:
         self.radius = self.kernel.radius(self.h)
         check_geometry(self.particles, self.radius)
         self.sources = tuple(sources)
+        self.source_h_ratio = source_h_ratio
         check_sources(self.sources, self.particles.box, self.dim)
+        self._walls_layers = (tuple(walls), tuple(layers))
+        check_moving(self.sources, self.c_max, host_only)
         self.boundary = None
         self._n_all = particles.n
         self.absorber = validation.choice("absorber", absorber, ABSORBERS)
@@ -361,9 +367,12 @@ class Simulation:
                                     self.medium, self.form, self.linear, self._share)
         if self._has_probes:
             probes = ProbeRecorder(st, self.probe_interval, self.medium.c0, self._probe_index, self._probe_table)
+        fixed = [k for k, s in enumerate(self.sources) if not s.moves]
+        moving = self._moving_sources()
         self.stepper = Stepper(st, self.structure, self.particles.n, self.medium, self.form, self.linear,
-                               sources=self.sources, source_weights=self._source_weights, zones=self.zones,
-                               boundary=boundary, probes=probes, share=self._share)
+                               sources=[self.sources[k] for k in fixed],
+                               source_weights=[self._source_weights[k] for k in fixed], zones=self.zones,
+                               boundary=boundary, probes=probes, share=self._share, moving=moving)
         self._diffusion = self._make_diffusion(boundary)
         if self._diffusion is not None:
             self.stepper.use_diffusion(self._diffusion)
@@ -373,6 +382,23 @@ class Simulation:
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
         self.compile_time_s = 0.0
+
+    def _moving_sources(self):
+        """The moving sources on the device (solver/moving_sources.py), or None without one."""
+        moving = [s for s in self.sources if s.moves]
+        if not moving:
+            return None
+        p = self.particles
+        hs = (self.source_h_ratio if self.source_h_ratio is not None else SOURCE_H_RATIO) * p.dx
+        walls, layers = self._walls_layers
+        return MovingSources(moving, p.x, p.volume, p.box, self.kernel, hs, self.scalar, self.device, self.form,
+                             walls, layers, self.c_max)
+
+    def moving_source_weights(self) -> list:
+        """Per moving source, (indices (K,) int32, ŵ (K,) float64 1/m^d, X (d,) m): the weights the last step
+        injected it with, read from the device, and where it was (t^n + dt/2); [] without moving sources."""
+        moving = self.stepper.moving if self.stepper is not None else None
+        return [] if moving is None else moving.current()
 
     def _fold_order(self, dt):
         """Order 4: the fitted weights of physics/high_order.py in the structure, with the leapfrog term of ``dt``."""

@@ -41,16 +41,17 @@ class Stepper:
         sources: point_sources.PointSource list;  source_weights: per source (indices int32, ŵ float64).
         zones: zone_kernels.Zones or None.   boundary: a BoundaryStep or None.
         probes: a ProbeRecorder or None.
+        moving: the moving sources (solver/moving_sources.MovingSources) or None; ``sources`` are the fixed.
         share: ``share(*arrays)`` hands a half step's arrays to the halo (parallel/ranks.py).
     """
 
     def __init__(self, state: StateArrays, structure, n_real: int, medium, form: int, linear: bool, *,
                  sources: Sequence = (), source_weights: Sequence = (), zones=None, boundary=None, probes=None,
-                 share=None):
+                 share=None, moving=None):
         s, dev = state.scalar, state.device
         self.state, self.structure, self.n_real = state, structure, int(n_real)
         self.medium, self.form, self.linear = medium, int(form), bool(linear)
-        self.zones, self.boundary, self.probes = zones, boundary, probes
+        self.zones, self.boundary, self.probes, self.moving = zones, boundary, probes, moving
         self.share = share if share is not None else (lambda *arrays: None)
         self.diffusion = None  # use_diffusion
         self.drift_kernel, self.kick_kernel = eqn.make_step_kernels(structure, self.linear, self.form)
@@ -71,6 +72,7 @@ class Stepper:
         """Every kernel the step and its parts launch (to load them before the run)."""
         kernels = [self.drift_kernel, self.kick_kernel, self.derive_kernel, self.sync_kernel]
         kernels += [self.inject_kernel] if self.inject_kernel is not None else []
+        kernels += self.moving.kernel_list() if self.moving is not None else []
         kernels += list(self.zones.kernels.values()) if self.zones is not None else []
         kernels += self.diffusion.kernels() if self.diffusion is not None else []
         kernels += self.boundary.kernel_list() if self.boundary is not None else []
@@ -80,6 +82,7 @@ class Stepper:
     def device_arrays(self) -> list:
         """The device arrays the step holds besides the state's (sources', zones', boundaries', probes')."""
         arrays = ([self.table] if self.table is not None else []) + [a for pair in self.sources for a in pair]
+        arrays += self.moving.device_arrays() if self.moving is not None else []
         arrays += self.zones.device_arrays() if self.zones is not None else []
         arrays += self.boundary.device_arrays() if self.boundary is not None else []
         arrays += self.probes.device_arrays() if self.probes is not None else []
@@ -100,6 +103,8 @@ class Stepper:
             self.zones.set_time_step(dt)
         if self.probes is not None:
             self.probes.size(n_steps)
+        if self.moving is not None:
+            self.moving.set_time_step(dt, n_steps)
 
     # -- the medium's arrays each launch reads (step_kernels.make_step_kernels) -------
 
@@ -142,6 +147,8 @@ class Stepper:
                       inputs=[idx, wts, self.table, k, st.clock, wp.float64(dt), *st.media, s(dt), int(self.linear),
                               st.volume],
                       outputs=[st.drho[dst], st.inv_rho[dst], st.pr, st.work], device=dev)
+        if self.moving is not None:  # their weights at X(t^n + dt/2), then their injection
+            self.moving.inject(st, dst, dt, self.linear)
         if self.zones is not None:
             self.zones.after_drift(dt, st.clock, st.drho[src], st.drho[dst], st.inv_rho[dst], st.pr)
         if self.boundary is not None:
