@@ -57,6 +57,7 @@ from warp_acoustics.scenes import modal
 from warp_acoustics.scenes.field_scene import free_field_scene
 from warp_acoustics.model.geometry import Box
 from warp_acoustics.model.point_sources import WAVEFORMS, PointSource
+from warp_acoustics.model.source_paths import path_from_data
 from warp_acoustics.model.probes import METHODS, ProbeSpec
 from warp_acoustics.scenes.plane_wave import Scene
 from warp_acoustics.model.config import RENAMED, Medium
@@ -395,7 +396,8 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     Tables: ``[scene]`` name, dimension, t_end, [p_ref = 1 Pa], [description]; ``[medium]`` [c0], [rho0];
     ``[domain]`` lo, hi (d numbers, m), [periodic = d booleans, default all false]; ``[[sources]]``
     position, amplitude (m^d/s), [waveform = "ricker"], [frequency = 100 Hz], [delay = 0 s], [phase],
-    [ramp] (point_sources.PointSource); ``[[pulses]]`` center, sigma (m), amplitude (Pa): an initial
+    [ramp], [path] (point_sources.PointSource; a moving source's path = {kind = "line", velocity = [...]} or
+    {kind = "circle", centre, radius, angular_speed, [start_angle]}: model/source_paths.py); ``[[pulses]]`` center, sigma (m), amplitude (Pa): an initial
     pressure at rest; ``[boundaries]`` [[walls]] kind, position, side, axis; [[layers]] start,
     thickness, side, axis, [order], [strength]; ``[[probes]]`` x (d numbers); ``[output]``
     [probe_every], [fields_every], [animate]; ``[method]`` as in 1D. The exact solution is the
@@ -427,12 +429,13 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     sources = []
     for i, src in enumerate(_array(r, data, "sources")):
         t = "sources"
-        _keys(r, t, i, src, ("position", "amplitude", "waveform", "frequency", "delay", "phase", "ramp"))
+        _keys(r, t, i, src, ("position", "amplitude", "waveform", "frequency", "delay", "phase", "ramp", "path"))
+        path = _build(r, t, i, path_from_data, src["path"]) if "path" in src else None
         sources.append(_build(r, t, i, PointSource, _vector(r, t, i, src, "position", dim),
                               _num(r, t, i, src, "amplitude"), _str(r, t, i, src, "waveform", "ricker", WAVEFORMS),
                               _num(r, t, i, src, "frequency", 100.0, positive=True),
                               _num(r, t, i, src, "delay", 0.0, non_negative=True), _num(r, t, i, src, "phase", 0.0),
-                              _num(r, t, i, src, "ramp", 2.0, non_negative=True)))
+                              _num(r, t, i, src, "ramp", 2.0, non_negative=True), path))
     pulses = []
     for i, pu in enumerate(_array(r, data, "pulses")):
         _keys(r, "pulses", i, pu, ("center", "sigma", "amplitude"))

@@ -52,12 +52,12 @@ def free_field_scene(name: str, box: Box, medium: Medium, t_end: float, p_ref: f
     What a scene file describes. Its exact solution is the free field of the sources (each summed over
     its injected distribution and over the periodic images whose signal has arrived) when there are
     sources and no pulses, walls or layers; it is measured on every third particle per axis outside
-    the sources' cores. Otherwise the scene has no exact solution: p_exact is NaN and the errors are
+    the sources' cores (fixed sources only). Otherwise the scene has no exact solution: p_exact is NaN and the errors are
     not measured (their metrics are null).
     """
     sources, pulses = list(sources), list(pulses)
     dim = box.dim
-    exact_known = bool(sources) and not pulses and not walls and not layers
+    exact_known = bool(sources) and not pulses and not walls and not layers and not any(s.moves for s in sources)
 
     def region(x):
         if not exact_known:
