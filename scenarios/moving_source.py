@@ -45,6 +45,8 @@ from warp_acoustics.model.geometry import Box
 from warp_acoustics.model.point_sources import PointSource
 from warp_acoustics.model.source_paths import MAX_MACH, LinePath
 from warp_acoustics.physics import moving_monopole as mm
+from warp_acoustics.physics.accuracy import leading_dispersion
+from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.scenes import field_scene
 from warp_acoustics.scenes.field_scene import FieldScene, add_float
 
@@ -220,9 +222,6 @@ def probe_metrics(result) -> dict:
     if prm["dim"] == 3 and src.path is not None:
         p_exact = exact_probe_pressure(distributed_source(result, src), pos, rec.t, rho0, c0)
         rec.p_exact = p_exact
-    from warp_acoustics.physics.accuracy import leading_dispersion
-    from warp_acoustics.physics.kernels import get_kernel
-
     cfg = result.config
     h = cfg.h_ratio * cfg.dx
     dispersion = leading_dispersion(get_kernel(cfg.kernel), cfg.h_ratio, cfg.correction)

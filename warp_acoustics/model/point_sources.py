@@ -35,6 +35,7 @@ import numpy as np
 import warp as wp
 
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.model.source_paths import PATHS
 from warp_acoustics.validation import finite
 
 WAVEFORMS = ("ricker", "gaussian", "harmonic")
@@ -106,8 +107,6 @@ class PointSource:
             raise ConfigError("ramp", f"must be a finite number >= 0 (periods), got {self.ramp!r}")
         object.__setattr__(self, "ramp", ramp)
         if self.path is not None:
-            from warp_acoustics.model.source_paths import PATHS
-
             if not isinstance(self.path, PATHS):
                 raise ConfigError("path", f"must be None or a LinePath, CirclePath or FunctionPath, got {self.path!r}")
             dim = getattr(self.path, "dim", None)

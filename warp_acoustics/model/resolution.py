@@ -28,6 +28,16 @@ def _zone_of(z):
     return getattr(z, "zone", z)  # a TransparentZone relaxes towards its SourceZone's wave
 
 
+def moving_mach(source, c0: float) -> float:
+    """The largest Mach number of a source on a line or circle path (0 for a fixed one, a function path, or one
+    that would be refused as sonic: model/source_paths.check_mach says so)."""
+    path = getattr(source, "path", None)
+    if path is None or not path.moves or path.kind == "function":
+        return 0.0
+    mach = path.max_speed() / c0
+    return mach if mach < 1.0 else 0.0
+
+
 def check_resolution(sources: Sequence, zones: Sequence, c0_min: float, dx: float, allow: bool = False,
                      minimum: float = None) -> list:
     """Refuse (ConfigError naming ``dx``) a point source or a sounding zone with fewer than ``minimum``
@@ -41,6 +51,10 @@ def check_resolution(sources: Sequence, zones: Sequence, c0_min: float, dx: floa
         what = (f"source {i} ({s.waveform}, f0 = {s.frequency:g} Hz" +
                 ("" if s.waveform == "harmonic" else
                  f", content to {f:.4g} Hz where its spectrum falls to {RESOLUTION_LEVEL:g} of its peak") + ")")
+        mach = moving_mach(s, c0_min)
+        if mach > 0.0:  # a moving source is heard ahead at up to f / (1 - M): its shortest wave
+            f = f / (1.0 - mach)
+            what = what[:-1] + f", moving at Mach {mach:.3g}: heard at up to {f:.4g} Hz ahead)"
         found.append((what, f))
     for i, z in enumerate(_zone_of(z) for z in zones):
         if z.amplitude > 0:
