@@ -28,9 +28,10 @@ from warp_acoustics.model.config import SolverConfig
 
 
 def build(dim: int, mach: float, ppw: float, device: str, moving: bool):
-    """(Simulation, t_end of ``steps`` steps per repeat is set by the caller) of the scene, its source moving or not."""
+    """(Simulation, scene) of the scene, its source moving or not (a coarse ``ppw`` allowed: only the cost is
+    measured)."""
     method = moving_source.method_defaults_of(dict(dim=dim, mach=mach, ppw=ppw))
-    config = SolverConfig(device=device, progress=False, check_interval=10**9, **method)
+    config = SolverConfig(device=device, progress=False, check_interval=10**9, allow_under_resolved=True, **method)
     sc = moving_source.scene(config, dim=dim, mach=mach, ppw=ppw)
     if not moving:
         sc = replace(sc, sources=[replace(sc.sources[0], path=None)])
