@@ -161,6 +161,19 @@ def wave_pressure(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs
     return table[z, 0] * (wp.sin(w * t) * cs[0] - wp.cos(w * t) * cs[1])
 
 
+@wp.func
+def zone_density(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs: wp.vec2d, c0: Any):
+    """δρ = p(t) / c0^2 of a driven zone's particle (``c0`` in the run's precision: its type is the result's)."""
+    return type(c0)(wave_pressure(table, z, t, cs)) / (c0 * c0)
+
+
+@wp.func
+def zone_velocity(table: wp.array2d(dtype=wp.float64), z: int, t: wp.float64, cs: wp.vec2d, axis: Any):
+    """u = dir p(t) / (ρ0 c0) e_axis of a driven zone's particle (``axis`` the zone's unit vector, its type the
+    result's)."""
+    return type(axis[0])(table[z, 4] * wave_pressure(table, z, t, cs)) * axis
+
+
 _STEP = {}
 
 
@@ -320,10 +333,9 @@ def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = Fa
                                pr_out: wp.array(dtype=s)):
                 # zone_kernels' drive_density; t^{n+1} from clock[0] + 1 (clock[1] is being set in this launch)
                 z = zone[e]
-                r0 = s(table[z, 5])
                 c0z = s(table[z, 6])
                 t1 = wp.float64(clock[0] + 1) * dt64
-                store_density(i, s(wave_pressure(table, z, t1, cs[e])) / (c0z * c0z), r0, c0z, LIN, drho_out,
+                store_density(i, zone_density(table, z, t1, cs[e], c0z), s(table[z, 5]), c0z, LIN, drho_out,
                               inv_rho_out, pr_out)
 
             if LIN:
@@ -378,8 +390,8 @@ def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = Fa
                     z = zone[e]
                     t2 = wp.float64(clock[1]) * dt64
                     t1 = t2 + wp.float64(0.5) * dt64
-                    half = s(table[z, 4] * wave_pressure(table, z, t1, cs[e])) * e_axis[z]
-                    now = s(table[z, 4] * wave_pressure(table, z, t2, cs[e])) * e_axis[z]
+                    half = zone_velocity(table, z, t1, cs[e], e_axis[z])
+                    now = zone_velocity(table, z, t2, cs[e], e_axis[z])
                     u[i] = half
                     du_dt[i] = two_over_dt * (half - now)
 

@@ -49,7 +49,8 @@ import warp as wp
 
 from warp_acoustics.model.boundaries import Layer, Profile, Wall, zone_profile, zone_relaxation_rate
 from warp_acoustics.physics.equations import store_density
-from warp_acoustics.solver.step_kernels import store_density_media, wave_pressure, zone_times
+from warp_acoustics.solver.step_kernels import (store_density_media, wave_pressure, zone_density, zone_times,
+                                                 zone_velocity)
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.sources import SourceZone
 from warp_acoustics import validation
@@ -293,11 +294,9 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
         e = wp.tid()
         i = index[e]
         z = zone[e]
-        r0 = s(table[z, 5])
         c0 = s(table[z, 6])
         tt = zone_times(clock, dt64, dt64, 0)
-        d = s(wave_pressure(table, z, tt[0], cs[e])) / (c0 * c0)
-        store(i, d, r0, c0, linear, drho, inv_rho, pr)
+        store(i, zone_density(table, z, tt[0], cs[e], c0), s(table[z, 5]), c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def drive_velocity(index: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32), cs: wp.array(dtype=wp.vec2d),
@@ -309,8 +308,8 @@ def make_zone_kernels(dim: int, scalar, form: int = -1) -> dict:
         i = index[e]
         z = zone[e]
         tt = zone_times(clock, dt64, kick64, 1)
-        half = s(table[z, 4] * wave_pressure(table, z, tt[0], cs[e])) * e_axis[z]
-        now = s(table[z, 4] * wave_pressure(table, z, tt[2], cs[e])) * e_axis[z]
+        half = zone_velocity(table, z, tt[0], cs[e], e_axis[z])
+        now = zone_velocity(table, z, tt[2], cs[e], e_axis[z])
         u[i] = half
         du_dt[i] = two_over_dt * (half - now)
 
