@@ -19,7 +19,8 @@ box of 2 Lx x 2 Ly (x 2 Lz)), by analytic.periodic_gaussian. metrics.json
 ``modes``: {m, n, (l), f_exact_hz, f_measured_hz, rel_error, f_scheme_hz,
 scheme_rel_error} for the ten lowest; ``f_scheme_hz`` is the frequency the
 discrete scheme itself gives the mode — the lattice symbol of the SPH gradient
-(stability.symbol_nd, divided by M1 with the correction) through leapfrog,
+(stability.symbol_nd, divided by M1 with the correction; at order 4 physics/high_order.symbol
+with its leapfrog term) through leapfrog,
 ω = (2/dt) asin(c0 dt |g(k)| / (2 dx)) — exact for the mirrored room, where
 every mode is a lattice eigenvector: measured against it, the walls and the
 peak estimate are checked apart from the scheme's dispersion.
@@ -159,9 +160,15 @@ def scheme_frequency(mode, lengths, config, c0, dt) -> float:
     kernel = get_kernel(config.kernel)
     idx = [mode["m"], mode["n"]] + ([mode["l"]] if "l" in mode else [])
     theta = np.array([i * math.pi / a * config.dx for i, a in zip(idx, lengths)])
-    g = float(np.linalg.norm(symbol_nd(kernel, config.h_ratio, len(lengths), theta[None, :])[0]))
-    if config.correction == "kgc":
-        g /= float(gradient_moment_nd(kernel, config.h_ratio, len(lengths))[0, 0])
+    if config.order != 2:  # the fitted weights' symbol (physics/high_order.py), its leapfrog term included
+        from warp_acoustics.physics import high_order
+
+        nu2 = high_order.leapfrog_term(c0, dt) / config.dx**2 if config.time_correction else 0.0
+        g = float(np.linalg.norm(high_order.symbol(kernel, config.h_ratio, len(lengths), theta[None, :], nu2)[0]))
+    else:
+        g = float(np.linalg.norm(symbol_nd(kernel, config.h_ratio, len(lengths), theta[None, :])[0]))
+        if config.correction == "kgc":
+            g /= float(gradient_moment_nd(kernel, config.h_ratio, len(lengths))[0, 0])
     return 2.0 / dt * math.asin(min(1.0, c0 * dt * g / (2.0 * config.dx))) / (2 * math.pi)
 
 

@@ -42,10 +42,19 @@ Leapfrog's own error, ω̃ = c0 |σ| (1 + (c0 dt |σ|)^2 / 24 + ...), is second 
 fully discrete scheme is fourth order in space and time together, and its limit follows from
 the CFL-dependent symbol (:func:`max_stable_cfl`).
 
-Phase 1 of the option (issue 26): an exact lattice in a fully periodic box, one medium, no
-walls, layers, zones, density diffusion or neighbour search in every step — each refused
-with the reason (:func:`check_config`, :func:`check_scene`); on the lattice, CSR and band
-structures.
+Walls. A plane mirror wall (model/boundaries.Wall) on a lattice plane or half-way between two
+continues the lattice with its ghosts (ghosts of ghosts at edges and corners), each holding its
+partner's state with the wall's signs: every particle's support is then the symmetric one of the
+interior, the fit gives it the interior's weights, and the discrete rates are those of the image
+problem (the mirrored room, a periodic box twice as long). The ghosts reach one kernel support
+beyond the wall (solver/boundary_kernels.prepare_boundaries), which is the reach of the fit: every
+neighbour of a particle within the support has its ghost. :func:`fold_weights` checks that every
+fitted stencil is symmetric (g_ii = 0) and refuses it otherwise.
+
+The option (issue 26): an exact lattice in a box whose faces are periodic or closed by plane
+mirror walls, one medium, no layers, zones, interpolated-ghost walls, density diffusion or
+neighbour search in every step — each refused with the reason (:func:`check_config`,
+:func:`check_scene`); on the lattice, CSR and band structures.
 """
 
 from __future__ import annotations
@@ -283,37 +292,80 @@ def check_config(config) -> None:
                           "it; use diffusion 0 (or order 2)")
 
 
-def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_zones: int) -> None:
-    """ConfigError where the particle set or the scene is one order 4 does not run (yet), with the reason."""
+def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_zones: int, walls=()) -> None:
+    """ConfigError where the particle set or the scene is one order 4 does not run (yet), with the reason.
+
+    ``particles``: the set as given (before the walls' cut); ``n_walls_layers``: the walls and layers together;
+    ``walls``: the walls themselves. Plane mirror walls (boundaries.Wall) are taken: their ghosts continue the
+    lattice, so every particle's support is the symmetric one of the interior (:func:`fold_weights` checks that
+    each fitted stencil is); a face of the box is then periodic or closed by such a wall.
+    """
     if config.order == 2:
         return
+    from warp_acoustics.model.boundaries import Wall
+
     if several_media:
         raise ConfigError("order", "4 takes one medium: at an interface the fitted stencil spans both media and "
                           "the interface forms are second order; use order 2 with regions")
-    if n_walls_layers or n_zones or not all(particles.box.periodic):
-        raise ConfigError("order", "4 needs a fully periodic box (no walls, layers or zones): near an open face, a "
-                              "wall or a zone the fitted stencil is one-sided and the symmetric pair form of eq. (5) "
-                              "loses its consistency there; use order 2")
+    mirrors = [w for w in walls if isinstance(w, Wall)]
+    if n_zones or n_walls_layers != len(mirrors):
+        raise ConfigError("order", "4 takes no layers, zones or interpolated-ghost walls: there the fitted stencil "
+                              "is one-sided or damped and the symmetric pair form of eq. (5) loses its consistency; "
+                              "use order 2 (plane mirror walls are taken)")
+    closed = {(w.axis, w.side) for w in mirrors}
+    d = len(particles.box.periodic)
+    if any(not particles.box.periodic[a] and (a, s) not in closed for a in range(d) for s in ("low", "high")):
+        raise ConfigError("order", "4 needs every face of the box periodic or closed by a plane mirror wall: at an "
+                              "open face the fitted stencil is one-sided and the symmetric pair form of eq. (5) loses "
+                              "its consistency there; use order 2")
     if particles.shape is None or not np.all(particles.volume == particles.volume[0]):
         raise ConfigError("order", "4 needs an exact lattice (no jitter): on a disordered set the fitted "
                           "derivative's pair form is neither consistent in eq. (5) nor analysed for stability; use "
                           "order 2")
 
 
-def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w: float, nu2: float = 0.0) -> None:
+#: the largest |Σ_{j≠i} g_ij| h (a row's self weight, which its pair form drops) a symmetric stencil leaves
+SYMMETRY_TOL = 1e-8
+
+
+def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w: float, nu2: float = 0.0,
+                 points=None) -> None:
     """Replace ``structure``'s pair weights by ρ_w g_ij (kg/m^(d+1) with ρ_w in kg/m^3): per offset on the lattice
     (one row: every particle's support is the same in a periodic box), per pair on the CSR and the band;
-    ``nu2`` (m^2, :func:`leapfrog_term`): the weights of ∇ + nu2 ∇Δ."""
+    ``nu2`` (m^2, :func:`leapfrog_term`): the weights of ∇ + nu2 ∇Δ. ``points``: (positions (M, d) m, volumes
+    (M,) m^d) of everything the structure's columns index — the particles, then the walls' mirror ghosts
+    (solver/particle_setup.all_points) — or None (the particles alone). Rows of the particles only are fitted
+    (the ghosts' rows are never evaluated; their weights stay).
+
+    ConfigError naming ``order`` where a particle's fitted stencil is not symmetric (its self weight
+    g_ii = -Σ_{j≠i} g_ij is not 0): the pair forms of eqs. (4)-(5) drop g_ii, consistent only where it vanishes —
+    on the lattice continued by mirror ghosts, not where the ghosts are cut short or off the lattice."""
     p, d = particles, particles.dim
     if structure.kind == "lattice":
         g = offset_gradient(structure.offsets, kernel, h / p.dx, d, nu2 / p.dx**2) / p.dx
         structure.set_weights(rho_w * g)
         return
-    offsets, nbr, _ = structure.host_lists()
+    x_all, v_all = (p.x, p.volume) if points is None else points
+    offsets, nbr, w = structure.host_lists()
     rows = np.repeat(np.arange(offsets.shape[0] - 1), np.diff(offsets))
-    rvec = p.box.minimum_image(p.x[nbr] - p.x[rows])
+    real = rows < p.n
+    rows_r, nbr_r = rows[real], nbr[real]
+    rvec = p.box.minimum_image(x_all[nbr_r] - x_all[rows_r])
     r = np.sqrt((rvec**2).sum(axis=1))
-    phi = p.volume[nbr] * kernel.w(r, h, dim=d)
+    phi = v_all[nbr_r] * kernel.w(r, h, dim=d)
     phi_self = p.volume * kernel.w(np.zeros(1), h, dim=d)
-    g = mls_gradient(rows, p.n, rvec / h, phi, phi_self, h, DEGREE[4], nu2)
-    structure.set_weights(rho_w * g)
+    g = mls_gradient(rows_r, p.n, rvec / h, phi, phi_self, h, DEGREE[4], nu2)
+    self_weight = np.zeros((p.n, d))
+    np.add.at(self_weight, rows_r, g)
+    scale = np.zeros(p.n)
+    np.add.at(scale, rows_r, np.abs(g).sum(axis=1))
+    worst = float(np.max(np.abs(self_weight).sum(axis=1) / np.maximum(scale, 1e-300)))
+    if worst > SYMMETRY_TOL:
+        i = int(np.argmax(np.abs(self_weight).sum(axis=1) / np.maximum(scale, 1e-300)))
+        raise ConfigError("order", f"4 needs a symmetric support at every particle (its fitted self weight "
+                          f"dropped by the pair form of eq. (5)); the particle at {tuple(np.round(p.x[i], 6))} m "
+                          f"has a one-sided one (relative self weight {worst:.2g}): a wall off the lattice (not on a "
+                          f"lattice plane or half-way between two) or ghosts cut short; use order 2")
+    w = w.copy()
+    w[real] = rho_w * g
+    structure.set_weights(w)

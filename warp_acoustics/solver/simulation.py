@@ -204,7 +204,7 @@ class Simulation:
                 self.zones = zone_kernels.Zones(prepared, p.x, self.dim, self.scalar, self.device, self.form,
                                               config.formulation == "linear")
 
-        high_order.check_scene(config, self.particles, self.multi, len(walls) + len(layers), len(zones))
+        high_order.check_scene(config, particles, self.multi, len(walls) + len(layers), len(zones), walls)  # as given
         self.structure_request = structure  # what build_structure is asked for (csr where walls have ghosts)
         if host_only:  # the host's set-up alone: ranks builds each rank's structure and arrays (slab)
             self.structure = self.kgc_matrices = self.state = self.stepper = None
@@ -377,7 +377,8 @@ class Simulation:
     def _fold_order(self, dt):
         """Order 4: the fitted weights of physics/high_order.py in the structure, with the leapfrog term of ``dt``."""
         nu2 = high_order.leapfrog_term(self.medium.c0, dt) if self.config.time_correction else 0.0
-        high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0(), nu2)
+        high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0(), nu2,
+                                self._all_points())
 
     def _make_diffusion(self, boundary):
         """The density diffusion's table and kernels (physics/diffusion.py), or None when it is off
