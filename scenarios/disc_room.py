@@ -48,7 +48,7 @@ N_MODES = 10
 RINGS = (0.45, 0.65, 0.85)
 N_PROBES = 16
 WALLS = ("rigid", "release")
-DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0)
+DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0, ghost_order=1)
 #: the method (module doc)
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, diffusion_form="antuono",
                        cfl=1.4)
@@ -68,8 +68,10 @@ def probe_positions(radius: float) -> tuple:
     return np.concatenate([r * radius * ring for r in RINGS]), theta
 
 
-def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0) -> FieldScene:
-    """The disc room at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s, t_end s."""
+def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=1.0, amplitude=1.0,
+          ghost_order=1) -> FieldScene:
+    """The disc room at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s, t_end s;
+    ``ghost_order`` the wall's MLS order (1 or 2, model/filling.py)."""
     for name, value in (("radius", radius), ("c0", c0), ("rho0", rho0), ("ppw", ppw), ("t-end", t_end),
                         ("amplitude", amplitude)):
         validation.positive(name, value)
@@ -78,7 +80,7 @@ def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=
     h = config.h_ratio * config.dx
     dom = shapes.disc((0.0, 0.0), radius)
     fill = filling.fill(dom, config.dx, kern.radius(h))
-    gw = filling.ghost_wall(fill, wall, kern, h, model="mirror")
+    gw = filling.ghost_wall(fill, wall, kern, h, model="mirror", order=ghost_order)
     box = Box((-radius, -radius), (radius, radius), (False, False))
     particles = ParticleSet(fill.x, fill.volume, box, None, config.dx)
     exact_modes = disc_modes.disc_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)
@@ -97,7 +99,7 @@ def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=20.0, t_end=
 
     params = dict(radius=radius, c0=c0, rho0=rho0, wall=wall, ppw=ppw, t_end=t_end, amplitude=amplitude,
                   dx=config.dx, centre=centre.tolist(), sigma=sigma, n_fluid=int(fill.x.shape[0]),
-                  n_ghosts=int(gw.x.shape[0]), f_exact_hz=[m["f_hz"] for m in exact_modes])
+                  n_ghosts=int(gw.x.shape[0]), ghost_order=ghost_order, f_exact_hz=[m["f_hz"] for m in exact_modes])
     sc = FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
                     initial=initial, region=lambda x: np.zeros(x.shape[0], dtype=bool),
                     region_name="none (the modes are measured)", params=params,
@@ -167,10 +169,13 @@ def add_arguments(parser):
     add_float(g, "--ppw", DEFAULTS["ppw"], "points per wavelength of the tenth mode (sets dx)")
     add_float(g, "--t-end", DEFAULTS["t_end"], "record length, s")
     add_float(g, "--amplitude", DEFAULTS["amplitude"], "pulse amplitude, Pa")
+    g.add_argument("--ghost-order", type=int, choices=(1, 2), default=DEFAULTS["ghost_order"],
+                   help="MLS order of the wall's ghosts at their mirror points (default %(default)s)")
 
 
 def build(args, config) -> FieldScene:
-    return scene(config, args.radius, args.c0, args.rho0, args.wall, args.ppw, args.t_end, args.amplitude)
+    return scene(config, args.radius, args.c0, args.rho0, args.wall, args.ppw, args.t_end, args.amplitude,
+                 args.ghost_order)
 
 
 def method_defaults(args) -> dict:

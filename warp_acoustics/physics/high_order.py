@@ -52,8 +52,9 @@ neighbour of a particle within the support has its ghost. :func:`fold_weights` c
 fitted stencil is symmetric (g_ii = 0) and refuses it otherwise.
 
 The option (issue 26): an exact lattice in a box whose faces are periodic or closed by plane
-mirror walls, one medium, no layers, zones, interpolated-ghost walls, density diffusion or
-neighbour search in every step — each refused with the reason (:func:`check_config`,
+mirror walls, one medium, no layers, zones, interpolated-ghost walls (a shaped domain's: without
+density diffusion their interpolated ghosts let grid-scale modes grow, at order 2 as at order 4),
+density diffusion or neighbour search in every step — each refused with the reason (:func:`check_config`,
 :func:`check_scene`); on the lattice, CSR and band structures.
 """
 
@@ -307,11 +308,17 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     if several_media:
         raise ConfigError("order", "4 takes one medium: at an interface the fitted stencil spans both media and "
                           "the interface forms are second order; use order 2 with regions")
+    from warp_acoustics.solver.ghost_walls import is_ghost_wall
+
+    if any(is_ghost_wall(w) for w in walls):
+        raise ConfigError("order", "4 takes no interpolated-ghost wall yet: without density diffusion such a wall "
+                          "lets grid-scale modes grow at every CFL (as at order 2), and order 4 takes no diffusion "
+                          "(its limit is derived without it); use order 2")
     mirrors = [w for w in walls if isinstance(w, Wall)]
     if n_zones or n_walls_layers != len(mirrors):
-        raise ConfigError("order", "4 takes no layers, zones or interpolated-ghost walls: there the fitted stencil "
-                              "is one-sided or damped and the symmetric pair form of eq. (5) loses its consistency; "
-                              "use order 2 (plane mirror walls are taken)")
+        raise ConfigError("order", "4 takes no layers or zones: there the fitted stencil is one-sided or damped and "
+                              "the symmetric pair form of eq. (5) loses its consistency; use order 2 (plane mirror "
+                              "walls are taken)")
     closed = {(w.axis, w.side) for w in mirrors}
     d = len(particles.box.periodic)
     if any(not particles.box.periodic[a] and (a, s) not in closed for a in range(d) for s in ("low", "high")):
@@ -363,7 +370,8 @@ def fold_weights(structure, particles, kernel: SmoothingKernel, h: float, rho_w:
     if worst > SYMMETRY_TOL:
         i = int(np.argmax(np.abs(self_weight).sum(axis=1) / np.maximum(scale, 1e-300)))
         raise ConfigError("order", f"4 needs a symmetric support at every particle (its fitted self weight "
-                          f"dropped by the pair form of eq. (5)); the particle at {tuple(np.round(p.x[i], 6))} m "
+                          f"dropped by the pair form of eq. (5)); the particle at "
+                          f"{tuple(round(float(v), 6) for v in p.x[i])} m "
                           f"has a one-sided one (relative self weight {worst:.2g}): a wall off the lattice (not on a "
                           f"lattice plane or half-way between two) or ghosts cut short; use order 2")
     w = w.copy()
