@@ -82,7 +82,7 @@ def test_order4_room_is_the_periodic_box_of_its_images(kind, counts, h_ratio):
 
 def test_order4_room_modes_at_10_ppw_are_within_what_order_2_misses():
     """At 10 points per wavelength of the tenth mode order 2's modes are up to about 1 % low; order 4's ten lowest
-    are within 2e-3 of the exact frequencies, and each at the frequency of the fourth-order symbol through
+    are within 1e-3 of the exact frequencies, and each at the frequency of the fourth-order symbol through
     leapfrog (room_modes.scheme_frequency) to the peak estimate's accuracy."""
     r4 = room_modes.run(lx=1.0, ly=0.7, ppw=10.0, t_end=1.5, order=4)
     r2 = room_modes.run(lx=1.0, ly=0.7, ppw=10.0, t_end=1.5)
@@ -90,7 +90,7 @@ def test_order4_room_modes_at_10_ppw_are_within_what_order_2_misses():
     assert len(m4) == 10 and r4.config.order == 4
     for m in m4:
         assert abs(m["scheme_rel_error"]) < 1e-6, m
-        assert abs(m["rel_error"]) < 2e-3, m
+        assert abs(m["rel_error"]) < 1e-3, m
     assert max(abs(m["rel_error"]) for m in m2) > 5e-3  # the tolerance order 2 misses at this spacing
 
 
@@ -109,3 +109,29 @@ def test_order4_refuses_a_wall_off_the_lattice_and_layers():
     with pytest.raises(ConfigError, match="order.*layers"):
         Simulation(lat, Medium(C0, 1.0), cfg, walls=[Wall("rigid", 0.0, "low", 1)],
                    layers=[Layer(0.3, 0.15, "high", axis=1)])
+
+
+def test_order4_disc_room_with_quadratic_ghosts_is_within_what_order_2_misses():
+    """A shaped domain's interpolated-ghost wall (the disc, rigid) at 10 points per wavelength of the tenth mode:
+    order 4 with quadratic ghosts and diffusion δ = 0.1 (allow_unstable: no derived limit; CFL 0.6, below the
+    limit measured by benchmarks/high_order_walls.py at 20 ppw) has its ten lowest modes within 1e-2 of the exact
+    frequencies and its five lowest within 3e-3; order 2 (disc_room's method, first-order ghosts) misses both."""
+    from scenarios import disc_room
+
+    r4 = disc_room.run(ppw=10.0, t_end=0.5, wall="rigid", order=4, ghost_order=2, allow_unstable=True, cfl=0.6,
+                       progress=False)
+    r2 = disc_room.run(ppw=10.0, t_end=0.5, wall="rigid", progress=False)
+    e4 = [abs(m["rel_error"]) for m in r4.metrics["modes"]]
+    e2 = [abs(m["rel_error"]) for m in r2.metrics["modes"]]
+    assert r4.config.order == 4 and len(e4) == 10
+    assert max(e4) < 1e-2 and max(e4[:5]) < 3e-3, e4
+    assert max(e2) > 3e-2 and max(e2[:5]) > 1e-2, e2
+
+
+def test_order4_refuses_a_ghost_wall_without_diffusion_or_allow_unstable():
+    from scenarios import disc_room
+
+    with pytest.raises(ConfigError, match="order.*needs density diffusion"):
+        disc_room.run(ppw=8.0, t_end=0.01, order=4, diffusion=0.0, allow_unstable=True, cfl=0.6, progress=False)
+    with pytest.raises(ConfigError, match="order.*allow_unstable"):
+        disc_room.run(ppw=8.0, t_end=0.01, order=4, cfl=0.6, progress=False)

@@ -52,9 +52,10 @@ neighbour of a particle within the support has its ghost. :func:`fold_weights` c
 fitted stencil is symmetric (g_ii = 0) and refuses it otherwise.
 
 The option (issue 26): an exact lattice in a box whose faces are periodic or closed by plane
-mirror walls, one medium, no layers, zones, interpolated-ghost walls (a shaped domain's: without
-density diffusion their interpolated ghosts let grid-scale modes grow, at order 2 as at order 4),
-density diffusion or neighbour search in every step — each refused with the reason (:func:`check_config`,
+mirror walls, one medium, no layers, zones, density diffusion or neighbour search in every step
+(an interpolated-ghost wall, a shaped domain's, runs only with density diffusion — without it the
+interpolated ghosts let grid-scale modes grow, at order 2 as at order 4 — and ``allow_unstable``:
+its limit is not derived) — each refused with the reason (:func:`check_config`,
 :func:`check_scene`); on the lattice, CSR and band structures.
 """
 
@@ -288,7 +289,7 @@ def check_config(config) -> None:
     if config.update != "once":
         raise ConfigError("order", "4 folds its fitted weights into a structure that stores them once; "
                           "update every_step evaluates ∇W in every rate call: use update once")
-    if config.diffusion > 0.0:
+    if config.diffusion > 0.0 and not config.allow_unstable:
         raise ConfigError("order", "4 takes no density diffusion yet: its stability limit is derived without "
                           "it; use diffusion 0 (or order 2)")
 
@@ -299,7 +300,10 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     ``particles``: the set as given (before the walls' cut); ``n_walls_layers``: the walls and layers together;
     ``walls``: the walls themselves. Plane mirror walls (boundaries.Wall) are taken: their ghosts continue the
     lattice, so every particle's support is the symmetric one of the interior (:func:`fold_weights` checks that
-    each fitted stencil is); a face of the box is then periodic or closed by such a wall.
+    each fitted stencil is); a face of the box is then periodic or closed by such a wall. An interpolated-ghost
+    wall (model/filling.GhostWall, a shaped domain's) is taken only with density diffusion and
+    ``allow_unstable``: its ghosts lie on the lattice (symmetric supports again) but hold interpolated states,
+    and the run's stability is neither derived nor guaranteed (measured: docs/high_order.md).
     """
     if config.order == 2:
         return
@@ -310,10 +314,16 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
                           "the interface forms are second order; use order 2 with regions")
     from warp_acoustics.solver.ghost_walls import is_ghost_wall
 
-    if any(is_ghost_wall(w) for w in walls):
-        raise ConfigError("order", "4 takes no interpolated-ghost wall yet: without density diffusion such a wall "
-                          "lets grid-scale modes grow at every CFL (as at order 2), and order 4 takes no diffusion "
-                          "(its limit is derived without it); use order 2")
+    shaped = any(is_ghost_wall(w) for w in walls)
+    if shaped and config.diffusion <= 0.0:
+        raise ConfigError("order", "4 with an interpolated-ghost wall needs density diffusion: without it the "
+                          "interpolated ghosts let grid-scale modes grow at every CFL (as at order 2)")
+    if config.diffusion > 0.0 and not (shaped and config.allow_unstable):
+        raise ConfigError("order", "4 takes density diffusion only with an interpolated-ghost wall and "
+                          "allow_unstable: its stability limit is derived without diffusion (with such a wall it "
+                          "is measured, docs/high_order.md); use diffusion 0 (or order 2)")
+    if shaped:  # a shaped domain's filling: the lattice clipped to it, its ghosts on the lattice beyond, so every
+        return  # support is the lattice's (fold_weights checks it); one wall model at a time (boundary_kernels)
     mirrors = [w for w in walls if isinstance(w, Wall)]
     if n_zones or n_walls_layers != len(mirrors):
         raise ConfigError("order", "4 takes no layers or zones: there the fitted stencil is one-sided or damped and "
