@@ -58,7 +58,8 @@ def _as_room(xa, xb, values_b):
     return values_b[[where[k] for k in key(xa)]]
 
 
-ROOMS = [("rigid", (12, 9), 1.3), ("release", (12, 9), 1.3), ("rigid", (11, 9), 2.0), ("release", (7, 6, 6), 1.3)]
+ROOMS = [("rigid", (40,), 1.3), ("release", (40,), 1.3), ("rigid", (12, 9), 1.3), ("release", (12, 9), 1.3),
+         ("rigid", (11, 9), 2.0), ("release", (7, 6, 6), 1.3)]
 
 
 @pytest.mark.parametrize("kind, counts, h_ratio", ROOMS, ids=[f"{r[0]}-{len(r[1])}D-h{r[2]}" for r in ROOMS])
