@@ -11,7 +11,7 @@ between 0.2 and 1.4 to 0.02) at which a run of ``--t-probe`` s passes the energy
 the initial), then one whole run (1 s) at ``--margin`` of it measures the worst relative error of the ten modes.
 The runs take ``allow_unstable`` (order 4 with diffusion has no derived limit).
 
-Writes high_order_walls.json in ``--out``: per wall and ppw the bisection's tries (cfl, stable), the limit found,
+Writes high_order_walls.json in ``--out`` (after every row): per wall and ppw the bisection's tries (cfl, stable), the limit found,
 the CFL of the whole run, its worst mode error and its status.
 """
 
@@ -62,6 +62,8 @@ def main(argv=None) -> int:
     ap.add_argument("--margin", type=float, default=0.9, help="the whole run's CFL over the limit (default 0.9)")
     args = ap.parse_args(argv)
     rows = []
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     for wall in args.walls:
         for ppw in args.ppw:
             found, tries = limit(wall, ppw, args.t_probe)
@@ -71,10 +73,9 @@ def main(argv=None) -> int:
                        worst_mode_error_rel=worst)
             rows.append(row)
             print(json.dumps(row), flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "high_order_walls.json").write_text(json.dumps(dict(rows=rows, t_probe=args.t_probe,
-                                                               margin=args.margin), indent=1))
+            # after every row: a long study stopped part-way keeps what it found
+            (out / "high_order_walls.json").write_text(json.dumps(dict(rows=rows, t_probe=args.t_probe,
+                                                                       margin=args.margin), indent=1))
     return 0
 
 

@@ -129,10 +129,9 @@ def test_order4_disc_room_with_quadratic_ghosts_is_within_what_order_2_misses():
     assert max(e2) > 3e-2 and max(e2[:5]) > 1e-2, e2
 
 
-def test_order4_refuses_a_ghost_wall_without_diffusion_or_allow_unstable():
+def test_order4_refuses_a_ghost_wall_without_allow_unstable():
     from scenarios import disc_room
 
-    with pytest.raises(ConfigError, match="order.*needs density diffusion"):
-        disc_room.run(ppw=8.0, t_end=0.01, order=4, diffusion=0.0, allow_unstable=True, cfl=0.6, progress=False)
-    with pytest.raises(ConfigError, match="order.*allow_unstable"):
-        disc_room.run(ppw=8.0, t_end=0.01, order=4, cfl=0.6, progress=False)
+    for diffusion in (0.0, 0.1):
+        with pytest.raises(ConfigError, match="order.*interpolated-ghost wall.*allow_unstable"):
+            disc_room.run(ppw=8.0, t_end=0.01, order=4, diffusion=diffusion, cfl=0.6, progress=False)

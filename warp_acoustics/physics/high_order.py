@@ -301,8 +301,8 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     ``walls``: the walls themselves. Plane mirror walls (boundaries.Wall) are taken: their ghosts continue the
     lattice, so every particle's support is the symmetric one of the interior (:func:`fold_weights` checks that
     each fitted stencil is); a face of the box is then periodic or closed by such a wall. An interpolated-ghost
-    wall (model/filling.GhostWall, a shaped domain's) is taken only with density diffusion and
-    ``allow_unstable``: its ghosts lie on the lattice (symmetric supports again) but hold interpolated states,
+    wall (model/filling.GhostWall, a shaped domain's) is taken only with ``allow_unstable`` (and, to be stable,
+    density diffusion): its ghosts lie on the lattice (symmetric supports again) but hold interpolated states,
     and the run's stability is neither derived nor guaranteed (measured: docs/high_order.md).
     """
     if config.order == 2:
@@ -315,13 +315,14 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     from warp_acoustics.solver.ghost_walls import is_ghost_wall
 
     shaped = any(is_ghost_wall(w) for w in walls)
-    if shaped and config.diffusion <= 0.0:
-        raise ConfigError("order", "4 with an interpolated-ghost wall needs density diffusion: without it the "
-                          "interpolated ghosts let grid-scale modes grow at every CFL (as at order 2)")
-    if config.diffusion > 0.0 and not (shaped and config.allow_unstable):
-        raise ConfigError("order", "4 takes density diffusion only with an interpolated-ghost wall and "
-                          "allow_unstable: its stability limit is derived without diffusion (with such a wall it "
-                          "is measured, docs/high_order.md); use diffusion 0 (or order 2)")
+    if shaped and not config.allow_unstable:
+        raise ConfigError("order", "4 with an interpolated-ghost wall runs only with density diffusion and "
+                          "allow_unstable: without diffusion the interpolated ghosts let grid-scale modes grow at "
+                          "every CFL (as at order 2), and with it the limit is not derived (it is measured: "
+                          "docs/high_order.md); use order 2")
+    if config.diffusion > 0.0 and not shaped:
+        raise ConfigError("order", "4 takes density diffusion only with an interpolated-ghost wall (and "
+                          "allow_unstable): its stability limit is derived without it; use diffusion 0 (or order 2)")
     if shaped:  # a shaped domain's filling: the lattice clipped to it, its ghosts on the lattice beyond, so every
         return  # support is the lattice's (fold_weights checks it); one wall model at a time (boundary_kernels)
     mirrors = [w for w in walls if isinstance(w, Wall)]
