@@ -165,7 +165,7 @@ def make_parser(prog: str, description: str, add_arguments: Optional[Callable] =
                    help=f"{', '.join(accuracy.DIFFUSION_FORMS)} ({d('diffusion_form')})")
     m.add_argument("--order", type=int, default=None,
                    help=f"order of the spatial derivative: 2 (SPH) or 4 (fitted to cubics, exact lattice in a "
-                        f"periodic box; physics/high_order.py; {d('order')})")
+                        f"periodic box or one closed by plane mirror walls; physics/high_order.py; {d('order')})")
     m.add_argument("--no-time-correction", dest="time_correction", action="store_false", default=None,
                    help="order 4 without the leapfrog term (c0 dt)^2/24 grad Laplacian in its weights (then second "
                         "order in time)")
