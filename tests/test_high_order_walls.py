@@ -36,6 +36,20 @@ def _cell_lattice(lo, counts, dx=DX, periodic=False):
                        tuple(counts) + (1,) * (3 - d), dx)
 
 
+def _node_lattice(counts, doubled=False, dx=DX):
+    """Particles on the nodes i dx, i = 0 .. n, of the room [0, n dx] (a wall on each face through a plane of
+    particles, its own mirror), or (``doubled``) the nodes -n + 1 .. n of the periodic box of twice its size."""
+    d = len(counts)
+    first = [-(n - 1) if doubled else 0 for n in counts]
+    num = [2 * n if doubled else n + 1 for n in counts]
+    axes = [(first[a] + np.arange(num[a])) * dx for a in range(d)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    x = np.stack([g.transpose(tuple(range(d))[::-1]).reshape(-1) for g in grids], axis=1)
+    lo = tuple((first[a] - (0.5 if doubled else 0.0)) * dx for a in range(d))
+    hi = tuple(lo[a] + (2 * counts[a] if doubled else counts[a]) * dx for a in range(d))
+    return ParticleSet(x, np.full(x.shape[0], dx**d), Box(lo, hi, (doubled,) * d), tuple(num) + (1,) * (3 - d), dx)
+
+
 def _walls(kind, lengths):
     d = len(lengths)
     return [Wall(kind, 0.0, "low", a) for a in range(d)] + [Wall(kind, float(lengths[a]), "high", a) for a in range(d)]
@@ -52,29 +66,49 @@ def _images(x, centre, kind, sigma):
     return p
 
 
+def _image_field(x, centre, kind, sigma, lengths):
+    """The pulse's images through every wall: :func:`_images` repeated with the period 2 L of each axis (five
+    periods: the rest is below round-off), so that the field is even (rigid) or odd (release) about x_a = L_a too,
+    as it must be on a particle that lies on the wall."""
+    d = x.shape[1]
+    out = np.zeros(x.shape[0])
+    for k in np.ndindex(*(5,) * d):
+        shift = np.array([2.0 * (k[a] - 2) * lengths[a] for a in range(d)])
+        out += _images(x - shift, centre, kind, sigma)
+    return out
+
+
 def _as_room(xa, xb, values_b):
     key = lambda x: [tuple(v) for v in np.round(x / DX * 2).astype(np.int64)]  # noqa: E731
     where = {k: i for i, k in enumerate(key(xb))}
     return values_b[[where[k] for k in key(xa)]]
 
 
-ROOMS = [("rigid", (40,), 1.3), ("release", (40,), 1.3), ("rigid", (12, 9), 1.3), ("release", (12, 9), 1.3),
-         ("rigid", (11, 9), 2.0), ("release", (7, 6, 6), 1.3)]
+ROOMS = [("rigid", (40,), 1.3, "cells"), ("release", (40,), 1.3, "nodes"), ("rigid", (12, 9), 1.3, "cells"),
+         ("release", (12, 9), 1.3, "cells"), ("rigid", (12, 9), 1.3, "nodes"), ("release", (11, 9), 2.0, "nodes"),
+         ("release", (7, 6, 6), 1.3, "cells")]
 
 
-@pytest.mark.parametrize("kind, counts, h_ratio", ROOMS, ids=[f"{r[0]}-{len(r[1])}D-h{r[2]}" for r in ROOMS])
-def test_order4_room_is_the_periodic_box_of_its_images(kind, counts, h_ratio):
+@pytest.mark.parametrize("kind, counts, h_ratio, placement", ROOMS,
+                         ids=[f"{r[0]}-{len(r[1])}D-h{r[2]}-{r[3]}" for r in ROOMS])
+def test_order4_room_is_the_periodic_box_of_its_images(kind, counts, h_ratio, placement):
+    """Walls half-way between two planes of particles (``cells``) or through one (``nodes``: there the ghosts
+    must reach a whole support beyond the wall)."""
     d = len(counts)
     lengths = [n * DX for n in counts]
-    room = _cell_lattice([0.0] * d, counts)
-    doubled = _cell_lattice([-a for a in lengths], [2 * n for n in counts], periodic=True)
+    if placement == "cells":
+        room = _cell_lattice([0.0] * d, counts)
+        doubled = _cell_lattice([-a for a in lengths], [2 * n for n in counts], periodic=True)
+    else:
+        room, doubled = _node_lattice(counts), _node_lattice(counts, doubled=True)
     cfg = SolverConfig(dx=DX, h_ratio=h_ratio, formulation="linear", order=4, cfl=0.9)
     centre, sigma = [0.31 * a for a in lengths], 2.0 * DX
     t_end = 1.5 * max(lengths) / C0  # the pulse has met every wall and corner
     a = Simulation(room, Medium(C0, 1.0), cfg, walls=_walls(kind, lengths))
-    sa = a.run(t_end, initial=(_images(room.x, centre, kind, sigma) / C0**2, np.zeros((room.n, d))))
+    sa = a.run(t_end, initial=(_image_field(room.x, centre, kind, sigma, lengths) / C0**2, np.zeros((room.n, d))))
     b = Simulation(doubled, Medium(C0, 1.0), dataclasses.replace(cfg, structure="csr"))
-    sb = b.run(t_end, initial=(_images(doubled.x, centre, kind, sigma) / C0**2, np.zeros((doubled.n, d))))
+    sb = b.run(t_end, initial=(_image_field(doubled.x, centre, kind, sigma, lengths) / C0**2,
+                               np.zeros((doubled.n, d))))
     scale = np.abs(sb.p).max()
     assert scale > 0.05  # something is left to compare
     assert np.abs(sa.p - _as_room(room.x, doubled.x, sb.p)).max() < 1e-11 * scale
