@@ -53,9 +53,9 @@ fitted stencil is symmetric (g_ii = 0) and refuses it otherwise.
 
 The option (issue 26): an exact lattice in a box whose faces are periodic or closed by plane
 mirror walls, one medium, no layers, zones, density diffusion or neighbour search in every step
-(an interpolated-ghost wall, a shaped domain's, runs only with density diffusion — without it the
-interpolated ghosts let grid-scale modes grow, at order 2 as at order 4 — and ``allow_unstable``:
-its limit is not derived) — each refused with the reason (:func:`check_config`,
+(an interpolated-ghost wall, a shaped domain's, runs only with ``allow_unstable``, and to be stable
+needs density diffusion, which order 4 takes only there: without it the interpolated ghosts let
+grid-scale modes grow, at order 2 as at order 4; with it the limit is not derived) — each refused with the reason (:func:`check_config`,
 :func:`check_scene`); on the lattice, CSR and band structures.
 """
 
@@ -316,9 +316,9 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
 
     shaped = any(is_ghost_wall(w) for w in walls)
     if shaped and not config.allow_unstable:
-        raise ConfigError("order", "4 with an interpolated-ghost wall runs only with density diffusion and "
-                          "allow_unstable: without diffusion the interpolated ghosts let grid-scale modes grow at "
-                          "every CFL (as at order 2), and with it the limit is not derived (it is measured: "
+        raise ConfigError("order", "4 with an interpolated-ghost wall runs only with allow_unstable (and density "
+                          "diffusion): without diffusion the interpolated ghosts let grid-scale modes grow at every "
+                          "CFL (as at order 2), and with it the limit is not derived (it is measured: "
                           "docs/high_order.md); use order 2")
     if config.diffusion > 0.0 and not shaped:
         raise ConfigError("order", "4 takes density diffusion only with an interpolated-ghost wall (and "
@@ -342,7 +342,8 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
                           "order 2")
 
 
-#: the largest |Σ_{j≠i} g_ij| h (a row's self weight, which its pair form drops) a symmetric stencil leaves
+#: the largest |Σ_{j≠i} g_ij| / Σ_{j≠i} |g_ij| (a row's self weight, which its pair form drops, relative to the
+#: row's weights; components summed) a symmetric stencil leaves: round-off
 SYMMETRY_TOL = 1e-8
 
 
