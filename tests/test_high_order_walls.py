@@ -169,3 +169,13 @@ def test_order4_refuses_a_ghost_wall_without_allow_unstable():
     for diffusion in (0.0, 0.1):
         with pytest.raises(ConfigError, match="order.*interpolated-ghost wall.*allow_unstable"):
             disc_room.run(ppw=8.0, t_end=0.01, order=4, diffusion=diffusion, cfl=0.6, progress=False)
+
+
+def test_order4_takes_diffusion_only_with_a_ghost_wall():
+    """allow_unstable lifts order 4's refusal of density diffusion for an interpolated-ghost wall only."""
+    lat = _cell_lattice([0.0, 0.0], (12, 12), periodic=True)
+    cfg = SolverConfig(dx=DX, h_ratio=1.3, formulation="linear", order=4, cfl=0.9, diffusion=0.1, allow_unstable=True)
+    with pytest.raises(ConfigError, match="order.*diffusion only with an interpolated-ghost wall"):
+        Simulation(lat, Medium(C0, 1.0), cfg)
+    with pytest.raises(ConfigError, match="order.*diffusion"):
+        dataclasses.replace(cfg, allow_unstable=False).validate()
