@@ -3,17 +3,17 @@
     python -m benchmarks.high_order_walls [--out results/high_order_walls] [--ppw 20 40] [--walls rigid release]
         [--ghost-order 2]
 
-The disc room (scenarios.disc_room: R = 1 m, c0 = 340 m/s, the ten lowest modes) at order 4 with quadratic
-ghosts (``--ghost-order``, default 2) and Antuono's density diffusion δ = 0.1, as disc_room's order 2 runs: without
+The disc room (scenarios.disc_room: R = 1 m, c0 = 340 m/s, the ten lowest modes) at order 4 with quadratic ghosts
+(``--ghost-order``, default 2) and Antuono's density diffusion δ = 0.1, as disc_room's order 2 runs: without
 diffusion the interpolated ghosts let grid-scale modes grow at every CFL, at order 2 as at order 4. Order 4's
 leapfrog limit (physics/high_order.max_stable_cfl) is that of the periodic lattice without diffusion; with the
 ghost wall and diffusion no symbol applies, so the limit is found: per wall and ppw, the largest CFL (bisection
-between 0.2 and 1.4 to 0.02) at which a run of ``--t-probe`` s passes the energy guard (energy within 4 times
-the initial), then one whole run (1 s) at ``--margin`` of it measures the worst relative error of the ten modes.
-The runs take ``allow_unstable`` (order 4 with diffusion has no derived limit).
+between 0.2, tried first, and 1.4, taken as unstable, to 0.02) at which a run of ``--t-probe`` s passes the energy
+guard (energy within 4 times the initial), then one whole run (1 s) at ``--margin`` of it measures the worst
+relative error of the ten modes. The runs take ``allow_unstable`` (order 4 with diffusion has no derived limit).
 
-Writes high_order_walls.json in ``--out`` (after every row): per wall and ppw the bisection's tries (cfl, stable), the limit found,
-the CFL of the whole run, its worst mode error and its status.
+Writes high_order_walls.json in ``--out`` (after every row): per wall and ppw the bisection's tries (cfl, stable),
+the limit found, the CFL of the whole run, its worst mode error and its status.
 """
 
 from __future__ import annotations
