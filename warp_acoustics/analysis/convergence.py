@@ -36,6 +36,41 @@ def fit_order(dx: Sequence[float], error: Sequence[float]) -> dict:
             "max_log_residual": float(np.max(np.abs(np.log(error) - fitted)))}
 
 
+def loglog_crossing(x_a: Sequence[float], y_a: Sequence[float], x_b: Sequence[float], y_b: Sequence[float]) -> list:
+    """Where two lines y(x) cross on log-log axes: each piecewise linear in (log x, log y) through its points
+    (x increasing after sorting; positive finite values), compared over the x range both cover.
+
+    Returns a list of {``x``, ``y``, ``below_after``} (``below_after``: "a" or "b", the line that is lower just
+    past the crossing), in increasing x; empty where one line stays below the other over the common range (or the
+    ranges do not overlap).
+    """
+    def prep(x, y):
+        x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+        if x.shape != y.shape or x.size < 2 or not (np.all(x > 0) and np.all(y > 0) and np.all(np.isfinite(x))
+                                                     and np.all(np.isfinite(y))):
+            raise ConfigError("error", f"need two or more positive finite points, got x = {x.tolist()}, "
+                                       f"y = {y.tolist()}")
+        order = np.argsort(x)
+        return np.log(x[order]), np.log(y[order])
+
+    la, lya = prep(x_a, y_a)
+    lb, lyb = prep(x_b, y_b)
+    lo, hi = max(la[0], lb[0]), min(la[-1], lb[-1])
+    if lo >= hi:
+        return []
+    knots = np.unique(np.concatenate([[lo, hi], la[(la > lo) & (la < hi)], lb[(lb > lo) & (lb < hi)]]))
+    d = np.interp(knots, la, lya) - np.interp(knots, lb, lyb)
+    out = []
+    for k in range(knots.size - 1):
+        if d[k] == 0.0 or d[k] * d[k + 1] >= 0.0:
+            continue
+        f = d[k] / (d[k] - d[k + 1])
+        lx = knots[k] + f * (knots[k + 1] - knots[k])
+        out.append({"x": float(np.exp(lx)), "y": float(np.exp(np.interp(lx, la, lya))),
+                    "below_after": "a" if d[k + 1] < 0.0 else "b"})
+    return out
+
+
 def convergence_study(scene_module, dxs: Iterable[float], keys: Sequence[str] = DEFAULT_KEYS, **kwargs) -> dict:
     """Run ``scene_module.run(dx=dx, **kwargs)`` for every dx and fit the order of each metric in ``keys``.
 
