@@ -118,26 +118,45 @@ def sph_point(prm, ppw, t_end):
                 modes=[{k: r[k] for k in ("m", "n", "f_exact_hz", "f_measured_hz", "rel_error")} for r in m["modes"]])
 
 
+def missed_lines(modes: list) -> list:
+    """The modes (m, n) that showed no line of their own: no peak (NaN), or the peak nearest their exact frequency
+    is another mode's (the same measured line, nearer that mode's exact frequency); the error of such a mode
+    measures nothing of the scheme's accuracy."""
+    out = []
+    for k, r in enumerate(modes):
+        f = r["f_measured_hz"]
+        taken = any(j != k and abs(o["f_measured_hz"] - f) <= 1e-9 * abs(f) and abs(o["rel_error"]) < abs(r["rel_error"])
+                    for j, o in enumerate(modes))
+        if not np.isfinite(f) or taken:
+            out.append([r["m"], r["n"]])
+    return out
+
+
 def summary(points: list) -> dict:
-    """Per method: the order (least-squares over all its points; between neighbours) of the worst error in ppw
-    (error ~ ppw^-order) and in CPU time (error ~ time^-slope); and the crossings of SPH's and FD's error against
-    CPU time (analysis/convergence.py)."""
+    """Per method: the order of the worst error in ppw (error ~ ppw^-order; least-squares over the points where
+    every line was found, and between neighbours) and in CPU time (error ~ time^-slope); the points with a missed
+    line; and the crossings of SPH's and FD's error against CPU time over all points (analysis/convergence.py)."""
     from warp_acoustics.analysis import convergence
 
-    out, lines = {"orders": {}}, {}
+    out, lines = {"orders": {}, "missed_lines": {}}, {}
     for method in dict.fromkeys(p["method"] for p in points):
         pts = sorted([p for p in points if p["method"] == method and np.isfinite(p["worst_mode_error_rel"])],
                      key=lambda p: p["ppw"])
-        if len(pts) < 2:
+        for p in pts:
+            if missed_lines(p["modes"]):
+                out["missed_lines"][f"{method}, ppw {p['ppw']:g}"] = missed_lines(p["modes"])
+        if len(pts) >= 2:
+            lines[method] = ([p["cpu_time_s"] for p in pts], [p["worst_mode_error_rel"] for p in pts])
+        good = [p for p in pts if not missed_lines(p["modes"])]
+        if len(good) < 2:
             continue
-        ppw = [p["ppw"] for p in pts]
-        err = [p["worst_mode_error_rel"] for p in pts]
-        cpu = [p["cpu_time_s"] for p in pts]
+        ppw = [p["ppw"] for p in good]
+        err = [p["worst_mode_error_rel"] for p in good]
+        cpu = [p["cpu_time_s"] for p in good]
         out["orders"][method] = dict(
             ppw=ppw, order_fit=-convergence.fit_order(ppw, err)["slope"],
-            order_pairs=[float(-np.log(err[k + 1] / err[k]) / np.log(ppw[k + 1] / ppw[k])) for k in range(len(pts) - 1)],
+            order_pairs=[float(-np.log(err[k + 1] / err[k]) / np.log(ppw[k + 1] / ppw[k])) for k in range(len(good) - 1)],
             time_slope_fit=-convergence.fit_order(cpu, err)["slope"])
-        lines[method] = (cpu, err)
     sph = [m for m in lines if m.startswith("SPH")]
     fd = [m for m in lines if m.startswith("FD")]
     if sph and fd:
@@ -164,6 +183,10 @@ def plot(data: dict, path) -> None:
         style = "o-" if m.startswith("SPH") else "s--"
         ax[0].loglog([p["cpu_time_s"] for p in mp], [p["worst_mode_error_rel"] for p in mp], style, color=colours[m],
                      label=m)
+        miss = [p for p in mp if missed_lines(p["modes"])]
+        if miss:
+            ax[0].plot([p["cpu_time_s"] for p in miss], [p["worst_mode_error_rel"] for p in miss], "o", ms=11,
+                       mfc="none", color="k", label=f"{m}: a line missed (left out of the order)")
         for p in mp:
             ax[0].annotate(f"{p['ppw']:g}", (p["cpu_time_s"], p["worst_mode_error_rel"]), textcoords="offset points",
                            xytext=(4, 4), fontsize=7, color=colours[m])
