@@ -131,11 +131,7 @@ def mode_metrics(result) -> list:
     prm, rec = result.scene.params, result.probes
     exact = disc_modes.disc_mode_frequencies(prm["radius"], N_MODES, c0=prm["c0"], wall=prm["wall"])
     _, theta = probe_positions(prm["radius"])
-    rows = []
-    for mode, fm in zip(exact, measured_frequencies(rec.t, rec.p, theta, exact)):
-        rows.append(dict(m=mode["m"], n=mode["n"], multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
-                         f_measured_hz=fm, rel_error=fm / mode["f_hz"] - 1.0))
-    return rows
+    return modal.mode_rows(exact, measured_frequencies(rec.t, rec.p, theta, exact), ("m", "n"))
 
 
 def run_with_modes(sc: FieldScene, config):

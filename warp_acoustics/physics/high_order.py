@@ -66,6 +66,8 @@ import itertools
 import numpy as np
 
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.model.boundaries import Wall
+from warp_acoustics.model.filling import GhostWall
 from warp_acoustics.physics.kernels import SmoothingKernel
 from warp_acoustics.physics.stability import max_stable_cfl as _second_order_limit
 
@@ -307,14 +309,10 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     """
     if config.order == 2:
         return
-    from warp_acoustics.model.boundaries import Wall
-
     if several_media:
         raise ConfigError("order", "4 takes one medium: at an interface the fitted stencil spans both media and "
                           "the interface forms are second order; use order 2 with regions")
-    from warp_acoustics.solver.ghost_walls import is_ghost_wall
-
-    shaped = any(is_ghost_wall(w) for w in walls)
+    shaped = any(isinstance(w, GhostWall) for w in walls)
     if shaped and not config.allow_unstable:
         raise ConfigError("order", "4 with an interpolated-ghost wall runs only with allow_unstable (and density "
                           "diffusion): without diffusion the interpolated ghosts let grid-scale modes grow at every "

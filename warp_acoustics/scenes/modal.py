@@ -61,6 +61,14 @@ def run_with_modes(sc: FieldScene, config, mode_metrics):
     return result
 
 
+def mode_rows(exact, measured, labels) -> list:
+    """The rows of metrics.json's ``modes`` for tabulated exact modes (physics/modes.py rows) and their measured
+    frequencies (Hz, NaN where no line): the mode's ``labels`` (e.g. ("m", "n"), ("l", "n")), its multiplicity,
+    ``f_exact_hz``, ``f_measured_hz`` and ``rel_error`` = measured / exact - 1."""
+    return [dict({k: mode[k] for k in labels}, multiplicity=mode["multiplicity"], f_exact_hz=mode["f_hz"],
+                 f_measured_hz=fm, rel_error=fm / mode["f_hz"] - 1.0) for mode, fm in zip(exact, measured)]
+
+
 def _halton(n: int, base: int) -> np.ndarray:
     out = np.zeros(n)
     for i in range(n):
