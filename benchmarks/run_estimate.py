@@ -1,7 +1,8 @@
 """The start line's estimate against the measured wall time of every scene's default run.
 
 Each scene module runs its default command (``python -m scenarios.NAME --out DIR --overwrite``,
-figures included) in its own process, one at a time. From its output the first start line's
+figures included) in its own process, one at a time, into a folder of its own under ``--runs`` (default: a
+temporary folder, removed afterwards). From its output the first start line's
 ``about T in all`` (the command so far plus the estimate of stepping, exact solution and output:
 solver/simulation.py's start line) and the number of start lines (runs the scene makes);
 measured: the process's wall time from start to exit, and metrics.json's ``timing`` (set-up,
@@ -15,10 +16,12 @@ Writes ``run_estimate.json``, ``run_estimate.txt`` and ``run_estimate.png`` into
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -113,11 +116,20 @@ def run(argv=None) -> int:
     ap = harness.parser(NAME, __doc__, out="results/run_estimate")
     ap.add_argument("--scenes", nargs="+", choices=SCENES, default=list(SCENES))
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds a run may take (default %(default)s)")
+    ap.add_argument("--runs", default=None, help="folder for the scenes' own output folders (default: a temporary "
+                    "folder, removed at the end; --out gets the table, the JSON and the chart only)")
     args = ap.parse_args(argv)
     out = harness.output_dir(args.out)
+    with contextlib.ExitStack() as stack:
+        runs = (harness.output_dir(args.runs) if args.runs is not None else
+                Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="run_estimate_"))))
+        return _measure(args, out, runs, argv)
+
+
+def _measure(args, out: Path, runs: Path, argv) -> int:
     rows = []
     for name in args.scenes:
-        rows.append(run_scene(name, out / name, args.timeout))
+        rows.append(run_scene(name, runs / name, args.timeout))
         r = rows[-1]
         print(f"{name}: estimate {r.get('estimate_s', float('nan')):.3g} s, measured {r['measured_s']:.3g} s, "
               f"{r['runs']} start lines", flush=True)
