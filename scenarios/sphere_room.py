@@ -31,35 +31,26 @@ import sys
 
 import numpy as np
 
-from warp_acoustics import cli, validation
-from warp_acoustics.errors import ConfigError
-from warp_acoustics.model import filling, shapes
-from warp_acoustics.model.config import Medium
-from warp_acoustics.model.geometry import Box, ParticleSet
-from warp_acoustics.physics import modes as room_modes
-from warp_acoustics.physics.kernels import get_kernel
-from warp_acoustics.analysis import mode_lines
-from warp_acoustics.scenes import field_scene, modal
-from warp_acoustics.scenes.field_scene import FieldScene, add_float
+from warp_acoustics import cli
+from warp_acoustics.scenes import ball_room, modal
+from warp_acoustics.scenes.field_scene import FieldScene
 
 NAME = "sphere_room"
-N_MODES = 10
+N_MODES = ball_room.N_MODES
 SHELLS = (0.45, 0.65, 0.85)
 N_PROBES = 64
-WALLS = ("rigid", "release")
+WALLS = ball_room.WALLS
 DEFAULTS = dict(radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.2, amplitude=1.0)
 #: the method (the disc room's)
-METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.1, diffusion_form="antuono",
-                       cfl=1.4)
-DX_HELP = "c0 / (f_10 ppw): --ppw points per wavelength of the tenth mode"
+METHOD_DEFAULTS = ball_room.METHOD_DEFAULTS
+DX_HELP = ball_room.DX_HELP
 #: the pulse's direction (unit vector of no symmetry of the lattice)
 PULSE_DIRECTION = (0.62, 0.35, 0.70)
 
 
 def sphere_dx(radius: float, c0: float, wall: str, ppw: float) -> float:
     """dx = c0 / (f_10 ppw), m: ``ppw`` points per wavelength of the tenth lowest mode."""
-    f10 = room_modes.sphere_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)[-1]["f_hz"]
-    return c0 / f10 / validation.positive("ppw", ppw)
+    return ball_room.ball_dx(3, radius, c0, wall, ppw)
 
 
 def shell_directions(n: int = N_PROBES) -> np.ndarray:
@@ -96,65 +87,23 @@ def real_harmonics(l: int, u) -> np.ndarray:
 
 def scene(config, radius=1.0, c0=340.0, rho0=1.2, wall="rigid", ppw=10.0, t_end=0.2, amplitude=1.0) -> FieldScene:
     """The spherical room at the spacing and kernel of ``config`` (a SolverConfig); lengths m, c0 m/s, t_end s."""
-    for name, value in (("radius", radius), ("c0", c0), ("rho0", rho0), ("ppw", ppw), ("t-end", t_end),
-                        ("amplitude", amplitude)):
-        validation.positive(name, value)
-    validation.choice("wall", wall, WALLS)
-    kern = get_kernel(config.kernel)
-    h = config.h_ratio * config.dx
-    dom = shapes.sphere((0.0, 0.0, 0.0), radius)
-    fill = filling.fill(dom, config.dx, kern.radius(h))
-    gw = filling.ghost_wall(fill, wall, kern, h, model="mirror")
-    box = Box((-radius,) * 3, (radius,) * 3, (False,) * 3)
-    particles = ParticleSet(fill.x, fill.volume, box, None, config.dx)
-    exact_modes = room_modes.sphere_mode_frequencies(radius, N_MODES, c0=c0, wall=wall)
     direction = np.asarray(PULSE_DIRECTION) / np.linalg.norm(PULSE_DIRECTION)
-    centre = 0.68 * radius * direction
-    sigma = 0.12 * radius
-    if sigma < config.dx:
-        raise ConfigError("ppw", f"the pulse (width {sigma:.4g} m) needs dx <= {sigma:.4g} m; raise ppw")
-    probes, _ = probe_positions(radius)
-
-    def initial(x):
-        p = amplitude * np.exp(-np.sum((x - centre) ** 2, axis=1) / (2 * sigma**2))
-        return p, np.zeros_like(x)
-
-    def exact(x, t, sim):  # no closed form for the field at t: the modes are the measurement
-        return np.full(x.shape[0], np.nan), None
-
-    params = dict(radius=radius, c0=c0, rho0=rho0, wall=wall, ppw=ppw, t_end=t_end, amplitude=amplitude,
-                  dx=config.dx, centre=centre.tolist(), sigma=sigma, n_fluid=int(fill.x.shape[0]),
-                  n_ghosts=int(gw.x.shape[0]), f_exact_hz=[m["f_hz"] for m in exact_modes])
-    return FieldScene(name=NAME, box=box, medium=Medium(c0, rho0), t_end=t_end, p_ref=amplitude, exact=exact,
-                      initial=initial, region=lambda x: np.zeros(x.shape[0], dtype=bool),
-                      region_name="none (the modes are measured)", params=params,
-                      figure=lambda result, path: figure(result, path, fill), walls=[gw], probes=probes,
-                      probe_interval=1, probe_method="sph", particles=particles)
+    return ball_room.ball_scene(NAME, 3, config, radius, c0, rho0, wall, ppw, t_end, amplitude, direction,
+                                probe_positions(radius)[0], figure)
 
 
 def measured_frequencies(t, p, u, exact) -> list:
-    """The measured frequency (Hz; NaN where no peak) of each mode of ``exact`` (physics/modes.py rows): the
-    spectrum peak nearest its exact frequency, among the peaks above 1e-2 of the strongest, of the probe shells'
-    projections on the real spherical harmonics of its degree l (``p`` (T, shells x len(u)) Pa at times ``t`` s,
-    the probes in directions ``u``), from the shell and harmonic where that peak is strongest."""
-    n_probes = u.shape[0]
-
-    def channels(k):
-        ys = real_harmonics(exact[k]["l"], u)
-        for shell in range(p.shape[1] // n_probes):
-            rec = p[:, shell * n_probes:(shell + 1) * n_probes]
-            for y in ys:
-                yield rec @ y
-
-    return mode_lines.nearest_lines(t, channels, [mode["f_hz"] for mode in exact], 0.5 * exact[0]["f_hz"],
-                                    1.25 * exact[-1]["f_hz"], floor=1e-12 * np.abs(p).max())
+    """The measured frequency (Hz; NaN where no peak) of each mode of ``exact``: ball_room.measured_frequencies on
+    the probe shells' projections on the real spherical harmonics of its degree l (the probes in directions
+    ``u``)."""
+    return ball_room.measured_frequencies(t, p, u.shape[0], exact, lambda mode: real_harmonics(mode["l"], u))
 
 
 def mode_metrics(result) -> list:
     """The ten lowest modes: exact and measured (module doc), each {l, n, multiplicity, f_exact_hz, f_measured_hz,
     rel_error}."""
     prm, rec = result.scene.params, result.probes
-    exact = room_modes.sphere_mode_frequencies(prm["radius"], N_MODES, c0=prm["c0"], wall=prm["wall"])
+    exact = ball_room.mode_frequencies(3, prm["radius"], prm["c0"], prm["wall"])
     _, u = probe_positions(prm["radius"])
     return modal.mode_rows(exact, measured_frequencies(rec.t, rec.p, u, exact), ("l", "n"))
 
@@ -163,33 +112,17 @@ def run_with_modes(sc: FieldScene, config):
     return modal.run_with_modes(sc, config, mode_metrics)
 
 
-def _scene_keywords(kw: dict) -> dict:
-    return {k: kw[k] for k in DEFAULTS}
-
-
 def method_defaults_of(kw: dict) -> dict:
-    kw = dict(DEFAULTS, **kw)
-    validation.choice("wall", kw["wall"], WALLS)
-    dx = sphere_dx(validation.positive("radius", kw["radius"]), validation.positive("c0", kw["c0"]), kw["wall"],
-                   kw["ppw"])
-    return dict(METHOD_DEFAULTS, dx=dx)
+    return ball_room.method_defaults_of(3, DEFAULTS, kw)
 
 
 def run(preset: str = None, **kwargs):
     """Run from Python (scene parameters or SolverConfig fields as keywords); dx from ppw as on the command line."""
-    scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs, method_defaults_of, preset, 3)
-    return run_with_modes(scene(config, **_scene_keywords(dict(DEFAULTS, **scene_kw))), config)
+    return ball_room.run(NAME, 3, DEFAULTS, scene, run_with_modes, preset, **kwargs)
 
 
 def add_arguments(parser):
-    g = parser.add_argument_group("scene")
-    add_float(g, "--radius", DEFAULTS["radius"], "radius of the room, m")
-    add_float(g, "--c0", DEFAULTS["c0"], "sound speed, m/s")
-    add_float(g, "--rho0", DEFAULTS["rho0"], "density, kg/m^3")
-    g.add_argument("--wall", default=DEFAULTS["wall"], choices=WALLS, help="the wall (default %(default)s)")
-    add_float(g, "--ppw", DEFAULTS["ppw"], "points per wavelength of the tenth mode (sets dx)")
-    add_float(g, "--t-end", DEFAULTS["t_end"], "record length, s")
-    add_float(g, "--amplitude", DEFAULTS["amplitude"], "pulse amplitude, Pa")
+    ball_room.add_arguments(parser, DEFAULTS)
 
 
 def build(args, config) -> FieldScene:
