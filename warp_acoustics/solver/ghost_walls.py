@@ -33,6 +33,7 @@ scalar, ``sign`` (G,) scalar, ``umap`` (G,) mat(d, d); with a drive ``b_rho`` 2 
 
 
 import math
+from typing import Any
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,6 +114,28 @@ def check_drive(drive, g: int, dim: int) -> None:
                           f"{dim}D, finite, with omega > 0 and ramp_s >= 0")
 
 
+@wp.func
+def mls_sum(indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), weight: wp.array(dtype=Any),
+            field: wp.array(dtype=Any), e: int, acc: Any):
+    """acc + Σ_k A_gk f_k over ghost e's stored row (its fluid neighbours k, weights A_gk)."""
+    for k in range(indptr[e], indptr[e + 1]):
+        acc += weight[k] * field[nbr[k]]
+    return acc
+
+
+@wp.func
+def mls_sum_pair(indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32), weight: wp.array(dtype=Any),
+                 f: wp.array(dtype=Any), g: wp.array(dtype=Any), e: int, zero: Any):
+    """(Σ_k A_gk f_k, Σ_k A_gk g_k) over ghost e's row in one pass (u and du/dt)."""
+    acc = zero
+    rate = zero
+    for k in range(indptr[e], indptr[e + 1]):
+        j = nbr[k]
+        acc += weight[k] * f[j]
+        rate += weight[k] * g[j]
+    return acc, rate
+
+
 _KERNELS = {}
 
 
@@ -131,9 +154,7 @@ def make_kernels(dim: int, scalar) -> dict:
                       drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
         """δρ_g = s_g Σ_k A_gk δρ_k on ghost g = ghost0 + e, stored with 1/ρ_g and p_g/ρ_g^2."""
         e = wp.tid()
-        acc = s(0.0)
-        for k in range(indptr[e], indptr[e + 1]):
-            acc += weight[k] * drho[nbr[k]]
+        acc = mls_sum(indptr, nbr, weight, drho, e, s(0.0))
         store_density(ghost0 + e, sign[e] * acc, rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
@@ -142,12 +163,7 @@ def make_kernels(dim: int, scalar) -> dict:
                        du_dt: wp.array(dtype=vec)):
         """u_g = T_g Σ_k A_gk u_k and (du/dt)_g likewise."""
         e = wp.tid()
-        acc = vec()
-        rate = vec()
-        for k in range(indptr[e], indptr[e + 1]):
-            j = nbr[k]
-            acc += weight[k] * u[j]
-            rate += weight[k] * du_dt[j]
+        acc, rate = mls_sum_pair(indptr, nbr, weight, u, du_dt, e, vec())
         u[ghost0 + e] = umap[e] * acc
         du_dt[ghost0 + e] = umap[e] * rate
 
@@ -156,10 +172,7 @@ def make_kernels(dim: int, scalar) -> dict:
                      weight: wp.array(dtype=s), umap: wp.array(dtype=mat), v: wp.array(dtype=vec)):
         """v_g = T_g Σ_k A_gk v_k (Antuono's G)."""
         e = wp.tid()
-        acc = vec()
-        for k in range(indptr[e], indptr[e + 1]):
-            acc += weight[k] * v[nbr[k]]
-        v[ghost0 + e] = umap[e] * acc
+        v[ghost0 + e] = umap[e] * mls_sum(indptr, nbr, weight, v, e, vec())
 
     _KERNELS[key] = dict(ghost_density=ghost_density, ghost_velocity=ghost_velocity, ghost_vector=ghost_vector)
     return _KERNELS[key]
@@ -205,9 +218,7 @@ def make_drive_kernels(dim: int, scalar) -> dict:
                        drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s), pr: wp.array(dtype=s)):
         """δρ_g = s_g Σ_k A_gk δρ_k + coef0 Re B^ρ_g + coef1 Im B^ρ_g, stored with 1/ρ_g and p_g/ρ_g^2."""
         e = wp.tid()
-        acc = s(0.0)
-        for k in range(indptr[e], indptr[e + 1]):
-            acc += weight[k] * drho[nbr[k]]
+        acc = mls_sum(indptr, nbr, weight, drho, e, s(0.0))
         b = s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
         store_density(ghost0 + e, sign[e] * acc + b, rho0, c0, linear, drho, inv_rho, pr)
 
@@ -218,12 +229,7 @@ def make_drive_kernels(dim: int, scalar) -> dict:
                         du_dt: wp.array(dtype=vec)):
         """u_g = T_g Σ_k A_gk u_k + b^u_g and (du/dt)_g = T_g Σ_k A_gk (du/dt)_k + db^u_g/dt."""
         e = wp.tid()
-        acc = vec()
-        rate = vec()
-        for k in range(indptr[e], indptr[e + 1]):
-            j = nbr[k]
-            acc += weight[k] * u[j]
-            rate += weight[k] * du_dt[j]
+        acc, rate = mls_sum_pair(indptr, nbr, weight, u, du_dt, e, vec())
         u[ghost0 + e] = umap[e] * acc + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
         du_dt[ghost0 + e] = umap[e] * rate + s(coef[2]) * b_re[e] + s(coef[3]) * b_im[e]
 
@@ -233,10 +239,7 @@ def make_drive_kernels(dim: int, scalar) -> dict:
                       b_im: wp.array(dtype=vec), coef: wp.array(dtype=f64), v: wp.array(dtype=vec)):
         """v_g = T_g Σ_k A_gk v_k + b^G_g (Antuono's G)."""
         e = wp.tid()
-        acc = vec()
-        for k in range(indptr[e], indptr[e + 1]):
-            acc += weight[k] * v[nbr[k]]
-        v[ghost0 + e] = umap[e] * acc + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
+        v[ghost0 + e] = umap[e] * mls_sum(indptr, nbr, weight, v, e, vec()) + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
 
     _DRIVE_KERNELS[key] = dict(coefficients=coefficients, driven_density=driven_density,
                                driven_velocity=driven_velocity, driven_vector=driven_vector)
