@@ -54,6 +54,21 @@ def scattering_coefficients(ka: float, n_terms: int) -> np.ndarray:
     return -eps * (1j ** n) * jvp(n, ka) / h1vp(n, ka)
 
 
+def _series(r, theta, ka: float, radius: float, amplitude: float, n_terms, radial) -> np.ndarray:
+    """amplitude Σ_n c_n radial(n, k, k r) cos(n θ) over the series' terms (the two fields below)."""
+    a = positive("radius", radius)
+    ka, r = _check(ka, r, a)
+    k = ka / a
+    theta = np.asarray(theta, dtype=np.float64)
+    r, theta = np.broadcast_arrays(r, theta)
+    n_terms = terms_needed(k * float(np.max(r, initial=a))) if n_terms is None else int(n_terms)
+    c = scattering_coefficients(ka, n_terms)
+    out = np.zeros(r.shape, dtype=complex)
+    for n in range(n_terms):
+        out += c[n] * radial(n, k, k * r) * np.cos(n * theta)
+    return amplitude * out
+
+
 def rigid_cylinder_scattered(r, theta, ka: float, radius: float = 1.0, amplitude: float = 1.0,
                              n_terms: int = None) -> np.ndarray:
     """The complex scattered pressure p_s(r, θ) (Pa) of the module doc, for a cylinder of ``radius`` a (m)
@@ -61,17 +76,7 @@ def rigid_cylinder_scattered(r, theta, ka: float, radius: float = 1.0, amplitude
     ``n_terms``: terms of the series (default :func:`terms_needed` of k r_max)."""
     from scipy.special import hankel1
 
-    a = positive("radius", radius)
-    ka, r = _check(ka, r, a)
-    k = ka / a
-    theta = np.asarray(theta, dtype=np.float64)
-    r, theta = np.broadcast_arrays(r, theta)
-    n_terms = terms_needed(k * float(np.max(r, initial=a))) if n_terms is None else int(n_terms)
-    c = scattering_coefficients(ka, n_terms)
-    out = np.zeros(r.shape, dtype=complex)
-    for n in range(n_terms):
-        out += c[n] * hankel1(n, k * r) * np.cos(n * theta)
-    return amplitude * out
+    return _series(r, theta, ka, radius, amplitude, n_terms, lambda n, k, kr: hankel1(n, kr))
 
 
 def rigid_cylinder_scattered_radial_derivative(r, theta, ka: float, radius: float = 1.0, amplitude: float = 1.0,
@@ -79,17 +84,7 @@ def rigid_cylinder_scattered_radial_derivative(r, theta, ka: float, radius: floa
     """∂p_s/∂r (Pa/m), complex, of :func:`rigid_cylinder_scattered` (same arguments)."""
     from scipy.special import h1vp
 
-    a = positive("radius", radius)
-    ka, r = _check(ka, r, a)
-    k = ka / a
-    theta = np.asarray(theta, dtype=np.float64)
-    r, theta = np.broadcast_arrays(r, theta)
-    n_terms = terms_needed(k * float(np.max(r, initial=a))) if n_terms is None else int(n_terms)
-    c = scattering_coefficients(ka, n_terms)
-    out = np.zeros(r.shape, dtype=complex)
-    for n in range(n_terms):
-        out += c[n] * k * h1vp(n, k * r) * np.cos(n * theta)
-    return amplitude * out
+    return _series(r, theta, ka, radius, amplitude, n_terms, lambda n, k, kr: k * h1vp(n, kr))
 
 
 def plane_wave(x, k: float, amplitude: float = 1.0) -> np.ndarray:
