@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 import trimesh
 
+from test_scene_file_geometry import BOX_METHOD, run_sorted
 from warp_acoustics.command import run_file
 from warp_acoustics.physics import modes
 
 HEAD = '[scene]\nname = "m"\ndimension = 3\nt_end = 0.004\n'
-BOX_METHOD = ('[method]\ndx = 0.05\nh_ratio = 1.3\ncorrection = "kgc"\nformulation = "linear"\ndiffusion = 0.1\n'
-              'diffusion_form = "antuono"\ncfl = 1.2\nprecision = "float64"\ndevice = "cpu"\n')
 
 
 def _box_stl(path, size):
@@ -36,14 +35,7 @@ def test_a_mesh_that_is_a_box_runs_as_the_box_file_with_mirror_walls(tmp_path, k
     walls = "".join(f'[[boundaries.walls]]\nkind = "{kind}"\nposition = {pos}\nside = "{side}"\naxis = "{axis}"\n'
                     for axis, length in zip("xyz", size) for pos, side in ((0.0, "low"), (length, "high")))
     box = HEAD + f"[domain]\nlo = [0.0, 0.0, 0.0]\nhi = {list(size)}\n" + pulse + "[boundaries]\n" + walls
-    out = {}
-    for name, body in (("mesh", mesh), ("box", box)):
-        path = tmp_path / f"{name}.toml"
-        path.write_text(body + BOX_METHOD)
-        assert run_file(str(path), ["--out", str(tmp_path / name), "--quiet", "--no-figures"]) == 0
-        r = np.load(tmp_path / name / "result.npz")
-        order = np.lexsort(r["positions"].T)
-        out[name] = r["positions"][order], r["p"][order], r["velocity"][order]
+    out = {name: run_sorted(tmp_path, name, body + BOX_METHOD) for name, body in (("mesh", mesh), ("box", box))}
     np.testing.assert_array_equal(out["mesh"][0], out["box"][0])
     p_box = out["box"][1]
     assert np.abs(p_box).max() > 0.05                          # the pulse has moved and reached the walls

@@ -95,6 +95,17 @@ BOX_METHOD = ('[method]\ndx = 0.05\nh_ratio = 1.3\ncorrection = "kgc"\nformulati
               'diffusion_form = "antuono"\ncfl = 1.2\nprecision = "float64"\ndevice = "cpu"\n')
 
 
+def run_sorted(tmp_path, name: str, body: str) -> tuple:
+    """(positions, p, velocity) of the scene file ``body`` run into tmp_path/name, its particles sorted by position
+    (two files that fill the same set in another order compare element by element)."""
+    path = tmp_path / f"{name}.toml"
+    path.write_text(body)
+    assert run_file(str(path), ["--out", str(tmp_path / name), "--quiet", "--no-figures"]) == 0
+    r = np.load(tmp_path / name / "result.npz")
+    order = np.lexsort(r["positions"].T)
+    return r["positions"][order], r["p"][order], r["velocity"][order]
+
+
 @pytest.mark.parametrize("kind", ["rigid", "release"])
 def test_a_polygon_that_is_a_box_runs_as_the_box_file_with_mirror_walls(tmp_path, kind):
     """x = 0.475 m half-way between lattice lines, the other walls on them: the interpolated ghosts are the
@@ -107,14 +118,7 @@ def test_a_polygon_that_is_a_box_runs_as_the_box_file_with_mirror_walls(tmp_path
                     for pos, side, axis in ((0.0, "low", "x"), (lx, "high", "x"), (0.0, "low", "y"),
                                             (ly, "high", "y")))
     box = head + f"[domain]\nlo = [0.0, 0.0]\nhi = [{lx}, {ly}]\n" + pulse + "[boundaries]\n" + walls
-    out = {}
-    for name, body in (("poly", poly), ("box", box)):
-        path = tmp_path / f"{name}.toml"
-        path.write_text(body + BOX_METHOD)
-        assert run_file(str(path), ["--out", str(tmp_path / name), "--quiet", "--no-figures"]) == 0
-        r = np.load(tmp_path / name / "result.npz")
-        order = np.lexsort(r["positions"].T)
-        out[name] = r["positions"][order], r["p"][order], r["velocity"][order]
+    out = {name: run_sorted(tmp_path, name, body + BOX_METHOD) for name, body in (("poly", poly), ("box", box))}
     np.testing.assert_array_equal(out["poly"][0], out["box"][0])
     p_box = out["box"][1]
     assert np.abs(p_box).max() > 0.05                          # the pulse has moved and reflected
