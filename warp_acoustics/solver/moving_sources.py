@@ -29,8 +29,7 @@ import warp as wp
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.point_sources import source_table, source_strength
 from warp_acoustics.model.source_paths import FunctionPath, check_mach
-from warp_acoustics.physics.equations import state_eq6, store_density
-from warp_acoustics.solver.step_kernels import store_density_media
+from warp_acoustics.solver.step_kernels import inject_one, inject_one_media
 from warp_acoustics.structures.csr import grid_dims
 
 
@@ -146,14 +145,9 @@ def make_inject_kernel(scalar, form: int = -1):
             k = wp.tid()
             if k >= count[0]:
                 return
-            i = idx[k]
-            w = s(wts[k])
             q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-            r0 = rho0_i[i]
-            c = c0_i[i]
-            d = drho[i] + dt * (r0 * s(q) * w)
-            store_density_media(i, d, r0, c, linear, FORM, drho, inv_rho, pr)
-            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * w) * q * dt64))
+            inject_one_media(idx[k], s(wts[k]), q, dt64, rho0_i, c0_i, dt, linear, FORM, volume, drho, inv_rho, pr,
+                             work)
     else:
         @wp.kernel(module="unique")
         def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=wp.float64), count: wp.array(dtype=wp.int32),
@@ -165,12 +159,8 @@ def make_inject_kernel(scalar, form: int = -1):
             k = wp.tid()
             if k >= count[0]:
                 return
-            i = idx[k]
-            w = s(wts[k])
             q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-            d = drho[i] + dt * (rho0 * s(q) * w)
-            store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
-            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c0) * w) * q * dt64))
+            inject_one(idx[k], s(wts[k]), q, dt64, rho0, c0, dt, linear, volume, drho, inv_rho, pr, work)
 
     _INJECT[key] = inject
     return inject

@@ -478,6 +478,30 @@ def make_aux_kernels(dim: int, scalar, form: int = -1):
 _INJECT = {}
 
 
+@wp.func
+def inject_one(i: int, w: Any, q: wp.float64, dt64: wp.float64, rho0: Any, c0: Any, dt: Any, linear: int,
+               volume: wp.array(dtype=Any), drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any),
+               pr: wp.array(dtype=Any), work: wp.array(dtype=wp.float64)):
+    """δρ_i += dt ρ0 Q ŵ_i (one medium: 1/ρ and p/ρ² stored); |work| of the injection added to ``work``:
+    dE/dt = V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))."""
+    d = drho[i] + dt * (rho0 * type(dt)(q) * w)
+    store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
+    wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c0) * w) * q * dt64))
+
+
+@wp.func
+def inject_one_media(i: int, w: Any, q: wp.float64, dt64: wp.float64, rho0_i: wp.array(dtype=Any),
+                     c0_i: wp.array(dtype=Any), dt: Any, linear: int, form: int, volume: wp.array(dtype=Any),
+                     drho: wp.array(dtype=Any), inv_rho: wp.array(dtype=Any), pr: wp.array(dtype=Any),
+                     work: wp.array(dtype=wp.float64)):
+    """:func:`inject_one` with the particle's own medium (ρ0_i, c0_i) and the interface form's stored quantities."""
+    r0 = rho0_i[i]
+    c = c0_i[i]
+    d = drho[i] + dt * (r0 * type(dt)(q) * w)
+    store_density_media(i, d, r0, c, linear, form, drho, inv_rho, pr)
+    wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * w) * q * dt64))
+
+
 def make_inject_kernel(scalar, form: int = -1):
     """The point-source kernel for ``scalar`` state (model/point_sources.py gives Q(t)), cached.
 
@@ -501,14 +525,9 @@ def make_inject_kernel(scalar, form: int = -1):
             """δρ_i += dt ρ0_i Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1 (ρ0_i, c0_i the particle's medium's);
             adds |work| done to ``work``."""
             k = wp.tid()
-            i = idx[k]
             q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-            r0 = rho0_i[i]
-            c = c0_i[i]
-            d = drho[i] + dt * (r0 * s(q) * wts[k])
-            store_density_media(i, d, r0, c, linear, FORM, drho, inv_rho, pr)
-            # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
-            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c) * wts[k]) * q * dt64))
+            inject_one_media(idx[k], wts[k], q, dt64, rho0_i, c0_i, dt, linear, FORM, volume, drho, inv_rho, pr,
+                             work)
     else:
         @wp.kernel(module="unique")
         def inject(idx: wp.array(dtype=wp.int32), wts: wp.array(dtype=s), table: wp.array2d(dtype=wp.float64),
@@ -517,12 +536,8 @@ def make_inject_kernel(scalar, form: int = -1):
                    pr: wp.array(dtype=s), work: wp.array(dtype=wp.float64)):
             """δρ_i += dt ρ0 Q_s(t^n + dt/2) ŵ_is after the drift n -> n+1; adds |work| done to ``work``."""
             k = wp.tid()
-            i = idx[k]
             q = source_strength(table, src, (wp.float64(clock[0]) + wp.float64(0.5)) * dt64)
-            d = drho[i] + dt * (rho0 * s(q) * wts[k])
-            store_density(i, d, rho0, c0, linear, drho, inv_rho, pr)
-            # dE/dt of the injection: V_i p_i Q ŵ_i (E's potential part is V p^2 / (2 rho0 c0^2))
-            wp.atomic_add(work, 0, wp.abs(wp.float64(volume[i] * state_eq6(d, c0) * wts[k]) * q * dt64))
+            inject_one(idx[k], wts[k], q, dt64, rho0, c0, dt, linear, volume, drho, inv_rho, pr, work)
 
     _INJECT[key] = inject
     return inject
