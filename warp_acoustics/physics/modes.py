@@ -48,15 +48,20 @@ def disc_mode_zeros(wall: str, n_modes: int) -> list:
     return rows[:n_modes]
 
 
+def _with_frequencies(zeros, wall: str, n_modes: int, radius: float, c0: float) -> list:
+    """``zeros(wall, n_modes)``'s rows of a ball room (each with its zero ``z``) given f_hz = c0 z / (2 π R)."""
+    radius = positive("radius", radius)
+    c0 = positive("c0", c0)
+    rows = zeros(wall, n_modes)
+    for r in rows:
+        r["f_hz"] = c0 * r["z"] / (2.0 * math.pi * radius)
+    return rows
+
+
 def disc_mode_frequencies(radius: float, n_modes: int = 10, c0: float = 343.0, wall: str = "rigid") -> list:
     """The ``n_modes`` lowest distinct mode frequencies of a disc of ``radius`` (m), c0 (m/s), ``wall`` rigid or
     release: each {m, n, z, multiplicity, f_hz} with f_hz = c0 z / (2 π R), lowest first."""
-    radius = positive("radius", radius)
-    c0 = positive("c0", c0)
-    out = disc_mode_zeros(wall, n_modes)
-    for r in out:
-        r["f_hz"] = c0 * r["z"] / (2.0 * math.pi * radius)
-    return out
+    return _with_frequencies(disc_mode_zeros, wall, n_modes, radius, c0)
 
 
 def disc_mode_shape(m: int, z: float, radius: float, x, centre=(0.0, 0.0), phase: float = 0.0) -> np.ndarray:
@@ -207,9 +212,4 @@ def sphere_mode_frequencies(radius: float, n_modes: int = 10, c0: float = 343.0,
     """The ``n_modes`` lowest distinct mode frequencies of a spherical room of ``radius`` (m), c0 (m/s), ``wall``
     rigid or release: p_lmn = j_l(x_ln r / R) Y_lm(θ, φ) cos(2π f t), each {l, n, z, multiplicity, f_hz} with
     f_hz = c0 x_ln / (2 π R), lowest first."""
-    radius = positive("radius", radius)
-    c0 = positive("c0", c0)
-    out = sphere_mode_zeros(wall, n_modes)
-    for r in out:
-        r["f_hz"] = c0 * r["z"] / (2.0 * math.pi * radius)
-    return out
+    return _with_frequencies(sphere_mode_zeros, wall, n_modes, radius, c0)
