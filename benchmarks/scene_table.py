@@ -1,4 +1,4 @@
-"""The README's table of the plane-wave scenes with each structure: errors and stepping time per command.
+"""The table of the plane-wave scenes (docs/scenes.md) with each structure: errors and stepping time per command.
 
 Runs each scene command (with --no-figures --quiet) the number of times its row says and prints the
 table's rows: structure, N, rms / max error and the median stepping time (min-max) from metrics.json.
