@@ -108,7 +108,7 @@ class Result:
 
     def save(self, out_dir, figures: bool = True) -> Path:
         """Write result.npz, the probes' files, (``figures``) the figures and, last, metrics.json into
-        ``out_dir``; metrics["timing"]["output_s"] is the wall time of the writing before metrics.json
+        ``out_dir``; ``metrics["timing"]["output_s"]`` is the wall time of the writing before metrics.json
         (written even where a figure fails, which then raises)."""
         t0 = time.perf_counter()
         out = files.prepare_output_dir(out_dir)
