@@ -65,6 +65,9 @@ plugins:
         python:
           paths: [.]
           options:
+            # the docstrings' Sphinx roles (:func:`x`) shown as code, not with the role's name in front
+            extensions:
+              - mkdocs_ext/sphinx_roles.py:SphinxRoles
             # the docstrings give Args/Returns/Raises as Google-style sections; types are in the signatures,
             # not repeated in the docstrings, and related arguments share a line ("x, points: ...")
             docstring_style: google
