@@ -217,4 +217,4 @@ def test_cubic_lattice_gradient_moment():
         assert m1 == pytest.approx(1.0, abs=1e-13)
     for m1 in (stability.gradient_moment(k, 1.3), lattice_moment(k, 1.3)):
         assert m1 == pytest.approx(m1_13, rel=1e-12)
-    assert m1_13 == pytest.approx(1.022373, abs=5e-7)  # the six digits docs/README quote
+    assert m1_13 == pytest.approx(1.022373, abs=5e-7)  # the six digits docs/scenes.md and docs/multidimensional.md quote
