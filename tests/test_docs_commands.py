@@ -451,6 +451,14 @@ def test_every_long_command_is_listed():
     assert unlisted == [], "add to tests/data/docs_commands.json:\n" + "\n".join(unlisted)
 
 
+def test_every_listed_command_is_still_in_the_docs():
+    """A listed command no page gives any more is a stale entry: its time describes nothing."""
+    listed = [r["command"] for r in json.loads(TIMES.read_text())["commands"]]
+    given = {c for _, c in CONCRETE}
+    stale = sorted(c for c in listed if c not in given)
+    assert stale == [], "no page gives these; drop them from tests/data/docs_commands.json:\n" + "\n".join(stale)
+
+
 @pytest.mark.parametrize("command", RUN)
 def test_the_short_commands_run(command, tmp_path):
     """Run in a temporary folder with the repository importable, as pasted (the interpreter: this one)."""
