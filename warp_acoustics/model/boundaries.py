@@ -75,7 +75,7 @@ import numpy as np
 from warp_acoustics import validation
 from warp_acoustics.errors import ConfigError
 
-WALL_KINDS = ("rigid", "release")
+WALL_KINDS = ("rigid", "release", "impedance")
 SIDES = ("low", "high")
 # Defaults chosen from measurements (docs/boundaries.md): the absorbing layers'
 # from python -m benchmarks.absorbing_layer_study, the transparent zones' from
@@ -90,34 +90,99 @@ ZONE_WIDTH_WAVELENGTHS = 1.0
 
 @dataclass(frozen=True)
 class Wall:
-    """A rigid or pressure-release wall: the plane x[axis] = ``position`` closing the fluid on ``side``.
+    """A rigid, pressure-release or impedance wall: the plane x[axis] = ``position`` closing the fluid on ``side``.
 
     Attributes:
-        kind: ``"rigid"`` (u·n = 0) or ``"release"`` (p = 0).
+        kind: ``"rigid"`` (u·n = 0), ``"release"`` (p = 0) or ``"impedance"`` (p = Z ρ0 c0 u·n, a
+            locally reacting wall: docs/impedance_walls.md; build one with :func:`impedance_wall`).
         position: the wall's coordinate along ``axis``, m.
         side: ``"high"`` — fluid at x[axis] < position; ``"low"`` — fluid at x[axis] > position.
         axis: 0 for x (1, 2 for y, z in more dimensions).
+        impedance: kind ``"impedance"`` only: Z, the wall's real normal impedance in units of ρ0 c0
+            (the specific impedance, dimensionless, 0 < Z < inf); plane-wave reflection
+            R(θ) = (Z cos θ - 1)/(Z cos θ + 1).
     """
 
     kind: str
     position: float
     side: str
     axis: int = 0
+    impedance: Optional[float] = None
 
     def __post_init__(self):
         validation.choice("wall kind", self.kind, WALL_KINDS)
         validation.finite("wall position", self.position)
         validation.choice("wall side", self.side, SIDES)
         validation.integer("wall axis", self.axis, 0)
+        if self.kind == "impedance":
+            object.__setattr__(self, "impedance", check_impedance(self.impedance))
+        elif self.impedance is not None:
+            raise ConfigError("impedance", f"is given for a {self.kind} wall; only kind \"impedance\" takes one")
 
     @property
     def outward(self) -> int:
         """+1 if the wall closes the fluid towards +axis (side high), -1 otherwise."""
         return 1 if self.side == "high" else -1
 
+    @property
+    def mirror_kind(self) -> str:
+        """The mirror whose signs the ghosts take: ``"release"`` for a release wall, ``"rigid"`` otherwise (an
+        impedance wall's ghosts are a rigid wall's, the wall moving with u·n = p / (Z ρ0 c0))."""
+        return "release" if self.kind == "release" else "rigid"
+
     def fluid(self, x: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Mask of the positions (N, d) on the fluid side, within ``tol`` of the wall included."""
         return self.outward * (x[:, self.axis] - self.position) <= tol
+
+
+def check_impedance(z) -> float:
+    """Z (units of ρ0 c0) checked: a finite number > 0; ConfigError naming ``impedance`` otherwise."""
+    if isinstance(z, bool) or not isinstance(z, (int, float, np.floating, np.integer)) or not np.isfinite(z) or z <= 0:
+        raise ConfigError("impedance", f"must be a finite number > 0 (units of rho0 c0; 0 is a release wall, "
+                          f"infinity a rigid one), got {z!r}")
+    return float(z)
+
+
+def wall_impedance(impedance=None, reflection=None, absorption=None) -> float:
+    """Z (units of ρ0 c0) from exactly one of: ``impedance`` Z (0 < Z < inf), ``reflection`` R, the
+    normal-incidence reflection coefficient (-1 < R < 1; Z = (1 + R)/(1 - R)), or ``absorption`` α,
+    the normal-incidence absorption coefficient (0 < α <= 1; α = 1 - R^2 with R >= 0, so
+    Z = (1 + sqrt(1 - α))/(1 - sqrt(1 - α)) >= 1). ConfigError naming the parameter and its range."""
+    given = [(k, v) for k, v in (("impedance", impedance), ("reflection", reflection), ("absorption", absorption))
+             if v is not None]
+    if len(given) != 1:
+        raise ConfigError("impedance", f"give exactly one of impedance, reflection, absorption, got "
+                          f"{', '.join(k for k, _ in given) or 'none'}")
+    key, value = given[0]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not np.isfinite(value):
+        raise ConfigError(key, f"must be a finite number, got {value!r}")
+    value = float(value)
+    if key == "impedance":
+        return check_impedance(value)
+    if key == "reflection":
+        if not -1.0 < value < 1.0:
+            raise ConfigError("reflection", f"must lie in (-1, 1) (R = +1 is a rigid wall, -1 a release wall), "
+                              f"got {value:g}")
+        return (1.0 + value) / (1.0 - value)
+    if not 0.0 < value <= 1.0:
+        raise ConfigError("absorption", f"must lie in (0, 1] (alpha = 0 is a rigid wall), got {value:g}")
+    r = float(np.sqrt(1.0 - value))
+    return (1.0 + r) / (1.0 - r)
+
+
+def impedance_wall(position: float, side: str, axis: int = 0, *, impedance=None, reflection=None,
+                   absorption=None) -> Wall:
+    """An impedance :class:`Wall` at ``position`` (m) closing ``side`` of ``axis``, given by exactly one of
+    ``impedance`` (Z in units of ρ0 c0), ``reflection`` (R at normal incidence) or ``absorption`` (α at normal
+    incidence): :func:`wall_impedance`."""
+    return Wall("impedance", position, side, axis, wall_impedance(impedance, reflection, absorption))
+
+
+def reflection_exact(impedance: float, angle_deg: float = 0.0) -> float:
+    """R(θ) = (Z cos θ - 1)/(Z cos θ + 1) of a plane wave at incidence θ (degrees from the normal) on a locally
+    reacting wall of specific impedance Z (units of ρ0 c0)."""
+    zc = float(impedance) * np.cos(np.radians(angle_deg))
+    return (zc - 1.0) / (zc + 1.0)
 
 
 @dataclass(frozen=True)
@@ -230,7 +295,7 @@ def mirror_ghosts(x, wall: Wall, radius: float, candidates: Optional[np.ndarray]
     gx[:, wall.axis] = 2.0 * wall.position - gx[:, wall.axis]
     g = partner.size
     u_sign = np.ones((g, d))
-    if wall.kind == "rigid":
+    if wall.mirror_kind == "rigid":
         u_sign[:, wall.axis] = -1.0
         drho_sign = np.ones(g)
     else:

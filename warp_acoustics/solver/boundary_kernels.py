@@ -100,6 +100,7 @@ from warp_acoustics.solver.step_kernels import PAPER, RIEMANN, store_density_med
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.probes import weights
 from warp_acoustics.solver.ghost_walls import check_ghost_wall, is_ghost_wall
+from warp_acoustics.solver.impedance_walls import WallColumns
 
 
 # the PML's outer end damped in every component: a layer's particles within this many spacings of its deepest
@@ -131,6 +132,7 @@ class PreparedBoundaries:
     sigma: np.ndarray
     sigma_axes: np.ndarray
     interpolated: Any = None  # a ghost wall's solver/ghost_walls.InterpolatedGhosts (then no partners), or None
+    impedance: Any = None  # impedance walls' solver/impedance_walls.WallColumns (their ghosts' columns), or None
 
     def with_ghost_order(self, order: np.ndarray) -> "PreparedBoundaries":
         """The same treatment with the ghosts renumbered: ghost e of the result is ghost ``order[e]`` of this
@@ -139,12 +141,13 @@ class PreparedBoundaries:
             raise ConfigError("walls", "an interpolated-ghost wall takes the CSR structure, not the band")
         order = np.asarray(order, dtype=np.int64)
         return PreparedBoundaries(self.keep, self.ghost_x[order], self.partner[order], self.drho_sign[order],
-                          self.u_sign[order], self.ghost_volume[order], self.relax, self.sigma, self.sigma_axes)
+                          self.u_sign[order], self.ghost_volume[order], self.relax, self.sigma, self.sigma_axes,
+                          impedance=None if self.impedance is None else self.impedance.reordered(order))
 
 
 def _wall_signs(wall: Wall, d: int):
     u = np.ones(d)
-    if wall.kind == "rigid":
+    if wall.mirror_kind == "rigid":
         u[wall.axis] = -1.0
         return 1.0, u
     u[:] = -1.0
@@ -217,12 +220,15 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
         c0 = np.asarray(c0, dtype=np.float64).reshape(n)[keep]
     # candidates: every particle and every ghost so far, as (position, fluid partner, signs)
     pos, part, ds, us = xf, np.arange(nf), np.ones(nf), np.ones((nf, d))
-    for w in walls:
+    columns = WallColumns.collect(walls, d) if any(w.kind == "impedance" for w in walls) else None
+    for k, w in enumerate(walls):
         dist = w.outward * (w.position - pos[:, w.axis])
         sel = (dist > tol) & (dist < radius)
         gx = pos[sel].copy()
         gx[:, w.axis] = 2.0 * w.position - gx[:, w.axis]
         sd, su = _wall_signs(w, d)
+        if columns is not None:
+            columns.add(k, w, np.flatnonzero(sel), pos, nf, dx)
         pos = np.concatenate([pos, gx])
         part = np.concatenate([part, part[sel]])
         ds = np.concatenate([ds, ds[sel] * sd])
@@ -263,8 +269,11 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
         return PreparedBoundaries(keep, interpolated.x, np.zeros(0, dtype=np.int32), np.zeros(0), np.zeros((0, d)),
                                   interpolated.volume, relax.astype(np.int32), sigma[relax], sigma_axes[relax],
                                   interpolated)
+    if columns is not None and np.ndim(c0):
+        raise ConfigError("regions", "an impedance wall takes one medium (its Z is in units of the fluid's rho0 c0); "
+                          "leave regions out")
     return PreparedBoundaries(keep, gx, partner.astype(np.int32), drho_sign, u_sign, vf[partner], relax.astype(np.int32),
-                      sigma[relax], sigma_axes[relax])
+                      sigma[relax], sigma_axes[relax], impedance=None if columns is None else columns.finish(nf))
 
 
 def probe_positions(dim: int, box, probes) -> np.ndarray:

@@ -23,6 +23,7 @@ import warp as wp
 from warp_acoustics.solver import boundary_kernels as bnd
 from warp_acoustics.solver import step_kernels as eqn
 from warp_acoustics.solver.ghost_walls import GhostRefresh
+from warp_acoustics.solver.impedance_walls import ImpedanceStep
 from warp_acoustics.solver.state_arrays import StateArrays
 
 
@@ -57,6 +58,9 @@ class BoundaryStep:
         if getattr(boundary, "interpolated", None) is not None:
             self.ghosts = GhostRefresh(boundary.interpolated, state, n_real, medium.rho0, medium.c0, linear)
         self.factor = self.half_factor = None  # set_time_step
+        self.impedance = None  # impedance walls' correction after each drift (solver/impedance_walls.py), or None
+        if getattr(boundary, "impedance", None) is not None:
+            self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear)
         self.kernels = bnd.make_kernels(state.dim, s)
         if self.pml:
             self.kernels = dict(self.kernels, **bnd.make_pml_kernels(structure, self.linear))
@@ -69,12 +73,14 @@ class BoundaryStep:
 
     def kernel_list(self) -> list:
         """The kernels this part launches (to load them before the run)."""
-        return list(self.kernels.values()) + (self.ghosts.kernel_list() if self.ghosts is not None else [])
+        return list(self.kernels.values()) + (self.ghosts.kernel_list() if self.ghosts is not None else []) + (
+            self.impedance.kernel_list() if self.impedance is not None else [])
 
     def device_arrays(self) -> list:
         """The device arrays held here that a run's memory counts (the factors aside, as they are per dt)."""
         return [a for a in (self.partner, self.relax, self.drho_sign, self.u_sign, self.split) if a is not None] + (
-            self.ghosts.device_arrays() if self.ghosts is not None else [])
+            self.ghosts.device_arrays() if self.ghosts is not None else []) + (
+            self.impedance.device_arrays() if self.impedance is not None else [])
 
     def named(self) -> dict:
         """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``), nothing else."""
@@ -85,6 +91,8 @@ class BoundaryStep:
         dev, sig, dtype = self.state.device, self.boundary.sigma, self.state.scalar
         if self.ghosts is not None:
             self.ghosts.set_time_step(dt)
+        if self.impedance is not None:
+            self.impedance.set_time_step(dt)
         if self.pml:  # one rate per axis
             sig, dtype = self.boundary.sigma_axes, self.state.vec
         self.factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
@@ -122,6 +130,8 @@ class BoundaryStep:
             wp.launch(k["damp_density"], relax,
                       inputs=[self.relax, *self.factor, st.drho[src], *self.medium, int(self.linear)],
                       outputs=out, device=dev)
+        if self.impedance is not None:  # the impedance walls' motion, before the halo and the ghosts read δρ
+            self.impedance.after_drift(src, dst, dt)
         self.share(st.drho[dst], st.inv_rho[dst], st.pr)
         self.mirror_density(dst)
 
