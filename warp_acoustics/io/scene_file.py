@@ -19,7 +19,8 @@ Tables (keys in brackets are optional, with their defaults):
 * ``[[zones]]`` side (``"left"``: a wave towards +x entering at x_max; ``"right"``:
   towards −x entering at x_min), x_min, x_max, amplitude (Pa), omega (rad/s), [x_ref];
 * ``[boundaries]`` [transparent = false | true | {order, strength}], [[walls]] kind,
-  position, side; [[layers]] start, thickness, side, [order], [strength];
+  position, side (or, instead of kind, ``wall = { impedance = Z }``: an impedance wall, Z in units of
+  rho0 c0; or ``wall = { reflection = R }``, ``wall = { absorption = ALPHA }`` at normal incidence); [[layers]] start, thickness, side, [order], [strength];
 * ``[regions]`` name = [lo, hi]: errors also reported over these sub-domains;
 * ``[[details]]`` title, window = [lo, hi]: detail panels of the figure;
 * ``[[probes]]`` x (m); ``[output]`` [probe_every = 1], [probe_method = "sph"],
@@ -53,7 +54,7 @@ from typing import Optional
 
 import numpy as np
 
-from warp_acoustics.model.boundaries import Boundaries, Layer, Profile, Wall, zone_profile
+from warp_acoustics.model.boundaries import Boundaries, Layer, Profile, Wall, impedance_wall, zone_profile
 from warp_acoustics.errors import ConfigError
 from warp_acoustics import validation
 from warp_acoustics.model import meshes, shapes
@@ -306,10 +307,8 @@ def parse(data: dict, r: _Reader) -> SceneFile:
             r.fail("boundaries", None, "transparent", f"must be true, false or a table {{order, strength}}, got {tr!r}")
         walls, layers = [], []
         for i, w in enumerate(_array(r, b, "walls") if "walls" in b else []):
-            _keys(r, "boundaries.walls", i, w, ("kind", "position", "side"))
-            walls.append(_build(r, "boundaries.walls", i, Wall, _str(r, "boundaries.walls", i, w, "kind"),
-                                _num(r, "boundaries.walls", i, w, "position"),
-                                _str(r, "boundaries.walls", i, w, "side")))
+            _keys(r, "boundaries.walls", i, w, ("kind", "position", "side", "wall"))
+            walls.append(_plane_wall(r, i, w, None))
         for i, ly in enumerate(_array(r, b, "layers") if "layers" in b else []):
             t = "boundaries.layers"
             _keys(r, t, i, ly, ("start", "thickness", "side", "order", "strength"))
@@ -378,6 +377,33 @@ def _axis(r, table, index, value: dict, dim):
     return a
 
 
+WALL_TABLE_KEYS = ("impedance", "reflection", "absorption")
+
+
+def _plane_wall(r, i, w: dict, dim) -> Wall:
+    """One [[boundaries.walls]] entry: kind, position, side (and axis in 2D/3D, ``dim`` not None), or instead of
+    kind a table ``wall = { impedance = Z }`` (Z in units of rho0 c0; or ``reflection = R``, ``absorption = ALPHA``
+    at normal incidence: model/boundaries.wall_impedance), an impedance wall."""
+    t = "boundaries.walls"
+    position, side = _num(r, t, i, w, "position"), _str(r, t, i, w, "side")
+    axis = 0 if dim is None else _axis(r, t, i, w, dim)
+    if "wall" not in w:
+        return _build(r, t, i, Wall, _str(r, t, i, w, "kind"), position, side, axis)
+    spec = w["wall"]
+    if not isinstance(spec, dict):
+        r.fail(t, i, "wall", f"must be a table {{ impedance = Z }} (or reflection = R, absorption = ALPHA), got "
+               f"{spec!r}")
+    _keys(r, t + ".wall", i, spec, WALL_TABLE_KEYS)
+    kind = w.get("kind", "impedance")
+    if kind != "impedance":
+        r.fail(t, i, "kind", f"a wall with a wall = {{ ... }} table is an impedance wall: leave kind out or set "
+               f"kind = \"impedance\", got {kind!r}")
+    try:
+        return impedance_wall(position, side, axis, **{k: spec[k] for k in spec})
+    except ConfigError as e:
+        r.fail(t, i, "wall", f"{e.parameter} {e.message}")
+
+
 def _scene_name(r, s) -> str:
     """[scene] name: it names the output files."""
     name = _str(r, "scene", None, s, "name")
@@ -402,7 +428,8 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     position, amplitude (m^d/s), [waveform = "ricker"], [frequency = 100 Hz], [delay = 0 s], [phase],
     [ramp], [path] (point_sources.PointSource; a moving source's path = {kind = "line", velocity = [...]} or
     {kind = "circle", centre, radius, angular_speed, [start_angle]}: model/source_paths.py); ``[[pulses]]`` center, sigma (m), amplitude (Pa): an initial
-    pressure at rest; ``[boundaries]`` [[walls]] kind, position, side, axis; [[layers]] start,
+    pressure at rest; ``[boundaries]`` [[walls]] kind (or ``wall = { impedance = Z }``, as in 1D), position,
+    side, axis; [[layers]] start,
     thickness, side, axis, [order], [strength]; ``[[probes]]`` x (d numbers); ``[output]``
     [probe_every], [fields_every], [animate]; ``[method]`` as in 1D. The exact solution is the
     free field of the sources (summed over their injected distributions and the periodic images)
@@ -449,10 +476,8 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     _keys(r, "boundaries", None, b, ("walls", "layers"))
     walls, layers = [], []
     for i, w in enumerate(_array(r, b, "walls") if "walls" in b else []):
-        t = "boundaries.walls"
-        _keys(r, t, i, w, ("kind", "position", "side", "axis"))
-        walls.append(_build(r, t, i, Wall, _str(r, t, i, w, "kind"), _num(r, t, i, w, "position"),
-                            _str(r, t, i, w, "side"), _axis(r, t, i, w, dim)))
+        _keys(r, "boundaries.walls", i, w, ("kind", "position", "side", "axis", "wall"))
+        walls.append(_plane_wall(r, i, w, dim))
     for i, ly in enumerate(_array(r, b, "layers") if "layers" in b else []):
         t = "boundaries.layers"
         _keys(r, t, i, ly, ("start", "thickness", "side", "axis", "order", "strength"))
@@ -509,6 +534,14 @@ def _points(r, table, key, value, what) -> list:
     return [[float(a) for a in v] for v in value]
 
 
+def _surface_wall(r, g) -> str:
+    """[geometry] wall: "rigid" or "release" (an impedance table is refused: impedance walls are plane walls)."""
+    if isinstance(g.get("wall"), dict):
+        r.fail("geometry", None, "wall", "an impedance wall (wall = { ... }) is a plane wall for now: give the room "
+               "as [domain] with [[boundaries.walls]]; a [geometry] surface takes \"rigid\" or \"release\"")
+    return _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
+
+
 def _geometry(r, data, dim):
     """The [geometry] table: (a shapes domain, wall kind): a polygon (2D) or a mesh file (3D, its path relative to the
     scene file); bad geometry refused naming its key (a bad mesh file: naming the file too)."""
@@ -526,7 +559,7 @@ def _geometry(r, data, dim):
         path = Path(g["mesh"])
         if not path.is_absolute():
             path = Path(r.path).parent / path
-        wall = _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
+        wall = _surface_wall(r, g)
         try:
             domain = meshes.mesh(path)
         except ConfigError as e:
@@ -541,5 +574,5 @@ def _geometry(r, data, dim):
     if not isinstance(holes, list):
         r.fail("geometry", None, "holes", f"must be a list of polygons [[[x, y], ...], ...], got {holes!r}")
     holes = [_points(r, "geometry", "holes", h, f"hole {i}") for i, h in enumerate(holes)]
-    wall = _str(r, "geometry", None, g, "wall", choices=("rigid", "release"))
+    wall = _surface_wall(r, g)
     return _build(r, "geometry", None, shapes.polygon, exterior, holes), wall

@@ -222,7 +222,7 @@ class ImpedanceStep:
     def set_time_step(self, dt: float) -> None:
         """factor_c = c0^2 / (2 Z_c ρ0 c0 - c0^2 m_c) with m_c = dt Σ_i C_ci Σ_c' e_ic' (<= 0)."""
         c0, rho0 = self.c0, self.rho0
-        m = dt * self.tables["m_per_dt"]
+        m = dt * self.tables["m_per_dt"]  # <= 0
         f = c0 * c0 / (2.0 * self.columns.impedance * rho0 * c0 - c0 * c0 * m)
         self.factor = wp.array(f, dtype=self.state.scalar, device=self.state.device)
 

@@ -1,0 +1,161 @@
+"""Impedance walls (model/boundaries.impedance_wall, solver/impedance_walls.py, scenarios/impedance_wall.py).
+
+The exact plane-wave reflection of a locally reacting wall of specific impedance Z is
+R(θ) = (Z cos θ - 1)/(Z cos θ + 1) (physics, not the code under test): the scene measures R as the ratio of the
+reflected packet's carrier amplitude to a rigid-wall run's, at 20 points per wavelength. The tolerances are the
+scheme's measured errors with a margin (docs/impedance_walls.md): a wall whose motion has the wrong sign, that
+does not move (rigid), or that ignores the angle misses them by 0.1 or more. Bad input is refused in one line
+naming the parameter; scene files give the wall as Z, R or α.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from warp_acoustics.errors import ConfigError
+from warp_acoustics.io.scene_file import load
+from warp_acoustics.model.boundaries import Wall, impedance_wall, reflection_exact, wall_impedance
+from scenarios import impedance_wall as scene
+
+
+def exact_r(z, angle_deg):
+    c = math.cos(math.radians(angle_deg))
+    return (z * c - 1.0) / (z * c + 1.0)
+
+
+@pytest.mark.parametrize("z, tol", [(2.0, 1e-2), (20.0, 1e-2), (0.5, 6e-2)])
+def test_normal_incidence_reflection_in_a_tube(z, tol):
+    m = scene.run(impedance=z, angle=0.0, progress=False).metrics
+    assert m["dim"] == 1
+    assert m["reflection_exact"] == pytest.approx(exact_r(z, 0.0), abs=1e-15)
+    assert abs(m["reflection_coefficient"] - exact_r(z, 0.0)) < tol
+
+
+def test_a_matched_wall_absorbs():
+    """Z = 1 (ρ0 c0): R = 0 at normal incidence; the rigid wall reflects 1, the release wall -1."""
+    m = scene.run(impedance=1.0, angle=0.0, progress=False).metrics
+    assert abs(m["reflection_coefficient"]) < 3e-2
+
+
+def test_oblique_incidence_in_2d():
+    """45 degrees, Z = 5: exact R = 0.559 (0.667 at normal incidence: a wall blind to the angle fails)."""
+    m = scene.run(impedance=5.0, angle=45.0, progress=False).metrics
+    assert m["dim"] == 2
+    assert abs(m["reflection_coefficient"] - exact_r(5.0, 45.0)) < 3e-2
+
+
+def test_energy_only_leaves_through_impedance_walls():
+    """A tube closed by two impedance walls: the acoustic energy never grows (beyond leapfrog's ripple)."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.05
+    ps = box_lattice(Box((0.0,), (4.0,), (False,)), dx)
+    walls = [impedance_wall(-0.5 * dx, "low", impedance=0.3), impedance_wall(4.0 + 0.5 * dx, "high", impedance=4.0)]
+    sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, formulation="linear"), walls=walls)
+    p0 = np.exp(-((ps.x[:, 0] - 1.3) / 0.2) ** 2)
+    energies = []
+    sim.run(3 * 4.0 / 340.0, initial=(p0 / 340.0**2, np.zeros((ps.n, 1))),
+            on_check=lambda step, n: energies.append(sim.energy(sim.dt)[0]))
+    e = np.array(energies) / sim.initial_energy
+    assert e[-1] < 0.5  # three crossings: each reflection keeps R^2 <= 0.36 of what hits the wall
+    assert e.max() <= 1.0 + 1e-9  # leapfrog keeps the discrete energy in [1 - eps, 1] of a conserved one
+
+
+def test_the_three_ways_to_give_a_wall():
+    assert wall_impedance(impedance=2.5) == 2.5
+    assert wall_impedance(reflection=0.5) == pytest.approx(3.0)       # (1 + R)/(1 - R)
+    assert wall_impedance(reflection=-0.5) == pytest.approx(1.0 / 3.0)
+    assert wall_impedance(absorption=0.75) == pytest.approx(3.0)      # R = sqrt(1 - 0.75) = 0.5
+    assert wall_impedance(absorption=1.0) == pytest.approx(1.0)
+    w = impedance_wall(1.0, "high", 0, absorption=0.75)
+    assert w.kind == "impedance" and w.impedance == pytest.approx(3.0) and w.mirror_kind == "rigid"
+    assert reflection_exact(3.0, 60.0) == pytest.approx((1.5 - 1.0) / (1.5 + 1.0))
+
+
+@pytest.mark.parametrize("kwargs, parameter", [
+    (dict(impedance=-1.0), "impedance"), (dict(impedance=0.0), "impedance"), (dict(impedance=math.inf), "impedance"),
+    (dict(impedance=math.nan), "impedance"), (dict(reflection=1.5), "reflection"), (dict(reflection=-1.0), "reflection"),
+    (dict(absorption=1.2), "absorption"), (dict(absorption=-0.1), "absorption"), (dict(absorption=0.0), "absorption"),
+    (dict(impedance=2.0, reflection=0.3), "impedance"), (dict(), "impedance"),
+])
+def test_bad_walls_are_refused_in_one_line(kwargs, parameter):
+    with pytest.raises(ConfigError) as e:
+        impedance_wall(1.0, "high", **kwargs)
+    assert e.value.parameter == parameter and "\n" not in str(e.value)
+
+
+def test_a_wall_kind_and_its_impedance_must_agree():
+    with pytest.raises(ConfigError, match="impedance"):
+        Wall("impedance", 1.0, "high")
+    with pytest.raises(ConfigError, match="impedance"):
+        Wall("rigid", 1.0, "high", 0, 2.0)
+
+
+TUBE = """[scene]
+name = "tube"
+t_end = 0.01
+p_ref = 1.0
+[domain]
+x_min = 0.0
+x_max = 10.0
+[boundaries]
+[[boundaries.walls]]
+kind = "rigid"
+position = 0.0
+side = "low"
+[[boundaries.walls]]
+position = 10.0
+side = "high"
+wall = { WALL }
+"""
+
+ROOM = """[scene]
+name = "room"
+dimension = 2
+t_end = 0.01
+[domain]
+lo = [0.0, 0.0]
+hi = [2.0, 1.0]
+[boundaries]
+[[boundaries.walls]]
+position = 2.0
+side = "high"
+axis = "x"
+wall = { WALL }
+"""
+
+
+@pytest.mark.parametrize("spec, z", [("impedance = 2.5", 2.5), ("reflection = 0.5", 3.0), ("absorption = 0.75", 3.0)])
+@pytest.mark.parametrize("text", [TUBE, ROOM])
+def test_scene_files_give_an_impedance_wall_three_ways(tmp_path, text, spec, z):
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace("WALL", spec))
+    f = load(path)
+    walls = f.scene.boundaries.walls if f.dim in (0, 1) and hasattr(f.scene, "boundaries") else f.scene.walls
+    (w,) = [w for w in walls if w.kind == "impedance"]
+    assert w.impedance == pytest.approx(z) and w.position == (10.0 if text is TUBE else 2.0)
+
+
+@pytest.mark.parametrize("spec, key", [("impedance = -1.0", "wall"), ("absorption = 1.5", "wall"),
+                                       ("impedance = 1.0, reflection = 0.2", "wall"), ("damping = 1.0", "damping")])
+def test_scene_files_refuse_a_bad_wall_naming_its_key(tmp_path, spec, key):
+    path = tmp_path / "s.toml"
+    path.write_text(TUBE.replace("WALL", spec))
+    with pytest.raises(ConfigError) as e:
+        load(path)
+    assert e.value.parameter.endswith(key) and "\n" not in str(e.value)
+    if key == "wall":
+        assert "line" in e.value.message
+
+
+def test_the_scene_writes_its_contract(tmp_path):
+    out = tmp_path / "o"
+    scene.main(["--impedance", "2", "--angle", "0", "--out", str(out)])
+    m = json.loads((out / "metrics.json").read_text())
+    assert {"reflection_coefficient", "reflection_exact"} <= set(m)
+    assert m["reflection_exact"] == pytest.approx(1.0 / 3.0)
+    assert (out / "impedance_wall.png").exists()
