@@ -126,9 +126,12 @@ class Wall:
 
     @property
     def mirror_kind(self) -> str:
-        """The mirror whose signs the ghosts take: ``"release"`` for a release wall, ``"rigid"`` otherwise (an
-        impedance wall's ghosts are a rigid wall's, the wall moving with u·n = p / (Z ρ0 c0))."""
-        return "release" if self.kind == "release" else "rigid"
+        """The mirror whose signs the ghosts take: a rigid wall's and a release wall's own; an impedance wall's
+        the rigid mirror for Z >= 1 (the mirror moving with u·n = p / (Z ρ0 c0)) and the release mirror for
+        Z < 1 (the mirror's pressure p = Z ρ0 c0 u·n): solver/impedance_walls.py."""
+        if self.kind == "impedance":
+            return "rigid" if self.impedance >= 1.0 else "release"
+        return self.kind
 
     def fluid(self, x: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Mask of the positions (N, d) on the fluid side, within ``tol`` of the wall included."""

@@ -161,6 +161,8 @@ class BoundaryStep:
         elif relax:
             wp.launch(k["damp_velocity"], relax, inputs=[self.relax, *factors, st.scalar(kick)],
                       outputs=[st.u, st.du_dt], device=st.device)
+        if self.impedance is not None:  # the impedance walls' pressure, before the halo and the ghosts read u
+            self.impedance.after_kick(kick)
         self.share(st.u, st.du_dt)
         self.mirror_velocity()
 

@@ -1,40 +1,48 @@
-"""Impedance walls on the device: a rigid mirror wall that moves with u·n = p_w / (Z ρ0 c0).
+"""Impedance walls on the device: a mirror wall that moves with the locally reacting wall's motion.
 
-A plane :class:`warp_acoustics.model.boundaries.Wall` of kind ``"impedance"`` (specific normal impedance Z,
-units of ρ0 c0) gets the ghosts of a rigid wall (solver/boundary_kernels.py: δρ_g = δρ_m, normal u flipped) and
-in addition moves with the normal velocity v_w = p_w / (Z ρ0 c0) of the locally reacting wall: the ghost's normal
-velocity is that of a mirror moving with the wall, u_g,n = 2 v_w - u_m,n. The ghosts keep the rigid copy of u;
-the wall's part 2 v_w n enters the one place it acts, the drift of the fluid particles that see the ghosts
-(eq. (4) is linear in the ghosts' velocity):
+A plane :class:`warp_acoustics.model.boundaries.Wall` of kind ``"impedance"`` (specific normal impedance Z, units
+of ρ0 c0: p_w = Z ρ0 c0 v_w at the wall, v_w the outward normal velocity) gets the ghosts of a mirror wall
+(solver/boundary_kernels.py) and the wall's motion on top of them, in one of two dual forms:
 
-    δρ_i^{n+1} = δρ_i^{n+1,rigid} + dt Σ_c e_ic v_c^{n+1/2},   e_ic = -2 Σ_{g in c} n·w_ig,
+* Z >= 1, the moving rigid mirror: the ghosts are a rigid wall's (δρ_g = δρ_m, normal u flipped) and the
+  mirror moves with v_w = p_w / (Z ρ0 c0), so the ghost's normal velocity is u_g,n = 2 v_w - u_m,n. The ghosts
+  keep the rigid copy of u; the part 2 v_w n enters the one place it acts, the drift of the fluid particles that
+  see the ghosts (eq. (4) is linear in the ghosts' velocity):
 
-with w_ig the stored pair weight (ρ0 V_g ∇_i W_ig, the gradient correction folded in) and n the wall's
-outward normal. The wall is divided into columns c, the ghosts with one tangential position (one column in
-1D). Each column's wall pressure is the average that its ghosts see, p_w,c = c0^2 Σ_i C_ci δρ_i with
-C_ci ∝ Σ_{g in c} n·w_ig >= 0 (Σ_i C_ci = 1). Time-centred (trapezoidal) wall velocity:
+      δρ_i^{n+1} = δρ_i^{n+1,rigid} + dt Σ_c e_ic v_c^{n+1/2},   e_ic = -2 Σ_{g in c} n·w_ig,
 
-    v_c^{n+1/2} = (p_w,c^n + p_w,c^{n+1}) / (2 Z ρ0 c0).
+  with the time-centred (trapezoidal) wall velocity v_c^{n+1/2} = (p_w,c^n + p_w,c^{n+1}) / (2 Z ρ0 c0).
+* Z < 1, the release mirror with a wall pressure: the ghosts are a release wall's (δρ_g = -δρ_m, tangential u
+  flipped) about the wall pressure p_w = Z ρ0 c0 v_w, p_g = 2 p_w - p_m. The part 2 p_w enters the kick of the
+  fluid particles that see the ghosts (eq. (5) is linear in the ghosts' pressure):
 
-p_w^{n+1} depends on v^{n+1/2} through the correction; with the column coupling lumped (m_c = Σ_i C_ci Σ_c' e_ic'
-dt, exact where v is uniform along the wall) it is solved per column:
+      u_i^{n+3/2} = u_i^{n+3/2,release} + τ Σ_c f_ic p_w,c^{n+1},   f_ic = -(2/ρ0^2) Σ_{g in c} w_ig,
 
-    v_c = c0^2 Σ_i C_ci (δρ_i^n + δρ_i^{n+1,rigid}) / (2 Z ρ0 c0 - c0^2 m_c),   m_c <= 0.
+  with p_w,c^{n+1} = Z ρ0 c0 (v_w,c^{n+1/2} + v_w,c^{n+3/2}) / 2 over a kick of length τ.
 
-Why this form: the leapfrog's plane wave has u^{n+1/2} = (p^n + p^{n+1}) / (2 ρ0 c0 cos(ω dt/2)), so the same
-average at the wall gives R = (Z - 1)/(Z + 1) with no time-step error in the ratio, and the implicit solve keeps
-it stable for every Z > 0 (the explicit, extrapolated v_w diverged below Z = 1 in a trial). With the rates'
-weights, the wall's work per step is -(2/Z) Σ_c (Σ C p)^2 / ... <= 0: it only takes energy out.
-Ghosts of ghosts (edges and corners) keep the rigid copy. One medium only; the linearised influence
-(ρ_i/ρ_g = 1) is used with the paper's rates too.
+w_ig is the stored pair weight (ρ0 V_g ∇_i W_ig, the gradient correction folded in), n the wall's outward normal.
+In 1D the two forms are each other's image under p <-> ρ0 c0 u, Z <-> 1/Z (R <-> -R): each is used where its
+wall term is the smaller one (1/Z, resp. Z, at most 1), and the rigid and the release wall are their limits.
+The wall is divided into columns c, the ghosts with one tangential position (one column in 1D); a column's wall
+value is the average its ghosts see, p_w,c = c0^2 Σ_i C_ci δρ_i, v_w,c = Σ_i C_ci n·u_i, with
+C_ci ∝ Σ_{g in c} n·w_ig >= 0 (Σ_i C_ci = 1). The implicit half of each trapezoid is solved per column with the
+coupling between columns lumped (m_c = Σ_i C_ci Σ_c' e_ic' dt <= 0, μ_c = Σ_i C_ci n·Σ_c' f_ic' <= 0; exact where
+the wall's motion is uniform along it):
 
-Arrays (device): ``col_ptr`` (C + 1,), ``col_idx`` (nnz_C,) fluid indices, ``col_w`` (nnz_C,) C_ci; ``factor``
-(C,) c0^2 / (2 Z ρ0 c0 - c0^2 m_c) (m^3 kg^-1 m s^-1 ... i.e. v per δρ); ``row_i`` (R,) the fluid particles
-corrected, ``row_ptr`` (R + 1,), ``row_col`` (nnz_R,) columns, ``row_e`` (nnz_R,) e_ic (kg/m^3 per m/s per s);
-``v`` (C,) the columns' v^{n+1/2}, m/s.
+    v_c = c0^2 Σ_i C_ci (δρ_i^n + δρ_i^{n+1,rigid}) / (2 Z ρ0 c0 - c0^2 m_c),
+    p_c = Z ρ0 c0 Σ_i C_ci n·(u_i^{n+1/2} + u_i^{n+3/2,release}) / (2 - Z ρ0 c0 τ μ_c).
+
+Both denominators are positive for every Z > 0 and dt: the explicit (extrapolated) wall velocity diverged below
+Z = 1 in a trial. Ghosts of ghosts (edges and corners) keep the plain mirror. One medium only; the linearised
+influence (ρ_i/ρ_g = 1) is used with the paper's rates too. The ghosts' stored state is the plain mirror's
+(probes interpolating over ghosts see it).
+
+Arrays (device): the columns' C as CSR ``col_ptr`` (C + 1,), ``col_idx`` fluid indices, ``col_w``; ``normal``
+(C,) vec(d); per form the columns it acts on (``v_cols``, ``p_cols``) and its rows (``row_i``, ``row_ptr``,
+``row_col``, ``row_e`` scalar e_ic / dt, resp. ``urow_*`` with ``urow_f`` vec(d) f_ic); ``v`` (C,) m/s and
+``p`` (C,) Pa the columns' last wall values.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -105,10 +113,13 @@ class WallColumns:
         return int(self.impedance.size)
 
 
-def wall_tables(columns: WallColumns, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, n_real: int) -> dict:
-    """The host tables of the correction from the structure's rows (``offsets`` (N_rows + 1,), ``nbr``, ``w``
-    (P, d) as structures' host_lists): C_ci (normalised per column), e_ic / dt = -2 Σ n·w_ig, and the lumped
-    coupling m_c / dt = Σ_i C_ci Σ_c' e_ic' / dt (module doc)."""
+def wall_tables(columns: WallColumns, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, n_real: int,
+                rho0: float) -> dict:
+    """The host tables of both forms (module doc) from the structure's rows (``offsets`` (N_rows + 1,), ``nbr``,
+    ``w`` (P, d) as structures' host_lists; ``rho0`` kg/m^3): C_ci as CSR over the columns, the moving rigid
+    mirror's rows e_ic / dt and lumped m_c / dt, the release mirror's rows f_ic (vectors) and lumped μ_c."""
+    from scipy import sparse
+
     d = columns.dim
     w = np.asarray(w, dtype=np.float64).reshape(-1, d)
     rows = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
@@ -118,29 +129,45 @@ def wall_tables(columns: WallColumns, offsets: np.ndarray, nbr: np.ndarray, w: n
     col = columns.ghost_column[j - n_real]
     keep = col >= 0
     rows, col, w = rows[keep], col[keep], w[keep]
-    nw = np.einsum("pd,pd->p", w, columns.normal[col])  # n·w_ig > 0 for a ghost beyond the wall
     nc = columns.n_columns
-    # C: per column, over fluid rows
-    key = col * (n_real + 1) + rows
-    uniq, inv = np.unique(key, return_inverse=True)
-    cw = np.bincount(inv, weights=nw)
-    c_col, c_row = uniq // (n_real + 1), uniq % (n_real + 1)
-    total = np.bincount(c_col, weights=cw, minlength=nc)
+    nw = np.einsum("pd,pd->p", w, columns.normal[col])  # n·w_ig > 0 for a ghost beyond the wall
+    cmat = sparse.csr_matrix((nw, (col, rows)), shape=(nc, n_real))
+    total = np.asarray(cmat.sum(axis=1)).ravel()
     if np.any(total <= 0.0):
         raise ValueError("an impedance wall's column sees no fluid particle")
-    cw = cw / total[c_col]
-    # e: per fluid row, over columns
-    e = -2.0 * np.bincount(inv, weights=nw)  # the same (column, row) pairs
-    order = np.lexsort((c_col, c_row))
-    r_row, r_col, r_e = c_row[order], c_col[order], e[order]
-    row_i, row_start = np.unique(r_row, return_index=True)
-    row_ptr = np.concatenate([row_start, [r_row.size]])
-    e_sum = np.zeros(n_real)
-    np.add.at(e_sum, r_row, r_e)
-    m_per_dt = np.bincount(c_col, weights=cw * e_sum[c_row], minlength=nc)
-    col_ptr = np.concatenate([[0], np.cumsum(np.bincount(c_col, minlength=nc))])
-    return dict(col_ptr=col_ptr, col_idx=c_row, col_w=cw, row_i=row_i, row_ptr=row_ptr, row_col=r_col, row_e=r_e,
-                m_per_dt=m_per_dt)
+    cmat = (sparse.diags(1.0 / total) @ cmat).tocsr()
+    rigid = columns.impedance >= 1.0
+    # the moving rigid mirror: e_ic / dt = -2 Σ n·w_ig over its columns
+    on = rigid[col]
+    e = sparse.csr_matrix((-2.0 * nw[on], (rows[on], col[on])), shape=(n_real, nc)).tocsr()
+    m_per_dt = np.asarray((cmat @ e).sum(axis=1)).ravel()
+    # the release mirror: f_ic = -(2 / ρ0^2) Σ w_ig over its columns, one matrix per component
+    on = ~rigid[col]
+    f = [sparse.csr_matrix((-2.0 / rho0**2 * w[on, a], (rows[on], col[on])), shape=(n_real, nc)).tocsr()
+         for a in range(d)]
+    mu = np.zeros(nc)
+    for a in range(d):
+        cf = cmat @ f[a]  # (C, C): Σ_i C_ci f_ic',a
+        mu += columns.normal[:, a] * np.asarray(cf.sum(axis=1)).ravel()
+    out = dict(col_ptr=cmat.indptr, col_idx=cmat.indices, col_w=cmat.data, m_per_dt=m_per_dt, mu=mu,
+               v_cols=np.flatnonzero(rigid), p_cols=np.flatnonzero(~rigid))
+    row_i = np.flatnonzero(np.diff(e.indptr) > 0)
+    sub = e[row_i]
+    out.update(row_i=row_i, row_ptr=sub.indptr, row_col=sub.indices, row_e=sub.data)
+    fsum = abs(f[0])
+    for a in range(1, d):
+        fsum = fsum + abs(f[a])
+    pattern = fsum.tocsr()
+    pattern.eliminate_zeros()
+    urow_i = np.flatnonzero(np.diff(pattern.indptr) > 0)
+    psub = pattern[urow_i].tocoo()
+    order = np.lexsort((psub.col, psub.row))
+    r_, c_ = psub.row[order], psub.col[order]
+    vec = np.stack([np.asarray(f[a][urow_i[r_], c_]).ravel() for a in range(d)], axis=1) if r_.size else \
+        np.zeros((0, d))
+    uptr = np.concatenate([[0], np.cumsum(np.bincount(r_, minlength=urow_i.size))])
+    out.update(urow_i=urow_i, urow_ptr=uptr, urow_col=c_, urow_f=vec)
+    return out
 
 
 @wp.func
@@ -156,9 +183,23 @@ def column_sum(ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32), wei
 
 
 @wp.func
+def column_normal_sum(ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32), weight: wp.array(dtype=Any),
+                      n: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any), kick: Any, c: int, zero: Any):
+    """Σ_k C_ck n·(u_k^{old} + u_k^{new}) with u^{old} = u^{new} - τ a (the kick wrote u^{new} = u^{old} + τ a):
+    twice the column's wall velocity averaged over the kick, m/s."""
+    acc = zero
+    for k in range(ptr[c], ptr[c + 1]):
+        i = idx[k]
+        v = u[i]
+        acc += weight[k] * wp.dot(n, v + v - kick * du_dt[i])
+    return acc
+
+
+@wp.func
 def wall_push(ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32), e: wp.array(dtype=Any),
               v: wp.array(dtype=Any), r: int, zero: Any):
-    """Σ_c e_ic v_c over row r's columns: the rate of δρ_i the walls' motion adds (kg/m^3/s)."""
+    """Σ_c e_ic v_c over row r's columns: the rate of δρ_i (kg/m^3/s) the walls' motion adds, or (vector e)
+    the acceleration of u_i (m/s^2) the walls' pressure adds."""
     acc = zero
     for k in range(ptr[r], ptr[r + 1]):
         acc += e[k] * v[col[k]]
@@ -168,18 +209,20 @@ def wall_push(ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32), e: w
 _KERNELS = {}
 
 
-def make_kernels(scalar) -> dict:
-    """(wall_velocity, wall_correct) for ``scalar``, cached."""
-    if scalar in _KERNELS:
-        return _KERNELS[scalar]
+def make_kernels(dim: int, scalar) -> dict:
+    """The four kernels of both forms for vectors of ``dim`` components of ``scalar``, cached."""
+    key = (dim, scalar)
+    if key in _KERNELS:
+        return _KERNELS[key]
     s = scalar
+    vec = wp.types.vector(dim, s)
 
     @wp.kernel(module="unique")
-    def wall_velocity(ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32), weight: wp.array(dtype=s),
-                      factor: wp.array(dtype=s), drho_old: wp.array(dtype=s), drho_new: wp.array(dtype=s),
-                      v: wp.array(dtype=s)):
-        """v_c^{n+1/2} = factor_c Σ_k C_ck (δρ_k^n + δρ_k^{n+1,rigid}) (module doc), m/s."""
-        c = wp.tid()
+    def wall_velocity(cols: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32),
+                      weight: wp.array(dtype=s), factor: wp.array(dtype=s), drho_old: wp.array(dtype=s),
+                      drho_new: wp.array(dtype=s), v: wp.array(dtype=s)):
+        """Moving rigid mirror: v_c^{n+1/2} = factor_c Σ_k C_ck (δρ_k^n + δρ_k^{n+1,rigid}) (module doc), m/s."""
+        c = cols[wp.tid()]
         v[c] = factor[c] * column_sum(ptr, idx, weight, drho_old, drho_new, c, s(0.0))
 
     @wp.kernel(module="unique")
@@ -191,12 +234,36 @@ def make_kernels(scalar) -> dict:
         i = row_i[r]
         store_density(i, drho[i] + dt * wall_push(ptr, col, e, v, r, s(0.0)), rho0, c0, linear, drho, inv_rho, pr)
 
-    _KERNELS[s] = dict(wall_velocity=wall_velocity, wall_correct=wall_correct)
-    return _KERNELS[s]
+    @wp.kernel(module="unique")
+    def wall_pressure(cols: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32),
+                      weight: wp.array(dtype=s), normal: wp.array(dtype=vec), zrc: wp.array(dtype=s),
+                      mu: wp.array(dtype=s), kick: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec),
+                      p: wp.array(dtype=s)):
+        """Release mirror: p_c = Z ρ0 c0 Σ_k C_ck n·(u_k^{old} + u_k^{new}) / (2 - Z ρ0 c0 τ μ_c), Pa."""
+        c = cols[wp.tid()]
+        z = zrc[c]
+        p[c] = z * column_normal_sum(ptr, idx, weight, normal[c], u, du_dt, kick, c, s(0.0)) / (
+            s(2.0) - z * kick * mu[c])
+
+    @wp.kernel(module="unique")
+    def wall_kick(row_i: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32),
+                  f: wp.array(dtype=vec), p: wp.array(dtype=s), kick: s, u: wp.array(dtype=vec),
+                  du_dt: wp.array(dtype=vec)):
+        """u_i += τ Σ_c f_ic p_c and a_i += Σ_c f_ic p_c (the walls' pressure in eq. (5))."""
+        r = wp.tid()
+        i = row_i[r]
+        a = wall_push(ptr, col, f, p, r, vec())
+        u[i] = u[i] + kick * a
+        du_dt[i] = du_dt[i] + a
+
+    _KERNELS[key] = dict(wall_velocity=wall_velocity, wall_correct=wall_correct, wall_pressure=wall_pressure,
+                         wall_kick=wall_kick)
+    return _KERNELS[key]
 
 
 class ImpedanceStep:
-    """The impedance walls' correction after each drift, on the device (module doc).
+    """The impedance walls' share of each half step, on the device (module doc): after a drift the moving rigid
+    mirrors' correction of δρ, after a kick the release mirrors' correction of u.
 
     Args:
         columns: the host's :class:`WallColumns`.   structure: the run's neighbour structure (its host_lists).
@@ -204,20 +271,27 @@ class ImpedanceStep:
     """
 
     def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool):
-        s, dev = state.scalar, state.device
+        s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear = state, bool(linear)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
         self.columns = columns
-        t = wall_tables(columns, *structure.host_lists(), int(n_real))
+        t = wall_tables(columns, *structure.host_lists(), int(n_real), self.rho0)
         self.tables = t
         i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
         sc = lambda a: wp.array(np.asarray(a, dtype=np.float64), dtype=s, device=dev)  # noqa: E731
         self.col_ptr, self.col_idx, self.col_w = i32(t["col_ptr"]), i32(t["col_idx"]), sc(t["col_w"])
+        self.normal = wp.array(np.ascontiguousarray(columns.normal), dtype=vec, device=dev)
+        self.v_cols, self.p_cols = i32(t["v_cols"]), i32(t["p_cols"])
         self.row_i, self.row_ptr, self.row_col, self.row_e = (i32(t["row_i"]), i32(t["row_ptr"]), i32(t["row_col"]),
                                                               sc(t["row_e"]))
+        self.urow_i, self.urow_ptr, self.urow_col = i32(t["urow_i"]), i32(t["urow_ptr"]), i32(t["urow_col"])
+        self.urow_f = wp.array(np.ascontiguousarray(t["urow_f"]), dtype=vec, device=dev)
+        self.zrc = sc(columns.impedance * self.rho0 * self.c0)
+        self.mu = sc(t["mu"])
         self.v = wp.zeros(columns.n_columns, dtype=s, device=dev)
+        self.p = wp.zeros(columns.n_columns, dtype=s, device=dev)
         self.factor = None
-        self.kernels = make_kernels(s)
+        self.kernels = make_kernels(state.dim, s)
 
     def set_time_step(self, dt: float) -> None:
         """factor_c = c0^2 / (2 Z_c ρ0 c0 - c0^2 m_c) with m_c = dt Σ_i C_ci Σ_c' e_ic' (<= 0)."""
@@ -227,23 +301,41 @@ class ImpedanceStep:
         self.factor = wp.array(f, dtype=self.state.scalar, device=self.state.device)
 
     def after_drift(self, src: int, dst: int, dt: float) -> None:
-        """The columns' v^{n+1/2} from δρ^n (buffer ``src``) and the rigid drift's δρ^{n+1} (``dst``), then
-        the correction of the fluid particles next to the walls."""
+        """The moving rigid mirrors: their columns' v^{n+1/2} from δρ^n (buffer ``src``) and the drift's
+        δρ^{n+1} (``dst``), then the correction of the fluid particles next to them."""
+        if not self.v_cols.shape[0]:
+            return
         st, k, s = self.state, self.kernels, self.state.scalar
-        wp.launch(k["wall_velocity"], self.columns.n_columns,
-                  inputs=[self.col_ptr, self.col_idx, self.col_w, self.factor, st.drho[src], st.drho[dst]],
-                  outputs=[self.v], device=st.device)
+        wp.launch(k["wall_velocity"], self.v_cols.shape[0],
+                  inputs=[self.v_cols, self.col_ptr, self.col_idx, self.col_w, self.factor, st.drho[src],
+                          st.drho[dst]], outputs=[self.v], device=st.device)
         wp.launch(k["wall_correct"], self.row_i.shape[0],
                   inputs=[self.row_i, self.row_ptr, self.row_col, self.row_e, self.v, s(dt), s(self.rho0),
                           s(self.c0), int(self.linear)],
                   outputs=[st.drho[dst], st.inv_rho[dst], st.pr], device=st.device)
 
+    def after_kick(self, kick: float) -> None:
+        """The release mirrors: their columns' wall pressure over the kick of length ``kick`` (s) from u before and
+        after it, then the correction of the fluid particles' u and du/dt next to them."""
+        if not self.p_cols.shape[0]:
+            return
+        st, k, s = self.state, self.kernels, self.state.scalar
+        wp.launch(k["wall_pressure"], self.p_cols.shape[0],
+                  inputs=[self.p_cols, self.col_ptr, self.col_idx, self.col_w, self.normal, self.zrc, self.mu,
+                          s(kick), st.u, st.du_dt], outputs=[self.p], device=st.device)
+        wp.launch(k["wall_kick"], self.urow_i.shape[0],
+                  inputs=[self.urow_i, self.urow_ptr, self.urow_col, self.urow_f, self.p, s(kick)],
+                  outputs=[st.u, st.du_dt], device=st.device)
+
     def kernel_list(self) -> list:
         return list(self.kernels.values())
 
     def device_arrays(self) -> list:
-        return [self.col_ptr, self.col_idx, self.col_w, self.row_i, self.row_ptr, self.row_col, self.row_e, self.v]
+        return [self.col_ptr, self.col_idx, self.col_w, self.normal, self.v_cols, self.p_cols, self.row_i,
+                self.row_ptr, self.row_col, self.row_e, self.urow_i, self.urow_ptr, self.urow_col, self.urow_f,
+                self.zrc, self.mu, self.v, self.p]
 
-    def wall_velocity(self) -> np.ndarray:
-        """The columns' v^{n+1/2} of the last drift (C,), m/s (> 0: the wall moves outward)."""
-        return self.v.numpy().astype(np.float64)
+    def wall_values(self) -> tuple:
+        """(v (C,) m/s, p (C,) Pa): the columns' last wall velocity (moving rigid mirrors; > 0 outward) and wall
+        pressure (release mirrors)."""
+        return self.v.numpy().astype(np.float64), self.p.numpy().astype(np.float64)
