@@ -127,15 +127,29 @@ class Wall:
     @property
     def mirror_kind(self) -> str:
         """The mirror whose signs the ghosts take: a rigid wall's and a release wall's own; an impedance wall's
-        the rigid mirror for Z >= 1 (the mirror moving with u·n = p / (Z ρ0 c0)) and the release mirror for
-        Z < 1 (the mirror's pressure p = Z ρ0 c0 u·n): solver/impedance_walls.py."""
+        the nearer of the two (rigid for Z >= 1), its exact share being :attr:`release_share`."""
         if self.kind == "impedance":
-            return "rigid" if self.impedance >= 1.0 else "release"
+            return "rigid" if self.release_share < 0.5 else "release"
         return self.kind
+
+    @property
+    def release_share(self) -> float:
+        """β: an impedance wall's ghosts are (1 - β) the rigid mirror moving with v_w = p_w / (Z ρ0 c0) and β the
+        release mirror about p_w = Z ρ0 c0 v_w (solver/impedance_walls.py); 0 for a rigid wall, 1 for a release
+        wall."""
+        if self.kind == "impedance":
+            return release_share(self.impedance)
+        return 1.0 if self.kind == "release" else 0.0
 
     def fluid(self, x: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Mask of the positions (N, d) on the fluid side, within ``tol`` of the wall included."""
         return self.outward * (x[:, self.axis] - self.position) <= tol
+
+
+def release_share(z: float) -> float:
+    """β(Z) of an impedance wall (:attr:`Wall.release_share`): 0 (the moving rigid mirror) for Z >= 1, 1 (the
+    release mirror with a wall pressure) for Z < 1: each form where its wall term, 1/Z resp. Z, is at most 1."""
+    return 0.0 if z >= 1.0 else 1.0
 
 
 def check_impedance(z) -> float:

@@ -147,6 +147,11 @@ class PreparedBoundaries:
 
 def _wall_signs(wall: Wall, d: int):
     u = np.ones(d)
+    if wall.kind == "impedance":  # (1 - β) the rigid mirror + β the release mirror (impedance_walls.py)
+        b = wall.release_share
+        u[:] = 1.0 - 2.0 * b
+        u[wall.axis] = 2.0 * b - 1.0
+        return 1.0 - 2.0 * b, u
     if wall.mirror_kind == "rigid":
         u[wall.axis] = -1.0
         return 1.0, u

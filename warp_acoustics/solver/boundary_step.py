@@ -60,7 +60,7 @@ class BoundaryStep:
         self.factor = self.half_factor = None  # set_time_step
         self.impedance = None  # impedance walls' correction after each drift (solver/impedance_walls.py), or None
         if getattr(boundary, "impedance", None) is not None:
-            self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear)
+            self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear, boundary)
         self.kernels = bnd.make_kernels(state.dim, s)
         if self.pml:
             self.kernels = dict(self.kernels, **bnd.make_pml_kernels(structure, self.linear))
@@ -102,6 +102,8 @@ class BoundaryStep:
         """t = 0: the ghosts' δρ and u from their partners; the PML's parts δρ_a = δρ^0 / d each."""
         self.mirror_density(0)
         self.mirror_velocity()
+        if self.impedance is not None:
+            self.impedance.start(drho0)
         if self.pml:
             d = self.state.dim
             part = np.repeat(drho0[self.boundary.relax][:, None] / d, d, axis=1)
@@ -162,7 +164,7 @@ class BoundaryStep:
             wp.launch(k["damp_velocity"], relax, inputs=[self.relax, *factors, st.scalar(kick)],
                       outputs=[st.u, st.du_dt], device=st.device)
         if self.impedance is not None:  # the impedance walls' pressure, before the halo and the ghosts read u
-            self.impedance.after_kick(kick)
+            self.impedance.after_kick(kick, opening)
         self.share(st.u, st.du_dt)
         self.mirror_velocity()
 

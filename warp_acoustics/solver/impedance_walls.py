@@ -68,6 +68,8 @@ class WallColumns:
     impedance: Any = None
     normal: Any = None
     wall: Any = None
+    share: Any = None
+    offset: Any = None
     _cols: list = field(default_factory=list)
     _keys: dict = field(default_factory=dict)
     _info: list = field(default_factory=list)
@@ -92,7 +94,7 @@ class WallColumns:
                     self._keys[key] = len(self._info)
                     n = np.zeros(self.dim)
                     n[wall.axis] = wall.outward
-                    self._info.append((k, wall.impedance, n))
+                    self._info.append((k, wall.impedance, n, wall.release_share, wall.outward * wall.position))
                 cols[e] = self._keys[key]
         self._cols.append(cols)
 
@@ -101,6 +103,8 @@ class WallColumns:
         self.wall = np.array([i[0] for i in self._info], dtype=np.int64)
         self.impedance = np.array([i[1] for i in self._info], dtype=np.float64)
         self.normal = np.array([i[2] for i in self._info], dtype=np.float64).reshape(-1, self.dim)
+        self.share = np.array([i[3] for i in self._info], dtype=np.float64)
+        self.offset = np.array([i[4] for i in self._info], dtype=np.float64)
         self._cols, self._keys, self._info = [], {}, []
         return self
 
@@ -113,58 +117,94 @@ class WallColumns:
         return int(self.impedance.size)
 
 
+#: the wall value at the half step between the levels it is known at (module doc): (a_new, a_now, a_prev), the
+#: quadratic through the three levels (3/8, 6/8, -1/8); (1/2, 1/2, 0) is the trapezoid
+TIME_WEIGHTS = (0.375, 0.75, -0.125)
+
+#: the wall's normal slope in the ghosts (module doc): the pressure's in the moving rigid mirror, the normal
+#: velocity's in the release mirror; False: the plain mirrors (kept for the measurements of docs/impedance_walls.md)
+SLOPE = True
+
+
 def wall_tables(columns: WallColumns, offsets: np.ndarray, nbr: np.ndarray, w: np.ndarray, n_real: int,
-                rho0: float) -> dict:
+                rho0: float, c0: float, ghost_x: np.ndarray, partner: np.ndarray, drho_sign: np.ndarray,
+                u_sign: np.ndarray, slope: bool = None) -> dict:
     """The host tables of both forms (module doc) from the structure's rows (``offsets`` (N_rows + 1,), ``nbr``,
-    ``w`` (P, d) as structures' host_lists; ``rho0`` kg/m^3): C_ci as CSR over the columns, the moving rigid
-    mirror's rows e_ic / dt and lumped m_c / dt, the release mirror's rows f_ic (vectors) and lumped μ_c."""
+    ``w`` (P, d) as structures' host_lists), ρ0 (kg/m^3), c0 (m/s) and the ghosts (positions (G, d), partners
+    (G,), signs (G,), (G, d)): C_ci as CSR over the columns, the moving rigid mirror's rows e_ic / dt and lumped
+    m_c / dt, the release mirror's rows f_ic (vectors) and lumped μ_c."""
     from scipy import sparse
 
+    slope = SLOPE if slope is None else bool(slope)
     d = columns.dim
     w = np.asarray(w, dtype=np.float64).reshape(-1, d)
     rows = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
     j = np.asarray(nbr, dtype=np.int64)
-    sel = (rows < n_real) & (j >= n_real)
+    sel = rows < n_real
     rows, j, w = rows[sel], j[sel], w[sel]
-    col = columns.ghost_column[j - n_real]
-    keep = col >= 0
-    rows, col, w = rows[keep], col[keep], w[keep]
+    n_ghost = columns.ghost_column.size
+    n_all = n_real + n_ghost
     nc = columns.n_columns
-    nw = np.einsum("pd,pd->p", w, columns.normal[col])  # n·w_ig > 0 for a ghost beyond the wall
-    cmat = sparse.csr_matrix((nw, (col, rows)), shape=(nc, n_real))
+    gcol = np.concatenate([np.full(n_real, -1), columns.ghost_column])[j]
+    on = gcol >= 0  # the pairs (i, g), g a direct ghost of an impedance wall's column
+    pi, pg, pw, pc = rows[on], j[on] - n_real, w[on], gcol[on]
+    nw = np.einsum("pd,pd->p", pw, columns.normal[pc])  # n·w_ig > 0 for a ghost beyond the wall
+    cmat = sparse.csr_matrix((nw, (pc, pi)), shape=(nc, n_real))
     total = np.asarray(cmat.sum(axis=1)).ravel()
     if np.any(total <= 0.0):
         raise ValueError("an impedance wall's column sees no fluid particle")
     cmat = (sparse.diags(1.0 / total) @ cmat).tocsr()
-    rigid = columns.impedance >= 1.0
-    # the moving rigid mirror: e_ic / dt = -2 Σ n·w_ig over its columns
-    on = rigid[col]
-    e = sparse.csr_matrix((-2.0 * nw[on], (rows[on], col[on])), shape=(n_real, nc)).tocsr()
+    beta = columns.share
+    delta = np.abs(np.einsum("gd,gd->g", ghost_x[pg] - 0.0, columns.normal[pc]) - columns.offset[pc])  # δ_g, m
+    pick = sparse.csr_matrix((np.ones(n_ghost), (np.arange(n_ghost), partner)), shape=(n_ghost, n_real))
+    direct = np.flatnonzero(columns.ghost_column >= 0)
+    dcol = columns.ghost_column[direct]
+    wa = [sparse.csr_matrix((w[:, a], (rows, j)), shape=(n_real, n_all)).tocsr() for a in range(d)]
+    rs = [np.asarray(m.sum(axis=1)).ravel() for m in wa]
+    # the moving rigid mirror (columns with β < 1): the velocity offsets Δu_j = Σ_c K[j, c] v_c
+    r_on = beta[pc] < 1.0
+    e = sparse.csr_matrix((n_real, nc))
+    for a in range(d):
+        kappa = sparse.csr_matrix(((2.0 * delta * pw[:, a] / rho0)[r_on] * (1.0 - beta[pc[r_on]]),
+                                   (pi[r_on], pc[r_on])), shape=(n_real, nc)) if slope else sparse.csr_matrix(
+            (n_real, nc))
+        own = sparse.csr_matrix((2.0 * (1.0 - beta[dcol]) * columns.normal[dcol, a] * (beta[dcol] < 1.0),
+                                 (direct, dcol)), shape=(n_ghost, nc))
+        k_a = sparse.vstack([kappa, sparse.diags(np.asarray(u_sign, dtype=np.float64)[:, a]) @ pick @ kappa
+                             + own]).tocsr()
+        e = e + sparse.diags(rs[a]) @ k_a[:n_real] - wa[a] @ k_a  # Σ_j (Δu_i - Δu_j)·w_ij
+    e = e.tocsr()
+    e.eliminate_zeros()
     m_per_dt = np.asarray((cmat @ e).sum(axis=1)).ravel()
-    # the release mirror: f_ic = -(2 / ρ0^2) Σ w_ig over its columns, one matrix per component
-    on = ~rigid[col]
-    f = [sparse.csr_matrix((-2.0 / rho0**2 * w[on, a], (rows[on], col[on])), shape=(n_real, nc)).tocsr()
+    # the release mirror (columns with β > 0): the density offsets Δδρ_j = Σ_c L[j, c] p_c
+    q_on = beta[pc] > 0.0
+    lam = sparse.csr_matrix(((2.0 * delta * nw / (rho0 * c0 * c0))[q_on] * beta[pc[q_on]], (pi[q_on], pc[q_on])),
+                            shape=(n_real, nc)) if slope else sparse.csr_matrix((n_real, nc))
+    own = sparse.csr_matrix((2.0 * beta[dcol] / (c0 * c0) * (beta[dcol] > 0.0), (direct, dcol)),
+                            shape=(n_ghost, nc))
+    big_l = sparse.vstack([lam, sparse.diags(np.asarray(drho_sign, dtype=np.float64)) @ pick @ lam + own]).tocsr()
+    # a_i = -Σ_j (pr_i + pr_j) w_ij, pr = c0^2 δρ / ρ0^2
+    f = [(-(c0 * c0) / rho0**2 * (sparse.diags(rs[a]) @ big_l[:n_real] + wa[a] @ big_l)).tocsr()
          for a in range(d)]
     mu = np.zeros(nc)
     for a in range(d):
-        cf = cmat @ f[a]  # (C, C): Σ_i C_ci f_ic',a
-        mu += columns.normal[:, a] * np.asarray(cf.sum(axis=1)).ravel()
+        mu += columns.normal[:, a] * np.asarray((cmat @ f[a]).sum(axis=1)).ravel()
     out = dict(col_ptr=cmat.indptr, col_idx=cmat.indices, col_w=cmat.data, m_per_dt=m_per_dt, mu=mu,
-               v_cols=np.flatnonzero(rigid), p_cols=np.flatnonzero(~rigid))
+               v_cols=np.flatnonzero(beta < 1.0), p_cols=np.flatnonzero(beta > 0.0))
     row_i = np.flatnonzero(np.diff(e.indptr) > 0)
     sub = e[row_i]
     out.update(row_i=row_i, row_ptr=sub.indptr, row_col=sub.indices, row_e=sub.data)
-    fsum = abs(f[0])
+    pattern = abs(f[0])
     for a in range(1, d):
-        fsum = fsum + abs(f[a])
-    pattern = fsum.tocsr()
+        pattern = pattern + abs(f[a])
+    pattern = pattern.tocsr()
     pattern.eliminate_zeros()
     urow_i = np.flatnonzero(np.diff(pattern.indptr) > 0)
     psub = pattern[urow_i].tocoo()
     order = np.lexsort((psub.col, psub.row))
     r_, c_ = psub.row[order], psub.col[order]
-    vec = np.stack([np.asarray(f[a][urow_i[r_], c_]).ravel() for a in range(d)], axis=1) if r_.size else \
-        np.zeros((0, d))
+    vec = (np.stack([np.asarray(f[a][urow_i[r_], c_]).ravel() for a in range(d)], axis=1) if r_.size
+           else np.zeros((0, d)))
     uptr = np.concatenate([[0], np.cumsum(np.bincount(r_, minlength=urow_i.size))])
     out.update(urow_i=urow_i, urow_ptr=uptr, urow_col=c_, urow_f=vec)
     return out
@@ -172,26 +212,24 @@ def wall_tables(columns: WallColumns, offsets: np.ndarray, nbr: np.ndarray, w: n
 
 @wp.func
 def column_sum(ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32), weight: wp.array(dtype=Any),
-               a: wp.array(dtype=Any), b: wp.array(dtype=Any), c: int, zero: Any):
-    """Σ_k C_ck (a_k + b_k) over column c's fluid particles k: the column's δρ^n + δρ^{n+1,rigid} seen by its
-    ghosts (times c0^2: twice the wall pressure averaged over the step)."""
+               a: wp.array(dtype=Any), c: int, zero: Any):
+    """q_c = Σ_k C_ck a_k over column c's fluid particles k: the column's δρ seen by its ghosts (times c0^2: its
+    wall pressure)."""
     acc = zero
     for k in range(ptr[c], ptr[c + 1]):
-        i = idx[k]
-        acc += weight[k] * (a[i] + b[i])
+        acc += weight[k] * a[idx[k]]
     return acc
 
 
 @wp.func
 def column_normal_sum(ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32), weight: wp.array(dtype=Any),
-                      n: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any), kick: Any, c: int, zero: Any):
-    """Σ_k C_ck n·(u_k^{old} + u_k^{new}) with u^{old} = u^{new} - τ a (the kick wrote u^{new} = u^{old} + τ a):
-    twice the column's wall velocity averaged over the kick, m/s."""
+                      n: Any, u: wp.array(dtype=Any), du_dt: wp.array(dtype=Any), back: Any, c: int, zero: Any):
+    """Σ_k C_ck n·(u_k - back a_k): the column's wall velocity (m/s) after a kick (``back`` 0) or before it
+    (``back`` the kick's length τ: the kick wrote u + τ a)."""
     acc = zero
     for k in range(ptr[c], ptr[c + 1]):
         i = idx[k]
-        v = u[i]
-        acc += weight[k] * wp.dot(n, v + v - kick * du_dt[i])
+        acc += weight[k] * wp.dot(n, u[i] - back * du_dt[i])
     return acc
 
 
@@ -219,11 +257,16 @@ def make_kernels(dim: int, scalar) -> dict:
 
     @wp.kernel(module="unique")
     def wall_velocity(cols: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32),
-                      weight: wp.array(dtype=s), factor: wp.array(dtype=s), drho_old: wp.array(dtype=s),
-                      drho_new: wp.array(dtype=s), v: wp.array(dtype=s)):
-        """Moving rigid mirror: v_c^{n+1/2} = factor_c Σ_k C_ck (δρ_k^n + δρ_k^{n+1,rigid}) (module doc), m/s."""
+                      weight: wp.array(dtype=s), factor: wp.array(dtype=s), a_new: s, a_now: s, a_prev: s,
+                      drho_old: wp.array(dtype=s), drho_new: wp.array(dtype=s), q_prev: wp.array(dtype=s),
+                      v: wp.array(dtype=s)):
+        """Moving rigid mirror: v_c^{n+1/2} = factor_c (a_new q_c^{n+1,rigid} + a_now q_c^n + a_prev q_c^{n-1})
+        (module doc), m/s; then q_prev = q^n."""
         c = cols[wp.tid()]
-        v[c] = factor[c] * column_sum(ptr, idx, weight, drho_old, drho_new, c, s(0.0))
+        q_now = column_sum(ptr, idx, weight, drho_old, c, s(0.0))
+        v[c] = factor[c] * (a_new * column_sum(ptr, idx, weight, drho_new, c, s(0.0)) + a_now * q_now
+                            + a_prev * q_prev[c])
+        q_prev[c] = q_now
 
     @wp.kernel(module="unique")
     def wall_correct(row_i: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32),
@@ -237,13 +280,18 @@ def make_kernels(dim: int, scalar) -> dict:
     @wp.kernel(module="unique")
     def wall_pressure(cols: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), idx: wp.array(dtype=wp.int32),
                       weight: wp.array(dtype=s), normal: wp.array(dtype=vec), zrc: wp.array(dtype=s),
-                      mu: wp.array(dtype=s), kick: s, u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec),
-                      p: wp.array(dtype=s)):
-        """Release mirror: p_c = Z ρ0 c0 Σ_k C_ck n·(u_k^{old} + u_k^{new}) / (2 - Z ρ0 c0 τ μ_c), Pa."""
+                      mu: wp.array(dtype=s), kick: s, a_new: s, a_now: s, a_prev: s, u: wp.array(dtype=vec),
+                      du_dt: wp.array(dtype=vec), v_prev: wp.array(dtype=s), p: wp.array(dtype=s)):
+        """Release mirror: p_c = Z ρ0 c0 (a_new v_c^{new} + a_now v_c^{old} + a_prev v_c^{prev}) / (1 - a_new Z ρ0 c0
+        τ μ_c), Pa, v the columns' wall velocity after, before and one kick before this kick of length τ; then
+        v_prev = v^{old}."""
         c = cols[wp.tid()]
         z = zrc[c]
-        p[c] = z * column_normal_sum(ptr, idx, weight, normal[c], u, du_dt, kick, c, s(0.0)) / (
-            s(2.0) - z * kick * mu[c])
+        n = normal[c]
+        v_old = column_normal_sum(ptr, idx, weight, n, u, du_dt, kick, c, s(0.0))
+        v_new = column_normal_sum(ptr, idx, weight, n, u, du_dt, s(0.0), c, s(0.0))
+        p[c] = z * (a_new * v_new + a_now * v_old + a_prev * v_prev[c]) / (s(1.0) - a_new * z * kick * mu[c])
+        v_prev[c] = v_old
 
     @wp.kernel(module="unique")
     def wall_kick(row_i: wp.array(dtype=wp.int32), ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32),
@@ -270,12 +318,14 @@ class ImpedanceStep:
         n_real: N.   state: the run's StateArrays.   medium: the one medium (ρ0, c0).   linear: the linearised rates.
     """
 
-    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool):
+    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool, boundary):
         s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear = state, bool(linear)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
         self.columns = columns
-        t = wall_tables(columns, *structure.host_lists(), int(n_real), self.rho0)
+        b = boundary
+        t = wall_tables(columns, *structure.host_lists(), int(n_real), self.rho0, self.c0, b.ghost_x, b.partner,
+                        b.drho_sign, b.u_sign)
         self.tables = t
         i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
         sc = lambda a: wp.array(np.asarray(a, dtype=np.float64), dtype=s, device=dev)  # noqa: E731
@@ -290,6 +340,10 @@ class ImpedanceStep:
         self.mu = sc(t["mu"])
         self.v = wp.zeros(columns.n_columns, dtype=s, device=dev)
         self.p = wp.zeros(columns.n_columns, dtype=s, device=dev)
+        # the columns' previous wall values: q^{n-1} (rigid) and v^{n-1/2} (release), set at the start
+        self.q_prev = wp.zeros(columns.n_columns, dtype=s, device=dev)
+        self.v_prev = wp.zeros(columns.n_columns, dtype=s, device=dev)
+        self.opening = True
         self.factor = None
         self.kernels = make_kernels(state.dim, s)
 
@@ -297,7 +351,7 @@ class ImpedanceStep:
         """factor_c = c0^2 / (2 Z_c ρ0 c0 - c0^2 m_c) with m_c = dt Σ_i C_ci Σ_c' e_ic' (<= 0)."""
         c0, rho0 = self.c0, self.rho0
         m = dt * self.tables["m_per_dt"]  # <= 0
-        f = c0 * c0 / (2.0 * self.columns.impedance * rho0 * c0 - c0 * c0 * m)
+        f = c0 * c0 / (self.columns.impedance * rho0 * c0 - TIME_WEIGHTS[0] * c0 * c0 * m)
         self.factor = wp.array(f, dtype=self.state.scalar, device=self.state.device)
 
     def after_drift(self, src: int, dst: int, dt: float) -> None:
@@ -307,22 +361,36 @@ class ImpedanceStep:
             return
         st, k, s = self.state, self.kernels, self.state.scalar
         wp.launch(k["wall_velocity"], self.v_cols.shape[0],
-                  inputs=[self.v_cols, self.col_ptr, self.col_idx, self.col_w, self.factor, st.drho[src],
-                          st.drho[dst]], outputs=[self.v], device=st.device)
+                  inputs=[self.v_cols, self.col_ptr, self.col_idx, self.col_w, self.factor,
+                          *[s(a) for a in TIME_WEIGHTS], st.drho[src], st.drho[dst]], outputs=[self.q_prev, self.v],
+                  device=st.device)
         wp.launch(k["wall_correct"], self.row_i.shape[0],
                   inputs=[self.row_i, self.row_ptr, self.row_col, self.row_e, self.v, s(dt), s(self.rho0),
                           s(self.c0), int(self.linear)],
                   outputs=[st.drho[dst], st.inv_rho[dst], st.pr], device=st.device)
 
-    def after_kick(self, kick: float) -> None:
+    def start(self, drho0: np.ndarray) -> None:
+        """t = 0: q^{-1} = q^0, the columns' δρ of the start (the release mirrors' v^{-1/2} is set by the
+        opening half-kick)."""
+        t = self.tables
+        q0 = np.zeros(self.columns.n_columns)
+        if t["col_w"].size:
+            q0 = np.add.reduceat(t["col_w"] * np.asarray(drho0, dtype=np.float64)[t["col_idx"]], t["col_ptr"][:-1])
+        self.q_prev.assign(wp.array(q0, dtype=self.state.scalar, device=self.state.device))
+
+    def after_kick(self, kick: float, opening: bool = False) -> None:
         """The release mirrors: their columns' wall pressure over the kick of length ``kick`` (s) from u before and
         after it, then the correction of the fluid particles' u and du/dt next to them."""
         if not self.p_cols.shape[0]:
             return
         st, k, s = self.state, self.kernels, self.state.scalar
+        weights = TIME_WEIGHTS
+        if opening:  # u^0 and u^{1/2}: the trapezoid (no earlier value)
+            weights = (0.5, 0.5, 0.0)
         wp.launch(k["wall_pressure"], self.p_cols.shape[0],
                   inputs=[self.p_cols, self.col_ptr, self.col_idx, self.col_w, self.normal, self.zrc, self.mu,
-                          s(kick), st.u, st.du_dt], outputs=[self.p], device=st.device)
+                          s(kick), *[s(a) for a in weights], st.u, st.du_dt], outputs=[self.v_prev, self.p],
+                  device=st.device)
         wp.launch(k["wall_kick"], self.urow_i.shape[0],
                   inputs=[self.urow_i, self.urow_ptr, self.urow_col, self.urow_f, self.p, s(kick)],
                   outputs=[st.u, st.du_dt], device=st.device)
@@ -333,7 +401,7 @@ class ImpedanceStep:
     def device_arrays(self) -> list:
         return [self.col_ptr, self.col_idx, self.col_w, self.normal, self.v_cols, self.p_cols, self.row_i,
                 self.row_ptr, self.row_col, self.row_e, self.urow_i, self.urow_ptr, self.urow_col, self.urow_f,
-                self.zrc, self.mu, self.v, self.p]
+                self.zrc, self.mu, self.v, self.p, self.q_prev, self.v_prev]
 
     def wall_values(self) -> tuple:
         """(v (C,) m/s, p (C,) Pa): the columns' last wall velocity (moving rigid mirrors; > 0 outward) and wall
