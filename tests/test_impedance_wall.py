@@ -25,7 +25,7 @@ def exact_r(z, angle_deg):
     return (z * c - 1.0) / (z * c + 1.0)
 
 
-@pytest.mark.parametrize("z, tol", [(2.0, 1e-2), (20.0, 1e-2), (0.5, 6e-2)])
+@pytest.mark.parametrize("z, tol", [(0.2, 3e-3), (2.0, 3e-3), (20.0, 3e-3)])
 def test_normal_incidence_reflection_in_a_tube(z, tol):
     m = scene.run(impedance=z, angle=0.0, progress=False).metrics
     assert m["dim"] == 1
@@ -36,14 +36,16 @@ def test_normal_incidence_reflection_in_a_tube(z, tol):
 def test_a_matched_wall_absorbs():
     """Z = 1 (ρ0 c0): R = 0 at normal incidence; the rigid wall reflects 1, the release wall -1."""
     m = scene.run(impedance=1.0, angle=0.0, progress=False).metrics
-    assert abs(m["reflection_coefficient"]) < 3e-2
+    assert abs(m["reflection_coefficient"]) < 1.5e-2
 
 
-def test_oblique_incidence_in_2d():
-    """45 degrees, Z = 5: exact R = 0.559 (0.667 at normal incidence: a wall blind to the angle fails)."""
-    m = scene.run(impedance=5.0, angle=45.0, progress=False).metrics
+@pytest.mark.parametrize("z, tol", [(5.0, 5e-3), (0.5, 3e-2)])
+def test_oblique_incidence_in_2d(z, tol):
+    """45 degrees: exact R = 0.559 for Z = 5 (0.667 at normal incidence: a wall blind to the angle fails), -0.477
+    for Z = 0.5 (-0.333), the two forms of the wall (moving rigid mirror, release mirror)."""
+    m = scene.run(impedance=z, angle=45.0, progress=False).metrics
     assert m["dim"] == 2
-    assert abs(m["reflection_coefficient"] - exact_r(5.0, 45.0)) < 3e-2
+    assert abs(m["reflection_coefficient"] - exact_r(z, 45.0)) < tol
 
 
 def test_energy_only_leaves_through_impedance_walls():

@@ -1,46 +1,56 @@
-"""Impedance walls on the device: a mirror wall that moves with the locally reacting wall's motion.
+"""Impedance walls on the device: a mirror wall that moves with the locally reacting wall.
 
 A plane :class:`warp_acoustics.model.boundaries.Wall` of kind ``"impedance"`` (specific normal impedance Z, units
-of ρ0 c0: p_w = Z ρ0 c0 v_w at the wall, v_w the outward normal velocity) gets the ghosts of a mirror wall
-(solver/boundary_kernels.py) and the wall's motion on top of them, in one of two dual forms:
+of ρ0 c0: p_w = Z ρ0 c0 v_w at the wall, v_w the outward normal velocity, n the outward normal) gets the ghosts
+of a mirror wall (solver/boundary_kernels.py) and the wall's motion on top of them, in one of two dual forms
+(Wall.release_share β: 0 for Z >= 1, 1 for Z < 1):
 
-* Z >= 1, the moving rigid mirror: the ghosts are a rigid wall's (δρ_g = δρ_m, normal u flipped) and the
-  mirror moves with v_w = p_w / (Z ρ0 c0), so the ghost's normal velocity is u_g,n = 2 v_w - u_m,n. The ghosts
-  keep the rigid copy of u; the part 2 v_w n enters the one place it acts, the drift of the fluid particles that
-  see the ghosts (eq. (4) is linear in the ghosts' velocity):
+* β = 0, the moving rigid mirror: the ghosts are a rigid wall's (δρ_g = δρ_m, normal u flipped) moving with the
+  wall, u_g,n = 2 v_w - u_m,n with v_w = p_w / (Z ρ0 c0), and with the wall's pressure slope,
+  p_g = p_m + 2 δ_g ∂p/∂n, ∂p/∂n = -ρ0 ∂v_w/∂t (δ_g the ghost's distance from the wall): the continuation of
+  the field is then third order in δ in p and second order in u_n.
+* β = 1, the release mirror about the wall pressure: the ghosts are a release wall's (δρ_g = -δρ_m, tangential
+  u flipped) about p_w = Z ρ0 c0 v_w, p_g = 2 p_w - p_m, with the normal velocity's slope
+  u_g,n = u_m,n + 2 δ_g ∂u_n/∂n, ∂u_n/∂n = -(1/(ρ0 c0^2)) ∂p_w/∂t (the tangential divergence left out).
 
-      δρ_i^{n+1} = δρ_i^{n+1,rigid} + dt Σ_c e_ic v_c^{n+1/2},   e_ic = -2 Σ_{g in c} n·w_ig,
+In 1D the two forms are each other's image under p <-> ρ0 c0 u, Z <-> 1/Z (R <-> -R); each is used where its
+wall term (1/Z, resp. Z) is at most 1, and the rigid and the release wall are their limits.
 
-  with the time-centred (trapezoidal) wall velocity v_c^{n+1/2} = (p_w,c^n + p_w,c^{n+1}) / (2 Z ρ0 c0).
-* Z < 1, the release mirror with a wall pressure: the ghosts are a release wall's (δρ_g = -δρ_m, tangential u
-  flipped) about the wall pressure p_w = Z ρ0 c0 v_w, p_g = 2 p_w - p_m. The part 2 p_w enters the kick of the
-  fluid particles that see the ghosts (eq. (5) is linear in the ghosts' pressure):
+Where it acts. The ghosts keep the plain mirror's copy; the wall's part enters the half step that reads it, as
+the rates are linear in the ghosts' state. β = 0: the drift, δρ_i^{n+1} = δρ_i^{n+1,plain} + dt Σ_c e_ic v_c^{n+1/2},
+where e_ic is the effect of the velocity offsets the wall's motion makes: 2 v_c n on its ghosts and, for the
+slope, κ_ic v_c on the fluid particles next to it (κ_ic = Σ_{g in c} 2 δ_g w_ig / ρ0) and their mirrors. The slope
+term in the kick, Δu_i = κ_i (v^{n+3/2} - v^{n+1/2}), is carried as the change of variables u = ũ + κ v: the
+particles next to the wall hold ũ, and the term stays time-centred. β = 1 likewise in the kick,
+u_i += τ Σ_c f_ic p_c, f_ic the effect on eq. (5) of the density offsets 2 p_c / c0^2 on the ghosts and
+λ_ic p_c on the fluid particles next to the wall (λ_ic = Σ_{g in c} 2 δ_g n·w_ig / (ρ0 c0^2), held as
+δρ = δ̃ρ + λ p). w_ig is the stored pair weight (ρ0 V_g ∇_i W_ig, the gradient correction folded in).
 
-      u_i^{n+3/2} = u_i^{n+3/2,release} + τ Σ_c f_ic p_w,c^{n+1},   f_ic = -(2/ρ0^2) Σ_{g in c} w_ig,
-
-  with p_w,c^{n+1} = Z ρ0 c0 (v_w,c^{n+1/2} + v_w,c^{n+3/2}) / 2 over a kick of length τ.
-
-w_ig is the stored pair weight (ρ0 V_g ∇_i W_ig, the gradient correction folded in), n the wall's outward normal.
-In 1D the two forms are each other's image under p <-> ρ0 c0 u, Z <-> 1/Z (R <-> -R): each is used where its
-wall term is the smaller one (1/Z, resp. Z, at most 1), and the rigid and the release wall are their limits.
 The wall is divided into columns c, the ghosts with one tangential position (one column in 1D); a column's wall
-value is the average its ghosts see, p_w,c = c0^2 Σ_i C_ci δρ_i, v_w,c = Σ_i C_ci n·u_i, with
-C_ci ∝ Σ_{g in c} n·w_ig >= 0 (Σ_i C_ci = 1). The implicit half of each trapezoid is solved per column with the
-coupling between columns lumped (m_c = Σ_i C_ci Σ_c' e_ic' dt <= 0, μ_c = Σ_i C_ci n·Σ_c' f_ic' <= 0; exact where
-the wall's motion is uniform along it):
+value is the average its ghosts see, p_w,c = c0^2 q_c, q_c = Σ_i C_ci δρ_i, v_w,c = Σ_i C_ci n·u_i, with
+C_ci ∝ Σ_{g in c} n·w_ig >= 0 (Σ_i C_ci = 1). Time: the wall value at the half step is the quadratic through the
+three levels it is known at (TIME_WEIGHTS (a_new, a_now, a_prev) = (3/8, 6/8, -1/8)):
 
-    v_c = c0^2 Σ_i C_ci (δρ_i^n + δρ_i^{n+1,rigid}) / (2 Z ρ0 c0 - c0^2 m_c),
-    p_c = Z ρ0 c0 Σ_i C_ci n·(u_i^{n+1/2} + u_i^{n+3/2,release}) / (2 - Z ρ0 c0 τ μ_c).
+    Z ρ0 c0 v_c^{n+1/2} = c0^2 (a_new q_c^{n+1} + a_now q_c^n + a_prev q_c^{n-1}),
+    p_c^{n+1} = Z ρ0 c0 (a_new v_c^{n+3/2} + a_now v_c^{n+1/2} + a_prev v_c^{n-1/2});
 
-Both denominators are positive for every Z > 0 and dt: the explicit (extrapolated) wall velocity diverged below
-Z = 1 in a trial. Ghosts of ghosts (edges and corners) keep the plain mirror. One medium only; the linearised
-influence (ρ_i/ρ_g = 1) is used with the paper's rates too. The ghosts' stored state is the plain mirror's
-(probes interpolating over ghosts see it).
+the trapezoid (1/2, 1/2, 0) makes the wall's impedance Z / cos(ω dt/2) (resp. Z cos(ω dt/2)) at the angular
+frequency ω. The implicit part (q^{n+1} depends on v^{n+1/2}, v^{n+3/2} on p^{n+1}) is solved per column with the
+coupling between columns lumped (m_c = dt Σ_i C_ci Σ_c' e_ic', μ_c = Σ_i C_ci n·Σ_c' f_ic'; exact where the wall
+moves uniformly along it):
+
+    v_c = c0^2 (a_new q_c^{n+1,plain} + a_now q_c^n + a_prev q_c^{n-1}) / (Z ρ0 c0 - a_new c0^2 m_c),
+    p_c = Z ρ0 c0 (a_new v_c^{plain} + a_now v_c^{n+1/2} + a_prev v_c^{n-1/2}) / (1 - a_new Z ρ0 c0 τ μ_c).
+
+Ghosts of ghosts (edges and corners) keep the plain mirror's copy with the wall's offsets of their partner's
+mirror. One medium only; the linearised influence (ρ_i/ρ_g = 1) is used with the paper's rates too. The ghosts'
+stored state is the plain mirror's and the particles next to the wall hold ũ (β = 0) or δ̃ρ (β = 1): an output
+or a probe there reads those.
 
 Arrays (device): the columns' C as CSR ``col_ptr`` (C + 1,), ``col_idx`` fluid indices, ``col_w``; ``normal``
 (C,) vec(d); per form the columns it acts on (``v_cols``, ``p_cols``) and its rows (``row_i``, ``row_ptr``,
 ``row_col``, ``row_e`` scalar e_ic / dt, resp. ``urow_*`` with ``urow_f`` vec(d) f_ic); ``v`` (C,) m/s and
-``p`` (C,) Pa the columns' last wall values.
+``p`` (C,) Pa the columns' last wall values, ``q_prev`` (C,) kg/m^3 and ``v_prev`` (C,) m/s the previous ones.
 """
 
 
