@@ -97,6 +97,24 @@ def test_a_wall_kind_and_its_impedance_must_agree():
         Wall("rigid", 1.0, "high", 0, 2.0)
 
 
+def test_impedance_walls_refuse_what_they_do_not_cover():
+    """Several media (Z is in units of the one medium's ρ0 c0) and order 4 are refused naming the parameter."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.1
+    ps = box_lattice(Box((0.0, 0.0), (2.0, 1.0), (False, True)), dx)
+    walls = [Wall("rigid", -0.5 * dx, "low", 0), impedance_wall(2.0 + 0.5 * dx, "high", 0, impedance=2.0)]
+    with pytest.raises(ConfigError) as e:
+        Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, structure="csr"), walls=walls,
+                   regions=[(Medium(1500.0, 1000.0), lambda x: x[:, 0] < 0.5)])
+    assert e.value.parameter == "regions"
+    with pytest.raises(ConfigError) as e:
+        Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, structure="csr", order=4), walls=walls)
+    assert e.value.parameter == "order"
+
+
 TUBE = """[scene]
 name = "tube"
 t_end = 0.01

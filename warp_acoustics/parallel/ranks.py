@@ -481,6 +481,9 @@ class DistributedSimulation:
         self._row_counts = (np.concatenate([owned, np.array(list(ghost_counts), dtype=np.int64)]),
                             np.concatenate([np.diff(offsets), np.array(list(ghost_counts.values()), dtype=np.int64)]))
         boundary = None
+        if b is not None and getattr(b, "impedance", None) is not None:
+            raise ConfigError("walls", "an impedance wall runs on one process for now (its columns' wall values "
+                              "are not shared between ranks); use rigid or release walls, or one rank")
         if b is not None:
             g = ghosts - n
             relax_own = is_owned[b.relax]

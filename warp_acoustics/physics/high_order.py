@@ -324,6 +324,9 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     if shaped:  # a shaped domain's filling: the lattice clipped to it, its ghosts on the lattice beyond, so every
         return  # support is the lattice's (fold_weights checks it); one wall model at a time (boundary_kernels)
     mirrors = [w for w in walls if isinstance(w, Wall)]
+    if any(w.kind == "impedance" for w in mirrors):
+        raise ConfigError("order", "4 takes rigid and release walls; an impedance wall's motion is folded into "
+                          "the second-order pair sums (solver/impedance_walls.py): use order 2")
     if n_zones or n_walls_layers != len(mirrors):
         raise ConfigError("order", "4 takes no layers or zones: there the fitted stencil is one-sided or damped and "
                               "the symmetric pair form of eq. (5) loses its consistency; use order 2 (plane mirror "
