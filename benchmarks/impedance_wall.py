@@ -79,7 +79,7 @@ def main(argv=None) -> int:
 
     import numpy as np
 
-    fig, ax = plt.subplots(1, 2, figsize=(14, 5))
+    fig, ax = plt.subplots(1, 2, figsize=(15, 5), gridspec_kw={"width_ratios": [1.0, 1.0], "wspace": 0.45})
     theta = np.linspace(0.0, 60.0, 121)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, z in enumerate(IMPEDANCES):
@@ -96,7 +96,7 @@ def main(argv=None) -> int:
     ax[0].set_xlabel("incidence angle θ (degrees)")
     ax[0].set_ylabel("R")
     ax[0].set_title("(a) measured (dots) and exact (lines) R(θ) = (Z cos θ - 1)/(Z cos θ + 1)", fontsize=10)
-    ax[0].legend(fontsize=7, ncol=2)
+    ax[0].legend(fontsize=7, ncol=1, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax[1].axhline(GOAL_NORMAL, color="0.3", ls="--", lw=0.8)
     ax[1].axhline(GOAL_OBLIQUE, color="0.5", ls="--", lw=0.8)
     ax[1].set_xlabel("incidence angle θ (degrees)")
@@ -108,7 +108,7 @@ def main(argv=None) -> int:
         a.grid(alpha=0.3, which="both")
     fig.suptitle("impedance wall, 20 points per wavelength: 0 degrees a 1D tube (h = 2 dx, CFL 1), oblique 2D "
                  "(h = 1.3 dx, correction, CFL 1.8)", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.05, right=0.98, top=0.86, bottom=0.11)
     figure = args.figure or str(out / "impedance_wall.png")
     harness.save_figure(fig, figure)
     print(f"wrote {out / 'impedance_wall.json'} and {figure} in {data['elapsed_s']:.1f} s")
