@@ -26,6 +26,7 @@ nav:
       - Accuracy: accuracy.md
       - Stability: stability.md
       - Boundaries: boundaries.md
+      - Impedance walls: impedance_walls.md
       - Interference: counter_propagating.md
       - Two media: interface.md
       - 2D and 3D: multidimensional.md
