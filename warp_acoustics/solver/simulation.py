@@ -84,6 +84,7 @@ from warp_acoustics.solver.particle_setup import (SOURCE_H_RATIO, all_points, as
 from warp_acoustics.solver.run_state import Snapshot, check_resume_state, initial_state
 from warp_acoustics.solver.boundary_step import BoundaryStep
 from warp_acoustics.solver.moving_sources import MovingSources, check_moving
+from warp_acoustics.solver import moving_walls
 from warp_acoustics.solver.probe_recorder import ProbeRecorder
 from warp_acoustics.solver.state_arrays import StateArrays
 from warp_acoustics.solver.stepper import Stepper
@@ -116,7 +117,8 @@ class Simulation:
             wider it smears the source itself (docs/multidimensional.md).
         walls: boundaries.Wall list: rigid / pressure-release planes normal to an
             open axis, by mirror particles (solver/boundary_kernels.py); the particles beyond
-            a wall are cut away. With walls the structure is CSR, or in 1D the band (the
+            a wall are cut away. A model/wall_paths.MovingWall among them moves through the fixed
+            particles (solver/moving_walls.py: one medium, no fixed walls, zones or point sources beside it). With walls the structure is CSR, or in 1D the band (the
             ghosts after the particles in structures/band.ghost_order).
         layers: boundaries.Layer list: graded damping layers on open axes.
         absorber: what the layers do: ``pml`` (default: the split-field perfectly
@@ -155,6 +157,7 @@ class Simulation:
         self.dim = particles.dim
         self.cfl_limit = check_config(config, self.dim)
         self.config, self.medium, self.particles = config, medium.validate(), particles
+        walls, self.moving_walls = moving_walls.split_walls(walls)
         self._assign_media(regions, interface_form)
         structure = config.structure
         if structure == "auto" and config.update == "once" and sorted_along_x(particles.x):  # d = 1: the fast path
@@ -170,6 +173,7 @@ class Simulation:
         check_sources(self.sources, self.particles.box, self.dim)
         self._walls_layers = (tuple(walls), tuple(layers))
         check_moving(self.sources, self.c_max, host_only)
+        moving_walls.check_scene(self.moving_walls, walls, zones, self.sources, self.multi, host_only, self.c_max)
         self.boundary = None
         self._n_all = particles.n
         self.absorber = validation.choice("absorber", absorber, ABSORBERS)
@@ -370,11 +374,17 @@ class Simulation:
         self._diffusion = self._make_diffusion(boundary)
         fixed = [k for k, s in enumerate(self.sources) if not s.moves]
         moving = self._moving_sources()
+        walls_moving = None
+        if self.moving_walls:  # solver/moving_walls.py
+            p, m = self.particles, self.medium
+            walls_moving = moving_walls.MovingWalls(self.moving_walls, p.x, p.volume, p.dx, self.radius, p.box,
+                                                    self._walls_layers[1], m.rho0, m.c0, self.scalar, self.device,
+                                                    self.linear)
         self.stepper = Stepper(st, self.structure, self.particles.n, self.medium, self.form, self.linear,
                                sources=[self.sources[k] for k in fixed],
                                source_weights=[self._source_weights[k] for k in fixed], zones=self.zones,
                                boundary=boundary, probes=probes, share=self._share, moving=moving,
-                               diffusion=self._diffusion)
+                               diffusion=self._diffusion, walls_moving=walls_moving)
         self._energy_kernel = eqn.make_aux_kernels(self.dim, self.scalar, self.form)[2]
         kernels = self.stepper.kernel_list() + [self._energy_kernel]
         t0 = time.perf_counter()
@@ -392,6 +402,11 @@ class Simulation:
         walls, layers = self._walls_layers
         return MovingSources(moving, p.x, p.volume, p.box, self.kernel, hs, self.scalar, self.device, self.form,
                              walls, layers, self.c_max)
+
+    def moving_wall_fluid(self, t: float) -> np.ndarray:
+        """(N,) bool: the particles on the moving walls' fluid side at ``t`` (s); all where none moves."""
+        walls = self.stepper.walls_moving if self.stepper is not None else None
+        return np.ones(self.particles.n, dtype=bool) if walls is None else walls.fluid_mask(t)
 
     def moving_source_weights(self) -> list:
         """Per moving source, (indices (K,) int32, ŵ (K,) float64 1/m^d, X (d,) m): the weights the last step

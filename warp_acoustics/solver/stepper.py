@@ -50,19 +50,22 @@ class Stepper:
         moving: the moving sources (solver/moving_sources.MovingSources) or None; ``sources`` are the fixed.
         share: ``share(*arrays)`` hands a half step's arrays to the halo (parallel/ranks.py).
         diffusion: physics/diffusion.Diffusion around each drift, or None.
+        walls_moving: the moving walls (solver/moving_walls.MovingWalls) or None: their share of δρ after each
+            drift (and at t = 0) and of u after each kick, last before the probes.
     With one medium, no point source and no diffusion, the driven zones' particles get their wave in the
     drift and the kick themselves (step_kernels.make_step_kernels(driven=True), Zones.fold_driven).
     """
 
     def __init__(self, state: StateArrays, structure, n_real: int, medium, form: int, linear: bool, *,
                  sources: Sequence = (), source_weights: Sequence = (), zones=None, boundary=None, probes=None,
-                 share=None, diffusion=None, moving=None):
+                 share=None, diffusion=None, moving=None, walls_moving=None):
         s, dev = state.scalar, state.device
         self.state, self.structure, self.n_real = state, structure, int(n_real)
         self.medium, self.form, self.linear = medium, int(form), bool(linear)
         self.zones, self.boundary, self.probes, self.moving = zones, boundary, probes, moving
         self.share = share if share is not None else (lambda *arrays: None)
         self.diffusion = diffusion  # physics/diffusion.Diffusion around each drift, or None
+        self.walls_moving = walls_moving
         # one medium, nothing changing δρ after the drift (point sources, diffusion): the driven zones' particles
         # get their wave inside the drift and the kick (two launches a step fewer; the same values)
         self.zone_arrays = None
@@ -90,6 +93,7 @@ class Stepper:
         kernels += self.diffusion.kernels() if self.diffusion is not None else []
         kernels += self.boundary.kernel_list() if self.boundary is not None else []
         kernels += [self.probes.kernel] if self.probes is not None else []
+        kernels += self.walls_moving.kernel_list() if self.walls_moving is not None else []
         return kernels
 
     def device_arrays(self) -> list:
@@ -99,6 +103,7 @@ class Stepper:
         arrays += self.zones.device_arrays() if self.zones is not None else []
         arrays += self.boundary.device_arrays() if self.boundary is not None else []
         arrays += self.probes.device_arrays() if self.probes is not None else []
+        arrays += self.walls_moving.device_arrays() if self.walls_moving is not None else []
         return arrays
 
     def named(self) -> dict:
@@ -118,6 +123,8 @@ class Stepper:
             self.probes.size(n_steps)
         if self.moving is not None:
             self.moving.set_time_step(dt, n_steps)
+        if self.walls_moving is not None:
+            self.walls_moving.set_time_step(dt, n_steps)
 
     # -- the medium's arrays each launch reads (step_kernels.make_step_kernels) -------
 
@@ -169,6 +176,8 @@ class Stepper:
             self.boundary.after_drift(src, dst, dt)
         else:
             self.share(st.drho[dst], st.inv_rho[dst], st.pr)
+        if self.walls_moving is not None:
+            self.walls_moving.density(st, dst, dt)
         st.cur = dst
 
     def kick(self, kick: float, dt: float, opening: bool = False) -> None:
@@ -185,6 +194,8 @@ class Stepper:
             self.boundary.after_kick(kick, opening)
         else:
             self.share(st.u, st.du_dt)
+        if self.walls_moving is not None:
+            self.walls_moving.velocity(st)
         if self.probes is not None:
             self.probes.record(dt)
 
@@ -217,6 +228,8 @@ class Stepper:
                   outputs=[st.inv_rho[0], st.pr], device=st.device)
         if self.boundary is not None:
             self.boundary.start(drho0)
+        if self.walls_moving is not None:
+            self.walls_moving.density(st, 0, dt)
         self.kick(0.5 * dt, dt, opening=True)
 
     def synchronise(self, dt: float) -> None:
