@@ -164,6 +164,9 @@ class MovingWall:
         motion: a :class:`LineMotion`, :class:`PulseMotion` or :class:`HarmonicMotion`.
         axis: the wall's normal axis (0: x).
         kind: ``"rigid"`` (u·n = V(t) at the wall); the only kind a moving wall has here.
+        gradient: continue δρ across the wall with its normal gradient G = -(ρ0/c0²)(A - V ∂u_n/∂n)
+            (solver/moving_walls.py); False: evenly, as a fixed wall's mirror does (∂p/∂n = 0, wrong
+            where the wall accelerates or moves through a wave: kept to measure what G is worth).
     """
 
     position: float
@@ -171,6 +174,7 @@ class MovingWall:
     motion: object
     axis: int = 0
     kind: str = "rigid"
+    gradient: bool = True
 
     def __post_init__(self):
         validation.finite("wall position", self.position)

@@ -305,17 +305,16 @@ class MovingWalls:
         dx: the lattice spacing, m.   radius: the kernel's support radius, m.
         box: the domain (geometry.Box).   layers: boundaries.Layer s the wall's band may not reach.
         rho0, c0: the medium.   scalar, device: the run's.   linear: the linearised rates.
-        gradient: continue δρ with the wall's gradient G (module doc); False: the mirror's even δρ.
+    Each wall's ``gradient`` says whether δρ is continued with the wall's gradient G (module doc) or evenly.
     """
 
     def __init__(self, walls: Sequence, x: np.ndarray, volume: np.ndarray, dx: float, radius: float, box,
-                 layers: Sequence, rho0: float, c0: float, scalar, device, linear: bool, gradient: bool = True):
+                 layers: Sequence, rho0: float, c0: float, scalar, device, linear: bool):
         self.walls = list(walls)
         self.x, self.dx, self.radius, self.box, self.layers = np.asarray(x, np.float64), float(dx), float(radius), box, \
             tuple(layers)
         n, self.dim = self.x.shape
         self.rho0, self.c0, self.scalar, self.device, self.linear = rho0, c0, scalar, device, bool(linear)
-        self.gradient = bool(gradient)
         self.r_ghost = self.radius + self.dx
         self.density_kernel, self.velocity_kernel = make_kernels(self.dim, scalar)
         self.vol0 = wp.array(np.asarray(volume), dtype=scalar, device=device)
@@ -381,7 +380,7 @@ class MovingWalls:
     def _density_inputs(self, p, st, buf, dt):
         w = p["wall"]
         return [p["rows"], p["k_lo"], wp.float64(p["x0"]), wp.float64(self.dx), p["dir"], w.axis, p["table"], st.clock,
-                p["slope"], wp.float64(self.r_ghost), int(self.gradient), st.scalar(self.rho0), st.scalar(self.c0),
+                p["slope"], wp.float64(self.r_ghost), int(bool(w.gradient)), st.scalar(self.rho0), st.scalar(self.c0),
                 int(self.linear), wp.float64(dt), wp.float64(p["area"]), self.vol0]
 
     def density(self, st, buf: int, dt: float) -> None:
