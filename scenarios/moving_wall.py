@@ -48,7 +48,7 @@ from warp_acoustics.scenes.field_scene import FieldScene, add_float
 from scenarios.moving_source import spectrum, zero_crossing_frequency
 
 NAME = "moving_wall"
-DEFAULTS = dict(mach=0.1, frequency=340.0, amplitude=1.0, c0=340.0, rho0=1.2, periods=12.0, ppw=60.0)
+DEFAULTS = dict(mach=0.1, frequency=340.0, amplitude=1.0, c0=340.0, rho0=1.2, periods=12.0, ppw=60.0, gradient=True)
 SCENE_KEYS = tuple(DEFAULTS)
 METHOD_DEFAULTS = dict(h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0, diffusion=0.0)
 MAX_MACH = 0.5

@@ -6,7 +6,8 @@ velocity V(t) either
 * ``pulse`` (default): one velocity pulse V0 sin²(π t/T) — the piston moves on by V0 T/2 =
   ``--displacement`` spacings and stops; T = 2 D dx / V0; or
 * ``harmonic``: V0 e(t) sin(2π f t), started by a raised cosine over one period, with
-  f = V0 / (π D dx), so that its peak displacement 2 V0 / (2π f) is D spacings,
+  f = V0 / (π D dx), so that its swing (peak to peak, after the start) 2 V0 / (2π f) is D spacings
+  (``swing_spacings``: the lowest and highest displacement of the run, in spacings),
 
 V0 = M c0 (``--mach``). The particles stay where they are; the wall moves through them
 (solver/moving_walls.py): the particles it covers leave the fluid, those it uncovers join it,
@@ -88,11 +89,12 @@ def scene(config, displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.
         t_end = 2.0 * scale if motion == "pulse" else periods * scale
     t_end = validation.positive("t_end", t_end)
     radius = get_kernel(config.kernel).radius(config.h_ratio * dx)
-    x0 = (BEHIND + math.ceil(radius / dx)) * dx
+    swing = mo.displacement(np.linspace(0.0, t_end, 4001))
+    x0 = (BEHIND + math.ceil(radius / dx)) * dx - min(0.0, float(swing.min()))  # room behind its lowest point
     wall = MovingWall(x0, "low", mo, gradient=bool(gradient))
     check_wall_mach(wall, c0)
     length = c0 * scale * (1.0 - mach)  # the shortest wave's length
-    far = x0 + c0 * t_end + 0.5 * length + 4.0 * radius  # the layer's face: nothing reaches it by t_end
+    far = x0 + max(c0 * t_end, float(swing.max())) + 0.5 * length + 4.0 * radius  # the layer's face: nothing reaches it by t_end
     thick = max(length, 20.0 * dx)
     box = Box((0.0,), (far + thick,), (False,))
     layer = Layer(far, thick, "high")
@@ -102,7 +104,8 @@ def scene(config, displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.
     steps = math.ceil(t_end / (config.cfl * config.h_ratio * dx / c0))
     params = dict(displacement=displacement, mach=mach, motion=motion, c0=c0, rho0=rho0, t_end=t_end, dx=dx,
                   peak_velocity=mach * c0, time_scale_s=scale, ppw=ppw, x0=x0, layer_start=far, layer_thickness=thick,
-                  gradient=bool(gradient), p_ref=rho0 * c0 * mach * c0)
+                  gradient=bool(gradient), p_ref=rho0 * c0 * mach * c0,
+                  swing_spacings=[float(swing.min()) / dx, float(swing.max()) / dx])
 
     def region(x):
         return (x[:, 0] > float(wall.position_at(np.array([t_end]))[0])) & (x[:, 0] < far)

@@ -56,6 +56,8 @@ from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.wall_paths import MovingWall, check_wall_mach
 from warp_acoustics.solver.boundary_kernels import medium_store
 
+#: fluid particles nearer the wall than dx/2 take the continuation too (1) or evolve by the equations (0)
+SLAVE = 1
 #: interpolation nodes ahead of the wall beyond r_g that the rows must hold
 STENCIL = 4
 
@@ -167,7 +169,7 @@ def make_kernels(dim: int, scalar) -> tuple:
     @wp.kernel(module="unique")
     def density(rows: wp.array2d(dtype=wp.int32), k_lo: int, x0: f64, dx: f64, dir: int, axis: int,
                 table: wp.array2d(dtype=f64), clock: wp.array(dtype=wp.int32), slope: wp.array(dtype=f64),
-                r_ghost: f64, gradient: int, rho0: MEDIUM, c0: MEDIUM, linear: int, dt: f64, area: f64,
+                r_ghost: f64, gradient: int, slave: int, rho0: MEDIUM, c0: MEDIUM, linear: int, dt: f64, area: f64,
                 vol0: wp.array(dtype=s), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
                 pr: wp.array(dtype=s), volume: wp.array(dtype=s), work: wp.array(dtype=f64)):
         """δρ at t^{clock[1]}: ghosts continued, uncovered particles interpolated, the deep covered at rest
@@ -198,13 +200,16 @@ def make_kernels(dim: int, scalar) -> tuple:
             store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
         else:
             volume[j] = vol0[j]
-            if cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
+            if xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation between the nodes and their images
+                d = extended_density(rows, line, n0, dir, c, dx, g, xi, drho)
+                store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
+            elif cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
                 d = extended_density(rows, line, wp.max(n + 1, n_old), dir, c, dx, g, xi, drho)
                 store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
     def velocity(rows: wp.array2d(dtype=wp.int32), k_lo: int, x0: f64, dx: f64, dir: int, axis: int,
-                 table: wp.array2d(dtype=f64), clock: wp.array(dtype=wp.int32), r_ghost: f64,
+                 table: wp.array2d(dtype=f64), clock: wp.array(dtype=wp.int32), r_ghost: f64, slave: int,
                  u: wp.array(dtype=vec), du_dt: wp.array(dtype=vec), slope: wp.array(dtype=f64)):
         """u at t^{clock[0] + 1/2}: ghosts continued (u_n odd about V), uncovered particles interpolated, the deep
         covered at rest; thread (line, 0) also writes the wall's S = ∂u_n/∂n for the next drift."""
@@ -235,6 +240,8 @@ def make_kernels(dim: int, scalar) -> tuple:
                 w[axis] = s(f64(2.0) * v) - w[axis]
             u[j] = w
             du_dt[j] = vec()
+        elif xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation
+            u[j] = extended_velocity(rows, line, n0, dir, c, dx, axis, v, xi, u)
         elif cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
             u[j] = extended_velocity(rows, line, wp.max(n + 1, n_old), dir, c, dx, axis, v, xi, u)
 
@@ -380,7 +387,7 @@ class MovingWalls:
     def _density_inputs(self, p, st, buf, dt):
         w = p["wall"]
         return [p["rows"], p["k_lo"], wp.float64(p["x0"]), wp.float64(self.dx), p["dir"], w.axis, p["table"], st.clock,
-                p["slope"], wp.float64(self.r_ghost), int(bool(w.gradient)), st.scalar(self.rho0), st.scalar(self.c0),
+                p["slope"], wp.float64(self.r_ghost), int(bool(w.gradient)), SLAVE, st.scalar(self.rho0), st.scalar(self.c0),
                 int(self.linear), wp.float64(dt), wp.float64(p["area"]), self.vol0]
 
     def density(self, st, buf: int, dt: float) -> None:
@@ -396,7 +403,7 @@ class MovingWalls:
             w = p["wall"]
             wp.launch(self.velocity_kernel, (p["rows_host"].shape[0], p["k_n"]),
                       inputs=[p["rows"], p["k_lo"], wp.float64(p["x0"]), wp.float64(self.dx), p["dir"], w.axis,
-                              p["table"], st.clock, wp.float64(self.r_ghost)],
+                              p["table"], st.clock, wp.float64(self.r_ghost), SLAVE],
                       outputs=[st.u, st.du_dt, p["slope"]], device=self.device)
 
     def fluid_mask(self, t: float) -> np.ndarray:
