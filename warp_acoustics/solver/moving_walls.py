@@ -20,6 +20,9 @@ half steps t^{n+1/2}):
       G = -(ρ0 / c0²) (A_n - V_n S),   S = ∂u_n/∂n at the wall
 
   (S from the quadratic through (0, V_n) and the first two interpolation nodes, from the last kick);
+* on the wall — fluid, but nearer it than dx/2: the continuation at its own ξ too (the nodes and their
+  images on either side of it): left to the equations, such a particle drifts from u_n = V while a
+  slowly moving wall lingers over it (docs/moving_walls.md);
 * covered deeper than r_g: at rest, no fluid particle reaches it;
 * uncovered — fluid now, covered at the previous time level of its field: it joins the fluid with
   its state interpolated at its own position from its neighbours: the old fluid beyond it and their
@@ -200,11 +203,11 @@ def make_kernels(dim: int, scalar) -> tuple:
             store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
         else:
             volume[j] = vol0[j]
-            if xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation between the nodes and their images
-                d = extended_density(rows, line, n0, dir, c, dx, g, xi, drho)
-                store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
-            elif cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
+            if cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
                 d = extended_density(rows, line, wp.max(n + 1, n_old), dir, c, dx, g, xi, drho)
+                store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
+            elif xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation between the nodes and their images
+                d = extended_density(rows, line, n0, dir, c, dx, g, xi, drho)
                 store(j, s(d), rho0, c0, linear, drho, inv_rho, pr)
 
     @wp.kernel(module="unique")
@@ -240,10 +243,10 @@ def make_kernels(dim: int, scalar) -> tuple:
                 w[axis] = s(f64(2.0) * v) - w[axis]
             u[j] = w
             du_dt[j] = vec()
-        elif xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation
-            u[j] = extended_velocity(rows, line, n0, dir, c, dx, axis, v, xi, u)
         elif cp + f64(n) * dx <= f64(0.0):  # uncovered: from its neighbours
             u[j] = extended_velocity(rows, line, wp.max(n + 1, n_old), dir, c, dx, axis, v, xi, u)
+        elif xi < f64(0.5) * dx and slave != 0:  # on the wall: the continuation
+            u[j] = extended_velocity(rows, line, n0, dir, c, dx, axis, v, xi, u)
 
     _KERNELS[key] = (density, velocity)
     return _KERNELS[key]
