@@ -160,3 +160,25 @@ def test_refusals_in_one_line():
             piston_scene.run(displacement=-1.0)
     assert "\n" not in str(pytest.raises(ConfigError, _sim, [MovingWall(0.5, "low", LineMotion(100.0))],
                                          t_end=0.01).value)
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_plane_wall_in_2d_is_the_tube_on_every_line(axis):
+    """A plane piston normal to x or y in a 2D box periodic across it: each lattice line is the 1D tube."""
+    dx, m = 0.01, 0.25
+    lo, hi, per = [0.0, 0.0], [0.06, 0.06], [True, True]
+    lo[axis], hi[axis], per[axis] = 0.0, 1.4, False
+    motion = PulseMotion(m * C0, 2 * 10 * dx / (m * C0))
+    wall = MovingWall(0.09, "low", motion, axis=axis)
+    cfg = SolverConfig(dx=dx, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0, structure="csr")
+    sim = Simulation(box_lattice(Box(tuple(lo), tuple(hi), tuple(per)), dx), Medium(C0, RHO0), cfg, walls=[wall],
+                     layers=[Layer(1.1, 0.3, "high", axis=axis)], absorber="damping")
+    snap = sim.run(2 * motion.duration)
+    x = snap.x[:, axis]
+    fluid = sim.moving_wall_fluid(snap.t) & (x < 1.1)
+    pe, _ = piston.piston_pressure(x[fluid], snap.t, wall, RHO0, C0, 2.0)
+    ref = RHO0 * C0 * m * C0
+    assert np.sqrt(np.mean((snap.p[fluid] - pe) ** 2)) / ref < 1e-2
+    k = np.rint(x[fluid] / dx).astype(int)
+    assert max(np.ptp(snap.p[fluid][k == kk]) for kk in np.unique(k)) < 1e-9 * ref  # the same on every line
+    assert np.max(np.abs(snap.u[fluid][:, 1 - axis])) < 1e-9 * m * C0  # no tangential flow
