@@ -4,7 +4,10 @@ The scene: scenarios/piston.py's tube (its method), its length set by ``--length
 particles: N = length / dx), built once per side: ``fixed`` a fixed rigid mirror wall (model/boundaries.Wall,
 solver/boundary_kernels.py's ghosts) at the piston's rest position, ``still`` the moving wall's machinery
 with the wall at rest (LineMotion(0)), ``moving`` the piston's tone (scenarios/piston.py ``--motion harmonic``,
-Mach ``--mach``, ``--displacement`` spacings: it moves in every step). Each side runs ``--steps`` steps after a
+Mach ``--mach``, ``--displacement`` spacings: it moves in every step); and, for what fluid particles that move
+(a Lagrangian formulation) would cost at least, ``search`` the fixed wall with the neighbours found in every
+step (update every_step: no gradient correction, the paper's rates) against ``fixed_plain``, the same method
+with the neighbours stored once. Each side runs ``--steps`` steps after a
 warm-up run; the repeats alternate the sides' order so that a drift of the machine's speed falls on all alike.
 A repeat's time is the solver's ``wall_time_s`` over its steps and its ``cpu_time_s``. Prints one line per side
 (median over ``--repeats``) and the ratios to ``fixed``; ``--out``: writes moving_wall_cost_<device>_<N>.json.
@@ -27,16 +30,22 @@ from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.model.config import SolverConfig
 from warp_acoustics.model.wall_paths import LineMotion
 
-SIDES = ("fixed", "still", "moving")
+SIDES = ("fixed", "still", "moving", "fixed_plain", "search")
+#: the sides' method over the piston's: the search side's neighbours are found in every rate call (what particles
+#: that move, a Lagrangian formulation, need at least), which takes neither the gradient correction nor the linear
+#: rates (their weights are stored once); ``fixed_plain`` is the fixed wall with that same method and stored neighbours
+PLAIN = dict(correction="none", formulation="paper")
+METHODS = dict(fixed_plain=dict(PLAIN, update="once"), search=dict(PLAIN, update="every_step"))
 
 
 def build(side: str, length: float, mach: float, displacement: float, device: str):
     """(Simulation, dt) of the tube with its wall ``side`` (module doc)."""
-    config = SolverConfig(device=device, progress=False, check_interval=10**9, **piston.METHOD_DEFAULTS)
+    config = SolverConfig(device=device, progress=False, check_interval=10**9,
+                          **dict(piston.METHOD_DEFAULTS, **METHODS.get(side, {})))
     sc = piston.scene(config, displacement=displacement, mach=mach, motion="harmonic", t_end=length / 340.0)
     sc = replace(sc, probes=())  # the cost of the walls, not of a probe per particle
     wall = sc.walls[0]
-    if side == "fixed":
+    if side in ("fixed", "fixed_plain", "search"):
         sc = replace(sc, walls=[Wall("rigid", wall.position, "low")])
     elif side == "still":
         sc = replace(sc, walls=[replace(wall, motion=LineMotion(0.0))])
@@ -76,10 +85,12 @@ def main(argv=None) -> int:
                           wall_all=times[name], cpu_all=cpu[name])
         print(f"{name:7s} N = {sim.particles.n}, {sim.n_steps} steps: {rows[name]['wall_s_per_step'] * 1e3:.4f} ms "
               f"wall, {rows[name]['cpu_s_per_step'] * 1e3:.4f} ms CPU per step ({a.device}, 1D)")
-    ratios = {name: dict(wall=rows[name]["wall_s_per_step"] / rows["fixed"]["wall_s_per_step"],
-                         cpu=rows[name]["cpu_s_per_step"] / rows["fixed"]["cpu_s_per_step"]) for name in SIDES[1:]}
+    base = dict(still="fixed", moving="fixed", search="fixed_plain")
+    ratios = {name: dict(wall=rows[name]["wall_s_per_step"] / rows[b]["wall_s_per_step"],
+                         cpu=rows[name]["cpu_s_per_step"] / rows[b]["cpu_s_per_step"], over=b)
+              for name, b in base.items()}
     for name, r in ratios.items():
-        print(f"{name} / fixed: {r['wall']:.3f} wall, {r['cpu']:.3f} CPU")
+        print(f"{name} / {r['over']}: {r['wall']:.3f} wall, {r['cpu']:.3f} CPU")
     if a.out:
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
