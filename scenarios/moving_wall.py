@@ -205,7 +205,7 @@ def pair_metrics(result, still) -> dict:
     pr_exact = np.array([piston.reflected_pressure(np.array([x_ref]), ti, wall, incident, c0, span)[0] for ti in t])
     flat = flat_part(t, wall, x_ref, prm, c0)
     f_ref, _, _ = zero_crossing_frequency(t[flat], left[flat, 0])
-    inc_win = (t > 0.0) & (t < (x_inc - prm["train"][0]) / c0 - 0.5 / f)  # until its end reaches x_inc
+    inc_win = (t > 0.0) & (t < (x_inc - prm["train"][0]) / c0 - 1.0 / f)  # until its tapered end reaches x_inc
     f_inc, _, _ = zero_crossing_frequency(t[inc_win], right[inc_win, 1])
     f_exact = piston.reflected_frequency(f, prm["mach"])
     f_scheme = scheme_reflected_frequency(f, prm["mach"], c0, result.config)
