@@ -1,13 +1,13 @@
 """Moving rigid walls (solver/moving_walls.py): the piston against its exact solution, the moving mirror's
 Doppler shift, the exact solutions themselves, and what is refused.
 
-Tolerances: the harmonic piston at M = 0.1 (about 280 points per wavelength: the scheme's dispersion is
-negligible) is measured at 3.5e-4 of ρ0 c0 V0 rms; a test at 2e-3 leaves room for a correct scheme and is
-broken by a continuation that ignores the wall's velocity (error ~1) or by uncovered particles that start
-at rest (the tone's piston recedes and uncovers a particle every few steps). The pulse at M = 0.25 (60
-points per wavelength) is measured at 5.9e-3: 1e-2. The moving mirror's reflected frequency at 40 points
-per wavelength is the scheme's own Doppler line (the wall-frame condition with its phase speed) to 3e-5,
-and the exact line to 1e-3: tests at 2e-4 and 2e-3.
+Tolerances (the measured errors are in docs/moving_walls.md): the harmonic piston at M = 0.1 has about 280
+points per wavelength, so the scheme's dispersion is negligible there and the test's 2e-3 is the boundary's
+treatment; a continuation that ignores the wall's velocity leaves the tube nearly silent (error ~1), and
+uncovered particles that start at rest (the tone's piston recedes and uncovers particles) put errors of a
+fraction of ρ0 c0 V0 into the tube. The pulse at M = 0.25 has 60 points per wavelength: 1e-2. The moving
+mirror's reflected frequency is held to the scheme's own Doppler line (the wall-frame condition with its phase
+speed) and, more loosely, to the exact line.
 """
 
 import math
