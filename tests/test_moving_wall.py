@@ -104,6 +104,13 @@ def test_moving_wall_reflects_at_the_doppler_frequency(mach):
     assert m["amplitude_ratio"] == pytest.approx(1.0, abs=1e-2)
 
 
+def test_fast_receding_wall_uncovers_more_than_half_a_spacing_per_step():
+    """At M = 0.5 the wall recedes 0.65 dx per step: uncovered particles join beyond dx/2 of it (their own branch)."""
+    m = mw_scene.run(mach=0.5, periods=10, ppw=40).metrics
+    assert m["f_reflected_hz"] == pytest.approx(m["f_scheme_hz"], rel=2e-4)
+    assert m["amplitude_ratio"] == pytest.approx(1.0, abs=1e-2)
+
+
 def test_a_wall_at_rest_reflects_like_the_fixed_mirror_wall():
     """A pulse on a still moving wall and on the fixed mirror wall half a spacing beyond the last particle: there the
     continuation's nodes are the mirror's partners (the cubic through them is exact at a node), so the two are the
