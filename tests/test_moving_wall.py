@@ -189,3 +189,18 @@ def test_plane_wall_in_2d_is_the_tube_on_every_line(axis):
     k = np.rint(x[fluid] / dx).astype(int)
     assert max(np.ptp(snap.p[fluid][k == kk]) for kk in np.unique(k)) < 1e-9 * ref  # the same on every line
     assert np.max(np.abs(snap.u[fluid][:, 1 - axis])) < 1e-9 * m * C0  # no tangential flow
+
+
+def test_a_resumed_run_with_a_moving_wall_is_the_same_run_bit_for_bit():
+    def make():
+        cfg = SolverConfig(dx=0.01, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0, check_interval=20)
+        return Simulation(box_lattice(Box((0.0,), (1.5,), (False,)), 0.01), Medium(C0, RHO0), cfg,
+                          walls=[MovingWall(0.2, "low", HarmonicMotion(34.0, 200.0, 0.5))],
+                          layers=[Layer(1.2, 0.3, "high")], absorber="damping")
+
+    t_end = 0.9 / C0
+    saved = []
+    whole = make().run(t_end, checkpoint_every=20, on_checkpoint=saved.append)
+    assert len(saved) >= 2
+    resumed = make().run(t_end, resume=saved[1])
+    assert np.array_equal(whole.p, resumed.p) and np.array_equal(whole.u, resumed.u)

@@ -347,6 +347,11 @@ class MovingWalls:
             out += [p["rows"], p["slope"]] + ([p["table"]] if "table" in p else [])
         return out
 
+    def named(self) -> dict:
+        """What a checkpoint holds of this part: each wall's S = ∂u_n/∂n per line (``moving_wall_slope_k``),
+        which the next drift reads (the roles and the volumes follow from the clock)."""
+        return {f"moving_wall_slope_{k}": p["slope"] for k, p in enumerate(self.parts)}
+
     def set_time_step(self, dt: float, n_steps: int) -> None:
         """Tabulate each wall's X, V, A at t = k dt/2, check where it goes (:func:`check_reach`) and pick the
         window of lattice columns its band and stencil can touch."""

@@ -111,6 +111,8 @@ class Stepper:
         out = self.boundary.named() if self.boundary is not None else {}
         if self.probes is not None:
             out.update(self.probes.named())
+        if self.walls_moving is not None:
+            out.update(self.walls_moving.named())
         return out
 
     def set_time_step(self, dt: float, n_steps: int) -> None:
