@@ -536,7 +536,8 @@ class Simulation:
 
     def work(self) -> float:
         """The work the point sources have done on the field since t = 0, J (Σ |V_i p_i Q ŵ_i| dt over the
-        steps): what the guard's bound adds to the initial energy."""
+        steps; with moving walls their Σ |p_w V| dt per line too): what the guard's bound adds to the initial
+        energy."""
         return float(self.state.work.numpy()[0])
 
     def keep_good(self) -> None:

@@ -18,7 +18,7 @@ name           shape             dtype       holds
 ``du_dt``      (N + G,)          vec(d)      the last kick's acceleration a = du/dt, m/s^2
 ``u_sync``     (N + G,)          vec(d)      u at the whole step, u^{n+1/2} - dt/2 a^n (outputs)
 ``clock``      (2,)              int32       the step n (clock[0]); clock[1] the drift's n + 1
-``work``       (1,)              float64     the point sources' work on the field since t = 0, J
+``work``       (1,)              float64     the point sources' (and moving walls') work on the field since t = 0, J
 ``volume``     (N,)              scalar      V_i, m^d (the real particles')
 ``energy_sum`` (1,)              float64     the guard's energy sum, J;  ``n_bad`` (1,) int32:
                                              its count of non-finite values
