@@ -33,6 +33,7 @@ nav:
       - Source zones in 2D and 3D: source_zones_nd.md
       - Shaped rooms: shaped_domains.md
       - Moving sources: moving_sources.md
+      - Moving walls: moving_walls.md
       - Fourth order: high_order.md
       - Performance: performance.md
       - Several processes: distributed.md
