@@ -51,6 +51,7 @@ from warp_acoustics.solver.step_kernels import INTERFACE_FORMS
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.scenes.field_scene import FieldScene, add_float
 from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.model.config import Medium, SolverConfig
 
 NAME = "interface"
@@ -76,11 +77,13 @@ def _geometry(dx, h, c1, c2, x_interface, x_source, sigma, t_end):
 
 def scene(dx: float, rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, interface_form="riemann",
           wave="harmonic", frequency=343.0, sigma=1.0, x_source=None, amplitude=1.0, t_end=None,
-          h_ratio=2.0, domain=None) -> FieldScene:
+          h_ratio=2.0, domain=None, closed_ends=False) -> FieldScene:
     """The scene on particles of spacing ``dx`` (m); ρ kg/m^3, c m/s, lengths m, f Hz, sigma in wavelengths.
 
     ``domain`` (lo, hi), m: the particle set's extent; None: the shortest on which no wave reaches
-    an end by t_end (a given one must contain it).
+    an end by t_end (a given one must contain it). ``closed_ends``: rigid walls half a spacing inside
+    the set's first and last particles (what order 4 needs: it takes no open end), which no wave reaches
+    by t_end either.
     """
     for name, value in (("rho1", rho1), ("c1", c1), ("rho2", rho2), ("c2", c2), ("frequency", frequency),
                         ("sigma", sigma), ("amplitude", amplitude), ("dx", dx), ("h_ratio", h_ratio)):
@@ -132,8 +135,13 @@ def scene(dx: float, rho1=1.2, c1=343.0, rho2=4.8, c2=343.0, x_interface=0.0, in
         return p0, (p0 / (rho1 * c1))[:, None]
 
     inside2 = lambda x: x[:, 0] > x_eff  # noqa: E731
+    walls = ()
+    if closed_ends:  # half a spacing inside the end particles: a lattice plane of the mirror (high_order.py)
+        walls = (Wall("rigid", (math.ceil(lo / dx - 1e-9) + 0.5) * dx, "low"),
+                 Wall("rigid", (math.floor(hi / dx + 1e-9) - 0.5) * dx, "high"))
+        prm["closed_ends"] = [w.position for w in walls]
     return FieldScene(name=NAME, box=box, medium=Medium(c1, rho1), t_end=t_end, p_ref=amplitude, exact=exact,
-                      initial=initial, params=prm, figure=figure,
+                      initial=initial, params=prm, figure=figure, walls=walls,
                       regions=[(Medium(c2, rho2), inside2)], interface_form=interface_form)
 
 
@@ -247,7 +255,7 @@ def run(preset: str = None, **kwargs):
     ppw = kwargs.pop("ppw", DEFAULTS["ppw"])
     scene_kw, config = field_scene.run_config(NAME, DEFAULTS, kwargs,
                                               lambda kw: dict(METHOD_DEFAULTS, dx=default_dx(kw, ppw)), preset, dim=1)
-    return measure(scene(config.dx, h_ratio=config.h_ratio, **scene_kw), config)
+    return measure(scene(config.dx, h_ratio=config.h_ratio, closed_ends=config.order != 2, **scene_kw), config)
 
 
 def default_dx(scene_kw: dict, ppw: float) -> float:
@@ -295,7 +303,7 @@ def build(args, config) -> FieldScene:
     domain = field_scene.parse_point(args.domain, 2, "domain") if args.domain is not None else None
     return scene(config.dx, args.rho1, args.c1, args.rho2, args.c2, args.x_interface, args.interface_form,
                  args.wave, args.frequency, args.sigma, args.x_source, args.amplitude, args.t_end, config.h_ratio,
-                 domain)
+                 domain, closed_ends=config.order != 2)
 
 
 def figure(result, path) -> None:

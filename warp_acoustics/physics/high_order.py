@@ -309,9 +309,7 @@ def check_scene(config, particles, several_media: bool, n_walls_layers: int, n_z
     """
     if config.order == 2:
         return
-    if several_media:
-        raise ConfigError("order", "4 takes one medium: at an interface the fitted stencil spans both media and "
-                          "the interface forms are second order; use order 2 with regions")
+    # several media: physics/high_order_interface.check_media (the image extension across the interface)
     shaped = any(isinstance(w, GhostWall) for w in walls)
     if shaped and not config.allow_unstable:
         raise ConfigError("order", "4 with an interpolated-ghost wall runs only with allow_unstable (and density "

@@ -87,6 +87,9 @@ from warp_acoustics.solver.moving_sources import MovingSources, check_moving
 from warp_acoustics.solver.probe_recorder import ProbeRecorder
 from warp_acoustics.solver.state_arrays import StateArrays
 from warp_acoustics.solver.stepper import Stepper
+from warp_acoustics.physics.high_order_interface import check_media as image_check
+from warp_acoustics.solver import high_order_interface as image_correction
+from warp_acoustics.solver.high_order_interface import ImageCorrection, build as image_pairs
 from warp_acoustics.structures.band import ghost_order, sorted_along_x
 
 ND_SEARCHES = ("hashgrid", "allpairs")
@@ -210,6 +213,7 @@ class Simulation:
                 self.zones = zone_kernels.Zones(prepared, p.x, self.dim, self.scalar, self.device, self.form,
                                               config.formulation == "linear")
 
+        image_check(config, self.interface_form, self.rho0_i, self.c0_i)  # order 4 across an interface
         high_order.check_scene(config, particles, self.multi, len(walls) + len(layers), len(zones), walls)  # as given
         self.structure_request = structure  # what build_structure is asked for (csr where walls have ghosts)
         if host_only:  # the host's set-up alone: ranks builds each rank's structure and arrays (slab)
@@ -374,13 +378,20 @@ class Simulation:
                                sources=[self.sources[k] for k in fixed],
                                source_weights=[self._source_weights[k] for k in fixed], zones=self.zones,
                                boundary=boundary, probes=probes, share=self._share, moving=moving,
-                               diffusion=self._diffusion)
+                               diffusion=self._diffusion, image=self._image_correction())
         self._energy_kernel = eqn.make_aux_kernels(self.dim, self.scalar, self.form)[2]
         kernels = self.stepper.kernel_list() + [self._energy_kernel]
         t0 = time.perf_counter()
         wp.force_load(device=self.device, modules=list({k.module.name: k.module for k in kernels}.values()))
         self.load_time_s = time.perf_counter() - t0
         self.compile_time_s = 0.0
+
+    def _image_correction(self):
+        """Order 4 across an interface: the image correction on the device (solver/high_order_interface.py)."""
+        pairs = getattr(self, "_image_pairs", None)
+        if pairs is None or not len(pairs[0]) or not image_correction.ENABLED:
+            return None
+        return ImageCorrection(self.particles.n, self.dim, self.scalar, self.device, *pairs)
 
     def _moving_sources(self):
         """The moving sources on the device (solver/moving_sources.py), or None without one."""
@@ -404,6 +415,12 @@ class Simulation:
         nu2 = high_order.leapfrog_term(self.medium.c0, dt) if self.config.time_correction else 0.0
         high_order.fold_weights(self.structure, self.particles, self.kernel, self.h, self.weight_rho0(), nu2,
                                 self._all_points())
+        if self.multi:  # the image correction of the interface, from the folded weights
+            rho0, c0 = self.media_with_ghosts()
+            pairs = image_pairs(self.structure, self.particles, self._all_points()[0], rho0 * c0)
+            if getattr(self, "stepper", None) is not None and self.stepper.image is not None:
+                self.stepper.image.set_weights(pairs[2])
+            self._image_pairs = pairs
 
     def _make_diffusion(self, boundary):
         """The density diffusion's table and kernels (physics/diffusion.py), or None when it is off

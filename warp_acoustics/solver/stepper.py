@@ -50,19 +50,22 @@ class Stepper:
         moving: the moving sources (solver/moving_sources.MovingSources) or None; ``sources`` are the fixed.
         share: ``share(*arrays)`` hands a half step's arrays to the halo (parallel/ranks.py).
         diffusion: physics/diffusion.Diffusion around each drift, or None.
+        image: order 4 across an interface, the image correction after the drift's and the kick's own launches
+            (solver/high_order_interface.ImageCorrection), or None.
     With one medium, no point source and no diffusion, the driven zones' particles get their wave in the
     drift and the kick themselves (step_kernels.make_step_kernels(driven=True), Zones.fold_driven).
     """
 
     def __init__(self, state: StateArrays, structure, n_real: int, medium, form: int, linear: bool, *,
                  sources: Sequence = (), source_weights: Sequence = (), zones=None, boundary=None, probes=None,
-                 share=None, diffusion=None, moving=None):
+                 share=None, diffusion=None, moving=None, image=None):
         s, dev = state.scalar, state.device
         self.state, self.structure, self.n_real = state, structure, int(n_real)
         self.medium, self.form, self.linear = medium, int(form), bool(linear)
         self.zones, self.boundary, self.probes, self.moving = zones, boundary, probes, moving
         self.share = share if share is not None else (lambda *arrays: None)
         self.diffusion = diffusion  # physics/diffusion.Diffusion around each drift, or None
+        self.image = image  # order 4's interface correction, or None
         # one medium, nothing changing δρ after the drift (point sources, diffusion): the driven zones' particles
         # get their wave inside the drift and the kick (two launches a step fewer; the same values)
         self.zone_arrays = None
@@ -90,6 +93,7 @@ class Stepper:
         kernels += self.diffusion.kernels() if self.diffusion is not None else []
         kernels += self.boundary.kernel_list() if self.boundary is not None else []
         kernels += [self.probes.kernel] if self.probes is not None else []
+        kernels += self.image.kernel_list() if self.image is not None else []
         return kernels
 
     def device_arrays(self) -> list:
@@ -99,6 +103,7 @@ class Stepper:
         arrays += self.zones.device_arrays() if self.zones is not None else []
         arrays += self.boundary.device_arrays() if self.boundary is not None else []
         arrays += self.probes.device_arrays() if self.probes is not None else []
+        arrays += self.image.device_arrays() if self.image is not None else []
         return arrays
 
     def named(self) -> dict:
@@ -153,6 +158,8 @@ class Stepper:
         wp.launch(self.drift_kernel, self.n_real, inputs=[self.structure.arrays, st.drho[src],
                                                           *self.drift_arrays(src), s(dt), *folded],
                   outputs=[st.drho[dst], st.inv_rho[dst], st.pr], device=dev)
+        if self.image is not None:
+            self.image.after_drift(st, dst, dt)
         if self.diffusion is not None:
             self.diffusion.after_drift(st.drho[src], st.drho[dst], st.inv_rho[dst], st.pr, s(m.rho0), s(m.c0),
                                        s(dt))
@@ -179,6 +186,8 @@ class Stepper:
         wp.launch(self.kick_kernel, self.n_real,
                   inputs=[self.structure.arrays, st.pr, st.clock, st.scalar(kick), *self.kick_arrays(), *folded],
                   outputs=[st.u, st.du_dt], device=st.device)
+        if self.image is not None:
+            self.image.after_kick(st, kick)
         if self.zones is not None:
             self.zones.after_kick(dt, kick, st.clock, st.u, st.du_dt)
         if self.boundary is not None:
