@@ -109,8 +109,8 @@ def test_oblique_incidence_without_the_correction_is_not_the_image_solution():
 def test_noise_across_a_jump_stays_bounded_at_the_default_cfl():
     """Random δρ and u across two jumps of Z2/Z1 = 10 at order 4's default CFL (0.98 of its lattice limit): the
     energy stays within a bounded factor of the start and does not grow from 1000 to 6000 steps (the guard's
-    energy, from u at δρ's time level, swings on grid-scale noise near the limit: by up to 2.5x with one
-    medium, 4x here; docs/high_order.md, "Interfaces")."""
+    energy, from u at δρ's time level, swings on grid-scale noise near the limit, with one medium too:
+    docs/high_order.md, "Interfaces")."""
     dx = 0.05
     ps = box_lattice(Box((0.0,), (8.0,), (True,)), dx)
     cfg = solver_config(dx=dx, h_ratio=1.2, order=4, formulation="linear", energy_growth_limit=1e6)

@@ -52,7 +52,8 @@ neighbour of a particle within the support has its ghost. :func:`fold_weights` c
 fitted stencil is symmetric (g_ii = 0) and refuses it otherwise.
 
 The option (issue 26): an exact lattice in a box whose faces are periodic or closed by plane
-mirror walls, one medium, no layers, zones, density diffusion or neighbour search in every step
+mirror walls, one medium or media of one sound speed meeting at planes normal to x (the image
+extension of physics/high_order_interface.py), no layers, zones, density diffusion or neighbour search in every step
 (an interpolated-ghost wall, a shaped domain's, runs only with ``allow_unstable``, and to be stable
 needs density diffusion, which order 4 takes only there: without it the interpolated ghosts let
 grid-scale modes grow, at order 2 as at order 4; with it the limit is not derived) — each refused with the reason (:func:`check_config`,
