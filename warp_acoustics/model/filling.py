@@ -57,6 +57,14 @@ edges and corners too. Two ways to fill A:
   lines the model is exactly the box's mirror wall. ``order=2`` (:func:`ghost_wall`): the quadratic basis
   P_j = (1, x_j - x_m, the d (d + 1) / 2 products (x_j - x_m)_a (x_j - x_m)_b), exact for every quadratic field;
   where its M is singular, the first-order weights.
+* **Release ghosts at the wall** (``near``, the mirror model): a release ghost closer than ``near`` dx to the
+  surface may have its mirror point about one spacing beyond the last fluid row (a straight wall just beyond a
+  lattice line), where the MLS extrapolates with large weights. Such a ghost whose row has Σ_j |A_gj| >
+  ``NEAR_GAIN`` (the extrapolation's gain) on a face instead interpolates at x' = c_g - a dx n_g (a = ``NEAR_DEPTH``) and takes the
+  odd parts through the wall's zero, the normal velocity even (p = 0 on the wall makes ∂u_n/∂n = 0 there):
+      s_g = -q,   T_g = n_g n_g^T - q (I - n_g n_g^T),   q = sd(x_g) / (a dx)
+  (exact for p and tangential u linear along the normal); at a corner or an edge, where every component is odd
+  across some face, s_g = 0 and T_g = 0.
 * ``model="dummy"`` (Adami et al. 2012): the fluid state extrapolated to the ghost's own position
   by Shepard weights A_gj = W_j / Σ_k W_k over the fluid within one support of x_g (zeroth order),
   with the same s_g and T_g.
@@ -74,6 +82,9 @@ from warp_acoustics.validation import choice, positive
 
 WALL_KINDS = ("rigid", "release")
 MODELS = ("mirror", "dummy")
+NEAR_DEPTH = 0.5        # a in x' = c_g - a dx n_g, the point a release ghost at the wall interpolates at
+NEAR_RELEASE = 0.1      # release ghosts closer than this fraction of dx ... (ghost_wall)
+NEAR_GAIN = 2.5         # ... whose MLS row's sum of |weights| exceeds this take the wall's values
 
 
 @dataclass
@@ -321,25 +332,48 @@ class GhostWall:
         return np.einsum("gab,gb->ga", self.u_map, a @ values)
 
 
-def ghost_wall(filling: Filling, kind: str, kernel, h, model: str = "mirror", order: int = 1) -> GhostWall:
+def ghost_wall(filling: Filling, kind: str, kernel, h, model: str = "mirror", order: int = 1,
+               near: float = NEAR_RELEASE) -> GhostWall:
     """The wall of ``filling`` as interpolated ghosts of ``kind`` rigid or release, with the run's ``kernel`` and
     ``h`` (m), ``model`` mirror (Marrone 2011) or dummy (Adami 2012); the mirror model's MLS ``order`` 1 or 2: see
-    the module doc."""
+    the module doc. ``near`` (a fraction of dx, in [0, 1)): release ghosts of the mirror model closer than
+    ``near`` dx to the surface take the wall's own values (module doc, "Release ghosts at the wall"); 0: none."""
     choice("kind", kind, WALL_KINDS)
     choice("model", model, MODELS)
     if order not in (1, 2) or (order == 2 and model != "mirror"):
         raise ConfigError("order", f"the mirror model's MLS order is 1 or 2 (the dummy model's is 0), got {order!r}")
+    if not 0.0 <= near < 1.0:
+        raise ConfigError("near", f"the release wall's near-ghost distance is a fraction of dx in [0, 1), got {near!r}")
+    at_wall = np.zeros(filling.ghost_x.shape[0], dtype=bool)
     if model == "mirror":
         at, snap = filling.mirror, 1e-9 * filling.dx
     else:
         at, order, snap = filling.ghost_x, 0, None
     indptr, indices, weights = interpolation_weights(at, filling.x, filling.volume, kernel, h, order=order, snap=snap)
+    if model == "mirror" and kind == "release" and near > 0.0:
+        gain = np.add.reduceat(np.abs(weights), indptr[:-1]) if weights.size else np.zeros(0)
+        at_wall = (filling.ghost_sd < near * filling.dx) & (gain > NEAR_GAIN)
+    if np.any(at_wall):                   # release ghosts at the wall: interpolated at x' on a face (module doc)
+        at = at.copy()
+        deep = filling.closest - NEAR_DEPTH * filling.dx * filling.normal
+        face = at_wall & ~filling.at_corner
+        face[face] = filling.domain.signed_distance(deep[face]) <= 1e-7 * filling.radius
+        at[face] = deep[face]
+        indptr, indices, weights = interpolation_weights(at, filling.x, filling.volume, kernel, h, order=order,
+                                                         snap=snap)
     det = np.linalg.det(filling.maps) if filling.maps.shape[0] else np.zeros(0)
     det = np.rint(det)
     if kind == "rigid":
         sign, umap = np.ones(det.size), filling.maps.copy()
     else:
         sign, umap = det, det[:, None, None] * filling.maps
+        if np.any(at_wall):       # the odd parts through the wall's zero, the normal u even (module doc)
+            sign[at_wall] = 0.0
+            umap[at_wall] = 0.0
+            q = filling.ghost_sd[face] / (NEAR_DEPTH * filling.dx)
+            nn = filling.normal[face][:, :, None] * filling.normal[face][:, None, :]
+            sign[face] = -q
+            umap[face] = nn - q[:, None, None] * (np.eye(filling.x.shape[1])[None] - nn)
     return GhostWall(x=filling.ghost_x.copy(), volume=filling.ghost_volume.copy(), indptr=indptr, indices=indices,
                      weights=weights, drho_sign=sign, u_map=umap, normal=filling.normal.copy(),
                      mirror=at.copy(), kind=kind, model=model)
