@@ -93,3 +93,16 @@ def test_the_release_square_at_the_bad_spacing_runs_and_finds_its_lowest_line(tm
     row = m["modes"][0]
     assert row["f_exact_hz"] == pytest.approx(exact, rel=1e-12)
     assert abs(row["f_measured_hz"] / exact - 1.0) < 5e-3, row
+
+
+def test_the_release_l_room_at_twenty_points_per_wavelength_runs_past_where_it_diverged(tmp_path):
+    """examples/l_room_release.toml at dx = 0.05561 m (walls 0.02 dx beyond the ghost row), a 0.2 s record (672
+    steps; the mirror rule diverged at step 340): bounded, and the second Dirichlet line (regular at the
+    re-entrant corner) within 2 % of the tabulated one."""
+    out = tmp_path / "l"
+    argv = ["--modes", "2", "--dx", "0.05561", "--t-end", "0.2", "--out", str(out), "--quiet", "--no-figures"]
+    assert run_file("examples/l_room_release.toml", argv) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "ok"
+    row = m["modes"][1]
+    assert row["n"] == 2 and abs(row["f_measured_hz"] / row["f_exact_hz"] - 1.0) < 0.02, row
