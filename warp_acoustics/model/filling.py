@@ -60,8 +60,9 @@ edges and corners too. Two ways to fill A:
 * **Release ghosts at the wall** (``near``, the mirror model): a release ghost closer than ``near`` dx to the
   surface may have its mirror point about one spacing beyond the last fluid row (a straight wall just beyond a
   lattice line), where the MLS extrapolates with large weights. Such a ghost whose row has Σ_j |A_gj| >
-  ``NEAR_GAIN`` (the extrapolation's gain) on a face instead interpolates at x' = c_g - a dx n_g (a = ``NEAR_DEPTH``) and takes the
-  odd parts through the wall's zero, the normal velocity even (p = 0 on the wall makes ∂u_n/∂n = 0 there):
+  ``NEAR_GAIN`` (the extrapolation's gain) on a face instead interpolates at x' = c_g - a dx n_g
+  (a = ``NEAR_DEPTH``) and takes the odd parts through the wall's zero, the normal velocity even (p = 0 on the
+  wall makes ∂u_n/∂n = 0 there):
       s_g = -q,   T_g = n_g n_g^T - q (I - n_g n_g^T),   q = sd(x_g) / (a dx)
   (exact for p and tangential u linear along the normal); at a corner or an edge, where every component is odd
   across some face, s_g = 0 and T_g = 0.
