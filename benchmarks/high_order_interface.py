@@ -85,10 +85,11 @@ def main(argv=None) -> int:
             print(f"{variant:>30} Z2/Z1 {z:7.3g}  |dR| {r['R_error']:9.2e} |dT| {r['T_error']:9.2e}  vs scheme "
                   f"{r['R_error_vs_scheme']:9.2e} {r['T_error_vs_scheme']:9.2e}  near (vs scheme) "
                   f"{r['max_error_near_interface_vs_scheme_rel']:9.2e}  {r['seconds']:5.1f} s", flush=True)
-    start = [start_error(cfl, fixed) for cfl in (None, 0.4) for fixed in (False, True)]
+    start = [start_error(cfl, name) for cfl in (None, 0.4) for name in STARTS]
     for r in start:
-        print(f"one medium, periodic burst, CFL {r['cfl']:.3f}, start {r['start']:>22}: amplitude "
-              f"{r['amplitude']:.6f}, rms error {r['rms_error_rel']:.2e}", flush=True)
+        print(f"one medium, periodic burst, CFL {r['cfl']:.3f}, start {r['start']:>29}: amplitude "
+              f"{r['amplitude']:.6f}, rms error {r['rms_error_rel']:.2e}, left-going {r['left_going_max_rel']:.2e}",
+              flush=True)
     noise = [noise_energy(rho2, cfl, steps) for rho2, cfl in ((12.0, None), (12.0, 1.0), (rho1, None))
              for steps in (1000, 10000)]
     for r in noise:
@@ -101,9 +102,15 @@ def main(argv=None) -> int:
     return 0
 
 
-def start_error(cfl=None, fixed=False) -> dict:
+#: the starts start_error compares: (start_correction, u^0 + (dt^2/8) c^2 ∂xx u^0 handed in)
+STARTS = {"plain half-kick": (False, False), "plain, u0 + dt^2/8 c^2 u0_xx": (False, True),
+          "consistent (default)": (True, False)}
+
+
+def start_error(cfl=None, start="consistent (default)") -> dict:
     """Order 4, one medium: the tone burst of the scene 10 m across a periodic 30 m box (module docstring);
-    ``cfl`` None: 0.98 of the limit; ``fixed``: u^0 + (dt^2/8) c^2 ∂xx u^0 handed to the start."""
+    ``cfl`` None: 0.98 of the limit; ``start``: a key of STARTS (the solver's opening half-kick with or without
+    its (dt^2/8) a(D(u^0)) term, or the plain one from u^0 + (dt^2/8) c^2 ∂xx u^0)."""
     import numpy as np
 
     from warp_acoustics.model.config import Medium
@@ -124,8 +131,9 @@ def start_error(cfl=None, fixed=False) -> dict:
         a, b = -(s - 10.0), (s - 10.0) ** 2 - 1.0  # e' = a e, e'' = b e
         return e * (b * np.sin(k * s) + 2.0 * a * k * np.cos(k * s) - k * k * np.sin(k * s))
 
+    correct, fixed = STARTS[start]
     cfg = solver_config(dx=dx, h_ratio=scene_mod.METHOD_DEFAULTS["h_ratio"], order=4, formulation="linear",
-                        cfl=cfl)
+                        cfl=cfl, start_correction=correct)
     sim = Simulation(ps, Medium(c0, rho0), cfg)
     t_end = 10.0 / c0
     dt = sim.time_step(t_end)[0]
@@ -133,7 +141,9 @@ def start_error(cfl=None, fixed=False) -> dict:
     u0 = (p0 + (fixed * dt**2 / 8.0) * c0**2 * burst_xx(x)) / (rho0 * c0)
     snap = sim.run(t_end, initial=(p0 / c0**2, u0[:, None]))
     ex = burst(x - c0 * snap.t)
-    return dict(cfl=float(sim.config.cfl), start="u0 + dt^2/8 c^2 u0_xx" if fixed else "solver's half-kick",
+    left = x < 10.0 - 3.0  # where the left-going wave of a start that is not the scheme's own travels
+    return dict(cfl=float(sim.config.cfl), start=start,
+                left_going_max_rel=float(np.abs(snap.p[left]).max()),
                 amplitude=float(np.dot(snap.p, ex) / np.dot(ex, ex)),
                 rms_error_rel=float(np.sqrt(np.mean((snap.p - ex) ** 2) / np.mean(ex**2))))
 

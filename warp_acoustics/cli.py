@@ -56,7 +56,7 @@ from warp_acoustics.model.config import PRECISIONS, SEARCHES, STRUCTURES, UPDATE
 # argparse default is None ("not given"): the preset's value, else the scene's, else SolverConfig's.
 METHOD_FLAGS = ("dx", "h_ratio", "kernel", "cfl", "search", "structure", "update", "precision", "device",
                 "correction", "formulation", "diffusion", "diffusion_form", "order",
-                "time_correction")
+                "time_correction", "start_correction")
 
 
 def _default_text(name: str, table: Optional[dict]) -> str:
@@ -171,6 +171,9 @@ def make_parser(prog: str, description: str, add_arguments: Optional[Callable] =
     m.add_argument("--no-time-correction", dest="time_correction", action="store_false", default=None,
                    help="order 4 without the leapfrog term (c0 dt)^2/24 grad Laplacian in its weights (then second "
                         "order in time)")
+    m.add_argument("--no-start-correction", dest="start_correction", action="store_false", default=None,
+                   help="order 4 with the plain opening half-kick u^0 + dt/2 a^0 (without its (dt^2/8) a(D(u^0)) "
+                        "term)")
     m.add_argument("--allow-unstable", action="store_true", help="run even above the predicted CFL limit")
     e = p.add_argument_group("execution")
     e.add_argument("--device", default=None, help=f"Warp device: cpu or cuda[:n] ({d('device')})")

@@ -77,6 +77,9 @@ class SolverConfig:
             folded into the stored weights; it includes what ``kgc`` does).
         time_correction: at order 4, fold the term (c0 dt)^2 / 24 ∇Δ into the same weights, which
             cancels leapfrog's O(dt^2) error (physics/high_order.leapfrog_term); order 2 reads it not.
+        start_correction: at order 4, the opening half-kick takes the (dt^2/8) a(D(u^0)) term of u(dt/2)
+            (solver/stepper.Stepper.start): a moving initial state then starts on the scheme's own wave;
+            a start at rest is unchanged; order 2 reads it not.
     """
 
     dx: float = 0.05
@@ -101,6 +104,7 @@ class SolverConfig:
     diffusion_form: str = "antuono"
     order: int = 2
     time_correction: bool = True
+    start_correction: bool = True
 
     def validate(self) -> "SolverConfig":
         """Raise ConfigError naming the first bad parameter; return self."""
@@ -116,7 +120,8 @@ class SolverConfig:
             # leapfrog's energy oscillates about the conserved value: a limit <= 1 fails sound runs
             raise ConfigError("energy_growth_limit", f"must be a finite number > 1, got {self.energy_growth_limit!r}")
         validation.integer("check_interval", self.check_interval, 0)
-        for flag in ("graph", "allow_unstable", "progress", "allow_under_resolved", "allow_long_run", "time_correction"):
+        for flag in ("graph", "allow_unstable", "progress", "allow_under_resolved", "allow_long_run", "time_correction",
+                     "start_correction"):
             validation.boolean(flag, getattr(self, flag))
         if kernel.support * self.h_ratio <= 1.0:
             raise ConfigError("h_ratio", f"{self.h_ratio} gives the {kernel.name} kernel a support of "

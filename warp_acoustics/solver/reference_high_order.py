@@ -68,10 +68,14 @@ def fitted_weights(x, volume, rho0: float, kernel, h: float, box=None, degree: i
 
 
 def run(x, volume, rho0: float, c0: float, kernel, h: float, dt: float, n_steps: int, box, initial,
-        formulation: str = "paper", time_correction: bool = True) -> dict:
+        formulation: str = "paper", time_correction: bool = True, start_correction: bool = True) -> dict:
     """Leapfrog (module doc) from ``initial`` = (δρ0 (N,) kg/m^3, u0 (N, d) m/s) for ``n_steps`` of ``dt`` s;
     ``time_correction``: the weights of ∇ + (c0 dt)^2/24 ∇Δ (the modified equation of leapfrog:
-    sin(ω dt/2) = c0 dt σ/2 makes ω = c0 σ (1 + (c0 dt σ)^2/24 + ...), which that term cancels).
+    sin(ω dt/2) = c0 dt σ/2 makes ω = c0 σ (1 + (c0 dt σ)^2/24 + ...), which that term cancels);
+    ``start_correction``: the opening half-kick u^0 + dt/2 a(δρ^0 + dt/4 D(v)), v = u^0 - dt/4 a(dt/4 D(u^0))
+    (D the continuity's rate, with 1/ρ_j of δρ^0 and, from rest, ρ_i = ρ0), i.e. with the terms
+    (dt^2/8) a(D(u^0)) - (dt^4/128) a(D(a(D(u^0)))) of the scheme's own start (solver/stepper.Stepper.start), in
+    place of u^0 + dt/2 a(δρ^0).
 
     Returns dict(drho (N,), p (N,) Pa, u (N, d) m/s synchronised to the last whole step, t s)."""
     x = np.asarray(x, dtype=np.float64)
@@ -89,14 +93,18 @@ def run(x, volume, rho0: float, c0: float, kernel, h: float, dt: float, n_steps:
         s = pr[i] + pr[j]
         return np.stack([-np.bincount(i, weights=s * w[:, a], minlength=n) for a in range(d)], axis=-1)
 
-    def continuity(dr, u):
+    def continuity(dr, u, r_j=None):
         r = rho(dr)
-        terms = np.sum((u[i] - u[j]) * w, axis=1) / r[j]
+        terms = np.sum((u[i] - u[j]) * w, axis=1) / (r if r_j is None else r_j)[j]
         return r * np.bincount(i, weights=terms, minlength=n)
 
     drho = np.asarray(initial[0], dtype=np.float64).reshape(n).copy()
     u = np.asarray(initial[1], dtype=np.float64).reshape(n, d).copy()
-    a = acceleration(drho)
+    if start_correction and np.any(u != 0.0):
+        v = u - 0.25 * dt * acceleration(0.25 * dt * continuity(np.zeros(n), u, r_j=rho(drho)))
+        a = acceleration(drho + 0.25 * dt * continuity(drho, v))
+    else:
+        a = acceleration(drho)
     u = u + 0.5 * dt * a
     for _ in range(int(n_steps)):
         drho = drho + dt * continuity(drho, u)

@@ -520,8 +520,9 @@ class Simulation:
         self._start(dt, initial_state(initial, self.particles.n, self.dim, self.rho0_i))
 
     def _start(self, dt, initial):
-        """t = 0: δρ^0, u^0 from ``initial`` (checked); then u^{1/2} = u^0 + dt/2 a^0."""
-        self.stepper.start(dt, *initial)
+        """t = 0: δρ^0, u^0 from ``initial`` (checked); then u^{1/2} = u^0 + dt/2 a^0 (order 4: with its
+        (dt^2/8) a(D(u^0)) term unless ``start_correction`` is off; solver/stepper.Stepper.start)."""
+        self.stepper.start(dt, *initial, consistent=self.config.order != 2 and self.config.start_correction)
 
     def snapshot(self, dt) -> Snapshot:
         """The current state on the host (u synchronised to δρ's time level)."""

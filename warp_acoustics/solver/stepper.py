@@ -12,7 +12,8 @@ with δρ at whole steps and u at half steps:
 * kick: u^{n+3/2} = u^{n+1/2} + dt a(δρ^{n+1}) (eq. (5)), then the zones', the layers' and the
   ghosts' share likewise, and the probes' record (solver/probe_recorder.py).
 
-:meth:`Stepper.start` sets t = 0 and the opening half-kick u^{1/2} = u^0 + dt/2 a^0;
+:meth:`Stepper.start` sets t = 0 and the opening half-kick u^{1/2} = u^0 + dt/2 a^0 (at order 4 with
+the next terms of the scheme's own start: :meth:`Stepper.start`);
 :meth:`Stepper.capture` records a chunk of steps as one CUDA graph (the run loop replays it).
 Every launch passes what its kernel reads: the drift's and the kick's arrays of the medium
 follow the interface form (:meth:`Stepper.drift_arrays`, :meth:`Stepper.kick_arrays`).
@@ -224,9 +225,21 @@ class Stepper:
 
     # -- t = 0, and u at the whole step ---------------------------------------------
 
-    def start(self, dt: float, drho0: np.ndarray, u0: np.ndarray) -> None:
+    def start(self, dt: float, drho0: np.ndarray, u0: np.ndarray, consistent: bool = False) -> None:
         """t = 0: δρ^0 (N,) kg/m^3 and u^0 (N, d) m/s of the real particles (the zones' on their wave), the
-        ghosts' from their partners; then the opening half-kick u^{1/2} = u^0 + dt/2 a^0."""
+        ghosts' from their partners; then the opening half-kick u^{1/2} = u^0 + dt/2 a^0.
+
+        ``consistent`` (order 4): the half-kick that starts the scheme's own wave. With the scheme's rates a
+        (eq. (5)) and D (eq. (4)) and Y = (dt^2/4) a∘D (linear: (c0 dt/2)^2 ∇(∇·)), a mode of the scheme of
+        leapfrog frequency ω̃ has Y = -X^2, X = sin(ω̃ dt/2), and its exact discrete start is
+        u^{1/2} = sqrt(1 + Y) u^0 + dt/2 a^0 (the δρ^0 part is the plain half-kick's, exactly: a Taylor term in
+        δρ^0 alone, dt^3/48 a(D(a^0)), would add an error, not remove one). The series' first two terms:
+        u^{1/2} = u^0 + dt/2 a(δρ^0 + dt/4 D(v)), v = u^0 - dt/4 a(dt/4 D(u^0))
+                = u^0 + dt/2 a^0 + (dt^2/8) a(D(u^0)) - (dt^4/128) a(D(a(D(u^0)))) (:meth:`opening_rates`: two
+        drifts' and a kick's launches more, at t = 0 only). The plain half-kick's error on such a mode is
+        X^2/2 of u^0 (a wave of X^2/4 of its amplitude each way), this one's X^6/16. A start at rest
+        (u^0 = 0) is the plain start, bit for bit. du/dt is then a(δρ^0 + dt/4 D(v)), so u at t = 0
+        (:meth:`synchronise`) is u^0; p is c0^2 δρ^0 again."""
         st = self.state
         if self.zones is not None:  # the zones' particles start on their wave
             drho0, u0 = self.zones.start_fields(drho0, u0)
@@ -241,7 +254,50 @@ class Stepper:
             self.boundary.start(drho0)
         if self.walls_moving is not None:
             self.walls_moving.density(st, 0, dt)
+        # (order 4 takes no zones: their folded drift is not the plain rate)
+        moving = bool(consistent) and self.zone_arrays is None and bool(np.any(u0[:self.n_real] != 0.0))
+        if moving:
+            self.opening_rates(dt)
         self.kick(0.5 * dt, dt, opening=True)
+        if moving:  # p (and 1/ρ) of δρ^0 again: the opening drifts left those of δρ^0 + dt/4 D(v)
+            wp.launch(self.derive_kernel, st.n_all, inputs=[st.drho[0], *st.media, int(self.linear)],
+                      outputs=[st.inv_rho[0], st.pr], device=st.device)
+
+    def opening_rates(self, dt: float) -> None:
+        """What the consistent opening half-kick reads (:meth:`start`): δρ^0 + dt/4 D(v) in the other buffer
+        and its p, with v = u^0 - dt/4 a(dt/4 D(u^0)); u is u^0 again after, the current buffer unchanged, the
+        clock at t = 0. The drift's and the kick's own kernels, with the interface's image correction and the
+        walls' ghosts; no source, zone, layer or diffusion acts (no part of the rates' Taylor terms; order 4
+        takes no zones or layers). u_sync holds u^0 meanwhile."""
+        st, s, quarter = self.state, self.state.scalar, 0.25 * dt
+        self._opening_drift(wp.zeros_like(st.drho[0]), quarter)  # dt/4 D(u^0), from rest
+        wp.copy(st.u_sync, st.u)
+        wp.launch(self.kick_kernel, self.n_real,
+                  inputs=[self.structure.arrays, st.pr, st.clock, s(-quarter), *self.kick_arrays()],
+                  outputs=[st.u, st.du_dt], device=st.device)  # v
+        if self.image is not None:
+            self.image.after_kick(st, -quarter)
+        if self.boundary is not None:
+            self.boundary.mirror_velocity()
+        else:
+            self.share(st.u, st.du_dt)
+        self._opening_drift(st.drho[0], quarter)  # δρ^0 + dt/4 D(v)
+        wp.copy(st.u, st.u_sync)
+
+    def _opening_drift(self, drho_in, tau: float) -> None:
+        """``drho_in`` + ``tau`` D(u) (1/ρ_j of δρ^0) into buffer 1 and p from it, the image correction's share
+        and the ghosts'; the clock set back to t = 0."""
+        st = self.state
+        wp.launch(self.drift_kernel, self.n_real, inputs=[self.structure.arrays, drho_in, *self.drift_arrays(0),
+                                                          st.scalar(tau)],
+                  outputs=[st.drho[1], st.inv_rho[1], st.pr], device=st.device)
+        st.clock.zero_()  # the drift set clock[1] = 1
+        if self.image is not None:
+            self.image.after_drift(st, 1, tau)
+        if self.boundary is not None:
+            self.boundary.mirror_density(1)
+        else:
+            self.share(st.drho[1], st.inv_rho[1], st.pr)
 
     def synchronise(self, dt: float) -> None:
         """u_sync = u^{n+1/2} - dt/2 a^n: u at δρ's time level, for the real particles."""
