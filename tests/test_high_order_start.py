@@ -144,3 +144,33 @@ def test_u_at_t0_is_u0_and_a_start_at_rest_is_unchanged():
     np.testing.assert_array_equal(final(4, True, rest), final(4, False, rest))
     np.testing.assert_array_equal(final(2, True, u0), final(2, False, u0))
     assert not np.array_equal(final(4, True, u0), final(4, False, u0))
+
+
+def test_a_burst_on_an_interface_starts_as_the_image_solution():
+    """A right-going burst centred on the plane between two media of one sound speed (Z2/Z1 = 10), started as the
+    image solution (side 1: P + R P∘M, u = U - R U∘M; side 2: T P, u = T (ρ1/ρ2) U): the two-media run stays, to
+    round-off, the image solution of the one-medium run from (P, U) — the start's extra rates take the
+    interface's image correction (physics/high_order_interface.py)."""
+    from warp_acoustics.physics.interface import coefficients
+
+    dx, rho2 = 1.0 / 20, 10.0 * RHO0
+    ps = box_lattice(Box((-11.0,), (11.0,), (True,)), dx)
+    x = ps.x[:, 0]
+    ix = np.rint((x - x.min()) / dx).astype(int)
+    mirror = 2 * int(np.rint(-x.min() / dx)) + 1 - ix  # the particle mirrored about the plane x = dx/2
+    assert np.all(np.diff(x) > 0)
+    r, t = coefficients(RHO0 * C0, rho2 * C0)
+    p_h = np.exp(-0.5 * ((x - 0.5 * dx) / 0.6) ** 2) * np.sin(K * x)
+    u_h = p_h / (RHO0 * C0)
+    side1, valid = x < 0.5 * dx, (mirror >= 0) & (mirror < x.size)
+    m = np.where(valid, mirror, 0)
+    p2 = np.where(side1, p_h + r * np.where(valid, p_h[m], 0.0), t * p_h)
+    u2 = np.where(side1, u_h - r * np.where(valid, u_h[m], 0.0), t * (RHO0 / rho2) * u_h)
+    cfg = solver_config(dx=dx, h_ratio=1.3, order=4, formulation="linear")
+    regions = [(Medium(C0, rho2), lambda q: (q[:, 0] > 0.5 * dx) & (q[:, 0] < 10.0))]
+    two = Simulation(ps, Medium(C0, RHO0), cfg, regions=regions).run(3.0 / C0, initial=(p2 / C0**2, u2[:, None])).p
+    hom = Simulation(ps, Medium(C0, RHO0), cfg).run(3.0 / C0, initial=(p_h / C0**2, u_h[:, None])).p
+    left, right = side1 & (x > -9.0) & valid, ~side1 & (x < 10.0)
+    err_left = np.abs(two[left] - (hom[left] + r * hom[m[left]])).max()
+    err_right = np.abs(two[right] - t * hom[right]).max()
+    assert err_left < 1e-9 and err_right < 1e-9, (err_left, err_right)
