@@ -11,9 +11,10 @@ order 4 at its default CFL, 0.98 of its own leapfrog limit) for each variant:
 
 A last part measures where the free fits' floor at order 4 comes from, on one medium: the same tone burst
 (λ = 1 m, σ = 1 λ, 20 points per wavelength) 10 m across a periodic 30 m box, the amplitude of the
-least-squares fit of the exact transported burst and the rms error over the burst, from the solver's own
-start (u^{1/2} = u^0 + dt/2 a^0, the opening half-kick) and from u^0 + (dt^2/8) c^2 ∂xx u^0 in its place
-(the start's missing O(dt^2) term of u(dt/2)), at order 4's default CFL and at CFL 0.4.
+least-squares fit of the exact transported burst, the rms error over the burst and the largest left-going
+wave, from the plain opening half-kick (u^{1/2} = u^0 + dt/2 a^0, ``start_correction`` off), from it handed
+u^0 + (dt^2/8) c^2 ∂xx u^0 in place of u^0 (the continuous form of its missing O(dt^2) term of u(dt/2)), and
+from the default start (solver/stepper.Stepper.start), at order 4's default CFL and at CFL 0.4.
 
 And the stability: random δρ and u on a periodic 8 m line (dx = 0.05 m) with medium 2 (Z2/Z1 = 10) on 2 m to
 6 m, the guard's energy over the start's after 1000 and 10 000 steps, at order 4's default CFL and at CFL 1,
