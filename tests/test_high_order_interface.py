@@ -42,8 +42,9 @@ def test_order4_gives_the_exact_r_and_t_where_order2_misses_them(z):
     assert m4["max_error_near_interface_vs_scheme_rel"] < 1e-6
     m2 = _scene(z, 2)
     assert m2["R_error_vs_scheme"] > 10 * TOL_VS_SCHEME  # the tolerance tells the orders apart
-    # the free fits hold the propagation error both orders share (order 4's start: docs/high_order.md)
-    assert m4["R_error"] < 5e-2 and m4["T_error"] < 5e-2
+    # against the exact coefficients too: issue 26's goal, 1e-3 at 20 points per wavelength (the plain
+    # half-kick start left 3.3e-2 / 4.5e-2 here: docs/high_order.md, "The start")
+    assert m4["R_error"] < 1e-3 and m4["T_error"] < 1e-3, (m4["R_error"], m4["T_error"])
 
 
 def test_without_the_image_correction_order4_misses_the_tolerance():
