@@ -8,7 +8,8 @@
 ``run NAME`` runs ``scenarios/NAME.py`` exactly as ``python -m scenarios.NAME``
 does (same flags, files and exit status); ``run FILE.toml`` reads the file and
 runs it through the same command line, the file's [method] and [output] tables
-giving the flags' defaults.
+giving the flags' defaults; a 2D/3D file's run takes ``--rir`` (its probes' room
+impulse responses: scenes/room_response.py).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Optional, Sequence
 from warp_acoustics import _warp_init, cli
 from warp_acoustics.cli import program  # noqa: F401 (this command as a shell types it: command.program too)
 
-from warp_acoustics.scenes import field_scene, modal
+from warp_acoustics.scenes import field_scene, modal, room_response
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.scenes.field_scene import FieldScene
 from warp_acoustics.io.scene_file import load
@@ -112,12 +113,17 @@ def run_file(path: str, argv: Sequence[str], setup_only: bool = False):
         kind, defaults = "field", dict(f.output, **f.method)
         method_defaults = dict(field_scene.METHOD_DEFAULTS)
         table = {f"{f.scene.box.dim}D": dict(field_scene.METHOD_DEFAULTS, **method)}
-    else:
-        kind, defaults, method_defaults, table = "plane_wave", dict(f.method), None, {"1D": method}
-        defaults.update(f.output)
-        if f.scene.probes is not None:
-            defaults.pop("probe_every", None)  # the file's probes carry their own
-            defaults.pop("probe_method", None)
+        held = {}
+        code = cli.main(f.scene.name, f.description or f"the scene file {path}", room_response.add_flags,
+                        lambda args, config: room_response.checked(args, config, f.scene, held), list(argv),
+                        kind=kind, prog=f"{program()} run {shlex.quote(path)}", defaults=defaults,
+                        method_defaults=method_defaults, method_table=table, setup_only=setup_only)
+        return code if setup_only or code != cli.EXIT_OK else room_response.finish(held, f.scene.name)
+    kind, defaults, method_defaults, table = "plane_wave", dict(f.method), None, {"1D": method}
+    defaults.update(f.output)
+    if f.scene.probes is not None:
+        defaults.pop("probe_every", None)  # the file's probes carry their own
+        defaults.pop("probe_method", None)
     return cli.main(f.scene.name, f.description or f"the scene file {path}", lambda parser: None,
                     lambda args, config: f.scene, list(argv), kind=kind, prog=f"{program()} run {shlex.quote(path)}",
                     defaults=defaults, method_defaults=method_defaults, method_table=table, setup_only=setup_only)
@@ -137,16 +143,23 @@ def _run_shaped(path: str, f, argv: Sequence[str], method: dict, setup_only: boo
     argv = list(argv)
     with_modes = any(a == "--modes" or a.startswith("--modes=") for a in argv)
 
+    held = {}
+
     def build(args, config):
         if args.modes is not None and args.modes < 1:
             raise ConfigError("modes", f"must be an integer >= 1 (spectral lines to measure), got {args.modes}")
-        return f.build(config, n_modes=args.modes, t_end=args.t_end)
+        return room_response.checked(args, config, f.build(config, n_modes=args.modes, t_end=args.t_end), held)
+
+    def flags(parser):
+        _add_modes_flag(parser)
+        room_response.add_flags(parser)
 
     table = {f"{f.dim}D": dict(modal.METHOD_DEFAULTS, **method)}
-    return cli.main(f.name, f.description or f"the scene file {path}", _add_modes_flag, build, argv, kind="field",
+    code = cli.main(f.name, f.description or f"the scene file {path}", flags, build, argv, kind="field",
                     prog=f"{program()} run {shlex.quote(path)}", defaults=dict(f.output, **f.method),
                     method_defaults=dict(modal.METHOD_DEFAULTS), method_table=table,
                     runner=modal.run_polygon_modes if with_modes else None, setup_only=setup_only)
+    return code if setup_only or code != cli.EXIT_OK else room_response.finish(held, f.name)
 
 
 def run_module(name: str, argv: Sequence[str]) -> int:
