@@ -478,14 +478,38 @@ def _geometry_file_cases():
         yield ("command line", f"scene file: {what}", f"{path}: geometry.polygon", lambda p=path: _scene_file_cli(p))
 
 
-def _scene_file_cli(path):
+def _rir_cases():
+    """``run FILE.toml --rir`` (scenes/room_response.py, analysis/rir.py, io/audio.py): refused before the run."""
+    folder = tempfile.mkdtemp(prefix="bad_inputs_")
+    with open(os.path.join(os.path.dirname(__file__), "..", "examples", "room_2d.toml")) as f:
+        room = f.read()
+    gaussian = room.replace('waveform = "ricker"', 'waveform = "gaussian"')
+    no_probes = "\n".join(line for line in room.splitlines() if not line.startswith(("[[probes]]", "x = [")))
+    tone = room.replace('waveform = "ricker"', 'waveform = "harmonic"')
+    for what, text, flags, param in (
+            ("--rir-fs 200 below twice the band's upper edge", gaussian, ["--rir-fs", "200"], "--rir-fs (rir_fs)"),
+            ("--rir-fs 16000.5, not a whole rate", gaussian, ["--rir-fs", "16000.5"], "--rir-fs (rir_fs)"),
+            ("--rir in a scene without probes", no_probes, [], "--probes"),
+            ("--rir with a tone for its source", tone, [], "sources")):
+        path = os.path.join(folder, f"rir_{len(os.listdir(folder))}.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        yield ("command line", f"scene file: room_2d.toml, {what}", param,
+               lambda p=path, fl=flags: _scene_file_cli(p, ["--rir", *fl]))
+    from warp_acoustics.io import audio
+
+    yield ("python", "a WAV at 0 Hz (io/audio.write_wav)", "rir_fs",
+           lambda: audio.write_wav(os.path.join(folder, "a.wav"), np.zeros(4), 0))
+
+
+def _scene_file_cli(path, flags=()):
     """Run ``warp-acoustics run PATH`` in-process; return (status, stderr)."""
     from warp_acoustics import command
 
     err = _io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
         try:
-            status = command.main(["run", path, "--quiet", "--no-figures", "--out",
+            status = command.main(["run", path, "--quiet", "--no-figures", *flags, "--out",
                                    tempfile.mkdtemp(prefix="bad_inputs_")])
         except SystemExit as e:
             status = e.code
@@ -495,7 +519,8 @@ def _scene_file_cli(path):
 def cases():
     """All cases as (where, what, parameter, callable)."""
     return (list(_config_cases()) + list(_geometry_cases()) + list(_simulation_cases()) + list(_cli_cases())
-            + list(_boundary_nd_cases()) + list(_run_limits_cases()) + list(_geometry_file_cases()))
+            + list(_boundary_nd_cases()) + list(_run_limits_cases()) + list(_geometry_file_cases())
+            + list(_rir_cases()))
 
 
 def outcome(case) -> tuple:
