@@ -1,18 +1,24 @@
 """Room impulse responses (analysis/rir.py, io/audio.py, scenes/room_response.py): decay times against the exact
 decay of an exponential, the deconvolution against a known delayed and scaled impulse, the source's spectrum
-against its signal's numerical transform, the WAV round trip, and ``run FILE --rir`` on a tiny 2D scene."""
+against its signal's numerical transform, the spread factor against the field of the solver's distribution, the
+WAV round trip, and ``run FILE --rir`` on a tiny 2D scene."""
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from warp_acoustics import command
-from warp_acoustics.analysis import rir
+from warp_acoustics.analysis import rir, shoebox
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.io import audio
+from warp_acoustics.model.geometry import Box, box_lattice
 from warp_acoustics.model.point_sources import PointSource
+from warp_acoustics.physics import analytic
+from warp_acoustics.physics.kernels import get_kernel
+from warp_acoustics.solver.particle_setup import source_weights
 
 
 def _decaying(delta, fs, seconds, carrier=0.0):
@@ -204,3 +210,27 @@ def test_run_file_rir_refuses_a_scene_without_probes(tmp_path, capsys):
 def test_rir_refuses_a_tone():
     with pytest.raises(ConfigError, match="sources"):
         rir.check_source(PointSource((0.0, 0.0), 1e-3, "harmonic", 100.0))
+
+
+def test_spread_factor_is_the_field_of_the_solvers_distribution():
+    """Outside the solver's source distribution (particles within 6 dx) its field, summed over the particles as
+    monopoles of Q V_i ŵ_i, is the point source's through D(f) = Σ w_i sin(k r_i) / (k r_i) (spherical symmetry)."""
+    dx = 0.025
+    box = Box((0.0,) * 3, (0.6, 0.5, 0.4), (False,) * 3)
+    src = PointSource((0.2, 0.2, 0.175), 1e-4, "ricker", 212.0, delay=1.5 / 212.0)
+    ps = box_lattice(box, dx)
+    radii, w = rir.spread_of(src, ps.x, box, dx, get_kernel("cubic"))
+    idx, wh = source_weights(src, ps, get_kernel("cubic"))
+    rec = np.array([0.125, 0.375, 0.125])  # 0.197 m from the source, 0.047 m outside its distribution
+    dt = 1.0 / 20000
+    t = np.arange(600) * dt
+    virt = [replace(src, position=tuple(ps.x[i]), amplitude=src.amplitude * ps.volume[i] * wi) for i, wi in zip(idx, wh)]
+    dist = np.array([np.linalg.norm(rec - np.asarray(v.position)) for v in virt])
+    p_virt = np.array([sum(analytic.monopole_pressure(dist[j:j + 1], ti, v, 1.2, 340.0, 3)[0]
+                           for j, v in enumerate(virt)) for ti in t[::6]])
+    r0 = np.linalg.norm(rec - np.asarray(src.position))
+    p_point = np.array([analytic.monopole_pressure(np.array([r0]), ti, src, 1.2, 340.0, 3)[0] for ti in t])
+    p_d = shoebox.filtered(p_point[:, None], dt, lambda f: rir.spread_factor(f, radii, w, 340.0))[::6, 0]
+    scale = np.sqrt(np.mean(p_virt**2))
+    assert np.sqrt(np.mean((p_virt - p_d) ** 2)) <= 1e-5 * scale
+    assert np.sqrt(np.mean((p_virt - p_point[::6]) ** 2)) > 1e-2 * scale  # and D matters here
