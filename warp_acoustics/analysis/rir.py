@@ -240,7 +240,8 @@ def decay_times(h, fs: float) -> dict:
             out[key] = None
             reasons[key] = (f"the decay reaches {reached:.1f} dB at {TRUNCATION_FRACTION:g} of the record; "
                             f"{key[:-2]} needs {lo - MARGIN_DB:g} dB there (its range to {lo:g} dB and "
-                            f"{MARGIN_DB:g} dB of margin): a longer t_end")
+                            f"{MARGIN_DB:g} dB of margin): a longer t_end, or walls that absorb (a rigid or "
+                            "pressure-release room keeps its energy)")
             continue
         i0 = int(np.flatnonzero(edc <= hi)[0])
         i1 = int(np.flatnonzero(edc <= lo)[0])
