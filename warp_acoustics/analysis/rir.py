@@ -98,16 +98,25 @@ def check_source(source) -> PointSource:
     return source
 
 
-def spread_factor(f, radii, weights, c0: float) -> np.ndarray:
-    """D(f) = Σ_i w_i sin(k r_i) / (k r_i), k = 2 pi f / c0, the weights normalised to sum 1 (module doc).
+def spread_factor(f, radii, weights, c0: float, dim: int = 3) -> np.ndarray:
+    """D(f) = Σ_i w_i g(k r_i), k = 2 pi f / c0, the weights normalised to sum 1 (module doc): g is the
+    average of a plane wave over the sphere (3D: sin(kr) / (kr)), the circle (2D: J0(kr)) or the pair of
+    points at ±r (1D: cos(kr)), the factor by which a symmetric shell of radius r radiates as its centre.
 
     f (F,) Hz, radii (K,) m, weights (K,) (V_i ŵ_i; any common factor), c0 m/s. Returns (F,) float64.
     """
+    from scipy.special import j0
+
     f = np.asarray(f, dtype=np.float64)
     r = np.asarray(radii, dtype=np.float64)
     w = np.asarray(weights, dtype=np.float64)
     w = w / w.sum()
-    return np.sinc(2.0 * f[:, None] * r[None, :] / c0) @ w  # np.sinc(x) = sin(pi x) / (pi x)
+    kr = 2.0 * math.pi * f[:, None] * r[None, :] / c0
+    if dim == 3:
+        return np.sinc(kr / math.pi) @ w  # np.sinc(x) = sin(pi x) / (pi x)
+    if dim == 2:
+        return j0(kr) @ w
+    return np.cos(kr) @ w
 
 
 def pulse_spectrum(source: PointSource, f) -> np.ndarray:
@@ -285,11 +294,11 @@ def spread_of(source: PointSource, positions, box, dx: float, kernel) -> tuple:
 
 
 def impulse_responses(t, p, source: PointSource, rho0: float, band: Sequence[float], fs: int,
-                      spread: Optional[tuple] = None, c0: float = 340.0) -> dict:
+                      spread: Optional[tuple] = None, c0: float = 340.0, dim: int = 3) -> dict:
     """The receivers' impulse responses in ``band`` from their record p (S, M) Pa at times t (S,) s (t_n = n dt).
 
     ``spread``: (radii, weights) of the source's distribution (:func:`spread_of`; None: a point), with ``c0``
-    (m/s) for its D(f). h is kept up to t_end - :func:`pulse_end` (what the record determines). Returns a
+    (m/s) and ``dim`` for its D(f). h is kept up to t_end - :func:`pulse_end` (what the record determines). Returns a
     dict: ``t`` (L,) s and ``h`` (M, L) 1/m at ``fs`` Hz (:func:`resample`),
     ``fs``, ``band_hz``, ``fs_record`` and ``h_record`` (M, S) at the record's rate, ``f`` (F,) Hz and ``H``
     (M, F) the transfer function, ``rate_error`` (the resampling's relative rate error), ``decay`` (per
@@ -305,7 +314,7 @@ def impulse_responses(t, p, source: PointSource, rho0: float, band: Sequence[flo
         raise ConfigError("probe_every", f"the probes sample at {fs_record:.6g} Hz, below twice the band's upper "
                           f"edge {band[1]:.6g} Hz: record more often")
     src = check_source(source)
-    d = None if spread is None else (lambda f: spread_factor(f, spread[0], spread[1], c0))
+    d = None if spread is None else (lambda f: spread_factor(f, spread[0], spread[1], c0, dim))
     spectrum = lambda f: source_spectrum(src, f, rho0, None if d is None else d(f))  # noqa: E731
     h_rec, hf, f = deconvolve(p, dt, spectrum, band)
     h_rec = np.atleast_2d(h_rec.T) if h_rec.ndim == 2 else h_rec[None, :]

@@ -166,7 +166,7 @@ def compare(lengths: Sequence[float], source, receivers, config: SolverConfig, t
     band = (band[0], band[1] if f_max is None else min(band[1], float(f_max)))
     idx, w = result.source_weights[0]
     radii = np.linalg.norm(result.positions[idx] - np.asarray(source.position), axis=1)
-    spread = lambda f: rir.spread_factor(f, radii, w, medium.c0)  # noqa: E731
+    spread = lambda f: rir.spread_factor(f, radii, w, medium.c0, dim)  # noqa: E731
     mask = (lambda f: rir.band_mask(f, band)) if filter_band else (lambda f: np.ones_like(f))  # noqa: E731
     both = lambda f: spread(f) * mask(f)  # noqa: E731
     p_img = images.image_pressure(where, t, source, lengths, medium.rho0, medium.c0, table)

@@ -69,7 +69,7 @@ def finish(held: dict, name: str) -> int:
         source = scene.sources[0]
         spread = rir.spread_of(source, positions, scene.box, config.dx, get_kernel(config.kernel))
         rr = rir.impulse_responses(t, p, source, scene.medium.rho0, held["band"], held["fs"], spread,
-                                   scene.medium.c0)
+                                   scene.medium.c0, scene.box.dim)
         written = rir.write_rir(out, rr, figures=not args.no_figures, name=name)
         metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
         metrics.update(rir.rir_metrics(rr))
