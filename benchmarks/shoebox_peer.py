@@ -50,6 +50,10 @@ def main(argv=None) -> int:
                     help="the receivers' positions, m (default: the fractions RECEIVERS_AT of the room)")
     ap.add_argument("--waveform", default="gaussian", choices=("gaussian", "ricker"),
                     help="the source's pulse (default %(default)s)")
+    ap.add_argument("--probe-method", default="nearest", choices=("nearest", "sph"),
+                    help="the receivers' rule: the nearest particle's value, or the Shepard average over the kernel's "
+                         "support (model/probes.py; its spread factor then filters the references too) "
+                         "(default %(default)s)")
     args = ap.parse_args(argv)
     harness.quiet_warp()
     from warp_acoustics.analysis import rir, shoebox
@@ -78,7 +82,7 @@ def main(argv=None) -> int:
                           precision=args.precision, progress=False)
     t0 = time.perf_counter()
     out = shoebox.compare(lengths, source, receivers, config, args.window, walls="rigid", medium=medium,
-                          peer=dim == 3, peer_fs=args.peer_fs)
+                          peer=dim == 3, peer_fs=args.peer_fs, probe_method=args.probe_method)
     peer = out["p_peer"] is not None
     ref, ref_name = (out["p_peer"], "pyroomacoustics") if peer else (out["p_images"], "image sum")
     elapsed = time.perf_counter() - t0
@@ -86,7 +90,7 @@ def main(argv=None) -> int:
     data = {"room_m": lengths, "dx": dx, "f0_hz": f0, "source_m": list(map(float, pos)),
             "receivers_m": out["positions"].tolist(), "window_s": args.window, "band_hz": out["band_hz"],
             "resolved_hz": rir.resolved_frequency_hz(medium.c0, dx), "walls": "rigid",
-            "waveform": args.waveform, "nrms_sph_images": out["nrms_sph_images"].tolist(),
+            "waveform": args.waveform, "probe_method": args.probe_method, "nrms_sph_images": out["nrms_sph_images"].tolist(),
             **({"nrms_sph_peer": out["nrms_sph_peer"].tolist(), "nrms_peer_images": out["nrms_peer_images"].tolist()}
                if peer else {}), "goal": 2e-2,
             "peer": out["info"], "n_particles": m["n_particles"], "n_steps": m["n_steps"], "dt_s": m["dt"],
@@ -119,7 +123,8 @@ def main(argv=None) -> int:
             ax[j, 0].legend(fontsize=8)
             ax[j, 1].legend(fontsize=8)
     fig.suptitle(f"rigid shoebox {' x '.join(f'{a:g}' for a in lengths)} m, dx = {dx:g} m, {args.waveform} "
-                 f"f0 = {f0:.4g} Hz (band to {out['band_hz'][1]:.4g} Hz), first {args.window * 1e3:g} ms",
+                 f"f0 = {f0:.4g} Hz (band to {out['band_hz'][1]:.4g} Hz), first {args.window * 1e3:g} ms, "
+                 f"{args.probe_method} probes",
                  fontsize=10)
     fig.tight_layout()
     fig_path = harness.save_figure(fig, f"{args.out}/{NAME}.png")

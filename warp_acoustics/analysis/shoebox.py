@@ -27,6 +27,7 @@ coefficient alpha, R = sqrt(1 - alpha), angle-independent).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Mapping, Optional, Sequence
 
 import numpy as np
@@ -36,7 +37,9 @@ from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.boundaries import Wall
 from warp_acoustics.model.config import Medium, SolverConfig
 from warp_acoustics.model.geometry import Box
+from warp_acoustics.model.probes import weights as probe_weights
 from warp_acoustics.physics import images
+from warp_acoustics.physics.kernels import get_kernel
 from warp_acoustics.scenes.field_scene import free_field_scene, run_field_scene
 
 KIND_R = {"rigid": 1.0, "release": -1.0}
@@ -139,11 +142,15 @@ def nrms(p, ref) -> np.ndarray:
 
 def compare(lengths: Sequence[float], source, receivers, config: SolverConfig, t_window: float,
             walls="rigid", medium: Medium = Medium(340.0, 1.2), peer: bool = True, peer_fs: int = 96000,
-            f_max: Optional[float] = None, filter_band: bool = False, run=None) -> dict:
+            f_max: Optional[float] = None, filter_band: bool = False, probe_method: str = "nearest",
+            run=None) -> dict:
     """Run the shoebox and compare (module doc). Returns a dict: t (T,) s, p_sph, p_peer (None without ``peer``
     or with walls it cannot express), p_images (T, M) Pa after the filters, band_hz, nrms_* (M,), the run's
     metrics, info. ``f_max``: the band's upper edge, Hz, where lower than analysis/rir.rir_band's (the
-    scheme's error grows with the wavelengths travelled: a finer dx at the same band converges).
+    scheme's error grows with the wavelengths travelled: a finer dx at the same band converges). ``probe_method``:
+    the probes' rule (model/probes.py): "nearest" (the particle's own value) or "sph" (their Shepard average over
+    the kernel's support, whose spread factor then filters the references too, as D does the source's; the
+    receivers must lie a kernel support from the walls).
 
     ``source``: a fixed gaussian or ricker point source inside the room; ``receivers`` (M, 3) m; both are used
     where given (put them on lattice points: :func:`on_lattice`). ``walls``: see the module doc. ``run``: the
@@ -158,6 +165,7 @@ def compare(lengths: Sequence[float], source, receivers, config: SolverConfig, t
     margin = max(0.25 * t_window, 4.0 / source.frequency)  # run past the window: the filters' edge stays outside
     scene = free_field_scene("shoebox", box, medium, t_window + margin, 1.0, [source], walls=solver_walls(table, lengths),
                              probes=receivers, probe_interval=1)
+    scene = replace(scene, probe_method=probe_method)
     result = (run or run_field_scene)(scene, config)
     rec = result.probes
     t, p_sph, where = np.asarray(rec.t), np.asarray(rec.p), np.asarray(rec.positions)
@@ -167,6 +175,13 @@ def compare(lengths: Sequence[float], source, receivers, config: SolverConfig, t
     idx, w = result.source_weights[0]
     radii = np.linalg.norm(result.positions[idx] - np.asarray(source.position), axis=1)
     spread = lambda f: rir.spread_factor(f, radii, w, medium.c0, dim)  # noqa: E731
+    if probe_method == "sph":  # the probes' Shepard average, as a receiver's spread factor (the same for each)
+        kern = get_kernel(config.kernel)
+        index, weight = probe_weights(result.positions, np.full(result.positions.shape[0], config.dx ** dim), where,
+                                      kern, config.h_ratio * config.dx)
+        r_p = np.linalg.norm(result.positions[index[0]] - where[0], axis=1)
+        source_only = spread
+        spread = lambda f: source_only(f) * rir.spread_factor(f, r_p, weight[0], medium.c0, dim)  # noqa: E731
     mask = (lambda f: rir.band_mask(f, band)) if filter_band else (lambda f: np.ones_like(f))  # noqa: E731
     both = lambda f: spread(f) * mask(f)  # noqa: E731
     p_img = images.image_pressure(where, t, source, lengths, medium.rho0, medium.c0, table)
