@@ -56,6 +56,14 @@ def test_sph_in_a_rigid_shoebox_agrees_with_the_image_sources(rigid):
     assert np.all(rigid["nrms_sph_images"] <= 2e-2)
 
 
+def test_sph_probes_agree_closer(rigid):
+    """SPH probes (the Shepard average, its spread factor on the references) leave out what the nearest particle
+    records beyond the field (docs/room_acoustics.md, which probes): a tolerance four times tighter."""
+    sph = shoebox.compare(ROOM, SOURCE, RECEIVERS, _config(), WINDOW, walls="rigid", probe_method="sph")
+    assert np.all(sph["nrms_sph_peer"] <= 5e-3)
+    assert np.all(sph["nrms_sph_images"] <= 5e-3)
+
+
 def test_a_wrong_wall_is_far_outside_the_tolerance(rigid):
     """The same room with pressure-release walls (R = -1) against the rigid room's peer: the tolerance above tells
     the walls apart by far."""
