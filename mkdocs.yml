@@ -27,6 +27,7 @@ nav:
       - Stability: stability.md
       - Boundaries: boundaries.md
       - Impedance walls: impedance_walls.md
+      - Room acoustics: room_acoustics.md
       - Interference: counter_propagating.md
       - Two media: interface.md
       - 2D and 3D: multidimensional.md

@@ -22,15 +22,15 @@ README = ROOT / "README.md"
 
 
 def readme_room() -> tuple:
-    """(the TOML text of the README's own-room block, its file name, the command the README runs it with)."""
+    """(the TOML text of the README's own-room block, its file name, the commands the README runs it with)."""
     text = README.read_text(encoding="utf-8")
     blocks = re.findall(r"^```toml\n(.*?)^```", text, re.S | re.M)
     assert len(blocks) == 1, "the README holds one scene file (its own-room section)"
     name = re.search(r'^name\s*=\s*"([^"]+)"', blocks[0], re.M).group(1)
     runs = [line.strip() for line in text.splitlines()
             if line.strip().startswith(f".venv/bin/warp-acoustics run {name}.toml")]
-    assert len(runs) == 1, f"the README runs {name}.toml once"
-    return blocks[0], f"{name}.toml", runs[0]
+    assert runs, f"the README runs {name}.toml"
+    return blocks[0], f"{name}.toml", runs
 
 
 def test_the_readme_is_a_landing_page():
@@ -40,13 +40,14 @@ def test_the_readme_is_a_landing_page():
 
 
 def test_the_readme_room_passes_the_checks_before_a_run(tmp_path):
-    toml, filename, run = readme_room()
+    toml, filename, runs = readme_room()
     path = tmp_path / filename
     path.write_text(toml, encoding="utf-8")
-    argv = shlex.split(run)[3:]  # after ".venv/bin/warp-acoustics run FILE"
-    assert "--allow-under-resolved" not in argv
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        scene, config = command.run_file(str(path), argv, setup_only=True)
-        forced = domain.prepare(scene, config)
-    assert forced == []
-    assert len(scene.sources) >= 1 and len(scene.probes) >= 1
+    for run in runs:
+        argv = shlex.split(run)[3:]  # after ".venv/bin/warp-acoustics run FILE"
+        assert "--allow-under-resolved" not in argv
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            scene, config = command.run_file(str(path), argv, setup_only=True)
+            forced = domain.prepare(scene, config)
+        assert forced == [], run
+        assert len(scene.sources) >= 1 and len(scene.probes) >= 1
