@@ -20,6 +20,11 @@ to the layer) of p - p_exact, relative to ρ0 c0 V0; ``rms_error_rel_space_time`
 particle of the tube and every recorded step, where fluid; ``max_error_rel`` likewise at t_end.
 ``ppw``: points per wavelength of the shortest wave the piston sends, c0 T (1 - M) / dx for the pulse (one
 period T of a raised cosine, compressed by the piston's advance) and c0 (1 - M) / (f dx) for the tone.
+``energy_balance`` (analysis/wall_energy.py, from a second run stepped by the balance): the piston's work
+``work_j`` = ∫ p_w V dt against the energy gained ``energy_gain_j``, the layer's ``absorbed_j`` and the energy
+of the fluid the piston swept ``swept_j`` (J per unit area), ``residual_rel`` = |W - ΔE - D - S| / Σ|ΔW| at t_end
+and ``max_residual_rel`` over the run. ``--tube L``: the layer's face L shortest wavelengths beyond X0 (a
+long run into the layer; the exact solution then leaves out the layer's small reflection).
 
 Defaults: c0 = 340 m/s, rho0 = 1.2 kg/m^3, dx = 0.01 m, D = 10, M = 0.5 (pulse: ppw = 2 D (1 - M)/M = 20),
 t_end = 2 T (pulse; the tone: 3 periods); the method: cubic spline, h = 1.3 dx, gradient correction, linear
@@ -35,7 +40,9 @@ import numpy as np
 
 from warp_acoustics import cli, validation
 from warp_acoustics.errors import ConfigError
+from warp_acoustics.analysis import wall_energy
 from warp_acoustics.model.boundaries import Layer
+from warp_acoustics.model import domain
 from warp_acoustics.model.config import Medium
 from warp_acoustics.model.geometry import Box
 from warp_acoustics.model.wall_paths import HarmonicMotion, MovingWall, PulseMotion, check_wall_mach
@@ -47,7 +54,7 @@ from warp_acoustics.scenes.field_scene import FieldScene, add_float
 NAME = "piston"
 MOTIONS = ("pulse", "harmonic")
 DEFAULTS = dict(displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.2, t_end=None, periods=3.0,
-                gradient=True)
+                gradient=True, tube=None)
 SCENE_KEYS = tuple(DEFAULTS)
 METHOD_DEFAULTS = dict(dx=0.01, h_ratio=1.3, correction="kgc", formulation="linear", cfl=1.0, diffusion=0.0)
 #: spacings between the lattice's low end and the piston's face at t = 0 (its covered band and a margin)
@@ -75,9 +82,10 @@ def motion_of(config, displacement, mach, motion, c0):
 
 
 def scene(config, displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.2, t_end=None, periods=3.0,
-          gradient=True) -> FieldScene:
+          gradient=True, tube=None) -> FieldScene:
     """The scene at the spacing of ``config`` (``displacement`` in spacings, c0 m/s, t_end s; ``periods``: the
-    tone's run length)."""
+    tone's run length; ``tube``: the tube's length from X0 to the layer's face in shortest wavelengths, None:
+    long enough that nothing reaches the layer by t_end)."""
     displacement = validation.positive("displacement", displacement)
     mach = check_mach(mach)
     validation.choice("motion", motion, MOTIONS)
@@ -95,6 +103,8 @@ def scene(config, displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.
     check_wall_mach(wall, c0)
     length = c0 * scale * (1.0 - mach)  # the shortest wave's length
     far = x0 + max(c0 * t_end, float(swing.max())) + 0.5 * length + 4.0 * radius  # the layer's face: nothing reaches it by t_end
+    if tube is not None:  # a short tube: the wave runs into the layer (the exact solution ignores its reflection)
+        far = x0 + dx * math.ceil(validation.positive("tube", tube) * length / dx)
     thick = max(length, 20.0 * dx)
     box = Box((0.0,), (far + thick,), (False,))
     layer = Layer(far, thick, "high")
@@ -104,7 +114,7 @@ def scene(config, displacement=10.0, mach=0.5, motion="pulse", c0=340.0, rho0=1.
     steps = math.ceil(t_end / (config.cfl * config.h_ratio * dx / c0))
     params = dict(displacement=displacement, mach=mach, motion=motion, c0=c0, rho0=rho0, t_end=t_end, dx=dx,
                   peak_velocity=mach * c0, time_scale_s=scale, ppw=ppw, x0=x0, layer_start=far, layer_thickness=thick,
-                  gradient=bool(gradient), p_ref=rho0 * c0 * mach * c0,
+                  gradient=bool(gradient), p_ref=rho0 * c0 * mach * c0, tube_wavelengths=tube,
                   swing_spacings=[float(swing.min()) / dx, float(swing.max()) / dx])
 
     def region(x):
@@ -149,11 +159,19 @@ def space_time_metrics(result) -> dict:
                 max_error_rel_space_time=float(np.max(np.abs(err)) / ref), n_space_time_samples=int(err.size))
 
 
+def energy_balance(sc: FieldScene, config) -> dict:
+    """The wall's work against the energy gained, absorbed by the layer and swept (analysis/wall_energy.py), from a
+    second run of the scene stepped by the balance (the run's own result is untouched)."""
+    sim = domain.build(sc, config, prepared=True)
+    return wall_energy.summary(wall_energy.measure(sim, sc.t_end))
+
+
 def run_with_record(sc: FieldScene, config):
     result = field_scene.run_field_scene(sc, config)
     if result.status == "ok":
         result.metrics.update(space_time_metrics(result))
         result.metrics["ppw"] = sc.params["ppw"]
+        result.metrics["energy_balance"] = energy_balance(sc, config)
     return result
 
 
@@ -179,13 +197,15 @@ def add_arguments(parser):
     g.add_argument("--t-end", type=float, default=None, help="end time, s (default: 2 T for the pulse, --periods "
                    "periods for the tone)")
     add_float(g, "--periods", DEFAULTS["periods"], "the tone's run length, periods")
+    g.add_argument("--tube", type=float, default=None, help="the tube's length from the piston's rest position to "
+                   "the layer, shortest wavelengths (default: nothing reaches the layer by t_end)")
     g.add_argument("--even-ghosts", dest="gradient", action="store_false",
                    help="continue δρ evenly across the wall (∂p/∂n = 0, as a fixed wall) instead of with its gradient")
 
 
 def build(args, config) -> FieldScene:
     return scene(config, args.displacement, args.mach, args.motion, args.c0, args.rho0, args.t_end, args.periods,
-                 args.gradient)
+                 args.gradient, args.tube)
 
 
 def figure(result, path) -> None:

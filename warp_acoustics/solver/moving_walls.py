@@ -174,9 +174,11 @@ def make_kernels(dim: int, scalar) -> tuple:
                 table: wp.array2d(dtype=f64), clock: wp.array(dtype=wp.int32), slope: wp.array(dtype=f64),
                 r_ghost: f64, gradient: int, slave: int, rho0: MEDIUM, c0: MEDIUM, linear: int, dt: f64, area: f64,
                 vol0: wp.array(dtype=s), drho: wp.array(dtype=s), inv_rho: wp.array(dtype=s),
-                pr: wp.array(dtype=s), volume: wp.array(dtype=s), work: wp.array(dtype=f64)):
+                pr: wp.array(dtype=s), volume: wp.array(dtype=s), work: wp.array(dtype=f64),
+                wall_p: wp.array(dtype=f64)):
         """δρ at t^{clock[1]}: ghosts continued, uncovered particles interpolated, the deep covered at rest
-        (module doc); thread (line, k_lo + kk)."""
+        (module doc); thread (line, k_lo + kk); thread (line, 0) also writes the wall's pressure p_w on the
+        line (the continuation at ζ = 0) into ``wall_p``."""
         line, kk = wp.tid()
         k = k_lo + kk
         row = 2 * clock[1]
@@ -192,9 +194,11 @@ def make_kernels(dim: int, scalar) -> tuple:
         n = dir * k
         xi = c + f64(n) * dx
         j = rows[line, k]
-        if kk == 0 and row > 0:  # the wall's work over the step, on this line
+        if kk == 0:  # the wall's pressure; its |work| over the step on this line (the guard's bound)
             pw = f64(c0) * f64(c0) * extended_density(rows, line, n0, dir, c, dx, g, f64(0.0), drho)
-            wp.atomic_add(work, 0, wp.abs(pw * table[row, 1]) * dt * area)
+            wall_p[line] = pw
+            if row > 0:
+                wp.atomic_add(work, 0, wp.abs(pw * table[row, 1]) * dt * area)
         if xi <= f64(0.0):
             volume[j] = s(0.0)
             d = f64(0.0)
@@ -335,6 +339,7 @@ class MovingWalls:
             self.parts.append(dict(wall=w, rows_host=rows, x0=x0, dir=dir_,
                                    rows=wp.array(rows, dtype=wp.int32, device=device),
                                    slope=wp.zeros(rows.shape[0], dtype=wp.float64, device=device),
+                                   wall_p=wp.zeros(rows.shape[0], dtype=wp.float64, device=device),
                                    area=self.dx ** (self.dim - 1)))
         self.tables = None
 
@@ -344,7 +349,7 @@ class MovingWalls:
     def device_arrays(self) -> list:
         out = [self.vol0]
         for p in self.parts:
-            out += [p["rows"], p["slope"]] + ([p["table"]] if "table" in p else [])
+            out += [p["rows"], p["slope"], p["wall_p"]] + ([p["table"]] if "table" in p else [])
         return out
 
     def named(self) -> dict:
@@ -403,7 +408,8 @@ class MovingWalls:
         for p in self.parts:
             wp.launch(self.density_kernel, (p["rows_host"].shape[0], p["k_n"]),
                       inputs=self._density_inputs(p, st, buf, dt),
-                      outputs=[st.drho[buf], st.inv_rho[buf], st.pr, st.volume, st.work], device=self.device)
+                      outputs=[st.drho[buf], st.inv_rho[buf], st.pr, st.volume, st.work, p["wall_p"]],
+                      device=self.device)
 
     def velocity(self, st) -> None:
         """After a kick (u at t^{clock[0] + 1/2}): the walls' share of u (and their S for the next drift)."""
@@ -413,6 +419,13 @@ class MovingWalls:
                       inputs=[p["rows"], p["k_lo"], wp.float64(p["x0"]), wp.float64(self.dx), p["dir"], w.axis,
                               p["table"], st.clock, wp.float64(self.r_ghost), SLAVE],
                       outputs=[st.u, st.du_dt, p["slope"]], device=self.device)
+
+    def wall_pressure(self) -> list:
+        """Per wall, (L,) float64 Pa: p_w, the continued pressure on the wall on each lattice line along its axis
+        at the time level of the last drift (t^{clock[1]}; at t = 0 after :meth:`density` at the start) — the
+        pressure the wall's ghosts hold the fluid to there, what its work Σ p_w V dt is made of
+        (analysis/wall_energy.py)."""
+        return [p["wall_p"].numpy().copy() for p in self.parts]
 
     def fluid_mask(self, t: float) -> np.ndarray:
         """(N,) bool: the particles on every moving wall's fluid side at time ``t`` (s)."""
