@@ -73,7 +73,8 @@ def figure(out: dict, path) -> None:
     ax[0].legend(fontsize=8)
     scale = max(m["abs_work_j"], 1e-300)
     ax[1].plot(t, s["residual"] / scale, "C3-", label="(W − ΔE − D − S) / Σ|ΔW|(t_end)")
-    ax[1].plot(t, s["residual"] / np.maximum(s["abs_work"], 1e-300), "C4--", lw=0.8, label="… / Σ|ΔW|(t)")
+    late = s["t"] >= 2.0 * prm["time_scale_s"]  # after the start, where Σ|ΔW|(t) is no longer near 0
+    ax[1].plot(t[late], s["residual"][late] / s["abs_work"][late], "C4--", lw=0.8, label="… / Σ|ΔW|(t), t ≥ 2 periods")
     ax[1].axhline(0.0, color="grey", lw=0.5)
     ax[1].set_xlabel("t (ms)")
     ax[1].set_ylabel("residual, relative")
