@@ -10,7 +10,7 @@ gives
 W = ∫_0^t ∫_wall p_w V dA dt the work the wall does on the fluid, S = ∫_0^t ∫_wall e_w V dA dt the energy
 of the fluid the wall sweeps (covers where it advances, V > 0; a negative S where it recedes and uncovers
 fluid) and D = ∫_0^t ∫ σ (ρ0 |u|² + p²/(ρ0 c0²)) dV dt what the layer absorbs; J (per unit length in 2D,
-per unit area in 1D, as the solver's energy). S is cubic in the amplitude like nothing else here, but it is
+per unit area in 1D, as the solver's energy). S is cubic in the amplitude where W is quadratic, but it is
 of order M against W (a simple wave in front of a piston: e_w = ρ0 V², p_w V = ρ0 c0 V²): it belongs to the
 balance of the linear equations with the boundary at its true place (physics/piston.py), and a harmonic
 vibration's averages out over each period.
@@ -39,7 +39,8 @@ The discrete balance, step n -> n+1 of the leapfrog (δρ at t^n, u at t^{n+1/2}
 
 and the residual r(t) = W - (E(t) - E(0)) - D - S, which the scheme closes to its order (second in dt, and the
 spatial error of p_w and of the continuation), not to round-off: the wall's work is that of the continuous
-boundary on the discrete field. :func:`measure` drives a Simulation step by step and records the four.
+boundary on the discrete field. :func:`measure` drives a Simulation step by step and records W, E, D and S
+(a damping layer's loss only: a PML, which damps split parts of δρ, is refused).
 """
 
 from __future__ import annotations
@@ -114,6 +115,10 @@ def measure(sim, t_end: float, initial: Optional[tuple] = None, every: int = 1) 
     walls = sim.stepper.walls_moving if sim.stepper is not None else None
     if walls is None:
         raise ConfigError("walls", "the energy balance measures a moving wall's work: the run has none")
+    b = getattr(sim, "boundary", None)
+    if b is not None and b.relax.size and sim.absorber == "pml":
+        raise ConfigError("absorber", "the balance measures a damping layer's loss (σ on δρ and u); a PML damps "
+                          "split parts of δρ: use absorber 'damping'")
     every = validation.integer("every", every, 1)
     dt, n_steps, _, _ = sim.schedule(validation.positive("t_end", t_end))
     sim.start(dt, initial)
