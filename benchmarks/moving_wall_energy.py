@@ -104,10 +104,10 @@ def main(argv=None) -> int:
     if a.out:
         d = Path(a.out)
         d.mkdir(parents=True, exist_ok=True)
-        series = {k: v.tolist() for k, v in out["series"].items() if isinstance(v, np.ndarray)}
+        series = {k: [float(f"{x:.7g}") for x in v] for k, v in out["series"].items() if isinstance(v, np.ndarray)}
         (d / "moving_wall_energy.json").write_text(json.dumps(dict(
             command="python -m benchmarks.moving_wall_energy " + " ".join(argv if argv is not None else sys.argv[1:]),
-            summary=m, params=out["params"], series=series), indent=1))
+            summary=m, params=out["params"], series=series)))
         figure(out, d / "moving_wall_energy.png")
     return 0
 
