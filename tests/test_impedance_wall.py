@@ -3,8 +3,11 @@
 The exact plane-wave reflection of a locally reacting wall of specific impedance Z is
 R(θ) = (Z cos θ - 1)/(Z cos θ + 1) (physics, not the code under test): the scene measures R as the ratio of the
 reflected packet's carrier amplitude to a rigid-wall run's, at 20 points per wavelength. The tolerances are the
-scheme's measured errors with a margin (docs/impedance_walls.md): a wall whose motion has the wrong sign, that
-does not move (rigid), or that ignores the angle misses them by 0.1 or more. Bad input is refused in one line
+scheme's measured errors with a margin (docs/impedance_walls.md): at normal incidence (1D, the characteristic
+ghosts of solver/characteristic_walls.py) the issue's goal 1e-3, which a wall with the impedance's sign flipped
+(R -> -R), an undelayed history or a delay at c0 instead of the scheme's phase speed misses; at 45 degrees (2D,
+the moving mirror of solver/impedance_walls.py) a wall whose motion has the wrong sign, that does not move
+(rigid), or that ignores the angle misses them by 0.1 or more. Bad input is refused in one line
 naming the parameter; scene files give the wall as Z, R or α.
 """
 
@@ -25,7 +28,7 @@ def exact_r(z, angle_deg):
     return (z * c - 1.0) / (z * c + 1.0)
 
 
-@pytest.mark.parametrize("z, tol", [(0.2, 3e-3), (2.0, 3e-3), (20.0, 3e-3)])
+@pytest.mark.parametrize("z, tol", [(0.2, 1e-3), (0.5, 1e-3), (2.0, 1e-3), (5.0, 1e-3), (20.0, 1e-3)])
 def test_normal_incidence_reflection_in_a_tube(z, tol):
     m = scene.run(impedance=z, angle=0.0, progress=False).metrics
     assert m["dim"] == 1
@@ -36,7 +39,42 @@ def test_normal_incidence_reflection_in_a_tube(z, tol):
 def test_a_matched_wall_absorbs():
     """Z = 1 (ρ0 c0): R = 0 at normal incidence; the rigid wall reflects 1, the release wall -1."""
     m = scene.run(impedance=1.0, angle=0.0, progress=False).metrics
-    assert abs(m["reflection_coefficient"]) < 1.5e-2
+    assert abs(m["reflection_coefficient"]) < 1e-4  # the ghosts hold the arriving wave only
+
+
+@pytest.mark.parametrize("z, kind", [(1e7, "rigid"), (1e-7, "release")])
+def test_the_characteristic_ghost_tends_to_the_mirrors(z, kind):
+    """R -> 1 (Z -> inf) is the rigid mirror, R -> -1 (Z -> 0) the release mirror: the same tube, the same field to
+    |1 - |R|| = 2e-7 of the pulse's amplitude."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.05
+    ps = box_lattice(Box((0.0,), (2.0,), (False,)), dx)
+    p0 = np.exp(-((ps.x[:, 0] - 1.2) / 0.15) ** 2)
+    fields = []
+    for wall in (impedance_wall(2.0 + 0.5 * dx, "high", impedance=z), Wall(kind, 2.0 + 0.5 * dx, "high")):
+        sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, formulation="linear"),
+                         walls=[Wall("rigid", -0.5 * dx, "low"), wall])
+        snap = sim.run(1.6 / 340.0, initial=(p0 / 340.0**2, p0[:, None] / 340.0))  # hits the wall and returns
+        fields.append(snap.p)
+    assert np.max(np.abs(fields[0] - fields[1])) < 1e-5
+    assert np.max(np.abs(fields[1])) > 0.3
+
+
+def test_history_weights_interpolate_cubics_exactly():
+    """The delayed value from a history at t = first - k (units of dt): Lagrange through POINTS = 4 levels is
+    exact for a cubic in time, at every lag the ghosts use (inside the history and a little past its newest)."""
+    from warp_acoustics.solver.characteristic_walls import history_weights
+
+    f = lambda t: 0.3 - 1.1 * t + 0.7 * t**2 + 0.25 * t**3  # noqa: E731
+    lags = np.array([0.3, 0.5, 1.0, 1.7, 2.5, 4.2])
+    for first in (0.0, -0.5):
+        w = history_weights(lags, first, 10)
+        values = f(first - np.arange(10))
+        assert np.allclose(w @ values, f(-lags), rtol=0, atol=1e-12)
+        assert np.allclose(w.sum(axis=1), 1.0)
 
 
 @pytest.mark.parametrize("z, tol", [(5.0, 5e-3), (0.5, 3e-2)])

@@ -23,6 +23,8 @@ import warp as wp
 from warp_acoustics.solver import boundary_kernels as bnd
 from warp_acoustics.solver import step_kernels as eqn
 from warp_acoustics.solver.ghost_walls import GhostRefresh
+from warp_acoustics.solver import impedance_walls
+from warp_acoustics.solver.characteristic_walls import CharacteristicGhosts
 from warp_acoustics.solver.impedance_walls import ImpedanceStep
 from warp_acoustics.solver.state_arrays import StateArrays
 
@@ -59,8 +61,14 @@ class BoundaryStep:
             self.ghosts = GhostRefresh(boundary.interpolated, state, n_real, medium.rho0, medium.c0, linear)
         self.factor = self.half_factor = None  # set_time_step
         self.impedance = None  # impedance walls' correction after each drift (solver/impedance_walls.py), or None
+        self.characteristic = None  # impedance walls' characteristic ghosts (solver/characteristic_walls.py), or None
         if getattr(boundary, "impedance", None) is not None:
-            self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear, boundary)
+            if impedance_walls.FORMS[state.dim] == "characteristic":
+                self.characteristic = CharacteristicGhosts(boundary.impedance, structure, n_real, state, medium,
+                                                           linear, boundary)
+            else:
+                self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear,
+                                               boundary)
         self.kernels = bnd.make_kernels(state.dim, s)
         if self.pml:
             self.kernels = dict(self.kernels, **bnd.make_pml_kernels(structure, self.linear))
@@ -74,13 +82,15 @@ class BoundaryStep:
     def kernel_list(self) -> list:
         """The kernels this part launches (to load them before the run)."""
         return list(self.kernels.values()) + (self.ghosts.kernel_list() if self.ghosts is not None else []) + (
-            self.impedance.kernel_list() if self.impedance is not None else [])
+            self.impedance.kernel_list() if self.impedance is not None else []) + (
+            self.characteristic.kernel_list() if self.characteristic is not None else [])
 
     def device_arrays(self) -> list:
         """The device arrays held here that a run's memory counts (the factors aside, as they are per dt)."""
         return [a for a in (self.partner, self.relax, self.drho_sign, self.u_sign, self.split) if a is not None] + (
             self.ghosts.device_arrays() if self.ghosts is not None else []) + (
-            self.impedance.device_arrays() if self.impedance is not None else [])
+            self.impedance.device_arrays() if self.impedance is not None else []) + (
+            self.characteristic.device_arrays() if self.characteristic is not None else [])
 
     def named(self) -> dict:
         """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``), nothing else."""
@@ -93,6 +103,8 @@ class BoundaryStep:
             self.ghosts.set_time_step(dt)
         if self.impedance is not None:
             self.impedance.set_time_step(dt)
+        if self.characteristic is not None:
+            self.characteristic.set_time_step(dt)
         if self.pml:  # one rate per axis
             sig, dtype = self.boundary.sigma_axes, self.state.vec
         self.factor = [wp.array(np.exp(-f * sig * dt), dtype=dtype, device=dev) for f in (1.0, 0.5)]
@@ -104,6 +116,10 @@ class BoundaryStep:
         self.mirror_velocity()
         if self.impedance is not None:
             self.impedance.start(drho0)
+        if self.characteristic is not None:  # histories full of the start, then the ghosts
+            self.characteristic.start(drho0)
+            self.characteristic.density(0)
+            self.characteristic.velocity()
         if self.pml:
             d = self.state.dim
             part = np.repeat(drho0[self.boundary.relax][:, None] / d, d, axis=1)
@@ -136,6 +152,8 @@ class BoundaryStep:
             self.impedance.after_drift(src, dst, dt)
         self.share(st.drho[dst], st.inv_rho[dst], st.pr)
         self.mirror_density(dst)
+        if self.characteristic is not None:
+            self.characteristic.density(dst)
 
     def mirror_density(self, buf: int) -> None:
         """δρ of the ghosts (buffer ``buf``) from their partners, with the walls' signs."""
@@ -167,6 +185,8 @@ class BoundaryStep:
             self.impedance.after_kick(kick, opening)
         self.share(st.u, st.du_dt)
         self.mirror_velocity()
+        if self.characteristic is not None:
+            self.characteristic.velocity()
 
     def mirror_velocity(self) -> None:
         """u and du/dt of the ghosts from their partners, with the walls' signs."""

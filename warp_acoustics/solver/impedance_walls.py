@@ -80,6 +80,8 @@ class WallColumns:
     wall: Any = None
     share: Any = None
     offset: Any = None
+    positions: Any = None
+    dx: float = 0.0
     _cols: list = field(default_factory=list)
     _keys: dict = field(default_factory=dict)
     _info: list = field(default_factory=list)
@@ -94,6 +96,8 @@ class WallColumns:
         ghosts made so far): a fluid candidate of an impedance wall gives a ghost of the column of its
         tangential position; every other ghost none."""
         cols = np.full(selected.size, -1, dtype=np.int64)
+        if self.positions is None:
+            self.positions, self.dx = np.array(pos[:n_fluid], dtype=np.float64), float(dx)
         if wall.kind == "impedance":
             tangential = [a for a in range(self.dim) if a != wall.axis]
             for e, c in enumerate(selected):
@@ -130,6 +134,11 @@ class WallColumns:
 #: the wall value at the half step between the levels it is known at (module doc): (a_new, a_now, a_prev), the
 #: quadratic through the three levels (3/8, 6/8, -1/8); (1/2, 1/2, 0) is the trapezoid
 TIME_WEIGHTS = (0.375, 0.75, -0.125)
+
+#: the impedance walls' form per dimension: "characteristic" (solver/characteristic_walls.py: exact at normal
+#: incidence, so in 1D) or "moving_mirror" (this module's moving rigid mirror and its release dual, in 2D and 3D,
+#: where it is the nearer at oblique incidence: docs/impedance_walls.md)
+FORMS = {1: "characteristic", 2: "moving_mirror", 3: "moving_mirror"}
 
 #: the wall's normal slope in the ghosts (module doc): the pressure's in the moving rigid mirror, the normal
 #: velocity's in the release mirror; False: the plain mirrors (kept for the measurements of docs/impedance_walls.md)
