@@ -77,10 +77,11 @@ def test_history_weights_interpolate_cubics_exactly():
         assert np.allclose(w.sum(axis=1), 1.0)
 
 
-@pytest.mark.parametrize("z, tol", [(5.0, 5e-3), (0.5, 3e-2)])
+@pytest.mark.parametrize("z, tol", [(5.0, 5e-3), (0.5, 1e-2), (1.0, 1e-2)])
 def test_oblique_incidence_in_2d(z, tol):
     """45 degrees: exact R = 0.559 for Z = 5 (0.667 at normal incidence: a wall blind to the angle fails), -0.477
-    for Z = 0.5 (-0.333), the two forms of the wall (moving rigid mirror, release mirror)."""
+    for Z = 0.5 (-0.333), -0.172 for Z = 1 (0), the two forms of the wall (moving rigid mirror for Z > 1,
+    characteristic ghosts for Z <= 1)."""
     m = scene.run(impedance=z, angle=45.0, progress=False).metrics
     assert m["dim"] == 2
     assert abs(m["reflection_coefficient"] - exact_r(z, 45.0)) < tol
@@ -103,6 +104,31 @@ def test_energy_only_leaves_through_impedance_walls():
     e = np.array(energies) / sim.initial_energy
     assert e[-1] < 0.5  # three crossings: each reflection keeps R^2 <= 0.36 of what hits the wall
     assert e.max() <= 1.0 + 1e-9  # leapfrog keeps the discrete energy in [1 - eps, 1] of a conserved one
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_energy_only_leaves_a_box_of_impedance_walls(dim):
+    """A box closed by impedance walls of both forms (Z = 0.3: characteristic ghosts; Z = 4: the moving mirror) on
+    every face, edges and corners included: the energy never grows and the walls take some of it."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx, side = 0.05, 0.6
+    box = Box((0.0,) * dim, (side,) * dim, (False,) * dim)
+    ps = box_lattice(box, dx)
+    walls = []
+    for a in range(dim):
+        walls += [impedance_wall(-0.5 * dx, "low", a, impedance=0.3),
+                  impedance_wall(side + 0.5 * dx, "high", a, impedance=4.0)]
+    sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, structure="csr", h_ratio=1.3, correction="kgc",
+                                                          formulation="linear", cfl=1.8), walls=walls)
+    p0 = np.exp(-np.sum((ps.x - 0.35 * side) ** 2, axis=1) / 0.1**2)
+    energies = []
+    sim.run(3 * side / 340.0, initial=(p0 / 340.0**2, np.zeros((ps.n, dim))),
+            on_check=lambda step, n: energies.append(sim.energy(sim.dt)[0]))
+    e = np.array(energies) / sim.initial_energy
+    assert e.max() <= 1.0 + 1e-6 and e[-1] < 0.5
 
 
 def test_the_three_ways_to_give_a_wall():

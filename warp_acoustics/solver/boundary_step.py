@@ -63,12 +63,13 @@ class BoundaryStep:
         self.impedance = None  # impedance walls' correction after each drift (solver/impedance_walls.py), or None
         self.characteristic = None  # impedance walls' characteristic ghosts (solver/characteristic_walls.py), or None
         if getattr(boundary, "impedance", None) is not None:
-            if impedance_walls.FORMS[state.dim] == "characteristic":
+            char = impedance_walls.characteristic_columns(boundary.impedance, state.dim)
+            if np.any(char):
                 self.characteristic = CharacteristicGhosts(boundary.impedance, structure, n_real, state, medium,
-                                                           linear, boundary)
-            else:
+                                                           linear, boundary, char)
+            if not np.all(char):
                 self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear,
-                                               boundary)
+                                               boundary, char)
         self.kernels = bnd.make_kernels(state.dim, s)
         if self.pml:
             self.kernels = dict(self.kernels, **bnd.make_pml_kernels(structure, self.linear))

@@ -171,14 +171,17 @@ class CharacteristicGhosts:
         columns: the host's impedance_walls.WallColumns (the ghosts' columns: Z, normal, wall offset, positions).
         structure: the run's neighbour structure (its host_lists).   n_real: N.   state: the run's StateArrays.
         medium: the one medium (ρ0, c0).   linear: the linearised rates.   boundary: the PreparedBoundaries.
+        take: (C,) bool, the columns whose direct ghosts are characteristic (default all).
     """
 
-    def __init__(self, columns, structure, n_real: int, state, medium, linear: bool, boundary):
+    def __init__(self, columns, structure, n_real: int, state, medium, linear: bool, boundary, take=None):
         s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear, self.n_real = state, bool(linear), int(n_real)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
         gcol = np.asarray(columns.ghost_column, dtype=np.int64)
+        take = np.ones(columns.n_columns, dtype=bool) if take is None else np.asarray(take, dtype=bool)
         direct = np.flatnonzero(gcol >= 0)
+        direct = direct[take[gcol[direct]]]
         col = gcol[direct]
         z = columns.impedance[col]
         self.refl_host = (z - 1.0) / (z + 1.0)

@@ -135,10 +135,15 @@ class WallColumns:
 #: quadratic through the three levels (3/8, 6/8, -1/8); (1/2, 1/2, 0) is the trapezoid
 TIME_WEIGHTS = (0.375, 0.75, -0.125)
 
-#: the impedance walls' form per dimension: "characteristic" (solver/characteristic_walls.py: exact at normal
-#: incidence, so in 1D) or "moving_mirror" (this module's moving rigid mirror and its release dual, in 2D and 3D,
-#: where it is the nearer at oblique incidence: docs/impedance_walls.md)
-FORMS = {1: "characteristic", 2: "moving_mirror", 3: "moving_mirror"}
+#: per dimension, the largest Z (units of ρ0 c0) whose wall takes the characteristic ghosts
+#: (solver/characteristic_walls.py: exact at normal incidence, so every Z in 1D); a wall of larger Z takes this
+#: module's moving rigid mirror (chosen by measurement at oblique incidence: docs/impedance_walls.md)
+CHARACTERISTIC_UP_TO = {1: float("inf"), 2: 1.0, 3: 1.0}
+
+
+def characteristic_columns(columns: "WallColumns", dim: int) -> np.ndarray:
+    """(C,) bool: the columns whose wall takes the characteristic ghosts (:data:`CHARACTERISTIC_UP_TO`)."""
+    return np.asarray(columns.impedance, dtype=np.float64) <= CHARACTERISTIC_UP_TO[dim]
 
 #: the wall's normal slope in the ghosts (module doc): the pressure's in the moving rigid mirror, the normal
 #: velocity's in the release mirror; False: the plain mirrors (kept for the measurements of docs/impedance_walls.md)
@@ -335,9 +340,11 @@ class ImpedanceStep:
     Args:
         columns: the host's :class:`WallColumns`.   structure: the run's neighbour structure (its host_lists).
         n_real: N.   state: the run's StateArrays.   medium: the one medium (ρ0, c0).   linear: the linearised rates.
+        skip: (C,) bool, the columns another form holds (solver/characteristic_walls.py), or None.
     """
 
-    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool, boundary):
+    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool, boundary,
+                 skip=None):
         s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear = state, bool(linear)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
@@ -350,6 +357,8 @@ class ImpedanceStep:
         sc = lambda a: wp.array(np.asarray(a, dtype=np.float64), dtype=s, device=dev)  # noqa: E731
         self.col_ptr, self.col_idx, self.col_w = i32(t["col_ptr"]), i32(t["col_idx"]), sc(t["col_w"])
         self.normal = wp.array(np.ascontiguousarray(columns.normal), dtype=vec, device=dev)
+        if skip is not None:  # columns another form holds (their wall values stay 0: no correction)
+            t["v_cols"], t["p_cols"] = t["v_cols"][~skip[t["v_cols"]]], t["p_cols"][~skip[t["p_cols"]]]
         self.v_cols, self.p_cols = i32(t["v_cols"]), i32(t["p_cols"])
         self.row_i, self.row_ptr, self.row_col, self.row_e = (i32(t["row_i"]), i32(t["row_ptr"]), i32(t["row_col"]),
                                                               sc(t["row_e"]))
