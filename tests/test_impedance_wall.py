@@ -131,6 +131,40 @@ def test_energy_only_leaves_a_box_of_impedance_walls(dim):
     assert e.max() <= 1.0 + 1e-6 and e[-1] < 0.5
 
 
+def _channel(dim, z, closed):
+    """p at t = 2 m / c0, sorted by position, of a wave uniform across a channel between two impedance walls on x;
+    the other axes periodic (``closed`` False) or closed by rigid walls on the same lattice (True)."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx, lx, ny = 0.05, 1.0, 6
+    box = Box((0.0,) * dim, (lx,) + (ny * dx,) * (dim - 1), (False,) + (not closed,) * (dim - 1))
+    walls = [impedance_wall(-0.5 * dx, "low", 0, impedance=z), impedance_wall(lx + 0.5 * dx, "high", 0, impedance=z)]
+    for a in range(1, dim) if closed else ():
+        walls += [Wall("rigid", -0.5 * dx, "low", a), Wall("rigid", (ny - 0.5) * dx, "high", a)]
+    sim = Simulation(box_lattice(box, dx), Medium(340.0, 1.0),
+                     SolverConfig(dx=dx, structure="csr", h_ratio=1.3, correction="kgc", formulation="linear",
+                                  cfl=1.8), walls=walls)
+    x = sim.particles.x
+    p0 = np.exp(-((x[:, 0] - 0.4) / 0.1) ** 2)
+    snap = sim.run(2.0 / 340.0, initial=(p0 / 340.0**2, p0[:, None] * np.eye(dim)[0] / 340.0))
+    order = np.lexsort(x.T[::-1])
+    return x[order], snap.p[order]
+
+
+@pytest.mark.parametrize("dim, z", [(2, 0.5), (2, 1.0), (3, 0.5)])
+def test_rigid_walls_across_a_uniform_wave_are_invisible_at_the_corners(dim, z):
+    """A wave uniform across a channel, bouncing between impedance walls: rigid walls across it (u·n = 0,
+    ∂p/∂n = 0 hold already) change nothing, on the same lattice, if the ghosts at the edges and corners carry the
+    impedance wall's condition as well as the rigid one's (the characteristic walls, Z <= 1 in 2D/3D)."""
+    xa, pa = _channel(dim, z, closed=False)
+    xb, pb = _channel(dim, z, closed=True)
+    assert np.allclose(xa, xb, rtol=0, atol=1e-12)
+    assert np.max(np.abs(pa)) > 0.1  # the wave has met both impedance walls
+    assert np.max(np.abs(pa - pb)) < 1e-10 * np.max(np.abs(pa))
+
+
 def test_the_three_ways_to_give_a_wall():
     assert wall_impedance(impedance=2.5) == 2.5
     assert wall_impedance(reflection=0.5) == pytest.approx(3.0)       # (1 + R)/(1 - R)

@@ -100,7 +100,7 @@ from warp_acoustics.solver.step_kernels import PAPER, RIEMANN, store_density_med
 from warp_acoustics.errors import ConfigError
 from warp_acoustics.model.probes import weights
 from warp_acoustics.solver.ghost_walls import check_ghost_wall, is_ghost_wall
-from warp_acoustics.solver.impedance_walls import WallColumns
+from warp_acoustics.solver.impedance_walls import WallColumns, is_characteristic
 
 
 # the PML's outer end damped in every component: a layer's particles within this many spacings of its deepest
@@ -226,7 +226,11 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
     # candidates: every particle and every ghost so far, as (position, fluid partner, signs)
     pos, part, ds, us = xf, np.arange(nf), np.ones(nf), np.ones((nf, d))
     columns = WallColumns.collect(walls, d) if any(w.kind == "impedance" for w in walls) else None
-    for k, w in enumerate(walls):
+    # impedance walls last, the characteristic ones after the moving mirrors: a ghost of a ghost made by a
+    # characteristic wall takes that wall's rule from the ghost it images (solver/characteristic_walls.py)
+    for k in sorted(range(len(walls)), key=lambda k: (walls[k].kind == "impedance",
+                                                      walls[k].kind == "impedance" and is_characteristic(walls[k], d))):
+        w = walls[k]
         dist = w.outward * (w.position - pos[:, w.axis])
         sel = (dist > tol) & (dist < radius)
         gx = pos[sel].copy()

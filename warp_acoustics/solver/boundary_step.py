@@ -66,7 +66,8 @@ class BoundaryStep:
             char = impedance_walls.characteristic_columns(boundary.impedance, state.dim)
             if np.any(char):
                 self.characteristic = CharacteristicGhosts(boundary.impedance, structure, n_real, state, medium,
-                                                           linear, boundary, char)
+                                                           linear, boundary,
+                                                           impedance_walls.CHARACTERISTIC_UP_TO[state.dim])
             if not np.all(char):
                 self.impedance = ImpedanceStep(boundary.impedance, structure, n_real, state, medium, linear,
                                                boundary, char)

@@ -29,11 +29,14 @@ once per time step on the host. τ = 2 δ / c_ph with c_ph the phase speed of th
 operator's symbol k_eff(k) = |Σ_j sin(k n·(x_j - x_i)) n·w_ij| / ρ0, c_ph = c0 k_eff / k): the discrete wave
 travels slower than c0, and the delayed copy must meet it in phase; c0 itself is kept as ``DELAY_PPW = None``.
 
-Scope: the ghosts that are direct mirror images of fluid particles through an impedance wall; ghosts of ghosts
-(edges and corners) keep the plain mirror's copy with its signs (boundary_kernels._wall_signs). du/dt of a ghost
+Edges and corners: the walls make their ghosts in turn, the characteristic walls last (boundary_kernels), so
+that a ghost of a ghost made by a characteristic wall is that wall's ghost of the ghost it images (partner a
+ghost, with that ghost's history): it carries both walls' conditions when the first is rigid, release or
+characteristic; the launches go by depth (the ghosts of fluid particles, then of those, ...). A ghost of a
+ghost made by a moving-mirror wall (solver/impedance_walls.py) keeps the plain mirror's copy. du/dt of a ghost
 is the scaled mirror's, R (du_m/dt with its normal part flipped). One medium, linear p = c0^2 δρ.
 
-Arrays (device), E the impedance walls' direct ghosts: ``ghost`` (E,) their particle index, ``partner`` (E,),
+Arrays (device), E the characteristic walls' ghosts (by depth): ``ghost`` (E,) their particle index, ``partner`` (E,),
 ``normal`` (E,) vec(d), ``refl`` (E,) R; histories ``p_hist`` (E, K) Pa (p_hist[e, k] = p_m at the k-th latest whole
 step) and ``u_hist`` (E, K) vec(d) m/s (half steps); weights (E, K) ``wd_p``, ``wd_u`` (the density ghost's
 delayed time from the histories' latest levels), ``wv_p``, ``wv_u`` (the velocity ghost's).
@@ -165,42 +168,48 @@ def make_kernels(dim: int, scalar) -> dict:
 
 
 class CharacteristicGhosts:
-    """The impedance walls' direct ghosts as characteristic ghosts (module doc), on the device.
+    """The characteristic impedance walls' ghosts (module doc), on the device.
 
     Args:
         columns: the host's impedance_walls.WallColumns (the ghosts' columns: Z, normal, wall offset, positions).
         structure: the run's neighbour structure (its host_lists).   n_real: N.   state: the run's StateArrays.
         medium: the one medium (ρ0, c0).   linear: the linearised rates.   boundary: the PreparedBoundaries.
-        take: (C,) bool, the columns whose direct ghosts are characteristic (default all).
+        take: the largest Z (units of ρ0 c0) whose walls' ghosts are characteristic (default every Z).
     """
 
     def __init__(self, columns, structure, n_real: int, state, medium, linear: bool, boundary, take=None):
         s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear, self.n_real = state, bool(linear), int(n_real)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
-        gcol = np.asarray(columns.ghost_column, dtype=np.int64)
-        take = np.ones(columns.n_columns, dtype=bool) if take is None else np.asarray(take, dtype=bool)
-        direct = np.flatnonzero(gcol >= 0)
-        direct = direct[take[gcol[direct]]]
-        col = gcol[direct]
-        z = columns.impedance[col]
+        gz = np.asarray(columns.ghost_z, dtype=np.float64)
+        limit = np.inf if take is None else float(take)
+        chosen = np.flatnonzero(np.isfinite(gz) & (gz <= limit))
+        parent = np.asarray(columns.ghost_parent, dtype=np.int64)
+        # depth: 1 for the image of a fluid particle, 1 + its parent's for a ghost of a ghost (edges, corners)
+        depth = np.ones(parent.size, dtype=np.int64)
+        for g in range(parent.size):  # a ghost's parent was made before it
+            if parent[g] >= self.n_real:
+                depth[g] = depth[parent[g] - self.n_real] + 1
+        chosen = chosen[np.argsort(depth[chosen], kind="stable")]
+        levels = depth[chosen]
+        self.level_ptr = [int(np.searchsorted(levels, v)) for v in range(1, int(levels.max(initial=0)) + 2)]
+        z = gz[chosen]
         self.refl_host = (z - 1.0) / (z + 1.0)
-        normal = columns.normal[col]
-        gx = np.asarray(boundary.ghost_x, dtype=np.float64)[direct]
-        self.delta = np.abs(np.einsum("gd,gd->g", gx, normal) - columns.offset[col])  # m, the ghost beyond the wall
-        c_ph = np.full(direct.size, self.c0)
-        if DELAY_PPW is not None and direct.size and columns.positions is not None:
+        normal = np.asarray(columns.ghost_normal, dtype=np.float64)[chosen].reshape(-1, state.dim)
+        gx = np.asarray(boundary.ghost_x, dtype=np.float64)[chosen]
+        self.delta = np.abs(np.einsum("gd,gd->g", gx, normal) - columns.ghost_offset[chosen])  # m
+        c_ph = np.full(chosen.size, self.c0)
+        if DELAY_PPW is not None and chosen.size and columns.positions is not None:
             x_all = np.concatenate([columns.positions, np.asarray(boundary.ghost_x, dtype=np.float64)])
             lists = structure.host_lists()
-            for c in np.unique(col):
-                n = columns.normal[c]
-                c_ph[col == c] = phase_speed(*lists, x_all, self.n_real, n, self.rho0, self.c0,
-                                             DELAY_PPW * columns.dx)
+            for n in np.unique(normal, axis=0):
+                c_ph[np.all(normal == n, axis=1)] = phase_speed(*lists, x_all, self.n_real, n, self.rho0, self.c0,
+                                                                DELAY_PPW * columns.dx)
         self.tau = 2.0 * self.delta / c_ph  # s
-        self.n = direct.size
+        self.n = chosen.size
         i32 = lambda a: wp.array(np.asarray(a, dtype=np.int32), dtype=wp.int32, device=dev)  # noqa: E731
-        self.ghost = i32(self.n_real + direct)
-        self.partner = i32(np.asarray(boundary.partner)[direct])
+        self.ghost = i32(self.n_real + chosen)
+        self.partner = i32(parent[chosen])  # the particle (fluid or ghost) each one images
         self.normal = wp.array(np.ascontiguousarray(normal.reshape(-1, state.dim)), dtype=vec, device=dev)
         self.refl = wp.array(self.refl_host, dtype=s, device=dev)
         self.k_levels = 0
@@ -222,11 +231,16 @@ class CharacteristicGhosts:
             self.k_levels = k
             self.p_hist = wp.zeros((self.n, k), dtype=s, device=dev)
             self.u_hist = wp.zeros((self.n, k), dtype=self.state.vec, device=dev)
+        self.views = {}
+        for a, b in zip(self.level_ptr[:-1], self.level_ptr[1:]):  # each level's rows (views, no copies)
+            self.views[(a, b)] = dict(ghost=self.ghost[a:b], partner=self.partner[a:b], normal=self.normal[a:b],
+                                      refl=self.refl[a:b], p_hist=self.p_hist[a:b], u_hist=self.u_hist[a:b],
+                                      **{f"w{i}": w[a:b] for i, w in enumerate(self.weights)})
 
-    def start(self, drho0: np.ndarray, u0: np.ndarray = None) -> None:
+    def start(self, drho0: np.ndarray = None) -> None:
         """t = 0: every level of the histories holds the partner's start (p^0, u^0), then the ghosts."""
-        part = self.partner.numpy().astype(np.int64)
-        p0 = self.c0 * self.c0 * np.asarray(drho0, dtype=np.float64)[part]
+        part = self.partner.numpy().astype(np.int64)  # fluid particles and ghosts (mirrored already)
+        p0 = self.c0 * self.c0 * self.state.drho[0].numpy().astype(np.float64)[part]
         self.p_hist.assign(wp.array(np.repeat(p0[:, None], self.k_levels, axis=1), dtype=self.state.scalar,
                                     device=self.state.device))
         u_all = self.state.u.numpy().astype(np.float64)
@@ -239,20 +253,24 @@ class CharacteristicGhosts:
         if not self.n:
             return
         st, s = self.state, self.state.scalar
-        wp.launch(self.kernels["ghost_density"], self.n,
-                  inputs=[self.ghost, self.partner, self.normal, self.refl, self.weights[0], self.weights[1],
-                          self.k_levels, s(self.rho0), s(self.c0), int(self.linear), self.u_hist],
-                  outputs=[self.p_hist, st.drho[buf], st.inv_rho[buf], st.pr], device=st.device)
+        for a, b in zip(self.level_ptr[:-1], self.level_ptr[1:]):  # edges and corners after the ghosts they image
+            v = self.views[(a, b)]
+            wp.launch(self.kernels["ghost_density"], b - a,
+                      inputs=[v["ghost"], v["partner"], v["normal"], v["refl"], v["w0"], v["w1"], self.k_levels,
+                              s(self.rho0), s(self.c0), int(self.linear), v["u_hist"]],
+                      outputs=[v["p_hist"], st.drho[buf], st.inv_rho[buf], st.pr], device=st.device)
 
     def velocity(self) -> None:
         """After the mirrors' u copy: the characteristic ghosts' u and du/dt."""
         if not self.n:
             return
         st, s = self.state, self.state.scalar
-        wp.launch(self.kernels["ghost_velocity"], self.n,
-                  inputs=[self.ghost, self.partner, self.normal, self.refl, self.weights[2], self.weights[3],
-                          self.k_levels, s(self.rho0), s(self.c0), self.p_hist],
-                  outputs=[self.u_hist, st.u, st.du_dt], device=st.device)
+        for a, b in zip(self.level_ptr[:-1], self.level_ptr[1:]):
+            v = self.views[(a, b)]
+            wp.launch(self.kernels["ghost_velocity"], b - a,
+                      inputs=[v["ghost"], v["partner"], v["normal"], v["refl"], v["w2"], v["w3"], self.k_levels,
+                              s(self.rho0), s(self.c0), v["p_hist"]],
+                      outputs=[v["u_hist"], st.u, st.du_dt], device=st.device)
 
     def kernel_list(self) -> list:
         return list(self.kernels.values())

@@ -71,9 +71,13 @@ class WallColumns:
         ghost_column: (G,) the column of each ghost, -1 for a ghost that is no direct ghost of an impedance wall.
         impedance: (C,) Z of each column's wall (units of ρ0 c0).   normal: (C, d) its outward unit normal.
         wall: (C,) the index of its wall in the run's walls.
+        ghost_parent: (G,) what each ghost images: a fluid particle (< n_fluid) or n_fluid + a ghost made before.
+        ghost_z, ghost_normal, ghost_offset: (G,), (G, d), (G,) Z of the wall that made it (nan: no impedance
+            wall), its outward normal and n·x of its plane (m).
     """
 
     dim: int
+    n_fluid: int = 0
     ghost_column: Any = None
     impedance: Any = None
     normal: Any = None
@@ -82,6 +86,11 @@ class WallColumns:
     offset: Any = None
     positions: Any = None
     dx: float = 0.0
+    ghost_parent: Any = None
+    ghost_z: Any = None
+    ghost_normal: Any = None
+    ghost_offset: Any = None
+    _per_ghost: list = field(default_factory=list)
     _cols: list = field(default_factory=list)
     _keys: dict = field(default_factory=dict)
     _info: list = field(default_factory=list)
@@ -111,6 +120,12 @@ class WallColumns:
                     self._info.append((k, wall.impedance, n, wall.release_share, wall.outward * wall.position))
                 cols[e] = self._keys[key]
         self._cols.append(cols)
+        n = np.zeros(self.dim)
+        n[wall.axis] = wall.outward
+        z = float(wall.impedance) if wall.kind == "impedance" else np.nan
+        m = selected.size
+        self._per_ghost.append((np.asarray(selected, dtype=np.int64), np.full(m, z), np.repeat(n[None, :], m, axis=0),
+                                np.full(m, wall.outward * wall.position)))
 
     def finish(self, n_fluid: int) -> "WallColumns":
         self.ghost_column = np.concatenate(self._cols) if self._cols else np.zeros(0, dtype=np.int64)
@@ -119,12 +134,29 @@ class WallColumns:
         self.normal = np.array([i[2] for i in self._info], dtype=np.float64).reshape(-1, self.dim)
         self.share = np.array([i[3] for i in self._info], dtype=np.float64)
         self.offset = np.array([i[4] for i in self._info], dtype=np.float64)
-        self._cols, self._keys, self._info = [], {}, []
+        g = self._per_ghost
+        cat = lambda i, empty: np.concatenate([t[i] for t in g]) if g else empty  # noqa: E731
+        self.ghost_parent = cat(0, np.zeros(0, dtype=np.int64))  # < n_fluid: a fluid particle; else ghost - n_fluid
+        self.ghost_z = cat(1, np.zeros(0))
+        self.ghost_normal = cat(2, np.zeros((0, self.dim)))
+        self.ghost_offset = cat(3, np.zeros(0))
+        self.n_fluid = int(n_fluid)
+        self._cols, self._keys, self._info, self._per_ghost = [], {}, [], []
         return self
 
     def reordered(self, order: np.ndarray) -> "WallColumns":
         """The same columns with the ghosts renumbered (ghost e of the result is ghost ``order[e]``)."""
-        return replace(self, ghost_column=self.ghost_column[np.asarray(order, dtype=np.int64)])
+        order = np.asarray(order, dtype=np.int64)
+        parent = self.ghost_parent.copy()
+        if parent is not None and parent.size:
+            new_index = np.empty(order.size, dtype=np.int64)
+            new_index[order] = np.arange(order.size)
+            ghost = parent >= self.n_fluid
+            parent[ghost] = new_index[parent[ghost] - self.n_fluid] + self.n_fluid
+            parent = parent[order]
+        return replace(self, ghost_column=self.ghost_column[order], ghost_parent=parent,
+                       ghost_z=self.ghost_z[order], ghost_normal=self.ghost_normal[order],
+                       ghost_offset=self.ghost_offset[order])
 
     @property
     def n_columns(self) -> int:
@@ -139,6 +171,11 @@ TIME_WEIGHTS = (0.375, 0.75, -0.125)
 #: (solver/characteristic_walls.py: exact at normal incidence, so every Z in 1D); a wall of larger Z takes this
 #: module's moving rigid mirror (chosen by measurement at oblique incidence: docs/impedance_walls.md)
 CHARACTERISTIC_UP_TO = {1: float("inf"), 2: 1.0, 3: 1.0}
+
+
+def is_characteristic(wall, dim: int) -> bool:
+    """Whether an impedance ``wall`` takes the characteristic ghosts in ``dim`` dimensions."""
+    return wall.kind == "impedance" and float(wall.impedance) <= CHARACTERISTIC_UP_TO[dim]
 
 
 def characteristic_columns(columns: "WallColumns", dim: int) -> np.ndarray:
