@@ -120,8 +120,8 @@ def main(argv=None) -> int:
     ax[1].axhline(GOAL_OBLIQUE, color="0.5", ls="--", lw=0.8)
     ax[1].set_xlabel("incidence angle θ (degrees)")
     ax[1].set_ylabel("|R - R_exact|")
-    ax[1].set_title("(b) error: as built (o); 0 deg with the moving mirror (x); 2D with the characteristic "
-                    "ghosts (s); goals 1e-3, 5e-3", fontsize=9)
+    ax[1].set_title("(b) |error|: as built (o), moving mirror (x), characteristic (s); goals dashed",
+                    fontsize=10)
     ax[1].legend(fontsize=7)
     for a in ax:
         a.grid(alpha=0.3, which="both")
