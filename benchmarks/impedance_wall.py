@@ -5,9 +5,9 @@ reflected packet's carrier amplitude to a rigid-wall run's) for Z = 0.2, 0.5, 1,
 θ = 0, 30, 45, 60 degrees: at normal incidence a 1D tube with the tube's method (cubic spline, h = 2 dx,
 CFL 1, linear rates), at an angle the 2D lattice periodic along the wall with the 2D scenes' method (h = 1.3 dx,
 gradient correction, CFL 1.8). Exact: R(θ) = (Z cos θ - 1)/(Z cos θ + 1). Each point is run with the wall as
-built (``final``: in 1D the characteristic ghosts of solver/characteristic_walls.py; in 2D those for Z <= 1
-and for Z > 1 the moving mirror of solver/impedance_walls.py with the wall's slope in the ghosts and the wall
-value from three time levels) and, for the record of the choice, with the characteristic ghosts for every Z
+built (``final``: in 1D the characteristic ghosts of solver/characteristic_walls.py; in 2D the moving mirror
+of solver/impedance_walls.py and its release dual, with the wall's slope in the ghosts and the wall value from
+three time levels) and, for the record of the choice, with the characteristic ghosts in 2D too
 (``characteristic``), with their delay at c0 instead of the scheme's phase speed (``characteristic_c0``, 1D),
 with the moving mirror and its release dual for every Z (``moving_mirror``, the wall as first built), with the plain mirrors and the trapezoidal wall value (``plain``: the moving rigid
 mirror u_g,n = 2 v_w - u_m,n with p mirrored evenly, and its release dual), and with the slope but the
@@ -33,7 +33,7 @@ IMPEDANCES = (0.2, 0.5, 1.0, 2.0, 5.0, 20.0)
 ANGLES = (0.0, 30.0, 45.0, 60.0)
 GOAL_NORMAL, GOAL_OBLIQUE = 1e-3, 5e-3
 INF = float("inf")
-CHAR, MOVING, BUILT = {1: INF, 2: INF}, {1: 0.0, 2: 0.0}, {1: INF, 2: 1.0}
+CHAR, MOVING, BUILT = {1: INF, 2: INF}, {1: 0.0, 2: 0.0}, {1: INF, 2: 0.0}
 QUADRATIC, TRAPEZOID = (0.375, 0.75, -0.125), (0.5, 0.5, 0.0)
 #: (name, CHARACTERISTIC_UP_TO in 1D and 2D, SLOPE, TIME_WEIGHTS of solver/impedance_walls.py, DELAY_PPW of
 #: solver/characteristic_walls.py, the angles run)

@@ -168,9 +168,10 @@ class WallColumns:
 TIME_WEIGHTS = (0.375, 0.75, -0.125)
 
 #: per dimension, the largest Z (units of ρ0 c0) whose wall takes the characteristic ghosts
-#: (solver/characteristic_walls.py: exact at normal incidence, so every Z in 1D); a wall of larger Z takes this
-#: module's moving rigid mirror (chosen by measurement at oblique incidence: docs/impedance_walls.md)
-CHARACTERISTIC_UP_TO = {1: float("inf"), 2: 1.0, 3: 1.0}
+#: (solver/characteristic_walls.py: exact at normal incidence; every Z in 1D); a wall of larger Z takes this
+#: module's moving rigid mirror (Z >= 1) or its release dual (Z < 1): in 2D and 3D every wall, as the
+#: characteristic ghosts there let the energy grow over many crossings (docs/impedance_walls.md)
+CHARACTERISTIC_UP_TO = {1: float("inf"), 2: 0.0, 3: 0.0}
 
 
 def is_characteristic(wall, dim: int) -> bool:
