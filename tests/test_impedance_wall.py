@@ -3,8 +3,10 @@
 The exact plane-wave reflection of a locally reacting wall of specific impedance Z is
 R(θ) = (Z cos θ - 1)/(Z cos θ + 1) (physics, not the code under test): the scene measures R as the ratio of the
 reflected packet's carrier amplitude to a rigid-wall run's, at 20 points per wavelength. The tolerances are the
-scheme's measured errors with a margin (docs/impedance_walls.md): a wall whose motion has the wrong sign, that
-does not move (rigid), or that ignores the angle misses them by 0.1 or more. Bad input is refused in one line
+scheme's measured errors with a margin (docs/impedance_walls.md): at normal incidence (1D, the characteristic
+ghosts of solver/characteristic_walls.py) the issue's goal 1e-3, which a wall with the impedance's sign flipped
+(R -> -R), an undelayed history or a delay at c0 instead of the scheme's phase speed misses; at 45 degrees
+(2D) a wall with the wrong sign, a rigid wall or one that ignores the angle misses them by 0.1 or more. Bad input is refused in one line
 naming the parameter; scene files give the wall as Z, R or α.
 """
 
@@ -25,7 +27,7 @@ def exact_r(z, angle_deg):
     return (z * c - 1.0) / (z * c + 1.0)
 
 
-@pytest.mark.parametrize("z, tol", [(0.2, 3e-3), (2.0, 3e-3), (20.0, 3e-3)])
+@pytest.mark.parametrize("z, tol", [(0.2, 1e-3), (0.5, 1e-3), (2.0, 1e-3), (5.0, 1e-3), (20.0, 1e-3)])
 def test_normal_incidence_reflection_in_a_tube(z, tol):
     m = scene.run(impedance=z, angle=0.0, progress=False).metrics
     assert m["dim"] == 1
@@ -36,13 +38,48 @@ def test_normal_incidence_reflection_in_a_tube(z, tol):
 def test_a_matched_wall_absorbs():
     """Z = 1 (ρ0 c0): R = 0 at normal incidence; the rigid wall reflects 1, the release wall -1."""
     m = scene.run(impedance=1.0, angle=0.0, progress=False).metrics
-    assert abs(m["reflection_coefficient"]) < 1.5e-2
+    assert abs(m["reflection_coefficient"]) < 1e-4  # the ghosts hold the arriving wave only
+
+
+@pytest.mark.parametrize("z, kind", [(1e7, "rigid"), (1e-7, "release")])
+def test_the_characteristic_ghost_tends_to_the_mirrors(z, kind):
+    """R -> 1 (Z -> inf) is the rigid mirror, R -> -1 (Z -> 0) the release mirror: the same tube, the same field to
+    |1 - |R|| = 2e-7 of the pulse's amplitude."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.05
+    ps = box_lattice(Box((0.0,), (2.0,), (False,)), dx)
+    p0 = np.exp(-((ps.x[:, 0] - 1.2) / 0.15) ** 2)
+    fields = []
+    for wall in (impedance_wall(2.0 + 0.5 * dx, "high", impedance=z), Wall(kind, 2.0 + 0.5 * dx, "high")):
+        sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, formulation="linear"),
+                         walls=[Wall("rigid", -0.5 * dx, "low"), wall])
+        snap = sim.run(1.6 / 340.0, initial=(p0 / 340.0**2, p0[:, None] / 340.0))  # hits the wall and returns
+        fields.append(snap.p)
+    assert np.max(np.abs(fields[0] - fields[1])) < 1e-5
+    assert np.max(np.abs(fields[1])) > 0.3
+
+
+def test_history_weights_interpolate_cubics_exactly():
+    """The delayed value from a history at t = first - k (units of dt): Lagrange through POINTS = 4 levels is
+    exact for a cubic in time, at every lag the ghosts use (inside the history and a little past its newest)."""
+    from warp_acoustics.solver.characteristic_walls import history_weights
+
+    f = lambda t: 0.3 - 1.1 * t + 0.7 * t**2 + 0.25 * t**3  # noqa: E731
+    lags = np.array([0.3, 0.5, 1.0, 1.7, 2.5, 4.2])
+    for first in (0.0, -0.5):
+        w = history_weights(lags, first, 10)
+        values = f(first - np.arange(10))
+        assert np.allclose(w @ values, f(-lags), rtol=0, atol=1e-12)
+        assert np.allclose(w.sum(axis=1), 1.0)
 
 
 @pytest.mark.parametrize("z, tol", [(5.0, 5e-3), (0.5, 3e-2)])
 def test_oblique_incidence_in_2d(z, tol):
     """45 degrees: exact R = 0.559 for Z = 5 (0.667 at normal incidence: a wall blind to the angle fails), -0.477
-    for Z = 0.5 (-0.333), the two forms of the wall (moving rigid mirror, release mirror)."""
+    for Z = 0.5 (-0.333), the two forms of the 2D wall (moving rigid mirror, release mirror)."""
     m = scene.run(impedance=z, angle=45.0, progress=False).metrics
     assert m["dim"] == 2
     assert abs(m["reflection_coefficient"] - exact_r(z, 45.0)) < tol
@@ -65,6 +102,88 @@ def test_energy_only_leaves_through_impedance_walls():
     e = np.array(energies) / sim.initial_energy
     assert e[-1] < 0.5  # three crossings: each reflection keeps R^2 <= 0.36 of what hits the wall
     assert e.max() <= 1.0 + 1e-9  # leapfrog keeps the discrete energy in [1 - eps, 1] of a conserved one
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_energy_only_leaves_a_box_of_impedance_walls(dim):
+    """A box closed by impedance walls (Z = 0.3 and 4: the release dual and the moving mirror) on every face, edges
+    and corners included: the energy never grows and the walls take some of it."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx, side = 0.05, 0.6
+    box = Box((0.0,) * dim, (side,) * dim, (False,) * dim)
+    ps = box_lattice(box, dx)
+    walls = []
+    for a in range(dim):
+        walls += [impedance_wall(-0.5 * dx, "low", a, impedance=0.3),
+                  impedance_wall(side + 0.5 * dx, "high", a, impedance=4.0)]
+    sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, structure="csr", h_ratio=1.3, correction="kgc",
+                                                          formulation="linear", cfl=1.8), walls=walls)
+    p0 = np.exp(-np.sum((ps.x - 0.35 * side) ** 2, axis=1) / 0.1**2)
+    energies = []
+    sim.run(3 * side / 340.0, initial=(p0 / 340.0**2, np.zeros((ps.n, dim))),
+            on_check=lambda step, n: energies.append(sim.energy(sim.dt)[0]))
+    e = np.array(energies) / sim.initial_energy
+    assert e.max() <= 1.0 + 1e-6 and e[-1] < 0.5
+
+
+def _channel(dim, z, closed):
+    """p at t = 2 m / c0, sorted by position, of a wave uniform across a channel between two impedance walls on x;
+    the other axes periodic (``closed`` False) or closed by rigid walls on the same lattice (True)."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx, lx, ny = 0.05, 1.0, 6
+    box = Box((0.0,) * dim, (lx,) + (ny * dx,) * (dim - 1), (False,) + (not closed,) * (dim - 1))
+    walls = [impedance_wall(-0.5 * dx, "low", 0, impedance=z), impedance_wall(lx + 0.5 * dx, "high", 0, impedance=z)]
+    for a in range(1, dim) if closed else ():
+        walls += [Wall("rigid", -0.5 * dx, "low", a), Wall("rigid", (ny - 0.5) * dx, "high", a)]
+    sim = Simulation(box_lattice(box, dx), Medium(340.0, 1.0),
+                     SolverConfig(dx=dx, structure="csr", h_ratio=1.3, correction="kgc", formulation="linear",
+                                  cfl=1.8), walls=walls)
+    x = sim.particles.x
+    p0 = np.exp(-((x[:, 0] - 0.4) / 0.1) ** 2)
+    snap = sim.run(2.0 / 340.0, initial=(p0 / 340.0**2, p0[:, None] * np.eye(dim)[0] / 340.0))
+    order = np.lexsort(x.T[::-1])
+    return x[order], snap.p[order]
+
+
+@pytest.mark.parametrize("dim, z", [(2, 0.5), (2, 4.0), (3, 4.0)])
+def test_rigid_walls_across_a_uniform_wave_are_invisible_at_the_corners(dim, z, monkeypatch):
+    """A wave uniform across a channel, bouncing between impedance walls: rigid walls across it (u·n = 0,
+    ∂p/∂n = 0 hold already) change nothing, on the same lattice, if the ghosts at the edges and corners carry the
+    impedance wall's condition as well as the rigid one's. The characteristic ghosts in 2D and 3D (not the default
+    there: over many crossings they let the energy grow) for this short run."""
+    from warp_acoustics.solver import impedance_walls
+
+    monkeypatch.setattr(impedance_walls, "CHARACTERISTIC_UP_TO", {1: math.inf, 2: math.inf, 3: math.inf})
+    xa, pa = _channel(dim, z, closed=False)
+    xb, pb = _channel(dim, z, closed=True)
+    assert np.allclose(xa, xb, rtol=0, atol=1e-12)
+    assert np.max(np.abs(pa)) > 0.1  # the wave has met both impedance walls
+    assert np.max(np.abs(pa - pb)) < 1e-10 * np.max(np.abs(pa))
+
+
+def test_a_tube_of_characteristic_walls_stays_stable():
+    """Thirty crossings of a 1 m tube between walls of Z = 0.5 and 4 (R = -1/3, 0.6): the energy never grows and
+    falls to below 5 % (|R1 R2|^2 = 0.04 per round trip for the part at normal incidence: 15 round trips)."""
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.05
+    ps = box_lattice(Box((0.0,), (1.0,), (False,)), dx)
+    walls = [impedance_wall(-0.5 * dx, "low", impedance=0.5), impedance_wall(1.0 + 0.5 * dx, "high", impedance=4.0)]
+    sim = Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, formulation="linear"), walls=walls)
+    p0 = np.exp(-((ps.x[:, 0] - 0.37) / 0.1) ** 2)
+    energies = []
+    sim.run(30 * 1.0 / 340.0, initial=(p0 / 340.0**2, np.zeros((ps.n, 1))),
+            on_check=lambda step, n: energies.append(sim.energy(sim.dt)[0]))
+    e = np.array(energies) / sim.initial_energy
+    assert e.max() <= 1.0 + 1e-9 and e[-1] < 0.05 and np.all(np.diff(e[len(e) // 2:]) <= 1e-12)
 
 
 def test_the_three_ways_to_give_a_wall():

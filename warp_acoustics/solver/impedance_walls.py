@@ -71,15 +71,26 @@ class WallColumns:
         ghost_column: (G,) the column of each ghost, -1 for a ghost that is no direct ghost of an impedance wall.
         impedance: (C,) Z of each column's wall (units of ρ0 c0).   normal: (C, d) its outward unit normal.
         wall: (C,) the index of its wall in the run's walls.
+        ghost_parent: (G,) what each ghost images: a fluid particle (< n_fluid) or n_fluid + a ghost made before.
+        ghost_z, ghost_normal, ghost_offset: (G,), (G, d), (G,) Z of the wall that made it (nan: no impedance
+            wall), its outward normal and n·x of its plane (m).
     """
 
     dim: int
+    n_fluid: int = 0
     ghost_column: Any = None
     impedance: Any = None
     normal: Any = None
     wall: Any = None
     share: Any = None
     offset: Any = None
+    positions: Any = None
+    dx: float = 0.0
+    ghost_parent: Any = None
+    ghost_z: Any = None
+    ghost_normal: Any = None
+    ghost_offset: Any = None
+    _per_ghost: list = field(default_factory=list)
     _cols: list = field(default_factory=list)
     _keys: dict = field(default_factory=dict)
     _info: list = field(default_factory=list)
@@ -94,6 +105,8 @@ class WallColumns:
         ghosts made so far): a fluid candidate of an impedance wall gives a ghost of the column of its
         tangential position; every other ghost none."""
         cols = np.full(selected.size, -1, dtype=np.int64)
+        if self.positions is None:
+            self.positions, self.dx = np.array(pos[:n_fluid], dtype=np.float64), float(dx)
         if wall.kind == "impedance":
             tangential = [a for a in range(self.dim) if a != wall.axis]
             for e, c in enumerate(selected):
@@ -107,6 +120,12 @@ class WallColumns:
                     self._info.append((k, wall.impedance, n, wall.release_share, wall.outward * wall.position))
                 cols[e] = self._keys[key]
         self._cols.append(cols)
+        n = np.zeros(self.dim)
+        n[wall.axis] = wall.outward
+        z = float(wall.impedance) if wall.kind == "impedance" else np.nan
+        m = selected.size
+        self._per_ghost.append((np.asarray(selected, dtype=np.int64), np.full(m, z), np.repeat(n[None, :], m, axis=0),
+                                np.full(m, wall.outward * wall.position)))
 
     def finish(self, n_fluid: int) -> "WallColumns":
         self.ghost_column = np.concatenate(self._cols) if self._cols else np.zeros(0, dtype=np.int64)
@@ -115,12 +134,29 @@ class WallColumns:
         self.normal = np.array([i[2] for i in self._info], dtype=np.float64).reshape(-1, self.dim)
         self.share = np.array([i[3] for i in self._info], dtype=np.float64)
         self.offset = np.array([i[4] for i in self._info], dtype=np.float64)
-        self._cols, self._keys, self._info = [], {}, []
+        g = self._per_ghost
+        cat = lambda i, empty: np.concatenate([t[i] for t in g]) if g else empty  # noqa: E731
+        self.ghost_parent = cat(0, np.zeros(0, dtype=np.int64))  # < n_fluid: a fluid particle; else ghost - n_fluid
+        self.ghost_z = cat(1, np.zeros(0))
+        self.ghost_normal = cat(2, np.zeros((0, self.dim)))
+        self.ghost_offset = cat(3, np.zeros(0))
+        self.n_fluid = int(n_fluid)
+        self._cols, self._keys, self._info, self._per_ghost = [], {}, [], []
         return self
 
     def reordered(self, order: np.ndarray) -> "WallColumns":
         """The same columns with the ghosts renumbered (ghost e of the result is ghost ``order[e]``)."""
-        return replace(self, ghost_column=self.ghost_column[np.asarray(order, dtype=np.int64)])
+        order = np.asarray(order, dtype=np.int64)
+        parent = self.ghost_parent.copy()
+        if parent is not None and parent.size:
+            new_index = np.empty(order.size, dtype=np.int64)
+            new_index[order] = np.arange(order.size)
+            ghost = parent >= self.n_fluid
+            parent[ghost] = new_index[parent[ghost] - self.n_fluid] + self.n_fluid
+            parent = parent[order]
+        return replace(self, ghost_column=self.ghost_column[order], ghost_parent=parent,
+                       ghost_z=self.ghost_z[order], ghost_normal=self.ghost_normal[order],
+                       ghost_offset=self.ghost_offset[order])
 
     @property
     def n_columns(self) -> int:
@@ -130,6 +166,22 @@ class WallColumns:
 #: the wall value at the half step between the levels it is known at (module doc): (a_new, a_now, a_prev), the
 #: quadratic through the three levels (3/8, 6/8, -1/8); (1/2, 1/2, 0) is the trapezoid
 TIME_WEIGHTS = (0.375, 0.75, -0.125)
+
+#: per dimension, the largest Z (units of ρ0 c0) whose wall takes the characteristic ghosts
+#: (solver/characteristic_walls.py: exact at normal incidence; every Z in 1D); a wall of larger Z takes this
+#: module's moving rigid mirror (Z >= 1) or its release dual (Z < 1): in 2D and 3D every wall, as the
+#: characteristic ghosts there let the energy grow over many crossings (docs/impedance_walls.md)
+CHARACTERISTIC_UP_TO = {1: float("inf"), 2: 0.0, 3: 0.0}
+
+
+def is_characteristic(wall, dim: int) -> bool:
+    """Whether an impedance ``wall`` takes the characteristic ghosts in ``dim`` dimensions."""
+    return wall.kind == "impedance" and float(wall.impedance) <= CHARACTERISTIC_UP_TO[dim]
+
+
+def characteristic_columns(columns: "WallColumns", dim: int) -> np.ndarray:
+    """(C,) bool: the columns whose wall takes the characteristic ghosts (:data:`CHARACTERISTIC_UP_TO`)."""
+    return np.asarray(columns.impedance, dtype=np.float64) <= CHARACTERISTIC_UP_TO[dim]
 
 #: the wall's normal slope in the ghosts (module doc): the pressure's in the moving rigid mirror, the normal
 #: velocity's in the release mirror; False: the plain mirrors (kept for the measurements of docs/impedance_walls.md)
@@ -326,9 +378,11 @@ class ImpedanceStep:
     Args:
         columns: the host's :class:`WallColumns`.   structure: the run's neighbour structure (its host_lists).
         n_real: N.   state: the run's StateArrays.   medium: the one medium (ρ0, c0).   linear: the linearised rates.
+        skip: (C,) bool, the columns another form holds (solver/characteristic_walls.py), or None.
     """
 
-    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool, boundary):
+    def __init__(self, columns: WallColumns, structure, n_real: int, state, medium, linear: bool, boundary,
+                 skip=None):
         s, dev, vec = state.scalar, state.device, state.vec
         self.state, self.linear = state, bool(linear)
         self.rho0, self.c0 = float(medium.rho0), float(medium.c0)
@@ -341,6 +395,8 @@ class ImpedanceStep:
         sc = lambda a: wp.array(np.asarray(a, dtype=np.float64), dtype=s, device=dev)  # noqa: E731
         self.col_ptr, self.col_idx, self.col_w = i32(t["col_ptr"]), i32(t["col_idx"]), sc(t["col_w"])
         self.normal = wp.array(np.ascontiguousarray(columns.normal), dtype=vec, device=dev)
+        if skip is not None:  # columns another form holds (their wall values stay 0: no correction)
+            t["v_cols"], t["p_cols"] = t["v_cols"][~skip[t["v_cols"]]], t["p_cols"][~skip[t["p_cols"]]]
         self.v_cols, self.p_cols = i32(t["v_cols"]), i32(t["p_cols"])
         self.row_i, self.row_ptr, self.row_col, self.row_e = (i32(t["row_i"]), i32(t["row_ptr"]), i32(t["row_col"]),
                                                               sc(t["row_e"]))
