@@ -8,7 +8,7 @@ falls, like that of order 2's corrected pair form.
 
 import numpy as np
 
-from benchmarks.high_order_jitter import errors
+from warp_acoustics.analysis.jitter_order import errors
 
 
 def test_the_fitted_derivative_converges_on_a_jittered_set_and_its_pair_form_does_not():

@@ -135,9 +135,11 @@ def test_order4_refuses_a_wall_off_the_lattice_and_layers():
     cfg = SolverConfig(dx=DX, h_ratio=1.3, formulation="linear", order=4, cfl=0.9)
     off = _walls("rigid", [n * DX for n in counts])
     off[3] = Wall("rigid", 9 * DX - 0.2 * DX, "high", 1)  # 0.3 dx beyond the last plane: the images are off it
-    with pytest.raises(ConfigError, match="order.*symmetric support"):
-        Simulation(room, Medium(C0, 1.0), cfg, walls=off)
-    Simulation(room, Medium(C0, 1.0), dataclasses.replace(cfg, order=2, cfl=1.5), walls=off)  # order 2 takes it
+    # every order refuses it: the mirror particles leave the lattice (boundary_kernels.MIRROR_GAP_TOL; order 4's
+    # own "symmetric support" check came later in the set-up and is not reached)
+    for c in (cfg, dataclasses.replace(cfg, order=2, cfl=1.5)):
+        with pytest.raises(ConfigError, match="wall position.*half a spacing"):
+            Simulation(room, Medium(C0, 1.0), c, walls=off)
     box = Box((0.0, 0.0), (0.6, 0.45), (True, False))
     lat = _cell_lattice([0.0, 0.0], counts, periodic=True)
     lat = ParticleSet(lat.x, lat.volume, box, lat.shape, DX)

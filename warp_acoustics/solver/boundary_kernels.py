@@ -160,6 +160,11 @@ def _wall_signs(wall: Wall, d: int):
     return -1.0, u
 
 
+#: how far (in spacings) a mirror wall may lie from half a spacing beyond the last particle it closes:
+#: farther, its mirror particles do not continue the particle set (docs/boundaries.md, "Where a wall may lie")
+MIRROR_GAP_TOL = 0.02
+
+
 def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls: Sequence[Wall], layers: Sequence[Layer],
                radius: float, c0, source_supports=()) -> PreparedBoundaries:
     """Cut the particles at the walls, add the ghosts (of ghosts at edges and corners), grade the layers.
@@ -207,6 +212,17 @@ def prepare_boundaries(x: np.ndarray, volume: np.ndarray, box, dx: float, walls:
         if not (-tol <= gap <= dx + tol):
             raise ConfigError("wall position", f"wall {k} at {w.position} m (axis {w.axis}) must lie within one "
                               f"spacing ({dx:.4g} m) beyond the particles it closes (the last at {edge:.6g} m)")
+        near = fluid[np.abs(fluid - edge) < radius]
+        planes = np.abs((near - edge) / dx - np.round((near - edge) / dx)).max() < 1e-3  # lattice planes, not jitter
+        if planes and gap > tol and abs(gap - 0.5 * dx) > MIRROR_GAP_TOL * dx:
+            # the mirror particles 2X - x continue the particle set only from half a spacing (or from a particle
+            # on the wall): elsewhere they leave a hole or a pile-up at the wall, and the wall reflects wrongly
+            # (benchmarks/wall_offset.py: R = 0.82 a quarter spacing off, -0.08 half a spacing off; exact 1)
+            half = edge + w.outward * 0.5 * dx
+            raise ConfigError("wall position", f"wall {k} at {w.position:.6g} m (axis {w.axis}) is {gap / dx:.3g} "
+                              f"spacings beyond the last particle it closes ({edge:.6g} m); a mirror wall must lie "
+                              f"half a spacing beyond it (within {MIRROR_GAP_TOL:g} dx: {half:.6g} m) or on it "
+                              f"({edge:.6g} m)")
         for s, (pos, rs) in enumerate(source_supports):
             if abs(pos[w.axis] - w.position) < rs or not w.fluid(np.asarray(pos, dtype=np.float64)[None, :])[0]:
                 raise ConfigError("wall position", f"wall {k} at {w.position} m lies inside point source {s}'s "
