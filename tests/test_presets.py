@@ -198,7 +198,16 @@ def _valid(scene, config):
         plane_wave.check_limits(scene, config)
 
 
-@pytest.mark.parametrize("preset", sorted(presets.PRESETS))
+#: the presets that run on every scene; fourth-order only on those order 4 takes (tested below)
+EVERY_SCENE = ("accurate", "fast", "paper")
+
+
+def test_every_preset_is_classified():
+    assert set(presets.PRESETS) == {*EVERY_SCENE, "fourth-order"}
+    assert set(presets.SCENE_LIMITED) == {"fourth-order"}
+
+
+@pytest.mark.parametrize("preset", EVERY_SCENE)
 @pytest.mark.parametrize("name, argv, label", SCENE_CASES, ids=[f"{n} {' '.join(a)}" for n, a, _ in SCENE_CASES])
 def test_every_preset_is_valid_on_every_scene(name, argv, label, preset):
     """No preset is refused by any scene in any dimension: the scene builds and the config passes the solver's
@@ -289,3 +298,71 @@ def test_metrics_record_the_structure_and_search_that_ran_1d(argv, structure, se
     assert one_way.main(argv) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert (m["structure"], m["search"]) == (structure, search)
+
+
+# -- fourth-order: order 4 where the scene takes it, refused in one line naming the preset elsewhere -----------
+
+#: the scenes whose every face is periodic or a plane mirror wall, in one sound speed (docs/high_order.md)
+ORDER4_CASES = [("periodic_pulse", ["--dim", "2"]), ("periodic_pulse", ["--dim", "3"]), ("room_modes", []),
+                ("point_source_3d", []), ("interface", [])]
+#: (scene, argv, a word of the scene's reason): a layer or zone, an open face, two sound speeds
+REFUSED_CASES = [("one_way", [], "layers"), ("two_sources", [], "open face"), ("refraction", [], "sound speed")]
+
+
+@pytest.mark.parametrize("name, argv", ORDER4_CASES, ids=[f"{n} {' '.join(a)}" for n, a in ORDER4_CASES])
+def test_fourth_order_preset_builds_order_4_on_the_scenes_that_take_it(name, argv):
+    """The preset's method at order 4, at 0.98 of order 4's own leapfrog limit in the scene's dimension (not the
+    scene's order-2 CFL, which is above it), and the solver built from it (where order 4's scene checks run)."""
+    from warp_acoustics.model.domain import build, prepare
+    from warp_acoustics.physics import high_order
+    from warp_acoustics.physics.kernels import get_kernel
+
+    scene, config = _module(name).main(argv + ["--preset", "fourth-order", "--quiet"], setup_only=True)
+    _valid(scene, config)
+    dim = _dim(scene)
+    assert (config.order, config.kernel, config.h_ratio, config.correction, config.formulation) == (
+        4, "cubic", 1.3, "kgc", "linear")
+    limit = high_order.max_stable_cfl(get_kernel("cubic"), 1.3, dim, time_correction=True)
+    assert config.cfl == pytest.approx(0.98 * limit, abs=5e-4) and config.cfl < limit
+    fs = scene if isinstance(scene, FieldScene) else plane_wave.field_scene(scene, config)
+    prepare(fs, config)
+    build(fs, config, prepared=True)
+
+
+@pytest.mark.parametrize("name, argv, reason", REFUSED_CASES, ids=[n for n, _, _ in REFUSED_CASES])
+def test_fourth_order_preset_is_refused_in_one_line_naming_it_elsewhere(name, argv, reason, tmp_path, capsys):
+    main = _module(name).main
+    assert main(argv + ["--preset", "fourth-order", "--quiet", "--no-figures", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --preset: fourth-order sets order 4"), err
+    assert reason in err[0] and "accurate" in err[0], err
+    # an order given explicitly is the user's: its refusal names --order
+    assert main(argv + ["--preset", "fourth-order", "--order", "4", "--quiet", "--no-figures", "--out",
+                        str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --order: 4"), err
+    # and --order 2 over the preset runs its method at order 2 (nothing refused)
+    _, config = main(argv + ["--preset", "fourth-order", "--order", "2", "--quiet"], setup_only=True)
+    assert config.order == 2 and config.h_ratio == 1.3
+
+
+def test_preset_refusal_leaves_other_errors_alone():
+    from warp_acoustics.errors import ConfigError
+
+    e = ConfigError("dx", "must be positive")
+    assert presets.preset_refusal("fourth-order", None, e) is e
+    o = ConfigError("order", "4 takes no layers")
+    assert presets.preset_refusal("accurate", None, o) is o and presets.preset_refusal(None, None, o) is o
+    assert presets.preset_refusal("fourth-order", 4, o) is o
+    assert presets.preset_refusal("fourth-order", None, o).parameter == "preset"
+
+
+def test_fourth_order_preset_meets_1e3_at_dx_0125_where_the_fast_preset_misses_it(device):
+    """Issue 26's goal on the 2D periodic pulse (rms <= 1e-3 at dx = 0.125 m), met by the preset; the fast preset
+    (the same method at order 2) misses it at that spacing (docs/high_order.md: 1.07e-4 and 4.16e-3)."""
+    from scenarios import periodic_pulse
+
+    four = periodic_pulse.run(dim=2, preset="fourth-order", dx=0.125, device=device, progress=False).metrics
+    two = periodic_pulse.run(dim=2, preset="fast", dx=0.125, device=device, progress=False).metrics
+    assert four["config"]["order"] == 4 and two["config"]["order"] == 2
+    assert four["rms_error_rel"] <= 1e-3 < two["rms_error_rel"], (four["rms_error_rel"], two["rms_error_rel"])

@@ -522,6 +522,7 @@ def run_command(name: str, args, parser, prepare: Callable, run: Callable, *, ow
             print(f"error: {e}", file=sys.stderr)
         return EXIT_DIVERGED
     except ConfigError as e:
+        e = presets.preset_refusal(getattr(args, "preset", None), getattr(args, "order", None), e)  # the preset's order
         print(f"error: {spell_parameter(parser, e.parameter)}: {e.message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except WarpAcousticsError as e:

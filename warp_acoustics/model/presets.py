@@ -28,6 +28,16 @@ overrides the preset:
                search structure), in 2D/3D every pair's weight stored once in the
                CSR, found through the hash grid (the particles are fixed: the same
                pairs and weights; all pairs would cost N^2 on 2D/3D sets)
+``fourth-order``  order 4 (physics/high_order.py: the fitted fourth-order
+               derivative with its time correction) on the ``fast`` method
+               (cubic, h = 1.3 dx, correction, linear rates), CFL_OF_LIMIT of
+               order 4's limit: the cheapest configuration at every accuracy
+               measured on the 2D pulse against order 2 (docs/high_order.md). Only
+               for the scenes order 4 runs (every face of the box periodic or a
+               plane mirror wall, one sound speed: periodic_pulse, room_modes,
+               point_source_3d, interface); elsewhere the run is refused by order
+               4's own check, which the command line words as the preset's
+               (:func:`preset_refusal`)
 =============  ================================================================
 
 CFL of ``accurate`` and ``fast``: CFL_OF_LIMIT of the leapfrog limit of the run
@@ -63,10 +73,31 @@ PRESETS = {
                  0.025),
     "fast": (dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.0, cfl=None), 0.4),
     "paper": (dict(kernel="cubic", h_ratio=1.3, cfl=1.0, **_PLAIN), 0.05),
+    # From `python -m benchmarks.high_order_devito` (docs/data/high_order_devito.json): on the 2D periodic pulse
+    # order 4 of the fast method reaches rms 1e-3 (r < 4 m) at about 14 times less CPU time than order 2, and at
+    # the same dx costs about 1.2 times order 2's run for some 40 times less error; dx 0.125 m is that run's
+    # (it serves a scene without a spacing of its own: none of today's that takes order 4)
+    "fourth-order": (dict(kernel="cubic", h_ratio=1.3, correction="kgc", formulation="linear", diffusion=0.0, order=4,
+                          cfl=None), 0.125),
 }
+#: the presets that apply to some scenes only, and which: the others run on every scene
+SCENE_LIMITED = {"fourth-order": "the scenes order 4 runs: every face of the box periodic or closed by a plane mirror "
+                                 "wall, one sound speed, no layers or zones"}
 #: how the paper preset evaluates the pairs in 1D and in 2D/3D
 _PAPER_UPDATE = {1: dict(search="allpairs", update="every_step", structure="auto"),
                  2: dict(search="hashgrid", update="once", structure="csr")}
+
+
+def preset_refusal(name: Optional[str], order_given, error: ConfigError) -> ConfigError:
+    """``error`` as the preset's: where preset ``name`` set the order (``order_given`` None: no ``order`` of the
+    run's own) and the scene refused it (a ConfigError naming ``order``), one line naming ``preset``, what it set
+    and the scene's reason; any other error as it is."""
+    if (name not in PRESETS or order_given is not None or error.parameter != "order"
+            or PRESETS[name][0].get("order", 2) == 2):
+        return error
+    others = ", ".join(n for n in PRESETS if n not in SCENE_LIMITED)
+    return ConfigError("preset", f"{name} sets order {PRESETS[name][0]['order']}, which this scene does not take: "
+                                 f"order {error.message.rstrip('.')}; here use {others}")
 
 
 def cfl_limit(config: SolverConfig, dim: int) -> float:
