@@ -140,8 +140,9 @@ def make_parser(prog: str, description: str, add_arguments: Optional[Callable] =
                        help="run even past the time the scene's exact solution holds (marked in metrics.json)")
     m = p.add_argument_group("method (explicit flags override --preset, which overrides the scene's defaults)")
     m.add_argument("--preset", default=None,
-                   help=f"named method: {', '.join(presets.PRESETS)}, valid in every dimension (see "
-                        "warp_acoustics/model/presets.py)")
+                   help=f"named method: {', '.join(presets.PRESETS)}, valid in every dimension ("
+                        + "; ".join(f"{k}: only {v}" for k, v in presets.SCENE_LIMITED.items())
+                        + "; see warp_acoustics/model/presets.py)")
     m.add_argument("--dx", type=float, default=None, help=f"particle spacing, m ({d('dx')})")
     m.add_argument("--h-ratio", type=float, default=None,
                    help=f"smoothing length over spacing h/dx ({d('h_ratio')})")
