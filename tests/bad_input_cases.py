@@ -169,6 +169,8 @@ def _simulation_cases():
          lambda: _boundary_sim(walls=(("rigid", -5.0, "low"),))),
         ("Simulation", "a wall 3 spacings beyond the particles", "wall position",
          lambda: _boundary_sim(walls=(("rigid", 41.5, "high"),))),
+        ("Simulation", "a mirror wall a quarter spacing off the half-spacing", "wall position",
+         lambda: _boundary_sim(walls=(("rigid", 40.125, "high"),))),
         ("Simulation", "an absorbing layer over a source zone", "thickness",
          lambda: _boundary_sim(layers=((0.0, 15.0, "low"),))),
         ("Wall", "wall kind 'soft'", "wall kind", lambda: _boundary_sim(walls=(("soft", 40.0, "high"),))),
