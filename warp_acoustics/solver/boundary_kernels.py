@@ -87,6 +87,7 @@ thus moves there: the solver's record says how far).
 """
 
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -360,14 +361,9 @@ def extend_to_ghosts(values: np.ndarray, partner: np.ndarray) -> np.ndarray:
 # Device kernels (any d, float32 / float64): ghosts, damping, probes
 # ---------------------------------------------------------------------------
 
-_KERNELS = {}
-
-
+@functools.cache  # one build per (dim, scalar)
 def make_kernels(dim: int, scalar) -> dict:
     """The boundary and probe kernels for vectors of ``dim`` components of ``scalar``, cached by (dim, scalar)."""
-    key = (dim, scalar)
-    if key in _KERNELS:
-        return _KERNELS[key]
     s = scalar
     vec = wp.types.vector(dim, s)
 
@@ -406,9 +402,8 @@ def make_kernels(dim: int, scalar) -> dict:
                 p_out[row, k] = c0 * c0 * drho[i]
                 u_out[row, k] = u[i] - half_dt * du_dt[i]
 
-    _KERNELS[key] = dict(mirror_density=mirror_density, mirror_velocity=mirror_velocity, damp_density=damp_density,
+    return dict(mirror_density=mirror_density, mirror_velocity=mirror_velocity, damp_density=damp_density,
                          damp_velocity=damp_velocity, record_probes=record_probes)
-    return _KERNELS[key]
 
 
 _DENSITY = {}

@@ -43,8 +43,8 @@ delayed time from the histories' latest levels), ``wv_p``, ``wv_u`` (the velocit
 """
 
 
+import functools
 import math
-from typing import Any
 
 import numpy as np
 import warp as wp
@@ -95,14 +95,9 @@ def phase_speed(offsets, nbr, w, x_all: np.ndarray, n_real: int, normal: np.ndar
     return c0 * k_eff / k
 
 
-_KERNELS = {}
-
-
+@functools.cache  # one build per (dim, scalar)
 def make_kernels(dim: int, scalar) -> dict:
     """The characteristic ghosts' two kernels for vectors of ``dim`` components of ``scalar``, cached."""
-    key = (dim, scalar)
-    if key in _KERNELS:
-        return _KERNELS[key]
     s = scalar
     vec = wp.types.vector(dim, s)
 
@@ -163,8 +158,7 @@ def make_kernels(dim: int, scalar) -> dict:
         a = du_dt[m]
         du_dt[g] = r * (a - s(2.0) * wp.dot(n, a) * n)
 
-    _KERNELS[key] = dict(ghost_density=ghost_density, ghost_velocity=ghost_velocity)
-    return _KERNELS[key]
+    return dict(ghost_density=ghost_density, ghost_velocity=ghost_velocity)
 
 
 class CharacteristicGhosts:

@@ -32,6 +32,7 @@ scalar, ``sign`` (G,) scalar, ``umap`` (G,) mat(d, d); with a drive ``b_rho`` 2 
 """
 
 
+import functools
 import math
 from typing import Any
 from dataclasses import dataclass
@@ -136,14 +137,9 @@ def mls_sum_pair(indptr: wp.array(dtype=wp.int32), nbr: wp.array(dtype=wp.int32)
     return acc, rate
 
 
-_KERNELS = {}
-
-
+@functools.cache  # one build per (dim, scalar)
 def make_kernels(dim: int, scalar) -> dict:
     """(density, velocity, vector) kernels of the ghosts' refresh (module doc), cached by (dim, scalar)."""
-    key = (dim, scalar)
-    if key in _KERNELS:
-        return _KERNELS[key]
     s = scalar
     vec = wp.types.vector(dim, s)
     mat = wp.types.matrix((dim, dim), s)
@@ -174,19 +170,13 @@ def make_kernels(dim: int, scalar) -> dict:
         e = wp.tid()
         v[ghost0 + e] = umap[e] * mls_sum(indptr, nbr, weight, v, e, vec())
 
-    _KERNELS[key] = dict(ghost_density=ghost_density, ghost_velocity=ghost_velocity, ghost_vector=ghost_vector)
-    return _KERNELS[key]
+    return dict(ghost_density=ghost_density, ghost_velocity=ghost_velocity, ghost_vector=ghost_vector)
 
 
-_DRIVE_KERNELS = {}
-
-
+@functools.cache  # one build per (dim, scalar)
 def make_drive_kernels(dim: int, scalar) -> dict:
     """The driven refresh (module doc): ``coefficients`` and the driven density, velocity and vector kernels,
     cached by (dim, scalar)."""
-    key = (dim, scalar)
-    if key in _DRIVE_KERNELS:
-        return _DRIVE_KERNELS[key]
     s = scalar
     vec = wp.types.vector(dim, s)
     mat = wp.types.matrix((dim, dim), s)
@@ -241,9 +231,8 @@ def make_drive_kernels(dim: int, scalar) -> dict:
         e = wp.tid()
         v[ghost0 + e] = umap[e] * mls_sum(indptr, nbr, weight, v, e, vec()) + s(coef[0]) * b_re[e] + s(coef[1]) * b_im[e]
 
-    _DRIVE_KERNELS[key] = dict(coefficients=coefficients, driven_density=driven_density,
+    return dict(coefficients=coefficients, driven_density=driven_density,
                                driven_velocity=driven_velocity, driven_vector=driven_vector)
-    return _DRIVE_KERNELS[key]
 
 
 class GhostRefresh:

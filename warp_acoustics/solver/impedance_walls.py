@@ -54,6 +54,7 @@ Arrays (device): the columns' C as CSR ``col_ptr`` (C + 1,), ``col_idx`` fluid i
 """
 
 
+import functools
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -306,14 +307,9 @@ def wall_push(ptr: wp.array(dtype=wp.int32), col: wp.array(dtype=wp.int32), e: w
     return acc
 
 
-_KERNELS = {}
-
-
+@functools.cache  # one build per (dim, scalar)
 def make_kernels(dim: int, scalar) -> dict:
     """The four kernels of both forms for vectors of ``dim`` components of ``scalar``, cached."""
-    key = (dim, scalar)
-    if key in _KERNELS:
-        return _KERNELS[key]
     s = scalar
     vec = wp.types.vector(dim, s)
 
@@ -366,9 +362,8 @@ def make_kernels(dim: int, scalar) -> dict:
         u[i] = u[i] + kick * a
         du_dt[i] = du_dt[i] + a
 
-    _KERNELS[key] = dict(wall_velocity=wall_velocity, wall_correct=wall_correct, wall_pressure=wall_pressure,
+    return dict(wall_velocity=wall_velocity, wall_correct=wall_correct, wall_pressure=wall_pressure,
                          wall_kick=wall_kick)
-    return _KERNELS[key]
 
 
 class ImpedanceStep:
