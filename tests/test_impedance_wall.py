@@ -67,6 +67,35 @@ def test_energy_only_leaves_through_impedance_walls():
     assert e.max() <= 1.0 + 1e-9  # leapfrog keeps the discrete energy in [1 - eps, 1] of a conserved one
 
 
+@pytest.mark.parametrize("z", [0.3, 4.0])
+def test_a_run_resumed_from_a_checkpoint_ends_bit_identical(z):
+    """The checkpoint falls while the pulse is on the wall: the wall values' previous levels (q^{n-1} for Z >= 1,
+    v^{n-1/2} below) are part of the state, so the resumed run is the run never stopped, bit for bit."""
+    import copy
+
+    from warp_acoustics import Medium, SolverConfig
+    from warp_acoustics.model.geometry import Box, box_lattice
+    from warp_acoustics.solver.simulation import Simulation
+
+    dx = 0.05
+    ps = box_lattice(Box((0.0,), (2.0,), (False,)), dx)
+    p0 = np.exp(-((ps.x[:, 0] - 1.5) / 0.15) ** 2)
+    initial = (p0 / 340.0**2, np.zeros((ps.n, 1)))
+
+    def sim():
+        return Simulation(ps, Medium(340.0, 1.0), SolverConfig(dx=dx, formulation="linear", check_interval=20),
+                          walls=[impedance_wall(2.0 + 0.5 * dx, "high", impedance=z)])
+
+    states = []
+    a = sim()
+    whole = a.run(120 * a.config.cfl * a.h / 340.0, initial=initial, checkpoint_every=60, handle_signals=False,
+                  on_checkpoint=lambda s: states.append(copy.deepcopy(s)))
+    assert int(np.asarray(states[0]["step"])) == 60 and np.max(np.abs(states[0]["drho"][-5:])) > 1e-3 / 340.0**2
+    again = sim().run(120 * a.config.cfl * a.h / 340.0, resume=states[0], handle_signals=False)
+    assert np.asarray(whole.drho).tobytes() == np.asarray(again.drho).tobytes()
+    assert np.asarray(whole.u).tobytes() == np.asarray(again.u).tobytes()
+
+
 def test_the_three_ways_to_give_a_wall():
     assert wall_impedance(impedance=2.5) == 2.5
     assert wall_impedance(reflection=0.5) == pytest.approx(3.0)       # (1 + R)/(1 - R)

@@ -83,8 +83,12 @@ class BoundaryStep:
             self.impedance.device_arrays() if self.impedance is not None else [])
 
     def named(self) -> dict:
-        """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``), nothing else."""
-        return {"pml_split": self.split} if self.pml else {}
+        """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``) and the impedance walls'
+        previous wall values (solver/impedance_walls.ImpedanceStep.named), nothing else."""
+        out = {"pml_split": self.split} if self.pml else {}
+        if self.impedance is not None:
+            out.update(self.impedance.named())
+        return out
 
     def set_time_step(self, dt: float) -> None:
         """(e^{-σ τ}, e^{-σ τ/2}) for the steps (τ = dt) and the opening half-kick (τ = dt/2)."""

@@ -405,6 +405,11 @@ class ImpedanceStep:
                   inputs=[self.urow_i, self.urow_ptr, self.urow_col, self.urow_f, self.p, s(kick)],
                   outputs=[st.u, st.du_dt], device=st.device)
 
+    def named(self) -> dict:
+        """What a checkpoint holds of this part: the columns' previous wall values q^{n-1} and v^{n-1/2}, which the
+        next drift's and kick's wall values read (``impedance_q_prev``, ``impedance_v_prev``)."""
+        return {"impedance_q_prev": self.q_prev, "impedance_v_prev": self.v_prev}
+
     def kernel_list(self) -> list:
         return list(self.kernels.values())
 
