@@ -36,20 +36,22 @@ from typing import Callable, Optional
 import numpy as np
 
 FACTORS = {
-    "source": ("point source", "driven zone", "transparent zone"),
-    "boundary": ("rigid wall", "release wall", "damping layer", "PML", "open end"),
+    "source": ("point source", "driven zone", "transparent zone", "moving point source", "piston"),
+    "boundary": ("rigid wall", "release wall", "impedance wall", "damping layer", "PML", "open end"),
     "media": ("one medium", "several media"),
     "option": ("KGC", "linear", "diffusion"),
+    "order": ("2", "4"),  # strings: the ranks' 2 is another value
     "output": ("probes", "field files", "animation"),
     "ranks": (1, 2),
     "checkpoint": ("none", "checkpoint/resume"),
 }
 DIMS = (1, 2, 3)
-SHORT = {"point source": "point", "driven zone": "driven", "transparent zone": "transp.", "rigid wall": "rigid",
-         "release wall": "release", "damping layer": "damping", "PML": "PML", "open end": "open", "one medium": "1 med.",
-         "several media": "2 med.", "KGC": "KGC", "linear": "linear", "diffusion": "diffus.", "probes": "probes",
-         "field files": "fields", "animation": "anim.", 1: "1 rank", 2: "2 ranks", "none": "no ckpt",
-         "checkpoint/resume": "ckpt"}
+SHORT = {"point source": "point", "driven zone": "driven", "transparent zone": "transp.",
+         "moving point source": "moving", "piston": "piston", "rigid wall": "rigid", "release wall": "release",
+         "impedance wall": "imped.", "damping layer": "damping", "PML": "PML", "open end": "open",
+         "one medium": "1 med.", "several media": "2 med.", "KGC": "KGC", "linear": "linear", "diffusion": "diffus.",
+         "2": "order 2", "4": "order 4", "probes": "probes", "field files": "fields", "animation": "anim.",
+         1: "1 rank", 2: "2 ranks", "none": "no ckpt", "checkpoint/resume": "ckpt"}
 
 DX = 0.05  # m
 LENGTH = {1: 3.0, 2: 2.0, 3: 1.2}  # m, the fluid along axis 0
@@ -63,6 +65,10 @@ STEPS = 40
 CHECK = 10  # steps between checks (field files, animation frames and checkpoints fall there)
 C0, RHO0 = 340.0, 1.0
 SECOND = (510.0, 1.5)  # c0 m/s, rho0 kg/m^3 of the second medium
+SOURCE_VELOCITY = -17.0  # m/s along axis 0 (Mach 0.05): a moving point source heads for the low end
+IMPEDANCE = 2.0  # units of rho0 c0 (R = 1/3 at normal incidence)
+PISTON_BACK = {1: 0.35, 2: 0.3, 3: 0.3}  # m of particles behind the piston (its ghosts: a support and a spacing)
+PISTON = (34.0, 2.5e-3)  # peak velocity m/s (Mach 0.1), duration s: it moves 42.5 mm (covers one particle), stops
 
 
 @dataclass
@@ -80,10 +86,13 @@ class Plan:
     regions: list = field(default_factory=list)
     probes: Optional[np.ndarray] = None
     output: Optional[str] = None
+    piston: bool = False  # the low end is a moving wall (in walls), with PISTON_BACK of particles behind it
+    closed_low: bool = False  # order 4: a rigid wall closes an open low end (order 4 takes no open face)
+    source_h_ratio: Optional[float] = None  # the point sources' smoothing length over dx (None: the solver's)
 
     @property
     def x_lo(self) -> float:
-        return -ZONE_WIDTH if self.zones else 0.0
+        return -ZONE_WIDTH if self.zones else -PISTON_BACK[self.dim] if self.piston else 0.0
 
 
 def _centre(d, at):
@@ -98,6 +107,25 @@ def _point_source(p: Plan):
 
     p.sources.append(PointSource(tuple(_centre(p.dim, SOURCE_AT[p.dim])), 1e-3, "ricker", FREQUENCY,
                                  delay=1.2 / FREQUENCY))
+
+
+def _moving_point_source(p: Plan):
+    from warp_acoustics.model.point_sources import PointSource
+    from warp_acoustics.model.source_paths import LinePath
+
+    p.sources.append(PointSource(tuple(_centre(p.dim, SOURCE_AT[p.dim])), 1e-3, "ricker", FREQUENCY,
+                                 delay=1.2 / FREQUENCY, path=LinePath(_centre(p.dim, SOURCE_VELOCITY))))
+    # spread over the kernel's h, not the solver's default 3 dx: a moving source needs a periodic axis longer than
+    # two of its supports, and the duct's cross-section holds two kernel supports
+    p.source_h_ratio = H_RATIO[p.dim]
+
+
+def _piston(p: Plan):
+    from warp_acoustics.model.wall_paths import MovingWall, PulseMotion
+
+    # half a spacing below the particle at x = 0, PISTON_BACK of particles behind it (its covered band)
+    p.walls.append(MovingWall(-0.5 * DX, "low", PulseMotion(*PISTON)))
+    p.piston = True
 
 
 def _zone(p: Plan):
@@ -119,6 +147,17 @@ def _wall(kind):
         p.walls.append(Wall(kind, LENGTH[p.dim] + 0.5 * DX, "high", 0))
 
     return build
+
+
+def _impedance_wall(p: Plan):
+    from warp_acoustics.model.boundaries import impedance_wall
+
+    p.walls.append(impedance_wall(LENGTH[p.dim] + 0.5 * DX, "high", 0, impedance=IMPEDANCE))
+
+
+def _order4(p: Plan):
+    p.config["order"] = 4
+    p.closed_low = True
 
 
 def _layer(absorber):
@@ -170,8 +209,11 @@ HOW = {
     ("source", "point source"): {"nd": _point_source},
     ("source", "driven zone"): {"nd": _zone},
     ("source", "transparent zone"): {"nd": _transparent_zone},
+    ("source", "moving point source"): {"nd": _moving_point_source},
+    ("source", "piston"): {"nd": _piston},  # a moving wall closing the low end: the wall's motion is the source
     ("boundary", "rigid wall"): {"nd": _wall("rigid")},
     ("boundary", "release wall"): {"nd": _wall("release")},
+    ("boundary", "impedance wall"): {"nd": _impedance_wall},
     ("boundary", "damping layer"): {"nd": _layer("damping")},
     ("boundary", "PML"): {"nd": _layer("pml")},
     ("boundary", "open end"): {"nd": _nothing},  # the particles just end
@@ -180,6 +222,8 @@ HOW = {
     ("option", "KGC"): {"nd": _config(correction="kgc")},
     ("option", "linear"): {"nd": _config(formulation="linear")},
     ("option", "diffusion"): {"nd": _config(diffusion=0.1)},
+    ("order", "2"): {"nd": _nothing},
+    ("order", "4"): {"nd": _order4},  # and a rigid wall closes the low end where nothing else does
     ("output", "probes"): {"nd": _output("probes")},
     ("output", "field files"): {"nd": _output("field files")},
     ("output", "animation"): {"nd": _output("animation")},
@@ -290,6 +334,10 @@ def build(plan: Plan, solver: str, comm=None):
     for key in ("sources", "walls", "layers", "regions"):
         if getattr(plan, key):
             kw[key] = list(getattr(plan, key))
+    if plan.closed_low and not plan.zones and not plan.piston:  # the point sources' open low end, closed
+        from warp_acoustics.model.boundaries import Wall
+
+        kw["walls"] = [Wall("rigid", plan.x_lo - 0.5 * DX, "low", 0)] + kw.get("walls", [])
     if plan.zones:  # the box starts at x_lo < 0: the zone's particles
         from warp_acoustics.solver.zone_kernels import TransparentZone
 
@@ -298,6 +346,8 @@ def build(plan: Plan, solver: str, comm=None):
         kw["absorber"] = plan.absorber
     if plan.probes is not None:
         kw.update(probes=plan.probes, probe_interval=2)
+    if plan.source_h_ratio is not None:
+        kw["source_h_ratio"] = plan.source_h_ratio
     if comm is None:
         from warp_acoustics.solver.simulation import Simulation
 

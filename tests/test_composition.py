@@ -1,11 +1,12 @@
 """Which features compose: every meaningful pair of feature values, run in tiny scenes (docs/composition.md).
 
 The features (tests/composition_cells.py, FACTORS): source {point source, driven
-zone, transparent zone} x boundary {rigid wall, release wall, damping layer, PML,
-open end (the particles just end: what several media are run with today)} x media
-{one, several} x option {KGC, linear, diffusion} x output {probes, field files,
-animation} x ranks {1, 2} x checkpoint {none, checkpoint/resume}, in each
-dimension d = 1, 2, 3. The whole product is 1080 cells per d; a pairwise covering
+zone, transparent zone, moving point source, piston (a moving wall closing the low
+end)} x boundary {rigid wall, release wall, impedance wall, damping layer, PML,
+open end (the particles just end)} x media {one, several} x option {KGC, linear,
+diffusion} x order {2, 4} x output {probes, field files, animation} x ranks {1, 2}
+x checkpoint {none, checkpoint/resume}, in each dimension d = 1, 2, 3. The whole
+product is 8640 cells per d; a pairwise covering
 array (composition_cells.pairwise, greedy and deterministic) holds every pair of
 values in a few rows per d instead. Each row is a tiny scene run to its end: the
 state must be finite and not at rest (the source reached the fluid); a row on
@@ -61,11 +62,46 @@ class Refusal:
 
 
 ALL = (1, 2, 3)
+ZONES = ("driven zone", "transparent zone")
+FIXED_WALLS = ("rigid wall", "release wall", "impedance wall")
 KNOWN_REFUSALS = [
     # δρ jumps at an interface where p is continuous: diffusing δρ there would move mass across it
     # (solver.Simulation refuses it; a form that diffuses a continuous field is not built)
     Refusal("media-diffusion", dict(dim=ALL, media="several media", option="diffusion"), "refused",
             "regions: density diffusion takes one medium"),
+    # order 4 (docs/high_order.md): its fitted stencil is the interior's only on a lattice continued by
+    # periodicity or plane mirror walls
+    Refusal("order4-zones", dict(dim=ALL, source=ZONES, order="4"), "refused", "order: 4 takes no layers or zones"),
+    Refusal("order4-layers", dict(dim=ALL, boundary=("damping layer", "PML"), order="4"), "refused",
+            "order: 4 takes no layers or zones"),
+    Refusal("order4-open", dict(dim=ALL, boundary="open end", order="4"), "refused",
+            "order: 4 needs every face of the box periodic or closed by a plane mirror wall"),
+    Refusal("order4-impedance", dict(dim=ALL, boundary="impedance wall", order="4"), "refused",
+            "order: 4 takes rigid and release walls"),
+    # the second medium is faster (510 against 340 m/s); order 4 takes interfaces of one sound speed
+    Refusal("order4-media", dict(dim=ALL, media="several media", order="4"), "refused",
+            "order: 4 across an interface takes media of one sound speed"),
+    Refusal("order4-diffusion", dict(dim=ALL, option="diffusion", order="4"), "refused",
+            "order: 4 takes density diffusion only with an interpolated-ghost wall"),
+    Refusal("order4-ranks", dict(dim=ALL, ranks=2, order="4"), "refused", "order: 4 runs on one process for now"),
+    # impedance walls (docs/impedance_walls.md)
+    Refusal("impedance-media", dict(dim=ALL, boundary="impedance wall", media="several media"), "refused",
+            "regions: an impedance wall takes one medium"),
+    Refusal("impedance-ranks", dict(dim=ALL, boundary="impedance wall", ranks=2), "refused",
+            "walls: an impedance wall runs on one process for now"),
+    # moving point sources (docs/moving_sources.md)
+    Refusal("moving-source-ranks", dict(dim=ALL, source="moving point source", ranks=2), "refused",
+            "sources: a moving source runs on one rank"),
+    # the piston, a moving wall (docs/moving_walls.md)
+    Refusal("piston-walls", dict(dim=ALL, source="piston", boundary=FIXED_WALLS), "refused",
+            "walls: a moving wall runs without fixed walls or source zones"),
+    Refusal("piston-media", dict(dim=ALL, source="piston", media="several media"), "refused",
+            "regions: a moving wall takes one medium"),
+    Refusal("piston-ranks", dict(dim=ALL, source="piston", ranks=2), "refused", "walls: a moving wall runs on one rank"),
+    # order 4 needs the far end closed by a plane mirror wall (order4-open, order4-layers), which a moving wall
+    # takes none of beside it (piston-walls): no boundary takes both; its cell has the rigid wall
+    Refusal("piston-order4", dict(dim=ALL, source="piston", order="4"), "refused",
+            "walls: a moving wall runs without fixed walls or source zones"),
 ]
 
 # pairs that cannot exist in physics: {"when": {...}, "why": reason}; none of today's pairs is such a pair
@@ -133,7 +169,7 @@ def test_the_covering_array_holds_every_pair_not_refused_and_the_refusals_every_
                     assert refusal_of(pair) or impossible_of(pair), f"{d}D: {a}={va}, {b}={vb} is in no row"
         for r in rows[d]:
             assert refusal_of(r) is None and impossible_of(r) is None, r
-    # the rows are few: far fewer than the product of the values (1080 per d)
+    # the rows are few: far fewer than the product of the values (8640 per d)
     assert all(len(rows[d]) <= 40 for d in cc.DIMS), {d: len(rows[d]) for d in cc.DIMS}
 
 
@@ -186,21 +222,27 @@ def table(tmp_path_factory):
             render = cell["output"] == "animation" and d not in rendered  # one GIF per d: the drawing is shared
             rendered |= {d} if render else set()
             ran[(d, k)] = cc.attempt(cell, folder / f"{d}d_{k}", render=render)
-    refused = [(r, cell, cc.attempt(cell, folder / f"refusal_{i}")) for i, (r, cell) in enumerate(refusal_cells())]
+    # a refusal on 2 ranks is the distributed solver's: its cell runs in the mpiexec below (None until then)
+    refused = [(r, cell, None if cell["ranks"] == 2 else cc.attempt(cell, folder / f"refusal_{i}"))
+               for i, (r, cell) in enumerate(refusal_cells())]
     single_s = time.perf_counter() - t0
     two = [(d, k) for d in cc.DIMS for k, cell in enumerate(rows[d]) if cell["ranks"] == 2]
+    two_refused = [i for i, (r, cell, res) in enumerate(refused) if res is None]
     ranks = {}
     ranks_error = None
-    if MISSING is None and two:
+    if MISSING is None and (two or two_refused):
         mpi = folder / "mpi"
         mpi.mkdir()
-        cells = [rows[d][k] for d, k in two]
+        cells = [rows[d][k] for d, k in two] + [refused[i][1] for i in two_refused]
         proc = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", DRIVER, json.dumps(cells), str(mpi)],
                               cwd=ROOT, capture_output=True, text=True, timeout=3 * TIMEOUT, env=_env())
         if proc.returncode == 0:
-            ranks = dict(zip(two, cc.load_records(mpi / "ranks")))
+            records = cc.load_records(mpi / "ranks")
+            ranks = dict(zip(two, records))
             for (d, k), i in zip(two, range(len(two))):
                 ranks[(d, k)]["folder"] = mpi / f"cell{i}"
+            for i, res in zip(two_refused, records[len(two):]):
+                refused[i] = refused[i][:2] + (res,)
         else:
             ranks_error = proc.stderr[-3000:]
     return dict(rows=rows, ran=ran, refused=refused, ranks=ranks, ranks_error=ranks_error, folder=folder,
@@ -288,6 +330,9 @@ def test_the_refusals_are_exactly_the_known_ones(table):
     landed: delete its entry from KNOWN_REFUSALS (and write docs/composition.md again)."""
     now_runs, wrong = [], []
     for r, cell, res in table["refused"]:
+        if res is None:  # on 2 ranks, and no mpiexec here (else the MPI run failed: the ranks test says why)
+            assert MISSING is not None or table["ranks_error"] is not None, (r.key, _label(cell))
+            continue
         if res["status"] == "ran":
             now_runs.append(f"{r.key}: {_label(cell)} runs now: delete it from KNOWN_REFUSALS")
         elif res["status"] != r.kind or not any(r.says in m for _, m in res["messages"]):
@@ -318,9 +363,10 @@ def markdown(table) -> str:
         "    WA_WRITE_COMPOSITION=1 python -m pytest tests/test_composition.py",
         "",
         f"at commit `{_commit()}`, on the CPU, {BUDGET_NOTE}. The features: source (point source, driven "
-        "zone, transparent zone) x boundary (rigid wall, release wall, damping layer, PML, open end: the particles "
-        "just end) x media (one, several) x option (KGC, linear, diffusion) x output (probes, field files, "
-        "animation) x ranks (1, 2) x "
+        "zone, transparent zone, moving point source, piston: a moving rigid wall closing the low end) x boundary "
+        "(rigid wall, release wall, impedance wall, damping layer, PML, open end: the particles just end) x media "
+        "(one, several) x option (KGC, linear, diffusion) x order (2, 4: `SolverConfig.order`) x output (probes, "
+        "field files, animation) x ranks (1, 2) x "
         "checkpoint/resume, in d = 1, 2, 3: a pairwise covering array (every pair of values in some row; "
         "built greedily and deterministically, `tests/composition_cells.py`), each row a tiny scene run to its "
         "end. A row runs if its state ends finite and not at rest; on 2 ranks it must equal 1 rank bit for bit "
@@ -329,6 +375,20 @@ def markdown(table) -> str:
         "solver, `solver.Simulation` (`DistributedSimulation` on 2 ranks), in 1D too, with the neighbour structure "
         "`auto` chooses (the structure column: the one that ran). N counts the real particles of the final state "
         "(the walls' ghosts are not in it).",
+        "",
+        f"The scene: a duct along axis 0 from 0 to L (periodic across in 2D/3D); a point source at {cc.SOURCE_AT} m "
+        f"(by d), a moving one starting there towards the low end at {-cc.SOURCE_VELOCITY:g} m/s (Mach 0.05, spread "
+        "over the kernel's h: a moving source needs a periodic axis longer than two of its supports), a zone below "
+        "x = 0, or the piston half a spacing below x = 0 (a velocity pulse of "
+        f"{cc.PISTON[0]:g} m/s peak over {cc.PISTON[1] * 1e3:g} ms: it covers one particle), with particles behind it "
+        "for its ghosts; the boundary at the high end (the impedance wall's Z = "
+        f"{cc.IMPEDANCE:g} rho0 c0); the second medium faster ({cc.SECOND[0]:g} m/s) and denser beyond L/2. At "
+        "order 4 a rigid wall closes the low end of a point source's duct half a spacing below its first particle "
+        "(order 4 takes no open face). The new solver's features not in the table: shaped domains (the ghost "
+        "walls of `model/shapes.py` and `model/filling.py`) fill a closed shape's lattice, which has no periodic "
+        "axis and takes no plane walls, zones, layers across it or ranks beside it (docs/shaped_domains.md): the "
+        "duct, open along x and periodic across, cannot hold one, and a domain of its own would be a second scene "
+        "family rather than a value of these features.",
         "",
         "This table checks composition, not accuracy: the errors against exact solutions are the other tests' "
         "(test_one_way, test_analytic_nd, test_boundaries_nd, test_interface, test_point_sources, ...).",
@@ -359,8 +419,8 @@ def markdown(table) -> str:
               "| key | combination | how | message | cell run |", "|---|---|---|---|---|"]
     for r in KNOWN_REFUSALS:
         combo = ", ".join(f"{k} {'/'.join(map(str, v)) if isinstance(v, tuple) else v}" for k, v in r.when.items())
-        got = [res for rr, cell, res in table["refused"] if rr is r]
-        msg = "; ".join(dict.fromkeys(m for res in got for _, m in res["messages"]))
+        got = [res for rr, cell, res in table["refused"] if rr is r and res is not None]
+        msg = "; ".join(dict.fromkeys(m for res in got for _, m in res["messages"])) or "(not run: no mpiexec)"
         cell = next(cell for rr, cell, res in table["refused"] if rr is r)
         how = "ConfigError" if r.kind == "refused" else "no solver has both"
         lines.append(f"| {r.key} | {combo} | {how} | {msg} | {_label(cell)} |")
@@ -368,7 +428,8 @@ def markdown(table) -> str:
     if IMPOSSIBLE:
         lines += [f"- {r['when']}: {r['why']}" for r in IMPOSSIBLE]
     else:
-        lines.append("None: every source, boundary, medium, option and output has a meaning in every dimension "
+        lines.append("None: every source, boundary, medium, option, order and output has a meaning in every "
+                     "dimension "
                      "and with every other (a plane-wave zone travels along the open axis 0 towards the boundary at "
                      "its far end; the periodic cross-section of 2D/3D is a duct's).")
     lines += ["", "## Pairs, per dimension", "",

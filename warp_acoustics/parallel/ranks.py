@@ -727,8 +727,11 @@ class DistributedSimulation:
         """The whole set's Simulation.checkpoint_state (the single process's layout), on every rank
         (collective): it resumes on any number of ranks, one included."""
         mine = self.local.checkpoint_state()
+        if self._relax_whole and "pml_split" not in mine:  # a slab without layer particles: none of the PML's rows,
+            # but the key all the same, so that every rank takes part in the same gathers in the same order
+            mine["pml_split"] = np.zeros((0, self.dim), dtype=mine["u"].dtype)
         out = {}
-        for key, value in mine.items():
+        for key, value in sorted(mine.items()):
             if key in ("drho", "inv_rho", "pr", "u", "du_dt", "pml_split"):
                 out[key] = self._gather_rows(key, value)
             elif key in ("probe_p", "probe_u"):
