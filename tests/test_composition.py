@@ -25,7 +25,7 @@ feature is built, and docs/composition.md is written again); a change that adds 
 refusal fails the row that holds it. IMPOSSIBLE lists the pairs that cannot exist in
 physics (with the reason): they are not run.
 
-    WA_WRITE_COMPOSITION=1 python -m pytest tests/test_composition.py   # writes docs/composition.md
+    WA_WRITE_COMPOSITION=1 .venv/bin/python -m pytest tests/test_composition.py   # writes docs/composition.md
 
 (otherwise the table goes to the test's temporary folder).
 """
@@ -360,7 +360,7 @@ def markdown(table) -> str:
         "",
         "Produced by `tests/test_composition.py` (do not edit by hand):",
         "",
-        "    WA_WRITE_COMPOSITION=1 python -m pytest tests/test_composition.py",
+        "    WA_WRITE_COMPOSITION=1 .venv/bin/python -m pytest tests/test_composition.py",
         "",
         f"at commit `{_commit()}`, on the CPU, {BUDGET_NOTE}. The features: source (point source, driven "
         "zone, transparent zone, moving point source, piston: a moving rigid wall closing the low end) x boundary "

@@ -290,11 +290,22 @@ def max_stable_cfl(kernel: SmoothingKernel, h_ratio: float, dim: int = 1, correc
     """
     if dim not in (1, 2, 3):
         raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+    # a pure function of its arguments, asked for several times by each run's checks: kept (the refined grids of
+    # 2D/3D cost a tenth of a second a call on a CPU)
+    key = (kernel.name, float(h_ratio), dim, correction, float(diffusion), diffusion_form, n_theta)
+    if key in _LIMITS:
+        return _LIMITS[key]
     q_max, b_max = _maxima(kernel, h_ratio, dim, correction, diffusion, diffusion_form, n_theta)
     limit = 4.0 / q_max if q_max > 0.0 else float("inf")
     if b_max > 0.0:
         limit = min(limit, 2.0 / b_max)
+    if len(_LIMITS) > 256:
+        _LIMITS.clear()
+    _LIMITS[key] = float(limit)
     return float(limit)
+
+
+_LIMITS = {}
 
 
 def allowed_diffusion(kernel: SmoothingKernel, h_ratio: float, cfl: float, dim: int = 1, correction: str = "none",
