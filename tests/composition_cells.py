@@ -3,10 +3,12 @@
 A cell is one value of each feature of :data:`FACTORS` in one dimension d: a tiny
 scene (a few hundred particles, :data:`STEPS` steps) with the fluid along an open
 axis 0 from 0 to ``LENGTH[d]`` m (the other axes periodic: a duct), the source at
-its low end (a point source inside, or a plane-wave zone x < 0), the boundary at
-its high end (a wall just past the last particle, a layer of the last
+its low end (a point source inside, fixed or moving towards x = 0; a plane-wave zone x < 0; or the piston, a
+moving rigid wall half a spacing below x = 0 with ``PISTON_BACK[d]`` m of particles behind it), the boundary at
+its high end (a wall, rigid, release or impedance, half a spacing past the last particle, a layer of the last
 ``THICKNESS[d]`` m, or none: the particles end), a second medium (faster, denser) beyond the middle, the option,
-the output, the rank count and the checkpoint.
+the order (at order 4 a rigid wall closes a point source's open low end: order 4 takes no open face), the
+output, the rank count and the checkpoint.
 
 How each feature value is built on each solver is the table :data:`HOW` (one
 function per value and solver, which fills in a :class:`Plan`; None where the

@@ -56,6 +56,7 @@ class Refusal:
     when: dict
     kind: str  # "refused" (a ConfigError of the library) or "absent" (no solver has the features)
     says: str  # the start of (a part of) the message
+    note: str = ""  # what the table says besides the message (the scene's part in it), or nothing
 
     def matches(self, cell: dict) -> bool:
         return all(k in cell and cell[k] in (v if isinstance(v, tuple) else (v,)) for k, v in self.when.items())
@@ -80,7 +81,8 @@ KNOWN_REFUSALS = [
             "order: 4 takes rigid and release walls"),
     # the second medium is faster (510 against 340 m/s); order 4 takes interfaces of one sound speed
     Refusal("order4-media", dict(dim=ALL, media="several media", order="4"), "refused",
-            "order: 4 across an interface takes media of one sound speed"),
+            "order: 4 across an interface takes media of one sound speed",
+            "the second medium's c0 is not the first's; media of one c0 run at order 4"),
     Refusal("order4-diffusion", dict(dim=ALL, option="diffusion", order="4"), "refused",
             "order: 4 takes density diffusion only with an interpolated-ghost wall"),
     Refusal("order4-ranks", dict(dim=ALL, ranks=2, order="4"), "refused", "order: 4 runs on one process for now"),
@@ -101,7 +103,9 @@ KNOWN_REFUSALS = [
     # order 4 needs the far end closed by a plane mirror wall (order4-open, order4-layers), which a moving wall
     # takes none of beside it (piston-walls): no boundary takes both; its cell has the rigid wall
     Refusal("piston-order4", dict(dim=ALL, source="piston", order="4"), "refused",
-            "walls: a moving wall runs without fixed walls or source zones"),
+            "walls: a moving wall runs without fixed walls or source zones",
+            "order 4 needs the far end closed by a plane mirror wall (order4-open, order4-layers), which the moving "
+            "wall refuses beside it: no boundary takes both (the cell: the rigid wall)"),
 ]
 
 # pairs that cannot exist in physics: {"when": {...}, "why": reason}; none of today's pairs is such a pair
@@ -376,12 +380,16 @@ def markdown(table) -> str:
         "`auto` chooses (the structure column: the one that ran). N counts the real particles of the final state "
         "(the walls' ghosts are not in it).",
         "",
-        f"The scene: a duct along axis 0 from 0 to L (periodic across in 2D/3D); a point source at {cc.SOURCE_AT} m "
-        f"(by d), a moving one starting there towards the low end at {-cc.SOURCE_VELOCITY:g} m/s (Mach 0.05, spread "
+        f"The scene: a duct along axis 0 from 0 to L = {', '.join(f'{cc.LENGTH[d]:g}' for d in cc.DIMS)} m in "
+        f"1D, 2D, 3D (periodic across in 2D/3D); a point source at "
+        f"{', '.join(f'{cc.SOURCE_AT[d]:g}' for d in cc.DIMS)} m, a moving one starting there towards the low end at {-cc.SOURCE_VELOCITY:g} m/s (Mach 0.05, spread "
         "over the kernel's h: a moving source needs a periodic axis longer than two of its supports), a zone below "
         "x = 0, or the piston half a spacing below x = 0 (a velocity pulse of "
         f"{cc.PISTON[0]:g} m/s peak over {cc.PISTON[1] * 1e3:g} ms: it covers one particle), with particles behind it "
-        "for its ghosts; the boundary at the high end (the impedance wall's Z = "
+        "for its ghosts (its pressure, about rho0 c0 times its velocity, is thousands of pascals where the others' "
+        "are about one: the equations are linear). The moving wall is a source, not a boundary: it runs without "
+        "point sources, zones or fixed walls beside it, so at the high end nothing could drive the duct, while at "
+        "the low end its motion drives it. The boundary at the high end (the impedance wall's Z = "
         f"{cc.IMPEDANCE:g} rho0 c0); the second medium faster ({cc.SECOND[0]:g} m/s) and denser beyond L/2. At "
         "order 4 a rigid wall closes the low end of a point source's duct half a spacing below its first particle "
         "(order 4 takes no open face). The new solver's features not in the table: shaped domains (the ghost "
@@ -422,7 +430,7 @@ def markdown(table) -> str:
         got = [res for rr, cell, res in table["refused"] if rr is r and res is not None]
         msg = "; ".join(dict.fromkeys(m for res in got for _, m in res["messages"])) or "(not run: no mpiexec)"
         cell = next(cell for rr, cell, res in table["refused"] if rr is r)
-        how = "ConfigError" if r.kind == "refused" else "no solver has both"
+        how = ("ConfigError" if r.kind == "refused" else "no solver has both") + (f" ({r.note})" if r.note else "")
         lines.append(f"| {r.key} | {combo} | {how} | {msg} | {_label(cell)} |")
     lines += ["", "## Impossible in physics", ""]
     if IMPOSSIBLE:
