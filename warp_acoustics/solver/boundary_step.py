@@ -95,11 +95,14 @@ class BoundaryStep:
             self.characteristic.device_arrays() if self.characteristic is not None else [])
 
     def named(self) -> dict:
-        """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``) and the impedance walls'
-        previous wall values (solver/impedance_walls.ImpedanceStep.named), nothing else."""
+        """What a checkpoint holds of this part: the PML's parts of δρ (``pml_split``), the impedance walls'
+        previous wall values (solver/impedance_walls.ImpedanceStep.named) and the characteristic ghosts' histories
+        (solver/characteristic_walls.CharacteristicGhosts.named), nothing else."""
         out = {"pml_split": self.split} if self.pml else {}
         if self.impedance is not None:
             out.update(self.impedance.named())
+        if self.characteristic is not None:
+            out.update(self.characteristic.named())
         return out
 
     def set_time_step(self, dt: float) -> None:

@@ -266,6 +266,11 @@ class CharacteristicGhosts:
                               s(self.rho0), s(self.c0), v["p_hist"]],
                       outputs=[v["u_hist"], st.u, st.du_dt], device=st.device)
 
+    def named(self) -> dict:
+        """What a checkpoint holds of this part: the partners' histories of p and u that the delayed arriving
+        wave is interpolated from (``characteristic_p_hist`` (G, K), ``characteristic_u_hist`` (G, K, d))."""
+        return {"characteristic_p_hist": self.p_hist, "characteristic_u_hist": self.u_hist} if self.n else {}
+
     def kernel_list(self) -> list:
         return list(self.kernels.values())
 
