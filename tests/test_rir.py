@@ -234,3 +234,17 @@ def test_spread_factor_is_the_field_of_the_solvers_distribution():
     scale = np.sqrt(np.mean(p_virt**2))
     assert np.sqrt(np.mean((p_virt - p_d) ** 2)) <= 1e-5 * scale
     assert np.sqrt(np.mean((p_virt - p_point[::6]) ** 2)) > 1e-2 * scale  # and D matters here
+
+
+@pytest.mark.parametrize("method", ["sph", "nearest"])
+def test_a_box_scene_file_chooses_its_probes_rule(tmp_path, method):
+    """[output] probe_method reaches the probes (recorded in probes.npz); a box scene's default stays nearest."""
+    out = tmp_path / "out"
+    path = _scene(tmp_path, PROBES + f'\n[output]\nprobe_method = "{method}"\n')
+    assert command.main(["run", path, "--out", str(out), "--quiet"]) == 0
+    with np.load(out / "probes.npz") as z:
+        assert str(z["method"]) == method
+    plain = tmp_path / "plain"
+    assert command.main(["run", _scene(tmp_path), "--out", str(plain), "--quiet"]) == 0
+    with np.load(plain / "probes.npz") as z:
+        assert str(z["method"]) == "nearest"

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import re
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
 
@@ -81,7 +81,7 @@ OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "an
 TABLES = ("scene", "medium", "domain", "zones", "boundaries", "regions", "details", "probes", "output", "method")
 TABLES_ND = ("scene", "medium", "domain", "geometry", "sources", "pulses", "boundaries", "probes", "output",
              "method")
-ND_OUTPUT_KEYS = {"probe_every": int, "fields_every": int, "animate": bool}
+ND_OUTPUT_KEYS = {"probe_every": int, "probe_method": str, "fields_every": int, "animate": bool}
 
 
 @dataclass
@@ -431,7 +431,8 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     pressure at rest; ``[boundaries]`` [[walls]] kind (or ``wall = { impedance = Z }``, as in 1D), position,
     side, axis; [[layers]] start,
     thickness, side, axis, [order], [strength]; ``[[probes]]`` x (d numbers); ``[output]``
-    [probe_every], [fields_every], [animate]; ``[method]`` as in 1D. The exact solution is the
+    [probe_every], [probe_method = "nearest" in a box, "sph" in a shaped room: the probes' rule, model/probes.py],
+    [fields_every], [animate]; ``[method]`` as in 1D. The exact solution is the
     free field of the sources (summed over their injected distributions and the periodic images)
     when the scene has sources, no pulses, no walls and no layers; otherwise the scene has none and
     its errors are not measured.
@@ -502,6 +503,9 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
                     r.fail(table, i, key, f"{list(x)} lies outside the [geometry] {geometry_key}")
 
         file_t_end = t_end
+        if output.get("probe_method", "sph") != "sph":
+            r.fail("output", None, "probe_method", "a shaped room's probes are its particles' SPH average (sph); "
+                   f"got {output['probe_method']!r}")
 
         def build(config, n_modes=None, t_end=None):
             end = file_t_end if t_end is None else validation.positive("t_end", t_end)
@@ -519,6 +523,8 @@ def parse_nd(data: dict, r: _Reader, dim: int) -> SceneFile:
     scene = free_field_scene(name, box, medium, t_end, p_ref, sources, pulses, walls, layers,
                              np.array(probes, dtype=np.float64).reshape(-1, dim), output.get("probe_every", 1),
                              params={"file": str(r.path)})
+    if "probe_method" in output:
+        scene = replace(scene, probe_method=output["probe_method"])
     return SceneFile(r.path, scene, method, output, description, name=name, dim=dim)
 
 
