@@ -4,8 +4,8 @@ The room [0, L_x] x [0, L_y] x [0, L_z] is closed by impedance walls of one real
 rho0 c0; --absorption gives it as the normal-incidence absorption coefficient α_n = 1 - R(0)^2), on all six
 faces (--walls all) or on the two x faces only, the others rigid (--walls x). A ricker pulse (f0 = --f0, default
 0.6 of the resolved frequency c0 / (20 dx)) sounds it; receivers at particles record p(t), deconvolved in
-the band [--band-lo, resolved frequency] (default the 500 Hz octave's lower edge, 354 Hz: above the room's lowest
-modes) and their decay times taken by analysis/rir.decay_times (ISO 3382-1). The references go through the same
+the band [--band-lo, --band-hi] (defaults: the 500 Hz octave's lower edge, 354 Hz, above the room's lowest modes,
+and the resolved frequency) and their decay times taken by analysis/rir.decay_times (ISO 3382-1). The references go through the same
 deconvolution and decay code (analysis/absorbing_shoebox.py): the image sum with the plane-wave R(θ) of the
 locally reacting wall per image, pyroomacoustics' image sources with the energy absorption coefficient at random
 incidence α_st (Paris) and at normal incidence α_n (six absorbing walls only), Sabine and Eyring with α_st.
@@ -48,6 +48,8 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=0.06, help="the record's length, s (default %(default)s)")
     ap.add_argument("--f0", type=float, default=None, help="the ricker's f0, Hz (default 0.6 c0 / (20 dx))")
     ap.add_argument("--band-lo", type=float, default=354.0, help="the band's lower edge, Hz (default %(default)s)")
+    ap.add_argument("--band-hi", type=float, default=None,
+                    help="the band's upper edge, Hz, at most the resolved frequency (default: that frequency)")
     ap.add_argument("--probe-method", default="sph", choices=("nearest", "sph"),
                     help="the receivers' rule: the Shepard average over the kernel's support (its spread factor "
                          "divided out) or the nearest particle's value, which also records a component of the lattice's scale "
@@ -69,7 +71,7 @@ def main(argv=None) -> int:
     walls = z if args.walls == "all" else {(0, "low"): z, (0, "high"): z}
     f_res = rir.resolved_frequency_hz(medium.c0, dx)
     f0 = args.f0 if args.f0 is not None else 0.6 * f_res
-    band = (args.band_lo, f_res)
+    band = (args.band_lo, f_res if args.band_hi is None else args.band_hi)
     source = PointSource(tuple(ab.on_particles([f * a for f, a in zip(SOURCE_AT, lengths)], dx)), 1e-4, "ricker",
                          f0, delay=1.5 / f0)
     receivers = ab.on_particles([[f * a for f, a in zip(r, lengths)] for r in RECEIVERS_AT], dx)
