@@ -67,6 +67,18 @@ def test_statistical_absorption_peaks_near_0_95():
     assert abs(a.max() - 0.951) < 1e-3 and abs(z[np.argmax(a)] - 1.567) < 0.01
 
 
+def test_the_blocked_image_sum_is_physics_images():
+    """analysis/absorbing_shoebox.image_sum (blocks of times, the images near each block) against
+    physics/images.image_pressure (every image at every time), with R(θ) on every wall."""
+    from warp_acoustics.physics import images
+
+    walls = {k: ab.reflection(Z) for k in ab.wall_impedances(Z)}
+    t = np.arange(0.0, 0.012, 1.3e-4)
+    fast = ab.image_sum(RECEIVERS, t, SOURCE, ROOM, 1.2, 340.0, walls)
+    full = images.image_pressure(RECEIVERS, t, SOURCE, ROOM, 1.2, 340.0, walls)
+    assert np.max(np.abs(fast - full)) <= 1e-12 * np.max(np.abs(full))
+
+
 def test_sph_decay_rate_agrees_with_the_angle_dependent_image_sum(absorbing):
     """The decay (EDC from -5 to -25 dB, T20's range) of the SPH receivers in the band against the image sum with
     R(θ) of the same Z: within 10 % at each receiver."""

@@ -193,6 +193,29 @@ def octave_band_within(band, source, c0: float, dx: float) -> tuple:
     return lo, hi
 
 
+def image_sum(receivers, t, source, lengths, rho0: float, c0: float, walls: Optional[Mapping] = None) -> np.ndarray:
+    """p (T, M) Pa: the 3D image sum of physics/images.image_pressure (the same images, each image's field
+    rho0 Q'(t - r / c0) / (4 pi r) times its amplitude), evaluated over blocks of times at once, each block
+    over the images whose delay r / c0 lies within twice the pulse's reach s = t0 + 6 / (pi f0) (images.py's
+    margin of its image set) of the block's times: outside it the pulse's Q'(t - r / c0) is negligible.
+    ``walls`` as physics/images.py's (constants or callables of cos θ). t (T,) s ascending, receivers (M, 3) m."""
+    t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    receivers = np.atleast_2d(np.asarray(receivers, dtype=np.float64))
+    reach = source.delay + 6.0 / (math.pi * source.frequency)
+    r_max = c0 * float(t.max()) + c0 * reach
+    out = np.zeros((t.size, receivers.shape[0]))
+    for m, xr in enumerate(receivers):
+        _, amp, dist = images.image_sources(lengths, source.position, xr, r_max, walls)
+        order = np.argsort(dist)
+        delay, w = dist[order] / c0, (amp / (4.0 * math.pi * dist))[order]
+        for i0 in range(0, t.size, 16):
+            tb = t[i0:i0 + 16]
+            j0, j1 = np.searchsorted(delay, [tb[0] - 2.0 * reach, tb[-1] + 2.0 * reach])
+            if j1 > j0:
+                out[i0:i0 + 16, m] = (rho0 * source.dq(tb[:, None] - delay[None, j0:j1])) @ w[j0:j1]
+    return out
+
+
 def reference_decays(lengths, source, receivers, t, table: Mapping, medium: Medium = Medium(340.0, 1.2),
                      band: Optional[Sequence[float]] = None, peer: bool = True, peer_fs: int = 96000) -> dict:
     """{name: analysis/rir.impulse_responses's dict} of the references (module doc) at ``receivers`` (M, 3) m,
@@ -203,7 +226,7 @@ def reference_decays(lengths, source, receivers, t, table: Mapping, medium: Medi
     band = rir.rir_band(src, medium.c0, 1e-9) if band is None else band
     angle = {k: (1.0 if z is None else reflection(z)) for k, z in table.items()}
     out = {}
-    p = images.image_pressure(receivers, t, src, lengths, medium.rho0, medium.c0, angle)
+    p = image_sum(receivers, t, src, lengths, medium.rho0, medium.c0, angle)
     out["images_angle"] = rir.impulse_responses(t, p, src, medium.rho0, band, FS)
     zs = {z for z in table.values()}
     if peer and len(zs) == 1 and None not in zs:
@@ -216,4 +239,4 @@ def reference_decays(lengths, source, receivers, t, table: Mapping, medium: Medi
 
 
 __all__ = ["normal_absorption", "statistical_absorption", "reflection", "wall_impedances", "sabine", "eyring",
-           "on_particles", "solver_walls", "run_sph", "reference_decays"]
+           "on_particles", "solver_walls", "run_sph", "octave_band_within", "image_sum", "reference_decays"]
