@@ -338,6 +338,22 @@ def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = Fa
                 store_density(i, zone_density(table, z, t1, cs[e], c0z), s(table[z, 5]), c0z, LIN, drho_out,
                               inv_rho_out, pr_out)
 
+            @wp.func
+            def drift_driven_one(i: int, nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s),
+                                 u: wp.array(dtype=vec), clock: wp.array(dtype=wp.int32), rho0: s, c0: s, dt: s,
+                                 zmap: wp.array(dtype=wp.int32), zone: wp.array(dtype=wp.int32),
+                                 cs: wp.array(dtype=wp.vec2d), table: wp.array2d(dtype=wp.float64), dt64: wp.float64,
+                                 drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s),
+                                 pr_out: wp.array(dtype=s)):
+                # drift_one off the zones; a driven zone's particle on its wave (and the clock's new level)
+                e = zmap[i]
+                if e < 0:
+                    drift_one(i, nb, drho_in, inv_rho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
+                else:
+                    driven_density(i, e, zone, cs, table, clock, dt64, drho_out, inv_rho_out, pr_out)
+                    if i == 0:
+                        clock[1] = clock[0] + 1
+
             if LIN:
                 @wp.kernel(module="unique")
                 def drift_driven(nb: Arrays, drho_in: wp.array(dtype=s), u: wp.array(dtype=vec),
@@ -346,14 +362,8 @@ def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = Fa
                           table: wp.array2d(dtype=wp.float64), dt64: wp.float64,
                           drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
                     """δρ^{n+1} (drift_one, linearised rates), a driven zone's particles on their wave."""
-                    i = wp.tid()
-                    e = zmap[i]
-                    if e < 0:
-                        drift_one(i, nb, drho_in, drho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
-                    else:
-                        driven_density(i, e, zone, cs, table, clock, dt64, drho_out, inv_rho_out, pr_out)
-                        if i == 0:
-                            clock[1] = clock[0] + 1
+                    drift_driven_one(wp.tid(), nb, drho_in, drho_in, u, clock, rho0, c0, dt, zmap, zone, cs, table,
+                                     dt64, drho_out, inv_rho_out, pr_out)
             else:
                 @wp.kernel(module="unique")
                 def drift_driven(nb: Arrays, drho_in: wp.array(dtype=s), inv_rho_in: wp.array(dtype=s),
@@ -362,14 +372,8 @@ def make_step_kernels(structure, linear: bool, form: int = -1, driven: bool = Fa
                           table: wp.array2d(dtype=wp.float64), dt64: wp.float64,
                           drho_out: wp.array(dtype=s), inv_rho_out: wp.array(dtype=s), pr_out: wp.array(dtype=s)):
                     """δρ^{n+1} (drift_one, 1/ρ_j read), a driven zone's particles on their wave."""
-                    i = wp.tid()
-                    e = zmap[i]
-                    if e < 0:
-                        drift_one(i, nb, drho_in, inv_rho_in, u, clock, rho0, c0, dt, drho_out, inv_rho_out, pr_out)
-                    else:
-                        driven_density(i, e, zone, cs, table, clock, dt64, drho_out, inv_rho_out, pr_out)
-                        if i == 0:
-                            clock[1] = clock[0] + 1
+                    drift_driven_one(wp.tid(), nb, drho_in, inv_rho_in, u, clock, rho0, c0, dt, zmap, zone, cs,
+                                     table, dt64, drho_out, inv_rho_out, pr_out)
 
             @wp.kernel(module="unique")
             def kick_driven(nb: Arrays, pr: wp.array(dtype=s), clock: wp.array(dtype=wp.int32), kick_dt: s,
