@@ -136,24 +136,8 @@ def figure(result, path, fill=None) -> None:
     ax[0].set_title(f"(a) filling: dx = {prm['dx']:.4g} m ({prm['ppw']:g} points per wavelength of the 10th mode)",
                     fontsize=10)
     ax[0].legend(fontsize=7, loc="upper right")
-    if rows:
-        k = np.arange(len(rows))
-        labels = [f"{r['m']},{r['n']}" for r in rows]
-        ax[1].plot(k, [r["f_exact_hz"] for r in rows], "ks", mfc="none", ms=9, label="exact c0 z_mn / (2 π R)")
-        ax[1].plot(k, [r["f_measured_hz"] for r in rows], "o", color="tab:red", ms=4, label="measured")
-        ax[1].set_ylabel("f (Hz)")
-        ax[1].set_title("(b) mode frequencies", fontsize=10)
-        ax[1].legend(loc="upper left", fontsize=8)
-        ax[2].bar(k, [100 * r["rel_error"] for r in rows], width=0.6, color="tab:blue")
-        ax[2].axhline(0.0, color="k", lw=0.7)
-        ax[2].set_ylabel("measured / exact - 1 (%)")
-        ax[2].set_title(f"(c) relative error: worst {100 * result.metrics['worst_mode_error_rel']:.3f} %",
-                        fontsize=10)
-        ax[2].grid(alpha=0.3)
-        for a in ax[1:]:
-            a.set_xticks(k)
-            a.set_xticklabels(labels, fontsize=8)
-            a.set_xlabel("mode (m, n)")
+    ball_room.mode_panels(ax[1], ax[2], rows, result.metrics.get("worst_mode_error_rel"), ("m", "n"),
+                          "exact c0 z_mn / (2 π R)")
     cfg = result.config
     fig.suptitle(f"Disc room R = {prm['radius']:g} m, {prm['wall']} interpolated-ghost wall, {cfg.kernel} "
                  f"h = {cfg.h_ratio:g} dx, {cfg.correction}, δ = {cfg.diffusion:g}, CFL {cfg.cfl:g}", fontsize=10)

@@ -114,6 +114,29 @@ def measured_frequencies(t, p, n_probes: int, exact, basis: Callable) -> list:
                                     1.25 * exact[-1]["f_hz"], floor=1e-12 * np.abs(p).max())
 
 
+def mode_panels(ax_f, ax_err, rows: list, worst: Optional[float], index: tuple, exact_label: str) -> None:
+    """The figure's panels (b) measured against exact mode frequencies and (c) each mode's relative error, in %,
+    of the rows of metrics['modes'] (``index``: the two keys naming a mode, e.g. ("m", "n")); nothing without rows."""
+    if not rows:
+        return
+    k = np.arange(len(rows))
+    labels = [f"{r[index[0]]},{r[index[1]]}" for r in rows]
+    ax_f.plot(k, [r["f_exact_hz"] for r in rows], "ks", mfc="none", ms=9, label=exact_label)
+    ax_f.plot(k, [r["f_measured_hz"] for r in rows], "o", color="tab:red", ms=4, label="measured")
+    ax_f.set_ylabel("f (Hz)")
+    ax_f.set_title("(b) mode frequencies", fontsize=10)
+    ax_f.legend(loc="upper left", fontsize=8)
+    ax_err.bar(k, [100 * r["rel_error"] for r in rows], width=0.6, color="tab:blue")
+    ax_err.axhline(0.0, color="k", lw=0.7)
+    ax_err.set_ylabel("measured / exact - 1 (%)")
+    ax_err.set_title(f"(c) relative error: worst {100 * worst:.3f} %", fontsize=10)
+    ax_err.grid(alpha=0.3)
+    for a in (ax_f, ax_err):
+        a.set_xticks(k)
+        a.set_xticklabels(labels, fontsize=8)
+        a.set_xlabel(f"mode ({index[0]}, {index[1]})")
+
+
 def method_defaults_of(dim: int, defaults: dict, kw: dict) -> dict:
     """The method of a ball room run with the scene keywords ``kw`` (over ``defaults``): dx from its ppw."""
     kw = dict(defaults, **kw)
