@@ -16,7 +16,6 @@ A repeat's time is the solver's ``wall_time_s`` over its steps and its ``cpu_tim
 """
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import replace
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import piston
 from warp_acoustics.model import domain
 from warp_acoustics.model.boundaries import Wall
@@ -92,12 +92,10 @@ def main(argv=None) -> int:
     for name, r in ratios.items():
         print(f"{name} / {r['over']}: {r['wall']:.3f} wall, {r['cpu']:.3f} CPU")
     if a.out:
-        out = Path(a.out)
-        out.mkdir(parents=True, exist_ok=True)
         dev = a.device.replace(":", "")
         n = rows["moving"]["n_particles"]
-        (out / f"moving_wall_cost_{dev}_{n}.json").write_text(json.dumps(dict(
-            args=vars(a), rows=rows, ratios=ratios), indent=1))
+        harness.write_json(Path(a.out) / f"moving_wall_cost_{dev}_{n}.json", dict(args=vars(a), rows=rows, ratios=ratios),
+                           harness.header("moving_wall_cost", argv, a.device))
     return 0 if all(math.isfinite(r["wall"]) for r in ratios.values()) else 1
 
 

@@ -15,7 +15,6 @@ Prints the summary; ``--out DIR`` writes moving_wall_energy.json (the summary, t
 """
 
 import argparse
-import json
 import sys
 import time
 from dataclasses import replace
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness
 from scenarios import piston
 from warp_acoustics.analysis import wall_energy
 from warp_acoustics.model import domain
@@ -103,11 +103,9 @@ def main(argv=None) -> int:
           f"{m['bounded_by']:.4g}; energy drift {m['energy_drift_rel']:.2e}; {m['seconds']:.1f} s")
     if a.out:
         d = Path(a.out)
-        d.mkdir(parents=True, exist_ok=True)
         series = {k: [float(f"{x:.7g}") for x in v] for k, v in out["series"].items() if isinstance(v, np.ndarray)}
-        (d / "moving_wall_energy.json").write_text(json.dumps(dict(
-            command="python -m benchmarks.moving_wall_energy " + " ".join(argv if argv is not None else sys.argv[1:]),
-            summary=m, params=out["params"], series=series)))
+        harness.write_json(d / "moving_wall_energy.json", dict(summary=m, params=out["params"], series=series),
+                           harness.header("moving_wall_energy", argv))
         figure(out, d / "moving_wall_energy.png")
     return 0
 

@@ -17,10 +17,10 @@ Prints a table; ``--out DIR`` writes wall_offset.json.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from benchmarks import harness
 from warp_acoustics.analysis.wall_offset import KINDS, METHODS, case
 
 
@@ -41,11 +41,8 @@ def main(argv=None) -> int:
             print(f"{kind:6} {f:6.2f} {r['mid_rms']:9.3e} {r['mid_max']:9.3e} {r['end_rms']:9.3e} "
                   f"{r['reflection']:8.5f}")
     if a.out:
-        d = Path(a.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / f"wall_offset_{a.method}.json").write_text(json.dumps(dict(
-            command="python -m benchmarks.wall_offset " + " ".join(argv if argv is not None else sys.argv[1:]),
-            dx=a.dx, width=a.width, method=a.method, rows=rows), indent=1))
+        harness.write_json(Path(a.out) / f"wall_offset_{a.method}.json",
+                           dict(dx=a.dx, width=a.width, method=a.method, rows=rows), harness.header("wall_offset", argv))
     return 0
 
 
