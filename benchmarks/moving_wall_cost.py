@@ -46,7 +46,10 @@ def build(side: str, length: float, mach: float, displacement: float, device: st
     sc = replace(sc, probes=())  # the cost of the walls, not of a probe per particle
     wall = sc.walls[0]
     if side in ("fixed", "fixed_plain", "search"):
-        sc = replace(sc, walls=[Wall("rigid", wall.position, "low")])
+        # the same fluid (x_j = j dx > X), closed where a mirror wall may lie: half a spacing before its first
+        # particle (boundary_kernels.MIRROR_GAP_TOL; at X itself the mirror particles would leave the lattice)
+        x_first = (math.floor(wall.position / config.dx) + 1) * config.dx
+        sc = replace(sc, walls=[Wall("rigid", x_first - 0.5 * config.dx, "low")])
     elif side == "still":
         sc = replace(sc, walls=[replace(wall, motion=LineMotion(0.0))])
     sim = domain.build(sc, config)
